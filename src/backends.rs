@@ -1,0 +1,63 @@
+//! Backend selection: `--backend auto|gpu|cpu|reference`.
+
+use crate::batch::Backend;
+use crate::error::SimError;
+use crate::reference::ReferenceBackend;
+
+/// The backend a command asks for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum BackendChoice {
+    /// A hardware GPU when one exists, else the CPU backend.
+    Auto,
+    /// The wgpu/WGSL engine (any adapter, software ones included).
+    Gpu,
+    /// The batched CPU backend (all cores).
+    Cpu,
+    /// The f64 reference (slow, exact).
+    Reference,
+}
+
+/// Arithmetic of the GPU engine.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Precision {
+    #[default]
+    F32,
+    /// Needs the adapter's SHADER_F64 feature.
+    F64,
+}
+
+/// Options that shape a backend.
+#[derive(Clone, Debug, Default)]
+pub struct BackendOptions {
+    /// CPU threads (0: all cores).
+    pub threads: usize,
+    /// GPU arithmetic.
+    pub precision: Precision,
+    /// GPU adapter index (as listed by `hexsweep info`); None: the best.
+    pub adapter: Option<usize>,
+}
+
+/// Builds the backend asked for. `auto` takes the GPU engine on a hardware
+/// adapter and otherwise the CPU backend (a software adapter such as
+/// lavapipe is slower than the CPU backend on the same cores), saying which
+/// in one line on stderr.
+pub fn select(choice: BackendChoice, opts: &BackendOptions) -> Result<Box<dyn Backend>, SimError> {
+    match choice {
+        BackendChoice::Reference => Ok(Box::new(ReferenceBackend)),
+        BackendChoice::Cpu => Ok(Box::new(crate::cpu::CpuBackend::new(opts.threads)?)),
+        BackendChoice::Gpu => Ok(Box::new(crate::gpu::GpuBackend::new(opts)?)),
+        BackendChoice::Auto => match crate::gpu::GpuBackend::new_hardware(opts) {
+            Ok(g) => {
+                eprintln!("backend: gpu ({})", g.describe());
+                Ok(Box::new(g))
+            }
+            Err(why) => {
+                let cpu = crate::cpu::CpuBackend::new(opts.threads)?;
+                eprintln!("backend: {} (no hardware GPU: {why})", cpu.describe());
+                Ok(Box::new(cpu))
+            }
+        },
+    }
+}

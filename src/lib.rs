@@ -1,0 +1,17 @@
+//! hexsweep: batched simulation of planar hexapod robots under cascade
+//! control (the model of `MODEL.md`), on the GPU through wgpu and on every
+//! CPU core, checked against an f64 reference.
+
+pub mod batch;
+pub mod config;
+pub mod error;
+pub mod model;
+pub mod reference;
+
+pub use batch::{Backend, Batch, Indices, InstanceResult, Status, INDEX_NAMES};
+pub use config::{Config, Params, Profile, SimSettings};
+pub use error::{ConfigError, SimError};
+pub mod backends;
+pub mod cpu;
+pub mod gpu;
+pub mod trace;

@@ -1,0 +1,67 @@
+//! Leg kinematics: forward kinematics, inverse kinematics with the forward
+//! knee, and the Jacobians (MODEL.md sections 1, 4 and 5).
+//!
+//! With u(φ) = [sin φ, −cos φ]: knee = hip + L1·u(θ1),
+//! foot = knee + L2·u(θ1 + θ2).
+
+use nalgebra::{Matrix2, Matrix2x4, Vector2, Vector4};
+
+/// u(φ) = [sin φ, −cos φ] (φ = 0 points straight down).
+pub fn unit(phi: f64) -> Vector2<f64> {
+    Vector2::new(phi.sin(), -phi.cos())
+}
+
+/// Foot relative to the hip: L1·u(θ1) + L2·u(θ1 + θ2).
+pub fn foot_from_hip(l1: f64, l2: f64, th1: f64, th2: f64) -> Vector2<f64> {
+    unit(th1) * l1 + unit(th1 + th2) * l2
+}
+
+/// Foot position p_F from the generalised coordinates q = [x_H, y_H, θ1, θ2].
+pub fn foot_position(l1: f64, l2: f64, q: &Vector4<f64>) -> Vector2<f64> {
+    Vector2::new(q[0], q[1]) + foot_from_hip(l1, l2, q[2], q[3])
+}
+
+/// J_r = ∂(foot − hip)/∂θ = [[L1·c1 + L2·c12, L2·c12], [L1·s1 + L2·s12, L2·s12]].
+pub fn joint_jacobian(l1: f64, l2: f64, th1: f64, th2: f64) -> Matrix2<f64> {
+    let (s1, c1) = th1.sin_cos();
+    let (s12, c12) = (th1 + th2).sin_cos();
+    Matrix2::new(l1 * c1 + l2 * c12, l2 * c12, l1 * s1 + l2 * s12, l2 * s12)
+}
+
+/// J_F = ∂p_F/∂q = [[1, 0, a·c1 + b·c12, b·c12], [0, 1, a·s1 + b·s12, b·s12]].
+pub fn foot_jacobian(l1: f64, l2: f64, q: &Vector4<f64>) -> Matrix2x4<f64> {
+    let jr = joint_jacobian(l1, l2, q[2], q[3]);
+    Matrix2x4::new(
+        1.0,
+        0.0,
+        jr[(0, 0)],
+        jr[(0, 1)], //
+        0.0,
+        1.0,
+        jr[(1, 0)],
+        jr[(1, 1)],
+    )
+}
+
+/// The joint angles that put the foot at `r` from the hip, forward knee
+/// (θ2 ≤ 0), or `None` when |r| is out of reach (cos θ2 outside [−1, 1]).
+pub fn inverse_kinematics(l1: f64, l2: f64, r: Vector2<f64>) -> Option<(f64, f64)> {
+    let d2 = r.norm_squared();
+    let cos2 = (d2 - l1 * l1 - l2 * l2) / (2.0 * l1 * l2);
+    if !(-1.0..=1.0).contains(&cos2) {
+        return None;
+    }
+    let th2 = -cos2.acos();
+    let th1 = r.x.atan2(-r.y) - (l2 * th2.sin()).atan2(l1 + l2 * th2.cos());
+    Some((th1, th2))
+}
+
+/// Joint velocities θ̇ = J_r⁻¹·ṙ at the angles θ (Cramer's rule on the 2×2).
+pub fn joint_velocity(l1: f64, l2: f64, th1: f64, th2: f64, rdot: Vector2<f64>) -> Vector2<f64> {
+    let j = joint_jacobian(l1, l2, th1, th2);
+    let det = j[(0, 0)] * j[(1, 1)] - j[(0, 1)] * j[(1, 0)];
+    Vector2::new(
+        (j[(1, 1)] * rdot.x - j[(0, 1)] * rdot.y) / det,
+        (-j[(1, 0)] * rdot.x + j[(0, 0)] * rdot.y) / det,
+    )
+}

@@ -1,0 +1,24 @@
+//! The hexapod model of `MODEL.md`, in f64, one module per equation group.
+//! This is the reference every backend is compared with: it favours clarity
+//! (nalgebra, one function per equation) over speed.
+
+pub mod control;
+pub mod dynamics;
+pub mod forces;
+pub mod gait;
+pub mod kinematics;
+
+/// Number of legs.
+pub const N_LEGS: usize = 6;
+/// Gravity, m/s² (MODEL.md section 1).
+pub const G: f64 = 9.81;
+
+/// row(i) = i mod 3 (0 front, 2 rear).
+pub fn row(i: usize) -> usize {
+    i % 3
+}
+
+/// side(i) = i div 3 (0 left, 1 right).
+pub fn side(i: usize) -> usize {
+    i / 3
+}

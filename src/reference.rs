@@ -1,0 +1,260 @@
+//! The f64 reference: MODEL.md implemented step by step, one instance at a
+//! time, with nalgebra. Slow and clear; every other backend is checked
+//! against it.
+
+use nalgebra::{Vector2, Vector4};
+
+use crate::batch::{Backend, Batch, IndexSums, InstanceResult, Progress, Windows};
+use crate::config::{Params, SimSettings};
+use crate::error::SimError;
+use crate::model::control::{cascade, Torques};
+use crate::model::dynamics::{coriolis, gravity, mass_matrix, LegInertia};
+use crate::model::forces::{body_forces, ground_force, Contact};
+use crate::model::gait::{desired_foot, desired_hip, Desired};
+use crate::model::kinematics::{foot_jacobian, foot_position, joint_velocity};
+use crate::model::N_LEGS;
+
+/// The state of one leg: q = [x_H, y_H, θ1, θ2], q̇, and its contact.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LegState {
+    pub q: Vector4<f64>,
+    pub qd: Vector4<f64>,
+    pub contact: Contact,
+}
+
+/// Everything computed for one leg in one step, before the update.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LegRecord {
+    pub hip_d: Desired,
+    pub foot_d: Desired,
+    pub theta_d: Vector2<f64>,
+    pub theta_d_dot: Vector2<f64>,
+    pub hip: Vector2<f64>,
+    pub foot: Vector2<f64>,
+    pub foot_vel: Vector2<f64>,
+    pub theta: Vector2<f64>,
+    pub theta_dot: Vector2<f64>,
+    pub torques: Torques,
+    pub f_ground: Vector2<f64>,
+    pub f_body: Vector2<f64>,
+    pub in_contact: bool,
+}
+
+/// One step's record: t_k and the six legs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepRecord {
+    pub k: u64,
+    pub t: f64,
+    pub legs: [LegRecord; N_LEGS],
+}
+
+/// IK of MODEL.md section 4 at the desired hip and foot. cos θ2 is clamped
+/// to [−1, 1]: configs are checked for reach over the whole cycle before a
+/// run, so the clamp only absorbs rounding at full extension.
+pub fn desired_joints(p: &Params, hip: &Desired, foot: &Desired) -> (Vector2<f64>, Vector2<f64>) {
+    let r = foot.pos - hip.pos;
+    let (l1, l2) = (p.l1, p.l2);
+    let cos2 = ((r.norm_squared() - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)).clamp(-1.0, 1.0);
+    let th2 = -cos2.acos();
+    let th1 = r.x.atan2(-r.y) - (l2 * th2.sin()).atan2(l1 + l2 * th2.cos());
+    let thd = joint_velocity(l1, l2, th1, th2, foot.vel - hip.vel);
+    (Vector2::new(th1, th2), thd)
+}
+
+/// One instance simulated by the reference.
+#[derive(Clone, Debug)]
+pub struct ReferenceSim {
+    pub p: Params,
+    pub inertia: LegInertia,
+    pub dt: f64,
+    pub legs: [LegState; N_LEGS],
+    /// The index of the next step.
+    pub k: u64,
+    /// Evaluate the desired trajectories at t = 0 at every step (standing).
+    pub frozen_trajectory: bool,
+}
+
+impl ReferenceSim {
+    /// The initial state of MODEL.md section 7: hips at their desired
+    /// positions and velocities, joints from the IK at t = 0, no contact.
+    pub fn new(p: &Params, dt: f64) -> Self {
+        let legs = std::array::from_fn(|i| {
+            let hip = desired_hip(p, i, 0.0);
+            let foot = desired_foot(p, i, 0.0);
+            let (th, thd) = desired_joints(p, &hip, &foot);
+            LegState {
+                q: Vector4::new(hip.pos.x, hip.pos.y, th.x, th.y),
+                qd: Vector4::new(hip.vel.x, hip.vel.y, thd.x, thd.y),
+                contact: Contact::default(),
+            }
+        });
+        ReferenceSim {
+            p: p.clone(),
+            inertia: LegInertia::new(p),
+            dt,
+            legs,
+            k: 0,
+            frozen_trajectory: false,
+        }
+    }
+
+    /// Desired trajectories are those of t = 0 at every step.
+    pub fn with_frozen_trajectory(mut self) -> Self {
+        self.frozen_trajectory = true;
+        self
+    }
+
+    /// Whether the state is finite with every hip above the ground.
+    pub fn is_sane(&self) -> bool {
+        self.legs
+            .iter()
+            .all(|l| l.q.iter().chain(l.qd.iter()).all(|v| v.is_finite()) && l.q[1] >= 0.0)
+    }
+
+    /// Performs step k (MODEL.md section 7, items 1–3 and 5) and returns the
+    /// quantities of step k, from which the indices are accumulated.
+    pub fn step(&mut self) -> StepRecord {
+        let p = &self.p;
+        let k = self.k;
+        let t = k as f64 * self.dt;
+        let t_traj = if self.frozen_trajectory { 0.0 } else { t };
+        // 2. body compliance from the hip states
+        let hip_pos: [Vector2<f64>; N_LEGS] =
+            std::array::from_fn(|i| self.legs[i].q.fixed_rows::<2>(0).into());
+        let hip_vel: [Vector2<f64>; N_LEGS] =
+            std::array::from_fn(|i| self.legs[i].qd.fixed_rows::<2>(0).into());
+        let f_body = body_forces(p, &hip_pos, &hip_vel);
+        let legs: [LegRecord; N_LEGS] = std::array::from_fn(|i| {
+            let leg = &mut self.legs[i];
+            // 1. desired trajectories and IK at t_k
+            let hip_d = desired_hip(p, i, t_traj);
+            let foot_d = desired_foot(p, i, t_traj);
+            let (theta_d, theta_d_dot) = desired_joints(p, &hip_d, &foot_d);
+            // 2. foot position and velocity, contact, ground force
+            let jf = foot_jacobian(p.l1, p.l2, &leg.q);
+            let foot = foot_position(p.l1, p.l2, &leg.q);
+            let foot_vel = jf * leg.qd;
+            let f_ground = ground_force(p, &mut leg.contact, foot, foot_vel);
+            // 3. control
+            let theta = Vector2::new(leg.q[2], leg.q[3]);
+            let theta_dot = Vector2::new(leg.qd[2], leg.qd[3]);
+            let torques = cascade(
+                p,
+                theta_d,
+                theta_d_dot,
+                theta,
+                theta_dot,
+                &jf,
+                f_ground,
+                foot.y,
+            );
+            LegRecord {
+                hip_d,
+                foot_d,
+                theta_d,
+                theta_d_dot,
+                hip: hip_pos[i],
+                foot,
+                foot_vel,
+                theta,
+                theta_dot,
+                torques,
+                f_ground,
+                f_body: f_body[i],
+                in_contact: leg.contact.in_contact,
+            }
+        });
+        // 5. semi-implicit Euler
+        for (leg, rec) in self.legs.iter_mut().zip(legs.iter()) {
+            let h = mass_matrix(&self.inertia, &leg.q);
+            let jf = foot_jacobian(p.l1, p.l2, &leg.q);
+            let tau = Vector4::new(0.0, 0.0, rec.torques.applied.x, rec.torques.applied.y);
+            let f_hip = Vector4::new(rec.f_body.x, rec.f_body.y, 0.0, 0.0);
+            let rhs = tau + f_hip + jf.transpose() * rec.f_ground
+                - coriolis(&self.inertia, &leg.q, &leg.qd)
+                - gravity(&self.inertia, &leg.q);
+            let qdd = h
+                .cholesky()
+                .map(|c| c.solve(&rhs))
+                .unwrap_or_else(|| Vector4::repeat(f64::NAN));
+            leg.qd += qdd * self.dt;
+            leg.q += leg.qd * self.dt;
+        }
+        self.k += 1;
+        StepRecord { k, t, legs }
+    }
+}
+
+/// Adds one step's contributions to the index sums (MODEL.md section 8).
+pub fn accumulate(sums: &mut IndexSums, rec: &StepRecord, dt: f64) {
+    for (i, l) in rec.legs.iter().enumerate() {
+        for j in 0..2 {
+            let tm = l.torques.applied[j];
+            sums.energy += (tm * l.theta_dot[j]).abs() * dt;
+            sums.torque_sq += tm * tm * dt;
+            sums.tau_peak = sums.tau_peak.max(l.torques.demanded[j].abs());
+        }
+        sums.hip_force_sq += l.f_body.norm_squared() * dt;
+        let e = [
+            l.hip_d.pos.x - l.hip.x,
+            l.hip_d.pos.y - l.hip.y,
+            l.foot_d.pos.x - l.foot.x,
+            l.foot_d.pos.y - l.foot.y,
+        ];
+        for c in 0..4 {
+            sums.err_sq[i][c] += e[c] * e[c];
+        }
+    }
+}
+
+/// Simulates one instance with the reference, calling `observe` with every
+/// step's record (for traces).
+pub fn simulate_observed(
+    p: &Params,
+    sim: &SimSettings,
+    mut observe: impl FnMut(&StepRecord),
+) -> InstanceResult {
+    let w = Windows::new(p, sim);
+    let mut s = ReferenceSim::new(p, sim.dt);
+    let mut sums = IndexSums::default();
+    for k in 0..w.total() {
+        let rec = s.step();
+        observe(&rec);
+        if w.in_eval(k) {
+            accumulate(&mut sums, &rec, sim.dt);
+        }
+        if !s.is_sane() {
+            return InstanceResult::diverged((k + 1) as f64 * sim.dt);
+        }
+    }
+    InstanceResult::ok(sums.finish(p, sim, w.eval))
+}
+
+/// Simulates one instance with the reference.
+pub fn simulate(p: &Params, sim: &SimSettings) -> InstanceResult {
+    simulate_observed(p, sim, |_| {})
+}
+
+/// The reference as a backend: instances in parallel (rayon), each one
+/// stepped exactly as above.
+#[derive(Clone, Debug, Default)]
+pub struct ReferenceBackend;
+
+impl Backend for ReferenceBackend {
+    fn describe(&self) -> String {
+        "reference (f64, nalgebra)".to_string()
+    }
+    fn run(&self, batch: &Batch, progress: Progress) -> Result<Vec<InstanceResult>, SimError> {
+        use rayon::prelude::*;
+        Ok(batch
+            .instances
+            .par_iter()
+            .enumerate()
+            .map(|(i, p)| {
+                let r = simulate(p, &batch.sim);
+                progress(batch.windows(i).total());
+                r
+            })
+            .collect())
+    }
+}

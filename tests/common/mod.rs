@@ -1,0 +1,139 @@
+//! Shared test support: the catalogue of reference problems (the parity set),
+//! the parity tolerances (named here, once), and the comparison used by the
+//! conformance suite of every backend.
+#![allow(dead_code)]
+
+use hexsweep::batch::{Batch, InstanceResult, Status, INDEX_NAMES};
+use hexsweep::config::{Params, Profile, SimSettings};
+use rand::{Rng, SeedableRng};
+
+/// Relative tolerance of every index but tau_p, f32 backends against the f64
+/// reference.
+pub const PARITY_REL_TOL: f64 = 2e-3;
+/// Relative tolerance of tau_p (a maximum over impacts, sensitive to the
+/// exact step at which a foot lands), f32 backends.
+pub const TAU_P_REL_TOL: f64 = 5e-2;
+/// Relative tolerance of every index for f64 backends.
+pub const F64_REL_TOL: f64 = 1e-9;
+
+/// Parameters drawn uniformly across the ranges of the paper's study.
+pub fn parity_set(n: usize, seed: u64) -> Vec<Params> {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    (0..n)
+        .map(|i| Params {
+            kp: rng.random_range(1000.0..4000.0),
+            kd: rng.random_range(20.0..100.0),
+            kf_low: rng.random_range(0.2..0.95),
+            kf_high: rng.random_range(0.5..1.0),
+            foot_threshold: rng.random_range(0.0..0.03),
+            profile: if i % 2 == 0 {
+                Profile::Cycloid
+            } else {
+                Profile::Sinusoid
+            },
+            foot_clearance: rng.random_range(0.05..0.15),
+            duty_factor: rng.random_range(0.5..0.62),
+            velocity: rng.random_range(0.8..1.2),
+            ..Params::default()
+        })
+        .collect()
+}
+
+/// dt = 1e-4, half a cycle of warm-up and one of evaluation.
+pub fn parity_sim() -> SimSettings {
+    SimSettings {
+        dt: 1e-4,
+        warmup_cycles: 0.5,
+        eval_cycles: 1.0,
+    }
+}
+
+/// dt = 1e-5 over one cycle (half warm-up, half evaluation).
+pub fn fine_sim() -> SimSettings {
+    SimSettings {
+        dt: 1e-5,
+        warmup_cycles: 0.5,
+        eval_cycles: 0.5,
+    }
+}
+
+/// The parity batch: 64 instances at dt = 1e-4.
+pub fn parity_batch() -> Batch {
+    Batch::new(parity_sim(), parity_set(64, 20261213))
+}
+
+/// A few instances at dt = 1e-5.
+pub fn fine_batch() -> Batch {
+    Batch::new(fine_sim(), parity_set(4, 7))
+}
+
+/// The reference results of a batch (instances in parallel).
+pub fn reference_results(batch: &Batch) -> Vec<InstanceResult> {
+    use hexsweep::Backend;
+    hexsweep::reference::ReferenceBackend
+        .run(batch, &|_| {})
+        .expect("reference backend")
+}
+
+/// Worst relative error per index over the `ok` instances.
+pub fn worst_relative_errors(got: &[InstanceResult], want: &[InstanceResult]) -> [f64; 8] {
+    let mut worst = [0.0f64; 8];
+    for (g, w) in got.iter().zip(want) {
+        if let (Some(gi), Some(wi)) = (g.indices, w.indices) {
+            for (k, (a, b)) in gi.to_array().iter().zip(wi.to_array()).enumerate() {
+                let rel = (a - b).abs() / b.abs().max(1e-300);
+                worst[k] = worst[k].max(if rel.is_nan() { f64::INFINITY } else { rel });
+            }
+        }
+    }
+    worst
+}
+
+/// Asserts that statuses agree and every index of every `ok` instance is
+/// within `tol` relative (tau_p within `tol_tau_p`), printing the worst
+/// relative error per index.
+pub fn assert_parity(
+    label: &str,
+    got: &[InstanceResult],
+    want: &[InstanceResult],
+    tol: f64,
+    tol_tau_p: f64,
+) {
+    assert_eq!(got.len(), want.len(), "{label}: result count");
+    for (i, (g, w)) in got.iter().zip(want).enumerate() {
+        assert_eq!(g.status, w.status, "{label}: status of instance {i}");
+        if g.status == Status::Diverged {
+            assert!(
+                g.indices.is_none(),
+                "{label}: diverged instance {i} has indices"
+            );
+        }
+    }
+    let worst = worst_relative_errors(got, want);
+    let line: Vec<String> = INDEX_NAMES
+        .iter()
+        .zip(worst)
+        .map(|(n, e)| format!("{n}={e:.2e}"))
+        .collect();
+    println!(
+        "{label}: worst relative error per index: {}",
+        line.join(" ")
+    );
+    for (k, name) in INDEX_NAMES.iter().enumerate() {
+        let t = if *name == "tau_p" { tol_tau_p } else { tol };
+        assert!(
+            worst[k] <= t,
+            "{label}: {name} relative error {:.3e} > {t:.1e}",
+            worst[k]
+        );
+    }
+}
+
+/// Whether a test that needs a GPU adapter should fail (CI=true) or skip.
+pub fn require_adapter_or_skip(why: &str) -> bool {
+    if std::env::var("CI").map(|v| v == "true").unwrap_or(false) {
+        panic!("CI=true and no GPU adapter: {why}");
+    }
+    eprintln!("skipping: no GPU adapter ({why})");
+    false
+}
