@@ -12,6 +12,8 @@ pub use batch::{Backend, Batch, Indices, InstanceResult, Status, INDEX_NAMES};
 pub use config::{Config, Params, Profile, SimSettings};
 pub use error::{ConfigError, SimError};
 pub mod backends;
+pub mod bench;
+pub mod catalogue;
 pub mod cpu;
 pub mod gpu;
 pub mod trace;

@@ -50,6 +50,29 @@ enum Command {
         #[command(flatten)]
         engine: EngineArgs,
     },
+    /// Measure throughput (instance-steps per second) on the paper's robot.
+    Bench {
+        /// Backends to measure (repeatable; default: cpu, and gpu when an adapter exists).
+        #[arg(long = "backend", value_enum)]
+        backends: Vec<BackendChoice>,
+        /// Instance counts (repeatable; default 1, 64, 1024, 16384, 131072).
+        #[arg(long = "instances", value_parser = clap::value_parser!(u64).range(1..))]
+        instances: Vec<u64>,
+        /// Steps per run.
+        #[arg(long, default_value_t = 1000, value_parser = clap::value_parser!(u64).range(1..))]
+        steps: u64,
+        /// Step size.
+        #[arg(long, default_value_t = 1e-5)]
+        dt: f64,
+        /// Timed runs per measurement (the best is kept).
+        #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
+        repeats: u64,
+        /// One JSON object per measurement, one per line.
+        #[arg(long)]
+        json: bool,
+        #[command(flatten)]
+        engine: EngineArgs,
+    },
 }
 
 /// Options of the batched backends, shared by every command that simulates.
@@ -130,7 +153,84 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             print_result(&result, json, wall);
             Ok(())
         }
+        Command::Bench {
+            backends,
+            instances,
+            steps,
+            dt,
+            repeats,
+            json,
+            engine,
+        } => bench(
+            backends,
+            instances,
+            steps,
+            dt,
+            repeats as usize,
+            json,
+            &engine,
+        ),
     }
+}
+
+fn bench(
+    choices: Vec<BackendChoice>,
+    instances: Vec<u64>,
+    steps: u64,
+    dt: f64,
+    repeats: usize,
+    json: bool,
+    engine: &EngineArgs,
+) -> anyhow::Result<()> {
+    if !(dt > 0.0 && dt <= 0.01) {
+        anyhow::bail!(ConfigError::Key {
+            file: "--dt".into(),
+            key: "sim.dt".into(),
+            value: dt.to_string(),
+            message: "must be in (0, 0.01]".into()
+        });
+    }
+    let sizes: Vec<usize> = if instances.is_empty() {
+        hexsweep::bench::DEFAULT_INSTANCES.to_vec()
+    } else {
+        instances.iter().map(|&n| n as usize).collect()
+    };
+    let explicit = !choices.is_empty();
+    let choices = if explicit {
+        choices
+    } else {
+        vec![BackendChoice::Cpu, BackendChoice::Gpu]
+    };
+    let opts = engine.options();
+    if !json {
+        println!(
+            "{:<10} {:>9} {:>7} {:>14} {:>9}  adapter",
+            "backend", "instances", "steps", "inst-steps/s", "wall s"
+        );
+    }
+    for choice in choices {
+        let backend = match backends::select(choice, &opts) {
+            Ok(b) => b,
+            Err(e) if !explicit => {
+                eprintln!("bench: skipping {choice:?}: {e}");
+                continue;
+            }
+            Err(e) => return Err(e.into()),
+        };
+        let label = format!("{choice:?}").to_lowercase();
+        for &n in &sizes {
+            let m = hexsweep::bench::measure(backend.as_ref(), &label, n, steps, dt, repeats)?;
+            if json {
+                println!("{}", serde_json::to_string(&m)?);
+            } else {
+                println!(
+                    "{:<10} {:>9} {:>7} {:>14.4e} {:>9.3}  {}",
+                    m.backend, m.instances, m.steps, m.instance_steps_per_s, m.wall_s, m.adapter
+                );
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Runs the reference with a trace, written to a temporary file renamed into

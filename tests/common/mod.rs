@@ -4,8 +4,6 @@
 #![allow(dead_code)]
 
 use hexsweep::batch::{Batch, InstanceResult, Status, INDEX_NAMES};
-use hexsweep::config::{Params, Profile, SimSettings};
-use rand::{Rng, SeedableRng};
 
 /// Relative tolerance of every index but tau_p, f32 backends against the f64
 /// reference.
@@ -16,56 +14,7 @@ pub const TAU_P_REL_TOL: f64 = 5e-2;
 /// Relative tolerance of every index for f64 backends.
 pub const F64_REL_TOL: f64 = 1e-9;
 
-/// Parameters drawn uniformly across the ranges of the paper's study.
-pub fn parity_set(n: usize, seed: u64) -> Vec<Params> {
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    (0..n)
-        .map(|i| Params {
-            kp: rng.random_range(1000.0..4000.0),
-            kd: rng.random_range(20.0..100.0),
-            kf_low: rng.random_range(0.2..0.95),
-            kf_high: rng.random_range(0.5..1.0),
-            foot_threshold: rng.random_range(0.0..0.03),
-            profile: if i % 2 == 0 {
-                Profile::Cycloid
-            } else {
-                Profile::Sinusoid
-            },
-            foot_clearance: rng.random_range(0.05..0.15),
-            duty_factor: rng.random_range(0.5..0.62),
-            velocity: rng.random_range(0.8..1.2),
-            ..Params::default()
-        })
-        .collect()
-}
-
-/// dt = 1e-4, half a cycle of warm-up and one of evaluation.
-pub fn parity_sim() -> SimSettings {
-    SimSettings {
-        dt: 1e-4,
-        warmup_cycles: 0.5,
-        eval_cycles: 1.0,
-    }
-}
-
-/// dt = 1e-5 over one cycle (half warm-up, half evaluation).
-pub fn fine_sim() -> SimSettings {
-    SimSettings {
-        dt: 1e-5,
-        warmup_cycles: 0.5,
-        eval_cycles: 0.5,
-    }
-}
-
-/// The parity batch: 64 instances at dt = 1e-4.
-pub fn parity_batch() -> Batch {
-    Batch::new(parity_sim(), parity_set(64, 20261213))
-}
-
-/// A few instances at dt = 1e-5.
-pub fn fine_batch() -> Batch {
-    Batch::new(fine_sim(), parity_set(4, 7))
-}
+pub use hexsweep::catalogue::{fine_batch, fine_sim, parity_batch, parity_set, parity_sim};
 
 /// The reference results of a batch (instances in parallel).
 pub fn reference_results(batch: &Batch) -> Vec<InstanceResult> {

@@ -1,0 +1,56 @@
+//! Throughput measurement: instance-steps per second of a backend on the
+//! paper's robot, excluding start-up and shader compilation.
+
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::batch::Backend;
+use crate::catalogue::paper_batch;
+use crate::error::SimError;
+
+/// Instance counts measured by default.
+pub const DEFAULT_INSTANCES: [usize; 5] = [1, 64, 1024, 16384, 131072];
+
+/// One measurement.
+#[derive(Clone, Debug, Serialize)]
+pub struct Measurement {
+    pub backend: String,
+    pub adapter: String,
+    pub instances: usize,
+    pub steps: u64,
+    pub instance_steps_per_s: f64,
+    pub wall_s: f64,
+}
+
+/// Times `backend` on `n` paper robots for `steps` steps at `dt`, after a
+/// short untimed warm-up run of the same size (buffers allocated, pipelines
+/// compiled, caches and thread pools warm). Returns the best of `repeats`
+/// timed runs.
+pub fn measure(
+    backend: &dyn Backend,
+    label: &str,
+    n: usize,
+    steps: u64,
+    dt: f64,
+    repeats: usize,
+) -> Result<Measurement, SimError> {
+    backend.run(&paper_batch(n, steps.min(16), dt), &|_| {})?;
+    let batch = paper_batch(n, steps, dt);
+    let mut best = f64::INFINITY;
+    for _ in 0..repeats.max(1) {
+        let t = Instant::now();
+        let r = backend.run(&batch, &|_| {})?;
+        let wall = t.elapsed().as_secs_f64();
+        debug_assert_eq!(r.len(), n);
+        best = best.min(wall);
+    }
+    Ok(Measurement {
+        backend: label.to_string(),
+        adapter: backend.describe(),
+        instances: n,
+        steps,
+        instance_steps_per_s: (n as u64 * steps) as f64 / best,
+        wall_s: best,
+    })
+}
