@@ -5,7 +5,7 @@
 mod common;
 
 use common::*;
-use hexsweep::batch::Backend;
+use hexsweep::batch::{Backend, Batch};
 
 /// Instantiates the suite for a backend. `$make` is an expression giving
 /// `Option<Box<dyn Backend>>` (None: skipped, with the reason printed), and
@@ -48,11 +48,17 @@ macro_rules! conformance_suite {
                     $tol_tau,
                 );
             }
+
+            #[test]
+            fn diverging_instances_should_stop_alone() {
+                let Some(b) = backend() else { return };
+                let (mixed, unstable) = mixed_batch();
+                let stable = Batch::new(parity_sim(), stable_instances());
+                let alone = b.run(&stable, &|_| {}).expect("run");
+                let together = b.run(&mixed, &|_| {}).expect("run");
+                let want = reference_results(&mixed);
+                assert_divergence_isolated(&together, &alone, &want, &unstable);
+            }
         }
     };
 }
-
-// Backends instantiate the suite here, e.g.
-// conformance_suite!(cpu, Some(Box::new(hexsweep::cpu::CpuBackend::new(2).unwrap())), PARITY_REL_TOL, TAU_P_REL_TOL);
-#[allow(unused_imports)]
-use conformance_suite;

@@ -304,3 +304,32 @@ fn tiny_kf_low_collapses_the_robot() {
         assert!(collapsed, "kf_low = {k}: {r:?}");
     }
 }
+
+mod common;
+
+#[test]
+fn reference_diverging_instances_stop_alone() {
+    use hexsweep::batch::{Backend, Batch};
+    let b = hexsweep::reference::ReferenceBackend;
+    let (mixed, unstable) = common::mixed_batch();
+    let together = b.run(&mixed, &|_| {}).unwrap();
+    let alone = b
+        .run(
+            &Batch::new(common::parity_sim(), common::stable_instances()),
+            &|_| {},
+        )
+        .unwrap();
+    // the reference's own divergence times, stepped serially
+    let serial: Vec<_> = mixed
+        .instances
+        .iter()
+        .map(|p| simulate(p, &mixed.sim))
+        .collect();
+    common::assert_divergence_isolated(&together, &alone, &serial, &unstable);
+    for &i in &unstable {
+        println!(
+            "instance {i} diverged at t = {:?} s",
+            together[i].diverged_at
+        );
+    }
+}

@@ -4,6 +4,7 @@
 #![allow(dead_code)]
 
 use hexsweep::batch::{Batch, InstanceResult, Status, INDEX_NAMES};
+use hexsweep::config::Params;
 
 /// Relative tolerance of every index but tau_p, f32 backends against the f64
 /// reference.
@@ -85,4 +86,75 @@ pub fn require_adapter_or_skip(why: &str) -> bool {
     }
     eprintln!("skipping: no GPU adapter ({why})");
     false
+}
+
+/// Six stable instances of the parity set.
+pub fn stable_instances() -> Vec<Params> {
+    parity_set(6, 11)
+}
+
+/// The stable instances with two unstable ones inserted (returned indices):
+/// one collapses (kf_low = 0: a hip falls below the ground), one explodes (a
+/// ground far too stiff for dt = 1e-4: the state becomes non-finite).
+pub fn mixed_batch() -> (Batch, Vec<usize>) {
+    let mut mixed = stable_instances();
+    mixed.insert(
+        1,
+        Params {
+            kf_low: 0.0,
+            ..Params::default()
+        },
+    );
+    mixed.insert(
+        5,
+        Params {
+            ground_ky: 1e10,
+            ground_by: 1e8,
+            ..Params::default()
+        },
+    );
+    (Batch::new(parity_sim(), mixed), vec![1, 5])
+}
+
+/// The unstable instances are `diverged` (no indices, a divergence time close
+/// to the reference's) and the others' results are exactly those of the
+/// stable instances run alone.
+pub fn assert_divergence_isolated(
+    together: &[InstanceResult],
+    alone: &[InstanceResult],
+    reference: &[InstanceResult],
+    unstable: &[usize],
+) {
+    for &i in unstable {
+        assert_eq!(
+            reference[i].status,
+            Status::Diverged,
+            "reference instance {i}"
+        );
+        assert_eq!(
+            together[i].status,
+            Status::Diverged,
+            "instance {i}: {:?}",
+            together[i]
+        );
+        assert!(together[i].indices.is_none());
+        let (t, t_ref) = (
+            together[i].diverged_at.unwrap(),
+            reference[i].diverged_at.unwrap(),
+        );
+        assert!(
+            t > 0.0 && (t - t_ref).abs() <= 0.05 * t_ref + 1e-3,
+            "instance {i} diverged at {t} s, the reference at {t_ref} s"
+        );
+    }
+    let others: Vec<InstanceResult> = together
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| !unstable.contains(i))
+        .map(|(_, r)| *r)
+        .collect();
+    assert_eq!(
+        others, alone,
+        "the stable instances' results must not change"
+    );
 }
