@@ -16,4 +16,5 @@ pub mod bench;
 pub mod catalogue;
 pub mod cpu;
 pub mod gpu;
+pub mod stability;
 pub mod trace;

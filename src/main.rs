@@ -141,6 +141,11 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             engine,
         } => {
             let cfg = load_config(&config, &set)?;
+            if let Some(w) =
+                hexsweep::stability::batch_warning(std::slice::from_ref(&cfg.params), cfg.sim.dt)
+            {
+                eprintln!("warning: {w}");
+            }
             let start = Instant::now();
             let result = if let Some(path) = trace {
                 simulate_with_trace(&cfg, &path, every)?

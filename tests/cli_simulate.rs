@@ -233,3 +233,32 @@ fn a_trajectory_out_of_reach_is_rejected() {
     );
     assert_rejected("", &["gait.step_length=2.5"], &["step_length=2.5", "reach"]);
 }
+
+#[test]
+fn a_step_beyond_the_stability_limit_is_warned_about_before_running() {
+    let out = hexsweep(&[
+        "simulate",
+        "configs/paper.toml",
+        "--json",
+        "--set",
+        "sim.dt=2e-3",
+    ]);
+    assert!(out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("warning: sim.dt = 0.002") && err.contains("stability limit"),
+        "{err}"
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["status"], "diverged");
+    let quiet = hexsweep(&[
+        "simulate",
+        "configs/paper.toml",
+        "--json",
+        "--set",
+        "sim.dt=1e-4",
+        "--set",
+        "sim.warmup_cycles=0",
+    ]);
+    assert!(!String::from_utf8_lossy(&quiet.stderr).contains("warning"));
+}

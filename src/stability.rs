@@ -1,0 +1,166 @@
+//! An estimate of the explicit step-size limit of an instance, so that a step
+//! too large for its stiffest spring–damper is flagged before a run.
+//!
+//! Semi-implicit Euler on m·ẍ = −k·x − b·ẋ is stable when
+//! Δt²·k/m + 2·Δt·b/m < 4, i.e. Δt < 4m / (b + √(b² + 4km)). That bound is
+//! applied to each stiff element with the effective mass it drives:
+//! - ground contact, x and y: the foot's effective mass
+//!   1/(J_F·H⁻¹·J_Fᵀ) at the initial configuration of a stance leg; in y
+//!   without the damper, since the clipped (push-only) contact force turns a
+//!   damper overshoot into a lift-off rather than a growing oscillation
+//!   (measured: the paper's robot runs at Δt = 1e-3 and diverges at 2e-3,
+//!   while the damped bound would say 1.2e-4);
+//! - body compliance, x and y: the hip's effective mass 1/(H⁻¹)_hip, with the
+//!   stiffness scaled by 5, the largest eigenvalue of the Laplacian of the
+//!   body's ladder of seven edges;
+//! - the joint loop: Kf·Kp and Kf·Kd (Kf the larger gain) on the knee's
+//!   effective inertia 1/(H⁻¹)_θ2.
+
+use nalgebra::Vector4;
+
+use crate::config::Params;
+use crate::model::dynamics::{mass_matrix, LegInertia};
+use crate::model::gait::{desired_foot, desired_hip};
+use crate::model::kinematics::foot_jacobian;
+use crate::reference::desired_joints;
+
+/// The tightest step-size limit of an instance and what sets it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StepLimit {
+    /// Which element sets the limit, e.g. `ground.ky/ground.by`.
+    pub element: &'static str,
+    /// The largest stable Δt, s.
+    pub dt_max: f64,
+}
+
+/// Δt_max of a spring–damper (k, b) on mass m.
+pub fn spring_damper_limit(k: f64, b: f64, m: f64) -> f64 {
+    let denom = b + (b * b + 4.0 * k * m).sqrt();
+    if denom > 0.0 {
+        4.0 * m / denom
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// The explicit step limit of one instance (the tightest element).
+pub fn step_limit(p: &Params) -> StepLimit {
+    let inertia = LegInertia::new(p);
+    // a leg in stance at t = 0 (the legs with phase 1/2 at beta = 1/2): take
+    // the leg whose desired foot is lowest, at its desired joint angles
+    let leg = (0..6)
+        .min_by(|&a, &b| {
+            desired_foot(p, a, 0.0)
+                .pos
+                .y
+                .total_cmp(&desired_foot(p, b, 0.0).pos.y)
+        })
+        .unwrap_or(0);
+    let hip = desired_hip(p, leg, 0.0);
+    let (th, _) = desired_joints(p, &hip, &desired_foot(p, leg, 0.0));
+    let q = Vector4::new(hip.pos.x, hip.pos.y, th.x, th.y);
+    let h_inv = mass_matrix(&inertia, &q)
+        .try_inverse()
+        .expect("the mass matrix is positive definite");
+    let jf = foot_jacobian(p.l1, p.l2, &q);
+    let foot_mobility = jf * h_inv * jf.transpose();
+    let kf = p.kf_low.max(p.kf_high);
+    let candidates = [
+        (
+            "ground.kx/ground.bx",
+            spring_damper_limit(p.ground_kx, p.ground_bx, 1.0 / foot_mobility[(0, 0)]),
+        ),
+        // unilateral: F_y is clipped at 0, so a damper overshoot lifts the
+        // foot off instead of growing; the undamped bound applies
+        (
+            "ground.ky",
+            spring_damper_limit(p.ground_ky, 0.0, 1.0 / foot_mobility[(1, 1)]),
+        ),
+        (
+            "body.kx/body.bx",
+            spring_damper_limit(5.0 * p.body_kx, 5.0 * p.body_bx, 1.0 / h_inv[(0, 0)]),
+        ),
+        (
+            "body.ky/body.by",
+            spring_damper_limit(5.0 * p.body_ky, 5.0 * p.body_by, 1.0 / h_inv[(1, 1)]),
+        ),
+        (
+            "control.kp/control.kd",
+            spring_damper_limit(kf * p.kp, kf * p.kd, 1.0 / h_inv[(3, 3)]),
+        ),
+    ];
+    let (element, dt_max) = candidates
+        .into_iter()
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .expect("non-empty");
+    StepLimit { element, dt_max }
+}
+
+/// The warning for a batch whose step exceeds some instance's limit: names
+/// the tightest instance, its element and limit, and how many exceed it.
+pub fn batch_warning(instances: &[Params], dt: f64) -> Option<String> {
+    let limits: Vec<StepLimit> = instances.iter().map(step_limit).collect();
+    let over = limits.iter().filter(|l| dt >= l.dt_max).count();
+    let (worst, lim) = limits
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1.dt_max.total_cmp(&b.1.dt_max))?;
+    (over > 0).then(|| {
+        let which = if instances.len() > 1 {
+            format!(" of instance {worst} ({over} of {} instances exceed theirs)", instances.len())
+        } else {
+            String::new()
+        };
+        format!(
+            "sim.dt = {dt} s is at or above the explicit stability limit {:.3e} s set by {}{which}; instances may diverge",
+            lim.dt_max, lim.element
+        )
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn limit_formula_matches_its_special_cases() {
+        let (k, m, b) = (1e6, 2.0, 1e3);
+        assert!((spring_damper_limit(k, 0.0, m) - 2.0 * (m / k).sqrt()).abs() < 1e-15);
+        assert!((spring_damper_limit(0.0, b, m) - 2.0 * m / b).abs() < 1e-15);
+        let dt = spring_damper_limit(k, b, m);
+        assert!((dt * dt * k / m + 2.0 * dt * b / m - 4.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn limit_is_a_real_stability_boundary() {
+        // semi-implicit Euler on a single spring-damper: just below the limit
+        // it decays, just above it grows
+        let (k, b, m) = (1e6, 1e2, 0.5);
+        let lim = spring_damper_limit(k, b, m);
+        let run = |dt: f64| {
+            let (mut x, mut v) = (1.0f64, 0.0f64);
+            for _ in 0..300 {
+                v += dt * (-k * x - b * v) / m;
+                x += dt * v;
+            }
+            x.abs() + v.abs() * dt
+        };
+        assert!(run(0.99 * lim) < 1.0);
+        assert!(run(1.01 * lim) > 1.0);
+    }
+
+    #[test]
+    fn paper_robot_is_stable_at_the_paper_steps_and_flagged_beyond() {
+        let p = Params::default();
+        let lim = step_limit(&p);
+        assert!(lim.dt_max > 1e-4, "{lim:?}");
+        assert!(batch_warning(&[p.clone()], 1e-4).is_none());
+        let stiff = Params {
+            ground_ky: 1e10,
+            ground_by: 1e8,
+            ..p
+        };
+        let w = batch_warning(&[Params::default(), stiff], 1e-4).unwrap();
+        assert!(w.contains("ground.ky") && w.contains("instance 1"), "{w}");
+    }
+}
