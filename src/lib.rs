@@ -16,5 +16,6 @@ pub mod bench;
 pub mod catalogue;
 pub mod cpu;
 pub mod gpu;
+pub mod runner;
 pub mod stability;
 pub mod trace;
