@@ -17,5 +17,6 @@ pub mod catalogue;
 pub mod cpu;
 pub mod gpu;
 pub mod runner;
+pub mod shard;
 pub mod stability;
 pub mod trace;
