@@ -15,6 +15,7 @@ pub mod backends;
 pub mod bench;
 pub mod catalogue;
 pub mod cpu;
+pub mod estimate;
 pub mod gpu;
 pub mod runner;
 pub mod shard;

@@ -51,7 +51,10 @@ fn check(text: &str) {
         }
         Err(e) => {
             let s = e.to_string();
-            assert!(s.starts_with("fuzz.toml") && s.len() > "fuzz.toml: ".len(), "{s}");
+            assert!(
+                s.starts_with("fuzz.toml") && s.len() > "fuzz.toml: ".len(),
+                "{s}"
+            );
         }
     }
 }
