@@ -22,9 +22,9 @@ macro_rules! conformance_suite {
             #[test]
             fn parity_set_should_match_reference() {
                 let Some(b) = backend() else { return };
-                let batch = parity_batch();
-                let got = b.run(&batch, &|_| {}).expect("backend run");
-                let want = reference_results(&batch);
+                let case = &parity_cases().0;
+                let got = b.run(&case.batch, &|_| {}).expect("backend run");
+                let want = &case.reference;
                 assert_parity(
                     concat!(stringify!($name), " dt=1e-4"),
                     &got,
@@ -37,9 +37,9 @@ macro_rules! conformance_suite {
             #[test]
             fn fine_step_should_match_reference() {
                 let Some(b) = backend() else { return };
-                let batch = fine_batch();
-                let got = b.run(&batch, &|_| {}).expect("backend run");
-                let want = reference_results(&batch);
+                let case = &fine_cases().0;
+                let got = b.run(&case.batch, &|_| {}).expect("backend run");
+                let want = &case.reference;
                 assert_parity(
                     concat!(stringify!($name), " dt=1e-5"),
                     &got,
@@ -47,6 +47,15 @@ macro_rules! conformance_suite {
                     $tol,
                     $tol_tau,
                 );
+            }
+
+            #[test]
+            fn ill_conditioned_instances_should_match_within_their_conditioning() {
+                let Some(b) = backend() else { return };
+                for case in [&parity_cases().1, &fine_cases().1] {
+                    let got = b.run(&case.batch, &|_| {}).expect("backend run");
+                    assert_within_conditioning(stringify!($name), &got, case, $tol, $tol_tau, 4.0);
+                }
             }
 
             #[test]

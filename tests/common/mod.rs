@@ -15,7 +15,140 @@ pub const TAU_P_REL_TOL: f64 = 5e-2;
 /// Relative tolerance of every index for f64 backends.
 pub const F64_REL_TOL: f64 = 1e-9;
 
-pub use hexsweep::catalogue::{fine_batch, fine_sim, parity_batch, parity_set, parity_sim};
+pub use hexsweep::catalogue::{fine_sim, parity_set, parity_sim};
+
+use std::sync::OnceLock;
+
+/// Relative size of the input perturbations that probe an instance's
+/// conditioning: about the resolution of f32.
+pub const PROBE_EPS: f64 = 1e-7;
+/// Perturbed reference runs per probe.
+pub const PROBE_RUNS: u64 = 3;
+
+/// A parity problem: instances, their reference results, and how far the
+/// reference's own indices move when the inputs are perturbed at f32
+/// resolution (the worst relative change per index over PROBE_RUNS runs).
+pub struct ParityCase {
+    pub batch: Batch,
+    pub reference: Vec<InstanceResult>,
+    pub sensitivity: Vec<[f64; 8]>,
+}
+
+impl ParityCase {
+    /// Draws `draw` instances, measures their conditioning, and splits them
+    /// into the first `keep` well-conditioned ones and the ill-conditioned
+    /// ones: an instance is ill-conditioned when perturbing its inputs at f32
+    /// resolution moves one of its reference indices by more than half the
+    /// f32 tolerance. No f32 engine can be held to 2e-3 on such an instance
+    /// (its answer is not determined to that precision by f32 inputs); it is
+    /// still checked, within a few times its own sensitivity.
+    fn screened(batch: Batch, keep: usize) -> (ParityCase, ParityCase) {
+        let reference = reference_results(&batch);
+        let mut sensitivity = vec![[0.0f64; 8]; batch.instances.len()];
+        for run in 0..PROBE_RUNS {
+            let probe = reference_results(&hexsweep::catalogue::perturbed(
+                &batch,
+                PROBE_EPS,
+                1000 + run,
+            ));
+            for (i, (a, b)) in probe.iter().zip(&reference).enumerate() {
+                let rel = match (a.indices, b.indices) {
+                    (Some(a), Some(b)) => {
+                        let (a, b) = (a.to_array(), b.to_array());
+                        std::array::from_fn(|k| ((a[k] - b[k]) / b[k]).abs())
+                    }
+                    (None, None) => [0.0; 8],
+                    _ => [f64::INFINITY; 8],
+                };
+                for k in 0..8 {
+                    sensitivity[i][k] = sensitivity[i][k].max(rel[k]);
+                }
+            }
+        }
+        let well = |s: &[f64; 8]| {
+            s.iter().zip(INDEX_NAMES).all(|(v, n)| {
+                *v <= 0.5
+                    * if n == "tau_p" {
+                        TAU_P_REL_TOL
+                    } else {
+                        PARITY_REL_TOL
+                    }
+            })
+        };
+        let (mut good, mut ill) = (Vec::new(), Vec::new());
+        for i in 0..batch.instances.len() {
+            match (well(&sensitivity[i]), good.len() < keep) {
+                (true, true) => good.push(i),
+                (false, _) => ill.push(i),
+                (true, false) => {} // enough well-conditioned ones
+            }
+        }
+        let pick = |ids: &[usize]| ParityCase {
+            batch: Batch::new(
+                batch.sim.clone(),
+                ids.iter().map(|&i| batch.instances[i].clone()).collect(),
+            ),
+            reference: ids.iter().map(|&i| reference[i]).collect(),
+            sensitivity: ids.iter().map(|&i| sensitivity[i]).collect(),
+        };
+        let (g, b) = (pick(&good), pick(&ill));
+        assert_eq!(
+            g.batch.instances.len(),
+            keep,
+            "too few well-conditioned instances drawn"
+        );
+        (g, b)
+    }
+}
+
+/// The parity set at dt = 1e-4: 64 well-conditioned instances (of 72 drawn)
+/// and the ill-conditioned remainder of the draw.
+pub fn parity_cases() -> &'static (ParityCase, ParityCase) {
+    static CASES: OnceLock<(ParityCase, ParityCase)> = OnceLock::new();
+    CASES.get_or_init(|| ParityCase::screened(hexsweep::catalogue::parity_batch(72), 64))
+}
+
+/// A few instances at dt = 1e-5: 4 well-conditioned of 5 drawn.
+pub fn fine_cases() -> &'static (ParityCase, ParityCase) {
+    static CASES: OnceLock<(ParityCase, ParityCase)> = OnceLock::new();
+    CASES.get_or_init(|| ParityCase::screened(hexsweep::catalogue::fine_batch(5), 4))
+}
+
+/// Checks the ill-conditioned instances within `factor` times their own
+/// sensitivity (and never tighter than the tolerance), printing them.
+pub fn assert_within_conditioning(
+    label: &str,
+    got: &[InstanceResult],
+    case: &ParityCase,
+    tol: f64,
+    tol_tau_p: f64,
+    factor: f64,
+) {
+    for (i, (g, w)) in got.iter().zip(&case.reference).enumerate() {
+        assert_eq!(
+            g.status, w.status,
+            "{label}: status of ill-conditioned instance {i}"
+        );
+        if let (Some(a), Some(b)) = (g.indices, w.indices) {
+            let (a, b) = (a.to_array(), b.to_array());
+            for k in 0..8 {
+                let base = if INDEX_NAMES[k] == "tau_p" {
+                    tol_tau_p
+                } else {
+                    tol
+                };
+                let allowed = base.max(factor * case.sensitivity[i][k]);
+                let rel = ((a[k] - b[k]) / b[k]).abs();
+                println!("{label}: ill-conditioned instance {i} {}: error {rel:.2e}, reference sensitivity {:.2e}", INDEX_NAMES[k], case.sensitivity[i][k]);
+                assert!(
+                    rel <= allowed,
+                    "{label}: ill-conditioned instance {i} {}: {rel:.3e} > {allowed:.3e}",
+                    INDEX_NAMES[k]
+                );
+            }
+        }
+    }
+}
 
 /// The reference results of a batch (instances in parallel).
 pub fn reference_results(batch: &Batch) -> Vec<InstanceResult> {
