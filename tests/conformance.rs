@@ -52,6 +52,38 @@ macro_rules! conformance_suite {
     };
 }
 
+/// The GPU engine in `precision` on the best adapter, or None (skipped, or a
+/// failure under CI=true) when there is none.
+fn gpu_backend(precision: hexsweep::backends::Precision) -> Option<Box<dyn Backend>> {
+    let opts = hexsweep::backends::BackendOptions {
+        precision,
+        ..Default::default()
+    };
+    match hexsweep::gpu::GpuBackend::new(&opts) {
+        Ok(b) => {
+            eprintln!("{}", b.describe());
+            Some(Box::new(b))
+        }
+        Err(e) => {
+            require_adapter_or_skip(&e.to_string());
+            None
+        }
+    }
+}
+
+conformance_suite!(
+    gpu_f32,
+    gpu_backend(hexsweep::backends::Precision::F32),
+    PARITY_REL_TOL,
+    TAU_P_REL_TOL
+);
+conformance_suite!(
+    gpu_f64,
+    gpu_backend(hexsweep::backends::Precision::F64),
+    F64_REL_TOL,
+    F64_REL_TOL
+);
+
 // Backends instantiate the suite here, e.g.
 // conformance_suite!(cpu, Some(Box::new(hexsweep::cpu::CpuBackend::new(2).unwrap())), PARITY_REL_TOL, TAU_P_REL_TOL);
 #[allow(unused_imports)]

@@ -1,30 +1,344 @@
-//! The wgpu/WGSL engine (scaffold: filled in by the GPU-engine issue).
+//! The wgpu/WGSL engine: every instance of a batch is one shader invocation
+//! that runs the model's time loop (MODEL.md) in f32 or f64; the state stays
+//! on the device between dispatches and is read back once at the end.
+//!
+//! - `layout`: the host mirrors of the WGSL structs;
+//! - `kernel`: the wrapper of `shaders/hexapod.wgsl` (source, pipelines,
+//!   dispatch loop, read-back).
 
-use crate::backends::BackendOptions;
-use crate::batch::{Backend, Batch, InstanceResult, Progress};
+pub mod kernel;
+pub mod layout;
+
+use crate::backends::{BackendOptions, Precision};
+use crate::batch::{Backend, Batch, InstanceResult, Progress, Windows};
 use crate::error::SimError;
+use layout::{GpuControl, GpuParams, GpuState, Real};
 
-pub struct GpuBackend;
+/// The most steps one dispatch advances an instance. llvmpipe (lavapipe)
+/// stops any shader loop after 65535 iterations in all, counting the inner
+/// loops (per step: 7 body edges, 6 legs, 4 coordinates per leg); 1024
+/// steps stay well inside that, and a dispatch stays short on any device.
+pub const MAX_STEPS_PER_DISPATCH: u32 = 1024;
+
+/// Engine options beyond `BackendOptions` (mostly for tests and benches).
+#[derive(Clone, Debug)]
+pub struct GpuOptions {
+    /// Instance-steps per dispatch (bounds the time of one dispatch); the
+    /// steps per dispatch are this divided by max(instances, 64).
+    pub work_per_dispatch: u64,
+    /// Overrides (lowers) the device's max_storage_buffer_binding_size when
+    /// splitting a batch into sub-batches.
+    pub max_binding_size: Option<u64>,
+    /// Overrides (lowers) the device's max_compute_workgroups_per_dimension.
+    pub max_workgroups: Option<u32>,
+}
+
+impl Default for GpuOptions {
+    fn default() -> Self {
+        GpuOptions {
+            work_per_dispatch: 1 << 19,
+            max_binding_size: None,
+            max_workgroups: None,
+        }
+    }
+}
+
+/// One adapter as `hexsweep info` shows it.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct AdapterReport {
+    pub index: usize,
+    pub name: String,
+    pub backend: String,
+    pub device_type: String,
+    pub driver: String,
+    pub driver_info: String,
+    pub shader_f64: bool,
+    pub max_storage_buffer_binding_size: u64,
+    pub max_buffer_size: u64,
+    pub max_compute_workgroups_per_dimension: u32,
+    pub max_compute_invocations_per_workgroup: u32,
+}
+
+fn instance() -> wgpu::Instance {
+    wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env())
+}
+
+fn enumerate(inst: &wgpu::Instance) -> Vec<wgpu::Adapter> {
+    pollster::block_on(inst.enumerate_adapters(wgpu::Backends::all().with_env()))
+}
+
+/// The adapters wgpu finds, in the order `--adapter` indexes them.
+pub fn list_adapters() -> Vec<AdapterReport> {
+    enumerate(&instance())
+        .iter()
+        .enumerate()
+        .map(|(index, a)| {
+            let info = a.get_info();
+            let l = a.limits();
+            AdapterReport {
+                index,
+                name: info.name,
+                backend: format!("{:?}", info.backend),
+                device_type: format!("{:?}", info.device_type),
+                driver: info.driver,
+                driver_info: info.driver_info,
+                shader_f64: a.features().contains(wgpu::Features::SHADER_F64),
+                max_storage_buffer_binding_size: l.max_storage_buffer_binding_size as u64,
+                max_buffer_size: l.max_buffer_size,
+                max_compute_workgroups_per_dimension: l.max_compute_workgroups_per_dimension,
+                max_compute_invocations_per_workgroup: l.max_compute_invocations_per_workgroup,
+            }
+        })
+        .collect()
+}
+
+fn rank(a: &wgpu::Adapter, precision: Precision) -> (bool, u8, u8) {
+    let info = a.get_info();
+    let kind = match info.device_type {
+        wgpu::DeviceType::DiscreteGpu => 4,
+        wgpu::DeviceType::IntegratedGpu => 3,
+        wgpu::DeviceType::VirtualGpu => 2,
+        wgpu::DeviceType::Cpu => 1,
+        wgpu::DeviceType::Other => 0,
+    };
+    let api = match info.backend {
+        wgpu::Backend::Vulkan | wgpu::Backend::Metal | wgpu::Backend::Dx12 => 1,
+        _ => 0,
+    };
+    let f64_ok = precision == Precision::F32 || a.features().contains(wgpu::Features::SHADER_F64);
+    (f64_ok, kind, api)
+}
+
+/// The wgpu/WGSL backend on one adapter, in one precision.
+pub struct GpuBackend {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    kernel: kernel::Kernel,
+    info: wgpu::AdapterInfo,
+    limits: wgpu::Limits,
+    precision: Precision,
+    options: GpuOptions,
+}
 
 impl GpuBackend {
-    pub fn new(_opts: &BackendOptions) -> Result<Self, SimError> {
-        Err(SimError::Unavailable(
-            "the GPU engine is not built yet".into(),
-        ))
+    /// Any adapter (software ones included): `opts.adapter` picks one by
+    /// its index in `list_adapters`; otherwise the best (hardware first,
+    /// one offering SHADER_F64 when f64 is asked for).
+    pub fn new(opts: &BackendOptions) -> Result<Self, SimError> {
+        Self::with_options(opts, GpuOptions::default(), false)
     }
-    /// Like `new`, but refuses software adapters (for `--backend auto`).
+
+    /// Like `new`, but refuses software adapters (device type Cpu), for
+    /// `--backend auto`.
     pub fn new_hardware(opts: &BackendOptions) -> Result<Self, SimError> {
-        Self::new(opts)
+        Self::with_options(opts, GpuOptions::default(), true)
+    }
+
+    /// `new` (or `new_hardware` when `hardware_only`) with engine options.
+    pub fn with_options(
+        opts: &BackendOptions,
+        options: GpuOptions,
+        hardware_only: bool,
+    ) -> Result<Self, SimError> {
+        let inst = instance();
+        let mut adapters = enumerate(&inst);
+        if adapters.is_empty() {
+            return Err(SimError::Unavailable("no GPU adapter found".into()));
+        }
+        let adapter = match opts.adapter {
+            Some(i) => {
+                if i >= adapters.len() {
+                    return Err(SimError::Unavailable(format!(
+                        "adapter {i} does not exist ({} found; see `hexsweep info`)",
+                        adapters.len()
+                    )));
+                }
+                adapters.swap_remove(i)
+            }
+            None => {
+                let best = (0..adapters.len())
+                    .max_by_key(|&i| rank(&adapters[i], opts.precision))
+                    .unwrap_or(0);
+                adapters.swap_remove(best)
+            }
+        };
+        let info = adapter.get_info();
+        if hardware_only && info.device_type == wgpu::DeviceType::Cpu {
+            return Err(SimError::Unavailable(format!(
+                "only a software adapter: {} ({:?})",
+                info.name, info.backend
+            )));
+        }
+        let mut features = wgpu::Features::empty();
+        if opts.precision == Precision::F64 {
+            if !adapter.features().contains(wgpu::Features::SHADER_F64) {
+                return Err(SimError::Unavailable(format!(
+                    "--precision f64 needs SHADER_F64, which adapter {} ({:?}) does not offer",
+                    info.name, info.backend
+                )));
+            }
+            features |= wgpu::Features::SHADER_F64;
+        }
+        let limits = adapter.limits();
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("hexsweep"),
+            required_features: features,
+            required_limits: limits.clone(),
+            experimental_features: wgpu::ExperimentalFeatures::disabled(),
+            memory_hints: wgpu::MemoryHints::Performance,
+            trace: wgpu::Trace::Off,
+        }))
+        .map_err(|e| SimError::Gpu(format!("request_device on {}: {e}", info.name)))?;
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let kernel = kernel::Kernel::new(&device, opts.precision);
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(SimError::Gpu(format!("shader compilation: {e}")));
+        }
+        Ok(GpuBackend {
+            device,
+            queue,
+            kernel,
+            info,
+            limits,
+            precision: opts.precision,
+            options,
+        })
+    }
+
+    pub fn precision(&self) -> Precision {
+        self.precision
+    }
+
+    pub fn adapter_info(&self) -> &wgpu::AdapterInfo {
+        &self.info
+    }
+
+    /// The largest number of instances one sub-batch holds.
+    pub fn max_sub_batch<R: Real>(&self) -> usize {
+        let binding = self
+            .options
+            .max_binding_size
+            .map_or(self.limits.max_storage_buffer_binding_size as u64, |m| {
+                m.min(self.limits.max_storage_buffer_binding_size as u64)
+            })
+            .min(self.limits.max_buffer_size);
+        let groups = self
+            .options
+            .max_workgroups
+            .map_or(self.limits.max_compute_workgroups_per_dimension, |m| {
+                m.min(self.limits.max_compute_workgroups_per_dimension)
+            });
+        let by_binding = (binding / layout::max_instance_bytes::<R>()) as usize;
+        by_binding.min(groups as usize * 64).max(1)
+    }
+
+    /// Runs the kernel's compensated-sum probe (1.0 + steps·1e-8); returns
+    /// (hi, lo). For the test that catches the compensation being folded.
+    pub fn probe_compensated_sum(&self, steps: u32) -> Result<(f64, f64), SimError> {
+        match self.precision {
+            Precision::F32 => {
+                kernel::probe_sum::<f32>(&self.device, &self.queue, &self.kernel, steps)
+            }
+            Precision::F64 => {
+                kernel::probe_sum::<f64>(&self.device, &self.queue, &self.kernel, steps)
+            }
+        }
+    }
+
+    fn run_typed<R: Real>(
+        &self,
+        batch: &Batch,
+        progress: Progress,
+    ) -> Result<Vec<InstanceResult>, SimError> {
+        let dt = batch.sim.dt;
+        let windows: Vec<Windows> = (0..batch.instances.len())
+            .map(|i| batch.windows(i))
+            .collect();
+        if let Some((i, w)) = windows
+            .iter()
+            .enumerate()
+            .find(|(_, w)| w.total() >= 1 << 24)
+        {
+            return Err(SimError::Gpu(format!(
+                "instance {i} needs {} steps; the GPU engine handles fewer than 2^24 per instance",
+                w.total()
+            )));
+        }
+        let per = self.max_sub_batch::<R>();
+        let mut out = Vec::with_capacity(batch.instances.len());
+        for start in (0..batch.instances.len()).step_by(per) {
+            let end = (start + per).min(batch.instances.len());
+            let ps = &batch.instances[start..end];
+            let params: Vec<GpuParams<R>> = ps.iter().map(|p| GpuParams::new(p, dt)).collect();
+            let states: Vec<GpuState<R>> = ps.iter().map(|p| GpuState::initial(p, dt)).collect();
+            let controls: Vec<GpuControl> = windows[start..end]
+                .iter()
+                .map(|w| GpuControl {
+                    n_warm: w.warmup as u32,
+                    n_total: w.total() as u32,
+                    ..Default::default()
+                })
+                .collect();
+            let n = params.len() as u64;
+            let steps = (self.options.work_per_dispatch / n.max(64))
+                .clamp(1, MAX_STEPS_PER_DISPATCH as u64);
+            let r = kernel::run_sub_batch(
+                &self.device,
+                &self.queue,
+                &self.kernel,
+                &params,
+                &states,
+                &controls,
+                steps as u32,
+                progress,
+            )?;
+            for (j, (c, a)) in r.controls.iter().zip(&r.accs).enumerate() {
+                let w = windows[start + j];
+                if c.status == 0 && c.k as u64 != w.total() {
+                    return Err(SimError::Gpu(format!(
+                        "instance {}: the kernel stopped at step {} of {} (the driver cut its loop)",
+                        start + j,
+                        c.k,
+                        w.total()
+                    )));
+                }
+                out.push(if c.status != 0 {
+                    InstanceResult::diverged(c.diverged_step as f64 * dt)
+                } else {
+                    InstanceResult::ok(a.to_sums().finish(&ps[j], &batch.sim, w.eval))
+                });
+            }
+        }
+        Ok(out)
     }
 }
 
 impl Backend for GpuBackend {
     fn describe(&self) -> String {
-        "gpu".into()
+        format!(
+            "gpu ({}, {:?}, {:?}, {})",
+            self.info.name,
+            self.info.backend,
+            self.info.device_type,
+            match self.precision {
+                Precision::F32 => "f32",
+                Precision::F64 => "f64",
+            }
+        )
     }
-    fn run(&self, _batch: &Batch, _progress: Progress) -> Result<Vec<InstanceResult>, SimError> {
-        Err(SimError::Unavailable(
-            "the GPU engine is not built yet".into(),
-        ))
+
+    fn run(&self, batch: &Batch, progress: Progress) -> Result<Vec<InstanceResult>, SimError> {
+        if batch.instances.is_empty() {
+            return Ok(Vec::new());
+        }
+        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let r = match self.precision {
+            Precision::F32 => self.run_typed::<f32>(batch, progress),
+            Precision::F64 => self.run_typed::<f64>(batch, progress),
+        };
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(SimError::Gpu(format!("validation: {e}")));
+        }
+        r
     }
 }

@@ -1,0 +1,563 @@
+// The hexapod model of MODEL.md, one invocation per instance, the time loop
+// inside the kernel. Dispatched by src/gpu/kernel.rs, which prepends a
+// prelude that defines the precision:
+//
+//   alias real = f32;  (or f64)
+//   const REAL_MAX: real = <largest finite value>;
+//   fn m_sin / m_cos / m_atan2 / m_acos   (builtins in f32; the polynomial
+//                                          p_* functions below in f64, since
+//                                          SPIR-V GLSL.std.450 has no f64
+//                                          trigonometry)
+//
+// Precision care (f32):
+// - hip x is stored relative to the moving nominal hip, x_rel = x_H − (X_i +
+//   V_F·t_k), updated with x_rel += Δt·(ẋ_H − V_F); the contact anchor is
+//   stored as x_F_rel at touchdown plus the touchdown step, so that
+//   x_F − x_A = x_F_rel(k) − a0 + V_F·(k − k_c)·Δt is formed from small
+//   numbers only;
+// - the desired foot is formed relative to the desired hip from the local
+//   phase s alone (foot_relative of src/model/gait.rs);
+// - the cycle phase frac(k·Δt/T) comes from exact partial products: Δt/T is
+//   split on the host into r0 + r1 + r2 (r0, r1 with 12 significant bits),
+//   k into k_hi·4096 + k_lo (12-bit halves, k < 2^24), so that k_hi·4096·r0,
+//   k_hi·4096·r1, k_lo·r0 and k_lo·r1 are exact; the fractional part of each
+//   is taken before summing;
+// - positions, velocities and the index sums are compensated sums (hi + lo,
+//   Fast2Sum). Mesa folds (t − s) − y to zero, so t is multiplied by `one`,
+//   a 1.0 read from the uniform buffer, which the compiler cannot see
+//   through (WGPU-NOTES.md).
+
+struct Params {
+    l1: real,
+    l2: real,
+    m1: real,
+    m2: real,
+    m_total: real,
+    i1: real,
+    i2: real,
+    body_kx: real,
+    body_ky: real,
+    body_bx: real,
+    body_by: real,
+    ground_kx: real,
+    ground_ky: real,
+    ground_bx: real,
+    ground_by: real,
+    beta: real,
+    step_length: real,
+    velocity: real,
+    body_height: real,
+    foot_clearance: real,
+    foot_offset: real,
+    stroke_pitch: real,
+    kp: real,
+    kd: real,
+    kf_high: real,
+    kf_low: real,
+    foot_threshold: real,
+    tau_max: real,
+    t_transfer: real,
+    dt: real,
+    // dt / T = r0 + r1 + r2
+    r0: real,
+    r1: real,
+    r2: real,
+    // 0: cycloid, 1: sinusoid
+    profile: real,
+    phase: array<real, 6>,
+}
+
+// Per leg i, coordinate c in [x_rel, y_H, θ1, θ2]: index 4·i + c.
+struct State {
+    q: array<real, 24>,
+    q_lo: array<real, 24>,
+    v: array<real, 24>,
+    v_lo: array<real, 24>,
+    // x_F_rel at touchdown
+    anchor: array<real, 6>,
+}
+
+struct Control {
+    n_warm: u32,
+    n_total: u32,
+    // the next step
+    k: u32,
+    // 0 running or ok, 1 diverged
+    status: u32,
+    // the step count k + 1 of the step whose update diverged
+    diverged_step: u32,
+    // bit i: foot i was in contact at the last step
+    contact: u32,
+    // touchdown step of each foot
+    touchdown: array<u32, 6>,
+}
+
+// Sums (value = sum + lo): 0 energy, 1 torque², 2 hip force², 3 + 4·i + c the
+// squared errors of leg i, c in [x_H, y_H, x_F, y_F].
+struct Acc {
+    sum: array<real, 27>,
+    lo: array<real, 27>,
+    tau_peak: real,
+}
+
+struct Globals {
+    n_inst: u32,
+    steps: u32,
+    pad: u32,
+    one: f32,
+}
+
+@group(0) @binding(0) var<uniform> globals: Globals;
+@group(0) @binding(1) var<storage, read> params: array<Params>;
+@group(0) @binding(2) var<storage, read_write> states: array<State>;
+@group(0) @binding(3) var<storage, read_write> controls: array<Control>;
+@group(0) @binding(4) var<storage, read_write> accs: array<Acc>;
+
+const G: real = 9.81;
+const PI: real = 3.141592653589793;
+const TWO_PI: real = 6.283185307179586;
+
+// 1.0, read from the uniform buffer (hides the identity from the compiler)
+var<private> one: real;
+
+// ---------------------------------------------------------------- f64 math
+// fdlibm's kernels (sin/cos on [−π/4, π/4], atan with its argument
+// reduction), accurate to about an ulp in f64.
+
+fn p_sin_kernel(x: real) -> real {
+    let z = x * x;
+    let r = 8.33333333332248946124e-03 + z * (-1.98412698298579493134e-04 + z * (2.75573137070700676789e-06 + z * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10)));
+    return x + x * z * (-1.66666666666666324348e-01 + z * r);
+}
+
+fn p_cos_kernel(x: real) -> real {
+    let z = x * x;
+    let r = z * (4.16666666666666019037e-02 + z * (-1.38888888888741095749e-03 + z * (2.48015872894767294178e-05 + z * (-2.75573143513906633035e-07 + z * (2.08757232129817482790e-09 + z * -1.13596475577881948265e-11)))));
+    let hz = 0.5 * z;
+    let w = 1.0 - hz;
+    return w + (((1.0 - w) - hz) + z * r);
+}
+
+// x = n·π/2 + r, |r| ≤ π/4 (Cody–Waite, two-part π/2)
+fn p_reduce(x: real) -> vec2<real> {
+    let n = round(x * 6.36619772367581382433e-01);
+    let r = (x - n * 1.57079632673412561417e+00) - n * 6.07710050650619224932e-11;
+    return vec2<real>(n, r);
+}
+
+fn p_quadrant(n: real) -> i32 {
+    return i32(n - 4.0 * floor(n * 0.25));
+}
+
+fn p_sin(x: real) -> real {
+    let nr = p_reduce(x);
+    let q = p_quadrant(nr.x);
+    let s = p_sin_kernel(nr.y);
+    let c = p_cos_kernel(nr.y);
+    if q == 0 {
+        return s;
+    } else if q == 1 {
+        return c;
+    } else if q == 2 {
+        return -s;
+    }
+    return -c;
+}
+
+fn p_cos(x: real) -> real {
+    let nr = p_reduce(x);
+    let q = p_quadrant(nr.x);
+    let s = p_sin_kernel(nr.y);
+    let c = p_cos_kernel(nr.y);
+    if q == 0 {
+        return c;
+    } else if q == 1 {
+        return -s;
+    } else if q == 2 {
+        return -c;
+    }
+    return s;
+}
+
+fn p_atan(x0: real) -> real {
+    let neg = x0 < 0.0;
+    var x = abs(x0);
+    var hi: real = 0.0;
+    var lo: real = 0.0;
+    var id = -1;
+    if x < 0.4375 {
+        id = -1;
+    } else if x < 0.6875 {
+        id = 0;
+        hi = 4.63647609000806093515e-01;
+        lo = 2.26987774529616870924e-17;
+        x = (2.0 * x - 1.0) / (2.0 + x);
+    } else if x < 1.1875 {
+        id = 1;
+        hi = 7.85398163397448278999e-01;
+        lo = 3.06161699786838301793e-17;
+        x = (x - 1.0) / (x + 1.0);
+    } else if x < 2.4375 {
+        id = 2;
+        hi = 9.82793723247329054082e-01;
+        lo = 1.39033110312309984516e-17;
+        x = (x - 1.5) / (1.0 + 1.5 * x);
+    } else {
+        id = 3;
+        hi = 1.57079632679489655800e+00;
+        lo = 6.12323399573676603587e-17;
+        x = -1.0 / x;
+    }
+    let z = x * x;
+    let w = z * z;
+    let s1 = z * (3.33333333333329318027e-01 + w * (1.42857142725034663711e-01 + w * (9.09088713343650656196e-02 + w * (6.66107313738753120669e-02 + w * (4.97687799461593236017e-02 + w * 1.62858201153657823623e-02)))));
+    let s2 = w * (-1.99999999998764832476e-01 + w * (-1.11111104054623557880e-01 + w * (-7.69187620504482999495e-02 + w * (-5.83357013379057348645e-02 + w * -3.65315727442169155270e-02))));
+    var r: real;
+    if id < 0 {
+        r = x - x * (s1 + s2);
+    } else {
+        r = hi - ((x * (s1 + s2) - lo) - x);
+    }
+    return select(r, -r, neg);
+}
+
+fn p_atan2(y: real, x: real) -> real {
+    if x > 0.0 {
+        return p_atan(y / x);
+    }
+    if x < 0.0 {
+        let a = p_atan(y / x);
+        return select(a - PI, a + PI, y >= 0.0);
+    }
+    if y > 0.0 {
+        return 0.5 * PI;
+    }
+    if y < 0.0 {
+        return -0.5 * PI;
+    }
+    return 0.0;
+}
+
+fn p_acos(x: real) -> real {
+    return p_atan2(sqrt((1.0 - x) * (1.0 + x)), x);
+}
+
+// ------------------------------------------------------ compensated sums
+
+// (hi, lo) + x as a new (hi, lo) (Fast2Sum; `one` keeps the compensation
+// from being folded away)
+fn comp_add(hi: real, lo: real, x: real) -> vec2<real> {
+    let y = x + lo;
+    let t = hi + y;
+    return vec2<real>(t, y - (t * one - hi));
+}
+
+// acc.sum[n] + acc.lo[n] += x
+fn acc_add(acc: ptr<function, Acc>, n: u32, x: real) {
+    let r = comp_add((*acc).sum[n], (*acc).lo[n], x);
+    (*acc).sum[n] = r.x;
+    (*acc).lo[n] = r.y;
+}
+
+fn is_finite(x: real) -> bool {
+    return abs(x) <= REAL_MAX;
+}
+
+// -------------------------------------------------------------- the model
+
+// The swing shape over the transfer at u in [0, 1):
+// (x / L_S, d(x / L_S)/du, y, dy/du).
+fn swing(u: real, fc: real, profile: real) -> vec4<real> {
+    let a = TWO_PI * u;
+    let sa = m_sin(a);
+    let ca = m_cos(a);
+    let x = u - sa / TWO_PI;
+    let dx = 1.0 - ca;
+    if profile < 0.5 {
+        return vec4<real>(x, dx, 0.5 * fc * (1.0 - ca), fc * PI * sa);
+    }
+    var up = u;
+    var sigma: real = 1.0;
+    if u >= 0.5 {
+        up = 1.0 - u;
+        sigma = -1.0;
+    }
+    let b = 2.0 * TWO_PI * up;
+    let y = 2.0 * fc * up - fc / TWO_PI * m_sin(b);
+    let dy = sigma * 2.0 * fc * (1.0 - m_cos(b));
+    return vec4<real>(x, dx, y, dy);
+}
+
+// frac(k·Δt/T) from exact partial products (see the header).
+fn cycle_fraction(r0: real, r1: real, r2: real, k: u32) -> real {
+    let k_hi = real(k >> 12u) * 4096.0;
+    let k_lo = real(k & 4095u);
+    let a = fract(fract(k_hi * r0) + fract(k_lo * r0));
+    let b = fract(fract(k_hi * r1) + fract(k_lo * r1));
+    return fract(fract(a + b) + real(k) * r2);
+}
+
+@compute @workgroup_size(64)
+fn step_chunk(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let idx = gid.x;
+    if idx >= globals.n_inst {
+        return;
+    }
+    one = real(globals.one);
+    var p = params[idx];
+    var ctl = controls[idx];
+    if ctl.status != 0u || ctl.k >= ctl.n_total {
+        return;
+    }
+    var st = states[idx];
+    var acc = accs[idx];
+    let a = p.l1;
+    let b = p.l2;
+    let m1 = p.m1;
+    let m2 = p.m2;
+    let mt = p.m_total;
+    let dt = p.dt;
+    let k_end = min(ctl.n_total, ctl.k + globals.steps);
+
+    loop {
+        if ctl.k >= k_end {
+            break;
+        }
+        let k = ctl.k;
+        let f = cycle_fraction(p.r0, p.r1, p.r2, k);
+        let eval = k >= ctl.n_warm;
+
+        // 2. body compliance (F_RH) from the hip states
+        // (explicit assignments: a constant initializer of a variable
+        // declared in a loop may be applied only once by a backend)
+        var fhx: array<real, 6>;
+        var fhy: array<real, 6>;
+        fhx = array<real, 6>();
+        fhy = array<real, 6>();
+        for (var e = 0u; e < 7u; e++) {
+            var i: u32;
+            var j: u32;
+            if e < 4u {
+                // (0,1), (1,2), (3,4), (4,5)
+                i = e + e / 2u;
+                j = i + 1u;
+            } else {
+                // (0,3), (1,4), (2,5)
+                i = e - 4u;
+                j = i + 3u;
+            }
+            let ex = st.q[4u * i] - st.q[4u * j];
+            let ey = st.q[4u * i + 1u] - st.q[4u * j + 1u];
+            let evx = st.v[4u * i] - st.v[4u * j];
+            let evy = st.v[4u * i + 1u] - st.v[4u * j + 1u];
+            let fx = -p.body_kx * ex - p.body_bx * evx;
+            let fy = -p.body_ky * ey - p.body_by * evy;
+            fhx[i] += fx;
+            fhy[i] += fy;
+            fhx[j] -= fx;
+            fhy[j] -= fy;
+        }
+
+        var s_energy: real;
+        var s_torque: real;
+        var s_force: real;
+        var contact_bits: u32;
+        var sane: bool;
+        s_energy = 0.0;
+        s_torque = 0.0;
+        s_force = 0.0;
+        contact_bits = 0u;
+        sane = true;
+
+        for (var i = 0u; i < 6u; i++) {
+            let o = 4u * i;
+            // 1. desired trajectories (relative to the desired hip) and IK
+            let s = fract(f - p.phase[i]);
+            let base = p.foot_offset - p.step_length * (s + 0.5 * p.beta);
+            var rx: real;
+            var yfd: real;
+            var rvx: real;
+            var rvy: real;
+            if s < 1.0 - p.beta {
+                let u = s / (1.0 - p.beta);
+                let sw = swing(u, p.foot_clearance, p.profile);
+                rx = base + p.step_length * sw.x;
+                yfd = sw.z;
+                rvx = p.step_length * sw.y / p.t_transfer - p.velocity;
+                rvy = sw.w / p.t_transfer;
+            } else {
+                rx = base + p.step_length;
+                yfd = 0.0;
+                rvx = -p.velocity;
+                rvy = 0.0;
+            }
+            let ry = yfd - p.body_height;
+            let cos2d = clamp((rx * rx + ry * ry - a * a - b * b) / (2.0 * a * b), -1.0, 1.0);
+            let th2d = -m_acos(cos2d);
+            let s2d = m_sin(th2d);
+            let c2d = m_cos(th2d);
+            let th1d = m_atan2(rx, -ry) - m_atan2(b * s2d, a + b * c2d);
+            let s1d = m_sin(th1d);
+            let c1d = m_cos(th1d);
+            let s12d = m_sin(th1d + th2d);
+            let c12d = m_cos(th1d + th2d);
+            let j00 = a * c1d + b * c12d;
+            let j01 = b * c12d;
+            let j10 = a * s1d + b * s12d;
+            let j11 = b * s12d;
+            let det = j00 * j11 - j01 * j10;
+            let w1d = (j11 * rvx - j01 * rvy) / det;
+            let w2d = (-j10 * rvx + j00 * rvy) / det;
+
+            // 2. foot, contact, ground force
+            let xr = st.q[o];
+            let yh = st.q[o + 1u];
+            let th1 = st.q[o + 2u];
+            let th2 = st.q[o + 3u];
+            let vx = st.v[o];
+            let vy = st.v[o + 1u];
+            let w1 = st.v[o + 2u];
+            let w2 = st.v[o + 3u];
+            let s1 = m_sin(th1);
+            let c1 = m_cos(th1);
+            let s12 = m_sin(th1 + th2);
+            let c12 = m_cos(th1 + th2);
+            let s2 = m_sin(th2);
+            let c2 = m_cos(th2);
+            let jx1 = a * c1 + b * c12;
+            let jx2 = b * c12;
+            let jy1 = a * s1 + b * s12;
+            let jy2 = b * s12;
+            let fxr = xr + a * s1 + b * s12;
+            let fy = yh - a * c1 - b * c12;
+            let fvx = vx + jx1 * w1 + jx2 * w2;
+            let fvy = vy + jy1 * w1 + jy2 * w2;
+            let now = fy < 0.0;
+            let before = (ctl.contact & (1u << i)) != 0u;
+            if now && !before {
+                st.anchor[i] = fxr;
+                ctl.touchdown[i] = k;
+            }
+            var gx: real;
+            var gy: real;
+            gx = 0.0;
+            gy = 0.0;
+            if now {
+                contact_bits |= 1u << i;
+                let dxa = fxr - st.anchor[i] + p.velocity * (real(k - ctl.touchdown[i]) * dt);
+                gx = -p.ground_kx * dxa - p.ground_bx * fvx;
+                gy = max(0.0, -p.ground_ky * fy - p.ground_by * fvy);
+            }
+
+            // 3. control
+            let pd1 = p.kp * (th1d - th1) + p.kd * (w1d - w1);
+            let pd2 = p.kp * (th2d - th2) + p.kd * (w2d - w2);
+            let tf1 = jx1 * gx + jy1 * gy;
+            let tf2 = jx2 * gx + jy2 * gy;
+            let kf = select(p.kf_high, p.kf_low, fy <= p.foot_threshold);
+            let tc1 = kf * (pd1 - tf1);
+            let tc2 = kf * (pd2 - tf2);
+            let tm1 = clamp(tc1, -p.tau_max, p.tau_max);
+            let tm2 = clamp(tc2, -p.tau_max, p.tau_max);
+
+            // 4. indices
+            if eval {
+                s_energy += abs(tm1 * w1) + abs(tm2 * w2);
+                s_torque += tm1 * tm1 + tm2 * tm2;
+                s_force += fhx[i] * fhx[i] + fhy[i] * fhy[i];
+                acc.tau_peak = max(acc.tau_peak, max(abs(tc1), abs(tc2)));
+                let e0 = -xr;
+                let e1 = p.body_height - yh;
+                let e2 = rx - fxr;
+                let e3 = yfd - fy;
+                acc_add(&acc, 3u + o, e0 * e0);
+                acc_add(&acc, 4u + o, e1 * e1);
+                acc_add(&acc, 5u + o, e2 * e2);
+                acc_add(&acc, 6u + o, e3 * e3);
+            }
+
+            // 5. dynamics: H = [[M·I2, B], [Bᵀ, C]], solved by the Schur
+            // complement S = C − BᵀB/M
+            let hx1 = m1 * (0.5 * a) * c1 + m2 * (a * c1 + (0.5 * b) * c12);
+            let hx2 = m2 * (0.5 * b) * c12;
+            let hy1 = m1 * (0.5 * a) * s1 + m2 * (a * s1 + (0.5 * b) * s12);
+            let hy2 = m2 * (0.5 * b) * s12;
+            let h11 = p.i1 + m1 * a * a * 0.25 + p.i2 + m2 * (a * a + b * b * 0.25 + a * b * c2);
+            let h12 = p.i2 + m2 * (b * b * 0.25 + (0.5 * a * b) * c2);
+            let h22 = p.i2 + m2 * b * b * 0.25;
+            let om = w1 + w2;
+            let cx = -m1 * (0.5 * a) * s1 * w1 * w1 - m2 * (a * s1 * w1 * w1 + (0.5 * b) * s12 * om * om);
+            let cy = m1 * (0.5 * a) * c1 * w1 * w1 + m2 * (a * c1 * w1 * w1 + (0.5 * b) * c12 * om * om);
+            let cc1 = -m2 * (0.5 * a * b) * s2 * (2.0 * w1 * w2 + w2 * w2);
+            let cc2 = m2 * (0.5 * a * b) * s2 * w1 * w1;
+            let g1 = G * (m1 * (0.5 * a) * s1 + m2 * (a * s1 + (0.5 * b) * s12));
+            let g2 = G * m2 * (0.5 * b) * s12;
+            let rhx = fhx[i] + gx - cx;
+            let rhy = fhy[i] + gy - cy - mt * G;
+            let rh1 = tm1 + jx1 * gx + jy1 * gy - cc1 - g1;
+            let rh2 = tm2 + jx2 * gx + jy2 * gy - cc2 - g2;
+            let sa11 = h11 - (hx1 * hx1 + hy1 * hy1) / mt;
+            let sa12 = h12 - (hx1 * hx2 + hy1 * hy2) / mt;
+            let sa22 = h22 - (hx2 * hx2 + hy2 * hy2) / mt;
+            let r1 = rh1 - (hx1 * rhx + hy1 * rhy) / mt;
+            let r2 = rh2 - (hx2 * rhx + hy2 * rhy) / mt;
+            let sdet = sa11 * sa22 - sa12 * sa12;
+            let a1 = (sa22 * r1 - sa12 * r2) / sdet;
+            let a2 = (sa11 * r2 - sa12 * r1) / sdet;
+            let acc4 = vec4<real>((rhx - hx1 * a1 - hx2 * a2) / mt, (rhy - hy1 * a1 - hy2 * a2) / mt, a1, a2);
+
+            // semi-implicit Euler (x relative to the moving nominal hip); leg
+            // i's state is not read again in this step (F_RH came first)
+            for (var c = 0u; c < 4u; c++) {
+                let n = o + c;
+                let rv = comp_add(st.v[n], st.v_lo[n], dt * acc4[c]);
+                st.v[n] = rv.x;
+                st.v_lo[n] = rv.y;
+                var vel = rv.x;
+                if c == 0u {
+                    vel = vel - p.velocity;
+                }
+                let rq = comp_add(st.q[n], st.q_lo[n], dt * vel);
+                st.q[n] = rq.x;
+                st.q_lo[n] = rq.y;
+                sane = sane && is_finite(rq.x) && is_finite(rv.x);
+            }
+            sane = sane && st.q[o + 1u] >= 0.0;
+        }
+        ctl.contact = contact_bits;
+        if eval {
+            acc_add(&acc, 0u, s_energy * dt);
+            acc_add(&acc, 1u, s_torque * dt);
+            acc_add(&acc, 2u, s_force * dt);
+        }
+
+        ctl.k = k + 1u;
+        if !sane {
+            ctl.status = 1u;
+            ctl.diverged_step = k + 1u;
+            break;
+        }
+    }
+
+    states[idx] = st;
+    controls[idx] = ctl;
+    accs[idx] = acc;
+}
+
+// A probe of the compensated sum as compiled by the driver: adds `globals.one`
+// · 1e-8 to 1.0, globals.steps times, into accs[0].sum[0] (+ lo[0]). A naive
+// f32 sum would stay at exactly 1.0.
+@compute @workgroup_size(1)
+fn probe_sum(@builtin(global_invocation_id) gid: vec3<u32>) {
+    one = real(globals.one);
+    var hi: real = 1.0;
+    var lo: real = 0.0;
+    let x = real(1e-8) * one;
+    for (var n = 0u; n < globals.steps; n++) {
+        let r = comp_add(hi, lo, x);
+        hi = r.x;
+        lo = r.y;
+    }
+    accs[0].sum[0] = hi;
+    accs[0].lo[0] = lo;
+}

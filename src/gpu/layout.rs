@@ -1,0 +1,323 @@
+//! Host mirrors of the WGSL structs of `shaders/hexapod.wgsl`.
+//!
+//! Every struct holds scalars of one type only (`real`, i.e. f32 or f64, or
+//! u32), so that its WGSL layout is the fields back to back with no padding,
+//! in both precisions; `#[repr(C)]` gives the same on the host. The tests
+//! check sizes and offsets against naga's layout of the WGSL structs.
+
+use bytemuck::{Pod, Zeroable};
+
+use crate::config::{Params, Profile};
+use crate::model::gait::{hip_offset, phase};
+use crate::model::N_LEGS;
+
+/// The shader's `real`: f32 or f64.
+pub trait Real: Pod + Copy + Default + PartialEq + std::fmt::Debug + Send + Sync + 'static {
+    /// The WGSL type name.
+    const WGSL: &'static str;
+    fn from_f64(x: f64) -> Self;
+    fn to_f64(self) -> f64;
+}
+
+impl Real for f32 {
+    const WGSL: &'static str = "f32";
+    fn from_f64(x: f64) -> Self {
+        x as f32
+    }
+    fn to_f64(self) -> f64 {
+        self as f64
+    }
+}
+
+impl Real for f64 {
+    const WGSL: &'static str = "f64";
+    fn from_f64(x: f64) -> Self {
+        x
+    }
+    fn to_f64(self) -> f64 {
+        self
+    }
+}
+
+/// WGSL `Params`: one instance's parameters, with derived constants.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct GpuParams<R> {
+    pub l1: R,
+    pub l2: R,
+    pub m1: R,
+    pub m2: R,
+    pub m_total: R,
+    pub i1: R,
+    pub i2: R,
+    pub body_kx: R,
+    pub body_ky: R,
+    pub body_bx: R,
+    pub body_by: R,
+    pub ground_kx: R,
+    pub ground_ky: R,
+    pub ground_bx: R,
+    pub ground_by: R,
+    pub beta: R,
+    pub step_length: R,
+    pub velocity: R,
+    pub body_height: R,
+    pub foot_clearance: R,
+    pub foot_offset: R,
+    pub stroke_pitch: R,
+    pub kp: R,
+    pub kd: R,
+    pub kf_high: R,
+    pub kf_low: R,
+    pub foot_threshold: R,
+    pub tau_max: R,
+    pub t_transfer: R,
+    pub dt: R,
+    pub r0: R,
+    pub r1: R,
+    pub r2: R,
+    pub profile: R,
+    pub phase: [R; N_LEGS],
+}
+
+/// WGSL `State`: q = [x_rel, y_H, θ1, θ2] per leg (index 4·i + c), its
+/// velocity, the low parts of both (compensated sums), and the anchors.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GpuState<R> {
+    pub q: [R; 24],
+    pub q_lo: [R; 24],
+    pub v: [R; 24],
+    pub v_lo: [R; 24],
+    pub anchor: [R; N_LEGS],
+}
+
+/// WGSL `Acc`: the compensated index sums (value = sum + lo) and tau_p.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GpuAcc<R> {
+    pub sum: [R; N_SUMS],
+    pub lo: [R; N_SUMS],
+    pub tau_peak: R,
+}
+
+/// Number of compensated sums: energy, torque², hip force², 6 × 4 errors.
+pub const N_SUMS: usize = 3 + 4 * N_LEGS;
+
+/// WGSL `Control`: windows, step counter, status and contact flags.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Pod, Zeroable)]
+pub struct GpuControl {
+    pub n_warm: u32,
+    pub n_total: u32,
+    pub k: u32,
+    pub status: u32,
+    pub diverged_step: u32,
+    pub contact: u32,
+    pub touchdown: [u32; N_LEGS],
+}
+
+/// WGSL `Globals` (uniform).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuGlobals {
+    pub n_inst: u32,
+    pub steps: u32,
+    pub pad: u32,
+    /// Always 1.0: hides the identity of the compensated sums from the
+    /// shader compiler.
+    pub one: f32,
+}
+
+// SAFETY: each struct is repr(C) with fields of the one type R (f32 or f64,
+// both Pod) or arrays of it, so there is no padding and every bit pattern is
+// valid.
+unsafe impl<R: Real> Zeroable for GpuParams<R> {}
+unsafe impl<R: Real> Pod for GpuParams<R> {}
+unsafe impl<R: Real> Zeroable for GpuState<R> {}
+unsafe impl<R: Real> Pod for GpuState<R> {}
+unsafe impl<R: Real> Zeroable for GpuAcc<R> {}
+unsafe impl<R: Real> Pod for GpuAcc<R> {}
+
+/// Splits r > 0 into r0 + r1 + r2 with r0 and r1 of 12 significant bits
+/// (so that k·r0 and k·r1 are exact for 12-bit k), r2 the rest.
+pub fn split_ratio(r: f64) -> [f64; 3] {
+    fn top12(x: f64) -> f64 {
+        if x == 0.0 {
+            return 0.0;
+        }
+        let e = x.abs().log2().floor();
+        let scale = (11.0 - e).exp2();
+        let mut y = (x * scale).trunc();
+        // guard against log2 rounding: keep y within 12 bits
+        while y.abs() >= 4096.0 {
+            y = (y / 2.0).trunc() * 2.0;
+            if y.abs() >= 4096.0 {
+                return top12(x / 2.0) * 2.0;
+            }
+        }
+        y / scale
+    }
+    let r0 = top12(r);
+    let r1 = top12(r - r0);
+    let r2 = r - r0 - r1;
+    [r0, r1, r2]
+}
+
+impl<R: Real> GpuParams<R> {
+    /// The parameters of one instance, derived constants computed in f64.
+    pub fn new(p: &Params, dt: f64) -> Self {
+        let f = R::from_f64;
+        let t = p.cycle_time();
+        let [r0, r1, r2] = split_ratio(dt / t);
+        GpuParams {
+            l1: f(p.l1),
+            l2: f(p.l2),
+            m1: f(p.m1),
+            m2: f(p.m2),
+            m_total: f(p.body_mass / N_LEGS as f64 + p.m1 + p.m2),
+            i1: f(p.m1 * p.l1 * p.l1 / 12.0),
+            i2: f(p.m2 * p.l2 * p.l2 / 12.0),
+            body_kx: f(p.body_kx),
+            body_ky: f(p.body_ky),
+            body_bx: f(p.body_bx),
+            body_by: f(p.body_by),
+            ground_kx: f(p.ground_kx),
+            ground_ky: f(p.ground_ky),
+            ground_bx: f(p.ground_bx),
+            ground_by: f(p.ground_by),
+            beta: f(p.duty_factor),
+            step_length: f(p.step_length),
+            velocity: f(p.velocity),
+            body_height: f(p.body_height),
+            foot_clearance: f(p.foot_clearance),
+            foot_offset: f(p.foot_offset),
+            stroke_pitch: f(p.stroke_pitch),
+            kp: f(p.kp),
+            kd: f(p.kd),
+            kf_high: f(p.kf_high),
+            kf_low: f(p.kf_low),
+            foot_threshold: f(p.foot_threshold),
+            tau_max: f(p.tau_max),
+            t_transfer: f((1.0 - p.duty_factor) * t),
+            dt: f(dt),
+            r0: f(r0),
+            r1: f(r1),
+            r2: f(r2),
+            profile: f(match p.profile {
+                Profile::Cycloid => 0.0,
+                Profile::Sinusoid => 1.0,
+            }),
+            phase: std::array::from_fn(|i| f(phase(i, p.duty_factor))),
+        }
+    }
+}
+
+impl<R: Real> GpuState<R> {
+    /// The initial state of MODEL.md section 7 (computed in f64 by the
+    /// reference), x relative to the nominal hip, split into hi + lo.
+    pub fn initial(p: &Params, dt: f64) -> Self {
+        let sim = crate::reference::ReferenceSim::new(p, dt);
+        let mut s = GpuState {
+            q: [R::default(); 24],
+            q_lo: [R::default(); 24],
+            v: [R::default(); 24],
+            v_lo: [R::default(); 24],
+            anchor: [R::default(); N_LEGS],
+        };
+        for (i, leg) in sim.legs.iter().enumerate() {
+            for c in 0..4 {
+                let mut q = leg.q[c];
+                if c == 0 {
+                    q -= hip_offset(p, i);
+                }
+                let (hi, lo) = split(q);
+                s.q[4 * i + c] = hi;
+                s.q_lo[4 * i + c] = lo;
+                let (hi, lo) = split(leg.qd[c]);
+                s.v[4 * i + c] = hi;
+                s.v_lo[4 * i + c] = lo;
+            }
+        }
+        s
+    }
+}
+
+fn split<R: Real>(x: f64) -> (R, R) {
+    let hi = R::from_f64(x);
+    (hi, R::from_f64(x - hi.to_f64()))
+}
+
+impl<R: Real> GpuAcc<R> {
+    pub fn zero() -> Self {
+        GpuAcc {
+            sum: [R::default(); N_SUMS],
+            lo: [R::default(); N_SUMS],
+            tau_peak: R::default(),
+        }
+    }
+    /// The sums as `IndexSums` (hi + lo in f64).
+    pub fn to_sums(&self) -> crate::batch::IndexSums {
+        let v = |n: usize| self.sum[n].to_f64() + self.lo[n].to_f64();
+        crate::batch::IndexSums {
+            energy: v(0),
+            torque_sq: v(1),
+            hip_force_sq: v(2),
+            tau_peak: self.tau_peak.to_f64(),
+            err_sq: std::array::from_fn(|i| std::array::from_fn(|c| v(3 + 4 * i + c))),
+        }
+    }
+}
+
+/// The byte size of the largest per-instance struct.
+pub fn max_instance_bytes<R: Real>() -> u64 {
+    [
+        std::mem::size_of::<GpuParams<R>>(),
+        std::mem::size_of::<GpuState<R>>(),
+        std::mem::size_of::<GpuAcc<R>>(),
+        std::mem::size_of::<GpuControl>(),
+    ]
+    .into_iter()
+    .max()
+    .unwrap_or(0) as u64
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::mem::{offset_of, size_of};
+
+    #[test]
+    fn sizes_are_the_fields_back_to_back() {
+        assert_eq!(size_of::<GpuParams<f32>>(), 40 * 4);
+        assert_eq!(size_of::<GpuParams<f64>>(), 40 * 8);
+        assert_eq!(size_of::<GpuState<f32>>(), 102 * 4);
+        assert_eq!(size_of::<GpuState<f64>>(), 102 * 8);
+        assert_eq!(size_of::<GpuAcc<f32>>(), 55 * 4);
+        assert_eq!(size_of::<GpuAcc<f64>>(), 55 * 8);
+        assert_eq!(size_of::<GpuControl>(), 48);
+        assert_eq!(size_of::<GpuGlobals>(), 16);
+        assert_eq!(offset_of!(GpuParams<f64>, phase), 34 * 8);
+        assert_eq!(offset_of!(GpuState<f32>, anchor), 96 * 4);
+        assert_eq!(offset_of!(GpuAcc<f64>, tau_peak), 54 * 8);
+        assert_eq!(offset_of!(GpuControl, touchdown), 24);
+        assert_eq!(offset_of!(GpuGlobals, one), 12);
+    }
+
+    #[test]
+    fn ratio_split_is_exact_with_short_parts() {
+        for r in [1e-5, 1e-4 / 1.234567, 1.0 / 3.0, 7.77e-6] {
+            let [r0, r1, r2] = split_ratio(r);
+            assert_eq!(r0 + r1 + r2, r);
+            for part in [r0, r1] {
+                let m = part.abs() * (11.0 - part.abs().log2().floor()).exp2();
+                assert!(m == m.trunc() && m < 4096.0, "{part} has > 12 bits");
+                assert_eq!(part as f32 as f64, part);
+            }
+            // k_hi·4096·r0 etc. are exact in f32
+            let k_hi = 4095.0f32 * 4096.0;
+            assert_eq!((k_hi * r0 as f32) as f64, k_hi as f64 * r0);
+            assert_eq!((k_hi * r1 as f32) as f64, k_hi as f64 * r1);
+        }
+    }
+}
