@@ -4,10 +4,11 @@
 //
 //   alias real = f32;  (or f64)
 //   const REAL_MAX: real = <largest finite value>;
-//   fn m_sin / m_cos / m_atan2 / m_acos   (builtins in f32; the polynomial
-//                                          p_* functions below in f64, since
-//                                          SPIR-V GLSL.std.450 has no f64
-//                                          trigonometry)
+//   fn m_sin / m_cos / m_atan2 / m_acos   (the polynomial p_* functions
+//                                          below, in both precisions: SPIR-V
+//                                          GLSL.std.450 has no f64
+//                                          trigonometry, and Mesa's f32 acos
+//                                          and atan2 are too coarse)
 //
 // Precision care (f32):
 // - hip x is stored relative to the moving nominal hip, x_rel = x_H − (X_i +
@@ -120,9 +121,9 @@ const TWO_PI: real = 6.283185307179586;
 // 1.0, read from the uniform buffer (hides the identity from the compiler)
 var<private> one: real;
 
-// ---------------------------------------------------------------- f64 math
+// ------------------------------------------------------------ trigonometry
 // fdlibm's kernels (sin/cos on [−π/4, π/4], atan with its argument
-// reduction), accurate to about an ulp in f64.
+// reduction), accurate to about an ulp in f64 (and in f32).
 
 fn p_sin_kernel(x: real) -> real {
     let z = x * x;
@@ -297,6 +298,211 @@ fn cycle_fraction(r0: real, r1: real, r2: real, k: u32) -> real {
     return fract(fract(a + b) + real(k) * r2);
 }
 
+// The body spring–dashpot of edge (i, j): the force on hip i (−it on j).
+// e = p_Hi − p_Hj − [X_i − X_j, 0] = [x_rel,i − x_rel,j, y_i − y_j].
+fn edge(st: ptr<function, State>, p: Params, i: u32, j: u32) -> vec2<real> {
+    let ex = (*st).q[4u * i] - (*st).q[4u * j];
+    let ey = (*st).q[4u * i + 1u] - (*st).q[4u * j + 1u];
+    let evx = (*st).v[4u * i] - (*st).v[4u * j];
+    let evy = (*st).v[4u * i + 1u] - (*st).v[4u * j + 1u];
+    return vec2<real>(-p.body_kx * ex - p.body_bx * evx, -p.body_ky * ey - p.body_by * evy);
+}
+
+// What one leg adds to the step's sums: energy, torque², hip force² (the
+// squared errors go straight to the accumulator), and whether its state
+// stayed sane.
+struct LegOut {
+    energy: real,
+    torque_sq: real,
+    force_sq: real,
+    sane: bool,
+    contact: bool,
+}
+
+// Step k of leg i (MODEL.md section 7, items 1–5) with F_RH = fh already
+// formed from the states before the step. Called with a constant i, so that
+// after inlining every array index is a constant (no indexed local memory).
+fn leg(i: u32, p: Params, phi: real, f: real, k: u32, eval: bool, fh: vec2<real>,
+       st: ptr<function, State>, ctl: ptr<function, Control>, acc: ptr<function, Acc>) -> LegOut {
+    let o = 4u * i;
+    let a = p.l1;
+    let b = p.l2;
+    let m1 = p.m1;
+    let m2 = p.m2;
+    let mt = p.m_total;
+    let dt = p.dt;
+    var out: LegOut;
+
+    // 1. desired trajectories (relative to the desired hip) and IK
+    let s = fract(f - phi);
+    let base = p.foot_offset - p.step_length * (s + 0.5 * p.beta);
+    var rx: real;
+    var yfd: real;
+    var rvx: real;
+    var rvy: real;
+    if s < 1.0 - p.beta {
+        let u = s / (1.0 - p.beta);
+        let sw = swing(u, p.foot_clearance, p.profile);
+        rx = base + p.step_length * sw.x;
+        yfd = sw.z;
+        rvx = p.step_length * sw.y / p.t_transfer - p.velocity;
+        rvy = sw.w / p.t_transfer;
+    } else {
+        rx = base + p.step_length;
+        yfd = 0.0;
+        rvx = -p.velocity;
+        rvy = 0.0;
+    }
+    let ry = yfd - p.body_height;
+    let cos2d = clamp((rx * rx + ry * ry - a * a - b * b) / (2.0 * a * b), -1.0, 1.0);
+    let th2d = -m_acos(cos2d);
+    let s2d = m_sin(th2d);
+    let c2d = m_cos(th2d);
+    let th1d = m_atan2(rx, -ry) - m_atan2(b * s2d, a + b * c2d);
+    let s1d = m_sin(th1d);
+    let c1d = m_cos(th1d);
+    let s12d = m_sin(th1d + th2d);
+    let c12d = m_cos(th1d + th2d);
+    let j00 = a * c1d + b * c12d;
+    let j01 = b * c12d;
+    let j10 = a * s1d + b * s12d;
+    let j11 = b * s12d;
+    let det = j00 * j11 - j01 * j10;
+    let w1d = (j11 * rvx - j01 * rvy) / det;
+    let w2d = (-j10 * rvx + j00 * rvy) / det;
+
+    // 2. foot, contact, ground force
+    let xr = (*st).q[o];
+    let yh = (*st).q[o + 1u];
+    let th1 = (*st).q[o + 2u];
+    let th2 = (*st).q[o + 3u];
+    let vx = (*st).v[o];
+    let vy = (*st).v[o + 1u];
+    let w1 = (*st).v[o + 2u];
+    let w2 = (*st).v[o + 3u];
+    let s1 = m_sin(th1);
+    let c1 = m_cos(th1);
+    let s12 = m_sin(th1 + th2);
+    let c12 = m_cos(th1 + th2);
+    let s2 = m_sin(th2);
+    let c2 = m_cos(th2);
+    let jx1 = a * c1 + b * c12;
+    let jx2 = b * c12;
+    let jy1 = a * s1 + b * s12;
+    let jy2 = b * s12;
+    let fxr = xr + (a * s1 + b * s12);
+    let fy = yh + (-a * c1 - b * c12);
+    let fvx = vx + jx1 * w1 + jx2 * w2;
+    let fvy = vy + jy1 * w1 + jy2 * w2;
+    let now = fy < 0.0;
+    let before = ((*ctl).contact & (1u << i)) != 0u;
+    if now && !before {
+        (*st).anchor[i] = fxr;
+        (*ctl).touchdown[i] = k;
+    }
+    out.contact = now;
+    var gx: real;
+    var gy: real;
+    gx = 0.0;
+    gy = 0.0;
+    if now {
+        let dxa = fxr - (*st).anchor[i] + p.velocity * (real(k - (*ctl).touchdown[i]) * dt);
+        gx = -p.ground_kx * dxa - p.ground_bx * fvx;
+        gy = max(0.0, -p.ground_ky * fy - p.ground_by * fvy);
+    }
+
+    // 3. control
+    let pd1 = p.kp * (th1d - th1) + p.kd * (w1d - w1);
+    let pd2 = p.kp * (th2d - th2) + p.kd * (w2d - w2);
+    let tf1 = jx1 * gx + jy1 * gy;
+    let tf2 = jx2 * gx + jy2 * gy;
+    let kf = select(p.kf_high, p.kf_low, fy <= p.foot_threshold);
+    let tc1 = kf * (pd1 - tf1);
+    let tc2 = kf * (pd2 - tf2);
+    let tm1 = clamp(tc1, -p.tau_max, p.tau_max);
+    let tm2 = clamp(tc2, -p.tau_max, p.tau_max);
+
+    // 4. indices
+    out.energy = abs(tm1 * w1) + abs(tm2 * w2);
+    out.torque_sq = tm1 * tm1 + tm2 * tm2;
+    out.force_sq = fh.x * fh.x + fh.y * fh.y;
+    if eval {
+        (*acc).tau_peak = max((*acc).tau_peak, max(abs(tc1), abs(tc2)));
+        let e0 = -xr;
+        let e1 = p.body_height - yh;
+        let e2 = rx - fxr;
+        let e3 = yfd - fy;
+        acc_add(acc, 3u + o, e0 * e0);
+        acc_add(acc, 4u + o, e1 * e1);
+        acc_add(acc, 5u + o, e2 * e2);
+        acc_add(acc, 6u + o, e3 * e3);
+    }
+
+    // 5. dynamics: H = [[M·I2, B], [Bᵀ, C]], solved by the Schur
+    // complement S = C − BᵀB/M
+    let hx1 = m1 * (0.5 * a) * c1 + m2 * (a * c1 + (0.5 * b) * c12);
+    let hx2 = m2 * (0.5 * b) * c12;
+    let hy1 = m1 * (0.5 * a) * s1 + m2 * (a * s1 + (0.5 * b) * s12);
+    let hy2 = m2 * (0.5 * b) * s12;
+    let h11 = p.i1 + m1 * a * a * 0.25 + p.i2 + m2 * (a * a + b * b * 0.25 + a * b * c2);
+    let h12 = p.i2 + m2 * (b * b * 0.25 + (0.5 * a * b) * c2);
+    let h22 = p.i2 + m2 * b * b * 0.25;
+    let om = w1 + w2;
+    let cx = -m1 * (0.5 * a) * s1 * w1 * w1 - m2 * (a * s1 * w1 * w1 + (0.5 * b) * s12 * om * om);
+    let cy = m1 * (0.5 * a) * c1 * w1 * w1 + m2 * (a * c1 * w1 * w1 + (0.5 * b) * c12 * om * om);
+    let cc1 = -m2 * (0.5 * a * b) * s2 * (2.0 * w1 * w2 + w2 * w2);
+    let cc2 = m2 * (0.5 * a * b) * s2 * w1 * w1;
+    let g1 = G * (m1 * (0.5 * a) * s1 + m2 * (a * s1 + (0.5 * b) * s12));
+    let g2 = G * m2 * (0.5 * b) * s12;
+    let rhx = fh.x + gx - cx;
+    let rhy = fh.y + gy - cy - mt * G;
+    let rh1 = tm1 + jx1 * gx + jy1 * gy - cc1 - g1;
+    let rh2 = tm2 + jx2 * gx + jy2 * gy - cc2 - g2;
+    let sa11 = h11 - (hx1 * hx1 + hy1 * hy1) / mt;
+    let sa12 = h12 - (hx1 * hx2 + hy1 * hy2) / mt;
+    let sa22 = h22 - (hx2 * hx2 + hy2 * hy2) / mt;
+    let r1 = rh1 - (hx1 * rhx + hy1 * rhy) / mt;
+    let r2 = rh2 - (hx2 * rhx + hy2 * rhy) / mt;
+    let sdet = sa11 * sa22 - sa12 * sa12;
+    let a1 = (sa22 * r1 - sa12 * r2) / sdet;
+    let a2 = (sa11 * r2 - sa12 * r1) / sdet;
+    let qdd = vec4<real>((rhx - hx1 * a1 - hx2 * a2) / mt, (rhy - hy1 * a1 - hy2 * a2) / mt, a1, a2);
+
+    // semi-implicit Euler (x relative to the moving nominal hip); leg i's
+    // state is not read again in this step (F_RH came first)
+    let vel0 = vec4<real>((*st).v[o], (*st).v[o + 1u], (*st).v[o + 2u], (*st).v[o + 3u]);
+    let vlo0 = vec4<real>((*st).v_lo[o], (*st).v_lo[o + 1u], (*st).v_lo[o + 2u], (*st).v_lo[o + 3u]);
+    let q0 = vec4<real>((*st).q[o], (*st).q[o + 1u], (*st).q[o + 2u], (*st).q[o + 3u]);
+    let qlo0 = vec4<real>((*st).q_lo[o], (*st).q_lo[o + 1u], (*st).q_lo[o + 2u], (*st).q_lo[o + 3u]);
+    let vy4 = dt * qdd + vlo0;
+    let vt = vel0 + vy4;
+    let vlo = vy4 - (vt * one - vel0);
+    let rel = vec4<real>(p.velocity, 0.0, 0.0, 0.0);
+    let qy4 = dt * (vt - rel) + qlo0;
+    let qt = q0 + qy4;
+    let qlo = qy4 - (qt * one - q0);
+    (*st).v[o] = vt.x;
+    (*st).v[o + 1u] = vt.y;
+    (*st).v[o + 2u] = vt.z;
+    (*st).v[o + 3u] = vt.w;
+    (*st).v_lo[o] = vlo.x;
+    (*st).v_lo[o + 1u] = vlo.y;
+    (*st).v_lo[o + 2u] = vlo.z;
+    (*st).v_lo[o + 3u] = vlo.w;
+    (*st).q[o] = qt.x;
+    (*st).q[o + 1u] = qt.y;
+    (*st).q[o + 2u] = qt.z;
+    (*st).q[o + 3u] = qt.w;
+    (*st).q_lo[o] = qlo.x;
+    (*st).q_lo[o + 1u] = qlo.y;
+    (*st).q_lo[o + 2u] = qlo.z;
+    (*st).q_lo[o + 3u] = qlo.w;
+    out.sane = is_finite(qt.x) && is_finite(qt.y) && is_finite(qt.z) && is_finite(qt.w)
+        && is_finite(vt.x) && is_finite(vt.y) && is_finite(vt.z) && is_finite(vt.w)
+        && qt.y >= 0.0;
+    return out;
+}
+
 @compute @workgroup_size(64)
 fn step_chunk(@builtin(global_invocation_id) gid: vec3<u32>) {
     let idx = gid.x;
@@ -304,19 +510,13 @@ fn step_chunk(@builtin(global_invocation_id) gid: vec3<u32>) {
         return;
     }
     one = real(globals.one);
-    var p = params[idx];
+    let p = params[idx];
     var ctl = controls[idx];
     if ctl.status != 0u || ctl.k >= ctl.n_total {
         return;
     }
     var st = states[idx];
     var acc = accs[idx];
-    let a = p.l1;
-    let b = p.l2;
-    let m1 = p.m1;
-    let m2 = p.m2;
-    let mt = p.m_total;
-    let dt = p.dt;
     let k_end = min(ctl.n_total, ctl.k + globals.steps);
 
     loop {
@@ -327,212 +527,39 @@ fn step_chunk(@builtin(global_invocation_id) gid: vec3<u32>) {
         let f = cycle_fraction(p.r0, p.r1, p.r2, k);
         let eval = k >= ctl.n_warm;
 
-        // 2. body compliance (F_RH) from the hip states
-        // (explicit assignments: a constant initializer of a variable
-        // declared in a loop may be applied only once by a backend)
-        var fhx: array<real, 6>;
-        var fhy: array<real, 6>;
-        fhx = array<real, 6>();
-        fhy = array<real, 6>();
-        for (var e = 0u; e < 7u; e++) {
-            var i: u32;
-            var j: u32;
-            if e < 4u {
-                // (0,1), (1,2), (3,4), (4,5)
-                i = e + e / 2u;
-                j = i + 1u;
-            } else {
-                // (0,3), (1,4), (2,5)
-                i = e - 4u;
-                j = i + 3u;
-            }
-            let ex = st.q[4u * i] - st.q[4u * j];
-            let ey = st.q[4u * i + 1u] - st.q[4u * j + 1u];
-            let evx = st.v[4u * i] - st.v[4u * j];
-            let evy = st.v[4u * i + 1u] - st.v[4u * j + 1u];
-            let fx = -p.body_kx * ex - p.body_bx * evx;
-            let fy = -p.body_ky * ey - p.body_by * evy;
-            fhx[i] += fx;
-            fhy[i] += fy;
-            fhx[j] -= fx;
-            fhy[j] -= fy;
-        }
+        // 2. body compliance (F_RH) from the hip states, summed in the
+        // reference's order of edges
+        let f01 = edge(&st, p, 0u, 1u);
+        let f12 = edge(&st, p, 1u, 2u);
+        let f34 = edge(&st, p, 3u, 4u);
+        let f45 = edge(&st, p, 4u, 5u);
+        let f03 = edge(&st, p, 0u, 3u);
+        let f14 = edge(&st, p, 1u, 4u);
+        let f25 = edge(&st, p, 2u, 5u);
+        let fh0 = f01 + f03;
+        let fh1 = (f12 - f01) + f14;
+        let fh2 = f25 - f12;
+        let fh3 = f34 - f03;
+        let fh4 = (f45 - f34) - f14;
+        let fh5 = -f45 - f25;
 
-        var s_energy: real;
-        var s_torque: real;
-        var s_force: real;
-        var contact_bits: u32;
-        var sane: bool;
-        s_energy = 0.0;
-        s_torque = 0.0;
-        s_force = 0.0;
-        contact_bits = 0u;
-        sane = true;
-
-        for (var i = 0u; i < 6u; i++) {
-            let o = 4u * i;
-            // 1. desired trajectories (relative to the desired hip) and IK
-            let s = fract(f - p.phase[i]);
-            let base = p.foot_offset - p.step_length * (s + 0.5 * p.beta);
-            var rx: real;
-            var yfd: real;
-            var rvx: real;
-            var rvy: real;
-            if s < 1.0 - p.beta {
-                let u = s / (1.0 - p.beta);
-                let sw = swing(u, p.foot_clearance, p.profile);
-                rx = base + p.step_length * sw.x;
-                yfd = sw.z;
-                rvx = p.step_length * sw.y / p.t_transfer - p.velocity;
-                rvy = sw.w / p.t_transfer;
-            } else {
-                rx = base + p.step_length;
-                yfd = 0.0;
-                rvx = -p.velocity;
-                rvy = 0.0;
-            }
-            let ry = yfd - p.body_height;
-            let cos2d = clamp((rx * rx + ry * ry - a * a - b * b) / (2.0 * a * b), -1.0, 1.0);
-            let th2d = -m_acos(cos2d);
-            let s2d = m_sin(th2d);
-            let c2d = m_cos(th2d);
-            let th1d = m_atan2(rx, -ry) - m_atan2(b * s2d, a + b * c2d);
-            let s1d = m_sin(th1d);
-            let c1d = m_cos(th1d);
-            let s12d = m_sin(th1d + th2d);
-            let c12d = m_cos(th1d + th2d);
-            let j00 = a * c1d + b * c12d;
-            let j01 = b * c12d;
-            let j10 = a * s1d + b * s12d;
-            let j11 = b * s12d;
-            let det = j00 * j11 - j01 * j10;
-            let w1d = (j11 * rvx - j01 * rvy) / det;
-            let w2d = (-j10 * rvx + j00 * rvy) / det;
-
-            // 2. foot, contact, ground force
-            let xr = st.q[o];
-            let yh = st.q[o + 1u];
-            let th1 = st.q[o + 2u];
-            let th2 = st.q[o + 3u];
-            let vx = st.v[o];
-            let vy = st.v[o + 1u];
-            let w1 = st.v[o + 2u];
-            let w2 = st.v[o + 3u];
-            let s1 = m_sin(th1);
-            let c1 = m_cos(th1);
-            let s12 = m_sin(th1 + th2);
-            let c12 = m_cos(th1 + th2);
-            let s2 = m_sin(th2);
-            let c2 = m_cos(th2);
-            let jx1 = a * c1 + b * c12;
-            let jx2 = b * c12;
-            let jy1 = a * s1 + b * s12;
-            let jy2 = b * s12;
-            let fxr = xr + a * s1 + b * s12;
-            let fy = yh - a * c1 - b * c12;
-            let fvx = vx + jx1 * w1 + jx2 * w2;
-            let fvy = vy + jy1 * w1 + jy2 * w2;
-            let now = fy < 0.0;
-            let before = (ctl.contact & (1u << i)) != 0u;
-            if now && !before {
-                st.anchor[i] = fxr;
-                ctl.touchdown[i] = k;
-            }
-            var gx: real;
-            var gy: real;
-            gx = 0.0;
-            gy = 0.0;
-            if now {
-                contact_bits |= 1u << i;
-                let dxa = fxr - st.anchor[i] + p.velocity * (real(k - ctl.touchdown[i]) * dt);
-                gx = -p.ground_kx * dxa - p.ground_bx * fvx;
-                gy = max(0.0, -p.ground_ky * fy - p.ground_by * fvy);
-            }
-
-            // 3. control
-            let pd1 = p.kp * (th1d - th1) + p.kd * (w1d - w1);
-            let pd2 = p.kp * (th2d - th2) + p.kd * (w2d - w2);
-            let tf1 = jx1 * gx + jy1 * gy;
-            let tf2 = jx2 * gx + jy2 * gy;
-            let kf = select(p.kf_high, p.kf_low, fy <= p.foot_threshold);
-            let tc1 = kf * (pd1 - tf1);
-            let tc2 = kf * (pd2 - tf2);
-            let tm1 = clamp(tc1, -p.tau_max, p.tau_max);
-            let tm2 = clamp(tc2, -p.tau_max, p.tau_max);
-
-            // 4. indices
-            if eval {
-                s_energy += abs(tm1 * w1) + abs(tm2 * w2);
-                s_torque += tm1 * tm1 + tm2 * tm2;
-                s_force += fhx[i] * fhx[i] + fhy[i] * fhy[i];
-                acc.tau_peak = max(acc.tau_peak, max(abs(tc1), abs(tc2)));
-                let e0 = -xr;
-                let e1 = p.body_height - yh;
-                let e2 = rx - fxr;
-                let e3 = yfd - fy;
-                acc_add(&acc, 3u + o, e0 * e0);
-                acc_add(&acc, 4u + o, e1 * e1);
-                acc_add(&acc, 5u + o, e2 * e2);
-                acc_add(&acc, 6u + o, e3 * e3);
-            }
-
-            // 5. dynamics: H = [[M·I2, B], [Bᵀ, C]], solved by the Schur
-            // complement S = C − BᵀB/M
-            let hx1 = m1 * (0.5 * a) * c1 + m2 * (a * c1 + (0.5 * b) * c12);
-            let hx2 = m2 * (0.5 * b) * c12;
-            let hy1 = m1 * (0.5 * a) * s1 + m2 * (a * s1 + (0.5 * b) * s12);
-            let hy2 = m2 * (0.5 * b) * s12;
-            let h11 = p.i1 + m1 * a * a * 0.25 + p.i2 + m2 * (a * a + b * b * 0.25 + a * b * c2);
-            let h12 = p.i2 + m2 * (b * b * 0.25 + (0.5 * a * b) * c2);
-            let h22 = p.i2 + m2 * b * b * 0.25;
-            let om = w1 + w2;
-            let cx = -m1 * (0.5 * a) * s1 * w1 * w1 - m2 * (a * s1 * w1 * w1 + (0.5 * b) * s12 * om * om);
-            let cy = m1 * (0.5 * a) * c1 * w1 * w1 + m2 * (a * c1 * w1 * w1 + (0.5 * b) * c12 * om * om);
-            let cc1 = -m2 * (0.5 * a * b) * s2 * (2.0 * w1 * w2 + w2 * w2);
-            let cc2 = m2 * (0.5 * a * b) * s2 * w1 * w1;
-            let g1 = G * (m1 * (0.5 * a) * s1 + m2 * (a * s1 + (0.5 * b) * s12));
-            let g2 = G * m2 * (0.5 * b) * s12;
-            let rhx = fhx[i] + gx - cx;
-            let rhy = fhy[i] + gy - cy - mt * G;
-            let rh1 = tm1 + jx1 * gx + jy1 * gy - cc1 - g1;
-            let rh2 = tm2 + jx2 * gx + jy2 * gy - cc2 - g2;
-            let sa11 = h11 - (hx1 * hx1 + hy1 * hy1) / mt;
-            let sa12 = h12 - (hx1 * hx2 + hy1 * hy2) / mt;
-            let sa22 = h22 - (hx2 * hx2 + hy2 * hy2) / mt;
-            let r1 = rh1 - (hx1 * rhx + hy1 * rhy) / mt;
-            let r2 = rh2 - (hx2 * rhx + hy2 * rhy) / mt;
-            let sdet = sa11 * sa22 - sa12 * sa12;
-            let a1 = (sa22 * r1 - sa12 * r2) / sdet;
-            let a2 = (sa11 * r2 - sa12 * r1) / sdet;
-            let acc4 = vec4<real>((rhx - hx1 * a1 - hx2 * a2) / mt, (rhy - hy1 * a1 - hy2 * a2) / mt, a1, a2);
-
-            // semi-implicit Euler (x relative to the moving nominal hip); leg
-            // i's state is not read again in this step (F_RH came first)
-            for (var c = 0u; c < 4u; c++) {
-                let n = o + c;
-                let rv = comp_add(st.v[n], st.v_lo[n], dt * acc4[c]);
-                st.v[n] = rv.x;
-                st.v_lo[n] = rv.y;
-                var vel = rv.x;
-                if c == 0u {
-                    vel = vel - p.velocity;
-                }
-                let rq = comp_add(st.q[n], st.q_lo[n], dt * vel);
-                st.q[n] = rq.x;
-                st.q_lo[n] = rq.y;
-                sane = sane && is_finite(rq.x) && is_finite(rv.x);
-            }
-            sane = sane && st.q[o + 1u] >= 0.0;
-        }
-        ctl.contact = contact_bits;
+        let l0 = leg(0u, p, p.phase[0], f, k, eval, fh0, &st, &ctl, &acc);
+        let l1 = leg(1u, p, p.phase[1], f, k, eval, fh1, &st, &ctl, &acc);
+        let l2 = leg(2u, p, p.phase[2], f, k, eval, fh2, &st, &ctl, &acc);
+        let l3 = leg(3u, p, p.phase[3], f, k, eval, fh3, &st, &ctl, &acc);
+        let l4 = leg(4u, p, p.phase[4], f, k, eval, fh4, &st, &ctl, &acc);
+        let l5 = leg(5u, p, p.phase[5], f, k, eval, fh5, &st, &ctl, &acc);
+        ctl.contact = select(0u, 1u, l0.contact) | select(0u, 2u, l1.contact)
+            | select(0u, 4u, l2.contact) | select(0u, 8u, l3.contact)
+            | select(0u, 16u, l4.contact) | select(0u, 32u, l5.contact);
         if eval {
-            acc_add(&acc, 0u, s_energy * dt);
-            acc_add(&acc, 1u, s_torque * dt);
-            acc_add(&acc, 2u, s_force * dt);
+            let dt = p.dt;
+            acc_add(&acc, 0u, (((((l0.energy + l1.energy) + l2.energy) + l3.energy) + l4.energy) + l5.energy) * dt);
+            acc_add(&acc, 1u, (((((l0.torque_sq + l1.torque_sq) + l2.torque_sq) + l3.torque_sq) + l4.torque_sq) + l5.torque_sq) * dt);
+            acc_add(&acc, 2u, (((((l0.force_sq + l1.force_sq) + l2.force_sq) + l3.force_sq) + l4.force_sq) + l5.force_sq) * dt);
         }
-
         ctl.k = k + 1u;
-        if !sane {
+        if !(l0.sane && l1.sane && l2.sane && l3.sane && l4.sane && l5.sane) {
             ctl.status = 1u;
             ctl.diverged_step = k + 1u;
             break;

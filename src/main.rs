@@ -50,6 +50,12 @@ enum Command {
         #[command(flatten)]
         engine: EngineArgs,
     },
+    /// List the GPU adapters wgpu finds (the indices `--adapter` takes).
+    Info {
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 /// Options of the batched backends, shared by every command that simulates.
@@ -130,6 +136,46 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             print_result(&result, json, wall);
             Ok(())
         }
+        Command::Info { json } => {
+            print_adapters(json);
+            Ok(())
+        }
+    }
+}
+
+fn print_adapters(json: bool) {
+    let adapters = hexsweep::gpu::list_adapters();
+    let mut out = std::io::stdout().lock();
+    if json {
+        let _ = writeln!(
+            out,
+            "{}",
+            serde_json::to_string_pretty(&adapters).unwrap_or_default()
+        );
+        return;
+    }
+    if adapters.is_empty() {
+        let _ = writeln!(out, "no GPU adapter found (the cpu backend still works)");
+        return;
+    }
+    for a in &adapters {
+        let _ = writeln!(
+            out,
+            "[{}] {} ({}, {}), driver {} {}\n    SHADER_F64: {}  max_storage_buffer_binding_size: {}  \
+             max_buffer_size: {}  max_compute_workgroups_per_dimension: {}  \
+             max_compute_invocations_per_workgroup: {}",
+            a.index,
+            a.name,
+            a.backend,
+            a.device_type,
+            a.driver,
+            a.driver_info,
+            if a.shader_f64 { "yes" } else { "no" },
+            a.max_storage_buffer_binding_size,
+            a.max_buffer_size,
+            a.max_compute_workgroups_per_dimension,
+            a.max_compute_invocations_per_workgroup
+        );
     }
 }
 

@@ -9,29 +9,31 @@ use super::layout::{GpuAcc, GpuControl, GpuGlobals, GpuParams, GpuState, Real};
 use crate::backends::Precision;
 use crate::error::SimError;
 
+/// Invocations per workgroup of `step_chunk` (its `@workgroup_size`).
+pub const WORKGROUP_SIZE: usize = 64;
+
 /// The kernel source, shared by both precisions.
 pub const HEXAPOD_WGSL: &str = include_str!("../../shaders/hexapod.wgsl");
 
 /// The precision prelude: the `real` alias, its largest finite value and the
-/// trigonometric functions (builtins in f32; the shader's polynomial ones in
-/// f64, since SPIR-V GLSL.std.450 has no f64 trigonometry).
+/// trigonometric functions. Both precisions use the shader's own polynomial
+/// functions (`p_*`): SPIR-V GLSL.std.450 has no f64 trigonometry, and in
+/// f32 Mesa's `acos`/`atan2` are approximations whose error (~1e-5 rad)
+/// shifted the indices by ~3e-3 relative (measured on lavapipe), while the
+/// polynomial ones bring f32 within ~1e-5 of the reference.
 pub fn prelude(precision: Precision) -> String {
-    match precision {
-        Precision::F32 => "alias real = f32;\n\
-             const REAL_MAX: real = 3.40282346638528859811704183484516925e38;\n\
-             fn m_sin(x: real) -> real { return sin(x); }\n\
-             fn m_cos(x: real) -> real { return cos(x); }\n\
-             fn m_atan2(y: real, x: real) -> real { return atan2(y, x); }\n\
-             fn m_acos(x: real) -> real { return acos(x); }\n"
-            .to_string(),
-        Precision::F64 => "alias real = f64;\n\
-             const REAL_MAX: real = 1.7976931348623157e308;\n\
-             fn m_sin(x: real) -> real { return p_sin(x); }\n\
-             fn m_cos(x: real) -> real { return p_cos(x); }\n\
-             fn m_atan2(y: real, x: real) -> real { return p_atan2(y, x); }\n\
-             fn m_acos(x: real) -> real { return p_acos(x); }\n"
-            .to_string(),
-    }
+    let (ty, max) = match precision {
+        Precision::F32 => ("f32", "3.40282346638528859811704183484516925e38"),
+        Precision::F64 => ("f64", "1.7976931348623157e308"),
+    };
+    format!(
+        "alias real = {ty};\n\
+         const REAL_MAX: real = {max};\n\
+         fn m_sin(x: real) -> real {{ return p_sin(x); }}\n\
+         fn m_cos(x: real) -> real {{ return p_cos(x); }}\n\
+         fn m_atan2(y: real, x: real) -> real {{ return p_atan2(y, x); }}\n\
+         fn m_acos(x: real) -> real {{ return p_acos(x); }}\n"
+    )
 }
 
 /// The complete WGSL source of the kernel in `precision`.
@@ -179,7 +181,7 @@ pub fn run_sub_batch<R: Real>(
             },
         ],
     });
-    let workgroups = n.div_ceil(64) as u32;
+    let workgroups = n.div_ceil(WORKGROUP_SIZE) as u32;
     let longest = controls.iter().map(|c| c.n_total).max().unwrap_or(0);
     let mut done = 0u32;
     while done < longest {

@@ -229,7 +229,9 @@ impl GpuBackend {
                 m.min(self.limits.max_compute_workgroups_per_dimension)
             });
         let by_binding = (binding / layout::max_instance_bytes::<R>()) as usize;
-        by_binding.min(groups as usize * 64).max(1)
+        by_binding
+            .min(groups as usize * kernel::WORKGROUP_SIZE)
+            .max(1)
     }
 
     /// Runs the kernel's compensated-sum probe (1.0 + steps·1e-8); returns
