@@ -91,6 +91,9 @@ struct Control {
     contact: u32,
     // touchdown step of each foot
     touchdown: array<u32, 6>,
+    // bit i: foot i is in contact at step 0, decided on the host from the
+    // f64 initial state (its stance feet lie on y = 0 up to rounding)
+    first_contact: u32,
 }
 
 // Sums (value = sum + lo): 0 energy, 1 torque², 2 hip force², 3 + 4·i + c the
@@ -394,7 +397,7 @@ fn leg(i: u32, p: Params, phi: real, f: real, k: u32, eval: bool, fh: vec2<real>
     let fy = yh + (-a * c1 - b * c12);
     let fvx = vx + jx1 * w1 + jx2 * w2;
     let fvy = vy + jy1 * w1 + jy2 * w2;
-    let now = fy < 0.0;
+    let now = select(fy < 0.0, ((*ctl).first_contact & (1u << i)) != 0u, k == 0u);
     let before = ((*ctl).contact & (1u << i)) != 0u;
     if now && !before {
         (*st).anchor[i] = fxr;

@@ -115,6 +115,21 @@ pub struct GpuControl {
     pub diverged_step: u32,
     pub contact: u32,
     pub touchdown: [u32; N_LEGS],
+    /// Bit i: foot i is in contact at step 0. The stance feet of the
+    /// initial state lie on y = 0 up to rounding, so the decision y_F < 0 at
+    /// step 0 is made here, in f64 exactly as the reference makes it.
+    pub first_contact: u32,
+}
+
+/// The contact mask of step 0: foot i in contact when its y_F < 0 in the f64
+/// initial state (computed as the reference computes it).
+pub fn first_contact(p: &Params, dt: f64) -> u32 {
+    let sim = crate::reference::ReferenceSim::new(p, dt);
+    sim.legs
+        .iter()
+        .enumerate()
+        .filter(|(_, l)| crate::model::kinematics::foot_position(p.l1, p.l2, &l.q).y < 0.0)
+        .fold(0, |m, (i, _)| m | (1 << i))
 }
 
 /// WGSL `Globals` (uniform).
@@ -295,7 +310,7 @@ mod tests {
         assert_eq!(size_of::<GpuState<f64>>(), 102 * 8);
         assert_eq!(size_of::<GpuAcc<f32>>(), 55 * 4);
         assert_eq!(size_of::<GpuAcc<f64>>(), 55 * 8);
-        assert_eq!(size_of::<GpuControl>(), 48);
+        assert_eq!(size_of::<GpuControl>(), 52);
         assert_eq!(size_of::<GpuGlobals>(), 16);
         assert_eq!(offset_of!(GpuParams<f64>, phase), 34 * 8);
         assert_eq!(offset_of!(GpuState<f32>, anchor), 96 * 4);

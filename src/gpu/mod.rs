@@ -275,9 +275,11 @@ impl GpuBackend {
             let states: Vec<GpuState<R>> = ps.iter().map(|p| GpuState::initial(p, dt)).collect();
             let controls: Vec<GpuControl> = windows[start..end]
                 .iter()
-                .map(|w| GpuControl {
+                .zip(ps)
+                .map(|(w, p)| GpuControl {
                     n_warm: w.warmup as u32,
                     n_total: w.total() as u32,
+                    first_contact: layout::first_contact(p, dt),
                     ..Default::default()
                 })
                 .collect();
