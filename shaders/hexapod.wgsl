@@ -4,6 +4,7 @@
 //
 //   alias real = f32;  (or f64)
 //   const REAL_MAX: real = <largest finite value>;
+//   const PIO2_1, PIO2_2, PIO2_3: real = <π/2 in three parts>;
 //   fn m_sin / m_cos / m_atan2 / m_acos   (the polynomial p_* functions
 //                                          below, in both precisions: SPIR-V
 //                                          GLSL.std.450 has no f64
@@ -74,8 +75,9 @@ struct State {
     q_lo: array<real, 24>,
     v: array<real, 24>,
     v_lo: array<real, 24>,
-    // x_F_rel at touchdown
-    anchor: array<real, 6>,
+    // at the touchdown of leg i, [6·i ..]: x_rel, its lo part, θ1, its lo
+    // part, θ2, its lo part (the anchor, kept as the state that put it there)
+    touch: array<real, 36>,
 }
 
 struct Control {
@@ -142,10 +144,13 @@ fn p_cos_kernel(x: real) -> real {
     return w + (((1.0 - w) - hz) + z * r);
 }
 
-// x = n·π/2 + r, |r| ≤ π/4 (Cody–Waite, two-part π/2)
+// x = n·π/2 + r, |r| ≤ π/4 (Cody–Waite with the three-part π/2 of the
+// prelude, PIO2_1 + PIO2_2 + PIO2_3, whose leading parts have few bits so
+// that n·PIO2_i is exact; `one` keeps the compiler from re-associating the
+// subtractions into x − n·π/2)
 fn p_reduce(x: real) -> vec2<real> {
     let n = round(x * 6.36619772367581382433e-01);
-    let r = (x - n * 1.57079632673412561417e+00) - n * 6.07710050650619224932e-11;
+    let r = ((x - n * PIO2_1) * one - n * PIO2_2) * one - n * PIO2_3;
     return vec2<real>(n, r);
 }
 
@@ -399,8 +404,14 @@ fn leg(i: u32, p: Params, phi: real, f: real, k: u32, eval: bool, fh: vec2<real>
     let fvy = vy + jy1 * w1 + jy2 * w2;
     let now = select(fy < 0.0, ((*ctl).first_contact & (1u << i)) != 0u, k == 0u);
     let before = ((*ctl).contact & (1u << i)) != 0u;
+    let t = 6u * i;
     if now && !before {
-        (*st).anchor[i] = fxr;
+        (*st).touch[t] = xr;
+        (*st).touch[t + 1u] = (*st).q_lo[o];
+        (*st).touch[t + 2u] = th1;
+        (*st).touch[t + 3u] = (*st).q_lo[o + 2u];
+        (*st).touch[t + 4u] = th2;
+        (*st).touch[t + 5u] = (*st).q_lo[o + 3u];
         (*ctl).touchdown[i] = k;
     }
     out.contact = now;
@@ -409,7 +420,19 @@ fn leg(i: u32, p: Params, phi: real, f: real, k: u32, eval: bool, fh: vec2<real>
     gx = 0.0;
     gy = 0.0;
     if now {
-        let dxa = fxr - (*st).anchor[i] + p.velocity * (real(k - (*ctl).touchdown[i]) * dt);
+        // x_F − x_A as a difference of states: the hip's displacement plus
+        // sin A − sin B = 2·cos((A + B)/2)·sin((A − B)/2) for each link, so
+        // that its error scales with the displacement since touchdown, not
+        // with |x_F| (in f32 an anchor error of ~3e-8 m biases the ground
+        // spring for the whole stance and shifts the indices by ~1e-3)
+        let dx = (xr - (*st).touch[t]) + ((*st).q_lo[o] - (*st).touch[t + 1u]);
+        let d1 = (th1 - (*st).touch[t + 2u]) + ((*st).q_lo[o + 2u] - (*st).touch[t + 3u]);
+        let d2 = (th2 - (*st).touch[t + 4u]) + ((*st).q_lo[o + 3u] - (*st).touch[t + 5u]);
+        let d12 = d1 + d2;
+        let t12 = (*st).touch[t + 2u] + (*st).touch[t + 4u];
+        let link = a * (2.0 * m_cos((*st).touch[t + 2u] + 0.5 * d1) * m_sin(0.5 * d1))
+            + b * (2.0 * m_cos(t12 + 0.5 * d12) * m_sin(0.5 * d12));
+        let dxa = (dx + link) + p.velocity * (real(k - (*ctl).touchdown[i]) * dt);
         gx = -p.ground_kx * dxa - p.ground_bx * fvx;
         gy = max(0.0, -p.ground_ky * fy - p.ground_by * fvy);
     }

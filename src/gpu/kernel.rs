@@ -22,13 +22,35 @@ pub const HEXAPOD_WGSL: &str = include_str!("../../shaders/hexapod.wgsl");
 /// shifted the indices by ~3e-3 relative (measured on lavapipe), while the
 /// polynomial ones bring f32 within ~1e-5 of the reference.
 pub fn prelude(precision: Precision) -> String {
-    let (ty, max) = match precision {
-        Precision::F32 => ("f32", "3.40282346638528859811704183484516925e38"),
-        Precision::F64 => ("f64", "1.7976931348623157e308"),
+    // π/2 in three parts for the argument reduction: fdlibm's for f64,
+    // Cephes' (8 and 13 significant bits, then the rest) for f32
+    let (ty, max, pio2) = match precision {
+        Precision::F32 => (
+            "f32",
+            "3.40282346638528859811704183484516925e38",
+            [
+                "1.5703125",
+                "4.837512969970703125e-4",
+                "7.54978995489188216e-8",
+            ],
+        ),
+        Precision::F64 => (
+            "f64",
+            "1.7976931348623157e308",
+            [
+                "1.57079632673412561417e+00",
+                "6.07710050650619224932e-11",
+                "2.02226624879595063154e-21",
+            ],
+        ),
     };
+    let [p1, p2, p3] = pio2;
     format!(
         "alias real = {ty};\n\
          const REAL_MAX: real = {max};\n\
+         const PIO2_1: real = {p1};\n\
+         const PIO2_2: real = {p2};\n\
+         const PIO2_3: real = {p3};\n\
          fn m_sin(x: real) -> real {{ return p_sin(x); }}\n\
          fn m_cos(x: real) -> real {{ return p_cos(x); }}\n\
          fn m_atan2(y: real, x: real) -> real {{ return p_atan2(y, x); }}\n\
@@ -347,13 +369,13 @@ mod tests {
         assert_eq!(off(&mb, "phase"), offset_of!(GpuParams<R>, phase));
         let (span, mb) = naga_struct(&m, "State");
         assert_eq!(span as usize, size_of::<GpuState<R>>());
-        for f in ["q", "q_lo", "v", "v_lo", "anchor"] {
+        for f in ["q", "q_lo", "v", "v_lo", "touch"] {
             let rust = match f {
                 "q" => offset_of!(GpuState<R>, q),
                 "q_lo" => offset_of!(GpuState<R>, q_lo),
                 "v" => offset_of!(GpuState<R>, v),
                 "v_lo" => offset_of!(GpuState<R>, v_lo),
-                _ => offset_of!(GpuState<R>, anchor),
+                _ => offset_of!(GpuState<R>, touch),
             };
             assert_eq!(off(&mb, f), rust, "State.{f}");
         }

@@ -81,7 +81,9 @@ pub struct GpuParams<R> {
 }
 
 /// WGSL `State`: q = [x_rel, y_H, θ1, θ2] per leg (index 4·i + c), its
-/// velocity, the low parts of both (compensated sums), and the anchors.
+/// velocity, the low parts of both (compensated sums), and per leg the state
+/// at its last touchdown (x_rel, θ1, θ2, each hi and lo), which stands for
+/// the contact anchor.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GpuState<R> {
@@ -89,7 +91,7 @@ pub struct GpuState<R> {
     pub q_lo: [R; 24],
     pub v: [R; 24],
     pub v_lo: [R; 24],
-    pub anchor: [R; N_LEGS],
+    pub touch: [R; 6 * N_LEGS],
 }
 
 /// WGSL `Acc`: the compensated index sums (value = sum + lo) and tau_p.
@@ -238,7 +240,7 @@ impl<R: Real> GpuState<R> {
             q_lo: [R::default(); 24],
             v: [R::default(); 24],
             v_lo: [R::default(); 24],
-            anchor: [R::default(); N_LEGS],
+            touch: [R::default(); 6 * N_LEGS],
         };
         for (i, leg) in sim.legs.iter().enumerate() {
             for c in 0..4 {
@@ -306,14 +308,14 @@ mod tests {
     fn sizes_are_the_fields_back_to_back() {
         assert_eq!(size_of::<GpuParams<f32>>(), 40 * 4);
         assert_eq!(size_of::<GpuParams<f64>>(), 40 * 8);
-        assert_eq!(size_of::<GpuState<f32>>(), 102 * 4);
-        assert_eq!(size_of::<GpuState<f64>>(), 102 * 8);
+        assert_eq!(size_of::<GpuState<f32>>(), 132 * 4);
+        assert_eq!(size_of::<GpuState<f64>>(), 132 * 8);
         assert_eq!(size_of::<GpuAcc<f32>>(), 55 * 4);
         assert_eq!(size_of::<GpuAcc<f64>>(), 55 * 8);
         assert_eq!(size_of::<GpuControl>(), 52);
         assert_eq!(size_of::<GpuGlobals>(), 16);
         assert_eq!(offset_of!(GpuParams<f64>, phase), 34 * 8);
-        assert_eq!(offset_of!(GpuState<f32>, anchor), 96 * 4);
+        assert_eq!(offset_of!(GpuState<f32>, touch), 96 * 4);
         assert_eq!(offset_of!(GpuAcc<f64>, tau_peak), 54 * 8);
         assert_eq!(offset_of!(GpuControl, touchdown), 24);
         assert_eq!(offset_of!(GpuGlobals, one), 12);
