@@ -188,6 +188,41 @@ fn p_cos(x: real) -> real {
     return s;
 }
 
+// sin and cos of x as hi + lo pairs: vec4(sin, its lo, cos, its lo), with
+// the rounding of the reduced argument and of the kernels' last additions
+// kept (to first order). For foot positions, whose f32 rounding (~3e-8 m)
+// would otherwise decide ill-conditioned contact events.
+fn p_sincos2(x: real) -> vec4<real> {
+    let n = round(x * 6.36619772367581382433e-01);
+    let q = p_quadrant(n);
+    let t1 = x - n * PIO2_1;
+    let rr = two_sum(t1, -(n * PIO2_2));
+    let r = rr.x;
+    let r_lo = rr.y - n * PIO2_3;
+    let z = r * r;
+    let sr = 8.33333333332248946124e-03 + z * (-1.98412698298579493134e-04 + z * (2.75573137070700676789e-06 + z * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10)));
+    let stail = r * z * (-1.66666666666666324348e-01 + z * sr);
+    let s_hi = r + stail;
+    let s_lo = stail - (s_hi * one - r);
+    let cr = z * (4.16666666666666019037e-02 + z * (-1.38888888888741095749e-03 + z * (2.48015872894767294178e-05 + z * (-2.75573143513906633035e-07 + z * (2.08757232129817482790e-09 + z * -1.13596475577881948265e-11)))));
+    let hz = 0.5 * z;
+    let w = 1.0 - hz;
+    let ctail = ((1.0 - w * one) - hz) + z * cr;
+    let c_hi = w + ctail;
+    let c_lo = ctail - (c_hi * one - w);
+    // the argument's low part, to first order
+    let sn = vec2<real>(s_hi, s_lo + c_hi * r_lo);
+    let cs = vec2<real>(c_hi, c_lo - s_hi * r_lo);
+    if q == 0 {
+        return vec4<real>(sn, cs);
+    } else if q == 1 {
+        return vec4<real>(cs, -sn);
+    } else if q == 2 {
+        return vec4<real>(-sn, -cs);
+    }
+    return vec4<real>(-cs, sn);
+}
+
 fn p_atan(x0: real) -> real {
     let neg = x0 < 0.0;
     var x = abs(x0);
@@ -259,6 +294,13 @@ fn comp_add(hi: real, lo: real, x: real) -> vec2<real> {
     let y = x + lo;
     let t = hi + y;
     return vec2<real>(t, y - (t * one - hi));
+}
+
+// a + b as (sum, its rounding error) (TwoSum; `one` as in comp_add)
+fn two_sum(a: real, b: real) -> vec2<real> {
+    let t = a + b;
+    let bb = t * one - a;
+    return vec2<real>(t, (a - (t * one - bb)) + (b - bb));
 }
 
 // acc.sum[n] + acc.lo[n] += x
@@ -388,18 +430,31 @@ fn leg(i: u32, p: Params, phi: real, f: real, k: u32, eval: bool, fh: vec2<real>
     let vy = (*st).v[o + 1u];
     let w1 = (*st).v[o + 2u];
     let w2 = (*st).v[o + 3u];
-    let s1 = m_sin(th1);
-    let c1 = m_cos(th1);
-    let s12 = m_sin(th1 + th2);
-    let c12 = m_cos(th1 + th2);
+    let sc1 = p_sincos2(th1);
+    let th12 = two_sum(th1, th2);
+    let sc12 = p_sincos2(th12.x);
+    let s1 = sc1.x;
+    let c1 = sc1.z;
+    let s12 = sc12.x;
+    let c12 = sc12.z;
     let s2 = m_sin(th2);
     let c2 = m_cos(th2);
     let jx1 = a * c1 + b * c12;
     let jx2 = b * c12;
     let jy1 = a * s1 + b * s12;
     let jy2 = b * s12;
-    let fxr = xr + (a * s1 + b * s12);
-    let fy = yh + (-a * c1 - b * c12);
+    // the foot as hi + lo sums: the low parts of the state, of θ1 + θ2 and
+    // of the sines and cosines enter to first order
+    let d1 = (*st).q_lo[o + 2u];
+    let d12 = (d1 + (*st).q_lo[o + 3u]) + th12.y;
+    let fx1 = two_sum(a * s1, b * s12);
+    let fx2 = two_sum(xr, fx1.x);
+    let fxr = fx2.x + (((fx1.y + fx2.y) + (*st).q_lo[o])
+        + (a * (sc1.y + c1 * d1) + b * (sc12.y + c12 * d12)));
+    let fy1 = two_sum(yh, -(a * c1));
+    let fy2 = two_sum(fy1.x, -(b * c12));
+    let fy = fy2.x + (((fy1.y + fy2.y) + (*st).q_lo[o + 1u])
+        - (a * (sc1.w - s1 * d1) + b * (sc12.w - s12 * d12)));
     let fvx = vx + jx1 * w1 + jx2 * w2;
     let fvy = vy + jy1 * w1 + jy2 * w2;
     let now = select(fy < 0.0, ((*ctl).first_contact & (1u << i)) != 0u, k == 0u);
