@@ -5,6 +5,21 @@
 //! - `layout`: the host mirrors of the WGSL structs;
 //! - `kernel`: the wrapper of `shaders/hexapod.wgsl` (source, pipelines,
 //!   dispatch loop, read-back).
+//!
+//! Precision (f32): x is kept relative to the moving nominal hip, the cycle
+//! phase comes from exact partial products of the integer step, positions,
+//! velocities and index sums are compensated (hi + lo) sums guarded by a
+//! uniform `one`, the foot position is formed as a compensated sum, and the
+//! ground spring's stretch as a difference of states; trigonometry is the
+//! shader's own (Mesa's f32 acos/atan2 are ~1e-5 rad approximations). The
+//! step-0 contact decisions are made on the host in f64, because the initial
+//! stance feet lie exactly on y = 0 up to rounding (see `layout::first_contact`).
+//!
+//! Batches are split into sub-batches that fit max_storage_buffer_binding_size
+//! and max_compute_workgroups_per_dimension (or the lower limits of
+//! `GpuOptions`); each dispatch advances every instance by at most
+//! `MAX_STEPS_PER_DISPATCH` steps and each instance stops at its own window
+//! end or at divergence.
 
 pub mod kernel;
 pub mod layout;
@@ -20,11 +35,17 @@ use layout::{GpuControl, GpuParams, GpuState, Real};
 /// steps stay well inside that, and a dispatch stays short on any device.
 pub const MAX_STEPS_PER_DISPATCH: u32 = 1024;
 
+/// The fewest steps one dispatch advances an instance: each dispatch loads
+/// and stores every instance's state, which fewer steps would not amortise.
+pub const MIN_STEPS_PER_DISPATCH: u32 = 32;
+
 /// Engine options beyond `BackendOptions` (mostly for tests and benches).
 #[derive(Clone, Debug)]
 pub struct GpuOptions {
     /// Instance-steps per dispatch (bounds the time of one dispatch); the
-    /// steps per dispatch are this divided by max(instances, 64).
+    /// steps per dispatch are this divided by max(instances, 64), within
+    /// [MIN_STEPS_PER_DISPATCH, MAX_STEPS_PER_DISPATCH]. The default, 2^22,
+    /// is a few milliseconds on a hardware GPU and about 2 s on lavapipe.
     pub work_per_dispatch: u64,
     /// Overrides (lowers) the device's max_storage_buffer_binding_size when
     /// splitting a batch into sub-batches.
@@ -36,7 +57,7 @@ pub struct GpuOptions {
 impl Default for GpuOptions {
     fn default() -> Self {
         GpuOptions {
-            work_per_dispatch: 1 << 19,
+            work_per_dispatch: 1 << 22,
             max_binding_size: None,
             max_workgroups: None,
         }
@@ -194,7 +215,7 @@ impl GpuBackend {
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(SimError::Gpu(format!("shader compilation: {e}")));
         }
-        Ok(GpuBackend {
+        let backend = GpuBackend {
             device,
             queue,
             kernel,
@@ -202,7 +223,24 @@ impl GpuBackend {
             limits,
             precision: opts.precision,
             options,
-        })
+        };
+        backend.warm_up()?;
+        Ok(backend)
+    }
+
+    /// Runs both entry points once: drivers such as lavapipe compile a
+    /// pipeline at its first dispatch (seconds for this kernel), which then
+    /// happens here and not in the first batch.
+    fn warm_up(&self) -> Result<(), SimError> {
+        self.probe_compensated_sum(1)?;
+        let sim = crate::config::SimSettings {
+            dt: 1e-3,
+            warmup_cycles: 0.0,
+            eval_cycles: 1e-3,
+        };
+        let batch = Batch::new(sim, vec![crate::config::Params::default()]);
+        self.run(&batch, &|_| {})?;
+        Ok(())
     }
 
     pub fn precision(&self) -> Precision {
@@ -285,7 +323,7 @@ impl GpuBackend {
                 .collect();
             let n = params.len() as u64;
             let steps = (self.options.work_per_dispatch / n.max(64))
-                .clamp(1, MAX_STEPS_PER_DISPATCH as u64);
+                .clamp(MIN_STEPS_PER_DISPATCH as u64, MAX_STEPS_PER_DISPATCH as u64);
             let r = kernel::run_sub_batch(
                 &self.device,
                 &self.queue,

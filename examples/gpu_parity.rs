@@ -1,4 +1,6 @@
-// per-instance worst relative error of the gpu f64 vs reference on the parity set
+//! Per-instance relative error of each index, GPU engine (`f32` or `f64`)
+//! against the f64 reference on the parity set (dt = 1e-4); NOSWITCH=1 sets
+//! kf_high = kf_low. `cargo run --release --example gpu_parity -- f32`
 use hexsweep::backends::{BackendOptions, Precision};
 use hexsweep::batch::{Backend, Batch};
 use hexsweep::config::{Params, Profile, SimSettings};
@@ -37,7 +39,15 @@ fn main() {
             warmup_cycles: 0.5,
             eval_cycles: 1.0,
         },
-        parity_set(64, 20261213),
+        {
+            let mut set = parity_set(64, 20261213);
+            if std::env::var("NOSWITCH").is_ok() {
+                for p in set.iter_mut() {
+                    p.kf_high = p.kf_low;
+                }
+            }
+            set
+        },
     );
     let r = b.run(&batch, &|_| {}).unwrap();
     let w = hexsweep::reference::ReferenceBackend

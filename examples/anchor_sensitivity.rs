@@ -1,0 +1,92 @@
+//! Conditioning of the parity set: how far the f64 reference moves when every
+//! contact anchor gets a random ±AMP m error (mode 0), or every hip x
+//! velocity a ±AMP m/s kick each step (mode 1).
+//! `cargo run --release --example anchor_sensitivity -- 0 3e-8`
+use hexsweep::batch::{IndexSums, Windows};
+use hexsweep::config::{Params, Profile, SimSettings};
+use hexsweep::reference::{accumulate, ReferenceSim};
+use rand::{Rng, SeedableRng};
+fn parity_set(n: usize, seed: u64) -> Vec<Params> {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    (0..n)
+        .map(|i| Params {
+            kp: rng.random_range(1000.0..4000.0),
+            kd: rng.random_range(20.0..100.0),
+            kf_low: rng.random_range(0.2..0.95),
+            kf_high: rng.random_range(0.5..1.0),
+            foot_threshold: rng.random_range(0.0..0.03),
+            profile: if i % 2 == 0 {
+                Profile::Cycloid
+            } else {
+                Profile::Sinusoid
+            },
+            foot_clearance: rng.random_range(0.05..0.15),
+            duty_factor: rng.random_range(0.5..0.62),
+            velocity: rng.random_range(0.8..1.2),
+            ..Params::default()
+        })
+        .collect()
+}
+fn run(p: &Params, sim: &SimSettings, amp: f64, which: u32) -> [f64; 8] {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+    let w = Windows::new(p, sim);
+    let mut s = ReferenceSim::new(p, sim.dt);
+    let mut prev = [false; 6];
+    let mut sums = IndexSums::default();
+    for k in 0..w.total() {
+        let rec = s.step();
+        for i in 0..6 {
+            if which == 0 && rec.legs[i].in_contact && !prev[i] {
+                s.legs[i].contact.anchor_x += amp * if rng.random::<bool>() { 1.0 } else { -1.0 };
+            }
+            if which == 1 {
+                s.legs[i].qd[0] += amp * if rng.random::<bool>() { 1.0 } else { -1.0 };
+            }
+            prev[i] = rec.legs[i].in_contact;
+        }
+        if w.in_eval(k) {
+            accumulate(&mut sums, &rec, sim.dt);
+        }
+    }
+    sums.finish(p, sim, w.eval).to_array()
+}
+fn main() {
+    use rayon::prelude::*;
+    let which: u32 = std::env::args()
+        .nth(1)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0);
+    let amp: f64 = std::env::args()
+        .nth(2)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(3e-8);
+    let sim = SimSettings {
+        dt: 1e-4,
+        warmup_cycles: 0.5,
+        eval_cycles: 1.0,
+    };
+    let ps = parity_set(64, 20261213);
+    let rows: Vec<[f64; 8]> = ps
+        .par_iter()
+        .map(|p| {
+            let a = run(p, &sim, 0.0, which);
+            let b = run(p, &sim, amp, which);
+            let mut e = [0.0; 8];
+            for k in 0..8 {
+                e[k] = (a[k] - b[k]).abs() / a[k].abs();
+            }
+            e
+        })
+        .collect();
+    let mut worst = [0.0f64; 8];
+    for e in &rows {
+        for k in 0..8 {
+            worst[k] = worst[k].max(e[k]);
+        }
+    }
+    println!(
+        "which {which} amp {amp:e}: worst {:?}",
+        worst.map(|x| format!("{x:.1e}"))
+    );
+    println!("instance 2: {:?}", rows[2].map(|x| format!("{x:.0e}")));
+}
