@@ -89,4 +89,49 @@ fn main() {
         worst.map(|x| format!("{x:.1e}"))
     );
     println!("instance 2: {:?}", rows[2].map(|x| format!("{x:.0e}")));
+    println!(
+        "instance 2 first differing decision: {:?}",
+        first_difference(&ps[2], &sim, amp)
+    );
+}
+
+/// Steps of instance `i` where the contact flag or the gain decision differ
+/// between the unperturbed reference and one with ±amp anchor errors.
+#[allow(dead_code)]
+pub fn first_difference(
+    p: &Params,
+    sim: &SimSettings,
+    amp: f64,
+) -> Option<(u64, usize, f64, f64, bool, bool)> {
+    let run = |amp: f64| {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+        let w = Windows::new(p, sim);
+        let mut s = ReferenceSim::new(p, sim.dt);
+        let mut prev = [false; 6];
+        let mut out = Vec::new();
+        for _ in 0..w.total() {
+            let rec = s.step();
+            for i in 0..6 {
+                if rec.legs[i].in_contact && !prev[i] {
+                    s.legs[i].contact.anchor_x +=
+                        amp * if rng.random::<bool>() { 1.0 } else { -1.0 };
+                }
+                prev[i] = rec.legs[i].in_contact;
+            }
+            out.push(rec.legs.map(|l| (l.foot.y, l.in_contact)));
+        }
+        out
+    };
+    let a = run(0.0);
+    let b = run(amp);
+    for (k, (ra, rb)) in a.iter().zip(&b).enumerate() {
+        for i in 0..6 {
+            let ga = ra[i].0 <= p.foot_threshold;
+            let gb = rb[i].0 <= p.foot_threshold;
+            if ra[i].1 != rb[i].1 || ga != gb {
+                return Some((k as u64, i, ra[i].0, rb[i].0, ra[i].1, ga));
+            }
+        }
+    }
+    None
 }

@@ -44,8 +44,9 @@ pub const MIN_STEPS_PER_DISPATCH: u32 = 32;
 pub struct GpuOptions {
     /// Instance-steps per dispatch (bounds the time of one dispatch); the
     /// steps per dispatch are this divided by max(instances, 64), within
-    /// [MIN_STEPS_PER_DISPATCH, MAX_STEPS_PER_DISPATCH]. The default, 2^22,
-    /// is a few milliseconds on a hardware GPU and about 2 s on lavapipe.
+    /// [MIN_STEPS_PER_DISPATCH, MAX_STEPS_PER_DISPATCH]. The default, 2^20,
+    /// is about 1 ms on a hardware GPU and 0.5 s on lavapipe (above 32768
+    /// instances the 32-step minimum makes a dispatch longer).
     pub work_per_dispatch: u64,
     /// Overrides (lowers) the device's max_storage_buffer_binding_size when
     /// splitting a batch into sub-batches.
@@ -57,7 +58,7 @@ pub struct GpuOptions {
 impl Default for GpuOptions {
     fn default() -> Self {
         GpuOptions {
-            work_per_dispatch: 1 << 22,
+            work_per_dispatch: 1 << 20,
             max_binding_size: None,
             max_workgroups: None,
         }
