@@ -45,8 +45,8 @@ pub struct GpuOptions {
     /// Instance-steps per dispatch (bounds the time of one dispatch); the
     /// steps per dispatch are this divided by max(instances, 64), within
     /// [MIN_STEPS_PER_DISPATCH, MAX_STEPS_PER_DISPATCH]. The default, 2^20,
-    /// is about 1 ms on a hardware GPU and 0.5 s on lavapipe (above 32768
-    /// instances the 32-step minimum makes a dispatch longer).
+    /// is about 0.5 s on lavapipe (~2e6 instance-steps/s on 2 cores); above
+    /// 32768 instances the 32-step minimum makes a dispatch longer.
     pub work_per_dispatch: u64,
     /// Overrides (lowers) the device's max_storage_buffer_binding_size when
     /// splitting a batch into sub-batches.
