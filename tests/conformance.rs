@@ -9,9 +9,10 @@ use hexsweep::batch::{Backend, Batch};
 
 /// Instantiates the suite for a backend. `$make` is an expression giving
 /// `Option<Box<dyn Backend>>` (None: skipped, with the reason printed), and
-/// `$tol`, `$tol_tau` the tolerances.
+/// `$tol`, `$tol_tau` the tolerances, `$cond_factor` the allowance on
+/// ill-conditioned instances in units of their own sensitivity.
 macro_rules! conformance_suite {
-    ($name:ident, $make:expr, $tol:expr, $tol_tau:expr) => {
+    ($name:ident, $make:expr, $tol:expr, $tol_tau:expr, $cond_factor:expr) => {
         mod $name {
             use super::*;
 
@@ -54,7 +55,14 @@ macro_rules! conformance_suite {
                 let Some(b) = backend() else { return };
                 for case in [&parity_cases().1, &fine_cases().1] {
                     let got = b.run(&case.batch, &|_| {}).expect("backend run");
-                    assert_within_conditioning(stringify!($name), &got, case, $tol, $tol_tau, 4.0);
+                    assert_within_conditioning(
+                        stringify!($name),
+                        &got,
+                        case,
+                        $tol,
+                        $tol_tau,
+                        $cond_factor,
+                    );
                 }
             }
 
@@ -71,3 +79,37 @@ macro_rules! conformance_suite {
         }
     };
 }
+
+/// The GPU engine in `precision` on the best adapter, or None (skipped, or a
+/// failure under CI=true) when there is none.
+fn gpu_backend(precision: hexsweep::backends::Precision) -> Option<Box<dyn Backend>> {
+    let opts = hexsweep::backends::BackendOptions {
+        precision,
+        ..Default::default()
+    };
+    match hexsweep::gpu::GpuBackend::new(&opts) {
+        Ok(b) => {
+            eprintln!("{}", b.describe());
+            Some(Box::new(b))
+        }
+        Err(e) => {
+            require_adapter_or_skip(&e.to_string());
+            None
+        }
+    }
+}
+
+conformance_suite!(
+    gpu_f32,
+    gpu_backend(hexsweep::backends::Precision::F32),
+    PARITY_REL_TOL,
+    TAU_P_REL_TOL,
+    F32_CONDITIONING_FACTOR
+);
+conformance_suite!(
+    gpu_f64,
+    gpu_backend(hexsweep::backends::Precision::F64),
+    F64_REL_TOL,
+    F64_REL_TOL,
+    0.0 // f64 resolves even the ill-conditioned instances
+);

@@ -12,10 +12,13 @@ pub const PARITY_REL_TOL: f64 = 2e-3;
 /// Relative tolerance of tau_p (a maximum over impacts, sensitive to the
 /// exact step at which a foot lands), f32 backends.
 pub const TAU_P_REL_TOL: f64 = 5e-2;
+/// An f32 backend's error on an ill-conditioned instance may reach this many
+/// times the reference's own sensitivity to f32-sized input perturbations.
+pub const F32_CONDITIONING_FACTOR: f64 = 4.0;
 /// Relative tolerance of every index for f64 backends.
 pub const F64_REL_TOL: f64 = 1e-9;
 
-pub use hexsweep::catalogue::{fine_sim, parity_set, parity_sim};
+pub use hexsweep::catalogue::{parity_set, parity_sim};
 
 use std::sync::OnceLock;
 
