@@ -21,3 +21,4 @@ pub mod runner;
 pub mod shard;
 pub mod stability;
 pub mod trace;
+pub mod results;

@@ -1,0 +1,94 @@
+//! Reading a `results.csv` back (for plots after a resumed run, and for
+//! merging shards).
+
+use crate::batch::{Indices, InstanceResult, Status, INDEX_NAMES};
+use crate::error::ConfigError;
+
+/// A parsed results file.
+#[derive(Clone, Debug)]
+pub struct ResultsTable {
+    pub header: csv::StringRecord,
+    pub rows: Vec<csv::StringRecord>,
+    pub ids: Vec<usize>,
+    pub results: Vec<InstanceResult>,
+}
+
+fn bad(file: &str, what: &str, value: &str, message: &str) -> ConfigError {
+    ConfigError::Key {
+        file: file.to_string(),
+        key: what.to_string(),
+        value: value.to_string(),
+        message: message.to_string(),
+    }
+}
+
+/// Parses a results CSV: columns `id`, the swept keys, the eight indices,
+/// `status` and optionally `diverged_at`.
+pub fn parse_results(text: &str, file: &str) -> Result<ResultsTable, ConfigError> {
+    let mut rd = csv::ReaderBuilder::new().from_reader(text.as_bytes());
+    let header = rd
+        .headers()
+        .map_err(|e| bad(file, "header", "", &e.to_string()))?
+        .clone();
+    let col = |name: &str| header.iter().position(|h| h == name);
+    let id_col = col("id").ok_or_else(|| bad(file, "header", "", "no `id` column"))?;
+    let status_col = col("status").ok_or_else(|| bad(file, "header", "", "no `status` column"))?;
+    let index_cols: Vec<usize> = INDEX_NAMES
+        .iter()
+        .map(|n| col(n).ok_or_else(|| bad(file, "header", n, "missing index column")))
+        .collect::<Result<_, _>>()?;
+    let diverged_col = col("diverged_at");
+    let (mut rows, mut ids, mut results) = (Vec::new(), Vec::new(), Vec::new());
+    for (line, rec) in rd.records().enumerate() {
+        let rec = rec.map_err(|e| bad(file, &format!("row {}", line + 1), "", &e.to_string()))?;
+        let at = |c: usize| rec.get(c).unwrap_or("");
+        let id: usize = at(id_col)
+            .parse()
+            .map_err(|_| bad(file, &format!("row {}", line + 1), at(id_col), "bad id"))?;
+        let result = match at(status_col) {
+            "ok" => {
+                let mut v = [0.0; 8];
+                for (k, &c) in index_cols.iter().enumerate() {
+                    v[k] = at(c).parse().map_err(|_| {
+                        bad(file, &format!("id {id} {}", INDEX_NAMES[k]), at(c), "expected a number")
+                    })?;
+                }
+                InstanceResult::ok(Indices::from_array(v))
+            }
+            "diverged" => InstanceResult {
+                status: Status::Diverged,
+                indices: None,
+                diverged_at: diverged_col.and_then(|c| at(c).parse().ok()),
+            },
+            other => return Err(bad(file, &format!("id {id} status"), other, "expected ok or diverged")),
+        };
+        rows.push(rec);
+        ids.push(id);
+        results.push(result);
+    }
+    Ok(ResultsTable {
+        header,
+        rows,
+        ids,
+        results,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_ok_and_diverged_rows() {
+        let text = "id,control.kf_low,E_av,T_L,F_L,tau_p,eps_xH,eps_yH,eps_xF,eps_yF,status,diverged_at\n\
+                    0,0.0,,,,,,,,,diverged,0.429\n\
+                    1,0.9,1,2,3,4,5,6,7,8,ok,\n";
+        let t = parse_results(text, "r.csv").unwrap();
+        assert_eq!(t.ids, vec![0, 1]);
+        assert_eq!(t.results[0].status, Status::Diverged);
+        assert_eq!(t.results[0].diverged_at, Some(0.429));
+        assert_eq!(t.results[1].indices.unwrap().eps_yf, 8.0);
+        let e = parse_results("id,status\n0,ok\n", "r.csv").unwrap_err().to_string();
+        assert!(e.contains("r.csv") && e.contains("E_av"), "{e}");
+    }
+}
