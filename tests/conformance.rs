@@ -56,3 +56,10 @@ macro_rules! conformance_suite {
 // conformance_suite!(cpu, Some(Box::new(hexsweep::cpu::CpuBackend::new(2).unwrap())), PARITY_REL_TOL, TAU_P_REL_TOL);
 #[allow(unused_imports)]
 use conformance_suite;
+
+conformance_suite!(
+    cpu,
+    Some(Box::new(hexsweep::cpu::CpuBackend::new(2).unwrap())),
+    PARITY_REL_TOL,
+    TAU_P_REL_TOL
+);

@@ -1,25 +1,267 @@
-//! The batched CPU backend (scaffold: filled in by the CPU-backend issue).
+//! The batched CPU backend: instances in blocks of `W` = 16 f32 lanes
+//! (structure of arrays, `kernel::Block`), blocks spread over a dedicated
+//! rayon pool. The lane code is branch-free and calls no libm, so LLVM
+//! vectorises it; at run time the widest available instruction set is
+//! chosen (AVX-512, AVX2+FMA, or the portable build).
+//!
+//! Set `HEXSWEEP_CPU_ISA=portable|avx2|avx512` to force one (for
+//! measurements; an unavailable choice falls back to the best available).
+
+pub mod kernel;
+pub mod lanes;
+pub mod math;
+
+use std::time::Instant;
+
+use rayon::prelude::*;
 
 use crate::batch::{Backend, Batch, InstanceResult, Progress};
+use crate::config::{Params, SimSettings};
 use crate::error::SimError;
+use kernel::{Block, CHUNK};
+use lanes::W;
 
+/// The instruction set the kernel is compiled for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Isa {
+    Portable,
+    Avx2,
+    Avx512,
+}
+
+impl Isa {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Isa::Portable => "portable",
+            Isa::Avx2 => "avx2+fma",
+            Isa::Avx512 => "avx512",
+        }
+    }
+
+    /// Whether this machine can run it.
+    pub fn available(self) -> bool {
+        match self {
+            Isa::Portable => true,
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx2 => is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma"),
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx512 => {
+                Isa::Avx2.available()
+                    && is_x86_feature_detected!("avx512f")
+                    && is_x86_feature_detected!("avx512bw")
+                    && is_x86_feature_detected!("avx512dq")
+                    && is_x86_feature_detected!("avx512vl")
+            }
+            #[cfg(not(target_arch = "x86_64"))]
+            _ => false,
+        }
+    }
+
+    /// The best available, or the one named by `HEXSWEEP_CPU_ISA` if it is
+    /// available.
+    pub fn detect() -> Isa {
+        let forced = match std::env::var("HEXSWEEP_CPU_ISA").ok().as_deref() {
+            Some("portable") => Some(Isa::Portable),
+            Some("avx2") => Some(Isa::Avx2),
+            Some("avx512") => Some(Isa::Avx512),
+            _ => None,
+        };
+        if let Some(i) = forced.filter(|i| i.available()) {
+            return i;
+        }
+        [Isa::Avx512, Isa::Avx2]
+            .into_iter()
+            .find(|i| i.available())
+            .unwrap_or(Isa::Portable)
+    }
+}
+
+fn chunk_portable(b: &mut Block, k0: u64, k1: u64) -> u64 {
+    b.run_chunk::<false>(k0, k1)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn chunk_avx2(b: &mut Block, k0: u64, k1: u64) -> u64 {
+    b.run_chunk::<true>(k0, k1)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx2,fma")]
+unsafe fn chunk_avx512(b: &mut Block, k0: u64, k1: u64) -> u64 {
+    b.run_chunk::<true>(k0, k1)
+}
+
+/// Runs steps [k0, k1) of a block with the kernel for `isa`.
+fn run_chunk(isa: Isa, b: &mut Block, k0: u64, k1: u64) -> u64 {
+    match isa {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: `Isa::detect` chose these only where the CPU has them.
+        Isa::Avx512 => unsafe { chunk_avx512(b, k0, k1) },
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: as above.
+        Isa::Avx2 => unsafe { chunk_avx2(b, k0, k1) },
+        _ => chunk_portable(b, k0, k1),
+    }
+}
+
+/// Runs a block to its end (every lane finished or diverged).
+fn run_block(isa: Isa, b: &mut Block, progress: Progress) {
+    let steps = b.steps();
+    let mut k = 0;
+    let mut pending = 0;
+    while k < steps {
+        let k1 = (k + CHUNK).min(steps);
+        pending += run_chunk(isa, b, k, k1);
+        k = k1;
+        if pending >= 8 * CHUNK * W as u64 {
+            progress(pending);
+            pending = 0;
+        }
+        if b.finished(k) {
+            break;
+        }
+    }
+    if pending > 0 {
+        progress(pending);
+    }
+}
+
+/// The batched CPU backend.
 pub struct CpuBackend {
     threads: usize,
+    isa: Isa,
+    pool: rayon::ThreadPool,
 }
 
 impl CpuBackend {
+    /// A backend on `threads` threads (0: all cores).
     pub fn new(threads: usize) -> Result<Self, SimError> {
-        Ok(CpuBackend { threads })
+        Self::with_isa(threads, Isa::detect())
+    }
+
+    /// A backend with a given instruction set (it must be available).
+    pub fn with_isa(threads: usize, isa: Isa) -> Result<Self, SimError> {
+        if !isa.available() {
+            return Err(SimError::Unavailable(format!(
+                "the CPU has no {}",
+                isa.as_str()
+            )));
+        }
+        let threads = if threads == 0 {
+            std::thread::available_parallelism()
+                .map(|n| n.get())
+                .unwrap_or(1)
+        } else {
+            threads
+        };
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .thread_name(|i| format!("hexsweep-cpu-{i}"))
+            .build()
+            .map_err(|e| SimError::Unavailable(format!("cannot start {threads} threads: {e}")))?;
+        Ok(CpuBackend { threads, isa, pool })
+    }
+
+    pub fn threads(&self) -> usize {
+        self.threads
+    }
+
+    pub fn isa(&self) -> Isa {
+        self.isa
     }
 }
 
 impl Backend for CpuBackend {
     fn describe(&self) -> String {
-        format!("cpu ({} threads)", self.threads)
+        format!(
+            "cpu ({} thread{}, f32x{W}, {})",
+            self.threads,
+            if self.threads == 1 { "" } else { "s" },
+            self.isa.as_str()
+        )
     }
-    fn run(&self, _batch: &Batch, _progress: Progress) -> Result<Vec<InstanceResult>, SimError> {
-        Err(SimError::Unavailable(
-            "the CPU backend is not built yet".into(),
-        ))
+
+    fn run(&self, batch: &Batch, progress: Progress) -> Result<Vec<InstanceResult>, SimError> {
+        let n = batch.instances.len();
+        if n == 0 {
+            return Ok(Vec::new());
+        }
+        // Instances of similar length share a block, so that few lanes idle.
+        let windows: Vec<_> = (0..n).map(|i| batch.windows(i)).collect();
+        let mut order: Vec<usize> = (0..n).collect();
+        order.sort_by_key(|&i| windows[i].total());
+        let sim = &batch.sim;
+        let isa = self.isa;
+        let blocks: Vec<Block> = self.pool.install(|| {
+            order
+                .par_chunks(W)
+                .map(|idx| {
+                    let ps: Vec<&Params> = idx.iter().map(|&i| &batch.instances[i]).collect();
+                    let mut b = Block::new(&ps, sim);
+                    run_block(isa, &mut b, progress);
+                    b
+                })
+                .collect()
+        });
+        let mut out = vec![InstanceResult::diverged(f64::NAN); n];
+        for (b, idx) in blocks.iter().zip(order.chunks(W)) {
+            for (l, &i) in idx.iter().enumerate() {
+                out[i] = match b.diverged[l] {
+                    Some(k) => InstanceResult::diverged((k + 1) as f64 * sim.dt),
+                    None => InstanceResult::ok(b.sums(l).finish(
+                        &batch.instances[i],
+                        sim,
+                        windows[i].eval,
+                    )),
+                };
+            }
+        }
+        Ok(out)
     }
+}
+
+/// A throughput measurement.
+#[derive(Clone, Debug)]
+pub struct Measurement {
+    pub backend: String,
+    pub instances: usize,
+    pub steps: u64,
+    pub seconds: f64,
+    /// Instance-steps per second.
+    pub rate: f64,
+}
+
+/// Settings that give `steps` steps in all (half warm-up, half evaluation)
+/// for an instance with parameters `p`.
+pub fn fixed_steps_sim(p: &Params, dt: f64, steps: u64) -> SimSettings {
+    let cycles = (steps / 2) as f64 * dt / p.cycle_time();
+    SimSettings {
+        dt,
+        warmup_cycles: cycles,
+        eval_cycles: cycles,
+    }
+}
+
+/// Times `backend` on `n` copies of `p` for about `steps` steps each.
+pub fn measure(
+    backend: &dyn Backend,
+    p: &Params,
+    dt: f64,
+    n: usize,
+    steps: u64,
+) -> Result<Measurement, SimError> {
+    let batch = Batch::new(fixed_steps_sim(p, dt, steps), vec![p.clone(); n]);
+    let total = batch.instance_steps();
+    let t0 = Instant::now();
+    let r = backend.run(&batch, &|_| {})?;
+    let seconds = t0.elapsed().as_secs_f64();
+    std::hint::black_box(r);
+    Ok(Measurement {
+        backend: backend.describe(),
+        instances: n,
+        steps: total / n.max(1) as u64,
+        seconds,
+        rate: total as f64 / seconds,
+    })
 }

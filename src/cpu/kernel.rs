@@ -1,0 +1,543 @@
+//! One block of `W` instances stepped together (structure of arrays, f32
+//! lanes), following `reference::ReferenceSim::step` and MODEL.md section 7
+//! exactly, in a frame that moves with the nominal hips so that f32 keeps
+//! its precision along the walk:
+//!
+//! - x = x_H − X_i − V_F·t_k and v_x = ẋ_H − V_F (the update
+//!   x_{k+1} = x_k + Δt·v_{x,k+1} is exact in this frame), y = y_H − H_B;
+//! - the foot's x is kept in the same frame; the anchor is the foot's x at
+//!   touchdown in the frame of that step plus the number of steps since
+//!   touchdown, so x_F − x_A = x_F,rel − x_A,rel + V_F·Δt·n;
+//! - the desired foot relative to the desired hip depends only on the local
+//!   phase s (`model::gait::foot_relative`), and s comes from the integer
+//!   step k in f64.
+//!
+//! Index sums are accumulated per step in f32, across 256 steps in f32
+//! blocks, and across blocks in f64.
+
+use super::lanes::{Lanes, M, V, W};
+use super::math::{acos, atan2, sincos, sincos_quarter};
+use crate::batch::{IndexSums, Windows};
+use crate::config::{Params, Profile, SimSettings};
+use crate::model::gait::{desired_foot, desired_hip, phase};
+use crate::model::{G, N_LEGS};
+use crate::reference::desired_joints;
+
+/// Steps per f32 accumulation block (and between progress reports).
+pub const CHUNK: u64 = 256;
+
+/// Accumulator slots: energy, torque², hip force², then err² [leg][4].
+const A_ENERGY: usize = 0;
+const A_TORQUE: usize = 1;
+const A_HIP: usize = 2;
+const A_ERR: usize = 3;
+const N_ACC: usize = A_ERR + 4 * N_LEGS;
+
+/// Per-lane constants derived from `Params`.
+#[derive(Clone, Debug)]
+pub struct BlockParams {
+    pub a: Lanes,
+    pub b: Lanes,
+    pub inv_2ab: Lanes,
+    pub a2b2: Lanes,
+    pub ab: Lanes,
+    pub inv_m: Lanes,
+    pub mg: Lanes,
+    /// H_x1 = ka·c1 + kb·c12, H_x2 = kb·c12 (likewise y with sines)
+    pub ka: Lanes,
+    pub kb: Lanes,
+    /// M2·a·b/2
+    pub kh: Lanes,
+    /// Schur complement S = C − BᵀB/M = [[s11c + s11k·c2, s12c + s12k·c2], [·, s22]]
+    pub s11c: Lanes,
+    pub s11k: Lanes,
+    pub s12c: Lanes,
+    pub s12k: Lanes,
+    pub s22: Lanes,
+    pub kgx: Lanes,
+    pub kgy: Lanes,
+    pub bgx: Lanes,
+    pub bgy: Lanes,
+    pub kbx: Lanes,
+    pub kby: Lanes,
+    pub bbx: Lanes,
+    pub bby: Lanes,
+    pub kp: Lanes,
+    pub kd: Lanes,
+    pub kf_low: Lanes,
+    pub kf_high: Lanes,
+    pub yf0: Lanes,
+    pub tau_max: Lanes,
+    pub ls: Lanes,
+    pub vf: Lanes,
+    pub vf_dt: Lanes,
+    pub half_fc: Lanes,
+    pub fc_pi: Lanes,
+    pub two_fc: Lanes,
+    pub fc_over_pi: Lanes,
+    pub four_fc: Lanes,
+    /// O − L_S·β/2
+    pub base0: Lanes,
+    /// 1 − β
+    pub transfer: Lanes,
+    pub inv_transfer: Lanes,
+    /// 1 / t_T
+    pub inv_tt: Lanes,
+    pub hb: Lanes,
+    pub sinusoid: M,
+    pub phi: [Lanes; N_LEGS],
+    /// Δt / T per lane, in f64 (the phase of step k is k·Δt/T).
+    pub dt_over_t: [f64; W],
+}
+
+/// The state, windows and accumulators of one block.
+#[derive(Clone, Debug)]
+pub struct Block {
+    pub p: BlockParams,
+    pub dt: f32,
+    pub x: [Lanes; N_LEGS],
+    pub y: [Lanes; N_LEGS],
+    pub t1: [Lanes; N_LEGS],
+    pub t2: [Lanes; N_LEGS],
+    pub vx: [Lanes; N_LEGS],
+    pub vy: [Lanes; N_LEGS],
+    pub w1: [Lanes; N_LEGS],
+    pub w2: [Lanes; N_LEGS],
+    pub anchor: [Lanes; N_LEGS],
+    pub nc: [Lanes; N_LEGS],
+    pub contact: [M; N_LEGS],
+    /// Windows per lane; padding lanes have total 0.
+    pub warmup: [u64; W],
+    pub total: [u64; W],
+    /// Step at which a lane diverged (t = (k + 1)·Δt), if it did.
+    pub diverged: [Option<u64>; W],
+    /// Low parts of the state (compensated updates): vx vy w1 w2 x y t1 t2.
+    lo: [[Lanes; N_LEGS]; 8],
+    part: [Lanes; N_ACC],
+    sums: [[f64; W]; N_ACC],
+    tau_peak: Lanes,
+}
+
+fn lanes_of(ps: &[&Params], f: impl Fn(&Params) -> f64) -> Lanes {
+    let mut r = [0.0f32; W];
+    for (l, p) in ps.iter().enumerate() {
+        r[l] = f(p) as f32;
+    }
+    Lanes(r)
+}
+
+impl BlockParams {
+    /// `ps` has exactly `W` entries (pad with copies).
+    pub fn new(ps: &[&Params], dt: f64) -> Self {
+        assert_eq!(ps.len(), W);
+        let l = |f: &dyn Fn(&Params) -> f64| lanes_of(ps, f);
+        let mt = |p: &Params| p.body_mass / N_LEGS as f64 + p.m1 + p.m2;
+        let ka = |p: &Params| p.m1 * p.l1 / 2.0 + p.m2 * p.l1;
+        let kb = |p: &Params| p.m2 * p.l2 / 2.0;
+        let i2 = |p: &Params| p.m2 * p.l2 * p.l2 / 12.0;
+        // H11 = h11c + kab·c2, H12 = h12c + kab/2·c2, H22 = h12c
+        let h11c = |p: &Params| {
+            p.m1 * p.l1 * p.l1 / 12.0
+                + p.m1 * p.l1 * p.l1 / 4.0
+                + i2(p)
+                + p.m2 * (p.l1 * p.l1 + p.l2 * p.l2 / 4.0)
+        };
+        let h12c = |p: &Params| i2(p) + p.m2 * p.l2 * p.l2 / 4.0;
+        let kab = |p: &Params| p.m2 * p.l1 * p.l2;
+        let mut phi = [Lanes::ZERO; N_LEGS];
+        for (i, ph) in phi.iter_mut().enumerate() {
+            *ph = l(&|p| phase(i, p.duty_factor));
+        }
+        let mut dt_over_t = [0.0; W];
+        for (d, p) in dt_over_t.iter_mut().zip(ps) {
+            *d = dt / p.cycle_time();
+        }
+        BlockParams {
+            a: l(&|p| p.l1),
+            b: l(&|p| p.l2),
+            inv_2ab: l(&|p| 1.0 / (2.0 * p.l1 * p.l2)),
+            a2b2: l(&|p| p.l1 * p.l1 + p.l2 * p.l2),
+            ab: l(&|p| p.l1 * p.l2),
+            inv_m: l(&|p| 1.0 / mt(p)),
+            mg: l(&|p| mt(p) * G),
+            ka: l(&ka),
+            kb: l(&kb),
+            kh: l(&|p| kab(p) / 2.0),
+            s11c: l(&|p| h11c(p) - (ka(p) * ka(p) + kb(p) * kb(p)) / mt(p)),
+            s11k: l(&|p| kab(p) - 2.0 * ka(p) * kb(p) / mt(p)),
+            s12c: l(&|p| h12c(p) - kb(p) * kb(p) / mt(p)),
+            s12k: l(&|p| kab(p) / 2.0 - ka(p) * kb(p) / mt(p)),
+            s22: l(&|p| h12c(p) - kb(p) * kb(p) / mt(p)),
+            kgx: l(&|p| p.ground_kx),
+            kgy: l(&|p| p.ground_ky),
+            bgx: l(&|p| p.ground_bx),
+            bgy: l(&|p| p.ground_by),
+            kbx: l(&|p| p.body_kx),
+            kby: l(&|p| p.body_ky),
+            bbx: l(&|p| p.body_bx),
+            bby: l(&|p| p.body_by),
+            kp: l(&|p| p.kp),
+            kd: l(&|p| p.kd),
+            kf_low: l(&|p| p.kf_low),
+            kf_high: l(&|p| p.kf_high),
+            yf0: l(&|p| p.foot_threshold),
+            tau_max: l(&|p| p.tau_max),
+            ls: l(&|p| p.step_length),
+            vf: l(&|p| p.velocity),
+            vf_dt: l(&|p| p.velocity * dt),
+            half_fc: l(&|p| p.foot_clearance / 2.0),
+            fc_pi: l(&|p| p.foot_clearance * std::f64::consts::PI),
+            two_fc: l(&|p| 2.0 * p.foot_clearance),
+            fc_over_pi: l(&|p| p.foot_clearance / std::f64::consts::PI),
+            four_fc: l(&|p| 4.0 * p.foot_clearance),
+            base0: l(&|p| p.foot_offset - p.step_length * p.duty_factor / 2.0),
+            transfer: l(&|p| 1.0 - p.duty_factor),
+            inv_transfer: l(&|p| 1.0 / (1.0 - p.duty_factor)),
+            inv_tt: l(&|p| 1.0 / ((1.0 - p.duty_factor) * p.cycle_time())),
+            hb: l(&|p| p.body_height),
+            sinusoid: M::from_fn(|i| ps[i].profile == Profile::Sinusoid),
+            phi,
+            dt_over_t,
+        }
+    }
+}
+
+impl Block {
+    /// A block of up to `W` instances (`ps` non-empty, at most `W`); the
+    /// remaining lanes are padding (copies of the last instance that never
+    /// run).
+    pub fn new(ps: &[&Params], sim: &SimSettings) -> Self {
+        assert!(!ps.is_empty() && ps.len() <= W);
+        let mut padded: Vec<&Params> = ps.to_vec();
+        while padded.len() < W {
+            padded.push(ps[ps.len() - 1]);
+        }
+        let p = BlockParams::new(&padded, sim.dt);
+        let mut b = Block {
+            p,
+            dt: sim.dt as f32,
+            x: [Lanes::ZERO; N_LEGS],
+            y: [Lanes::ZERO; N_LEGS],
+            t1: [Lanes::ZERO; N_LEGS],
+            t2: [Lanes::ZERO; N_LEGS],
+            vx: [Lanes::ZERO; N_LEGS],
+            vy: [Lanes::ZERO; N_LEGS],
+            w1: [Lanes::ZERO; N_LEGS],
+            w2: [Lanes::ZERO; N_LEGS],
+            anchor: [Lanes::ZERO; N_LEGS],
+            nc: [Lanes::ZERO; N_LEGS],
+            contact: [M::FALSE; N_LEGS],
+            warmup: [0; W],
+            total: [0; W],
+            diverged: [None; W],
+            lo: [[Lanes::ZERO; N_LEGS]; 8],
+            part: [Lanes::ZERO; N_ACC],
+            sums: [[0.0; W]; N_ACC],
+            tau_peak: Lanes::ZERO,
+        };
+        for (l, pp) in padded.iter().enumerate() {
+            // initial state: hips at their desired positions and velocities
+            // (x = y = v = 0 in the moving frame), joints from the IK at t = 0
+            for i in 0..N_LEGS {
+                let hip = desired_hip(pp, i, 0.0);
+                let foot = desired_foot(pp, i, 0.0);
+                let (th, thd) = desired_joints(pp, &hip, &foot);
+                b.t1[i].0[l] = th.x as f32;
+                b.t2[i].0[l] = th.y as f32;
+                b.w1[i].0[l] = thd.x as f32;
+                b.w2[i].0[l] = thd.y as f32;
+            }
+            if l < ps.len() {
+                let w = Windows::new(pp, sim);
+                b.warmup[l] = w.warmup;
+                b.total[l] = w.total();
+            }
+        }
+        b
+    }
+
+    /// The number of steps the block runs (the longest lane).
+    pub fn steps(&self) -> u64 {
+        self.total.iter().copied().max().unwrap_or(0)
+    }
+
+    /// Lanes still running at step k.
+    fn live(&self, k: u64) -> M {
+        M::from_fn(|l| k < self.total[l] && self.diverged[l].is_none())
+    }
+
+    /// The index sums of lane l (after the run).
+    pub fn sums(&self, l: usize) -> IndexSums {
+        let dt = self.dt as f64;
+        let mut s = IndexSums {
+            energy: self.sums[A_ENERGY][l] * dt,
+            torque_sq: self.sums[A_TORQUE][l] * dt,
+            hip_force_sq: self.sums[A_HIP][l] * dt,
+            tau_peak: self.tau_peak.0[l] as f64,
+            err_sq: [[0.0; 4]; N_LEGS],
+        };
+        for i in 0..N_LEGS {
+            for c in 0..4 {
+                s.err_sq[i][c] = self.sums[A_ERR + 4 * i + c][l];
+            }
+        }
+        s
+    }
+
+    fn flush(&mut self) {
+        for (s, p) in self.sums.iter_mut().zip(self.part.iter_mut()) {
+            for l in 0..W {
+                s[l] += p.0[l] as f64;
+            }
+            *p = Lanes::ZERO;
+        }
+    }
+
+    /// Runs steps [k0, k1) (k1 − k0 ≤ CHUNK), flushing the f32 partial
+    /// sums at the end. Returns the instance-steps done by live lanes.
+    #[inline(always)]
+    pub fn run_chunk<const F: bool>(&mut self, k0: u64, k1: u64) -> u64 {
+        let mut done = 0;
+        for l in 0..W {
+            let end = self.total[l].min(k1);
+            if self.diverged[l].is_none() && end > k0 {
+                done += end - k0;
+            }
+        }
+        for k in k0..k1 {
+            let ev = M::from_fn(|l| k >= self.warmup[l] && k < self.total[l]);
+            let bad = self.step::<F>(k, ev);
+            if bad.any() {
+                let live = self.live(k);
+                for l in 0..W {
+                    if bad.get(l) && live.get(l) {
+                        self.diverged[l] = Some(k);
+                    }
+                }
+            }
+        }
+        self.flush();
+        done
+    }
+
+    /// Whether every lane has finished or diverged by step k.
+    pub fn finished(&self, k: u64) -> bool {
+        !self.live(k).any()
+    }
+
+    /// Step k (MODEL.md section 7): items 1–5, with the indices accumulated
+    /// in the lanes of `ev`. Returns the lanes whose new state is not finite
+    /// or has a hip below the ground.
+    #[inline(always)]
+    fn step<const F: bool>(&mut self, k: u64, ev: M) -> M {
+        let p = &self.p;
+        let s = |x: &Lanes| V::<F>::load(x);
+        let zero = V::<F>::splat(0.0);
+        let one = V::<F>::splat(1.0);
+        let dt = V::<F>::splat(self.dt);
+
+        // phase of the cycle at t_k, from the integer k, in f64
+        let mut c0 = [0.0f32; W];
+        for (l, c) in c0.iter_mut().enumerate() {
+            const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5·2^52
+            let t = k as f64 * p.dt_over_t[l];
+            let r = (t + MAGIC) - MAGIC;
+            let fl = if r > t { r - 1.0 } else { r };
+            *c = (t - fl) as f32;
+        }
+        let c0 = V::<F>(c0);
+
+        // body compliance from the hips before the update
+        let mut fhx = [zero; N_LEGS];
+        let mut fhy = [zero; N_LEGS];
+        let (kbx, kby, bbx, bby) = (s(&p.kbx), s(&p.kby), s(&p.bbx), s(&p.bby));
+        for &(i, j) in crate::model::forces::BODY_EDGES.iter() {
+            let ex = s(&self.x[i]) - s(&self.x[j]);
+            let ey = s(&self.y[i]) - s(&self.y[j]);
+            let evx = s(&self.vx[i]) - s(&self.vx[j]);
+            let evy = s(&self.vy[i]) - s(&self.vy[j]);
+            let fx = -(kbx.mul_add(ex, bbx * evx));
+            let fy = -(kby.mul_add(ey, bby * evy));
+            fhx[i] = fhx[i] + fx;
+            fhy[i] = fhy[i] + fy;
+            fhx[j] = fhx[j] - fx;
+            fhy[j] = fhy[j] - fy;
+        }
+
+        let (a, b) = (s(&p.a), s(&p.b));
+        let (ka, kb, kh) = (s(&p.ka), s(&p.kb), s(&p.kh));
+        let inv_m = s(&p.inv_m);
+        let hb = s(&p.hb);
+        let (ls, vf) = (s(&p.ls), s(&p.vf));
+        let mut e_energy = zero;
+        let mut e_torque = zero;
+        let mut e_hip = zero;
+        let mut e_peak = zero;
+        let mut bad = M::FALSE;
+
+        for i in 0..N_LEGS {
+            // 1. desired foot relative to the desired hip, at the local phase
+            let sph = c0 - s(&p.phi[i]);
+            let sph = sph.lt(zero).select(sph + one, sph);
+            let transfer = sph.lt(s(&p.transfer));
+            let u = sph * s(&p.inv_transfer);
+            let (sn, cs) = sincos_quarter(u * 4.0);
+            let base = ls.neg_mul_add(sph, s(&p.base0));
+            let one_m_cs = one - cs;
+            let xt = ls.mul_add(
+                sn.neg_mul_add(V::splat(0.5 / std::f32::consts::PI), u),
+                base,
+            );
+            let inv_tt = s(&p.inv_tt);
+            let vxt = (ls * one_m_cs).mul_add(inv_tt, -vf);
+            // cycloid
+            let yc = s(&p.half_fc) * one_m_cs;
+            let dyc = s(&p.fc_pi) * sn;
+            // sinusoid: u' = min(u, 1 − u), σ = −1 for u ≥ ½
+            let neg = u.ge(V::splat(0.5));
+            let up = u.min(one - u);
+            let sig_s = neg.select(-sn, sn);
+            let ys = s(&p.two_fc).mul_add(up, -(s(&p.fc_over_pi) * sig_s * cs));
+            let dys_abs = s(&p.four_fc) * sn * sn;
+            let dys = neg.select(-dys_abs, dys_abs);
+            let sinus = p.sinusoid;
+            let ysw = sinus.select(ys, yc);
+            let dysw = sinus.select(dys, dyc);
+            let rx = transfer.select(xt, base + ls);
+            let ry = transfer.select(ysw, zero) - hb;
+            let vrx = transfer.select(vxt, -vf);
+            let vry = transfer.select(dysw * inv_tt, zero);
+
+            // IK (section 4)
+            let d2 = rx.mul_add(rx, ry * ry);
+            let c2d = ((d2 - s(&p.a2b2)) * s(&p.inv_2ab)).clamp(-one, one);
+            let th2d = -acos(c2d);
+            let s2d = -((one - c2d) * (one + c2d)).max(zero).sqrt();
+            let k1 = b.mul_add(c2d, a);
+            let k2 = b * s2d;
+            let th1d = atan2(rx, -ry) - atan2(k2, k1);
+            let inv_d2 = one / d2;
+            let s1d = rx.mul_add(k1, ry * k2) * inv_d2;
+            let c1d = (-ry).mul_add(k1, rx * k2) * inv_d2;
+            let s12d = s1d.mul_add(c2d, c1d * s2d);
+            let c12d = c1d.mul_add(c2d, -(s1d * s2d));
+            let j11 = a.mul_add(c1d, b * c12d);
+            let j12 = b * c12d;
+            let j21 = a.mul_add(s1d, b * s12d);
+            let j22 = b * s12d;
+            let inv_det = one / (s(&p.ab) * s2d);
+            let thd1 = j22.mul_add(vrx, -(j12 * vry)) * inv_det;
+            let thd2 = j11.mul_add(vry, -(j21 * vrx)) * inv_det;
+
+            // 2. the leg's state, foot, contact, ground force
+            let x = s(&self.x[i]);
+            let y = s(&self.y[i]);
+            let t1 = s(&self.t1[i]);
+            let t2 = s(&self.t2[i]);
+            let vx = s(&self.vx[i]);
+            let vy = s(&self.vy[i]);
+            let w1 = s(&self.w1[i]);
+            let w2 = s(&self.w2[i]);
+            let (s1, c1) = sincos(t1);
+            let (s12, c12) = sincos(t1 + t2);
+            let c2 = c12.mul_add(c1, s12 * s1);
+            let s2 = s12.mul_add(c1, -(c12 * s1));
+            let j13 = a.mul_add(c1, b * c12);
+            let j14 = b * c12;
+            let j23 = a.mul_add(s1, b * s12);
+            let j24 = b * s12;
+            let fx = x + j23;
+            let fy = (hb - j13) + y;
+            let vfx = j14.mul_add(w2, j13.mul_add(w1, vx + vf));
+            let vfy = j24.mul_add(w2, j23.mul_add(w1, vy));
+            let now = fy.lt(zero);
+            let new = now & !self.contact[i];
+            let anchor = new.select(fx, s(&self.anchor[i]));
+            let nc = new.select(zero, s(&self.nc[i]));
+            let dxa = s(&p.vf_dt).mul_add(nc, fx - anchor);
+            let fgx = now.select(-(s(&p.kgx).mul_add(dxa, s(&p.bgx) * vfx)), zero);
+            let fgy = now.select((-(s(&p.kgy).mul_add(fy, s(&p.bgy) * vfy))).max(zero), zero);
+            anchor.store(&mut self.anchor[i]);
+            (nc + one).store(&mut self.nc[i]);
+            self.contact[i] = now;
+
+            // 3. control
+            let (kp, kd) = (s(&p.kp), s(&p.kd));
+            let tpd1 = kp.mul_add(th1d - t1, kd * (thd1 - w1));
+            let tpd2 = kp.mul_add(th2d - t2, kd * (thd2 - w2));
+            let tf1 = j13.mul_add(fgx, j23 * fgy);
+            let tf2 = j14.mul_add(fgx, j24 * fgy);
+            let kf = fy.le(s(&p.yf0)).select(s(&p.kf_low), s(&p.kf_high));
+            let tc1 = kf * (tpd1 - tf1);
+            let tc2 = kf * (tpd2 - tf2);
+            let tmax = s(&p.tau_max);
+            let tm1 = tc1.clamp(-tmax, tmax);
+            let tm2 = tc2.clamp(-tmax, tmax);
+
+            // 4. indices (the window mask is applied below)
+            e_energy = e_energy + (tm1 * w1).abs() + (tm2 * w2).abs();
+            e_torque = tm1.mul_add(tm1, tm2.mul_add(tm2, e_torque));
+            e_hip = fhx[i].mul_add(fhx[i], fhy[i].mul_add(fhy[i], e_hip));
+            e_peak = e_peak.max(tc1.abs()).max(tc2.abs());
+            let errs = [x, y, rx - fx, (ry + hb) - fy];
+            for (c, e) in errs.iter().enumerate() {
+                let slot = &mut self.part[A_ERR + 4 * i + c];
+                ev.select(e.mul_add(*e, s(slot)), s(slot)).store(slot);
+            }
+
+            // 5. dynamics: H·q̈ = τ + J_Hᵀ·F_RH + J_Fᵀ·F_RF − c − g, by the
+            // Schur complement of the hip block M·I2
+            let hx1 = ka.mul_add(c1, kb * c12);
+            let hx2 = kb * c12;
+            let hy1 = ka.mul_add(s1, kb * s12);
+            let hy2 = kb * s12;
+            let w1sq = w1 * w1;
+            let om = w1 + w2;
+            let omsq = om * om;
+            let cx = -(ka * s1).mul_add(w1sq, kb * s12 * omsq);
+            let cy = (ka * c1).mul_add(w1sq, kb * c12 * omsq);
+            let khs2 = kh * s2;
+            let cq1 = -(khs2 * (w1 + w1 + w2) * w2);
+            let cq2 = khs2 * w1sq;
+            let rxx = fhx[i] + fgx - cx;
+            let ryy = fhy[i] + fgy - cy - s(&p.mg);
+            let r1 = tm1 + tf1 - cq1 - hy1 * G as f32;
+            let r2 = tm2 + tf2 - cq2 - hy2 * G as f32;
+            let s11 = s(&p.s11k).mul_add(c2, s(&p.s11c));
+            let s12 = s(&p.s12k).mul_add(c2, s(&p.s12c));
+            let s22 = s(&p.s22);
+            let u1 = r1 - hx1.mul_add(rxx, hy1 * ryy) * inv_m;
+            let u2 = r2 - hx2.mul_add(rxx, hy2 * ryy) * inv_m;
+            let idet = one / s11.mul_add(s22, -(s12 * s12));
+            let a1 = s22.mul_add(u1, -(s12 * u2)) * idet;
+            let a2 = s11.mul_add(u2, -(s12 * u1)) * idet;
+            let ax = (rxx - hx1.mul_add(a1, hx2 * a2)) * inv_m;
+            let ay = (ryy - hy1.mul_add(a1, hy2 * a2)) * inv_m;
+            let vx = self.lo[0][i].add::<F>(vx, dt * ax);
+            let vy = self.lo[1][i].add::<F>(vy, dt * ay);
+            let w1 = self.lo[2][i].add::<F>(w1, dt * a1);
+            let w2 = self.lo[3][i].add::<F>(w2, dt * a2);
+            let x = self.lo[4][i].add::<F>(x, dt * vx);
+            let y = self.lo[5][i].add::<F>(y, dt * vy);
+            let t1 = self.lo[6][i].add::<F>(t1, dt * w1);
+            let t2 = self.lo[7][i].add::<F>(t2, dt * w2);
+            let sum = ((x + y) + (t1 + t2)) + ((vx + vy) + (w1 + w2));
+            bad = bad | !sum.is_finite() | !(y + hb).ge(zero);
+            x.store(&mut self.x[i]);
+            y.store(&mut self.y[i]);
+            t1.store(&mut self.t1[i]);
+            t2.store(&mut self.t2[i]);
+            vx.store(&mut self.vx[i]);
+            vy.store(&mut self.vy[i]);
+            w1.store(&mut self.w1[i]);
+            w2.store(&mut self.w2[i]);
+        }
+        for (slot, e) in [(A_ENERGY, e_energy), (A_TORQUE, e_torque), (A_HIP, e_hip)] {
+            let acc = &mut self.part[slot];
+            ev.select(s(acc) + e, s(acc)).store(acc);
+        }
+        let tp = s(&self.tau_peak);
+        ev.select(tp.max(e_peak), tp).store(&mut self.tau_peak);
+        bad
+    }
+}

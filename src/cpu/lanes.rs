@@ -1,0 +1,294 @@
+//! Fixed-width lanes: `V<F>` holds one f32 per instance of a block, `M` one
+//! all-ones/all-zeros mask word per instance. Every operation is a straight
+//! loop over the lanes, `#[inline(always)]`, with no branches and no libm
+//! calls, so that LLVM turns it into one (or a few) vector instructions.
+//!
+//! The const parameter `F` says whether `mul_add` may use a fused
+//! multiply-add instruction (true only inside functions compiled with the
+//! `fma` target feature; elsewhere `f32::mul_add` would be a libm call).
+
+use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
+
+/// Lanes per block.
+pub const W: usize = 16;
+
+/// One f32 per lane, in storage (no FMA choice attached).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, align(64))]
+pub struct Lanes(pub [f32; W]);
+
+impl Lanes {
+    pub const ZERO: Lanes = Lanes([0.0; W]);
+    /// Compensated sum: returns hi + d, keeping in `self` the rounding error
+    /// carried to the next addition (2Sum on hi + (d + self)).
+    #[inline(always)]
+    pub fn add<const F: bool>(&mut self, hi: V<F>, d: V<F>) -> V<F> {
+        let b = d + V::load(self);
+        let s = hi + b;
+        let bb = s - hi;
+        let err = (hi - (s - bb)) + (b - bb);
+        err.store(self);
+        s
+    }
+    pub fn splat(x: f32) -> Lanes {
+        Lanes([x; W])
+    }
+}
+
+/// One f32 per lane, in computation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, align(64))]
+pub struct V<const F: bool>(pub [f32; W]);
+
+/// One mask word per lane: all ones (true) or zero (false).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(C, align(64))]
+pub struct M(pub [u32; W]);
+
+macro_rules! lanewise {
+    ($a:expr, $l:ident => $e:expr) => {{
+        let mut r = [0.0f32; W];
+        for $l in 0..W {
+            r[$l] = $e;
+        }
+        V(r)
+    }};
+}
+
+macro_rules! maskwise {
+    ($l:ident => $e:expr) => {{
+        let mut r = [0u32; W];
+        for $l in 0..W {
+            r[$l] = if $e { !0 } else { 0 };
+        }
+        M(r)
+    }};
+}
+
+impl<const F: bool> V<F> {
+    #[inline(always)]
+    pub fn splat(x: f32) -> Self {
+        V([x; W])
+    }
+    #[inline(always)]
+    pub fn load(x: &Lanes) -> Self {
+        V(x.0)
+    }
+    #[inline(always)]
+    pub fn store(self, x: &mut Lanes) {
+        x.0 = self.0;
+    }
+    /// self·b + c, fused when `F`.
+    #[inline(always)]
+    pub fn mul_add(self, b: Self, c: Self) -> Self {
+        if F {
+            lanewise!(self, l => self.0[l].mul_add(b.0[l], c.0[l]))
+        } else {
+            lanewise!(self, l => self.0[l] * b.0[l] + c.0[l])
+        }
+    }
+    /// c − self·b, fused when `F`.
+    #[inline(always)]
+    pub fn neg_mul_add(self, b: Self, c: Self) -> Self {
+        (-self).mul_add(b, c)
+    }
+    #[inline(always)]
+    pub fn sqrt(self) -> Self {
+        lanewise!(self, l => self.0[l].sqrt())
+    }
+    #[inline(always)]
+    pub fn abs(self) -> Self {
+        lanewise!(self, l => f32::from_bits(self.0[l].to_bits() & 0x7fff_ffff))
+    }
+    /// Lane-wise maximum (the second operand when either is NaN).
+    #[inline(always)]
+    pub fn max(self, o: Self) -> Self {
+        lanewise!(self, l => if self.0[l] > o.0[l] { self.0[l] } else { o.0[l] })
+    }
+    /// Lane-wise minimum (the second operand when either is NaN).
+    #[inline(always)]
+    pub fn min(self, o: Self) -> Self {
+        lanewise!(self, l => if self.0[l] < o.0[l] { self.0[l] } else { o.0[l] })
+    }
+    #[inline(always)]
+    pub fn clamp(self, lo: Self, hi: Self) -> Self {
+        self.max(lo).min(hi)
+    }
+    /// Round to the nearest integer (ties to even), for |x| < 2^22, without
+    /// SSE4.1: (x + 1.5·2^23) − 1.5·2^23.
+    #[inline(always)]
+    pub fn round(self) -> Self {
+        const MAGIC: f32 = 12_582_912.0;
+        lanewise!(self, l => (self.0[l] + MAGIC) - MAGIC)
+    }
+    /// Floor, for |x| < 2^22.
+    #[inline(always)]
+    pub fn floor(self) -> Self {
+        let r = self.round();
+        lanewise!(self, l => if r.0[l] > self.0[l] { r.0[l] - 1.0 } else { r.0[l] })
+    }
+    #[inline(always)]
+    pub fn lt(self, o: Self) -> M {
+        maskwise!(l => self.0[l] < o.0[l])
+    }
+    #[inline(always)]
+    pub fn le(self, o: Self) -> M {
+        maskwise!(l => self.0[l] <= o.0[l])
+    }
+    #[inline(always)]
+    pub fn gt(self, o: Self) -> M {
+        maskwise!(l => self.0[l] > o.0[l])
+    }
+    #[inline(always)]
+    pub fn ge(self, o: Self) -> M {
+        maskwise!(l => self.0[l] >= o.0[l])
+    }
+    #[inline(always)]
+    pub fn eq(self, o: Self) -> M {
+        maskwise!(l => self.0[l] == o.0[l])
+    }
+    /// Whether each lane is finite (neither infinite nor NaN).
+    #[inline(always)]
+    pub fn is_finite(self) -> M {
+        maskwise!(l => (self.0[l] - self.0[l]) == 0.0)
+    }
+    /// The sign bit of `s` applied to |self|'s bits xor'd: self·sign(s) for
+    /// s ≠ ±0 (flips the sign of self when s is negative).
+    #[inline(always)]
+    pub fn xor_sign(self, s: Self) -> Self {
+        lanewise!(self, l => f32::from_bits(self.0[l].to_bits() ^ (s.0[l].to_bits() & 0x8000_0000)))
+    }
+}
+
+impl M {
+    pub const FALSE: M = M([0; W]);
+    pub const TRUE: M = M([!0; W]);
+    /// Per lane: `a` where the mask is set, else `b`.
+    #[inline(always)]
+    pub fn select<const F: bool>(self, a: V<F>, b: V<F>) -> V<F> {
+        lanewise!(a, l => f32::from_bits((a.0[l].to_bits() & self.0[l]) | (b.0[l].to_bits() & !self.0[l])))
+    }
+    #[inline(always)]
+    pub fn any(self) -> bool {
+        let mut r = 0u32;
+        for l in 0..W {
+            r |= self.0[l];
+        }
+        r != 0
+    }
+    #[inline(always)]
+    pub fn get(self, l: usize) -> bool {
+        self.0[l] != 0
+    }
+    pub fn from_fn(f: impl Fn(usize) -> bool) -> M {
+        maskwise!(l => f(l))
+    }
+}
+
+impl Not for M {
+    type Output = M;
+    #[inline(always)]
+    fn not(self) -> M {
+        let mut r = [0u32; W];
+        for l in 0..W {
+            r[l] = !self.0[l];
+        }
+        M(r)
+    }
+}
+
+impl BitAnd for M {
+    type Output = M;
+    #[inline(always)]
+    fn bitand(self, o: M) -> M {
+        let mut r = [0u32; W];
+        for l in 0..W {
+            r[l] = self.0[l] & o.0[l];
+        }
+        M(r)
+    }
+}
+
+impl BitOr for M {
+    type Output = M;
+    #[inline(always)]
+    fn bitor(self, o: M) -> M {
+        let mut r = [0u32; W];
+        for l in 0..W {
+            r[l] = self.0[l] | o.0[l];
+        }
+        M(r)
+    }
+}
+
+macro_rules! binop {
+    ($tr:ident, $f:ident, $op:tt) => {
+        impl<const F: bool> $tr for V<F> {
+            type Output = V<F>;
+            #[inline(always)]
+            fn $f(self, o: V<F>) -> V<F> {
+                lanewise!(self, l => self.0[l] $op o.0[l])
+            }
+        }
+        impl<const F: bool> $tr<f32> for V<F> {
+            type Output = V<F>;
+            #[inline(always)]
+            fn $f(self, o: f32) -> V<F> {
+                lanewise!(self, l => self.0[l] $op o)
+            }
+        }
+    };
+}
+
+binop!(Add, add, +);
+binop!(Sub, sub, -);
+binop!(Mul, mul, *);
+binop!(Div, div, /);
+
+impl<const F: bool> Neg for V<F> {
+    type Output = V<F>;
+    #[inline(always)]
+    fn neg(self) -> V<F> {
+        lanewise!(self, l => -self.0[l])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    type P = V<false>;
+
+    #[test]
+    fn round_and_floor_match_std() {
+        let xs: Vec<f32> = (-4000..4000).map(|i| i as f32 * 0.37 + 0.01).collect();
+        for c in xs.chunks(W) {
+            if c.len() < W {
+                continue;
+            }
+            let v = P(c.try_into().unwrap());
+            let (r, f) = (v.round(), v.floor());
+            for l in 0..W {
+                assert_eq!(f.0[l], c[l].floor(), "floor {}", c[l]);
+                assert!((r.0[l] - c[l]).abs() <= 0.5, "round {}", c[l]);
+            }
+        }
+    }
+
+    #[test]
+    fn select_and_masks() {
+        let a = P::splat(1.0);
+        let b = P::splat(2.0);
+        let m = M::from_fn(|l| l % 3 == 0);
+        let s = m.select(a, b);
+        for l in 0..W {
+            assert_eq!(s.0[l], if l % 3 == 0 { 1.0 } else { 2.0 });
+        }
+        let nan = P::splat(f32::NAN);
+        assert!(!nan.is_finite().any());
+        assert!(!P::splat(f32::INFINITY).is_finite().any());
+        assert!(a.is_finite().get(0));
+        assert_eq!(P::splat(-3.0).abs().0[5], 3.0);
+        assert_eq!(P::splat(3.0).xor_sign(P::splat(-1.0)).0[0], -3.0);
+    }
+}
