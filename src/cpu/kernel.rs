@@ -1,6 +1,6 @@
-//! One block of `W` instances stepped together (structure of arrays, f32
+//! One block of `W` instances stepped together (structure of arrays, f64
 //! lanes), following `reference::ReferenceSim::step` and MODEL.md section 7
-//! exactly, in a frame that moves with the nominal hips so that f32 keeps
+//! exactly, in a frame that moves with the nominal hips so that the state keeps
 //! its precision along the walk:
 //!
 //! - x = x_H − X_i − V_F·t_k and v_x = ẋ_H − V_F (the update
@@ -12,18 +12,18 @@
 //!   phase s (`model::gait::foot_relative`), and s comes from the integer
 //!   step k in f64.
 //!
-//! Index sums are accumulated per step in f32, across 256 steps in f32
-//! blocks, and across blocks in f64.
+//! Index sums are accumulated per step across the legs, over blocks of 256
+//! steps, then across blocks (pairwise-like summation in f64).
 
-use super::lanes::{Lanes, M, V, W};
-use super::math::{acos, atan2, sincos, sincos_quarter};
+use super::lanes::{Lanes, E, M, V, W};
+use super::math::{atan2, sincos, sincos_quarter};
 use crate::batch::{IndexSums, Windows};
 use crate::config::{Params, Profile, SimSettings};
 use crate::model::gait::{desired_foot, desired_hip, phase};
 use crate::model::{G, N_LEGS};
 use crate::reference::desired_joints;
 
-/// Steps per f32 accumulation block (and between progress reports).
+/// Steps per accumulation block (and between progress reports).
 pub const CHUNK: u64 = 256;
 
 /// Accumulator slots: energy, torque², hip force², then err² [leg][4].
@@ -94,7 +94,7 @@ pub struct BlockParams {
 #[derive(Clone, Debug)]
 pub struct Block {
     pub p: BlockParams,
-    pub dt: f32,
+    pub dt: E,
     pub x: [Lanes; N_LEGS],
     pub y: [Lanes; N_LEGS],
     pub t1: [Lanes; N_LEGS],
@@ -111,17 +111,15 @@ pub struct Block {
     pub total: [u64; W],
     /// Step at which a lane diverged (t = (k + 1)·Δt), if it did.
     pub diverged: [Option<u64>; W],
-    /// Low parts of the state (compensated updates): vx vy w1 w2 x y t1 t2.
-    lo: [[Lanes; N_LEGS]; 8],
     part: [Lanes; N_ACC],
     sums: [[f64; W]; N_ACC],
     tau_peak: Lanes,
 }
 
 fn lanes_of(ps: &[&Params], f: impl Fn(&Params) -> f64) -> Lanes {
-    let mut r = [0.0f32; W];
+    let mut r = [0.0 as E; W];
     for (l, p) in ps.iter().enumerate() {
-        r[l] = f(p) as f32;
+        r[l] = f(p) as E;
     }
     Lanes(r)
 }
@@ -215,7 +213,7 @@ impl Block {
         let p = BlockParams::new(&padded, sim.dt);
         let mut b = Block {
             p,
-            dt: sim.dt as f32,
+            dt: sim.dt as E,
             x: [Lanes::ZERO; N_LEGS],
             y: [Lanes::ZERO; N_LEGS],
             t1: [Lanes::ZERO; N_LEGS],
@@ -230,7 +228,6 @@ impl Block {
             warmup: [0; W],
             total: [0; W],
             diverged: [None; W],
-            lo: [[Lanes::ZERO; N_LEGS]; 8],
             part: [Lanes::ZERO; N_ACC],
             sums: [[0.0; W]; N_ACC],
             tau_peak: Lanes::ZERO,
@@ -242,10 +239,10 @@ impl Block {
                 let hip = desired_hip(pp, i, 0.0);
                 let foot = desired_foot(pp, i, 0.0);
                 let (th, thd) = desired_joints(pp, &hip, &foot);
-                b.t1[i].0[l] = th.x as f32;
-                b.t2[i].0[l] = th.y as f32;
-                b.w1[i].0[l] = thd.x as f32;
-                b.w2[i].0[l] = thd.y as f32;
+                b.t1[i].0[l] = th.x as E;
+                b.t2[i].0[l] = th.y as E;
+                b.w1[i].0[l] = thd.x as E;
+                b.w2[i].0[l] = thd.y as E;
             }
             if l < ps.len() {
                 let w = Windows::new(pp, sim);
@@ -293,7 +290,7 @@ impl Block {
         }
     }
 
-    /// Runs steps [k0, k1) (k1 − k0 ≤ CHUNK), flushing the f32 partial
+    /// Runs steps [k0, k1) (k1 − k0 ≤ CHUNK), flushing the partial
     /// sums at the end. Returns the instance-steps done by live lanes.
     #[inline(always)]
     pub fn run_chunk<const F: bool>(&mut self, k0: u64, k1: u64) -> u64 {
@@ -337,13 +334,13 @@ impl Block {
         let dt = V::<F>::splat(self.dt);
 
         // phase of the cycle at t_k, from the integer k, in f64
-        let mut c0 = [0.0f32; W];
+        let mut c0 = [0.0 as E; W];
         for (l, c) in c0.iter_mut().enumerate() {
             const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5·2^52
             let t = k as f64 * p.dt_over_t[l];
             let r = (t + MAGIC) - MAGIC;
             let fl = if r > t { r - 1.0 } else { r };
-            *c = (t - fl) as f32;
+            *c = (t - fl) as E;
         }
         let c0 = V::<F>(c0);
 
@@ -385,7 +382,7 @@ impl Block {
             let base = ls.neg_mul_add(sph, s(&p.base0));
             let one_m_cs = one - cs;
             let xt = ls.mul_add(
-                sn.neg_mul_add(V::splat(0.5 / std::f32::consts::PI), u),
+                sn.neg_mul_add(V::splat(0.5 / std::f64::consts::PI), u),
                 base,
             );
             let inv_tt = s(&p.inv_tt);
@@ -408,17 +405,25 @@ impl Block {
             let vrx = transfer.select(vxt, -vf);
             let vry = transfer.select(dysw * inv_tt, zero);
 
-            // IK (section 4)
+            // IK (section 4). θ2d = −acos(c2) = −atan2(√(1 − c2²), c2);
+            // θ1d = α − γ, α = atan2(r_x, −r_y), γ = atan2(b·sin θ2d, a + b·c2),
+            // whose sine and cosine follow from those of α and γ without
+            // trigonometry; θ1d is their atan2, taken in (−π/2, 3π/2) (α is
+            // in (−π/2, π/2) since the foot is below the hip, γ in [−π, 0]).
             let d2 = rx.mul_add(rx, ry * ry);
             let c2d = ((d2 - s(&p.a2b2)) * s(&p.inv_2ab)).clamp(-one, one);
-            let th2d = -acos(c2d);
-            let s2d = -((one - c2d) * (one + c2d)).max(zero).sqrt();
+            let sin2 = ((one - c2d) * (one + c2d)).sqrt();
+            let th2d = -atan2(sin2, c2d);
+            let s2d = -sin2;
             let k1 = b.mul_add(c2d, a);
             let k2 = b * s2d;
-            let th1d = atan2(rx, -ry) - atan2(k2, k1);
             let inv_d2 = one / d2;
             let s1d = rx.mul_add(k1, ry * k2) * inv_d2;
             let c1d = (-ry).mul_add(k1, rx * k2) * inv_d2;
+            let th1d = atan2(s1d, c1d);
+            let th1d = th1d
+                .lt(V::splat(-std::f64::consts::FRAC_PI_2))
+                .select(th1d + std::f64::consts::TAU, th1d);
             let s12d = s1d.mul_add(c2d, c1d * s2d);
             let c12d = c1d.mul_add(c2d, -(s1d * s2d));
             let j11 = a.mul_add(c1d, b * c12d);
@@ -501,8 +506,8 @@ impl Block {
             let cq2 = khs2 * w1sq;
             let rxx = fhx[i] + fgx - cx;
             let ryy = fhy[i] + fgy - cy - s(&p.mg);
-            let r1 = tm1 + tf1 - cq1 - hy1 * G as f32;
-            let r2 = tm2 + tf2 - cq2 - hy2 * G as f32;
+            let r1 = tm1 + tf1 - cq1 - hy1 * G as E;
+            let r2 = tm2 + tf2 - cq2 - hy2 * G as E;
             let s11 = s(&p.s11k).mul_add(c2, s(&p.s11c));
             let s12 = s(&p.s12k).mul_add(c2, s(&p.s12c));
             let s22 = s(&p.s22);
@@ -513,14 +518,14 @@ impl Block {
             let a2 = s11.mul_add(u2, -(s12 * u1)) * idet;
             let ax = (rxx - hx1.mul_add(a1, hx2 * a2)) * inv_m;
             let ay = (ryy - hy1.mul_add(a1, hy2 * a2)) * inv_m;
-            let vx = self.lo[0][i].add::<F>(vx, dt * ax);
-            let vy = self.lo[1][i].add::<F>(vy, dt * ay);
-            let w1 = self.lo[2][i].add::<F>(w1, dt * a1);
-            let w2 = self.lo[3][i].add::<F>(w2, dt * a2);
-            let x = self.lo[4][i].add::<F>(x, dt * vx);
-            let y = self.lo[5][i].add::<F>(y, dt * vy);
-            let t1 = self.lo[6][i].add::<F>(t1, dt * w1);
-            let t2 = self.lo[7][i].add::<F>(t2, dt * w2);
+            let vx = dt.mul_add(ax, vx);
+            let vy = dt.mul_add(ay, vy);
+            let w1 = dt.mul_add(a1, w1);
+            let w2 = dt.mul_add(a2, w2);
+            let x = dt.mul_add(vx, x);
+            let y = dt.mul_add(vy, y);
+            let t1 = dt.mul_add(w1, t1);
+            let t2 = dt.mul_add(w2, t2);
             let sum = ((x + y) + (t1 + t2)) + ((vx + vy) + (w1 + w2));
             bad = bad | !sum.is_finite() | !(y + hb).ge(zero);
             x.store(&mut self.x[i]);

@@ -1,53 +1,49 @@
-//! Fixed-width lanes: `V<F>` holds one f32 per instance of a block, `M` one
+//! Fixed-width lanes: `V<F>` holds one E per instance of a block, `M` one
 //! all-ones/all-zeros mask word per instance. Every operation is a straight
 //! loop over the lanes, `#[inline(always)]`, with no branches and no libm
 //! calls, so that LLVM turns it into one (or a few) vector instructions.
 //!
 //! The const parameter `F` says whether `mul_add` may use a fused
 //! multiply-add instruction (true only inside functions compiled with the
-//! `fma` target feature; elsewhere `f32::mul_add` would be a libm call).
+//! `fma` target feature; elsewhere `E::mul_add` would be a libm call).
 
 use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
 
 /// Lanes per block.
-pub const W: usize = 16;
+pub const W: usize = 8;
 
-/// One f32 per lane, in storage (no FMA choice attached).
+/// The lane element.
+pub type E = f64;
+/// A mask word.
+pub type U = u64;
+const ABS: U = 0x7fff_ffff_ffff_ffff;
+const SIGN: U = 0x8000_0000_0000_0000;
+
+/// One E per lane, in storage (no FMA choice attached).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(C, align(64))]
-pub struct Lanes(pub [f32; W]);
+pub struct Lanes(pub [E; W]);
 
 impl Lanes {
     pub const ZERO: Lanes = Lanes([0.0; W]);
-    /// Compensated sum: returns hi + d, keeping in `self` the rounding error
-    /// carried to the next addition (2Sum on hi + (d + self)).
-    #[inline(always)]
-    pub fn add<const F: bool>(&mut self, hi: V<F>, d: V<F>) -> V<F> {
-        let b = d + V::load(self);
-        let s = hi + b;
-        let bb = s - hi;
-        let err = (hi - (s - bb)) + (b - bb);
-        err.store(self);
-        s
-    }
-    pub fn splat(x: f32) -> Lanes {
+    pub fn splat(x: E) -> Lanes {
         Lanes([x; W])
     }
 }
 
-/// One f32 per lane, in computation.
+/// One E per lane, in computation.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(C, align(64))]
-pub struct V<const F: bool>(pub [f32; W]);
+pub struct V<const F: bool>(pub [E; W]);
 
 /// One mask word per lane: all ones (true) or zero (false).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[repr(C, align(64))]
-pub struct M(pub [u32; W]);
+pub struct M(pub [U; W]);
 
 macro_rules! lanewise {
     ($a:expr, $l:ident => $e:expr) => {{
-        let mut r = [0.0f32; W];
+        let mut r = [0.0 as E; W];
         for $l in 0..W {
             r[$l] = $e;
         }
@@ -57,7 +53,7 @@ macro_rules! lanewise {
 
 macro_rules! maskwise {
     ($l:ident => $e:expr) => {{
-        let mut r = [0u32; W];
+        let mut r = [0 as U; W];
         for $l in 0..W {
             r[$l] = if $e { !0 } else { 0 };
         }
@@ -67,7 +63,7 @@ macro_rules! maskwise {
 
 impl<const F: bool> V<F> {
     #[inline(always)]
-    pub fn splat(x: f32) -> Self {
+    pub fn splat(x: E) -> Self {
         V([x; W])
     }
     #[inline(always)]
@@ -98,7 +94,7 @@ impl<const F: bool> V<F> {
     }
     #[inline(always)]
     pub fn abs(self) -> Self {
-        lanewise!(self, l => f32::from_bits(self.0[l].to_bits() & 0x7fff_ffff))
+        lanewise!(self, l => E::from_bits(self.0[l].to_bits() & ABS))
     }
     /// Lane-wise maximum (the second operand when either is NaN).
     #[inline(always)]
@@ -114,14 +110,14 @@ impl<const F: bool> V<F> {
     pub fn clamp(self, lo: Self, hi: Self) -> Self {
         self.max(lo).min(hi)
     }
-    /// Round to the nearest integer (ties to even), for |x| < 2^22, without
-    /// SSE4.1: (x + 1.5·2^23) − 1.5·2^23.
+    /// Round to the nearest integer (ties to even), for |x| < 2^51, without
+    /// SSE4.1: (x + 1.5·2^52) − 1.5·2^52.
     #[inline(always)]
     pub fn round(self) -> Self {
-        const MAGIC: f32 = 12_582_912.0;
+        const MAGIC: E = 6_755_399_441_055_744.0;
         lanewise!(self, l => (self.0[l] + MAGIC) - MAGIC)
     }
-    /// Floor, for |x| < 2^22.
+    /// Floor, for |x| < 2^51.
     #[inline(always)]
     pub fn floor(self) -> Self {
         let r = self.round();
@@ -156,7 +152,7 @@ impl<const F: bool> V<F> {
     /// s ≠ ±0 (flips the sign of self when s is negative).
     #[inline(always)]
     pub fn xor_sign(self, s: Self) -> Self {
-        lanewise!(self, l => f32::from_bits(self.0[l].to_bits() ^ (s.0[l].to_bits() & 0x8000_0000)))
+        lanewise!(self, l => E::from_bits(self.0[l].to_bits() ^ (s.0[l].to_bits() & SIGN)))
     }
 }
 
@@ -166,11 +162,11 @@ impl M {
     /// Per lane: `a` where the mask is set, else `b`.
     #[inline(always)]
     pub fn select<const F: bool>(self, a: V<F>, b: V<F>) -> V<F> {
-        lanewise!(a, l => f32::from_bits((a.0[l].to_bits() & self.0[l]) | (b.0[l].to_bits() & !self.0[l])))
+        lanewise!(a, l => E::from_bits((a.0[l].to_bits() & self.0[l]) | (b.0[l].to_bits() & !self.0[l])))
     }
     #[inline(always)]
     pub fn any(self) -> bool {
-        let mut r = 0u32;
+        let mut r = 0 as U;
         for l in 0..W {
             r |= self.0[l];
         }
@@ -189,7 +185,7 @@ impl Not for M {
     type Output = M;
     #[inline(always)]
     fn not(self) -> M {
-        let mut r = [0u32; W];
+        let mut r = [0 as U; W];
         for l in 0..W {
             r[l] = !self.0[l];
         }
@@ -201,7 +197,7 @@ impl BitAnd for M {
     type Output = M;
     #[inline(always)]
     fn bitand(self, o: M) -> M {
-        let mut r = [0u32; W];
+        let mut r = [0 as U; W];
         for l in 0..W {
             r[l] = self.0[l] & o.0[l];
         }
@@ -213,7 +209,7 @@ impl BitOr for M {
     type Output = M;
     #[inline(always)]
     fn bitor(self, o: M) -> M {
-        let mut r = [0u32; W];
+        let mut r = [0 as U; W];
         for l in 0..W {
             r[l] = self.0[l] | o.0[l];
         }
@@ -230,10 +226,10 @@ macro_rules! binop {
                 lanewise!(self, l => self.0[l] $op o.0[l])
             }
         }
-        impl<const F: bool> $tr<f32> for V<F> {
+        impl<const F: bool> $tr<E> for V<F> {
             type Output = V<F>;
             #[inline(always)]
-            fn $f(self, o: f32) -> V<F> {
+            fn $f(self, o: E) -> V<F> {
                 lanewise!(self, l => self.0[l] $op o)
             }
         }
@@ -261,12 +257,12 @@ mod tests {
 
     #[test]
     fn round_and_floor_match_std() {
-        let xs: Vec<f32> = (-4000..4000).map(|i| i as f32 * 0.37 + 0.01).collect();
+        let xs: Vec<E> = (-4000..4000).map(|i| i as E * 0.37 + 0.01).collect();
         for c in xs.chunks(W) {
             if c.len() < W {
                 continue;
             }
-            let v = P(c.try_into().unwrap());
+            let v = V::<false>(c.try_into().unwrap());
             let (r, f) = (v.round(), v.floor());
             for l in 0..W {
                 assert_eq!(f.0[l], c[l].floor(), "floor {}", c[l]);
@@ -284,9 +280,9 @@ mod tests {
         for l in 0..W {
             assert_eq!(s.0[l], if l % 3 == 0 { 1.0 } else { 2.0 });
         }
-        let nan = P::splat(f32::NAN);
+        let nan = P::splat(E::NAN);
         assert!(!nan.is_finite().any());
-        assert!(!P::splat(f32::INFINITY).is_finite().any());
+        assert!(!P::splat(E::INFINITY).is_finite().any());
         assert!(a.is_finite().get(0));
         assert_eq!(P::splat(-3.0).abs().0[5], 3.0);
         assert_eq!(P::splat(3.0).xor_sign(P::splat(-1.0)).0[0], -3.0);

@@ -1,33 +1,54 @@
-//! Branch-free f32 elementary functions on lanes: polynomial sin/cos (Cody–
-//! Waite reduction to [−π/4, π/4], Cephes minimax polynomials), atan2 (one
-//! division, three-interval reduction) and acos. Accuracy (tested below
-//! against f64 std on the f32 inputs): sin/cos within 2.5e-7 absolute for
-//! |x| ≤ 1e3, sin/cos of a quarter-turn multiple within 2e-7, atan2 within
-//! 4e-7 absolute, acos within 4e-7 absolute.
+//! Branch-free f64 elementary functions on lanes: polynomial sin/cos (three-
+//! part Cody–Waite reduction to [−π/4, π/4], Cephes double minimax
+//! polynomials), atan2 (three-interval reduction, Cephes rational
+//! approximation) and acos (through atan2). No libm calls and no branches,
+//! so the lane loops vectorise. Accuracy (tested below against std, on the
+//! same inputs): sin/cos within 3e-16 absolute for |x| ≤ 4 and 1e-15 for
+//! |x| ≤ 1e3, sin/cos of quarter turns within 1e-15 of std on v·π/2,
+//! atan2 and acos within 4.5e-16 absolute (2e-15 within 1e-8 of ±1).
 
-use super::lanes::{M, V};
+use super::lanes::V;
 
-const FRAC_PI_2: f32 = std::f32::consts::FRAC_PI_2;
-const FRAC_PI_4: f32 = std::f32::consts::FRAC_PI_4;
-const PI: f32 = std::f32::consts::PI;
-// π/2 split into three parts; q·PIO2_1 is exact for |q| < 2^16.
-const PIO2_1: f32 = 1.570_312_5;
-const PIO2_2: f32 = 4.837_512_969_970_703e-4;
-const PIO2_3: f32 = 7.549_789_954_891_882e-8;
+const FRAC_PI_2: f64 = std::f64::consts::FRAC_PI_2;
+const FRAC_PI_4: f64 = std::f64::consts::FRAC_PI_4;
+const PI: f64 = std::f64::consts::PI;
+// π/2 in three parts (Cephes DP1..3, doubled); q·PIO2_1 is exact for
+// |q| < 2^27.
+const PIO2_1: f64 = 1.570_796_251_296_997_070_31;
+const PIO2_2: f64 = 7.549_789_415_861_596_353_36e-8;
+const PIO2_3: f64 = 5.390_302_858_158_119_052_90e-15;
+
+#[inline(always)]
+fn poly<const F: bool>(z: V<F>, c: &[f64]) -> V<F> {
+    let mut p = V::splat(c[0]);
+    for &k in &c[1..] {
+        p = p.mul_add(z, V::splat(k));
+    }
+    p
+}
 
 /// sin and cos of r + q·π/2, for |r| ≤ π/4 and integer-valued q.
 #[inline(always)]
 fn sincos_reduced<const F: bool>(r: V<F>, q: V<F>) -> (V<F>, V<F>) {
+    const SIN: [f64; 6] = [
+        1.589_623_015_765_465_680_60e-10,
+        -2.505_074_776_285_780_728_66e-8,
+        2.755_731_362_138_572_452_13e-6,
+        -1.984_126_982_958_953_859_96e-4,
+        8.333_333_333_322_118_588_78e-3,
+        -1.666_666_666_666_663_072_95e-1,
+    ];
+    const COS: [f64; 6] = [
+        -1.135_853_652_138_768_173_00e-11,
+        2.087_570_084_197_473_167_78e-9,
+        -2.755_731_417_929_673_881_12e-7,
+        2.480_158_728_885_170_453_48e-5,
+        -1.388_888_888_887_305_641_16e-3,
+        4.166_666_666_666_659_292_18e-2,
+    ];
     let z = r * r;
-    // Cephes sinf / cosf polynomials on [−π/4, π/4]
-    let ps = V::splat(-1.951_529_6e-4)
-        .mul_add(z, V::splat(8.332_160_9e-3))
-        .mul_add(z, V::splat(-1.666_665_5e-1));
-    let sr = (r * z).mul_add(ps, r);
-    let pc = V::splat(2.443_315_7e-5)
-        .mul_add(z, V::splat(-1.388_731_6e-3))
-        .mul_add(z, V::splat(4.166_664_6e-2));
-    let cr = (z * z).mul_add(pc, z.neg_mul_add(V::splat(0.5), V::splat(1.0)));
+    let sr = (r * z).mul_add(poly(z, &SIN), r);
+    let cr = (z * z).mul_add(poly(z, &COS), z.neg_mul_add(V::splat(0.5), V::splat(1.0)));
     // quadrant j = q mod 4
     let j = q - (q * 0.25).floor() * 4.0;
     let one = V::splat(1.0);
@@ -41,17 +62,17 @@ fn sincos_reduced<const F: bool>(r: V<F>, q: V<F>) -> (V<F>, V<F>) {
     (s_neg.select(-s, s), c_neg.select(-c, c))
 }
 
-/// (sin x, cos x), for |x| < 1e5 (larger arguments give finite nonsense).
+/// (sin x, cos x), for |x| < 1e8 (larger arguments give finite nonsense).
 #[inline(always)]
 pub fn sincos<const F: bool>(x: V<F>) -> (V<F>, V<F>) {
-    let q = (x * std::f32::consts::FRAC_2_PI).round();
+    let q = (x * std::f64::consts::FRAC_2_PI).round();
     let r = q.neg_mul_add(V::splat(PIO2_1), x);
     let r = q.neg_mul_add(V::splat(PIO2_2), r);
     let r = q.neg_mul_add(V::splat(PIO2_3), r);
     sincos_reduced(r, q)
 }
 
-/// (sin(π/2·v), cos(π/2·v)), reduced exactly in v (for |v| < 2^22):
+/// (sin(π/2·v), cos(π/2·v)), reduced exactly in v (for |v| < 2^51):
 /// sin(2πu), cos(2πu) is `sincos_quarter(4u)`.
 #[inline(always)]
 pub fn sincos_quarter<const F: bool>(v: V<F>) -> (V<F>, V<F>) {
@@ -63,49 +84,48 @@ pub fn sincos_quarter<const F: bool>(v: V<F>) -> (V<F>, V<F>) {
 /// atan2(y, x) in (−π, π] (atan2(0, 0) = 0).
 #[inline(always)]
 pub fn atan2<const F: bool>(y: V<F>, x: V<F>) -> V<F> {
+    const P: [f64; 5] = [
+        -8.750_608_600_031_904_122_785e-1,
+        -1.615_753_718_733_365_076_637e1,
+        -7.500_855_792_314_704_667_340e1,
+        -1.228_866_684_490_136_173_410e2,
+        -6.485_021_904_942_025_371_773e1,
+    ];
+    const Q: [f64; 6] = [
+        1.0,
+        2.485_846_490_142_306_297_962e1,
+        1.650_270_098_316_988_542_046e2,
+        4.328_810_604_912_902_668_951e2,
+        4.853_903_996_359_136_964_868e2,
+        1.945_506_571_482_613_964_425e2,
+    ];
+    const MOREBITS: f64 = 6.123_233_995_736_765_886_130e-17;
     let ax = x.abs();
     let ay = y.abs();
-    // tan(3π/8) and tan(π/8)
-    let hi = ay.gt(ax * 2.414_213_5);
-    let mid = ay.gt(ax * 0.414_213_57);
+    // t = ay/ax reduced: > tan(3π/8): π/2 + atan(−ax/ay);
+    // > 0.66: π/4 + atan((ay − ax)/(ay + ax))
+    let hi = ay.gt(ax * 2.414_213_562_373_095_048_80);
+    let mid = ay.gt(ax * 0.66);
     let num = hi.select(-ax, mid.select(ay - ax, ay));
     let den = hi.select(ay, mid.select(ay + ax, ax));
     let den = den.eq(V::splat(0.0)).select(V::splat(1.0), den);
     let off = hi.select(
-        V::splat(FRAC_PI_2),
-        mid.select(V::splat(FRAC_PI_4), V::splat(0.0)),
+        V::splat(FRAC_PI_2 + MOREBITS),
+        mid.select(V::splat(FRAC_PI_4 + 0.5 * MOREBITS), V::splat(0.0)),
     );
     let t = num / den;
     let z = t * t;
-    // Cephes atanf polynomial on [−tan(π/8), tan(π/8)]
-    let p = V::splat(8.053_744_5e-2)
-        .mul_add(z, V::splat(-1.387_768_6e-1))
-        .mul_add(z, V::splat(1.997_771_1e-1))
-        .mul_add(z, V::splat(-3.333_294_9e-1));
-    let r = off + (z * t).mul_add(p, t);
+    let pq = z * poly(z, &P) / poly(z, &Q);
+    let r = off + t.mul_add(pq, t);
     let r = x.lt(V::splat(0.0)).select(V::splat(PI) - r, r);
     r.xor_sign(y)
 }
 
-/// acos(x) for x in [−1, 1] (NaN outside).
+/// acos(x) = atan2(√((1 − x)(1 + x)), x), for x in [−1, 1].
 #[inline(always)]
 pub fn acos<const F: bool>(x: V<F>) -> V<F> {
-    let a = x.abs();
-    let big: M = a.gt(V::splat(0.5));
-    let z = big.select((V::splat(1.0) - a) * 0.5, x * x);
-    let s = big.select(z.sqrt(), x);
-    // Cephes asinf polynomial: asin(s) ≈ s + s·z·P(z), z = s², |s| ≤ ½
-    let p = V::splat(4.216_32e-2)
-        .mul_add(z, V::splat(2.418_131_1e-2))
-        .mul_add(z, V::splat(4.547_002_6e-2))
-        .mul_add(z, V::splat(7.495_300_3e-2))
-        .mul_add(z, V::splat(1.666_675_2e-1));
-    let asin = (s * z).mul_add(p, s);
-    let twice = asin * 2.0;
-    big.select(
-        x.lt(V::splat(0.0)).select(V::splat(PI) - twice, twice),
-        V::splat(FRAC_PI_2) - asin,
-    )
+    let one = V::splat(1.0);
+    atan2(((one - x) * (one + x)).sqrt(), x)
 }
 
 #[cfg(test)]
@@ -115,64 +135,67 @@ mod tests {
 
     type P = V<false>;
 
-    fn lanes_of(xs: &[f32]) -> impl Iterator<Item = (P, &[f32])> {
-        xs.chunks_exact(W).map(|c| (P(c.try_into().unwrap()), c))
+    fn chunks(xs: &[f64]) -> impl Iterator<Item = (P, &[f64])> {
+        xs.chunks_exact(W).map(|c| (V(c.try_into().unwrap()), c))
     }
 
-    fn grid(lo: f64, hi: f64, n: usize) -> Vec<f32> {
+    fn grid(lo: f64, hi: f64, n: usize) -> Vec<f64> {
         (0..n * W)
-            .map(|i| (lo + (hi - lo) * i as f64 / (n * W - 1) as f64) as f32)
+            .map(|i| lo + (hi - lo) * i as f64 / (n * W - 1) as f64)
             .collect()
     }
 
-    #[test]
-    fn sincos_matches_std_within_2_5e_7() {
+    fn worst_sincos(xs: &[f64]) -> f64 {
         let mut worst = 0.0f64;
-        for range in [(-3.5, 3.5), (-1e3, 1e3)] {
-            let xs = grid(range.0, range.1, 20_000);
-            for (v, c) in lanes_of(&xs) {
-                let (s, co) = sincos(v);
-                for l in 0..W {
-                    let x = c[l] as f64;
-                    worst = worst.max((s.0[l] as f64 - x.sin()).abs());
-                    worst = worst.max((co.0[l] as f64 - x.cos()).abs());
-                }
+        for (v, c) in chunks(xs) {
+            let (s, co) = sincos(v);
+            for l in 0..W {
+                worst = worst.max((s.0[l] - c[l].sin()).abs());
+                worst = worst.max((co.0[l] - c[l].cos()).abs());
             }
         }
-        println!("sincos worst abs error {worst:.3e}");
-        assert!(worst < 2.5e-7, "{worst:e}");
+        worst
     }
 
     #[test]
-    fn sincos_quarter_matches_std_within_2e_7() {
-        let xs = grid(0.0, 4.0, 20_000);
+    fn sincos_matches_std() {
+        let near = worst_sincos(&grid(-4.0, 4.0, 40_000));
+        let far = worst_sincos(&grid(-1e3, 1e3, 40_000));
+        println!("sincos worst abs error: {near:.3e} (|x| <= 4), {far:.3e} (|x| <= 1e3)");
+        assert!(near < 3e-16, "{near:e}");
+        assert!(far < 1e-15, "{far:e}");
+    }
+
+    #[test]
+    fn sincos_quarter_matches_std() {
+        let xs = grid(0.0, 4.0, 40_000);
         let mut worst = 0.0f64;
-        for (v, c) in lanes_of(&xs) {
+        for (v, c) in chunks(&xs) {
             let (s, co) = sincos_quarter(v);
             for l in 0..W {
-                let x = c[l] as f64 * std::f64::consts::FRAC_PI_2;
-                worst = worst.max((s.0[l] as f64 - x.sin()).abs());
-                worst = worst.max((co.0[l] as f64 - x.cos()).abs());
+                let x = c[l] * std::f64::consts::FRAC_PI_2;
+                worst = worst.max((s.0[l] - x.sin()).abs());
+                worst = worst.max((co.0[l] - x.cos()).abs());
             }
         }
+        // (the f64 product v·π/2 given to std is itself rounded, by up to
+        // half an ulp of 2π)
         println!("sincos_quarter worst abs error {worst:.3e}");
-        assert!(worst < 2e-7, "{worst:e}");
+        assert!(worst < 1e-15, "{worst:e}");
     }
 
     #[test]
-    fn atan2_matches_std_within_4e_7() {
-        let mut worst = 0.0f64;
-        let n = 400;
+    fn atan2_matches_std() {
         let mut ys = Vec::new();
         let mut xs = Vec::new();
-        for i in 0..n * W {
-            let ang = -3.2 + 6.4 * i as f64 / (n * W) as f64;
+        let n = 4000 * W;
+        for i in 0..n {
+            let ang = -3.2 + 6.4 * i as f64 / n as f64;
             for rad in [1e-3, 0.7, 3.0] {
-                ys.push((rad * ang.sin()) as f32);
-                xs.push((rad * ang.cos()) as f32);
+                ys.push(rad * ang.sin());
+                xs.push(rad * ang.cos());
             }
         }
-        // axes and zero
         for (y, x) in [(0.0, 1.0), (1.0, 0.0), (0.0, -1.0), (-1.0, 0.0), (0.0, 0.0)] {
             ys.push(y);
             xs.push(x);
@@ -181,34 +204,45 @@ mod tests {
             ys.push(1.0);
             xs.push(1.0);
         }
+        let mut worst = 0.0f64;
         for (yc, xc) in ys.chunks_exact(W).zip(xs.chunks_exact(W)) {
-            let r = atan2(P(yc.try_into().unwrap()), P(xc.try_into().unwrap()));
+            let r = atan2(
+                V::<false>(yc.try_into().unwrap()),
+                V::<false>(xc.try_into().unwrap()),
+            );
             for l in 0..W {
-                let want = (yc[l] as f64).atan2(xc[l] as f64);
-                let e = (r.0[l] as f64 - want).abs();
-                // atan2(0, −1) is ±π: both are right
-                let e = e.min((e - 2.0 * std::f64::consts::PI).abs());
+                let want = yc[l].atan2(xc[l]);
+                let e = (r.0[l] - want).abs();
+                // atan2(±0, −1) is ±π: both are right
+                let e = e.min((e - 2.0 * PI).abs());
                 worst = worst.max(e);
             }
         }
         println!("atan2 worst abs error {worst:.3e}");
-        assert!(worst < 4e-7, "{worst:e}");
+        assert!(worst < 4.5e-16, "{worst:e}");
     }
 
     #[test]
-    fn acos_matches_std_within_4e_7() {
-        let mut xs = grid(-1.0, 1.0, 20_000);
+    fn acos_matches_std() {
+        let mut xs = grid(-1.0, 1.0, 40_000);
         xs[0] = -1.0;
         let last = xs.len() - 1;
         xs[last] = 1.0;
         let mut worst = 0.0f64;
-        for (v, c) in lanes_of(&xs) {
+        let mut worst_edge = 0.0f64;
+        for (v, c) in chunks(&xs) {
             let r = acos(v);
             for l in 0..W {
-                worst = worst.max((r.0[l] as f64 - (c[l] as f64).acos()).abs());
+                let e = (r.0[l] - c[l].acos()).abs();
+                if 1.0 - c[l].abs() < 1e-8 {
+                    worst_edge = worst_edge.max(e);
+                } else {
+                    worst = worst.max(e);
+                }
             }
         }
-        println!("acos worst abs error {worst:.3e}");
-        assert!(worst < 4e-7, "{worst:e}");
+        println!("acos worst abs error {worst:.3e} ({worst_edge:.3e} near ±1)");
+        assert!(worst < 4.5e-16, "{worst:e}");
+        assert!(worst_edge < 2e-15, "{worst_edge:e}");
     }
 }

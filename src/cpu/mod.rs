@@ -1,4 +1,4 @@
-//! The batched CPU backend: instances in blocks of `W` = 16 f32 lanes
+//! The batched CPU backend: instances in blocks of `W` = 8 f64 lanes
 //! (structure of arrays, `kernel::Block`), blocks spread over a dedicated
 //! rayon pool. The lane code is branch-free and calls no libm, so LLVM
 //! vectorises it; at run time the widest available instruction set is
@@ -175,7 +175,7 @@ impl CpuBackend {
 impl Backend for CpuBackend {
     fn describe(&self) -> String {
         format!(
-            "cpu ({} thread{}, f32x{W}, {})",
+            "cpu ({} thread{}, f64x{W}, {})",
             self.threads,
             if self.threads == 1 { "" } else { "s" },
             self.isa.as_str()
