@@ -33,6 +33,48 @@ const A_HIP: usize = 2;
 const A_ERR: usize = 3;
 const N_ACC: usize = A_ERR + 4 * N_LEGS;
 
+/// frac(k·Δt/T) per lane: the phase of the cycle at t_k = k·Δt, from the
+/// integer k in f64 (exact k, one rounding of Δt/T and of the product), so
+/// that it stays accurate for large k (absolute error below 2e-11 at
+/// k = 1e10, Δt/T = 1e-5).
+#[inline(always)]
+pub fn cycle_phase<const F: bool>(k: u64, dt_over_t: &[f64; W]) -> V<F> {
+    let mut c0 = [0.0 as E; W];
+    for (c, d) in c0.iter_mut().zip(dt_over_t) {
+        const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5·2^52
+        let t = k as f64 * d;
+        let r = (t + MAGIC) - MAGIC;
+        let fl = if r > t { r - 1.0 } else { r };
+        *c = (t - fl) as E;
+    }
+    V(c0)
+}
+
+/// Solves H·q̈ = r for one leg, H = [[M·I2, B], [Bᵀ, C]] with
+/// B = [[h_x1, h_x2], [h_y1, h_y2]], through the Schur complement
+/// S = C − BᵀB/M = [[s11, s12], [s12, s22]] (given): S·θ̈ = r_θ − Bᵀ·r_xy/M,
+/// then q̈_xy = (r_xy − B·θ̈)/M. `h` = [h_x1, h_x2, h_y1, h_y2], `sc` =
+/// [s11, s12, s22], `r` = [r_x, r_y, r_1, r_2]; returns [ẍ, ÿ, θ̈1, θ̈2].
+#[inline(always)]
+pub fn solve_leg<const F: bool>(
+    inv_m: V<F>,
+    h: [V<F>; 4],
+    sc: [V<F>; 3],
+    r: [V<F>; 4],
+) -> [V<F>; 4] {
+    let [hx1, hx2, hy1, hy2] = h;
+    let [s11, s12, s22] = sc;
+    let [rx, ry, r1, r2] = r;
+    let u1 = r1 - hx1.mul_add(rx, hy1 * ry) * inv_m;
+    let u2 = r2 - hx2.mul_add(rx, hy2 * ry) * inv_m;
+    let idet = V::splat(1.0) / s11.mul_add(s22, -(s12 * s12));
+    let a1 = s22.mul_add(u1, -(s12 * u2)) * idet;
+    let a2 = s11.mul_add(u2, -(s12 * u1)) * idet;
+    let ax = (rx - hx1.mul_add(a1, hx2 * a2)) * inv_m;
+    let ay = (ry - hy1.mul_add(a1, hy2 * a2)) * inv_m;
+    [ax, ay, a1, a2]
+}
+
 /// Per-lane constants derived from `Params`.
 #[derive(Clone, Debug)]
 pub struct BlockParams {
@@ -333,16 +375,8 @@ impl Block {
         let one = V::<F>::splat(1.0);
         let dt = V::<F>::splat(self.dt);
 
-        // phase of the cycle at t_k, from the integer k, in f64
-        let mut c0 = [0.0 as E; W];
-        for (l, c) in c0.iter_mut().enumerate() {
-            const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5·2^52
-            let t = k as f64 * p.dt_over_t[l];
-            let r = (t + MAGIC) - MAGIC;
-            let fl = if r > t { r - 1.0 } else { r };
-            *c = (t - fl) as E;
-        }
-        let c0 = V::<F>(c0);
+        // phase of the cycle at t_k, from the integer k
+        let c0 = cycle_phase::<F>(k, &p.dt_over_t);
 
         // body compliance from the hips before the update
         let mut fhx = [zero; N_LEGS];
@@ -510,14 +544,12 @@ impl Block {
             let r2 = tm2 + tf2 - cq2 - hy2 * G as E;
             let s11 = s(&p.s11k).mul_add(c2, s(&p.s11c));
             let s12 = s(&p.s12k).mul_add(c2, s(&p.s12c));
-            let s22 = s(&p.s22);
-            let u1 = r1 - hx1.mul_add(rxx, hy1 * ryy) * inv_m;
-            let u2 = r2 - hx2.mul_add(rxx, hy2 * ryy) * inv_m;
-            let idet = one / s11.mul_add(s22, -(s12 * s12));
-            let a1 = s22.mul_add(u1, -(s12 * u2)) * idet;
-            let a2 = s11.mul_add(u2, -(s12 * u1)) * idet;
-            let ax = (rxx - hx1.mul_add(a1, hx2 * a2)) * inv_m;
-            let ay = (ryy - hy1.mul_add(a1, hy2 * a2)) * inv_m;
+            let [ax, ay, a1, a2] = solve_leg(
+                inv_m,
+                [hx1, hx2, hy1, hy2],
+                [s11, s12, s(&p.s22)],
+                [rxx, ryy, r1, r2],
+            );
             let vx = dt.mul_add(ax, vx);
             let vy = dt.mul_add(ay, vy);
             let w1 = dt.mul_add(a1, w1);
@@ -544,5 +576,115 @@ impl Block {
         let tp = s(&self.tau_peak);
         ev.select(tp.max(e_peak), tp).store(&mut self.tau_peak);
         bad
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::dynamics::{mass_matrix, LegInertia};
+    use nalgebra::Vector4;
+
+    #[test]
+    fn schur_solve_matches_nalgebra_lu() {
+        let mut ps = Vec::new();
+        for l in 0..W {
+            ps.push(Params {
+                l1: 0.4 + 0.03 * l as f64,
+                l2: 0.6 - 0.02 * l as f64,
+                m1: 0.8 + 0.1 * l as f64,
+                m2: 1.3 - 0.05 * l as f64,
+                body_mass: 60.0 + 5.0 * l as f64,
+                ..Params::default()
+            });
+        }
+        let refs: Vec<&Params> = ps.iter().collect();
+        let bp = BlockParams::new(&refs, 1e-4);
+        let mut worst = 0.0f64;
+        for trial in 0..200 {
+            let mut qs = Vec::new();
+            let mut rs = Vec::new();
+            let (mut h, mut sc, mut r) = ([[0.0; W]; 4], [[0.0; W]; 3], [[0.0; W]; 4]);
+            for (l, p) in ps.iter().enumerate() {
+                let f = (trial * W + l) as f64;
+                let q = Vector4::new(
+                    0.1,
+                    0.9,
+                    (f * 0.37).sin() * 1.5,
+                    -(f * 0.11).cos().abs() * 2.5,
+                );
+                let rhs = Vector4::new(
+                    (f * 0.7).sin() * 300.0,
+                    400.0 + (f * 0.3).cos() * 50.0,
+                    (f * 1.3).sin() * 200.0,
+                    (f * 0.9).cos() * 150.0,
+                );
+                let (s1, c1) = q[2].sin_cos();
+                let (s12, c12) = (q[2] + q[3]).sin_cos();
+                let c2 = q[3].cos();
+                let ka = bp.ka.0[l];
+                let kb = bp.kb.0[l];
+                let hv = [ka * c1 + kb * c12, kb * c12, ka * s1 + kb * s12, kb * s12];
+                let sv = [
+                    bp.s11c.0[l] + bp.s11k.0[l] * c2,
+                    bp.s12c.0[l] + bp.s12k.0[l] * c2,
+                    bp.s22.0[l],
+                ];
+                for c in 0..4 {
+                    h[c][l] = hv[c];
+                    r[c][l] = rhs[c];
+                }
+                for c in 0..3 {
+                    sc[c][l] = sv[c];
+                }
+                qs.push((LegInertia::new(p), q));
+                rs.push(rhs);
+            }
+            let v = |a: [f64; W]| V::<false>(a);
+            let got = solve_leg(
+                V::<false>::load(&bp.inv_m),
+                [v(h[0]), v(h[1]), v(h[2]), v(h[3])],
+                [v(sc[0]), v(sc[1]), v(sc[2])],
+                [v(r[0]), v(r[1]), v(r[2]), v(r[3])],
+            );
+            for l in 0..W {
+                let (inertia, q) = &qs[l];
+                let want = mass_matrix(inertia, q).lu().solve(&rs[l]).unwrap();
+                for c in 0..4 {
+                    let e = (got[c].0[l] - want[c]).abs() / want.amax();
+                    worst = worst.max(e);
+                }
+            }
+        }
+        println!("schur solve worst error relative to max |q̈|: {worst:.3e}");
+        assert!(worst < 1e-12, "{worst:e}");
+    }
+
+    #[test]
+    fn cycle_phase_is_accurate_for_large_k() {
+        // Δt/T = 1e-5 exactly in decimal: the phase of step k is
+        // (k mod 1e5)/1e5, computed exactly in integers
+        let d = [1e-5; W];
+        let mut worst_small = 0.0f64;
+        let mut worst_large = 0.0f64;
+        for k in (0..10_000_000_000u64)
+            .step_by(9_999_991)
+            .chain([99_999, 100_000, 100_001])
+        {
+            let got = cycle_phase::<false>(k, &d).0[0];
+            let want = (k % 100_000) as f64 / 1e5;
+            let e = (got - want).abs().min(1.0 - (got - want).abs());
+            assert!((0.0..1.0).contains(&got), "phase {got} at k = {k}");
+            if k < 10_000_000 {
+                worst_small = worst_small.max(e);
+            } else {
+                worst_large = worst_large.max(e);
+            }
+        }
+        println!(
+            "cycle phase worst abs error {worst_small:.3e} (k < 1e7), {worst_large:.3e} (k < 1e10)"
+        );
+        assert!(worst_small < 1e-12, "{worst_small:e}");
+        assert!(worst_large < 1e-9, "{worst_large:e}");
     }
 }
