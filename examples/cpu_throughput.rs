@@ -9,6 +9,22 @@ use hexsweep::cpu::{measure, CpuBackend};
 use hexsweep::reference::ReferenceBackend;
 use hexsweep::Config;
 
+/// CPU seconds used by this process so far (all threads), from /proc.
+fn cpu_seconds() -> f64 {
+    let stat = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    let after = stat.rsplit(')').next().unwrap_or("");
+    let f: Vec<f64> = after
+        .split_whitespace()
+        .map(|v| v.parse().unwrap_or(0.0))
+        .collect();
+    // fields 14 and 15 (utime, stime) are 12 and 13 after the ')'
+    if f.len() > 13 {
+        (f[11] + f[12]) / 100.0
+    } else {
+        f64::NAN
+    }
+}
+
 fn list(s: &str) -> Vec<usize> {
     s.split(',')
         .map(|v| v.trim().parse().expect("a number"))
@@ -41,27 +57,35 @@ fn main() {
     let dt = cfg.sim.dt;
     println!("config {config}, dt = {dt:e}; instance-steps per second");
     println!(
-        "{:<44} {:>7} {:>7} {:>9} {:>12}",
-        "backend", "N", "steps", "seconds", "rate"
+        "{:<44} {:>7} {:>7} {:>9} {:>12} {:>9} {:>14}",
+        "backend", "N", "steps", "seconds", "rate", "cpu_s", "rate/cpu_s"
     );
+    let row = |name: &str, m: &hexsweep::cpu::Measurement, cpu: f64| {
+        println!(
+            "{:<44} {:>7} {:>7} {:>9.3} {:>12.4e} {:>9.2} {:>14.4e}",
+            name,
+            m.instances,
+            m.steps,
+            m.seconds,
+            m.rate,
+            cpu,
+            m.rate * m.seconds / cpu
+        );
+    };
     for &n in &ns {
         for &t in &threads {
             let b = CpuBackend::new(t).expect("cpu backend");
+            let c0 = cpu_seconds();
             let m = measure(&b, &cfg.params, dt, n, steps).expect("run");
-            println!(
-                "{:<44} {:>7} {:>7} {:>9.3} {:>12.4e}",
-                m.backend, m.instances, m.steps, m.seconds, m.rate
-            );
+            row(&m.backend, &m, cpu_seconds() - c0);
         }
         if n <= ref_max_n && ref_steps > 0 {
+            let c0 = cpu_seconds();
             let m = measure(&ReferenceBackend, &cfg.params, dt, n, ref_steps).expect("run");
-            println!(
-                "{:<44} {:>7} {:>7} {:>9.3} {:>12.4e}",
-                format!("{} (2 threads)", m.backend),
-                m.instances,
-                m.steps,
-                m.seconds,
-                m.rate
+            row(
+                &format!("{} (rayon, all cores)", m.backend),
+                &m,
+                cpu_seconds() - c0,
             );
         }
     }
