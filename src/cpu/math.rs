@@ -7,7 +7,7 @@
 //! |x| ≤ 1e3, sin/cos of quarter turns within 1e-15 of std on v·π/2,
 //! atan2 and acos within 4.5e-16 absolute (2e-15 within 1e-8 of ±1).
 
-use super::lanes::V;
+use super::lanes::{V, W};
 
 const FRAC_PI_2: f64 = std::f64::consts::FRAC_PI_2;
 const FRAC_PI_4: f64 = std::f64::consts::FRAC_PI_4;
@@ -27,9 +27,15 @@ fn poly<const F: bool>(z: V<F>, c: &[f64]) -> V<F> {
     p
 }
 
-/// sin and cos of r + q·π/2, for |r| ≤ π/4 and integer-valued q.
+/// 1.5·2^52: for |y| < 2^50, y + MAGIC rounds y to an integer q held in the
+/// low bits of the sum's mantissa (two's complement modulo 4).
+const MAGIC: f64 = 6_755_399_441_055_744.0;
+
+/// sin and cos of r + q·π/2, for |r| ≤ π/4, where `t` = q + MAGIC: the
+/// quadrant q mod 4 is read from the bits of t (swap sin and cos for odd
+/// q, negate sin for q mod 4 ∈ {2, 3}, cos for q mod 4 ∈ {1, 2}).
 #[inline(always)]
-fn sincos_reduced<const F: bool>(r: V<F>, q: V<F>) -> (V<F>, V<F>) {
+fn sincos_reduced<const F: bool>(r: V<F>, t: V<F>) -> (V<F>, V<F>) {
     const SIN: [f64; 6] = [
         1.589_623_015_765_465_680_60e-10,
         -2.505_074_776_285_780_728_66e-8,
@@ -49,36 +55,38 @@ fn sincos_reduced<const F: bool>(r: V<F>, q: V<F>) -> (V<F>, V<F>) {
     let z = r * r;
     let sr = (r * z).mul_add(poly(z, &SIN), r);
     let cr = (z * z).mul_add(poly(z, &COS), z.neg_mul_add(V::splat(0.5), V::splat(1.0)));
-    // quadrant j = q mod 4
-    let j = q - (q * 0.25).floor() * 4.0;
-    let one = V::splat(1.0);
-    let two = V::splat(2.0);
-    let three = V::splat(3.0);
-    let odd = j.eq(one) | j.eq(three);
-    let s_neg = j.ge(two);
-    let c_neg = j.eq(one) | j.eq(two);
-    let s = odd.select(cr, sr);
-    let c = odd.select(sr, cr);
-    (s_neg.select(-s, s), c_neg.select(-c, c))
+    let mut s = [0.0; W];
+    let mut c = [0.0; W];
+    for l in 0..W {
+        let q = t.0[l].to_bits();
+        let odd = (q & 1).wrapping_neg();
+        let (sb, cb) = (sr.0[l].to_bits(), cr.0[l].to_bits());
+        let s_bits = (sb & !odd) | (cb & odd);
+        let c_bits = (cb & !odd) | (sb & odd);
+        s[l] = f64::from_bits(s_bits ^ ((q & 2) << 62));
+        c[l] = f64::from_bits(c_bits ^ ((q.wrapping_add(1) & 2) << 62));
+    }
+    (V(s), V(c))
 }
 
 /// (sin x, cos x), for |x| < 1e8 (larger arguments give finite nonsense).
 #[inline(always)]
 pub fn sincos<const F: bool>(x: V<F>) -> (V<F>, V<F>) {
-    let q = (x * std::f64::consts::FRAC_2_PI).round();
+    let t = (x * std::f64::consts::FRAC_2_PI) + MAGIC;
+    let q = t - MAGIC;
     let r = q.neg_mul_add(V::splat(PIO2_1), x);
     let r = q.neg_mul_add(V::splat(PIO2_2), r);
     let r = q.neg_mul_add(V::splat(PIO2_3), r);
-    sincos_reduced(r, q)
+    sincos_reduced(r, t)
 }
 
-/// (sin(π/2·v), cos(π/2·v)), reduced exactly in v (for |v| < 2^51):
+/// (sin(π/2·v), cos(π/2·v)), reduced exactly in v (for |v| < 2^50):
 /// sin(2πu), cos(2πu) is `sincos_quarter(4u)`.
 #[inline(always)]
 pub fn sincos_quarter<const F: bool>(v: V<F>) -> (V<F>, V<F>) {
-    let q = v.round();
-    let r = (v - q) * FRAC_PI_2;
-    sincos_reduced(r, q)
+    let t = v + MAGIC;
+    let r = (v - (t - MAGIC)) * FRAC_PI_2;
+    sincos_reduced(r, t)
 }
 
 /// atan2(y, x) in (−π, π] (atan2(0, 0) = 0).
@@ -130,7 +138,6 @@ pub fn acos<const F: bool>(x: V<F>) -> V<F> {
 
 #[cfg(test)]
 mod tests {
-    use super::super::lanes::W;
     use super::*;
 
     type P = V<false>;
