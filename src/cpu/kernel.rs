@@ -38,7 +38,7 @@ const N_ACC: usize = A_ERR + 4 * N_LEGS;
 /// that it stays accurate for large k (absolute error below 2e-11 at
 /// k = 1e10, Δt/T = 1e-5).
 #[inline(always)]
-pub fn cycle_phase<const F: bool>(k: u64, dt_over_t: &[f64; W]) -> V<F> {
+pub fn cycle_phase<const F: u8>(k: u64, dt_over_t: &[f64; W]) -> V<F> {
     let mut c0 = [0.0 as E; W];
     for (c, d) in c0.iter_mut().zip(dt_over_t) {
         const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5·2^52
@@ -56,7 +56,7 @@ pub fn cycle_phase<const F: bool>(k: u64, dt_over_t: &[f64; W]) -> V<F> {
 /// then q̈_xy = (r_xy − B·θ̈)/M. `h` = [h_x1, h_x2, h_y1, h_y2], `sc` =
 /// [s11, s12, s22], `r` = [r_x, r_y, r_1, r_2]; returns [ẍ, ÿ, θ̈1, θ̈2].
 #[inline(always)]
-pub fn solve_leg<const F: bool>(
+pub fn solve_leg<const F: u8>(
     inv_m: V<F>,
     h: [V<F>; 4],
     sc: [V<F>; 3],
@@ -335,7 +335,7 @@ impl Block {
     /// Runs steps [k0, k1) (k1 − k0 ≤ CHUNK), flushing the partial
     /// sums at the end. Returns the instance-steps done by live lanes.
     #[inline(always)]
-    pub fn run_chunk<const F: bool>(&mut self, k0: u64, k1: u64) -> u64 {
+    pub fn run_chunk<const F: u8>(&mut self, k0: u64, k1: u64) -> u64 {
         let mut done = 0;
         for l in 0..W {
             let end = self.total[l].min(k1);
@@ -368,7 +368,7 @@ impl Block {
     /// in the lanes of `ev`. Returns the lanes whose new state is not finite
     /// or has a hip below the ground.
     #[inline(always)]
-    fn step<const F: bool>(&mut self, k: u64, ev: M) -> M {
+    fn step<const F: u8>(&mut self, k: u64, ev: M) -> M {
         let p = &self.p;
         let s = |x: &Lanes| V::<F>::load(x);
         let zero = V::<F>::splat(0.0);
@@ -640,9 +640,9 @@ mod tests {
                 qs.push((LegInertia::new(p), q));
                 rs.push(rhs);
             }
-            let v = |a: [f64; W]| V::<false>(a);
+            let v = |a: [f64; W]| V::<0>(a);
             let got = solve_leg(
-                V::<false>::load(&bp.inv_m),
+                V::<0>::load(&bp.inv_m),
                 [v(h[0]), v(h[1]), v(h[2]), v(h[3])],
                 [v(sc[0]), v(sc[1]), v(sc[2])],
                 [v(r[0]), v(r[1]), v(r[2]), v(r[3])],
@@ -671,7 +671,7 @@ mod tests {
             .step_by(9_999_991)
             .chain([99_999, 100_000, 100_001])
         {
-            let got = cycle_phase::<false>(k, &d).0[0];
+            let got = cycle_phase::<0>(k, &d).0[0];
             let want = (k % 100_000) as f64 / 1e5;
             let e = (got - want).abs().min(1.0 - (got - want).abs());
             assert!((0.0..1.0).contains(&got), "phase {got} at k = {k}");

@@ -3,9 +3,13 @@
 //! loop over the lanes, `#[inline(always)]`, with no branches and no libm
 //! calls, so that LLVM turns it into one (or a few) vector instructions.
 //!
-//! The const parameter `F` says whether `mul_add` may use a fused
-//! multiply-add instruction (true only inside functions compiled with the
-//! `fma` target feature; elsewhere `E::mul_add` would be a libm call).
+//! The const parameter `F` names the instruction set the code is inlined
+//! into: 0 portable (no FMA: `f64::mul_add` would be a libm call there),
+//! 1 AVX2+FMA (`mul_add` fuses), 2 AVX-512 (the common operations are
+//! written with `core::arch` intrinsics on `__m512d`, since LLVM's SLP
+//! vectoriser otherwise splits long chains of lane loops into 256-bit
+//! halves). Code with F ≥ 1 must only run inside functions compiled with
+//! those target features (`cpu::chunk_avx2`, `cpu::chunk_avx512`).
 
 use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
 
@@ -34,12 +38,54 @@ impl Lanes {
 /// One E per lane, in computation.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(C, align(64))]
-pub struct V<const F: bool>(pub [E; W]);
+pub struct V<const F: u8>(pub [E; W]);
 
 /// One mask word per lane: all ones (true) or zero (false).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[repr(C, align(64))]
 pub struct M(pub [U; W]);
+
+#[cfg(target_arch = "x86_64")]
+mod x86 {
+    pub use core::arch::x86_64::*;
+    const _: () = assert!(super::W == 8);
+    #[inline(always)]
+    pub fn pd(a: [f64; 8]) -> __m512d {
+        // SAFETY: same size, any bits are valid
+        unsafe { std::mem::transmute::<[f64; 8], __m512d>(a) }
+    }
+    #[inline(always)]
+    pub fn arr(a: __m512d) -> [f64; 8] {
+        // SAFETY: as above
+        unsafe { std::mem::transmute::<__m512d, [f64; 8]>(a) }
+    }
+    #[inline(always)]
+    pub fn mask(k: __mmask8) -> [u64; 8] {
+        // SAFETY: only reached from code compiled with avx512f/dq (F = 2)
+        unsafe { std::mem::transmute::<__m512i, [u64; 8]>(_mm512_movm_epi64(k)) }
+    }
+    #[inline(always)]
+    pub fn kmask(m: [u64; 8]) -> __mmask8 {
+        // SAFETY: as above
+        unsafe { _mm512_movepi64_mask(std::mem::transmute::<[u64; 8], __m512i>(m)) }
+    }
+}
+
+/// With F = 2 on x86_64, evaluates the AVX-512 form instead.
+macro_rules! avx512 {
+    ($e:expr) => {
+        #[cfg(target_arch = "x86_64")]
+        if F == 2 {
+            #[allow(unused_unsafe)]
+            // SAFETY: F = 2 code runs only inside `chunk_avx512`, compiled
+            // with (and chosen only on CPUs with) avx512f/bw/dq/vl.
+            return unsafe {
+                use x86::*;
+                $e
+            };
+        }
+    };
+}
 
 macro_rules! lanewise {
     ($a:expr, $l:ident => $e:expr) => {{
@@ -61,7 +107,7 @@ macro_rules! maskwise {
     }};
 }
 
-impl<const F: bool> V<F> {
+impl<const F: u8> V<F> {
     #[inline(always)]
     pub fn splat(x: E) -> Self {
         V([x; W])
@@ -77,7 +123,8 @@ impl<const F: bool> V<F> {
     /// self·b + c, fused when `F`.
     #[inline(always)]
     pub fn mul_add(self, b: Self, c: Self) -> Self {
-        if F {
+        avx512!(V(arr(_mm512_fmadd_pd(pd(self.0), pd(b.0), pd(c.0)))));
+        if F >= 1 {
             lanewise!(self, l => self.0[l].mul_add(b.0[l], c.0[l]))
         } else {
             lanewise!(self, l => self.0[l] * b.0[l] + c.0[l])
@@ -90,20 +137,25 @@ impl<const F: bool> V<F> {
     }
     #[inline(always)]
     pub fn sqrt(self) -> Self {
+        avx512!(V(arr(_mm512_sqrt_pd(pd(self.0)))));
         lanewise!(self, l => self.0[l].sqrt())
     }
     #[inline(always)]
     pub fn abs(self) -> Self {
+        avx512!(V(arr(_mm512_abs_pd(pd(self.0)))));
         lanewise!(self, l => E::from_bits(self.0[l].to_bits() & ABS))
     }
     /// Lane-wise maximum (the second operand when either is NaN).
     #[inline(always)]
     pub fn max(self, o: Self) -> Self {
+        // maxpd returns the second operand when either is NaN
+        avx512!(V(arr(_mm512_max_pd(pd(self.0), pd(o.0)))));
         lanewise!(self, l => if self.0[l] > o.0[l] { self.0[l] } else { o.0[l] })
     }
     /// Lane-wise minimum (the second operand when either is NaN).
     #[inline(always)]
     pub fn min(self, o: Self) -> Self {
+        avx512!(V(arr(_mm512_min_pd(pd(self.0), pd(o.0)))));
         lanewise!(self, l => if self.0[l] < o.0[l] { self.0[l] } else { o.0[l] })
     }
     #[inline(always)]
@@ -125,22 +177,27 @@ impl<const F: bool> V<F> {
     }
     #[inline(always)]
     pub fn lt(self, o: Self) -> M {
+        avx512!(M(mask(_mm512_cmp_pd_mask::<_CMP_LT_OQ>(pd(self.0), pd(o.0)))));
         maskwise!(l => self.0[l] < o.0[l])
     }
     #[inline(always)]
     pub fn le(self, o: Self) -> M {
+        avx512!(M(mask(_mm512_cmp_pd_mask::<_CMP_LE_OQ>(pd(self.0), pd(o.0)))));
         maskwise!(l => self.0[l] <= o.0[l])
     }
     #[inline(always)]
     pub fn gt(self, o: Self) -> M {
+        avx512!(M(mask(_mm512_cmp_pd_mask::<_CMP_GT_OQ>(pd(self.0), pd(o.0)))));
         maskwise!(l => self.0[l] > o.0[l])
     }
     #[inline(always)]
     pub fn ge(self, o: Self) -> M {
+        avx512!(M(mask(_mm512_cmp_pd_mask::<_CMP_GE_OQ>(pd(self.0), pd(o.0)))));
         maskwise!(l => self.0[l] >= o.0[l])
     }
     #[inline(always)]
     pub fn eq(self, o: Self) -> M {
+        avx512!(M(mask(_mm512_cmp_pd_mask::<_CMP_EQ_OQ>(pd(self.0), pd(o.0)))));
         maskwise!(l => self.0[l] == o.0[l])
     }
     /// Whether each lane is finite (neither infinite nor NaN).
@@ -161,7 +218,8 @@ impl M {
     pub const TRUE: M = M([!0; W]);
     /// Per lane: `a` where the mask is set, else `b`.
     #[inline(always)]
-    pub fn select<const F: bool>(self, a: V<F>, b: V<F>) -> V<F> {
+    pub fn select<const F: u8>(self, a: V<F>, b: V<F>) -> V<F> {
+        avx512!(V(arr(_mm512_mask_blend_pd(kmask(self.0), pd(b.0), pd(a.0)))));
         lanewise!(a, l => E::from_bits((a.0[l].to_bits() & self.0[l]) | (b.0[l].to_bits() & !self.0[l])))
     }
     #[inline(always)]
@@ -176,6 +234,7 @@ impl M {
     pub fn get(self, l: usize) -> bool {
         self.0[l] != 0
     }
+    #[inline(always)]
     pub fn from_fn(f: impl Fn(usize) -> bool) -> M {
         maskwise!(l => f(l))
     }
@@ -218,30 +277,32 @@ impl BitOr for M {
 }
 
 macro_rules! binop {
-    ($tr:ident, $f:ident, $op:tt) => {
-        impl<const F: bool> $tr for V<F> {
+    ($tr:ident, $f:ident, $op:tt, $intr:ident) => {
+        impl<const F: u8> $tr for V<F> {
             type Output = V<F>;
             #[inline(always)]
             fn $f(self, o: V<F>) -> V<F> {
+                avx512!(V(arr($intr(pd(self.0), pd(o.0)))));
                 lanewise!(self, l => self.0[l] $op o.0[l])
             }
         }
-        impl<const F: bool> $tr<E> for V<F> {
+        impl<const F: u8> $tr<E> for V<F> {
             type Output = V<F>;
             #[inline(always)]
             fn $f(self, o: E) -> V<F> {
+                avx512!(V(arr($intr(pd(self.0), _mm512_set1_pd(o)))));
                 lanewise!(self, l => self.0[l] $op o)
             }
         }
     };
 }
 
-binop!(Add, add, +);
-binop!(Sub, sub, -);
-binop!(Mul, mul, *);
-binop!(Div, div, /);
+binop!(Add, add, +, _mm512_add_pd);
+binop!(Sub, sub, -, _mm512_sub_pd);
+binop!(Mul, mul, *, _mm512_mul_pd);
+binop!(Div, div, /, _mm512_div_pd);
 
-impl<const F: bool> Neg for V<F> {
+impl<const F: u8> Neg for V<F> {
     type Output = V<F>;
     #[inline(always)]
     fn neg(self) -> V<F> {
@@ -253,7 +314,7 @@ impl<const F: bool> Neg for V<F> {
 mod tests {
     use super::*;
 
-    type P = V<false>;
+    type P = V<0>;
 
     #[test]
     fn round_and_floor_match_std() {
@@ -262,7 +323,7 @@ mod tests {
             if c.len() < W {
                 continue;
             }
-            let v = V::<false>(c.try_into().unwrap());
+            let v = V::<0>(c.try_into().unwrap());
             let (r, f) = (v.round(), v.floor());
             for l in 0..W {
                 assert_eq!(f.0[l], c[l].floor(), "floor {}", c[l]);

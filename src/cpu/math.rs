@@ -19,7 +19,7 @@ const PIO2_2: f64 = 7.549_789_415_861_596_353_36e-8;
 const PIO2_3: f64 = 5.390_302_858_158_119_052_90e-15;
 
 #[inline(always)]
-fn poly<const F: bool>(z: V<F>, c: &[f64]) -> V<F> {
+fn poly<const F: u8>(z: V<F>, c: &[f64]) -> V<F> {
     let mut p = V::splat(c[0]);
     for &k in &c[1..] {
         p = p.mul_add(z, V::splat(k));
@@ -35,7 +35,7 @@ const MAGIC: f64 = 6_755_399_441_055_744.0;
 /// quadrant q mod 4 is read from the bits of t (swap sin and cos for odd
 /// q, negate sin for q mod 4 ∈ {2, 3}, cos for q mod 4 ∈ {1, 2}).
 #[inline(always)]
-fn sincos_reduced<const F: bool>(r: V<F>, t: V<F>) -> (V<F>, V<F>) {
+fn sincos_reduced<const F: u8>(r: V<F>, t: V<F>) -> (V<F>, V<F>) {
     const SIN: [f64; 6] = [
         1.589_623_015_765_465_680_60e-10,
         -2.505_074_776_285_780_728_66e-8,
@@ -71,7 +71,7 @@ fn sincos_reduced<const F: bool>(r: V<F>, t: V<F>) -> (V<F>, V<F>) {
 
 /// (sin x, cos x), for |x| < 1e8 (larger arguments give finite nonsense).
 #[inline(always)]
-pub fn sincos<const F: bool>(x: V<F>) -> (V<F>, V<F>) {
+pub fn sincos<const F: u8>(x: V<F>) -> (V<F>, V<F>) {
     let t = (x * std::f64::consts::FRAC_2_PI) + MAGIC;
     let q = t - MAGIC;
     let r = q.neg_mul_add(V::splat(PIO2_1), x);
@@ -83,7 +83,7 @@ pub fn sincos<const F: bool>(x: V<F>) -> (V<F>, V<F>) {
 /// (sin(π/2·v), cos(π/2·v)), reduced exactly in v (for |v| < 2^50):
 /// sin(2πu), cos(2πu) is `sincos_quarter(4u)`.
 #[inline(always)]
-pub fn sincos_quarter<const F: bool>(v: V<F>) -> (V<F>, V<F>) {
+pub fn sincos_quarter<const F: u8>(v: V<F>) -> (V<F>, V<F>) {
     let t = v + MAGIC;
     let r = (v - (t - MAGIC)) * FRAC_PI_2;
     sincos_reduced(r, t)
@@ -91,7 +91,7 @@ pub fn sincos_quarter<const F: bool>(v: V<F>) -> (V<F>, V<F>) {
 
 /// atan2(y, x) in (−π, π] (atan2(0, 0) = 0).
 #[inline(always)]
-pub fn atan2<const F: bool>(y: V<F>, x: V<F>) -> V<F> {
+pub fn atan2<const F: u8>(y: V<F>, x: V<F>) -> V<F> {
     const P: [f64; 5] = [
         -8.750_608_600_031_904_122_785e-1,
         -1.615_753_718_733_365_076_637e1,
@@ -131,7 +131,7 @@ pub fn atan2<const F: bool>(y: V<F>, x: V<F>) -> V<F> {
 
 /// acos(x) = atan2(√((1 − x)(1 + x)), x), for x in [−1, 1].
 #[inline(always)]
-pub fn acos<const F: bool>(x: V<F>) -> V<F> {
+pub fn acos<const F: u8>(x: V<F>) -> V<F> {
     let one = V::splat(1.0);
     atan2(((one - x) * (one + x)).sqrt(), x)
 }
@@ -140,7 +140,7 @@ pub fn acos<const F: bool>(x: V<F>) -> V<F> {
 mod tests {
     use super::*;
 
-    type P = V<false>;
+    type P = V<0>;
 
     fn chunks(xs: &[f64]) -> impl Iterator<Item = (P, &[f64])> {
         xs.chunks_exact(W).map(|c| (V(c.try_into().unwrap()), c))
@@ -214,8 +214,8 @@ mod tests {
         let mut worst = 0.0f64;
         for (yc, xc) in ys.chunks_exact(W).zip(xs.chunks_exact(W)) {
             let r = atan2(
-                V::<false>(yc.try_into().unwrap()),
-                V::<false>(xc.try_into().unwrap()),
+                V::<0>(yc.try_into().unwrap()),
+                V::<0>(xc.try_into().unwrap()),
             );
             for l in 0..W {
                 let want = yc[l].atan2(xc[l]);

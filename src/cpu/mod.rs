@@ -77,19 +77,19 @@ impl Isa {
 }
 
 fn chunk_portable(b: &mut Block, k0: u64, k1: u64) -> u64 {
-    b.run_chunk::<false>(k0, k1)
+    b.run_chunk::<0>(k0, k1)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn chunk_avx2(b: &mut Block, k0: u64, k1: u64) -> u64 {
-    b.run_chunk::<true>(k0, k1)
+    b.run_chunk::<1>(k0, k1)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx2,fma")]
 unsafe fn chunk_avx512(b: &mut Block, k0: u64, k1: u64) -> u64 {
-    b.run_chunk::<true>(k0, k1)
+    b.run_chunk::<2>(k0, k1)
 }
 
 /// Runs steps [k0, k1) of a block with the kernel for `isa`.
