@@ -56,12 +56,7 @@ pub fn cycle_phase<const F: u8>(k: u64, dt_over_t: &[f64; W]) -> V<F> {
 /// then q̈_xy = (r_xy − B·θ̈)/M. `h` = [h_x1, h_x2, h_y1, h_y2], `sc` =
 /// [s11, s12, s22], `r` = [r_x, r_y, r_1, r_2]; returns [ẍ, ÿ, θ̈1, θ̈2].
 #[inline(always)]
-pub fn solve_leg<const F: u8>(
-    inv_m: V<F>,
-    h: [V<F>; 4],
-    sc: [V<F>; 3],
-    r: [V<F>; 4],
-) -> [V<F>; 4] {
+pub fn solve_leg<const F: u8>(inv_m: V<F>, h: [V<F>; 4], sc: [V<F>; 3], r: [V<F>; 4]) -> [V<F>; 4] {
     let [hx1, hx2, hy1, hy2] = h;
     let [s11, s12, s22] = sc;
     let [rx, ry, r1, r2] = r;
@@ -345,7 +340,12 @@ impl Block {
         }
         for k in k0..k1 {
             let ev = M::from_fn(|l| k >= self.warmup[l] && k < self.total[l]);
-            let bad = self.step::<F>(k, ev);
+            // steps outside every lane's window skip the index work
+            let bad = if ev.any() {
+                self.step::<F, true>(k, ev)
+            } else {
+                self.step::<F, false>(k, ev)
+            };
             if bad.any() {
                 let live = self.live(k);
                 for l in 0..W {
@@ -368,7 +368,7 @@ impl Block {
     /// in the lanes of `ev`. Returns the lanes whose new state is not finite
     /// or has a hip below the ground.
     #[inline(always)]
-    fn step<const F: u8>(&mut self, k: u64, ev: M) -> M {
+    fn step<const F: u8, const ACC: bool>(&mut self, k: u64, ev: M) -> M {
         let p = &self.p;
         let s = |x: &Lanes| V::<F>::load(x);
         let zero = V::<F>::splat(0.0);
@@ -514,14 +514,16 @@ impl Block {
             let tm2 = tc2.clamp(-tmax, tmax);
 
             // 4. indices (the window mask is applied below)
-            e_energy = e_energy + (tm1 * w1).abs() + (tm2 * w2).abs();
-            e_torque = tm1.mul_add(tm1, tm2.mul_add(tm2, e_torque));
-            e_hip = fhx[i].mul_add(fhx[i], fhy[i].mul_add(fhy[i], e_hip));
-            e_peak = e_peak.max(tc1.abs()).max(tc2.abs());
-            let errs = [x, y, rx - fx, (ry + hb) - fy];
-            for (c, e) in errs.iter().enumerate() {
-                let slot = &mut self.part[A_ERR + 4 * i + c];
-                ev.select(e.mul_add(*e, s(slot)), s(slot)).store(slot);
+            if ACC {
+                e_energy = e_energy + (tm1 * w1).abs() + (tm2 * w2).abs();
+                e_torque = tm1.mul_add(tm1, tm2.mul_add(tm2, e_torque));
+                e_hip = fhx[i].mul_add(fhx[i], fhy[i].mul_add(fhy[i], e_hip));
+                e_peak = e_peak.max(tc1.abs()).max(tc2.abs());
+                let errs = [x, y, rx - fx, (ry + hb) - fy];
+                for (c, e) in errs.iter().enumerate() {
+                    let slot = &mut self.part[A_ERR + 4 * i + c];
+                    ev.select(e.mul_add(*e, s(slot)), s(slot)).store(slot);
+                }
             }
 
             // 5. dynamics: H·q̈ = τ + J_Hᵀ·F_RH + J_Fᵀ·F_RF − c − g, by the
@@ -569,12 +571,14 @@ impl Block {
             w1.store(&mut self.w1[i]);
             w2.store(&mut self.w2[i]);
         }
-        for (slot, e) in [(A_ENERGY, e_energy), (A_TORQUE, e_torque), (A_HIP, e_hip)] {
-            let acc = &mut self.part[slot];
-            ev.select(s(acc) + e, s(acc)).store(acc);
+        if ACC {
+            for (slot, e) in [(A_ENERGY, e_energy), (A_TORQUE, e_torque), (A_HIP, e_hip)] {
+                let acc = &mut self.part[slot];
+                ev.select(s(acc) + e, s(acc)).store(acc);
+            }
+            let tp = s(&self.tau_peak);
+            ev.select(tp.max(e_peak), tp).store(&mut self.tau_peak);
         }
-        let tp = s(&self.tau_peak);
-        ev.select(tp.max(e_peak), tp).store(&mut self.tau_peak);
         bad
     }
 }

@@ -177,27 +177,42 @@ impl<const F: u8> V<F> {
     }
     #[inline(always)]
     pub fn lt(self, o: Self) -> M {
-        avx512!(M(mask(_mm512_cmp_pd_mask::<_CMP_LT_OQ>(pd(self.0), pd(o.0)))));
+        avx512!(M(mask(_mm512_cmp_pd_mask::<_CMP_LT_OQ>(
+            pd(self.0),
+            pd(o.0)
+        ))));
         maskwise!(l => self.0[l] < o.0[l])
     }
     #[inline(always)]
     pub fn le(self, o: Self) -> M {
-        avx512!(M(mask(_mm512_cmp_pd_mask::<_CMP_LE_OQ>(pd(self.0), pd(o.0)))));
+        avx512!(M(mask(_mm512_cmp_pd_mask::<_CMP_LE_OQ>(
+            pd(self.0),
+            pd(o.0)
+        ))));
         maskwise!(l => self.0[l] <= o.0[l])
     }
     #[inline(always)]
     pub fn gt(self, o: Self) -> M {
-        avx512!(M(mask(_mm512_cmp_pd_mask::<_CMP_GT_OQ>(pd(self.0), pd(o.0)))));
+        avx512!(M(mask(_mm512_cmp_pd_mask::<_CMP_GT_OQ>(
+            pd(self.0),
+            pd(o.0)
+        ))));
         maskwise!(l => self.0[l] > o.0[l])
     }
     #[inline(always)]
     pub fn ge(self, o: Self) -> M {
-        avx512!(M(mask(_mm512_cmp_pd_mask::<_CMP_GE_OQ>(pd(self.0), pd(o.0)))));
+        avx512!(M(mask(_mm512_cmp_pd_mask::<_CMP_GE_OQ>(
+            pd(self.0),
+            pd(o.0)
+        ))));
         maskwise!(l => self.0[l] >= o.0[l])
     }
     #[inline(always)]
     pub fn eq(self, o: Self) -> M {
-        avx512!(M(mask(_mm512_cmp_pd_mask::<_CMP_EQ_OQ>(pd(self.0), pd(o.0)))));
+        avx512!(M(mask(_mm512_cmp_pd_mask::<_CMP_EQ_OQ>(
+            pd(self.0),
+            pd(o.0)
+        ))));
         maskwise!(l => self.0[l] == o.0[l])
     }
     /// Whether each lane is finite (neither infinite nor NaN).
@@ -219,7 +234,11 @@ impl M {
     /// Per lane: `a` where the mask is set, else `b`.
     #[inline(always)]
     pub fn select<const F: u8>(self, a: V<F>, b: V<F>) -> V<F> {
-        avx512!(V(arr(_mm512_mask_blend_pd(kmask(self.0), pd(b.0), pd(a.0)))));
+        avx512!(V(arr(_mm512_mask_blend_pd(
+            kmask(self.0),
+            pd(b.0),
+            pd(a.0)
+        ))));
         lanewise!(a, l => E::from_bits((a.0[l].to_bits() & self.0[l]) | (b.0[l].to_bits() & !self.0[l])))
     }
     #[inline(always)]
