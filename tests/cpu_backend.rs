@@ -98,3 +98,17 @@ fn zero_threads_means_all_cores_and_describe_names_them() {
     );
     assert!(run(&b, &Batch::new(parity_sim(), vec![])).is_empty());
 }
+
+#[test]
+fn tripod_blocks_match_the_reference() {
+    // β = ½ in every lane: the desired joints are shared by legs of equal
+    // phase
+    let mut ps = parity_set(16, 21);
+    for p in &mut ps {
+        p.duty_factor = 0.5;
+    }
+    let batch = Batch::new(parity_sim(), ps);
+    let got = run(&CpuBackend::new(2).unwrap(), &batch);
+    let want = reference_results(&batch);
+    assert_parity("cpu tripod", &got, &want, PARITY_REL_TOL, TAU_P_REL_TOL);
+}

@@ -70,6 +70,12 @@ pub fn solve_leg<const F: u8>(inv_m: V<F>, h: [V<F>; 4], sc: [V<F>; 3], r: [V<F>
     [ax, ay, a1, a2]
 }
 
+/// Whether legs 0, 2, 4 share one phase and 1, 3, 5 another (β = ½).
+pub fn is_tripod(p: &Params) -> bool {
+    let f = |i: usize| phase(i, p.duty_factor).to_bits();
+    f(0) == f(2) && f(2) == f(4) && f(1) == f(3) && f(3) == f(5)
+}
+
 /// Per-lane constants derived from `Params`.
 #[derive(Clone, Debug)]
 pub struct BlockParams {
@@ -125,6 +131,86 @@ pub struct BlockParams {
     pub phi: [Lanes; N_LEGS],
     /// Δt / T per lane, in f64 (the phase of step k is k·Δt/T).
     pub dt_over_t: [f64; W],
+    /// Whether in every lane legs 0, 2, 4 share one phase and 1, 3, 5
+    /// another (β = ½, the tripod): their desired joints are then computed
+    /// once per group (the same arithmetic on the same inputs, so the same
+    /// bits as leg by leg).
+    pub tripod: bool,
+}
+
+/// The desired trajectories and joints of one leg at step k (MODEL.md
+/// sections 3 and 4), from the cycle phase `c0` and the leg's phase φ:
+/// [θ1d, θ2d, θ̇1d, θ̇2d, r_x, r_y], r being the desired foot relative to the
+/// desired hip.
+#[inline(always)]
+fn desired_leg<const F: u8>(p: &BlockParams, c0: V<F>, phi: &Lanes) -> [V<F>; 6] {
+    let s = |x: &Lanes| V::<F>::load(x);
+    let zero = V::<F>::splat(0.0);
+    let one = V::<F>::splat(1.0);
+    let (a, b) = (s(&p.a), s(&p.b));
+    let hb = s(&p.hb);
+    let (ls, vf) = (s(&p.ls), s(&p.vf));
+    // 1. desired foot relative to the desired hip, at the local phase
+    let sph = c0 - s(phi);
+    let sph = sph.lt(zero).select(sph + one, sph);
+    let transfer = sph.lt(s(&p.transfer));
+    let u = sph * s(&p.inv_transfer);
+    let (sn, cs) = sincos_quarter(u * 4.0);
+    let base = ls.neg_mul_add(sph, s(&p.base0));
+    let one_m_cs = one - cs;
+    let xt = ls.mul_add(
+        sn.neg_mul_add(V::splat(0.5 / std::f64::consts::PI), u),
+        base,
+    );
+    let inv_tt = s(&p.inv_tt);
+    let vxt = (ls * one_m_cs).mul_add(inv_tt, -vf);
+    // cycloid
+    let yc = s(&p.half_fc) * one_m_cs;
+    let dyc = s(&p.fc_pi) * sn;
+    // sinusoid: u' = min(u, 1 − u), σ = −1 for u ≥ ½
+    let neg = u.ge(V::splat(0.5));
+    let up = u.min(one - u);
+    let sig_s = neg.select(-sn, sn);
+    let ys = s(&p.two_fc).mul_add(up, -(s(&p.fc_over_pi) * sig_s * cs));
+    let dys_abs = s(&p.four_fc) * sn * sn;
+    let dys = neg.select(-dys_abs, dys_abs);
+    let sinus = p.sinusoid;
+    let ysw = sinus.select(ys, yc);
+    let dysw = sinus.select(dys, dyc);
+    let rx = transfer.select(xt, base + ls);
+    let ry = transfer.select(ysw, zero) - hb;
+    let vrx = transfer.select(vxt, -vf);
+    let vry = transfer.select(dysw * inv_tt, zero);
+
+    // IK (section 4). θ2d = −acos(c2) = −atan2(√(1 − c2²), c2);
+    // θ1d = α − γ, α = atan2(r_x, −r_y), γ = atan2(b·sin θ2d, a + b·c2),
+    // whose sine and cosine follow from those of α and γ without
+    // trigonometry; θ1d is their atan2, taken in (−π/2, 3π/2) (α is
+    // in (−π/2, π/2) since the foot is below the hip, γ in [−π, 0]).
+    let d2 = rx.mul_add(rx, ry * ry);
+    let c2d = ((d2 - s(&p.a2b2)) * s(&p.inv_2ab)).clamp(-one, one);
+    let sin2 = ((one - c2d) * (one + c2d)).sqrt();
+    let th2d = -atan2(sin2, c2d);
+    let s2d = -sin2;
+    let k1 = b.mul_add(c2d, a);
+    let k2 = b * s2d;
+    let inv_d2 = one / d2;
+    let s1d = rx.mul_add(k1, ry * k2) * inv_d2;
+    let c1d = (-ry).mul_add(k1, rx * k2) * inv_d2;
+    let th1d = atan2(s1d, c1d);
+    let th1d = th1d
+        .lt(V::splat(-std::f64::consts::FRAC_PI_2))
+        .select(th1d + std::f64::consts::TAU, th1d);
+    let s12d = s1d.mul_add(c2d, c1d * s2d);
+    let c12d = c1d.mul_add(c2d, -(s1d * s2d));
+    let j11 = a.mul_add(c1d, b * c12d);
+    let j12 = b * c12d;
+    let j21 = a.mul_add(s1d, b * s12d);
+    let j22 = b * s12d;
+    let inv_det = one / (s(&p.ab) * s2d);
+    let thd1 = j22.mul_add(vrx, -(j12 * vry)) * inv_det;
+    let thd2 = j11.mul_add(vry, -(j21 * vrx)) * inv_det;
+    [th1d, th2d, thd1, thd2, rx, ry]
 }
 
 /// The state, windows and accumulators of one block.
@@ -231,6 +317,7 @@ impl BlockParams {
             inv_tt: l(&|p| 1.0 / ((1.0 - p.duty_factor) * p.cycle_time())),
             hb: l(&|p| p.body_height),
             sinusoid: M::from_fn(|i| ps[i].profile == Profile::Sinusoid),
+            tripod: ps.iter().all(|p| is_tripod(p)),
             phi,
             dt_over_t,
         }
@@ -341,10 +428,11 @@ impl Block {
         for k in k0..k1 {
             let ev = M::from_fn(|l| k >= self.warmup[l] && k < self.total[l]);
             // steps outside every lane's window skip the index work
-            let bad = if ev.any() {
-                self.step::<F, true>(k, ev)
-            } else {
-                self.step::<F, false>(k, ev)
+            let bad = match (ev.any(), self.p.tripod) {
+                (true, true) => self.step::<F, true, true>(k, ev),
+                (true, false) => self.step::<F, true, false>(k, ev),
+                (false, true) => self.step::<F, false, true>(k, ev),
+                (false, false) => self.step::<F, false, false>(k, ev),
             };
             if bad.any() {
                 let live = self.live(k);
@@ -368,7 +456,7 @@ impl Block {
     /// in the lanes of `ev`. Returns the lanes whose new state is not finite
     /// or has a hip below the ground.
     #[inline(always)]
-    fn step<const F: u8, const ACC: bool>(&mut self, k: u64, ev: M) -> M {
+    fn step<const F: u8, const ACC: bool, const TRIPOD: bool>(&mut self, k: u64, ev: M) -> M {
         let p = &self.p;
         let s = |x: &Lanes| V::<F>::load(x);
         let zero = V::<F>::splat(0.0);
@@ -399,74 +487,26 @@ impl Block {
         let (ka, kb, kh) = (s(&p.ka), s(&p.kb), s(&p.kh));
         let inv_m = s(&p.inv_m);
         let hb = s(&p.hb);
-        let (ls, vf) = (s(&p.ls), s(&p.vf));
+        let vf = s(&p.vf);
         let mut e_energy = zero;
         let mut e_torque = zero;
         let mut e_hip = zero;
         let mut e_peak = zero;
         let mut bad = M::FALSE;
+        let tripod = if TRIPOD {
+            [desired_leg(p, c0, &p.phi[0]), desired_leg(p, c0, &p.phi[1])]
+        } else {
+            [[zero; 6]; 2]
+        };
 
         for i in 0..N_LEGS {
-            // 1. desired foot relative to the desired hip, at the local phase
-            let sph = c0 - s(&p.phi[i]);
-            let sph = sph.lt(zero).select(sph + one, sph);
-            let transfer = sph.lt(s(&p.transfer));
-            let u = sph * s(&p.inv_transfer);
-            let (sn, cs) = sincos_quarter(u * 4.0);
-            let base = ls.neg_mul_add(sph, s(&p.base0));
-            let one_m_cs = one - cs;
-            let xt = ls.mul_add(
-                sn.neg_mul_add(V::splat(0.5 / std::f64::consts::PI), u),
-                base,
-            );
-            let inv_tt = s(&p.inv_tt);
-            let vxt = (ls * one_m_cs).mul_add(inv_tt, -vf);
-            // cycloid
-            let yc = s(&p.half_fc) * one_m_cs;
-            let dyc = s(&p.fc_pi) * sn;
-            // sinusoid: u' = min(u, 1 − u), σ = −1 for u ≥ ½
-            let neg = u.ge(V::splat(0.5));
-            let up = u.min(one - u);
-            let sig_s = neg.select(-sn, sn);
-            let ys = s(&p.two_fc).mul_add(up, -(s(&p.fc_over_pi) * sig_s * cs));
-            let dys_abs = s(&p.four_fc) * sn * sn;
-            let dys = neg.select(-dys_abs, dys_abs);
-            let sinus = p.sinusoid;
-            let ysw = sinus.select(ys, yc);
-            let dysw = sinus.select(dys, dyc);
-            let rx = transfer.select(xt, base + ls);
-            let ry = transfer.select(ysw, zero) - hb;
-            let vrx = transfer.select(vxt, -vf);
-            let vry = transfer.select(dysw * inv_tt, zero);
-
-            // IK (section 4). θ2d = −acos(c2) = −atan2(√(1 − c2²), c2);
-            // θ1d = α − γ, α = atan2(r_x, −r_y), γ = atan2(b·sin θ2d, a + b·c2),
-            // whose sine and cosine follow from those of α and γ without
-            // trigonometry; θ1d is their atan2, taken in (−π/2, 3π/2) (α is
-            // in (−π/2, π/2) since the foot is below the hip, γ in [−π, 0]).
-            let d2 = rx.mul_add(rx, ry * ry);
-            let c2d = ((d2 - s(&p.a2b2)) * s(&p.inv_2ab)).clamp(-one, one);
-            let sin2 = ((one - c2d) * (one + c2d)).sqrt();
-            let th2d = -atan2(sin2, c2d);
-            let s2d = -sin2;
-            let k1 = b.mul_add(c2d, a);
-            let k2 = b * s2d;
-            let inv_d2 = one / d2;
-            let s1d = rx.mul_add(k1, ry * k2) * inv_d2;
-            let c1d = (-ry).mul_add(k1, rx * k2) * inv_d2;
-            let th1d = atan2(s1d, c1d);
-            let th1d = th1d
-                .lt(V::splat(-std::f64::consts::FRAC_PI_2))
-                .select(th1d + std::f64::consts::TAU, th1d);
-            let s12d = s1d.mul_add(c2d, c1d * s2d);
-            let c12d = c1d.mul_add(c2d, -(s1d * s2d));
-            let j11 = a.mul_add(c1d, b * c12d);
-            let j12 = b * c12d;
-            let j21 = a.mul_add(s1d, b * s12d);
-            let j22 = b * s12d;
-            let inv_det = one / (s(&p.ab) * s2d);
-            let thd1 = j22.mul_add(vrx, -(j12 * vry)) * inv_det;
-            let thd2 = j11.mul_add(vry, -(j21 * vrx)) * inv_det;
+            // 1. desired trajectories and IK at t_k (shared by legs of equal
+            // phase in tripod blocks)
+            let [th1d, th2d, thd1, thd2, rx, ry] = if TRIPOD {
+                tripod[i % 2]
+            } else {
+                desired_leg(p, c0, &p.phi[i])
+            };
 
             // 2. the leg's state, foot, contact, ground force
             let x = s(&self.x[i]);

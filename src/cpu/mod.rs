@@ -187,10 +187,11 @@ impl Backend for CpuBackend {
         if n == 0 {
             return Ok(Vec::new());
         }
-        // Instances of similar length share a block, so that few lanes idle.
+        // Instances of similar length share a block, so that few lanes
+        // idle, and tripod-gait instances share blocks (`kernel::is_tripod`).
         let windows: Vec<_> = (0..n).map(|i| batch.windows(i)).collect();
         let mut order: Vec<usize> = (0..n).collect();
-        order.sort_by_key(|&i| windows[i].total());
+        order.sort_by_key(|&i| (windows[i].total(), !kernel::is_tripod(&batch.instances[i])));
         let sim = &batch.sim;
         let isa = self.isa;
         let blocks: Vec<Block> = self.pool.install(|| {
