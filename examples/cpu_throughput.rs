@@ -3,7 +3,7 @@
 //!
 //! cargo run --release --example cpu_throughput -- [--steps 20000]
 //!     [--ns 64,1024,4096,16384] [--threads 1,2] [--ref-steps 2000]
-//!     [--ref-max-n 16384] [--config configs/paper.toml]
+//!     [--ref-max-n 16384] [--config configs/paper.toml] [--set key=value]...
 
 use hexsweep::cpu::{measure, CpuBackend};
 use hexsweep::reference::ReferenceBackend;
@@ -38,6 +38,7 @@ fn main() {
     let mut ns = vec![64, 1024, 4096, 16384];
     let mut threads = vec![1, 2];
     let mut config = "configs/paper.toml".to_string();
+    let mut sets = Vec::new();
     let args: Vec<String> = std::env::args().skip(1).collect();
     let mut i = 0;
     while i + 1 < args.len() {
@@ -49,13 +50,18 @@ fn main() {
             "--ns" => ns = list(v),
             "--threads" => threads = list(v),
             "--config" => config = v.clone(),
+            "--set" => sets.push(v.clone()),
             other => panic!("unknown option {other}"),
         }
         i += 2;
     }
-    let cfg = Config::load(std::path::Path::new(&config)).expect("config");
+    let mut cfg = Config::load(std::path::Path::new(&config)).expect("config");
+    for a in &sets {
+        cfg.apply_set(a).expect("--set");
+    }
+    cfg.validate(&config).expect("config");
     let dt = cfg.sim.dt;
-    println!("config {config}, dt = {dt:e}; instance-steps per second");
+    println!("config {config} {sets:?}, dt = {dt:e}; instance-steps per second");
     println!(
         "{:<44} {:>7} {:>7} {:>9} {:>12} {:>9} {:>14}",
         "backend", "N", "steps", "seconds", "rate", "cpu_s", "rate/cpu_s"
