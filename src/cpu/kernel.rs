@@ -15,6 +15,8 @@
 //! Index sums are accumulated per step across the legs, over blocks of 256
 //! steps, then across blocks (pairwise-like summation in f64).
 
+#![allow(clippy::needless_range_loop)]
+
 use super::lanes::{Lanes, E, M, V, W};
 use super::math::{atan2, sincos, sincos_quarter};
 use crate::batch::{IndexSums, Windows};
@@ -389,12 +391,12 @@ impl Block {
 
     /// The index sums of lane l (after the run).
     pub fn sums(&self, l: usize) -> IndexSums {
-        let dt = self.dt as f64;
+        let dt = self.dt;
         let mut s = IndexSums {
             energy: self.sums[A_ENERGY][l] * dt,
             torque_sq: self.sums[A_TORQUE][l] * dt,
             hip_force_sq: self.sums[A_HIP][l] * dt,
-            tau_peak: self.tau_peak.0[l] as f64,
+            tau_peak: self.tau_peak.0[l],
             err_sq: [[0.0; 4]; N_LEGS],
         };
         for i in 0..N_LEGS {
@@ -408,7 +410,7 @@ impl Block {
     fn flush(&mut self) {
         for (s, p) in self.sums.iter_mut().zip(self.part.iter_mut()) {
             for l in 0..W {
-                s[l] += p.0[l] as f64;
+                s[l] += p.0[l];
             }
             *p = Lanes::ZERO;
         }

@@ -11,6 +11,9 @@
 //! halves). Code with F ≥ 1 must only run inside functions compiled with
 //! those target features (`cpu::chunk_avx2`, `cpu::chunk_avx512`).
 
+// Lane loops index several arrays in step: clearer than zipped iterators.
+#![allow(clippy::needless_range_loop)]
+
 use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
 
 /// Lanes per block.
@@ -218,7 +221,7 @@ impl<const F: u8> V<F> {
     /// Whether each lane is finite (neither infinite nor NaN).
     #[inline(always)]
     pub fn is_finite(self) -> M {
-        maskwise!(l => (self.0[l] - self.0[l]) == 0.0)
+        maskwise!(l => self.0[l].is_finite())
     }
     /// The sign bit of `s` applied to |self|'s bits xor'd: self·sign(s) for
     /// s ≠ ±0 (flips the sign of self when s is negative).

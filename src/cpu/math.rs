@@ -7,6 +7,9 @@
 //! |x| ≤ 1e3, sin/cos of quarter turns within 1e-15 of std on v·π/2,
 //! atan2 and acos within 4.5e-16 absolute (2e-15 within 1e-8 of ±1).
 
+// The Cephes coefficients are quoted with the digits they were published with.
+#![allow(clippy::excessive_precision, clippy::needless_range_loop)]
+
 use super::lanes::{V, W};
 
 const FRAC_PI_2: f64 = std::f64::consts::FRAC_PI_2;

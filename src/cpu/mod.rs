@@ -6,6 +6,17 @@
 //!
 //! Set `HEXSWEEP_CPU_ISA=portable|avx2|avx512` to force one (for
 //! measurements; an unavailable choice falls back to the best available).
+//!
+//! Why f64: an f32x16 version (commit history) missed the parity tolerance
+//! of eps_xF (3.1e-3 > 2e-3) on a near-collapse instance of the parity set,
+//! whose indices amplify per-step rounding ~1e3–1e4 times; f64 lanes with
+//! f64-accurate polynomial trigonometry match the reference to ~6e-7
+//! (dt = 1e-4) and ~1e-9 (dt = 1e-5). Blocks whose lanes all walk the
+//! tripod (β = ½) compute the desired joints once per phase group.
+//!
+//! Results are independent of the thread count and of the other instances
+//! of the batch, bit for bit for a given instruction set (each lane's
+//! arithmetic depends on its own inputs only).
 
 pub mod kernel;
 pub mod lanes;
