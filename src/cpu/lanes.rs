@@ -33,9 +33,6 @@ pub struct Lanes(pub [E; W]);
 
 impl Lanes {
     pub const ZERO: Lanes = Lanes([0.0; W]);
-    pub fn splat(x: E) -> Lanes {
-        Lanes([x; W])
-    }
 }
 
 /// One E per lane, in computation.
@@ -168,12 +165,14 @@ impl<const F: u8> V<F> {
     /// Round to the nearest integer (ties to even), for |x| < 2^51, without
     /// SSE4.1: (x + 1.5·2^52) − 1.5·2^52.
     #[inline(always)]
+    #[allow(dead_code)] // the trigonometry inlines it to reuse the sum's bits
     pub fn round(self) -> Self {
         const MAGIC: E = 6_755_399_441_055_744.0;
         lanewise!(self, l => (self.0[l] + MAGIC) - MAGIC)
     }
     /// Floor, for |x| < 2^51.
     #[inline(always)]
+    #[allow(dead_code)] // kept with its test, for kernels that need it
     pub fn floor(self) -> Self {
         let r = self.round();
         lanewise!(self, l => if r.0[l] > self.0[l] { r.0[l] - 1.0 } else { r.0[l] })
@@ -233,7 +232,6 @@ impl<const F: u8> V<F> {
 
 impl M {
     pub const FALSE: M = M([0; W]);
-    pub const TRUE: M = M([!0; W]);
     /// Per lane: `a` where the mask is set, else `b`.
     #[inline(always)]
     pub fn select<const F: u8>(self, a: V<F>, b: V<F>) -> V<F> {

@@ -132,7 +132,9 @@ pub fn atan2<const F: u8>(y: V<F>, x: V<F>) -> V<F> {
     r.xor_sign(y)
 }
 
-/// acos(x) = atan2(√((1 − x)(1 + x)), x), for x in [−1, 1].
+/// acos(x) = atan2(√((1 − x)(1 + x)), x), for x in [−1, 1]. (The kernel
+/// writes this formula out, since it needs √(1 − c²) itself.)
+#[allow(dead_code)]
 #[inline(always)]
 pub fn acos<const F: u8>(x: V<F>) -> V<F> {
     let one = V::splat(1.0);

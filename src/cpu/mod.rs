@@ -18,9 +18,9 @@
 //! of the batch, bit for bit for a given instruction set (each lane's
 //! arithmetic depends on its own inputs only).
 
-pub mod kernel;
-pub mod lanes;
-pub mod math;
+mod kernel;
+mod lanes;
+mod math;
 
 use std::time::Instant;
 
