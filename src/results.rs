@@ -50,7 +50,12 @@ pub fn parse_results(text: &str, file: &str) -> Result<ResultsTable, ConfigError
                 let mut v = [0.0; 8];
                 for (k, &c) in index_cols.iter().enumerate() {
                     v[k] = at(c).parse().map_err(|_| {
-                        bad(file, &format!("id {id} {}", INDEX_NAMES[k]), at(c), "expected a number")
+                        bad(
+                            file,
+                            &format!("id {id} {}", INDEX_NAMES[k]),
+                            at(c),
+                            "expected a number",
+                        )
                     })?;
                 }
                 InstanceResult::ok(Indices::from_array(v))
@@ -60,7 +65,14 @@ pub fn parse_results(text: &str, file: &str) -> Result<ResultsTable, ConfigError
                 indices: None,
                 diverged_at: diverged_col.and_then(|c| at(c).parse().ok()),
             },
-            other => return Err(bad(file, &format!("id {id} status"), other, "expected ok or diverged")),
+            other => {
+                return Err(bad(
+                    file,
+                    &format!("id {id} status"),
+                    other,
+                    "expected ok or diverged",
+                ))
+            }
         };
         rows.push(rec);
         ids.push(id);
@@ -80,7 +92,8 @@ mod tests {
 
     #[test]
     fn parses_ok_and_diverged_rows() {
-        let text = "id,control.kf_low,E_av,T_L,F_L,tau_p,eps_xH,eps_yH,eps_xF,eps_yF,status,diverged_at\n\
+        let text =
+            "id,control.kf_low,E_av,T_L,F_L,tau_p,eps_xH,eps_yH,eps_xF,eps_yF,status,diverged_at\n\
                     0,0.0,,,,,,,,,diverged,0.429\n\
                     1,0.9,1,2,3,4,5,6,7,8,ok,\n";
         let t = parse_results(text, "r.csv").unwrap();
@@ -88,7 +101,9 @@ mod tests {
         assert_eq!(t.results[0].status, Status::Diverged);
         assert_eq!(t.results[0].diverged_at, Some(0.429));
         assert_eq!(t.results[1].indices.unwrap().eps_yf, 8.0);
-        let e = parse_results("id,status\n0,ok\n", "r.csv").unwrap_err().to_string();
+        let e = parse_results("id,status\n0,ok\n", "r.csv")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("r.csv") && e.contains("E_av"), "{e}");
     }
 }

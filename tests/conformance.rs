@@ -113,3 +113,13 @@ conformance_suite!(
     F64_REL_TOL,
     0.0 // f64 resolves even the ill-conditioned instances
 );
+
+// The CPU backend computes in f64 lanes but with its own trigonometry and
+// operation order; it is held to the f32 parity tolerances.
+conformance_suite!(
+    cpu,
+    Some(Box::new(hexsweep::cpu::CpuBackend::new(2).unwrap())),
+    PARITY_REL_TOL,
+    TAU_P_REL_TOL,
+    F32_CONDITIONING_FACTOR
+);
