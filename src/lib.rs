@@ -14,4 +14,5 @@ pub use error::{ConfigError, SimError};
 pub mod backends;
 pub mod cpu;
 pub mod gpu;
+pub mod sweep;
 pub mod trace;
