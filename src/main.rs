@@ -14,6 +14,10 @@ use hexsweep::config::Config;
 use hexsweep::error::{ConfigError, SimError};
 use hexsweep::reference;
 use hexsweep::trace::TraceWriter;
+// sweep, figures and tune commands
+use hexsweep::config::Value;
+use hexsweep::figures;
+use hexsweep::sweep_run::{self, Job, JobOptions, RunError};
 
 #[derive(Parser, Debug)]
 #[command(
@@ -50,6 +54,98 @@ enum Command {
         #[command(flatten)]
         engine: EngineArgs,
     },
+    /// Run a sweep (the config's [sweep] table, or --points) and write
+    /// results.csv, manifest.json and one PNG per index into DIR.
+    Sweep(SweepArgs),
+    /// Draw the paper's Figs. 3-14 into DIR.
+    Figures(FiguresArgs),
+    /// Brute-force tuning over the config's [sweep] grid: the gains that
+    /// minimise the hip error J = eps_xH^2 + eps_yH^2.
+    Tune(TuneArgs),
+}
+
+#[derive(clap::Args, Debug)]
+struct SweepArgs {
+    /// TOML config with a [sweep] table (MODEL.md section 2 keys and the
+    /// sweep definition).
+    config: PathBuf,
+    /// Output directory.
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+    /// Backend: auto (GPU if any, else CPU), gpu, cpu or reference.
+    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+    backend: BackendChoice,
+    /// Override a config key, e.g. --set sim.dt=1e-4 (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+    /// Run exactly the rows of this CSV (header: config keys) instead of
+    /// the [sweep] table.
+    #[arg(long, value_name = "FILE.csv")]
+    points: Option<PathBuf>,
+    /// The axis (KEY) or two axes (KEY,KEY) to plot; others fixed.
+    #[arg(long, value_name = "KEY[,KEY]")]
+    map: Option<String>,
+    /// The value at which a non-plotted axis is fixed (default: its first).
+    #[arg(long, value_name = "KEY=VALUE")]
+    fix: Vec<String>,
+    /// Write pareto.csv and pareto.png for two minimised indices.
+    #[arg(long, value_name = "IDX,IDX")]
+    pareto: Option<String>,
+    /// Replace the results of an earlier run in DIR.
+    #[arg(long)]
+    force: bool,
+    #[command(flatten)]
+    engine: EngineArgs,
+}
+
+#[derive(clap::Args, Debug)]
+struct FiguresArgs {
+    /// Output directory.
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+    /// Base config (default: the paper's parameters).
+    #[arg(long, value_name = "CONFIG")]
+    config: Option<PathBuf>,
+    /// Override a config key for every figure (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+    /// Backend of the Kf_low sweep of Figs. 7-10.
+    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+    backend: BackendChoice,
+    /// Points of the Kf_low sweep (0 to 0.9 inclusive) of Figs. 7-10.
+    #[arg(long, default_value_t = 46, value_parser = clap::value_parser!(u64).range(2..))]
+    kf_steps: u64,
+    /// Time step of the Kf_low sweep of Figs. 7-10.
+    #[arg(long, default_value_t = 1e-4)]
+    sweep_dt: f64,
+    /// Replace figures already in DIR.
+    #[arg(long)]
+    force: bool,
+    #[command(flatten)]
+    engine: EngineArgs,
+}
+
+#[derive(clap::Args, Debug)]
+struct TuneArgs {
+    /// TOML config whose [sweep] grid spans the gains to try.
+    config: PathBuf,
+    /// Backend: auto, gpu, cpu or reference.
+    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+    backend: BackendChoice,
+    /// Override a config key (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+    /// How many of the best points to print.
+    #[arg(long, default_value_t = 10)]
+    top: usize,
+    /// Also write results.csv, manifest.json and plots into DIR.
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Replace the results of an earlier run in DIR.
+    #[arg(long)]
+    force: bool,
+    #[command(flatten)]
+    engine: EngineArgs,
 }
 
 /// Options of the batched backends, shared by every command that simulates.
@@ -130,6 +226,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             print_result(&result, json, wall);
             Ok(())
         }
+        Command::Sweep(args) => cmd_sweep(args),
+        Command::Figures(args) => cmd_figures(args),
+        Command::Tune(args) => cmd_tune(args),
     }
 }
 
@@ -196,4 +295,199 @@ fn print_result(r: &InstanceResult, json: bool, wall_s: f64) {
         let _ = writeln!(out);
         eprintln!("wall time {wall_s:.3} s");
     }
+}
+
+/// A sweep-run error as anyhow, keeping ConfigError visible (exit status 2).
+fn lift(e: RunError) -> anyhow::Error {
+    match e {
+        RunError::Config(c) => anyhow::Error::from(c),
+        RunError::Sim(s) => anyhow::Error::from(s),
+        other => anyhow::Error::from(other),
+    }
+}
+
+fn cmd_sweep(a: SweepArgs) -> anyhow::Result<()> {
+    let file = a.config.display().to_string();
+    let cfg = load_config(&a.config, &a.set)?;
+    let job = Job::new(
+        cfg,
+        &file,
+        &JobOptions {
+            points: a.points.clone(),
+            map: a.map.clone(),
+            fix: a.fix.clone(),
+            pareto: a.pareto.clone(),
+        },
+    )?;
+    sweep_run::check_out_dir(&a.out, a.force)?;
+    let b = backends::select(a.backend, &a.engine.options())?;
+    eprintln!(
+        "sweep: {} instances ({} instance-steps) on {}",
+        job.expanded.batch.instances.len(),
+        job.expanded.batch.instance_steps(),
+        b.describe()
+    );
+    let s = sweep_run::run_job(&job, b.as_ref(), &a.out, a.force).map_err(lift)?;
+    print_summary(&s, &a.out);
+    Ok(())
+}
+
+fn print_summary(s: &sweep_run::Summary, dir: &Path) {
+    eprintln!(
+        "{} instances ({} diverged), {} instance-steps in {:.2} s ({:.3e} instance-steps/s)",
+        s.instances,
+        s.diverged,
+        s.instance_steps,
+        s.wall_s,
+        s.instance_steps as f64 / s.wall_s.max(1e-9)
+    );
+    for n in &s.notes {
+        eprintln!("note: {n}");
+    }
+    println!("{}: {}", dir.display(), s.files.join(", "));
+}
+
+fn cmd_tune(a: TuneArgs) -> anyhow::Result<()> {
+    let file = a.config.display().to_string();
+    let cfg = load_config(&a.config, &a.set)?;
+    let job = Job::new(cfg.clone(), &file, &JobOptions::default())?;
+    if let Some(out) = &a.out {
+        sweep_run::check_out_dir(out, a.force)?;
+    }
+    let b = backends::select(a.backend, &a.engine.options())?;
+    let batch = job.expanded.batch.clone();
+    eprintln!(
+        "tune: {} instances ({} instance-steps) on {}",
+        batch.instances.len(),
+        batch.instance_steps(),
+        b.describe()
+    );
+    let start = Instant::now();
+    let results = if let Some(out) = &a.out {
+        let s = sweep_run::run_job(&job, b.as_ref(), out, a.force).map_err(lift)?;
+        print_summary(&s, out);
+        s.results
+    } else {
+        let report = sweep_run::ProgressReport::new(
+            batch.instance_steps(),
+            batch.instances.len() as u64,
+            "tune",
+        );
+        let r = b.run(&batch, &|s| report.advance(s))?;
+        report.finish();
+        r
+    };
+    let wall = start.elapsed().as_secs_f64();
+    let ranked = sweep_run::rank(&results);
+    let keys = job.keys().to_vec();
+    let mut out = std::io::stdout().lock();
+    let n_div = results.iter().filter(|r| r.indices.is_none()).count();
+    writeln!(
+        out,
+        "objective J = eps_xH^2 + eps_yH^2 (m^2), lower is better; {} instances, {} diverged (excluded), {:.1} s on {}",
+        results.len(),
+        n_div,
+        wall,
+        b.describe()
+    )?;
+    let head: Vec<String> = keys
+        .iter()
+        .cloned()
+        .chain([
+            "J".to_string(),
+            "eps_xH".into(),
+            "eps_yH".into(),
+            "E_av".into(),
+            "tau_p".into(),
+        ])
+        .collect();
+    writeln!(
+        out,
+        "rank {}",
+        head.iter().map(|h| format!("{h:>16}")).collect::<String>()
+    )?;
+    for (i, r) in ranked.iter().take(a.top).enumerate() {
+        let ix = results[r.id].indices.expect("ranked instances are ok");
+        let mut cols: Vec<String> = job.expanded.points[r.id]
+            .iter()
+            .map(|v| format!("{:>16}", fmt_value(v)))
+            .collect();
+        for v in [r.objective, ix.eps_xh, ix.eps_yh, ix.e_av, ix.tau_p] {
+            cols.push(format!("{v:>16.6e}"));
+        }
+        writeln!(out, "{:>4} {}", i + 1, cols.concat())?;
+    }
+    match ranked.first() {
+        None => writeln!(out, "no instance stayed up: every point diverged")?,
+        Some(best) => {
+            writeln!(out, "\nbest point (instance {}):", best.id)?;
+            for (k, v) in keys.iter().zip(&job.expanded.points[best.id]) {
+                writeln!(out, "  {k} = {}", fmt_value(v))?;
+            }
+            writeln!(out, "  J = {:.6e} m^2", best.objective)?;
+            let ix = results[best.id].indices.expect("ok");
+            for (name, v) in INDEX_NAMES.iter().zip(ix.to_array()) {
+                writeln!(out, "  {name:<7} {v:>14.6e}")?;
+            }
+            // the paper's gains at the same settings, for comparison
+            let paper = reference_point(&cfg);
+            if let Some(ix) = paper.indices {
+                writeln!(
+                    out,
+                    "paper's gains (kp = 2000, kd = 50, kf = 0.9) at the same settings: J = {:.6e} m^2 (eps_xH {:.4e}, eps_yH {:.4e}, E_av {:.4e}, tau_p {:.4e})",
+                    ix.eps_xh * ix.eps_xh + ix.eps_yh * ix.eps_yh,
+                    ix.eps_xh,
+                    ix.eps_yh,
+                    ix.e_av,
+                    ix.tau_p
+                )?;
+            }
+        }
+    }
+    Ok(())
+}
+
+fn fmt_value(v: &Value) -> String {
+    match v {
+        Value::Num(x) => format!("{x:.6}")
+            .trim_end_matches('0')
+            .trim_end_matches('.')
+            .to_string(),
+        Value::Profile(p) => p.to_string(),
+    }
+}
+
+/// The paper's gains (Kp 2000, Kd 50, Kf 0.9 unscheduled) on the config's
+/// other settings, simulated with the reference.
+fn reference_point(cfg: &Config) -> InstanceResult {
+    let mut p = cfg.params.clone();
+    p.kp = 2000.0;
+    p.kd = 50.0;
+    p.kf_low = 0.9;
+    p.kf_high = 0.9;
+    reference::simulate(&p, &cfg.sim)
+}
+
+fn cmd_figures(a: FiguresArgs) -> anyhow::Result<()> {
+    let cfg = match &a.config {
+        Some(p) => load_config(p, &a.set)?,
+        None => {
+            let mut cfg = Config::default();
+            for s in &a.set {
+                cfg.apply_set(s)?;
+            }
+            cfg.validate("--set")?;
+            cfg
+        }
+    };
+    let opts = figures::FigureOptions {
+        kf_steps: a.kf_steps as usize,
+        sweep_dt: a.sweep_dt,
+    };
+    figures::check(&cfg, &opts)?;
+    figures::check_out_dir(&a.out, a.force)?;
+    let b = backends::select(a.backend, &a.engine.options())?;
+    let files = figures::draw_all(&cfg, &opts, b.as_ref(), &a.out).map_err(lift)?;
+    println!("{}: {}", a.out.display(), files.join(", "));
+    Ok(())
 }

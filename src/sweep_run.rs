@@ -1,0 +1,967 @@
+//! Running a sweep end to end: the job (points, plot plan, Pareto request)
+//! checked before anything is created, the batch run with a progress
+//! report, and the outputs: `results.csv`, `manifest.json`, one PNG per
+//! index, and `pareto.csv`/`pareto.png`.
+//!
+//! Outputs are written to temporary names and renamed at the end, the
+//! manifest last, so an interrupted run leaves nothing that looks complete.
+
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Mutex;
+use std::time::{Instant, SystemTime};
+
+use crate::batch::{Backend, InstanceResult, INDEX_NAMES};
+use crate::config::{parse_cli_value, Config, Value};
+use crate::error::{ConfigError, SimError};
+use crate::plot::{self, Curve, Heatmap, LineFigure, Panel, PlotError, Scatter};
+use crate::sweep::{self, Expanded, Mode, SweepDef};
+
+/// An error of a sweep run.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    #[error(transparent)]
+    Plot(#[from] PlotError),
+    #[error("{path}: {message}")]
+    Io { path: String, message: String },
+}
+
+fn io_err(path: &Path, e: impl std::fmt::Display) -> RunError {
+    RunError::Io {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    }
+}
+
+fn cerr(
+    file: &str,
+    key: &str,
+    value: impl std::fmt::Display,
+    msg: impl Into<String>,
+) -> ConfigError {
+    ConfigError::Key {
+        file: file.to_string(),
+        key: key.to_string(),
+        value: value.to_string(),
+        message: msg.into(),
+    }
+}
+
+/// What one axis of a job looks like to the plots.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AxisInfo {
+    pub key: String,
+    /// Distinct values in order (grid values, or first-seen order).
+    pub values: Vec<Value>,
+    pub log: bool,
+    pub numeric: bool,
+}
+
+/// How the results are drawn.
+#[derive(Clone, Debug, PartialEq)]
+pub enum PlotPlan {
+    /// One line figure per index against axis `x`, one curve per value of
+    /// `series` (if any); the other axes fixed.
+    Lines {
+        x: usize,
+        series: Option<usize>,
+        fixed: Vec<(usize, Value)>,
+        /// Points are scattered samples (markers, sorted by x).
+        scattered: bool,
+    },
+    /// One heat map per index over axes `x` and `y`; the others fixed.
+    Heat {
+        x: usize,
+        y: usize,
+        fixed: Vec<(usize, Value)>,
+    },
+    /// Nothing to draw (with the reason).
+    None(String),
+}
+
+/// A sweep, ready to run.
+#[derive(Clone, Debug)]
+pub struct Job {
+    pub cfg: Config,
+    pub file: String,
+    /// The sweep definition as recorded in the manifest.
+    pub definition: serde_json::Value,
+    pub axes: Vec<AxisInfo>,
+    pub expanded: Expanded,
+    pub plan: PlotPlan,
+    pub pareto: Option<(usize, usize)>,
+}
+
+/// Options of a sweep job (from the command line).
+#[derive(Clone, Debug, Default)]
+pub struct JobOptions {
+    pub points: Option<PathBuf>,
+    pub map: Option<String>,
+    pub fix: Vec<String>,
+    pub pareto: Option<String>,
+}
+
+impl Job {
+    /// Builds and checks a job: every instance validated, `--map`, `--fix`
+    /// and `--pareto` checked. Creates nothing.
+    pub fn new(cfg: Config, file: &str, opts: &JobOptions) -> Result<Job, ConfigError> {
+        let (definition, axes, expanded, grid) = match &opts.points {
+            Some(path) => {
+                let pfile = path.display().to_string();
+                let text = std::fs::read_to_string(path).map_err(|e| ConfigError::Io {
+                    file: pfile.clone(),
+                    message: e.to_string(),
+                })?;
+                let pts = sweep::parse_points_csv(&text, &pfile)?;
+                let ex = sweep::expand(&cfg, &pts.keys, pts.points, &pfile)?;
+                let axes = pts
+                    .keys
+                    .iter()
+                    .enumerate()
+                    .map(|(a, k)| {
+                        let mut values: Vec<Value> = Vec::new();
+                        for p in &ex.points {
+                            if !values.contains(&p[a]) {
+                                values.push(p[a].clone());
+                            }
+                        }
+                        AxisInfo {
+                            key: k.clone(),
+                            numeric: crate::config::key_kind(k)
+                                != Some(crate::config::KeyKind::Profile),
+                            values,
+                            log: false,
+                        }
+                    })
+                    .collect();
+                let def = serde_json::json!({
+                    "points": pfile,
+                    "keys": pts.keys,
+                    "rows": ex.points.len(),
+                });
+                (def, axes, ex, false)
+            }
+            None => {
+                let (def, ex) = sweep::expand_config(&cfg, file)?;
+                let axes = axis_infos(&def);
+                let json = serde_json::to_value(cfg.sweep.as_ref()).unwrap_or_default();
+                (json, axes, ex, def.mode == Mode::Grid)
+            }
+        };
+        let fixes = parse_fixes(&opts.fix, &axes)?;
+        let plan = plan_plots(&axes, grid, opts.map.as_deref(), &fixes)?;
+        let pareto = match &opts.pareto {
+            None => None,
+            Some(s) => {
+                let names: Vec<&str> = s.split(',').map(str::trim).collect();
+                if names.len() != 2 {
+                    return Err(cerr(
+                        "--pareto",
+                        "--pareto",
+                        s,
+                        "expected two indices, e.g. eps_xH,E_av",
+                    ));
+                }
+                let a = sweep::index_position(names[0], "--pareto")?;
+                let b = sweep::index_position(names[1], "--pareto")?;
+                if a == b {
+                    return Err(cerr(
+                        "--pareto",
+                        "--pareto",
+                        s,
+                        "expected two different indices",
+                    ));
+                }
+                Some((a, b))
+            }
+        };
+        Ok(Job {
+            cfg,
+            file: file.to_string(),
+            definition,
+            axes,
+            expanded,
+            plan,
+            pareto,
+        })
+    }
+
+    pub fn keys(&self) -> &[String] {
+        &self.expanded.keys
+    }
+}
+
+/// Axis descriptions of a parsed sweep.
+pub fn axis_infos(def: &SweepDef) -> Vec<AxisInfo> {
+    def.axes
+        .iter()
+        .map(|a| {
+            let mut values = Vec::new();
+            for v in a.grid_values() {
+                if !values.contains(&v) {
+                    values.push(v);
+                }
+            }
+            AxisInfo {
+                key: a.key.clone(),
+                values,
+                log: a.is_log(),
+                numeric: a.is_numeric(),
+            }
+        })
+        .collect()
+}
+
+fn parse_fixes(fix: &[String], axes: &[AxisInfo]) -> Result<Vec<(usize, Value)>, ConfigError> {
+    let mut out = Vec::new();
+    for f in fix {
+        let (k, raw) = f
+            .split_once('=')
+            .ok_or_else(|| cerr("--fix", f, "", "expected KEY=VALUE"))?;
+        let (k, raw) = (k.trim(), raw.trim());
+        let a = axes
+            .iter()
+            .position(|x| x.key == k)
+            .ok_or_else(|| cerr("--fix", k, raw, "not a swept key"))?;
+        let v = parse_cli_value(k, raw).map_err(|m| cerr("--fix", k, raw, m))?;
+        // the nearest value of the axis
+        let chosen = match &v {
+            Value::Num(x) => axes[a]
+                .values
+                .iter()
+                .filter_map(|w| match w {
+                    Value::Num(y) => Some((w.clone(), (y - x).abs())),
+                    _ => None,
+                })
+                .min_by(|p, q| p.1.total_cmp(&q.1))
+                .filter(|(_, d)| *d <= 1e-9 * x.abs().max(1.0))
+                .map(|(w, _)| w),
+            Value::Profile(_) => axes[a].values.iter().find(|w| **w == v).cloned(),
+        };
+        let chosen = chosen.ok_or_else(|| {
+            cerr(
+                "--fix",
+                k,
+                raw,
+                format!(
+                    "not a value of the axis (values: {})",
+                    axes[a]
+                        .values
+                        .iter()
+                        .take(8)
+                        .map(|v| v.to_string())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            )
+        })?;
+        out.push((a, chosen));
+    }
+    Ok(out)
+}
+
+/// Chooses what to draw (see `PlotPlan`). Without `--map`: one varying
+/// numeric axis (with at most one varying list of profiles) gives line
+/// figures; two or more give heat maps over the first two varying numeric
+/// axes, the others fixed at their first value or at `--fix`.
+pub fn plan_plots(
+    axes: &[AxisInfo],
+    grid: bool,
+    map: Option<&str>,
+    fixes: &[(usize, Value)],
+) -> Result<PlotPlan, ConfigError> {
+    let fixed_except = |used: &[usize]| -> Vec<(usize, Value)> {
+        (0..axes.len())
+            .filter(|a| !used.contains(a))
+            .map(|a| {
+                let v = fixes
+                    .iter()
+                    .find(|(b, _)| *b == a)
+                    .map(|(_, v)| v.clone())
+                    .unwrap_or_else(|| axes[a].values[0].clone());
+                (a, v)
+            })
+            .collect()
+    };
+    let chosen: Vec<usize> = match map {
+        Some(m) => {
+            let keys: Vec<&str> = m.split(',').map(str::trim).collect();
+            if keys.is_empty() || keys.len() > 2 {
+                return Err(cerr("--map", "--map", m, "expected KEY or KEY,KEY"));
+            }
+            let mut idx = Vec::new();
+            for k in keys {
+                let a = axes.iter().position(|x| x.key == k).ok_or_else(|| {
+                    cerr(
+                        "--map",
+                        k,
+                        m,
+                        format!(
+                            "not a swept key (axes: {})",
+                            axes.iter()
+                                .map(|a| a.key.as_str())
+                                .collect::<Vec<_>>()
+                                .join(", ")
+                        ),
+                    )
+                })?;
+                if idx.contains(&a) {
+                    return Err(cerr("--map", k, m, "named twice"));
+                }
+                idx.push(a);
+            }
+            if idx.iter().all(|&a| !axes[a].numeric) {
+                return Err(cerr("--map", "--map", m, "needs at least one numeric axis"));
+            }
+            idx
+        }
+        None => {
+            let varying: Vec<usize> = (0..axes.len())
+                .filter(|&a| axes[a].values.len() > 1)
+                .collect();
+            let num: Vec<usize> = varying
+                .iter()
+                .copied()
+                .filter(|&a| axes[a].numeric)
+                .collect();
+            let cat: Vec<usize> = varying
+                .iter()
+                .copied()
+                .filter(|&a| !axes[a].numeric)
+                .collect();
+            match (num.len(), cat.len()) {
+                (0, _) => return Ok(PlotPlan::None("no numeric axis varies".into())),
+                (1, _) => {
+                    let mut v = vec![num[0]];
+                    v.extend(cat.first());
+                    v
+                }
+                _ if !grid => vec![num[0]],
+                _ => vec![num[0], num[1]],
+            }
+        }
+    };
+    if !grid {
+        let x = chosen
+            .iter()
+            .copied()
+            .find(|&a| axes[a].numeric)
+            .unwrap_or(chosen[0]);
+        let series = chosen.iter().copied().find(|&a| a != x && !axes[a].numeric);
+        if chosen.len() == 2 && series.is_none() {
+            return Err(cerr(
+                "--map",
+                "--map",
+                map.unwrap_or(""),
+                "heat maps need a grid sweep (mode = \"grid\")",
+            ));
+        }
+        // scattered samples: no other axis can be held fixed
+        return Ok(PlotPlan::Lines {
+            x,
+            series,
+            fixed: Vec::new(),
+            scattered: true,
+        });
+    }
+    Ok(match chosen.as_slice() {
+        [x] => PlotPlan::Lines {
+            x: *x,
+            series: None,
+            fixed: fixed_except(&[*x]),
+            scattered: false,
+        },
+        [a, b] if axes[*a].numeric && axes[*b].numeric => PlotPlan::Heat {
+            x: *a,
+            y: *b,
+            fixed: fixed_except(&[*a, *b]),
+        },
+        [a, b] => {
+            let (x, s) = if axes[*a].numeric { (*a, *b) } else { (*b, *a) };
+            PlotPlan::Lines {
+                x,
+                series: Some(s),
+                fixed: fixed_except(&[x, s]),
+                scattered: false,
+            }
+        }
+        _ => PlotPlan::None("nothing chosen".into()),
+    })
+}
+
+/// The progress report on stderr: an indicatif bar on a terminal, plain
+/// lines (about every 5 % or 10 s) otherwise.
+pub struct ProgressReport {
+    bar: Option<indicatif::ProgressBar>,
+    total: u64,
+    instances: u64,
+    done: AtomicU64,
+    start: Instant,
+    last_line: Mutex<(Instant, u64)>,
+    quiet: bool,
+}
+
+impl ProgressReport {
+    /// `total` instance-steps over `instances` instances.
+    pub fn new(total: u64, instances: u64, label: &str) -> Self {
+        let quiet = std::env::var_os("HEXSWEEP_NO_PROGRESS").is_some();
+        let bar = if !quiet && std::io::stderr().is_terminal() {
+            let b = indicatif::ProgressBar::new(total.max(1));
+            if let Ok(style) = indicatif::ProgressStyle::with_template(
+                "{prefix} [{elapsed_precise}] {wide_bar:.cyan/blue} {percent:>3}% {msg} (ETA {eta})",
+            ) {
+                b.set_style(style.progress_chars("█▉▊▋▌▍▎▏ "));
+            }
+            b.set_prefix(label.to_string());
+            b.enable_steady_tick(std::time::Duration::from_millis(200));
+            Some(b)
+        } else {
+            None
+        };
+        ProgressReport {
+            bar,
+            total: total.max(1),
+            instances,
+            done: AtomicU64::new(0),
+            start: Instant::now(),
+            last_line: Mutex::new((Instant::now(), 0)),
+            quiet,
+        }
+    }
+
+    fn instances_done(&self, steps: u64) -> u64 {
+        ((steps as u128 * self.instances as u128) / self.total as u128) as u64
+    }
+
+    /// Records `steps` more instance-steps done.
+    pub fn advance(&self, steps: u64) {
+        let done = self.done.fetch_add(steps, Ordering::Relaxed) + steps;
+        let el = self.start.elapsed().as_secs_f64().max(1e-9);
+        let inst = self.instances_done(done);
+        if let Some(b) = &self.bar {
+            b.set_position(done);
+            b.set_message(format!(
+                "{inst}/{} instances, {:.1} inst/s",
+                self.instances,
+                inst as f64 / el
+            ));
+        } else if !self.quiet {
+            let mut last = self.last_line.lock().unwrap_or_else(|e| e.into_inner());
+            let pct = done * 100 / self.total;
+            let since = last.0.elapsed().as_secs_f64();
+            if (pct >= last.1 + 5 && since >= 1.0) || since >= 10.0 || done >= self.total {
+                *last = (Instant::now(), pct);
+                let rate = inst as f64 / el;
+                let left = if done > 0 {
+                    el * (self.total - done.min(self.total)) as f64 / done as f64
+                } else {
+                    f64::NAN
+                };
+                eprintln!(
+                    "progress: {inst}/{} instances ({pct}%), {rate:.1} inst/s, {:.0} s elapsed, ~{left:.0} s left",
+                    self.instances, el
+                );
+            }
+        }
+    }
+
+    pub fn finish(&self) {
+        if let Some(b) = &self.bar {
+            b.finish_and_clear();
+        }
+    }
+}
+
+/// A summary of a finished run.
+#[derive(Clone, Debug)]
+pub struct Summary {
+    pub instances: usize,
+    pub diverged: usize,
+    pub instance_steps: u64,
+    pub wall_s: f64,
+    pub files: Vec<String>,
+    pub notes: Vec<String>,
+    /// One result per instance, in sweep order.
+    pub results: Vec<InstanceResult>,
+}
+
+const OUTPUTS: [&str; 4] = ["results.csv", "manifest.json", "pareto.csv", "pareto.png"];
+
+/// Whether `dir` holds the results of an earlier run.
+pub fn holds_results(dir: &Path) -> bool {
+    OUTPUTS[..2].iter().any(|f| dir.join(f).exists())
+}
+
+/// The files an earlier run's manifest lists (and the fixed outputs).
+fn previous_outputs(dir: &Path) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = OUTPUTS.iter().map(|f| dir.join(f)).collect();
+    if let Ok(text) = std::fs::read_to_string(dir.join("manifest.json")) {
+        if let Ok(m) = serde_json::from_str::<serde_json::Value>(&text) {
+            if let Some(files) = m.get("files").and_then(|f| f.as_array()) {
+                for f in files.iter().filter_map(|f| f.as_str()) {
+                    // only plain names inside the directory
+                    if !f.contains('/') && !f.contains('\\') && !f.starts_with('.') {
+                        v.push(dir.join(f));
+                    }
+                }
+            }
+        }
+    }
+    v
+}
+
+/// Checks the output directory before anything runs: an existing directory
+/// with results is refused unless `force`.
+pub fn check_out_dir(dir: &Path, force: bool) -> Result<(), ConfigError> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(ConfigError::Io {
+            file: dir.display().to_string(),
+            message: "exists and is not a directory".into(),
+        });
+    }
+    if holds_results(dir) && !force {
+        return Err(ConfigError::Io {
+            file: dir.display().to_string(),
+            message: "holds the results of an earlier run (use --force to replace them)".into(),
+        });
+    }
+    Ok(())
+}
+
+/// Runs a checked job on `backend`, writing into `dir`.
+pub fn run_job(
+    job: &Job,
+    backend: &dyn Backend,
+    dir: &Path,
+    force: bool,
+) -> Result<Summary, RunError> {
+    check_out_dir(dir, force)?;
+    let created = !dir.exists();
+    std::fs::create_dir_all(dir).map_err(|e| io_err(dir, e))?;
+    let cleanup = || {
+        if created {
+            let _ = std::fs::remove_dir(dir); // only if still empty
+        }
+    };
+    // an old run no longer looks complete once its manifest is gone
+    let old = if force {
+        previous_outputs(dir)
+    } else {
+        Vec::new()
+    };
+    if force {
+        let _ = std::fs::remove_file(dir.join("manifest.json"));
+    }
+    let batch = &job.expanded.batch;
+    let n = batch.instances.len();
+    let steps = batch.instance_steps();
+    let t0 = SystemTime::now();
+    let start = Instant::now();
+    let report = ProgressReport::new(steps, n as u64, "sweep");
+    let results = backend.run(batch, &|s| report.advance(s));
+    report.finish();
+    let results = match results {
+        Ok(r) => r,
+        Err(e) => {
+            cleanup();
+            return Err(e.into());
+        }
+    };
+    let wall = start.elapsed().as_secs_f64();
+    let t1 = SystemTime::now();
+    if results.len() != n {
+        cleanup();
+        return Err(RunError::Sim(SimError::Unavailable(format!(
+            "backend returned {} results for {n} instances",
+            results.len()
+        ))));
+    }
+    for f in old {
+        let _ = std::fs::remove_file(f);
+    }
+    let mut files = Vec::new();
+    let mut notes = Vec::new();
+    // results.csv
+    write_atomically(&dir.join("results.csv"), |w| {
+        sweep::write_results(w, job.keys(), &job.expanded.points, &results, None)
+            .map_err(|e| e.to_string())
+    })?;
+    files.push("results.csv".to_string());
+    // plots
+    match draw_plots(job, &results, dir) {
+        Ok(mut f) => files.append(&mut f),
+        Err(RunError::Plot(e)) => notes.push(format!("plots failed: {e}")),
+        Err(e) => return Err(e),
+    }
+    if let PlotPlan::None(why) = &job.plan {
+        notes.push(format!("no plots: {why}"));
+    }
+    // pareto
+    if let Some((a, b)) = job.pareto {
+        let front = sweep::pareto_front(&results, a, b);
+        let pts: Vec<Vec<Value>> = front
+            .iter()
+            .map(|&i| job.expanded.points[i].clone())
+            .collect();
+        let res: Vec<InstanceResult> = front.iter().map(|&i| results[i]).collect();
+        write_atomically(&dir.join("pareto.csv"), |w| {
+            sweep::write_results(w, job.keys(), &pts, &res, Some(&front)).map_err(|e| e.to_string())
+        })?;
+        files.push("pareto.csv".into());
+        let val = |r: &InstanceResult, k: usize| r.indices.map(|ix| ix.to_array()[k]);
+        let all: Vec<(f64, f64)> = results
+            .iter()
+            .filter_map(|r| Some((val(r, a)?, val(r, b)?)))
+            .collect();
+        let fr: Vec<(f64, f64)> = res
+            .iter()
+            .filter_map(|r| Some((val(r, a)?, val(r, b)?)))
+            .collect();
+        let n_div = results.iter().filter(|r| r.indices.is_none()).count();
+        let sc = Scatter {
+            title: format!(
+                "Pareto front: {} against {} (both minimised){}",
+                symbol(INDEX_NAMES[b]),
+                symbol(INDEX_NAMES[a]),
+                if n_div > 0 {
+                    format!(" — {n_div} diverged instances not shown")
+                } else {
+                    String::new()
+                }
+            ),
+            x_label: plot::index_label(INDEX_NAMES[a]),
+            y_label: plot::index_label(INDEX_NAMES[b]),
+            all,
+            front: fr,
+            all_label: format!("ok instances ({})", n - n_div),
+            front_label: format!("non-dominated ({})", front.len()),
+        };
+        plot::scatter(&dir.join("pareto.png"), &sc)?;
+        files.push("pareto.png".into());
+    }
+    let diverged = results.iter().filter(|r| r.indices.is_none()).count();
+    files.push("manifest.json".into());
+    let manifest = serde_json::json!({
+        "hexsweep_version": env!("CARGO_PKG_VERSION"),
+        "command": "sweep",
+        "config_file": job.file,
+        "config": sweep::resolved_config_json(&job.cfg),
+        "sweep": job.definition,
+        "grid_order": "row-major: the first axis varies slowest",
+        "swept_keys": job.keys(),
+        "backend": backend.describe(),
+        "start": sweep::rfc3339(t0),
+        "end": sweep::rfc3339(t1),
+        "instances": n,
+        "diverged": diverged,
+        "instance_steps": steps,
+        "wall_s": wall,
+        "instance_steps_per_s": steps as f64 / wall.max(1e-9),
+        "files": files,
+        "notes": notes,
+    });
+    write_atomically(&dir.join("manifest.json"), |w| {
+        serde_json::to_writer_pretty(&mut *w, &manifest).map_err(|e| e.to_string())?;
+        w.write_all(b"\n").map_err(|e| e.to_string())
+    })?;
+    Ok(Summary {
+        instances: n,
+        diverged,
+        instance_steps: steps,
+        wall_s: wall,
+        files,
+        notes,
+        results,
+    })
+}
+
+/// Writes `path` through `path.part`, renamed at the end.
+pub fn write_atomically(
+    path: &Path,
+    write: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> Result<(), String>,
+) -> Result<(), RunError> {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().to_string())
+        .unwrap_or_default();
+    let tmp = path.with_file_name(format!(".{name}.part"));
+    let f = std::fs::File::create(&tmp).map_err(|e| io_err(&tmp, e))?;
+    let mut w = std::io::BufWriter::new(f);
+    let res = write(&mut w).and_then(|_| {
+        w.flush().map_err(|e| e.to_string())?;
+        w.get_ref().sync_all().map_err(|e| e.to_string())
+    });
+    if let Err(e) = res {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(io_err(path, e));
+    }
+    drop(w);
+    std::fs::rename(&tmp, path).map_err(|e| io_err(path, e))
+}
+
+fn symbol(name: &str) -> String {
+    let l = plot::index_label(name);
+    l.split(" (").next().unwrap_or(name).to_string()
+}
+
+fn num(v: &Value) -> f64 {
+    match v {
+        Value::Num(x) => *x,
+        Value::Profile(_) => f64::NAN,
+    }
+}
+
+fn fixed_note(job: &Job, fixed: &[(usize, Value)]) -> Option<String> {
+    let parts: Vec<String> = fixed
+        .iter()
+        .filter(|(a, _)| job.axes[*a].values.len() > 1)
+        .map(|(a, v)| format!("{} = {}", job.axes[*a].key, v))
+        .collect();
+    (!parts.is_empty()).then(|| format!("other axes fixed at {}", parts.join(", ")))
+}
+
+fn matches_fixed(point: &[Value], fixed: &[(usize, Value)]) -> bool {
+    fixed.iter().all(|(a, v)| point[*a] == *v)
+}
+
+/// Draws the plot plan; returns the files written.
+pub fn draw_plots(
+    job: &Job,
+    results: &[InstanceResult],
+    dir: &Path,
+) -> Result<Vec<String>, RunError> {
+    let points = &job.expanded.points;
+    let mut files = Vec::new();
+    match &job.plan {
+        PlotPlan::None(_) => {}
+        PlotPlan::Lines {
+            x,
+            series,
+            fixed,
+            scattered,
+        } => {
+            let ax = &job.axes[*x];
+            let series_values: Vec<Option<Value>> = match series {
+                Some(s) => job.axes[*s].values.iter().cloned().map(Some).collect(),
+                None => vec![None],
+            };
+            for (k, name) in INDEX_NAMES.iter().enumerate() {
+                let mut curves = Vec::new();
+                let mut diverged = Vec::new();
+                for sv in &series_values {
+                    let mut pts: Vec<(f64, Option<f64>)> = points
+                        .iter()
+                        .zip(results)
+                        .filter(|(p, _)| matches_fixed(p, fixed))
+                        .filter(|(p, _)| match (series, sv) {
+                            (Some(s), Some(v)) => p[*s] == *v,
+                            _ => true,
+                        })
+                        .map(|(p, r)| {
+                            let xv = num(&p[*x]);
+                            let yv = r.indices.map(|ix| ix.to_array()[k]);
+                            if yv.is_none() {
+                                diverged.push(xv);
+                            }
+                            (xv, yv)
+                        })
+                        .collect();
+                    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+                    curves.push(Curve {
+                        name: match sv {
+                            Some(v) => v.to_string(),
+                            None => String::new(),
+                        },
+                        markers: *scattered || pts.len() <= 40,
+                        points: pts,
+                    });
+                }
+                diverged.sort_by(|a, b| a.total_cmp(b));
+                diverged.dedup();
+                let sym = plot::index_label(name);
+                let sym = sym.split(" (").next().unwrap_or(name).to_string();
+                let x_sym = plot::key_label(&ax.key);
+                let fig = LineFigure {
+                    title: format!("{sym} vs {}", x_sym.split(" (").next().unwrap_or(&ax.key)),
+                    subtitle: fixed_note(job, fixed),
+                    x_label: x_sym,
+                    x_log: ax.log,
+                    panels: vec![Panel {
+                        y_label: plot::index_label(name),
+                        curves,
+                        diverged_x: diverged,
+                        y_log: false,
+                        y_from_zero: false,
+                    }],
+                };
+                let f = format!("{name}.png");
+                plot::line_figure(&dir.join(&f), &fig)?;
+                files.push(f);
+            }
+        }
+        PlotPlan::Heat { x, y, fixed } => {
+            let (ax, ay) = (&job.axes[*x], &job.axes[*y]);
+            let xs: Vec<f64> = ax.values.iter().map(num).collect();
+            let ys: Vec<f64> = ay.values.iter().map(num).collect();
+            for (k, name) in INDEX_NAMES.iter().enumerate() {
+                let mut z = vec![None; xs.len() * ys.len()];
+                for (p, r) in points.iter().zip(results) {
+                    if !matches_fixed(p, fixed) {
+                        continue;
+                    }
+                    let ix = ax.values.iter().position(|v| *v == p[*x]);
+                    let iy = ay.values.iter().position(|v| *v == p[*y]);
+                    if let (Some(ix), Some(iy)) = (ix, iy) {
+                        z[iy * xs.len() + ix] = r.indices.map(|i| i.to_array()[k]);
+                    }
+                }
+                let sym = plot::index_label(name);
+                let sym = sym.split(" (").next().unwrap_or(name).to_string();
+                let xl = plot::key_label(&ax.key);
+                let yl = plot::key_label(&ay.key);
+                let hm = Heatmap {
+                    title: format!(
+                        "{sym} over {} × {}",
+                        xl.split(" (").next().unwrap_or(&ax.key),
+                        yl.split(" (").next().unwrap_or(&ay.key)
+                    ),
+                    subtitle: fixed_note(job, fixed),
+                    x_label: xl,
+                    y_label: yl,
+                    z_label: plot::index_label(name),
+                    xs: xs.clone(),
+                    ys: ys.clone(),
+                    x_log: ax.log,
+                    y_log: ay.log,
+                    z,
+                };
+                let f = format!("{name}.png");
+                plot::heatmap(&dir.join(&f), &hm)?;
+                files.push(f);
+            }
+        }
+    }
+    Ok(files)
+}
+
+/// One row of `hexsweep tune`'s ranking.
+#[derive(Clone, Debug)]
+pub struct Ranked {
+    pub id: usize,
+    pub objective: f64,
+}
+
+/// Ranks ok instances by the tuning objective (`sweep::tune_objective`),
+/// best first; diverged instances are excluded.
+pub fn rank(results: &[InstanceResult]) -> Vec<Ranked> {
+    let mut v: Vec<Ranked> = results
+        .iter()
+        .enumerate()
+        .filter_map(|(id, r)| sweep::tune_objective(r).map(|objective| Ranked { id, objective }))
+        .collect();
+    v.sort_by(|a, b| a.objective.total_cmp(&b.objective).then(a.id.cmp(&b.id)));
+    v
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn axes(specs: &[(&str, usize, bool)]) -> Vec<AxisInfo> {
+        specs
+            .iter()
+            .map(|(k, n, numeric)| AxisInfo {
+                key: k.to_string(),
+                values: (0..*n)
+                    .map(|i| {
+                        if *numeric {
+                            Value::Num(i as f64)
+                        } else {
+                            Value::Profile(if i == 0 {
+                                crate::config::Profile::Cycloid
+                            } else {
+                                crate::config::Profile::Sinusoid
+                            })
+                        }
+                    })
+                    .collect(),
+                log: false,
+                numeric: *numeric,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn plans_follow_the_axes() {
+        let a = axes(&[("control.kf_low", 5, true)]);
+        assert!(matches!(
+            plan_plots(&a, true, None, &[]).unwrap(),
+            PlotPlan::Lines {
+                x: 0,
+                series: None,
+                ..
+            }
+        ));
+        let a = axes(&[("gait.profile", 2, false), ("control.kf_low", 5, true)]);
+        assert!(matches!(
+            plan_plots(&a, true, None, &[]).unwrap(),
+            PlotPlan::Lines {
+                x: 1,
+                series: Some(0),
+                ..
+            }
+        ));
+        let a = axes(&[
+            ("control.kp", 3, true),
+            ("control.kd", 3, true),
+            ("control.kf_low", 3, true),
+        ]);
+        match plan_plots(&a, true, None, &[]).unwrap() {
+            PlotPlan::Heat { x: 0, y: 1, fixed } => assert_eq!(fixed, vec![(2, Value::Num(0.0))]),
+            p => panic!("{p:?}"),
+        }
+        match plan_plots(
+            &a,
+            true,
+            Some("control.kf_low,control.kp"),
+            &[(1, Value::Num(2.0))],
+        )
+        .unwrap()
+        {
+            PlotPlan::Heat { x: 2, y: 0, fixed } => assert_eq!(fixed, vec![(1, Value::Num(2.0))]),
+            p => panic!("{p:?}"),
+        }
+        let e = plan_plots(&a, true, Some("control.kq,control.kp"), &[]).unwrap_err();
+        assert!(e.to_string().contains("control.kq"), "{e}");
+    }
+
+    #[test]
+    fn fixes_must_name_an_axis_value() {
+        let a = axes(&[("control.kp", 3, true), ("control.kd", 3, true)]);
+        assert_eq!(
+            parse_fixes(&["control.kd=2".into()], &a).unwrap(),
+            vec![(1, Value::Num(2.0))]
+        );
+        assert!(parse_fixes(&["control.kd=2.5".into()], &a).is_err());
+        assert!(parse_fixes(&["control.kf=2".into()], &a).is_err());
+    }
+
+    #[test]
+    fn ranking_excludes_diverged_and_sorts() {
+        let r = |e: f64| {
+            let mut v = [1.0; 8];
+            v[4] = e;
+            v[5] = 0.0;
+            InstanceResult::ok(crate::batch::Indices::from_array(v))
+        };
+        let res = vec![r(3.0), InstanceResult::diverged(0.1), r(1.0), r(2.0)];
+        let ids: Vec<usize> = rank(&res).iter().map(|x| x.id).collect();
+        assert_eq!(ids, vec![2, 3, 0]);
+        assert_eq!(rank(&res)[0].objective, 1.0);
+    }
+}
