@@ -306,19 +306,25 @@ pub fn draw_all(
                     .iter()
                     .position(|x| x == name)
                     .expect("index name");
+                let points: Vec<(f64, Option<f64>)> = kf
+                    .iter()
+                    .zip(&results)
+                    .map(|(x, r)| (*x, r.indices.map(|ix| ix.to_array()[k])))
+                    .collect();
+                let y_log = plot::wants_log(points.iter().filter_map(|p| p.1), 30.0);
                 Panel {
-                    y_label: plot::index_label(name),
+                    y_label: if y_log {
+                        format!("{} — log scale", plot::index_label(name))
+                    } else {
+                        plot::index_label(name)
+                    },
                     curves: vec![Curve {
                         name: String::new(),
-                        points: kf
-                            .iter()
-                            .zip(&results)
-                            .map(|(x, r)| (*x, r.indices.map(|ix| ix.to_array()[k])))
-                            .collect(),
+                        points,
                         markers: true,
                     }],
                     diverged_x: diverged.clone(),
-                    y_log: false,
+                    y_log,
                     y_from_zero: false,
                 }
             })

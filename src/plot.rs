@@ -204,6 +204,21 @@ fn extent(values: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
     (lo, hi)
 }
 
+/// Whether values (all positive) span more than `ratio`: a log axis then
+/// shows both the collapse region and the fine structure.
+pub fn wants_log(values: impl Iterator<Item = f64>, ratio: f64) -> bool {
+    let mut lo = f64::INFINITY;
+    let mut hi = f64::NEG_INFINITY;
+    for v in values.filter(|v| v.is_finite()) {
+        if v <= 0.0 {
+            return false;
+        }
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    lo.is_finite() && hi / lo > ratio
+}
+
 /// Tick label: compact, no trailing noise.
 pub fn tick(v: f64) -> String {
     if v == 0.0 {
@@ -464,7 +479,7 @@ pub fn line_figure(path: &Path, fig: &LineFigure) -> Result<(), PlotError> {
                         let s = chart
                             .draw_series(LineSeries::new(
                                 run.iter().copied(),
-                                colour.stroke_width(2),
+                                colour.stroke_width(if c.points.len() > 500 { 1 } else { 2 }),
                             ))
                             .map_err(|e| e.to_string())?;
                         if first && !c.name.is_empty() {

@@ -786,16 +786,26 @@ pub fn draw_plots(
                 let sym = plot::index_label(name);
                 let sym = sym.split(" (").next().unwrap_or(name).to_string();
                 let x_sym = plot::key_label(&ax.key);
+                let y_log = plot::wants_log(
+                    curves
+                        .iter()
+                        .flat_map(|c: &Curve| c.points.iter().filter_map(|p| p.1)),
+                    30.0,
+                );
                 let fig = LineFigure {
                     title: format!("{sym} vs {}", x_sym.split(" (").next().unwrap_or(&ax.key)),
                     subtitle: fixed_note(job, fixed),
                     x_label: x_sym,
                     x_log: ax.log,
                     panels: vec![Panel {
-                        y_label: plot::index_label(name),
+                        y_label: if y_log {
+                            format!("{} — log scale", plot::index_label(name))
+                        } else {
+                            plot::index_label(name)
+                        },
                         curves,
                         diverged_x: diverged,
-                        y_log: false,
+                        y_log,
                         y_from_zero: false,
                     }],
                 };
