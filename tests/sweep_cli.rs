@@ -1,0 +1,418 @@
+//! The `sweep`, `tune` and `figures` commands, through the real binary, on
+//! tiny sweeps with the reference backend at dt = 1e-4.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const BIN: &str = env!("CARGO_BIN_EXE_hexsweep");
+
+/// Global settings of every test config: coarse and short.
+const FAST: &str = "[sim]\ndt = 1e-4\nwarmup_cycles = 0.5\neval_cycles = 0.5\n";
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn run(args: &[&str]) -> Output {
+    Command::new(BIN)
+        .args(args)
+        .env("HEXSWEEP_NO_PROGRESS", "1")
+        .output()
+        .expect("run hexsweep")
+}
+
+fn ok(out: &Output) {
+    assert!(
+        out.status.success(),
+        "exit {:?}\nstdout: {}\nstderr: {}",
+        out.status.code(),
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let mut r = csv::Reader::from_path(path).unwrap();
+    let h = r.headers().unwrap().iter().map(String::from).collect();
+    let rows = r
+        .records()
+        .map(|x| x.unwrap().iter().map(String::from).collect())
+        .collect();
+    (h, rows)
+}
+
+fn is_png(path: &Path) -> bool {
+    let b = std::fs::read(path).unwrap_or_default();
+    b.len() > 1000 && b.starts_with(b"\x89PNG\r\n\x1a\n")
+}
+
+const INDICES: [&str; 8] = [
+    "E_av", "T_L", "F_L", "tau_p", "eps_xH", "eps_yH", "eps_xF", "eps_yF",
+];
+
+/// 6 instances: profile (2) x kf_low (3), kf_low = 0 collapses.
+fn tiny_config(dir: &Path) -> PathBuf {
+    write(
+        dir,
+        "tiny.toml",
+        &format!(
+            "{FAST}[sweep.axes]\n\"gait.profile\" = [\"cycloid\", \"sinusoid\"]\n\"control.kf_low\" = {{ start = 0.0, stop = 0.9, steps = 3 }}\n"
+        ),
+    )
+}
+
+#[test]
+fn tiny_sweep_writes_results_manifest_and_plots() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = tiny_config(tmp.path());
+    let out = tmp.path().join("out");
+    let o = run(&[
+        "sweep",
+        cfg.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--backend",
+        "reference",
+        "--pareto",
+        "eps_xH,E_av",
+    ]);
+    ok(&o);
+    let (h, rows) = read_csv(&out.join("results.csv"));
+    let mut want = vec!["id", "gait.profile", "control.kf_low"];
+    want.extend(INDICES);
+    want.push("status");
+    assert_eq!(h, want);
+    assert_eq!(rows.len(), 6);
+    // grid order: first axis slowest
+    let order: Vec<(String, String)> = rows.iter().map(|r| (r[1].clone(), r[2].clone())).collect();
+    let expect: Vec<(String, String)> = [
+        ("cycloid", "0"),
+        ("cycloid", "0.45"),
+        ("cycloid", "0.9"),
+        ("sinusoid", "0"),
+        ("sinusoid", "0.45"),
+        ("sinusoid", "0.9"),
+    ]
+    .iter()
+    .map(|(a, b)| (a.to_string(), b.to_string()))
+    .collect();
+    assert_eq!(order, expect);
+    for (i, r) in rows.iter().enumerate() {
+        assert_eq!(r[0], i.to_string());
+        let status = &r[11];
+        if status == "diverged" {
+            assert!(r[3..11].iter().all(|v| v.is_empty()), "{r:?}");
+        } else {
+            assert_eq!(status, "ok");
+            for v in &r[3..11] {
+                let x: f64 = v.parse().unwrap();
+                assert!(x.is_finite() && x >= 0.0, "{r:?}");
+            }
+        }
+    }
+    // Kf_low = 0 collapses the robot: diverged, never zero
+    assert_eq!(rows[0][11], "diverged");
+    assert_eq!(rows[2][11], "ok");
+
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
+    for key in [
+        "config",
+        "sweep",
+        "backend",
+        "hexsweep_version",
+        "start",
+        "end",
+        "instances",
+        "instance_steps",
+        "wall_s",
+        "instance_steps_per_s",
+    ] {
+        assert!(m.get(key).is_some(), "manifest lacks {key}: {m}");
+    }
+    assert_eq!(m["instances"], 6);
+    assert_eq!(m["instance_steps"], 6 * 10_000);
+    assert_eq!(m["config"]["sim.dt"], 1e-4);
+    assert_eq!(m["config"]["control.kp"], 2000.0);
+    assert!(m["backend"].as_str().unwrap().contains("reference"));
+    assert!(m["start"].as_str().unwrap().ends_with('Z'));
+    assert!(m["sweep"]["axes"]["control.kf_low"]["steps"] == 3);
+
+    for name in INDICES {
+        assert!(is_png(&out.join(format!("{name}.png"))), "{name}.png");
+    }
+    assert!(is_png(&out.join("pareto.png")));
+    let (ph, prows) = read_csv(&out.join("pareto.csv"));
+    assert_eq!(ph, h);
+    assert!(!prows.is_empty() && prows.len() <= 4);
+    assert!(prows.iter().all(|r| r[11] == "ok"));
+    // no temporary files left
+    for e in std::fs::read_dir(&out).unwrap() {
+        let n = e.unwrap().file_name().to_string_lossy().to_string();
+        assert!(!n.ends_with(".part") && !n.ends_with(".tmp"), "{n}");
+    }
+
+    // an existing results directory is refused without --force (exit 2)...
+    let again = run(&[
+        "sweep",
+        cfg.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--backend",
+        "reference",
+    ]);
+    assert_eq!(again.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&again.stderr).contains("--force"));
+    // ...and replaced with it; pareto outputs of the old run go away
+    let forced = run(&[
+        "sweep",
+        cfg.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--backend",
+        "reference",
+        "--force",
+        "--set",
+        "control.kf_high=0.8",
+    ]);
+    ok(&forced);
+    assert!(!out.join("pareto.csv").exists());
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
+    assert_eq!(m["config"]["control.kf_high"], 0.8);
+}
+
+#[test]
+fn points_csv_runs_exactly_its_rows() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = write(tmp.path(), "base.toml", FAST);
+    let pts = write(
+        tmp.path(),
+        "pts.csv",
+        "control.kf_low,control.kp\n0.9,2000\n0.4,3000\n",
+    );
+    let out = tmp.path().join("o");
+    let o = run(&[
+        "sweep",
+        cfg.to_str().unwrap(),
+        "--points",
+        pts.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--backend",
+        "reference",
+    ]);
+    ok(&o);
+    let (h, rows) = read_csv(&out.join("results.csv"));
+    assert_eq!(&h[..3], &["id", "control.kf_low", "control.kp"]);
+    assert_eq!(rows.len(), 2);
+    assert_eq!((rows[1][1].as_str(), rows[1][2].as_str()), ("0.4", "3000"));
+    assert!(rows.iter().all(|r| r[11] == "ok"));
+}
+
+#[test]
+fn bad_input_exits_2_and_leaves_no_directory() {
+    let tmp = tempfile::tempdir().unwrap();
+    let base = write(tmp.path(), "base.toml", FAST);
+    let cases: Vec<(String, Vec<String>, Vec<&str>)> = vec![
+        (
+            format!("{FAST}[sweep.axes]\n\"control.kf_lwo\" = [0.1]\n"),
+            vec![],
+            vec!["control.kf_lwo", "did you mean `control.kf_low`"],
+        ),
+        (
+            format!("{FAST}[sweep.axes]\n\"sim.dt\" = [1e-4]\n"),
+            vec![],
+            vec!["sim.dt", "global"],
+        ),
+        (
+            format!("{FAST}[sweep.axes]\n\"control.kp\" = {{ start = 1, stop = 2, steps = 0 }}\n"),
+            vec![],
+            vec!["steps"],
+        ),
+        (
+            format!("{FAST}[sweep.axes]\n\"control.kp\" = {{ start = 0, stop = 2, steps = 3, scale = \"log\" }}\n"),
+            vec![],
+            vec!["log"],
+        ),
+        (
+            format!("{FAST}[sweep.axes]\n\"control.kp\" = []\n"),
+            vec![],
+            vec!["control.kp"],
+        ),
+        (
+            format!("{FAST}[sweep.axes]\n\"robot.m1\" = [1.0, -2.0]\n"),
+            vec![],
+            vec!["robot.m1 (instance 1)", "-2"],
+        ),
+        (
+            format!("{FAST}[sweep.axes]\n\"control.kp\" = [1000, 2000]\n"),
+            vec!["--pareto".into(), "eps_xH,E_avg".into()],
+            vec!["E_avg"],
+        ),
+        (
+            format!("{FAST}[sweep.axes]\n\"control.kp\" = [1000, 2000]\n"),
+            vec!["--map".into(), "control.kd".into()],
+            vec!["control.kd"],
+        ),
+        (FAST.to_string(), vec![], vec!["sweep"]),
+    ];
+    for (i, (text, extra, needles)) in cases.iter().enumerate() {
+        let cfg = write(tmp.path(), &format!("bad{i}.toml"), text);
+        let out = tmp.path().join(format!("out{i}"));
+        let mut args = vec![
+            "sweep".to_string(),
+            cfg.display().to_string(),
+            "--out".into(),
+            out.display().to_string(),
+            "--backend".into(),
+            "reference".into(),
+        ];
+        args.extend(extra.iter().cloned());
+        let a: Vec<&str> = args.iter().map(|s| s.as_str()).collect();
+        let o = run(&a);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "case {i}: {err}");
+        for n in needles {
+            assert!(err.contains(n), "case {i}: {err} lacks {n}");
+        }
+        assert!(!out.exists(), "case {i} left {}", out.display());
+    }
+    // bad points CSVs
+    let csvs = [
+        ("control.kp\nfast\n", "fast"),
+        ("control.kp,control.kd\n1000\n", "missing"),
+        ("control.kp\n1000,3\n", "extra"),
+        ("control.kpp\n1000\n", "did you mean `control.kp`"),
+    ];
+    for (i, (text, needle)) in csvs.iter().enumerate() {
+        let pts = write(tmp.path(), &format!("p{i}.csv"), text);
+        let out = tmp.path().join(format!("pout{i}"));
+        let o = run(&[
+            "sweep",
+            base.to_str().unwrap(),
+            "--points",
+            pts.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--backend",
+            "reference",
+        ]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "csv {i}: {err}");
+        assert!(
+            err.contains(needle) && err.contains(&format!("p{i}.csv")),
+            "csv {i}: {err}"
+        );
+        assert!(!out.exists());
+    }
+}
+
+fn index(h: &[String], name: &str) -> usize {
+    h.iter().position(|x| x == name).unwrap()
+}
+
+/// MODEL.md section 9: the trends of a small kf_low sweep (Kf_high = 0.9,
+/// y_F0 = 0.01, dt = 1e-4, one cycle of warm-up and one of evaluation).
+#[test]
+fn kf_low_sweep_shows_the_model_trends() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = write(
+        tmp.path(),
+        "kf.toml",
+        "[sim]\ndt = 1e-4\nwarmup_cycles = 1\neval_cycles = 1\n[control]\nkf_high = 0.9\nfoot_threshold = 0.01\n[sweep.axes]\n\"control.kf_low\" = [0.2, 0.4, 0.6, 0.8, 0.9]\n",
+    );
+    let out = tmp.path().join("o");
+    ok(&run(&[
+        "sweep",
+        cfg.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--backend",
+        "reference",
+    ]));
+    let (h, rows) = read_csv(&out.join("results.csv"));
+    assert!(rows.iter().all(|r| r.last().unwrap() == "ok"));
+    let col = |name: &str| -> Vec<f64> {
+        let i = index(&h, name);
+        rows.iter().map(|r| r[i].parse().unwrap()).collect()
+    };
+    let tau = col("tau_p");
+    assert!(
+        tau[0] < tau[1] && tau[1] < tau[2] && tau[2] < tau[3],
+        "tau_p {tau:?}"
+    );
+    let eyh = col("eps_yH");
+    assert!(eyh[0] > eyh[1] && eyh[1] > eyh[2], "eps_yH {eyh:?}");
+    // 0.9 (row 4) against 0.4 (row 1)
+    for e in ["eps_xH", "eps_yH", "eps_xF", "eps_yF"] {
+        let v = col(e);
+        assert!(v[4] < v[1], "{e} {v:?}");
+    }
+    for e in ["E_av", "T_L", "tau_p"] {
+        let v = col(e);
+        assert!(v[4] > v[1], "{e} {v:?}");
+    }
+}
+
+#[test]
+fn tune_prints_the_best_point() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = write(
+        tmp.path(),
+        "tune.toml",
+        &format!("{FAST}[sweep.axes]\n\"control.kp\" = {{ start = 1000, stop = 4000, steps = 2, scale = \"log\" }}\n\"control.kf_low\" = [0.0, 0.9]\n"),
+    );
+    let o = run(&["tune", cfg.to_str().unwrap(), "--backend", "reference"]);
+    ok(&o);
+    let s = String::from_utf8_lossy(&o.stdout);
+    assert!(s.contains("best point"), "{s}");
+    assert!(
+        s.contains("control.kp = ") && s.contains("control.kf_low = 0.9"),
+        "{s}"
+    );
+    assert!(
+        s.contains("1 diverged (excluded)") || s.contains("2 diverged (excluded)"),
+        "{s}"
+    );
+    assert!(s.contains("paper's gains"), "{s}");
+}
+
+#[test]
+fn figures_draws_figs_3_to_14() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("figs");
+    let o = run(&[
+        "figures",
+        "--out",
+        out.to_str().unwrap(),
+        "--backend",
+        "reference",
+        "--kf-steps",
+        "4",
+        "--set",
+        "sim.dt=1e-4",
+        "--set",
+        "sim.warmup_cycles=0.5",
+        "--set",
+        "sim.eval_cycles=0.5",
+    ]);
+    ok(&o);
+    for n in 3..=14 {
+        let p = out.join(format!("fig{n:02}.png"));
+        assert!(is_png(&p), "{}", p.display());
+    }
+    let (_, rows) = read_csv(&out.join("fig07-10.csv"));
+    assert_eq!(rows.len(), 4);
+    // a second run without --force is refused
+    let again = run(&[
+        "figures",
+        "--out",
+        out.to_str().unwrap(),
+        "--backend",
+        "reference",
+    ]);
+    assert_eq!(again.status.code(), Some(2));
+}
