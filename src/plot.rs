@@ -219,6 +219,23 @@ pub fn wants_log(values: impl Iterator<Item = f64>, ratio: f64) -> bool {
     lo.is_finite() && hi / lo > ratio
 }
 
+/// Tick label of a log axis: only 1, 2 and 5 times a power of ten are
+/// labelled (the others would crowd).
+pub fn log_tick(v: f64) -> String {
+    if !(v > 0.0) {
+        return String::new();
+    }
+    let m = v / 10f64.powf(v.log10().floor());
+    if [1.0, 2.0, 5.0, 10.0]
+        .iter()
+        .any(|c| (m - c).abs() < 1e-6 * c)
+    {
+        tick(v)
+    } else {
+        String::new()
+    }
+}
+
 /// Tick label: compact, no trailing noise.
 pub fn tick(v: f64) -> String {
     if v == 0.0 {
@@ -440,8 +457,8 @@ pub fn line_figure(path: &Path, fig: &LineFigure) -> Result<(), PlotError> {
                     .y_desc(panel.y_label.as_str())
                     .axis_desc_style((FAMILY, 20))
                     .label_style((FAMILY, 16))
-                    .x_label_formatter(&|v| tick(*v))
-                    .y_label_formatter(&|v| tick(*v))
+                    .x_label_formatter(&|v| if fig.x_log { log_tick(*v) } else { tick(*v) })
+                    .y_label_formatter(&|v| if panel.y_log { log_tick(*v) } else { tick(*v) })
                     .light_line_style(RGBColor(238, 238, 238))
                     .max_light_lines(4)
                     .draw()
@@ -598,8 +615,8 @@ pub fn heatmap(path: &Path, hm: &Heatmap) -> Result<(), PlotError> {
                 .y_desc(hm.y_label.as_str())
                 .axis_desc_style((FAMILY, 20))
                 .label_style((FAMILY, 16))
-                .x_label_formatter(&|v| tick(*v))
-                .y_label_formatter(&|v| tick(*v))
+                .x_label_formatter(&|v| if hm.x_log { log_tick(*v) } else { tick(*v) })
+                .y_label_formatter(&|v| if hm.y_log { log_tick(*v) } else { tick(*v) })
                 .draw()
                 .map_err(|e| e.to_string())?;
             chart
