@@ -219,14 +219,14 @@ pub fn wants_log(values: impl Iterator<Item = f64>, ratio: f64) -> bool {
     lo.is_finite() && hi / lo > ratio
 }
 
-/// Tick label of a log axis: only 1, 2 and 5 times a power of ten are
+/// Tick label of a log axis: only 1, 2, 3 and 5 times a power of ten are
 /// labelled (the others would crowd).
 pub fn log_tick(v: f64) -> String {
     if !(v > 0.0) {
         return String::new();
     }
     let m = v / 10f64.powf(v.log10().floor());
-    if [1.0, 2.0, 5.0, 10.0]
+    if [1.0, 2.0, 3.0, 5.0, 10.0]
         .iter()
         .any(|c| (m - c).abs() < 1e-6 * c)
     {

@@ -716,13 +716,42 @@ fn num(v: &Value) -> f64 {
     }
 }
 
+/// The subtitle of a sweep figure: the fixed values of the other axes, the
+/// base keys that differ from the paper's defaults, and the time step.
 fn fixed_note(job: &Job, fixed: &[(usize, Value)]) -> Option<String> {
-    let parts: Vec<String> = fixed
+    let mut parts: Vec<String> = Vec::new();
+    let fixed_parts: Vec<String> = fixed
         .iter()
         .filter(|(a, _)| job.axes[*a].values.len() > 1)
         .map(|(a, v)| format!("{} = {}", job.axes[*a].key, v))
         .collect();
-    (!parts.is_empty()).then(|| format!("other axes fixed at {}", parts.join(", ")))
+    if !fixed_parts.is_empty() {
+        parts.push(format!("other axes fixed at {}", fixed_parts.join(", ")));
+    }
+    let default = Config::default();
+    let changed: Vec<String> = crate::config::KEYS
+        .iter()
+        .filter(|(k, kind)| {
+            *kind != crate::config::KeyKind::Global
+                && !job.keys().iter().any(|s| s == k)
+                && (job.cfg.get(k) != default.get(k)
+                    || (k.starts_with("control.") && *k != "control.tau_max")
+                    || *k == "gait.profile")
+        })
+        .filter_map(|(k, _)| job.cfg.get(k).map(|v| format!("{} = {v}", short_key(k))))
+        .collect();
+    if !changed.is_empty() {
+        parts.push(changed.join(", "));
+    }
+    parts.push(format!(
+        "dt = {} s, {} + {} cycles",
+        job.cfg.sim.dt, job.cfg.sim.warmup_cycles, job.cfg.sim.eval_cycles
+    ));
+    Some(parts.join("; "))
+}
+
+fn short_key(k: &str) -> &str {
+    k.split_once('.').map(|(_, b)| b).unwrap_or(k)
 }
 
 fn matches_fixed(point: &[Value], fixed: &[(usize, Value)]) -> bool {
