@@ -633,40 +633,128 @@ pub fn heatmap(path: &Path, hm: &Heatmap) -> Result<(), PlotError> {
                 }))
                 .map_err(|e| e.to_string())?;
         });
-        // colour bar
-        let mut cb = ChartBuilder::on(&bar)
-            .margin_top(15)
-            .margin_bottom(75)
-            .margin_right(10)
-            .y_label_area_size(90)
-            .build_cartesian_2d(0.0..1.0, z0..z1)
-            .map_err(|e| e.to_string())?;
-        let z_desc = if zlog {
-            format!("log10 {}", hm.z_label)
-        } else {
-            hm.z_label.clone()
-        };
-        cb.configure_mesh()
-            .disable_mesh()
-            .disable_x_axis()
-            .y_desc(z_desc)
-            .axis_desc_style((FAMILY, 18))
-            .label_style((FAMILY, 15))
-            .y_label_formatter(&|v| tick(*v))
-            .draw()
-            .map_err(|e| e.to_string())?;
-        let steps = 200;
-        cb.draw_series((0..steps).map(|i| {
-            let a = z0 + (z1 - z0) * i as f64 / steps as f64;
-            let b = z0 + (z1 - z0) * (i + 1) as f64 / steps as f64;
-            Rectangle::new(
-                [(0.0, a), (1.0, b)],
-                viridis((i as f64 + 0.5) / steps as f64).filled(),
-            )
-        }))
-        .map_err(|e| e.to_string())?;
-        Ok(())
+        colour_bar(&bar, z0, z1, zlog, &hm.z_label)
     })
+}
+
+/// Scattered samples over two axes, coloured by a value (None: grey).
+#[derive(Clone, Debug)]
+pub struct ColourScatter {
+    pub title: String,
+    pub subtitle: Option<String>,
+    pub x_label: String,
+    pub y_label: String,
+    pub z_label: String,
+    pub x_log: bool,
+    pub y_log: bool,
+    pub points: Vec<(f64, f64, Option<f64>)>,
+}
+
+/// Draws samples coloured by value with a colour bar; diverged ones grey.
+pub fn colour_scatter(path: &Path, cs: &ColourScatter) -> Result<(), PlotError> {
+    render(path, (1100, 900), |root| {
+        let n_div = cs.points.iter().filter(|p| p.2.is_none()).count();
+        let mut title = cs.title.clone();
+        if n_div > 0 {
+            title.push_str(&format!(
+                " — grey: diverged ({} of {})",
+                n_div,
+                cs.points.len()
+            ));
+        }
+        let body = title_area(&root, &title, cs.subtitle.as_deref())?;
+        let (main, bar) = body.split_horizontally(body.dim_in_pixel().0 - 190);
+        let ok: Vec<f64> = cs
+            .points
+            .iter()
+            .filter_map(|p| p.2)
+            .filter(|v| v.is_finite())
+            .collect();
+        let (z0, z1, zlog) = colour_scale(&ok);
+        let frac = |v: f64| {
+            let v = if zlog {
+                v.max(f64::MIN_POSITIVE).log10()
+            } else {
+                v
+            };
+            (v - z0) / (z1 - z0)
+        };
+        let (x0, x1) = extent(cs.points.iter().map(|p| p.0), cs.x_log);
+        let (y0, y1) = extent(cs.points.iter().map(|p| p.1), cs.y_log);
+        let (x0, x1) = padded(x0, x1, cs.x_log);
+        let (y0, y1) = padded(y0, y1, cs.y_log);
+        with_coords!(cs.x_log, cs.y_log, x0..x1, y0..y1, |xr, yr| {
+            let mut chart = ChartBuilder::on(&main)
+                .margin(15)
+                .x_label_area_size(60)
+                .y_label_area_size(95)
+                .build_cartesian_2d(xr, yr)
+                .map_err(|e| e.to_string())?;
+            chart
+                .configure_mesh()
+                .x_desc(cs.x_label.as_str())
+                .y_desc(cs.y_label.as_str())
+                .axis_desc_style((FAMILY, 20))
+                .label_style((FAMILY, 16))
+                .x_label_formatter(&|v| if cs.x_log { log_tick(*v) } else { tick(*v) })
+                .y_label_formatter(&|v| if cs.y_log { log_tick(*v) } else { tick(*v) })
+                .light_line_style(RGBColor(238, 238, 238))
+                .max_light_lines(4)
+                .draw()
+                .map_err(|e| e.to_string())?;
+            chart
+                .draw_series(cs.points.iter().map(|&(x, y, z)| {
+                    let colour = match z {
+                        Some(v) if v.is_finite() => viridis(frac(v)),
+                        _ => DIVERGED,
+                    };
+                    Circle::new((x, y), 5, colour.filled())
+                }))
+                .map_err(|e| e.to_string())?;
+        });
+        colour_bar(&bar, z0, z1, zlog, &cs.z_label)
+    })
+}
+
+fn colour_bar(
+    bar: &DrawingArea<BitMapBackend, Shift>,
+    z0: f64,
+    z1: f64,
+    zlog: bool,
+    label: &str,
+) -> Result<(), String> {
+    let mut cb = ChartBuilder::on(bar)
+        .margin_top(15)
+        .margin_bottom(75)
+        .margin_right(10)
+        .y_label_area_size(90)
+        .build_cartesian_2d(0.0..1.0, z0..z1)
+        .map_err(|e| e.to_string())?;
+    let z_desc = if zlog {
+        format!("log10 {label}")
+    } else {
+        label.to_string()
+    };
+    cb.configure_mesh()
+        .disable_mesh()
+        .disable_x_axis()
+        .y_desc(z_desc)
+        .axis_desc_style((FAMILY, 18))
+        .label_style((FAMILY, 15))
+        .y_label_formatter(&|v| tick(*v))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    let steps = 200;
+    cb.draw_series((0..steps).map(|i| {
+        let a = z0 + (z1 - z0) * i as f64 / steps as f64;
+        let b = z0 + (z1 - z0) * (i + 1) as f64 / steps as f64;
+        Rectangle::new(
+            [(0.0, a), (1.0, b)],
+            viridis((i as f64 + 0.5) / steps as f64).filled(),
+        )
+    }))
+    .map_err(|e| e.to_string())?;
+    Ok(())
 }
 
 /// Draws a scatter of all points with a front (e.g. the Pareto front).

@@ -80,6 +80,9 @@ pub enum PlotPlan {
         y: usize,
         fixed: Vec<(usize, Value)>,
     },
+    /// Scattered samples (random, lhs, points) over axes `x` and `y`,
+    /// coloured by each index.
+    Samples { x: usize, y: usize },
     /// Nothing to draw (with the reason).
     None(String),
 }
@@ -341,7 +344,6 @@ pub fn plan_plots(
                     v.extend(cat.first());
                     v
                 }
-                _ if !grid => vec![num[0]],
                 _ => vec![num[0], num[1]],
             }
         }
@@ -354,12 +356,10 @@ pub fn plan_plots(
             .unwrap_or(chosen[0]);
         let series = chosen.iter().copied().find(|&a| a != x && !axes[a].numeric);
         if chosen.len() == 2 && series.is_none() {
-            return Err(cerr(
-                "--map",
-                "--map",
-                map.unwrap_or(""),
-                "heat maps need a grid sweep (mode = \"grid\")",
-            ));
+            return Ok(PlotPlan::Samples {
+                x: chosen[0],
+                y: chosen[1],
+            });
         }
         // scattered samples: no other axis can be held fixed
         return Ok(PlotPlan::Lines {
@@ -843,6 +843,37 @@ pub fn draw_plots(
                 files.push(f);
             }
         }
+        PlotPlan::Samples { x, y } => {
+            let (ax, ay) = (&job.axes[*x], &job.axes[*y]);
+            for (k, name) in INDEX_NAMES.iter().enumerate() {
+                let pts = points
+                    .iter()
+                    .zip(results)
+                    .map(|(p, r)| (num(&p[*x]), num(&p[*y]), r.indices.map(|i| i.to_array()[k])))
+                    .collect();
+                let xl = plot::key_label(&ax.key);
+                let yl = plot::key_label(&ay.key);
+                let cs = plot::ColourScatter {
+                    title: format!(
+                        "{} over {} × {} ({} samples)",
+                        symbol(name),
+                        xl.split(" (").next().unwrap_or(&ax.key),
+                        yl.split(" (").next().unwrap_or(&ay.key),
+                        points.len()
+                    ),
+                    subtitle: fixed_note(job, &[]),
+                    x_label: xl,
+                    y_label: yl,
+                    z_label: plot::index_label(name),
+                    x_log: ax.log,
+                    y_log: ay.log,
+                    points: pts,
+                };
+                let f = format!("{name}.png");
+                plot::colour_scatter(&dir.join(&f), &cs)?;
+                files.push(f);
+            }
+        }
         PlotPlan::Heat { x, y, fixed } => {
             let (ax, ay) = (&job.axes[*x], &job.axes[*y]);
             let xs: Vec<f64> = ax.values.iter().map(num).collect();
@@ -975,6 +1006,11 @@ mod tests {
             PlotPlan::Heat { x: 2, y: 0, fixed } => assert_eq!(fixed, vec![(1, Value::Num(2.0))]),
             p => panic!("{p:?}"),
         }
+        // scattered samples over two numeric axes: coloured scatter
+        assert_eq!(
+            plan_plots(&a, false, None, &[]).unwrap(),
+            PlotPlan::Samples { x: 0, y: 1 }
+        );
         let e = plan_plots(&a, true, Some("control.kq,control.kp"), &[]).unwrap_err();
         assert!(e.to_string().contains("control.kq"), "{e}");
     }
