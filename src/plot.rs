@@ -222,7 +222,7 @@ pub fn wants_log(values: impl Iterator<Item = f64>, ratio: f64) -> bool {
 /// Tick label of a log axis: only 1, 2, 3 and 5 times a power of ten are
 /// labelled (the others would crowd).
 pub fn log_tick(v: f64) -> String {
-    if !(v > 0.0) {
+    if v.is_nan() || v <= 0.0 {
         return String::new();
     }
     let m = v / 10f64.powf(v.log10().floor());
