@@ -62,6 +62,18 @@ enum Command {
     /// Brute-force tuning over the config's [sweep] grid: the gains that
     /// minimise the hip error J = eps_xH^2 + eps_yH^2.
     Tune(TuneArgs),
+    /// Re-draw the plots of a finished sweep from DIR/manifest.json and
+    /// DIR/results.csv (e.g. with another --map/--fix), without simulating.
+    Plot {
+        /// A sweep's output directory.
+        dir: PathBuf,
+        /// The axis (KEY) or two axes (KEY,KEY) to plot; others fixed.
+        #[arg(long, value_name = "KEY[,KEY]")]
+        map: Option<String>,
+        /// The value at which a non-plotted axis is fixed (default: its first).
+        #[arg(long, value_name = "KEY=VALUE")]
+        fix: Vec<String>,
+    },
 }
 
 #[derive(clap::Args, Debug)]
@@ -229,6 +241,11 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Sweep(args) => cmd_sweep(args),
         Command::Figures(args) => cmd_figures(args),
         Command::Tune(args) => cmd_tune(args),
+        Command::Plot { dir, map, fix } => {
+            let files = sweep_run::replot(&dir, map, fix).map_err(lift)?;
+            println!("{}: {}", dir.display(), files.join(", "));
+            Ok(())
+        }
     }
 }
 

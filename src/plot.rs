@@ -559,7 +559,7 @@ fn cell_edges(v: &[f64], log: bool) -> Vec<f64> {
 /// Colour scaling: linear, or log10 when the values span more than two
 /// decades (and are all positive).
 fn colour_scale(values: &[f64]) -> (f64, f64, bool) {
-    let (lo, hi) = extent(values.iter().copied(), false);
+    let (lo, hi, _) = colour_range(values);
     if !lo.is_finite() {
         return (0.0, 1.0, false);
     }
@@ -569,6 +569,38 @@ fn colour_scale(values: &[f64]) -> (f64, f64, bool) {
         (lo, hi, false)
     } else {
         (lo - 0.5, hi + 0.5, false)
+    }
+}
+
+/// The value range the colours span: the whole range, or the 0.5–99.5 %
+/// quantiles when a few outliers (e.g. torque peaks of nearly collapsed
+/// robots) would otherwise squeeze every other cell into one colour.
+/// Returns (lo, hi, clipped); values beyond take the end colours.
+pub fn colour_range(values: &[f64]) -> (f64, f64, bool) {
+    let mut v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
+    if v.is_empty() {
+        return (f64::NAN, f64::NAN, false);
+    }
+    v.sort_by(|a, b| a.total_cmp(b));
+    let (lo, hi) = (v[0], v[v.len() - 1]);
+    if v.len() < 50 {
+        return (lo, hi, false);
+    }
+    let q = |f: f64| v[((v.len() - 1) as f64 * f).round() as usize];
+    let (qlo, qhi) = (q(0.005), q(0.995));
+    let span = |a: f64, b: f64| {
+        if a > 0.0 {
+            (b / a).ln()
+        } else {
+            b - a
+        }
+    };
+    let full = span(lo, hi);
+    let inner = span(qlo, qhi);
+    if qhi > qlo && inner > 0.0 && full / inner > 2.0 {
+        (qlo, qhi, true)
+    } else {
+        (lo, hi, false)
     }
 }
 
@@ -633,7 +665,12 @@ pub fn heatmap(path: &Path, hm: &Heatmap) -> Result<(), PlotError> {
                 }))
                 .map_err(|e| e.to_string())?;
         });
-        colour_bar(&bar, z0, z1, zlog, &hm.z_label)
+        let label = if colour_range(&ok).2 {
+            format!("{} (0.5–99.5 % range)", hm.z_label)
+        } else {
+            hm.z_label.clone()
+        };
+        colour_bar(&bar, z0, z1, zlog, &label)
     })
 }
 
@@ -712,7 +749,12 @@ pub fn colour_scatter(path: &Path, cs: &ColourScatter) -> Result<(), PlotError> 
                 }))
                 .map_err(|e| e.to_string())?;
         });
-        colour_bar(&bar, z0, z1, zlog, &cs.z_label)
+        let label = if colour_range(&ok).2 {
+            format!("{} (0.5–99.5 % range)", cs.z_label)
+        } else {
+            cs.z_label.clone()
+        };
+        colour_bar(&bar, z0, z1, zlog, &label)
     })
 }
 
@@ -927,6 +969,15 @@ mod tests {
         .unwrap();
         assert!(is_png(&p));
         assert!(!dir.path().join("heat.png.tmp").exists());
+    }
+
+    #[test]
+    fn colour_range_clips_rare_outliers_only() {
+        let mut v: Vec<f64> = (0..1000).map(|i| 300.0 + i as f64).collect();
+        assert_eq!(colour_range(&v), (300.0, 1299.0, false));
+        v[3] = 1e6;
+        let (lo, hi, clipped) = colour_range(&v);
+        assert!(clipped && hi < 1300.0 && lo >= 300.0, "{lo} {hi}");
     }
 
     #[test]

@@ -919,6 +919,94 @@ pub fn draw_plots(
     Ok(files)
 }
 
+/// Re-draws the plots of a finished sweep from its `manifest.json` and
+/// `results.csv` (e.g. with another `--map`/`--fix`), without simulating.
+/// Returns the files drawn.
+pub fn replot(dir: &Path, map: Option<String>, fix: Vec<String>) -> Result<Vec<String>, RunError> {
+    let mpath = dir.join("manifest.json");
+    let mfile = mpath.display().to_string();
+    let text = std::fs::read_to_string(&mpath).map_err(|e| ConfigError::Io {
+        file: mfile.clone(),
+        message: e.to_string(),
+    })?;
+    let m: serde_json::Value = serde_json::from_str(&text).map_err(|e| ConfigError::Syntax {
+        file: mfile.clone(),
+        line: Some(e.line()),
+        message: e.to_string(),
+    })?;
+    let mut cfg = Config::default();
+    if let Some(obj) = m.get("config").and_then(|c| c.as_object()) {
+        for (k, v) in obj {
+            let value = match v {
+                serde_json::Value::Number(n) => n.as_f64().map(Value::Num),
+                serde_json::Value::String(s) => {
+                    crate::config::Profile::parse(s).map(Value::Profile)
+                }
+                _ => None,
+            };
+            let value = value.ok_or_else(|| cerr(&mfile, k, v, "unexpected value"))?;
+            cfg.set(k, value).map_err(|msg| cerr(&mfile, k, v, msg))?;
+        }
+    }
+    let sweep = m.get("sweep").cloned().unwrap_or_default();
+    let mut opts = JobOptions {
+        map,
+        fix,
+        ..JobOptions::default()
+    };
+    if let Some(p) = sweep.get("points").and_then(|p| p.as_str()) {
+        opts.points = Some(PathBuf::from(p));
+    } else {
+        let table: toml::Table = serde_json::from_value(sweep.clone())
+            .map_err(|e| cerr(&mfile, "sweep", &sweep, e.to_string()))?;
+        cfg.sweep = Some(table);
+    }
+    let job = Job::new(cfg, &mfile, &opts)?;
+    let rpath = dir.join("results.csv");
+    let rfile = rpath.display().to_string();
+    let mut rdr = csv::Reader::from_path(&rpath).map_err(|e| ConfigError::Io {
+        file: rfile.clone(),
+        message: e.to_string(),
+    })?;
+    let nk = job.keys().len();
+    let mut results = Vec::new();
+    for (line, rec) in rdr.records().enumerate() {
+        let rec =
+            rec.map_err(|e| cerr(&rfile, &format!("line {}", line + 2), "", e.to_string()))?;
+        let status = rec.get(1 + nk + INDEX_NAMES.len()).unwrap_or("");
+        if status == "ok" {
+            let mut a = [0.0; 8];
+            for (i, v) in a.iter_mut().enumerate() {
+                let f = rec.get(1 + nk + i).unwrap_or("");
+                *v = f.parse().map_err(|_| {
+                    cerr(
+                        &rfile,
+                        &format!("{} (line {})", INDEX_NAMES[i], line + 2),
+                        f,
+                        "expected a number",
+                    )
+                })?;
+            }
+            results.push(InstanceResult::ok(crate::batch::Indices::from_array(a)));
+        } else {
+            results.push(InstanceResult::diverged(f64::NAN));
+        }
+    }
+    if results.len() != job.expanded.points.len() {
+        return Err(cerr(
+            &rfile,
+            "(rows)",
+            results.len(),
+            format!(
+                "the manifest's sweep has {} instances",
+                job.expanded.points.len()
+            ),
+        )
+        .into());
+    }
+    draw_plots(&job, &results, dir)
+}
+
 /// One row of `hexsweep tune`'s ranking.
 #[derive(Clone, Debug)]
 pub struct Ranked {

@@ -154,6 +154,13 @@ fn tiny_sweep_writes_results_manifest_and_plots() {
         assert!(!n.ends_with(".part") && !n.ends_with(".tmp"), "{n}");
     }
 
+    // the plots can be re-drawn from results.csv and the manifest alone
+    std::fs::remove_file(out.join("E_av.png")).unwrap();
+    ok(&run(&["plot", out.to_str().unwrap()]));
+    assert!(is_png(&out.join("E_av.png")));
+    let bad = run(&["plot", out.to_str().unwrap(), "--map", "control.kq"]);
+    assert_eq!(bad.status.code(), Some(2));
+
     // an existing results directory is refused without --force (exit 2)...
     let again = run(&[
         "sweep",
