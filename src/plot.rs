@@ -238,7 +238,8 @@ pub fn log_tick(v: f64) -> String {
 
 /// Tick label: compact, no trailing noise.
 pub fn tick(v: f64) -> String {
-    if v == 0.0 {
+    // rounding residue of a tick at zero (e.g. -2.2e-16)
+    if v.abs() < 1e-12 {
         return "0".into();
     }
     let a = v.abs();
@@ -978,6 +979,16 @@ mod tests {
         v[3] = 1e6;
         let (lo, hi, clipped) = colour_range(&v);
         assert!(clipped && hi < 1300.0 && lo >= 300.0, "{lo} {hi}");
+    }
+
+    #[test]
+    fn ticks_are_compact() {
+        assert_eq!(tick(-2.2e-16), "0");
+        assert_eq!(tick(0.25), "0.25");
+        assert_eq!(tick(2000.0), "2000");
+        assert_eq!(tick(1e-5), "1e-5");
+        assert_eq!(log_tick(3000.0), "3000");
+        assert_eq!(log_tick(7000.0), "");
     }
 
     #[test]
