@@ -3,30 +3,10 @@
 //! velocity a ±AMP m/s kick each step (mode 1).
 //! `cargo run --release --example anchor_sensitivity -- 0 3e-8`
 use hexsweep::batch::{IndexSums, Windows};
-use hexsweep::config::{Params, Profile, SimSettings};
+use hexsweep::catalogue::parity_set;
+use hexsweep::config::{Params, SimSettings};
 use hexsweep::reference::{accumulate, ReferenceSim};
 use rand::{Rng, SeedableRng};
-fn parity_set(n: usize, seed: u64) -> Vec<Params> {
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    (0..n)
-        .map(|i| Params {
-            kp: rng.random_range(1000.0..4000.0),
-            kd: rng.random_range(20.0..100.0),
-            kf_low: rng.random_range(0.2..0.95),
-            kf_high: rng.random_range(0.5..1.0),
-            foot_threshold: rng.random_range(0.0..0.03),
-            profile: if i % 2 == 0 {
-                Profile::Cycloid
-            } else {
-                Profile::Sinusoid
-            },
-            foot_clearance: rng.random_range(0.05..0.15),
-            duty_factor: rng.random_range(0.5..0.62),
-            velocity: rng.random_range(0.8..1.2),
-            ..Params::default()
-        })
-        .collect()
-}
 fn run(p: &Params, sim: &SimSettings, amp: f64, which: u32) -> [f64; 8] {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
     let w = Windows::new(p, sim);
