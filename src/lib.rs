@@ -18,6 +18,7 @@ pub mod cpu;
 pub mod estimate;
 pub mod figures;
 pub mod gpu;
+pub mod merge;
 pub mod plot;
 pub mod results;
 pub mod runner;

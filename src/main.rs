@@ -91,6 +91,13 @@ enum Command {
     /// Brute-force tuning over the config's [sweep] grid: the gains that
     /// minimise the hip error J = eps_xH^2 + eps_yH^2.
     Tune(TuneArgs),
+    /// Merge the shards of a sweep (DIR/shard-K-of-N/) into DIR/results.csv,
+    /// manifest.json and the plots, after checking every shard is present,
+    /// complete and made from the same config.
+    Merge {
+        /// The --out directory the shards were written under.
+        dir: PathBuf,
+    },
     /// Re-draw the plots of a finished sweep from DIR/manifest.json and
     /// DIR/results.csv (e.g. with another --map/--fix), without simulating.
     Plot {
@@ -133,8 +140,26 @@ struct SweepArgs {
     #[arg(long, value_name = "IDX,IDX")]
     pareto: Option<String>,
     /// Replace the results of an earlier run in DIR.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "resume")]
     force: bool,
+    /// Continue an interrupted run in DIR from its last durable chunk (or
+    /// start it, if it never ran).
+    #[arg(long)]
+    resume: bool,
+    /// Instances per durable chunk (default: about 2e8 instance-steps).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+    chunk: Option<u64>,
+    /// Run only shard K of N (K = 0..N-1, contiguous ids) into
+    /// DIR/shard-K-of-N; default: from SLURM_ARRAY_TASK_* or
+    /// JOB_COMPLETION_INDEX when set.
+    #[arg(long, value_name = "K/N")]
+    shard: Option<String>,
+    /// The shard count of a Kubernetes indexed Job (else HEXSWEEP_SHARDS).
+    #[arg(long, value_name = "N")]
+    shards: Option<usize>,
+    /// Run a large sweep without asking.
+    #[arg(long)]
+    yes: bool,
     #[command(flatten)]
     engine: EngineArgs,
 }
@@ -219,6 +244,10 @@ fn main() -> ExitCode {
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
+            if let Some(RunError::Interrupted { .. }) = e.downcast_ref::<RunError>() {
+                eprintln!("{e}");
+                return ExitCode::from(130);
+            }
             let bad_input = e.chain().any(|c| {
                 c.is::<ConfigError>()
                     || matches!(c.downcast_ref::<SimError>(), Some(SimError::Config(_)))
@@ -296,6 +325,23 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Sweep(args) => cmd_sweep(args),
         Command::Figures(args) => cmd_figures(args),
         Command::Tune(args) => cmd_tune(args),
+        Command::Merge { dir } => {
+            let m = hexsweep::merge::merge(&dir)?;
+            let files = sweep_run::replot(&dir, None, Vec::new()).map_err(lift)?;
+            let mut manifest = m.manifest;
+            if let Some(list) = manifest.get_mut("files").and_then(|f| f.as_array_mut()) {
+                list.extend(files.iter().map(|f| serde_json::Value::from(f.as_str())));
+            }
+            let text = serde_json::to_string_pretty(&manifest)? + "\n";
+            hexsweep::runner::write_atomic(&dir.join("manifest.json"), text.as_bytes())?;
+            eprintln!("merged {} shards: {} instances", m.shards, m.instances);
+            println!(
+                "{}: results.csv, manifest.json, {}",
+                dir.display(),
+                files.join(", ")
+            );
+            Ok(())
+        }
         Command::Plot { dir, map, fix } => {
             let files = sweep_run::replot(&dir, map, fix).map_err(lift)?;
             println!("{}: {}", dir.display(), files.join(", "));
@@ -487,16 +533,127 @@ fn cmd_sweep(a: SweepArgs) -> anyhow::Result<()> {
             pareto: a.pareto.clone(),
         },
     )?;
-    sweep_run::check_out_dir(&a.out, a.force)?;
-    let b = backends::select(a.backend, &a.engine.options())?;
+    let shard = hexsweep::shard::detect(a.shard.as_deref(), a.shards, &|k| std::env::var(k).ok())?;
+    if let Some((sh, source)) = shard {
+        let ids = sh.range(job.expanded.batch.instances.len());
+        eprintln!(
+            "shard {sh} from {source}: ids {}..{} of {}",
+            ids.start,
+            ids.end,
+            job.expanded.batch.instances.len()
+        );
+    }
+    let shard = shard.map(|(sh, _)| sh);
+    let target = match shard {
+        Some(sh) => a.out.join(sh.dir_name()),
+        None => a.out.clone(),
+    };
+    if !a.resume {
+        sweep_run::check_out_dir(&target, a.force)?;
+    }
+    if let Some(w) =
+        hexsweep::stability::batch_warning(&job.expanded.batch.instances, job.expanded.batch.sim.dt)
+    {
+        eprintln!("warning: {w}");
+    }
+    let opts = a.engine.options();
+    let b = backends::select(a.backend, &opts)?;
+    let steps = match shard {
+        Some(sh) => {
+            let ids = sh.range(job.expanded.batch.instances.len());
+            Batch::new(
+                job.expanded.batch.sim.clone(),
+                job.expanded.batch.instances[ids].to_vec(),
+            )
+            .instance_steps()
+        }
+        None => job.expanded.batch.instance_steps(),
+    };
+    confirm_large_run(b.as_ref(), &job.expanded.batch, steps, a.yes)?;
+    // with `auto`, a GPU that fails mid-run hands the remaining chunks to the CPU
+    let fallback = match (a.backend, b.describe().starts_with("cpu")) {
+        (BackendChoice::Auto, false) => Some(hexsweep::cpu::CpuBackend::new(opts.threads)?),
+        _ => None,
+    };
     eprintln!(
         "sweep: {} instances ({} instance-steps) on {}",
         job.expanded.batch.instances.len(),
-        job.expanded.batch.instance_steps(),
+        steps,
         b.describe()
     );
-    let s = sweep_run::run_job(&job, b.as_ref(), &a.out, a.force).map_err(lift)?;
-    print_summary(&s, &a.out);
+    let stop = install_stop_flag();
+    let run = sweep_run::run_job_with(
+        &job,
+        b.as_ref(),
+        &a.out,
+        &sweep_run::RunOptions {
+            force: a.force,
+            resume: a.resume,
+            chunk: a.chunk.map(|c| c as usize),
+            shard,
+            fallback: fallback.as_ref().map(|f| f as &dyn hexsweep::Backend),
+            stop: Some(stop),
+        },
+    );
+    match run {
+        Ok(s) => {
+            print_summary(&s, &target);
+            Ok(())
+        }
+        Err(RunError::AlreadyComplete(dir)) => {
+            eprintln!("{dir}: already complete; nothing to resume");
+            Ok(())
+        }
+        Err(e) => Err(lift(e)),
+    }
+}
+
+/// The flag Ctrl-C sets: a sweep stops cleanly after its current chunk; a
+/// second Ctrl-C ends the process at once (the last durable chunk stays).
+fn install_stop_flag() -> &'static std::sync::atomic::AtomicBool {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    static STOP: AtomicBool = AtomicBool::new(false);
+    let _ = ctrlc::set_handler(|| {
+        if STOP.swap(true, Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+        eprintln!("\nstopping after the current chunk (Ctrl-C again to stop now)");
+    });
+    &STOP
+}
+
+/// Above `CONFIRM_INSTANCE_STEPS`, states the estimated time on the chosen
+/// backend and asks (or, without a terminal, requires --yes).
+fn confirm_large_run(
+    b: &dyn hexsweep::Backend,
+    batch: &Batch,
+    steps: u64,
+    yes: bool,
+) -> anyhow::Result<()> {
+    use std::io::IsTerminal;
+    if steps <= hexsweep::estimate::CONFIRM_INSTANCE_STEPS || yes {
+        return Ok(());
+    }
+    let rate = hexsweep::estimate::calibrate(b, batch)?;
+    let eta = hexsweep::estimate::human_duration(steps as f64 / rate);
+    eprintln!(
+        "this sweep is {steps:.3e} instance-steps: about {eta} on {} ({rate:.2e} instance-steps/s measured)",
+        b.describe()
+    );
+    if !std::io::stdin().is_terminal() {
+        anyhow::bail!(ConfigError::Key {
+            file: "sweep".into(),
+            key: "instance-steps".into(),
+            value: format!("{steps}"),
+            message: format!("a run of about {eta}: pass --yes to start it without a terminal"),
+        });
+    }
+    eprint!("start it? [y/N] ");
+    let mut answer = String::new();
+    std::io::stdin().read_line(&mut answer)?;
+    if !matches!(answer.trim(), "y" | "Y" | "yes") {
+        anyhow::bail!("not started");
+    }
     Ok(())
 }
 

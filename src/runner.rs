@@ -22,7 +22,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use serde::{Deserialize, Serialize};
 
-use crate::batch::{Backend, Batch, InstanceResult};
+use crate::batch::{Backend, Batch, InstanceResult, Progress};
 use crate::error::SimError;
 
 /// The partial results file.
@@ -122,8 +122,9 @@ pub struct ChunkedRun<'a> {
 
 impl ChunkedRun<'_> {
     /// Runs (or, with `resume`, continues) the batch. `row(i, result)` gives
-    /// the CSV fields of instance `i`. `progress(n)` is told of instances
-    /// finished (also those recovered on resume).
+    /// the CSV fields of instance `i`. `progress` is told of instance-steps
+    /// done, by the backend as it goes (and at once for the instances
+    /// recovered on resume).
     #[allow(clippy::too_many_arguments)]
     pub fn run(
         &self,
@@ -133,7 +134,7 @@ impl ChunkedRun<'_> {
         row: &dyn Fn(usize, &InstanceResult) -> Vec<String>,
         resume: bool,
         stop: &AtomicBool,
-        progress: &(dyn Fn(usize) + Sync),
+        progress: Progress,
     ) -> Result<Outcome, RunError> {
         let total = batch.instances.len();
         let partial_path = self.dir.join(PARTIAL);
@@ -155,7 +156,11 @@ impl ChunkedRun<'_> {
                     .map_err(io(&partial_path))?;
                 f.set_len(rec.bytes).map_err(io(&partial_path))?;
                 f.seek(SeekFrom::End(0)).map_err(io(&partial_path))?;
-                progress(rec.done);
+                let recovered = Batch::new(
+                    batch.sim.clone(),
+                    batch.instances[..rec.done.min(total)].to_vec(),
+                );
+                progress(recovered.instance_steps());
                 (rec.done, f)
             }
             (true, None) => {
@@ -185,7 +190,7 @@ impl ChunkedRun<'_> {
             }
             let end = (done + self.chunk.max(1)).min(total);
             let sub = Batch::new(batch.sim.clone(), batch.instances[done..end].to_vec());
-            let results = match active.run(&sub, &|_| {}) {
+            let results = match active.run(&sub, progress) {
                 Ok(r) => r,
                 Err(e) => match fallback {
                     Some(fb) if !std::ptr::addr_eq(active, fb) => {
@@ -196,11 +201,20 @@ impl ChunkedRun<'_> {
                             fb.describe()
                         );
                         active = fb;
-                        fb.run(&sub, &|_| {})?
+                        fb.run(&sub, progress)?
                     }
                     _ => return Err(e.into()),
                 },
             };
+            if results.len() != sub.instances.len() {
+                return Err(SimError::Unavailable(format!(
+                    "{} returned {} results for {} instances",
+                    active.describe(),
+                    results.len(),
+                    sub.instances.len()
+                ))
+                .into());
+            }
             let mut w = csv::Writer::from_writer(Vec::new());
             for (k, r) in results.iter().enumerate() {
                 w.write_record(row(done + k, r))
@@ -214,7 +228,6 @@ impl ChunkedRun<'_> {
             let len = file.stream_position().map_err(io(&partial_path))?;
             done = end;
             self.record(total, done, len)?;
-            progress(results.len());
         }
         drop(file);
         let results_path = self.dir.join(RESULTS);
@@ -238,7 +251,6 @@ impl ChunkedRun<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::batch::Progress;
     use crate::catalogue::parity_set;
     use crate::config::SimSettings;
     use std::sync::atomic::AtomicUsize;

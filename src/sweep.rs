@@ -769,6 +769,7 @@ pub fn results_header(keys: &[String]) -> Vec<String> {
     h.extend(keys.iter().cloned());
     h.extend(INDEX_NAMES.iter().map(|s| s.to_string()));
     h.push("status".into());
+    h.push("diverged_at".into());
     h
 }
 
@@ -781,6 +782,7 @@ pub fn results_row(id: usize, point: &[Value], r: &InstanceResult) -> Vec<String
         None => row.extend(std::iter::repeat_n(String::new(), INDEX_NAMES.len())),
     }
     row.push(r.status.as_str().into());
+    row.push(r.diverged_at.map(|t| format!("{t}")).unwrap_or_default());
     row
 }
 

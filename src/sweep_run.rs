@@ -8,14 +8,16 @@
 
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Mutex;
 use std::time::{Instant, SystemTime};
 
-use crate::batch::{Backend, InstanceResult, INDEX_NAMES};
+use crate::batch::{Backend, Batch, InstanceResult, INDEX_NAMES};
 use crate::config::{parse_cli_value, Config, Value};
 use crate::error::{ConfigError, SimError};
 use crate::plot::{self, Curve, Heatmap, LineFigure, Panel, PlotError, Scatter};
+use crate::runner;
+use crate::shard::Shard;
 use crate::sweep::{self, Expanded, Mode, SweepDef};
 
 /// An error of a sweep run.
@@ -29,6 +31,14 @@ pub enum RunError {
     Plot(#[from] PlotError),
     #[error("{path}: {message}")]
     Io { path: String, message: String },
+    #[error("{dir}: interrupted after {done} of {total} instances; continue with --resume")]
+    Interrupted {
+        dir: String,
+        done: usize,
+        total: usize,
+    },
+    #[error("{0}: already complete; nothing to resume")]
+    AlreadyComplete(String),
 }
 
 fn io_err(path: &Path, e: impl std::fmt::Display) -> RunError {
@@ -533,6 +543,52 @@ pub fn check_out_dir(dir: &Path, force: bool) -> Result<(), ConfigError> {
     Ok(())
 }
 
+/// How a sweep runs: durability, resumption, sharding, fallback.
+#[derive(Default)]
+pub struct RunOptions<'a> {
+    /// Replace the results of an earlier run.
+    pub force: bool,
+    /// Continue an interrupted run (or start one if none is there).
+    pub resume: bool,
+    /// Instances per durable chunk (None: about `CHUNK_INSTANCE_STEPS`).
+    pub chunk: Option<usize>,
+    /// Run only this shard, into `DIR/shard-K-of-N`.
+    pub shard: Option<Shard>,
+    /// The backend that takes over the remaining chunks if `backend` fails.
+    pub fallback: Option<&'a dyn Backend>,
+    /// Set (by Ctrl-C) to stop after the current chunk.
+    pub stop: Option<&'a AtomicBool>,
+}
+
+/// Default chunk size, in instance-steps: a few seconds on a CPU, well under
+/// a second on a GPU; each chunk is made durable before the next starts.
+pub const CHUNK_INSTANCE_STEPS: u64 = 200_000_000;
+
+/// A short hash of everything that determines a sweep's results: the
+/// resolved config, the sweep definition, and every instance's swept values.
+pub fn fingerprint(job: &Job) -> String {
+    use sha2::{Digest, Sha256};
+    let mut h = Sha256::new();
+    h.update(sweep::resolved_config_json(&job.cfg).to_string());
+    h.update(job.definition.to_string());
+    for k in job.keys() {
+        h.update(k.as_bytes());
+        h.update([0]);
+    }
+    for pt in &job.expanded.points {
+        for v in pt {
+            h.update(v.to_string());
+            h.update([0]);
+        }
+        h.update([1]);
+    }
+    h.finalize()
+        .iter()
+        .take(8)
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
+
 /// Runs a checked job on `backend`, writing into `dir`.
 pub fn run_job(
     job: &Job,
@@ -540,69 +596,175 @@ pub fn run_job(
     dir: &Path,
     force: bool,
 ) -> Result<Summary, RunError> {
-    check_out_dir(dir, force)?;
+    run_job_with(
+        job,
+        backend,
+        dir,
+        &RunOptions {
+            force,
+            ..RunOptions::default()
+        },
+    )
+}
+
+/// Runs a checked job on `backend` into `dir` (or its shard's directory), in
+/// durable chunks (`runner::ChunkedRun`): a run killed at any point resumes
+/// with `opts.resume`, and `results.csv` exists only once complete.
+pub fn run_job_with(
+    job: &Job,
+    backend: &dyn Backend,
+    base: &Path,
+    opts: &RunOptions,
+) -> Result<Summary, RunError> {
+    let dir_buf = match opts.shard {
+        Some(sh) => base.join(sh.dir_name()),
+        None => base.to_path_buf(),
+    };
+    let dir = dir_buf.as_path();
+    let fp = fingerprint(job);
+    let interrupted = runner::read_progress(dir).ok().flatten();
+    if opts.resume {
+        if interrupted.is_none() && holds_results(dir) {
+            if dir.join("results.csv").exists() && dir.join("manifest.json").exists() {
+                let m: serde_json::Value = std::fs::read_to_string(dir.join("manifest.json"))
+                    .ok()
+                    .and_then(|t| serde_json::from_str(&t).ok())
+                    .unwrap_or_default();
+                if m.get("config_hash").and_then(|h| h.as_str()) != Some(fp.as_str()) {
+                    return Err(RunError::Io {
+                        path: dir.display().to_string(),
+                        message: "holds the complete results of a different config or sweep; --resume refuses it (use --force to replace them)".into(),
+                    });
+                }
+                return Err(RunError::AlreadyComplete(dir.display().to_string()));
+            }
+        }
+    } else {
+        check_out_dir(dir, opts.force)?;
+        if interrupted.is_some() && !opts.force {
+            return Err(RunError::Io {
+                path: dir.display().to_string(),
+                message: "holds an interrupted run (continue it with --resume, or replace it with --force)".into(),
+            });
+        }
+    }
     let created = !dir.exists();
     std::fs::create_dir_all(dir).map_err(|e| io_err(dir, e))?;
     let cleanup = || {
         if created {
-            let _ = std::fs::remove_dir(dir); // only if still empty
+            let _ = std::fs::remove_file(dir.join(runner::PARTIAL));
+            let _ = std::fs::remove_file(dir.join(runner::PROGRESS));
+            let _ = std::fs::remove_dir(dir); // only if now empty
         }
     };
     // an old run no longer looks complete once its manifest is gone
-    let old = if force {
+    let old = if opts.force {
         previous_outputs(dir)
     } else {
         Vec::new()
     };
-    if force {
+    if opts.force {
         let _ = std::fs::remove_file(dir.join("manifest.json"));
+        let _ = std::fs::remove_file(dir.join("results.csv"));
     }
-    let batch = &job.expanded.batch;
+    let full = &job.expanded.batch;
+    let total = full.instances.len();
+    let ids = match opts.shard {
+        Some(sh) => sh.range(total),
+        None => 0..total,
+    };
+    let batch = Batch::new(full.sim.clone(), full.instances[ids.clone()].to_vec());
+    let points = &job.expanded.points[ids.clone()];
     let n = batch.instances.len();
     let steps = batch.instance_steps();
+    let per_instance = (steps / n.max(1) as u64).max(1);
+    let chunk = opts
+        .chunk
+        .unwrap_or_else(|| (CHUNK_INSTANCE_STEPS / per_instance).clamp(64, 1 << 20) as usize);
     let t0 = SystemTime::now();
     let start = Instant::now();
-    let report = ProgressReport::new(steps, n as u64, "sweep");
-    let results = backend.run(batch, &|s| report.advance(s));
+    let report = ProgressReport::new(
+        steps,
+        n as u64,
+        if opts.shard.is_some() {
+            "shard"
+        } else {
+            "sweep"
+        },
+    );
+    let never = AtomicBool::new(false);
+    let run = runner::ChunkedRun {
+        dir,
+        header: sweep::results_header(job.keys()),
+        chunk,
+        fingerprint: fp.clone(),
+    };
+    let first = ids.start;
+    let row = |i: usize, r: &InstanceResult| sweep::results_row(first + i, &points[i], r);
+    let outcome = run.run(
+        backend,
+        opts.fallback,
+        &batch,
+        &row,
+        opts.resume && interrupted.is_some(),
+        opts.stop.unwrap_or(&never),
+        &|s| report.advance(s),
+    );
     report.finish();
-    let results = match results {
-        Ok(r) => r,
-        Err(e) => {
+    match outcome {
+        Ok(runner::Outcome::Complete) => {}
+        Ok(runner::Outcome::Interrupted { done, total }) => {
+            return Err(RunError::Interrupted {
+                dir: dir.display().to_string(),
+                done,
+                total,
+            })
+        }
+        Err(runner::RunError::Sim(e)) if !opts.resume => {
             cleanup();
             return Err(e.into());
         }
-    };
+        Err(e) => {
+            return Err(RunError::Io {
+                path: dir.display().to_string(),
+                message: e.to_string(),
+            })
+        }
+    }
     let wall = start.elapsed().as_secs_f64();
     let t1 = SystemTime::now();
-    if results.len() != n {
-        cleanup();
-        return Err(RunError::Sim(SimError::Unavailable(format!(
-            "backend returned {} results for {n} instances",
-            results.len()
-        ))));
+    let rpath = dir.join("results.csv");
+    let text = std::fs::read_to_string(&rpath).map_err(|e| io_err(&rpath, e))?;
+    let table = crate::results::parse_results(&text, &rpath.display().to_string())?;
+    if table.ids != ids.clone().collect::<Vec<_>>() {
+        return Err(RunError::Io {
+            path: rpath.display().to_string(),
+            message: "the ids written are not those of the sweep, each once, in order".into(),
+        });
     }
+    let results = table.results;
     for f in old {
-        let _ = std::fs::remove_file(f);
+        if f.file_name().is_some_and(|n| n != "results.csv") {
+            let _ = std::fs::remove_file(f);
+        }
     }
-    let mut files = Vec::new();
+    let mut files = vec!["results.csv".to_string()];
     let mut notes = Vec::new();
-    // results.csv
-    write_atomically(&dir.join("results.csv"), |w| {
-        sweep::write_results(w, job.keys(), &job.expanded.points, &results, None)
-            .map_err(|e| e.to_string())
-    })?;
-    files.push("results.csv".to_string());
-    // plots
-    match draw_plots(job, &results, dir) {
-        Ok(mut f) => files.append(&mut f),
-        Err(RunError::Plot(e)) => notes.push(format!("plots failed: {e}")),
-        Err(e) => return Err(e),
-    }
-    if let PlotPlan::None(why) = &job.plan {
-        notes.push(format!("no plots: {why}"));
+    // plots (a shard's are drawn by `merge`, over the whole sweep)
+    if opts.shard.is_some() {
+        notes.push("a shard: plots are drawn by `hexsweep merge`".into());
+    } else {
+        match draw_plots(job, &results, dir) {
+            Ok(mut f) => files.append(&mut f),
+            Err(RunError::Plot(e)) => notes.push(format!("plots failed: {e}")),
+            Err(e) => return Err(e),
+        }
+        if let PlotPlan::None(why) = &job.plan {
+            notes.push(format!("no plots: {why}"));
+        }
     }
     // pareto
-    if let Some((a, b)) = job.pareto {
+    if let (Some((a, b)), None) = (job.pareto, opts.shard) {
         let front = sweep::pareto_front(&results, a, b);
         let pts: Vec<Vec<Value>> = front
             .iter()
@@ -655,6 +817,9 @@ pub fn run_job(
         "grid_order": "row-major: the first axis varies slowest",
         "swept_keys": job.keys(),
         "backend": backend.describe(),
+        "config_hash": fp,
+        "total_instances": total,
+        "shard": opts.shard.map(|sh| serde_json::json!({"index": sh.index, "count": sh.count, "ids": [ids.start, ids.end]})),
         "start": sweep::rfc3339(t0),
         "end": sweep::rfc3339(t1),
         "instances": n,

@@ -83,8 +83,15 @@ fn tiny_sweep_writes_results_manifest_and_plots() {
     let mut want = vec!["id", "gait.profile", "control.kf_low"];
     want.extend(INDICES);
     want.push("status");
+    want.push("diverged_at");
     assert_eq!(h, want);
     assert_eq!(rows.len(), 6);
+    // a diverged row has empty indices and the time it diverged
+    for r in &rows {
+        let diverged = r[11] == "diverged";
+        assert_eq!(r[3..11].iter().all(|c| c.is_empty()), diverged, "{r:?}");
+        assert_eq!(!r[12].is_empty(), diverged, "{r:?}");
+    }
     // grid order: first axis slowest
     let order: Vec<(String, String)> = rows.iter().map(|r| (r[1].clone(), r[2].clone())).collect();
     let expect: Vec<(String, String)> = [

@@ -1,0 +1,242 @@
+//! `hexsweep merge DIR`: the shards of a sweep (`DIR/shard-K-of-N/`) into one
+//! `results.csv` (id order), `manifest.json` and the plots, after checking
+//! that every shard is present, complete and made from the same config.
+
+use std::path::{Path, PathBuf};
+
+use crate::results::parse_results;
+use crate::runner::write_atomic;
+use crate::shard::Shard;
+
+/// An error of a merge, naming the shard at fault.
+#[derive(Debug, thiserror::Error)]
+#[error("{dir}: {message}")]
+pub struct MergeError {
+    pub dir: String,
+    pub message: String,
+}
+
+fn fail(dir: &Path, message: impl Into<String>) -> MergeError {
+    MergeError {
+        dir: dir.display().to_string(),
+        message: message.into(),
+    }
+}
+
+/// Parses a `shard-K-of-N` directory name.
+pub fn parse_shard_dir(name: &str) -> Option<Shard> {
+    let rest = name.strip_prefix("shard-")?;
+    let (k, n) = rest.split_once("-of-")?;
+    let (k, n) = (k.parse().ok()?, n.parse().ok()?);
+    (n > 0 && k < n).then_some(Shard { index: k, count: n })
+}
+
+/// What a merge wrote.
+#[derive(Clone, Debug)]
+pub struct Merged {
+    pub shards: usize,
+    pub instances: usize,
+    pub manifest: serde_json::Value,
+}
+
+/// Checks and merges the shards of `dir`, writing `dir/results.csv` and
+/// `dir/manifest.json` (plots are drawn by the caller from those).
+pub fn merge(dir: &Path) -> Result<Merged, MergeError> {
+    let entries = std::fs::read_dir(dir).map_err(|e| fail(dir, e.to_string()))?;
+    let mut found: Vec<(Shard, PathBuf)> = entries
+        .filter_map(|e| e.ok())
+        .filter_map(|e| {
+            let name = e.file_name().to_string_lossy().to_string();
+            parse_shard_dir(&name).map(|s| (s, e.path()))
+        })
+        .collect();
+    if found.is_empty() {
+        return Err(fail(dir, "holds no shard-K-of-N directories"));
+    }
+    found.sort_by_key(|(s, _)| (s.count, s.index));
+    let count = found[0].0.count;
+    if let Some((other, _)) = found.iter().find(|(s, _)| s.count != count) {
+        return Err(fail(
+            dir,
+            format!(
+                "holds shards of different splits: {} and {} (a foreign shard)",
+                found[0].0.dir_name(),
+                other.dir_name()
+            ),
+        ));
+    }
+    for k in 0..count {
+        if !found.iter().any(|(s, _)| s.index == k) {
+            return Err(fail(
+                dir,
+                format!("missing shard {}", Shard { index: k, count }.dir_name()),
+            ));
+        }
+    }
+    let mut header: Option<csv::StringRecord> = None;
+    let mut first_hash: Option<(String, usize)> = None;
+    let mut manifests = Vec::new();
+    let mut rows = Vec::new();
+    for (shard, path) in &found {
+        let name = shard.dir_name();
+        let mtext = std::fs::read_to_string(path.join("manifest.json")).map_err(|_| {
+            fail(
+                dir,
+                format!("{name} is incomplete (no manifest.json): run it again with --resume"),
+            )
+        })?;
+        let m: serde_json::Value = serde_json::from_str(&mtext)
+            .map_err(|e| fail(dir, format!("{name}/manifest.json: {e}")))?;
+        let hash = m
+            .get("config_hash")
+            .and_then(|h| h.as_str())
+            .unwrap_or("")
+            .to_string();
+        let total = m
+            .get("total_instances")
+            .and_then(|t| t.as_u64())
+            .unwrap_or(0) as usize;
+        let recorded = m.get("shard").cloned().unwrap_or_default();
+        if recorded.get("index").and_then(|v| v.as_u64()) != Some(shard.index as u64)
+            || recorded.get("count").and_then(|v| v.as_u64()) != Some(count as u64)
+        {
+            return Err(fail(
+                dir,
+                format!("{name} is foreign: its manifest records shard {recorded}"),
+            ));
+        }
+        match &first_hash {
+            None => first_hash = Some((hash.clone(), total)),
+            Some((h, t)) if *h != hash || *t != total => {
+                return Err(fail(
+                    dir,
+                    format!(
+                        "{name} is foreign: made from another config or sweep (config hash {hash}, {total} instances; shard-0-of-{count} has {h}, {t})"
+                    ),
+                ))
+            }
+            _ => {}
+        }
+        let rpath = path.join("results.csv");
+        let text = std::fs::read_to_string(&rpath).map_err(|_| {
+            fail(
+                dir,
+                format!("{name} is incomplete (no results.csv): run it again with --resume"),
+            )
+        })?;
+        let table = parse_results(&text, &rpath.display().to_string())
+            .map_err(|e| fail(dir, e.to_string()))?;
+        let want = shard.range(total);
+        if table.ids != want.clone().collect::<Vec<_>>() {
+            let (lo, hi) = (
+                table.ids.first().copied().unwrap_or(0),
+                table.ids.last().map(|i| i + 1).unwrap_or(0),
+            );
+            return Err(fail(
+                dir,
+                format!(
+                    "{name} holds ids {lo}..{hi} ({} rows), expected {}..{}: a duplicated or misplaced shard",
+                    table.ids.len(),
+                    want.start,
+                    want.end
+                ),
+            ));
+        }
+        match &header {
+            None => header = Some(table.header.clone()),
+            Some(h) if *h != table.header => {
+                return Err(fail(
+                    dir,
+                    format!("{name} is foreign: its results.csv has other columns"),
+                ))
+            }
+            _ => {}
+        }
+        rows.extend(table.rows);
+        manifests.push(m);
+    }
+    let (_, total) = first_hash.expect("at least one shard");
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let io = |e: csv::Error| fail(dir, e.to_string());
+    w.write_record(header.as_ref().expect("at least one shard"))
+        .map_err(io)?;
+    for r in &rows {
+        w.write_record(r).map_err(io)?;
+    }
+    let bytes = w.into_inner().map_err(|e| fail(dir, e.to_string()))?;
+    write_atomic(&dir.join("results.csv"), &bytes).map_err(|e| fail(dir, e.to_string()))?;
+
+    let sum = |k: &str| {
+        manifests
+            .iter()
+            .filter_map(|m| m.get(k).and_then(|v| v.as_f64()))
+            .sum::<f64>()
+    };
+    let pick = |k: &str, earliest: bool| {
+        let mut v: Vec<String> = manifests
+            .iter()
+            .filter_map(|m| m.get(k).and_then(|v| v.as_str()).map(String::from))
+            .collect();
+        v.sort();
+        if earliest {
+            v.first().cloned()
+        } else {
+            v.last().cloned()
+        }
+    };
+    let mut manifest = manifests[0].clone();
+    let obj = manifest.as_object_mut().expect("a manifest is an object");
+    obj.remove("shard");
+    obj.insert("command".into(), "merge".into());
+    obj.insert("instances".into(), total.into());
+    obj.insert(
+        "instance_steps".into(),
+        (sum("instance_steps") as u64).into(),
+    );
+    obj.insert("diverged".into(), (sum("diverged") as u64).into());
+    obj.insert("wall_s".into(), sum("wall_s").into());
+    obj.insert("start".into(), pick("start", true).into());
+    obj.insert("end".into(), pick("end", false).into());
+    obj.insert(
+        "merged_from".into(),
+        found
+            .iter()
+            .map(|(s, _)| s.dir_name())
+            .collect::<Vec<_>>()
+            .into(),
+    );
+    obj.insert(
+        "backends".into(),
+        manifests
+            .iter()
+            .map(|m| m.get("backend").cloned().unwrap_or_default())
+            .collect::<Vec<_>>()
+            .into(),
+    );
+    obj.insert("files".into(), vec!["results.csv", "manifest.json"].into());
+    obj.insert("notes".into(), serde_json::Value::Array(vec![]));
+    let text = serde_json::to_string_pretty(&manifest).expect("serialisable") + "\n";
+    write_atomic(&dir.join("manifest.json"), text.as_bytes())
+        .map_err(|e| fail(dir, e.to_string()))?;
+    Ok(Merged {
+        shards: count,
+        instances: total,
+        manifest,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shard_dir_names_parse() {
+        assert_eq!(
+            parse_shard_dir("shard-2-of-3"),
+            Some(Shard { index: 2, count: 3 })
+        );
+        assert_eq!(parse_shard_dir("shard-3-of-3"), None);
+        assert_eq!(parse_shard_dir("results.csv"), None);
+        assert_eq!(Shard { index: 1, count: 4 }.dir_name(), "shard-1-of-4");
+    }
+}

@@ -1,0 +1,390 @@
+//! Robustness through the real binary: kill and resume, Ctrl-C, refusals,
+//! large-run confirmation, shards and merge.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+fn bin() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_hexsweep"));
+    c.env("HEXSWEEP_NO_PROGRESS", "1")
+        .env_remove("SLURM_ARRAY_TASK_ID")
+        .env_remove("JOB_COMPLETION_INDEX")
+        .stdin(Stdio::null());
+    c
+}
+
+fn run(args: &[&str], env: &[(&str, &str)]) -> Output {
+    let mut c = bin();
+    c.args(args);
+    for (k, v) in env {
+        c.env(k, v);
+    }
+    c.output().expect("run hexsweep")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).to_string()
+}
+
+/// 24 instances of about 0.2 s each on the reference, in chunks of 2.
+const SLOW: &str = "[sim]\ndt = 1e-5\nwarmup_cycles = 0.5\neval_cycles = 0.5\n\
+[sweep]\nmode = \"grid\"\n[sweep.axes]\n\"control.kf_low\" = { start = 0.3, stop = 0.9, steps = 24 }\n";
+
+/// 10 instances at dt = 1e-4 (one collapses).
+const FAST: &str = "[sim]\ndt = 1e-4\nwarmup_cycles = 0.5\neval_cycles = 0.5\n\
+[sweep]\nmode = \"grid\"\n[sweep.axes]\n\"control.kf_low\" = { start = 0.0, stop = 0.9, steps = 10 }\n";
+
+fn config(dir: &Path, name: &str, text: &str) -> String {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p.display().to_string()
+}
+
+fn s(p: &Path) -> String {
+    p.display().to_string()
+}
+
+/// Starts a slow sweep and waits until at least `chunks` chunks are durable.
+fn start_and_wait(cfg: &str, out: &Path, chunks: usize) -> std::process::Child {
+    let child = bin()
+        .args([
+            "sweep",
+            cfg,
+            "--out",
+            &s(out),
+            "--backend",
+            "reference",
+            "--chunk",
+            "2",
+        ])
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let t = Instant::now();
+    loop {
+        if let Ok(text) = std::fs::read_to_string(out.join("progress.json")) {
+            if let Ok(v) = serde_json::from_str::<serde_json::Value>(&text) {
+                if v["done"].as_u64().unwrap_or(0) >= 2 * chunks as u64 {
+                    return child;
+                }
+            }
+        }
+        assert!(t.elapsed() < Duration::from_secs(60), "no progress");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
+fn ids(path: &Path) -> Vec<usize> {
+    let mut rd = csv::Reader::from_path(path).unwrap();
+    rd.records()
+        .map(|r| r.unwrap()[0].parse().unwrap())
+        .collect()
+}
+
+#[test]
+fn a_killed_sweep_resumes_to_the_uninterrupted_results() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = config(dir.path(), "slow.toml", SLOW);
+    let (full, killed) = (dir.path().join("full"), dir.path().join("killed"));
+    let o = run(
+        &[
+            "sweep",
+            &cfg,
+            "--out",
+            &s(&full),
+            "--backend",
+            "reference",
+            "--chunk",
+            "2",
+        ],
+        &[],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+
+    let mut child = start_and_wait(&cfg, &killed, 2);
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    assert!(
+        !killed.join("results.csv").exists(),
+        "nothing that looks complete"
+    );
+    assert!(killed.join("progress.json").exists());
+
+    // without --resume the interrupted run is not overwritten
+    let o = run(
+        &[
+            "sweep",
+            &cfg,
+            "--out",
+            &s(&killed),
+            "--backend",
+            "reference",
+        ],
+        &[],
+    );
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("--resume"), "{}", stderr(&o));
+    // --resume with another config is refused
+    let o = run(
+        &[
+            "sweep",
+            &cfg,
+            "--out",
+            &s(&killed),
+            "--backend",
+            "reference",
+            "--resume",
+            "--set",
+            "control.kp=3000",
+        ],
+        &[],
+    );
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("another config"), "{}", stderr(&o));
+
+    let o = run(
+        &[
+            "sweep",
+            &cfg,
+            "--out",
+            &s(&killed),
+            "--backend",
+            "reference",
+            "--chunk",
+            "2",
+            "--resume",
+        ],
+        &[],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        ids(&killed.join("results.csv")),
+        (0..24).collect::<Vec<_>>()
+    );
+    assert_eq!(
+        std::fs::read(killed.join("results.csv")).unwrap(),
+        std::fs::read(full.join("results.csv")).unwrap()
+    );
+    assert!(!killed.join("progress.json").exists());
+    let o = run(&["sweep", &cfg, "--out", &s(&killed), "--resume"], &[]);
+    assert!(
+        o.status.success() && stderr(&o).contains("already complete"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[cfg(unix)]
+#[test]
+fn ctrl_c_stops_after_the_current_chunk() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = config(dir.path(), "slow.toml", SLOW);
+    let out = dir.path().join("out");
+    let child = start_and_wait(&cfg, &out, 1);
+    let pid = child.id().to_string();
+    assert!(Command::new("kill")
+        .args(["-INT", &pid])
+        .status()
+        .unwrap()
+        .success());
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(130));
+    assert!(!out.join("results.csv").exists());
+    let done = serde_json::from_str::<serde_json::Value>(
+        &std::fs::read_to_string(out.join("progress.json")).unwrap(),
+    )
+    .unwrap()["done"]
+        .as_u64()
+        .unwrap();
+    assert!(
+        done < 24 && done % 2 == 0,
+        "stopped at a chunk boundary: {done}"
+    );
+    let o = run(
+        &[
+            "sweep",
+            &cfg,
+            "--out",
+            &s(&out),
+            "--backend",
+            "reference",
+            "--chunk",
+            "2",
+            "--resume",
+        ],
+        &[],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(ids(&out.join("results.csv")), (0..24).collect::<Vec<_>>());
+}
+
+#[test]
+fn a_large_sweep_needs_yes_without_a_terminal() {
+    let dir = tempfile::tempdir().unwrap();
+    // 10 instances × 3e9 steps
+    let cfg = config(
+        dir.path(),
+        "huge.toml",
+        "[sim]\ndt = 1e-6\nwarmup_cycles = 0\neval_cycles = 3000\n[sweep]\n[sweep.axes]\n\"control.kp\" = { start = 1000, stop = 3000, steps = 10 }\n",
+    );
+    let out = dir.path().join("out");
+    let o = run(&["sweep", &cfg, "--out", &s(&out), "--backend", "cpu"], &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(err.contains("about") && err.contains("--yes"), "{err}");
+    assert!(!out.exists(), "no output directory left behind");
+}
+
+fn shard_run(cfg: &str, out: &Path, env: &[(&str, &str)], extra: &[&str]) {
+    let mut args = vec![
+        "sweep",
+        cfg,
+        "--out",
+        out.to_str().unwrap(),
+        "--backend",
+        "cpu",
+    ];
+    args.extend(extra);
+    let o = run(&args, env);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+#[test]
+fn slurm_and_kubernetes_shards_merge_to_the_unsharded_results() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = config(dir.path(), "fast.toml", FAST);
+    let full = dir.path().join("full");
+    shard_run(&cfg, &full, &[], &[]);
+    for (name, vars) in [
+        ("slurm", vec![("SLURM_ARRAY_TASK_COUNT", "3")]),
+        ("k8s", vec![("HEXSWEEP_SHARDS", "3")]),
+    ] {
+        let out = dir.path().join(name);
+        for k in ["0", "1", "2"] {
+            let mut env = vars.clone();
+            env.push((
+                if name == "slurm" {
+                    "SLURM_ARRAY_TASK_ID"
+                } else {
+                    "JOB_COMPLETION_INDEX"
+                },
+                k,
+            ));
+            let mut args = vec![
+                "sweep",
+                cfg.as_str(),
+                "--out",
+                out.to_str().unwrap(),
+                "--backend",
+                "cpu",
+            ];
+            args.push("--chunk");
+            args.push("2");
+            let o = run(&args, &env);
+            assert!(o.status.success(), "{}", stderr(&o));
+            let said = if name == "slurm" {
+                "Slurm"
+            } else {
+                "Kubernetes"
+            };
+            assert!(stderr(&o).contains(said), "{}", stderr(&o));
+        }
+        let o = run(&["merge", out.to_str().unwrap()], &[]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert_eq!(
+            std::fs::read(out.join("results.csv")).unwrap(),
+            std::fs::read(full.join("results.csv")).unwrap(),
+            "{name}"
+        );
+        assert!(out.join("eps_xH.png").exists());
+        let m: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap())
+                .unwrap();
+        assert_eq!(m["instances"], 10);
+    }
+}
+
+fn merge_error(dir: &Path) -> String {
+    let o = run(&["merge", dir.to_str().unwrap()], &[]);
+    assert!(!o.status.success());
+    stderr(&o)
+}
+
+#[test]
+fn a_missing_duplicated_or_foreign_shard_fails_the_merge() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = config(dir.path(), "fast.toml", FAST);
+    let out: PathBuf = dir.path().join("out");
+    for k in ["0/3", "1/3"] {
+        shard_run(&cfg, &out, &[], &["--shard", k]);
+    }
+    let err = merge_error(&out);
+    assert!(err.contains("missing shard shard-2-of-3"), "{err}");
+
+    // duplicated: shard 1's results copied in as shard 2
+    let two = out.join("shard-2-of-3");
+    std::fs::create_dir_all(&two).unwrap();
+    std::fs::copy(
+        out.join("shard-1-of-3/results.csv"),
+        two.join("results.csv"),
+    )
+    .unwrap();
+    let m = std::fs::read_to_string(out.join("shard-1-of-3/manifest.json")).unwrap();
+    std::fs::write(
+        two.join("manifest.json"),
+        m.replace("\"index\": 1", "\"index\": 2"),
+    )
+    .unwrap();
+    let err = merge_error(&out);
+    assert!(
+        err.contains("shard-2-of-3") && err.contains("duplicated"),
+        "{err}"
+    );
+
+    // foreign: shard 2 made from another config
+    std::fs::remove_dir_all(&two).unwrap();
+    shard_run(
+        &cfg,
+        &out,
+        &[],
+        &["--shard", "2/3", "--set", "control.kp=2500"],
+    );
+    let err = merge_error(&out);
+    assert!(err.contains("shard-2-of-3 is foreign"), "{err}");
+
+    // a shard of another split
+    std::fs::remove_dir_all(&two).unwrap();
+    shard_run(&cfg, &out, &[], &["--shard", "2/3"]);
+    shard_run(&cfg, &out, &[], &["--shard", "0/2"]);
+    let err = merge_error(&out);
+    assert!(err.contains("different splits"), "{err}");
+    std::fs::remove_dir_all(out.join("shard-0-of-2")).unwrap();
+    let o = run(&["merge", out.to_str().unwrap()], &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+#[test]
+fn bad_shard_specs_are_rejected_before_anything_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = config(dir.path(), "fast.toml", FAST);
+    let out = dir.path().join("out");
+    for (args, env) in [
+        (vec!["--shard", "3/3"], vec![]),
+        (vec![], vec![("JOB_COMPLETION_INDEX", "1")]),
+        (vec![], vec![("SLURM_ARRAY_TASK_ID", "x")]),
+    ] {
+        let mut a = vec![
+            "sweep",
+            cfg.as_str(),
+            "--out",
+            out.to_str().unwrap(),
+            "--backend",
+            "cpu",
+        ];
+        a.extend(args);
+        let o = run(&a, &env);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(!out.exists());
+    }
+}
