@@ -1174,7 +1174,8 @@ mod tests {
         assert_eq!(row[1], "0.5");
         assert!(row[2..10].iter().all(|s| s.is_empty()));
         assert_eq!(row[10], "diverged");
-        assert_eq!(results_header(&["control.kp".into()]).len(), 11);
+        assert_eq!(row[11], "0.2");
+        assert_eq!(results_header(&["control.kp".into()]).len(), 12);
     }
 
     #[test]
