@@ -348,7 +348,7 @@ fn kf_low_sweep_shows_the_model_trends() {
         "reference",
     ]));
     let (h, rows) = read_csv(&out.join("results.csv"));
-    assert!(rows.iter().all(|r| r.last().unwrap() == "ok"));
+    assert!(rows.iter().all(|r| r[index(&h, "status")] == "ok"));
     let col = |name: &str| -> Vec<f64> {
         let i = index(&h, name);
         rows.iter().map(|r| r[i].parse().unwrap()).collect()
