@@ -1129,34 +1129,11 @@ pub fn replot(dir: &Path, map: Option<String>, fix: Vec<String>) -> Result<Vec<S
     let job = Job::new(cfg, &mfile, &opts)?;
     let rpath = dir.join("results.csv");
     let rfile = rpath.display().to_string();
-    let mut rdr = csv::Reader::from_path(&rpath).map_err(|e| ConfigError::Io {
+    let text = std::fs::read_to_string(&rpath).map_err(|e| ConfigError::Io {
         file: rfile.clone(),
         message: e.to_string(),
     })?;
-    let nk = job.keys().len();
-    let mut results = Vec::new();
-    for (line, rec) in rdr.records().enumerate() {
-        let rec =
-            rec.map_err(|e| cerr(&rfile, &format!("line {}", line + 2), "", e.to_string()))?;
-        let status = rec.get(1 + nk + INDEX_NAMES.len()).unwrap_or("");
-        if status == "ok" {
-            let mut a = [0.0; 8];
-            for (i, v) in a.iter_mut().enumerate() {
-                let f = rec.get(1 + nk + i).unwrap_or("");
-                *v = f.parse().map_err(|_| {
-                    cerr(
-                        &rfile,
-                        &format!("{} (line {})", INDEX_NAMES[i], line + 2),
-                        f,
-                        "expected a number",
-                    )
-                })?;
-            }
-            results.push(InstanceResult::ok(crate::batch::Indices::from_array(a)));
-        } else {
-            results.push(InstanceResult::diverged(f64::NAN));
-        }
-    }
+    let results = crate::results::parse_results(&text, &rfile)?.results;
     if results.len() != job.expanded.points.len() {
         return Err(cerr(
             &rfile,
