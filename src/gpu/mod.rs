@@ -35,9 +35,11 @@ use layout::{GpuControl, GpuParams, GpuState, Real};
 /// steps stay well inside that, and a dispatch stays short on any device.
 pub const MAX_STEPS_PER_DISPATCH: u32 = 1024;
 
-/// The fewest steps one dispatch advances an instance: each dispatch loads
-/// and stores every instance's state, which fewer steps would not amortise.
-pub const MIN_STEPS_PER_DISPATCH: u32 = 32;
+/// The fewest steps one dispatch advances an instance. Each dispatch loads
+/// and stores every instance's state, which few steps amortise badly; but a
+/// huge sub-batch on a slow device must still keep each dispatch to a
+/// fraction of a second (`work_per_dispatch`), so the floor is one step.
+pub const MIN_STEPS_PER_DISPATCH: u32 = 1;
 
 /// Engine options beyond `BackendOptions` (mostly for tests and benches).
 #[derive(Clone, Debug)]
