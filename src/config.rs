@@ -321,14 +321,18 @@ impl Config {
         }
     }
 
-    /// Reads and validates a TOML config file.
-    pub fn load(path: &Path) -> Result<Config, ConfigError> {
+    /// Reads a TOML config file, applies `--set KEY=VALUE` overrides, and
+    /// validates the result.
+    pub fn load(path: &Path, sets: &[String]) -> Result<Config, ConfigError> {
         let file = path.display().to_string();
         let text = std::fs::read_to_string(path).map_err(|e| ConfigError::Io {
             file: file.clone(),
             message: e.to_string(),
         })?;
-        let cfg = Config::from_toml_str(&text, &file)?;
+        let mut cfg = Config::from_toml_str(&text, &file)?;
+        for s in sets {
+            cfg.apply_set(s)?;
+        }
         cfg.validate(&file)?;
         Ok(cfg)
     }

@@ -258,20 +258,6 @@ fn main() -> ExitCode {
     }
 }
 
-fn load_config(path: &Path, sets: &[String]) -> Result<Config, ConfigError> {
-    let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| ConfigError::Io {
-        file: file.clone(),
-        message: e.to_string(),
-    })?;
-    let mut cfg = Config::from_toml_str(&text, &file)?;
-    for s in sets {
-        cfg.apply_set(s)?;
-    }
-    cfg.validate(&file)?;
-    Ok(cfg)
-}
-
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Simulate {
@@ -283,7 +269,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             backend,
             engine,
         } => {
-            let cfg = load_config(&config, &set)?;
+            let cfg = Config::load(&config, &set)?;
             if let Some(w) =
                 hexsweep::stability::batch_warning(std::slice::from_ref(&cfg.params), cfg.sim.dt)
             {
@@ -522,7 +508,7 @@ fn lift(e: RunError) -> anyhow::Error {
 
 fn cmd_sweep(a: SweepArgs) -> anyhow::Result<()> {
     let file = a.config.display().to_string();
-    let cfg = load_config(&a.config, &a.set)?;
+    let cfg = Config::load(&a.config, &a.set)?;
     let job = Job::new(
         cfg,
         &file,
@@ -674,7 +660,7 @@ fn print_summary(s: &sweep_run::Summary, dir: &Path) {
 
 fn cmd_tune(a: TuneArgs) -> anyhow::Result<()> {
     let file = a.config.display().to_string();
-    let cfg = load_config(&a.config, &a.set)?;
+    let cfg = Config::load(&a.config, &a.set)?;
     let job = Job::new(cfg.clone(), &file, &JobOptions::default())?;
     if let Some(out) = &a.out {
         sweep_run::check_out_dir(out, a.force)?;
@@ -795,7 +781,7 @@ fn reference_point(cfg: &Config) -> InstanceResult {
 
 fn cmd_figures(a: FiguresArgs) -> anyhow::Result<()> {
     let cfg = match &a.config {
-        Some(p) => load_config(p, &a.set)?,
+        Some(p) => Config::load(p, &a.set)?,
         None => {
             let mut cfg = Config::default();
             for s in &a.set {

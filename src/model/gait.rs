@@ -118,7 +118,45 @@ pub fn foot_relative(p: &Params, s: f64) -> Desired {
 
 /// Checks that the desired foot stays within the leg's reach (|L1 − L2| ≤
 /// |r| ≤ L1 + L2) over the whole cycle. The error says where and by how much.
+///
+/// The answer depends only on the leg and the foot path's shape, which a
+/// sweep over gains shares between all its instances: the last geometry's
+/// answer is remembered (per thread) so a large sweep samples it once.
 pub fn check_reach(p: &Params) -> Result<(), String> {
+    use std::cell::RefCell;
+    type Geometry = ([u64; 7], Profile);
+    thread_local! {
+        static LAST: RefCell<Option<(Geometry, Result<(), String>)>> = const { RefCell::new(None) };
+    }
+    let key: Geometry = (
+        [
+            p.l1,
+            p.l2,
+            p.step_length,
+            p.duty_factor,
+            p.foot_clearance,
+            p.foot_offset,
+            p.body_height,
+        ]
+        .map(f64::to_bits),
+        p.profile,
+    );
+    if let Some(hit) = LAST.with(|l| {
+        l.borrow()
+            .as_ref()
+            .filter(|(k, _)| *k == key)
+            .map(|(_, r)| r.clone())
+    }) {
+        return hit;
+    }
+    let r = sample_reach(p);
+    LAST.with(|l| *l.borrow_mut() = Some((key, r.clone())));
+    r
+}
+
+/// `check_reach` without the memo: samples the relative foot path (which
+/// depends on nothing but the geometry in the key above).
+fn sample_reach(p: &Params) -> Result<(), String> {
     const SAMPLES: usize = 4096;
     let (reach_max, reach_min) = (p.l1 + p.l2, (p.l1 - p.l2).abs());
     for k in 0..SAMPLES {
