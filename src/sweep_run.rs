@@ -845,28 +845,15 @@ pub fn run_job_with(
     })
 }
 
-/// Writes `path` through `path.part`, renamed at the end.
+/// Writes `path` atomically: `write` fills a buffer that `runner::write_atomic`
+/// puts in place (temporary file, fsync, rename).
 pub fn write_atomically(
     path: &Path,
-    write: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> Result<(), String>,
+    write: impl FnOnce(&mut Vec<u8>) -> Result<(), String>,
 ) -> Result<(), RunError> {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().to_string())
-        .unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{name}.part"));
-    let f = std::fs::File::create(&tmp).map_err(|e| io_err(&tmp, e))?;
-    let mut w = std::io::BufWriter::new(f);
-    let res = write(&mut w).and_then(|_| {
-        w.flush().map_err(|e| e.to_string())?;
-        w.get_ref().sync_all().map_err(|e| e.to_string())
-    });
-    if let Err(e) = res {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(io_err(path, e));
-    }
-    drop(w);
-    std::fs::rename(&tmp, path).map_err(|e| io_err(path, e))
+    let mut bytes = Vec::new();
+    write(&mut bytes).map_err(|e| io_err(path, e))?;
+    runner::write_atomic(path, &bytes).map_err(|e| io_err(path, e))
 }
 
 fn symbol(name: &str) -> String {
