@@ -85,10 +85,10 @@ struct Control {
     n_total: u32,
     // the next step
     k: u32,
-    // 0 running or ok, 1 diverged
+    // 0 running or ok, 1 diverged, 2 fallen
     status: u32,
-    // the step count k + 1 of the step whose update diverged
-    diverged_step: u32,
+    // the step count k + 1 of the step whose update stopped the instance
+    stop_step: u32,
     // bit i: foot i was in contact at the last step
     contact: u32,
     // touchdown step of each foot
@@ -104,6 +104,8 @@ struct Acc {
     sum: array<real, 27>,
     lo: array<real, 27>,
     tau_peak: real,
+    // the lowest hip or knee height over the states after every update
+    min_clear: real,
 }
 
 struct Globals {
@@ -367,6 +369,8 @@ struct LegOut {
     force_sq: real,
     sane: bool,
     contact: bool,
+    // min(y_H, y_K) of the state the step started from
+    clear: real,
 }
 
 // Step k of leg i (MODEL.md section 7, items 1–5) with F_RH = fh already
@@ -452,6 +456,7 @@ fn leg(i: u32, p: Params, phi: real, f: real, k: u32, eval: bool, fh: vec2<real>
     let fxr = fx2.x + (((fx1.y + fx2.y) + (*st).q_lo[o])
         + (a * (sc1.y + c1 * d1) + b * (sc12.y + c12 * d12)));
     let fy1 = two_sum(yh, -(a * c1));
+    out.clear = min(yh, fy1.x + (fy1.y + (*st).q_lo[o + 1u]));
     let fy2 = two_sum(fy1.x, -(b * c12));
     let fy = fy2.x + (((fy1.y + fy2.y) + (*st).q_lo[o + 1u])
         - (a * (sc1.w - s1 * d1) + b * (sc12.w - s12 * d12)));
@@ -580,8 +585,21 @@ fn leg(i: u32, p: Params, phi: real, f: real, k: u32, eval: bool, fh: vec2<real>
     (*st).q_lo[o + 3u] = qlo.w;
     out.sane = is_finite(qt.x) && is_finite(qt.y) && is_finite(qt.z) && is_finite(qt.w)
         && is_finite(vt.x) && is_finite(vt.y) && is_finite(vt.z) && is_finite(vt.w)
-        && qt.y >= 0.0;
+;
     return out;
+}
+
+// The lowest hip or knee height of the current state (after the last step).
+// Constant indices only (no indexed local memory).
+fn leg_clearance(st: ptr<function, State>, p: Params, o: u32) -> real {
+    let yh = (*st).q[o + 1u];
+    return min(yh, yh - p.l1 * m_cos((*st).q[o + 2u]));
+}
+
+fn clearance(st: ptr<function, State>, p: Params) -> real {
+    return min(min(min(leg_clearance(st, p, 0u), leg_clearance(st, p, 4u)),
+                   min(leg_clearance(st, p, 8u), leg_clearance(st, p, 12u))),
+               min(leg_clearance(st, p, 16u), leg_clearance(st, p, 20u)));
 }
 
 @compute @workgroup_size(64)
@@ -630,6 +648,16 @@ fn step_chunk(@builtin(global_invocation_id) gid: vec3<u32>) {
         let l3 = leg(3u, p, p.phase[3], f, k, eval, fh3, &st, &ctl, &acc);
         let l4 = leg(4u, p, p.phase[4], f, k, eval, fh4, &st, &ctl, &acc);
         let l5 = leg(5u, p, p.phase[5], f, k, eval, fh5, &st, &ctl, &acc);
+        // q_k, the update of step k − 1: fallen (MODEL.md section 8)
+        let clear = min(min(min(l0.clear, l1.clear), min(l2.clear, l3.clear)), min(l4.clear, l5.clear));
+        if k > 0u {
+            acc.min_clear = min(acc.min_clear, clear);
+            if clear < 0.0 {
+                ctl.status = 2u;
+                ctl.stop_step = k;
+                break;
+            }
+        }
         ctl.contact = select(0u, 1u, l0.contact) | select(0u, 2u, l1.contact)
             | select(0u, 4u, l2.contact) | select(0u, 8u, l3.contact)
             | select(0u, 16u, l4.contact) | select(0u, 32u, l5.contact);
@@ -642,8 +670,17 @@ fn step_chunk(@builtin(global_invocation_id) gid: vec3<u32>) {
         ctl.k = k + 1u;
         if !(l0.sane && l1.sane && l2.sane && l3.sane && l4.sane && l5.sane) {
             ctl.status = 1u;
-            ctl.diverged_step = k + 1u;
+            ctl.stop_step = k + 1u;
             break;
+        }
+    }
+    // the final state q_N (checked once: later dispatches return early)
+    if ctl.status == 0u && ctl.k == ctl.n_total {
+        let c = clearance(&st, p);
+        acc.min_clear = min(acc.min_clear, c);
+        if c < 0.0 {
+            ctl.status = 2u;
+            ctl.stop_step = ctl.n_total;
         }
     }
 

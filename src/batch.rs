@@ -66,48 +66,102 @@ impl Indices {
     }
 }
 
-/// `ok` or `diverged` (MODEL.md section 8).
+/// How an instance ended (MODEL.md section 8; docs/MODEL.md, "Statuses").
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Status {
+    /// Ran its windows to the end; its indices are valid.
     Ok,
+    /// A component of q or q̇ became non-finite.
     Diverged,
+    /// A hip or a knee went below the ground (the model has no contact for
+    /// knees or body, so the motion after that is not physical).
+    Fallen,
 }
 
 impl Status {
+    pub const ALL: [Status; 3] = [Status::Ok, Status::Diverged, Status::Fallen];
+
     pub fn as_str(self) -> &'static str {
         match self {
             Status::Ok => "ok",
             Status::Diverged => "diverged",
+            Status::Fallen => "fallen",
         }
+    }
+
+    /// The status called `s` (`ok`, `diverged` or `fallen`).
+    pub fn parse(s: &str) -> Option<Status> {
+        Status::ALL.into_iter().find(|st| st.as_str() == s)
     }
 }
 
-/// The result of one instance. A diverged instance has no indices.
+impl std::fmt::Display for Status {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// The result of one instance. A stopped (diverged or fallen) instance has
+/// no indices.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct InstanceResult {
     pub status: Status,
     pub indices: Option<Indices>,
-    /// Simulated time at which a diverged instance stopped (t_{k+1} of the
-    /// step whose update became non-finite or put a hip below the ground).
-    pub diverged_at: Option<f64>,
+    /// Simulated time at which a stopped instance stopped: t_{k+1} = (k+1)·Δt
+    /// of the step whose update became non-finite or put a hip or a knee
+    /// below the ground. `None` for `ok`.
+    pub stopped_at: Option<f64>,
+    /// The lowest hip or knee height (m) over the states after every update
+    /// (q_1 … q_stop); negative for a fallen instance, NaN when unknown.
+    pub min_clearance: f64,
 }
 
 impl InstanceResult {
-    pub fn ok(indices: Indices) -> Self {
+    pub fn ok(indices: Indices, min_clearance: f64) -> Self {
         InstanceResult {
             status: Status::Ok,
             indices: Some(indices),
-            diverged_at: None,
+            stopped_at: None,
+            min_clearance,
         }
     }
-    pub fn diverged(at: f64) -> Self {
+    pub fn diverged(at: f64, min_clearance: f64) -> Self {
         InstanceResult {
             status: Status::Diverged,
             indices: None,
-            diverged_at: Some(at),
+            stopped_at: Some(at),
+            min_clearance,
         }
     }
+    pub fn fallen(at: f64, min_clearance: f64) -> Self {
+        InstanceResult {
+            status: Status::Fallen,
+            indices: None,
+            stopped_at: Some(at),
+            min_clearance,
+        }
+    }
+    /// A stopped instance: `diverged` or `fallen` at `at`.
+    pub fn stopped(status: Status, at: f64, min_clearance: f64) -> Self {
+        InstanceResult {
+            status,
+            indices: None,
+            stopped_at: Some(at),
+            min_clearance,
+        }
+    }
+    pub fn is_ok(&self) -> bool {
+        self.status == Status::Ok
+    }
+}
+
+/// The height of the lowest hip or knee of a state (m): min over the legs of
+/// y_H and y_K = y_H − l1·cos θ1 (MODEL.md section 8, `fallen`).
+pub fn clearance(l1: f64, legs: impl IntoIterator<Item = (f64, f64)>) -> f64 {
+    legs.into_iter()
+        .map(|(y_h, theta1)| y_h.min(y_h - l1 * theta1.cos()))
+        .fold(f64::INFINITY, f64::min)
 }
 
 /// A batch: the global settings and one parameter set per instance.
@@ -215,4 +269,9 @@ pub trait Backend {
     fn describe(&self) -> String;
     /// Simulates the batch, returning one result per instance, in order.
     fn run(&self, batch: &Batch, progress: Progress) -> Result<Vec<InstanceResult>, SimError>;
+    /// Whether the backend computes in f32 (its indices then carry f32
+    /// rounding, which the step check and `--verify` allow for).
+    fn is_f32(&self) -> bool {
+        false
+    }
 }

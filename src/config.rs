@@ -140,6 +140,31 @@ impl Default for SimSettings {
     }
 }
 
+/// The step-size check and `sim.dt = "auto"` (docs/MODEL.md, "Step size
+/// and trust"): global, never swept.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct StepSettings {
+    /// `sim.dt = "auto"`: the step is chosen by the ladder before a run.
+    pub auto_dt: bool,
+    /// `sim.rtol`: the relative index error the check accepts.
+    pub rtol: f64,
+    /// `sim.dt_max`: the ladder's first (largest) step.
+    pub dt_max: f64,
+    /// `sim.dt_min`: the ladder's last (smallest) step.
+    pub dt_min: f64,
+}
+
+impl Default for StepSettings {
+    fn default() -> Self {
+        StepSettings {
+            auto_dt: false,
+            rtol: 0.01,
+            dt_max: 1e-4,
+            dt_min: 1e-6,
+        }
+    }
+}
+
 impl SimSettings {
     /// N_w = round(warmup_cycles·T/Δt) (MODEL.md section 7).
     pub fn warmup_steps(&self, cycle_time: f64) -> u64 {
@@ -210,6 +235,9 @@ pub const KEYS: &[(&str, KeyKind)] = &[
     ("sim.dt", KeyKind::Global),
     ("sim.warmup_cycles", KeyKind::Global),
     ("sim.eval_cycles", KeyKind::Global),
+    ("sim.rtol", KeyKind::Global),
+    ("sim.dt_max", KeyKind::Global),
+    ("sim.dt_min", KeyKind::Global),
 ];
 
 /// The kind of `key`, or `None` when it is not a config key.
@@ -276,6 +304,7 @@ impl Params {
 pub struct Config {
     pub params: Params,
     pub sim: SimSettings,
+    pub step: StepSettings,
     pub sweep: Option<toml::Table>,
 }
 
@@ -294,9 +323,15 @@ impl Config {
             (Some(_), Value::Profile(_)) => Err("expected a number".to_string()),
             (Some(KeyKind::Global), Value::Num(v)) => {
                 match key {
-                    "sim.dt" => self.sim.dt = v,
+                    "sim.dt" => {
+                        self.sim.dt = v;
+                        self.step.auto_dt = false;
+                    }
                     "sim.warmup_cycles" => self.sim.warmup_cycles = v,
                     "sim.eval_cycles" => self.sim.eval_cycles = v,
+                    "sim.rtol" => self.step.rtol = v,
+                    "sim.dt_max" => self.step.dt_max = v,
+                    "sim.dt_min" => self.step.dt_min = v,
                     _ => unreachable!("global key table out of sync"),
                 }
                 Ok(())
@@ -317,6 +352,9 @@ impl Config {
             "sim.dt" => Some(Value::Num(self.sim.dt)),
             "sim.warmup_cycles" => Some(Value::Num(self.sim.warmup_cycles)),
             "sim.eval_cycles" => Some(Value::Num(self.sim.eval_cycles)),
+            "sim.rtol" => Some(Value::Num(self.step.rtol)),
+            "sim.dt_max" => Some(Value::Num(self.step.dt_max)),
+            "sim.dt_min" => Some(Value::Num(self.step.dt_min)),
             _ => self.params.get(key),
         }
     }
@@ -333,8 +371,23 @@ impl Config {
         for s in sets {
             cfg.apply_set(s)?;
         }
+        cfg.resolve_auto_dt();
         cfg.validate(&file)?;
         Ok(cfg)
+    }
+
+    /// `sim.dt = "auto"`: the ladder is to choose the step. Until it has,
+    /// `sim.dt` holds `sim.dt_max`, so that the validation sees a real step.
+    pub fn set_dt_auto(&mut self) {
+        self.step.auto_dt = true;
+        self.resolve_auto_dt();
+    }
+
+    /// Keeps `sim.dt` at `sim.dt_max` while the step is `"auto"`.
+    pub fn resolve_auto_dt(&mut self) {
+        if self.step.auto_dt {
+            self.sim.dt = self.step.dt_max;
+        }
     }
 
     /// Parses TOML text (no physical validation). `file` names the source in
@@ -381,6 +434,10 @@ impl Config {
             };
             for (name, raw) in entries {
                 let key = format!("{section}.{name}");
+                if key == "sim.dt" && raw.as_str() == Some("auto") {
+                    cfg.set_dt_auto();
+                    continue;
+                }
                 let value = toml_to_value(&key, &raw).map_err(|message| ConfigError::Key {
                     file: file.to_string(),
                     key: key.clone(),
@@ -395,12 +452,17 @@ impl Config {
                 })?;
             }
         }
+        cfg.resolve_auto_dt();
         Ok(cfg)
     }
 
     /// Applies a `KEY=VALUE` override from the command line.
     pub fn apply_set(&mut self, assignment: &str) -> Result<(), ConfigError> {
         let (key, raw) = parse_assignment(assignment)?;
+        if key == "sim.dt" && raw.trim_matches('"') == "auto" {
+            self.set_dt_auto();
+            return Ok(());
+        }
         let value = parse_cli_value(&key, &raw).map_err(|message| ConfigError::Key {
             file: "--set".into(),
             key: key.clone(),
@@ -418,6 +480,7 @@ impl Config {
     /// Physical validation of the global settings and the base parameters.
     pub fn validate(&self, file: &str) -> Result<(), ConfigError> {
         validate_sim(&self.sim, file)?;
+        validate_step(&self.step, file)?;
         validate_params(&self.params, &self.sim, file, None)
     }
 }
@@ -519,6 +582,37 @@ pub fn validate_sim(sim: &SimSettings, file: &str) -> Result<(), ConfigError> {
             "sim.dt",
             sim.dt,
             "must be <= 0.01 (the contact springs need far smaller steps)",
+        ));
+    }
+    Ok(())
+}
+
+/// Validates the step-check settings.
+pub fn validate_step(step: &StepSettings, file: &str) -> Result<(), ConfigError> {
+    for (key, v) in [
+        ("sim.rtol", step.rtol),
+        ("sim.dt_max", step.dt_max),
+        ("sim.dt_min", step.dt_min),
+    ] {
+        if !v.is_finite() {
+            return Err(key_error(file, key, v, "must be finite"));
+        }
+        if !(v > 0.0) {
+            return Err(key_error(file, key, v, "must be > 0"));
+        }
+    }
+    if step.rtol >= 1.0 {
+        return Err(key_error(file, "sim.rtol", step.rtol, "must be < 1 (a relative error)"));
+    }
+    if step.dt_max > 0.01 {
+        return Err(key_error(file, "sim.dt_max", step.dt_max, "must be <= 0.01"));
+    }
+    if step.dt_min > step.dt_max {
+        return Err(key_error(
+            file,
+            "sim.dt_min",
+            step.dt_min,
+            format!("must be <= sim.dt_max = {}", step.dt_max),
         ));
     }
     Ok(())

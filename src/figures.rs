@@ -158,8 +158,8 @@ fn trace_figure(
         .map(|(name, tr)| {
             let mut name = name.to_string();
             if let Some(r) = &tr.result {
-                if let Some(t) = r.diverged_at {
-                    name.push_str(&format!(" (diverged at t = {t:.3} s)"));
+                if let Some(t) = r.stopped_at {
+                    name.push_str(&format!(" ({} at t = {t:.3} s)", r.status));
                 }
             }
             Curve {
@@ -178,6 +178,7 @@ fn trace_figure(
             y_label: TRACE_LABELS[which].into(),
             curves,
             diverged_x: vec![],
+            fallen_x: vec![],
             y_log: false,
             y_from_zero: which < 2,
         }],
@@ -292,12 +293,15 @@ pub fn draw_all(
             _ => f64::NAN,
         })
         .collect();
-    let diverged: Vec<f64> = kf
-        .iter()
-        .zip(&results)
-        .filter(|(_, r)| r.indices.is_none())
-        .map(|(x, _)| *x)
-        .collect();
+    let stopped = |st: crate::batch::Status| -> Vec<f64> {
+        kf.iter()
+            .zip(&results)
+            .filter(|(_, r)| r.status == st)
+            .map(|(x, _)| *x)
+            .collect()
+    };
+    let diverged = stopped(crate::batch::Status::Diverged);
+    let fallen = stopped(crate::batch::Status::Fallen);
     let sweep_fig = |n: usize, title: &str, names: [&str; 2]| -> Result<String, RunError> {
         let panels = names
             .iter()
@@ -324,6 +328,7 @@ pub fn draw_all(
                         markers: true,
                     }],
                     diverged_x: diverged.clone(),
+                    fallen_x: fallen.clone(),
                     y_log,
                     y_from_zero: false,
                 }
@@ -338,12 +343,12 @@ pub fn draw_all(
                 expanded.batch.sim.warmup_cycles,
                 expanded.batch.sim.eval_cycles,
                 cfg.params.profile,
-                if diverged.is_empty() {
+                if diverged.is_empty() && fallen.is_empty() {
                     String::new()
                 } else {
                     format!(
-                        "; grey: diverged (robot collapsed) at {} points",
-                        diverged.len()
+                        "; {}",
+                        plot::stopped_note(diverged.len(), fallen.len(), true)
                     )
                 }
             )),

@@ -9,7 +9,7 @@ pub mod model;
 pub mod reference;
 
 pub use batch::{Backend, Batch, Indices, InstanceResult, Status, INDEX_NAMES};
-pub use config::{Config, Params, Profile, SimSettings};
+pub use config::{Config, Params, Profile, SimSettings, StepSettings};
 pub use error::{ConfigError, SimError};
 pub mod backends;
 pub mod bench;
@@ -24,6 +24,8 @@ pub mod results;
 pub mod runner;
 pub mod shard;
 pub mod stability;
+pub mod step_check;
 pub mod sweep;
 pub mod sweep_run;
 pub mod trace;
+pub mod verify;

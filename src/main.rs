@@ -160,6 +160,19 @@ struct SweepArgs {
     /// Run a large sweep without asking.
     #[arg(long)]
     yes: bool,
+    /// Skip the step-size check (a sample rerun at dt/2 and dt/4; see
+    /// docs/MODEL.md, "Step size and trust").
+    #[arg(long)]
+    no_step_check: bool,
+    /// Instances the step-size check samples.
+    #[arg(long, value_name = "N", default_value_t = hexsweep::step_check::DEFAULT_SAMPLES as u64,
+          value_parser = clap::value_parser!(u64).range(1..=100_000))]
+    step_samples: u64,
+    /// f32 spot checks: on a gpu f32 run, rerun K sampled instances on the
+    /// f64 cpu backend and record the differences (0: skip).
+    #[arg(long, value_name = "K", default_value_t = hexsweep::verify::DEFAULT_VERIFY as u64,
+          value_parser = clap::value_parser!(u64).range(0..=100_000))]
+    verify: u64,
     #[command(flatten)]
     engine: EngineArgs,
 }
@@ -269,13 +282,33 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             backend,
             engine,
         } => {
-            let cfg = Config::load(&config, &set)?;
+            let mut cfg = Config::load(&config, &set)?;
             if let Some(w) =
                 hexsweep::stability::batch_warning(std::slice::from_ref(&cfg.params), cfg.sim.dt)
             {
                 eprintln!("warning: {w}");
             }
             let start = Instant::now();
+            if cfg.step.auto_dt {
+                // sim.dt = "auto": the ladder on this one robot
+                use hexsweep::step_check;
+                let b = backends::select(backend, &engine.options())?;
+                let mut runs =
+                    step_check::SampleRuns::new(b.as_ref(), vec![cfg.params.clone()], &cfg.sim);
+                let l = step_check::run_ladder(
+                    &mut runs,
+                    &[0],
+                    &cfg.step,
+                    step_check::stability_limit(std::slice::from_ref(&cfg.params)),
+                    step_check::noise_floor(cfg.step.rtol, b.is_f32()),
+                )?;
+                eprintln!("{}", l.summary_line());
+                eprintln!("{}", l.chosen().summary_line(&|_| String::new()));
+                if let Some(w) = l.chosen().warning(&|_| String::new()) {
+                    eprintln!("{w}");
+                }
+                cfg.sim.dt = l.dt;
+            }
             let result = if let Some(path) = trace {
                 simulate_with_trace(&cfg, &path, every)?
             } else {
@@ -475,6 +508,20 @@ fn print_result(r: &InstanceResult, json: bool, wall_s: f64) {
             );
         }
         obj.insert("status".into(), r.status.as_str().into());
+        obj.insert(
+            "stopped_at".into(),
+            r.stopped_at
+                .map(serde_json::Value::from)
+                .unwrap_or(serde_json::Value::Null),
+        );
+        obj.insert(
+            "min_clearance".into(),
+            if r.min_clearance.is_finite() {
+                r.min_clearance.into()
+            } else {
+                serde_json::Value::Null
+            },
+        );
         let _ = writeln!(out, "{}", serde_json::Value::Object(obj));
     } else {
         let units = ["J/m", "N·m·s^½/m", "N·s^½/m", "N·m", "m", "m", "m", "m"];
@@ -489,10 +536,17 @@ fn print_result(r: &InstanceResult, json: bool, wall_s: f64) {
             }
         }
         let _ = write!(out, "status  {:>14}", r.status.as_str());
-        if let Some(t) = r.diverged_at {
+        if let Some(t) = r.stopped_at {
             let _ = write!(out, "  (at t = {t:.5} s)");
         }
         let _ = writeln!(out);
+        if r.min_clearance.is_finite() {
+            let _ = writeln!(
+                out,
+                "min_clearance {:>8.4}  m (lowest hip or knee)",
+                r.min_clearance
+            );
+        }
         eprintln!("wall time {wall_s:.3} s");
     }
 }
@@ -567,6 +621,12 @@ fn cmd_sweep(a: SweepArgs) -> anyhow::Result<()> {
         steps,
         b.describe()
     );
+    // f32 spot checks rerun on the f64 cpu backend
+    let verifier = if b.is_f32() && a.verify > 0 {
+        Some(hexsweep::cpu::CpuBackend::new(opts.threads)?)
+    } else {
+        None
+    };
     let stop = install_stop_flag();
     let run = sweep_run::run_job_with(
         &job,
@@ -579,6 +639,13 @@ fn cmd_sweep(a: SweepArgs) -> anyhow::Result<()> {
             shard,
             fallback: fallback.as_ref().map(|f| f as &dyn hexsweep::Backend),
             stop: Some(stop),
+            step_samples: if a.no_step_check {
+                0
+            } else {
+                a.step_samples as usize
+            },
+            verify: a.verify as usize,
+            verify_backend: verifier.as_ref().map(|v| v as &dyn hexsweep::Backend),
         },
     );
     match run {
@@ -645,8 +712,9 @@ fn confirm_large_run(
 
 fn print_summary(s: &sweep_run::Summary, dir: &Path) {
     eprintln!(
-        "{} instances ({} diverged), {} instance-steps in {:.2} s ({:.3e} instance-steps/s)",
+        "{} instances ({} fallen, {} diverged), {} instance-steps in {:.2} s ({:.3e} instance-steps/s)",
         s.instances,
+        s.fallen,
         s.diverged,
         s.instance_steps,
         s.wall_s,

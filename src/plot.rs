@@ -44,8 +44,31 @@ fn perr(path: &Path, e: impl std::fmt::Display) -> PlotError {
     }
 }
 
-/// The colour of diverged instances.
-pub const DIVERGED: RGBColor = RGBColor(170, 170, 170);
+/// The colour of diverged instances (light grey).
+pub const DIVERGED: RGBColor = RGBColor(190, 190, 190);
+/// The colour of fallen instances (dark grey), distinct from `DIVERGED`.
+pub const FALLEN: RGBColor = RGBColor(95, 95, 95);
+
+/// "diverged (3), fallen (12)" for the non-zero counts, with the colours'
+/// names when `colours` (for titles, where no legend box is drawn).
+pub fn stopped_note(diverged: usize, fallen: usize, colours: bool) -> String {
+    let mut parts = Vec::new();
+    if fallen > 0 {
+        parts.push(if colours {
+            format!("dark grey: fallen ({fallen})")
+        } else {
+            format!("fallen ({fallen})")
+        });
+    }
+    if diverged > 0 {
+        parts.push(if colours {
+            format!("light grey: diverged ({diverged})")
+        } else {
+            format!("diverged ({diverged})")
+        });
+    }
+    parts.join(", ")
+}
 
 /// Line colours (colour-blind-safe Okabe–Ito, then a few more).
 pub const PALETTE: [RGBColor; 8] = [
@@ -99,8 +122,10 @@ pub struct Curve {
 pub struct Panel {
     pub y_label: String,
     pub curves: Vec<Curve>,
-    /// x positions of diverged instances (grey bands).
+    /// x positions of diverged instances (light grey bands).
     pub diverged_x: Vec<f64>,
+    /// x positions of fallen instances (dark grey bands).
+    pub fallen_x: Vec<f64>,
     pub y_log: bool,
     /// Force y to include 0.
     pub y_from_zero: bool,
@@ -130,6 +155,9 @@ pub struct Heatmap {
     pub x_log: bool,
     pub y_log: bool,
     pub z: Vec<Option<f64>>,
+    /// Per cell: a fallen instance (drawn dark grey; other empty cells of
+    /// stopped instances light grey). Empty: none fallen.
+    pub fallen: Vec<bool>,
 }
 
 /// A scatter figure: `all` points (light), `front` (a line with markers).
@@ -398,6 +426,7 @@ pub fn line_figure(path: &Path, fig: &LineFigure) -> Result<(), PlotError> {
                     .iter()
                     .flat_map(|c| c.points.iter().map(|q| q.0))
                     .chain(p.diverged_x.iter().copied())
+                    .chain(p.fallen_x.iter().copied())
             })
             .collect();
         let (x0, x1) = extent(all_x.iter().copied(), fig.x_log);
@@ -464,17 +493,22 @@ pub fn line_figure(path: &Path, fig: &LineFigure) -> Result<(), PlotError> {
                     .max_light_lines(4)
                     .draw()
                     .map_err(|e| e.to_string())?;
-                let div = bands(&all_x, &panel.diverged_x, fig.x_log);
-                if !div.is_empty() {
-                    chart
-                        .draw_series(div.iter().map(|&(l, r)| {
-                            Rectangle::new([(l, y0), (r, y1)], DIVERGED.mix(0.6).filled())
-                        }))
-                        .map_err(|e| e.to_string())?
-                        .label(format!("diverged ({})", panel.diverged_x.len()))
-                        .legend(|(x, y)| {
-                            Rectangle::new([(x, y - 6), (x + 20, y + 6)], DIVERGED.filled())
-                        });
+                for (xs, colour, what) in [
+                    (&panel.fallen_x, FALLEN, "fallen"),
+                    (&panel.diverged_x, DIVERGED, "diverged"),
+                ] {
+                    let div = bands(&all_x, xs, fig.x_log);
+                    if !div.is_empty() {
+                        chart
+                            .draw_series(div.iter().map(|&(l, r)| {
+                                Rectangle::new([(l, y0), (r, y1)], colour.mix(0.6).filled())
+                            }))
+                            .map_err(|e| e.to_string())?
+                            .label(format!("{what} ({})", xs.len()))
+                            .legend(move |(x, y)| {
+                                Rectangle::new([(x, y - 6), (x + 20, y + 6)], colour.filled())
+                            });
+                    }
                 }
                 for (i, c) in panel.curves.iter().enumerate() {
                     let colour = PALETTE[i % PALETTE.len()];
@@ -516,7 +550,9 @@ pub fn line_figure(path: &Path, fig: &LineFigure) -> Result<(), PlotError> {
                     }
                 }
                 let named =
-                    panel.curves.iter().any(|c| !c.name.is_empty()) || !panel.diverged_x.is_empty();
+                    panel.curves.iter().any(|c| !c.name.is_empty())
+                        || !panel.diverged_x.is_empty()
+                        || !panel.fallen_x.is_empty();
                 if named {
                     chart
                         .configure_series_labels()
@@ -605,13 +641,20 @@ pub fn colour_range(values: &[f64]) -> (f64, f64, bool) {
     }
 }
 
-/// Draws a heat map with a colour bar; diverged cells are grey.
+/// Draws a heat map with a colour bar; diverged cells light grey, fallen
+/// ones dark grey.
 pub fn heatmap(path: &Path, hm: &Heatmap) -> Result<(), PlotError> {
     render(path, (1100, 900), |root| {
-        let n_div = hm.z.iter().filter(|v| v.is_none()).count();
+        let is_fallen = |k: usize| hm.fallen.get(k).copied().unwrap_or(false);
+        let n_fallen = (0..hm.z.len()).filter(|&k| is_fallen(k)).count();
+        let n_div = hm.z.iter().filter(|v| v.is_none()).count() - n_fallen;
         let mut title = hm.title.clone();
-        if n_div > 0 {
-            title.push_str(&format!(" — grey: diverged ({} of {})", n_div, hm.z.len()));
+        if n_div + n_fallen > 0 {
+            title.push_str(&format!(
+                " — {} of {}",
+                stopped_note(n_div, n_fallen, true),
+                hm.z.len()
+            ));
         }
         let body = title_area(&root, &title, hm.subtitle.as_deref())?;
         let (main, bar) = body.split_horizontally(body.dim_in_pixel().0 - 190);
@@ -657,6 +700,7 @@ pub fn heatmap(path: &Path, hm: &Heatmap) -> Result<(), PlotError> {
                     let (ix, iy) = (k % nx, k / nx);
                     let colour = match v {
                         Some(v) if v.is_finite() => viridis(frac(*v)),
+                        _ if is_fallen(k) => FALLEN,
                         _ => DIVERGED,
                     };
                     Rectangle::new(
@@ -686,17 +730,22 @@ pub struct ColourScatter {
     pub x_log: bool,
     pub y_log: bool,
     pub points: Vec<(f64, f64, Option<f64>)>,
+    /// Per point: fallen (dark grey; other points without a value light
+    /// grey). Empty: none fallen.
+    pub fallen: Vec<bool>,
 }
 
 /// Draws samples coloured by value with a colour bar; diverged ones grey.
 pub fn colour_scatter(path: &Path, cs: &ColourScatter) -> Result<(), PlotError> {
     render(path, (1100, 900), |root| {
-        let n_div = cs.points.iter().filter(|p| p.2.is_none()).count();
+        let is_fallen = |k: usize| cs.fallen.get(k).copied().unwrap_or(false);
+        let n_fallen = (0..cs.points.len()).filter(|&k| is_fallen(k)).count();
+        let n_div = cs.points.iter().filter(|p| p.2.is_none()).count() - n_fallen;
         let mut title = cs.title.clone();
-        if n_div > 0 {
+        if n_div + n_fallen > 0 {
             title.push_str(&format!(
-                " — grey: diverged ({} of {})",
-                n_div,
+                " — {} of {}",
+                stopped_note(n_div, n_fallen, true),
                 cs.points.len()
             ));
         }
@@ -741,9 +790,10 @@ pub fn colour_scatter(path: &Path, cs: &ColourScatter) -> Result<(), PlotError> 
                 .draw()
                 .map_err(|e| e.to_string())?;
             chart
-                .draw_series(cs.points.iter().map(|&(x, y, z)| {
+                .draw_series(cs.points.iter().enumerate().map(|(k, &(x, y, z))| {
                     let colour = match z {
                         Some(v) if v.is_finite() => viridis(frac(v)),
+                        _ if is_fallen(k) => FALLEN,
                         _ => DIVERGED,
                     };
                     Circle::new((x, y), 5, colour.filled())
@@ -945,6 +995,7 @@ mod tests {
                     markers: true,
                 }],
                 diverged_x: vec![0.0],
+                fallen_x: vec![],
                 y_log: false,
                 y_from_zero: true,
             }],
@@ -964,7 +1015,8 @@ mod tests {
                 ys: vec![0.0, 1.0],
                 x_log: true,
                 y_log: false,
-                z: vec![None, Some(1.0), Some(2.0), Some(3.0), Some(4.0), Some(5.0)],
+                z: vec![None, Some(1.0), Some(2.0), Some(3.0), Some(4.0), None],
+                fallen: vec![false, false, false, false, false, true],
             },
         )
         .unwrap();

@@ -104,11 +104,16 @@ impl ReferenceSim {
         self
     }
 
-    /// Whether the state is finite with every hip above the ground.
+    /// Whether every component of the state (q, q̇) is finite.
     pub fn is_sane(&self) -> bool {
         self.legs
             .iter()
-            .all(|l| l.q.iter().chain(l.qd.iter()).all(|v| v.is_finite()) && l.q[1] >= 0.0)
+            .all(|l| l.q.iter().chain(l.qd.iter()).all(|v| v.is_finite()))
+    }
+
+    /// The lowest hip or knee height of the current state (m).
+    pub fn clearance(&self) -> f64 {
+        crate::batch::clearance(self.p.l1, self.legs.iter().map(|l| (l.q[1], l.q[2])))
     }
 
     /// Performs step k (MODEL.md section 7, items 1–3 and 5) and returns the
@@ -217,17 +222,25 @@ pub fn simulate_observed(
     let w = Windows::new(p, sim);
     let mut s = ReferenceSim::new(p, sim.dt);
     let mut sums = IndexSums::default();
+    let mut min_clearance = f64::NAN;
     for k in 0..w.total() {
         let rec = s.step();
         observe(&rec);
         if w.in_eval(k) {
             accumulate(&mut sums, &rec, sim.dt);
         }
+        // status after the update, first event wins (MODEL.md section 8)
+        let at = (k + 1) as f64 * sim.dt;
         if !s.is_sane() {
-            return InstanceResult::diverged((k + 1) as f64 * sim.dt);
+            return InstanceResult::diverged(at, min_clearance);
+        }
+        let c = s.clearance();
+        min_clearance = min_clearance.min(c);
+        if c < 0.0 {
+            return InstanceResult::fallen(at, min_clearance);
         }
     }
-    InstanceResult::ok(sums.finish(p, sim, w.eval))
+    InstanceResult::ok(sums.finish(p, sim, w.eval), min_clearance)
 }
 
 /// Simulates one instance with the reference.

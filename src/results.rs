@@ -23,7 +23,7 @@ fn bad(file: &str, what: &str, value: &str, message: &str) -> ConfigError {
 }
 
 /// Parses a results CSV: columns `id`, the swept keys, the eight indices,
-/// `status` and optionally `diverged_at`.
+/// `status`, and optionally `stopped_at` and `min_clearance`.
 pub fn parse_results(text: &str, file: &str) -> Result<ResultsTable, ConfigError> {
     let mut rd = csv::ReaderBuilder::new().from_reader(text.as_bytes());
     let header = rd
@@ -37,7 +37,8 @@ pub fn parse_results(text: &str, file: &str) -> Result<ResultsTable, ConfigError
         .iter()
         .map(|n| col(n).ok_or_else(|| bad(file, "header", n, "missing index column")))
         .collect::<Result<_, _>>()?;
-    let diverged_col = col("diverged_at");
+    let stopped_col = col("stopped_at");
+    let clear_col = col("min_clearance");
     let (mut rows, mut ids, mut results) = (Vec::new(), Vec::new(), Vec::new());
     for (line, rec) in rd.records().enumerate() {
         let rec = rec.map_err(|e| bad(file, &format!("row {}", line + 1), "", &e.to_string()))?;
@@ -45,8 +46,12 @@ pub fn parse_results(text: &str, file: &str) -> Result<ResultsTable, ConfigError
         let id: usize = at(id_col)
             .parse()
             .map_err(|_| bad(file, &format!("row {}", line + 1), at(id_col), "bad id"))?;
-        let result = match at(status_col) {
-            "ok" => {
+        let min_clearance = clear_col
+            .and_then(|c| at(c).parse().ok())
+            .unwrap_or(f64::NAN);
+        let stopped_at = stopped_col.and_then(|c| at(c).parse().ok());
+        let result = match Status::parse(at(status_col)) {
+            Some(Status::Ok) => {
                 let mut v = [0.0; 8];
                 for (k, &c) in index_cols.iter().enumerate() {
                     v[k] = at(c).parse().map_err(|_| {
@@ -58,19 +63,20 @@ pub fn parse_results(text: &str, file: &str) -> Result<ResultsTable, ConfigError
                         )
                     })?;
                 }
-                InstanceResult::ok(Indices::from_array(v))
+                InstanceResult::ok(Indices::from_array(v), min_clearance)
             }
-            "diverged" => InstanceResult {
-                status: Status::Diverged,
+            Some(status) => InstanceResult {
+                status,
                 indices: None,
-                diverged_at: diverged_col.and_then(|c| at(c).parse().ok()),
+                stopped_at,
+                min_clearance,
             },
-            other => {
+            None => {
                 return Err(bad(
                     file,
                     &format!("id {id} status"),
-                    other,
-                    "expected ok or diverged",
+                    at(status_col),
+                    "expected ok, diverged or fallen",
                 ))
             }
         };
@@ -91,15 +97,20 @@ mod tests {
     use super::*;
 
     #[test]
-    fn parses_ok_and_diverged_rows() {
+    fn parses_ok_diverged_and_fallen_rows() {
         let text =
-            "id,control.kf_low,E_av,T_L,F_L,tau_p,eps_xH,eps_yH,eps_xF,eps_yF,status,diverged_at\n\
-                    0,0.0,,,,,,,,,diverged,0.429\n\
-                    1,0.9,1,2,3,4,5,6,7,8,ok,\n";
+            "id,control.kf_low,E_av,T_L,F_L,tau_p,eps_xH,eps_yH,eps_xF,eps_yF,status,stopped_at,min_clearance\n\
+                    0,0.0,,,,,,,,,diverged,0.429,0.3\n\
+                    1,0.9,1,2,3,4,5,6,7,8,ok,,0.4\n\
+                    2,0.05,,,,,,,,,fallen,0.7,-0.01\n";
         let t = parse_results(text, "r.csv").unwrap();
-        assert_eq!(t.ids, vec![0, 1]);
+        assert_eq!(t.ids, vec![0, 1, 2]);
         assert_eq!(t.results[0].status, Status::Diverged);
-        assert_eq!(t.results[0].diverged_at, Some(0.429));
+        assert_eq!(t.results[0].stopped_at, Some(0.429));
+        assert_eq!(t.results[1].min_clearance, 0.4);
+        assert_eq!(t.results[2].status, Status::Fallen);
+        assert_eq!(t.results[2].stopped_at, Some(0.7));
+        assert_eq!(t.results[2].min_clearance, -0.01);
         assert_eq!(t.results[1].indices.unwrap().eps_yf, 8.0);
         let e = parse_results("id,status\n0,ok\n", "r.csv")
             .unwrap_err()

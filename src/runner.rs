@@ -272,7 +272,7 @@ mod tests {
             Ok(batch
                 .instances
                 .iter()
-                .map(|p| InstanceResult::diverged(p.kp))
+                .map(|p| InstanceResult::diverged(p.kp, 0.1))
                 .collect())
         }
     }
@@ -282,7 +282,7 @@ mod tests {
     }
 
     fn row(i: usize, r: &InstanceResult) -> Vec<String> {
-        vec![i.to_string(), format!("{}", r.diverged_at.unwrap())]
+        vec![i.to_string(), format!("{}", r.stopped_at.unwrap())]
     }
 
     fn run(

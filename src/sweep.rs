@@ -732,6 +732,7 @@ pub fn expand(
         let mut c = Config {
             params: cfg.params.clone(),
             sim: cfg.sim.clone(),
+            step: cfg.step.clone(),
             sweep: None,
         };
         for (k, v) in keys.iter().zip(pt) {
@@ -769,11 +770,13 @@ pub fn results_header(keys: &[String]) -> Vec<String> {
     h.extend(keys.iter().cloned());
     h.extend(INDEX_NAMES.iter().map(|s| s.to_string()));
     h.push("status".into());
-    h.push("diverged_at".into());
+    h.push("stopped_at".into());
+    h.push("min_clearance".into());
     h
 }
 
-/// One row of results.csv; a diverged instance's indices are empty.
+/// One row of results.csv; a stopped (diverged or fallen) instance's
+/// indices are empty, and so is an `ok` instance's `stopped_at`.
 pub fn results_row(id: usize, point: &[Value], r: &InstanceResult) -> Vec<String> {
     let mut row = vec![id.to_string()];
     row.extend(point.iter().map(|v| v.to_string()));
@@ -782,7 +785,12 @@ pub fn results_row(id: usize, point: &[Value], r: &InstanceResult) -> Vec<String
         None => row.extend(std::iter::repeat_n(String::new(), INDEX_NAMES.len())),
     }
     row.push(r.status.as_str().into());
-    row.push(r.diverged_at.map(|t| format!("{t}")).unwrap_or_default());
+    row.push(r.stopped_at.map(|t| format!("{t}")).unwrap_or_default());
+    row.push(if r.min_clearance.is_finite() {
+        format!("{}", r.min_clearance)
+    } else {
+        String::new()
+    });
     row
 }
 
@@ -868,7 +876,9 @@ pub fn value_json(v: &Value) -> serde_json::Value {
 pub fn resolved_config_json(cfg: &Config) -> serde_json::Value {
     let mut m = serde_json::Map::new();
     for (k, _) in crate::config::KEYS {
-        if let Some(v) = cfg.get(k) {
+        if *k == "sim.dt" && cfg.step.auto_dt {
+            m.insert(k.to_string(), "auto".into());
+        } else if let Some(v) = cfg.get(k) {
             m.insert(k.to_string(), value_json(&v));
         }
     }
@@ -1153,13 +1163,13 @@ mod tests {
             let mut v = [1.0; 8];
             v[0] = a;
             v[4] = b;
-            InstanceResult::ok(Indices::from_array(v))
+            InstanceResult::ok(Indices::from_array(v), 0.3)
         };
         let results = vec![
             r(1.0, 5.0),
             r(2.0, 2.0),
             r(3.0, 3.0), // dominated by (2, 2)
-            InstanceResult::diverged(0.1),
+            InstanceResult::diverged(0.1, 0.2),
             r(4.0, 1.0),
             r(2.0, 2.0), // equal to a front point: kept
         ];
@@ -1169,13 +1179,14 @@ mod tests {
 
     #[test]
     fn results_rows_leave_diverged_indices_empty() {
-        let row = results_row(3, &[Value::Num(0.5)], &InstanceResult::diverged(0.2));
+        let row = results_row(3, &[Value::Num(0.5)], &InstanceResult::diverged(0.2, 0.1));
         assert_eq!(row[0], "3");
         assert_eq!(row[1], "0.5");
         assert!(row[2..10].iter().all(|s| s.is_empty()));
         assert_eq!(row[10], "diverged");
         assert_eq!(row[11], "0.2");
-        assert_eq!(results_header(&["control.kp".into()]).len(), 12);
+        assert_eq!(row[12], "0.1");
+        assert_eq!(results_header(&["control.kp".into()]).len(), 13);
     }
 
     #[test]

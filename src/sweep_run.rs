@@ -12,12 +12,13 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Mutex;
 use std::time::{Instant, SystemTime};
 
-use crate::batch::{Backend, Batch, InstanceResult, INDEX_NAMES};
+use crate::batch::{Backend, Batch, InstanceResult, Status, INDEX_NAMES};
 use crate::config::{parse_cli_value, Config, Value};
 use crate::error::{ConfigError, SimError};
 use crate::plot::{self, Curve, Heatmap, LineFigure, Panel, PlotError, Scatter};
 use crate::runner;
 use crate::shard::Shard;
+use crate::step_check;
 use crate::sweep::{self, Expanded, Mode, SweepDef};
 
 /// An error of a sweep run.
@@ -492,6 +493,11 @@ impl ProgressReport {
 pub struct Summary {
     pub instances: usize,
     pub diverged: usize,
+    pub fallen: usize,
+    /// The step check of the run (None with `--no-step-check`).
+    pub step_check: Option<crate::step_check::StepCheck>,
+    /// Warnings of the step check and the spot checks (also printed).
+    pub warnings: Vec<String>,
     pub instance_steps: u64,
     pub wall_s: f64,
     pub files: Vec<String>,
@@ -558,6 +564,31 @@ pub struct RunOptions<'a> {
     pub fallback: Option<&'a dyn Backend>,
     /// Set (by Ctrl-C) to stop after the current chunk.
     pub stop: Option<&'a AtomicBool>,
+    /// The step-size check: instances sampled and rerun at dt/2 and dt/4
+    /// (0: no check; `sim.dt = "auto"` samples `DEFAULT_SAMPLES` then).
+    pub step_samples: usize,
+    /// f32 spot checks: instances of an f32 run rerun on `verify_backend`
+    /// (0: none).
+    pub verify: usize,
+    /// The f64 backend of the spot checks.
+    pub verify_backend: Option<&'a dyn Backend>,
+}
+
+/// A sweep's instance `id` described by its swept values, for messages:
+/// ` (control.kf_low = 0.215)`.
+pub fn describe_instance(job: &Job, id: usize) -> String {
+    match job.expanded.points.get(id) {
+        Some(p) if !p.is_empty() => {
+            let kv: Vec<String> = job
+                .keys()
+                .iter()
+                .zip(p)
+                .map(|(k, v)| format!("{k} = {v}"))
+                .collect();
+            format!(" ({})", kv.join(", "))
+        }
+        _ => String::new(),
+    }
 }
 
 /// Default chunk size, in instance-steps: a few seconds on a CPU, well under
@@ -673,7 +704,32 @@ pub fn run_job_with(
         Some(sh) => sh.range(total),
         None => 0..total,
     };
-    let batch = Batch::new(full.sim.clone(), full.instances[ids.clone()].to_vec());
+    let describe = |id: usize| describe_instance(job, id);
+    let floor = step_check::noise_floor(job.cfg.step.rtol, backend.is_f32());
+    // sim.dt = "auto": the ladder on a sample of the whole sweep (every
+    // shard samples the same instances, so every shard picks the same dt)
+    let mut sim = full.sim.clone();
+    let ladder_start = Instant::now();
+    let ladder = if job.cfg.step.auto_dt {
+        let n = if opts.step_samples > 0 {
+            opts.step_samples
+        } else {
+            step_check::DEFAULT_SAMPLES
+        };
+        let sids = step_check::sample_ids(&job.expanded.points, n);
+        let sample: Vec<_> = sids.iter().map(|&i| full.instances[i].clone()).collect();
+        let limit = step_check::stability_limit(&full.instances);
+        let mut runs = step_check::SampleRuns::new(backend, sample, &sim);
+        let l = step_check::run_ladder(&mut runs, &sids, &job.cfg.step, limit, floor)
+            .map_err(RunError::Sim)?;
+        eprintln!("{}", l.summary_line());
+        sim.dt = l.dt;
+        Some(l)
+    } else {
+        None
+    };
+    let ladder_s = ladder_start.elapsed().as_secs_f64();
+    let batch = Batch::new(sim.clone(), full.instances[ids.clone()].to_vec());
     let points = &job.expanded.points[ids.clone()];
     let n = batch.instances.len();
     let steps = batch.instance_steps();
@@ -743,6 +799,48 @@ pub fn run_job_with(
         });
     }
     let results = table.results;
+    // the step check (for "auto", the ladder's last rung is this dt's check)
+    let check_start = Instant::now();
+    let check = match (&ladder, opts.step_samples) {
+        (Some(l), _) => Some(l.chosen().clone()),
+        (None, 0) => None,
+        (None, n) => {
+            let local = step_check::sample_ids(points, n);
+            let sids: Vec<usize> = local.iter().map(|&j| first + j).collect();
+            let sample: Vec<_> = local.iter().map(|&j| batch.instances[j].clone()).collect();
+            let mut runs = step_check::SampleRuns::new(backend, sample, &sim);
+            runs.insert(sim.dt, local.iter().map(|&j| results[j]).collect());
+            Some(
+                runs.check(sim.dt, &sids, job.cfg.step.rtol, floor)
+                    .map_err(RunError::Sim)?,
+            )
+        }
+    };
+    let check_s = check_start.elapsed().as_secs_f64();
+    let mut warnings = Vec::new();
+    if let Some(c) = &check {
+        eprintln!("{}", c.summary_line(&describe));
+        warnings.extend(c.warning(&describe));
+    }
+    // f32 spot checks on an f64 backend
+    let verify = match opts.verify_backend {
+        Some(vb) if opts.verify > 0 && backend.is_f32() => {
+            let local = step_check::sample_ids(points, opts.verify);
+            let sids: Vec<usize> = local.iter().map(|&j| first + j).collect();
+            let sample: Vec<_> = local.iter().map(|&j| batch.instances[j].clone()).collect();
+            let mine: Vec<InstanceResult> = local.iter().map(|&j| results[j]).collect();
+            let v = crate::verify::Verify::run(vb, &sim, sample, &sids, &mine)
+                .map_err(RunError::Sim)?;
+            eprintln!("{}", v.summary_line());
+            warnings.extend(v.warning());
+            Some(v)
+        }
+        _ => None,
+    };
+    for w in &warnings {
+        eprintln!("{w}");
+    }
+    let verdict = check.as_ref().map(|c| c.verdict());
     for f in old {
         if f.file_name().is_some_and(|n| n != "results.csv") {
             let _ = std::fs::remove_file(f);
@@ -754,7 +852,7 @@ pub fn run_job_with(
     if opts.shard.is_some() {
         notes.push("a shard: plots are drawn by `hexsweep merge`".into());
     } else {
-        match draw_plots(job, &results, dir) {
+        match draw_plots(job, &results, dir, verdict.as_deref()) {
             Ok(mut f) => files.append(&mut f),
             Err(RunError::Plot(e)) => notes.push(format!("plots failed: {e}")),
             Err(e) => return Err(e),
@@ -806,8 +904,17 @@ pub fn run_job_with(
         plot::scatter(&dir.join("pareto.png"), &sc)?;
         files.push("pareto.png".into());
     }
-    let diverged = results.iter().filter(|r| r.indices.is_none()).count();
+    let count = |s: Status| results.iter().filter(|r| r.status == s).count();
+    let (diverged, fallen) = (count(Status::Diverged), count(Status::Fallen));
     files.push("manifest.json".into());
+    let step_json = check.as_ref().map(|c| {
+        let mut v = serde_json::to_value(c).unwrap_or_default();
+        if let Some(o) = v.as_object_mut() {
+            o.insert("verdict".into(), c.verdict().into());
+            o.insert("wall_s".into(), (if ladder.is_some() { ladder_s } else { check_s }).into());
+        }
+        v
+    });
     let manifest = serde_json::json!({
         "hexsweep_version": env!("CARGO_PKG_VERSION"),
         "command": "sweep",
@@ -823,7 +930,13 @@ pub fn run_job_with(
         "start": sweep::rfc3339(t0),
         "end": sweep::rfc3339(t1),
         "instances": n,
+        "dt": sim.dt,
         "diverged": diverged,
+        "fallen": fallen,
+        "step_check": step_json,
+        "dt_auto": ladder,
+        "verify": verify,
+        "warnings": warnings,
         "instance_steps": steps,
         "wall_s": wall,
         "instance_steps_per_s": steps as f64 / wall.max(1e-9),
@@ -837,6 +950,9 @@ pub fn run_job_with(
     Ok(Summary {
         instances: n,
         diverged,
+        fallen,
+        step_check: check,
+        warnings,
         instance_steps: steps,
         wall_s: wall,
         files,
@@ -915,8 +1031,18 @@ pub fn draw_plots(
     job: &Job,
     results: &[InstanceResult],
     dir: &Path,
+    verdict: Option<&str>,
 ) -> Result<Vec<String>, RunError> {
     let points = &job.expanded.points;
+    // every subtitle ends with the step check's verdict, when there is one
+    let note = |base: Option<String>| -> Option<String> {
+        match (base, verdict) {
+            (Some(b), Some(v)) => Some(format!("{b}; {v}")),
+            (None, Some(v)) => Some(v.to_string()),
+            (b, None) => b,
+        }
+    };
+    let fallen = |r: &InstanceResult| r.status == Status::Fallen;
     let mut files = Vec::new();
     match &job.plan {
         PlotPlan::None(_) => {}
@@ -934,6 +1060,7 @@ pub fn draw_plots(
             for (k, name) in INDEX_NAMES.iter().enumerate() {
                 let mut curves = Vec::new();
                 let mut diverged = Vec::new();
+                let mut fell = Vec::new();
                 for sv in &series_values {
                     let mut pts: Vec<(f64, Option<f64>)> = points
                         .iter()
@@ -947,7 +1074,11 @@ pub fn draw_plots(
                             let xv = num(&p[*x]);
                             let yv = r.indices.map(|ix| ix.to_array()[k]);
                             if yv.is_none() {
-                                diverged.push(xv);
+                                if fallen(r) {
+                                    fell.push(xv);
+                                } else {
+                                    diverged.push(xv);
+                                }
                             }
                             (xv, yv)
                         })
@@ -962,8 +1093,10 @@ pub fn draw_plots(
                         points: pts,
                     });
                 }
-                diverged.sort_by(|a, b| a.total_cmp(b));
-                diverged.dedup();
+                for v in [&mut diverged, &mut fell] {
+                    v.sort_by(|a, b| a.total_cmp(b));
+                    v.dedup();
+                }
                 let sym = plot::index_label(name);
                 let sym = sym.split(" (").next().unwrap_or(name).to_string();
                 let x_sym = plot::key_label(&ax.key);
@@ -975,7 +1108,7 @@ pub fn draw_plots(
                 );
                 let fig = LineFigure {
                     title: format!("{sym} vs {}", x_sym.split(" (").next().unwrap_or(&ax.key)),
-                    subtitle: fixed_note(job, fixed),
+                    subtitle: note(fixed_note(job, fixed)),
                     x_label: x_sym,
                     x_log: ax.log,
                     panels: vec![Panel {
@@ -986,6 +1119,7 @@ pub fn draw_plots(
                         },
                         curves,
                         diverged_x: diverged,
+                        fallen_x: fell,
                         y_log,
                         y_from_zero: false,
                     }],
@@ -1013,13 +1147,14 @@ pub fn draw_plots(
                         yl.split(" (").next().unwrap_or(&ay.key),
                         points.len()
                     ),
-                    subtitle: fixed_note(job, &[]),
+                    subtitle: note(fixed_note(job, &[])),
                     x_label: xl,
                     y_label: yl,
                     z_label: plot::index_label(name),
                     x_log: ax.log,
                     y_log: ay.log,
                     points: pts,
+                    fallen: results.iter().map(fallen).collect(),
                 };
                 let f = format!("{name}.png");
                 plot::colour_scatter(&dir.join(&f), &cs)?;
@@ -1032,6 +1167,7 @@ pub fn draw_plots(
             let ys: Vec<f64> = ay.values.iter().map(num).collect();
             for (k, name) in INDEX_NAMES.iter().enumerate() {
                 let mut z = vec![None; xs.len() * ys.len()];
+                let mut fell = vec![false; xs.len() * ys.len()];
                 for (p, r) in points.iter().zip(results) {
                     if !matches_fixed(p, fixed) {
                         continue;
@@ -1040,6 +1176,7 @@ pub fn draw_plots(
                     let iy = ay.values.iter().position(|v| *v == p[*y]);
                     if let (Some(ix), Some(iy)) = (ix, iy) {
                         z[iy * xs.len() + ix] = r.indices.map(|i| i.to_array()[k]);
+                        fell[iy * xs.len() + ix] = fallen(r);
                     }
                 }
                 let sym = plot::index_label(name);
@@ -1052,7 +1189,7 @@ pub fn draw_plots(
                         xl.split(" (").next().unwrap_or(&ax.key),
                         yl.split(" (").next().unwrap_or(&ay.key)
                     ),
-                    subtitle: fixed_note(job, fixed),
+                    subtitle: note(fixed_note(job, fixed)),
                     x_label: xl,
                     y_label: yl,
                     z_label: plot::index_label(name),
@@ -1061,6 +1198,7 @@ pub fn draw_plots(
                     x_log: ax.log,
                     y_log: ay.log,
                     z,
+                    fallen: fell,
                 };
                 let f = format!("{name}.png");
                 plot::heatmap(&dir.join(&f), &hm)?;
@@ -1089,6 +1227,10 @@ pub fn replot(dir: &Path, map: Option<String>, fix: Vec<String>) -> Result<Vec<S
     let mut cfg = Config::default();
     if let Some(obj) = m.get("config").and_then(|c| c.as_object()) {
         for (k, v) in obj {
+            if k == "sim.dt" && v.as_str() == Some("auto") {
+                cfg.set_dt_auto();
+                continue;
+            }
             let value = match v {
                 serde_json::Value::Number(n) => n.as_f64().map(Value::Num),
                 serde_json::Value::String(s) => {
@@ -1133,7 +1275,11 @@ pub fn replot(dir: &Path, map: Option<String>, fix: Vec<String>) -> Result<Vec<S
         )
         .into());
     }
-    draw_plots(&job, &results, dir)
+    let verdict = m
+        .get("step_check")
+        .and_then(|c| c.get("verdict"))
+        .and_then(|v| v.as_str());
+    draw_plots(&job, &results, dir, verdict)
 }
 
 /// One row of `hexsweep tune`'s ranking.
@@ -1249,9 +1395,9 @@ mod tests {
             let mut v = [1.0; 8];
             v[4] = e;
             v[5] = 0.0;
-            InstanceResult::ok(crate::batch::Indices::from_array(v))
+            InstanceResult::ok(crate::batch::Indices::from_array(v), 0.3)
         };
-        let res = vec![r(3.0), InstanceResult::diverged(0.1), r(1.0), r(2.0)];
+        let res = vec![r(3.0), InstanceResult::diverged(0.1, 0.2), r(1.0), r(2.0)];
         let ids: Vec<usize> = rank(&res).iter().map(|x| x.id).collect();
         assert_eq!(ids, vec![2, 3, 0]);
         assert_eq!(rank(&res)[0].objective, 1.0);

@@ -12,7 +12,7 @@ use hexsweep::batch::{Backend, Batch};
 /// `$tol`, `$tol_tau` the tolerances, `$cond_factor` the allowance on
 /// ill-conditioned instances in units of their own sensitivity.
 macro_rules! conformance_suite {
-    ($name:ident, $make:expr, $tol:expr, $tol_tau:expr, $cond_factor:expr) => {
+    ($name:ident, $make:expr, $tol:expr, $tol_tau:expr, $cond_factor:expr, $f64_exact:expr) => {
         mod $name {
             use super::*;
 
@@ -67,6 +67,12 @@ macro_rules! conformance_suite {
             }
 
             #[test]
+            fn fallen_instances_should_match_reference() {
+                let Some(b) = backend() else { return };
+                assert_fallen_match(stringify!($name), b.as_ref(), $f64_exact);
+            }
+
+            #[test]
             fn diverging_instances_should_stop_alone() {
                 let Some(b) = backend() else { return };
                 let (mixed, unstable) = mixed_batch();
@@ -104,14 +110,16 @@ conformance_suite!(
     gpu_backend(hexsweep::backends::Precision::F32),
     PARITY_REL_TOL,
     TAU_P_REL_TOL,
-    F32_CONDITIONING_FACTOR
+    F32_CONDITIONING_FACTOR,
+    false
 );
 conformance_suite!(
     gpu_f64,
     gpu_backend(hexsweep::backends::Precision::F64),
     F64_REL_TOL,
     F64_REL_TOL,
-    0.0 // f64 resolves even the ill-conditioned instances
+    0.0, // f64 resolves even the ill-conditioned instances
+    true
 );
 
 // The CPU backend computes in f64 lanes but with its own trigonometry and
@@ -121,5 +129,6 @@ conformance_suite!(
     Some(Box::new(hexsweep::cpu::CpuBackend::new(2).unwrap())),
     PARITY_REL_TOL,
     TAU_P_REL_TOL,
-    F32_CONDITIONING_FACTOR
+    F32_CONDITIONING_FACTOR,
+    true
 );

@@ -36,10 +36,11 @@ fn diverged_and_padding_lanes_leave_the_others_unchanged() {
     let cpu = CpuBackend::new(2).unwrap();
     let got = run(&cpu, &batch);
     let want = reference_results(&batch);
-    assert_eq!(got[4].status, Status::Diverged);
+    assert_eq!(got[4].status, Status::Fallen);
+    assert_eq!(got[4].status, want[4].status);
     assert!(got[4].indices.is_none());
-    let (tg, tw) = (got[4].diverged_at.unwrap(), want[4].diverged_at.unwrap());
-    assert!((tg - tw).abs() < 1e-2 * tw, "diverged at {tg} vs {tw}");
+    let (tg, tw) = (got[4].stopped_at.unwrap(), want[4].stopped_at.unwrap());
+    assert!((tg - tw).abs() < 1e-2 * tw, "fell at {tg} vs {tw}");
     assert_parity("cpu mixed", &got, &want, PARITY_REL_TOL, TAU_P_REL_TOL);
     // each instance alone (one lane, seven padding lanes) gives the same bits
     for (i, p) in batch.instances.iter().enumerate() {

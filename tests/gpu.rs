@@ -128,11 +128,10 @@ fn collapsing_robot_diverges_like_the_reference() {
     let want = reference_results(&batch);
     assert_eq!(got[1].status, Status::Ok);
     assert_eq!(got[0].status, want[0].status);
-    if want[0].status == Status::Diverged {
-        assert!(got[0].indices.is_none());
-        let (g, w) = (got[0].diverged_at.unwrap(), want[0].diverged_at.unwrap());
-        assert!((g - w).abs() < 1e-6, "diverged at {g} vs {w}");
-    }
+    assert_ne!(want[0].status, Status::Ok);
+    assert!(got[0].indices.is_none());
+    let (g, w) = (got[0].stopped_at.unwrap(), want[0].stopped_at.unwrap());
+    assert!((g - w).abs() < 1e-6, "stopped at {g} vs {w}");
 }
 
 #[test]

@@ -160,7 +160,7 @@ fn energy_drift(dt: f64, duration: f64) -> (f64, f64) {
         s.step();
         assert!(
             s.is_sane(),
-            "state became non-finite or a hip hit the ground"
+            "state became non-finite"
         );
         worst = worst.max((total_energy(&s) - e0).abs());
     }
@@ -298,7 +298,7 @@ fn tiny_kf_low_collapses_the_robot() {
     for k in [0.0, 0.02, 0.05] {
         let r = simulate(&scheduled(k), &sim);
         let collapsed = match r.indices {
-            None => r.status == Status::Diverged,
+            None => r.status != Status::Ok,
             Some(ix) => ix.eps_xh > 20.0 * nominal.eps_xh,
         };
         assert!(collapsed, "kf_low = {k}: {r:?}");
@@ -329,7 +329,35 @@ fn reference_diverging_instances_stop_alone() {
     for &i in &unstable {
         println!(
             "instance {i} diverged at t = {:?} s",
-            together[i].diverged_at
+            together[i].stopped_at
         );
     }
+}
+
+#[test]
+fn reference_marks_the_collapse_edge_fallen() {
+    common::assert_fallen_match("reference", &hexsweep::reference::ReferenceBackend, true);
+}
+
+#[test]
+fn a_knee_through_the_ground_is_fallen_even_with_the_hips_up() {
+    // Kf_low = 0.07 at dt = 1e-5: the hips stay well above the ground while
+    // a knee goes through it
+    let sim = SimSettings {
+        dt: 1e-5,
+        warmup_cycles: 1.0,
+        eval_cycles: 1.0,
+    };
+    let p = scheduled(0.07);
+    let mut s = hexsweep::reference::ReferenceSim::new(&p, sim.dt);
+    let r = simulate(&p, &sim);
+    assert_eq!(r.status, Status::Fallen, "{r:?}");
+    let steps = (r.stopped_at.unwrap() / sim.dt).round() as u64;
+    for _ in 0..steps {
+        s.step();
+    }
+    let lowest_hip = s.legs.iter().map(|l| l.q[1]).fold(f64::INFINITY, f64::min);
+    assert!(lowest_hip > 0.05, "hips at {lowest_hip} m");
+    assert!(s.clearance() < 0.0);
+    assert_eq!(s.clearance(), r.min_clearance);
 }

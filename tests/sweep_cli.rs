@@ -83,14 +83,18 @@ fn tiny_sweep_writes_results_manifest_and_plots() {
     let mut want = vec!["id", "gait.profile", "control.kf_low"];
     want.extend(INDICES);
     want.push("status");
-    want.push("diverged_at");
+    want.push("stopped_at");
+    want.push("min_clearance");
     assert_eq!(h, want);
     assert_eq!(rows.len(), 6);
-    // a diverged row has empty indices and the time it diverged
+    // a stopped row has empty indices and the time it stopped; every row
+    // its min_clearance, negative exactly when fallen
     for r in &rows {
-        let diverged = r[11] == "diverged";
-        assert_eq!(r[3..11].iter().all(|c| c.is_empty()), diverged, "{r:?}");
-        assert_eq!(!r[12].is_empty(), diverged, "{r:?}");
+        let stopped = r[11] != "ok";
+        assert_eq!(r[3..11].iter().all(|c| c.is_empty()), stopped, "{r:?}");
+        assert_eq!(!r[12].is_empty(), stopped, "{r:?}");
+        let clear: f64 = r[13].parse().unwrap();
+        assert_eq!(clear < 0.0, r[11] == "fallen", "{r:?}");
     }
     // grid order: first axis slowest
     let order: Vec<(String, String)> = rows.iter().map(|r| (r[1].clone(), r[2].clone())).collect();

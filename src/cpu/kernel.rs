@@ -19,7 +19,7 @@
 
 use super::lanes::{Lanes, E, M, V, W};
 use super::math::{atan2, sincos, sincos_quarter};
-use crate::batch::{IndexSums, Windows};
+use crate::batch::{IndexSums, Status, Windows};
 use crate::config::{Params, Profile, SimSettings};
 use crate::model::gait::{desired_foot, desired_hip, phase};
 use crate::model::{G, N_LEGS};
@@ -234,8 +234,11 @@ pub struct Block {
     /// Windows per lane; padding lanes have total 0.
     pub warmup: [u64; W],
     pub total: [u64; W],
-    /// Step at which a lane diverged (t = (k + 1)·Δt), if it did.
-    pub diverged: [Option<u64>; W],
+    /// The step k at which a lane stopped (t = (k + 1)·Δt) and why
+    /// (`Status::Diverged` or `Status::Fallen`), if it did.
+    pub stopped: [Option<(u64, Status)>; W],
+    /// The lowest hip or knee height over the states q_1 … q_stop seen so far.
+    pub min_clear: [f64; W],
     part: [Lanes; N_ACC],
     sums: [[f64; W]; N_ACC],
     tau_peak: Lanes,
@@ -353,7 +356,8 @@ impl Block {
             contact: [M::FALSE; N_LEGS],
             warmup: [0; W],
             total: [0; W],
-            diverged: [None; W],
+            stopped: [None; W],
+            min_clear: [f64::NAN; W],
             part: [Lanes::ZERO; N_ACC],
             sums: [[0.0; W]; N_ACC],
             tau_peak: Lanes::ZERO,
@@ -386,7 +390,49 @@ impl Block {
 
     /// Lanes still running at step k.
     fn live(&self, k: u64) -> M {
-        M::from_fn(|l| k < self.total[l] && self.diverged[l].is_none())
+        M::from_fn(|l| k < self.total[l] && self.stopped[l].is_none())
+    }
+
+    /// Lanes whose state at the start of step k, q_k, is still to be checked
+    /// for `fallen` (1 ≤ k ≤ total: q_k is the update of step k − 1).
+    fn checked(&self, k: u64) -> M {
+        M::from_fn(|l| k >= 1 && k <= self.total[l] && self.stopped[l].is_none())
+    }
+
+    /// Checks the state q_k held now (after the update of step k − 1) for
+    /// the lanes of `lanes`, with `clear` its hip/knee clearance.
+    fn check_clearance(&mut self, k: u64, lanes: M, clear: &[E; W]) {
+        for l in 0..W {
+            if lanes.get(l) {
+                let c = clear[l] as f64;
+                self.min_clear[l] = self.min_clear[l].min(c);
+                if c < 0.0 {
+                    self.stopped[l] = Some((k - 1, Status::Fallen));
+                }
+            }
+        }
+    }
+
+    /// After the last step: checks the final state of the lanes that ran to
+    /// the block's last step (the others were checked at the start of the
+    /// step after their end).
+    pub fn check_final(&mut self) {
+        let n = self.steps();
+        for l in 0..W {
+            if n >= 1 && self.total[l] == n && self.stopped[l].is_none() {
+                let legs = (0..N_LEGS).map(|i| {
+                    (
+                        (self.y[i].0[l] + self.p.hb.0[l]) as f64,
+                        self.t1[i].0[l] as f64,
+                    )
+                });
+                let c = crate::batch::clearance(self.p.a.0[l] as f64, legs);
+                self.min_clear[l] = self.min_clear[l].min(c);
+                if c < 0.0 {
+                    self.stopped[l] = Some((n - 1, Status::Fallen));
+                }
+            }
+        }
     }
 
     /// The index sums of lane l (after the run).
@@ -423,24 +469,30 @@ impl Block {
         let mut done = 0;
         for l in 0..W {
             let end = self.total[l].min(k1);
-            if self.diverged[l].is_none() && end > k0 {
+            if self.stopped[l].is_none() && end > k0 {
                 done += end - k0;
             }
         }
         for k in k0..k1 {
             let ev = M::from_fn(|l| k >= self.warmup[l] && k < self.total[l]);
             // steps outside every lane's window skip the index work
-            let bad = match (ev.any(), self.p.tripod) {
+            let (bad, clear) = match (ev.any(), self.p.tripod) {
                 (true, true) => self.step::<F, true, true>(k, ev),
                 (true, false) => self.step::<F, true, false>(k, ev),
                 (false, true) => self.step::<F, false, true>(k, ev),
                 (false, false) => self.step::<F, false, false>(k, ev),
             };
+            // statuses, first event wins: q_k (the update of step k − 1)
+            // fallen, then q_{k+1} (this step's update) diverged
+            let checked = self.checked(k);
+            if checked.any() {
+                self.check_clearance(k, checked, &clear.0);
+            }
             if bad.any() {
                 let live = self.live(k);
                 for l in 0..W {
                     if bad.get(l) && live.get(l) {
-                        self.diverged[l] = Some(k);
+                        self.stopped[l] = Some((k, Status::Diverged));
                     }
                 }
             }
@@ -449,16 +501,21 @@ impl Block {
         done
     }
 
-    /// Whether every lane has finished or diverged by step k.
+    /// Whether every lane has finished (its final state checked) or
+    /// stopped by step k.
     pub fn finished(&self, k: u64) -> bool {
-        !self.live(k).any()
+        !self.checked(k).any() && !self.live(k).any()
     }
 
     /// Step k (MODEL.md section 7): items 1–5, with the indices accumulated
-    /// in the lanes of `ev`. Returns the lanes whose new state is not finite
-    /// or has a hip below the ground.
+    /// in the lanes of `ev`. Returns the lanes whose new state is not finite,
+    /// and the hip/knee clearance of the state the step started from (q_k).
     #[inline(always)]
-    fn step<const F: u8, const ACC: bool, const TRIPOD: bool>(&mut self, k: u64, ev: M) -> M {
+    fn step<const F: u8, const ACC: bool, const TRIPOD: bool>(
+        &mut self,
+        k: u64,
+        ev: M,
+    ) -> (M, V<F>) {
         let p = &self.p;
         let s = |x: &Lanes| V::<F>::load(x);
         let zero = V::<F>::splat(0.0);
@@ -495,6 +552,7 @@ impl Block {
         let mut e_hip = zero;
         let mut e_peak = zero;
         let mut bad = M::FALSE;
+        let mut clear = V::<F>::splat(E::INFINITY);
         let tripod = if TRIPOD {
             [desired_leg(p, c0, &p.phi[0]), desired_leg(p, c0, &p.phi[1])]
         } else {
@@ -521,6 +579,9 @@ impl Block {
             let w2 = s(&self.w2[i]);
             let (s1, c1) = sincos(t1);
             let (s12, c12) = sincos(t1 + t2);
+            // the lowest of hip and knee: y_H and y_H − a·c1
+            let yh = y + hb;
+            clear = clear.min(yh.min((-a).mul_add(c1, yh)));
             let c2 = c12.mul_add(c1, s12 * s1);
             let s2 = s12.mul_add(c1, -(c12 * s1));
             let j13 = a.mul_add(c1, b * c12);
@@ -603,7 +664,7 @@ impl Block {
             let t1 = dt.mul_add(w1, t1);
             let t2 = dt.mul_add(w2, t2);
             let sum = ((x + y) + (t1 + t2)) + ((vx + vy) + (w1 + w2));
-            bad = bad | !sum.is_finite() | !(y + hb).ge(zero);
+            bad = bad | !sum.is_finite();
             x.store(&mut self.x[i]);
             y.store(&mut self.y[i]);
             t1.store(&mut self.t1[i]);
@@ -621,7 +682,7 @@ impl Block {
             let tp = s(&self.tau_peak);
             ev.select(tp.max(e_peak), tp).store(&mut self.tau_peak);
         }
-        bad
+        (bad, clear)
     }
 }
 

@@ -133,6 +133,7 @@ fn run_block(isa: Isa, b: &mut Block, progress: Progress) {
             break;
         }
     }
+    b.check_final();
     if pending > 0 {
         progress(pending);
     }
@@ -216,16 +217,18 @@ impl Backend for CpuBackend {
                 })
                 .collect()
         });
-        let mut out = vec![InstanceResult::diverged(f64::NAN); n];
+        let mut out = vec![InstanceResult::diverged(f64::NAN, f64::NAN); n];
         for (b, idx) in blocks.iter().zip(order.chunks(W)) {
             for (l, &i) in idx.iter().enumerate() {
-                out[i] = match b.diverged[l] {
-                    Some(k) => InstanceResult::diverged((k + 1) as f64 * sim.dt),
-                    None => InstanceResult::ok(b.sums(l).finish(
-                        &batch.instances[i],
-                        sim,
-                        windows[i].eval,
-                    )),
+                let clear = b.min_clear[l];
+                out[i] = match b.stopped[l] {
+                    Some((k, status)) => {
+                        InstanceResult::stopped(status, (k + 1) as f64 * sim.dt, clear)
+                    }
+                    None => InstanceResult::ok(
+                        b.sums(l).finish(&batch.instances[i], sim, windows[i].eval),
+                        clear,
+                    ),
                 };
             }
         }

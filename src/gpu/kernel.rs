@@ -383,13 +383,14 @@ mod tests {
         assert_eq!(span as usize, size_of::<GpuAcc<R>>());
         assert_eq!(off(&mb, "lo"), offset_of!(GpuAcc<R>, lo));
         assert_eq!(off(&mb, "tau_peak"), offset_of!(GpuAcc<R>, tau_peak));
+        assert_eq!(off(&mb, "min_clear"), offset_of!(GpuAcc<R>, min_clear));
         let (span, mb) = naga_struct(&m, "Control");
         assert_eq!(span as usize, size_of::<GpuControl>());
         assert_eq!(off(&mb, "k"), offset_of!(GpuControl, k));
         assert_eq!(off(&mb, "status"), offset_of!(GpuControl, status));
         assert_eq!(
-            off(&mb, "diverged_step"),
-            offset_of!(GpuControl, diverged_step)
+            off(&mb, "stop_step"),
+            offset_of!(GpuControl, stop_step)
         );
         assert_eq!(off(&mb, "touchdown"), offset_of!(GpuControl, touchdown));
         let (span, mb) = naga_struct(&m, "Globals");

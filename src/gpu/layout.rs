@@ -101,6 +101,8 @@ pub struct GpuAcc<R> {
     pub sum: [R; N_SUMS],
     pub lo: [R; N_SUMS],
     pub tau_peak: R,
+    /// The lowest hip or knee height over the states after every update.
+    pub min_clear: R,
 }
 
 /// Number of compensated sums: energy, torque², hip force², 6 × 4 errors.
@@ -113,8 +115,10 @@ pub struct GpuControl {
     pub n_warm: u32,
     pub n_total: u32,
     pub k: u32,
+    /// 0 running or ok, 1 diverged, 2 fallen.
     pub status: u32,
-    pub diverged_step: u32,
+    /// k + 1 of the step whose update stopped the instance.
+    pub stop_step: u32,
     pub contact: u32,
     pub touchdown: [u32; N_LEGS],
     /// Bit i: foot i is in contact at step 0. The stance feet of the
@@ -271,6 +275,7 @@ impl<R: Real> GpuAcc<R> {
             sum: [R::default(); N_SUMS],
             lo: [R::default(); N_SUMS],
             tau_peak: R::default(),
+            min_clear: R::from_f64(1e30),
         }
     }
     /// The sums as `IndexSums` (hi + lo in f64).
@@ -310,13 +315,14 @@ mod tests {
         assert_eq!(size_of::<GpuParams<f64>>(), 40 * 8);
         assert_eq!(size_of::<GpuState<f32>>(), 132 * 4);
         assert_eq!(size_of::<GpuState<f64>>(), 132 * 8);
-        assert_eq!(size_of::<GpuAcc<f32>>(), 55 * 4);
-        assert_eq!(size_of::<GpuAcc<f64>>(), 55 * 8);
+        assert_eq!(size_of::<GpuAcc<f32>>(), 56 * 4);
+        assert_eq!(size_of::<GpuAcc<f64>>(), 56 * 8);
         assert_eq!(size_of::<GpuControl>(), 52);
         assert_eq!(size_of::<GpuGlobals>(), 16);
         assert_eq!(offset_of!(GpuParams<f64>, phase), 34 * 8);
         assert_eq!(offset_of!(GpuState<f32>, touch), 96 * 4);
         assert_eq!(offset_of!(GpuAcc<f64>, tau_peak), 54 * 8);
+        assert_eq!(offset_of!(GpuAcc<f32>, min_clear), 55 * 4);
         assert_eq!(offset_of!(GpuControl, touchdown), 24);
         assert_eq!(offset_of!(GpuGlobals, one), 12);
     }

@@ -347,10 +347,18 @@ impl GpuBackend {
                         w.total()
                     )));
                 }
-                out.push(if c.status != 0 {
-                    InstanceResult::diverged(c.diverged_step as f64 * dt)
-                } else {
-                    InstanceResult::ok(a.to_sums().finish(&ps[j], &batch.sim, w.eval))
+                let clear = a.min_clear.to_f64();
+                let at = c.stop_step as f64 * dt;
+                out.push(match c.status {
+                    0 => InstanceResult::ok(a.to_sums().finish(&ps[j], &batch.sim, w.eval), clear),
+                    1 => InstanceResult::diverged(at, clear),
+                    2 => InstanceResult::fallen(at, clear),
+                    s => {
+                        return Err(SimError::Gpu(format!(
+                            "instance {}: the kernel returned status {s}",
+                            start + j
+                        )))
+                    }
                 });
             }
         }
@@ -370,6 +378,10 @@ impl Backend for GpuBackend {
                 Precision::F64 => "f64",
             }
         )
+    }
+
+    fn is_f32(&self) -> bool {
+        self.precision == Precision::F32
     }
 
     fn run(&self, batch: &Batch, progress: Progress) -> Result<Vec<InstanceResult>, SimError> {

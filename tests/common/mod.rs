@@ -4,7 +4,7 @@
 #![allow(dead_code)]
 
 use hexsweep::batch::{Batch, InstanceResult, Status, INDEX_NAMES};
-use hexsweep::config::Params;
+use hexsweep::config::{Params, SimSettings};
 
 /// Relative tolerance of every index but tau_p, f32 backends against the f64
 /// reference.
@@ -230,8 +230,9 @@ pub fn stable_instances() -> Vec<Params> {
 }
 
 /// The stable instances with two unstable ones inserted (returned indices):
-/// one collapses (kf_low = 0: a hip falls below the ground), one explodes (a
-/// ground far too stiff for dt = 1e-4: the state becomes non-finite).
+/// one collapses (kf_low = 0: a knee goes through the ground, `fallen`), one
+/// explodes (a ground far too stiff for dt = 1e-4: the state becomes
+/// non-finite, `diverged`).
 pub fn mixed_batch() -> (Batch, Vec<usize>) {
     let mut mixed = stable_instances();
     mixed.insert(
@@ -252,31 +253,35 @@ pub fn mixed_batch() -> (Batch, Vec<usize>) {
     (Batch::new(parity_sim(), mixed), vec![1, 5])
 }
 
-/// The unstable instances are `diverged` (no indices, a divergence time close
-/// to the reference's) and the others' results are exactly those of the
-/// stable instances run alone.
+/// The unstable instances stop with the reference's status (no indices, a
+/// stopping time close to the reference's) and the others' results are
+/// exactly those of the stable instances run alone.
 pub fn assert_divergence_isolated(
     together: &[InstanceResult],
     alone: &[InstanceResult],
     reference: &[InstanceResult],
     unstable: &[usize],
 ) {
-    for &i in unstable {
-        assert_eq!(
-            reference[i].status,
-            Status::Diverged,
-            "reference instance {i}"
-        );
-        assert_eq!(
-            together[i].status,
-            Status::Diverged,
-            "instance {i}: {:?}",
-            together[i]
-        );
+    for (n, &i) in unstable.iter().enumerate() {
+        assert_ne!(reference[i].status, Status::Ok, "reference instance {i}");
+        if n == 0 {
+            // the collapse: a knee through the ground
+            assert_eq!(
+                together[i].status,
+                reference[i].status,
+                "instance {i}: {:?}",
+                together[i]
+            );
+        } else {
+            // the explosion grows ~100-fold a step: in f64 a hip is thrown
+            // below the ground (fallen) a step before anything overflows,
+            // while in f32 the same update already overflows (diverged)
+            assert_ne!(together[i].status, Status::Ok, "instance {i}");
+        }
         assert!(together[i].indices.is_none());
         let (t, t_ref) = (
-            together[i].diverged_at.unwrap(),
-            reference[i].diverged_at.unwrap(),
+            together[i].stopped_at.unwrap(),
+            reference[i].stopped_at.unwrap(),
         );
         assert!(
             t > 0.0 && (t - t_ref).abs() <= 0.05 * t_ref + 1e-3,
@@ -293,4 +298,86 @@ pub fn assert_divergence_isolated(
         others, alone,
         "the stable instances' results must not change"
     );
+}
+
+/// The collapse edge at dt = 1e-5 (Kf_high = 0.9, y_F0 = 0.01, one cycle of
+/// warm-up and one of evaluation): Kf_low 0, 0.07 and 0.08 fall (a knee
+/// goes through the ground), 0.1 stumbles but stays up, 0.4 and 0.9 walk.
+pub const FALLEN_KF_LOW: [f64; 6] = [0.0, 0.07, 0.08, 0.1, 0.4, 0.9];
+
+/// The batch of `FALLEN_KF_LOW` (the paper's robot otherwise).
+pub fn fallen_batch() -> Batch {
+    let sim = SimSettings {
+        dt: 1e-5,
+        warmup_cycles: 1.0,
+        eval_cycles: 1.0,
+    };
+    let ps = FALLEN_KF_LOW
+        .iter()
+        .map(|&kf_low| Params {
+            kf_low,
+            kf_high: 0.9,
+            foot_threshold: 0.01,
+            ..Params::default()
+        })
+        .collect();
+    Batch::new(sim, ps)
+}
+
+/// The reference's results on `fallen_batch`, computed once.
+pub fn fallen_reference() -> &'static [InstanceResult] {
+    static R: std::sync::OnceLock<Vec<InstanceResult>> = std::sync::OnceLock::new();
+    R.get_or_init(|| reference_results(&fallen_batch()))
+}
+
+/// The statuses of the collapse edge equal the reference's (and are the
+/// expected ones), on f64 backends at the same stopping step; the `ok`
+/// instances are unchanged by the fallen ones beside them in the batch.
+pub fn assert_fallen_match(label: &str, b: &dyn hexsweep::batch::Backend, f64_exact: bool) {
+    let batch = fallen_batch();
+    let want = fallen_reference();
+    let expected = [
+        Status::Fallen,
+        Status::Fallen,
+        Status::Fallen,
+        Status::Ok,
+        Status::Ok,
+        Status::Ok,
+    ];
+    let want_status: Vec<Status> = want.iter().map(|r| r.status).collect();
+    assert_eq!(want_status, expected, "reference statuses");
+    let got = b.run(&batch, &|_| {}).expect("run");
+    for (i, (g, w)) in got.iter().zip(want).enumerate() {
+        assert_eq!(g.status, w.status, "{label}: status of Kf_low = {}", FALLEN_KF_LOW[i]);
+        if g.status == Status::Fallen {
+            assert!(g.indices.is_none());
+            assert!(g.min_clearance < 0.0, "{label}: {g:?}");
+            let (t, tw) = (g.stopped_at.unwrap(), w.stopped_at.unwrap());
+            if f64_exact {
+                assert_eq!(
+                    (t / batch.sim.dt).round(),
+                    (tw / batch.sim.dt).round(),
+                    "{label}: stopping step of Kf_low = {}",
+                    FALLEN_KF_LOW[i]
+                );
+            } else {
+                assert!((t - tw).abs() < 0.01, "{label}: stopped at {t} s, reference {tw} s");
+            }
+        } else {
+            assert!(g.min_clearance > 0.0, "{label}: {g:?}");
+            let rel = (g.min_clearance - w.min_clearance).abs() / w.min_clearance;
+            assert!(rel < 1e-3, "{label}: min_clearance {} vs {}", g.min_clearance, w.min_clearance);
+        }
+    }
+    // the ok instances alone give the same results, bit for bit
+    let ok: Vec<usize> = (0..got.len()).filter(|&i| got[i].status == Status::Ok).collect();
+    let alone = b
+        .run(
+            &Batch::new(batch.sim.clone(), ok.iter().map(|&i| batch.instances[i].clone()).collect()),
+            &|_| {},
+        )
+        .expect("run");
+    for (j, &i) in ok.iter().enumerate() {
+        assert_eq!(got[i], alone[j], "{label}: Kf_low = {} changed by its neighbours", FALLEN_KF_LOW[i]);
+    }
 }

@@ -1,0 +1,689 @@
+//! The step-size check and `sim.dt = "auto"` (docs/MODEL.md, "Step size and
+//! trust").
+//!
+//! A deterministic sample of a sweep's instances is rerun at Δt/2 and Δt/4
+//! on the same backend. With first-order integration,
+//! 2·|I(Δt) − I(Δt/2)| / |I(Δt/2)| estimates an index's relative error at
+//! Δt; the Δt/4 run tells whether that estimate can be trusted: where the
+//! difference does not shrink from (Δt, Δt/2) to (Δt/2, Δt/4) the index is
+//! *non-convergent* for that instance and is reported as such (no estimate),
+//! never as a small error. The ladder of `sim.dt = "auto"` halves Δt from
+//! `sim.dt_max` until the convergent estimates are within `sim.rtol` and no
+//! sampled status changes; non-convergent pairs do not drive it down.
+
+use serde::Serialize;
+
+use crate::batch::{Backend, Batch, InstanceResult, Status, INDEX_NAMES};
+use crate::config::{Params, SimSettings, StepSettings, Value};
+use crate::error::SimError;
+
+/// Instances sampled by default.
+pub const DEFAULT_SAMPLES: usize = 32;
+
+/// An index is non-convergent for an instance when
+/// |I(Δt/2) − I(Δt/4)| > SHRINK·|I(Δt) − I(Δt/2)| (first order gives ½;
+/// at 0.8 the first-order estimate would still be within a factor 2.5).
+pub const SHRINK: f64 = 0.8;
+
+/// Relative differences below this on f32 backends are rounding, not
+/// step-size error.
+pub const F32_NOISE: f64 = 2e-3;
+
+/// The noise floor for a backend: differences of both pairs below it are
+/// taken as converged (rtol/10, and at least the f32 rounding in f32).
+pub fn noise_floor(rtol: f64, f32: bool) -> f64 {
+    if f32 {
+        (rtol / 10.0).max(F32_NOISE)
+    } else {
+        rtol / 10.0
+    }
+}
+
+/// A deterministic sample of `points.len()` instances: all of them when at
+/// most `n`; otherwise the instances holding each numeric axis's smallest
+/// and largest value, the first and the last, and evenly spaced ids filling
+/// up to `n`. Sorted, each once.
+pub fn sample_ids(points: &[Vec<Value>], n: usize) -> Vec<usize> {
+    let m = points.len();
+    if m <= n {
+        return (0..m).collect();
+    }
+    let mut extremes = vec![0, m - 1];
+    let axes = points.first().map_or(0, |p| p.len());
+    for a in 0..axes {
+        let num = |i: usize| match points[i][a] {
+            Value::Num(v) => Some(v),
+            Value::Profile(_) => None,
+        };
+        if num(0).is_none() {
+            continue;
+        }
+        let cmp = |x: &usize, y: &usize| {
+            num(*x)
+                .unwrap_or(f64::NAN)
+                .total_cmp(&num(*y).unwrap_or(f64::NAN))
+        };
+        // the first instance holding the minimum, and the first holding the maximum
+        let lo = (0..m).min_by(|x, y| cmp(x, y).then(x.cmp(y)));
+        let hi = (0..m).max_by(|x, y| cmp(x, y).then(y.cmp(x)));
+        extremes.extend(lo);
+        extremes.extend(hi);
+    }
+    extremes.sort_unstable();
+    extremes.dedup();
+    let spread = |c: usize| -> Vec<usize> {
+        let mut v = extremes.clone();
+        if c >= 2 {
+            v.extend((0..c).map(|j| ((j as f64) * (m - 1) as f64 / (c - 1) as f64).round() as usize));
+        }
+        v.sort_unstable();
+        v.dedup();
+        v
+    };
+    let mut best = extremes.clone();
+    for c in (2..=n).rev() {
+        let v = spread(c);
+        if v.len() <= n {
+            best = v;
+            break;
+        }
+    }
+    best
+}
+
+/// One index's estimates over the sampled instances.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct IndexEstimates {
+    pub index: String,
+    /// Estimated relative error at Δt per sampled id (in `StepCheck::ids`
+    /// order); null where non-convergent or where the instance is not `ok`
+    /// at every step of the check.
+    pub estimates: Vec<Option<f64>>,
+    pub median: Option<f64>,
+    pub max: Option<f64>,
+}
+
+/// An (instance, index) pair whose differences do not shrink with Δt.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct NonConvergent {
+    pub id: usize,
+    pub index: String,
+}
+
+/// The largest estimate of a check.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Worst {
+    pub index: String,
+    pub id: usize,
+    pub estimate: f64,
+}
+
+/// The step check of one Δt.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct StepCheck {
+    /// The step checked.
+    pub dt: f64,
+    /// The steps run: Δt, Δt/2, Δt/4.
+    pub dts: [f64; 3],
+    pub rtol: f64,
+    /// Relative differences below this (both pairs) count as converged.
+    pub noise_floor: f64,
+    /// The sampled instance ids (sweep ids).
+    pub ids: Vec<usize>,
+    /// Per index, in the order of `INDEX_NAMES`.
+    pub indices: Vec<IndexEstimates>,
+    pub non_convergent: Vec<NonConvergent>,
+    /// Sampled instances whose status differs between the three steps.
+    pub status_changes: usize,
+    pub status_changed_ids: Vec<usize>,
+    /// Every estimate ≤ rtol, no status change, nothing non-convergent.
+    pub converged: bool,
+    pub worst: Option<Worst>,
+}
+
+fn median(v: &mut [f64]) -> Option<f64> {
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(|a, b| a.total_cmp(b));
+    let n = v.len();
+    Some(if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        (v[n / 2 - 1] + v[n / 2]) / 2.0
+    })
+}
+
+/// The estimate for one index of one instance from its values at Δt, Δt/2
+/// and Δt/4: `Some(error)`, or `None` when non-convergent.
+pub fn estimate(i1: f64, i2: f64, i4: f64, floor: f64) -> Option<f64> {
+    let d1 = (i1 - i2).abs();
+    let d2 = (i2 - i4).abs();
+    let r1 = d1 / i2.abs().max(f64::MIN_POSITIVE);
+    let r2 = d2 / i4.abs().max(f64::MIN_POSITIVE);
+    let est = 2.0 * r1;
+    if !est.is_finite() || !r2.is_finite() {
+        return None;
+    }
+    if r1.max(r2) <= floor {
+        return Some(est);
+    }
+    (d2 <= SHRINK * d1).then_some(est)
+}
+
+impl StepCheck {
+    /// The check from the results at Δt, Δt/2 and Δt/4 of the instances
+    /// `ids` (each slice in the order of `ids`).
+    pub fn evaluate(
+        dt: f64,
+        ids: &[usize],
+        runs: [&[InstanceResult]; 3],
+        rtol: f64,
+        noise_floor: f64,
+    ) -> StepCheck {
+        Self::evaluate_known(dt, ids, runs, rtol, noise_floor, &[])
+    }
+
+    /// As `evaluate`, with pairs already found non-convergent at larger
+    /// steps (the ladder's evidence) reported non-convergent here too: a
+    /// spike that comes and goes with Δt can look convergent in one triple.
+    pub fn evaluate_known(
+        dt: f64,
+        ids: &[usize],
+        runs: [&[InstanceResult]; 3],
+        rtol: f64,
+        noise_floor: f64,
+        known: &[NonConvergent],
+    ) -> StepCheck {
+        let n = ids.len();
+        assert!(runs.iter().all(|r| r.len() == n), "one result per sampled id");
+        let mut changed = Vec::new();
+        let mut per_index: Vec<Vec<Option<f64>>> = vec![vec![None; n]; INDEX_NAMES.len()];
+        let mut non_convergent = Vec::new();
+        for (j, &id) in ids.iter().enumerate() {
+            let st = [runs[0][j].status, runs[1][j].status, runs[2][j].status];
+            if st[0] != st[1] || st[1] != st[2] {
+                changed.push(id);
+                continue;
+            }
+            let (Some(a), Some(b), Some(c)) =
+                (runs[0][j].indices, runs[1][j].indices, runs[2][j].indices)
+            else {
+                continue;
+            };
+            let (a, b, c) = (a.to_array(), b.to_array(), c.to_array());
+            for k in 0..INDEX_NAMES.len() {
+                let seen = known.iter().any(|p| p.id == id && p.index == INDEX_NAMES[k]);
+                match estimate(a[k], b[k], c[k], noise_floor).filter(|_| !seen) {
+                    Some(e) => per_index[k][j] = Some(e),
+                    None => non_convergent.push(NonConvergent {
+                        id,
+                        index: INDEX_NAMES[k].to_string(),
+                    }),
+                }
+            }
+        }
+        let mut worst: Option<Worst> = None;
+        let indices: Vec<IndexEstimates> = per_index
+            .into_iter()
+            .enumerate()
+            .map(|(k, estimates)| {
+                let mut vals: Vec<f64> = estimates.iter().flatten().copied().collect();
+                for (j, e) in estimates.iter().enumerate() {
+                    if let Some(e) = *e {
+                        if worst.as_ref().is_none_or(|w| e > w.estimate) {
+                            worst = Some(Worst {
+                                index: INDEX_NAMES[k].to_string(),
+                                id: ids[j],
+                                estimate: e,
+                            });
+                        }
+                    }
+                }
+                let max = vals.iter().copied().reduce(f64::max);
+                IndexEstimates {
+                    index: INDEX_NAMES[k].to_string(),
+                    median: median(&mut vals),
+                    max,
+                    estimates,
+                }
+            })
+            .collect();
+        let within = worst.as_ref().is_none_or(|w| w.estimate <= rtol);
+        StepCheck {
+            dt,
+            dts: [dt, dt / 2.0, dt / 4.0],
+            rtol,
+            noise_floor,
+            ids: ids.to_vec(),
+            converged: within && changed.is_empty() && non_convergent.is_empty(),
+            status_changes: changed.len(),
+            status_changed_ids: changed,
+            non_convergent,
+            indices,
+            worst,
+        }
+    }
+
+    /// What the ladder of `"auto"` accepts: convergent estimates within
+    /// rtol and no status change (non-convergent pairs are not its concern).
+    pub fn accepts_step(&self) -> bool {
+        self.status_changes == 0 && self.worst.as_ref().is_none_or(|w| w.estimate <= self.rtol)
+    }
+
+    /// The largest estimate, or 0 when there is none.
+    pub fn max_estimate(&self) -> f64 {
+        self.worst.as_ref().map_or(0.0, |w| w.estimate)
+    }
+
+    /// The non-convergent count per index, most first.
+    pub fn non_convergent_by_index(&self) -> Vec<(String, usize)> {
+        let mut v: Vec<(String, usize)> = INDEX_NAMES
+            .iter()
+            .map(|n| {
+                (
+                    n.to_string(),
+                    self.non_convergent.iter().filter(|p| p.index == *n).count(),
+                )
+            })
+            .filter(|(_, c)| *c > 0)
+            .collect();
+        v.sort_by(|a, b| b.1.cmp(&a.1));
+        v
+    }
+
+    /// A short verdict for plot subtitles, e.g. `step check: ≤ 0.4 % est.
+    /// error`, `not converged at dt = 1e-4 s` or `tau_p non-convergent at 7
+    /// of 32 sampled`.
+    pub fn verdict(&self) -> String {
+        let n = self.ids.len();
+        let mut s = if self.accepts_step() {
+            format!("step check: ≤ {} est. error", percent(self.max_estimate()))
+        } else {
+            format!("step check: not converged at dt = {} s", self.dt)
+        };
+        for (index, c) in self.non_convergent_by_index() {
+            s.push_str(&format!("; {index} non-convergent at {c} of {n} sampled"));
+        }
+        s
+    }
+
+    /// One line for stderr: the verdict with the worst estimate and the
+    /// counts.
+    pub fn summary_line(&self, describe: &dyn Fn(usize) -> String) -> String {
+        let mut s = format!(
+            "step check at dt = {} s ({} sampled, rerun at dt/2 and dt/4): ",
+            self.dt,
+            self.ids.len()
+        );
+        match &self.worst {
+            Some(w) => s.push_str(&format!(
+                "worst est. error {} ({} at instance {}{})",
+                percent(w.estimate),
+                w.index,
+                w.id,
+                describe(w.id)
+            )),
+            None => s.push_str("no index to estimate"),
+        }
+        s.push_str(&format!(
+            ", {} non-convergent, {} status change{}",
+            self.non_convergent.len(),
+            self.status_changes,
+            if self.status_changes == 1 { "" } else { "s" }
+        ));
+        s.push_str(if self.converged {
+            ": converged"
+        } else if self.accepts_step() {
+            ": convergent indices within rtol"
+        } else {
+            ": NOT converged"
+        });
+        s
+    }
+
+    /// The warning for a check that did not converge, or `None`.
+    pub fn warning(&self, describe: &dyn Fn(usize) -> String) -> Option<String> {
+        if self.converged {
+            return None;
+        }
+        let mut parts = Vec::new();
+        if let Some(w) = self.worst.as_ref().filter(|w| w.estimate > self.rtol) {
+            parts.push(format!(
+                "{} est. error {} > rtol {} at instance {}{}",
+                w.index,
+                percent(w.estimate),
+                percent(self.rtol),
+                w.id,
+                describe(w.id)
+            ));
+        }
+        if self.status_changes > 0 {
+            parts.push(format!(
+                "{} of {} sampled statuses change with dt (ids {:?})",
+                self.status_changes,
+                self.ids.len(),
+                self.status_changed_ids
+            ));
+        }
+        if !self.non_convergent.is_empty() {
+            let by: Vec<String> = self
+                .non_convergent_by_index()
+                .iter()
+                .map(|(i, c)| format!("{i} at {c}"))
+                .collect();
+            parts.push(format!(
+                "{} non-convergent (instance, index) pairs ({}; no dt fixes these: treat them as unreliable)",
+                self.non_convergent.len(),
+                by.join(", ")
+            ));
+        }
+        let advice = if self.accepts_step() {
+            ""
+        } else {
+            "; use a smaller sim.dt or sim.dt = \"auto\""
+        };
+        Some(format!(
+            "warning: step check at dt = {} s: {}{advice} (details: manifest.json step_check)",
+            self.dt,
+            parts.join("; ")
+        ))
+    }
+}
+
+/// `0.4 %`, `25 %`, `3e-4 %`.
+pub fn percent(x: f64) -> String {
+    let p = 100.0 * x;
+    if p == 0.0 {
+        "0 %".into()
+    } else if p >= 10.0 {
+        format!("{p:.0} %")
+    } else if p >= 0.01 {
+        format!("{:.2} %", p).replace(".00 ", " ")
+    } else {
+        format!("{p:.0e} %")
+    }
+}
+
+/// The sample's results at several steps, each run once.
+pub struct SampleRuns<'a> {
+    backend: &'a dyn Backend,
+    sample: Vec<Params>,
+    sim: SimSettings,
+    runs: Vec<(f64, Vec<InstanceResult>)>,
+}
+
+impl<'a> SampleRuns<'a> {
+    pub fn new(backend: &'a dyn Backend, sample: Vec<Params>, sim: &SimSettings) -> Self {
+        SampleRuns {
+            backend,
+            sample,
+            sim: sim.clone(),
+            runs: Vec::new(),
+        }
+    }
+
+    /// Adds results already known at `dt` (e.g. the sweep's own).
+    pub fn insert(&mut self, dt: f64, results: Vec<InstanceResult>) {
+        assert_eq!(results.len(), self.sample.len());
+        self.runs.push((dt, results));
+    }
+
+    /// The sample's results at `dt`, run when not known yet.
+    pub fn at(&mut self, dt: f64) -> Result<&[InstanceResult], SimError> {
+        let pos = match self.runs.iter().position(|(d, _)| *d == dt) {
+            Some(p) => p,
+            None => {
+                let sim = SimSettings { dt, ..self.sim.clone() };
+                let batch = Batch::new(sim, self.sample.clone());
+                let r = self.backend.run(&batch, &|_| {})?;
+                self.runs.push((dt, r));
+                self.runs.len() - 1
+            }
+        };
+        Ok(&self.runs[pos].1)
+    }
+
+    /// Instance-steps of one run of the sample at `dt`.
+    pub fn instance_steps(&self, dt: f64) -> u64 {
+        let sim = SimSettings { dt, ..self.sim.clone() };
+        Batch::new(sim, self.sample.clone()).instance_steps()
+    }
+
+    /// The step check at `dt`.
+    pub fn check(
+        &mut self,
+        dt: f64,
+        ids: &[usize],
+        rtol: f64,
+        floor: f64,
+    ) -> Result<StepCheck, SimError> {
+        self.check_known(dt, ids, rtol, floor, &[])
+    }
+
+    /// The step check at `dt`, with pairs known to be non-convergent.
+    pub fn check_known(
+        &mut self,
+        dt: f64,
+        ids: &[usize],
+        rtol: f64,
+        floor: f64,
+        known: &[NonConvergent],
+    ) -> Result<StepCheck, SimError> {
+        let a = self.at(dt)?.to_vec();
+        let b = self.at(dt / 2.0)?.to_vec();
+        let c = self.at(dt / 4.0)?.to_vec();
+        Ok(StepCheck::evaluate_known(dt, ids, [&a, &b, &c], rtol, floor, known))
+    }
+}
+
+/// The ladder of `sim.dt = "auto"`: the step chosen and the evidence.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Ladder {
+    /// The step the run uses.
+    pub dt: f64,
+    /// Whether some step of the ladder satisfied the check (else `dt` is
+    /// `sim.dt_min`).
+    pub satisfied: bool,
+    /// `sim.dt_max` lowered (by halving) to the stability limit, if needed.
+    pub dt_start: f64,
+    pub dt_min: f64,
+    /// One check per step tried, largest first; the last is the chosen one's.
+    pub rungs: Vec<StepCheck>,
+}
+
+impl Ladder {
+    /// The check of the chosen step.
+    pub fn chosen(&self) -> &StepCheck {
+        self.rungs.last().expect("a ladder has a rung")
+    }
+
+    /// One line for stderr.
+    pub fn summary_line(&self) -> String {
+        let tried: Vec<String> = self
+            .rungs
+            .iter()
+            .map(|r| {
+                format!(
+                    "{} ({}{})",
+                    r.dt,
+                    percent(r.max_estimate()),
+                    if r.status_changes > 0 {
+                        format!(", {} status changes", r.status_changes)
+                    } else {
+                        String::new()
+                    }
+                )
+            })
+            .collect();
+        if self.satisfied {
+            format!(
+                "sim.dt = \"auto\": chose dt = {} s (tried {})",
+                self.dt,
+                tried.join(", ")
+            )
+        } else {
+            format!(
+                "sim.dt = \"auto\": no dt down to sim.dt_min = {} s satisfies the check (tried {}); running at dt_min",
+                self.dt_min,
+                tried.join(", ")
+            )
+        }
+    }
+}
+
+/// The steps of the ladder: `start`, `start/2`, … while above `dt_min`, and
+/// `dt_min` last.
+pub fn ladder_steps(start: f64, dt_min: f64) -> Vec<f64> {
+    let mut v = Vec::new();
+    let mut dt = start;
+    while dt > dt_min * (1.0 + 1e-9) {
+        v.push(dt);
+        dt /= 2.0;
+    }
+    v.push(dt_min.min(start));
+    v
+}
+
+/// Runs the ladder of `sim.dt = "auto"` on the sample `sample` (with sweep
+/// ids `ids`), starting at `step.dt_max` halved until at or below
+/// `stability_limit`.
+pub fn run_ladder(
+    runs: &mut SampleRuns,
+    ids: &[usize],
+    step: &StepSettings,
+    stability_limit: f64,
+    floor: f64,
+) -> Result<Ladder, SimError> {
+    let mut start = step.dt_max;
+    while start >= stability_limit && start > step.dt_min {
+        start /= 2.0;
+    }
+    let mut rungs: Vec<StepCheck> = Vec::new();
+    // pairs non-convergent at a larger step stay so (their differences
+    // failed to shrink somewhere along the ladder)
+    let mut known: Vec<NonConvergent> = Vec::new();
+    for dt in ladder_steps(start, step.dt_min) {
+        let c = runs.check_known(dt, ids, step.rtol, floor, &known)?;
+        for p in &c.non_convergent {
+            if !known.contains(p) {
+                known.push(p.clone());
+            }
+        }
+        let ok = c.accepts_step();
+        rungs.push(c);
+        if ok {
+            return Ok(Ladder {
+                dt,
+                satisfied: true,
+                dt_start: start,
+                dt_min: step.dt_min,
+                rungs,
+            });
+        }
+    }
+    Ok(Ladder {
+        dt: step.dt_min.min(start),
+        satisfied: false,
+        dt_start: start,
+        dt_min: step.dt_min,
+        rungs,
+    })
+}
+
+/// The smallest explicit stability limit over `instances`.
+pub fn stability_limit(instances: &[Params]) -> f64 {
+    instances
+        .iter()
+        .map(|p| crate::stability::step_limit(p).dt_max)
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Whether a sampled instance is `ok` at every step (helper for reports).
+pub fn all_ok(results: &[InstanceResult]) -> bool {
+    results.iter().all(|r| r.status == Status::Ok)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::batch::Indices;
+
+    fn ok(v: f64) -> InstanceResult {
+        InstanceResult::ok(Indices::from_array([v; 8]), 0.5)
+    }
+
+    #[test]
+    fn first_order_differences_give_the_error() {
+        // I(dt) = 1 + c·dt: the error at dt is c·dt, estimated exactly
+        let c = 0.08;
+        let e = estimate(1.0 + c, 1.0 + c / 2.0, 1.0 + c / 4.0, 1e-3).unwrap();
+        assert!((e - c / (1.0 + c / 2.0)).abs() < 1e-12, "{e}");
+    }
+
+    #[test]
+    fn differences_that_do_not_shrink_are_non_convergent() {
+        // a spike that comes and goes: 197, 199, 253
+        assert_eq!(estimate(197.0, 199.0, 253.0, 1e-3), None);
+        // a spike present at dt and dt/2, gone at dt/4
+        assert_eq!(estimate(250.0, 251.0, 199.0, 1e-3), None);
+        // both differences below the floor: converged, small
+        let e = estimate(1.0, 1.0 + 2e-5, 1.0 + 3e-5, 1e-3).unwrap();
+        assert!(e < 1e-4);
+    }
+
+    #[test]
+    fn status_changes_and_non_convergence_are_counted_apart() {
+        let ids = [3, 7, 9];
+        let fallen = InstanceResult::fallen(0.5, -0.1);
+        let a = [ok(1.1), ok(1.0), fallen];
+        let b = [ok(1.05), ok(1.0), ok(1.0)];
+        let c = [ok(1.025), ok(1.3), ok(1.0)];
+        let sc = StepCheck::evaluate(1e-4, &ids, [&a, &b, &c], 0.01, 1e-3);
+        assert_eq!(sc.status_changes, 1);
+        assert_eq!(sc.status_changed_ids, vec![9]);
+        // id 7: 1.0, 1.0, 1.3 does not shrink, on every index
+        assert_eq!(sc.non_convergent.len(), 8);
+        assert!(sc.non_convergent.iter().all(|p| p.id == 7));
+        let w = sc.worst.as_ref().unwrap();
+        assert_eq!(w.id, 3);
+        assert!((w.estimate - 2.0 * 0.05 / 1.05).abs() < 1e-12);
+        assert!(!sc.converged && !sc.accepts_step());
+        assert_eq!(sc.indices[0].estimates[1], None);
+        assert!(sc.verdict().contains("not converged"), "{}", sc.verdict());
+        let warn = sc.warning(&|_| String::new()).unwrap();
+        assert!(warn.contains("E_av") && warn.contains("status"), "{warn}");
+    }
+
+    #[test]
+    fn samples_spread_over_the_sweep_with_its_extremes() {
+        let pts: Vec<Vec<Value>> = (0..1000)
+            .map(|i| vec![Value::Num((i * 37 % 1000) as f64), Value::Num(i as f64)])
+            .collect();
+        let ids = sample_ids(&pts, 32);
+        assert_eq!(ids.len(), 32);
+        assert!(ids.windows(2).all(|w| w[0] < w[1]));
+        assert!(ids.contains(&0) && ids.contains(&999));
+        // the extremes of the first axis: value 0 at i = 0, 999 at i·37 ≡ 999
+        let hi = (0..1000).find(|i| i * 37 % 1000 == 999).unwrap();
+        assert!(ids.contains(&hi));
+        assert_eq!(sample_ids(&pts[..10], 32), (0..10).collect::<Vec<_>>());
+        assert_eq!(sample_ids(&pts, 32), ids, "deterministic");
+    }
+
+    #[test]
+    fn ladder_halves_down_to_dt_min() {
+        assert_eq!(ladder_steps(1e-4, 1e-5).len(), 5);
+        let s = ladder_steps(1e-4, 1e-5);
+        assert_eq!(s[3], 1.25e-5);
+        assert_eq!(*s.last().unwrap(), 1e-5);
+        assert_eq!(ladder_steps(1e-5, 1e-5), vec![1e-5]);
+    }
+
+    #[test]
+    fn percent_is_short() {
+        assert_eq!(percent(0.004), "0.40 %");
+        assert_eq!(percent(0.25), "25 %");
+        assert_eq!(percent(0.0), "0 %");
+    }
+}
