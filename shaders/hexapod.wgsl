@@ -1,4 +1,4 @@
-// The hexapod model of MODEL.md, one invocation per instance, the time loop
+// The hexapod model of docs/MODEL.md, one invocation per instance, the time loop
 // inside the kernel. Dispatched by src/gpu/kernel.rs, which prepends a
 // prelude that defines the precision:
 //
@@ -373,7 +373,7 @@ struct LegOut {
     clear: real,
 }
 
-// Step k of leg i (MODEL.md section 7, items 1–5) with F_RH = fh already
+// Step k of leg i (docs/MODEL.md §8, items 1–5) with F_RH = fh already
 // formed from the states before the step. Called with a constant i, so that
 // after inlining every array index is a constant (no indexed local memory).
 fn leg(i: u32, p: Params, phi: real, f: real, k: u32, eval: bool, fh: vec2<real>,
@@ -648,7 +648,7 @@ fn step_chunk(@builtin(global_invocation_id) gid: vec3<u32>) {
         let l3 = leg(3u, p, p.phase[3], f, k, eval, fh3, &st, &ctl, &acc);
         let l4 = leg(4u, p, p.phase[4], f, k, eval, fh4, &st, &ctl, &acc);
         let l5 = leg(5u, p, p.phase[5], f, k, eval, fh5, &st, &ctl, &acc);
-        // q_k, the update of step k − 1: fallen (MODEL.md section 8)
+        // q_k, the update of step k − 1: fallen (docs/MODEL.md §9)
         let clear = min(min(min(l0.clear, l1.clear), min(l2.clear, l3.clear)), min(l4.clear, l5.clear));
         if k > 0u {
             acc.min_clear = min(acc.min_clear, clear);

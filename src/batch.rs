@@ -7,7 +7,7 @@ use crate::config::{validate_params, validate_sim, Params, SimSettings};
 use crate::error::{ConfigError, SimError};
 use crate::model::N_LEGS;
 
-/// The eight indices of MODEL.md section 8.
+/// The eight indices of docs/MODEL.md §9.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Indices {
     #[serde(rename = "E_av")]
@@ -66,7 +66,7 @@ impl Indices {
     }
 }
 
-/// How an instance ended (MODEL.md section 8; docs/MODEL.md, "Statuses").
+/// How an instance ended (docs/MODEL.md §10).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Status {
@@ -157,7 +157,7 @@ impl InstanceResult {
 }
 
 /// The height of the lowest hip or knee of a state (m): min over the legs of
-/// y_H and y_K = y_H − l1·cos θ1 (MODEL.md section 8, `fallen`).
+/// y_H and y_K = y_H − l1·cos θ1 (docs/MODEL.md §10, `fallen`).
 pub fn clearance(l1: f64, legs: impl IntoIterator<Item = (f64, f64)>) -> f64 {
     legs.into_iter()
         .map(|(y_h, theta1)| y_h.min(y_h - l1 * theta1.cos()))
@@ -199,7 +199,7 @@ impl Batch {
     }
 }
 
-/// Warm-up and evaluation windows of one instance (MODEL.md section 7).
+/// Warm-up and evaluation windows of one instance (docs/MODEL.md §8).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Windows {
     pub warmup: u64,
@@ -222,7 +222,7 @@ impl Windows {
     }
 }
 
-/// The running sums of MODEL.md section 8, before normalisation. Every
+/// The running sums of docs/MODEL.md §9, before normalisation. Every
 /// backend reduces its accumulators to this, and `finish` turns it into the
 /// indices in f64, so that normalisation is identical everywhere.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]

@@ -1,4 +1,4 @@
-//! Configuration: the keys of MODEL.md section 2, TOML parsing, `--set`
+//! Configuration: the keys of docs/MODEL.md §12, TOML parsing, `--set`
 //! overrides and validation.
 //!
 //! Every key is optional and defaults to the paper. A config error names the
@@ -12,7 +12,7 @@ use serde::Serialize;
 
 use crate::error::ConfigError;
 
-/// Swing profile of the foot during transfer (MODEL.md section 3).
+/// Swing profile of the foot during transfer (docs/MODEL.md §3).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Profile {
@@ -42,8 +42,8 @@ impl fmt::Display for Profile {
     }
 }
 
-/// The per-instance parameters of one hexapod (every key of MODEL.md
-/// section 2 that is not *global*). SI units.
+/// The per-instance parameters of one hexapod (every key of docs/MODEL.md
+/// §12 that is not *global*). SI units.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Params {
     // robot
@@ -166,7 +166,7 @@ impl Default for StepSettings {
 }
 
 impl SimSettings {
-    /// N_w = round(warmup_cycles·T/Δt) (MODEL.md section 7).
+    /// N_w = round(warmup_cycles·T/Δt) (docs/MODEL.md §8).
     pub fn warmup_steps(&self, cycle_time: f64) -> u64 {
         (self.warmup_cycles * cycle_time / self.dt).round() as u64
     }
@@ -203,7 +203,7 @@ pub enum KeyKind {
     Global,
 }
 
-/// Every config key of MODEL.md section 2, in the order of its table.
+/// Every config key of docs/MODEL.md §12, in the order of its table.
 pub const KEYS: &[(&str, KeyKind)] = &[
     ("robot.l1", KeyKind::Number),
     ("robot.l2", KeyKind::Number),

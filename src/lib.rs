@@ -1,5 +1,5 @@
 //! hexsweep: batched simulation of planar hexapod robots under cascade
-//! control (the model of `MODEL.md`), on the GPU through wgpu and on every
+//! control (the model of `docs/MODEL.md`), on the GPU through wgpu and on every
 //! CPU core, checked against an f64 reference.
 
 pub mod batch;

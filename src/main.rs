@@ -34,7 +34,7 @@ struct Cli {
 enum Command {
     /// Simulate one robot and print its eight indices.
     Simulate {
-        /// TOML config (keys of MODEL.md section 2; all optional).
+        /// TOML config (keys of docs/MODEL.md §12; all optional).
         config: PathBuf,
         /// Override a config key, e.g. --set control.kf_low=0.4 (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -114,7 +114,7 @@ enum Command {
 
 #[derive(clap::Args, Debug)]
 struct SweepArgs {
-    /// TOML config with a [sweep] table (MODEL.md section 2 keys and the
+    /// TOML config with a [sweep] table (docs/MODEL.md §12 keys and the
     /// sweep definition).
     config: PathBuf,
     /// Output directory.

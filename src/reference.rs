@@ -1,4 +1,4 @@
-//! The f64 reference: MODEL.md implemented step by step, one instance at a
+//! The f64 reference: docs/MODEL.md implemented step by step, one instance at a
 //! time, with nalgebra. Slow and clear; every other backend is checked
 //! against it.
 
@@ -48,7 +48,7 @@ pub struct StepRecord {
     pub legs: [LegRecord; N_LEGS],
 }
 
-/// IK of MODEL.md section 4 at the desired hip and foot. cos θ2 is clamped
+/// IK of docs/MODEL.md §4 at the desired hip and foot. cos θ2 is clamped
 /// to [−1, 1]: configs are checked for reach over the whole cycle before a
 /// run, so the clamp only absorbs rounding at full extension.
 pub fn desired_joints(p: &Params, hip: &Desired, foot: &Desired) -> (Vector2<f64>, Vector2<f64>) {
@@ -75,7 +75,7 @@ pub struct ReferenceSim {
 }
 
 impl ReferenceSim {
-    /// The initial state of MODEL.md section 7: hips at their desired
+    /// The initial state of docs/MODEL.md §8: hips at their desired
     /// positions and velocities, joints from the IK at t = 0, no contact.
     pub fn new(p: &Params, dt: f64) -> Self {
         let legs = std::array::from_fn(|i| {
@@ -116,7 +116,7 @@ impl ReferenceSim {
         crate::batch::clearance(self.p.l1, self.legs.iter().map(|l| (l.q[1], l.q[2])))
     }
 
-    /// Performs step k (MODEL.md section 7, items 1–3 and 5) and returns the
+    /// Performs step k (docs/MODEL.md §8, items 1–3 and 5) and returns the
     /// quantities of step k, from which the indices are accumulated.
     pub fn step(&mut self) -> StepRecord {
         let p = &self.p;
@@ -190,7 +190,7 @@ impl ReferenceSim {
     }
 }
 
-/// Adds one step's contributions to the index sums (MODEL.md section 8).
+/// Adds one step's contributions to the index sums (docs/MODEL.md §9).
 pub fn accumulate(sums: &mut IndexSums, rec: &StepRecord, dt: f64) {
     for (i, l) in rec.legs.iter().enumerate() {
         for j in 0..2 {
@@ -229,7 +229,7 @@ pub fn simulate_observed(
         if w.in_eval(k) {
             accumulate(&mut sums, &rec, sim.dt);
         }
-        // status after the update, first event wins (MODEL.md section 8)
+        // status after the update, first event wins (docs/MODEL.md §9)
         let at = (k + 1) as f64 * sim.dt;
         if !s.is_sane() {
             return InstanceResult::diverged(at, min_clearance);

@@ -12,7 +12,7 @@
 //! "gait.profile" = ["cycloid", "sinusoid"]                        # explicit list
 //! ```
 //!
-//! * Any per-instance key (every key of MODEL.md section 2 but `sim.*`) may
+//! * Any per-instance key (every key of docs/MODEL.md §12 but `sim.*`) may
 //!   be an axis.
 //! * **Grid order** is row-major: the first axis varies slowest, the last
 //!   fastest. Instance `id` is the row number in that order.
@@ -871,8 +871,8 @@ pub fn value_json(v: &Value) -> serde_json::Value {
     }
 }
 
-/// Every key of the config with its (base) value, in the order of MODEL.md
-/// section 2.
+/// Every key of the config with its (base) value, in the order of docs/MODEL.md
+/// §12.
 pub fn resolved_config_json(cfg: &Config) -> serde_json::Value {
     let mut m = serde_json::Map::new();
     for (k, _) in crate::config::KEYS {

@@ -27,7 +27,7 @@ const FAST: [&str; 6] = [
 ];
 
 #[test]
-fn json_has_exactly_the_eight_indices_and_status() {
+fn json_has_exactly_the_eight_indices_status_and_stop() {
     let mut args = vec!["simulate", "configs/paper.toml", "--json"];
     args.extend(FAST);
     let out = hexsweep(&args);
@@ -41,9 +41,24 @@ fn json_has_exactly_the_eight_indices_and_status() {
     let keys: Vec<&str> = obj.keys().map(|k| k.as_str()).collect();
     assert_eq!(
         keys,
-        ["E_av", "T_L", "F_L", "tau_p", "eps_xH", "eps_yH", "eps_xF", "eps_yF", "status"]
+        [
+            "E_av",
+            "T_L",
+            "F_L",
+            "tau_p",
+            "eps_xH",
+            "eps_yH",
+            "eps_xF",
+            "eps_yF",
+            "status",
+            "stopped_at",
+            "min_clearance"
+        ]
     );
     assert_eq!(obj["status"], "ok");
+    assert!(obj["stopped_at"].is_null());
+    let clear = obj["min_clearance"].as_f64().unwrap();
+    assert!(clear > 0.2 && clear < 0.9, "min_clearance {clear}");
     for k in &keys[..8] {
         let x = obj[*k].as_f64().unwrap();
         assert!(x.is_finite() && x > 0.0, "{k} = {x}");
@@ -51,7 +66,7 @@ fn json_has_exactly_the_eight_indices_and_status() {
 }
 
 #[test]
-fn set_overrides_change_the_result_and_diverged_gives_nulls() {
+fn set_overrides_change_the_result_and_fallen_gives_nulls() {
     let mut args = vec![
         "simulate",
         "configs/paper.toml",
@@ -63,8 +78,12 @@ fn set_overrides_change_the_result_and_diverged_gives_nulls() {
     let out = hexsweep(&args);
     assert!(out.status.success());
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert_eq!(v["status"], "diverged");
+    // Kf_low = 0: the robot sinks until a knee goes through the ground
+    assert_eq!(v["status"], "fallen");
     assert!(v["E_av"].is_null() && v["eps_yF"].is_null());
+    let t = v["stopped_at"].as_f64().unwrap();
+    assert!(t > 0.0 && t < 1.0, "stopped at {t}");
+    assert!(v["min_clearance"].as_f64().unwrap() < 0.0);
 }
 
 #[test]
@@ -250,7 +269,10 @@ fn a_step_beyond_the_stability_limit_is_warned_about_before_running() {
         "{err}"
     );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert_eq!(v["status"], "diverged");
+    // the explosion throws a hip below the ground a step before anything
+    // overflows: fallen (first event wins), or diverged
+    assert!(v["status"] == "fallen" || v["status"] == "diverged", "{v}");
+    assert!(v["E_av"].is_null());
     let quiet = hexsweep(&[
         "simulate",
         "configs/paper.toml",

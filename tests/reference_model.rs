@@ -1,5 +1,5 @@
 //! Analytic properties of the f64 reference model and the trends of
-//! MODEL.md section 9.
+//! docs/MODEL.md §14.
 
 use hexsweep::batch::Status;
 use hexsweep::config::{Params, Profile, SimSettings};

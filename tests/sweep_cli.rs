@@ -113,7 +113,7 @@ fn tiny_sweep_writes_results_manifest_and_plots() {
     for (i, r) in rows.iter().enumerate() {
         assert_eq!(r[0], i.to_string());
         let status = &r[11];
-        if status == "diverged" {
+        if status == "diverged" || status == "fallen" {
             assert!(r[3..11].iter().all(|v| v.is_empty()), "{r:?}");
         } else {
             assert_eq!(status, "ok");
@@ -123,8 +123,9 @@ fn tiny_sweep_writes_results_manifest_and_plots() {
             }
         }
     }
-    // Kf_low = 0 collapses the robot: diverged, never zero
-    assert_eq!(rows[0][11], "diverged");
+    // Kf_low = 0 collapses the robot: fallen (a knee through the ground),
+    // never zero
+    assert_eq!(rows[0][11], "fallen");
     assert_eq!(rows[2][11], "ok");
 
     let m: serde_json::Value =
@@ -150,6 +151,25 @@ fn tiny_sweep_writes_results_manifest_and_plots() {
     assert!(m["backend"].as_str().unwrap().contains("reference"));
     assert!(m["start"].as_str().unwrap().ends_with('Z'));
     assert!(m["sweep"]["axes"]["control.kf_low"]["steps"] == 3);
+    assert_eq!(m["dt"], 1e-4);
+    assert_eq!(m["fallen"], rows.iter().filter(|r| r[11] == "fallen").count());
+    // the step check: every instance sampled (fewer than 32), rerun at dt/2
+    // and dt/4, its verdict on stderr and in the manifest
+    let sc = &m["step_check"];
+    assert_eq!(sc["dt"], 1e-4);
+    assert_eq!(sc["dts"], serde_json::json!([1e-4, 5e-5, 2.5e-5]));
+    assert_eq!(sc["ids"], serde_json::json!([0, 1, 2, 3, 4, 5]));
+    assert_eq!(sc["indices"].as_array().unwrap().len(), 8);
+    for ix in sc["indices"].as_array().unwrap() {
+        assert_eq!(ix["estimates"].as_array().unwrap().len(), 6);
+        assert!(ix.get("median").is_some() && ix.get("max").is_some());
+    }
+    assert!(sc["status_changes"].is_u64());
+    assert!(sc["non_convergent"].is_array());
+    assert!(sc["converged"].is_boolean());
+    assert!(sc["verdict"].as_str().unwrap().starts_with("step check"));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("step check at dt = 0.0001 s (6 sampled"), "{err}");
 
     for name in INDICES {
         assert!(is_png(&out.join(format!("{name}.png"))), "{name}.png");
@@ -332,7 +352,7 @@ fn index(h: &[String], name: &str) -> usize {
     h.iter().position(|x| x == name).unwrap()
 }
 
-/// MODEL.md section 9: the trends of a small kf_low sweep (Kf_high = 0.9,
+/// docs/MODEL.md §14: the trends of a small kf_low sweep (Kf_high = 0.9,
 /// y_F0 = 0.01, dt = 1e-4, one cycle of warm-up and one of evaluation).
 #[test]
 fn kf_low_sweep_shows_the_model_trends() {
@@ -433,4 +453,79 @@ fn figures_draws_figs_3_to_14() {
         "reference",
     ]);
     assert_eq!(again.status.code(), Some(2));
+}
+
+#[test]
+fn no_step_check_skips_it_and_auto_dt_chooses_the_step() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = write(
+        tmp.path(),
+        "auto.toml",
+        "[sim]\ndt = \"auto\"\ndt_max = 1e-4\ndt_min = 5e-5\nwarmup_cycles = 0.5\neval_cycles = 0.5\n\
+         [sweep.axes]\n\"control.kf_low\" = [0.4, 0.9]\n",
+    );
+    let out = tmp.path().join("auto");
+    let o = run(&["sweep", cfg.to_str().unwrap(), "--out", out.to_str().unwrap(), "--backend", "cpu"]);
+    ok(&o);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("sim.dt = \"auto\""), "{err}");
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
+    assert_eq!(m["config"]["sim.dt"], "auto");
+    let ladder = &m["dt_auto"];
+    let rungs = ladder["rungs"].as_array().unwrap();
+    assert!(!rungs.is_empty() && rungs.len() <= 2, "{ladder}");
+    assert_eq!(rungs[0]["dt"], 1e-4);
+    // the run used the chosen step, and its check is the last rung's
+    assert_eq!(m["dt"], ladder["dt"]);
+    assert_eq!(m["step_check"]["dt"], ladder["dt"]);
+    let dt = m["dt"].as_f64().unwrap();
+    assert!(dt == 1e-4 || dt == 5e-5, "{dt}");
+    assert_eq!(ladder["satisfied"], rungs.last().unwrap()["status_changes"] == 0);
+
+    let fixed = write(
+        tmp.path(),
+        "fixed.toml",
+        &format!("{FAST}[sweep.axes]\n\"control.kf_low\" = [0.4, 0.9]\n"),
+    );
+    let out = tmp.path().join("nocheck");
+    let o = run(&[
+        "sweep",
+        fixed.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--backend",
+        "cpu",
+        "--no-step-check",
+    ]);
+    ok(&o);
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("step check"));
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
+    assert!(m["step_check"].is_null());
+    assert!(m["dt_auto"].is_null());
+}
+
+#[test]
+fn a_step_check_that_fails_warns_naming_the_worst_instance() {
+    // Kf_low 0.25..0.65 at dt = 1e-4: tau_p and E_av are off by more than 1 %
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = write(
+        tmp.path(),
+        "coarse.toml",
+        "[control]\nkf_high = 0.9\nfoot_threshold = 0.01\n[sim]\ndt = 1e-4\n\
+         [sweep.axes]\n\"control.kf_low\" = { start = 0.25, stop = 0.65, steps = 17 }\n",
+    );
+    let out = tmp.path().join("o");
+    let o = run(&["sweep", cfg.to_str().unwrap(), "--out", out.to_str().unwrap(), "--backend", "cpu"]);
+    ok(&o);
+    let err = String::from_utf8_lossy(&o.stderr);
+    let warn: Vec<&str> = err.lines().filter(|l| l.starts_with("warning: step check")).collect();
+    assert_eq!(warn.len(), 1, "{err}");
+    assert!(warn[0].contains("> rtol") && warn[0].contains("control.kf_low = "), "{}", warn[0]);
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
+    assert_eq!(m["step_check"]["converged"], false);
+    assert!(m["step_check"]["verdict"].as_str().unwrap().contains("not converged at dt = 0.0001"));
+    assert_eq!(m["warnings"].as_array().unwrap().len(), 1);
 }

@@ -1,5 +1,5 @@
 //! One block of `W` instances stepped together (structure of arrays, f64
-//! lanes), following `reference::ReferenceSim::step` and MODEL.md section 7
+//! lanes), following `reference::ReferenceSim::step` and docs/MODEL.md §8
 //! exactly, in a frame that moves with the nominal hips so that the state keeps
 //! its precision along the walk:
 //!
@@ -140,8 +140,8 @@ pub struct BlockParams {
     pub tripod: bool,
 }
 
-/// The desired trajectories and joints of one leg at step k (MODEL.md
-/// sections 3 and 4), from the cycle phase `c0` and the leg's phase φ:
+/// The desired trajectories and joints of one leg at step k (docs/MODEL.md
+/// §3 and §4), from the cycle phase `c0` and the leg's phase φ:
 /// [θ1d, θ2d, θ̇1d, θ̇2d, r_x, r_y], r being the desired foot relative to the
 /// desired hip.
 #[inline(always)]
@@ -507,7 +507,7 @@ impl Block {
         !self.checked(k).any() && !self.live(k).any()
     }
 
-    /// Step k (MODEL.md section 7): items 1–5, with the indices accumulated
+    /// Step k (docs/MODEL.md §8): items 1–5, with the indices accumulated
     /// in the lanes of `ev`. Returns the lanes whose new state is not finite,
     /// and the hip/knee clearance of the state the step started from (q_k).
     #[inline(always)]

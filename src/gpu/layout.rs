@@ -235,7 +235,7 @@ impl<R: Real> GpuParams<R> {
 }
 
 impl<R: Real> GpuState<R> {
-    /// The initial state of MODEL.md section 7 (computed in f64 by the
+    /// The initial state of docs/MODEL.md §8 (computed in f64 by the
     /// reference), x relative to the nominal hip, split into hi + lo.
     pub fn initial(p: &Params, dt: f64) -> Self {
         let sim = crate::reference::ReferenceSim::new(p, dt);

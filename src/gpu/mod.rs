@@ -1,5 +1,5 @@
 //! The wgpu/WGSL engine: every instance of a batch is one shader invocation
-//! that runs the model's time loop (MODEL.md) in f32 or f64; the state stays
+//! that runs the model's time loop (docs/MODEL.md) in f32 or f64; the state stays
 //! on the device between dispatches and is read back once at the end.
 //!
 //! - `layout`: the host mirrors of the WGSL structs;

@@ -1,4 +1,4 @@
-//! The cascade controller of Fig. 2 (MODEL.md section 6): PD joint control
+//! The cascade controller of Fig. 2 (docs/MODEL.md §7): PD joint control
 //! G_c1, foot-force feedback, scheduled P gain G_c2 and saturation.
 
 use nalgebra::{Matrix2x4, Vector2};

@@ -1,5 +1,5 @@
 //! Leg dynamics of Eq. 5: H(q)·q̈ + c(q, q̇) + g(q) = τ + J_Hᵀ·F_RH + J_Fᵀ·F_RF
-//! (MODEL.md section 5), per leg, with q = [x_H, y_H, θ1, θ2].
+//! (docs/MODEL.md §5–6), per leg, with q = [x_H, y_H, θ1, θ2].
 //!
 //! The hip segment has mass m_h = M_b/6; the links are uniform rods (centre at
 //! mid-length, I_j = M_j·L_j²/12); M = m_h + M1 + M2, a = L1, b = L2.

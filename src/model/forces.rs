@@ -1,5 +1,5 @@
 //! External forces on a leg: body compliance between hip segments (F_RH) and
-//! foot–ground contact (F_RF) (MODEL.md section 5).
+//! foot–ground contact (F_RF) (docs/MODEL.md §5–6).
 
 use nalgebra::Vector2;
 

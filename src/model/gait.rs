@@ -1,4 +1,4 @@
-//! Gait and desired trajectories (MODEL.md section 3).
+//! Gait and desired trajectories (docs/MODEL.md §3).
 
 use nalgebra::Vector2;
 

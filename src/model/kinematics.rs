@@ -1,5 +1,5 @@
 //! Leg kinematics: forward kinematics, inverse kinematics with the forward
-//! knee, and the Jacobians (MODEL.md sections 1, 4 and 5).
+//! knee, and the Jacobians (docs/MODEL.md §2, §4 and §5).
 //!
 //! With u(φ) = [sin φ, −cos φ]: knee = hip + L1·u(θ1),
 //! foot = knee + L2·u(θ1 + θ2).

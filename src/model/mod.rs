@@ -1,4 +1,4 @@
-//! The hexapod model of `MODEL.md`, in f64, one module per equation group.
+//! The hexapod model of `docs/MODEL.md`, in f64, one module per equation group.
 //! This is the reference every backend is compared with: it favours clarity
 //! (nalgebra, one function per equation) over speed.
 
@@ -10,7 +10,7 @@ pub mod kinematics;
 
 /// Number of legs.
 pub const N_LEGS: usize = 6;
-/// Gravity, m/s² (MODEL.md section 1).
+/// Gravity, m/s² (docs/MODEL.md §2).
 pub const G: f64 = 9.81;
 
 /// row(i) = i mod 3 (0 front, 2 rear).
