@@ -763,7 +763,7 @@ fn cmd_tune(a: TuneArgs) -> anyhow::Result<()> {
     let n_div = results.iter().filter(|r| r.indices.is_none()).count();
     writeln!(
         out,
-        "objective J = eps_xH^2 + eps_yH^2 (m^2), lower is better; {} instances, {} diverged (excluded), {:.1} s on {}",
+        "objective J = eps_xH^2 + eps_yH^2 (m^2), lower is better; {} instances, {} fallen or diverged (excluded), {:.1} s on {}",
         results.len(),
         n_div,
         wall,
@@ -797,7 +797,7 @@ fn cmd_tune(a: TuneArgs) -> anyhow::Result<()> {
         writeln!(out, "{:>4} {}", i + 1, cols.concat())?;
     }
     match ranked.first() {
-        None => writeln!(out, "no instance stayed up: every point diverged")?,
+        None => writeln!(out, "no instance stayed up: every point fell or diverged")?,
         Some(best) => {
             writeln!(out, "\nbest point (instance {}):", best.id)?;
             for (k, v) in keys.iter().zip(&job.expanded.points[best.id]) {

@@ -341,18 +341,22 @@ fn title_area<'a>(
         y += size + 6;
     }
     if let Some(s) = subtitle {
-        root.draw(&Text::new(
-            s.to_string(),
-            (w as i32 / 2, y),
-            (FAMILY, 16).into_font().color(&RGBColor(70, 70, 70)).pos(
-                plotters::style::text_anchor::Pos::new(
-                    plotters::style::text_anchor::HPos::Center,
-                    plotters::style::text_anchor::VPos::Top,
+        // wrapped to the frame (about 0.55 em per character)
+        for l in wrap(s, (w as usize * 2) / 17) {
+            root.draw(&Text::new(
+                l,
+                (w as i32 / 2, y),
+                (FAMILY, 16).into_font().color(&RGBColor(70, 70, 70)).pos(
+                    plotters::style::text_anchor::Pos::new(
+                        plotters::style::text_anchor::HPos::Center,
+                        plotters::style::text_anchor::VPos::Top,
+                    ),
                 ),
-            ),
-        ))
-        .map_err(|e| e.to_string())?;
-        y += 22;
+            ))
+            .map_err(|e| e.to_string())?;
+            y += 20;
+        }
+        y += 2;
     }
     Ok(root.split_vertically(y + 4).1)
 }

@@ -302,8 +302,13 @@ impl StepCheck {
         } else {
             format!("step check: not converged at dt = {} s", self.dt)
         };
-        for (index, c) in self.non_convergent_by_index() {
-            s.push_str(&format!("; {index} non-convergent at {c} of {n} sampled"));
+        let nc: Vec<String> = self
+            .non_convergent_by_index()
+            .iter()
+            .map(|(index, c)| format!("{index} non-convergent at {c}"))
+            .collect();
+        if !nc.is_empty() {
+            s.push_str(&format!("; {} of {n} sampled", nc.join(", ")));
         }
         s
     }
@@ -560,16 +565,14 @@ pub fn run_ladder(
         start /= 2.0;
     }
     let mut rungs: Vec<StepCheck> = Vec::new();
-    // pairs non-convergent at a larger step stay so (their differences
-    // failed to shrink somewhere along the ladder)
+    // a pair non-convergent at the previous step (2Δt, Δt, Δt/2) stays so at
+    // Δt: over the four steps 2Δt … Δt/4 its differences failed to shrink
+    // once, which a spike that comes and goes with Δt does at some rung
     let mut known: Vec<NonConvergent> = Vec::new();
     for dt in ladder_steps(start, step.dt_min) {
         let c = runs.check_known(dt, ids, step.rtol, floor, &known)?;
-        for p in &c.non_convergent {
-            if !known.contains(p) {
-                known.push(p.clone());
-            }
-        }
+        // this step's own evidence (the runs are cached: no new run)
+        known = runs.check(dt, ids, step.rtol, floor)?.non_convergent;
         let ok = c.accepts_step();
         rungs.push(c);
         if ok {

@@ -852,7 +852,7 @@ pub fn run_job_with(
     if opts.shard.is_some() {
         notes.push("a shard: plots are drawn by `hexsweep merge`".into());
     } else {
-        match draw_plots(job, &results, dir, verdict.as_deref()) {
+        match draw_plots(job, &results, dir, sim.dt, verdict.as_deref()) {
             Ok(mut f) => files.append(&mut f),
             Err(RunError::Plot(e)) => notes.push(format!("plots failed: {e}")),
             Err(e) => return Err(e),
@@ -986,7 +986,7 @@ fn num(v: &Value) -> f64 {
 
 /// The subtitle of a sweep figure: the fixed values of the other axes, the
 /// base keys that differ from the paper's defaults, and the time step.
-fn fixed_note(job: &Job, fixed: &[(usize, Value)]) -> Option<String> {
+fn fixed_note(job: &Job, fixed: &[(usize, Value)], dt: f64) -> Option<String> {
     let mut parts: Vec<String> = Vec::new();
     let fixed_parts: Vec<String> = fixed
         .iter()
@@ -1012,8 +1012,10 @@ fn fixed_note(job: &Job, fixed: &[(usize, Value)]) -> Option<String> {
         parts.push(changed.join(", "));
     }
     parts.push(format!(
-        "dt = {} s, {} + {} cycles",
-        job.cfg.sim.dt, job.cfg.sim.warmup_cycles, job.cfg.sim.eval_cycles
+        "dt = {dt} s{}, {} + {} cycles",
+        if job.cfg.step.auto_dt { " (auto)" } else { "" },
+        job.cfg.sim.warmup_cycles,
+        job.cfg.sim.eval_cycles
     ));
     Some(parts.join("; "))
 }
@@ -1031,6 +1033,7 @@ pub fn draw_plots(
     job: &Job,
     results: &[InstanceResult],
     dir: &Path,
+    dt: f64,
     verdict: Option<&str>,
 ) -> Result<Vec<String>, RunError> {
     let points = &job.expanded.points;
@@ -1108,7 +1111,7 @@ pub fn draw_plots(
                 );
                 let fig = LineFigure {
                     title: format!("{sym} vs {}", x_sym.split(" (").next().unwrap_or(&ax.key)),
-                    subtitle: note(fixed_note(job, fixed)),
+                    subtitle: note(fixed_note(job, fixed, dt)),
                     x_label: x_sym,
                     x_log: ax.log,
                     panels: vec![Panel {
@@ -1147,7 +1150,7 @@ pub fn draw_plots(
                         yl.split(" (").next().unwrap_or(&ay.key),
                         points.len()
                     ),
-                    subtitle: note(fixed_note(job, &[])),
+                    subtitle: note(fixed_note(job, &[], dt)),
                     x_label: xl,
                     y_label: yl,
                     z_label: plot::index_label(name),
@@ -1189,7 +1192,7 @@ pub fn draw_plots(
                         xl.split(" (").next().unwrap_or(&ax.key),
                         yl.split(" (").next().unwrap_or(&ay.key)
                     ),
-                    subtitle: note(fixed_note(job, fixed)),
+                    subtitle: note(fixed_note(job, fixed, dt)),
                     x_label: xl,
                     y_label: yl,
                     z_label: plot::index_label(name),
@@ -1279,7 +1282,11 @@ pub fn replot(dir: &Path, map: Option<String>, fix: Vec<String>) -> Result<Vec<S
         .get("step_check")
         .and_then(|c| c.get("verdict"))
         .and_then(|v| v.as_str());
-    draw_plots(&job, &results, dir, verdict)
+    let dt = m
+        .get("dt")
+        .and_then(|v| v.as_f64())
+        .unwrap_or(job.cfg.sim.dt);
+    draw_plots(&job, &results, dir, dt, verdict)
 }
 
 /// One row of `hexsweep tune`'s ranking.

@@ -412,7 +412,7 @@ fn tune_prints_the_best_point() {
         "{s}"
     );
     assert!(
-        s.contains("1 diverged (excluded)") || s.contains("2 diverged (excluded)"),
+        s.contains("1 fallen or diverged (excluded)") || s.contains("2 fallen or diverged (excluded)"),
         "{s}"
     );
     assert!(s.contains("paper's gains"), "{s}");
