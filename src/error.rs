@@ -35,3 +35,38 @@ pub enum SimError {
     #[error("I/O: {0}")]
     Io(#[from] std::io::Error),
 }
+
+/// An integrity refusal: the output folder is in use, or holds something
+/// this tool did not write or cannot prove (a foreign or corrupt output).
+/// Nothing was changed. Exit status 3 in the command line.
+#[derive(Debug, Error, Clone, PartialEq)]
+#[error("{path}: {message}")]
+pub struct IntegrityError {
+    pub path: String,
+    pub message: String,
+}
+
+impl IntegrityError {
+    pub fn new(path: impl std::fmt::Display, message: impl Into<String>) -> Self {
+        IntegrityError {
+            path: path.to_string(),
+            message: message.into(),
+        }
+    }
+}
+
+/// Replaces line breaks (and other control characters) by visible escapes,
+/// so that an error naming a key or value stays on one line.
+pub fn one_line(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '\n' => out.push_str("\\n"),
+            '\r' => out.push_str("\\r"),
+            '\t' => out.push_str("\\t"),
+            c if c.is_control() => out.push_str(&format!("\\u{{{:x}}}", c as u32)),
+            c => out.push(c),
+        }
+    }
+    out
+}

@@ -10,13 +10,14 @@ pub mod reference;
 
 pub use batch::{Backend, Batch, Indices, InstanceResult, Status, INDEX_NAMES};
 pub use config::{Config, Params, Profile, SimSettings};
-pub use error::{ConfigError, SimError};
+pub use error::{ConfigError, IntegrityError, SimError};
 pub mod backends;
 pub mod bench;
 pub mod catalogue;
 pub mod cpu;
 pub mod estimate;
 pub mod figures;
+pub mod lock;
 pub mod gpu;
 pub mod merge;
 pub mod plot;
