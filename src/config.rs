@@ -595,6 +595,7 @@ pub fn validate_params(
             format!("gives no evaluation step (T = {t} s, dt = {} s)", sim.dt),
         ));
     }
+    check_step_count(p, sim, file, &at)?;
     crate::model::gait::check_reach(p).map_err(|reach| {
         key_error(
             file,
@@ -608,9 +609,56 @@ pub fn validate_params(
     })
 }
 
+/// The most steps one instance may take: one instance runs on one core, and
+/// 1e13 steps are months of it.
+pub const MAX_INSTANCE_STEPS: f64 = 1e13;
+
+/// Refuses a step count that no machine can run (or that overflows the
+/// step counters), computed in floating point.
+fn check_step_count(
+    p: &Params,
+    sim: &SimSettings,
+    file: &str,
+    at: &dyn Fn(&str) -> String,
+) -> Result<(), ConfigError> {
+    let t = p.cycle_time();
+    let warm = sim.warmup_cycles * t / sim.dt;
+    let eval = sim.eval_cycles * t / sim.dt;
+    let steps = warm + eval;
+    if steps.is_finite() && steps <= MAX_INSTANCE_STEPS {
+        return Ok(());
+    }
+    let (key, v) = if warm > eval {
+        ("sim.warmup_cycles", sim.warmup_cycles)
+    } else {
+        ("sim.eval_cycles", sim.eval_cycles)
+    };
+    Err(key_error(
+        file,
+        &at(key),
+        v,
+        format!(
+            "gives {steps:.3e} steps per instance (T = {t} s, dt = {} s): more than {MAX_INSTANCE_STEPS:.0e}, which no machine can run",
+            sim.dt
+        ),
+    ))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn step_counts_no_machine_can_run_are_refused() {
+        let mut cfg = Config::default();
+        cfg.sim.eval_cycles = 922337203685477.6;
+        let e = cfg.validate("x.toml").unwrap_err().to_string();
+        assert!(e.contains("sim.eval_cycles") && e.contains("no machine"), "{e}");
+        let mut cfg = Config::default();
+        cfg.sim.dt = 1e-300;
+        let e = cfg.validate("x.toml").unwrap_err().to_string();
+        assert!(e.contains("steps per instance"), "{e}");
+    }
 
     #[test]
     fn every_key_round_trips_through_set_and_get() {

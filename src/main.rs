@@ -11,7 +11,7 @@ use clap::{Parser, Subcommand};
 use hexsweep::backends::{self, BackendChoice, BackendOptions, Precision};
 use hexsweep::batch::{Batch, InstanceResult, INDEX_NAMES};
 use hexsweep::config::Config;
-use hexsweep::error::{ConfigError, SimError};
+use hexsweep::error::{ConfigError, IntegrityError, SimError};
 use hexsweep::reference;
 use hexsweep::trace::TraceWriter;
 // sweep, figures and tune commands
@@ -23,12 +23,18 @@ use hexsweep::sweep_run::{self, Job, JobOptions, RunError};
 #[command(
     name = "hexsweep",
     version,
-    about = "Batched hexapod simulation: dense landscapes of walking-robot performance indices"
+    about = "Batched hexapod simulation: dense landscapes of walking-robot performance indices",
+    after_help = EXIT_CODES
 )]
 struct Cli {
     #[command(subcommand)]
     command: Command,
 }
+
+/// The exit statuses, as `--help` states them.
+const EXIT_CODES: &str = "Exit status: 0 ok; 1 runtime failure; 2 bad input (config, flags, values); \
+3 integrity refusal (a folder in use by another run, a foreign or corrupt output, a mixed resume); \
+130 interrupted (continue with --resume).";
 
 #[derive(Subcommand, Debug)]
 enum Command {
@@ -45,6 +51,9 @@ enum Command {
         /// Write a time-series CSV (reference model) to this file.
         #[arg(long, value_name = "FILE.csv")]
         trace: Option<PathBuf>,
+        /// Replace FILE.csv of --trace if it exists.
+        #[arg(long)]
+        force: bool,
         /// Write every N-th step to the trace.
         #[arg(long, value_name = "N", default_value_t = 100, value_parser = clap::value_parser!(u64).range(1..))]
         every: u64,
@@ -118,7 +127,7 @@ struct SweepArgs {
     /// sweep definition).
     config: PathBuf,
     /// Output directory.
-    #[arg(long, value_name = "DIR")]
+    #[arg(short = 'o', long, value_name = "DIR")]
     out: PathBuf,
     /// Backend: auto (GPU if any, else CPU), gpu, cpu or reference.
     #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
@@ -147,8 +156,15 @@ struct SweepArgs {
     #[arg(long)]
     resume: bool,
     /// Instances per durable chunk (default: about 2e8 instance-steps).
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=hexsweep::sweep::MAX_INSTANCES as u64))]
     chunk: Option<u64>,
+    /// With --resume: continue on another backend or precision than the run
+    /// was started on (the manifest records each chunk's).
+    #[arg(long, requires = "resume")]
+    allow_mixed: bool,
+    /// No progress report on stderr.
+    #[arg(short = 'q', long)]
+    quiet: bool,
     /// Run only shard K of N (K = 0..N-1, contiguous ids) into
     /// DIR/shard-K-of-N; default: from SLURM_ARRAY_TASK_* or
     /// JOB_COMPLETION_INDEX when set.
@@ -167,7 +183,7 @@ struct SweepArgs {
 #[derive(clap::Args, Debug)]
 struct FiguresArgs {
     /// Output directory.
-    #[arg(long, value_name = "DIR")]
+    #[arg(short = 'o', long, value_name = "DIR")]
     out: PathBuf,
     /// Base config (default: the paper's parameters).
     #[arg(long, value_name = "CONFIG")]
@@ -205,7 +221,7 @@ struct TuneArgs {
     #[arg(long, default_value_t = 10)]
     top: usize,
     /// Also write results.csv, manifest.json and plots into DIR.
-    #[arg(long, value_name = "DIR")]
+    #[arg(short = 'o', long, value_name = "DIR")]
     out: Option<PathBuf>,
     /// Replace the results of an earlier run in DIR.
     #[arg(long)]
@@ -217,8 +233,9 @@ struct TuneArgs {
 /// Options of the batched backends, shared by every command that simulates.
 #[derive(clap::Args, Debug, Clone)]
 struct EngineArgs {
-    /// CPU threads for the cpu backend (default: all cores).
-    #[arg(long, default_value_t = 0)]
+    /// CPU threads for the cpu backend (default: all cores; at most
+    /// MAX_THREADS_PER_CORE times the cores).
+    #[arg(short = 'j', long, default_value_t = 0)]
     threads: usize,
     /// GPU arithmetic (f64 needs the adapter's SHADER_F64).
     #[arg(long, value_enum, default_value_t = Precision::F32)]
@@ -228,6 +245,9 @@ struct EngineArgs {
     adapter: Option<usize>,
 }
 
+/// `--threads` above this many times the cores is refused.
+const MAX_THREADS_PER_CORE: usize = 4;
+
 impl EngineArgs {
     fn options(&self) -> BackendOptions {
         BackendOptions {
@@ -236,12 +256,64 @@ impl EngineArgs {
             adapter: self.adapter,
         }
     }
+
+    /// Checks `--threads` against the machine.
+    fn check(&self) -> Result<(), ConfigError> {
+        let cores = std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1);
+        if self.threads > MAX_THREADS_PER_CORE * cores {
+            return Err(ConfigError::Key {
+                file: "--threads".into(),
+                key: "threads".into(),
+                value: self.threads.to_string(),
+                message: format!(
+                    "more than {MAX_THREADS_PER_CORE} × the {cores} cores of this machine (0 means all cores)"
+                ),
+            });
+        }
+        Ok(())
+    }
 }
 
-/// Exit status 2 for bad input, 1 for anything else.
+/// Whether an error (or its causes) is an integrity refusal.
+fn is_integrity(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| {
+        c.is::<IntegrityError>()
+            || c
+                .downcast_ref::<hexsweep::merge::MergeError>()
+                .is_some_and(|m| m.integrity)
+    })
+}
+
+/// Exit status (see `EXIT_CODES`): 0 ok, 1 runtime failure, 2 bad input,
+/// 3 integrity refusal, 130 interrupted.
 fn main() -> ExitCode {
+    // Mesa's drivers print a notice when XDG_RUNTIME_DIR is unset: give the
+    // process a private one
+    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
+        let d = std::env::temp_dir().join(format!("hexsweep-runtime-{}", std::process::id()));
+        if std::fs::create_dir_all(&d).is_ok() {
+            #[cfg(unix)]
+            {
+                use std::os::unix::fs::PermissionsExt;
+                let _ = std::fs::set_permissions(&d, std::fs::Permissions::from_mode(0o700));
+            }
+            // set before any other thread is started
+            std::env::set_var("XDG_RUNTIME_DIR", &d);
+        }
+    }
     let cli = Cli::parse();
-    match run(cli) {
+    let outcome = run(cli);
+    if let Some(d) = std::env::var_os("XDG_RUNTIME_DIR") {
+        let d = PathBuf::from(d);
+        if d.file_name()
+            .is_some_and(|n| n.to_string_lossy() == format!("hexsweep-runtime-{}", std::process::id()))
+        {
+            let _ = std::fs::remove_dir_all(&d);
+        }
+    }
+    match outcome {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             if let Some(RunError::Interrupted { .. }) = e.downcast_ref::<RunError>() {
@@ -252,8 +324,14 @@ fn main() -> ExitCode {
                 c.is::<ConfigError>()
                     || matches!(c.downcast_ref::<SimError>(), Some(SimError::Config(_)))
             });
-            eprintln!("error: {e:#}");
-            ExitCode::from(if bad_input { 2 } else { 1 })
+            eprintln!("error: {}", hexsweep::error::one_line(&format!("{e:#}")));
+            ExitCode::from(if is_integrity(&e) {
+                3
+            } else if bad_input {
+                2
+            } else {
+                1
+            })
         }
     }
 }
@@ -265,11 +343,27 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             set,
             json,
             trace,
+            force,
             every,
             backend,
             engine,
         } => {
+            engine.check()?;
             let cfg = Config::load(&config, &set)?;
+            if let Some(path) = &trace {
+                if path.exists() && !force {
+                    anyhow::bail!(ConfigError::Io {
+                        file: path.display().to_string(),
+                        message: "exists: --trace does not replace a file without --force".into(),
+                    });
+                }
+                if path.is_dir() {
+                    anyhow::bail!(ConfigError::Io {
+                        file: path.display().to_string(),
+                        message: "is a directory, not a trace file".into(),
+                    });
+                }
+            }
             if let Some(w) =
                 hexsweep::stability::batch_warning(std::slice::from_ref(&cfg.params), cfg.sim.dt)
             {
@@ -312,8 +406,25 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Figures(args) => cmd_figures(args),
         Command::Tune(args) => cmd_tune(args),
         Command::Merge { dir } => {
+            let _lock = if dir.is_dir() {
+                Some(hexsweep::lock::lock_dir(&dir)?)
+            } else {
+                None
+            };
             let m = hexsweep::merge::merge(&dir)?;
-            let files = sweep_run::replot(&dir, None, Vec::new()).map_err(lift)?;
+            let files = match sweep_run::replot(&dir, None, Vec::new()) {
+                Ok(f) => f,
+                Err(e) => {
+                    // a failed merge leaves nothing that looks complete
+                    for f in ["manifest.json", "results.csv"] {
+                        let _ = std::fs::remove_file(dir.join(f));
+                    }
+                    for n in INDEX_NAMES {
+                        let _ = std::fs::remove_file(dir.join(format!("{n}.png")));
+                    }
+                    return Err(lift(e).context(format!("{}: merge failed; nothing written", dir.display())));
+                }
+            };
             let mut manifest = m.manifest;
             if let Some(list) = manifest.get_mut("files").and_then(|f| f.as_array_mut()) {
                 list.extend(files.iter().map(|f| serde_json::Value::from(f.as_str())));
@@ -381,6 +492,7 @@ fn bench(
     json: bool,
     engine: &EngineArgs,
 ) -> anyhow::Result<()> {
+    engine.check()?;
     if !(dt > 0.0 && dt <= 0.01) {
         anyhow::bail!(ConfigError::Key {
             file: "--dt".into(),
@@ -502,11 +614,17 @@ fn lift(e: RunError) -> anyhow::Error {
     match e {
         RunError::Config(c) => anyhow::Error::from(c),
         RunError::Sim(s) => anyhow::Error::from(s),
+        RunError::Integrity(i) => anyhow::Error::from(i),
         other => anyhow::Error::from(other),
     }
 }
 
 fn cmd_sweep(a: SweepArgs) -> anyhow::Result<()> {
+    a.engine.check()?;
+    if a.quiet {
+        // no other thread is running yet
+        std::env::set_var("HEXSWEEP_NO_PROGRESS", "1");
+    }
     let file = a.config.display().to_string();
     let cfg = Config::load(&a.config, &a.set)?;
     let job = Job::new(
@@ -517,6 +635,7 @@ fn cmd_sweep(a: SweepArgs) -> anyhow::Result<()> {
             map: a.map.clone(),
             fix: a.fix.clone(),
             pareto: a.pareto.clone(),
+            sets: a.set.clone(),
         },
     )?;
     let shard = hexsweep::shard::detect(a.shard.as_deref(), a.shards, &|k| std::env::var(k).ok())?;
@@ -579,6 +698,7 @@ fn cmd_sweep(a: SweepArgs) -> anyhow::Result<()> {
             shard,
             fallback: fallback.as_ref().map(|f| f as &dyn hexsweep::Backend),
             stop: Some(stop),
+            allow_mixed: a.allow_mixed,
         },
     );
     match run {
@@ -659,9 +779,17 @@ fn print_summary(s: &sweep_run::Summary, dir: &Path) {
 }
 
 fn cmd_tune(a: TuneArgs) -> anyhow::Result<()> {
+    a.engine.check()?;
     let file = a.config.display().to_string();
     let cfg = Config::load(&a.config, &a.set)?;
-    let job = Job::new(cfg.clone(), &file, &JobOptions::default())?;
+    let job = Job::new(
+        cfg.clone(),
+        &file,
+        &JobOptions {
+            sets: a.set.clone(),
+            ..JobOptions::default()
+        },
+    )?;
     if let Some(out) = &a.out {
         sweep_run::check_out_dir(out, a.force)?;
     }
@@ -780,6 +908,7 @@ fn reference_point(cfg: &Config) -> InstanceResult {
 }
 
 fn cmd_figures(a: FiguresArgs) -> anyhow::Result<()> {
+    a.engine.check()?;
     let cfg = match &a.config {
         Some(p) => Config::load(p, &a.set)?,
         None => {

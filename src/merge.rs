@@ -8,27 +8,65 @@ use crate::results::parse_results;
 use crate::runner::write_atomic;
 use crate::shard::Shard;
 
-/// An error of a merge, naming the shard at fault.
+/// An error of a merge, naming the shard at fault. `integrity` marks a
+/// refusal (a missing, duplicated, foreign or corrupt shard, a folder in
+/// use) rather than an I/O failure.
 #[derive(Debug, thiserror::Error)]
 #[error("{dir}: {message}")]
 pub struct MergeError {
     pub dir: String,
     pub message: String,
+    pub integrity: bool,
 }
 
 fn fail(dir: &Path, message: impl Into<String>) -> MergeError {
     MergeError {
         dir: dir.display().to_string(),
         message: message.into(),
+        integrity: true,
     }
 }
 
-/// Parses a `shard-K-of-N` directory name.
+fn fail_io(dir: &Path, message: impl Into<String>) -> MergeError {
+    MergeError {
+        integrity: false,
+        ..fail(dir, message)
+    }
+}
+
+/// A canonical decimal: digits only, no sign, no leading zero.
+fn canonical_number(s: &str) -> Option<usize> {
+    let ok = !s.is_empty()
+        && s.bytes().all(|b| b.is_ascii_digit())
+        && (s == "0" || !s.starts_with('0'));
+    ok.then(|| s.parse().ok()).flatten()
+}
+
+/// Parses a `shard-K-of-N` directory name, strictly: exactly the name
+/// `Shard::dir_name` writes (`shard-01-of-3` and `shard-+1-of-3` are not).
 pub fn parse_shard_dir(name: &str) -> Option<Shard> {
     let rest = name.strip_prefix("shard-")?;
     let (k, n) = rest.split_once("-of-")?;
-    let (k, n) = (k.parse().ok()?, n.parse().ok()?);
+    let (k, n) = (canonical_number(k)?, canonical_number(n)?);
     (n > 0 && k < n).then_some(Shard { index: k, count: n })
+}
+
+/// Refuses a merge into a folder holding something other than a previous
+/// merge (the results of an unsharded run, or files of another tool).
+fn check_target(dir: &Path) -> Result<(), MergeError> {
+    let m = crate::sweep_run::own_manifest(dir).map_err(|e| fail(dir, e.message))?;
+    match m.as_ref().and_then(|m| m.get("command")).and_then(|c| c.as_str()) {
+        Some("merge") => Ok(()),
+        Some(other) => Err(fail(
+            dir,
+            format!("holds the results of an unsharded `{other}` run; merge refuses to replace them (merge the shards in a folder of their own)"),
+        )),
+        None if dir.join("results.csv").exists() || dir.join(crate::runner::PROGRESS).exists() => Err(fail(
+            dir,
+            "holds a results.csv (or a run in progress) that no merge wrote; merge refuses to replace it",
+        )),
+        None => Ok(()),
+    }
 }
 
 /// What a merge wrote.
@@ -42,14 +80,39 @@ pub struct Merged {
 /// Checks and merges the shards of `dir`, writing `dir/results.csv` and
 /// `dir/manifest.json` (plots are drawn by the caller from those).
 pub fn merge(dir: &Path) -> Result<Merged, MergeError> {
-    let entries = std::fs::read_dir(dir).map_err(|e| fail(dir, e.to_string()))?;
-    let mut found: Vec<(Shard, PathBuf)> = entries
-        .filter_map(|e| e.ok())
-        .filter_map(|e| {
-            let name = e.file_name().to_string_lossy().to_string();
-            parse_shard_dir(&name).map(|s| (s, e.path()))
-        })
-        .collect();
+    check_target(dir)?;
+    let entries = std::fs::read_dir(dir).map_err(|e| fail_io(dir, e.to_string()))?;
+    let mut found: Vec<(Shard, PathBuf)> = Vec::new();
+    let mut seen: Vec<PathBuf> = Vec::new();
+    for e in entries {
+        let e = e.map_err(|e| fail_io(dir, e.to_string()))?;
+        let name = e.file_name().to_string_lossy().to_string();
+        if !name.starts_with("shard-") {
+            continue;
+        }
+        let Some(shard) = parse_shard_dir(&name) else {
+            return Err(fail(
+                dir,
+                format!("{} is not a shard folder name that hexsweep writes (shard-K-of-N, K and N plain decimals, K < N): rename or remove it", crate::error::one_line(&name)),
+            ));
+        };
+        let ft = e.file_type().map_err(|e| fail_io(dir, e.to_string()))?;
+        if ft.is_symlink() {
+            return Err(fail(
+                dir,
+                format!("{name} is a symbolic link; merge reads only shard folders, not links to them"),
+            ));
+        }
+        if !ft.is_dir() {
+            return Err(fail(dir, format!("{name} is not a folder")));
+        }
+        let canon = e.path().canonicalize().map_err(|e| fail_io(dir, e.to_string()))?;
+        if seen.contains(&canon) {
+            return Err(fail(dir, format!("{name} is a second name of another shard folder")));
+        }
+        seen.push(canon);
+        found.push((shard, e.path()));
+    }
     if found.is_empty() {
         return Err(fail(dir, "holds no shard-K-of-N directories"));
     }
@@ -97,12 +160,21 @@ pub fn merge(dir: &Path) -> Result<Merged, MergeError> {
             .and_then(|t| t.as_u64())
             .unwrap_or(0) as usize;
         let recorded = m.get("shard").cloned().unwrap_or_default();
+        let want_ids = shard.range(total);
+        let recorded_ids: Option<Vec<u64>> = recorded.get("ids").and_then(|v| {
+            v.as_array()
+                .map(|a| a.iter().filter_map(|x| x.as_u64()).collect())
+        });
         if recorded.get("index").and_then(|v| v.as_u64()) != Some(shard.index as u64)
             || recorded.get("count").and_then(|v| v.as_u64()) != Some(count as u64)
+            || recorded_ids != Some(vec![want_ids.start as u64, want_ids.end as u64])
         {
             return Err(fail(
                 dir,
-                format!("{name} is foreign: its manifest records shard {recorded}"),
+                format!(
+                    "{name} is foreign or duplicated: its manifest records shard {recorded}, expected index {}, count {count}, ids [{}, {}]",
+                    shard.index, want_ids.start, want_ids.end
+                ),
             ));
         }
         match &first_hash {
@@ -163,8 +235,8 @@ pub fn merge(dir: &Path) -> Result<Merged, MergeError> {
     for r in &rows {
         w.write_record(r).map_err(io)?;
     }
-    let bytes = w.into_inner().map_err(|e| fail(dir, e.to_string()))?;
-    write_atomic(&dir.join("results.csv"), &bytes).map_err(|e| fail(dir, e.to_string()))?;
+    let bytes = w.into_inner().map_err(|e| fail_io(dir, e.to_string()))?;
+    write_atomic(&dir.join("results.csv"), &bytes).map_err(|e| fail_io(dir, e.to_string()))?;
 
     let sum = |k: &str| {
         manifests
@@ -217,7 +289,7 @@ pub fn merge(dir: &Path) -> Result<Merged, MergeError> {
     obj.insert("notes".into(), serde_json::Value::Array(vec![]));
     let text = serde_json::to_string_pretty(&manifest).expect("serialisable") + "\n";
     write_atomic(&dir.join("manifest.json"), text.as_bytes())
-        .map_err(|e| fail(dir, e.to_string()))?;
+        .map_err(|e| fail_io(dir, e.to_string()))?;
     Ok(Merged {
         shards: count,
         instances: total,
@@ -236,6 +308,10 @@ mod tests {
             Some(Shard { index: 2, count: 3 })
         );
         assert_eq!(parse_shard_dir("shard-3-of-3"), None);
+        for odd in ["shard-01-of-3", "shard-1-of-03", "shard-+2-of-3", "shard--1-of-3", "shard-1-of-3x", "shard- 1-of-3"] {
+            assert_eq!(parse_shard_dir(odd), None, "{odd}");
+        }
+        assert_eq!(parse_shard_dir("shard-0-of-1"), Some(Shard { index: 0, count: 1 }));
         assert_eq!(parse_shard_dir("results.csv"), None);
         assert_eq!(Shard { index: 1, count: 4 }.dir_name(), "shard-1-of-4");
     }

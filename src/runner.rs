@@ -3,27 +3,39 @@
 //! A run writes `DIR/results.csv.partial`, appending one chunk of rows at a
 //! time and fsync'ing it, then records its progress in `DIR/progress.json`
 //! (written to a temporary file, fsync'ed and renamed over the old record).
-//! The record holds the number of instances done and the byte length of the
-//! partial file at that point, so a run killed at any moment (SIGKILL
-//! included) resumes from its last record: the partial file is truncated to
-//! the recorded length, the instances after it are run again, and every id
-//! appears exactly once. When the last chunk is durable the partial file is
-//! renamed to `results.csv` and the record removed: a `results.csv` exists
-//! only when it is complete.
+//! The record holds the number of instances done, the byte length of the
+//! partial file at that point and the SHA-256 of those bytes, with the same
+//! for a (thinned) list of earlier chunk boundaries, and which backend made
+//! which ids. A run killed at any moment (SIGKILL included) resumes from the
+//! longest prefix it can prove: the partial file is hashed, the last
+//! boundary whose hash matches is kept, the rest is cut off and run again.
+//! Nothing that cannot be proven is kept (a shortened, padded or edited
+//! file recomputes from the last good boundary), and every id appears
+//! exactly once, in order.
+//!
+//! When the last chunk is durable the partial file is re-read and checked
+//! against the record, and only then renamed to `results.csv`; the record
+//! is marked complete and stays until the caller's outputs (the manifest)
+//! are written (`finish`), so a kill between the two is resumed without
+//! recomputing anything.
 //!
 //! A stop flag (Ctrl-C) is honoured between chunks. A backend error on a
 //! chunk (a lost GPU, say) switches to the fallback backend, when one is
 //! given, for that chunk and the rest.
+//!
+//! `HEXSWEEP_FAULT=<point>[:N]` makes the process abort at a named point
+//! (the N-th time it is reached), for the tests of the kill windows.
 
 use std::fs::{self, File, OpenOptions};
-use std::io::{Seek, SeekFrom, Write};
+use std::io::{BufReader, Read, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
 
 use crate::batch::{Backend, Batch, InstanceResult, Progress};
-use crate::error::SimError;
+use crate::error::{IntegrityError, SimError};
 
 /// The partial results file.
 pub const PARTIAL: &str = "results.csv.partial";
@@ -31,6 +43,47 @@ pub const PARTIAL: &str = "results.csv.partial";
 pub const PROGRESS: &str = "progress.json";
 /// The complete results file.
 pub const RESULTS: &str = "results.csv";
+
+/// The environment variable naming a fault-injection point.
+pub const FAULT_VAR: &str = "HEXSWEEP_FAULT";
+
+/// Aborts the process (as abruptly as a kill) when `HEXSWEEP_FAULT` names
+/// `point` (`point` or `point:N`, the N-th time it is reached; N from 1).
+pub fn fault(point: &str) {
+    static HITS: AtomicUsize = AtomicUsize::new(0);
+    let Ok(spec) = std::env::var(FAULT_VAR) else {
+        return;
+    };
+    let (name, nth) = match spec.split_once(':') {
+        Some((n, k)) => (n.to_string(), k.parse::<usize>().unwrap_or(1)),
+        None => (spec.clone(), 1),
+    };
+    if name != point {
+        return;
+    }
+    let hit = HITS.fetch_add(1, Ordering::SeqCst) + 1;
+    if hit == nth {
+        eprintln!("{FAULT_VAR}: aborting at {point} (hit {hit})");
+        std::process::abort();
+    }
+}
+
+/// A chunk boundary: the partial file's first `bytes` bytes (hash `sha256`)
+/// hold the header and the rows of the first `done` instances.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Checkpoint {
+    pub done: usize,
+    pub bytes: u64,
+    pub sha256: String,
+}
+
+/// Ids `start..end` (of the batch) were computed by `backend`.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Segment {
+    pub start: usize,
+    pub end: usize,
+    pub backend: String,
+}
 
 /// The durable progress of a run.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -43,13 +96,38 @@ pub struct ProgressRecord {
     pub done: usize,
     /// Byte length of the partial file holding exactly those rows.
     pub bytes: u64,
+    /// SHA-256 of those bytes.
+    #[serde(default)]
+    pub sha256: String,
+    /// The engine (backend and precision) the run was started on.
+    #[serde(default)]
+    pub engine: String,
+    /// Earlier boundaries (the first is the header), thinned to at most
+    /// `MAX_CHECKPOINTS`.
+    #[serde(default)]
+    pub checkpoints: Vec<Checkpoint>,
+    /// Which engine computed which ids.
+    #[serde(default)]
+    pub segments: Vec<Segment>,
+    /// `results.csv` is in place and verified; the caller's outputs are not
+    /// yet written.
+    #[serde(default)]
+    pub complete: bool,
 }
+
+/// Boundaries kept in a record (older ones are thinned out, every other).
+pub const MAX_CHECKPOINTS: usize = 512;
 
 /// How a run ended.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Outcome {
-    /// Every instance ran; `results.csv` is complete.
-    Complete,
+    /// Every instance ran; `results.csv` is complete and verified.
+    Complete {
+        /// Which engine computed which ids.
+        segments: Vec<Segment>,
+        /// Instances computed by this process (not recovered).
+        computed: usize,
+    },
     /// Stopped between chunks; `--resume` continues.
     Interrupted { done: usize, total: usize },
 }
@@ -67,12 +145,43 @@ pub enum RunError {
     },
     #[error("{0}")]
     Resume(String),
+    #[error(transparent)]
+    Integrity(#[from] IntegrityError),
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> RunError + '_ {
     move |source| RunError::Io {
         path: path.to_path_buf(),
         source,
+    }
+}
+
+fn hex(d: impl AsRef<[u8]>) -> String {
+    d.as_ref().iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// The engine a backend's description names, without what does not change
+/// the results (its thread count): `cpu (2 threads, f64x4, avx2)` is
+/// `cpu (f64x4, avx2)`.
+pub fn engine_identity(describe: &str) -> String {
+    let Some((head, rest)) = describe.split_once(" (") else {
+        return describe.to_string();
+    };
+    let inner = rest.strip_suffix(')').unwrap_or(rest);
+    let parts: Vec<&str> = inner
+        .split(", ")
+        .filter(|p| !(p.ends_with(" thread") || p.ends_with(" threads")))
+        .collect();
+    if parts.is_empty() {
+        head.to_string()
+    } else {
+        format!("{head} ({})", parts.join(", "))
+    }
+}
+
+fn sync_dir(dir: &Path) {
+    if let Ok(d) = File::open(dir) {
+        let _ = d.sync_all();
     }
 }
 
@@ -87,9 +196,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), RunError> {
     }
     fs::rename(&tmp, path).map_err(io(path))?;
     if let Some(dir) = path.parent() {
-        if let Ok(d) = File::open(dir) {
-            let _ = d.sync_all();
-        }
+        sync_dir(dir);
     }
     Ok(())
 }
@@ -109,6 +216,80 @@ pub fn read_progress(dir: &Path) -> Result<Option<ProgressRecord>, RunError> {
     }
 }
 
+/// Removes the progress record once the caller's outputs are durable: the
+/// run is then complete.
+pub fn finish(dir: &Path) -> Result<(), RunError> {
+    let p = dir.join(PROGRESS);
+    match fs::remove_file(&p) {
+        Ok(()) => {
+            sync_dir(dir);
+            Ok(())
+        }
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(io(&p)(e)),
+    }
+}
+
+/// The longest prefix of `path` that a record proves: hashes the file and
+/// returns the last boundary (of the record's checkpoints and its end)
+/// whose length and hash match, with the hasher state at that point.
+fn proven_prefix(
+    path: &Path,
+    rec: &ProgressRecord,
+) -> Result<Option<(Checkpoint, Sha256)>, RunError> {
+    let mut bounds: Vec<Checkpoint> = rec.checkpoints.clone();
+    if !rec.sha256.is_empty() {
+        bounds.push(Checkpoint {
+            done: rec.done,
+            bytes: rec.bytes,
+            sha256: rec.sha256.clone(),
+        });
+    }
+    bounds.sort_by_key(|c| c.bytes);
+    bounds.dedup();
+    let file = match File::open(path) {
+        Ok(f) => f,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(io(path)(e)),
+    };
+    let len = file.metadata().map_err(io(path))?.len();
+    let mut rd = BufReader::with_capacity(1 << 20, file);
+    let mut h = Sha256::new();
+    let mut at: u64 = 0;
+    let mut best = None;
+    let mut buf = vec![0u8; 1 << 20];
+    for b in bounds.iter().filter(|b| b.bytes <= len) {
+        while at < b.bytes {
+            let want = ((b.bytes - at) as usize).min(buf.len());
+            rd.read_exact(&mut buf[..want]).map_err(io(path))?;
+            h.update(&buf[..want]);
+            at += want as u64;
+        }
+        if hex(h.clone().finalize()) == b.sha256 {
+            best = Some((b.clone(), h.clone()));
+        }
+    }
+    Ok(best)
+}
+
+/// Hashes the whole of `path`: its length and SHA-256.
+fn hash_file(path: &Path) -> Result<(u64, String), RunError> {
+    let file = File::open(path).map_err(io(path))?;
+    let mut rd = BufReader::with_capacity(1 << 20, file);
+    let mut h = Sha256::new();
+    let mut buf = vec![0u8; 1 << 20];
+    let mut n = 0u64;
+    loop {
+        let k = rd.read(&mut buf).map_err(io(path))?;
+        if k == 0 {
+            break;
+        }
+        h.update(&buf[..k]);
+        n += k as u64;
+    }
+    Ok((n, hex(h.finalize())))
+}
+
 /// A chunked run of one batch into `dir`.
 pub struct ChunkedRun<'a> {
     pub dir: &'a Path,
@@ -118,9 +299,203 @@ pub struct ChunkedRun<'a> {
     pub chunk: usize,
     /// What is being run (a resume must match it).
     pub fingerprint: String,
+    /// Let a resume continue on another engine (backend or precision) than
+    /// the one the run was started on.
+    pub allow_mixed: bool,
+}
+
+/// The state of a run in progress.
+struct Store {
+    rec: ProgressRecord,
+    hasher: Sha256,
+}
+
+impl Store {
+    fn checkpoint(&mut self, done: usize, bytes: u64) {
+        let c = Checkpoint {
+            done,
+            bytes,
+            sha256: hex(self.hasher.clone().finalize()),
+        };
+        self.rec.done = done;
+        self.rec.bytes = bytes;
+        self.rec.sha256 = c.sha256.clone();
+        self.rec.checkpoints.push(c);
+        if self.rec.checkpoints.len() > MAX_CHECKPOINTS {
+            let last = self.rec.checkpoints.pop().expect("non-empty");
+            let kept: Vec<Checkpoint> = self
+                .rec
+                .checkpoints
+                .iter()
+                .step_by(2)
+                .cloned()
+                .collect();
+            self.rec.checkpoints = kept;
+            self.rec.checkpoints.push(last);
+        }
+    }
+
+    fn computed(&mut self, start: usize, end: usize, engine: &str) {
+        match self.rec.segments.last_mut() {
+            Some(s) if s.backend == engine && s.end == start => s.end = end,
+            _ => self.rec.segments.push(Segment {
+                start,
+                end,
+                backend: engine.to_string(),
+            }),
+        }
+    }
+
+    /// Forgets everything after instance `done`.
+    fn cut(&mut self, done: usize) {
+        self.rec.checkpoints.retain(|c| c.done <= done);
+        self.rec.segments.retain(|s| s.start < done);
+        if let Some(s) = self.rec.segments.last_mut() {
+            s.end = s.end.min(done);
+        }
+    }
 }
 
 impl ChunkedRun<'_> {
+    fn header_bytes(&self) -> Result<Vec<u8>, RunError> {
+        let p = self.dir.join(PARTIAL);
+        let mut w = csv::Writer::from_writer(Vec::new());
+        w.write_record(&self.header)
+            .map_err(|e| io(&p)(e.into()))?;
+        w.into_inner().map_err(|e| io(&p)(e.into_error()))
+    }
+
+    fn record(&self, rec: &ProgressRecord) -> Result<(), RunError> {
+        let json = serde_json::to_vec_pretty(rec).expect("serialisable");
+        write_atomic(&self.dir.join(PROGRESS), &json)
+    }
+
+    /// A fresh partial file holding the header, and its record.
+    fn fresh(&self, total: usize, engine: &str) -> Result<(Store, File), RunError> {
+        let partial_path = self.dir.join(PARTIAL);
+        // no record may outlive the file it describes
+        finish(self.dir)?;
+        let header = self.header_bytes()?;
+        let mut f = File::create(&partial_path).map_err(io(&partial_path))?;
+        f.write_all(&header).map_err(io(&partial_path))?;
+        f.sync_all().map_err(io(&partial_path))?;
+        fault("fresh-partial");
+        let mut store = Store {
+            rec: ProgressRecord {
+                fingerprint: self.fingerprint.clone(),
+                total,
+                done: 0,
+                bytes: 0,
+                sha256: String::new(),
+                engine: engine.to_string(),
+                checkpoints: Vec::new(),
+                segments: Vec::new(),
+                complete: false,
+            },
+            hasher: Sha256::new(),
+        };
+        store.hasher.update(&header);
+        store.checkpoint(0, header.len() as u64);
+        self.record(&store.rec)?;
+        Ok((store, f))
+    }
+
+    /// Continues from a record: keeps only what the record proves.
+    fn resume(
+        &self,
+        rec: ProgressRecord,
+        total: usize,
+        engine: &str,
+    ) -> Result<Result<(Store, File), Outcome>, RunError> {
+        let partial_path = self.dir.join(PARTIAL);
+        let results_path = self.dir.join(RESULTS);
+        if rec.fingerprint != self.fingerprint || rec.total != total {
+            return Err(RunError::Resume(format!(
+                "{}: the interrupted run was made from another config or sweep (fingerprint {}, {} instances; now {}, {})",
+                self.dir.display(),
+                rec.fingerprint,
+                rec.total,
+                self.fingerprint,
+                total
+            )));
+        }
+        if !rec.engine.is_empty() && rec.engine != engine && !self.allow_mixed {
+            return Err(IntegrityError::new(
+                self.dir.display(),
+                format!(
+                    "the interrupted run was started on {}; resuming it on {engine} would mix engines in one results.csv (resume with the original --backend/--precision, or pass --allow-mixed to record each chunk's engine in the manifest)",
+                    rec.engine
+                ),
+            )
+            .into());
+        }
+        // a kill after the final rename: results.csv, verified, is complete
+        if results_path.exists() && !partial_path.exists() {
+            let (len, sha) = hash_file(&results_path)?;
+            if rec.done == total && len == rec.bytes && sha == rec.sha256 {
+                let mut rec = rec;
+                rec.complete = true;
+                self.record(&rec)?;
+                return Ok(Err(Outcome::Complete {
+                    segments: rec.segments,
+                    computed: 0,
+                }));
+            }
+            // not provably complete: back to a partial file, checked below
+            fs::rename(&results_path, &partial_path).map_err(io(&partial_path))?;
+        }
+        let header = self.header_bytes()?;
+        let starts_with_header = {
+            let mut buf = vec![0u8; header.len()];
+            File::open(&partial_path)
+                .and_then(|mut f| f.read_exact(&mut buf))
+                .is_ok()
+                && buf == header
+        };
+        let proven = if starts_with_header {
+            proven_prefix(&partial_path, &rec)?
+        } else {
+            None
+        };
+        let Some((cp, hasher)) = proven.filter(|(c, _)| c.bytes >= header.len() as u64) else {
+            eprintln!(
+                "warning: {}: nothing in it can be proven against {PROGRESS} (shortened, edited or from another version); recomputing from the start",
+                partial_path.display()
+            );
+            let mut engine_rec = engine.to_string();
+            if !rec.engine.is_empty() && self.allow_mixed {
+                engine_rec = rec.engine.clone();
+            }
+            return self.fresh(total, &engine_rec).map(Ok);
+        };
+        if cp.done < rec.done {
+            eprintln!(
+                "warning: {}: only the first {} of the {} recorded instances could be proven (the rest was shortened or changed); recomputing from there",
+                partial_path.display(),
+                cp.done,
+                rec.done
+            );
+        }
+        let mut f = OpenOptions::new()
+            .write(true)
+            .open(&partial_path)
+            .map_err(io(&partial_path))?;
+        f.set_len(cp.bytes).map_err(io(&partial_path))?;
+        f.sync_all().map_err(io(&partial_path))?;
+        f.seek(SeekFrom::End(0)).map_err(io(&partial_path))?;
+        let mut store = Store { rec, hasher };
+        store.rec.complete = false;
+        store.cut(cp.done);
+        store.rec.done = cp.done;
+        store.rec.bytes = cp.bytes;
+        store.rec.sha256 = cp.sha256.clone();
+        if store.rec.checkpoints.last() != Some(&cp) {
+            store.rec.checkpoints.push(cp);
+        }
+        self.record(&store.rec)?;
+        Ok(Ok((store, f)))
+    }
+
     /// Runs (or, with `resume`, continues) the batch. `row(i, result)` gives
     /// the CSV fields of instance `i`. `progress` is told of instance-steps
     /// done, by the backend as it goes (and at once for the instances
@@ -138,57 +513,36 @@ impl ChunkedRun<'_> {
     ) -> Result<Outcome, RunError> {
         let total = batch.instances.len();
         let partial_path = self.dir.join(PARTIAL);
-        let (mut done, mut file) = match (resume, read_progress(self.dir)?) {
-            (true, Some(rec)) => {
-                if rec.fingerprint != self.fingerprint || rec.total != total {
-                    return Err(RunError::Resume(format!(
-                        "{}: the interrupted run was made from another config or sweep (fingerprint {}, {} instances; now {}, {})",
-                        self.dir.display(),
-                        rec.fingerprint,
-                        rec.total,
-                        self.fingerprint,
-                        total
-                    )));
-                }
-                let mut f = OpenOptions::new()
-                    .write(true)
-                    .open(&partial_path)
-                    .map_err(io(&partial_path))?;
-                f.set_len(rec.bytes).map_err(io(&partial_path))?;
-                f.seek(SeekFrom::End(0)).map_err(io(&partial_path))?;
-                let recovered = Batch::new(
-                    batch.sim.clone(),
-                    batch.instances[..rec.done.min(total)].to_vec(),
-                );
-                progress(recovered.instance_steps());
-                (rec.done, f)
-            }
-            (true, None) => {
+        let engine = engine_identity(&backend.describe());
+        let recovered_steps =
+            |done: usize| -> u64 { (0..done.min(total)).map(|i| batch.windows(i).total()).sum() };
+        let (mut store, mut file) = if resume {
+            let Some(rec) = read_progress(self.dir)? else {
                 return Err(RunError::Resume(format!(
                     "{}: nothing to resume (no {PROGRESS})",
                     self.dir.display()
-                )))
+                )));
+            };
+            match self.resume(rec, total, &engine)? {
+                Ok(s) => s,
+                Err(done) => {
+                    progress(recovered_steps(total));
+                    return Ok(done);
+                }
             }
-            (false, _) => {
-                let mut f = File::create(&partial_path).map_err(io(&partial_path))?;
-                let mut w = csv::Writer::from_writer(Vec::new());
-                w.write_record(&self.header)
-                    .map_err(|e| io(&partial_path)(e.into()))?;
-                let bytes = w
-                    .into_inner()
-                    .map_err(|e| io(&partial_path)(e.into_error()))?;
-                f.write_all(&bytes).map_err(io(&partial_path))?;
-                f.sync_all().map_err(io(&partial_path))?;
-                self.record(total, 0, bytes.len() as u64)?;
-                (0, f)
-            }
+        } else {
+            self.fresh(total, &engine)?
         };
+        let mut done = store.rec.done;
+        let first_done = done;
+        progress(recovered_steps(done));
         let mut active: &dyn Backend = backend;
+        let mut active_engine = engine.clone();
         while done < total {
             if stop.load(Ordering::SeqCst) {
                 return Ok(Outcome::Interrupted { done, total });
             }
-            let end = (done + self.chunk.max(1)).min(total);
+            let end = done.saturating_add(self.chunk.max(1)).min(total);
             let sub = Batch::new(batch.sim.clone(), batch.instances[done..end].to_vec());
             let results = match active.run(&sub, progress) {
                 Ok(r) => r,
@@ -201,6 +555,7 @@ impl ChunkedRun<'_> {
                             fb.describe()
                         );
                         active = fb;
+                        active_engine = engine_identity(&fb.describe());
                         fb.run(&sub, progress)?
                     }
                     _ => return Err(e.into()),
@@ -223,28 +578,55 @@ impl ChunkedRun<'_> {
             let bytes = w
                 .into_inner()
                 .map_err(|e| io(&partial_path)(e.into_error()))?;
-            file.write_all(&bytes).map_err(io(&partial_path))?;
+            let half = bytes.len() / 2;
+            file.write_all(&bytes[..half]).map_err(io(&partial_path))?;
+            fault("chunk-torn");
+            file.write_all(&bytes[half..]).map_err(io(&partial_path))?;
             file.sync_all().map_err(io(&partial_path))?;
+            fault("chunk-written");
             let len = file.stream_position().map_err(io(&partial_path))?;
+            if len != store.rec.bytes + bytes.len() as u64 {
+                return Err(IntegrityError::new(
+                    partial_path.display(),
+                    format!(
+                        "is {len} bytes long after a chunk, expected {}: another process wrote into it",
+                        store.rec.bytes + bytes.len() as u64
+                    ),
+                )
+                .into());
+            }
+            store.hasher.update(&bytes);
+            store.computed(done, end, &active_engine);
             done = end;
-            self.record(total, done, len)?;
+            store.checkpoint(done, len);
+            self.record(&store.rec)?;
+            fault("chunk-durable");
         }
         drop(file);
+        // never rename what is not verified: the file on disk must be what
+        // this run wrote and recorded
+        let (len, sha) = hash_file(&partial_path)?;
+        if len != store.rec.bytes || sha != store.rec.sha256 {
+            return Err(IntegrityError::new(
+                partial_path.display(),
+                format!(
+                    "does not match its record ({len} bytes, expected {}; or another hash): changed by another process; not renamed to {RESULTS} (run again with --resume)",
+                    store.rec.bytes
+                ),
+            )
+            .into());
+        }
         let results_path = self.dir.join(RESULTS);
+        fault("before-rename");
         fs::rename(&partial_path, &results_path).map_err(io(&results_path))?;
-        fs::remove_file(self.dir.join(PROGRESS)).map_err(io(&self.dir.join(PROGRESS)))?;
-        Ok(Outcome::Complete)
-    }
-
-    fn record(&self, total: usize, done: usize, bytes: u64) -> Result<(), RunError> {
-        let rec = ProgressRecord {
-            fingerprint: self.fingerprint.clone(),
-            total,
-            done,
-            bytes,
-        };
-        let json = serde_json::to_vec_pretty(&rec).expect("serialisable");
-        write_atomic(&self.dir.join(PROGRESS), &json)
+        sync_dir(self.dir);
+        fault("after-rename");
+        store.rec.complete = true;
+        self.record(&store.rec)?;
+        Ok(Outcome::Complete {
+            segments: store.rec.segments,
+            computed: done - first_done,
+        })
     }
 }
 
@@ -297,6 +679,7 @@ mod tests {
             header: vec!["id".into(), "x".into()],
             chunk: 3,
             fingerprint: "abc".into(),
+            allow_mixed: false,
         }
         .run(b, fb, &batch(10), &row, resume, stop, &|_| {})
     }
@@ -308,13 +691,17 @@ mod tests {
             fail_after: None,
             calls: AtomicUsize::new(0),
         };
-        assert_eq!(
+        assert!(matches!(
             run(dir.path(), &b, None, false, &AtomicBool::new(false)).unwrap(),
-            Outcome::Complete
-        );
+            Outcome::Complete { computed: 10, .. }
+        ));
         let text = fs::read_to_string(dir.path().join(RESULTS)).unwrap();
         assert_eq!(text.lines().count(), 11);
-        assert!(!dir.path().join(PROGRESS).exists() && !dir.path().join(PARTIAL).exists());
+        // the record stays, complete, until the caller's outputs are written
+        assert!(read_progress(dir.path()).unwrap().unwrap().complete);
+        assert!(!dir.path().join(PARTIAL).exists());
+        finish(dir.path()).unwrap();
+        assert!(!dir.path().join(PROGRESS).exists());
         assert_eq!(b.calls.load(Ordering::SeqCst), 4);
     }
 
@@ -342,10 +729,10 @@ mod tests {
             .unwrap();
         f.write_all(b"6,torn").unwrap();
         assert!(!dir.path().join(RESULTS).exists());
-        assert_eq!(
+        assert!(matches!(
             run(dir.path(), &b, None, true, &AtomicBool::new(false)).unwrap(),
-            Outcome::Complete
-        );
+            Outcome::Complete { computed: 4, .. }
+        ));
         assert_eq!(
             fs::read_to_string(dir.path().join(RESULTS)).unwrap(),
             fs::read_to_string(full.path().join(RESULTS)).unwrap()
@@ -377,6 +764,7 @@ mod tests {
             header: vec!["id".into(), "x".into()],
             chunk: 3,
             fingerprint: "other".into(),
+            allow_mixed: false,
         }
         .run(
             &b,
@@ -402,10 +790,10 @@ mod tests {
             fail_after: None,
             calls: AtomicUsize::new(0),
         };
-        assert_eq!(
+        assert!(matches!(
             run(dir.path(), &gpu, Some(&cpu), false, &AtomicBool::new(false)).unwrap(),
-            Outcome::Complete
-        );
+            Outcome::Complete { .. }
+        ));
         assert_eq!(gpu.calls.load(Ordering::SeqCst), 2);
         assert_eq!(cpu.calls.load(Ordering::SeqCst), 3);
         let text = fs::read_to_string(dir.path().join(RESULTS)).unwrap();
@@ -415,5 +803,117 @@ mod tests {
             .map(|l| l.split(',').next().unwrap())
             .collect();
         assert_eq!(ids, (0..10).map(|i| i.to_string()).collect::<Vec<_>>());
+    }
+
+    fn interrupted_after_two_chunks(dir: &Path) {
+        let failing = Fake {
+            fail_after: Some(2),
+            calls: AtomicUsize::new(0),
+        };
+        assert!(run(dir, &failing, None, false, &AtomicBool::new(false)).is_err());
+    }
+
+    fn ok_backend() -> Fake {
+        Fake {
+            fail_after: None,
+            calls: AtomicUsize::new(0),
+        }
+    }
+
+    #[test]
+    fn a_shortened_or_edited_partial_is_cut_to_what_is_proven() {
+        let full = tempfile::tempdir().unwrap();
+        run(full.path(), &ok_backend(), None, false, &AtomicBool::new(false)).unwrap();
+        let want = fs::read(full.path().join(RESULTS)).unwrap();
+        for damage in ["truncate", "edit", "delete"] {
+            let dir = tempfile::tempdir().unwrap();
+            interrupted_after_two_chunks(dir.path());
+            let p = dir.path().join(PARTIAL);
+            let mut text = fs::read(&p).unwrap();
+            match damage {
+                "truncate" => text.truncate(text.len() - 3),
+                "edit" => {
+                    let at = text.len() - 2;
+                    text[at] = if text[at] == b'7' { b'8' } else { b'7' };
+                }
+                _ => {
+                    // the last row deleted
+                    let body = &text[..text.len() - 1];
+                    let keep = body.iter().rposition(|&b| b == b'\n').unwrap() + 1;
+                    text.truncate(keep);
+                }
+            }
+            fs::write(&p, &text).unwrap();
+            let b = ok_backend();
+            let out = run(dir.path(), &b, None, true, &AtomicBool::new(false)).unwrap();
+            assert!(matches!(out, Outcome::Complete { .. }), "{damage}");
+            let got = fs::read(dir.path().join(RESULTS)).unwrap();
+            assert!(!got.contains(&0u8), "{damage}: NUL bytes");
+            assert_eq!(got, want, "{damage}");
+            // the first chunk (ids 0..3) was proven and kept
+            assert_eq!(b.calls.load(Ordering::SeqCst), 3, "{damage}");
+        }
+    }
+
+    #[test]
+    fn a_kill_after_the_final_rename_resumes_without_recomputing() {
+        let dir = tempfile::tempdir().unwrap();
+        run(dir.path(), &ok_backend(), None, false, &AtomicBool::new(false)).unwrap();
+        let mut rec = read_progress(dir.path()).unwrap().unwrap();
+        rec.complete = false; // the kill came before the record was updated
+        write_atomic(&dir.path().join(PROGRESS), &serde_json::to_vec(&rec).unwrap()).unwrap();
+        let b = ok_backend();
+        let out = run(dir.path(), &b, None, true, &AtomicBool::new(false)).unwrap();
+        assert!(matches!(out, Outcome::Complete { computed: 0, .. }));
+        assert_eq!(b.calls.load(Ordering::SeqCst), 0);
+    }
+
+    struct Other;
+    impl Backend for Other {
+        fn describe(&self) -> String {
+            "gpu (fake, f32)".into()
+        }
+        fn run(&self, batch: &Batch, _p: Progress) -> Result<Vec<InstanceResult>, SimError> {
+            ok_backend().run(batch, &|_| {})
+        }
+    }
+
+    #[test]
+    fn resume_on_another_engine_is_refused_unless_allowed() {
+        let dir = tempfile::tempdir().unwrap();
+        interrupted_after_two_chunks(dir.path());
+        let mk = |allow_mixed| ChunkedRun {
+            dir: dir.path(),
+            header: vec!["id".into(), "x".into()],
+            chunk: 3,
+            fingerprint: "abc".into(),
+            allow_mixed,
+        };
+        let never = AtomicBool::new(false);
+        let e = mk(false)
+            .run(&Other, None, &batch(10), &row, true, &never, &|_| {})
+            .unwrap_err();
+        assert!(matches!(e, RunError::Integrity(_)), "{e}");
+        assert!(e.to_string().contains("started on fake"), "{e}");
+        match mk(true)
+            .run(&Other, None, &batch(10), &row, true, &never, &|_| {})
+            .unwrap()
+        {
+            Outcome::Complete { segments, .. } => assert_eq!(
+                segments,
+                vec![
+                    Segment { start: 0, end: 6, backend: "fake".into() },
+                    Segment { start: 6, end: 10, backend: "gpu (fake, f32)".into() },
+                ]
+            ),
+            o => panic!("{o:?}"),
+        }
+    }
+
+    #[test]
+    fn engine_identity_drops_the_thread_count() {
+        assert_eq!(engine_identity("cpu (2 threads, f64x4, avx2)"), "cpu (f64x4, avx2)");
+        assert_eq!(engine_identity("cpu (1 thread, f64x4, avx2)"), "cpu (f64x4, avx2)");
+        assert_eq!(engine_identity("reference (f64, nalgebra)"), "reference (f64, nalgebra)");
     }
 }

@@ -180,21 +180,43 @@ fn is_range_table(t: &toml::Table) -> bool {
 
 /// Flattens `[sweep.axes]`: quoted dotted keys (`"control.kp" = ...`) and
 /// nested tables (`control.kp = ...`, i.e. `control = { kp = ... }`) both
-/// name `control.kp`.
-fn flatten_axes(prefix: &str, t: &toml::Table, out: &mut Vec<(String, toml::Value)>) {
+/// name `control.kp`. Each entry also gives the key as it is spelled in the
+/// file (`sweep.axes."control.kp"`, `sweep.axes.control.kp`).
+fn flatten_axes(
+    prefix: &str,
+    spelled: &str,
+    t: &toml::Table,
+    out: &mut Vec<(String, String, toml::Value)>,
+) {
     for (k, v) in t {
         let key = if prefix.is_empty() {
             k.clone()
         } else {
             format!("{prefix}.{k}")
         };
+        let part = if k.contains('.') || k.is_empty() {
+            format!("\"{k}\"")
+        } else {
+            k.clone()
+        };
+        let spell = format!("{spelled}.{part}");
         match v {
             toml::Value::Table(inner) if !is_range_table(inner) && key_kind(&key).is_none() => {
-                flatten_axes(&key, inner, out)
+                flatten_axes(&key, &spell, inner, out)
             }
-            _ => out.push((key, v.clone())),
+            _ => out.push((key, spell, v.clone())),
         }
     }
+}
+
+/// The swept keys of a raw `[sweep]` table (for conflict checks), with
+/// their spelling in the file.
+pub fn raw_axis_keys(t: &toml::Table) -> Vec<(String, String)> {
+    let mut flat = Vec::new();
+    if let Some(toml::Value::Table(a)) = t.get("axes") {
+        flatten_axes("", "sweep.axes", a, &mut flat);
+    }
+    flat.into_iter().map(|(k, s, _)| (k, s)).collect()
 }
 
 impl SweepDef {
@@ -285,7 +307,7 @@ impl SweepDef {
             }
         };
         let mut flat = Vec::new();
-        flatten_axes("", axes_table, &mut flat);
+        flatten_axes("", "sweep.axes", axes_table, &mut flat);
         if flat.is_empty() {
             return Err(err(
                 file,
@@ -294,9 +316,34 @@ impl SweepDef {
                 "a sweep needs at least one axis",
             ));
         }
-        let mut axes = Vec::new();
-        for (key, raw) in flat {
-            axes.push(parse_axis(&key, &raw, file)?);
+        if mode == Mode::Grid {
+            for k in ["samples", "seed"] {
+                if let Some(v) = t.get(k) {
+                    return Err(err(
+                        file,
+                        &format!("sweep.{k}"),
+                        v,
+                        "only the random and lhs modes take samples and seed (this sweep is a grid: remove it, or set mode)",
+                    ));
+                }
+            }
+        }
+        let mut axes: Vec<Axis> = Vec::new();
+        let mut spellings: Vec<String> = Vec::new();
+        for (key, spell, raw) in flat {
+            if let Some(i) = axes.iter().position(|a| a.key == key) {
+                return Err(err(
+                    file,
+                    &spell,
+                    &raw,
+                    format!(
+                        "the axis {key} is given twice: as {} and as {spell} (one key, one axis)",
+                        spellings[i]
+                    ),
+                ));
+            }
+            axes.push(parse_axis(&key, &raw, file, mode != Mode::Grid)?);
+            spellings.push(spell);
         }
         let def = SweepDef { mode, axes };
         if def.mode == Mode::Grid {
@@ -331,7 +378,13 @@ impl SweepDef {
     }
 }
 
-fn parse_axis(key: &str, raw: &toml::Value, file: &str) -> Result<Axis, ConfigError> {
+/// `sampled`: a random or lhs sweep, whose ranges need no `steps`.
+fn parse_axis(
+    key: &str,
+    raw: &toml::Value,
+    file: &str,
+    sampled: bool,
+) -> Result<Axis, ConfigError> {
     let name = format!("sweep.axes.\"{key}\"");
     let kind = match key_kind(key) {
         None => return Err(err(file, &name, raw, unknown_key_message(key))),
@@ -425,21 +478,26 @@ fn parse_axis(key: &str, raw: &toml::Value, file: &str) -> Result<Axis, ConfigEr
             let start = num("start")?;
             let stop = num("stop")?;
             let steps = match t.get("steps") {
+                // a sampled axis is drawn from its range; two grid values
+                // (its ends) describe it to the plots
+                None if sampled => 2,
                 None => {
                     return Err(err(
                         file,
                         &format!("{name}.steps"),
                         "(missing)",
-                        "a range needs start, stop and steps",
+                        "a range needs start, stop and steps (steps may be left out in random and lhs modes)",
                     ))
                 }
-                Some(toml::Value::Integer(n)) if *n >= 1 => *n as usize,
+                Some(toml::Value::Integer(n)) if *n >= 1 && (*n as u64) <= MAX_INSTANCES as u64 => {
+                    *n as usize
+                }
                 Some(v) => {
                     return Err(err(
                         file,
                         &format!("{name}.steps"),
                         v,
-                        "steps must be an integer >= 1",
+                        format!("steps must be an integer in [1, {MAX_INSTANCES}]"),
                     ))
                 }
             };

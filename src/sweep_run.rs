@@ -14,7 +14,7 @@ use std::time::{Instant, SystemTime};
 
 use crate::batch::{Backend, Batch, InstanceResult, INDEX_NAMES};
 use crate::config::{parse_cli_value, Config, Value};
-use crate::error::{ConfigError, SimError};
+use crate::error::{ConfigError, IntegrityError, SimError};
 use crate::plot::{self, Curve, Heatmap, LineFigure, Panel, PlotError, Scatter};
 use crate::runner;
 use crate::shard::Shard;
@@ -39,6 +39,8 @@ pub enum RunError {
     },
     #[error("{0}: already complete; nothing to resume")]
     AlreadyComplete(String),
+    #[error(transparent)]
+    Integrity(#[from] IntegrityError),
 }
 
 fn io_err(path: &Path, e: impl std::fmt::Display) -> RunError {
@@ -117,6 +119,63 @@ pub struct JobOptions {
     pub map: Option<String>,
     pub fix: Vec<String>,
     pub pareto: Option<String>,
+    /// The `--set KEY=VALUE` overrides the config was loaded with (a swept
+    /// key among them is an error: the axis would override it).
+    pub sets: Vec<String>,
+}
+
+/// The distinct values of `values`, in first-seen order, in linear time.
+pub fn distinct_values<'a>(values: impl IntoIterator<Item = &'a Value>) -> Vec<Value> {
+    let mut seen = std::collections::HashSet::new();
+    let mut out = Vec::new();
+    for v in values {
+        let key = match v {
+            // 0.0 and -0.0 are one value (as `==` has it)
+            Value::Num(x) => (0u8, if *x == 0.0 { 0 } else { x.to_bits() }),
+            Value::Profile(p) => (1u8, *p as u64),
+        };
+        if seen.insert(key) {
+            out.push(v.clone());
+        }
+    }
+    out
+}
+
+/// The largest number of instance-steps a sweep may hold (about 30 years
+/// of the fastest backend): beyond it no machine can run it.
+pub const MAX_SWEEP_INSTANCE_STEPS: f64 = 1e18;
+
+/// Refuses a key reached twice: a `--set` of a swept key, or a points
+/// column that is also a `[sweep.axes]` axis.
+fn check_twice(cfg: &Config, file: &str, opts: &JobOptions, keys: &[String]) -> Result<(), ConfigError> {
+    for a in &opts.sets {
+        let (k, raw) = crate::config::parse_assignment(a)?;
+        if keys.contains(&k) {
+            let whence = match &opts.points {
+                Some(p) => format!("a column of {}", p.display()),
+                None => format!("an axis of [sweep.axes] in {file}"),
+            };
+            return Err(cerr(
+                "--set",
+                &k,
+                raw,
+                format!("{k} is swept ({whence}): the sweep's values would override --set; remove one"),
+            ));
+        }
+    }
+    if let (Some(p), Some(table)) = (&opts.points, cfg.sweep.as_ref()) {
+        for (k, spell) in sweep::raw_axis_keys(table) {
+            if keys.contains(&k) {
+                return Err(cerr(
+                    &p.display().to_string(),
+                    &k,
+                    "(header)",
+                    format!("{k} is both a column here and an axis in {file} ({spell}); --points runs its rows and ignores [sweep]: remove one"),
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 impl Job {
@@ -131,18 +190,14 @@ impl Job {
                     message: e.to_string(),
                 })?;
                 let pts = sweep::parse_points_csv(&text, &pfile)?;
+                check_twice(&cfg, file, opts, &pts.keys)?;
                 let ex = sweep::expand(&cfg, &pts.keys, pts.points, &pfile)?;
                 let axes = pts
                     .keys
                     .iter()
                     .enumerate()
                     .map(|(a, k)| {
-                        let mut values: Vec<Value> = Vec::new();
-                        for p in &ex.points {
-                            if !values.contains(&p[a]) {
-                                values.push(p[a].clone());
-                            }
-                        }
+                        let values = distinct_values(ex.points.iter().map(|p| &p[a]));
                         AxisInfo {
                             key: k.clone(),
                             numeric: crate::config::key_kind(k)
@@ -160,12 +215,28 @@ impl Job {
                 (def, axes, ex, false)
             }
             None => {
+                if let Some(t) = cfg.sweep.as_ref() {
+                    let keys: Vec<String> =
+                        sweep::raw_axis_keys(t).into_iter().map(|(k, _)| k).collect();
+                    check_twice(&cfg, file, opts, &keys)?;
+                }
                 let (def, ex) = sweep::expand_config(&cfg, file)?;
                 let axes = axis_infos(&def);
                 let json = serde_json::to_value(cfg.sweep.as_ref()).unwrap_or_default();
                 (json, axes, ex, def.mode == Mode::Grid)
             }
         };
+        let work: f64 = (0..expanded.batch.instances.len())
+            .map(|i| expanded.batch.windows(i).total() as f64)
+            .sum();
+        if work > MAX_SWEEP_INSTANCE_STEPS {
+            return Err(cerr(
+                file,
+                "instance-steps",
+                format!("{work:.3e}"),
+                format!("more than {MAX_SWEEP_INSTANCE_STEPS:.0e}: no machine can run this sweep (fewer instances, fewer cycles or a larger sim.dt)"),
+            ));
+        }
         let fixes = parse_fixes(&opts.fix, &axes)?;
         let plan = plan_plots(&axes, grid, opts.map.as_deref(), &fixes)?;
         let pareto = match &opts.pareto {
@@ -214,12 +285,7 @@ pub fn axis_infos(def: &SweepDef) -> Vec<AxisInfo> {
     def.axes
         .iter()
         .map(|a| {
-            let mut values = Vec::new();
-            for v in a.grid_values() {
-                if !values.contains(&v) {
-                    values.push(v);
-                }
-            }
+            let values = distinct_values(a.grid_values().iter());
             AxisInfo {
                 key: a.key.clone(),
                 values,
@@ -507,26 +573,81 @@ pub fn holds_results(dir: &Path) -> bool {
     OUTPUTS[..2].iter().any(|f| dir.join(f).exists())
 }
 
-/// The files an earlier run's manifest lists (and the fixed outputs).
-fn previous_outputs(dir: &Path) -> Vec<PathBuf> {
-    let mut v: Vec<PathBuf> = OUTPUTS.iter().map(|f| dir.join(f)).collect();
-    if let Ok(text) = std::fs::read_to_string(dir.join("manifest.json")) {
-        if let Ok(m) = serde_json::from_str::<serde_json::Value>(&text) {
-            if let Some(files) = m.get("files").and_then(|f| f.as_array()) {
-                for f in files.iter().filter_map(|f| f.as_str()) {
-                    // only plain names inside the directory
-                    if !f.contains('/') && !f.contains('\\') && !f.starts_with('.') {
-                        v.push(dir.join(f));
-                    }
-                }
-            }
+/// Whether a file name is one that this tool writes into an output folder.
+pub fn is_own_output(name: &str) -> bool {
+    OUTPUTS.contains(&name)
+        || INDEX_NAMES.iter().any(|n| name == format!("{n}.png"))
+        || name == runner::PARTIAL
+        || name == runner::PROGRESS
+}
+
+/// The manifest of `dir` when it is one this tool wrote (a JSON object with
+/// `hexsweep_version` and a known `command`): `Ok(None)` when there is none,
+/// an integrity refusal when there is another file by that name.
+pub fn own_manifest(dir: &Path) -> Result<Option<serde_json::Value>, IntegrityError> {
+    let path = dir.join("manifest.json");
+    let text = match std::fs::read_to_string(&path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(IntegrityError::new(path.display(), format!("unreadable: {e}"))),
+    };
+    let m: Option<serde_json::Value> = serde_json::from_str(&text).ok();
+    match m {
+        Some(m)
+            if m.get("hexsweep_version").is_some()
+                && matches!(
+                    m.get("command").and_then(|c| c.as_str()),
+                    Some("sweep" | "merge" | "tune")
+                ) =>
+        {
+            Ok(Some(m))
+        }
+        _ => Err(IntegrityError::new(
+            path.display(),
+            "was not written by hexsweep; it and the files it may list are left alone (remove them yourself to use this folder)",
+        )),
+    }
+}
+
+/// The files of an earlier run that `--force` may delete: the fixed outputs
+/// and those its (own) manifest lists, but only names this tool writes, and
+/// never the files of the job being run (its config or points file).
+fn previous_outputs(dir: &Path, keep: &[PathBuf]) -> Result<Vec<PathBuf>, IntegrityError> {
+    let manifest = own_manifest(dir)?;
+    let progress = runner::read_progress(dir).ok().flatten();
+    if manifest.is_none() && progress.is_none() && dir.join("results.csv").exists() {
+        return Err(IntegrityError::new(
+            dir.join("results.csv").display(),
+            "no manifest.json or progress.json of hexsweep accounts for it; --force will not delete it (remove it yourself)",
+        ));
+    }
+    let mut names: Vec<String> = OUTPUTS.iter().map(|f| f.to_string()).collect();
+    if let Some(files) = manifest
+        .as_ref()
+        .and_then(|m| m.get("files"))
+        .and_then(|f| f.as_array())
+    {
+        names.extend(files.iter().filter_map(|f| f.as_str()).map(String::from));
+    }
+    let keep: Vec<PathBuf> = keep.iter().filter_map(|k| k.canonicalize().ok()).collect();
+    let mut v = Vec::new();
+    for n in names {
+        if !is_own_output(&n) {
+            continue;
+        }
+        let p = dir.join(&n);
+        if p.canonicalize().is_ok_and(|c| keep.contains(&c)) {
+            continue;
+        }
+        if !v.contains(&p) {
+            v.push(p);
         }
     }
-    v
+    Ok(v)
 }
 
 /// Checks the output directory before anything runs: an existing directory
-/// with results is refused unless `force`.
+/// with results, or with an interrupted run, is refused unless `force`.
 pub fn check_out_dir(dir: &Path, force: bool) -> Result<(), ConfigError> {
     if dir.exists() && !dir.is_dir() {
         return Err(ConfigError::Io {
@@ -534,11 +655,35 @@ pub fn check_out_dir(dir: &Path, force: bool) -> Result<(), ConfigError> {
             message: "exists and is not a directory".into(),
         });
     }
+    if !force && dir.join(runner::PROGRESS).exists() {
+        return Err(ConfigError::Io {
+            file: dir.display().to_string(),
+            message: "holds an interrupted run (continue it with --resume, or replace it with --force)".into(),
+        });
+    }
     if holds_results(dir) && !force {
         return Err(ConfigError::Io {
             file: dir.display().to_string(),
             message: "holds the results of an earlier run (use --force to replace them)".into(),
         });
+    }
+    Ok(())
+}
+
+/// A shard's parent folder must not hold the results of an unsharded run
+/// (a later `merge` would replace them).
+fn check_shard_parent(base: &Path) -> Result<(), IntegrityError> {
+    let m = own_manifest(base)?;
+    let merged = m
+        .as_ref()
+        .and_then(|m| m.get("command"))
+        .and_then(|c| c.as_str())
+        == Some("merge");
+    if !merged && (m.is_some() || base.join("results.csv").exists() || base.join(runner::PROGRESS).exists()) {
+        return Err(IntegrityError::new(
+            base.display(),
+            "holds the results of an unsharded run; its shards (and their merge) would replace them: give the shards a folder of their own",
+        ));
     }
     Ok(())
 }
@@ -558,6 +703,9 @@ pub struct RunOptions<'a> {
     pub fallback: Option<&'a dyn Backend>,
     /// Set (by Ctrl-C) to stop after the current chunk.
     pub stop: Option<&'a AtomicBool>,
+    /// Let `resume` continue on another engine (backend, precision) than
+    /// the run was started on; the manifest then records each chunk's.
+    pub allow_mixed: bool,
 }
 
 /// Default chunk size, in instance-steps: a few seconds on a CPU, well under
@@ -622,6 +770,24 @@ pub fn run_job_with(
     };
     let dir = dir_buf.as_path();
     let fp = fingerprint(job);
+    if opts.shard.is_some() {
+        check_shard_parent(base)?;
+    }
+    if dir.exists() && !dir.is_dir() {
+        check_out_dir(dir, opts.force)?;
+    }
+    // the folder is this run's alone from here on
+    let created = !dir.exists();
+    std::fs::create_dir_all(dir).map_err(|e| io_err(dir, e))?;
+    let lock = match crate::lock::lock_dir(dir) {
+        Ok(l) => l,
+        Err(e) => {
+            if created {
+                let _ = std::fs::remove_dir(dir);
+            }
+            return Err(e.into());
+        }
+    };
     let interrupted = runner::read_progress(dir).ok().flatten();
     if opts.resume {
         if interrupted.is_none() && holds_results(dir) {
@@ -631,10 +797,11 @@ pub fn run_job_with(
                     .and_then(|t| serde_json::from_str(&t).ok())
                     .unwrap_or_default();
                 if m.get("config_hash").and_then(|h| h.as_str()) != Some(fp.as_str()) {
-                    return Err(RunError::Io {
-                        path: dir.display().to_string(),
-                        message: "holds the complete results of a different config or sweep; --resume refuses it (use --force to replace them)".into(),
-                    });
+                    return Err(IntegrityError::new(
+                        dir.display(),
+                        "holds the complete results of a different config or sweep; --resume refuses it (use --force to replace them)",
+                    )
+                    .into());
                 }
                 return Err(RunError::AlreadyComplete(dir.display().to_string()));
             }
@@ -648,18 +815,21 @@ pub fn run_job_with(
             });
         }
     }
-    let created = !dir.exists();
-    std::fs::create_dir_all(dir).map_err(|e| io_err(dir, e))?;
-    let cleanup = || {
+    let cleanup = move || {
         if created {
             let _ = std::fs::remove_file(dir.join(runner::PARTIAL));
             let _ = std::fs::remove_file(dir.join(runner::PROGRESS));
+            drop(lock);
             let _ = std::fs::remove_dir(dir); // only if now empty
         }
     };
     // an old run no longer looks complete once its manifest is gone
     let old = if opts.force {
-        previous_outputs(dir)
+        let mut keep = vec![PathBuf::from(&job.file)];
+        if let Some(p) = job.definition.get("points").and_then(|p| p.as_str()) {
+            keep.push(PathBuf::from(p));
+        }
+        previous_outputs(dir, &keep)?
     } else {
         Vec::new()
     };
@@ -698,6 +868,7 @@ pub fn run_job_with(
         header: sweep::results_header(job.keys()),
         chunk,
         fingerprint: fp.clone(),
+        allow_mixed: opts.allow_mixed,
     };
     let first = ids.start;
     let row = |i: usize, r: &InstanceResult| sweep::results_row(first + i, &points[i], r);
@@ -711,8 +882,8 @@ pub fn run_job_with(
         &|s| report.advance(s),
     );
     report.finish();
-    match outcome {
-        Ok(runner::Outcome::Complete) => {}
+    let (segments, computed) = match outcome {
+        Ok(runner::Outcome::Complete { segments, computed }) => (segments, computed),
         Ok(runner::Outcome::Interrupted { done, total }) => {
             return Err(RunError::Interrupted {
                 dir: dir.display().to_string(),
@@ -724,13 +895,18 @@ pub fn run_job_with(
             cleanup();
             return Err(e.into());
         }
+        Err(runner::RunError::Integrity(e)) => return Err(e.into()),
         Err(e) => {
             return Err(RunError::Io {
                 path: dir.display().to_string(),
                 message: e.to_string(),
             })
         }
-    }
+    };
+    // the work of this process alone (a resume recovers the rest)
+    let steps_run: u64 = (n - computed.min(n)..n)
+        .map(|i| batch.windows(i).total())
+        .sum();
     let wall = start.elapsed().as_secs_f64();
     let t1 = SystemTime::now();
     let rpath = dir.join("results.csv");
@@ -826,14 +1002,18 @@ pub fn run_job_with(
         "diverged": diverged,
         "instance_steps": steps,
         "wall_s": wall,
-        "instance_steps_per_s": steps as f64 / wall.max(1e-9),
+        "instance_steps_run": steps_run,
+        "instance_steps_per_s": steps_run as f64 / wall.max(1e-9),
+        "segments": segments_json(&segments, first),
         "files": files,
         "notes": notes,
     });
+    runner::fault("before-manifest");
     write_atomically(&dir.join("manifest.json"), |w| {
         serde_json::to_writer_pretty(&mut *w, &manifest).map_err(|e| e.to_string())?;
         w.write_all(b"\n").map_err(|e| e.to_string())
     })?;
+    runner::finish(dir).map_err(|e| io_err(dir, e))?;
     Ok(Summary {
         instances: n,
         diverged,
@@ -843,6 +1023,15 @@ pub fn run_job_with(
         notes,
         results,
     })
+}
+
+/// Which engine computed which ids (ids of the whole sweep).
+fn segments_json(segments: &[runner::Segment], first: usize) -> serde_json::Value {
+    segments
+        .iter()
+        .map(|s| serde_json::json!({"ids": [first + s.start, first + s.end], "backend": s.backend}))
+        .collect::<Vec<_>>()
+        .into()
 }
 
 /// Writes `path` atomically: `write` fills a buffer that `runner::write_atomic`

@@ -294,3 +294,42 @@ pub fn assert_divergence_isolated(
         "the stable instances' results must not change"
     );
 }
+
+/// The real binary, quiet, with no scheduler variables and no stdin.
+pub fn hexsweep() -> std::process::Command {
+    let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_hexsweep"));
+    c.env("HEXSWEEP_NO_PROGRESS", "1")
+        .env_remove("SLURM_ARRAY_TASK_ID")
+        .env_remove("JOB_COMPLETION_INDEX")
+        .env_remove("HEXSWEEP_FAULT")
+        .stdin(std::process::Stdio::null());
+    c
+}
+
+/// Runs the binary with `args` and extra environment variables.
+pub fn run_hexsweep(args: &[&str], env: &[(&str, &str)]) -> std::process::Output {
+    let mut c = hexsweep();
+    c.args(args);
+    for (k, v) in env {
+        c.env(k, v);
+    }
+    c.output().expect("run hexsweep")
+}
+
+/// The stderr of a run, as text.
+pub fn stderr_of(o: &std::process::Output) -> String {
+    String::from_utf8_lossy(&o.stderr).to_string()
+}
+
+/// The names in a folder, sorted.
+pub fn names_in(dir: &std::path::Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .map(|r| {
+            r.filter_map(|e| e.ok())
+                .map(|e| e.file_name().to_string_lossy().to_string())
+                .collect()
+        })
+        .unwrap_or_default();
+    v.sort();
+    v
+}

@@ -1,0 +1,448 @@
+//! Output integrity under attack (issue 12), through the real binary: keys
+//! reached twice, merges of misnamed shards, resumes over damaged files,
+//! concurrent runs, foreign files, mixed engines, every kill window (by the
+//! fault-injection hook HEXSWEEP_FAULT, not by timing), hostile sizes.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use common::{hexsweep, run_hexsweep as run, stderr_of as stderr};
+
+/// 10 instances at dt = 1e-4 (one collapses).
+const FAST: &str = "[sim]\ndt = 1e-4\nwarmup_cycles = 0.5\neval_cycles = 0.5\n\
+[sweep]\nmode = \"grid\"\n[sweep.axes]\n\"control.kf_low\" = { start = 0.0, stop = 0.9, steps = 10 }\n";
+
+/// 24 instances of about 0.2 s each on the reference.
+const SLOW: &str = "[sim]\ndt = 1e-5\nwarmup_cycles = 0.5\neval_cycles = 0.5\n\
+[sweep]\nmode = \"grid\"\n[sweep.axes]\n\"control.kf_low\" = { start = 0.3, stop = 0.9, steps = 24 }\n";
+
+fn write(dir: &Path, name: &str, text: &str) -> String {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p.display().to_string()
+}
+
+fn s(p: &Path) -> String {
+    p.display().to_string()
+}
+
+/// `sweep CFG --out OUT --backend B --chunk 2` and extra arguments.
+fn sweep(cfg: &str, out: &Path, backend: &str, extra: &[&str], env: &[(&str, &str)]) -> std::process::Output {
+    let o = s(out);
+    let mut a = vec!["sweep", cfg, "--out", &o, "--backend", backend, "--chunk", "2"];
+    a.extend(extra);
+    run(&a, env)
+}
+
+fn ok(o: &std::process::Output) {
+    assert!(o.status.success(), "exit {:?}: {}", o.status.code(), stderr(o));
+}
+
+/// The complete, uninterrupted results of FAST on `backend`.
+fn reference_results(dir: &Path, cfg: &str, backend: &str) -> Vec<u8> {
+    let full = dir.join(format!("full-{backend}"));
+    ok(&sweep(cfg, &full, backend, &[], &[]));
+    std::fs::read(full.join("results.csv")).unwrap()
+}
+
+fn manifest(dir: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("manifest.json")).unwrap()).unwrap()
+}
+
+/// A run that aborts at a fault point (as a kill would).
+fn killed_at(cfg: &str, out: &Path, backend: &str, point: &str, extra: &[&str]) {
+    let o = sweep(cfg, out, backend, extra, &[("HEXSWEEP_FAULT", point)]);
+    assert!(!o.status.success(), "{point}: the fault did not fire: {}", stderr(&o));
+    assert!(stderr(&o).contains("HEXSWEEP_FAULT"), "{point}: {}", stderr(&o));
+}
+
+// 1 ---------------------------------------------------------------------
+
+#[test]
+fn a_key_reached_twice_is_a_config_error_naming_both_places() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let cfg = write(
+        dir.path(),
+        "twice.toml",
+        "[sim]\ndt = 1e-4\nwarmup_cycles = 0.5\neval_cycles = 0.5\n[sweep.axes]\n\"control.kp\" = [1000, 2000]\ncontrol.kp = [3000]\n",
+    );
+    let o = sweep(&cfg, &out, "cpu", &[], &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(
+        e.contains("twice.toml") && e.contains("sweep.axes.\"control.kp\"") && e.contains("sweep.axes.control.kp"),
+        "{e}"
+    );
+    assert!(!out.exists(), "nothing created");
+
+    // --set of a swept key blames --set and names the axis
+    let fast = write(dir.path(), "fast.toml", FAST);
+    let o = sweep(&fast, &out, "cpu", &["--set", "control.kf_low=0.5"], &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(e.contains("--set") && e.contains("control.kf_low") && e.contains("[sweep.axes]"), "{e}");
+    assert!(!out.exists());
+
+    // a points column that is also an axis of the config
+    let pts = write(dir.path(), "p.csv", "control.kf_low\n0.2\n0.4\n");
+    let o = sweep(&fast, &out, "cpu", &["--points", &pts], &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(e.contains("p.csv") && e.contains("fast.toml") && e.contains("control.kf_low"), "{e}");
+    assert!(!out.exists());
+
+    // samples in grid mode is named, not ignored
+    let grid = write(dir.path(), "grid.toml", &FAST.replace("mode = \"grid\"", "mode = \"grid\"\nsamples = 5"));
+    let o = sweep(&grid, &out, "cpu", &[], &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("sweep.samples"), "{}", stderr(&o));
+    // random axes need no steps
+    let rnd = write(
+        dir.path(),
+        "rnd.toml",
+        "[sim]\ndt = 1e-4\nwarmup_cycles = 0.5\neval_cycles = 0.5\n[sweep]\nmode = \"random\"\nsamples = 3\n[sweep.axes]\n\"control.kf_low\" = { start = 0.3, stop = 0.9 }\n",
+    );
+    let o = sweep(&rnd, &out, "cpu", &[], &[]);
+    ok(&o);
+    let text = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    assert_eq!(text.lines().count(), 4, "{text}");
+}
+
+// 2 ---------------------------------------------------------------------
+
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap() {
+        let e = e.unwrap();
+        std::fs::copy(e.path(), to.join(e.file_name())).unwrap();
+    }
+}
+
+#[test]
+fn merge_identifies_shards_by_their_manifests_and_refuses_second_names() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = write(dir.path(), "fast.toml", FAST);
+    let want = reference_results(dir.path(), &cfg, "cpu");
+    let out = dir.path().join("out");
+    for k in ["0/3", "1/3", "2/3"] {
+        ok(&sweep(&cfg, &out, "cpu", &["--shard", k], &[]));
+    }
+    let one = out.join("shard-1-of-3");
+    let mut second_names: Vec<(String, Box<dyn Fn(&Path)>)> = vec![
+        ("shard-01-of-3".into(), Box::new(|p: &Path| copy_dir(&one, p))),
+        ("shard-1-of-03".into(), Box::new(|p: &Path| copy_dir(&one, p))),
+        ("shard-+2-of-03".into(), Box::new(|p: &Path| copy_dir(&one, p))),
+    ];
+    #[cfg(unix)]
+    second_names.push((
+        "shard-1-of-3-link".into(),
+        Box::new(|p: &Path| std::os::unix::fs::symlink(&one, p).unwrap()),
+    ));
+    for (name, make) in &second_names {
+        let p = out.join(name);
+        make(&p);
+        let o = run(&["merge", &s(&out)], &[]);
+        assert_eq!(o.status.code(), Some(3), "{name}: {}", stderr(&o));
+        assert!(stderr(&o).contains(name.as_str()), "{name}: {}", stderr(&o));
+        assert!(!out.join("results.csv").exists(), "{name}: a failed merge leaves no results.csv");
+        assert!(!out.join("manifest.json").exists(), "{name}");
+        let _ = std::fs::remove_dir_all(&p).or_else(|_| std::fs::remove_file(&p));
+    }
+    // a symlink under a shard's own name
+    #[cfg(unix)]
+    {
+        let two = out.join("shard-2-of-3");
+        std::fs::rename(&two, out.join("saved")).unwrap();
+        std::os::unix::fs::symlink(&one, &two).unwrap();
+        let o = run(&["merge", &s(&out)], &[]);
+        assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+        assert!(stderr(&o).contains("symbolic link"), "{}", stderr(&o));
+        assert!(!out.join("results.csv").exists());
+        std::fs::remove_file(&two).unwrap();
+        std::fs::rename(out.join("saved"), &two).unwrap();
+    }
+    let o = run(&["merge", &s(&out)], &[]);
+    ok(&o);
+    assert_eq!(std::fs::read(out.join("results.csv")).unwrap(), want);
+    let m = manifest(&out);
+    assert_eq!(
+        m["merged_from"],
+        serde_json::json!(["shard-0-of-3", "shard-1-of-3", "shard-2-of-3"])
+    );
+}
+
+// 3 ---------------------------------------------------------------------
+
+#[test]
+fn resume_verifies_what_it_keeps_and_recomputes_the_rest() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = write(dir.path(), "fast.toml", FAST);
+    let want = reference_results(dir.path(), &cfg, "cpu");
+    let damages: [(&str, fn(&mut Vec<u8>)); 4] = [
+        ("truncated mid-line", |t| {
+            let n = t.len() - 7;
+            t.truncate(n)
+        }),
+        ("a row deleted", |t| {
+            let text = String::from_utf8(t.clone()).unwrap();
+            let mut lines: Vec<&str> = text.lines().collect();
+            lines.remove(2);
+            *t = (lines.join("\n") + "\n").into_bytes();
+        }),
+        ("a value edited off the axis", |t| {
+            let text = String::from_utf8(t.clone()).unwrap();
+            let mut lines: Vec<String> = text.lines().map(String::from).collect();
+            let mut f: Vec<String> = lines[2].split(',').map(String::from).collect();
+            f[1] = "0.55".into();
+            lines[2] = f.join(",");
+            *t = (lines.join("\n") + "\n").into_bytes();
+        }),
+        ("emptied", |t| t.clear()),
+    ];
+    for (what, damage) in damages {
+        let out = dir.path().join(what.replace(' ', "-"));
+        killed_at(&cfg, &out, "cpu", "chunk-durable:3", &[]);
+        let p = out.join("results.csv.partial");
+        let mut bytes = std::fs::read(&p).unwrap();
+        damage(&mut bytes);
+        std::fs::write(&p, &bytes).unwrap();
+        let o = sweep(&cfg, &out, "cpu", &["--resume"], &[]);
+        ok(&o);
+        let got = std::fs::read(out.join("results.csv")).unwrap();
+        assert!(!got.contains(&0), "{what}: NUL bytes");
+        assert_eq!(got, want, "{what}");
+        assert!(out.join("manifest.json").exists(), "{what}");
+        assert!(!out.join("progress.json").exists(), "{what}");
+        assert!(stderr(&o).contains("warning"), "{what}: the loss is said: {}", stderr(&o));
+    }
+    // a kill after --force truncated the old run's partial file
+    let out = dir.path().join("forced");
+    killed_at(&cfg, &out, "cpu", "chunk-durable:3", &[]);
+    killed_at(&cfg, &out, "cpu", "fresh-partial", &["--force"]);
+    ok(&sweep(&cfg, &out, "cpu", &["--resume"], &[]));
+    assert_eq!(std::fs::read(out.join("results.csv")).unwrap(), want);
+}
+
+// 4 ---------------------------------------------------------------------
+
+#[test]
+fn a_second_run_into_a_folder_in_use_is_refused_naming_the_holder() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = write(dir.path(), "slow.toml", SLOW);
+    let out = dir.path().join("out");
+    let mut child = hexsweep()
+        .args(["sweep", &cfg, "--out", &s(&out), "--backend", "reference", "--chunk", "2"])
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let t = Instant::now();
+    while !out.join("progress.json").exists() {
+        assert!(t.elapsed() < Duration::from_secs(60), "no progress");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    for extra in [&["--resume"][..], &["--force"][..]] {
+        let o = sweep(&cfg, &out, "reference", extra, &[]);
+        assert_eq!(o.status.code(), Some(3), "{extra:?}: {}", stderr(&o));
+        assert!(
+            stderr(&o).contains(&format!("pid {}", child.id())),
+            "{extra:?}: {}",
+            stderr(&o)
+        );
+    }
+    let o = run(&["merge", &s(&out)], &[]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    child.kill().unwrap();
+    child.wait().unwrap();
+    // the refused runs changed nothing: the first one's work resumes
+    ok(&sweep(&cfg, &out, "reference", &["--resume"], &[]));
+    let mut rd = csv::Reader::from_path(out.join("results.csv")).unwrap();
+    let ids: Vec<usize> = rd.records().map(|r| r.unwrap()[0].parse().unwrap()).collect();
+    assert_eq!(ids, (0..24).collect::<Vec<_>>());
+    assert!(!std::fs::read(out.join("results.csv")).unwrap().contains(&0));
+    assert!(!out.join(".hexsweep.lock").exists());
+}
+
+// 5 ---------------------------------------------------------------------
+
+#[test]
+fn only_files_this_tool_wrote_are_deleted_or_replaced() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    std::fs::create_dir_all(&out).unwrap();
+    // the config lives in the output folder; a foreign manifest lists it
+    let cfg = write(&out, "fast.toml", FAST);
+    write(&out, "notes.txt", "mine");
+    let foreign = "{\"files\": [\"fast.toml\", \"notes.txt\", \"results.csv\"]}";
+    write(&out, "manifest.json", foreign);
+    write(&out, "results.csv", "not hexsweep's");
+    let o = sweep(&cfg, &out, "cpu", &["--force"], &[]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    assert_eq!(std::fs::read_to_string(out.join("manifest.json")).unwrap(), foreign);
+    assert_eq!(std::fs::read_to_string(out.join("results.csv")).unwrap(), "not hexsweep's");
+    assert!(out.join("fast.toml").exists() && out.join("notes.txt").exists());
+
+    // hexsweep's own manifest, edited to list the config and other files
+    std::fs::remove_file(out.join("manifest.json")).unwrap();
+    std::fs::remove_file(out.join("results.csv")).unwrap();
+    ok(&sweep(&cfg, &out, "cpu", &[], &[]));
+    let mut m = manifest(&out);
+    m["files"] = serde_json::json!(["results.csv", "fast.toml", "notes.txt", "eps_xH.png"]);
+    std::fs::write(out.join("manifest.json"), m.to_string()).unwrap();
+    ok(&sweep(&cfg, &out, "cpu", &["--force"], &[]));
+    assert_eq!(std::fs::read_to_string(out.join("fast.toml")).unwrap(), FAST);
+    assert_eq!(std::fs::read_to_string(out.join("notes.txt")).unwrap(), "mine");
+    let done = std::fs::read(out.join("results.csv")).unwrap();
+
+    // a shard into a folder holding a finished unsharded run; then merge
+    let o = sweep(&cfg, &out, "cpu", &["--shard", "0/2"], &[]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    assert!(!out.join("shard-0-of-2").exists());
+    let o = run(&["merge", &s(&out)], &[]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    assert_eq!(std::fs::read(out.join("results.csv")).unwrap(), done);
+    assert_eq!(manifest(&out)["command"], "sweep");
+
+    // simulate --trace does not replace a file without --force
+    let trace = dir.path().join("trace.csv");
+    std::fs::write(&trace, "precious").unwrap();
+    let sim = write(dir.path(), "one.toml", "[sim]\ndt = 1e-4\nwarmup_cycles = 0.2\neval_cycles = 0.2\n");
+    let o = run(&["simulate", &sim, "--trace", &s(&trace)], &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert_eq!(std::fs::read_to_string(&trace).unwrap(), "precious");
+    let o = run(&["simulate", &sim, "--trace", &s(&trace), "--force"], &[]);
+    ok(&o);
+    assert!(std::fs::read_to_string(&trace).unwrap().starts_with("t"));
+}
+
+// 6 ---------------------------------------------------------------------
+
+#[test]
+fn resume_on_another_engine_is_refused_unless_allowed_and_then_recorded() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = write(dir.path(), "fast.toml", FAST);
+    let out = dir.path().join("out");
+    killed_at(&cfg, &out, "reference", "chunk-durable:2", &[]);
+    let before = std::fs::read(out.join("results.csv.partial")).unwrap();
+    let o = sweep(&cfg, &out, "cpu", &["--resume"], &[]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    assert!(stderr(&o).contains("started on reference"), "{}", stderr(&o));
+    assert_eq!(std::fs::read(out.join("results.csv.partial")).unwrap(), before);
+    assert!(!out.join("results.csv").exists());
+    ok(&sweep(&cfg, &out, "cpu", &["--resume", "--allow-mixed"], &[]));
+    let m = manifest(&out);
+    let seg = m["segments"].as_array().unwrap();
+    assert_eq!(seg.len(), 2, "{seg:?}");
+    assert_eq!(seg[0]["ids"], serde_json::json!([0, 4]));
+    assert!(seg[0]["backend"].as_str().unwrap().starts_with("reference"));
+    assert_eq!(seg[1]["ids"], serde_json::json!([4, 10]));
+    assert!(seg[1]["backend"].as_str().unwrap().starts_with("cpu"));
+    // the rows of the reference run are kept byte for byte
+    let got = std::fs::read(out.join("results.csv")).unwrap();
+    assert!(got.starts_with(&before));
+}
+
+// 7 ---------------------------------------------------------------------
+
+#[test]
+fn every_kill_window_resumes_without_recomputing_finished_chunks() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = write(dir.path(), "fast.toml", FAST);
+    let want = reference_results(dir.path(), &cfg, "cpu");
+    for point in ["before-rename", "after-rename", "before-manifest", "chunk-torn:3", "chunk-written:3"] {
+        let out = dir.path().join(point.replace(':', "-"));
+        killed_at(&cfg, &out, "cpu", point, &[]);
+        // not mistaken for a finished run, nor overwritten without a word
+        let o = sweep(&cfg, &out, "cpu", &[], &[]);
+        assert_eq!(o.status.code(), Some(2), "{point}: {}", stderr(&o));
+        assert!(stderr(&o).contains("--resume"), "{point}: {}", stderr(&o));
+        let o = sweep(&cfg, &out, "cpu", &["--resume"], &[]);
+        ok(&o);
+        assert_eq!(std::fs::read(out.join("results.csv")).unwrap(), want, "{point}");
+        let m = manifest(&out);
+        let run_now = m["instance_steps_run"].as_u64().unwrap();
+        let all = m["instance_steps"].as_u64().unwrap();
+        if point.starts_with("chunk") {
+            // chunks 0 and 1 were durable: only the rest ran again
+            assert!(run_now > 0 && run_now < all, "{point}: {run_now} of {all}");
+        } else {
+            assert_eq!(run_now, 0, "{point}: nothing recomputed");
+        }
+        assert!(!out.join("progress.json").exists(), "{point}");
+        assert!(!out.join("results.csv.partial").exists(), "{point}");
+        assert!(out.join("eps_xH.png").exists(), "{point}: plots drawn");
+    }
+}
+
+// 9 ---------------------------------------------------------------------
+
+#[test]
+fn sizes_no_machine_can_run_are_refused_before_anything_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let cfg = write(dir.path(), "fast.toml", FAST);
+    for set in ["sim.eval_cycles=922337203685477.6", "sim.dt=1e-300"] {
+        let o = sweep(&cfg, &out, "cpu", &["--set", set, "--yes"], &[]);
+        assert_eq!(o.status.code(), Some(2), "{set}: {}", stderr(&o));
+        assert!(stderr(&o).contains("no machine can run"), "{set}: {}", stderr(&o));
+        assert!(!out.exists(), "{set}");
+    }
+    let one = write(dir.path(), "one.toml", "");
+    let o = run(&["simulate", &one, "--set", "sim.dt=1e-300"], &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(o.stdout.is_empty());
+}
+
+// 10 --------------------------------------------------------------------
+
+#[test]
+fn a_large_points_csv_is_read_in_linear_time() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let cfg = write(dir.path(), "base.toml", "[sim]\ndt = 1e-4\nwarmup_cycles = 0.5\neval_cycles = 0.5\n");
+    let mut text = String::from("control.kp\n");
+    let n = 200_000;
+    for i in 0..n {
+        text.push_str(&format!("{}\n", 1000.0 + i as f64 * 0.01));
+    }
+    let pts = write(dir.path(), "many.csv", &text);
+    // a bad --map is found after the points are read and their axes built
+    let t = Instant::now();
+    let o = sweep(&cfg, &out, "cpu", &["--points", &pts, "--map", "control.kq"], &[]);
+    let secs = t.elapsed().as_secs_f64();
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("control.kq") && stderr(&o).contains("control.kp"), "{}", stderr(&o));
+    assert!(!out.exists());
+    assert!(secs < 60.0, "{n} points took {secs:.1} s to read");
+}
+
+// 11 --------------------------------------------------------------------
+
+#[test]
+fn hostile_chunk_and_thread_counts_are_refused_up_front() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let cfg = write(dir.path(), "fast.toml", FAST);
+    killed_at(&cfg, &out, "cpu", "chunk-durable:1", &[]);
+    let before = std::fs::read(out.join("results.csv.partial")).unwrap();
+    let o = run(
+        &["sweep", &cfg, "--out", &s(&out), "--backend", "cpu", "--resume", "--chunk", "18446744073709551615"],
+        &[],
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert_eq!(std::fs::read(out.join("results.csv.partial")).unwrap(), before);
+    let t = Instant::now();
+    let o = run(
+        &["sweep", &cfg, "--out", &s(&out), "--backend", "cpu", "--resume", "--threads", "100000"],
+        &[],
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--threads") && stderr(&o).contains("cores"), "{}", stderr(&o));
+    assert!(t.elapsed() < Duration::from_secs(20));
+    assert_eq!(std::fs::read(out.join("results.csv.partial")).unwrap(), before);
+    // and a sane run still resumes
+    ok(&run(&["sweep", &cfg, "-o", &s(&out), "--backend", "cpu", "--resume", "-j", "2", "-q"], &[]));
+    let _ = PathBuf::new();
+}
