@@ -681,9 +681,13 @@ fn cmd_sweep(a: SweepArgs) -> anyhow::Result<()> {
         _ => None,
     };
     eprintln!(
-        "sweep: {} instances ({} instance-steps) on {}",
+        "sweep: {} instances ({} instance-steps, about {} of memory) on {}",
         job.expanded.batch.instances.len(),
         steps,
+        hexsweep::sweep::human_bytes(hexsweep::sweep::memory_estimate(
+            job.expanded.batch.instances.len(),
+            job.keys().len()
+        )),
         b.describe()
     );
     let stop = install_stop_flag();

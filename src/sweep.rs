@@ -817,8 +817,81 @@ pub fn expand_config(cfg: &Config, file: &str) -> Result<(SweepDef, Expanded), C
         )
     })?;
     let def = SweepDef::from_table(table, file)?;
+    let n = match def.mode {
+        Mode::Grid => def.axes.iter().map(|a| a.len()).product(),
+        Mode::Random { samples, .. } | Mode::Lhs { samples, .. } => samples,
+    };
+    check_memory(n, def.axes.len(), file, "sweep.axes")?;
     let ex = expand(cfg, &def.keys(), def.points(), file)?;
     Ok((def, ex))
+}
+
+/// Bytes a sweep holds per instance: its parameters, its point, its result
+/// and its row of results.csv read back for the plots (with slack for the
+/// allocator).
+pub fn bytes_per_instance(axes: usize) -> u64 {
+    use std::mem::size_of;
+    let b = size_of::<crate::config::Params>()
+        + size_of::<Vec<Value>>()
+        + axes * size_of::<Value>()
+        + 2 * size_of::<InstanceResult>()
+        + 24 * (INDEX_NAMES.len() + axes + 3)
+        + 64;
+    (b as u64) * 3 / 2
+}
+
+/// The memory a sweep of `n` instances over `axes` axes needs, about.
+pub fn memory_estimate(n: usize, axes: usize) -> u64 {
+    (n as u64).saturating_mul(bytes_per_instance(axes))
+}
+
+/// The memory this process may use: `HEXSWEEP_MEMORY_LIMIT` (bytes) if set,
+/// else the machine's available memory (`MemAvailable` of /proc/meminfo),
+/// else none known.
+pub fn memory_limit() -> Option<u64> {
+    if let Some(v) = std::env::var("HEXSWEEP_MEMORY_LIMIT")
+        .ok()
+        .and_then(|v| v.trim().parse().ok())
+    {
+        return Some(v);
+    }
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
+
+/// Bytes in a human unit.
+pub fn human_bytes(b: u64) -> String {
+    let b = b as f64;
+    if b >= 1e9 {
+        format!("{:.1} GB", b / 1e9)
+    } else if b >= 1e6 {
+        format!("{:.0} MB", b / 1e6)
+    } else {
+        format!("{:.0} kB", (b / 1e3).max(1.0))
+    }
+}
+
+/// Refuses a sweep whose instances would not fit in memory (the cap on
+/// the instance count is what this machine can hold).
+pub fn check_memory(n: usize, axes: usize, file: &str, key: &str) -> Result<(), ConfigError> {
+    let need = memory_estimate(n, axes);
+    if let Some(have) = memory_limit() {
+        if need > have {
+            return Err(err(
+                file,
+                key,
+                format!("{n} instances"),
+                format!(
+                    "needs about {} of memory and this machine has {} available: split it with --shard K/N (each shard holds all points; run fewer instances per sweep)",
+                    human_bytes(need),
+                    human_bytes(have)
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// The columns of results.csv.

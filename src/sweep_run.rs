@@ -191,6 +191,7 @@ impl Job {
                 })?;
                 let pts = sweep::parse_points_csv(&text, &pfile)?;
                 check_twice(&cfg, file, opts, &pts.keys)?;
+                sweep::check_memory(pts.points.len(), pts.keys.len(), &pfile, "(rows)")?;
                 let ex = sweep::expand(&cfg, &pts.keys, pts.points, &pfile)?;
                 let axes = pts
                     .keys
@@ -843,7 +844,14 @@ pub fn run_job_with(
         Some(sh) => sh.range(total),
         None => 0..total,
     };
-    let batch = Batch::new(full.sim.clone(), full.instances[ids.clone()].to_vec());
+    // a shard copies its instances; an unsharded run uses the job's own
+    let shard_batch;
+    let batch: &Batch = if opts.shard.is_some() {
+        shard_batch = Batch::new(full.sim.clone(), full.instances[ids.clone()].to_vec());
+        &shard_batch
+    } else {
+        full
+    };
     let points = &job.expanded.points[ids.clone()];
     let n = batch.instances.len();
     let steps = batch.instance_steps();
@@ -875,7 +883,7 @@ pub fn run_job_with(
     let outcome = run.run(
         backend,
         opts.fallback,
-        &batch,
+        batch,
         &row,
         opts.resume && interrupted.is_some(),
         opts.stop.unwrap_or(&never),

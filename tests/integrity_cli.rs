@@ -446,3 +446,29 @@ fn hostile_chunk_and_thread_counts_are_refused_up_front() {
     ok(&run(&["sweep", &cfg, "-o", &s(&out), "--backend", "cpu", "--resume", "-j", "2", "-q"], &[]));
     let _ = PathBuf::new();
 }
+
+// 8 ---------------------------------------------------------------------
+
+#[test]
+fn a_sweep_that_does_not_fit_in_memory_is_refused_with_its_estimate() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    // 25 million instances: refused at once, before any allocation
+    let cfg = write(
+        dir.path(),
+        "big.toml",
+        "[sim]\ndt = 1e-4\nwarmup_cycles = 0.5\neval_cycles = 0.5\n[sweep.axes]\n\"control.kp\" = { start = 1000, stop = 3000, steps = 5000 }\n\"control.kd\" = { start = 10, stop = 90, steps = 5000 }\n",
+    );
+    let t = Instant::now();
+    let o = sweep(&cfg, &out, "cpu", &["--yes"], &[("HEXSWEEP_MEMORY_LIMIT", "1000000000")]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(e.contains("25000000 instances") && e.contains("GB of memory") && e.contains("1.0 GB available"), "{e}");
+    assert!(t.elapsed() < Duration::from_secs(20));
+    assert!(!out.exists());
+    // a small sweep states its estimate
+    let fast = write(dir.path(), "fast.toml", FAST);
+    let o = sweep(&fast, &out, "cpu", &[], &[]);
+    ok(&o);
+    assert!(stderr(&o).contains("of memory"), "{}", stderr(&o));
+}
