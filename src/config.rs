@@ -330,11 +330,26 @@ impl Config {
             message: e.to_string(),
         })?;
         let mut cfg = Config::from_toml_str(&text, &file)?;
+        let file_alone = cfg.validate(&file);
         for s in sets {
             cfg.apply_set(s)?;
         }
-        cfg.validate(&file)?;
-        Ok(cfg)
+        match cfg.validate(&file) {
+            Ok(()) => Ok(cfg),
+            // the file was valid alone: the --set made it wrong
+            Err(ConfigError::Key {
+                key,
+                value,
+                message,
+                ..
+            }) if file_alone.is_ok() => Err(ConfigError::Key {
+                file: "--set".into(),
+                key,
+                value,
+                message: format!("{message} (over {file})"),
+            }),
+            Err(e) => Err(e),
+        }
     }
 
     /// Parses TOML text (no physical validation). `file` names the source in
@@ -344,7 +359,7 @@ impl Config {
             text.parse()
                 .map_err(|e: toml::de::Error| ConfigError::Syntax {
                     file: file.to_string(),
-                    message: e.message().to_string(),
+                    message: toml_message(text, &e),
                     line: e.span().map(|s| line_of(text, s.start)),
                 })?;
         let mut cfg = Config::default();
@@ -468,6 +483,29 @@ pub fn unknown_key_message(key: &str) -> String {
         Some(s) => format!("unknown key (did you mean `{s}`?)"),
         None => "unknown key".to_string(),
     }
+}
+
+/// A TOML error's message; a duplicate key is named (with its table).
+fn toml_message(text: &str, e: &toml::de::Error) -> String {
+    let msg = e.message().to_string();
+    let Some(span) = e.span().filter(|_| msg.starts_with("duplicate key")) else {
+        return msg;
+    };
+    let Some(key) = text.get(span.clone()).map(str::trim).filter(|k| !k.is_empty()) else {
+        return msg;
+    };
+    let before = &text[..span.start.min(text.len())];
+    let table = before
+        .lines()
+        .rev()
+        .map(str::trim)
+        .find(|l| l.starts_with('['))
+        .map(|l| l.trim_matches(|c| c == '[' || c == ']').trim().to_string());
+    let full = match table {
+        Some(t) if !t.is_empty() => format!("{t}.{key}"),
+        _ => key.to_string(),
+    };
+    format!("duplicate key `{}` (given twice)", crate::error::one_line(&full))
 }
 
 fn line_of(text: &str, byte: usize) -> usize {
@@ -647,6 +685,23 @@ fn check_step_count(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_duplicate_toml_key_is_named() {
+        let e = Config::from_toml_str("[control]\nkp = 1\nkp = 2\n", "d.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("d.toml:3") && e.contains("`control.kp`"), "{e}");
+    }
+
+    #[test]
+    fn a_set_that_breaks_a_valid_file_blames_set() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("c.toml");
+        std::fs::write(&p, "[control]\nkp = 100\n").unwrap();
+        let e = Config::load(&p, &["control.kp=-1".into()]).unwrap_err().to_string();
+        assert!(e.starts_with("--set: control.kp = -1"), "{e}");
+    }
 
     #[test]
     fn step_counts_no_machine_can_run_are_refused() {

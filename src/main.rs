@@ -165,6 +165,9 @@ struct SweepArgs {
     /// No progress report on stderr.
     #[arg(short = 'q', long)]
     quiet: bool,
+    /// Print the closing summary as one JSON object on stdout.
+    #[arg(long)]
+    json: bool,
     /// Run only shard K of N (K = 0..N-1, contiguous ids) into
     /// DIR/shard-K-of-N; default: from SLURM_ARRAY_TASK_* or
     /// JOB_COMPLETION_INDEX when set.
@@ -226,6 +229,13 @@ struct TuneArgs {
     /// Replace the results of an earlier run in DIR.
     #[arg(long)]
     force: bool,
+    /// Then N rounds of a finer grid around the best point (each numeric
+    /// axis narrowed to the best value's neighbours, as many values).
+    #[arg(long, value_name = "N", default_value_t = 0, value_parser = clap::value_parser!(u64).range(0..=20))]
+    refine: u64,
+    /// Print one JSON object instead of tables.
+    #[arg(long)]
+    json: bool,
     #[command(flatten)]
     engine: EngineArgs,
 }
@@ -706,6 +716,25 @@ fn cmd_sweep(a: SweepArgs) -> anyhow::Result<()> {
         },
     );
     match run {
+        Ok(s) if a.json => {
+            for n in &s.notes {
+                eprintln!("note: {n}");
+            }
+            println!(
+                "{}",
+                serde_json::json!({
+                    "dir": target.display().to_string(),
+                    "instances": s.instances,
+                    "diverged": s.diverged,
+                    "instance_steps": s.instance_steps,
+                    "wall_s": s.wall_s,
+                    "instance_steps_per_s": s.instance_steps as f64 / s.wall_s.max(1e-9),
+                    "files": s.files,
+                    "notes": s.notes,
+                })
+            );
+            Ok(())
+        }
         Ok(s) => {
             print_summary(&s, &target);
             Ok(())
@@ -786,44 +815,148 @@ fn cmd_tune(a: TuneArgs) -> anyhow::Result<()> {
     a.engine.check()?;
     let file = a.config.display().to_string();
     let cfg = Config::load(&a.config, &a.set)?;
-    let job = Job::new(
-        cfg.clone(),
-        &file,
-        &JobOptions {
-            sets: a.set.clone(),
-            ..JobOptions::default()
-        },
-    )?;
+    let job_opts = JobOptions {
+        sets: a.set.clone(),
+        ..JobOptions::default()
+    };
+    let mut job = Job::new(cfg.clone(), &file, &job_opts)?;
     if let Some(out) = &a.out {
         sweep_run::check_out_dir(out, a.force)?;
     }
     let b = backends::select(a.backend, &a.engine.options())?;
-    let batch = job.expanded.batch.clone();
-    eprintln!(
-        "tune: {} instances ({} instance-steps) on {}",
-        batch.instances.len(),
-        batch.instance_steps(),
-        b.describe()
-    );
-    let start = Instant::now();
-    let results = if let Some(out) = &a.out {
-        let s = sweep_run::run_job(&job, b.as_ref(), out, a.force).map_err(lift)?;
-        print_summary(&s, out);
-        s.results
-    } else {
-        let report = sweep_run::ProgressReport::new(
-            batch.instance_steps(),
-            batch.instances.len() as u64,
-            "tune",
-        );
-        let r = b.run(&batch, &|s| report.advance(s))?;
-        report.finish();
-        r
-    };
-    let wall = start.elapsed().as_secs_f64();
-    let ranked = sweep_run::rank(&results);
-    let keys = job.keys().to_vec();
     let mut out = std::io::stdout().lock();
+    let mut rounds = Vec::new();
+    let mut best_json = serde_json::Value::Null;
+    for round in 0..=a.refine {
+        let batch = job.expanded.batch.clone();
+        eprintln!(
+            "tune{}: {} instances ({} instance-steps) on {}",
+            if a.refine > 0 {
+                format!(" round {} of {}", round + 1, a.refine + 1)
+            } else {
+                String::new()
+            },
+            batch.instances.len(),
+            batch.instance_steps(),
+            b.describe()
+        );
+        let start = Instant::now();
+        let results = match (&a.out, round) {
+            (Some(dir), 0) => {
+                let s = sweep_run::run_job(&job, b.as_ref(), dir, a.force).map_err(lift)?;
+                if !a.json {
+                    print_summary(&s, dir);
+                }
+                s.results
+            }
+            _ => {
+                let report = sweep_run::ProgressReport::new(
+                    batch.instance_steps(),
+                    batch.instances.len() as u64,
+                    "tune",
+                );
+                let r = b.run(&batch, &|s| report.advance(s))?;
+                report.finish();
+                r
+            }
+        };
+        let wall = start.elapsed().as_secs_f64();
+        let ranked = sweep_run::rank(&results);
+        let keys = job.keys().to_vec();
+        let n_div = results.iter().filter(|r| r.indices.is_none()).count();
+        let best = ranked.first();
+        // an optimum on the grid's edge may lie outside it
+        let edge: Vec<(String, String)> = best
+            .map(|best| sweep_run::edge_axes(&job, best.id))
+            .unwrap_or_default();
+        for (k, which) in &edge {
+            eprintln!(
+                "warning: the best point lies on the edge of the grid: {k} = {} is its {which} value; the optimum may lie outside (widen the axis{})",
+                fmt_value(&job.expanded.points[best.expect("edge of a best point").id]
+                    [keys.iter().position(|x| x == k).expect("an axis")]),
+                if a.refine == 0 { ", or use --refine N" } else { "" }
+            );
+        }
+        let point_json = |id: usize| -> serde_json::Value {
+            keys.iter()
+                .zip(&job.expanded.points[id])
+                .map(|(k, v)| (k.clone(), hexsweep::sweep::value_json(v)))
+                .collect::<serde_json::Map<_, _>>()
+                .into()
+        };
+        if a.json {
+            let ranking: Vec<serde_json::Value> = ranked
+                .iter()
+                .take(a.top)
+                .enumerate()
+                .map(|(i, r)| {
+                    let ix = results[r.id].indices.expect("ranked instances are ok");
+                    let mut o = serde_json::json!({"rank": i + 1, "id": r.id, "point": point_json(r.id), "J": r.objective});
+                    for (name, v) in INDEX_NAMES.iter().zip(ix.to_array()) {
+                        o[*name] = v.into();
+                    }
+                    o
+                })
+                .collect();
+            best_json = ranking.first().cloned().unwrap_or(serde_json::Value::Null);
+            rounds.push(serde_json::json!({
+                "instances": results.len(),
+                "diverged": n_div,
+                "wall_s": wall,
+                "backend": b.describe(),
+                "ranking": ranking,
+                "best_on_edge": edge.iter().map(|(k, _)| k.clone()).collect::<Vec<_>>(),
+            }));
+        } else {
+            print_ranking(&mut out, &job, &results, &ranked, a.top, wall, &b.describe())?;
+        }
+        if round < a.refine {
+            let Some(best) = best else { break };
+            let mut next = job.cfg.clone();
+            next.sweep = Some(sweep_run::refined_grid(&job, best.id));
+            job = Job::new(next, &file, &job_opts)?;
+        }
+    }
+    // the paper's gains at the same settings, for comparison
+    let paper = reference_point(&cfg).indices;
+    if a.json {
+        let mut o = serde_json::json!({
+            "objective": "J = eps_xH^2 + eps_yH^2 (m^2), lower is better",
+            "rounds": rounds,
+            "best": best_json,
+        });
+        if let Some(ix) = paper {
+            o["paper"] = serde_json::json!({
+                "J": ix.eps_xh * ix.eps_xh + ix.eps_yh * ix.eps_yh,
+                "eps_xH": ix.eps_xh, "eps_yH": ix.eps_yh, "E_av": ix.e_av, "tau_p": ix.tau_p,
+            });
+        }
+        writeln!(out, "{o}")?;
+    } else if let Some(ix) = paper {
+        writeln!(
+            out,
+            "paper's gains (kp = 2000, kd = 50, kf = 0.9) at the same settings: J = {:.6e} m^2 (eps_xH {:.4e}, eps_yH {:.4e}, E_av {:.4e}, tau_p {:.4e})",
+            ix.eps_xh * ix.eps_xh + ix.eps_yh * ix.eps_yh,
+            ix.eps_xh,
+            ix.eps_yh,
+            ix.e_av,
+            ix.tau_p
+        )?;
+    }
+    Ok(())
+}
+
+/// The ranking table and the best point of one round of `tune`.
+fn print_ranking(
+    out: &mut impl Write,
+    job: &Job,
+    results: &[InstanceResult],
+    ranked: &[sweep_run::Ranked],
+    top: usize,
+    wall: f64,
+    backend: &str,
+) -> anyhow::Result<()> {
+    let keys = job.keys();
     let n_div = results.iter().filter(|r| r.indices.is_none()).count();
     writeln!(
         out,
@@ -831,7 +964,7 @@ fn cmd_tune(a: TuneArgs) -> anyhow::Result<()> {
         results.len(),
         n_div,
         wall,
-        b.describe()
+        backend
     )?;
     let head: Vec<String> = keys
         .iter()
@@ -849,7 +982,7 @@ fn cmd_tune(a: TuneArgs) -> anyhow::Result<()> {
         "rank {}",
         head.iter().map(|h| format!("{h:>16}")).collect::<String>()
     )?;
-    for (i, r) in ranked.iter().take(a.top).enumerate() {
+    for (i, r) in ranked.iter().take(top).enumerate() {
         let ix = results[r.id].indices.expect("ranked instances are ok");
         let mut cols: Vec<String> = job.expanded.points[r.id]
             .iter()
@@ -871,19 +1004,6 @@ fn cmd_tune(a: TuneArgs) -> anyhow::Result<()> {
             let ix = results[best.id].indices.expect("ok");
             for (name, v) in INDEX_NAMES.iter().zip(ix.to_array()) {
                 writeln!(out, "  {name:<7} {v:>14.6e}")?;
-            }
-            // the paper's gains at the same settings, for comparison
-            let paper = reference_point(&cfg);
-            if let Some(ix) = paper.indices {
-                writeln!(
-                    out,
-                    "paper's gains (kp = 2000, kd = 50, kf = 0.9) at the same settings: J = {:.6e} m^2 (eps_xH {:.4e}, eps_yH {:.4e}, E_av {:.4e}, tau_p {:.4e})",
-                    ix.eps_xh * ix.eps_xh + ix.eps_yh * ix.eps_yh,
-                    ix.eps_xh,
-                    ix.eps_yh,
-                    ix.e_av,
-                    ix.tau_p
-                )?;
             }
         }
     }

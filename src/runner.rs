@@ -410,14 +410,14 @@ impl ChunkedRun<'_> {
         let partial_path = self.dir.join(PARTIAL);
         let results_path = self.dir.join(RESULTS);
         if rec.fingerprint != self.fingerprint || rec.total != total {
-            return Err(RunError::Resume(format!(
-                "{}: the interrupted run was made from another config or sweep (fingerprint {}, {} instances; now {}, {})",
+            return Err(IntegrityError::new(
                 self.dir.display(),
-                rec.fingerprint,
-                rec.total,
-                self.fingerprint,
-                total
-            )));
+                format!(
+                    "the interrupted run was made from another config or sweep (fingerprint {}, {} instances; now {}, {})",
+                    rec.fingerprint, rec.total, self.fingerprint, total
+                ),
+            )
+            .into());
         }
         if !rec.engine.is_empty() && rec.engine != engine && !self.allow_mixed {
             return Err(IntegrityError::new(

@@ -297,6 +297,47 @@ pub fn axis_infos(def: &SweepDef) -> Vec<AxisInfo> {
         .collect()
 }
 
+/// "not a swept key", with the closest axis as a did-you-mean and the axes.
+fn not_an_axis(k: &str, axes: &[AxisInfo]) -> String {
+    let best = axes
+        .iter()
+        .map(|a| (a.key.as_str(), strsim::jaro_winkler(k, &a.key)))
+        .filter(|(_, s)| *s > 0.8)
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(k, _)| k);
+    let list = axes
+        .iter()
+        .map(|a| a.key.as_str())
+        .collect::<Vec<_>>()
+        .join(", ");
+    match best {
+        Some(b) => format!("not a swept key (did you mean `{b}`? axes: {list})"),
+        None => format!("not a swept key (axes: {list})"),
+    }
+}
+
+/// The values of an axis nearest to `x` (the one below and the one above).
+fn nearest_values(axis: &AxisInfo, x: f64) -> String {
+    let nums: Vec<f64> = axis
+        .values
+        .iter()
+        .filter_map(|v| match v {
+            Value::Num(y) => Some(*y),
+            _ => None,
+        })
+        .collect();
+    let below = nums.iter().copied().filter(|y| *y < x).max_by(|a, b| a.total_cmp(b));
+    let above = nums.iter().copied().filter(|y| *y > x).min_by(|a, b| a.total_cmp(b));
+    let near: Vec<String> = [below, above].iter().flatten().map(|v| v.to_string()).collect();
+    format!(
+        "not a value of the axis; nearest: {} ({} values from {} to {})",
+        near.join(" and "),
+        nums.len(),
+        nums.iter().copied().fold(f64::INFINITY, f64::min),
+        nums.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+    )
+}
+
 fn parse_fixes(fix: &[String], axes: &[AxisInfo]) -> Result<Vec<(usize, Value)>, ConfigError> {
     let mut out = Vec::new();
     for f in fix {
@@ -307,7 +348,7 @@ fn parse_fixes(fix: &[String], axes: &[AxisInfo]) -> Result<Vec<(usize, Value)>,
         let a = axes
             .iter()
             .position(|x| x.key == k)
-            .ok_or_else(|| cerr("--fix", k, raw, "not a swept key"))?;
+            .ok_or_else(|| cerr("--fix", k, raw, not_an_axis(k, axes)))?;
         let v = parse_cli_value(k, raw).map_err(|m| cerr("--fix", k, raw, m))?;
         // the nearest value of the axis
         let chosen = match &v {
@@ -324,6 +365,9 @@ fn parse_fixes(fix: &[String], axes: &[AxisInfo]) -> Result<Vec<(usize, Value)>,
             Value::Profile(_) => axes[a].values.iter().find(|w| **w == v).cloned(),
         };
         let chosen = chosen.ok_or_else(|| {
+            if let Value::Num(x) = v {
+                return cerr("--fix", k, raw, nearest_values(&axes[a], x));
+            }
             cerr(
                 "--fix",
                 k,
@@ -376,20 +420,10 @@ pub fn plan_plots(
             }
             let mut idx = Vec::new();
             for k in keys {
-                let a = axes.iter().position(|x| x.key == k).ok_or_else(|| {
-                    cerr(
-                        "--map",
-                        k,
-                        m,
-                        format!(
-                            "not a swept key (axes: {})",
-                            axes.iter()
-                                .map(|a| a.key.as_str())
-                                .collect::<Vec<_>>()
-                                .join(", ")
-                        ),
-                    )
-                })?;
+                let a = axes
+                    .iter()
+                    .position(|x| x.key == k)
+                    .ok_or_else(|| cerr("--map", k, m, not_an_axis(k, axes)))?;
                 if idx.contains(&a) {
                     return Err(cerr("--map", k, m, "named twice"));
                 }
@@ -1333,6 +1367,57 @@ pub fn replot(dir: &Path, map: Option<String>, fix: Vec<String>) -> Result<Vec<S
     draw_plots(&job, &results, dir)
 }
 
+/// The axes (of three or more values) on whose first or last value the
+/// point `id` lies: `(key, "first" | "last")`.
+pub fn edge_axes(job: &Job, id: usize) -> Vec<(String, String)> {
+    job.axes
+        .iter()
+        .enumerate()
+        .filter(|(_, a)| a.numeric && a.values.len() >= 3)
+        .filter_map(|(k, a)| {
+            let v = &job.expanded.points[id][k];
+            if Some(v) == a.values.first() {
+                Some((a.key.clone(), "first".to_string()))
+            } else if Some(v) == a.values.last() {
+                Some((a.key.clone(), "last".to_string()))
+            } else {
+                None
+            }
+        })
+        .collect()
+}
+
+/// A `[sweep]` grid around the point `id`: each numeric axis narrowed to
+/// the values next to the point's (as many values as before, at least 3,
+/// on the same scale), every other axis fixed at the point's value.
+pub fn refined_grid(job: &Job, id: usize) -> toml::Table {
+    let mut axes = toml::Table::new();
+    for (k, a) in job.axes.iter().enumerate() {
+        let v = &job.expanded.points[id][k];
+        let entry = match (v, a.numeric) {
+            (Value::Num(x), true) if a.values.len() >= 2 => {
+                let nums: Vec<f64> = a.values.iter().map(num).collect();
+                let lo = nums.iter().copied().filter(|y| y < x).fold(*x, |m, y| if m == *x { y } else { m.max(y) });
+                let hi = nums.iter().copied().filter(|y| y > x).fold(*x, |m, y| if m == *x { y } else { m.min(y) });
+                let mut t = toml::Table::new();
+                t.insert("start".into(), toml::Value::Float(lo));
+                t.insert("stop".into(), toml::Value::Float(hi));
+                t.insert("steps".into(), toml::Value::Integer(a.values.len().max(3) as i64));
+                if a.log {
+                    t.insert("scale".into(), toml::Value::String("log".into()));
+                }
+                toml::Value::Table(t)
+            }
+            (Value::Num(x), _) => toml::Value::Array(vec![toml::Value::Float(*x)]),
+            (Value::Profile(p), _) => toml::Value::Array(vec![toml::Value::String(p.as_str().into())]),
+        };
+        axes.insert(a.key.clone(), entry);
+    }
+    let mut t = toml::Table::new();
+    t.insert("axes".into(), toml::Value::Table(axes));
+    t
+}
+
 /// One row of `hexsweep tune`'s ranking.
 #[derive(Clone, Debug)]
 pub struct Ranked {
@@ -1436,8 +1521,13 @@ mod tests {
             parse_fixes(&["control.kd=2".into()], &a).unwrap(),
             vec![(1, Value::Num(2.0))]
         );
-        assert!(parse_fixes(&["control.kd=2.5".into()], &a).is_err());
+        let e = parse_fixes(&["control.kd=1.5".into()], &a).unwrap_err().to_string();
+        assert!(e.contains("nearest: 1 and 2"), "{e}");
+        let e = parse_fixes(&["control.kdd=2".into()], &a).unwrap_err().to_string();
+        assert!(e.contains("did you mean `control.kd`"), "{e}");
         assert!(parse_fixes(&["control.kf=2".into()], &a).is_err());
+        let e = plan_plots(&a, true, Some("control.kpp"), &[]).unwrap_err().to_string();
+        assert!(e.contains("did you mean `control.kp`"), "{e}");
     }
 
     #[test]

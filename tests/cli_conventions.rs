@@ -1,0 +1,102 @@
+//! The command line's conventions (issue 12): exit codes in --help, errors
+//! that blame the right source and stay on one line, did-you-mean and
+//! nearest values for plots, --json summaries, tune's edge warning and
+//! --refine.
+
+mod common;
+
+use std::path::Path;
+
+use common::{run_hexsweep as run, stderr_of as stderr};
+
+const FAST: &str = "[sim]\ndt = 1e-4\nwarmup_cycles = 0.5\neval_cycles = 0.5\n";
+
+fn write(dir: &Path, name: &str, text: &str) -> String {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p.display().to_string()
+}
+
+#[test]
+fn help_states_the_exit_codes() {
+    let o = run(&["--help"], &[]);
+    assert!(o.status.success());
+    let h = String::from_utf8_lossy(&o.stdout);
+    for needle in ["0 ok", "1 runtime failure", "2 bad input", "3 integrity refusal", "130 interrupted"] {
+        assert!(h.contains(needle), "{needle}: {h}");
+    }
+}
+
+#[test]
+fn errors_blame_their_source_and_stay_on_one_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = write(dir.path(), "c.toml", FAST);
+    // a --set that makes a valid file wrong blames --set
+    let o = run(&["simulate", &cfg, "--set", "control.kp=-1"], &[]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).starts_with("error: --set: control.kp = -1"), "{}", stderr(&o));
+    // a value with a newline: one line
+    let o = run(&["simulate", &cfg, "--set", "control.kp=1\n2"], &[]);
+    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(stderr(&o).trim_end().lines().count(), 1, "{}", stderr(&o));
+    assert!(stderr(&o).contains("1\\n2"), "{}", stderr(&o));
+    // the TOML duplicate-key error names the key
+    let dup = write(dir.path(), "dup.toml", "[control]\nkp = 1\nkp = 2\n");
+    let o = run(&["simulate", &dup], &[]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("dup.toml:3") && stderr(&o).contains("`control.kp`"), "{}", stderr(&o));
+}
+
+#[test]
+fn plot_suggests_keys_and_the_nearest_grid_values() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = write(
+        dir.path(),
+        "g.toml",
+        &format!("{FAST}[sweep.axes]\n\"control.kp\" = [1000, 2000]\n\"control.kf_low\" = [0.3, 0.6, 0.9]\n"),
+    );
+    let out = dir.path().join("out");
+    let o = run(&["sweep", &cfg, "-o", out.to_str().unwrap(), "--backend", "cpu", "--json"], &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let summary: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(summary["instances"], 6);
+    assert!(summary["files"].as_array().unwrap().iter().any(|f| f == "results.csv"));
+    let before = std::fs::read(out.join("results.csv")).unwrap();
+    let o = run(&["plot", out.to_str().unwrap(), "--map", "control.kpp"], &[]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("did you mean `control.kp`"), "{}", stderr(&o));
+    let o = run(&["plot", out.to_str().unwrap(), "--map", "control.kp", "--fix", "control.kf_low=0.5"], &[]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("nearest: 0.3 and 0.6"), "{}", stderr(&o));
+    assert_eq!(std::fs::read(out.join("results.csv")).unwrap(), before);
+}
+
+#[test]
+fn tune_speaks_json_warns_on_the_edge_and_refines() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = write(
+        dir.path(),
+        "t.toml",
+        &format!("{FAST}[sweep.axes]\n\"control.kf_low\" = [0.5, 0.7, 0.9]\n\"control.kp\" = [1500, 2000, 2500]\n"),
+    );
+    let o = run(&["tune", &cfg, "--backend", "cpu", "--json", "--refine", "1", "--top", "3"], &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let rounds = v["rounds"].as_array().unwrap();
+    assert_eq!(rounds.len(), 2);
+    assert_eq!(rounds[0]["instances"], 9);
+    assert_eq!(rounds[0]["ranking"].as_array().unwrap().len(), 3);
+    assert!(v["best"]["J"].as_f64().unwrap() > 0.0);
+    assert!(v["best"]["J"].as_f64().unwrap() <= rounds[0]["ranking"][0]["J"].as_f64().unwrap() + 1e-12);
+    // the best gains of this grid are its largest: on the edge, said so
+    assert_eq!(rounds[0]["best_on_edge"], serde_json::json!(["control.kf_low", "control.kp"]));
+    assert!(stderr(&o).contains("edge of the grid: control.kp = 2500"), "{}", stderr(&o));
+    // the second round is finer around the best point
+    let kps: Vec<f64> = rounds[1]["ranking"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["point"]["control.kp"].as_f64().unwrap())
+        .collect();
+    assert!(kps.contains(&2250.0), "{kps:?}");
+}
