@@ -491,7 +491,11 @@ fn toml_message(text: &str, e: &toml::de::Error) -> String {
     let Some(span) = e.span().filter(|_| msg.starts_with("duplicate key")) else {
         return msg;
     };
-    let Some(key) = text.get(span.clone()).map(str::trim).filter(|k| !k.is_empty()) else {
+    let Some(key) = text
+        .get(span.clone())
+        .map(str::trim)
+        .filter(|k| !k.is_empty())
+    else {
         return msg;
     };
     let before = &text[..span.start.min(text.len())];
@@ -505,7 +509,10 @@ fn toml_message(text: &str, e: &toml::de::Error) -> String {
         Some(t) if !t.is_empty() => format!("{t}.{key}"),
         _ => key.to_string(),
     };
-    format!("duplicate key `{}` (given twice)", crate::error::one_line(&full))
+    format!(
+        "duplicate key `{}` (given twice)",
+        crate::error::one_line(&full)
+    )
 }
 
 fn line_of(text: &str, byte: usize) -> usize {
@@ -699,7 +706,9 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("c.toml");
         std::fs::write(&p, "[control]\nkp = 100\n").unwrap();
-        let e = Config::load(&p, &["control.kp=-1".into()]).unwrap_err().to_string();
+        let e = Config::load(&p, &["control.kp=-1".into()])
+            .unwrap_err()
+            .to_string();
         assert!(e.starts_with("--set: control.kp = -1"), "{e}");
     }
 
@@ -708,7 +717,10 @@ mod tests {
         let mut cfg = Config::default();
         cfg.sim.eval_cycles = 922337203685477.6;
         let e = cfg.validate("x.toml").unwrap_err().to_string();
-        assert!(e.contains("sim.eval_cycles") && e.contains("no machine"), "{e}");
+        assert!(
+            e.contains("sim.eval_cycles") && e.contains("no machine"),
+            "{e}"
+        );
         let mut cfg = Config::default();
         cfg.sim.dt = 1e-300;
         let e = cfg.validate("x.toml").unwrap_err().to_string();

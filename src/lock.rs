@@ -87,6 +87,16 @@ pub fn lock_dir(dir: &Path) -> Result<DirLock, IntegrityError> {
     ))
 }
 
+/// Refuses when another process holds the lock of `dir` (a run in
+/// progress there); takes and releases it otherwise.
+pub fn check_free(dir: &Path) -> Result<(), IntegrityError> {
+    if dir.is_dir() && dir.join(LOCK_FILE).exists() {
+        lock_dir(dir).map(drop)
+    } else {
+        Ok(())
+    }
+}
+
 impl Drop for DirLock {
     fn drop(&mut self) {
         // removed while still held, so no other process can have locked it

@@ -32,7 +32,8 @@ struct Cli {
 }
 
 /// The exit statuses, as `--help` states them.
-const EXIT_CODES: &str = "Exit status: 0 ok; 1 runtime failure; 2 bad input (config, flags, values); \
+const EXIT_CODES: &str =
+    "Exit status: 0 ok; 1 runtime failure; 2 bad input (config, flags, values); \
 3 integrity refusal (a folder in use by another run, a foreign or corrupt output, a mixed resume); \
 130 interrupted (continue with --resume).";
 
@@ -290,8 +291,7 @@ impl EngineArgs {
 fn is_integrity(e: &anyhow::Error) -> bool {
     e.chain().any(|c| {
         c.is::<IntegrityError>()
-            || c
-                .downcast_ref::<hexsweep::merge::MergeError>()
+            || c.downcast_ref::<hexsweep::merge::MergeError>()
                 .is_some_and(|m| m.integrity)
     })
 }
@@ -317,9 +317,9 @@ fn main() -> ExitCode {
     let outcome = run(cli);
     if let Some(d) = std::env::var_os("XDG_RUNTIME_DIR") {
         let d = PathBuf::from(d);
-        if d.file_name()
-            .is_some_and(|n| n.to_string_lossy() == format!("hexsweep-runtime-{}", std::process::id()))
-        {
+        if d.file_name().is_some_and(|n| {
+            n.to_string_lossy() == format!("hexsweep-runtime-{}", std::process::id())
+        }) {
             let _ = std::fs::remove_dir_all(&d);
         }
     }
@@ -432,7 +432,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     for n in INDEX_NAMES {
                         let _ = std::fs::remove_file(dir.join(format!("{n}.png")));
                     }
-                    return Err(lift(e).context(format!("{}: merge failed; nothing written", dir.display())));
+                    return Err(lift(e)
+                        .context(format!("{}: merge failed; nothing written", dir.display())));
                 }
             };
             let mut manifest = m.manifest;
@@ -597,6 +598,15 @@ fn print_result(r: &InstanceResult, json: bool, wall_s: f64) {
             );
         }
         obj.insert("status".into(), r.status.as_str().into());
+        // the result's other fields (the stopping time of a diverged
+        // instance, null otherwise), by their own names
+        if let Ok(serde_json::Value::Object(rest)) = serde_json::to_value(r) {
+            for (k, v) in rest {
+                if k != "status" && k != "indices" {
+                    obj.insert(k, v);
+                }
+            }
+        }
         let _ = writeln!(out, "{}", serde_json::Value::Object(obj));
     } else {
         let units = ["J/m", "N·m·s^½/m", "N·s^½/m", "N·m", "m", "m", "m", "m"];
@@ -663,6 +673,8 @@ fn cmd_sweep(a: SweepArgs) -> anyhow::Result<()> {
         Some(sh) => a.out.join(sh.dir_name()),
         None => a.out.clone(),
     };
+    // a run in progress there is named before anything else is said
+    hexsweep::lock::check_free(&target)?;
     if !a.resume {
         sweep_run::check_out_dir(&target, a.force)?;
     }
@@ -821,6 +833,7 @@ fn cmd_tune(a: TuneArgs) -> anyhow::Result<()> {
     };
     let mut job = Job::new(cfg.clone(), &file, &job_opts)?;
     if let Some(out) = &a.out {
+        hexsweep::lock::check_free(out)?;
         sweep_run::check_out_dir(out, a.force)?;
     }
     let b = backends::select(a.backend, &a.engine.options())?;
@@ -908,7 +921,15 @@ fn cmd_tune(a: TuneArgs) -> anyhow::Result<()> {
                 "best_on_edge": edge.iter().map(|(k, _)| k.clone()).collect::<Vec<_>>(),
             }));
         } else {
-            print_ranking(&mut out, &job, &results, &ranked, a.top, wall, &b.describe())?;
+            print_ranking(
+                &mut out,
+                &job,
+                &results,
+                &ranked,
+                a.top,
+                wall,
+                &b.describe(),
+            )?;
         }
         if round < a.refine {
             let Some(best) = best else { break };

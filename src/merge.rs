@@ -36,9 +36,8 @@ fn fail_io(dir: &Path, message: impl Into<String>) -> MergeError {
 
 /// A canonical decimal: digits only, no sign, no leading zero.
 fn canonical_number(s: &str) -> Option<usize> {
-    let ok = !s.is_empty()
-        && s.bytes().all(|b| b.is_ascii_digit())
-        && (s == "0" || !s.starts_with('0'));
+    let ok =
+        !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit()) && (s == "0" || !s.starts_with('0'));
     ok.then(|| s.parse().ok()).flatten()
 }
 
@@ -100,15 +99,23 @@ pub fn merge(dir: &Path) -> Result<Merged, MergeError> {
         if ft.is_symlink() {
             return Err(fail(
                 dir,
-                format!("{name} is a symbolic link; merge reads only shard folders, not links to them"),
+                format!(
+                    "{name} is a symbolic link; merge reads only shard folders, not links to them"
+                ),
             ));
         }
         if !ft.is_dir() {
             return Err(fail(dir, format!("{name} is not a folder")));
         }
-        let canon = e.path().canonicalize().map_err(|e| fail_io(dir, e.to_string()))?;
+        let canon = e
+            .path()
+            .canonicalize()
+            .map_err(|e| fail_io(dir, e.to_string()))?;
         if seen.contains(&canon) {
-            return Err(fail(dir, format!("{name} is a second name of another shard folder")));
+            return Err(fail(
+                dir,
+                format!("{name} is a second name of another shard folder"),
+            ));
         }
         seen.push(canon);
         found.push((shard, e.path()));
@@ -308,10 +315,20 @@ mod tests {
             Some(Shard { index: 2, count: 3 })
         );
         assert_eq!(parse_shard_dir("shard-3-of-3"), None);
-        for odd in ["shard-01-of-3", "shard-1-of-03", "shard-+2-of-3", "shard--1-of-3", "shard-1-of-3x", "shard- 1-of-3"] {
+        for odd in [
+            "shard-01-of-3",
+            "shard-1-of-03",
+            "shard-+2-of-3",
+            "shard--1-of-3",
+            "shard-1-of-3x",
+            "shard- 1-of-3",
+        ] {
             assert_eq!(parse_shard_dir(odd), None, "{odd}");
         }
-        assert_eq!(parse_shard_dir("shard-0-of-1"), Some(Shard { index: 0, count: 1 }));
+        assert_eq!(
+            parse_shard_dir("shard-0-of-1"),
+            Some(Shard { index: 0, count: 1 })
+        );
         assert_eq!(parse_shard_dir("results.csv"), None);
         assert_eq!(Shard { index: 1, count: 4 }.dir_name(), "shard-1-of-4");
     }

@@ -323,13 +323,7 @@ impl Store {
         self.rec.checkpoints.push(c);
         if self.rec.checkpoints.len() > MAX_CHECKPOINTS {
             let last = self.rec.checkpoints.pop().expect("non-empty");
-            let kept: Vec<Checkpoint> = self
-                .rec
-                .checkpoints
-                .iter()
-                .step_by(2)
-                .cloned()
-                .collect();
+            let kept: Vec<Checkpoint> = self.rec.checkpoints.iter().step_by(2).cloned().collect();
             self.rec.checkpoints = kept;
             self.rec.checkpoints.push(last);
         }
@@ -360,8 +354,7 @@ impl ChunkedRun<'_> {
     fn header_bytes(&self) -> Result<Vec<u8>, RunError> {
         let p = self.dir.join(PARTIAL);
         let mut w = csv::Writer::from_writer(Vec::new());
-        w.write_record(&self.header)
-            .map_err(|e| io(&p)(e.into()))?;
+        w.write_record(&self.header).map_err(|e| io(&p)(e.into()))?;
         w.into_inner().map_err(|e| io(&p)(e.into_error()))
     }
 
@@ -823,7 +816,14 @@ mod tests {
     #[test]
     fn a_shortened_or_edited_partial_is_cut_to_what_is_proven() {
         let full = tempfile::tempdir().unwrap();
-        run(full.path(), &ok_backend(), None, false, &AtomicBool::new(false)).unwrap();
+        run(
+            full.path(),
+            &ok_backend(),
+            None,
+            false,
+            &AtomicBool::new(false),
+        )
+        .unwrap();
         let want = fs::read(full.path().join(RESULTS)).unwrap();
         for damage in ["truncate", "edit", "delete"] {
             let dir = tempfile::tempdir().unwrap();
@@ -858,10 +858,21 @@ mod tests {
     #[test]
     fn a_kill_after_the_final_rename_resumes_without_recomputing() {
         let dir = tempfile::tempdir().unwrap();
-        run(dir.path(), &ok_backend(), None, false, &AtomicBool::new(false)).unwrap();
+        run(
+            dir.path(),
+            &ok_backend(),
+            None,
+            false,
+            &AtomicBool::new(false),
+        )
+        .unwrap();
         let mut rec = read_progress(dir.path()).unwrap().unwrap();
         rec.complete = false; // the kill came before the record was updated
-        write_atomic(&dir.path().join(PROGRESS), &serde_json::to_vec(&rec).unwrap()).unwrap();
+        write_atomic(
+            &dir.path().join(PROGRESS),
+            &serde_json::to_vec(&rec).unwrap(),
+        )
+        .unwrap();
         let b = ok_backend();
         let out = run(dir.path(), &b, None, true, &AtomicBool::new(false)).unwrap();
         assert!(matches!(out, Outcome::Complete { computed: 0, .. }));
@@ -902,8 +913,16 @@ mod tests {
             Outcome::Complete { segments, .. } => assert_eq!(
                 segments,
                 vec![
-                    Segment { start: 0, end: 6, backend: "fake".into() },
-                    Segment { start: 6, end: 10, backend: "gpu (fake, f32)".into() },
+                    Segment {
+                        start: 0,
+                        end: 6,
+                        backend: "fake".into()
+                    },
+                    Segment {
+                        start: 6,
+                        end: 10,
+                        backend: "gpu (fake, f32)".into()
+                    },
                 ]
             ),
             o => panic!("{o:?}"),
@@ -912,8 +931,17 @@ mod tests {
 
     #[test]
     fn engine_identity_drops_the_thread_count() {
-        assert_eq!(engine_identity("cpu (2 threads, f64x4, avx2)"), "cpu (f64x4, avx2)");
-        assert_eq!(engine_identity("cpu (1 thread, f64x4, avx2)"), "cpu (f64x4, avx2)");
-        assert_eq!(engine_identity("reference (f64, nalgebra)"), "reference (f64, nalgebra)");
+        assert_eq!(
+            engine_identity("cpu (2 threads, f64x4, avx2)"),
+            "cpu (f64x4, avx2)"
+        );
+        assert_eq!(
+            engine_identity("cpu (1 thread, f64x4, avx2)"),
+            "cpu (f64x4, avx2)"
+        );
+        assert_eq!(
+            engine_identity("reference (f64, nalgebra)"),
+            "reference (f64, nalgebra)"
+        );
     }
 }

@@ -147,7 +147,12 @@ pub const MAX_SWEEP_INSTANCE_STEPS: f64 = 1e18;
 
 /// Refuses a key reached twice: a `--set` of a swept key, or a points
 /// column that is also a `[sweep.axes]` axis.
-fn check_twice(cfg: &Config, file: &str, opts: &JobOptions, keys: &[String]) -> Result<(), ConfigError> {
+fn check_twice(
+    cfg: &Config,
+    file: &str,
+    opts: &JobOptions,
+    keys: &[String],
+) -> Result<(), ConfigError> {
     for a in &opts.sets {
         let (k, raw) = crate::config::parse_assignment(a)?;
         if keys.contains(&k) {
@@ -159,7 +164,9 @@ fn check_twice(cfg: &Config, file: &str, opts: &JobOptions, keys: &[String]) -> 
                 "--set",
                 &k,
                 raw,
-                format!("{k} is swept ({whence}): the sweep's values would override --set; remove one"),
+                format!(
+                    "{k} is swept ({whence}): the sweep's values would override --set; remove one"
+                ),
             ));
         }
     }
@@ -217,8 +224,10 @@ impl Job {
             }
             None => {
                 if let Some(t) = cfg.sweep.as_ref() {
-                    let keys: Vec<String> =
-                        sweep::raw_axis_keys(t).into_iter().map(|(k, _)| k).collect();
+                    let keys: Vec<String> = sweep::raw_axis_keys(t)
+                        .into_iter()
+                        .map(|(k, _)| k)
+                        .collect();
                     check_twice(&cfg, file, opts, &keys)?;
                 }
                 let (def, ex) = sweep::expand_config(&cfg, file)?;
@@ -326,9 +335,21 @@ fn nearest_values(axis: &AxisInfo, x: f64) -> String {
             _ => None,
         })
         .collect();
-    let below = nums.iter().copied().filter(|y| *y < x).max_by(|a, b| a.total_cmp(b));
-    let above = nums.iter().copied().filter(|y| *y > x).min_by(|a, b| a.total_cmp(b));
-    let near: Vec<String> = [below, above].iter().flatten().map(|v| v.to_string()).collect();
+    let below = nums
+        .iter()
+        .copied()
+        .filter(|y| *y < x)
+        .max_by(|a, b| a.total_cmp(b));
+    let above = nums
+        .iter()
+        .copied()
+        .filter(|y| *y > x)
+        .min_by(|a, b| a.total_cmp(b));
+    let near: Vec<String> = [below, above]
+        .iter()
+        .flatten()
+        .map(|v| v.to_string())
+        .collect();
     format!(
         "not a value of the axis; nearest: {} ({} values from {} to {})",
         near.join(" and "),
@@ -624,7 +645,12 @@ pub fn own_manifest(dir: &Path) -> Result<Option<serde_json::Value>, IntegrityEr
     let text = match std::fs::read_to_string(&path) {
         Ok(t) => t,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-        Err(e) => return Err(IntegrityError::new(path.display(), format!("unreadable: {e}"))),
+        Err(e) => {
+            return Err(IntegrityError::new(
+                path.display(),
+                format!("unreadable: {e}"),
+            ))
+        }
     };
     let m: Option<serde_json::Value> = serde_json::from_str(&text).ok();
     match m {
@@ -693,7 +719,9 @@ pub fn check_out_dir(dir: &Path, force: bool) -> Result<(), ConfigError> {
     if !force && dir.join(runner::PROGRESS).exists() {
         return Err(ConfigError::Io {
             file: dir.display().to_string(),
-            message: "holds an interrupted run (continue it with --resume, or replace it with --force)".into(),
+            message:
+                "holds an interrupted run (continue it with --resume, or replace it with --force)"
+                    .into(),
         });
     }
     if holds_results(dir) && !force {
@@ -714,7 +742,11 @@ fn check_shard_parent(base: &Path) -> Result<(), IntegrityError> {
         .and_then(|m| m.get("command"))
         .and_then(|c| c.as_str())
         == Some("merge");
-    if !merged && (m.is_some() || base.join("results.csv").exists() || base.join(runner::PROGRESS).exists()) {
+    if !merged
+        && (m.is_some()
+            || base.join("results.csv").exists()
+            || base.join(runner::PROGRESS).exists())
+    {
         return Err(IntegrityError::new(
             base.display(),
             "holds the results of an unsharded run; its shards (and their merge) would replace them: give the shards a folder of their own",
@@ -1261,14 +1293,32 @@ pub fn draw_plots(
             let (ax, ay) = (&job.axes[*x], &job.axes[*y]);
             let xs: Vec<f64> = ax.values.iter().map(num).collect();
             let ys: Vec<f64> = ay.values.iter().map(num).collect();
+            // grid value -> its column (row), in constant time per point
+            let index_of = |values: &[Value]| -> std::collections::HashMap<u64, usize> {
+                values
+                    .iter()
+                    .enumerate()
+                    .map(|(i, v)| {
+                        let x = num(v);
+                        ((if x == 0.0 { 0.0f64 } else { x }).to_bits(), i)
+                    })
+                    .rev()
+                    .collect()
+            };
+            let (xi, yi) = (index_of(&ax.values), index_of(&ay.values));
+            let cell = |m: &std::collections::HashMap<u64, usize>, v: &Value| {
+                let x = num(v);
+                m.get(&(if x == 0.0 { 0.0f64 } else { x }).to_bits())
+                    .copied()
+            };
             for (k, name) in INDEX_NAMES.iter().enumerate() {
                 let mut z = vec![None; xs.len() * ys.len()];
                 for (p, r) in points.iter().zip(results) {
                     if !matches_fixed(p, fixed) {
                         continue;
                     }
-                    let ix = ax.values.iter().position(|v| *v == p[*x]);
-                    let iy = ay.values.iter().position(|v| *v == p[*y]);
+                    let ix = cell(&xi, &p[*x]);
+                    let iy = cell(&yi, &p[*y]);
                     if let (Some(ix), Some(iy)) = (ix, iy) {
                         z[iy * xs.len() + ix] = r.indices.map(|i| i.to_array()[k]);
                     }
@@ -1397,19 +1447,36 @@ pub fn refined_grid(job: &Job, id: usize) -> toml::Table {
         let entry = match (v, a.numeric) {
             (Value::Num(x), true) if a.values.len() >= 2 => {
                 let nums: Vec<f64> = a.values.iter().map(num).collect();
-                let lo = nums.iter().copied().filter(|y| y < x).fold(*x, |m, y| if m == *x { y } else { m.max(y) });
-                let hi = nums.iter().copied().filter(|y| y > x).fold(*x, |m, y| if m == *x { y } else { m.min(y) });
+                let lo = nums.iter().copied().filter(|y| y < x).fold(*x, |m, y| {
+                    if m == *x {
+                        y
+                    } else {
+                        m.max(y)
+                    }
+                });
+                let hi = nums.iter().copied().filter(|y| y > x).fold(*x, |m, y| {
+                    if m == *x {
+                        y
+                    } else {
+                        m.min(y)
+                    }
+                });
                 let mut t = toml::Table::new();
                 t.insert("start".into(), toml::Value::Float(lo));
                 t.insert("stop".into(), toml::Value::Float(hi));
-                t.insert("steps".into(), toml::Value::Integer(a.values.len().max(3) as i64));
+                t.insert(
+                    "steps".into(),
+                    toml::Value::Integer(a.values.len().max(3) as i64),
+                );
                 if a.log {
                     t.insert("scale".into(), toml::Value::String("log".into()));
                 }
                 toml::Value::Table(t)
             }
             (Value::Num(x), _) => toml::Value::Array(vec![toml::Value::Float(*x)]),
-            (Value::Profile(p), _) => toml::Value::Array(vec![toml::Value::String(p.as_str().into())]),
+            (Value::Profile(p), _) => {
+                toml::Value::Array(vec![toml::Value::String(p.as_str().into())])
+            }
         };
         axes.insert(a.key.clone(), entry);
     }
@@ -1521,12 +1588,18 @@ mod tests {
             parse_fixes(&["control.kd=2".into()], &a).unwrap(),
             vec![(1, Value::Num(2.0))]
         );
-        let e = parse_fixes(&["control.kd=1.5".into()], &a).unwrap_err().to_string();
+        let e = parse_fixes(&["control.kd=1.5".into()], &a)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("nearest: 1 and 2"), "{e}");
-        let e = parse_fixes(&["control.kdd=2".into()], &a).unwrap_err().to_string();
+        let e = parse_fixes(&["control.kdd=2".into()], &a)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("did you mean `control.kd`"), "{e}");
         assert!(parse_fixes(&["control.kf=2".into()], &a).is_err());
-        let e = plan_plots(&a, true, Some("control.kpp"), &[]).unwrap_err().to_string();
+        let e = plan_plots(&a, true, Some("control.kpp"), &[])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("did you mean `control.kp`"), "{e}");
     }
 

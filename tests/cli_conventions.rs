@@ -22,7 +22,13 @@ fn help_states_the_exit_codes() {
     let o = run(&["--help"], &[]);
     assert!(o.status.success());
     let h = String::from_utf8_lossy(&o.stdout);
-    for needle in ["0 ok", "1 runtime failure", "2 bad input", "3 integrity refusal", "130 interrupted"] {
+    for needle in [
+        "0 ok",
+        "1 runtime failure",
+        "2 bad input",
+        "3 integrity refusal",
+        "130 interrupted",
+    ] {
         assert!(h.contains(needle), "{needle}: {h}");
     }
 }
@@ -34,7 +40,11 @@ fn errors_blame_their_source_and_stay_on_one_line() {
     // a --set that makes a valid file wrong blames --set
     let o = run(&["simulate", &cfg, "--set", "control.kp=-1"], &[]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).starts_with("error: --set: control.kp = -1"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).starts_with("error: --set: control.kp = -1"),
+        "{}",
+        stderr(&o)
+    );
     // a value with a newline: one line
     let o = run(&["simulate", &cfg, "--set", "control.kp=1\n2"], &[]);
     assert_eq!(o.status.code(), Some(2));
@@ -44,7 +54,11 @@ fn errors_blame_their_source_and_stay_on_one_line() {
     let dup = write(dir.path(), "dup.toml", "[control]\nkp = 1\nkp = 2\n");
     let o = run(&["simulate", &dup], &[]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains("dup.toml:3") && stderr(&o).contains("`control.kp`"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("dup.toml:3") && stderr(&o).contains("`control.kp`"),
+        "{}",
+        stderr(&o)
+    );
 }
 
 #[test]
@@ -56,18 +70,54 @@ fn plot_suggests_keys_and_the_nearest_grid_values() {
         &format!("{FAST}[sweep.axes]\n\"control.kp\" = [1000, 2000]\n\"control.kf_low\" = [0.3, 0.6, 0.9]\n"),
     );
     let out = dir.path().join("out");
-    let o = run(&["sweep", &cfg, "-o", out.to_str().unwrap(), "--backend", "cpu", "--json"], &[]);
+    let o = run(
+        &[
+            "sweep",
+            &cfg,
+            "-o",
+            out.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--json",
+        ],
+        &[],
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     let summary: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(summary["instances"], 6);
-    assert!(summary["files"].as_array().unwrap().iter().any(|f| f == "results.csv"));
+    assert!(summary["files"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|f| f == "results.csv"));
     let before = std::fs::read(out.join("results.csv")).unwrap();
-    let o = run(&["plot", out.to_str().unwrap(), "--map", "control.kpp"], &[]);
+    let o = run(
+        &["plot", out.to_str().unwrap(), "--map", "control.kpp"],
+        &[],
+    );
     assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains("did you mean `control.kp`"), "{}", stderr(&o));
-    let o = run(&["plot", out.to_str().unwrap(), "--map", "control.kp", "--fix", "control.kf_low=0.5"], &[]);
+    assert!(
+        stderr(&o).contains("did you mean `control.kp`"),
+        "{}",
+        stderr(&o)
+    );
+    let o = run(
+        &[
+            "plot",
+            out.to_str().unwrap(),
+            "--map",
+            "control.kp",
+            "--fix",
+            "control.kf_low=0.5",
+        ],
+        &[],
+    );
     assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains("nearest: 0.3 and 0.6"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("nearest: 0.3 and 0.6"),
+        "{}",
+        stderr(&o)
+    );
     assert_eq!(std::fs::read(out.join("results.csv")).unwrap(), before);
 }
 
@@ -79,7 +129,20 @@ fn tune_speaks_json_warns_on_the_edge_and_refines() {
         "t.toml",
         &format!("{FAST}[sweep.axes]\n\"control.kf_low\" = [0.5, 0.7, 0.9]\n\"control.kp\" = [1500, 2000, 2500]\n"),
     );
-    let o = run(&["tune", &cfg, "--backend", "cpu", "--json", "--refine", "1", "--top", "3"], &[]);
+    let o = run(
+        &[
+            "tune",
+            &cfg,
+            "--backend",
+            "cpu",
+            "--json",
+            "--refine",
+            "1",
+            "--top",
+            "3",
+        ],
+        &[],
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let rounds = v["rounds"].as_array().unwrap();
@@ -87,10 +150,19 @@ fn tune_speaks_json_warns_on_the_edge_and_refines() {
     assert_eq!(rounds[0]["instances"], 9);
     assert_eq!(rounds[0]["ranking"].as_array().unwrap().len(), 3);
     assert!(v["best"]["J"].as_f64().unwrap() > 0.0);
-    assert!(v["best"]["J"].as_f64().unwrap() <= rounds[0]["ranking"][0]["J"].as_f64().unwrap() + 1e-12);
+    assert!(
+        v["best"]["J"].as_f64().unwrap() <= rounds[0]["ranking"][0]["J"].as_f64().unwrap() + 1e-12
+    );
     // the best gains of this grid are its largest: on the edge, said so
-    assert_eq!(rounds[0]["best_on_edge"], serde_json::json!(["control.kf_low", "control.kp"]));
-    assert!(stderr(&o).contains("edge of the grid: control.kp = 2500"), "{}", stderr(&o));
+    assert_eq!(
+        rounds[0]["best_on_edge"],
+        serde_json::json!(["control.kf_low", "control.kp"])
+    );
+    assert!(
+        stderr(&o).contains("edge of the grid: control.kp = 2500"),
+        "{}",
+        stderr(&o)
+    );
     // the second round is finer around the best point
     let kps: Vec<f64> = rounds[1]["ranking"]
         .as_array()
@@ -99,4 +171,27 @@ fn tune_speaks_json_warns_on_the_edge_and_refines() {
         .map(|r| r["point"]["control.kp"].as_f64().unwrap())
         .collect();
     assert!(kps.contains(&2250.0), "{kps:?}");
+}
+
+#[test]
+fn simulate_json_includes_the_stopping_time() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = write(dir.path(), "c.toml", FAST);
+    let o = run(
+        &["simulate", &cfg, "--json", "--set", "control.kf_low=0.0"],
+        &[],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["status"], "diverged");
+    assert!(v["E_av"].is_null());
+    // the stopping time, whatever the field's name: a positive number
+    let times: Vec<f64> = v
+        .as_object()
+        .unwrap()
+        .iter()
+        .filter(|(k, _)| k.ends_with("_at"))
+        .filter_map(|(_, x)| x.as_f64())
+        .collect();
+    assert!(times.len() == 1 && times[0] > 0.0, "{v}");
 }

@@ -29,15 +29,35 @@ fn s(p: &Path) -> String {
 }
 
 /// `sweep CFG --out OUT --backend B --chunk 2` and extra arguments.
-fn sweep(cfg: &str, out: &Path, backend: &str, extra: &[&str], env: &[(&str, &str)]) -> std::process::Output {
+fn sweep(
+    cfg: &str,
+    out: &Path,
+    backend: &str,
+    extra: &[&str],
+    env: &[(&str, &str)],
+) -> std::process::Output {
     let o = s(out);
-    let mut a = vec!["sweep", cfg, "--out", &o, "--backend", backend, "--chunk", "2"];
+    let mut a = vec![
+        "sweep",
+        cfg,
+        "--out",
+        &o,
+        "--backend",
+        backend,
+        "--chunk",
+        "2",
+    ];
     a.extend(extra);
     run(&a, env)
 }
 
 fn ok(o: &std::process::Output) {
-    assert!(o.status.success(), "exit {:?}: {}", o.status.code(), stderr(o));
+    assert!(
+        o.status.success(),
+        "exit {:?}: {}",
+        o.status.code(),
+        stderr(o)
+    );
 }
 
 /// The complete, uninterrupted results of FAST on `backend`.
@@ -54,8 +74,16 @@ fn manifest(dir: &Path) -> serde_json::Value {
 /// A run that aborts at a fault point (as a kill would).
 fn killed_at(cfg: &str, out: &Path, backend: &str, point: &str, extra: &[&str]) {
     let o = sweep(cfg, out, backend, extra, &[("HEXSWEEP_FAULT", point)]);
-    assert!(!o.status.success(), "{point}: the fault did not fire: {}", stderr(&o));
-    assert!(stderr(&o).contains("HEXSWEEP_FAULT"), "{point}: {}", stderr(&o));
+    assert!(
+        !o.status.success(),
+        "{point}: the fault did not fire: {}",
+        stderr(&o)
+    );
+    assert!(
+        stderr(&o).contains("HEXSWEEP_FAULT"),
+        "{point}: {}",
+        stderr(&o)
+    );
 }
 
 // 1 ---------------------------------------------------------------------
@@ -73,7 +101,9 @@ fn a_key_reached_twice_is_a_config_error_naming_both_places() {
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     let e = stderr(&o);
     assert!(
-        e.contains("twice.toml") && e.contains("sweep.axes.\"control.kp\"") && e.contains("sweep.axes.control.kp"),
+        e.contains("twice.toml")
+            && e.contains("sweep.axes.\"control.kp\"")
+            && e.contains("sweep.axes.control.kp"),
         "{e}"
     );
     assert!(!out.exists(), "nothing created");
@@ -83,7 +113,10 @@ fn a_key_reached_twice_is_a_config_error_naming_both_places() {
     let o = sweep(&fast, &out, "cpu", &["--set", "control.kf_low=0.5"], &[]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     let e = stderr(&o);
-    assert!(e.contains("--set") && e.contains("control.kf_low") && e.contains("[sweep.axes]"), "{e}");
+    assert!(
+        e.contains("--set") && e.contains("control.kf_low") && e.contains("[sweep.axes]"),
+        "{e}"
+    );
     assert!(!out.exists());
 
     // a points column that is also an axis of the config
@@ -91,11 +124,18 @@ fn a_key_reached_twice_is_a_config_error_naming_both_places() {
     let o = sweep(&fast, &out, "cpu", &["--points", &pts], &[]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     let e = stderr(&o);
-    assert!(e.contains("p.csv") && e.contains("fast.toml") && e.contains("control.kf_low"), "{e}");
+    assert!(
+        e.contains("p.csv") && e.contains("fast.toml") && e.contains("control.kf_low"),
+        "{e}"
+    );
     assert!(!out.exists());
 
     // samples in grid mode is named, not ignored
-    let grid = write(dir.path(), "grid.toml", &FAST.replace("mode = \"grid\"", "mode = \"grid\"\nsamples = 5"));
+    let grid = write(
+        dir.path(),
+        "grid.toml",
+        &FAST.replace("mode = \"grid\"", "mode = \"grid\"\nsamples = 5"),
+    );
     let o = sweep(&grid, &out, "cpu", &[], &[]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("sweep.samples"), "{}", stderr(&o));
@@ -132,9 +172,18 @@ fn merge_identifies_shards_by_their_manifests_and_refuses_second_names() {
     }
     let one = out.join("shard-1-of-3");
     let mut second_names: Vec<(String, Box<dyn Fn(&Path)>)> = vec![
-        ("shard-01-of-3".into(), Box::new(|p: &Path| copy_dir(&one, p))),
-        ("shard-1-of-03".into(), Box::new(|p: &Path| copy_dir(&one, p))),
-        ("shard-+2-of-03".into(), Box::new(|p: &Path| copy_dir(&one, p))),
+        (
+            "shard-01-of-3".into(),
+            Box::new(|p: &Path| copy_dir(&one, p)),
+        ),
+        (
+            "shard-1-of-03".into(),
+            Box::new(|p: &Path| copy_dir(&one, p)),
+        ),
+        (
+            "shard-+2-of-03".into(),
+            Box::new(|p: &Path| copy_dir(&one, p)),
+        ),
     ];
     #[cfg(unix)]
     second_names.push((
@@ -147,7 +196,10 @@ fn merge_identifies_shards_by_their_manifests_and_refuses_second_names() {
         let o = run(&["merge", &s(&out)], &[]);
         assert_eq!(o.status.code(), Some(3), "{name}: {}", stderr(&o));
         assert!(stderr(&o).contains(name.as_str()), "{name}: {}", stderr(&o));
-        assert!(!out.join("results.csv").exists(), "{name}: a failed merge leaves no results.csv");
+        assert!(
+            !out.join("results.csv").exists(),
+            "{name}: a failed merge leaves no results.csv"
+        );
         assert!(!out.join("manifest.json").exists(), "{name}");
         let _ = std::fs::remove_dir_all(&p).or_else(|_| std::fs::remove_file(&p));
     }
@@ -216,7 +268,11 @@ fn resume_verifies_what_it_keeps_and_recomputes_the_rest() {
         assert_eq!(got, want, "{what}");
         assert!(out.join("manifest.json").exists(), "{what}");
         assert!(!out.join("progress.json").exists(), "{what}");
-        assert!(stderr(&o).contains("warning"), "{what}: the loss is said: {}", stderr(&o));
+        assert!(
+            stderr(&o).contains("warning"),
+            "{what}: the loss is said: {}",
+            stderr(&o)
+        );
     }
     // a kill after --force truncated the old run's partial file
     let out = dir.path().join("forced");
@@ -234,7 +290,16 @@ fn a_second_run_into_a_folder_in_use_is_refused_naming_the_holder() {
     let cfg = write(dir.path(), "slow.toml", SLOW);
     let out = dir.path().join("out");
     let mut child = hexsweep()
-        .args(["sweep", &cfg, "--out", &s(&out), "--backend", "reference", "--chunk", "2"])
+        .args([
+            "sweep",
+            &cfg,
+            "--out",
+            &s(&out),
+            "--backend",
+            "reference",
+            "--chunk",
+            "2",
+        ])
         .stderr(std::process::Stdio::null())
         .spawn()
         .unwrap();
@@ -243,7 +308,7 @@ fn a_second_run_into_a_folder_in_use_is_refused_naming_the_holder() {
         assert!(t.elapsed() < Duration::from_secs(60), "no progress");
         std::thread::sleep(Duration::from_millis(10));
     }
-    for extra in [&["--resume"][..], &["--force"][..]] {
+    for extra in [&["--resume"][..], &["--force"][..], &[][..]] {
         let o = sweep(&cfg, &out, "reference", extra, &[]);
         assert_eq!(o.status.code(), Some(3), "{extra:?}: {}", stderr(&o));
         assert!(
@@ -259,7 +324,10 @@ fn a_second_run_into_a_folder_in_use_is_refused_naming_the_holder() {
     // the refused runs changed nothing: the first one's work resumes
     ok(&sweep(&cfg, &out, "reference", &["--resume"], &[]));
     let mut rd = csv::Reader::from_path(out.join("results.csv")).unwrap();
-    let ids: Vec<usize> = rd.records().map(|r| r.unwrap()[0].parse().unwrap()).collect();
+    let ids: Vec<usize> = rd
+        .records()
+        .map(|r| r.unwrap()[0].parse().unwrap())
+        .collect();
     assert_eq!(ids, (0..24).collect::<Vec<_>>());
     assert!(!std::fs::read(out.join("results.csv")).unwrap().contains(&0));
     assert!(!out.join(".hexsweep.lock").exists());
@@ -280,8 +348,14 @@ fn only_files_this_tool_wrote_are_deleted_or_replaced() {
     write(&out, "results.csv", "not hexsweep's");
     let o = sweep(&cfg, &out, "cpu", &["--force"], &[]);
     assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
-    assert_eq!(std::fs::read_to_string(out.join("manifest.json")).unwrap(), foreign);
-    assert_eq!(std::fs::read_to_string(out.join("results.csv")).unwrap(), "not hexsweep's");
+    assert_eq!(
+        std::fs::read_to_string(out.join("manifest.json")).unwrap(),
+        foreign
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.join("results.csv")).unwrap(),
+        "not hexsweep's"
+    );
     assert!(out.join("fast.toml").exists() && out.join("notes.txt").exists());
 
     // hexsweep's own manifest, edited to list the config and other files
@@ -292,8 +366,14 @@ fn only_files_this_tool_wrote_are_deleted_or_replaced() {
     m["files"] = serde_json::json!(["results.csv", "fast.toml", "notes.txt", "eps_xH.png"]);
     std::fs::write(out.join("manifest.json"), m.to_string()).unwrap();
     ok(&sweep(&cfg, &out, "cpu", &["--force"], &[]));
-    assert_eq!(std::fs::read_to_string(out.join("fast.toml")).unwrap(), FAST);
-    assert_eq!(std::fs::read_to_string(out.join("notes.txt")).unwrap(), "mine");
+    assert_eq!(
+        std::fs::read_to_string(out.join("fast.toml")).unwrap(),
+        FAST
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.join("notes.txt")).unwrap(),
+        "mine"
+    );
     let done = std::fs::read(out.join("results.csv")).unwrap();
 
     // a shard into a folder holding a finished unsharded run; then merge
@@ -308,7 +388,11 @@ fn only_files_this_tool_wrote_are_deleted_or_replaced() {
     // simulate --trace does not replace a file without --force
     let trace = dir.path().join("trace.csv");
     std::fs::write(&trace, "precious").unwrap();
-    let sim = write(dir.path(), "one.toml", "[sim]\ndt = 1e-4\nwarmup_cycles = 0.2\neval_cycles = 0.2\n");
+    let sim = write(
+        dir.path(),
+        "one.toml",
+        "[sim]\ndt = 1e-4\nwarmup_cycles = 0.2\neval_cycles = 0.2\n",
+    );
     let o = run(&["simulate", &sim, "--trace", &s(&trace)], &[]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert_eq!(std::fs::read_to_string(&trace).unwrap(), "precious");
@@ -328,10 +412,23 @@ fn resume_on_another_engine_is_refused_unless_allowed_and_then_recorded() {
     let before = std::fs::read(out.join("results.csv.partial")).unwrap();
     let o = sweep(&cfg, &out, "cpu", &["--resume"], &[]);
     assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
-    assert!(stderr(&o).contains("started on reference"), "{}", stderr(&o));
-    assert_eq!(std::fs::read(out.join("results.csv.partial")).unwrap(), before);
+    assert!(
+        stderr(&o).contains("started on reference"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(
+        std::fs::read(out.join("results.csv.partial")).unwrap(),
+        before
+    );
     assert!(!out.join("results.csv").exists());
-    ok(&sweep(&cfg, &out, "cpu", &["--resume", "--allow-mixed"], &[]));
+    ok(&sweep(
+        &cfg,
+        &out,
+        "cpu",
+        &["--resume", "--allow-mixed"],
+        &[],
+    ));
     let m = manifest(&out);
     let seg = m["segments"].as_array().unwrap();
     assert_eq!(seg.len(), 2, "{seg:?}");
@@ -351,7 +448,13 @@ fn every_kill_window_resumes_without_recomputing_finished_chunks() {
     let dir = tempfile::tempdir().unwrap();
     let cfg = write(dir.path(), "fast.toml", FAST);
     let want = reference_results(dir.path(), &cfg, "cpu");
-    for point in ["before-rename", "after-rename", "before-manifest", "chunk-torn:3", "chunk-written:3"] {
+    for point in [
+        "before-rename",
+        "after-rename",
+        "before-manifest",
+        "chunk-torn:3",
+        "chunk-written:3",
+    ] {
         let out = dir.path().join(point.replace(':', "-"));
         killed_at(&cfg, &out, "cpu", point, &[]);
         // not mistaken for a finished run, nor overwritten without a word
@@ -360,7 +463,11 @@ fn every_kill_window_resumes_without_recomputing_finished_chunks() {
         assert!(stderr(&o).contains("--resume"), "{point}: {}", stderr(&o));
         let o = sweep(&cfg, &out, "cpu", &["--resume"], &[]);
         ok(&o);
-        assert_eq!(std::fs::read(out.join("results.csv")).unwrap(), want, "{point}");
+        assert_eq!(
+            std::fs::read(out.join("results.csv")).unwrap(),
+            want,
+            "{point}"
+        );
         let m = manifest(&out);
         let run_now = m["instance_steps_run"].as_u64().unwrap();
         let all = m["instance_steps"].as_u64().unwrap();
@@ -386,7 +493,11 @@ fn sizes_no_machine_can_run_are_refused_before_anything_runs() {
     for set in ["sim.eval_cycles=922337203685477.6", "sim.dt=1e-300"] {
         let o = sweep(&cfg, &out, "cpu", &["--set", set, "--yes"], &[]);
         assert_eq!(o.status.code(), Some(2), "{set}: {}", stderr(&o));
-        assert!(stderr(&o).contains("no machine can run"), "{set}: {}", stderr(&o));
+        assert!(
+            stderr(&o).contains("no machine can run"),
+            "{set}: {}",
+            stderr(&o)
+        );
         assert!(!out.exists(), "{set}");
     }
     let one = write(dir.path(), "one.toml", "");
@@ -401,7 +512,11 @@ fn sizes_no_machine_can_run_are_refused_before_anything_runs() {
 fn a_large_points_csv_is_read_in_linear_time() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
-    let cfg = write(dir.path(), "base.toml", "[sim]\ndt = 1e-4\nwarmup_cycles = 0.5\neval_cycles = 0.5\n");
+    let cfg = write(
+        dir.path(),
+        "base.toml",
+        "[sim]\ndt = 1e-4\nwarmup_cycles = 0.5\neval_cycles = 0.5\n",
+    );
     let mut text = String::from("control.kp\n");
     let n = 200_000;
     for i in 0..n {
@@ -410,10 +525,20 @@ fn a_large_points_csv_is_read_in_linear_time() {
     let pts = write(dir.path(), "many.csv", &text);
     // a bad --map is found after the points are read and their axes built
     let t = Instant::now();
-    let o = sweep(&cfg, &out, "cpu", &["--points", &pts, "--map", "control.kq"], &[]);
+    let o = sweep(
+        &cfg,
+        &out,
+        "cpu",
+        &["--points", &pts, "--map", "control.kq"],
+        &[],
+    );
     let secs = t.elapsed().as_secs_f64();
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert!(stderr(&o).contains("control.kq") && stderr(&o).contains("control.kp"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("control.kq") && stderr(&o).contains("control.kp"),
+        "{}",
+        stderr(&o)
+    );
     assert!(!out.exists());
     assert!(secs < 60.0, "{n} points took {secs:.1} s to read");
 }
@@ -428,22 +553,66 @@ fn hostile_chunk_and_thread_counts_are_refused_up_front() {
     killed_at(&cfg, &out, "cpu", "chunk-durable:1", &[]);
     let before = std::fs::read(out.join("results.csv.partial")).unwrap();
     let o = run(
-        &["sweep", &cfg, "--out", &s(&out), "--backend", "cpu", "--resume", "--chunk", "18446744073709551615"],
+        &[
+            "sweep",
+            &cfg,
+            "--out",
+            &s(&out),
+            "--backend",
+            "cpu",
+            "--resume",
+            "--chunk",
+            "18446744073709551615",
+        ],
         &[],
     );
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert_eq!(std::fs::read(out.join("results.csv.partial")).unwrap(), before);
+    assert_eq!(
+        std::fs::read(out.join("results.csv.partial")).unwrap(),
+        before
+    );
     let t = Instant::now();
     let o = run(
-        &["sweep", &cfg, "--out", &s(&out), "--backend", "cpu", "--resume", "--threads", "100000"],
+        &[
+            "sweep",
+            &cfg,
+            "--out",
+            &s(&out),
+            "--backend",
+            "cpu",
+            "--resume",
+            "--threads",
+            "100000",
+        ],
         &[],
     );
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert!(stderr(&o).contains("--threads") && stderr(&o).contains("cores"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("--threads") && stderr(&o).contains("cores"),
+        "{}",
+        stderr(&o)
+    );
     assert!(t.elapsed() < Duration::from_secs(20));
-    assert_eq!(std::fs::read(out.join("results.csv.partial")).unwrap(), before);
+    assert_eq!(
+        std::fs::read(out.join("results.csv.partial")).unwrap(),
+        before
+    );
     // and a sane run still resumes
-    ok(&run(&["sweep", &cfg, "-o", &s(&out), "--backend", "cpu", "--resume", "-j", "2", "-q"], &[]));
+    ok(&run(
+        &[
+            "sweep",
+            &cfg,
+            "-o",
+            &s(&out),
+            "--backend",
+            "cpu",
+            "--resume",
+            "-j",
+            "2",
+            "-q",
+        ],
+        &[],
+    ));
     let _ = PathBuf::new();
 }
 
@@ -460,10 +629,21 @@ fn a_sweep_that_does_not_fit_in_memory_is_refused_with_its_estimate() {
         "[sim]\ndt = 1e-4\nwarmup_cycles = 0.5\neval_cycles = 0.5\n[sweep.axes]\n\"control.kp\" = { start = 1000, stop = 3000, steps = 5000 }\n\"control.kd\" = { start = 10, stop = 90, steps = 5000 }\n",
     );
     let t = Instant::now();
-    let o = sweep(&cfg, &out, "cpu", &["--yes"], &[("HEXSWEEP_MEMORY_LIMIT", "1000000000")]);
+    let o = sweep(
+        &cfg,
+        &out,
+        "cpu",
+        &["--yes"],
+        &[("HEXSWEEP_MEMORY_LIMIT", "1000000000")],
+    );
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     let e = stderr(&o);
-    assert!(e.contains("25000000 instances") && e.contains("GB of memory") && e.contains("1.0 GB available"), "{e}");
+    assert!(
+        e.contains("25000000 instances")
+            && e.contains("GB of memory")
+            && e.contains("1.0 GB available"),
+        "{e}"
+    );
     assert!(t.elapsed() < Duration::from_secs(20));
     assert!(!out.exists());
     // a small sweep states its estimate
