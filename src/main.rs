@@ -739,8 +739,9 @@ fn cmd_sweep(a: SweepArgs) -> anyhow::Result<()> {
                     "instances": s.instances,
                     "diverged": s.diverged,
                     "instance_steps": s.instance_steps,
+                    "instance_steps_run": s.instance_steps_run,
                     "wall_s": s.wall_s,
-                    "instance_steps_per_s": s.instance_steps as f64 / s.wall_s.max(1e-9),
+                    "instance_steps_per_s": s.instance_steps_run as f64 / s.wall_s.max(1e-9),
                     "files": s.files,
                     "notes": s.notes,
                 })
@@ -809,13 +810,21 @@ fn confirm_large_run(
 }
 
 fn print_summary(s: &sweep_run::Summary, dir: &Path) {
+    let resumed = if s.instance_steps_run < s.instance_steps {
+        format!(
+            ", {} of them run now, the rest recovered",
+            s.instance_steps_run
+        )
+    } else {
+        String::new()
+    };
     eprintln!(
-        "{} instances ({} diverged), {} instance-steps in {:.2} s ({:.3e} instance-steps/s)",
+        "{} instances ({} diverged), {} instance-steps{resumed} in {:.2} s ({:.3e} instance-steps/s)",
         s.instances,
         s.diverged,
         s.instance_steps,
         s.wall_s,
-        s.instance_steps as f64 / s.wall_s.max(1e-9)
+        s.instance_steps_run as f64 / s.wall_s.max(1e-9)
     );
     for n in &s.notes {
         eprintln!("note: {n}");

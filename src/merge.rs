@@ -274,6 +274,35 @@ pub fn merge(dir: &Path) -> Result<Merged, MergeError> {
     );
     obj.insert("diverged".into(), (sum("diverged") as u64).into());
     obj.insert("wall_s".into(), sum("wall_s").into());
+    // the work done (after resumes, only what each last process ran) and
+    // which engine computed which ids, over every shard
+    let run = manifests
+        .iter()
+        .map(|m| {
+            m.get("instance_steps_run")
+                .or_else(|| m.get("instance_steps"))
+                .and_then(|v| v.as_f64())
+                .unwrap_or(0.0)
+        })
+        .sum::<f64>();
+    obj.insert("instance_steps_run".into(), (run as u64).into());
+    obj.insert(
+        "instance_steps_per_s".into(),
+        (run / sum("wall_s").max(1e-9)).into(),
+    );
+    obj.insert(
+        "segments".into(),
+        manifests
+            .iter()
+            .flat_map(|m| {
+                m.get("segments")
+                    .and_then(|s| s.as_array())
+                    .cloned()
+                    .unwrap_or_default()
+            })
+            .collect::<Vec<_>>()
+            .into(),
+    );
     obj.insert("start".into(), pick("start", true).into());
     obj.insert("end".into(), pick("end", false).into());
     obj.insert(

@@ -615,6 +615,8 @@ pub struct Summary {
     pub instances: usize,
     pub diverged: usize,
     pub instance_steps: u64,
+    /// The instance-steps this process computed (less after a resume).
+    pub instance_steps_run: u64,
     pub wall_s: f64,
     pub files: Vec<String>,
     pub notes: Vec<String>,
@@ -1092,6 +1094,7 @@ pub fn run_job_with(
         instances: n,
         diverged,
         instance_steps: steps,
+        instance_steps_run: steps_run,
         wall_s: wall,
         files,
         notes,

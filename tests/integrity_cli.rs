@@ -224,6 +224,20 @@ fn merge_identifies_shards_by_their_manifests_and_refuses_second_names() {
         m["merged_from"],
         serde_json::json!(["shard-0-of-3", "shard-1-of-3", "shard-2-of-3"])
     );
+    let ids: Vec<serde_json::Value> = m["segments"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["ids"].clone())
+        .collect();
+    assert_eq!(
+        ids,
+        vec![
+            serde_json::json!([0, 3]),
+            serde_json::json!([3, 6]),
+            serde_json::json!([6, 10])
+        ]
+    );
 }
 
 // 3 ---------------------------------------------------------------------
