@@ -874,6 +874,13 @@ pub fn run_job_with(
                 }
                 return Err(RunError::AlreadyComplete(dir.display().to_string()));
             }
+            // a results.csv without its manifest, or a manifest without its
+            // results, and no record: not a state this tool leaves
+            return Err(IntegrityError::new(
+                dir.display(),
+                "holds a results.csv or manifest.json without the other and no progress.json: not a run hexsweep can resume or prove; --resume will not replace it (use --force, or another folder)",
+            )
+            .into());
         }
     } else {
         check_out_dir(dir, opts.force)?;

@@ -8,7 +8,7 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use common::{hexsweep, run_hexsweep as run, stderr_of as stderr};
+use common::{hexsweep, names_in, run_hexsweep as run, stderr_of as stderr};
 
 /// 10 instances at dt = 1e-4 (one collapses).
 const FAST: &str = "[sim]\ndt = 1e-4\nwarmup_cycles = 0.5\neval_cycles = 0.5\n\
@@ -398,6 +398,18 @@ fn only_files_this_tool_wrote_are_deleted_or_replaced() {
     assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
     assert_eq!(std::fs::read(out.join("results.csv")).unwrap(), done);
     assert_eq!(manifest(&out)["command"], "sweep");
+
+    // --resume over a results.csv that no record or manifest accounts for
+    let lone = dir.path().join("lone");
+    std::fs::create_dir_all(&lone).unwrap();
+    write(&lone, "results.csv", "precious");
+    let o = sweep(&cfg, &lone, "cpu", &["--resume"], &[]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::read_to_string(lone.join("results.csv")).unwrap(),
+        "precious"
+    );
+    assert_eq!(names_in(&lone), vec!["results.csv"]);
 
     // simulate --trace does not replace a file without --force
     let trace = dir.path().join("trace.csv");
