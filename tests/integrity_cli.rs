@@ -86,6 +86,11 @@ fn killed_at(cfg: &str, out: &Path, backend: &str, point: &str, extra: &[&str]) 
     );
 }
 
+/// Makes a folder (or a link) at a path.
+type MakeDir<'a> = Box<dyn Fn(&Path) + 'a>;
+/// Damages a file's bytes.
+type Damage = fn(&mut Vec<u8>);
+
 // 1 ---------------------------------------------------------------------
 
 #[test]
@@ -171,7 +176,7 @@ fn merge_identifies_shards_by_their_manifests_and_refuses_second_names() {
         ok(&sweep(&cfg, &out, "cpu", &["--shard", k], &[]));
     }
     let one = out.join("shard-1-of-3");
-    let mut second_names: Vec<(String, Box<dyn Fn(&Path)>)> = vec![
+    let mut second_names: Vec<(String, MakeDir)> = vec![
         (
             "shard-01-of-3".into(),
             Box::new(|p: &Path| copy_dir(&one, p)),
@@ -247,7 +252,7 @@ fn resume_verifies_what_it_keeps_and_recomputes_the_rest() {
     let dir = tempfile::tempdir().unwrap();
     let cfg = write(dir.path(), "fast.toml", FAST);
     let want = reference_results(dir.path(), &cfg, "cpu");
-    let damages: [(&str, fn(&mut Vec<u8>)); 4] = [
+    let damages: [(&str, Damage); 4] = [
         ("truncated mid-line", |t| {
             let n = t.len() - 7;
             t.truncate(n)
