@@ -789,8 +789,12 @@ fn confirm_large_run(
     let rate = hexsweep::estimate::calibrate(b, batch)?;
     let eta = hexsweep::estimate::human_duration(steps as f64 / rate);
     eprintln!(
-        "this sweep is {steps:.3e} instance-steps: about {eta} on {} ({rate:.2e} instance-steps/s measured)",
-        b.describe()
+        "this sweep is {steps:.3e} instance-steps: about {eta} on {} ({rate:.2e} instance-steps/s measured), and about {} of memory",
+        b.describe(),
+        hexsweep::sweep::human_bytes(hexsweep::sweep::memory_estimate(
+            batch.instances.len(),
+            0
+        ))
     );
     if !std::io::stdin().is_terminal() {
         anyhow::bail!(ConfigError::Key {
