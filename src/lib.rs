@@ -10,7 +10,7 @@ pub mod reference;
 
 pub use batch::{Backend, Batch, Indices, InstanceResult, Status, INDEX_NAMES};
 pub use config::{Config, Params, Profile, SimSettings, StepSettings};
-pub use error::{ConfigError, SimError};
+pub use error::{ConfigError, IntegrityError, SimError};
 pub mod backends;
 pub mod bench;
 pub mod catalogue;
@@ -18,6 +18,7 @@ pub mod cpu;
 pub mod estimate;
 pub mod figures;
 pub mod gpu;
+pub mod lock;
 pub mod merge;
 pub mod plot;
 pub mod results;

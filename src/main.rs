@@ -11,7 +11,7 @@ use clap::{Parser, Subcommand};
 use hexsweep::backends::{self, BackendChoice, BackendOptions, Precision};
 use hexsweep::batch::{Batch, InstanceResult, INDEX_NAMES};
 use hexsweep::config::Config;
-use hexsweep::error::{ConfigError, SimError};
+use hexsweep::error::{ConfigError, IntegrityError, SimError};
 use hexsweep::reference;
 use hexsweep::trace::TraceWriter;
 // sweep, figures and tune commands
@@ -23,12 +23,19 @@ use hexsweep::sweep_run::{self, Job, JobOptions, RunError};
 #[command(
     name = "hexsweep",
     version,
-    about = "Batched hexapod simulation: dense landscapes of walking-robot performance indices"
+    about = "Batched hexapod simulation: dense landscapes of walking-robot performance indices",
+    after_help = EXIT_CODES
 )]
 struct Cli {
     #[command(subcommand)]
     command: Command,
 }
+
+/// The exit statuses, as `--help` states them.
+const EXIT_CODES: &str =
+    "Exit status: 0 ok; 1 runtime failure; 2 bad input (config, flags, values); \
+3 integrity refusal (a folder in use by another run, a foreign or corrupt output, a mixed resume); \
+130 interrupted (continue with --resume).";
 
 #[derive(Subcommand, Debug)]
 enum Command {
@@ -45,6 +52,9 @@ enum Command {
         /// Write a time-series CSV (reference model) to this file.
         #[arg(long, value_name = "FILE.csv")]
         trace: Option<PathBuf>,
+        /// Replace FILE.csv of --trace if it exists.
+        #[arg(long)]
+        force: bool,
         /// Write every N-th step to the trace.
         #[arg(long, value_name = "N", default_value_t = 100, value_parser = clap::value_parser!(u64).range(1..))]
         every: u64,
@@ -118,7 +128,7 @@ struct SweepArgs {
     /// sweep definition).
     config: PathBuf,
     /// Output directory.
-    #[arg(long, value_name = "DIR")]
+    #[arg(short = 'o', long, value_name = "DIR")]
     out: PathBuf,
     /// Backend: auto (GPU if any, else CPU), gpu, cpu or reference.
     #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
@@ -147,8 +157,18 @@ struct SweepArgs {
     #[arg(long)]
     resume: bool,
     /// Instances per durable chunk (default: about 2e8 instance-steps).
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=hexsweep::sweep::MAX_INSTANCES as u64))]
     chunk: Option<u64>,
+    /// With --resume: continue on another backend or precision than the run
+    /// was started on (the manifest records each chunk's).
+    #[arg(long, requires = "resume")]
+    allow_mixed: bool,
+    /// No progress report on stderr.
+    #[arg(short = 'q', long)]
+    quiet: bool,
+    /// Print the closing summary as one JSON object on stdout.
+    #[arg(long)]
+    json: bool,
     /// Run only shard K of N (K = 0..N-1, contiguous ids) into
     /// DIR/shard-K-of-N; default: from SLURM_ARRAY_TASK_* or
     /// JOB_COMPLETION_INDEX when set.
@@ -180,7 +200,7 @@ struct SweepArgs {
 #[derive(clap::Args, Debug)]
 struct FiguresArgs {
     /// Output directory.
-    #[arg(long, value_name = "DIR")]
+    #[arg(short = 'o', long, value_name = "DIR")]
     out: PathBuf,
     /// Base config (default: the paper's parameters).
     #[arg(long, value_name = "CONFIG")]
@@ -218,11 +238,18 @@ struct TuneArgs {
     #[arg(long, default_value_t = 10)]
     top: usize,
     /// Also write results.csv, manifest.json and plots into DIR.
-    #[arg(long, value_name = "DIR")]
+    #[arg(short = 'o', long, value_name = "DIR")]
     out: Option<PathBuf>,
     /// Replace the results of an earlier run in DIR.
     #[arg(long)]
     force: bool,
+    /// Then N rounds of a finer grid around the best point (each numeric
+    /// axis narrowed to the best value's neighbours, as many values).
+    #[arg(long, value_name = "N", default_value_t = 0, value_parser = clap::value_parser!(u64).range(0..=20))]
+    refine: u64,
+    /// Print one JSON object instead of tables.
+    #[arg(long)]
+    json: bool,
     #[command(flatten)]
     engine: EngineArgs,
 }
@@ -230,8 +257,9 @@ struct TuneArgs {
 /// Options of the batched backends, shared by every command that simulates.
 #[derive(clap::Args, Debug, Clone)]
 struct EngineArgs {
-    /// CPU threads for the cpu backend (default: all cores).
-    #[arg(long, default_value_t = 0)]
+    /// CPU threads for the cpu backend (default: all cores; at most
+    /// MAX_THREADS_PER_CORE times the cores).
+    #[arg(short = 'j', long, default_value_t = 0)]
     threads: usize,
     /// GPU arithmetic (f64 needs the adapter's SHADER_F64).
     #[arg(long, value_enum, default_value_t = Precision::F32)]
@@ -241,6 +269,9 @@ struct EngineArgs {
     adapter: Option<usize>,
 }
 
+/// `--threads` above this many times the cores is refused.
+const MAX_THREADS_PER_CORE: usize = 4;
+
 impl EngineArgs {
     fn options(&self) -> BackendOptions {
         BackendOptions {
@@ -249,12 +280,63 @@ impl EngineArgs {
             adapter: self.adapter,
         }
     }
+
+    /// Checks `--threads` against the machine.
+    fn check(&self) -> Result<(), ConfigError> {
+        let cores = std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1);
+        if self.threads > MAX_THREADS_PER_CORE * cores {
+            return Err(ConfigError::Key {
+                file: "--threads".into(),
+                key: "threads".into(),
+                value: self.threads.to_string(),
+                message: format!(
+                    "more than {MAX_THREADS_PER_CORE} × the {cores} cores of this machine (0 means all cores)"
+                ),
+            });
+        }
+        Ok(())
+    }
 }
 
-/// Exit status 2 for bad input, 1 for anything else.
+/// Whether an error (or its causes) is an integrity refusal.
+fn is_integrity(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| {
+        c.is::<IntegrityError>()
+            || c.downcast_ref::<hexsweep::merge::MergeError>()
+                .is_some_and(|m| m.integrity)
+    })
+}
+
+/// Exit status (see `EXIT_CODES`): 0 ok, 1 runtime failure, 2 bad input,
+/// 3 integrity refusal, 130 interrupted.
 fn main() -> ExitCode {
+    // Mesa's drivers print a notice when XDG_RUNTIME_DIR is unset: give the
+    // process a private one
+    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
+        let d = std::env::temp_dir().join(format!("hexsweep-runtime-{}", std::process::id()));
+        if std::fs::create_dir_all(&d).is_ok() {
+            #[cfg(unix)]
+            {
+                use std::os::unix::fs::PermissionsExt;
+                let _ = std::fs::set_permissions(&d, std::fs::Permissions::from_mode(0o700));
+            }
+            // set before any other thread is started
+            std::env::set_var("XDG_RUNTIME_DIR", &d);
+        }
+    }
     let cli = Cli::parse();
-    match run(cli) {
+    let outcome = run(cli);
+    if let Some(d) = std::env::var_os("XDG_RUNTIME_DIR") {
+        let d = PathBuf::from(d);
+        if d.file_name().is_some_and(|n| {
+            n.to_string_lossy() == format!("hexsweep-runtime-{}", std::process::id())
+        }) {
+            let _ = std::fs::remove_dir_all(&d);
+        }
+    }
+    match outcome {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             if let Some(RunError::Interrupted { .. }) = e.downcast_ref::<RunError>() {
@@ -265,8 +347,14 @@ fn main() -> ExitCode {
                 c.is::<ConfigError>()
                     || matches!(c.downcast_ref::<SimError>(), Some(SimError::Config(_)))
             });
-            eprintln!("error: {e:#}");
-            ExitCode::from(if bad_input { 2 } else { 1 })
+            eprintln!("error: {}", hexsweep::error::one_line(&format!("{e:#}")));
+            ExitCode::from(if is_integrity(&e) {
+                3
+            } else if bad_input {
+                2
+            } else {
+                1
+            })
         }
     }
 }
@@ -278,11 +366,27 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             set,
             json,
             trace,
+            force,
             every,
             backend,
             engine,
         } => {
+            engine.check()?;
             let mut cfg = Config::load(&config, &set)?;
+            if let Some(path) = &trace {
+                if path.exists() && !force {
+                    anyhow::bail!(ConfigError::Io {
+                        file: path.display().to_string(),
+                        message: "exists: --trace does not replace a file without --force".into(),
+                    });
+                }
+                if path.is_dir() {
+                    anyhow::bail!(ConfigError::Io {
+                        file: path.display().to_string(),
+                        message: "is a directory, not a trace file".into(),
+                    });
+                }
+            }
             if let Some(w) =
                 hexsweep::stability::batch_warning(std::slice::from_ref(&cfg.params), cfg.sim.dt)
             {
@@ -345,8 +449,26 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Figures(args) => cmd_figures(args),
         Command::Tune(args) => cmd_tune(args),
         Command::Merge { dir } => {
+            let _lock = if dir.is_dir() {
+                Some(hexsweep::lock::lock_dir(&dir)?)
+            } else {
+                None
+            };
             let m = hexsweep::merge::merge(&dir)?;
-            let files = sweep_run::replot(&dir, None, Vec::new()).map_err(lift)?;
+            let files = match sweep_run::replot(&dir, None, Vec::new()) {
+                Ok(f) => f,
+                Err(e) => {
+                    // a failed merge leaves nothing that looks complete
+                    for f in ["manifest.json", "results.csv"] {
+                        let _ = std::fs::remove_file(dir.join(f));
+                    }
+                    for n in INDEX_NAMES {
+                        let _ = std::fs::remove_file(dir.join(format!("{n}.png")));
+                    }
+                    return Err(lift(e)
+                        .context(format!("{}: merge failed; nothing written", dir.display())));
+                }
+            };
             let mut manifest = m.manifest;
             if let Some(list) = manifest.get_mut("files").and_then(|f| f.as_array_mut()) {
                 list.extend(files.iter().map(|f| serde_json::Value::from(f.as_str())));
@@ -414,6 +536,7 @@ fn bench(
     json: bool,
     engine: &EngineArgs,
 ) -> anyhow::Result<()> {
+    engine.check()?;
     if !(dt > 0.0 && dt <= 0.01) {
         anyhow::bail!(ConfigError::Key {
             file: "--dt".into(),
@@ -556,11 +679,17 @@ fn lift(e: RunError) -> anyhow::Error {
     match e {
         RunError::Config(c) => anyhow::Error::from(c),
         RunError::Sim(s) => anyhow::Error::from(s),
+        RunError::Integrity(i) => anyhow::Error::from(i),
         other => anyhow::Error::from(other),
     }
 }
 
 fn cmd_sweep(a: SweepArgs) -> anyhow::Result<()> {
+    a.engine.check()?;
+    if a.quiet {
+        // no other thread is running yet
+        std::env::set_var("HEXSWEEP_NO_PROGRESS", "1");
+    }
     let file = a.config.display().to_string();
     let cfg = Config::load(&a.config, &a.set)?;
     let job = Job::new(
@@ -571,6 +700,7 @@ fn cmd_sweep(a: SweepArgs) -> anyhow::Result<()> {
             map: a.map.clone(),
             fix: a.fix.clone(),
             pareto: a.pareto.clone(),
+            sets: a.set.clone(),
         },
     )?;
     let shard = hexsweep::shard::detect(a.shard.as_deref(), a.shards, &|k| std::env::var(k).ok())?;
@@ -588,6 +718,8 @@ fn cmd_sweep(a: SweepArgs) -> anyhow::Result<()> {
         Some(sh) => a.out.join(sh.dir_name()),
         None => a.out.clone(),
     };
+    // a run in progress there is named before anything else is said
+    hexsweep::lock::check_free(&target)?;
     if !a.resume {
         sweep_run::check_out_dir(&target, a.force)?;
     }
@@ -616,9 +748,13 @@ fn cmd_sweep(a: SweepArgs) -> anyhow::Result<()> {
         _ => None,
     };
     eprintln!(
-        "sweep: {} instances ({} instance-steps) on {}",
+        "sweep: {} instances ({} instance-steps, about {} of memory) on {}",
         job.expanded.batch.instances.len(),
         steps,
+        hexsweep::sweep::human_bytes(hexsweep::sweep::memory_estimate(
+            job.expanded.batch.instances.len(),
+            job.keys().len()
+        )),
         b.describe()
     );
     // f32 spot checks rerun on the f64 cpu backend
@@ -646,9 +782,30 @@ fn cmd_sweep(a: SweepArgs) -> anyhow::Result<()> {
             },
             verify: a.verify as usize,
             verify_backend: verifier.as_ref().map(|v| v as &dyn hexsweep::Backend),
+            allow_mixed: a.allow_mixed,
         },
     );
     match run {
+        Ok(s) if a.json => {
+            for n in &s.notes {
+                eprintln!("note: {n}");
+            }
+            println!(
+                "{}",
+                serde_json::json!({
+                    "dir": target.display().to_string(),
+                    "instances": s.instances,
+                    "diverged": s.diverged,
+                    "instance_steps": s.instance_steps,
+                    "instance_steps_run": s.instance_steps_run,
+                    "wall_s": s.wall_s,
+                    "instance_steps_per_s": s.instance_steps_run as f64 / s.wall_s.max(1e-9),
+                    "files": s.files,
+                    "notes": s.notes,
+                })
+            );
+            Ok(())
+        }
         Ok(s) => {
             print_summary(&s, &target);
             Ok(())
@@ -690,8 +847,12 @@ fn confirm_large_run(
     let rate = hexsweep::estimate::calibrate(b, batch)?;
     let eta = hexsweep::estimate::human_duration(steps as f64 / rate);
     eprintln!(
-        "this sweep is {steps:.3e} instance-steps: about {eta} on {} ({rate:.2e} instance-steps/s measured)",
-        b.describe()
+        "this sweep is {steps:.3e} instance-steps: about {eta} on {} ({rate:.2e} instance-steps/s measured), and about {} of memory",
+        b.describe(),
+        hexsweep::sweep::human_bytes(hexsweep::sweep::memory_estimate(
+            batch.instances.len(),
+            0
+        ))
     );
     if !std::io::stdin().is_terminal() {
         anyhow::bail!(ConfigError::Key {
@@ -711,14 +872,22 @@ fn confirm_large_run(
 }
 
 fn print_summary(s: &sweep_run::Summary, dir: &Path) {
+    let resumed = if s.instance_steps_run < s.instance_steps {
+        format!(
+            ", {} of them run now, the rest recovered",
+            s.instance_steps_run
+        )
+    } else {
+        String::new()
+    };
     eprintln!(
-        "{} instances ({} fallen, {} diverged), {} instance-steps in {:.2} s ({:.3e} instance-steps/s)",
+        "{} instances ({} fallen, {} diverged), {} instance-steps{resumed} in {:.2} s ({:.3e} instance-steps/s)",
         s.instances,
         s.fallen,
         s.diverged,
         s.instance_steps,
         s.wall_s,
-        s.instance_steps as f64 / s.wall_s.max(1e-9)
+        s.instance_steps_run as f64 / s.wall_s.max(1e-9)
     );
     for n in &s.notes {
         eprintln!("note: {n}");
@@ -727,39 +896,160 @@ fn print_summary(s: &sweep_run::Summary, dir: &Path) {
 }
 
 fn cmd_tune(a: TuneArgs) -> anyhow::Result<()> {
+    a.engine.check()?;
     let file = a.config.display().to_string();
     let cfg = Config::load(&a.config, &a.set)?;
-    let job = Job::new(cfg.clone(), &file, &JobOptions::default())?;
+    let job_opts = JobOptions {
+        sets: a.set.clone(),
+        ..JobOptions::default()
+    };
+    let mut job = Job::new(cfg.clone(), &file, &job_opts)?;
     if let Some(out) = &a.out {
+        hexsweep::lock::check_free(out)?;
         sweep_run::check_out_dir(out, a.force)?;
     }
     let b = backends::select(a.backend, &a.engine.options())?;
-    let batch = job.expanded.batch.clone();
-    eprintln!(
-        "tune: {} instances ({} instance-steps) on {}",
-        batch.instances.len(),
-        batch.instance_steps(),
-        b.describe()
-    );
-    let start = Instant::now();
-    let results = if let Some(out) = &a.out {
-        let s = sweep_run::run_job(&job, b.as_ref(), out, a.force).map_err(lift)?;
-        print_summary(&s, out);
-        s.results
-    } else {
-        let report = sweep_run::ProgressReport::new(
-            batch.instance_steps(),
-            batch.instances.len() as u64,
-            "tune",
-        );
-        let r = b.run(&batch, &|s| report.advance(s))?;
-        report.finish();
-        r
-    };
-    let wall = start.elapsed().as_secs_f64();
-    let ranked = sweep_run::rank(&results);
-    let keys = job.keys().to_vec();
     let mut out = std::io::stdout().lock();
+    let mut rounds = Vec::new();
+    let mut best_json = serde_json::Value::Null;
+    for round in 0..=a.refine {
+        let batch = job.expanded.batch.clone();
+        eprintln!(
+            "tune{}: {} instances ({} instance-steps) on {}",
+            if a.refine > 0 {
+                format!(" round {} of {}", round + 1, a.refine + 1)
+            } else {
+                String::new()
+            },
+            batch.instances.len(),
+            batch.instance_steps(),
+            b.describe()
+        );
+        let start = Instant::now();
+        let results = match (&a.out, round) {
+            (Some(dir), 0) => {
+                let s = sweep_run::run_job(&job, b.as_ref(), dir, a.force).map_err(lift)?;
+                if !a.json {
+                    print_summary(&s, dir);
+                }
+                s.results
+            }
+            _ => {
+                let report = sweep_run::ProgressReport::new(
+                    batch.instance_steps(),
+                    batch.instances.len() as u64,
+                    "tune",
+                );
+                let r = b.run(&batch, &|s| report.advance(s))?;
+                report.finish();
+                r
+            }
+        };
+        let wall = start.elapsed().as_secs_f64();
+        let ranked = sweep_run::rank(&results);
+        let keys = job.keys().to_vec();
+        let n_div = results.iter().filter(|r| r.indices.is_none()).count();
+        let best = ranked.first();
+        // an optimum on the grid's edge may lie outside it
+        let edge: Vec<(String, String)> = best
+            .map(|best| sweep_run::edge_axes(&job, best.id))
+            .unwrap_or_default();
+        for (k, which) in &edge {
+            eprintln!(
+                "warning: the best point lies on the edge of the grid: {k} = {} is its {which} value; the optimum may lie outside (widen the axis{})",
+                fmt_value(&job.expanded.points[best.expect("edge of a best point").id]
+                    [keys.iter().position(|x| x == k).expect("an axis")]),
+                if a.refine == 0 { ", or use --refine N" } else { "" }
+            );
+        }
+        let point_json = |id: usize| -> serde_json::Value {
+            keys.iter()
+                .zip(&job.expanded.points[id])
+                .map(|(k, v)| (k.clone(), hexsweep::sweep::value_json(v)))
+                .collect::<serde_json::Map<_, _>>()
+                .into()
+        };
+        if a.json {
+            let ranking: Vec<serde_json::Value> = ranked
+                .iter()
+                .take(a.top)
+                .enumerate()
+                .map(|(i, r)| {
+                    let ix = results[r.id].indices.expect("ranked instances are ok");
+                    let mut o = serde_json::json!({"rank": i + 1, "id": r.id, "point": point_json(r.id), "J": r.objective});
+                    for (name, v) in INDEX_NAMES.iter().zip(ix.to_array()) {
+                        o[*name] = v.into();
+                    }
+                    o
+                })
+                .collect();
+            best_json = ranking.first().cloned().unwrap_or(serde_json::Value::Null);
+            rounds.push(serde_json::json!({
+                "instances": results.len(),
+                "diverged": n_div,
+                "wall_s": wall,
+                "backend": b.describe(),
+                "ranking": ranking,
+                "best_on_edge": edge.iter().map(|(k, _)| k.clone()).collect::<Vec<_>>(),
+            }));
+        } else {
+            print_ranking(
+                &mut out,
+                &job,
+                &results,
+                &ranked,
+                a.top,
+                wall,
+                &b.describe(),
+            )?;
+        }
+        if round < a.refine {
+            let Some(best) = best else { break };
+            let mut next = job.cfg.clone();
+            next.sweep = Some(sweep_run::refined_grid(&job, best.id));
+            job = Job::new(next, &file, &job_opts)?;
+        }
+    }
+    // the paper's gains at the same settings, for comparison
+    let paper = reference_point(&cfg).indices;
+    if a.json {
+        let mut o = serde_json::json!({
+            "objective": "J = eps_xH^2 + eps_yH^2 (m^2), lower is better",
+            "rounds": rounds,
+            "best": best_json,
+        });
+        if let Some(ix) = paper {
+            o["paper"] = serde_json::json!({
+                "J": ix.eps_xh * ix.eps_xh + ix.eps_yh * ix.eps_yh,
+                "eps_xH": ix.eps_xh, "eps_yH": ix.eps_yh, "E_av": ix.e_av, "tau_p": ix.tau_p,
+            });
+        }
+        writeln!(out, "{o}")?;
+    } else if let Some(ix) = paper {
+        writeln!(
+            out,
+            "paper's gains (kp = 2000, kd = 50, kf = 0.9) at the same settings: J = {:.6e} m^2 (eps_xH {:.4e}, eps_yH {:.4e}, E_av {:.4e}, tau_p {:.4e})",
+            ix.eps_xh * ix.eps_xh + ix.eps_yh * ix.eps_yh,
+            ix.eps_xh,
+            ix.eps_yh,
+            ix.e_av,
+            ix.tau_p
+        )?;
+    }
+    Ok(())
+}
+
+/// The ranking table and the best point of one round of `tune`.
+fn print_ranking(
+    out: &mut impl Write,
+    job: &Job,
+    results: &[InstanceResult],
+    ranked: &[sweep_run::Ranked],
+    top: usize,
+    wall: f64,
+    backend: &str,
+) -> anyhow::Result<()> {
+    let keys = job.keys();
     let n_div = results.iter().filter(|r| r.indices.is_none()).count();
     writeln!(
         out,
@@ -767,7 +1057,7 @@ fn cmd_tune(a: TuneArgs) -> anyhow::Result<()> {
         results.len(),
         n_div,
         wall,
-        b.describe()
+        backend
     )?;
     let head: Vec<String> = keys
         .iter()
@@ -785,7 +1075,7 @@ fn cmd_tune(a: TuneArgs) -> anyhow::Result<()> {
         "rank {}",
         head.iter().map(|h| format!("{h:>16}")).collect::<String>()
     )?;
-    for (i, r) in ranked.iter().take(a.top).enumerate() {
+    for (i, r) in ranked.iter().take(top).enumerate() {
         let ix = results[r.id].indices.expect("ranked instances are ok");
         let mut cols: Vec<String> = job.expanded.points[r.id]
             .iter()
@@ -807,19 +1097,6 @@ fn cmd_tune(a: TuneArgs) -> anyhow::Result<()> {
             let ix = results[best.id].indices.expect("ok");
             for (name, v) in INDEX_NAMES.iter().zip(ix.to_array()) {
                 writeln!(out, "  {name:<7} {v:>14.6e}")?;
-            }
-            // the paper's gains at the same settings, for comparison
-            let paper = reference_point(&cfg);
-            if let Some(ix) = paper.indices {
-                writeln!(
-                    out,
-                    "paper's gains (kp = 2000, kd = 50, kf = 0.9) at the same settings: J = {:.6e} m^2 (eps_xH {:.4e}, eps_yH {:.4e}, E_av {:.4e}, tau_p {:.4e})",
-                    ix.eps_xh * ix.eps_xh + ix.eps_yh * ix.eps_yh,
-                    ix.eps_xh,
-                    ix.eps_yh,
-                    ix.e_av,
-                    ix.tau_p
-                )?;
             }
         }
     }
@@ -848,6 +1125,7 @@ fn reference_point(cfg: &Config) -> InstanceResult {
 }
 
 fn cmd_figures(a: FiguresArgs) -> anyhow::Result<()> {
+    a.engine.check()?;
     let cfg = match &a.config {
         Some(p) => Config::load(p, &a.set)?,
         None => {

@@ -14,7 +14,7 @@ use std::time::{Instant, SystemTime};
 
 use crate::batch::{Backend, Batch, InstanceResult, Status, INDEX_NAMES};
 use crate::config::{parse_cli_value, Config, Value};
-use crate::error::{ConfigError, SimError};
+use crate::error::{ConfigError, IntegrityError, SimError};
 use crate::plot::{self, Curve, Heatmap, LineFigure, Panel, PlotError, Scatter};
 use crate::runner;
 use crate::shard::Shard;
@@ -40,6 +40,8 @@ pub enum RunError {
     },
     #[error("{0}: already complete; nothing to resume")]
     AlreadyComplete(String),
+    #[error(transparent)]
+    Integrity(#[from] IntegrityError),
 }
 
 fn io_err(path: &Path, e: impl std::fmt::Display) -> RunError {
@@ -118,6 +120,70 @@ pub struct JobOptions {
     pub map: Option<String>,
     pub fix: Vec<String>,
     pub pareto: Option<String>,
+    /// The `--set KEY=VALUE` overrides the config was loaded with (a swept
+    /// key among them is an error: the axis would override it).
+    pub sets: Vec<String>,
+}
+
+/// The distinct values of `values`, in first-seen order, in linear time.
+pub fn distinct_values<'a>(values: impl IntoIterator<Item = &'a Value>) -> Vec<Value> {
+    let mut seen = std::collections::HashSet::new();
+    let mut out = Vec::new();
+    for v in values {
+        let key = match v {
+            // 0.0 and -0.0 are one value (as `==` has it)
+            Value::Num(x) => (0u8, if *x == 0.0 { 0 } else { x.to_bits() }),
+            Value::Profile(p) => (1u8, *p as u64),
+        };
+        if seen.insert(key) {
+            out.push(v.clone());
+        }
+    }
+    out
+}
+
+/// The largest number of instance-steps a sweep may hold (about 30 years
+/// of the fastest backend): beyond it no machine can run it.
+pub const MAX_SWEEP_INSTANCE_STEPS: f64 = 1e18;
+
+/// Refuses a key reached twice: a `--set` of a swept key, or a points
+/// column that is also a `[sweep.axes]` axis.
+fn check_twice(
+    cfg: &Config,
+    file: &str,
+    opts: &JobOptions,
+    keys: &[String],
+) -> Result<(), ConfigError> {
+    for a in &opts.sets {
+        let (k, raw) = crate::config::parse_assignment(a)?;
+        if keys.contains(&k) {
+            let whence = match &opts.points {
+                Some(p) => format!("a column of {}", p.display()),
+                None => format!("an axis of [sweep.axes] in {file}"),
+            };
+            return Err(cerr(
+                "--set",
+                &k,
+                raw,
+                format!(
+                    "{k} is swept ({whence}): the sweep's values would override --set; remove one"
+                ),
+            ));
+        }
+    }
+    if let (Some(p), Some(table)) = (&opts.points, cfg.sweep.as_ref()) {
+        for (k, spell) in sweep::raw_axis_keys(table) {
+            if keys.contains(&k) {
+                return Err(cerr(
+                    &p.display().to_string(),
+                    &k,
+                    "(header)",
+                    format!("{k} is both a column here and an axis in {file} ({spell}); --points runs its rows and ignores [sweep]: remove one"),
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 impl Job {
@@ -132,18 +198,15 @@ impl Job {
                     message: e.to_string(),
                 })?;
                 let pts = sweep::parse_points_csv(&text, &pfile)?;
+                check_twice(&cfg, file, opts, &pts.keys)?;
+                sweep::check_memory(pts.points.len(), pts.keys.len(), &pfile, "(rows)")?;
                 let ex = sweep::expand(&cfg, &pts.keys, pts.points, &pfile)?;
                 let axes = pts
                     .keys
                     .iter()
                     .enumerate()
                     .map(|(a, k)| {
-                        let mut values: Vec<Value> = Vec::new();
-                        for p in &ex.points {
-                            if !values.contains(&p[a]) {
-                                values.push(p[a].clone());
-                            }
-                        }
+                        let values = distinct_values(ex.points.iter().map(|p| &p[a]));
                         AxisInfo {
                             key: k.clone(),
                             numeric: crate::config::key_kind(k)
@@ -161,12 +224,30 @@ impl Job {
                 (def, axes, ex, false)
             }
             None => {
+                if let Some(t) = cfg.sweep.as_ref() {
+                    let keys: Vec<String> = sweep::raw_axis_keys(t)
+                        .into_iter()
+                        .map(|(k, _)| k)
+                        .collect();
+                    check_twice(&cfg, file, opts, &keys)?;
+                }
                 let (def, ex) = sweep::expand_config(&cfg, file)?;
                 let axes = axis_infos(&def);
                 let json = serde_json::to_value(cfg.sweep.as_ref()).unwrap_or_default();
                 (json, axes, ex, def.mode == Mode::Grid)
             }
         };
+        let work: f64 = (0..expanded.batch.instances.len())
+            .map(|i| expanded.batch.windows(i).total() as f64)
+            .sum();
+        if work > MAX_SWEEP_INSTANCE_STEPS {
+            return Err(cerr(
+                file,
+                "instance-steps",
+                format!("{work:.3e}"),
+                format!("more than {MAX_SWEEP_INSTANCE_STEPS:.0e}: no machine can run this sweep (fewer instances, fewer cycles or a larger sim.dt)"),
+            ));
+        }
         let fixes = parse_fixes(&opts.fix, &axes)?;
         let plan = plan_plots(&axes, grid, opts.map.as_deref(), &fixes)?;
         let pareto = match &opts.pareto {
@@ -215,12 +296,7 @@ pub fn axis_infos(def: &SweepDef) -> Vec<AxisInfo> {
     def.axes
         .iter()
         .map(|a| {
-            let mut values = Vec::new();
-            for v in a.grid_values() {
-                if !values.contains(&v) {
-                    values.push(v);
-                }
-            }
+            let values = distinct_values(a.grid_values().iter());
             AxisInfo {
                 key: a.key.clone(),
                 values,
@@ -229,6 +305,59 @@ pub fn axis_infos(def: &SweepDef) -> Vec<AxisInfo> {
             }
         })
         .collect()
+}
+
+/// "not a swept key", with the closest axis as a did-you-mean and the axes.
+fn not_an_axis(k: &str, axes: &[AxisInfo]) -> String {
+    let best = axes
+        .iter()
+        .map(|a| (a.key.as_str(), strsim::jaro_winkler(k, &a.key)))
+        .filter(|(_, s)| *s > 0.8)
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(k, _)| k);
+    let list = axes
+        .iter()
+        .map(|a| a.key.as_str())
+        .collect::<Vec<_>>()
+        .join(", ");
+    match best {
+        Some(b) => format!("not a swept key (did you mean `{b}`? axes: {list})"),
+        None => format!("not a swept key (axes: {list})"),
+    }
+}
+
+/// The values of an axis nearest to `x` (the one below and the one above).
+fn nearest_values(axis: &AxisInfo, x: f64) -> String {
+    let nums: Vec<f64> = axis
+        .values
+        .iter()
+        .filter_map(|v| match v {
+            Value::Num(y) => Some(*y),
+            _ => None,
+        })
+        .collect();
+    let below = nums
+        .iter()
+        .copied()
+        .filter(|y| *y < x)
+        .max_by(|a, b| a.total_cmp(b));
+    let above = nums
+        .iter()
+        .copied()
+        .filter(|y| *y > x)
+        .min_by(|a, b| a.total_cmp(b));
+    let near: Vec<String> = [below, above]
+        .iter()
+        .flatten()
+        .map(|v| v.to_string())
+        .collect();
+    format!(
+        "not a value of the axis; nearest: {} ({} values from {} to {})",
+        near.join(" and "),
+        nums.len(),
+        nums.iter().copied().fold(f64::INFINITY, f64::min),
+        nums.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+    )
 }
 
 fn parse_fixes(fix: &[String], axes: &[AxisInfo]) -> Result<Vec<(usize, Value)>, ConfigError> {
@@ -241,7 +370,7 @@ fn parse_fixes(fix: &[String], axes: &[AxisInfo]) -> Result<Vec<(usize, Value)>,
         let a = axes
             .iter()
             .position(|x| x.key == k)
-            .ok_or_else(|| cerr("--fix", k, raw, "not a swept key"))?;
+            .ok_or_else(|| cerr("--fix", k, raw, not_an_axis(k, axes)))?;
         let v = parse_cli_value(k, raw).map_err(|m| cerr("--fix", k, raw, m))?;
         // the nearest value of the axis
         let chosen = match &v {
@@ -258,6 +387,9 @@ fn parse_fixes(fix: &[String], axes: &[AxisInfo]) -> Result<Vec<(usize, Value)>,
             Value::Profile(_) => axes[a].values.iter().find(|w| **w == v).cloned(),
         };
         let chosen = chosen.ok_or_else(|| {
+            if let Value::Num(x) = v {
+                return cerr("--fix", k, raw, nearest_values(&axes[a], x));
+            }
             cerr(
                 "--fix",
                 k,
@@ -310,20 +442,10 @@ pub fn plan_plots(
             }
             let mut idx = Vec::new();
             for k in keys {
-                let a = axes.iter().position(|x| x.key == k).ok_or_else(|| {
-                    cerr(
-                        "--map",
-                        k,
-                        m,
-                        format!(
-                            "not a swept key (axes: {})",
-                            axes.iter()
-                                .map(|a| a.key.as_str())
-                                .collect::<Vec<_>>()
-                                .join(", ")
-                        ),
-                    )
-                })?;
+                let a = axes
+                    .iter()
+                    .position(|x| x.key == k)
+                    .ok_or_else(|| cerr("--map", k, m, not_an_axis(k, axes)))?;
                 if idx.contains(&a) {
                     return Err(cerr("--map", k, m, "named twice"));
                 }
@@ -499,6 +621,8 @@ pub struct Summary {
     /// Warnings of the step check and the spot checks (also printed).
     pub warnings: Vec<String>,
     pub instance_steps: u64,
+    /// The instance-steps this process computed (less after a resume).
+    pub instance_steps_run: u64,
     pub wall_s: f64,
     pub files: Vec<String>,
     pub notes: Vec<String>,
@@ -513,26 +637,86 @@ pub fn holds_results(dir: &Path) -> bool {
     OUTPUTS[..2].iter().any(|f| dir.join(f).exists())
 }
 
-/// The files an earlier run's manifest lists (and the fixed outputs).
-fn previous_outputs(dir: &Path) -> Vec<PathBuf> {
-    let mut v: Vec<PathBuf> = OUTPUTS.iter().map(|f| dir.join(f)).collect();
-    if let Ok(text) = std::fs::read_to_string(dir.join("manifest.json")) {
-        if let Ok(m) = serde_json::from_str::<serde_json::Value>(&text) {
-            if let Some(files) = m.get("files").and_then(|f| f.as_array()) {
-                for f in files.iter().filter_map(|f| f.as_str()) {
-                    // only plain names inside the directory
-                    if !f.contains('/') && !f.contains('\\') && !f.starts_with('.') {
-                        v.push(dir.join(f));
-                    }
-                }
-            }
+/// Whether a file name is one that this tool writes into an output folder.
+pub fn is_own_output(name: &str) -> bool {
+    OUTPUTS.contains(&name)
+        || INDEX_NAMES.iter().any(|n| name == format!("{n}.png"))
+        || name == runner::PARTIAL
+        || name == runner::PROGRESS
+}
+
+/// The manifest of `dir` when it is one this tool wrote (a JSON object with
+/// `hexsweep_version` and a known `command`): `Ok(None)` when there is none,
+/// an integrity refusal when there is another file by that name.
+pub fn own_manifest(dir: &Path) -> Result<Option<serde_json::Value>, IntegrityError> {
+    let path = dir.join("manifest.json");
+    let text = match std::fs::read_to_string(&path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => {
+            return Err(IntegrityError::new(
+                path.display(),
+                format!("unreadable: {e}"),
+            ))
+        }
+    };
+    let m: Option<serde_json::Value> = serde_json::from_str(&text).ok();
+    match m {
+        Some(m)
+            if m.get("hexsweep_version").is_some()
+                && matches!(
+                    m.get("command").and_then(|c| c.as_str()),
+                    Some("sweep" | "merge" | "tune")
+                ) =>
+        {
+            Ok(Some(m))
+        }
+        _ => Err(IntegrityError::new(
+            path.display(),
+            "was not written by hexsweep; it and the files it may list are left alone (remove them yourself to use this folder)",
+        )),
+    }
+}
+
+/// The files of an earlier run that `--force` may delete: the fixed outputs
+/// and those its (own) manifest lists, but only names this tool writes, and
+/// never the files of the job being run (its config or points file).
+fn previous_outputs(dir: &Path, keep: &[PathBuf]) -> Result<Vec<PathBuf>, IntegrityError> {
+    let manifest = own_manifest(dir)?;
+    let progress = runner::read_progress(dir).ok().flatten();
+    if manifest.is_none() && progress.is_none() && dir.join("results.csv").exists() {
+        return Err(IntegrityError::new(
+            dir.join("results.csv").display(),
+            "no manifest.json or progress.json of hexsweep accounts for it; --force will not delete it (remove it yourself)",
+        ));
+    }
+    let mut names: Vec<String> = OUTPUTS.iter().map(|f| f.to_string()).collect();
+    if let Some(files) = manifest
+        .as_ref()
+        .and_then(|m| m.get("files"))
+        .and_then(|f| f.as_array())
+    {
+        names.extend(files.iter().filter_map(|f| f.as_str()).map(String::from));
+    }
+    let keep: Vec<PathBuf> = keep.iter().filter_map(|k| k.canonicalize().ok()).collect();
+    let mut v = Vec::new();
+    for n in names {
+        if !is_own_output(&n) {
+            continue;
+        }
+        let p = dir.join(&n);
+        if p.canonicalize().is_ok_and(|c| keep.contains(&c)) {
+            continue;
+        }
+        if !v.contains(&p) {
+            v.push(p);
         }
     }
-    v
+    Ok(v)
 }
 
 /// Checks the output directory before anything runs: an existing directory
-/// with results is refused unless `force`.
+/// with results, or with an interrupted run, is refused unless `force`.
 pub fn check_out_dir(dir: &Path, force: bool) -> Result<(), ConfigError> {
     if dir.exists() && !dir.is_dir() {
         return Err(ConfigError::Io {
@@ -540,11 +724,41 @@ pub fn check_out_dir(dir: &Path, force: bool) -> Result<(), ConfigError> {
             message: "exists and is not a directory".into(),
         });
     }
+    if !force && dir.join(runner::PROGRESS).exists() {
+        return Err(ConfigError::Io {
+            file: dir.display().to_string(),
+            message:
+                "holds an interrupted run (continue it with --resume, or replace it with --force)"
+                    .into(),
+        });
+    }
     if holds_results(dir) && !force {
         return Err(ConfigError::Io {
             file: dir.display().to_string(),
             message: "holds the results of an earlier run (use --force to replace them)".into(),
         });
+    }
+    Ok(())
+}
+
+/// A shard's parent folder must not hold the results of an unsharded run
+/// (a later `merge` would replace them).
+fn check_shard_parent(base: &Path) -> Result<(), IntegrityError> {
+    let m = own_manifest(base)?;
+    let merged = m
+        .as_ref()
+        .and_then(|m| m.get("command"))
+        .and_then(|c| c.as_str())
+        == Some("merge");
+    if !merged
+        && (m.is_some()
+            || base.join("results.csv").exists()
+            || base.join(runner::PROGRESS).exists())
+    {
+        return Err(IntegrityError::new(
+            base.display(),
+            "holds the results of an unsharded run; its shards (and their merge) would replace them: give the shards a folder of their own",
+        ));
     }
     Ok(())
 }
@@ -572,6 +786,9 @@ pub struct RunOptions<'a> {
     pub verify: usize,
     /// The f64 backend of the spot checks.
     pub verify_backend: Option<&'a dyn Backend>,
+    /// Let `resume` continue on another engine (backend, precision) than
+    /// the run was started on; the manifest then records each chunk's.
+    pub allow_mixed: bool,
 }
 
 /// A sweep's instance `id` described by its swept values, for messages:
@@ -653,6 +870,24 @@ pub fn run_job_with(
     };
     let dir = dir_buf.as_path();
     let fp = fingerprint(job);
+    if opts.shard.is_some() {
+        check_shard_parent(base)?;
+    }
+    if dir.exists() && !dir.is_dir() {
+        check_out_dir(dir, opts.force)?;
+    }
+    // the folder is this run's alone from here on
+    let created = !dir.exists();
+    std::fs::create_dir_all(dir).map_err(|e| io_err(dir, e))?;
+    let lock = match crate::lock::lock_dir(dir) {
+        Ok(l) => l,
+        Err(e) => {
+            if created {
+                let _ = std::fs::remove_dir(dir);
+            }
+            return Err(e.into());
+        }
+    };
     let interrupted = runner::read_progress(dir).ok().flatten();
     if opts.resume {
         if interrupted.is_none() && holds_results(dir) {
@@ -662,13 +897,21 @@ pub fn run_job_with(
                     .and_then(|t| serde_json::from_str(&t).ok())
                     .unwrap_or_default();
                 if m.get("config_hash").and_then(|h| h.as_str()) != Some(fp.as_str()) {
-                    return Err(RunError::Io {
-                        path: dir.display().to_string(),
-                        message: "holds the complete results of a different config or sweep; --resume refuses it (use --force to replace them)".into(),
-                    });
+                    return Err(IntegrityError::new(
+                        dir.display(),
+                        "holds the complete results of a different config or sweep; --resume refuses it (use --force to replace them)",
+                    )
+                    .into());
                 }
                 return Err(RunError::AlreadyComplete(dir.display().to_string()));
             }
+            // a results.csv without its manifest, or a manifest without its
+            // results, and no record: not a state this tool leaves
+            return Err(IntegrityError::new(
+                dir.display(),
+                "holds a results.csv or manifest.json without the other and no progress.json: not a run hexsweep can resume or prove; --resume will not replace it (use --force, or another folder)",
+            )
+            .into());
         }
     } else {
         check_out_dir(dir, opts.force)?;
@@ -679,18 +922,21 @@ pub fn run_job_with(
             });
         }
     }
-    let created = !dir.exists();
-    std::fs::create_dir_all(dir).map_err(|e| io_err(dir, e))?;
-    let cleanup = || {
+    let cleanup = move || {
         if created {
             let _ = std::fs::remove_file(dir.join(runner::PARTIAL));
             let _ = std::fs::remove_file(dir.join(runner::PROGRESS));
+            drop(lock);
             let _ = std::fs::remove_dir(dir); // only if now empty
         }
     };
     // an old run no longer looks complete once its manifest is gone
     let old = if opts.force {
-        previous_outputs(dir)
+        let mut keep = vec![PathBuf::from(&job.file)];
+        if let Some(p) = job.definition.get("points").and_then(|p| p.as_str()) {
+            keep.push(PathBuf::from(p));
+        }
+        previous_outputs(dir, &keep)?
     } else {
         Vec::new()
     };
@@ -729,7 +975,15 @@ pub fn run_job_with(
         None
     };
     let ladder_s = ladder_start.elapsed().as_secs_f64();
-    let batch = Batch::new(sim.clone(), full.instances[ids.clone()].to_vec());
+    // a shard (or a run at the step "auto" chose) copies its instances; an
+    // unsharded run at the config's step uses the job's own
+    let own_batch;
+    let batch: &Batch = if opts.shard.is_some() || sim != full.sim {
+        own_batch = Batch::new(sim.clone(), full.instances[ids.clone()].to_vec());
+        &own_batch
+    } else {
+        full
+    };
     let points = &job.expanded.points[ids.clone()];
     let n = batch.instances.len();
     let steps = batch.instance_steps();
@@ -754,21 +1008,22 @@ pub fn run_job_with(
         header: sweep::results_header(job.keys()),
         chunk,
         fingerprint: fp.clone(),
+        allow_mixed: opts.allow_mixed,
     };
     let first = ids.start;
     let row = |i: usize, r: &InstanceResult| sweep::results_row(first + i, &points[i], r);
     let outcome = run.run(
         backend,
         opts.fallback,
-        &batch,
+        batch,
         &row,
         opts.resume && interrupted.is_some(),
         opts.stop.unwrap_or(&never),
         &|s| report.advance(s),
     );
     report.finish();
-    match outcome {
-        Ok(runner::Outcome::Complete) => {}
+    let (segments, computed) = match outcome {
+        Ok(runner::Outcome::Complete { segments, computed }) => (segments, computed),
         Ok(runner::Outcome::Interrupted { done, total }) => {
             return Err(RunError::Interrupted {
                 dir: dir.display().to_string(),
@@ -780,13 +1035,18 @@ pub fn run_job_with(
             cleanup();
             return Err(e.into());
         }
+        Err(runner::RunError::Integrity(e)) => return Err(e.into()),
         Err(e) => {
             return Err(RunError::Io {
                 path: dir.display().to_string(),
                 message: e.to_string(),
             })
         }
-    }
+    };
+    // the work of this process alone (a resume recovers the rest)
+    let steps_run: u64 = (n - computed.min(n)..n)
+        .map(|i| batch.windows(i).total())
+        .sum();
     let wall = start.elapsed().as_secs_f64();
     let t1 = SystemTime::now();
     let rpath = dir.join("results.csv");
@@ -939,14 +1199,18 @@ pub fn run_job_with(
         "warnings": warnings,
         "instance_steps": steps,
         "wall_s": wall,
-        "instance_steps_per_s": steps as f64 / wall.max(1e-9),
+        "instance_steps_run": steps_run,
+        "instance_steps_per_s": steps_run as f64 / wall.max(1e-9),
+        "segments": segments_json(&segments, first),
         "files": files,
         "notes": notes,
     });
+    runner::fault("before-manifest");
     write_atomically(&dir.join("manifest.json"), |w| {
         serde_json::to_writer_pretty(&mut *w, &manifest).map_err(|e| e.to_string())?;
         w.write_all(b"\n").map_err(|e| e.to_string())
     })?;
+    runner::finish(dir).map_err(|e| io_err(dir, e))?;
     Ok(Summary {
         instances: n,
         diverged,
@@ -954,11 +1218,21 @@ pub fn run_job_with(
         step_check: check,
         warnings,
         instance_steps: steps,
+        instance_steps_run: steps_run,
         wall_s: wall,
         files,
         notes,
         results,
     })
+}
+
+/// Which engine computed which ids (ids of the whole sweep).
+fn segments_json(segments: &[runner::Segment], first: usize) -> serde_json::Value {
+    segments
+        .iter()
+        .map(|s| serde_json::json!({"ids": [first + s.start, first + s.end], "backend": s.backend}))
+        .collect::<Vec<_>>()
+        .into()
 }
 
 /// Writes `path` atomically: `write` fills a buffer that `runner::write_atomic`
@@ -1168,6 +1442,24 @@ pub fn draw_plots(
             let (ax, ay) = (&job.axes[*x], &job.axes[*y]);
             let xs: Vec<f64> = ax.values.iter().map(num).collect();
             let ys: Vec<f64> = ay.values.iter().map(num).collect();
+            // grid value -> its column (row), in constant time per point
+            let index_of = |values: &[Value]| -> std::collections::HashMap<u64, usize> {
+                values
+                    .iter()
+                    .enumerate()
+                    .map(|(i, v)| {
+                        let x = num(v);
+                        ((if x == 0.0 { 0.0f64 } else { x }).to_bits(), i)
+                    })
+                    .rev()
+                    .collect()
+            };
+            let (xi, yi) = (index_of(&ax.values), index_of(&ay.values));
+            let cell = |m: &std::collections::HashMap<u64, usize>, v: &Value| {
+                let x = num(v);
+                m.get(&(if x == 0.0 { 0.0f64 } else { x }).to_bits())
+                    .copied()
+            };
             for (k, name) in INDEX_NAMES.iter().enumerate() {
                 let mut z = vec![None; xs.len() * ys.len()];
                 let mut fell = vec![false; xs.len() * ys.len()];
@@ -1175,8 +1467,8 @@ pub fn draw_plots(
                     if !matches_fixed(p, fixed) {
                         continue;
                     }
-                    let ix = ax.values.iter().position(|v| *v == p[*x]);
-                    let iy = ay.values.iter().position(|v| *v == p[*y]);
+                    let ix = cell(&xi, &p[*x]);
+                    let iy = cell(&yi, &p[*y]);
                     if let (Some(ix), Some(iy)) = (ix, iy) {
                         z[iy * xs.len() + ix] = r.indices.map(|i| i.to_array()[k]);
                         fell[iy * xs.len() + ix] = fallen(r);
@@ -1289,6 +1581,74 @@ pub fn replot(dir: &Path, map: Option<String>, fix: Vec<String>) -> Result<Vec<S
     draw_plots(&job, &results, dir, dt, verdict)
 }
 
+/// The axes (of three or more values) on whose first or last value the
+/// point `id` lies: `(key, "first" | "last")`.
+pub fn edge_axes(job: &Job, id: usize) -> Vec<(String, String)> {
+    job.axes
+        .iter()
+        .enumerate()
+        .filter(|(_, a)| a.numeric && a.values.len() >= 3)
+        .filter_map(|(k, a)| {
+            let v = &job.expanded.points[id][k];
+            if Some(v) == a.values.first() {
+                Some((a.key.clone(), "first".to_string()))
+            } else if Some(v) == a.values.last() {
+                Some((a.key.clone(), "last".to_string()))
+            } else {
+                None
+            }
+        })
+        .collect()
+}
+
+/// A `[sweep]` grid around the point `id`: each numeric axis narrowed to
+/// the values next to the point's (as many values as before, at least 3,
+/// on the same scale), every other axis fixed at the point's value.
+pub fn refined_grid(job: &Job, id: usize) -> toml::Table {
+    let mut axes = toml::Table::new();
+    for (k, a) in job.axes.iter().enumerate() {
+        let v = &job.expanded.points[id][k];
+        let entry = match (v, a.numeric) {
+            (Value::Num(x), true) if a.values.len() >= 2 => {
+                let nums: Vec<f64> = a.values.iter().map(num).collect();
+                let lo = nums.iter().copied().filter(|y| y < x).fold(*x, |m, y| {
+                    if m == *x {
+                        y
+                    } else {
+                        m.max(y)
+                    }
+                });
+                let hi = nums.iter().copied().filter(|y| y > x).fold(*x, |m, y| {
+                    if m == *x {
+                        y
+                    } else {
+                        m.min(y)
+                    }
+                });
+                let mut t = toml::Table::new();
+                t.insert("start".into(), toml::Value::Float(lo));
+                t.insert("stop".into(), toml::Value::Float(hi));
+                t.insert(
+                    "steps".into(),
+                    toml::Value::Integer(a.values.len().max(3) as i64),
+                );
+                if a.log {
+                    t.insert("scale".into(), toml::Value::String("log".into()));
+                }
+                toml::Value::Table(t)
+            }
+            (Value::Num(x), _) => toml::Value::Array(vec![toml::Value::Float(*x)]),
+            (Value::Profile(p), _) => {
+                toml::Value::Array(vec![toml::Value::String(p.as_str().into())])
+            }
+        };
+        axes.insert(a.key.clone(), entry);
+    }
+    let mut t = toml::Table::new();
+    t.insert("axes".into(), toml::Value::Table(axes));
+    t
+}
+
 /// One row of `hexsweep tune`'s ranking.
 #[derive(Clone, Debug)]
 pub struct Ranked {
@@ -1392,8 +1752,19 @@ mod tests {
             parse_fixes(&["control.kd=2".into()], &a).unwrap(),
             vec![(1, Value::Num(2.0))]
         );
-        assert!(parse_fixes(&["control.kd=2.5".into()], &a).is_err());
+        let e = parse_fixes(&["control.kd=1.5".into()], &a)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("nearest: 1 and 2"), "{e}");
+        let e = parse_fixes(&["control.kdd=2".into()], &a)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("did you mean `control.kd`"), "{e}");
         assert!(parse_fixes(&["control.kf=2".into()], &a).is_err());
+        let e = plan_plots(&a, true, Some("control.kpp"), &[])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("did you mean `control.kp`"), "{e}");
     }
 
     #[test]

@@ -39,6 +39,7 @@ fn json_has_exactly_the_eight_indices_status_and_stop() {
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let obj = v.as_object().unwrap();
     let keys: Vec<&str> = obj.keys().map(|k| k.as_str()).collect();
+    // then the result's other fields (the stopping time: null when ok)
     assert_eq!(
         keys,
         [
@@ -55,6 +56,9 @@ fn json_has_exactly_the_eight_indices_status_and_stop() {
             "min_clearance"
         ]
     );
+    assert!(keys[9..]
+        .iter()
+        .all(|k| obj[*k].is_null() || obj[*k].is_number()));
     assert_eq!(obj["status"], "ok");
     assert!(obj["stopped_at"].is_null());
     let clear = obj["min_clearance"].as_f64().unwrap();
