@@ -816,7 +816,7 @@ fn confirm_large_run(
 fn print_summary(s: &sweep_run::Summary, dir: &Path) {
     let resumed = if s.instance_steps_run < s.instance_steps {
         format!(
-            ", {} of them run now, the rest recovered",
+            " ({} run now, the rest recovered from the interrupted run)",
             s.instance_steps_run
         )
     } else {
