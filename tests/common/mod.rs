@@ -380,6 +380,7 @@ pub fn assert_fallen_match(label: &str, b: &dyn hexsweep::batch::Backend, f64_ex
     for (j, &i) in ok.iter().enumerate() {
         assert_eq!(got[i], alone[j], "{label}: Kf_low = {} changed by its neighbours", FALLEN_KF_LOW[i]);
     }
+}
 
 /// The real binary, quiet, with no scheduler variables and no stdin.
 pub fn hexsweep() -> std::process::Command {
