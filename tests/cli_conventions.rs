@@ -183,15 +183,9 @@ fn simulate_json_includes_the_stopping_time() {
     );
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    assert_eq!(v["status"], "diverged");
+    // Kf_low = 0: a knee goes through the ground
+    assert_eq!(v["status"], "fallen");
     assert!(v["E_av"].is_null());
-    // the stopping time, whatever the field's name: a positive number
-    let times: Vec<f64> = v
-        .as_object()
-        .unwrap()
-        .iter()
-        .filter(|(k, _)| k.ends_with("_at"))
-        .filter_map(|(_, x)| x.as_f64())
-        .collect();
-    assert!(times.len() == 1 && times[0] > 0.0, "{v}");
+    let t = v["stopped_at"].as_f64().unwrap();
+    assert!(t > 0.0 && t < 1.0, "{v}");
 }
