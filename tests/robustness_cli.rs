@@ -14,9 +14,15 @@ fn bin() -> Command {
     c
 }
 
+/// Runs the binary; a sweep without its step-size check (tested in
+/// tests/step_check.rs and tests/sweep_cli.rs), which would triple the time
+/// of these runs on the reference backend.
 fn run(args: &[&str], env: &[(&str, &str)]) -> Output {
     let mut c = bin();
     c.args(args);
+    if args.first() == Some(&"sweep") {
+        c.arg("--no-step-check");
+    }
     for (k, v) in env {
         c.env(k, v);
     }
@@ -57,6 +63,7 @@ fn start_and_wait(cfg: &str, out: &Path, chunks: usize) -> std::process::Child {
             "reference",
             "--chunk",
             "2",
+            "--no-step-check",
         ])
         .stderr(Stdio::null())
         .spawn()

@@ -394,9 +394,14 @@ pub fn hexsweep() -> std::process::Command {
 }
 
 /// Runs the binary with `args` and extra environment variables.
+/// A sweep runs without its step-size check (tested in tests/step_check.rs
+/// and tests/sweep_cli.rs), which would triple the time of these runs.
 pub fn run_hexsweep(args: &[&str], env: &[(&str, &str)]) -> std::process::Output {
     let mut c = hexsweep();
     c.args(args);
+    if args.first() == Some(&"sweep") {
+        c.arg("--no-step-check");
+    }
     for (k, v) in env {
         c.env(k, v);
     }
