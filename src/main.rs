@@ -49,7 +49,12 @@ enum Command {
         /// Print one JSON object instead of a table.
         #[arg(long)]
         json: bool,
-        /// Write a time-series CSV (reference model) to this file.
+        /// Write a time-series CSV (reference model) to this file: t, then per
+        /// leg i the desired and actual hip (xHd_i, yHd_i, xH_i, yH_i, m) and
+        /// foot (xFd_i … yF_i, m), joint angles (th1d_i, th2d_i, th1_i, th2_i,
+        /// rad), demanded and applied torques (tauC1_i … taum2_i, N·m), ground
+        /// force (Fx_i, Fy_i, N) and contact (0/1); every column with its
+        /// sign convention in docs/TRACE.md.
         #[arg(long, value_name = "FILE.csv")]
         trace: Option<PathBuf>,
         /// Replace FILE.csv of --trace if it exists.

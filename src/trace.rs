@@ -78,3 +78,21 @@ impl<W: Write> TraceWriter<W> {
         self.csv.into_inner().map_err(|e| e.into_error())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn every_column_is_documented() {
+        let doc = include_str!("../docs/TRACE.md");
+        assert_eq!(super::header().len(), 115);
+        for name in super::header() {
+            let base = name.split('_').next().unwrap();
+            let documented = if name == "t" {
+                doc.contains("| `t` |")
+            } else {
+                doc.contains(&format!("`{base}_i`"))
+            };
+            assert!(documented, "trace column {name} is not in docs/TRACE.md");
+        }
+    }
+}
