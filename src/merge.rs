@@ -273,7 +273,53 @@ pub fn merge(dir: &Path) -> Result<Merged, MergeError> {
         (sum("instance_steps") as u64).into(),
     );
     obj.insert("diverged".into(), (sum("diverged") as u64).into());
+    obj.insert("fallen".into(), (sum("fallen") as u64).into());
     obj.insert("wall_s".into(), sum("wall_s").into());
+    // each shard checked its own sample: the checks side by side, with one
+    // verdict for the plots; the warnings of every shard
+    let field = |k: &str| -> Vec<serde_json::Value> {
+        manifests
+            .iter()
+            .map(|m| m.get(k).cloned().unwrap_or(serde_json::Value::Null))
+            .collect()
+    };
+    let checks = field("step_check");
+    if checks.iter().any(|c| !c.is_null()) {
+        let n = checks.len();
+        let bad = checks
+            .iter()
+            .filter(|c| c.get("converged").and_then(|v| v.as_bool()) != Some(true))
+            .count();
+        let verdict = if bad == 0 {
+            format!("step check ({n} shards): converged")
+        } else {
+            format!("step check ({n} shards): {bad} not converged (see manifest.json)")
+        };
+        obj.insert(
+            "step_check".into(),
+            serde_json::json!({ "verdict": verdict, "per_shard": checks }),
+        );
+    }
+    let dts = field("dt");
+    if dts.iter().any(|d| d != &dts[0]) {
+        obj.insert("dt".into(), serde_json::Value::Null);
+        obj.insert("dt_per_shard".into(), dts.into());
+    }
+    obj.insert("verify".into(), field("verify").into());
+    obj.insert("dt_auto".into(), field("dt_auto").into());
+    obj.insert(
+        "warnings".into(),
+        manifests
+            .iter()
+            .flat_map(|m| {
+                m.get("warnings")
+                    .and_then(|w| w.as_array())
+                    .cloned()
+                    .unwrap_or_default()
+            })
+            .collect::<Vec<_>>()
+            .into(),
+    );
     // the work done (after resumes, only what each last process ran) and
     // which engine computed which ids, over every shard
     let run = manifests

@@ -529,3 +529,39 @@ fn a_step_check_that_fails_warns_naming_the_worst_instance() {
     assert!(m["step_check"]["verdict"].as_str().unwrap().contains("not converged at dt = 0.0001"));
     assert_eq!(m["warnings"].as_array().unwrap().len(), 1);
 }
+
+#[test]
+fn merged_shards_keep_each_step_check_and_the_fallen_count() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = write(
+        tmp.path(),
+        "s.toml",
+        &format!("{FAST}[sweep.axes]\n\"control.kf_low\" = [0.0, 0.3, 0.6, 0.9]\n"),
+    );
+    let out = tmp.path().join("o");
+    for k in 0..2 {
+        ok(&run(&[
+            "sweep",
+            cfg.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--shard",
+            &format!("{k}/2"),
+        ]));
+    }
+    ok(&run(&["merge", out.to_str().unwrap()]));
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
+    let (_, rows) = read_csv(&out.join("results.csv"));
+    let fallen = rows.iter().filter(|r| r[10] == "fallen").count();
+    assert!(fallen >= 1, "Kf_low = 0 falls: {rows:?}");
+    assert_eq!(m["fallen"], fallen);
+    let per = m["step_check"]["per_shard"].as_array().unwrap();
+    assert_eq!(per.len(), 2);
+    assert_eq!(per[0]["ids"], serde_json::json!([0, 1]));
+    assert_eq!(per[1]["ids"], serde_json::json!([2, 3]));
+    assert!(m["step_check"]["verdict"].as_str().unwrap().starts_with("step check (2 shards)"));
+    assert_eq!(m["dt"], 1e-4);
+}
