@@ -181,22 +181,51 @@ macro_rules! with_coords {
                 $body
             }
             (true, false) => {
-                let $x = ($xr).log_scale();
+                let $x = log_axis($xr);
                 let $y = $yr;
                 $body
             }
             (false, true) => {
                 let $x = $xr;
-                let $y = ($yr).log_scale();
+                let $y = log_axis($yr);
                 $body
             }
             (true, true) => {
-                let $x = ($xr).log_scale();
-                let $y = ($yr).log_scale();
+                let $x = log_axis($xr);
+                let $y = log_axis($yr);
                 $body
             }
         }
     };
+}
+
+/// A log axis over `r` with its ticks at 1-2-5 of every decade.
+fn log_axis(
+    r: std::ops::Range<f64>,
+) -> plotters::coord::combinators::WithKeyPoints<plotters::coord::combinators::LogCoord<f64>> {
+    use plotters::coord::combinators::BindKeyPoints;
+    let ticks = log_ticks_125(r.start, r.end);
+    r.log_scale().with_key_points(ticks)
+}
+
+/// The 1-2-5 values of every decade within [lo, hi] (lo > 0): the tick
+/// positions of a log axis.
+pub fn log_ticks_125(lo: f64, hi: f64) -> Vec<f64> {
+    if !(lo > 0.0 && hi >= lo && hi.is_finite()) {
+        return Vec::new();
+    }
+    let (d0, d1) = (lo.log10().floor() as i32, hi.log10().ceil() as i32);
+    let mut v = Vec::new();
+    for d in d0..=d1 {
+        for m in [1.0, 2.0, 5.0] {
+            // 10^d·m from a decimal literal, so that labels are exact
+            let x: f64 = format!("{m}e{d}").parse().unwrap_or(f64::NAN);
+            if x >= lo * (1.0 - 1e-12) && x <= hi * (1.0 + 1e-12) {
+                v.push(x);
+            }
+        }
+    }
+    v
 }
 
 fn padded(lo: f64, hi: f64, log: bool) -> (f64, f64) {
@@ -1052,6 +1081,31 @@ mod tests {
         assert_eq!(viridis(0.0), RGBColor(68, 1, 84));
         assert_eq!(viridis(1.0), RGBColor(253, 231, 37));
         assert_eq!(viridis(f64::NAN), RGBColor(68, 1, 84));
+    }
+
+    #[test]
+    fn log_ticks_are_1_2_5_in_every_decade() {
+        for decades in 1..=6 {
+            let (lo, hi) = (3.0, 3.0 * 10f64.powi(decades));
+            let t = log_ticks_125(lo, hi);
+            assert!(t.len() >= 3 * decades as usize - 1, "{decades}: {t:?}");
+            for x in &t {
+                assert!(*x >= lo && *x <= hi);
+                let label = log_tick(*x);
+                let m = x / 10f64.powf(x.log10().floor());
+                assert!([1.0, 2.0, 5.0].iter().any(|c| (m - c).abs() < 1e-9), "{x}");
+                assert!(!label.is_empty(), "{x} unlabelled");
+            }
+            // every decade has its 1, 2 and 5 (inside the range)
+            for d in 1..decades {
+                for m in [1.0, 2.0, 5.0] {
+                    let x = m * 10f64.powi(d);
+                    assert!(t.iter().any(|v| (v / x - 1.0).abs() < 1e-12), "{x} missing");
+                }
+            }
+        }
+        // tau_p from 200 to 1000 N·m: 200, 500, 1000 (a label below 1000)
+        assert_eq!(log_ticks_125(190.0, 1010.0), vec![200.0, 500.0, 1000.0]);
     }
 
     #[test]
