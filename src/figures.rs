@@ -262,7 +262,7 @@ pub fn draw_all(
             which,
             &[("cycloid", &t_cyc), ("sinusoid", &t_sin)],
         )?;
-        files.push(f);
+        files.extend(plot::written(&f));
     }
 
     // Figs. 7-10: the Kf_low sweep
@@ -383,7 +383,7 @@ pub fn draw_all(
         ),
     ];
     for (n, title, names) in figs_710 {
-        files.push(sweep_fig(n, title, names)?);
+        files.extend(plot::written(&sweep_fig(n, title, names)?));
     }
 
     // Figs. 11-14: scheduled against unscheduled
@@ -405,7 +405,7 @@ pub fn draw_all(
                 ("no scheduling, Kf = 0.9", t_unsched),
             ],
         )?;
-        files.push(f);
+        files.extend(plot::written(&f));
     }
     Ok(files)
 }

@@ -29,6 +29,11 @@ use hexsweep::sweep_run::{self, Job, JobOptions, RunError};
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// Formats of every plot: png, svg or png,svg (SVG beside each PNG,
+    /// text as text).
+    #[arg(long, global = true, value_name = "png,svg", default_value = "png,svg",
+          value_parser = hexsweep::plot::parse_formats)]
+    format: hexsweep::plot::Formats,
 }
 
 /// The exit statuses, as `--help` states them.
@@ -365,6 +370,7 @@ fn main() -> ExitCode {
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
+    hexsweep::plot::set_formats(cli.format);
     match cli.command {
         Command::Simulate {
             config,
@@ -469,6 +475,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     }
                     for n in INDEX_NAMES {
                         let _ = std::fs::remove_file(dir.join(format!("{n}.png")));
+                        let _ = std::fs::remove_file(dir.join(format!("{n}.svg")));
                     }
                     return Err(lift(e)
                         .context(format!("{}: merge failed; nothing written", dir.display())));

@@ -328,27 +328,97 @@ fn encode_png(path: &Path, buf: &[u8], w: u32, h: u32) -> Result<(), PlotError> 
     std::fs::rename(&tmp, path).map_err(|e| perr(path, e))
 }
 
-fn render(
-    path: &Path,
-    (w, h): (u32, u32),
-    draw: impl FnOnce(DrawingArea<BitMapBackend, Shift>) -> Result<(), String>,
-) -> Result<(), PlotError> {
-    init_font();
-    let mut buf = vec![255u8; (w * h * 3) as usize];
-    {
-        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| perr(path, e))?;
-        draw(root.clone()).map_err(|e| perr(path, e))?;
-        root.present().map_err(|e| perr(path, e))?;
-    }
-    encode_png(path, &buf, w, h)
+/// A figure that draws itself on any plotters backend (PNG and SVG alike).
+trait Draw {
+    fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, Shift>) -> Result<(), String>;
 }
 
-fn title_area<'a>(
-    root: &DrawingArea<BitMapBackend<'a>, Shift>,
+/// The formats every plot is written in (default: PNG and SVG).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Formats {
+    pub png: bool,
+    pub svg: bool,
+}
+
+impl Default for Formats {
+    fn default() -> Self {
+        Formats { png: true, svg: true }
+    }
+}
+
+static FORMATS: std::sync::Mutex<Formats> = std::sync::Mutex::new(Formats { png: true, svg: true });
+
+/// Sets the formats the plots of this process are written in (`--format`).
+pub fn set_formats(f: Formats) {
+    *FORMATS.lock().unwrap_or_else(|e| e.into_inner()) = f;
+}
+
+/// The formats plots are written in now.
+pub fn formats() -> Formats {
+    *FORMATS.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// The names written for a figure drawn as `png_name` (`E_av.png`): the
+/// PNG and/or the SVG beside it, as `formats()` asks.
+pub fn written(png_name: &str) -> Vec<String> {
+    let f = formats();
+    let mut v = Vec::new();
+    if f.png {
+        v.push(png_name.to_string());
+    }
+    if f.svg {
+        v.push(Path::new(png_name).with_extension("svg").display().to_string());
+    }
+    v
+}
+
+/// Parses `--format png,svg`.
+pub fn parse_formats(s: &str) -> Result<Formats, String> {
+    let mut f = Formats { png: false, svg: false };
+    for part in s.split(',').map(str::trim) {
+        match part {
+            "png" => f.png = true,
+            "svg" => f.svg = true,
+            other => return Err(format!("unknown format `{other}` (expected png, svg or png,svg)")),
+        }
+    }
+    Ok(f)
+}
+
+/// Writes `fig` to `path` (a `.png` name) as PNG and, beside it, as SVG
+/// (text as text), as `formats()` asks.
+fn render(path: &Path, (w, h): (u32, u32), fig: &impl Draw) -> Result<(), PlotError> {
+    init_font();
+    let f = formats();
+    if f.png {
+        let mut buf = vec![255u8; (w * h * 3) as usize];
+        {
+            let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+            root.fill(&WHITE).map_err(|e| perr(path, e))?;
+            fig.draw(root.clone()).map_err(|e| perr(path, e))?;
+            root.present().map_err(|e| perr(path, e))?;
+        }
+        encode_png(path, &buf, w, h)?;
+    }
+    if f.svg {
+        let svg_path = path.with_extension("svg");
+        let mut text = String::new();
+        {
+            let root = SVGBackend::with_string(&mut text, (w, h)).into_drawing_area();
+            root.fill(&WHITE).map_err(|e| perr(&svg_path, e))?;
+            fig.draw(root.clone()).map_err(|e| perr(&svg_path, e))?;
+            root.present().map_err(|e| perr(&svg_path, e))?;
+        }
+        crate::runner::write_atomic(&svg_path, text.as_bytes()).map_err(|e| perr(&svg_path, e))?;
+    }
+    Ok(())
+}
+
+fn title_area<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
     title: &str,
     subtitle: Option<&str>,
-) -> Result<DrawingArea<BitMapBackend<'a>, Shift>, String> {
+) -> Result<DrawingArea<DB, Shift>, String> {
     let (w, _) = root.dim_in_pixel();
     // wrap long titles on two lines
     let size = if title.chars().count() > 70 { 20 } else { 24 };
@@ -448,7 +518,12 @@ fn bands(all_x: &[f64], diverged: &[f64], log: bool) -> Vec<(f64, f64)> {
 pub fn line_figure(path: &Path, fig: &LineFigure) -> Result<(), PlotError> {
     let n = fig.panels.len().max(1) as u32;
     let size = (1000, 120 + 420 * n);
-    render(path, size, |root| {
+    render(path, size, fig)
+}
+
+impl Draw for LineFigure {
+    fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, Shift>) -> Result<(), String> {
+        let fig = self;
         let body = title_area(&root, &fig.title, fig.subtitle.as_deref())?;
         let areas = body.split_evenly((fig.panels.len().max(1), 1));
         let all_x: Vec<f64> = fig
@@ -599,7 +674,7 @@ pub fn line_figure(path: &Path, fig: &LineFigure) -> Result<(), PlotError> {
             });
         }
         Ok(())
-    })
+    }
 }
 
 fn cell_edges(v: &[f64], log: bool) -> Vec<f64> {
@@ -677,7 +752,12 @@ pub fn colour_range(values: &[f64]) -> (f64, f64, bool) {
 /// Draws a heat map with a colour bar; diverged cells light grey, fallen
 /// ones dark grey.
 pub fn heatmap(path: &Path, hm: &Heatmap) -> Result<(), PlotError> {
-    render(path, (1100, 900), |root| {
+    render(path, (1100, 900), hm)
+}
+
+impl Draw for Heatmap {
+    fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, Shift>) -> Result<(), String> {
+        let hm = self;
         let is_fallen = |k: usize| hm.fallen.get(k).copied().unwrap_or(false);
         let n_fallen = (0..hm.z.len()).filter(|&k| is_fallen(k)).count();
         let n_div = hm.z.iter().filter(|v| v.is_none()).count() - n_fallen;
@@ -749,7 +829,7 @@ pub fn heatmap(path: &Path, hm: &Heatmap) -> Result<(), PlotError> {
             hm.z_label.clone()
         };
         colour_bar(&bar, z0, z1, zlog, &label)
-    })
+    }
 }
 
 /// Scattered samples over two axes, coloured by a value (None: grey).
@@ -770,7 +850,12 @@ pub struct ColourScatter {
 
 /// Draws samples coloured by value with a colour bar; diverged ones grey.
 pub fn colour_scatter(path: &Path, cs: &ColourScatter) -> Result<(), PlotError> {
-    render(path, (1100, 900), |root| {
+    render(path, (1100, 900), cs)
+}
+
+impl Draw for ColourScatter {
+    fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, Shift>) -> Result<(), String> {
+        let cs = self;
         let is_fallen = |k: usize| cs.fallen.get(k).copied().unwrap_or(false);
         let n_fallen = (0..cs.points.len()).filter(|&k| is_fallen(k)).count();
         let n_div = cs.points.iter().filter(|p| p.2.is_none()).count() - n_fallen;
@@ -839,11 +924,11 @@ pub fn colour_scatter(path: &Path, cs: &ColourScatter) -> Result<(), PlotError> 
             cs.z_label.clone()
         };
         colour_bar(&bar, z0, z1, zlog, &label)
-    })
+    }
 }
 
-fn colour_bar(
-    bar: &DrawingArea<BitMapBackend, Shift>,
+fn colour_bar<DB: DrawingBackend>(
+    bar: &DrawingArea<DB, Shift>,
     z0: f64,
     z1: f64,
     zlog: bool,
@@ -885,7 +970,12 @@ fn colour_bar(
 
 /// Draws a scatter of all points with a front (e.g. the Pareto front).
 pub fn scatter(path: &Path, sc: &Scatter) -> Result<(), PlotError> {
-    render(path, (1000, 800), |root| {
+    render(path, (1000, 800), sc)
+}
+
+impl Draw for Scatter {
+    fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, Shift>) -> Result<(), String> {
+        let sc = self;
         let body = title_area(&root, &sc.title, None)?;
         let (x0, x1) = extent(sc.all.iter().chain(&sc.front).map(|p| p.0), false);
         let (y0, y1) = extent(sc.all.iter().chain(&sc.front).map(|p| p.1), false);
@@ -939,7 +1029,7 @@ pub fn scatter(path: &Path, sc: &Scatter) -> Result<(), PlotError> {
             .draw()
             .map_err(|e| e.to_string())?;
         Ok(())
-    })
+    }
 }
 
 /// The unit of an index, for axis labels.

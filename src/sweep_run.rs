@@ -630,7 +630,13 @@ pub struct Summary {
     pub results: Vec<InstanceResult>,
 }
 
-const OUTPUTS: [&str; 4] = ["results.csv", "manifest.json", "pareto.csv", "pareto.png"];
+const OUTPUTS: [&str; 5] = [
+    "results.csv",
+    "manifest.json",
+    "pareto.csv",
+    "pareto.png",
+    "pareto.svg",
+];
 
 /// Whether `dir` holds the results of an earlier run.
 pub fn holds_results(dir: &Path) -> bool {
@@ -640,7 +646,9 @@ pub fn holds_results(dir: &Path) -> bool {
 /// Whether a file name is one that this tool writes into an output folder.
 pub fn is_own_output(name: &str) -> bool {
     OUTPUTS.contains(&name)
-        || INDEX_NAMES.iter().any(|n| name == format!("{n}.png"))
+        || INDEX_NAMES
+            .iter()
+            .any(|n| name == format!("{n}.png") || name == format!("{n}.svg"))
         || name == runner::PARTIAL
         || name == runner::PROGRESS
 }
@@ -1162,7 +1170,7 @@ pub fn run_job_with(
             front_label: format!("non-dominated ({})", front.len()),
         };
         plot::scatter(&dir.join("pareto.png"), &sc)?;
-        files.push("pareto.png".into());
+        files.extend(plot::written("pareto.png"));
     }
     let count = |s: Status| results.iter().filter(|r| r.status == s).count();
     let (diverged, fallen) = (count(Status::Diverged), count(Status::Fallen));
@@ -1403,7 +1411,7 @@ pub fn draw_plots(
                 };
                 let f = format!("{name}.png");
                 plot::line_figure(&dir.join(&f), &fig)?;
-                files.push(f);
+                files.extend(plot::written(&f));
             }
         }
         PlotPlan::Samples { x, y } => {
@@ -1435,7 +1443,7 @@ pub fn draw_plots(
                 };
                 let f = format!("{name}.png");
                 plot::colour_scatter(&dir.join(&f), &cs)?;
-                files.push(f);
+                files.extend(plot::written(&f));
             }
         }
         PlotPlan::Heat { x, y, fixed } => {
@@ -1497,7 +1505,7 @@ pub fn draw_plots(
                 };
                 let f = format!("{name}.png");
                 plot::heatmap(&dir.join(&f), &hm)?;
-                files.push(f);
+                files.extend(plot::written(&f));
             }
         }
     }

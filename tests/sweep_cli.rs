@@ -173,7 +173,9 @@ fn tiny_sweep_writes_results_manifest_and_plots() {
 
     for name in INDICES {
         assert!(is_png(&out.join(format!("{name}.png"))), "{name}.png");
+        assert_valid_svg(&out.join(format!("{name}.svg")), "Kf_low");
     }
+    assert_valid_svg(&out.join("pareto.svg"), "Pareto");
     assert!(is_png(&out.join("pareto.png")));
     let (ph, prows) = read_csv(&out.join("pareto.csv"));
     assert_eq!(ph, h);
@@ -441,6 +443,7 @@ fn figures_draws_figs_3_to_14() {
     for n in 3..=14 {
         let p = out.join(format!("fig{n:02}.png"));
         assert!(is_png(&p), "{}", p.display());
+        assert_valid_svg(&p.with_extension("svg"), "");
     }
     let (_, rows) = read_csv(&out.join("fig07-10.csv"));
     assert_eq!(rows.len(), 4);
@@ -564,4 +567,49 @@ fn merged_shards_keep_each_step_check_and_the_fallen_count() {
     assert_eq!(per[1]["ids"], serde_json::json!([2, 3]));
     assert!(m["step_check"]["verdict"].as_str().unwrap().starts_with("step check (2 shards)"));
     assert_eq!(m["dt"], 1e-4);
+}
+
+/// An SVG that an XML parser reads, with its text as text (the title's
+/// words among the <text> elements).
+fn assert_valid_svg(path: &Path, word: &str) {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let doc = roxmltree::Document::parse(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    assert_eq!(doc.root_element().tag_name().name(), "svg");
+    let texts: Vec<String> = doc
+        .descendants()
+        .filter(|n| n.tag_name().name() == "text")
+        .filter_map(|n| n.text().map(String::from))
+        .collect();
+    assert!(
+        texts.iter().any(|t| t.contains(word)),
+        "{}: no <text> with {word}: {texts:?}",
+        path.display()
+    );
+}
+
+#[test]
+fn format_png_only_writes_no_svg() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = write(
+        tmp.path(),
+        "s.toml",
+        &format!("{FAST}[sweep.axes]\n\"control.kf_low\" = [0.4, 0.9]\n"),
+    );
+    let out = tmp.path().join("o");
+    ok(&run(&[
+        "sweep",
+        cfg.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--backend",
+        "cpu",
+        "--no-step-check",
+        "--format",
+        "png",
+    ]));
+    assert!(out.join("E_av.png").exists());
+    assert!(!out.join("E_av.svg").exists());
+    let bad = run(&["sweep", cfg.to_str().unwrap(), "--out", out.to_str().unwrap(), "--format", "pdf"]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("pdf"));
 }
