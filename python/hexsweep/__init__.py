@@ -1,0 +1,526 @@
+"""hexsweep from Python: NumPy in, pandas out, the same numbers as the CLI.
+
+Batched simulation of planar hexapod robots under cascade control (the model
+of docs/MODEL.md), on every CPU core, on the GPU through wgpu, or on the f64
+reference. The functions call the Rust library in-process (never the
+``hexsweep`` binary) and release the GIL while they compute.
+
+    >>> import numpy as np, hexsweep
+    >>> df = hexsweep.run({"control.kf_low": np.linspace(0.2, 0.9, 8)},
+    ...                   {"sim.dt": 1e-4}, backend="cpu")
+    >>> df[["control.kf_low", "E_av", "status"]]
+
+Functions: :func:`run` (arrays of parameters), :func:`sweep` (a config's
+``[sweep]`` table, optionally into an output folder like ``hexsweep sweep``),
+:func:`simulate` (one robot, optionally its trace), :func:`keys`,
+:func:`backends`; the :class:`Config` class; the :class:`ConfigError`
+exception (a ``ValueError`` whose message is the CLI's one-line message).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+from typing import Any, Dict, Mapping, Optional, Union
+
+import numpy as np
+
+from . import _native
+from ._keys import KEY_DOCS
+from ._native import ConfigError, IntegrityError
+
+__all__ = [
+    "run",
+    "sweep",
+    "simulate",
+    "Config",
+    "ConfigError",
+    "IntegrityError",
+    "keys",
+    "backends",
+    "INDEX_NAMES",
+    "STATUSES",
+    "TRACE_UNITS",
+]
+
+__version__ = "0.1.0"
+
+#: The eight indices of docs/MODEL.md section 9, in results.csv's order.
+INDEX_NAMES = tuple(_native.INDEX_NAMES)
+#: The statuses an instance ends with (the categories of the ``status`` column).
+STATUSES = ("ok", "diverged", "fallen")
+_SECTIONS = ("robot", "body", "ground", "gait", "control", "sim")
+_KEY_KINDS = {k: kind for k, kind, _ in _native.keys()}
+
+try:  # pandas is optional: without it, results are dicts of NumPy arrays
+    import pandas as _pd
+except ImportError:  # pragma: no cover - exercised only without pandas
+    _pd = None
+
+
+# ---------------------------------------------------------------- Config
+
+
+def _dotted(name: str) -> str:
+    """``control_kp`` -> ``control.kp`` (a dotted key is kept)."""
+    if "." in name:
+        return name
+    section, sep, rest = name.partition("_")
+    if sep and section in _SECTIONS:
+        return f"{section}.{rest}"
+    return name
+
+
+def _assignment(key: str, value: Any) -> str:
+    """A ``KEY=VALUE`` override as the CLI's ``--set`` takes it."""
+    if isinstance(value, str):
+        return f"{key}={value}"
+    if isinstance(value, (bool, np.bool_)):
+        raise TypeError(f"{key}: expected a number, got {value!r}")
+    if isinstance(value, (int, np.integer)):
+        return f"{key}={int(value)}"
+    if isinstance(value, (float, np.floating)):
+        return f"{key}={float(value)!r}"
+    raise TypeError(f"{key}: expected a number or a string, got {type(value).__name__}")
+
+
+class Config:
+    """A hexsweep configuration (the keys of docs/MODEL.md section 12).
+
+    ``Config()`` holds the defaults (the paper's robot); ``Config(path)`` or
+    ``Config.load(path)`` reads and validates a TOML file exactly as the CLI
+    does. Configs are immutable: :meth:`with_` returns a changed copy.
+
+    >>> cfg = hexsweep.Config.load("configs/paper.toml").with_(control_kp=1500)
+    >>> cfg = cfg.with_({"sim.dt": 1e-4, "gait.profile": "sinusoid"})
+    >>> cfg["control.kp"], cfg.to_dict()["sim.dt"]
+    """
+
+    __slots__ = ("_native",)
+
+    def __init__(self, path: Union[str, os.PathLike, None] = None):
+        self._native = (
+            _native.NativeConfig() if path is None else _native.NativeConfig.load(os.fspath(path))
+        )
+
+    @classmethod
+    def load(cls, path: Union[str, os.PathLike]) -> "Config":
+        """Reads and validates a TOML config; raises :class:`ConfigError`."""
+        return cls(path)
+
+    @classmethod
+    def from_toml(cls, text: str, file: str = "<string>") -> "Config":
+        """Parses and validates TOML text; ``file`` names it in errors."""
+        c = cls.__new__(cls)
+        c._native = _native.NativeConfig.from_toml(text, file)
+        return c
+
+    def with_(self, overrides: Optional[Mapping[str, Any]] = None, /, **kw: Any) -> "Config":
+        """A copy with overrides: a dict of dotted keys and/or keywords with
+        the first dot written as ``_`` (``control_kp=1500`` is
+        ``control.kp``). Applied and validated as the CLI's ``--set`` (the
+        same error messages); ``sim_dt="auto"`` selects the step ladder."""
+        items = list((overrides or {}).items()) + [(_dotted(k), v) for k, v in kw.items()]
+        sets = [_assignment(k, v) for k, v in items]
+        c = Config.__new__(Config)
+        c._native = self._native.with_sets(sets)
+        return c
+
+    def validate(self) -> "Config":
+        """Validates the config (raises :class:`ConfigError`); returns it."""
+        self._native.validate()
+        return self
+
+    def to_dict(self) -> Dict[str, Union[float, str]]:
+        """Every key and its value (``sim.dt`` is ``"auto"`` for the ladder)."""
+        return dict(self._native.to_dict())
+
+    def __getitem__(self, key: str) -> Union[float, str]:
+        return self._native.get(_dotted(key))
+
+    @property
+    def file(self) -> Optional[str]:
+        """The file the config was read from (None for the defaults)."""
+        return self._native.file
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Config) and self._native == other._native
+
+    def __repr__(self) -> str:
+        return f"hexsweep.Config({self.file!r})" if self.file else "hexsweep.Config()"
+
+
+def _as_config(config: Any) -> Config:
+    if config is None:
+        return Config()
+    if isinstance(config, Config):
+        return config
+    if isinstance(config, (str, os.PathLike)):
+        return Config.load(config)
+    if isinstance(config, Mapping):
+        return Config().with_(dict(config))
+    raise TypeError(
+        f"config: expected a path, a dict of overrides or a hexsweep.Config, got {type(config).__name__}"
+    )
+
+
+def _with_dt(cfg: Config, dt: Any) -> Config:
+    return cfg if dt is None else cfg.with_({"sim.dt": dt})
+
+
+# ---------------------------------------------------------------- keys, backends
+
+
+def keys() -> "Any":
+    """Every config key with its kind, default, unit, meaning and rule (a
+    DataFrame indexed by key; a list of dicts without pandas)."""
+    rows = []
+    for k, kind, default in _native.keys():
+        unit, meaning, rule = KEY_DOCS.get(k, ("", "", ""))
+        rows.append(
+            {"key": k, "kind": kind, "default": default, "unit": unit, "meaning": meaning, "rule": rule}
+        )
+    if _pd is None:
+        return rows
+    return _pd.DataFrame(rows).set_index("key")
+
+
+def backends() -> list:
+    """The backends and the GPU adapters wgpu finds: a list of dicts with
+    ``kind`` (``cpu``, ``reference`` or ``gpu``, the values ``backend=``
+    takes) and ``name``; a GPU adapter's dict also holds what ``hexsweep
+    info --json`` reports (index, backend, device_type, shader_f64, ...)."""
+    out = [{"kind": "cpu", "name": "cpu"}, {"kind": "reference", "name": "reference"}]
+    for a in json.loads(_native.adapters_json()):
+        out.append({"kind": "gpu", **a})
+    return out
+
+
+# ---------------------------------------------------------------- points
+
+
+def _points_columns(points: Any):
+    """(keys, columns, n): one float64 array or list of str per key."""
+    if _pd is not None and isinstance(points, _pd.DataFrame):
+        items = [(str(c), points[c].to_numpy()) for c in points.columns]
+    elif isinstance(points, Mapping):
+        items = [(str(k), v) for k, v in points.items()]
+    else:
+        raise TypeError(
+            f"points: expected a dict of config key -> array or a DataFrame, got {type(points).__name__}"
+        )
+    if not items:
+        raise ValueError("points: expected at least one config key")
+    arrays = []
+    n = None
+    first = None
+    for k, v in items:
+        profile = _KEY_KINDS.get(k) == "profile"
+        if isinstance(v, str) or (not isinstance(v, np.ndarray) and np.ndim(v) == 0):
+            arrays.append((k, v, True))
+            continue
+        a = np.asarray(v)
+        if a.ndim != 1:
+            raise ValueError(f'points["{k}"] has shape {a.shape}: expected a 1-D array or a scalar')
+        if n is None:
+            n, first = len(a), k
+        elif len(a) != n:
+            raise ValueError(f'points["{k}"] has {len(a)} rows, the others {n}')
+        arrays.append((k, a, False))
+    n = 1 if n is None else n
+    keys, columns = [], []
+    for k, v, scalar in arrays:
+        profile = _KEY_KINDS.get(k) == "profile"
+        a = np.full(n, v, dtype=object) if scalar else v
+        kind = np.asarray(a).dtype.kind if not scalar else None
+        if profile:
+            vals = [x for x in (a.tolist() if hasattr(a, "tolist") else list(a))]
+            bad = [x for x in vals if not isinstance(x, str)]
+            if bad:
+                raise ValueError(
+                    f'points["{k}"] has a value of type {type(bad[0]).__name__}: expected "cycloid" or "sinusoid"'
+                )
+            columns.append(vals)
+        else:
+            if scalar:
+                if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.integer, np.floating)):
+                    if k in _KEY_KINDS:
+                        raise ValueError(f'points["{k}"] is {v!r} ({type(v).__name__}): expected a number')
+                    columns.append([str(v)] * n)
+                    keys.append(k)
+                    continue
+                col = np.full(n, float(v), dtype=np.float64)
+            elif kind in "iuf":
+                col = np.ascontiguousarray(a, dtype=np.float64)
+            elif k not in _KEY_KINDS:
+                # an unknown key: the library names it (with a did-you-mean)
+                col = [str(x) for x in a.tolist()]
+            else:
+                raise ValueError(f'points["{k}"] has dtype {a.dtype}: expected numbers (float or int)')
+            columns.append(col)
+        keys.append(k)
+    return keys, columns, n
+
+
+def _progress_callback(progress: Optional[bool], total_label: str = "instance-steps"):
+    """A callable(done, total) and a closer, or (None, noop)."""
+    if progress is None:
+        progress = _interactive()
+    if not progress:
+        return None, lambda: None
+    try:
+        from tqdm.auto import tqdm  # type: ignore
+
+        bar = {}
+
+        def cb(done, total):
+            if "b" not in bar:
+                bar["b"] = tqdm(total=total, unit="step", unit_scale=True, desc="hexsweep")
+            b = bar["b"]
+            b.update(done - b.n)
+
+        def close():
+            if "b" in bar:
+                bar["b"].close()
+
+        return cb, close
+    except ImportError:
+
+        def cb(done, total):
+            sys.stderr.write(f"\rhexsweep: {100.0 * done / max(total, 1):5.1f} % of {total} {total_label}")
+            sys.stderr.flush()
+
+        def close():
+            sys.stderr.write("\n")
+
+        return cb, close
+
+
+def _interactive() -> bool:
+    if "ipykernel" in sys.modules:
+        return True
+    try:
+        return sys.stderr.isatty()
+    except Exception:  # pragma: no cover
+        return False
+
+
+def _frame(columns: Dict[str, Any], attrs: Dict[str, Any]):
+    """A DataFrame (or a dict of arrays without pandas) of results.csv's
+    columns, status as a categorical."""
+    codes = columns.pop("status")
+    if _pd is None:
+        columns["status"] = np.asarray(STATUSES)[codes]
+        columns["__attrs__"] = attrs
+        return columns
+    data = {}
+    for k, v in columns.items():
+        if isinstance(v, list):
+            data[k] = _pd.Categorical(v, categories=["cycloid", "sinusoid"]) if _KEY_KINDS.get(k) == "profile" else v
+        else:
+            data[k] = v
+    status = _pd.Categorical.from_codes(codes.astype(np.int8), categories=list(STATUSES))
+    df = _pd.DataFrame(data)
+    pos = list(df.columns).index("stopped_at")
+    df.insert(pos, "status", status)
+    df.index.name = "id"
+    df.attrs.update(attrs)
+    return df
+
+
+def _ordered(keys, key_cols, raw):
+    cols: Dict[str, Any] = {}
+    for k, c in zip(keys, key_cols):
+        cols[k] = c
+    for name in INDEX_NAMES:
+        cols[name] = raw[name]
+    cols["status"] = raw["status"]
+    cols["stopped_at"] = raw["stopped_at"]
+    cols["min_clearance"] = raw["min_clearance"]
+    return cols
+
+
+# ---------------------------------------------------------------- run
+
+
+def run(
+    points: Any,
+    config: Any = None,
+    *,
+    backend: str = "auto",
+    precision: str = "f32",
+    dt: Union[float, str, None] = None,
+    threads: Optional[int] = None,
+    progress: Optional[bool] = None,
+):
+    """Simulates one instance per point and returns results.csv's columns.
+
+    Parameters
+    ----------
+    points : dict or pandas.DataFrame
+        Config key -> 1-D array (all of one length) or scalar (broadcast),
+        e.g. ``{"control.kf_low": np.linspace(0.2, 0.9, 64), "control.kp":
+        1500}``; or a DataFrame whose columns are config keys. Numbers must
+        be finite; ``gait.profile`` takes "cycloid"/"sinusoid" strings;
+        ``sim.*`` keys are global and go in ``config``.
+    config : str, os.PathLike, dict or Config, optional
+        A TOML file, a dict of dotted-key overrides of the defaults, or a
+        :class:`Config` (default: the paper's robot).
+    backend : {"auto", "cpu", "gpu", "reference"}
+        As the CLI's ``--backend``: ``auto`` takes a hardware GPU when one
+        exists, else the CPU backend.
+    precision : {"f32", "f64"}
+        The GPU engine's arithmetic.
+    dt : float or "auto", optional
+        Overrides ``sim.dt`` (``"auto"``: the step ladder on a sample).
+    threads : int, optional
+        CPU threads of the cpu backend (default: all cores).
+    progress : bool, optional
+        A progress bar (tqdm when installed); default on in a terminal or
+        notebook.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index ``id`` (the row of ``points``); the given keys (float64, or a
+        categorical for ``gait.profile``); the eight indices ``E_av`` (J/m),
+        ``T_L`` (N·m·s^½/m), ``F_L`` (N·s^½/m), ``tau_p`` (N·m), ``eps_xH``,
+        ``eps_yH``, ``eps_xF``, ``eps_yF`` (m), NaN for stopped instances;
+        ``status`` (categorical: ok, diverged, fallen); ``stopped_at`` (s,
+        NaN for ok); ``min_clearance`` (m). All float64, the same values as
+        ``hexsweep sweep --points`` writes to results.csv. ``df.attrs``:
+        backend, dt, wall_s, instances, instance_steps,
+        instance_steps_per_s, step_ladder. Without pandas: a dict of NumPy
+        arrays (``status`` as strings) with ``"__attrs__"``.
+
+    Raises
+    ------
+    ConfigError
+        A bad key or value (the CLI's one-line message; rows are numbered as
+        the lines of a points CSV: row i is ``line i+2``).
+    ValueError
+        Arrays of different lengths, not 1-D, or of a non-numeric dtype.
+    KeyboardInterrupt
+        Ctrl-C, within about a second (the run is checked between chunks).
+    """
+    cfg = _with_dt(_as_config(config), dt)
+    keys, columns, n = _points_columns(points)
+    cb, close = _progress_callback(progress)
+    try:
+        raw = dict(
+            _native.run(cfg._native, keys, columns, n, backend, precision, int(threads or 0), cb)
+        )
+    finally:
+        close()
+    attrs = dict(raw.pop("__attrs__"))
+    attrs["config"] = cfg.file
+    return _frame(_ordered(keys, columns, raw), attrs)
+
+
+def sweep(
+    config_path: Union[str, os.PathLike],
+    out: Union[str, os.PathLike, None] = None,
+    *,
+    points: Union[str, os.PathLike, None] = None,
+    backend: str = "auto",
+    precision: str = "f32",
+    dt: Union[float, str, None] = None,
+    threads: Optional[int] = None,
+    progress: Optional[bool] = None,
+    force: bool = False,
+    resume: bool = False,
+    step_check: bool = True,
+    chunk: Optional[int] = None,
+):
+    """Runs a config's ``[sweep]`` table (or the rows of a ``points`` CSV).
+
+    Without ``out`` the sweep runs in memory (as :func:`run`). With ``out``
+    it runs through the library's sweep runner, exactly as ``hexsweep sweep
+    CONFIG -o OUT``: durable chunks, results.csv, manifest.json, the plots
+    and the step check (``step_check=False`` is ``--no-step-check``);
+    ``force``/``resume``/``chunk`` are ``--force``/``--resume``/``--chunk``; Ctrl-C stops it after
+    the current chunk (continue with ``resume=True``). Returns the same
+    DataFrame as :func:`run`; with ``out``, ``df.attrs["manifest"]`` holds
+    manifest.json.
+    """
+    cfg = _with_dt(Config.load(config_path), dt)
+    cb, close = _progress_callback(progress)
+    if out is not None and progress is None:
+        progress_flag = None
+    else:
+        progress_flag = progress
+    try:
+        raw = dict(
+            _native.sweep(
+                cfg._native,
+                None if points is None else os.fspath(points),
+                None if out is None else os.fspath(out),
+                backend,
+                precision,
+                int(threads or 0),
+                force,
+                resume,
+                step_check,
+                cb if out is None else progress_flag,
+                None if chunk is None else int(chunk),
+            )
+        )
+    finally:
+        close()
+    attrs = dict(raw.pop("__attrs__"))
+    keys = list(raw.pop("__keys__"))
+    pcols = dict(raw.pop("__points__"))
+    attrs["config"] = cfg.file
+    if out is not None:
+        attrs["files"] = list(raw.pop("__files__"))
+        attrs["notes"] = list(raw.pop("__notes__"))
+        mpath = os.path.join(os.fspath(out), "manifest.json")
+        if os.path.exists(mpath):
+            with open(mpath) as f:
+                attrs["manifest"] = json.load(f)
+    return _frame(_ordered(keys, [pcols[k] for k in keys], raw), attrs)
+
+
+#: Units of the trace columns (``<name>_<leg>``, legs 0-5), see
+#: :func:`simulate`.
+TRACE_UNITS = {
+    "t": "s",
+    "xHd": "m", "yHd": "m", "xH": "m", "yH": "m",
+    "xFd": "m", "yFd": "m", "xF": "m", "yF": "m",
+    "th1d": "rad", "th2d": "rad", "th1": "rad", "th2": "rad",
+    "tauC1": "N·m", "tauC2": "N·m", "taum1": "N·m", "taum2": "N·m",
+    "Fx": "N", "Fy": "N", "contact": "0/1",
+}
+
+
+def simulate(config: Any = None, *, trace_every: Optional[int] = None, **overrides: Any):
+    """Simulates one robot on the f64 reference (as ``hexsweep simulate``).
+
+    ``config`` is a path, a dict of overrides or a :class:`Config`;
+    keyword overrides take the first dot as ``_`` (``control_kp=1500``).
+
+    Returns a dict: the eight indices (NaN when stopped), ``status``
+    ("ok", "diverged" or "fallen"), ``stopped_at`` (s, NaN for ok),
+    ``min_clearance`` (m), ``dt``, ``wall_s``. With ``trace_every=N`` it
+    also holds ``"trace"``: a DataFrame of every N-th step (the columns of
+    ``hexsweep simulate --trace``): ``t`` (s), then per leg i = 0..5
+    ``xHd_i, yHd_i`` desired hip (m), ``xH_i, yH_i`` hip (m), ``xFd_i,
+    yFd_i`` desired foot (m), ``xF_i, yF_i`` foot (m), ``th1d_i, th2d_i``
+    desired joint angles (rad), ``th1_i, th2_i`` joint angles (rad),
+    ``tauC1_i, tauC2_i`` demanded torques (N·m), ``taum1_i, taum2_i``
+    applied torques (N·m), ``Fx_i, Fy_i`` ground force (N), ``contact_i``
+    (1 in contact). Units also in :data:`TRACE_UNITS`.
+    """
+    cfg = _as_config(config)
+    if overrides:
+        cfg = cfg.with_(**overrides)
+    r = dict(_native.simulate(cfg._native, None if trace_every is None else int(trace_every)))
+    if "trace" in r:
+        cols = list(r.pop("trace_columns"))
+        arr = r.pop("trace")
+        if _pd is not None:
+            r["trace"] = _pd.DataFrame(arr, columns=cols)
+        else:
+            r["trace"] = {c: arr[:, i] for i, c in enumerate(cols)}
+    return r
