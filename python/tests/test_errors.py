@@ -1,0 +1,153 @@
+"""Bad input: ConfigError with the CLI's message; shape/length/dtype errors named."""
+
+import numpy as np
+import pytest
+
+import hexsweep
+from conftest import FAST, cli_error
+
+
+def test_config_error_is_a_value_error():
+    assert issubclass(hexsweep.ConfigError, ValueError)
+
+
+# [sweep] tables of tests/sweep_cli.rs (bad_input_exits_2_and_leaves_no_directory)
+SWEEP_CASES = [
+    '[sweep.axes]\n"control.kf_lwo" = [0.1]\n',
+    '[sweep.axes]\n"sim.dt" = [1e-4]\n',
+    '[sweep.axes]\n"control.kp" = { start = 1, stop = 2, steps = 0 }\n',
+    '[sweep.axes]\n"control.kp" = { start = 0, stop = 2, steps = 3, scale = "log" }\n',
+    '[sweep.axes]\n"control.kp" = []\n',
+    '[sweep.axes]\n"robot.m1" = [1.0, -2.0]\n',
+    "",
+]
+
+
+@pytest.mark.parametrize("i", range(len(SWEEP_CASES)))
+def test_bad_sweep_tables_raise_the_cli_message(tmp_path, cli, i):
+    cfg = tmp_path / f"bad{i}.toml"
+    cfg.write_text(FAST + SWEEP_CASES[i])
+    want = cli_error(cli("sweep", cfg, "-o", tmp_path / "o", "--backend", "reference"))
+    with pytest.raises(hexsweep.ConfigError) as e:
+        hexsweep.sweep(cfg, backend="reference", progress=False)
+    assert str(e.value) == want
+    with pytest.raises(hexsweep.ConfigError) as e:
+        hexsweep.sweep(cfg, tmp_path / "py", backend="reference", progress=False)
+    assert str(e.value) == want
+    assert not (tmp_path / "py").exists()
+
+
+# points of tests/sweep_cli.rs, and a non-finite value and an out-of-reach
+# trajectory; the CLI names the CSV file where Python says `points`
+POINT_CASES = [
+    ({"control.kpp": [1000.0]}, "control.kpp\n1000\n"),
+    ({"control.kp": [float("nan")]}, "control.kp\nnan\n"),
+    ({"control.kp": [1000.0, float("inf")]}, "control.kp\n1000\ninf\n"),
+    ({"gait.body_height": [0.9, 1.2]}, "gait.body_height\n0.9\n1.2\n"),
+    ({"robot.m1": [1.0, -2.0]}, "robot.m1\n1\n-2\n"),
+    ({"sim.dt": [1e-4]}, "sim.dt\n0.0001\n"),
+    ({"gait.profile": ["cycloid", "zigzag"]}, "gait.profile\ncycloid\nzigzag\n"),
+]
+
+
+@pytest.mark.parametrize("i", range(len(POINT_CASES)))
+def test_bad_points_raise_the_cli_message(tmp_path, cli, i):
+    pts, text = POINT_CASES[i]
+    cfg = tmp_path / "base.toml"
+    cfg.write_text(FAST)
+    csv = tmp_path / "points"  # the name hexsweep.run gives its points
+    csv.write_text(text)
+    import os
+
+    os.chdir(tmp_path)
+    want = cli_error(cli("sweep", cfg, "--points", "points", "-o", tmp_path / "o", "--backend", "reference"))
+    with pytest.raises(hexsweep.ConfigError) as e:
+        hexsweep.run(pts, cfg, backend="reference", progress=False)
+    assert str(e.value) == want
+
+
+SET_CASES = [
+    {"control.kq": 1500},  # unknown key, did you mean
+    {"control.kp": float("nan")},  # non-finite
+    {"control.kp": -1},  # out of range, over the file
+    {"gait.body_height": 1.2},  # out of reach
+    {"sim.dt": 0.5},
+    {"gait.profile": "zigzag"},
+    {"control.kp": "1\n2"},  # one line
+]
+
+
+@pytest.mark.parametrize("i", range(len(SET_CASES)))
+def test_bad_overrides_raise_the_cli_set_message(tmp_path, cli, i):
+    cfg = tmp_path / "c.toml"
+    cfg.write_text(FAST)
+    (k, v), = SET_CASES[i].items()
+    sv = v if isinstance(v, str) else repr(float(v)) if isinstance(v, float) else str(v)
+    want = cli_error(cli("simulate", cfg, "--set", f"{k}={sv}"))
+    with pytest.raises(hexsweep.ConfigError) as e:
+        hexsweep.Config(cfg).with_({k: v})
+    assert str(e.value) == want
+    with pytest.raises(hexsweep.ConfigError) as e:
+        hexsweep.simulate(cfg, **{k.replace(".", "_", 1): v})
+    assert str(e.value) == want
+    assert "\n" not in str(e.value)
+
+
+BAD_FILES = [
+    "[control]\nkp = 1\nkp = 2\n",  # duplicate key
+    "[control]\nkp = \n",  # syntax
+    "[contrl]\nkp = 1\n",  # unknown section
+    "[sim]\ndt = 0\n",
+    "[gait]\nbody_height = 1.2\n",
+]
+
+
+@pytest.mark.parametrize("i", range(len(BAD_FILES)))
+def test_bad_files_raise_the_cli_message(tmp_path, cli, i):
+    cfg = tmp_path / f"f{i}.toml"
+    cfg.write_text(BAD_FILES[i])
+    want = cli_error(cli("simulate", cfg))
+    with pytest.raises(hexsweep.ConfigError) as e:
+        hexsweep.Config.load(cfg)
+    assert str(e.value) == want
+    with pytest.raises(hexsweep.ConfigError):
+        hexsweep.run({"control.kp": [1000.0]}, cfg)
+
+
+def test_lengths_shapes_and_dtypes_are_named():
+    with pytest.raises(ValueError, match=r'points\["control.kp"\] has 3 rows, the others 5'):
+        hexsweep.run({"control.kd": np.ones(5) * 50, "control.kp": [1.0, 2.0, 3.0]}, progress=False)
+    with pytest.raises(ValueError, match=r'points\["control.kp"\] has shape \(2, 2\)'):
+        hexsweep.run({"control.kp": np.ones((2, 2))}, progress=False)
+    with pytest.raises(ValueError, match=r'points\["control.kp"\] has dtype <U'):
+        hexsweep.run({"control.kp": np.array(["a", "b"])}, progress=False)
+    with pytest.raises(ValueError, match=r'points\["gait.profile"\] has a value of type float'):
+        hexsweep.run({"gait.profile": [1.0]}, progress=False)
+    with pytest.raises(TypeError):
+        hexsweep.run([1, 2, 3])
+    with pytest.raises(ValueError, match="backend"):
+        hexsweep.run({"control.kp": 1000.0}, {"sim.dt": 1e-4}, backend="tpu")
+
+
+def test_scalars_broadcast_and_dataframes_are_accepted():
+    pd = pytest.importorskip("pandas")
+    a = hexsweep.run({"control.kf_low": [0.3, 0.6], "control.kp": 1500}, {"sim.dt": 1e-4}, backend="cpu", progress=False)
+    assert list(a["control.kp"]) == [1500.0, 1500.0]
+    b = hexsweep.run(pd.DataFrame({"control.kf_low": [0.3, 0.6], "control.kp": [1500, 1500]}), {"sim.dt": 1e-4},
+                     backend="cpu", progress=False)
+    pd.testing.assert_frame_equal(a.drop(columns=[]), b)
+    assert a["status"].dtype == "category" and list(a["status"].cat.categories) == ["ok", "diverged", "fallen"]
+    assert a.attrs["dt"] == 1e-4 and a.attrs["backend"].startswith("cpu") and a.attrs["wall_s"] > 0
+
+
+def test_config_round_trip():
+    c = hexsweep.Config().with_(control_kp=1500, sim_dt=1e-4).with_({"gait.profile": "sinusoid"})
+    d = c.to_dict()
+    assert d["control.kp"] == 1500.0 and d["sim.dt"] == 1e-4 and d["gait.profile"] == "sinusoid"
+    assert c["control_kp"] == 1500.0
+    assert hexsweep.Config().with_(sim_dt="auto").to_dict()["sim.dt"] == "auto"
+    assert c == hexsweep.Config().with_(d)
+    assert c.validate() is c
+    k = hexsweep.keys()
+    assert "control.kp" in list(k.index) and k.loc["control.kp", "unit"] == "N·m/rad"
+    assert {b["kind"] for b in hexsweep.backends()} >= {"cpu", "reference"}
