@@ -356,8 +356,9 @@ fn run_chunked(
     let total: u64 = steps.iter().sum();
     let mut results = Vec::with_capacity(n);
     let done = AtomicU64::new(0);
-    // the first chunk is small; the next ones are sized to about a second
-    let mut budget: u64 = 2_000_000;
+    // the first chunk is about a second of one core's work; the next ones
+    // are sized from the rate measured to about 0.7 s
+    let mut budget: u64 = 10_000_000;
     let target = 0.7;
     let mut i = 0;
     while i < n {
