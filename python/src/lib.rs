@@ -641,8 +641,10 @@ fn sweep<'py>(
         return Ok(d);
     };
     let dir = Path::new(&out).to_path_buf();
-    if progress.is_some_and(|p| !p.is_truthy().unwrap_or(false)) {
-        // SAFETY of set_var: read once by the progress report
+    // progress=False: the runner's report on stderr is off for this run
+    let quiet = progress.is_some_and(|p| !p.is_truthy().unwrap_or(false))
+        && std::env::var_os("HEXSWEEP_NO_PROGRESS").is_none();
+    if quiet {
         std::env::set_var("HEXSWEEP_NO_PROGRESS", "1");
     }
     let stop = AtomicBool::new(false);
@@ -679,6 +681,9 @@ fn sweep<'py>(
         }
         h.join()
     });
+    if quiet {
+        std::env::remove_var("HEXSWEEP_NO_PROGRESS");
+    }
     let summary = match summary {
         Ok(s) => s,
         Err(_) => return Err(PyRuntimeError::new_err("the sweep's thread panicked")),
