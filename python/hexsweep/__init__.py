@@ -309,11 +309,17 @@ def _interactive() -> bool:
 def _frame(columns: Dict[str, Any], attrs: Dict[str, Any]):
     """A DataFrame (or a dict of arrays without pandas) of results.csv's
     columns, status as a categorical."""
-    codes = columns.pop("status")
     if _pd is None:
-        columns["status"] = np.asarray(STATUSES)[codes]
-        columns["__attrs__"] = attrs
-        return columns
+        out = {}
+        for k, v in columns.items():
+            if k == "status":
+                v = np.asarray(STATUSES)[v]
+            elif isinstance(v, list):
+                v = np.asarray(v, dtype=str)
+            out[k] = v
+        out["__attrs__"] = attrs
+        return out
+    codes = columns.pop("status")
     data = {}
     for k, v in columns.items():
         if isinstance(v, list):

@@ -151,3 +151,12 @@ def test_config_round_trip():
     k = hexsweep.keys()
     assert "control.kp" in list(k.index) and k.loc["control.kp", "unit"] == "N·m/rad"
     assert {b["kind"] for b in hexsweep.backends()} >= {"cpu", "reference"}
+
+
+def test_without_pandas_a_dict_of_arrays(monkeypatch):
+    monkeypatch.setattr(hexsweep, "_pd", None)
+    r = hexsweep.run({"control.kf_low": [0.2, 0.5], "gait.profile": "sinusoid"}, {"sim.dt": 1e-4},
+                     backend="cpu", progress=False)
+    assert list(r)[-4:] == ["status", "stopped_at", "min_clearance", "__attrs__"]
+    assert list(r["status"]) == ["ok", "ok"] and list(r["gait.profile"]) == ["sinusoid"] * 2
+    assert r["E_av"].dtype == np.float64
