@@ -359,6 +359,7 @@ def run(
     dt: Union[float, str, None] = None,
     threads: Optional[int] = None,
     progress: Optional[bool] = None,
+    step_check: bool = True,
 ):
     """Simulates one instance per point and returns results.csv's columns.
 
@@ -385,6 +386,12 @@ def run(
     progress : bool, optional
         A progress bar (tqdm when installed); default on in a terminal or
         notebook.
+    step_check : bool
+        The step-size check of the CLI's sweeps (default on): 32 sampled
+        points rerun at dt/2 and dt/4; its report (per index the estimated
+        relative error per sampled id, the non-convergent pairs, the status
+        changes, ``converged``, ``verdict``) goes to ``df.attrs["step_check"]``
+        as manifest.json's ``step_check`` (docs/MODEL.md §11).
 
     Returns
     -------
@@ -397,7 +404,7 @@ def run(
         NaN for ok); ``min_clearance`` (m). All float64, the same values as
         ``hexsweep sweep --points`` writes to results.csv. ``df.attrs``:
         backend, dt, wall_s, instances, instance_steps,
-        instance_steps_per_s, step_ladder. Without pandas: a dict of NumPy
+        instance_steps_per_s, step_ladder, step_check. Without pandas: a dict of NumPy
         arrays (``status`` as strings) with ``"__attrs__"``.
 
     Raises
@@ -415,7 +422,17 @@ def run(
     cb, close = _progress_callback(progress)
     try:
         raw = dict(
-            _native.run(cfg._native, keys, columns, n, backend, precision, int(threads or 0), cb)
+            _native.run(
+                cfg._native,
+                keys,
+                columns,
+                n,
+                backend,
+                precision,
+                int(threads or 0),
+                cb,
+                32 if step_check else 0,
+            )
         )
     finally:
         close()

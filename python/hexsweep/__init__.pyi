@@ -51,6 +51,7 @@ def run(
     dt: Union[float, str, None] = ...,
     threads: Optional[int] = ...,
     progress: Optional[bool] = ...,
+    step_check: bool = ...,
 ) -> _Frame: ...
 def sweep(
     config_path: _Path,

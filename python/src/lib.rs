@@ -313,6 +313,8 @@ struct Outcome {
     results: Vec<InstanceResult>,
     dt: f64,
     ladder: Option<String>,
+    /// The step check (JSON, as manifest.json's `step_check`).
+    check: Option<String>,
     wall_s: f64,
     instance_steps: u64,
 }
@@ -331,6 +333,7 @@ fn run_chunked(
     let start = Instant::now();
     let mut sim = batch.sim.clone();
     let mut ladder = None;
+    let mut check = None;
     if let Some(step) = auto_dt {
         // sim.dt = "auto": the ladder on a sample, as the CLI's sweep does
         let sids = step_check::sample_ids(points, step_check::DEFAULT_SAMPLES);
@@ -346,6 +349,7 @@ fn run_chunked(
             .map_err(sim_err)?;
         sim.dt = l.dt;
         ladder = Some(l.summary_line());
+        check = Some(step_check_json(l.chosen()));
         py.check_signals()?;
     }
     let full = Batch::new(sim.clone(), Vec::new());
@@ -397,6 +401,7 @@ fn run_chunked(
         results,
         dt: sim.dt,
         ladder,
+        check,
         wall_s: start.elapsed().as_secs_f64(),
         instance_steps: total,
     })
@@ -458,6 +463,13 @@ fn result_dict<'py>(
         out.instance_steps as f64 / out.wall_s.max(1e-9),
     )?;
     attrs.set_item("step_ladder", out.ladder.clone())?;
+    match &out.check {
+        Some(c) => {
+            let v = py.import("json")?.call_method1("loads", (c.as_str(),))?;
+            attrs.set_item("step_check", v)?;
+        }
+        None => attrs.set_item("step_check", py.None())?,
+    }
     d.set_item("__attrs__", attrs)?;
     Ok(d)
 }
@@ -466,7 +478,7 @@ fn result_dict<'py>(
 /// the keys, as NumPy arrays (status as codes 0 ok, 1 diverged, 2 fallen),
 /// and `__attrs__`.
 #[pyfunction]
-#[pyo3(signature = (config, keys, columns, n, backend="auto", precision="f32", threads=0, progress=None))]
+#[pyo3(signature = (config, keys, columns, n, backend="auto", precision="f32", threads=0, progress=None, step_samples=32))]
 #[allow(clippy::too_many_arguments)]
 fn run<'py>(
     py: Python<'py>,
@@ -478,6 +490,7 @@ fn run<'py>(
     precision: &str,
     threads: usize,
     progress: Option<Bound<'py, PyAny>>,
+    step_samples: usize,
 ) -> PyResult<Bound<'py, PyDict>> {
     let text = points_text(&keys, &columns, n)?;
     let pts = hexsweep::sweep::parse_points_csv(&text, "points").map_err(config_err)?;
@@ -487,8 +500,39 @@ fn run<'py>(
         .map_err(config_err)?;
     let b = select(backend, precision, threads)?;
     let auto = config.cfg.step.auto_dt.then_some(&config.cfg.step);
-    let out = run_chunked(py, &b, &ex.batch, &ex.points, auto, progress.as_ref())?;
+    let mut out = run_chunked(py, &b, &ex.batch, &ex.points, auto, progress.as_ref())?;
+    if out.check.is_none() && step_samples > 0 {
+        // the step check of the CLI's sweeps: the sample rerun at dt/2, dt/4
+        let ids = step_check::sample_ids(&ex.points, step_samples);
+        let sample: Vec<_> = ids.iter().map(|&i| ex.batch.instances[i].clone()).collect();
+        let mine: Vec<InstanceResult> = ids.iter().map(|&i| out.results[i]).collect();
+        let sim = hexsweep::SimSettings {
+            dt: out.dt,
+            ..ex.batch.sim.clone()
+        };
+        let rtol = config.cfg.step.rtol;
+        let floor = step_check::noise_floor(rtol, b.is_f32());
+        let bb: &(dyn Backend + Send + Sync) = b.as_ref();
+        let c = py
+            .detach(|| {
+                let mut runs = step_check::SampleRuns::new(bb, sample, &sim);
+                runs.insert(sim.dt, mine);
+                runs.check(sim.dt, &ids, rtol, floor)
+            })
+            .map_err(sim_err)?;
+        out.check = Some(step_check_json(&c));
+        py.check_signals()?;
+    }
     result_dict(py, &b, &out)
+}
+
+/// A step check as manifest.json carries it (with its verdict).
+fn step_check_json(c: &step_check::StepCheck) -> String {
+    let mut v = serde_json::to_value(c).unwrap_or_default();
+    if let Some(o) = v.as_object_mut() {
+        o.insert("verdict".into(), c.verdict().into());
+    }
+    v.to_string()
 }
 
 /// One robot on the reference: the indices, status, stopped_at and
@@ -694,8 +738,13 @@ fn sweep<'py>(
     let s = summary.map_err(run_err)?;
     let o = Outcome {
         results: s.results.clone(),
-        dt: job.expanded.batch.sim.dt,
+        // the step used (with "auto", the ladder's: its check is at that dt)
+        dt: s
+            .step_check
+            .as_ref()
+            .map_or(job.expanded.batch.sim.dt, |c| c.dt),
         ladder: None,
+        check: s.step_check.as_ref().map(step_check_json),
         wall_s: s.wall_s,
         instance_steps: s.instance_steps,
     };
