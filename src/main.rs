@@ -129,6 +129,12 @@ enum Command {
         /// The value at which a non-plotted axis is fixed (default: its first).
         #[arg(long, value_name = "KEY=VALUE")]
         fix: Vec<String>,
+        /// Draw into this folder instead of DIR (DIR is left as it is).
+        #[arg(short = 'o', long, value_name = "OTHER")]
+        out: Option<PathBuf>,
+        /// Replace plots already in OTHER.
+        #[arg(long)]
+        force: bool,
     },
 }
 
@@ -495,9 +501,29 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             );
             Ok(())
         }
-        Command::Plot { dir, map, fix } => {
-            let files = sweep_run::replot(&dir, map, fix).map_err(lift)?;
-            println!("{}: {}", dir.display(), files.join(", "));
+        Command::Plot {
+            dir,
+            map,
+            fix,
+            out,
+            force,
+        } => {
+            let target = out.clone().unwrap_or_else(|| dir.clone());
+            if out.is_some() && !force {
+                // plots of another drawing are not replaced without --force
+                if let Some(f) = std::fs::read_dir(&target).ok().and_then(|r| {
+                    r.filter_map(|e| e.ok())
+                        .map(|e| e.file_name().to_string_lossy().to_string())
+                        .find(|n| sweep_run::is_own_output(n) && (n.ends_with(".png") || n.ends_with(".svg")))
+                }) {
+                    anyhow::bail!(ConfigError::Io {
+                        file: target.join(f).display().to_string(),
+                        message: "exists: plot --out does not replace plots without --force".into(),
+                    });
+                }
+            }
+            let files = sweep_run::replot_into(&dir, &target, map, fix).map_err(lift)?;
+            println!("{}: {}", target.display(), files.join(", "));
             Ok(())
         }
     }

@@ -1516,6 +1516,16 @@ pub fn draw_plots(
 /// `results.csv` (e.g. with another `--map`/`--fix`), without simulating.
 /// Returns the files drawn.
 pub fn replot(dir: &Path, map: Option<String>, fix: Vec<String>) -> Result<Vec<String>, RunError> {
+    replot_into(dir, dir, map, fix)
+}
+
+/// As `replot`, drawing into `out` (another folder) instead of `dir`.
+pub fn replot_into(
+    dir: &Path,
+    out: &Path,
+    map: Option<String>,
+    fix: Vec<String>,
+) -> Result<Vec<String>, RunError> {
     let mpath = dir.join("manifest.json");
     let mfile = mpath.display().to_string();
     let text = std::fs::read_to_string(&mpath).map_err(|e| ConfigError::Io {
@@ -1586,7 +1596,10 @@ pub fn replot(dir: &Path, map: Option<String>, fix: Vec<String>) -> Result<Vec<S
         .get("dt")
         .and_then(|v| v.as_f64())
         .unwrap_or(job.cfg.sim.dt);
-    draw_plots(&job, &results, dir, dt, verdict)
+    if out != dir {
+        std::fs::create_dir_all(out).map_err(|e| io_err(out, e))?;
+    }
+    draw_plots(&job, &results, out, dt, verdict)
 }
 
 /// The axes (of three or more values) on whose first or last value the

@@ -191,6 +191,17 @@ fn tiny_sweep_writes_results_manifest_and_plots() {
     std::fs::remove_file(out.join("E_av.png")).unwrap();
     ok(&run(&["plot", out.to_str().unwrap()]));
     assert!(is_png(&out.join("E_av.png")));
+    // ... or into another folder, leaving the run's own as they are
+    let before = std::fs::read(out.join("E_av.png")).unwrap();
+    let other = tmp.path().join("other");
+    ok(&run(&["plot", out.to_str().unwrap(), "--out", other.to_str().unwrap()]));
+    assert!(is_png(&other.join("E_av.png")));
+    assert_valid_svg(&other.join("E_av.svg"), "Kf_low");
+    assert!(!other.join("results.csv").exists());
+    assert_eq!(std::fs::read(out.join("E_av.png")).unwrap(), before);
+    let again = run(&["plot", out.to_str().unwrap(), "--out", other.to_str().unwrap()]);
+    assert_eq!(again.status.code(), Some(2), "plots in OTHER are not replaced without --force");
+    ok(&run(&["plot", out.to_str().unwrap(), "--out", other.to_str().unwrap(), "--force"]));
     let bad = run(&["plot", out.to_str().unwrap(), "--map", "control.kq"]);
     assert_eq!(bad.status.code(), Some(2));
 
