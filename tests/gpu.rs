@@ -164,3 +164,58 @@ fn describe_names_adapter_backend_and_precision() {
     assert!(d.contains(&info.name) && d.contains("f32"), "{d}");
     assert!(d.contains(&format!("{:?}", info.backend)), "{d}");
 }
+
+#[test]
+fn many_dispatches_share_one_wait() {
+    // 10 steps per dispatch for 64 instances: a batch of a few hundred
+    // short dispatches, which the host must encode many to a submit
+    let Some(b) = gpu(
+        Precision::F32,
+        GpuOptions {
+            work_per_dispatch: 64 * 10,
+            ..Default::default()
+        },
+    ) else {
+        return;
+    };
+    let batch = Batch::new(short_sim(), parity_set(64, 13));
+    let longest = (0..batch.instances.len())
+        .map(|i| batch.windows(i).total())
+        .max()
+        .unwrap();
+    let (w0, d0) = (b.waits(), b.dispatches());
+    let got = b.run(&batch, &|_| {}).expect("run");
+    let (waits, dispatches) = (b.waits() - w0, b.dispatches() - d0);
+    println!("{longest} steps: {dispatches} dispatches, {waits} blocking waits");
+    assert_eq!(dispatches, longest.div_ceil(10));
+    assert!(dispatches >= 40, "{dispatches} dispatches");
+    assert!(
+        waits * 4 <= dispatches,
+        "{waits} waits for {dispatches} dispatches: the submits did not grow"
+    );
+    // the same results as one instance-chunk per submit would give
+    let want = reference_results(&batch);
+    assert_parity("many dispatches per submit", &got, &want, PARITY_REL_TOL, TAU_P_REL_TOL);
+    let again = b.run(&batch, &|_| {}).expect("rerun");
+    assert_eq!(got, again, "reused buffers changed a result");
+}
+
+#[test]
+fn stop_flag_ends_a_run_at_a_wait() {
+    let flag = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let Some(b) = gpu(
+        Precision::F32,
+        GpuOptions {
+            // one step per dispatch: more dispatches than one submit holds
+            work_per_dispatch: 64,
+            stop: Some(flag.clone()),
+            ..Default::default()
+        },
+    ) else {
+        return;
+    };
+    flag.store(true, std::sync::atomic::Ordering::Relaxed);
+    let batch = Batch::new(short_sim(), parity_set(8, 3));
+    let err = b.run(&batch, &|_| {}).expect_err("a set stop flag ends the run");
+    assert!(err.to_string().contains("stopped"), "{err}");
+}

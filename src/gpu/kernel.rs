@@ -92,53 +92,186 @@ impl Kernel {
     }
 }
 
-fn storage(device: &wgpu::Device, label: &str, bytes: &[u8], copy_src: bool) -> wgpu::Buffer {
+fn storage(device: &wgpu::Device, label: &str, size: u64, copy_src: bool) -> wgpu::Buffer {
     let mut usage = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST;
     if copy_src {
         usage |= wgpu::BufferUsages::COPY_SRC;
     }
-    device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+    device.create_buffer(&wgpu::BufferDescriptor {
         label: Some(label),
-        contents: bytes,
+        size: size.max(4),
         usage,
+        mapped_at_creation: false,
     })
 }
 
-/// Copies `src` back to the host.
-pub fn read_back<T: bytemuck::Pod>(
-    device: &wgpu::Device,
-    queue: &wgpu::Queue,
-    src: &wgpu::Buffer,
-    count: usize,
-) -> Result<Vec<T>, SimError> {
-    let size = (count * std::mem::size_of::<T>()) as u64;
-    let staging = device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("staging"),
-        size,
+fn staging(device: &wgpu::Device, label: &str, size: u64) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size: size.max(4),
         usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
         mapped_at_creation: false,
-    });
-    let mut enc = device.create_command_encoder(&Default::default());
-    enc.copy_buffer_to_buffer(src, 0, &staging, 0, size);
-    queue.submit([enc.finish()]);
-    let slice = staging.slice(..);
-    let (tx, rx) = std::sync::mpsc::channel();
-    slice.map_async(wgpu::MapMode::Read, move |r| {
-        let _ = tx.send(r);
-    });
+    })
+}
+
+fn poll_wait(device: &wgpu::Device) -> Result<(), SimError> {
     device
         .poll(wgpu::PollType::wait_indefinitely())
-        .map_err(|e| SimError::Gpu(format!("poll: {e}")))?;
-    rx.recv()
-        .map_err(|e| SimError::Gpu(format!("map: {e}")))?
-        .map_err(|e| SimError::Gpu(format!("map: {e}")))?;
-    let view = slice
-        .get_mapped_range()
-        .map_err(|e| SimError::Gpu(format!("mapped range: {e}")))?;
-    let out = bytemuck::cast_slice::<u8, T>(&view).to_vec();
-    drop(view);
-    staging.unmap();
+        .map(|_| ())
+        .map_err(|e| SimError::Gpu(format!("poll: {e}")))
+}
+
+/// Maps each staging buffer (whose copies were submitted), waits once, and
+/// returns the first `bytes` of each.
+fn map_read(
+    device: &wgpu::Device,
+    reads: &[(&wgpu::Buffer, u64)],
+) -> Result<Vec<Vec<u8>>, SimError> {
+    let mut pending = Vec::with_capacity(reads.len());
+    for (buf, bytes) in reads {
+        let slice = buf.slice(..*bytes);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        pending.push((slice, rx));
+    }
+    poll_wait(device)?;
+    let mut out = Vec::with_capacity(reads.len());
+    for ((slice, rx), (buf, _)) in pending.into_iter().zip(reads) {
+        rx.recv()
+            .map_err(|e| SimError::Gpu(format!("map: {e}")))?
+            .map_err(|e| SimError::Gpu(format!("map: {e}")))?;
+        let view = slice
+            .get_mapped_range()
+            .map_err(|e| SimError::Gpu(format!("mapped range: {e}")))?;
+        out.push(view.to_vec());
+        drop(view);
+        buf.unmap();
+    }
     Ok(out)
+}
+
+/// The step kernel's buffers and bind group for up to `capacity` instances,
+/// allocated once and kept across sub-batches (and batches): a sub-batch
+/// only writes its data into them (`queue.write_buffer`).
+pub struct StepBuffers {
+    pub capacity: usize,
+    globals: wgpu::Buffer,
+    params: wgpu::Buffer,
+    states: wgpu::Buffer,
+    controls: wgpu::Buffer,
+    accs: wgpu::Buffer,
+    controls_read: wgpu::Buffer,
+    accs_read: wgpu::Buffer,
+    bind: wgpu::BindGroup,
+}
+
+impl StepBuffers {
+    pub fn new<R: Real>(device: &wgpu::Device, kernel: &Kernel, capacity: usize) -> StepBuffers {
+        use std::mem::size_of;
+        let n = capacity.max(1) as u64;
+        let globals = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("globals"),
+            size: size_of::<GpuGlobals>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let params = storage(device, "params", n * size_of::<GpuParams<R>>() as u64, false);
+        let states = storage(device, "states", n * size_of::<GpuState<R>>() as u64, false);
+        let controls = storage(device, "controls", n * size_of::<GpuControl>() as u64, true);
+        let accs = storage(device, "accs", n * size_of::<GpuAcc<R>>() as u64, true);
+        let controls_read = staging(device, "controls read", n * size_of::<GpuControl>() as u64);
+        let accs_read = staging(device, "accs read", n * size_of::<GpuAcc<R>>() as u64);
+        let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("hexapod"),
+            layout: &kernel.step.get_bind_group_layout(0),
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: globals.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: params.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: states.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: controls.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 4,
+                    resource: accs.as_entire_binding(),
+                },
+            ],
+        });
+        StepBuffers {
+            capacity,
+            globals,
+            params,
+            states,
+            controls,
+            accs,
+            controls_read,
+            accs_read,
+            bind,
+        }
+    }
+}
+
+/// The GPU work one submit aims at between two blocking waits.
+pub const TARGET_SECONDS_PER_SUBMIT: f64 = 0.05;
+/// The most dispatches encoded in one submit.
+pub const MAX_DISPATCHES_PER_SUBMIT: u32 = 256;
+/// The most the dispatches per submit grow from one submit to the next.
+const MAX_GROWTH: u32 = 8;
+
+/// Sizes the submits at run time: the first submit of a backend holds one
+/// dispatch; every wait measures the wall time per lane-step (workgroups ×
+/// WORKGROUP_SIZE × steps per dispatch), from which the next submit gets
+/// as many dispatches as fill about `TARGET_SECONDS_PER_SUBMIT` (growing at
+/// most `MAX_GROWTH`-fold per submit, at most `MAX_DISPATCHES_PER_SUBMIT`).
+/// Also counts the dispatches and the blocking waits.
+#[derive(Debug, Default)]
+pub struct Pacer {
+    seconds_per_lane_step: Option<f64>,
+    /// Dispatches of the step kernel so far.
+    pub dispatches: u64,
+    /// Blocking waits (one per submit) of the step kernel so far.
+    pub waits: u64,
+}
+
+impl Pacer {
+    fn dispatches_per_submit(&self, lane_steps: f64, previous: Option<u32>) -> u32 {
+        let want = match self.seconds_per_lane_step {
+            None => 1,
+            Some(r) => {
+                let per_dispatch = r * lane_steps;
+                if per_dispatch > 0.0 {
+                    (TARGET_SECONDS_PER_SUBMIT / per_dispatch).clamp(1.0, MAX_DISPATCHES_PER_SUBMIT as f64) as u32
+                } else {
+                    MAX_DISPATCHES_PER_SUBMIT
+                }
+            }
+        };
+        let want = match previous {
+            Some(p) => want.min(p.saturating_mul(MAX_GROWTH)),
+            None => want,
+        };
+        want.clamp(1, MAX_DISPATCHES_PER_SUBMIT)
+    }
+
+    fn record(&mut self, seconds: f64, dispatches: u32, lane_steps: f64) {
+        self.dispatches += dispatches as u64;
+        self.waits += 1;
+        if dispatches > 0 && lane_steps > 0.0 && seconds > 0.0 {
+            self.seconds_per_lane_step = Some(seconds / (dispatches as f64 * lane_steps));
+        }
+    }
 }
 
 /// What one sub-batch returns: the control words and the accumulators.
@@ -147,89 +280,102 @@ pub struct SubBatchOut<R: Real> {
     pub accs: Vec<GpuAcc<R>>,
 }
 
-/// Runs one sub-batch to its end: uploads, dispatches chunks of
-/// `steps_per_dispatch` steps (state stays on the device), reads back once.
+/// Runs one sub-batch to its end in `bufs` (whose capacity must hold it):
+/// writes its data, dispatches chunks of `steps_per_dispatch` steps, many
+/// per submit (sized by `pacer`; the state stays on the device), and copies
+/// the results back in the encoder of the last dispatch. At each wait it
+/// reports progress and asks `stop`; a `true` ends the run with an error.
 #[allow(clippy::too_many_arguments)]
 pub fn run_sub_batch<R: Real>(
     device: &wgpu::Device,
     queue: &wgpu::Queue,
     kernel: &Kernel,
+    bufs: &StepBuffers,
+    pacer: &mut Pacer,
     params: &[GpuParams<R>],
     states: &[GpuState<R>],
     controls: &[GpuControl],
     steps_per_dispatch: u32,
     progress: &dyn Fn(u64),
+    stop: &dyn Fn() -> bool,
 ) -> Result<SubBatchOut<R>, SimError> {
     let n = params.len();
-    let accs0 = vec![GpuAcc::<R>::zero(); n];
+    assert!(n <= bufs.capacity && n == states.len() && n == controls.len());
     let globals = GpuGlobals {
         n_inst: n as u32,
         steps: steps_per_dispatch,
         pad: 0,
         one: 1.0,
     };
-    let ub = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-        label: Some("globals"),
-        contents: bytemuck::bytes_of(&globals),
-        usage: wgpu::BufferUsages::UNIFORM,
-    });
-    let pb = storage(device, "params", bytemuck::cast_slice(params), false);
-    let sb = storage(device, "states", bytemuck::cast_slice(states), false);
-    let cb = storage(device, "controls", bytemuck::cast_slice(controls), true);
-    let ab = storage(device, "accs", bytemuck::cast_slice(&accs0), true);
-    let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some("hexapod"),
-        layout: &kernel.step.get_bind_group_layout(0),
-        entries: &[
-            wgpu::BindGroupEntry {
-                binding: 0,
-                resource: ub.as_entire_binding(),
-            },
-            wgpu::BindGroupEntry {
-                binding: 1,
-                resource: pb.as_entire_binding(),
-            },
-            wgpu::BindGroupEntry {
-                binding: 2,
-                resource: sb.as_entire_binding(),
-            },
-            wgpu::BindGroupEntry {
-                binding: 3,
-                resource: cb.as_entire_binding(),
-            },
-            wgpu::BindGroupEntry {
-                binding: 4,
-                resource: ab.as_entire_binding(),
-            },
-        ],
-    });
+    let accs0 = vec![GpuAcc::<R>::zero(); n];
+    queue.write_buffer(&bufs.globals, 0, bytemuck::bytes_of(&globals));
+    queue.write_buffer(&bufs.params, 0, bytemuck::cast_slice(params));
+    queue.write_buffer(&bufs.states, 0, bytemuck::cast_slice(states));
+    queue.write_buffer(&bufs.controls, 0, bytemuck::cast_slice(controls));
+    queue.write_buffer(&bufs.accs, 0, bytemuck::cast_slice(&accs0));
+    let control_bytes = (n * std::mem::size_of::<GpuControl>()) as u64;
+    let acc_bytes = (n * std::mem::size_of::<GpuAcc<R>>()) as u64;
+
     let workgroups = n.div_ceil(WORKGROUP_SIZE) as u32;
+    let lane_steps = workgroups as f64 * WORKGROUP_SIZE as f64 * steps_per_dispatch as f64;
     let longest = controls.iter().map(|c| c.n_total).max().unwrap_or(0);
+    let total = longest.div_ceil(steps_per_dispatch);
+    let mut issued = 0u32;
+    let mut previous = None;
     let mut done = 0u32;
-    while done < longest {
+    loop {
+        let count = pacer
+            .dispatches_per_submit(lane_steps, previous)
+            .min(total - issued);
+        let last = issued + count == total;
         let mut enc = device.create_command_encoder(&Default::default());
-        {
+        if count > 0 {
             let mut pass = enc.begin_compute_pass(&Default::default());
             pass.set_pipeline(&kernel.step);
-            pass.set_bind_group(0, &bind, &[]);
-            pass.dispatch_workgroups(workgroups, 1, 1);
+            pass.set_bind_group(0, &bufs.bind, &[]);
+            for _ in 0..count {
+                pass.dispatch_workgroups(workgroups, 1, 1);
+            }
         }
+        if last {
+            enc.copy_buffer_to_buffer(&bufs.controls, 0, &bufs.controls_read, 0, control_bytes);
+            enc.copy_buffer_to_buffer(&bufs.accs, 0, &bufs.accs_read, 0, acc_bytes);
+        }
+        let t0 = std::time::Instant::now();
         queue.submit([enc.finish()]);
-        device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| SimError::Gpu(format!("poll: {e}")))?;
-        let next = done.saturating_add(steps_per_dispatch).min(longest);
+        let read = if last {
+            Some(map_read(
+                device,
+                &[(&bufs.controls_read, control_bytes), (&bufs.accs_read, acc_bytes)],
+            )?)
+        } else {
+            poll_wait(device)?;
+            None
+        };
+        pacer.record(t0.elapsed().as_secs_f64(), count, lane_steps);
+        previous = Some(count);
+        issued += count;
+        let next = done
+            .saturating_add(count.saturating_mul(steps_per_dispatch))
+            .min(longest);
         let advanced: u64 = controls
             .iter()
             .map(|c| (next.min(c.n_total) - done.min(c.n_total)) as u64)
             .sum();
-        progress(advanced);
+        if advanced > 0 {
+            progress(advanced);
+        }
         done = next;
+        if let Some(read) = read {
+            return Ok(SubBatchOut {
+                controls: bytemuck::pod_collect_to_vec(&read[0]),
+                accs: bytemuck::pod_collect_to_vec(&read[1]),
+            });
+        }
+        if stop() {
+            return Err(SimError::Gpu("stopped at the request of the caller".into()));
+        }
     }
-    Ok(SubBatchOut {
-        controls: read_back(device, queue, &cb, n)?,
-        accs: read_back(device, queue, &ab, n)?,
-    })
 }
 
 /// Runs the `probe_sum` entry point: adds 1e-8 to 1.0 `steps` times with the
@@ -251,12 +397,10 @@ pub fn probe_sum<R: Real>(
         contents: bytemuck::bytes_of(&globals),
         usage: wgpu::BufferUsages::UNIFORM,
     });
-    let ab = storage(
-        device,
-        "accs",
-        bytemuck::cast_slice(&[GpuAcc::<R>::zero()]),
-        true,
-    );
+    let bytes = std::mem::size_of::<GpuAcc<R>>() as u64;
+    let ab = storage(device, "accs", bytes, true);
+    queue.write_buffer(&ab, 0, bytemuck::cast_slice(&[GpuAcc::<R>::zero()]));
+    let rb = staging(device, "accs read", bytes);
     let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
         label: Some("probe"),
         layout: &kernel.probe.get_bind_group_layout(0),
@@ -278,8 +422,10 @@ pub fn probe_sum<R: Real>(
         pass.set_bind_group(0, &bind, &[]);
         pass.dispatch_workgroups(1, 1, 1);
     }
+    enc.copy_buffer_to_buffer(&ab, 0, &rb, 0, bytes);
     queue.submit([enc.finish()]);
-    let acc: Vec<GpuAcc<R>> = read_back(device, queue, &ab, 1)?;
+    let read = map_read(device, &[(&rb, bytes)])?;
+    let acc: Vec<GpuAcc<R>> = bytemuck::pod_collect_to_vec(&read[0]);
     Ok((acc[0].sum[0].to_f64(), acc[0].lo[0].to_f64()))
 }
 
@@ -397,6 +543,22 @@ mod tests {
         assert_eq!(span as usize, size_of::<GpuGlobals>());
         assert_eq!(off(&mb, "steps"), offset_of!(GpuGlobals, steps));
         assert_eq!(off(&mb, "one"), offset_of!(GpuGlobals, one));
+    }
+
+    #[test]
+    fn workgroup_size_matches_the_shader() {
+        for precision in [Precision::F32, Precision::F64] {
+            let m = module(precision);
+            let size = |name: &str| {
+                m.entry_points
+                    .iter()
+                    .find(|e| e.name == name)
+                    .unwrap_or_else(|| panic!("no entry point {name}"))
+                    .workgroup_size
+            };
+            assert_eq!(size("step_chunk"), [WORKGROUP_SIZE as u32, 1, 1], "{precision:?}");
+            assert_eq!(size("probe_sum"), [1, 1, 1], "{precision:?}");
+        }
     }
 
     #[test]

@@ -2,9 +2,11 @@
 //! that runs the model's time loop (docs/MODEL.md) in f32 or f64; the state stays
 //! on the device between dispatches and is read back once at the end.
 //!
+//! - `GpuContext` (here): instance, adapter, device, queue and pipelines,
+//!   opened once; `GpuBackend` runs batches on it;
 //! - `layout`: the host mirrors of the WGSL structs;
 //! - `kernel`: the wrapper of `shaders/hexapod.wgsl` (source, pipelines,
-//!   dispatch loop, read-back).
+//!   the buffers kept across sub-batches, the dispatch loop, read-back).
 //!
 //! Precision (f32): x is kept relative to the moving nominal hip, the cycle
 //! phase comes from exact partial products of the integer step, positions,
@@ -19,7 +21,10 @@
 //! and max_compute_workgroups_per_dimension (or the lower limits of
 //! `GpuOptions`); each dispatch advances every instance by at most
 //! `MAX_STEPS_PER_DISPATCH` steps and each instance stops at its own window
-//! end or at divergence.
+//! end or at divergence. Many dispatches go into one submit, sized at run
+//! time to about 50 ms of device work per blocking wait (`kernel::Pacer`);
+//! progress and the stop flag are answered at those waits, and the results
+//! are copied back in the encoder of the last dispatch.
 
 pub mod kernel;
 pub mod layout;
@@ -47,14 +52,17 @@ pub struct GpuOptions {
     /// Instance-steps per dispatch (bounds the time of one dispatch); the
     /// steps per dispatch are this divided by max(instances, 64), within
     /// [MIN_STEPS_PER_DISPATCH, MAX_STEPS_PER_DISPATCH]. The default, 2^20,
-    /// is about 0.5 s on lavapipe (~2e6 instance-steps/s on 2 cores); above
-    /// 32768 instances the 32-step minimum makes a dispatch longer.
+    /// is about 0.5 s on lavapipe (~2e6 instance-steps/s on 2 cores). Many
+    /// dispatches go into one submit (see `kernel::Pacer`).
     pub work_per_dispatch: u64,
     /// Overrides (lowers) the device's max_storage_buffer_binding_size when
     /// splitting a batch into sub-batches.
     pub max_binding_size: Option<u64>,
     /// Overrides (lowers) the device's max_compute_workgroups_per_dimension.
     pub max_workgroups: Option<u32>,
+    /// Asked at every blocking wait: when it reads `true`, the run ends
+    /// there with an error.
+    pub stop: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
 }
 
 impl Default for GpuOptions {
@@ -63,6 +71,7 @@ impl Default for GpuOptions {
             work_per_dispatch: 1 << 20,
             max_binding_size: None,
             max_workgroups: None,
+            stop: None,
         }
     }
 }
@@ -133,37 +142,25 @@ fn rank(a: &wgpu::Adapter, precision: Precision) -> (bool, u8, u8) {
     (f64_ok, kind, api)
 }
 
-/// The wgpu/WGSL backend on one adapter, in one precision.
-pub struct GpuBackend {
-    device: wgpu::Device,
-    queue: wgpu::Queue,
-    kernel: kernel::Kernel,
-    info: wgpu::AdapterInfo,
-    limits: wgpu::Limits,
-    precision: Precision,
-    options: GpuOptions,
+/// The device context: instance, adapter, device, queue and the compiled
+/// pipelines of one precision, created once and used by every batch.
+pub struct GpuContext {
+    pub instance: wgpu::Instance,
+    pub adapter: wgpu::Adapter,
+    pub device: wgpu::Device,
+    pub queue: wgpu::Queue,
+    pub kernel: kernel::Kernel,
+    pub info: wgpu::AdapterInfo,
+    pub limits: wgpu::Limits,
+    pub precision: Precision,
 }
 
-impl GpuBackend {
-    /// Any adapter (software ones included): `opts.adapter` picks one by
-    /// its index in `list_adapters`; otherwise the best (hardware first,
-    /// one offering SHADER_F64 when f64 is asked for).
-    pub fn new(opts: &BackendOptions) -> Result<Self, SimError> {
-        Self::with_options(opts, GpuOptions::default(), false)
-    }
-
-    /// Like `new`, but refuses software adapters (device type Cpu), for
-    /// `--backend auto`.
-    pub fn new_hardware(opts: &BackendOptions) -> Result<Self, SimError> {
-        Self::with_options(opts, GpuOptions::default(), true)
-    }
-
-    /// `new` (or `new_hardware` when `hardware_only`) with engine options.
-    pub fn with_options(
-        opts: &BackendOptions,
-        options: GpuOptions,
-        hardware_only: bool,
-    ) -> Result<Self, SimError> {
+impl GpuContext {
+    /// Opens a device: `opts.adapter` picks one by its index in
+    /// `list_adapters`; otherwise the best (hardware first, one offering
+    /// SHADER_F64 when f64 is asked for). `hardware_only` refuses software
+    /// adapters (device type Cpu).
+    pub fn new(opts: &BackendOptions, hardware_only: bool) -> Result<Self, SimError> {
         let inst = instance();
         let mut adapters = enumerate(&inst);
         if adapters.is_empty() {
@@ -218,17 +215,71 @@ impl GpuBackend {
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(SimError::Gpu(format!("shader compilation: {e}")));
         }
-        let backend = GpuBackend {
+        Ok(GpuContext {
+            instance: inst,
+            adapter,
             device,
             queue,
             kernel,
             info,
             limits,
             precision: opts.precision,
+        })
+    }
+}
+
+/// What runs share: the buffers (grown when a sub-batch needs more room)
+/// and the pacing of the submits.
+#[derive(Default)]
+struct RunState {
+    buffers: Option<kernel::StepBuffers>,
+    pacer: kernel::Pacer,
+}
+
+/// The wgpu/WGSL backend on one adapter, in one precision.
+pub struct GpuBackend {
+    ctx: GpuContext,
+    options: GpuOptions,
+    state: std::sync::Mutex<RunState>,
+}
+
+impl GpuBackend {
+    /// Any adapter (software ones included): `opts.adapter` picks one by
+    /// its index in `list_adapters`; otherwise the best (hardware first,
+    /// one offering SHADER_F64 when f64 is asked for).
+    pub fn new(opts: &BackendOptions) -> Result<Self, SimError> {
+        Self::with_options(opts, GpuOptions::default(), false)
+    }
+
+    /// Like `new`, but refuses software adapters (device type Cpu), for
+    /// `--backend auto`.
+    pub fn new_hardware(opts: &BackendOptions) -> Result<Self, SimError> {
+        Self::with_options(opts, GpuOptions::default(), true)
+    }
+
+    /// `new` (or `new_hardware` when `hardware_only`) with engine options.
+    pub fn with_options(
+        opts: &BackendOptions,
+        options: GpuOptions,
+        hardware_only: bool,
+    ) -> Result<Self, SimError> {
+        Self::from_context(GpuContext::new(opts, hardware_only)?, options)
+    }
+
+    /// The backend on an open device context (warms its pipelines up).
+    pub fn from_context(ctx: GpuContext, options: GpuOptions) -> Result<Self, SimError> {
+        let backend = GpuBackend {
+            ctx,
             options,
+            state: Default::default(),
         };
         backend.warm_up()?;
         Ok(backend)
+    }
+
+    /// The device context.
+    pub fn context(&self) -> &GpuContext {
+        &self.ctx
     }
 
     /// Runs both entry points once: drivers such as lavapipe compile a
@@ -247,27 +298,43 @@ impl GpuBackend {
     }
 
     pub fn precision(&self) -> Precision {
-        self.precision
+        self.ctx.precision
     }
 
     pub fn adapter_info(&self) -> &wgpu::AdapterInfo {
-        &self.info
+        &self.ctx.info
+    }
+
+    fn lock(&self) -> std::sync::MutexGuard<'_, RunState> {
+        self.state.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// Blocking waits on the device so far (one per submit of the step
+    /// kernel, the warm-up's included).
+    pub fn waits(&self) -> u64 {
+        self.lock().pacer.waits
+    }
+
+    /// Dispatches of the step kernel so far (the warm-up's included).
+    pub fn dispatches(&self) -> u64 {
+        self.lock().pacer.dispatches
     }
 
     /// The largest number of instances one sub-batch holds.
     pub fn max_sub_batch<R: Real>(&self) -> usize {
+        let limits = &self.ctx.limits;
         let binding = self
             .options
             .max_binding_size
-            .map_or(self.limits.max_storage_buffer_binding_size as u64, |m| {
-                m.min(self.limits.max_storage_buffer_binding_size as u64)
+            .map_or(limits.max_storage_buffer_binding_size as u64, |m| {
+                m.min(limits.max_storage_buffer_binding_size as u64)
             })
-            .min(self.limits.max_buffer_size);
+            .min(limits.max_buffer_size);
         let groups = self
             .options
             .max_workgroups
-            .map_or(self.limits.max_compute_workgroups_per_dimension, |m| {
-                m.min(self.limits.max_compute_workgroups_per_dimension)
+            .map_or(limits.max_compute_workgroups_per_dimension, |m| {
+                m.min(limits.max_compute_workgroups_per_dimension)
             });
         let by_binding = (binding / layout::max_instance_bytes::<R>()) as usize;
         by_binding
@@ -278,13 +345,10 @@ impl GpuBackend {
     /// Runs the kernel's compensated-sum probe (1.0 + steps·1e-8); returns
     /// (hi, lo). For the test that catches the compensation being folded.
     pub fn probe_compensated_sum(&self, steps: u32) -> Result<(f64, f64), SimError> {
-        match self.precision {
-            Precision::F32 => {
-                kernel::probe_sum::<f32>(&self.device, &self.queue, &self.kernel, steps)
-            }
-            Precision::F64 => {
-                kernel::probe_sum::<f64>(&self.device, &self.queue, &self.kernel, steps)
-            }
+        let c = &self.ctx;
+        match c.precision {
+            Precision::F32 => kernel::probe_sum::<f32>(&c.device, &c.queue, &c.kernel, steps),
+            Precision::F64 => kernel::probe_sum::<f64>(&c.device, &c.queue, &c.kernel, steps),
         }
     }
 
@@ -308,6 +372,24 @@ impl GpuBackend {
             )));
         }
         let per = self.max_sub_batch::<R>();
+        let largest = per.min(batch.instances.len());
+        let mut guard = self.lock();
+        let state = &mut *guard;
+        if state.buffers.as_ref().is_none_or(|b| b.capacity < largest) {
+            state.buffers = None;
+            state.buffers = Some(kernel::StepBuffers::new::<R>(
+                &self.ctx.device,
+                &self.ctx.kernel,
+                largest,
+            ));
+        }
+        let bufs = state.buffers.as_ref().expect("allocated above");
+        let stop = || {
+            self.options
+                .stop
+                .as_ref()
+                .is_some_and(|s| s.load(std::sync::atomic::Ordering::Relaxed))
+        };
         let mut out = Vec::with_capacity(batch.instances.len());
         for start in (0..batch.instances.len()).step_by(per) {
             let end = (start + per).min(batch.instances.len());
@@ -328,14 +410,17 @@ impl GpuBackend {
             let steps = (self.options.work_per_dispatch / n.max(64))
                 .clamp(MIN_STEPS_PER_DISPATCH as u64, MAX_STEPS_PER_DISPATCH as u64);
             let r = kernel::run_sub_batch(
-                &self.device,
-                &self.queue,
-                &self.kernel,
+                &self.ctx.device,
+                &self.ctx.queue,
+                &self.ctx.kernel,
+                bufs,
+                &mut state.pacer,
                 &params,
                 &states,
                 &controls,
                 steps as u32,
                 progress,
+                &stop,
             )?;
             for (j, (c, a)) in r.controls.iter().zip(&r.accs).enumerate() {
                 let w = windows[start + j];
@@ -370,10 +455,10 @@ impl Backend for GpuBackend {
     fn describe(&self) -> String {
         format!(
             "gpu ({}, {:?}, {:?}, {})",
-            self.info.name,
-            self.info.backend,
-            self.info.device_type,
-            match self.precision {
+            self.ctx.info.name,
+            self.ctx.info.backend,
+            self.ctx.info.device_type,
+            match self.ctx.precision {
                 Precision::F32 => "f32",
                 Precision::F64 => "f64",
             }
@@ -381,15 +466,15 @@ impl Backend for GpuBackend {
     }
 
     fn is_f32(&self) -> bool {
-        self.precision == Precision::F32
+        self.ctx.precision == Precision::F32
     }
 
     fn run(&self, batch: &Batch, progress: Progress) -> Result<Vec<InstanceResult>, SimError> {
         if batch.instances.is_empty() {
             return Ok(Vec::new());
         }
-        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let r = match self.precision {
+        let scope = self.ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let r = match self.ctx.precision {
             Precision::F32 => self.run_typed::<f32>(batch, progress),
             Precision::F64 => self.run_typed::<f64>(batch, progress),
         };
