@@ -18,9 +18,9 @@
 //! of the batch, bit for bit for a given instruction set (each lane's
 //! arithmetic depends on its own inputs only).
 
-mod kernel;
-mod lanes;
-mod math;
+pub(crate) mod kernel;
+pub(crate) mod lanes;
+pub(crate) mod math;
 
 use std::time::Instant;
 

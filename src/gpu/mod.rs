@@ -28,6 +28,8 @@
 
 pub mod kernel;
 pub mod layout;
+#[cfg(test)]
+mod helper_tests;
 
 use crate::backends::{BackendOptions, Precision};
 use crate::batch::{Backend, Batch, InstanceResult, Progress, Windows};

@@ -43,7 +43,7 @@ pub fn desired_hip(p: &Params, i: usize, t: f64) -> Desired {
 /// The swing shape over the transfer, u ∈ [0, 1): (x fraction of L_S,
 /// its u-derivative, y, its u-derivative), before scaling by t_T.
 /// Returns (dx/L_S, d(dx/L_S)/du, y, dy/du).
-fn swing(p: &Params, u: f64) -> (f64, f64, f64, f64) {
+pub fn swing(p: &Params, u: f64) -> (f64, f64, f64, f64) {
     use std::f64::consts::PI;
     let two_pi_u = 2.0 * PI * u;
     let x = u - two_pi_u.sin() / (2.0 * PI);
