@@ -61,3 +61,21 @@ pub fn select(choice: BackendChoice, opts: &BackendOptions) -> Result<Box<dyn Ba
         },
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::batch::BackendKind;
+
+    #[test]
+    fn selected_backends_say_their_kind() {
+        let opts = BackendOptions::default();
+        let kind = |c| select(c, &opts).map(|b| b.kind());
+        assert_eq!(kind(BackendChoice::Reference).unwrap(), BackendKind::Reference);
+        assert_eq!(kind(BackendChoice::Cpu).unwrap(), BackendKind::Cpu);
+        // auto: a hardware GPU, or else the CPU backend
+        if let Ok(k) = kind(BackendChoice::Auto) {
+            assert_ne!(k, BackendKind::Reference);
+        }
+    }
+}

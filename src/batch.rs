@@ -261,6 +261,18 @@ impl IndexSums {
 /// Progress: called with the number of instance-steps just completed.
 pub type Progress<'a> = &'a (dyn Fn(u64) + Sync);
 
+/// Which of the three backends a `Backend` is (for decisions that depend on
+/// it, such as the CPU fallback of `--backend auto`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BackendKind {
+    /// The f64 reference (`reference::ReferenceBackend`).
+    Reference,
+    /// The batched CPU backend (`cpu::CpuBackend`).
+    Cpu,
+    /// The wgpu/WGSL engine (`gpu::GpuBackend`).
+    Gpu,
+}
+
 /// A backend simulates a batch. Every backend takes the same batch and
 /// returns the same result type; the batch has been validated by the caller
 /// (`Batch::validate`).
@@ -273,5 +285,10 @@ pub trait Backend {
     /// rounding, which the step check and `--verify` allow for).
     fn is_f32(&self) -> bool {
         false
+    }
+    /// Which backend this is. The default, `Reference`, is for backends
+    /// outside the three (test doubles): neither the CPU nor the GPU engine.
+    fn kind(&self) -> BackendKind {
+        BackendKind::Reference
     }
 }

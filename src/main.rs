@@ -743,7 +743,7 @@ fn cmd_sweep(a: SweepArgs) -> anyhow::Result<()> {
     };
     confirm_large_run(b.as_ref(), &job.expanded.batch, steps, a.yes)?;
     // with `auto`, a GPU that fails mid-run hands the remaining chunks to the CPU
-    let fallback = match (a.backend, b.describe().starts_with("cpu")) {
+    let fallback = match (a.backend, b.kind() == hexsweep::batch::BackendKind::Cpu) {
         (BackendChoice::Auto, false) => Some(hexsweep::cpu::CpuBackend::new(opts.threads)?),
         _ => None,
     };

@@ -254,6 +254,10 @@ pub fn simulate(p: &Params, sim: &SimSettings) -> InstanceResult {
 pub struct ReferenceBackend;
 
 impl Backend for ReferenceBackend {
+    fn kind(&self) -> crate::batch::BackendKind {
+        crate::batch::BackendKind::Reference
+    }
+
     fn describe(&self) -> String {
         "reference (f64, nalgebra)".to_string()
     }

@@ -22,12 +22,10 @@ pub(crate) mod kernel;
 pub(crate) mod lanes;
 pub(crate) mod math;
 
-use std::time::Instant;
-
 use rayon::prelude::*;
 
 use crate::batch::{Backend, Batch, InstanceResult, Progress};
-use crate::config::{Params, SimSettings};
+use crate::config::Params;
 use crate::error::SimError;
 use kernel::{Block, CHUNK};
 use lanes::W;
@@ -185,6 +183,10 @@ impl CpuBackend {
 }
 
 impl Backend for CpuBackend {
+    fn kind(&self) -> crate::batch::BackendKind {
+        crate::batch::BackendKind::Cpu
+    }
+
     fn describe(&self) -> String {
         format!(
             "cpu ({} thread{}, f64x{W}, {})",
@@ -234,49 +236,4 @@ impl Backend for CpuBackend {
         }
         Ok(out)
     }
-}
-
-/// A throughput measurement.
-#[derive(Clone, Debug)]
-pub struct Measurement {
-    pub backend: String,
-    pub instances: usize,
-    pub steps: u64,
-    pub seconds: f64,
-    /// Instance-steps per second.
-    pub rate: f64,
-}
-
-/// Settings that give `steps` steps in all (half warm-up, half evaluation)
-/// for an instance with parameters `p`.
-pub fn fixed_steps_sim(p: &Params, dt: f64, steps: u64) -> SimSettings {
-    let cycles = (steps / 2) as f64 * dt / p.cycle_time();
-    SimSettings {
-        dt,
-        warmup_cycles: cycles,
-        eval_cycles: cycles,
-    }
-}
-
-/// Times `backend` on `n` copies of `p` for about `steps` steps each.
-pub fn measure(
-    backend: &dyn Backend,
-    p: &Params,
-    dt: f64,
-    n: usize,
-    steps: u64,
-) -> Result<Measurement, SimError> {
-    let batch = Batch::new(fixed_steps_sim(p, dt, steps), vec![p.clone(); n]);
-    let total = batch.instance_steps();
-    let t0 = Instant::now();
-    let r = backend.run(&batch, &|_| {})?;
-    let seconds = t0.elapsed().as_secs_f64();
-    std::hint::black_box(r);
-    Ok(Measurement {
-        backend: backend.describe(),
-        instances: n,
-        steps: total / n.max(1) as u64,
-        seconds,
-        rate: total as f64 / seconds,
-    })
 }

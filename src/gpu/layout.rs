@@ -13,14 +13,11 @@ use crate::model::N_LEGS;
 
 /// The shader's `real`: f32 or f64.
 pub trait Real: Pod + Copy + Default + PartialEq + std::fmt::Debug + Send + Sync + 'static {
-    /// The WGSL type name.
-    const WGSL: &'static str;
     fn from_f64(x: f64) -> Self;
     fn to_f64(self) -> f64;
 }
 
 impl Real for f32 {
-    const WGSL: &'static str = "f32";
     fn from_f64(x: f64) -> Self {
         x as f32
     }
@@ -30,7 +27,6 @@ impl Real for f32 {
 }
 
 impl Real for f64 {
-    const WGSL: &'static str = "f64";
     fn from_f64(x: f64) -> Self {
         x
     }

@@ -454,6 +454,10 @@ impl GpuBackend {
 }
 
 impl Backend for GpuBackend {
+    fn kind(&self) -> crate::batch::BackendKind {
+        crate::batch::BackendKind::Gpu
+    }
+
     fn describe(&self) -> String {
         format!(
             "gpu ({}, {:?}, {:?}, {})",
