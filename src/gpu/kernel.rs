@@ -230,11 +230,14 @@ pub const MAX_DISPATCHES_PER_SUBMIT: u32 = 256;
 /// The most the dispatches per submit grow from one submit to the next.
 const MAX_GROWTH: u32 = 8;
 
-/// Sizes the submits at run time: the first submit of a backend holds one
-/// dispatch; every wait measures the wall time per lane-step (workgroups ×
-/// WORKGROUP_SIZE × steps per dispatch), from which the next submit gets
-/// as many dispatches as fill about `TARGET_SECONDS_PER_SUBMIT` (growing at
-/// most `MAX_GROWTH`-fold per submit, at most `MAX_DISPATCHES_PER_SUBMIT`).
+/// Sizes the submits at run time: the first submit of each sub-batch holds
+/// one dispatch; every wait measures the wall time per lane-step
+/// (workgroups × WORKGROUP_SIZE × steps per dispatch), from which the next
+/// submit gets as many dispatches as fill about `TARGET_SECONDS_PER_SUBMIT`
+/// (growing at most `MAX_GROWTH`-fold per submit, at most
+/// `MAX_DISPATCHES_PER_SUBMIT`). The measurement is not carried from one
+/// sub-batch to the next: a sub-batch whose instances stopped early (or the
+/// tiny warm-up) would make the next one's first submit far too long.
 /// Also counts the dispatches and the blocking waits.
 #[derive(Debug, Default)]
 pub struct Pacer {
@@ -320,6 +323,7 @@ pub fn run_sub_batch<R: Real>(
     let lane_steps = workgroups as f64 * WORKGROUP_SIZE as f64 * steps_per_dispatch as f64;
     let longest = controls.iter().map(|c| c.n_total).max().unwrap_or(0);
     let total = longest.div_ceil(steps_per_dispatch);
+    pacer.seconds_per_lane_step = None;
     let mut issued = 0u32;
     let mut previous = None;
     let mut done = 0u32;
