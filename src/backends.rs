@@ -71,7 +71,10 @@ mod tests {
     fn selected_backends_say_their_kind() {
         let opts = BackendOptions::default();
         let kind = |c| select(c, &opts).map(|b| b.kind());
-        assert_eq!(kind(BackendChoice::Reference).unwrap(), BackendKind::Reference);
+        assert_eq!(
+            kind(BackendChoice::Reference).unwrap(),
+            BackendKind::Reference
+        );
         assert_eq!(kind(BackendChoice::Cpu).unwrap(), BackendKind::Cpu);
         // auto: a hardware GPU, or else the CPU backend
         if let Ok(k) = kind(BackendChoice::Auto) {

@@ -167,7 +167,9 @@ fn as_real(precision: Precision, x: f64) -> f64 {
 }
 
 fn grid(lo: f64, hi: f64, n: usize) -> Vec<f64> {
-    (0..n).map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64).collect()
+    (0..n)
+        .map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64)
+        .collect()
 }
 
 /// A Rust lane function applied to one value.
@@ -204,7 +206,10 @@ fn sin_and_cos_match_the_cpu_twin() {
             Precision::F32 => 2.5e-7,
             Precision::F64 => 1e-15,
         };
-        assert!(es <= tol && ec <= tol, "{precision:?}: sin {es:e} at {at_s}, cos {ec:e} at {at_c}");
+        assert!(
+            es <= tol && ec <= tol,
+            "{precision:?}: sin {es:e} at {at_s}, cos {ec:e} at {at_c}"
+        );
     }
 }
 
@@ -222,7 +227,14 @@ fn atan2_and_acos_match_the_cpu_twin() {
                 yx.push(as_real(precision, r * t.cos()));
             }
         }
-        for (y, x) in [(0.0, 0.0), (0.0, 1.0), (0.0, -1.0), (1.0, 0.0), (-1.0, 0.0), (2.0, 2.0)] {
+        for (y, x) in [
+            (0.0, 0.0),
+            (0.0, 1.0),
+            (0.0, -1.0),
+            (1.0, 0.0),
+            (-1.0, 0.0),
+            (2.0, 2.0),
+        ] {
             yx.push(y);
             yx.push(x);
         }
@@ -255,7 +267,11 @@ fn atan2_and_acos_match_the_cpu_twin() {
             Precision::F32 => (5e-7, 1e-6),
             Precision::F64 => (2e-15, 4e-15),
         };
-        assert!(worst_atan2.0 <= tol, "{precision:?}: atan2 {:?}", worst_atan2);
+        assert!(
+            worst_atan2.0 <= tol,
+            "{precision:?}: atan2 {:?}",
+            worst_atan2
+        );
         assert!(ea <= tol_acos, "{precision:?}: acos {ea:e} at {at_a}");
     }
 }
@@ -271,7 +287,9 @@ fn cycle_fraction_matches_the_cpu_cycle_phase() {
         for d in [1e-4 / 0.9, 1e-5 / 1.3, 2.5e-4 / 0.77, 1.0 / 3.0e3] {
             let [r0, r1, r2] = split_ratio(d);
             let cpu_d = [d; W];
-            for k in [0u64, 1, 7, 4095, 4096, 4097, 123_456, 1_000_003, 8_388_607, 16_777_215] {
+            for k in [
+                0u64, 1, 7, 4095, 4096, 4097, 123_456, 1_000_003, 8_388_607, 16_777_215,
+            ] {
                 rows.extend([
                     as_real(precision, r0),
                     as_real(precision, r1),
@@ -297,12 +315,20 @@ fn cycle_fraction_matches_the_cpu_cycle_phase() {
                 worst = (e, i);
             }
         }
-        println!("{precision:?}: cycle_fraction worst {:.2e} (row {})", worst.0, worst.1);
+        println!(
+            "{precision:?}: cycle_fraction worst {:.2e} (row {})",
+            worst.0, worst.1
+        );
         let tol = match precision {
             Precision::F32 => 3e-7,
             Precision::F64 => 1e-12,
         };
-        assert!(worst.0 <= tol, "{precision:?}: cycle_fraction {:e} at row {}", worst.0, worst.1);
+        assert!(
+            worst.0 <= tol,
+            "{precision:?}: cycle_fraction {:e} at row {}",
+            worst.0,
+            worst.1
+        );
     }
 }
 
@@ -395,7 +421,13 @@ fn check_sums<R: Real + std::ops::Add<Output = R> + std::ops::Sub<Output = R>>(c
         let x = R::from_f64((next() - 0.5) * 10f64.powf(-8.0 * next()));
         hlx.extend([h.to_f64(), l.to_f64(), x.to_f64()]);
     }
-    let got = run(&ctx, 2, 2, "let r = two_sum(a[0], a[1]); o[0] = r.x; o[1] = r.y;", &ab);
+    let got = run(
+        ctx,
+        2,
+        2,
+        "let r = two_sum(a[0], a[1]); o[0] = r.x; o[1] = r.y;",
+        &ab,
+    );
     for i in 0..ab.len() / 2 {
         let (a, b) = (R::from_f64(ab[2 * i]), R::from_f64(ab[2 * i + 1]));
         let (t, e) = two_sum(a, b);
@@ -407,7 +439,7 @@ fn check_sums<R: Real + std::ops::Add<Output = R> + std::ops::Sub<Output = R>>(c
         );
     }
     let got = run(
-        &ctx,
+        ctx,
         3,
         2,
         "let r = comp_add(a[0], a[1], a[2]); o[0] = r.x; o[1] = r.y;",

@@ -177,7 +177,12 @@ impl StepBuffers {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let params = storage(device, "params", n * size_of::<GpuParams<R>>() as u64, false);
+        let params = storage(
+            device,
+            "params",
+            n * size_of::<GpuParams<R>>() as u64,
+            false,
+        );
         let states = storage(device, "states", n * size_of::<GpuState<R>>() as u64, false);
         let controls = storage(device, "controls", n * size_of::<GpuControl>() as u64, true);
         let accs = storage(device, "accs", n * size_of::<GpuAcc<R>>() as u64, true);
@@ -255,7 +260,8 @@ impl Pacer {
             Some(r) => {
                 let per_dispatch = r * lane_steps;
                 if per_dispatch > 0.0 {
-                    (TARGET_SECONDS_PER_SUBMIT / per_dispatch).clamp(1.0, MAX_DISPATCHES_PER_SUBMIT as f64) as u32
+                    (TARGET_SECONDS_PER_SUBMIT / per_dispatch)
+                        .clamp(1.0, MAX_DISPATCHES_PER_SUBMIT as f64) as u32
                 } else {
                     MAX_DISPATCHES_PER_SUBMIT
                 }
@@ -350,7 +356,10 @@ pub fn run_sub_batch<R: Real>(
         let read = if last {
             Some(map_read(
                 device,
-                &[(&bufs.controls_read, control_bytes), (&bufs.accs_read, acc_bytes)],
+                &[
+                    (&bufs.controls_read, control_bytes),
+                    (&bufs.accs_read, acc_bytes),
+                ],
             )?)
         } else {
             poll_wait(device)?;
@@ -538,10 +547,7 @@ mod tests {
         assert_eq!(span as usize, size_of::<GpuControl>());
         assert_eq!(off(&mb, "k"), offset_of!(GpuControl, k));
         assert_eq!(off(&mb, "status"), offset_of!(GpuControl, status));
-        assert_eq!(
-            off(&mb, "stop_step"),
-            offset_of!(GpuControl, stop_step)
-        );
+        assert_eq!(off(&mb, "stop_step"), offset_of!(GpuControl, stop_step));
         assert_eq!(off(&mb, "touchdown"), offset_of!(GpuControl, touchdown));
         let (span, mb) = naga_struct(&m, "Globals");
         assert_eq!(span as usize, size_of::<GpuGlobals>());
@@ -560,7 +566,11 @@ mod tests {
                     .unwrap_or_else(|| panic!("no entry point {name}"))
                     .workgroup_size
             };
-            assert_eq!(size("step_chunk"), [WORKGROUP_SIZE as u32, 1, 1], "{precision:?}");
+            assert_eq!(
+                size("step_chunk"),
+                [WORKGROUP_SIZE as u32, 1, 1],
+                "{precision:?}"
+            );
             assert_eq!(size("probe_sum"), [1, 1, 1], "{precision:?}");
         }
     }

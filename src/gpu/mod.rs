@@ -26,10 +26,10 @@
 //! progress and the stop flag are answered at those waits, and the results
 //! are copied back in the encoder of the last dispatch.
 
-pub mod kernel;
-pub mod layout;
 #[cfg(test)]
 mod helper_tests;
+pub mod kernel;
+pub mod layout;
 
 use crate::backends::{BackendOptions, Precision};
 use crate::batch::{Backend, Batch, InstanceResult, Progress, Windows};
@@ -479,7 +479,10 @@ impl Backend for GpuBackend {
         if batch.instances.is_empty() {
             return Ok(Vec::new());
         }
-        let scope = self.ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let scope = self
+            .ctx
+            .device
+            .push_error_scope(wgpu::ErrorFilter::Validation);
         let r = match self.ctx.precision {
             Precision::F32 => self.run_typed::<f32>(batch, progress),
             Precision::F64 => self.run_typed::<f64>(batch, progress),
