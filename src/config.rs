@@ -647,10 +647,20 @@ pub fn validate_step(step: &StepSettings, file: &str) -> Result<(), ConfigError>
         }
     }
     if step.rtol >= 1.0 {
-        return Err(key_error(file, "sim.rtol", step.rtol, "must be < 1 (a relative error)"));
+        return Err(key_error(
+            file,
+            "sim.rtol",
+            step.rtol,
+            "must be < 1 (a relative error)",
+        ));
     }
     if step.dt_max > 0.01 {
-        return Err(key_error(file, "sim.dt_max", step.dt_max, "must be <= 0.01"));
+        return Err(key_error(
+            file,
+            "sim.dt_max",
+            step.dt_max,
+            "must be <= 0.01",
+        ));
     }
     if step.dt_min > step.dt_max {
         return Err(key_error(

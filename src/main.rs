@@ -514,7 +514,10 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 if let Some(f) = std::fs::read_dir(&target).ok().and_then(|r| {
                     r.filter_map(|e| e.ok())
                         .map(|e| e.file_name().to_string_lossy().to_string())
-                        .find(|n| sweep_run::is_own_output(n) && (n.ends_with(".png") || n.ends_with(".svg")))
+                        .find(|n| {
+                            sweep_run::is_own_output(n)
+                                && (n.ends_with(".png") || n.ends_with(".svg"))
+                        })
                 }) {
                     anyhow::bail!(ConfigError::Io {
                         file: target.join(f).display().to_string(),

@@ -342,11 +342,17 @@ pub struct Formats {
 
 impl Default for Formats {
     fn default() -> Self {
-        Formats { png: true, svg: true }
+        Formats {
+            png: true,
+            svg: true,
+        }
     }
 }
 
-static FORMATS: std::sync::Mutex<Formats> = std::sync::Mutex::new(Formats { png: true, svg: true });
+static FORMATS: std::sync::Mutex<Formats> = std::sync::Mutex::new(Formats {
+    png: true,
+    svg: true,
+});
 
 /// Sets the formats the plots of this process are written in (`--format`).
 pub fn set_formats(f: Formats) {
@@ -367,19 +373,31 @@ pub fn written(png_name: &str) -> Vec<String> {
         v.push(png_name.to_string());
     }
     if f.svg {
-        v.push(Path::new(png_name).with_extension("svg").display().to_string());
+        v.push(
+            Path::new(png_name)
+                .with_extension("svg")
+                .display()
+                .to_string(),
+        );
     }
     v
 }
 
 /// Parses `--format png,svg`.
 pub fn parse_formats(s: &str) -> Result<Formats, String> {
-    let mut f = Formats { png: false, svg: false };
+    let mut f = Formats {
+        png: false,
+        svg: false,
+    };
     for part in s.split(',').map(str::trim) {
         match part {
             "png" => f.png = true,
             "svg" => f.svg = true,
-            other => return Err(format!("unknown format `{other}` (expected png, svg or png,svg)")),
+            other => {
+                return Err(format!(
+                    "unknown format `{other}` (expected png, svg or png,svg)"
+                ))
+            }
         }
     }
     Ok(f)
@@ -657,10 +675,9 @@ impl Draw for LineFigure {
                         }
                     }
                 }
-                let named =
-                    panel.curves.iter().any(|c| !c.name.is_empty())
-                        || !panel.diverged_x.is_empty()
-                        || !panel.fallen_x.is_empty();
+                let named = panel.curves.iter().any(|c| !c.name.is_empty())
+                    || !panel.diverged_x.is_empty()
+                    || !panel.fallen_x.is_empty();
                 if named {
                     chart
                         .configure_series_labels()

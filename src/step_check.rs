@@ -74,7 +74,9 @@ pub fn sample_ids(points: &[Vec<Value>], n: usize) -> Vec<usize> {
     let spread = |c: usize| -> Vec<usize> {
         let mut v = extremes.clone();
         if c >= 2 {
-            v.extend((0..c).map(|j| ((j as f64) * (m - 1) as f64 / (c - 1) as f64).round() as usize));
+            v.extend(
+                (0..c).map(|j| ((j as f64) * (m - 1) as f64 / (c - 1) as f64).round() as usize),
+            );
         }
         v.sort_unstable();
         v.dedup();
@@ -196,7 +198,10 @@ impl StepCheck {
         known: &[NonConvergent],
     ) -> StepCheck {
         let n = ids.len();
-        assert!(runs.iter().all(|r| r.len() == n), "one result per sampled id");
+        assert!(
+            runs.iter().all(|r| r.len() == n),
+            "one result per sampled id"
+        );
         let mut changed = Vec::new();
         let mut per_index: Vec<Vec<Option<f64>>> = vec![vec![None; n]; INDEX_NAMES.len()];
         let mut non_convergent = Vec::new();
@@ -213,7 +218,9 @@ impl StepCheck {
             };
             let (a, b, c) = (a.to_array(), b.to_array(), c.to_array());
             for k in 0..INDEX_NAMES.len() {
-                let seen = known.iter().any(|p| p.id == id && p.index == INDEX_NAMES[k]);
+                let seen = known
+                    .iter()
+                    .any(|p| p.id == id && p.index == INDEX_NAMES[k]);
                 match estimate(a[k], b[k], c[k], noise_floor).filter(|_| !seen) {
                     Some(e) => per_index[k][j] = Some(e),
                     None => non_convergent.push(NonConvergent {
@@ -439,7 +446,10 @@ impl<'a> SampleRuns<'a> {
         let pos = match self.runs.iter().position(|(d, _)| *d == dt) {
             Some(p) => p,
             None => {
-                let sim = SimSettings { dt, ..self.sim.clone() };
+                let sim = SimSettings {
+                    dt,
+                    ..self.sim.clone()
+                };
                 let batch = Batch::new(sim, self.sample.clone());
                 let r = self.backend.run(&batch, &|_| {})?;
                 self.runs.push((dt, r));
@@ -451,7 +461,10 @@ impl<'a> SampleRuns<'a> {
 
     /// Instance-steps of one run of the sample at `dt`.
     pub fn instance_steps(&self, dt: f64) -> u64 {
-        let sim = SimSettings { dt, ..self.sim.clone() };
+        let sim = SimSettings {
+            dt,
+            ..self.sim.clone()
+        };
         Batch::new(sim, self.sample.clone()).instance_steps()
     }
 
@@ -478,7 +491,14 @@ impl<'a> SampleRuns<'a> {
         let a = self.at(dt)?.to_vec();
         let b = self.at(dt / 2.0)?.to_vec();
         let c = self.at(dt / 4.0)?.to_vec();
-        Ok(StepCheck::evaluate_known(dt, ids, [&a, &b, &c], rtol, floor, known))
+        Ok(StepCheck::evaluate_known(
+            dt,
+            ids,
+            [&a, &b, &c],
+            rtol,
+            floor,
+            known,
+        ))
     }
 }
 

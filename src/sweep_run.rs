@@ -1179,7 +1179,10 @@ pub fn run_job_with(
         let mut v = serde_json::to_value(c).unwrap_or_default();
         if let Some(o) = v.as_object_mut() {
             o.insert("verdict".into(), c.verdict().into());
-            o.insert("wall_s".into(), (if ladder.is_some() { ladder_s } else { check_s }).into());
+            o.insert(
+                "wall_s".into(),
+                (if ladder.is_some() { ladder_s } else { check_s }).into(),
+            );
         }
         v
     });

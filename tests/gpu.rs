@@ -195,7 +195,13 @@ fn many_dispatches_share_one_wait() {
     );
     // the same results as one instance-chunk per submit would give
     let want = reference_results(&batch);
-    assert_parity("many dispatches per submit", &got, &want, PARITY_REL_TOL, TAU_P_REL_TOL);
+    assert_parity(
+        "many dispatches per submit",
+        &got,
+        &want,
+        PARITY_REL_TOL,
+        TAU_P_REL_TOL,
+    );
     let again = b.run(&batch, &|_| {}).expect("rerun");
     assert_eq!(got, again, "reused buffers changed a result");
 }
@@ -216,6 +222,8 @@ fn stop_flag_ends_a_run_at_a_wait() {
     };
     flag.store(true, std::sync::atomic::Ordering::Relaxed);
     let batch = Batch::new(short_sim(), parity_set(8, 3));
-    let err = b.run(&batch, &|_| {}).expect_err("a set stop flag ends the run");
+    let err = b
+        .run(&batch, &|_| {})
+        .expect_err("a set stop flag ends the run");
     assert!(err.to_string().contains("stopped"), "{err}");
 }

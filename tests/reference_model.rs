@@ -158,10 +158,7 @@ fn energy_drift(dt: f64, duration: f64) -> (f64, f64) {
     let mut worst: f64 = 0.0;
     for _ in 0..(duration / dt).round() as u64 {
         s.step();
-        assert!(
-            s.is_sane(),
-            "state became non-finite"
-        );
+        assert!(s.is_sane(), "state became non-finite");
         worst = worst.max((total_energy(&s) - e0).abs());
     }
     (worst, e0)

@@ -48,10 +48,7 @@ fn cpu() -> CpuBackend {
 fn print_check(label: &str, c: &StepCheck) {
     println!("{label}: {}", c.summary_line(&|_| String::new()));
     for ix in &c.indices {
-        println!(
-            "  {:<7} median {:?} max {:?}",
-            ix.index, ix.median, ix.max
-        );
+        println!("  {:<7} median {:?} max {:?}", ix.index, ix.median, ix.max);
     }
 }
 
@@ -90,9 +87,15 @@ fn step_check_estimates_match_true_errors() {
         }
     }
     println!("compared {compared} estimates with true errors above 1 %; worst true error {worst_true:.3e}");
-    assert!(compared > 0, "no true error above 1 % at dt = 1e-4 to compare");
+    assert!(
+        compared > 0,
+        "no true error above 1 % at dt = 1e-4 to compare"
+    );
     assert!(worst_true > RTOL);
-    assert!(!coarse.converged, "a true error of {worst_true:.3e} > rtol, yet converged");
+    assert!(
+        !coarse.converged,
+        "a true error of {worst_true:.3e} > rtol, yet converged"
+    );
 
     // at a fine step every true error is below rtol/2 and the check converges
     let fine_dt = 1e-5;
@@ -102,7 +105,12 @@ fn step_check_estimates_match_true_errors() {
     for (r, t) in at_fine.iter().zip(&truth) {
         let (a, w) = (r.indices.unwrap().to_array(), t.indices.unwrap().to_array());
         for k in 0..8 {
-            assert!(rel(a[k], w[k]) < RTOL / 2.0, "{}: {}", INDEX_NAMES[k], rel(a[k], w[k]));
+            assert!(
+                rel(a[k], w[k]) < RTOL / 2.0,
+                "{}: {}",
+                INDEX_NAMES[k],
+                rel(a[k], w[k])
+            );
         }
     }
     assert!(fine.converged, "{}", fine.summary_line(&|_| String::new()));
@@ -115,13 +123,27 @@ fn tau_p_spike_is_reported_non_convergent() {
     let ids: Vec<usize> = (0..ps.len()).collect();
     let b = cpu();
     let mut runs = SampleRuns::new(&b, ps.clone(), &sim(1e-5));
-    let c = runs.check(1e-5, &ids, RTOL, noise_floor(RTOL, false)).unwrap();
+    let c = runs
+        .check(1e-5, &ids, RTOL, noise_floor(RTOL, false))
+        .unwrap();
     print_check("dt = 1e-5 near Kf_low 0.2", &c);
     let tau = INDEX_NAMES.iter().position(|n| *n == "tau_p").unwrap();
-    let flagged = c.non_convergent.iter().filter(|p| p.index == "tau_p").count();
-    assert!(flagged >= 1, "no tau_p non-convergence reported: {:?}", c.non_convergent);
+    let flagged = c
+        .non_convergent
+        .iter()
+        .filter(|p| p.index == "tau_p")
+        .count();
+    assert!(
+        flagged >= 1,
+        "no tau_p non-convergence reported: {:?}",
+        c.non_convergent
+    );
     assert!(!c.converged);
-    assert!(c.verdict().contains("tau_p non-convergent"), "{}", c.verdict());
+    assert!(
+        c.verdict().contains("tau_p non-convergent"),
+        "{}",
+        c.verdict()
+    );
     let at = runs.at(1e-5).unwrap().to_vec();
     let fine = runs.at(DT_TRUE).unwrap().to_vec();
     for (j, (a, f)) in at.iter().zip(&fine).enumerate() {
@@ -135,7 +157,11 @@ fn tau_p_spike_is_reported_non_convergent() {
         );
         if d > 0.10 {
             if let Some(e) = c.indices[tau].estimates[j] {
-                assert!(e >= 0.01, "Kf_low = {}: tau_p moves by {d:.3} yet its estimate is {e:.2e}", ps[j].kf_low);
+                assert!(
+                    e >= 0.01,
+                    "Kf_low = {}: tau_p moves by {d:.3} yet its estimate is {e:.2e}",
+                    ps[j].kf_low
+                );
             }
         }
     }
@@ -153,7 +179,14 @@ fn auto_dt_picks_a_step_whose_indices_hold() {
         dt_min: 1e-6,
     };
     let mut runs = SampleRuns::new(&b, ps.clone(), &sim(1e-4));
-    let l = run_ladder(&mut runs, &ids, &step, stability_limit(&ps), noise_floor(RTOL, false)).unwrap();
+    let l = run_ladder(
+        &mut runs,
+        &ids,
+        &step,
+        stability_limit(&ps),
+        noise_floor(RTOL, false),
+    )
+    .unwrap();
     println!("{}", l.summary_line());
     assert!(l.satisfied);
     assert!(l.dt < 1e-4, "dt = 1e-4 is known not to hold here");
@@ -219,10 +252,18 @@ fn verify_warns_on_perturbed_indices() {
         let mine = bad.run(&batch, &|_| {}).unwrap();
         let v = Verify::run(&reference, &batch.sim, batch.instances.clone(), &ids, &mine).unwrap();
         println!("{}", v.summary_line());
-        assert_eq!(v.warning().is_some(), warns, "eps = {eps}: {:?}", v.warning());
+        assert_eq!(
+            v.warning().is_some(),
+            warns,
+            "eps = {eps}: {:?}",
+            v.warning()
+        );
         assert_eq!(v.within_tolerance, !warns);
         let worst = v.indices.iter().filter_map(|d| d.max).fold(0.0, f64::max);
-        assert!((worst - eps).abs() < 0.1 * eps, "worst {worst:e} for eps {eps:e}");
+        assert!(
+            (worst - eps).abs() < 0.1 * eps,
+            "worst {worst:e} for eps {eps:e}"
+        );
     }
 }
 

@@ -152,7 +152,10 @@ fn tiny_sweep_writes_results_manifest_and_plots() {
     assert!(m["start"].as_str().unwrap().ends_with('Z'));
     assert!(m["sweep"]["axes"]["control.kf_low"]["steps"] == 3);
     assert_eq!(m["dt"], 1e-4);
-    assert_eq!(m["fallen"], rows.iter().filter(|r| r[11] == "fallen").count());
+    assert_eq!(
+        m["fallen"],
+        rows.iter().filter(|r| r[11] == "fallen").count()
+    );
     // the step check: every instance sampled (fewer than 32), rerun at dt/2
     // and dt/4, its verdict on stderr and in the manifest
     let sc = &m["step_check"];
@@ -169,7 +172,10 @@ fn tiny_sweep_writes_results_manifest_and_plots() {
     assert!(sc["converged"].is_boolean());
     assert!(sc["verdict"].as_str().unwrap().starts_with("step check"));
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("step check at dt = 0.0001 s (6 sampled"), "{err}");
+    assert!(
+        err.contains("step check at dt = 0.0001 s (6 sampled"),
+        "{err}"
+    );
 
     for name in INDICES {
         assert!(is_png(&out.join(format!("{name}.png"))), "{name}.png");
@@ -194,14 +200,34 @@ fn tiny_sweep_writes_results_manifest_and_plots() {
     // ... or into another folder, leaving the run's own as they are
     let before = std::fs::read(out.join("E_av.png")).unwrap();
     let other = tmp.path().join("other");
-    ok(&run(&["plot", out.to_str().unwrap(), "--out", other.to_str().unwrap()]));
+    ok(&run(&[
+        "plot",
+        out.to_str().unwrap(),
+        "--out",
+        other.to_str().unwrap(),
+    ]));
     assert!(is_png(&other.join("E_av.png")));
     assert_valid_svg(&other.join("E_av.svg"), "Kf_low");
     assert!(!other.join("results.csv").exists());
     assert_eq!(std::fs::read(out.join("E_av.png")).unwrap(), before);
-    let again = run(&["plot", out.to_str().unwrap(), "--out", other.to_str().unwrap()]);
-    assert_eq!(again.status.code(), Some(2), "plots in OTHER are not replaced without --force");
-    ok(&run(&["plot", out.to_str().unwrap(), "--out", other.to_str().unwrap(), "--force"]));
+    let again = run(&[
+        "plot",
+        out.to_str().unwrap(),
+        "--out",
+        other.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        again.status.code(),
+        Some(2),
+        "plots in OTHER are not replaced without --force"
+    );
+    ok(&run(&[
+        "plot",
+        out.to_str().unwrap(),
+        "--out",
+        other.to_str().unwrap(),
+        "--force",
+    ]));
     let bad = run(&["plot", out.to_str().unwrap(), "--map", "control.kq"]);
     assert_eq!(bad.status.code(), Some(2));
 
@@ -425,7 +451,8 @@ fn tune_prints_the_best_point() {
         "{s}"
     );
     assert!(
-        s.contains("1 fallen or diverged (excluded)") || s.contains("2 fallen or diverged (excluded)"),
+        s.contains("1 fallen or diverged (excluded)")
+            || s.contains("2 fallen or diverged (excluded)"),
         "{s}"
     );
     assert!(s.contains("paper's gains"), "{s}");
@@ -479,7 +506,14 @@ fn no_step_check_skips_it_and_auto_dt_chooses_the_step() {
          [sweep.axes]\n\"control.kf_low\" = [0.4, 0.9]\n",
     );
     let out = tmp.path().join("auto");
-    let o = run(&["sweep", cfg.to_str().unwrap(), "--out", out.to_str().unwrap(), "--backend", "cpu"]);
+    let o = run(&[
+        "sweep",
+        cfg.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--backend",
+        "cpu",
+    ]);
     ok(&o);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("sim.dt = \"auto\""), "{err}");
@@ -495,7 +529,10 @@ fn no_step_check_skips_it_and_auto_dt_chooses_the_step() {
     assert_eq!(m["step_check"]["dt"], ladder["dt"]);
     let dt = m["dt"].as_f64().unwrap();
     assert!(dt == 1e-4 || dt == 5e-5, "{dt}");
-    assert_eq!(ladder["satisfied"], rungs.last().unwrap()["status_changes"] == 0);
+    assert_eq!(
+        ladder["satisfied"],
+        rungs.last().unwrap()["status_changes"] == 0
+    );
 
     let fixed = write(
         tmp.path(),
@@ -531,16 +568,33 @@ fn a_step_check_that_fails_warns_naming_the_worst_instance() {
          [sweep.axes]\n\"control.kf_low\" = { start = 0.25, stop = 0.65, steps = 17 }\n",
     );
     let out = tmp.path().join("o");
-    let o = run(&["sweep", cfg.to_str().unwrap(), "--out", out.to_str().unwrap(), "--backend", "cpu"]);
+    let o = run(&[
+        "sweep",
+        cfg.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--backend",
+        "cpu",
+    ]);
     ok(&o);
     let err = String::from_utf8_lossy(&o.stderr);
-    let warn: Vec<&str> = err.lines().filter(|l| l.starts_with("warning: step check")).collect();
+    let warn: Vec<&str> = err
+        .lines()
+        .filter(|l| l.starts_with("warning: step check"))
+        .collect();
     assert_eq!(warn.len(), 1, "{err}");
-    assert!(warn[0].contains("> rtol") && warn[0].contains("control.kf_low = "), "{}", warn[0]);
+    assert!(
+        warn[0].contains("> rtol") && warn[0].contains("control.kf_low = "),
+        "{}",
+        warn[0]
+    );
     let m: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
     assert_eq!(m["step_check"]["converged"], false);
-    assert!(m["step_check"]["verdict"].as_str().unwrap().contains("not converged at dt = 0.0001"));
+    assert!(m["step_check"]["verdict"]
+        .as_str()
+        .unwrap()
+        .contains("not converged at dt = 0.0001"));
     assert_eq!(m["warnings"].as_array().unwrap().len(), 1);
 }
 
@@ -576,7 +630,10 @@ fn merged_shards_keep_each_step_check_and_the_fallen_count() {
     assert_eq!(per.len(), 2);
     assert_eq!(per[0]["ids"], serde_json::json!([0, 1]));
     assert_eq!(per[1]["ids"], serde_json::json!([2, 3]));
-    assert!(m["step_check"]["verdict"].as_str().unwrap().starts_with("step check (2 shards)"));
+    assert!(m["step_check"]["verdict"]
+        .as_str()
+        .unwrap()
+        .starts_with("step check (2 shards)"));
     assert_eq!(m["dt"], 1e-4);
 }
 
@@ -584,7 +641,8 @@ fn merged_shards_keep_each_step_check_and_the_fallen_count() {
 /// words among the <text> elements).
 fn assert_valid_svg(path: &Path, word: &str) {
     let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let doc = roxmltree::Document::parse(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let doc =
+        roxmltree::Document::parse(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     assert_eq!(doc.root_element().tag_name().name(), "svg");
     let texts: Vec<String> = doc
         .descendants()
@@ -620,7 +678,14 @@ fn format_png_only_writes_no_svg() {
     ]));
     assert!(out.join("E_av.png").exists());
     assert!(!out.join("E_av.svg").exists());
-    let bad = run(&["sweep", cfg.to_str().unwrap(), "--out", out.to_str().unwrap(), "--format", "pdf"]);
+    let bad = run(&[
+        "sweep",
+        cfg.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--format",
+        "pdf",
+    ]);
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("pdf"));
 }

@@ -298,7 +298,9 @@ fn points_text(keys: &[String], columns: &[Bound<'_, PyAny>], n: usize) -> PyRes
         }
         w.write_record(&row).map_err(werr)?;
     }
-    let bytes = w.into_inner().map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    let bytes = w
+        .into_inner()
+        .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
     String::from_utf8(bytes).map_err(|e| PyRuntimeError::new_err(e.to_string()))
 }
 
@@ -586,7 +588,10 @@ fn simulate<'py>(
     py.check_signals()?;
     let d = PyDict::new(py);
     for (c, name) in INDEX_NAMES.iter().enumerate() {
-        d.set_item(*name, r.indices.map(|ix| ix.to_array()[c]).unwrap_or(f64::NAN))?;
+        d.set_item(
+            *name,
+            r.indices.map(|ix| ix.to_array()[c]).unwrap_or(f64::NAN),
+        )?;
     }
     d.set_item("status", r.status.as_str())?;
     d.set_item("stopped_at", r.stopped_at.unwrap_or(f64::NAN))?;
@@ -680,7 +685,10 @@ fn sweep<'py>(
             progress.as_ref(),
         )?;
         let d = result_dict(py, &b, &o)?;
-        d.set_item("__points__", point_columns(py, job.keys(), &job.expanded.points)?)?;
+        d.set_item(
+            "__points__",
+            point_columns(py, job.keys(), &job.expanded.points)?,
+        )?;
         d.set_item("__keys__", job.keys().to_vec())?;
         return Ok(d);
     };
@@ -749,7 +757,10 @@ fn sweep<'py>(
         instance_steps: s.instance_steps,
     };
     let d = result_dict(py, &b, &o)?;
-    d.set_item("__points__", point_columns(py, job.keys(), &job.expanded.points)?)?;
+    d.set_item(
+        "__points__",
+        point_columns(py, job.keys(), &job.expanded.points)?,
+    )?;
     d.set_item("__keys__", job.keys().to_vec())?;
     d.set_item("__files__", s.files.clone())?;
     d.set_item("__notes__", s.notes.clone())?;

@@ -267,8 +267,7 @@ pub fn assert_divergence_isolated(
         if n == 0 {
             // the collapse: a knee through the ground
             assert_eq!(
-                together[i].status,
-                reference[i].status,
+                together[i].status, reference[i].status,
                 "instance {i}: {:?}",
                 together[i]
             );
@@ -348,7 +347,11 @@ pub fn assert_fallen_match(label: &str, b: &dyn hexsweep::batch::Backend, f64_ex
     assert_eq!(want_status, expected, "reference statuses");
     let got = b.run(&batch, &|_| {}).expect("run");
     for (i, (g, w)) in got.iter().zip(want).enumerate() {
-        assert_eq!(g.status, w.status, "{label}: status of Kf_low = {}", FALLEN_KF_LOW[i]);
+        assert_eq!(
+            g.status, w.status,
+            "{label}: status of Kf_low = {}",
+            FALLEN_KF_LOW[i]
+        );
         if g.status == Status::Fallen {
             assert!(g.indices.is_none());
             assert!(g.min_clearance < 0.0, "{label}: {g:?}");
@@ -361,24 +364,41 @@ pub fn assert_fallen_match(label: &str, b: &dyn hexsweep::batch::Backend, f64_ex
                     FALLEN_KF_LOW[i]
                 );
             } else {
-                assert!((t - tw).abs() < 0.01, "{label}: stopped at {t} s, reference {tw} s");
+                assert!(
+                    (t - tw).abs() < 0.01,
+                    "{label}: stopped at {t} s, reference {tw} s"
+                );
             }
         } else {
             assert!(g.min_clearance > 0.0, "{label}: {g:?}");
             let rel = (g.min_clearance - w.min_clearance).abs() / w.min_clearance;
-            assert!(rel < 1e-3, "{label}: min_clearance {} vs {}", g.min_clearance, w.min_clearance);
+            assert!(
+                rel < 1e-3,
+                "{label}: min_clearance {} vs {}",
+                g.min_clearance,
+                w.min_clearance
+            );
         }
     }
     // the ok instances alone give the same results, bit for bit
-    let ok: Vec<usize> = (0..got.len()).filter(|&i| got[i].status == Status::Ok).collect();
+    let ok: Vec<usize> = (0..got.len())
+        .filter(|&i| got[i].status == Status::Ok)
+        .collect();
     let alone = b
         .run(
-            &Batch::new(batch.sim.clone(), ok.iter().map(|&i| batch.instances[i].clone()).collect()),
+            &Batch::new(
+                batch.sim.clone(),
+                ok.iter().map(|&i| batch.instances[i].clone()).collect(),
+            ),
             &|_| {},
         )
         .expect("run");
     for (j, &i) in ok.iter().enumerate() {
-        assert_eq!(got[i], alone[j], "{label}: Kf_low = {} changed by its neighbours", FALLEN_KF_LOW[i]);
+        assert_eq!(
+            got[i], alone[j],
+            "{label}: Kf_low = {} changed by its neighbours",
+            FALLEN_KF_LOW[i]
+        );
     }
 }
 
