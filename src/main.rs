@@ -414,14 +414,13 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 // sim.dt = "auto": the ladder on this one robot
                 use hexsweep::step_check;
                 let b = backends::select(backend, &engine.options())?;
-                let mut runs =
-                    step_check::SampleRuns::new(b.as_ref(), vec![cfg.params.clone()], &cfg.sim);
-                let l = step_check::run_ladder(
-                    &mut runs,
-                    &[0],
+                let l = step_check::choose_dt(
+                    b.as_ref(),
+                    &[vec![]],
+                    std::slice::from_ref(&cfg.params),
+                    &cfg.sim,
                     &cfg.step,
-                    step_check::stability_limit(std::slice::from_ref(&cfg.params)),
-                    step_check::noise_floor(cfg.step.rtol, b.is_f32()),
+                    1,
                 )?;
                 eprintln!("{}", l.summary_line());
                 eprintln!("{}", l.chosen().summary_line(&|_| String::new()));

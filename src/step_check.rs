@@ -13,7 +13,7 @@
 
 use serde::Serialize;
 
-use crate::batch::{Backend, Batch, InstanceResult, Status, INDEX_NAMES};
+use crate::batch::{Backend, Batch, InstanceResult, INDEX_NAMES};
 use crate::config::{Params, SimSettings, StepSettings, Value};
 use crate::error::SimError;
 
@@ -278,6 +278,15 @@ impl StepCheck {
         self.status_changes == 0 && self.worst.as_ref().is_none_or(|w| w.estimate <= self.rtol)
     }
 
+    /// The check as `manifest.json` records it: its fields and its verdict.
+    pub fn to_json(&self) -> serde_json::Value {
+        let mut v = serde_json::to_value(self).unwrap_or_default();
+        if let Some(o) = v.as_object_mut() {
+            o.insert("verdict".into(), self.verdict().into());
+        }
+        v
+    }
+
     /// The largest estimate, or 0 when there is none.
     pub fn max_estimate(&self) -> f64 {
         self.worst.as_ref().map_or(0.0, |w| w.estimate)
@@ -459,15 +468,6 @@ impl<'a> SampleRuns<'a> {
         Ok(&self.runs[pos].1)
     }
 
-    /// Instance-steps of one run of the sample at `dt`.
-    pub fn instance_steps(&self, dt: f64) -> u64 {
-        let sim = SimSettings {
-            dt,
-            ..self.sim.clone()
-        };
-        Batch::new(sim, self.sample.clone()).instance_steps()
-    }
-
     /// The step check at `dt`.
     pub fn check(
         &mut self,
@@ -622,9 +622,43 @@ pub fn stability_limit(instances: &[Params]) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
-/// Whether a sampled instance is `ok` at every step (helper for reports).
-pub fn all_ok(results: &[InstanceResult]) -> bool {
-    results.iter().all(|r| r.status == Status::Ok)
+/// `sim.dt = "auto"` for a run of `instances` (their sweep points
+/// `points`, one row each): the ladder on a sample of `samples` of them.
+pub fn choose_dt(
+    backend: &dyn Backend,
+    points: &[Vec<Value>],
+    instances: &[Params],
+    sim: &SimSettings,
+    step: &StepSettings,
+    samples: usize,
+) -> Result<Ladder, SimError> {
+    let ids = sample_ids(points, samples);
+    let sample = ids.iter().map(|&i| instances[i].clone()).collect();
+    let mut runs = SampleRuns::new(backend, sample, sim);
+    let floor = noise_floor(step.rtol, backend.is_f32());
+    run_ladder(&mut runs, &ids, step, stability_limit(instances), floor)
+}
+
+/// The step check of a finished run at `sim.dt`: `results[j]` is the run's
+/// result for `instances[j]` (sweep point `points[j]`, sweep id `first + j`);
+/// only the sample's runs at dt/2 and dt/4 are new.
+#[allow(clippy::too_many_arguments)]
+pub fn check_run(
+    backend: &dyn Backend,
+    points: &[Vec<Value>],
+    instances: &[Params],
+    results: &[InstanceResult],
+    first: usize,
+    sim: &SimSettings,
+    rtol: f64,
+    samples: usize,
+) -> Result<StepCheck, SimError> {
+    let local = sample_ids(points, samples);
+    let ids: Vec<usize> = local.iter().map(|&j| first + j).collect();
+    let sample = local.iter().map(|&j| instances[j].clone()).collect();
+    let mut runs = SampleRuns::new(backend, sample, sim);
+    runs.insert(sim.dt, local.iter().map(|&j| results[j]).collect());
+    runs.check(sim.dt, &ids, rtol, noise_floor(rtol, backend.is_f32()))
 }
 
 #[cfg(test)]

@@ -1,6 +1,6 @@
 //! Running a sweep end to end: the job (points, plot plan, Pareto request)
 //! checked before anything is created, the batch run with a progress
-//! report, and the outputs: `results.csv`, `manifest.json`, one PNG per
+//! report, and the outputs: `results.csv`, `manifest.json`, one PNG and SVG per
 //! index, and `pareto.csv`/`pareto.png`.
 //!
 //! Outputs are written to temporary names and renamed at the end, the
@@ -959,7 +959,6 @@ pub fn run_job_with(
         None => 0..total,
     };
     let describe = |id: usize| describe_instance(job, id);
-    let floor = step_check::noise_floor(job.cfg.step.rtol, backend.is_f32());
     // sim.dt = "auto": the ladder on a sample of the whole sweep (every
     // shard samples the same instances, so every shard picks the same dt)
     let mut sim = full.sim.clone();
@@ -970,12 +969,15 @@ pub fn run_job_with(
         } else {
             step_check::DEFAULT_SAMPLES
         };
-        let sids = step_check::sample_ids(&job.expanded.points, n);
-        let sample: Vec<_> = sids.iter().map(|&i| full.instances[i].clone()).collect();
-        let limit = step_check::stability_limit(&full.instances);
-        let mut runs = step_check::SampleRuns::new(backend, sample, &sim);
-        let l = step_check::run_ladder(&mut runs, &sids, &job.cfg.step, limit, floor)
-            .map_err(RunError::Sim)?;
+        let l = step_check::choose_dt(
+            backend,
+            &job.expanded.points,
+            &full.instances,
+            &sim,
+            &job.cfg.step,
+            n,
+        )
+        .map_err(RunError::Sim)?;
         eprintln!("{}", l.summary_line());
         sim.dt = l.dt;
         Some(l)
@@ -1072,17 +1074,19 @@ pub fn run_job_with(
     let check = match (&ladder, opts.step_samples) {
         (Some(l), _) => Some(l.chosen().clone()),
         (None, 0) => None,
-        (None, n) => {
-            let local = step_check::sample_ids(points, n);
-            let sids: Vec<usize> = local.iter().map(|&j| first + j).collect();
-            let sample: Vec<_> = local.iter().map(|&j| batch.instances[j].clone()).collect();
-            let mut runs = step_check::SampleRuns::new(backend, sample, &sim);
-            runs.insert(sim.dt, local.iter().map(|&j| results[j]).collect());
-            Some(
-                runs.check(sim.dt, &sids, job.cfg.step.rtol, floor)
-                    .map_err(RunError::Sim)?,
+        (None, n) => Some(
+            step_check::check_run(
+                backend,
+                points,
+                &batch.instances,
+                &results,
+                first,
+                &sim,
+                job.cfg.step.rtol,
+                n,
             )
-        }
+            .map_err(RunError::Sim)?,
+        ),
     };
     let check_s = check_start.elapsed().as_secs_f64();
     let mut warnings = Vec::new();
@@ -1176,9 +1180,8 @@ pub fn run_job_with(
     let (diverged, fallen) = (count(Status::Diverged), count(Status::Fallen));
     files.push("manifest.json".into());
     let step_json = check.as_ref().map(|c| {
-        let mut v = serde_json::to_value(c).unwrap_or_default();
+        let mut v = c.to_json();
         if let Some(o) = v.as_object_mut() {
-            o.insert("verdict".into(), c.verdict().into());
             o.insert(
                 "wall_s".into(),
                 (if ladder.is_some() { ladder_s } else { check_s }).into(),

@@ -1,37 +1,15 @@
 //! Robustness through the real binary: kill and resume, Ctrl-C, refusals,
 //! large-run confirmation, shards and merge.
 
+mod common;
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-fn bin() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_hexsweep"));
-    c.env("HEXSWEEP_NO_PROGRESS", "1")
-        .env_remove("SLURM_ARRAY_TASK_ID")
-        .env_remove("JOB_COMPLETION_INDEX")
-        .stdin(Stdio::null());
-    c
-}
-
-/// Runs the binary; a sweep without its step-size check (tested in
-/// tests/step_check.rs and tests/sweep_cli.rs), which would triple the time
-/// of these runs on the reference backend.
-fn run(args: &[&str], env: &[(&str, &str)]) -> Output {
-    let mut c = bin();
-    c.args(args);
-    if args.first() == Some(&"sweep") {
-        c.arg("--no-step-check");
-    }
-    for (k, v) in env {
-        c.env(k, v);
-    }
-    c.output().expect("run hexsweep")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).to_string()
-}
+// the binary, quiet, without scheduler variables; a sweep without its
+// step-size check (see `common::run_hexsweep`)
+use common::{hexsweep as bin, run_hexsweep as run, stderr_of as stderr};
 
 /// 24 instances of about 0.2 s each on the reference, in chunks of 2.
 const SLOW: &str = "[sim]\ndt = 1e-5\nwarmup_cycles = 0.5\neval_cycles = 0.5\n\

@@ -128,8 +128,7 @@ fn tiny_sweep_writes_results_manifest_and_plots() {
     assert_eq!(rows[0][11], "fallen");
     assert_eq!(rows[2][11], "ok");
 
-    let m: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
+    let m = manifest(&out);
     for key in [
         "config",
         "sweep",
@@ -256,8 +255,7 @@ fn tiny_sweep_writes_results_manifest_and_plots() {
     ]);
     ok(&forced);
     assert!(!out.join("pareto.csv").exists());
-    let m: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
+    let m = manifest(&out);
     assert_eq!(m["config"]["control.kf_high"], 0.8);
 }
 
@@ -517,8 +515,7 @@ fn no_step_check_skips_it_and_auto_dt_chooses_the_step() {
     ok(&o);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("sim.dt = \"auto\""), "{err}");
-    let m: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
+    let m = manifest(&out);
     assert_eq!(m["config"]["sim.dt"], "auto");
     let ladder = &m["dt_auto"];
     let rungs = ladder["rungs"].as_array().unwrap();
@@ -551,8 +548,7 @@ fn no_step_check_skips_it_and_auto_dt_chooses_the_step() {
     ]);
     ok(&o);
     assert!(!String::from_utf8_lossy(&o.stderr).contains("step check"));
-    let m: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
+    let m = manifest(&out);
     assert!(m["step_check"].is_null());
     assert!(m["dt_auto"].is_null());
 }
@@ -588,8 +584,7 @@ fn a_step_check_that_fails_warns_naming_the_worst_instance() {
         "{}",
         warn[0]
     );
-    let m: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
+    let m = manifest(&out);
     assert_eq!(m["step_check"]["converged"], false);
     assert!(m["step_check"]["verdict"]
         .as_str()
@@ -620,8 +615,7 @@ fn merged_shards_keep_each_step_check_and_the_fallen_count() {
         ]));
     }
     ok(&run(&["merge", out.to_str().unwrap()]));
-    let m: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
+    let m = manifest(&out);
     let (_, rows) = read_csv(&out.join("results.csv"));
     let fallen = rows.iter().filter(|r| r[10] == "fallen").count();
     assert!(fallen >= 1, "Kf_low = 0 falls: {rows:?}");
@@ -688,4 +682,9 @@ fn format_png_only_writes_no_svg() {
     ]);
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("pdf"));
+}
+
+/// The manifest.json of a run's folder.
+fn manifest(dir: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("manifest.json")).unwrap()).unwrap()
 }

@@ -338,20 +338,22 @@ fn run_chunked(
     let mut check = None;
     if let Some(step) = auto_dt {
         // sim.dt = "auto": the ladder on a sample, as the CLI's sweep does
-        let sids = step_check::sample_ids(points, step_check::DEFAULT_SAMPLES);
-        let sample: Vec<_> = sids.iter().map(|&i| batch.instances[i].clone()).collect();
-        let limit = step_check::stability_limit(&batch.instances);
-        let floor = step_check::noise_floor(step.rtol, backend.is_f32());
         let b: &(dyn Backend + Send + Sync) = backend.as_ref();
         let l = py
             .detach(|| {
-                let mut runs = step_check::SampleRuns::new(b, sample, &sim);
-                step_check::run_ladder(&mut runs, &sids, step, limit, floor)
+                step_check::choose_dt(
+                    b,
+                    points,
+                    &batch.instances,
+                    &sim,
+                    step,
+                    step_check::DEFAULT_SAMPLES,
+                )
             })
             .map_err(sim_err)?;
         sim.dt = l.dt;
         ladder = Some(l.summary_line());
-        check = Some(step_check_json(l.chosen()));
+        check = Some(l.chosen().to_json().to_string());
         py.check_signals()?;
     }
     let full = Batch::new(sim.clone(), Vec::new());
@@ -505,36 +507,29 @@ fn run<'py>(
     let mut out = run_chunked(py, &b, &ex.batch, &ex.points, auto, progress.as_ref())?;
     if out.check.is_none() && step_samples > 0 {
         // the step check of the CLI's sweeps: the sample rerun at dt/2, dt/4
-        let ids = step_check::sample_ids(&ex.points, step_samples);
-        let sample: Vec<_> = ids.iter().map(|&i| ex.batch.instances[i].clone()).collect();
-        let mine: Vec<InstanceResult> = ids.iter().map(|&i| out.results[i]).collect();
         let sim = hexsweep::SimSettings {
             dt: out.dt,
             ..ex.batch.sim.clone()
         };
-        let rtol = config.cfg.step.rtol;
-        let floor = step_check::noise_floor(rtol, b.is_f32());
         let bb: &(dyn Backend + Send + Sync) = b.as_ref();
         let c = py
             .detach(|| {
-                let mut runs = step_check::SampleRuns::new(bb, sample, &sim);
-                runs.insert(sim.dt, mine);
-                runs.check(sim.dt, &ids, rtol, floor)
+                step_check::check_run(
+                    bb,
+                    &ex.points,
+                    &ex.batch.instances,
+                    &out.results,
+                    0,
+                    &sim,
+                    config.cfg.step.rtol,
+                    step_samples,
+                )
             })
             .map_err(sim_err)?;
-        out.check = Some(step_check_json(&c));
+        out.check = Some(c.to_json().to_string());
         py.check_signals()?;
     }
     result_dict(py, &b, &out)
-}
-
-/// A step check as manifest.json carries it (with its verdict).
-fn step_check_json(c: &step_check::StepCheck) -> String {
-    let mut v = serde_json::to_value(c).unwrap_or_default();
-    if let Some(o) = v.as_object_mut() {
-        o.insert("verdict".into(), c.verdict().into());
-    }
-    v.to_string()
 }
 
 /// One robot on the reference: the indices, status, stopped_at and
@@ -553,16 +548,7 @@ fn simulate<'py>(
         let b = hexsweep::reference::ReferenceBackend;
         let params = vec![cfg.params.clone()];
         let l = py
-            .detach(|| {
-                let mut runs = step_check::SampleRuns::new(&b, params.clone(), &cfg.sim);
-                step_check::run_ladder(
-                    &mut runs,
-                    &[0],
-                    &cfg.step,
-                    step_check::stability_limit(&params),
-                    step_check::noise_floor(cfg.step.rtol, false),
-                )
-            })
+            .detach(|| step_check::choose_dt(&b, &[vec![]], &params, &cfg.sim, &cfg.step, 1))
             .map_err(sim_err)?;
         cfg.sim.dt = l.dt;
         ladder = Some(l.summary_line());
@@ -752,7 +738,7 @@ fn sweep<'py>(
             .as_ref()
             .map_or(job.expanded.batch.sim.dt, |c| c.dt),
         ladder: None,
-        check: s.step_check.as_ref().map(step_check_json),
+        check: s.step_check.as_ref().map(|c| c.to_json().to_string()),
         wall_s: s.wall_s,
         instance_steps: s.instance_steps,
     };
