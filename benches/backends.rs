@@ -6,8 +6,8 @@
 //! `cargo bench --bench backends -- --quick` for a fast pass.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use hexsweep::backends::{self, BackendChoice, BackendOptions};
-use hexsweep::batch::Backend;
+use hexsweep::backend::batch::Backend;
+use hexsweep::backend::select::{self, BackendChoice, BackendOptions};
 use hexsweep::catalogue::paper_batch;
 
 const STEPS: u64 = 200;
@@ -31,14 +31,14 @@ fn benches(c: &mut Criterion) {
     bench_backend(
         c,
         "reference",
-        &hexsweep::reference::ReferenceBackend,
+        &hexsweep::backend::reference::ReferenceBackend,
         &[1, 64],
     );
-    match backends::select(BackendChoice::Cpu, &opts) {
+    match select::select(BackendChoice::Cpu, &opts) {
         Ok(cpu) => bench_backend(c, "cpu", cpu.as_ref(), &[64, 1024, 4096]),
         Err(e) => eprintln!("cpu backend unavailable: {e}"),
     }
-    match backends::select(BackendChoice::Gpu, &opts) {
+    match select::select(BackendChoice::Gpu, &opts) {
         Ok(gpu) => bench_backend(c, "gpu", gpu.as_ref(), &[64, 1024, 16384]),
         Err(e) => eprintln!("skipping the GPU benchmarks: no adapter ({e})"),
     }

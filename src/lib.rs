@@ -1,32 +1,31 @@
 //! hexsweep: batched simulation of planar hexapod robots under cascade
 //! control (the model of `docs/MODEL.md`), on the GPU through wgpu and on every
 //! CPU core, checked against an f64 reference.
+//!
+//! The crate is layered; each folder uses only those above it in this list
+//! (`docs/ARCHITECTURE.md` draws the flow):
+//!
+//! - [`model`]: the equations, the parameters and their key table, the
+//!   initial state, the index definitions, the stability estimate;
+//! - [`backend`]: the `Backend` trait and the three engines (the f64
+//!   reference, the batched CPU engine, the wgpu/WGSL engine);
+//! - [`sweep`]: what to run: the sweep definition, its points, the job and
+//!   its plan, the step-size check, tune and Pareto logic;
+//! - [`store`]: where it goes: the chunked durable run, results CSV, the
+//!   manifest, the folder lock, shards and merge;
+//! - [`report`]: what a person sees: plots, the paper's figures, traces,
+//!   progress;
+//! - [`run`]: a sweep end to end (job → backend → store → report).
 
-pub mod batch;
-pub mod config;
+pub mod backend;
+pub mod catalogue;
 pub mod error;
 pub mod model;
-pub mod reference;
-
-pub use batch::{Backend, Batch, Indices, InstanceResult, Status, INDEX_NAMES};
-pub use config::{Config, Params, Profile, SimSettings, StepSettings};
-pub use error::{ConfigError, IntegrityError, SimError};
-pub mod backends;
-pub mod bench;
-pub mod catalogue;
-pub mod cpu;
-pub mod estimate;
-pub mod figures;
-pub mod gpu;
-pub mod lock;
-pub mod merge;
-pub mod plot;
-pub mod results;
-pub mod runner;
-pub mod shard;
-pub mod stability;
-pub mod step_check;
+pub mod report;
+pub mod run;
+pub mod store;
 pub mod sweep;
-pub mod sweep_run;
-pub mod trace;
-pub mod verify;
+
+pub use backend::batch::{Backend, Batch, Indices, InstanceResult, Status, INDEX_NAMES};
+pub use error::{ConfigError, IntegrityError, SimError};
+pub use model::config::{Config, Params, Profile, SimSettings, StepSettings};

@@ -8,16 +8,16 @@ use std::time::Instant;
 use anyhow::Context;
 use clap::{Parser, Subcommand};
 
-use hexsweep::backends::{self, BackendChoice, BackendOptions, Precision};
-use hexsweep::batch::{Batch, InstanceResult, INDEX_NAMES};
-use hexsweep::config::Config;
+use hexsweep::backend::batch::{Batch, InstanceResult, INDEX_NAMES};
+use hexsweep::backend::reference;
+use hexsweep::backend::select::{self, BackendChoice, BackendOptions, Precision};
 use hexsweep::error::{ConfigError, IntegrityError, SimError};
-use hexsweep::reference;
-use hexsweep::trace::TraceWriter;
+use hexsweep::model::config::Config;
+use hexsweep::report::trace::TraceWriter;
 // sweep, figures and tune commands
-use hexsweep::config::Value;
-use hexsweep::figures;
-use hexsweep::sweep_run::{self, Job, JobOptions, RunError};
+use hexsweep::model::config::Value;
+use hexsweep::report::figures;
+use hexsweep::run::{self, Job, JobOptions, RunError};
 
 #[derive(Parser, Debug)]
 #[command(
@@ -32,8 +32,8 @@ struct Cli {
     /// Formats of every plot: png, svg or png,svg (SVG beside each PNG,
     /// text as text).
     #[arg(long, global = true, value_name = "png,svg", default_value = "png,svg",
-          value_parser = hexsweep::plot::parse_formats)]
-    format: hexsweep::plot::Formats,
+          value_parser = hexsweep::report::plot::parse_formats)]
+    format: hexsweep::report::plot::Formats,
 }
 
 /// The exit statuses, as `--help` states them.
@@ -173,7 +173,7 @@ struct SweepArgs {
     #[arg(long)]
     resume: bool,
     /// Instances per durable chunk (default: about 2e8 instance-steps).
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=hexsweep::sweep::MAX_INSTANCES as u64))]
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=hexsweep::sweep::def::MAX_INSTANCES as u64))]
     chunk: Option<u64>,
     /// With --resume: continue on another backend or precision than the run
     /// was started on (the manifest records each chunk's).
@@ -201,12 +201,12 @@ struct SweepArgs {
     #[arg(long)]
     no_step_check: bool,
     /// Instances the step-size check samples.
-    #[arg(long, value_name = "N", default_value_t = hexsweep::step_check::DEFAULT_SAMPLES as u64,
+    #[arg(long, value_name = "N", default_value_t = hexsweep::sweep::step_check::DEFAULT_SAMPLES as u64,
           value_parser = clap::value_parser!(u64).range(1..=100_000))]
     step_samples: u64,
     /// f32 spot checks: on a gpu f32 run, rerun K sampled instances on the
     /// f64 cpu backend and record the differences (0: skip).
-    #[arg(long, value_name = "K", default_value_t = hexsweep::verify::DEFAULT_VERIFY as u64,
+    #[arg(long, value_name = "K", default_value_t = hexsweep::sweep::verify::DEFAULT_VERIFY as u64,
           value_parser = clap::value_parser!(u64).range(0..=100_000))]
     verify: u64,
     #[command(flatten)]
@@ -320,7 +320,7 @@ impl EngineArgs {
 fn is_integrity(e: &anyhow::Error) -> bool {
     e.chain().any(|c| {
         c.is::<IntegrityError>()
-            || c.downcast_ref::<hexsweep::merge::MergeError>()
+            || c.downcast_ref::<hexsweep::store::merge::MergeError>()
                 .is_some_and(|m| m.integrity)
     })
 }
@@ -376,7 +376,7 @@ fn main() -> ExitCode {
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
-    hexsweep::plot::set_formats(cli.format);
+    hexsweep::report::plot::set_formats(cli.format);
     match cli.command {
         Command::Simulate {
             config,
@@ -404,16 +404,17 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     });
                 }
             }
-            if let Some(w) =
-                hexsweep::stability::batch_warning(std::slice::from_ref(&cfg.params), cfg.sim.dt)
-            {
+            if let Some(w) = hexsweep::model::stability::batch_warning(
+                std::slice::from_ref(&cfg.params),
+                cfg.sim.dt,
+            ) {
                 eprintln!("warning: {w}");
             }
             let start = Instant::now();
             if cfg.step.auto_dt {
                 // sim.dt = "auto": the ladder on this one robot
-                use hexsweep::step_check;
-                let b = backends::select(backend, &engine.options())?;
+                use hexsweep::sweep::step_check;
+                let b = select::select(backend, &engine.options())?;
                 let l = step_check::choose_dt(
                     b.as_ref(),
                     &[vec![]],
@@ -432,7 +433,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let result = if let Some(path) = trace {
                 simulate_with_trace(&cfg, &path, every)?
             } else {
-                let b = backends::select(backend, &engine.options())?;
+                let b = select::select(backend, &engine.options())?;
                 let batch = Batch::new(cfg.sim.clone(), vec![cfg.params.clone()]);
                 b.run(&batch, &|_| {})?.remove(0)
             };
@@ -466,12 +467,12 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Tune(args) => cmd_tune(args),
         Command::Merge { dir } => {
             let _lock = if dir.is_dir() {
-                Some(hexsweep::lock::lock_dir(&dir)?)
+                Some(hexsweep::store::lock::lock_dir(&dir)?)
             } else {
                 None
             };
-            let m = hexsweep::merge::merge(&dir)?;
-            let files = match sweep_run::replot(&dir, None, Vec::new()) {
+            let m = hexsweep::store::merge::merge(&dir)?;
+            let files = match run::replot(&dir, None, Vec::new()) {
                 Ok(f) => f,
                 Err(e) => {
                     // a failed merge leaves nothing that looks complete
@@ -491,7 +492,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 list.extend(files.iter().map(|f| serde_json::Value::from(f.as_str())));
             }
             let text = serde_json::to_string_pretty(&manifest)? + "\n";
-            hexsweep::runner::write_atomic(&dir.join("manifest.json"), text.as_bytes())?;
+            hexsweep::store::chunked::write_atomic(&dir.join("manifest.json"), text.as_bytes())?;
             eprintln!("merged {} shards: {} instances", m.shards, m.instances);
             println!(
                 "{}: results.csv, manifest.json, {}",
@@ -514,8 +515,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     r.filter_map(|e| e.ok())
                         .map(|e| e.file_name().to_string_lossy().to_string())
                         .find(|n| {
-                            sweep_run::is_own_output(n)
-                                && (n.ends_with(".png") || n.ends_with(".svg"))
+                            run::is_own_output(n) && (n.ends_with(".png") || n.ends_with(".svg"))
                         })
                 }) {
                     anyhow::bail!(ConfigError::Io {
@@ -524,7 +524,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     });
                 }
             }
-            let files = sweep_run::replot_into(&dir, &target, map, fix).map_err(lift)?;
+            let files = run::replot_into(&dir, &target, map, fix).map_err(lift)?;
             println!("{}: {}", target.display(), files.join(", "));
             Ok(())
         }
@@ -532,7 +532,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
 }
 
 fn print_adapters(json: bool) {
-    let adapters = hexsweep::gpu::list_adapters();
+    let adapters = hexsweep::backend::gpu::list_adapters();
     let mut out = std::io::stdout().lock();
     if json {
         let _ = writeln!(
@@ -586,7 +586,7 @@ fn bench(
         });
     }
     let sizes: Vec<usize> = if instances.is_empty() {
-        hexsweep::bench::DEFAULT_INSTANCES.to_vec()
+        hexsweep::backend::bench::DEFAULT_INSTANCES.to_vec()
     } else {
         instances.iter().map(|&n| n as usize).collect()
     };
@@ -604,7 +604,7 @@ fn bench(
         );
     }
     for choice in choices {
-        let backend = match backends::select(choice, &opts) {
+        let backend = match select::select(choice, &opts) {
             Ok(b) => b,
             Err(e) if !explicit => {
                 eprintln!("bench: skipping {choice:?}: {e}");
@@ -614,7 +614,8 @@ fn bench(
         };
         let label = format!("{choice:?}").to_lowercase();
         for &n in &sizes {
-            let m = hexsweep::bench::measure(backend.as_ref(), &label, n, steps, dt, repeats)?;
+            let m =
+                hexsweep::backend::bench::measure(backend.as_ref(), &label, n, steps, dt, repeats)?;
             if json {
                 println!("{}", serde_json::to_string(&m)?);
             } else {
@@ -743,7 +744,8 @@ fn cmd_sweep(a: SweepArgs) -> anyhow::Result<()> {
             sets: a.set.clone(),
         },
     )?;
-    let shard = hexsweep::shard::detect(a.shard.as_deref(), a.shards, &|k| std::env::var(k).ok())?;
+    let shard =
+        hexsweep::store::shard::detect(a.shard.as_deref(), a.shards, &|k| std::env::var(k).ok())?;
     if let Some((sh, source)) = shard {
         let ids = sh.range(job.expanded.batch.instances.len());
         eprintln!(
@@ -759,17 +761,18 @@ fn cmd_sweep(a: SweepArgs) -> anyhow::Result<()> {
         None => a.out.clone(),
     };
     // a run in progress there is named before anything else is said
-    hexsweep::lock::check_free(&target)?;
+    hexsweep::store::lock::check_free(&target)?;
     if !a.resume {
-        sweep_run::check_out_dir(&target, a.force)?;
+        run::check_out_dir(&target, a.force)?;
     }
-    if let Some(w) =
-        hexsweep::stability::batch_warning(&job.expanded.batch.instances, job.expanded.batch.sim.dt)
-    {
+    if let Some(w) = hexsweep::model::stability::batch_warning(
+        &job.expanded.batch.instances,
+        job.expanded.batch.sim.dt,
+    ) {
         eprintln!("warning: {w}");
     }
     let opts = a.engine.options();
-    let b = backends::select(a.backend, &opts)?;
+    let b = select::select(a.backend, &opts)?;
     let steps = match shard {
         Some(sh) => {
             let ids = sh.range(job.expanded.batch.instances.len());
@@ -783,15 +786,20 @@ fn cmd_sweep(a: SweepArgs) -> anyhow::Result<()> {
     };
     confirm_large_run(b.as_ref(), &job.expanded.batch, steps, a.yes)?;
     // with `auto`, a GPU that fails mid-run hands the remaining chunks to the CPU
-    let fallback = match (a.backend, b.kind() == hexsweep::batch::BackendKind::Cpu) {
-        (BackendChoice::Auto, false) => Some(hexsweep::cpu::CpuBackend::new(opts.threads)?),
+    let fallback = match (
+        a.backend,
+        b.kind() == hexsweep::backend::batch::BackendKind::Cpu,
+    ) {
+        (BackendChoice::Auto, false) => {
+            Some(hexsweep::backend::cpu::CpuBackend::new(opts.threads)?)
+        }
         _ => None,
     };
     eprintln!(
         "sweep: {} instances ({} instance-steps, about {} of memory) on {}",
         job.expanded.batch.instances.len(),
         steps,
-        hexsweep::sweep::human_bytes(hexsweep::sweep::memory_estimate(
+        hexsweep::sweep::def::human_bytes(hexsweep::sweep::def::memory_estimate(
             job.expanded.batch.instances.len(),
             job.keys().len()
         )),
@@ -799,16 +807,16 @@ fn cmd_sweep(a: SweepArgs) -> anyhow::Result<()> {
     );
     // f32 spot checks rerun on the f64 cpu backend
     let verifier = if b.is_f32() && a.verify > 0 {
-        Some(hexsweep::cpu::CpuBackend::new(opts.threads)?)
+        Some(hexsweep::backend::cpu::CpuBackend::new(opts.threads)?)
     } else {
         None
     };
     let stop = install_stop_flag();
-    let run = sweep_run::run_job_with(
+    let run = run::run_job_with(
         &job,
         b.as_ref(),
         &a.out,
-        &sweep_run::RunOptions {
+        &run::RunOptions {
             force: a.force,
             resume: a.resume,
             chunk: a.chunk.map(|c| c as usize),
@@ -881,15 +889,15 @@ fn confirm_large_run(
     yes: bool,
 ) -> anyhow::Result<()> {
     use std::io::IsTerminal;
-    if steps <= hexsweep::estimate::CONFIRM_INSTANCE_STEPS || yes {
+    if steps <= hexsweep::sweep::estimate::CONFIRM_INSTANCE_STEPS || yes {
         return Ok(());
     }
-    let rate = hexsweep::estimate::calibrate(b, batch)?;
-    let eta = hexsweep::estimate::human_duration(steps as f64 / rate);
+    let rate = hexsweep::sweep::estimate::calibrate(b, batch)?;
+    let eta = hexsweep::sweep::estimate::human_duration(steps as f64 / rate);
     eprintln!(
         "this sweep is {steps:.3e} instance-steps: about {eta} on {} ({rate:.2e} instance-steps/s measured), and about {} of memory",
         b.describe(),
-        hexsweep::sweep::human_bytes(hexsweep::sweep::memory_estimate(
+        hexsweep::sweep::def::human_bytes(hexsweep::sweep::def::memory_estimate(
             batch.instances.len(),
             0
         ))
@@ -911,7 +919,7 @@ fn confirm_large_run(
     Ok(())
 }
 
-fn print_summary(s: &sweep_run::Summary, dir: &Path) {
+fn print_summary(s: &run::Summary, dir: &Path) {
     let resumed = if s.instance_steps_run < s.instance_steps {
         format!(
             " ({} run now, the rest recovered from the interrupted run)",
@@ -945,10 +953,10 @@ fn cmd_tune(a: TuneArgs) -> anyhow::Result<()> {
     };
     let mut job = Job::new(cfg.clone(), &file, &job_opts)?;
     if let Some(out) = &a.out {
-        hexsweep::lock::check_free(out)?;
-        sweep_run::check_out_dir(out, a.force)?;
+        hexsweep::store::lock::check_free(out)?;
+        run::check_out_dir(out, a.force)?;
     }
-    let b = backends::select(a.backend, &a.engine.options())?;
+    let b = select::select(a.backend, &a.engine.options())?;
     let mut out = std::io::stdout().lock();
     let mut rounds = Vec::new();
     let mut best_json = serde_json::Value::Null;
@@ -968,14 +976,14 @@ fn cmd_tune(a: TuneArgs) -> anyhow::Result<()> {
         let start = Instant::now();
         let results = match (&a.out, round) {
             (Some(dir), 0) => {
-                let s = sweep_run::run_job(&job, b.as_ref(), dir, a.force).map_err(lift)?;
+                let s = run::run_job(&job, b.as_ref(), dir, a.force).map_err(lift)?;
                 if !a.json {
                     print_summary(&s, dir);
                 }
                 s.results
             }
             _ => {
-                let report = sweep_run::ProgressReport::new(
+                let report = run::ProgressReport::new(
                     batch.instance_steps(),
                     batch.instances.len() as u64,
                     "tune",
@@ -986,13 +994,13 @@ fn cmd_tune(a: TuneArgs) -> anyhow::Result<()> {
             }
         };
         let wall = start.elapsed().as_secs_f64();
-        let ranked = sweep_run::rank(&results);
+        let ranked = run::rank(&results);
         let keys = job.keys().to_vec();
         let n_div = results.iter().filter(|r| r.indices.is_none()).count();
         let best = ranked.first();
         // an optimum on the grid's edge may lie outside it
         let edge: Vec<(String, String)> = best
-            .map(|best| sweep_run::edge_axes(&job, best.id))
+            .map(|best| run::edge_axes(&job, best.id))
             .unwrap_or_default();
         for (k, which) in &edge {
             eprintln!(
@@ -1005,7 +1013,7 @@ fn cmd_tune(a: TuneArgs) -> anyhow::Result<()> {
         let point_json = |id: usize| -> serde_json::Value {
             keys.iter()
                 .zip(&job.expanded.points[id])
-                .map(|(k, v)| (k.clone(), hexsweep::sweep::value_json(v)))
+                .map(|(k, v)| (k.clone(), hexsweep::sweep::def::value_json(v)))
                 .collect::<serde_json::Map<_, _>>()
                 .into()
         };
@@ -1046,7 +1054,7 @@ fn cmd_tune(a: TuneArgs) -> anyhow::Result<()> {
         if round < a.refine {
             let Some(best) = best else { break };
             let mut next = job.cfg.clone();
-            next.sweep = Some(sweep_run::refined_grid(&job, best.id));
+            next.sweep = Some(run::refined_grid(&job, best.id));
             job = Job::new(next, &file, &job_opts)?;
         }
     }
@@ -1084,7 +1092,7 @@ fn print_ranking(
     out: &mut impl Write,
     job: &Job,
     results: &[InstanceResult],
-    ranked: &[sweep_run::Ranked],
+    ranked: &[run::Ranked],
     top: usize,
     wall: f64,
     backend: &str,
@@ -1183,7 +1191,7 @@ fn cmd_figures(a: FiguresArgs) -> anyhow::Result<()> {
     };
     figures::check(&cfg, &opts)?;
     figures::check_out_dir(&a.out, a.force)?;
-    let b = backends::select(a.backend, &a.engine.options())?;
+    let b = select::select(a.backend, &a.engine.options())?;
     let files = figures::draw_all(&cfg, &opts, b.as_ref(), &a.out).map_err(lift)?;
     println!("{}: {}", a.out.display(), files.join(", "));
     Ok(())

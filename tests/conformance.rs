@@ -5,7 +5,7 @@
 mod common;
 
 use common::*;
-use hexsweep::batch::{Backend, Batch};
+use hexsweep::backend::batch::{Backend, Batch};
 
 /// Instantiates the suite for a backend. `$make` is an expression giving
 /// `Option<Box<dyn Backend>>` (None: skipped, with the reason printed), and
@@ -88,12 +88,12 @@ macro_rules! conformance_suite {
 
 /// The GPU engine in `precision` on the best adapter, or None (skipped, or a
 /// failure under CI=true) when there is none.
-fn gpu_backend(precision: hexsweep::backends::Precision) -> Option<Box<dyn Backend>> {
-    let opts = hexsweep::backends::BackendOptions {
+fn gpu_backend(precision: hexsweep::backend::select::Precision) -> Option<Box<dyn Backend>> {
+    let opts = hexsweep::backend::select::BackendOptions {
         precision,
         ..Default::default()
     };
-    match hexsweep::gpu::GpuBackend::new(&opts) {
+    match hexsweep::backend::gpu::GpuBackend::new(&opts) {
         Ok(b) => {
             eprintln!("{}", b.describe());
             Some(Box::new(b))
@@ -107,7 +107,7 @@ fn gpu_backend(precision: hexsweep::backends::Precision) -> Option<Box<dyn Backe
 
 conformance_suite!(
     gpu_f32,
-    gpu_backend(hexsweep::backends::Precision::F32),
+    gpu_backend(hexsweep::backend::select::Precision::F32),
     PARITY_REL_TOL,
     TAU_P_REL_TOL,
     F32_CONDITIONING_FACTOR,
@@ -115,7 +115,7 @@ conformance_suite!(
 );
 conformance_suite!(
     gpu_f64,
-    gpu_backend(hexsweep::backends::Precision::F64),
+    gpu_backend(hexsweep::backend::select::Precision::F64),
     F64_REL_TOL,
     F64_REL_TOL,
     0.0, // f64 resolves even the ill-conditioned instances
@@ -126,7 +126,9 @@ conformance_suite!(
 // operation order; it is held to the f32 parity tolerances.
 conformance_suite!(
     cpu,
-    Some(Box::new(hexsweep::cpu::CpuBackend::new(2).unwrap())),
+    Some(Box::new(
+        hexsweep::backend::cpu::CpuBackend::new(2).unwrap()
+    )),
     PARITY_REL_TOL,
     TAU_P_REL_TOL,
     F32_CONDITIONING_FACTOR,

@@ -8,9 +8,9 @@ mod common;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use common::*;
-use hexsweep::batch::{Backend, Batch, InstanceResult, Status};
-use hexsweep::config::Params;
-use hexsweep::cpu::{CpuBackend, Isa};
+use hexsweep::backend::batch::{Backend, Batch, InstanceResult, Status};
+use hexsweep::backend::cpu::{CpuBackend, Isa};
+use hexsweep::model::config::Params;
 
 /// 11 instances (not a multiple of the lane width) of different cycle
 /// times, one of which collapses (kf_low = 0).

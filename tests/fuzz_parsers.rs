@@ -2,7 +2,7 @@
 //! parser and validator never panic; every rejection is an error that names
 //! the file.
 
-use hexsweep::config::{Config, KEYS};
+use hexsweep::model::config::{Config, KEYS};
 use proptest::prelude::*;
 
 fn value() -> impl Strategy<Value = String> {

@@ -5,10 +5,10 @@
 mod common;
 
 use common::*;
-use hexsweep::backends::{BackendOptions, Precision};
-use hexsweep::batch::{Backend, Batch, Status};
-use hexsweep::config::{Params, SimSettings};
-use hexsweep::gpu::{list_adapters, GpuBackend, GpuOptions};
+use hexsweep::backend::batch::{Backend, Batch, Status};
+use hexsweep::backend::gpu::{list_adapters, GpuBackend, GpuOptions};
+use hexsweep::backend::select::{BackendOptions, Precision};
+use hexsweep::model::config::{Params, SimSettings};
 
 fn gpu(precision: Precision, options: GpuOptions) -> Option<GpuBackend> {
     let opts = BackendOptions {
@@ -62,7 +62,7 @@ fn split_batch_matches_unsplit_batch() {
     let Some(whole) = gpu(Precision::F32, GpuOptions::default()) else {
         return;
     };
-    let bytes = std::mem::size_of::<hexsweep::gpu::layout::GpuState<f32>>() as u64;
+    let bytes = std::mem::size_of::<hexsweep::backend::gpu::layout::GpuState<f32>>() as u64;
     let Some(split) = gpu(
         Precision::F32,
         GpuOptions {

@@ -1,15 +1,15 @@
 //! Analytic properties of the f64 reference model and the trends of
 //! docs/MODEL.md §14.
 
-use hexsweep::batch::Status;
-use hexsweep::config::{Params, Profile, SimSettings};
+use hexsweep::backend::batch::Status;
+use hexsweep::backend::reference::{simulate, ReferenceSim};
+use hexsweep::model::config::{Params, Profile, SimSettings};
 use hexsweep::model::dynamics::{
     coriolis, kinetic_energy, mass_matrix, potential_energy, LegInertia,
 };
 use hexsweep::model::forces::body_spring_energy;
 use hexsweep::model::kinematics::{foot_from_hip, inverse_kinematics};
 use hexsweep::model::N_LEGS;
-use hexsweep::reference::{simulate, ReferenceSim};
 use hexsweep::Indices;
 use nalgebra::{Matrix4, Vector2, Vector4};
 use rand::{Rng, SeedableRng};
@@ -306,8 +306,8 @@ mod common;
 
 #[test]
 fn reference_diverging_instances_stop_alone() {
-    use hexsweep::batch::{Backend, Batch};
-    let b = hexsweep::reference::ReferenceBackend;
+    use hexsweep::backend::batch::{Backend, Batch};
+    let b = hexsweep::backend::reference::ReferenceBackend;
     let (mixed, unstable) = common::mixed_batch();
     let together = b.run(&mixed, &|_| {}).unwrap();
     let alone = b
@@ -333,7 +333,11 @@ fn reference_diverging_instances_stop_alone() {
 
 #[test]
 fn reference_marks_the_collapse_edge_fallen() {
-    common::assert_fallen_match("reference", &hexsweep::reference::ReferenceBackend, true);
+    common::assert_fallen_match(
+        "reference",
+        &hexsweep::backend::reference::ReferenceBackend,
+        true,
+    );
 }
 
 #[test]
@@ -346,7 +350,7 @@ fn a_knee_through_the_ground_is_fallen_even_with_the_hips_up() {
         eval_cycles: 1.0,
     };
     let p = scheduled(0.07);
-    let mut s = hexsweep::reference::ReferenceSim::new(&p, sim.dt);
+    let mut s = hexsweep::backend::reference::ReferenceSim::new(&p, sim.dt);
     let r = simulate(&p, &sim);
     assert_eq!(r.status, Status::Fallen, "{r:?}");
     let steps = (r.stopped_at.unwrap() / sim.dt).round() as u64;

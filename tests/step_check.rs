@@ -6,12 +6,14 @@
 
 mod common;
 
-use hexsweep::batch::{Backend, Batch, InstanceResult, Progress, Status, INDEX_NAMES};
-use hexsweep::config::{Params, SimSettings, StepSettings};
-use hexsweep::cpu::CpuBackend;
+use hexsweep::backend::batch::{Backend, Batch, InstanceResult, Progress, Status, INDEX_NAMES};
+use hexsweep::backend::cpu::CpuBackend;
 use hexsweep::error::SimError;
-use hexsweep::step_check::{noise_floor, run_ladder, stability_limit, SampleRuns, StepCheck};
-use hexsweep::verify::Verify;
+use hexsweep::model::config::{Params, SimSettings, StepSettings};
+use hexsweep::sweep::step_check::{
+    noise_floor, run_ladder, stability_limit, SampleRuns, StepCheck,
+};
+use hexsweep::sweep::verify::Verify;
 
 const RTOL: f64 = 0.01;
 /// The "true" step: 2.5e-6.
@@ -269,8 +271,8 @@ fn verify_warns_on_perturbed_indices() {
 
 #[test]
 fn verify_gpu_f32_parity_set_should_match_reference() {
-    let opts = hexsweep::backends::BackendOptions::default();
-    let gpu = match hexsweep::gpu::GpuBackend::new(&opts) {
+    let opts = hexsweep::backend::select::BackendOptions::default();
+    let gpu = match hexsweep::backend::gpu::GpuBackend::new(&opts) {
         Ok(g) => g,
         Err(e) => {
             common::require_adapter_or_skip(&e.to_string());

@@ -12,10 +12,10 @@ use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-use hexsweep::backends::{BackendChoice, BackendOptions, Precision};
-use hexsweep::config::{key_kind, KeyKind, Value, KEYS};
-use hexsweep::step_check;
-use hexsweep::sweep_run::{self, Job, JobOptions, RunError, RunOptions};
+use hexsweep::backend::select::{BackendChoice, BackendOptions, Precision};
+use hexsweep::model::config::{key_kind, KeyKind, Value, KEYS};
+use hexsweep::run::{self, Job, JobOptions, RunError, RunOptions};
+use hexsweep::sweep::step_check;
 use hexsweep::{Backend, Batch, InstanceResult, Status, INDEX_NAMES};
 
 create_exception!(
@@ -84,12 +84,16 @@ fn select(choice: &str, precision: &str, threads: usize) -> PyResult<SyncBackend
         adapter: None,
     };
     Ok(match choice {
-        BackendChoice::Reference => Box::new(hexsweep::reference::ReferenceBackend),
-        BackendChoice::Cpu => Box::new(hexsweep::cpu::CpuBackend::new(threads).map_err(sim_err)?),
-        BackendChoice::Gpu => Box::new(hexsweep::gpu::GpuBackend::new(&opts).map_err(sim_err)?),
-        BackendChoice::Auto => match hexsweep::gpu::GpuBackend::new_hardware(&opts) {
+        BackendChoice::Reference => Box::new(hexsweep::backend::reference::ReferenceBackend),
+        BackendChoice::Cpu => {
+            Box::new(hexsweep::backend::cpu::CpuBackend::new(threads).map_err(sim_err)?)
+        }
+        BackendChoice::Gpu => {
+            Box::new(hexsweep::backend::gpu::GpuBackend::new(&opts).map_err(sim_err)?)
+        }
+        BackendChoice::Auto => match hexsweep::backend::gpu::GpuBackend::new_hardware(&opts) {
             Ok(g) => Box::new(g),
-            Err(_) => Box::new(hexsweep::cpu::CpuBackend::new(threads).map_err(sim_err)?),
+            Err(_) => Box::new(hexsweep::backend::cpu::CpuBackend::new(threads).map_err(sim_err)?),
         },
     })
 }
@@ -195,7 +199,7 @@ impl NativeConfig {
             Some(v) => value_to_py(py, &v),
             None => Err(ConfigError::new_err(format!(
                 "{key}: {}",
-                hexsweep::config::unknown_key_message(key)
+                hexsweep::model::config::unknown_key_message(key)
             ))),
         }
     }
@@ -245,7 +249,7 @@ fn keys<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
 /// The GPU adapters wgpu finds, as JSON (as `hexsweep info --json`).
 #[pyfunction]
 fn adapters_json(py: Python<'_>) -> PyResult<String> {
-    let a = py.detach(hexsweep::gpu::list_adapters);
+    let a = py.detach(hexsweep::backend::gpu::list_adapters);
     serde_json::to_string(&a).map_err(|e| PyRuntimeError::new_err(e.to_string()))
 }
 
@@ -359,7 +363,7 @@ fn run_chunked(
     let full = Batch::new(sim.clone(), Vec::new());
     let n = batch.instances.len();
     let steps: Vec<u64> = (0..n)
-        .map(|i| hexsweep::batch::Windows::new(&batch.instances[i], &sim).total())
+        .map(|i| hexsweep::backend::batch::Windows::new(&batch.instances[i], &sim).total())
         .collect();
     let total: u64 = steps.iter().sum();
     let mut results = Vec::with_capacity(n);
@@ -497,10 +501,10 @@ fn run<'py>(
     step_samples: usize,
 ) -> PyResult<Bound<'py, PyDict>> {
     let text = points_text(&keys, &columns, n)?;
-    let pts = hexsweep::sweep::parse_points_csv(&text, "points").map_err(config_err)?;
-    hexsweep::sweep::check_memory(pts.points.len(), pts.keys.len(), "points", "(rows)")
+    let pts = hexsweep::sweep::def::parse_points_csv(&text, "points").map_err(config_err)?;
+    hexsweep::sweep::def::check_memory(pts.points.len(), pts.keys.len(), "points", "(rows)")
         .map_err(config_err)?;
-    let ex = hexsweep::sweep::expand(&config.cfg, &pts.keys, pts.points, "points")
+    let ex = hexsweep::sweep::def::expand(&config.cfg, &pts.keys, pts.points, "points")
         .map_err(config_err)?;
     let b = select(backend, precision, threads)?;
     let auto = config.cfg.step.auto_dt.then_some(&config.cfg.step);
@@ -545,7 +549,7 @@ fn simulate<'py>(
     let start = Instant::now();
     let mut ladder = None;
     if cfg.step.auto_dt {
-        let b = hexsweep::reference::ReferenceBackend;
+        let b = hexsweep::backend::reference::ReferenceBackend;
         let params = vec![cfg.params.clone()];
         let l = py
             .detach(|| step_check::choose_dt(&b, &[vec![]], &params, &cfg.sim, &cfg.step, 1))
@@ -557,11 +561,11 @@ fn simulate<'py>(
     let stop = AtomicBool::new(false);
     let (r, rows) = py.detach(|| {
         let mut rows: Vec<f64> = Vec::new();
-        let r = hexsweep::reference::simulate_observed(&cfg.params, &cfg.sim, |rec| {
+        let r = hexsweep::backend::reference::simulate_observed(&cfg.params, &cfg.sim, |rec| {
             if let Some(e) = every {
                 if rec.k % e == 0 {
                     rows.extend(
-                        hexsweep::trace::row(rec)
+                        hexsweep::report::trace::row(rec)
                             .iter()
                             .map(|s| s.parse::<f64>().unwrap_or(f64::NAN)),
                     );
@@ -593,7 +597,7 @@ fn simulate<'py>(
     d.set_item("wall_s", start.elapsed().as_secs_f64())?;
     d.set_item("step_ladder", ladder)?;
     if every.is_some() {
-        let header = hexsweep::trace::header();
+        let header = hexsweep::report::trace::header();
         let w = header.len();
         let m = rows.len() / w;
         let arr = PyArray1::from_vec(py, rows).reshape([m, w])?;
@@ -690,7 +694,7 @@ fn sweep<'py>(
     let mut interrupted: Option<PyErr> = None;
     let summary = std::thread::scope(|s| {
         let h = s.spawn(|| {
-            sweep_run::run_job_with(
+            run::run_job_with(
                 &job,
                 bref,
                 &dir,

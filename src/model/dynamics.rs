@@ -7,7 +7,7 @@
 use nalgebra::{Matrix4, Vector4};
 
 use super::{G, N_LEGS};
-use crate::config::Params;
+use crate::model::config::Params;
 
 /// The mass properties of one leg with its hip segment.
 #[derive(Clone, Copy, Debug, PartialEq)]

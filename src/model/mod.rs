@@ -2,11 +2,13 @@
 //! This is the reference every backend is compared with: it favours clarity
 //! (nalgebra, one function per equation) over speed.
 
+pub mod config;
 pub mod control;
 pub mod dynamics;
 pub mod forces;
 pub mod gait;
 pub mod kinematics;
+pub mod stability;
 
 /// Number of legs.
 pub const N_LEGS: usize = 6;

@@ -3,8 +3,8 @@
 //! conformance suite of every backend.
 #![allow(dead_code)]
 
-use hexsweep::batch::{Batch, InstanceResult, Status, INDEX_NAMES};
-use hexsweep::config::{Params, SimSettings};
+use hexsweep::backend::batch::{Batch, InstanceResult, Status, INDEX_NAMES};
+use hexsweep::model::config::{Params, SimSettings};
 
 /// Relative tolerance of every index but tau_p, f32 backends against the f64
 /// reference.
@@ -156,7 +156,7 @@ pub fn assert_within_conditioning(
 /// The reference results of a batch (instances in parallel).
 pub fn reference_results(batch: &Batch) -> Vec<InstanceResult> {
     use hexsweep::Backend;
-    hexsweep::reference::ReferenceBackend
+    hexsweep::backend::reference::ReferenceBackend
         .run(batch, &|_| {})
         .expect("reference backend")
 }
@@ -332,7 +332,11 @@ pub fn fallen_reference() -> &'static [InstanceResult] {
 /// The statuses of the collapse edge equal the reference's (and are the
 /// expected ones), on f64 backends at the same stopping step; the `ok`
 /// instances are unchanged by the fallen ones beside them in the batch.
-pub fn assert_fallen_match(label: &str, b: &dyn hexsweep::batch::Backend, f64_exact: bool) {
+pub fn assert_fallen_match(
+    label: &str,
+    b: &dyn hexsweep::backend::batch::Backend,
+    f64_exact: bool,
+) {
     let batch = fallen_batch();
     let want = fallen_reference();
     let expected = [

@@ -13,7 +13,7 @@ use std::sync::Once;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
 static INIT: Once = Once::new();
 
 /// The font family every figure uses.
@@ -427,7 +427,8 @@ fn render(path: &Path, (w, h): (u32, u32), fig: &impl Draw) -> Result<(), PlotEr
             fig.draw(root.clone()).map_err(|e| perr(&svg_path, e))?;
             root.present().map_err(|e| perr(&svg_path, e))?;
         }
-        crate::runner::write_atomic(&svg_path, text.as_bytes()).map_err(|e| perr(&svg_path, e))?;
+        crate::store::chunked::write_atomic(&svg_path, text.as_bytes())
+            .map_err(|e| perr(&svg_path, e))?;
     }
     Ok(())
 }

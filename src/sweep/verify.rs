@@ -5,9 +5,9 @@
 
 use serde::Serialize;
 
-use crate::batch::{Backend, Batch, InstanceResult, INDEX_NAMES};
-use crate::config::{Params, SimSettings};
+use crate::backend::batch::{Backend, Batch, InstanceResult, INDEX_NAMES};
 use crate::error::SimError;
+use crate::model::config::{Params, SimSettings};
 
 /// Instances verified by default.
 pub const DEFAULT_VERIFY: usize = 8;

@@ -13,9 +13,9 @@
 
 use serde::Serialize;
 
-use crate::batch::{Backend, Batch, InstanceResult, INDEX_NAMES};
-use crate::config::{Params, SimSettings, StepSettings, Value};
+use crate::backend::batch::{Backend, Batch, InstanceResult, INDEX_NAMES};
 use crate::error::SimError;
+use crate::model::config::{Params, SimSettings, StepSettings, Value};
 
 /// Instances sampled by default.
 pub const DEFAULT_SAMPLES: usize = 32;
@@ -618,7 +618,7 @@ pub fn run_ladder(
 pub fn stability_limit(instances: &[Params]) -> f64 {
     instances
         .iter()
-        .map(|p| crate::stability::step_limit(p).dt_max)
+        .map(|p| crate::model::stability::step_limit(p).dt_max)
         .fold(f64::INFINITY, f64::min)
 }
 
@@ -664,7 +664,7 @@ pub fn check_run(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::batch::Indices;
+    use crate::backend::batch::Indices;
 
     fn ok(v: f64) -> InstanceResult {
         InstanceResult::ok(Indices::from_array([v; 8]), 0.5)

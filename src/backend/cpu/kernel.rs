@@ -19,11 +19,11 @@
 
 use super::lanes::{Lanes, E, M, V, W};
 use super::math::{atan2, sincos, sincos_quarter};
-use crate::batch::{IndexSums, Status, Windows};
-use crate::config::{Params, Profile, SimSettings};
+use crate::backend::batch::{IndexSums, Status, Windows};
+use crate::backend::reference::desired_joints;
+use crate::model::config::{Params, Profile, SimSettings};
 use crate::model::gait::{desired_foot, desired_hip, phase};
 use crate::model::{G, N_LEGS};
-use crate::reference::desired_joints;
 
 /// Steps per accumulation block (and between progress reports).
 pub const CHUNK: u64 = 256;
@@ -426,7 +426,7 @@ impl Block {
                         self.t1[i].0[l] as f64,
                     )
                 });
-                let c = crate::batch::clearance(self.p.a.0[l] as f64, legs);
+                let c = crate::backend::batch::clearance(self.p.a.0[l] as f64, legs);
                 self.min_clear[l] = self.min_clear[l].min(c);
                 if c < 0.0 {
                     self.stopped[l] = Some((n - 1, Status::Fallen));

@@ -4,9 +4,9 @@
 
 use nalgebra::{Vector2, Vector4};
 
-use crate::batch::{Backend, Batch, IndexSums, InstanceResult, Progress, Windows};
-use crate::config::{Params, SimSettings};
+use crate::backend::batch::{Backend, Batch, IndexSums, InstanceResult, Progress, Windows};
 use crate::error::SimError;
+use crate::model::config::{Params, SimSettings};
 use crate::model::control::{cascade, Torques};
 use crate::model::dynamics::{coriolis, gravity, mass_matrix, LegInertia};
 use crate::model::forces::{body_forces, ground_force, Contact};
@@ -113,7 +113,7 @@ impl ReferenceSim {
 
     /// The lowest hip or knee height of the current state (m).
     pub fn clearance(&self) -> f64 {
-        crate::batch::clearance(self.p.l1, self.legs.iter().map(|l| (l.q[1], l.q[2])))
+        crate::backend::batch::clearance(self.p.l1, self.legs.iter().map(|l| (l.q[1], l.q[2])))
     }
 
     /// Performs step k (docs/MODEL.md §8, items 1–3 and 5) and returns the
@@ -254,8 +254,8 @@ pub fn simulate(p: &Params, sim: &SimSettings) -> InstanceResult {
 pub struct ReferenceBackend;
 
 impl Backend for ReferenceBackend {
-    fn kind(&self) -> crate::batch::BackendKind {
-        crate::batch::BackendKind::Reference
+    fn kind(&self) -> crate::backend::batch::BackendKind {
+        crate::backend::batch::BackendKind::Reference
     }
 
     fn describe(&self) -> String {

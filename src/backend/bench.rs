@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use serde::Serialize;
 
-use crate::batch::Backend;
+use crate::backend::batch::Backend;
 use crate::catalogue::paper_batch;
 use crate::error::SimError;
 

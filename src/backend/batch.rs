@@ -3,8 +3,8 @@
 
 use serde::Serialize;
 
-use crate::config::{validate_params, validate_sim, Params, SimSettings};
 use crate::error::{ConfigError, SimError};
+use crate::model::config::{validate_params, validate_sim, Params, SimSettings};
 use crate::model::N_LEGS;
 
 /// The eight indices of docs/MODEL.md §9.

@@ -4,9 +4,9 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::results::parse_results;
-use crate::runner::write_atomic;
-use crate::shard::Shard;
+use crate::store::chunked::write_atomic;
+use crate::store::results::parse_results;
+use crate::store::shard::Shard;
 
 /// An error of a merge, naming the shard at fault. `integrity` marks a
 /// refusal (a missing, duplicated, foreign or corrupt shard, a folder in
@@ -53,14 +53,14 @@ pub fn parse_shard_dir(name: &str) -> Option<Shard> {
 /// Refuses a merge into a folder holding something other than a previous
 /// merge (the results of an unsharded run, or files of another tool).
 fn check_target(dir: &Path) -> Result<(), MergeError> {
-    let m = crate::sweep_run::own_manifest(dir).map_err(|e| fail(dir, e.message))?;
+    let m = crate::run::own_manifest(dir).map_err(|e| fail(dir, e.message))?;
     match m.as_ref().and_then(|m| m.get("command")).and_then(|c| c.as_str()) {
         Some("merge") => Ok(()),
         Some(other) => Err(fail(
             dir,
             format!("holds the results of an unsharded `{other}` run; merge refuses to replace them (merge the shards in a folder of their own)"),
         )),
-        None if dir.join("results.csv").exists() || dir.join(crate::runner::PROGRESS).exists() => Err(fail(
+        None if dir.join("results.csv").exists() || dir.join(crate::store::chunked::PROGRESS).exists() => Err(fail(
             dir,
             "holds a results.csv (or a run in progress) that no merge wrote; merge refuses to replace it",
         )),

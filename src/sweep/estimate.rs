@@ -3,9 +3,9 @@
 
 use std::time::Instant;
 
-use crate::batch::{Backend, Batch};
-use crate::config::SimSettings;
+use crate::backend::batch::{Backend, Batch};
 use crate::error::SimError;
+use crate::model::config::SimSettings;
 
 /// Sweeps above this many instance-steps state their estimated time and ask
 /// for confirmation (`--yes` when not interactive).
@@ -55,7 +55,7 @@ mod tests {
     #[test]
     fn calibration_measures_a_positive_rate() {
         let batch = crate::catalogue::paper_batch(3, 10_000, 1e-4);
-        let rate = calibrate(&crate::reference::ReferenceBackend, &batch).unwrap();
+        let rate = calibrate(&crate::backend::reference::ReferenceBackend, &batch).unwrap();
         assert!(rate.is_finite() && rate > 1e3, "{rate}");
     }
 

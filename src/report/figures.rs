@@ -14,13 +14,13 @@
 
 use std::path::Path;
 
-use crate::batch::{Backend, InstanceResult};
-use crate::config::{validate_sim, Config, Params, Profile, SimSettings, Value};
+use crate::backend::batch::{Backend, InstanceResult};
+use crate::backend::reference;
 use crate::error::ConfigError;
-use crate::plot::{self, Curve, LineFigure, Panel};
-use crate::reference;
-use crate::sweep::{self, linspace, Scale};
-use crate::sweep_run::{self, RunError};
+use crate::model::config::{validate_sim, Config, Params, Profile, SimSettings, Value};
+use crate::report::plot::{self, Curve, LineFigure, Panel};
+use crate::run::{self, RunError};
+use crate::sweep::def::{self, linspace, Scale};
 
 /// Options of the figures command.
 #[derive(Clone, Debug)]
@@ -42,7 +42,7 @@ impl Default for FigureOptions {
 
 /// The Kf_low sweep of Figs. 7–10 as a config (base `cfg`, Kf_high = 0.9,
 /// y_F0 = 0.01, dt = `sweep_dt`).
-pub fn kf_sweep(cfg: &Config, opts: &FigureOptions) -> Result<sweep::Expanded, ConfigError> {
+pub fn kf_sweep(cfg: &Config, opts: &FigureOptions) -> Result<def::Expanded, ConfigError> {
     let mut c = cfg.clone();
     c.params.kf_high = 0.9;
     c.params.foot_threshold = 0.01;
@@ -52,7 +52,7 @@ pub fn kf_sweep(cfg: &Config, opts: &FigureOptions) -> Result<sweep::Expanded, C
         .into_iter()
         .map(|v| vec![Value::Num(v)])
         .collect();
-    sweep::expand(&c, &["control.kf_low".to_string()], points, "figures")
+    def::expand(&c, &["control.kf_low".to_string()], points, "figures")
 }
 
 /// Checks the options before anything is created.
@@ -221,7 +221,7 @@ pub fn draw_all(
     sched.kf_high = 0.9;
     sched.foot_threshold = 0.01;
     for p in [&cyc, &sin, &sched] {
-        crate::config::validate_params(p, &cfg.sim, "figures", None)?;
+        crate::model::config::validate_params(p, &cfg.sim, "figures", None)?;
     }
     eprintln!("figures: time series (reference, dt = {} s)", cfg.sim.dt);
     let sim = &cfg.sim;
@@ -272,7 +272,7 @@ pub fn draw_all(
         expanded.batch.sim.dt,
         backend.describe()
     );
-    let report = sweep_run::ProgressReport::new(
+    let report = run::ProgressReport::new(
         expanded.batch.instance_steps(),
         expanded.batch.instances.len() as u64,
         "Kf_low sweep",
@@ -280,8 +280,8 @@ pub fn draw_all(
     let results = backend.run(&expanded.batch, &|s| report.advance(s));
     report.finish();
     let results = results?;
-    sweep_run::write_atomically(&dir.join("fig07-10.csv"), |w| {
-        sweep::write_results(w, &expanded.keys, &expanded.points, &results, None)
+    run::write_atomically(&dir.join("fig07-10.csv"), |w| {
+        def::write_results(w, &expanded.keys, &expanded.points, &results, None)
             .map_err(|e| e.to_string())
     })?;
     files.push("fig07-10.csv".into());
@@ -293,20 +293,20 @@ pub fn draw_all(
             _ => f64::NAN,
         })
         .collect();
-    let stopped = |st: crate::batch::Status| -> Vec<f64> {
+    let stopped = |st: crate::backend::batch::Status| -> Vec<f64> {
         kf.iter()
             .zip(&results)
             .filter(|(_, r)| r.status == st)
             .map(|(x, _)| *x)
             .collect()
     };
-    let diverged = stopped(crate::batch::Status::Diverged);
-    let fallen = stopped(crate::batch::Status::Fallen);
+    let diverged = stopped(crate::backend::batch::Status::Diverged);
+    let fallen = stopped(crate::backend::batch::Status::Fallen);
     let sweep_fig = |n: usize, title: &str, names: [&str; 2]| -> Result<String, RunError> {
         let panels = names
             .iter()
             .map(|name| {
-                let k = crate::batch::INDEX_NAMES
+                let k = crate::backend::batch::INDEX_NAMES
                     .iter()
                     .position(|x| x == name)
                     .expect("index name");

@@ -12,10 +12,10 @@ use wgpu::util::DeviceExt;
 use super::kernel::source;
 use super::layout::{split_ratio, GpuGlobals, Real};
 use super::GpuContext;
-use crate::backends::{BackendOptions, Precision};
-use crate::config::{Params, Profile};
-use crate::cpu::lanes::{V, W};
-use crate::cpu::math;
+use crate::backend::cpu::lanes::{V, W};
+use crate::backend::cpu::math;
+use crate::backend::select::{BackendOptions, Precision};
+use crate::model::config::{Params, Profile};
 
 /// A device in `precision`, or None (skipping) when there is none.
 fn context(precision: Precision) -> Option<GpuContext> {
@@ -296,7 +296,7 @@ fn cycle_fraction_matches_the_cpu_cycle_phase() {
                     as_real(precision, r2),
                     k as f64,
                 ]);
-                want.push(crate::cpu::kernel::cycle_phase::<0>(k, &cpu_d).0[0]);
+                want.push(crate::backend::cpu::kernel::cycle_phase::<0>(k, &cpu_d).0[0]);
             }
         }
         let got = run(

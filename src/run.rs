@@ -12,14 +12,14 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Mutex;
 use std::time::{Instant, SystemTime};
 
-use crate::batch::{Backend, Batch, InstanceResult, Status, INDEX_NAMES};
-use crate::config::{parse_cli_value, Config, Value};
+use crate::backend::batch::{Backend, Batch, InstanceResult, Status, INDEX_NAMES};
 use crate::error::{ConfigError, IntegrityError, SimError};
-use crate::plot::{self, Curve, Heatmap, LineFigure, Panel, PlotError, Scatter};
-use crate::runner;
-use crate::shard::Shard;
-use crate::step_check;
-use crate::sweep::{self, Expanded, Mode, SweepDef};
+use crate::model::config::{parse_cli_value, Config, Value};
+use crate::report::plot::{self, Curve, Heatmap, LineFigure, Panel, PlotError, Scatter};
+use crate::store::chunked;
+use crate::store::shard::Shard;
+use crate::sweep::def::{self, Expanded, Mode, SweepDef};
+use crate::sweep::step_check;
 
 /// An error of a sweep run.
 #[derive(Debug, thiserror::Error)]
@@ -155,7 +155,7 @@ fn check_twice(
     keys: &[String],
 ) -> Result<(), ConfigError> {
     for a in &opts.sets {
-        let (k, raw) = crate::config::parse_assignment(a)?;
+        let (k, raw) = crate::model::config::parse_assignment(a)?;
         if keys.contains(&k) {
             let whence = match &opts.points {
                 Some(p) => format!("a column of {}", p.display()),
@@ -172,7 +172,7 @@ fn check_twice(
         }
     }
     if let (Some(p), Some(table)) = (&opts.points, cfg.sweep.as_ref()) {
-        for (k, spell) in sweep::raw_axis_keys(table) {
+        for (k, spell) in def::raw_axis_keys(table) {
             if keys.contains(&k) {
                 return Err(cerr(
                     &p.display().to_string(),
@@ -197,10 +197,10 @@ impl Job {
                     file: pfile.clone(),
                     message: e.to_string(),
                 })?;
-                let pts = sweep::parse_points_csv(&text, &pfile)?;
+                let pts = def::parse_points_csv(&text, &pfile)?;
                 check_twice(&cfg, file, opts, &pts.keys)?;
-                sweep::check_memory(pts.points.len(), pts.keys.len(), &pfile, "(rows)")?;
-                let ex = sweep::expand(&cfg, &pts.keys, pts.points, &pfile)?;
+                def::check_memory(pts.points.len(), pts.keys.len(), &pfile, "(rows)")?;
+                let ex = def::expand(&cfg, &pts.keys, pts.points, &pfile)?;
                 let axes = pts
                     .keys
                     .iter()
@@ -209,8 +209,8 @@ impl Job {
                         let values = distinct_values(ex.points.iter().map(|p| &p[a]));
                         AxisInfo {
                             key: k.clone(),
-                            numeric: crate::config::key_kind(k)
-                                != Some(crate::config::KeyKind::Profile),
+                            numeric: crate::model::config::key_kind(k)
+                                != Some(crate::model::config::KeyKind::Profile),
                             values,
                             log: false,
                         }
@@ -225,13 +225,11 @@ impl Job {
             }
             None => {
                 if let Some(t) = cfg.sweep.as_ref() {
-                    let keys: Vec<String> = sweep::raw_axis_keys(t)
-                        .into_iter()
-                        .map(|(k, _)| k)
-                        .collect();
+                    let keys: Vec<String> =
+                        def::raw_axis_keys(t).into_iter().map(|(k, _)| k).collect();
                     check_twice(&cfg, file, opts, &keys)?;
                 }
-                let (def, ex) = sweep::expand_config(&cfg, file)?;
+                let (def, ex) = def::expand_config(&cfg, file)?;
                 let axes = axis_infos(&def);
                 let json = serde_json::to_value(cfg.sweep.as_ref()).unwrap_or_default();
                 (json, axes, ex, def.mode == Mode::Grid)
@@ -262,8 +260,8 @@ impl Job {
                         "expected two indices, e.g. eps_xH,E_av",
                     ));
                 }
-                let a = sweep::index_position(names[0], "--pareto")?;
-                let b = sweep::index_position(names[1], "--pareto")?;
+                let a = def::index_position(names[0], "--pareto")?;
+                let b = def::index_position(names[1], "--pareto")?;
                 if a == b {
                     return Err(cerr(
                         "--pareto",
@@ -617,7 +615,7 @@ pub struct Summary {
     pub diverged: usize,
     pub fallen: usize,
     /// The step check of the run (None with `--no-step-check`).
-    pub step_check: Option<crate::step_check::StepCheck>,
+    pub step_check: Option<crate::sweep::step_check::StepCheck>,
     /// Warnings of the step check and the spot checks (also printed).
     pub warnings: Vec<String>,
     pub instance_steps: u64,
@@ -649,8 +647,8 @@ pub fn is_own_output(name: &str) -> bool {
         || INDEX_NAMES
             .iter()
             .any(|n| name == format!("{n}.png") || name == format!("{n}.svg"))
-        || name == runner::PARTIAL
-        || name == runner::PROGRESS
+        || name == chunked::PARTIAL
+        || name == chunked::PROGRESS
 }
 
 /// The manifest of `dir` when it is one this tool wrote (a JSON object with
@@ -691,7 +689,7 @@ pub fn own_manifest(dir: &Path) -> Result<Option<serde_json::Value>, IntegrityEr
 /// never the files of the job being run (its config or points file).
 fn previous_outputs(dir: &Path, keep: &[PathBuf]) -> Result<Vec<PathBuf>, IntegrityError> {
     let manifest = own_manifest(dir)?;
-    let progress = runner::read_progress(dir).ok().flatten();
+    let progress = chunked::read_progress(dir).ok().flatten();
     if manifest.is_none() && progress.is_none() && dir.join("results.csv").exists() {
         return Err(IntegrityError::new(
             dir.join("results.csv").display(),
@@ -732,7 +730,7 @@ pub fn check_out_dir(dir: &Path, force: bool) -> Result<(), ConfigError> {
             message: "exists and is not a directory".into(),
         });
     }
-    if !force && dir.join(runner::PROGRESS).exists() {
+    if !force && dir.join(chunked::PROGRESS).exists() {
         return Err(ConfigError::Io {
             file: dir.display().to_string(),
             message:
@@ -761,7 +759,7 @@ fn check_shard_parent(base: &Path) -> Result<(), IntegrityError> {
     if !merged
         && (m.is_some()
             || base.join("results.csv").exists()
-            || base.join(runner::PROGRESS).exists())
+            || base.join(chunked::PROGRESS).exists())
     {
         return Err(IntegrityError::new(
             base.display(),
@@ -825,7 +823,7 @@ pub const CHUNK_INSTANCE_STEPS: u64 = 200_000_000;
 pub fn fingerprint(job: &Job) -> String {
     use sha2::{Digest, Sha256};
     let mut h = Sha256::new();
-    h.update(sweep::resolved_config_json(&job.cfg).to_string());
+    h.update(def::resolved_config_json(&job.cfg).to_string());
     h.update(job.definition.to_string());
     for k in job.keys() {
         h.update(k.as_bytes());
@@ -864,7 +862,7 @@ pub fn run_job(
 }
 
 /// Runs a checked job on `backend` into `dir` (or its shard's directory), in
-/// durable chunks (`runner::ChunkedRun`): a run killed at any point resumes
+/// durable chunks (`chunked::ChunkedRun`): a run killed at any point resumes
 /// with `opts.resume`, and `results.csv` exists only once complete.
 pub fn run_job_with(
     job: &Job,
@@ -887,7 +885,7 @@ pub fn run_job_with(
     // the folder is this run's alone from here on
     let created = !dir.exists();
     std::fs::create_dir_all(dir).map_err(|e| io_err(dir, e))?;
-    let lock = match crate::lock::lock_dir(dir) {
+    let lock = match crate::store::lock::lock_dir(dir) {
         Ok(l) => l,
         Err(e) => {
             if created {
@@ -896,7 +894,7 @@ pub fn run_job_with(
             return Err(e.into());
         }
     };
-    let interrupted = runner::read_progress(dir).ok().flatten();
+    let interrupted = chunked::read_progress(dir).ok().flatten();
     if opts.resume {
         if interrupted.is_none() && holds_results(dir) {
             if dir.join("results.csv").exists() && dir.join("manifest.json").exists() {
@@ -932,8 +930,8 @@ pub fn run_job_with(
     }
     let cleanup = move || {
         if created {
-            let _ = std::fs::remove_file(dir.join(runner::PARTIAL));
-            let _ = std::fs::remove_file(dir.join(runner::PROGRESS));
+            let _ = std::fs::remove_file(dir.join(chunked::PARTIAL));
+            let _ = std::fs::remove_file(dir.join(chunked::PROGRESS));
             drop(lock);
             let _ = std::fs::remove_dir(dir); // only if now empty
         }
@@ -1013,15 +1011,15 @@ pub fn run_job_with(
         },
     );
     let never = AtomicBool::new(false);
-    let run = runner::ChunkedRun {
+    let run = chunked::ChunkedRun {
         dir,
-        header: sweep::results_header(job.keys()),
+        header: def::results_header(job.keys()),
         chunk,
         fingerprint: fp.clone(),
         allow_mixed: opts.allow_mixed,
     };
     let first = ids.start;
-    let row = |i: usize, r: &InstanceResult| sweep::results_row(first + i, &points[i], r);
+    let row = |i: usize, r: &InstanceResult| def::results_row(first + i, &points[i], r);
     let outcome = run.run(
         backend,
         opts.fallback,
@@ -1033,19 +1031,19 @@ pub fn run_job_with(
     );
     report.finish();
     let (segments, computed) = match outcome {
-        Ok(runner::Outcome::Complete { segments, computed }) => (segments, computed),
-        Ok(runner::Outcome::Interrupted { done, total }) => {
+        Ok(chunked::Outcome::Complete { segments, computed }) => (segments, computed),
+        Ok(chunked::Outcome::Interrupted { done, total }) => {
             return Err(RunError::Interrupted {
                 dir: dir.display().to_string(),
                 done,
                 total,
             })
         }
-        Err(runner::RunError::Sim(e)) if !opts.resume => {
+        Err(chunked::RunError::Sim(e)) if !opts.resume => {
             cleanup();
             return Err(e.into());
         }
-        Err(runner::RunError::Integrity(e)) => return Err(e.into()),
+        Err(chunked::RunError::Integrity(e)) => return Err(e.into()),
         Err(e) => {
             return Err(RunError::Io {
                 path: dir.display().to_string(),
@@ -1061,7 +1059,7 @@ pub fn run_job_with(
     let t1 = SystemTime::now();
     let rpath = dir.join("results.csv");
     let text = std::fs::read_to_string(&rpath).map_err(|e| io_err(&rpath, e))?;
-    let table = crate::results::parse_results(&text, &rpath.display().to_string())?;
+    let table = crate::store::results::parse_results(&text, &rpath.display().to_string())?;
     if table.ids != ids.clone().collect::<Vec<_>>() {
         return Err(RunError::Io {
             path: rpath.display().to_string(),
@@ -1101,7 +1099,7 @@ pub fn run_job_with(
             let sids: Vec<usize> = local.iter().map(|&j| first + j).collect();
             let sample: Vec<_> = local.iter().map(|&j| batch.instances[j].clone()).collect();
             let mine: Vec<InstanceResult> = local.iter().map(|&j| results[j]).collect();
-            let v = crate::verify::Verify::run(vb, &sim, sample, &sids, &mine)
+            let v = crate::sweep::verify::Verify::run(vb, &sim, sample, &sids, &mine)
                 .map_err(RunError::Sim)?;
             eprintln!("{}", v.summary_line());
             warnings.extend(v.warning());
@@ -1135,14 +1133,14 @@ pub fn run_job_with(
     }
     // pareto
     if let (Some((a, b)), None) = (job.pareto, opts.shard) {
-        let front = sweep::pareto_front(&results, a, b);
+        let front = def::pareto_front(&results, a, b);
         let pts: Vec<Vec<Value>> = front
             .iter()
             .map(|&i| job.expanded.points[i].clone())
             .collect();
         let res: Vec<InstanceResult> = front.iter().map(|&i| results[i]).collect();
         write_atomically(&dir.join("pareto.csv"), |w| {
-            sweep::write_results(w, job.keys(), &pts, &res, Some(&front)).map_err(|e| e.to_string())
+            def::write_results(w, job.keys(), &pts, &res, Some(&front)).map_err(|e| e.to_string())
         })?;
         files.push("pareto.csv".into());
         let val = |r: &InstanceResult, k: usize| r.indices.map(|ix| ix.to_array()[k]);
@@ -1193,7 +1191,7 @@ pub fn run_job_with(
         "hexsweep_version": env!("CARGO_PKG_VERSION"),
         "command": "sweep",
         "config_file": job.file,
-        "config": sweep::resolved_config_json(&job.cfg),
+        "config": def::resolved_config_json(&job.cfg),
         "sweep": job.definition,
         "grid_order": "row-major: the first axis varies slowest",
         "swept_keys": job.keys(),
@@ -1201,8 +1199,8 @@ pub fn run_job_with(
         "config_hash": fp,
         "total_instances": total,
         "shard": opts.shard.map(|sh| serde_json::json!({"index": sh.index, "count": sh.count, "ids": [ids.start, ids.end]})),
-        "start": sweep::rfc3339(t0),
-        "end": sweep::rfc3339(t1),
+        "start": def::rfc3339(t0),
+        "end": def::rfc3339(t1),
         "instances": n,
         "dt": sim.dt,
         "diverged": diverged,
@@ -1219,12 +1217,12 @@ pub fn run_job_with(
         "files": files,
         "notes": notes,
     });
-    runner::fault("before-manifest");
+    chunked::fault("before-manifest");
     write_atomically(&dir.join("manifest.json"), |w| {
         serde_json::to_writer_pretty(&mut *w, &manifest).map_err(|e| e.to_string())?;
         w.write_all(b"\n").map_err(|e| e.to_string())
     })?;
-    runner::finish(dir).map_err(|e| io_err(dir, e))?;
+    chunked::finish(dir).map_err(|e| io_err(dir, e))?;
     Ok(Summary {
         instances: n,
         diverged,
@@ -1241,7 +1239,7 @@ pub fn run_job_with(
 }
 
 /// Which engine computed which ids (ids of the whole sweep).
-fn segments_json(segments: &[runner::Segment], first: usize) -> serde_json::Value {
+fn segments_json(segments: &[chunked::Segment], first: usize) -> serde_json::Value {
     segments
         .iter()
         .map(|s| serde_json::json!({"ids": [first + s.start, first + s.end], "backend": s.backend}))
@@ -1249,7 +1247,7 @@ fn segments_json(segments: &[runner::Segment], first: usize) -> serde_json::Valu
         .into()
 }
 
-/// Writes `path` atomically: `write` fills a buffer that `runner::write_atomic`
+/// Writes `path` atomically: `write` fills a buffer that `chunked::write_atomic`
 /// puts in place (temporary file, fsync, rename).
 pub fn write_atomically(
     path: &Path,
@@ -1257,7 +1255,7 @@ pub fn write_atomically(
 ) -> Result<(), RunError> {
     let mut bytes = Vec::new();
     write(&mut bytes).map_err(|e| io_err(path, e))?;
-    runner::write_atomic(path, &bytes).map_err(|e| io_err(path, e))
+    chunked::write_atomic(path, &bytes).map_err(|e| io_err(path, e))
 }
 
 fn symbol(name: &str) -> String {
@@ -1285,10 +1283,10 @@ fn fixed_note(job: &Job, fixed: &[(usize, Value)], dt: f64) -> Option<String> {
         parts.push(format!("other axes fixed at {}", fixed_parts.join(", ")));
     }
     let default = Config::default();
-    let changed: Vec<String> = crate::config::KEYS
+    let changed: Vec<String> = crate::model::config::KEYS
         .iter()
         .filter(|(k, kind)| {
-            *kind != crate::config::KeyKind::Global
+            *kind != crate::model::config::KeyKind::Global
                 && !job.keys().iter().any(|s| s == k)
                 && (job.cfg.get(k) != default.get(k)
                     || (k.starts_with("control.") && *k != "control.tau_max")
@@ -1553,7 +1551,7 @@ pub fn replot_into(
             let value = match v {
                 serde_json::Value::Number(n) => n.as_f64().map(Value::Num),
                 serde_json::Value::String(s) => {
-                    crate::config::Profile::parse(s).map(Value::Profile)
+                    crate::model::config::Profile::parse(s).map(Value::Profile)
                 }
                 _ => None,
             };
@@ -1581,7 +1579,7 @@ pub fn replot_into(
         file: rfile.clone(),
         message: e.to_string(),
     })?;
-    let results = crate::results::parse_results(&text, &rfile)?.results;
+    let results = crate::store::results::parse_results(&text, &rfile)?.results;
     if results.len() != job.expanded.points.len() {
         return Err(cerr(
             &rfile,
@@ -1683,13 +1681,13 @@ pub struct Ranked {
     pub objective: f64,
 }
 
-/// Ranks ok instances by the tuning objective (`sweep::tune_objective`),
+/// Ranks ok instances by the tuning objective (`def::tune_objective`),
 /// best first; diverged instances are excluded.
 pub fn rank(results: &[InstanceResult]) -> Vec<Ranked> {
     let mut v: Vec<Ranked> = results
         .iter()
         .enumerate()
-        .filter_map(|(id, r)| sweep::tune_objective(r).map(|objective| Ranked { id, objective }))
+        .filter_map(|(id, r)| def::tune_objective(r).map(|objective| Ranked { id, objective }))
         .collect();
     v.sort_by(|a, b| a.objective.total_cmp(&b.objective).then(a.id.cmp(&b.id)));
     v
@@ -1710,9 +1708,9 @@ mod tests {
                             Value::Num(i as f64)
                         } else {
                             Value::Profile(if i == 0 {
-                                crate::config::Profile::Cycloid
+                                crate::model::config::Profile::Cycloid
                             } else {
-                                crate::config::Profile::Sinusoid
+                                crate::model::config::Profile::Sinusoid
                             })
                         }
                     })
@@ -1800,7 +1798,7 @@ mod tests {
             let mut v = [1.0; 8];
             v[4] = e;
             v[5] = 0.0;
-            InstanceResult::ok(crate::batch::Indices::from_array(v), 0.3)
+            InstanceResult::ok(crate::backend::batch::Indices::from_array(v), 0.3)
         };
         let res = vec![r(3.0), InstanceResult::diverged(0.1, 0.2), r(1.0), r(2.0)];
         let ids: Vec<usize> = rank(&res).iter().map(|x| x.id).collect();

@@ -24,9 +24,9 @@ pub(crate) mod math;
 
 use rayon::prelude::*;
 
-use crate::batch::{Backend, Batch, InstanceResult, Progress};
-use crate::config::Params;
+use crate::backend::batch::{Backend, Batch, InstanceResult, Progress};
 use crate::error::SimError;
+use crate::model::config::Params;
 use kernel::{Block, CHUNK};
 use lanes::W;
 
@@ -183,8 +183,8 @@ impl CpuBackend {
 }
 
 impl Backend for CpuBackend {
-    fn kind(&self) -> crate::batch::BackendKind {
-        crate::batch::BackendKind::Cpu
+    fn kind(&self) -> crate::backend::batch::BackendKind {
+        crate::backend::batch::BackendKind::Cpu
     }
 
     fn describe(&self) -> String {

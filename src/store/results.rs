@@ -1,7 +1,7 @@
 //! Reading a `results.csv` back (for plots after a resumed run, and for
 //! merging shards).
 
-use crate::batch::{Indices, InstanceResult, Status, INDEX_NAMES};
+use crate::backend::batch::{Indices, InstanceResult, Status, INDEX_NAMES};
 use crate::error::ConfigError;
 
 /// A parsed results file.

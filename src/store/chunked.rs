@@ -34,7 +34,7 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
-use crate::batch::{Backend, Batch, InstanceResult, Progress};
+use crate::backend::batch::{Backend, Batch, InstanceResult, Progress};
 use crate::error::{IntegrityError, SimError};
 
 /// The partial results file.
@@ -627,7 +627,7 @@ impl ChunkedRun<'_> {
 mod tests {
     use super::*;
     use crate::catalogue::parity_set;
-    use crate::config::SimSettings;
+    use crate::model::config::SimSettings;
     use std::sync::atomic::AtomicUsize;
 
     /// A backend that returns canned results and can be told to fail.

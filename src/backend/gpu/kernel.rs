@@ -6,14 +6,14 @@ use std::borrow::Cow;
 use wgpu::util::DeviceExt;
 
 use super::layout::{GpuAcc, GpuControl, GpuGlobals, GpuParams, GpuState, Real};
-use crate::backends::Precision;
+use crate::backend::select::Precision;
 use crate::error::SimError;
 
 /// Invocations per workgroup of `step_chunk` (its `@workgroup_size`).
 pub const WORKGROUP_SIZE: usize = 64;
 
 /// The kernel source, shared by both precisions.
-pub const HEXAPOD_WGSL: &str = include_str!("../../shaders/hexapod.wgsl");
+pub const HEXAPOD_WGSL: &str = include_str!("../../../shaders/hexapod.wgsl");
 
 /// The precision prelude: the `real` alias, its largest finite value and the
 /// trigonometric functions. Both precisions use the shader's own polynomial

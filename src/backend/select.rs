@@ -1,8 +1,8 @@
 //! Backend selection: `--backend auto|gpu|cpu|reference`.
 
-use crate::batch::Backend;
+use crate::backend::batch::Backend;
+use crate::backend::reference::ReferenceBackend;
 use crate::error::SimError;
-use crate::reference::ReferenceBackend;
 
 /// The backend a command asks for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
@@ -46,15 +46,17 @@ pub struct BackendOptions {
 pub fn select(choice: BackendChoice, opts: &BackendOptions) -> Result<Box<dyn Backend>, SimError> {
     match choice {
         BackendChoice::Reference => Ok(Box::new(ReferenceBackend)),
-        BackendChoice::Cpu => Ok(Box::new(crate::cpu::CpuBackend::new(opts.threads)?)),
-        BackendChoice::Gpu => Ok(Box::new(crate::gpu::GpuBackend::new(opts)?)),
-        BackendChoice::Auto => match crate::gpu::GpuBackend::new_hardware(opts) {
+        BackendChoice::Cpu => Ok(Box::new(crate::backend::cpu::CpuBackend::new(
+            opts.threads,
+        )?)),
+        BackendChoice::Gpu => Ok(Box::new(crate::backend::gpu::GpuBackend::new(opts)?)),
+        BackendChoice::Auto => match crate::backend::gpu::GpuBackend::new_hardware(opts) {
             Ok(g) => {
                 eprintln!("backend: gpu ({})", g.describe());
                 Ok(Box::new(g))
             }
             Err(why) => {
-                let cpu = crate::cpu::CpuBackend::new(opts.threads)?;
+                let cpu = crate::backend::cpu::CpuBackend::new(opts.threads)?;
                 eprintln!("backend: {} (no hardware GPU: {why})", cpu.describe());
                 Ok(Box::new(cpu))
             }
@@ -65,7 +67,7 @@ pub fn select(choice: BackendChoice, opts: &BackendOptions) -> Result<Box<dyn Ba
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::batch::BackendKind;
+    use crate::backend::batch::BackendKind;
 
     #[test]
     fn selected_backends_say_their_kind() {

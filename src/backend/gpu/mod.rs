@@ -31,8 +31,8 @@ mod helper_tests;
 pub mod kernel;
 pub mod layout;
 
-use crate::backends::{BackendOptions, Precision};
-use crate::batch::{Backend, Batch, InstanceResult, Progress, Windows};
+use crate::backend::batch::{Backend, Batch, InstanceResult, Progress, Windows};
+use crate::backend::select::{BackendOptions, Precision};
 use crate::error::SimError;
 use layout::{GpuControl, GpuParams, GpuState, Real};
 
@@ -289,12 +289,12 @@ impl GpuBackend {
     /// happens here and not in the first batch.
     fn warm_up(&self) -> Result<(), SimError> {
         self.probe_compensated_sum(1)?;
-        let sim = crate::config::SimSettings {
+        let sim = crate::model::config::SimSettings {
             dt: 1e-3,
             warmup_cycles: 0.0,
             eval_cycles: 1e-3,
         };
-        let batch = Batch::new(sim, vec![crate::config::Params::default()]);
+        let batch = Batch::new(sim, vec![crate::model::config::Params::default()]);
         self.run(&batch, &|_| {})?;
         Ok(())
     }
@@ -454,8 +454,8 @@ impl GpuBackend {
 }
 
 impl Backend for GpuBackend {
-    fn kind(&self) -> crate::batch::BackendKind {
-        crate::batch::BackendKind::Gpu
+    fn kind(&self) -> crate::backend::batch::BackendKind {
+        crate::backend::batch::BackendKind::Gpu
     }
 
     fn describe(&self) -> String {

@@ -3,8 +3,8 @@
 
 use std::io::Write;
 
+use crate::backend::reference::StepRecord;
 use crate::model::N_LEGS;
-use crate::reference::StepRecord;
 
 /// Column names: `t`, then per leg i the desired and actual hip and foot,
 /// joint angles, τ_C, τ_m, ground force and contact flag.
@@ -83,7 +83,7 @@ impl<W: Write> TraceWriter<W> {
 mod tests {
     #[test]
     fn every_column_is_documented() {
-        let doc = include_str!("../docs/TRACE.md");
+        let doc = include_str!("../../docs/TRACE.md");
         assert_eq!(super::header().len(), 115);
         for name in super::header() {
             let base = name.split('_').next().unwrap();

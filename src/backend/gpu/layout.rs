@@ -7,7 +7,7 @@
 
 use bytemuck::{Pod, Zeroable};
 
-use crate::config::{Params, Profile};
+use crate::model::config::{Params, Profile};
 use crate::model::gait::{hip_offset, phase};
 use crate::model::N_LEGS;
 
@@ -126,7 +126,7 @@ pub struct GpuControl {
 /// The contact mask of step 0: foot i in contact when its y_F < 0 in the f64
 /// initial state (computed as the reference computes it).
 pub fn first_contact(p: &Params, dt: f64) -> u32 {
-    let sim = crate::reference::ReferenceSim::new(p, dt);
+    let sim = crate::backend::reference::ReferenceSim::new(p, dt);
     sim.legs
         .iter()
         .enumerate()
@@ -234,7 +234,7 @@ impl<R: Real> GpuState<R> {
     /// The initial state of docs/MODEL.md §8 (computed in f64 by the
     /// reference), x relative to the nominal hip, split into hi + lo.
     pub fn initial(p: &Params, dt: f64) -> Self {
-        let sim = crate::reference::ReferenceSim::new(p, dt);
+        let sim = crate::backend::reference::ReferenceSim::new(p, dt);
         let mut s = GpuState {
             q: [R::default(); 24],
             q_lo: [R::default(); 24],
@@ -275,9 +275,9 @@ impl<R: Real> GpuAcc<R> {
         }
     }
     /// The sums as `IndexSums` (hi + lo in f64).
-    pub fn to_sums(&self) -> crate::batch::IndexSums {
+    pub fn to_sums(&self) -> crate::backend::batch::IndexSums {
         let v = |n: usize| self.sum[n].to_f64() + self.lo[n].to_f64();
-        crate::batch::IndexSums {
+        crate::backend::batch::IndexSums {
             energy: v(0),
             torque_sq: v(1),
             hip_force_sq: v(2),

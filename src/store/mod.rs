@@ -1,0 +1,9 @@
+//! Where results go, treated like a database's files: the chunked durable
+//! run (`chunked`), the results CSV (`results`), the folder lock (`lock`),
+//! shards (`shard`) and their merge (`merge`).
+
+pub mod chunked;
+pub mod lock;
+pub mod merge;
+pub mod results;
+pub mod shard;
