@@ -5,7 +5,7 @@
 use rand::{Rng, SeedableRng};
 
 use crate::backend::batch::Batch;
-use crate::model::config::{Params, Profile, SimSettings};
+use crate::model::params::{Params, Profile, SimSettings};
 
 /// `n` parameter sets drawn uniformly across the ranges of the paper's study
 /// (kp 1000–4000, kd 20–100, kf_low 0.2–0.95, kf_high 0.5–1, foot_threshold
@@ -77,8 +77,8 @@ pub fn perturbed(batch: &Batch, eps: f64, seed: u64) -> Batch {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let mut b = batch.clone();
     for p in &mut b.instances {
-        for (key, _) in crate::model::config::KEYS {
-            if let Some(v) = p.number_mut(key) {
+        for key in crate::model::keys::KEYS {
+            if let Some(v) = p.number_mut(key.name) {
                 *v *= 1.0 + eps * rng.random_range(-1.0..1.0);
             }
         }

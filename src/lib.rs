@@ -26,6 +26,8 @@ pub mod run;
 pub mod store;
 pub mod sweep;
 
-pub use backend::batch::{Backend, Batch, Indices, InstanceResult, Status, INDEX_NAMES};
+pub use backend::batch::{Backend, Batch, InstanceResult, Status};
 pub use error::{ConfigError, IntegrityError, SimError};
-pub use model::config::{Config, Params, Profile, SimSettings, StepSettings};
+pub use model::config::Config;
+pub use model::indices::{Indices, INDEX_NAMES};
+pub use model::params::{Params, Profile, SimSettings, StepSettings};

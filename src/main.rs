@@ -8,14 +8,15 @@ use std::time::Instant;
 use anyhow::Context;
 use clap::{Parser, Subcommand};
 
-use hexsweep::backend::batch::{Batch, InstanceResult, INDEX_NAMES};
+use hexsweep::backend::batch::{Batch, InstanceResult};
 use hexsweep::backend::reference;
 use hexsweep::backend::select::{self, BackendChoice, BackendOptions, Precision};
 use hexsweep::error::{ConfigError, IntegrityError, SimError};
 use hexsweep::model::config::Config;
+use hexsweep::model::indices::INDEX_NAMES;
 use hexsweep::report::trace::TraceWriter;
 // sweep, figures and tune commands
-use hexsweep::model::config::Value;
+use hexsweep::model::params::Value;
 use hexsweep::report::figures;
 use hexsweep::run::{self, Job, JobOptions, RunError};
 

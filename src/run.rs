@@ -12,9 +12,11 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Mutex;
 use std::time::{Instant, SystemTime};
 
-use crate::backend::batch::{Backend, Batch, InstanceResult, Status, INDEX_NAMES};
+use crate::backend::batch::{Backend, Batch, InstanceResult, Status};
 use crate::error::{ConfigError, IntegrityError, SimError};
-use crate::model::config::{parse_cli_value, Config, Value};
+use crate::model::config::{parse_cli_value, Config};
+use crate::model::indices::INDEX_NAMES;
+use crate::model::params::Value;
 use crate::report::plot::{self, Curve, Heatmap, LineFigure, Panel, PlotError, Scatter};
 use crate::store::chunked;
 use crate::store::shard::Shard;
@@ -209,8 +211,8 @@ impl Job {
                         let values = distinct_values(ex.points.iter().map(|p| &p[a]));
                         AxisInfo {
                             key: k.clone(),
-                            numeric: crate::model::config::key_kind(k)
-                                != Some(crate::model::config::KeyKind::Profile),
+                            numeric: crate::model::keys::key_kind(k)
+                                != Some(crate::model::keys::KeyKind::Profile),
                             values,
                             log: false,
                         }
@@ -1283,10 +1285,11 @@ fn fixed_note(job: &Job, fixed: &[(usize, Value)], dt: f64) -> Option<String> {
         parts.push(format!("other axes fixed at {}", fixed_parts.join(", ")));
     }
     let default = Config::default();
-    let changed: Vec<String> = crate::model::config::KEYS
+    let changed: Vec<String> = crate::model::keys::KEYS
         .iter()
+        .map(|key| (key.name, key.kind))
         .filter(|(k, kind)| {
-            *kind != crate::model::config::KeyKind::Global
+            *kind != crate::model::keys::KeyKind::Global
                 && !job.keys().iter().any(|s| s == k)
                 && (job.cfg.get(k) != default.get(k)
                     || (k.starts_with("control.") && *k != "control.tau_max")
@@ -1551,7 +1554,7 @@ pub fn replot_into(
             let value = match v {
                 serde_json::Value::Number(n) => n.as_f64().map(Value::Num),
                 serde_json::Value::String(s) => {
-                    crate::model::config::Profile::parse(s).map(Value::Profile)
+                    crate::model::params::Profile::parse(s).map(Value::Profile)
                 }
                 _ => None,
             };
@@ -1708,9 +1711,9 @@ mod tests {
                             Value::Num(i as f64)
                         } else {
                             Value::Profile(if i == 0 {
-                                crate::model::config::Profile::Cycloid
+                                crate::model::params::Profile::Cycloid
                             } else {
-                                crate::model::config::Profile::Sinusoid
+                                crate::model::params::Profile::Sinusoid
                             })
                         }
                     })
@@ -1798,7 +1801,7 @@ mod tests {
             let mut v = [1.0; 8];
             v[4] = e;
             v[5] = 0.0;
-            InstanceResult::ok(crate::backend::batch::Indices::from_array(v), 0.3)
+            InstanceResult::ok(crate::model::indices::Indices::from_array(v), 0.3)
         };
         let res = vec![r(3.0), InstanceResult::diverged(0.1, 0.2), r(1.0), r(2.0)];
         let ids: Vec<usize> = rank(&res).iter().map(|x| x.id).collect();

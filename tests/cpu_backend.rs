@@ -10,7 +10,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use common::*;
 use hexsweep::backend::batch::{Backend, Batch, InstanceResult, Status};
 use hexsweep::backend::cpu::{CpuBackend, Isa};
-use hexsweep::model::config::Params;
+use hexsweep::model::params::Params;
 
 /// 11 instances (not a multiple of the lane width) of different cycle
 /// times, one of which collapses (kf_low = 0).

@@ -2,7 +2,8 @@
 //! parser and validator never panic; every rejection is an error that names
 //! the file.
 
-use hexsweep::model::config::{Config, KEYS};
+use hexsweep::model::config::Config;
+use hexsweep::model::keys::KEYS;
 use proptest::prelude::*;
 
 fn value() -> impl Strategy<Value = String> {
@@ -24,7 +25,7 @@ fn value() -> impl Strategy<Value = String> {
 fn key() -> impl Strategy<Value = (String, String)> {
     prop_oneof![
         (0..KEYS.len()).prop_map(|i| {
-            let (s, k) = KEYS[i].0.split_once('.').unwrap();
+            let (s, k) = KEYS[i].name.split_once('.').unwrap();
             (s.to_string(), k.to_string())
         }),
         ("[a-z]{1,8}", "[a-z_]{1,10}"),
@@ -75,7 +76,7 @@ proptest! {
     #[test]
     fn set_assignments_never_panic(k in 0..KEYS.len(), v in "\\PC{0,20}", junk in "\\PC{0,20}") {
         let mut cfg = Config::default();
-        for a in [format!("{}={v}", KEYS[k].0), junk.clone(), format!("{junk}={v}")] {
+        for a in [format!("{}={v}", KEYS[k].name), junk.clone(), format!("{junk}={v}")] {
             if let Err(e) = cfg.apply_set(&a) {
                 prop_assert!(e.to_string().starts_with("--set"));
             }

@@ -8,7 +8,7 @@ use common::*;
 use hexsweep::backend::batch::{Backend, Batch, Status};
 use hexsweep::backend::gpu::{list_adapters, GpuBackend, GpuOptions};
 use hexsweep::backend::select::{BackendOptions, Precision};
-use hexsweep::model::config::{Params, SimSettings};
+use hexsweep::model::params::{Params, SimSettings};
 
 fn gpu(precision: Precision, options: GpuOptions) -> Option<GpuBackend> {
     let opts = BackendOptions {

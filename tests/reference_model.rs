@@ -3,12 +3,12 @@
 
 use hexsweep::backend::batch::Status;
 use hexsweep::backend::reference::{simulate, ReferenceSim};
-use hexsweep::model::config::{Params, Profile, SimSettings};
 use hexsweep::model::dynamics::{
     coriolis, kinetic_energy, mass_matrix, potential_energy, LegInertia,
 };
 use hexsweep::model::forces::body_spring_energy;
 use hexsweep::model::kinematics::{foot_from_hip, inverse_kinematics};
+use hexsweep::model::params::{Params, Profile, SimSettings};
 use hexsweep::model::N_LEGS;
 use hexsweep::Indices;
 use nalgebra::{Matrix4, Vector2, Vector4};

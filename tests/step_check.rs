@@ -6,10 +6,11 @@
 
 mod common;
 
-use hexsweep::backend::batch::{Backend, Batch, InstanceResult, Progress, Status, INDEX_NAMES};
+use hexsweep::backend::batch::{Backend, Batch, InstanceResult, Progress, Status};
 use hexsweep::backend::cpu::CpuBackend;
 use hexsweep::error::SimError;
-use hexsweep::model::config::{Params, SimSettings, StepSettings};
+use hexsweep::model::indices::INDEX_NAMES;
+use hexsweep::model::params::{Params, SimSettings, StepSettings};
 use hexsweep::sweep::step_check::{
     noise_floor, run_ladder, stability_limit, SampleRuns, StepCheck,
 };

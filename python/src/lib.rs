@@ -13,8 +13,9 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use hexsweep::backend::select::{BackendChoice, BackendOptions, Precision};
-use hexsweep::model::config::{key_kind, KeyKind, Value, KEYS};
-use hexsweep::run::{self, Job, JobOptions, RunError, RunOptions};
+use hexsweep::model::keys::{key_kind, KeyKind, KEYS};
+use hexsweep::model::params::Value;
+use hexsweep::run::{self as sweep_run, Job, JobOptions, RunError, RunOptions};
 use hexsweep::sweep::step_check;
 use hexsweep::{Backend, Batch, InstanceResult, Status, INDEX_NAMES};
 
@@ -199,7 +200,7 @@ impl NativeConfig {
             Some(v) => value_to_py(py, &v),
             None => Err(ConfigError::new_err(format!(
                 "{key}: {}",
-                hexsweep::model::config::unknown_key_message(key)
+                hexsweep::model::keys::unknown_key_message(key)
             ))),
         }
     }
@@ -207,8 +208,8 @@ impl NativeConfig {
     /// Every key and its value.
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
-        for (k, _) in KEYS {
-            d.set_item(*k, self.get(py, k)?)?;
+        for k in KEYS.iter().map(|key| key.name) {
+            d.set_item(k, self.get(py, k)?)?;
         }
         Ok(d)
     }
@@ -235,13 +236,14 @@ impl NativeConfig {
 fn keys<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
     let cfg = NativeConfig::new();
     let out = PyList::empty(py);
-    for (k, kind) in KEYS {
-        let kind = match kind {
+    for key in KEYS {
+        let k = key.name;
+        let kind = match key.kind {
             KeyKind::Number => "number",
             KeyKind::Profile => "profile",
             KeyKind::Global => "global",
         };
-        out.append((*k, kind, cfg.get(py, k)?))?;
+        out.append((k, kind, cfg.get(py, k)?))?;
     }
     Ok(out)
 }
@@ -363,7 +365,7 @@ fn run_chunked(
     let full = Batch::new(sim.clone(), Vec::new());
     let n = batch.instances.len();
     let steps: Vec<u64> = (0..n)
-        .map(|i| hexsweep::backend::batch::Windows::new(&batch.instances[i], &sim).total())
+        .map(|i| hexsweep::model::params::Windows::new(&batch.instances[i], &sim).total())
         .collect();
     let total: u64 = steps.iter().sum();
     let mut results = Vec::with_capacity(n);
@@ -694,7 +696,7 @@ fn sweep<'py>(
     let mut interrupted: Option<PyErr> = None;
     let summary = std::thread::scope(|s| {
         let h = s.spawn(|| {
-            run::run_job_with(
+            sweep_run::run_job_with(
                 &job,
                 bref,
                 &dir,

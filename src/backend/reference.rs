@@ -4,23 +4,18 @@
 
 use nalgebra::{Vector2, Vector4};
 
-use crate::backend::batch::{Backend, Batch, IndexSums, InstanceResult, Progress, Windows};
+use crate::backend::batch::{Backend, Batch, InstanceResult, Progress};
 use crate::error::SimError;
-use crate::model::config::{Params, SimSettings};
 use crate::model::control::{cascade, Torques};
 use crate::model::dynamics::{coriolis, gravity, mass_matrix, LegInertia};
-use crate::model::forces::{body_forces, ground_force, Contact};
+use crate::model::forces::{body_forces, ground_force};
 use crate::model::gait::{desired_foot, desired_hip, Desired};
-use crate::model::kinematics::{foot_jacobian, foot_position, joint_velocity};
+use crate::model::indices::IndexSums;
+use crate::model::kinematics::{foot_jacobian, foot_position};
+use crate::model::params::Windows;
+use crate::model::params::{Params, SimSettings};
+use crate::model::state::{clearance, desired_joints, initial_state, LegState};
 use crate::model::N_LEGS;
-
-/// The state of one leg: q = [x_H, y_H, θ1, θ2], q̇, and its contact.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct LegState {
-    pub q: Vector4<f64>,
-    pub qd: Vector4<f64>,
-    pub contact: Contact,
-}
 
 /// Everything computed for one leg in one step, before the update.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -48,19 +43,6 @@ pub struct StepRecord {
     pub legs: [LegRecord; N_LEGS],
 }
 
-/// IK of docs/MODEL.md §4 at the desired hip and foot. cos θ2 is clamped
-/// to [−1, 1]: configs are checked for reach over the whole cycle before a
-/// run, so the clamp only absorbs rounding at full extension.
-pub fn desired_joints(p: &Params, hip: &Desired, foot: &Desired) -> (Vector2<f64>, Vector2<f64>) {
-    let r = foot.pos - hip.pos;
-    let (l1, l2) = (p.l1, p.l2);
-    let cos2 = ((r.norm_squared() - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)).clamp(-1.0, 1.0);
-    let th2 = -cos2.acos();
-    let th1 = r.x.atan2(-r.y) - (l2 * th2.sin()).atan2(l1 + l2 * th2.cos());
-    let thd = joint_velocity(l1, l2, th1, th2, foot.vel - hip.vel);
-    (Vector2::new(th1, th2), thd)
-}
-
 /// One instance simulated by the reference.
 #[derive(Clone, Debug)]
 pub struct ReferenceSim {
@@ -78,16 +60,7 @@ impl ReferenceSim {
     /// The initial state of docs/MODEL.md §8: hips at their desired
     /// positions and velocities, joints from the IK at t = 0, no contact.
     pub fn new(p: &Params, dt: f64) -> Self {
-        let legs = std::array::from_fn(|i| {
-            let hip = desired_hip(p, i, 0.0);
-            let foot = desired_foot(p, i, 0.0);
-            let (th, thd) = desired_joints(p, &hip, &foot);
-            LegState {
-                q: Vector4::new(hip.pos.x, hip.pos.y, th.x, th.y),
-                qd: Vector4::new(hip.vel.x, hip.vel.y, thd.x, thd.y),
-                contact: Contact::default(),
-            }
-        });
+        let legs = initial_state(p);
         ReferenceSim {
             p: p.clone(),
             inertia: LegInertia::new(p),
@@ -113,7 +86,7 @@ impl ReferenceSim {
 
     /// The lowest hip or knee height of the current state (m).
     pub fn clearance(&self) -> f64 {
-        crate::backend::batch::clearance(self.p.l1, self.legs.iter().map(|l| (l.q[1], l.q[2])))
+        clearance(self.p.l1, self.legs.iter().map(|l| (l.q[1], l.q[2])))
     }
 
     /// Performs step k (docs/MODEL.md §8, items 1–3 and 5) and returns the

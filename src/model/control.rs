@@ -3,7 +3,7 @@
 
 use nalgebra::{Matrix2x4, Vector2};
 
-use crate::model::config::Params;
+use crate::model::params::Params;
 
 /// Torques of one leg at one step.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -7,7 +7,7 @@
 use nalgebra::{Matrix4, Vector4};
 
 use super::{G, N_LEGS};
-use crate::model::config::Params;
+use crate::model::params::Params;
 
 /// The mass properties of one leg with its hip segment.
 #[derive(Clone, Copy, Debug, PartialEq)]

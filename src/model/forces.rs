@@ -4,7 +4,7 @@
 use nalgebra::Vector2;
 
 use super::N_LEGS;
-use crate::model::config::Params;
+use crate::model::params::Params;
 
 /// The seven spring–dashpots of the body: along each side and across.
 pub const BODY_EDGES: [(usize, usize); 7] =

@@ -3,7 +3,7 @@
 use nalgebra::Vector2;
 
 use super::{row, side};
-use crate::model::config::{Params, Profile};
+use crate::model::params::{Params, Profile};
 
 /// Nominal hip offset along the body: X_i = (1 − row(i))·S_P.
 pub fn hip_offset(p: &Params, i: usize) -> f64 {

@@ -46,14 +46,30 @@ pub fn foot_jacobian(l1: f64, l2: f64, q: &Vector4<f64>) -> Matrix2x4<f64> {
 /// The joint angles that put the foot at `r` from the hip, forward knee
 /// (θ2 ≤ 0), or `None` when |r| is out of reach (cos θ2 outside [−1, 1]).
 pub fn inverse_kinematics(l1: f64, l2: f64, r: Vector2<f64>) -> Option<(f64, f64)> {
-    let d2 = r.norm_squared();
-    let cos2 = (d2 - l1 * l1 - l2 * l2) / (2.0 * l1 * l2);
-    if !(-1.0..=1.0).contains(&cos2) {
-        return None;
-    }
+    let cos2 = knee_cosine(l1, l2, r);
+    (-1.0..=1.0)
+        .contains(&cos2)
+        .then(|| angles_from_knee_cosine(l1, l2, r, cos2))
+}
+
+/// `inverse_kinematics` with cos θ2 clamped to [−1, 1], for a target known
+/// to be within reach up to rounding (the desired joints: configs are
+/// checked for reach over the whole cycle before a run, so the clamp only
+/// absorbs rounding at full extension).
+pub fn inverse_kinematics_clamped(l1: f64, l2: f64, r: Vector2<f64>) -> (f64, f64) {
+    angles_from_knee_cosine(l1, l2, r, knee_cosine(l1, l2, r).clamp(-1.0, 1.0))
+}
+
+/// cos θ2 = (|r|² − L1² − L2²) / (2·L1·L2).
+fn knee_cosine(l1: f64, l2: f64, r: Vector2<f64>) -> f64 {
+    (r.norm_squared() - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)
+}
+
+/// θ2 = −acos(cos θ2) (forward knee), θ1 = atan2(x, −y) − atan2(L2·sin θ2, L1 + L2·cos θ2).
+fn angles_from_knee_cosine(l1: f64, l2: f64, r: Vector2<f64>, cos2: f64) -> (f64, f64) {
     let th2 = -cos2.acos();
     let th1 = r.x.atan2(-r.y) - (l2 * th2.sin()).atan2(l1 + l2 * th2.cos());
-    Some((th1, th2))
+    (th1, th2)
 }
 
 /// Joint velocities θ̇ = J_r⁻¹·ṙ at the angles θ (Cramer's rule on the 2×2).

@@ -7,8 +7,13 @@ pub mod control;
 pub mod dynamics;
 pub mod forces;
 pub mod gait;
+pub mod indices;
+pub mod keys;
 pub mod kinematics;
+pub mod params;
 pub mod stability;
+pub mod state;
+pub mod validate;
 
 /// Number of legs.
 pub const N_LEGS: usize = 6;

@@ -18,11 +18,11 @@
 
 use nalgebra::Vector4;
 
-use crate::backend::reference::desired_joints;
-use crate::model::config::Params;
 use crate::model::dynamics::{mass_matrix, LegInertia};
 use crate::model::gait::{desired_foot, desired_hip};
 use crate::model::kinematics::foot_jacobian;
+use crate::model::params::Params;
+use crate::model::state::desired_joints;
 
 /// The tightest step-size limit of an instance and what sets it.
 #[derive(Clone, Debug, PartialEq)]

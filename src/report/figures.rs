@@ -17,7 +17,9 @@ use std::path::Path;
 use crate::backend::batch::{Backend, InstanceResult};
 use crate::backend::reference;
 use crate::error::ConfigError;
-use crate::model::config::{validate_sim, Config, Params, Profile, SimSettings, Value};
+use crate::model::config::Config;
+use crate::model::params::{Params, Profile, SimSettings, Value};
+use crate::model::validate::validate_sim;
 use crate::report::plot::{self, Curve, LineFigure, Panel};
 use crate::run::{self, RunError};
 use crate::sweep::def::{self, linspace, Scale};
@@ -221,7 +223,7 @@ pub fn draw_all(
     sched.kf_high = 0.9;
     sched.foot_threshold = 0.01;
     for p in [&cyc, &sin, &sched] {
-        crate::model::config::validate_params(p, &cfg.sim, "figures", None)?;
+        crate::model::validate::validate_params(p, &cfg.sim, "figures", None)?;
     }
     eprintln!("figures: time series (reference, dt = {} s)", cfg.sim.dt);
     let sim = &cfg.sim;
@@ -306,7 +308,7 @@ pub fn draw_all(
         let panels = names
             .iter()
             .map(|name| {
-                let k = crate::backend::batch::INDEX_NAMES
+                let k = crate::model::indices::INDEX_NAMES
                     .iter()
                     .position(|x| x == name)
                     .expect("index name");

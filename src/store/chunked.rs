@@ -627,7 +627,7 @@ impl ChunkedRun<'_> {
 mod tests {
     use super::*;
     use crate::catalogue::parity_set;
-    use crate::model::config::SimSettings;
+    use crate::model::params::SimSettings;
     use std::sync::atomic::AtomicUsize;
 
     /// A backend that returns canned results and can be told to fail.

@@ -1,8 +1,9 @@
 //! Reading a `results.csv` back (for plots after a resumed run, and for
 //! merging shards).
 
-use crate::backend::batch::{Indices, InstanceResult, Status, INDEX_NAMES};
+use crate::backend::batch::{InstanceResult, Status};
 use crate::error::ConfigError;
+use crate::model::indices::{Indices, INDEX_NAMES};
 
 /// A parsed results file.
 #[derive(Clone, Debug)]

@@ -29,12 +29,13 @@ use std::fmt;
 
 use serde::Serialize;
 
-use crate::backend::batch::{Batch, InstanceResult, INDEX_NAMES};
+use crate::backend::batch::{Batch, InstanceResult};
 use crate::error::ConfigError;
-use crate::model::config::{
-    key_kind, parse_cli_value, unknown_key_message, validate_params, Config, KeyKind, Profile,
-    Value,
-};
+use crate::model::config::{parse_cli_value, Config};
+use crate::model::indices::INDEX_NAMES;
+use crate::model::keys::{key_kind, unknown_key_message, KeyKind};
+use crate::model::params::{Profile, Value};
+use crate::model::validate::validate_params;
 
 /// The largest number of instances one sweep may expand into.
 pub const MAX_INSTANCES: usize = 50_000_000;
@@ -832,7 +833,7 @@ pub fn expand_config(cfg: &Config, file: &str) -> Result<(SweepDef, Expanded), C
 /// allocator).
 pub fn bytes_per_instance(axes: usize) -> u64 {
     use std::mem::size_of;
-    let b = size_of::<crate::model::config::Params>()
+    let b = size_of::<crate::model::params::Params>()
         + size_of::<Vec<Value>>()
         + axes * size_of::<Value>()
         + 2 * size_of::<InstanceResult>()
@@ -1006,8 +1007,8 @@ pub fn value_json(v: &Value) -> serde_json::Value {
 /// §12.
 pub fn resolved_config_json(cfg: &Config) -> serde_json::Value {
     let mut m = serde_json::Map::new();
-    for (k, _) in crate::model::config::KEYS {
-        if *k == "sim.dt" && cfg.step.auto_dt {
+    for k in crate::model::keys::KEYS.iter().map(|key| key.name) {
+        if k == "sim.dt" && cfg.step.auto_dt {
             m.insert(k.to_string(), "auto".into());
         } else if let Some(v) = cfg.get(k) {
             m.insert(k.to_string(), value_json(&v));
@@ -1045,7 +1046,7 @@ pub fn rfc3339(t: std::time::SystemTime) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::backend::batch::Indices;
+    use crate::model::indices::Indices;
 
     fn def(text: &str) -> Result<SweepDef, ConfigError> {
         let cfg = Config::from_toml_str(text, "t.toml")?;

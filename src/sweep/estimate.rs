@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use crate::backend::batch::{Backend, Batch};
 use crate::error::SimError;
-use crate::model::config::SimSettings;
+use crate::model::params::SimSettings;
 
 /// Sweeps above this many instance-steps state their estimated time and ask
 /// for confirmation (`--yes` when not interactive).

@@ -13,9 +13,10 @@
 
 use serde::Serialize;
 
-use crate::backend::batch::{Backend, Batch, InstanceResult, INDEX_NAMES};
+use crate::backend::batch::{Backend, Batch, InstanceResult};
 use crate::error::SimError;
-use crate::model::config::{Params, SimSettings, StepSettings, Value};
+use crate::model::indices::INDEX_NAMES;
+use crate::model::params::{Params, SimSettings, StepSettings, Value};
 
 /// Instances sampled by default.
 pub const DEFAULT_SAMPLES: usize = 32;
@@ -664,7 +665,7 @@ pub fn check_run(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::backend::batch::Indices;
+    use crate::model::indices::Indices;
 
     fn ok(v: f64) -> InstanceResult {
         InstanceResult::ok(Indices::from_array([v; 8]), 0.5)

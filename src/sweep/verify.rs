@@ -5,9 +5,10 @@
 
 use serde::Serialize;
 
-use crate::backend::batch::{Backend, Batch, InstanceResult, INDEX_NAMES};
+use crate::backend::batch::{Backend, Batch, InstanceResult};
 use crate::error::SimError;
-use crate::model::config::{Params, SimSettings};
+use crate::model::indices::INDEX_NAMES;
+use crate::model::params::{Params, SimSettings};
 
 /// Instances verified by default.
 pub const DEFAULT_VERIFY: usize = 8;

@@ -3,8 +3,9 @@
 //! conformance suite of every backend.
 #![allow(dead_code)]
 
-use hexsweep::backend::batch::{Batch, InstanceResult, Status, INDEX_NAMES};
-use hexsweep::model::config::{Params, SimSettings};
+use hexsweep::backend::batch::{Batch, InstanceResult, Status};
+use hexsweep::model::indices::INDEX_NAMES;
+use hexsweep::model::params::{Params, SimSettings};
 
 /// Relative tolerance of every index but tau_p, f32 backends against the f64
 /// reference.

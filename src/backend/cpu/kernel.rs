@@ -19,10 +19,12 @@
 
 use super::lanes::{Lanes, E, M, V, W};
 use super::math::{atan2, sincos, sincos_quarter};
-use crate::backend::batch::{IndexSums, Status, Windows};
-use crate::backend::reference::desired_joints;
-use crate::model::config::{Params, Profile, SimSettings};
+use crate::backend::batch::Status;
 use crate::model::gait::{desired_foot, desired_hip, phase};
+use crate::model::indices::IndexSums;
+use crate::model::params::Windows;
+use crate::model::params::{Params, Profile, SimSettings};
+use crate::model::state::desired_joints;
 use crate::model::{G, N_LEGS};
 
 /// Steps per accumulation block (and between progress reports).
@@ -426,7 +428,7 @@ impl Block {
                         self.t1[i].0[l] as f64,
                     )
                 });
-                let c = crate::backend::batch::clearance(self.p.a.0[l] as f64, legs);
+                let c = crate::model::state::clearance(self.p.a.0[l] as f64, legs);
                 self.min_clear[l] = self.min_clear[l].min(c);
                 if c < 0.0 {
                     self.stopped[l] = Some((n - 1, Status::Fallen));

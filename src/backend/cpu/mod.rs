@@ -26,7 +26,7 @@ use rayon::prelude::*;
 
 use crate::backend::batch::{Backend, Batch, InstanceResult, Progress};
 use crate::error::SimError;
-use crate::model::config::Params;
+use crate::model::params::Params;
 use kernel::{Block, CHUNK};
 use lanes::W;
 

@@ -15,7 +15,7 @@ use super::GpuContext;
 use crate::backend::cpu::lanes::{V, W};
 use crate::backend::cpu::math;
 use crate::backend::select::{BackendOptions, Precision};
-use crate::model::config::{Params, Profile};
+use crate::model::params::{Params, Profile};
 
 /// A device in `precision`, or None (skipping) when there is none.
 fn context(precision: Precision) -> Option<GpuContext> {

@@ -7,8 +7,8 @@
 
 use bytemuck::{Pod, Zeroable};
 
-use crate::model::config::{Params, Profile};
 use crate::model::gait::{hip_offset, phase};
+use crate::model::params::{Params, Profile};
 use crate::model::N_LEGS;
 
 /// The shader's `real`: f32 or f64.
@@ -125,9 +125,8 @@ pub struct GpuControl {
 
 /// The contact mask of step 0: foot i in contact when its y_F < 0 in the f64
 /// initial state (computed as the reference computes it).
-pub fn first_contact(p: &Params, dt: f64) -> u32 {
-    let sim = crate::backend::reference::ReferenceSim::new(p, dt);
-    sim.legs
+pub fn first_contact(p: &Params) -> u32 {
+    crate::model::state::initial_state(p)
         .iter()
         .enumerate()
         .filter(|(_, l)| crate::model::kinematics::foot_position(p.l1, p.l2, &l.q).y < 0.0)
@@ -233,8 +232,8 @@ impl<R: Real> GpuParams<R> {
 impl<R: Real> GpuState<R> {
     /// The initial state of docs/MODEL.md §8 (computed in f64 by the
     /// reference), x relative to the nominal hip, split into hi + lo.
-    pub fn initial(p: &Params, dt: f64) -> Self {
-        let sim = crate::backend::reference::ReferenceSim::new(p, dt);
+    pub fn initial(p: &Params) -> Self {
+        let legs = crate::model::state::initial_state(p);
         let mut s = GpuState {
             q: [R::default(); 24],
             q_lo: [R::default(); 24],
@@ -242,7 +241,7 @@ impl<R: Real> GpuState<R> {
             v_lo: [R::default(); 24],
             touch: [R::default(); 6 * N_LEGS],
         };
-        for (i, leg) in sim.legs.iter().enumerate() {
+        for (i, leg) in legs.iter().enumerate() {
             for c in 0..4 {
                 let mut q = leg.q[c];
                 if c == 0 {
@@ -275,9 +274,9 @@ impl<R: Real> GpuAcc<R> {
         }
     }
     /// The sums as `IndexSums` (hi + lo in f64).
-    pub fn to_sums(&self) -> crate::backend::batch::IndexSums {
+    pub fn to_sums(&self) -> crate::model::indices::IndexSums {
         let v = |n: usize| self.sum[n].to_f64() + self.lo[n].to_f64();
-        crate::backend::batch::IndexSums {
+        crate::model::indices::IndexSums {
             energy: v(0),
             torque_sq: v(1),
             hip_force_sq: v(2),

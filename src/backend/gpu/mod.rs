@@ -31,9 +31,10 @@ mod helper_tests;
 pub mod kernel;
 pub mod layout;
 
-use crate::backend::batch::{Backend, Batch, InstanceResult, Progress, Windows};
+use crate::backend::batch::{Backend, Batch, InstanceResult, Progress};
 use crate::backend::select::{BackendOptions, Precision};
 use crate::error::SimError;
+use crate::model::params::Windows;
 use layout::{GpuControl, GpuParams, GpuState, Real};
 
 /// The most steps one dispatch advances an instance. llvmpipe (lavapipe)
@@ -289,12 +290,12 @@ impl GpuBackend {
     /// happens here and not in the first batch.
     fn warm_up(&self) -> Result<(), SimError> {
         self.probe_compensated_sum(1)?;
-        let sim = crate::model::config::SimSettings {
+        let sim = crate::model::params::SimSettings {
             dt: 1e-3,
             warmup_cycles: 0.0,
             eval_cycles: 1e-3,
         };
-        let batch = Batch::new(sim, vec![crate::model::config::Params::default()]);
+        let batch = Batch::new(sim, vec![crate::model::params::Params::default()]);
         self.run(&batch, &|_| {})?;
         Ok(())
     }
@@ -397,14 +398,14 @@ impl GpuBackend {
             let end = (start + per).min(batch.instances.len());
             let ps = &batch.instances[start..end];
             let params: Vec<GpuParams<R>> = ps.iter().map(|p| GpuParams::new(p, dt)).collect();
-            let states: Vec<GpuState<R>> = ps.iter().map(|p| GpuState::initial(p, dt)).collect();
+            let states: Vec<GpuState<R>> = ps.iter().map(GpuState::initial).collect();
             let controls: Vec<GpuControl> = windows[start..end]
                 .iter()
                 .zip(ps)
                 .map(|(w, p)| GpuControl {
                     n_warm: w.warmup as u32,
                     n_total: w.total() as u32,
-                    first_contact: layout::first_contact(p, dt),
+                    first_contact: layout::first_contact(p),
                     ..Default::default()
                 })
                 .collect();

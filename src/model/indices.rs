@@ -1,0 +1,132 @@
+//! The eight performance indices of docs/MODEL.md §9: their names, symbols
+//! and units, and the running sums every backend reduces its accumulators
+//! to (`IndexSums::finish` normalises them in f64, identically everywhere).
+
+use serde::Serialize;
+
+use super::params::{Params, SimSettings};
+use super::N_LEGS;
+
+/// The eight indices of docs/MODEL.md §9.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Indices {
+    #[serde(rename = "E_av")]
+    pub e_av: f64,
+    #[serde(rename = "T_L")]
+    pub t_l: f64,
+    #[serde(rename = "F_L")]
+    pub f_l: f64,
+    pub tau_p: f64,
+    #[serde(rename = "eps_xH")]
+    pub eps_xh: f64,
+    #[serde(rename = "eps_yH")]
+    pub eps_yh: f64,
+    #[serde(rename = "eps_xF")]
+    pub eps_xf: f64,
+    #[serde(rename = "eps_yF")]
+    pub eps_yf: f64,
+}
+
+/// The indices' names, in the order of `Indices::to_array`.
+pub const INDEX_NAMES: [&str; 8] = [
+    "E_av", "T_L", "F_L", "tau_p", "eps_xH", "eps_yH", "eps_xF", "eps_yF",
+];
+
+impl Indices {
+    pub fn to_array(&self) -> [f64; 8] {
+        [
+            self.e_av,
+            self.t_l,
+            self.f_l,
+            self.tau_p,
+            self.eps_xh,
+            self.eps_yh,
+            self.eps_xf,
+            self.eps_yf,
+        ]
+    }
+    pub fn from_array(a: [f64; 8]) -> Self {
+        Indices {
+            e_av: a[0],
+            t_l: a[1],
+            f_l: a[2],
+            tau_p: a[3],
+            eps_xh: a[4],
+            eps_yh: a[5],
+            eps_xf: a[6],
+            eps_yf: a[7],
+        }
+    }
+    /// The index called `name` (one of `INDEX_NAMES`).
+    pub fn get(&self, name: &str) -> Option<f64> {
+        INDEX_NAMES
+            .iter()
+            .position(|n| *n == name)
+            .map(|i| self.to_array()[i])
+    }
+}
+
+/// Each index's symbol and unit (docs/MODEL.md §9), in the order of
+/// `INDEX_NAMES`.
+pub const INDEX_UNITS: [(&str, &str); 8] = [
+    ("E_av", "J/m"),
+    ("T_L", "N·m·s^½/m"),
+    ("F_L", "N·s^½/m"),
+    ("τ_p", "N·m"),
+    ("ε_xH", "m"),
+    ("ε_yH", "m"),
+    ("ε_xF", "m"),
+    ("ε_yF", "m"),
+];
+
+/// The unit of an index, for axis labels ("" for an unknown name).
+pub fn index_unit(name: &str) -> &'static str {
+    INDEX_NAMES
+        .iter()
+        .position(|n| *n == name)
+        .map_or("", |i| INDEX_UNITS[i].1)
+}
+
+/// A label for an index: its symbol and unit, e.g. `ε_xH (m)`.
+pub fn index_label(name: &str) -> String {
+    match INDEX_NAMES.iter().position(|n| *n == name) {
+        Some(i) => format!("{} ({})", INDEX_UNITS[i].0, INDEX_UNITS[i].1),
+        None => name.to_string(),
+    }
+}
+
+/// The running sums of docs/MODEL.md §9, before normalisation. Every
+/// backend reduces its accumulators to this, and `finish` turns it into the
+/// indices in f64, so that normalisation is identical everywhere.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct IndexSums {
+    /// Σ |τ_m·θ̇|·Δt
+    pub energy: f64,
+    /// Σ τ_m²·Δt
+    pub torque_sq: f64,
+    /// Σ (F_RHx² + F_RHy²)·Δt
+    pub hip_force_sq: f64,
+    /// max |τ_C|
+    pub tau_peak: f64,
+    /// Σ_k of squared errors per leg: [x_H, y_H, x_F, y_F]
+    pub err_sq: [[f64; 4]; N_LEGS],
+}
+
+impl IndexSums {
+    /// The indices from the sums over `n_eval` steps; L = V_F·eval_cycles·T.
+    pub fn finish(&self, p: &Params, sim: &SimSettings, n_eval: u64) -> Indices {
+        let l = p.velocity * sim.eval_cycles * p.cycle_time();
+        let n = n_eval as f64;
+        let eps = |c: usize| -> f64 { self.err_sq.iter().map(|e| (e[c] / n).sqrt()).sum() };
+        Indices {
+            e_av: self.energy / l,
+            t_l: self.torque_sq.sqrt() / l,
+            f_l: self.hip_force_sq.sqrt() / l,
+            tau_p: self.tau_peak,
+            eps_xh: eps(0),
+            eps_yh: eps(1),
+            eps_xf: eps(2),
+            eps_yf: eps(3),
+        }
+    }
+}

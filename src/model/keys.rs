@@ -1,0 +1,358 @@
+//! The one table of configuration keys (docs/MODEL.md §12): for each key
+//! its name, kind, default, rule, unit, symbol and help, and where it lives.
+//!
+//! Everything else is derived from it: the defaults of `Params`,
+//! `SimSettings` and `StepSettings`, the TOML and `--set` parser
+//! (`Config::set`/`get`), the per-key validation, the plots' axis labels,
+//! the `--help` key list and the README's key table (a test keeps that in
+//! step). Adding a key: one row here, the field in `params.rs` (or
+//! `SimSettings`/`StepSettings`), and the model code that uses it.
+
+use super::params::{Params, SimSettings, StepSettings, Value};
+
+/// What a key holds and where it lives.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum KeyKind {
+    /// A per-instance number (may be a sweep axis).
+    Number,
+    /// The per-instance swing profile (`gait.profile`).
+    Profile,
+    /// A *global* number (`sim.*`): one value per batch, never swept.
+    Global,
+}
+
+/// The rule a key's (finite) value must satisfy.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Rule {
+    /// > 0
+    Positive,
+    /// ≥ 0
+    NonNegative,
+    /// in (0, 1)
+    OpenUnit,
+    /// any finite value
+    Any,
+    /// > 0 and ≤ 0.01 (the integration step)
+    StepSize,
+    /// > 0 and ≤ 0.01 (the top of the step ladder)
+    MaxStep,
+    /// > 0 and < 1 (a relative error)
+    Fraction,
+}
+
+impl Rule {
+    /// The complaint about `v`, or `None` when it satisfies the rule.
+    pub fn check(self, v: f64) -> Option<&'static str> {
+        if !v.is_finite() {
+            return Some("must be finite");
+        }
+        match self {
+            Rule::Positive | Rule::StepSize | Rule::MaxStep | Rule::Fraction if !(v > 0.0) => {
+                Some("must be > 0")
+            }
+            Rule::NonNegative if !(v >= 0.0) => Some("must be >= 0"),
+            Rule::OpenUnit if !(v > 0.0 && v < 1.0) => Some("must be in (0, 1)"),
+            Rule::StepSize if v > 0.01 => {
+                Some("must be <= 0.01 (the contact springs need far smaller steps)")
+            }
+            Rule::MaxStep if v > 0.01 => Some("must be <= 0.01"),
+            Rule::Fraction if v >= 1.0 => Some("must be < 1 (a relative error)"),
+            _ => None,
+        }
+    }
+
+    /// The rule as the docs write it.
+    pub fn describe(self) -> &'static str {
+        match self {
+            Rule::Positive => "> 0",
+            Rule::NonNegative => "≥ 0",
+            Rule::OpenUnit => "in (0, 1)",
+            Rule::Any => "any",
+            Rule::StepSize | Rule::MaxStep => "> 0, ≤ 0.01",
+            Rule::Fraction => "in (0, 1)",
+        }
+    }
+}
+
+/// Where a key's value is stored.
+#[derive(Clone, Copy)]
+pub enum Slot {
+    Param(fn(&mut Params) -> &mut f64),
+    Sim(fn(&mut SimSettings) -> &mut f64),
+    Step(fn(&mut StepSettings) -> &mut f64),
+    Profile,
+}
+
+/// One configuration key.
+#[derive(Clone, Copy)]
+pub struct Key {
+    /// `section.name`, as in the TOML file.
+    pub name: &'static str,
+    pub kind: KeyKind,
+    /// The paper's value (NaN for `gait.profile`, whose default is the cycloid).
+    pub default: f64,
+    pub rule: Rule,
+    /// SI unit ("" for none).
+    pub unit: &'static str,
+    /// The paper's symbol, for plot labels ("" for none).
+    pub symbol: &'static str,
+    pub help: &'static str,
+    pub slot: Slot,
+}
+
+impl std::fmt::Debug for Key {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Key").field("name", &self.name).finish()
+    }
+}
+
+type ParamRef = fn(&mut Params) -> &mut f64;
+type SimRef = fn(&mut SimSettings) -> &mut f64;
+type StepRef = fn(&mut StepSettings) -> &mut f64;
+
+impl Key {
+    #[allow(clippy::too_many_arguments)]
+    const fn new(
+        name: &'static str,
+        kind: KeyKind,
+        slot: Slot,
+        default: f64,
+        rule: Rule,
+        unit: &'static str,
+        symbol: &'static str,
+        help: &'static str,
+    ) -> Key {
+        Key {
+            name,
+            kind,
+            default,
+            rule,
+            unit,
+            symbol,
+            help,
+            slot,
+        }
+    }
+    const fn param(
+        n: &'static str,
+        f: ParamRef,
+        d: f64,
+        r: Rule,
+        u: &'static str,
+        s: &'static str,
+        h: &'static str,
+    ) -> Key {
+        Key::new(n, KeyKind::Number, Slot::Param(f), d, r, u, s, h)
+    }
+    const fn sim(
+        n: &'static str,
+        f: SimRef,
+        d: f64,
+        r: Rule,
+        u: &'static str,
+        s: &'static str,
+        h: &'static str,
+    ) -> Key {
+        Key::new(n, KeyKind::Global, Slot::Sim(f), d, r, u, s, h)
+    }
+    const fn step(
+        n: &'static str,
+        f: StepRef,
+        d: f64,
+        r: Rule,
+        u: &'static str,
+        s: &'static str,
+        h: &'static str,
+    ) -> Key {
+        Key::new(n, KeyKind::Global, Slot::Step(f), d, r, u, s, h)
+    }
+    const fn profile(n: &'static str, h: &'static str) -> Key {
+        Key::new(
+            n,
+            KeyKind::Profile,
+            Slot::Profile,
+            f64::NAN,
+            Rule::Any,
+            "",
+            "",
+            h,
+        )
+    }
+
+    pub(super) fn set_default_param(&self, p: &mut Params) {
+        if let Slot::Param(f) = self.slot {
+            *f(p) = self.default;
+        }
+    }
+    pub(super) fn set_default_sim(&self, s: &mut SimSettings) {
+        if let Slot::Sim(f) = self.slot {
+            *f(s) = self.default;
+        }
+    }
+    pub(super) fn set_default_step(&self, s: &mut StepSettings) {
+        if let Slot::Step(f) = self.slot {
+            *f(s) = self.default;
+        }
+    }
+
+    /// The default as the docs write it (`"cycloid"` for the profile).
+    pub fn default_text(&self) -> String {
+        match self.kind {
+            KeyKind::Profile => "\"cycloid\"".into(),
+            _ => format!("{}", self.default),
+        }
+    }
+
+    /// A plot label: the paper's symbol (if any), the key and its unit,
+    /// e.g. `Kp (control.kp, N·m/rad)`.
+    pub fn label(&self) -> String {
+        match (self.symbol.is_empty(), self.unit.is_empty()) {
+            (true, true) => self.name.to_string(),
+            (true, false) => format!("{} ({})", self.name, self.unit),
+            (false, true) => format!("{} ({})", self.symbol, self.name),
+            (false, false) => format!("{} ({}, {})", self.symbol, self.name, self.unit),
+        }
+    }
+}
+
+/// Every configuration key, in the order of docs/MODEL.md §12.
+#[rustfmt::skip]
+pub const KEYS: &[Key] = &[
+    Key::param("robot.l1", |p| &mut p.l1, 0.5, Rule::Positive, "m", "L1", "thigh length"),
+    Key::param("robot.l2", |p| &mut p.l2, 0.5, Rule::Positive, "m", "L2", "shank length"),
+    Key::param("robot.m1", |p| &mut p.m1, 1.0, Rule::Positive, "kg", "M1", "thigh mass (uniform rod)"),
+    Key::param("robot.m2", |p| &mut p.m2, 1.0, Rule::Positive, "kg", "M2", "shank mass (uniform rod)"),
+    Key::param("robot.body_mass", |p| &mut p.body_mass, 88.0, Rule::Positive, "kg", "M_b", "body mass, split into six equal hip segments"),
+    Key::param("robot.stroke_pitch", |p| &mut p.stroke_pitch, 1.0, Rule::NonNegative, "m", "S_P", "hip spacing along a side"),
+    Key::param("body.kx", |p| &mut p.body_kx, 1e5, Rule::NonNegative, "N/m", "K_bx", "stiffness between body segments, x"),
+    Key::param("body.ky", |p| &mut p.body_ky, 1e4, Rule::NonNegative, "N/m", "K_by", "stiffness between body segments, y"),
+    Key::param("body.bx", |p| &mut p.body_bx, 1e3, Rule::NonNegative, "N·s/m", "B_bx", "damping between body segments, x"),
+    Key::param("body.by", |p| &mut p.body_by, 1e2, Rule::NonNegative, "N·s/m", "B_by", "damping between body segments, y"),
+    Key::param("ground.kx", |p| &mut p.ground_kx, 1e5, Rule::NonNegative, "N/m", "K_gx", "foot-ground stiffness, x"),
+    Key::param("ground.ky", |p| &mut p.ground_ky, 1e6, Rule::NonNegative, "N/m", "K_gy", "foot-ground stiffness, y"),
+    Key::param("ground.bx", |p| &mut p.ground_bx, 1e3, Rule::NonNegative, "N·s/m", "B_gx", "foot-ground damping, x"),
+    Key::param("ground.by", |p| &mut p.ground_by, 1e4, Rule::NonNegative, "N·s/m", "B_gy", "foot-ground damping, y"),
+    Key::param("gait.duty_factor", |p| &mut p.duty_factor, 0.5, Rule::OpenUnit, "", "β", "fraction of the cycle a foot is on the ground"),
+    Key::param("gait.step_length", |p| &mut p.step_length, 1.0, Rule::Positive, "m", "L_S", "distance the body advances per cycle (stride)"),
+    Key::param("gait.velocity", |p| &mut p.velocity, 1.0, Rule::Positive, "m/s", "V_F", "forward speed; cycle time T = L_S/V_F"),
+    Key::param("gait.body_height", |p| &mut p.body_height, 0.9, Rule::Positive, "m", "H_B", "desired hip height"),
+    Key::param("gait.foot_clearance", |p| &mut p.foot_clearance, 0.1, Rule::NonNegative, "m", "F_C", "peak foot height during transfer"),
+    Key::param("gait.foot_offset", |p| &mut p.foot_offset, 0.0, Rule::Any, "m", "O", "foot at mid-stance relative to its hip"),
+    Key::profile("gait.profile", "swing height profile: \"cycloid\" or \"sinusoid\""),
+    Key::param("control.kp", |p| &mut p.kp, 2000.0, Rule::NonNegative, "N·m/rad", "Kp", "joint PD gain (G_c1), both joints"),
+    Key::param("control.kd", |p| &mut p.kd, 50.0, Rule::NonNegative, "N·m·s/rad", "Kd", "joint PD damping gain (G_c1), both joints"),
+    Key::param("control.kf_high", |p| &mut p.kf_high, 0.9, Rule::NonNegative, "", "Kf_high", "force-loop gain G_c2 above the foot threshold"),
+    Key::param("control.kf_low", |p| &mut p.kf_low, 0.9, Rule::NonNegative, "", "Kf_low", "force-loop gain G_c2 at or below the threshold"),
+    Key::param("control.foot_threshold", |p| &mut p.foot_threshold, 0.01, Rule::Any, "m", "y_F0", "foot height that switches the gain"),
+    Key::param("control.tau_max", |p| &mut p.tau_max, 400.0, Rule::Positive, "N·m", "τ_max", "actuator saturation"),
+    Key::sim("sim.dt", |s| &mut s.dt, 1e-5, Rule::StepSize, "s", "Δt", "integration step, or \"auto\" (the step-size ladder chooses it)"),
+    Key::sim("sim.warmup_cycles", |s| &mut s.warmup_cycles, 1.0, Rule::NonNegative, "cycles", "", "cycles simulated before the indices accumulate"),
+    Key::sim("sim.eval_cycles", |s| &mut s.eval_cycles, 1.0, Rule::Positive, "cycles", "", "cycles over which the indices accumulate"),
+    Key::step("sim.rtol", |s| &mut s.rtol, 0.01, Rule::Fraction, "", "", "relative index error the step-size check accepts"),
+    Key::step("sim.dt_max", |s| &mut s.dt_max, 1e-4, Rule::MaxStep, "s", "", "the ladder's first step for \"auto\""),
+    Key::step("sim.dt_min", |s| &mut s.dt_min, 1e-6, Rule::Positive, "s", "", "the ladder's last step"),
+];
+
+/// The key named `name`.
+pub fn key(name: &str) -> Option<&'static Key> {
+    KEYS.iter().find(|k| k.name == name)
+}
+
+/// The kind of `key`, or `None` when it is not a config key.
+pub fn key_kind(key_name: &str) -> Option<KeyKind> {
+    key(key_name).map(|k| k.kind)
+}
+
+/// The closest known key to an unknown one, for "did you mean" hints.
+pub fn suggest_key(name: &str) -> Option<&'static str> {
+    KEYS.iter()
+        .map(|k| (k.name, strsim::jaro_winkler(name, k.name)))
+        .filter(|(_, s)| *s > 0.8)
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(k, _)| k)
+}
+
+/// "unknown key" with a "did you mean" hint where one is close.
+pub fn unknown_key_message(name: &str) -> String {
+    match suggest_key(name) {
+        Some(s) => format!("unknown key (did you mean `{s}`?)"),
+        None => "unknown key".to_string(),
+    }
+}
+
+/// A plot label for a key (the key itself when it is unknown).
+pub fn key_label(name: &str) -> String {
+    key(name).map_or_else(|| name.to_string(), Key::label)
+}
+
+impl Params {
+    /// A mutable reference to the number behind a per-instance numeric key.
+    pub fn number_mut(&mut self, name: &str) -> Option<&mut f64> {
+        match key(name)?.slot {
+            Slot::Param(f) => Some(f(self)),
+            _ => None,
+        }
+    }
+
+    /// The value of a per-instance key.
+    pub fn get(&self, name: &str) -> Option<Value> {
+        match key(name)?.slot {
+            Slot::Profile => Some(Value::Profile(self.profile)),
+            Slot::Param(f) => Some(Value::Num(*f(&mut self.clone()))),
+            _ => None,
+        }
+    }
+}
+
+/// The key table as Markdown (the README's "Configs" table).
+pub fn markdown_table() -> String {
+    let mut s = String::from("| key | default | unit | meaning | rule |\n|---|---|---|---|---|\n");
+    for k in KEYS {
+        let unit = if k.unit.is_empty() { "–" } else { k.unit };
+        let rule = match k.kind {
+            KeyKind::Profile => "\"cycloid\" or \"sinusoid\"",
+            _ => k.rule.describe(),
+        };
+        let global = if k.kind == KeyKind::Global {
+            " (global)"
+        } else {
+            ""
+        };
+        let sym = if k.symbol.is_empty() {
+            String::new()
+        } else {
+            format!(" {}", k.symbol)
+        };
+        s.push_str(&format!(
+            "| `{}` | {} | {} | {}{}{} | {} |\n",
+            k.name,
+            k.default_text(),
+            unit,
+            k.help,
+            sym,
+            global,
+            rule
+        ));
+    }
+    s
+}
+
+/// The key list for `--help`: one line per key.
+pub fn help_text() -> String {
+    let mut s = String::from("Config keys (any may be given with --set KEY=VALUE):\n");
+    for k in KEYS {
+        let unit = if k.unit.is_empty() {
+            String::new()
+        } else {
+            format!(" {}", k.unit)
+        };
+        s.push_str(&format!(
+            "  {:<24} {}{}: {}\n",
+            k.name,
+            k.default_text(),
+            unit,
+            k.help
+        ));
+    }
+    s
+}

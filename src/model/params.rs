@@ -1,0 +1,203 @@
+//! The parameters of one instance (`Params`), the global settings
+//! (`SimSettings`, `StepSettings`), a key's value (`Value`) and the
+//! warm-up and evaluation windows (`Windows`, docs/MODEL.md §8).
+//!
+//! Defaults come from the key table (`super::keys`), never from here.
+
+use std::fmt;
+
+use serde::Serialize;
+
+use super::keys::KEYS;
+
+/// Swing profile of the foot during transfer (docs/MODEL.md §3).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Profile {
+    Cycloid,
+    Sinusoid,
+}
+
+impl Profile {
+    pub fn parse(s: &str) -> Option<Profile> {
+        match s {
+            "cycloid" => Some(Profile::Cycloid),
+            "sinusoid" => Some(Profile::Sinusoid),
+            _ => None,
+        }
+    }
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Profile::Cycloid => "cycloid",
+            Profile::Sinusoid => "sinusoid",
+        }
+    }
+}
+
+impl fmt::Display for Profile {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// Declares `Params` (one `f64` field per numeric key, plus the profile)
+/// and `Params::blank`, so that a field is named once here; its default,
+/// rule, unit and help live in the key table (`super::keys::KEYS`).
+macro_rules! params {
+    ($($(#[$doc:meta])* $field:ident),* $(,)?) => {
+        /// The per-instance parameters of one hexapod (every key of
+        /// docs/MODEL.md §12 that is not *global*). SI units. The default is
+        /// the paper's ("no scheduling", Kf = 0.9 everywhere), from the key
+        /// table.
+        #[derive(Clone, Debug, PartialEq, Serialize)]
+        pub struct Params {
+            $($(#[$doc])* pub $field: f64,)*
+            /// `gait.profile`.
+            pub profile: Profile,
+        }
+
+        impl Params {
+            /// Every number 0 and the cycloid: the table fills in the rest.
+            fn blank() -> Self {
+                Params {
+                    $($field: 0.0,)*
+                    profile: Profile::Cycloid,
+                }
+            }
+        }
+    };
+}
+
+params! {
+    // robot
+    l1, l2, m1, m2, body_mass, stroke_pitch,
+    // body compliance
+    body_kx, body_ky, body_bx, body_by,
+    // ground
+    ground_kx, ground_ky, ground_bx, ground_by,
+    // gait
+    duty_factor, step_length, velocity, body_height, foot_clearance, foot_offset,
+    // control
+    kp, kd, kf_high, kf_low, foot_threshold, tau_max,
+}
+
+impl Default for Params {
+    /// The paper's parameters: each key's default from the key table.
+    fn default() -> Self {
+        let mut p = Params::blank();
+        for key in KEYS {
+            key.set_default_param(&mut p);
+        }
+        p
+    }
+}
+
+impl Params {
+    /// Cycle time T = L_S / V_F.
+    pub fn cycle_time(&self) -> f64 {
+        self.step_length / self.velocity
+    }
+}
+
+/// The *global* settings, shared by every instance of a batch.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SimSettings {
+    pub dt: f64,
+    pub warmup_cycles: f64,
+    pub eval_cycles: f64,
+}
+
+impl Default for SimSettings {
+    /// Each key's default from the key table.
+    fn default() -> Self {
+        let mut s = SimSettings {
+            dt: 0.0,
+            warmup_cycles: 0.0,
+            eval_cycles: 0.0,
+        };
+        for key in KEYS {
+            key.set_default_sim(&mut s);
+        }
+        s
+    }
+}
+
+/// The step-size check and `sim.dt = "auto"` (docs/MODEL.md, "Step size
+/// and trust"): global, never swept.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct StepSettings {
+    /// `sim.dt = "auto"`: the step is chosen by the ladder before a run.
+    pub auto_dt: bool,
+    /// `sim.rtol`: the relative index error the check accepts.
+    pub rtol: f64,
+    /// `sim.dt_max`: the ladder's first (largest) step.
+    pub dt_max: f64,
+    /// `sim.dt_min`: the ladder's last (smallest) step.
+    pub dt_min: f64,
+}
+
+impl Default for StepSettings {
+    /// Each key's default from the key table; the step is fixed.
+    fn default() -> Self {
+        let mut s = StepSettings {
+            auto_dt: false,
+            rtol: 0.0,
+            dt_max: 0.0,
+            dt_min: 0.0,
+        };
+        for key in KEYS {
+            key.set_default_step(&mut s);
+        }
+        s
+    }
+}
+
+impl SimSettings {
+    /// N_w = round(warmup_cycles·T/Δt) (docs/MODEL.md §8).
+    pub fn warmup_steps(&self, cycle_time: f64) -> u64 {
+        (self.warmup_cycles * cycle_time / self.dt).round() as u64
+    }
+    /// N_e = round(eval_cycles·T/Δt).
+    pub fn eval_steps(&self, cycle_time: f64) -> u64 {
+        (self.eval_cycles * cycle_time / self.dt).round() as u64
+    }
+}
+
+/// A value of a config key.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Value {
+    Num(f64),
+    Profile(Profile),
+}
+
+impl fmt::Display for Value {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Value::Num(v) => write!(f, "{v}"),
+            Value::Profile(p) => write!(f, "{p}"),
+        }
+    }
+}
+
+/// Warm-up and evaluation windows of one instance (docs/MODEL.md §8).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Windows {
+    pub warmup: u64,
+    pub eval: u64,
+}
+
+impl Windows {
+    pub fn new(p: &Params, sim: &SimSettings) -> Self {
+        let t = p.cycle_time();
+        Windows {
+            warmup: sim.warmup_steps(t),
+            eval: sim.eval_steps(t),
+        }
+    }
+    pub fn total(&self) -> u64 {
+        self.warmup + self.eval
+    }
+    pub fn in_eval(&self, k: u64) -> bool {
+        k >= self.warmup && k < self.warmup + self.eval
+    }
+}

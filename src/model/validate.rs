@@ -1,0 +1,138 @@
+//! Validation: each key's rule from the key table, then the cross-key
+//! rules (the ladder's ends, the evaluation window, the step count, the
+//! foot's reach).
+
+use crate::error::ConfigError;
+
+use super::keys::{Slot, KEYS};
+use super::params::{Params, SimSettings, StepSettings};
+
+/// A configuration error naming the file, the key and the value.
+pub fn key_error(
+    file: &str,
+    key: &str,
+    value: impl std::fmt::Display,
+    message: impl Into<String>,
+) -> ConfigError {
+    ConfigError::Key {
+        file: file.to_string(),
+        key: key.to_string(),
+        value: value.to_string(),
+        message: message.into(),
+    }
+}
+
+/// Validates the global settings (`sim.dt`, the cycle counts) by their rules.
+pub fn validate_sim(sim: &SimSettings, file: &str) -> Result<(), ConfigError> {
+    for k in KEYS {
+        if let Slot::Sim(f) = k.slot {
+            let v = *f(&mut sim.clone());
+            if let Some(msg) = k.rule.check(v) {
+                return Err(key_error(file, k.name, v, msg));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Validates the step-check settings by their rules, and the ladder's ends.
+pub fn validate_step(step: &StepSettings, file: &str) -> Result<(), ConfigError> {
+    for k in KEYS {
+        if let Slot::Step(f) = k.slot {
+            let v = *f(&mut step.clone());
+            if let Some(msg) = k.rule.check(v) {
+                return Err(key_error(file, k.name, v, msg));
+            }
+        }
+    }
+    if step.dt_min > step.dt_max {
+        return Err(key_error(
+            file,
+            "sim.dt_min",
+            step.dt_min,
+            format!("must be <= sim.dt_max = {}", step.dt_max),
+        ));
+    }
+    Ok(())
+}
+
+/// Validates one instance's parameters: each key's rule, the evaluation
+/// window, the step count, and that the desired trajectory stays within the
+/// leg's reach over the whole cycle. `instance` names the instance in a
+/// batch, if any.
+pub fn validate_params(
+    p: &Params,
+    sim: &SimSettings,
+    file: &str,
+    instance: Option<usize>,
+) -> Result<(), ConfigError> {
+    let at = |key: &str| match instance {
+        Some(i) => format!("{key} (instance {i})"),
+        None => key.to_string(),
+    };
+    let mut scratch = p.clone();
+    for k in KEYS {
+        if let Slot::Param(f) = k.slot {
+            let v = *f(&mut scratch);
+            if let Some(msg) = k.rule.check(v) {
+                return Err(key_error(file, &at(k.name), v, msg));
+            }
+        }
+    }
+    let t = p.cycle_time();
+    if sim.eval_steps(t) == 0 {
+        return Err(key_error(
+            file,
+            &at("sim.eval_cycles"),
+            sim.eval_cycles,
+            format!("gives no evaluation step (T = {t} s, dt = {} s)", sim.dt),
+        ));
+    }
+    check_step_count(p, sim, file, &at)?;
+    crate::model::gait::check_reach(p).map_err(|reach| {
+        key_error(
+            file,
+            &at("gait"),
+            format!(
+                "step_length={}, body_height={}, foot_clearance={}, foot_offset={}, duty_factor={}, l1={}, l2={}",
+                p.step_length, p.body_height, p.foot_clearance, p.foot_offset, p.duty_factor, p.l1, p.l2
+            ),
+            format!("desired foot trajectory out of the leg's reach: {reach}"),
+        )
+    })
+}
+
+/// The most steps one instance may take: one instance runs on one core, and
+/// 1e13 steps are months of it.
+pub const MAX_INSTANCE_STEPS: f64 = 1e13;
+
+/// Refuses a step count that no machine can run (or that overflows the
+/// step counters), computed in floating point.
+fn check_step_count(
+    p: &Params,
+    sim: &SimSettings,
+    file: &str,
+    at: &dyn Fn(&str) -> String,
+) -> Result<(), ConfigError> {
+    let t = p.cycle_time();
+    let warm = sim.warmup_cycles * t / sim.dt;
+    let eval = sim.eval_cycles * t / sim.dt;
+    let steps = warm + eval;
+    if steps.is_finite() && steps <= MAX_INSTANCE_STEPS {
+        return Ok(());
+    }
+    let (key, v) = if warm > eval {
+        ("sim.warmup_cycles", sim.warmup_cycles)
+    } else {
+        ("sim.eval_cycles", sim.eval_cycles)
+    };
+    Err(key_error(
+        file,
+        &at(key),
+        v,
+        format!(
+            "gives {steps:.3e} steps per instance (T = {t} s, dt = {} s): more than {MAX_INSTANCE_STEPS:.0e}, which no machine can run",
+            sim.dt
+        ),
+    ))
+}
