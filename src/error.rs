@@ -23,6 +23,23 @@ pub enum ConfigError {
     },
 }
 
+impl ConfigError {
+    /// The error of `key = value` in `file` (or `--set`, or a flag).
+    pub fn key(
+        file: impl Into<String>,
+        key: impl Into<String>,
+        value: impl std::fmt::Display,
+        message: impl Into<String>,
+    ) -> Self {
+        ConfigError::Key {
+            file: file.into(),
+            key: key.into(),
+            value: value.to_string(),
+            message: message.into(),
+        }
+    }
+}
+
 /// An error raised while simulating a batch.
 #[derive(Debug, Error)]
 pub enum SimError {

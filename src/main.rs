@@ -800,7 +800,7 @@ fn cmd_sweep(a: SweepArgs) -> anyhow::Result<()> {
         "sweep: {} instances ({} instance-steps, about {} of memory) on {}",
         job.expanded.batch.instances.len(),
         steps,
-        hexsweep::sweep::def::human_bytes(hexsweep::sweep::def::memory_estimate(
+        hexsweep::sweep::expand::human_bytes(hexsweep::sweep::expand::memory_estimate(
             job.expanded.batch.instances.len(),
             job.keys().len()
         )),
@@ -898,7 +898,7 @@ fn confirm_large_run(
     eprintln!(
         "this sweep is {steps:.3e} instance-steps: about {eta} on {} ({rate:.2e} instance-steps/s measured), and about {} of memory",
         b.describe(),
-        hexsweep::sweep::def::human_bytes(hexsweep::sweep::def::memory_estimate(
+        hexsweep::sweep::expand::human_bytes(hexsweep::sweep::expand::memory_estimate(
             batch.instances.len(),
             0
         ))
@@ -1014,7 +1014,7 @@ fn cmd_tune(a: TuneArgs) -> anyhow::Result<()> {
         let point_json = |id: usize| -> serde_json::Value {
             keys.iter()
                 .zip(&job.expanded.points[id])
-                .map(|(k, v)| (k.clone(), hexsweep::sweep::def::value_json(v)))
+                .map(|(k, v)| (k.clone(), hexsweep::store::manifest::value_json(v)))
                 .collect::<serde_json::Map<_, _>>()
                 .into()
         };

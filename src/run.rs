@@ -20,7 +20,8 @@ use crate::model::params::Value;
 use crate::report::plot::{self, Curve, Heatmap, LineFigure, Panel, PlotError, Scatter};
 use crate::store::chunked;
 use crate::store::shard::Shard;
-use crate::sweep::def::{self, Expanded, Mode, SweepDef};
+use crate::sweep::def::{self, Mode, SweepDef};
+use crate::sweep::expand::Expanded;
 use crate::sweep::step_check;
 
 /// An error of a sweep run.
@@ -50,20 +51,6 @@ fn io_err(path: &Path, e: impl std::fmt::Display) -> RunError {
     RunError::Io {
         path: path.display().to_string(),
         message: e.to_string(),
-    }
-}
-
-fn cerr(
-    file: &str,
-    key: &str,
-    value: impl std::fmt::Display,
-    msg: impl Into<String>,
-) -> ConfigError {
-    ConfigError::Key {
-        file: file.to_string(),
-        key: key.to_string(),
-        value: value.to_string(),
-        message: msg.into(),
     }
 }
 
@@ -163,7 +150,7 @@ fn check_twice(
                 Some(p) => format!("a column of {}", p.display()),
                 None => format!("an axis of [sweep.axes] in {file}"),
             };
-            return Err(cerr(
+            return Err(ConfigError::key(
                 "--set",
                 &k,
                 raw,
@@ -176,7 +163,7 @@ fn check_twice(
     if let (Some(p), Some(table)) = (&opts.points, cfg.sweep.as_ref()) {
         for (k, spell) in def::raw_axis_keys(table) {
             if keys.contains(&k) {
-                return Err(cerr(
+                return Err(ConfigError::key(
                     &p.display().to_string(),
                     &k,
                     "(header)",
@@ -199,10 +186,15 @@ impl Job {
                     file: pfile.clone(),
                     message: e.to_string(),
                 })?;
-                let pts = def::parse_points_csv(&text, &pfile)?;
+                let pts = crate::sweep::points_csv::parse_points_csv(&text, &pfile)?;
                 check_twice(&cfg, file, opts, &pts.keys)?;
-                def::check_memory(pts.points.len(), pts.keys.len(), &pfile, "(rows)")?;
-                let ex = def::expand(&cfg, &pts.keys, pts.points, &pfile)?;
+                crate::sweep::expand::check_memory(
+                    pts.points.len(),
+                    pts.keys.len(),
+                    &pfile,
+                    "(rows)",
+                )?;
+                let ex = crate::sweep::expand::expand(&cfg, &pts.keys, pts.points, &pfile)?;
                 let axes = pts
                     .keys
                     .iter()
@@ -231,7 +223,7 @@ impl Job {
                         def::raw_axis_keys(t).into_iter().map(|(k, _)| k).collect();
                     check_twice(&cfg, file, opts, &keys)?;
                 }
-                let (def, ex) = def::expand_config(&cfg, file)?;
+                let (def, ex) = crate::sweep::expand::expand_config(&cfg, file)?;
                 let axes = axis_infos(&def);
                 let json = serde_json::to_value(cfg.sweep.as_ref()).unwrap_or_default();
                 (json, axes, ex, def.mode == Mode::Grid)
@@ -241,7 +233,7 @@ impl Job {
             .map(|i| expanded.batch.windows(i).total() as f64)
             .sum();
         if work > MAX_SWEEP_INSTANCE_STEPS {
-            return Err(cerr(
+            return Err(ConfigError::key(
                 file,
                 "instance-steps",
                 format!("{work:.3e}"),
@@ -255,17 +247,17 @@ impl Job {
             Some(s) => {
                 let names: Vec<&str> = s.split(',').map(str::trim).collect();
                 if names.len() != 2 {
-                    return Err(cerr(
+                    return Err(ConfigError::key(
                         "--pareto",
                         "--pareto",
                         s,
                         "expected two indices, e.g. eps_xH,E_av",
                     ));
                 }
-                let a = def::index_position(names[0], "--pareto")?;
-                let b = def::index_position(names[1], "--pareto")?;
+                let a = crate::sweep::tune::index_position(names[0], "--pareto")?;
+                let b = crate::sweep::tune::index_position(names[1], "--pareto")?;
                 if a == b {
-                    return Err(cerr(
+                    return Err(ConfigError::key(
                         "--pareto",
                         "--pareto",
                         s,
@@ -365,13 +357,13 @@ fn parse_fixes(fix: &[String], axes: &[AxisInfo]) -> Result<Vec<(usize, Value)>,
     for f in fix {
         let (k, raw) = f
             .split_once('=')
-            .ok_or_else(|| cerr("--fix", f, "", "expected KEY=VALUE"))?;
+            .ok_or_else(|| ConfigError::key("--fix", f, "", "expected KEY=VALUE"))?;
         let (k, raw) = (k.trim(), raw.trim());
         let a = axes
             .iter()
             .position(|x| x.key == k)
-            .ok_or_else(|| cerr("--fix", k, raw, not_an_axis(k, axes)))?;
-        let v = parse_cli_value(k, raw).map_err(|m| cerr("--fix", k, raw, m))?;
+            .ok_or_else(|| ConfigError::key("--fix", k, raw, not_an_axis(k, axes)))?;
+        let v = parse_cli_value(k, raw).map_err(|m| ConfigError::key("--fix", k, raw, m))?;
         // the nearest value of the axis
         let chosen = match &v {
             Value::Num(x) => axes[a]
@@ -388,9 +380,9 @@ fn parse_fixes(fix: &[String], axes: &[AxisInfo]) -> Result<Vec<(usize, Value)>,
         };
         let chosen = chosen.ok_or_else(|| {
             if let Value::Num(x) = v {
-                return cerr("--fix", k, raw, nearest_values(&axes[a], x));
+                return ConfigError::key("--fix", k, raw, nearest_values(&axes[a], x));
             }
-            cerr(
+            ConfigError::key(
                 "--fix",
                 k,
                 raw,
@@ -438,21 +430,31 @@ pub fn plan_plots(
         Some(m) => {
             let keys: Vec<&str> = m.split(',').map(str::trim).collect();
             if keys.is_empty() || keys.len() > 2 {
-                return Err(cerr("--map", "--map", m, "expected KEY or KEY,KEY"));
+                return Err(ConfigError::key(
+                    "--map",
+                    "--map",
+                    m,
+                    "expected KEY or KEY,KEY",
+                ));
             }
             let mut idx = Vec::new();
             for k in keys {
                 let a = axes
                     .iter()
                     .position(|x| x.key == k)
-                    .ok_or_else(|| cerr("--map", k, m, not_an_axis(k, axes)))?;
+                    .ok_or_else(|| ConfigError::key("--map", k, m, not_an_axis(k, axes)))?;
                 if idx.contains(&a) {
-                    return Err(cerr("--map", k, m, "named twice"));
+                    return Err(ConfigError::key("--map", k, m, "named twice"));
                 }
                 idx.push(a);
             }
             if idx.iter().all(|&a| !axes[a].numeric) {
-                return Err(cerr("--map", "--map", m, "needs at least one numeric axis"));
+                return Err(ConfigError::key(
+                    "--map",
+                    "--map",
+                    m,
+                    "needs at least one numeric axis",
+                ));
             }
             idx
         }
@@ -825,7 +827,7 @@ pub const CHUNK_INSTANCE_STEPS: u64 = 200_000_000;
 pub fn fingerprint(job: &Job) -> String {
     use sha2::{Digest, Sha256};
     let mut h = Sha256::new();
-    h.update(def::resolved_config_json(&job.cfg).to_string());
+    h.update(crate::store::manifest::resolved_config_json(&job.cfg).to_string());
     h.update(job.definition.to_string());
     for k in job.keys() {
         h.update(k.as_bytes());
@@ -1015,13 +1017,14 @@ pub fn run_job_with(
     let never = AtomicBool::new(false);
     let run = chunked::ChunkedRun {
         dir,
-        header: def::results_header(job.keys()),
+        header: crate::store::results::results_header(job.keys()),
         chunk,
         fingerprint: fp.clone(),
         allow_mixed: opts.allow_mixed,
     };
     let first = ids.start;
-    let row = |i: usize, r: &InstanceResult| def::results_row(first + i, &points[i], r);
+    let row =
+        |i: usize, r: &InstanceResult| crate::store::results::results_row(first + i, &points[i], r);
     let outcome = run.run(
         backend,
         opts.fallback,
@@ -1135,14 +1138,15 @@ pub fn run_job_with(
     }
     // pareto
     if let (Some((a, b)), None) = (job.pareto, opts.shard) {
-        let front = def::pareto_front(&results, a, b);
+        let front = crate::sweep::tune::pareto_front(&results, a, b);
         let pts: Vec<Vec<Value>> = front
             .iter()
             .map(|&i| job.expanded.points[i].clone())
             .collect();
         let res: Vec<InstanceResult> = front.iter().map(|&i| results[i]).collect();
         write_atomically(&dir.join("pareto.csv"), |w| {
-            def::write_results(w, job.keys(), &pts, &res, Some(&front)).map_err(|e| e.to_string())
+            crate::store::results::write_results(w, job.keys(), &pts, &res, Some(&front))
+                .map_err(|e| e.to_string())
         })?;
         files.push("pareto.csv".into());
         let val = |r: &InstanceResult, k: usize| r.indices.map(|ix| ix.to_array()[k]);
@@ -1193,7 +1197,7 @@ pub fn run_job_with(
         "hexsweep_version": env!("CARGO_PKG_VERSION"),
         "command": "sweep",
         "config_file": job.file,
-        "config": def::resolved_config_json(&job.cfg),
+        "config": crate::store::manifest::resolved_config_json(&job.cfg),
         "sweep": job.definition,
         "grid_order": "row-major: the first axis varies slowest",
         "swept_keys": job.keys(),
@@ -1201,8 +1205,8 @@ pub fn run_job_with(
         "config_hash": fp,
         "total_instances": total,
         "shard": opts.shard.map(|sh| serde_json::json!({"index": sh.index, "count": sh.count, "ids": [ids.start, ids.end]})),
-        "start": def::rfc3339(t0),
-        "end": def::rfc3339(t1),
+        "start": crate::store::manifest::rfc3339(t0),
+        "end": crate::store::manifest::rfc3339(t1),
         "instances": n,
         "dt": sim.dt,
         "diverged": diverged,
@@ -1558,8 +1562,9 @@ pub fn replot_into(
                 }
                 _ => None,
             };
-            let value = value.ok_or_else(|| cerr(&mfile, k, v, "unexpected value"))?;
-            cfg.set(k, value).map_err(|msg| cerr(&mfile, k, v, msg))?;
+            let value = value.ok_or_else(|| ConfigError::key(&mfile, k, v, "unexpected value"))?;
+            cfg.set(k, value)
+                .map_err(|msg| ConfigError::key(&mfile, k, v, msg))?;
         }
     }
     let sweep = m.get("sweep").cloned().unwrap_or_default();
@@ -1572,7 +1577,7 @@ pub fn replot_into(
         opts.points = Some(PathBuf::from(p));
     } else {
         let table: toml::Table = serde_json::from_value(sweep.clone())
-            .map_err(|e| cerr(&mfile, "sweep", &sweep, e.to_string()))?;
+            .map_err(|e| ConfigError::key(&mfile, "sweep", &sweep, e.to_string()))?;
         cfg.sweep = Some(table);
     }
     let job = Job::new(cfg, &mfile, &opts)?;
@@ -1584,7 +1589,7 @@ pub fn replot_into(
     })?;
     let results = crate::store::results::parse_results(&text, &rfile)?.results;
     if results.len() != job.expanded.points.len() {
-        return Err(cerr(
+        return Err(ConfigError::key(
             &rfile,
             "(rows)",
             results.len(),
@@ -1684,13 +1689,15 @@ pub struct Ranked {
     pub objective: f64,
 }
 
-/// Ranks ok instances by the tuning objective (`def::tune_objective`),
+/// Ranks ok instances by the tuning objective (`crate::sweep::tune::tune_objective`),
 /// best first; diverged instances are excluded.
 pub fn rank(results: &[InstanceResult]) -> Vec<Ranked> {
     let mut v: Vec<Ranked> = results
         .iter()
         .enumerate()
-        .filter_map(|(id, r)| def::tune_objective(r).map(|objective| Ranked { id, objective }))
+        .filter_map(|(id, r)| {
+            crate::sweep::tune::tune_objective(r).map(|objective| Ranked { id, objective })
+        })
         .collect();
     v.sort_by(|a, b| a.objective.total_cmp(&b.objective).then(a.id.cmp(&b.id)));
     v

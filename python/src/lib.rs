@@ -503,10 +503,10 @@ fn run<'py>(
     step_samples: usize,
 ) -> PyResult<Bound<'py, PyDict>> {
     let text = points_text(&keys, &columns, n)?;
-    let pts = hexsweep::sweep::def::parse_points_csv(&text, "points").map_err(config_err)?;
-    hexsweep::sweep::def::check_memory(pts.points.len(), pts.keys.len(), "points", "(rows)")
+    let pts = hexsweep::sweep::points_csv::parse_points_csv(&text, "points").map_err(config_err)?;
+    hexsweep::sweep::expand::check_memory(pts.points.len(), pts.keys.len(), "points", "(rows)")
         .map_err(config_err)?;
-    let ex = hexsweep::sweep::def::expand(&config.cfg, &pts.keys, pts.points, "points")
+    let ex = hexsweep::sweep::expand::expand(&config.cfg, &pts.keys, pts.points, "points")
         .map_err(config_err)?;
     let b = select(backend, precision, threads)?;
     let auto = config.cfg.step.auto_dt.then_some(&config.cfg.step);

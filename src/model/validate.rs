@@ -8,19 +8,6 @@ use super::keys::{Slot, KEYS};
 use super::params::{Params, SimSettings, StepSettings};
 
 /// A configuration error naming the file, the key and the value.
-pub fn key_error(
-    file: &str,
-    key: &str,
-    value: impl std::fmt::Display,
-    message: impl Into<String>,
-) -> ConfigError {
-    ConfigError::Key {
-        file: file.to_string(),
-        key: key.to_string(),
-        value: value.to_string(),
-        message: message.into(),
-    }
-}
 
 /// Validates the global settings (`sim.dt`, the cycle counts) by their rules.
 pub fn validate_sim(sim: &SimSettings, file: &str) -> Result<(), ConfigError> {
@@ -28,7 +15,7 @@ pub fn validate_sim(sim: &SimSettings, file: &str) -> Result<(), ConfigError> {
         if let Slot::Sim(f) = k.slot {
             let v = *f(&mut sim.clone());
             if let Some(msg) = k.rule.check(v) {
-                return Err(key_error(file, k.name, v, msg));
+                return Err(ConfigError::key(file, k.name, v, msg));
             }
         }
     }
@@ -41,12 +28,12 @@ pub fn validate_step(step: &StepSettings, file: &str) -> Result<(), ConfigError>
         if let Slot::Step(f) = k.slot {
             let v = *f(&mut step.clone());
             if let Some(msg) = k.rule.check(v) {
-                return Err(key_error(file, k.name, v, msg));
+                return Err(ConfigError::key(file, k.name, v, msg));
             }
         }
     }
     if step.dt_min > step.dt_max {
-        return Err(key_error(
+        return Err(ConfigError::key(
             file,
             "sim.dt_min",
             step.dt_min,
@@ -75,13 +62,13 @@ pub fn validate_params(
         if let Slot::Param(f) = k.slot {
             let v = *f(&mut scratch);
             if let Some(msg) = k.rule.check(v) {
-                return Err(key_error(file, &at(k.name), v, msg));
+                return Err(ConfigError::key(file, &at(k.name), v, msg));
             }
         }
     }
     let t = p.cycle_time();
     if sim.eval_steps(t) == 0 {
-        return Err(key_error(
+        return Err(ConfigError::key(
             file,
             &at("sim.eval_cycles"),
             sim.eval_cycles,
@@ -90,7 +77,7 @@ pub fn validate_params(
     }
     check_step_count(p, sim, file, &at)?;
     crate::model::gait::check_reach(p).map_err(|reach| {
-        key_error(
+        ConfigError::key(
             file,
             &at("gait"),
             format!(
@@ -126,7 +113,7 @@ fn check_step_count(
     } else {
         ("sim.eval_cycles", sim.eval_cycles)
     };
-    Err(key_error(
+    Err(ConfigError::key(
         file,
         &at(key),
         v,

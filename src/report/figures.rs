@@ -22,7 +22,7 @@ use crate::model::params::{Params, Profile, SimSettings, Value};
 use crate::model::validate::validate_sim;
 use crate::report::plot::{self, Curve, LineFigure, Panel};
 use crate::run::{self, RunError};
-use crate::sweep::def::{self, linspace, Scale};
+use crate::sweep::def::{linspace, Scale};
 
 /// Options of the figures command.
 #[derive(Clone, Debug)]
@@ -44,7 +44,10 @@ impl Default for FigureOptions {
 
 /// The Kf_low sweep of Figs. 7–10 as a config (base `cfg`, Kf_high = 0.9,
 /// y_F0 = 0.01, dt = `sweep_dt`).
-pub fn kf_sweep(cfg: &Config, opts: &FigureOptions) -> Result<def::Expanded, ConfigError> {
+pub fn kf_sweep(
+    cfg: &Config,
+    opts: &FigureOptions,
+) -> Result<crate::sweep::expand::Expanded, ConfigError> {
     let mut c = cfg.clone();
     c.params.kf_high = 0.9;
     c.params.foot_threshold = 0.01;
@@ -54,7 +57,7 @@ pub fn kf_sweep(cfg: &Config, opts: &FigureOptions) -> Result<def::Expanded, Con
         .into_iter()
         .map(|v| vec![Value::Num(v)])
         .collect();
-    def::expand(&c, &["control.kf_low".to_string()], points, "figures")
+    crate::sweep::expand::expand(&c, &["control.kf_low".to_string()], points, "figures")
 }
 
 /// Checks the options before anything is created.
@@ -283,7 +286,7 @@ pub fn draw_all(
     report.finish();
     let results = results?;
     run::write_atomically(&dir.join("fig07-10.csv"), |w| {
-        def::write_results(w, &expanded.keys, &expanded.points, &results, None)
+        crate::store::results::write_results(w, &expanded.keys, &expanded.points, &results, None)
             .map_err(|e| e.to_string())
     })?;
     files.push("fig07-10.csv".into());

@@ -4,6 +4,7 @@
 
 pub mod chunked;
 pub mod lock;
+pub mod manifest;
 pub mod merge;
 pub mod results;
 pub mod shard;

@@ -1,9 +1,58 @@
-//! Reading a `results.csv` back (for plots after a resumed run, and for
-//! merging shards).
+//! `results.csv`: its columns and rows written, and read back (for plots
+//! after a resumed run, and for merging shards).
 
 use crate::backend::batch::{InstanceResult, Status};
 use crate::error::ConfigError;
 use crate::model::indices::{Indices, INDEX_NAMES};
+use crate::model::params::Value;
+
+/// The columns of results.csv.
+pub fn results_header(keys: &[String]) -> Vec<String> {
+    let mut h = vec!["id".to_string()];
+    h.extend(keys.iter().cloned());
+    h.extend(INDEX_NAMES.iter().map(|s| s.to_string()));
+    h.push("status".into());
+    h.push("stopped_at".into());
+    h.push("min_clearance".into());
+    h
+}
+
+/// One row of results.csv; a stopped (diverged or fallen) instance's
+/// indices are empty, and so is an `ok` instance's `stopped_at`.
+pub fn results_row(id: usize, point: &[Value], r: &InstanceResult) -> Vec<String> {
+    let mut row = vec![id.to_string()];
+    row.extend(point.iter().map(|v| v.to_string()));
+    match &r.indices {
+        Some(ix) => row.extend(ix.to_array().iter().map(|v| format!("{v}"))),
+        None => row.extend(std::iter::repeat_n(String::new(), INDEX_NAMES.len())),
+    }
+    row.push(r.status.as_str().into());
+    row.push(r.stopped_at.map(|t| format!("{t}")).unwrap_or_default());
+    row.push(if r.min_clearance.is_finite() {
+        format!("{}", r.min_clearance)
+    } else {
+        String::new()
+    });
+    row
+}
+
+/// Writes results.csv (header and every row, in sweep order).
+pub fn write_results<W: std::io::Write>(
+    w: W,
+    keys: &[String],
+    points: &[Vec<Value>],
+    results: &[InstanceResult],
+    ids: Option<&[usize]>,
+) -> csv::Result<()> {
+    let mut c = csv::Writer::from_writer(w);
+    c.write_record(results_header(keys))?;
+    for (n, (pt, r)) in points.iter().zip(results).enumerate() {
+        let id = ids.map(|ids| ids[n]).unwrap_or(n);
+        c.write_record(results_row(id, pt, r))?;
+    }
+    c.flush()?;
+    Ok(())
+}
 
 /// A parsed results file.
 #[derive(Clone, Debug)]
@@ -96,6 +145,18 @@ pub fn parse_results(text: &str, file: &str) -> Result<ResultsTable, ConfigError
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn results_rows_leave_diverged_indices_empty() {
+        let row = results_row(3, &[Value::Num(0.5)], &InstanceResult::diverged(0.2, 0.1));
+        assert_eq!(row[0], "3");
+        assert_eq!(row[1], "0.5");
+        assert!(row[2..10].iter().all(|s| s.is_empty()));
+        assert_eq!(row[10], "diverged");
+        assert_eq!(row[11], "0.2");
+        assert_eq!(row[12], "0.1");
+        assert_eq!(results_header(&["control.kp".into()]).len(), 13);
+    }
 
     #[test]
     fn parses_ok_diverged_and_fallen_rows() {

@@ -1,8 +1,16 @@
-//! What to run: the `[sweep]` definition and its points (`def`), the
+//! What to run: the `[sweep]` definition (`def`), its points (`points`,
+//! `points_csv`), the validated batch (`expand`), ranking (`tune`), the
 //! estimate of a run's time (`estimate`), the step-size check and
 //! `sim.dt = "auto"` (`step_check`), and the f32 spot checks (`verify`).
 
 pub mod def;
 pub mod estimate;
+pub mod expand;
+pub mod points;
+pub mod points_csv;
 pub mod step_check;
+pub mod tune;
 pub mod verify;
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,188 @@
+//! A points CSV (`--points F.csv`): a header of per-instance config keys,
+//! then one row per instance.
+
+use crate::error::ConfigError;
+use crate::model::config::parse_cli_value;
+use crate::model::keys::{key_kind, unknown_key_message, KeyKind};
+use crate::model::params::Value;
+
+/// Points read from a CSV whose header names config keys.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PointsCsv {
+    pub keys: Vec<String>,
+    pub points: Vec<Vec<Value>>,
+}
+
+/// Parses a points CSV: a header of per-instance config keys, then one row
+/// per instance. `file` names it in errors.
+pub fn parse_points_csv(text: &str, file: &str) -> Result<PointsCsv, ConfigError> {
+    let mut rdr = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .trim(csv::Trim::All)
+        .comment(Some(b'#'))
+        .from_reader(text.as_bytes());
+    let mut records = rdr.records();
+    let header = match records.next() {
+        None => {
+            return Err(ConfigError::key(
+                file,
+                "(header)",
+                "",
+                "empty points file: expected a header of config keys",
+            ))
+        }
+        Some(Err(e)) => {
+            return Err(ConfigError::key(
+                file,
+                "(header)",
+                "",
+                format!("unreadable CSV: {e}"),
+            ))
+        }
+        Some(Ok(h)) => h,
+    };
+    let mut keys = Vec::new();
+    for (col, k) in header.iter().enumerate() {
+        let kk = match key_kind(k) {
+            None => {
+                return Err(ConfigError::key(
+                    file,
+                    &format!("header column {}", col + 1),
+                    k,
+                    unknown_key_message(k),
+                ))
+            }
+            Some(KeyKind::Global) => {
+                return Err(ConfigError::key(
+                    file,
+                    &format!("header column {}", col + 1),
+                    k,
+                    "a global key (sim.*) cannot vary per instance",
+                ))
+            }
+            Some(kind) => kind,
+        };
+        let _ = kk;
+        if keys.iter().any(|x: &String| x == k) {
+            return Err(ConfigError::key(
+                file,
+                &format!("header column {}", col + 1),
+                k,
+                "duplicate key",
+            ));
+        }
+        keys.push(k.to_string());
+    }
+    if keys.is_empty() || (keys.len() == 1 && keys[0].is_empty()) {
+        return Err(ConfigError::key(
+            file,
+            "(header)",
+            "",
+            "expected a header of config keys",
+        ));
+    }
+    let mut points = Vec::new();
+    for (r, rec) in records.enumerate() {
+        let line = r + 2;
+        let rec = rec.map_err(|e| {
+            ConfigError::key(
+                file,
+                &format!("line {line}"),
+                "",
+                format!("unreadable CSV: {e}"),
+            )
+        })?;
+        if rec.len() != keys.len() {
+            return Err(ConfigError::key(
+                file,
+                &format!("line {line}"),
+                rec.iter().collect::<Vec<_>>().join(","),
+                format!(
+                    "{} fields, expected {} ({})",
+                    rec.len(),
+                    keys.len(),
+                    if rec.len() < keys.len() {
+                        "missing fields"
+                    } else {
+                        "extra fields"
+                    }
+                ),
+            ));
+        }
+        let mut row = Vec::with_capacity(keys.len());
+        for (k, field) in keys.iter().zip(rec.iter()) {
+            let v = parse_cli_value(k, field)
+                .and_then(|v| match v {
+                    Value::Num(x) if !x.is_finite() => Err("must be finite".to_string()),
+                    v => Ok(v),
+                })
+                .map_err(|m| ConfigError::key(file, &format!("{k} (line {line})"), field, m))?;
+            row.push(v);
+        }
+        points.push(row);
+    }
+    if points.is_empty() {
+        return Err(ConfigError::key(
+            file,
+            "(rows)",
+            "",
+            "the points file has a header but no rows",
+        ));
+    }
+    Ok(PointsCsv { keys, points })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::params::Profile;
+
+    #[test]
+    fn points_csv_parses_rows_in_order() {
+        let p = parse_points_csv(
+            "control.kp, gait.profile\n1000,cycloid\n2000, sinusoid\n",
+            "p.csv",
+        )
+        .unwrap();
+        assert_eq!(p.keys, vec!["control.kp", "gait.profile"]);
+        assert_eq!(
+            p.points,
+            vec![
+                vec![Value::Num(1000.0), Value::Profile(Profile::Cycloid)],
+                vec![Value::Num(2000.0), Value::Profile(Profile::Sinusoid)]
+            ]
+        );
+    }
+
+    fn bad_csv(text: &str, needles: &[&str]) {
+        let e = parse_points_csv(text, "p.csv").unwrap_err().to_string();
+        assert!(e.contains("p.csv"), "{e}");
+        for n in needles {
+            assert!(e.contains(n), "{e} lacks {n}");
+        }
+    }
+
+    #[test]
+    fn bad_points_csv_are_config_errors() {
+        bad_csv(
+            "control.kpp\n1\n",
+            &["control.kpp", "did you mean `control.kp`"],
+        );
+        bad_csv("sim.dt\n1e-4\n", &["sim.dt", "global"]);
+        bad_csv(
+            "control.kp\nabc\n",
+            &["control.kp (line 2)", "abc", "number"],
+        );
+        bad_csv("control.kp,control.kd\n1\n", &["line 2", "missing"]);
+        bad_csv("control.kp\n1,2\n", &["line 2", "extra"]);
+        bad_csv("control.kp\n", &["no rows"]);
+        bad_csv("", &["empty"]);
+        bad_csv(
+            "gait.profile\nsquare\n",
+            &["gait.profile (line 2)", "square"],
+        );
+        bad_csv("control.kp,control.kp\n1,2\n", &["duplicate"]);
+        bad_csv("control.kp\ninf\n", &["finite"]);
+    }
+}
