@@ -1,0 +1,68 @@
+//! `hexsweep bench`: throughput of the backends on the paper's robot.
+
+use hexsweep::backend::select::{self, BackendChoice};
+use hexsweep::error::ConfigError;
+
+use super::EngineArgs;
+
+pub fn bench(
+    choices: Vec<BackendChoice>,
+    instances: Vec<u64>,
+    steps: u64,
+    dt: f64,
+    repeats: usize,
+    json: bool,
+    engine: &EngineArgs,
+) -> anyhow::Result<()> {
+    engine.check()?;
+    if !(dt > 0.0 && dt <= 0.01) {
+        anyhow::bail!(ConfigError::Key {
+            file: "--dt".into(),
+            key: "sim.dt".into(),
+            value: dt.to_string(),
+            message: "must be in (0, 0.01]".into()
+        });
+    }
+    let sizes: Vec<usize> = if instances.is_empty() {
+        hexsweep::backend::bench::DEFAULT_INSTANCES.to_vec()
+    } else {
+        instances.iter().map(|&n| n as usize).collect()
+    };
+    let explicit = !choices.is_empty();
+    let choices = if explicit {
+        choices
+    } else {
+        vec![BackendChoice::Cpu, BackendChoice::Gpu]
+    };
+    let opts = engine.options();
+    if !json {
+        println!(
+            "{:<10} {:>9} {:>7} {:>14} {:>9}  adapter",
+            "backend", "instances", "steps", "inst-steps/s", "wall s"
+        );
+    }
+    for choice in choices {
+        let backend = match select::select(choice, &opts) {
+            Ok(b) => b,
+            Err(e) if !explicit => {
+                eprintln!("bench: skipping {choice:?}: {e}");
+                continue;
+            }
+            Err(e) => return Err(e.into()),
+        };
+        let label = format!("{choice:?}").to_lowercase();
+        for &n in &sizes {
+            let m =
+                hexsweep::backend::bench::measure(backend.as_ref(), &label, n, steps, dt, repeats)?;
+            if json {
+                println!("{}", serde_json::to_string(&m)?);
+            } else {
+                println!(
+                    "{:<10} {:>9} {:>7} {:>14.4e} {:>9.3}  {}",
+                    m.backend, m.instances, m.steps, m.instance_steps_per_s, m.wall_s, m.adapter
+                );
+            }
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,61 @@
+//! `hexsweep figures`: the paper's Figs. 3-14.
+
+use std::path::PathBuf;
+
+use hexsweep::backend::select::{self, BackendChoice};
+use hexsweep::model::config::Config;
+use hexsweep::report::figures;
+
+use super::{lift, EngineArgs};
+
+#[derive(clap::Args, Debug)]
+pub struct FiguresArgs {
+    /// Output directory.
+    #[arg(short = 'o', long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Base config (default: the paper's parameters).
+    #[arg(long, value_name = "CONFIG")]
+    pub config: Option<PathBuf>,
+    /// Override a config key for every figure (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Backend of the Kf_low sweep of Figs. 7-10.
+    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+    pub backend: BackendChoice,
+    /// Points of the Kf_low sweep (0 to 0.9 inclusive) of Figs. 7-10.
+    #[arg(long, default_value_t = 46, value_parser = clap::value_parser!(u64).range(2..))]
+    pub kf_steps: u64,
+    /// Time step of the Kf_low sweep of Figs. 7-10.
+    #[arg(long, default_value_t = 1e-4)]
+    pub sweep_dt: f64,
+    /// Replace figures already in DIR.
+    #[arg(long)]
+    pub force: bool,
+    #[command(flatten)]
+    pub engine: EngineArgs,
+}
+
+pub fn cmd_figures(a: FiguresArgs) -> anyhow::Result<()> {
+    a.engine.check()?;
+    let cfg = match &a.config {
+        Some(p) => Config::load(p, &a.set)?,
+        None => {
+            let mut cfg = Config::default();
+            for s in &a.set {
+                cfg.apply_set(s)?;
+            }
+            cfg.validate("--set")?;
+            cfg
+        }
+    };
+    let opts = figures::FigureOptions {
+        kf_steps: a.kf_steps as usize,
+        sweep_dt: a.sweep_dt,
+    };
+    figures::check(&cfg, &opts)?;
+    figures::check_out_dir(&a.out, a.force)?;
+    let b = select::select(a.backend, &a.engine.options())?;
+    let files = figures::draw_all(&cfg, &opts, b.as_ref(), &a.out).map_err(lift)?;
+    println!("{}: {}", a.out.display(), files.join(", "));
+    Ok(())
+}

@@ -1,0 +1,171 @@
+//! The command line's definitions (clap) and the helpers its commands share;
+//! one module per command.
+
+use std::path::PathBuf;
+
+use clap::{Parser, Subcommand};
+
+use hexsweep::backend::select::{BackendChoice, BackendOptions, Precision};
+use hexsweep::error::ConfigError;
+use hexsweep::run::RunError;
+
+pub mod bench;
+pub mod figures;
+pub mod info;
+pub mod merge;
+pub mod plot;
+pub mod simulate;
+pub mod sweep;
+pub mod tune;
+
+use figures::FiguresArgs;
+use simulate::SimulateArgs;
+use sweep::SweepArgs;
+use tune::TuneArgs;
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "hexsweep",
+    version,
+    about = "Batched hexapod simulation: dense landscapes of walking-robot performance indices",
+    after_help = EXIT_CODES
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+    /// Formats of every plot: png, svg or png,svg (SVG beside each PNG,
+    /// text as text).
+    #[arg(long, global = true, value_name = "png,svg", default_value = "png,svg",
+          value_parser = hexsweep::report::plot::parse_formats)]
+    pub format: hexsweep::report::plot::Formats,
+}
+
+/// The exit statuses, as `--help` states them.
+pub const EXIT_CODES: &str =
+    "Exit status: 0 ok; 1 runtime failure; 2 bad input (config, flags, values); \
+3 integrity refusal (a folder in use by another run, a foreign or corrupt output, a mixed resume); \
+130 interrupted (continue with --resume).";
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Simulate one robot and print its eight indices.
+    Simulate(SimulateArgs),
+    /// Measure throughput (instance-steps per second) on the paper's robot.
+    Bench {
+        /// Backends to measure (repeatable; default: cpu, and gpu when an adapter exists).
+        #[arg(long = "backend", value_enum)]
+        backends: Vec<BackendChoice>,
+        /// Instance counts (repeatable; default 1, 64, 1024, 16384, 131072).
+        #[arg(long = "instances", value_parser = clap::value_parser!(u64).range(1..))]
+        instances: Vec<u64>,
+        /// Steps per run.
+        #[arg(long, default_value_t = 1000, value_parser = clap::value_parser!(u64).range(1..))]
+        steps: u64,
+        /// Step size.
+        #[arg(long, default_value_t = 1e-5)]
+        dt: f64,
+        /// Timed runs per measurement (the best is kept).
+        #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
+        repeats: u64,
+        /// One JSON object per measurement, one per line.
+        #[arg(long)]
+        json: bool,
+        #[command(flatten)]
+        engine: EngineArgs,
+    },
+    /// List the GPU adapters wgpu finds (the indices `--adapter` takes).
+    Info {
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Run a sweep (the config's [sweep] table, or --points) and write
+    /// results.csv, manifest.json and one PNG per index into DIR.
+    Sweep(SweepArgs),
+    /// Draw the paper's Figs. 3-14 into DIR.
+    Figures(FiguresArgs),
+    /// Brute-force tuning over the config's [sweep] grid: the gains that
+    /// minimise the hip error J = eps_xH^2 + eps_yH^2.
+    Tune(TuneArgs),
+    /// Merge the shards of a sweep (DIR/shard-K-of-N/) into DIR/results.csv,
+    /// manifest.json and the plots, after checking every shard is present,
+    /// complete and made from the same config.
+    Merge {
+        /// The --out directory the shards were written under.
+        dir: PathBuf,
+    },
+    /// Re-draw the plots of a finished sweep from DIR/manifest.json and
+    /// DIR/results.csv (e.g. with another --map/--fix), without simulating.
+    Plot {
+        /// A sweep's output directory.
+        dir: PathBuf,
+        /// The axis (KEY) or two axes (KEY,KEY) to plot; others fixed.
+        #[arg(long, value_name = "KEY[,KEY]")]
+        map: Option<String>,
+        /// The value at which a non-plotted axis is fixed (default: its first).
+        #[arg(long, value_name = "KEY=VALUE")]
+        fix: Vec<String>,
+        /// Draw into this folder instead of DIR (DIR is left as it is).
+        #[arg(short = 'o', long, value_name = "OTHER")]
+        out: Option<PathBuf>,
+        /// Replace plots already in OTHER.
+        #[arg(long)]
+        force: bool,
+    },
+}
+
+/// Options of the batched backends, shared by every command that simulates.
+#[derive(clap::Args, Debug, Clone)]
+pub struct EngineArgs {
+    /// CPU threads for the cpu backend (default: all cores; at most
+    /// MAX_THREADS_PER_CORE times the cores).
+    #[arg(short = 'j', long, default_value_t = 0)]
+    pub threads: usize,
+    /// GPU arithmetic (f64 needs the adapter's SHADER_F64).
+    #[arg(long, value_enum, default_value_t = Precision::F32)]
+    pub precision: Precision,
+    /// GPU adapter index, as listed by `hexsweep info`.
+    #[arg(long)]
+    pub adapter: Option<usize>,
+}
+
+/// `--threads` above this many times the cores is refused.
+const MAX_THREADS_PER_CORE: usize = 4;
+
+impl EngineArgs {
+    pub fn options(&self) -> BackendOptions {
+        BackendOptions {
+            threads: self.threads,
+            precision: self.precision,
+            adapter: self.adapter,
+        }
+    }
+
+    /// Checks `--threads` against the machine.
+    pub fn check(&self) -> Result<(), ConfigError> {
+        let cores = std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1);
+        if self.threads > MAX_THREADS_PER_CORE * cores {
+            return Err(ConfigError::Key {
+                file: "--threads".into(),
+                key: "threads".into(),
+                value: self.threads.to_string(),
+                message: format!(
+                    "more than {MAX_THREADS_PER_CORE} × the {cores} cores of this machine (0 means all cores)"
+                ),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// A sweep-run error as anyhow, keeping ConfigError visible (exit status 2).
+pub fn lift(e: RunError) -> anyhow::Error {
+    match e {
+        RunError::Config(c) => anyhow::Error::from(c),
+        RunError::Sim(s) => anyhow::Error::from(s),
+        RunError::Integrity(i) => anyhow::Error::from(i),
+        other => anyhow::Error::from(other),
+    }
+}

@@ -1,0 +1,197 @@
+//! `hexsweep simulate`: one robot, its eight indices (and a trace).
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::Context;
+
+use hexsweep::backend::batch::{Batch, InstanceResult, INDEX_NAMES};
+use hexsweep::backend::reference;
+use hexsweep::backend::select::{self, BackendChoice};
+use hexsweep::error::ConfigError;
+use hexsweep::model::config::Config;
+use hexsweep::report::trace::TraceWriter;
+
+use super::EngineArgs;
+
+#[derive(clap::Args, Debug)]
+pub struct SimulateArgs {
+    /// TOML config (keys of docs/MODEL.md §12; all optional).
+    pub config: PathBuf,
+    /// Override a config key, e.g. --set control.kf_low=0.4 (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+    /// Write a time-series CSV (reference model) to this file: t, then per
+    /// leg i the desired and actual hip (xHd_i, yHd_i, xH_i, yH_i, m) and
+    /// foot (xFd_i … yF_i, m), joint angles (th1d_i, th2d_i, th1_i, th2_i,
+    /// rad), demanded and applied torques (tauC1_i … taum2_i, N·m), ground
+    /// force (Fx_i, Fy_i, N) and contact (0/1); every column with its
+    /// sign convention in docs/TRACE.md.
+    #[arg(long, value_name = "FILE.csv")]
+    pub trace: Option<PathBuf>,
+    /// Replace FILE.csv of --trace if it exists.
+    #[arg(long)]
+    pub force: bool,
+    /// Write every N-th step to the trace.
+    #[arg(long, value_name = "N", default_value_t = 100, value_parser = clap::value_parser!(u64).range(1..))]
+    pub every: u64,
+    /// Backend: reference (default for one robot), auto, gpu or cpu.
+    #[arg(long, value_enum, default_value_t = BackendChoice::Reference)]
+    pub backend: BackendChoice,
+    #[command(flatten)]
+    pub engine: EngineArgs,
+}
+
+pub fn cmd_simulate(a: SimulateArgs) -> anyhow::Result<()> {
+    let SimulateArgs {
+        config,
+        set,
+        json,
+        trace,
+        force,
+        every,
+        backend,
+        engine,
+    } = a;
+    engine.check()?;
+    let mut cfg = Config::load(&config, &set)?;
+    if let Some(path) = &trace {
+        if path.exists() && !force {
+            anyhow::bail!(ConfigError::Io {
+                file: path.display().to_string(),
+                message: "exists: --trace does not replace a file without --force".into(),
+            });
+        }
+        if path.is_dir() {
+            anyhow::bail!(ConfigError::Io {
+                file: path.display().to_string(),
+                message: "is a directory, not a trace file".into(),
+            });
+        }
+    }
+    if let Some(w) =
+        hexsweep::model::stability::batch_warning(std::slice::from_ref(&cfg.params), cfg.sim.dt)
+    {
+        eprintln!("warning: {w}");
+    }
+    let start = Instant::now();
+    if cfg.step.auto_dt {
+        // sim.dt = "auto": the ladder on this one robot
+        use hexsweep::sweep::step_check;
+        let b = select::select(backend, &engine.options())?;
+        let l = step_check::choose_dt(
+            b.as_ref(),
+            &[vec![]],
+            std::slice::from_ref(&cfg.params),
+            &cfg.sim,
+            &cfg.step,
+            1,
+        )?;
+        eprintln!("{}", l.summary_line());
+        eprintln!("{}", l.chosen().summary_line(&|_| String::new()));
+        if let Some(w) = l.chosen().warning(&|_| String::new()) {
+            eprintln!("{w}");
+        }
+        cfg.sim.dt = l.dt;
+    }
+    let result = if let Some(path) = trace {
+        simulate_with_trace(&cfg, &path, every)?
+    } else {
+        let b = select::select(backend, &engine.options())?;
+        let batch = Batch::new(cfg.sim.clone(), vec![cfg.params.clone()]);
+        b.run(&batch, &|_| {})?.remove(0)
+    };
+    let wall = start.elapsed().as_secs_f64();
+    print_result(&result, json, wall);
+    Ok(())
+}
+
+/// Runs the reference with a trace, written to a temporary file renamed into
+/// place at the end (an interrupted run leaves no trace that looks complete).
+fn simulate_with_trace(cfg: &Config, path: &Path, every: u64) -> anyhow::Result<InstanceResult> {
+    let tmp = path.with_extension("csv.part");
+    let file =
+        std::fs::File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
+    let mut w = TraceWriter::new(std::io::BufWriter::new(file), every)?;
+    let mut err = None;
+    let r = reference::simulate_observed(&cfg.params, &cfg.sim, |rec| {
+        if err.is_none() {
+            if let Err(e) = w.observe(rec) {
+                err = Some(e);
+            }
+        }
+    });
+    if let Some(e) = err {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(e).context(format!("writing {}", tmp.display()));
+    }
+    w.finish()?
+        .into_inner()
+        .map_err(|e| e.into_error())?
+        .sync_all()?;
+    std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))?;
+    Ok(r)
+}
+
+fn print_result(r: &InstanceResult, json: bool, wall_s: f64) {
+    let values: Vec<Option<f64>> = match &r.indices {
+        Some(ix) => ix.to_array().iter().map(|v| Some(*v)).collect(),
+        None => vec![None; 8],
+    };
+    let mut out = std::io::stdout().lock();
+    if json {
+        let mut obj = serde_json::Map::new();
+        for (name, v) in INDEX_NAMES.iter().zip(&values) {
+            obj.insert(
+                name.to_string(),
+                v.map(serde_json::Value::from)
+                    .unwrap_or(serde_json::Value::Null),
+            );
+        }
+        obj.insert("status".into(), r.status.as_str().into());
+        obj.insert(
+            "stopped_at".into(),
+            r.stopped_at
+                .map(serde_json::Value::from)
+                .unwrap_or(serde_json::Value::Null),
+        );
+        obj.insert(
+            "min_clearance".into(),
+            if r.min_clearance.is_finite() {
+                r.min_clearance.into()
+            } else {
+                serde_json::Value::Null
+            },
+        );
+        let _ = writeln!(out, "{}", serde_json::Value::Object(obj));
+    } else {
+        let units = ["J/m", "N·m·s^½/m", "N·s^½/m", "N·m", "m", "m", "m", "m"];
+        for ((name, v), unit) in INDEX_NAMES.iter().zip(&values).zip(units) {
+            match v {
+                Some(v) => {
+                    let _ = writeln!(out, "{name:<7} {v:>14.6e}  {unit}");
+                }
+                None => {
+                    let _ = writeln!(out, "{name:<7} {:>14}", "-");
+                }
+            }
+        }
+        let _ = write!(out, "status  {:>14}", r.status.as_str());
+        if let Some(t) = r.stopped_at {
+            let _ = write!(out, "  (at t = {t:.5} s)");
+        }
+        let _ = writeln!(out);
+        if r.min_clearance.is_finite() {
+            let _ = writeln!(
+                out,
+                "min_clearance {:>8.4}  m (lowest hip or knee)",
+                r.min_clearance
+            );
+        }
+        eprintln!("wall time {wall_s:.3} s");
+    }
+}

@@ -1,0 +1,304 @@
+//! `hexsweep sweep`: a sweep, its results, manifest and plots.
+
+use std::path::{Path, PathBuf};
+
+use hexsweep::backend::batch::Batch;
+use hexsweep::backend::select::{self, BackendChoice};
+use hexsweep::error::ConfigError;
+use hexsweep::model::config::Config;
+use hexsweep::run::{self, Job, JobOptions, RunError};
+
+use super::{lift, EngineArgs};
+
+#[derive(clap::Args, Debug)]
+pub struct SweepArgs {
+    /// TOML config with a [sweep] table (docs/MODEL.md §12 keys and the
+    /// sweep definition).
+    pub config: PathBuf,
+    /// Output directory.
+    #[arg(short = 'o', long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Backend: auto (GPU if any, else CPU), gpu, cpu or reference.
+    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+    pub backend: BackendChoice,
+    /// Override a config key, e.g. --set sim.dt=1e-4 (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Run exactly the rows of this CSV (header: config keys) instead of
+    /// the [sweep] table.
+    #[arg(long, value_name = "FILE.csv")]
+    pub points: Option<PathBuf>,
+    /// The axis (KEY) or two axes (KEY,KEY) to plot; others fixed.
+    #[arg(long, value_name = "KEY[,KEY]")]
+    pub map: Option<String>,
+    /// The value at which a non-plotted axis is fixed (default: its first).
+    #[arg(long, value_name = "KEY=VALUE")]
+    pub fix: Vec<String>,
+    /// Write pareto.csv and pareto.png for two minimised indices.
+    #[arg(long, value_name = "IDX,IDX")]
+    pub pareto: Option<String>,
+    /// Replace the results of an earlier run in DIR.
+    #[arg(long, conflicts_with = "resume")]
+    pub force: bool,
+    /// Continue an interrupted run in DIR from its last durable chunk (or
+    /// start it, if it never ran).
+    #[arg(long)]
+    pub resume: bool,
+    /// Instances per durable chunk (default: about 2e8 instance-steps).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=hexsweep::sweep::def::MAX_INSTANCES as u64))]
+    pub chunk: Option<u64>,
+    /// With --resume: continue on another backend or precision than the run
+    /// was started on (the manifest records each chunk's).
+    #[arg(long, requires = "resume")]
+    pub allow_mixed: bool,
+    /// No progress report on stderr.
+    #[arg(short = 'q', long)]
+    pub quiet: bool,
+    /// Print the closing summary as one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+    /// Run only shard K of N (K = 0..N-1, contiguous ids) into
+    /// DIR/shard-K-of-N; default: from SLURM_ARRAY_TASK_* or
+    /// JOB_COMPLETION_INDEX when set.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<String>,
+    /// The shard count of a Kubernetes indexed Job (else HEXSWEEP_SHARDS).
+    #[arg(long, value_name = "N")]
+    pub shards: Option<usize>,
+    /// Run a large sweep without asking.
+    #[arg(long)]
+    pub yes: bool,
+    /// Skip the step-size check (a sample rerun at dt/2 and dt/4; see
+    /// docs/MODEL.md, "Step size and trust").
+    #[arg(long)]
+    pub no_step_check: bool,
+    /// Instances the step-size check samples.
+    #[arg(long, value_name = "N", default_value_t = hexsweep::sweep::step_check::DEFAULT_SAMPLES as u64,
+          value_parser = clap::value_parser!(u64).range(1..=100_000))]
+    pub step_samples: u64,
+    /// f32 spot checks: on a gpu f32 run, rerun K sampled instances on the
+    /// f64 cpu backend and record the differences (0: skip).
+    #[arg(long, value_name = "K", default_value_t = hexsweep::sweep::verify::DEFAULT_VERIFY as u64,
+          value_parser = clap::value_parser!(u64).range(0..=100_000))]
+    pub verify: u64,
+    #[command(flatten)]
+    pub engine: EngineArgs,
+}
+
+pub fn cmd_sweep(a: SweepArgs) -> anyhow::Result<()> {
+    a.engine.check()?;
+    if a.quiet {
+        // no other thread is running yet
+        std::env::set_var("HEXSWEEP_NO_PROGRESS", "1");
+    }
+    let file = a.config.display().to_string();
+    let cfg = Config::load(&a.config, &a.set)?;
+    let job = Job::new(
+        cfg,
+        &file,
+        &JobOptions {
+            points: a.points.clone(),
+            map: a.map.clone(),
+            fix: a.fix.clone(),
+            pareto: a.pareto.clone(),
+            sets: a.set.clone(),
+        },
+    )?;
+    let shard =
+        hexsweep::store::shard::detect(a.shard.as_deref(), a.shards, &|k| std::env::var(k).ok())?;
+    if let Some((sh, source)) = shard {
+        let ids = sh.range(job.expanded.batch.instances.len());
+        eprintln!(
+            "shard {sh} from {source}: ids {}..{} of {}",
+            ids.start,
+            ids.end,
+            job.expanded.batch.instances.len()
+        );
+    }
+    let shard = shard.map(|(sh, _)| sh);
+    let target = match shard {
+        Some(sh) => a.out.join(sh.dir_name()),
+        None => a.out.clone(),
+    };
+    // a run in progress there is named before anything else is said
+    hexsweep::store::lock::check_free(&target)?;
+    if !a.resume {
+        run::check_out_dir(&target, a.force)?;
+    }
+    if let Some(w) = hexsweep::model::stability::batch_warning(
+        &job.expanded.batch.instances,
+        job.expanded.batch.sim.dt,
+    ) {
+        eprintln!("warning: {w}");
+    }
+    let opts = a.engine.options();
+    let b = select::select(a.backend, &opts)?;
+    let steps = match shard {
+        Some(sh) => {
+            let ids = sh.range(job.expanded.batch.instances.len());
+            Batch::new(
+                job.expanded.batch.sim.clone(),
+                job.expanded.batch.instances[ids].to_vec(),
+            )
+            .instance_steps()
+        }
+        None => job.expanded.batch.instance_steps(),
+    };
+    confirm_large_run(b.as_ref(), &job.expanded.batch, steps, a.yes)?;
+    // with `auto`, a GPU that fails mid-run hands the remaining chunks to the CPU
+    let fallback = match (
+        a.backend,
+        b.kind() == hexsweep::backend::batch::BackendKind::Cpu,
+    ) {
+        (BackendChoice::Auto, false) => {
+            Some(hexsweep::backend::cpu::CpuBackend::new(opts.threads)?)
+        }
+        _ => None,
+    };
+    eprintln!(
+        "sweep: {} instances ({} instance-steps, about {} of memory) on {}",
+        job.expanded.batch.instances.len(),
+        steps,
+        hexsweep::sweep::def::human_bytes(hexsweep::sweep::def::memory_estimate(
+            job.expanded.batch.instances.len(),
+            job.keys().len()
+        )),
+        b.describe()
+    );
+    // f32 spot checks rerun on the f64 cpu backend
+    let verifier = if b.is_f32() && a.verify > 0 {
+        Some(hexsweep::backend::cpu::CpuBackend::new(opts.threads)?)
+    } else {
+        None
+    };
+    let stop = install_stop_flag();
+    let run = run::run_job_with(
+        &job,
+        b.as_ref(),
+        &a.out,
+        &run::RunOptions {
+            force: a.force,
+            resume: a.resume,
+            chunk: a.chunk.map(|c| c as usize),
+            shard,
+            fallback: fallback.as_ref().map(|f| f as &dyn hexsweep::Backend),
+            stop: Some(stop),
+            step_samples: if a.no_step_check {
+                0
+            } else {
+                a.step_samples as usize
+            },
+            verify: a.verify as usize,
+            verify_backend: verifier.as_ref().map(|v| v as &dyn hexsweep::Backend),
+            allow_mixed: a.allow_mixed,
+        },
+    );
+    match run {
+        Ok(s) if a.json => {
+            for n in &s.notes {
+                eprintln!("note: {n}");
+            }
+            println!(
+                "{}",
+                serde_json::json!({
+                    "dir": target.display().to_string(),
+                    "instances": s.instances,
+                    "diverged": s.diverged,
+                    "instance_steps": s.instance_steps,
+                    "instance_steps_run": s.instance_steps_run,
+                    "wall_s": s.wall_s,
+                    "instance_steps_per_s": s.instance_steps_run as f64 / s.wall_s.max(1e-9),
+                    "files": s.files,
+                    "notes": s.notes,
+                })
+            );
+            Ok(())
+        }
+        Ok(s) => {
+            print_summary(&s, &target);
+            Ok(())
+        }
+        Err(RunError::AlreadyComplete(dir)) => {
+            eprintln!("{dir}: already complete; nothing to resume");
+            Ok(())
+        }
+        Err(e) => Err(lift(e)),
+    }
+}
+
+/// The flag Ctrl-C sets: a sweep stops cleanly after its current chunk; a
+/// second Ctrl-C ends the process at once (the last durable chunk stays).
+pub fn install_stop_flag() -> &'static std::sync::atomic::AtomicBool {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    static STOP: AtomicBool = AtomicBool::new(false);
+    let _ = ctrlc::set_handler(|| {
+        if STOP.swap(true, Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+        eprintln!("\nstopping after the current chunk (Ctrl-C again to stop now)");
+    });
+    &STOP
+}
+
+/// Above `CONFIRM_INSTANCE_STEPS`, states the estimated time on the chosen
+/// backend and asks (or, without a terminal, requires --yes).
+pub fn confirm_large_run(
+    b: &dyn hexsweep::Backend,
+    batch: &Batch,
+    steps: u64,
+    yes: bool,
+) -> anyhow::Result<()> {
+    use std::io::IsTerminal;
+    if steps <= hexsweep::sweep::estimate::CONFIRM_INSTANCE_STEPS || yes {
+        return Ok(());
+    }
+    let rate = hexsweep::sweep::estimate::calibrate(b, batch)?;
+    let eta = hexsweep::sweep::estimate::human_duration(steps as f64 / rate);
+    eprintln!(
+        "this sweep is {steps:.3e} instance-steps: about {eta} on {} ({rate:.2e} instance-steps/s measured), and about {} of memory",
+        b.describe(),
+        hexsweep::sweep::def::human_bytes(hexsweep::sweep::def::memory_estimate(
+            batch.instances.len(),
+            0
+        ))
+    );
+    if !std::io::stdin().is_terminal() {
+        anyhow::bail!(ConfigError::Key {
+            file: "sweep".into(),
+            key: "instance-steps".into(),
+            value: format!("{steps}"),
+            message: format!("a run of about {eta}: pass --yes to start it without a terminal"),
+        });
+    }
+    eprint!("start it? [y/N] ");
+    let mut answer = String::new();
+    std::io::stdin().read_line(&mut answer)?;
+    if !matches!(answer.trim(), "y" | "Y" | "yes") {
+        anyhow::bail!("not started");
+    }
+    Ok(())
+}
+
+pub fn print_summary(s: &run::Summary, dir: &Path) {
+    let resumed = if s.instance_steps_run < s.instance_steps {
+        format!(
+            " ({} run now, the rest recovered from the interrupted run)",
+            s.instance_steps_run
+        )
+    } else {
+        String::new()
+    };
+    eprintln!(
+        "{} instances ({} fallen, {} diverged), {} instance-steps{resumed} in {:.2} s ({:.3e} instance-steps/s)",
+        s.instances,
+        s.fallen,
+        s.diverged,
+        s.instance_steps,
+        s.wall_s,
+        s.instance_steps_run as f64 / s.wall_s.max(1e-9)
+    );
+    for n in &s.notes {
+        eprintln!("note: {n}");
+    }
+    println!("{}: {}", dir.display(), s.files.join(", "));
+}

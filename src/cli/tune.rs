@@ -1,0 +1,273 @@
+//! `hexsweep tune`: brute-force tuning of the gains over a grid.
+
+use std::io::Write;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use hexsweep::backend::batch::{InstanceResult, INDEX_NAMES};
+use hexsweep::backend::reference;
+use hexsweep::backend::select::{self, BackendChoice};
+use hexsweep::model::config::{Config, Value};
+use hexsweep::run::{self, Job, JobOptions};
+
+use super::sweep::print_summary;
+use super::{lift, EngineArgs};
+
+#[derive(clap::Args, Debug)]
+pub struct TuneArgs {
+    /// TOML config whose [sweep] grid spans the gains to try.
+    pub config: PathBuf,
+    /// Backend: auto, gpu, cpu or reference.
+    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+    pub backend: BackendChoice,
+    /// Override a config key (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// How many of the best points to print.
+    #[arg(long, default_value_t = 10)]
+    pub top: usize,
+    /// Also write results.csv, manifest.json and plots into DIR.
+    #[arg(short = 'o', long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Replace the results of an earlier run in DIR.
+    #[arg(long)]
+    pub force: bool,
+    /// Then N rounds of a finer grid around the best point (each numeric
+    /// axis narrowed to the best value's neighbours, as many values).
+    #[arg(long, value_name = "N", default_value_t = 0, value_parser = clap::value_parser!(u64).range(0..=20))]
+    pub refine: u64,
+    /// Print one JSON object instead of tables.
+    #[arg(long)]
+    pub json: bool,
+    #[command(flatten)]
+    pub engine: EngineArgs,
+}
+
+pub fn cmd_tune(a: TuneArgs) -> anyhow::Result<()> {
+    a.engine.check()?;
+    let file = a.config.display().to_string();
+    let cfg = Config::load(&a.config, &a.set)?;
+    let job_opts = JobOptions {
+        sets: a.set.clone(),
+        ..JobOptions::default()
+    };
+    let mut job = Job::new(cfg.clone(), &file, &job_opts)?;
+    if let Some(out) = &a.out {
+        hexsweep::store::lock::check_free(out)?;
+        run::check_out_dir(out, a.force)?;
+    }
+    let b = select::select(a.backend, &a.engine.options())?;
+    let mut out = std::io::stdout().lock();
+    let mut rounds = Vec::new();
+    let mut best_json = serde_json::Value::Null;
+    for round in 0..=a.refine {
+        let batch = job.expanded.batch.clone();
+        eprintln!(
+            "tune{}: {} instances ({} instance-steps) on {}",
+            if a.refine > 0 {
+                format!(" round {} of {}", round + 1, a.refine + 1)
+            } else {
+                String::new()
+            },
+            batch.instances.len(),
+            batch.instance_steps(),
+            b.describe()
+        );
+        let start = Instant::now();
+        let results = match (&a.out, round) {
+            (Some(dir), 0) => {
+                let s = run::run_job(&job, b.as_ref(), dir, a.force).map_err(lift)?;
+                if !a.json {
+                    print_summary(&s, dir);
+                }
+                s.results
+            }
+            _ => {
+                let report = run::ProgressReport::new(
+                    batch.instance_steps(),
+                    batch.instances.len() as u64,
+                    "tune",
+                );
+                let r = b.run(&batch, &|s| report.advance(s))?;
+                report.finish();
+                r
+            }
+        };
+        let wall = start.elapsed().as_secs_f64();
+        let ranked = run::rank(&results);
+        let keys = job.keys().to_vec();
+        let n_div = results.iter().filter(|r| r.indices.is_none()).count();
+        let best = ranked.first();
+        // an optimum on the grid's edge may lie outside it
+        let edge: Vec<(String, String)> = best
+            .map(|best| run::edge_axes(&job, best.id))
+            .unwrap_or_default();
+        for (k, which) in &edge {
+            eprintln!(
+                "warning: the best point lies on the edge of the grid: {k} = {} is its {which} value; the optimum may lie outside (widen the axis{})",
+                fmt_value(&job.expanded.points[best.expect("edge of a best point").id]
+                    [keys.iter().position(|x| x == k).expect("an axis")]),
+                if a.refine == 0 { ", or use --refine N" } else { "" }
+            );
+        }
+        let point_json = |id: usize| -> serde_json::Value {
+            keys.iter()
+                .zip(&job.expanded.points[id])
+                .map(|(k, v)| (k.clone(), hexsweep::sweep::def::value_json(v)))
+                .collect::<serde_json::Map<_, _>>()
+                .into()
+        };
+        if a.json {
+            let ranking: Vec<serde_json::Value> = ranked
+                .iter()
+                .take(a.top)
+                .enumerate()
+                .map(|(i, r)| {
+                    let ix = results[r.id].indices.expect("ranked instances are ok");
+                    let mut o = serde_json::json!({"rank": i + 1, "id": r.id, "point": point_json(r.id), "J": r.objective});
+                    for (name, v) in INDEX_NAMES.iter().zip(ix.to_array()) {
+                        o[*name] = v.into();
+                    }
+                    o
+                })
+                .collect();
+            best_json = ranking.first().cloned().unwrap_or(serde_json::Value::Null);
+            rounds.push(serde_json::json!({
+                "instances": results.len(),
+                "diverged": n_div,
+                "wall_s": wall,
+                "backend": b.describe(),
+                "ranking": ranking,
+                "best_on_edge": edge.iter().map(|(k, _)| k.clone()).collect::<Vec<_>>(),
+            }));
+        } else {
+            print_ranking(
+                &mut out,
+                &job,
+                &results,
+                &ranked,
+                a.top,
+                wall,
+                &b.describe(),
+            )?;
+        }
+        if round < a.refine {
+            let Some(best) = best else { break };
+            let mut next = job.cfg.clone();
+            next.sweep = Some(run::refined_grid(&job, best.id));
+            job = Job::new(next, &file, &job_opts)?;
+        }
+    }
+    // the paper's gains at the same settings, for comparison
+    let paper = reference_point(&cfg).indices;
+    if a.json {
+        let mut o = serde_json::json!({
+            "objective": "J = eps_xH^2 + eps_yH^2 (m^2), lower is better",
+            "rounds": rounds,
+            "best": best_json,
+        });
+        if let Some(ix) = paper {
+            o["paper"] = serde_json::json!({
+                "J": ix.eps_xh * ix.eps_xh + ix.eps_yh * ix.eps_yh,
+                "eps_xH": ix.eps_xh, "eps_yH": ix.eps_yh, "E_av": ix.e_av, "tau_p": ix.tau_p,
+            });
+        }
+        writeln!(out, "{o}")?;
+    } else if let Some(ix) = paper {
+        writeln!(
+            out,
+            "paper's gains (kp = 2000, kd = 50, kf = 0.9) at the same settings: J = {:.6e} m^2 (eps_xH {:.4e}, eps_yH {:.4e}, E_av {:.4e}, tau_p {:.4e})",
+            ix.eps_xh * ix.eps_xh + ix.eps_yh * ix.eps_yh,
+            ix.eps_xh,
+            ix.eps_yh,
+            ix.e_av,
+            ix.tau_p
+        )?;
+    }
+    Ok(())
+}
+
+/// The ranking table and the best point of one round of `tune`.
+pub fn print_ranking(
+    out: &mut impl Write,
+    job: &Job,
+    results: &[InstanceResult],
+    ranked: &[run::Ranked],
+    top: usize,
+    wall: f64,
+    backend: &str,
+) -> anyhow::Result<()> {
+    let keys = job.keys();
+    let n_div = results.iter().filter(|r| r.indices.is_none()).count();
+    writeln!(
+        out,
+        "objective J = eps_xH^2 + eps_yH^2 (m^2), lower is better; {} instances, {} fallen or diverged (excluded), {:.1} s on {}",
+        results.len(),
+        n_div,
+        wall,
+        backend
+    )?;
+    let head: Vec<String> = keys
+        .iter()
+        .cloned()
+        .chain([
+            "J".to_string(),
+            "eps_xH".into(),
+            "eps_yH".into(),
+            "E_av".into(),
+            "tau_p".into(),
+        ])
+        .collect();
+    writeln!(
+        out,
+        "rank {}",
+        head.iter().map(|h| format!("{h:>16}")).collect::<String>()
+    )?;
+    for (i, r) in ranked.iter().take(top).enumerate() {
+        let ix = results[r.id].indices.expect("ranked instances are ok");
+        let mut cols: Vec<String> = job.expanded.points[r.id]
+            .iter()
+            .map(|v| format!("{:>16}", fmt_value(v)))
+            .collect();
+        for v in [r.objective, ix.eps_xh, ix.eps_yh, ix.e_av, ix.tau_p] {
+            cols.push(format!("{v:>16.6e}"));
+        }
+        writeln!(out, "{:>4} {}", i + 1, cols.concat())?;
+    }
+    match ranked.first() {
+        None => writeln!(out, "no instance stayed up: every point fell or diverged")?,
+        Some(best) => {
+            writeln!(out, "\nbest point (instance {}):", best.id)?;
+            for (k, v) in keys.iter().zip(&job.expanded.points[best.id]) {
+                writeln!(out, "  {k} = {}", fmt_value(v))?;
+            }
+            writeln!(out, "  J = {:.6e} m^2", best.objective)?;
+            let ix = results[best.id].indices.expect("ok");
+            for (name, v) in INDEX_NAMES.iter().zip(ix.to_array()) {
+                writeln!(out, "  {name:<7} {v:>14.6e}")?;
+            }
+        }
+    }
+    Ok(())
+}
+
+pub fn fmt_value(v: &Value) -> String {
+    match v {
+        Value::Num(x) => format!("{x:.6}")
+            .trim_end_matches('0')
+            .trim_end_matches('.')
+            .to_string(),
+        Value::Profile(p) => p.to_string(),
+    }
+}
+
+/// The paper's gains (Kp 2000, Kd 50, Kf 0.9 unscheduled) on the config's
+/// other settings, simulated with the reference.
+pub fn reference_point(cfg: &Config) -> InstanceResult {
+    let mut p = cfg.params.clone();
+    p.kp = 2000.0;
+    p.kd = 50.0;
+    p.kf_low = 0.9;
+    p.kf_high = 0.9;
+    reference::simulate(&p, &cfg.sim)
+}
