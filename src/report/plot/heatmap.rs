@@ -1,0 +1,138 @@
+//! Heat maps over a grid, with a colour bar.
+
+use std::path::Path;
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use super::format::{render, Draw, PlotError};
+use super::style::{
+    colour_bar, colour_range, colour_scale, stopped_note, title_area, viridis, DIVERGED, FALLEN,
+    FAMILY,
+};
+use super::ticks::{log_axis, log_tick, tick};
+
+/// A heat map over a grid: `z[iy * xs.len() + ix]`.
+#[derive(Clone, Debug)]
+pub struct Heatmap {
+    pub title: String,
+    pub subtitle: Option<String>,
+    pub x_label: String,
+    pub y_label: String,
+    pub z_label: String,
+    pub xs: Vec<f64>,
+    pub ys: Vec<f64>,
+    pub x_log: bool,
+    pub y_log: bool,
+    pub z: Vec<Option<f64>>,
+    /// Per cell: a fallen instance (drawn dark grey; other empty cells of
+    /// stopped instances light grey). Empty: none fallen.
+    pub fallen: Vec<bool>,
+}
+
+pub(super) fn cell_edges(v: &[f64], log: bool) -> Vec<f64> {
+    let f = |x: f64| if log { x.ln() } else { x };
+    let g = |x: f64| if log { x.exp() } else { x };
+    let n = v.len();
+    if n == 1 {
+        let c = f(v[0]);
+        let h = if log {
+            0.1
+        } else if v[0] == 0.0 {
+            0.5
+        } else {
+            v[0].abs() * 0.1
+        };
+        return vec![g(c - h), g(c + h)];
+    }
+    let mut e = Vec::with_capacity(n + 1);
+    e.push(g(f(v[0]) - (f(v[1]) - f(v[0])) / 2.0));
+    for i in 0..n - 1 {
+        e.push(g((f(v[i]) + f(v[i + 1])) / 2.0));
+    }
+    e.push(g(f(v[n - 1]) + (f(v[n - 1]) - f(v[n - 2])) / 2.0));
+    e
+}
+
+/// Draws a heat map with a colour bar; diverged cells light grey, fallen
+/// ones dark grey.
+pub fn heatmap(path: &Path, hm: &Heatmap) -> Result<(), PlotError> {
+    render(path, (1100, 900), hm)
+}
+
+impl Draw for Heatmap {
+    fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, Shift>) -> Result<(), String> {
+        let hm = self;
+        let is_fallen = |k: usize| hm.fallen.get(k).copied().unwrap_or(false);
+        let n_fallen = (0..hm.z.len()).filter(|&k| is_fallen(k)).count();
+        let n_div = hm.z.iter().filter(|v| v.is_none()).count() - n_fallen;
+        let mut title = hm.title.clone();
+        if n_div + n_fallen > 0 {
+            title.push_str(&format!(
+                " — {} of {}",
+                stopped_note(n_div, n_fallen, true),
+                hm.z.len()
+            ));
+        }
+        let body = title_area(&root, &title, hm.subtitle.as_deref())?;
+        let (main, bar) = body.split_horizontally(body.dim_in_pixel().0 - 190);
+        let ok: Vec<f64> =
+            hm.z.iter()
+                .filter_map(|v| *v)
+                .filter(|v| v.is_finite())
+                .collect();
+        let (z0, z1, zlog) = colour_scale(&ok);
+        let frac = |v: f64| {
+            let v = if zlog {
+                v.max(f64::MIN_POSITIVE).log10()
+            } else {
+                v
+            };
+            (v - z0) / (z1 - z0)
+        };
+        let xe = cell_edges(&hm.xs, hm.x_log);
+        let ye = cell_edges(&hm.ys, hm.y_log);
+        let (x0, x1) = (xe[0], *xe.last().unwrap());
+        let (y0, y1) = (ye[0], *ye.last().unwrap());
+        let nx = hm.xs.len();
+        with_coords!(hm.x_log, hm.y_log, x0..x1, y0..y1, |xr, yr| {
+            let mut chart = ChartBuilder::on(&main)
+                .margin(15)
+                .x_label_area_size(60)
+                .y_label_area_size(95)
+                .build_cartesian_2d(xr, yr)
+                .map_err(|e| e.to_string())?;
+            chart
+                .configure_mesh()
+                .disable_mesh()
+                .x_desc(hm.x_label.as_str())
+                .y_desc(hm.y_label.as_str())
+                .axis_desc_style((FAMILY, 20))
+                .label_style((FAMILY, 16))
+                .x_label_formatter(&|v| if hm.x_log { log_tick(*v) } else { tick(*v) })
+                .y_label_formatter(&|v| if hm.y_log { log_tick(*v) } else { tick(*v) })
+                .draw()
+                .map_err(|e| e.to_string())?;
+            chart
+                .draw_series(hm.z.iter().enumerate().map(|(k, v)| {
+                    let (ix, iy) = (k % nx, k / nx);
+                    let colour = match v {
+                        Some(v) if v.is_finite() => viridis(frac(*v)),
+                        _ if is_fallen(k) => FALLEN,
+                        _ => DIVERGED,
+                    };
+                    Rectangle::new(
+                        [(xe[ix], ye[iy]), (xe[ix + 1], ye[iy + 1])],
+                        colour.filled(),
+                    )
+                }))
+                .map_err(|e| e.to_string())?;
+        });
+        let label = if colour_range(&ok).2 {
+            format!("{} (0.5–99.5 % range)", hm.z_label)
+        } else {
+            hm.z_label.clone()
+        };
+        colour_bar(&bar, z0, z1, zlog, &label)
+    }
+}

@@ -1,0 +1,242 @@
+//! Line figures: one or more stacked panels sharing the x axis.
+
+use std::path::Path;
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use super::format::{render, Draw, PlotError};
+use super::style::{title_area, DIVERGED, FALLEN, FAMILY, PALETTE};
+use super::ticks::{extent, log_axis, log_tick, padded, tick};
+
+/// One curve: points (x, y); `None` is a gap (a diverged instance).
+#[derive(Clone, Debug)]
+pub struct Curve {
+    pub name: String,
+    pub points: Vec<(f64, Option<f64>)>,
+    /// Draw markers at the points as well as the line.
+    pub markers: bool,
+}
+
+/// One panel of a line figure.
+#[derive(Clone, Debug)]
+pub struct Panel {
+    pub y_label: String,
+    pub curves: Vec<Curve>,
+    /// x positions of diverged instances (light grey bands).
+    pub diverged_x: Vec<f64>,
+    /// x positions of fallen instances (dark grey bands).
+    pub fallen_x: Vec<f64>,
+    pub y_log: bool,
+    /// Force y to include 0.
+    pub y_from_zero: bool,
+}
+
+/// A line figure: panels stacked vertically, sharing the x axis.
+#[derive(Clone, Debug)]
+pub struct LineFigure {
+    pub title: String,
+    pub x_label: String,
+    pub x_log: bool,
+    pub panels: Vec<Panel>,
+    /// A note under the title (e.g. the fixed values of other axes).
+    pub subtitle: Option<String>,
+}
+
+/// Half-widths of bands around diverged x positions, from the spacing of
+/// all x positions of the figure.
+pub(super) fn bands(all_x: &[f64], diverged: &[f64], log: bool) -> Vec<(f64, f64)> {
+    let mut xs: Vec<f64> = all_x.iter().copied().filter(|v| v.is_finite()).collect();
+    xs.sort_by(|a, b| a.total_cmp(b));
+    xs.dedup();
+    let f = |v: f64| if log { v.ln() } else { v };
+    let g = |v: f64| if log { v.exp() } else { v };
+    diverged
+        .iter()
+        .map(|&d| {
+            let i = xs.iter().position(|&x| x == d);
+            let (lo, hi) = match i {
+                Some(i) => {
+                    let left = if i > 0 { f(xs[i - 1]) } else { f(d) };
+                    let right = if i + 1 < xs.len() { f(xs[i + 1]) } else { f(d) };
+                    let hw = ((f(d) - left).max(right - f(d)) / 2.0).max(1e-12);
+                    let l = if i > 0 {
+                        (f(d) + left) / 2.0
+                    } else {
+                        f(d) - hw
+                    };
+                    let r = if i + 1 < xs.len() {
+                        (f(d) + right) / 2.0
+                    } else {
+                        f(d) + hw
+                    };
+                    (l, r)
+                }
+                None => (f(d), f(d)),
+            };
+            (g(lo), g(hi))
+        })
+        .collect()
+}
+
+/// Draws a line figure.
+pub fn line_figure(path: &Path, fig: &LineFigure) -> Result<(), PlotError> {
+    let n = fig.panels.len().max(1) as u32;
+    let size = (1000, 120 + 420 * n);
+    render(path, size, fig)
+}
+
+impl Draw for LineFigure {
+    fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, Shift>) -> Result<(), String> {
+        let fig = self;
+        let body = title_area(&root, &fig.title, fig.subtitle.as_deref())?;
+        let areas = body.split_evenly((fig.panels.len().max(1), 1));
+        let all_x: Vec<f64> = fig
+            .panels
+            .iter()
+            .flat_map(|p| {
+                p.curves
+                    .iter()
+                    .flat_map(|c| c.points.iter().map(|q| q.0))
+                    .chain(p.diverged_x.iter().copied())
+                    .chain(p.fallen_x.iter().copied())
+            })
+            .collect();
+        let (x0, x1) = extent(all_x.iter().copied(), fig.x_log);
+        let (x0, x1) = if x0.is_finite() && x1 > x0 {
+            if fig.x_log {
+                padded(x0, x1, true)
+            } else {
+                let d = (x1 - x0) * 0.02;
+                (x0 - d, x1 + d)
+            }
+        } else {
+            padded(x0, x1, fig.x_log)
+        };
+        for (k, (panel, area)) in fig.panels.iter().zip(areas.iter()).enumerate() {
+            let ys = panel
+                .curves
+                .iter()
+                .flat_map(|c| c.points.iter().filter_map(|q| q.1));
+            let (mut y0, y1) = extent(ys, panel.y_log);
+            if panel.y_from_zero && !panel.y_log {
+                y0 = y0.min(0.0);
+            }
+            let (y0, y1) = padded(y0, y1, panel.y_log);
+            let (y0, y1) = if panel.y_from_zero
+                && !panel.y_log
+                && y0 < 0.0
+                && extent(
+                    panel
+                        .curves
+                        .iter()
+                        .flat_map(|c| c.points.iter().filter_map(|q| q.1)),
+                    false,
+                )
+                .0 >= 0.0
+            {
+                (0.0, y1)
+            } else {
+                (y0, y1)
+            };
+            let x_desc = if k + 1 == fig.panels.len() {
+                fig.x_label.as_str()
+            } else {
+                ""
+            };
+            with_coords!(fig.x_log, panel.y_log, x0..x1, y0..y1, |xr, yr| {
+                let mut chart = ChartBuilder::on(area)
+                    .margin_left(15)
+                    .margin_right(30)
+                    .margin_top(10)
+                    .margin_bottom(5)
+                    .x_label_area_size(55)
+                    .y_label_area_size(95)
+                    .build_cartesian_2d(xr, yr)
+                    .map_err(|e| e.to_string())?;
+                chart
+                    .configure_mesh()
+                    .x_desc(x_desc)
+                    .y_desc(panel.y_label.as_str())
+                    .axis_desc_style((FAMILY, 20))
+                    .label_style((FAMILY, 16))
+                    .x_label_formatter(&|v| if fig.x_log { log_tick(*v) } else { tick(*v) })
+                    .y_label_formatter(&|v| if panel.y_log { log_tick(*v) } else { tick(*v) })
+                    .light_line_style(RGBColor(238, 238, 238))
+                    .max_light_lines(4)
+                    .draw()
+                    .map_err(|e| e.to_string())?;
+                for (xs, colour, what) in [
+                    (&panel.fallen_x, FALLEN, "fallen"),
+                    (&panel.diverged_x, DIVERGED, "diverged"),
+                ] {
+                    let div = bands(&all_x, xs, fig.x_log);
+                    if !div.is_empty() {
+                        chart
+                            .draw_series(div.iter().map(|&(l, r)| {
+                                Rectangle::new([(l, y0), (r, y1)], colour.mix(0.6).filled())
+                            }))
+                            .map_err(|e| e.to_string())?
+                            .label(format!("{what} ({})", xs.len()))
+                            .legend(move |(x, y)| {
+                                Rectangle::new([(x, y - 6), (x + 20, y + 6)], colour.filled())
+                            });
+                    }
+                }
+                for (i, c) in panel.curves.iter().enumerate() {
+                    let colour = PALETTE[i % PALETTE.len()];
+                    // split into runs without gaps
+                    let mut runs: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
+                    for &(x, y) in &c.points {
+                        match y {
+                            Some(y) if y.is_finite() && (!panel.y_log || y > 0.0) => {
+                                runs.last_mut().unwrap().push((x, y))
+                            }
+                            _ => {
+                                if !runs.last().unwrap().is_empty() {
+                                    runs.push(Vec::new())
+                                }
+                            }
+                        }
+                    }
+                    let mut first = true;
+                    for run in runs.iter().filter(|r| !r.is_empty()) {
+                        let s = chart
+                            .draw_series(LineSeries::new(
+                                run.iter().copied(),
+                                colour.stroke_width(if c.points.len() > 500 { 1 } else { 2 }),
+                            ))
+                            .map_err(|e| e.to_string())?;
+                        if first && !c.name.is_empty() {
+                            s.label(c.name.clone()).legend(move |(x, y)| {
+                                PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(3))
+                            });
+                        }
+                        first = false;
+                        if c.markers || run.len() == 1 {
+                            chart
+                                .draw_series(
+                                    run.iter().map(|&p| Circle::new(p, 3, colour.filled())),
+                                )
+                                .map_err(|e| e.to_string())?;
+                        }
+                    }
+                }
+                let named = panel.curves.iter().any(|c| !c.name.is_empty())
+                    || !panel.diverged_x.is_empty()
+                    || !panel.fallen_x.is_empty();
+                if named {
+                    chart
+                        .configure_series_labels()
+                        .position(SeriesLabelPosition::UpperRight)
+                        .background_style(WHITE.mix(0.85))
+                        .border_style(RGBColor(120, 120, 120))
+                        .label_font((FAMILY, 16))
+                        .draw()
+                        .map_err(|e| e.to_string())?;
+                }
+            });
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,61 @@
+//! PNG figures with plotters: line plots (one or more stacked panels), heat
+//! maps with a colour bar, and scatter plots (the Pareto front).
+//!
+//! Text is drawn with DejaVu Sans, shipped in `assets/` and registered at
+//! run time through plotters' `ab_glyph` feature, so no system font is
+//! needed. Diverged instances are never drawn as values: heat-map cells are
+//! grey and line plots get grey bands, both named in the legend or title.
+//! Each PNG is written to a temporary name and renamed into place.
+//!
+//! One module per kind of figure (`line`, `heatmap`, `scatter`), with the
+//! output formats and writing in `format`, the axes' ticks in `ticks`, the
+//! font, colours and titles in `style` and the axis labels in `labels`;
+//! everything public is re-exported here.
+
+macro_rules! with_coords {
+    ($xlog:expr, $ylog:expr, $xr:expr, $yr:expr, |$x:ident, $y:ident| $body:block) => {
+        match ($xlog, $ylog) {
+            (false, false) => {
+                let $x = $xr;
+                let $y = $yr;
+                $body
+            }
+            (true, false) => {
+                let $x = log_axis($xr);
+                let $y = $yr;
+                $body
+            }
+            (false, true) => {
+                let $x = $xr;
+                let $y = log_axis($yr);
+                $body
+            }
+            (true, true) => {
+                let $x = log_axis($xr);
+                let $y = log_axis($yr);
+                $body
+            }
+        }
+    };
+}
+
+mod format;
+mod heatmap;
+mod labels;
+mod line;
+mod scatter;
+mod style;
+mod ticks;
+
+pub use format::{formats, parse_formats, set_formats, written, Formats, PlotError};
+pub use heatmap::{heatmap, Heatmap};
+pub use labels::{index_label, index_unit, key_label};
+pub use line::{line_figure, Curve, LineFigure, Panel};
+pub use scatter::{colour_scatter, scatter, ColourScatter, Scatter};
+pub use style::{
+    colour_range, init_font, stopped_note, viridis, DIVERGED, FALLEN, FAMILY, PALETTE,
+};
+pub use ticks::{log_tick, log_ticks_125, tick, wants_log};
+
+#[cfg(test)]
+mod tests;
