@@ -1,0 +1,206 @@
+//! The backends, and the chunked run of given points (`run`).
+
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Instant;
+
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use hexsweep::backend::select::{BackendChoice, BackendOptions, Precision};
+use hexsweep::model::config::Value;
+use hexsweep::sweep::step_check;
+use hexsweep::{Backend, Batch};
+
+use crate::config::NativeConfig;
+use crate::convert::{points_text, result_dict, Outcome};
+use crate::{config_err, sim_err};
+
+/// A backend that may be shared with the thread that runs a sweep.
+pub(crate) type SyncBackend = Box<dyn Backend + Send + Sync>;
+
+/// `backends::select`, with the concrete types kept `Send + Sync`.
+pub(crate) fn select(choice: &str, precision: &str, threads: usize) -> PyResult<SyncBackend> {
+    let choice = match choice {
+        "auto" => BackendChoice::Auto,
+        "gpu" => BackendChoice::Gpu,
+        "cpu" => BackendChoice::Cpu,
+        "reference" => BackendChoice::Reference,
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "backend={other:?}: expected \"auto\", \"gpu\", \"cpu\" or \"reference\""
+            )))
+        }
+    };
+    let precision = match precision {
+        "f32" => Precision::F32,
+        "f64" => Precision::F64,
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "precision={other:?}: expected \"f32\" or \"f64\""
+            )))
+        }
+    };
+    let opts = BackendOptions {
+        threads,
+        precision,
+        adapter: None,
+    };
+    Ok(match choice {
+        BackendChoice::Reference => Box::new(hexsweep::backend::reference::ReferenceBackend),
+        BackendChoice::Cpu => {
+            Box::new(hexsweep::backend::cpu::CpuBackend::new(threads).map_err(sim_err)?)
+        }
+        BackendChoice::Gpu => {
+            Box::new(hexsweep::backend::gpu::GpuBackend::new(&opts).map_err(sim_err)?)
+        }
+        BackendChoice::Auto => match hexsweep::backend::gpu::GpuBackend::new_hardware(&opts) {
+            Ok(g) => Box::new(g),
+            Err(_) => Box::new(hexsweep::backend::cpu::CpuBackend::new(threads).map_err(sim_err)?),
+        },
+    })
+}
+
+/// Runs `batch` on `backend` in chunks of about `target` seconds, the GIL
+/// released while each computes; between chunks, `progress(done, total)` and
+/// a check for signals (Ctrl-C raises KeyboardInterrupt).
+pub(crate) fn run_chunked(
+    py: Python<'_>,
+    backend: &SyncBackend,
+    batch: &Batch,
+    points: &[Vec<Value>],
+    auto_dt: Option<&hexsweep::StepSettings>,
+    progress: Option<&Bound<'_, PyAny>>,
+) -> PyResult<Outcome> {
+    let start = Instant::now();
+    let mut sim = batch.sim.clone();
+    let mut ladder = None;
+    let mut check = None;
+    if let Some(step) = auto_dt {
+        // sim.dt = "auto": the ladder on a sample, as the CLI's sweep does
+        let b: &(dyn Backend + Send + Sync) = backend.as_ref();
+        let l = py
+            .detach(|| {
+                step_check::choose_dt(
+                    b,
+                    points,
+                    &batch.instances,
+                    &sim,
+                    step,
+                    step_check::DEFAULT_SAMPLES,
+                )
+            })
+            .map_err(sim_err)?;
+        sim.dt = l.dt;
+        ladder = Some(l.summary_line());
+        check = Some(l.chosen().to_json().to_string());
+        py.check_signals()?;
+    }
+    let full = Batch::new(sim.clone(), Vec::new());
+    let n = batch.instances.len();
+    let steps: Vec<u64> = (0..n)
+        .map(|i| hexsweep::backend::batch::Windows::new(&batch.instances[i], &sim).total())
+        .collect();
+    let total: u64 = steps.iter().sum();
+    let mut results = Vec::with_capacity(n);
+    let done = AtomicU64::new(0);
+    // the first chunk is about a second of one core's work; the next ones
+    // are sized from the rate measured to about 0.7 s
+    let mut budget: u64 = 10_000_000;
+    let target = 0.7;
+    let mut i = 0;
+    while i < n {
+        let mut j = i;
+        let mut work = 0u64;
+        while j < n && (j == i || work + steps[j] <= budget) {
+            work += steps[j];
+            j += 1;
+        }
+        let chunk = Batch {
+            sim: full.sim.clone(),
+            instances: batch.instances[i..j].to_vec(),
+        };
+        let b: &(dyn Backend + Send + Sync) = backend.as_ref();
+        let t = Instant::now();
+        let counter = &done;
+        let r = py
+            .detach(|| {
+                b.run(&chunk, &|s| {
+                    counter.fetch_add(s, Ordering::Relaxed);
+                })
+            })
+            .map_err(sim_err)?;
+        let took = t.elapsed().as_secs_f64().max(1e-6);
+        results.extend(r);
+        let rate = work as f64 / took;
+        budget = ((rate * target) as u64).max(100_000);
+        i = j;
+        py.check_signals()?;
+        if let Some(cb) = progress {
+            let d: u64 = steps[..i].iter().sum();
+            cb.call1((d, total))?;
+        }
+    }
+    Ok(Outcome {
+        results,
+        dt: sim.dt,
+        ladder,
+        check,
+        wall_s: start.elapsed().as_secs_f64(),
+        instance_steps: total,
+    })
+}
+
+/// Runs the given points on a backend: the columns of results.csv after
+/// the keys, as NumPy arrays (status as codes 0 ok, 1 diverged, 2 fallen),
+/// and `__attrs__`.
+#[pyfunction]
+#[pyo3(signature = (config, keys, columns, n, backend="auto", precision="f32", threads=0, progress=None, step_samples=32))]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn run<'py>(
+    py: Python<'py>,
+    config: &NativeConfig,
+    keys: Vec<String>,
+    columns: Vec<Bound<'py, PyAny>>,
+    n: usize,
+    backend: &str,
+    precision: &str,
+    threads: usize,
+    progress: Option<Bound<'py, PyAny>>,
+    step_samples: usize,
+) -> PyResult<Bound<'py, PyDict>> {
+    let text = points_text(&keys, &columns, n)?;
+    let pts = hexsweep::sweep::def::parse_points_csv(&text, "points").map_err(config_err)?;
+    hexsweep::sweep::def::check_memory(pts.points.len(), pts.keys.len(), "points", "(rows)")
+        .map_err(config_err)?;
+    let ex = hexsweep::sweep::def::expand(&config.cfg, &pts.keys, pts.points, "points")
+        .map_err(config_err)?;
+    let b = select(backend, precision, threads)?;
+    let auto = config.cfg.step.auto_dt.then_some(&config.cfg.step);
+    let mut out = run_chunked(py, &b, &ex.batch, &ex.points, auto, progress.as_ref())?;
+    if out.check.is_none() && step_samples > 0 {
+        // the step check of the CLI's sweeps: the sample rerun at dt/2, dt/4
+        let sim = hexsweep::SimSettings {
+            dt: out.dt,
+            ..ex.batch.sim.clone()
+        };
+        let bb: &(dyn Backend + Send + Sync) = b.as_ref();
+        let c = py
+            .detach(|| {
+                step_check::check_run(
+                    bb,
+                    &ex.points,
+                    &ex.batch.instances,
+                    &out.results,
+                    0,
+                    &sim,
+                    config.cfg.step.rtol,
+                    step_samples,
+                )
+            })
+            .map_err(sim_err)?;
+        out.check = Some(c.to_json().to_string());
+        py.check_signals()?;
+    }
+    result_dict(py, &b, &out)
+}
