@@ -2,10 +2,11 @@
 //! contact anchor gets a random ±AMP m error (mode 0), or every hip x
 //! velocity a ±AMP m/s kick each step (mode 1).
 //! `cargo run --release --example anchor_sensitivity -- 0 3e-8`
-use hexsweep::batch::{IndexSums, Windows};
+use hexsweep::backend::reference::{accumulate, ReferenceSim};
 use hexsweep::catalogue::parity_set;
-use hexsweep::config::{Params, SimSettings};
-use hexsweep::reference::{accumulate, ReferenceSim};
+use hexsweep::model::indices::IndexSums;
+use hexsweep::model::params::Windows;
+use hexsweep::model::params::{Params, SimSettings};
 use rand::{Rng, SeedableRng};
 fn run(p: &Params, sim: &SimSettings, amp: f64, which: u32) -> [f64; 8] {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);

@@ -4,10 +4,11 @@
 //!
 //!     cargo run --release --example parity_report -- cpu|gpu|gpu-f64
 
-use hexsweep::backends::{self, BackendChoice, BackendOptions, Precision};
-use hexsweep::batch::{Backend, INDEX_NAMES};
+use hexsweep::backend::batch::Backend;
+use hexsweep::backend::reference::ReferenceBackend;
+use hexsweep::backend::select::{self, BackendChoice, BackendOptions, Precision};
 use hexsweep::catalogue::parity_batch;
-use hexsweep::reference::ReferenceBackend;
+use hexsweep::model::indices::INDEX_NAMES;
 
 fn main() {
     let which = std::env::args().nth(1).unwrap_or_else(|| "cpu".into());
@@ -21,7 +22,7 @@ fn main() {
         precision,
         ..Default::default()
     };
-    let backend = backends::select(choice, &opts).expect("backend");
+    let backend = select::select(choice, &opts).expect("backend");
     let batch = parity_batch(72);
     let want = ReferenceBackend.run(&batch, &|_| {}).unwrap();
     let got = backend.run(&batch, &|_| {}).unwrap();

@@ -5,10 +5,11 @@
 //!
 //!     cargo run --release --example step_size
 
-use hexsweep::batch::{Backend, Batch, INDEX_NAMES};
+use hexsweep::backend::batch::{Backend, Batch};
+use hexsweep::backend::reference::ReferenceBackend;
 use hexsweep::catalogue::parity_set;
-use hexsweep::config::{Params, SimSettings};
-use hexsweep::reference::ReferenceBackend;
+use hexsweep::model::indices::INDEX_NAMES;
+use hexsweep::model::params::{Params, SimSettings};
 
 fn main() {
     let mut instances = vec![

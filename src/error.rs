@@ -1,4 +1,12 @@
-//! Typed errors of the library (`anyhow` is used only in `main`).
+//! Typed errors of the library (`anyhow` is used only in the binary).
+//!
+//! `Error` is the one error of a command: every library error converts into
+//! it, and it carries the exit status the command line gives it
+//! (`Error::exit_code`: 0 ok, 1 runtime failure, 2 bad input, 3 integrity
+//! refusal, 130 interrupted). The finer types below it say what went wrong
+//! where: `ConfigError` (a key, a value, a file), `SimError` (a backend),
+//! `IntegrityError` (an output folder this tool will not touch), `PlotError`
+//! (a figure).
 
 use thiserror::Error;
 
@@ -86,4 +94,135 @@ pub fn one_line(s: &str) -> String {
         }
     }
     out
+}
+
+/// A plotting error (drawing or writing the PNG).
+#[derive(Debug, thiserror::Error)]
+#[error("plot {path}: {message}")]
+pub struct PlotError {
+    pub path: String,
+    pub message: String,
+}
+
+/// The error of a command, with its exit status (`exit_code`).
+#[derive(Debug, Error)]
+pub enum Error {
+    /// A configuration error (exit 2).
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// A backend failed (exit 1; 2 when it is a configuration error).
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    /// An output folder in use, foreign or corrupt (exit 3).
+    #[error(transparent)]
+    Integrity(#[from] IntegrityError),
+    /// Bad input that is not a configuration: a results file, a shard, an
+    /// output or figure folder in the wrong state (exit 2).
+    #[error("{path}: {message}")]
+    Input { path: String, message: String },
+    /// A file could not be read or written (exit 1).
+    #[error("{path}: {message}")]
+    Io { path: String, message: String },
+    /// A figure could not be drawn (exit 1).
+    #[error(transparent)]
+    Plot(#[from] PlotError),
+    /// A record of an interrupted run that cannot be continued (exit 1).
+    #[error("{0}")]
+    Resume(String),
+    /// `--resume` on a run that is already complete (exit 1).
+    #[error("{0}: already complete; nothing to resume")]
+    AlreadyComplete(String),
+    /// The user answered no (exit 1).
+    #[error("{0}")]
+    Declined(String),
+    /// An error with what was being done said first (its exit status is
+    /// that of the error).
+    #[error("{what}: {source}")]
+    Context { what: String, source: Box<Error> },
+    /// Stopped by Ctrl-C between chunks (exit 130).
+    #[error("{dir}: interrupted after {done} of {total} instances; continue with --resume")]
+    Interrupted {
+        dir: String,
+        done: usize,
+        total: usize,
+    },
+}
+
+impl Error {
+    /// The exit status of the command line for this error.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            Error::Config(_) | Error::Sim(SimError::Config(_)) | Error::Input { .. } => 2,
+            Error::Integrity(_) => 3,
+            Error::Interrupted { .. } => 130,
+            Error::Context { source, .. } => source.exit_code(),
+            Error::Sim(_)
+            | Error::Io { .. }
+            | Error::Plot(_)
+            | Error::Resume(_)
+            | Error::AlreadyComplete(_)
+            | Error::Declined(_) => 1,
+        }
+    }
+
+    /// A file error naming the path.
+    pub fn io(path: impl AsRef<std::path::Path>, e: impl std::fmt::Display) -> Self {
+        Error::Io {
+            path: path.as_ref().display().to_string(),
+            message: e.to_string(),
+        }
+    }
+
+    /// The same error, and exit status, with `what` said first.
+    pub fn context(self, what: impl std::fmt::Display) -> Self {
+        Error::Context {
+            what: what.to_string(),
+            source: Box::new(self),
+        }
+    }
+
+    /// Bad (non-configuration) input naming the path.
+    pub fn input(path: impl AsRef<std::path::Path>, message: impl Into<String>) -> Self {
+        Error::Input {
+            path: path.as_ref().display().to_string(),
+            message: message.into(),
+        }
+    }
+}
+
+/// A write to the standard output or error failed (a closed pipe): the only
+/// I/O error without a path of its own.
+impl From<std::io::Error> for Error {
+    fn from(e: std::io::Error) -> Self {
+        Error::io("standard output", e)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn exit_codes_follow_the_convention() {
+        let cfg = ConfigError::key("c.toml", "control.kp", -1, "must be >= 0");
+        assert_eq!(Error::from(cfg.clone()).exit_code(), 2);
+        assert_eq!(Error::from(SimError::Config(cfg)).exit_code(), 2);
+        assert_eq!(Error::from(SimError::Gpu("lost".into())).exit_code(), 1);
+        assert_eq!(Error::input("r.csv", "bad header").exit_code(), 2);
+        assert_eq!(Error::io("r.csv", "disk full").exit_code(), 1);
+        assert_eq!(
+            Error::from(IntegrityError::new("d", "in use")).exit_code(),
+            3
+        );
+        let i = Error::Interrupted {
+            dir: "d".into(),
+            done: 1,
+            total: 2,
+        };
+        assert_eq!(i.exit_code(), 130);
+        let c = Error::from(IntegrityError::new("d", "in use")).context("merge failed");
+        assert_eq!(c.exit_code(), 3);
+        assert_eq!(c.to_string(), "merge failed: d: in use");
+        assert!(i.to_string().contains("--resume"));
+    }
 }

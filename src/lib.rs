@@ -27,7 +27,7 @@ pub mod store;
 pub mod sweep;
 
 pub use backend::batch::{Backend, Batch, InstanceResult, Status};
-pub use error::{ConfigError, IntegrityError, SimError};
+pub use error::{ConfigError, Error, IntegrityError, SimError};
 pub use model::config::Config;
 pub use model::indices::{Indices, INDEX_NAMES};
 pub use model::params::{Params, Profile, SimSettings, StepSettings};

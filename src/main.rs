@@ -5,21 +5,9 @@ use std::process::ExitCode;
 
 use clap::Parser;
 
-use hexsweep::error::{ConfigError, IntegrityError, SimError};
-use hexsweep::run::RunError;
-
 mod cli;
 
 use cli::{Cli, Command};
-
-/// Whether an error (or its causes) is an integrity refusal.
-fn is_integrity(e: &anyhow::Error) -> bool {
-    e.chain().any(|c| {
-        c.is::<IntegrityError>()
-            || c.downcast_ref::<hexsweep::store::merge::MergeError>()
-                .is_some_and(|m| m.integrity)
-    })
-}
 
 /// Exit status (see `EXIT_CODES`): 0 ok, 1 runtime failure, 2 bad input,
 /// 3 integrity refusal, 130 interrupted.
@@ -51,27 +39,17 @@ fn main() -> ExitCode {
     match outcome {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            if let Some(RunError::Interrupted { .. }) = e.downcast_ref::<RunError>() {
+            if let hexsweep::Error::Interrupted { .. } = e {
                 eprintln!("{e}");
-                return ExitCode::from(130);
-            }
-            let bad_input = e.chain().any(|c| {
-                c.is::<ConfigError>()
-                    || matches!(c.downcast_ref::<SimError>(), Some(SimError::Config(_)))
-            });
-            eprintln!("error: {}", hexsweep::error::one_line(&format!("{e:#}")));
-            ExitCode::from(if is_integrity(&e) {
-                3
-            } else if bad_input {
-                2
             } else {
-                1
-            })
+                eprintln!("error: {}", hexsweep::error::one_line(&e.to_string()));
+            }
+            ExitCode::from(e.exit_code())
         }
     }
 }
 
-fn run(cli: Cli) -> anyhow::Result<()> {
+fn run(cli: Cli) -> cli::Result {
     hexsweep::report::plot::set_formats(cli.format);
     match cli.command {
         Command::Simulate(args) => cli::simulate::cmd_simulate(args),

@@ -13,46 +13,16 @@ use std::sync::Mutex;
 use std::time::{Instant, SystemTime};
 
 use crate::backend::batch::{Backend, Batch, InstanceResult, Status};
-use crate::error::{ConfigError, IntegrityError, SimError};
+use crate::error::{ConfigError, Error, IntegrityError};
 use crate::model::config::{parse_cli_value, Config};
 use crate::model::indices::INDEX_NAMES;
 use crate::model::params::Value;
-use crate::report::plot::{self, Curve, Heatmap, LineFigure, Panel, PlotError, Scatter};
+use crate::report::plot::{self, Curve, Heatmap, LineFigure, Panel, Scatter};
 use crate::store::chunked;
 use crate::store::shard::Shard;
 use crate::sweep::def::{self, Mode, SweepDef};
 use crate::sweep::expand::Expanded;
 use crate::sweep::step_check;
-
-/// An error of a sweep run.
-#[derive(Debug, thiserror::Error)]
-pub enum RunError {
-    #[error(transparent)]
-    Config(#[from] ConfigError),
-    #[error(transparent)]
-    Sim(#[from] SimError),
-    #[error(transparent)]
-    Plot(#[from] PlotError),
-    #[error("{path}: {message}")]
-    Io { path: String, message: String },
-    #[error("{dir}: interrupted after {done} of {total} instances; continue with --resume")]
-    Interrupted {
-        dir: String,
-        done: usize,
-        total: usize,
-    },
-    #[error("{0}: already complete; nothing to resume")]
-    AlreadyComplete(String),
-    #[error(transparent)]
-    Integrity(#[from] IntegrityError),
-}
-
-fn io_err(path: &Path, e: impl std::fmt::Display) -> RunError {
-    RunError::Io {
-        path: path.display().to_string(),
-        message: e.to_string(),
-    }
-}
 
 /// What one axis of a job looks like to the plots.
 #[derive(Clone, Debug, PartialEq)]
@@ -727,24 +697,24 @@ fn previous_outputs(dir: &Path, keep: &[PathBuf]) -> Result<Vec<PathBuf>, Integr
 
 /// Checks the output directory before anything runs: an existing directory
 /// with results, or with an interrupted run, is refused unless `force`.
-pub fn check_out_dir(dir: &Path, force: bool) -> Result<(), ConfigError> {
+pub fn check_out_dir(dir: &Path, force: bool) -> Result<(), Error> {
     if dir.exists() && !dir.is_dir() {
-        return Err(ConfigError::Io {
-            file: dir.display().to_string(),
+        return Err(Error::Input {
+            path: dir.display().to_string(),
             message: "exists and is not a directory".into(),
         });
     }
     if !force && dir.join(chunked::PROGRESS).exists() {
-        return Err(ConfigError::Io {
-            file: dir.display().to_string(),
+        return Err(Error::Input {
+            path: dir.display().to_string(),
             message:
                 "holds an interrupted run (continue it with --resume, or replace it with --force)"
                     .into(),
         });
     }
     if holds_results(dir) && !force {
-        return Err(ConfigError::Io {
-            file: dir.display().to_string(),
+        return Err(Error::Input {
+            path: dir.display().to_string(),
             message: "holds the results of an earlier run (use --force to replace them)".into(),
         });
     }
@@ -853,7 +823,7 @@ pub fn run_job(
     backend: &dyn Backend,
     dir: &Path,
     force: bool,
-) -> Result<Summary, RunError> {
+) -> Result<Summary, Error> {
     run_job_with(
         job,
         backend,
@@ -873,7 +843,7 @@ pub fn run_job_with(
     backend: &dyn Backend,
     base: &Path,
     opts: &RunOptions,
-) -> Result<Summary, RunError> {
+) -> Result<Summary, Error> {
     let dir_buf = match opts.shard {
         Some(sh) => base.join(sh.dir_name()),
         None => base.to_path_buf(),
@@ -888,7 +858,7 @@ pub fn run_job_with(
     }
     // the folder is this run's alone from here on
     let created = !dir.exists();
-    std::fs::create_dir_all(dir).map_err(|e| io_err(dir, e))?;
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let lock = match crate::store::lock::lock_dir(dir) {
         Ok(l) => l,
         Err(e) => {
@@ -913,7 +883,7 @@ pub fn run_job_with(
                     )
                     .into());
                 }
-                return Err(RunError::AlreadyComplete(dir.display().to_string()));
+                return Err(Error::AlreadyComplete(dir.display().to_string()));
             }
             // a results.csv without its manifest, or a manifest without its
             // results, and no record: not a state this tool leaves
@@ -926,7 +896,7 @@ pub fn run_job_with(
     } else {
         check_out_dir(dir, opts.force)?;
         if interrupted.is_some() && !opts.force {
-            return Err(RunError::Io {
+            return Err(Error::Io {
                 path: dir.display().to_string(),
                 message: "holds an interrupted run (continue it with --resume, or replace it with --force)".into(),
             });
@@ -979,7 +949,7 @@ pub fn run_job_with(
             &job.cfg.step,
             n,
         )
-        .map_err(RunError::Sim)?;
+        .map_err(Error::Sim)?;
         eprintln!("{}", l.summary_line());
         sim.dt = l.dt;
         Some(l)
@@ -1038,19 +1008,19 @@ pub fn run_job_with(
     let (segments, computed) = match outcome {
         Ok(chunked::Outcome::Complete { segments, computed }) => (segments, computed),
         Ok(chunked::Outcome::Interrupted { done, total }) => {
-            return Err(RunError::Interrupted {
+            return Err(Error::Interrupted {
                 dir: dir.display().to_string(),
                 done,
                 total,
             })
         }
-        Err(chunked::RunError::Sim(e)) if !opts.resume => {
+        Err(Error::Sim(e)) if !opts.resume => {
             cleanup();
             return Err(e.into());
         }
-        Err(chunked::RunError::Integrity(e)) => return Err(e.into()),
+        Err(e @ Error::Integrity(_)) => return Err(e),
         Err(e) => {
-            return Err(RunError::Io {
+            return Err(Error::Io {
                 path: dir.display().to_string(),
                 message: e.to_string(),
             })
@@ -1063,10 +1033,10 @@ pub fn run_job_with(
     let wall = start.elapsed().as_secs_f64();
     let t1 = SystemTime::now();
     let rpath = dir.join("results.csv");
-    let text = std::fs::read_to_string(&rpath).map_err(|e| io_err(&rpath, e))?;
+    let text = std::fs::read_to_string(&rpath).map_err(|e| Error::io(&rpath, e))?;
     let table = crate::store::results::parse_results(&text, &rpath.display().to_string())?;
     if table.ids != ids.clone().collect::<Vec<_>>() {
-        return Err(RunError::Io {
+        return Err(Error::Io {
             path: rpath.display().to_string(),
             message: "the ids written are not those of the sweep, each once, in order".into(),
         });
@@ -1088,7 +1058,7 @@ pub fn run_job_with(
                 job.cfg.step.rtol,
                 n,
             )
-            .map_err(RunError::Sim)?,
+            .map_err(Error::Sim)?,
         ),
     };
     let check_s = check_start.elapsed().as_secs_f64();
@@ -1105,7 +1075,7 @@ pub fn run_job_with(
             let sample: Vec<_> = local.iter().map(|&j| batch.instances[j].clone()).collect();
             let mine: Vec<InstanceResult> = local.iter().map(|&j| results[j]).collect();
             let v = crate::sweep::verify::Verify::run(vb, &sim, sample, &sids, &mine)
-                .map_err(RunError::Sim)?;
+                .map_err(Error::Sim)?;
             eprintln!("{}", v.summary_line());
             warnings.extend(v.warning());
             Some(v)
@@ -1129,7 +1099,7 @@ pub fn run_job_with(
     } else {
         match draw_plots(job, &results, dir, sim.dt, verdict.as_deref()) {
             Ok(mut f) => files.append(&mut f),
-            Err(RunError::Plot(e)) => notes.push(format!("plots failed: {e}")),
+            Err(Error::Plot(e)) => notes.push(format!("plots failed: {e}")),
             Err(e) => return Err(e),
         }
         if let PlotPlan::None(why) = &job.plan {
@@ -1228,7 +1198,7 @@ pub fn run_job_with(
         serde_json::to_writer_pretty(&mut *w, &manifest).map_err(|e| e.to_string())?;
         w.write_all(b"\n").map_err(|e| e.to_string())
     })?;
-    chunked::finish(dir).map_err(|e| io_err(dir, e))?;
+    chunked::finish(dir).map_err(|e| Error::io(dir, e))?;
     Ok(Summary {
         instances: n,
         diverged,
@@ -1258,10 +1228,10 @@ fn segments_json(segments: &[chunked::Segment], first: usize) -> serde_json::Val
 pub fn write_atomically(
     path: &Path,
     write: impl FnOnce(&mut Vec<u8>) -> Result<(), String>,
-) -> Result<(), RunError> {
+) -> Result<(), Error> {
     let mut bytes = Vec::new();
-    write(&mut bytes).map_err(|e| io_err(path, e))?;
-    chunked::write_atomic(path, &bytes).map_err(|e| io_err(path, e))
+    write(&mut bytes).map_err(|e| Error::io(path, e))?;
+    chunked::write_atomic(path, &bytes).map_err(|e| Error::io(path, e))
 }
 
 fn symbol(name: &str) -> String {
@@ -1328,7 +1298,7 @@ pub fn draw_plots(
     dir: &Path,
     dt: f64,
     verdict: Option<&str>,
-) -> Result<Vec<String>, RunError> {
+) -> Result<Vec<String>, Error> {
     let points = &job.expanded.points;
     // every subtitle ends with the step check's verdict, when there is one
     let note = |base: Option<String>| -> Option<String> {
@@ -1526,7 +1496,7 @@ pub fn draw_plots(
 /// Re-draws the plots of a finished sweep from its `manifest.json` and
 /// `results.csv` (e.g. with another `--map`/`--fix`), without simulating.
 /// Returns the files drawn.
-pub fn replot(dir: &Path, map: Option<String>, fix: Vec<String>) -> Result<Vec<String>, RunError> {
+pub fn replot(dir: &Path, map: Option<String>, fix: Vec<String>) -> Result<Vec<String>, Error> {
     replot_into(dir, dir, map, fix)
 }
 
@@ -1536,18 +1506,15 @@ pub fn replot_into(
     out: &Path,
     map: Option<String>,
     fix: Vec<String>,
-) -> Result<Vec<String>, RunError> {
+) -> Result<Vec<String>, Error> {
     let mpath = dir.join("manifest.json");
     let mfile = mpath.display().to_string();
-    let text = std::fs::read_to_string(&mpath).map_err(|e| ConfigError::Io {
-        file: mfile.clone(),
+    let text = std::fs::read_to_string(&mpath).map_err(|e| Error::Input {
+        path: mfile.clone(),
         message: e.to_string(),
     })?;
-    let m: serde_json::Value = serde_json::from_str(&text).map_err(|e| ConfigError::Syntax {
-        file: mfile.clone(),
-        line: Some(e.line()),
-        message: e.to_string(),
-    })?;
+    let m: serde_json::Value = serde_json::from_str(&text)
+        .map_err(|e| Error::input(&mpath, format!("invalid JSON: {e}")))?;
     let mut cfg = Config::default();
     if let Some(obj) = m.get("config").and_then(|c| c.as_object()) {
         for (k, v) in obj {
@@ -1583,8 +1550,8 @@ pub fn replot_into(
     let job = Job::new(cfg, &mfile, &opts)?;
     let rpath = dir.join("results.csv");
     let rfile = rpath.display().to_string();
-    let text = std::fs::read_to_string(&rpath).map_err(|e| ConfigError::Io {
-        file: rfile.clone(),
+    let text = std::fs::read_to_string(&rpath).map_err(|e| Error::Input {
+        path: rfile.clone(),
         message: e.to_string(),
     })?;
     let results = crate::store::results::parse_results(&text, &rfile)?.results;
@@ -1609,7 +1576,7 @@ pub fn replot_into(
         .and_then(|v| v.as_f64())
         .unwrap_or(job.cfg.sim.dt);
     if out != dir {
-        std::fs::create_dir_all(out).map_err(|e| io_err(out, e))?;
+        std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
     }
     draw_plots(&job, &results, out, dt, verdict)
 }

@@ -11,7 +11,7 @@ use pyo3::create_exception;
 use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 
-use hexsweep::run::RunError;
+use hexsweep::Error;
 use hexsweep::INDEX_NAMES;
 
 mod config;
@@ -45,13 +45,19 @@ pub(crate) fn sim_err(e: hexsweep::SimError) -> PyErr {
     }
 }
 
-pub(crate) fn run_err(e: RunError) -> PyErr {
+/// The library's error as a Python exception, by its exit status: bad
+/// input is `ConfigError`, an integrity refusal `IntegrityError`, Ctrl-C
+/// `KeyboardInterrupt`, anything else `RuntimeError`.
+pub(crate) fn run_err(e: Error) -> PyErr {
     match e {
-        RunError::Config(c) => config_err(c),
-        RunError::Sim(s) => sim_err(s),
-        RunError::Integrity(i) => IntegrityError::new_err(i.to_string()),
-        RunError::Interrupted { .. } => PyKeyboardInterrupt::new_err(e.to_string()),
-        other => PyRuntimeError::new_err(other.to_string()),
+        Error::Config(c) => config_err(c),
+        Error::Sim(s) => sim_err(s),
+        e => match e.exit_code() {
+            2 => ConfigError::new_err(e.to_string()),
+            3 => IntegrityError::new_err(e.to_string()),
+            130 => PyKeyboardInterrupt::new_err(e.to_string()),
+            _ => PyRuntimeError::new_err(e.to_string()),
+        },
     }
 }
 

@@ -1,5 +1,6 @@
 //! `hexsweep bench`: throughput of the backends on the paper's robot.
 
+use super::Result;
 use hexsweep::backend::select::{self, BackendChoice};
 use hexsweep::error::ConfigError;
 
@@ -13,15 +14,16 @@ pub fn bench(
     repeats: usize,
     json: bool,
     engine: &EngineArgs,
-) -> anyhow::Result<()> {
+) -> Result<()> {
     engine.check()?;
     if !(dt > 0.0 && dt <= 0.01) {
-        anyhow::bail!(ConfigError::Key {
+        return Err(ConfigError::Key {
             file: "--dt".into(),
             key: "sim.dt".into(),
             value: dt.to_string(),
-            message: "must be in (0, 0.01]".into()
-        });
+            message: "must be in (0, 0.01]".into(),
+        }
+        .into());
     }
     let sizes: Vec<usize> = if instances.is_empty() {
         hexsweep::backend::bench::DEFAULT_INSTANCES.to_vec()
@@ -55,7 +57,10 @@ pub fn bench(
             let m =
                 hexsweep::backend::bench::measure(backend.as_ref(), &label, n, steps, dt, repeats)?;
             if json {
-                println!("{}", serde_json::to_string(&m)?);
+                println!(
+                    "{}",
+                    serde_json::to_string(&m).map_err(std::io::Error::other)?
+                );
             } else {
                 println!(
                     "{:<10} {:>9} {:>7} {:>14.4e} {:>9.3}  {}",

@@ -1,12 +1,13 @@
 //! `hexsweep figures`: the paper's Figs. 3-14.
 
+use super::Result;
 use std::path::PathBuf;
 
 use hexsweep::backend::select::{self, BackendChoice};
 use hexsweep::model::config::Config;
 use hexsweep::report::figures;
 
-use super::{lift, EngineArgs};
+use super::EngineArgs;
 
 #[derive(clap::Args, Debug)]
 pub struct FiguresArgs {
@@ -35,7 +36,7 @@ pub struct FiguresArgs {
     pub engine: EngineArgs,
 }
 
-pub fn cmd_figures(a: FiguresArgs) -> anyhow::Result<()> {
+pub fn cmd_figures(a: FiguresArgs) -> Result<()> {
     a.engine.check()?;
     let cfg = match &a.config {
         Some(p) => Config::load(p, &a.set)?,
@@ -55,7 +56,7 @@ pub fn cmd_figures(a: FiguresArgs) -> anyhow::Result<()> {
     figures::check(&cfg, &opts)?;
     figures::check_out_dir(&a.out, a.force)?;
     let b = select::select(a.backend, &a.engine.options())?;
-    let files = figures::draw_all(&cfg, &opts, b.as_ref(), &a.out).map_err(lift)?;
+    let files = figures::draw_all(&cfg, &opts, b.as_ref(), &a.out)?;
     println!("{}: {}", a.out.display(), files.join(", "));
     Ok(())
 }

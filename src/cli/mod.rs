@@ -7,7 +7,6 @@ use clap::{Parser, Subcommand};
 
 use hexsweep::backend::select::{BackendChoice, BackendOptions, Precision};
 use hexsweep::error::ConfigError;
-use hexsweep::run::RunError;
 
 pub mod bench;
 pub mod figures;
@@ -142,7 +141,7 @@ impl EngineArgs {
     }
 
     /// Checks `--threads` against the machine.
-    pub fn check(&self) -> Result<(), ConfigError> {
+    pub fn check(&self) -> std::result::Result<(), ConfigError> {
         let cores = std::thread::available_parallelism()
             .map(|n| n.get())
             .unwrap_or(1);
@@ -160,12 +159,6 @@ impl EngineArgs {
     }
 }
 
-/// A sweep-run error as anyhow, keeping ConfigError visible (exit status 2).
-pub fn lift(e: RunError) -> anyhow::Error {
-    match e {
-        RunError::Config(c) => anyhow::Error::from(c),
-        RunError::Sim(s) => anyhow::Error::from(s),
-        RunError::Integrity(i) => anyhow::Error::from(i),
-        other => anyhow::Error::from(other),
-    }
-}
+/// The result of a command: its error is the library's one error type,
+/// which carries the exit status (`hexsweep::Error::exit_code`).
+pub type Result<T = ()> = std::result::Result<T, hexsweep::Error>;

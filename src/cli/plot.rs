@@ -1,11 +1,9 @@
 //! `hexsweep plot`: the plots of a finished sweep, re-drawn without simulating.
 
+use super::Result;
 use std::path::PathBuf;
 
-use hexsweep::error::ConfigError;
 use hexsweep::run;
-
-use super::lift;
 
 pub fn cmd_plot(
     dir: PathBuf,
@@ -13,7 +11,7 @@ pub fn cmd_plot(
     fix: Vec<String>,
     out: Option<PathBuf>,
     force: bool,
-) -> anyhow::Result<()> {
+) -> Result<()> {
     let target = out.clone().unwrap_or_else(|| dir.clone());
     if out.is_some() && !force {
         // plots of another drawing are not replaced without --force
@@ -22,13 +20,14 @@ pub fn cmd_plot(
                 .map(|e| e.file_name().to_string_lossy().to_string())
                 .find(|n| run::is_own_output(n) && (n.ends_with(".png") || n.ends_with(".svg")))
         }) {
-            anyhow::bail!(ConfigError::Io {
-                file: target.join(f).display().to_string(),
+            return Err(hexsweep::Error::Input {
+                path: target.join(f).display().to_string(),
                 message: "exists: plot --out does not replace plots without --force".into(),
-            });
+            }
+            .into());
         }
     }
-    let files = run::replot_into(&dir, &target, map, fix).map_err(lift)?;
+    let files = run::replot_into(&dir, &target, map, fix)?;
     println!("{}: {}", target.display(), files.join(", "));
     Ok(())
 }

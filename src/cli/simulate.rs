@@ -1,15 +1,13 @@
 //! `hexsweep simulate`: one robot, its eight indices (and a trace).
 
+use super::Result;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use anyhow::Context;
-
 use hexsweep::backend::batch::{Batch, InstanceResult};
 use hexsweep::backend::reference;
 use hexsweep::backend::select::{self, BackendChoice};
-use hexsweep::error::ConfigError;
 use hexsweep::model::config::Config;
 use hexsweep::model::indices::INDEX_NAMES;
 use hexsweep::report::trace::TraceWriter;
@@ -47,7 +45,7 @@ pub struct SimulateArgs {
     pub engine: EngineArgs,
 }
 
-pub fn cmd_simulate(a: SimulateArgs) -> anyhow::Result<()> {
+pub fn cmd_simulate(a: SimulateArgs) -> Result<()> {
     let SimulateArgs {
         config,
         set,
@@ -62,16 +60,18 @@ pub fn cmd_simulate(a: SimulateArgs) -> anyhow::Result<()> {
     let mut cfg = Config::load(&config, &set)?;
     if let Some(path) = &trace {
         if path.exists() && !force {
-            anyhow::bail!(ConfigError::Io {
-                file: path.display().to_string(),
+            return Err(hexsweep::Error::Input {
+                path: path.display().to_string(),
                 message: "exists: --trace does not replace a file without --force".into(),
-            });
+            }
+            .into());
         }
         if path.is_dir() {
-            anyhow::bail!(ConfigError::Io {
-                file: path.display().to_string(),
+            return Err(hexsweep::Error::Input {
+                path: path.display().to_string(),
                 message: "is a directory, not a trace file".into(),
-            });
+            }
+            .into());
         }
     }
     if let Some(w) =
@@ -111,13 +111,18 @@ pub fn cmd_simulate(a: SimulateArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// A file error naming `p`.
+fn io(p: &Path) -> impl Fn(std::io::Error) -> hexsweep::Error + '_ {
+    move |e| hexsweep::Error::io(p, e)
+}
+
 /// Runs the reference with a trace, written to a temporary file renamed into
 /// place at the end (an interrupted run leaves no trace that looks complete).
-fn simulate_with_trace(cfg: &Config, path: &Path, every: u64) -> anyhow::Result<InstanceResult> {
+fn simulate_with_trace(cfg: &Config, path: &Path, every: u64) -> Result<InstanceResult> {
     let tmp = path.with_extension("csv.part");
-    let file =
-        std::fs::File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
-    let mut w = TraceWriter::new(std::io::BufWriter::new(file), every)?;
+    let file = std::fs::File::create(&tmp).map_err(io(&tmp))?;
+    let mut w = TraceWriter::new(std::io::BufWriter::new(file), every)
+        .map_err(|e| hexsweep::Error::io(&tmp, e))?;
     let mut err = None;
     let r = reference::simulate_observed(&cfg.params, &cfg.sim, |rec| {
         if err.is_none() {
@@ -128,13 +133,15 @@ fn simulate_with_trace(cfg: &Config, path: &Path, every: u64) -> anyhow::Result<
     });
     if let Some(e) = err {
         let _ = std::fs::remove_file(&tmp);
-        return Err(e).context(format!("writing {}", tmp.display()));
+        return Err(hexsweep::Error::io(&tmp, e));
     }
-    w.finish()?
+    w.finish()
+        .map_err(io(&tmp))?
         .into_inner()
-        .map_err(|e| e.into_error())?
-        .sync_all()?;
-    std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))?;
+        .map_err(|e| io(&tmp)(e.into_error()))?
+        .sync_all()
+        .map_err(io(&tmp))?;
+    std::fs::rename(&tmp, path).map_err(io(path))?;
     Ok(r)
 }
 

@@ -1,14 +1,16 @@
 //! `hexsweep sweep`: a sweep, its results, manifest and plots.
 
+use super::Result;
 use std::path::{Path, PathBuf};
 
 use hexsweep::backend::batch::Batch;
 use hexsweep::backend::select::{self, BackendChoice};
 use hexsweep::error::ConfigError;
 use hexsweep::model::config::Config;
-use hexsweep::run::{self, Job, JobOptions, RunError};
+use hexsweep::run::{self, Job, JobOptions};
+use hexsweep::Error;
 
-use super::{lift, EngineArgs};
+use super::EngineArgs;
 
 #[derive(clap::Args, Debug)]
 pub struct SweepArgs {
@@ -85,7 +87,7 @@ pub struct SweepArgs {
     pub engine: EngineArgs,
 }
 
-pub fn cmd_sweep(a: SweepArgs) -> anyhow::Result<()> {
+pub fn cmd_sweep(a: SweepArgs) -> Result<()> {
     a.engine.check()?;
     if a.quiet {
         // no other thread is running yet
@@ -218,11 +220,11 @@ pub fn cmd_sweep(a: SweepArgs) -> anyhow::Result<()> {
             print_summary(&s, &target);
             Ok(())
         }
-        Err(RunError::AlreadyComplete(dir)) => {
+        Err(Error::AlreadyComplete(dir)) => {
             eprintln!("{dir}: already complete; nothing to resume");
             Ok(())
         }
-        Err(e) => Err(lift(e)),
+        Err(e) => Err(e),
     }
 }
 
@@ -247,7 +249,7 @@ pub fn confirm_large_run(
     batch: &Batch,
     steps: u64,
     yes: bool,
-) -> anyhow::Result<()> {
+) -> Result<()> {
     use std::io::IsTerminal;
     if steps <= hexsweep::sweep::estimate::CONFIRM_INSTANCE_STEPS || yes {
         return Ok(());
@@ -263,18 +265,21 @@ pub fn confirm_large_run(
         ))
     );
     if !std::io::stdin().is_terminal() {
-        anyhow::bail!(ConfigError::Key {
+        return Err(ConfigError::Key {
             file: "sweep".into(),
             key: "instance-steps".into(),
             value: format!("{steps}"),
             message: format!("a run of about {eta}: pass --yes to start it without a terminal"),
-        });
+        }
+        .into());
     }
     eprint!("start it? [y/N] ");
     let mut answer = String::new();
-    std::io::stdin().read_line(&mut answer)?;
+    std::io::stdin()
+        .read_line(&mut answer)
+        .map_err(|e| hexsweep::Error::io("stdin", e))?;
     if !matches!(answer.trim(), "y" | "Y" | "yes") {
-        anyhow::bail!("not started");
+        return Err(hexsweep::Error::Declined("not started".into()));
     }
     Ok(())
 }

@@ -1,5 +1,6 @@
 //! `hexsweep tune`: brute-force tuning of the gains over a grid.
 
+use super::Result;
 use std::io::Write;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -13,7 +14,7 @@ use hexsweep::model::params::Value;
 use hexsweep::run::{self, Job, JobOptions};
 
 use super::sweep::print_summary;
-use super::{lift, EngineArgs};
+use super::EngineArgs;
 
 #[derive(clap::Args, Debug)]
 pub struct TuneArgs {
@@ -45,7 +46,7 @@ pub struct TuneArgs {
     pub engine: EngineArgs,
 }
 
-pub fn cmd_tune(a: TuneArgs) -> anyhow::Result<()> {
+pub fn cmd_tune(a: TuneArgs) -> Result<()> {
     a.engine.check()?;
     let file = a.config.display().to_string();
     let cfg = Config::load(&a.config, &a.set)?;
@@ -78,7 +79,7 @@ pub fn cmd_tune(a: TuneArgs) -> anyhow::Result<()> {
         let start = Instant::now();
         let results = match (&a.out, round) {
             (Some(dir), 0) => {
-                let s = run::run_job(&job, b.as_ref(), dir, a.force).map_err(lift)?;
+                let s = run::run_job(&job, b.as_ref(), dir, a.force)?;
                 if !a.json {
                     print_summary(&s, dir);
                 }
@@ -198,7 +199,7 @@ pub fn print_ranking(
     top: usize,
     wall: f64,
     backend: &str,
-) -> anyhow::Result<()> {
+) -> Result<()> {
     let keys = job.keys();
     let n_div = results.iter().filter(|r| r.indices.is_none()).count();
     writeln!(

@@ -17,11 +17,12 @@ use std::path::Path;
 use crate::backend::batch::{Backend, InstanceResult};
 use crate::backend::reference;
 use crate::error::ConfigError;
+use crate::error::Error;
 use crate::model::config::Config;
 use crate::model::params::{Params, Profile, SimSettings, Value};
 use crate::model::validate::validate_sim;
 use crate::report::plot::{self, Curve, LineFigure, Panel};
-use crate::run::{self, RunError};
+use crate::run;
 use crate::sweep::def::{linspace, Scale};
 
 /// Options of the figures command.
@@ -66,16 +67,16 @@ pub fn check(cfg: &Config, opts: &FigureOptions) -> Result<(), ConfigError> {
 }
 
 /// Refuses a directory that already holds figures, unless `force`.
-pub fn check_out_dir(dir: &Path, force: bool) -> Result<(), ConfigError> {
+pub fn check_out_dir(dir: &Path, force: bool) -> Result<(), Error> {
     if dir.exists() && !dir.is_dir() {
-        return Err(ConfigError::Io {
-            file: dir.display().to_string(),
+        return Err(Error::Input {
+            path: dir.display().to_string(),
             message: "exists and is not a directory".into(),
         });
     }
     if dir.join("fig03.png").exists() && !force {
-        return Err(ConfigError::Io {
-            file: dir.display().to_string(),
+        return Err(Error::Input {
+            path: dir.display().to_string(),
             message: "holds figures of an earlier run (use --force to replace them)".into(),
         });
     }
@@ -157,7 +158,7 @@ fn trace_figure(
     subtitle: String,
     which: usize,
     traces: &[(&str, &Trace)],
-) -> Result<(), RunError> {
+) -> Result<(), Error> {
     let curves = traces
         .iter()
         .map(|(name, tr)| {
@@ -205,9 +206,9 @@ pub fn draw_all(
     opts: &FigureOptions,
     backend: &dyn Backend,
     dir: &Path,
-) -> Result<Vec<String>, RunError> {
+) -> Result<Vec<String>, Error> {
     let expanded = kf_sweep(cfg, opts)?;
-    std::fs::create_dir_all(dir).map_err(|e| RunError::Io {
+    std::fs::create_dir_all(dir).map_err(|e| Error::Io {
         path: dir.display().to_string(),
         message: e.to_string(),
     })?;
@@ -307,7 +308,7 @@ pub fn draw_all(
     };
     let diverged = stopped(crate::backend::batch::Status::Diverged);
     let fallen = stopped(crate::backend::batch::Status::Fallen);
-    let sweep_fig = |n: usize, title: &str, names: [&str; 2]| -> Result<String, RunError> {
+    let sweep_fig = |n: usize, title: &str, names: [&str; 2]| -> Result<String, Error> {
         let panels = names
             .iter()
             .map(|name| {

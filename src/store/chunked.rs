@@ -28,14 +28,14 @@
 
 use std::fs::{self, File, OpenOptions};
 use std::io::{BufReader, Read, Seek, SeekFrom, Write};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
 use crate::backend::batch::{Backend, Batch, InstanceResult, Progress};
-use crate::error::{IntegrityError, SimError};
+use crate::error::{Error, IntegrityError, SimError};
 
 /// The partial results file.
 pub const PARTIAL: &str = "results.csv.partial";
@@ -132,28 +132,8 @@ pub enum Outcome {
     Interrupted { done: usize, total: usize },
 }
 
-/// Errors of a chunked run.
-#[derive(Debug, thiserror::Error)]
-pub enum RunError {
-    #[error(transparent)]
-    Sim(#[from] SimError),
-    #[error("{path}: {source}")]
-    Io {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
-    #[error("{0}")]
-    Resume(String),
-    #[error(transparent)]
-    Integrity(#[from] IntegrityError),
-}
-
-fn io(path: &Path) -> impl FnOnce(std::io::Error) -> RunError + '_ {
-    move |source| RunError::Io {
-        path: path.to_path_buf(),
-        source,
-    }
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> Error + '_ {
+    move |source| Error::io(path, source)
 }
 
 fn hex(d: impl AsRef<[u8]>) -> String {
@@ -187,7 +167,7 @@ fn sync_dir(dir: &Path) {
 
 /// Writes `bytes` to `path` atomically (temporary file, fsync, rename,
 /// fsync of the directory).
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), RunError> {
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
     let tmp = path.with_extension("tmp");
     {
         let mut f = File::create(&tmp).map_err(io(&tmp))?;
@@ -202,11 +182,11 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), RunError> {
 }
 
 /// Reads the progress record of `dir`, if any.
-pub fn read_progress(dir: &Path) -> Result<Option<ProgressRecord>, RunError> {
+pub fn read_progress(dir: &Path) -> Result<Option<ProgressRecord>, Error> {
     let path = dir.join(PROGRESS);
     match fs::read(&path) {
         Ok(bytes) => serde_json::from_slice(&bytes).map(Some).map_err(|e| {
-            RunError::Resume(format!(
+            Error::Resume(format!(
                 "{}: unreadable progress record: {e}",
                 path.display()
             ))
@@ -218,7 +198,7 @@ pub fn read_progress(dir: &Path) -> Result<Option<ProgressRecord>, RunError> {
 
 /// Removes the progress record once the caller's outputs are durable: the
 /// run is then complete.
-pub fn finish(dir: &Path) -> Result<(), RunError> {
+pub fn finish(dir: &Path) -> Result<(), Error> {
     let p = dir.join(PROGRESS);
     match fs::remove_file(&p) {
         Ok(()) => {
@@ -233,10 +213,7 @@ pub fn finish(dir: &Path) -> Result<(), RunError> {
 /// The longest prefix of `path` that a record proves: hashes the file and
 /// returns the last boundary (of the record's checkpoints and its end)
 /// whose length and hash match, with the hasher state at that point.
-fn proven_prefix(
-    path: &Path,
-    rec: &ProgressRecord,
-) -> Result<Option<(Checkpoint, Sha256)>, RunError> {
+fn proven_prefix(path: &Path, rec: &ProgressRecord) -> Result<Option<(Checkpoint, Sha256)>, Error> {
     let mut bounds: Vec<Checkpoint> = rec.checkpoints.clone();
     if !rec.sha256.is_empty() {
         bounds.push(Checkpoint {
@@ -273,7 +250,7 @@ fn proven_prefix(
 }
 
 /// Hashes the whole of `path`: its length and SHA-256.
-fn hash_file(path: &Path) -> Result<(u64, String), RunError> {
+fn hash_file(path: &Path) -> Result<(u64, String), Error> {
     let file = File::open(path).map_err(io(path))?;
     let mut rd = BufReader::with_capacity(1 << 20, file);
     let mut h = Sha256::new();
@@ -351,20 +328,20 @@ impl Store {
 }
 
 impl ChunkedRun<'_> {
-    fn header_bytes(&self) -> Result<Vec<u8>, RunError> {
+    fn header_bytes(&self) -> Result<Vec<u8>, Error> {
         let p = self.dir.join(PARTIAL);
         let mut w = csv::Writer::from_writer(Vec::new());
         w.write_record(&self.header).map_err(|e| io(&p)(e.into()))?;
         w.into_inner().map_err(|e| io(&p)(e.into_error()))
     }
 
-    fn record(&self, rec: &ProgressRecord) -> Result<(), RunError> {
+    fn record(&self, rec: &ProgressRecord) -> Result<(), Error> {
         let json = serde_json::to_vec_pretty(rec).expect("serialisable");
         write_atomic(&self.dir.join(PROGRESS), &json)
     }
 
     /// A fresh partial file holding the header, and its record.
-    fn fresh(&self, total: usize, engine: &str) -> Result<(Store, File), RunError> {
+    fn fresh(&self, total: usize, engine: &str) -> Result<(Store, File), Error> {
         let partial_path = self.dir.join(PARTIAL);
         // no record may outlive the file it describes
         finish(self.dir)?;
@@ -399,7 +376,7 @@ impl ChunkedRun<'_> {
         rec: ProgressRecord,
         total: usize,
         engine: &str,
-    ) -> Result<Result<(Store, File), Outcome>, RunError> {
+    ) -> Result<Result<(Store, File), Outcome>, Error> {
         let partial_path = self.dir.join(PARTIAL);
         let results_path = self.dir.join(RESULTS);
         if rec.fingerprint != self.fingerprint || rec.total != total {
@@ -503,7 +480,7 @@ impl ChunkedRun<'_> {
         resume: bool,
         stop: &AtomicBool,
         progress: Progress,
-    ) -> Result<Outcome, RunError> {
+    ) -> Result<Outcome, Error> {
         let total = batch.instances.len();
         let partial_path = self.dir.join(PARTIAL);
         let engine = engine_identity(&backend.describe());
@@ -511,7 +488,7 @@ impl ChunkedRun<'_> {
             |done: usize| -> u64 { (0..done.min(total)).map(|i| batch.windows(i).total()).sum() };
         let (mut store, mut file) = if resume {
             let Some(rec) = read_progress(self.dir)? else {
-                return Err(RunError::Resume(format!(
+                return Err(Error::Resume(format!(
                     "{}: nothing to resume (no {PROGRESS})",
                     self.dir.display()
                 )));
@@ -666,7 +643,7 @@ mod tests {
         fb: Option<&dyn Backend>,
         resume: bool,
         stop: &AtomicBool,
-    ) -> Result<Outcome, RunError> {
+    ) -> Result<Outcome, Error> {
         ChunkedRun {
             dir,
             header: vec!["id".into(), "x".into()],
@@ -904,7 +881,7 @@ mod tests {
         let e = mk(false)
             .run(&Other, None, &batch(10), &row, true, &never, &|_| {})
             .unwrap_err();
-        assert!(matches!(e, RunError::Integrity(_)), "{e}");
+        assert!(matches!(e, Error::Integrity(_)), "{e}");
         assert!(e.to_string().contains("started on fake"), "{e}");
         match mk(true)
             .run(&Other, None, &batch(10), &row, true, &never, &|_| {})

@@ -4,34 +4,20 @@
 
 use std::path::{Path, PathBuf};
 
+use crate::error::{Error, IntegrityError};
 use crate::store::chunked::write_atomic;
 use crate::store::results::parse_results;
 use crate::store::shard::Shard;
 
-/// An error of a merge, naming the shard at fault. `integrity` marks a
-/// refusal (a missing, duplicated, foreign or corrupt shard, a folder in
-/// use) rather than an I/O failure.
-#[derive(Debug, thiserror::Error)]
-#[error("{dir}: {message}")]
-pub struct MergeError {
-    pub dir: String,
-    pub message: String,
-    pub integrity: bool,
+/// A refusal naming the folder (a missing, duplicated, foreign or corrupt
+/// shard, a folder in use): an integrity error, exit 3.
+fn fail(dir: &Path, message: impl Into<String>) -> Error {
+    Error::Integrity(IntegrityError::new(dir.display(), message))
 }
 
-fn fail(dir: &Path, message: impl Into<String>) -> MergeError {
-    MergeError {
-        dir: dir.display().to_string(),
-        message: message.into(),
-        integrity: true,
-    }
-}
-
-fn fail_io(dir: &Path, message: impl Into<String>) -> MergeError {
-    MergeError {
-        integrity: false,
-        ..fail(dir, message)
-    }
+/// An I/O failure naming the folder.
+fn fail_io(dir: &Path, message: impl Into<String>) -> Error {
+    Error::io(dir, message.into())
 }
 
 /// A canonical decimal: digits only, no sign, no leading zero.
@@ -52,7 +38,7 @@ pub fn parse_shard_dir(name: &str) -> Option<Shard> {
 
 /// Refuses a merge into a folder holding something other than a previous
 /// merge (the results of an unsharded run, or files of another tool).
-fn check_target(dir: &Path) -> Result<(), MergeError> {
+fn check_target(dir: &Path) -> Result<(), Error> {
     let m = crate::run::own_manifest(dir).map_err(|e| fail(dir, e.message))?;
     match m.as_ref().and_then(|m| m.get("command")).and_then(|c| c.as_str()) {
         Some("merge") => Ok(()),
@@ -78,7 +64,7 @@ pub struct Merged {
 
 /// Checks and merges the shards of `dir`, writing `dir/results.csv` and
 /// `dir/manifest.json` (plots are drawn by the caller from those).
-pub fn merge(dir: &Path) -> Result<Merged, MergeError> {
+pub fn merge(dir: &Path) -> Result<Merged, Error> {
     check_target(dir)?;
     let entries = std::fs::read_dir(dir).map_err(|e| fail_io(dir, e.to_string()))?;
     let mut found: Vec<(Shard, PathBuf)> = Vec::new();

@@ -2,7 +2,7 @@
 //! after a resumed run, and for merging shards).
 
 use crate::backend::batch::{InstanceResult, Status};
-use crate::error::ConfigError;
+use crate::error::Error;
 use crate::model::indices::{Indices, INDEX_NAMES};
 use crate::model::params::Value;
 
@@ -63,18 +63,17 @@ pub struct ResultsTable {
     pub results: Vec<InstanceResult>,
 }
 
-fn bad(file: &str, what: &str, value: &str, message: &str) -> ConfigError {
-    ConfigError::Key {
-        file: file.to_string(),
-        key: what.to_string(),
-        value: value.to_string(),
-        message: message.to_string(),
+/// A results file that is not what this tool writes (bad input, exit 2).
+fn bad(file: &str, what: &str, value: &str, message: &str) -> Error {
+    Error::Input {
+        path: file.to_string(),
+        message: format!("{what} = {value}: {message}"),
     }
 }
 
 /// Parses a results CSV: columns `id`, the swept keys, the eight indices,
 /// `status`, and optionally `stopped_at` and `min_clearance`.
-pub fn parse_results(text: &str, file: &str) -> Result<ResultsTable, ConfigError> {
+pub fn parse_results(text: &str, file: &str) -> Result<ResultsTable, Error> {
     let mut rd = csv::ReaderBuilder::new().from_reader(text.as_bytes());
     let header = rd
         .headers()

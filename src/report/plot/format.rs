@@ -1,19 +1,12 @@
 //! The output formats (PNG and/or SVG) and the writing of a figure in them.
 
+use crate::error::PlotError;
 use std::path::Path;
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::style::init_font;
-
-/// A plotting error (drawing or writing the PNG).
-#[derive(Debug, thiserror::Error)]
-#[error("plot {path}: {message}")]
-pub struct PlotError {
-    pub path: String,
-    pub message: String,
-}
 
 pub(super) fn perr(path: &Path, e: impl std::fmt::Display) -> PlotError {
     PlotError {

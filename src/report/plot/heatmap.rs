@@ -5,12 +5,13 @@ use std::path::Path;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::format::{render, Draw, PlotError};
+use super::format::{render, Draw};
 use super::style::{
     colour_bar, colour_range, colour_scale, stopped_note, title_area, viridis, DIVERGED, FALLEN,
     FAMILY,
 };
 use super::ticks::{log_axis, log_tick, tick};
+use crate::error::PlotError;
 
 /// A heat map over a grid: `z[iy * xs.len() + ix]`.
 #[derive(Clone, Debug)]

@@ -5,9 +5,10 @@ use std::path::Path;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::format::{render, Draw, PlotError};
+use super::format::{render, Draw};
 use super::style::{title_area, DIVERGED, FALLEN, FAMILY, PALETTE};
 use super::ticks::{extent, log_axis, log_tick, padded, tick};
+use crate::error::PlotError;
 
 /// One curve: points (x, y); `None` is a gap (a diverged instance).
 #[derive(Clone, Debug)]

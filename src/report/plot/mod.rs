@@ -47,7 +47,8 @@ mod scatter;
 mod style;
 mod ticks;
 
-pub use format::{formats, parse_formats, set_formats, written, Formats, PlotError};
+pub use crate::error::PlotError;
+pub use format::{formats, parse_formats, set_formats, written, Formats};
 pub use heatmap::{heatmap, Heatmap};
 pub use labels::{index_label, index_unit, key_label};
 pub use line::{line_figure, Curve, LineFigure, Panel};

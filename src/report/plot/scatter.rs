@@ -6,12 +6,13 @@ use std::path::Path;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::format::{render, Draw, PlotError};
+use super::format::{render, Draw};
 use super::style::{
     colour_bar, colour_range, colour_scale, stopped_note, title_area, viridis, DIVERGED, FALLEN,
     FAMILY, PALETTE,
 };
 use super::ticks::{extent, log_axis, log_tick, padded, tick};
+use crate::error::PlotError;
 
 /// A scatter figure: `all` points (light), `front` (a line with markers).
 #[derive(Clone, Debug)]
