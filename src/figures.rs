@@ -207,6 +207,8 @@ pub fn draw_all(
         message: e.to_string(),
     })?;
     let mut files = Vec::new();
+    // Fig. 1: the model schematic, from the animation's geometry
+    files.extend(crate::animate::fig01(cfg, dir)?);
 
     // the three simulations behind the time-series figures
     let mut unsched = cfg.params.clone();

@@ -11,6 +11,7 @@ pub mod reference;
 pub use batch::{Backend, Batch, Indices, InstanceResult, Status, INDEX_NAMES};
 pub use config::{Config, Params, Profile, SimSettings, StepSettings};
 pub use error::{ConfigError, IntegrityError, SimError};
+pub mod animate;
 pub mod backends;
 pub mod bench;
 pub mod catalogue;

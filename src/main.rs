@@ -108,6 +108,10 @@ enum Command {
     Sweep(SweepArgs),
     /// Draw the paper's Figs. 3-14 into DIR.
     Figures(FiguresArgs),
+    /// Animate one robot as a GIF (or two or three side by side with
+    /// --compare), or draw a PNG + SVG filmstrip of chosen instants
+    /// (--frames); see docs/ANIMATE.md.
+    Animate(AnimateArgs),
     /// Brute-force tuning over the config's [sweep] grid: the gains that
     /// minimise the hip error J = eps_xH^2 + eps_yH^2.
     Tune(TuneArgs),
@@ -211,6 +215,46 @@ struct SweepArgs {
     verify: u64,
     #[command(flatten)]
     engine: EngineArgs,
+}
+
+#[derive(clap::Args, Debug)]
+struct AnimateArgs {
+    /// A TOML config, or a finished sweep's output folder (with --id).
+    target: PathBuf,
+    /// The instance of the sweep folder to animate (its id in results.csv).
+    #[arg(long, value_name = "N")]
+    id: Option<usize>,
+    /// Override a config key (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+    /// Output file (default walk.gif, or DIR/animate-N.gif for a sweep
+    /// folder; a filmstrip is written as .png and .svg).
+    #[arg(short = 'o', long, value_name = "FILE")]
+    out: Option<PathBuf>,
+    /// Replace an existing output file.
+    #[arg(long)]
+    force: bool,
+    /// Frames per second of playback (1 to 50).
+    #[arg(long, value_name = "N", default_value_t = 25)]
+    fps: u32,
+    /// Playback speed: simulated seconds per second of playback.
+    #[arg(long, value_name = "X", default_value_t = 1.0)]
+    speed: f64,
+    /// Start of the time window (simulated s; default 0).
+    #[arg(long, value_name = "T")]
+    from: Option<f64>,
+    /// End of the time window (simulated s; default the config's run).
+    #[arg(long, value_name = "T")]
+    to: Option<f64>,
+    /// The leg whose joint torques the caption shows (0 to 5).
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    leg: usize,
+    /// A filmstrip of these instants (PNG + SVG) instead of a GIF.
+    #[arg(long, value_name = "T1,T2,...")]
+    frames: Option<String>,
+    /// The same robot under two or three values of one key, stacked.
+    #[arg(long, value_name = "KEY=V1,V2[,V3]")]
+    compare: Option<String>,
 }
 
 #[derive(clap::Args, Debug)]
@@ -463,6 +507,20 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         }
         Command::Sweep(args) => cmd_sweep(args),
         Command::Figures(args) => cmd_figures(args),
+        Command::Animate(a) => cmd_animate(hexsweep::animate::Request {
+            target: a.target,
+            id: a.id,
+            sets: a.set,
+            out: a.out,
+            force: a.force,
+            fps: a.fps,
+            speed: a.speed,
+            from: a.from,
+            to: a.to,
+            leg: a.leg,
+            frames: a.frames,
+            compare: a.compare,
+        }),
         Command::Tune(args) => cmd_tune(args),
         Command::Merge { dir } => {
             let _lock = if dir.is_dir() {
@@ -1162,6 +1220,27 @@ fn reference_point(cfg: &Config) -> InstanceResult {
     p.kf_low = 0.9;
     p.kf_high = 0.9;
     reference::simulate(&p, &cfg.sim)
+}
+
+fn cmd_animate(req: hexsweep::animate::Request) -> anyhow::Result<()> {
+    let s = hexsweep::animate::run(&req).map_err(lift)?;
+    for (label, stop) in &s.runs {
+        if let Some(stop) = stop {
+            eprintln!("{label}: {}", stop.text());
+        }
+    }
+    let names: Vec<String> = s.files.iter().map(|f| f.display().to_string()).collect();
+    println!(
+        "{}: {} frame{}, {}x{} px, {:.1} KiB, wall time {:.2} s",
+        names.join(", "),
+        s.frames,
+        if s.frames == 1 { "" } else { "s" },
+        s.width,
+        s.height,
+        s.bytes as f64 / 1024.0,
+        s.wall_s
+    );
+    Ok(())
 }
 
 fn cmd_figures(a: FiguresArgs) -> anyhow::Result<()> {

@@ -1532,6 +1532,28 @@ pub fn replot_into(
     map: Option<String>,
     fix: Vec<String>,
 ) -> Result<Vec<String>, RunError> {
+    let (job, results, m) = load_finished(dir, map, fix)?;
+    let verdict = m
+        .get("step_check")
+        .and_then(|c| c.get("verdict"))
+        .and_then(|v| v.as_str());
+    let dt = m
+        .get("dt")
+        .and_then(|v| v.as_f64())
+        .unwrap_or(job.cfg.sim.dt);
+    if out != dir {
+        std::fs::create_dir_all(out).map_err(|e| io_err(out, e))?;
+    }
+    draw_plots(&job, &results, out, dt, verdict)
+}
+
+/// A finished sweep of `dir`: its job (from `manifest.json`, with `map`
+/// and `fix` for the plots), its results (`results.csv`) and the manifest.
+pub fn load_finished(
+    dir: &Path,
+    map: Option<String>,
+    fix: Vec<String>,
+) -> Result<(Job, Vec<InstanceResult>, serde_json::Value), RunError> {
     let mpath = dir.join("manifest.json");
     let mfile = mpath.display().to_string();
     let text = std::fs::read_to_string(&mpath).map_err(|e| ConfigError::Io {
@@ -1594,18 +1616,7 @@ pub fn replot_into(
         )
         .into());
     }
-    let verdict = m
-        .get("step_check")
-        .and_then(|c| c.get("verdict"))
-        .and_then(|v| v.as_str());
-    let dt = m
-        .get("dt")
-        .and_then(|v| v.as_f64())
-        .unwrap_or(job.cfg.sim.dt);
-    if out != dir {
-        std::fs::create_dir_all(out).map_err(|e| io_err(out, e))?;
-    }
-    draw_plots(&job, &results, out, dt, verdict)
+    Ok((job, results, m))
 }
 
 /// The axes (of three or more values) on whose first or last value the

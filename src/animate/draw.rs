@@ -1,0 +1,469 @@
+//! Drawing a [`Pose`] with plotters, in pixels, on any backend (the GIF's
+//! bitmap frames, the filmstrip's PNG and SVG, Fig. 1). Nothing here
+//! computes the robot: positions come from `geometry::robot_geometry`.
+//!
+//! Colours: left legs 0–2 blue (thigh dark, shank light), right legs 3–5
+//! orange (the far side, drawn first, behind the left ones); joints black;
+//! ground force green, to scale; feet in contact marked red; desired hips,
+//! feet and foot paths ghosted in the side's pale tint.
+
+use nalgebra::Vector2;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use super::geometry::Pose;
+use crate::config::Params;
+use crate::model::forces::BODY_EDGES;
+use crate::plot::FAMILY;
+
+pub const INK: RGBColor = RGBColor(0, 0, 0);
+pub const PAPER: RGBColor = RGBColor(255, 255, 255);
+pub const LEFT_THIGH: RGBColor = RGBColor(24, 72, 160);
+pub const LEFT_SHANK: RGBColor = RGBColor(96, 160, 232);
+pub const LEFT_GHOST: RGBColor = RGBColor(176, 200, 232);
+pub const RIGHT_THIGH: RGBColor = RGBColor(200, 88, 0);
+pub const RIGHT_SHANK: RGBColor = RGBColor(248, 168, 72);
+pub const RIGHT_GHOST: RGBColor = RGBColor(240, 208, 168);
+pub const FORCE: RGBColor = RGBColor(0, 144, 56);
+pub const CONTACT: RGBColor = RGBColor(216, 24, 24);
+pub const GROUND: RGBColor = RGBColor(88, 88, 88);
+pub const SPRING: RGBColor = RGBColor(120, 120, 120);
+pub const STATUS: RGBColor = RGBColor(192, 0, 0);
+
+/// The colours the GIF palette holds exactly.
+pub const PALETTE_COLOURS: [[u8; 3]; 13] = [
+    [255, 255, 255],
+    [0, 0, 0],
+    [24, 72, 160],
+    [96, 160, 232],
+    [176, 200, 232],
+    [200, 88, 0],
+    [248, 168, 72],
+    [240, 208, 168],
+    [0, 144, 56],
+    [216, 24, 24],
+    [88, 88, 88],
+    [120, 120, 120],
+    [192, 0, 0],
+];
+
+/// Ground-force arrows: metres of arrow per newton (0.1 m per 100 N).
+pub const FORCE_SCALE: f64 = 0.1 / 100.0;
+/// The longest arrow drawn (m); longer ones are clipped.
+pub const FORCE_CLIP: f64 = 0.6;
+/// Caption line height (px).
+const LINE: i32 = 14;
+/// Legend line height (px).
+const LEGEND_LINE: i32 = 12;
+
+/// How a panel is drawn.
+#[derive(Clone, Debug)]
+pub struct Style {
+    /// Where the right side (legs 3–5) is drawn relative to its true place
+    /// (m): zero in the animation, an oblique offset in Fig. 1 so that the
+    /// cross springs and both sides show.
+    pub far_offset: Vector2<f64>,
+    /// Fig. 1's labels (hips, links, springs).
+    pub labels: bool,
+    /// Caption font size (px).
+    pub font: u32,
+}
+
+impl Default for Style {
+    fn default() -> Self {
+        Style {
+            far_offset: Vector2::zeros(),
+            labels: false,
+            font: 12,
+        }
+    }
+}
+
+/// One panel's content.
+pub struct Panel<'a> {
+    pub params: &'a Params,
+    pub pose: &'a Pose,
+    pub caption: Vec<String>,
+    /// Written large over the scene ("FALLEN at t = 1.23 s").
+    pub status: Option<String>,
+}
+
+/// The legend's lines.
+pub fn legend_lines(style: &Style) -> Vec<String> {
+    let far = if style.far_offset.norm() > 0.0 {
+        format!(
+            ", drawn behind, shifted by ({}, {}) m",
+            style.far_offset.x, style.far_offset.y
+        )
+    } else {
+        ", drawn behind".to_string()
+    };
+    vec![
+        format!("blue: left legs 0-2 (thigh dark, shank light); orange: right legs 3-5{far}; black dots: joints and feet"),
+        format!(
+            "green arrow: ground force on the foot, 0.1 m per 100 N (clipped at {FORCE_CLIP} m); red dot: foot in contact; grey zigzags: body springs"
+        ),
+        "pale: desired hips and feet (rings), desired foot paths over one cycle, desired hip height (dashed)".to_string(),
+    ]
+}
+
+/// The legend strip's height (px).
+pub fn legend_height(style: &Style) -> u32 {
+    (legend_lines(style).len() as i32 * LEGEND_LINE + 6) as u32
+}
+
+fn err(e: impl std::fmt::Display) -> String {
+    e.to_string()
+}
+
+fn text<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    s: &str,
+    (x, y): (i32, i32),
+    size: u32,
+    colour: RGBColor,
+) -> Result<(), String> {
+    let style = (FAMILY, size).into_font().color(&colour);
+    area.draw(&Text::new(s.to_string(), (x, y), style))
+        .map_err(err)
+}
+
+/// Draws the legend strip.
+pub fn draw_legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    style: &Style,
+) -> Result<(), String> {
+    for (k, l) in legend_lines(style).iter().enumerate() {
+        text(area, l, (6, 3 + k as i32 * LEGEND_LINE), 10, INK)?;
+    }
+    Ok(())
+}
+
+/// World (m) to pixels of a panel's scene.
+struct View {
+    cx: f64,
+    half_w: f64,
+    w: i32,
+    ground: i32,
+    s: f64,
+    far: Vector2<f64>,
+}
+
+impl View {
+    fn px(&self, p: Vector2<f64>, far: bool) -> (i32, i32) {
+        let p = if far { p + self.far } else { p };
+        (
+            (self.w as f64 / 2.0 + (p.x - self.cx) * self.s).round() as i32,
+            (self.ground as f64 - p.y * self.s).round() as i32,
+        )
+    }
+}
+
+pub fn zigzag_px(a: (i32, i32), b: (i32, i32), teeth: usize, amp: f64) -> Vec<(i32, i32)> {
+    let (dx, dy) = ((b.0 - a.0) as f64, (b.1 - a.1) as f64);
+    let len = (dx * dx + dy * dy).sqrt().max(1e-9);
+    let (nx, ny) = (-dy / len * amp, dx / len * amp);
+    let at = |f: f64, side: f64| {
+        (
+            (a.0 as f64 + dx * f + side * nx).round() as i32,
+            (a.1 as f64 + dy * f + side * ny).round() as i32,
+        )
+    };
+    // straight ends, 2·teeth alternating corners between 15 % and 85 %
+    let mut v = vec![a, at(0.15, 0.0)];
+    let n = 2 * teeth;
+    for k in 0..n {
+        let f = 0.15 + 0.7 * (k as f64 + 0.5) / n as f64;
+        v.push(at(f, if k % 2 == 0 { 1.0 } else { -1.0 }));
+    }
+    v.push(at(0.85, 0.0));
+    v.push(b);
+    v
+}
+
+/// An arrow from `a` to `b` (pixels).
+pub fn arrow_px<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    a: (i32, i32),
+    b: (i32, i32),
+    colour: RGBColor,
+) -> Result<(), String> {
+    area.draw(&PathElement::new(vec![a, b], colour.stroke_width(2)))
+        .map_err(err)?;
+    let (dx, dy) = ((b.0 - a.0) as f64, (b.1 - a.1) as f64);
+    let len = (dx * dx + dy * dy).sqrt();
+    if len < 2.0 {
+        return Ok(());
+    }
+    let (ux, uy) = (dx / len, dy / len);
+    let head = 7.0f64.min(len);
+    let base = (b.0 as f64 - ux * head, b.1 as f64 - uy * head);
+    let p = |s: f64| {
+        (
+            (base.0 - uy * s).round() as i32,
+            (base.1 + ux * s).round() as i32,
+        )
+    };
+    area.draw(&Polygon::new(vec![b, p(3.5), p(-3.5)], colour.filled()))
+        .map_err(err)
+}
+
+fn dashed<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    y: i32,
+    x0: i32,
+    x1: i32,
+    colour: RGBColor,
+) -> Result<(), String> {
+    let mut x = x0;
+    while x < x1 {
+        area.draw(&PathElement::new(
+            vec![(x, y), ((x + 7).min(x1), y)],
+            colour.stroke_width(1),
+        ))
+        .map_err(err)?;
+        x += 13;
+    }
+    Ok(())
+}
+
+/// Draws one panel: caption on top, the scene below, following the body.
+pub fn draw_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    panel: &Panel,
+    style: &Style,
+) -> Result<(), String> {
+    let (w, h) = area.dim_in_pixel();
+    let (w, h) = (w as i32, h as i32);
+    let p = panel.params;
+    let pose = panel.pose;
+    let line = LINE * style.font as i32 / 12;
+    for (k, l) in panel.caption.iter().enumerate() {
+        text(area, l, (6, 3 + k as i32 * line), style.font, INK)?;
+    }
+    let top = 6 + panel.caption.len() as i32 * line;
+    // the scene: y from −0.3 m to H_B + 0.3 m (more for Fig. 1's offset)
+    let (lo, hi) = (-0.3, p.body_height + 0.3 + style.far_offset.y.max(0.0));
+    let s = (h - top) as f64 / (hi - lo);
+    let view = View {
+        cx: pose.centre_x() + style.far_offset.x / 2.0,
+        half_w: w as f64 / 2.0 / s,
+        w,
+        ground: top + (hi * s).round() as i32,
+        s,
+        far: style.far_offset,
+    };
+    let far_shown = style.far_offset.norm() > 0.0;
+    // ground, hatched every 0.25 m so that the walk shows against it
+    for far in if far_shown {
+        vec![true, false]
+    } else {
+        vec![false]
+    } {
+        let colour = if far { RIGHT_GHOST } else { GROUND };
+        let y0 = view.px(Vector2::zeros(), far).1;
+        area.draw(&PathElement::new(
+            vec![(0, y0), (w, y0)],
+            colour.stroke_width(2),
+        ))
+        .map_err(err)?;
+        let first = ((view.cx - view.half_w) / 0.25).floor() as i64 - 1;
+        let last = ((view.cx + view.half_w) / 0.25).ceil() as i64 + 1;
+        for k in first..=last {
+            let (x, y) = view.px(Vector2::new(k as f64 * 0.25, 0.0), far);
+            area.draw(&PathElement::new(
+                vec![(x, y), (x - 6, y + 7)],
+                colour.stroke_width(1),
+            ))
+            .map_err(err)?;
+        }
+    }
+    // right side (far) first, then left (near) on top
+    for side in [1usize, 0] {
+        let far = side == 1 && far_shown;
+        let (thigh, shank, ghost) = if side == 0 {
+            (LEFT_THIGH, LEFT_SHANK, LEFT_GHOST)
+        } else {
+            (RIGHT_THIGH, RIGHT_SHANK, RIGHT_GHOST)
+        };
+        let legs = 3 * side..3 * side + 3;
+        // desired hip height
+        let yh = view.px(Vector2::new(0.0, p.body_height), far).1;
+        dashed(area, yh, 0, w, ghost)?;
+        for i in legs.clone() {
+            let l = &pose.legs[i];
+            let path: Vec<(i32, i32)> = l.foot_path.iter().map(|q| view.px(*q, far)).collect();
+            area.draw(&PathElement::new(path, ghost.stroke_width(1)))
+                .map_err(err)?;
+            for q in [l.foot_d, l.hip_d] {
+                area.draw(&Circle::new(view.px(q, far), 5, ghost.stroke_width(2)))
+                    .map_err(err)?;
+            }
+        }
+        for &(a, b) in BODY_EDGES
+            .iter()
+            .filter(|(a, b)| a / 3 == side && b / 3 == side)
+        {
+            let (pa, pb) = (
+                view.px(pose.legs[a].hip, far),
+                view.px(pose.legs[b].hip, far),
+            );
+            area.draw(&PathElement::new(
+                zigzag_px(pa, pb, 5, 4.0),
+                SPRING.stroke_width(1),
+            ))
+            .map_err(err)?;
+        }
+        for i in legs {
+            let l = &pose.legs[i];
+            let (hp, kp, fp) = (
+                view.px(l.hip, far),
+                view.px(l.knee, far),
+                view.px(l.foot, far),
+            );
+            area.draw(&PathElement::new(vec![hp, kp], thigh.stroke_width(4)))
+                .map_err(err)?;
+            area.draw(&PathElement::new(vec![kp, fp], shank.stroke_width(3)))
+                .map_err(err)?;
+            area.draw(&Rectangle::new(
+                [(hp.0 - 4, hp.1 - 4), (hp.0 + 4, hp.1 + 4)],
+                thigh.filled(),
+            ))
+            .map_err(err)?;
+            area.draw(&Circle::new(kp, 3, INK.filled())).map_err(err)?;
+            area.draw(&Circle::new(fp, 3, INK.filled())).map_err(err)?;
+            if l.in_contact {
+                area.draw(&Circle::new((fp.0, fp.1 + 5), 3, CONTACT.filled()))
+                    .map_err(err)?;
+            }
+            let len = l.f_ground.norm() * FORCE_SCALE;
+            if len * view.s >= 2.0 {
+                let tip = l.foot + l.f_ground / l.f_ground.norm() * len.min(FORCE_CLIP);
+                arrow_px(area, fp, view.px(tip, far), FORCE)?;
+            }
+        }
+    }
+    // cross springs (visible when the far side is drawn offset)
+    if far_shown {
+        for &(a, b) in BODY_EDGES.iter().filter(|(a, b)| a / 3 != b / 3) {
+            let (pa, pb) = (
+                view.px(pose.legs[a].hip, false),
+                view.px(pose.legs[b].hip, true),
+            );
+            area.draw(&PathElement::new(
+                zigzag_px(pa, pb, 4, 3.0),
+                SPRING.stroke_width(1),
+            ))
+            .map_err(err)?;
+        }
+    }
+    if style.labels {
+        super::figure::annotate(area, p, pose, &|q, far| view.px(q, far && far_shown), style)?;
+    }
+    if let Some(st) = &panel.status {
+        let size = (style.font as i32 * 3 / 2) as u32;
+        let x = (w - (st.chars().count() as i32 * size as i32 * 55 / 100)) / 2;
+        text(area, st, (x.max(4), top + 4), size, STATUS)?;
+    }
+    Ok(())
+}
+
+/// Draws panels on a grid of `cols` columns, each `pw` × `ph`, and the
+/// legend strip below.
+pub fn draw_grid<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    panels: &[Panel],
+    cols: usize,
+    (pw, ph): (u32, u32),
+    style: &Style,
+) -> Result<(), String> {
+    root.fill(&PAPER).map_err(err)?;
+    for (k, panel) in panels.iter().enumerate() {
+        let (c, r) = ((k % cols) as u32, (k / cols) as u32);
+        let area = root.clone().shrink((c * pw, r * ph), (pw, ph));
+        draw_panel(&area, panel, style)?;
+        if c > 0 {
+            area.draw(&PathElement::new(
+                vec![(0, 0), (0, ph as i32)],
+                GROUND.stroke_width(1),
+            ))
+            .map_err(err)?;
+        }
+        if r > 0 {
+            area.draw(&PathElement::new(
+                vec![(0, 0), (pw as i32, 0)],
+                GROUND.stroke_width(1),
+            ))
+            .map_err(err)?;
+        }
+    }
+    let rows = panels.len().div_ceil(cols) as u32;
+    let (w, _) = root.dim_in_pixel();
+    let legend = root
+        .clone()
+        .shrink((0, rows * ph), (w, legend_height(style)));
+    draw_legend(&legend, style)
+}
+
+/// Renders panels into an RGB buffer (for the GIF).
+pub fn render_rgb(
+    panels: &[Panel],
+    cols: usize,
+    size: (u32, u32),
+    style: &Style,
+) -> Result<(Vec<u8>, u32, u32), String> {
+    crate::plot::init_font();
+    let (w, h) = grid_size(panels.len(), cols, size, style);
+    let mut buf = vec![255u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        draw_grid(&root, panels, cols, size, style)?;
+        root.present().map_err(err)?;
+    }
+    Ok((buf, w, h))
+}
+
+/// The pixel size of a grid of `n` panels.
+pub fn grid_size(n: usize, cols: usize, (pw, ph): (u32, u32), style: &Style) -> (u32, u32) {
+    let cols = cols.min(n).max(1);
+    let rows = n.div_ceil(cols) as u32;
+    (cols as u32 * pw, rows * ph + legend_height(style))
+}
+
+/// Renders panels as an SVG document (text as text).
+pub fn render_svg(
+    panels: &[Panel],
+    cols: usize,
+    size: (u32, u32),
+    style: &Style,
+) -> Result<String, String> {
+    crate::plot::init_font();
+    let (w, h) = grid_size(panels.len(), cols, size, style);
+    let mut text = String::new();
+    {
+        let root = SVGBackend::with_string(&mut text, (w, h)).into_drawing_area();
+        draw_grid(&root, panels, cols, size, style)?;
+        root.present().map_err(err)?;
+    }
+    Ok(text)
+}
+
+/// Writes an RGB buffer as a PNG, through a temporary name.
+pub fn write_png(path: &std::path::Path, buf: &[u8], w: u32, h: u32) -> Result<(), String> {
+    let tmp = path.with_extension("png.tmp");
+    let write = || -> Result<(), Box<dyn std::error::Error>> {
+        let f = std::fs::File::create(&tmp)?;
+        let mut enc = png::Encoder::new(std::io::BufWriter::new(f), w, h);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        let mut wr = enc.write_header()?;
+        wr.write_image_data(buf)?;
+        wr.finish()?;
+        Ok(())
+    };
+    if let Err(e) = write() {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(format!("{}: {e}", path.display()));
+    }
+    std::fs::rename(&tmp, path).map_err(|e| format!("{}: {e}", path.display()))
+}
