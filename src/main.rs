@@ -213,6 +213,10 @@ struct SweepArgs {
     #[arg(long, value_name = "K", default_value_t = hexsweep::verify::DEFAULT_VERIFY as u64,
           value_parser = clap::value_parser!(u64).range(0..=100_000))]
     verify: u64,
+    /// Then animate instance ID of the finished sweep into
+    /// DIR/animate-ID.gif (as `hexsweep animate DIR --id ID`).
+    #[arg(long, value_name = "ID")]
+    animate: Option<usize>,
     #[command(flatten)]
     engine: EngineArgs,
 }
@@ -507,20 +511,23 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         }
         Command::Sweep(args) => cmd_sweep(args),
         Command::Figures(args) => cmd_figures(args),
-        Command::Animate(a) => cmd_animate(hexsweep::animate::Request {
-            target: a.target,
-            id: a.id,
-            sets: a.set,
-            out: a.out,
-            force: a.force,
-            fps: a.fps,
-            speed: a.speed,
-            from: a.from,
-            to: a.to,
-            leg: a.leg,
-            frames: a.frames,
-            compare: a.compare,
-        }),
+        Command::Animate(a) => cmd_animate(
+            hexsweep::animate::Request {
+                target: a.target,
+                id: a.id,
+                sets: a.set,
+                out: a.out,
+                force: a.force,
+                fps: a.fps,
+                speed: a.speed,
+                from: a.from,
+                to: a.to,
+                leg: a.leg,
+                frames: a.frames,
+                compare: a.compare,
+            },
+            false,
+        ),
         Command::Tune(args) => cmd_tune(args),
         Command::Merge { dir } => {
             let _lock = if dir.is_dir() {
@@ -816,6 +823,22 @@ fn cmd_sweep(a: SweepArgs) -> anyhow::Result<()> {
         Some(sh) => a.out.join(sh.dir_name()),
         None => a.out.clone(),
     };
+    if let Some(id) = a.animate {
+        let n = job.expanded.batch.instances.len();
+        if id >= n || shard.is_some() {
+            anyhow::bail!(ConfigError::Key {
+                file: "--animate".into(),
+                key: "animate".into(),
+                value: id.to_string(),
+                message: if shard.is_some() {
+                    "animates a whole sweep, not a shard (run animate DIR --id N after merge)"
+                        .into()
+                } else {
+                    format!("the sweep has {n} instances (0 to {})", n - 1)
+                },
+            });
+        }
+    }
     // a run in progress there is named before anything else is said
     hexsweep::lock::check_free(&target)?;
     if !a.resume {
@@ -883,7 +906,13 @@ fn cmd_sweep(a: SweepArgs) -> anyhow::Result<()> {
             allow_mixed: a.allow_mixed,
         },
     );
-    match run {
+    let animate = a.animate.map(|id| hexsweep::animate::Request {
+        target: target.clone(),
+        id: Some(id),
+        force: true,
+        ..Default::default()
+    });
+    let done = match run {
         Ok(s) if a.json => {
             for n in &s.notes {
                 eprintln!("note: {n}");
@@ -913,6 +942,11 @@ fn cmd_sweep(a: SweepArgs) -> anyhow::Result<()> {
             Ok(())
         }
         Err(e) => Err(lift(e)),
+    };
+    done?;
+    match animate {
+        Some(req) => cmd_animate(req, a.json),
+        None => Ok(()),
     }
 }
 
@@ -1222,7 +1256,9 @@ fn reference_point(cfg: &Config) -> InstanceResult {
     reference::simulate(&p, &cfg.sim)
 }
 
-fn cmd_animate(req: hexsweep::animate::Request) -> anyhow::Result<()> {
+/// `hexsweep animate`; the closing line goes to stderr when `quiet_stdout`
+/// (after `sweep --json`, whose stdout is one JSON object).
+fn cmd_animate(req: hexsweep::animate::Request, quiet_stdout: bool) -> anyhow::Result<()> {
     let s = hexsweep::animate::run(&req).map_err(lift)?;
     for (label, stop) in &s.runs {
         if let Some(stop) = stop {
@@ -1230,7 +1266,7 @@ fn cmd_animate(req: hexsweep::animate::Request) -> anyhow::Result<()> {
         }
     }
     let names: Vec<String> = s.files.iter().map(|f| f.display().to_string()).collect();
-    println!(
+    let line = format!(
         "{}: {} frame{}, {}x{} px, {:.1} KiB, wall time {:.2} s",
         names.join(", "),
         s.frames,
@@ -1240,6 +1276,11 @@ fn cmd_animate(req: hexsweep::animate::Request) -> anyhow::Result<()> {
         s.bytes as f64 / 1024.0,
         s.wall_s
     );
+    if quiet_stdout {
+        eprintln!("{line}");
+    } else {
+        println!("{line}");
+    }
     Ok(())
 }
 
