@@ -267,6 +267,8 @@ fn bad_input_is_one_line_exit_two_and_no_file() {
         (vec!["--speed", "0"], "--speed"),
         (vec!["--leg", "6"], "--leg"),
         (vec!["--frames", "0.1,x"], "--frames"),
+        (vec!["--frames", "0.1,301"], "--frames"),
+        (vec!["--speed", "100", "--to", "1000"], "--to"),
     ];
     for (extra, want) in cases {
         let mut args = vec!["animate", c, "--out", o_];

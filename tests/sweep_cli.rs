@@ -476,6 +476,10 @@ fn figures_draws_figs_3_to_14() {
         "sim.eval_cycles=0.5",
     ]);
     ok(&o);
+    assert!(
+        is_png(&out.join("fig01-model.png")),
+        "Fig. 1, the model schematic"
+    );
     for n in 3..=14 {
         let p = out.join(format!("fig{n:02}.png"));
         assert!(is_png(&p), "{}", p.display());

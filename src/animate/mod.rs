@@ -31,6 +31,8 @@ use geometry::{robot_geometry, Pose};
 pub const MAX_FPS: u32 = 50;
 /// The most frames one animation may hold.
 pub const MAX_FRAMES: usize = 3000;
+/// The latest simulated time an animation may reach (s).
+pub const MAX_SIM_TIME: f64 = 300.0;
 /// The most instants of a filmstrip.
 pub const MAX_STILLS: usize = 12;
 /// GIF panel size (px): one robot, and each panel of a comparison.
@@ -518,6 +520,14 @@ pub fn run(req: &Request) -> Result<Summary, RunError> {
             (0..n).map(|j| from + j as f64 * step).collect()
         }
     };
+    if let Some(&last) = times.last().filter(|&&t| t > MAX_SIM_TIME) {
+        return Err(bad(
+            if stills.is_some() { "--frames" } else { "--to" },
+            last,
+            format!("simulates past {MAX_SIM_TIME} s: choose an earlier time"),
+        )
+        .into());
+    }
     // the robots, in parallel (rayon), each sampled at the frame times
     use rayon::prelude::*;
     let sampled: Vec<Sampled> = srcs
