@@ -1,0 +1,319 @@
+//! The input of `hexsweep animate`: the request, its checks, and the
+//! robots it draws (from a config, a sweep folder, `--compare`). Every
+//! check runs before anything is simulated or written.
+
+use std::path::{Path, PathBuf};
+
+use crate::config::{key_kind, parse_cli_value, Config, Params, SimSettings, Value};
+use crate::error::ConfigError;
+use crate::sweep_run::RunError;
+
+use super::{MAX_FPS, MAX_STILLS};
+
+/// What `hexsweep animate` was asked.
+#[derive(Clone, Debug)]
+pub struct Request {
+    /// A TOML config, or a finished sweep's output folder (with `id`).
+    pub target: PathBuf,
+    /// The instance of a sweep folder.
+    pub id: Option<usize>,
+    pub sets: Vec<String>,
+    pub out: Option<PathBuf>,
+    pub force: bool,
+    pub fps: u32,
+    pub speed: f64,
+    pub from: Option<f64>,
+    pub to: Option<f64>,
+    pub leg: usize,
+    /// `--frames t1,t2,...`: a filmstrip instead of a GIF.
+    pub frames: Option<String>,
+    /// `--compare KEY=V1,V2[,V3]`.
+    pub compare: Option<String>,
+}
+
+impl Default for Request {
+    fn default() -> Self {
+        Request {
+            target: PathBuf::new(),
+            id: None,
+            sets: Vec::new(),
+            out: None,
+            force: false,
+            fps: 25,
+            speed: 1.0,
+            from: None,
+            to: None,
+            leg: 0,
+            frames: None,
+            compare: None,
+        }
+    }
+}
+
+/// One robot to draw: its parameters, step and caption label.
+#[derive(Clone, Debug)]
+pub struct Source {
+    pub label: String,
+    pub params: Params,
+    pub sim: SimSettings,
+}
+
+pub(super) fn bad(
+    flag: &str,
+    value: impl std::fmt::Display,
+    message: impl Into<String>,
+) -> ConfigError {
+    ConfigError::Key {
+        file: "animate".into(),
+        key: flag.into(),
+        value: value.to_string(),
+        message: message.into(),
+    }
+}
+
+/// Parses `--compare KEY=V1,V2[,V3]`: the key and its 2 or 3 values.
+pub fn parse_compare(s: &str) -> Result<(String, Vec<(String, Value)>), ConfigError> {
+    let Some((key, vals)) = s.split_once('=') else {
+        return Err(bad("--compare", s, "expected KEY=V1,V2[,V3]"));
+    };
+    let key = key.trim();
+    if key_kind(key).is_none() {
+        return Err(bad("--compare", s, crate::config::unknown_key_message(key)));
+    }
+    let vals: Vec<&str> = vals.split(',').map(str::trim).collect();
+    if !(2..=3).contains(&vals.len()) || vals.iter().any(|v| v.is_empty()) {
+        return Err(bad(
+            "--compare",
+            s,
+            format!(
+                "takes two or three values (got {}): KEY=V1,V2[,V3]",
+                vals.len()
+            ),
+        ));
+    }
+    let parsed = vals
+        .iter()
+        .map(|v| {
+            parse_cli_value(key, v)
+                .map(|x| (v.to_string(), x))
+                .map_err(|m| bad("--compare", s, m))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok((key.to_string(), parsed))
+}
+
+/// Parses `--frames t1,t2,...` (seconds, ascending after sorting).
+pub fn parse_times(s: &str) -> Result<Vec<f64>, ConfigError> {
+    let mut v = Vec::new();
+    for part in s.split(',').map(str::trim) {
+        match part.parse::<f64>() {
+            Ok(t) if t.is_finite() && t >= 0.0 => v.push(t),
+            _ => {
+                return Err(bad(
+                    "--frames",
+                    s,
+                    format!("`{part}` is not a time in seconds (>= 0)"),
+                ))
+            }
+        }
+    }
+    if v.is_empty() || v.len() > MAX_STILLS {
+        return Err(bad("--frames", s, format!("takes 1 to {MAX_STILLS} times")));
+    }
+    v.sort_by(f64::total_cmp);
+    Ok(v)
+}
+
+/// The robots a request draws (one, or one per `--compare` value), after
+/// every check on its input: nothing is simulated or written before.
+pub fn sources(req: &Request) -> Result<Vec<Source>, RunError> {
+    let (base, label) = if req.target.is_dir() {
+        let Some(id) = req.id else {
+            return Err(bad(
+                "--id",
+                req.target.display(),
+                "animating a sweep folder needs --id N (the row of its results.csv)",
+            )
+            .into());
+        };
+        let (job, results, m) = crate::sweep_run::load_finished(&req.target, None, Vec::new())?;
+        if id >= results.len() {
+            return Err(bad(
+                "--id",
+                id,
+                format!(
+                    "the sweep has {} instances (0 to {})",
+                    results.len(),
+                    results.len() - 1
+                ),
+            )
+            .into());
+        }
+        let mut cfg = job.cfg.clone();
+        cfg.params = job.expanded.batch.instances[id].clone();
+        cfg.sim = job.expanded.batch.sim.clone();
+        if let Some(dt) = m.get("dt").and_then(|v| v.as_f64()) {
+            cfg.sim.dt = dt;
+        }
+        cfg.sweep = None;
+        for s in &req.sets {
+            cfg.apply_set(s)?;
+        }
+        cfg.validate("--set")?;
+        let values: Vec<String> = job
+            .keys()
+            .iter()
+            .zip(&job.expanded.points[id])
+            .map(|(k, v)| format!("{k} = {}", value_text(v)))
+            .collect();
+        let label = format!(
+            "instance {id} ({} in the sweep): {}",
+            results[id].status,
+            values.join(", ")
+        );
+        (cfg, label)
+    } else {
+        if req.id.is_some() {
+            return Err(bad(
+                "--id",
+                req.target.display(),
+                "--id takes a sweep output folder, not a config file",
+            )
+            .into());
+        }
+        let cfg = Config::load(&req.target, &req.sets)?;
+        let name = req
+            .target
+            .file_name()
+            .map(|n| n.to_string_lossy().to_string())
+            .unwrap_or_default();
+        let label = if req.sets.is_empty() {
+            name
+        } else {
+            format!("{name}: {}", req.sets.join(", "))
+        };
+        (cfg, label)
+    };
+    let Some(cmp) = &req.compare else {
+        return Ok(vec![Source {
+            label,
+            params: base.params,
+            sim: base.sim,
+        }]);
+    };
+    let (key, values) = parse_compare(cmp)?;
+    values
+        .into_iter()
+        .map(|(raw, v)| {
+            let mut c = base.clone();
+            c.set(&key, v).map_err(|m| bad("--compare", cmp, m))?;
+            c.validate("--compare")?;
+            Ok(Source {
+                label: format!("{key} = {raw}; {label}"),
+                params: c.params,
+                sim: c.sim,
+            })
+        })
+        .collect()
+}
+
+fn value_text(v: &Value) -> String {
+    match v {
+        Value::Num(x) => format!("{x}"),
+        Value::Profile(p) => p.to_string(),
+    }
+}
+
+pub(super) fn check_flags(req: &Request) -> Result<(), ConfigError> {
+    if !(1..=MAX_FPS).contains(&req.fps) {
+        return Err(bad("--fps", req.fps, format!("must be 1 to {MAX_FPS}")));
+    }
+    if !(req.speed.is_finite() && req.speed > 0.0 && req.speed <= 1000.0) {
+        return Err(bad("--speed", req.speed, "must be in (0, 1000]"));
+    }
+    if req.leg >= 6 {
+        return Err(bad("--leg", req.leg, "legs are 0 to 5"));
+    }
+    for (flag, v) in [("--from", req.from), ("--to", req.to)] {
+        if let Some(t) = v {
+            if !(t.is_finite() && t >= 0.0) {
+                return Err(bad(flag, t, "must be a time in seconds (>= 0)"));
+            }
+        }
+    }
+    if let (Some(a), Some(b)) = (req.from, req.to) {
+        if a >= b {
+            return Err(bad("--from", a, format!("must be before --to = {b}")));
+        }
+    }
+    if req.frames.is_some() && (req.from.is_some() || req.to.is_some()) {
+        return Err(bad(
+            "--frames",
+            req.frames.as_deref().unwrap_or(""),
+            "takes its own instants: leave out --from and --to",
+        ));
+    }
+    Ok(())
+}
+
+pub(super) fn check_out(path: &Path, force: bool) -> Result<(), ConfigError> {
+    let io = |m: &str| ConfigError::Io {
+        file: path.display().to_string(),
+        message: m.into(),
+    };
+    if path.is_dir() {
+        return Err(io("is a directory, not an output file"));
+    }
+    if path.exists() && !force {
+        return Err(io(
+            "exists: animate does not replace a file without --force",
+        ));
+    }
+    match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() && !d.is_dir() => Err(io("its folder does not exist")),
+        _ => Ok(()),
+    }
+}
+
+/// The output of a request: `--out`, else `DIR/animate-ID.gif` for a sweep
+/// folder, else `walk.gif` (a filmstrip: the same name as `.png`).
+pub fn out_path(req: &Request) -> PathBuf {
+    let p = match (&req.out, req.id) {
+        (Some(o), _) => o.clone(),
+        (None, Some(id)) if req.target.is_dir() => req.target.join(format!("animate-{id}.gif")),
+        _ => PathBuf::from("walk.gif"),
+    };
+    if req.frames.is_some() {
+        p.with_extension("png")
+    } else {
+        p
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn compare_takes_two_or_three_values_of_a_known_key() {
+        assert_eq!(parse_compare("control.kf_low=0.4,0.9").unwrap().1.len(), 2);
+        assert_eq!(
+            parse_compare("gait.profile=cycloid,sinusoid,cycloid")
+                .unwrap()
+                .1
+                .len(),
+            3
+        );
+        for bad in [
+            "control.kf_low=0.4",
+            "control.kf_low=0.1,0.2,0.3,0.4",
+            "control.kf_lo=0.4,0.9",
+            "control.kf_low",
+            "control.kf_low=0.4,x",
+        ] {
+            assert!(parse_compare(bad).is_err(), "{bad}");
+        }
+        assert_eq!(parse_times("0.5, 0.1").unwrap(), vec![0.1, 0.5]);
+        assert!(parse_times("a").is_err() && parse_times("-1").is_err());
+    }
+}
