@@ -1260,6 +1260,9 @@ fn reference_point(cfg: &Config) -> InstanceResult {
 /// (after `sweep --json`, whose stdout is one JSON object).
 fn cmd_animate(req: hexsweep::animate::Request, quiet_stdout: bool) -> anyhow::Result<()> {
     let s = hexsweep::animate::run(&req).map_err(lift)?;
+    for w in &s.warnings {
+        eprintln!("warning: {w}");
+    }
     for (label, stop) in &s.runs {
         if let Some(stop) = stop {
             eprintln!("{label}: {}", stop.text());

@@ -54,6 +54,8 @@ pub struct Summary {
     pub wall_s: f64,
     /// Per robot: its label and its stop, if it stopped.
     pub runs: Vec<(String, Option<Stop>)>,
+    /// Step-size warnings (`stability::batch_warning`), one per robot at most.
+    pub warnings: Vec<String>,
 }
 
 /// Carries out a request: checks everything, simulates, writes the GIF or
@@ -125,6 +127,10 @@ pub fn run(req: &Request) -> Result<Summary, RunError> {
     let sampled: Vec<Sampled> = srcs
         .par_iter()
         .map(|s| sample(&s.params, s.sim.dt, &times))
+        .collect();
+    let warnings = srcs
+        .iter()
+        .filter_map(|s| crate::stability::batch_warning(std::slice::from_ref(&s.params), s.sim.dt))
         .collect();
     let runs = srcs
         .iter()
@@ -212,6 +218,7 @@ pub fn run(req: &Request) -> Result<Summary, RunError> {
         bytes,
         wall_s: start.elapsed().as_secs_f64(),
         runs,
+        warnings,
     })
 }
 
