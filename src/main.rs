@@ -108,7 +108,7 @@ enum Command {
     Sweep(SweepArgs),
     /// Draw the paper's Figs. 3-14 into DIR.
     Figures(FiguresArgs),
-    /// Animate one robot as a GIF (or two or three side by side with
+    /// Animate one robot as a GIF (or two or three, stacked, with
     /// --compare), or draw a PNG + SVG filmstrip of chosen instants
     /// (--frames); see docs/ANIMATE.md.
     Animate(AnimateArgs),
