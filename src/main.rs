@@ -76,6 +76,7 @@ fn run(cli: Cli) -> cli::Result {
         }
         Command::Sweep(args) => cli::sweep::cmd_sweep(args),
         Command::Figures(args) => cli::figures::cmd_figures(args),
+        Command::Animate(args) => cli::animate::cmd_animate(args.into(), false),
         Command::Tune(args) => cli::tune::cmd_tune(args),
         Command::Merge { dir } => cli::merge::cmd_merge(dir),
         Command::Plot {

@@ -1507,6 +1507,28 @@ pub fn replot_into(
     map: Option<String>,
     fix: Vec<String>,
 ) -> Result<Vec<String>, Error> {
+    let (job, results, m) = load_finished(dir, map, fix)?;
+    let verdict = m
+        .get("step_check")
+        .and_then(|c| c.get("verdict"))
+        .and_then(|v| v.as_str());
+    let dt = m
+        .get("dt")
+        .and_then(|v| v.as_f64())
+        .unwrap_or(job.cfg.sim.dt);
+    if out != dir {
+        std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+    }
+    draw_plots(&job, &results, out, dt, verdict)
+}
+
+/// A finished sweep of `dir`: its job (from `manifest.json`, with `map`
+/// and `fix` for the plots), its results (`results.csv`) and the manifest.
+pub fn load_finished(
+    dir: &Path,
+    map: Option<String>,
+    fix: Vec<String>,
+) -> Result<(Job, Vec<InstanceResult>, serde_json::Value), Error> {
     let mpath = dir.join("manifest.json");
     let mfile = mpath.display().to_string();
     let text = std::fs::read_to_string(&mpath).map_err(|e| Error::Input {
@@ -1567,18 +1589,7 @@ pub fn replot_into(
         )
         .into());
     }
-    let verdict = m
-        .get("step_check")
-        .and_then(|c| c.get("verdict"))
-        .and_then(|v| v.as_str());
-    let dt = m
-        .get("dt")
-        .and_then(|v| v.as_f64())
-        .unwrap_or(job.cfg.sim.dt);
-    if out != dir {
-        std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
-    }
-    draw_plots(&job, &results, out, dt, verdict)
+    Ok((job, results, m))
 }
 
 /// The axes (of three or more values) on whose first or last value the

@@ -8,6 +8,7 @@ use clap::{Parser, Subcommand};
 use hexsweep::backend::select::{BackendChoice, BackendOptions, Precision};
 use hexsweep::error::ConfigError;
 
+pub mod animate;
 pub mod bench;
 pub mod figures;
 pub mod info;
@@ -81,8 +82,12 @@ pub enum Command {
     /// Run a sweep (the config's [sweep] table, or --points) and write
     /// results.csv, manifest.json and one PNG per index into DIR.
     Sweep(SweepArgs),
-    /// Draw the paper's Figs. 3-14 into DIR.
+    /// Draw the paper's Figs. 1 and 3-14 into DIR.
     Figures(FiguresArgs),
+    /// Animate one robot as a GIF (or two or three, stacked, with
+    /// --compare), or draw a PNG + SVG filmstrip of chosen instants
+    /// (--frames); see docs/ANIMATE.md.
+    Animate(animate::AnimateArgs),
     /// Brute-force tuning over the config's [sweep] grid: the gains that
     /// minimise the hip error J = eps_xH^2 + eps_yH^2.
     Tune(TuneArgs),

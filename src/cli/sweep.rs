@@ -83,6 +83,10 @@ pub struct SweepArgs {
     #[arg(long, value_name = "K", default_value_t = hexsweep::sweep::verify::DEFAULT_VERIFY as u64,
           value_parser = clap::value_parser!(u64).range(0..=100_000))]
     pub verify: u64,
+    /// Then animate instance ID of the finished sweep into
+    /// DIR/animate-ID.gif (as `hexsweep animate DIR --id ID`).
+    #[arg(long, value_name = "ID")]
+    pub animate: Option<usize>,
     #[command(flatten)]
     pub engine: EngineArgs,
 }
@@ -122,6 +126,23 @@ pub fn cmd_sweep(a: SweepArgs) -> Result<()> {
         Some(sh) => a.out.join(sh.dir_name()),
         None => a.out.clone(),
     };
+    if let Some(id) = a.animate {
+        let n = job.expanded.batch.instances.len();
+        if id >= n || shard.is_some() {
+            return Err(ConfigError::key(
+                "--animate",
+                "animate",
+                id,
+                if shard.is_some() {
+                    "animates a whole sweep, not a shard (run animate DIR --id N after merge)"
+                        .to_string()
+                } else {
+                    format!("the sweep has {n} instances (0 to {})", n - 1)
+                },
+            )
+            .into());
+        }
+    }
     // a run in progress there is named before anything else is said
     hexsweep::store::lock::check_free(&target)?;
     if !a.resume {
@@ -195,7 +216,13 @@ pub fn cmd_sweep(a: SweepArgs) -> Result<()> {
             allow_mixed: a.allow_mixed,
         },
     );
-    match run {
+    let animate = a.animate.map(|id| hexsweep::report::animate::Request {
+        target: target.clone(),
+        id: Some(id),
+        force: true,
+        ..Default::default()
+    });
+    let done = match run {
         Ok(s) if a.json => {
             for n in &s.notes {
                 eprintln!("note: {n}");
@@ -225,6 +252,11 @@ pub fn cmd_sweep(a: SweepArgs) -> Result<()> {
             Ok(())
         }
         Err(e) => Err(e),
+    };
+    done?;
+    match animate {
+        Some(req) => super::animate::cmd_animate(req, a.json),
+        None => Ok(()),
     }
 }
 
