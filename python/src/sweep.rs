@@ -8,7 +8,8 @@ use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use hexsweep::run::{self, Job, JobOptions, RunOptions};
+use hexsweep::run::{self, RunOptions};
+use hexsweep::sweep::job::{Job, JobOptions};
 use hexsweep::sweep::step_check;
 use hexsweep::Backend;
 

@@ -4,7 +4,6 @@ use super::Result;
 use std::path::PathBuf;
 
 use hexsweep::model::indices::INDEX_NAMES;
-use hexsweep::run;
 
 pub fn cmd_merge(dir: PathBuf) -> Result<()> {
     let _lock = if dir.is_dir() {
@@ -13,7 +12,7 @@ pub fn cmd_merge(dir: PathBuf) -> Result<()> {
         None
     };
     let m = hexsweep::store::merge::merge(&dir)?;
-    let files = match run::replot(&dir, None, Vec::new()) {
+    let files = match hexsweep::report::sweep_plots::replot(&dir, None, Vec::new()) {
         Ok(f) => f,
         Err(e) => {
             // a failed merge leaves nothing that looks complete

@@ -3,8 +3,6 @@
 use super::Result;
 use std::path::PathBuf;
 
-use hexsweep::run;
-
 pub fn cmd_plot(
     dir: PathBuf,
     map: Option<String>,
@@ -18,7 +16,10 @@ pub fn cmd_plot(
         if let Some(f) = std::fs::read_dir(&target).ok().and_then(|r| {
             r.filter_map(|e| e.ok())
                 .map(|e| e.file_name().to_string_lossy().to_string())
-                .find(|n| run::is_own_output(n) && (n.ends_with(".png") || n.ends_with(".svg")))
+                .find(|n| {
+                    hexsweep::store::outdir::is_own_output(n)
+                        && (n.ends_with(".png") || n.ends_with(".svg"))
+                })
         }) {
             return Err(hexsweep::Error::Input {
                 path: target.join(f).display().to_string(),
@@ -27,7 +28,7 @@ pub fn cmd_plot(
             .into());
         }
     }
-    let files = run::replot_into(&dir, &target, map, fix)?;
+    let files = hexsweep::report::sweep_plots::replot_into(&dir, &target, map, fix)?;
     println!("{}: {}", target.display(), files.join(", "));
     Ok(())
 }

@@ -7,7 +7,8 @@ use hexsweep::backend::batch::Batch;
 use hexsweep::backend::select::{self, BackendChoice};
 use hexsweep::error::ConfigError;
 use hexsweep::model::config::Config;
-use hexsweep::run::{self, Job, JobOptions};
+use hexsweep::run::{self};
+use hexsweep::sweep::job::{Job, JobOptions};
 use hexsweep::Error;
 
 use super::EngineArgs;
@@ -146,7 +147,7 @@ pub fn cmd_sweep(a: SweepArgs) -> Result<()> {
     // a run in progress there is named before anything else is said
     hexsweep::store::lock::check_free(&target)?;
     if !a.resume {
-        run::check_out_dir(&target, a.force)?;
+        hexsweep::store::outdir::check_out_dir(&target, a.force)?;
     }
     if let Some(w) = hexsweep::model::stability::batch_warning(
         &job.expanded.batch.instances,

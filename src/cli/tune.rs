@@ -11,7 +11,8 @@ use hexsweep::backend::select::{self, BackendChoice};
 use hexsweep::model::config::Config;
 use hexsweep::model::indices::INDEX_NAMES;
 use hexsweep::model::params::Value;
-use hexsweep::run::{self, Job, JobOptions};
+use hexsweep::run::{self};
+use hexsweep::sweep::job::{Job, JobOptions};
 
 use super::sweep::print_summary;
 use super::EngineArgs;
@@ -57,7 +58,7 @@ pub fn cmd_tune(a: TuneArgs) -> Result<()> {
     let mut job = Job::new(cfg.clone(), &file, &job_opts)?;
     if let Some(out) = &a.out {
         hexsweep::store::lock::check_free(out)?;
-        run::check_out_dir(out, a.force)?;
+        hexsweep::store::outdir::check_out_dir(out, a.force)?;
     }
     let b = select::select(a.backend, &a.engine.options())?;
     let mut out = std::io::stdout().lock();
@@ -86,7 +87,7 @@ pub fn cmd_tune(a: TuneArgs) -> Result<()> {
                 s.results
             }
             _ => {
-                let report = run::ProgressReport::new(
+                let report = hexsweep::report::progress::ProgressReport::new(
                     batch.instance_steps(),
                     batch.instances.len() as u64,
                     "tune",
@@ -97,13 +98,13 @@ pub fn cmd_tune(a: TuneArgs) -> Result<()> {
             }
         };
         let wall = start.elapsed().as_secs_f64();
-        let ranked = run::rank(&results);
+        let ranked = hexsweep::sweep::tune::rank(&results);
         let keys = job.keys().to_vec();
         let n_div = results.iter().filter(|r| r.indices.is_none()).count();
         let best = ranked.first();
         // an optimum on the grid's edge may lie outside it
         let edge: Vec<(String, String)> = best
-            .map(|best| run::edge_axes(&job, best.id))
+            .map(|best| hexsweep::sweep::tune::edge_axes(&job, best.id))
             .unwrap_or_default();
         for (k, which) in &edge {
             eprintln!(
@@ -157,7 +158,7 @@ pub fn cmd_tune(a: TuneArgs) -> Result<()> {
         if round < a.refine {
             let Some(best) = best else { break };
             let mut next = job.cfg.clone();
-            next.sweep = Some(run::refined_grid(&job, best.id));
+            next.sweep = Some(hexsweep::sweep::tune::refined_grid(&job, best.id));
             job = Job::new(next, &file, &job_opts)?;
         }
     }
@@ -195,7 +196,7 @@ pub fn print_ranking(
     out: &mut impl Write,
     job: &Job,
     results: &[InstanceResult],
-    ranked: &[run::Ranked],
+    ranked: &[hexsweep::sweep::tune::Ranked],
     top: usize,
     wall: f64,
     backend: &str,

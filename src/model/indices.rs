@@ -87,6 +87,14 @@ pub fn index_unit(name: &str) -> &'static str {
         .map_or("", |i| INDEX_UNITS[i].1)
 }
 
+/// The symbol of an index, e.g. `ε_xH` (the name itself when unknown).
+pub fn index_symbol(name: &str) -> String {
+    INDEX_NAMES
+        .iter()
+        .position(|n| *n == name)
+        .map_or_else(|| name.to_string(), |i| INDEX_UNITS[i].0.to_string())
+}
+
 /// A label for an index: its symbol and unit, e.g. `ε_xH (m)`.
 pub fn index_label(name: &str) -> String {
     match INDEX_NAMES.iter().position(|n| *n == name) {

@@ -170,6 +170,16 @@ pub enum Value {
     Profile(Profile),
 }
 
+impl Value {
+    /// The number (NaN for a profile).
+    pub fn as_f64(&self) -> f64 {
+        match self {
+            Value::Num(x) => *x,
+            Value::Profile(_) => f64::NAN,
+        }
+    }
+}
+
 impl fmt::Display for Value {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {

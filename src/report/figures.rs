@@ -22,7 +22,6 @@ use crate::model::config::Config;
 use crate::model::params::{Params, Profile, SimSettings, Value};
 use crate::model::validate::validate_sim;
 use crate::report::plot::{self, Curve, LineFigure, Panel};
-use crate::run;
 use crate::sweep::def::{linspace, Scale};
 
 /// Options of the figures command.
@@ -280,7 +279,7 @@ pub fn draw_all(
         expanded.batch.sim.dt,
         backend.describe()
     );
-    let report = run::ProgressReport::new(
+    let report = crate::report::progress::ProgressReport::new(
         expanded.batch.instance_steps(),
         expanded.batch.instances.len() as u64,
         "Kf_low sweep",
@@ -288,7 +287,7 @@ pub fn draw_all(
     let results = backend.run(&expanded.batch, &|s| report.advance(s));
     report.finish();
     let results = results?;
-    run::write_atomically(&dir.join("fig07-10.csv"), |w| {
+    crate::store::outdir::write_atomically(&dir.join("fig07-10.csv"), |w| {
         crate::store::results::write_results(w, &expanded.keys, &expanded.points, &results, None)
             .map_err(|e| e.to_string())
     })?;

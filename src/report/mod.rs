@@ -5,4 +5,6 @@
 pub mod animate;
 pub mod figures;
 pub mod plot;
+pub mod progress;
+pub mod sweep_plots;
 pub mod trace;

@@ -1,8 +1,13 @@
 //! The manifest of an output folder (`manifest.json`): the resolved config
 //! as JSON, timestamps.
 
+use std::path::{Path, PathBuf};
+
+use crate::backend::batch::InstanceResult;
+use crate::error::{ConfigError, Error};
 use crate::model::config::Config;
 use crate::model::params::Value;
+use crate::sweep::job::{Job, JobOptions};
 
 /// A value as JSON (numbers as numbers, a profile as its name).
 pub fn value_json(v: &Value) -> serde_json::Value {
@@ -50,6 +55,76 @@ pub fn rfc3339(t: std::time::SystemTime) -> String {
         rem % 60,
         d.subsec_millis()
     )
+}
+
+/// A finished sweep of `dir`: its job (from `manifest.json`, with `map`
+/// and `fix` for the plots), its results (`results.csv`) and the manifest.
+pub fn load_finished(
+    dir: &Path,
+    map: Option<String>,
+    fix: Vec<String>,
+) -> Result<(Job, Vec<InstanceResult>, serde_json::Value), Error> {
+    let mpath = dir.join("manifest.json");
+    let mfile = mpath.display().to_string();
+    let text = std::fs::read_to_string(&mpath).map_err(|e| Error::Input {
+        path: mfile.clone(),
+        message: e.to_string(),
+    })?;
+    let m: serde_json::Value = serde_json::from_str(&text)
+        .map_err(|e| Error::input(&mpath, format!("invalid JSON: {e}")))?;
+    let mut cfg = Config::default();
+    if let Some(obj) = m.get("config").and_then(|c| c.as_object()) {
+        for (k, v) in obj {
+            if k == "sim.dt" && v.as_str() == Some("auto") {
+                cfg.set_dt_auto();
+                continue;
+            }
+            let value = match v {
+                serde_json::Value::Number(n) => n.as_f64().map(Value::Num),
+                serde_json::Value::String(s) => {
+                    crate::model::params::Profile::parse(s).map(Value::Profile)
+                }
+                _ => None,
+            };
+            let value = value.ok_or_else(|| ConfigError::key(&mfile, k, v, "unexpected value"))?;
+            cfg.set(k, value)
+                .map_err(|msg| ConfigError::key(&mfile, k, v, msg))?;
+        }
+    }
+    let sweep = m.get("sweep").cloned().unwrap_or_default();
+    let mut opts = JobOptions {
+        map,
+        fix,
+        ..JobOptions::default()
+    };
+    if let Some(p) = sweep.get("points").and_then(|p| p.as_str()) {
+        opts.points = Some(PathBuf::from(p));
+    } else {
+        let table: toml::Table = serde_json::from_value(sweep.clone())
+            .map_err(|e| ConfigError::key(&mfile, "sweep", &sweep, e.to_string()))?;
+        cfg.sweep = Some(table);
+    }
+    let job = Job::new(cfg, &mfile, &opts)?;
+    let rpath = dir.join("results.csv");
+    let rfile = rpath.display().to_string();
+    let text = std::fs::read_to_string(&rpath).map_err(|e| Error::Input {
+        path: rfile.clone(),
+        message: e.to_string(),
+    })?;
+    let results = crate::store::results::parse_results(&text, &rfile)?.results;
+    if results.len() != job.expanded.points.len() {
+        return Err(ConfigError::key(
+            &rfile,
+            "(rows)",
+            results.len(),
+            format!(
+                "the manifest's sweep has {} instances",
+                job.expanded.points.len()
+            ),
+        )
+        .into());
+    }
+    Ok((job, results, m))
 }
 
 #[cfg(test)]

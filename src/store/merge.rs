@@ -39,7 +39,7 @@ pub fn parse_shard_dir(name: &str) -> Option<Shard> {
 /// Refuses a merge into a folder holding something other than a previous
 /// merge (the results of an unsharded run, or files of another tool).
 fn check_target(dir: &Path) -> Result<(), Error> {
-    let m = crate::run::own_manifest(dir).map_err(|e| fail(dir, e.message))?;
+    let m = crate::store::outdir::own_manifest(dir).map_err(|e| fail(dir, e.message))?;
     match m.as_ref().and_then(|m| m.get("command")).and_then(|c| c.as_str()) {
         Some("merge") => Ok(()),
         Some(other) => Err(fail(

@@ -6,5 +6,6 @@ pub mod chunked;
 pub mod lock;
 pub mod manifest;
 pub mod merge;
+pub mod outdir;
 pub mod results;
 pub mod shard;

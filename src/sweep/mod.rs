@@ -6,6 +6,8 @@
 pub mod def;
 pub mod estimate;
 pub mod expand;
+pub mod job;
+pub mod plan;
 pub mod points;
 pub mod points_csv;
 pub mod step_check;

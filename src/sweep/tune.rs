@@ -4,6 +4,9 @@
 use crate::backend::batch::InstanceResult;
 use crate::error::ConfigError;
 use crate::model::indices::INDEX_NAMES;
+use crate::model::params::Value;
+
+use super::job::Job;
 
 /// The index (of `INDEX_NAMES`) called `name`, or a ConfigError.
 pub fn index_position(name: &str, what: &str) -> Result<usize, ConfigError> {
@@ -56,6 +59,95 @@ pub fn tune_objective(r: &InstanceResult) -> Option<f64> {
         .filter(|j| j.is_finite())
 }
 
+/// The axes (of three or more values) on whose first or last value the
+/// point `id` lies: `(key, "first" | "last")`.
+pub fn edge_axes(job: &Job, id: usize) -> Vec<(String, String)> {
+    job.axes
+        .iter()
+        .enumerate()
+        .filter(|(_, a)| a.numeric && a.values.len() >= 3)
+        .filter_map(|(k, a)| {
+            let v = &job.expanded.points[id][k];
+            if Some(v) == a.values.first() {
+                Some((a.key.clone(), "first".to_string()))
+            } else if Some(v) == a.values.last() {
+                Some((a.key.clone(), "last".to_string()))
+            } else {
+                None
+            }
+        })
+        .collect()
+}
+
+/// A `[sweep]` grid around the point `id`: each numeric axis narrowed to
+/// the values next to the point's (as many values as before, at least 3,
+/// on the same scale), every other axis fixed at the point's value.
+pub fn refined_grid(job: &Job, id: usize) -> toml::Table {
+    let mut axes = toml::Table::new();
+    for (k, a) in job.axes.iter().enumerate() {
+        let v = &job.expanded.points[id][k];
+        let entry = match (v, a.numeric) {
+            (Value::Num(x), true) if a.values.len() >= 2 => {
+                let nums: Vec<f64> = a.values.iter().map(Value::as_f64).collect();
+                let lo = nums.iter().copied().filter(|y| y < x).fold(*x, |m, y| {
+                    if m == *x {
+                        y
+                    } else {
+                        m.max(y)
+                    }
+                });
+                let hi = nums.iter().copied().filter(|y| y > x).fold(*x, |m, y| {
+                    if m == *x {
+                        y
+                    } else {
+                        m.min(y)
+                    }
+                });
+                let mut t = toml::Table::new();
+                t.insert("start".into(), toml::Value::Float(lo));
+                t.insert("stop".into(), toml::Value::Float(hi));
+                t.insert(
+                    "steps".into(),
+                    toml::Value::Integer(a.values.len().max(3) as i64),
+                );
+                if a.log {
+                    t.insert("scale".into(), toml::Value::String("log".into()));
+                }
+                toml::Value::Table(t)
+            }
+            (Value::Num(x), _) => toml::Value::Array(vec![toml::Value::Float(*x)]),
+            (Value::Profile(p), _) => {
+                toml::Value::Array(vec![toml::Value::String(p.as_str().into())])
+            }
+        };
+        axes.insert(a.key.clone(), entry);
+    }
+    let mut t = toml::Table::new();
+    t.insert("axes".into(), toml::Value::Table(axes));
+    t
+}
+
+/// One row of `hexsweep tune`'s ranking.
+#[derive(Clone, Debug)]
+pub struct Ranked {
+    pub id: usize,
+    pub objective: f64,
+}
+
+/// Ranks ok instances by the tuning objective (`crate::sweep::tune::tune_objective`),
+/// best first; diverged instances are excluded.
+pub fn rank(results: &[InstanceResult]) -> Vec<Ranked> {
+    let mut v: Vec<Ranked> = results
+        .iter()
+        .enumerate()
+        .filter_map(|(id, r)| {
+            crate::sweep::tune::tune_objective(r).map(|objective| Ranked { id, objective })
+        })
+        .collect();
+    v.sort_by(|a, b| a.objective.total_cmp(&b.objective).then(a.id.cmp(&b.id)));
+    v
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -79,5 +171,18 @@ mod tests {
         ];
         assert_eq!(pareto_front(&results, 4, 0), vec![4, 1, 5, 0]);
         assert_eq!(pareto_front(&results, 0, 4), vec![0, 1, 5, 4]);
+    }
+    #[test]
+    fn ranking_excludes_diverged_and_sorts() {
+        let r = |e: f64| {
+            let mut v = [1.0; 8];
+            v[4] = e;
+            v[5] = 0.0;
+            InstanceResult::ok(crate::model::indices::Indices::from_array(v), 0.3)
+        };
+        let res = vec![r(3.0), InstanceResult::diverged(0.1, 0.2), r(1.0), r(2.0)];
+        let ids: Vec<usize> = rank(&res).iter().map(|x| x.id).collect();
+        assert_eq!(ids, vec![2, 3, 0]);
+        assert_eq!(rank(&res)[0].objective, 1.0);
     }
 }

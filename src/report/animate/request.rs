@@ -142,7 +142,8 @@ pub fn sources(req: &Request) -> Result<Vec<Source>, Error> {
             )
             .into());
         };
-        let (job, results, m) = crate::run::load_finished(&req.target, None, Vec::new())?;
+        let (job, results, m) =
+            crate::store::manifest::load_finished(&req.target, None, Vec::new())?;
         if id >= results.len() {
             return Err(bad(
                 "--id",

@@ -1,0 +1,89 @@
+//! The progress report of a run on stderr.
+
+use std::io::IsTerminal;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Mutex;
+use std::time::Instant;
+
+/// The progress report on stderr: an indicatif bar on a terminal, plain
+/// lines (about every 5 % or 10 s) otherwise.
+pub struct ProgressReport {
+    bar: Option<indicatif::ProgressBar>,
+    total: u64,
+    instances: u64,
+    done: AtomicU64,
+    start: Instant,
+    last_line: Mutex<(Instant, u64)>,
+    quiet: bool,
+}
+
+impl ProgressReport {
+    /// `total` instance-steps over `instances` instances.
+    pub fn new(total: u64, instances: u64, label: &str) -> Self {
+        let quiet = std::env::var_os("HEXSWEEP_NO_PROGRESS").is_some();
+        let bar = if !quiet && std::io::stderr().is_terminal() {
+            let b = indicatif::ProgressBar::new(total.max(1));
+            if let Ok(style) = indicatif::ProgressStyle::with_template(
+                "{prefix} [{elapsed_precise}] {wide_bar:.cyan/blue} {percent:>3}% {msg} (ETA {eta})",
+            ) {
+                b.set_style(style.progress_chars("█▉▊▋▌▍▎▏ "));
+            }
+            b.set_prefix(label.to_string());
+            b.enable_steady_tick(std::time::Duration::from_millis(200));
+            Some(b)
+        } else {
+            None
+        };
+        ProgressReport {
+            bar,
+            total: total.max(1),
+            instances,
+            done: AtomicU64::new(0),
+            start: Instant::now(),
+            last_line: Mutex::new((Instant::now(), 0)),
+            quiet,
+        }
+    }
+
+    fn instances_done(&self, steps: u64) -> u64 {
+        ((steps as u128 * self.instances as u128) / self.total as u128) as u64
+    }
+
+    /// Records `steps` more instance-steps done.
+    pub fn advance(&self, steps: u64) {
+        let done = self.done.fetch_add(steps, Ordering::Relaxed) + steps;
+        let el = self.start.elapsed().as_secs_f64().max(1e-9);
+        let inst = self.instances_done(done);
+        if let Some(b) = &self.bar {
+            b.set_position(done);
+            b.set_message(format!(
+                "{inst}/{} instances, {:.1} inst/s",
+                self.instances,
+                inst as f64 / el
+            ));
+        } else if !self.quiet {
+            let mut last = self.last_line.lock().unwrap_or_else(|e| e.into_inner());
+            let pct = done * 100 / self.total;
+            let since = last.0.elapsed().as_secs_f64();
+            if (pct >= last.1 + 5 && since >= 1.0) || since >= 10.0 || done >= self.total {
+                *last = (Instant::now(), pct);
+                let rate = inst as f64 / el;
+                let left = if done > 0 {
+                    el * (self.total - done.min(self.total)) as f64 / done as f64
+                } else {
+                    f64::NAN
+                };
+                eprintln!(
+                    "progress: {inst}/{} instances ({pct}%), {rate:.1} inst/s, {:.0} s elapsed, ~{left:.0} s left",
+                    self.instances, el
+                );
+            }
+        }
+    }
+
+    pub fn finish(&self) {
+        if let Some(b) = &self.bar {
+            b.finish_and_clear();
+        }
+    }
+}

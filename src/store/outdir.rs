@@ -1,0 +1,161 @@
+//! The output folder's policy: which files are this tool's, whether a folder
+//! holds an earlier or interrupted run, what `--force` may delete (only
+//! what this tool wrote and recognises), and atomic writes.
+
+use std::path::{Path, PathBuf};
+
+use crate::error::{Error, IntegrityError};
+use crate::model::indices::INDEX_NAMES;
+use crate::store::chunked;
+
+const OUTPUTS: [&str; 5] = [
+    "results.csv",
+    "manifest.json",
+    "pareto.csv",
+    "pareto.png",
+    "pareto.svg",
+];
+
+/// Whether `dir` holds the results of an earlier run.
+pub fn holds_results(dir: &Path) -> bool {
+    OUTPUTS[..2].iter().any(|f| dir.join(f).exists())
+}
+
+/// Whether a file name is one that this tool writes into an output folder.
+pub fn is_own_output(name: &str) -> bool {
+    OUTPUTS.contains(&name)
+        || INDEX_NAMES
+            .iter()
+            .any(|n| name == format!("{n}.png") || name == format!("{n}.svg"))
+        || name == chunked::PARTIAL
+        || name == chunked::PROGRESS
+}
+
+/// The manifest of `dir` when it is one this tool wrote (a JSON object with
+/// `hexsweep_version` and a known `command`): `Ok(None)` when there is none,
+/// an integrity refusal when there is another file by that name.
+pub fn own_manifest(dir: &Path) -> Result<Option<serde_json::Value>, IntegrityError> {
+    let path = dir.join("manifest.json");
+    let text = match std::fs::read_to_string(&path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => {
+            return Err(IntegrityError::new(
+                path.display(),
+                format!("unreadable: {e}"),
+            ))
+        }
+    };
+    let m: Option<serde_json::Value> = serde_json::from_str(&text).ok();
+    match m {
+        Some(m)
+            if m.get("hexsweep_version").is_some()
+                && matches!(
+                    m.get("command").and_then(|c| c.as_str()),
+                    Some("sweep" | "merge" | "tune")
+                ) =>
+        {
+            Ok(Some(m))
+        }
+        _ => Err(IntegrityError::new(
+            path.display(),
+            "was not written by hexsweep; it and the files it may list are left alone (remove them yourself to use this folder)",
+        )),
+    }
+}
+
+/// The files of an earlier run that `--force` may delete: the fixed outputs
+/// and those its (own) manifest lists, but only names this tool writes, and
+/// never the files of the job being run (its config or points file).
+pub fn previous_outputs(dir: &Path, keep: &[PathBuf]) -> Result<Vec<PathBuf>, IntegrityError> {
+    let manifest = own_manifest(dir)?;
+    let progress = chunked::read_progress(dir).ok().flatten();
+    if manifest.is_none() && progress.is_none() && dir.join("results.csv").exists() {
+        return Err(IntegrityError::new(
+            dir.join("results.csv").display(),
+            "no manifest.json or progress.json of hexsweep accounts for it; --force will not delete it (remove it yourself)",
+        ));
+    }
+    let mut names: Vec<String> = OUTPUTS.iter().map(|f| f.to_string()).collect();
+    if let Some(files) = manifest
+        .as_ref()
+        .and_then(|m| m.get("files"))
+        .and_then(|f| f.as_array())
+    {
+        names.extend(files.iter().filter_map(|f| f.as_str()).map(String::from));
+    }
+    let keep: Vec<PathBuf> = keep.iter().filter_map(|k| k.canonicalize().ok()).collect();
+    let mut v = Vec::new();
+    for n in names {
+        if !is_own_output(&n) {
+            continue;
+        }
+        let p = dir.join(&n);
+        if p.canonicalize().is_ok_and(|c| keep.contains(&c)) {
+            continue;
+        }
+        if !v.contains(&p) {
+            v.push(p);
+        }
+    }
+    Ok(v)
+}
+
+/// Checks the output directory before anything runs: an existing directory
+/// with results, or with an interrupted run, is refused unless `force`.
+pub fn check_out_dir(dir: &Path, force: bool) -> Result<(), Error> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(Error::Input {
+            path: dir.display().to_string(),
+            message: "exists and is not a directory".into(),
+        });
+    }
+    if !force && dir.join(chunked::PROGRESS).exists() {
+        return Err(Error::Input {
+            path: dir.display().to_string(),
+            message:
+                "holds an interrupted run (continue it with --resume, or replace it with --force)"
+                    .into(),
+        });
+    }
+    if holds_results(dir) && !force {
+        return Err(Error::Input {
+            path: dir.display().to_string(),
+            message: "holds the results of an earlier run (use --force to replace them)".into(),
+        });
+    }
+    Ok(())
+}
+
+/// A shard's parent folder must not hold the results of an unsharded run
+/// (a later `merge` would replace them).
+pub fn check_shard_parent(base: &Path) -> Result<(), IntegrityError> {
+    let m = own_manifest(base)?;
+    let merged = m
+        .as_ref()
+        .and_then(|m| m.get("command"))
+        .and_then(|c| c.as_str())
+        == Some("merge");
+    if !merged
+        && (m.is_some()
+            || base.join("results.csv").exists()
+            || base.join(chunked::PROGRESS).exists())
+    {
+        return Err(IntegrityError::new(
+            base.display(),
+            "holds the results of an unsharded run; its shards (and their merge) would replace them: give the shards a folder of their own",
+        ));
+    }
+    Ok(())
+}
+
+/// Writes `path` atomically: `write` fills a buffer that `chunked::write_atomic`
+/// puts in place (temporary file, fsync, rename).
+pub fn write_atomically(
+    path: &Path,
+    write: impl FnOnce(&mut Vec<u8>) -> Result<(), String>,
+) -> Result<(), Error> {
+    let mut bytes = Vec::new();
+    write(&mut bytes).map_err(|e| Error::io(path, e))?;
+    chunked::write_atomic(path, &bytes).map_err(|e| Error::io(path, e))
+}

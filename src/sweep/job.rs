@@ -1,0 +1,231 @@
+//! A sweep job: the config, its points and validated batch, the plot plan
+//! and the Pareto request, all checked before anything is created; its
+//! fingerprint and the description of an instance for messages.
+
+use std::path::PathBuf;
+
+use crate::error::ConfigError;
+use crate::model::config::Config;
+use crate::sweep::def::{self, Mode};
+use crate::sweep::expand::Expanded;
+
+use super::plan::{axis_infos, distinct_values, parse_fixes, plan_plots, AxisInfo, PlotPlan};
+
+/// A sweep, ready to run.
+#[derive(Clone, Debug)]
+pub struct Job {
+    pub cfg: Config,
+    pub file: String,
+    /// The sweep definition as recorded in the manifest.
+    pub definition: serde_json::Value,
+    pub axes: Vec<AxisInfo>,
+    pub expanded: Expanded,
+    pub plan: PlotPlan,
+    pub pareto: Option<(usize, usize)>,
+}
+
+/// Options of a sweep job (from the command line).
+#[derive(Clone, Debug, Default)]
+pub struct JobOptions {
+    pub points: Option<PathBuf>,
+    pub map: Option<String>,
+    pub fix: Vec<String>,
+    pub pareto: Option<String>,
+    /// The `--set KEY=VALUE` overrides the config was loaded with (a swept
+    /// key among them is an error: the axis would override it).
+    pub sets: Vec<String>,
+}
+
+/// The largest number of instance-steps a sweep may hold (about 30 years
+/// of the fastest backend): beyond it no machine can run it.
+pub const MAX_SWEEP_INSTANCE_STEPS: f64 = 1e18;
+
+/// Refuses a key reached twice: a `--set` of a swept key, or a points
+/// column that is also a `[sweep.axes]` axis.
+fn check_twice(
+    cfg: &Config,
+    file: &str,
+    opts: &JobOptions,
+    keys: &[String],
+) -> Result<(), ConfigError> {
+    for a in &opts.sets {
+        let (k, raw) = crate::model::config::parse_assignment(a)?;
+        if keys.contains(&k) {
+            let whence = match &opts.points {
+                Some(p) => format!("a column of {}", p.display()),
+                None => format!("an axis of [sweep.axes] in {file}"),
+            };
+            return Err(ConfigError::key(
+                "--set",
+                &k,
+                raw,
+                format!(
+                    "{k} is swept ({whence}): the sweep's values would override --set; remove one"
+                ),
+            ));
+        }
+    }
+    if let (Some(p), Some(table)) = (&opts.points, cfg.sweep.as_ref()) {
+        for (k, spell) in def::raw_axis_keys(table) {
+            if keys.contains(&k) {
+                return Err(ConfigError::key(
+                    &p.display().to_string(),
+                    &k,
+                    "(header)",
+                    format!("{k} is both a column here and an axis in {file} ({spell}); --points runs its rows and ignores [sweep]: remove one"),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+impl Job {
+    /// Builds and checks a job: every instance validated, `--map`, `--fix`
+    /// and `--pareto` checked. Creates nothing.
+    pub fn new(cfg: Config, file: &str, opts: &JobOptions) -> Result<Job, ConfigError> {
+        let (definition, axes, expanded, grid) = match &opts.points {
+            Some(path) => {
+                let pfile = path.display().to_string();
+                let text = std::fs::read_to_string(path).map_err(|e| ConfigError::Io {
+                    file: pfile.clone(),
+                    message: e.to_string(),
+                })?;
+                let pts = crate::sweep::points_csv::parse_points_csv(&text, &pfile)?;
+                check_twice(&cfg, file, opts, &pts.keys)?;
+                crate::sweep::expand::check_memory(
+                    pts.points.len(),
+                    pts.keys.len(),
+                    &pfile,
+                    "(rows)",
+                )?;
+                let ex = crate::sweep::expand::expand(&cfg, &pts.keys, pts.points, &pfile)?;
+                let axes = pts
+                    .keys
+                    .iter()
+                    .enumerate()
+                    .map(|(a, k)| {
+                        let values = distinct_values(ex.points.iter().map(|p| &p[a]));
+                        AxisInfo {
+                            key: k.clone(),
+                            numeric: crate::model::keys::key_kind(k)
+                                != Some(crate::model::keys::KeyKind::Profile),
+                            values,
+                            log: false,
+                        }
+                    })
+                    .collect();
+                let def = serde_json::json!({
+                    "points": pfile,
+                    "keys": pts.keys,
+                    "rows": ex.points.len(),
+                });
+                (def, axes, ex, false)
+            }
+            None => {
+                if let Some(t) = cfg.sweep.as_ref() {
+                    let keys: Vec<String> =
+                        def::raw_axis_keys(t).into_iter().map(|(k, _)| k).collect();
+                    check_twice(&cfg, file, opts, &keys)?;
+                }
+                let (def, ex) = crate::sweep::expand::expand_config(&cfg, file)?;
+                let axes = axis_infos(&def);
+                let json = serde_json::to_value(cfg.sweep.as_ref()).unwrap_or_default();
+                (json, axes, ex, def.mode == Mode::Grid)
+            }
+        };
+        let work: f64 = (0..expanded.batch.instances.len())
+            .map(|i| expanded.batch.windows(i).total() as f64)
+            .sum();
+        if work > MAX_SWEEP_INSTANCE_STEPS {
+            return Err(ConfigError::key(
+                file,
+                "instance-steps",
+                format!("{work:.3e}"),
+                format!("more than {MAX_SWEEP_INSTANCE_STEPS:.0e}: no machine can run this sweep (fewer instances, fewer cycles or a larger sim.dt)"),
+            ));
+        }
+        let fixes = parse_fixes(&opts.fix, &axes)?;
+        let plan = plan_plots(&axes, grid, opts.map.as_deref(), &fixes)?;
+        let pareto = match &opts.pareto {
+            None => None,
+            Some(s) => {
+                let names: Vec<&str> = s.split(',').map(str::trim).collect();
+                if names.len() != 2 {
+                    return Err(ConfigError::key(
+                        "--pareto",
+                        "--pareto",
+                        s,
+                        "expected two indices, e.g. eps_xH,E_av",
+                    ));
+                }
+                let a = crate::sweep::tune::index_position(names[0], "--pareto")?;
+                let b = crate::sweep::tune::index_position(names[1], "--pareto")?;
+                if a == b {
+                    return Err(ConfigError::key(
+                        "--pareto",
+                        "--pareto",
+                        s,
+                        "expected two different indices",
+                    ));
+                }
+                Some((a, b))
+            }
+        };
+        Ok(Job {
+            cfg,
+            file: file.to_string(),
+            definition,
+            axes,
+            expanded,
+            plan,
+            pareto,
+        })
+    }
+
+    pub fn keys(&self) -> &[String] {
+        &self.expanded.keys
+    }
+}
+
+/// A sweep's instance `id` described by its swept values, for messages:
+/// ` (control.kf_low = 0.215)`.
+pub fn describe_instance(job: &Job, id: usize) -> String {
+    match job.expanded.points.get(id) {
+        Some(p) if !p.is_empty() => {
+            let kv: Vec<String> = job
+                .keys()
+                .iter()
+                .zip(p)
+                .map(|(k, v)| format!("{k} = {v}"))
+                .collect();
+            format!(" ({})", kv.join(", "))
+        }
+        _ => String::new(),
+    }
+}
+
+/// A short hash of everything that determines a sweep's results: the
+/// resolved config, the sweep definition, and every instance's swept values.
+pub fn fingerprint(job: &Job) -> String {
+    use sha2::{Digest, Sha256};
+    let mut h = Sha256::new();
+    h.update(crate::store::manifest::resolved_config_json(&job.cfg).to_string());
+    h.update(job.definition.to_string());
+    for k in job.keys() {
+        h.update(k.as_bytes());
+        h.update([0]);
+    }
+    for pt in &job.expanded.points {
+        for v in pt {
+            h.update(v.to_string());
+            h.update([0]);
+        }
+        h.update([1]);
+    }
+    h.finalize()
+        .iter()
+        .take(8)
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}

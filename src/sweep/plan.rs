@@ -1,0 +1,406 @@
+//! The plot plan of a job: what each axis looks like to the plots, and what
+//! to draw (line figures, heat maps, a scatter), with `--map`/`--fix`
+//! checked against the axes (did-you-mean keys, nearest grid values).
+
+use crate::error::ConfigError;
+use crate::model::config::parse_cli_value;
+use crate::model::params::Value;
+use crate::sweep::def::SweepDef;
+
+/// The distinct values of `values`, in first-seen order, in linear time.
+pub fn distinct_values<'a>(values: impl IntoIterator<Item = &'a Value>) -> Vec<Value> {
+    let mut seen = std::collections::HashSet::new();
+    let mut out = Vec::new();
+    for v in values {
+        let key = match v {
+            // 0.0 and -0.0 are one value (as `==` has it)
+            Value::Num(x) => (0u8, if *x == 0.0 { 0 } else { x.to_bits() }),
+            Value::Profile(p) => (1u8, *p as u64),
+        };
+        if seen.insert(key) {
+            out.push(v.clone());
+        }
+    }
+    out
+}
+
+/// What one axis of a job looks like to the plots.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AxisInfo {
+    pub key: String,
+    /// Distinct values in order (grid values, or first-seen order).
+    pub values: Vec<Value>,
+    pub log: bool,
+    pub numeric: bool,
+}
+
+/// How the results are drawn.
+#[derive(Clone, Debug, PartialEq)]
+pub enum PlotPlan {
+    /// One line figure per index against axis `x`, one curve per value of
+    /// `series` (if any); the other axes fixed.
+    Lines {
+        x: usize,
+        series: Option<usize>,
+        fixed: Vec<(usize, Value)>,
+        /// Points are scattered samples (markers, sorted by x).
+        scattered: bool,
+    },
+    /// One heat map per index over axes `x` and `y`; the others fixed.
+    Heat {
+        x: usize,
+        y: usize,
+        fixed: Vec<(usize, Value)>,
+    },
+    /// Scattered samples (random, lhs, points) over axes `x` and `y`,
+    /// coloured by each index.
+    Samples { x: usize, y: usize },
+    /// Nothing to draw (with the reason).
+    None(String),
+}
+
+/// Axis descriptions of a parsed sweep.
+pub fn axis_infos(def: &SweepDef) -> Vec<AxisInfo> {
+    def.axes
+        .iter()
+        .map(|a| {
+            let values = distinct_values(a.grid_values().iter());
+            AxisInfo {
+                key: a.key.clone(),
+                values,
+                log: a.is_log(),
+                numeric: a.is_numeric(),
+            }
+        })
+        .collect()
+}
+
+/// "not a swept key", with the closest axis as a did-you-mean and the axes.
+fn not_an_axis(k: &str, axes: &[AxisInfo]) -> String {
+    let best = axes
+        .iter()
+        .map(|a| (a.key.as_str(), strsim::jaro_winkler(k, &a.key)))
+        .filter(|(_, s)| *s > 0.8)
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(k, _)| k);
+    let list = axes
+        .iter()
+        .map(|a| a.key.as_str())
+        .collect::<Vec<_>>()
+        .join(", ");
+    match best {
+        Some(b) => format!("not a swept key (did you mean `{b}`? axes: {list})"),
+        None => format!("not a swept key (axes: {list})"),
+    }
+}
+
+/// The values of an axis nearest to `x` (the one below and the one above).
+fn nearest_values(axis: &AxisInfo, x: f64) -> String {
+    let nums: Vec<f64> = axis
+        .values
+        .iter()
+        .filter_map(|v| match v {
+            Value::Num(y) => Some(*y),
+            _ => None,
+        })
+        .collect();
+    let below = nums
+        .iter()
+        .copied()
+        .filter(|y| *y < x)
+        .max_by(|a, b| a.total_cmp(b));
+    let above = nums
+        .iter()
+        .copied()
+        .filter(|y| *y > x)
+        .min_by(|a, b| a.total_cmp(b));
+    let near: Vec<String> = [below, above]
+        .iter()
+        .flatten()
+        .map(|v| v.to_string())
+        .collect();
+    format!(
+        "not a value of the axis; nearest: {} ({} values from {} to {})",
+        near.join(" and "),
+        nums.len(),
+        nums.iter().copied().fold(f64::INFINITY, f64::min),
+        nums.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+    )
+}
+
+pub fn parse_fixes(fix: &[String], axes: &[AxisInfo]) -> Result<Vec<(usize, Value)>, ConfigError> {
+    let mut out = Vec::new();
+    for f in fix {
+        let (k, raw) = f
+            .split_once('=')
+            .ok_or_else(|| ConfigError::key("--fix", f, "", "expected KEY=VALUE"))?;
+        let (k, raw) = (k.trim(), raw.trim());
+        let a = axes
+            .iter()
+            .position(|x| x.key == k)
+            .ok_or_else(|| ConfigError::key("--fix", k, raw, not_an_axis(k, axes)))?;
+        let v = parse_cli_value(k, raw).map_err(|m| ConfigError::key("--fix", k, raw, m))?;
+        // the nearest value of the axis
+        let chosen = match &v {
+            Value::Num(x) => axes[a]
+                .values
+                .iter()
+                .filter_map(|w| match w {
+                    Value::Num(y) => Some((w.clone(), (y - x).abs())),
+                    _ => None,
+                })
+                .min_by(|p, q| p.1.total_cmp(&q.1))
+                .filter(|(_, d)| *d <= 1e-9 * x.abs().max(1.0))
+                .map(|(w, _)| w),
+            Value::Profile(_) => axes[a].values.iter().find(|w| **w == v).cloned(),
+        };
+        let chosen = chosen.ok_or_else(|| {
+            if let Value::Num(x) = v {
+                return ConfigError::key("--fix", k, raw, nearest_values(&axes[a], x));
+            }
+            ConfigError::key(
+                "--fix",
+                k,
+                raw,
+                format!(
+                    "not a value of the axis (values: {})",
+                    axes[a]
+                        .values
+                        .iter()
+                        .take(8)
+                        .map(|v| v.to_string())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            )
+        })?;
+        out.push((a, chosen));
+    }
+    Ok(out)
+}
+
+/// Chooses what to draw (see `PlotPlan`). Without `--map`: one varying
+/// numeric axis (with at most one varying list of profiles) gives line
+/// figures; two or more give heat maps over the first two varying numeric
+/// axes, the others fixed at their first value or at `--fix`.
+pub fn plan_plots(
+    axes: &[AxisInfo],
+    grid: bool,
+    map: Option<&str>,
+    fixes: &[(usize, Value)],
+) -> Result<PlotPlan, ConfigError> {
+    let fixed_except = |used: &[usize]| -> Vec<(usize, Value)> {
+        (0..axes.len())
+            .filter(|a| !used.contains(a))
+            .map(|a| {
+                let v = fixes
+                    .iter()
+                    .find(|(b, _)| *b == a)
+                    .map(|(_, v)| v.clone())
+                    .unwrap_or_else(|| axes[a].values[0].clone());
+                (a, v)
+            })
+            .collect()
+    };
+    let chosen: Vec<usize> = match map {
+        Some(m) => {
+            let keys: Vec<&str> = m.split(',').map(str::trim).collect();
+            if keys.is_empty() || keys.len() > 2 {
+                return Err(ConfigError::key(
+                    "--map",
+                    "--map",
+                    m,
+                    "expected KEY or KEY,KEY",
+                ));
+            }
+            let mut idx = Vec::new();
+            for k in keys {
+                let a = axes
+                    .iter()
+                    .position(|x| x.key == k)
+                    .ok_or_else(|| ConfigError::key("--map", k, m, not_an_axis(k, axes)))?;
+                if idx.contains(&a) {
+                    return Err(ConfigError::key("--map", k, m, "named twice"));
+                }
+                idx.push(a);
+            }
+            if idx.iter().all(|&a| !axes[a].numeric) {
+                return Err(ConfigError::key(
+                    "--map",
+                    "--map",
+                    m,
+                    "needs at least one numeric axis",
+                ));
+            }
+            idx
+        }
+        None => {
+            let varying: Vec<usize> = (0..axes.len())
+                .filter(|&a| axes[a].values.len() > 1)
+                .collect();
+            let num: Vec<usize> = varying
+                .iter()
+                .copied()
+                .filter(|&a| axes[a].numeric)
+                .collect();
+            let cat: Vec<usize> = varying
+                .iter()
+                .copied()
+                .filter(|&a| !axes[a].numeric)
+                .collect();
+            match (num.len(), cat.len()) {
+                (0, _) => return Ok(PlotPlan::None("no numeric axis varies".into())),
+                (1, _) => {
+                    let mut v = vec![num[0]];
+                    v.extend(cat.first());
+                    v
+                }
+                _ => vec![num[0], num[1]],
+            }
+        }
+    };
+    if !grid {
+        let x = chosen
+            .iter()
+            .copied()
+            .find(|&a| axes[a].numeric)
+            .unwrap_or(chosen[0]);
+        let series = chosen.iter().copied().find(|&a| a != x && !axes[a].numeric);
+        if chosen.len() == 2 && series.is_none() {
+            return Ok(PlotPlan::Samples {
+                x: chosen[0],
+                y: chosen[1],
+            });
+        }
+        // scattered samples: no other axis can be held fixed
+        return Ok(PlotPlan::Lines {
+            x,
+            series,
+            fixed: Vec::new(),
+            scattered: true,
+        });
+    }
+    Ok(match chosen.as_slice() {
+        [x] => PlotPlan::Lines {
+            x: *x,
+            series: None,
+            fixed: fixed_except(&[*x]),
+            scattered: false,
+        },
+        [a, b] if axes[*a].numeric && axes[*b].numeric => PlotPlan::Heat {
+            x: *a,
+            y: *b,
+            fixed: fixed_except(&[*a, *b]),
+        },
+        [a, b] => {
+            let (x, s) = if axes[*a].numeric { (*a, *b) } else { (*b, *a) };
+            PlotPlan::Lines {
+                x,
+                series: Some(s),
+                fixed: fixed_except(&[x, s]),
+                scattered: false,
+            }
+        }
+        _ => PlotPlan::None("nothing chosen".into()),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn axes(specs: &[(&str, usize, bool)]) -> Vec<AxisInfo> {
+        specs
+            .iter()
+            .map(|(k, n, numeric)| AxisInfo {
+                key: k.to_string(),
+                values: (0..*n)
+                    .map(|i| {
+                        if *numeric {
+                            Value::Num(i as f64)
+                        } else {
+                            Value::Profile(if i == 0 {
+                                crate::model::params::Profile::Cycloid
+                            } else {
+                                crate::model::params::Profile::Sinusoid
+                            })
+                        }
+                    })
+                    .collect(),
+                log: false,
+                numeric: *numeric,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn plans_follow_the_axes() {
+        let a = axes(&[("control.kf_low", 5, true)]);
+        assert!(matches!(
+            plan_plots(&a, true, None, &[]).unwrap(),
+            PlotPlan::Lines {
+                x: 0,
+                series: None,
+                ..
+            }
+        ));
+        let a = axes(&[("gait.profile", 2, false), ("control.kf_low", 5, true)]);
+        assert!(matches!(
+            plan_plots(&a, true, None, &[]).unwrap(),
+            PlotPlan::Lines {
+                x: 1,
+                series: Some(0),
+                ..
+            }
+        ));
+        let a = axes(&[
+            ("control.kp", 3, true),
+            ("control.kd", 3, true),
+            ("control.kf_low", 3, true),
+        ]);
+        match plan_plots(&a, true, None, &[]).unwrap() {
+            PlotPlan::Heat { x: 0, y: 1, fixed } => assert_eq!(fixed, vec![(2, Value::Num(0.0))]),
+            p => panic!("{p:?}"),
+        }
+        match plan_plots(
+            &a,
+            true,
+            Some("control.kf_low,control.kp"),
+            &[(1, Value::Num(2.0))],
+        )
+        .unwrap()
+        {
+            PlotPlan::Heat { x: 2, y: 0, fixed } => assert_eq!(fixed, vec![(1, Value::Num(2.0))]),
+            p => panic!("{p:?}"),
+        }
+        // scattered samples over two numeric axes: coloured scatter
+        assert_eq!(
+            plan_plots(&a, false, None, &[]).unwrap(),
+            PlotPlan::Samples { x: 0, y: 1 }
+        );
+        let e = plan_plots(&a, true, Some("control.kq,control.kp"), &[]).unwrap_err();
+        assert!(e.to_string().contains("control.kq"), "{e}");
+    }
+
+    #[test]
+    fn fixes_must_name_an_axis_value() {
+        let a = axes(&[("control.kp", 3, true), ("control.kd", 3, true)]);
+        assert_eq!(
+            parse_fixes(&["control.kd=2".into()], &a).unwrap(),
+            vec![(1, Value::Num(2.0))]
+        );
+        let e = parse_fixes(&["control.kd=1.5".into()], &a)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("nearest: 1 and 2"), "{e}");
+        let e = parse_fixes(&["control.kdd=2".into()], &a)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("did you mean `control.kd`"), "{e}");
+        assert!(parse_fixes(&["control.kf=2".into()], &a).is_err());
+        let e = plan_plots(&a, true, Some("control.kpp"), &[])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("did you mean `control.kp`"), "{e}");
+    }
+}
