@@ -6,7 +6,6 @@
 //! Outputs are written to temporary names and renamed at the end, the
 //! manifest last, so an interrupted run leaves nothing that looks complete.
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::time::{Instant, SystemTime};
@@ -17,6 +16,7 @@ use crate::model::indices::{index_symbol, INDEX_NAMES};
 use crate::model::params::Value;
 use crate::report::plot::{self, Scatter};
 use crate::store::chunked;
+use crate::store::manifest::{resolved_config_json, rfc3339, Manifest, SegmentRecord, ShardRecord};
 use crate::store::shard::Shard;
 use crate::sweep::step_check;
 
@@ -135,11 +135,8 @@ pub fn run_job_with(
     if opts.resume {
         if interrupted.is_none() && holds_results(dir) {
             if dir.join("results.csv").exists() && dir.join("manifest.json").exists() {
-                let m: serde_json::Value = std::fs::read_to_string(dir.join("manifest.json"))
-                    .ok()
-                    .and_then(|t| serde_json::from_str(&t).ok())
-                    .unwrap_or_default();
-                if m.get("config_hash").and_then(|h| h.as_str()) != Some(fp.as_str()) {
+                let same = Manifest::read(dir).is_ok_and(|m| m.config_hash == fp);
+                if !same {
                     return Err(IntegrityError::new(
                         dir.display(),
                         "holds the complete results of a different config or sweep; --resume refuses it (use --force to replace them)",
@@ -426,41 +423,51 @@ pub fn run_job_with(
         }
         v
     });
-    let manifest = serde_json::json!({
-        "hexsweep_version": env!("CARGO_PKG_VERSION"),
-        "command": "sweep",
-        "config_file": job.file,
-        "config": crate::store::manifest::resolved_config_json(&job.cfg),
-        "sweep": job.definition,
-        "grid_order": "row-major: the first axis varies slowest",
-        "swept_keys": job.keys(),
-        "backend": backend.describe(),
-        "config_hash": fp,
-        "total_instances": total,
-        "shard": opts.shard.map(|sh| serde_json::json!({"index": sh.index, "count": sh.count, "ids": [ids.start, ids.end]})),
-        "start": crate::store::manifest::rfc3339(t0),
-        "end": crate::store::manifest::rfc3339(t1),
-        "instances": n,
-        "dt": sim.dt,
-        "diverged": diverged,
-        "fallen": fallen,
-        "step_check": step_json,
-        "dt_auto": ladder,
-        "verify": verify,
-        "warnings": warnings,
-        "instance_steps": steps,
-        "wall_s": wall,
-        "instance_steps_run": steps_run,
-        "instance_steps_per_s": steps_run as f64 / wall.max(1e-9),
-        "segments": segments_json(&segments, first),
-        "files": files,
-        "notes": notes,
-    });
+    let manifest = Manifest {
+        hexsweep_version: env!("CARGO_PKG_VERSION").into(),
+        command: "sweep".into(),
+        config_file: job.file.clone(),
+        config: resolved_config_json(&job.cfg),
+        sweep: job.definition.clone(),
+        grid_order: "row-major: the first axis varies slowest".into(),
+        swept_keys: job.keys().to_vec(),
+        backend: backend.describe(),
+        config_hash: fp,
+        total_instances: total,
+        shard: opts.shard.map(|sh| ShardRecord {
+            index: sh.index,
+            count: sh.count,
+            ids: [ids.start, ids.end],
+        }),
+        start: rfc3339(t0),
+        end: rfc3339(t1),
+        instances: n,
+        dt: Some(sim.dt),
+        dt_per_shard: None,
+        diverged,
+        fallen,
+        step_check: step_json.unwrap_or_default(),
+        dt_auto: serde_json::to_value(&ladder).map_err(|e| Error::io(dir, e))?,
+        verify: serde_json::to_value(&verify).map_err(|e| Error::io(dir, e))?,
+        warnings: warnings.clone(),
+        instance_steps: steps,
+        wall_s: wall,
+        instance_steps_run: steps_run,
+        instance_steps_per_s: steps_run as f64 / wall.max(1e-9),
+        segments: segments
+            .iter()
+            .map(|s| SegmentRecord {
+                ids: [first + s.start, first + s.end],
+                backend: s.backend.clone(),
+            })
+            .collect(),
+        files: files.clone(),
+        notes: notes.clone(),
+        merged_from: Vec::new(),
+        backends: Vec::new(),
+    };
     chunked::fault("before-manifest");
-    write_atomically(&dir.join("manifest.json"), |w| {
-        serde_json::to_writer_pretty(&mut *w, &manifest).map_err(|e| e.to_string())?;
-        w.write_all(b"\n").map_err(|e| e.to_string())
-    })?;
+    manifest.write(dir)?;
     chunked::finish(dir).map_err(|e| Error::io(dir, e))?;
     Ok(Summary {
         instances: n,
@@ -475,13 +482,4 @@ pub fn run_job_with(
         notes,
         results,
     })
-}
-
-/// Which engine computed which ids (ids of the whole sweep).
-fn segments_json(segments: &[chunked::Segment], first: usize) -> serde_json::Value {
-    segments
-        .iter()
-        .map(|s| serde_json::json!({"ids": [first + s.start, first + s.end], "backend": s.backend}))
-        .collect::<Vec<_>>()
-        .into()
 }

@@ -27,13 +27,8 @@ pub fn cmd_merge(dir: PathBuf) -> Result<()> {
         }
     };
     let mut manifest = m.manifest;
-    if let Some(list) = manifest.get_mut("files").and_then(|f| f.as_array_mut()) {
-        list.extend(files.iter().map(|f| serde_json::Value::from(f.as_str())));
-    }
-    let text = serde_json::to_string_pretty(&manifest)
-        .map_err(|e| hexsweep::Error::io(dir.join("manifest.json"), e))?
-        + "\n";
-    hexsweep::store::chunked::write_atomic(&dir.join("manifest.json"), text.as_bytes())?;
+    manifest.files.extend(files.iter().cloned());
+    manifest.write(&dir)?;
     eprintln!("merged {} shards: {} instances", m.shards, m.instances);
     println!(
         "{}: results.csv, manifest.json, {}",

@@ -282,14 +282,8 @@ pub fn replot_into(
     fix: Vec<String>,
 ) -> Result<Vec<String>, Error> {
     let (job, results, m) = load_finished(dir, map, fix)?;
-    let verdict = m
-        .get("step_check")
-        .and_then(|c| c.get("verdict"))
-        .and_then(|v| v.as_str());
-    let dt = m
-        .get("dt")
-        .and_then(|v| v.as_f64())
-        .unwrap_or(job.cfg.sim.dt);
+    let verdict = m.verdict();
+    let dt = m.dt.unwrap_or(job.cfg.sim.dt);
     if out != dir {
         std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
     }

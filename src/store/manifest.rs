@@ -1,13 +1,133 @@
-//! The manifest of an output folder (`manifest.json`): the resolved config
-//! as JSON, timestamps.
+//! The manifest of an output folder (`manifest.json`), typed: written by a
+//! sweep (`run`), read back by `--resume` (its fingerprint), by `merge`
+//! (each shard's, and the merged one) and by `plot`/`animate` on a finished
+//! folder (`load_finished`). Also the resolved config as JSON, timestamps.
 
 use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
 
 use crate::backend::batch::InstanceResult;
 use crate::error::{ConfigError, Error};
 use crate::model::config::Config;
 use crate::model::params::Value;
 use crate::sweep::job::{Job, JobOptions};
+
+/// The shard a manifest's run was: index, count and ids `[start, end)`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ShardRecord {
+    pub index: usize,
+    pub count: usize,
+    pub ids: [usize; 2],
+}
+
+/// Which engine computed which ids `[start, end)` of the whole sweep.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SegmentRecord {
+    pub ids: [usize; 2],
+    pub backend: String,
+}
+
+/// `manifest.json`: what ran, how, on what, how long, with which checks,
+/// and which files it wrote. A folder's results are complete once it exists.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Manifest {
+    pub hexsweep_version: String,
+    /// `sweep` or `merge`.
+    pub command: String,
+    #[serde(default)]
+    pub config_file: String,
+    /// Every key with its base value (`resolved_config_json`).
+    #[serde(default)]
+    pub config: serde_json::Value,
+    /// The `[sweep]` table as JSON.
+    #[serde(default)]
+    pub sweep: serde_json::Value,
+    #[serde(default)]
+    pub grid_order: String,
+    #[serde(default)]
+    pub swept_keys: Vec<String>,
+    /// The engine (of a merge: the first shard's; see `backends`).
+    #[serde(default)]
+    pub backend: String,
+    /// The fingerprint of the job (`sweep::job::fingerprint`).
+    #[serde(default)]
+    pub config_hash: String,
+    #[serde(default)]
+    pub total_instances: usize,
+    #[serde(default)]
+    pub shard: Option<ShardRecord>,
+    pub start: String,
+    pub end: String,
+    pub instances: usize,
+    /// The step (None after a merge of shards that ran at different steps:
+    /// see `dt_per_shard`).
+    pub dt: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dt_per_shard: Option<Vec<Option<f64>>>,
+    pub diverged: usize,
+    pub fallen: usize,
+    /// The step check (`StepCheck::to_json`, with its `wall_s`), or null.
+    #[serde(default)]
+    pub step_check: serde_json::Value,
+    /// The `sim.dt = "auto"` ladder, or null (a list per shard after a merge).
+    #[serde(default)]
+    pub dt_auto: serde_json::Value,
+    /// The f32 spot checks, or null (a list per shard after a merge).
+    #[serde(default)]
+    pub verify: serde_json::Value,
+    #[serde(default)]
+    pub warnings: Vec<String>,
+    pub instance_steps: u64,
+    pub wall_s: f64,
+    /// The instance-steps computed by the process(es) that finished the run
+    /// (less than `instance_steps` after a resume).
+    pub instance_steps_run: u64,
+    pub instance_steps_per_s: f64,
+    #[serde(default)]
+    pub segments: Vec<SegmentRecord>,
+    pub files: Vec<String>,
+    #[serde(default)]
+    pub notes: Vec<String>,
+    /// A merge: the shard folders merged, and each shard's engine.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub merged_from: Vec<String>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub backends: Vec<String>,
+}
+
+impl Manifest {
+    /// The commands whose manifests this tool writes.
+    pub const COMMANDS: [&'static str; 2] = ["sweep", "merge"];
+
+    /// Parses a manifest's text.
+    pub fn parse(text: &str) -> Result<Manifest, String> {
+        serde_json::from_str(text).map_err(|e| e.to_string())
+    }
+
+    /// Reads `dir/manifest.json` (bad input naming the file if it is not a
+    /// manifest of this tool).
+    pub fn read(dir: &Path) -> Result<Manifest, Error> {
+        let path = dir.join("manifest.json");
+        let text =
+            std::fs::read_to_string(&path).map_err(|e| Error::input(&path, e.to_string()))?;
+        Manifest::parse(&text)
+            .map_err(|e| Error::input(&path, format!("not a hexsweep manifest: {e}")))
+    }
+
+    /// Writes it atomically into `dir/manifest.json` (pretty, newline-ended).
+    pub fn write(&self, dir: &Path) -> Result<(), Error> {
+        let path = dir.join("manifest.json");
+        let mut text = serde_json::to_string_pretty(self).map_err(|e| Error::io(&path, e))?;
+        text.push('\n');
+        crate::store::chunked::write_atomic(&path, text.as_bytes())
+    }
+
+    /// The step check's verdict, for the plots' subtitles.
+    pub fn verdict(&self) -> Option<&str> {
+        self.step_check.get("verdict").and_then(|v| v.as_str())
+    }
+}
 
 /// A value as JSON (numbers as numbers, a profile as its name).
 pub fn value_json(v: &Value) -> serde_json::Value {
@@ -63,17 +183,11 @@ pub fn load_finished(
     dir: &Path,
     map: Option<String>,
     fix: Vec<String>,
-) -> Result<(Job, Vec<InstanceResult>, serde_json::Value), Error> {
-    let mpath = dir.join("manifest.json");
-    let mfile = mpath.display().to_string();
-    let text = std::fs::read_to_string(&mpath).map_err(|e| Error::Input {
-        path: mfile.clone(),
-        message: e.to_string(),
-    })?;
-    let m: serde_json::Value = serde_json::from_str(&text)
-        .map_err(|e| Error::input(&mpath, format!("invalid JSON: {e}")))?;
+) -> Result<(Job, Vec<InstanceResult>, Manifest), Error> {
+    let mfile = dir.join("manifest.json").display().to_string();
+    let m = Manifest::read(dir)?;
     let mut cfg = Config::default();
-    if let Some(obj) = m.get("config").and_then(|c| c.as_object()) {
+    if let Some(obj) = m.config.as_object() {
         for (k, v) in obj {
             if k == "sim.dt" && v.as_str() == Some("auto") {
                 cfg.set_dt_auto();
@@ -91,7 +205,7 @@ pub fn load_finished(
                 .map_err(|msg| ConfigError::key(&mfile, k, v, msg))?;
         }
     }
-    let sweep = m.get("sweep").cloned().unwrap_or_default();
+    let sweep = m.sweep.clone();
     let mut opts = JobOptions {
         map,
         fix,

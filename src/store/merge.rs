@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 
 use crate::error::{Error, IntegrityError};
 use crate::store::chunked::write_atomic;
+use crate::store::manifest::{Manifest, ShardRecord};
 use crate::store::results::parse_results;
 use crate::store::shard::Shard;
 
@@ -40,7 +41,7 @@ pub fn parse_shard_dir(name: &str) -> Option<Shard> {
 /// merge (the results of an unsharded run, or files of another tool).
 fn check_target(dir: &Path) -> Result<(), Error> {
     let m = crate::store::outdir::own_manifest(dir).map_err(|e| fail(dir, e.message))?;
-    match m.as_ref().and_then(|m| m.get("command")).and_then(|c| c.as_str()) {
+    match m.as_ref().map(|m| m.command.as_str()) {
         Some("merge") => Ok(()),
         Some(other) => Err(fail(
             dir,
@@ -59,7 +60,7 @@ fn check_target(dir: &Path) -> Result<(), Error> {
 pub struct Merged {
     pub shards: usize,
     pub instances: usize,
-    pub manifest: serde_json::Value,
+    pub manifest: Manifest,
 }
 
 /// Checks and merges the shards of `dir`, writing `dir/results.csv` and
@@ -141,27 +142,18 @@ pub fn merge(dir: &Path) -> Result<Merged, Error> {
                 format!("{name} is incomplete (no manifest.json): run it again with --resume"),
             )
         })?;
-        let m: serde_json::Value = serde_json::from_str(&mtext)
-            .map_err(|e| fail(dir, format!("{name}/manifest.json: {e}")))?;
-        let hash = m
-            .get("config_hash")
-            .and_then(|h| h.as_str())
-            .unwrap_or("")
-            .to_string();
-        let total = m
-            .get("total_instances")
-            .and_then(|t| t.as_u64())
-            .unwrap_or(0) as usize;
-        let recorded = m.get("shard").cloned().unwrap_or_default();
+        let m =
+            Manifest::parse(&mtext).map_err(|e| fail(dir, format!("{name}/manifest.json: {e}")))?;
+        let hash = m.config_hash.clone();
+        let total = m.total_instances;
         let want_ids = shard.range(total);
-        let recorded_ids: Option<Vec<u64>> = recorded.get("ids").and_then(|v| {
-            v.as_array()
-                .map(|a| a.iter().filter_map(|x| x.as_u64()).collect())
-        });
-        if recorded.get("index").and_then(|v| v.as_u64()) != Some(shard.index as u64)
-            || recorded.get("count").and_then(|v| v.as_u64()) != Some(count as u64)
-            || recorded_ids != Some(vec![want_ids.start as u64, want_ids.end as u64])
-        {
+        let want = ShardRecord {
+            index: shard.index,
+            count,
+            ids: [want_ids.start, want_ids.end],
+        };
+        if m.shard != Some(want) {
+            let recorded = serde_json::to_string(&m.shard).unwrap_or_default();
             return Err(fail(
                 dir,
                 format!(
@@ -231,45 +223,31 @@ pub fn merge(dir: &Path) -> Result<Merged, Error> {
     let bytes = w.into_inner().map_err(|e| fail_io(dir, e.to_string()))?;
     write_atomic(&dir.join("results.csv"), &bytes).map_err(|e| fail_io(dir, e.to_string()))?;
 
-    let sum = |k: &str| {
-        manifests
-            .iter()
-            .filter_map(|m| m.get(k).and_then(|v| v.as_f64()))
-            .sum::<f64>()
-    };
-    let pick = |k: &str, earliest: bool| {
-        let mut v: Vec<String> = manifests
-            .iter()
-            .filter_map(|m| m.get(k).and_then(|v| v.as_str()).map(String::from))
-            .collect();
-        v.sort();
-        if earliest {
-            v.first().cloned()
-        } else {
-            v.last().cloned()
-        }
-    };
-    let mut manifest = manifests[0].clone();
-    let obj = manifest.as_object_mut().expect("a manifest is an object");
-    obj.remove("shard");
-    obj.insert("command".into(), "merge".into());
-    obj.insert("instances".into(), total.into());
-    obj.insert(
-        "instance_steps".into(),
-        (sum("instance_steps") as u64).into(),
-    );
-    obj.insert("diverged".into(), (sum("diverged") as u64).into());
-    obj.insert("fallen".into(), (sum("fallen") as u64).into());
-    obj.insert("wall_s".into(), sum("wall_s").into());
-    // each shard checked its own sample: the checks side by side, with one
-    // verdict for the plots; the warnings of every shard
-    let field = |k: &str| -> Vec<serde_json::Value> {
-        manifests
-            .iter()
-            .map(|m| m.get(k).cloned().unwrap_or(serde_json::Value::Null))
-            .collect()
-    };
-    let checks = field("step_check");
+    let manifest = merged_manifest(&manifests, &found, total);
+    manifest
+        .write(dir)
+        .map_err(|e| fail_io(dir, e.to_string()))?;
+    Ok(Merged {
+        shards: count,
+        instances: total,
+        manifest,
+    })
+}
+
+/// The manifest of a merge: the first shard's, with the counts and times
+/// summed over the shards, each shard's checks side by side (one verdict for
+/// the plots) and which engine computed which ids.
+fn merged_manifest(manifests: &[Manifest], found: &[(Shard, PathBuf)], total: usize) -> Manifest {
+    let sum = |f: fn(&Manifest) -> f64| manifests.iter().map(f).sum::<f64>();
+    let mut m = manifests[0].clone();
+    m.shard = None;
+    m.command = "merge".into();
+    m.instances = total;
+    m.instance_steps = sum(|m| m.instance_steps as f64) as u64;
+    m.diverged = manifests.iter().map(|m| m.diverged).sum();
+    m.fallen = manifests.iter().map(|m| m.fallen).sum();
+    m.wall_s = sum(|m| m.wall_s);
+    let checks: Vec<serde_json::Value> = manifests.iter().map(|m| m.step_check.clone()).collect();
     if checks.iter().any(|c| !c.is_null()) {
         let n = checks.len();
         let bad = checks
@@ -281,88 +259,43 @@ pub fn merge(dir: &Path) -> Result<Merged, Error> {
         } else {
             format!("step check ({n} shards): {bad} not converged (see manifest.json)")
         };
-        obj.insert(
-            "step_check".into(),
-            serde_json::json!({ "verdict": verdict, "per_shard": checks }),
-        );
+        m.step_check = serde_json::json!({ "verdict": verdict, "per_shard": checks });
     }
-    let dts = field("dt");
-    if dts.iter().any(|d| d != &dts[0]) {
-        obj.insert("dt".into(), serde_json::Value::Null);
-        obj.insert("dt_per_shard".into(), dts.into());
+    let dts: Vec<Option<f64>> = manifests.iter().map(|m| m.dt).collect();
+    if dts.iter().any(|d| *d != dts[0]) {
+        m.dt = None;
+        m.dt_per_shard = Some(dts);
     }
-    obj.insert("verify".into(), field("verify").into());
-    obj.insert("dt_auto".into(), field("dt_auto").into());
-    obj.insert(
-        "warnings".into(),
-        manifests
-            .iter()
-            .flat_map(|m| {
-                m.get("warnings")
-                    .and_then(|w| w.as_array())
-                    .cloned()
-                    .unwrap_or_default()
-            })
-            .collect::<Vec<_>>()
-            .into(),
-    );
-    // the work done (after resumes, only what each last process ran) and
-    // which engine computed which ids, over every shard
-    let run = manifests
+    m.verify = manifests
         .iter()
-        .map(|m| {
-            m.get("instance_steps_run")
-                .or_else(|| m.get("instance_steps"))
-                .and_then(|v| v.as_f64())
-                .unwrap_or(0.0)
-        })
-        .sum::<f64>();
-    obj.insert("instance_steps_run".into(), (run as u64).into());
-    obj.insert(
-        "instance_steps_per_s".into(),
-        (run / sum("wall_s").max(1e-9)).into(),
-    );
-    obj.insert(
-        "segments".into(),
-        manifests
-            .iter()
-            .flat_map(|m| {
-                m.get("segments")
-                    .and_then(|s| s.as_array())
-                    .cloned()
-                    .unwrap_or_default()
-            })
-            .collect::<Vec<_>>()
-            .into(),
-    );
-    obj.insert("start".into(), pick("start", true).into());
-    obj.insert("end".into(), pick("end", false).into());
-    obj.insert(
-        "merged_from".into(),
-        found
-            .iter()
-            .map(|(s, _)| s.dir_name())
-            .collect::<Vec<_>>()
-            .into(),
-    );
-    obj.insert(
-        "backends".into(),
-        manifests
-            .iter()
-            .map(|m| m.get("backend").cloned().unwrap_or_default())
-            .collect::<Vec<_>>()
-            .into(),
-    );
-    obj.insert("files".into(), vec!["results.csv", "manifest.json"].into());
-    obj.insert("notes".into(), serde_json::Value::Array(vec![]));
-    let text = serde_json::to_string_pretty(&manifest).expect("serialisable") + "\n";
-    write_atomic(&dir.join("manifest.json"), text.as_bytes())
-        .map_err(|e| fail_io(dir, e.to_string()))?;
-    Ok(Merged {
-        shards: count,
-        instances: total,
-        manifest,
-    })
+        .map(|m| m.verify.clone())
+        .collect::<Vec<_>>()
+        .into();
+    m.dt_auto = manifests
+        .iter()
+        .map(|m| m.dt_auto.clone())
+        .collect::<Vec<_>>()
+        .into();
+    m.warnings = manifests.iter().flat_map(|m| m.warnings.clone()).collect();
+    // the work done (after resumes, only what each last process ran)
+    m.instance_steps_run = sum(|m| m.instance_steps_run as f64) as u64;
+    m.instance_steps_per_s = m.instance_steps_run as f64 / m.wall_s.max(1e-9);
+    m.segments = manifests.iter().flat_map(|m| m.segments.clone()).collect();
+    m.start = manifests
+        .iter()
+        .map(|m| m.start.clone())
+        .min()
+        .unwrap_or_default();
+    m.end = manifests
+        .iter()
+        .map(|m| m.end.clone())
+        .max()
+        .unwrap_or_default();
+    m.merged_from = found.iter().map(|(s, _)| s.dir_name()).collect();
+    m.backends = manifests.iter().map(|m| m.backend.clone()).collect();
+    m.files = vec!["results.csv".into(), "manifest.json".into()];
+    m.notes = Vec::new();
+    m
 }
 
 #[cfg(test)]

@@ -2,6 +2,7 @@
 //! holds an earlier or interrupted run, what `--force` may delete (only
 //! what this tool wrote and recognises), and atomic writes.
 
+use crate::store::manifest::Manifest;
 use std::path::{Path, PathBuf};
 
 use crate::error::{Error, IntegrityError};
@@ -29,12 +30,16 @@ pub fn is_own_output(name: &str) -> bool {
             .any(|n| name == format!("{n}.png") || name == format!("{n}.svg"))
         || name == chunked::PARTIAL
         || name == chunked::PROGRESS
+        || name
+            .strip_prefix("animate-")
+            .and_then(|n| n.strip_suffix(".gif"))
+            .is_some_and(|n| !n.is_empty() && n.bytes().all(|b| b.is_ascii_digit()))
 }
 
-/// The manifest of `dir` when it is one this tool wrote (a JSON object with
-/// `hexsweep_version` and a known `command`): `Ok(None)` when there is none,
+/// The manifest of `dir` when it is one this tool wrote (one that parses as
+/// a `Manifest` of a known `command`): `Ok(None)` when there is none,
 /// an integrity refusal when there is another file by that name.
-pub fn own_manifest(dir: &Path) -> Result<Option<serde_json::Value>, IntegrityError> {
+pub fn own_manifest(dir: &Path) -> Result<Option<Manifest>, IntegrityError> {
     let path = dir.join("manifest.json");
     let text = match std::fs::read_to_string(&path) {
         Ok(t) => t,
@@ -46,17 +51,8 @@ pub fn own_manifest(dir: &Path) -> Result<Option<serde_json::Value>, IntegrityEr
             ))
         }
     };
-    let m: Option<serde_json::Value> = serde_json::from_str(&text).ok();
-    match m {
-        Some(m)
-            if m.get("hexsweep_version").is_some()
-                && matches!(
-                    m.get("command").and_then(|c| c.as_str()),
-                    Some("sweep" | "merge" | "tune")
-                ) =>
-        {
-            Ok(Some(m))
-        }
+    match Manifest::parse(&text) {
+        Ok(m) if Manifest::COMMANDS.contains(&m.command.as_str()) => Ok(Some(m)),
         _ => Err(IntegrityError::new(
             path.display(),
             "was not written by hexsweep; it and the files it may list are left alone (remove them yourself to use this folder)",
@@ -77,12 +73,8 @@ pub fn previous_outputs(dir: &Path, keep: &[PathBuf]) -> Result<Vec<PathBuf>, In
         ));
     }
     let mut names: Vec<String> = OUTPUTS.iter().map(|f| f.to_string()).collect();
-    if let Some(files) = manifest
-        .as_ref()
-        .and_then(|m| m.get("files"))
-        .and_then(|f| f.as_array())
-    {
-        names.extend(files.iter().filter_map(|f| f.as_str()).map(String::from));
+    if let Some(m) = &manifest {
+        names.extend(m.files.iter().cloned());
     }
     let keep: Vec<PathBuf> = keep.iter().filter_map(|k| k.canonicalize().ok()).collect();
     let mut v = Vec::new();
@@ -131,11 +123,7 @@ pub fn check_out_dir(dir: &Path, force: bool) -> Result<(), Error> {
 /// (a later `merge` would replace them).
 pub fn check_shard_parent(base: &Path) -> Result<(), IntegrityError> {
     let m = own_manifest(base)?;
-    let merged = m
-        .as_ref()
-        .and_then(|m| m.get("command"))
-        .and_then(|c| c.as_str())
-        == Some("merge");
+    let merged = m.as_ref().is_some_and(|m| m.command == "merge");
     if !merged
         && (m.is_some()
             || base.join("results.csv").exists()

@@ -159,7 +159,7 @@ pub fn sources(req: &Request) -> Result<Vec<Source>, Error> {
         let mut cfg = job.cfg.clone();
         cfg.params = job.expanded.batch.instances[id].clone();
         cfg.sim = job.expanded.batch.sim.clone();
-        if let Some(dt) = m.get("dt").and_then(|v| v.as_f64()) {
+        if let Some(dt) = m.dt {
             cfg.sim.dt = dt;
         }
         cfg.sweep = None;
