@@ -7,7 +7,8 @@
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use hexsweep::backend::batch::Backend;
-use hexsweep::backend::select::{self, BackendChoice, BackendOptions};
+use hexsweep::backend::options::BackendOptions;
+use hexsweep::backend::select::{self, BackendChoice};
 use hexsweep::catalogue::paper_batch;
 
 const STEPS: u64 = 200;

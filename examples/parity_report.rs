@@ -5,8 +5,9 @@
 //!     cargo run --release --example parity_report -- cpu|gpu|gpu-f64
 
 use hexsweep::backend::batch::Backend;
+use hexsweep::backend::options::{BackendOptions, Precision};
 use hexsweep::backend::reference::ReferenceBackend;
-use hexsweep::backend::select::{self, BackendChoice, BackendOptions, Precision};
+use hexsweep::backend::select::{self, BackendChoice};
 use hexsweep::catalogue::parity_batch;
 use hexsweep::model::indices::INDEX_NAMES;
 

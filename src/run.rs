@@ -12,11 +12,12 @@ use std::time::{Instant, SystemTime};
 
 use crate::backend::batch::{Backend, Batch, InstanceResult, Status};
 use crate::error::{Error, IntegrityError};
+use crate::model::config::resolved_config_json;
 use crate::model::indices::{index_symbol, INDEX_NAMES};
 use crate::model::params::Value;
 use crate::report::plot::{self, Scatter};
 use crate::store::chunked;
-use crate::store::manifest::{resolved_config_json, rfc3339, Manifest, SegmentRecord, ShardRecord};
+use crate::store::manifest::{rfc3339, Manifest, SegmentRecord, ShardRecord};
 use crate::store::shard::Shard;
 use crate::sweep::step_check;
 
@@ -201,7 +202,7 @@ pub fn run_job_with(
         } else {
             step_check::DEFAULT_SAMPLES
         };
-        let l = step_check::choose_dt(
+        let l = crate::sweep::ladder::choose_dt(
             backend,
             &job.expanded.points,
             &full.instances,

@@ -88,8 +88,8 @@ macro_rules! conformance_suite {
 
 /// The GPU engine in `precision` on the best adapter, or None (skipped, or a
 /// failure under CI=true) when there is none.
-fn gpu_backend(precision: hexsweep::backend::select::Precision) -> Option<Box<dyn Backend>> {
-    let opts = hexsweep::backend::select::BackendOptions {
+fn gpu_backend(precision: hexsweep::backend::options::Precision) -> Option<Box<dyn Backend>> {
+    let opts = hexsweep::backend::options::BackendOptions {
         precision,
         ..Default::default()
     };
@@ -107,7 +107,7 @@ fn gpu_backend(precision: hexsweep::backend::select::Precision) -> Option<Box<dy
 
 conformance_suite!(
     gpu_f32,
-    gpu_backend(hexsweep::backend::select::Precision::F32),
+    gpu_backend(hexsweep::backend::options::Precision::F32),
     PARITY_REL_TOL,
     TAU_P_REL_TOL,
     F32_CONDITIONING_FACTOR,
@@ -115,7 +115,7 @@ conformance_suite!(
 );
 conformance_suite!(
     gpu_f64,
-    gpu_backend(hexsweep::backend::select::Precision::F64),
+    gpu_backend(hexsweep::backend::options::Precision::F64),
     F64_REL_TOL,
     F64_REL_TOL,
     0.0, // f64 resolves even the ill-conditioned instances

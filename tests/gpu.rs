@@ -7,7 +7,7 @@ mod common;
 use common::*;
 use hexsweep::backend::batch::{Backend, Batch, Status};
 use hexsweep::backend::gpu::{list_adapters, GpuBackend, GpuOptions};
-use hexsweep::backend::select::{BackendOptions, Precision};
+use hexsweep::backend::options::{BackendOptions, Precision};
 use hexsweep::model::params::{Params, SimSettings};
 
 fn gpu(precision: Precision, options: GpuOptions) -> Option<GpuBackend> {

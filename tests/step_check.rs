@@ -11,9 +11,8 @@ use hexsweep::backend::cpu::CpuBackend;
 use hexsweep::error::SimError;
 use hexsweep::model::indices::INDEX_NAMES;
 use hexsweep::model::params::{Params, SimSettings, StepSettings};
-use hexsweep::sweep::step_check::{
-    noise_floor, run_ladder, stability_limit, SampleRuns, StepCheck,
-};
+use hexsweep::sweep::ladder::{run_ladder, stability_limit};
+use hexsweep::sweep::step_check::{noise_floor, SampleRuns, StepCheck};
 use hexsweep::sweep::verify::Verify;
 
 const RTOL: f64 = 0.01;
@@ -272,7 +271,7 @@ fn verify_warns_on_perturbed_indices() {
 
 #[test]
 fn verify_gpu_f32_parity_set_should_match_reference() {
-    let opts = hexsweep::backend::select::BackendOptions::default();
+    let opts = hexsweep::backend::options::BackendOptions::default();
     let gpu = match hexsweep::backend::gpu::GpuBackend::new(&opts) {
         Ok(g) => g,
         Err(e) => {

@@ -7,7 +7,8 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use hexsweep::backend::select::{BackendChoice, BackendOptions, Precision};
+use hexsweep::backend::options::{BackendOptions, Precision};
+use hexsweep::backend::select::BackendChoice;
 use hexsweep::model::params::Value;
 use hexsweep::sweep::step_check;
 use hexsweep::{Backend, Batch};
@@ -81,7 +82,7 @@ pub(crate) fn run_chunked(
         let b: &(dyn Backend + Send + Sync) = backend.as_ref();
         let l = py
             .detach(|| {
-                step_check::choose_dt(
+                hexsweep::sweep::ladder::choose_dt(
                     b,
                     points,
                     &batch.instances,

@@ -29,7 +29,9 @@ pub(crate) fn simulate<'py>(
         let b = hexsweep::backend::reference::ReferenceBackend;
         let params = vec![cfg.params.clone()];
         let l = py
-            .detach(|| step_check::choose_dt(&b, &[vec![]], &params, &cfg.sim, &cfg.step, 1))
+            .detach(|| {
+                hexsweep::sweep::ladder::choose_dt(&b, &[vec![]], &params, &cfg.sim, &cfg.step, 1)
+            })
             .map_err(sim_err)?;
         cfg.sim.dt = l.dt;
         ladder = Some(l.summary_line());

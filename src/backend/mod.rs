@@ -1,6 +1,6 @@
 //! The engines. `batch` holds the `Backend` trait every engine implements
 //! and what flows through it (a `Batch` in, one `InstanceResult` per
-//! instance out); `select` holds the options and picks an engine by name.
+//! instance out); `options` shapes an engine and `select` picks one by name.
 //!
 //! - `reference`: the f64 reference, one instance at a time, nalgebra;
 //! - `cpu`: the batched CPU engine (f64 or f32 lanes, every core);
@@ -12,5 +12,6 @@ pub mod batch;
 pub mod bench;
 pub mod cpu;
 pub mod gpu;
+pub mod options;
 pub mod reference;
 pub mod select;

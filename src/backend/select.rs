@@ -1,6 +1,7 @@
 //! Backend selection: `--backend auto|gpu|cpu|reference`.
 
 use crate::backend::batch::Backend;
+use crate::backend::options::BackendOptions;
 use crate::backend::reference::ReferenceBackend;
 use crate::error::SimError;
 
@@ -16,27 +17,6 @@ pub enum BackendChoice {
     Cpu,
     /// The f64 reference (slow, exact).
     Reference,
-}
-
-/// Arithmetic of the GPU engine.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Precision {
-    #[default]
-    F32,
-    /// Needs the adapter's SHADER_F64 feature.
-    F64,
-}
-
-/// Options that shape a backend.
-#[derive(Clone, Debug, Default)]
-pub struct BackendOptions {
-    /// CPU threads (0: all cores).
-    pub threads: usize,
-    /// GPU arithmetic.
-    pub precision: Precision,
-    /// GPU adapter index (as listed by `hexsweep info`); None: the best.
-    pub adapter: Option<usize>,
 }
 
 /// Builds the backend asked for. `auto` takes the GPU engine on a hardware

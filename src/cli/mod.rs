@@ -5,7 +5,8 @@ use std::path::PathBuf;
 
 use clap::{Parser, Subcommand};
 
-use hexsweep::backend::select::{BackendChoice, BackendOptions, Precision};
+use hexsweep::backend::options::{BackendOptions, Precision};
+use hexsweep::backend::select::BackendChoice;
 use hexsweep::error::ConfigError;
 
 pub mod animate;
@@ -49,6 +50,7 @@ pub const EXIT_CODES: &str =
 #[derive(Subcommand, Debug)]
 pub enum Command {
     /// Simulate one robot and print its eight indices.
+    #[command(after_long_help = hexsweep::model::keys::help_text())]
     Simulate(SimulateArgs),
     /// Measure throughput (instance-steps per second) on the paper's robot.
     Bench {
@@ -81,15 +83,18 @@ pub enum Command {
     },
     /// Run a sweep (the config's [sweep] table, or --points) and write
     /// results.csv, manifest.json and one PNG per index into DIR.
+    #[command(after_long_help = hexsweep::model::keys::help_text())]
     Sweep(SweepArgs),
     /// Draw the paper's Figs. 1 and 3-14 into DIR.
     Figures(FiguresArgs),
     /// Animate one robot as a GIF (or two or three, stacked, with
     /// --compare), or draw a PNG + SVG filmstrip of chosen instants
     /// (--frames); see docs/ANIMATE.md.
+    #[command(after_long_help = hexsweep::model::keys::help_text())]
     Animate(animate::AnimateArgs),
     /// Brute-force tuning over the config's [sweep] grid: the gains that
     /// minimise the hip error J = eps_xH^2 + eps_yH^2.
+    #[command(after_long_help = hexsweep::model::keys::help_text())]
     Tune(TuneArgs),
     /// Merge the shards of a sweep (DIR/shard-K-of-N/) into DIR/results.csv,
     /// manifest.json and the plots, after checking every shard is present,

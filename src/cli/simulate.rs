@@ -82,9 +82,9 @@ pub fn cmd_simulate(a: SimulateArgs) -> Result<()> {
     let start = Instant::now();
     if cfg.step.auto_dt {
         // sim.dt = "auto": the ladder on this one robot
-        use hexsweep::sweep::step_check;
+
         let b = select::select(backend, &engine.options())?;
-        let l = step_check::choose_dt(
+        let l = hexsweep::sweep::ladder::choose_dt(
             b.as_ref(),
             &[vec![]],
             std::slice::from_ref(&cfg.params),

@@ -117,7 +117,7 @@ pub fn cmd_tune(a: TuneArgs) -> Result<()> {
         let point_json = |id: usize| -> serde_json::Value {
             keys.iter()
                 .zip(&job.expanded.points[id])
-                .map(|(k, v)| (k.clone(), hexsweep::store::manifest::value_json(v)))
+                .map(|(k, v)| (k.clone(), hexsweep::model::config::value_json(v)))
                 .collect::<serde_json::Map<_, _>>()
                 .into()
         };

@@ -6,6 +6,7 @@ use serde::Serialize;
 
 use super::params::{Params, SimSettings};
 use super::N_LEGS;
+use crate::error::ConfigError;
 
 /// The eight indices of docs/MODEL.md §9.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -64,6 +65,18 @@ impl Indices {
             .position(|n| *n == name)
             .map(|i| self.to_array()[i])
     }
+}
+
+/// The index (of `INDEX_NAMES`) called `name`, or a ConfigError.
+pub fn index_position(name: &str, what: &str) -> Result<usize, ConfigError> {
+    INDEX_NAMES.iter().position(|n| *n == name).ok_or_else(|| {
+        ConfigError::key(
+            what,
+            name,
+            name,
+            format!("unknown index (expected one of {})", INDEX_NAMES.join(", ")),
+        )
+    })
 }
 
 /// Each index's symbol and unit (docs/MODEL.md §9), in the order of

@@ -215,6 +215,48 @@ impl Key {
     }
 }
 
+impl Default for Params {
+    /// The paper's parameters: each key's default from the key table.
+    fn default() -> Self {
+        let mut p = Params::blank();
+        for key in KEYS {
+            key.set_default_param(&mut p);
+        }
+        p
+    }
+}
+
+impl Default for SimSettings {
+    /// Each key's default from the key table.
+    fn default() -> Self {
+        let mut s = SimSettings {
+            dt: 0.0,
+            warmup_cycles: 0.0,
+            eval_cycles: 0.0,
+        };
+        for key in KEYS {
+            key.set_default_sim(&mut s);
+        }
+        s
+    }
+}
+
+impl Default for StepSettings {
+    /// Each key's default from the key table; the step is fixed.
+    fn default() -> Self {
+        let mut s = StepSettings {
+            auto_dt: false,
+            rtol: 0.0,
+            dt_max: 0.0,
+            dt_min: 0.0,
+        };
+        for key in KEYS {
+            key.set_default_step(&mut s);
+        }
+        s
+    }
+}
+
 /// Every configuration key, in the order of docs/MODEL.md §12.
 #[rustfmt::skip]
 pub const KEYS: &[Key] = &[

@@ -2,13 +2,12 @@
 //! (`SimSettings`, `StepSettings`), a key's value (`Value`) and the
 //! warm-up and evaluation windows (`Windows`, docs/MODEL.md §8).
 //!
-//! Defaults come from the key table (`super::keys`), never from here.
+//! Defaults come from the key table: `Default` is implemented in
+//! `super::keys`, from its rows.
 
 use std::fmt;
 
 use serde::Serialize;
-
-use super::keys::KEYS;
 
 /// Swing profile of the foot during transfer (docs/MODEL.md §3).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -57,8 +56,9 @@ macro_rules! params {
         }
 
         impl Params {
-            /// Every number 0 and the cycloid: the table fills in the rest.
-            fn blank() -> Self {
+            /// Every number 0 and the cycloid: the key table fills in the rest
+            /// (`Params::default`, in `keys.rs`).
+            pub(super) fn blank() -> Self {
                 Params {
                     $($field: 0.0,)*
                     profile: Profile::Cycloid,
@@ -81,17 +81,6 @@ params! {
     kp, kd, kf_high, kf_low, foot_threshold, tau_max,
 }
 
-impl Default for Params {
-    /// The paper's parameters: each key's default from the key table.
-    fn default() -> Self {
-        let mut p = Params::blank();
-        for key in KEYS {
-            key.set_default_param(&mut p);
-        }
-        p
-    }
-}
-
 impl Params {
     /// Cycle time T = L_S / V_F.
     pub fn cycle_time(&self) -> f64 {
@@ -107,21 +96,6 @@ pub struct SimSettings {
     pub eval_cycles: f64,
 }
 
-impl Default for SimSettings {
-    /// Each key's default from the key table.
-    fn default() -> Self {
-        let mut s = SimSettings {
-            dt: 0.0,
-            warmup_cycles: 0.0,
-            eval_cycles: 0.0,
-        };
-        for key in KEYS {
-            key.set_default_sim(&mut s);
-        }
-        s
-    }
-}
-
 /// The step-size check and `sim.dt = "auto"` (docs/MODEL.md, "Step size
 /// and trust"): global, never swept.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -134,22 +108,6 @@ pub struct StepSettings {
     pub dt_max: f64,
     /// `sim.dt_min`: the ladder's last (smallest) step.
     pub dt_min: f64,
-}
-
-impl Default for StepSettings {
-    /// Each key's default from the key table; the step is fixed.
-    fn default() -> Self {
-        let mut s = StepSettings {
-            auto_dt: false,
-            rtol: 0.0,
-            dt_max: 0.0,
-            dt_min: 0.0,
-        };
-        for key in KEYS {
-            key.set_default_step(&mut s);
-        }
-        s
-    }
 }
 
 impl SimSettings {

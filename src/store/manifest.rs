@@ -129,28 +129,6 @@ impl Manifest {
     }
 }
 
-/// A value as JSON (numbers as numbers, a profile as its name).
-pub fn value_json(v: &Value) -> serde_json::Value {
-    match v {
-        Value::Num(x) => serde_json::Value::from(*x),
-        Value::Profile(p) => serde_json::Value::from(p.as_str()),
-    }
-}
-
-/// Every key of the config with its (base) value, in the order of docs/MODEL.md
-/// §12.
-pub fn resolved_config_json(cfg: &Config) -> serde_json::Value {
-    let mut m = serde_json::Map::new();
-    for k in crate::model::keys::KEYS.iter().map(|key| key.name) {
-        if k == "sim.dt" && cfg.step.auto_dt {
-            m.insert(k.to_string(), "auto".into());
-        } else if let Some(v) = cfg.get(k) {
-            m.insert(k.to_string(), value_json(&v));
-        }
-    }
-    serde_json::Value::Object(m)
-}
-
 /// RFC 3339 UTC (`2026-12-13T06:00:00.123Z`) of a system time.
 pub fn rfc3339(t: std::time::SystemTime) -> String {
     let d = t.duration_since(std::time::UNIX_EPOCH).unwrap_or_default();

@@ -3,6 +3,7 @@
 //! shards (`shard`) and their merge (`merge`).
 
 pub mod chunked;
+pub mod fault;
 pub mod lock;
 pub mod manifest;
 pub mod merge;

@@ -159,8 +159,8 @@ impl Job {
                         "expected two indices, e.g. eps_xH,E_av",
                     ));
                 }
-                let a = crate::sweep::tune::index_position(names[0], "--pareto")?;
-                let b = crate::sweep::tune::index_position(names[1], "--pareto")?;
+                let a = crate::model::indices::index_position(names[0], "--pareto")?;
+                let b = crate::model::indices::index_position(names[1], "--pareto")?;
                 if a == b {
                     return Err(ConfigError::key(
                         "--pareto",
@@ -210,7 +210,7 @@ pub fn describe_instance(job: &Job, id: usize) -> String {
 pub fn fingerprint(job: &Job) -> String {
     use sha2::{Digest, Sha256};
     let mut h = Sha256::new();
-    h.update(crate::store::manifest::resolved_config_json(&job.cfg).to_string());
+    h.update(crate::model::config::resolved_config_json(&job.cfg).to_string());
     h.update(job.definition.to_string());
     for k in job.keys() {
         h.update(k.as_bytes());

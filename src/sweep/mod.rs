@@ -7,6 +7,7 @@ pub mod def;
 pub mod estimate;
 pub mod expand;
 pub mod job;
+pub mod ladder;
 pub mod plan;
 pub mod points;
 pub mod points_csv;

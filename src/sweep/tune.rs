@@ -2,23 +2,9 @@
 //! `hexsweep tune`.
 
 use crate::backend::batch::InstanceResult;
-use crate::error::ConfigError;
-use crate::model::indices::INDEX_NAMES;
 use crate::model::params::Value;
 
 use super::job::Job;
-
-/// The index (of `INDEX_NAMES`) called `name`, or a ConfigError.
-pub fn index_position(name: &str, what: &str) -> Result<usize, ConfigError> {
-    INDEX_NAMES.iter().position(|n| *n == name).ok_or_else(|| {
-        ConfigError::key(
-            what,
-            name,
-            name,
-            format!("unknown index (expected one of {})", INDEX_NAMES.join(", ")),
-        )
-    })
-}
 
 /// The non-dominated ok instances for two minimised indices, sorted by the
 /// first. Returns instance positions.

@@ -48,7 +48,7 @@ pub struct M(pub [U; W]);
 #[cfg(target_arch = "x86_64")]
 mod x86 {
     pub use core::arch::x86_64::*;
-    const _: () = assert!(super::W == 8);
+    const _: () = assert!(crate::backend::cpu::lanes::W == 8);
     #[inline(always)]
     pub fn pd(a: [f64; 8]) -> __m512d {
         // SAFETY: same size, any bits are valid

@@ -18,6 +18,7 @@
 //! of the batch, bit for bit for a given instruction set (each lane's
 //! arithmetic depends on its own inputs only).
 
+pub(crate) mod block_params;
 pub(crate) mod kernel;
 pub(crate) mod lanes;
 pub(crate) mod math;
@@ -202,10 +203,15 @@ impl Backend for CpuBackend {
             return Ok(Vec::new());
         }
         // Instances of similar length share a block, so that few lanes
-        // idle, and tripod-gait instances share blocks (`kernel::is_tripod`).
+        // idle, and tripod-gait instances share blocks (`block_params::is_tripod`).
         let windows: Vec<_> = (0..n).map(|i| batch.windows(i)).collect();
         let mut order: Vec<usize> = (0..n).collect();
-        order.sort_by_key(|&i| (windows[i].total(), !kernel::is_tripod(&batch.instances[i])));
+        order.sort_by_key(|&i| {
+            (
+                windows[i].total(),
+                !block_params::is_tripod(&batch.instances[i]),
+            )
+        });
         let sim = &batch.sim;
         let isa = self.isa;
         let blocks: Vec<Block> = self.pool.install(|| {

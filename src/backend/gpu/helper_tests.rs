@@ -14,7 +14,7 @@ use super::layout::{split_ratio, GpuGlobals, Real};
 use super::GpuContext;
 use crate::backend::cpu::lanes::{V, W};
 use crate::backend::cpu::math;
-use crate::backend::select::{BackendOptions, Precision};
+use crate::backend::options::{BackendOptions, Precision};
 use crate::model::params::{Params, Profile};
 
 /// A device in `precision`, or None (skipping) when there is none.

@@ -6,7 +6,7 @@ use std::borrow::Cow;
 use wgpu::util::DeviceExt;
 
 use super::layout::{GpuAcc, GpuControl, GpuGlobals, GpuParams, GpuState, Real};
-use crate::backend::select::Precision;
+use crate::backend::options::Precision;
 use crate::error::SimError;
 
 /// Invocations per workgroup of `step_chunk` (its `@workgroup_size`).
@@ -14,6 +14,8 @@ pub const WORKGROUP_SIZE: usize = 64;
 
 /// The kernel source, shared by both precisions.
 pub const HEXAPOD_WGSL: &str = include_str!("../../../shaders/hexapod.wgsl");
+/// The polynomial trigonometry the kernel uses (prepended to it).
+pub const TRIG_WGSL: &str = include_str!("../../../shaders/trig.wgsl");
 
 /// The precision prelude: the `real` alias, its largest finite value and the
 /// trigonometric functions. Both precisions use the shader's own polynomial
@@ -60,7 +62,7 @@ pub fn prelude(precision: Precision) -> String {
 
 /// The complete WGSL source of the kernel in `precision`.
 pub fn source(precision: Precision) -> String {
-    format!("{}\n{}", prelude(precision), HEXAPOD_WGSL)
+    format!("{}\n{}\n{}", prelude(precision), TRIG_WGSL, HEXAPOD_WGSL)
 }
 
 /// The compiled pipelines of one precision on one device.
@@ -463,6 +465,25 @@ mod tests {
             .validate(&m)
             .unwrap_or_else(|e| panic!("{precision:?}: {}", e.emit_to_string(&source(precision))));
         m
+    }
+
+    #[test]
+    fn trig_wgsl_validates_alone_in_both_precisions() {
+        for (precision, caps) in [
+            (Precision::F32, Capabilities::empty()),
+            (Precision::F64, Capabilities::FLOAT64),
+        ] {
+            let src = format!("{}\n{}", prelude(precision), TRIG_WGSL);
+            let m = naga::front::wgsl::parse_str(&src)
+                .unwrap_or_else(|e| panic!("{precision:?}: {}", e.emit_to_string(&src)));
+            Validator::new(ValidationFlags::all(), caps)
+                .validate(&m)
+                .unwrap_or_else(|e| panic!("{precision:?}: {}", e.emit_to_string(&src)));
+            assert!(m
+                .functions
+                .iter()
+                .any(|(_, f)| f.name.as_deref() == Some("p_atan2")));
+        }
     }
 
     #[test]

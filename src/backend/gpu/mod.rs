@@ -32,7 +32,7 @@ pub mod kernel;
 pub mod layout;
 
 use crate::backend::batch::{Backend, Batch, InstanceResult, Progress};
-use crate::backend::select::{BackendOptions, Precision};
+use crate::backend::options::{BackendOptions, Precision};
 use crate::error::SimError;
 use crate::model::params::Windows;
 use layout::{GpuControl, GpuParams, GpuState, Real};

@@ -11,82 +11,10 @@ use nalgebra::Vector2;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::geometry::Pose;
+use super::annotate::annotate;
+use super::style::*;
 use crate::model::forces::BODY_EDGES;
-use crate::model::params::Params;
 use crate::report::plot::FAMILY;
-
-pub const INK: RGBColor = RGBColor(0, 0, 0);
-pub const PAPER: RGBColor = RGBColor(255, 255, 255);
-pub const LEFT_THIGH: RGBColor = RGBColor(24, 72, 160);
-pub const LEFT_SHANK: RGBColor = RGBColor(96, 160, 232);
-pub const LEFT_GHOST: RGBColor = RGBColor(176, 200, 232);
-pub const RIGHT_THIGH: RGBColor = RGBColor(200, 88, 0);
-pub const RIGHT_SHANK: RGBColor = RGBColor(248, 168, 72);
-pub const RIGHT_GHOST: RGBColor = RGBColor(240, 208, 168);
-pub const FORCE: RGBColor = RGBColor(0, 144, 56);
-pub const CONTACT: RGBColor = RGBColor(216, 24, 24);
-pub const GROUND: RGBColor = RGBColor(88, 88, 88);
-pub const SPRING: RGBColor = RGBColor(120, 120, 120);
-pub const STATUS: RGBColor = RGBColor(192, 0, 0);
-
-/// The colours the GIF palette holds exactly.
-pub const PALETTE_COLOURS: [[u8; 3]; 13] = [
-    [255, 255, 255],
-    [0, 0, 0],
-    [24, 72, 160],
-    [96, 160, 232],
-    [176, 200, 232],
-    [200, 88, 0],
-    [248, 168, 72],
-    [240, 208, 168],
-    [0, 144, 56],
-    [216, 24, 24],
-    [88, 88, 88],
-    [120, 120, 120],
-    [192, 0, 0],
-];
-
-/// Ground-force arrows: metres of arrow per newton (0.1 m per 100 N).
-pub const FORCE_SCALE: f64 = 0.1 / 100.0;
-/// The longest arrow drawn (m); longer ones are clipped.
-pub const FORCE_CLIP: f64 = 0.6;
-/// Caption line height (px).
-const LINE: i32 = 14;
-/// Legend line height (px).
-const LEGEND_LINE: i32 = 12;
-
-/// How a panel is drawn.
-#[derive(Clone, Debug)]
-pub struct Style {
-    /// Where the right side (legs 3–5) is drawn relative to its true place
-    /// (m): zero in the animation, an oblique offset in Fig. 1 so that the
-    /// cross springs and both sides show.
-    pub far_offset: Vector2<f64>,
-    /// Fig. 1's labels (hips, links, springs).
-    pub labels: bool,
-    /// Caption font size (px).
-    pub font: u32,
-}
-
-impl Default for Style {
-    fn default() -> Self {
-        Style {
-            far_offset: Vector2::zeros(),
-            labels: false,
-            font: 12,
-        }
-    }
-}
-
-/// One panel's content.
-pub struct Panel<'a> {
-    pub params: &'a Params,
-    pub pose: &'a Pose,
-    pub caption: Vec<String>,
-    /// Written large over the scene ("FALLEN at t = 1.23 s").
-    pub status: Option<String>,
-}
 
 /// The legend's lines.
 pub fn legend_lines(style: &Style) -> Vec<String> {
@@ -110,10 +38,6 @@ pub fn legend_lines(style: &Style) -> Vec<String> {
 /// The legend strip's height (px).
 pub fn legend_height(style: &Style) -> u32 {
     (legend_lines(style).len() as i32 * LEGEND_LINE + 6) as u32
-}
-
-fn err(e: impl std::fmt::Display) -> String {
-    e.to_string()
 }
 
 fn text<DB: DrawingBackend>(
@@ -157,55 +81,6 @@ impl View {
             (self.ground as f64 - p.y * self.s).round() as i32,
         )
     }
-}
-
-pub fn zigzag_px(a: (i32, i32), b: (i32, i32), teeth: usize, amp: f64) -> Vec<(i32, i32)> {
-    let (dx, dy) = ((b.0 - a.0) as f64, (b.1 - a.1) as f64);
-    let len = (dx * dx + dy * dy).sqrt().max(1e-9);
-    let (nx, ny) = (-dy / len * amp, dx / len * amp);
-    let at = |f: f64, side: f64| {
-        (
-            (a.0 as f64 + dx * f + side * nx).round() as i32,
-            (a.1 as f64 + dy * f + side * ny).round() as i32,
-        )
-    };
-    // straight ends, 2·teeth alternating corners between 15 % and 85 %
-    let mut v = vec![a, at(0.15, 0.0)];
-    let n = 2 * teeth;
-    for k in 0..n {
-        let f = 0.15 + 0.7 * (k as f64 + 0.5) / n as f64;
-        v.push(at(f, if k % 2 == 0 { 1.0 } else { -1.0 }));
-    }
-    v.push(at(0.85, 0.0));
-    v.push(b);
-    v
-}
-
-/// An arrow from `a` to `b` (pixels).
-pub fn arrow_px<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
-    a: (i32, i32),
-    b: (i32, i32),
-    colour: RGBColor,
-) -> Result<(), String> {
-    area.draw(&PathElement::new(vec![a, b], colour.stroke_width(2)))
-        .map_err(err)?;
-    let (dx, dy) = ((b.0 - a.0) as f64, (b.1 - a.1) as f64);
-    let len = (dx * dx + dy * dy).sqrt();
-    if len < 2.0 {
-        return Ok(());
-    }
-    let (ux, uy) = (dx / len, dy / len);
-    let head = 7.0f64.min(len);
-    let base = (b.0 as f64 - ux * head, b.1 as f64 - uy * head);
-    let p = |s: f64| {
-        (
-            (base.0 - uy * s).round() as i32,
-            (base.1 + ux * s).round() as i32,
-        )
-    };
-    area.draw(&Polygon::new(vec![b, p(3.5), p(-3.5)], colour.filled()))
-        .map_err(err)
 }
 
 fn dashed<DB: DrawingBackend>(
@@ -358,7 +233,7 @@ pub fn draw_panel<DB: DrawingBackend>(
         }
     }
     if style.labels {
-        super::figure::annotate(area, p, pose, &|q, far| view.px(q, far && far_shown), style)?;
+        annotate(area, p, pose, &|q, far| view.px(q, far && far_shown), style)?;
     }
     if let Some(st) = &panel.status {
         let size = (style.font as i32 * 3 / 2) as u32;

@@ -6,7 +6,7 @@
 
 use std::path::Path;
 
-use super::draw::PALETTE_COLOURS;
+use super::style::PALETTE_COLOURS;
 
 /// The transparent index (not a colour of the palette).
 const TRANSPARENT: u8 = 255;

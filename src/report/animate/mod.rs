@@ -10,12 +10,14 @@
 //! Frames are sampled at the playback times while the reference runs: no
 //! step is stored.
 
+pub mod annotate;
 pub mod draw;
 pub mod figure;
 pub mod geometry;
 pub mod gif;
 mod request;
 mod sample;
+pub mod style;
 
 pub use request::{out_path, parse_compare, parse_times, sources, Request, Source};
 pub use sample::{caption_lines, sample, CaptionInput, Sampled, Stop, LEG_NAMES};
@@ -25,18 +27,11 @@ use std::time::Instant;
 
 use crate::error::Error;
 use crate::model::config::Config;
-use draw::{Panel, Style};
 use request::{bad, check_flags, check_out};
+use style::{Panel, Style};
 
-/// The highest frame rate (GIF delays are in hundredths of a second, and
-/// viewers slow down delays under 2/100 s).
-pub const MAX_FPS: u32 = 50;
-/// The most frames one animation may hold.
-pub const MAX_FRAMES: usize = 3000;
-/// The latest simulated time an animation may reach (s).
-pub const MAX_SIM_TIME: f64 = 300.0;
-/// The most instants of a filmstrip.
-pub const MAX_STILLS: usize = 12;
+pub use request::{MAX_FPS, MAX_FRAMES, MAX_SIM_TIME, MAX_STILLS};
+
 /// GIF panel size (px): one robot, and each panel of a comparison.
 pub const PANEL: (u32, u32) = (640, 324);
 pub const COMPARE_PANEL: (u32, u32) = (640, 270);

@@ -10,7 +10,15 @@ use crate::model::config::{parse_cli_value, Config};
 use crate::model::keys::key_kind;
 use crate::model::params::{Params, SimSettings, Value};
 
-use super::{MAX_FPS, MAX_STILLS};
+/// The highest frame rate (GIF delays are in hundredths of a second, and
+/// viewers slow down delays under 2/100 s).
+pub const MAX_FPS: u32 = 50;
+/// The most frames one animation may hold.
+pub const MAX_FRAMES: usize = 3000;
+/// The latest simulated time an animation may reach (s).
+pub const MAX_SIM_TIME: f64 = 300.0;
+/// The most instants of a filmstrip.
+pub const MAX_STILLS: usize = 12;
 
 /// What `hexsweep animate` was asked.
 #[derive(Clone, Debug)]

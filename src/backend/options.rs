@@ -1,0 +1,23 @@
+//! Options that shape a backend (threads, adapter, precision), shared by
+//! the engines and by `select`.
+
+/// Arithmetic of the GPU engine.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Precision {
+    #[default]
+    F32,
+    /// Needs the adapter's SHADER_F64 feature.
+    F64,
+}
+
+/// Options that shape a backend.
+#[derive(Clone, Debug, Default)]
+pub struct BackendOptions {
+    /// CPU threads (0: all cores).
+    pub threads: usize,
+    /// GPU arithmetic.
+    pub precision: Precision,
+    /// GPU adapter index (as listed by `hexsweep info`); None: the best.
+    pub adapter: Option<usize>,
+}

@@ -1,0 +1,83 @@
+//! Unit tests of `step_check`.
+
+use super::*;
+use crate::model::indices::Indices;
+use crate::sweep::ladder::ladder_steps;
+
+fn ok(v: f64) -> InstanceResult {
+    InstanceResult::ok(Indices::from_array([v; 8]), 0.5)
+}
+
+#[test]
+fn first_order_differences_give_the_error() {
+    // I(dt) = 1 + c·dt: the error at dt is c·dt, estimated exactly
+    let c = 0.08;
+    let e = estimate(1.0 + c, 1.0 + c / 2.0, 1.0 + c / 4.0, 1e-3).unwrap();
+    assert!((e - c / (1.0 + c / 2.0)).abs() < 1e-12, "{e}");
+}
+
+#[test]
+fn differences_that_do_not_shrink_are_non_convergent() {
+    // a spike that comes and goes: 197, 199, 253
+    assert_eq!(estimate(197.0, 199.0, 253.0, 1e-3), None);
+    // a spike present at dt and dt/2, gone at dt/4
+    assert_eq!(estimate(250.0, 251.0, 199.0, 1e-3), None);
+    // both differences below the floor: converged, small
+    let e = estimate(1.0, 1.0 + 2e-5, 1.0 + 3e-5, 1e-3).unwrap();
+    assert!(e < 1e-4);
+}
+
+#[test]
+fn status_changes_and_non_convergence_are_counted_apart() {
+    let ids = [3, 7, 9];
+    let fallen = InstanceResult::fallen(0.5, -0.1);
+    let a = [ok(1.1), ok(1.0), fallen];
+    let b = [ok(1.05), ok(1.0), ok(1.0)];
+    let c = [ok(1.025), ok(1.3), ok(1.0)];
+    let sc = StepCheck::evaluate(1e-4, &ids, [&a, &b, &c], 0.01, 1e-3);
+    assert_eq!(sc.status_changes, 1);
+    assert_eq!(sc.status_changed_ids, vec![9]);
+    // id 7: 1.0, 1.0, 1.3 does not shrink, on every index
+    assert_eq!(sc.non_convergent.len(), 8);
+    assert!(sc.non_convergent.iter().all(|p| p.id == 7));
+    let w = sc.worst.as_ref().unwrap();
+    assert_eq!(w.id, 3);
+    assert!((w.estimate - 2.0 * 0.05 / 1.05).abs() < 1e-12);
+    assert!(!sc.converged && !sc.accepts_step());
+    assert_eq!(sc.indices[0].estimates[1], None);
+    assert!(sc.verdict().contains("not converged"), "{}", sc.verdict());
+    let warn = sc.warning(&|_| String::new()).unwrap();
+    assert!(warn.contains("E_av") && warn.contains("status"), "{warn}");
+}
+
+#[test]
+fn samples_spread_over_the_sweep_with_its_extremes() {
+    let pts: Vec<Vec<Value>> = (0..1000)
+        .map(|i| vec![Value::Num((i * 37 % 1000) as f64), Value::Num(i as f64)])
+        .collect();
+    let ids = sample_ids(&pts, 32);
+    assert_eq!(ids.len(), 32);
+    assert!(ids.windows(2).all(|w| w[0] < w[1]));
+    assert!(ids.contains(&0) && ids.contains(&999));
+    // the extremes of the first axis: value 0 at i = 0, 999 at i·37 ≡ 999
+    let hi = (0..1000).find(|i| i * 37 % 1000 == 999).unwrap();
+    assert!(ids.contains(&hi));
+    assert_eq!(sample_ids(&pts[..10], 32), (0..10).collect::<Vec<_>>());
+    assert_eq!(sample_ids(&pts, 32), ids, "deterministic");
+}
+
+#[test]
+fn ladder_halves_down_to_dt_min() {
+    assert_eq!(ladder_steps(1e-4, 1e-5).len(), 5);
+    let s = ladder_steps(1e-4, 1e-5);
+    assert_eq!(s[3], 1.25e-5);
+    assert_eq!(*s.last().unwrap(), 1e-5);
+    assert_eq!(ladder_steps(1e-5, 1e-5), vec![1e-5]);
+}
+
+#[test]
+fn percent_is_short() {
+    assert_eq!(percent(0.004), "0.40 %");
+    assert_eq!(percent(0.25), "25 %");
+    assert_eq!(percent(0.0), "0 %");
+}
