@@ -1119,34 +1119,14 @@ pub fn run_job_with(
                 .map_err(|e| e.to_string())
         })?;
         files.push("pareto.csv".into());
-        let val = |r: &InstanceResult, k: usize| r.indices.map(|ix| ix.to_array()[k]);
-        let all: Vec<(f64, f64)> = results
-            .iter()
-            .filter_map(|r| Some((val(r, a)?, val(r, b)?)))
-            .collect();
-        let fr: Vec<(f64, f64)> = res
-            .iter()
-            .filter_map(|r| Some((val(r, a)?, val(r, b)?)))
-            .collect();
-        let n_div = results.iter().filter(|r| r.indices.is_none()).count();
-        let sc = Scatter {
-            title: format!(
-                "Pareto front: {} against {} (both minimised){}",
-                symbol(INDEX_NAMES[b]),
-                symbol(INDEX_NAMES[a]),
-                if n_div > 0 {
-                    format!(" — {n_div} diverged instances not shown")
-                } else {
-                    String::new()
-                }
-            ),
-            x_label: plot::index_label(INDEX_NAMES[a]),
-            y_label: plot::index_label(INDEX_NAMES[b]),
-            all,
-            front: fr,
-            all_label: format!("ok instances ({})", n - n_div),
-            front_label: format!("non-dominated ({})", front.len()),
-        };
+        let sc: Scatter = crate::report::pareto::scatter(
+            job.keys(),
+            &job.expanded.points,
+            &results,
+            &front,
+            a,
+            b,
+        );
         plot::scatter(&dir.join("pareto.png"), &sc)?;
         files.extend(plot::written("pareto.png"));
     }

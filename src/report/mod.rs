@@ -1,8 +1,10 @@
 //! What a person sees: plot primitives (`plot`), the paper's figures
 //! (`figures`, with Fig. 1 from `animate`'s geometry), simulation traces
-//! (`trace`), and the robot walking (`animate`: GIF, filmstrip).
+//! (`trace`), the robot walking (`animate`: GIF, filmstrip), and the
+//! Pareto figure of a sweep (`pareto`).
 
 pub mod animate;
 pub mod figures;
+pub mod pareto;
 pub mod plot;
 pub mod trace;

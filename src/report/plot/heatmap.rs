@@ -6,10 +6,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::format::{render, Draw};
-use super::style::{
-    colour_bar, colour_range, colour_scale, stopped_note, title_area, viridis, DIVERGED, FALLEN,
-    FAMILY,
-};
+use super::style::{colour_bar, stopped_note, title_area, ColourScale, DIVERGED, FALLEN, FAMILY};
 use super::ticks::{log_axis, log_tick, tick};
 use crate::error::PlotError;
 
@@ -82,15 +79,7 @@ impl Draw for Heatmap {
                 .filter_map(|v| *v)
                 .filter(|v| v.is_finite())
                 .collect();
-        let (z0, z1, zlog) = colour_scale(&ok);
-        let frac = |v: f64| {
-            let v = if zlog {
-                v.max(f64::MIN_POSITIVE).log10()
-            } else {
-                v
-            };
-            (v - z0) / (z1 - z0)
-        };
+        let scale = ColourScale::choose(&ok);
         let xe = cell_edges(&hm.xs, hm.x_log);
         let ye = cell_edges(&hm.ys, hm.y_log);
         let (x0, x1) = (xe[0], *xe.last().unwrap());
@@ -118,7 +107,7 @@ impl Draw for Heatmap {
                 .draw_series(hm.z.iter().enumerate().map(|(k, v)| {
                     let (ix, iy) = (k % nx, k / nx);
                     let colour = match v {
-                        Some(v) if v.is_finite() => viridis(frac(*v)),
+                        Some(v) if v.is_finite() => scale.colour(*v),
                         _ if is_fallen(k) => FALLEN,
                         _ => DIVERGED,
                     };
@@ -129,11 +118,7 @@ impl Draw for Heatmap {
                 }))
                 .map_err(|e| e.to_string())?;
         });
-        let label = if colour_range(&ok).2 {
-            format!("{} (0.5–99.5 % range)", hm.z_label)
-        } else {
-            hm.z_label.clone()
-        };
-        colour_bar(&bar, z0, z1, zlog, &label)
+        let label = scale.bar_label(&hm.z_label, &ok);
+        colour_bar(&bar, &scale, &label)
     }
 }

@@ -52,11 +52,14 @@ pub use format::{formats, parse_formats, set_formats, written, Formats};
 pub use heatmap::{heatmap, Heatmap};
 pub use labels::{index_label, index_unit, key_label};
 pub use line::{line_figure, Curve, LineFigure, Panel};
-pub use scatter::{colour_scatter, scatter, ColourScatter, Scatter};
+pub use scatter::{
+    category_colour, colour_scatter, marker, scatter, Category, ColourScatter, Marker, Scatter,
+};
 pub use style::{
-    colour_range, init_font, stopped_note, viridis, DIVERGED, FALLEN, FAMILY, PALETTE,
+    init_font, stopped_note, viridis, ColourScale, CLIP_PERCENTILES, DIVERGED, FALLEN, FAMILY,
+    PALETTE,
 };
 pub use ticks::{log_tick, log_ticks_125, tick, wants_log};
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;

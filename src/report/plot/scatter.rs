@@ -8,13 +8,15 @@ use plotters::prelude::*;
 
 use super::format::{render, Draw};
 use super::style::{
-    colour_bar, colour_range, colour_scale, stopped_note, title_area, viridis, DIVERGED, FALLEN,
-    FAMILY, PALETTE,
+    colour_bar, stopped_note, title_area, ColourScale, DIVERGED, FALLEN, FAMILY, PALETTE,
 };
 use super::ticks::{extent, log_axis, log_tick, padded, tick};
 use crate::error::PlotError;
 
 /// A scatter figure: `all` points (light), `front` (a line with markers).
+/// With `categories`, their points are drawn instead of `all`, each
+/// category with its own marker shape and colour (its front points filled
+/// and larger) and named in the legend; `front` stays the line.
 #[derive(Clone, Debug)]
 pub struct Scatter {
     pub title: String,
@@ -24,6 +26,103 @@ pub struct Scatter {
     pub front: Vec<(f64, f64)>,
     pub all_label: String,
     pub front_label: String,
+    pub categories: Vec<Category>,
+}
+
+/// The points of one category of a [`Scatter`] (e.g. `gait.profile =
+/// cycloid`): `front` those on the front, `rest` the others.
+#[derive(Clone, Debug)]
+pub struct Category {
+    pub label: String,
+    pub rest: Vec<(f64, f64)>,
+    pub front: Vec<(f64, f64)>,
+}
+
+/// The marker shapes of the categories, in order (then again).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Marker {
+    Circle,
+    Triangle,
+    Square,
+    Cross,
+    Diamond,
+}
+
+/// The marker of category `i`.
+pub fn marker(i: usize) -> Marker {
+    const M: [Marker; 5] = [
+        Marker::Circle,
+        Marker::Triangle,
+        Marker::Square,
+        Marker::Cross,
+        Marker::Diamond,
+    ];
+    M[i % M.len()]
+}
+
+type Chart2d<'a, DB> = ChartContext<
+    'a,
+    DB,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
+
+/// Draws `pts` as `m` markers of radius about `r` (filled or hollow as
+/// `style` says); named in the legend when `label` is given.
+fn markers<'a, DB: DrawingBackend + 'a>(
+    chart: &mut Chart2d<'a, DB>,
+    m: Marker,
+    pts: &[(f64, f64)],
+    r: i32,
+    style: ShapeStyle,
+    label: Option<String>,
+) -> Result<(), String> {
+    let poly = |v: &[(f64, f64)]| -> Vec<(i32, i32)> {
+        v.iter()
+            .map(|&(x, y)| ((x * r as f64).round() as i32, (y * r as f64).round() as i32))
+            .collect()
+    };
+    let tri = poly(&[(0.0, -1.35), (1.2, 0.75), (-1.2, 0.75), (0.0, -1.35)]);
+    let dia = poly(&[
+        (0.0, -1.3),
+        (1.3, 0.0),
+        (0.0, 1.3),
+        (-1.3, 0.0),
+        (0.0, -1.3),
+    ]);
+    macro_rules! series {
+        ($p:ident => $body:expr) => {{
+            let anno = chart
+                .draw_series(pts.iter().map(|&$p| $body))
+                .map_err(|e| e.to_string())?;
+            if let Some(l) = label {
+                anno.label(l).legend(move |(x, y)| {
+                    let $p = (x + 10, y);
+                    $body
+                });
+            }
+        }};
+    }
+    let hollow = style.stroke_width(2);
+    match (m, style.filled) {
+        (Marker::Circle, _) => series!(p => Circle::new(p, r, style)),
+        (Marker::Triangle, true) => {
+            series!(p => EmptyElement::at(p) + Polygon::new(tri.clone(), style))
+        }
+        (Marker::Triangle, false) => {
+            series!(p => EmptyElement::at(p) + PathElement::new(tri.clone(), hollow))
+        }
+        (Marker::Square, _) => {
+            series!(p => EmptyElement::at(p) + Rectangle::new([(-r, -r), (r, r)], style))
+        }
+        (Marker::Cross, _) => series!(p => Cross::new(p, r, style.stroke_width(3))),
+        (Marker::Diamond, true) => {
+            series!(p => EmptyElement::at(p) + Polygon::new(dia.clone(), style))
+        }
+        (Marker::Diamond, false) => {
+            series!(p => EmptyElement::at(p) + PathElement::new(dia.clone(), hollow))
+        }
+    }
+    Ok(())
 }
 
 /// Scattered samples over two axes, coloured by a value (None: grey).
@@ -69,15 +168,7 @@ impl Draw for ColourScatter {
             .filter_map(|p| p.2)
             .filter(|v| v.is_finite())
             .collect();
-        let (z0, z1, zlog) = colour_scale(&ok);
-        let frac = |v: f64| {
-            let v = if zlog {
-                v.max(f64::MIN_POSITIVE).log10()
-            } else {
-                v
-            };
-            (v - z0) / (z1 - z0)
-        };
+        let scale = ColourScale::choose(&ok);
         let (x0, x1) = extent(cs.points.iter().map(|p| p.0), cs.x_log);
         let (y0, y1) = extent(cs.points.iter().map(|p| p.1), cs.y_log);
         let (x0, x1) = padded(x0, x1, cs.x_log);
@@ -104,7 +195,7 @@ impl Draw for ColourScatter {
             chart
                 .draw_series(cs.points.iter().enumerate().map(|(k, &(x, y, z))| {
                     let colour = match z {
-                        Some(v) if v.is_finite() => viridis(frac(v)),
+                        Some(v) if v.is_finite() => scale.colour(v),
                         _ if is_fallen(k) => FALLEN,
                         _ => DIVERGED,
                     };
@@ -112,12 +203,8 @@ impl Draw for ColourScatter {
                 }))
                 .map_err(|e| e.to_string())?;
         });
-        let label = if colour_range(&ok).2 {
-            format!("{} (0.5–99.5 % range)", cs.z_label)
-        } else {
-            cs.z_label.clone()
-        };
-        colour_bar(&bar, z0, z1, zlog, &label)
+        let label = scale.bar_label(&cs.z_label, &ok);
+        colour_bar(&bar, &scale, &label)
     }
 }
 
@@ -155,13 +242,33 @@ impl Draw for Scatter {
             .max_light_lines(4)
             .draw()
             .map_err(|e| e.to_string())?;
-        let light = PALETTE[0].mix(0.45);
-        chart
-            .draw_series(sc.all.iter().map(|&p| Circle::new(p, 3, light.filled())))
-            .map_err(|e| e.to_string())?
-            .label(sc.all_label.clone())
-            .legend(move |(x, y)| Circle::new((x + 10, y), 4, light.filled()));
-        let red = PALETTE[1];
+        if sc.categories.is_empty() {
+            let light = PALETTE[0].mix(0.45);
+            chart
+                .draw_series(sc.all.iter().map(|&p| Circle::new(p, 3, light.filled())))
+                .map_err(|e| e.to_string())?
+                .label(sc.all_label.clone())
+                .legend(move |(x, y)| Circle::new((x + 10, y), 4, light.filled()));
+        } else {
+            // the others hollow and light first, so that the front's filled
+            // markers lie on top; one legend entry per category
+            for (i, c) in sc.categories.iter().enumerate() {
+                let colour = category_colour(i);
+                markers(
+                    &mut chart,
+                    marker(i),
+                    &c.rest,
+                    4,
+                    colour.mix(0.7).stroke_width(2),
+                    None,
+                )?;
+            }
+        }
+        let red = if sc.categories.is_empty() {
+            PALETTE[1]
+        } else {
+            RGBColor(60, 60, 60)
+        };
         chart
             .draw_series(LineSeries::new(
                 sc.front.iter().copied(),
@@ -170,9 +277,23 @@ impl Draw for Scatter {
             .map_err(|e| e.to_string())?
             .label(sc.front_label.clone())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], red.stroke_width(3)));
-        chart
-            .draw_series(sc.front.iter().map(|&p| Circle::new(p, 4, red.filled())))
-            .map_err(|e| e.to_string())?;
+        if sc.categories.is_empty() {
+            chart
+                .draw_series(sc.front.iter().map(|&p| Circle::new(p, 4, red.filled())))
+                .map_err(|e| e.to_string())?;
+        } else {
+            for (i, c) in sc.categories.iter().enumerate() {
+                let colour = category_colour(i);
+                markers(
+                    &mut chart,
+                    marker(i),
+                    &c.front,
+                    7,
+                    colour.filled(),
+                    Some(c.label.clone()),
+                )?;
+            }
+        }
         chart
             .configure_series_labels()
             .position(SeriesLabelPosition::UpperRight)
@@ -183,4 +304,10 @@ impl Draw for Scatter {
             .map_err(|e| e.to_string())?;
         Ok(())
     }
+}
+
+/// The colour of category `i` (the palette without its yellow, which is
+/// hard to see on white).
+pub fn category_colour(i: usize) -> RGBColor {
+    PALETTE[i % 7]
 }

@@ -1,4 +1,4 @@
-//! The font, the colours (palette, viridis, the colour bar's range) and
+//! The font, the colours (palette, viridis, the colour scale and bar) and
 //! the titles every figure shares.
 
 use std::sync::Once;
@@ -6,7 +6,7 @@ use std::sync::Once;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::ticks::tick;
+use super::ticks::{log_axis, log_tick, tick};
 
 static FONT: &[u8] = include_bytes!("../../../assets/DejaVuSans.ttf");
 static INIT: Once = Once::new();
@@ -152,91 +152,197 @@ pub(super) fn wrap(s: &str, width: usize) -> Vec<String> {
     lines
 }
 
-/// Colour scaling: linear, or log10 when the values span more than two
-/// decades (and are all positive).
-pub(super) fn colour_scale(values: &[f64]) -> (f64, f64, bool) {
-    let (lo, hi, _) = colour_range(values);
-    if !lo.is_finite() {
-        return (0.0, 1.0, false);
-    }
-    if lo > 0.0 && hi / lo > 100.0 {
-        (lo.log10(), hi.log10(), true)
-    } else if hi > lo {
-        (lo, hi, false)
-    } else {
-        (lo - 0.5, hi + 0.5, false)
-    }
+/// How values map to colours: the decision of every heat map and colour
+/// scatter, made by [`ColourScale::choose`] and named on the colour bar.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ColourScale {
+    /// `lo..hi` is the whole range of the values.
+    Linear { lo: f64, hi: f64 },
+    /// `lo..hi` are the 2nd and 98th percentiles: a few outliers would
+    /// squeeze every other value into one colour. Values beyond take the
+    /// end colours (the colour bar gets triangles at its ends).
+    Clipped { lo: f64, hi: f64 },
+    /// log10 over the whole range (all values positive, their central
+    /// 96 % spanning more than a decade).
+    Log { lo: f64, hi: f64 },
 }
 
-/// The value range the colours span: the whole range, or the 0.5–99.5 %
-/// quantiles when a few outliers (e.g. torque peaks of nearly collapsed
-/// robots) would otherwise squeeze every other cell into one colour.
-/// Returns (lo, hi, clipped); values beyond take the end colours.
-pub fn colour_range(values: &[f64]) -> (f64, f64, bool) {
-    let mut v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
-    if v.is_empty() {
-        return (f64::NAN, f64::NAN, false);
-    }
-    v.sort_by(|a, b| a.total_cmp(b));
-    let (lo, hi) = (v[0], v[v.len() - 1]);
-    if v.len() < 50 {
-        return (lo, hi, false);
-    }
-    let q = |f: f64| v[((v.len() - 1) as f64 * f).round() as usize];
-    let (qlo, qhi) = (q(0.005), q(0.995));
-    let span = |a: f64, b: f64| {
-        if a > 0.0 {
-            (b / a).ln()
-        } else {
-            b - a
+/// The percentiles a clipped scale spans.
+pub const CLIP_PERCENTILES: (f64, f64) = (0.02, 0.98);
+
+impl ColourScale {
+    /// The scale for `values` (non-finite ones are ignored): log when all
+    /// are positive and the 2nd–98th percentiles span more than a decade
+    /// (so that two outliers do not make a log scale of a linear field);
+    /// else clipped to those percentiles when the values beyond them would
+    /// stretch the range by more than a quarter; else linear.
+    pub fn choose(values: &[f64]) -> ColourScale {
+        let mut v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
+        if v.is_empty() {
+            return ColourScale::Linear { lo: 0.0, hi: 1.0 };
         }
-    };
-    let full = span(lo, hi);
-    let inner = span(qlo, qhi);
-    if qhi > qlo && inner > 0.0 && full / inner > 2.0 {
-        (qlo, qhi, true)
-    } else {
-        (lo, hi, false)
+        v.sort_by(|a, b| a.total_cmp(b));
+        let (lo, hi) = (v[0], v[v.len() - 1]);
+        if hi <= lo {
+            return ColourScale::Linear {
+                lo: lo - 0.5,
+                hi: hi + 0.5,
+            };
+        }
+        let q = |f: f64| v[((v.len() - 1) as f64 * f).round() as usize];
+        let (qlo, qhi) = (q(CLIP_PERCENTILES.0), q(CLIP_PERCENTILES.1));
+        if lo > 0.0 && qhi / qlo > 10.0 {
+            return ColourScale::Log { lo, hi };
+        }
+        if qhi > qlo && (hi - lo) / (qhi - qlo) > 1.25 {
+            ColourScale::Clipped { lo: qlo, hi: qhi }
+        } else {
+            ColourScale::Linear { lo, hi }
+        }
+    }
+
+    /// The ends of the colour bar's values.
+    pub fn range(&self) -> (f64, f64) {
+        match *self {
+            ColourScale::Linear { lo, hi }
+            | ColourScale::Clipped { lo, hi }
+            | ColourScale::Log { lo, hi } => (lo, hi),
+        }
+    }
+
+    /// Where `v` falls on the colour bar, in [0, 1] (clamped).
+    pub fn fraction(&self, v: f64) -> f64 {
+        let f = match *self {
+            ColourScale::Linear { lo, hi } | ColourScale::Clipped { lo, hi } => {
+                (v - lo) / (hi - lo)
+            }
+            ColourScale::Log { lo, hi } => {
+                if v > 0.0 {
+                    (v / lo).log10() / (hi / lo).log10()
+                } else {
+                    0.0
+                }
+            }
+        };
+        if f.is_finite() {
+            f.clamp(0.0, 1.0)
+        } else {
+            0.0
+        }
+    }
+
+    /// The colour of `v`.
+    pub fn colour(&self, v: f64) -> RGBColor {
+        viridis(self.fraction(v))
+    }
+
+    /// What the colour bar's label gets appended: the scale, when not
+    /// linear.
+    pub fn label_suffix(&self) -> String {
+        match self {
+            ColourScale::Linear { .. } => String::new(),
+            ColourScale::Clipped { .. } => format!(
+                " — clipped to {}–{} %",
+                (CLIP_PERCENTILES.0 * 100.0).round(),
+                (CLIP_PERCENTILES.1 * 100.0).round()
+            ),
+            ColourScale::Log { .. } => " — log scale".into(),
+        }
+    }
+
+    /// The colour bar's label: `label`, the scale and, when clipped, how
+    /// many values lie beyond each end.
+    pub fn bar_label(&self, label: &str, values: &[f64]) -> String {
+        let mut s = format!("{label}{}", self.label_suffix());
+        if let ColourScale::Clipped { lo, hi } = *self {
+            let above = values.iter().filter(|v| **v > hi).count();
+            let below = values.iter().filter(|v| **v < lo).count();
+            let mut parts = Vec::new();
+            if above > 0 {
+                parts.push(format!("{above} ≥ {}", tick(hi)));
+            }
+            if below > 0 {
+                parts.push(format!("{below} ≤ {}", tick(lo)));
+            }
+            if !parts.is_empty() {
+                s.push_str(&format!(" ({})", parts.join(", ")));
+            }
+        }
+        s
     }
 }
 
+/// The colour bar of `scale`: a log axis with 1-2-5 ticks for a log
+/// scale, triangles in the end colours at both ends for a clipped one.
 pub(super) fn colour_bar<DB: DrawingBackend>(
     bar: &DrawingArea<DB, Shift>,
-    z0: f64,
-    z1: f64,
-    zlog: bool,
+    scale: &ColourScale,
     label: &str,
 ) -> Result<(), String> {
-    let mut cb = ChartBuilder::on(bar)
-        .margin_top(15)
-        .margin_bottom(75)
-        .margin_right(10)
-        .y_label_area_size(90)
-        .build_cartesian_2d(0.0..1.0, z0..z1)
-        .map_err(|e| e.to_string())?;
-    let z_desc = if zlog {
-        format!("log10 {label}")
-    } else {
-        label.to_string()
+    let (z0, z1) = scale.range();
+    let log = matches!(scale, ColourScale::Log { .. });
+    // a clipped bar's triangles take 6 % of its height at either end
+    let ext = match scale {
+        ColourScale::Clipped { .. } => (z1 - z0) * 0.06,
+        _ => 0.0,
     };
-    cb.configure_mesh()
-        .disable_mesh()
-        .disable_x_axis()
-        .y_desc(z_desc)
-        .axis_desc_style((FAMILY, 18))
-        .label_style((FAMILY, 15))
-        .y_label_formatter(&|v| tick(*v))
-        .draw()
-        .map_err(|e| e.to_string())?;
+    let in_range = move |v: f64| v >= z0 - (z1 - z0) * 1e-9 && v <= z1 + (z1 - z0) * 1e-9;
     let steps = 200;
-    cb.draw_series((0..steps).map(|i| {
-        let a = z0 + (z1 - z0) * i as f64 / steps as f64;
-        let b = z0 + (z1 - z0) * (i + 1) as f64 / steps as f64;
-        Rectangle::new(
-            [(0.0, a), (1.0, b)],
-            viridis((i as f64 + 0.5) / steps as f64).filled(),
-        )
-    }))
-    .map_err(|e| e.to_string())?;
+    // the value at fraction f of the bar
+    let at = |f: f64| {
+        if log {
+            z0 * (z1 / z0).powf(f)
+        } else {
+            z0 + (z1 - z0) * f
+        }
+    };
+    with_coords!(false, log, 0.0..1.0, (z0 - ext)..(z1 + ext), |xr, yr| {
+        let mut cb = ChartBuilder::on(bar)
+            .margin_top(15)
+            .margin_bottom(75)
+            .margin_right(10)
+            .y_label_area_size(90)
+            .build_cartesian_2d(xr, yr)
+            .map_err(|e| e.to_string())?;
+        cb.configure_mesh()
+            .disable_mesh()
+            .disable_x_axis()
+            .y_desc(label)
+            .axis_desc_style((FAMILY, 18))
+            .label_style((FAMILY, 15))
+            .y_label_formatter(&|v| {
+                if log {
+                    log_tick(*v)
+                } else if in_range(*v) {
+                    tick(*v)
+                } else {
+                    String::new()
+                }
+            })
+            .draw()
+            .map_err(|e| e.to_string())?;
+        cb.draw_series((0..steps).map(|i| {
+            let a = at(i as f64 / steps as f64);
+            let b = at((i + 1) as f64 / steps as f64);
+            Rectangle::new(
+                [(0.0, a), (1.0, b)],
+                viridis((i as f64 + 0.5) / steps as f64).filled(),
+            )
+        }))
+        .map_err(|e| e.to_string())?;
+        if ext > 0.0 {
+            cb.draw_series([
+                Polygon::new(
+                    vec![(0.0, z1), (1.0, z1), (0.5, z1 + ext)],
+                    viridis(1.0).filled(),
+                ),
+                Polygon::new(
+                    vec![(0.0, z0), (1.0, z0), (0.5, z0 - ext)],
+                    viridis(0.0).filled(),
+                ),
+            ])
+            .map_err(|e| e.to_string())?;
+        }
+    });
     Ok(())
 }

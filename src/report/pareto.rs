@@ -1,0 +1,182 @@
+//! The Pareto figure of a sweep (`pareto.png`): every instance over two
+//! minimised indices with the non-dominated front. When the sweep has a
+//! categorical axis (e.g. `gait.profile` cycloid vs sinusoid, any
+//! non-numeric axis with two or more values), each category gets its own
+//! marker shape and colour, its front points filled and larger, and a
+//! legend entry `gait.profile = cycloid`.
+
+use crate::backend::batch::InstanceResult;
+use crate::model::indices::INDEX_NAMES;
+use crate::model::params::Value;
+use crate::report::plot::{self, Category, Scatter};
+
+/// The columns of `keys` that are categorical: some value is not a
+/// number, and there are two or more distinct values.
+pub fn categorical_columns(keys: &[String], points: &[Vec<Value>]) -> Vec<usize> {
+    (0..keys.len())
+        .filter(|&k| {
+            let mut distinct: Vec<&Value> = Vec::new();
+            let mut numeric = true;
+            for p in points {
+                let Some(v) = p.get(k) else { continue };
+                numeric &= matches!(v, Value::Num(_));
+                if !distinct.contains(&v) {
+                    distinct.push(v);
+                }
+            }
+            !numeric && distinct.len() >= 2
+        })
+        .collect()
+}
+
+/// The Pareto scatter of indices `a` (x) and `b` (y) over `results` (with
+/// their `points` over `keys`), `front` the ids of the non-dominated ones
+/// in the front's order.
+pub fn scatter(
+    keys: &[String],
+    points: &[Vec<Value>],
+    results: &[InstanceResult],
+    front: &[usize],
+    a: usize,
+    b: usize,
+) -> Scatter {
+    let n = results.len();
+    let val = |r: &InstanceResult, k: usize| r.indices.map(|ix| ix.to_array()[k]);
+    let xy = |i: usize| Some((val(&results[i], a)?, val(&results[i], b)?));
+    let all: Vec<(f64, f64)> = (0..n).filter_map(xy).collect();
+    let fr: Vec<(f64, f64)> = front.iter().filter_map(|&i| xy(i)).collect();
+    let n_div = results.iter().filter(|r| r.indices.is_none()).count();
+    // the categories, in the order of their first instance
+    let cols = categorical_columns(keys, points);
+    let mut categories: Vec<(Vec<&Value>, Category, usize)> = Vec::new();
+    if !cols.is_empty() {
+        let on_front: std::collections::HashSet<usize> = front.iter().copied().collect();
+        for (i, p) in points.iter().enumerate().take(n) {
+            let key: Vec<&Value> = cols.iter().filter_map(|&c| p.get(c)).collect();
+            let pos = match categories.iter().position(|c| c.0 == key) {
+                Some(pos) => pos,
+                None => {
+                    let label = cols
+                        .iter()
+                        .zip(&key)
+                        .map(|(&c, v)| format!("{} = {v}", keys[c]))
+                        .collect::<Vec<_>>()
+                        .join(", ");
+                    categories.push((
+                        key,
+                        Category {
+                            label,
+                            rest: Vec::new(),
+                            front: Vec::new(),
+                        },
+                        0,
+                    ));
+                    categories.len() - 1
+                }
+            };
+            let Some(q) = xy(i) else { continue };
+            let c = &mut categories[pos];
+            c.2 += 1;
+            if on_front.contains(&i) {
+                c.1.front.push(q);
+            } else {
+                c.1.rest.push(q);
+            }
+        }
+    }
+    let categories: Vec<Category> = categories
+        .into_iter()
+        .map(|(_, mut c, ok)| {
+            c.label = format!("{}: {} of {ok} on the front", c.label, c.front.len());
+            c
+        })
+        .collect();
+    Scatter {
+        title: format!(
+            "Pareto front: {} against {} (both minimised){}",
+            symbol(INDEX_NAMES[b]),
+            symbol(INDEX_NAMES[a]),
+            if n_div > 0 {
+                format!(" — {n_div} diverged instances not shown")
+            } else {
+                String::new()
+            }
+        ),
+        x_label: plot::index_label(INDEX_NAMES[a]),
+        y_label: plot::index_label(INDEX_NAMES[b]),
+        all,
+        front: fr,
+        all_label: format!("ok instances ({})", n - n_div),
+        front_label: if categories.is_empty() {
+            format!("non-dominated ({})", front.len())
+        } else {
+            format!("non-dominated ({}, filled markers)", front.len())
+        },
+        categories,
+    }
+}
+
+fn symbol(name: &str) -> String {
+    let l = plot::index_label(name);
+    l.split(" (").next().unwrap_or(name).to_string()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::indices::Indices;
+    use crate::model::params::Profile;
+
+    #[test]
+    fn pareto_scatter_names_each_category_in_its_legend() {
+        let keys = vec!["gait.profile".to_string(), "control.kf_low".to_string()];
+        let mut points = Vec::new();
+        let mut results = Vec::new();
+        for (k, prof) in [Profile::Cycloid, Profile::Sinusoid]
+            .into_iter()
+            .enumerate()
+        {
+            for i in 0..12 {
+                let x = i as f64 / 11.0;
+                points.push(vec![Value::Profile(prof), Value::Num(x)]);
+                let mut v = [1.0; 8];
+                v[0] = 300.0 + 100.0 * x + 20.0 * k as f64;
+                v[4] = 0.02 * (1.0 - x) + 0.001 * ((i * 5 % 7) as f64);
+                results.push(InstanceResult::ok(Indices::from_array(v), 0.1));
+            }
+        }
+        results.push(InstanceResult::diverged(0.5, 0.0));
+        points.push(vec![Value::Profile(Profile::Cycloid), Value::Num(0.5)]);
+        assert_eq!(categorical_columns(&keys, &points), vec![0]);
+        let front = crate::sweep::tune::pareto_front(&results, 0, 4);
+        let sc = scatter(&keys, &points, &results, &front, 0, 4);
+        assert_eq!(sc.categories.len(), 2);
+        let n: usize = sc
+            .categories
+            .iter()
+            .map(|c| c.rest.len() + c.front.len())
+            .sum();
+        assert_eq!(n, 24);
+        assert_eq!(
+            sc.categories.iter().map(|c| c.front.len()).sum::<usize>(),
+            front.len()
+        );
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("pareto.png");
+        plot::scatter(&p, &sc).unwrap();
+        assert!(std::fs::metadata(&p).unwrap().len() > 1000);
+        let text = crate::report::plot::tests::svg_text(&p.with_extension("svg"));
+        assert!(text.contains("gait.profile = cycloid"), "{text}");
+        assert!(text.contains("gait.profile = sinusoid"), "{text}");
+        assert!(text.contains("1 diverged instances not shown"), "{text}");
+    }
+
+    #[test]
+    fn numeric_or_single_valued_axes_are_not_categories() {
+        let keys = vec!["gait.profile".to_string(), "control.kf_low".to_string()];
+        let points: Vec<Vec<Value>> = (0..4)
+            .map(|i| vec![Value::Profile(Profile::Cycloid), Value::Num(i as f64)])
+            .collect();
+        assert!(categorical_columns(&keys, &points).is_empty());
+    }
+}
