@@ -91,6 +91,9 @@ pub fn scatter(
             c
         })
         .collect();
+    let x_log = plot::wants_log(all.iter().map(|p| p.0), 30.0);
+    let y_log = plot::wants_log(all.iter().map(|p| p.1), 30.0);
+    let log_note = |log: bool| if log { " — log scale" } else { "" };
     Scatter {
         title: format!(
             "Pareto front: {} against {} (both minimised){}",
@@ -102,8 +105,8 @@ pub fn scatter(
                 String::new()
             }
         ),
-        x_label: plot::index_label(INDEX_NAMES[a]),
-        y_label: plot::index_label(INDEX_NAMES[b]),
+        x_label: format!("{}{}", plot::index_label(INDEX_NAMES[a]), log_note(x_log)),
+        y_label: format!("{}{}", plot::index_label(INDEX_NAMES[b]), log_note(y_log)),
         all,
         front: fr,
         all_label: format!("ok instances ({})", n - n_div),
@@ -113,6 +116,8 @@ pub fn scatter(
             format!("non-dominated ({}, filled markers)", front.len())
         },
         categories,
+        x_log,
+        y_log,
     }
 }
 

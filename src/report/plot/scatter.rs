@@ -27,6 +27,9 @@ pub struct Scatter {
     pub all_label: String,
     pub front_label: String,
     pub categories: Vec<Category>,
+    /// Log axes (all values positive).
+    pub x_log: bool,
+    pub y_log: bool,
 }
 
 /// The points of one category of a [`Scatter`] (e.g. `gait.profile =
@@ -60,16 +63,10 @@ pub fn marker(i: usize) -> Marker {
     M[i % M.len()]
 }
 
-type Chart2d<'a, DB> = ChartContext<
-    'a,
-    DB,
-    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
->;
-
 /// Draws `pts` as `m` markers of radius about `r` (filled or hollow as
 /// `style` says); named in the legend when `label` is given.
-fn markers<'a, DB: DrawingBackend + 'a>(
-    chart: &mut Chart2d<'a, DB>,
+fn markers<'a, DB: DrawingBackend + 'a, CT: CoordTranslate<From = (f64, f64)>>(
+    chart: &mut ChartContext<'a, DB, CT>,
     m: Marker,
     pts: &[(f64, f64)],
     r: i32,
@@ -217,91 +214,95 @@ impl Draw for Scatter {
     fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, Shift>) -> Result<(), String> {
         let sc = self;
         let body = title_area(&root, &sc.title, None)?;
-        let (x0, x1) = extent(sc.all.iter().chain(&sc.front).map(|p| p.0), false);
-        let (y0, y1) = extent(sc.all.iter().chain(&sc.front).map(|p| p.1), false);
-        let (x0, x1) = padded(x0, x1, false);
-        let (y0, y1) = padded(y0, y1, false);
-        let mut chart = ChartBuilder::on(&body)
-            .margin_left(15)
-            .margin_right(30)
-            .margin_top(10)
-            .margin_bottom(10)
-            .x_label_area_size(60)
-            .y_label_area_size(95)
-            .build_cartesian_2d(x0..x1, y0..y1)
-            .map_err(|e| e.to_string())?;
-        chart
-            .configure_mesh()
-            .x_desc(sc.x_label.as_str())
-            .y_desc(sc.y_label.as_str())
-            .axis_desc_style((FAMILY, 20))
-            .label_style((FAMILY, 16))
-            .x_label_formatter(&|v| tick(*v))
-            .y_label_formatter(&|v| tick(*v))
-            .light_line_style(RGBColor(238, 238, 238))
-            .max_light_lines(4)
-            .draw()
-            .map_err(|e| e.to_string())?;
-        if sc.categories.is_empty() {
-            let light = PALETTE[0].mix(0.45);
-            chart
-                .draw_series(sc.all.iter().map(|&p| Circle::new(p, 3, light.filled())))
-                .map_err(|e| e.to_string())?
-                .label(sc.all_label.clone())
-                .legend(move |(x, y)| Circle::new((x + 10, y), 4, light.filled()));
-        } else {
-            // the others hollow and light first, so that the front's filled
-            // markers lie on top; one legend entry per category
-            for (i, c) in sc.categories.iter().enumerate() {
-                let colour = category_colour(i);
-                markers(
-                    &mut chart,
-                    marker(i),
-                    &c.rest,
-                    4,
-                    colour.mix(0.7).stroke_width(2),
-                    None,
-                )?;
-            }
-        }
-        let red = if sc.categories.is_empty() {
-            PALETTE[1]
-        } else {
-            RGBColor(60, 60, 60)
-        };
-        chart
-            .draw_series(LineSeries::new(
-                sc.front.iter().copied(),
-                red.stroke_width(2),
-            ))
-            .map_err(|e| e.to_string())?
-            .label(sc.front_label.clone())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], red.stroke_width(3)));
-        if sc.categories.is_empty() {
-            chart
-                .draw_series(sc.front.iter().map(|&p| Circle::new(p, 4, red.filled())))
+        let (x0, x1) = extent(sc.all.iter().chain(&sc.front).map(|p| p.0), sc.x_log);
+        let (y0, y1) = extent(sc.all.iter().chain(&sc.front).map(|p| p.1), sc.y_log);
+        let (x0, x1) = padded(x0, x1, sc.x_log);
+        let (y0, y1) = padded(y0, y1, sc.y_log);
+        with_coords!(sc.x_log, sc.y_log, x0..x1, y0..y1, |xr, yr| {
+            let mut chart = ChartBuilder::on(&body)
+                .margin_left(15)
+                .margin_right(30)
+                .margin_top(10)
+                .margin_bottom(10)
+                .x_label_area_size(60)
+                .y_label_area_size(95)
+                .build_cartesian_2d(xr, yr)
                 .map_err(|e| e.to_string())?;
-        } else {
-            for (i, c) in sc.categories.iter().enumerate() {
-                let colour = category_colour(i);
-                markers(
-                    &mut chart,
-                    marker(i),
-                    &c.front,
-                    7,
-                    colour.filled(),
-                    Some(c.label.clone()),
-                )?;
+            chart
+                .configure_mesh()
+                .x_desc(sc.x_label.as_str())
+                .y_desc(sc.y_label.as_str())
+                .axis_desc_style((FAMILY, 20))
+                .label_style((FAMILY, 16))
+                .x_label_formatter(&|v| if sc.x_log { log_tick(*v) } else { tick(*v) })
+                .y_label_formatter(&|v| if sc.y_log { log_tick(*v) } else { tick(*v) })
+                .light_line_style(RGBColor(238, 238, 238))
+                .max_light_lines(4)
+                .draw()
+                .map_err(|e| e.to_string())?;
+            if sc.categories.is_empty() {
+                let light = PALETTE[0].mix(0.45);
+                chart
+                    .draw_series(sc.all.iter().map(|&p| Circle::new(p, 3, light.filled())))
+                    .map_err(|e| e.to_string())?
+                    .label(sc.all_label.clone())
+                    .legend(move |(x, y)| Circle::new((x + 10, y), 4, light.filled()));
+            } else {
+                // the others hollow and light first, so that the front's filled
+                // markers lie on top; one legend entry per category
+                for (i, c) in sc.categories.iter().enumerate() {
+                    let colour = category_colour(i);
+                    markers(
+                        &mut chart,
+                        marker(i),
+                        &c.rest,
+                        4,
+                        colour.mix(0.7).stroke_width(2),
+                        None,
+                    )?;
+                }
             }
-        }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(120, 120, 120))
-            .label_font((FAMILY, 16))
-            .draw()
-            .map_err(|e| e.to_string())?;
+            let red = if sc.categories.is_empty() {
+                PALETTE[1]
+            } else {
+                RGBColor(60, 60, 60)
+            };
+            chart
+                .draw_series(LineSeries::new(
+                    sc.front.iter().copied(),
+                    red.stroke_width(2),
+                ))
+                .map_err(|e| e.to_string())?
+                .label(sc.front_label.clone())
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], red.stroke_width(3))
+                });
+            if sc.categories.is_empty() {
+                chart
+                    .draw_series(sc.front.iter().map(|&p| Circle::new(p, 4, red.filled())))
+                    .map_err(|e| e.to_string())?;
+            } else {
+                for (i, c) in sc.categories.iter().enumerate() {
+                    let colour = category_colour(i);
+                    markers(
+                        &mut chart,
+                        marker(i),
+                        &c.front,
+                        7,
+                        colour.filled(),
+                        Some(c.label.clone()),
+                    )?;
+                }
+            }
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::UpperRight)
+                .background_style(WHITE.mix(0.85))
+                .border_style(RGBColor(120, 120, 120))
+                .label_font((FAMILY, 16))
+                .draw()
+                .map_err(|e| e.to_string())?;
+        });
         Ok(())
     }
 }
