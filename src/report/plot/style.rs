@@ -259,10 +259,10 @@ impl ColourScale {
             let below = values.iter().filter(|v| **v < lo).count();
             let mut parts = Vec::new();
             if above > 0 {
-                parts.push(format!("{above} ≥ {}", tick(hi)));
+                parts.push(format!("{above} ≥ {}", tick(sig3(hi))));
             }
             if below > 0 {
-                parts.push(format!("{below} ≤ {}", tick(lo)));
+                parts.push(format!("{below} ≤ {}", tick(sig3(lo))));
             }
             if !parts.is_empty() {
                 s.push_str(&format!(" ({})", parts.join(", ")));
@@ -270,6 +270,15 @@ impl ColourScale {
         }
         s
     }
+}
+
+/// `v` rounded to 3 significant digits (for labels).
+fn sig3(v: f64) -> f64 {
+    if v == 0.0 || !v.is_finite() {
+        return v;
+    }
+    let m = 10f64.powi(2 - v.abs().log10().floor() as i32);
+    (v * m).round() / m
 }
 
 /// The colour bar of `scale`: a log axis with 1-2-5 ticks for a log

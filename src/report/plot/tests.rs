@@ -109,7 +109,10 @@ fn colour_scale_clips_two_outliers_among_300_to_600() {
         label.starts_with("E_av (J/m) — clipped to 2–98 % ("),
         "{label}"
     );
-    assert!(label.contains(&format!(" ≥ {}", tick(hi))), "{label}");
+    assert!(
+        label.contains(&format!("4 ≥ {}", tick(hi.round()))),
+        "{label}"
+    );
 }
 
 #[test]
