@@ -1,14 +1,9 @@
 //! The per-lane constants of a block of instances, derived from their
 //! `Params` once per run (the CPU twin of the GPU's `GpuParams`).
 
-use super::lanes::{Lanes, E, M, V, W};
-use super::math::{atan2, sincos, sincos_quarter};
-use crate::backend::batch::Status;
-use crate::model::gait::{desired_foot, desired_hip, phase};
-use crate::model::indices::IndexSums;
-use crate::model::params::Windows;
-use crate::model::params::{Params, Profile, SimSettings};
-use crate::model::state::desired_joints;
+use super::lanes::{Lanes, E, M, W};
+use crate::model::gait::phase;
+use crate::model::params::{Params, Profile};
 use crate::model::{G, N_LEGS};
 
 /// Whether legs 0, 2, 4 share one phase and 1, 3, 5 another (β = ½).

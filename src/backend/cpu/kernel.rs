@@ -21,10 +21,10 @@ use super::block_params::BlockParams;
 use super::lanes::{Lanes, E, M, V, W};
 use super::math::{atan2, sincos, sincos_quarter};
 use crate::backend::batch::Status;
-use crate::model::gait::{desired_foot, desired_hip, phase};
+use crate::model::gait::{desired_foot, desired_hip};
 use crate::model::indices::IndexSums;
 use crate::model::params::Windows;
-use crate::model::params::{Params, Profile, SimSettings};
+use crate::model::params::{Params, SimSettings};
 use crate::model::state::desired_joints;
 use crate::model::{G, N_LEGS};
 
