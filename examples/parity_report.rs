@@ -20,6 +20,7 @@ fn main() {
         other => panic!("unknown backend {other}: cpu, gpu or gpu-f64"),
     };
     let opts = BackendOptions {
+        stop: None,
         precision,
         ..Default::default()
     };

@@ -99,11 +99,12 @@ struct Control {
     first_contact: u32,
 }
 
-// Sums (value = sum + lo): 0 energy, 1 torque², 2 hip force², 3 + 4·i + c the
-// squared errors of leg i, c in [x_H, y_H, x_F, y_F].
+// Sums (value = sum + lo) at the slots of model::indices, prepended by the
+// host: ACC_ENERGY, ACC_TORQUE, ACC_HIP_FORCE, then at ACC_ERR + 4·i + c the
+// squared errors of leg i, c in [x_H, y_H, x_F, y_F]; N_ACC slots in all.
 struct Acc {
-    sum: array<real, 27>,
-    lo: array<real, 27>,
+    sum: array<real, N_ACC>,
+    lo: array<real, N_ACC>,
     tau_peak: real,
     // the lowest hip or knee height over the states after every update
     min_clear: real,
@@ -123,25 +124,10 @@ struct Globals {
 @group(0) @binding(4) var<storage, read_write> accs: array<Acc>;
 
 const G: real = 9.81;
-const PI: real = 3.141592653589793;
-const TWO_PI: real = 6.283185307179586;
 
 // ------------------------------------------------------ compensated sums
 
-// (hi, lo) + x as a new (hi, lo) (Fast2Sum; `one` keeps the compensation
-// from being folded away)
-fn comp_add(hi: real, lo: real, x: real) -> vec2<real> {
-    let y = x + lo;
-    let t = hi + y;
-    return vec2<real>(t, y - (t * one - hi));
-}
-
-// a + b as (sum, its rounding error) (TwoSum; `one` as in comp_add)
-fn two_sum(a: real, b: real) -> vec2<real> {
-    let t = a + b;
-    let bb = t * one - a;
-    return vec2<real>(t, (a - (t * one - bb)) + (b - bb));
-}
+// (comp_add and two_sum, the compensated sums, are in shaders/trig.wgsl)
 
 // acc.sum[n] + acc.lo[n] += x
 fn acc_add(acc: ptr<function, Acc>, n: u32, x: real) {
@@ -356,10 +342,10 @@ fn leg(i: u32, p: Params, phi: real, f: real, k: u32, eval: bool, fh: vec2<real>
         let e1 = p.body_height - yh;
         let e2 = rx - fxr;
         let e3 = yfd - fy;
-        acc_add(acc, 3u + o, e0 * e0);
-        acc_add(acc, 4u + o, e1 * e1);
-        acc_add(acc, 5u + o, e2 * e2);
-        acc_add(acc, 6u + o, e3 * e3);
+        acc_add(acc, ACC_ERR + o, e0 * e0);
+        acc_add(acc, ACC_ERR + 1u + o, e1 * e1);
+        acc_add(acc, ACC_ERR + 2u + o, e2 * e2);
+        acc_add(acc, ACC_ERR + 3u + o, e3 * e3);
     }
 
     // 5. dynamics: H = [[M·I2, B], [Bᵀ, C]], solved by the Schur
@@ -501,9 +487,9 @@ fn step_chunk(@builtin(global_invocation_id) gid: vec3<u32>) {
             | select(0u, 16u, l4.contact) | select(0u, 32u, l5.contact);
         if eval {
             let dt = p.dt;
-            acc_add(&acc, 0u, (((((l0.energy + l1.energy) + l2.energy) + l3.energy) + l4.energy) + l5.energy) * dt);
-            acc_add(&acc, 1u, (((((l0.torque_sq + l1.torque_sq) + l2.torque_sq) + l3.torque_sq) + l4.torque_sq) + l5.torque_sq) * dt);
-            acc_add(&acc, 2u, (((((l0.force_sq + l1.force_sq) + l2.force_sq) + l3.force_sq) + l4.force_sq) + l5.force_sq) * dt);
+            acc_add(&acc, ACC_ENERGY, (((((l0.energy + l1.energy) + l2.energy) + l3.energy) + l4.energy) + l5.energy) * dt);
+            acc_add(&acc, ACC_TORQUE, (((((l0.torque_sq + l1.torque_sq) + l2.torque_sq) + l3.torque_sq) + l4.torque_sq) + l5.torque_sq) * dt);
+            acc_add(&acc, ACC_HIP_FORCE, (((((l0.force_sq + l1.force_sq) + l2.force_sq) + l3.force_sq) + l4.force_sq) + l5.force_sq) * dt);
         }
         ctl.k = k + 1u;
         if !(l0.sane && l1.sane && l2.sane && l3.sane && l4.sane && l5.sane) {

@@ -1,9 +1,13 @@
 // The polynomial trigonometry of the hexapod kernel (p_sin, p_cos,
-// p_sincos2, p_atan, p_atan2, p_acos) and the `one` that hides identities
-// from the compiler. Needs the precision prelude of src/backend/gpu/kernel.rs
+// p_sincos2, p_atan, p_atan2, p_acos), the compensated sums it and the
+// kernel use (comp_add, two_sum) and the `one` that hides identities from
+// the compiler. Needs the precision prelude of src/backend/gpu/kernel.rs
 // (`real`, PIO2_1..3); prepended to shaders/hexapod.wgsl, validated alone by
 // naga in kernel.rs's tests, and its functions tested against their Rust
 // twins in gpu/helper_tests.rs.
+
+const PI: real = 3.141592653589793;
+const TWO_PI: real = 6.283185307179586;
 
 // 1.0, read from the uniform buffer (hides the identity from the compiler)
 var<private> one: real;
@@ -168,3 +172,19 @@ fn p_acos(x: real) -> real {
     return p_atan2(sqrt((1.0 - x) * (1.0 + x)), x);
 }
 
+// ------------------------------------------------------ compensated sums
+
+// (hi, lo) + x as a new (hi, lo) (Fast2Sum; `one` keeps the compensation
+// from being folded away)
+fn comp_add(hi: real, lo: real, x: real) -> vec2<real> {
+    let y = x + lo;
+    let t = hi + y;
+    return vec2<real>(t, y - (t * one - hi));
+}
+
+// a + b as (sum, its rounding error) (TwoSum; `one` as in comp_add)
+fn two_sum(a: real, b: real) -> vec2<real> {
+    let t = a + b;
+    let bb = t * one - a;
+    return vec2<real>(t, (a - (t * one - bb)) + (b - bb));
+}

@@ -59,6 +59,10 @@ pub enum SimError {
     Unavailable(String),
     #[error("I/O: {0}")]
     Io(#[from] std::io::Error),
+    /// The caller's stop flag was set (Ctrl-C): the run ended at a wait,
+    /// its results dropped.
+    #[error("stopped at the request of the caller")]
+    Stopped,
 }
 
 /// An integrity refusal: the output folder is in use, or holds something

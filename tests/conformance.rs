@@ -90,6 +90,7 @@ macro_rules! conformance_suite {
 /// failure under CI=true) when there is none.
 fn gpu_backend(precision: hexsweep::backend::options::Precision) -> Option<Box<dyn Backend>> {
     let opts = hexsweep::backend::options::BackendOptions {
+        stop: None,
         precision,
         ..Default::default()
     };

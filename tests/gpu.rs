@@ -12,6 +12,7 @@ use hexsweep::model::params::{Params, SimSettings};
 
 fn gpu(precision: Precision, options: GpuOptions) -> Option<GpuBackend> {
     let opts = BackendOptions {
+        stop: None,
         precision,
         ..Default::default()
     };
@@ -146,6 +147,7 @@ fn f64_is_refused_clearly_where_the_adapter_lacks_it() {
         return;
     };
     let opts = BackendOptions {
+        stop: None,
         precision: Precision::F64,
         adapter: Some(a.index),
         ..Default::default()

@@ -43,6 +43,7 @@ pub(crate) fn select(choice: &str, precision: &str, threads: usize) -> PyResult<
         }
     };
     let opts = BackendOptions {
+        stop: None,
         threads,
         precision,
         adapter: None,

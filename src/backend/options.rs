@@ -20,4 +20,7 @@ pub struct BackendOptions {
     pub precision: Precision,
     /// GPU adapter index (as listed by `hexsweep info`); None: the best.
     pub adapter: Option<usize>,
+    /// Set (by Ctrl-C) to stop: the GPU engine answers it at its waits
+    /// (`SimError::Stopped`), the chunked run between chunks.
+    pub stop: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
 }

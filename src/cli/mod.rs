@@ -147,6 +147,7 @@ impl EngineArgs {
             threads: self.threads,
             precision: self.precision,
             adapter: self.adapter,
+            stop: Some(stop_flag()),
         }
     }
 
@@ -167,6 +168,15 @@ impl EngineArgs {
         }
         Ok(())
     }
+}
+
+/// The process's stop flag: set by the Ctrl-C handler of a sweep
+/// (`sweep::install_stop_flag`), answered by the chunked run between chunks
+/// and by the GPU engine at its waits.
+pub fn stop_flag() -> std::sync::Arc<std::sync::atomic::AtomicBool> {
+    static STOP: std::sync::OnceLock<std::sync::Arc<std::sync::atomic::AtomicBool>> =
+        std::sync::OnceLock::new();
+    STOP.get_or_init(Default::default).clone()
 }
 
 /// The result of a command: its error is the library's one error type,

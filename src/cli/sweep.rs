@@ -206,7 +206,7 @@ pub fn cmd_sweep(a: SweepArgs) -> Result<()> {
             chunk: a.chunk.map(|c| c as usize),
             shard,
             fallback: fallback.as_ref().map(|f| f as &dyn hexsweep::Backend),
-            stop: Some(stop),
+            stop: Some(&*stop),
             step_samples: if a.no_step_check {
                 0
             } else {
@@ -263,16 +263,17 @@ pub fn cmd_sweep(a: SweepArgs) -> Result<()> {
 
 /// The flag Ctrl-C sets: a sweep stops cleanly after its current chunk; a
 /// second Ctrl-C ends the process at once (the last durable chunk stays).
-pub fn install_stop_flag() -> &'static std::sync::atomic::AtomicBool {
-    use std::sync::atomic::{AtomicBool, Ordering};
-    static STOP: AtomicBool = AtomicBool::new(false);
-    let _ = ctrlc::set_handler(|| {
-        if STOP.swap(true, Ordering::SeqCst) {
+pub fn install_stop_flag() -> std::sync::Arc<std::sync::atomic::AtomicBool> {
+    use std::sync::atomic::Ordering;
+    let stop = super::stop_flag();
+    let flag = stop.clone();
+    let _ = ctrlc::set_handler(move || {
+        if flag.swap(true, Ordering::SeqCst) {
             std::process::exit(130);
         }
-        eprintln!("\nstopping after the current chunk (Ctrl-C again to stop now)");
+        eprintln!("\nstopping after the current chunk, or at the GPU engine's next wait (Ctrl-C again to stop now)");
     });
-    &STOP
+    stop
 }
 
 /// Above `CONFIRM_INSTANCE_STEPS`, states the estimated time on the chosen

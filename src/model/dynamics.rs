@@ -9,7 +9,9 @@ use nalgebra::{Matrix4, Vector4};
 use super::{G, N_LEGS};
 use crate::model::params::Params;
 
-/// The mass properties of one leg with its hip segment.
+/// The mass properties of one leg with its hip segment: the derived
+/// constants every backend consumes (the reference here, the CPU engine's
+/// `BlockParams`, the GPU engine's `GpuParams`), computed in one place.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LegInertia {
     pub a: f64,

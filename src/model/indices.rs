@@ -116,6 +116,18 @@ pub fn index_label(name: &str) -> String {
     }
 }
 
+/// The accumulator slots every backend sums into, in one place: Σ|τ_m·θ̇|·Δt,
+/// Σ τ_m²·Δt, Σ |F_RH|²·Δt, then the squared errors of leg i, coordinate c in
+/// [x_H, y_H, x_F, y_F], at `ACC_ERR + 4·i + c`. The CPU kernel indexes its
+/// partial sums by them, the GPU layout sizes its `Acc` by `N_ACC`, and the
+/// WGSL receives them as constants (`gpu::kernel::source`).
+pub const ACC_ENERGY: usize = 0;
+pub const ACC_TORQUE: usize = 1;
+pub const ACC_HIP_FORCE: usize = 2;
+pub const ACC_ERR: usize = 3;
+/// The number of accumulator slots.
+pub const N_ACC: usize = ACC_ERR + 4 * N_LEGS;
+
 /// The running sums of docs/MODEL.md §9, before normalisation. Every
 /// backend reduces its accumulators to this, and `finish` turns it into the
 /// indices in f64, so that normalisation is identical everywhere.

@@ -493,6 +493,8 @@ impl ChunkedRun<'_> {
             let sub = Batch::new(batch.sim.clone(), batch.instances[done..end].to_vec());
             let results = match active.run(&sub, progress) {
                 Ok(r) => r,
+                // Ctrl-C answered inside the chunk: it is done again on --resume
+                Err(SimError::Stopped) => return Ok(Outcome::Interrupted { done, total }),
                 Err(e) => match fallback {
                     Some(fb) if !std::ptr::addr_eq(active, fb) => {
                         eprintln!(

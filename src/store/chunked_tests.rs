@@ -319,3 +319,50 @@ fn engine_identity_drops_the_thread_count() {
         "reference (f64, nalgebra)"
     );
 }
+
+/// A backend that answers a stop flag inside its run, as the GPU engine
+/// does at its waits.
+struct StopsInside;
+impl Backend for StopsInside {
+    // the same engine as `Fake`, so that the resume below is not a mix
+    fn describe(&self) -> String {
+        "fake".into()
+    }
+    fn run(&self, _batch: &Batch, _p: Progress) -> Result<Vec<InstanceResult>, SimError> {
+        Err(SimError::Stopped)
+    }
+}
+
+#[test]
+fn a_stop_answered_inside_a_chunk_interrupts_and_never_falls_back() {
+    let dir = tempfile::tempdir().unwrap();
+    let fb = Fake {
+        fail_after: None,
+        calls: AtomicUsize::new(0),
+    };
+    let out = run(
+        dir.path(),
+        &StopsInside,
+        Some(&fb),
+        false,
+        &AtomicBool::new(false),
+    )
+    .unwrap();
+    assert_eq!(out, Outcome::Interrupted { done: 0, total: 10 });
+    assert_eq!(
+        fb.calls.load(Ordering::SeqCst),
+        0,
+        "the fallback ran after a stop"
+    );
+    assert!(!dir.path().join(RESULTS).exists());
+    // the interrupted run resumes to completion
+    let b = Fake {
+        fail_after: None,
+        calls: AtomicUsize::new(0),
+    };
+    let out = run(dir.path(), &b, None, true, &AtomicBool::new(false)).unwrap();
+    assert!(
+        matches!(out, Outcome::Complete { computed: 10, .. }),
+        "{out:?}"
+    );
+}

@@ -2,6 +2,7 @@
 //! `Params` once per run (the CPU twin of the GPU's `GpuParams`).
 
 use super::lanes::{Lanes, E, M, W};
+use crate::model::dynamics::LegInertia;
 use crate::model::gait::phase;
 use crate::model::params::{Params, Profile};
 use crate::model::{G, N_LEGS};
@@ -87,13 +88,14 @@ impl BlockParams {
     pub fn new(ps: &[&Params], dt: f64) -> Self {
         assert_eq!(ps.len(), W);
         let l = |f: &dyn Fn(&Params) -> f64| lanes_of(ps, f);
-        let mt = |p: &Params| p.body_mass / N_LEGS as f64 + p.m1 + p.m2;
+        // the mass properties of the model (m_h + M1 + M2, I1, I2)
+        let mt = |p: &Params| LegInertia::new(p).m_total;
         let ka = |p: &Params| p.m1 * p.l1 / 2.0 + p.m2 * p.l1;
         let kb = |p: &Params| p.m2 * p.l2 / 2.0;
-        let i2 = |p: &Params| p.m2 * p.l2 * p.l2 / 12.0;
+        let i2 = |p: &Params| LegInertia::new(p).i2;
         // H11 = h11c + kab·c2, H12 = h12c + kab/2·c2, H22 = h12c
         let h11c = |p: &Params| {
-            p.m1 * p.l1 * p.l1 / 12.0
+            LegInertia::new(p).i1
                 + p.m1 * p.l1 * p.l1 / 4.0
                 + i2(p)
                 + p.m2 * (p.l1 * p.l1 + p.l2 * p.l2 / 4.0)

@@ -31,12 +31,11 @@ use crate::model::{G, N_LEGS};
 /// Steps per accumulation block (and between progress reports).
 pub const CHUNK: u64 = 256;
 
-/// Accumulator slots: energy, torque², hip force², then err² [leg][4].
-const A_ENERGY: usize = 0;
-const A_TORQUE: usize = 1;
-const A_HIP: usize = 2;
-const A_ERR: usize = 3;
-const N_ACC: usize = A_ERR + 4 * N_LEGS;
+// Accumulator slots: energy, torque², hip force², then err² [leg][4]
+// (model::indices, shared with the GPU engine).
+use crate::model::indices::{
+    ACC_ENERGY as A_ENERGY, ACC_ERR as A_ERR, ACC_HIP_FORCE as A_HIP, ACC_TORQUE as A_TORQUE, N_ACC,
+};
 
 /// frac(k·Δt/T) per lane: the phase of the cycle at t_k = k·Δt, from the
 /// integer k in f64 (exact k, one rounding of Δt/T and of the product), so

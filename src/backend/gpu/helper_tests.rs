@@ -20,6 +20,7 @@ use crate::model::params::{Params, Profile};
 /// A device in `precision`, or None (skipping) when there is none.
 fn context(precision: Precision) -> Option<GpuContext> {
     let opts = BackendOptions {
+        stop: None,
         precision,
         ..Default::default()
     };

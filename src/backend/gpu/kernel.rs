@@ -60,9 +60,28 @@ pub fn prelude(precision: Precision) -> String {
     )
 }
 
-/// The complete WGSL source of the kernel in `precision`.
+/// The accumulator slots of `model::indices` as WGSL constants.
+pub fn accumulator_slots() -> String {
+    use crate::model::indices::{ACC_ENERGY, ACC_ERR, ACC_HIP_FORCE, ACC_TORQUE, N_ACC};
+    format!(
+        "const ACC_ENERGY: u32 = {ACC_ENERGY}u;\n\
+         const ACC_TORQUE: u32 = {ACC_TORQUE}u;\n\
+         const ACC_HIP_FORCE: u32 = {ACC_HIP_FORCE}u;\n\
+         const ACC_ERR: u32 = {ACC_ERR}u;\n\
+         const N_ACC: u32 = {N_ACC}u;\n"
+    )
+}
+
+/// The complete WGSL source of the kernel in `precision`: the precision
+/// prelude, the accumulator slots, the trigonometry and the kernel.
 pub fn source(precision: Precision) -> String {
-    format!("{}\n{}\n{}", prelude(precision), TRIG_WGSL, HEXAPOD_WGSL)
+    format!(
+        "{}\n{}\n{}\n{}",
+        prelude(precision),
+        accumulator_slots(),
+        TRIG_WGSL,
+        HEXAPOD_WGSL
+    )
 }
 
 /// The compiled pipelines of one precision on one device.
@@ -388,7 +407,7 @@ pub fn run_sub_batch<R: Real>(
             });
         }
         if stop() {
-            return Err(SimError::Gpu("stopped at the request of the caller".into()));
+            return Err(SimError::Stopped);
         }
     }
 }

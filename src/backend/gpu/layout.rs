@@ -7,6 +7,7 @@
 
 use bytemuck::{Pod, Zeroable};
 
+use crate::model::dynamics::LegInertia;
 use crate::model::gait::{hip_offset, phase};
 use crate::model::params::{Params, Profile};
 use crate::model::N_LEGS;
@@ -102,7 +103,7 @@ pub struct GpuAcc<R> {
 }
 
 /// Number of compensated sums: energy, torque², hip force², 6 × 4 errors.
-pub const N_SUMS: usize = 3 + 4 * N_LEGS;
+pub const N_SUMS: usize = crate::model::indices::N_ACC;
 
 /// WGSL `Control`: windows, step counter, status and contact flags.
 #[repr(C)]
@@ -186,14 +187,15 @@ impl<R: Real> GpuParams<R> {
         let f = R::from_f64;
         let t = p.cycle_time();
         let [r0, r1, r2] = split_ratio(dt / t);
+        let inertia = LegInertia::new(p);
         GpuParams {
             l1: f(p.l1),
             l2: f(p.l2),
             m1: f(p.m1),
             m2: f(p.m2),
-            m_total: f(p.body_mass / N_LEGS as f64 + p.m1 + p.m2),
-            i1: f(p.m1 * p.l1 * p.l1 / 12.0),
-            i2: f(p.m2 * p.l2 * p.l2 / 12.0),
+            m_total: f(inertia.m_total),
+            i1: f(inertia.i1),
+            i2: f(inertia.i2),
             body_kx: f(p.body_kx),
             body_ky: f(p.body_ky),
             body_bx: f(p.body_bx),

@@ -68,6 +68,16 @@ pub struct GpuOptions {
     pub stop: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
 }
 
+impl GpuOptions {
+    /// The defaults, with the stop flag of the backend options.
+    pub fn stopping_on(opts: &BackendOptions) -> Self {
+        GpuOptions {
+            stop: opts.stop.clone(),
+            ..GpuOptions::default()
+        }
+    }
+}
+
 impl Default for GpuOptions {
     fn default() -> Self {
         GpuOptions {
@@ -251,13 +261,13 @@ impl GpuBackend {
     /// its index in `list_adapters`; otherwise the best (hardware first,
     /// one offering SHADER_F64 when f64 is asked for).
     pub fn new(opts: &BackendOptions) -> Result<Self, SimError> {
-        Self::with_options(opts, GpuOptions::default(), false)
+        Self::with_options(opts, GpuOptions::stopping_on(opts), false)
     }
 
     /// Like `new`, but refuses software adapters (device type Cpu), for
     /// `--backend auto`.
     pub fn new_hardware(opts: &BackendOptions) -> Result<Self, SimError> {
-        Self::with_options(opts, GpuOptions::default(), true)
+        Self::with_options(opts, GpuOptions::stopping_on(opts), true)
     }
 
     /// `new` (or `new_hardware` when `hardware_only`) with engine options.
