@@ -12,9 +12,7 @@ use common::{run_hexsweep as run, stderr_of as stderr};
 const FAST: &str = "[sim]\ndt = 1e-4\nwarmup_cycles = 0.5\neval_cycles = 0.5\n";
 
 fn write(dir: &Path, name: &str, text: &str) -> String {
-    let p = dir.join(name);
-    std::fs::write(&p, text).unwrap();
-    p.display().to_string()
+    common::write_file(dir, name, text).display().to_string()
 }
 
 #[test]

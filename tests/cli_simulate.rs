@@ -1,20 +1,16 @@
 //! `hexsweep simulate` through the real binary.
 
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Output;
+
+mod common;
 
 fn hexsweep(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_hexsweep"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("run hexsweep")
+    common::run_as_given(args)
 }
 
 fn write_config(dir: &Path, name: &str, text: &str) -> String {
-    let p = dir.join(name);
-    std::fs::write(&p, text).unwrap();
-    p.display().to_string()
+    common::write_file(dir, name, text).display().to_string()
 }
 
 const FAST: [&str; 6] = [

@@ -2,25 +2,19 @@
 //! tiny sweeps with the reference backend at dt = 1e-4.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
-const BIN: &str = env!("CARGO_BIN_EXE_hexsweep");
+mod common;
 
 /// Global settings of every test config: coarse and short.
 const FAST: &str = "[sim]\ndt = 1e-4\nwarmup_cycles = 0.5\neval_cycles = 0.5\n";
 
 fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
-    let p = dir.join(name);
-    std::fs::write(&p, text).unwrap();
-    p
+    common::write_file(dir, name, text)
 }
 
 fn run(args: &[&str]) -> Output {
-    Command::new(BIN)
-        .args(args)
-        .env("HEXSWEEP_NO_PROGRESS", "1")
-        .output()
-        .expect("run hexsweep")
+    common::run_as_given(args)
 }
 
 fn ok(out: &Output) {

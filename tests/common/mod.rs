@@ -450,3 +450,20 @@ pub fn names_in(dir: &std::path::Path) -> Vec<String> {
     v.sort();
     v
 }
+
+/// Writes `text` to `dir/name` and returns the path (a config, a points CSV).
+pub fn write_file(dir: &std::path::Path, name: &str, text: &str) -> std::path::PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// Runs the binary with `args` exactly as given (no `--no-step-check`),
+/// from the repository root.
+pub fn run_as_given(args: &[&str]) -> std::process::Output {
+    hexsweep()
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("run hexsweep")
+}
