@@ -183,7 +183,7 @@ fn ctrl_c_stops_after_the_current_chunk() {
         .as_u64()
         .unwrap();
     assert!(
-        done < 24 && done % 2 == 0,
+        done < 24 && done.is_multiple_of(2),
         "stopped at a chunk boundary: {done}"
     );
     let o = run(

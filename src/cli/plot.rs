@@ -24,8 +24,7 @@ pub fn cmd_plot(
             return Err(hexsweep::Error::Input {
                 path: target.join(f).display().to_string(),
                 message: "exists: plot --out does not replace plots without --force".into(),
-            }
-            .into());
+            });
         }
     }
     let files = hexsweep::report::sweep_plots::replot_into(&dir, &target, map, fix)?;

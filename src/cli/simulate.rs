@@ -63,15 +63,13 @@ pub fn cmd_simulate(a: SimulateArgs) -> Result<()> {
             return Err(hexsweep::Error::Input {
                 path: path.display().to_string(),
                 message: "exists: --trace does not replace a file without --force".into(),
-            }
-            .into());
+            });
         }
         if path.is_dir() {
             return Err(hexsweep::Error::Input {
                 path: path.display().to_string(),
                 message: "is a directory, not a trace file".into(),
-            }
-            .into());
+            });
         }
     }
     if let Some(w) =

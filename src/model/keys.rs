@@ -42,6 +42,8 @@ pub enum Rule {
 
 impl Rule {
     /// The complaint about `v`, or `None` when it satisfies the rule.
+    // `!(v > 0.0)` on purpose: NaN fails every rule
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
     pub fn check(self, v: f64) -> Option<&'static str> {
         if !v.is_finite() {
             return Some("must be finite");

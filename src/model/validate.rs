@@ -7,8 +7,6 @@ use crate::error::ConfigError;
 use super::keys::{Slot, KEYS};
 use super::params::{Params, SimSettings, StepSettings};
 
-/// A configuration error naming the file, the key and the value.
-
 /// Validates the global settings (`sim.dt`, the cycle counts) by their rules.
 pub fn validate_sim(sim: &SimSettings, file: &str) -> Result<(), ConfigError> {
     for k in KEYS {
@@ -62,7 +60,7 @@ pub fn validate_params(
         if let Slot::Param(f) = k.slot {
             let v = *f(&mut scratch);
             if let Some(msg) = k.rule.check(v) {
-                return Err(ConfigError::key(file, &at(k.name), v, msg));
+                return Err(ConfigError::key(file, at(k.name), v, msg));
             }
         }
     }
@@ -70,7 +68,7 @@ pub fn validate_params(
     if sim.eval_steps(t) == 0 {
         return Err(ConfigError::key(
             file,
-            &at("sim.eval_cycles"),
+            at("sim.eval_cycles"),
             sim.eval_cycles,
             format!("gives no evaluation step (T = {t} s, dt = {} s)", sim.dt),
         ));
@@ -79,7 +77,7 @@ pub fn validate_params(
     crate::model::gait::check_reach(p).map_err(|reach| {
         ConfigError::key(
             file,
-            &at("gait"),
+            at("gait"),
             format!(
                 "step_length={}, body_height={}, foot_clearance={}, foot_offset={}, duty_factor={}, l1={}, l2={}",
                 p.step_length, p.body_height, p.foot_clearance, p.foot_offset, p.duty_factor, p.l1, p.l2
@@ -115,7 +113,7 @@ fn check_step_count(
     };
     Err(ConfigError::key(
         file,
-        &at(key),
+        at(key),
         v,
         format!(
             "gives {steps:.3e} steps per instance (T = {t} s, dt = {} s): more than {MAX_INSTANCE_STEPS:.0e}, which no machine can run",

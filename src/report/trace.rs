@@ -68,7 +68,7 @@ impl<W: Write> TraceWriter<W> {
         })
     }
     pub fn observe(&mut self, rec: &StepRecord) -> csv::Result<()> {
-        if rec.k % self.every == 0 {
+        if rec.k.is_multiple_of(self.every) {
             self.csv.write_record(row(rec))?;
         }
         Ok(())

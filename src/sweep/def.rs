@@ -212,7 +212,7 @@ impl SweepDef {
             if !["mode", "samples", "seed", "axes"].contains(&k.as_str()) {
                 return Err(ConfigError::key(
                     file,
-                    &format!("sweep.{k}"),
+                    format!("sweep.{k}"),
                     &t[k],
                     "unknown sweep key (expected mode, samples, seed or axes)",
                 ));
@@ -314,7 +314,7 @@ impl SweepDef {
                 if let Some(v) = t.get(k) {
                     return Err(ConfigError::key(
                         file,
-                        &format!("sweep.{k}"),
+                        format!("sweep.{k}"),
                         v,
                         "only the random and lhs modes take samples and seed (this sweep is a grid: remove it, or set mode)",
                     ));
@@ -435,7 +435,7 @@ fn parse_axis(
                 if !["start", "stop", "steps", "scale"].contains(&k.as_str()) {
                     return Err(ConfigError::key(
                         file,
-                        &format!("{name}.{k}"),
+                        format!("{name}.{k}"),
                         &t[k],
                         "unknown range key (expected start, stop, steps, scale)",
                     ));
@@ -445,14 +445,14 @@ fn parse_axis(
                 match t.get(field) {
                     None => Err(ConfigError::key(
                         file,
-                        &format!("{name}.{field}"),
+                        format!("{name}.{field}"),
                         "(missing)",
                         "a range needs start, stop and steps",
                     )),
                     Some(v) => toml_num(v).filter(|x| x.is_finite()).ok_or_else(|| {
                         ConfigError::key(
                             file,
-                            &format!("{name}.{field}"),
+                            format!("{name}.{field}"),
                             v,
                             "expected a finite number",
                         )
@@ -468,7 +468,7 @@ fn parse_axis(
                 None => {
                     return Err(ConfigError::key(
                         file,
-                        &format!("{name}.steps"),
+                        format!("{name}.steps"),
                         "(missing)",
                         "a range needs start, stop and steps (steps may be left out in random and lhs modes)",
                     ))
@@ -479,7 +479,7 @@ fn parse_axis(
                 Some(v) => {
                     return Err(ConfigError::key(
                         file,
-                        &format!("{name}.steps"),
+                        format!("{name}.steps"),
                         v,
                         format!("steps must be an integer in [1, {MAX_INSTANCES}]"),
                     ))
@@ -492,7 +492,7 @@ fn parse_axis(
                 Some(v) => {
                     return Err(ConfigError::key(
                         file,
-                        &format!("{name}.scale"),
+                        format!("{name}.scale"),
                         v,
                         "expected \"linear\" or \"log\"",
                     ))

@@ -35,7 +35,7 @@ pub fn expand(
         };
         for (k, v) in keys.iter().zip(pt) {
             c.set(k, v.clone())
-                .map_err(|m| ConfigError::key(file, &format!("{k} (instance {i})"), v, m))?;
+                .map_err(|m| ConfigError::key(file, format!("{k} (instance {i})"), v, m))?;
         }
         validate_params(&c.params, &cfg.sim, file, Some(i))?;
         instances.push(c.params);

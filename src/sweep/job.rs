@@ -69,7 +69,7 @@ fn check_twice(
         for (k, spell) in def::raw_axis_keys(table) {
             if keys.contains(&k) {
                 return Err(ConfigError::key(
-                    &p.display().to_string(),
+                    p.display().to_string(),
                     &k,
                     "(header)",
                     format!("{k} is both a column here and an axis in {file} ({spell}); --points runs its rows and ignores [sweep]: remove one"),

@@ -48,7 +48,7 @@ pub fn parse_points_csv(text: &str, file: &str) -> Result<PointsCsv, ConfigError
             None => {
                 return Err(ConfigError::key(
                     file,
-                    &format!("header column {}", col + 1),
+                    format!("header column {}", col + 1),
                     k,
                     unknown_key_message(k),
                 ))
@@ -56,7 +56,7 @@ pub fn parse_points_csv(text: &str, file: &str) -> Result<PointsCsv, ConfigError
             Some(KeyKind::Global) => {
                 return Err(ConfigError::key(
                     file,
-                    &format!("header column {}", col + 1),
+                    format!("header column {}", col + 1),
                     k,
                     "a global key (sim.*) cannot vary per instance",
                 ))
@@ -67,7 +67,7 @@ pub fn parse_points_csv(text: &str, file: &str) -> Result<PointsCsv, ConfigError
         if keys.iter().any(|x: &String| x == k) {
             return Err(ConfigError::key(
                 file,
-                &format!("header column {}", col + 1),
+                format!("header column {}", col + 1),
                 k,
                 "duplicate key",
             ));
@@ -88,7 +88,7 @@ pub fn parse_points_csv(text: &str, file: &str) -> Result<PointsCsv, ConfigError
         let rec = rec.map_err(|e| {
             ConfigError::key(
                 file,
-                &format!("line {line}"),
+                format!("line {line}"),
                 "",
                 format!("unreadable CSV: {e}"),
             )
@@ -96,7 +96,7 @@ pub fn parse_points_csv(text: &str, file: &str) -> Result<PointsCsv, ConfigError
         if rec.len() != keys.len() {
             return Err(ConfigError::key(
                 file,
-                &format!("line {line}"),
+                format!("line {line}"),
                 rec.iter().collect::<Vec<_>>().join(","),
                 format!(
                     "{} fields, expected {} ({})",
@@ -117,7 +117,7 @@ pub fn parse_points_csv(text: &str, file: &str) -> Result<PointsCsv, ConfigError
                     Value::Num(x) if !x.is_finite() => Err("must be finite".to_string()),
                     v => Ok(v),
                 })
-                .map_err(|m| ConfigError::key(file, &format!("{k} (line {line})"), field, m))?;
+                .map_err(|m| ConfigError::key(file, format!("{k} (line {line})"), field, m))?;
             row.push(v);
         }
         points.push(row);

@@ -253,7 +253,7 @@ impl Block {
     fn check_clearance(&mut self, k: u64, lanes: M, clear: &[E; W]) {
         for l in 0..W {
             if lanes.get(l) {
-                let c = clear[l] as f64;
+                let c = clear[l];
                 self.min_clear[l] = self.min_clear[l].min(c);
                 if c < 0.0 {
                     self.stopped[l] = Some((k - 1, Status::Fallen));
@@ -269,13 +269,9 @@ impl Block {
         let n = self.steps();
         for l in 0..W {
             if n >= 1 && self.total[l] == n && self.stopped[l].is_none() {
-                let legs = (0..N_LEGS).map(|i| {
-                    (
-                        (self.y[i].0[l] + self.p.hb.0[l]) as f64,
-                        self.t1[i].0[l] as f64,
-                    )
-                });
-                let c = crate::model::state::clearance(self.p.a.0[l] as f64, legs);
+                let legs =
+                    (0..N_LEGS).map(|i| ((self.y[i].0[l] + self.p.hb.0[l]), self.t1[i].0[l]));
+                let c = crate::model::state::clearance(self.p.a.0[l], legs);
                 self.min_clear[l] = self.min_clear[l].min(c);
                 if c < 0.0 {
                     self.stopped[l] = Some((n - 1, Status::Fallen));

@@ -129,7 +129,7 @@ pub fn list_adapters() -> Vec<AdapterReport> {
                 driver: info.driver,
                 driver_info: info.driver_info,
                 shader_f64: a.features().contains(wgpu::Features::SHADER_F64),
-                max_storage_buffer_binding_size: l.max_storage_buffer_binding_size as u64,
+                max_storage_buffer_binding_size: l.max_storage_buffer_binding_size,
                 max_buffer_size: l.max_buffer_size,
                 max_compute_workgroups_per_dimension: l.max_compute_workgroups_per_dimension,
                 max_compute_invocations_per_workgroup: l.max_compute_invocations_per_workgroup,
@@ -339,8 +339,8 @@ impl GpuBackend {
         let binding = self
             .options
             .max_binding_size
-            .map_or(limits.max_storage_buffer_binding_size as u64, |m| {
-                m.min(limits.max_storage_buffer_binding_size as u64)
+            .map_or(limits.max_storage_buffer_binding_size, |m| {
+                m.min(limits.max_storage_buffer_binding_size)
             })
             .min(limits.max_buffer_size);
         let groups = self
