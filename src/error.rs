@@ -1,4 +1,5 @@
-//! Typed errors of the library (`anyhow` is used only in the binary).
+//! Typed errors of the library and the binary (no `anyhow`: the one `Error`
+//! below carries the exit status).
 //!
 //! `Error` is the one error of a command: every library error converts into
 //! it, and it carries the exit status the command line gives it

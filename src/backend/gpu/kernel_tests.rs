@@ -4,36 +4,35 @@
 use super::*;
 use naga::valid::{Capabilities, ValidationFlags, Validator};
 
+/// The kernel's source in `precision`, parsed (not validated).
 fn module(precision: Precision) -> naga::Module {
     let src = source(precision);
     naga::front::wgsl::parse_str(&src)
         .unwrap_or_else(|e| panic!("{precision:?}: {}", e.emit_to_string(&src)))
 }
 
-fn validate(precision: Precision) -> naga::Module {
-    let m = module(precision);
+/// Parses and validates WGSL `src` in `precision` (naga, every flag).
+fn validate_source(src: &str, precision: Precision) -> naga::Module {
+    let m = naga::front::wgsl::parse_str(src)
+        .unwrap_or_else(|e| panic!("{precision:?}: {}", e.emit_to_string(src)));
     let caps = match precision {
         Precision::F32 => Capabilities::empty(),
         Precision::F64 => Capabilities::FLOAT64,
     };
     Validator::new(ValidationFlags::all(), caps)
         .validate(&m)
-        .unwrap_or_else(|e| panic!("{precision:?}: {}", e.emit_to_string(&source(precision))));
+        .unwrap_or_else(|e| panic!("{precision:?}: {}", e.emit_to_string(src)));
     m
+}
+
+fn validate(precision: Precision) -> naga::Module {
+    validate_source(&source(precision), precision)
 }
 
 #[test]
 fn trig_wgsl_validates_alone_in_both_precisions() {
-    for (precision, caps) in [
-        (Precision::F32, Capabilities::empty()),
-        (Precision::F64, Capabilities::FLOAT64),
-    ] {
-        let src = format!("{}\n{}", prelude(precision), TRIG_WGSL);
-        let m = naga::front::wgsl::parse_str(&src)
-            .unwrap_or_else(|e| panic!("{precision:?}: {}", e.emit_to_string(&src)));
-        Validator::new(ValidationFlags::all(), caps)
-            .validate(&m)
-            .unwrap_or_else(|e| panic!("{precision:?}: {}", e.emit_to_string(&src)));
+    for precision in [Precision::F32, Precision::F64] {
+        let m = validate_source(&format!("{}\n{}", prelude(precision), TRIG_WGSL), precision);
         assert!(m
             .functions
             .iter()

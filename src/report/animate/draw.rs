@@ -323,22 +323,9 @@ pub fn render_svg(
     Ok(text)
 }
 
-/// Writes an RGB buffer as a PNG, through a temporary name.
+/// Writes an RGB buffer as a PNG, through a temporary name (the plots'
+/// encoder).
 pub fn write_png(path: &std::path::Path, buf: &[u8], w: u32, h: u32) -> Result<(), String> {
-    let tmp = path.with_extension("png.tmp");
-    let write = || -> Result<(), Box<dyn std::error::Error>> {
-        let f = std::fs::File::create(&tmp)?;
-        let mut enc = png::Encoder::new(std::io::BufWriter::new(f), w, h);
-        enc.set_color(png::ColorType::Rgb);
-        enc.set_depth(png::BitDepth::Eight);
-        let mut wr = enc.write_header()?;
-        wr.write_image_data(buf)?;
-        wr.finish()?;
-        Ok(())
-    };
-    if let Err(e) = write() {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(format!("{}: {e}", path.display()));
-    }
-    std::fs::rename(&tmp, path).map_err(|e| format!("{}: {e}", path.display()))
+    crate::report::plot::encode_png(path, buf, w, h)
+        .map_err(|e| format!("{}: {}", e.path, e.message))
 }

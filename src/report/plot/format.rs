@@ -15,7 +15,9 @@ pub(super) fn perr(path: &Path, e: impl std::fmt::Display) -> PlotError {
     }
 }
 
-pub(super) fn encode_png(path: &Path, buf: &[u8], w: u32, h: u32) -> Result<(), PlotError> {
+/// Writes an RGB buffer as a PNG, through a temporary name (the plots and
+/// the animation's stills and Fig. 1).
+pub(crate) fn encode_png(path: &Path, buf: &[u8], w: u32, h: u32) -> Result<(), PlotError> {
     let tmp = path.with_extension("png.tmp");
     let write = || -> Result<(), Box<dyn std::error::Error>> {
         let f = std::fs::File::create(&tmp)?;

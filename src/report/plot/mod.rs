@@ -48,6 +48,7 @@ mod style;
 mod ticks;
 
 pub use crate::error::PlotError;
+pub(crate) use format::encode_png;
 pub use format::{formats, parse_formats, set_formats, written, Formats};
 pub use heatmap::{heatmap, Heatmap};
 pub use labels::{index_label, index_unit, key_label};
