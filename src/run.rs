@@ -10,14 +10,16 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::time::{Instant, SystemTime};
 
-use crate::backend::batch::{Backend, Batch, InstanceResult, Status};
+use crate::backend::batch::{Backend, InstanceResult};
 use crate::error::{Error, IntegrityError};
 use crate::model::config::resolved_config_json;
 use crate::model::params::Value;
+use crate::report::collect::{Collected, Wants};
 use crate::report::plot::{self, Scatter};
 use crate::store::chunked;
 use crate::store::manifest::{rfc3339, Manifest, SegmentRecord, ShardRecord};
 use crate::store::shard::Shard;
+use crate::store::source::{ChunkSource, SweepSlice};
 use crate::sweep::step_check;
 
 use crate::report::progress::ProgressReport;
@@ -44,7 +46,8 @@ pub struct Summary {
     pub wall_s: f64,
     pub files: Vec<String>,
     pub notes: Vec<String>,
-    /// One result per instance, in sweep order.
+    /// One result per instance, in sweep order, with
+    /// `RunOptions::keep_results` (empty otherwise).
     pub results: Vec<InstanceResult>,
 }
 
@@ -71,6 +74,9 @@ pub struct RunOptions<'a> {
     pub verify: usize,
     /// The f64 backend of the spot checks.
     pub verify_backend: Option<&'a dyn Backend>,
+    /// Keep every result in `Summary::results` (the Python bindings,
+    /// `tune`); otherwise the run holds a chunk at a time.
+    pub keep_results: bool,
     /// Let `resume` continue on another engine (backend, precision) than
     /// the run was started on; the manifest then records each chunk's.
     pub allow_mixed: bool,
@@ -80,7 +86,8 @@ pub struct RunOptions<'a> {
 /// a second on a GPU; each chunk is made durable before the next starts.
 pub const CHUNK_INSTANCE_STEPS: u64 = 200_000_000;
 
-/// Runs a checked job on `backend`, writing into `dir`.
+/// Runs a checked job on `backend`, writing into `dir`, every result kept
+/// in `Summary::results`.
 pub fn run_job(
     job: &Job,
     backend: &dyn Backend,
@@ -93,6 +100,7 @@ pub fn run_job(
         dir,
         &RunOptions {
             force,
+            keep_results: true,
             ..RunOptions::default()
         },
     )
@@ -112,6 +120,12 @@ pub fn run_job_with(
         None => base.to_path_buf(),
     };
     let dir = dir_buf.as_path();
+    // refused before anything is created if it cannot fit
+    crate::sweep::expand::check_memory(
+        &memory_use(job, opts.shard, opts.chunk, opts.keep_results),
+        &job.file,
+        "sweep",
+    )?;
     let fp = fingerprint(job);
     if opts.shard.is_some() {
         check_shard_parent(base)?;
@@ -184,8 +198,8 @@ pub fn run_job_with(
         let _ = std::fs::remove_file(dir.join("manifest.json"));
         let _ = std::fs::remove_file(dir.join("results.csv"));
     }
-    let full = &job.expanded.batch;
-    let total = full.instances.len();
+    let ex = &job.expanded;
+    let total = ex.len();
     let ids = match opts.shard {
         Some(sh) => sh.range(total),
         None => 0..total,
@@ -193,7 +207,7 @@ pub fn run_job_with(
     let describe = |id: usize| describe_instance(job, id);
     // sim.dt = "auto": the ladder on a sample of the whole sweep (every
     // shard samples the same instances, so every shard picks the same dt)
-    let mut sim = full.sim.clone();
+    let mut sim = ex.sim.clone();
     let ladder_start = Instant::now();
     let ladder = if job.cfg.step.auto_dt {
         let n = if opts.step_samples > 0 {
@@ -201,15 +215,8 @@ pub fn run_job_with(
         } else {
             step_check::DEFAULT_SAMPLES
         };
-        let l = crate::sweep::ladder::choose_dt(
-            backend,
-            &job.expanded.points,
-            &full.instances,
-            &sim,
-            &job.cfg.step,
-            n,
-        )
-        .map_err(Error::Sim)?;
+        let l = crate::sweep::ladder::choose_dt_sweep(backend, ex, &sim, &job.cfg.step, n)
+            .map_err(Error::Sim)?;
         eprintln!("{}", l.summary_line());
         sim.dt = l.dt;
         Some(l)
@@ -217,22 +224,19 @@ pub fn run_job_with(
         None
     };
     let ladder_s = ladder_start.elapsed().as_secs_f64();
-    // a shard (or a run at the step "auto" chose) copies its instances; an
-    // unsharded run at the config's step uses the job's own
-    let own_batch;
-    let batch: &Batch = if opts.shard.is_some() || sim != full.sim {
-        own_batch = Batch::new(sim.clone(), full.instances[ids.clone()].to_vec());
-        &own_batch
-    } else {
-        full
+    // the instances are made a chunk at a time
+    let source = SweepSlice {
+        expanded: ex,
+        ids: ids.clone(),
+        sim: sim.clone(),
     };
-    let points = &job.expanded.points[ids.clone()];
-    let n = batch.instances.len();
-    let steps = batch.instance_steps();
-    let per_instance = (steps / n.max(1) as u64).max(1);
-    let chunk = opts
-        .chunk
-        .unwrap_or_else(|| (CHUNK_INSTANCE_STEPS / per_instance).clamp(64, 1 << 20) as usize);
+    let n = ids.len();
+    let steps = if sim == ex.sim && opts.shard.is_none() {
+        ex.stats.instance_steps
+    } else {
+        source.steps(0..n)
+    };
+    let chunk = opts.chunk.unwrap_or_else(|| default_chunk(steps, n));
     let t0 = SystemTime::now();
     let start = Instant::now();
     let report = ProgressReport::new(
@@ -253,12 +257,13 @@ pub fn run_job_with(
         allow_mixed: opts.allow_mixed,
     };
     let first = ids.start;
-    let row =
-        |i: usize, r: &InstanceResult| crate::store::results::results_row(first + i, &points[i], r);
+    let row = |i: usize, r: &InstanceResult| {
+        crate::store::results::results_row(first + i, &ex.point(first + i), r)
+    };
     let outcome = run.run(
         backend,
         opts.fallback,
-        batch,
+        &source,
         &row,
         opts.resume && interrupted.is_some(),
         opts.stop.unwrap_or(&never),
@@ -287,39 +292,67 @@ pub fn run_job_with(
         }
     };
     // the work of this process alone (a resume recovers the rest)
-    let steps_run: u64 = (n - computed.min(n)..n)
-        .map(|i| batch.windows(i).total())
-        .sum();
+    let steps_run = source.steps(n - computed.min(n)..n);
     let wall = start.elapsed().as_secs_f64();
     let t1 = SystemTime::now();
+    // the samples of the step check and the spot checks (positions in ids)
+    let check_local = match (&ladder, opts.step_samples) {
+        (None, s) if s > 0 => step_check::sample_range(&ex.points, ids.clone(), s),
+        _ => Vec::new(),
+    };
+    let verify_local = match opts.verify_backend {
+        Some(_) if opts.verify > 0 && backend.is_f32() => {
+            step_check::sample_range(&ex.points, ids.clone(), opts.verify)
+        }
+        _ => Vec::new(),
+    };
+    let mut wanted: Vec<usize> = check_local
+        .iter()
+        .chain(&verify_local)
+        .map(|&j| first + j)
+        .collect();
+    wanted.sort_unstable();
+    wanted.dedup();
+    // one pass over results.csv, row by row
     let rpath = dir.join("results.csv");
-    let text = std::fs::read_to_string(&rpath).map_err(|e| Error::io(&rpath, e))?;
-    let table = crate::store::results::parse_results(&text, &rpath.display().to_string())?;
-    if table.ids != ids.clone().collect::<Vec<_>>() {
-        return Err(Error::Io {
-            path: rpath.display().to_string(),
-            message: "the ids written are not those of the sweep, each once, in order".into(),
-        });
-    }
-    let results = table.results;
+    let kept = crate::report::collect::collect(
+        job,
+        &rpath,
+        ids.clone(),
+        &Wants {
+            plots: opts.shard.is_none(),
+            pareto: job.pareto.filter(|_| opts.shard.is_none()),
+            samples: wanted.clone(),
+            all: opts.keep_results,
+        },
+    )
+    .map_err(|e| match e {
+        // a file this run wrote and verified that does not read back
+        Error::Input { path, message } => Error::Io { path, message },
+        e => e,
+    })?;
+    let result_of = |j: usize| -> InstanceResult {
+        kept.sampled[wanted.binary_search(&(first + j)).expect("a sampled id")]
+    };
     // the step check (for "auto", the ladder's last rung is this dt's check)
     let check_start = Instant::now();
-    let check = match (&ladder, opts.step_samples) {
-        (Some(l), _) => Some(l.chosen().clone()),
-        (None, 0) => None,
-        (None, n) => Some(
-            step_check::check_run(
-                backend,
-                points,
-                &batch.instances,
-                &results,
-                first,
-                &sim,
-                job.cfg.step.rtol,
-                n,
+    let check = match &ladder {
+        Some(l) => Some(l.chosen().clone()),
+        None if check_local.is_empty() => None,
+        None => {
+            let sids: Vec<usize> = check_local.iter().map(|&j| first + j).collect();
+            Some(
+                step_check::check_run(
+                    backend,
+                    &sids,
+                    sids.iter().map(|&i| ex.instance(i)).collect(),
+                    check_local.iter().map(|&j| result_of(j)).collect(),
+                    &sim,
+                    job.cfg.step.rtol,
+                )
+                .map_err(Error::Sim)?,
             )
-            .map_err(Error::Sim)?,
-        ),
+        }
     };
     let check_s = check_start.elapsed().as_secs_f64();
     let mut warnings = Vec::new();
@@ -329,11 +362,10 @@ pub fn run_job_with(
     }
     // f32 spot checks on an f64 backend
     let verify = match opts.verify_backend {
-        Some(vb) if opts.verify > 0 && backend.is_f32() => {
-            let local = step_check::sample_ids(points, opts.verify);
-            let sids: Vec<usize> = local.iter().map(|&j| first + j).collect();
-            let sample: Vec<_> = local.iter().map(|&j| batch.instances[j].clone()).collect();
-            let mine: Vec<InstanceResult> = local.iter().map(|&j| results[j]).collect();
+        Some(vb) if !verify_local.is_empty() => {
+            let sids: Vec<usize> = verify_local.iter().map(|&j| first + j).collect();
+            let sample: Vec<_> = sids.iter().map(|&i| ex.instance(i)).collect();
+            let mine: Vec<InstanceResult> = verify_local.iter().map(|&j| result_of(j)).collect();
             let v = crate::sweep::verify::Verify::run(vb, &sim, sample, &sids, &mine)
                 .map_err(Error::Sim)?;
             eprintln!("{}", v.summary_line());
@@ -357,7 +389,7 @@ pub fn run_job_with(
     if opts.shard.is_some() {
         notes.push("a shard: plots are drawn by `hexsweep merge`".into());
     } else {
-        match draw_plots(job, &results, dir, sim.dt, verdict.as_deref()) {
+        match draw_plots(job, &kept.plot, dir, sim.dt, verdict.as_deref()) {
             Ok(mut f) => files.append(&mut f),
             Err(Error::Plot(e)) => notes.push(format!("plots failed: {e}")),
             Err(e) => return Err(e),
@@ -365,33 +397,25 @@ pub fn run_job_with(
         if let PlotPlan::None(why) = &job.plan {
             notes.push(format!("no plots: {why}"));
         }
+        if let Some(t) = &kept.plot_note {
+            notes.push(format!("plots thinned: {t}"));
+        }
     }
     // pareto
-    if let (Some((a, b)), None) = (job.pareto, opts.shard) {
-        let front = crate::sweep::tune::pareto_front(&results, a, b);
-        let pts: Vec<Vec<Value>> = front
-            .iter()
-            .map(|&i| job.expanded.points[i].clone())
-            .collect();
-        let res: Vec<InstanceResult> = front.iter().map(|&i| results[i]).collect();
+    if let (Some(_), None) = (job.pareto, opts.shard) {
+        let front: Vec<usize> = kept.front.iter().map(|f| f.0).collect();
+        let pts: Vec<Vec<Value>> = front.iter().map(|&i| ex.point(i)).collect();
+        let res: Vec<InstanceResult> = kept.front.iter().map(|f| f.1).collect();
         write_atomically(&dir.join("pareto.csv"), |w| {
             crate::store::results::write_results(w, job.keys(), &pts, &res, Some(&front))
                 .map_err(|e| e.to_string())
         })?;
         files.push("pareto.csv".into());
-        let sc: Scatter = crate::report::pareto::scatter(
-            job.keys(),
-            &job.expanded.points,
-            &results,
-            &front,
-            a,
-            b,
-        );
+        let sc = pareto_figure(job, &kept, &pts, &res);
         plot::scatter(&dir.join("pareto.png"), &sc)?;
         files.extend(plot::written("pareto.png"));
     }
-    let count = |s: Status| results.iter().filter(|r| r.status == s).count();
-    let (diverged, fallen) = (count(Status::Diverged), count(Status::Fallen));
+    let (diverged, fallen) = (kept.diverged, kept.fallen);
     files.push("manifest.json".into());
     let step_json = check.as_ref().map(|c| {
         let mut v = c.to_json();
@@ -445,6 +469,8 @@ pub fn run_job_with(
         notes: notes.clone(),
         merged_from: Vec::new(),
         backends: Vec::new(),
+        peak_memory_bytes: crate::sweep::expand::peak_memory(),
+        chunk: Some(chunk),
     };
     chunked::fault("before-manifest");
     manifest.write(dir)?;
@@ -460,6 +486,74 @@ pub fn run_job_with(
         wall_s: wall,
         files,
         notes,
-        results,
+        results: kept.all,
     })
+}
+
+/// What a run of `job` (its shard `shard`) holds in memory, about: a chunk
+/// at a time (`chunk`, or the default), the plots' rows, what grows with the
+/// sweep, and every result with `keep_results`.
+pub fn memory_use(
+    job: &Job,
+    shard: Option<Shard>,
+    chunk: Option<usize>,
+    keep_results: bool,
+) -> crate::sweep::expand::MemoryUse {
+    let ex = &job.expanded;
+    let n = shard.map_or(ex.len(), |sh| sh.range(ex.len()).len());
+    let steps = (ex.stats.work / ex.len().max(1) as f64 * n as f64) as u64;
+    crate::sweep::expand::MemoryUse {
+        chunk: chunk.unwrap_or_else(|| default_chunk(steps, n)),
+        keep_results,
+        ..crate::sweep::expand::MemoryUse::new(n, job.keys().len(), ex.points.held_bytes())
+    }
+}
+
+/// The default chunk: about `CHUNK_INSTANCE_STEPS` of work, at least 64
+/// instances and at most `MAX_CHUNK`.
+pub fn default_chunk(steps: u64, n: usize) -> usize {
+    let per_instance = (steps / n.max(1) as u64).max(1);
+    (CHUNK_INSTANCE_STEPS / per_instance).clamp(
+        crate::sweep::expand::MIN_CHUNK as u64,
+        crate::sweep::expand::MAX_CHUNK as u64,
+    ) as usize
+}
+
+/// The Pareto figure: the front over a background of every
+/// `pareto_stride`-th instance (all of them up to `PLOT_ROWS`).
+fn pareto_figure(
+    job: &Job,
+    kept: &Collected,
+    front_points: &[Vec<Value>],
+    front_results: &[InstanceResult],
+) -> Scatter {
+    let (a, b) = job.pareto.expect("a Pareto request");
+    let bg = &kept.background;
+    // the background, then the front rows it lacks; front as positions
+    let mut points = bg.points.clone();
+    let mut results = bg.results.clone();
+    let mut front = Vec::with_capacity(front_points.len());
+    for (k, (&(id, _), p)) in kept.front.iter().zip(front_points).enumerate() {
+        match bg.ids.binary_search(&id) {
+            Ok(pos) => front.push(pos),
+            Err(_) => {
+                front.push(points.len());
+                points.push(p.clone());
+                results.push(front_results[k]);
+            }
+        }
+    }
+    let mut sc = crate::report::pareto::scatter(job.keys(), &points, &results, &front, a, b);
+    if kept.pareto_stride > 1 {
+        sc.title = format!(
+            "{} — every {}th instance drawn",
+            sc.title, kept.pareto_stride
+        );
+        sc.all_label = format!(
+            "ok instances ({} drawn of {})",
+            bg.results.iter().filter(|r| r.indices.is_some()).count(),
+            kept.rows - kept.diverged - kept.fallen
+        );
+    }
+    sc
 }

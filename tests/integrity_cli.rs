@@ -221,6 +221,24 @@ fn merge_identifies_shards_by_their_manifests_and_refuses_second_names() {
         std::fs::remove_file(&two).unwrap();
         std::fs::rename(out.join("saved"), &two).unwrap();
     }
+    // rows out of order in the last shard are found while the merge streams
+    // its rows: the partly written file is removed, nothing looks complete
+    let r2 = out.join("shard-2-of-3").join("results.csv");
+    let good = std::fs::read_to_string(&r2).unwrap();
+    let mut lines: Vec<&str> = good.lines().collect();
+    lines.swap(1, 2);
+    std::fs::write(&r2, lines.join("\n") + "\n").unwrap();
+    let o = run(&["merge", &s(&out)], &[]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("shard-2-of-3") && stderr(&o).contains("out of place: id 7"),
+        "{}",
+        stderr(&o)
+    );
+    for f in ["results.csv", "results.tmp", "manifest.json"] {
+        assert!(!out.join(f).exists(), "{f} after a failed merge");
+    }
+    std::fs::write(&r2, good).unwrap();
     let o = run(&["merge", &s(&out)], &[]);
     ok(&o);
     assert_eq!(std::fs::read(out.join("results.csv")).unwrap(), want);
@@ -650,36 +668,98 @@ fn hostile_chunk_and_thread_counts_are_refused_up_front() {
 // 8 ---------------------------------------------------------------------
 
 #[test]
-fn a_sweep_that_does_not_fit_in_memory_is_refused_with_its_estimate() {
+fn a_sweep_is_held_a_chunk_at_a_time_and_refused_only_when_that_cannot_fit() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
-    // 25 million instances: refused at once, before any allocation
+    // 25 million instances: once a 10 GB expansion, now a chunk at a time
     let cfg = write(
         dir.path(),
         "big.toml",
         "[sim]\ndt = 1e-4\nwarmup_cycles = 0.5\neval_cycles = 0.5\n[sweep.axes]\n\"control.kp\" = { start = 1000, stop = 3000, steps = 5000 }\n\"control.kd\" = { start = 10, stop = 90, steps = 5000 }\n",
     );
-    let t = Instant::now();
-    let o = sweep(
-        &cfg,
-        &out,
-        "cpu",
-        &["--yes"],
+    // under 1 GB it is accepted: every instance checked, then the estimate
+    // (memory in MB) and the confirmation, which a run without a terminal
+    // needs --yes for
+    let o = run(
+        &["sweep", &cfg, "--out", &s(&out), "--backend", "cpu"],
         &[("HEXSWEEP_MEMORY_LIMIT", "1000000000")],
     );
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(e.contains("pass --yes"), "{e}");
+    let mb = memory_mb(&e).unwrap_or_else(|| panic!("no memory estimate in {e}"));
+    assert!(mb < 500.0, "{mb} MB for a run held a chunk at a time: {e}");
+    assert!(!out.exists());
+    // under 100 MB the plots' rows alone do not fit: refused at once,
+    // before any instance is made, naming the need and what is available
+    let t = Instant::now();
+    let o = run(
+        &[
+            "sweep",
+            &cfg,
+            "--out",
+            &s(&out),
+            "--backend",
+            "cpu",
+            "--yes",
+        ],
+        &[("HEXSWEEP_MEMORY_LIMIT", "100000000")],
+    );
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{e}");
     assert!(
         e.contains("25000000 instances")
-            && e.contains("GB of memory")
-            && e.contains("1.0 GB available"),
+            && e.contains("MB of memory")
+            && e.contains("100 MB available"),
         "{e}"
     );
-    assert!(t.elapsed() < Duration::from_secs(20));
+    assert!(t.elapsed() < Duration::from_secs(5), "{:?}", t.elapsed());
+    assert!(!out.exists());
+    // a Latin hypercube holds its strata (4 bytes per axis per instance):
+    // 50 million over two axes is 400 MB, refused under 500 MB with the reason
+    let lhs = write(
+        dir.path(),
+        "lhs.toml",
+        "[sim]\ndt = 1e-4\nwarmup_cycles = 0.5\neval_cycles = 0.5\n[sweep]\nmode = \"lhs\"\nsamples = 50000000\n[sweep.axes]\n\"control.kp\" = { start = 1000, stop = 3000 }\n\"control.kd\" = { start = 10, stop = 90 }\n",
+    );
+    let o = run(
+        &[
+            "sweep",
+            &lhs,
+            "--out",
+            &s(&out),
+            "--backend",
+            "cpu",
+            "--yes",
+        ],
+        &[("HEXSWEEP_MEMORY_LIMIT", "500000000")],
+    );
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(
+        e.contains("50000000 instances") && e.contains("permutations"),
+        "{e}"
+    );
     assert!(!out.exists());
     // a small sweep states its estimate
     let fast = write(dir.path(), "fast.toml", FAST);
     let o = sweep(&fast, &out, "cpu", &[], &[]);
     ok(&o);
     assert!(stderr(&o).contains("of memory"), "{}", stderr(&o));
+}
+
+/// The first "about X MB of memory" (or kB, GB) of `text`, in MB.
+fn memory_mb(text: &str) -> Option<f64> {
+    text.split("about ").find_map(|t| {
+        let (num, rest) = t.split_once(' ')?;
+        let scale = [
+            ("kB of memory", 1e-3),
+            ("MB of memory", 1.0),
+            ("GB of memory", 1e3),
+        ]
+        .iter()
+        .find(|(u, _)| rest.starts_with(u))?
+        .1;
+        num.parse::<f64>().ok().map(|v| v * scale)
+    })
 }

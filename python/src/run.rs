@@ -173,33 +173,37 @@ pub(crate) fn run<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let text = points_text(&keys, &columns, n)?;
     let pts = hexsweep::sweep::points_csv::parse_points_csv(&text, "points").map_err(config_err)?;
-    hexsweep::sweep::expand::check_memory(pts.points.len(), pts.keys.len(), "points", "(rows)")
-        .map_err(config_err)?;
-    let ex = hexsweep::sweep::expand::expand(&config.cfg, &pts.keys, pts.points, "points")
-        .map_err(config_err)?;
+    // every point, instance and result is held (they are returned)
+    let memory = hexsweep::sweep::expand::MemoryUse {
+        keep_results: true,
+        ..hexsweep::sweep::expand::MemoryUse::new(pts.len(), pts.keys.len(), 0)
+    };
+    hexsweep::sweep::expand::check_memory(&memory, "points", "(rows)").map_err(config_err)?;
+    let keys = pts.keys.clone();
+    let ex = hexsweep::sweep::expand::expand(
+        &config.cfg,
+        &keys,
+        hexsweep::sweep::points::PointSet::columns(pts.columns),
+        "points",
+    )
+    .map_err(config_err)?;
     let b = select(backend, precision, threads)?;
     let auto = config.cfg.step.auto_dt.then_some(&config.cfg.step);
-    let mut out = run_chunked(py, &b, &ex.batch, &ex.points, auto, progress.as_ref())?;
+    let batch = ex.full_batch();
+    let points = ex.points.all();
+    let mut out = run_chunked(py, &b, &batch, &points, auto, progress.as_ref())?;
     if out.check.is_none() && step_samples > 0 {
         // the step check of the CLI's sweeps: the sample rerun at dt/2, dt/4
         let sim = hexsweep::SimSettings {
             dt: out.dt,
-            ..ex.batch.sim.clone()
+            ..batch.sim.clone()
         };
         let bb: &(dyn Backend + Send + Sync) = b.as_ref();
+        let ids = step_check::sample_ids(&points, step_samples);
+        let sample = ids.iter().map(|&i| batch.instances[i].clone()).collect();
+        let mine = ids.iter().map(|&i| out.results[i]).collect();
         let c = py
-            .detach(|| {
-                step_check::check_run(
-                    bb,
-                    &ex.points,
-                    &ex.batch.instances,
-                    &out.results,
-                    0,
-                    &sim,
-                    config.cfg.step.rtol,
-                    step_samples,
-                )
-            })
+            .detach(|| step_check::check_run(bb, &ids, sample, mine, &sim, config.cfg.step.rtol))
             .map_err(sim_err)?;
         out.check = Some(c.to_json().to_string());
         py.check_signals()?;

@@ -7,7 +7,6 @@ use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use hexsweep::sweep::step_check;
 use hexsweep::INDEX_NAMES;
 
 use crate::config::NativeConfig;

@@ -48,21 +48,33 @@ pub(crate) fn sweep<'py>(
     )
     .map_err(config_err)?;
     let b = select(backend, precision, threads)?;
+    // every point and result is returned, so all are held
+    hexsweep::sweep::expand::check_memory(
+        &hexsweep::sweep::expand::MemoryUse {
+            keep_results: true,
+            ..hexsweep::sweep::expand::MemoryUse::new(
+                job.expanded.len(),
+                job.keys().len(),
+                job.expanded.points.held_bytes(),
+            )
+        },
+        &file,
+        "sweep",
+    )
+    .map_err(config_err)?;
+    let points = job.expanded.points.all();
     let Some(out) = out else {
         let auto = job.cfg.step.auto_dt.then_some(&job.cfg.step);
         let o = run_chunked(
             py,
             &b,
-            &job.expanded.batch,
-            &job.expanded.points,
+            &job.expanded.full_batch(),
+            &points,
             auto,
             progress.as_ref(),
         )?;
         let d = result_dict(py, &b, &o)?;
-        d.set_item(
-            "__points__",
-            point_columns(py, job.keys(), &job.expanded.points)?,
-        )?;
+        d.set_item("__points__", point_columns(py, job.keys(), &points)?)?;
         d.set_item("__keys__", job.keys().to_vec())?;
         return Ok(d);
     };
@@ -92,6 +104,7 @@ pub(crate) fn sweep<'py>(
                     } else {
                         0
                     },
+                    keep_results: true,
                     ..RunOptions::default()
                 },
             )
@@ -121,20 +134,14 @@ pub(crate) fn sweep<'py>(
     let o = Outcome {
         results: s.results.clone(),
         // the step used (with "auto", the ladder's: its check is at that dt)
-        dt: s
-            .step_check
-            .as_ref()
-            .map_or(job.expanded.batch.sim.dt, |c| c.dt),
+        dt: s.step_check.as_ref().map_or(job.expanded.sim.dt, |c| c.dt),
         ladder: None,
         check: s.step_check.as_ref().map(|c| c.to_json().to_string()),
         wall_s: s.wall_s,
         instance_steps: s.instance_steps,
     };
     let d = result_dict(py, &b, &o)?;
-    d.set_item(
-        "__points__",
-        point_columns(py, job.keys(), &job.expanded.points)?,
-    )?;
+    d.set_item("__points__", point_columns(py, job.keys(), &points)?)?;
     d.set_item("__keys__", job.keys().to_vec())?;
     d.set_item("__files__", s.files.clone())?;
     d.set_item("__notes__", s.notes.clone())?;

@@ -3,11 +3,11 @@
 use super::Result;
 use std::path::{Path, PathBuf};
 
-use hexsweep::backend::batch::Batch;
 use hexsweep::backend::select::{self, BackendChoice};
 use hexsweep::error::ConfigError;
 use hexsweep::model::config::Config;
 use hexsweep::run::{self};
+use hexsweep::sweep::expand::human_bytes;
 use hexsweep::sweep::job::{Job, JobOptions};
 use hexsweep::Error;
 
@@ -114,12 +114,12 @@ pub fn cmd_sweep(a: SweepArgs) -> Result<()> {
     let shard =
         hexsweep::store::shard::detect(a.shard.as_deref(), a.shards, &|k| std::env::var(k).ok())?;
     if let Some((sh, source)) = shard {
-        let ids = sh.range(job.expanded.batch.instances.len());
+        let ids = sh.range(job.expanded.len());
         eprintln!(
             "shard {sh} from {source}: ids {}..{} of {}",
             ids.start,
             ids.end,
-            job.expanded.batch.instances.len()
+            job.expanded.len()
         );
     }
     let shard = shard.map(|(sh, _)| sh);
@@ -128,7 +128,7 @@ pub fn cmd_sweep(a: SweepArgs) -> Result<()> {
         None => a.out.clone(),
     };
     if let Some(id) = a.animate {
-        let n = job.expanded.batch.instances.len();
+        let n = job.expanded.len();
         if id >= n || shard.is_some() {
             return Err(ConfigError::key(
                 "--animate",
@@ -149,26 +149,26 @@ pub fn cmd_sweep(a: SweepArgs) -> Result<()> {
     if !a.resume {
         hexsweep::store::outdir::check_out_dir(&target, a.force)?;
     }
-    if let Some(w) = hexsweep::model::stability::batch_warning(
-        &job.expanded.batch.instances,
-        job.expanded.batch.sim.dt,
-    ) {
+    if let Some(w) = job.expanded.stability_warning() {
         eprintln!("warning: {w}");
     }
     let opts = a.engine.options();
     let b = select::select(a.backend, &opts)?;
-    let steps = match shard {
-        Some(sh) => {
-            let ids = sh.range(job.expanded.batch.instances.len());
-            Batch::new(
-                job.expanded.batch.sim.clone(),
-                job.expanded.batch.instances[ids].to_vec(),
-            )
-            .instance_steps()
-        }
-        None => job.expanded.batch.instance_steps(),
+    let ids = match shard {
+        Some(sh) => sh.range(job.expanded.len()),
+        None => 0..job.expanded.len(),
     };
-    confirm_large_run(b.as_ref(), &job.expanded.batch, steps, a.yes)?;
+    let steps = match shard {
+        Some(_) => job.expanded.steps(ids.clone(), &job.expanded.sim),
+        None => job.expanded.stats.instance_steps,
+    };
+    // what the run holds: a chunk at a time, the plots' rows, and what grows
+    // with the sweep (a hypercube's permutations, a points file)
+    let memory = run::memory_use(&job, shard, a.chunk.map(|c| c as usize), false);
+    let chunk = memory.chunk;
+    hexsweep::sweep::expand::check_memory(&memory, &file, "sweep")?;
+    let memory = human_bytes(memory.bytes());
+    confirm_large_run(b.as_ref(), &job, steps, &memory, a.yes)?;
     // with `auto`, a GPU that fails mid-run hands the remaining chunks to the CPU
     let fallback = match (
         a.backend,
@@ -180,13 +180,10 @@ pub fn cmd_sweep(a: SweepArgs) -> Result<()> {
         _ => None,
     };
     eprintln!(
-        "sweep: {} instances ({} instance-steps, about {} of memory) on {}",
-        job.expanded.batch.instances.len(),
+        "sweep: {} instances ({} instance-steps, about {memory} of memory, {} per chunk) on {}",
+        ids.len(),
         steps,
-        hexsweep::sweep::expand::human_bytes(hexsweep::sweep::expand::memory_estimate(
-            job.expanded.batch.instances.len(),
-            job.keys().len()
-        )),
+        chunk.min(ids.len()),
         b.describe()
     );
     // f32 spot checks rerun on the f64 cpu backend
@@ -215,6 +212,7 @@ pub fn cmd_sweep(a: SweepArgs) -> Result<()> {
             verify: a.verify as usize,
             verify_backend: verifier.as_ref().map(|v| v as &dyn hexsweep::Backend),
             allow_mixed: a.allow_mixed,
+            keep_results: false,
         },
     );
     let animate = a.animate.map(|id| hexsweep::report::animate::Request {
@@ -280,23 +278,23 @@ pub fn install_stop_flag() -> std::sync::Arc<std::sync::atomic::AtomicBool> {
 /// backend and asks (or, without a terminal, requires --yes).
 pub fn confirm_large_run(
     b: &dyn hexsweep::Backend,
-    batch: &Batch,
+    job: &Job,
     steps: u64,
+    memory: &str,
     yes: bool,
 ) -> Result<()> {
     use std::io::IsTerminal;
     if steps <= hexsweep::sweep::estimate::CONFIRM_INSTANCE_STEPS || yes {
         return Ok(());
     }
-    let rate = hexsweep::sweep::estimate::calibrate(b, batch)?;
+    let probe = job
+        .expanded
+        .batch(0..job.expanded.len().min(1024), &job.expanded.sim);
+    let rate = hexsweep::sweep::estimate::calibrate(b, &probe)?;
     let eta = hexsweep::sweep::estimate::human_duration(steps as f64 / rate);
     eprintln!(
-        "this sweep is {steps:.3e} instance-steps: about {eta} on {} ({rate:.2e} instance-steps/s measured), and about {} of memory",
+        "this sweep is {steps:.3e} instance-steps: about {eta} on {} ({rate:.2e} instance-steps/s measured), and about {memory} of memory",
         b.describe(),
-        hexsweep::sweep::expand::human_bytes(hexsweep::sweep::expand::memory_estimate(
-            batch.instances.len(),
-            0
-        ))
     );
     if !std::io::stdin().is_terminal() {
         return Err(ConfigError::Key {

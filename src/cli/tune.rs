@@ -65,7 +65,20 @@ pub fn cmd_tune(a: TuneArgs) -> Result<()> {
     let mut rounds = Vec::new();
     let mut best_json = serde_json::Value::Null;
     for round in 0..=a.refine {
-        let batch = job.expanded.batch.clone();
+        // tune holds its grid and every result in memory
+        hexsweep::sweep::expand::check_memory(
+            &hexsweep::sweep::expand::MemoryUse {
+                keep_results: true,
+                ..hexsweep::sweep::expand::MemoryUse::new(
+                    job.expanded.len(),
+                    job.keys().len(),
+                    job.expanded.points.held_bytes(),
+                )
+            },
+            &file,
+            "sweep",
+        )?;
+        let batch = job.expanded.full_batch();
         eprintln!(
             "tune{}: {} instances ({} instance-steps) on {}",
             if a.refine > 0 {
@@ -109,14 +122,16 @@ pub fn cmd_tune(a: TuneArgs) -> Result<()> {
         for (k, which) in &edge {
             eprintln!(
                 "warning: the best point lies on the edge of the grid: {k} = {} is its {which} value; the optimum may lie outside (widen the axis{})",
-                fmt_value(&job.expanded.points[best.expect("edge of a best point").id]
-                    [keys.iter().position(|x| x == k).expect("an axis")]),
+                fmt_value(&job.expanded.points.value(
+                    best.expect("edge of a best point").id,
+                    keys.iter().position(|x| x == k).expect("an axis")
+                )),
                 if a.refine == 0 { ", or use --refine N" } else { "" }
             );
         }
         let point_json = |id: usize| -> serde_json::Value {
             keys.iter()
-                .zip(&job.expanded.points[id])
+                .zip(&job.expanded.point(id))
                 .map(|(k, v)| (k.clone(), hexsweep::model::config::value_json(v)))
                 .collect::<serde_json::Map<_, _>>()
                 .into()
@@ -229,7 +244,9 @@ pub fn print_ranking(
     )?;
     for (i, r) in ranked.iter().take(top).enumerate() {
         let ix = results[r.id].indices.expect("ranked instances are ok");
-        let mut cols: Vec<String> = job.expanded.points[r.id]
+        let mut cols: Vec<String> = job
+            .expanded
+            .point(r.id)
             .iter()
             .map(|v| format!("{:>16}", fmt_value(v)))
             .collect();
@@ -242,7 +259,7 @@ pub fn print_ranking(
         None => writeln!(out, "no instance stayed up: every point fell or diverged")?,
         Some(best) => {
             writeln!(out, "\nbest point (instance {}):", best.id)?;
-            for (k, v) in keys.iter().zip(&job.expanded.points[best.id]) {
+            for (k, v) in keys.iter().zip(&job.expanded.point(best.id)) {
                 writeln!(out, "  {k} = {}", fmt_value(v))?;
             }
             writeln!(out, "  J = {:.6e} m^2", best.objective)?;

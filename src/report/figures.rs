@@ -55,9 +55,14 @@ pub fn kf_sweep(
     validate_sim(&c.sim, "--sweep-dt")?;
     let points = linspace(0.0, 0.9, opts.kf_steps.max(2), Scale::Linear)
         .into_iter()
-        .map(|v| vec![Value::Num(v)])
+        .map(Value::Num)
         .collect();
-    crate::sweep::expand::expand(&c, &["control.kf_low".to_string()], points, "figures")
+    crate::sweep::expand::expand(
+        &c,
+        &["control.kf_low".to_string()],
+        crate::sweep::points::PointSet::columns(vec![points]),
+        "figures",
+    )
 }
 
 /// Checks the options before anything is created.
@@ -273,27 +278,28 @@ pub fn draw_all(
     }
 
     // Figs. 7-10: the Kf_low sweep
+    let batch = expanded.full_batch();
+    let points = expanded.points.all();
     eprintln!(
         "figures: Kf_low sweep, {} points at dt = {} s on {}",
-        expanded.batch.instances.len(),
-        expanded.batch.sim.dt,
+        batch.instances.len(),
+        batch.sim.dt,
         backend.describe()
     );
     let report = crate::report::progress::ProgressReport::new(
-        expanded.batch.instance_steps(),
-        expanded.batch.instances.len() as u64,
+        batch.instance_steps(),
+        batch.instances.len() as u64,
         "Kf_low sweep",
     );
-    let results = backend.run(&expanded.batch, &|s| report.advance(s));
+    let results = backend.run(&batch, &|s| report.advance(s));
     report.finish();
     let results = results?;
     crate::store::outdir::write_atomically(&dir.join("fig07-10.csv"), |w| {
-        crate::store::results::write_results(w, &expanded.keys, &expanded.points, &results, None)
+        crate::store::results::write_results(w, &expanded.keys, &points, &results, None)
             .map_err(|e| e.to_string())
     })?;
     files.push("fig07-10.csv".into());
-    let kf: Vec<f64> = expanded
-        .points
+    let kf: Vec<f64> = points
         .iter()
         .map(|p| match p[0] {
             Value::Num(x) => x,
@@ -346,9 +352,9 @@ pub fn draw_all(
             subtitle: Some(format!(
                 "{} points, dt = {} s, {} + {} cycles, {}{}",
                 kf.len(),
-                expanded.batch.sim.dt,
-                expanded.batch.sim.warmup_cycles,
-                expanded.batch.sim.eval_cycles,
+                expanded.sim.dt,
+                expanded.sim.warmup_cycles,
+                expanded.sim.eval_cycles,
                 cfg.params.profile,
                 if diverged.is_empty() && fallen.is_empty() {
                     String::new()
@@ -436,15 +442,15 @@ mod tests {
     #[test]
     fn kf_sweep_spans_zero_to_point_nine() {
         let ex = kf_sweep(&Config::default(), &FigureOptions::default()).unwrap();
-        assert_eq!(ex.batch.instances.len(), 46);
-        assert_eq!(ex.batch.instances[0].kf_low, 0.0);
-        assert_eq!(ex.batch.instances[45].kf_low, 0.9);
-        assert_eq!(ex.batch.instances[10].kf_low, 0.2);
+        assert_eq!(ex.len(), 46);
+        assert_eq!(ex.instance(0).kf_low, 0.0);
+        assert_eq!(ex.instance(45).kf_low, 0.9);
+        assert_eq!(ex.instance(10).kf_low, 0.2);
         assert!(ex
-            .batch
+            .full_batch()
             .instances
             .iter()
             .all(|p| p.kf_high == 0.9 && p.foot_threshold == 0.01));
-        assert_eq!(ex.batch.sim.dt, 1e-4);
+        assert_eq!(ex.sim.dt, 1e-4);
     }
 }

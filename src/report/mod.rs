@@ -4,6 +4,7 @@
 //! Pareto figure of a sweep (`pareto`).
 
 pub mod animate;
+pub mod collect;
 pub mod figures;
 pub mod pareto;
 pub mod plot;

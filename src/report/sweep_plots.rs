@@ -10,6 +10,7 @@ use crate::model::indices::{index_symbol, INDEX_NAMES};
 use crate::model::params::Value;
 use crate::report::plot::{self, Curve, Heatmap, LineFigure, Panel};
 
+use crate::report::collect::{collect, PlotSelect, Rows, Wants};
 use crate::store::manifest::load_finished;
 use crate::sweep::job::Job;
 use crate::sweep::plan::PlotPlan;
@@ -60,20 +61,25 @@ fn matches_fixed(point: &[Value], fixed: &[(usize, Value)]) -> bool {
 }
 
 /// Draws the plot plan; returns the files written.
+///
+/// `rows` are the rows the plan draws (`collect` with `Wants::plots`: on
+/// the fixed values, thinned evenly past `PLOT_ROWS`, as `PlotSelect`).
 pub fn draw_plots(
     job: &Job,
-    results: &[InstanceResult],
+    rows: &Rows,
     dir: &Path,
     dt: f64,
     verdict: Option<&str>,
 ) -> Result<Vec<String>, Error> {
-    let points = &job.expanded.points;
-    // every subtitle ends with the step check's verdict, when there is one
+    let (points, results) = (&rows.points, &rows.results);
+    let select = PlotSelect::new(job);
+    // every subtitle ends with the thinning and the step check's verdict
+    let tail: Vec<&str> = select.note.as_deref().into_iter().chain(verdict).collect();
     let note = |base: Option<String>| -> Option<String> {
-        match (base, verdict) {
-            (Some(b), Some(v)) => Some(format!("{b}; {v}")),
-            (None, Some(v)) => Some(v.to_string()),
-            (b, None) => b,
+        match (base, tail.is_empty()) {
+            (Some(b), false) => Some(format!("{b}; {}", tail.join("; "))),
+            (None, false) => Some(tail.join("; ")),
+            (b, true) => b,
         }
     };
     let fallen = |r: &InstanceResult| r.status == Status::Fallen;
@@ -185,7 +191,11 @@ pub fn draw_plots(
                         index_symbol(name),
                         xl.split(" (").next().unwrap_or(&ax.key),
                         yl.split(" (").next().unwrap_or(&ay.key),
-                        points.len()
+                        if rows.ids.len() < job.expanded.len() {
+                            format!("{} of {}", points.len(), job.expanded.len())
+                        } else {
+                            points.len().to_string()
+                        }
                     ),
                     subtitle: note(fixed_note(job, &[], dt)),
                     x_label: xl,
@@ -203,8 +213,18 @@ pub fn draw_plots(
         }
         PlotPlan::Heat { x, y, fixed } => {
             let (ax, ay) = (&job.axes[*x], &job.axes[*y]);
-            let xs: Vec<f64> = ax.values.iter().map(Value::as_f64).collect();
-            let ys: Vec<f64> = ay.values.iter().map(Value::as_f64).collect();
+            // the values drawn (every stride-th, when thinned)
+            let shown = |a: usize| -> Vec<Value> {
+                job.axes[a]
+                    .values
+                    .iter()
+                    .step_by(select.stride(a))
+                    .cloned()
+                    .collect()
+            };
+            let (vx, vy) = (shown(*x), shown(*y));
+            let xs: Vec<f64> = vx.iter().map(Value::as_f64).collect();
+            let ys: Vec<f64> = vy.iter().map(Value::as_f64).collect();
             // grid value -> its column (row), in constant time per point
             let index_of = |values: &[Value]| -> std::collections::HashMap<u64, usize> {
                 values
@@ -217,7 +237,7 @@ pub fn draw_plots(
                     .rev()
                     .collect()
             };
-            let (xi, yi) = (index_of(&ax.values), index_of(&ay.values));
+            let (xi, yi) = (index_of(&vx), index_of(&vy));
             let cell = |m: &std::collections::HashMap<u64, usize>, v: &Value| {
                 let x = Value::as_f64(v);
                 m.get(&(if x == 0.0 { 0.0f64 } else { x }).to_bits())
@@ -268,8 +288,8 @@ pub fn draw_plots(
 }
 
 /// Re-draws the plots of a finished sweep from its `manifest.json` and
-/// `results.csv` (e.g. with another `--map`/`--fix`), without simulating.
-/// Returns the files drawn.
+/// `results.csv` (e.g. with another `--map`/`--fix`), without simulating,
+/// reading the results row by row. Returns the files drawn.
 pub fn replot(dir: &Path, map: Option<String>, fix: Vec<String>) -> Result<Vec<String>, Error> {
     replot_into(dir, dir, map, fix)
 }
@@ -281,11 +301,20 @@ pub fn replot_into(
     map: Option<String>,
     fix: Vec<String>,
 ) -> Result<Vec<String>, Error> {
-    let (job, results, m) = load_finished(dir, map, fix)?;
+    let (job, m) = load_finished(dir, map, fix)?;
+    let kept = collect(
+        &job,
+        &dir.join("results.csv"),
+        0..job.expanded.len(),
+        &Wants {
+            plots: true,
+            ..Wants::default()
+        },
+    )?;
     let verdict = m.verdict();
     let dt = m.dt.unwrap_or(job.cfg.sim.dt);
     if out != dir {
         std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
     }
-    draw_plots(&job, &results, out, dt, verdict)
+    draw_plots(&job, &kept.plot, out, dt, verdict)
 }

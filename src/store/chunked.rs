@@ -34,9 +34,11 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
-use crate::backend::batch::{Backend, Batch, InstanceResult, Progress};
+use crate::backend::batch::{Backend, InstanceResult, Progress};
 use crate::error::{Error, IntegrityError, SimError};
 pub use crate::store::fault::{fault, FAULT_VAR};
+
+pub use crate::store::source::ChunkSource;
 
 /// The partial results file.
 pub const PARTIAL: &str = "results.csv.partial";
@@ -452,17 +454,16 @@ impl ChunkedRun<'_> {
         &self,
         backend: &dyn Backend,
         fallback: Option<&dyn Backend>,
-        batch: &Batch,
+        batch: &dyn ChunkSource,
         row: &dyn Fn(usize, &InstanceResult) -> Vec<String>,
         resume: bool,
         stop: &AtomicBool,
         progress: Progress,
     ) -> Result<Outcome, Error> {
-        let total = batch.instances.len();
+        let total = batch.len();
         let partial_path = self.dir.join(PARTIAL);
         let engine = engine_identity(&backend.describe());
-        let recovered_steps =
-            |done: usize| -> u64 { (0..done.min(total)).map(|i| batch.windows(i).total()).sum() };
+        let recovered_steps = |done: usize| -> u64 { batch.steps(0..done.min(total)) };
         let (mut store, mut file) = if resume {
             let Some(rec) = read_progress(self.dir)? else {
                 return Err(Error::Resume(format!(
@@ -490,7 +491,7 @@ impl ChunkedRun<'_> {
                 return Ok(Outcome::Interrupted { done, total });
             }
             let end = done.saturating_add(self.chunk.max(1)).min(total);
-            let sub = Batch::new(batch.sim.clone(), batch.instances[done..end].to_vec());
+            let sub = batch.batch(done..end);
             let results = match active.run(&sub, progress) {
                 Ok(r) => r,
                 // Ctrl-C answered inside the chunk: it is done again on --resume

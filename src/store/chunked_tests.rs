@@ -1,6 +1,7 @@
 //! Unit tests of `chunked`.
 
 use super::*;
+use crate::backend::batch::Batch;
 use crate::catalogue::parity_set;
 use crate::model::params::SimSettings;
 use std::sync::atomic::AtomicUsize;

@@ -7,7 +7,6 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::backend::batch::InstanceResult;
 use crate::error::{ConfigError, Error};
 use crate::model::config::Config;
 use crate::model::params::Value;
@@ -94,6 +93,12 @@ pub struct Manifest {
     pub merged_from: Vec<String>,
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub backends: Vec<String>,
+    /// The process's peak resident memory, bytes (where the system says).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub peak_memory_bytes: Option<u64>,
+    /// Instances per durable chunk (the most held in memory at once).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub chunk: Option<usize>,
 }
 
 impl Manifest {
@@ -156,12 +161,13 @@ pub fn rfc3339(t: std::time::SystemTime) -> String {
 }
 
 /// A finished sweep of `dir`: its job (from `manifest.json`, with `map`
-/// and `fix` for the plots), its results (`results.csv`) and the manifest.
+/// and `fix` for the plots) and the manifest; its `results.csv` is read
+/// row by row by the caller (`report::collect`), which checks its ids.
 pub fn load_finished(
     dir: &Path,
     map: Option<String>,
     fix: Vec<String>,
-) -> Result<(Job, Vec<InstanceResult>, Manifest), Error> {
+) -> Result<(Job, Manifest), Error> {
     let mfile = dir.join("manifest.json").display().to_string();
     let m = Manifest::read(dir)?;
     let mut cfg = Config::default();
@@ -197,26 +203,7 @@ pub fn load_finished(
         cfg.sweep = Some(table);
     }
     let job = Job::new(cfg, &mfile, &opts)?;
-    let rpath = dir.join("results.csv");
-    let rfile = rpath.display().to_string();
-    let text = std::fs::read_to_string(&rpath).map_err(|e| Error::Input {
-        path: rfile.clone(),
-        message: e.to_string(),
-    })?;
-    let results = crate::store::results::parse_results(&text, &rfile)?.results;
-    if results.len() != job.expanded.points.len() {
-        return Err(ConfigError::key(
-            &rfile,
-            "(rows)",
-            results.len(),
-            format!(
-                "the manifest's sweep has {} instances",
-                job.expanded.points.len()
-            ),
-        )
-        .into());
-    }
-    Ok((job, results, m))
+    Ok((job, m))
 }
 
 #[cfg(test)]

@@ -5,9 +5,9 @@
 use std::path::{Path, PathBuf};
 
 use crate::error::{Error, IntegrityError};
-use crate::store::chunked::write_atomic;
 use crate::store::manifest::{Manifest, ShardRecord};
-use crate::store::results::parse_results;
+use crate::store::outdir::write_streamed;
+use crate::store::results::{read_header, scan_results};
 use crate::store::shard::Shard;
 
 /// A refusal naming the folder (a missing, duplicated, foreign or corrupt
@@ -130,10 +130,10 @@ pub fn merge(dir: &Path) -> Result<Merged, Error> {
             ));
         }
     }
-    let mut header: Option<csv::StringRecord> = None;
+    // every manifest first: a foreign or misplaced shard is refused before
+    // any row is read
     let mut first_hash: Option<(String, usize)> = None;
     let mut manifests = Vec::new();
-    let mut rows = Vec::new();
     for (shard, path) in &found {
         let name = shard.dir_name();
         let mtext = std::fs::read_to_string(path.join("manifest.json")).map_err(|_| {
@@ -174,54 +174,65 @@ pub fn merge(dir: &Path) -> Result<Merged, Error> {
             }
             _ => {}
         }
-        let rpath = path.join("results.csv");
-        let text = std::fs::read_to_string(&rpath).map_err(|_| {
-            fail(
-                dir,
-                format!("{name} is incomplete (no results.csv): run it again with --resume"),
-            )
-        })?;
-        let table = parse_results(&text, &rpath.display().to_string())
-            .map_err(|e| fail(dir, e.to_string()))?;
-        let want = shard.range(total);
-        if table.ids != want.clone().collect::<Vec<_>>() {
-            let (lo, hi) = (
-                table.ids.first().copied().unwrap_or(0),
-                table.ids.last().map(|i| i + 1).unwrap_or(0),
-            );
+        if !path.join("results.csv").is_file() {
             return Err(fail(
                 dir,
-                format!(
-                    "{name} holds ids {lo}..{hi} ({} rows), expected {}..{}: a duplicated or misplaced shard",
-                    table.ids.len(),
-                    want.start,
-                    want.end
-                ),
+                format!("{name} is incomplete (no results.csv): run it again with --resume"),
             ));
         }
-        match &header {
-            None => header = Some(table.header.clone()),
-            Some(h) if *h != table.header => {
-                return Err(fail(
-                    dir,
-                    format!("{name} is foreign: its results.csv has other columns"),
-                ))
-            }
-            _ => {}
-        }
-        rows.extend(table.rows);
         manifests.push(m);
     }
     let (_, total) = first_hash.expect("at least one shard");
-    let mut w = csv::Writer::from_writer(Vec::new());
-    let io = |e: csv::Error| fail(dir, e.to_string());
-    w.write_record(header.as_ref().expect("at least one shard"))
-        .map_err(io)?;
-    for r in &rows {
-        w.write_record(r).map_err(io)?;
-    }
-    let bytes = w.into_inner().map_err(|e| fail_io(dir, e.to_string()))?;
-    write_atomic(&dir.join("results.csv"), &bytes).map_err(|e| fail_io(dir, e.to_string()))?;
+    // then the rows, shard by shard, streamed into the merged file; it is
+    // renamed into place only once every shard has been read and checked
+    let mut header: Option<csv::StringRecord> = None;
+    write_streamed(&dir.join("results.csv"), |out| {
+        let mut w = csv::Writer::from_writer(out);
+        let io = |e: csv::Error| fail_io(dir, e.to_string());
+        for (shard, path) in &found {
+            let name = shard.dir_name();
+            let want = shard.range(total);
+            let rpath = path.join("results.csv");
+            let h = read_header(&rpath).map_err(|e| fail(dir, e.to_string()))?;
+            match &header {
+                None => {
+                    w.write_record(&h).map_err(io)?;
+                    header = Some(h);
+                }
+                Some(first) if *first != h => {
+                    return Err(fail(
+                        dir,
+                        format!("{name} is foreign: its results.csv has other columns"),
+                    ))
+                }
+                _ => {}
+            }
+            let mut next = want.start;
+            let mut misplaced: Option<usize> = None;
+            scan_results(&rpath, &mut |id, _, rec| {
+                if id != next || id >= want.end {
+                    misplaced.get_or_insert(id);
+                } else if misplaced.is_none() {
+                    w.write_record(rec).map_err(io)?;
+                }
+                next += 1;
+                Ok(())
+            })
+            .map_err(|e| fail(dir, e.to_string()))?;
+            let rows = next - want.start;
+            if misplaced.is_some() || rows != want.len() {
+                let lo = misplaced.unwrap_or(want.start);
+                return Err(fail(
+                    dir,
+                    format!(
+                        "{name} holds {rows} rows (the first out of place: id {lo}), expected ids {}..{} in order: a duplicated or misplaced shard",
+                        want.start, want.end
+                    ),
+                ));
+            }
+        }
+        w.flush().map_err(|e| fail_io(dir, e.to_string()))
+    })?;
 
     let manifest = merged_manifest(&manifests, &found, total);
     manifest

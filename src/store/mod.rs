@@ -1,5 +1,5 @@
 //! Where results go, treated like a database's files: the chunked durable
-//! run (`chunked`), the results CSV (`results`), the folder lock (`lock`),
+//! run (`chunked`) over a source made a chunk at a time (`source`), the results CSV (`results`), the folder lock (`lock`),
 //! shards (`shard`) and their merge (`merge`).
 
 pub mod chunked;
@@ -10,3 +10,4 @@ pub mod merge;
 pub mod outdir;
 pub mod results;
 pub mod shard;
+pub mod source;

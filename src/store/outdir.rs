@@ -30,6 +30,7 @@ pub fn is_own_output(name: &str) -> bool {
             .any(|n| name == format!("{n}.png") || name == format!("{n}.svg"))
         || name == chunked::PARTIAL
         || name == chunked::PROGRESS
+        || name == "results.tmp"
         || name
             .strip_prefix("animate-")
             .and_then(|n| n.strip_suffix(".gif"))
@@ -146,4 +147,41 @@ pub fn write_atomically(
     let mut bytes = Vec::new();
     write(&mut bytes).map_err(|e| Error::io(path, e))?;
     chunked::write_atomic(path, &bytes).map_err(|e| Error::io(path, e))
+}
+
+/// The temporary name a streamed file is written under before it is
+/// renamed into place (recognised as this tool's, so a kill mid-write
+/// leaves nothing foreign behind).
+pub fn temporary_name(path: &Path) -> PathBuf {
+    path.with_extension("tmp")
+}
+
+/// Writes `path` atomically, streaming: `write` fills a buffered temporary
+/// file, which is synced and renamed into place; on any error it is
+/// removed, and nothing is at `path` that was not complete.
+pub fn write_streamed(
+    path: &Path,
+    write: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> Result<(), Error>,
+) -> Result<(), Error> {
+    use std::io::Write;
+    let tmp = temporary_name(path);
+    let done = (|| {
+        let f = std::fs::File::create(&tmp).map_err(|e| Error::io(&tmp, e))?;
+        let mut w = std::io::BufWriter::new(f);
+        write(&mut w)?;
+        w.flush().map_err(|e| Error::io(&tmp, e))?;
+        let f = w
+            .into_inner()
+            .map_err(|e| Error::io(&tmp, e.into_error()))?;
+        f.sync_all().map_err(|e| Error::io(&tmp, e))?;
+        std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
+    })();
+    if done.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    } else if let Some(dir) = path.parent() {
+        if let Ok(d) = std::fs::File::open(dir) {
+            let _ = d.sync_all();
+        }
+    }
+    done
 }

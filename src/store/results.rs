@@ -71,38 +71,50 @@ fn bad(file: &str, what: &str, value: &str, message: &str) -> Error {
     }
 }
 
-/// Parses a results CSV: columns `id`, the swept keys, the eight indices,
-/// `status`, and optionally `stopped_at` and `min_clearance`.
-pub fn parse_results(text: &str, file: &str) -> Result<ResultsTable, Error> {
-    let mut rd = csv::ReaderBuilder::new().from_reader(text.as_bytes());
-    let header = rd
-        .headers()
-        .map_err(|e| bad(file, "header", "", &e.to_string()))?
-        .clone();
-    let col = |name: &str| header.iter().position(|h| h == name);
-    let id_col = col("id").ok_or_else(|| bad(file, "header", "", "no `id` column"))?;
-    let status_col = col("status").ok_or_else(|| bad(file, "header", "", "no `status` column"))?;
-    let index_cols: Vec<usize> = INDEX_NAMES
-        .iter()
-        .map(|n| col(n).ok_or_else(|| bad(file, "header", n, "missing index column")))
-        .collect::<Result<_, _>>()?;
-    let stopped_col = col("stopped_at");
-    let clear_col = col("min_clearance");
-    let (mut rows, mut ids, mut results) = (Vec::new(), Vec::new(), Vec::new());
-    for (line, rec) in rd.records().enumerate() {
-        let rec = rec.map_err(|e| bad(file, &format!("row {}", line + 1), "", &e.to_string()))?;
+/// The columns of a results CSV that the parser reads.
+struct Columns {
+    id: usize,
+    status: usize,
+    indices: Vec<usize>,
+    stopped: Option<usize>,
+    clearance: Option<usize>,
+}
+
+impl Columns {
+    fn new(header: &csv::StringRecord, file: &str) -> Result<Columns, Error> {
+        let col = |name: &str| header.iter().position(|h| h == name);
+        Ok(Columns {
+            id: col("id").ok_or_else(|| bad(file, "header", "", "no `id` column"))?,
+            status: col("status").ok_or_else(|| bad(file, "header", "", "no `status` column"))?,
+            indices: INDEX_NAMES
+                .iter()
+                .map(|n| col(n).ok_or_else(|| bad(file, "header", n, "missing index column")))
+                .collect::<Result<_, _>>()?,
+            stopped: col("stopped_at"),
+            clearance: col("min_clearance"),
+        })
+    }
+
+    /// Row `line` (1 for the first after the header): its id and result.
+    fn parse(
+        &self,
+        rec: &csv::StringRecord,
+        line: usize,
+        file: &str,
+    ) -> Result<(usize, InstanceResult), Error> {
         let at = |c: usize| rec.get(c).unwrap_or("");
-        let id: usize = at(id_col)
+        let id: usize = at(self.id)
             .parse()
-            .map_err(|_| bad(file, &format!("row {}", line + 1), at(id_col), "bad id"))?;
-        let min_clearance = clear_col
+            .map_err(|_| bad(file, &format!("row {line}"), at(self.id), "bad id"))?;
+        let min_clearance = self
+            .clearance
             .and_then(|c| at(c).parse().ok())
             .unwrap_or(f64::NAN);
-        let stopped_at = stopped_col.and_then(|c| at(c).parse().ok());
-        let result = match Status::parse(at(status_col)) {
+        let stopped_at = self.stopped.and_then(|c| at(c).parse().ok());
+        let result = match Status::parse(at(self.status)) {
             Some(Status::Ok) => {
                 let mut v = [0.0; 8];
-                for (k, &c) in index_cols.iter().enumerate() {
+                for (k, &c) in self.indices.iter().enumerate() {
                     v[k] = at(c).parse().map_err(|_| {
                         bad(
                             file,
@@ -124,11 +136,28 @@ pub fn parse_results(text: &str, file: &str) -> Result<ResultsTable, Error> {
                 return Err(bad(
                     file,
                     &format!("id {id} status"),
-                    at(status_col),
+                    at(self.status),
                     "expected ok, diverged or fallen",
                 ))
             }
         };
+        Ok((id, result))
+    }
+}
+
+/// Parses a results CSV: columns `id`, the swept keys, the eight indices,
+/// `status`, and optionally `stopped_at` and `min_clearance`.
+pub fn parse_results(text: &str, file: &str) -> Result<ResultsTable, Error> {
+    let mut rd = csv::ReaderBuilder::new().from_reader(text.as_bytes());
+    let header = rd
+        .headers()
+        .map_err(|e| bad(file, "header", "", &e.to_string()))?
+        .clone();
+    let cols = Columns::new(&header, file)?;
+    let (mut rows, mut ids, mut results) = (Vec::new(), Vec::new(), Vec::new());
+    for (line, rec) in rd.records().enumerate() {
+        let rec = rec.map_err(|e| bad(file, &format!("row {}", line + 1), "", &e.to_string()))?;
+        let (id, result) = cols.parse(&rec, line + 1, file)?;
         rows.push(rec);
         ids.push(id);
         results.push(result);
@@ -139,6 +168,46 @@ pub fn parse_results(text: &str, file: &str) -> Result<ResultsTable, Error> {
         ids,
         results,
     })
+}
+
+/// The header of a results CSV (its first record).
+pub fn read_header(path: &std::path::Path) -> Result<csv::StringRecord, Error> {
+    let file = path.display().to_string();
+    let f = std::fs::File::open(path).map_err(|e| Error::input(path, e.to_string()))?;
+    let mut rd = csv::ReaderBuilder::new().from_reader(std::io::BufReader::new(f));
+    rd.headers()
+        .cloned()
+        .map_err(|e| bad(&file, "header", "", &e.to_string()))
+}
+
+/// Reads a results CSV row by row, never whole: its header, then
+/// `visit(id, result, row)` for each row in order (an error of `visit`
+/// stops the reading). Returns the header.
+pub fn scan_results(
+    path: &std::path::Path,
+    visit: &mut dyn FnMut(usize, InstanceResult, &csv::StringRecord) -> Result<(), Error>,
+) -> Result<csv::StringRecord, Error> {
+    let file = path.display().to_string();
+    let f = std::fs::File::open(path).map_err(|e| Error::input(path, e.to_string()))?;
+    let mut rd = csv::ReaderBuilder::new().from_reader(std::io::BufReader::new(f));
+    let header = rd
+        .headers()
+        .map_err(|e| bad(&file, "header", "", &e.to_string()))?
+        .clone();
+    let cols = Columns::new(&header, &file)?;
+    let mut rec = csv::StringRecord::new();
+    let mut line = 0;
+    loop {
+        match rd.read_record(&mut rec) {
+            Ok(false) => break,
+            Ok(true) => {}
+            Err(e) => return Err(bad(&file, &format!("row {}", line + 1), "", &e.to_string())),
+        }
+        line += 1;
+        let (id, result) = cols.parse(&rec, line, &file)?;
+        visit(id, result, &rec)?;
+    }
+    Ok(header)
 }
 
 #[cfg(test)]

@@ -1,50 +1,193 @@
-//! A sweep expanded into a validated batch, and the memory it needs.
+//! A sweep expanded into validated instances, built on demand: every
+//! instance is checked once up front (in parallel, blocks in id order, so
+//! the error names the first bad instance), and a chunk's parameters are
+//! made only when the chunk runs. Memory stays bounded by the chunk, not
+//! by the sweep.
+
+use std::ops::Range;
+
+use rayon::prelude::*;
 
 use crate::backend::batch::{Batch, InstanceResult};
 use crate::error::ConfigError;
 use crate::model::config::Config;
 use crate::model::indices::INDEX_NAMES;
-use crate::model::params::Value;
+use crate::model::params::{Params, SimSettings, Value, Windows};
+use crate::model::stability::step_limit;
 use crate::model::validate::validate_params;
 
 use super::def::{Mode, SweepDef};
+use super::points::PointSet;
 
-/// A sweep ready to run: its keys, its points and the validated batch.
+/// What the validating pass learns of every instance.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ExpandStats {
+    /// Instance-steps at the config's `sim.dt` (saturating).
+    pub instance_steps: u64,
+    /// The same in floating point (never overflows).
+    pub work: f64,
+    /// The smallest explicit stability limit, its instance and element.
+    pub limit: Option<(f64, usize, &'static str)>,
+    /// Instances whose limit is at or below the config's `sim.dt`.
+    pub over_limit: usize,
+}
+
+impl ExpandStats {
+    fn add(&mut self, o: &ExpandStats) {
+        self.instance_steps = self.instance_steps.saturating_add(o.instance_steps);
+        self.work += o.work;
+        self.over_limit += o.over_limit;
+        if let Some(l) = o.limit {
+            if self.limit.is_none_or(|m| l.0 < m.0) {
+                self.limit = Some(l);
+            }
+        }
+    }
+}
+
+/// A sweep ready to run: its keys, its points, the base config they apply
+/// to, and what the validating pass found.
 #[derive(Clone, Debug)]
 pub struct Expanded {
     pub keys: Vec<String>,
-    pub points: Vec<Vec<Value>>,
-    pub batch: Batch,
+    pub points: PointSet,
+    /// The config's parameters, settings and step check (no `[sweep]`).
+    base: Config,
+    pub sim: SimSettings,
+    pub stats: ExpandStats,
 }
 
-/// Applies each point to the config's base parameters and validates every
-/// instance (the error names it by its id).
+/// Ids validated per block of the parallel pass.
+const BLOCK: usize = 1 << 15;
+
+impl Expanded {
+    /// The number of instances.
+    pub fn len(&self) -> usize {
+        self.points.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.points.is_empty()
+    }
+
+    /// Point `id`: its swept values.
+    pub fn point(&self, id: usize) -> Vec<Value> {
+        self.points.point(id)
+    }
+
+    fn apply(&self, point: &[Value]) -> Result<Params, (usize, String)> {
+        let mut c = self.base.clone();
+        for (a, (k, v)) in self.keys.iter().zip(point).enumerate() {
+            c.set(k, v.clone()).map_err(|m| (a, m))?;
+        }
+        Ok(c.params)
+    }
+
+    /// Instance `id`'s parameters (validated when the sweep was expanded).
+    pub fn instance(&self, id: usize) -> Params {
+        self.apply(&self.point(id))
+            .expect("an instance validated at expansion")
+    }
+
+    /// The parameters of `ids`, in order.
+    pub fn instances(&self, ids: Range<usize>) -> Vec<Params> {
+        ids.into_par_iter()
+            .with_min_len(1024)
+            .map(|id| self.instance(id))
+            .collect()
+    }
+
+    /// The instances `ids` as a batch run with `sim`.
+    pub fn batch(&self, ids: Range<usize>, sim: &SimSettings) -> Batch {
+        Batch::new(sim.clone(), self.instances(ids))
+    }
+
+    /// Every instance as one batch at the config's settings (for the small
+    /// in-memory runs: `tune`, the Python bindings without a folder).
+    pub fn full_batch(&self) -> Batch {
+        self.batch(0..self.len(), &self.sim)
+    }
+
+    /// The instance-steps of `ids` run with `sim`.
+    pub fn steps(&self, ids: Range<usize>, sim: &SimSettings) -> u64 {
+        ids.into_par_iter()
+            .with_min_len(1024)
+            .map(|id| Windows::new(&self.instance(id), sim).total())
+            .reduce(|| 0, u64::saturating_add)
+    }
+
+    /// The warning for a run at `dt` above the explicit stability limit of
+    /// some instances (found by the validating pass at the config's step).
+    pub fn stability_warning(&self) -> Option<String> {
+        let (lim, worst, element) = self.stats.limit?;
+        let over = self.stats.over_limit;
+        (over > 0).then(|| {
+            let which = if self.len() > 1 {
+                format!(
+                    " of instance {worst} ({over} of {} instances exceed theirs)",
+                    self.len()
+                )
+            } else {
+                String::new()
+            };
+            format!(
+                "sim.dt = {} s is at or above the explicit stability limit {lim:.3e} s set by {element}{which}; instances may diverge",
+                self.sim.dt
+            )
+        })
+    }
+}
+
+/// Checks every point against the config's base parameters (the error
+/// names the first bad instance by its id) and returns the sweep, whose
+/// instances are then made on demand.
 pub fn expand(
     cfg: &Config,
     keys: &[String],
-    points: Vec<Vec<Value>>,
+    points: PointSet,
     file: &str,
 ) -> Result<Expanded, ConfigError> {
-    let mut instances = Vec::with_capacity(points.len());
-    for (i, pt) in points.iter().enumerate() {
-        let mut c = Config {
+    let ex = Expanded {
+        keys: keys.to_vec(),
+        points,
+        base: Config {
             params: cfg.params.clone(),
             sim: cfg.sim.clone(),
             step: cfg.step.clone(),
             sweep: None,
-        };
-        for (k, v) in keys.iter().zip(pt) {
-            c.set(k, v.clone())
-                .map_err(|m| ConfigError::key(file, format!("{k} (instance {i})"), v, m))?;
-        }
-        validate_params(&c.params, &cfg.sim, file, Some(i))?;
-        instances.push(c.params);
+        },
+        sim: cfg.sim.clone(),
+        stats: ExpandStats::default(),
+    };
+    let n = ex.len();
+    let blocks: Vec<Result<ExpandStats, ConfigError>> = (0..n.div_ceil(BLOCK))
+        .into_par_iter()
+        .map(|b| {
+            let mut s = ExpandStats::default();
+            for id in b * BLOCK..((b + 1) * BLOCK).min(n) {
+                let pt = ex.point(id);
+                let p = ex.apply(&pt).map_err(|(a, m)| {
+                    ConfigError::key(file, format!("{} (instance {id})", ex.keys[a]), &pt[a], m)
+                })?;
+                validate_params(&p, &ex.sim, file, Some(id))?;
+                let steps = Windows::new(&p, &ex.sim).total();
+                s.instance_steps = s.instance_steps.saturating_add(steps);
+                s.work += steps as f64;
+                let l = step_limit(&p);
+                if ex.sim.dt >= l.dt_max {
+                    s.over_limit += 1;
+                }
+                if s.limit.is_none_or(|m| l.dt_max < m.0) {
+                    s.limit = Some((l.dt_max, id, l.element));
+                }
+            }
+            Ok(s)
+        })
+        .collect();
+    let mut stats = ExpandStats::default();
+    for b in blocks {
+        stats.add(&b?);
     }
-    Ok(Expanded {
-        keys: keys.to_vec(),
-        points,
-        batch: Batch::new(cfg.sim.clone(), instances),
-    })
+    Ok(Expanded { stats, ..ex })
 }
 
 /// Expands the `[sweep]` table of a config.
@@ -62,17 +205,30 @@ pub fn expand_config(cfg: &Config, file: &str) -> Result<(SweepDef, Expanded), C
         Mode::Grid => def.axes.iter().map(|a| a.len()).product(),
         Mode::Random { samples, .. } | Mode::Lhs { samples, .. } => samples,
     };
-    check_memory(n, def.axes.len(), file, "sweep.axes")?;
-    let ex = expand(cfg, &def.keys(), def.points(), file)?;
+    let held = match def.mode {
+        Mode::Lhs { .. } => 4 * def.axes.len() as u64,
+        _ => 0,
+    };
+    // what any run of it needs (the smallest chunk): the run checks again
+    // with its own chunk
+    check_memory(
+        &MemoryUse {
+            chunk: MIN_CHUNK,
+            ..MemoryUse::new(n, def.axes.len(), held * n as u64)
+        },
+        file,
+        "sweep.axes",
+    )?;
+    let ex = expand(cfg, &def.keys(), def.point_set(), file)?;
     Ok((def, ex))
 }
 
-/// Bytes a sweep holds per instance: its parameters, its point, its result
-/// and its row of results.csv read back for the plots (with slack for the
-/// allocator).
+/// Bytes one instance of a running chunk holds: its parameters, its point,
+/// its result (the backend's and the copy read back), its row of
+/// results.csv being written (with slack for the allocator).
 pub fn bytes_per_instance(axes: usize) -> u64 {
     use std::mem::size_of;
-    let b = size_of::<crate::model::params::Params>()
+    let b = size_of::<Params>()
         + size_of::<Vec<Value>>()
         + axes * size_of::<Value>()
         + 2 * size_of::<InstanceResult>()
@@ -81,7 +237,71 @@ pub fn bytes_per_instance(axes: usize) -> u64 {
     (b as u64) * 3 / 2
 }
 
-/// The memory a sweep of `n` instances over `axes` axes needs, about.
+/// Bytes one row drawn by the plots holds while they are drawn: the row,
+/// its share of each index's series, the SVG's text (measured: a 640,000-
+/// instance grid thinned to 160,000 drawn rows peaks at 139 MB).
+pub const PLOT_ROW_BYTES: u64 = 800;
+
+/// The process itself (code, libraries, the GPU driver's buffers), about.
+pub const BASE_BYTES: u64 = 50_000_000;
+
+/// Instances a chunk holds at least (the default chunk is larger).
+pub const MIN_CHUNK: usize = 64;
+
+/// Instances a chunk holds at most (the default chunk is smaller).
+pub const MAX_CHUNK: usize = 1 << 20;
+
+/// Rows the plots keep at most: a heat map's cells, a figure's points,
+/// the scatter's samples (the rest is thinned evenly, and the figure says
+/// so).
+pub const PLOT_ROWS: usize = 250_000;
+
+/// What a sweep's run holds in memory, about.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MemoryUse {
+    pub instances: usize,
+    pub axes: usize,
+    /// Bytes that grow with the sweep (a Latin hypercube's permutations,
+    /// a points file's values).
+    pub held: u64,
+    /// The largest chunk (instances in memory at once).
+    pub chunk: usize,
+    /// Every result kept to the end (the Python bindings, `tune`).
+    pub keep_results: bool,
+}
+
+impl MemoryUse {
+    pub fn new(instances: usize, axes: usize, held: u64) -> MemoryUse {
+        MemoryUse {
+            instances,
+            axes,
+            held,
+            chunk: MAX_CHUNK,
+            keep_results: false,
+        }
+    }
+
+    /// Bytes, about: the process, the chunk, the plots' rows, what grows
+    /// with the sweep, and every result when they are kept.
+    pub fn bytes(&self) -> u64 {
+        let per = bytes_per_instance(self.axes);
+        let chunk = self.chunk.min(self.instances) as u64;
+        let plots = PLOT_ROWS.min(self.instances) as u64;
+        let kept = if self.keep_results {
+            (self.instances as u64).saturating_mul(per)
+        } else {
+            0
+        };
+        BASE_BYTES
+            .saturating_add(chunk.saturating_mul(per))
+            .saturating_add(plots.saturating_mul(PLOT_ROW_BYTES))
+            .saturating_add(self.held)
+            .saturating_add(kept)
+    }
+}
+
+/// The memory a sweep of `n` instances over `axes` axes needs, about, when
+/// every instance is held at once (the in-memory runs).
 pub fn memory_estimate(n: usize, axes: usize) -> u64 {
     (n as u64).saturating_mul(bytes_per_instance(axes))
 }
@@ -102,6 +322,15 @@ pub fn memory_limit() -> Option<u64> {
     Some(kb * 1024)
 }
 
+/// The peak resident memory of this process so far (`VmHWM` of
+/// /proc/self/status), in bytes, where the system says.
+pub fn peak_memory() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = text.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
+
 /// Bytes in a human unit.
 pub fn human_bytes(b: u64) -> String {
     let b = b as f64;
@@ -114,18 +343,25 @@ pub fn human_bytes(b: u64) -> String {
     }
 }
 
-/// Refuses a sweep whose instances would not fit in memory (the cap on
-/// the instance count is what this machine can hold).
-pub fn check_memory(n: usize, axes: usize, file: &str, key: &str) -> Result<(), ConfigError> {
-    let need = memory_estimate(n, axes);
+/// Refuses a sweep whose run would not fit in memory (the cap on the
+/// instance count is what this machine can hold).
+pub fn check_memory(m: &MemoryUse, file: &str, key: &str) -> Result<(), ConfigError> {
+    let need = m.bytes();
     if let Some(have) = memory_limit() {
         if need > have {
+            let hint = if m.keep_results {
+                "run it as a sweep into a folder (results stream to disk), or split it"
+            } else if m.held > have / 2 {
+                "the Latin hypercube's permutations or the points file grow with it: split it into several sweeps"
+            } else {
+                "a smaller --chunk holds fewer instances at once"
+            };
             return Err(ConfigError::key(
                 file,
                 key,
-                format!("{n} instances"),
+                format!("{} instances", m.instances),
                 format!(
-                    "needs about {} of memory and this machine has {} available: split it with --shard K/N (each shard holds all points; run fewer instances per sweep)",
+                    "needs about {} of memory and this machine has {} available: {hint}",
                     human_bytes(need),
                     human_bytes(have)
                 ),

@@ -93,32 +93,40 @@ impl Job {
                 })?;
                 let pts = crate::sweep::points_csv::parse_points_csv(&text, &pfile)?;
                 check_twice(&cfg, file, opts, &pts.keys)?;
+                let held = (std::mem::size_of::<crate::model::params::Value>()
+                    * pts.keys.len()
+                    * pts.len()) as u64;
                 crate::sweep::expand::check_memory(
-                    pts.points.len(),
-                    pts.keys.len(),
+                    &crate::sweep::expand::MemoryUse {
+                        chunk: crate::sweep::expand::MIN_CHUNK,
+                        ..crate::sweep::expand::MemoryUse::new(pts.len(), pts.keys.len(), held)
+                    },
                     &pfile,
                     "(rows)",
                 )?;
-                let ex = crate::sweep::expand::expand(&cfg, &pts.keys, pts.points, &pfile)?;
                 let axes = pts
                     .keys
                     .iter()
-                    .enumerate()
-                    .map(|(a, k)| {
-                        let values = distinct_values(ex.points.iter().map(|p| &p[a]));
-                        AxisInfo {
-                            key: k.clone(),
-                            numeric: crate::model::keys::key_kind(k)
-                                != Some(crate::model::keys::KeyKind::Profile),
-                            values,
-                            log: false,
-                        }
+                    .zip(&pts.columns)
+                    .map(|(k, column)| AxisInfo {
+                        key: k.clone(),
+                        numeric: crate::model::keys::key_kind(k)
+                            != Some(crate::model::keys::KeyKind::Profile),
+                        values: distinct_values(column),
+                        log: false,
                     })
                     .collect();
+                let keys = pts.keys;
+                let ex = crate::sweep::expand::expand(
+                    &cfg,
+                    &keys,
+                    crate::sweep::points::PointSet::columns(pts.columns),
+                    &pfile,
+                )?;
                 let def = serde_json::json!({
                     "points": pfile,
-                    "keys": pts.keys,
-                    "rows": ex.points.len(),
+                    "keys": keys,
+                    "rows": ex.len(),
                 });
                 (def, axes, ex, false)
             }
@@ -134,9 +142,7 @@ impl Job {
                 (json, axes, ex, def.mode == Mode::Grid)
             }
         };
-        let work: f64 = (0..expanded.batch.instances.len())
-            .map(|i| expanded.batch.windows(i).total() as f64)
-            .sum();
+        let work = expanded.stats.work;
         if work > MAX_SWEEP_INSTANCE_STEPS {
             return Err(ConfigError::key(
                 file,
@@ -191,7 +197,7 @@ impl Job {
 /// A sweep's instance `id` described by its swept values, for messages:
 /// ` (control.kf_low = 0.215)`.
 pub fn describe_instance(job: &Job, id: usize) -> String {
-    match job.expanded.points.get(id) {
+    match (id < job.expanded.len()).then(|| job.expanded.point(id)) {
         Some(p) if !p.is_empty() => {
             let kv: Vec<String> = job
                 .keys()
@@ -206,7 +212,8 @@ pub fn describe_instance(job: &Job, id: usize) -> String {
 }
 
 /// A short hash of everything that determines a sweep's results: the
-/// resolved config, the sweep definition, and every instance's swept values.
+/// resolved config, the sweep definition, and every instance's swept values
+/// (hashed as they are made, one at a time).
 pub fn fingerprint(job: &Job) -> String {
     use sha2::{Digest, Sha256};
     let mut h = Sha256::new();
@@ -216,8 +223,8 @@ pub fn fingerprint(job: &Job) -> String {
         h.update(k.as_bytes());
         h.update([0]);
     }
-    for pt in &job.expanded.points {
-        for v in pt {
+    for pt in job.expanded.points.range(0..job.expanded.len()) {
+        for v in &pt {
             h.update(v.to_string());
             h.update([0]);
         }

@@ -128,6 +128,24 @@ pub fn stability_limit(instances: &[Params]) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
+/// `sim.dt = "auto"` for a sweep: the ladder on a sample of `samples` of
+/// its instances (made one at a time), under the smallest stability limit
+/// of them all (found when the sweep was expanded).
+pub fn choose_dt_sweep(
+    backend: &dyn Backend,
+    ex: &crate::sweep::expand::Expanded,
+    sim: &SimSettings,
+    step: &StepSettings,
+    samples: usize,
+) -> Result<Ladder, SimError> {
+    let ids = crate::sweep::step_check::sample_range(&ex.points, 0..ex.len(), samples);
+    let sample = ids.iter().map(|&i| ex.instance(i)).collect();
+    let mut runs = SampleRuns::new(backend, sample, sim);
+    let floor = noise_floor(step.rtol, backend.is_f32());
+    let limit = ex.stats.limit.map_or(f64::INFINITY, |l| l.0);
+    run_ladder(&mut runs, &ids, step, limit, floor)
+}
+
 /// `sim.dt = "auto"` for a run of `instances` (their sweep points
 /// `points`, one row each): the ladder on a sample of `samples` of them.
 pub fn choose_dt(

@@ -6,11 +6,22 @@ use crate::model::config::parse_cli_value;
 use crate::model::keys::{key_kind, unknown_key_message, KeyKind};
 use crate::model::params::Value;
 
-/// Points read from a CSV whose header names config keys.
+/// Points read from a CSV whose header names config keys, held column by
+/// column (one value per row).
 #[derive(Clone, Debug, PartialEq)]
 pub struct PointsCsv {
     pub keys: Vec<String>,
-    pub points: Vec<Vec<Value>>,
+    pub columns: Vec<Vec<Value>>,
+}
+
+impl PointsCsv {
+    /// The number of rows.
+    pub fn len(&self) -> usize {
+        self.columns.first().map_or(0, |c| c.len())
+    }
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
 }
 
 /// Parses a points CSV: a header of per-instance config keys, then one row
@@ -82,7 +93,7 @@ pub fn parse_points_csv(text: &str, file: &str) -> Result<PointsCsv, ConfigError
             "expected a header of config keys",
         ));
     }
-    let mut points = Vec::new();
+    let mut columns: Vec<Vec<Value>> = vec![Vec::new(); keys.len()];
     for (r, rec) in records.enumerate() {
         let line = r + 2;
         let rec = rec.map_err(|e| {
@@ -110,19 +121,17 @@ pub fn parse_points_csv(text: &str, file: &str) -> Result<PointsCsv, ConfigError
                 ),
             ));
         }
-        let mut row = Vec::with_capacity(keys.len());
-        for (k, field) in keys.iter().zip(rec.iter()) {
+        for ((k, field), column) in keys.iter().zip(rec.iter()).zip(columns.iter_mut()) {
             let v = parse_cli_value(k, field)
                 .and_then(|v| match v {
                     Value::Num(x) if !x.is_finite() => Err("must be finite".to_string()),
                     v => Ok(v),
                 })
                 .map_err(|m| ConfigError::key(file, format!("{k} (line {line})"), field, m))?;
-            row.push(v);
+            column.push(v);
         }
-        points.push(row);
     }
-    if points.is_empty() {
+    if columns[0].is_empty() {
         return Err(ConfigError::key(
             file,
             "(rows)",
@@ -130,7 +139,7 @@ pub fn parse_points_csv(text: &str, file: &str) -> Result<PointsCsv, ConfigError
             "the points file has a header but no rows",
         ));
     }
-    Ok(PointsCsv { keys, points })
+    Ok(PointsCsv { keys, columns })
 }
 
 #[cfg(test)]
@@ -146,11 +155,15 @@ mod tests {
         )
         .unwrap();
         assert_eq!(p.keys, vec!["control.kp", "gait.profile"]);
+        assert_eq!(p.len(), 2);
         assert_eq!(
-            p.points,
+            p.columns,
             vec![
-                vec![Value::Num(1000.0), Value::Profile(Profile::Cycloid)],
-                vec![Value::Num(2000.0), Value::Profile(Profile::Sinusoid)]
+                vec![Value::Num(1000.0), Value::Num(2000.0)],
+                vec![
+                    Value::Profile(Profile::Cycloid),
+                    Value::Profile(Profile::Sinusoid)
+                ]
             ]
         );
     }

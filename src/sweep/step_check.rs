@@ -17,6 +17,8 @@ use crate::backend::batch::{Backend, Batch, InstanceResult};
 use crate::error::SimError;
 use crate::model::indices::INDEX_NAMES;
 use crate::model::params::{Params, SimSettings, Value};
+use crate::sweep::points::PointSet;
+use std::ops::Range;
 
 /// Instances sampled by default.
 pub const DEFAULT_SAMPLES: usize = 32;
@@ -45,14 +47,30 @@ pub fn noise_floor(rtol: f64, f32: bool) -> f64 {
 /// and largest value, the first and the last, and evenly spaced ids filling
 /// up to `n`. Sorted, each once.
 pub fn sample_ids(points: &[Vec<Value>], n: usize) -> Vec<usize> {
-    let m = points.len();
+    let axes = points.first().map_or(0, |p| p.len());
+    sample_by(points.len(), axes, &|i, a| points[i][a].clone(), n)
+}
+
+/// As `sample_ids`, over the points `ids` of a sweep (made one at a time);
+/// the sample is of positions in `ids`.
+pub fn sample_range(points: &PointSet, ids: Range<usize>, n: usize) -> Vec<usize> {
+    let first = ids.start;
+    sample_by(
+        ids.len(),
+        points.axes(),
+        &|i, a| points.value(first + i, a),
+        n,
+    )
+}
+
+/// The sample of `m` points of `axes` values each, `value(i, a)`.
+fn sample_by(m: usize, axes: usize, value: &dyn Fn(usize, usize) -> Value, n: usize) -> Vec<usize> {
     if m <= n {
         return (0..m).collect();
     }
     let mut extremes = vec![0, m - 1];
-    let axes = points.first().map_or(0, |p| p.len());
     for a in 0..axes {
-        let num = |i: usize| match points[i][a] {
+        let num = |i: usize| match value(i, a) {
             Value::Num(v) => Some(v),
             Value::Profile(_) => None,
         };
@@ -504,25 +522,19 @@ impl<'a> SampleRuns<'a> {
 }
 
 /// The step check of a finished run at `sim.dt`: `results[j]` is the run's
-/// result for `instances[j]` (sweep point `points[j]`, sweep id `first + j`);
-/// only the sample's runs at dt/2 and dt/4 are new.
-#[allow(clippy::too_many_arguments)]
+/// result for `sample[j]`, sweep id `ids[j]`; only the sample's runs at
+/// dt/2 and dt/4 are new.
 pub fn check_run(
     backend: &dyn Backend,
-    points: &[Vec<Value>],
-    instances: &[Params],
-    results: &[InstanceResult],
-    first: usize,
+    ids: &[usize],
+    sample: Vec<Params>,
+    results: Vec<InstanceResult>,
     sim: &SimSettings,
     rtol: f64,
-    samples: usize,
 ) -> Result<StepCheck, SimError> {
-    let local = sample_ids(points, samples);
-    let ids: Vec<usize> = local.iter().map(|&j| first + j).collect();
-    let sample = local.iter().map(|&j| instances[j].clone()).collect();
     let mut runs = SampleRuns::new(backend, sample, sim);
-    runs.insert(sim.dt, local.iter().map(|&j| results[j]).collect());
-    runs.check(sim.dt, &ids, rtol, noise_floor(rtol, backend.is_f32()))
+    runs.insert(sim.dt, results);
+    runs.check(sim.dt, ids, rtol, noise_floor(rtol, backend.is_f32()))
 }
 
 #[cfg(test)]

@@ -192,9 +192,41 @@ fn expansion_validates_every_instance_by_id() {
     )
     .unwrap();
     let (_, ex) = expand_config(&cfg, "t.toml").unwrap();
-    assert_eq!(ex.batch.instances.len(), 2);
-    assert_eq!(ex.batch.instances[1].kf_low, 0.4);
-    assert_eq!(ex.batch.sim.dt, 1e-4);
+    assert_eq!(ex.len(), 2);
+    assert_eq!(ex.instance(1).kf_low, 0.4);
+    assert_eq!(ex.sim.dt, 1e-4);
     // every other key keeps its base value
-    assert_eq!(ex.batch.instances[1].kp, 2000.0);
+    assert_eq!(ex.instance(1).kp, 2000.0);
+}
+
+#[test]
+fn the_parallel_check_names_the_first_bad_instance_of_any_block() {
+    // ids 40000 on are bad (a later block than the first), and so are many
+    // after them: the error names 40000, whichever block finishes first
+    let text = "[sweep.axes]\n\"robot.m1\" = [1.0, -1.0]\n\"control.kd\" = { start = 10, stop = 90, steps = 40000 }\n";
+    let cfg = Config::from_toml_str(text, "t.toml").unwrap();
+    let e = expand_config(&cfg, "t.toml").unwrap_err().to_string();
+    assert!(e.contains("robot.m1 (instance 40000)"), "{e}");
+}
+
+#[test]
+fn what_the_check_learns_is_what_the_whole_batch_says() {
+    // a stiff corner of the grid exceeds the step's stability limit
+    let text = "[sim]\ndt = 1e-3\nwarmup_cycles = 0.5\neval_cycles = 0.5\n[sweep.axes]\n\"control.kp\" = { start = 500, stop = 8000, steps = 7, scale = \"log\" }\n\"gait.profile\" = [\"cycloid\", \"sinusoid\"]\n\"gait.velocity\" = [1.0, 1.7]\n";
+    let cfg = Config::from_toml_str(text, "t.toml").unwrap();
+    let (_, ex) = expand_config(&cfg, "t.toml").unwrap();
+    let full = ex.full_batch();
+    assert_eq!(full.instances.len(), 28);
+    assert_eq!(ex.stats.instance_steps, full.instance_steps());
+    assert_eq!(ex.stats.work, full.instance_steps() as f64);
+    assert_eq!(ex.steps(3..9, &ex.sim), {
+        let b = ex.batch(3..9, &ex.sim);
+        b.instance_steps()
+    });
+    let want = crate::model::stability::batch_warning(&full.instances, ex.sim.dt);
+    assert!(want.is_some(), "{:?}", ex.stats);
+    assert_eq!(ex.stability_warning(), want);
+    for id in [0, 13, 27] {
+        assert_eq!(ex.instance(id), full.instances[id]);
+    }
 }

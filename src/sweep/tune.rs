@@ -53,7 +53,7 @@ pub fn edge_axes(job: &Job, id: usize) -> Vec<(String, String)> {
         .enumerate()
         .filter(|(_, a)| a.numeric && a.values.len() >= 3)
         .filter_map(|(k, a)| {
-            let v = &job.expanded.points[id][k];
+            let v = &job.expanded.points.value(id, k);
             if Some(v) == a.values.first() {
                 Some((a.key.clone(), "first".to_string()))
             } else if Some(v) == a.values.last() {
@@ -71,7 +71,7 @@ pub fn edge_axes(job: &Job, id: usize) -> Vec<(String, String)> {
 pub fn refined_grid(job: &Job, id: usize) -> toml::Table {
     let mut axes = toml::Table::new();
     for (k, a) in job.axes.iter().enumerate() {
-        let v = &job.expanded.points[id][k];
+        let v = &job.expanded.points.value(id, k);
         let entry = match (v, a.numeric) {
             (Value::Num(x), true) if a.values.len() >= 2 => {
                 let nums: Vec<f64> = a.values.iter().map(Value::as_f64).collect();

@@ -150,23 +150,30 @@ pub fn sources(req: &Request) -> Result<Vec<Source>, Error> {
             )
             .into());
         };
-        let (job, results, m) =
-            crate::store::manifest::load_finished(&req.target, None, Vec::new())?;
-        if id >= results.len() {
+        let (job, m) = crate::store::manifest::load_finished(&req.target, None, Vec::new())?;
+        let n = job.expanded.len();
+        if id >= n {
             return Err(bad(
                 "--id",
                 id,
-                format!(
-                    "the sweep has {} instances (0 to {})",
-                    results.len(),
-                    results.len() - 1
-                ),
+                format!("the sweep has {n} instances (0 to {})", n - 1),
             )
             .into());
         }
+        // its row of results.csv (the file read row by row, its ids checked)
+        let kept = crate::report::collect::collect(
+            &job,
+            &req.target.join("results.csv"),
+            0..n,
+            &crate::report::collect::Wants {
+                samples: vec![id],
+                ..Default::default()
+            },
+        )?;
+        let status = kept.sampled[0].status;
         let mut cfg = job.cfg.clone();
-        cfg.params = job.expanded.batch.instances[id].clone();
-        cfg.sim = job.expanded.batch.sim.clone();
+        cfg.params = job.expanded.instance(id);
+        cfg.sim = job.expanded.sim.clone();
         if let Some(dt) = m.dt {
             cfg.sim.dt = dt;
         }
@@ -178,12 +185,12 @@ pub fn sources(req: &Request) -> Result<Vec<Source>, Error> {
         let values: Vec<String> = job
             .keys()
             .iter()
-            .zip(&job.expanded.points[id])
+            .zip(&job.expanded.point(id))
             .map(|(k, v)| format!("{k} = {}", value_text(v)))
             .collect();
         let label = format!(
             "instance {id} ({} in the sweep): {}",
-            results[id].status,
+            status,
             values.join(", ")
         );
         (cfg, label)
