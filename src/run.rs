@@ -338,7 +338,8 @@ pub fn run_job_with(
     let check_start = Instant::now();
     let check = match &ladder {
         Some(l) => Some(l.chosen().clone()),
-        None if check_local.is_empty() => None,
+        // an empty shard's check is empty and converged (merge counts it)
+        None if opts.step_samples == 0 => None,
         None => {
             let sids: Vec<usize> = check_local.iter().map(|&j| first + j).collect();
             Some(
@@ -397,7 +398,7 @@ pub fn run_job_with(
         if let PlotPlan::None(why) = &job.plan {
             notes.push(format!("no plots: {why}"));
         }
-        if let Some(t) = &kept.plot_note {
+        if let Some(t) = &kept.plot.note {
             notes.push(format!("plots thinned: {t}"));
         }
     }
@@ -470,7 +471,7 @@ pub fn run_job_with(
         merged_from: Vec::new(),
         backends: Vec::new(),
         peak_memory_bytes: crate::sweep::expand::peak_memory(),
-        chunk: Some(chunk),
+        chunk: Some(chunk.min(n)),
     };
     chunked::fault("before-manifest");
     manifest.write(dir)?;
@@ -505,6 +506,7 @@ pub fn memory_use(
     crate::sweep::expand::MemoryUse {
         chunk: chunk.unwrap_or_else(|| default_chunk(steps, n)),
         keep_results,
+        plot_rows: crate::sweep::plan::drawn_rows(ex.len(), &job.axes, &job.plan),
         ..crate::sweep::expand::MemoryUse::new(n, job.keys().len(), ex.points.held_bytes())
     }
 }
@@ -543,17 +545,13 @@ fn pareto_figure(
             }
         }
     }
-    let mut sc = crate::report::pareto::scatter(job.keys(), &points, &results, &front, a, b);
-    if kept.pareto_stride > 1 {
-        sc.title = format!(
-            "{} — every {}th instance drawn",
-            sc.title, kept.pareto_stride
-        );
-        sc.all_label = format!(
-            "ok instances ({} drawn of {})",
-            bg.results.iter().filter(|r| r.indices.is_some()).count(),
-            kept.rows - kept.diverged - kept.fallen
-        );
-    }
-    sc
+    crate::report::pareto::scatter(
+        job.keys(),
+        &points,
+        &results,
+        &front,
+        a,
+        b,
+        kept.pareto_totals.as_ref(),
+    )
 }

@@ -88,3 +88,108 @@ fn peak_memory_stays_flat_while_the_sweep_grows_sixteen_fold() {
     );
     assert!(b < 400.0, "peak {b:.0} MB");
 }
+
+/// Every failure of a thinned figure is still counted and marked: 300,000
+/// values of one axis (a line figure draws every 2nd), about one in thirty
+/// of them fallen; the Pareto figure's counts are those of the whole sweep.
+#[test]
+fn thinned_figures_count_and_mark_every_failure() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = write_file(
+        dir.path(),
+        "kx.toml",
+        "[sim]\ndt = 1e-3\nwarmup_cycles = 0.0\neval_cycles = 0.005\n[sweep.axes]\n\"ground.kx\" = { start = 1e4, stop = 1e9, steps = 300000, scale = \"log\" }\n",
+    );
+    let out = dir.path().join("out");
+    let o = run(
+        &[
+            "sweep",
+            &cfg.display().to_string(),
+            "--out",
+            &out.display().to_string(),
+            "--backend",
+            "cpu",
+            "--pareto",
+            "eps_xH,E_av",
+            "--format",
+            "svg",
+            "--chunk",
+            "16384",
+            "-q",
+        ],
+        &[],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    let count = |s: &str| text.lines().filter(|l| l.contains(s)).count();
+    let (fallen, diverged) = (count(",fallen,"), count(",diverged,"));
+    assert!(fallen > 1000, "{fallen} fallen: the test needs failures");
+    let line = std::fs::read_to_string(out.join("E_av.svg")).unwrap();
+    assert!(
+        line.contains(&format!("fallen ({fallen})")),
+        "every fallen instance is a band of the line figure"
+    );
+    assert!(
+        line.contains("every 2nd value of"),
+        "the figure says it is thinned"
+    );
+    let pareto = std::fs::read_to_string(out.join("pareto.svg")).unwrap();
+    assert!(
+        pareto.contains(&format!(
+            "{} diverged instances not shown",
+            fallen + diverged
+        )),
+        "the Pareto title counts every stopped instance"
+    );
+    // the title wraps after "every"
+    assert!(
+        pareto.contains("2nd instance drawn"),
+        "the Pareto figure says it is thinned"
+    );
+}
+
+/// A shard with no instances (more shards than instances) has an empty,
+/// converged step check: the merge's verdict is that of the others.
+#[test]
+fn an_empty_shard_does_not_spoil_the_merged_verdict() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = write_file(
+        dir.path(),
+        "two.toml",
+        "[sim]\ndt = 1e-4\nwarmup_cycles = 0.0\neval_cycles = 0.01\nrtol = 0.9\n[sweep.axes]\n\"control.kp\" = [1000, 2000]\n",
+    );
+    let out = dir.path().join("out");
+    for k in ["0/3", "1/3", "2/3"] {
+        let o = common::run_as_given(&[
+            "sweep",
+            &cfg.display().to_string(),
+            "--out",
+            &out.display().to_string(),
+            "--backend",
+            "cpu",
+            "--shard",
+            k,
+            "--step-samples",
+            "2",
+            "-q",
+        ]);
+        assert!(o.status.success(), "{k}: {}", stderr(&o));
+    }
+    let empty: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join("shard-0-of-3").join("manifest.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(empty["instances"], 0);
+    assert_eq!(
+        empty["step_check"]["converged"], true,
+        "{}",
+        empty["step_check"]
+    );
+    let o = common::run_as_given(&["merge", &out.display().to_string()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let merged = std::fs::read_to_string(out.join("manifest.json")).unwrap();
+    assert!(
+        merged.contains("step check (3 shards): converged"),
+        "{merged}"
+    );
+}

@@ -176,7 +176,14 @@ pub(crate) fn run<'py>(
     // every point, instance and result is held (they are returned)
     let memory = hexsweep::sweep::expand::MemoryUse {
         keep_results: true,
-        ..hexsweep::sweep::expand::MemoryUse::new(pts.len(), pts.keys.len(), 0)
+        // the columns, and the rows made from them
+        ..hexsweep::sweep::expand::MemoryUse::new(
+            pts.len(),
+            pts.keys.len(),
+            (pts.len()
+                * (2 * pts.keys.len() * std::mem::size_of::<hexsweep::model::params::Value>() + 24))
+                as u64,
+        )
     };
     hexsweep::sweep::expand::check_memory(&memory, "points", "(rows)").map_err(config_err)?;
     let keys = pts.keys.clone();

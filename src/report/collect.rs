@@ -15,15 +15,20 @@ use crate::model::params::Value;
 use crate::store::results::scan_results;
 use crate::sweep::expand::PLOT_ROWS;
 use crate::sweep::job::Job;
-use crate::sweep::plan::PlotPlan;
+pub use crate::sweep::plan::drawn_rows;
+use crate::sweep::plan::{heat_strides, ordinal, stride_for, PlotPlan};
 use crate::sweep::tune::pareto_front;
 
-/// The rows a figure draws.
+/// The rows a figure draws, and how they were chosen.
 #[derive(Clone, Debug, Default)]
 pub struct Rows {
     pub ids: Vec<usize>,
     pub points: Vec<Vec<Value>>,
     pub results: Vec<InstanceResult>,
+    /// (axis, stride) of each thinned grid axis.
+    pub strides: Vec<(usize, usize)>,
+    /// What the figures say of the thinning (and the failures in all rows).
+    pub note: Option<String>,
 }
 
 impl Rows {
@@ -32,20 +37,87 @@ impl Rows {
         self.points.push(point);
         self.results.push(r);
     }
+
+    /// The stride on axis `a` (1 when it is not thinned).
+    pub fn stride(&self, a: usize) -> usize {
+        self.strides
+            .iter()
+            .find(|(b, _)| *b == a)
+            .map_or(1, |(_, s)| *s)
+    }
+}
+
+/// What a row is to the plots.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Want {
+    /// Drawn.
+    Draw,
+    /// Thinned out, but on the figure's fixed values: drawn only if it
+    /// failed (a line figure's band, a scatter's grey mark), so that no
+    /// failure disappears from a figure.
+    IfFailed,
+    /// Not on the figure.
+    No,
 }
 
 /// Which rows the plot plan draws: those on its fixed values, every
-/// `stride`-th value of an axis (or every `stride`-th id for scattered
+/// `stride`-th value of a grid axis (or every `stride`-th id for scattered
 /// samples) once there are more than `PLOT_ROWS`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PlotSelect {
+    draws: bool,
     fixed: Vec<(usize, Value)>,
-    /// (axis, its value → position, stride) for grid figures.
-    axes: Vec<(usize, HashMap<u64, usize>, usize)>,
+    /// (axis, position of a value, stride) for thinned grid axes.
+    axes: Vec<(usize, Position, usize)>,
     /// Every `id_stride`-th id (scattered samples).
     id_stride: usize,
-    /// What the figures say of the thinning.
-    pub note: Option<String>,
+    /// Thinned-out failures are kept (line figures, scatters).
+    keep_failures: bool,
+    strides: Vec<(usize, usize)>,
+    note: Option<String>,
+}
+
+/// Where a value lies on an axis: by binary search when the axis is
+/// strictly monotone (a range: no table), else by a table (a list).
+#[derive(Clone, Debug, PartialEq)]
+enum Position {
+    Increasing(Vec<f64>),
+    Decreasing(Vec<f64>),
+    Table(HashMap<u64, usize>),
+}
+
+impl Position {
+    fn new(values: &[Value]) -> Position {
+        let nums: Option<Vec<f64>> = values
+            .iter()
+            .map(|v| match v {
+                Value::Num(x) if x.is_finite() => Some(*x),
+                _ => None,
+            })
+            .collect();
+        if let Some(x) = nums {
+            if x.windows(2).all(|w| w[0] < w[1]) {
+                return Position::Increasing(x);
+            }
+            if x.windows(2).all(|w| w[0] > w[1]) {
+                return Position::Decreasing(x);
+            }
+        }
+        let mut m = HashMap::new();
+        for (i, v) in values.iter().enumerate() {
+            m.entry(bits(v)).or_insert(i);
+        }
+        Position::Table(m)
+    }
+
+    fn of(&self, v: &Value) -> Option<usize> {
+        match (self, v) {
+            (Position::Increasing(a), Value::Num(x)) => a.binary_search_by(|p| p.total_cmp(x)).ok(),
+            (Position::Decreasing(a), Value::Num(x)) => a.binary_search_by(|p| x.total_cmp(p)).ok(),
+            (Position::Table(m), _) => m.get(&bits(v)).copied(),
+            _ => None,
+        }
+    }
 }
 
 fn bits(v: &Value) -> u64 {
@@ -55,30 +127,21 @@ fn bits(v: &Value) -> u64 {
     }
 }
 
-/// Every `stride`-th value of `values` (the first and then on), for a
-/// figure that draws at most `cap` of them.
-pub fn stride_for(len: usize, cap: usize) -> usize {
-    len.div_ceil(cap.max(1)).max(1)
-}
-
 impl PlotSelect {
     pub fn new(job: &Job) -> PlotSelect {
         let n = job.expanded.len();
-        let position = |a: usize| -> HashMap<u64, usize> {
-            let mut m = HashMap::new();
-            for (i, v) in job.axes[a].values.iter().enumerate() {
-                m.entry(bits(v)).or_insert(i);
-            }
-            m
-        };
         let mut s = PlotSelect {
+            draws: true,
             fixed: Vec::new(),
             axes: Vec::new(),
             id_stride: 1,
+            keep_failures: false,
+            strides: Vec::new(),
             note: None,
         };
         let scattered = |s: &mut PlotSelect| {
             s.id_stride = stride_for(n, PLOT_ROWS);
+            s.keep_failures = true;
             if s.id_stride > 1 {
                 s.note = Some(format!(
                     "every {} instance drawn ({} of {n})",
@@ -87,8 +150,14 @@ impl PlotSelect {
                 ));
             }
         };
+        let thin = |s: &mut PlotSelect, a: usize, stride: usize| {
+            if stride > 1 {
+                s.axes.push((a, Position::new(&job.axes[a].values), stride));
+                s.strides.push((a, stride));
+            }
+        };
         match &job.plan {
-            PlotPlan::None(_) => {}
+            PlotPlan::None(_) => s.draws = false,
             PlotPlan::Samples { .. } => scattered(&mut s),
             PlotPlan::Lines {
                 x,
@@ -100,6 +169,7 @@ impl PlotSelect {
                 if *sc {
                     scattered(&mut s);
                 } else {
+                    s.keep_failures = true;
                     let per_x = series.map_or(1, |a| job.axes[a].values.len());
                     let len = job.axes[*x].values.len();
                     let stride = stride_for(len, PLOT_ROWS / per_x.max(1));
@@ -110,23 +180,12 @@ impl PlotSelect {
                             job.axes[*x].key
                         ));
                     }
-                    s.axes.push((*x, position(*x), stride));
+                    thin(&mut s, *x, stride);
                 }
             }
             PlotPlan::Heat { x, y, fixed } => {
                 s.fixed = fixed.clone();
-                let (lx, ly) = (job.axes[*x].values.len(), job.axes[*y].values.len());
-                // about the same thinning on both axes
-                let side = (PLOT_ROWS as f64).sqrt() as usize;
-                let (sx, sy) = if lx * ly <= PLOT_ROWS {
-                    (1, 1)
-                } else if lx <= side {
-                    (1, stride_for(ly, PLOT_ROWS / lx))
-                } else if ly <= side {
-                    (stride_for(lx, PLOT_ROWS / ly), 1)
-                } else {
-                    (stride_for(lx, side), stride_for(ly, side))
-                };
+                let (sx, sy) = heat_strides(job.axes[*x].values.len(), job.axes[*y].values.len());
                 let mut parts = Vec::new();
                 for (a, st) in [(*x, sx), (*y, sy)] {
                     if st > 1 {
@@ -136,7 +195,7 @@ impl PlotSelect {
                             job.axes[a].key
                         ));
                     }
-                    s.axes.push((a, position(a), st));
+                    thin(&mut s, a, st);
                 }
                 if !parts.is_empty() {
                     s.note = Some(format!("{} drawn", parts.join(" and ")));
@@ -146,34 +205,27 @@ impl PlotSelect {
         s
     }
 
-    /// The stride on axis `a` (1 when it is not thinned).
-    pub fn stride(&self, a: usize) -> usize {
-        self.axes
-            .iter()
-            .find(|(b, _, _)| *b == a)
-            .map_or(1, |(_, _, s)| *s)
+    /// Whether the figures are thinned.
+    pub fn thinned(&self) -> bool {
+        self.note.is_some()
     }
 
-    /// Whether the plots draw point `id`.
-    pub fn wants(&self, id: usize, point: &[Value]) -> bool {
-        id.is_multiple_of(self.id_stride)
-            && self.fixed.iter().all(|(a, v)| point[*a] == *v)
-            && self.axes.iter().all(|(a, pos, st)| {
-                pos.get(&bits(&point[*a]))
-                    .is_some_and(|i| i.is_multiple_of(*st))
-            })
+    /// What point `id` is to the plots.
+    pub fn wants(&self, id: usize, point: &[Value]) -> Want {
+        if !self.draws || !self.fixed.iter().all(|(a, v)| point[*a] == *v) {
+            return Want::No;
+        }
+        let on = id.is_multiple_of(self.id_stride)
+            && self
+                .axes
+                .iter()
+                .all(|(a, pos, st)| pos.of(&point[*a]).is_some_and(|i| i.is_multiple_of(*st)));
+        match (on, self.keep_failures) {
+            (true, _) => Want::Draw,
+            (false, true) => Want::IfFailed,
+            (false, false) => Want::No,
+        }
     }
-}
-
-fn ordinal(k: usize) -> String {
-    let suffix = match (k % 10, k % 100) {
-        (_, 11..=13) => "th",
-        (1, _) => "st",
-        (2, _) => "nd",
-        (3, _) => "rd",
-        _ => "th",
-    };
-    format!("{k}{suffix}")
 }
 
 /// The Pareto front of two minimised indices, computed over blocks of rows:
@@ -253,12 +305,13 @@ pub struct Collected {
     pub diverged: usize,
     pub fallen: usize,
     pub plot: Rows,
-    pub plot_note: Option<String>,
     /// The front (sweep ids and results, in the front's order).
     pub front: Vec<(usize, InstanceResult)>,
     /// Every `pareto_stride`-th instance, for the Pareto figure.
     pub background: Rows,
     pub pareto_stride: usize,
+    /// The whole sweep's counts for a thinned Pareto figure.
+    pub pareto_totals: Option<crate::report::pareto::Totals>,
     /// The results of `Wants::samples`, in that order.
     pub sampled: Vec<InstanceResult>,
     pub all: Vec<InstanceResult>,
@@ -276,10 +329,24 @@ pub fn collect(
     let mut pareto = wants.pareto.map(|(a, b)| ParetoStream::new(a, b));
     let pareto_stride = stride_for(ids.len(), PLOT_ROWS);
     let mut c = Collected {
-        plot_note: select.as_ref().and_then(|s| s.note.clone()),
         pareto_stride,
         ..Collected::default()
     };
+    // a thinned Pareto figure counts every instance, per category too
+    let categorical: Vec<usize> = (0..job.axes.len())
+        .filter(|&a| !job.axes[a].numeric && job.axes[a].values.len() >= 2)
+        .collect();
+    let mut totals =
+        (pareto.is_some() && pareto_stride > 1).then(|| crate::report::pareto::Totals {
+            stride: pareto_stride,
+            ..Default::default()
+        });
+    if let Some(s) = &select {
+        c.plot.strides = s.strides.clone();
+    }
+    // the figures' rows that failed, thinned or not, and those kept beyond
+    // the drawn ones
+    let (mut on_figure, mut failed_on_figure, mut extra_failures) = (0usize, [0usize; 2], 0usize);
     let mut next_sample = 0;
     let mut expected = ids.start;
     let bad_ids = || Error::Input {
@@ -302,8 +369,37 @@ pub fn collect(
         }
         if let Some(s) = &select {
             let p = job.expanded.point(id);
-            if s.wants(id, &p) {
-                c.plot.push(id, p, r);
+            let want = s.wants(id, &p);
+            if want != Want::No {
+                on_figure += 1;
+                match r.status {
+                    Status::Diverged => failed_on_figure[0] += 1,
+                    Status::Fallen => failed_on_figure[1] += 1,
+                    Status::Ok => {}
+                }
+            }
+            match want {
+                Want::Draw => c.plot.push(id, p, r),
+                Want::IfFailed if r.status != Status::Ok && extra_failures < PLOT_ROWS => {
+                    extra_failures += 1;
+                    c.plot.push(id, p, r);
+                }
+                _ => {}
+            }
+        }
+        if let Some(t) = totals.as_mut() {
+            if r.indices.is_some() {
+                t.ok += 1;
+                if !categorical.is_empty() {
+                    let label = crate::report::pareto::category_label(
+                        job.keys(),
+                        &categorical,
+                        &job.expanded.point(id),
+                    );
+                    *t.ok_by_category.entry(label).or_insert(0) += 1;
+                }
+            } else {
+                t.stopped += 1;
             }
         }
         if let Some(p) = pareto.as_mut() {
@@ -326,6 +422,20 @@ pub fn collect(
     }
     if let Some(p) = pareto {
         c.front = p.finish();
+    }
+    c.pareto_totals = totals;
+    // a thinned figure says how, and how many of all its rows failed
+    if let Some(note) = select.as_ref().and_then(|s| s.note.clone()) {
+        let [d, f] = failed_on_figure;
+        let marked = select.as_ref().is_some_and(|s| s.keep_failures) && extra_failures < PLOT_ROWS;
+        c.plot.note = Some(if d + f > 0 {
+            format!(
+                "{note}; of all {on_figure}: {f} fallen, {d} diverged{}",
+                if marked { ", each marked" } else { "" }
+            )
+        } else {
+            note
+        });
     }
     Ok(c)
 }

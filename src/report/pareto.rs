@@ -15,23 +15,46 @@ use crate::report::plot::{self, Category, Scatter};
 pub fn categorical_columns(keys: &[String], points: &[Vec<Value>]) -> Vec<usize> {
     (0..keys.len())
         .filter(|&k| {
-            let mut distinct: Vec<&Value> = Vec::new();
-            let mut numeric = true;
+            // linear: two distinct values are enough to know
+            let mut first: Option<&Value> = None;
+            let (mut numeric, mut two) = (true, false);
             for p in points {
                 let Some(v) = p.get(k) else { continue };
                 numeric &= matches!(v, Value::Num(_));
-                if !distinct.contains(&v) {
-                    distinct.push(v);
+                match first {
+                    None => first = Some(v),
+                    Some(f) => two |= f != v,
                 }
             }
-            !numeric && distinct.len() >= 2
+            !numeric && two
         })
         .collect()
 }
 
+/// A category's label: `gait.profile = cycloid` (the categorical columns
+/// `cols` of `point`).
+pub fn category_label(keys: &[String], cols: &[usize], point: &[Value]) -> String {
+    cols.iter()
+        .filter_map(|&c| point.get(c).map(|v| format!("{} = {v}", keys[c])))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The counts of a whole sweep when the scatter draws a thinned sample of
+/// it (every `stride`-th instance, the front always).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Totals {
+    pub stride: usize,
+    /// Instances without indices (diverged or fallen).
+    pub stopped: usize,
+    /// Instances with indices, in all and per category label.
+    pub ok: usize,
+    pub ok_by_category: std::collections::HashMap<String, usize>,
+}
+
 /// The Pareto scatter of indices `a` (x) and `b` (y) over `results` (with
 /// their `points` over `keys`), `front` the ids of the non-dominated ones
-/// in the front's order.
+/// in the front's order; `totals` when they are a thinned sample.
 pub fn scatter(
     keys: &[String],
     points: &[Vec<Value>],
@@ -39,13 +62,15 @@ pub fn scatter(
     front: &[usize],
     a: usize,
     b: usize,
+    totals: Option<&Totals>,
 ) -> Scatter {
     let n = results.len();
     let val = |r: &InstanceResult, k: usize| r.indices.map(|ix| ix.to_array()[k]);
     let xy = |i: usize| Some((val(&results[i], a)?, val(&results[i], b)?));
     let all: Vec<(f64, f64)> = (0..n).filter_map(xy).collect();
     let fr: Vec<(f64, f64)> = front.iter().filter_map(|&i| xy(i)).collect();
-    let n_div = results.iter().filter(|r| r.indices.is_none()).count();
+    let drawn_stopped = results.iter().filter(|r| r.indices.is_none()).count();
+    let n_div = totals.map_or(drawn_stopped, |t| t.stopped);
     // the categories, in the order of their first instance
     let cols = categorical_columns(keys, points);
     let mut categories: Vec<(Vec<&Value>, Category, usize)> = Vec::new();
@@ -56,12 +81,7 @@ pub fn scatter(
             let pos = match categories.iter().position(|c| c.0 == key) {
                 Some(pos) => pos,
                 None => {
-                    let label = cols
-                        .iter()
-                        .zip(&key)
-                        .map(|(&c, v)| format!("{} = {v}", keys[c]))
-                        .collect::<Vec<_>>()
-                        .join(", ");
+                    let label = category_label(keys, &cols, p);
                     categories.push((
                         key,
                         Category {
@@ -87,6 +107,9 @@ pub fn scatter(
     let categories: Vec<Category> = categories
         .into_iter()
         .map(|(_, mut c, ok)| {
+            let ok = totals
+                .and_then(|t| t.ok_by_category.get(&c.label).copied())
+                .unwrap_or(ok);
             c.label = format!("{}: {} of {ok} on the front", c.label, c.front.len());
             c
         })
@@ -104,12 +127,21 @@ pub fn scatter(
             } else {
                 String::new()
             }
-        ),
+        ) + &match totals {
+            Some(t) if t.stride > 1 => format!(
+                " — every {} instance drawn",
+                crate::sweep::plan::ordinal(t.stride)
+            ),
+            _ => String::new(),
+        },
         x_label: format!("{}{}", plot::index_label(INDEX_NAMES[a]), log_note(x_log)),
         y_label: format!("{}{}", plot::index_label(INDEX_NAMES[b]), log_note(y_log)),
         all,
         front: fr,
-        all_label: format!("ok instances ({})", n - n_div),
+        all_label: match totals {
+            Some(t) => format!("ok instances ({} drawn of {})", n - drawn_stopped, t.ok),
+            None => format!("ok instances ({})", n - n_div),
+        },
         front_label: if categories.is_empty() {
             format!("non-dominated ({})", front.len())
         } else {
@@ -154,7 +186,7 @@ mod tests {
         points.push(vec![Value::Profile(Profile::Cycloid), Value::Num(0.5)]);
         assert_eq!(categorical_columns(&keys, &points), vec![0]);
         let front = crate::sweep::tune::pareto_front(&results, 0, 4);
-        let sc = scatter(&keys, &points, &results, &front, 0, 4);
+        let sc = scatter(&keys, &points, &results, &front, 0, 4, None);
         assert_eq!(sc.categories.len(), 2);
         let n: usize = sc
             .categories

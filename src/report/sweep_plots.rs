@@ -10,7 +10,7 @@ use crate::model::indices::{index_symbol, INDEX_NAMES};
 use crate::model::params::Value;
 use crate::report::plot::{self, Curve, Heatmap, LineFigure, Panel};
 
-use crate::report::collect::{collect, PlotSelect, Rows, Wants};
+use crate::report::collect::{collect, Rows, Wants};
 use crate::store::manifest::load_finished;
 use crate::sweep::job::Job;
 use crate::sweep::plan::PlotPlan;
@@ -63,7 +63,8 @@ fn matches_fixed(point: &[Value], fixed: &[(usize, Value)]) -> bool {
 /// Draws the plot plan; returns the files written.
 ///
 /// `rows` are the rows the plan draws (`collect` with `Wants::plots`: on
-/// the fixed values, thinned evenly past `PLOT_ROWS`, as `PlotSelect`).
+/// the fixed values, thinned evenly past `PLOT_ROWS` as `PlotSelect` says,
+/// with every failure of a thinned line figure or scatter kept).
 pub fn draw_plots(
     job: &Job,
     rows: &Rows,
@@ -72,9 +73,8 @@ pub fn draw_plots(
     verdict: Option<&str>,
 ) -> Result<Vec<String>, Error> {
     let (points, results) = (&rows.points, &rows.results);
-    let select = PlotSelect::new(job);
     // every subtitle ends with the thinning and the step check's verdict
-    let tail: Vec<&str> = select.note.as_deref().into_iter().chain(verdict).collect();
+    let tail: Vec<&str> = rows.note.as_deref().into_iter().chain(verdict).collect();
     let note = |base: Option<String>| -> Option<String> {
         match (base, tail.is_empty()) {
             (Some(b), false) => Some(format!("{b}; {}", tail.join("; "))),
@@ -218,7 +218,7 @@ pub fn draw_plots(
                 job.axes[a]
                     .values
                     .iter()
-                    .step_by(select.stride(a))
+                    .step_by(rows.stride(a))
                     .cloned()
                     .collect()
             };

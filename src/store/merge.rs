@@ -221,11 +221,17 @@ pub fn merge(dir: &Path) -> Result<Merged, Error> {
             .map_err(|e| fail(dir, e.to_string()))?;
             let rows = next - want.start;
             if misplaced.is_some() || rows != want.len() {
-                let lo = misplaced.unwrap_or(want.start);
+                let wrong = match misplaced {
+                    Some(id) => format!("the first out of place: id {id}"),
+                    None if rows < want.len() => {
+                        format!("ids from {} are missing", want.start + rows)
+                    }
+                    None => format!("{} rows too many", rows - want.len()),
+                };
                 return Err(fail(
                     dir,
                     format!(
-                        "{name} holds {rows} rows (the first out of place: id {lo}), expected ids {}..{} in order: a duplicated or misplaced shard",
+                        "{name} holds {rows} rows ({wrong}), expected ids {}..{} in order: a duplicated or misplaced shard",
                         want.start, want.end
                     ),
                 ));
@@ -252,6 +258,9 @@ fn merged_manifest(manifests: &[Manifest], found: &[(Shard, PathBuf)], total: us
     let sum = |f: fn(&Manifest) -> f64| manifests.iter().map(f).sum::<f64>();
     let mut m = manifests[0].clone();
     m.shard = None;
+    // the largest of the shards' processes
+    m.peak_memory_bytes = manifests.iter().filter_map(|m| m.peak_memory_bytes).max();
+    m.chunk = manifests.iter().filter_map(|m| m.chunk).max();
     m.command = "merge".into();
     m.instances = total;
     m.instance_steps = sum(|m| m.instance_steps as f64) as u64;

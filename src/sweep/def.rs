@@ -357,6 +357,18 @@ impl SweepDef {
     }
 
     /// The swept keys, in axis order.
+    /// The number of instances (points).
+    pub fn len(&self) -> usize {
+        match self.mode {
+            Mode::Grid => self.axes.iter().map(|a| a.len()).product(),
+            Mode::Random { samples, .. } | Mode::Lhs { samples, .. } => samples,
+        }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
     pub fn keys(&self) -> Vec<String> {
         self.axes.iter().map(|a| a.key.clone()).collect()
     }

@@ -192,6 +192,15 @@ pub fn expand(
 
 /// Expands the `[sweep]` table of a config.
 pub fn expand_config(cfg: &Config, file: &str) -> Result<(SweepDef, Expanded), ConfigError> {
+    let def = sweep_def(cfg, file, 0)?;
+    let ex = expand(cfg, &def.keys(), def.point_set(), file)?;
+    Ok((def, ex))
+}
+
+/// The `[sweep]` table of a config, parsed, and refused if a run of it
+/// (the smallest chunk, `plot_rows` rows drawn) cannot fit in memory:
+/// checked before any point is made.
+pub fn sweep_def(cfg: &Config, file: &str, plot_rows: usize) -> Result<SweepDef, ConfigError> {
     let table = cfg.sweep.as_ref().ok_or_else(|| {
         ConfigError::key(
             file,
@@ -201,26 +210,24 @@ pub fn expand_config(cfg: &Config, file: &str) -> Result<(SweepDef, Expanded), C
         )
     })?;
     let def = SweepDef::from_table(table, file)?;
-    let n = match def.mode {
-        Mode::Grid => def.axes.iter().map(|a| a.len()).product(),
-        Mode::Random { samples, .. } | Mode::Lhs { samples, .. } => samples,
-    };
+    let n = def.len();
+    // as `PointSet::held_bytes`, before anything is allocated
     let held = match def.mode {
-        Mode::Lhs { .. } => 4 * def.axes.len() as u64,
-        _ => 0,
+        Mode::Lhs { .. } => 4 * def.axes.len() as u64 * n as u64,
+        Mode::Grid => 100 * def.axes.iter().map(|a| a.len() as u64).sum::<u64>(),
+        Mode::Random { .. } => 0,
     };
-    // what any run of it needs (the smallest chunk): the run checks again
-    // with its own chunk
+    // the run checks again with its own chunk
     check_memory(
         &MemoryUse {
             chunk: MIN_CHUNK,
-            ..MemoryUse::new(n, def.axes.len(), held * n as u64)
+            plot_rows,
+            ..MemoryUse::new(n, def.axes.len(), held)
         },
         file,
         "sweep.axes",
     )?;
-    let ex = expand(cfg, &def.keys(), def.point_set(), file)?;
-    Ok((def, ex))
+    Ok(def)
 }
 
 /// Bytes one instance of a running chunk holds: its parameters, its point,
@@ -248,8 +255,9 @@ pub const BASE_BYTES: u64 = 50_000_000;
 /// Instances a chunk holds at least (the default chunk is larger).
 pub const MIN_CHUNK: usize = 64;
 
-/// Instances a chunk holds at most (the default chunk is smaller).
-pub const MAX_CHUNK: usize = 1 << 20;
+/// Instances a chunk holds at most (the default chunk is smaller): about
+/// 340 MB, and enough threads to fill a large GPU.
+pub const MAX_CHUNK: usize = 1 << 18;
 
 /// Rows the plots keep at most: a heat map's cells, a figure's points,
 /// the scatter's samples (the rest is thinned evenly, and the figure says
@@ -268,6 +276,8 @@ pub struct MemoryUse {
     pub chunk: usize,
     /// Every result kept to the end (the Python bindings, `tune`).
     pub keep_results: bool,
+    /// Rows the plots draw (at most `PLOT_ROWS`).
+    pub plot_rows: usize,
 }
 
 impl MemoryUse {
@@ -278,6 +288,7 @@ impl MemoryUse {
             held,
             chunk: MAX_CHUNK,
             keep_results: false,
+            plot_rows: 0,
         }
     }
 
@@ -286,7 +297,7 @@ impl MemoryUse {
     pub fn bytes(&self) -> u64 {
         let per = bytes_per_instance(self.axes);
         let chunk = self.chunk.min(self.instances) as u64;
-        let plots = PLOT_ROWS.min(self.instances) as u64;
+        let plots = self.plot_rows.min(PLOT_ROWS).min(self.instances) as u64;
         let kept = if self.keep_results {
             (self.instances as u64).saturating_mul(per)
         } else {

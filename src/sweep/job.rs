@@ -9,7 +9,9 @@ use crate::model::config::Config;
 use crate::sweep::def::{self, Mode};
 use crate::sweep::expand::Expanded;
 
-use super::plan::{axis_infos, distinct_values, parse_fixes, plan_plots, AxisInfo, PlotPlan};
+use super::plan::{
+    axis_infos, distinct_values, drawn_rows, parse_fixes, plan_plots, AxisInfo, PlotPlan,
+};
 
 /// A sweep, ready to run.
 #[derive(Clone, Debug)]
@@ -84,27 +86,25 @@ impl Job {
     /// Builds and checks a job: every instance validated, `--map`, `--fix`
     /// and `--pareto` checked. Creates nothing.
     pub fn new(cfg: Config, file: &str, opts: &JobOptions) -> Result<Job, ConfigError> {
-        let (definition, axes, expanded, grid) = match &opts.points {
+        // the axes and the plot plan first: the memory check counts the
+        // rows the plots draw, before any point or instance is made
+        let plan_of = |axes: &[AxisInfo], grid: bool| -> Result<PlotPlan, ConfigError> {
+            let fixes = parse_fixes(&opts.fix, axes)?;
+            plan_plots(axes, grid, opts.map.as_deref(), &fixes)
+        };
+        let (definition, axes, expanded, plan) = match &opts.points {
             Some(path) => {
                 let pfile = path.display().to_string();
-                let text = std::fs::read_to_string(path).map_err(|e| ConfigError::Io {
+                let input = std::fs::File::open(path).map_err(|e| ConfigError::Io {
                     file: pfile.clone(),
                     message: e.to_string(),
                 })?;
-                let pts = crate::sweep::points_csv::parse_points_csv(&text, &pfile)?;
-                check_twice(&cfg, file, opts, &pts.keys)?;
-                let held = (std::mem::size_of::<crate::model::params::Value>()
-                    * pts.keys.len()
-                    * pts.len()) as u64;
-                crate::sweep::expand::check_memory(
-                    &crate::sweep::expand::MemoryUse {
-                        chunk: crate::sweep::expand::MIN_CHUNK,
-                        ..crate::sweep::expand::MemoryUse::new(pts.len(), pts.keys.len(), held)
-                    },
+                let pts = crate::sweep::points_csv::read_points_csv(
+                    std::io::BufReader::new(input),
                     &pfile,
-                    "(rows)",
                 )?;
-                let axes = pts
+                check_twice(&cfg, file, opts, &pts.keys)?;
+                let axes: Vec<AxisInfo> = pts
                     .keys
                     .iter()
                     .zip(&pts.columns)
@@ -116,6 +116,19 @@ impl Job {
                         log: false,
                     })
                     .collect();
+                let plan = plan_of(&axes, false)?;
+                let held = (std::mem::size_of::<crate::model::params::Value>()
+                    * pts.keys.len()
+                    * pts.len()) as u64;
+                crate::sweep::expand::check_memory(
+                    &crate::sweep::expand::MemoryUse {
+                        chunk: crate::sweep::expand::MIN_CHUNK,
+                        plot_rows: drawn_rows(pts.len(), &axes, &plan),
+                        ..crate::sweep::expand::MemoryUse::new(pts.len(), pts.keys.len(), held)
+                    },
+                    &pfile,
+                    "(rows)",
+                )?;
                 let keys = pts.keys;
                 let ex = crate::sweep::expand::expand(
                     &cfg,
@@ -128,7 +141,7 @@ impl Job {
                     "keys": keys,
                     "rows": ex.len(),
                 });
-                (def, axes, ex, false)
+                (def, axes, ex, plan)
             }
             None => {
                 if let Some(t) = cfg.sweep.as_ref() {
@@ -136,10 +149,14 @@ impl Job {
                         def::raw_axis_keys(t).into_iter().map(|(k, _)| k).collect();
                     check_twice(&cfg, file, opts, &keys)?;
                 }
-                let (def, ex) = crate::sweep::expand::expand_config(&cfg, file)?;
+                // parsed and checked with no rows drawn, then with the plan's
+                let def = crate::sweep::expand::sweep_def(&cfg, file, 0)?;
                 let axes = axis_infos(&def);
+                let plan = plan_of(&axes, def.mode == Mode::Grid)?;
+                crate::sweep::expand::sweep_def(&cfg, file, drawn_rows(def.len(), &axes, &plan))?;
+                let ex = crate::sweep::expand::expand(&cfg, &def.keys(), def.point_set(), file)?;
                 let json = serde_json::to_value(cfg.sweep.as_ref()).unwrap_or_default();
-                (json, axes, ex, def.mode == Mode::Grid)
+                (json, axes, ex, plan)
             }
         };
         let work = expanded.stats.work;
@@ -151,8 +168,6 @@ impl Job {
                 format!("more than {MAX_SWEEP_INSTANCE_STEPS:.0e}: no machine can run this sweep (fewer instances, fewer cycles or a larger sim.dt)"),
             ));
         }
-        let fixes = parse_fixes(&opts.fix, &axes)?;
-        let plan = plan_plots(&axes, grid, opts.map.as_deref(), &fixes)?;
         let pareto = match &opts.pareto {
             None => None,
             Some(s) => {

@@ -6,6 +6,7 @@ use crate::error::ConfigError;
 use crate::model::config::parse_cli_value;
 use crate::model::params::Value;
 use crate::sweep::def::SweepDef;
+use crate::sweep::expand::PLOT_ROWS;
 
 /// The distinct values of `values`, in first-seen order, in linear time.
 pub fn distinct_values<'a>(values: impl IntoIterator<Item = &'a Value>) -> Vec<Value> {
@@ -303,6 +304,58 @@ pub fn plan_plots(
         }
         _ => PlotPlan::None("nothing chosen".into()),
     })
+}
+
+/// Every `stride`-th value (the first and then on), for a figure of `len`
+/// values that draws at most `cap` of them.
+pub fn stride_for(len: usize, cap: usize) -> usize {
+    len.div_ceil(cap.max(1)).max(1)
+}
+
+/// A heat map's strides on axes of `lx` and `ly` values: about the same
+/// thinning on both, at most `PLOT_ROWS` cells.
+pub fn heat_strides(lx: usize, ly: usize) -> (usize, usize) {
+    let side = (PLOT_ROWS as f64).sqrt() as usize;
+    if lx.saturating_mul(ly) <= PLOT_ROWS {
+        (1, 1)
+    } else if lx <= side {
+        (1, stride_for(ly, PLOT_ROWS / lx))
+    } else if ly <= side {
+        (stride_for(lx, PLOT_ROWS / ly), 1)
+    } else {
+        (stride_for(lx, side), stride_for(ly, side))
+    }
+}
+
+/// About how many rows the plots draw of a sweep of `n` points over `axes`
+/// (for the memory estimate).
+pub fn drawn_rows(n: usize, axes: &[AxisInfo], plan: &PlotPlan) -> usize {
+    let len = |a: usize| axes[a].values.len().max(1);
+    let rows = match plan {
+        PlotPlan::None(_) => 0,
+        PlotPlan::Samples { .. }
+        | PlotPlan::Lines {
+            scattered: true, ..
+        } => n,
+        PlotPlan::Lines { x, series, .. } => len(*x).saturating_mul(series.map_or(1, len)),
+        PlotPlan::Heat { x, y, .. } => {
+            let (sx, sy) = heat_strides(len(*x), len(*y));
+            len(*x).div_ceil(sx) * len(*y).div_ceil(sy)
+        }
+    };
+    rows.min(PLOT_ROWS).min(n)
+}
+
+/// 2 -> "2nd".
+pub fn ordinal(k: usize) -> String {
+    let suffix = match (k % 10, k % 100) {
+        (_, 11..=13) => "th",
+        (1, _) => "st",
+        (2, _) => "nd",
+        (3, _) => "rd",
+        _ => "th",
+    };
+    format!("{k}{suffix}")
 }
 
 #[cfg(test)]

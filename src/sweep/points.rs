@@ -146,12 +146,15 @@ impl PointSet {
         self.range(0..self.n).collect()
     }
 
-    /// Bytes held that grow with the number of points (the Latin
-    /// hypercube's permutations, a points CSV's columns).
+    /// Bytes held that grow with the number of points: a grid's axis
+    /// values (with the plots' copies and tables, about 100 bytes per value:
+    /// nothing for many short axes, all of it for one long axis), the Latin
+    /// hypercube's permutations, a points CSV's columns.
     pub fn held_bytes(&self) -> u64 {
         let n = self.n as u64;
         match &self.kind {
-            Kind::Grid(_) | Kind::Random { .. } => 0,
+            Kind::Grid(v) => 100 * v.iter().map(|a| a.len() as u64).sum::<u64>(),
+            Kind::Random { .. } => 0,
             Kind::Lhs { strata, .. } => 4 * n * strata.len() as u64,
             Kind::Columns(c) => (std::mem::size_of::<Value>() as u64) * n * c.len() as u64,
         }
@@ -323,9 +326,9 @@ mod tests {
     }
 
     #[test]
-    fn only_the_hypercube_and_a_csv_hold_memory_per_point() {
+    fn only_axis_values_the_hypercube_and_a_csv_hold_memory_per_point() {
         let grid = def(&format!("[sweep]\n{AXES}")).point_set();
-        assert_eq!(grid.held_bytes(), 0);
+        assert_eq!(grid.held_bytes(), 100 * (7 + 2 + 5));
         let lhs = def(&format!("[sweep]\nmode = \"lhs\"\nsamples = 1000\n{AXES}")).point_set();
         assert_eq!(lhs.held_bytes(), 4 * 1000 * 3);
         let rows = PointSet::rows(&[vec![Value::Num(1.0)], vec![Value::Num(2.0)]]);

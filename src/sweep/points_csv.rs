@@ -27,12 +27,18 @@ impl PointsCsv {
 /// Parses a points CSV: a header of per-instance config keys, then one row
 /// per instance. `file` names it in errors.
 pub fn parse_points_csv(text: &str, file: &str) -> Result<PointsCsv, ConfigError> {
+    read_points_csv(text.as_bytes(), file)
+}
+
+/// As `parse_points_csv`, reading `input` record by record (a large file
+/// is never held whole: only its values, column by column).
+pub fn read_points_csv(input: impl std::io::Read, file: &str) -> Result<PointsCsv, ConfigError> {
     let mut rdr = csv::ReaderBuilder::new()
         .has_headers(false)
         .flexible(true)
         .trim(csv::Trim::All)
         .comment(Some(b'#'))
-        .from_reader(text.as_bytes());
+        .from_reader(input);
     let mut records = rdr.records();
     let header = match records.next() {
         None => {
