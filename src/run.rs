@@ -506,7 +506,12 @@ pub fn memory_use(
     crate::sweep::expand::MemoryUse {
         chunk: chunk.unwrap_or_else(|| default_chunk(steps, n)),
         keep_results,
-        plot_rows: crate::sweep::plan::drawn_rows(ex.len(), &job.axes, &job.plan),
+        // a shard draws no plots (merge draws them)
+        plot_rows: if shard.is_some() {
+            0
+        } else {
+            crate::sweep::plan::held_rows(ex.len(), &job.axes, &job.plan, job.pareto.is_some())
+        },
         ..crate::sweep::expand::MemoryUse::new(n, job.keys().len(), ex.points.held_bytes())
     }
 }

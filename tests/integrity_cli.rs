@@ -741,6 +741,41 @@ fn a_sweep_is_held_a_chunk_at_a_time_and_refused_only_when_that_cannot_fit() {
         "{e}"
     );
     assert!(!out.exists());
+    // a shard draws no plots: its check does not count their rows (a
+    // 300,000-value axis whose plots would hold 200 MB runs as a shard under
+    // 150 MB; unsharded it is refused, with the advice to shard it)
+    let long = write(
+        dir.path(),
+        "long.toml",
+        "[sim]\ndt = 1e-3\nwarmup_cycles = 0.0\neval_cycles = 0.01\n[sweep.axes]\n\"control.kp\" = { start = 1000, stop = 3000, steps = 300000 }\n",
+    );
+    let limit = [("HEXSWEEP_MEMORY_LIMIT", "150000000")];
+    let big_chunks = |extra: &[&str]| {
+        let o = s(&out);
+        let mut a = vec![
+            "sweep",
+            &long,
+            "--out",
+            &o,
+            "--backend",
+            "cpu",
+            "--chunk",
+            "4096",
+        ];
+        a.extend(extra);
+        run(&a, &limit)
+    };
+    let o = big_chunks(&[]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("--shard K/N draws none"),
+        "{}",
+        stderr(&o)
+    );
+    let o = big_chunks(&["--shard", "0/2"]);
+    ok(&o);
+    assert_eq!(manifest(&out.join("shard-0-of-2"))["instances"], 150_000);
+    std::fs::remove_dir_all(&out).unwrap();
     // a small sweep states its estimate
     let fast = write(dir.path(), "fast.toml", FAST);
     let o = sweep(&fast, &out, "cpu", &[], &[]);

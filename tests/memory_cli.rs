@@ -91,62 +91,93 @@ fn peak_memory_stays_flat_while_the_sweep_grows_sixteen_fold() {
     assert!(b < 400.0, "peak {b:.0} MB");
 }
 
-/// Every failure of a thinned figure is still counted and marked: 300,000
-/// values of one axis (a line figure draws every 2nd), about one in thirty
-/// of them fallen; the Pareto figure's counts are those of the whole sweep.
+fn run_ok(dir: &std::path::Path, name: &str, config: &str, extra: &[&str]) -> std::path::PathBuf {
+    let cfg = write_file(dir, &format!("{name}.toml"), config);
+    let out = dir.join(name);
+    let (c, o) = (cfg.display().to_string(), out.display().to_string());
+    let mut args = vec![
+        "sweep",
+        &c,
+        "--out",
+        &o,
+        "--backend",
+        "cpu",
+        "--chunk",
+        "16384",
+        "-q",
+    ];
+    args.extend(extra);
+    let r = run(&args, &[]);
+    assert!(r.status.success(), "{}", stderr(&r));
+    out
+}
+
+/// Every failure of a thinned figure is still counted and marked: 150,000
+/// values of `ground.kx` for each of two profiles (a line figure draws every
+/// 2nd value), thousands of them fallen; the Pareto figure's sample holds
+/// both profiles and its counts are those of the whole sweep; a thinned
+/// heat map counts the failures of all its rows.
 #[test]
 fn thinned_figures_count_and_mark_every_failure() {
     let dir = tempfile::tempdir().unwrap();
-    let cfg = write_file(
+    let base = "[sim]\ndt = 1e-3\nwarmup_cycles = 0.0\neval_cycles = 0.005\n[sweep.axes]\n";
+    let out = run_ok(
         dir.path(),
-        "kx.toml",
-        "[sim]\ndt = 1e-3\nwarmup_cycles = 0.0\neval_cycles = 0.005\n[sweep.axes]\n\"ground.kx\" = { start = 1e4, stop = 1e9, steps = 300000, scale = \"log\" }\n",
+        "lines",
+        &format!("{base}\"ground.kx\" = {{ start = 1e4, stop = 1e9, steps = 150000, scale = \"log\" }}\n\"gait.profile\" = [\"cycloid\", \"sinusoid\"]\n"),
+        &["--pareto", "eps_xH,E_av", "--format", "svg"],
     );
-    let out = dir.path().join("out");
-    let o = run(
-        &[
-            "sweep",
-            &cfg.display().to_string(),
-            "--out",
-            &out.display().to_string(),
-            "--backend",
-            "cpu",
-            "--pareto",
-            "eps_xH,E_av",
-            "--format",
-            "svg",
-            "--chunk",
-            "16384",
-            "-q",
-        ],
-        &[],
-    );
-    assert!(o.status.success(), "{}", stderr(&o));
     let text = std::fs::read_to_string(out.join("results.csv")).unwrap();
-    let count = |s: &str| text.lines().filter(|l| l.contains(s)).count();
-    let (fallen, diverged) = (count(",fallen,"), count(",diverged,"));
-    assert!(fallen > 1000, "{fallen} fallen: the test needs failures");
+    let failed: Vec<&str> = text
+        .lines()
+        .filter(|l| l.contains(",fallen,") || l.contains(",diverged,"))
+        .collect();
+    let fallen_x: std::collections::HashSet<&str> = failed
+        .iter()
+        .filter(|l| l.contains(",fallen,"))
+        .map(|l| l.split(',').nth(1).unwrap())
+        .collect();
+    assert!(
+        fallen_x.len() > 1000,
+        "{} fallen values: the test needs failures",
+        fallen_x.len()
+    );
     let line = std::fs::read_to_string(out.join("E_av.svg")).unwrap();
     assert!(
-        line.contains(&format!("fallen ({fallen})")),
-        "every fallen instance is a band of the line figure"
+        line.contains(&format!("fallen ({})", fallen_x.len())),
+        "every value of ground.kx where an instance fell is a band of the line figure"
     );
-    assert!(
-        line.contains("every 2nd value of"),
-        "the figure says it is thinned"
-    );
+    assert!(line.contains("every 2nd"), "the figure says it is thinned");
     let pareto = std::fs::read_to_string(out.join("pareto.svg")).unwrap();
     assert!(
-        pareto.contains(&format!(
-            "{} diverged instances not shown",
-            fallen + diverged
-        )),
+        pareto.contains(&format!("{} diverged instances not shown", failed.len())),
         "the Pareto title counts every stopped instance"
     );
-    // the title wraps after "every"
     assert!(
-        pareto.contains("2nd instance drawn"),
+        pareto.contains("instances drawn"),
         "the Pareto figure says it is thinned"
+    );
+    for p in ["cycloid", "sinusoid"] {
+        assert!(
+            pareto.contains(&format!("gait.profile = {p}")),
+            "{p}: both profiles are sampled"
+        );
+    }
+    // a thinned heat map: its note counts the failures of all 360,000 rows
+    let out = run_ok(
+        dir.path(),
+        "heat",
+        &format!("{base}\"control.kp\" = {{ start = 1000, stop = 3000, steps = 600 }}\n\"ground.kx\" = {{ start = 1e4, stop = 1e9, steps = 600, scale = \"log\" }}\n"),
+        &["--format", "png"],
+    );
+    let text = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    let count = |s: &str| text.lines().filter(|l| l.contains(s)).count();
+    let (f, d) = (count(",fallen,"), count(",diverged,"));
+    let m = std::fs::read_to_string(out.join("manifest.json")).unwrap();
+    assert!(f > 1000, "{f}");
+    assert!(
+        m.contains(&format!("of all 360000: {f} fallen, {d} diverged")),
+        "{m}"
     );
 }
 

@@ -100,6 +100,9 @@ pub fn cmd_sweep(a: SweepArgs) -> Result<()> {
     }
     let file = a.config.display().to_string();
     let cfg = Config::load(&a.config, &a.set)?;
+    // the shard first (flags and environment only): a shard draws no plots
+    let shard =
+        hexsweep::store::shard::detect(a.shard.as_deref(), a.shards, &|k| std::env::var(k).ok())?;
     let job = Job::new(
         cfg,
         &file,
@@ -109,10 +112,9 @@ pub fn cmd_sweep(a: SweepArgs) -> Result<()> {
             fix: a.fix.clone(),
             pareto: a.pareto.clone(),
             sets: a.set.clone(),
+            sharded: shard.is_some(),
         },
     )?;
-    let shard =
-        hexsweep::store::shard::detect(a.shard.as_deref(), a.shards, &|k| std::env::var(k).ok())?;
     if let Some((sh, source)) = shard {
         let ids = sh.range(job.expanded.len());
         eprintln!(

@@ -16,7 +16,7 @@ use crate::store::results::scan_results;
 use crate::sweep::expand::PLOT_ROWS;
 use crate::sweep::job::Job;
 pub use crate::sweep::plan::drawn_rows;
-use crate::sweep::plan::{heat_strides, ordinal, stride_for, PlotPlan};
+use crate::sweep::plan::{heat_strides, in_sample, ordinal, stride_for, PlotPlan};
 use crate::sweep::tune::pareto_front;
 
 /// The rows a figure draws, and how they were chosen.
@@ -29,6 +29,8 @@ pub struct Rows {
     pub strides: Vec<(usize, usize)>,
     /// What the figures say of the thinning (and the failures in all rows).
     pub note: Option<String>,
+    /// Rows drawn as the sample (the others are failures kept besides).
+    pub drawn: usize,
 }
 
 impl Rows {
@@ -56,6 +58,8 @@ pub enum Want {
     /// failed (a line figure's band, a scatter's grey mark), so that no
     /// failure disappears from a figure.
     IfFailed,
+    /// Thinned out of a heat map, counted in its subtitle.
+    Counted,
     /// Not on the figure.
     No,
 }
@@ -144,9 +148,8 @@ impl PlotSelect {
             s.keep_failures = true;
             if s.id_stride > 1 {
                 s.note = Some(format!(
-                    "every {} instance drawn ({} of {n})",
-                    ordinal(s.id_stride),
-                    n.div_ceil(s.id_stride)
+                    "a fixed sample of about 1 in {} instances drawn",
+                    s.id_stride
                 ));
             }
         };
@@ -223,7 +226,7 @@ impl PlotSelect {
         match (on, self.keep_failures) {
             (true, _) => Want::Draw,
             (false, true) => Want::IfFailed,
-            (false, false) => Want::No,
+            (false, false) => Want::Counted,
         }
     }
 }
@@ -307,7 +310,8 @@ pub struct Collected {
     pub plot: Rows,
     /// The front (sweep ids and results, in the front's order).
     pub front: Vec<(usize, InstanceResult)>,
-    /// Every `pareto_stride`-th instance, for the Pareto figure.
+    /// About one in `pareto_stride` instances (`in_sample`), for the Pareto
+    /// figure.
     pub background: Rows,
     pub pareto_stride: usize,
     /// The whole sweep's counts for a thinned Pareto figure.
@@ -346,7 +350,8 @@ pub fn collect(
     }
     // the figures' rows that failed, thinned or not, and those kept beyond
     // the drawn ones
-    let (mut on_figure, mut failed_on_figure, mut extra_failures) = (0usize, [0usize; 2], 0usize);
+    let (mut on_figure, mut failed_on_figure) = (0usize, [0usize; 2]);
+    let (mut extra_failures, mut unmarked) = (0usize, 0usize);
     let mut next_sample = 0;
     let mut expected = ids.start;
     let bad_ids = || Error::Input {
@@ -379,10 +384,17 @@ pub fn collect(
                 }
             }
             match want {
-                Want::Draw => c.plot.push(id, p, r),
-                Want::IfFailed if r.status != Status::Ok && extra_failures < PLOT_ROWS => {
-                    extra_failures += 1;
-                    c.plot.push(id, p, r);
+                Want::Draw => {
+                    c.plot.drawn += 1;
+                    c.plot.push(id, p, r)
+                }
+                Want::IfFailed if r.status != Status::Ok => {
+                    if extra_failures < PLOT_ROWS {
+                        extra_failures += 1;
+                        c.plot.push(id, p, r);
+                    } else {
+                        unmarked += 1;
+                    }
                 }
                 _ => {}
             }
@@ -404,7 +416,7 @@ pub fn collect(
         }
         if let Some(p) = pareto.as_mut() {
             p.push(id, r);
-            if (id - ids.start).is_multiple_of(pareto_stride) {
+            if in_sample(id, pareto_stride) {
                 c.background.push(id, job.expanded.point(id), r);
             }
         }
@@ -427,7 +439,7 @@ pub fn collect(
     // a thinned figure says how, and how many of all its rows failed
     if let Some(note) = select.as_ref().and_then(|s| s.note.clone()) {
         let [d, f] = failed_on_figure;
-        let marked = select.as_ref().is_some_and(|s| s.keep_failures) && extra_failures < PLOT_ROWS;
+        let marked = select.as_ref().is_some_and(|s| s.keep_failures) && unmarked == 0;
         c.plot.note = Some(if d + f > 0 {
             format!(
                 "{note}; of all {on_figure}: {f} fallen, {d} diverged{}",

@@ -41,7 +41,7 @@ pub fn category_label(keys: &[String], cols: &[usize], point: &[Value]) -> Strin
 }
 
 /// The counts of a whole sweep when the scatter draws a thinned sample of
-/// it (every `stride`-th instance, the front always).
+/// it (about one in `stride` instances, the front always).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Totals {
     pub stride: usize,
@@ -128,10 +128,7 @@ pub fn scatter(
                 String::new()
             }
         ) + &match totals {
-            Some(t) if t.stride > 1 => format!(
-                " — every {} instance drawn",
-                crate::sweep::plan::ordinal(t.stride)
-            ),
+            Some(t) if t.stride > 1 => format!(" — about 1 in {} instances drawn", t.stride),
             _ => String::new(),
         },
         x_label: format!("{}{}", plot::index_label(INDEX_NAMES[a]), log_note(x_log)),

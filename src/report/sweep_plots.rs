@@ -191,8 +191,8 @@ pub fn draw_plots(
                         index_symbol(name),
                         xl.split(" (").next().unwrap_or(&ax.key),
                         yl.split(" (").next().unwrap_or(&ay.key),
-                        if rows.ids.len() < job.expanded.len() {
-                            format!("{} of {}", points.len(), job.expanded.len())
+                        if rows.drawn < job.expanded.len() {
+                            format!("{} of {}", rows.drawn, job.expanded.len())
                         } else {
                             points.len().to_string()
                         }

@@ -360,13 +360,31 @@ pub fn check_memory(m: &MemoryUse, file: &str, key: &str) -> Result<(), ConfigEr
     let need = m.bytes();
     if let Some(have) = memory_limit() {
         if need > have {
-            let hint = if m.keep_results {
-                "run it as a sweep into a folder (results stream to disk), or split it"
-            } else if m.held > have / 2 {
-                "the Latin hypercube's permutations or the points file grow with it: split it into several sweeps"
-            } else {
-                "a smaller --chunk holds fewer instances at once"
-            };
+            // the advice for the largest part
+            let per = bytes_per_instance(m.axes);
+            let parts = [
+                (
+                    m.chunk.min(m.instances) as u64 * per,
+                    "a smaller --chunk holds fewer instances at once",
+                ),
+                (
+                    m.plot_rows.min(m.instances) as u64 * PLOT_ROW_BYTES,
+                    "the plots hold their rows: --map/--fix draw fewer, or run it as shards (--shard K/N draws none)",
+                ),
+                (
+                    m.held,
+                    "the Latin hypercube's permutations, a points file or a long grid axis grow with it: split it into several sweeps",
+                ),
+                (
+                    if m.keep_results {
+                        (m.instances as u64).saturating_mul(per)
+                    } else {
+                        0
+                    },
+                    "every result is kept: run it as a sweep into a folder (results stream to disk), or split it",
+                ),
+            ];
+            let hint = parts.iter().max_by_key(|p| p.0).map_or("split it", |p| p.1);
             return Err(ConfigError::key(
                 file,
                 key,

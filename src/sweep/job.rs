@@ -10,7 +10,7 @@ use crate::sweep::def::{self, Mode};
 use crate::sweep::expand::Expanded;
 
 use super::plan::{
-    axis_infos, distinct_values, drawn_rows, parse_fixes, plan_plots, AxisInfo, PlotPlan,
+    axis_infos, distinct_values, held_rows, parse_fixes, plan_plots, AxisInfo, PlotPlan,
 };
 
 /// A sweep, ready to run.
@@ -36,6 +36,9 @@ pub struct JobOptions {
     /// The `--set KEY=VALUE` overrides the config was loaded with (a swept
     /// key among them is an error: the axis would override it).
     pub sets: Vec<String>,
+    /// The job runs as a shard (it draws no plots: the memory check does
+    /// not count their rows).
+    pub sharded: bool,
 }
 
 /// The largest number of instance-steps a sweep may hold (about 30 years
@@ -88,6 +91,13 @@ impl Job {
     pub fn new(cfg: Config, file: &str, opts: &JobOptions) -> Result<Job, ConfigError> {
         // the axes and the plot plan first: the memory check counts the
         // rows the plots draw, before any point or instance is made
+        let plot_rows = |n: usize, axes: &[AxisInfo], plan: &PlotPlan| -> usize {
+            if opts.sharded {
+                0
+            } else {
+                held_rows(n, axes, plan, opts.pareto.is_some())
+            }
+        };
         let plan_of = |axes: &[AxisInfo], grid: bool| -> Result<PlotPlan, ConfigError> {
             let fixes = parse_fixes(&opts.fix, axes)?;
             plan_plots(axes, grid, opts.map.as_deref(), &fixes)
@@ -123,7 +133,7 @@ impl Job {
                 crate::sweep::expand::check_memory(
                     &crate::sweep::expand::MemoryUse {
                         chunk: crate::sweep::expand::MIN_CHUNK,
-                        plot_rows: drawn_rows(pts.len(), &axes, &plan),
+                        plot_rows: plot_rows(pts.len(), &axes, &plan),
                         ..crate::sweep::expand::MemoryUse::new(pts.len(), pts.keys.len(), held)
                     },
                     &pfile,
@@ -153,7 +163,7 @@ impl Job {
                 let def = crate::sweep::expand::sweep_def(&cfg, file, 0)?;
                 let axes = axis_infos(&def);
                 let plan = plan_of(&axes, def.mode == Mode::Grid)?;
-                crate::sweep::expand::sweep_def(&cfg, file, drawn_rows(def.len(), &axes, &plan))?;
+                crate::sweep::expand::sweep_def(&cfg, file, plot_rows(def.len(), &axes, &plan))?;
                 let ex = crate::sweep::expand::expand(&cfg, &def.keys(), def.point_set(), file)?;
                 let json = serde_json::to_value(cfg.sweep.as_ref()).unwrap_or_default();
                 (json, axes, ex, plan)

@@ -312,6 +312,16 @@ pub fn stride_for(len: usize, cap: usize) -> usize {
     len.div_ceil(cap.max(1)).max(1)
 }
 
+/// Whether instance `id` is in a thinned figure's sample of about one in
+/// `stride`: a fixed pseudo-random choice by id (every `stride`-th id would
+/// alias with a grid's innermost axes: a whole category could vanish).
+pub fn in_sample(id: usize, stride: usize) -> bool {
+    stride <= 1
+        || crate::sweep::points::SplitMix64::new(id as u64)
+            .next_u64()
+            .is_multiple_of(stride as u64)
+}
+
 /// A heat map's strides on axes of `lx` and `ly` values: about the same
 /// thinning on both, at most `PLOT_ROWS` cells.
 pub fn heat_strides(lx: usize, ly: usize) -> (usize, usize) {
@@ -327,8 +337,21 @@ pub fn heat_strides(lx: usize, ly: usize) -> (usize, usize) {
     }
 }
 
-/// About how many rows the plots draw of a sweep of `n` points over `axes`
-/// (for the memory estimate).
+/// About how many rows the plots hold of a sweep of `n` points over
+/// `axes`, at most (for the memory estimate): those drawn, the failures a
+/// thinned line figure or scatter keeps besides, and the Pareto figure's
+/// background.
+pub fn held_rows(n: usize, axes: &[AxisInfo], plan: &PlotPlan, pareto: bool) -> usize {
+    let drawn = drawn_rows(n, axes, plan);
+    let failures = match plan {
+        PlotPlan::Lines { .. } | PlotPlan::Samples { .. } => (n - drawn).min(PLOT_ROWS),
+        _ => 0,
+    };
+    let background = if pareto { n.min(PLOT_ROWS) } else { 0 };
+    drawn + failures + background
+}
+
+/// About how many rows the plots draw of a sweep of `n` points over `axes`.
 pub fn drawn_rows(n: usize, axes: &[AxisInfo], plan: &PlotPlan) -> usize {
     let len = |a: usize| axes[a].values.len().max(1);
     let rows = match plan {

@@ -24,6 +24,18 @@ impl PointsCsv {
     }
 }
 
+/// A record that cannot be read: the file's own error (a folder, a read
+/// failure) as such, else the CSV's at `at`.
+fn unreadable(file: &str, at: &str, e: csv::Error) -> ConfigError {
+    match e.kind() {
+        csv::ErrorKind::Io(io) => ConfigError::Io {
+            file: file.to_string(),
+            message: io.to_string(),
+        },
+        _ => ConfigError::key(file, at, "", format!("unreadable CSV: {e}")),
+    }
+}
+
 /// Parses a points CSV: a header of per-instance config keys, then one row
 /// per instance. `file` names it in errors.
 pub fn parse_points_csv(text: &str, file: &str) -> Result<PointsCsv, ConfigError> {
@@ -50,12 +62,7 @@ pub fn read_points_csv(input: impl std::io::Read, file: &str) -> Result<PointsCs
             ))
         }
         Some(Err(e)) => {
-            return Err(ConfigError::key(
-                file,
-                "(header)",
-                "",
-                format!("unreadable CSV: {e}"),
-            ))
+            return Err(unreadable(file, "(header)", e));
         }
         Some(Ok(h)) => h,
     };
@@ -102,14 +109,7 @@ pub fn read_points_csv(input: impl std::io::Read, file: &str) -> Result<PointsCs
     let mut columns: Vec<Vec<Value>> = vec![Vec::new(); keys.len()];
     for (r, rec) in records.enumerate() {
         let line = r + 2;
-        let rec = rec.map_err(|e| {
-            ConfigError::key(
-                file,
-                format!("line {line}"),
-                "",
-                format!("unreadable CSV: {e}"),
-            )
-        })?;
+        let rec = rec.map_err(|e| unreadable(file, &format!("line {line}"), e))?;
         if rec.len() != keys.len() {
             return Err(ConfigError::key(
                 file,
