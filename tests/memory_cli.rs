@@ -22,25 +22,15 @@ struct Run {
     heat_svg: String,
 }
 
-/// Runs the grid (`run_hexsweep` adds --no-step-check to sweeps).
+/// Runs the grid.
 fn sweep(dir: &std::path::Path, n: usize) -> Run {
-    let cfg = write_file(dir, &format!("g{n}.toml"), &grid(n));
-    let out = dir.join(format!("out{n}"));
-    let o = run(
-        &[
-            "sweep",
-            &cfg.display().to_string(),
-            "--out",
-            &out.display().to_string(),
-            "--backend",
-            "cpu",
-            "--chunk",
-            "4096",
-            "-q",
-        ],
+    let out = run_ok(
+        dir,
+        &format!("out{n}"),
+        &grid(n),
+        &["--chunk", "4096"],
         &[("MALLOC_ARENA_MAX", "1")],
     );
-    assert!(o.status.success(), "{}", stderr(&o));
     let manifest: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
     let text = std::fs::read_to_string(out.join("results.csv")).unwrap();
@@ -91,23 +81,21 @@ fn peak_memory_stays_flat_while_the_sweep_grows_sixteen_fold() {
     assert!(b < 400.0, "peak {b:.0} MB");
 }
 
-fn run_ok(dir: &std::path::Path, name: &str, config: &str, extra: &[&str]) -> std::path::PathBuf {
+/// Runs `config` into `dir/name` on the cpu, quietly (`run_hexsweep` adds
+/// --no-step-check to sweeps); the folder.
+fn run_ok(
+    dir: &std::path::Path,
+    name: &str,
+    config: &str,
+    extra: &[&str],
+    env: &[(&str, &str)],
+) -> std::path::PathBuf {
     let cfg = write_file(dir, &format!("{name}.toml"), config);
     let out = dir.join(name);
     let (c, o) = (cfg.display().to_string(), out.display().to_string());
-    let mut args = vec![
-        "sweep",
-        &c,
-        "--out",
-        &o,
-        "--backend",
-        "cpu",
-        "--chunk",
-        "16384",
-        "-q",
-    ];
+    let mut args = vec!["sweep", &c, "--out", &o, "--backend", "cpu", "-q"];
     args.extend(extra);
-    let r = run(&args, &[]);
+    let r = run(&args, env);
     assert!(r.status.success(), "{}", stderr(&r));
     out
 }
@@ -125,7 +113,8 @@ fn thinned_figures_count_and_mark_every_failure() {
         dir.path(),
         "lines",
         &format!("{base}\"ground.kx\" = {{ start = 1e4, stop = 1e9, steps = 150000, scale = \"log\" }}\n\"gait.profile\" = [\"cycloid\", \"sinusoid\"]\n"),
-        &["--pareto", "eps_xH,E_av", "--format", "svg"],
+        &["--chunk", "16384", "--pareto", "eps_xH,E_av", "--format", "svg"],
+        &[],
     );
     let text = std::fs::read_to_string(out.join("results.csv")).unwrap();
     let failed: Vec<&str> = text
@@ -168,7 +157,8 @@ fn thinned_figures_count_and_mark_every_failure() {
         dir.path(),
         "heat",
         &format!("{base}\"control.kp\" = {{ start = 1000, stop = 3000, steps = 600 }}\n\"ground.kx\" = {{ start = 1e4, stop = 1e9, steps = 600, scale = \"log\" }}\n"),
-        &["--format", "png"],
+        &["--chunk", "16384", "--format", "png"],
+        &[],
     );
     let text = std::fs::read_to_string(out.join("results.csv")).unwrap();
     let count = |s: &str| text.lines().filter(|l| l.contains(s)).count();

@@ -49,19 +49,8 @@ pub(crate) fn sweep<'py>(
     .map_err(config_err)?;
     let b = select(backend, precision, threads)?;
     // every point and result is returned, so all are held
-    hexsweep::sweep::expand::check_memory(
-        &hexsweep::sweep::expand::MemoryUse {
-            keep_results: true,
-            ..hexsweep::sweep::expand::MemoryUse::new(
-                job.expanded.len(),
-                job.keys().len(),
-                job.expanded.points.held_bytes(),
-            )
-        },
-        &file,
-        "sweep",
-    )
-    .map_err(config_err)?;
+    hexsweep::sweep::expand::check_memory(&job.expanded.memory_all_kept(), &file, "sweep")
+        .map_err(config_err)?;
     let points = job.expanded.points.all();
     let Some(out) = out else {
         let auto = job.cfg.step.auto_dt.then_some(&job.cfg.step);

@@ -66,18 +66,7 @@ pub fn cmd_tune(a: TuneArgs) -> Result<()> {
     let mut best_json = serde_json::Value::Null;
     for round in 0..=a.refine {
         // tune holds its grid and every result in memory
-        hexsweep::sweep::expand::check_memory(
-            &hexsweep::sweep::expand::MemoryUse {
-                keep_results: true,
-                ..hexsweep::sweep::expand::MemoryUse::new(
-                    job.expanded.len(),
-                    job.keys().len(),
-                    job.expanded.points.held_bytes(),
-                )
-            },
-            &file,
-            "sweep",
-        )?;
+        hexsweep::sweep::expand::check_memory(&job.expanded.memory_all_kept(), &file, "sweep")?;
         let batch = job.expanded.full_batch();
         eprintln!(
             "tune{}: {} instances ({} instance-steps) on {}",

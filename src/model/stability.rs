@@ -105,9 +105,22 @@ pub fn batch_warning(instances: &[Params], dt: f64) -> Option<String> {
         .iter()
         .enumerate()
         .min_by(|a, b| a.1.dt_max.total_cmp(&b.1.dt_max))?;
+    limit_warning(dt, lim, worst, over, instances.len())
+}
+
+/// The warning of `batch_warning` from its parts: the tightest limit `lim`
+/// (of instance `worst`) and the `over` of `n` instances whose limit `dt`
+/// reaches; none when `over` is 0.
+pub fn limit_warning(
+    dt: f64,
+    lim: &StepLimit,
+    worst: usize,
+    over: usize,
+    n: usize,
+) -> Option<String> {
     (over > 0).then(|| {
-        let which = if instances.len() > 1 {
-            format!(" of instance {worst} ({over} of {} instances exceed theirs)", instances.len())
+        let which = if n > 1 {
+            format!(" of instance {worst} ({over} of {n} instances exceed theirs)")
         } else {
             String::new()
         };

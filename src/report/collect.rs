@@ -15,8 +15,7 @@ use crate::model::params::Value;
 use crate::store::results::scan_results;
 use crate::sweep::expand::PLOT_ROWS;
 use crate::sweep::job::Job;
-pub use crate::sweep::plan::drawn_rows;
-use crate::sweep::plan::{heat_strides, in_sample, ordinal, stride_for, PlotPlan};
+use crate::sweep::plan::{heat_strides, in_sample, ordinal, stride_for, value_key, PlotPlan};
 use crate::sweep::tune::pareto_front;
 
 /// The rows a figure draws, and how they were chosen.
@@ -87,7 +86,7 @@ pub struct PlotSelect {
 enum Position {
     Increasing(Vec<f64>),
     Decreasing(Vec<f64>),
-    Table(HashMap<u64, usize>),
+    Table(HashMap<(u8, u64), usize>),
 }
 
 impl Position {
@@ -109,7 +108,7 @@ impl Position {
         }
         let mut m = HashMap::new();
         for (i, v) in values.iter().enumerate() {
-            m.entry(bits(v)).or_insert(i);
+            m.entry(value_key(v)).or_insert(i);
         }
         Position::Table(m)
     }
@@ -118,16 +117,9 @@ impl Position {
         match (self, v) {
             (Position::Increasing(a), Value::Num(x)) => a.binary_search_by(|p| p.total_cmp(x)).ok(),
             (Position::Decreasing(a), Value::Num(x)) => a.binary_search_by(|p| x.total_cmp(p)).ok(),
-            (Position::Table(m), _) => m.get(&bits(v)).copied(),
+            (Position::Table(m), _) => m.get(&value_key(v)).copied(),
             _ => None,
         }
-    }
-}
-
-fn bits(v: &Value) -> u64 {
-    match v {
-        Value::Num(x) => (if *x == 0.0 { 0.0f64 } else { *x }).to_bits(),
-        Value::Profile(p) => *p as u64,
     }
 }
 

@@ -16,7 +16,7 @@ use crate::model::params::{Params, SimSettings, Value, Windows};
 use crate::model::stability::step_limit;
 use crate::model::validate::validate_params;
 
-use super::def::{Mode, SweepDef};
+use super::def::SweepDef;
 use super::points::PointSet;
 
 /// What the validating pass learns of every instance.
@@ -118,22 +118,24 @@ impl Expanded {
     /// The warning for a run at `dt` above the explicit stability limit of
     /// some instances (found by the validating pass at the config's step).
     pub fn stability_warning(&self) -> Option<String> {
-        let (lim, worst, element) = self.stats.limit?;
-        let over = self.stats.over_limit;
-        (over > 0).then(|| {
-            let which = if self.len() > 1 {
-                format!(
-                    " of instance {worst} ({over} of {} instances exceed theirs)",
-                    self.len()
-                )
-            } else {
-                String::new()
-            };
-            format!(
-                "sim.dt = {} s is at or above the explicit stability limit {lim:.3e} s set by {element}{which}; instances may diverge",
-                self.sim.dt
-            )
-        })
+        let (dt_max, worst, element) = self.stats.limit?;
+        let lim = crate::model::stability::StepLimit { element, dt_max };
+        crate::model::stability::limit_warning(
+            self.sim.dt,
+            &lim,
+            worst,
+            self.stats.over_limit,
+            self.len(),
+        )
+    }
+
+    /// What holding every instance and result takes (`tune`, the Python
+    /// bindings, which return them all).
+    pub fn memory_all_kept(&self) -> MemoryUse {
+        MemoryUse {
+            keep_results: true,
+            ..MemoryUse::new(self.len(), self.keys.len(), self.points.held_bytes())
+        }
     }
 }
 
@@ -192,15 +194,14 @@ pub fn expand(
 
 /// Expands the `[sweep]` table of a config.
 pub fn expand_config(cfg: &Config, file: &str) -> Result<(SweepDef, Expanded), ConfigError> {
-    let def = sweep_def(cfg, file, 0)?;
+    let def = sweep_def(cfg, file)?;
+    check_def_memory(&def, file, 0)?;
     let ex = expand(cfg, &def.keys(), def.point_set(), file)?;
     Ok((def, ex))
 }
 
-/// The `[sweep]` table of a config, parsed, and refused if a run of it
-/// (the smallest chunk, `plot_rows` rows drawn) cannot fit in memory:
-/// checked before any point is made.
-pub fn sweep_def(cfg: &Config, file: &str, plot_rows: usize) -> Result<SweepDef, ConfigError> {
+/// The `[sweep]` table of a config, parsed.
+pub fn sweep_def(cfg: &Config, file: &str) -> Result<SweepDef, ConfigError> {
     let table = cfg.sweep.as_ref().ok_or_else(|| {
         ConfigError::key(
             file,
@@ -209,25 +210,22 @@ pub fn sweep_def(cfg: &Config, file: &str, plot_rows: usize) -> Result<SweepDef,
             "no [sweep] table (or give --points FILE.csv)",
         )
     })?;
-    let def = SweepDef::from_table(table, file)?;
-    let n = def.len();
-    // as `PointSet::held_bytes`, before anything is allocated
-    let held = match def.mode {
-        Mode::Lhs { .. } => 4 * def.axes.len() as u64 * n as u64,
-        Mode::Grid => 100 * def.axes.iter().map(|a| a.len() as u64).sum::<u64>(),
-        Mode::Random { .. } => 0,
-    };
-    // the run checks again with its own chunk
+    SweepDef::from_table(table, file)
+}
+
+/// Refuses a sweep whose run (the smallest chunk, `plot_rows` rows drawn)
+/// cannot fit in memory: checked before any point is made (the run checks
+/// again with its own chunk).
+pub fn check_def_memory(def: &SweepDef, file: &str, plot_rows: usize) -> Result<(), ConfigError> {
     check_memory(
         &MemoryUse {
             chunk: MIN_CHUNK,
             plot_rows,
-            ..MemoryUse::new(n, def.axes.len(), held)
+            ..MemoryUse::new(def.len(), def.axes.len(), def.held_bytes())
         },
         file,
         "sweep.axes",
-    )?;
-    Ok(def)
+    )
 }
 
 /// Bytes one instance of a running chunk holds: its parameters, its point,
@@ -309,12 +307,6 @@ impl MemoryUse {
             .saturating_add(self.held)
             .saturating_add(kept)
     }
-}
-
-/// The memory a sweep of `n` instances over `axes` axes needs, about, when
-/// every instance is held at once (the in-memory runs).
-pub fn memory_estimate(n: usize, axes: usize) -> u64 {
-    (n as u64).saturating_mul(bytes_per_instance(axes))
 }
 
 /// The memory this process may use: `HEXSWEEP_MEMORY_LIMIT` (bytes) if set,

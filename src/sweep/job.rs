@@ -127,25 +127,19 @@ impl Job {
                     })
                     .collect();
                 let plan = plan_of(&axes, false)?;
-                let held = (std::mem::size_of::<crate::model::params::Value>()
-                    * pts.keys.len()
-                    * pts.len()) as u64;
+                let n = pts.len();
+                let keys = pts.keys;
+                let points = crate::sweep::points::PointSet::columns(pts.columns);
                 crate::sweep::expand::check_memory(
                     &crate::sweep::expand::MemoryUse {
                         chunk: crate::sweep::expand::MIN_CHUNK,
-                        plot_rows: plot_rows(pts.len(), &axes, &plan),
-                        ..crate::sweep::expand::MemoryUse::new(pts.len(), pts.keys.len(), held)
+                        plot_rows: plot_rows(n, &axes, &plan),
+                        ..crate::sweep::expand::MemoryUse::new(n, keys.len(), points.held_bytes())
                     },
                     &pfile,
                     "(rows)",
                 )?;
-                let keys = pts.keys;
-                let ex = crate::sweep::expand::expand(
-                    &cfg,
-                    &keys,
-                    crate::sweep::points::PointSet::columns(pts.columns),
-                    &pfile,
-                )?;
+                let ex = crate::sweep::expand::expand(&cfg, &keys, points, &pfile)?;
                 let def = serde_json::json!({
                     "points": pfile,
                     "keys": keys,
@@ -159,11 +153,16 @@ impl Job {
                         def::raw_axis_keys(t).into_iter().map(|(k, _)| k).collect();
                     check_twice(&cfg, file, opts, &keys)?;
                 }
-                // parsed and checked with no rows drawn, then with the plan's
-                let def = crate::sweep::expand::sweep_def(&cfg, file, 0)?;
+                // checked with no rows drawn, then with the plan's
+                let def = crate::sweep::expand::sweep_def(&cfg, file)?;
+                crate::sweep::expand::check_def_memory(&def, file, 0)?;
                 let axes = axis_infos(&def);
                 let plan = plan_of(&axes, def.mode == Mode::Grid)?;
-                crate::sweep::expand::sweep_def(&cfg, file, plot_rows(def.len(), &axes, &plan))?;
+                crate::sweep::expand::check_def_memory(
+                    &def,
+                    file,
+                    plot_rows(def.len(), &axes, &plan),
+                )?;
                 let ex = crate::sweep::expand::expand(&cfg, &def.keys(), def.point_set(), file)?;
                 let json = serde_json::to_value(cfg.sweep.as_ref()).unwrap_or_default();
                 (json, axes, ex, plan)

@@ -8,17 +8,20 @@ use crate::model::params::Value;
 use crate::sweep::def::SweepDef;
 use crate::sweep::expand::PLOT_ROWS;
 
+/// A value as a hashable key, equal where `==` is (0.0 and -0.0 are one).
+pub fn value_key(v: &Value) -> (u8, u64) {
+    match v {
+        Value::Num(x) => (0u8, if *x == 0.0 { 0 } else { x.to_bits() }),
+        Value::Profile(p) => (1u8, *p as u64),
+    }
+}
+
 /// The distinct values of `values`, in first-seen order, in linear time.
 pub fn distinct_values<'a>(values: impl IntoIterator<Item = &'a Value>) -> Vec<Value> {
     let mut seen = std::collections::HashSet::new();
     let mut out = Vec::new();
     for v in values {
-        let key = match v {
-            // 0.0 and -0.0 are one value (as `==` has it)
-            Value::Num(x) => (0u8, if *x == 0.0 { 0 } else { x.to_bits() }),
-            Value::Profile(p) => (1u8, *p as u64),
-        };
-        if seen.insert(key) {
+        if seen.insert(value_key(v)) {
             out.push(v.clone());
         }
     }

@@ -52,6 +52,15 @@ impl SweepDef {
         }
     }
 
+    /// What `point_set().held_bytes()` will be, before anything is made.
+    pub fn held_bytes(&self) -> u64 {
+        match self.mode {
+            Mode::Grid => grid_held(self.axes.iter().map(|a| a.len())),
+            Mode::Lhs { samples, .. } => lhs_held(samples, self.axes.len()),
+            Mode::Random { .. } => 0,
+        }
+    }
+
     /// Every point of the sweep, in order (small sweeps and tests).
     pub fn points(&self) -> Vec<Vec<Value>> {
         self.point_set().all()
@@ -80,16 +89,6 @@ impl PointSet {
             n,
             kind: Kind::Columns(columns),
         }
-    }
-
-    /// Points given row by row.
-    pub fn rows(rows: &[Vec<Value>]) -> PointSet {
-        let axes = rows.first().map_or(0, |r| r.len());
-        PointSet::columns(
-            (0..axes)
-                .map(|a| rows.iter().map(|r| r[a].clone()).collect())
-                .collect(),
-        )
     }
 
     pub fn len(&self) -> usize {
@@ -153,12 +152,23 @@ impl PointSet {
     pub fn held_bytes(&self) -> u64 {
         let n = self.n as u64;
         match &self.kind {
-            Kind::Grid(v) => 100 * v.iter().map(|a| a.len() as u64).sum::<u64>(),
+            Kind::Grid(v) => grid_held(v.iter().map(|a| a.len())),
             Kind::Random { .. } => 0,
-            Kind::Lhs { strata, .. } => 4 * n * strata.len() as u64,
+            Kind::Lhs { strata, .. } => lhs_held(self.n, strata.len()),
             Kind::Columns(c) => (std::mem::size_of::<Value>() as u64) * n * c.len() as u64,
         }
     }
+}
+
+/// A grid's axis values, with the plots' copies and tables: about 100
+/// bytes per value.
+fn grid_held(lens: impl Iterator<Item = usize>) -> u64 {
+    100 * lens.map(|l| l as u64).sum::<u64>()
+}
+
+/// A Latin hypercube's strata: 4 bytes per axis per point.
+fn lhs_held(n: usize, axes: usize) -> u64 {
+    4 * n as u64 * axes as u64
 }
 
 /// The Latin hypercube: per axis a Fisher-Yates shuffle of the strata (the
@@ -327,11 +337,13 @@ mod tests {
 
     #[test]
     fn only_axis_values_the_hypercube_and_a_csv_hold_memory_per_point() {
-        let grid = def(&format!("[sweep]\n{AXES}")).point_set();
+        let d = def(&format!("[sweep]\n{AXES}"));
+        let grid = d.point_set();
         assert_eq!(grid.held_bytes(), 100 * (7 + 2 + 5));
+        assert_eq!(d.held_bytes(), grid.held_bytes());
         let lhs = def(&format!("[sweep]\nmode = \"lhs\"\nsamples = 1000\n{AXES}")).point_set();
         assert_eq!(lhs.held_bytes(), 4 * 1000 * 3);
-        let rows = PointSet::rows(&[vec![Value::Num(1.0)], vec![Value::Num(2.0)]]);
+        let rows = PointSet::columns(vec![vec![Value::Num(1.0), Value::Num(2.0)]]);
         assert_eq!(rows.point(1), vec![Value::Num(2.0)]);
         assert_eq!(rows.held_bytes(), 2 * std::mem::size_of::<Value>() as u64);
     }
