@@ -302,7 +302,7 @@ fn tiny_kf_low_collapses_the_robot() {
     }
 }
 
-mod common;
+use crate::common;
 
 #[test]
 fn reference_diverging_instances_stop_alone() {

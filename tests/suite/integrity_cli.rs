@@ -3,7 +3,7 @@
 //! concurrent runs, foreign files, mixed engines, every kill window (by the
 //! fault-injection hook HEXSWEEP_FAULT, not by timing), hostile sizes.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};

@@ -3,7 +3,7 @@
 use std::path::Path;
 use std::process::Output;
 
-mod common;
+use crate::common;
 
 fn hexsweep(args: &[&str]) -> Output {
     common::run_as_given(args)

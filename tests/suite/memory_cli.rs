@@ -3,7 +3,7 @@
 //! resident memory each run records in its manifest (`peak_memory_bytes`,
 //! the kernel's VmHWM) stays flat while the sweep grows sixteen-fold.
 
-mod common;
+use crate::common;
 
 use common::{run_hexsweep as run, stderr_of as stderr, write_file};
 

@@ -3,7 +3,7 @@
 //! nearest values for plots, --json summaries, tune's edge warning and
 //! --refine.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 

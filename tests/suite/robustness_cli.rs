@@ -1,7 +1,7 @@
 //! Robustness through the real binary: kill and resume, Ctrl-C, refusals,
 //! large-run confirmation, shards and merge.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};

@@ -4,7 +4,7 @@
 //! caught (the tau_p spike near Kf_low ≈ 0.2), `sim.dt = "auto"` picks a step
 //! whose indices hold, and the f32 spot checks record and warn.
 
-mod common;
+use crate::common;
 
 use hexsweep::backend::batch::{Backend, Batch, InstanceResult, Progress, Status};
 use hexsweep::backend::cpu::CpuBackend;

@@ -3,7 +3,7 @@
 //! no other instance's result, bit for bit), every instruction set and
 //! thread count agrees, and progress counts the instance-steps.
 
-mod common;
+use crate::common;
 
 use std::sync::atomic::{AtomicU64, Ordering};
 

@@ -2,7 +2,7 @@
 //! driver compiles it, splitting into sub-batches, divergence, f64 refusal.
 //! They skip (printing why) without an adapter, and fail under CI=true.
 
-mod common;
+use crate::common;
 
 use common::*;
 use hexsweep::backend::batch::{Backend, Batch, Status};

@@ -2,7 +2,7 @@
 //! `gif` crate), the filmstrip (SVG parsed with roxmltree), a sweep's
 //! instance, and the refusals of bad input.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 

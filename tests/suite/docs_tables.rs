@@ -1,6 +1,6 @@
 //! The README's key table and docs/MODEL.md's are the key table's
 //! (`hexsweep::model::keys::KEYS`): generated from it, checked here.
-//! `cargo test --test docs_tables -- --ignored regenerate` rewrites the
+//! `cargo test --test tests docs_tables -- --ignored regenerate` rewrites the
 //! README's after a change to the table.
 
 use hexsweep::model::keys::{markdown_table, KeyKind, KEYS};
@@ -22,7 +22,7 @@ fn the_readme_key_table_is_the_key_table() {
     assert_eq!(
         &text[a..b],
         markdown_table(),
-        "README's key table is stale: run `cargo test --test docs_tables -- --ignored regenerate`"
+        "README's key table is stale: run `cargo test --test tests docs_tables -- --ignored regenerate`"
     );
 }
 

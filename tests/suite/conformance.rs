@@ -2,7 +2,7 @@
 //! match the f64 reference on the shared catalogue of problems within the
 //! tolerances named in `common`.
 
-mod common;
+use crate::common;
 
 use common::*;
 use hexsweep::backend::batch::{Backend, Batch};
