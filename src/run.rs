@@ -20,10 +20,11 @@ use crate::store::chunked;
 use crate::store::manifest::{rfc3339, Manifest, SegmentRecord, ShardRecord};
 use crate::store::shard::Shard;
 use crate::store::source::{ChunkSource, SweepSlice};
+use crate::sweep::refine::{RefineSettings, Refined};
 use crate::sweep::step_check;
 
 use crate::report::progress::ProgressReport;
-use crate::report::sweep_plots::draw_plots;
+use crate::report::sweep_plots::{draw_plots, step_label};
 use crate::store::outdir::{
     check_out_dir, check_shard_parent, holds_results, previous_outputs, write_atomically,
 };
@@ -38,6 +39,8 @@ pub struct Summary {
     pub fallen: usize,
     /// The step check of the run (None with `--no-step-check`).
     pub step_check: Option<crate::sweep::step_check::StepCheck>,
+    /// What the per-instance refinement found (`sim.dt = "auto"`).
+    pub tally: Option<crate::sweep::tally::Tally>,
     /// Warnings of the step check and the spot checks (also printed).
     pub warnings: Vec<String>,
     pub instance_steps: u64,
@@ -49,6 +52,9 @@ pub struct Summary {
     /// One result per instance, in sweep order, with
     /// `RunOptions::keep_results` (empty otherwise).
     pub results: Vec<InstanceResult>,
+    /// Each row's step and evidence, in sweep order, with
+    /// `RunOptions::keep_results` (empty otherwise).
+    pub refined: Vec<Refined>,
 }
 
 /// How a sweep runs: durability, resumption, sharding, fallback.
@@ -120,9 +126,10 @@ pub fn run_job_with(
         None => base.to_path_buf(),
     };
     let dir = dir_buf.as_path();
+    let chunk = opts.chunk.unwrap_or_else(|| chunk_for(job, backend, opts.shard));
     // refused before anything is created if it cannot fit
     crate::sweep::expand::check_memory(
-        &memory_use(job, opts.shard, opts.chunk, opts.keep_results),
+        &memory_use(job, opts.shard, Some(chunk), opts.keep_results),
         &job.file,
         "sweep",
     )?;
@@ -205,25 +212,10 @@ pub fn run_job_with(
         None => 0..total,
     };
     let describe = |id: usize| describe_instance(job, id);
-    // sim.dt = "auto": the ladder on a sample of the whole sweep (every
-    // shard samples the same instances, so every shard picks the same dt)
-    let mut sim = ex.sim.clone();
-    let ladder_start = Instant::now();
-    let ladder = if job.cfg.step.auto_dt {
-        let n = if opts.step_samples > 0 {
-            opts.step_samples
-        } else {
-            step_check::DEFAULT_SAMPLES
-        };
-        let l = crate::sweep::ladder::choose_dt_sweep(backend, ex, &sim, &job.cfg.step, n)
-            .map_err(Error::Sim)?;
-        eprintln!("{}", l.summary_line());
-        sim.dt = l.dt;
-        Some(l)
-    } else {
-        None
-    };
-    let ladder_s = ladder_start.elapsed().as_secs_f64();
+    // sim.dt = "auto": every instance refined on its own evidence, a chunk
+    // at a time (`sweep::refine`); its sim.dt is dt_max meanwhile
+    let auto = job.cfg.step.auto_dt;
+    let sim = ex.sim.clone();
     // the instances are made a chunk at a time
     let source = SweepSlice {
         expanded: ex,
@@ -236,11 +228,12 @@ pub fn run_job_with(
     } else {
         source.steps(0..n)
     };
-    let chunk = opts.chunk.unwrap_or_else(|| default_chunk(steps, n));
+    // "auto" runs dt_max, dt_max/2 and dt_max/4 at least: 7 times the steps
+    let min_work = if auto { steps.saturating_mul(7) } else { steps };
     let t0 = SystemTime::now();
     let start = Instant::now();
     let report = ProgressReport::new(
-        steps,
+        min_work,
         n as u64,
         if opts.shard.is_some() {
             "shard"
@@ -251,14 +244,15 @@ pub fn run_job_with(
     let never = AtomicBool::new(false);
     let run = chunked::ChunkedRun {
         dir,
-        header: crate::store::results::results_header(job.keys()),
+        header: crate::store::results::results_header_with(job.keys(), auto),
         chunk,
         fingerprint: fp.clone(),
         allow_mixed: opts.allow_mixed,
+        refine: auto.then(|| job.cfg.step.clone()),
     };
     let first = ids.start;
-    let row = |i: usize, r: &InstanceResult| {
-        crate::store::results::results_row(first + i, &ex.point(first + i), r)
+    let row = |i: usize, r: &Refined| {
+        crate::store::results::refined_row(first + i, &ex.point(first + i), r)
     };
     let outcome = run.run(
         backend,
@@ -267,11 +261,18 @@ pub fn run_job_with(
         &row,
         opts.resume && interrupted.is_some(),
         opts.stop.unwrap_or(&never),
-        &|s| report.advance(s),
+        &chunked::Progressing {
+            done: &|s| report.advance(s),
+            grow: &|s| report.grow(s),
+        },
     );
     report.finish();
-    let (segments, computed) = match outcome {
-        Ok(chunked::Outcome::Complete { segments, computed }) => (segments, computed),
+    let (segments, computed, levels) = match outcome {
+        Ok(chunked::Outcome::Complete {
+            segments,
+            computed,
+            levels,
+        }) => (segments, computed, levels),
         Ok(chunked::Outcome::Interrupted { done, total }) => {
             return Err(Error::Interrupted {
                 dir: dir.display().to_string(),
@@ -292,12 +293,16 @@ pub fn run_job_with(
         }
     };
     // the work of this process alone (a resume recovers the rest)
-    let steps_run = source.steps(n - computed.min(n)..n);
+    let steps_run = if auto {
+        levels.iter().map(|l| l.instance_steps).sum()
+    } else {
+        source.steps(n - computed.min(n)..n)
+    };
     let wall = start.elapsed().as_secs_f64();
     let t1 = SystemTime::now();
     // the samples of the step check and the spot checks (positions in ids)
-    let check_local = match (&ladder, opts.step_samples) {
-        (None, s) if s > 0 => step_check::sample_range(&ex.points, ids.clone(), s),
+    let check_local = match (auto, opts.step_samples) {
+        (false, s) if s > 0 => step_check::sample_range(&ex.points, ids.clone(), s),
         _ => Vec::new(),
     };
     let verify_local = match opts.verify_backend {
@@ -324,6 +329,7 @@ pub fn run_job_with(
             pareto: job.pareto.filter(|_| opts.shard.is_none()),
             samples: wanted.clone(),
             all: opts.keep_results,
+            tally: auto.then(|| RefineSettings::new(&job.cfg.step, backend.is_f32())),
         },
     )
     .map_err(|e| match e {
@@ -334,13 +340,13 @@ pub fn run_job_with(
     let result_of = |j: usize| -> InstanceResult {
         kept.sampled[wanted.binary_search(&(first + j)).expect("a sampled id")]
     };
-    // the step check (for "auto", the ladder's last rung is this dt's check)
+    // the sampled step check of a fixed dt ("auto" has each row's evidence)
     let check_start = Instant::now();
-    let check = match &ladder {
-        Some(l) => Some(l.chosen().clone()),
+    let check = match auto {
+        true => None,
         // an empty shard's check is empty and converged (merge counts it)
-        None if opts.step_samples == 0 => None,
-        None => {
+        false if opts.step_samples == 0 => None,
+        false => {
             let sids: Vec<usize> = check_local.iter().map(|&j| first + j).collect();
             Some(
                 step_check::check_run(
@@ -357,6 +363,12 @@ pub fn run_job_with(
     };
     let check_s = check_start.elapsed().as_secs_f64();
     let mut warnings = Vec::new();
+    let mut tally = kept.tally.clone();
+    if let Some(t) = tally.as_mut() {
+        t.add_wall(&levels);
+        eprintln!("{}", t.summary_line());
+        warnings.extend(t.warning());
+    }
     if let Some(c) = &check {
         eprintln!("{}", c.summary_line(&describe));
         warnings.extend(c.warning(&describe));
@@ -378,7 +390,11 @@ pub fn run_job_with(
     for w in &warnings {
         eprintln!("{w}");
     }
-    let verdict = check.as_ref().map(|c| c.verdict());
+    let tally_steps = tally.as_ref().map(|t| t.instance_steps);
+    let verdict = match &tally {
+        Some(t) => Some(t.verdict()),
+        None => check.as_ref().map(|c| c.verdict()),
+    };
     for f in old {
         if f.file_name().is_some_and(|n| n != "results.csv") {
             let _ = std::fs::remove_file(f);
@@ -390,7 +406,7 @@ pub fn run_job_with(
     if opts.shard.is_some() {
         notes.push("a shard: plots are drawn by `hexsweep merge`".into());
     } else {
-        match draw_plots(job, &kept.plot, dir, sim.dt, verdict.as_deref()) {
+        match draw_plots(job, &kept.plot, dir, &step_label(job, tally.as_ref()), verdict.as_deref()) {
             Ok(mut f) => files.append(&mut f),
             Err(Error::Plot(e)) => notes.push(format!("plots failed: {e}")),
             Err(e) => return Err(e),
@@ -421,10 +437,7 @@ pub fn run_job_with(
     let step_json = check.as_ref().map(|c| {
         let mut v = c.to_json();
         if let Some(o) = v.as_object_mut() {
-            o.insert(
-                "wall_s".into(),
-                (if ladder.is_some() { ladder_s } else { check_s }).into(),
-            );
+            o.insert("wall_s".into(), check_s.into());
         }
         v
     });
@@ -447,15 +460,15 @@ pub fn run_job_with(
         start: rfc3339(t0),
         end: rfc3339(t1),
         instances: n,
-        dt: Some(sim.dt),
+        dt: (!auto).then_some(sim.dt),
         dt_per_shard: None,
         diverged,
         fallen,
         step_check: step_json.unwrap_or_default(),
-        dt_auto: serde_json::to_value(&ladder).map_err(|e| Error::io(dir, e))?,
+        dt_auto: serde_json::to_value(&tally).map_err(|e| Error::io(dir, e))?,
         verify: serde_json::to_value(&verify).map_err(|e| Error::io(dir, e))?,
         warnings: warnings.clone(),
-        instance_steps: steps,
+        instance_steps: tally.as_ref().map_or(steps, |t| t.instance_steps),
         wall_s: wall,
         instance_steps_run: steps_run,
         instance_steps_per_s: steps_run as f64 / wall.max(1e-9),
@@ -481,13 +494,15 @@ pub fn run_job_with(
         diverged,
         fallen,
         step_check: check,
+        tally,
         warnings,
-        instance_steps: steps,
+        instance_steps: tally_steps.unwrap_or(steps),
         instance_steps_run: steps_run,
         wall_s: wall,
         files,
         notes,
         results: kept.all,
+        refined: kept.all_refined,
     })
 }
 
@@ -513,6 +528,24 @@ pub fn memory_use(
             crate::sweep::plan::held_rows(ex.len(), &job.axes, &job.plan, job.pareto.is_some())
         },
         ..crate::sweep::expand::MemoryUse::new(n, job.keys().len(), ex.points.held_bytes())
+    }
+}
+
+/// The default chunk of a sweep (or its shard) on `backend`: about
+/// `CHUNK_INSTANCE_STEPS` of work (at least the three steps a refined
+/// instance runs, for `"auto"`), and at least what the engine holds
+/// resident at once (a GPU's sub-batch), within `MAX_CHUNK`.
+pub fn chunk_for(job: &Job, backend: &dyn Backend, shard: Option<Shard>) -> usize {
+    let ex = &job.expanded;
+    let n = shard.map_or(ex.len(), |sh| sh.range(ex.len()).len());
+    let mut steps = (ex.stats.work / ex.len().max(1) as f64 * n as f64) as u64;
+    if job.cfg.step.auto_dt {
+        steps = steps.saturating_mul(7);
+    }
+    let cpu = default_chunk(steps, n);
+    match backend.resident_instances() {
+        Some(r) => cpu.max(r.min(crate::sweep::expand::MAX_CHUNK)),
+        None => cpu,
     }
 }
 
@@ -560,3 +593,4 @@ fn pareto_figure(
         kept.pareto_totals.as_ref(),
     )
 }
+

@@ -41,6 +41,8 @@ __all__ = [
     "backends",
     "INDEX_NAMES",
     "STATUSES",
+    "EVIDENCE_COLUMNS",
+    "ACCURACIES",
     "TRACE_UNITS",
 ]
 
@@ -48,6 +50,14 @@ __version__ = "0.1.0"
 
 #: The eight indices of docs/MODEL.md section 9, in results.csv's order.
 INDEX_NAMES = tuple(_native.INDEX_NAMES)
+#: The columns of a refined run (``sim.dt = "auto"``): the step each row was
+#: computed at, its accuracy verdict, the largest estimated relative error of
+#: its indices and which index, the non-convergent indices.
+EVIDENCE_COLUMNS = ("dt", "accuracy", "err_est", "err_index", "nonconv")
+
+#: The accuracy verdicts of a refined row (the categories of ``accuracy``).
+ACCURACIES = ("within_rtol", "unconverged", "non_convergent")
+
 #: The statuses an instance ends with (the categories of the ``status`` column).
 STATUSES = ("ok", "diverged", "fallen")
 _SECTIONS = ("robot", "body", "ground", "gait", "control", "sim")
@@ -344,6 +354,11 @@ def _ordered(keys, key_cols, raw):
     cols["status"] = raw["status"]
     cols["stopped_at"] = raw["stopped_at"]
     cols["min_clearance"] = raw["min_clearance"]
+    # sim.dt = "auto": each row's step and accuracy evidence (as results.csv)
+    for name in EVIDENCE_COLUMNS:
+        if name in raw:
+            v = raw[name]
+            cols[name] = _pd.Categorical(v, categories=list(ACCURACIES)) if name == "accuracy" and _pd is not None else v
     return cols
 
 

@@ -21,6 +21,8 @@ _ConfigLike = Union[_Path, Mapping[str, _Scalar], "Config", None]
 __version__: str
 INDEX_NAMES: Tuple[str, ...]
 STATUSES: Tuple[str, str, str]
+EVIDENCE_COLUMNS: Tuple[str, str, str, str, str]
+ACCURACIES: Tuple[str, str, str]
 TRACE_UNITS: Dict[str, str]
 
 class ConfigError(ValueError):

@@ -89,6 +89,34 @@ pub(crate) struct Outcome {
     pub(crate) check: Option<String>,
     pub(crate) wall_s: f64,
     pub(crate) instance_steps: u64,
+    /// `sim.dt = "auto"`: each row's step and evidence (empty otherwise).
+    pub(crate) refined: Vec<hexsweep::sweep::refine::Refined>,
+    /// The refinement's tally (JSON, as manifest.json's `dt_auto`).
+    pub(crate) tally: Option<String>,
+}
+
+/// The refinement's columns of results.csv (`dt`, `accuracy`, `err_est`,
+/// `err_index`, `nonconv`), for a refined run.
+fn evidence_columns(d: &Bound<'_, PyDict>, rows: &[hexsweep::sweep::refine::Refined]) -> PyResult<()> {
+    let py = d.py();
+    let ev: Vec<_> = rows.iter().map(|r| r.evidence).collect();
+    d.set_item("dt", PyArray1::from_vec(py, rows.iter().map(|r| r.dt).collect()))?;
+    let text = |f: &dyn Fn(&hexsweep::sweep::refine::Evidence) -> String| -> Vec<String> {
+        ev.iter().map(|e| e.as_ref().map(f).unwrap_or_default()).collect()
+    };
+    d.set_item("accuracy", text(&|e| e.accuracy.as_str().to_string()))?;
+    let est: Vec<f64> = ev.iter().map(|e| e.and_then(|e| e.err_est).unwrap_or(f64::NAN)).collect();
+    d.set_item("err_est", PyArray1::from_vec(py, est))?;
+    d.set_item(
+        "err_index",
+        text(&|e| match e.err_index {
+            Some(k) => INDEX_NAMES[k as usize].to_string(),
+            None if e.status_changed => "status".into(),
+            None => String::new(),
+        }),
+    )?;
+    d.set_item("nonconv", text(&|e| e.non_convergent_names().join(" ")))?;
+    Ok(())
 }
 
 pub(crate) fn status_code(s: Status) -> u8 {
@@ -135,10 +163,17 @@ pub(crate) fn result_dict<'py>(
         })
         .collect();
     d.set_item("min_clearance", PyArray1::from_vec(py, clear))?;
+    if out.refined.iter().any(|r| r.evidence.is_some()) {
+        evidence_columns(&d, &out.refined)?;
+    }
     let attrs = PyDict::new(py);
     attrs.set_item("backend", backend.describe())?;
     attrs.set_item("f32", backend.is_f32())?;
-    attrs.set_item("dt", out.dt)?;
+    if out.refined.is_empty() {
+        attrs.set_item("dt", out.dt)?;
+    } else {
+        attrs.set_item("dt", py.None())?;
+    }
     attrs.set_item("wall_s", out.wall_s)?;
     attrs.set_item("instances", n)?;
     attrs.set_item("instance_steps", out.instance_steps)?;
@@ -147,12 +182,14 @@ pub(crate) fn result_dict<'py>(
         out.instance_steps as f64 / out.wall_s.max(1e-9),
     )?;
     attrs.set_item("step_ladder", out.ladder.clone())?;
-    match &out.check {
-        Some(c) => {
-            let v = py.import("json")?.call_method1("loads", (c.as_str(),))?;
-            attrs.set_item("step_check", v)?;
+    for (name, json) in [("step_check", &out.check), ("dt_auto", &out.tally)] {
+        match json {
+            Some(c) => {
+                let v = py.import("json")?.call_method1("loads", (c.as_str(),))?;
+                attrs.set_item(name, v)?;
+            }
+            None => attrs.set_item(name, py.None())?,
         }
-        None => attrs.set_item("step_check", py.None())?,
     }
     d.set_item("__attrs__", attrs)?;
     Ok(d)

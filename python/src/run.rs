@@ -10,6 +10,7 @@ use pyo3::types::PyDict;
 use hexsweep::backend::options::{BackendOptions, Precision};
 use hexsweep::backend::select::BackendChoice;
 use hexsweep::model::params::Value;
+use hexsweep::sweep::refine::RefineSettings;
 use hexsweep::sweep::step_check;
 use hexsweep::{Backend, Batch};
 
@@ -74,30 +75,12 @@ pub(crate) fn run_chunked(
     auto_dt: Option<&hexsweep::StepSettings>,
     progress: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<Outcome> {
+    let _ = points;
     let start = Instant::now();
-    let mut sim = batch.sim.clone();
-    let mut ladder = None;
-    let mut check = None;
-    if let Some(step) = auto_dt {
-        // sim.dt = "auto": the ladder on a sample, as the CLI's sweep does
-        let b: &(dyn Backend + Send + Sync) = backend.as_ref();
-        let l = py
-            .detach(|| {
-                hexsweep::sweep::ladder::choose_dt(
-                    b,
-                    points,
-                    &batch.instances,
-                    &sim,
-                    step,
-                    step_check::DEFAULT_SAMPLES,
-                )
-            })
-            .map_err(sim_err)?;
-        sim.dt = l.dt;
-        ladder = Some(l.summary_line());
-        check = Some(l.chosen().to_json().to_string());
-        py.check_signals()?;
-    }
+    let sim = batch.sim.clone();
+    // sim.dt = "auto": each chunk refined per instance, as the CLI's sweep
+    let refine = auto_dt.map(|step| RefineSettings::new(step, backend.is_f32()));
+    let mut refined = Vec::new();
     let full = Batch::new(sim.clone(), Vec::new());
     let n = batch.instances.len();
     let steps: Vec<u64> = (0..n)
@@ -125,13 +108,21 @@ pub(crate) fn run_chunked(
         let b: &(dyn Backend + Send + Sync) = backend.as_ref();
         let t = Instant::now();
         let counter = &done;
-        let r = py
-            .detach(|| {
-                b.run(&chunk, &|s| {
-                    counter.fetch_add(s, Ordering::Relaxed);
-                })
-            })
-            .map_err(sim_err)?;
+        let count = |s: u64| {
+            counter.fetch_add(s, Ordering::Relaxed);
+        };
+        let r = match &refine {
+            None => py.detach(|| b.run(&chunk, &count)).map_err(sim_err)?,
+            Some(s) => {
+                let rows = py
+                    .detach(|| hexsweep::sweep::refine::run(b, &chunk, s, &count, &|_| {}))
+                    .map_err(sim_err)?
+                    .0;
+                let r = rows.iter().map(|r| r.result).collect();
+                refined.extend(rows);
+                r
+            }
+        };
         let took = t.elapsed().as_secs_f64().max(1e-6);
         results.extend(r);
         let rate = work as f64 / took;
@@ -143,13 +134,23 @@ pub(crate) fn run_chunked(
             cb.call1((d, total))?;
         }
     }
+    let tally = refine.as_ref().map(|s| {
+        let mut t = hexsweep::sweep::tally::Tally::new(s);
+        for (i, r) in refined.iter().enumerate() {
+            t.add(i, r, &batch.instances[i], &sim, s);
+        }
+        t.finish();
+        t
+    });
     Ok(Outcome {
         results,
         dt: sim.dt,
-        ladder,
-        check,
+        ladder: tally.as_ref().map(|t| t.summary_line()),
+        check: None,
         wall_s: start.elapsed().as_secs_f64(),
-        instance_steps: total,
+        instance_steps: tally.as_ref().map_or(total, |t| t.instance_steps),
+        refined,
+        tally: tally.map(|t| serde_json::to_string(&t).unwrap_or_default()),
     })
 }
 
@@ -199,7 +200,8 @@ pub(crate) fn run<'py>(
     let batch = ex.full_batch();
     let points = ex.points.all();
     let mut out = run_chunked(py, &b, &batch, &points, auto, progress.as_ref())?;
-    if out.check.is_none() && step_samples > 0 {
+    // a fixed step's sampled check ("auto" has each row's evidence)
+    if auto.is_none() && step_samples > 0 {
         // the step check of the CLI's sweeps: the sample rerun at dt/2, dt/4
         let sim = hexsweep::SimSettings {
             dt: out.dt,

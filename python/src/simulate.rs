@@ -25,15 +25,14 @@ pub(crate) fn simulate<'py>(
     let start = Instant::now();
     let mut ladder = None;
     if cfg.step.auto_dt {
+        use hexsweep::sweep::refine;
         let b = hexsweep::backend::reference::ReferenceBackend;
-        let params = vec![cfg.params.clone()];
-        let l = py
-            .detach(|| {
-                hexsweep::sweep::ladder::choose_dt(&b, &[vec![]], &params, &cfg.sim, &cfg.step, 1)
-            })
+        let s = refine::RefineSettings::new(&cfg.step, false);
+        let r = py
+            .detach(|| refine::refine_one(&b, &cfg.params, &cfg.sim, &s))
             .map_err(sim_err)?;
-        cfg.sim.dt = l.dt;
-        ladder = Some(l.summary_line());
+        cfg.sim.dt = r.dt;
+        ladder = Some(refine::describe_one(&r, &s));
     }
     let every = trace_every.map(|e| e.max(1));
     let stop = AtomicBool::new(false);

@@ -166,4 +166,10 @@ pub trait Backend {
     fn kind(&self) -> BackendKind {
         BackendKind::Reference
     }
+    /// The instances the engine holds resident at once (a GPU's sub-batch),
+    /// if it has such a size: a sweep's default chunk is then at least
+    /// that, so a large device is not fed in CPU-sized chunks.
+    fn resident_instances(&self) -> Option<usize> {
+        None
+    }
 }

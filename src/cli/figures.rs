@@ -23,17 +23,34 @@ pub struct FiguresArgs {
     /// Backend of the Kf_low sweep of Figs. 7-10.
     #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
     pub backend: BackendChoice,
-    /// Points of the Kf_low sweep (0 to 0.9 inclusive) of Figs. 7-10.
-    #[arg(long, default_value_t = 46, value_parser = clap::value_parser!(u64).range(2..))]
+    /// Points of the Kf_low sweep (0 to 0.9 inclusive) of Figs. 7-10 (181:
+    /// those of configs/fig7-10.toml).
+    #[arg(long, default_value_t = 181, value_parser = clap::value_parser!(u64).range(2..))]
     pub kf_steps: u64,
-    /// Time step of the Kf_low sweep of Figs. 7-10.
-    #[arg(long, default_value_t = 1e-4)]
-    pub sweep_dt: f64,
+    /// Time step of the Kf_low sweep of Figs. 7-10: "auto" (each instance
+    /// refined, as sim.dt = "auto" and the main job) or seconds.
+    #[arg(long, default_value = "auto", value_parser = parse_sweep_dt)]
+    pub sweep_dt: SweepDt,
     /// Replace figures already in DIR.
     #[arg(long)]
     pub force: bool,
     #[command(flatten)]
     pub engine: EngineArgs,
+}
+
+/// `--sweep-dt`: None for "auto".
+#[derive(Clone, Copy, Debug)]
+pub struct SweepDt(Option<f64>);
+
+fn parse_sweep_dt(s: &str) -> std::result::Result<SweepDt, String> {
+    if s == "auto" {
+        return Ok(SweepDt(None));
+    }
+    s.parse::<f64>()
+        .ok()
+        .filter(|v| v.is_finite() && *v > 0.0)
+        .map(|v| SweepDt(Some(v)))
+        .ok_or_else(|| format!("{s}: expected \"auto\" or a positive number of seconds"))
 }
 
 pub fn cmd_figures(a: FiguresArgs) -> Result<()> {
@@ -51,7 +68,7 @@ pub fn cmd_figures(a: FiguresArgs) -> Result<()> {
     };
     let opts = figures::FigureOptions {
         kf_steps: a.kf_steps as usize,
-        sweep_dt: a.sweep_dt,
+        sweep_dt: a.sweep_dt.0,
     };
     figures::check(&cfg, &opts)?;
     figures::check_out_dir(&a.out, a.force)?;

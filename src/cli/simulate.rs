@@ -79,23 +79,19 @@ pub fn cmd_simulate(a: SimulateArgs) -> Result<()> {
     }
     let start = Instant::now();
     if cfg.step.auto_dt {
-        // sim.dt = "auto": the ladder on this one robot
-
+        // sim.dt = "auto": this robot refined on its own evidence, as in a sweep
+        use hexsweep::sweep::refine;
         let b = select::select(backend, &engine.options())?;
-        let l = hexsweep::sweep::ladder::choose_dt(
-            b.as_ref(),
-            &[vec![]],
-            std::slice::from_ref(&cfg.params),
-            &cfg.sim,
-            &cfg.step,
-            1,
-        )?;
-        eprintln!("{}", l.summary_line());
-        eprintln!("{}", l.chosen().summary_line(&|_| String::new()));
-        if let Some(w) = l.chosen().warning(&|_| String::new()) {
-            eprintln!("{w}");
+        let s = refine::RefineSettings::new(&cfg.step, b.is_f32());
+        let r = refine::refine_one(b.as_ref(), &cfg.params, &cfg.sim, &s)?;
+        eprintln!("{}", refine::describe_one(&r, &s));
+        if r.evidence.is_some_and(|e| e.accuracy != refine::Accuracy::WithinRtol) {
+            eprintln!(
+                "warning: not within sim.rtol = {} down to sim.dt_min: the indices below are unreliable",
+                hexsweep::sweep::step_check::percent(s.rtol)
+            );
         }
-        cfg.sim.dt = l.dt;
+        cfg.sim.dt = r.dt;
     }
     let result = if let Some(path) = trace {
         simulate_with_trace(&cfg, &path, every)?

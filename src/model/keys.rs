@@ -289,12 +289,12 @@ pub const KEYS: &[Key] = &[
     Key::param("control.kf_low", |p| &mut p.kf_low, 0.9, Rule::NonNegative, "", "Kf_low", "force-loop gain G_c2 at or below the threshold"),
     Key::param("control.foot_threshold", |p| &mut p.foot_threshold, 0.01, Rule::Any, "m", "y_F0", "foot height that switches the gain"),
     Key::param("control.tau_max", |p| &mut p.tau_max, 400.0, Rule::Positive, "N·m", "τ_max", "actuator saturation"),
-    Key::sim("sim.dt", |s| &mut s.dt, 1e-5, Rule::StepSize, "s", "Δt", "integration step, or \"auto\" (the step-size ladder chooses it)"),
+    Key::sim("sim.dt", |s| &mut s.dt, 1e-5, Rule::StepSize, "s", "Δt", "integration step, or \"auto\" (each instance refined on its own evidence)"),
     Key::sim("sim.warmup_cycles", |s| &mut s.warmup_cycles, 1.0, Rule::NonNegative, "cycles", "", "cycles simulated before the indices accumulate"),
     Key::sim("sim.eval_cycles", |s| &mut s.eval_cycles, 1.0, Rule::Positive, "cycles", "", "cycles over which the indices accumulate"),
-    Key::step("sim.rtol", |s| &mut s.rtol, 0.01, Rule::Fraction, "", "", "relative index error the step-size check accepts"),
-    Key::step("sim.dt_max", |s| &mut s.dt_max, 1e-4, Rule::MaxStep, "s", "", "the ladder's first step for \"auto\""),
-    Key::step("sim.dt_min", |s| &mut s.dt_min, 1e-6, Rule::Positive, "s", "", "the ladder's last step"),
+    Key::step("sim.rtol", |s| &mut s.rtol, 0.01, Rule::Fraction, "", "", "relative index error a row of \"auto\" (or the step check of a fixed dt) accepts"),
+    Key::step("sim.dt_max", |s| &mut s.dt_max, 1e-4, Rule::MaxStep, "s", "", "the first step of \"auto\" (halved to below each instance's stability limit)"),
+    Key::step("sim.dt_min", |s| &mut s.dt_min, 1e-6, Rule::Positive, "s", "", "the finest step \"auto\" refines to (the last halving of dt_max not below it)"),
 ];
 
 /// The key named `name`.

@@ -12,7 +12,9 @@ use std::path::Path;
 use crate::backend::batch::{InstanceResult, Status};
 use crate::error::Error;
 use crate::model::params::Value;
-use crate::store::results::scan_results;
+use crate::store::results::scan_refined;
+use crate::sweep::refine::{Accuracy, RefineSettings, Refined};
+use crate::sweep::tally::Tally;
 use crate::sweep::expand::PLOT_ROWS;
 use crate::sweep::job::Job;
 use crate::sweep::plan::{heat_strides, in_sample, ordinal, stride_for, value_key, PlotPlan};
@@ -24,6 +26,10 @@ pub struct Rows {
     pub ids: Vec<usize>,
     pub points: Vec<Vec<Value>>,
     pub results: Vec<InstanceResult>,
+    /// Each row's accuracy verdict and step (`sim.dt = "auto"`; None and
+    /// NaN otherwise).
+    pub accuracy: Vec<Option<Accuracy>>,
+    pub dt: Vec<f64>,
     /// (axis, stride) of each thinned grid axis.
     pub strides: Vec<(usize, usize)>,
     /// What the figures say of the thinning (and the failures in all rows).
@@ -33,10 +39,21 @@ pub struct Rows {
 }
 
 impl Rows {
-    fn push(&mut self, id: usize, point: Vec<Value>, r: InstanceResult) {
+    fn push(&mut self, id: usize, point: Vec<Value>, r: &Refined) {
         self.ids.push(id);
         self.points.push(point);
-        self.results.push(r);
+        self.results.push(r.result);
+        self.accuracy.push(r.evidence.map(|e| e.accuracy));
+        self.dt.push(r.dt);
+    }
+
+    /// Whether row `i` is marked as not within rtol.
+    pub fn flagged(&self, i: usize) -> bool {
+        self.accuracy
+            .get(i)
+            .copied()
+            .flatten()
+            .is_some_and(|a| a != Accuracy::WithinRtol)
     }
 
     /// The stride on axis `a` (1 when it is not thinned).
@@ -291,6 +308,8 @@ pub struct Wants {
     pub samples: Vec<usize>,
     /// Every result, in order.
     pub all: bool,
+    /// The refinement's tally (`sim.dt = "auto"`).
+    pub tally: Option<RefineSettings>,
 }
 
 /// What a pass kept.
@@ -311,6 +330,9 @@ pub struct Collected {
     /// The results of `Wants::samples`, in that order.
     pub sampled: Vec<InstanceResult>,
     pub all: Vec<InstanceResult>,
+    /// Every row's step and evidence, with `Wants::all`.
+    pub all_refined: Vec<Refined>,
+    pub tally: Option<Tally>,
 }
 
 /// Reads `path` (the results of sweep ids `ids`, each once, in order) and
@@ -353,7 +375,9 @@ pub fn collect(
             ids.start, ids.end
         ),
     };
-    scan_results(path, &mut |id, r, _| {
+    let mut tally = wants.tally.as_ref().map(Tally::new);
+    scan_refined(path, &mut |id, rr, _| {
+        let r = rr.result;
         if id != expected || id >= ids.end {
             return Err(bad_ids());
         }
@@ -378,12 +402,12 @@ pub fn collect(
             match want {
                 Want::Draw => {
                     c.plot.drawn += 1;
-                    c.plot.push(id, p, r)
+                    c.plot.push(id, p, &rr)
                 }
                 Want::IfFailed if r.status != Status::Ok => {
                     if extra_failures < PLOT_ROWS {
                         extra_failures += 1;
-                        c.plot.push(id, p, r);
+                        c.plot.push(id, p, &rr);
                     } else {
                         unmarked += 1;
                     }
@@ -409,7 +433,7 @@ pub fn collect(
         if let Some(p) = pareto.as_mut() {
             p.push(id, r);
             if in_sample(id, pareto_stride) {
-                c.background.push(id, job.expanded.point(id), r);
+                c.background.push(id, job.expanded.point(id), &rr);
             }
         }
         while next_sample < wants.samples.len() && wants.samples[next_sample] == id {
@@ -418,6 +442,10 @@ pub fn collect(
         }
         if wants.all {
             c.all.push(r);
+            c.all_refined.push(rr);
+        }
+        if let (Some(t), Some(s)) = (tally.as_mut(), wants.tally.as_ref()) {
+            t.add(id, &rr, &job.expanded.instance(id), &job.expanded.sim, s);
         }
         Ok(())
     })?;
@@ -428,6 +456,10 @@ pub fn collect(
         c.front = p.finish();
     }
     c.pareto_totals = totals;
+    c.tally = tally.map(|mut t| {
+        t.finish();
+        t
+    });
     // a thinned figure says how, and how many of all its rows failed
     if let Some(note) = select.as_ref().and_then(|s| s.note.clone()) {
         let [d, f] = failed_on_figure;

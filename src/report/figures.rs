@@ -27,17 +27,20 @@ use crate::sweep::def::{linspace, Scale};
 /// Options of the figures command.
 #[derive(Clone, Debug)]
 pub struct FigureOptions {
-    /// Points of the Kf_low sweep (Figs. 7–10), 0 to 0.9 inclusive.
+    /// Points of the Kf_low sweep (Figs. 7–10), 0 to 0.9 inclusive (181,
+    /// as `configs/fig7-10.toml`).
     pub kf_steps: usize,
-    /// Time step of that sweep.
-    pub sweep_dt: f64,
+    /// Time step of that sweep; `None`: refined per instance as
+    /// `sim.dt = "auto"` (the config's `sim.dt_max`, `sim.dt_min`,
+    /// `sim.rtol`), as the main job runs it.
+    pub sweep_dt: Option<f64>,
 }
 
 impl Default for FigureOptions {
     fn default() -> Self {
         FigureOptions {
-            kf_steps: 46,
-            sweep_dt: 1e-4,
+            kf_steps: 181,
+            sweep_dt: None,
         }
     }
 }
@@ -51,7 +54,7 @@ pub fn kf_sweep(
     let mut c = cfg.clone();
     c.params.kf_high = 0.9;
     c.params.foot_threshold = 0.01;
-    c.sim.dt = opts.sweep_dt;
+    c.sim.dt = opts.sweep_dt.unwrap_or(c.step.dt_max);
     validate_sim(&c.sim, "--sweep-dt")?;
     let points = linspace(0.0, 0.9, opts.kf_steps.max(2), Scale::Linear)
         .into_iter()
@@ -63,6 +66,54 @@ pub fn kf_sweep(
         crate::sweep::points::PointSet::columns(vec![points]),
         "figures",
     )
+}
+
+/// The rows of the Kf_low sweep, refined per instance (or at the fixed
+/// `sweep_dt`), and the step as the subtitles name it.
+fn kf_rows(
+    cfg: &Config,
+    opts: &FigureOptions,
+    expanded: &crate::sweep::expand::Expanded,
+    backend: &dyn Backend,
+) -> Result<(Vec<crate::sweep::refine::Refined>, String), Error> {
+    use crate::sweep::refine::{self, RefineSettings, Refined};
+    let batch = expanded.full_batch();
+    let n = batch.instances.len();
+    let report = crate::report::progress::ProgressReport::new(
+        batch.instance_steps() * if opts.sweep_dt.is_some() { 1 } else { 7 },
+        n as u64,
+        "Kf_low sweep",
+    );
+    let Some(dt) = opts.sweep_dt else {
+        let s = RefineSettings::new(&cfg.step, backend.is_f32());
+        eprintln!(
+            "figures: Kf_low sweep, {n} points refined per instance (dt {:e} … {:e} s, rtol {}) on {}",
+            s.dt_max,
+            s.dt(s.last_level()),
+            s.rtol,
+            backend.describe()
+        );
+        let rows = refine::run(backend, &batch, &s, &|k| report.advance(k), &|k| report.grow(k));
+        report.finish();
+        let rows = rows?.0;
+        let mut t = crate::sweep::tally::Tally::new(&s);
+        for (i, r) in rows.iter().enumerate() {
+            t.add(i, r, &batch.instances[i], &batch.sim, &s);
+        }
+        t.finish();
+        eprintln!("figures: {}", t.summary_line());
+        let label = match t.levels.iter().filter(|l| l.reported > 0).map(|l| l.dt).collect::<Vec<_>>()[..] {
+            [one] => format!("dt auto {one:e} s"),
+            [a, .., b] => format!("dt auto {a:e} … {b:e} s"),
+            [] => "dt auto".into(),
+        };
+        return Ok((rows, format!("{label}; {}", t.verdict())));
+    };
+    eprintln!("figures: Kf_low sweep, {n} points at dt = {dt} s on {}", backend.describe());
+    let results = backend.run(&batch, &|k| report.advance(k));
+    report.finish();
+    let rows = results?.into_iter().map(|r| Refined::fixed(r, dt)).collect();
+    Ok((rows, format!("dt = {dt} s")))
 }
 
 /// Checks the options before anything is created.
@@ -189,6 +240,7 @@ fn trace_figure(
             curves,
             diverged_x: vec![],
             fallen_x: vec![],
+            flagged: vec![],
             y_log: false,
             y_from_zero: which < 2,
         }],
@@ -277,28 +329,31 @@ pub fn draw_all(
         files.extend(plot::written(&f));
     }
 
-    // Figs. 7-10: the Kf_low sweep
-    let batch = expanded.full_batch();
+    // Figs. 7-10: the Kf_low sweep, refined per instance as the main job
     let points = expanded.points.all();
-    eprintln!(
-        "figures: Kf_low sweep, {} points at dt = {} s on {}",
-        batch.instances.len(),
-        batch.sim.dt,
-        backend.describe()
-    );
-    let report = crate::report::progress::ProgressReport::new(
-        batch.instance_steps(),
-        batch.instances.len() as u64,
-        "Kf_low sweep",
-    );
-    let results = backend.run(&batch, &|s| report.advance(s));
-    report.finish();
-    let results = results?;
+    let (rows, dt_note) = kf_rows(cfg, opts, &expanded, backend)?;
+    let results: Vec<_> = rows.iter().map(|r| r.result).collect();
     crate::store::outdir::write_atomically(&dir.join("fig07-10.csv"), |w| {
-        crate::store::results::write_results(w, &expanded.keys, &points, &results, None)
-            .map_err(|e| e.to_string())
+        let mut c = csv::Writer::from_writer(w);
+        c.write_record(crate::store::results::results_header_with(
+            &expanded.keys,
+            opts.sweep_dt.is_none(),
+        ))
+        .map_err(|e| e.to_string())?;
+        for (i, (p, r)) in points.iter().zip(&rows).enumerate() {
+            c.write_record(crate::store::results::refined_row(i, p, r))
+                .map_err(|e| e.to_string())?;
+        }
+        c.flush().map_err(|e| e.to_string())
     })?;
     files.push("fig07-10.csv".into());
+    let flagged_rows: Vec<bool> = rows
+        .iter()
+        .map(|r| {
+            r.evidence
+                .is_some_and(|e| e.accuracy != crate::sweep::refine::Accuracy::WithinRtol)
+        })
+        .collect();
     let kf: Vec<f64> = points
         .iter()
         .map(|p| match p[0] {
@@ -329,6 +384,12 @@ pub fn draw_all(
                     .map(|(x, r)| (*x, r.indices.map(|ix| ix.to_array()[k])))
                     .collect();
                 let y_log = plot::wants_log(points.iter().filter_map(|p| p.1), 30.0);
+                let flagged = points
+                    .iter()
+                    .zip(&flagged_rows)
+                    .filter(|(_, f)| **f)
+                    .map(|(p, _)| *p)
+                    .collect();
                 Panel {
                     y_label: if y_log {
                         format!("{} — log scale", plot::index_label(name))
@@ -340,6 +401,7 @@ pub fn draw_all(
                         points,
                         markers: true,
                     }],
+                    flagged,
                     diverged_x: diverged.clone(),
                     fallen_x: fallen.clone(),
                     y_log,
@@ -350,9 +412,8 @@ pub fn draw_all(
         let fig = LineFigure {
             title: title.to_string(),
             subtitle: Some(format!(
-                "{} points, dt = {} s, {} + {} cycles, {}{}",
+                "{} points, {dt_note}, {} + {} cycles, {}{}",
                 kf.len(),
-                expanded.sim.dt,
                 expanded.sim.warmup_cycles,
                 expanded.sim.eval_cycles,
                 cfg.params.profile,
@@ -442,10 +503,11 @@ mod tests {
     #[test]
     fn kf_sweep_spans_zero_to_point_nine() {
         let ex = kf_sweep(&Config::default(), &FigureOptions::default()).unwrap();
-        assert_eq!(ex.len(), 46);
+        // the points of configs/fig7-10.toml: 0 to 0.9 by 0.005
+        assert_eq!(ex.len(), 181);
         assert_eq!(ex.instance(0).kf_low, 0.0);
-        assert_eq!(ex.instance(45).kf_low, 0.9);
-        assert_eq!(ex.instance(10).kf_low, 0.2);
+        assert_eq!(ex.instance(180).kf_low, 0.9);
+        assert_eq!(ex.instance(40).kf_low, 0.2);
         assert!(ex
             .full_batch()
             .instances

@@ -9,7 +9,9 @@ use std::time::Instant;
 /// lines (about every 5 % or 10 s) otherwise.
 pub struct ProgressReport {
     bar: Option<indicatif::ProgressBar>,
-    total: u64,
+    total: AtomicU64,
+    /// Instance-steps announced by `grow` (the refinement's levels).
+    announced: AtomicU64,
     instances: u64,
     done: AtomicU64,
     start: Instant,
@@ -36,7 +38,8 @@ impl ProgressReport {
         };
         ProgressReport {
             bar,
-            total: total.max(1),
+            total: AtomicU64::new(total.max(1)),
+            announced: AtomicU64::new(0),
             instances,
             done: AtomicU64::new(0),
             start: Instant::now(),
@@ -45,8 +48,23 @@ impl ProgressReport {
         }
     }
 
+    fn total(&self) -> u64 {
+        self.total.load(Ordering::Relaxed)
+    }
+
     fn instances_done(&self, steps: u64) -> u64 {
-        ((steps as u128 * self.instances as u128) / self.total as u128) as u64
+        ((steps as u128 * self.instances as u128) / self.total() as u128).min(self.instances as u128)
+            as u64
+    }
+
+    /// Records `steps` more instance-steps to be done (a refinement level
+    /// starting): the total grows once the announced work passes it.
+    pub fn grow(&self, steps: u64) {
+        let announced = self.announced.fetch_add(steps, Ordering::Relaxed) + steps;
+        let total = self.total.fetch_max(announced, Ordering::Relaxed).max(announced);
+        if let Some(b) = &self.bar {
+            b.set_length(total);
+        }
     }
 
     /// Records `steps` more instance-steps done.
@@ -63,13 +81,14 @@ impl ProgressReport {
             ));
         } else if !self.quiet {
             let mut last = self.last_line.lock().unwrap_or_else(|e| e.into_inner());
-            let pct = done * 100 / self.total;
+            let total = self.total();
+            let pct = (done * 100 / total).min(100);
             let since = last.0.elapsed().as_secs_f64();
-            if (pct >= last.1 + 5 && since >= 1.0) || since >= 10.0 || done >= self.total {
+            if (pct >= last.1 + 5 && since >= 1.0) || since >= 10.0 || done >= total {
                 *last = (Instant::now(), pct);
                 let rate = inst as f64 / el;
                 let left = if done > 0 {
-                    el * (self.total - done.min(self.total)) as f64 / done as f64
+                    el * (total - done.min(total)) as f64 / done as f64
                 } else {
                     f64::NAN
                 };

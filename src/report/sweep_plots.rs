@@ -14,10 +14,11 @@ use crate::report::collect::{collect, Rows, Wants};
 use crate::store::manifest::load_finished;
 use crate::sweep::job::Job;
 use crate::sweep::plan::PlotPlan;
+use crate::sweep::refine::RefineSettings;
 
 /// The subtitle of a sweep figure: the fixed values of the other axes, the
 /// base keys that differ from the paper's defaults, and the time step.
-fn fixed_note(job: &Job, fixed: &[(usize, Value)], dt: f64) -> Option<String> {
+fn fixed_note(job: &Job, fixed: &[(usize, Value)], dt: &str) -> Option<String> {
     let mut parts: Vec<String> = Vec::new();
     let fixed_parts: Vec<String> = fixed
         .iter()
@@ -44,8 +45,7 @@ fn fixed_note(job: &Job, fixed: &[(usize, Value)], dt: f64) -> Option<String> {
         parts.push(changed.join(", "));
     }
     parts.push(format!(
-        "dt = {dt} s{}, {} + {} cycles",
-        if job.cfg.step.auto_dt { " (auto)" } else { "" },
+        "{dt}, {} + {} cycles",
         job.cfg.sim.warmup_cycles,
         job.cfg.sim.eval_cycles
     ));
@@ -60,7 +60,59 @@ fn matches_fixed(point: &[Value], fixed: &[(usize, Value)]) -> bool {
     fixed.iter().all(|(a, v)| point[*a] == *v)
 }
 
-/// Draws the plot plan; returns the files written.
+/// What every figure of a sweep shares: the job, its rows, the folder, and
+/// the subtitle's step and verdict.
+struct Figures<'a> {
+    job: &'a Job,
+    rows: &'a Rows,
+    dt: &'a str,
+    tail: Vec<&'a str>,
+}
+
+impl Figures<'_> {
+    /// The subtitle: `base`, then the thinning and the step check's verdict.
+    fn note(&self, base: Option<String>) -> Option<String> {
+        match (base, self.tail.is_empty()) {
+            (Some(b), false) => Some(format!("{b}; {}", self.tail.join("; "))),
+            (None, false) => Some(self.tail.join("; ")),
+            (b, true) => b,
+        }
+    }
+
+    /// The value plotted for row `i`: index `k`, or (k = None) its step.
+    fn value(&self, i: usize, k: Option<usize>) -> Option<f64> {
+        match k {
+            Some(k) => self.rows.results[i].indices.map(|ix| ix.to_array()[k]),
+            None => Some(self.rows.dt[i]).filter(|d| d.is_finite()),
+        }
+    }
+
+    /// The figures to draw: each index, and `dt` for a refined sweep.
+    fn quantities(&self) -> Vec<(String, Option<usize>)> {
+        let mut q: Vec<(String, Option<usize>)> =
+            INDEX_NAMES.iter().enumerate().map(|(k, n)| (n.to_string(), Some(k))).collect();
+        if self.rows.dt.iter().any(|d| d.is_finite()) {
+            q.push(("dt".into(), None));
+        }
+        q
+    }
+
+    fn label(&self, name: &str) -> String {
+        if name == "dt" {
+            "step dt chosen per instance (s)".into()
+        } else {
+            plot::index_label(name)
+        }
+    }
+}
+
+fn fallen(r: &InstanceResult) -> bool {
+    r.status == Status::Fallen
+}
+
+/// Draws the plot plan; returns the files written. A refined sweep
+/// (`sim.dt = "auto"`) marks its rows not within rtol and adds `dt.png`,
+/// the step chosen per instance.
 ///
 /// `rows` are the rows the plan draws (`collect` with `Wants::plots`: on
 /// the fixed values, thinned evenly past `PLOT_ROWS` as `PlotSelect` says,
@@ -69,222 +121,215 @@ pub fn draw_plots(
     job: &Job,
     rows: &Rows,
     dir: &Path,
-    dt: f64,
+    dt: &str,
     verdict: Option<&str>,
 ) -> Result<Vec<String>, Error> {
-    let (points, results) = (&rows.points, &rows.results);
-    // every subtitle ends with the thinning and the step check's verdict
-    let tail: Vec<&str> = rows.note.as_deref().into_iter().chain(verdict).collect();
-    let note = |base: Option<String>| -> Option<String> {
-        match (base, tail.is_empty()) {
-            (Some(b), false) => Some(format!("{b}; {}", tail.join("; "))),
-            (None, false) => Some(tail.join("; ")),
-            (b, true) => b,
-        }
+    let f = Figures {
+        job,
+        rows,
+        dt,
+        tail: rows.note.as_deref().into_iter().chain(verdict).collect(),
     };
-    let fallen = |r: &InstanceResult| r.status == Status::Fallen;
     let mut files = Vec::new();
-    match &job.plan {
-        PlotPlan::None(_) => {}
-        PlotPlan::Lines {
-            x,
-            series,
-            fixed,
-            scattered,
-        } => {
-            let ax = &job.axes[*x];
-            let series_values: Vec<Option<Value>> = match series {
-                Some(s) => job.axes[*s].values.iter().cloned().map(Some).collect(),
-                None => vec![None],
-            };
-            for (k, name) in INDEX_NAMES.iter().enumerate() {
-                let mut curves = Vec::new();
-                let mut diverged = Vec::new();
-                let mut fell = Vec::new();
-                for sv in &series_values {
-                    let mut pts: Vec<(f64, Option<f64>)> = points
-                        .iter()
-                        .zip(results)
-                        .filter(|(p, _)| matches_fixed(p, fixed))
-                        .filter(|(p, _)| match (series, sv) {
-                            (Some(s), Some(v)) => p[*s] == *v,
-                            _ => true,
-                        })
-                        .map(|(p, r)| {
-                            let xv = Value::as_f64(&p[*x]);
-                            let yv = r.indices.map(|ix| ix.to_array()[k]);
-                            if yv.is_none() {
-                                if fallen(r) {
-                                    fell.push(xv);
-                                } else {
-                                    diverged.push(xv);
-                                }
-                            }
-                            (xv, yv)
-                        })
-                        .collect();
-                    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-                    curves.push(Curve {
-                        name: match sv {
-                            Some(v) => v.to_string(),
-                            None => String::new(),
-                        },
-                        markers: *scattered || pts.len() <= 40,
-                        points: pts,
-                    });
-                }
-                for v in [&mut diverged, &mut fell] {
-                    v.sort_by(|a, b| a.total_cmp(b));
-                    v.dedup();
-                }
-                let sym = plot::index_label(name);
-                let sym = sym.split(" (").next().unwrap_or(name).to_string();
-                let x_sym = plot::key_label(&ax.key);
-                let y_log = plot::wants_log(
-                    curves
-                        .iter()
-                        .flat_map(|c: &Curve| c.points.iter().filter_map(|p| p.1)),
-                    30.0,
-                );
-                let fig = LineFigure {
-                    title: format!("{sym} vs {}", x_sym.split(" (").next().unwrap_or(&ax.key)),
-                    subtitle: note(fixed_note(job, fixed, dt)),
-                    x_label: x_sym,
-                    x_log: ax.log,
-                    panels: vec![Panel {
-                        y_label: if y_log {
-                            format!("{} — log scale", plot::index_label(name))
-                        } else {
-                            plot::index_label(name)
-                        },
-                        curves,
-                        diverged_x: diverged,
-                        fallen_x: fell,
-                        y_log,
-                        y_from_zero: false,
-                    }],
-                };
-                let f = format!("{name}.png");
-                plot::line_figure(&dir.join(&f), &fig)?;
-                files.extend(plot::written(&f));
-            }
+    for (name, k) in f.quantities() {
+        let file = format!("{name}.png");
+        let path = dir.join(&file);
+        match &job.plan {
+            PlotPlan::None(_) => continue,
+            PlotPlan::Lines {
+                x,
+                series,
+                fixed,
+                scattered,
+            } => plot::line_figure(&path, &line_figure(&f, &name, k, *x, *series, fixed, *scattered))?,
+            PlotPlan::Samples { x, y } => plot::colour_scatter(&path, &samples_figure(&f, &name, k, *x, *y))?,
+            PlotPlan::Heat { x, y, fixed } => plot::heatmap(&path, &heat_figure(&f, &name, k, *x, *y, fixed))?,
         }
-        PlotPlan::Samples { x, y } => {
-            let (ax, ay) = (&job.axes[*x], &job.axes[*y]);
-            for (k, name) in INDEX_NAMES.iter().enumerate() {
-                let pts = points
-                    .iter()
-                    .zip(results)
-                    .map(|(p, r)| {
-                        (
-                            Value::as_f64(&p[*x]),
-                            Value::as_f64(&p[*y]),
-                            r.indices.map(|i| i.to_array()[k]),
-                        )
-                    })
-                    .collect();
-                let xl = plot::key_label(&ax.key);
-                let yl = plot::key_label(&ay.key);
-                let cs = plot::ColourScatter {
-                    title: format!(
-                        "{} over {} × {} ({} samples)",
-                        index_symbol(name),
-                        xl.split(" (").next().unwrap_or(&ax.key),
-                        yl.split(" (").next().unwrap_or(&ay.key),
-                        if rows.drawn < job.expanded.len() {
-                            format!("{} of {}", rows.drawn, job.expanded.len())
-                        } else {
-                            points.len().to_string()
-                        }
-                    ),
-                    subtitle: note(fixed_note(job, &[], dt)),
-                    x_label: xl,
-                    y_label: yl,
-                    z_label: plot::index_label(name),
-                    x_log: ax.log,
-                    y_log: ay.log,
-                    points: pts,
-                    fallen: results.iter().map(fallen).collect(),
-                };
-                let f = format!("{name}.png");
-                plot::colour_scatter(&dir.join(&f), &cs)?;
-                files.extend(plot::written(&f));
-            }
-        }
-        PlotPlan::Heat { x, y, fixed } => {
-            let (ax, ay) = (&job.axes[*x], &job.axes[*y]);
-            // the values drawn (every stride-th, when thinned)
-            let shown = |a: usize| -> Vec<Value> {
-                job.axes[a]
-                    .values
-                    .iter()
-                    .step_by(rows.stride(a))
-                    .cloned()
-                    .collect()
-            };
-            let (vx, vy) = (shown(*x), shown(*y));
-            let xs: Vec<f64> = vx.iter().map(Value::as_f64).collect();
-            let ys: Vec<f64> = vy.iter().map(Value::as_f64).collect();
-            // grid value -> its column (row), in constant time per point
-            let index_of = |values: &[Value]| -> std::collections::HashMap<u64, usize> {
-                values
-                    .iter()
-                    .enumerate()
-                    .map(|(i, v)| {
-                        let x = Value::as_f64(v);
-                        ((if x == 0.0 { 0.0f64 } else { x }).to_bits(), i)
-                    })
-                    .rev()
-                    .collect()
-            };
-            let (xi, yi) = (index_of(&vx), index_of(&vy));
-            let cell = |m: &std::collections::HashMap<u64, usize>, v: &Value| {
-                let x = Value::as_f64(v);
-                m.get(&(if x == 0.0 { 0.0f64 } else { x }).to_bits())
-                    .copied()
-            };
-            for (k, name) in INDEX_NAMES.iter().enumerate() {
-                let mut z = vec![None; xs.len() * ys.len()];
-                let mut fell = vec![false; xs.len() * ys.len()];
-                for (p, r) in points.iter().zip(results) {
-                    if !matches_fixed(p, fixed) {
-                        continue;
-                    }
-                    let ix = cell(&xi, &p[*x]);
-                    let iy = cell(&yi, &p[*y]);
-                    if let (Some(ix), Some(iy)) = (ix, iy) {
-                        z[iy * xs.len() + ix] = r.indices.map(|i| i.to_array()[k]);
-                        fell[iy * xs.len() + ix] = fallen(r);
-                    }
-                }
-                let sym = plot::index_label(name);
-                let sym = sym.split(" (").next().unwrap_or(name).to_string();
-                let xl = plot::key_label(&ax.key);
-                let yl = plot::key_label(&ay.key);
-                let hm = Heatmap {
-                    title: format!(
-                        "{sym} over {} × {}",
-                        xl.split(" (").next().unwrap_or(&ax.key),
-                        yl.split(" (").next().unwrap_or(&ay.key)
-                    ),
-                    subtitle: note(fixed_note(job, fixed, dt)),
-                    x_label: xl,
-                    y_label: yl,
-                    z_label: plot::index_label(name),
-                    xs: xs.clone(),
-                    ys: ys.clone(),
-                    x_log: ax.log,
-                    y_log: ay.log,
-                    z,
-                    fallen: fell,
-                };
-                let f = format!("{name}.png");
-                plot::heatmap(&dir.join(&f), &hm)?;
-                files.extend(plot::written(&f));
-            }
-        }
+        files.extend(plot::written(&file));
     }
     Ok(files)
+}
+
+/// One line figure: `name` (index `k`, or the step) against axis `x`, a
+/// curve per value of `series`.
+fn line_figure(
+    f: &Figures,
+    name: &str,
+    k: Option<usize>,
+    x: usize,
+    series: Option<usize>,
+    fixed: &[(usize, Value)],
+    scattered: bool,
+) -> LineFigure {
+    let (job, rows) = (f.job, f.rows);
+    let ax = &job.axes[x];
+    let series_values: Vec<Option<Value>> = match series {
+        Some(s) => job.axes[s].values.iter().cloned().map(Some).collect(),
+        None => vec![None],
+    };
+    let (mut curves, mut diverged, mut fell, mut flagged) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for sv in &series_values {
+        let mut pts: Vec<(f64, Option<f64>)> = Vec::new();
+        for (i, p) in rows.points.iter().enumerate() {
+            let in_series = match (series, sv) {
+                (Some(s), Some(v)) => p[s] == *v,
+                _ => true,
+            };
+            if !matches_fixed(p, fixed) || !in_series {
+                continue;
+            }
+            let (xv, yv) = (Value::as_f64(&p[x]), f.value(i, k));
+            if rows.results[i].indices.is_none() {
+                if fallen(&rows.results[i]) {
+                    fell.push(xv);
+                } else {
+                    diverged.push(xv);
+                }
+            }
+            if rows.flagged(i) {
+                flagged.push((xv, yv));
+            }
+            pts.push((xv, yv));
+        }
+        pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+        curves.push(Curve {
+            name: sv.as_ref().map(|v| v.to_string()).unwrap_or_default(),
+            markers: scattered || pts.len() <= 40,
+            points: pts,
+        });
+    }
+    for v in [&mut diverged, &mut fell] {
+        v.sort_by(|a, b| a.total_cmp(b));
+        v.dedup();
+    }
+    let label = f.label(name);
+    let sym = label.split(" (").next().unwrap_or(name).to_string();
+    let x_sym = plot::key_label(&ax.key);
+    let y_log = k.is_none()
+        || plot::wants_log(curves.iter().flat_map(|c: &Curve| c.points.iter().filter_map(|p| p.1)), 30.0);
+    LineFigure {
+        title: format!("{sym} vs {}", x_sym.split(" (").next().unwrap_or(&ax.key)),
+        subtitle: f.note(fixed_note(job, fixed, f.dt)),
+        x_label: x_sym,
+        x_log: ax.log,
+        panels: vec![Panel {
+            y_label: if y_log { format!("{label} — log scale") } else { label },
+            curves,
+            diverged_x: diverged,
+            fallen_x: fell,
+            flagged,
+            y_log,
+            y_from_zero: false,
+        }],
+    }
+}
+
+/// One colour scatter of scattered samples over axes `x` and `y`.
+fn samples_figure(f: &Figures, name: &str, k: Option<usize>, x: usize, y: usize) -> plot::ColourScatter {
+    let (job, rows) = (f.job, f.rows);
+    let (ax, ay) = (&job.axes[x], &job.axes[y]);
+    let pts = (0..rows.points.len())
+        .map(|i| {
+            let p = &rows.points[i];
+            (Value::as_f64(&p[x]), Value::as_f64(&p[y]), f.value(i, k))
+        })
+        .collect();
+    let xl = plot::key_label(&ax.key);
+    let yl = plot::key_label(&ay.key);
+    let count = if rows.drawn < job.expanded.len() {
+        format!("{} of {}", rows.drawn, job.expanded.len())
+    } else {
+        rows.points.len().to_string()
+    };
+    let label = f.label(name);
+    plot::ColourScatter {
+        title: format!(
+            "{} over {} × {} ({count} samples)",
+            if k.is_some() { index_symbol(name) } else { "dt".into() },
+            xl.split(" (").next().unwrap_or(&ax.key),
+            yl.split(" (").next().unwrap_or(&ay.key),
+        ),
+        subtitle: f.note(fixed_note(job, &[], f.dt)),
+        x_label: xl,
+        y_label: yl,
+        z_label: label,
+        x_log: ax.log,
+        y_log: ay.log,
+        points: pts,
+        fallen: rows.results.iter().map(fallen).collect(),
+        flagged: (0..rows.points.len()).map(|i| rows.flagged(i)).collect(),
+    }
+}
+
+/// Grid value -> its column (or row), in constant time per point.
+fn value_index(values: &[Value]) -> std::collections::HashMap<u64, usize> {
+    values
+        .iter()
+        .enumerate()
+        .map(|(i, v)| (zero_bits(Value::as_f64(v)), i))
+        .rev()
+        .collect()
+}
+
+fn zero_bits(x: f64) -> u64 {
+    (if x == 0.0 { 0.0f64 } else { x }).to_bits()
+}
+
+/// One heat map over grid axes `x` and `y` (every stride-th value when thinned).
+fn heat_figure(
+    f: &Figures,
+    name: &str,
+    k: Option<usize>,
+    x: usize,
+    y: usize,
+    fixed: &[(usize, Value)],
+) -> Heatmap {
+    let (job, rows) = (f.job, f.rows);
+    let (ax, ay) = (&job.axes[x], &job.axes[y]);
+    let shown = |a: usize| -> Vec<Value> {
+        job.axes[a].values.iter().step_by(rows.stride(a)).cloned().collect()
+    };
+    let (vx, vy) = (shown(x), shown(y));
+    let xs: Vec<f64> = vx.iter().map(Value::as_f64).collect();
+    let ys: Vec<f64> = vy.iter().map(Value::as_f64).collect();
+    let (xi, yi) = (value_index(&vx), value_index(&vy));
+    let cells = xs.len() * ys.len();
+    let (mut z, mut fell, mut flagged) = (vec![None; cells], vec![false; cells], vec![false; cells]);
+    for (i, p) in rows.points.iter().enumerate() {
+        if !matches_fixed(p, fixed) {
+            continue;
+        }
+        let ix = xi.get(&zero_bits(Value::as_f64(&p[x]))).copied();
+        let iy = yi.get(&zero_bits(Value::as_f64(&p[y]))).copied();
+        if let (Some(ix), Some(iy)) = (ix, iy) {
+            let c = iy * xs.len() + ix;
+            z[c] = f.value(i, k);
+            fell[c] = fallen(&rows.results[i]);
+            flagged[c] = rows.flagged(i);
+        }
+    }
+    let label = f.label(name);
+    let sym = label.split(" (").next().unwrap_or(name).to_string();
+    let xl = plot::key_label(&ax.key);
+    let yl = plot::key_label(&ay.key);
+    Heatmap {
+        title: format!(
+            "{sym} over {} × {}",
+            xl.split(" (").next().unwrap_or(&ax.key),
+            yl.split(" (").next().unwrap_or(&ay.key)
+        ),
+        subtitle: f.note(fixed_note(job, fixed, f.dt)),
+        x_label: xl,
+        y_label: yl,
+        z_label: label,
+        xs,
+        ys,
+        x_log: ax.log,
+        y_log: ay.log,
+        z,
+        fallen: fell,
+        flagged,
+    }
 }
 
 /// Re-draws the plots of a finished sweep from its `manifest.json` and
@@ -302,19 +347,44 @@ pub fn replot_into(
     fix: Vec<String>,
 ) -> Result<Vec<String>, Error> {
     let (job, m) = load_finished(dir, map, fix)?;
+    let auto = job.cfg.step.auto_dt;
     let kept = collect(
         &job,
         &dir.join("results.csv"),
         0..job.expanded.len(),
         &Wants {
             plots: true,
+            tally: auto.then(|| RefineSettings::new(&job.cfg.step, false)),
             ..Wants::default()
         },
     )?;
-    let verdict = m.verdict();
-    let dt = m.dt.unwrap_or(job.cfg.sim.dt);
+    let verdict = match &kept.tally {
+        Some(t) => Some(t.verdict()),
+        None => m.verdict().map(str::to_string),
+    };
+    let dt = match (&kept.tally, m.dt) {
+        (Some(t), _) => step_label(&job, Some(t)),
+        (None, Some(dt)) => format!("dt = {dt} s"),
+        (None, None) => step_label(&job, None),
+    };
     if out != dir {
         std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
     }
-    draw_plots(&job, &kept.plot, out, dt, verdict)
+    draw_plots(&job, &kept.plot, out, &dt, verdict.as_deref())
+}
+
+/// The step a sweep's figures name: `dt = 1e-4 s`, or the range the
+/// refinement reported (`dt auto 1e-4 … 1.5625e-6 s`).
+pub fn step_label(job: &Job, tally: Option<&crate::sweep::tally::Tally>) -> String {
+    match tally {
+        Some(t) => {
+            let at: Vec<f64> = t.levels.iter().filter(|l| l.reported > 0).map(|l| l.dt).collect();
+            match at.as_slice() {
+                [] => "dt auto".into(),
+                [one] => format!("dt auto {one:e} s"),
+                [a, .., b] => format!("dt auto {a:e} … {b:e} s"),
+            }
+        }
+        None => format!("dt = {} s", job.cfg.sim.dt),
+    }
 }

@@ -34,8 +34,10 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
-use crate::backend::batch::{Backend, InstanceResult, Progress};
+use crate::backend::batch::{Backend, Progress};
 use crate::error::{Error, IntegrityError, SimError};
+use crate::model::params::StepSettings;
+use crate::sweep::refine::{self, LevelRun, Refined, RefineSettings};
 pub use crate::store::fault::{fault, FAULT_VAR};
 
 pub use crate::store::source::ChunkSource;
@@ -106,6 +108,8 @@ pub enum Outcome {
         segments: Vec<Segment>,
         /// Instances computed by this process (not recovered).
         computed: usize,
+        /// What each refinement level ran in this process (`"auto"`).
+        levels: Vec<LevelRun>,
     },
     /// Stopped between chunks; `--resume` continues.
     Interrupted { done: usize, total: usize },
@@ -258,6 +262,9 @@ pub struct ChunkedRun<'a> {
     /// Let a resume continue on another engine (backend or precision) than
     /// the one the run was started on.
     pub allow_mixed: bool,
+    /// `sim.dt = "auto"`: each chunk is refined per instance
+    /// (`sweep::refine`) on the backend that runs it.
+    pub refine: Option<StepSettings>,
 }
 
 /// The state of a run in progress.
@@ -388,6 +395,7 @@ impl ChunkedRun<'_> {
                 return Ok(Err(Outcome::Complete {
                     segments: rec.segments,
                     computed: 0,
+                    levels: Vec::new(),
                 }));
             }
             // not provably complete: back to a partial file, checked below
@@ -455,15 +463,16 @@ impl ChunkedRun<'_> {
         backend: &dyn Backend,
         fallback: Option<&dyn Backend>,
         batch: &dyn ChunkSource,
-        row: &dyn Fn(usize, &InstanceResult) -> Vec<String>,
+        row: &dyn Fn(usize, &Refined) -> Vec<String>,
         resume: bool,
         stop: &AtomicBool,
-        progress: Progress,
+        progress: &Progressing,
     ) -> Result<Outcome, Error> {
         let total = batch.len();
         let partial_path = self.dir.join(PARTIAL);
         let engine = engine_identity(&backend.describe());
         let recovered_steps = |done: usize| -> u64 { batch.steps(0..done.min(total)) };
+        let mut levels: Vec<LevelRun> = Vec::new();
         let (mut store, mut file) = if resume {
             let Some(rec) = read_progress(self.dir)? else {
                 return Err(Error::Resume(format!(
@@ -474,7 +483,7 @@ impl ChunkedRun<'_> {
             match self.resume(rec, total, &engine)? {
                 Ok(s) => s,
                 Err(done) => {
-                    progress(recovered_steps(total));
+                    (progress.done)(recovered_steps(total));
                     return Ok(done);
                 }
             }
@@ -483,7 +492,7 @@ impl ChunkedRun<'_> {
         };
         let mut done = store.rec.done;
         let first_done = done;
-        progress(recovered_steps(done));
+        (progress.done)(recovered_steps(done));
         let mut active: &dyn Backend = backend;
         let mut active_engine = engine.clone();
         while done < total {
@@ -492,7 +501,7 @@ impl ChunkedRun<'_> {
             }
             let end = done.saturating_add(self.chunk.max(1)).min(total);
             let sub = batch.batch(done..end);
-            let results = match active.run(&sub, progress) {
+            let results = match self.compute(active, &sub, progress, &mut levels) {
                 Ok(r) => r,
                 // Ctrl-C answered inside the chunk: it is done again on --resume
                 Err(SimError::Stopped) => return Ok(Outcome::Interrupted { done, total }),
@@ -506,7 +515,7 @@ impl ChunkedRun<'_> {
                         );
                         active = fb;
                         active_engine = engine_identity(&fb.describe());
-                        fb.run(&sub, progress)?
+                        self.compute(fb, &sub, progress, &mut levels)?
                     }
                     _ => return Err(e.into()),
                 },
@@ -576,8 +585,46 @@ impl ChunkedRun<'_> {
         Ok(Outcome::Complete {
             segments: store.rec.segments,
             computed: done - first_done,
+            levels,
         })
     }
+
+    /// One chunk's rows on `backend`: refined per instance for `"auto"`,
+    /// else at the batch's step. `levels` gathers what the levels ran.
+    fn compute(
+        &self,
+        backend: &dyn Backend,
+        sub: &crate::backend::batch::Batch,
+        progress: &Progressing,
+        levels: &mut Vec<LevelRun>,
+    ) -> Result<Vec<Refined>, SimError> {
+        let Some(step) = &self.refine else {
+            let dt = sub.sim.dt;
+            let r = backend.run(sub, progress.done)?;
+            return Ok(r.into_iter().map(|r| Refined::fixed(r, dt)).collect());
+        };
+        let s = RefineSettings::new(step, backend.is_f32());
+        let (rows, ran) = refine::run(backend, sub, &s, progress.done, progress.grow)?;
+        for l in ran {
+            match levels.iter_mut().find(|m| m.dt == l.dt) {
+                Some(m) => {
+                    m.instances += l.instances;
+                    m.instance_steps += l.instance_steps;
+                    m.wall_s += l.wall_s;
+                }
+                None => levels.push(l),
+            }
+        }
+        levels.sort_by(|a, b| b.dt.total_cmp(&a.dt));
+        Ok(rows)
+    }
+}
+
+/// Progress of a chunked run: instance-steps done, and (for `"auto"`) the
+/// work each refinement level adds as it starts.
+pub struct Progressing<'a> {
+    pub done: Progress<'a>,
+    pub grow: &'a (dyn Fn(u64) + Sync),
 }
 
 #[cfg(test)]

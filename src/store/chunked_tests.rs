@@ -1,7 +1,7 @@
 //! Unit tests of `chunked`.
 
 use super::*;
-use crate::backend::batch::Batch;
+use crate::backend::batch::{Batch, InstanceResult};
 use crate::catalogue::parity_set;
 use crate::model::params::SimSettings;
 use std::sync::atomic::AtomicUsize;
@@ -32,9 +32,14 @@ fn batch(n: usize) -> Batch {
     Batch::new(SimSettings::default(), parity_set(n, 1))
 }
 
-fn row(i: usize, r: &InstanceResult) -> Vec<String> {
-    vec![i.to_string(), format!("{}", r.stopped_at.unwrap())]
+fn row(i: usize, r: &Refined) -> Vec<String> {
+    vec![i.to_string(), format!("{}", r.result.stopped_at.unwrap())]
 }
+
+const QUIET: Progressing = Progressing {
+    done: &|_| {},
+    grow: &|_| {},
+};
 
 fn run(
     dir: &Path,
@@ -49,8 +54,9 @@ fn run(
         chunk: 3,
         fingerprint: "abc".into(),
         allow_mixed: false,
+        refine: None,
     }
-    .run(b, fb, &batch(10), &row, resume, stop, &|_| {})
+    .run(b, fb, &batch(10), &row, resume, stop, &QUIET)
 }
 
 #[test]
@@ -134,6 +140,7 @@ fn resume_refuses_another_fingerprint() {
         chunk: 3,
         fingerprint: "other".into(),
         allow_mixed: false,
+        refine: None,
     }
     .run(
         &b,
@@ -142,7 +149,7 @@ fn resume_refuses_another_fingerprint() {
         &row,
         true,
         &AtomicBool::new(false),
-        &|_| {},
+        &QUIET,
     )
     .unwrap_err();
     assert!(e.to_string().contains("another config"), "{e}");
@@ -275,15 +282,16 @@ fn resume_on_another_engine_is_refused_unless_allowed() {
         chunk: 3,
         fingerprint: "abc".into(),
         allow_mixed,
+        refine: None,
     };
     let never = AtomicBool::new(false);
     let e = mk(false)
-        .run(&Other, None, &batch(10), &row, true, &never, &|_| {})
+        .run(&Other, None, &batch(10), &row, true, &never, &QUIET)
         .unwrap_err();
     assert!(matches!(e, Error::Integrity(_)), "{e}");
     assert!(e.to_string().contains("started on fake"), "{e}");
     match mk(true)
-        .run(&Other, None, &batch(10), &row, true, &never, &|_| {})
+        .run(&Other, None, &batch(10), &row, true, &never, &QUIET)
         .unwrap()
     {
         Outcome::Complete { segments, .. } => assert_eq!(

@@ -291,11 +291,19 @@ fn merged_manifest(manifests: &[Manifest], found: &[(Shard, PathBuf)], total: us
         .map(|m| m.verify.clone())
         .collect::<Vec<_>>()
         .into();
-    m.dt_auto = manifests
+    // the refinement's tallies (sim.dt = "auto") summed, else side by side
+    let tallies: Option<Vec<crate::sweep::tally::Tally>> = manifests
         .iter()
-        .map(|m| m.dt_auto.clone())
-        .collect::<Vec<_>>()
-        .into();
+        .map(|m| serde_json::from_value(m.dt_auto.clone()).ok())
+        .collect();
+    m.dt_auto = match tallies.as_deref().and_then(crate::sweep::tally::Tally::merged) {
+        Some(t) => serde_json::to_value(t).unwrap_or_default(),
+        None => manifests
+            .iter()
+            .map(|m| m.dt_auto.clone())
+            .collect::<Vec<_>>()
+            .into(),
+    };
     m.warnings = manifests.iter().flat_map(|m| m.warnings.clone()).collect();
     // the work done (after resumes, only what each last process ran)
     m.instance_steps_run = sum(|m| m.instance_steps_run as f64) as u64;

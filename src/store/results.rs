@@ -5,6 +5,41 @@ use crate::backend::batch::{InstanceResult, Status};
 use crate::error::Error;
 use crate::model::indices::{Indices, INDEX_NAMES};
 use crate::model::params::Value;
+use crate::sweep::refine::{Accuracy, Evidence, Refined};
+
+/// The columns of a row's refinement evidence (`sim.dt = "auto"` only): the
+/// step it was computed at, its accuracy verdict, the largest estimated
+/// relative error and its index, the non-convergent indices.
+pub const EVIDENCE_COLUMNS: [&str; 5] = ["dt", "accuracy", "err_est", "err_index", "nonconv"];
+
+/// The columns of results.csv; with `evidence` (`sim.dt = "auto"`), the
+/// refinement's after them.
+pub fn results_header_with(keys: &[String], evidence: bool) -> Vec<String> {
+    let mut h = results_header(keys);
+    if evidence {
+        h.extend(EVIDENCE_COLUMNS.iter().map(|s| s.to_string()));
+    }
+    h
+}
+
+/// One row of results.csv, with the refinement's columns when the row has
+/// evidence.
+pub fn refined_row(id: usize, point: &[Value], r: &Refined) -> Vec<String> {
+    let mut row = results_row(id, point, &r.result);
+    if let Some(ev) = &r.evidence {
+        row.push(format!("{}", r.dt));
+        row.push(ev.accuracy.as_str().into());
+        row.push(ev.err_est.map(|e| format!("{e}")).unwrap_or_default());
+        // a status still changing is the evidence that failed
+        row.push(match ev.err_index {
+            Some(k) => INDEX_NAMES[k as usize].to_string(),
+            None if ev.status_changed => "status".into(),
+            None => String::new(),
+        });
+        row.push(ev.non_convergent_names().join(" "));
+    }
+    row
+}
 
 /// The columns of results.csv.
 pub fn results_header(keys: &[String]) -> Vec<String> {
@@ -78,6 +113,8 @@ struct Columns {
     indices: Vec<usize>,
     stopped: Option<usize>,
     clearance: Option<usize>,
+    /// The evidence columns, all or none.
+    evidence: Option<[usize; 5]>,
 }
 
 impl Columns {
@@ -92,6 +129,10 @@ impl Columns {
                 .collect::<Result<_, _>>()?,
             stopped: col("stopped_at"),
             clearance: col("min_clearance"),
+            evidence: {
+                let c: Vec<usize> = EVIDENCE_COLUMNS.iter().filter_map(|n| col(n)).collect();
+                <[usize; 5]>::try_from(c).ok()
+            },
         })
     }
 
@@ -143,6 +184,63 @@ impl Columns {
         };
         Ok((id, result))
     }
+
+    /// The refinement evidence of row `rec` (instance `id`), if the file has
+    /// its columns: the step and the evidence.
+    fn evidence(
+        &self,
+        rec: &csv::StringRecord,
+        id: usize,
+        file: &str,
+    ) -> Result<Option<(f64, Evidence)>, Error> {
+        let Some([dt, acc, est, idx, nc]) = self.evidence else {
+            return Ok(None);
+        };
+        let at = |c: usize| rec.get(c).unwrap_or("");
+        let dt_v: f64 = at(dt)
+            .parse()
+            .map_err(|_| bad(file, &format!("id {id} dt"), at(dt), "expected a number"))?;
+        let accuracy = Accuracy::parse(at(acc)).ok_or_else(|| {
+            bad(
+                file,
+                &format!("id {id} accuracy"),
+                at(acc),
+                "expected within_rtol, unconverged or non_convergent",
+            )
+        })?;
+        let err_est = match at(est) {
+            "" => None,
+            v => Some(v.parse().map_err(|_| {
+                bad(file, &format!("id {id} err_est"), v, "expected a number")
+            })?),
+        };
+        let index_of = |name: &str| -> Result<u8, Error> {
+            INDEX_NAMES
+                .iter()
+                .position(|n| *n == name)
+                .map(|k| k as u8)
+                .ok_or_else(|| bad(file, &format!("id {id} index"), name, "unknown index"))
+        };
+        let (err_index, status_changed) = match at(idx) {
+            "" => (None, false),
+            "status" => (None, true),
+            v => (Some(index_of(v)?), false),
+        };
+        let mut non_convergent = 0u8;
+        for name in at(nc).split_whitespace() {
+            non_convergent |= 1 << index_of(name)?;
+        }
+        Ok(Some((
+            dt_v,
+            Evidence {
+                accuracy,
+                err_est,
+                err_index,
+                non_convergent,
+                status_changed,
+            },
+        )))
+    }
 }
 
 /// Parses a results CSV: columns `id`, the swept keys, the eight indices,
@@ -187,6 +285,15 @@ pub fn scan_results(
     path: &std::path::Path,
     visit: &mut dyn FnMut(usize, InstanceResult, &csv::StringRecord) -> Result<(), Error>,
 ) -> Result<csv::StringRecord, Error> {
+    scan_refined(path, &mut |id, r, rec| visit(id, r.result, rec))
+}
+
+/// As `scan_results`, each row with its refinement evidence where the file
+/// has its columns (its `dt` is NaN otherwise).
+pub fn scan_refined(
+    path: &std::path::Path,
+    visit: &mut dyn FnMut(usize, Refined, &csv::StringRecord) -> Result<(), Error>,
+) -> Result<csv::StringRecord, Error> {
     let file = path.display().to_string();
     let f = std::fs::File::open(path).map_err(|e| Error::input(path, e.to_string()))?;
     let mut rd = csv::ReaderBuilder::new().from_reader(std::io::BufReader::new(f));
@@ -205,7 +312,15 @@ pub fn scan_results(
         }
         line += 1;
         let (id, result) = cols.parse(&rec, line, &file)?;
-        visit(id, result, &rec)?;
+        let refined = match cols.evidence(&rec, id, &file)? {
+            Some((dt, ev)) => Refined {
+                result,
+                dt,
+                evidence: Some(ev),
+            },
+            None => Refined::fixed(result, f64::NAN),
+        };
+        visit(id, refined, &rec)?;
     }
     Ok(header)
 }

@@ -7,11 +7,12 @@ pub mod def;
 pub mod estimate;
 pub mod expand;
 pub mod job;
-pub mod ladder;
+pub mod refine;
 pub mod plan;
 pub mod points;
 pub mod points_csv;
 pub mod step_check;
+pub mod tally;
 pub mod tune;
 pub mod verify;
 

@@ -1,5 +1,5 @@
-//! The step-size check and `sim.dt = "auto"` (docs/MODEL.md, "Step size and
-//! trust").
+//! The sampled step-size check of a fixed `sim.dt` (docs/MODEL.md, "Step
+//! size and trust").
 //!
 //! A deterministic sample of a sweep's instances is rerun at Δt/2 and Δt/4
 //! on the same backend. With first-order integration,
@@ -7,9 +7,9 @@
 //! Δt; the Δt/4 run tells whether that estimate can be trusted: where the
 //! difference does not shrink from (Δt, Δt/2) to (Δt/2, Δt/4) the index is
 //! *non-convergent* for that instance and is reported as such (no estimate),
-//! never as a small error. The ladder of `sim.dt = "auto"` halves Δt from
-//! `sim.dt_max` until the convergent estimates are within `sim.rtol` and no
-//! sampled status changes; non-convergent pairs do not drive it down.
+//! never as a small error. This sampled check serves a fixed `sim.dt`;
+//! `sim.dt = "auto"` refines every instance on its own evidence instead
+//! (`sweep::refine`).
 
 use serde::Serialize;
 

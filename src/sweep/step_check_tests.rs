@@ -2,7 +2,6 @@
 
 use super::*;
 use crate::model::indices::Indices;
-use crate::sweep::ladder::ladder_steps;
 
 fn ok(v: f64) -> InstanceResult {
     InstanceResult::ok(Indices::from_array([v; 8]), 0.5)
@@ -64,15 +63,6 @@ fn samples_spread_over_the_sweep_with_its_extremes() {
     assert!(ids.contains(&hi));
     assert_eq!(sample_ids(&pts[..10], 32), (0..10).collect::<Vec<_>>());
     assert_eq!(sample_ids(&pts, 32), ids, "deterministic");
-}
-
-#[test]
-fn ladder_halves_down_to_dt_min() {
-    assert_eq!(ladder_steps(1e-4, 1e-5).len(), 5);
-    let s = ladder_steps(1e-4, 1e-5);
-    assert_eq!(s[3], 1.25e-5);
-    assert_eq!(*s.last().unwrap(), 1e-5);
-    assert_eq!(ladder_steps(1e-5, 1e-5), vec![1e-5]);
 }
 
 #[test]

@@ -86,26 +86,6 @@ macro_rules! conformance_suite {
     };
 }
 
-/// The GPU engine in `precision` on the best adapter, or None (skipped, or a
-/// failure under CI=true) when there is none.
-fn gpu_backend(precision: hexsweep::backend::options::Precision) -> Option<Box<dyn Backend>> {
-    let opts = hexsweep::backend::options::BackendOptions {
-        stop: None,
-        precision,
-        ..Default::default()
-    };
-    match hexsweep::backend::gpu::GpuBackend::new(&opts) {
-        Ok(b) => {
-            eprintln!("{}", b.describe());
-            Some(Box::new(b))
-        }
-        Err(e) => {
-            require_adapter_or_skip(&e.to_string());
-            None
-        }
-    }
-}
-
 conformance_suite!(
     gpu_f32,
     gpu_backend(hexsweep::backend::options::Precision::F32),

@@ -1,8 +1,9 @@
 //! The step-size check is honest (its estimates match true errors against a
 //! fine run, it says "not converged" when a true error exceeds rtol and
 //! "converged" when every true error is well below), non-convergence is
-//! caught (the tau_p spike near Kf_low ≈ 0.2), `sim.dt = "auto"` picks a step
-//! whose indices hold, and the f32 spot checks record and warn.
+//! caught (the tau_p spike near Kf_low ≈ 0.2), and the f32 spot checks
+//! record and warn. (`sim.dt = "auto"`, refined per row, is tested in
+//! `refinement`.)
 
 use crate::common;
 
@@ -10,8 +11,7 @@ use hexsweep::backend::batch::{Backend, Batch, InstanceResult, Progress, Status}
 use hexsweep::backend::cpu::CpuBackend;
 use hexsweep::error::SimError;
 use hexsweep::model::indices::INDEX_NAMES;
-use hexsweep::model::params::{Params, SimSettings, StepSettings};
-use hexsweep::sweep::ladder::{run_ladder, stability_limit};
+use hexsweep::model::params::{Params, SimSettings};
 use hexsweep::sweep::step_check::{noise_floor, SampleRuns, StepCheck};
 use hexsweep::sweep::verify::Verify;
 
@@ -169,56 +169,6 @@ fn tau_p_spike_is_reported_non_convergent() {
     }
 }
 
-#[test]
-fn auto_dt_picks_a_step_whose_indices_hold() {
-    let ps = kf_sweep(0.19, 0.005, 9);
-    let ids: Vec<usize> = (0..ps.len()).collect();
-    let b = cpu();
-    let step = StepSettings {
-        auto_dt: true,
-        rtol: RTOL,
-        dt_max: 1e-4,
-        dt_min: 1e-6,
-    };
-    let mut runs = SampleRuns::new(&b, ps.clone(), &sim(1e-4));
-    let l = run_ladder(
-        &mut runs,
-        &ids,
-        &step,
-        stability_limit(&ps),
-        noise_floor(RTOL, false),
-    )
-    .unwrap();
-    println!("{}", l.summary_line());
-    assert!(l.satisfied);
-    assert!(l.dt < 1e-4, "dt = 1e-4 is known not to hold here");
-    let chosen = l.chosen();
-    assert_eq!(chosen.dt, l.dt);
-    let at = runs.at(l.dt).unwrap().to_vec();
-    let quarter = runs.at(l.dt / 4.0).unwrap().to_vec();
-    let mut checked = 0;
-    for (j, (a, q)) in at.iter().zip(&quarter).enumerate() {
-        if a.status != Status::Ok {
-            continue;
-        }
-        let (x, y) = (a.indices.unwrap().to_array(), q.indices.unwrap().to_array());
-        for k in 0..8 {
-            if chosen.indices[k].estimates[j].is_some() {
-                checked += 1;
-                assert!(
-                    rel(x[k], y[k]) <= 2.0 * RTOL,
-                    "Kf_low = {}: {} moves by {:.3e} from dt = {} to dt/4",
-                    ps[j].kf_low,
-                    INDEX_NAMES[k],
-                    rel(x[k], y[k]),
-                    l.dt
-                );
-            }
-        }
-    }
-    assert!(checked > 0);
-}
-
 /// A backend that returns the CPU backend's results with every index scaled.
 struct Perturbed(CpuBackend, f64);
 
@@ -243,6 +193,7 @@ impl Backend for Perturbed {
         true
     }
 }
+
 
 #[test]
 fn verify_warns_on_perturbed_indices() {

@@ -463,6 +463,8 @@ fn figures_draws_figs_3_to_14() {
         "--kf-steps",
         "4",
         "--set",
+        "sim.dt_min=2.5e-5",
+        "--set",
         "sim.dt=1e-4",
         "--set",
         "sim.warmup_cycles=0.5",
@@ -498,7 +500,7 @@ fn no_step_check_skips_it_and_auto_dt_chooses_the_step() {
     let cfg = write(
         tmp.path(),
         "auto.toml",
-        "[sim]\ndt = \"auto\"\ndt_max = 1e-4\ndt_min = 5e-5\nwarmup_cycles = 0.5\neval_cycles = 0.5\n\
+        "[sim]\ndt = \"auto\"\ndt_max = 1e-4\ndt_min = 2.5e-5\nwarmup_cycles = 0.5\neval_cycles = 0.5\n\
          [sweep.axes]\n\"control.kf_low\" = [0.4, 0.9]\n",
     );
     let out = tmp.path().join("auto");
@@ -512,23 +514,24 @@ fn no_step_check_skips_it_and_auto_dt_chooses_the_step() {
     ]);
     ok(&o);
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("sim.dt = \"auto\""), "{err}");
+    assert!(err.contains("dt auto: ") && err.contains(" of 2 within 1 %"), "{err}");
+    assert!(!err.contains("step check"), "{err}");
     let m = manifest(&out);
     assert_eq!(m["config"]["sim.dt"], "auto");
-    let ladder = &m["dt_auto"];
-    let rungs = ladder["rungs"].as_array().unwrap();
-    assert!(!rungs.is_empty() && rungs.len() <= 2, "{ladder}");
-    assert_eq!(rungs[0]["dt"], 1e-4);
-    // the run used the chosen step, and its check is the last rung's
-    assert_eq!(m["dt"], ladder["dt"]);
-    assert_eq!(m["step_check"]["dt"], ladder["dt"]);
-    let dt = m["dt"].as_f64().unwrap();
-    assert!(dt == 1e-4 || dt == 5e-5, "{dt}");
-    assert_eq!(
-        ladder["satisfied"],
-        rungs.last().unwrap()["status_changes"] == 0
-    );
-
+    // each row refined on its own: 1e-4, 5e-5, 2.5e-5 at least (three
+    // steps to compare), recorded per row and counted in the manifest
+    let t = &m["dt_auto"];
+    assert_eq!(t["rows"], 2, "{t}");
+    assert_eq!(t["levels"][0]["dt"], 1e-4);
+    assert_eq!(t["levels"][0]["ran"], 2);
+    assert_eq!(t["levels"].as_array().unwrap().len(), 3, "{t}");
+    assert!(m["dt"].is_null() && m["step_check"].is_null());
+    let (h, rows) = read_csv(&out.join("results.csv"));
+    let col = |name: &str| h.iter().position(|c| c == name).unwrap();
+    for r in &rows {
+        assert_eq!(r[col("dt")], "0.000025", "{r:?}");
+        assert!(["within_rtol", "unconverged", "non_convergent"].contains(&r[col("accuracy")].as_str()));
+    }
     let fixed = write(
         tmp.path(),
         "fixed.toml",

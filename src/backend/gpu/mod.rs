@@ -486,6 +486,13 @@ impl Backend for GpuBackend {
         self.ctx.precision == Precision::F32
     }
 
+    fn resident_instances(&self) -> Option<usize> {
+        Some(match self.ctx.precision {
+            Precision::F32 => self.max_sub_batch::<f32>(),
+            Precision::F64 => self.max_sub_batch::<f64>(),
+        })
+    }
+
     fn run(&self, batch: &Batch, progress: Progress) -> Result<Vec<InstanceResult>, SimError> {
         if batch.instances.is_empty() {
             return Ok(Vec::new());

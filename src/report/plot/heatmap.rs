@@ -6,7 +6,10 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::format::{render, Draw};
-use super::style::{colour_bar, stopped_note, title_area, ColourScale, DIVERGED, FALLEN, FAMILY};
+use super::style::{
+    colour_bar, flagged_note, stopped_note, title_area, ColourScale, DIVERGED, FALLEN, FAMILY,
+    FLAGGED,
+};
 use super::ticks::{log_axis, log_tick, tick};
 use crate::error::PlotError;
 
@@ -26,6 +29,8 @@ pub struct Heatmap {
     /// Per cell: a fallen instance (drawn dark grey; other empty cells of
     /// stopped instances light grey). Empty: none fallen.
     pub fallen: Vec<bool>,
+    /// Per cell: not within `sim.rtol` (crossed in red). Empty: none.
+    pub flagged: Vec<bool>,
 }
 
 pub(super) fn cell_edges(v: &[f64], log: bool) -> Vec<f64> {
@@ -64,13 +69,16 @@ impl Draw for Heatmap {
         let is_fallen = |k: usize| hm.fallen.get(k).copied().unwrap_or(false);
         let n_fallen = (0..hm.z.len()).filter(|&k| is_fallen(k)).count();
         let n_div = hm.z.iter().filter(|v| v.is_none()).count() - n_fallen;
+        let is_flagged = |k: usize| hm.flagged.get(k).copied().unwrap_or(false);
+        let n_flagged = (0..hm.z.len()).filter(|&k| is_flagged(k)).count();
         let mut title = hm.title.clone();
-        if n_div + n_fallen > 0 {
-            title.push_str(&format!(
-                " — {} of {}",
-                stopped_note(n_div, n_fallen, true),
-                hm.z.len()
-            ));
+        if n_div + n_fallen + n_flagged > 0 {
+            let mut parts = vec![stopped_note(n_div, n_fallen, true)];
+            if n_flagged > 0 {
+                parts.push(flagged_note(n_flagged));
+            }
+            parts.retain(|p| !p.is_empty());
+            title.push_str(&format!(" — {} of {}", parts.join(", "), hm.z.len()));
         }
         let body = title_area(&root, &title, hm.subtitle.as_deref())?;
         let (main, bar) = body.split_horizontally(body.dim_in_pixel().0 - 190);
@@ -115,6 +123,18 @@ impl Draw for Heatmap {
                         [(xe[ix], ye[iy]), (xe[ix + 1], ye[iy + 1])],
                         colour.filled(),
                     )
+                }))
+                .map_err(|e| e.to_string())?;
+            // a cross over each cell not within rtol
+            let crossed = (0..hm.z.len()).filter(|&k| is_flagged(k));
+            chart
+                .draw_series(crossed.flat_map(|k| {
+                    let (ix, iy) = (k % nx, k / nx);
+                    let (l, r, b, t) = (xe[ix], xe[ix + 1], ye[iy], ye[iy + 1]);
+                    [
+                        PathElement::new(vec![(l, b), (r, t)], FLAGGED.stroke_width(2)),
+                        PathElement::new(vec![(l, t), (r, b)], FLAGGED.stroke_width(2)),
+                    ]
                 }))
                 .map_err(|e| e.to_string())?;
         });

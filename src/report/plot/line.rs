@@ -6,7 +6,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::format::{render, Draw};
-use super::style::{title_area, DIVERGED, FALLEN, FAMILY, PALETTE};
+use super::style::{title_area, DIVERGED, FALLEN, FAMILY, FLAGGED, PALETTE};
 use super::ticks::{extent, log_axis, log_tick, padded, tick};
 use crate::error::PlotError;
 
@@ -28,6 +28,9 @@ pub struct Panel {
     pub diverged_x: Vec<f64>,
     /// x positions of fallen instances (dark grey bands).
     pub fallen_x: Vec<f64>,
+    /// Points not within `sim.rtol` (red open rings; on the bottom edge
+    /// where the row has no value).
+    pub flagged: Vec<(f64, Option<f64>)>,
     pub y_log: bool,
     /// Force y to include 0.
     pub y_from_zero: bool,
@@ -223,9 +226,26 @@ impl Draw for LineFigure {
                         }
                     }
                 }
+                if !panel.flagged.is_empty() {
+                    let at = |y: Option<f64>| match y {
+                        Some(y) if y.is_finite() && (!panel.y_log || y > 0.0) => y,
+                        _ => y0,
+                    };
+                    chart
+                        .draw_series(
+                            panel
+                                .flagged
+                                .iter()
+                                .map(|&(x, y)| Circle::new((x, at(y)), 6, FLAGGED.stroke_width(2))),
+                        )
+                        .map_err(|e| e.to_string())?
+                        .label(format!("not within rtol ({})", panel.flagged.len()))
+                        .legend(|(x, y)| Circle::new((x + 10, y), 6, FLAGGED.stroke_width(2)));
+                }
                 let named = panel.curves.iter().any(|c| !c.name.is_empty())
                     || !panel.diverged_x.is_empty()
-                    || !panel.fallen_x.is_empty();
+                    || !panel.fallen_x.is_empty()
+                    || !panel.flagged.is_empty();
                 if named {
                     chart
                         .configure_series_labels()

@@ -136,6 +136,8 @@ pub struct ColourScatter {
     /// Per point: fallen (dark grey; other points without a value light
     /// grey). Empty: none fallen.
     pub fallen: Vec<bool>,
+    /// Per point: not within `sim.rtol` (ringed in red). Empty: none.
+    pub flagged: Vec<bool>,
 }
 
 /// Draws samples coloured by value with a colour bar; diverged ones grey.
@@ -149,13 +151,16 @@ impl Draw for ColourScatter {
         let is_fallen = |k: usize| cs.fallen.get(k).copied().unwrap_or(false);
         let n_fallen = (0..cs.points.len()).filter(|&k| is_fallen(k)).count();
         let n_div = cs.points.iter().filter(|p| p.2.is_none()).count() - n_fallen;
+        let is_flagged = |k: usize| cs.flagged.get(k).copied().unwrap_or(false);
+        let n_flagged = (0..cs.points.len()).filter(|&k| is_flagged(k)).count();
         let mut title = cs.title.clone();
-        if n_div + n_fallen > 0 {
-            title.push_str(&format!(
-                " — {} of {}",
-                stopped_note(n_div, n_fallen, true),
-                cs.points.len()
-            ));
+        if n_div + n_fallen + n_flagged > 0 {
+            let mut parts = vec![stopped_note(n_div, n_fallen, true)];
+            if n_flagged > 0 {
+                parts.push(super::style::flagged_note(n_flagged));
+            }
+            parts.retain(|p| !p.is_empty());
+            title.push_str(&format!(" — {} of {}", parts.join(", "), cs.points.len()));
         }
         let body = title_area(&root, &title, cs.subtitle.as_deref())?;
         let (main, bar) = body.split_horizontally(body.dim_in_pixel().0 - 190);
@@ -198,6 +203,17 @@ impl Draw for ColourScatter {
                     };
                     Circle::new((x, y), 5, colour.filled())
                 }))
+                .map_err(|e| e.to_string())?;
+            chart
+                .draw_series(
+                    cs.points
+                        .iter()
+                        .enumerate()
+                        .filter(|(k, _)| is_flagged(*k))
+                        .map(|(_, &(x, y, _))| {
+                            Circle::new((x, y), 8, super::style::FLAGGED.stroke_width(2))
+                        }),
+                )
                 .map_err(|e| e.to_string())?;
         });
         let label = scale.bar_label(&cs.z_label, &ok);

@@ -29,6 +29,15 @@ pub const DIVERGED: RGBColor = RGBColor(190, 190, 190);
 /// The colour of fallen instances (dark grey), distinct from `DIVERGED`.
 pub const FALLEN: RGBColor = RGBColor(95, 95, 95);
 
+/// The mark of rows whose accuracy is not within `sim.rtol` (an open
+/// ring on a line or a scatter, a crossed cell on a heat map).
+pub const FLAGGED: RGBColor = RGBColor(200, 0, 0);
+
+/// The legend and title words of those rows.
+pub fn flagged_note(n: usize) -> String {
+    format!("red ×/ring: not within rtol ({n})")
+}
+
 /// "diverged (3), fallen (12)" for the non-zero counts, with the colours'
 /// names when `colours` (for titles, where no legend box is drawn).
 pub fn stopped_note(diverged: usize, fallen: usize, colours: bool) -> String {

@@ -27,6 +27,7 @@ fn figures_render_to_valid_pngs_without_system_fonts() {
             }],
             diverged_x: vec![0.0],
             fallen_x: vec![],
+            flagged: vec![],
             y_log: false,
             y_from_zero: true,
         }],
@@ -48,6 +49,7 @@ fn figures_render_to_valid_pngs_without_system_fonts() {
             y_log: false,
             z: vec![None, Some(1.0), Some(2.0), Some(3.0), Some(4.0), None],
             fallen: vec![false, false, false, false, false, true],
+            flagged: vec![],
         },
     )
     .unwrap();
@@ -165,6 +167,7 @@ fn heat_map_with_an_outlier_says_it_is_clipped() {
         y_log: false,
         z,
         fallen,
+        flagged: vec![],
     };
     heatmap(&p, &hm).unwrap();
     assert!(is_png(&p));
@@ -196,6 +199,7 @@ fn heat_map_with_an_outlier_says_it_is_clipped() {
             })
             .collect(),
         fallen: vec![],
+        flagged: vec![],
     };
     colour_scatter(&p, &cs).unwrap();
     let text = svg_text(&p.with_extension("svg"));

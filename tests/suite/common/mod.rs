@@ -467,3 +467,24 @@ pub fn run_as_given(args: &[&str]) -> std::process::Output {
         .output()
         .expect("run hexsweep")
 }
+
+/// The GPU engine in `precision` on the best adapter, or None (skipped, or a
+/// failure under CI=true) when there is none.
+pub fn gpu_backend(precision: hexsweep::backend::options::Precision) -> Option<Box<dyn hexsweep::backend::batch::Backend>> {
+    let opts = hexsweep::backend::options::BackendOptions {
+        stop: None,
+        precision,
+        ..Default::default()
+    };
+    match hexsweep::backend::gpu::GpuBackend::new(&opts) {
+        Ok(b) => {
+            eprintln!("{}", hexsweep::backend::batch::Backend::describe(&b));
+            Some(Box::new(b))
+        }
+        Err(e) => {
+            require_adapter_or_skip(&e.to_string());
+            None
+        }
+    }
+}
+

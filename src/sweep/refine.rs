@@ -1,0 +1,358 @@
+//! `sim.dt = "auto"`: per-instance step refinement (docs/MODEL.md §11).
+//!
+//! Every instance starts at `sim.dt_max`, halved until below its own
+//! explicit stability limit, and is rerun at half the step while its own
+//! evidence says it is not converged. The evidence is the last three steps
+//! run, Δ, Δ/2, Δ/4, with values a, b, c of an index: relative to |c|,
+//! d₁ = |a − b| and d₂ = |b − c|. With first-order integration the error of
+//! c is about d₂, which is the row's estimate. An index is *accepted* when
+//! both differences are within `sim.rtol` and they shrink
+//! (d₂ ≤ `SHRINK`·d₁), or when both are below the noise floor; agreement of
+//! two steps alone is not enough (near a contact event two steps can agree
+//! by coincidence). A row is *within rtol* when every index is accepted
+//! and its status is the same at all three steps (a `fallen` or `diverged`
+//! row is within rtol when its status is). It stops at `sim.dt_min` (the
+//! last halving not below it) otherwise: *non-convergent* when some index's
+//! differences do not shrink there, else *unconverged* (estimates above
+//! rtol, a status still changing, or fewer than three steps to compare).
+//!
+//! Each level runs as one batch of only the instances that still need it,
+//! on the sweep's backend; an instance's levels are decided from its own
+//! runs only, so any split of the work (chunks, resume, shards) gives the
+//! same rows. The reported row is the finest level run.
+
+use serde::{Deserialize, Serialize};
+
+use crate::backend::batch::{Backend, Batch, InstanceResult, Progress};
+use crate::error::SimError;
+use crate::model::indices::INDEX_NAMES;
+use crate::model::params::{Params, SimSettings, StepSettings};
+use crate::sweep::step_check::{noise_floor, SHRINK};
+
+/// A row's accuracy verdict.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Accuracy {
+    /// Every index accepted (and the status the same) over the last three steps.
+    WithinRtol,
+    /// Reached `sim.dt_min` with an estimate above rtol, a status still
+    /// changing, or fewer than three steps to compare.
+    Unconverged,
+    /// Some index's differences do not shrink at the last steps run.
+    NonConvergent,
+}
+
+impl Accuracy {
+    pub const ALL: [Accuracy; 3] = [
+        Accuracy::WithinRtol,
+        Accuracy::Unconverged,
+        Accuracy::NonConvergent,
+    ];
+
+    /// The name in results.csv: `within_rtol`, `unconverged`, `non_convergent`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Accuracy::WithinRtol => "within_rtol",
+            Accuracy::Unconverged => "unconverged",
+            Accuracy::NonConvergent => "non_convergent",
+        }
+    }
+
+    pub fn parse(s: &str) -> Option<Accuracy> {
+        Accuracy::ALL.into_iter().find(|a| a.as_str() == s)
+    }
+}
+
+impl std::fmt::Display for Accuracy {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// What a row's refinement found.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Evidence {
+    pub accuracy: Accuracy,
+    /// The largest estimated relative error of the reported indices (over
+    /// the indices whose differences shrink); `None` for a stopped row or
+    /// where nothing could be estimated.
+    pub err_est: Option<f64>,
+    /// The index (position in `INDEX_NAMES`) of `err_est`.
+    pub err_index: Option<u8>,
+    /// The non-convergent indices, one bit per position in `INDEX_NAMES`.
+    pub non_convergent: u8,
+    /// Whether the status differed between the last steps compared.
+    pub status_changed: bool,
+}
+
+impl Evidence {
+    /// The names of the non-convergent indices.
+    pub fn non_convergent_names(&self) -> Vec<&'static str> {
+        (0..INDEX_NAMES.len())
+            .filter(|k| self.non_convergent & (1 << k) != 0)
+            .map(|k| INDEX_NAMES[k])
+            .collect()
+    }
+}
+
+/// One instance's reported result: the finest level's, its step, and (for
+/// `"auto"`) the evidence.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Refined {
+    pub result: InstanceResult,
+    pub dt: f64,
+    pub evidence: Option<Evidence>,
+}
+
+impl Refined {
+    /// A result of a fixed step (no evidence).
+    pub fn fixed(result: InstanceResult, dt: f64) -> Self {
+        Refined {
+            result,
+            dt,
+            evidence: None,
+        }
+    }
+}
+
+/// The refinement's settings, the same for every instance of a run.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RefineSettings {
+    /// `sim.dt_max`: the first step (before the stability limit).
+    pub dt_max: f64,
+    /// `sim.dt_min`: no step below it is run.
+    pub dt_min: f64,
+    pub rtol: f64,
+    /// Relative differences (both) below this count as converged.
+    pub noise_floor: f64,
+}
+
+impl RefineSettings {
+    pub fn new(step: &StepSettings, f32: bool) -> Self {
+        RefineSettings {
+            dt_max: step.dt_max,
+            dt_min: step.dt_min,
+            rtol: step.rtol,
+            noise_floor: noise_floor(step.rtol, f32),
+        }
+    }
+
+    /// Level k's step: dt_max / 2^k.
+    pub fn dt(&self, level: u32) -> f64 {
+        self.dt_max / f64::powi(2.0, level as i32)
+    }
+
+    /// The finest level: the last halving of dt_max not below dt_min (0
+    /// when dt_min ≥ dt_max).
+    pub fn last_level(&self) -> u32 {
+        let mut k = 0;
+        while k < 60 && self.dt(k + 1) >= self.dt_min * (1.0 - 1e-9) {
+            k += 1;
+        }
+        k
+    }
+
+    /// The first level of an instance: dt_max halved until below its
+    /// explicit stability limit (never past the last level).
+    pub fn first_level(&self, p: &Params) -> u32 {
+        let limit = crate::model::stability::step_limit(p).dt_max;
+        let last = self.last_level();
+        (0..=last).find(|&k| self.dt(k) < limit).unwrap_or(last)
+    }
+
+    /// The steps from dt_max to the finest, largest first.
+    pub fn steps(&self) -> Vec<f64> {
+        (0..=self.last_level()).map(|k| self.dt(k)).collect()
+    }
+}
+
+/// The verdict on an instance from the results of its levels so far
+/// (coarsest first, consecutive halvings), or `None` to refine further.
+/// `at_min`: the last result is at the finest level.
+pub fn decide(h: &[InstanceResult], at_min: bool, s: &RefineSettings) -> Option<Evidence> {
+    let n = h.len();
+    let unconverged = Evidence {
+        accuracy: Accuracy::Unconverged,
+        err_est: None,
+        err_index: None,
+        non_convergent: 0,
+        status_changed: false,
+    };
+    if n < 3 {
+        return at_min.then(|| Evidence {
+            status_changed: n == 2 && h[0].status != h[1].status,
+            ..unconverged
+        });
+    }
+    let (a, b, c) = (&h[n - 3], &h[n - 2], &h[n - 1]);
+    if a.status != b.status || b.status != c.status {
+        return at_min.then_some(Evidence {
+            status_changed: true,
+            ..unconverged
+        });
+    }
+    let (Some(ia), Some(ib), Some(ic)) = (a.indices, b.indices, c.indices) else {
+        // stopped (fallen or diverged) at all three steps: the status holds
+        return Some(Evidence {
+            accuracy: Accuracy::WithinRtol,
+            ..unconverged
+        });
+    };
+    let (va, vb, vc) = (ia.to_array(), ib.to_array(), ic.to_array());
+    let mut all = true;
+    let mut nonconv = 0u8;
+    let mut worst: Option<(f64, u8)> = None;
+    for k in 0..INDEX_NAMES.len() {
+        let scale = vc[k].abs().max(f64::MIN_POSITIVE);
+        let (dd1, dd2) = ((va[k] - vb[k]).abs(), (vb[k] - vc[k]).abs());
+        let (d1, d2) = (dd1 / scale, dd2 / scale);
+        if !(d1.is_finite() && d2.is_finite()) {
+            all = false;
+            nonconv |= 1 << k;
+            continue;
+        }
+        let tiny = d1.max(d2) <= s.noise_floor;
+        let shrinks = tiny || dd2 <= SHRINK * dd1;
+        if !shrinks {
+            nonconv |= 1 << k;
+        } else if worst.is_none_or(|(w, _)| d2 > w) {
+            worst = Some((d2, k as u8));
+        }
+        all &= tiny || (shrinks && d1 <= s.rtol && d2 <= s.rtol);
+    }
+    let ev = |accuracy| Evidence {
+        accuracy,
+        err_est: worst.map(|w| w.0),
+        err_index: worst.map(|w| w.1),
+        non_convergent: nonconv,
+        status_changed: false,
+    };
+    if all {
+        return Some(ev(Accuracy::WithinRtol));
+    }
+    at_min.then(|| {
+        if nonconv != 0 {
+            ev(Accuracy::NonConvergent)
+        } else {
+            ev(Accuracy::Unconverged)
+        }
+    })
+}
+
+/// What one level of a refined batch ran.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct LevelRun {
+    pub dt: f64,
+    pub instances: u64,
+    pub instance_steps: u64,
+    pub wall_s: f64,
+}
+
+/// Runs `batch` (its `sim.dt` is ignored) with per-instance refinement on
+/// `backend`. Returns one row per instance, in order, and what each level
+/// ran (levels by step, largest first). `grow` is told of the
+/// instance-steps of each level as it starts; `progress` of those done.
+pub fn run(
+    backend: &dyn Backend,
+    batch: &Batch,
+    s: &RefineSettings,
+    progress: Progress,
+    grow: &(dyn Fn(u64) + Sync),
+) -> Result<(Vec<Refined>, Vec<LevelRun>), SimError> {
+    let n = batch.instances.len();
+    let last = s.last_level();
+    let first: Vec<u32> = batch.instances.iter().map(|p| s.first_level(p)).collect();
+    let mut hist: Vec<Vec<InstanceResult>> = vec![Vec::new(); n];
+    let mut out: Vec<Option<Refined>> = vec![None; n];
+    let mut levels = Vec::new();
+    for k in 0..=last {
+        let ids: Vec<usize> = (0..n)
+            .filter(|&i| out[i].is_none() && first[i] <= k)
+            .collect();
+        if ids.is_empty() {
+            if out.iter().all(|o| o.is_some()) {
+                break;
+            }
+            continue;
+        }
+        let dt = s.dt(k);
+        let sim = SimSettings {
+            dt,
+            ..batch.sim.clone()
+        };
+        let sub = Batch::new(sim, ids.iter().map(|&i| batch.instances[i].clone()).collect());
+        let steps = sub.instance_steps();
+        grow(steps);
+        let t = std::time::Instant::now();
+        let res = backend.run(&sub, progress)?;
+        if res.len() != ids.len() {
+            return Err(SimError::Unavailable(format!(
+                "{} returned {} results for {} instances",
+                backend.describe(),
+                res.len(),
+                ids.len()
+            )));
+        }
+        levels.push(LevelRun {
+            dt,
+            instances: ids.len() as u64,
+            instance_steps: steps,
+            wall_s: t.elapsed().as_secs_f64(),
+        });
+        for (&i, r) in ids.iter().zip(res) {
+            hist[i].push(r);
+            if let Some(ev) = decide(&hist[i], k == last, s) {
+                out[i] = Some(Refined {
+                    result: r,
+                    dt,
+                    evidence: Some(ev),
+                });
+            }
+        }
+    }
+    let rows = out
+        .into_iter()
+        .map(|o| o.expect("every instance decided at the last level"))
+        .collect();
+    Ok((rows, levels))
+}
+
+/// Refines one instance (for `simulate`): its row and the levels run.
+pub fn refine_one(
+    backend: &dyn Backend,
+    p: &Params,
+    sim: &SimSettings,
+    s: &RefineSettings,
+) -> Result<Refined, SimError> {
+    let b = Batch::new(sim.clone(), vec![p.clone()]);
+    Ok(run(backend, &b, s, &|_| {}, &|_| {})?.0[0])
+}
+
+/// One line on one refined instance (for `simulate`), e.g.
+/// `dt auto: dt = 2.5e-5 s, within_rtol (est. 0.3 % in tau_p)`.
+pub fn describe_one(r: &Refined, s: &RefineSettings) -> String {
+    let Some(ev) = r.evidence else {
+        return format!("dt = {:e} s", r.dt);
+    };
+    let mut line = format!("dt auto: dt = {:e} s, {}", r.dt, ev.accuracy);
+    if let (Some(e), Some(k)) = (ev.err_est, ev.err_index) {
+        line.push_str(&format!(
+            " (est. {} in {}, rtol {})",
+            crate::sweep::step_check::percent(e),
+            INDEX_NAMES[k as usize],
+            crate::sweep::step_check::percent(s.rtol)
+        ));
+    }
+    if ev.status_changed {
+        line.push_str(" (its status changes with dt)");
+    }
+    let nc = ev.non_convergent_names();
+    if !nc.is_empty() {
+        line.push_str(&format!("; non-convergent: {}", nc.join(", ")));
+    }
+    line
+}
+
+#[cfg(test)]
+#[path = "refine_tests.rs"]
+mod tests;

@@ -1,0 +1,252 @@
+//! What a refined (`sim.dt = "auto"`) run found, over its rows: instances
+//! per verdict, per step (how many reported it, how many ran it, the
+//! instance-steps, the wall time of this process), the worst estimates and
+//! the non-convergent indices. Made from results.csv row by row (with each
+//! row's parameters for its first step and its windows), so a sweep, its
+//! resume, its shards' merge and a replot all count the same.
+
+use serde::{Deserialize, Serialize};
+
+use crate::model::indices::INDEX_NAMES;
+use crate::model::params::{Params, SimSettings, Windows};
+use crate::sweep::refine::{Accuracy, LevelRun, RefineSettings, Refined};
+use crate::sweep::step_check::percent;
+
+/// One step of the refinement.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct LevelTally {
+    pub dt: f64,
+    /// Rows reported at this step (their finest).
+    pub reported: u64,
+    /// Of those, the rows within rtol.
+    #[serde(default)]
+    pub within_rtol: u64,
+    /// Instances that ran this step.
+    pub ran: u64,
+    pub instance_steps: u64,
+    /// Wall time of this step in the process that finished the run (None
+    /// for the steps of recovered or merged rows).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wall_s: Option<f64>,
+}
+
+/// A row with a large estimate.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct WorstRow {
+    pub id: usize,
+    pub index: String,
+    pub estimate: f64,
+    pub accuracy: Accuracy,
+    pub dt: f64,
+}
+
+/// The rows kept as the worst.
+pub const WORST_KEPT: usize = 5;
+
+/// The refinement's tally over a run's rows.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Tally {
+    pub rtol: f64,
+    pub dt_max: f64,
+    pub dt_min: f64,
+    pub rows: u64,
+    pub within_rtol: u64,
+    pub unconverged: u64,
+    pub non_convergent: u64,
+    /// Rows whose status still changed at the last steps compared.
+    pub status_changing: u64,
+    /// Largest step first.
+    pub levels: Vec<LevelTally>,
+    /// The largest estimates (any verdict), largest first.
+    pub worst: Vec<WorstRow>,
+    /// Rows non-convergent in each index (most first).
+    pub non_convergent_by_index: Vec<(String, u64)>,
+    /// The instance-steps of every level of every row.
+    pub instance_steps: u64,
+}
+
+impl Tally {
+    pub fn new(s: &RefineSettings) -> Tally {
+        Tally {
+            rtol: s.rtol,
+            dt_max: s.dt_max,
+            dt_min: s.dt_min,
+            levels: s
+                .steps()
+                .into_iter()
+                .map(|dt| LevelTally {
+                    dt,
+                    ..LevelTally::default()
+                })
+                .collect(),
+            ..Tally::default()
+        }
+    }
+
+    /// Counts row `id` (parameters `p`, the run's windows in `sim`).
+    pub fn add(&mut self, id: usize, r: &Refined, p: &Params, sim: &SimSettings, s: &RefineSettings) {
+        let Some(ev) = r.evidence else { return };
+        self.rows += 1;
+        match ev.accuracy {
+            Accuracy::WithinRtol => self.within_rtol += 1,
+            Accuracy::Unconverged => self.unconverged += 1,
+            Accuracy::NonConvergent => self.non_convergent += 1,
+        }
+        self.status_changing += u64::from(ev.status_changed);
+        let last = self.levels.iter().position(|l| l.dt <= r.dt * (1.0 + 1e-9));
+        let first = s.first_level(p) as usize;
+        if let Some(last) = last {
+            self.levels[last].reported += 1;
+            self.levels[last].within_rtol += u64::from(ev.accuracy == Accuracy::WithinRtol);
+            for l in &mut self.levels[first.min(last)..=last] {
+                l.ran += 1;
+                let steps = Windows::new(p, &SimSettings { dt: l.dt, ..sim.clone() }).total();
+                l.instance_steps += steps;
+                self.instance_steps += steps;
+            }
+        }
+        for k in ev.non_convergent_names() {
+            match self.non_convergent_by_index.iter_mut().find(|(n, _)| n == k) {
+                Some(e) => e.1 += 1,
+                None => self.non_convergent_by_index.push((k.to_string(), 1)),
+            }
+        }
+        if let (Some(e), Some(k)) = (ev.err_est, ev.err_index) {
+            let w = WorstRow {
+                id,
+                index: INDEX_NAMES[k as usize].to_string(),
+                estimate: e,
+                accuracy: ev.accuracy,
+                dt: r.dt,
+            };
+            let pos = self.worst.partition_point(|x| x.estimate >= e);
+            if pos < WORST_KEPT {
+                self.worst.insert(pos, w);
+                self.worst.truncate(WORST_KEPT);
+            }
+        }
+    }
+
+    /// Adds this process's wall time per step.
+    pub fn add_wall(&mut self, ran: &[LevelRun]) {
+        for r in ran {
+            if let Some(l) = self.levels.iter_mut().find(|l| l.dt == r.dt) {
+                *l.wall_s.get_or_insert(0.0) += r.wall_s;
+            }
+        }
+    }
+
+    /// Sorts the non-convergent counts (most first) and drops steps no row
+    /// ran.
+    pub fn finish(&mut self) {
+        self.non_convergent_by_index
+            .sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+        self.levels.retain(|l| l.ran > 0);
+    }
+
+    /// The tally of several shards' rows together: counts and steps summed
+    /// step by step, the worst rows of all.
+    pub fn merged(parts: &[Tally]) -> Option<Tally> {
+        let mut t = parts.first()?.clone();
+        for p in &parts[1..] {
+            t.rows += p.rows;
+            t.within_rtol += p.within_rtol;
+            t.unconverged += p.unconverged;
+            t.non_convergent += p.non_convergent;
+            t.status_changing += p.status_changing;
+            t.instance_steps += p.instance_steps;
+            for l in &p.levels {
+                match t.levels.iter_mut().find(|m| m.dt == l.dt) {
+                    Some(m) => {
+                        m.reported += l.reported;
+                        m.within_rtol += l.within_rtol;
+                        m.ran += l.ran;
+                        m.instance_steps += l.instance_steps;
+                        m.wall_s = match (m.wall_s, l.wall_s) {
+                            (None, None) => None,
+                            (a, b) => Some(a.unwrap_or(0.0) + b.unwrap_or(0.0)),
+                        };
+                    }
+                    None => t.levels.push(l.clone()),
+                }
+            }
+            t.worst.extend(p.worst.iter().cloned());
+            for (k, c) in &p.non_convergent_by_index {
+                match t.non_convergent_by_index.iter_mut().find(|(n, _)| n == k) {
+                    Some(e) => e.1 += c,
+                    None => t.non_convergent_by_index.push((k.clone(), *c)),
+                }
+            }
+        }
+        t.levels.sort_by(|a, b| b.dt.total_cmp(&a.dt));
+        t.worst.sort_by(|a, b| b.estimate.total_cmp(&a.estimate).then(a.id.cmp(&b.id)));
+        t.worst.truncate(WORST_KEPT);
+        t.finish();
+        Some(t)
+    }
+
+    /// The range of steps of the rows within rtol, e.g. `dt 1e-4 … 2.5e-5`.
+    fn within_range(&self) -> Option<String> {
+        let at: Vec<f64> = self.levels.iter().filter(|l| l.within_rtol > 0).map(|l| l.dt).collect();
+        match at.as_slice() {
+            [] => None,
+            [one] => Some(format!("dt {one:e}")),
+            [a, .., b] => Some(format!("dt {a:e} … {b:e}")),
+        }
+    }
+
+    /// One line for stderr, e.g. `dt auto: 171 of 181 within 1 % (dt 1e-4 …
+    /// 2.5e-5), 7 unconverged at dt_min, 3 non-convergent (tau_p)`.
+    pub fn summary_line(&self) -> String {
+        let mut s = format!(
+            "dt auto: {} of {} within {}",
+            self.within_rtol,
+            self.rows,
+            percent(self.rtol)
+        );
+        if let Some(r) = self.within_range() {
+            s.push_str(&format!(" ({r})"));
+        }
+        if self.unconverged > 0 {
+            s.push_str(&format!(
+                ", {} unconverged at dt_min {:e} s",
+                self.unconverged,
+                self.levels.last().map_or(self.dt_min, |l| l.dt)
+            ));
+        }
+        if self.non_convergent > 0 {
+            let by: Vec<&str> = self.non_convergent_by_index.iter().map(|(n, _)| n.as_str()).collect();
+            s.push_str(&format!(", {} non-convergent ({})", self.non_convergent, by.join(", ")));
+        }
+        s
+    }
+
+    /// A short verdict for plot subtitles.
+    pub fn verdict(&self) -> String {
+        let flagged = self.unconverged + self.non_convergent;
+        if flagged == 0 {
+            format!("dt auto: every row within {}", percent(self.rtol))
+        } else {
+            format!(
+                "dt auto: {} of {} rows not within {} (marked)",
+                flagged,
+                self.rows,
+                percent(self.rtol)
+            )
+        }
+    }
+
+    /// The warning for rows that are not within rtol, or `None`.
+    pub fn warning(&self) -> Option<String> {
+        let flagged = self.unconverged + self.non_convergent;
+        (flagged > 0).then(|| {
+            format!(
+                "warning: {flagged} of {} rows are not within sim.rtol = {} ({} unconverged at sim.dt_min, {} non-convergent); each is marked in results.csv (column accuracy) and on the plots",
+                self.rows,
+                percent(self.rtol),
+                self.unconverged,
+                self.non_convergent
+            )
+        })
+    }
+}

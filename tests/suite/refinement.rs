@@ -1,0 +1,260 @@
+//! Per-instance step refinement (`sim.dt = "auto"`, issue 20): its
+//! verdicts are honest against a run at an eighth of each row's step on a
+//! region crossing the collapse edge, a status that changes is never
+//! within rtol, the cpu and reference engines refine alike (the gpu engine
+//! runs the same refinement), and a sweep whole, killed and resumed, or in
+//! three shards merged writes the same results.csv byte for byte.
+
+use std::path::Path;
+
+use crate::common::{self, run_as_given, stderr_of, write_file};
+use hexsweep::backend::batch::{Backend, Batch, InstanceResult, Status};
+use hexsweep::backend::cpu::CpuBackend;
+use hexsweep::backend::reference::ReferenceBackend;
+use hexsweep::model::params::{Params, SimSettings};
+use hexsweep::sweep::refine::{self, Accuracy, RefineSettings, Refined};
+
+/// The rtol of these tests (the default).
+const RTOL: f64 = 0.01;
+
+/// The collapse edge: Kf_low across 0.06 … 0.30 at three Kf_high, y_F0 =
+/// 0.01, one cycle of warm-up and one of evaluation.
+fn edge_region() -> (Vec<Params>, SimSettings) {
+    let mut ps = Vec::new();
+    for &kf_high in &[0.3, 0.6, 0.9] {
+        for i in 0..16 {
+            ps.push(Params {
+                kf_low: 0.06 + 0.016 * i as f64,
+                kf_high,
+                foot_threshold: 0.01,
+                ..Params::default()
+            });
+        }
+    }
+    let sim = SimSettings {
+        dt: 1e-4,
+        warmup_cycles: 1.0,
+        eval_cycles: 1.0,
+    };
+    (ps, sim)
+}
+
+fn settings(dt_min: f64) -> RefineSettings {
+    RefineSettings {
+        dt_max: 1e-4,
+        dt_min,
+        rtol: RTOL,
+        noise_floor: RTOL / 10.0,
+    }
+}
+
+/// The largest relative difference over the indices of two ok results.
+fn max_rel(a: &InstanceResult, b: &InstanceResult) -> f64 {
+    let (x, y) = (a.indices.unwrap().to_array(), b.indices.unwrap().to_array());
+    (0..8)
+        .map(|k| (x[k] - y[k]).abs() / y[k].abs().max(f64::MIN_POSITIVE))
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn rows_within_rtol_hold_at_an_eighth_of_their_step() {
+    let cpu = CpuBackend::new(0).unwrap();
+    let (ps, sim) = edge_region();
+    let s = settings(6.25e-6);
+    let (rows, _) = refine::run(&cpu, &Batch::new(sim.clone(), ps.clone()), &s, &|_| {}, &|_| {}).unwrap();
+    let verdict = |a| rows.iter().filter(|r| r.evidence.unwrap().accuracy == a).count();
+    let (within, unconv, nonconv) = (
+        verdict(Accuracy::WithinRtol),
+        verdict(Accuracy::Unconverged),
+        verdict(Accuracy::NonConvergent),
+    );
+    eprintln!("edge region: {within} within rtol, {unconv} unconverged, {nonconv} non-convergent");
+    // the region is hard: some rows are flagged, most are not
+    assert!(unconv + nonconv > 0, "no row flagged on the collapse edge");
+    assert!(within >= rows.len() / 3, "{within} of {}", rows.len());
+    // each ok row within rtol against a run at an eighth of its step,
+    // grouped by step (one batch per step)
+    let mut off = 0;
+    let mut checked = 0;
+    let mut steps: Vec<f64> = rows.iter().map(|r| r.dt).collect();
+    steps.sort_by(|a, b| b.total_cmp(a));
+    steps.dedup();
+    for dt in steps {
+        let ids: Vec<usize> = (0..rows.len())
+            .filter(|&i| rows[i].dt == dt && rows[i].result.is_ok())
+            .filter(|&i| rows[i].evidence.unwrap().accuracy == Accuracy::WithinRtol)
+            .collect();
+        if ids.is_empty() {
+            continue;
+        }
+        let fine = SimSettings { dt: dt / 8.0, ..sim.clone() };
+        let truth = cpu
+            .run(&Batch::new(fine, ids.iter().map(|&i| ps[i].clone()).collect()), &|_| {})
+            .unwrap();
+        for (&i, t) in ids.iter().zip(&truth) {
+            checked += 1;
+            assert_eq!(t.status, Status::Ok, "row {i} at dt/8");
+            let err = max_rel(&rows[i].result, t);
+            let est = rows[i].evidence.unwrap().err_est.unwrap_or(0.0);
+            if err > 2.0 * RTOL {
+                off += 1;
+                eprintln!("row {i} (dt {dt}): true error {err:.4}, estimate {est:.4}");
+            }
+            if err > RTOL {
+                assert!(
+                    est >= err / 3.0 && est <= err * 3.0,
+                    "row {i}: true error {err} but estimate {est}"
+                );
+            }
+        }
+    }
+    assert!(checked > 0);
+    assert!(off as f64 <= 0.02 * checked as f64, "{off} of {checked} rows off by more than 2·rtol");
+}
+
+#[test]
+fn cpu_and_reference_refine_every_row_alike() {
+    let (ps, sim) = edge_region();
+    // a few rows: stable, the collapse edge, and fallen
+    let pick: Vec<Params> = [0, 3, 5, 20, 40].iter().map(|&i| ps[i].clone()).collect();
+    let sim = SimSettings {
+        warmup_cycles: 0.5,
+        eval_cycles: 0.5,
+        ..sim
+    };
+    let s = settings(1.25e-5);
+    let batch = Batch::new(sim, pick);
+    let run = |b: &dyn Backend| -> Vec<Refined> {
+        refine::run(b, &batch, &s, &|_| {}, &|_| {}).unwrap().0
+    };
+    let cpu = run(&CpuBackend::new(0).unwrap());
+    let reference = run(&ReferenceBackend);
+    for (i, (c, r)) in cpu.iter().zip(&reference).enumerate() {
+        assert_eq!(c.dt, r.dt, "row {i}: step");
+        assert_eq!(c.evidence.unwrap().accuracy, r.evidence.unwrap().accuracy, "row {i}: verdict");
+        assert_eq!(c.result.status, r.result.status, "row {i}: status");
+    }
+}
+
+#[test]
+fn the_gpu_engine_runs_the_same_refinement() {
+    let Some(gpu) = common::gpu_backend(hexsweep::backend::options::Precision::F32) else {
+        return;
+    };
+    let gpu = gpu.as_ref();
+    let (ps, sim) = edge_region();
+    let pick: Vec<Params> = [0, 5, 12, 40].iter().map(|&i| ps[i].clone()).collect();
+    let sim = SimSettings {
+        warmup_cycles: 0.5,
+        eval_cycles: 0.5,
+        ..sim
+    };
+    let s = settings(2.5e-5);
+    let batch = Batch::new(sim, pick);
+    let (g, levels) = refine::run(gpu, &batch, &RefineSettings { noise_floor: 2e-3, ..s.clone() }, &|_| {}, &|_| {}).unwrap();
+    let (c, _) = refine::run(&CpuBackend::new(0).unwrap(), &batch, &s, &|_| {}, &|_| {}).unwrap();
+    assert_eq!(levels[0].dt, 1e-4);
+    for (i, (g, c)) in g.iter().zip(&c).enumerate() {
+        assert!(s.steps().contains(&g.dt), "row {i}: {}", g.dt);
+        assert_eq!(g.result.status, c.result.status, "row {i}");
+        if c.evidence.unwrap().accuracy == Accuracy::WithinRtol && g.result.is_ok() {
+            // f32 rounding allowed for: the indices agree within 2·rtol
+            assert!(max_rel(&g.result, &c.result) < 2.0 * RTOL, "row {i}");
+        }
+    }
+}
+
+/// A small refined sweep over the collapse edge (chunks of 4).
+const SWEEP: &str = "[control]\nfoot_threshold = 0.01\nkf_high = 0.9\n\
+    [sim]\ndt = \"auto\"\ndt_max = 1e-4\ndt_min = 1.25e-5\nwarmup_cycles = 0.5\neval_cycles = 0.5\n\
+    [sweep.axes]\n\"control.kf_low\" = { start = 0.06, stop = 0.3, steps = 12 }\n";
+
+fn sweep(cfg: &Path, out: &Path, extra: &[&str], fault: Option<&str>) -> std::process::Output {
+    let mut c = common::hexsweep();
+    c.args(["sweep", cfg.to_str().unwrap(), "--out", out.to_str().unwrap(), "--backend", "cpu", "--chunk", "4"]);
+    c.args(extra);
+    if let Some(f) = fault {
+        c.env("HEXSWEEP_FAULT", f);
+    }
+    c.output().unwrap()
+}
+
+#[test]
+fn a_refined_sweep_whole_resumed_or_sharded_writes_the_same_rows() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = write_file(tmp.path(), "auto.toml", SWEEP);
+    let whole = tmp.path().join("whole");
+    let o = sweep(&cfg, &whole, &[], None);
+    assert!(o.status.success(), "{}", stderr_of(&o));
+    let err = stderr_of(&o);
+    assert!(err.contains("dt auto: ") && err.contains(" of 12 within 1 %"), "{err}");
+    let bytes = std::fs::read(whole.join("results.csv")).unwrap();
+    let text = String::from_utf8_lossy(&bytes);
+    let header = text.lines().next().unwrap();
+    assert!(header.ends_with(",dt,accuracy,err_est,err_index,nonconv"), "{header}");
+    // several steps reported: the refinement is per row
+    let dts: std::collections::BTreeSet<&str> =
+        text.lines().skip(1).map(|l| l.split(',').nth(13).unwrap()).collect();
+    assert!(dts.len() >= 2, "{dts:?}");
+    // killed after the first chunk, resumed with another --step-samples:
+    // the decisions are each row's own, so nothing mixes
+    let resumed = tmp.path().join("resumed");
+    let o = sweep(&cfg, &resumed, &["--step-samples", "4"], Some("chunk-durable:1"));
+    assert!(!o.status.success());
+    assert!(!resumed.join("results.csv").exists());
+    let o = sweep(&cfg, &resumed, &["--resume"], None);
+    assert!(o.status.success(), "{}", stderr_of(&o));
+    assert_eq!(std::fs::read(resumed.join("results.csv")).unwrap(), bytes, "resumed");
+    // three shards, merged
+    let sharded = tmp.path().join("sharded");
+    for k in 0..3 {
+        let o = sweep(&cfg, &sharded, &["--shard", &format!("{k}/3")], None);
+        assert!(o.status.success(), "{}", stderr_of(&o));
+    }
+    let o = run_as_given(&["merge", sharded.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr_of(&o));
+    assert_eq!(std::fs::read(sharded.join("results.csv")).unwrap(), bytes, "merged");
+    // the manifest counts each verdict and each step
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(whole.join("manifest.json")).unwrap()).unwrap();
+    let t = &m["dt_auto"];
+    let n = |k: &str| t[k].as_u64().unwrap();
+    assert_eq!(n("within_rtol") + n("unconverged") + n("non_convergent"), 12);
+    assert_eq!(t["levels"][0]["ran"], 12);
+    assert!(m["dt"].is_null());
+    let accuracy_col: Vec<&str> = text.lines().skip(1).map(|l| l.split(',').nth(14).unwrap()).collect();
+    assert_eq!(
+        accuracy_col.iter().filter(|a| **a == "within_rtol").count() as u64,
+        n("within_rtol")
+    );
+    assert!(whole.join("dt.png").exists(), "the step map");
+}
+
+#[test]
+fn figures_and_the_sweep_draw_figs_7_to_10_from_the_same_rows() {
+    let tmp = tempfile::tempdir().unwrap();
+    let base = "[sim]\nwarmup_cycles = 0.25\neval_cycles = 0.25\ndt_min = 2.5e-5\n";
+    let cfg = write_file(tmp.path(), "base.toml", base);
+    let figs = tmp.path().join("figs");
+    let o = run_as_given(&[
+        "figures", "--out", figs.to_str().unwrap(), "--config", cfg.to_str().unwrap(),
+        "--kf-steps", "3", "--backend", "cpu",
+    ]);
+    assert!(o.status.success(), "{}", stderr_of(&o));
+    assert!(stderr_of(&o).contains("dt auto: "), "{}", stderr_of(&o));
+    let sweep_cfg = write_file(
+        tmp.path(),
+        "kf.toml",
+        &format!(
+            "[control]\nkf_high = 0.9\nfoot_threshold = 0.01\n{}[sim]\ndt = \"auto\"\n{}\n[sweep.axes]\n\"control.kf_low\" = [0.0, 0.45, 0.9]\n",
+            "",
+            &base["[sim]\n".len()..]
+        ),
+    );
+    let out = tmp.path().join("sweep");
+    let o = sweep(&sweep_cfg, &out, &[], None);
+    assert!(o.status.success(), "{}", stderr_of(&o));
+    let a = std::fs::read_to_string(figs.join("fig07-10.csv")).unwrap();
+    let b = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    assert_eq!(a, b, "figures' rows and the sweep's");
+}
