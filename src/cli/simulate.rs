@@ -29,7 +29,9 @@ pub struct SimulateArgs {
     /// foot (xFd_i … yF_i, m), joint angles (th1d_i, th2d_i, th1_i, th2_i,
     /// rad), demanded and applied torques (tauC1_i … taum2_i, N·m), ground
     /// force (Fx_i, Fy_i, N) and contact (0/1); every column with its
-    /// sign convention in docs/TRACE.md.
+    /// sign convention in docs/TRACE.md. `-` writes it to the standard
+    /// output (the indices then go to the standard error). Only a regular
+    /// file is ever replaced (with --force).
     #[arg(long, value_name = "FILE.csv")]
     pub trace: Option<PathBuf>,
     /// Replace FILE.csv of --trace if it exists.
@@ -58,7 +60,15 @@ pub fn cmd_simulate(a: SimulateArgs) -> Result<()> {
     } = a;
     engine.check()?;
     let mut cfg = Config::load(&config, &set)?;
-    if let Some(path) = &trace {
+    if let Some(path) = trace.as_ref().filter(|p| p.as_os_str() != "-") {
+        if path.is_dir() {
+            return Err(hexsweep::Error::Input {
+                path: path.display().to_string(),
+                message: "is a directory, not a trace file".into(),
+            });
+        }
+        // only a regular file is replaced (never a device or a pipe)
+        hexsweep::store::atomic::check_replaceable(path)?;
         if path.exists() && !force {
             return Err(hexsweep::Error::Input {
                 path: path.display().to_string(),
@@ -97,6 +107,7 @@ pub fn cmd_simulate(a: SimulateArgs) -> Result<()> {
         }
         cfg.sim.dt = l.dt;
     }
+    let to_stdout = trace.as_ref().is_some_and(|p| p.as_os_str() == "-");
     let result = if let Some(path) = trace {
         simulate_with_trace(&cfg, &path, every)?
     } else {
@@ -105,7 +116,7 @@ pub fn cmd_simulate(a: SimulateArgs) -> Result<()> {
         b.run(&batch, &|_| {})?.remove(0)
     };
     let wall = start.elapsed().as_secs_f64();
-    print_result(&result, json, wall);
+    print_result(&result, json, wall, to_stdout);
     Ok(())
 }
 
@@ -114,13 +125,31 @@ fn io(p: &Path) -> impl Fn(std::io::Error) -> hexsweep::Error + '_ {
     move |e| hexsweep::Error::io(p, e)
 }
 
-/// Runs the reference with a trace, written to a temporary file renamed into
-/// place at the end (an interrupted run leaves no trace that looks complete).
+/// Runs the reference with a trace, written to a temporary file (a fresh
+/// name, created exclusively) renamed into place at the end (an
+/// interrupted run leaves no trace that looks complete); `-` writes it to
+/// the standard output.
 fn simulate_with_trace(cfg: &Config, path: &Path, every: u64) -> Result<InstanceResult> {
-    let tmp = path.with_extension("csv.part");
-    let file = std::fs::File::create(&tmp).map_err(io(&tmp))?;
-    let mut w = TraceWriter::new(std::io::BufWriter::new(file), every)
-        .map_err(|e| hexsweep::Error::io(&tmp, e))?;
+    if path.as_os_str() == "-" {
+        let mut res = None;
+        let out = std::io::stdout().lock();
+        trace_into(cfg, std::io::BufWriter::new(out), every, Path::new("standard output"), &mut res)?;
+        return Ok(res.expect("simulated"));
+    }
+    let mut res = None;
+    hexsweep::store::atomic::write_with(path, |w, tmp| trace_into(cfg, w, every, tmp, &mut res))?;
+    Ok(res.expect("simulated"))
+}
+
+/// Simulates `cfg` on the reference, its trace written into `w`.
+fn trace_into<W: Write>(
+    cfg: &Config,
+    w: W,
+    every: u64,
+    name: &Path,
+    res: &mut Option<InstanceResult>,
+) -> Result<()> {
+    let mut w = TraceWriter::new(w, every).map_err(|e| hexsweep::Error::io(name, e))?;
     let mut err = None;
     let r = reference::simulate_observed(&cfg.params, &cfg.sim, |rec| {
         if err.is_none() {
@@ -130,25 +159,25 @@ fn simulate_with_trace(cfg: &Config, path: &Path, every: u64) -> Result<Instance
         }
     });
     if let Some(e) = err {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(hexsweep::Error::io(&tmp, e));
+        return Err(hexsweep::Error::io(name, e));
     }
-    w.finish()
-        .map_err(io(&tmp))?
-        .into_inner()
-        .map_err(|e| io(&tmp)(e.into_error()))?
-        .sync_all()
-        .map_err(io(&tmp))?;
-    std::fs::rename(&tmp, path).map_err(io(path))?;
-    Ok(r)
+    w.finish().map_err(io(name))?.flush().map_err(io(name))?;
+    *res = Some(r);
+    Ok(())
 }
 
-fn print_result(r: &InstanceResult, json: bool, wall_s: f64) {
+/// Prints the indices on the standard output (on the standard error when
+/// the trace went to the standard output).
+fn print_result(r: &InstanceResult, json: bool, wall_s: f64, to_stderr: bool) {
     let values: Vec<Option<f64>> = match &r.indices {
         Some(ix) => ix.to_array().iter().map(|v| Some(*v)).collect(),
         None => vec![None; 8],
     };
-    let mut out = std::io::stdout().lock();
+    let mut out: Box<dyn Write> = if to_stderr {
+        Box::new(std::io::stderr().lock())
+    } else {
+        Box::new(std::io::stdout().lock())
+    };
     if json {
         let mut obj = serde_json::Map::new();
         for (name, v) in INDEX_NAMES.iter().zip(&values) {

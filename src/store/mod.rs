@@ -1,7 +1,9 @@
-//! Where results go, treated like a database's files: the chunked durable
+//! Where results go, treated like a database's files: safe replacement of
+//! a file (`atomic`), the chunked durable
 //! run (`chunked`) over a source made a chunk at a time (`source`), the results CSV (`results`), the folder lock (`lock`),
 //! shards (`shard`) and their merge (`merge`).
 
+pub mod atomic;
 pub mod chunked;
 pub mod fault;
 pub mod lock;

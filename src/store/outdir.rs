@@ -17,6 +17,10 @@ const OUTPUTS: [&str; 5] = [
     "pareto.svg",
 ];
 
+/// The mark of a merge in progress (`store::merge`): a results.csv beside
+/// it and no manifest is a merge to run again, not a foreign file.
+pub const MERGE_MARK: &str = ".hexsweep-merge";
+
 /// Whether `dir` holds the results of an earlier run.
 pub fn holds_results(dir: &Path) -> bool {
     OUTPUTS[..2].iter().any(|f| dir.join(f).exists())
@@ -31,6 +35,8 @@ pub fn is_own_output(name: &str) -> bool {
         || name == chunked::PARTIAL
         || name == chunked::PROGRESS
         || name == "results.tmp"
+        || name == MERGE_MARK
+        || crate::store::atomic::temporary_target(name).is_some_and(is_own_output)
         || name
             .strip_prefix("animate-")
             .and_then(|n| n.strip_suffix(".gif"))
@@ -42,7 +48,7 @@ pub fn is_own_output(name: &str) -> bool {
 /// an integrity refusal when there is another file by that name.
 pub fn own_manifest(dir: &Path) -> Result<Option<Manifest>, IntegrityError> {
     let path = dir.join("manifest.json");
-    let text = match std::fs::read_to_string(&path) {
+    let text = match crate::store::manifest::read_limited(&path) {
         Ok(t) => t,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
         Err(e) => {
@@ -120,6 +126,58 @@ pub fn check_out_dir(dir: &Path, force: bool) -> Result<(), Error> {
     Ok(())
 }
 
+/// `--resume` of a folder holding a finished run: `AlreadyComplete` when it
+/// is this very run (the same fingerprint, the same shard, and a
+/// results.csv that matches its checksum), else an integrity refusal that
+/// names what the folder holds.
+pub fn check_finished(
+    dir: &Path,
+    fp: &str,
+    shard: Option<crate::store::shard::Shard>,
+    total: usize,
+) -> Error {
+    let m = match Manifest::read(dir) {
+        Ok(m) if m.config_hash == fp => m,
+        _ => {
+            return IntegrityError::new(
+                dir.display(),
+                "holds the complete results of a different config or sweep; --resume refuses it (use --force to replace them)",
+            )
+            .into()
+        }
+    };
+    let want = shard.map(|sh| {
+        let ids = sh.range(total);
+        crate::store::manifest::ShardRecord {
+            index: sh.index,
+            count: sh.count,
+            ids: [ids.start, ids.end],
+        }
+    });
+    if m.shard != want {
+        let held = |s: &Option<crate::store::manifest::ShardRecord>| match s {
+            Some(s) => format!(
+                "shard {}/{} (ids {}..{} of {total})",
+                s.index, s.count, s.ids[0], s.ids[1]
+            ),
+            None => format!("the whole sweep (ids 0..{total})"),
+        };
+        return IntegrityError::new(
+            dir.display(),
+            format!(
+                "holds the finished results of {} of this sweep, not {}: nothing to resume here (for a shard, pass --shard K/N and the parent folder as --out)",
+                held(&m.shard),
+                held(&want)
+            ),
+        )
+        .into();
+    }
+    match crate::store::manifest::verify_results(dir, &m) {
+        Ok(()) => Error::AlreadyComplete(dir.display().to_string()),
+        Err(e) => e,
+    }
+}
+
 /// A shard's parent folder must not hold the results of an unsharded run
 /// (a later `merge` would replace them).
 pub fn check_shard_parent(base: &Path) -> Result<(), IntegrityError> {
@@ -146,42 +204,32 @@ pub fn write_atomically(
 ) -> Result<(), Error> {
     let mut bytes = Vec::new();
     write(&mut bytes).map_err(|e| Error::io(path, e))?;
-    chunked::write_atomic(path, &bytes).map_err(|e| Error::io(path, e))
-}
-
-/// The temporary name a streamed file is written under before it is
-/// renamed into place (recognised as this tool's, so a kill mid-write
-/// leaves nothing foreign behind).
-pub fn temporary_name(path: &Path) -> PathBuf {
-    path.with_extension("tmp")
+    chunked::write_atomic(path, &bytes)
 }
 
 /// Writes `path` atomically, streaming: `write` fills a buffered temporary
-/// file, which is synced and renamed into place; on any error it is
-/// removed, and nothing is at `path` that was not complete.
+/// file (a fresh name, created exclusively: `store::atomic`), which is
+/// synced and renamed into place; on any error it is removed, and nothing
+/// is at `path` that was not complete. Only a regular file is replaced.
 pub fn write_streamed(
     path: &Path,
     write: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> Result<(), Error>,
 ) -> Result<(), Error> {
-    use std::io::Write;
-    let tmp = temporary_name(path);
-    let done = (|| {
-        let f = std::fs::File::create(&tmp).map_err(|e| Error::io(&tmp, e))?;
-        let mut w = std::io::BufWriter::new(f);
-        write(&mut w)?;
-        w.flush().map_err(|e| Error::io(&tmp, e))?;
-        let f = w
-            .into_inner()
-            .map_err(|e| Error::io(&tmp, e.into_error()))?;
-        f.sync_all().map_err(|e| Error::io(&tmp, e))?;
-        std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
-    })();
-    if done.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    } else if let Some(dir) = path.parent() {
-        if let Ok(d) = std::fs::File::open(dir) {
-            let _ = d.sync_all();
+    crate::store::atomic::write_with(path, |w, _| write(w))
+}
+
+/// Removes the temporary files this tool left in `dir` (a process killed
+/// mid-write): `.NAME.<pid>.<random>.tmp` of a name it writes. Call it
+/// only with the folder's lock held (no other run is writing them).
+pub fn remove_stale_temporaries(dir: &Path) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().to_string();
+        let own = crate::store::atomic::temporary_target(&name).is_some_and(is_own_output);
+        if own && e.file_type().is_ok_and(|t| t.is_file()) {
+            let _ = std::fs::remove_file(e.path());
         }
     }
-    done
 }

@@ -192,10 +192,7 @@ impl GifBuilder {
 
 /// Writes `bytes` to `path` through a temporary name (never a half file).
 pub fn write_file(path: &Path, bytes: &[u8]) -> Result<(), crate::error::Error> {
-    crate::store::chunked::write_atomic(path, bytes).map_err(|e| crate::error::Error::Io {
-        path: path.display().to_string(),
-        message: e.to_string(),
-    })
+    crate::store::chunked::write_atomic(path, bytes)
 }
 
 #[cfg(test)]

@@ -76,6 +76,8 @@ pub fn run(req: &Request) -> Result<Summary, Error> {
     };
     for f in &files {
         check_out(f, req.force)?;
+        // only a regular file is ever replaced (never a device or a pipe)
+        crate::store::atomic::check_replaceable(f)?;
     }
     let total = srcs
         .iter()

@@ -15,25 +15,28 @@ pub(super) fn perr(path: &Path, e: impl std::fmt::Display) -> PlotError {
     }
 }
 
-/// Writes an RGB buffer as a PNG, through a temporary name (the plots and
-/// the animation's stills and Fig. 1).
+/// Writes an RGB buffer as a PNG, through a temporary name (a fresh one,
+/// created exclusively: `store::atomic`; only a regular file is replaced),
+/// for the plots and the animation's stills and Fig. 1.
 pub(crate) fn encode_png(path: &Path, buf: &[u8], w: u32, h: u32) -> Result<(), PlotError> {
-    let tmp = path.with_extension("png.tmp");
-    let write = || -> Result<(), Box<dyn std::error::Error>> {
-        let f = std::fs::File::create(&tmp)?;
-        let mut enc = png::Encoder::new(std::io::BufWriter::new(f), w, h);
+    crate::store::atomic::write_with(path, |out, tmp| {
+        let mut enc = png::Encoder::new(out, w, h);
         enc.set_color(png::ColorType::Rgb);
         enc.set_depth(png::BitDepth::Eight);
-        let mut wr = enc.write_header()?;
-        wr.write_image_data(buf)?;
-        wr.finish()?;
-        Ok(())
-    };
-    if let Err(e) = write() {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(perr(path, e));
-    }
-    std::fs::rename(&tmp, path).map_err(|e| perr(path, e))
+        let fail = |e: png::EncodingError| crate::error::Error::io(tmp, e);
+        let mut wr = enc.write_header().map_err(fail)?;
+        wr.write_image_data(buf).map_err(fail)?;
+        wr.finish().map_err(fail)
+    })
+    .map_err(|e| perr(path, plain(e, path)))
+}
+
+/// An error's message without its path when it names `path` (the plot
+/// error names it once).
+fn plain(e: crate::error::Error, path: &Path) -> String {
+    let s = e.to_string();
+    let p = format!("{}: ", path.display());
+    s.strip_prefix(&p).map(str::to_string).unwrap_or(s)
 }
 
 /// A figure that draws itself on any plotters backend (PNG and SVG alike).
@@ -136,7 +139,7 @@ pub(super) fn render(path: &Path, (w, h): (u32, u32), fig: &impl Draw) -> Result
             root.present().map_err(|e| perr(&svg_path, e))?;
         }
         crate::store::chunked::write_atomic(&svg_path, text.as_bytes())
-            .map_err(|e| perr(&svg_path, e))?;
+            .map_err(|e| perr(&svg_path, plain(e, &svg_path)))?;
     }
     Ok(())
 }
