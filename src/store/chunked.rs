@@ -144,35 +144,39 @@ fn sync_dir(dir: &Path) {
     }
 }
 
-/// Writes `bytes` to `path` atomically (temporary file, fsync, rename,
-/// fsync of the directory).
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
-    let tmp = path.with_extension("tmp");
-    {
-        let mut f = File::create(&tmp).map_err(io(&tmp))?;
-        f.write_all(bytes).map_err(io(&tmp))?;
-        f.sync_all().map_err(io(&tmp))?;
-    }
-    fs::rename(&tmp, path).map_err(io(path))?;
-    if let Some(dir) = path.parent() {
-        sync_dir(dir);
-    }
-    Ok(())
-}
+/// Writes `bytes` to `path` atomically (a temporary file no other file
+/// is named, fsync, rename, fsync of the directory; only a regular file is
+/// replaced): `store::atomic::write_atomic`.
+pub use crate::store::atomic::write_atomic;
 
-/// Reads the progress record of `dir`, if any.
+/// Reads the progress record of `dir`, if any. A record that is there but
+/// cannot be read (empty, truncated, garbage, a field missing, as in a
+/// record of another version) is an integrity refusal naming the file:
+/// nothing can be proven from it, so nothing may be kept or deleted by it.
 pub fn read_progress(dir: &Path) -> Result<Option<ProgressRecord>, Error> {
     let path = dir.join(PROGRESS);
     match fs::read(&path) {
         Ok(bytes) => serde_json::from_slice(&bytes).map(Some).map_err(|e| {
-            Error::Resume(format!(
-                "{}: unreadable progress record: {e}",
-                path.display()
-            ))
+            IntegrityError::new(
+                path.display(),
+                format!(
+                    "unreadable progress record ({}): what the folder holds cannot be proven; nothing was changed (move the folder's files away, or replace the run with --force)",
+                    crate::error::one_line(&e.to_string())
+                ),
+            )
+            .into()
         }),
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
-        Err(e) => Err(io(&path)(e)),
+        Err(e) => Err(IntegrityError::new(path.display(), format!("unreadable progress record: {e}")).into()),
     }
+}
+
+/// The SHA-256 of a complete run's `results.csv`, as its record (written
+/// when the file was verified and renamed into place) says.
+pub fn completed_checksum(dir: &Path) -> Result<Option<String>, Error> {
+    Ok(read_progress(dir)?
+        .filter(|r| r.complete && !r.sha256.is_empty())
+        .map(|r| r.sha256))
 }
 
 /// Removes the progress record once the caller's outputs are durable: the
