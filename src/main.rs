@@ -78,7 +78,7 @@ fn run(cli: Cli) -> cli::Result {
         Command::Figures(args) => cli::figures::cmd_figures(args),
         Command::Animate(args) => cli::animate::cmd_animate(args.into(), false),
         Command::Tune(args) => cli::tune::cmd_tune(args),
-        Command::Merge { dir } => cli::merge::cmd_merge(dir),
+        Command::Merge { dir, allow_mixed } => cli::merge::cmd_merge(dir, allow_mixed),
         Command::Plot {
             dir,
             map,

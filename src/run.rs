@@ -145,19 +145,16 @@ pub fn run_job_with(
             return Err(e.into());
         }
     };
-    let interrupted = chunked::read_progress(dir).ok().flatten();
+    // an unreadable record proves nothing: --resume refuses it (exit 3)
+    let interrupted = match chunked::read_progress(dir) {
+        Ok(r) => r,
+        Err(e) if opts.resume => return Err(e),
+        Err(_) => None,
+    };
     if opts.resume {
         if interrupted.is_none() && holds_results(dir) {
             if dir.join("results.csv").exists() && dir.join("manifest.json").exists() {
-                let same = Manifest::read(dir).is_ok_and(|m| m.config_hash == fp);
-                if !same {
-                    return Err(IntegrityError::new(
-                        dir.display(),
-                        "holds the complete results of a different config or sweep; --resume refuses it (use --force to replace them)",
-                    )
-                    .into());
-                }
-                return Err(Error::AlreadyComplete(dir.display().to_string()));
+                return Err(crate::store::outdir::check_finished(dir, &fp, opts.shard, job.expanded.len()));
             }
             // a results.csv without its manifest, or a manifest without its
             // results, and no record: not a state this tool leaves
@@ -386,13 +383,19 @@ pub fn run_job_with(
     }
     let mut files = vec!["results.csv".to_string()];
     let mut notes = Vec::new();
+    let mut missing_plots = Vec::new();
     // plots (a shard's are drawn by `merge`, over the whole sweep)
     if opts.shard.is_some() {
         notes.push("a shard: plots are drawn by `hexsweep merge`".into());
     } else {
         match draw_plots(job, &kept.plot, dir, sim.dt, verdict.as_deref()) {
             Ok(mut f) => files.append(&mut f),
-            Err(Error::Plot(e)) => notes.push(format!("plots failed: {e}")),
+            Err(Error::Plot(e)) => {
+                let (mut drawn, mut missing) = crate::report::sweep_plots::after_failure(job, dir);
+                plot_failed(&e, &missing, &mut notes);
+                files.append(&mut drawn);
+                missing_plots.append(&mut missing);
+            }
             Err(e) => return Err(e),
         }
         if let PlotPlan::None(why) = &job.plan {
@@ -413,8 +416,14 @@ pub fn run_job_with(
         })?;
         files.push("pareto.csv".into());
         let sc = pareto_figure(job, &kept, &pts, &res);
-        plot::scatter(&dir.join("pareto.png"), &sc)?;
-        files.extend(plot::written("pareto.png"));
+        match plot::scatter(&dir.join("pareto.png"), &sc) {
+            Ok(()) => files.extend(plot::written("pareto.png")),
+            Err(e) => {
+                let missing = plot::written("pareto.png");
+                plot_failed(&e, &missing, &mut notes);
+                missing_plots.extend(missing);
+            }
+        }
     }
     let (diverged, fallen) = (kept.diverged, kept.fallen);
     files.push("manifest.json".into());
@@ -472,6 +481,8 @@ pub fn run_job_with(
         backends: Vec::new(),
         peak_memory_bytes: crate::sweep::expand::peak_memory(),
         chunk: Some(chunk.min(n)),
+        results_sha256: chunked::completed_checksum(dir)?,
+        missing_plots,
     };
     chunked::fault("before-manifest");
     manifest.write(dir)?;
@@ -489,6 +500,18 @@ pub fn run_job_with(
         notes,
         results: kept.all,
     })
+}
+
+/// The rule for a plot that fails once the results are complete (the same
+/// for `sweep` and `merge`): a warning, a note, and the manifest lists the
+/// plots not drawn (`missing_plots`); the run still succeeds.
+pub fn plot_failed(e: &dyn std::fmt::Display, missing: &[String], notes: &mut Vec<String>) {
+    let what = format!(
+        "plots failed: {e}; the results are complete; not drawn: {} (draw them again with `hexsweep plot DIR`)",
+        missing.join(", ")
+    );
+    eprintln!("warning: {what}");
+    notes.push(what);
 }
 
 /// What a run of `job` (its shard `shard`) holds in memory, about: a chunk

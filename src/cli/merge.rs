@@ -3,37 +3,42 @@
 use super::Result;
 use std::path::PathBuf;
 
-use hexsweep::model::indices::INDEX_NAMES;
-
-pub fn cmd_merge(dir: PathBuf) -> Result<()> {
+pub fn cmd_merge(dir: PathBuf, allow_mixed: bool) -> Result<()> {
     let _lock = if dir.is_dir() {
         Some(hexsweep::store::lock::lock_dir(&dir)?)
     } else {
         None
     };
-    let m = hexsweep::store::merge::merge(&dir)?;
-    let files = match hexsweep::report::sweep_plots::replot(&dir, None, Vec::new()) {
-        Ok(f) => f,
+    let m = hexsweep::store::merge::merge(&dir, allow_mixed)?;
+    let mut manifest = m.manifest;
+    match hexsweep::report::sweep_plots::replot_complete(&dir) {
+        Ok((files, failed)) => {
+            manifest.files.extend(files);
+            // the results are complete: a plot that fails is a warning
+            if let Some((e, missing)) = failed {
+                hexsweep::run::plot_failed(&e, &missing, &mut manifest.notes);
+                manifest.missing_plots = missing;
+            }
+        }
         Err(e) => {
-            // a failed merge leaves nothing that looks complete
+            // what is not a plot's failure: nothing that looks complete is left
             for f in ["manifest.json", "results.csv"] {
                 let _ = std::fs::remove_file(dir.join(f));
             }
-            for n in INDEX_NAMES {
-                let _ = std::fs::remove_file(dir.join(format!("{n}.png")));
-                let _ = std::fs::remove_file(dir.join(format!("{n}.svg")));
-            }
-            return Err(e.context(format!("{}: merge failed; nothing written", dir.display())));
+            return Err(e.context(format!("{}: merge failed; nothing kept", dir.display())));
         }
-    };
-    let mut manifest = m.manifest;
-    manifest.files.extend(files.iter().cloned());
+    }
     manifest.write(&dir)?;
     eprintln!("merged {} shards: {} instances", m.shards, m.instances);
+    let plots: Vec<&String> = manifest
+        .files
+        .iter()
+        .filter(|f| *f != "results.csv" && *f != "manifest.json")
+        .collect();
     println!(
-        "{}: results.csv, manifest.json, {}",
+        "{}: results.csv, manifest.json{}",
         dir.display(),
-        files.join(", ")
+        plots.iter().map(|f| format!(", {f}")).collect::<String>()
     );
     Ok(())
 }

@@ -102,6 +102,10 @@ pub enum Command {
     Merge {
         /// The --out directory the shards were written under.
         dir: PathBuf,
+        /// Merge shards computed on different engines (backend or
+        /// precision); the manifest records each shard's.
+        #[arg(long)]
+        allow_mixed: bool,
     },
     /// Re-draw the plots of a finished sweep from DIR/manifest.json and
     /// DIR/results.csv (e.g. with another --map/--fix), without simulating.

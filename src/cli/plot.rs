@@ -11,6 +11,31 @@ pub fn cmd_plot(
     force: bool,
 ) -> Result<()> {
     let target = out.clone().unwrap_or_else(|| dir.clone());
+    if out.is_some() && target.exists() && !target.is_dir() {
+        return Err(hexsweep::Error::input(
+            &target,
+            "exists and is not a folder: plot --out takes a folder to draw into",
+        ));
+    }
+    // the folder read is not being written (a run in progress holds its lock)
+    let same = target.canonicalize().ok().is_some_and(|t| dir.canonicalize().ok() == Some(t));
+    if !same {
+        hexsweep::store::lock::check_free(&dir)?;
+    }
+    let created = !target.exists();
+    if created {
+        std::fs::create_dir_all(&target).map_err(|e| hexsweep::Error::io(&target, e))?;
+    }
+    // the folder drawn into is this process's alone while it draws
+    let lock = match hexsweep::store::lock::lock_dir(&target) {
+        Ok(l) => l,
+        Err(e) => {
+            if created {
+                let _ = std::fs::remove_dir(&target);
+            }
+            return Err(e.into());
+        }
+    };
     if out.is_some() && !force {
         // plots of another drawing are not replaced without --force
         if let Some(f) = std::fs::read_dir(&target).ok().and_then(|r| {
@@ -27,7 +52,17 @@ pub fn cmd_plot(
             });
         }
     }
-    let files = hexsweep::report::sweep_plots::replot_into(&dir, &target, map, fix)?;
+    let files = match hexsweep::report::sweep_plots::replot_into(&dir, &target, map, fix) {
+        Ok(f) => f,
+        Err(e) => {
+            drop(lock);
+            if created {
+                let _ = std::fs::remove_dir(&target); // only if empty
+            }
+            return Err(e);
+        }
+    };
+    drop(lock);
     println!("{}: {}", target.display(), files.join(", "));
     Ok(())
 }

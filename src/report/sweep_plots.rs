@@ -287,6 +287,65 @@ pub fn draw_plots(
     Ok(files)
 }
 
+/// The plots a job's plan draws (file names, as `--format` asks).
+pub fn plot_files(job: &Job) -> Vec<String> {
+    match job.plan {
+        PlotPlan::None(_) => Vec::new(),
+        _ => INDEX_NAMES
+            .iter()
+            .flat_map(|n| plot::written(&format!("{n}.png")))
+            .collect(),
+    }
+}
+
+/// After a plot failed: the plan's plots that are in `dir` (drawn, as
+/// regular files) and those that are not.
+pub fn after_failure(job: &Job, dir: &Path) -> (Vec<String>, Vec<String>) {
+    plot_files(job).into_iter().partition(|f| {
+        std::fs::symlink_metadata(dir.join(f)).is_ok_and(|m| m.file_type().is_file())
+    })
+}
+
+/// The plots of a finished folder drawn again into it (as `merge` does),
+/// under the rule for a plot that fails once the results are complete:
+/// the plots drawn, and, if one failed, the failure and the plots not
+/// drawn. `Err` only for what is not a plot's failure.
+#[allow(clippy::type_complexity)]
+pub fn replot_complete(
+    dir: &Path,
+) -> Result<(Vec<String>, Option<(crate::error::PlotError, Vec<String>)>), Error> {
+    let (job, kept, dt, verdict) = finished_rows(dir, None, Vec::new())?;
+    match draw_plots(&job, &kept.plot, dir, dt, verdict.as_deref()) {
+        Ok(f) => Ok((f, None)),
+        Err(Error::Plot(e)) => {
+            let (drawn, missing) = after_failure(&job, dir);
+            Ok((drawn, Some((e, missing))))
+        }
+        Err(e) => Err(e),
+    }
+}
+
+/// A finished folder's job and the rows its plots draw, its step and the
+/// step check's verdict.
+fn finished_rows(
+    dir: &Path,
+    map: Option<String>,
+    fix: Vec<String>,
+) -> Result<(Job, crate::report::collect::Collected, f64, Option<String>), Error> {
+    let (job, m) = load_finished(dir, map, fix)?;
+    let kept = collect(
+        &job,
+        &dir.join("results.csv"),
+        0..job.expanded.len(),
+        &Wants {
+            plots: true,
+            ..Wants::default()
+        },
+    )?;
+    let dt = m.dt.unwrap_or(job.cfg.sim.dt);
+    Ok((job, kept, dt, m.verdict().map(str::to_string)))
+}
+
 /// Re-draws the plots of a finished sweep from its `manifest.json` and
 /// `results.csv` (e.g. with another `--map`/`--fix`), without simulating,
 /// reading the results row by row. Returns the files drawn.
@@ -301,20 +360,9 @@ pub fn replot_into(
     map: Option<String>,
     fix: Vec<String>,
 ) -> Result<Vec<String>, Error> {
-    let (job, m) = load_finished(dir, map, fix)?;
-    let kept = collect(
-        &job,
-        &dir.join("results.csv"),
-        0..job.expanded.len(),
-        &Wants {
-            plots: true,
-            ..Wants::default()
-        },
-    )?;
-    let verdict = m.verdict();
-    let dt = m.dt.unwrap_or(job.cfg.sim.dt);
+    let (job, kept, dt, verdict) = finished_rows(dir, map, fix)?;
     if out != dir {
         std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
     }
-    draw_plots(&job, &kept.plot, out, dt, verdict)
+    draw_plots(&job, &kept.plot, out, dt, verdict.as_deref())
 }

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{ConfigError, Error};
+use crate::error::{ConfigError, Error, IntegrityError};
 use crate::model::config::Config;
 use crate::model::params::Value;
 use crate::sweep::job::{Job, JobOptions};
@@ -99,6 +99,14 @@ pub struct Manifest {
     /// Instances per durable chunk (the most held in memory at once).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub chunk: Option<usize>,
+    /// The SHA-256 of `results.csv` as the run (or merge) finished it;
+    /// `merge`, `plot`, `animate DIR` and `--resume` verify it (a manifest
+    /// written before it was recorded has none, and is not verified).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub results_sha256: Option<String>,
+    /// Plots that were not drawn (a plot failed; the results are complete).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub missing_plots: Vec<String>,
 }
 
 impl Manifest {
@@ -114,8 +122,18 @@ impl Manifest {
     /// manifest of this tool).
     pub fn read(dir: &Path) -> Result<Manifest, Error> {
         let path = dir.join("manifest.json");
-        let text =
-            std::fs::read_to_string(&path).map_err(|e| Error::input(&path, e.to_string()))?;
+        let text = read_limited(&path).map_err(|e| {
+            if e.kind() == std::io::ErrorKind::NotFound
+                && dir.join(crate::store::chunked::PROGRESS).exists()
+            {
+                Error::input(
+                    dir,
+                    "holds an interrupted run (no manifest.json yet): continue it with `hexsweep sweep ... --resume`",
+                )
+            } else {
+                Error::input(&path, e.to_string())
+            }
+        })?;
         Manifest::parse(&text)
             .map_err(|e| Error::input(&path, format!("not a hexsweep manifest: {e}")))
     }
@@ -132,6 +150,50 @@ impl Manifest {
     pub fn verdict(&self) -> Option<&str> {
         self.step_check.get("verdict").and_then(|v| v.as_str())
     }
+}
+
+/// The most bytes a manifest of this tool holds (a merge of many shards
+/// included): a larger file is not one, and is not read whole.
+pub const MAX_MANIFEST_BYTES: u64 = 16 << 20;
+
+/// Reads a manifest's text, at most `MAX_MANIFEST_BYTES` of it (a larger
+/// file is an `InvalidData` error saying so).
+pub fn read_limited(path: &Path) -> std::io::Result<String> {
+    use std::io::Read;
+    let f = std::fs::File::open(path)?;
+    let mut text = String::new();
+    f.take(MAX_MANIFEST_BYTES + 1).read_to_string(&mut text)?;
+    if text.len() as u64 > MAX_MANIFEST_BYTES {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!(
+                "larger than {} MiB, more than any manifest hexsweep writes: not read",
+                MAX_MANIFEST_BYTES >> 20
+            ),
+        ));
+    }
+    Ok(text)
+}
+
+/// Verifies `dir/results.csv` against the checksum its manifest records:
+/// an integrity refusal (exit 3) naming the file when it was changed after
+/// the run finished.
+pub fn verify_results(dir: &Path, m: &Manifest) -> Result<(), Error> {
+    let Some(want) = &m.results_sha256 else {
+        return Ok(());
+    };
+    let path = dir.join("results.csv");
+    let got = crate::store::results::sha256_file(&path)?;
+    if &got != want {
+        return Err(IntegrityError::new(
+            path.display(),
+            format!(
+                "does not match the checksum its manifest.json records (sha256 {want}, the file has {got}): changed after the run finished; it is not used (restore it, or run the sweep again)"
+            ),
+        )
+        .into());
+    }
+    Ok(())
 }
 
 /// RFC 3339 UTC (`2026-12-13T06:00:00.123Z`) of a system time.
@@ -163,6 +225,11 @@ pub fn rfc3339(t: std::time::SystemTime) -> String {
 /// A finished sweep of `dir`: its job (from `manifest.json`, with `map`
 /// and `fix` for the plots) and the manifest; its `results.csv` is read
 /// row by row by the caller (`report::collect`), which checks its ids.
+///
+/// The folder is self-contained: results.csv is verified against the
+/// manifest's checksum, the points of a `--points` sweep are taken from
+/// its key columns (never from the points file, which may have moved or
+/// changed), and the job rebuilt must have the recorded fingerprint.
 pub fn load_finished(
     dir: &Path,
     map: Option<String>,
@@ -170,6 +237,39 @@ pub fn load_finished(
 ) -> Result<(Job, Manifest), Error> {
     let mfile = dir.join("manifest.json").display().to_string();
     let m = Manifest::read(dir)?;
+    verify_results(dir, &m)?;
+    let mut cfg = config_of(&m, &mfile)?;
+    let sweep = m.sweep.clone();
+    let mut opts = JobOptions {
+        map,
+        fix,
+        ..JobOptions::default()
+    };
+    if let Some(p) = sweep.get("points").and_then(|p| p.as_str()) {
+        opts.points = Some(PathBuf::from(p));
+        opts.points_table = Some(points_of_results(dir, &m.swept_keys)?);
+    } else {
+        let table: toml::Table = serde_json::from_value(sweep.clone())
+            .map_err(|e| ConfigError::key(&mfile, "sweep", &sweep, e.to_string()))?;
+        cfg.sweep = Some(table);
+    }
+    let job = Job::new(cfg, &mfile, &opts)?;
+    let fp = crate::sweep::job::fingerprint(&job);
+    if !m.config_hash.is_empty() && fp != m.config_hash {
+        return Err(IntegrityError::new(
+            dir.join("results.csv").display(),
+            format!(
+                "its points and the manifest's config give fingerprint {fp}, the manifest records {}: the folder was changed after the run finished",
+                m.config_hash
+            ),
+        )
+        .into());
+    }
+    Ok((job, m))
+}
+
+/// The config a manifest records.
+fn config_of(m: &Manifest, mfile: &str) -> Result<Config, Error> {
     let mut cfg = Config::default();
     if let Some(obj) = m.config.as_object() {
         for (k, v) in obj {
@@ -184,26 +284,61 @@ pub fn load_finished(
                 }
                 _ => None,
             };
-            let value = value.ok_or_else(|| ConfigError::key(&mfile, k, v, "unexpected value"))?;
+            let value = value.ok_or_else(|| ConfigError::key(mfile, k, v, "unexpected value"))?;
             cfg.set(k, value)
-                .map_err(|msg| ConfigError::key(&mfile, k, v, msg))?;
+                .map_err(|msg| ConfigError::key(mfile, k, v, msg))?;
         }
     }
-    let sweep = m.sweep.clone();
-    let mut opts = JobOptions {
-        map,
-        fix,
-        ..JobOptions::default()
-    };
-    if let Some(p) = sweep.get("points").and_then(|p| p.as_str()) {
-        opts.points = Some(PathBuf::from(p));
-    } else {
-        let table: toml::Table = serde_json::from_value(sweep.clone())
-            .map_err(|e| ConfigError::key(&mfile, "sweep", &sweep, e.to_string()))?;
-        cfg.sweep = Some(table);
+    Ok(cfg)
+}
+
+/// The points of a finished `--points` sweep, from its results.csv's key
+/// columns (`id`, then the swept keys), read row by row.
+fn points_of_results(
+    dir: &Path,
+    keys: &[String],
+) -> Result<crate::sweep::points_csv::PointsCsv, Error> {
+    let path = dir.join("results.csv");
+    let f = std::fs::File::open(&path).map_err(|e| Error::input(&path, e.to_string()))?;
+    let mut rd = csv::ReaderBuilder::new().from_reader(std::io::BufReader::new(f));
+    let header = rd
+        .headers()
+        .map_err(|e| Error::input(&path, format!("header: {e}")))?
+        .clone();
+    let named: Vec<&str> = header.iter().skip(1).take(keys.len()).collect();
+    if header.get(0) != Some("id") || named != keys.iter().map(String::as_str).collect::<Vec<_>>() {
+        return Err(Error::input(
+            &path,
+            format!(
+                "header = {}: expected id, then the swept keys {} (as manifest.json records)",
+                crate::error::one_line(&header.iter().collect::<Vec<_>>().join(",")),
+                keys.join(",")
+            ),
+        ));
     }
-    let job = Job::new(cfg, &mfile, &opts)?;
-    Ok((job, m))
+    let mut columns: Vec<Vec<Value>> = vec![Vec::new(); keys.len()];
+    let mut rec = csv::StringRecord::new();
+    let mut row = 0usize;
+    while rd
+        .read_record(&mut rec)
+        .map_err(|e| Error::input(&path, format!("row {}: {e}", row + 1)))?
+    {
+        row += 1;
+        for (a, (k, column)) in keys.iter().zip(columns.iter_mut()).enumerate() {
+            let field = rec.get(a + 1).unwrap_or("");
+            let v = crate::model::config::parse_cli_value(k, field).map_err(|msg| {
+                Error::input(
+                    &path,
+                    format!("row {row}: {k} = {}: {msg}", crate::error::one_line(field)),
+                )
+            })?;
+            column.push(v);
+        }
+    }
+    Ok(crate::sweep::points_csv::PointsCsv {
+        keys: keys.to_vec(),
+        columns,
+    })
 }
 
 #[cfg(test)]

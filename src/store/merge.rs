@@ -6,8 +6,8 @@ use std::path::{Path, PathBuf};
 
 use crate::error::{Error, IntegrityError};
 use crate::store::manifest::{Manifest, ShardRecord};
-use crate::store::outdir::write_streamed;
-use crate::store::results::{read_header, scan_results};
+use crate::store::outdir::{write_streamed, MERGE_MARK};
+use crate::store::results::{read_header, scan_results, HashingWriter};
 use crate::store::shard::Shard;
 
 /// A refusal naming the folder (a missing, duplicated, foreign or corrupt
@@ -47,6 +47,8 @@ fn check_target(dir: &Path) -> Result<(), Error> {
             dir,
             format!("holds the results of an unsharded `{other}` run; merge refuses to replace them (merge the shards in a folder of their own)"),
         )),
+        // a merge that stopped between its results.csv and its manifest
+        None if dir.join(MERGE_MARK).is_file() && !dir.join(crate::store::chunked::PROGRESS).exists() => Ok(()),
         None if dir.join("results.csv").exists() || dir.join(crate::store::chunked::PROGRESS).exists() => Err(fail(
             dir,
             "holds a results.csv (or a run in progress) that no merge wrote; merge refuses to replace it",
@@ -65,8 +67,15 @@ pub struct Merged {
 
 /// Checks and merges the shards of `dir`, writing `dir/results.csv` and
 /// `dir/manifest.json` (plots are drawn by the caller from those).
-pub fn merge(dir: &Path) -> Result<Merged, Error> {
+///
+/// It makes the checks `--resume` makes: one hexsweep version (this one),
+/// one engine unless `allow_mixed`, and each shard's results.csv as its
+/// manifest's checksum says. A merge stopped at any point (a kill, a full
+/// disk) leaves either nothing new or a state that `merge` runs again: the
+/// merge mark (`MERGE_MARK`) accounts for a results.csv without manifest.
+pub fn merge(dir: &Path, allow_mixed: bool) -> Result<Merged, Error> {
     check_target(dir)?;
+    crate::store::outdir::remove_stale_temporaries(dir);
     let entries = std::fs::read_dir(dir).map_err(|e| fail_io(dir, e.to_string()))?;
     let mut found: Vec<(Shard, PathBuf)> = Vec::new();
     let mut seen: Vec<PathBuf> = Vec::new();
@@ -136,7 +145,7 @@ pub fn merge(dir: &Path) -> Result<Merged, Error> {
     let mut manifests = Vec::new();
     for (shard, path) in &found {
         let name = shard.dir_name();
-        let mtext = std::fs::read_to_string(path.join("manifest.json")).map_err(|_| {
+        let mtext = crate::store::manifest::read_limited(&path.join("manifest.json")).map_err(|_| {
             fail(
                 dir,
                 format!("{name} is incomplete (no manifest.json): run it again with --resume"),
@@ -180,14 +189,16 @@ pub fn merge(dir: &Path) -> Result<Merged, Error> {
                 format!("{name} is incomplete (no results.csv): run it again with --resume"),
             ));
         }
+        check_shard(dir, &name, path, &m, manifests.first(), allow_mixed)?;
         manifests.push(m);
     }
     let (_, total) = first_hash.expect("at least one shard");
+    let mut checksum = String::new();
     // then the rows, shard by shard, streamed into the merged file; it is
     // renamed into place only once every shard has been read and checked
     let mut header: Option<csv::StringRecord> = None;
-    write_streamed(&dir.join("results.csv"), |out| {
-        let mut w = csv::Writer::from_writer(out);
+    let written = write_streamed(&dir.join("results.csv"), |out| {
+        let mut w = csv::Writer::from_writer(HashingWriter::new(out));
         let io = |e: csv::Error| fail_io(dir, e.to_string());
         for (shard, path) in &found {
             let name = shard.dir_name();
@@ -237,18 +248,96 @@ pub fn merge(dir: &Path) -> Result<Merged, Error> {
                 ));
             }
         }
-        w.flush().map_err(|e| fail_io(dir, e.to_string()))
-    })?;
+        w.flush().map_err(|e| fail_io(dir, e.to_string()))?;
+        checksum = w.get_ref().checksum();
+        // every row is read and checked: from here a results.csv without
+        // manifest is this merge's, to run again (an earlier merge's
+        // manifest no longer describes what is renamed into place)
+        crate::store::chunked::write_atomic(&dir.join(MERGE_MARK), std::process::id().to_string().as_bytes())?;
+        let _ = std::fs::remove_file(dir.join("manifest.json"));
+        Ok(())
+    });
+    if let Err(e) = written {
+        if !dir.join("results.csv").exists() {
+            let _ = std::fs::remove_file(dir.join(MERGE_MARK));
+        }
+        return Err(e);
+    }
 
-    let manifest = merged_manifest(&manifests, &found, total);
-    manifest
-        .write(dir)
-        .map_err(|e| fail_io(dir, e.to_string()))?;
+    let mut manifest = merged_manifest(&manifests, &found, total);
+    manifest.results_sha256 = Some(checksum);
+    crate::store::fault::fault("merge-manifest");
+    if let Err(e) = manifest.write(dir) {
+        // nothing that looks complete, nothing that blocks a new merge
+        let _ = std::fs::remove_file(dir.join("results.csv"));
+        let _ = std::fs::remove_file(dir.join(MERGE_MARK));
+        return Err(fail_io(dir, format!("merge failed, nothing kept: {e}")));
+    }
+    let _ = std::fs::remove_file(dir.join(MERGE_MARK));
     Ok(Merged {
         shards: count,
         instances: total,
         manifest,
     })
+}
+
+/// The checks `--resume` makes, for one shard: the same hexsweep version
+/// as this one (and so as every other shard), the same engine as the
+/// first shard unless `allow_mixed`, and its results.csv as its manifest's
+/// checksum says.
+fn check_shard(
+    dir: &Path,
+    name: &str,
+    path: &Path,
+    m: &Manifest,
+    first: Option<&Manifest>,
+    allow_mixed: bool,
+) -> Result<(), Error> {
+    let version = env!("CARGO_PKG_VERSION");
+    if m.hexsweep_version != version {
+        return Err(fail(
+            dir,
+            format!(
+                "{name} was written by hexsweep {}, this is {version}: merging would mix versions (run the shard again with this version, or merge with hexsweep {})",
+                crate::error::one_line(&m.hexsweep_version),
+                crate::error::one_line(&m.hexsweep_version)
+            ),
+        ));
+    }
+    if let Some(first) = first.filter(|_| !allow_mixed) {
+        let (mine, theirs) = (engines(m), engines(first));
+        if mine != theirs || mine.len() > 1 {
+            return Err(fail(
+                dir,
+                format!(
+                    "{name} was computed on {}, shard 0 on {}: merging would mix engines in one results.csv (pass --allow-mixed to merge them; manifest.json records each shard's engine)",
+                    mine.join(" and "),
+                    theirs.join(" and ")
+                ),
+            ));
+        }
+    } else if !allow_mixed && engines(m).len() > 1 {
+        return Err(fail(
+            dir,
+            format!(
+                "{name} was computed on {}: merging would mix engines in one results.csv (pass --allow-mixed)",
+                engines(m).join(" and ")
+            ),
+        ));
+    }
+    crate::store::manifest::verify_results(path, m).map_err(|e| fail(dir, format!("{name}: {e}")))
+}
+
+/// The engines that computed a shard's rows (each chunk's, else the one
+/// it ran on), without what does not change results (threads).
+fn engines(m: &Manifest) -> Vec<String> {
+    let mut v: Vec<String> = m.segments.iter().map(|s| s.backend.clone()).collect();
+    if v.is_empty() {
+        v.push(crate::store::chunked::engine_identity(&m.backend));
+    }
+    v.sort();
+    v.dedup();
+    v
 }
 
 /// The manifest of a merge: the first shard's, with the counts and times

@@ -39,6 +39,9 @@ pub struct JobOptions {
     /// The job runs as a shard (it draws no plots: the memory check does
     /// not count their rows).
     pub sharded: bool,
+    /// The rows of `points`, already read (a finished folder's, from its
+    /// results.csv key columns): `points` is then only the name recorded.
+    pub points_table: Option<crate::sweep::points_csv::PointsCsv>,
 }
 
 /// The largest number of instance-steps a sweep may hold (about 30 years
@@ -105,14 +108,19 @@ impl Job {
         let (definition, axes, expanded, plan) = match &opts.points {
             Some(path) => {
                 let pfile = path.display().to_string();
-                let input = std::fs::File::open(path).map_err(|e| ConfigError::Io {
-                    file: pfile.clone(),
-                    message: e.to_string(),
-                })?;
-                let pts = crate::sweep::points_csv::read_points_csv(
-                    std::io::BufReader::new(input),
-                    &pfile,
-                )?;
+                let pts = match &opts.points_table {
+                    Some(t) => t.clone(),
+                    None => {
+                        let input = std::fs::File::open(path).map_err(|e| ConfigError::Io {
+                            file: pfile.clone(),
+                            message: e.to_string(),
+                        })?;
+                        crate::sweep::points_csv::read_points_csv(
+                            std::io::BufReader::new(input),
+                            &pfile,
+                        )?
+                    }
+                };
                 check_twice(&cfg, file, opts, &pts.keys)?;
                 let axes: Vec<AxisInfo> = pts
                     .keys
