@@ -27,6 +27,8 @@ mod gpu;
 mod integrity_cli;
 #[path = "suite/memory_cli.rs"]
 mod memory_cli;
+#[path = "suite/nothing_lost.rs"]
+mod nothing_lost;
 #[path = "suite/reference_model.rs"]
 mod reference_model;
 #[path = "suite/robustness_cli.rs"]

@@ -30,6 +30,25 @@ pub fn bench(
     } else {
         instances.iter().map(|&n| n as usize).collect()
     };
+    // every size checked before anything runs: a batch holds every instance
+    // and its result at once (the sweep's memory check, exit 2)
+    for &n in &sizes {
+        if n > hexsweep::sweep::def::MAX_INSTANCES {
+            return Err(ConfigError::key(
+                "--instances",
+                "instances",
+                n,
+                format!("more than {} instances", hexsweep::sweep::def::MAX_INSTANCES),
+            )
+            .into());
+        }
+        let memory = hexsweep::sweep::expand::MemoryUse {
+            chunk: n,
+            keep_results: true,
+            ..hexsweep::sweep::expand::MemoryUse::new(n, 0, 0)
+        };
+        hexsweep::sweep::expand::check_memory(&memory, "--instances", "instances")?;
+    }
     let explicit = !choices.is_empty();
     let choices = if explicit {
         choices

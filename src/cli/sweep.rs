@@ -75,7 +75,10 @@ pub struct SweepArgs {
     /// docs/MODEL.md, "Step size and trust").
     #[arg(long)]
     pub no_step_check: bool,
-    /// Instances the step-size check samples.
+    /// Instances the step-size check samples, spread over the sweep; the
+    /// extremes (the first and last instance, each numeric axis's lowest
+    /// and highest) are always among them, so a small N may sample more
+    /// than N.
     #[arg(long, value_name = "N", default_value_t = hexsweep::sweep::step_check::DEFAULT_SAMPLES as u64,
           value_parser = clap::value_parser!(u64).range(1..=100_000))]
     pub step_samples: u64,
@@ -113,6 +116,7 @@ pub fn cmd_sweep(a: SweepArgs) -> Result<()> {
             pareto: a.pareto.clone(),
             sets: a.set.clone(),
             sharded: shard.is_some(),
+            points_table: None,
         },
     )?;
     if let Some((sh, source)) = shard {
@@ -250,6 +254,25 @@ pub fn cmd_sweep(a: SweepArgs) -> Result<()> {
         }
         Err(Error::AlreadyComplete(dir)) => {
             eprintln!("{dir}: already complete; nothing to resume");
+            if a.json {
+                // the summary of the finished run, from its manifest
+                let m = hexsweep::store::manifest::Manifest::read(&target)?;
+                println!(
+                    "{}",
+                    serde_json::json!({
+                        "dir": target.display().to_string(),
+                        "already_complete": true,
+                        "instances": m.instances,
+                        "diverged": m.diverged,
+                        "fallen": m.fallen,
+                        "instance_steps": m.instance_steps,
+                        "instance_steps_run": 0,
+                        "wall_s": m.wall_s,
+                        "files": m.files,
+                        "notes": m.notes,
+                    })
+                );
+            }
             Ok(())
         }
         Err(e) => Err(e),

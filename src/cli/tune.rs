@@ -30,7 +30,8 @@ pub struct TuneArgs {
     /// How many of the best points to print.
     #[arg(long, default_value_t = 10)]
     pub top: usize,
-    /// Also write results.csv, manifest.json and plots into DIR.
+    /// Also write results.csv, manifest.json and plots into DIR (with
+    /// --refine, round K into DIR/round-K).
     #[arg(short = 'o', long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Replace the results of an earlier run in DIR.
@@ -56,9 +57,13 @@ pub fn cmd_tune(a: TuneArgs) -> Result<()> {
         ..JobOptions::default()
     };
     let mut job = Job::new(cfg.clone(), &file, &job_opts)?;
+    // every round is kept: round 1 in DIR, round K in DIR/round-K
     if let Some(out) = &a.out {
-        hexsweep::store::lock::check_free(out)?;
-        hexsweep::store::outdir::check_out_dir(out, a.force)?;
+        for round in 0..=a.refine {
+            let d = round_dir(out, round);
+            hexsweep::store::lock::check_free(&d)?;
+            hexsweep::store::outdir::check_out_dir(&d, a.force)?;
+        }
     }
     let b = select::select(a.backend, &a.engine.options())?;
     let mut out = std::io::stdout().lock();
@@ -80,15 +85,16 @@ pub fn cmd_tune(a: TuneArgs) -> Result<()> {
             b.describe()
         );
         let start = Instant::now();
-        let results = match (&a.out, round) {
-            (Some(dir), 0) => {
+        let saved = a.out.as_ref().map(|d| round_dir(d, round));
+        let results = match &saved {
+            Some(dir) => {
                 let s = run::run_job(&job, b.as_ref(), dir, a.force)?;
                 if !a.json {
                     print_summary(&s, dir);
                 }
                 s.results
             }
-            _ => {
+            None => {
                 let report = hexsweep::report::progress::ProgressReport::new(
                     batch.instance_steps(),
                     batch.instances.len() as u64,
@@ -133,6 +139,9 @@ pub fn cmd_tune(a: TuneArgs) -> Result<()> {
                 .map(|(i, r)| {
                     let ix = results[r.id].indices.expect("ranked instances are ok");
                     let mut o = serde_json::json!({"rank": i + 1, "id": r.id, "point": point_json(r.id), "J": r.objective});
+                    if let Some(d) = &saved {
+                        o["results"] = d.join("results.csv").display().to_string().into();
+                    }
                     for (name, v) in INDEX_NAMES.iter().zip(ix.to_array()) {
                         o[*name] = v.into();
                     }
@@ -157,6 +166,7 @@ pub fn cmd_tune(a: TuneArgs) -> Result<()> {
                 a.top,
                 wall,
                 &b.describe(),
+                saved.as_deref(),
             )?;
         }
         if round < a.refine {
@@ -204,6 +214,7 @@ pub fn print_ranking(
     top: usize,
     wall: f64,
     backend: &str,
+    saved: Option<&std::path::Path>,
 ) -> Result<()> {
     let keys = job.keys();
     let n_div = results.iter().filter(|r| r.indices.is_none()).count();
@@ -247,7 +258,16 @@ pub fn print_ranking(
     match ranked.first() {
         None => writeln!(out, "no instance stayed up: every point fell or diverged")?,
         Some(best) => {
-            writeln!(out, "\nbest point (instance {}):", best.id)?;
+            // the id is the row of the saved results.csv (this round's)
+            match saved {
+                Some(d) => writeln!(
+                    out,
+                    "\nbest point (instance {} of {}):",
+                    best.id,
+                    d.join("results.csv").display()
+                )?,
+                None => writeln!(out, "\nbest point (instance {}):", best.id)?,
+            }
             for (k, v) in keys.iter().zip(&job.expanded.point(best.id)) {
                 writeln!(out, "  {k} = {}", fmt_value(v))?;
             }
@@ -259,6 +279,16 @@ pub fn print_ranking(
         }
     }
     Ok(())
+}
+
+/// Where round `round` (from 0) of `tune --out DIR` is saved: DIR for the
+/// first, DIR/round-K (K from 2) for each refinement.
+pub fn round_dir(out: &std::path::Path, round: u64) -> PathBuf {
+    if round == 0 {
+        out.to_path_buf()
+    } else {
+        out.join(format!("round-{}", round + 1))
+    }
 }
 
 pub fn fmt_value(v: &Value) -> String {

@@ -107,28 +107,56 @@ impl Axis {
 
 /// Inclusive linspace (geometric with `Scale::Log`). The ends are exact, and
 /// interior values are rounded to 12 significant digits so that, e.g.,
-/// 0.1·3 prints as 0.3.
+/// 0.1·3 prints as 0.3. A grid whose values would collide after that
+/// rounding is refused when the `[sweep]` table is read (`first_collision`).
 pub fn linspace(start: f64, stop: f64, steps: usize, scale: Scale) -> Vec<f64> {
-    if steps == 1 {
-        return vec![start];
-    }
-    let n = (steps - 1) as f64;
     (0..steps)
-        .map(|i| {
-            if i == 0 {
-                return start;
-            }
-            if i == steps - 1 {
-                return stop;
-            }
-            let f = i as f64 / n;
-            let v = match scale {
-                Scale::Linear => start + (stop - start) * f,
-                Scale::Log => (start.ln() + (stop.ln() - start.ln()) * f).exp(),
-            };
-            round12(v)
-        })
+        .map(|i| linspace_value(start, stop, steps, scale, i))
         .collect()
+}
+
+/// Value `i` of `linspace(start, stop, steps, scale)`.
+pub fn linspace_value(start: f64, stop: f64, steps: usize, scale: Scale, i: usize) -> f64 {
+    if i == 0 || steps == 1 {
+        return start;
+    }
+    if i == steps - 1 {
+        return stop;
+    }
+    let f = i as f64 / (steps - 1) as f64;
+    let v = match scale {
+        Scale::Linear => start + (stop - start) * f,
+        Scale::Log => (start.ln() + (stop.ln() - start.ln()) * f).exp(),
+    };
+    round12(v)
+}
+
+/// The first two neighbouring values of a grid range that are equal (after
+/// the rounding to 12 significant digits), computed one at a time:
+/// `(i, value)` for values `i` and `i + 1`.
+pub fn first_collision(start: f64, stop: f64, steps: usize, scale: Scale) -> Option<(usize, f64)> {
+    if steps < 2 {
+        return None;
+    }
+    // neighbours further apart than the rounding can move them never
+    // collide: only a range that fine is scanned
+    let n = (steps - 1) as f64;
+    let apart = match scale {
+        Scale::Linear => (stop - start).abs() / n / start.abs().max(stop.abs()).max(f64::MIN_POSITIVE),
+        Scale::Log => ((stop.ln() - start.ln()).abs() / n).exp_m1(),
+    };
+    if apart > 1e-10 {
+        return None;
+    }
+    let mut prev = linspace_value(start, stop, steps, scale, 0);
+    for i in 1..steps {
+        let v = linspace_value(start, stop, steps, scale, i);
+        if v == prev {
+            return Some((i - 1, v));
+        }
+        prev = v;
+    }
+    None
 }
 
 fn round12(v: f64) -> f64 {
@@ -516,6 +544,18 @@ fn parse_axis(
                     &name,
                     raw,
                     "a log-scaled axis needs start > 0 and stop > 0",
+                ));
+            }
+            // two ids at one value would be one point run twice
+            if let Some((i, v)) = first_collision(start, stop, steps, scale).filter(|_| !sampled) {
+                return Err(ConfigError::key(
+                    file,
+                    &name,
+                    raw,
+                    format!(
+                        "values {i} and {} of the grid are both {v} (grid values are rounded to 12 significant digits): use fewer steps or a wider range",
+                        i + 1
+                    ),
                 ));
             }
             Ok(Axis {

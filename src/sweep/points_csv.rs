@@ -108,8 +108,12 @@ pub fn read_points_csv(input: impl std::io::Read, file: &str) -> Result<PointsCs
     }
     let mut columns: Vec<Vec<Value>> = vec![Vec::new(); keys.len()];
     for (r, rec) in records.enumerate() {
-        let line = r + 2;
-        let rec = rec.map_err(|e| unreadable(file, &format!("line {line}"), e))?;
+        // the line in the file (comment and blank lines counted), not the record
+        let rec = rec.map_err(|e| {
+            let line = e.position().map_or(r + 2, |p| p.line() as usize);
+            unreadable(file, &format!("line {line}"), e)
+        })?;
+        let line = rec.position().map_or(r + 2, |p| p.line() as usize);
         if rec.len() != keys.len() {
             return Err(ConfigError::key(
                 file,
