@@ -225,6 +225,13 @@ fn merge_identifies_shards_by_their_manifests_and_refuses_second_names() {
     // its rows: the partly written file is removed, nothing looks complete
     let r2 = out.join("shard-2-of-3").join("results.csv");
     let good = std::fs::read_to_string(&r2).unwrap();
+    // (the checksum of its manifest would refuse it first: a manifest
+    // without one, as an older one, leaves it to the row check)
+    let m2 = out.join("shard-2-of-3").join("manifest.json");
+    let m2_good = std::fs::read_to_string(&m2).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&m2_good).unwrap();
+    v.as_object_mut().unwrap().remove("results_sha256");
+    std::fs::write(&m2, v.to_string()).unwrap();
     let mut lines: Vec<&str> = good.lines().collect();
     lines.swap(1, 2);
     std::fs::write(&r2, lines.join("\n") + "\n").unwrap();
@@ -239,6 +246,7 @@ fn merge_identifies_shards_by_their_manifests_and_refuses_second_names() {
         assert!(!out.join(f).exists(), "{f} after a failed merge");
     }
     std::fs::write(&r2, good).unwrap();
+    std::fs::write(&m2, m2_good).unwrap();
     let o = run(&["merge", &s(&out)], &[]);
     ok(&o);
     assert_eq!(std::fs::read(out.join("results.csv")).unwrap(), want);
