@@ -13,9 +13,7 @@ use std::time::{Instant, SystemTime};
 use crate::backend::batch::{Backend, InstanceResult};
 use crate::error::{Error, IntegrityError};
 use crate::model::config::resolved_config_json;
-use crate::model::params::Value;
-use crate::report::collect::{Collected, Wants};
-use crate::report::plot::{self, Scatter};
+use crate::report::collect::Wants;
 use crate::store::chunked;
 use crate::store::manifest::{rfc3339, Manifest, SegmentRecord, ShardRecord};
 use crate::store::shard::Shard;
@@ -24,12 +22,14 @@ use crate::sweep::refine::{RefineSettings, Refined};
 use crate::sweep::step_check;
 
 use crate::report::progress::ProgressReport;
-use crate::report::sweep_plots::{draw_plots, step_label};
+use crate::report::outputs::{write_outputs, Outputs};
+use crate::report::sweep_plots::step_label;
+pub use crate::report::outputs::plot_failed;
+pub use crate::store::sizing::{chunk_for, default_chunk, memory_use, CHUNK_INSTANCE_STEPS};
 use crate::store::outdir::{
-    check_out_dir, check_shard_parent, holds_results, previous_outputs, write_atomically,
+    check_out_dir, check_shard_parent, holds_results, previous_outputs,
 };
 use crate::sweep::job::{describe_instance, fingerprint, Job};
-use crate::sweep::plan::PlotPlan;
 
 /// A summary of a finished run.
 #[derive(Clone, Debug)]
@@ -87,10 +87,6 @@ pub struct RunOptions<'a> {
     /// the run was started on; the manifest then records each chunk's.
     pub allow_mixed: bool,
 }
-
-/// Default chunk size, in instance-steps: a few seconds on a CPU, well under
-/// a second on a GPU; each chunk is made durable before the next starts.
-pub const CHUNK_INSTANCE_STEPS: u64 = 200_000_000;
 
 /// Runs a checked job on `backend`, writing into `dir`, every result kept
 /// in `Summary::results`.
@@ -152,19 +148,16 @@ pub fn run_job_with(
             return Err(e.into());
         }
     };
-    let interrupted = chunked::read_progress(dir).ok().flatten();
+    // an unreadable record proves nothing: --resume refuses it (exit 3)
+    let interrupted = match chunked::read_progress(dir) {
+        Ok(r) => r,
+        Err(e) if opts.resume => return Err(e),
+        Err(_) => None,
+    };
     if opts.resume {
         if interrupted.is_none() && holds_results(dir) {
             if dir.join("results.csv").exists() && dir.join("manifest.json").exists() {
-                let same = Manifest::read(dir).is_ok_and(|m| m.config_hash == fp);
-                if !same {
-                    return Err(IntegrityError::new(
-                        dir.display(),
-                        "holds the complete results of a different config or sweep; --resume refuses it (use --force to replace them)",
-                    )
-                    .into());
-                }
-                return Err(Error::AlreadyComplete(dir.display().to_string()));
+                return Err(crate::store::outdir::check_finished(dir, &fp, opts.shard, job.expanded.len()));
             }
             // a results.csv without its manifest, or a manifest without its
             // results, and no record: not a state this tool leaves
@@ -400,38 +393,18 @@ pub fn run_job_with(
             let _ = std::fs::remove_file(f);
         }
     }
-    let mut files = vec!["results.csv".to_string()];
-    let mut notes = Vec::new();
-    // plots (a shard's are drawn by `merge`, over the whole sweep)
-    if opts.shard.is_some() {
-        notes.push("a shard: plots are drawn by `hexsweep merge`".into());
-    } else {
-        match draw_plots(job, &kept.plot, dir, &step_label(job, tally.as_ref()), verdict.as_deref()) {
-            Ok(mut f) => files.append(&mut f),
-            Err(Error::Plot(e)) => notes.push(format!("plots failed: {e}")),
-            Err(e) => return Err(e),
-        }
-        if let PlotPlan::None(why) = &job.plan {
-            notes.push(format!("no plots: {why}"));
-        }
-        if let Some(t) = &kept.plot.note {
-            notes.push(format!("plots thinned: {t}"));
-        }
-    }
-    // pareto
-    if let (Some(_), None) = (job.pareto, opts.shard) {
-        let front: Vec<usize> = kept.front.iter().map(|f| f.0).collect();
-        let pts: Vec<Vec<Value>> = front.iter().map(|&i| ex.point(i)).collect();
-        let res: Vec<InstanceResult> = kept.front.iter().map(|f| f.1).collect();
-        write_atomically(&dir.join("pareto.csv"), |w| {
-            crate::store::results::write_results(w, job.keys(), &pts, &res, Some(&front))
-                .map_err(|e| e.to_string())
-        })?;
-        files.push("pareto.csv".into());
-        let sc = pareto_figure(job, &kept, &pts, &res);
-        plot::scatter(&dir.join("pareto.png"), &sc)?;
-        files.extend(plot::written("pareto.png"));
-    }
+    let Outputs {
+        mut files,
+        notes,
+        missing_plots,
+    } = write_outputs(
+        job,
+        &kept,
+        dir,
+        opts.shard.is_some(),
+        &step_label(job, tally.as_ref()),
+        verdict.as_deref(),
+    )?;
     let (diverged, fallen) = (kept.diverged, kept.fallen);
     files.push("manifest.json".into());
     let step_json = check.as_ref().map(|c| {
@@ -485,6 +458,8 @@ pub fn run_job_with(
         backends: Vec::new(),
         peak_memory_bytes: crate::sweep::expand::peak_memory(),
         chunk: Some(chunk.min(n)),
+        results_sha256: chunked::completed_checksum(dir)?,
+        missing_plots,
     };
     chunked::fault("before-manifest");
     manifest.write(dir)?;
@@ -504,93 +479,5 @@ pub fn run_job_with(
         results: kept.all,
         refined: kept.all_refined,
     })
-}
-
-/// What a run of `job` (its shard `shard`) holds in memory, about: a chunk
-/// at a time (`chunk`, or the default), the plots' rows, what grows with the
-/// sweep, and every result with `keep_results`.
-pub fn memory_use(
-    job: &Job,
-    shard: Option<Shard>,
-    chunk: Option<usize>,
-    keep_results: bool,
-) -> crate::sweep::expand::MemoryUse {
-    let ex = &job.expanded;
-    let n = shard.map_or(ex.len(), |sh| sh.range(ex.len()).len());
-    let steps = (ex.stats.work / ex.len().max(1) as f64 * n as f64) as u64;
-    crate::sweep::expand::MemoryUse {
-        chunk: chunk.unwrap_or_else(|| default_chunk(steps, n)),
-        keep_results,
-        // a shard draws no plots (merge draws them)
-        plot_rows: if shard.is_some() {
-            0
-        } else {
-            crate::sweep::plan::held_rows(ex.len(), &job.axes, &job.plan, job.pareto.is_some())
-        },
-        ..crate::sweep::expand::MemoryUse::new(n, job.keys().len(), ex.points.held_bytes())
-    }
-}
-
-/// The default chunk of a sweep (or its shard) on `backend`: about
-/// `CHUNK_INSTANCE_STEPS` of work (at least the three steps a refined
-/// instance runs, for `"auto"`), and at least what the engine holds
-/// resident at once (a GPU's sub-batch), within `MAX_CHUNK`.
-pub fn chunk_for(job: &Job, backend: &dyn Backend, shard: Option<Shard>) -> usize {
-    let ex = &job.expanded;
-    let n = shard.map_or(ex.len(), |sh| sh.range(ex.len()).len());
-    let mut steps = (ex.stats.work / ex.len().max(1) as f64 * n as f64) as u64;
-    if job.cfg.step.auto_dt {
-        steps = steps.saturating_mul(7);
-    }
-    let cpu = default_chunk(steps, n);
-    match backend.resident_instances() {
-        Some(r) => cpu.max(r.min(crate::sweep::expand::MAX_CHUNK)),
-        None => cpu,
-    }
-}
-
-/// The default chunk: about `CHUNK_INSTANCE_STEPS` of work, at least 64
-/// instances and at most `MAX_CHUNK`.
-pub fn default_chunk(steps: u64, n: usize) -> usize {
-    let per_instance = (steps / n.max(1) as u64).max(1);
-    (CHUNK_INSTANCE_STEPS / per_instance).clamp(
-        crate::sweep::expand::MIN_CHUNK as u64,
-        crate::sweep::expand::MAX_CHUNK as u64,
-    ) as usize
-}
-
-/// The Pareto figure: the front over a background of every
-/// `pareto_stride`-th instance (all of them up to `PLOT_ROWS`).
-fn pareto_figure(
-    job: &Job,
-    kept: &Collected,
-    front_points: &[Vec<Value>],
-    front_results: &[InstanceResult],
-) -> Scatter {
-    let (a, b) = job.pareto.expect("a Pareto request");
-    let bg = &kept.background;
-    // the background, then the front rows it lacks; front as positions
-    let mut points = bg.points.clone();
-    let mut results = bg.results.clone();
-    let mut front = Vec::with_capacity(front_points.len());
-    for (k, (&(id, _), p)) in kept.front.iter().zip(front_points).enumerate() {
-        match bg.ids.binary_search(&id) {
-            Ok(pos) => front.push(pos),
-            Err(_) => {
-                front.push(points.len());
-                points.push(p.clone());
-                results.push(front_results[k]);
-            }
-        }
-    }
-    crate::report::pareto::scatter(
-        job.keys(),
-        &points,
-        &results,
-        &front,
-        a,
-        b,
-        kept.pareto_totals.as_ref(),
-    )
 }
 

@@ -27,6 +27,8 @@ mod gpu;
 mod integrity_cli;
 #[path = "suite/memory_cli.rs"]
 mod memory_cli;
+#[path = "suite/nothing_lost.rs"]
+mod nothing_lost;
 #[path = "suite/refinement.rs"]
 mod refinement;
 #[path = "suite/reference_model.rs"]

@@ -173,3 +173,22 @@ pub trait Backend {
         None
     }
 }
+
+/// The engine a backend's description names, without what does not change
+/// the results (its thread count): `cpu (2 threads, f64x4, avx2)` is
+/// `cpu (f64x4, avx2)`.
+pub fn engine_identity(describe: &str) -> String {
+    let Some((head, rest)) = describe.split_once(" (") else {
+        return describe.to_string();
+    };
+    let inner = rest.strip_suffix(')').unwrap_or(rest);
+    let parts: Vec<&str> = inner
+        .split(", ")
+        .filter(|p| !(p.ends_with(" thread") || p.ends_with(" threads")))
+        .collect();
+    if parts.is_empty() {
+        head.to_string()
+    } else {
+        format!("{head} ({})", parts.join(", "))
+    }
+}

@@ -9,5 +9,6 @@ pub mod figures;
 pub mod pareto;
 pub mod plot;
 pub mod progress;
+pub mod outputs;
 pub mod sweep_plots;
 pub mod trace;

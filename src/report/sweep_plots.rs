@@ -332,20 +332,55 @@ fn heat_figure(
     }
 }
 
-/// Re-draws the plots of a finished sweep from its `manifest.json` and
-/// `results.csv` (e.g. with another `--map`/`--fix`), without simulating,
-/// reading the results row by row. Returns the files drawn.
-pub fn replot(dir: &Path, map: Option<String>, fix: Vec<String>) -> Result<Vec<String>, Error> {
-    replot_into(dir, dir, map, fix)
+/// The plots a job's plan draws (file names, as `--format` asks).
+pub fn plot_files(job: &Job) -> Vec<String> {
+    let step_map = job.cfg.step.auto_dt.then_some("dt");
+    match job.plan {
+        PlotPlan::None(_) => Vec::new(),
+        _ => INDEX_NAMES
+            .iter()
+            .copied()
+            .chain(step_map)
+            .flat_map(|n| plot::written(&format!("{n}.png")))
+            .collect(),
+    }
 }
 
-/// As `replot`, drawing into `out` (another folder) instead of `dir`.
-pub fn replot_into(
+/// After a plot failed: the plan's plots that are in `dir` (drawn, as
+/// regular files) and those that are not.
+pub fn after_failure(job: &Job, dir: &Path) -> (Vec<String>, Vec<String>) {
+    plot_files(job).into_iter().partition(|f| {
+        std::fs::symlink_metadata(dir.join(f)).is_ok_and(|m| m.file_type().is_file())
+    })
+}
+
+/// The plots of a finished folder drawn again into it (as `merge` does),
+/// under the rule for a plot that fails once the results are complete:
+/// the plots drawn, and, if one failed, the failure and the plots not
+/// drawn. `Err` only for what is not a plot's failure.
+#[allow(clippy::type_complexity)]
+pub fn replot_complete(
     dir: &Path,
-    out: &Path,
+) -> Result<(Vec<String>, Option<(crate::error::PlotError, Vec<String>)>), Error> {
+    let (job, kept, dt, verdict) = finished_rows(dir, None, Vec::new())?;
+    match draw_plots(&job, &kept.plot, dir, &dt, verdict.as_deref()) {
+        Ok(f) => Ok((f, None)),
+        Err(Error::Plot(e)) => {
+            let (drawn, missing) = after_failure(&job, dir);
+            Ok((drawn, Some((e, missing))))
+        }
+        Err(e) => Err(e),
+    }
+}
+
+/// A finished folder's job and the rows its plots draw, its step as the
+/// subtitles name it, and the verdict (the refinement's, or the step
+/// check's).
+fn finished_rows(
+    dir: &Path,
     map: Option<String>,
     fix: Vec<String>,
-) -> Result<Vec<String>, Error> {
+) -> Result<(Job, crate::report::collect::Collected, String, Option<String>), Error> {
     let (job, m) = load_finished(dir, map, fix)?;
     let auto = job.cfg.step.auto_dt;
     let kept = collect(
@@ -367,6 +402,24 @@ pub fn replot_into(
         (None, Some(dt)) => format!("dt = {dt} s"),
         (None, None) => step_label(&job, None),
     };
+    Ok((job, kept, dt, verdict))
+}
+
+/// Re-draws the plots of a finished sweep from its `manifest.json` and
+/// `results.csv` (e.g. with another `--map`/`--fix`), without simulating,
+/// reading the results row by row. Returns the files drawn.
+pub fn replot(dir: &Path, map: Option<String>, fix: Vec<String>) -> Result<Vec<String>, Error> {
+    replot_into(dir, dir, map, fix)
+}
+
+/// As `replot`, drawing into `out` (another folder) instead of `dir`.
+pub fn replot_into(
+    dir: &Path,
+    out: &Path,
+    map: Option<String>,
+    fix: Vec<String>,
+) -> Result<Vec<String>, Error> {
+    let (job, kept, dt, verdict) = finished_rows(dir, map, fix)?;
     if out != dir {
         std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
     }

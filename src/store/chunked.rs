@@ -37,7 +37,8 @@ use sha2::{Digest, Sha256};
 use crate::backend::batch::{Backend, Progress};
 use crate::error::{Error, IntegrityError, SimError};
 use crate::model::params::StepSettings;
-use crate::sweep::refine::{self, LevelRun, Refined, RefineSettings};
+use crate::sweep::refine::{LevelRun, Refined};
+pub use crate::backend::batch::engine_identity;
 pub use crate::store::fault::{fault, FAULT_VAR};
 
 pub use crate::store::source::ChunkSource;
@@ -123,60 +124,45 @@ fn hex(d: impl AsRef<[u8]>) -> String {
     d.as_ref().iter().map(|b| format!("{b:02x}")).collect()
 }
 
-/// The engine a backend's description names, without what does not change
-/// the results (its thread count): `cpu (2 threads, f64x4, avx2)` is
-/// `cpu (f64x4, avx2)`.
-pub fn engine_identity(describe: &str) -> String {
-    let Some((head, rest)) = describe.split_once(" (") else {
-        return describe.to_string();
-    };
-    let inner = rest.strip_suffix(')').unwrap_or(rest);
-    let parts: Vec<&str> = inner
-        .split(", ")
-        .filter(|p| !(p.ends_with(" thread") || p.ends_with(" threads")))
-        .collect();
-    if parts.is_empty() {
-        head.to_string()
-    } else {
-        format!("{head} ({})", parts.join(", "))
-    }
-}
-
 fn sync_dir(dir: &Path) {
     if let Ok(d) = File::open(dir) {
         let _ = d.sync_all();
     }
 }
 
-/// Writes `bytes` to `path` atomically (temporary file, fsync, rename,
-/// fsync of the directory).
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
-    let tmp = path.with_extension("tmp");
-    {
-        let mut f = File::create(&tmp).map_err(io(&tmp))?;
-        f.write_all(bytes).map_err(io(&tmp))?;
-        f.sync_all().map_err(io(&tmp))?;
-    }
-    fs::rename(&tmp, path).map_err(io(path))?;
-    if let Some(dir) = path.parent() {
-        sync_dir(dir);
-    }
-    Ok(())
-}
+/// Writes `bytes` to `path` atomically (a temporary file no other file
+/// is named, fsync, rename, fsync of the directory; only a regular file is
+/// replaced): `store::atomic::write_atomic`.
+pub use crate::store::atomic::write_atomic;
 
-/// Reads the progress record of `dir`, if any.
+/// Reads the progress record of `dir`, if any. A record that is there but
+/// cannot be read (empty, truncated, garbage, a field missing, as in a
+/// record of another version) is an integrity refusal naming the file:
+/// nothing can be proven from it, so nothing may be kept or deleted by it.
 pub fn read_progress(dir: &Path) -> Result<Option<ProgressRecord>, Error> {
     let path = dir.join(PROGRESS);
     match fs::read(&path) {
         Ok(bytes) => serde_json::from_slice(&bytes).map(Some).map_err(|e| {
-            Error::Resume(format!(
-                "{}: unreadable progress record: {e}",
-                path.display()
-            ))
+            IntegrityError::new(
+                path.display(),
+                format!(
+                    "unreadable progress record ({}): what the folder holds cannot be proven; nothing was changed (move the folder's files away, or replace the run with --force)",
+                    crate::error::one_line(&e.to_string())
+                ),
+            )
+            .into()
         }),
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
-        Err(e) => Err(io(&path)(e)),
+        Err(e) => Err(IntegrityError::new(path.display(), format!("unreadable progress record: {e}")).into()),
     }
+}
+
+/// The SHA-256 of a complete run's `results.csv`, as its record (written
+/// when the file was verified and renamed into place) says.
+pub fn completed_checksum(dir: &Path) -> Result<Option<String>, Error> {
+    Ok(read_progress(dir)?
+        .filter(|r| r.complete && !r.sha256.is_empty())
+        .map(|r| r.sha256))
 }
 
 /// Removes the progress record once the caller's outputs are durable: the
@@ -587,36 +573,6 @@ impl ChunkedRun<'_> {
             computed: done - first_done,
             levels,
         })
-    }
-
-    /// One chunk's rows on `backend`: refined per instance for `"auto"`,
-    /// else at the batch's step. `levels` gathers what the levels ran.
-    fn compute(
-        &self,
-        backend: &dyn Backend,
-        sub: &crate::backend::batch::Batch,
-        progress: &Progressing,
-        levels: &mut Vec<LevelRun>,
-    ) -> Result<Vec<Refined>, SimError> {
-        let Some(step) = &self.refine else {
-            let dt = sub.sim.dt;
-            let r = backend.run(sub, progress.done)?;
-            return Ok(r.into_iter().map(|r| Refined::fixed(r, dt)).collect());
-        };
-        let s = RefineSettings::new(step, backend.is_f32());
-        let (rows, ran) = refine::run(backend, sub, &s, progress.done, progress.grow)?;
-        for l in ran {
-            match levels.iter_mut().find(|m| m.dt == l.dt) {
-                Some(m) => {
-                    m.instances += l.instances;
-                    m.instance_steps += l.instance_steps;
-                    m.wall_s += l.wall_s;
-                }
-                None => levels.push(l),
-            }
-        }
-        levels.sort_by(|a, b| b.dt.total_cmp(&a.dt));
-        Ok(rows)
     }
 }
 

@@ -1,7 +1,10 @@
-//! Where results go, treated like a database's files: the chunked durable
+//! Where results go, treated like a database's files: safe replacement of
+//! a file (`atomic`), the chunked durable
 //! run (`chunked`) over a source made a chunk at a time (`source`), the results CSV (`results`), the folder lock (`lock`),
 //! shards (`shard`) and their merge (`merge`).
 
+pub mod atomic;
+pub mod chunk_compute;
 pub mod chunked;
 pub mod fault;
 pub mod lock;
@@ -10,4 +13,5 @@ pub mod merge;
 pub mod outdir;
 pub mod results;
 pub mod shard;
+pub mod sizing;
 pub mod source;

@@ -1,0 +1,137 @@
+//! A finished sweep's outputs beside its results: the plots of its plan and
+//! the Pareto front (`pareto.csv`, `pareto.png`), under the rule for a plot
+//! that fails once the results are complete (a warning, a note, and the
+//! plots not drawn listed in the manifest; the run still succeeds).
+
+use std::path::Path;
+
+use crate::backend::batch::InstanceResult;
+use crate::error::Error;
+use crate::model::params::Value;
+use crate::report::collect::Collected;
+use crate::report::plot::{self, Scatter};
+use crate::report::sweep_plots::draw_plots;
+use crate::store::outdir::write_atomically;
+use crate::sweep::job::Job;
+use crate::sweep::plan::PlotPlan;
+
+/// What the outputs phase wrote and noted.
+#[derive(Clone, Debug, Default)]
+pub struct Outputs {
+    /// results.csv first, then every file drawn.
+    pub files: Vec<String>,
+    pub notes: Vec<String>,
+    /// The plots that failed (the manifest's `missing_plots`).
+    pub missing_plots: Vec<String>,
+}
+
+/// Draws the plots and the Pareto front of a finished run into `dir` (a
+/// shard's plots are drawn by `merge`, over the whole sweep). `dt` and
+/// `verdict` end every subtitle.
+pub fn write_outputs(
+    job: &Job,
+    kept: &Collected,
+    dir: &Path,
+    shard: bool,
+    dt: &str,
+    verdict: Option<&str>,
+) -> Result<Outputs, Error> {
+    let ex = &job.expanded;
+    let mut files = vec!["results.csv".to_string()];
+    let mut notes = Vec::new();
+    let mut missing_plots = Vec::new();
+    // plots (a shard's are drawn by `merge`, over the whole sweep)
+    if shard {
+        notes.push("a shard: plots are drawn by `hexsweep merge`".into());
+    } else {
+        match draw_plots(job, &kept.plot, dir, dt, verdict) {
+            Ok(mut f) => files.append(&mut f),
+            Err(Error::Plot(e)) => {
+                let (mut drawn, mut missing) = crate::report::sweep_plots::after_failure(job, dir);
+                plot_failed(&e, &missing, &mut notes);
+                files.append(&mut drawn);
+                missing_plots.append(&mut missing);
+            }
+            Err(e) => return Err(e),
+        }
+        if let PlotPlan::None(why) = &job.plan {
+            notes.push(format!("no plots: {why}"));
+        }
+        if let Some(t) = &kept.plot.note {
+            notes.push(format!("plots thinned: {t}"));
+        }
+    }
+    // pareto
+    if let (Some(_), false) = (job.pareto, shard) {
+        let front: Vec<usize> = kept.front.iter().map(|f| f.0).collect();
+        let pts: Vec<Vec<Value>> = front.iter().map(|&i| ex.point(i)).collect();
+        let res: Vec<InstanceResult> = kept.front.iter().map(|f| f.1).collect();
+        write_atomically(&dir.join("pareto.csv"), |w| {
+            crate::store::results::write_results(w, job.keys(), &pts, &res, Some(&front))
+                .map_err(|e| e.to_string())
+        })?;
+        files.push("pareto.csv".into());
+        let sc = pareto_figure(job, &kept, &pts, &res);
+        match plot::scatter(&dir.join("pareto.png"), &sc) {
+            Ok(()) => files.extend(plot::written("pareto.png")),
+            Err(e) => {
+                let missing = plot::written("pareto.png");
+                plot_failed(&e, &missing, &mut notes);
+                missing_plots.extend(missing);
+            }
+        }
+    }
+    Ok(Outputs {
+        files,
+        notes,
+        missing_plots,
+    })
+}
+
+/// The rule for a plot that fails once the results are complete (the same
+/// for `sweep` and `merge`): a warning, a note, and the manifest lists the
+/// plots not drawn (`missing_plots`); the run still succeeds.
+pub fn plot_failed(e: &dyn std::fmt::Display, missing: &[String], notes: &mut Vec<String>) {
+    let what = format!(
+        "plots failed: {e}; the results are complete; not drawn: {} (draw them again with `hexsweep plot DIR`)",
+        missing.join(", ")
+    );
+    eprintln!("warning: {what}");
+    notes.push(what);
+}
+
+/// The Pareto figure: the front over a background of every
+/// `pareto_stride`-th instance (all of them up to `PLOT_ROWS`).
+fn pareto_figure(
+    job: &Job,
+    kept: &Collected,
+    front_points: &[Vec<Value>],
+    front_results: &[InstanceResult],
+) -> Scatter {
+    let (a, b) = job.pareto.expect("a Pareto request");
+    let bg = &kept.background;
+    // the background, then the front rows it lacks; front as positions
+    let mut points = bg.points.clone();
+    let mut results = bg.results.clone();
+    let mut front = Vec::with_capacity(front_points.len());
+    for (k, (&(id, _), p)) in kept.front.iter().zip(front_points).enumerate() {
+        match bg.ids.binary_search(&id) {
+            Ok(pos) => front.push(pos),
+            Err(_) => {
+                front.push(points.len());
+                points.push(p.clone());
+                results.push(front_results[k]);
+            }
+        }
+    }
+    crate::report::pareto::scatter(
+        job.keys(),
+        &points,
+        &results,
+        &front,
+        a,
+        b,
+        kept.pareto_totals.as_ref(),
+    )
+}
+
