@@ -130,7 +130,7 @@ class Config:
         """A copy with overrides: a dict of dotted keys and/or keywords with
         the first dot written as ``_`` (``control_kp=1500`` is
         ``control.kp``). Applied and validated as the CLI's ``--set`` (the
-        same error messages); ``sim_dt="auto"`` selects the step ladder."""
+        same error messages); ``sim_dt="auto"`` refines each instance on its own evidence."""
         items = list((overrides or {}).items()) + [(_dotted(k), v) for k, v in kw.items()]
         sets = [_assignment(k, v) for k, v in items]
         c = Config.__new__(Config)
@@ -143,7 +143,7 @@ class Config:
         return self
 
     def to_dict(self) -> Dict[str, Union[float, str]]:
-        """Every key and its value (``sim.dt`` is ``"auto"`` for the ladder)."""
+        """Every key and its value (``sim.dt`` is ``"auto"`` for per-instance refinement)."""
         return dict(self._native.to_dict())
 
     def __getitem__(self, key: str) -> Union[float, str]:

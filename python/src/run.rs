@@ -134,14 +134,9 @@ pub(crate) fn run_chunked(
             cb.call1((d, total))?;
         }
     }
-    let tally = refine.as_ref().map(|s| {
-        let mut t = hexsweep::sweep::tally::Tally::new(s);
-        for (i, r) in refined.iter().enumerate() {
-            t.add(i, r, &batch.instances[i], &sim, s);
-        }
-        t.finish();
-        t
-    });
+    let tally = refine
+        .as_ref()
+        .map(|s| hexsweep::sweep::tally::Tally::of_rows(&refined, &batch.instances, &sim, s));
     Ok(Outcome {
         results,
         dt: sim.dt,

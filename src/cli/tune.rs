@@ -86,24 +86,15 @@ pub fn cmd_tune(a: TuneArgs) -> Result<()> {
         );
         let start = Instant::now();
         let saved = a.out.as_ref().map(|d| round_dir(d, round));
-        let results = match &saved {
+        let (results, refined) = match &saved {
             Some(dir) => {
                 let s = run::run_job(&job, b.as_ref(), dir, a.force)?;
                 if !a.json {
                     print_summary(&s, dir);
                 }
-                s.results
+                (s.results, s.refined)
             }
-            None => {
-                let report = hexsweep::report::progress::ProgressReport::new(
-                    batch.instance_steps(),
-                    batch.instances.len() as u64,
-                    "tune",
-                );
-                let r = b.run(&batch, &|s| report.advance(s))?;
-                report.finish();
-                r
-            }
+            None => run_round(&job, &batch, b.as_ref())?,
         };
         let wall = start.elapsed().as_secs_f64();
         let ranked = hexsweep::sweep::tune::rank(&results);
@@ -114,6 +105,15 @@ pub fn cmd_tune(a: TuneArgs) -> Result<()> {
         let edge: Vec<(String, String)> = best
             .map(|best| hexsweep::sweep::tune::edge_axes(&job, best.id))
             .unwrap_or_default();
+        // sim.dt = "auto": a best row that is not within rtol is not to be trusted
+        if let Some(ev) = best.and_then(|b| refined.get(b.id)).and_then(|r| r.evidence) {
+            if ev.accuracy != hexsweep::sweep::refine::Accuracy::WithinRtol {
+                eprintln!(
+                    "warning: the best point's row is {} (its indices are not within sim.rtol down to sim.dt_min): compare it with its neighbours before trusting it",
+                    ev.accuracy
+                );
+            }
+        }
         for (k, which) in &edge {
             eprintln!(
                 "warning: the best point lies on the edge of the grid: {k} = {} is its {which} value; the optimum may lie outside (widen the axis{})",
@@ -310,4 +310,33 @@ pub fn reference_point(cfg: &Config) -> InstanceResult {
     p.kf_low = 0.9;
     p.kf_high = 0.9;
     reference::simulate(&p, &cfg.sim)
+}
+
+/// One round of `tune` without a folder: the grid's rows, refined per
+/// instance for `sim.dt = "auto"` as a sweep's are (then with their
+/// evidence), else at the config's step.
+fn run_round(
+    job: &hexsweep::sweep::job::Job,
+    batch: &hexsweep::Batch,
+    b: &dyn hexsweep::Backend,
+) -> Result<(Vec<hexsweep::InstanceResult>, Vec<hexsweep::sweep::refine::Refined>)> {
+    use hexsweep::sweep::refine;
+    let auto = job.cfg.step.auto_dt;
+    let report = hexsweep::report::progress::ProgressReport::new(
+        batch.instance_steps() * if auto { 7 } else { 1 },
+        batch.instances.len() as u64,
+        "tune",
+    );
+    if !auto {
+        let r = b.run(batch, &|s| report.advance(s));
+        report.finish();
+        return Ok((r?, Vec::new()));
+    }
+    let s = refine::RefineSettings::new(&job.cfg.step, b.is_f32());
+    let rows = refine::run(b, batch, &s, &|k| report.advance(k), &|k| report.grow(k));
+    report.finish();
+    let rows = rows?.0;
+    let t = hexsweep::sweep::tally::Tally::of_rows(&rows, &batch.instances, &batch.sim, &s);
+    eprintln!("{}", t.summary_line());
+    Ok((rows.iter().map(|r| r.result).collect(), rows))
 }

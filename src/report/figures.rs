@@ -96,11 +96,7 @@ fn kf_rows(
         let rows = refine::run(backend, &batch, &s, &|k| report.advance(k), &|k| report.grow(k));
         report.finish();
         let rows = rows?.0;
-        let mut t = crate::sweep::tally::Tally::new(&s);
-        for (i, r) in rows.iter().enumerate() {
-            t.add(i, r, &batch.instances[i], &batch.sim, &s);
-        }
-        t.finish();
+        let t = crate::sweep::tally::Tally::of_rows(&rows, &batch.instances, &batch.sim, &s);
         eprintln!("figures: {}", t.summary_line());
         let label = match t.levels.iter().filter(|l| l.reported > 0).map(|l| l.dt).collect::<Vec<_>>()[..] {
             [one] => format!("dt auto {one:e} s"),

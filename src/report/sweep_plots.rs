@@ -256,7 +256,7 @@ fn samples_figure(f: &Figures, name: &str, k: Option<usize>, x: usize, y: usize)
         x_log: ax.log,
         y_log: ay.log,
         points: pts,
-        fallen: rows.results.iter().map(fallen).collect(),
+        fallen: rows.results.iter().map(|r| k.is_some() && fallen(r)).collect(),
         flagged: (0..rows.points.len()).map(|i| rows.flagged(i)).collect(),
     }
 }
@@ -304,7 +304,8 @@ fn heat_figure(
         if let (Some(ix), Some(iy)) = (ix, iy) {
             let c = iy * xs.len() + ix;
             z[c] = f.value(i, k);
-            fell[c] = fallen(&rows.results[i]);
+            // the step map colours fallen rows by their step too
+            fell[c] = k.is_some() && fallen(&rows.results[i]);
             flagged[c] = rows.flagged(i);
         }
     }

@@ -83,6 +83,16 @@ impl Tally {
         }
     }
 
+    /// The tally of a refined batch's rows (`rows[i]` of `instances[i]`).
+    pub fn of_rows(rows: &[Refined], instances: &[Params], sim: &SimSettings, s: &RefineSettings) -> Tally {
+        let mut t = Tally::new(s);
+        for (i, r) in rows.iter().enumerate() {
+            t.add(i, r, &instances[i], sim, s);
+        }
+        t.finish();
+        t
+    }
+
     /// Counts row `id` (parameters `p`, the run's windows in `sim`).
     pub fn add(&mut self, id: usize, r: &Refined, p: &Params, sim: &SimSettings, s: &RefineSettings) {
         let Some(ev) = r.evidence else { return };
@@ -215,7 +225,16 @@ impl Tally {
             ));
         }
         if self.non_convergent > 0 {
-            let by: Vec<&str> = self.non_convergent_by_index.iter().map(|(n, _)| n.as_str()).collect();
+            // the three most frequent indices, with their counts
+            let mut by: Vec<String> = self
+                .non_convergent_by_index
+                .iter()
+                .take(3)
+                .map(|(n, c)| format!("{n} {c}"))
+                .collect();
+            if self.non_convergent_by_index.len() > 3 {
+                by.push("…".into());
+            }
             s.push_str(&format!(", {} non-convergent ({})", self.non_convergent, by.join(", ")));
         }
         s

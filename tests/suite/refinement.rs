@@ -258,3 +258,30 @@ fn figures_and_the_sweep_draw_figs_7_to_10_from_the_same_rows() {
     let b = std::fs::read_to_string(out.join("results.csv")).unwrap();
     assert_eq!(a, b, "figures' rows and the sweep's");
 }
+
+#[test]
+fn a_refined_landscape_maps_its_steps_and_marks_its_doubtful_cells() {
+    // Kf_low 0 collapses the robot (fallen at every step): the step map
+    // colours it by its step, the index maps draw it dark grey
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = write_file(
+        tmp.path(),
+        "land.toml",
+        "[control]\nfoot_threshold = 0.01\n[sim]\ndt = \"auto\"\ndt_min = 2.5e-5\nwarmup_cycles = 0.5\neval_cycles = 0.5\n\
+         [sweep.axes]\n\"control.kf_low\" = [0.0, 0.12, 0.5]\n\"control.kf_high\" = [0.5, 0.9]\n",
+    );
+    let out = tmp.path().join("land");
+    let o = sweep(&cfg, &out, &["--format", "png,svg"], None);
+    assert!(o.status.success(), "{}", stderr_of(&o));
+    let svg = std::fs::read_to_string(out.join("dt.svg")).unwrap();
+    assert!(svg.contains("step dt chosen per instance"), "the step map's label");
+    let text = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    let flagged = text.lines().skip(1).filter(|l| !l.contains(",within_rtol,")).count();
+    let e_av = std::fs::read_to_string(out.join("E_av.svg")).unwrap();
+    if flagged > 0 {
+        assert!(e_av.contains(&format!("not within rtol ({flagged})")), "{flagged} flagged");
+    } else {
+        assert!(!e_av.contains("not within rtol"));
+    }
+    assert!(e_av.contains("fallen (2)"), "the two Kf_low = 0 cells");
+}

@@ -68,7 +68,9 @@ impl Draw for Heatmap {
         let hm = self;
         let is_fallen = |k: usize| hm.fallen.get(k).copied().unwrap_or(false);
         let n_fallen = (0..hm.z.len()).filter(|&k| is_fallen(k)).count();
-        let n_div = hm.z.iter().filter(|v| v.is_none()).count() - n_fallen;
+        let n_div = (0..hm.z.len())
+            .filter(|&k| hm.z[k].is_none() && !is_fallen(k))
+            .count();
         let is_flagged = |k: usize| hm.flagged.get(k).copied().unwrap_or(false);
         let n_flagged = (0..hm.z.len()).filter(|&k| is_flagged(k)).count();
         let mut title = hm.title.clone();

@@ -150,7 +150,9 @@ impl Draw for ColourScatter {
         let cs = self;
         let is_fallen = |k: usize| cs.fallen.get(k).copied().unwrap_or(false);
         let n_fallen = (0..cs.points.len()).filter(|&k| is_fallen(k)).count();
-        let n_div = cs.points.iter().filter(|p| p.2.is_none()).count() - n_fallen;
+        let n_div = (0..cs.points.len())
+            .filter(|&k| cs.points[k].2.is_none() && !is_fallen(k))
+            .count();
         let is_flagged = |k: usize| cs.flagged.get(k).copied().unwrap_or(false);
         let n_flagged = (0..cs.points.len()).filter(|&k| is_flagged(k)).count();
         let mut title = cs.title.clone();

@@ -1,0 +1,35 @@
+"""sim.dt = "auto" in Python: each row its step and accuracy verdict, as
+results.csv's columns, counted in df.attrs["dt_auto"]."""
+
+import numpy as np
+
+import hexsweep
+
+
+def test_auto_dt_gives_each_row_its_step_and_verdict():
+    pts = {"control.kf_low": np.linspace(0.06, 0.9, 6)}
+    cfg = {
+        "sim.dt": "auto",
+        "sim.dt_min": 2.5e-5,
+        "sim.warmup_cycles": 0.25,
+        "sim.eval_cycles": 0.25,
+        "control.foot_threshold": 0.01,
+    }
+    df = hexsweep.run(pts, cfg, backend="cpu", progress=False)
+    attrs = df.attrs if hasattr(df, "attrs") else df["__attrs__"]
+    for c in hexsweep.EVIDENCE_COLUMNS:
+        assert c in df, c
+    acc = [str(a) for a in np.asarray(df["accuracy"])]
+    assert set(acc) <= set(hexsweep.ACCURACIES)
+    # three steps at least (1e-4, 5e-5, 2.5e-5), none below dt_min
+    assert set(np.asarray(df["dt"]).tolist()) <= {2.5e-5}
+    assert attrs["dt"] is None
+    assert attrs["step_check"] is None
+    t = attrs["dt_auto"]
+    assert t["rows"] == 6
+    assert t["within_rtol"] == acc.count("within_rtol")
+    assert t["levels"][0]["dt"] == 1e-4 and t["levels"][0]["ran"] == 6
+    # an estimate where the row is ok and within rtol
+    est = np.asarray(df["err_est"], dtype=float)
+    ok = [i for i, a in enumerate(acc) if a == "within_rtol" and str(np.asarray(df["status"])[i]) == "ok"]
+    assert all(np.isfinite(est[i]) and est[i] <= 0.01 for i in ok)
