@@ -250,6 +250,8 @@ pub struct ParetoStream {
     b: usize,
     ids: Vec<usize>,
     results: Vec<InstanceResult>,
+    /// Each held row's step and evidence (`sim.dt = "auto"`).
+    refined: Vec<Refined>,
     /// How many of the held rows are the front (the rest is the block).
     front: usize,
 }
@@ -263,16 +265,23 @@ impl ParetoStream {
             b,
             ids: Vec::new(),
             results: Vec::new(),
+            refined: Vec::new(),
             front: 0,
         }
     }
 
     pub fn push(&mut self, id: usize, r: InstanceResult) {
-        if r.indices.is_none() {
+        self.push_refined(id, Refined::fixed(r, f64::NAN));
+    }
+
+    /// As `push`, keeping the row's step and evidence.
+    pub fn push_refined(&mut self, id: usize, rr: Refined) {
+        if rr.result.indices.is_none() {
             return;
         }
         self.ids.push(id);
-        self.results.push(r);
+        self.results.push(rr.result);
+        self.refined.push(rr);
         if self.ids.len() - self.front >= PARETO_BLOCK {
             self.reduce();
         }
@@ -284,15 +293,16 @@ impl ParetoStream {
         keep.sort_unstable();
         self.ids = keep.iter().map(|&i| self.ids[i]).collect();
         self.results = keep.iter().map(|&i| self.results[i]).collect();
+        self.refined = keep.iter().map(|&i| self.refined[i]).collect();
         self.front = self.ids.len();
     }
 
-    /// The front's sweep ids and results, sorted as `pareto_front` sorts.
-    pub fn finish(mut self) -> Vec<(usize, InstanceResult)> {
+    /// The front's sweep ids and rows, sorted as `pareto_front` sorts.
+    pub fn finish(mut self) -> Vec<(usize, Refined)> {
         self.reduce();
         pareto_front(&self.results, self.a, self.b)
             .into_iter()
-            .map(|i| (self.ids[i], self.results[i]))
+            .map(|i| (self.ids[i], self.refined[i]))
             .collect()
     }
 }
@@ -319,8 +329,8 @@ pub struct Collected {
     pub diverged: usize,
     pub fallen: usize,
     pub plot: Rows,
-    /// The front (sweep ids and results, in the front's order).
-    pub front: Vec<(usize, InstanceResult)>,
+    /// The front (sweep ids and rows, in the front's order).
+    pub front: Vec<(usize, Refined)>,
     /// About one in `pareto_stride` instances (`in_sample`), for the Pareto
     /// figure.
     pub background: Rows,
@@ -431,7 +441,7 @@ pub fn collect(
             }
         }
         if let Some(p) = pareto.as_mut() {
-            p.push(id, r);
+            p.push_refined(id, rr);
             if in_sample(id, pareto_stride) {
                 c.background.push(id, job.expanded.point(id), &rr);
             }

@@ -65,13 +65,28 @@ pub fn write_outputs(
     if let (Some(_), false) = (job.pareto, shard) {
         let front: Vec<usize> = kept.front.iter().map(|f| f.0).collect();
         let pts: Vec<Vec<Value>> = front.iter().map(|&i| ex.point(i)).collect();
-        let res: Vec<InstanceResult> = kept.front.iter().map(|f| f.1).collect();
+        let res: Vec<InstanceResult> = kept.front.iter().map(|f| f.1.result).collect();
+        // the columns of results.csv, a refined row's evidence included
         write_atomically(&dir.join("pareto.csv"), |w| {
-            crate::store::results::write_results(w, job.keys(), &pts, &res, Some(&front))
-                .map_err(|e| e.to_string())
+            let mut c = csv::Writer::from_writer(w);
+            let header = crate::store::results::results_header_with(job.keys(), job.cfg.step.auto_dt);
+            c.write_record(header).map_err(|e| e.to_string())?;
+            for (k, (id, r)) in kept.front.iter().enumerate() {
+                c.write_record(crate::store::results::refined_row(*id, &pts[k], r))
+                    .map_err(|e| e.to_string())?;
+            }
+            c.flush().map_err(|e| e.to_string())
         })?;
         files.push("pareto.csv".into());
-        let sc = pareto_figure(job, &kept, &pts, &res);
+        let mut sc = pareto_figure(job, &kept, &pts, &res);
+        // the front's rows that are not within rtol, ringed
+        let (a, b) = job.pareto.expect("a Pareto request");
+        sc.flagged = kept
+            .front
+            .iter()
+            .filter(|f| f.1.evidence.is_some_and(|e| e.accuracy != crate::sweep::refine::Accuracy::WithinRtol))
+            .filter_map(|f| f.1.result.indices.map(|ix| (ix.to_array()[a], ix.to_array()[b])))
+            .collect();
         match plot::scatter(&dir.join("pareto.png"), &sc) {
             Ok(()) => files.extend(plot::written("pareto.png")),
             Err(e) => {

@@ -147,6 +147,7 @@ pub fn scatter(
         categories,
         x_log,
         y_log,
+        flagged: Vec::new(),
     }
 }
 

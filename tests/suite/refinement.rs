@@ -76,6 +76,7 @@ fn rows_within_rtol_hold_at_an_eighth_of_their_step() {
     // grouped by step (one batch per step)
     let mut off = 0;
     let mut checked = 0;
+    let mut worst = 0.0f64;
     let mut steps: Vec<f64> = rows.iter().map(|r| r.dt).collect();
     steps.sort_by(|a, b| b.total_cmp(a));
     steps.dedup();
@@ -96,6 +97,7 @@ fn rows_within_rtol_hold_at_an_eighth_of_their_step() {
             assert_eq!(t.status, Status::Ok, "row {i} at dt/8");
             let err = max_rel(&rows[i].result, t);
             let est = rows[i].evidence.unwrap().err_est.unwrap_or(0.0);
+            worst = worst.max(err);
             if err > 2.0 * RTOL {
                 off += 1;
                 eprintln!("row {i} (dt {dt}): true error {err:.4}, estimate {est:.4}");
@@ -108,6 +110,7 @@ fn rows_within_rtol_hold_at_an_eighth_of_their_step() {
             }
         }
     }
+    eprintln!("honesty: {off} of {checked} rows within rtol are off by more than 2·rtol at dt/8; worst true error {worst:.4}");
     assert!(checked > 0);
     assert!(off as f64 <= 0.02 * checked as f64, "{off} of {checked} rows off by more than 2·rtol");
 }

@@ -30,6 +30,9 @@ pub struct Scatter {
     /// Log axes (all values positive).
     pub x_log: bool,
     pub y_log: bool,
+    /// Front points not within `sim.rtol` (ringed in red, counted in the
+    /// legend).
+    pub flagged: Vec<(f64, f64)>,
 }
 
 /// The points of one category of a [`Scatter`] (e.g. `gait.profile =
@@ -295,6 +298,14 @@ impl Draw for Scatter {
                 .legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 20, y)], red.stroke_width(3))
                 });
+            if !sc.flagged.is_empty() {
+                let ring = super::style::FLAGGED.stroke_width(2);
+                chart
+                    .draw_series(sc.flagged.iter().map(move |&p| Circle::new(p, 9, ring)))
+                    .map_err(|e| e.to_string())?
+                    .label(format!("not within rtol ({})", sc.flagged.len()))
+                    .legend(move |(x, y)| Circle::new((x + 10, y), 6, ring));
+            }
             if sc.categories.is_empty() {
                 chart
                     .draw_series(sc.front.iter().map(|&p| Circle::new(p, 4, red.filled())))
