@@ -77,6 +77,7 @@ fn rows_within_rtol_hold_at_an_eighth_of_their_step() {
     let mut off = 0;
     let mut checked = 0;
     let mut worst = 0.0f64;
+    let mut compared = 0;
     let mut steps: Vec<f64> = rows.iter().map(|r| r.dt).collect();
     steps.sort_by(|a, b| b.total_cmp(a));
     steps.dedup();
@@ -102,7 +103,9 @@ fn rows_within_rtol_hold_at_an_eighth_of_their_step() {
                 off += 1;
                 eprintln!("row {i} (dt {dt}): true error {err:.4}, estimate {est:.4}");
             }
+            // where the true error exceeds rtol, the estimate says so
             if err > RTOL {
+                compared += 1;
                 assert!(
                     est >= err / 3.0 && est <= err * 3.0,
                     "row {i}: true error {err} but estimate {est}"
@@ -110,7 +113,7 @@ fn rows_within_rtol_hold_at_an_eighth_of_their_step() {
             }
         }
     }
-    eprintln!("honesty: {off} of {checked} rows within rtol are off by more than 2·rtol at dt/8; worst true error {worst:.4}");
+    eprintln!("honesty: {off} of {checked} rows within rtol are off by more than 2·rtol at dt/8; worst true error {worst:.4}; {compared} true errors above rtol (each estimate within 3x)");
     assert!(checked > 0);
     assert!(off as f64 <= 0.02 * checked as f64, "{off} of {checked} rows off by more than 2·rtol");
 }
