@@ -127,15 +127,17 @@ impl Draw for Heatmap {
                     )
                 }))
                 .map_err(|e| e.to_string())?;
-            // a cross over each cell not within rtol
+            // a cross over each cell not within rtol (thin on dense grids,
+            // so that the colour stays readable)
+            let w = if nx.max(hm.ys.len()) > 40 { 1 } else { 2 };
             let crossed = (0..hm.z.len()).filter(|&k| is_flagged(k));
             chart
                 .draw_series(crossed.flat_map(|k| {
                     let (ix, iy) = (k % nx, k / nx);
                     let (l, r, b, t) = (xe[ix], xe[ix + 1], ye[iy], ye[iy + 1]);
                     [
-                        PathElement::new(vec![(l, b), (r, t)], FLAGGED.stroke_width(2)),
-                        PathElement::new(vec![(l, t), (r, b)], FLAGGED.stroke_width(2)),
+                        PathElement::new(vec![(l, b), (r, t)], FLAGGED.stroke_width(w)),
+                        PathElement::new(vec![(l, t), (r, b)], FLAGGED.stroke_width(w)),
                     ]
                 }))
                 .map_err(|e| e.to_string())?;
