@@ -88,7 +88,7 @@ impl Config {
         }
     }
 
-    /// `sim.dt = "auto"`: the ladder is to choose the step. Until it has,
+    /// `sim.dt = "auto"`: each instance is refined (`sweep::refine`). Meanwhile
     /// `sim.dt` holds `sim.dt_max`, so that the validation sees a real step.
     pub fn set_dt_auto(&mut self) {
         self.step.auto_dt = true;

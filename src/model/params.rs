@@ -100,13 +100,13 @@ pub struct SimSettings {
 /// and trust"): global, never swept.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct StepSettings {
-    /// `sim.dt = "auto"`: the step is chosen by the ladder before a run.
+    /// `sim.dt = "auto"`: each instance refined on its own evidence.
     pub auto_dt: bool,
     /// `sim.rtol`: the relative index error the check accepts.
     pub rtol: f64,
-    /// `sim.dt_max`: the ladder's first (largest) step.
+    /// `sim.dt_max`: the first (largest) step of the refinement.
     pub dt_max: f64,
-    /// `sim.dt_min`: the ladder's last (smallest) step.
+    /// `sim.dt_min`: no step below it is run (the last halving not below).
     pub dt_min: f64,
 }
 

@@ -69,7 +69,8 @@ pub struct Manifest {
     /// The step check (`StepCheck::to_json`, with its `wall_s`), or null.
     #[serde(default)]
     pub step_check: serde_json::Value,
-    /// The `sim.dt = "auto"` ladder, or null (a list per shard after a merge).
+    /// The `sim.dt = "auto"` refinement's tally (`sweep::tally::Tally`,
+    /// summed over the shards after a merge), or null.
     #[serde(default)]
     pub dt_auto: serde_json::Value,
     /// The f32 spot checks, or null (a list per shard after a merge).
