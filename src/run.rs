@@ -21,14 +21,12 @@ use crate::store::source::{ChunkSource, SweepSlice};
 use crate::sweep::refine::{RefineSettings, Refined};
 use crate::sweep::step_check;
 
-use crate::report::progress::ProgressReport;
-use crate::report::outputs::{write_outputs, Outputs};
-use crate::report::sweep_plots::step_label;
 pub use crate::report::outputs::plot_failed;
+use crate::report::outputs::{write_outputs, Outputs};
+use crate::report::progress::ProgressReport;
+use crate::report::sweep_plots::step_label;
+use crate::store::outdir::{check_out_dir, check_shard_parent, holds_results, previous_outputs};
 pub use crate::store::sizing::{chunk_for, default_chunk, memory_use, CHUNK_INSTANCE_STEPS};
-use crate::store::outdir::{
-    check_out_dir, check_shard_parent, holds_results, previous_outputs,
-};
 use crate::sweep::job::{describe_instance, fingerprint, Job};
 
 /// A summary of a finished run.
@@ -122,7 +120,9 @@ pub fn run_job_with(
         None => base.to_path_buf(),
     };
     let dir = dir_buf.as_path();
-    let chunk = opts.chunk.unwrap_or_else(|| chunk_for(job, backend, opts.shard));
+    let chunk = opts
+        .chunk
+        .unwrap_or_else(|| chunk_for(job, backend, opts.shard));
     // refused before anything is created if it cannot fit
     crate::sweep::expand::check_memory(
         &memory_use(job, opts.shard, Some(chunk), opts.keep_results),
@@ -157,7 +157,12 @@ pub fn run_job_with(
     if opts.resume {
         if interrupted.is_none() && holds_results(dir) {
             if dir.join("results.csv").exists() && dir.join("manifest.json").exists() {
-                return Err(crate::store::outdir::check_finished(dir, &fp, opts.shard, job.expanded.len()));
+                return Err(crate::store::outdir::check_finished(
+                    dir,
+                    &fp,
+                    opts.shard,
+                    job.expanded.len(),
+                ));
             }
             // a results.csv without its manifest, or a manifest without its
             // results, and no record: not a state this tool leaves
@@ -480,4 +485,3 @@ pub fn run_job_with(
         refined: kept.all_refined,
     })
 }
-

@@ -3,8 +3,6 @@
 //! and nalgebra; one link instead of fifteen is most of a cold test build.
 //! Run one module with `cargo test --test tests MODULE::`.
 
-#[path = "suite/common/mod.rs"]
-mod common;
 #[path = "suite/animate_cli.rs"]
 mod animate_cli;
 #[path = "suite/architecture.rs"]
@@ -13,6 +11,8 @@ mod architecture;
 mod cli_conventions;
 #[path = "suite/cli_simulate.rs"]
 mod cli_simulate;
+#[path = "suite/common/mod.rs"]
+mod common;
 #[path = "suite/conformance.rs"]
 mod conformance;
 #[path = "suite/cpu_backend.rs"]
@@ -29,10 +29,10 @@ mod integrity_cli;
 mod memory_cli;
 #[path = "suite/nothing_lost.rs"]
 mod nothing_lost;
-#[path = "suite/refinement.rs"]
-mod refinement;
 #[path = "suite/reference_model.rs"]
 mod reference_model;
+#[path = "suite/refinement.rs"]
+mod refinement;
 #[path = "suite/robustness_cli.rs"]
 mod robustness_cli;
 #[path = "suite/step_check.rs"]

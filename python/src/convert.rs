@@ -97,15 +97,26 @@ pub(crate) struct Outcome {
 
 /// The refinement's columns of results.csv (`dt`, `accuracy`, `err_est`,
 /// `err_index`, `nonconv`), for a refined run.
-fn evidence_columns(d: &Bound<'_, PyDict>, rows: &[hexsweep::sweep::refine::Refined]) -> PyResult<()> {
+fn evidence_columns(
+    d: &Bound<'_, PyDict>,
+    rows: &[hexsweep::sweep::refine::Refined],
+) -> PyResult<()> {
     let py = d.py();
     let ev: Vec<_> = rows.iter().map(|r| r.evidence).collect();
-    d.set_item("dt", PyArray1::from_vec(py, rows.iter().map(|r| r.dt).collect()))?;
+    d.set_item(
+        "dt",
+        PyArray1::from_vec(py, rows.iter().map(|r| r.dt).collect()),
+    )?;
     let text = |f: &dyn Fn(&hexsweep::sweep::refine::Evidence) -> String| -> Vec<String> {
-        ev.iter().map(|e| e.as_ref().map(f).unwrap_or_default()).collect()
+        ev.iter()
+            .map(|e| e.as_ref().map(f).unwrap_or_default())
+            .collect()
     };
     d.set_item("accuracy", text(&|e| e.accuracy.as_str().to_string()))?;
-    let est: Vec<f64> = ev.iter().map(|e| e.and_then(|e| e.err_est).unwrap_or(f64::NAN)).collect();
+    let est: Vec<f64> = ev
+        .iter()
+        .map(|e| e.and_then(|e| e.err_est).unwrap_or(f64::NAN))
+        .collect();
     d.set_item("err_est", PyArray1::from_vec(py, est))?;
     d.set_item(
         "err_index",

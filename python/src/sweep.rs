@@ -128,8 +128,15 @@ pub(crate) fn sweep<'py>(
         check: s.step_check.as_ref().map(|c| c.to_json().to_string()),
         wall_s: s.wall_s,
         instance_steps: s.instance_steps,
-        refined: if job.cfg.step.auto_dt { s.refined.clone() } else { Vec::new() },
-        tally: s.tally.as_ref().map(|t| serde_json::to_string(t).unwrap_or_default()),
+        refined: if job.cfg.step.auto_dt {
+            s.refined.clone()
+        } else {
+            Vec::new()
+        },
+        tally: s
+            .tally
+            .as_ref()
+            .map(|t| serde_json::to_string(t).unwrap_or_default()),
     };
     let d = result_dict(py, &b, &o)?;
     d.set_item("__points__", point_columns(py, job.keys(), &points)?)?;

@@ -38,7 +38,10 @@ pub fn bench(
                 "--instances",
                 "instances",
                 n,
-                format!("more than {} instances", hexsweep::sweep::def::MAX_INSTANCES),
+                format!(
+                    "more than {} instances",
+                    hexsweep::sweep::def::MAX_INSTANCES
+                ),
             )
             .into());
         }

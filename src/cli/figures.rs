@@ -73,7 +73,8 @@ pub fn cmd_figures(a: FiguresArgs) -> Result<()> {
     figures::check(&cfg, &opts)?;
     figures::check_out_dir(&a.out, a.force)?;
     let b = select::select(a.backend, &a.engine.options())?;
-    let files = figures::draw_all(&cfg, &opts, b.as_ref(), &a.out)?;
+    let (files, sweep_line) = figures::draw_all(&cfg, &opts, b.as_ref(), &a.out)?;
+    eprintln!("{sweep_line}");
     println!("{}: {}", a.out.display(), files.join(", "));
     Ok(())
 }

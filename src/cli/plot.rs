@@ -18,7 +18,10 @@ pub fn cmd_plot(
         ));
     }
     // the folder read is not being written (a run in progress holds its lock)
-    let same = target.canonicalize().ok().is_some_and(|t| dir.canonicalize().ok() == Some(t));
+    let same = target
+        .canonicalize()
+        .ok()
+        .is_some_and(|t| dir.canonicalize().ok() == Some(t));
     if !same {
         hexsweep::store::lock::check_free(&dir)?;
     }

@@ -95,7 +95,9 @@ pub fn cmd_simulate(a: SimulateArgs) -> Result<()> {
         let s = refine::RefineSettings::new(&cfg.step, b.is_f32());
         let r = refine::refine_one(b.as_ref(), &cfg.params, &cfg.sim, &s)?;
         eprintln!("{}", refine::describe_one(&r, &s));
-        if r.evidence.is_some_and(|e| e.accuracy != refine::Accuracy::WithinRtol) {
+        if r.evidence
+            .is_some_and(|e| e.accuracy != refine::Accuracy::WithinRtol)
+        {
             eprintln!(
                 "warning: not within sim.rtol = {} down to sim.dt_min: the indices below are unreliable",
                 hexsweep::sweep::step_check::percent(s.rtol)
@@ -129,7 +131,13 @@ fn simulate_with_trace(cfg: &Config, path: &Path, every: u64) -> Result<Instance
     if path.as_os_str() == "-" {
         let mut res = None;
         let out = std::io::stdout().lock();
-        trace_into(cfg, std::io::BufWriter::new(out), every, Path::new("standard output"), &mut res)?;
+        trace_into(
+            cfg,
+            std::io::BufWriter::new(out),
+            every,
+            Path::new("standard output"),
+            &mut res,
+        )?;
         return Ok(res.expect("simulated"));
     }
     let mut res = None;

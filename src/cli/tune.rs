@@ -106,7 +106,10 @@ pub fn cmd_tune(a: TuneArgs) -> Result<()> {
             .map(|best| hexsweep::sweep::tune::edge_axes(&job, best.id))
             .unwrap_or_default();
         // sim.dt = "auto": a best row that is not within rtol is not to be trusted
-        if let Some(ev) = best.and_then(|b| refined.get(b.id)).and_then(|r| r.evidence) {
+        if let Some(ev) = best
+            .and_then(|b| refined.get(b.id))
+            .and_then(|r| r.evidence)
+        {
             if ev.accuracy != hexsweep::sweep::refine::Accuracy::WithinRtol {
                 eprintln!(
                     "warning: the best point's row is {} (its indices are not within sim.rtol down to sim.dt_min): compare it with its neighbours before trusting it",
@@ -319,7 +322,10 @@ fn run_round(
     job: &hexsweep::sweep::job::Job,
     batch: &hexsweep::Batch,
     b: &dyn hexsweep::Backend,
-) -> Result<(Vec<hexsweep::InstanceResult>, Vec<hexsweep::sweep::refine::Refined>)> {
+) -> Result<(
+    Vec<hexsweep::InstanceResult>,
+    Vec<hexsweep::sweep::refine::Refined>,
+)> {
     use hexsweep::sweep::refine;
     let auto = job.cfg.step.auto_dt;
     let report = hexsweep::report::progress::ProgressReport::new(

@@ -13,11 +13,11 @@ use crate::backend::batch::{InstanceResult, Status};
 use crate::error::Error;
 use crate::model::params::Value;
 use crate::store::results::scan_refined;
-use crate::sweep::refine::{Accuracy, RefineSettings, Refined};
-use crate::sweep::tally::Tally;
 use crate::sweep::expand::PLOT_ROWS;
 use crate::sweep::job::Job;
 use crate::sweep::plan::{heat_strides, in_sample, ordinal, stride_for, value_key, PlotPlan};
+use crate::sweep::refine::{Accuracy, RefineSettings, Refined};
+use crate::sweep::tally::Tally;
 use crate::sweep::tune::pareto_front;
 
 /// The rows a figure draws, and how they were chosen.

@@ -69,13 +69,14 @@ pub fn kf_sweep(
 }
 
 /// The rows of the Kf_low sweep, refined per instance (or at the fixed
-/// `sweep_dt`), and the step as the subtitles name it.
+/// `sweep_dt`), the step as the subtitles name it, and a line saying what
+/// ran (with the refinement's summary) for the caller to show.
 fn kf_rows(
     cfg: &Config,
     opts: &FigureOptions,
     expanded: &crate::sweep::expand::Expanded,
     backend: &dyn Backend,
-) -> Result<(Vec<crate::sweep::refine::Refined>, String), Error> {
+) -> Result<(Vec<crate::sweep::refine::Refined>, String, String), Error> {
     use crate::sweep::refine::{self, RefineSettings, Refined};
     let batch = expanded.full_batch();
     let n = batch.instances.len();
@@ -86,30 +87,31 @@ fn kf_rows(
     );
     let Some(dt) = opts.sweep_dt else {
         let s = RefineSettings::new(&cfg.step, backend.is_f32());
-        eprintln!(
-            "figures: Kf_low sweep, {n} points refined per instance (dt {:e} … {:e} s, rtol {}) on {}",
-            s.dt_max,
-            s.dt(s.last_level()),
-            s.rtol,
-            backend.describe()
-        );
-        let rows = refine::run(backend, &batch, &s, &|k| report.advance(k), &|k| report.grow(k));
+        let rows = refine::run(backend, &batch, &s, &|k| report.advance(k), &|k| {
+            report.grow(k)
+        });
         report.finish();
         let rows = rows?.0;
         let t = crate::sweep::tally::Tally::of_rows(&rows, &batch.instances, &batch.sim, &s);
-        eprintln!("figures: {}", t.summary_line());
-        let label = match t.levels.iter().filter(|l| l.reported > 0).map(|l| l.dt).collect::<Vec<_>>()[..] {
-            [one] => format!("dt auto {one:e} s"),
-            [a, .., b] => format!("dt auto {a:e} … {b:e} s"),
-            [] => "dt auto".into(),
-        };
-        return Ok((rows, format!("{label}; {}", t.verdict())));
+        let note = format!("{}; {}", t.step_label(), t.verdict());
+        let line = format!(
+            "figures: Kf_low sweep, {n} points on {}: {}",
+            backend.describe(),
+            t.summary_line()
+        );
+        return Ok((rows, note, line));
     };
-    eprintln!("figures: Kf_low sweep, {n} points at dt = {dt} s on {}", backend.describe());
     let results = backend.run(&batch, &|k| report.advance(k));
     report.finish();
-    let rows = results?.into_iter().map(|r| Refined::fixed(r, dt)).collect();
-    Ok((rows, format!("dt = {dt} s")))
+    let rows = results?
+        .into_iter()
+        .map(|r| Refined::fixed(r, dt))
+        .collect();
+    let line = format!(
+        "figures: Kf_low sweep, {n} points at dt = {dt} s on {}",
+        backend.describe()
+    );
+    Ok((rows, format!("dt = {dt} s"), line))
 }
 
 /// Checks the options before anything is created.
@@ -252,13 +254,15 @@ fn describe(p: &Params, sim: &SimSettings) -> String {
     )
 }
 
-/// Draws Figs. 3–14 into `dir` (created if needed); returns the files.
+/// Draws Figs. 3–14 into `dir` (created if needed); returns the files and a
+/// line saying how the Kf_low sweep of Figs. 7–10 ran (with the refinement's
+/// summary), for the caller to show.
 pub fn draw_all(
     cfg: &Config,
     opts: &FigureOptions,
     backend: &dyn Backend,
     dir: &Path,
-) -> Result<Vec<String>, Error> {
+) -> Result<(Vec<String>, String), Error> {
     let expanded = kf_sweep(cfg, opts)?;
     std::fs::create_dir_all(dir).map_err(|e| Error::Io {
         path: dir.display().to_string(),
@@ -327,7 +331,7 @@ pub fn draw_all(
 
     // Figs. 7-10: the Kf_low sweep, refined per instance as the main job
     let points = expanded.points.all();
-    let (rows, dt_note) = kf_rows(cfg, opts, &expanded, backend)?;
+    let (rows, dt_note, summary) = kf_rows(cfg, opts, &expanded, backend)?;
     let results: Vec<_> = rows.iter().map(|r| r.result).collect();
     crate::store::outdir::write_atomically(&dir.join("fig07-10.csv"), |w| {
         let mut c = csv::Writer::from_writer(w);
@@ -477,7 +481,7 @@ pub fn draw_all(
         )?;
         files.extend(plot::written(&f));
     }
-    Ok(files)
+    Ok((files, summary))
 }
 
 #[cfg(test)]

@@ -6,9 +6,9 @@
 pub mod animate;
 pub mod collect;
 pub mod figures;
+pub mod outputs;
 pub mod pareto;
 pub mod plot;
 pub mod progress;
-pub mod outputs;
 pub mod sweep_plots;
 pub mod trace;

@@ -69,7 +69,8 @@ pub fn write_outputs(
         // the columns of results.csv, a refined row's evidence included
         write_atomically(&dir.join("pareto.csv"), |w| {
             let mut c = csv::Writer::from_writer(w);
-            let header = crate::store::results::results_header_with(job.keys(), job.cfg.step.auto_dt);
+            let header =
+                crate::store::results::results_header_with(job.keys(), job.cfg.step.auto_dt);
             c.write_record(header).map_err(|e| e.to_string())?;
             for (k, (id, r)) in kept.front.iter().enumerate() {
                 c.write_record(crate::store::results::refined_row(*id, &pts[k], r))
@@ -84,8 +85,15 @@ pub fn write_outputs(
         sc.flagged = kept
             .front
             .iter()
-            .filter(|f| f.1.evidence.is_some_and(|e| e.accuracy != crate::sweep::refine::Accuracy::WithinRtol))
-            .filter_map(|f| f.1.result.indices.map(|ix| (ix.to_array()[a], ix.to_array()[b])))
+            .filter(|f| {
+                f.1.evidence
+                    .is_some_and(|e| e.accuracy != crate::sweep::refine::Accuracy::WithinRtol)
+            })
+            .filter_map(|f| {
+                f.1.result
+                    .indices
+                    .map(|ix| (ix.to_array()[a], ix.to_array()[b]))
+            })
             .collect();
         match plot::scatter(&dir.join("pareto.png"), &sc) {
             Ok(()) => files.extend(plot::written("pareto.png")),
@@ -149,4 +157,3 @@ fn pareto_figure(
         kept.pareto_totals.as_ref(),
     )
 }
-

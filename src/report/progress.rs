@@ -53,15 +53,18 @@ impl ProgressReport {
     }
 
     fn instances_done(&self, steps: u64) -> u64 {
-        ((steps as u128 * self.instances as u128) / self.total() as u128).min(self.instances as u128)
-            as u64
+        ((steps as u128 * self.instances as u128) / self.total() as u128)
+            .min(self.instances as u128) as u64
     }
 
     /// Records `steps` more instance-steps to be done (a refinement level
     /// starting): the total grows once the announced work passes it.
     pub fn grow(&self, steps: u64) {
         let announced = self.announced.fetch_add(steps, Ordering::Relaxed) + steps;
-        let total = self.total.fetch_max(announced, Ordering::Relaxed).max(announced);
+        let total = self
+            .total
+            .fetch_max(announced, Ordering::Relaxed)
+            .max(announced);
         if let Some(b) = &self.bar {
             b.set_length(total);
         }

@@ -46,8 +46,7 @@ fn fixed_note(job: &Job, fixed: &[(usize, Value)], dt: &str) -> Option<String> {
     }
     parts.push(format!(
         "{dt}, {} + {} cycles",
-        job.cfg.sim.warmup_cycles,
-        job.cfg.sim.eval_cycles
+        job.cfg.sim.warmup_cycles, job.cfg.sim.eval_cycles
     ));
     Some(parts.join("; "))
 }
@@ -89,8 +88,11 @@ impl Figures<'_> {
 
     /// The figures to draw: each index, and `dt` for a refined sweep.
     fn quantities(&self) -> Vec<(String, Option<usize>)> {
-        let mut q: Vec<(String, Option<usize>)> =
-            INDEX_NAMES.iter().enumerate().map(|(k, n)| (n.to_string(), Some(k))).collect();
+        let mut q: Vec<(String, Option<usize>)> = INDEX_NAMES
+            .iter()
+            .enumerate()
+            .map(|(k, n)| (n.to_string(), Some(k)))
+            .collect();
         if self.rows.dt.iter().any(|d| d.is_finite()) {
             q.push(("dt".into(), None));
         }
@@ -141,9 +143,16 @@ pub fn draw_plots(
                 series,
                 fixed,
                 scattered,
-            } => plot::line_figure(&path, &line_figure(&f, &name, k, *x, *series, fixed, *scattered))?,
-            PlotPlan::Samples { x, y } => plot::colour_scatter(&path, &samples_figure(&f, &name, k, *x, *y))?,
-            PlotPlan::Heat { x, y, fixed } => plot::heatmap(&path, &heat_figure(&f, &name, k, *x, *y, fixed))?,
+            } => plot::line_figure(
+                &path,
+                &line_figure(&f, &name, k, *x, *series, fixed, *scattered),
+            )?,
+            PlotPlan::Samples { x, y } => {
+                plot::colour_scatter(&path, &samples_figure(&f, &name, k, *x, *y))?
+            }
+            PlotPlan::Heat { x, y, fixed } => {
+                plot::heatmap(&path, &heat_figure(&f, &name, k, *x, *y, fixed))?
+            }
         }
         files.extend(plot::written(&file));
     }
@@ -167,7 +176,8 @@ fn line_figure(
         Some(s) => job.axes[s].values.iter().cloned().map(Some).collect(),
         None => vec![None],
     };
-    let (mut curves, mut diverged, mut fell, mut flagged) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let (mut curves, mut diverged, mut fell, mut flagged) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for sv in &series_values {
         let mut pts: Vec<(f64, Option<f64>)> = Vec::new();
         for (i, p) in rows.points.iter().enumerate() {
@@ -206,14 +216,23 @@ fn line_figure(
     let sym = label.split(" (").next().unwrap_or(name).to_string();
     let x_sym = plot::key_label(&ax.key);
     let y_log = k.is_none()
-        || plot::wants_log(curves.iter().flat_map(|c: &Curve| c.points.iter().filter_map(|p| p.1)), 30.0);
+        || plot::wants_log(
+            curves
+                .iter()
+                .flat_map(|c: &Curve| c.points.iter().filter_map(|p| p.1)),
+            30.0,
+        );
     LineFigure {
         title: format!("{sym} vs {}", x_sym.split(" (").next().unwrap_or(&ax.key)),
         subtitle: f.note(fixed_note(job, fixed, f.dt)),
         x_label: x_sym,
         x_log: ax.log,
         panels: vec![Panel {
-            y_label: if y_log { format!("{label} — log scale") } else { label },
+            y_label: if y_log {
+                format!("{label} — log scale")
+            } else {
+                label
+            },
             curves,
             diverged_x: diverged,
             fallen_x: fell,
@@ -225,7 +244,13 @@ fn line_figure(
 }
 
 /// One colour scatter of scattered samples over axes `x` and `y`.
-fn samples_figure(f: &Figures, name: &str, k: Option<usize>, x: usize, y: usize) -> plot::ColourScatter {
+fn samples_figure(
+    f: &Figures,
+    name: &str,
+    k: Option<usize>,
+    x: usize,
+    y: usize,
+) -> plot::ColourScatter {
     let (job, rows) = (f.job, f.rows);
     let (ax, ay) = (&job.axes[x], &job.axes[y]);
     let pts = (0..rows.points.len())
@@ -245,7 +270,11 @@ fn samples_figure(f: &Figures, name: &str, k: Option<usize>, x: usize, y: usize)
     plot::ColourScatter {
         title: format!(
             "{} over {} × {} ({count} samples)",
-            if k.is_some() { index_symbol(name) } else { "dt".into() },
+            if k.is_some() {
+                index_symbol(name)
+            } else {
+                "dt".into()
+            },
             xl.split(" (").next().unwrap_or(&ax.key),
             yl.split(" (").next().unwrap_or(&ay.key),
         ),
@@ -256,7 +285,11 @@ fn samples_figure(f: &Figures, name: &str, k: Option<usize>, x: usize, y: usize)
         x_log: ax.log,
         y_log: ay.log,
         points: pts,
-        fallen: rows.results.iter().map(|r| k.is_some() && fallen(r)).collect(),
+        fallen: rows
+            .results
+            .iter()
+            .map(|r| k.is_some() && fallen(r))
+            .collect(),
         flagged: (0..rows.points.len()).map(|i| rows.flagged(i)).collect(),
     }
 }
@@ -287,14 +320,20 @@ fn heat_figure(
     let (job, rows) = (f.job, f.rows);
     let (ax, ay) = (&job.axes[x], &job.axes[y]);
     let shown = |a: usize| -> Vec<Value> {
-        job.axes[a].values.iter().step_by(rows.stride(a)).cloned().collect()
+        job.axes[a]
+            .values
+            .iter()
+            .step_by(rows.stride(a))
+            .cloned()
+            .collect()
     };
     let (vx, vy) = (shown(x), shown(y));
     let xs: Vec<f64> = vx.iter().map(Value::as_f64).collect();
     let ys: Vec<f64> = vy.iter().map(Value::as_f64).collect();
     let (xi, yi) = (value_index(&vx), value_index(&vy));
     let cells = xs.len() * ys.len();
-    let (mut z, mut fell, mut flagged) = (vec![None; cells], vec![false; cells], vec![false; cells]);
+    let (mut z, mut fell, mut flagged) =
+        (vec![None; cells], vec![false; cells], vec![false; cells]);
     for (i, p) in rows.points.iter().enumerate() {
         if !matches_fixed(p, fixed) {
             continue;
@@ -381,7 +420,15 @@ fn finished_rows(
     dir: &Path,
     map: Option<String>,
     fix: Vec<String>,
-) -> Result<(Job, crate::report::collect::Collected, String, Option<String>), Error> {
+) -> Result<
+    (
+        Job,
+        crate::report::collect::Collected,
+        String,
+        Option<String>,
+    ),
+    Error,
+> {
     let (job, m) = load_finished(dir, map, fix)?;
     let auto = job.cfg.step.auto_dt;
     let kept = collect(
@@ -431,14 +478,7 @@ pub fn replot_into(
 /// refinement reported (`dt auto 1e-4 … 1.5625e-6 s`).
 pub fn step_label(job: &Job, tally: Option<&crate::sweep::tally::Tally>) -> String {
     match tally {
-        Some(t) => {
-            let at: Vec<f64> = t.levels.iter().filter(|l| l.reported > 0).map(|l| l.dt).collect();
-            match at.as_slice() {
-                [] => "dt auto".into(),
-                [one] => format!("dt auto {one:e} s"),
-                [a, .., b] => format!("dt auto {a:e} … {b:e} s"),
-            }
-        }
+        Some(t) => t.step_label(),
         None => format!("dt = {} s", job.cfg.sim.dt),
     }
 }

@@ -154,7 +154,9 @@ where
 
 /// Writes `bytes` to `path` atomically (as `write_with`).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
-    write_with(path, |w, tmp| w.write_all(bytes).map_err(|e| Error::io(tmp, e)))
+    write_with(path, |w, tmp| {
+        w.write_all(bytes).map_err(|e| Error::io(tmp, e))
+    })
 }
 
 #[cfg(test)]

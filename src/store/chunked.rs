@@ -34,12 +34,12 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
+pub use crate::backend::batch::engine_identity;
 use crate::backend::batch::{Backend, Progress};
 use crate::error::{Error, IntegrityError, SimError};
 use crate::model::params::StepSettings;
-use crate::sweep::refine::{LevelRun, Refined};
-pub use crate::backend::batch::engine_identity;
 pub use crate::store::fault::{fault, FAULT_VAR};
+use crate::sweep::refine::{LevelRun, Refined};
 
 pub use crate::store::source::ChunkSource;
 

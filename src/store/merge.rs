@@ -145,12 +145,13 @@ pub fn merge(dir: &Path, allow_mixed: bool) -> Result<Merged, Error> {
     let mut manifests = Vec::new();
     for (shard, path) in &found {
         let name = shard.dir_name();
-        let mtext = crate::store::manifest::read_limited(&path.join("manifest.json")).map_err(|_| {
-            fail(
-                dir,
-                format!("{name} is incomplete (no manifest.json): run it again with --resume"),
-            )
-        })?;
+        let mtext =
+            crate::store::manifest::read_limited(&path.join("manifest.json")).map_err(|_| {
+                fail(
+                    dir,
+                    format!("{name} is incomplete (no manifest.json): run it again with --resume"),
+                )
+            })?;
         let m =
             Manifest::parse(&mtext).map_err(|e| fail(dir, format!("{name}/manifest.json: {e}")))?;
         let hash = m.config_hash.clone();
@@ -253,7 +254,10 @@ pub fn merge(dir: &Path, allow_mixed: bool) -> Result<Merged, Error> {
         // every row is read and checked: from here a results.csv without
         // manifest is this merge's, to run again (an earlier merge's
         // manifest no longer describes what is renamed into place)
-        crate::store::chunked::write_atomic(&dir.join(MERGE_MARK), std::process::id().to_string().as_bytes())?;
+        crate::store::chunked::write_atomic(
+            &dir.join(MERGE_MARK),
+            std::process::id().to_string().as_bytes(),
+        )?;
         let _ = std::fs::remove_file(dir.join("manifest.json"));
         Ok(())
     });
@@ -385,7 +389,10 @@ fn merged_manifest(manifests: &[Manifest], found: &[(Shard, PathBuf)], total: us
         .iter()
         .map(|m| serde_json::from_value(m.dt_auto.clone()).ok())
         .collect();
-    m.dt_auto = match tallies.as_deref().and_then(crate::sweep::tally::Tally::merged) {
+    m.dt_auto = match tallies
+        .as_deref()
+        .and_then(crate::sweep::tally::Tally::merged)
+    {
         Some(t) => serde_json::to_value(t).unwrap_or_default(),
         None => manifests
             .iter()

@@ -210,9 +210,10 @@ impl Columns {
         })?;
         let err_est = match at(est) {
             "" => None,
-            v => Some(v.parse().map_err(|_| {
-                bad(file, &format!("id {id} err_est"), v, "expected a number")
-            })?),
+            v => Some(
+                v.parse()
+                    .map_err(|_| bad(file, &format!("id {id} err_est"), v, "expected a number"))?,
+            ),
         };
         let index_of = |name: &str| -> Result<u8, Error> {
             INDEX_NAMES

@@ -61,4 +61,3 @@ pub fn default_chunk(steps: u64, n: usize) -> usize {
         crate::sweep::expand::MAX_CHUNK as u64,
     ) as usize
 }
-

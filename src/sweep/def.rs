@@ -142,7 +142,9 @@ pub fn first_collision(start: f64, stop: f64, steps: usize, scale: Scale) -> Opt
     // collide: only a range that fine is scanned
     let n = (steps - 1) as f64;
     let apart = match scale {
-        Scale::Linear => (stop - start).abs() / n / start.abs().max(stop.abs()).max(f64::MIN_POSITIVE),
+        Scale::Linear => {
+            (stop - start).abs() / n / start.abs().max(stop.abs()).max(f64::MIN_POSITIVE)
+        }
         Scale::Log => ((stop.ln() - start.ln()).abs() / n).exp_m1(),
     };
     if apart > 1e-10 {

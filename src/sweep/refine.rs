@@ -280,7 +280,10 @@ pub fn run(
             dt,
             ..batch.sim.clone()
         };
-        let sub = Batch::new(sim, ids.iter().map(|&i| batch.instances[i].clone()).collect());
+        let sub = Batch::new(
+            sim,
+            ids.iter().map(|&i| batch.instances[i].clone()).collect(),
+        );
         let steps = sub.instance_steps();
         grow(steps);
         let t = std::time::Instant::now();

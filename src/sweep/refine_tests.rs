@@ -87,7 +87,10 @@ fn fewer_than_three_steps_at_dt_min_are_unconverged() {
     let s = settings();
     let h = [ok(1.0, 0, 1.0), ok(1.0, 0, 1.0)];
     assert_eq!(decide(&h, false, &s), None);
-    assert_eq!(decide(&h, true, &s).unwrap().accuracy, Accuracy::Unconverged);
+    assert_eq!(
+        decide(&h, true, &s).unwrap().accuracy,
+        Accuracy::Unconverged
+    );
 }
 
 #[test]
@@ -115,7 +118,14 @@ fn a_refined_batch_gives_each_instance_the_rows_it_gets_alone() {
         rtol: 0.01,
         noise_floor: 0.001,
     };
-    let (all, levels) = run(&b, &Batch::new(sim.clone(), ps.clone()), &s, &|_| {}, &|_| {}).unwrap();
+    let (all, levels) = run(
+        &b,
+        &Batch::new(sim.clone(), ps.clone()),
+        &s,
+        &|_| {},
+        &|_| {},
+    )
+    .unwrap();
     assert_eq!(all.len(), 5);
     assert!(!levels.is_empty());
     for (i, p) in ps.iter().enumerate() {

@@ -202,20 +202,6 @@ impl StepCheck {
         rtol: f64,
         noise_floor: f64,
     ) -> StepCheck {
-        Self::evaluate_known(dt, ids, runs, rtol, noise_floor, &[])
-    }
-
-    /// As `evaluate`, with pairs already found non-convergent at larger
-    /// steps (the ladder's evidence) reported non-convergent here too: a
-    /// spike that comes and goes with Δt can look convergent in one triple.
-    pub fn evaluate_known(
-        dt: f64,
-        ids: &[usize],
-        runs: [&[InstanceResult]; 3],
-        rtol: f64,
-        noise_floor: f64,
-        known: &[NonConvergent],
-    ) -> StepCheck {
         let n = ids.len();
         assert!(
             runs.iter().all(|r| r.len() == n),
@@ -237,10 +223,7 @@ impl StepCheck {
             };
             let (a, b, c) = (a.to_array(), b.to_array(), c.to_array());
             for k in 0..INDEX_NAMES.len() {
-                let seen = known
-                    .iter()
-                    .any(|p| p.id == id && p.index == INDEX_NAMES[k]);
-                match estimate(a[k], b[k], c[k], noise_floor).filter(|_| !seen) {
+                match estimate(a[k], b[k], c[k], noise_floor) {
                     Some(e) => per_index[k][j] = Some(e),
                     None => non_convergent.push(NonConvergent {
                         id,
@@ -291,8 +274,8 @@ impl StepCheck {
         }
     }
 
-    /// What the ladder of `"auto"` accepts: convergent estimates within
-    /// rtol and no status change (non-convergent pairs are not its concern).
+    /// Whether the step passes: convergent estimates within rtol and no
+    /// status change (non-convergent pairs are reported apart).
     pub fn accepts_step(&self) -> bool {
         self.status_changes == 0 && self.worst.as_ref().is_none_or(|w| w.estimate <= self.rtol)
     }
@@ -495,29 +478,10 @@ impl<'a> SampleRuns<'a> {
         rtol: f64,
         floor: f64,
     ) -> Result<StepCheck, SimError> {
-        self.check_known(dt, ids, rtol, floor, &[])
-    }
-
-    /// The step check at `dt`, with pairs known to be non-convergent.
-    pub fn check_known(
-        &mut self,
-        dt: f64,
-        ids: &[usize],
-        rtol: f64,
-        floor: f64,
-        known: &[NonConvergent],
-    ) -> Result<StepCheck, SimError> {
         let a = self.at(dt)?.to_vec();
         let b = self.at(dt / 2.0)?.to_vec();
         let c = self.at(dt / 4.0)?.to_vec();
-        Ok(StepCheck::evaluate_known(
-            dt,
-            ids,
-            [&a, &b, &c],
-            rtol,
-            floor,
-            known,
-        ))
+        Ok(StepCheck::evaluate(dt, ids, [&a, &b, &c], rtol, floor))
     }
 }
 

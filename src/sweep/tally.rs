@@ -84,7 +84,12 @@ impl Tally {
     }
 
     /// The tally of a refined batch's rows (`rows[i]` of `instances[i]`).
-    pub fn of_rows(rows: &[Refined], instances: &[Params], sim: &SimSettings, s: &RefineSettings) -> Tally {
+    pub fn of_rows(
+        rows: &[Refined],
+        instances: &[Params],
+        sim: &SimSettings,
+        s: &RefineSettings,
+    ) -> Tally {
         let mut t = Tally::new(s);
         for (i, r) in rows.iter().enumerate() {
             t.add(i, r, &instances[i], sim, s);
@@ -94,7 +99,14 @@ impl Tally {
     }
 
     /// Counts row `id` (parameters `p`, the run's windows in `sim`).
-    pub fn add(&mut self, id: usize, r: &Refined, p: &Params, sim: &SimSettings, s: &RefineSettings) {
+    pub fn add(
+        &mut self,
+        id: usize,
+        r: &Refined,
+        p: &Params,
+        sim: &SimSettings,
+        s: &RefineSettings,
+    ) {
         let Some(ev) = r.evidence else { return };
         self.rows += 1;
         match ev.accuracy {
@@ -110,13 +122,24 @@ impl Tally {
             self.levels[last].within_rtol += u64::from(ev.accuracy == Accuracy::WithinRtol);
             for l in &mut self.levels[first.min(last)..=last] {
                 l.ran += 1;
-                let steps = Windows::new(p, &SimSettings { dt: l.dt, ..sim.clone() }).total();
+                let steps = Windows::new(
+                    p,
+                    &SimSettings {
+                        dt: l.dt,
+                        ..sim.clone()
+                    },
+                )
+                .total();
                 l.instance_steps += steps;
                 self.instance_steps += steps;
             }
         }
         for k in ev.non_convergent_names() {
-            match self.non_convergent_by_index.iter_mut().find(|(n, _)| n == k) {
+            match self
+                .non_convergent_by_index
+                .iter_mut()
+                .find(|(n, _)| n == k)
+            {
                 Some(e) => e.1 += 1,
                 None => self.non_convergent_by_index.push((k.to_string(), 1)),
             }
@@ -189,19 +212,35 @@ impl Tally {
             }
         }
         t.levels.sort_by(|a, b| b.dt.total_cmp(&a.dt));
-        t.worst.sort_by(|a, b| b.estimate.total_cmp(&a.estimate).then(a.id.cmp(&b.id)));
+        t.worst
+            .sort_by(|a, b| b.estimate.total_cmp(&a.estimate).then(a.id.cmp(&b.id)));
         t.worst.truncate(WORST_KEPT);
         t.finish();
         Some(t)
     }
 
-    /// The range of steps of the rows within rtol, e.g. `dt 1e-4 … 2.5e-5`.
-    fn within_range(&self) -> Option<String> {
-        let at: Vec<f64> = self.levels.iter().filter(|l| l.within_rtol > 0).map(|l| l.dt).collect();
+    /// The steps of the levels that `keep`, largest to smallest, e.g.
+    /// `2.5e-5 … 1.5625e-6` (None when none does).
+    fn steps_text(&self, keep: fn(&LevelTally) -> bool) -> Option<String> {
+        let at: Vec<f64> = self
+            .levels
+            .iter()
+            .filter(|l| keep(l))
+            .map(|l| l.dt)
+            .collect();
         match at.as_slice() {
             [] => None,
-            [one] => Some(format!("dt {one:e}")),
-            [a, .., b] => Some(format!("dt {a:e} … {b:e}")),
+            [one] => Some(format!("{one:e}")),
+            [a, .., b] => Some(format!("{a:e} … {b:e}")),
+        }
+    }
+
+    /// The step figures name: `dt auto 2.5e-5 … 1.5625e-6 s` (the steps
+    /// rows were reported at).
+    pub fn step_label(&self) -> String {
+        match self.steps_text(|l| l.reported > 0) {
+            Some(r) => format!("dt auto {r} s"),
+            None => "dt auto".into(),
         }
     }
 
@@ -214,8 +253,8 @@ impl Tally {
             self.rows,
             percent(self.rtol)
         );
-        if let Some(r) = self.within_range() {
-            s.push_str(&format!(" ({r})"));
+        if let Some(r) = self.steps_text(|l| l.within_rtol > 0) {
+            s.push_str(&format!(" (dt {r})"));
         }
         if self.unconverged > 0 {
             s.push_str(&format!(
@@ -235,7 +274,11 @@ impl Tally {
             if self.non_convergent_by_index.len() > 3 {
                 by.push("…".into());
             }
-            s.push_str(&format!(", {} non-convergent ({})", self.non_convergent, by.join(", ")));
+            s.push_str(&format!(
+                ", {} non-convergent ({})",
+                self.non_convergent,
+                by.join(", ")
+            ));
         }
         s
     }

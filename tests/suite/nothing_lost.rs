@@ -50,7 +50,16 @@ fn sweep_env(
     env: &[(&str, &str)],
 ) -> std::process::Output {
     let o = s(out);
-    let mut a = vec!["sweep", cfg, "--out", &o, "--backend", backend, "--chunk", "2"];
+    let mut a = vec![
+        "sweep",
+        cfg,
+        "--out",
+        &o,
+        "--backend",
+        backend,
+        "--chunk",
+        "2",
+    ];
     a.extend(extra);
     run(&a, env)
 }
@@ -72,7 +81,10 @@ fn snapshot(dir: &Path) -> Vec<(String, Vec<u8>)> {
 }
 
 fn mkfifo(p: &Path) {
-    let st = std::process::Command::new("mkfifo").arg(p).status().unwrap();
+    let st = std::process::Command::new("mkfifo")
+        .arg(p)
+        .status()
+        .unwrap();
     assert!(st.success());
 }
 
@@ -89,7 +101,13 @@ fn item2_an_unreadable_progress_record_is_refused_and_nothing_is_deleted() {
     let cfg = write(tmp.path(), "a.toml", FAST);
     let other = write(tmp.path(), "b.toml", OTHER);
     let out = tmp.path().join("out");
-    let o = sweep_env(&cfg, &out, "reference", &[], &[("HEXSWEEP_FAULT", "chunk-durable:2")]);
+    let o = sweep_env(
+        &cfg,
+        &out,
+        "reference",
+        &[],
+        &[("HEXSWEEP_FAULT", "chunk-durable:2")],
+    );
     assert!(!o.status.success() && stderr(&o).contains("HEXSWEEP_FAULT"));
     let record = std::fs::read_to_string(out.join("progress.json")).unwrap();
     let no_field = {
@@ -158,7 +176,11 @@ fn item3_merge_checks_engines_versions_and_checksums_as_resume_does() {
     std::fs::write(&r1, rows.replacen(",ok,", ",fallen,", 1)).unwrap();
     let o = run(&["merge", &s(&sh)], &[]);
     assert_eq!(code(&o), Some(3), "{}", stderr(&o));
-    assert!(stderr(&o).contains("results.csv") && stderr(&o).contains("checksum"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("results.csv") && stderr(&o).contains("checksum"),
+        "{}",
+        stderr(&o)
+    );
     assert!(!sh.join("results.csv").exists() && !sh.join("manifest.json").exists());
     std::fs::write(&r1, &rows).unwrap();
     ok(&run(&["merge", &s(&sh)], &[]));
@@ -178,7 +200,16 @@ fn item3_merge_checks_engines_versions_and_checksums_as_resume_does() {
     let gif = tmp.path().join("x.png");
     for args in [
         vec!["plot".to_string(), s(&one)],
-        vec!["animate".into(), s(&one), "--id".into(), "0".into(), "--frames".into(), "0.1".into(), "--out".into(), s(&gif)],
+        vec![
+            "animate".into(),
+            s(&one),
+            "--id".into(),
+            "0".into(),
+            "--frames".into(),
+            "0.1".into(),
+            "--out".into(),
+            s(&gif),
+        ],
     ] {
         let a: Vec<&str> = args.iter().map(String::as_str).collect();
         let o = run(&a, &[]);
@@ -193,7 +224,10 @@ fn item3_merge_checks_engines_versions_and_checksums_as_resume_does() {
 
 fn sha256_hex(b: &[u8]) -> String {
     use sha2::Digest;
-    sha2::Sha256::digest(b).iter().map(|x| format!("{x:02x}")).collect()
+    sha2::Sha256::digest(b)
+        .iter()
+        .map(|x| format!("{x:02x}"))
+        .collect()
 }
 
 // 4 ---------------------------------------------------------------------
@@ -201,16 +235,35 @@ fn sha256_hex(b: &[u8]) -> String {
 #[test]
 fn item4_a_finished_points_sweep_is_self_contained() {
     let tmp = tempfile::tempdir().unwrap();
-    let cfg = write(tmp.path(), "p.toml", "[sim]\ndt = 1e-4\nwarmup_cycles = 0.5\neval_cycles = 0.5\n");
-    write(tmp.path(), "pts.csv", "control.kf_low\n0.0\n0.3\n0.6\n0.9\n");
+    let cfg = write(
+        tmp.path(),
+        "p.toml",
+        "[sim]\ndt = 1e-4\nwarmup_cycles = 0.5\neval_cycles = 0.5\n",
+    );
+    write(
+        tmp.path(),
+        "pts.csv",
+        "control.kf_low\n0.0\n0.3\n0.6\n0.9\n",
+    );
     let elsewhere = tmp.path().join("elsewhere");
     std::fs::create_dir(&elsewhere).unwrap();
-    let in_tmp = |args: &[&str], cwd: &Path| {
-        hexsweep().args(args).current_dir(cwd).output().unwrap()
-    };
+    let in_tmp =
+        |args: &[&str], cwd: &Path| hexsweep().args(args).current_dir(cwd).output().unwrap();
     // the points path is recorded relative to the run's folder
     ok(&in_tmp(
-        &["sweep", &cfg, "--points", "pts.csv", "--out", "d", "--backend", "reference", "--no-step-check", "--format", "svg"],
+        &[
+            "sweep",
+            &cfg,
+            "--points",
+            "pts.csv",
+            "--out",
+            "d",
+            "--backend",
+            "reference",
+            "--no-step-check",
+            "--format",
+            "svg",
+        ],
         tmp.path(),
     ));
     let d = tmp.path().join("d");
@@ -221,7 +274,18 @@ fn item4_a_finished_points_sweep_is_self_contained() {
     };
     let still = |out: &Path, cwd: &Path| {
         let o = in_tmp(
-            &["animate", &s(&d), "--id", "0", "--frames", "0.2", "--format", "svg", "--out", &s(out)],
+            &[
+                "animate",
+                &s(&d),
+                "--id",
+                "0",
+                "--frames",
+                "0.2",
+                "--format",
+                "svg",
+                "--out",
+                &s(out),
+            ],
             cwd,
         );
         ok(&o);
@@ -230,7 +294,11 @@ fn item4_a_finished_points_sweep_is_self_contained() {
     let before = draw(&s(&tmp.path().join("p1")), tmp.path());
     let still_before = still(&tmp.path().join("s1.png"), tmp.path());
     // the points file reversed, then gone; plots drawn from elsewhere
-    write(tmp.path(), "pts.csv", "control.kf_low\n0.9\n0.6\n0.3\n0.0\n");
+    write(
+        tmp.path(),
+        "pts.csv",
+        "control.kf_low\n0.9\n0.6\n0.3\n0.0\n",
+    );
     assert_eq!(draw(&s(&tmp.path().join("p2")), &elsewhere), before);
     assert_eq!(still(&tmp.path().join("s2.png"), &elsewhere), still_before);
     std::fs::remove_file(tmp.path().join("pts.csv")).unwrap();
@@ -239,12 +307,18 @@ fn item4_a_finished_points_sweep_is_self_contained() {
     let r = d.join("results.csv");
     let text = std::fs::read_to_string(&r).unwrap();
     std::fs::write(&r, text.replacen("\n0,0,", "\n0,0.05,", 1)).unwrap();
-    let o = in_tmp(&["plot", &s(&d), "--out", &s(&tmp.path().join("p4"))], &elsewhere);
+    let o = in_tmp(
+        &["plot", &s(&d), "--out", &s(&tmp.path().join("p4"))],
+        &elsewhere,
+    );
     assert_eq!(code(&o), Some(3), "{}", stderr(&o));
     let mut m = manifest(&d);
     m.as_object_mut().unwrap().remove("results_sha256");
     std::fs::write(d.join("manifest.json"), m.to_string()).unwrap();
-    let o = in_tmp(&["plot", &s(&d), "--out", &s(&tmp.path().join("p5"))], &elsewhere);
+    let o = in_tmp(
+        &["plot", &s(&d), "--out", &s(&tmp.path().join("p5"))],
+        &elsewhere,
+    );
     assert_eq!(code(&o), Some(3), "{}", stderr(&o));
     assert!(stderr(&o).contains("fingerprint"), "{}", stderr(&o));
 }
@@ -260,7 +334,21 @@ fn item5_tune_refine_prints_ids_of_the_saved_files() {
         "[sim]\ndt = 1e-4\nwarmup_cycles = 0.5\neval_cycles = 0.5\n[sweep]\nmode = \"grid\"\n[sweep.axes]\n\"control.kf_low\" = [0.5, 0.7, 0.9]\n\"control.kp\" = [1500, 2000, 2500]\n",
     );
     let d = tmp.path().join("d");
-    let o = run(&["tune", &cfg, "--backend", "reference", "--refine", "1", "--out", &s(&d), "--top", "2"], &[]);
+    let o = run(
+        &[
+            "tune",
+            &cfg,
+            "--backend",
+            "reference",
+            "--refine",
+            "1",
+            "--out",
+            &s(&d),
+            "--top",
+            "2",
+        ],
+        &[],
+    );
     ok(&o);
     let text = String::from_utf8_lossy(&o.stdout).to_string();
     let bests: Vec<(usize, String)> = text
@@ -277,7 +365,10 @@ fn item5_tune_refine_prints_ids_of_the_saved_files() {
     // the printed values are those of that row of that file
     let block = text.split("best point (instance ").nth(2).unwrap();
     let printed = |key: &str| -> f64 {
-        let l = block.lines().find(|l| l.trim_start().starts_with(&format!("{key} = "))).unwrap();
+        let l = block
+            .lines()
+            .find(|l| l.trim_start().starts_with(&format!("{key} = ")))
+            .unwrap();
         l.split(" = ").nth(1).unwrap().trim().parse().unwrap()
     };
     let mut rd = csv::Reader::from_path(&bests[1].1).unwrap();
@@ -287,7 +378,10 @@ fn item5_tune_refine_prints_ids_of_the_saved_files() {
     for key in ["control.kf_low", "control.kp"] {
         let col = header.iter().position(|h| h == key).unwrap();
         let saved: f64 = row[col].parse().unwrap();
-        assert!((saved - printed(key)).abs() <= 1e-6 * saved.abs().max(1.0), "{key}");
+        assert!(
+            (saved - printed(key)).abs() <= 1e-6 * saved.abs().max(1.0),
+            "{key}"
+        );
     }
     assert_eq!(manifest(&d.join("round-2"))["instances"], 9);
 }
@@ -297,7 +391,11 @@ fn item5_tune_refine_prints_ids_of_the_saved_files() {
 #[test]
 fn item6_force_replaces_only_regular_files() {
     let tmp = tempfile::tempdir().unwrap();
-    let cfg = write(tmp.path(), "c.toml", "[sim]\ndt = 1e-4\nwarmup_cycles = 0.2\neval_cycles = 0.2\n");
+    let cfg = write(
+        tmp.path(),
+        "c.toml",
+        "[sim]\ndt = 1e-4\nwarmup_cycles = 0.2\neval_cycles = 0.2\n",
+    );
     let fifo = tmp.path().join("pipe");
     mkfifo(&fifo);
     let real = tmp.path().join("real.csv");
@@ -308,11 +406,17 @@ fn item6_force_replaces_only_regular_files() {
         let o = run(&["simulate", &cfg, "--trace", &s(p), "--force"], &[]);
         assert_eq!(code(&o), Some(2), "{}", stderr(&o));
         assert!(stderr(&o).contains("not a regular file"), "{}", stderr(&o));
-        let o = run(&["animate", &cfg, "--out", &s(p), "--force", "--to", "0.1"], &[]);
+        let o = run(
+            &["animate", &cfg, "--out", &s(p), "--force", "--to", "0.1"],
+            &[],
+        );
         assert_eq!(code(&o), Some(2), "{}", stderr(&o));
     }
     assert!(is_fifo(&fifo));
-    assert!(std::fs::symlink_metadata(&link).unwrap().file_type().is_symlink());
+    assert!(std::fs::symlink_metadata(&link)
+        .unwrap()
+        .file_type()
+        .is_symlink());
     assert_eq!(std::fs::read_to_string(&real).unwrap(), "mine");
     // `-` writes the trace through to the standard output
     let o = run(&["simulate", &cfg, "--trace", "-", "--every", "500"], &[]);
@@ -320,7 +424,18 @@ fn item6_force_replaces_only_regular_files() {
     assert!(String::from_utf8_lossy(&o.stdout).starts_with("t,xHd_0,"));
     assert!(stderr(&o).contains("E_av"));
     // a regular file is still replaced
-    let o = run(&["simulate", &cfg, "--trace", &s(&real), "--force", "--every", "500"], &[]);
+    let o = run(
+        &[
+            "simulate",
+            &cfg,
+            "--trace",
+            &s(&real),
+            "--force",
+            "--every",
+            "500",
+        ],
+        &[],
+    );
     ok(&o);
     assert!(std::fs::read_to_string(&real).unwrap().starts_with("t,"));
 }
@@ -331,21 +446,72 @@ fn item6_force_replaces_only_regular_files() {
 fn item7_temporary_names_never_touch_the_users_files() {
     let tmp = tempfile::tempdir().unwrap();
     let t = tmp.path();
-    let cfg = write(t, "c.toml", "[sim]\ndt = 1e-4\nwarmup_cycles = 0.2\neval_cycles = 0.2\n");
-    let mine = ["run.csv.part", "run.tmp", "walk.tmp", "strip.tmp", "strip.png.tmp", "strip.svg.tmp"];
+    let cfg = write(
+        t,
+        "c.toml",
+        "[sim]\ndt = 1e-4\nwarmup_cycles = 0.2\neval_cycles = 0.2\n",
+    );
+    let mine = [
+        "run.csv.part",
+        "run.tmp",
+        "walk.tmp",
+        "strip.tmp",
+        "strip.png.tmp",
+        "strip.svg.tmp",
+    ];
     for n in mine {
         std::fs::write(t.join(n), format!("user's {n}")).unwrap();
     }
-    ok(&run(&["simulate", &cfg, "--trace", &s(&t.join("run.csv")), "--every", "500"], &[]));
-    ok(&run(&["animate", &cfg, "--out", &s(&t.join("walk.gif")), "--to", "0.08"], &[]));
-    ok(&run(&["animate", &cfg, "--out", &s(&t.join("strip.png")), "--frames", "0.1"], &[]));
+    ok(&run(
+        &[
+            "simulate",
+            &cfg,
+            "--trace",
+            &s(&t.join("run.csv")),
+            "--every",
+            "500",
+        ],
+        &[],
+    ));
+    ok(&run(
+        &[
+            "animate",
+            &cfg,
+            "--out",
+            &s(&t.join("walk.gif")),
+            "--to",
+            "0.08",
+        ],
+        &[],
+    ));
+    ok(&run(
+        &[
+            "animate",
+            &cfg,
+            "--out",
+            &s(&t.join("strip.png")),
+            "--frames",
+            "0.1",
+        ],
+        &[],
+    ));
     for n in mine {
-        assert_eq!(std::fs::read_to_string(t.join(n)).unwrap(), format!("user's {n}"), "{n}");
+        assert_eq!(
+            std::fs::read_to_string(t.join(n)).unwrap(),
+            format!("user's {n}"),
+            "{n}"
+        );
     }
     // a sweep folder's figures and records, beside the user's files
     let d = t.join("d");
     std::fs::create_dir(&d).unwrap();
-    let theirs = ["E_av.png.tmp", "E_av.tmp", "manifest.tmp", "progress.tmp", "results.csv.tmp"];
+    let theirs = [
+        "E_av.png.tmp",
+        "E_av.tmp",
+        "manifest.tmp",
+        "progress.tmp",
+        "results.csv.tmp",
+    ];
     for n in theirs {
         std::fs::write(d.join(n), "theirs").unwrap();
     }
@@ -355,9 +521,15 @@ fn item7_temporary_names_never_touch_the_users_files() {
     for n in theirs {
         assert_eq!(std::fs::read_to_string(d.join(n)).unwrap(), "theirs", "{n}");
     }
-    let left: Vec<String> = names_in(&d).into_iter().filter(|n| n.starts_with('.')).collect();
+    let left: Vec<String> = names_in(&d)
+        .into_iter()
+        .filter(|n| n.starts_with('.'))
+        .collect();
     assert!(left.is_empty(), "temporary files left: {left:?}");
-    let names: Vec<String> = names_in(t).into_iter().filter(|n| n.starts_with('.')).collect();
+    let names: Vec<String> = names_in(t)
+        .into_iter()
+        .filter(|n| n.starts_with('.'))
+        .collect();
     assert!(names.is_empty(), "temporary files left: {names:?}");
 }
 
@@ -374,7 +546,11 @@ fn item8_a_merge_stopped_at_its_manifest_is_run_again() {
     for round in 0..2 {
         // (the second time over a finished merge)
         let o = run(&["merge", &s(&sh)], &[("HEXSWEEP_FAULT", "merge-manifest")]);
-        assert!(!o.status.success() && stderr(&o).contains("HEXSWEEP_FAULT"), "{round}: {}", stderr(&o));
+        assert!(
+            !o.status.success() && stderr(&o).contains("HEXSWEEP_FAULT"),
+            "{round}: {}",
+            stderr(&o)
+        );
         assert!(sh.join("results.csv").exists() && !sh.join("manifest.json").exists());
         // plot refuses a merge without manifest; merge runs it again
         let o = run(&["plot", &s(&sh)], &[]);
@@ -398,18 +574,49 @@ fn item8_a_merge_stopped_at_its_manifest_is_run_again() {
 #[test]
 fn item9_bench_refuses_what_does_not_fit() {
     for n in ["18446744073709551615", "1000000000000", "100000000"] {
-        let o = run(&["bench", "--backend", "reference", "--instances", n, "--steps", "1"], &[]);
+        let o = run(
+            &[
+                "bench",
+                "--backend",
+                "reference",
+                "--instances",
+                n,
+                "--steps",
+                "1",
+            ],
+            &[],
+        );
         assert_eq!(code(&o), Some(2), "{n}: {}", stderr(&o));
         assert!(stderr(&o).contains("--instances"), "{}", stderr(&o));
         assert!(o.stdout.is_empty() || !String::from_utf8_lossy(&o.stdout).contains("reference "));
     }
     let o = run(
-        &["bench", "--backend", "reference", "--instances", "1000000", "--steps", "1"],
+        &[
+            "bench",
+            "--backend",
+            "reference",
+            "--instances",
+            "1000000",
+            "--steps",
+            "1",
+        ],
         &[("HEXSWEEP_MEMORY_LIMIT", "50000000")],
     );
     assert_eq!(code(&o), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("memory"), "{}", stderr(&o));
-    let o = run(&["bench", "--backend", "reference", "--instances", "2", "--steps", "10", "--json"], &[]);
+    let o = run(
+        &[
+            "bench",
+            "--backend",
+            "reference",
+            "--instances",
+            "2",
+            "--steps",
+            "10",
+            "--json",
+        ],
+        &[],
+    );
     ok(&o);
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["instances"], 2);
@@ -430,14 +637,30 @@ fn item10_a_failed_plot_is_a_warning_recorded_in_the_manifest_for_sweep_and_merg
     mkfifo(&d.join("E_av.png"));
     let sh = shards(tmp.path(), &cfg, "sh", ["reference", "reference"]);
     mkfifo(&sh.join("E_av.png"));
-    for (o, dir) in [(sweep(&cfg, &d, "reference", &[]), &d), (run(&["merge", &s(&sh)], &[]), &sh)] {
+    for (o, dir) in [
+        (sweep(&cfg, &d, "reference", &[]), &d),
+        (run(&["merge", &s(&sh)], &[]), &sh),
+    ] {
         ok(&o);
-        assert!(stderr(&o).contains("warning: plots failed"), "{}", stderr(&o));
+        assert!(
+            stderr(&o).contains("warning: plots failed"),
+            "{}",
+            stderr(&o)
+        );
         assert_eq!(std::fs::read(dir.join("results.csv")).unwrap(), whole);
         let m = manifest(dir);
-        let missing: Vec<&str> = m["missing_plots"].as_array().unwrap().iter().map(|v| v.as_str().unwrap()).collect();
+        let missing: Vec<&str> = m["missing_plots"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_str().unwrap())
+            .collect();
         assert!(missing.contains(&"E_av.png"), "{missing:?}");
-        assert!(!m["files"].as_array().unwrap().iter().any(|f| f == "E_av.png"));
+        assert!(!m["files"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|f| f == "E_av.png"));
         assert!(is_fifo(&dir.join("E_av.png")));
     }
 }
@@ -452,10 +675,19 @@ fn item10_resume_of_a_shard_folder_names_what_it_holds_and_json_speaks() {
     let before = snapshot(&one);
     let o = sweep(&cfg, &one, "reference", &["--resume"]);
     assert_eq!(code(&o), Some(3), "{}", stderr(&o));
-    assert!(stderr(&o).contains("shard 1/3") && stderr(&o).contains("whole sweep"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("shard 1/3") && stderr(&o).contains("whole sweep"),
+        "{}",
+        stderr(&o)
+    );
     assert_eq!(snapshot(&one), before);
     // --json --resume of a finished folder prints its summary
-    let o = sweep(&cfg, &sh, "reference", &["--resume", "--json", "--shard", "1/3"]);
+    let o = sweep(
+        &cfg,
+        &sh,
+        "reference",
+        &["--resume", "--json", "--shard", "1/3"],
+    );
     ok(&o);
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["already_complete"], true);
@@ -488,7 +720,10 @@ fn item10_plot_takes_the_lock_and_names_a_file_out() {
         }
         let o = run(&["plot", &s(&d2), "--out", &s(&busy), "--force"], &[]);
         assert_eq!(code(&o), Some(3), "{}", stderr(&o));
-        assert_eq!(std::fs::read_to_string(busy.join("E_av.svg")).unwrap(), "the run's");
+        assert_eq!(
+            std::fs::read_to_string(busy.join("E_av.svg")).unwrap(),
+            "the run's"
+        );
     }
     // --out naming a file: bad input naming it
     let file = write(tmp.path(), "file", "mine");
@@ -509,15 +744,27 @@ fn item10_grid_values_that_collide_after_rounding_are_refused() {
     let out = tmp.path().join("out");
     let o = sweep(&cfg, &out, "reference", &[]);
     assert_eq!(code(&o), Some(2), "{}", stderr(&o));
-    assert!(stderr(&o).contains("control.kp") && stderr(&o).contains("12 significant digits"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("control.kp") && stderr(&o).contains("12 significant digits"),
+        "{}",
+        stderr(&o)
+    );
     assert!(!out.exists());
 }
 
 #[test]
 fn item10_points_errors_name_the_line_of_the_file() {
     let tmp = tempfile::tempdir().unwrap();
-    let cfg = write(tmp.path(), "p.toml", "[sim]\ndt = 1e-4\nwarmup_cycles = 0.5\neval_cycles = 0.5\n");
-    let pts = write(tmp.path(), "pts.csv", "# one\n# two\ncontrol.kf_low\n0.5\nabc\n");
+    let cfg = write(
+        tmp.path(),
+        "p.toml",
+        "[sim]\ndt = 1e-4\nwarmup_cycles = 0.5\neval_cycles = 0.5\n",
+    );
+    let pts = write(
+        tmp.path(),
+        "pts.csv",
+        "# one\n# two\ncontrol.kf_low\n0.5\nabc\n",
+    );
     let out = tmp.path().join("out");
     let o = sweep(&cfg, &out, "reference", &["--points", &pts]);
     assert_eq!(code(&o), Some(2), "{}", stderr(&o));
@@ -529,8 +776,12 @@ fn item10_points_errors_name_the_line_of_the_file() {
 fn item10_step_samples_says_why_it_samples_more() {
     let o = run(&["sweep", "--help"], &[]);
     let help = String::from_utf8_lossy(&o.stdout).to_string();
-    assert!(help.contains("extremes") && help.contains("more than N"), "{help}");
-    let doc = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/SWEEPS.md")).unwrap();
+    assert!(
+        help.contains("extremes") && help.contains("more than N"),
+        "{help}"
+    );
+    let doc =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/SWEEPS.md")).unwrap();
     assert!(doc.contains("extremes are always sampled"));
 }
 
@@ -549,5 +800,8 @@ fn item10_a_huge_foreign_manifest_is_not_read_whole() {
     let o = sweep(&cfg, &d, "reference", &["--force"]);
     assert_eq!(code(&o), Some(3), "{}", stderr(&o));
     assert!(stderr(&o).contains("MiB"), "{}", stderr(&o));
-    assert_eq!(std::fs::read_to_string(d.join("manifest.json")).unwrap(), big);
+    assert_eq!(
+        std::fs::read_to_string(d.join("manifest.json")).unwrap(),
+        big
+    );
 }

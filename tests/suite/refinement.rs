@@ -61,8 +61,19 @@ fn rows_within_rtol_hold_at_an_eighth_of_their_step() {
     let cpu = CpuBackend::new(0).unwrap();
     let (ps, sim) = edge_region();
     let s = settings(6.25e-6);
-    let (rows, _) = refine::run(&cpu, &Batch::new(sim.clone(), ps.clone()), &s, &|_| {}, &|_| {}).unwrap();
-    let verdict = |a| rows.iter().filter(|r| r.evidence.unwrap().accuracy == a).count();
+    let (rows, _) = refine::run(
+        &cpu,
+        &Batch::new(sim.clone(), ps.clone()),
+        &s,
+        &|_| {},
+        &|_| {},
+    )
+    .unwrap();
+    let verdict = |a| {
+        rows.iter()
+            .filter(|r| r.evidence.unwrap().accuracy == a)
+            .count()
+    };
     let (within, unconv, nonconv) = (
         verdict(Accuracy::WithinRtol),
         verdict(Accuracy::Unconverged),
@@ -89,9 +100,15 @@ fn rows_within_rtol_hold_at_an_eighth_of_their_step() {
         if ids.is_empty() {
             continue;
         }
-        let fine = SimSettings { dt: dt / 8.0, ..sim.clone() };
+        let fine = SimSettings {
+            dt: dt / 8.0,
+            ..sim.clone()
+        };
         let truth = cpu
-            .run(&Batch::new(fine, ids.iter().map(|&i| ps[i].clone()).collect()), &|_| {})
+            .run(
+                &Batch::new(fine, ids.iter().map(|&i| ps[i].clone()).collect()),
+                &|_| {},
+            )
             .unwrap();
         for (&i, t) in ids.iter().zip(&truth) {
             checked += 1;
@@ -115,7 +132,10 @@ fn rows_within_rtol_hold_at_an_eighth_of_their_step() {
     }
     eprintln!("honesty: {off} of {checked} rows within rtol are off by more than 2·rtol at dt/8; worst true error {worst:.4}; {compared} true errors above rtol (each estimate within 3x)");
     assert!(checked > 0);
-    assert!(off as f64 <= 0.02 * checked as f64, "{off} of {checked} rows off by more than 2·rtol");
+    assert!(
+        off as f64 <= 0.02 * checked as f64,
+        "{off} of {checked} rows off by more than 2·rtol"
+    );
 }
 
 #[test]
@@ -137,7 +157,11 @@ fn cpu_and_reference_refine_every_row_alike() {
     let reference = run(&ReferenceBackend);
     for (i, (c, r)) in cpu.iter().zip(&reference).enumerate() {
         assert_eq!(c.dt, r.dt, "row {i}: step");
-        assert_eq!(c.evidence.unwrap().accuracy, r.evidence.unwrap().accuracy, "row {i}: verdict");
+        assert_eq!(
+            c.evidence.unwrap().accuracy,
+            r.evidence.unwrap().accuracy,
+            "row {i}: verdict"
+        );
         assert_eq!(c.result.status, r.result.status, "row {i}: status");
     }
 }
@@ -157,7 +181,17 @@ fn the_gpu_engine_runs_the_same_refinement() {
     };
     let s = settings(2.5e-5);
     let batch = Batch::new(sim, pick);
-    let (g, levels) = refine::run(gpu, &batch, &RefineSettings { noise_floor: 2e-3, ..s.clone() }, &|_| {}, &|_| {}).unwrap();
+    let (g, levels) = refine::run(
+        gpu,
+        &batch,
+        &RefineSettings {
+            noise_floor: 2e-3,
+            ..s.clone()
+        },
+        &|_| {},
+        &|_| {},
+    )
+    .unwrap();
     let (c, _) = refine::run(&CpuBackend::new(0).unwrap(), &batch, &s, &|_| {}, &|_| {}).unwrap();
     assert_eq!(levels[0].dt, 1e-4);
     for (i, (g, c)) in g.iter().zip(&c).enumerate() {
@@ -177,7 +211,16 @@ const SWEEP: &str = "[control]\nfoot_threshold = 0.01\nkf_high = 0.9\n\
 
 fn sweep(cfg: &Path, out: &Path, extra: &[&str], fault: Option<&str>) -> std::process::Output {
     let mut c = common::hexsweep();
-    c.args(["sweep", cfg.to_str().unwrap(), "--out", out.to_str().unwrap(), "--backend", "cpu", "--chunk", "4"]);
+    c.args([
+        "sweep",
+        cfg.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--backend",
+        "cpu",
+        "--chunk",
+        "4",
+    ]);
     c.args(extra);
     if let Some(f) = fault {
         c.env("HEXSWEEP_FAULT", f);
@@ -193,24 +236,42 @@ fn a_refined_sweep_whole_resumed_or_sharded_writes_the_same_rows() {
     let o = sweep(&cfg, &whole, &[], None);
     assert!(o.status.success(), "{}", stderr_of(&o));
     let err = stderr_of(&o);
-    assert!(err.contains("dt auto: ") && err.contains(" of 12 within 1 %"), "{err}");
+    assert!(
+        err.contains("dt auto: ") && err.contains(" of 12 within 1 %"),
+        "{err}"
+    );
     let bytes = std::fs::read(whole.join("results.csv")).unwrap();
     let text = String::from_utf8_lossy(&bytes);
     let header = text.lines().next().unwrap();
-    assert!(header.ends_with(",dt,accuracy,err_est,err_index,nonconv"), "{header}");
+    assert!(
+        header.ends_with(",dt,accuracy,err_est,err_index,nonconv"),
+        "{header}"
+    );
     // several steps reported: the refinement is per row
-    let dts: std::collections::BTreeSet<&str> =
-        text.lines().skip(1).map(|l| l.split(',').nth(13).unwrap()).collect();
+    let dts: std::collections::BTreeSet<&str> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(13).unwrap())
+        .collect();
     assert!(dts.len() >= 2, "{dts:?}");
     // killed after the first chunk, resumed with another --step-samples:
     // the decisions are each row's own, so nothing mixes
     let resumed = tmp.path().join("resumed");
-    let o = sweep(&cfg, &resumed, &["--step-samples", "4"], Some("chunk-durable:1"));
+    let o = sweep(
+        &cfg,
+        &resumed,
+        &["--step-samples", "4"],
+        Some("chunk-durable:1"),
+    );
     assert!(!o.status.success());
     assert!(!resumed.join("results.csv").exists());
     let o = sweep(&cfg, &resumed, &["--resume"], None);
     assert!(o.status.success(), "{}", stderr_of(&o));
-    assert_eq!(std::fs::read(resumed.join("results.csv")).unwrap(), bytes, "resumed");
+    assert_eq!(
+        std::fs::read(resumed.join("results.csv")).unwrap(),
+        bytes,
+        "resumed"
+    );
     // three shards, merged
     let sharded = tmp.path().join("sharded");
     for k in 0..3 {
@@ -219,16 +280,28 @@ fn a_refined_sweep_whole_resumed_or_sharded_writes_the_same_rows() {
     }
     let o = run_as_given(&["merge", sharded.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr_of(&o));
-    assert_eq!(std::fs::read(sharded.join("results.csv")).unwrap(), bytes, "merged");
+    assert_eq!(
+        std::fs::read(sharded.join("results.csv")).unwrap(),
+        bytes,
+        "merged"
+    );
     // the manifest counts each verdict and each step
     let m: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(whole.join("manifest.json")).unwrap()).unwrap();
+        serde_json::from_str(&std::fs::read_to_string(whole.join("manifest.json")).unwrap())
+            .unwrap();
     let t = &m["dt_auto"];
     let n = |k: &str| t[k].as_u64().unwrap();
-    assert_eq!(n("within_rtol") + n("unconverged") + n("non_convergent"), 12);
+    assert_eq!(
+        n("within_rtol") + n("unconverged") + n("non_convergent"),
+        12
+    );
     assert_eq!(t["levels"][0]["ran"], 12);
     assert!(m["dt"].is_null());
-    let accuracy_col: Vec<&str> = text.lines().skip(1).map(|l| l.split(',').nth(14).unwrap()).collect();
+    let accuracy_col: Vec<&str> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(14).unwrap())
+        .collect();
     assert_eq!(
         accuracy_col.iter().filter(|a| **a == "within_rtol").count() as u64,
         n("within_rtol")
@@ -243,8 +316,15 @@ fn figures_and_the_sweep_draw_figs_7_to_10_from_the_same_rows() {
     let cfg = write_file(tmp.path(), "base.toml", base);
     let figs = tmp.path().join("figs");
     let o = run_as_given(&[
-        "figures", "--out", figs.to_str().unwrap(), "--config", cfg.to_str().unwrap(),
-        "--kf-steps", "3", "--backend", "cpu",
+        "figures",
+        "--out",
+        figs.to_str().unwrap(),
+        "--config",
+        cfg.to_str().unwrap(),
+        "--kf-steps",
+        "3",
+        "--backend",
+        "cpu",
     ]);
     assert!(o.status.success(), "{}", stderr_of(&o));
     assert!(stderr_of(&o).contains("dt auto: "), "{}", stderr_of(&o));
@@ -280,12 +360,22 @@ fn a_refined_landscape_maps_its_steps_and_marks_its_doubtful_cells() {
     let o = sweep(&cfg, &out, &["--format", "png,svg"], None);
     assert!(o.status.success(), "{}", stderr_of(&o));
     let svg = std::fs::read_to_string(out.join("dt.svg")).unwrap();
-    assert!(svg.contains("step dt chosen per instance"), "the step map's label");
+    assert!(
+        svg.contains("step dt chosen per instance"),
+        "the step map's label"
+    );
     let text = std::fs::read_to_string(out.join("results.csv")).unwrap();
-    let flagged = text.lines().skip(1).filter(|l| !l.contains(",within_rtol,")).count();
+    let flagged = text
+        .lines()
+        .skip(1)
+        .filter(|l| !l.contains(",within_rtol,"))
+        .count();
     let e_av = std::fs::read_to_string(out.join("E_av.svg")).unwrap();
     if flagged > 0 {
-        assert!(e_av.contains(&format!("not within rtol ({flagged})")), "{flagged} flagged");
+        assert!(
+            e_av.contains(&format!("not within rtol ({flagged})")),
+            "{flagged} flagged"
+        );
     } else {
         assert!(!e_av.contains("not within rtol"));
     }

@@ -194,7 +194,6 @@ impl Backend for Perturbed {
     }
 }
 
-
 #[test]
 fn verify_warns_on_perturbed_indices() {
     let batch = hexsweep::catalogue::parity_batch(8);

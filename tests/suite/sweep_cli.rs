@@ -514,7 +514,10 @@ fn no_step_check_skips_it_and_auto_dt_chooses_the_step() {
     ]);
     ok(&o);
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("dt auto: ") && err.contains(" of 2 within 1 %"), "{err}");
+    assert!(
+        err.contains("dt auto: ") && err.contains(" of 2 within 1 %"),
+        "{err}"
+    );
     assert!(!err.contains("step check"), "{err}");
     let m = manifest(&out);
     assert_eq!(m["config"]["sim.dt"], "auto");
@@ -530,7 +533,9 @@ fn no_step_check_skips_it_and_auto_dt_chooses_the_step() {
     let col = |name: &str| h.iter().position(|c| c == name).unwrap();
     for r in &rows {
         assert_eq!(r[col("dt")], "0.000025", "{r:?}");
-        assert!(["within_rtol", "unconverged", "non_convergent"].contains(&r[col("accuracy")].as_str()));
+        assert!(
+            ["within_rtol", "unconverged", "non_convergent"].contains(&r[col("accuracy")].as_str())
+        );
     }
     let fixed = write(
         tmp.path(),

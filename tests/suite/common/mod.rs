@@ -470,7 +470,9 @@ pub fn run_as_given(args: &[&str]) -> std::process::Output {
 
 /// The GPU engine in `precision` on the best adapter, or None (skipped, or a
 /// failure under CI=true) when there is none.
-pub fn gpu_backend(precision: hexsweep::backend::options::Precision) -> Option<Box<dyn hexsweep::backend::batch::Backend>> {
+pub fn gpu_backend(
+    precision: hexsweep::backend::options::Precision,
+) -> Option<Box<dyn hexsweep::backend::batch::Backend>> {
     let opts = hexsweep::backend::options::BackendOptions {
         stop: None,
         precision,
@@ -487,4 +489,3 @@ pub fn gpu_backend(precision: hexsweep::backend::options::Precision) -> Option<B
         }
     }
 }
-
