@@ -21,6 +21,7 @@ pub mod backend;
 pub mod catalogue;
 pub mod error;
 pub mod model;
+pub mod observe;
 pub mod report;
 pub mod run;
 pub mod store;

@@ -22,6 +22,7 @@ from __future__ import annotations
 import json
 import os
 import sys
+import warnings as _warnings
 from typing import Any, Dict, Mapping, Optional, Union
 
 import numpy as np
@@ -37,6 +38,13 @@ __all__ = [
     "Config",
     "ConfigError",
     "IntegrityError",
+    "HexsweepWarning",
+    "StabilityWarning",
+    "NotConvergedWarning",
+    "UnreliableWarning",
+    "F32VerifyWarning",
+    "last_run",
+    "Simulator",
     "keys",
     "backends",
     "INDEX_NAMES",
@@ -67,6 +75,54 @@ try:  # pandas is optional: without it, results are dicts of NumPy arrays
     import pandas as _pd
 except ImportError:  # pragma: no cover - exercised only without pandas
     _pd = None
+
+
+# ---------------------------------------------------------------- warnings
+
+
+class HexsweepWarning(UserWarning):
+    """A warning of hexsweep (the CLI prints the same text after ``warning:``)."""
+
+
+class StabilityWarning(HexsweepWarning):
+    """``sim.dt`` is above some instance's explicit stability limit."""
+
+
+class NotConvergedWarning(HexsweepWarning):
+    """Rows not within ``sim.rtol`` (the refinement), or a step check that did not converge."""
+
+
+class UnreliableWarning(HexsweepWarning):
+    """Indices that are not to be trusted (a robot's refinement that did not converge)."""
+
+
+class F32VerifyWarning(HexsweepWarning):
+    """The f32 spot checks differ from f64 beyond their tolerance."""
+
+
+_WARNING_CLASSES = {
+    "stability_limit": StabilityWarning,
+    "not_converged": NotConvergedWarning,
+    "unreliable": UnreliableWarning,
+    "f32_verify": F32VerifyWarning,
+}
+
+_LAST_RUN: Dict[str, Any] = {}
+
+
+def last_run() -> Optional[Dict[str, Any]]:
+    """The full record of the last :func:`run` or :func:`sweep` of this
+    process (what manifest.json holds), or None before the first."""
+    m = _LAST_RUN.get("manifest")
+    return None if m is None else json.loads(m)
+
+
+def _finish(raw: Dict[str, Any]) -> None:
+    """Pops the record and the warnings of a native call's dict: the record
+    kept for :func:`last_run`, each warning raised with ``warnings.warn``."""
+    _LAST_RUN["manifest"] = raw.pop("__manifest__", None)
+    for kind, message in raw.pop("__warnings__", []):
+        _warnings.warn(message, _WARNING_CLASSES.get(kind, HexsweepWarning), stacklevel=3)
 
 
 # ---------------------------------------------------------------- Config
@@ -432,28 +488,100 @@ def run(
     KeyboardInterrupt
         Ctrl-C, within about a second (the run is checked between chunks).
     """
+    sim = _default_engine(backend, precision, threads)
+    return _run_on(sim, points, config, dt=dt, progress=progress, step_check=step_check)
+
+
+def _run_on(engine, points, config, *, dt, progress, step_check):
     cfg = _with_dt(_as_config(config), dt)
     keys, columns, n = _points_columns(points)
     cb, close = _progress_callback(progress)
     try:
         raw = dict(
             _native.run(
+                engine,
                 cfg._native,
                 keys,
                 columns,
                 n,
-                backend,
-                precision,
-                int(threads or 0),
                 cb,
                 32 if step_check else 0,
             )
         )
     finally:
         close()
+    _finish(raw)
     attrs = dict(raw.pop("__attrs__"))
     attrs["config"] = cfg.file
     return _frame(_ordered(keys, columns, raw), attrs)
+
+
+_ENGINES: Dict[Any, Any] = {}
+
+
+def _default_engine(backend: str, precision: str, threads: Optional[int]):
+    """The engine of (backend, precision, threads), made once per process
+    (one adapter probe) and kept warm for the module-level functions."""
+    key = (str(backend), str(precision), int(threads or 0))
+    e = _ENGINES.get(key)
+    if e is None:
+        e = _native.NativeEngine(*key)
+        _ENGINES[key] = e
+    return e
+
+
+class Simulator:
+    """A reusable simulator: the engine chosen once (one probe of the GPU
+    adapters), its GPU device and buffers or its thread pool kept warm, and
+    a base config; call :meth:`run`, :meth:`sweep` and :meth:`simulate` as
+    often as needed (an optimiser's loop, a notebook).
+
+    Parameters
+    ----------
+    config : str, os.PathLike, dict or Config, optional
+        The base config of every call (a call's own ``config`` replaces it).
+    backend : {"auto", "cpu", "gpu", "reference"}
+        As the CLI's ``--backend``.
+    precision : {"f32", "f64"}
+        The GPU engine's arithmetic.
+    threads : int, optional
+        CPU threads of the cpu backend (default: all cores).
+    step_check : bool
+        The sampled step check of a fixed ``sim.dt`` (32 points rerun at
+        dt/2 and dt/4: about 7 times the cost of a small call); with
+        ``sim.dt = "auto"`` every row has its own verdict instead.
+    """
+
+    def __init__(self, config: Any = None, *, backend: str = "auto", precision: str = "f32",
+                 threads: Optional[int] = None, step_check: bool = True):
+        self.config = _as_config(config)
+        self.step_check = bool(step_check)
+        self._engine = _native.NativeEngine(str(backend), str(precision), int(threads or 0))
+
+    @property
+    def backend(self) -> str:
+        """The engine, in one line."""
+        return self._engine.describe()
+
+    def __repr__(self) -> str:
+        return f"Simulator({self.backend})"
+
+    def run(self, points: Any, config: Any = None, *, dt: Union[float, str, None] = None,
+            progress: Optional[bool] = None, step_check: Optional[bool] = None):
+        """As :func:`run`, on this simulator's engine and config."""
+        check = self.step_check if step_check is None else bool(step_check)
+        cfg = self.config if config is None else config
+        return _run_on(self._engine, points, cfg, dt=dt, progress=progress, step_check=check)
+
+    def sweep(self, config_path: Union[str, os.PathLike], out: Union[str, os.PathLike, None] = None, **kw: Any):
+        """As :func:`sweep`, on this simulator's engine."""
+        kw.setdefault("step_check", self.step_check)
+        return _sweep_on(self._engine, config_path, out, **kw)
+
+    def simulate(self, config: Any = None, *, trace_every: Optional[int] = None, **overrides: Any):
+        """As :func:`simulate` (one robot on the f64 reference), from this
+        simulator's config."""
+        return simulate(self.config if config is None else config, trace_every=trace_every, **overrides)
 
 
 def sweep(
@@ -482,30 +610,32 @@ def sweep(
     DataFrame as :func:`run`; with ``out``, ``df.attrs["manifest"]`` holds
     manifest.json.
     """
+    engine = _default_engine(backend, precision, threads)
+    return _sweep_on(engine, config_path, out, points=points, dt=dt, progress=progress, force=force,
+                     resume=resume, step_check=step_check, chunk=chunk)
+
+
+def _sweep_on(engine, config_path, out=None, *, points=None, dt=None, progress=None, force=False,
+              resume=False, step_check=True, chunk=None):
     cfg = _with_dt(Config.load(config_path), dt)
     cb, close = _progress_callback(progress)
-    if out is not None and progress is None:
-        progress_flag = None
-    else:
-        progress_flag = progress
     try:
         raw = dict(
             _native.sweep(
+                engine,
                 cfg._native,
                 None if points is None else os.fspath(points),
                 None if out is None else os.fspath(out),
-                backend,
-                precision,
-                int(threads or 0),
                 force,
                 resume,
                 step_check,
-                cb if out is None else progress_flag,
+                cb,
                 None if chunk is None else int(chunk),
             )
         )
     finally:
         close()
+    _finish(raw)
     attrs = dict(raw.pop("__attrs__"))
     keys = list(raw.pop("__keys__"))
     pcols = dict(raw.pop("__points__"))

@@ -1,98 +1,128 @@
 //! Points and results between Python (NumPy arrays, lists) and the library.
 
 use numpy::{PyArray1, PyReadonlyArray1};
-use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use hexsweep::model::keys::{key_kind, KeyKind};
-use hexsweep::model::params::Value;
-use hexsweep::{InstanceResult, Status, INDEX_NAMES};
+use hexsweep::model::keys::{key_kind, unknown_key_message, KeyKind};
+use hexsweep::model::params::{Profile, Value};
+use hexsweep::run::Summary;
+use hexsweep::sweep::points_csv::PointsCsv;
+use hexsweep::{Status, INDEX_NAMES};
 
-use crate::run::SyncBackend;
+use crate::config_err;
 
-/// Formats a number as the points CSV carries it (a round trip).
-pub(crate) fn fmt_num(x: f64) -> String {
-    if x.is_nan() {
-        "nan".into()
-    } else if x.is_infinite() {
-        if x > 0.0 { "inf" } else { "-inf" }.into()
-    } else {
-        format!("{x}")
-    }
+/// One column of points from Python: float64 numbers, or strings.
+enum Column<'a> {
+    Num(PyReadonlyArray1<'a, f64>),
+    Str(Vec<String>),
 }
 
-/// The points as the text of a points CSV: the keys, then one row per
-/// instance. `columns` holds one float64 array (numbers) or one list of
-/// strings (`gait.profile`) per key, each of `n` rows.
-pub(crate) fn points_text(
+/// The error of row `row` (its position, from 0) of column `key`.
+fn bad_value(key: &str, row: usize, value: impl std::fmt::Display, message: &str) -> PyErr {
+    config_err(hexsweep::ConfigError::key(
+        "points",
+        format!("{key} (row {row})"),
+        value,
+        message,
+    ))
+}
+
+/// The points as the library takes them: one column of values per key,
+/// each of `n` rows (`columns` holds one float64 array, or one list of
+/// strings for `gait.profile`, per key). Unknown and global keys, values
+/// that are not finite and profiles that are not one are `ConfigError`s
+/// naming the key and the row's position.
+pub(crate) fn points_table(
     keys: &[String],
     columns: &[Bound<'_, PyAny>],
     n: usize,
-) -> PyResult<String> {
-    enum Col<'a> {
-        Num(PyReadonlyArray1<'a, f64>),
-        Str(Vec<String>),
+) -> PyResult<PointsCsv> {
+    let mut out = Vec::with_capacity(keys.len());
+    for (k, c) in keys.iter().zip(columns) {
+        let col = match c.extract::<PyReadonlyArray1<f64>>() {
+            Ok(a) => Column::Num(a),
+            Err(_) => Column::Str(c.extract::<Vec<String>>()?),
+        };
+        let kind = match key_kind(k) {
+            None => {
+                return Err(config_err(hexsweep::ConfigError::key(
+                    "points",
+                    "column",
+                    k,
+                    unknown_key_message(k),
+                )))
+            }
+            Some(KeyKind::Global) => return Err(config_err(hexsweep::ConfigError::key(
+                "points",
+                "column",
+                k,
+                "a global key (sim.*) cannot vary per instance: give it in the config, or as dt=",
+            ))),
+            Some(kind) => kind,
+        };
+        out.push(column_values(k, kind, &col, n)?);
     }
-    let mut cols = Vec::with_capacity(columns.len());
-    for c in columns {
-        if let Ok(a) = c.extract::<PyReadonlyArray1<f64>>() {
-            cols.push(Col::Num(a));
-        } else {
-            cols.push(Col::Str(c.extract::<Vec<String>>()?));
-        }
-    }
-    let mut w = csv::Writer::from_writer(Vec::new());
-    let werr = |e: csv::Error| PyRuntimeError::new_err(e.to_string());
-    w.write_record(keys).map_err(werr)?;
-    let slices: Vec<Option<&[f64]>> = cols
-        .iter()
-        .map(|c| match c {
-            Col::Num(a) => a.as_slice().ok(),
-            Col::Str(_) => None,
-        })
-        .collect();
-    let mut row: Vec<String> = Vec::with_capacity(keys.len());
-    for i in 0..n {
-        row.clear();
-        for (c, s) in cols.iter().zip(&slices) {
-            row.push(match (c, s) {
-                (_, Some(s)) => fmt_num(s[i]),
-                (Col::Num(a), None) => fmt_num(*a.get(i).unwrap_or(&f64::NAN)),
-                (Col::Str(v), None) => v[i].clone(),
-            });
-        }
-        w.write_record(&row).map_err(werr)?;
-    }
-    let bytes = w
-        .into_inner()
-        .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
-    String::from_utf8(bytes).map_err(|e| PyRuntimeError::new_err(e.to_string()))
+    Ok(PointsCsv {
+        keys: keys.to_vec(),
+        columns: out,
+    })
 }
 
-/// The text of the points CSV `run` builds (for tests and for the CLI).
-#[pyfunction]
-pub(crate) fn points_csv(
-    keys: Vec<String>,
-    columns: Vec<Bound<'_, PyAny>>,
-    n: usize,
-) -> PyResult<String> {
-    points_text(&keys, &columns, n)
+/// The `n` values of one column of key `k`.
+fn column_values(k: &str, kind: KeyKind, col: &Column, n: usize) -> PyResult<Vec<Value>> {
+    let mut values = Vec::with_capacity(n);
+    match (kind, col) {
+        (KeyKind::Profile, Column::Str(v)) => {
+            for (row, s) in v.iter().enumerate().take(n) {
+                let p = Profile::parse(s.trim_matches('"'))
+                    .ok_or_else(|| bad_value(k, row, s, "expected \"cycloid\" or \"sinusoid\""))?;
+                values.push(Value::Profile(p));
+            }
+        }
+        (KeyKind::Profile, Column::Num(_)) => {
+            return Err(bad_value(
+                k,
+                0,
+                "a number",
+                "expected \"cycloid\" or \"sinusoid\"",
+            ))
+        }
+        (_, Column::Num(a)) => {
+            let a = a.as_array();
+            for (row, &x) in a.iter().enumerate().take(n) {
+                if !x.is_finite() {
+                    return Err(bad_value(k, row, x, "must be finite"));
+                }
+                values.push(Value::Num(x));
+            }
+        }
+        (_, Column::Str(v)) => {
+            let s = v.first().map_or("", |s| s.as_str());
+            return Err(bad_value(k, 0, s, "expected a number"));
+        }
+    }
+    if values.len() != n {
+        return Err(bad_value(
+            k,
+            values.len(),
+            "(missing)",
+            "fewer rows than the other columns",
+        ));
+    }
+    Ok(values)
 }
 
-/// What a chunked run returns.
-pub(crate) struct Outcome {
-    pub(crate) results: Vec<InstanceResult>,
-    pub(crate) dt: f64,
-    pub(crate) ladder: Option<String>,
-    /// The step check (JSON, as manifest.json's `step_check`).
-    pub(crate) check: Option<String>,
-    pub(crate) wall_s: f64,
-    pub(crate) instance_steps: u64,
-    /// `sim.dt = "auto"`: each row's step and evidence (empty otherwise).
-    pub(crate) refined: Vec<hexsweep::sweep::refine::Refined>,
-    /// The refinement's tally (JSON, as manifest.json's `dt_auto`).
-    pub(crate) tally: Option<String>,
+/// What a run gives Python (`result_dict`).
+pub(crate) struct Outcome<'a> {
+    pub(crate) summary: &'a Summary,
+    /// The engine's name and arithmetic.
+    pub(crate) backend: String,
+    pub(crate) f32: bool,
+    /// The fixed step (None: refined per instance).
+    pub(crate) dt: Option<f64>,
+    /// The warnings told during the run, as (kind, message).
+    pub(crate) warnings: Vec<(String, String)>,
 }
 
 /// The refinement's columns of results.csv (`dt`, `accuracy`, `err_est`,
@@ -138,71 +168,68 @@ pub(crate) fn status_code(s: Status) -> u8 {
     }
 }
 
-/// The per-instance columns of results.csv (after `id` and the keys).
-pub(crate) fn result_dict<'py>(
-    py: Python<'py>,
-    backend: &SyncBackend,
-    out: &Outcome,
-) -> PyResult<Bound<'py, PyDict>> {
+/// The per-instance columns of results.csv (after `id` and the keys), as
+/// NumPy arrays (status as codes 0 ok, 1 diverged, 2 fallen), and
+/// `__attrs__`, `__warnings__`.
+pub(crate) fn result_dict<'py>(py: Python<'py>, out: &Outcome) -> PyResult<Bound<'py, PyDict>> {
+    let s = out.summary;
     let d = PyDict::new(py);
-    let n = out.results.len();
+    let n = s.results.len();
     for (c, name) in INDEX_NAMES.iter().enumerate() {
-        let v: Vec<f64> = out
+        let v: Vec<f64> = s
             .results
             .iter()
             .map(|r| r.indices.map(|ix| ix.to_array()[c]).unwrap_or(f64::NAN))
             .collect();
         d.set_item(*name, PyArray1::from_vec(py, v))?;
     }
-    let codes: Vec<u8> = out.results.iter().map(|r| status_code(r.status)).collect();
+    let codes: Vec<u8> = s.results.iter().map(|r| status_code(r.status)).collect();
     d.set_item("status", PyArray1::from_vec(py, codes))?;
-    let stopped: Vec<f64> = out
+    let stopped: Vec<f64> = s
         .results
         .iter()
         .map(|r| r.stopped_at.unwrap_or(f64::NAN))
         .collect();
     d.set_item("stopped_at", PyArray1::from_vec(py, stopped))?;
-    let clear: Vec<f64> = out
+    let clear: Vec<f64> = s
         .results
         .iter()
-        .map(|r| {
-            if r.min_clearance.is_finite() {
-                r.min_clearance
-            } else {
-                f64::NAN
-            }
+        .map(|r| match r.min_clearance.is_finite() {
+            true => r.min_clearance,
+            false => f64::NAN,
         })
         .collect();
     d.set_item("min_clearance", PyArray1::from_vec(py, clear))?;
-    if out.refined.iter().any(|r| r.evidence.is_some()) {
-        evidence_columns(&d, &out.refined)?;
+    if s.refined.iter().any(|r| r.evidence.is_some()) {
+        evidence_columns(&d, &s.refined)?;
     }
     let attrs = PyDict::new(py);
-    attrs.set_item("backend", backend.describe())?;
-    attrs.set_item("f32", backend.is_f32())?;
-    if out.refined.is_empty() {
-        attrs.set_item("dt", out.dt)?;
-    } else {
-        attrs.set_item("dt", py.None())?;
-    }
-    attrs.set_item("wall_s", out.wall_s)?;
+    attrs.set_item("backend", &out.backend)?;
+    attrs.set_item("f32", out.f32)?;
+    attrs.set_item("dt", out.dt)?;
+    attrs.set_item("wall_s", s.wall_s)?;
+    attrs.set_item("total_wall_s", s.total_wall_s)?;
     attrs.set_item("instances", n)?;
-    attrs.set_item("instance_steps", out.instance_steps)?;
+    attrs.set_item("instance_steps", s.instance_steps)?;
     attrs.set_item(
         "instance_steps_per_s",
-        out.instance_steps as f64 / out.wall_s.max(1e-9),
+        s.instance_steps_run as f64 / s.wall_s.max(1e-9),
     )?;
-    attrs.set_item("step_ladder", out.ladder.clone())?;
-    for (name, json) in [("step_check", &out.check), ("dt_auto", &out.tally)] {
-        match json {
-            Some(c) => {
-                let v = py.import("json")?.call_method1("loads", (c.as_str(),))?;
-                attrs.set_item(name, v)?;
-            }
-            None => attrs.set_item(name, py.None())?,
+    attrs.set_item("step_ladder", s.tally.as_ref().map(|t| t.summary_line()))?;
+    let json = py.import("json")?;
+    let loads = |v: serde_json::Value| -> PyResult<Bound<'py, PyAny>> {
+        match v.is_null() {
+            true => Ok(py.None().into_bound(py)),
+            false => json.call_method1("loads", (v.to_string(),)),
         }
-    }
+    };
+    attrs.set_item("step_check", loads(s.manifest.step_check.clone())?)?;
+    attrs.set_item("dt_auto", loads(s.manifest.dt_auto.clone())?)?;
+    attrs.set_item("verify", loads(s.manifest.verify.clone())?)?;
+    let manifest = serde_json::to_value(&s.manifest).unwrap_or_default();
+    d.set_item("__manifest__", manifest.to_string())?;
     d.set_item("__attrs__", attrs)?;
+    d.set_item("__warnings__", out.warnings.clone())?;
     Ok(d)
 }
 

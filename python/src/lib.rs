@@ -3,9 +3,10 @@
 //! what it returns into DataFrames.
 //!
 //! `config`: the `NativeConfig` class and the keys; `convert`: points and
-//! results between Python (NumPy) and the library; `run`: the backends and
-//! the chunked run of given points; `simulate` and `sweep`: the functions
-//! of those names.
+//! results between Python (NumPy) and the library; `engine`: the backends
+//! and a call into the library on a thread of its own (Ctrl-C, progress,
+//! warnings); `run`, `simulate` and `sweep`: the functions of those names.
+//! Every sweep goes through the library's one pipeline (`hexsweep::run`).
 
 use pyo3::create_exception;
 use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError, PyValueError};
@@ -16,6 +17,7 @@ use hexsweep::INDEX_NAMES;
 
 mod config;
 mod convert;
+mod engine;
 mod run;
 mod simulate;
 mod sweep;
@@ -64,6 +66,7 @@ pub(crate) fn run_err(e: Error) -> PyErr {
 /// The GPU adapters wgpu finds, as JSON (as `hexsweep info --json`).
 #[pyfunction]
 fn adapters_json(py: Python<'_>) -> PyResult<String> {
+    engine::probed();
     let a = py.detach(hexsweep::backend::gpu::list_adapters);
     serde_json::to_string(&a).map_err(|e| PyRuntimeError::new_err(e.to_string()))
 }
@@ -73,9 +76,10 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ConfigError", m.py().get_type::<ConfigError>())?;
     m.add("IntegrityError", m.py().get_type::<IntegrityError>())?;
     m.add_class::<config::NativeConfig>()?;
+    m.add_class::<engine::Engine>()?;
+    m.add_function(wrap_pyfunction!(engine::probe_count, m)?)?;
     m.add_function(wrap_pyfunction!(config::keys, m)?)?;
     m.add_function(wrap_pyfunction!(adapters_json, m)?)?;
-    m.add_function(wrap_pyfunction!(convert::points_csv, m)?)?;
     m.add_function(wrap_pyfunction!(run::run, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;

@@ -1,36 +1,32 @@
-//! `sweep`: the config's `[sweep]` or a points CSV, in memory or into a folder.
+//! `sweep`: the config's `[sweep]` or a points CSV, through the library's
+//! pipeline: in memory, or into a folder (the CLI's files).
 
 use std::path::Path;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::Duration;
 
-use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use hexsweep::run::{self, RunOptions};
 use hexsweep::sweep::job::{Job, JobOptions};
 use hexsweep::sweep::step_check;
-use hexsweep::Backend;
 
 use crate::config::NativeConfig;
 use crate::convert::{point_columns, result_dict, Outcome};
-use crate::run::{run_chunked, select};
+use crate::engine::{detached, Engine};
+use crate::run::in_memory;
 use crate::{config_err, run_err};
 
 /// The config's `[sweep]` (or a points CSV): in memory, or with `out`
-/// through the library's sweep runner into `out` (the CLI's files).
+/// into `out` as `hexsweep sweep` writes it.
 #[pyfunction]
-#[pyo3(signature = (config, points=None, out=None, backend="auto", precision="f32", threads=0, force=false, resume=false, step_check=true, progress=None, chunk=None))]
+#[pyo3(signature = (engine, config, points=None, out=None, force=false, resume=false, step_check=true, progress=None, chunk=None))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn sweep<'py>(
     py: Python<'py>,
+    engine: &Engine,
     config: &NativeConfig,
     points: Option<String>,
     out: Option<String>,
-    backend: &str,
-    precision: &str,
-    threads: usize,
     force: bool,
     resume: bool,
     step_check: bool,
@@ -38,109 +34,74 @@ pub(crate) fn sweep<'py>(
     chunk: Option<usize>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let file = config.file.clone().unwrap_or_else(|| "(defaults)".into());
-    let job = Job::new(
-        config.cfg.clone(),
-        &file,
-        &JobOptions {
-            points: points.map(Into::into),
-            ..JobOptions::default()
-        },
-    )
-    .map_err(config_err)?;
-    let b = select(backend, precision, threads)?;
-    // every point and result is returned, so all are held
-    hexsweep::sweep::expand::check_memory(&job.expanded.memory_all_kept(), &file, "sweep")
-        .map_err(config_err)?;
-    let points = job.expanded.points.all();
-    let Some(out) = out else {
-        let auto = job.cfg.step.auto_dt.then_some(&job.cfg.step);
-        let o = run_chunked(
-            py,
-            &b,
-            &job.expanded.full_batch(),
-            &points,
-            auto,
-            progress.as_ref(),
-        )?;
-        let d = result_dict(py, &b, &o)?;
-        d.set_item("__points__", point_columns(py, job.keys(), &points)?)?;
-        d.set_item("__keys__", job.keys().to_vec())?;
-        return Ok(d);
+    let opts = JobOptions {
+        points: points.map(Into::into),
+        ..JobOptions::default()
     };
-    let dir = Path::new(&out).to_path_buf();
-    // progress=False: the runner's report on stderr is off for this run
-    let quiet = progress.is_some_and(|p| !p.is_truthy().unwrap_or(false))
-        && std::env::var_os("HEXSWEEP_NO_PROGRESS").is_none();
-    if quiet {
-        std::env::set_var("HEXSWEEP_NO_PROGRESS", "1");
-    }
-    let stop = AtomicBool::new(false);
-    let bref: &(dyn Backend + Send + Sync) = b.as_ref();
-    let mut interrupted: Option<PyErr> = None;
-    let summary = std::thread::scope(|s| {
-        let h = s.spawn(|| {
-            run::run_job_with(
-                &job,
-                bref,
-                &dir,
-                &RunOptions {
-                    force,
-                    resume,
-                    chunk,
-                    stop: Some(&stop),
-                    step_samples: if step_check {
-                        step_check::DEFAULT_SAMPLES
-                    } else {
-                        0
-                    },
-                    keep_results: true,
-                    ..RunOptions::default()
-                },
-            )
-        });
-        while !h.is_finished() {
-            py.detach(|| std::thread::sleep(Duration::from_millis(50)));
-            if interrupted.is_none() {
-                if let Err(e) = py.check_signals() {
-                    stop.store(true, Ordering::SeqCst);
-                    interrupted = Some(e);
-                }
-            }
+    let job = Job::new(config.cfg.clone(), &file, &opts).map_err(config_err)?;
+    let samples = match step_check {
+        true => step_check::DEFAULT_SAMPLES,
+        false => 0,
+    };
+    let d = match &out {
+        None => in_memory(py, &job, engine, progress, samples)?,
+        Some(dir) => {
+            let dirs = Folder {
+                dir: Path::new(dir),
+                force,
+                resume,
+                chunk,
+            };
+            into_folder(py, &job, &dirs, engine, progress, samples)?
         }
-        h.join()
-    });
-    if quiet {
-        std::env::remove_var("HEXSWEEP_NO_PROGRESS");
-    }
-    let summary = match summary {
-        Ok(s) => s,
-        Err(_) => return Err(PyRuntimeError::new_err("the sweep's thread panicked")),
     };
-    if let Some(e) = interrupted {
-        return Err(e);
-    }
-    let s = summary.map_err(run_err)?;
-    let o = Outcome {
-        results: s.results.clone(),
-        // the step used (with "auto", the ladder's: its check is at that dt)
-        dt: s.step_check.as_ref().map_or(job.expanded.sim.dt, |c| c.dt),
-        ladder: None,
-        check: s.step_check.as_ref().map(|c| c.to_json().to_string()),
-        wall_s: s.wall_s,
-        instance_steps: s.instance_steps,
-        refined: if job.cfg.step.auto_dt {
-            s.refined.clone()
-        } else {
-            Vec::new()
-        },
-        tally: s
-            .tally
-            .as_ref()
-            .map(|t| serde_json::to_string(t).unwrap_or_default()),
-    };
-    let d = result_dict(py, &b, &o)?;
+    let points = job.expanded.points.all();
     d.set_item("__points__", point_columns(py, job.keys(), &points)?)?;
     d.set_item("__keys__", job.keys().to_vec())?;
+    Ok(d)
+}
+
+/// Where and how a sweep into a folder runs.
+struct Folder<'a> {
+    dir: &'a Path,
+    force: bool,
+    resume: bool,
+    chunk: Option<usize>,
+}
+
+/// The sweep into a folder (durable chunks, results.csv, manifest.json,
+/// plots), every result kept for the DataFrame.
+fn into_folder<'py>(
+    py: Python<'py>,
+    job: &Job,
+    folder: &Folder,
+    engine: &Engine,
+    progress: Option<Bound<'py, PyAny>>,
+    samples: usize,
+) -> PyResult<Bound<'py, PyDict>> {
+    let b = engine.backend.as_ref();
+    let (summary, seen) = detached(py, &engine.stop, progress.as_ref(), |obs| {
+        let opts = RunOptions {
+            force: folder.force,
+            resume: folder.resume,
+            chunk: folder.chunk,
+            stop: Some(&engine.stop),
+            step_samples: samples,
+            keep_results: true,
+            observer: Some(obs),
+            ..RunOptions::default()
+        };
+        run::run_job_with(job, b, folder.dir, &opts)
+    })?;
+    let s = summary.map_err(run_err)?;
+    let out = Outcome {
+        summary: &s,
+        backend: b.describe(),
+        f32: b.is_f32(),
+        dt: (!job.cfg.step.auto_dt).then_some(job.expanded.sim.dt),
+        warnings: seen.warnings(),
+    };
+    let d = result_dict(py, &out)?;
     d.set_item("__files__", s.files.clone())?;
     d.set_item("__notes__", s.notes.clone())?;
     Ok(d)

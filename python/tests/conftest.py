@@ -34,7 +34,7 @@ def cli(hexsweep_bin):
     """Runs the binary; returns the CompletedProcess."""
 
     def run(*args, check=False):
-        env = dict(os.environ, HEXSWEEP_NO_PROGRESS="1")
+        env = dict(os.environ)
         p = subprocess.run(
             [hexsweep_bin, *map(str, args)], capture_output=True, text=True, env=env, stdin=subprocess.DEVNULL
         )

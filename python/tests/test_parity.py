@@ -10,6 +10,14 @@ import hexsweep
 from conftest import FAST
 
 
+def write_points(path, keys, cols, n):
+    """A points CSV of the columns (repr: the shortest round-trip text)."""
+    lines = [",".join(keys)]
+    for i in range(n):
+        lines.append(",".join(repr(float(c[i])) if not isinstance(c, list) else str(c[i]) for c in cols))
+    path.write_text("\n".join(lines) + "\n")
+
+
 def points():
     rng = np.random.default_rng(7)
     n = 12
@@ -46,7 +54,7 @@ def test_run_matches_cli_sweep_points(tmp_path, cli, backend):
     keys = list(pts)
     cols = [np.asarray(pts[k], dtype=np.float64) if k != "gait.profile" else list(pts[k]) for k in keys]
     n = len(pts["control.kp"])
-    (tmp_path / "pts.csv").write_text(hexsweep._native.points_csv(keys, cols, n))
+    write_points(tmp_path / "pts.csv", keys, cols, n)
     out = tmp_path / "out"
     cli("sweep", cfg, "--points", tmp_path / "pts.csv", "-o", out, "--backend", backend, "--no-step-check", "-q", check=True)
     header, rows = read_results(out / "results.csv")
@@ -72,7 +80,7 @@ def test_run_matches_cli_sweep_on_gpu_within_f32(tmp_path, cli):
     cfg = tmp_path / "base.toml"
     cfg.write_text(FAST)
     pts = {"control.kf_low": np.linspace(0.2, 0.9, 4)}
-    (tmp_path / "pts.csv").write_text(hexsweep._native.points_csv(list(pts), [pts["control.kf_low"]], 4))
+    write_points(tmp_path / "pts.csv", list(pts), [pts["control.kf_low"]], 4)
     out = tmp_path / "out"
     cli("sweep", cfg, "--points", tmp_path / "pts.csv", "-o", out, "--backend", "gpu", "--no-step-check",
         "--verify", "0", "-q", check=True)

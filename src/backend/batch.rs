@@ -151,7 +151,7 @@ pub enum BackendKind {
 /// A backend simulates a batch. Every backend takes the same batch and
 /// returns the same result type; the batch has been validated by the caller
 /// (`Batch::validate`).
-pub trait Backend {
+pub trait Backend: Send + Sync {
     /// A one-line description, e.g. `cpu (2 threads)` or the GPU adapter.
     fn describe(&self) -> String;
     /// Simulates the batch, returning one result per instance, in order.

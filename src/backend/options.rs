@@ -11,6 +11,18 @@ pub enum Precision {
     F64,
 }
 
+impl std::str::FromStr for Precision {
+    type Err = String;
+    /// `f32` or `f64`.
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "f32" => Ok(Precision::F32),
+            "f64" => Ok(Precision::F64),
+            other => Err(format!("{other:?}: expected \"f32\" or \"f64\"")),
+        }
+    }
+}
+
 /// Options that shape a backend.
 #[derive(Clone, Debug, Default)]
 pub struct BackendOptions {

@@ -4,6 +4,7 @@ use crate::backend::batch::Backend;
 use crate::backend::options::BackendOptions;
 use crate::backend::reference::ReferenceBackend;
 use crate::error::SimError;
+use crate::observe::{RunObserver, Silent};
 
 /// The backend a command asks for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
@@ -19,11 +20,36 @@ pub enum BackendChoice {
     Reference,
 }
 
+impl std::str::FromStr for BackendChoice {
+    type Err = String;
+    /// `auto`, `gpu`, `cpu` or `reference`.
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "auto" => Ok(BackendChoice::Auto),
+            "gpu" => Ok(BackendChoice::Gpu),
+            "cpu" => Ok(BackendChoice::Cpu),
+            "reference" => Ok(BackendChoice::Reference),
+            other => Err(format!(
+                "{other:?}: expected \"auto\", \"gpu\", \"cpu\" or \"reference\""
+            )),
+        }
+    }
+}
+
 /// Builds the backend asked for. `auto` takes the GPU engine on a hardware
 /// adapter and otherwise the CPU backend (a software adapter such as
-/// lavapipe is slower than the CPU backend on the same cores), saying which
-/// in one line on stderr.
+/// lavapipe is slower than the CPU backend on the same cores).
 pub fn select(choice: BackendChoice, opts: &BackendOptions) -> Result<Box<dyn Backend>, SimError> {
+    select_observed(choice, opts, &Silent)
+}
+
+/// As `select`; `auto` tells the observer which engine it took, and why,
+/// in one line.
+pub fn select_observed(
+    choice: BackendChoice,
+    opts: &BackendOptions,
+    observer: &dyn RunObserver,
+) -> Result<Box<dyn Backend>, SimError> {
     match choice {
         BackendChoice::Reference => Ok(Box::new(ReferenceBackend)),
         BackendChoice::Cpu => Ok(Box::new(crate::backend::cpu::CpuBackend::new(
@@ -32,12 +58,15 @@ pub fn select(choice: BackendChoice, opts: &BackendOptions) -> Result<Box<dyn Ba
         BackendChoice::Gpu => Ok(Box::new(crate::backend::gpu::GpuBackend::new(opts)?)),
         BackendChoice::Auto => match crate::backend::gpu::GpuBackend::new_hardware(opts) {
             Ok(g) => {
-                eprintln!("backend: gpu ({})", g.describe());
+                observer.info(&format!("backend: gpu ({})", g.describe()));
                 Ok(Box::new(g))
             }
             Err(why) => {
                 let cpu = crate::backend::cpu::CpuBackend::new(opts.threads)?;
-                eprintln!("backend: {} (no hardware GPU: {why})", cpu.describe());
+                observer.info(&format!(
+                    "backend: {} (no hardware GPU: {why})",
+                    cpu.describe()
+                ));
                 Ok(Box::new(cpu))
             }
         },

@@ -1,7 +1,7 @@
 //! `hexsweep bench`: throughput of the backends on the paper's robot.
 
 use super::Result;
-use hexsweep::backend::select::{self, BackendChoice};
+use hexsweep::backend::select::BackendChoice;
 use hexsweep::error::ConfigError;
 
 use super::EngineArgs;
@@ -66,7 +66,7 @@ pub fn bench(
         );
     }
     for choice in choices {
-        let backend = match select::select(choice, &opts) {
+        let backend = match super::select_backend(choice, &opts) {
             Ok(b) => b,
             Err(e) if !explicit => {
                 eprintln!("bench: skipping {choice:?}: {e}");

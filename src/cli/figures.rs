@@ -3,7 +3,7 @@
 use super::Result;
 use std::path::PathBuf;
 
-use hexsweep::backend::select::{self, BackendChoice};
+use hexsweep::backend::select::BackendChoice;
 use hexsweep::model::config::Config;
 use hexsweep::report::figures;
 
@@ -72,8 +72,9 @@ pub fn cmd_figures(a: FiguresArgs) -> Result<()> {
     };
     figures::check(&cfg, &opts)?;
     figures::check_out_dir(&a.out, a.force)?;
-    let b = select::select(a.backend, &a.engine.options())?;
-    let (files, sweep_line) = figures::draw_all(&cfg, &opts, b.as_ref(), &a.out)?;
+    let b = super::select_backend(a.backend, &a.engine.options())?;
+    let printer = super::progress::Printer::new(false);
+    let (files, sweep_line) = figures::draw_all(&cfg, &opts, b.as_ref(), &a.out, &printer)?;
     eprintln!("{sweep_line}");
     println!("{}: {}", a.out.display(), files.join(", "));
     Ok(())

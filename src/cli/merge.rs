@@ -16,7 +16,10 @@ pub fn cmd_merge(dir: PathBuf, allow_mixed: bool) -> Result<()> {
             manifest.files.extend(files);
             // the results are complete: a plot that fails is a warning
             if let Some((e, missing)) = failed {
-                hexsweep::run::plot_failed(&e, &missing, &mut manifest.notes);
+                eprintln!(
+                    "{}",
+                    hexsweep::run::plot_failed(&e, &missing, &mut manifest.notes)
+                );
                 manifest.missing_plots = missing;
             }
         }

@@ -15,6 +15,7 @@ pub mod figures;
 pub mod info;
 pub mod merge;
 pub mod plot;
+pub mod progress;
 pub mod simulate;
 pub mod sweep;
 pub mod tune;
@@ -181,6 +182,17 @@ pub fn stop_flag() -> std::sync::Arc<std::sync::atomic::AtomicBool> {
     static STOP: std::sync::OnceLock<std::sync::Arc<std::sync::atomic::AtomicBool>> =
         std::sync::OnceLock::new();
     STOP.get_or_init(Default::default).clone()
+}
+
+/// The backend asked for; `auto` says on stderr which it took, and why.
+pub fn select_backend(
+    choice: BackendChoice,
+    opts: &BackendOptions,
+) -> Result<Box<dyn hexsweep::Backend>> {
+    let printer = progress::Printer::new(true);
+    Ok(hexsweep::backend::select::select_observed(
+        choice, opts, &printer,
+    )?)
 }
 
 /// The result of a command: its error is the library's one error type,

@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use hexsweep::backend::batch::{Batch, InstanceResult};
 use hexsweep::backend::reference;
-use hexsweep::backend::select::{self, BackendChoice};
+use hexsweep::backend::select::BackendChoice;
 use hexsweep::model::config::Config;
 use hexsweep::model::indices::INDEX_NAMES;
 use hexsweep::report::trace::TraceWriter;
@@ -91,7 +91,7 @@ pub fn cmd_simulate(a: SimulateArgs) -> Result<()> {
     if cfg.step.auto_dt {
         // sim.dt = "auto": this robot refined on its own evidence, as in a sweep
         use hexsweep::sweep::refine;
-        let b = select::select(backend, &engine.options())?;
+        let b = super::select_backend(backend, &engine.options())?;
         let s = refine::RefineSettings::new(&cfg.step, b.is_f32());
         let r = refine::refine_one(b.as_ref(), &cfg.params, &cfg.sim, &s)?;
         eprintln!("{}", refine::describe_one(&r, &s));
@@ -109,7 +109,7 @@ pub fn cmd_simulate(a: SimulateArgs) -> Result<()> {
     let result = if let Some(path) = trace {
         simulate_with_trace(&cfg, &path, every)?
     } else {
-        let b = select::select(backend, &engine.options())?;
+        let b = super::select_backend(backend, &engine.options())?;
         let batch = Batch::new(cfg.sim.clone(), vec![cfg.params.clone()]);
         b.run(&batch, &|_| {})?.remove(0)
     };

@@ -6,10 +6,13 @@ use std::path::{Path, PathBuf};
 use hexsweep::backend::select::{self, BackendChoice};
 use hexsweep::error::ConfigError;
 use hexsweep::model::config::Config;
+use hexsweep::observe::{RunObserver, Warning, WarningKind};
 use hexsweep::run::{self};
 use hexsweep::sweep::expand::human_bytes;
 use hexsweep::sweep::job::{Job, JobOptions};
 use hexsweep::Error;
+
+use super::progress::Printer;
 
 use super::EngineArgs;
 
@@ -97,10 +100,7 @@ pub struct SweepArgs {
 
 pub fn cmd_sweep(a: SweepArgs) -> Result<()> {
     a.engine.check()?;
-    if a.quiet {
-        // no other thread is running yet
-        std::env::set_var("HEXSWEEP_NO_PROGRESS", "1");
-    }
+    let printer = Printer::new(a.quiet);
     let file = a.config.display().to_string();
     let cfg = Config::load(&a.config, &a.set)?;
     // the shard first (flags and environment only): a shard draws no plots
@@ -155,11 +155,12 @@ pub fn cmd_sweep(a: SweepArgs) -> Result<()> {
     if !a.resume {
         hexsweep::store::outdir::check_out_dir(&target, a.force)?;
     }
+    // said before the run is confirmed (the run says it again: printed once)
     if let Some(w) = job.expanded.stability_warning() {
-        eprintln!("warning: {w}");
+        printer.warning(&Warning::new(WarningKind::StabilityLimit, w));
     }
     let opts = a.engine.options();
-    let b = select::select(a.backend, &opts)?;
+    let b = select::select_observed(a.backend, &opts, &printer)?;
     let ids = match shard {
         Some(sh) => sh.range(job.expanded.len()),
         None => 0..job.expanded.len(),
@@ -219,6 +220,8 @@ pub fn cmd_sweep(a: SweepArgs) -> Result<()> {
             verify_backend: verifier.as_ref().map(|v| v as &dyn hexsweep::Backend),
             allow_mixed: a.allow_mixed,
             keep_results: false,
+            observer: Some(&printer),
+            label: None,
         },
     );
     let animate = a.animate.map(|id| hexsweep::report::animate::Request {

@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use hexsweep::backend::batch::InstanceResult;
 use hexsweep::backend::reference;
-use hexsweep::backend::select::{self, BackendChoice};
+use hexsweep::backend::select::BackendChoice;
 use hexsweep::model::config::Config;
 use hexsweep::model::indices::INDEX_NAMES;
 use hexsweep::model::params::Value;
@@ -65,7 +65,7 @@ pub fn cmd_tune(a: TuneArgs) -> Result<()> {
             hexsweep::store::outdir::check_out_dir(&d, a.force)?;
         }
     }
-    let b = select::select(a.backend, &a.engine.options())?;
+    let b = super::select_backend(a.backend, &a.engine.options())?;
     let mut out = std::io::stdout().lock();
     let mut rounds = Vec::new();
     let mut best_json = serde_json::Value::Null;
@@ -94,7 +94,7 @@ pub fn cmd_tune(a: TuneArgs) -> Result<()> {
                 }
                 (s.results, s.refined)
             }
-            None => run_round(&job, &batch, b.as_ref())?,
+            None => run_round(&job, b.as_ref())?,
         };
         let wall = start.elapsed().as_secs_f64();
         let ranked = hexsweep::sweep::tune::rank(&results);
@@ -315,34 +315,22 @@ pub fn reference_point(cfg: &Config) -> InstanceResult {
     reference::simulate(&p, &cfg.sim)
 }
 
-/// One round of `tune` without a folder: the grid's rows, refined per
-/// instance for `sim.dt = "auto"` as a sweep's are (then with their
-/// evidence), else at the config's step.
+/// One round of `tune` without a folder: the sweep's pipeline in memory
+/// (the grid's rows refined per instance for `sim.dt = "auto"`, then with
+/// their evidence, else at the config's step).
 fn run_round(
     job: &hexsweep::sweep::job::Job,
-    batch: &hexsweep::Batch,
     b: &dyn hexsweep::Backend,
 ) -> Result<(
     Vec<hexsweep::InstanceResult>,
     Vec<hexsweep::sweep::refine::Refined>,
 )> {
-    use hexsweep::sweep::refine;
-    let auto = job.cfg.step.auto_dt;
-    let report = hexsweep::report::progress::ProgressReport::new(
-        batch.instance_steps() * if auto { 7 } else { 1 },
-        batch.instances.len() as u64,
-        "tune",
-    );
-    if !auto {
-        let r = b.run(batch, &|s| report.advance(s));
-        report.finish();
-        return Ok((r?, Vec::new()));
-    }
-    let s = refine::RefineSettings::new(&job.cfg.step, b.is_f32());
-    let rows = refine::run(b, batch, &s, &|k| report.advance(k), &|k| report.grow(k));
-    report.finish();
-    let rows = rows?.0;
-    let t = hexsweep::sweep::tally::Tally::of_rows(&rows, &batch.instances, &batch.sim, &s);
-    eprintln!("{}", t.summary_line());
-    Ok((rows.iter().map(|r| r.result).collect(), rows))
+    let printer = super::progress::Printer::new(false);
+    let opts = run::RunOptions {
+        observer: Some(&printer),
+        label: Some("tune"),
+        ..run::RunOptions::default()
+    };
+    let s = run::run_in_memory(job, b, &opts)?;
+    Ok((s.results, s.refined))
 }

@@ -353,6 +353,40 @@ pub fn collect(
     ids: Range<usize>,
     wants: &Wants,
 ) -> Result<Collected, Error> {
+    collect_rows(job, path, ids, wants, &mut |visit| {
+        scan_refined(path, &mut |id, rr, _| visit(id, rr)).map(|_| ())
+    })
+}
+
+/// As `collect`, over the rows of a run in memory (`rows[k]` is sweep id
+/// `ids.start + k`).
+pub fn collect_memory(
+    job: &Job,
+    rows: &[Refined],
+    ids: Range<usize>,
+    wants: &Wants,
+) -> Result<Collected, Error> {
+    let first = ids.start;
+    collect_rows(job, Path::new("(memory)"), ids, wants, &mut |visit| {
+        rows.iter()
+            .enumerate()
+            .try_for_each(|(k, rr)| visit(first + k, *rr))
+    })
+}
+
+/// Visits each row of a source: `visit(id, row)` in order.
+type Scan<'a> =
+    dyn FnMut(&mut dyn FnMut(usize, Refined) -> Result<(), Error>) -> Result<(), Error> + 'a;
+
+/// The pass of `collect` over the rows `scan` visits (`path` names them in
+/// errors).
+fn collect_rows(
+    job: &Job,
+    path: &Path,
+    ids: Range<usize>,
+    wants: &Wants,
+    scan: &mut Scan,
+) -> Result<Collected, Error> {
     let select = wants.plots.then(|| PlotSelect::new(job));
     let mut pareto = wants.pareto.map(|(a, b)| ParetoStream::new(a, b));
     let pareto_stride = stride_for(ids.len(), PLOT_ROWS);
@@ -386,7 +420,7 @@ pub fn collect(
         ),
     };
     let mut tally = wants.tally.as_ref().map(Tally::new);
-    scan_refined(path, &mut |id, rr, _| {
+    scan(&mut |id, rr| {
         let r = rr.result;
         if id != expected || id >= ids.end {
             return Err(bad_ids());

@@ -21,6 +21,7 @@ use crate::error::Error;
 use crate::model::config::Config;
 use crate::model::params::{Params, Profile, SimSettings, Value};
 use crate::model::validate::validate_sim;
+use crate::observe::RunObserver;
 use crate::report::plot::{self, Curve, LineFigure, Panel};
 use crate::sweep::def::{linspace, Scale};
 
@@ -76,21 +77,22 @@ fn kf_rows(
     opts: &FigureOptions,
     expanded: &crate::sweep::expand::Expanded,
     backend: &dyn Backend,
+    report: &dyn RunObserver,
 ) -> Result<(Vec<crate::sweep::refine::Refined>, String, String), Error> {
     use crate::sweep::refine::{self, RefineSettings, Refined};
     let batch = expanded.full_batch();
     let n = batch.instances.len();
-    let report = crate::report::progress::ProgressReport::new(
-        batch.instance_steps() * if opts.sweep_dt.is_some() { 1 } else { 7 },
-        n as u64,
+    report.started(
         "Kf_low sweep",
+        n as u64,
+        batch.instance_steps() * if opts.sweep_dt.is_some() { 1 } else { 7 },
     );
     let Some(dt) = opts.sweep_dt else {
         let s = RefineSettings::new(&cfg.step, backend.is_f32());
         let rows = refine::run(backend, &batch, &s, &|k| report.advance(k), &|k| {
             report.grow(k)
         });
-        report.finish();
+        report.finished();
         let rows = rows?.0;
         let t = crate::sweep::tally::Tally::of_rows(&rows, &batch.instances, &batch.sim, &s);
         let note = format!("{}; {}", t.step_label(), t.verdict());
@@ -102,7 +104,7 @@ fn kf_rows(
         return Ok((rows, note, line));
     };
     let results = backend.run(&batch, &|k| report.advance(k));
-    report.finish();
+    report.finished();
     let rows = results?
         .into_iter()
         .map(|r| Refined::fixed(r, dt))
@@ -262,6 +264,7 @@ pub fn draw_all(
     opts: &FigureOptions,
     backend: &dyn Backend,
     dir: &Path,
+    observer: &dyn RunObserver,
 ) -> Result<(Vec<String>, String), Error> {
     let expanded = kf_sweep(cfg, opts)?;
     std::fs::create_dir_all(dir).map_err(|e| Error::Io {
@@ -331,7 +334,7 @@ pub fn draw_all(
 
     // Figs. 7-10: the Kf_low sweep, refined per instance as the main job
     let points = expanded.points.all();
-    let (rows, dt_note, summary) = kf_rows(cfg, opts, &expanded, backend)?;
+    let (rows, dt_note, summary) = kf_rows(cfg, opts, &expanded, backend, observer)?;
     let results: Vec<_> = rows.iter().map(|r| r.result).collect();
     crate::store::outdir::write_atomically(&dir.join("fig07-10.csv"), |w| {
         let mut c = csv::Writer::from_writer(w);

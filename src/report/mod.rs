@@ -9,6 +9,6 @@ pub mod figures;
 pub mod outputs;
 pub mod pareto;
 pub mod plot;
-pub mod progress;
+
 pub mod sweep_plots;
 pub mod trace;

@@ -8,6 +8,7 @@ use std::path::Path;
 use crate::backend::batch::InstanceResult;
 use crate::error::Error;
 use crate::model::params::Value;
+use crate::observe::{RunObserver, Warning, WarningKind};
 use crate::report::collect::Collected;
 use crate::report::plot::{self, Scatter};
 use crate::report::sweep_plots::draw_plots;
@@ -35,6 +36,7 @@ pub fn write_outputs(
     shard: bool,
     dt: &str,
     verdict: Option<&str>,
+    observer: &dyn RunObserver,
 ) -> Result<Outputs, Error> {
     let ex = &job.expanded;
     let mut files = vec!["results.csv".to_string()];
@@ -48,7 +50,7 @@ pub fn write_outputs(
             Ok(mut f) => files.append(&mut f),
             Err(Error::Plot(e)) => {
                 let (mut drawn, mut missing) = crate::report::sweep_plots::after_failure(job, dir);
-                plot_failed(&e, &missing, &mut notes);
+                observer.warning(&plot_failed(&e, &missing, &mut notes));
                 files.append(&mut drawn);
                 missing_plots.append(&mut missing);
             }
@@ -99,7 +101,7 @@ pub fn write_outputs(
             Ok(()) => files.extend(plot::written("pareto.png")),
             Err(e) => {
                 let missing = plot::written("pareto.png");
-                plot_failed(&e, &missing, &mut notes);
+                observer.warning(&plot_failed(&e, &missing, &mut notes));
                 missing_plots.extend(missing);
             }
         }
@@ -113,14 +115,19 @@ pub fn write_outputs(
 
 /// The rule for a plot that fails once the results are complete (the same
 /// for `sweep` and `merge`): a warning, a note, and the manifest lists the
-/// plots not drawn (`missing_plots`); the run still succeeds.
-pub fn plot_failed(e: &dyn std::fmt::Display, missing: &[String], notes: &mut Vec<String>) {
+/// plots not drawn (`missing_plots`); the run still succeeds. Returns the
+/// warning, for the caller to tell.
+pub fn plot_failed(
+    e: &dyn std::fmt::Display,
+    missing: &[String],
+    notes: &mut Vec<String>,
+) -> Warning {
     let what = format!(
         "plots failed: {e}; the results are complete; not drawn: {} (draw them again with `hexsweep plot DIR`)",
         missing.join(", ")
     );
-    eprintln!("warning: {what}");
-    notes.push(what);
+    notes.push(what.clone());
+    Warning::new(WarningKind::Plot, what)
 }
 
 /// The Pareto figure: the front over a background of every

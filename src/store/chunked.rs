@@ -35,9 +35,10 @@ use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
 pub use crate::backend::batch::engine_identity;
-use crate::backend::batch::{Backend, Progress};
+use crate::backend::batch::Backend;
 use crate::error::{Error, IntegrityError, SimError};
-use crate::model::params::StepSettings;
+use crate::observe::{Warning, WarningKind};
+pub use crate::store::chunk_compute::{Chunks, Outcome, Segment};
 pub use crate::store::fault::{fault, FAULT_VAR};
 use crate::sweep::refine::{LevelRun, Refined};
 
@@ -57,14 +58,6 @@ pub struct Checkpoint {
     pub done: usize,
     pub bytes: u64,
     pub sha256: String,
-}
-
-/// Ids `start..end` (of the batch) were computed by `backend`.
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub struct Segment {
-    pub start: usize,
-    pub end: usize,
-    pub backend: String,
 }
 
 /// The durable progress of a run.
@@ -99,22 +92,6 @@ pub struct ProgressRecord {
 
 /// Boundaries kept in a record (older ones are thinned out, every other).
 pub const MAX_CHECKPOINTS: usize = 512;
-
-/// How a run ended.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Outcome {
-    /// Every instance ran; `results.csv` is complete and verified.
-    Complete {
-        /// Which engine computed which ids.
-        segments: Vec<Segment>,
-        /// Instances computed by this process (not recovered).
-        computed: usize,
-        /// What each refinement level ran in this process (`"auto"`).
-        levels: Vec<LevelRun>,
-    },
-    /// Stopped between chunks; `--resume` continues.
-    Interrupted { done: usize, total: usize },
-}
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> Error + '_ {
     move |source| Error::io(path, source)
@@ -241,16 +218,13 @@ pub struct ChunkedRun<'a> {
     pub dir: &'a Path,
     /// The CSV header.
     pub header: Vec<String>,
-    /// Instances per chunk.
-    pub chunk: usize,
     /// What is being run (a resume must match it).
     pub fingerprint: String,
     /// Let a resume continue on another engine (backend or precision) than
     /// the one the run was started on.
     pub allow_mixed: bool,
-    /// `sim.dt = "auto"`: each chunk is refined per instance
-    /// (`sweep::refine`) on the backend that runs it.
-    pub refine: Option<StepSettings>,
+    /// How the chunks are computed (their size, the step, the observer).
+    pub chunks: Chunks<'a>,
 }
 
 /// The state of a run in progress.
@@ -342,6 +316,26 @@ impl ChunkedRun<'_> {
         Ok((store, f))
     }
 
+    /// The partial file and its record: fresh, or (with `resume`) what an
+    /// interrupted run's record proves (`Err(outcome)`: it was complete).
+    fn open(
+        &self,
+        total: usize,
+        engine: &str,
+        resume: bool,
+    ) -> Result<Result<(Store, File), Outcome>, Error> {
+        if !resume {
+            return self.fresh(total, engine).map(Ok);
+        }
+        let Some(rec) = read_progress(self.dir)? else {
+            return Err(Error::Resume(format!(
+                "{}: nothing to resume (no {PROGRESS})",
+                self.dir.display()
+            )));
+        };
+        self.resume(rec, total, engine)
+    }
+
     /// Continues from a record: keeps only what the record proves.
     fn resume(
         &self,
@@ -401,10 +395,13 @@ impl ChunkedRun<'_> {
             None
         };
         let Some((cp, hasher)) = proven.filter(|(c, _)| c.bytes >= header.len() as u64) else {
-            eprintln!(
-                "warning: {}: nothing in it can be proven against {PROGRESS} (shortened, edited or from another version); recomputing from the start",
-                partial_path.display()
-            );
+            self.chunks.observer.warning(&Warning::new(
+                WarningKind::Recovery,
+                format!(
+                    "{}: nothing in it can be proven against {PROGRESS} (shortened, edited or from another version); recomputing from the start",
+                    partial_path.display()
+                ),
+            ));
             let mut engine_rec = engine.to_string();
             if !rec.engine.is_empty() && self.allow_mixed {
                 engine_rec = rec.engine.clone();
@@ -412,12 +409,15 @@ impl ChunkedRun<'_> {
             return self.fresh(total, &engine_rec).map(Ok);
         };
         if cp.done < rec.done {
-            eprintln!(
-                "warning: {}: only the first {} of the {} recorded instances could be proven (the rest was shortened or changed); recomputing from there",
-                partial_path.display(),
-                cp.done,
-                rec.done
-            );
+            self.chunks.observer.warning(&Warning::new(
+                WarningKind::Recovery,
+                format!(
+                    "{}: only the first {} of the {} recorded instances could be proven (the rest was shortened or changed); recomputing from there",
+                    partial_path.display(),
+                    cp.done,
+                    rec.done
+                ),
+            ));
         }
         let mut f = OpenOptions::new()
             .write(true)
@@ -440,10 +440,9 @@ impl ChunkedRun<'_> {
     }
 
     /// Runs (or, with `resume`, continues) the batch. `row(i, result)` gives
-    /// the CSV fields of instance `i`. `progress` is told of instance-steps
+    /// the CSV fields of instance `i`. The observer is told of instance-steps
     /// done, by the backend as it goes (and at once for the instances
     /// recovered on resume).
-    #[allow(clippy::too_many_arguments)]
     pub fn run(
         &self,
         backend: &dyn Backend,
@@ -452,69 +451,45 @@ impl ChunkedRun<'_> {
         row: &dyn Fn(usize, &Refined) -> Vec<String>,
         resume: bool,
         stop: &AtomicBool,
-        progress: &Progressing,
     ) -> Result<Outcome, Error> {
         let total = batch.len();
         let partial_path = self.dir.join(PARTIAL);
         let engine = engine_identity(&backend.describe());
+        let obs = self.chunks.observer;
         let recovered_steps = |done: usize| -> u64 { batch.steps(0..done.min(total)) };
         let mut levels: Vec<LevelRun> = Vec::new();
-        let (mut store, mut file) = if resume {
-            let Some(rec) = read_progress(self.dir)? else {
-                return Err(Error::Resume(format!(
-                    "{}: nothing to resume (no {PROGRESS})",
-                    self.dir.display()
-                )));
-            };
-            match self.resume(rec, total, &engine)? {
-                Ok(s) => s,
-                Err(done) => {
-                    (progress.done)(recovered_steps(total));
-                    return Ok(done);
-                }
+        let (mut store, mut file) = match self.open(total, &engine, resume)? {
+            Ok(s) => s,
+            Err(done) => {
+                obs.advance(recovered_steps(total));
+                return Ok(done);
             }
-        } else {
-            self.fresh(total, &engine)?
         };
         let mut done = store.rec.done;
         let first_done = done;
-        (progress.done)(recovered_steps(done));
+        obs.advance(recovered_steps(done));
         let mut active: &dyn Backend = backend;
-        let mut active_engine = engine.clone();
         while done < total {
             if stop.load(Ordering::SeqCst) {
                 return Ok(Outcome::Interrupted { done, total });
             }
-            let end = done.saturating_add(self.chunk.max(1)).min(total);
+            let end = done.saturating_add(self.chunks.chunk.max(1)).min(total);
             let sub = batch.batch(done..end);
-            let results = match self.compute(active, &sub, progress, &mut levels) {
+            let results = match self.chunks.compute_or_fall_back(
+                &mut active,
+                fallback,
+                &sub,
+                total - done,
+                &mut levels,
+            ) {
                 Ok(r) => r,
                 // Ctrl-C answered inside the chunk: it is done again on --resume
-                Err(SimError::Stopped) => return Ok(Outcome::Interrupted { done, total }),
-                Err(e) => match fallback {
-                    Some(fb) if !std::ptr::addr_eq(active, fb) => {
-                        eprintln!(
-                            "warning: {} failed ({e}); running the remaining {} instances on {}",
-                            active.describe(),
-                            total - done,
-                            fb.describe()
-                        );
-                        active = fb;
-                        active_engine = engine_identity(&fb.describe());
-                        self.compute(fb, &sub, progress, &mut levels)?
-                    }
-                    _ => return Err(e.into()),
-                },
+                Err(Error::Sim(SimError::Stopped)) => {
+                    return Ok(Outcome::Interrupted { done, total })
+                }
+                Err(e) => return Err(e),
             };
-            if results.len() != sub.instances.len() {
-                return Err(SimError::Unavailable(format!(
-                    "{} returned {} results for {} instances",
-                    active.describe(),
-                    results.len(),
-                    sub.instances.len()
-                ))
-                .into());
-            }
+            let active_engine = engine_identity(&active.describe());
             let mut w = csv::Writer::from_writer(Vec::new());
             for (k, r) in results.iter().enumerate() {
                 w.write_record(row(done + k, r))
@@ -574,13 +549,6 @@ impl ChunkedRun<'_> {
             levels,
         })
     }
-}
-
-/// Progress of a chunked run: instance-steps done, and (for `"auto"`) the
-/// work each refinement level adds as it starts.
-pub struct Progressing<'a> {
-    pub done: Progress<'a>,
-    pub grow: &'a (dyn Fn(u64) + Sync),
 }
 
 #[cfg(test)]

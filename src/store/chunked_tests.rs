@@ -36,9 +36,10 @@ fn row(i: usize, r: &Refined) -> Vec<String> {
     vec![i.to_string(), format!("{}", r.result.stopped_at.unwrap())]
 }
 
-const QUIET: Progressing = Progressing {
-    done: &|_| {},
-    grow: &|_| {},
+const CHUNKS: Chunks<'static> = Chunks {
+    chunk: 3,
+    refine: None,
+    observer: &crate::observe::Silent,
 };
 
 fn run(
@@ -51,12 +52,11 @@ fn run(
     ChunkedRun {
         dir,
         header: vec!["id".into(), "x".into()],
-        chunk: 3,
         fingerprint: "abc".into(),
         allow_mixed: false,
-        refine: None,
+        chunks: CHUNKS,
     }
-    .run(b, fb, &batch(10), &row, resume, stop, &QUIET)
+    .run(b, fb, &batch(10), &row, resume, stop)
 }
 
 #[test]
@@ -137,20 +137,11 @@ fn resume_refuses_another_fingerprint() {
     let e = ChunkedRun {
         dir: dir.path(),
         header: vec!["id".into(), "x".into()],
-        chunk: 3,
         fingerprint: "other".into(),
         allow_mixed: false,
-        refine: None,
+        chunks: CHUNKS,
     }
-    .run(
-        &b,
-        None,
-        &batch(10),
-        &row,
-        true,
-        &AtomicBool::new(false),
-        &QUIET,
-    )
+    .run(&b, None, &batch(10), &row, true, &AtomicBool::new(false))
     .unwrap_err();
     assert!(e.to_string().contains("another config"), "{e}");
 }
@@ -279,19 +270,18 @@ fn resume_on_another_engine_is_refused_unless_allowed() {
     let mk = |allow_mixed| ChunkedRun {
         dir: dir.path(),
         header: vec!["id".into(), "x".into()],
-        chunk: 3,
         fingerprint: "abc".into(),
         allow_mixed,
-        refine: None,
+        chunks: CHUNKS,
     };
     let never = AtomicBool::new(false);
     let e = mk(false)
-        .run(&Other, None, &batch(10), &row, true, &never, &QUIET)
+        .run(&Other, None, &batch(10), &row, true, &never)
         .unwrap_err();
     assert!(matches!(e, Error::Integrity(_)), "{e}");
     assert!(e.to_string().contains("started on fake"), "{e}");
     match mk(true)
-        .run(&Other, None, &batch(10), &row, true, &never, &QUIET)
+        .run(&Other, None, &batch(10), &row, true, &never)
         .unwrap()
     {
         Outcome::Complete { segments, .. } => assert_eq!(

@@ -3,6 +3,7 @@
 //! estimate of a run's time (`estimate`), the step-size check and
 //! `sim.dt = "auto"` (`step_check`), and the f32 spot checks (`verify`).
 
+pub mod checks;
 pub mod def;
 pub mod estimate;
 pub mod expand;

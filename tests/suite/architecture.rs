@@ -290,7 +290,7 @@ fn no_module_imports_a_module_that_imports_it_back() {
 fn folders_use_only_the_folders_below_them() {
     let layer = |m: &str| -> usize {
         match m.split("::").next().unwrap() {
-            "" | "error" => 0,
+            "" | "error" | "observe" => 0,
             "model" => 1,
             "backend" | "catalogue" => 2,
             "sweep" => 3,

@@ -1,12 +1,17 @@
-//! The progress report of a run on stderr.
+//! The command line's observer of a run (`hexsweep::observe::RunObserver`):
+//! the progress report on stderr, the run's information lines and its
+//! warnings (each printed once).
 
+use std::collections::HashSet;
 use std::io::IsTerminal;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Mutex;
+
+use hexsweep::observe::{RunObserver, Warning};
 use std::time::Instant;
 
 /// The progress report on stderr: an indicatif bar on a terminal, plain
-/// lines (about every 5 % or 10 s) otherwise.
+/// lines (about every 5 % or 10 s) otherwise; none with `quiet`.
 pub struct ProgressReport {
     bar: Option<indicatif::ProgressBar>,
     total: AtomicU64,
@@ -21,8 +26,7 @@ pub struct ProgressReport {
 
 impl ProgressReport {
     /// `total` instance-steps over `instances` instances.
-    pub fn new(total: u64, instances: u64, label: &str) -> Self {
-        let quiet = std::env::var_os("HEXSWEEP_NO_PROGRESS").is_some();
+    pub fn new(total: u64, instances: u64, label: &str, quiet: bool) -> Self {
         let bar = if !quiet && std::io::stderr().is_terminal() {
             let b = indicatif::ProgressBar::new(total.max(1));
             if let Ok(style) = indicatif::ProgressStyle::with_template(
@@ -106,6 +110,90 @@ impl ProgressReport {
     pub fn finish(&self) {
         if let Some(b) = &self.bar {
             b.finish_and_clear();
+        }
+    }
+}
+
+/// What the command line shows of a run: its progress (unless quiet), its
+/// information lines and warnings on stderr, each warning once.
+#[derive(Default)]
+pub struct Printer {
+    quiet: bool,
+    report: Mutex<Option<ProgressReport>>,
+    warned: Mutex<HashSet<String>>,
+}
+
+impl Printer {
+    /// A printer; `quiet`: no progress report (lines and warnings still).
+    pub fn new(quiet: bool) -> Self {
+        Printer {
+            quiet,
+            ..Printer::default()
+        }
+    }
+
+    fn with_report(&self, f: impl FnOnce(&ProgressReport)) {
+        if let Ok(r) = self.report.lock() {
+            if let Some(r) = r.as_ref() {
+                f(r);
+            }
+        }
+    }
+
+    /// Prints `line` on stderr, above the bar if one is drawn.
+    fn line(&self, line: &str) {
+        let r = self.report.lock();
+        match r
+            .as_ref()
+            .ok()
+            .and_then(|r| r.as_ref())
+            .and_then(|r| r.bar.as_ref())
+        {
+            Some(b) => b.suspend(|| eprintln!("{line}")),
+            None => eprintln!("{line}"),
+        }
+    }
+}
+
+impl RunObserver for Printer {
+    fn started(&self, label: &str, instances: u64, instance_steps: u64) {
+        if let Ok(mut r) = self.report.lock() {
+            if let Some(old) = r.take() {
+                old.finish();
+            }
+            *r = Some(ProgressReport::new(
+                instance_steps,
+                instances,
+                label,
+                self.quiet,
+            ));
+        }
+    }
+    fn grow(&self, instance_steps: u64) {
+        self.with_report(|r| r.grow(instance_steps));
+    }
+    fn advance(&self, instance_steps: u64) {
+        self.with_report(|r| r.advance(instance_steps));
+    }
+    fn finished(&self) {
+        if let Ok(mut r) = self.report.lock() {
+            if let Some(old) = r.take() {
+                old.finish();
+            }
+        }
+    }
+    fn info(&self, line: &str) {
+        self.line(line);
+    }
+    fn warning(&self, warning: &Warning) {
+        let text = warning.to_string();
+        let new = self
+            .warned
+            .lock()
+            .map(|mut w| w.insert(text.clone()))
+            .unwrap_or(true);
+        if new {
+            self.line(&text);
         }
     }
 }

@@ -1,0 +1,191 @@
+//! The engines, as the library selects them, and a call into the library
+//! on a thread of its own: the GIL released, Ctrl-C turned into the
+//! library's stop flag, progress and warnings gathered by an observer.
+
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Condvar, Mutex};
+use std::time::Duration;
+
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+
+use hexsweep::backend::options::{BackendOptions, Precision};
+use hexsweep::backend::select::BackendChoice;
+use hexsweep::observe::{RunObserver, Warning};
+use hexsweep::Backend;
+
+use crate::sim_err;
+
+/// How many times this process has probed the GPU adapters (a `Simulator`
+/// probes once, when it is made).
+static PROBES: AtomicU64 = AtomicU64::new(0);
+
+/// Counts one probe of the GPU adapters.
+pub(crate) fn probed() {
+    PROBES.fetch_add(1, Ordering::Relaxed);
+}
+
+/// The GPU adapter probes of this process so far.
+#[pyfunction]
+pub(crate) fn probe_count() -> u64 {
+    PROBES.load(Ordering::Relaxed)
+}
+
+/// An engine kept warm between calls (its GPU device and buffers, its
+/// thread pool), with the stop flag it answers inside a run.
+#[pyclass(name = "NativeEngine", module = "hexsweep._native", frozen)]
+pub(crate) struct Engine {
+    pub(crate) backend: Box<dyn Backend>,
+    pub(crate) stop: Arc<AtomicBool>,
+}
+
+#[pymethods]
+impl Engine {
+    /// The engine `backend=` and `precision=` name, with `threads` CPU
+    /// threads (0: all cores); `auto` and `gpu` probe the adapters once.
+    #[new]
+    #[pyo3(signature = (backend="auto", precision="f32", threads=0))]
+    fn new(py: Python<'_>, backend: &str, precision: &str, threads: usize) -> PyResult<Self> {
+        let bad = |arg: &str, m: String| PyValueError::new_err(format!("{arg}={m}"));
+        let choice: BackendChoice = backend.parse().map_err(|m| bad("backend", m))?;
+        let precision: Precision = precision.parse().map_err(|m| bad("precision", m))?;
+        let stop = Arc::new(AtomicBool::new(false));
+        let opts = BackendOptions {
+            stop: Some(stop.clone()),
+            threads,
+            precision,
+            adapter: None,
+        };
+        if matches!(choice, BackendChoice::Auto | BackendChoice::Gpu) {
+            probed();
+        }
+        let backend = py
+            .detach(|| hexsweep::backend::select::select(choice, &opts))
+            .map_err(sim_err)?;
+        Ok(Engine { backend, stop })
+    }
+
+    /// The engine, in one line (`cpu (2 threads)`, the GPU adapter, ...).
+    fn describe(&self) -> String {
+        self.backend.describe()
+    }
+
+    /// `reference`, `cpu` or `gpu`.
+    #[getter]
+    fn kind(&self) -> &'static str {
+        use hexsweep::backend::batch::BackendKind;
+        match self.backend.kind() {
+            BackendKind::Reference => "reference",
+            BackendKind::Cpu => "cpu",
+            BackendKind::Gpu => "gpu",
+        }
+    }
+
+    /// Whether it computes in f32.
+    #[getter]
+    fn f32(&self) -> bool {
+        self.backend.is_f32()
+    }
+}
+
+/// What a call tells Python: instance-steps done and known, the warnings.
+#[derive(Default)]
+pub(crate) struct Gathered {
+    done: AtomicU64,
+    total: AtomicU64,
+    warnings: Mutex<Vec<Warning>>,
+}
+
+impl Gathered {
+    /// The warnings, in order, as (kind, message).
+    pub(crate) fn warnings(&self) -> Vec<(String, String)> {
+        let w = self.warnings.lock().map(|w| w.clone()).unwrap_or_default();
+        w.into_iter()
+            .map(|w| (w.kind.as_str().to_string(), w.message))
+            .collect()
+    }
+}
+
+impl RunObserver for Gathered {
+    fn started(&self, _label: &str, _instances: u64, instance_steps: u64) {
+        self.total.fetch_add(instance_steps, Ordering::Relaxed);
+    }
+    fn grow(&self, instance_steps: u64) {
+        self.total.fetch_add(instance_steps, Ordering::Relaxed);
+    }
+    fn advance(&self, instance_steps: u64) {
+        self.done.fetch_add(instance_steps, Ordering::Relaxed);
+    }
+    fn warning(&self, warning: &Warning) {
+        if let Ok(mut w) = self.warnings.lock() {
+            w.push(warning.clone());
+        }
+    }
+}
+
+/// Runs `f` on a thread of its own, the GIL released. Until it returns,
+/// the calling thread checks for signals every 50 ms (Ctrl-C sets `stop`,
+/// and raises KeyboardInterrupt once `f` has returned) and calls
+/// `progress(done, total)` when the work done has changed. A call that
+/// ends sooner returns at once (no polling delay).
+pub(crate) fn detached<T: Send>(
+    py: Python<'_>,
+    stop: &AtomicBool,
+    progress: Option<&Bound<'_, PyAny>>,
+    f: impl FnOnce(&Gathered) -> T + Send,
+) -> PyResult<(T, Gathered)> {
+    // a stop of an earlier call is not this one's
+    stop.store(false, Ordering::SeqCst);
+    let seen = Gathered::default();
+    let mut interrupted: Option<PyErr> = None;
+    let mut shown = (u64::MAX, 0u64);
+    let ended = (Mutex::new(false), Condvar::new());
+    let out = std::thread::scope(|s| -> PyResult<T> {
+        let h = s.spawn(|| {
+            let r = f(&seen);
+            if let Ok(mut e) = ended.0.lock() {
+                *e = true;
+            }
+            ended.1.notify_all();
+            r
+        });
+        loop {
+            let done = py.detach(|| {
+                let e = ended.0.lock().unwrap_or_else(|p| p.into_inner());
+                let (e, _) = ended
+                    .1
+                    .wait_timeout_while(e, Duration::from_millis(50), |e| !*e)
+                    .unwrap_or_else(|p| p.into_inner());
+                *e
+            });
+            if done || h.is_finished() {
+                break;
+            }
+            if interrupted.is_some() {
+                continue;
+            }
+            if let Err(e) = py.check_signals() {
+                stop.store(true, Ordering::SeqCst);
+                interrupted = Some(e);
+                continue;
+            }
+            let now = (
+                seen.done.load(Ordering::Relaxed),
+                seen.total.load(Ordering::Relaxed),
+            );
+            if let Some(cb) = progress.filter(|_| now != shown) {
+                shown = now;
+                if let Err(e) = cb.call1((now.0.min(now.1), now.1)) {
+                    stop.store(true, Ordering::SeqCst);
+                    interrupted = Some(e);
+                }
+            }
+        }
+        h.join()
+            .map_err(|_| PyRuntimeError::new_err("the run's thread panicked"))
+    });
+    if let Some(e) = interrupted {
+        return Err(e);
+    }
+    Ok((out?, seen))
+}
