@@ -2,16 +2,16 @@
 //! time, with nalgebra. Slow and clear; every other backend is checked
 //! against it.
 
-use nalgebra::{Vector2, Vector4};
+use nalgebra::Vector2;
 
 use crate::backend::batch::{Backend, Batch, InstanceResult, Progress};
 use crate::error::SimError;
 use crate::model::control::{cascade, Torques};
-use crate::model::dynamics::{coriolis, gravity, mass_matrix, LegInertia};
+use crate::model::dynamics::{accelerations, integrate, LegInertia};
 use crate::model::forces::{body_forces, ground_force};
 use crate::model::gait::{desired_foot, desired_hip, Desired};
-use crate::model::indices::IndexSums;
-use crate::model::kinematics::{foot_jacobian, foot_position};
+use crate::model::indices::{IndexSums, LegSample};
+use crate::model::kinematics::foot_kinematics;
 use crate::model::params::Windows;
 use crate::model::params::{Params, SimSettings};
 use crate::model::state::{clearance, desired_joints, initial_state, LegState};
@@ -109,9 +109,8 @@ impl ReferenceSim {
             let foot_d = desired_foot(p, i, t_traj);
             let (theta_d, theta_d_dot) = desired_joints(p, &hip_d, &foot_d);
             // 2. foot position and velocity, contact, ground force
-            let jf = foot_jacobian(p.l1, p.l2, &leg.q);
-            let foot = foot_position(p.l1, p.l2, &leg.q);
-            let foot_vel = jf * leg.qd;
+            let fk = foot_kinematics(p.l1, p.l2, &leg.q, &leg.qd);
+            let (jf, foot, foot_vel) = (fk.jacobian, fk.pos, fk.vel);
             let f_ground = ground_force(p, &mut leg.contact, foot, foot_vel);
             // 3. control
             let theta = Vector2::new(leg.q[2], leg.q[3]);
@@ -142,46 +141,40 @@ impl ReferenceSim {
                 in_contact: leg.contact.in_contact,
             }
         });
-        // 5. semi-implicit Euler
+        // 5. accelerations and semi-implicit Euler
         for (leg, rec) in self.legs.iter_mut().zip(legs.iter()) {
-            let h = mass_matrix(&self.inertia, &leg.q);
-            let jf = foot_jacobian(p.l1, p.l2, &leg.q);
-            let tau = Vector4::new(0.0, 0.0, rec.torques.applied.x, rec.torques.applied.y);
-            let f_hip = Vector4::new(rec.f_body.x, rec.f_body.y, 0.0, 0.0);
-            let rhs = tau + f_hip + jf.transpose() * rec.f_ground
-                - coriolis(&self.inertia, &leg.q, &leg.qd)
-                - gravity(&self.inertia, &leg.q);
-            let qdd = h
-                .cholesky()
-                .map(|c| c.solve(&rhs))
-                .unwrap_or_else(|| Vector4::repeat(f64::NAN));
-            leg.qd += qdd * self.dt;
-            leg.q += leg.qd * self.dt;
+            let qdd = accelerations(
+                &self.inertia,
+                &leg.q,
+                &leg.qd,
+                rec.torques.applied,
+                rec.f_body,
+                rec.f_ground,
+            );
+            integrate(&mut leg.q, &mut leg.qd, &qdd, self.dt);
         }
         self.k += 1;
         StepRecord { k, t, legs }
     }
 }
 
-/// Adds one step's contributions to the index sums (docs/MODEL.md §9).
+/// Adds one step's contributions to the index sums (docs/MODEL.md §9), leg
+/// by leg (`model::indices::accumulate`).
 pub fn accumulate(sums: &mut IndexSums, rec: &StepRecord, dt: f64) {
     for (i, l) in rec.legs.iter().enumerate() {
-        for j in 0..2 {
-            let tm = l.torques.applied[j];
-            sums.energy += (tm * l.theta_dot[j]).abs() * dt;
-            sums.torque_sq += tm * tm * dt;
-            sums.tau_peak = sums.tau_peak.max(l.torques.demanded[j].abs());
-        }
-        sums.hip_force_sq += l.f_body.norm_squared() * dt;
-        let e = [
-            l.hip_d.pos.x - l.hip.x,
-            l.hip_d.pos.y - l.hip.y,
-            l.foot_d.pos.x - l.foot.x,
-            l.foot_d.pos.y - l.foot.y,
-        ];
-        for c in 0..4 {
-            sums.err_sq[i][c] += e[c] * e[c];
-        }
+        let sample = LegSample {
+            applied: l.torques.applied.into(),
+            demanded: l.torques.demanded.into(),
+            theta_dot: l.theta_dot.into(),
+            f_body: l.f_body.into(),
+            errors: [
+                l.hip_d.pos.x - l.hip.x,
+                l.hip_d.pos.y - l.hip.y,
+                l.foot_d.pos.x - l.foot.x,
+                l.foot_d.pos.y - l.foot.y,
+            ],
+        };
+        crate::model::indices::accumulate(sums, i, &sample, dt);
     }
 }
 

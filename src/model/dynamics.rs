@@ -4,7 +4,7 @@
 //! The hip segment has mass m_h = M_b/6; the links are uniform rods (centre at
 //! mid-length, I_j = M_j·L_j²/12); M = m_h + M1 + M2, a = L1, b = L2.
 
-use nalgebra::{Matrix4, Vector4};
+use nalgebra::{Matrix4, Vector2, Vector4};
 
 use super::{G, N_LEGS};
 use crate::model::params::Params;
@@ -88,6 +88,34 @@ pub fn gravity(l: &LegInertia, q: &Vector4<f64>) -> Vector4<f64> {
         G * (m1 * (a / 2.0) * s1 + m2 * (a * s1 + (b / 2.0) * s12)),
         G * m2 * (b / 2.0) * s12,
     )
+}
+
+/// The leg step "accelerations": q̈ = H(q)⁻¹·(τ + J_Hᵀ·F_RH + J_Fᵀ·F_RF −
+/// c(q, q̇) − g(q)) (docs/MODEL.md §8, item 5), H solved by Cholesky (NaN
+/// when H is not positive definite). `tau` is τ_m of the two joints.
+pub fn accelerations(
+    l: &LegInertia,
+    q: &Vector4<f64>,
+    qd: &Vector4<f64>,
+    tau: Vector2<f64>,
+    f_body: Vector2<f64>,
+    f_ground: Vector2<f64>,
+) -> Vector4<f64> {
+    let h = mass_matrix(l, q);
+    let jf = super::kinematics::foot_jacobian(l.a, l.b, q);
+    let tau = Vector4::new(0.0, 0.0, tau.x, tau.y);
+    let f_hip = Vector4::new(f_body.x, f_body.y, 0.0, 0.0);
+    let rhs = tau + f_hip + jf.transpose() * f_ground - coriolis(l, q, qd) - gravity(l, q);
+    h.cholesky()
+        .map(|c| c.solve(&rhs))
+        .unwrap_or_else(|| Vector4::repeat(f64::NAN))
+}
+
+/// The leg step "integrate": semi-implicit Euler, q̇ += Δt·q̈, then
+/// q += Δt·q̇ with the new q̇ (docs/MODEL.md §8, item 5).
+pub fn integrate(q: &mut Vector4<f64>, qd: &mut Vector4<f64>, qdd: &Vector4<f64>, dt: f64) {
+    *qd += qdd * dt;
+    *q += *qd * dt;
 }
 
 /// Kinetic energy ½·q̇ᵀ·H·q̇ (for the energy tests).

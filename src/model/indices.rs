@@ -145,6 +145,37 @@ pub struct IndexSums {
     pub err_sq: [[f64; 4]; N_LEGS],
 }
 
+/// What one leg contributes to the index sums at one step (docs/MODEL.md §9).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LegSample {
+    /// τ_m of the two joints
+    pub applied: [f64; 2],
+    /// τ_C of the two joints
+    pub demanded: [f64; 2],
+    /// θ̇ of the two joints
+    pub theta_dot: [f64; 2],
+    /// F_RH on the leg's hip
+    pub f_body: [f64; 2],
+    /// desired − actual: [x_H, y_H, x_F, y_F]
+    pub errors: [f64; 4],
+}
+
+/// The leg step "accumulate": adds leg i's quantities of one evaluated step
+/// to the sums (the reference's; the engines' `accumulate` are its twins).
+pub fn accumulate(sums: &mut IndexSums, i: usize, s: &LegSample, dt: f64) {
+    for j in 0..2 {
+        let tm = s.applied[j];
+        sums.energy += (tm * s.theta_dot[j]).abs() * dt;
+        sums.torque_sq += tm * tm * dt;
+        sums.tau_peak = sums.tau_peak.max(s.demanded[j].abs());
+    }
+    let [fx, fy] = s.f_body;
+    sums.hip_force_sq += nalgebra::Vector2::new(fx, fy).norm_squared() * dt;
+    for c in 0..4 {
+        sums.err_sq[i][c] += s.errors[c] * s.errors[c];
+    }
+}
+
 impl IndexSums {
     /// The indices from the sums over `n_eval` steps; L = V_F·eval_cycles·T.
     pub fn finish(&self, p: &Params, sim: &SimSettings, n_eval: u64) -> Indices {

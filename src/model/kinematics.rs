@@ -28,6 +28,24 @@ pub fn joint_jacobian(l1: f64, l2: f64, th1: f64, th2: f64) -> Matrix2<f64> {
     Matrix2::new(l1 * c1 + l2 * c12, l2 * c12, l1 * s1 + l2 * s12, l2 * s12)
 }
 
+/// The foot of one leg's state (docs/MODEL.md §2, §5): its position p_F,
+/// its velocity J_F·q̇ and the Jacobian J_F.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FootKinematics {
+    pub pos: Vector2<f64>,
+    pub vel: Vector2<f64>,
+    pub jacobian: Matrix2x4<f64>,
+}
+
+/// The leg step "foot kinematics": p_F, ṗ_F = J_F·q̇ and J_F of the state
+/// (q, q̇) (the reference's; the engines' `foot_kinematics` are its twins).
+pub fn foot_kinematics(l1: f64, l2: f64, q: &Vector4<f64>, qd: &Vector4<f64>) -> FootKinematics {
+    let jacobian = foot_jacobian(l1, l2, q);
+    let pos = foot_position(l1, l2, q);
+    let vel = jacobian * qd;
+    FootKinematics { pos, vel, jacobian }
+}
+
 /// J_F = ∂p_F/∂q = [[1, 0, a·c1 + b·c12, b·c12], [0, 1, a·s1 + b·s12, b·s12]].
 pub fn foot_jacobian(l1: f64, l2: f64, q: &Vector4<f64>) -> Matrix2x4<f64> {
     let jr = joint_jacobian(l1, l2, q[2], q[3]);

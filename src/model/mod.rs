@@ -5,6 +5,7 @@
 pub mod config;
 pub mod control;
 pub mod dynamics;
+pub mod engine_params;
 pub mod forces;
 pub mod gait;
 pub mod indices;

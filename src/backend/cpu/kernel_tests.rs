@@ -1,6 +1,7 @@
 //! Unit tests of `kernel`.
 
 use super::*;
+use crate::backend::cpu::leg::solve_leg;
 use crate::model::dynamics::{mass_matrix, LegInertia};
 use nalgebra::Vector4;
 

@@ -21,7 +21,10 @@
 pub(crate) mod block_params;
 pub(crate) mod kernel;
 pub(crate) mod lanes;
+pub(crate) mod leg;
 pub(crate) mod math;
+#[cfg(test)]
+mod twin_tests;
 
 use rayon::prelude::*;
 

@@ -18,7 +18,7 @@ use crate::backend::options::{BackendOptions, Precision};
 use crate::model::params::{Params, Profile};
 
 /// A device in `precision`, or None (skipping) when there is none.
-fn context(precision: Precision) -> Option<GpuContext> {
+pub(super) fn context(precision: Precision) -> Option<GpuContext> {
     let opts = BackendOptions {
         stop: None,
         precision,
@@ -152,7 +152,13 @@ fn run_helper<R: Real>(
     out.into_iter().map(R::to_f64).collect()
 }
 
-fn run(ctx: &GpuContext, n_in: usize, n_out: usize, body: &str, inputs: &[f64]) -> Vec<f64> {
+pub(super) fn run(
+    ctx: &GpuContext,
+    n_in: usize,
+    n_out: usize,
+    body: &str,
+    inputs: &[f64],
+) -> Vec<f64> {
     match ctx.precision {
         Precision::F32 => run_helper::<f32>(ctx, n_in, n_out, body, inputs),
         Precision::F64 => run_helper::<f64>(ctx, n_in, n_out, body, inputs),
@@ -160,14 +166,14 @@ fn run(ctx: &GpuContext, n_in: usize, n_out: usize, body: &str, inputs: &[f64]) 
 }
 
 /// The inputs as the shader sees them (rounded to f32 in f32).
-fn as_real(precision: Precision, x: f64) -> f64 {
+pub(super) fn as_real(precision: Precision, x: f64) -> f64 {
     match precision {
         Precision::F32 => x as f32 as f64,
         Precision::F64 => x,
     }
 }
 
-fn grid(lo: f64, hi: f64, n: usize) -> Vec<f64> {
+pub(super) fn grid(lo: f64, hi: f64, n: usize) -> Vec<f64> {
     (0..n)
         .map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64)
         .collect()
@@ -178,7 +184,7 @@ fn lane1(f: impl Fn(V<0>) -> V<0>, x: f64) -> f64 {
     f(V::splat(x)).0[0]
 }
 
-const PRECISIONS: [Precision; 2] = [Precision::F32, Precision::F64];
+pub(super) const PRECISIONS: [Precision; 2] = [Precision::F32, Precision::F64];
 
 /// The largest |got − want| and where.
 fn worst(xs: &[f64], got: &[f64], want: impl Fn(f64) -> f64) -> (f64, f64) {

@@ -14,6 +14,8 @@ pub const WORKGROUP_SIZE: usize = 64;
 
 /// The kernel source, shared by both precisions.
 pub const HEXAPOD_WGSL: &str = include_str!("../../../shaders/hexapod.wgsl");
+/// The leg step and its named steps (appended to the kernel).
+pub const LEG_WGSL: &str = include_str!("../../../shaders/leg.wgsl");
 /// The polynomial trigonometry the kernel uses (prepended to it).
 pub const TRIG_WGSL: &str = include_str!("../../../shaders/trig.wgsl");
 
@@ -73,14 +75,18 @@ pub fn accumulator_slots() -> String {
 }
 
 /// The complete WGSL source of the kernel in `precision`: the precision
-/// prelude, the accumulator slots, the trigonometry and the kernel.
+/// prelude, the accumulator slots, `struct Params` (generated from
+/// `model::engine_params`, `layout::params_wgsl`), the trigonometry, the
+/// kernel and its leg step.
 pub fn source(precision: Precision) -> String {
     format!(
-        "{}\n{}\n{}\n{}",
+        "{}\n{}\n{}\n{}\n{}\n{}",
         prelude(precision),
         accumulator_slots(),
+        super::layout::params_wgsl(),
         TRIG_WGSL,
-        HEXAPOD_WGSL
+        HEXAPOD_WGSL,
+        LEG_WGSL
     )
 }
 

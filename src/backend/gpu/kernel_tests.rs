@@ -2,6 +2,7 @@
 //! the host/WGSL struct layouts, the workgroup size.
 
 use super::*;
+use crate::backend::gpu::layout::{host_members, params_host_members, WgslType};
 use naga::valid::{Capabilities, ValidationFlags, Validator};
 
 /// The kernel's source in `precision`, parsed (not validated).
@@ -60,8 +61,28 @@ fn f64_variant_needs_the_float64_capability() {
     );
 }
 
-/// The size and member offsets naga gives each WGSL struct.
-fn naga_struct(m: &naga::Module, name: &str) -> (u32, Vec<(String, u32)>) {
+/// The WGSL spelling of a naga type.
+fn naga_type(m: &naga::Module, h: naga::Handle<naga::Type>) -> String {
+    use naga::{ArraySize, ScalarKind, TypeInner};
+    match &m.types[h].inner {
+        TypeInner::Scalar(s) => match (s.kind, s.width) {
+            (ScalarKind::Float, 4) => "f32".into(),
+            (ScalarKind::Float, 8) => "f64".into(),
+            (ScalarKind::Uint, 4) => "u32".into(),
+            (ScalarKind::Sint, 4) => "i32".into(),
+            other => format!("{other:?}"),
+        },
+        TypeInner::Array {
+            base,
+            size: ArraySize::Constant(n),
+            ..
+        } => format!("array<{}, {n}>", naga_type(m, *base)),
+        other => format!("{other:?}"),
+    }
+}
+
+/// The size and members (name, offset, WGSL type) naga gives a WGSL struct.
+fn naga_struct(m: &naga::Module, name: &str) -> (u32, Vec<(String, usize, String)>) {
     let mut layouter = naga::proc::Layouter::default();
     layouter.update(m.to_ctx()).expect("layout");
     for (h, ty) in m.types.iter() {
@@ -72,7 +93,13 @@ fn naga_struct(m: &naga::Module, name: &str) -> (u32, Vec<(String, u32)>) {
                     *span,
                     members
                         .iter()
-                        .map(|mb| (mb.name.clone().unwrap_or_default(), mb.offset))
+                        .map(|mb| {
+                            (
+                                mb.name.clone().unwrap_or_default(),
+                                mb.offset as usize,
+                                naga_type(m, mb.ty),
+                            )
+                        })
                         .collect(),
                 );
             }
@@ -81,53 +108,62 @@ fn naga_struct(m: &naga::Module, name: &str) -> (u32, Vec<(String, u32)>) {
     panic!("no struct {name}");
 }
 
-fn check_layout<R: Real>(precision: Precision) {
-    use std::mem::{offset_of, size_of};
+/// Every member of every mirrored struct: name, offset and type, in order,
+/// and the struct's size.
+fn check_layout<R: Real + WgslType>(precision: Precision) {
+    use std::mem::size_of;
     let m = module(precision);
-    let off = |v: &[(String, u32)], f: &str| -> usize {
-        v.iter()
-            .find(|(n, _)| n == f)
-            .map(|(_, o)| *o as usize)
-            .unwrap_or_else(|| panic!("no member {f}"))
+    let check = |name: &str, size: usize, host: Vec<(String, usize, String)>| {
+        let (span, naga) = naga_struct(&m, name);
+        assert_eq!(span as usize, size, "{precision:?}: size of {name}");
+        assert_eq!(
+            naga.len(),
+            host.len(),
+            "{precision:?}: members of {name}: WGSL {naga:?}, host {host:?}"
+        );
+        for (w, h) in naga.iter().zip(&host) {
+            assert_eq!(w, h, "{precision:?}: {name} member (name, offset, type)");
+        }
     };
-    let (span, mb) = naga_struct(&m, "Params");
-    assert_eq!(span as usize, size_of::<GpuParams<R>>());
-    assert_eq!(mb.len(), 35);
-    // every scalar member back to back, in the host's field order
-    for (n, (_, o)) in mb.iter().enumerate() {
-        assert_eq!(*o as usize, n * size_of::<R>());
-    }
-    assert_eq!(off(&mb, "r0"), offset_of!(GpuParams<R>, r0));
-    assert_eq!(off(&mb, "dt"), offset_of!(GpuParams<R>, dt));
-    assert_eq!(off(&mb, "profile"), offset_of!(GpuParams<R>, profile));
-    assert_eq!(off(&mb, "phase"), offset_of!(GpuParams<R>, phase));
-    let (span, mb) = naga_struct(&m, "State");
-    assert_eq!(span as usize, size_of::<GpuState<R>>());
-    for f in ["q", "q_lo", "v", "v_lo", "touch"] {
-        let rust = match f {
-            "q" => offset_of!(GpuState<R>, q),
-            "q_lo" => offset_of!(GpuState<R>, q_lo),
-            "v" => offset_of!(GpuState<R>, v),
-            "v_lo" => offset_of!(GpuState<R>, v_lo),
-            _ => offset_of!(GpuState<R>, touch),
-        };
-        assert_eq!(off(&mb, f), rust, "State.{f}");
-    }
-    let (span, mb) = naga_struct(&m, "Acc");
-    assert_eq!(span as usize, size_of::<GpuAcc<R>>());
-    assert_eq!(off(&mb, "lo"), offset_of!(GpuAcc<R>, lo));
-    assert_eq!(off(&mb, "tau_peak"), offset_of!(GpuAcc<R>, tau_peak));
-    assert_eq!(off(&mb, "min_clear"), offset_of!(GpuAcc<R>, min_clear));
-    let (span, mb) = naga_struct(&m, "Control");
-    assert_eq!(span as usize, size_of::<GpuControl>());
-    assert_eq!(off(&mb, "k"), offset_of!(GpuControl, k));
-    assert_eq!(off(&mb, "status"), offset_of!(GpuControl, status));
-    assert_eq!(off(&mb, "stop_step"), offset_of!(GpuControl, stop_step));
-    assert_eq!(off(&mb, "touchdown"), offset_of!(GpuControl, touchdown));
-    let (span, mb) = naga_struct(&m, "Globals");
-    assert_eq!(span as usize, size_of::<GpuGlobals>());
-    assert_eq!(off(&mb, "steps"), offset_of!(GpuGlobals, steps));
-    assert_eq!(off(&mb, "one"), offset_of!(GpuGlobals, one));
+    check(
+        "Params",
+        size_of::<GpuParams<R>>(),
+        params_host_members::<R>(),
+    );
+    check(
+        "State",
+        size_of::<GpuState<R>>(),
+        host_members!(GpuState<R> { q, q_lo, v, v_lo, touch }),
+    );
+    check(
+        "Acc",
+        size_of::<GpuAcc<R>>(),
+        host_members!(GpuAcc<R> { sum, lo, tau_peak, min_clear }),
+    );
+    check(
+        "Control",
+        size_of::<GpuControl>(),
+        host_members!(GpuControl {
+            n_warm,
+            n_total,
+            k,
+            status,
+            stop_step,
+            contact,
+            touchdown,
+            first_contact
+        }),
+    );
+    check(
+        "Globals",
+        size_of::<GpuGlobals>(),
+        host_members!(GpuGlobals {
+            n_inst,
+            steps,
+            pad,
+            one
+        }),
+    );
 }
 
 #[test]

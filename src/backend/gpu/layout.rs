@@ -7,9 +7,8 @@
 
 use bytemuck::{Pod, Zeroable};
 
-use crate::model::dynamics::LegInertia;
-use crate::model::gait::{hip_offset, phase};
-use crate::model::params::{Params, Profile};
+use crate::model::gait::hip_offset;
+use crate::model::params::Params;
 use crate::model::N_LEGS;
 
 /// The shader's `real`: f32 or f64.
@@ -36,45 +35,121 @@ impl Real for f64 {
     }
 }
 
-/// WGSL `Params`: one instance's parameters, with derived constants.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct GpuParams<R> {
-    pub l1: R,
-    pub l2: R,
-    pub m1: R,
-    pub m2: R,
-    pub m_total: R,
-    pub i1: R,
-    pub i2: R,
-    pub body_kx: R,
-    pub body_ky: R,
-    pub body_bx: R,
-    pub body_by: R,
-    pub ground_kx: R,
-    pub ground_ky: R,
-    pub ground_bx: R,
-    pub ground_by: R,
-    pub beta: R,
-    pub step_length: R,
-    pub velocity: R,
-    pub body_height: R,
-    pub foot_clearance: R,
-    pub foot_offset: R,
-    pub stroke_pitch: R,
-    pub kp: R,
-    pub kd: R,
-    pub kf_high: R,
-    pub kf_low: R,
-    pub foot_threshold: R,
-    pub tau_max: R,
-    pub t_transfer: R,
-    pub dt: R,
-    pub r0: R,
-    pub r1: R,
-    pub r2: R,
-    pub profile: R,
-    pub phase: [R; N_LEGS],
+/// The WGSL spelling of a host field's type (for the layout tests).
+pub trait WgslType {
+    fn wgsl() -> String;
+}
+
+impl WgslType for f32 {
+    fn wgsl() -> String {
+        "f32".into()
+    }
+}
+
+impl WgslType for f64 {
+    fn wgsl() -> String {
+        "f64".into()
+    }
+}
+
+impl WgslType for u32 {
+    fn wgsl() -> String {
+        "u32".into()
+    }
+}
+
+impl<T: WgslType, const N: usize> WgslType for [T; N] {
+    fn wgsl() -> String {
+        format!("array<{}, {N}>", T::wgsl())
+    }
+}
+
+/// The WGSL type of the field `get` reads.
+pub fn field_wgsl<S, T: WgslType>(_get: impl Fn(&S) -> &T) -> String {
+    T::wgsl()
+}
+
+/// A struct's host members in declaration order: (name, byte offset, WGSL
+/// type), e.g. `host_members!(GpuControl { n_warm, n_total })`.
+macro_rules! host_members {
+    ($ty:ty { $($f:ident),* $(,)? }) => {
+        vec![$((
+            stringify!($f).to_string(),
+            std::mem::offset_of!($ty, $f),
+            $crate::backend::gpu::layout::field_wgsl(|s: &$ty| &s.$f),
+        )),*]
+    };
+}
+#[allow(unused_imports)] // used by the layout tests
+pub(crate) use host_members;
+
+/// Generates `GpuParams<R>` (WGSL `Params`: one instance's parameters, with
+/// derived constants), its constructor, its member list and the WGSL struct
+/// text from the one list of `model::engine_params` (its `both`, `gpu` and
+/// `per_leg` sections, in that order).
+macro_rules! gpu_params {
+    (
+        both { $( $(#[doc = $bd:literal])* $bn:ident : $be:expr ),* $(,)? }
+        gpu { $( $(#[doc = $gd:literal])* $gn:ident : $ge:expr ),* $(,)? }
+        cpu { $( $(#[doc = $cd:literal])* $cn:ident : $ce:expr ),* $(,)? }
+        per_leg { $( $(#[doc = $ld:literal])* $ln:ident : $le:expr ),* $(,)? }
+    ) => {
+        /// WGSL `Params`: one instance's parameters, with derived constants
+        /// (generated from `model::engine_params`).
+        #[repr(C)]
+        #[derive(Clone, Copy, Debug, Default, PartialEq)]
+        pub struct GpuParams<R> {
+            $( $(#[doc = $bd])* pub $bn: R, )*
+            $( $(#[doc = $gd])* pub $gn: R, )*
+            $( $(#[doc = $ld])* pub $ln: [R; N_LEGS], )*
+        }
+
+        impl<R: Real> GpuParams<R> {
+            /// The parameters of one instance, derived constants computed in f64.
+            pub fn new(p: &Params, dt: f64) -> Self {
+                use crate::model::engine_params::{per_leg, scalar};
+                let f = R::from_f64;
+                GpuParams {
+                    $( $bn: f(scalar($be, p, dt)), )*
+                    $( $gn: f(scalar($ge, p, dt)), )*
+                    $( $ln: std::array::from_fn(|i| f(per_leg($le, p, i))), )*
+                }
+            }
+        }
+
+        /// The members of WGSL `Params` in order: (name, WGSL type, doc).
+        pub const PARAMS_MEMBERS: &[(&str, &str, &str)] = &[
+            $( (stringify!($bn), "real", concat!($($bd,)* "")), )*
+            $( (stringify!($gn), "real", concat!($($gd,)* "")), )*
+            $( (stringify!($ln), "array<real, 6>", concat!($($ld,)* "")), )*
+        ];
+
+        /// The host members of `GpuParams<R>`: (name, offset, WGSL type).
+        pub fn params_host_members<R: Real + WgslType>() -> Vec<(String, usize, String)> {
+            host_members!(GpuParams<R> { $($bn,)* $($gn,)* $($ln,)* })
+        }
+    };
+}
+crate::model::engine_params::engine_params!(gpu_params);
+
+const _: () = assert!(N_LEGS == 6, "PARAMS_MEMBERS spells array<real, 6>");
+
+/// The WGSL `struct Params`, generated from `PARAMS_MEMBERS` (spliced into
+/// the shader source by `kernel::source`).
+pub fn params_wgsl() -> String {
+    let mut s = String::from(
+        "// One instance's parameters, generated from model::engine_params\n\
+         // (host mirror: gpu::layout::GpuParams).\n\
+         struct Params {\n",
+    );
+    for (name, ty, doc) in PARAMS_MEMBERS {
+        if !doc.is_empty() {
+            s.push_str(&format!("    //{doc}\n"));
+        }
+        s.push_str(&format!("    {name}: {ty},\n"));
+    }
+    s.push_str("}\n");
+    s
 }
 
 /// WGSL `State`: q = [x_rel, y_H, θ1, θ2] per leg (index 4·i + c), its
@@ -156,80 +231,7 @@ unsafe impl<R: Real> Pod for GpuState<R> {}
 unsafe impl<R: Real> Zeroable for GpuAcc<R> {}
 unsafe impl<R: Real> Pod for GpuAcc<R> {}
 
-/// Splits r > 0 into r0 + r1 + r2 with r0 and r1 of 12 significant bits
-/// (so that k·r0 and k·r1 are exact for 12-bit k), r2 the rest.
-pub fn split_ratio(r: f64) -> [f64; 3] {
-    fn top12(x: f64) -> f64 {
-        if x == 0.0 {
-            return 0.0;
-        }
-        let e = x.abs().log2().floor();
-        let scale = (11.0 - e).exp2();
-        let mut y = (x * scale).trunc();
-        // guard against log2 rounding: keep y within 12 bits
-        while y.abs() >= 4096.0 {
-            y = (y / 2.0).trunc() * 2.0;
-            if y.abs() >= 4096.0 {
-                return top12(x / 2.0) * 2.0;
-            }
-        }
-        y / scale
-    }
-    let r0 = top12(r);
-    let r1 = top12(r - r0);
-    let r2 = r - r0 - r1;
-    [r0, r1, r2]
-}
-
-impl<R: Real> GpuParams<R> {
-    /// The parameters of one instance, derived constants computed in f64.
-    pub fn new(p: &Params, dt: f64) -> Self {
-        let f = R::from_f64;
-        let t = p.cycle_time();
-        let [r0, r1, r2] = split_ratio(dt / t);
-        let inertia = LegInertia::new(p);
-        GpuParams {
-            l1: f(p.l1),
-            l2: f(p.l2),
-            m1: f(p.m1),
-            m2: f(p.m2),
-            m_total: f(inertia.m_total),
-            i1: f(inertia.i1),
-            i2: f(inertia.i2),
-            body_kx: f(p.body_kx),
-            body_ky: f(p.body_ky),
-            body_bx: f(p.body_bx),
-            body_by: f(p.body_by),
-            ground_kx: f(p.ground_kx),
-            ground_ky: f(p.ground_ky),
-            ground_bx: f(p.ground_bx),
-            ground_by: f(p.ground_by),
-            beta: f(p.duty_factor),
-            step_length: f(p.step_length),
-            velocity: f(p.velocity),
-            body_height: f(p.body_height),
-            foot_clearance: f(p.foot_clearance),
-            foot_offset: f(p.foot_offset),
-            stroke_pitch: f(p.stroke_pitch),
-            kp: f(p.kp),
-            kd: f(p.kd),
-            kf_high: f(p.kf_high),
-            kf_low: f(p.kf_low),
-            foot_threshold: f(p.foot_threshold),
-            tau_max: f(p.tau_max),
-            t_transfer: f((1.0 - p.duty_factor) * t),
-            dt: f(dt),
-            r0: f(r0),
-            r1: f(r1),
-            r2: f(r2),
-            profile: f(match p.profile {
-                Profile::Cycloid => 0.0,
-                Profile::Sinusoid => 1.0,
-            }),
-            phase: std::array::from_fn(|i| f(phase(i, p.duty_factor))),
-        }
-    }
-}
+pub use crate::model::engine_params::split_ratio;
 
 impl<R: Real> GpuState<R> {
     /// The initial state of docs/MODEL.md §8 (computed in f64 by the

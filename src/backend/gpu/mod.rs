@@ -30,6 +30,8 @@
 mod helper_tests;
 pub mod kernel;
 pub mod layout;
+#[cfg(test)]
+mod twin_tests;
 
 use crate::backend::batch::{Backend, Batch, InstanceResult, Progress};
 use crate::backend::options::{BackendOptions, Precision};

@@ -1,0 +1,512 @@
+//! Twin tests of the named leg steps (`leg.rs`) against the model's f64
+//! functions of the same names (docs/ARCHITECTURE.md, "One leg step, three
+//! engines"): each step on portable lanes, eight instances of different
+//! parameters, on random states, compared with the model on the same inputs.
+//! The error measure is |got − want| / max(1, |want|) (absolute for small
+//! values, relative for large ones).
+
+use nalgebra::{Vector2, Vector4};
+
+use super::block_params::BlockParams;
+use super::lanes::{Lanes, M, V, W};
+use super::leg::{
+    accelerations, accumulate, body_forces, cascade, desired_joints, foot_kinematics, ground_force,
+    integrate, ContactLanes, DesiredJoints, Foot, LegLanes, StepSums,
+};
+use crate::model::dynamics::LegInertia;
+use crate::model::gait::{foot_relative, hip_offset, Desired};
+use crate::model::indices::{IndexSums, LegSample};
+use crate::model::params::{Params, Profile};
+use crate::model::N_LEGS;
+
+/// Polynomial trigonometry and reformulated IK against std and the model's
+/// two-atan2 form.
+const DESIRED_JOINTS_TOL: f64 = 1e-12;
+/// The model forms the edges' extensions from absolute hips (x_H ~ 1 m,
+/// K_bx = 1e5 N/m: ~1e5·2e-16 N on forces that may be ~1 N).
+const BODY_FORCES_TOL: f64 = 1e-10;
+const FOOT_KINEMATICS_TOL: f64 = 1e-14;
+/// The anchor kept in the moving frame (x_F − x_A = x_F,rel − x_A,rel +
+/// V_F·Δt·n) against the model's absolute anchor.
+const GROUND_FORCE_TOL: f64 = 1e-11;
+const CASCADE_TOL: f64 = 1e-12;
+const ACCUMULATE_TOL: f64 = 1e-14;
+/// The Schur-complement solve with precomputed constants against
+/// nalgebra's Cholesky.
+const ACCELERATIONS_TOL: f64 = 1e-12;
+const INTEGRATE_TOL: f64 = 1e-15;
+
+type P = V<0>;
+
+/// The worst error of one function over a test, with where it was.
+struct Worst {
+    name: &'static str,
+    tol: f64,
+    worst: f64,
+    at: String,
+}
+
+impl Worst {
+    fn new(name: &'static str, tol: f64) -> Self {
+        Worst {
+            name,
+            tol,
+            worst: 0.0,
+            at: String::new(),
+        }
+    }
+    fn add(&mut self, got: f64, want: f64, at: impl FnOnce() -> String) {
+        let e = (got - want).abs() / want.abs().max(1.0);
+        assert!(
+            !e.is_nan(),
+            "{}: NaN ({got} vs {want}) at {}",
+            self.name,
+            at()
+        );
+        if e > self.worst {
+            self.worst = e;
+            self.at = at();
+        }
+    }
+    fn finish(self) {
+        println!(
+            "{}: worst error {:.2e} at {}",
+            self.name, self.worst, self.at
+        );
+        assert!(
+            self.worst <= self.tol,
+            "{} does not match the reference: error {:e} > {:e} at {}",
+            self.name,
+            self.worst,
+            self.tol,
+            self.at
+        );
+    }
+}
+
+/// Eight instances of different geometry, gait and gains.
+fn params() -> Vec<Params> {
+    (0..W)
+        .map(|l| {
+            let f = l as f64;
+            Params {
+                l1: 0.5 + 0.01 * f,
+                l2: 0.5 - 0.005 * f,
+                m1: 1.0 + 0.1 * f,
+                m2: 1.0 + 0.07 * f,
+                body_mass: 60.0 + 3.0 * f,
+                duty_factor: [0.5, 0.55, 0.6, 0.75][l % 4],
+                velocity: 0.8 + 0.05 * f,
+                foot_clearance: 0.05 + 0.01 * f,
+                foot_offset: 0.02 * (f - 3.0),
+                profile: if l % 2 == 0 {
+                    Profile::Cycloid
+                } else {
+                    Profile::Sinusoid
+                },
+                kp: 1500.0 + 100.0 * f,
+                kd: 40.0 + 2.0 * f,
+                kf_high: 0.9,
+                kf_low: 0.5 + 0.05 * f,
+                ..Params::default()
+            }
+        })
+        .collect()
+}
+
+fn block(ps: &[Params], dt: f64) -> BlockParams {
+    let refs: Vec<&Params> = ps.iter().collect();
+    BlockParams::new(&refs, dt)
+}
+
+/// A xorshift stream of uniform numbers in [0, 1).
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+    /// Uniform in [lo, hi).
+    fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.next()
+    }
+    /// One value per lane, uniform in [lo, hi).
+    fn lanes(&mut self, lo: f64, hi: f64) -> P {
+        V(std::array::from_fn(|_| self.range(lo, hi)))
+    }
+}
+
+/// A random leg state in the moving frame, near the walking posture.
+fn random_leg(rng: &mut Rng) -> LegLanes<0> {
+    LegLanes {
+        q: [
+            rng.lanes(-0.05, 0.05),
+            rng.lanes(-0.1, 0.1),
+            rng.lanes(-0.8, 0.8),
+            rng.lanes(-2.2, -0.2),
+        ],
+        v: [
+            rng.lanes(-0.5, 0.5),
+            rng.lanes(-0.5, 0.5),
+            rng.lanes(-6.0, 6.0),
+            rng.lanes(-6.0, 6.0),
+        ],
+    }
+}
+
+/// Lane l of a leg as the model's absolute q, q̇ (hip x relative to the
+/// nominal hip, which the model's functions do not depend on).
+fn model_leg(p: &Params, leg: &LegLanes<0>, l: usize) -> (Vector4<f64>, Vector4<f64>) {
+    let [x, y, t1, t2] = leg.q.map(|v| v.0[l]);
+    let [vx, vy, w1, w2] = leg.v.map(|v| v.0[l]);
+    (
+        Vector4::new(x, y + p.body_height, t1, t2),
+        Vector4::new(vx + p.velocity, vy, w1, w2),
+    )
+}
+
+#[test]
+fn desired_joints_should_match_reference() {
+    let ps = params();
+    let bp = block(&ps, 1e-5);
+    let zero_phase = Lanes::ZERO;
+    let mut w = Worst::new("desired_joints", DESIRED_JOINTS_TOL);
+    for n in 0..4000 {
+        let s = n as f64 / 4000.0;
+        let d = desired_joints::<0>(&bp, V::splat(s), &zero_phase);
+        for (l, p) in ps.iter().enumerate() {
+            let hip = Desired {
+                pos: Vector2::zeros(),
+                vel: Vector2::zeros(),
+            };
+            let foot = foot_relative(p, s);
+            let (th, thd) = crate::model::state::desired_joints(p, &hip, &foot);
+            let got = [d.th1, d.th2, d.w1, d.w2, d.rx, d.ry].map(|v| v.0[l]);
+            let want = [th.x, th.y, thd.x, thd.y, foot.pos.x, foot.pos.y];
+            for c in 0..6 {
+                w.add(got[c], want[c], || format!("s = {s}, lane {l}, output {c}"));
+            }
+        }
+    }
+    w.finish();
+}
+
+#[test]
+fn body_forces_should_match_reference() {
+    let ps = params();
+    let bp = block(&ps, 1e-5);
+    let mut rng = Rng(0x1234_5678_9abc_def1);
+    let mut w = Worst::new("body_forces", BODY_FORCES_TOL);
+    for trial in 0..200 {
+        let pos: [[Lanes; N_LEGS]; 2] =
+            std::array::from_fn(|_| std::array::from_fn(|_| Lanes(rng.lanes(-0.02, 0.02).0)));
+        let vel: [[Lanes; N_LEGS]; 2] =
+            std::array::from_fn(|_| std::array::from_fn(|_| Lanes(rng.lanes(-0.3, 0.3).0)));
+        let (fx, fy) = body_forces::<0>(&bp, [&pos[0], &pos[1]], [&vel[0], &vel[1]]);
+        for (l, p) in ps.iter().enumerate() {
+            let hp = std::array::from_fn(|i| {
+                Vector2::new(
+                    pos[0][i].0[l] + hip_offset(p, i),
+                    pos[1][i].0[l] + p.body_height,
+                )
+            });
+            let hv =
+                std::array::from_fn(|i| Vector2::new(vel[0][i].0[l] + p.velocity, vel[1][i].0[l]));
+            let want = crate::model::forces::body_forces(p, &hp, &hv);
+            for i in 0..N_LEGS {
+                let at = || format!("trial {trial}, lane {l}, hip {i}");
+                w.add(fx[i].0[l], want[i].x, at);
+                w.add(fy[i].0[l], want[i].y, at);
+            }
+        }
+    }
+    w.finish();
+}
+
+#[test]
+fn foot_kinematics_should_match_reference() {
+    let ps = params();
+    let bp = block(&ps, 1e-5);
+    let mut rng = Rng(0x2545_f491_4f6c_dd1d);
+    let mut w = Worst::new("foot_kinematics", FOOT_KINEMATICS_TOL);
+    for trial in 0..500 {
+        let leg = random_leg(&mut rng);
+        let ft = foot_kinematics::<0>(&bp, &leg);
+        for (l, p) in ps.iter().enumerate() {
+            let (q, qd) = model_leg(p, &leg, l);
+            let fk = crate::model::kinematics::foot_kinematics(p.l1, p.l2, &q, &qd);
+            let clear = crate::model::state::clearance(p.l1, [(q[1], q[2])]);
+            let got = [
+                ft.fx, ft.fy, ft.vfx, ft.vfy, ft.j13, ft.j14, ft.j23, ft.j24, ft.s2, ft.c2,
+                ft.clear,
+            ]
+            .map(|v| v.0[l]);
+            let jf = fk.jacobian;
+            let want = [
+                fk.pos.x,
+                fk.pos.y,
+                fk.vel.x,
+                fk.vel.y,
+                jf[(0, 2)],
+                jf[(0, 3)],
+                jf[(1, 2)],
+                jf[(1, 3)],
+                q[3].sin(),
+                q[3].cos(),
+                clear,
+            ];
+            for c in 0..got.len() {
+                w.add(got[c], want[c], || {
+                    format!("trial {trial}, lane {l}, output {c}")
+                });
+            }
+        }
+    }
+    w.finish();
+}
+
+/// A foot with only the position and velocity set (what `ground_force`
+/// reads).
+fn foot_at(fx: P, fy: P, vfx: P, vfy: P) -> Foot<0> {
+    let z = P::splat(0.0);
+    Foot {
+        s1: z,
+        c1: z,
+        s12: z,
+        c12: z,
+        s2: z,
+        c2: z,
+        j13: z,
+        j14: z,
+        j23: z,
+        j24: z,
+        fx,
+        fy,
+        vfx,
+        vfy,
+        clear: z,
+    }
+}
+
+#[test]
+fn ground_force_should_match_reference() {
+    let dt = 1e-4;
+    let ps = params();
+    let bp = block(&ps, dt);
+    let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+    let mut w = Worst::new("ground_force", GROUND_FORCE_TOL);
+    for trial in 0..2000 {
+        let ft = foot_at(
+            rng.lanes(-0.3, 0.3),
+            rng.lanes(-2e-3, 1e-3),
+            rng.lanes(-0.5, 0.5),
+            rng.lanes(-0.5, 0.5),
+        );
+        let before = M::from_fn(|l| (trial + l) % 3 != 0);
+        let mut contact = before;
+        let mut anchor = Lanes(rng.lanes(-0.3, 0.3).0);
+        let mut nc = Lanes(std::array::from_fn(|_| (rng.next() * 5000.0).floor()));
+        let (anchor0, nc0) = (anchor, nc);
+        let c = ContactLanes {
+            contact: &mut contact,
+            anchor: &mut anchor,
+            nc: &mut nc,
+        };
+        let [gx, gy] = ground_force::<0>(&bp, &ft, c);
+        for (l, p) in ps.iter().enumerate() {
+            let mut mc = crate::model::forces::Contact {
+                in_contact: before.get(l),
+                anchor_x: anchor0.0[l] - p.velocity * dt * nc0.0[l],
+            };
+            let pf = Vector2::new(ft.fx.0[l], ft.fy.0[l]);
+            let vf = Vector2::new(ft.vfx.0[l], ft.vfy.0[l]);
+            let want = crate::model::forces::ground_force(p, &mut mc, pf, vf);
+            let at = || format!("trial {trial}, lane {l}");
+            w.add(gx.0[l], want.x, at);
+            w.add(gy.0[l], want.y, at);
+            assert_eq!(
+                contact.get(l),
+                mc.in_contact,
+                "ground_force: contact, {}",
+                at()
+            );
+            if mc.in_contact && !before.get(l) {
+                assert_eq!(anchor.0[l], pf.x, "ground_force: new anchor, {}", at());
+                assert_eq!(
+                    nc.0[l],
+                    1.0,
+                    "ground_force: steps since touchdown, {}",
+                    at()
+                );
+            }
+        }
+    }
+    w.finish();
+}
+
+#[test]
+fn cascade_should_match_reference() {
+    let ps = params();
+    let bp = block(&ps, 1e-5);
+    let mut rng = Rng(0x0bad_cafe_1234_5678);
+    let mut w = Worst::new("cascade", CASCADE_TOL);
+    for trial in 0..1000 {
+        let leg = random_leg(&mut rng);
+        let ft = foot_kinematics::<0>(&bp, &leg);
+        let d = DesiredJoints {
+            th1: leg.q[2] + rng.lanes(-0.1, 0.1),
+            th2: leg.q[3] + rng.lanes(-0.1, 0.1),
+            w1: rng.lanes(-6.0, 6.0),
+            w2: rng.lanes(-6.0, 6.0),
+            ..DesiredJoints::ZERO
+        };
+        let fg = [rng.lanes(-300.0, 300.0), rng.lanes(0.0, 900.0)];
+        let tq = cascade::<0>(&bp, &d, &leg, &ft, fg);
+        for (l, p) in ps.iter().enumerate() {
+            let (q, qd) = model_leg(p, &leg, l);
+            let jf = crate::model::kinematics::foot_jacobian(p.l1, p.l2, &q);
+            let want = crate::model::control::cascade(
+                p,
+                Vector2::new(d.th1.0[l], d.th2.0[l]),
+                Vector2::new(d.w1.0[l], d.w2.0[l]),
+                Vector2::new(q[2], q[3]),
+                Vector2::new(qd[2], qd[3]),
+                &jf,
+                Vector2::new(fg[0].0[l], fg[1].0[l]),
+                ft.fy.0[l],
+            );
+            for j in 0..2 {
+                let at = || format!("trial {trial}, lane {l}, joint {j}");
+                w.add(tq.demanded[j].0[l], want.demanded[j], at);
+                w.add(tq.applied[j].0[l], want.applied[j], at);
+            }
+        }
+    }
+    w.finish();
+}
+
+#[test]
+fn accumulate_should_match_reference() {
+    let dt = 1e-4;
+    let ps = params();
+    let bp = block(&ps, dt);
+    let mut rng = Rng(0x5151_7e7e_a5a5_3c3c);
+    let mut w = Worst::new("accumulate", ACCUMULATE_TOL);
+    for trial in 0..500 {
+        let leg = random_leg(&mut rng);
+        let ft = foot_kinematics::<0>(&bp, &leg);
+        let d = DesiredJoints {
+            rx: ft.fx + rng.lanes(-0.01, 0.01),
+            ry: ft.fy - V::load(&bp.body_height) + rng.lanes(-0.01, 0.01),
+            ..DesiredJoints::ZERO
+        };
+        let fg = [rng.lanes(-300.0, 300.0), rng.lanes(0.0, 900.0)];
+        let tq = cascade::<0>(&bp, &d, &leg, &ft, fg);
+        let fh = [rng.lanes(-500.0, 500.0), rng.lanes(-500.0, 500.0)];
+        let z = P::splat(0.0);
+        let mut sums = StepSums {
+            energy: z,
+            torque: z,
+            hip: z,
+            peak: z,
+        };
+        let mut err = [Lanes::ZERO; 4];
+        let ev = M::from_fn(|_| true);
+        accumulate::<0>(&bp, &mut sums, &mut err, ev, &d, &leg, &ft, &tq, fh);
+        for (l, p) in ps.iter().enumerate() {
+            let (q, _) = model_leg(p, &leg, l);
+            let hb = p.body_height;
+            let (fx, fy) = (ft.fx.0[l], ft.fy.0[l]);
+            let sample = LegSample {
+                applied: tq.applied.map(|v| v.0[l]),
+                demanded: tq.demanded.map(|v| v.0[l]),
+                theta_dot: [leg.v[2].0[l], leg.v[3].0[l]],
+                f_body: fh.map(|v| v.0[l]),
+                errors: [
+                    0.0 - leg.q[0].0[l],
+                    hb - q[1],
+                    d.rx.0[l] - fx,
+                    (d.ry.0[l] + hb) - fy,
+                ],
+            };
+            let mut want = IndexSums::default();
+            crate::model::indices::accumulate(&mut want, 0, &sample, dt);
+            let at = || format!("trial {trial}, lane {l}");
+            w.add(sums.energy.0[l] * dt, want.energy, at);
+            w.add(sums.torque.0[l] * dt, want.torque_sq, at);
+            w.add(sums.hip.0[l] * dt, want.hip_force_sq, at);
+            w.add(sums.peak.0[l], want.tau_peak, at);
+            for c in 0..4 {
+                w.add(err[c].0[l], want.err_sq[0][c], at);
+            }
+        }
+    }
+    w.finish();
+}
+
+#[test]
+fn accelerations_should_match_reference() {
+    let ps = params();
+    let bp = block(&ps, 1e-5);
+    let mut rng = Rng(0x7777_1111_3333_9999);
+    let mut w = Worst::new("accelerations", ACCELERATIONS_TOL);
+    for trial in 0..1000 {
+        let leg = random_leg(&mut rng);
+        let ft = foot_kinematics::<0>(&bp, &leg);
+        let d = DesiredJoints {
+            th1: leg.q[2] + rng.lanes(-0.1, 0.1),
+            th2: leg.q[3] + rng.lanes(-0.1, 0.1),
+            ..DesiredJoints::ZERO
+        };
+        let fg = [rng.lanes(-300.0, 300.0), rng.lanes(0.0, 900.0)];
+        let fh = [rng.lanes(-500.0, 500.0), rng.lanes(-500.0, 500.0)];
+        let tq = cascade::<0>(&bp, &d, &leg, &ft, fg);
+        let qdd = accelerations::<0>(&bp, &leg, &ft, &tq, fh, fg);
+        for (l, p) in ps.iter().enumerate() {
+            let (q, qd) = model_leg(p, &leg, l);
+            let want = crate::model::dynamics::accelerations(
+                &LegInertia::new(p),
+                &q,
+                &qd,
+                Vector2::new(tq.applied[0].0[l], tq.applied[1].0[l]),
+                Vector2::new(fh[0].0[l], fh[1].0[l]),
+                Vector2::new(fg[0].0[l], fg[1].0[l]),
+            );
+            // relative to the largest component (q̈ mixes scales)
+            let scale = want.amax().max(1.0);
+            for c in 0..4 {
+                w.add(qdd[c].0[l] / scale, want[c] / scale, || {
+                    format!("trial {trial}, lane {l}, component {c}")
+                });
+            }
+        }
+    }
+    w.finish();
+}
+
+#[test]
+fn integrate_should_match_reference() {
+    let mut rng = Rng(0x0123_4567_89ab_cdef);
+    let mut w = Worst::new("integrate", INTEGRATE_TOL);
+    for trial in 0..1000 {
+        let dt = rng.range(1e-6, 1e-3);
+        let leg = random_leg(&mut rng);
+        let qdd = [(); 4].map(|_| rng.lanes(-500.0, 500.0));
+        let new = integrate::<0>(P::splat(dt), &leg, qdd);
+        for l in 0..W {
+            let mut q = Vector4::from(leg.q.map(|v| v.0[l]));
+            let mut qd = Vector4::from(leg.v.map(|v| v.0[l]));
+            let a = Vector4::from(qdd.map(|v| v.0[l]));
+            crate::model::dynamics::integrate(&mut q, &mut qd, &a, dt);
+            for c in 0..4 {
+                let at = || format!("trial {trial}, lane {l}, coordinate {c}");
+                w.add(new.q[c].0[l], q[c], at);
+                w.add(new.v[c].0[l], qd[c], at);
+            }
+        }
+    }
+    w.finish();
+}
