@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use hexsweep::report::animate::{self, Request};
 
-use super::Result;
+use super::shared::Result;
 
 #[derive(clap::Args, Debug)]
 pub struct AnimateArgs {

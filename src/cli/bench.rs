@@ -1,10 +1,10 @@
 //! `hexsweep bench`: throughput of the backends on the paper's robot.
 
-use super::Result;
+use super::shared::Result;
 use hexsweep::backend::select::{self, BackendChoice};
 use hexsweep::error::ConfigError;
 
-use super::EngineArgs;
+use super::shared::EngineArgs;
 
 pub fn bench(
     choices: Vec<BackendChoice>,

@@ -1,13 +1,13 @@
 //! `hexsweep figures`: the paper's Figs. 3-14.
 
-use super::Result;
+use super::shared::Result;
 use std::path::PathBuf;
 
 use hexsweep::backend::select::{self, BackendChoice};
 use hexsweep::model::config::Config;
 use hexsweep::report::figures;
 
-use super::EngineArgs;
+use super::shared::EngineArgs;
 
 #[derive(clap::Args, Debug)]
 pub struct FiguresArgs {
@@ -73,8 +73,9 @@ pub fn cmd_figures(a: FiguresArgs) -> Result<()> {
     figures::check(&cfg, &opts)?;
     figures::check_out_dir(&a.out, a.force)?;
     let b = select::select(a.backend, &a.engine.options())?;
-    let (files, sweep_line) = figures::draw_all(&cfg, &opts, b.as_ref(), &a.out)?;
-    eprintln!("{sweep_line}");
-    println!("{}: {}", a.out.display(), files.join(", "));
+    let drawn = figures::draw_all(&cfg, &opts, b.as_ref(), &a.out)?;
+    eprintln!("{}", drawn.time_series);
+    eprintln!("{}", drawn.sweep);
+    println!("{}: {}", a.out.display(), drawn.files.join(", "));
     Ok(())
 }

@@ -1,6 +1,6 @@
 //! `hexsweep merge`: the shards of a sweep into one result.
 
-use super::Result;
+use super::shared::Result;
 use std::path::PathBuf;
 
 pub fn cmd_merge(dir: PathBuf, allow_mixed: bool) -> Result<()> {

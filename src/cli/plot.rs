@@ -1,6 +1,6 @@
 //! `hexsweep plot`: the plots of a finished sweep, re-drawn without simulating.
 
-use super::Result;
+use super::shared::Result;
 use std::path::PathBuf;
 
 pub fn cmd_plot(

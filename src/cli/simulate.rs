@@ -1,6 +1,6 @@
 //! `hexsweep simulate`: one robot, its eight indices (and a trace).
 
-use super::Result;
+use super::shared::Result;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -12,7 +12,7 @@ use hexsweep::model::config::Config;
 use hexsweep::model::indices::INDEX_NAMES;
 use hexsweep::report::trace::TraceWriter;
 
-use super::EngineArgs;
+use super::shared::EngineArgs;
 
 #[derive(clap::Args, Debug)]
 pub struct SimulateArgs {

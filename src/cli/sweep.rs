@@ -1,17 +1,18 @@
 //! `hexsweep sweep`: a sweep, its results, manifest and plots.
 
-use super::Result;
+use super::shared::Result;
 use std::path::{Path, PathBuf};
 
 use hexsweep::backend::select::{self, BackendChoice};
 use hexsweep::error::ConfigError;
 use hexsweep::model::config::Config;
 use hexsweep::run::{self};
+use hexsweep::store::shard::Shard;
 use hexsweep::sweep::expand::human_bytes;
 use hexsweep::sweep::job::{Job, JobOptions};
 use hexsweep::Error;
 
-use super::EngineArgs;
+use super::shared::EngineArgs;
 
 #[derive(clap::Args, Debug)]
 pub struct SweepArgs {
@@ -102,54 +103,12 @@ pub fn cmd_sweep(a: SweepArgs) -> Result<()> {
         std::env::set_var("HEXSWEEP_NO_PROGRESS", "1");
     }
     let file = a.config.display().to_string();
-    let cfg = Config::load(&a.config, &a.set)?;
-    // the shard first (flags and environment only): a shard draws no plots
-    let shard =
-        hexsweep::store::shard::detect(a.shard.as_deref(), a.shards, &|k| std::env::var(k).ok())?;
-    let job = Job::new(
-        cfg,
-        &file,
-        &JobOptions {
-            points: a.points.clone(),
-            map: a.map.clone(),
-            fix: a.fix.clone(),
-            pareto: a.pareto.clone(),
-            sets: a.set.clone(),
-            sharded: shard.is_some(),
-            points_table: None,
-        },
-    )?;
-    if let Some((sh, source)) = shard {
-        let ids = sh.range(job.expanded.len());
-        eprintln!(
-            "shard {sh} from {source}: ids {}..{} of {}",
-            ids.start,
-            ids.end,
-            job.expanded.len()
-        );
-    }
-    let shard = shard.map(|(sh, _)| sh);
+    let (job, shard) = load_job(&a, &file)?;
     let target = match shard {
         Some(sh) => a.out.join(sh.dir_name()),
         None => a.out.clone(),
     };
-    if let Some(id) = a.animate {
-        let n = job.expanded.len();
-        if id >= n || shard.is_some() {
-            return Err(ConfigError::key(
-                "--animate",
-                "animate",
-                id,
-                if shard.is_some() {
-                    "animates a whole sweep, not a shard (run animate DIR --id N after merge)"
-                        .to_string()
-                } else {
-                    format!("the sweep has {n} instances (0 to {})", n - 1)
-                },
-            )
-            .into());
-        }
-    }
+    check_animate_id(a.animate, &job, shard)?;
     // a run in progress there is named before anything else is said
     hexsweep::store::lock::check_free(&target)?;
     if !a.resume {
@@ -160,21 +119,7 @@ pub fn cmd_sweep(a: SweepArgs) -> Result<()> {
     }
     let opts = a.engine.options();
     let b = select::select(a.backend, &opts)?;
-    let ids = match shard {
-        Some(sh) => sh.range(job.expanded.len()),
-        None => 0..job.expanded.len(),
-    };
-    let steps = match shard {
-        Some(_) => job.expanded.steps(ids.clone(), &job.expanded.sim),
-        None => job.expanded.stats.instance_steps,
-    };
-    // what the run holds: a chunk at a time, the plots' rows, and what grows
-    // with the sweep (a hypercube's permutations, a points file)
-    let memory = run::memory_use(&job, shard, a.chunk.map(|c| c as usize), false);
-    let chunk = memory.chunk;
-    hexsweep::sweep::expand::check_memory(&memory, &file, "sweep")?;
-    let memory = human_bytes(memory.bytes());
-    confirm_large_run(b.as_ref(), &job, steps, &memory, a.yes)?;
+    let announce = check_size(&a, &job, shard, b.as_ref(), &file)?;
     // with `auto`, a GPU that fails mid-run hands the remaining chunks to the CPU
     let fallback = match (
         a.backend,
@@ -185,13 +130,7 @@ pub fn cmd_sweep(a: SweepArgs) -> Result<()> {
         }
         _ => None,
     };
-    eprintln!(
-        "sweep: {} instances ({} instance-steps, about {memory} of memory, {} per chunk) on {}",
-        ids.len(),
-        steps,
-        chunk.min(ids.len()),
-        b.describe()
-    );
+    eprintln!("{announce}");
     // f32 spot checks rerun on the f64 cpu backend
     let verifier = if b.is_f32() && a.verify > 0 {
         Some(hexsweep::backend::cpu::CpuBackend::new(opts.threads)?)
@@ -227,8 +166,104 @@ pub fn cmd_sweep(a: SweepArgs) -> Result<()> {
         force: true,
         ..Default::default()
     });
-    let done = match run {
-        Ok(s) if a.json => {
+    report_run(run, &target, a.json)?;
+    match animate {
+        Some(req) => super::animate::cmd_animate(req, a.json),
+        None => Ok(()),
+    }
+}
+
+/// The job of the config (and `--points`), and the shard to run (flags and
+/// environment only; a shard draws no plots), said when there is one.
+fn load_job(a: &SweepArgs, file: &str) -> Result<(Job, Option<Shard>)> {
+    let cfg = Config::load(&a.config, &a.set)?;
+    let shard =
+        hexsweep::store::shard::detect(a.shard.as_deref(), a.shards, &|k| std::env::var(k).ok())?;
+    let job = Job::new(
+        cfg,
+        file,
+        &JobOptions {
+            points: a.points.clone(),
+            map: a.map.clone(),
+            fix: a.fix.clone(),
+            pareto: a.pareto.clone(),
+            sets: a.set.clone(),
+            sharded: shard.is_some(),
+            points_table: None,
+        },
+    )?;
+    if let Some((sh, source)) = shard {
+        let ids = sh.range(job.expanded.len());
+        eprintln!(
+            "shard {sh} from {source}: ids {}..{} of {}",
+            ids.start,
+            ids.end,
+            job.expanded.len()
+        );
+    }
+    Ok((job, shard.map(|(sh, _)| sh)))
+}
+
+/// `--animate ID`: an instance of the whole sweep, not of a shard.
+fn check_animate_id(animate: Option<usize>, job: &Job, shard: Option<Shard>) -> Result<()> {
+    let Some(id) = animate else {
+        return Ok(());
+    };
+    let n = job.expanded.len();
+    if id >= n || shard.is_some() {
+        return Err(ConfigError::key(
+            "--animate",
+            "animate",
+            id,
+            if shard.is_some() {
+                "animates a whole sweep, not a shard (run animate DIR --id N after merge)"
+                    .to_string()
+            } else {
+                format!("the sweep has {n} instances (0 to {})", n - 1)
+            },
+        )
+        .into());
+    }
+    Ok(())
+}
+
+/// Checks what the run holds in memory (a chunk at a time, the plots' rows,
+/// and what grows with the sweep: a hypercube's permutations, a points
+/// file) and asks before a large run; returns the line that announces it.
+fn check_size(
+    a: &SweepArgs,
+    job: &Job,
+    shard: Option<Shard>,
+    b: &dyn hexsweep::Backend,
+    file: &str,
+) -> Result<String> {
+    let ids = match shard {
+        Some(sh) => sh.range(job.expanded.len()),
+        None => 0..job.expanded.len(),
+    };
+    let steps = match shard {
+        Some(_) => job.expanded.steps(ids.clone(), &job.expanded.sim),
+        None => job.expanded.stats.instance_steps,
+    };
+    let memory = run::memory_use(job, shard, a.chunk.map(|c| c as usize), false);
+    let chunk = memory.chunk;
+    hexsweep::sweep::expand::check_memory(&memory, file, "sweep")?;
+    let memory = human_bytes(memory.bytes());
+    confirm_large_run(b, job, steps, &memory, a.yes)?;
+    Ok(format!(
+        "sweep: {} instances ({} instance-steps, about {memory} of memory, {} per chunk) on {}",
+        ids.len(),
+        steps,
+        chunk.min(ids.len()),
+        b.describe()
+    ))
+}
+
+/// The closing summary of a run (or of a run already complete), as text on
+/// stderr and the files on stdout, or as one JSON object on stdout.
+fn report_run(run: Result<run::Summary>, target: &Path, json: bool) -> Result<()> {
+    match run {
+        Ok(s) if json => {
             for n in &s.notes {
                 eprintln!("note: {n}");
             }
@@ -249,14 +284,14 @@ pub fn cmd_sweep(a: SweepArgs) -> Result<()> {
             Ok(())
         }
         Ok(s) => {
-            print_summary(&s, &target);
+            print_summary(&s, target);
             Ok(())
         }
         Err(Error::AlreadyComplete(dir)) => {
             eprintln!("{dir}: already complete; nothing to resume");
-            if a.json {
+            if json {
                 // the summary of the finished run, from its manifest
-                let m = hexsweep::store::manifest::Manifest::read(&target)?;
+                let m = hexsweep::store::manifest::Manifest::read(target)?;
                 println!(
                     "{}",
                     serde_json::json!({
@@ -276,11 +311,6 @@ pub fn cmd_sweep(a: SweepArgs) -> Result<()> {
             Ok(())
         }
         Err(e) => Err(e),
-    };
-    done?;
-    match animate {
-        Some(req) => super::animate::cmd_animate(req, a.json),
-        None => Ok(()),
     }
 }
 
@@ -288,7 +318,7 @@ pub fn cmd_sweep(a: SweepArgs) -> Result<()> {
 /// second Ctrl-C ends the process at once (the last durable chunk stays).
 pub fn install_stop_flag() -> std::sync::Arc<std::sync::atomic::AtomicBool> {
     use std::sync::atomic::Ordering;
-    let stop = super::stop_flag();
+    let stop = super::shared::stop_flag();
     let flag = stop.clone();
     let _ = ctrlc::set_handler(move || {
         if flag.swap(true, Ordering::SeqCst) {

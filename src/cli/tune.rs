@@ -1,6 +1,6 @@
 //! `hexsweep tune`: brute-force tuning of the gains over a grid.
 
-use super::Result;
+use super::shared::Result;
 use std::io::Write;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -14,8 +14,8 @@ use hexsweep::model::params::Value;
 use hexsweep::run::{self};
 use hexsweep::sweep::job::{Job, JobOptions};
 
+use super::shared::EngineArgs;
 use super::sweep::print_summary;
-use super::EngineArgs;
 
 #[derive(clap::Args, Debug)]
 pub struct TuneArgs {
@@ -70,92 +70,17 @@ pub fn cmd_tune(a: TuneArgs) -> Result<()> {
     let mut rounds = Vec::new();
     let mut best_json = serde_json::Value::Null;
     for round in 0..=a.refine {
-        // tune holds its grid and every result in memory
-        hexsweep::sweep::expand::check_memory(&job.expanded.memory_all_kept(), &file, "sweep")?;
-        let batch = job.expanded.full_batch();
-        eprintln!(
-            "tune{}: {} instances ({} instance-steps) on {}",
-            if a.refine > 0 {
-                format!(" round {} of {}", round + 1, a.refine + 1)
-            } else {
-                String::new()
-            },
-            batch.instances.len(),
-            batch.instance_steps(),
-            b.describe()
-        );
-        let start = Instant::now();
-        let saved = a.out.as_ref().map(|d| round_dir(d, round));
-        let (results, refined) = match &saved {
-            Some(dir) => {
-                let s = run::run_job(&job, b.as_ref(), dir, a.force)?;
-                if !a.json {
-                    print_summary(&s, dir);
-                }
-                (s.results, s.refined)
-            }
-            None => run_round(&job, &batch, b.as_ref())?,
-        };
-        let wall = start.elapsed().as_secs_f64();
-        let ranked = hexsweep::sweep::tune::rank(&results);
-        let keys = job.keys().to_vec();
-        let n_div = results.iter().filter(|r| r.indices.is_none()).count();
+        let r = tune_round(&a, &job, b.as_ref(), round, &file)?;
+        let ranked = hexsweep::sweep::tune::rank(&r.results);
         let best = ranked.first();
-        // an optimum on the grid's edge may lie outside it
-        let edge: Vec<(String, String)> = best
-            .map(|best| hexsweep::sweep::tune::edge_axes(&job, best.id))
-            .unwrap_or_default();
-        // sim.dt = "auto": a best row that is not within rtol is not to be trusted
-        if let Some(ev) = best
-            .and_then(|b| refined.get(b.id))
-            .and_then(|r| r.evidence)
-        {
-            if ev.accuracy != hexsweep::sweep::refine::Accuracy::WithinRtol {
-                eprintln!(
-                    "warning: the best point's row is {} (its indices are not within sim.rtol down to sim.dt_min): compare it with its neighbours before trusting it",
-                    ev.accuracy
-                );
-            }
-        }
-        for (k, which) in &edge {
-            eprintln!(
-                "warning: the best point lies on the edge of the grid: {k} = {} is its {which} value; the optimum may lie outside (widen the axis{})",
-                fmt_value(&job.expanded.points.value(
-                    best.expect("edge of a best point").id,
-                    keys.iter().position(|x| x == k).expect("an axis")
-                )),
-                if a.refine == 0 { ", or use --refine N" } else { "" }
-            );
-        }
-        let point_json = |id: usize| -> serde_json::Value {
-            keys.iter()
-                .zip(&job.expanded.point(id))
-                .map(|(k, v)| (k.clone(), hexsweep::model::config::value_json(v)))
-                .collect::<serde_json::Map<_, _>>()
-                .into()
-        };
+        let edge = warn_of_best(&job, &r.refined, best, a.refine);
         if a.json {
-            let ranking: Vec<serde_json::Value> = ranked
-                .iter()
-                .take(a.top)
-                .enumerate()
-                .map(|(i, r)| {
-                    let ix = results[r.id].indices.expect("ranked instances are ok");
-                    let mut o = serde_json::json!({"rank": i + 1, "id": r.id, "point": point_json(r.id), "J": r.objective});
-                    if let Some(d) = &saved {
-                        o["results"] = d.join("results.csv").display().to_string().into();
-                    }
-                    for (name, v) in INDEX_NAMES.iter().zip(ix.to_array()) {
-                        o[*name] = v.into();
-                    }
-                    o
-                })
-                .collect();
+            let ranking = ranking_json(&job, &r, &ranked, a.top);
             best_json = ranking.first().cloned().unwrap_or(serde_json::Value::Null);
             rounds.push(serde_json::json!({
-                "instances": results.len(),
-                "diverged": n_div,
-                "wall_s": wall,
+                "instances": r.results.len(),
+                "diverged": r.results.iter().filter(|r| r.indices.is_none()).count(),
+                "wall_s": r.wall,
                 "backend": b.describe(),
                 "ranking": ranking,
                 "best_on_edge": edge.iter().map(|(k, _)| k.clone()).collect::<Vec<_>>(),
@@ -164,12 +89,12 @@ pub fn cmd_tune(a: TuneArgs) -> Result<()> {
             print_ranking(
                 &mut out,
                 &job,
-                &results,
+                &r.results,
                 &ranked,
                 a.top,
-                wall,
+                r.wall,
                 &b.describe(),
-                saved.as_deref(),
+                r.saved.as_deref(),
             )?;
         }
         if round < a.refine {
@@ -179,9 +104,19 @@ pub fn cmd_tune(a: TuneArgs) -> Result<()> {
             job = Job::new(next, &file, &job_opts)?;
         }
     }
-    // the paper's gains at the same settings, for comparison
-    let paper = reference_point(&cfg).indices;
-    if a.json {
+    print_paper_point(&mut out, &cfg, a.json.then_some((rounds, best_json)))
+}
+
+/// The paper's gains at the same settings, for comparison: a line after
+/// the tables, or (`json`: the rounds and the best point) the one JSON
+/// object of the whole run.
+fn print_paper_point(
+    out: &mut impl Write,
+    cfg: &Config,
+    json: Option<(Vec<serde_json::Value>, serde_json::Value)>,
+) -> Result<()> {
+    let paper = reference_point(cfg).indices;
+    if let Some((rounds, best_json)) = json {
         let mut o = serde_json::json!({
             "objective": "J = eps_xH^2 + eps_yH^2 (m^2), lower is better",
             "rounds": rounds,
@@ -206,6 +141,129 @@ pub fn cmd_tune(a: TuneArgs) -> Result<()> {
         )?;
     }
     Ok(())
+}
+
+/// What one round of `tune` ran: every instance's result and row, the wall
+/// time, and the folder it was saved in (with `--out`).
+struct Round {
+    results: Vec<InstanceResult>,
+    refined: Vec<hexsweep::sweep::refine::Refined>,
+    wall: f64,
+    saved: Option<PathBuf>,
+}
+
+/// Runs round `round` (from 0) of the job, saved into its folder with
+/// `--out` (the run's summary printed unless `--json`).
+fn tune_round(
+    a: &TuneArgs,
+    job: &Job,
+    b: &dyn hexsweep::Backend,
+    round: u64,
+    file: &str,
+) -> Result<Round> {
+    // tune holds its grid and every result in memory
+    hexsweep::sweep::expand::check_memory(&job.expanded.memory_all_kept(), file, "sweep")?;
+    let batch = job.expanded.full_batch();
+    eprintln!(
+        "tune{}: {} instances ({} instance-steps) on {}",
+        if a.refine > 0 {
+            format!(" round {} of {}", round + 1, a.refine + 1)
+        } else {
+            String::new()
+        },
+        batch.instances.len(),
+        batch.instance_steps(),
+        b.describe()
+    );
+    let start = Instant::now();
+    let saved = a.out.as_ref().map(|d| round_dir(d, round));
+    let (results, refined) = match &saved {
+        Some(dir) => {
+            let s = run::run_job(job, b, dir, a.force)?;
+            if !a.json {
+                print_summary(&s, dir);
+            }
+            (s.results, s.refined)
+        }
+        None => run_round(job, &batch, b)?,
+    };
+    Ok(Round {
+        results,
+        refined,
+        wall: start.elapsed().as_secs_f64(),
+        saved,
+    })
+}
+
+/// Warns of a best point not to be trusted: its row not within rtol
+/// (`sim.dt = "auto"`), or on the grid's edge (the optimum may lie outside
+/// it). Returns the edge's axes and sides.
+fn warn_of_best(
+    job: &Job,
+    refined: &[hexsweep::sweep::refine::Refined],
+    best: Option<&hexsweep::sweep::tune::Ranked>,
+    refine: u64,
+) -> Vec<(String, String)> {
+    let keys = job.keys();
+    let edge: Vec<(String, String)> = best
+        .map(|best| hexsweep::sweep::tune::edge_axes(job, best.id))
+        .unwrap_or_default();
+    if let Some(ev) = best
+        .and_then(|b| refined.get(b.id))
+        .and_then(|r| r.evidence)
+    {
+        if ev.accuracy != hexsweep::sweep::refine::Accuracy::WithinRtol {
+            eprintln!(
+                "warning: the best point's row is {} (its indices are not within sim.rtol down to sim.dt_min): compare it with its neighbours before trusting it",
+                ev.accuracy
+            );
+        }
+    }
+    for (k, which) in &edge {
+        eprintln!(
+            "warning: the best point lies on the edge of the grid: {k} = {} is its {which} value; the optimum may lie outside (widen the axis{})",
+            fmt_value(&job.expanded.points.value(
+                best.expect("edge of a best point").id,
+                keys.iter().position(|x| x == k).expect("an axis")
+            )),
+            if refine == 0 { ", or use --refine N" } else { "" }
+        );
+    }
+    edge
+}
+
+/// The `top` best points of a round as JSON: rank, id, point, J and the
+/// indices (and the results.csv they are rows of, when saved).
+fn ranking_json(
+    job: &Job,
+    r: &Round,
+    ranked: &[hexsweep::sweep::tune::Ranked],
+    top: usize,
+) -> Vec<serde_json::Value> {
+    let keys = job.keys();
+    let point_json = |id: usize| -> serde_json::Value {
+        keys.iter()
+            .zip(&job.expanded.point(id))
+            .map(|(k, v)| (k.clone(), hexsweep::model::config::value_json(v)))
+            .collect::<serde_json::Map<_, _>>()
+            .into()
+    };
+    ranked
+        .iter()
+        .take(top)
+        .enumerate()
+        .map(|(i, rk)| {
+            let ix = r.results[rk.id].indices.expect("ranked instances are ok");
+            let mut o = serde_json::json!({"rank": i + 1, "id": rk.id, "point": point_json(rk.id), "J": rk.objective});
+            if let Some(d) = &r.saved {
+                o["results"] = d.join("results.csv").display().to_string().into();
+            }
+            for (name, v) in INDEX_NAMES.iter().zip(ix.to_array()) {
+                o[*name] = v.into();
+            }
+            o
+        })
+        .collect()
 }
 
 /// The ranking table and the best point of one round of `tune`.

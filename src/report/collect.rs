@@ -345,6 +345,129 @@ pub struct Collected {
     pub tally: Option<Tally>,
 }
 
+/// The plot plan's part of a pass: the rows drawn, the failures kept
+/// besides them, and what the note of a thinned figure counts.
+struct PlotPass {
+    select: PlotSelect,
+    /// The figures' rows, thinned or not, and those of them that diverged
+    /// and fell.
+    on_figure: usize,
+    failed_on_figure: [usize; 2],
+    /// The failures kept beyond the drawn rows (at most `PLOT_ROWS`), and
+    /// those beyond that.
+    extra_failures: usize,
+    unmarked: usize,
+}
+
+impl PlotPass {
+    fn new(select: PlotSelect) -> PlotPass {
+        PlotPass {
+            select,
+            on_figure: 0,
+            failed_on_figure: [0; 2],
+            extra_failures: 0,
+            unmarked: 0,
+        }
+    }
+
+    /// Row `id` onto `plot` if the figures draw it (or keep it as a failure).
+    fn push(&mut self, plot: &mut Rows, job: &Job, id: usize, rr: &Refined) {
+        let status = rr.result.status;
+        let p = job.expanded.point(id);
+        let want = self.select.wants(id, &p);
+        if want != Want::No {
+            self.on_figure += 1;
+            match status {
+                Status::Diverged => self.failed_on_figure[0] += 1,
+                Status::Fallen => self.failed_on_figure[1] += 1,
+                Status::Ok => {}
+            }
+        }
+        match want {
+            Want::Draw => {
+                plot.drawn += 1;
+                plot.push(id, p, rr)
+            }
+            Want::IfFailed if status != Status::Ok => {
+                if self.extra_failures < PLOT_ROWS {
+                    self.extra_failures += 1;
+                    plot.push(id, p, rr);
+                } else {
+                    self.unmarked += 1;
+                }
+            }
+            _ => {}
+        }
+    }
+
+    /// What a thinned figure says: how it is thinned, and how many of all
+    /// its rows failed.
+    fn note(&self) -> Option<String> {
+        let note = self.select.note.clone()?;
+        let [d, f] = self.failed_on_figure;
+        let marked = self.select.keep_failures && self.unmarked == 0;
+        Some(if d + f > 0 {
+            format!(
+                "{note}; of all {}: {f} fallen, {d} diverged{}",
+                self.on_figure,
+                if marked { ", each marked" } else { "" }
+            )
+        } else {
+            note
+        })
+    }
+}
+
+/// Row `id` counted in the totals of a thinned Pareto figure (per category
+/// of the `categorical` axes too).
+fn count_total(
+    t: &mut crate::report::pareto::Totals,
+    job: &Job,
+    categorical: &[usize],
+    id: usize,
+    r: &InstanceResult,
+) {
+    if r.indices.is_none() {
+        t.stopped += 1;
+        return;
+    }
+    t.ok += 1;
+    if !categorical.is_empty() {
+        let label =
+            crate::report::pareto::category_label(job.keys(), categorical, &job.expanded.point(id));
+        *t.ok_by_category.entry(label).or_insert(0) += 1;
+    }
+}
+
+impl Collected {
+    /// A row counted, in all and as diverged or fallen.
+    fn count(&mut self, status: Status) {
+        self.rows += 1;
+        match status {
+            Status::Diverged => self.diverged += 1,
+            Status::Fallen => self.fallen += 1,
+            Status::Ok => {}
+        }
+    }
+}
+
+/// What a thinned Pareto figure counts: every instance, per category of
+/// the varying list axes (returned) too; `None` when it is not thinned.
+fn thinned_totals(
+    job: &Job,
+    pareto: bool,
+    stride: usize,
+) -> (Vec<usize>, Option<crate::report::pareto::Totals>) {
+    let categorical: Vec<usize> = (0..job.axes.len())
+        .filter(|&a| !job.axes[a].numeric && job.axes[a].values.len() >= 2)
+        .collect();
+    let totals = (pareto && stride > 1).then(|| crate::report::pareto::Totals {
+        stride,
+        ..Default::default()
+    });
+    (categorical, totals)
+}
+
 /// Reads `path` (the results of sweep ids `ids`, each once, in order) and
 /// keeps what `wants` asks for.
 pub fn collect(
@@ -353,29 +476,17 @@ pub fn collect(
     ids: Range<usize>,
     wants: &Wants,
 ) -> Result<Collected, Error> {
-    let select = wants.plots.then(|| PlotSelect::new(job));
+    let mut plots = wants.plots.then(|| PlotPass::new(PlotSelect::new(job)));
     let mut pareto = wants.pareto.map(|(a, b)| ParetoStream::new(a, b));
     let pareto_stride = stride_for(ids.len(), PLOT_ROWS);
     let mut c = Collected {
         pareto_stride,
         ..Collected::default()
     };
-    // a thinned Pareto figure counts every instance, per category too
-    let categorical: Vec<usize> = (0..job.axes.len())
-        .filter(|&a| !job.axes[a].numeric && job.axes[a].values.len() >= 2)
-        .collect();
-    let mut totals =
-        (pareto.is_some() && pareto_stride > 1).then(|| crate::report::pareto::Totals {
-            stride: pareto_stride,
-            ..Default::default()
-        });
-    if let Some(s) = &select {
-        c.plot.strides = s.strides.clone();
+    let (categorical, mut totals) = thinned_totals(job, pareto.is_some(), pareto_stride);
+    if let Some(p) = &plots {
+        c.plot.strides = p.select.strides.clone();
     }
-    // the figures' rows that failed, thinned or not, and those kept beyond
-    // the drawn ones
-    let (mut on_figure, mut failed_on_figure) = (0usize, [0usize; 2]);
-    let (mut extra_failures, mut unmarked) = (0usize, 0usize);
     let mut next_sample = 0;
     let mut expected = ids.start;
     let bad_ids = || Error::Input {
@@ -392,53 +503,12 @@ pub fn collect(
             return Err(bad_ids());
         }
         expected += 1;
-        c.rows += 1;
-        match r.status {
-            Status::Diverged => c.diverged += 1,
-            Status::Fallen => c.fallen += 1,
-            Status::Ok => {}
-        }
-        if let Some(s) = &select {
-            let p = job.expanded.point(id);
-            let want = s.wants(id, &p);
-            if want != Want::No {
-                on_figure += 1;
-                match r.status {
-                    Status::Diverged => failed_on_figure[0] += 1,
-                    Status::Fallen => failed_on_figure[1] += 1,
-                    Status::Ok => {}
-                }
-            }
-            match want {
-                Want::Draw => {
-                    c.plot.drawn += 1;
-                    c.plot.push(id, p, &rr)
-                }
-                Want::IfFailed if r.status != Status::Ok => {
-                    if extra_failures < PLOT_ROWS {
-                        extra_failures += 1;
-                        c.plot.push(id, p, &rr);
-                    } else {
-                        unmarked += 1;
-                    }
-                }
-                _ => {}
-            }
+        c.count(r.status);
+        if let Some(p) = plots.as_mut() {
+            p.push(&mut c.plot, job, id, &rr);
         }
         if let Some(t) = totals.as_mut() {
-            if r.indices.is_some() {
-                t.ok += 1;
-                if !categorical.is_empty() {
-                    let label = crate::report::pareto::category_label(
-                        job.keys(),
-                        &categorical,
-                        &job.expanded.point(id),
-                    );
-                    *t.ok_by_category.entry(label).or_insert(0) += 1;
-                }
-            } else {
-                t.stopped += 1;
-            }
+            count_total(t, job, &categorical, id, &r);
         }
         if let Some(p) = pareto.as_mut() {
             p.push_refined(id, rr);
@@ -470,18 +540,8 @@ pub fn collect(
         t.finish();
         t
     });
-    // a thinned figure says how, and how many of all its rows failed
-    if let Some(note) = select.as_ref().and_then(|s| s.note.clone()) {
-        let [d, f] = failed_on_figure;
-        let marked = select.as_ref().is_some_and(|s| s.keep_failures) && unmarked == 0;
-        c.plot.note = Some(if d + f > 0 {
-            format!(
-                "{note}; of all {on_figure}: {f} fallen, {d} diverged{}",
-                if marked { ", each marked" } else { "" }
-            )
-        } else {
-            note
-        });
+    if let Some(note) = plots.as_ref().and_then(PlotPass::note) {
+        c.plot.note = Some(note);
     }
     Ok(c)
 }

@@ -12,17 +12,20 @@
 //! torque τ_m (after saturation). Time series come from
 //! `reference::simulate_observed` at the config's dt.
 
+mod time_series;
+
 use std::path::Path;
 
 use crate::backend::batch::{Backend, InstanceResult};
-use crate::backend::reference;
 use crate::error::ConfigError;
 use crate::error::Error;
 use crate::model::config::Config;
-use crate::model::params::{Params, Profile, SimSettings, Value};
+use crate::model::params::Value;
 use crate::model::validate::validate_sim;
 use crate::report::plot::{self, Curve, LineFigure, Panel};
 use crate::sweep::def::{linspace, Scale};
+pub use time_series::{decimate, trace, Trace};
+use time_series::{draw_figs_11_14, draw_figs_3_6, Cases, Traces};
 
 /// Options of the figures command.
 #[derive(Clone, Debug)]
@@ -136,133 +139,23 @@ pub fn check_out_dir(dir: &Path, force: bool) -> Result<(), Error> {
     Ok(())
 }
 
-/// Leg 0's time series.
-#[derive(Clone, Debug, Default)]
-pub struct Trace {
-    pub t: Vec<f64>,
-    pub dx_h: Vec<f64>,
-    pub dy_h: Vec<f64>,
-    pub tm1: Vec<f64>,
-    pub tm2: Vec<f64>,
-    pub result: Option<InstanceResult>,
-}
-
-/// Simulates `p` with the reference, recording leg 0.
-pub fn trace(p: &Params, sim: &SimSettings) -> Trace {
-    let mut tr = Trace::default();
-    let r = reference::simulate_observed(p, sim, |rec| {
-        let l = &rec.legs[0];
-        tr.t.push(rec.t);
-        tr.dx_h.push((l.hip_d.pos.x - l.hip.x).abs());
-        tr.dy_h.push((l.hip_d.pos.y - l.hip.y).abs());
-        tr.tm1.push(l.torques.applied.x);
-        tr.tm2.push(l.torques.applied.y);
-    });
-    tr.result = Some(r);
-    tr
-}
-
-/// At most about `max` points: all of them when there are few, else the
-/// minimum and maximum of each bucket in time order (spikes survive).
-pub fn decimate(t: &[f64], y: &[f64], max: usize) -> Vec<(f64, Option<f64>)> {
-    let n = t.len().min(y.len());
-    if n <= max {
-        return (0..n).map(|i| (t[i], Some(y[i]))).collect();
-    }
-    let buckets = (max / 2).max(1);
-    let size = n.div_ceil(buckets);
-    let mut out = Vec::with_capacity(2 * buckets);
-    for start in (0..n).step_by(size) {
-        let end = (start + size).min(n);
-        let (mut lo, mut hi) = (start, start);
-        for i in start..end {
-            if y[i] < y[lo] {
-                lo = i;
-            }
-            if y[i] > y[hi] {
-                hi = i;
-            }
-        }
-        let (a, b) = if lo <= hi { (lo, hi) } else { (hi, lo) };
-        out.push((t[a], Some(y[a])));
-        if b != a {
-            out.push((t[b], Some(y[b])));
-        }
-    }
-    out
-}
-
-const MAX_POINTS: usize = 6000;
-
-fn series(tr: &Trace, which: usize) -> &[f64] {
-    match which {
-        0 => &tr.dx_h,
-        1 => &tr.dy_h,
-        2 => &tr.tm1,
-        _ => &tr.tm2,
-    }
-}
-
-const TRACE_LABELS: [&str; 4] = ["|Δ1xH| (m)", "|Δ1yH| (m)", "T_m11 (N·m)", "T_m12 (N·m)"];
-
-fn trace_figure(
-    path: &Path,
-    title: &str,
-    subtitle: String,
-    which: usize,
-    traces: &[(&str, &Trace)],
-) -> Result<(), Error> {
-    let curves = traces
-        .iter()
-        .map(|(name, tr)| {
-            let mut name = name.to_string();
-            if let Some(r) = &tr.result {
-                if let Some(t) = r.stopped_at {
-                    name.push_str(&format!(" ({} at t = {t:.3} s)", r.status));
-                }
-            }
-            Curve {
-                name,
-                points: decimate(&tr.t, series(tr, which), MAX_POINTS),
-                markers: false,
-            }
-        })
-        .collect();
-    let fig = LineFigure {
-        title: title.to_string(),
-        subtitle: Some(subtitle),
-        x_label: "t (s)".into(),
-        x_log: false,
-        panels: vec![Panel {
-            y_label: TRACE_LABELS[which].into(),
-            curves,
-            diverged_x: vec![],
-            fallen_x: vec![],
-            flagged: vec![],
-            y_log: false,
-            y_from_zero: which < 2,
-        }],
-    };
-    plot::line_figure(path, &fig)?;
-    Ok(())
-}
-
-fn describe(p: &Params, sim: &SimSettings) -> String {
-    format!(
-        "leg 1 (index 0, left front); Kp = {}, Kd = {}, V_F = {} m/s, dt = {} s, {} + {} cycles",
-        p.kp, p.kd, p.velocity, sim.dt, sim.warmup_cycles, sim.eval_cycles
-    )
-}
-
-/// Draws Figs. 3–14 into `dir` (created if needed); returns the files and a
-/// line saying how the Kf_low sweep of Figs. 7–10 ran (with the refinement's
+/// What `draw_all` drew: the files, and the lines saying how the time
+/// series and the Kf_low sweep of Figs. 7–10 ran (with the refinement's
 /// summary), for the caller to show.
+#[derive(Clone, Debug)]
+pub struct Drawn {
+    pub files: Vec<String>,
+    pub time_series: String,
+    pub sweep: String,
+}
+
+/// Draws Figs. 3–14 into `dir` (created if needed).
 pub fn draw_all(
     cfg: &Config,
     opts: &FigureOptions,
     backend: &dyn Backend,
     dir: &Path,
-) -> Result<(Vec<String>, String), Error> {
+) -> Result<Drawn, Error> {
     let expanded = kf_sweep(cfg, opts)?;
     std::fs::create_dir_all(dir).map_err(|e| Error::Io {
         path: dir.display().to_string(),
@@ -271,68 +164,31 @@ pub fn draw_all(
     let mut files = Vec::new();
     // Fig. 1: the model schematic, from the animation's geometry
     files.extend(crate::report::animate::fig01(cfg, dir)?);
-
-    // the three simulations behind the time-series figures
-    let mut unsched = cfg.params.clone();
-    unsched.kf_low = 0.9;
-    unsched.kf_high = 0.9;
-    let mut cyc = unsched.clone();
-    cyc.profile = Profile::Cycloid;
-    let mut sin = unsched.clone();
-    sin.profile = Profile::Sinusoid;
-    let mut sched = unsched.clone();
-    sched.kf_low = 0.4;
-    sched.kf_high = 0.9;
-    sched.foot_threshold = 0.01;
-    for p in [&cyc, &sin, &sched] {
-        crate::model::validate::validate_params(p, &cfg.sim, "figures", None)?;
-    }
-    eprintln!("figures: time series (reference, dt = {} s)", cfg.sim.dt);
-    let sim = &cfg.sim;
-    let (t_cyc, (t_sin, (t_sched, t_unsched))) = rayon::join(
-        || trace(&cyc, sim),
-        || {
-            rayon::join(
-                || trace(&sin, sim),
-                || {
-                    rayon::join(
-                        || trace(&sched, sim),
-                        || {
-                            if unsched.profile == Profile::Cycloid {
-                                None
-                            } else {
-                                Some(trace(&unsched, sim))
-                            }
-                        },
-                    )
-                },
-            )
-        },
-    );
-    let t_unsched = t_unsched.as_ref().unwrap_or(&t_cyc);
-
-    let titles_36 = [
-        (3, "Fig. 3 Hip trajectory error |Δ1xH| vs. t for the cycloid and sinusoidal feet trajectories", 0),
-        (4, "Fig. 4 Hip trajectory error |Δ1yH| vs. t for the cycloid and sinusoidal feet trajectories", 1),
-        (5, "Fig. 5 Joint torque T_m11 vs. t for the cycloid and sinusoidal feet trajectories", 2),
-        (6, "Fig. 6 Joint torque T_m12 vs. t for the cycloid and sinusoidal feet trajectories", 3),
-    ];
-    for (n, title, which) in titles_36 {
-        let f = format!("fig{n:02}.png");
-        trace_figure(
-            &dir.join(&f),
-            title,
-            format!("Kf = 0.9 (no scheduling); {}", describe(&cyc, sim)),
-            which,
-            &[("cycloid", &t_cyc), ("sinusoid", &t_sin)],
-        )?;
-        files.extend(plot::written(&f));
-    }
-
+    let cases = Cases::of(cfg)?;
+    let time_series = format!("figures: time series (reference, dt = {} s)", cfg.sim.dt);
+    let traces = Traces::of(&cases, &cfg.sim);
+    files.extend(draw_figs_3_6(dir, &cases, &traces, &cfg.sim)?);
     // Figs. 7-10: the Kf_low sweep, refined per instance as the main job
+    let (rows, dt_note, sweep) = kf_rows(cfg, opts, &expanded, backend)?;
+    write_sweep_csv(dir, opts, &expanded, &rows)?;
+    files.push("fig07-10.csv".into());
+    files.extend(draw_figs_7_10(dir, cfg, &expanded, &rows, &dt_note)?);
+    files.extend(draw_figs_11_14(dir, &cases, &traces, &cfg.sim)?);
+    Ok(Drawn {
+        files,
+        time_series,
+        sweep,
+    })
+}
+
+/// The rows of the Kf_low sweep as `fig07-10.csv` (a results.csv).
+fn write_sweep_csv(
+    dir: &Path,
+    opts: &FigureOptions,
+    expanded: &crate::sweep::expand::Expanded,
+    rows: &[crate::sweep::refine::Refined],
+) -> Result<(), Error> {
     let points = expanded.points.all();
-    let (rows, dt_note, summary) = kf_rows(cfg, opts, &expanded, backend)?;
-    let results: Vec<_> = rows.iter().map(|r| r.result).collect();
     crate::store::outdir::write_atomically(&dir.join("fig07-10.csv"), |w| {
         let mut c = csv::Writer::from_writer(w);
         c.write_record(crate::store::results::results_header_with(
@@ -340,100 +196,131 @@ pub fn draw_all(
             opts.sweep_dt.is_none(),
         ))
         .map_err(|e| e.to_string())?;
-        for (i, (p, r)) in points.iter().zip(&rows).enumerate() {
+        for (i, (p, r)) in points.iter().zip(rows).enumerate() {
             c.write_record(crate::store::results::refined_row(i, p, r))
                 .map_err(|e| e.to_string())?;
         }
         c.flush().map_err(|e| e.to_string())
     })?;
-    files.push("fig07-10.csv".into());
-    let flagged_rows: Vec<bool> = rows
-        .iter()
-        .map(|r| {
-            r.evidence
-                .is_some_and(|e| e.accuracy != crate::sweep::refine::Accuracy::WithinRtol)
-        })
-        .collect();
-    let kf: Vec<f64> = points
-        .iter()
-        .map(|p| match p[0] {
-            Value::Num(x) => x,
-            _ => f64::NAN,
-        })
-        .collect();
-    let stopped = |st: crate::backend::batch::Status| -> Vec<f64> {
-        kf.iter()
-            .zip(&results)
-            .filter(|(_, r)| r.status == st)
-            .map(|(x, _)| *x)
-            .collect()
-    };
-    let diverged = stopped(crate::backend::batch::Status::Diverged);
-    let fallen = stopped(crate::backend::batch::Status::Fallen);
-    let sweep_fig = |n: usize, title: &str, names: [&str; 2]| -> Result<String, Error> {
-        let panels = names
+    Ok(())
+}
+
+/// The Kf_low sweep as the figures draw it: each row's Kf_low and result,
+/// whether it is marked (not within rtol), and the Kf_low of the rows that
+/// diverged and fell.
+struct SweepRows {
+    kf: Vec<f64>,
+    results: Vec<InstanceResult>,
+    flagged: Vec<bool>,
+    diverged: Vec<f64>,
+    fallen: Vec<f64>,
+}
+
+impl SweepRows {
+    fn of(
+        expanded: &crate::sweep::expand::Expanded,
+        rows: &[crate::sweep::refine::Refined],
+    ) -> Self {
+        use crate::backend::batch::Status;
+        let results: Vec<_> = rows.iter().map(|r| r.result).collect();
+        let flagged = rows
             .iter()
-            .map(|name| {
-                let k = crate::model::indices::INDEX_NAMES
-                    .iter()
-                    .position(|x| x == name)
-                    .expect("index name");
-                let points: Vec<(f64, Option<f64>)> = kf
-                    .iter()
-                    .zip(&results)
-                    .map(|(x, r)| (*x, r.indices.map(|ix| ix.to_array()[k])))
-                    .collect();
-                let y_log = plot::wants_log(points.iter().filter_map(|p| p.1), 30.0);
-                let flagged = points
-                    .iter()
-                    .zip(&flagged_rows)
-                    .filter(|(_, f)| **f)
-                    .map(|(p, _)| *p)
-                    .collect();
-                Panel {
-                    y_label: if y_log {
-                        format!("{} — log scale", plot::index_label(name))
-                    } else {
-                        plot::index_label(name)
-                    },
-                    curves: vec![Curve {
-                        name: String::new(),
-                        points,
-                        markers: true,
-                    }],
-                    flagged,
-                    diverged_x: diverged.clone(),
-                    fallen_x: fallen.clone(),
-                    y_log,
-                    y_from_zero: false,
-                }
+            .map(|r| {
+                r.evidence
+                    .is_some_and(|e| e.accuracy != crate::sweep::refine::Accuracy::WithinRtol)
             })
             .collect();
-        let fig = LineFigure {
-            title: title.to_string(),
-            subtitle: Some(format!(
-                "{} points, {dt_note}, {} + {} cycles, {}{}",
-                kf.len(),
-                expanded.sim.warmup_cycles,
-                expanded.sim.eval_cycles,
-                cfg.params.profile,
-                if diverged.is_empty() && fallen.is_empty() {
-                    String::new()
-                } else {
-                    format!(
-                        "; {}",
-                        plot::stopped_note(diverged.len(), fallen.len(), true)
-                    )
-                }
-            )),
-            x_label: "Kf_low".into(),
-            x_log: false,
-            panels,
+        let kf: Vec<f64> = expanded
+            .points
+            .all()
+            .iter()
+            .map(|p| match p[0] {
+                Value::Num(x) => x,
+                _ => f64::NAN,
+            })
+            .collect();
+        let stopped = |st: Status| -> Vec<f64> {
+            kf.iter()
+                .zip(&results)
+                .filter(|(_, r)| r.status == st)
+                .map(|(x, _)| *x)
+                .collect()
         };
-        let f = format!("fig{n:02}.png");
-        plot::line_figure(&dir.join(&f), &fig)?;
-        Ok(f)
-    };
+        let (diverged, fallen) = (stopped(Status::Diverged), stopped(Status::Fallen));
+        SweepRows {
+            kf,
+            results,
+            flagged,
+            diverged,
+            fallen,
+        }
+    }
+
+    /// The panel of index `name` against Kf_low (log-scaled when its values
+    /// span a wide range).
+    fn panel(&self, name: &str) -> Panel {
+        let k = crate::model::indices::INDEX_NAMES
+            .iter()
+            .position(|x| *x == name)
+            .expect("index name");
+        let points: Vec<(f64, Option<f64>)> = self
+            .kf
+            .iter()
+            .zip(&self.results)
+            .map(|(x, r)| (*x, r.indices.map(|ix| ix.to_array()[k])))
+            .collect();
+        let y_log = plot::wants_log(points.iter().filter_map(|p| p.1), 30.0);
+        let flagged = points
+            .iter()
+            .zip(&self.flagged)
+            .filter(|(_, f)| **f)
+            .map(|(p, _)| *p)
+            .collect();
+        Panel {
+            y_label: if y_log {
+                format!("{} — log scale", plot::index_label(name))
+            } else {
+                plot::index_label(name)
+            },
+            curves: vec![Curve {
+                name: String::new(),
+                points,
+                markers: true,
+            }],
+            flagged,
+            diverged_x: self.diverged.clone(),
+            fallen_x: self.fallen.clone(),
+            y_log,
+            y_from_zero: false,
+        }
+    }
+}
+
+/// Figs. 7–10: two indices each against Kf_low.
+fn draw_figs_7_10(
+    dir: &Path,
+    cfg: &Config,
+    expanded: &crate::sweep::expand::Expanded,
+    rows: &[crate::sweep::refine::Refined],
+    dt_note: &str,
+) -> Result<Vec<String>, Error> {
+    let s = SweepRows::of(expanded, rows);
+    let (diverged, fallen) = (&s.diverged, &s.fallen);
+    let subtitle = format!(
+        "{} points, {dt_note}, {} + {} cycles, {}{}",
+        s.kf.len(),
+        expanded.sim.warmup_cycles,
+        expanded.sim.eval_cycles,
+        cfg.params.profile,
+        if diverged.is_empty() && fallen.is_empty() {
+            String::new()
+        } else {
+            format!(
+                "; {}",
+                plot::stopped_note(diverged.len(), fallen.len(), true)
+            )
+        }
+    );
     let figs_710 = [
         (
             7,
@@ -456,49 +343,24 @@ pub fn draw_all(
             ["F_L", "T_L"],
         ),
     ];
+    let mut files = Vec::new();
     for (n, title, names) in figs_710 {
-        files.extend(plot::written(&sweep_fig(n, title, names)?));
-    }
-
-    // Figs. 11-14: scheduled against unscheduled
-    let titles_1114 = [
-        (11, "Fig. 11 Joint torque T_m11 vs. t, with {Kf_low, Kf_high, y_F0} = {0.4, 0.9, 0.01}", 2),
-        (12, "Fig. 12 Joint torque T_m12 vs. t, with {Kf_low, Kf_high, y_F0} = {0.4, 0.9, 0.01}", 3),
-        (13, "Fig. 13 Hip trajectory error |Δ1xH| vs. t, with {Kf_low, Kf_high, y_F0} = {0.4, 0.9, 0.01}", 0),
-        (14, "Fig. 14 Hip trajectory error |Δ1yH| vs. t, with {Kf_low, Kf_high, y_F0} = {0.4, 0.9, 0.01}", 1),
-    ];
-    for (n, title, which) in titles_1114 {
+        let fig = LineFigure {
+            title: title.to_string(),
+            subtitle: Some(subtitle.clone()),
+            x_label: "Kf_low".into(),
+            x_log: false,
+            panels: names.iter().map(|name| s.panel(name)).collect(),
+        };
         let f = format!("fig{n:02}.png");
-        trace_figure(
-            &dir.join(&f),
-            title,
-            format!("{}; {}", sched.profile, describe(&sched, sim)),
-            which,
-            &[
-                ("scheduled {0.4, 0.9, 0.01}", &t_sched),
-                ("no scheduling, Kf = 0.9", t_unsched),
-            ],
-        )?;
+        plot::line_figure(&dir.join(&f), &fig)?;
         files.extend(plot::written(&f));
     }
-    Ok((files, summary))
+    Ok(files)
 }
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn decimation_keeps_spikes_and_order() {
-        let t: Vec<f64> = (0..10_000).map(|i| i as f64).collect();
-        let mut y = vec![0.0; 10_000];
-        y[5_001] = 9.0;
-        let d = decimate(&t, &y, 100);
-        assert!(d.len() <= 100);
-        assert!(d.iter().any(|p| p.1 == Some(9.0)));
-        assert!(d.windows(2).all(|w| w[0].0 <= w[1].0));
-        assert_eq!(decimate(&t[..10], &y[..10], 100).len(), 10);
-    }
 
     #[test]
     fn kf_sweep_spans_zero_to_point_nine() {

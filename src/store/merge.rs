@@ -76,6 +76,33 @@ pub struct Merged {
 pub fn merge(dir: &Path, allow_mixed: bool) -> Result<Merged, Error> {
     check_target(dir)?;
     crate::store::outdir::remove_stale_temporaries(dir);
+    let found = find_shards(dir)?;
+    let count = check_split(dir, &found)?;
+    // every manifest first: a foreign or misplaced shard is refused before
+    // any row is read
+    let (manifests, total) = read_manifests(dir, &found, count, allow_mixed)?;
+    let checksum = write_merged_results(dir, &found, total)?;
+    let mut manifest = merged_manifest(&manifests, &found, total);
+    manifest.results_sha256 = Some(checksum);
+    crate::store::fault::fault("merge-manifest");
+    if let Err(e) = manifest.write(dir) {
+        // nothing that looks complete, nothing that blocks a new merge
+        let _ = std::fs::remove_file(dir.join("results.csv"));
+        let _ = std::fs::remove_file(dir.join(MERGE_MARK));
+        return Err(fail_io(dir, format!("merge failed, nothing kept: {e}")));
+    }
+    let _ = std::fs::remove_file(dir.join(MERGE_MARK));
+    Ok(Merged {
+        shards: count,
+        instances: total,
+        manifest,
+    })
+}
+
+/// The `shard-K-of-N` folders of `dir`, sorted by split and index; refuses
+/// a name hexsweep does not write, a link, a file and a second name of a
+/// folder already found.
+fn find_shards(dir: &Path) -> Result<Vec<(Shard, PathBuf)>, Error> {
     let entries = std::fs::read_dir(dir).map_err(|e| fail_io(dir, e.to_string()))?;
     let mut found: Vec<(Shard, PathBuf)> = Vec::new();
     let mut seen: Vec<PathBuf> = Vec::new();
@@ -85,24 +112,7 @@ pub fn merge(dir: &Path, allow_mixed: bool) -> Result<Merged, Error> {
         if !name.starts_with("shard-") {
             continue;
         }
-        let Some(shard) = parse_shard_dir(&name) else {
-            return Err(fail(
-                dir,
-                format!("{} is not a shard folder name that hexsweep writes (shard-K-of-N, K and N plain decimals, K < N): rename or remove it", crate::error::one_line(&name)),
-            ));
-        };
-        let ft = e.file_type().map_err(|e| fail_io(dir, e.to_string()))?;
-        if ft.is_symlink() {
-            return Err(fail(
-                dir,
-                format!(
-                    "{name} is a symbolic link; merge reads only shard folders, not links to them"
-                ),
-            ));
-        }
-        if !ft.is_dir() {
-            return Err(fail(dir, format!("{name} is not a folder")));
-        }
+        let shard = shard_folder(dir, &name, &e)?;
         let canon = e
             .path()
             .canonicalize()
@@ -120,6 +130,34 @@ pub fn merge(dir: &Path, allow_mixed: bool) -> Result<Merged, Error> {
         return Err(fail(dir, "holds no shard-K-of-N directories"));
     }
     found.sort_by_key(|(s, _)| (s.count, s.index));
+    Ok(found)
+}
+
+/// The shard an entry named `shard-…` is: refused unless its name is one
+/// hexsweep writes and it is a folder (not a link, not a file).
+fn shard_folder(dir: &Path, name: &str, e: &std::fs::DirEntry) -> Result<Shard, Error> {
+    let Some(shard) = parse_shard_dir(name) else {
+        return Err(fail(
+            dir,
+            format!("{} is not a shard folder name that hexsweep writes (shard-K-of-N, K and N plain decimals, K < N): rename or remove it", crate::error::one_line(name)),
+        ));
+    };
+    let ft = e.file_type().map_err(|e| fail_io(dir, e.to_string()))?;
+    if ft.is_symlink() {
+        return Err(fail(
+            dir,
+            format!("{name} is a symbolic link; merge reads only shard folders, not links to them"),
+        ));
+    }
+    if !ft.is_dir() {
+        return Err(fail(dir, format!("{name} is not a folder")));
+    }
+    Ok(shard)
+}
+
+/// The number of shards of the split: refuses shards of different splits
+/// and a missing shard.
+fn check_split(dir: &Path, found: &[(Shard, PathBuf)]) -> Result<usize, Error> {
     let count = found[0].0.count;
     if let Some((other, _)) = found.iter().find(|(s, _)| s.count != count) {
         return Err(fail(
@@ -139,39 +177,25 @@ pub fn merge(dir: &Path, allow_mixed: bool) -> Result<Merged, Error> {
             ));
         }
     }
-    // every manifest first: a foreign or misplaced shard is refused before
-    // any row is read
+    Ok(count)
+}
+
+/// Every shard's manifest, checked (its place in the split, the same config
+/// as shard 0, a results.csv, the checks of `check_shard`), and the number
+/// of instances of the sweep.
+fn read_manifests(
+    dir: &Path,
+    found: &[(Shard, PathBuf)],
+    count: usize,
+    allow_mixed: bool,
+) -> Result<(Vec<Manifest>, usize), Error> {
     let mut first_hash: Option<(String, usize)> = None;
     let mut manifests = Vec::new();
-    for (shard, path) in &found {
+    for (shard, path) in found {
         let name = shard.dir_name();
-        let mtext =
-            crate::store::manifest::read_limited(&path.join("manifest.json")).map_err(|_| {
-                fail(
-                    dir,
-                    format!("{name} is incomplete (no manifest.json): run it again with --resume"),
-                )
-            })?;
-        let m =
-            Manifest::parse(&mtext).map_err(|e| fail(dir, format!("{name}/manifest.json: {e}")))?;
+        let m = read_shard_manifest(dir, &name, shard, path, count)?;
         let hash = m.config_hash.clone();
         let total = m.total_instances;
-        let want_ids = shard.range(total);
-        let want = ShardRecord {
-            index: shard.index,
-            count,
-            ids: [want_ids.start, want_ids.end],
-        };
-        if m.shard != Some(want) {
-            let recorded = serde_json::to_string(&m.shard).unwrap_or_default();
-            return Err(fail(
-                dir,
-                format!(
-                    "{name} is foreign or duplicated: its manifest records shard {recorded}, expected index {}, count {count}, ids [{}, {}]",
-                    shard.index, want_ids.start, want_ids.end
-                ),
-            ));
-        }
         match &first_hash {
             None => first_hash = Some((hash.clone(), total)),
             Some((h, t)) if *h != hash || *t != total => {
@@ -194,60 +218,59 @@ pub fn merge(dir: &Path, allow_mixed: bool) -> Result<Merged, Error> {
         manifests.push(m);
     }
     let (_, total) = first_hash.expect("at least one shard");
+    Ok((manifests, total))
+}
+
+/// A shard's manifest, refused unless it records this shard's place in a
+/// split of `count`.
+fn read_shard_manifest(
+    dir: &Path,
+    name: &str,
+    shard: &Shard,
+    path: &Path,
+    count: usize,
+) -> Result<Manifest, Error> {
+    let mtext =
+        crate::store::manifest::read_limited(&path.join("manifest.json")).map_err(|_| {
+            fail(
+                dir,
+                format!("{name} is incomplete (no manifest.json): run it again with --resume"),
+            )
+        })?;
+    let m = Manifest::parse(&mtext).map_err(|e| fail(dir, format!("{name}/manifest.json: {e}")))?;
+    let want_ids = shard.range(m.total_instances);
+    let want = ShardRecord {
+        index: shard.index,
+        count,
+        ids: [want_ids.start, want_ids.end],
+    };
+    if m.shard != Some(want) {
+        let recorded = serde_json::to_string(&m.shard).unwrap_or_default();
+        return Err(fail(
+            dir,
+            format!(
+                "{name} is foreign or duplicated: its manifest records shard {recorded}, expected index {}, count {count}, ids [{}, {}]",
+                shard.index, want_ids.start, want_ids.end
+            ),
+        ));
+    }
+    Ok(m)
+}
+
+/// The rows, shard by shard, streamed into the merged results.csv; it is
+/// renamed into place only once every shard has been read and checked.
+/// Returns its checksum.
+fn write_merged_results(
+    dir: &Path,
+    found: &[(Shard, PathBuf)],
+    total: usize,
+) -> Result<String, Error> {
     let mut checksum = String::new();
-    // then the rows, shard by shard, streamed into the merged file; it is
-    // renamed into place only once every shard has been read and checked
     let mut header: Option<csv::StringRecord> = None;
     let written = write_streamed(&dir.join("results.csv"), |out| {
         let mut w = csv::Writer::from_writer(HashingWriter::new(out));
-        let io = |e: csv::Error| fail_io(dir, e.to_string());
-        for (shard, path) in &found {
-            let name = shard.dir_name();
-            let want = shard.range(total);
-            let rpath = path.join("results.csv");
-            let h = read_header(&rpath).map_err(|e| fail(dir, e.to_string()))?;
-            match &header {
-                None => {
-                    w.write_record(&h).map_err(io)?;
-                    header = Some(h);
-                }
-                Some(first) if *first != h => {
-                    return Err(fail(
-                        dir,
-                        format!("{name} is foreign: its results.csv has other columns"),
-                    ))
-                }
-                _ => {}
-            }
-            let mut next = want.start;
-            let mut misplaced: Option<usize> = None;
-            scan_results(&rpath, &mut |id, _, rec| {
-                if id != next || id >= want.end {
-                    misplaced.get_or_insert(id);
-                } else if misplaced.is_none() {
-                    w.write_record(rec).map_err(io)?;
-                }
-                next += 1;
-                Ok(())
-            })
-            .map_err(|e| fail(dir, e.to_string()))?;
-            let rows = next - want.start;
-            if misplaced.is_some() || rows != want.len() {
-                let wrong = match misplaced {
-                    Some(id) => format!("the first out of place: id {id}"),
-                    None if rows < want.len() => {
-                        format!("ids from {} are missing", want.start + rows)
-                    }
-                    None => format!("{} rows too many", rows - want.len()),
-                };
-                return Err(fail(
-                    dir,
-                    format!(
-                        "{name} holds {rows} rows ({wrong}), expected ids {}..{} in order: a duplicated or misplaced shard",
-                        want.start, want.end
-                    ),
-                ));
-            }
+        for (shard, path) in found {
+            copy_shard_rows(dir, &mut w, shard, path, total, &mut header)?;
         }
         w.flush().map_err(|e| fail_io(dir, e.to_string()))?;
         checksum = w.get_ref().checksum();
@@ -267,22 +290,67 @@ pub fn merge(dir: &Path, allow_mixed: bool) -> Result<Merged, Error> {
         }
         return Err(e);
     }
+    Ok(checksum)
+}
 
-    let mut manifest = merged_manifest(&manifests, &found, total);
-    manifest.results_sha256 = Some(checksum);
-    crate::store::fault::fault("merge-manifest");
-    if let Err(e) = manifest.write(dir) {
-        // nothing that looks complete, nothing that blocks a new merge
-        let _ = std::fs::remove_file(dir.join("results.csv"));
-        let _ = std::fs::remove_file(dir.join(MERGE_MARK));
-        return Err(fail_io(dir, format!("merge failed, nothing kept: {e}")));
+/// One shard's rows into the merged file `w`: its header the same as the
+/// first shard's (written once), its ids exactly its range, in order.
+fn copy_shard_rows<W: std::io::Write>(
+    dir: &Path,
+    w: &mut csv::Writer<W>,
+    shard: &Shard,
+    path: &Path,
+    total: usize,
+    header: &mut Option<csv::StringRecord>,
+) -> Result<(), Error> {
+    let io = |e: csv::Error| fail_io(dir, e.to_string());
+    let name = shard.dir_name();
+    let want = shard.range(total);
+    let rpath = path.join("results.csv");
+    let h = read_header(&rpath).map_err(|e| fail(dir, e.to_string()))?;
+    match &header {
+        None => {
+            w.write_record(&h).map_err(io)?;
+            *header = Some(h);
+        }
+        Some(first) if *first != h => {
+            return Err(fail(
+                dir,
+                format!("{name} is foreign: its results.csv has other columns"),
+            ))
+        }
+        _ => {}
     }
-    let _ = std::fs::remove_file(dir.join(MERGE_MARK));
-    Ok(Merged {
-        shards: count,
-        instances: total,
-        manifest,
+    let mut next = want.start;
+    let mut misplaced: Option<usize> = None;
+    scan_results(&rpath, &mut |id, _, rec| {
+        if id != next || id >= want.end {
+            misplaced.get_or_insert(id);
+        } else if misplaced.is_none() {
+            w.write_record(rec).map_err(io)?;
+        }
+        next += 1;
+        Ok(())
     })
+    .map_err(|e| fail(dir, e.to_string()))?;
+    let rows = next - want.start;
+    if misplaced.is_some() || rows != want.len() {
+        let wrong = match misplaced {
+            Some(id) => format!("the first out of place: id {id}"),
+            None if rows < want.len() => {
+                format!("ids from {} are missing", want.start + rows)
+            }
+            None => format!("{} rows too many", rows - want.len()),
+        };
+        return Err(fail(
+            dir,
+            format!(
+                "{name} holds {rows} rows ({wrong}), expected ids {}..{} in order: a duplicated or misplaced shard",
+                want.start, want.end
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// The checks `--resume` makes, for one shard: the same hexsweep version

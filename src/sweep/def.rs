@@ -194,16 +194,14 @@ fn is_range_table(t: &toml::Table) -> bool {
         .any(|k| t.contains_key(*k))
 }
 
+/// The entries of `[sweep.axes]`: (key, its spelling in the file, value).
+type FlatAxes = Vec<(String, String, toml::Value)>;
+
 /// Flattens `[sweep.axes]`: quoted dotted keys (`"control.kp" = ...`) and
 /// nested tables (`control.kp = ...`, i.e. `control = { kp = ... }`) both
 /// name `control.kp`. Each entry also gives the key as it is spelled in the
 /// file (`sweep.axes."control.kp"`, `sweep.axes.control.kp`).
-fn flatten_axes(
-    prefix: &str,
-    spelled: &str,
-    t: &toml::Table,
-    out: &mut Vec<(String, String, toml::Value)>,
-) {
+fn flatten_axes(prefix: &str, spelled: &str, t: &toml::Table, out: &mut FlatAxes) {
     for (k, v) in t {
         let key = if prefix.is_empty() {
             k.clone()
@@ -248,97 +246,8 @@ impl SweepDef {
                 ));
             }
         }
-        let mode_name = match t.get("mode") {
-            None => "grid".to_string(),
-            Some(toml::Value::String(s)) => s.clone(),
-            Some(v) => {
-                return Err(ConfigError::key(
-                    file,
-                    "sweep.mode",
-                    v,
-                    "expected \"grid\", \"random\" or \"lhs\"",
-                ))
-            }
-        };
-        let samples = || -> Result<usize, ConfigError> {
-            match t.get("samples") {
-                None => Err(ConfigError::key(
-                    file,
-                    "sweep.samples",
-                    "(missing)",
-                    format!("mode \"{mode_name}\" needs samples (a positive integer)"),
-                )),
-                Some(toml::Value::Integer(n)) if *n >= 1 && (*n as u64) <= MAX_INSTANCES as u64 => {
-                    Ok(*n as usize)
-                }
-                Some(v) => Err(ConfigError::key(
-                    file,
-                    "sweep.samples",
-                    v,
-                    format!("expected an integer in [1, {MAX_INSTANCES}]"),
-                )),
-            }
-        };
-        let seed = || -> Result<u64, ConfigError> {
-            match t.get("seed") {
-                None => Ok(0),
-                Some(toml::Value::Integer(n)) if *n >= 0 => Ok(*n as u64),
-                Some(v) => Err(ConfigError::key(
-                    file,
-                    "sweep.seed",
-                    v,
-                    "expected a non-negative integer",
-                )),
-            }
-        };
-        let mode = match mode_name.as_str() {
-            "grid" => Mode::Grid,
-            "random" => Mode::Random {
-                samples: samples()?,
-                seed: seed()?,
-            },
-            "lhs" => Mode::Lhs {
-                samples: samples()?,
-                seed: seed()?,
-            },
-            other => {
-                return Err(ConfigError::key(
-                    file,
-                    "sweep.mode",
-                    format!("\"{other}\""),
-                    "expected \"grid\", \"random\" or \"lhs\"",
-                ))
-            }
-        };
-        let axes_table = match t.get("axes") {
-            Some(toml::Value::Table(a)) => a,
-            Some(v) => {
-                return Err(ConfigError::key(
-                    file,
-                    "sweep.axes",
-                    v,
-                    "expected a table of axes",
-                ))
-            }
-            None => {
-                return Err(ConfigError::key(
-                    file,
-                    "sweep.axes",
-                    "(missing)",
-                    "a sweep needs at least one axis in [sweep.axes]",
-                ))
-            }
-        };
-        let mut flat = Vec::new();
-        flatten_axes("", "sweep.axes", axes_table, &mut flat);
-        if flat.is_empty() {
-            return Err(ConfigError::key(
-                file,
-                "sweep.axes",
-                "{}",
-                "a sweep needs at least one axis",
-            ));
-        }
+        let mode = parse_mode(t, file)?;
+        let flat = flat_axes(t, file)?;
         if mode == Mode::Grid {
             for k in ["samples", "seed"] {
                 if let Some(v) = t.get(k) {
@@ -351,29 +260,15 @@ impl SweepDef {
                 }
             }
         }
-        let mut axes: Vec<Axis> = Vec::new();
-        let mut spellings: Vec<String> = Vec::new();
-        for (key, spell, raw) in flat {
-            if let Some(i) = axes.iter().position(|a| a.key == key) {
-                return Err(ConfigError::key(
-                    file,
-                    &spell,
-                    &raw,
-                    format!(
-                        "the axis {key} is given twice: as {} and as {spell} (one key, one axis)",
-                        spellings[i]
-                    ),
-                ));
-            }
-            axes.push(parse_axis(&key, &raw, file, mode != Mode::Grid)?);
-            spellings.push(spell);
-        }
-        let def = SweepDef { mode, axes };
+        let def = SweepDef {
+            mode,
+            axes: parse_axes(flat, file, mode != Mode::Grid)?,
+        };
         if def.mode == Mode::Grid {
-            let mut n: usize = 1;
-            for a in &def.axes {
-                n = n.saturating_mul(a.len());
-            }
+            let n = def
+                .axes
+                .iter()
+                .fold(1usize, |n, a| n.saturating_mul(a.len()));
             if n > MAX_INSTANCES {
                 return Err(ConfigError::key(
                     file,
@@ -386,7 +281,6 @@ impl SweepDef {
         Ok(def)
     }
 
-    /// The swept keys, in axis order.
     /// The number of instances (points).
     pub fn len(&self) -> usize {
         match self.mode {
@@ -399,8 +293,142 @@ impl SweepDef {
         self.len() == 0
     }
 
+    /// The swept keys, in axis order.
     pub fn keys(&self) -> Vec<String> {
         self.axes.iter().map(|a| a.key.clone()).collect()
+    }
+}
+
+/// `sweep.mode` (default grid), with the samples and seed of a random or
+/// lhs sweep.
+fn parse_mode(t: &toml::Table, file: &str) -> Result<Mode, ConfigError> {
+    let err = |v: &dyn std::fmt::Display| {
+        ConfigError::key(
+            file,
+            "sweep.mode",
+            v,
+            "expected \"grid\", \"random\" or \"lhs\"",
+        )
+    };
+    let mode_name = match t.get("mode") {
+        None => "grid".to_string(),
+        Some(toml::Value::String(s)) => s.clone(),
+        Some(v) => return Err(err(v)),
+    };
+    Ok(match mode_name.as_str() {
+        "grid" => Mode::Grid,
+        "random" => Mode::Random {
+            samples: samples(t, file, &mode_name)?,
+            seed: seed(t, file)?,
+        },
+        "lhs" => Mode::Lhs {
+            samples: samples(t, file, &mode_name)?,
+            seed: seed(t, file)?,
+        },
+        other => return Err(err(&format!("\"{other}\""))),
+    })
+}
+
+/// `sweep.samples`, which a random or lhs sweep needs.
+fn samples(t: &toml::Table, file: &str, mode_name: &str) -> Result<usize, ConfigError> {
+    match t.get("samples") {
+        None => Err(ConfigError::key(
+            file,
+            "sweep.samples",
+            "(missing)",
+            format!("mode \"{mode_name}\" needs samples (a positive integer)"),
+        )),
+        Some(toml::Value::Integer(n)) if *n >= 1 && (*n as u64) <= MAX_INSTANCES as u64 => {
+            Ok(*n as usize)
+        }
+        Some(v) => Err(ConfigError::key(
+            file,
+            "sweep.samples",
+            v,
+            format!("expected an integer in [1, {MAX_INSTANCES}]"),
+        )),
+    }
+}
+
+/// `sweep.seed` of a random or lhs sweep (default 0).
+fn seed(t: &toml::Table, file: &str) -> Result<u64, ConfigError> {
+    match t.get("seed") {
+        None => Ok(0),
+        Some(toml::Value::Integer(n)) if *n >= 0 => Ok(*n as u64),
+        Some(v) => Err(ConfigError::key(
+            file,
+            "sweep.seed",
+            v,
+            "expected a non-negative integer",
+        )),
+    }
+}
+
+/// The entries of `[sweep.axes]`, flattened (`flatten_axes`); at least one.
+fn flat_axes(t: &toml::Table, file: &str) -> Result<FlatAxes, ConfigError> {
+    let err = |v: &dyn std::fmt::Display, m: &str| ConfigError::key(file, "sweep.axes", v, m);
+    let axes_table = match t.get("axes") {
+        Some(toml::Value::Table(a)) => a,
+        Some(v) => return Err(err(v, "expected a table of axes")),
+        None => {
+            return Err(err(
+                &"(missing)",
+                "a sweep needs at least one axis in [sweep.axes]",
+            ))
+        }
+    };
+    let mut flat = Vec::new();
+    flatten_axes("", "sweep.axes", axes_table, &mut flat);
+    if flat.is_empty() {
+        return Err(err(&"{}", "a sweep needs at least one axis"));
+    }
+    Ok(flat)
+}
+
+/// The axes of the flattened entries, in order; refuses a key given twice
+/// (under two spellings).
+fn parse_axes(flat: FlatAxes, file: &str, sampled: bool) -> Result<Vec<Axis>, ConfigError> {
+    let mut axes: Vec<Axis> = Vec::new();
+    let mut spellings: Vec<String> = Vec::new();
+    for (key, spell, raw) in flat {
+        if let Some(i) = axes.iter().position(|a| a.key == key) {
+            return Err(ConfigError::key(
+                file,
+                &spell,
+                &raw,
+                format!(
+                    "the axis {key} is given twice: as {} and as {spell} (one key, one axis)",
+                    spellings[i]
+                ),
+            ));
+        }
+        axes.push(parse_axis(&key, &raw, file, sampled)?);
+        spellings.push(spell);
+    }
+    Ok(axes)
+}
+
+/// The axis being parsed, for its errors: the file and the axis' name
+/// (`sweep.axes."control.kp"`).
+struct AxisAt<'a> {
+    file: &'a str,
+    name: String,
+}
+
+impl AxisAt<'_> {
+    /// An error about the axis' value.
+    fn err(&self, value: impl std::fmt::Display, message: impl Into<String>) -> ConfigError {
+        ConfigError::key(self.file, &self.name, value, message)
+    }
+
+    /// An error about one field of its range (`….steps`).
+    fn field_err(
+        &self,
+        field: &str,
+        value: impl std::fmt::Display,
+        message: impl Into<String>,
+    ) -> ConfigError {
+        ConfigError::key(self.file, format!("{}.{field}", self.name), value, message)
     }
 }
 
@@ -411,180 +439,147 @@ fn parse_axis(
     file: &str,
     sampled: bool,
 ) -> Result<Axis, ConfigError> {
-    let name = format!("sweep.axes.\"{key}\"");
+    let at = AxisAt {
+        file,
+        name: format!("sweep.axes.\"{key}\""),
+    };
     let kind = match key_kind(key) {
-        None => return Err(ConfigError::key(file, &name, raw, unknown_key_message(key))),
+        None => return Err(at.err(raw, unknown_key_message(key))),
         Some(KeyKind::Global) => {
-            return Err(ConfigError::key(
-                file,
-                &name,
+            return Err(at.err(
                 raw,
                 "a global key (sim.*) is shared by every instance and cannot be a sweep axis",
             ))
         }
         Some(k) => k,
     };
-    match raw {
-        toml::Value::Array(items) => {
-            if items.is_empty() {
-                return Err(ConfigError::key(
-                    file,
-                    &name,
-                    raw,
-                    "an axis list needs at least one value",
-                ));
-            }
-            let mut values = Vec::with_capacity(items.len());
-            for item in items {
-                let v = match (kind, item) {
-                    (KeyKind::Profile, toml::Value::String(s)) => {
-                        Profile::parse(s).map(Value::Profile)
-                    }
-                    (KeyKind::Number, x) => toml_num(x).filter(|v| v.is_finite()).map(Value::Num),
-                    _ => None,
-                };
-                match v {
-                    Some(v) => values.push(v),
-                    None => {
-                        return Err(ConfigError::key(
-                            file,
-                            &name,
-                            item,
-                            if kind == KeyKind::Profile {
-                                "expected \"cycloid\" or \"sinusoid\""
-                            } else {
-                                "expected a finite number"
-                            },
-                        ))
-                    }
-                }
-            }
-            Ok(Axis {
-                key: key.to_string(),
-                values: AxisValues::List(values),
-            })
+    let values = match raw {
+        toml::Value::Array(items) => AxisValues::List(parse_list(&at, kind, items, raw)?),
+        toml::Value::Table(_) if kind == KeyKind::Profile => {
+            return Err(at.err(
+                raw,
+                "gait.profile takes a list, e.g. [\"cycloid\", \"sinusoid\"]",
+            ))
         }
-        toml::Value::Table(t) => {
-            if kind == KeyKind::Profile {
-                return Err(ConfigError::key(
-                    file,
-                    &name,
-                    raw,
-                    "gait.profile takes a list, e.g. [\"cycloid\", \"sinusoid\"]",
-                ));
-            }
-            for k in t.keys() {
-                if !["start", "stop", "steps", "scale"].contains(&k.as_str()) {
-                    return Err(ConfigError::key(
-                        file,
-                        format!("{name}.{k}"),
-                        &t[k],
-                        "unknown range key (expected start, stop, steps, scale)",
-                    ));
-                }
-            }
-            let num = |field: &str| -> Result<f64, ConfigError> {
-                match t.get(field) {
-                    None => Err(ConfigError::key(
-                        file,
-                        format!("{name}.{field}"),
-                        "(missing)",
-                        "a range needs start, stop and steps",
-                    )),
-                    Some(v) => toml_num(v).filter(|x| x.is_finite()).ok_or_else(|| {
-                        ConfigError::key(
-                            file,
-                            format!("{name}.{field}"),
-                            v,
-                            "expected a finite number",
-                        )
-                    }),
-                }
-            };
-            let start = num("start")?;
-            let stop = num("stop")?;
-            let steps = match t.get("steps") {
-                // a sampled axis is drawn from its range; two grid values
-                // (its ends) describe it to the plots
-                None if sampled => 2,
-                None => {
-                    return Err(ConfigError::key(
-                        file,
-                        format!("{name}.steps"),
-                        "(missing)",
-                        "a range needs start, stop and steps (steps may be left out in random and lhs modes)",
-                    ))
-                }
-                Some(toml::Value::Integer(n)) if *n >= 1 && (*n as u64) <= MAX_INSTANCES as u64 => {
-                    *n as usize
-                }
-                Some(v) => {
-                    return Err(ConfigError::key(
-                        file,
-                        format!("{name}.steps"),
-                        v,
-                        format!("steps must be an integer in [1, {MAX_INSTANCES}]"),
-                    ))
-                }
-            };
-            let scale = match t.get("scale") {
-                None => Scale::Linear,
-                Some(toml::Value::String(s)) if s == "linear" || s == "lin" => Scale::Linear,
-                Some(toml::Value::String(s)) if s == "log" => Scale::Log,
-                Some(v) => {
-                    return Err(ConfigError::key(
-                        file,
-                        format!("{name}.scale"),
-                        v,
-                        "expected \"linear\" or \"log\"",
-                    ))
-                }
-            };
-            if scale == Scale::Log && (start <= 0.0 || stop <= 0.0) {
-                return Err(ConfigError::key(
-                    file,
-                    &name,
-                    raw,
-                    "a log-scaled axis needs start > 0 and stop > 0",
-                ));
-            }
-            // two ids at one value would be one point run twice
-            if let Some((i, v)) = first_collision(start, stop, steps, scale).filter(|_| !sampled) {
-                return Err(ConfigError::key(
-                    file,
-                    &name,
-                    raw,
-                    format!(
-                        "values {i} and {} of the grid are both {v} (grid values are rounded to 12 significant digits): use fewer steps or a wider range",
-                        i + 1
-                    ),
-                ));
-            }
-            Ok(Axis {
-                key: key.to_string(),
-                values: AxisValues::Range {
-                    start,
-                    stop,
-                    steps,
-                    scale,
-                },
-            })
-        }
-        other => {
-            let v = parse_single(kind, other);
-            match v {
-                Some(v) => Ok(Axis {
-                    key: key.to_string(),
-                    values: AxisValues::List(vec![v]),
-                }),
-                None => Err(ConfigError::key(
-                    file,
-                    &name,
+        toml::Value::Table(t) => parse_range(&at, t, raw, sampled)?,
+        other => match parse_single(kind, other) {
+            Some(v) => AxisValues::List(vec![v]),
+            None => {
+                return Err(at.err(
                     other,
                     "expected a list [..] or a range { start, stop, steps [, scale] }",
-                )),
+                ))
             }
+        },
+    };
+    Ok(Axis {
+        key: key.to_string(),
+        values,
+    })
+}
+
+/// The values of an axis list: at least one, each of the key's kind.
+fn parse_list(
+    at: &AxisAt,
+    kind: KeyKind,
+    items: &[toml::Value],
+    raw: &toml::Value,
+) -> Result<Vec<Value>, ConfigError> {
+    if items.is_empty() {
+        return Err(at.err(raw, "an axis list needs at least one value"));
+    }
+    items
+        .iter()
+        .map(|item| {
+            parse_single(kind, item).ok_or_else(|| {
+                at.err(
+                    item,
+                    if kind == KeyKind::Profile {
+                        "expected \"cycloid\" or \"sinusoid\""
+                    } else {
+                        "expected a finite number"
+                    },
+                )
+            })
+        })
+        .collect()
+}
+
+/// A range `{ start, stop, steps [, scale] }` of a numeric axis.
+fn parse_range(
+    at: &AxisAt,
+    t: &toml::Table,
+    raw: &toml::Value,
+    sampled: bool,
+) -> Result<AxisValues, ConfigError> {
+    for k in t.keys() {
+        if !["start", "stop", "steps", "scale"].contains(&k.as_str()) {
+            return Err(at.field_err(
+                k,
+                &t[k],
+                "unknown range key (expected start, stop, steps, scale)",
+            ));
         }
+    }
+    let start = range_number(at, t, "start")?;
+    let stop = range_number(at, t, "stop")?;
+    let steps = range_steps(at, t, sampled)?;
+    let scale = match t.get("scale") {
+        None => Scale::Linear,
+        Some(toml::Value::String(s)) if s == "linear" || s == "lin" => Scale::Linear,
+        Some(toml::Value::String(s)) if s == "log" => Scale::Log,
+        Some(v) => return Err(at.field_err("scale", v, "expected \"linear\" or \"log\"")),
+    };
+    if scale == Scale::Log && (start <= 0.0 || stop <= 0.0) {
+        return Err(at.err(raw, "a log-scaled axis needs start > 0 and stop > 0"));
+    }
+    // two ids at one value would be one point run twice
+    if let Some((i, v)) = first_collision(start, stop, steps, scale).filter(|_| !sampled) {
+        return Err(at.err(
+            raw,
+            format!(
+                "values {i} and {} of the grid are both {v} (grid values are rounded to 12 significant digits): use fewer steps or a wider range",
+                i + 1
+            ),
+        ));
+    }
+    Ok(AxisValues::Range {
+        start,
+        stop,
+        steps,
+        scale,
+    })
+}
+
+/// The range's `start` or `stop`: a finite number.
+fn range_number(at: &AxisAt, t: &toml::Table, field: &str) -> Result<f64, ConfigError> {
+    match t.get(field) {
+        None => Err(at.field_err(field, "(missing)", "a range needs start, stop and steps")),
+        Some(v) => toml_num(v)
+            .filter(|x| x.is_finite())
+            .ok_or_else(|| at.field_err(field, v, "expected a finite number")),
+    }
+}
+
+/// The range's `steps`: an integer in [1, MAX_INSTANCES]; a sampled axis
+/// without steps is drawn from its range, and two grid values (its ends)
+/// describe it to the plots.
+fn range_steps(at: &AxisAt, t: &toml::Table, sampled: bool) -> Result<usize, ConfigError> {
+    match t.get("steps") {
+        None if sampled => Ok(2),
+        None => Err(at.field_err(
+            "steps",
+            "(missing)",
+            "a range needs start, stop and steps (steps may be left out in random and lhs modes)",
+        )),
+        Some(toml::Value::Integer(n)) if *n >= 1 && (*n as u64) <= MAX_INSTANCES as u64 => {
+            Ok(*n as usize)
+        }
+        Some(v) => Err(at.field_err(
+            "steps",
+            v,
+            format!("steps must be an integer in [1, {MAX_INSTANCES}]"),
+        )),
     }
 }
 

@@ -88,93 +88,17 @@ fn check_twice(
     Ok(())
 }
 
+/// A job's points as built: the definition the manifest records, the axes,
+/// the validated batch and the plot plan.
+type Built = (serde_json::Value, Vec<AxisInfo>, Expanded, PlotPlan);
+
 impl Job {
     /// Builds and checks a job: every instance validated, `--map`, `--fix`
     /// and `--pareto` checked. Creates nothing.
     pub fn new(cfg: Config, file: &str, opts: &JobOptions) -> Result<Job, ConfigError> {
-        // the axes and the plot plan first: the memory check counts the
-        // rows the plots draw, before any point or instance is made
-        let plot_rows = |n: usize, axes: &[AxisInfo], plan: &PlotPlan| -> usize {
-            if opts.sharded {
-                0
-            } else {
-                held_rows(n, axes, plan, opts.pareto.is_some())
-            }
-        };
-        let plan_of = |axes: &[AxisInfo], grid: bool| -> Result<PlotPlan, ConfigError> {
-            let fixes = parse_fixes(&opts.fix, axes)?;
-            plan_plots(axes, grid, opts.map.as_deref(), &fixes)
-        };
         let (definition, axes, expanded, plan) = match &opts.points {
-            Some(path) => {
-                let pfile = path.display().to_string();
-                let pts = match &opts.points_table {
-                    Some(t) => t.clone(),
-                    None => {
-                        let input = std::fs::File::open(path).map_err(|e| ConfigError::Io {
-                            file: pfile.clone(),
-                            message: e.to_string(),
-                        })?;
-                        crate::sweep::points_csv::read_points_csv(
-                            std::io::BufReader::new(input),
-                            &pfile,
-                        )?
-                    }
-                };
-                check_twice(&cfg, file, opts, &pts.keys)?;
-                let axes: Vec<AxisInfo> = pts
-                    .keys
-                    .iter()
-                    .zip(&pts.columns)
-                    .map(|(k, column)| AxisInfo {
-                        key: k.clone(),
-                        numeric: crate::model::keys::key_kind(k)
-                            != Some(crate::model::keys::KeyKind::Profile),
-                        values: distinct_values(column),
-                        log: false,
-                    })
-                    .collect();
-                let plan = plan_of(&axes, false)?;
-                let n = pts.len();
-                let keys = pts.keys;
-                let points = crate::sweep::points::PointSet::columns(pts.columns);
-                crate::sweep::expand::check_memory(
-                    &crate::sweep::expand::MemoryUse {
-                        chunk: crate::sweep::expand::MIN_CHUNK,
-                        plot_rows: plot_rows(n, &axes, &plan),
-                        ..crate::sweep::expand::MemoryUse::new(n, keys.len(), points.held_bytes())
-                    },
-                    &pfile,
-                    "(rows)",
-                )?;
-                let ex = crate::sweep::expand::expand(&cfg, &keys, points, &pfile)?;
-                let def = serde_json::json!({
-                    "points": pfile,
-                    "keys": keys,
-                    "rows": ex.len(),
-                });
-                (def, axes, ex, plan)
-            }
-            None => {
-                if let Some(t) = cfg.sweep.as_ref() {
-                    let keys: Vec<String> =
-                        def::raw_axis_keys(t).into_iter().map(|(k, _)| k).collect();
-                    check_twice(&cfg, file, opts, &keys)?;
-                }
-                // checked with no rows drawn, then with the plan's
-                let def = crate::sweep::expand::sweep_def(&cfg, file)?;
-                crate::sweep::expand::check_def_memory(&def, file, 0)?;
-                let axes = axis_infos(&def);
-                let plan = plan_of(&axes, def.mode == Mode::Grid)?;
-                crate::sweep::expand::check_def_memory(
-                    &def,
-                    file,
-                    plot_rows(def.len(), &axes, &plan),
-                )?;
-                let ex = crate::sweep::expand::expand(&cfg, &def.keys(), def.point_set(), file)?;
-                let json = serde_json::to_value(cfg.sweep.as_ref()).unwrap_or_default();
-                (json, axes, ex, plan)
-            }
+            Some(path) => from_points(&cfg, file, opts, path)?,
+            None => from_sweep_table(&cfg, file, opts)?,
         };
         let work = expanded.stats.work;
         if work > MAX_SWEEP_INSTANCE_STEPS {
@@ -187,28 +111,7 @@ impl Job {
         }
         let pareto = match &opts.pareto {
             None => None,
-            Some(s) => {
-                let names: Vec<&str> = s.split(',').map(str::trim).collect();
-                if names.len() != 2 {
-                    return Err(ConfigError::key(
-                        "--pareto",
-                        "--pareto",
-                        s,
-                        "expected two indices, e.g. eps_xH,E_av",
-                    ));
-                }
-                let a = crate::model::indices::index_position(names[0], "--pareto")?;
-                let b = crate::model::indices::index_position(names[1], "--pareto")?;
-                if a == b {
-                    return Err(ConfigError::key(
-                        "--pareto",
-                        "--pareto",
-                        s,
-                        "expected two different indices",
-                    ));
-                }
-                Some((a, b))
-            }
+            Some(s) => Some(parse_pareto(s)?),
         };
         Ok(Job {
             cfg,
@@ -224,6 +127,116 @@ impl Job {
     pub fn keys(&self) -> &[String] {
         &self.expanded.keys
     }
+}
+
+/// The rows the plots of a job hold (none for a shard, which draws none).
+fn plot_rows(opts: &JobOptions, n: usize, axes: &[AxisInfo], plan: &PlotPlan) -> usize {
+    if opts.sharded {
+        0
+    } else {
+        held_rows(n, axes, plan, opts.pareto.is_some())
+    }
+}
+
+/// The plot plan of `--map` and `--fix` over the axes.
+fn plan_of(opts: &JobOptions, axes: &[AxisInfo], grid: bool) -> Result<PlotPlan, ConfigError> {
+    let fixes = parse_fixes(&opts.fix, axes)?;
+    plan_plots(axes, grid, opts.map.as_deref(), &fixes)
+}
+
+/// A job of the rows of a points CSV (`--points`). The axes and the plot
+/// plan first: the memory check counts the rows the plots draw, before any
+/// instance is made.
+fn from_points(
+    cfg: &Config,
+    file: &str,
+    opts: &JobOptions,
+    path: &std::path::Path,
+) -> Result<Built, ConfigError> {
+    let pfile = path.display().to_string();
+    let pts = match &opts.points_table {
+        Some(t) => t.clone(),
+        None => {
+            let input = std::fs::File::open(path).map_err(|e| ConfigError::Io {
+                file: pfile.clone(),
+                message: e.to_string(),
+            })?;
+            crate::sweep::points_csv::read_points_csv(std::io::BufReader::new(input), &pfile)?
+        }
+    };
+    check_twice(cfg, file, opts, &pts.keys)?;
+    let axes: Vec<AxisInfo> = pts
+        .keys
+        .iter()
+        .zip(&pts.columns)
+        .map(|(k, column)| AxisInfo {
+            key: k.clone(),
+            numeric: crate::model::keys::key_kind(k) != Some(crate::model::keys::KeyKind::Profile),
+            values: distinct_values(column),
+            log: false,
+        })
+        .collect();
+    let plan = plan_of(opts, &axes, false)?;
+    let n = pts.len();
+    let keys = pts.keys;
+    let points = crate::sweep::points::PointSet::columns(pts.columns);
+    crate::sweep::expand::check_memory(
+        &crate::sweep::expand::MemoryUse {
+            chunk: crate::sweep::expand::MIN_CHUNK,
+            plot_rows: plot_rows(opts, n, &axes, &plan),
+            ..crate::sweep::expand::MemoryUse::new(n, keys.len(), points.held_bytes())
+        },
+        &pfile,
+        "(rows)",
+    )?;
+    let ex = crate::sweep::expand::expand(cfg, &keys, points, &pfile)?;
+    let def = serde_json::json!({
+        "points": pfile,
+        "keys": keys,
+        "rows": ex.len(),
+    });
+    Ok((def, axes, ex, plan))
+}
+
+/// A job of the config's `[sweep]` table, its memory checked with no rows
+/// drawn, then with the plan's, before any point is made.
+fn from_sweep_table(cfg: &Config, file: &str, opts: &JobOptions) -> Result<Built, ConfigError> {
+    if let Some(t) = cfg.sweep.as_ref() {
+        let keys: Vec<String> = def::raw_axis_keys(t).into_iter().map(|(k, _)| k).collect();
+        check_twice(cfg, file, opts, &keys)?;
+    }
+    let def = crate::sweep::expand::sweep_def(cfg, file)?;
+    crate::sweep::expand::check_def_memory(&def, file, 0)?;
+    let axes = axis_infos(&def);
+    let plan = plan_of(opts, &axes, def.mode == Mode::Grid)?;
+    crate::sweep::expand::check_def_memory(&def, file, plot_rows(opts, def.len(), &axes, &plan))?;
+    let ex = crate::sweep::expand::expand(cfg, &def.keys(), def.point_set(), file)?;
+    let json = serde_json::to_value(cfg.sweep.as_ref()).unwrap_or_default();
+    Ok((json, axes, ex, plan))
+}
+
+/// `--pareto IDX,IDX`: the positions of two different indices.
+fn parse_pareto(s: &str) -> Result<(usize, usize), ConfigError> {
+    let names: Vec<&str> = s.split(',').map(str::trim).collect();
+    if names.len() != 2 {
+        return Err(ConfigError::key(
+            "--pareto",
+            "--pareto",
+            s,
+            "expected two indices, e.g. eps_xH,E_av",
+        ));
+    }
+    let a = crate::model::indices::index_position(names[0], "--pareto")?;
+    let b = crate::model::indices::index_position(names[1], "--pareto")?;
+    if a == b {
+        return Err(ConfigError::key(
+            "--pareto",
+            "--pareto",
+            s,
+            "expected two different indices",
+        ));
+    }
+    Ok((a, b))
 }
 
 /// A sweep's instance `id` described by its swept values, for messages:

@@ -193,98 +193,111 @@ pub fn plan_plots(
     map: Option<&str>,
     fixes: &[(usize, Value)],
 ) -> Result<PlotPlan, ConfigError> {
-    let fixed_except = |used: &[usize]| -> Vec<(usize, Value)> {
-        (0..axes.len())
-            .filter(|a| !used.contains(a))
-            .map(|a| {
-                let v = fixes
-                    .iter()
-                    .find(|(b, _)| *b == a)
-                    .map(|(_, v)| v.clone())
-                    .unwrap_or_else(|| axes[a].values[0].clone());
-                (a, v)
-            })
-            .collect()
-    };
     let chosen: Vec<usize> = match map {
-        Some(m) => {
-            let keys: Vec<&str> = m.split(',').map(str::trim).collect();
-            if keys.is_empty() || keys.len() > 2 {
-                return Err(ConfigError::key(
-                    "--map",
-                    "--map",
-                    m,
-                    "expected KEY or KEY,KEY",
-                ));
-            }
-            let mut idx = Vec::new();
-            for k in keys {
-                let a = axes
-                    .iter()
-                    .position(|x| x.key == k)
-                    .ok_or_else(|| ConfigError::key("--map", k, m, not_an_axis(k, axes)))?;
-                if idx.contains(&a) {
-                    return Err(ConfigError::key("--map", k, m, "named twice"));
-                }
-                idx.push(a);
-            }
-            if idx.iter().all(|&a| !axes[a].numeric) {
-                return Err(ConfigError::key(
-                    "--map",
-                    "--map",
-                    m,
-                    "needs at least one numeric axis",
-                ));
-            }
-            idx
-        }
-        None => {
-            let varying: Vec<usize> = (0..axes.len())
-                .filter(|&a| axes[a].values.len() > 1)
-                .collect();
-            let num: Vec<usize> = varying
-                .iter()
-                .copied()
-                .filter(|&a| axes[a].numeric)
-                .collect();
-            let cat: Vec<usize> = varying
-                .iter()
-                .copied()
-                .filter(|&a| !axes[a].numeric)
-                .collect();
-            match (num.len(), cat.len()) {
-                (0, _) => return Ok(PlotPlan::None("no numeric axis varies".into())),
-                (1, _) => {
-                    let mut v = vec![num[0]];
-                    v.extend(cat.first());
-                    v
-                }
-                _ => vec![num[0], num[1]],
-            }
-        }
+        Some(m) => mapped_axes(axes, m)?,
+        None => match varying_axes(axes) {
+            Some(chosen) => chosen,
+            None => return Ok(PlotPlan::None("no numeric axis varies".into())),
+        },
     };
-    if !grid {
-        let x = chosen
-            .iter()
-            .copied()
-            .find(|&a| axes[a].numeric)
-            .unwrap_or(chosen[0]);
-        let series = chosen.iter().copied().find(|&a| a != x && !axes[a].numeric);
-        if chosen.len() == 2 && series.is_none() {
-            return Ok(PlotPlan::Samples {
-                x: chosen[0],
-                y: chosen[1],
-            });
-        }
-        // scattered samples: no other axis can be held fixed
-        return Ok(PlotPlan::Lines {
-            x,
-            series,
-            fixed: Vec::new(),
-            scattered: true,
-        });
+    Ok(if grid {
+        grid_plan(axes, fixes, &chosen)
+    } else {
+        scattered_plan(axes, &chosen)
+    })
+}
+
+/// The axes `--map KEY[,KEY]` names: one or two, each once, at least one
+/// of them numeric.
+fn mapped_axes(axes: &[AxisInfo], m: &str) -> Result<Vec<usize>, ConfigError> {
+    let keys: Vec<&str> = m.split(',').map(str::trim).collect();
+    if keys.is_empty() || keys.len() > 2 {
+        return Err(ConfigError::key(
+            "--map",
+            "--map",
+            m,
+            "expected KEY or KEY,KEY",
+        ));
     }
-    Ok(match chosen.as_slice() {
+    let mut idx = Vec::new();
+    for k in keys {
+        let a = axes
+            .iter()
+            .position(|x| x.key == k)
+            .ok_or_else(|| ConfigError::key("--map", k, m, not_an_axis(k, axes)))?;
+        if idx.contains(&a) {
+            return Err(ConfigError::key("--map", k, m, "named twice"));
+        }
+        idx.push(a);
+    }
+    if idx.iter().all(|&a| !axes[a].numeric) {
+        return Err(ConfigError::key(
+            "--map",
+            "--map",
+            m,
+            "needs at least one numeric axis",
+        ));
+    }
+    Ok(idx)
+}
+
+/// The axes drawn without `--map`: the varying numeric axis with the first
+/// varying list of profiles, or the first two varying numeric axes; `None`
+/// when no numeric axis varies.
+fn varying_axes(axes: &[AxisInfo]) -> Option<Vec<usize>> {
+    let varying: Vec<usize> = (0..axes.len())
+        .filter(|&a| axes[a].values.len() > 1)
+        .collect();
+    let num: Vec<usize> = varying
+        .iter()
+        .copied()
+        .filter(|&a| axes[a].numeric)
+        .collect();
+    let cat: Vec<usize> = varying
+        .iter()
+        .copied()
+        .filter(|&a| !axes[a].numeric)
+        .collect();
+    match (num.len(), cat.len()) {
+        (0, _) => None,
+        (1, _) => {
+            let mut v = vec![num[0]];
+            v.extend(cat.first());
+            Some(v)
+        }
+        _ => Some(vec![num[0], num[1]]),
+    }
+}
+
+/// The plan of scattered samples (random, lhs, points): two numeric axes
+/// give a scatter, else lines against the numeric one; no other axis can be
+/// held fixed.
+fn scattered_plan(axes: &[AxisInfo], chosen: &[usize]) -> PlotPlan {
+    let x = chosen
+        .iter()
+        .copied()
+        .find(|&a| axes[a].numeric)
+        .unwrap_or(chosen[0]);
+    let series = chosen.iter().copied().find(|&a| a != x && !axes[a].numeric);
+    if chosen.len() == 2 && series.is_none() {
+        return PlotPlan::Samples {
+            x: chosen[0],
+            y: chosen[1],
+        };
+    }
+    PlotPlan::Lines {
+        x,
+        series,
+        fixed: Vec::new(),
+        scattered: true,
+    }
+}
+
+/// The plan of a grid: lines against one axis (a list of profiles as the
+/// series), or a heat map over two numeric axes; the other axes fixed.
+fn grid_plan(axes: &[AxisInfo], fixes: &[(usize, Value)], chosen: &[usize]) -> PlotPlan {
+    let fixed_except = |used: &[usize]| fixed_axes(axes, fixes, used);
+    match chosen {
         [x] => PlotPlan::Lines {
             x: *x,
             series: None,
@@ -306,7 +319,22 @@ pub fn plan_plots(
             }
         }
         _ => PlotPlan::None("nothing chosen".into()),
-    })
+    }
+}
+
+/// The axes not `used`, each at its `--fix` value, else at its first.
+fn fixed_axes(axes: &[AxisInfo], fixes: &[(usize, Value)], used: &[usize]) -> Vec<(usize, Value)> {
+    (0..axes.len())
+        .filter(|a| !used.contains(a))
+        .map(|a| {
+            let v = fixes
+                .iter()
+                .find(|(b, _)| *b == a)
+                .map(|(_, v)| v.clone())
+                .unwrap_or_else(|| axes[a].values[0].clone());
+            (a, v)
+        })
+        .collect()
 }
 
 /// Every `stride`-th value (the first and then on), for a figure of `len`

@@ -66,35 +66,48 @@ pub fn read_points_csv(input: impl std::io::Read, file: &str) -> Result<PointsCs
         }
         Some(Ok(h)) => h,
     };
+    let keys = header_keys(&header, file)?;
+    let mut columns: Vec<Vec<Value>> = vec![Vec::new(); keys.len()];
+    for (r, rec) in records.enumerate() {
+        // the line in the file (comment and blank lines counted), not the record
+        let rec = rec.map_err(|e| {
+            let line = e.position().map_or(r + 2, |p| p.line() as usize);
+            unreadable(file, &format!("line {line}"), e)
+        })?;
+        let line = rec.position().map_or(r + 2, |p| p.line() as usize);
+        push_row(&rec, line, &keys, &mut columns, file)?;
+    }
+    if columns[0].is_empty() {
+        return Err(ConfigError::key(
+            file,
+            "(rows)",
+            "",
+            "the points file has a header but no rows",
+        ));
+    }
+    Ok(PointsCsv { keys, columns })
+}
+
+/// The keys of the header: per-instance config keys, each once, at least
+/// one.
+fn header_keys(header: &csv::StringRecord, file: &str) -> Result<Vec<String>, ConfigError> {
     let mut keys = Vec::new();
     for (col, k) in header.iter().enumerate() {
-        let kk = match key_kind(k) {
-            None => {
-                return Err(ConfigError::key(
-                    file,
-                    format!("header column {}", col + 1),
-                    k,
-                    unknown_key_message(k),
-                ))
-            }
+        let column = format!("header column {}", col + 1);
+        match key_kind(k) {
+            None => return Err(ConfigError::key(file, column, k, unknown_key_message(k))),
             Some(KeyKind::Global) => {
                 return Err(ConfigError::key(
                     file,
-                    format!("header column {}", col + 1),
+                    column,
                     k,
                     "a global key (sim.*) cannot vary per instance",
                 ))
             }
-            Some(kind) => kind,
-        };
-        let _ = kk;
+            Some(_) => {}
+        }
         if keys.iter().any(|x: &String| x == k) {
-            return Err(ConfigError::key(
-                file,
-                format!("header column {}", col + 1),
-                k,
-                "duplicate key",
-            ));
+            return Err(ConfigError::key(file, column, k, "duplicate key"));
         }
         keys.push(k.to_string());
     }
@@ -106,50 +119,45 @@ pub fn read_points_csv(input: impl std::io::Read, file: &str) -> Result<PointsCs
             "expected a header of config keys",
         ));
     }
-    let mut columns: Vec<Vec<Value>> = vec![Vec::new(); keys.len()];
-    for (r, rec) in records.enumerate() {
-        // the line in the file (comment and blank lines counted), not the record
-        let rec = rec.map_err(|e| {
-            let line = e.position().map_or(r + 2, |p| p.line() as usize);
-            unreadable(file, &format!("line {line}"), e)
-        })?;
-        let line = rec.position().map_or(r + 2, |p| p.line() as usize);
-        if rec.len() != keys.len() {
-            return Err(ConfigError::key(
-                file,
-                format!("line {line}"),
-                rec.iter().collect::<Vec<_>>().join(","),
-                format!(
-                    "{} fields, expected {} ({})",
-                    rec.len(),
-                    keys.len(),
-                    if rec.len() < keys.len() {
-                        "missing fields"
-                    } else {
-                        "extra fields"
-                    }
-                ),
-            ));
-        }
-        for ((k, field), column) in keys.iter().zip(rec.iter()).zip(columns.iter_mut()) {
-            let v = parse_cli_value(k, field)
-                .and_then(|v| match v {
-                    Value::Num(x) if !x.is_finite() => Err("must be finite".to_string()),
-                    v => Ok(v),
-                })
-                .map_err(|m| ConfigError::key(file, format!("{k} (line {line})"), field, m))?;
-            column.push(v);
-        }
-    }
-    if columns[0].is_empty() {
+    Ok(keys)
+}
+
+/// The values of the row at `line` onto the columns: one field per key,
+/// each a value of its key (a number finite).
+fn push_row(
+    rec: &csv::StringRecord,
+    line: usize,
+    keys: &[String],
+    columns: &mut [Vec<Value>],
+    file: &str,
+) -> Result<(), ConfigError> {
+    if rec.len() != keys.len() {
         return Err(ConfigError::key(
             file,
-            "(rows)",
-            "",
-            "the points file has a header but no rows",
+            format!("line {line}"),
+            rec.iter().collect::<Vec<_>>().join(","),
+            format!(
+                "{} fields, expected {} ({})",
+                rec.len(),
+                keys.len(),
+                if rec.len() < keys.len() {
+                    "missing fields"
+                } else {
+                    "extra fields"
+                }
+            ),
         ));
     }
-    Ok(PointsCsv { keys, columns })
+    for ((k, field), column) in keys.iter().zip(rec.iter()).zip(columns.iter_mut()) {
+        let v = parse_cli_value(k, field)
+            .and_then(|v| match v {
+                Value::Num(x) if !x.is_finite() => Err("must be finite".to_string()),
+                v => Ok(v),
+            })
+            .map_err(|m| ConfigError::key(file, format!("{k} (line {line})"), field, m))?;
+        column.push(v);
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -1,12 +1,16 @@
 //! The layout of docs/ARCHITECTURE.md, checked: no source file over 600
-//! lines, no module of the library that imports a module importing it back
-//! (directly or around a longer loop), and the folders layered (a folder
-//! uses only those below it: model < backend < sweep < store < report < run).
+//! lines and no function over 100; no module that imports a module
+//! importing it back (directly or around a longer loop), in the library,
+//! the binary (`src/main.rs` and `src/cli/`) and the Python bindings
+//! (`python/src/`); and the folders layered (a folder uses only those below
+//! it: model < backend < sweep < store < report < run < cli < main; the
+//! library never uses the CLI).
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 const MAX_LINES: usize = 600;
+const MAX_FN_LINES: usize = 100;
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -23,46 +27,239 @@ fn files(dir: &Path, ext: &str, out: &mut Vec<PathBuf>) {
     }
 }
 
-#[test]
-fn no_source_file_is_over_600_lines() {
+/// Every Rust and WGSL source file: the library and the binary, the
+/// shaders and the Python bindings.
+fn all_sources() -> Vec<PathBuf> {
     let mut all = Vec::new();
     for (dir, ext) in [("src", "rs"), ("shaders", "wgsl"), ("python/src", "rs")] {
         files(&root().join(dir), ext, &mut all);
     }
+    all
+}
+
+fn rel(p: &Path) -> String {
+    p.strip_prefix(root()).unwrap().display().to_string()
+}
+
+#[test]
+fn no_source_file_is_over_600_lines() {
+    let all = all_sources();
     assert!(all.len() > 40, "found only {} files", all.len());
     let long: Vec<String> = all
         .iter()
         .map(|p| (p, std::fs::read_to_string(p).unwrap().lines().count()))
         .filter(|(_, n)| *n > MAX_LINES)
-        .map(|(p, n)| format!("{} ({n} lines)", p.strip_prefix(root()).unwrap().display()))
+        .map(|(p, n)| format!("{} ({n} lines)", rel(p)))
         .collect();
     assert!(long.is_empty(), "over {MAX_LINES} lines: {long:?}");
 }
 
-/// The library's modules: `a::b` → its file. Test-only files (declared
-/// under `#[cfg(test)]`) are left out.
-fn modules() -> BTreeMap<String, PathBuf> {
-    let src = root().join("src");
-    let mut all = Vec::new();
-    files(&src, "rs", &mut all);
-    let mut m = BTreeMap::new();
-    for p in all {
-        let rel = p.strip_prefix(&src).unwrap().with_extension("");
-        let mut parts: Vec<String> = rel
-            .iter()
-            .map(|s| s.to_string_lossy().into_owned())
-            .collect();
-        if parts.last().is_some_and(|l| l == "mod") {
-            parts.pop();
+// ---- functions ----
+
+/// The indentation and the name of a line that opens a function: `fn`,
+/// after `pub` or `pub(…)` and any of `const`, `async`, `unsafe`,
+/// `extern "C"` (Rust), or plain `fn` (WGSL).
+fn fn_start(line: &str) -> Option<(&str, &str)> {
+    let code = line.trim_start();
+    let indent = &line[..line.len() - code.len()];
+    // `pub`, `pub(crate)`, … only when followed by whitespace
+    let after_pub = code.strip_prefix("pub").and_then(|r| {
+        let r = match r.strip_prefix('(') {
+            Some(inner) => &inner[inner.find(')')? + 1..],
+            None => r,
+        };
+        r.starts_with(char::is_whitespace).then(|| r.trim_start())
+    });
+    let mut rest = after_pub.unwrap_or(code);
+    'qualifiers: loop {
+        for q in ["const", "async", "unsafe"] {
+            if let Some(r) = rest.strip_prefix(q) {
+                if r.starts_with(char::is_whitespace) {
+                    rest = r.trim_start();
+                    continue 'qualifiers;
+                }
+            }
         }
-        let name = parts.join("::");
-        // the binary and its CLI, and test-only modules
-        if name == "main" || name.starts_with("cli") || name.ends_with("tests") {
+        if let Some(r) = rest.strip_prefix("extern") {
+            let r2 = r.trim_start();
+            if r2.len() < r.len() {
+                if let Some(r3) = r2.strip_prefix("\"C\"") {
+                    if r3.starts_with(char::is_whitespace) {
+                        rest = r3.trim_start();
+                        continue 'qualifiers;
+                    }
+                }
+            }
+        }
+        break;
+    }
+    let r = rest.strip_prefix("fn")?;
+    let name_on = r.trim_start();
+    if name_on.len() == r.len() {
+        return None; // `fn` must be followed by whitespace
+    }
+    let end = name_on
+        .find(|c: char| !(c.is_alphanumeric() || c == '_'))
+        .unwrap_or(name_on.len());
+    (end > 0).then(|| (indent, &name_on[..end]))
+}
+
+/// The functions of a file that has a body, as (line of the `fn`, name,
+/// lines from the `fn` line to the closing brace at its indentation, both
+/// included). Everything from the first `#[cfg(test)]` on is left out.
+fn functions(text: &str) -> Vec<(usize, String, usize)> {
+    let lines: Vec<&str> = text.split('\n').collect();
+    let mut out = Vec::new();
+    for (i, line) in lines.iter().enumerate() {
+        if line.trim_start().starts_with("#[cfg(test)]") {
+            break;
+        }
+        let Some((indent, name)) = fn_start(line) else {
+            continue;
+        };
+        if line.trim_end().ends_with(';') {
+            continue; // a declaration (a trait's, an extern's): no body
+        }
+        let close = format!("{indent}}}");
+        let end = lines.len().min(i + 5000);
+        if let Some(j) = (i..end).find(|&j| lines[j] == close) {
+            out.push((i + 1, name.to_string(), j - i + 1));
+        }
+    }
+    out
+}
+
+#[test]
+fn the_function_finder_sees_rust_and_wgsl_functions() {
+    let text = "pub(crate) const unsafe fn a() {\n    1\n}\n\
+                impl X {\n    fn b(&self)\n    -> u8 {\n        2\n    }\n    fn decl();\n}\n\
+                fn main_loop(@builtin(x) i: u32) {\n}\n\
+                pubfn no() {\n}\n\
+                #[cfg(test)]\nfn in_tests() {\n}\n";
+    assert_eq!(
+        functions(text),
+        vec![
+            (1, "a".to_string(), 3),
+            (5, "b".to_string(), 4),
+            (11, "main_loop".to_string(), 2)
+        ]
+    );
+    assert_eq!(fn_start("    extern \"C\" fn c() {"), Some(("    ", "c")));
+    assert_eq!(
+        fn_start("    pub(super) async fn d() {"),
+        Some(("    ", "d"))
+    );
+    assert_eq!(fn_start("// fn e() {"), None);
+}
+
+#[test]
+fn no_function_is_over_100_lines() {
+    let mut long = Vec::new();
+    let mut seen = 0;
+    for p in all_sources() {
+        let name = p.file_name().unwrap().to_string_lossy();
+        // test-only files
+        if name == "tests.rs" || name.ends_with("_tests.rs") {
             continue;
         }
-        m.insert(if name == "lib" { String::new() } else { name }, p);
+        let text = std::fs::read_to_string(&p).unwrap();
+        for (line, f, n) in functions(&text) {
+            seen += 1;
+            if n > MAX_FN_LINES {
+                long.push((n, format!("{}:{line} {f} ({n} lines)", rel(&p))));
+            }
+        }
     }
-    m
+    assert!(seen > 500, "found only {seen} functions");
+    long.sort_by(|a, b| b.0.cmp(&a.0).then_with(|| a.1.cmp(&b.1)));
+    let long: Vec<String> = long.into_iter().map(|(_, s)| s).collect();
+    assert!(
+        long.is_empty(),
+        "functions over {MAX_FN_LINES} lines (split them into functions that each do one thing):\n  {}",
+        long.join("\n  ")
+    );
+}
+
+// ---- imports ----
+
+/// One crate of the repository, for the import checks: its modules by
+/// their path in the crate (`a::b`; "" the crate root) with their files,
+/// and how the import graph names them (`root` for the crate root,
+/// `prefix::a::b` for the others).
+struct Crate {
+    mods: BTreeMap<String, PathBuf>,
+    root: &'static str,
+    prefix: &'static str,
+}
+
+impl Crate {
+    /// The modules of the files under `dir` that `keep` keeps (by module
+    /// path), `root_file` (`lib`, `main`) the crate root. Test-only files
+    /// (declared under `#[cfg(test)]`) are left out.
+    fn read(
+        dir: &str,
+        root_file: &str,
+        keep: impl Fn(&str) -> bool,
+        root_name: &'static str,
+        prefix: &'static str,
+    ) -> Crate {
+        let dir = root().join(dir);
+        let mut all = Vec::new();
+        files(&dir, "rs", &mut all);
+        let mut mods = BTreeMap::new();
+        for p in all {
+            let rel = p.strip_prefix(&dir).unwrap().with_extension("");
+            let mut parts: Vec<String> = rel
+                .iter()
+                .map(|s| s.to_string_lossy().into_owned())
+                .collect();
+            if parts.last().is_some_and(|l| l == "mod") {
+                parts.pop();
+            }
+            let name = parts.join("::");
+            let name = if name == root_file {
+                String::new()
+            } else {
+                name
+            };
+            if keep(&name) && !name.ends_with("tests") {
+                mods.insert(name, p);
+            }
+        }
+        Crate {
+            mods,
+            root: root_name,
+            prefix,
+        }
+    }
+
+    /// The import graph's name of the module at `path`.
+    fn node(&self, path: &str) -> String {
+        match (path, self.prefix) {
+            ("", _) => self.root.to_string(),
+            (p, "") => p.to_string(),
+            (p, prefix) => format!("{prefix}::{p}"),
+        }
+    }
+}
+
+fn is_cli(path: &str) -> bool {
+    path == "cli" || path.starts_with("cli::")
+}
+
+/// The library: `src/` but for the binary's files.
+fn library() -> Crate {
+    Crate::read("src", "lib", |m| m != "main" && !is_cli(m), "", "")
+}
+
+/// The binary: `src/main.rs` and its CLI, `src/cli/`.
+fn binary() -> Crate {
+    Crate::read("src", "main", |m| m.is_empty() || is_cli(m), "main", "")
+}
+
+/// The Python bindings, a crate of their own.
+fn python() -> Crate {
+    Crate::read("python/src", "lib", |_| true, "python", "python")
 }
 
 /// The code of a file without its `#[cfg(test)]` module and comments.
@@ -78,47 +275,45 @@ fn code(path: &Path) -> String {
         .join("\n")
 }
 
-/// The modules a module's code names: `crate::a::b::…` and `super::…`
-/// paths (inside `use` braces too), each resolved to the longest module.
-fn imports(name: &str, path: &Path, mods: &BTreeMap<String, PathBuf>) -> BTreeSet<String> {
+/// The modules a module's code names, by their graph names: `crate::a::b::…`,
+/// `super::…`, `self::…` and `child::…` paths in its own crate, and
+/// `hexsweep::…` paths in the library (from the binary and the bindings;
+/// `lib` is the library there); inside `use` braces too, each resolved to
+/// the longest module.
+fn imports(krate: &Crate, name: &str, path: &Path, lib: Option<&Crate>) -> BTreeSet<String> {
     let text = code(path);
-    let is_mod_rs = path
-        .file_name()
-        .is_some_and(|f| f == "mod.rs" || f == "lib.rs");
+    let mods = &krate.mods;
     let here: Vec<&str> = if name.is_empty() {
         vec![]
     } else {
         name.split("::").collect()
     };
     // the module `super` names from this file
-    let parent: Vec<&str> = if is_mod_rs {
-        here[..here.len().saturating_sub(1)].to_vec()
-    } else {
-        here[..here.len().saturating_sub(1)].to_vec()
-    };
+    let parent: Vec<&str> = here[..here.len().saturating_sub(1)].to_vec();
     let self_mod: Vec<&str> = here.clone();
     let mut out = BTreeSet::new();
     let bytes: Vec<char> = text.chars().collect();
     let ident = |c: char| c.is_alphanumeric() || c == '_';
     let mut i = 0;
     while i < bytes.len() {
-        let rest: String = bytes[i..bytes.len().min(i + 8)].iter().collect();
+        let rest: String = bytes[i..bytes.len().min(i + 10)].iter().collect();
+        let starts_path = i == 0 || !ident(bytes[i - 1]) && bytes[i - 1] != ':';
+        // (characters to skip, the crate, the module the path starts from)
+        let named_lib = lib.filter(|_| rest.starts_with("hexsweep::") && starts_path);
         let start = if rest.starts_with("crate::") && (i == 0 || !ident(bytes[i - 1])) {
-            Some((7, Vec::<&str>::new()))
-        } else if rest.starts_with("super::")
-            && (i == 0 || !ident(bytes[i - 1]) && bytes[i - 1] != ':')
-        {
-            Some((7, parent.clone()))
-        } else if rest.starts_with("self::")
-            && (i == 0 || !ident(bytes[i - 1]) && bytes[i - 1] != ':')
-        {
-            Some((6, self_mod.clone()))
+            Some((7, krate, Vec::<&str>::new()))
+        } else if let Some(lib) = named_lib {
+            Some((10, lib, Vec::new()))
+        } else if rest.starts_with("super::") && starts_path {
+            Some((7, krate, parent.clone()))
+        } else if rest.starts_with("self::") && starts_path {
+            Some((6, krate, self_mod.clone()))
         } else {
             None
         };
         // a path relative to this module: `child::…` of one of its submodules
         let start = start.or_else(|| {
-            if i > 0 && (ident(bytes[i - 1]) || bytes[i - 1] == ':') {
+            if !starts_path {
                 return None;
             }
             let mut k = i;
@@ -135,9 +330,9 @@ fn imports(name: &str, path: &Path, mods: &BTreeMap<String, PathBuf>) -> BTreeSe
                 && bytes[k] == ':'
                 && bytes[k + 1] == ':'
                 && mods.contains_key(&child))
-            .then(|| (0, self_mod.clone()))
+            .then(|| (0, krate, self_mod.clone()))
         });
-        let Some((skip, base)) = start else {
+        let Some((skip, target, base)) = start else {
             i += 1;
             continue;
         };
@@ -170,9 +365,9 @@ fn imports(name: &str, path: &Path, mods: &BTreeMap<String, PathBuf>) -> BTreeSe
             // the longest prefix that is a module
             for n in (0..=segs.len()).rev() {
                 let cand = segs[..n].join("::");
-                if mods.contains_key(&cand) {
-                    if cand != name {
-                        out.insert(cand);
+                if target.mods.contains_key(&cand) {
+                    if !(std::ptr::eq(target, krate) && cand == name) {
+                        out.insert(target.node(&cand));
                     }
                     break;
                 }
@@ -216,11 +411,28 @@ fn expand(p: &str) -> Vec<String> {
         .collect()
 }
 
-fn graph() -> BTreeMap<String, BTreeSet<String>> {
-    let mods = modules();
-    mods.iter()
-        .map(|(n, p)| (n.clone(), imports(n, p, &mods)))
+/// The import graph of a crate's modules (by graph names); `lib`: the
+/// library, which its code names as `hexsweep::…`.
+fn crate_graph(krate: &Crate, lib: Option<&Crate>) -> BTreeMap<String, BTreeSet<String>> {
+    krate
+        .mods
+        .iter()
+        .map(|(n, p)| (krate.node(n), imports(krate, n, p, lib)))
         .collect()
+}
+
+/// The import graph of the library and the binary (its CLI).
+fn graph() -> BTreeMap<String, BTreeSet<String>> {
+    let lib = library();
+    let mut g = crate_graph(&lib, None);
+    g.extend(crate_graph(&binary(), Some(&lib)));
+    g
+}
+
+/// The import graph of the Python bindings (with the library modules they
+/// name, which import nothing here).
+fn python_graph() -> BTreeMap<String, BTreeSet<String>> {
+    crate_graph(&python(), Some(&library()))
 }
 
 #[test]
@@ -247,13 +459,27 @@ fn the_import_resolver_sees_grouped_and_relative_paths() {
         "{:?}",
         g["report::animate"]
     );
-    assert!(g.len() > 40, "{} modules", g.len());
+    // the binary: main.rs names its CLI; the CLI names its own modules and
+    // the library (`hexsweep::…`)
+    assert!(g["main"].contains("cli"), "{:?}", g["main"]);
+    assert!(
+        g["cli::tune"].contains("cli::sweep"),
+        "{:?}",
+        g["cli::tune"]
+    );
+    assert!(g["cli::sweep"].contains("run"), "{:?}", g["cli::sweep"]);
+    assert!(g.len() > 50, "{} modules", g.len());
+    // the bindings, a crate of their own
+    let py = python_graph();
+    assert!(py.contains_key("python"), "{:?}", py.keys());
+    assert!(
+        py.values().flatten().any(|m| !m.starts_with("python")),
+        "the bindings name no library module: {py:?}"
+    );
 }
 
-#[test]
-fn no_module_imports_a_module_that_imports_it_back() {
-    let g = graph();
-    // depth-first search for a cycle, reporting the loop
+/// The loops of a graph: depth first, each reported as `a -> b -> a`.
+fn cycles(g: &BTreeMap<String, BTreeSet<String>>) -> Vec<String> {
     fn visit(
         n: &str,
         g: &BTreeMap<String, BTreeSet<String>>,
@@ -280,10 +506,25 @@ fn no_module_imports_a_module_that_imports_it_back() {
     let mut cycles = Vec::new();
     for n in g.keys() {
         if state.get(n.as_str()).copied().unwrap_or(0) == 0 {
-            visit(n, &g, &mut state, &mut Vec::new(), &mut cycles);
+            visit(n, g, &mut state, &mut Vec::new(), &mut cycles);
         }
     }
+    cycles
+}
+
+#[test]
+fn no_module_imports_a_module_that_imports_it_back() {
+    let cycles = cycles(&graph());
     assert!(cycles.is_empty(), "import cycles: {cycles:#?}");
+}
+
+#[test]
+fn no_python_module_imports_a_module_that_imports_it_back() {
+    let cycles = cycles(&python_graph());
+    assert!(
+        cycles.is_empty(),
+        "import cycles in python/src: {cycles:#?}"
+    );
 }
 
 #[test]
@@ -297,6 +538,8 @@ fn folders_use_only_the_folders_below_them() {
             "store" => 4,
             "report" => 5,
             "run" => 6,
+            "cli" => 7,
+            "main" => 8,
             other => panic!("module {other} has no layer: add it here and to docs/ARCHITECTURE.md"),
         }
     };
@@ -312,4 +555,20 @@ fn folders_use_only_the_folders_below_them() {
         }
     }
     assert!(bad.is_empty(), "a folder uses one above it: {bad:#?}");
+}
+
+#[test]
+fn the_library_never_uses_the_cli() {
+    // the CLI is the binary's: the library may neither declare it as a
+    // module, nor reach its files (`#[path]`, `include!`), nor name it
+    let mut bad = Vec::new();
+    for (m, p) in &library().mods {
+        let text = code(p);
+        for needle in ["mod cli", "crate::cli", "cli/", "main.rs"] {
+            if text.contains(needle) {
+                bad.push(format!("{} ({m}): `{needle}`", rel(p)));
+            }
+        }
+    }
+    assert!(bad.is_empty(), "the library uses the CLI: {bad:#?}");
 }

@@ -34,6 +34,9 @@ fn label<DB: DrawingBackend>(
     area.draw(&Text::new(s.to_string(), at, style)).map_err(err)
 }
 
+/// Maps a point of the near (false) or the far (true) side to pixels.
+type Px<'a> = &'a dyn Fn(Vector2<f64>, bool) -> (i32, i32);
+
 /// The labels and the ground springs of Fig. 1 (called by `draw_panel`
 /// when `style.labels`); `px` maps a point of the near (false) or the far
 /// (true) side to pixels.
@@ -52,30 +55,66 @@ pub fn annotate<DB: DrawingBackend>(
         label(area, &format!("hip {i}"), (x + 6, y + dy), size)?;
         // ground springs under the feet on the ground (stance)
         if !l.swing {
-            let foot = px(l.foot, far);
-            let below = px(l.foot - Vector2::new(0.0, 0.12), far);
-            let behind = px(l.foot - Vector2::new(0.16, 0.0), far);
-            for (a, b) in [(foot, below), (foot, behind)] {
-                area.draw(&PathElement::new(spring(a, b), SPRING.stroke_width(1)))
-                    .map_err(err)?;
-                area.draw(&PathElement::new(
-                    vec![
-                        (
-                            b.0 - 5 * (b.1 - a.1).signum(),
-                            b.1 - 5 * (b.0 - a.0).signum(),
-                        ),
-                        (
-                            b.0 + 5 * (b.1 - a.1).signum(),
-                            b.1 + 5 * (b.0 - a.0).signum(),
-                        ),
-                    ],
-                    GROUND.stroke_width(2),
-                ))
-                .map_err(err)?;
-            }
+            ground_springs(area, px(l.foot, far), |q| px(l.foot - q, far))?;
         }
     }
-    // the links and joints of leg 0 (left front)
+    label_leg0(area, p, pose, px, size)?;
+    label_body_springs(area, p, pose, px, size)?;
+    // a stance foot of the near side carries the ground-spring label
+    if let Some(l) = pose.legs[..3].iter().find(|l| !l.swing) {
+        let (x, y) = px(l.foot, false);
+        label(
+            area,
+            &format!(
+                "ground springs K_gx = {:.0e}, K_gy = {:.0e} N/m",
+                p.ground_kx, p.ground_ky
+            ),
+            (x - 150, y + 26),
+            size,
+        )?;
+    }
+    label_frame(area, pose, px, size)
+}
+
+/// The two ground springs of a stance foot at `foot` (pixels), down and
+/// back to their anchors (`off` maps a point that far back from the foot
+/// to pixels), each ending on a short bar.
+fn ground_springs<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    foot: (i32, i32),
+    off: impl Fn(Vector2<f64>) -> (i32, i32),
+) -> Result<(), String> {
+    let below = off(Vector2::new(0.0, 0.12));
+    let behind = off(Vector2::new(0.16, 0.0));
+    for (a, b) in [(foot, below), (foot, behind)] {
+        area.draw(&PathElement::new(spring(a, b), SPRING.stroke_width(1)))
+            .map_err(err)?;
+        area.draw(&PathElement::new(
+            vec![
+                (
+                    b.0 - 5 * (b.1 - a.1).signum(),
+                    b.1 - 5 * (b.0 - a.0).signum(),
+                ),
+                (
+                    b.0 + 5 * (b.1 - a.1).signum(),
+                    b.1 + 5 * (b.0 - a.0).signum(),
+                ),
+            ],
+            GROUND.stroke_width(2),
+        ))
+        .map_err(err)?;
+    }
+    Ok(())
+}
+
+/// The links and joints of leg 0 (left front).
+fn label_leg0<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    p: &Params,
+    pose: &Pose,
+    px: Px,
+    size: u32,
+) -> Result<(), String> {
     let l0 = &pose.legs[0];
     let mid = |a: Vector2<f64>, b: Vector2<f64>| px((a + b) / 2.0, false);
     let (x, y) = mid(l0.hip, l0.knee);
@@ -93,8 +132,19 @@ pub fn annotate<DB: DrawingBackend>(
         size,
     )?;
     let (x, y) = px(l0.knee, false);
-    label(area, "knee", (x - 40, y - 4), size)?;
-    // the springs of the body, labelled above the robot with leader lines
+    label(area, "knee", (x - 40, y - 4), size)
+}
+
+/// The springs of the body and the cross springs, labelled above the robot
+/// with leader lines.
+fn label_body_springs<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    p: &Params,
+    pose: &Pose,
+    px: Px,
+    size: u32,
+) -> Result<(), String> {
+    let mid = |a: Vector2<f64>, b: Vector2<f64>| px((a + b) / 2.0, false);
     let above = px(pose.legs[3].hip, true).1 - 60;
     let target = mid(pose.legs[0].hip, pose.legs[1].hip);
     let at = (target.0 - 60, above);
@@ -117,21 +167,16 @@ pub fn annotate<DB: DrawingBackend>(
         "cross springs (left-right)",
         (at.0 - 20, at.1 - 18),
         size,
-    )?;
-    // a stance foot of the near side carries the ground-spring label
-    if let Some(l) = pose.legs[..3].iter().find(|l| !l.swing) {
-        let (x, y) = px(l.foot, false);
-        label(
-            area,
-            &format!(
-                "ground springs K_gx = {:.0e}, K_gy = {:.0e} N/m",
-                p.ground_kx, p.ground_ky
-            ),
-            (x - 150, y + 26),
-            size,
-        )?;
-    }
-    // the frame: x forward, y up, ground y = 0
+    )
+}
+
+/// The frame: x forward, y up, ground y = 0.
+fn label_frame<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    pose: &Pose,
+    px: Px,
+    size: u32,
+) -> Result<(), String> {
     let o = px(Vector2::new(pose.centre_x() - 1.45, 0.3), false);
     arrow_px(area, o, (o.0 + 50, o.1), INK)?;
     arrow_px(area, o, (o.0, o.1 - 50), INK)?;

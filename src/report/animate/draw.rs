@@ -12,8 +12,10 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::annotate::annotate;
+use super::geometry::{LegPose, Pose};
 use super::style::*;
 use crate::model::forces::BODY_EDGES;
+use crate::model::params::Params;
 use crate::report::plot::FAMILY;
 
 /// The legend's lines.
@@ -129,94 +131,10 @@ pub fn draw_panel<DB: DrawingBackend>(
         far: style.far_offset,
     };
     let far_shown = style.far_offset.norm() > 0.0;
-    // ground, hatched every 0.25 m so that the walk shows against it
-    for far in if far_shown {
-        vec![true, false]
-    } else {
-        vec![false]
-    } {
-        let colour = if far { RIGHT_GHOST } else { GROUND };
-        let y0 = view.px(Vector2::zeros(), far).1;
-        area.draw(&PathElement::new(
-            vec![(0, y0), (w, y0)],
-            colour.stroke_width(2),
-        ))
-        .map_err(err)?;
-        let first = ((view.cx - view.half_w) / 0.25).floor() as i64 - 1;
-        let last = ((view.cx + view.half_w) / 0.25).ceil() as i64 + 1;
-        for k in first..=last {
-            let (x, y) = view.px(Vector2::new(k as f64 * 0.25, 0.0), far);
-            area.draw(&PathElement::new(
-                vec![(x, y), (x - 6, y + 7)],
-                colour.stroke_width(1),
-            ))
-            .map_err(err)?;
-        }
-    }
+    draw_ground(area, &view, far_shown)?;
     // right side (far) first, then left (near) on top
     for side in [1usize, 0] {
-        let far = side == 1 && far_shown;
-        let (thigh, shank, ghost) = if side == 0 {
-            (LEFT_THIGH, LEFT_SHANK, LEFT_GHOST)
-        } else {
-            (RIGHT_THIGH, RIGHT_SHANK, RIGHT_GHOST)
-        };
-        let legs = 3 * side..3 * side + 3;
-        // desired hip height
-        let yh = view.px(Vector2::new(0.0, p.body_height), far).1;
-        dashed(area, yh, 0, w, ghost)?;
-        for i in legs.clone() {
-            let l = &pose.legs[i];
-            let path: Vec<(i32, i32)> = l.foot_path.iter().map(|q| view.px(*q, far)).collect();
-            area.draw(&PathElement::new(path, ghost.stroke_width(1)))
-                .map_err(err)?;
-            for q in [l.foot_d, l.hip_d] {
-                area.draw(&Circle::new(view.px(q, far), 5, ghost.stroke_width(2)))
-                    .map_err(err)?;
-            }
-        }
-        for &(a, b) in BODY_EDGES
-            .iter()
-            .filter(|(a, b)| a / 3 == side && b / 3 == side)
-        {
-            let (pa, pb) = (
-                view.px(pose.legs[a].hip, far),
-                view.px(pose.legs[b].hip, far),
-            );
-            area.draw(&PathElement::new(
-                zigzag_px(pa, pb, 5, 4.0),
-                SPRING.stroke_width(1),
-            ))
-            .map_err(err)?;
-        }
-        for i in legs {
-            let l = &pose.legs[i];
-            let (hp, kp, fp) = (
-                view.px(l.hip, far),
-                view.px(l.knee, far),
-                view.px(l.foot, far),
-            );
-            area.draw(&PathElement::new(vec![hp, kp], thigh.stroke_width(4)))
-                .map_err(err)?;
-            area.draw(&PathElement::new(vec![kp, fp], shank.stroke_width(3)))
-                .map_err(err)?;
-            area.draw(&Rectangle::new(
-                [(hp.0 - 4, hp.1 - 4), (hp.0 + 4, hp.1 + 4)],
-                thigh.filled(),
-            ))
-            .map_err(err)?;
-            area.draw(&Circle::new(kp, 3, INK.filled())).map_err(err)?;
-            area.draw(&Circle::new(fp, 3, INK.filled())).map_err(err)?;
-            if l.in_contact {
-                area.draw(&Circle::new((fp.0, fp.1 + 5), 3, CONTACT.filled()))
-                    .map_err(err)?;
-            }
-            let len = l.f_ground.norm() * FORCE_SCALE;
-            if len * view.s >= 2.0 {
-                let tip = l.foot + l.f_ground / l.f_ground.norm() * len.min(FORCE_CLIP);
-                arrow_px(area, fp, view.px(tip, far), FORCE)?;
-            }
-        }
+        draw_side(area, &view, p, pose, side, side == 1 && far_shown)?;
     }
     // cross springs (visible when the far side is drawn offset)
     if far_shown {
@@ -239,6 +157,125 @@ pub fn draw_panel<DB: DrawingBackend>(
         let size = (style.font as i32 * 3 / 2) as u32;
         let x = (w - (st.chars().count() as i32 * size as i32 * 55 / 100)) / 2;
         text(area, st, (x.max(4), top + 4), size, STATUS)?;
+    }
+    Ok(())
+}
+
+/// The ground (the far side's too, when it is drawn offset), hatched every
+/// 0.25 m so that the walk shows against it.
+fn draw_ground<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    view: &View,
+    far_shown: bool,
+) -> Result<(), String> {
+    for far in if far_shown {
+        vec![true, false]
+    } else {
+        vec![false]
+    } {
+        let colour = if far { RIGHT_GHOST } else { GROUND };
+        let y0 = view.px(Vector2::zeros(), far).1;
+        area.draw(&PathElement::new(
+            vec![(0, y0), (view.w, y0)],
+            colour.stroke_width(2),
+        ))
+        .map_err(err)?;
+        let first = ((view.cx - view.half_w) / 0.25).floor() as i64 - 1;
+        let last = ((view.cx + view.half_w) / 0.25).ceil() as i64 + 1;
+        for k in first..=last {
+            let (x, y) = view.px(Vector2::new(k as f64 * 0.25, 0.0), far);
+            area.draw(&PathElement::new(
+                vec![(x, y), (x - 6, y + 7)],
+                colour.stroke_width(1),
+            ))
+            .map_err(err)?;
+        }
+    }
+    Ok(())
+}
+
+/// One side of the robot (0: left, legs 0–2; 1: right, legs 3–5), `far`
+/// when drawn offset: its ghosted targets, its body springs and its legs.
+fn draw_side<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    view: &View,
+    p: &Params,
+    pose: &Pose,
+    side: usize,
+    far: bool,
+) -> Result<(), String> {
+    let (thigh, shank, ghost) = if side == 0 {
+        (LEFT_THIGH, LEFT_SHANK, LEFT_GHOST)
+    } else {
+        (RIGHT_THIGH, RIGHT_SHANK, RIGHT_GHOST)
+    };
+    let legs = 3 * side..3 * side + 3;
+    // desired hip height
+    let yh = view.px(Vector2::new(0.0, p.body_height), far).1;
+    dashed(area, yh, 0, view.w, ghost)?;
+    for i in legs.clone() {
+        let l = &pose.legs[i];
+        let path: Vec<(i32, i32)> = l.foot_path.iter().map(|q| view.px(*q, far)).collect();
+        area.draw(&PathElement::new(path, ghost.stroke_width(1)))
+            .map_err(err)?;
+        for q in [l.foot_d, l.hip_d] {
+            area.draw(&Circle::new(view.px(q, far), 5, ghost.stroke_width(2)))
+                .map_err(err)?;
+        }
+    }
+    for &(a, b) in BODY_EDGES
+        .iter()
+        .filter(|(a, b)| a / 3 == side && b / 3 == side)
+    {
+        let (pa, pb) = (
+            view.px(pose.legs[a].hip, far),
+            view.px(pose.legs[b].hip, far),
+        );
+        area.draw(&PathElement::new(
+            zigzag_px(pa, pb, 5, 4.0),
+            SPRING.stroke_width(1),
+        ))
+        .map_err(err)?;
+    }
+    for i in legs {
+        draw_leg(area, view, &pose.legs[i], far, (thigh, shank))?;
+    }
+    Ok(())
+}
+
+/// A leg: thigh and shank, hip, knee and foot, the contact mark and the
+/// ground force to scale.
+fn draw_leg<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    view: &View,
+    l: &LegPose,
+    far: bool,
+    (thigh, shank): (RGBColor, RGBColor),
+) -> Result<(), String> {
+    let (hp, kp, fp) = (
+        view.px(l.hip, far),
+        view.px(l.knee, far),
+        view.px(l.foot, far),
+    );
+    area.draw(&PathElement::new(vec![hp, kp], thigh.stroke_width(4)))
+        .map_err(err)?;
+    area.draw(&PathElement::new(vec![kp, fp], shank.stroke_width(3)))
+        .map_err(err)?;
+    area.draw(&Rectangle::new(
+        [(hp.0 - 4, hp.1 - 4), (hp.0 + 4, hp.1 + 4)],
+        thigh.filled(),
+    ))
+    .map_err(err)?;
+    area.draw(&Circle::new(kp, 3, INK.filled())).map_err(err)?;
+    area.draw(&Circle::new(fp, 3, INK.filled())).map_err(err)?;
+    if l.in_contact {
+        area.draw(&Circle::new((fp.0, fp.1 + 5), 3, CONTACT.filled()))
+            .map_err(err)?;
+    }
+    let len = l.f_ground.norm() * FORCE_SCALE;
+    if len * view.s >= 2.0 {
+        let tip = l.foot + l.f_ground / l.f_ground.norm() * len.min(FORCE_CLIP);
+        arrow_px(area, fp, view.px(tip, far), FORCE)?;
     }
     Ok(())
 }

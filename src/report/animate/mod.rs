@@ -62,29 +62,82 @@ pub fn run(req: &Request) -> Result<Summary, Error> {
     let srcs = sources(req)?;
     let out = out_path(req);
     let formats = crate::report::plot::formats();
-    let files: Vec<PathBuf> = if stills.is_some() {
-        let mut f = Vec::new();
-        if formats.png {
-            f.push(out.clone());
-        }
-        if formats.svg {
-            f.push(out.with_extension("svg"));
-        }
-        f
-    } else {
-        vec![out.clone()]
-    };
+    let files = out_files(&out, stills.is_some(), formats);
     for f in &files {
         check_out(f, req.force)?;
         // only a regular file is ever replaced (never a device or a pipe)
         crate::store::atomic::check_replaceable(f)?;
     }
+    let times = frame_times(req, &srcs, stills.as_deref())?;
+    // the robots, in parallel (rayon), each sampled at the frame times
+    use rayon::prelude::*;
+    let sampled: Vec<Sampled> = srcs
+        .par_iter()
+        .map(|s| sample(&s.params, s.sim.dt, &times))
+        .collect();
+    let warnings = srcs
+        .iter()
+        .filter_map(|s| {
+            crate::model::stability::batch_warning(std::slice::from_ref(&s.params), s.sim.dt)
+        })
+        .collect();
+    let runs = srcs
+        .iter()
+        .zip(&sampled)
+        .map(|(s, r)| (s.label.clone(), r.stop))
+        .collect();
+    let robots = Robots {
+        srcs: &srcs,
+        sampled: &sampled,
+        leg: req.leg,
+    };
+    let style = Style::default();
+    let (frames, width, height) = match &stills {
+        Some(t) => write_filmstrip(&robots, t.len(), &out, formats, &style)?,
+        None => write_gif(&robots, req.fps, times.len(), &out, &style)?,
+    };
+    let bytes = files
+        .iter()
+        .filter_map(|f| std::fs::metadata(f).ok())
+        .map(|m| m.len())
+        .sum();
+    Ok(Summary {
+        files,
+        frames,
+        width,
+        height,
+        bytes,
+        wall_s: start.elapsed().as_secs_f64(),
+        runs,
+        warnings,
+    })
+}
+
+/// The files a request writes: the GIF, or the filmstrip in each format.
+fn out_files(out: &Path, stills: bool, formats: crate::report::plot::Formats) -> Vec<PathBuf> {
+    if !stills {
+        return vec![out.to_path_buf()];
+    }
+    let mut f = Vec::new();
+    if formats.png {
+        f.push(out.to_path_buf());
+    }
+    if formats.svg {
+        f.push(out.with_extension("svg"));
+    }
+    f
+}
+
+/// The simulated times drawn: the filmstrip's instants, or the GIF's frames
+/// from `--from` to `--to` (default the longest run) at `--speed` / `--fps`;
+/// none past `MAX_SIM_TIME`.
+fn frame_times(req: &Request, srcs: &[Source], stills: Option<&[f64]>) -> Result<Vec<f64>, Error> {
     let total = srcs
         .iter()
         .map(|s| (s.sim.warmup_cycles + s.sim.eval_cycles) * s.params.cycle_time())
         .fold(0.0, f64::max);
-    let times = match &stills {
-        Some(t) => t.clone(),
+    let times = match stills {
+        Some(t) => t.to_vec(),
         None => {
             let from = req.from.unwrap_or(0.0);
             let to = req.to.unwrap_or(total);
@@ -119,26 +172,23 @@ pub fn run(req: &Request) -> Result<Summary, Error> {
         )
         .into());
     }
-    // the robots, in parallel (rayon), each sampled at the frame times
-    use rayon::prelude::*;
-    let sampled: Vec<Sampled> = srcs
-        .par_iter()
-        .map(|s| sample(&s.params, s.sim.dt, &times))
-        .collect();
-    let warnings = srcs
-        .iter()
-        .filter_map(|s| {
-            crate::model::stability::batch_warning(std::slice::from_ref(&s.params), s.sim.dt)
-        })
-        .collect();
-    let runs = srcs
-        .iter()
-        .zip(&sampled)
-        .map(|(s, r)| (s.label.clone(), r.stop))
-        .collect();
-    let panels_at = |j: usize| -> Vec<Panel> {
-        srcs.iter()
-            .zip(&sampled)
+    Ok(times)
+}
+
+/// The robots of a request, each sampled at the frame times.
+struct Robots<'a> {
+    srcs: &'a [Source],
+    sampled: &'a [Sampled],
+    /// The leg whose joint torques the captions show.
+    leg: usize,
+}
+
+impl<'a> Robots<'a> {
+    /// Each robot's panel at frame `j`.
+    fn panels_at(&self, j: usize) -> Vec<Panel<'a>> {
+        self.srcs
+            .iter()
+            .zip(self.sampled)
             .map(|(s, r)| {
                 let (pose, stop) = r.frame(j);
                 Panel {
@@ -148,77 +198,82 @@ pub fn run(req: &Request) -> Result<Summary, Error> {
                         params: &s.params,
                         pose,
                         label: &s.label,
-                        leg: req.leg,
+                        leg: self.leg,
                         stop,
                     }),
                     status: stop.map(|s| s.text()),
                 }
             })
             .collect()
-    };
-    let style = Style::default();
-    let (frames, width, height) = if let Some(t) = &stills {
-        // a filmstrip: one row per robot, one column per instant
-        let cols = if srcs.len() == 1 {
-            t.len().min(4)
-        } else {
-            t.len()
-        };
-        let mut panels = Vec::new();
-        for k in 0..srcs.len() {
-            for j in 0..t.len() {
-                panels.push(panels_at(j).swap_remove(k));
-            }
-        }
-        let (w, h) = draw::grid_size(panels.len(), cols, STILL, &style);
-        if formats.png {
-            let (buf, w, h) = draw::render_rgb(&panels, cols, STILL, &style).map_err(run_err)?;
-            draw::write_png(&out, &buf, w, h).map_err(run_err)?;
-        }
-        if formats.svg {
-            let svg = draw::render_svg(&panels, cols, STILL, &style).map_err(run_err)?;
-            gif::write_file(&out.with_extension("svg"), svg.as_bytes())?;
-        }
-        (t.len(), w, h)
+    }
+}
+
+/// A filmstrip of `instants` in each format: one row per robot, one column
+/// per instant (at most four columns for one robot). Returns the frames
+/// and the size.
+fn write_filmstrip(
+    robots: &Robots,
+    instants: usize,
+    out: &Path,
+    formats: crate::report::plot::Formats,
+    style: &Style,
+) -> Result<(usize, u32, u32), Error> {
+    let cols = if robots.srcs.len() == 1 {
+        instants.min(4)
     } else {
-        // frames up to the last robot's stop, then one second held
-        let hold = req.fps as usize;
-        let n = sampled
-            .iter()
-            .map(|r| r.poses.len() + if r.stop.is_some() { hold } else { 0 })
-            .max()
-            .unwrap_or(0)
-            .clamp(1, times.len());
-        let size = if srcs.len() == 1 {
-            PANEL
-        } else {
-            COMPARE_PANEL
-        };
-        let (w, h) = draw::grid_size(srcs.len(), 1, size, &style);
-        let mut g = gif::GifBuilder::new(w, h, req.fps).map_err(run_err)?;
-        for j in 0..n {
-            let (buf, _, _) = draw::render_rgb(&panels_at(j), 1, size, &style).map_err(run_err)?;
-            g.push_rgb(&buf).map_err(run_err)?;
-        }
-        let bytes = g.finish().map_err(run_err)?;
-        gif::write_file(&out, &bytes)?;
-        (n, w, h)
+        instants
     };
-    let bytes = files
+    let mut panels = Vec::new();
+    for k in 0..robots.srcs.len() {
+        for j in 0..instants {
+            panels.push(robots.panels_at(j).swap_remove(k));
+        }
+    }
+    let (w, h) = draw::grid_size(panels.len(), cols, STILL, style);
+    if formats.png {
+        let (buf, w, h) = draw::render_rgb(&panels, cols, STILL, style).map_err(run_err)?;
+        draw::write_png(out, &buf, w, h).map_err(run_err)?;
+    }
+    if formats.svg {
+        let svg = draw::render_svg(&panels, cols, STILL, style).map_err(run_err)?;
+        gif::write_file(&out.with_extension("svg"), svg.as_bytes())?;
+    }
+    Ok((instants, w, h))
+}
+
+/// The GIF of the robots stacked: frames up to the last robot's stop, then
+/// one second held (at most `times` frames). Returns the frames and the
+/// size.
+fn write_gif(
+    robots: &Robots,
+    fps: u32,
+    times: usize,
+    out: &Path,
+    style: &Style,
+) -> Result<(usize, u32, u32), Error> {
+    let hold = fps as usize;
+    let n = robots
+        .sampled
         .iter()
-        .filter_map(|f| std::fs::metadata(f).ok())
-        .map(|m| m.len())
-        .sum();
-    Ok(Summary {
-        files,
-        frames,
-        width,
-        height,
-        bytes,
-        wall_s: start.elapsed().as_secs_f64(),
-        runs,
-        warnings,
-    })
+        .map(|r| r.poses.len() + if r.stop.is_some() { hold } else { 0 })
+        .max()
+        .unwrap_or(0)
+        .clamp(1, times);
+    let size = if robots.srcs.len() == 1 {
+        PANEL
+    } else {
+        COMPARE_PANEL
+    };
+    let (w, h) = draw::grid_size(robots.srcs.len(), 1, size, style);
+    let mut g = gif::GifBuilder::new(w, h, fps).map_err(run_err)?;
+    for j in 0..n {
+        let (buf, _, _) =
+            draw::render_rgb(&robots.panels_at(j), 1, size, style).map_err(run_err)?;
+        g.push_rgb(&buf).map_err(run_err)?;
+    }
+    let bytes = g.finish().map_err(run_err)?;
+    gif::write_file(out, &bytes)?;
+    Ok((n, w, h))
 }
 
 fn run_err(message: String) -> Error {

@@ -261,68 +261,8 @@ impl Draw for Scatter {
                 .max_light_lines(4)
                 .draw()
                 .map_err(|e| e.to_string())?;
-            if sc.categories.is_empty() {
-                let light = PALETTE[0].mix(0.45);
-                chart
-                    .draw_series(sc.all.iter().map(|&p| Circle::new(p, 3, light.filled())))
-                    .map_err(|e| e.to_string())?
-                    .label(sc.all_label.clone())
-                    .legend(move |(x, y)| Circle::new((x + 10, y), 4, light.filled()));
-            } else {
-                // the others hollow and light first, so that the front's filled
-                // markers lie on top; one legend entry per category
-                for (i, c) in sc.categories.iter().enumerate() {
-                    let colour = category_colour(i);
-                    markers(
-                        &mut chart,
-                        marker(i),
-                        &c.rest,
-                        4,
-                        colour.mix(0.7).stroke_width(2),
-                        None,
-                    )?;
-                }
-            }
-            let red = if sc.categories.is_empty() {
-                PALETTE[1]
-            } else {
-                RGBColor(60, 60, 60)
-            };
-            chart
-                .draw_series(LineSeries::new(
-                    sc.front.iter().copied(),
-                    red.stroke_width(2),
-                ))
-                .map_err(|e| e.to_string())?
-                .label(sc.front_label.clone())
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], red.stroke_width(3))
-                });
-            if !sc.flagged.is_empty() {
-                let ring = super::style::FLAGGED.stroke_width(2);
-                chart
-                    .draw_series(sc.flagged.iter().map(move |&p| Circle::new(p, 9, ring)))
-                    .map_err(|e| e.to_string())?
-                    .label(format!("not within rtol ({})", sc.flagged.len()))
-                    .legend(move |(x, y)| Circle::new((x + 10, y), 6, ring));
-            }
-            if sc.categories.is_empty() {
-                chart
-                    .draw_series(sc.front.iter().map(|&p| Circle::new(p, 4, red.filled())))
-                    .map_err(|e| e.to_string())?;
-            } else {
-                for (i, c) in sc.categories.iter().enumerate() {
-                    let colour = category_colour(i);
-                    markers(
-                        &mut chart,
-                        marker(i),
-                        &c.front,
-                        7,
-                        colour.filled(),
-                        Some(c.label.clone()),
-                    )?;
-                }
-            }
+            draw_rest(&mut chart, sc)?;
+            draw_front(&mut chart, sc)?;
             chart
                 .configure_series_labels()
                 .position(SeriesLabelPosition::UpperRight)
@@ -334,6 +274,84 @@ impl Draw for Scatter {
         });
         Ok(())
     }
+}
+
+/// The points off the front: light discs, or per category hollow light
+/// markers (one legend entry per category comes with its front).
+fn draw_rest<'a, DB: DrawingBackend + 'a, CT: CoordTranslate<From = (f64, f64)>>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    sc: &Scatter,
+) -> Result<(), String> {
+    if sc.categories.is_empty() {
+        let light = PALETTE[0].mix(0.45);
+        chart
+            .draw_series(sc.all.iter().map(|&p| Circle::new(p, 3, light.filled())))
+            .map_err(|e| e.to_string())?
+            .label(sc.all_label.clone())
+            .legend(move |(x, y)| Circle::new((x + 10, y), 4, light.filled()));
+    } else {
+        // the others hollow and light first, so that the front's filled
+        // markers lie on top; one legend entry per category
+        for (i, c) in sc.categories.iter().enumerate() {
+            let colour = category_colour(i);
+            markers(
+                chart,
+                marker(i),
+                &c.rest,
+                4,
+                colour.mix(0.7).stroke_width(2),
+                None,
+            )?;
+        }
+    }
+    Ok(())
+}
+
+/// The front: a line through it, red rings on its points not within rtol,
+/// and its points filled (per category, each named in the legend).
+fn draw_front<'a, DB: DrawingBackend + 'a, CT: CoordTranslate<From = (f64, f64)>>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    sc: &Scatter,
+) -> Result<(), String> {
+    let red = if sc.categories.is_empty() {
+        PALETTE[1]
+    } else {
+        RGBColor(60, 60, 60)
+    };
+    chart
+        .draw_series(LineSeries::new(
+            sc.front.iter().copied(),
+            red.stroke_width(2),
+        ))
+        .map_err(|e| e.to_string())?
+        .label(sc.front_label.clone())
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], red.stroke_width(3)));
+    if !sc.flagged.is_empty() {
+        let ring = super::style::FLAGGED.stroke_width(2);
+        chart
+            .draw_series(sc.flagged.iter().map(move |&p| Circle::new(p, 9, ring)))
+            .map_err(|e| e.to_string())?
+            .label(format!("not within rtol ({})", sc.flagged.len()))
+            .legend(move |(x, y)| Circle::new((x + 10, y), 6, ring));
+    }
+    if sc.categories.is_empty() {
+        chart
+            .draw_series(sc.front.iter().map(|&p| Circle::new(p, 4, red.filled())))
+            .map_err(|e| e.to_string())?;
+    } else {
+        for (i, c) in sc.categories.iter().enumerate() {
+            let colour = category_colour(i);
+            markers(
+                chart,
+                marker(i),
+                &c.front,
+                7,
+                colour.filled(),
+                Some(c.label.clone()),
+            )?;
+        }
+    }
+    Ok(())
 }
 
 /// The colour of category `i` (the palette without its yellow, which is

@@ -1,0 +1,65 @@
+//! What the commands share: the engine's flags, the process's stop flag and
+//! the result type.
+
+use hexsweep::backend::options::{BackendOptions, Precision};
+use hexsweep::error::ConfigError;
+
+/// Options of the batched backends, shared by every command that simulates.
+#[derive(clap::Args, Debug, Clone)]
+pub struct EngineArgs {
+    /// CPU threads for the cpu backend (default: all cores; at most
+    /// MAX_THREADS_PER_CORE times the cores).
+    #[arg(short = 'j', long, default_value_t = 0)]
+    pub threads: usize,
+    /// GPU arithmetic (f64 needs the adapter's SHADER_F64).
+    #[arg(long, value_enum, default_value_t = Precision::F32)]
+    pub precision: Precision,
+    /// GPU adapter index, as listed by `hexsweep info`.
+    #[arg(long)]
+    pub adapter: Option<usize>,
+}
+
+/// `--threads` above this many times the cores is refused.
+const MAX_THREADS_PER_CORE: usize = 4;
+
+impl EngineArgs {
+    pub fn options(&self) -> BackendOptions {
+        BackendOptions {
+            threads: self.threads,
+            precision: self.precision,
+            adapter: self.adapter,
+            stop: Some(stop_flag()),
+        }
+    }
+
+    /// Checks `--threads` against the machine.
+    pub fn check(&self) -> std::result::Result<(), ConfigError> {
+        let cores = std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1);
+        if self.threads > MAX_THREADS_PER_CORE * cores {
+            return Err(ConfigError::Key {
+                file: "--threads".into(),
+                key: "threads".into(),
+                value: self.threads.to_string(),
+                message: format!(
+                    "more than {MAX_THREADS_PER_CORE} × the {cores} cores of this machine (0 means all cores)"
+                ),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// The process's stop flag: set by the Ctrl-C handler of a sweep
+/// (`sweep::install_stop_flag`), answered by the chunked run between chunks
+/// and by the GPU engine at its waits.
+pub fn stop_flag() -> std::sync::Arc<std::sync::atomic::AtomicBool> {
+    static STOP: std::sync::OnceLock<std::sync::Arc<std::sync::atomic::AtomicBool>> =
+        std::sync::OnceLock::new();
+    STOP.get_or_init(Default::default).clone()
+}
+
+/// The result of a command: its error is the library's one error type,
+/// which carries the exit status (`hexsweep::Error::exit_code`).
+pub type Result<T = ()> = std::result::Result<T, hexsweep::Error>;
