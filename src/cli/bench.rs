@@ -1,10 +1,10 @@
 //! `hexsweep bench`: throughput of the backends on the paper's robot.
 
-use super::Result;
+use super::shared::Result;
 use hexsweep::backend::select::BackendChoice;
 use hexsweep::error::ConfigError;
 
-use super::EngineArgs;
+use super::shared::EngineArgs;
 
 pub fn bench(
     choices: Vec<BackendChoice>,
@@ -66,7 +66,7 @@ pub fn bench(
         );
     }
     for choice in choices {
-        let backend = match super::select_backend(choice, &opts) {
+        let backend = match super::shared::select_backend(choice, &opts) {
             Ok(b) => b,
             Err(e) if !explicit => {
                 eprintln!("bench: skipping {choice:?}: {e}");

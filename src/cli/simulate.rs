@@ -1,6 +1,6 @@
 //! `hexsweep simulate`: one robot, its eight indices (and a trace).
 
-use super::Result;
+use super::shared::Result;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -12,7 +12,7 @@ use hexsweep::model::config::Config;
 use hexsweep::model::indices::INDEX_NAMES;
 use hexsweep::report::trace::TraceWriter;
 
-use super::EngineArgs;
+use super::shared::EngineArgs;
 
 #[derive(clap::Args, Debug)]
 pub struct SimulateArgs {
@@ -91,7 +91,7 @@ pub fn cmd_simulate(a: SimulateArgs) -> Result<()> {
     if cfg.step.auto_dt {
         // sim.dt = "auto": this robot refined on its own evidence, as in a sweep
         use hexsweep::sweep::refine;
-        let b = super::select_backend(backend, &engine.options())?;
+        let b = super::shared::select_backend(backend, &engine.options())?;
         let s = refine::RefineSettings::new(&cfg.step, b.is_f32());
         let r = refine::refine_one(b.as_ref(), &cfg.params, &cfg.sim, &s)?;
         eprintln!("{}", refine::describe_one(&r, &s));
@@ -109,7 +109,7 @@ pub fn cmd_simulate(a: SimulateArgs) -> Result<()> {
     let result = if let Some(path) = trace {
         simulate_with_trace(&cfg, &path, every)?
     } else {
-        let b = super::select_backend(backend, &engine.options())?;
+        let b = super::shared::select_backend(backend, &engine.options())?;
         let batch = Batch::new(cfg.sim.clone(), vec![cfg.params.clone()]);
         b.run(&batch, &|_| {})?.remove(0)
     };
