@@ -1,7 +1,8 @@
 // The hexapod model of docs/MODEL.md, one invocation per instance, the time loop
 // inside the kernel. Dispatched by src/backend/gpu/kernel.rs, which prepends a
-// prelude that defines the precision and shaders/trig.wgsl (the `one` and
-// the polynomial trigonometry p_*):
+// prelude that defines the precision, the accumulator slots, the generated
+// `struct Params` and shaders/trig.wgsl (the `one` and the polynomial
+// trigonometry p_*), and appends shaders/leg.wgsl (the leg step):
 //
 //   alias real = f32;  (or f64)
 //   const REAL_MAX: real = <largest finite value>;
