@@ -125,9 +125,23 @@ pub enum Error {
     /// output or figure folder in the wrong state (exit 2).
     #[error("{path}: {message}")]
     Input { path: String, message: String },
-    /// A file could not be read or written (exit 1).
+    /// A file or folder could not be read or written (exit 1): its real
+    /// path and the system's error, kept as the source.
+    #[error("{path}: {source}")]
+    Io {
+        path: String,
+        #[source]
+        source: std::io::Error,
+    },
+    /// A file this tool made that cannot be written or read back as it
+    /// should (an encoder's or serialiser's error, a file changed under a
+    /// run) (exit 1).
     #[error("{path}: {message}")]
-    Io { path: String, message: String },
+    Output { path: String, message: String },
+    /// A folder in a state this run will not go on from, such as an
+    /// interrupted run without `--resume` (exit 1).
+    #[error("{path}: {message}")]
+    Occupied { path: String, message: String },
     /// A figure could not be drawn (exit 1).
     #[error(transparent)]
     Plot(#[from] PlotError),
@@ -163,6 +177,8 @@ impl Error {
             Error::Context { source, .. } => source.exit_code(),
             Error::Sim(_)
             | Error::Io { .. }
+            | Error::Output { .. }
+            | Error::Occupied { .. }
             | Error::Plot(_)
             | Error::Resume(_)
             | Error::AlreadyComplete(_)
@@ -170,9 +186,18 @@ impl Error {
         }
     }
 
-    /// A file error naming the path.
-    pub fn io(path: impl AsRef<std::path::Path>, e: impl std::fmt::Display) -> Self {
+    /// A file error naming the path, the system's error kept as the source.
+    pub fn io(path: impl AsRef<std::path::Path>, source: std::io::Error) -> Self {
         Error::Io {
+            path: path.as_ref().display().to_string(),
+            source,
+        }
+    }
+
+    /// An output that cannot be made or read back as it should, naming the
+    /// path.
+    pub fn output(path: impl AsRef<std::path::Path>, e: impl std::fmt::Display) -> Self {
+        Error::Output {
             path: path.as_ref().display().to_string(),
             message: e.to_string(),
         }
@@ -195,14 +220,6 @@ impl Error {
     }
 }
 
-/// A write to the standard output or error failed (a closed pipe): the only
-/// I/O error without a path of its own.
-impl From<std::io::Error> for Error {
-    fn from(e: std::io::Error) -> Self {
-        Error::io("standard output", e)
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -214,7 +231,14 @@ mod tests {
         assert_eq!(Error::from(SimError::Config(cfg)).exit_code(), 2);
         assert_eq!(Error::from(SimError::Gpu("lost".into())).exit_code(), 1);
         assert_eq!(Error::input("r.csv", "bad header").exit_code(), 2);
-        assert_eq!(Error::io("r.csv", "disk full").exit_code(), 1);
+        let disk_full = std::io::Error::other("disk full");
+        let e = Error::io("r.csv", disk_full);
+        assert_eq!(e.exit_code(), 1);
+        assert_eq!(e.to_string(), "r.csv: disk full");
+        assert!(
+            std::error::Error::source(&e).is_some(),
+            "the source is kept"
+        );
         assert_eq!(
             Error::from(IntegrityError::new("d", "in use")).exit_code(),
             3

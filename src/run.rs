@@ -376,10 +376,9 @@ impl<'a> RunPlan<'a> {
                 Err(e.into())
             }
             Err(e @ Error::Integrity(_)) => Err(e),
-            Err(e) => Err(Error::Io {
-                path: dir.display().to_string(),
-                message: e.to_string(),
-            }),
+            // said as this run's folder's error (the path first)
+            Err(e @ Error::Io { .. }) => Err(e),
+            Err(e) => Err(Error::output(&dir, e)),
         }
     }
 
@@ -408,7 +407,7 @@ impl<'a> RunPlan<'a> {
                 let path = f.dir().join("results.csv");
                 crate::report::collect::collect(job, &path, ids, &wants).map_err(|e| match e {
                     // a file this run wrote and verified that does not read back
-                    Error::Input { path, message } => Error::Io { path, message },
+                    Error::Input { path, message } => Error::Output { path, message },
                     e => e,
                 })
             }

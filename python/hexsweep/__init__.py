@@ -122,7 +122,7 @@ def _finish(raw: Dict[str, Any]) -> None:
     kept for :func:`last_run`, each warning raised with ``warnings.warn``."""
     _LAST_RUN["manifest"] = raw.pop("__manifest__", None)
     for kind, message in raw.pop("__warnings__", []):
-        _warnings.warn(message, _WARNING_CLASSES.get(kind, HexsweepWarning), stacklevel=3)
+        _warnings.warn(message, _WARNING_CLASSES.get(kind, HexsweepWarning), stacklevel=4)
 
 
 # ---------------------------------------------------------------- Config

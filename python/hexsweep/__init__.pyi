@@ -73,3 +73,48 @@ def sweep(
 def simulate(config: _ConfigLike = ..., *, trace_every: Optional[int] = ..., **overrides: _Scalar) -> Dict[str, Any]: ...
 def keys() -> _Frame: ...
 def backends() -> List[Dict[str, Any]]: ...
+
+class HexsweepWarning(UserWarning):
+    """A warning of hexsweep (the CLI prints the same text after ``warning:``)."""
+
+class StabilityWarning(HexsweepWarning):
+    """``sim.dt`` is above some instance's explicit stability limit."""
+
+class NotConvergedWarning(HexsweepWarning):
+    """Rows not within ``sim.rtol``, or a step check that did not converge."""
+
+class UnreliableWarning(HexsweepWarning):
+    """Indices that are not to be trusted."""
+
+class F32VerifyWarning(HexsweepWarning):
+    """The f32 spot checks differ from f64 beyond their tolerance."""
+
+def last_run() -> Optional[Dict[str, Any]]: ...
+
+class Simulator:
+    config: Config
+    step_check: bool
+    def __init__(
+        self,
+        config: _ConfigLike = ...,
+        *,
+        backend: str = ...,
+        precision: str = ...,
+        threads: Optional[int] = ...,
+        step_check: bool = ...,
+    ) -> None: ...
+    @property
+    def backend(self) -> str: ...
+    def run(
+        self,
+        points: _Points,
+        config: _ConfigLike = ...,
+        *,
+        dt: Union[float, str, None] = ...,
+        progress: Optional[bool] = ...,
+        step_check: Optional[bool] = ...,
+    ) -> _Frame: ...
+    def sweep(self, config_path: _Path, out: Optional[_Path] = ..., **kw: Any) -> _Frame: ...
+    def simulate(
+        self, config: _ConfigLike = ..., *, trace_every: Optional[int] = ..., **overrides: _Scalar
+    ) -> Dict[str, Any]: ...

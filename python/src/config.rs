@@ -8,7 +8,7 @@ use pyo3::types::{PyDict, PyList};
 use hexsweep::model::keys::{KeyKind, KEYS};
 use hexsweep::model::params::Value;
 
-use crate::{config_err, ConfigError};
+use crate::errors::{config_err, ConfigError};
 
 /// A configuration: the library's `Config` and the file it came from.
 #[pyclass(name = "NativeConfig", module = "hexsweep._native")]

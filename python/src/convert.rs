@@ -10,7 +10,7 @@ use hexsweep::run::Summary;
 use hexsweep::sweep::points_csv::PointsCsv;
 use hexsweep::{Status, INDEX_NAMES};
 
-use crate::config_err;
+use crate::errors::config_err;
 
 /// One column of points from Python: float64 numbers, or strings.
 enum Column<'a> {

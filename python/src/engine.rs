@@ -14,7 +14,7 @@ use hexsweep::backend::select::BackendChoice;
 use hexsweep::observe::{RunObserver, Warning};
 use hexsweep::Backend;
 
-use crate::sim_err;
+use crate::errors::sim_err;
 
 /// How many times this process has probed the GPU adapters (a `Simulator`
 /// probes once, when it is made).

@@ -8,60 +8,20 @@
 //! warnings); `run`, `simulate` and `sweep`: the functions of those names.
 //! Every sweep goes through the library's one pipeline (`hexsweep::run`).
 
-use pyo3::create_exception;
-use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError, PyValueError};
+use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 
-use hexsweep::Error;
 use hexsweep::INDEX_NAMES;
+
+use errors::{ConfigError, IntegrityError};
 
 mod config;
 mod convert;
 mod engine;
+mod errors;
 mod run;
 mod simulate;
 mod sweep;
-
-create_exception!(
-    _native,
-    ConfigError,
-    PyValueError,
-    "A bad configuration, key or value: the message is the hexsweep CLI's one-line message."
-);
-create_exception!(
-    _native,
-    IntegrityError,
-    PyRuntimeError,
-    "An output folder in use by another run, or holding a foreign or corrupt output; nothing was changed."
-);
-
-pub(crate) fn config_err(e: hexsweep::ConfigError) -> PyErr {
-    // one line, as the CLI prints it after `error: `
-    ConfigError::new_err(hexsweep::error::one_line(&e.to_string()))
-}
-
-pub(crate) fn sim_err(e: hexsweep::SimError) -> PyErr {
-    match e {
-        hexsweep::SimError::Config(c) => config_err(c),
-        other => PyRuntimeError::new_err(other.to_string()),
-    }
-}
-
-/// The library's error as a Python exception, by its exit status: bad
-/// input is `ConfigError`, an integrity refusal `IntegrityError`, Ctrl-C
-/// `KeyboardInterrupt`, anything else `RuntimeError`.
-pub(crate) fn run_err(e: Error) -> PyErr {
-    match e {
-        Error::Config(c) => config_err(c),
-        Error::Sim(s) => sim_err(s),
-        e => match e.exit_code() {
-            2 => ConfigError::new_err(e.to_string()),
-            3 => IntegrityError::new_err(e.to_string()),
-            130 => PyKeyboardInterrupt::new_err(e.to_string()),
-            _ => PyRuntimeError::new_err(e.to_string()),
-        },
-    }
-}
 
 /// The GPU adapters wgpu finds, as JSON (as `hexsweep info --json`).
 #[pyfunction]

@@ -9,7 +9,7 @@ use hexsweep::sweep::job::{Job, JobOptions};
 use crate::config::NativeConfig;
 use crate::convert::{points_table, result_dict, Outcome};
 use crate::engine::{detached, Engine};
-use crate::{config_err, run_err};
+use crate::errors::{config_err, run_err};
 
 /// Runs the given points (one column per key, `n` rows) on a backend in
 /// memory, the sweep's pipeline (the refinement of `sim.dt = "auto"`, or a
@@ -42,8 +42,45 @@ pub(crate) fn run<'py>(
             ..JobOptions::default()
         },
     )
-    .map_err(config_err)?;
+    .map_err(|e| config_err(rows(e)))?;
     in_memory(py, &job, engine, progress, step_samples)
+}
+
+/// The library numbers an instance of a points file `(instance N)`; to
+/// Python it is the row at position N, as everywhere else in `run`.
+fn rows(e: hexsweep::ConfigError) -> hexsweep::ConfigError {
+    match e {
+        hexsweep::ConfigError::Key {
+            file,
+            key,
+            value,
+            message,
+        } => hexsweep::ConfigError::Key {
+            file,
+            key: key.replace("(instance ", "(row "),
+            value,
+            message,
+        },
+        e => e,
+    }
+}
+
+/// Instances per chunk for a call that answers Ctrl-C within about a
+/// second: the GPU engine answers it at its waits (its default chunk); the
+/// CPU engines between chunks, so theirs are about half a second of work
+/// (about 4e6 instance-steps per core on the cpu backend, 2e5 on the
+/// reference).
+fn answering_chunk(job: &Job, backend: &dyn hexsweep::Backend) -> Option<usize> {
+    use hexsweep::backend::batch::BackendKind;
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get()) as u64;
+    let budget = match backend.kind() {
+        BackendKind::Gpu => return None,
+        BackendKind::Cpu => 4_000_000 * cores,
+        BackendKind::Reference => 200_000,
+    };
+    let ex = &job.expanded;
+    let per_instance = (ex.stats.instance_steps / ex.len().max(1) as u64).max(1);
+    Some((budget / per_instance).max(1) as usize)
 }
 
 /// A job through the pipeline in memory, on a thread of its own (Ctrl-C
@@ -56,8 +93,10 @@ pub(crate) fn in_memory<'py>(
     step_samples: usize,
 ) -> PyResult<Bound<'py, PyDict>> {
     let b = engine.backend.as_ref();
+    let chunk = answering_chunk(job, b);
     let (summary, seen) = detached(py, &engine.stop, progress.as_ref(), |obs| {
         let opts = RunOptions {
+            chunk,
             stop: Some(&engine.stop),
             step_samples,
             observer: Some(obs),

@@ -10,7 +10,7 @@ use pyo3::types::PyDict;
 use hexsweep::INDEX_NAMES;
 
 use crate::config::NativeConfig;
-use crate::sim_err;
+use crate::errors::sim_err;
 
 /// One robot on the reference: the indices, status, stopped_at and
 /// min_clearance, and with `trace_every` its trace (header, rows).

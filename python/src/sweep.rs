@@ -13,8 +13,8 @@ use hexsweep::sweep::step_check;
 use crate::config::NativeConfig;
 use crate::convert::{point_columns, result_dict, Outcome};
 use crate::engine::{detached, Engine};
+use crate::errors::{config_err, run_err};
 use crate::run::in_memory;
-use crate::{config_err, run_err};
 
 /// The config's `[sweep]` (or a points CSV): in memory, or with `out`
 /// into `out` as `hexsweep sweep` writes it.

@@ -38,32 +38,28 @@ def test_bad_sweep_tables_raise_the_cli_message(tmp_path, cli, i):
 
 
 # points of tests/sweep_cli.rs, and a non-finite value and an out-of-reach
-# trajectory; the CLI names the CSV file where Python says `points`
+# trajectory: each message names the key, the value and the row's position
+# (from 0, as df.iloc), in Python's words (no CSV header or line numbers)
 POINT_CASES = [
-    ({"control.kpp": [1000.0]}, "control.kpp\n1000\n"),
-    ({"control.kp": [float("nan")]}, "control.kp\nnan\n"),
-    ({"control.kp": [1000.0, float("inf")]}, "control.kp\n1000\ninf\n"),
-    ({"gait.body_height": [0.9, 1.2]}, "gait.body_height\n0.9\n1.2\n"),
-    ({"robot.m1": [1.0, -2.0]}, "robot.m1\n1\n-2\n"),
-    ({"sim.dt": [1e-4]}, "sim.dt\n0.0001\n"),
-    ({"gait.profile": ["cycloid", "zigzag"]}, "gait.profile\ncycloid\nzigzag\n"),
+    ({"control.kpp": [1000.0]}, "points: column = control.kpp: unknown key (did you mean `control.kp`?)"),
+    ({"control.kp": [float("nan")]}, "points: control.kp (row 0) = NaN: must be finite"),
+    ({"control.kp": [1000.0, float("inf")]}, "points: control.kp (row 1) = inf: must be finite"),
+    ({"gait.body_height": [0.9, 1.2]}, "points: gait (row 1) = "),
+    ({"robot.m1": [1.0, -2.0]}, "points: robot.m1 (row 1) = -2: must be > 0"),
+    ({"sim.dt": [1e-4]}, "points: column = sim.dt: a global key (sim.*) cannot vary per instance"),
+    ({"gait.profile": ["cycloid", "zigzag"]}, 'points: gait.profile (row 1) = zigzag: expected "cycloid" or "sinusoid"'),
 ]
 
 
 @pytest.mark.parametrize("i", range(len(POINT_CASES)))
-def test_bad_points_raise_the_cli_message(tmp_path, cli, i):
-    pts, text = POINT_CASES[i]
+def test_bad_points_raise_a_config_error_naming_key_value_and_row(tmp_path, i):
+    pts, want = POINT_CASES[i]
     cfg = tmp_path / "base.toml"
     cfg.write_text(FAST)
-    csv = tmp_path / "points"  # the name hexsweep.run gives its points
-    csv.write_text(text)
-    import os
-
-    os.chdir(tmp_path)
-    want = cli_error(cli("sweep", cfg, "--points", "points", "-o", tmp_path / "o", "--backend", "reference"))
     with pytest.raises(hexsweep.ConfigError) as e:
         hexsweep.run(pts, cfg, backend="reference", progress=False)
-    assert str(e.value) == want
+    assert str(e.value).startswith(want), str(e.value)
+    assert "line" not in str(e.value) and "header" not in str(e.value)
 
 
 SET_CASES = [

@@ -81,7 +81,8 @@ pub fn bench(
             if json {
                 println!(
                     "{}",
-                    serde_json::to_string(&m).map_err(std::io::Error::other)?
+                    serde_json::to_string(&m)
+                        .map_err(|e| hexsweep::Error::output("standard output", e))?
                 );
             } else {
                 println!(

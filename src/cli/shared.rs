@@ -74,3 +74,8 @@ pub fn select_backend(
         choice, opts, &printer,
     )?)
 }
+
+/// A write to the standard output that failed (a closed pipe).
+pub fn stdout(e: std::io::Error) -> hexsweep::Error {
+    hexsweep::Error::io("standard output", e)
+}

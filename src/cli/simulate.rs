@@ -153,7 +153,7 @@ fn trace_into<W: Write>(
     name: &Path,
     res: &mut Option<InstanceResult>,
 ) -> Result<()> {
-    let mut w = TraceWriter::new(w, every).map_err(|e| hexsweep::Error::io(name, e))?;
+    let mut w = TraceWriter::new(w, every).map_err(|e| hexsweep::Error::output(name, e))?;
     let mut err = None;
     let r = reference::simulate_observed(&cfg.params, &cfg.sim, |rec| {
         if err.is_none() {
@@ -163,7 +163,7 @@ fn trace_into<W: Write>(
         }
     });
     if let Some(e) = err {
-        return Err(hexsweep::Error::io(name, e));
+        return Err(hexsweep::Error::output(name, e));
     }
     w.finish().map_err(io(name))?.flush().map_err(io(name))?;
     *res = Some(r);

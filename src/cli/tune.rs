@@ -1,6 +1,6 @@
 //! `hexsweep tune`: brute-force tuning of the gains over a grid.
 
-use super::shared::Result;
+use super::shared::{stdout, Result};
 use std::io::Write;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -128,7 +128,7 @@ fn print_paper_point(
                 "eps_xH": ix.eps_xh, "eps_yH": ix.eps_yh, "E_av": ix.e_av, "tau_p": ix.tau_p,
             });
         }
-        writeln!(out, "{o}")?;
+        writeln!(out, "{o}").map_err(stdout)?;
     } else if let Some(ix) = paper {
         writeln!(
             out,
@@ -138,7 +138,7 @@ fn print_paper_point(
             ix.eps_yh,
             ix.e_av,
             ix.tau_p
-        )?;
+        ).map_err(stdout)?;
     }
     Ok(())
 }
@@ -293,7 +293,7 @@ pub fn print_ranking(
         n_div,
         wall,
         backend
-    )?;
+    ).map_err(stdout)?;
     let head: Vec<String> = keys
         .iter()
         .cloned()
@@ -309,7 +309,8 @@ pub fn print_ranking(
         out,
         "rank {}",
         head.iter().map(|h| format!("{h:>16}")).collect::<String>()
-    )?;
+    )
+    .map_err(stdout)?;
     for (i, r) in ranked.iter().take(top).enumerate() {
         let ix = results[r.id].indices.expect("ranked instances are ok");
         let mut cols: Vec<String> = job
@@ -321,10 +322,12 @@ pub fn print_ranking(
         for v in [r.objective, ix.eps_xh, ix.eps_yh, ix.e_av, ix.tau_p] {
             cols.push(format!("{v:>16.6e}"));
         }
-        writeln!(out, "{:>4} {}", i + 1, cols.concat())?;
+        writeln!(out, "{:>4} {}", i + 1, cols.concat()).map_err(stdout)?;
     }
     match ranked.first() {
-        None => writeln!(out, "no instance stayed up: every point fell or diverged")?,
+        None => {
+            writeln!(out, "no instance stayed up: every point fell or diverged").map_err(stdout)?
+        }
         Some(best) => {
             // the id is the row of the saved results.csv (this round's)
             match saved {
@@ -333,16 +336,17 @@ pub fn print_ranking(
                     "\nbest point (instance {} of {}):",
                     best.id,
                     d.join("results.csv").display()
-                )?,
-                None => writeln!(out, "\nbest point (instance {}):", best.id)?,
+                )
+                .map_err(stdout)?,
+                None => writeln!(out, "\nbest point (instance {}):", best.id).map_err(stdout)?,
             }
             for (k, v) in keys.iter().zip(&job.expanded.point(best.id)) {
-                writeln!(out, "  {k} = {}", fmt_value(v))?;
+                writeln!(out, "  {k} = {}", fmt_value(v)).map_err(stdout)?;
             }
-            writeln!(out, "  J = {:.6e} m^2", best.objective)?;
+            writeln!(out, "  J = {:.6e} m^2", best.objective).map_err(stdout)?;
             let ix = results[best.id].indices.expect("ok");
             for (name, v) in INDEX_NAMES.iter().zip(ix.to_array()) {
-                writeln!(out, "  {name:<7} {v:>14.6e}")?;
+                writeln!(out, "  {name:<7} {v:>14.6e}").map_err(stdout)?;
             }
         }
     }

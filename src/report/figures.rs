@@ -160,10 +160,7 @@ pub fn draw_all(
     observer: &dyn RunObserver,
 ) -> Result<Drawn, Error> {
     let expanded = kf_sweep(cfg, opts)?;
-    std::fs::create_dir_all(dir).map_err(|e| Error::Io {
-        path: dir.display().to_string(),
-        message: e.to_string(),
-    })?;
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let mut files = Vec::new();
     // Fig. 1: the model schematic, from the animation's geometry
     files.extend(crate::report::animate::fig01(cfg, dir)?);

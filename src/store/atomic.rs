@@ -103,7 +103,7 @@ pub fn create_temporary(path: &Path) -> Result<(File, PathBuf), Error> {
             Err(e) => return Err(Error::io(&tmp, e)),
         }
     }
-    Err(Error::io(
+    Err(Error::output(
         path,
         format!("no free temporary name beside it: {}", last.expect("a try")),
     ))

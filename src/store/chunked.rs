@@ -336,15 +336,9 @@ impl ChunkedRun<'_> {
         self.resume(rec, total, engine)
     }
 
-    /// Continues from a record: keeps only what the record proves.
-    fn resume(
-        &self,
-        rec: ProgressRecord,
-        total: usize,
-        engine: &str,
-    ) -> Result<Result<(Store, File), Outcome>, Error> {
-        let partial_path = self.dir.join(PARTIAL);
-        let results_path = self.dir.join(RESULTS);
+    /// Refuses a record of another config or sweep, or (unless mixed
+    /// engines are allowed) of another engine.
+    fn check_record(&self, rec: &ProgressRecord, total: usize, engine: &str) -> Result<(), Error> {
         if rec.fingerprint != self.fingerprint || rec.total != total {
             return Err(IntegrityError::new(
                 self.dir.display(),
@@ -365,6 +359,19 @@ impl ChunkedRun<'_> {
             )
             .into());
         }
+        Ok(())
+    }
+
+    /// Continues from a record: keeps only what the record proves.
+    fn resume(
+        &self,
+        rec: ProgressRecord,
+        total: usize,
+        engine: &str,
+    ) -> Result<Result<(Store, File), Outcome>, Error> {
+        let partial_path = self.dir.join(PARTIAL);
+        let results_path = self.dir.join(RESULTS);
+        self.check_record(&rec, total, engine)?;
         // a kill after the final rename: results.csv, verified, is complete
         if results_path.exists() && !partial_path.exists() {
             let (len, sha) = hash_file(&results_path)?;
@@ -439,6 +446,50 @@ impl ChunkedRun<'_> {
         Ok(Ok((store, f)))
     }
 
+    /// Appends the rows of ids `ids` to the partial file, makes them
+    /// durable and records them (the fault points `chunk-torn`,
+    /// `chunk-written` and `chunk-durable` are the windows between).
+    fn append(
+        &self,
+        store: &mut Store,
+        file: &mut File,
+        ids: std::ops::Range<usize>,
+        rows: &[Vec<String>],
+        engine: &str,
+    ) -> Result<(), Error> {
+        let partial_path = self.dir.join(PARTIAL);
+        let mut w = csv::Writer::from_writer(Vec::new());
+        for r in rows {
+            w.write_record(r).map_err(|e| io(&partial_path)(e.into()))?;
+        }
+        let bytes = w
+            .into_inner()
+            .map_err(|e| io(&partial_path)(e.into_error()))?;
+        let half = bytes.len() / 2;
+        file.write_all(&bytes[..half]).map_err(io(&partial_path))?;
+        fault("chunk-torn");
+        file.write_all(&bytes[half..]).map_err(io(&partial_path))?;
+        file.sync_all().map_err(io(&partial_path))?;
+        fault("chunk-written");
+        let len = file.stream_position().map_err(io(&partial_path))?;
+        if len != store.rec.bytes + bytes.len() as u64 {
+            return Err(IntegrityError::new(
+                partial_path.display(),
+                format!(
+                    "is {len} bytes long after a chunk, expected {}: another process wrote into it",
+                    store.rec.bytes + bytes.len() as u64
+                ),
+            )
+            .into());
+        }
+        store.hasher.update(&bytes);
+        store.computed(ids.start, ids.end, engine);
+        store.checkpoint(ids.end, len);
+        self.record(&store.rec)?;
+        fault("chunk-durable");
+        Ok(())
+    }
+
     /// Runs (or, with `resume`, continues) the batch. `row(i, result)` gives
     /// the CSV fields of instance `i`. The observer is told of instance-steps
     /// done, by the backend as it goes (and at once for the instances
@@ -489,38 +540,14 @@ impl ChunkedRun<'_> {
                 }
                 Err(e) => return Err(e),
             };
-            let active_engine = engine_identity(&active.describe());
-            let mut w = csv::Writer::from_writer(Vec::new());
-            for (k, r) in results.iter().enumerate() {
-                w.write_record(row(done + k, r))
-                    .map_err(|e| io(&partial_path)(e.into()))?;
-            }
-            let bytes = w
-                .into_inner()
-                .map_err(|e| io(&partial_path)(e.into_error()))?;
-            let half = bytes.len() / 2;
-            file.write_all(&bytes[..half]).map_err(io(&partial_path))?;
-            fault("chunk-torn");
-            file.write_all(&bytes[half..]).map_err(io(&partial_path))?;
-            file.sync_all().map_err(io(&partial_path))?;
-            fault("chunk-written");
-            let len = file.stream_position().map_err(io(&partial_path))?;
-            if len != store.rec.bytes + bytes.len() as u64 {
-                return Err(IntegrityError::new(
-                    partial_path.display(),
-                    format!(
-                        "is {len} bytes long after a chunk, expected {}: another process wrote into it",
-                        store.rec.bytes + bytes.len() as u64
-                    ),
-                )
-                .into());
-            }
-            store.hasher.update(&bytes);
-            store.computed(done, end, &active_engine);
+            let rows: Vec<Vec<String>> = results
+                .iter()
+                .enumerate()
+                .map(|(k, r)| row(done + k, r))
+                .collect();
+            let engine = engine_identity(&active.describe());
+            self.append(&mut store, &mut file, done..end, &rows, &engine)?;
             done = end;
-            store.checkpoint(done, len);
-            self.record(&store.rec)?;
-            fault("chunk-durable");
         }
         drop(file);
         // never rename what is not verified: the file on disk must be what

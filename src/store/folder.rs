@@ -97,7 +97,7 @@ impl RunFolder {
         } else {
             check_out_dir(dir, policy.force)?;
             if self.interrupted.is_some() && !policy.force {
-                return Err(Error::Io {
+                return Err(Error::Occupied {
                     path: dir.display().to_string(),
                     message: "holds an interrupted run (continue it with --resume, or replace it with --force)".into(),
                 });

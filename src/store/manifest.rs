@@ -142,7 +142,7 @@ impl Manifest {
     /// Writes it atomically into `dir/manifest.json` (pretty, newline-ended).
     pub fn write(&self, dir: &Path) -> Result<(), Error> {
         let path = dir.join("manifest.json");
-        let mut text = serde_json::to_string_pretty(self).map_err(|e| Error::io(&path, e))?;
+        let mut text = serde_json::to_string_pretty(self).map_err(|e| Error::output(&path, e))?;
         text.push('\n');
         crate::store::chunked::write_atomic(&path, text.as_bytes())
     }

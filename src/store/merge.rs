@@ -18,7 +18,7 @@ fn fail(dir: &Path, message: impl Into<String>) -> Error {
 
 /// An I/O failure naming the folder.
 fn fail_io(dir: &Path, message: impl Into<String>) -> Error {
-    Error::io(dir, message.into())
+    Error::output(dir, message.into())
 }
 
 /// A canonical decimal: digits only, no sign, no leading zero.

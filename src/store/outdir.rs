@@ -203,7 +203,7 @@ pub fn write_atomically(
     write: impl FnOnce(&mut Vec<u8>) -> Result<(), String>,
 ) -> Result<(), Error> {
     let mut bytes = Vec::new();
-    write(&mut bytes).map_err(|e| Error::io(path, e))?;
+    write(&mut bytes).map_err(|e| Error::output(path, e))?;
     chunked::write_atomic(path, &bytes)
 }
 

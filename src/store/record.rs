@@ -53,7 +53,7 @@ impl RunRecord<'_> {
         let job = self.job;
         let c = self.checks;
         let json = |v: serde_json::Result<serde_json::Value>| {
-            v.map_err(|e| Error::io(&job.file, format!("the run's record: {e}")))
+            v.map_err(|e| Error::output(&job.file, format!("the run's record: {e}")))
         };
         let step_check = c.step_check.as_ref().map(|s| {
             let mut v = s.to_json();

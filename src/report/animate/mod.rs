@@ -277,7 +277,7 @@ fn write_gif(
 }
 
 fn run_err(message: String) -> Error {
-    Error::Io {
+    Error::Output {
         path: "animate".into(),
         message,
     }
@@ -285,7 +285,7 @@ fn run_err(message: String) -> Error {
 
 /// Draws the paper's Fig. 1 into `dir` (for `hexsweep figures`).
 pub fn fig01(cfg: &Config, dir: &Path) -> Result<Vec<String>, Error> {
-    figure::draw_fig01(cfg, dir).map_err(|message| Error::Io {
+    figure::draw_fig01(cfg, dir).map_err(|message| Error::Output {
         path: dir.join("fig01-model.png").display().to_string(),
         message,
     })

@@ -23,7 +23,7 @@ pub(crate) fn encode_png(path: &Path, buf: &[u8], w: u32, h: u32) -> Result<(), 
         let mut enc = png::Encoder::new(out, w, h);
         enc.set_color(png::ColorType::Rgb);
         enc.set_depth(png::BitDepth::Eight);
-        let fail = |e: png::EncodingError| crate::error::Error::io(tmp, e);
+        let fail = |e: png::EncodingError| crate::error::Error::output(tmp, e);
         let mut wr = enc.write_header().map_err(fail)?;
         wr.write_image_data(buf).map_err(fail)?;
         wr.finish().map_err(fail)
