@@ -30,13 +30,16 @@ def test_the_module_functions_share_a_cached_engine():
 
 
 def test_a_step_above_the_stability_limit_warns_and_can_be_silenced():
+    # the case: dt = 5e-3 is above every robot's limit, and they fall
     pts = {"ground.ky": [1e6, 1e8]}
+    cfg = dict(SMALL, **{"sim.dt": 5e-3})
     with pytest.warns(hexsweep.StabilityWarning, match="stability limit"):
-        hexsweep.run(pts, SMALL, backend="cpu", progress=False, step_check=False)
+        df = hexsweep.run(pts, cfg, backend="cpu", progress=False, step_check=False)
+    assert list(df["status"].astype(str)) == ["fallen", "fallen"]
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         warnings.simplefilter("ignore", hexsweep.HexsweepWarning)
-        hexsweep.run(pts, SMALL, backend="cpu", progress=False, step_check=False)
+        hexsweep.run(pts, cfg, backend="cpu", progress=False, step_check=False)
     assert issubclass(hexsweep.StabilityWarning, UserWarning)
 
 

@@ -407,11 +407,10 @@ pub fn assert_fallen_match(
     }
 }
 
-/// The real binary, quiet, with no scheduler variables and no stdin.
+/// The real binary, with no scheduler variables and no stdin.
 pub fn hexsweep() -> std::process::Command {
     let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_hexsweep"));
-    c.env("HEXSWEEP_NO_PROGRESS", "1")
-        .env_remove("SLURM_ARRAY_TASK_ID")
+    c.env_remove("SLURM_ARRAY_TASK_ID")
         .env_remove("JOB_COMPLETION_INDEX")
         .env_remove("HEXSWEEP_FAULT")
         .stdin(std::process::Stdio::null());
