@@ -45,6 +45,9 @@ __all__ = [
     "F32VerifyWarning",
     "last_run",
     "Simulator",
+    "grid",
+    "to_xarray",
+    "PROGRESS_AFTER_S",
     "keys",
     "backends",
     "INDEX_NAMES",
@@ -263,6 +266,57 @@ def backends() -> list:
     return out
 
 
+# ---------------------------------------------------------------- grids
+
+
+def grid(axes: Mapping[str, Any]) -> Dict[str, np.ndarray]:
+    """The points of the product of ``axes`` (config key -> values), the
+    first axis varying slowest as in a ``[sweep]`` grid: a dict of 1-D
+    arrays for :func:`run`, e.g. ``grid({"control.kf_low": a,
+    "control.kf_high": b})``."""
+    if not axes:
+        raise ValueError("grid: expected at least one axis")
+    keys = [str(k) for k in axes]
+    values = [np.asarray(v).ravel() for v in axes.values()]
+    for k, v in zip(keys, values):
+        if v.size == 0:
+            raise ValueError(f'grid: axis "{k}" has no values')
+    mesh = np.meshgrid(*values, indexing="ij")
+    return {k: m.ravel() for k, m in zip(keys, mesh)}
+
+
+def to_xarray(df: Any, dims: Any):
+    """A result back on its grid: an ``xarray.Dataset`` with ``dims`` (the
+    grid's keys, e.g. ``["control.kf_low", "control.kf_high"]``) as
+    coordinates and every other column as a variable, for
+    ``plt.pcolormesh``. Without xarray, a dict of NumPy arrays: each
+    ``dims`` key's sorted values, and each other column shaped by them
+    (NaN, or None for text, where the grid has no row)."""
+    dims = [dims] if isinstance(dims, str) else list(dims)
+    missing = [d for d in dims if d not in df.columns]
+    if missing:
+        raise ValueError(f"to_xarray: no column {missing[0]!r} in the result")
+    try:
+        import xarray  # type: ignore  # noqa: F401
+
+        return df.reset_index().set_index(dims).to_xarray()
+    except ImportError:
+        pass
+    coords = [np.unique(df[d].to_numpy()) for d in dims]
+    shape = tuple(len(c) for c in coords)
+    at = tuple(np.searchsorted(c, df[d].to_numpy()) for c, d in zip(coords, dims))
+    out: Dict[str, Any] = {d: c for d, c in zip(dims, coords)}
+    for col in df.columns:
+        if col in dims:
+            continue
+        v = df[col].to_numpy()
+        numeric = v.dtype.kind in "fiub"
+        a = np.full(shape, np.nan if numeric else None, dtype=np.float64 if numeric else object)
+        a[at] = v
+        out[col] = a
+    return out
+
+
 # ---------------------------------------------------------------- points
 
 
@@ -329,36 +383,60 @@ def _points_columns(points: Any):
     return keys, columns, n
 
 
+#: A call shows progress (by default) only once it has run this long, so a
+#: loop of small calls prints nothing.
+PROGRESS_AFTER_S = 2.0
+
+
 def _progress_callback(progress: Optional[bool], total_label: str = "instance-steps"):
-    """A callable(done, total) and a closer, or (None, noop)."""
+    """A callable(done, total) and a closer, or (None, noop). With the
+    default (``progress=None`` in a terminal or notebook) nothing is shown
+    until the call has run :data:`PROGRESS_AFTER_S` seconds; ``True`` shows
+    it at once. The total grows as the refinement and the checks announce
+    their work, so the bar covers the whole call."""
+    explicit = progress is True
     if progress is None:
         progress = _interactive()
     if not progress:
         return None, lambda: None
+    import time
+
+    t0 = time.perf_counter()
+    state: Dict[str, Any] = {}
+
+    def due() -> bool:
+        return explicit or time.perf_counter() - t0 >= PROGRESS_AFTER_S
+
     try:
         from tqdm.auto import tqdm  # type: ignore
 
-        bar = {}
-
         def cb(done, total):
-            if "b" not in bar:
-                bar["b"] = tqdm(total=total, unit="step", unit_scale=True, desc="hexsweep")
-            b = bar["b"]
+            if "b" not in state:
+                if not due():
+                    return
+                state["b"] = tqdm(total=total, unit="step", unit_scale=True, desc="hexsweep")
+            b = state["b"]
+            if b.total != total:
+                b.total = total
             b.update(done - b.n)
 
         def close():
-            if "b" in bar:
-                bar["b"].close()
+            if "b" in state:
+                state["b"].close()
 
         return cb, close
     except ImportError:
 
         def cb(done, total):
+            if not due():
+                return
+            state["shown"] = True
             sys.stderr.write(f"\rhexsweep: {100.0 * done / max(total, 1):5.1f} % of {total} {total_label}")
             sys.stderr.flush()
 
         def close():
-            sys.stderr.write("\n")
+            if state.get("shown"):
+                sys.stderr.write("\n")
 
         return cb, close
 
