@@ -15,3 +15,5 @@ pub mod gpu;
 pub mod options;
 pub mod reference;
 pub mod select;
+#[cfg(test)]
+mod twin_check;

@@ -13,6 +13,7 @@ use super::leg::{
     accelerations, accumulate, body_forces, cascade, desired_joints, foot_kinematics, ground_force,
     integrate, ContactLanes, DesiredJoints, Foot, LegLanes, StepSums,
 };
+use crate::backend::twin_check::Worst;
 use crate::model::dynamics::LegInertia;
 use crate::model::gait::{foot_relative, hip_offset, Desired};
 use crate::model::indices::{IndexSums, LegSample};
@@ -37,52 +38,6 @@ const ACCELERATIONS_TOL: f64 = 1e-12;
 const INTEGRATE_TOL: f64 = 1e-15;
 
 type P = V<0>;
-
-/// The worst error of one function over a test, with where it was.
-struct Worst {
-    name: &'static str,
-    tol: f64,
-    worst: f64,
-    at: String,
-}
-
-impl Worst {
-    fn new(name: &'static str, tol: f64) -> Self {
-        Worst {
-            name,
-            tol,
-            worst: 0.0,
-            at: String::new(),
-        }
-    }
-    fn add(&mut self, got: f64, want: f64, at: impl FnOnce() -> String) {
-        let e = (got - want).abs() / want.abs().max(1.0);
-        assert!(
-            !e.is_nan(),
-            "{}: NaN ({got} vs {want}) at {}",
-            self.name,
-            at()
-        );
-        if e > self.worst {
-            self.worst = e;
-            self.at = at();
-        }
-    }
-    fn finish(self) {
-        println!(
-            "{}: worst error {:.2e} at {}",
-            self.name, self.worst, self.at
-        );
-        assert!(
-            self.worst <= self.tol,
-            "{} does not match the reference: error {:e} > {:e} at {}",
-            self.name,
-            self.worst,
-            self.tol,
-            self.at
-        );
-    }
-}
 
 /// Eight instances of different geometry, gait and gains.
 fn params() -> Vec<Params> {

@@ -16,6 +16,7 @@ use nalgebra::{Vector2, Vector4};
 use super::helper_tests::{as_real, context, grid, run, PRECISIONS};
 use super::layout::{GpuParams, PARAMS_MEMBERS};
 use crate::backend::options::Precision;
+use crate::backend::twin_check::Worst;
 use crate::model::dynamics::LegInertia;
 use crate::model::gait::{foot_relative, Desired};
 use crate::model::indices::{IndexSums, LegSample};
@@ -75,54 +76,10 @@ const INTEGRATE_TOL: Tol = Tol {
     f64: 1e-15,
 };
 
-/// The worst error of one function over a test, with where it was.
-struct Worst {
-    name: &'static str,
-    tol: f64,
-    precision: Precision,
-    worst: f64,
-    at: String,
-}
-
-impl Worst {
-    fn new(name: &'static str, tol: &Tol, precision: Precision) -> Self {
-        Worst {
-            name,
-            tol: tol.of(precision),
-            precision,
-            worst: 0.0,
-            at: String::new(),
-        }
-    }
-    fn add(&mut self, got: f64, want: f64, scale: f64, at: impl FnOnce() -> String) {
-        let e = (got - want).abs() / want.abs().max(scale);
-        assert!(
-            !e.is_nan(),
-            "{:?}: {}: NaN ({got} vs {want}) at {}",
-            self.precision,
-            self.name,
-            at()
-        );
-        if e > self.worst {
-            self.worst = e;
-            self.at = at();
-        }
-    }
-    fn finish(self) {
-        println!(
-            "{:?}: {} worst error {:.2e} at {}",
-            self.precision, self.name, self.worst, self.at
-        );
-        assert!(
-            self.worst <= self.tol,
-            "{:?}: WGSL {} does not match the reference: error {:e} > {:e} at {}",
-            self.precision,
-            self.name,
-            self.worst,
-            self.tol,
-            self.at
-        );
-    }
+/// The worst error of WGSL function `name` in `precision`, against its
+/// tolerance in that precision.
+fn worst(name: &str, tol: &Tol, precision: Precision) -> Worst {
+    Worst::new(format!("{precision:?}: WGSL {name}"), tol.of(precision))
 }
 
 /// Four instances of different geometry, gait and gains.
@@ -280,7 +237,7 @@ fn desired_joints_should_match_reference() {
             }
         }
         let got = run(&ctx, np + 2, 6, &body, &rows);
-        let mut w = Worst::new("desired_joints", &DESIRED_JOINTS_TOL, precision);
+        let mut w = worst("desired_joints", &DESIRED_JOINTS_TOL, precision);
         let zero = Desired {
             pos: Vector2::zeros(),
             vel: Vector2::zeros(),
@@ -299,7 +256,7 @@ fn desired_joints_should_match_reference() {
                 ];
                 let row = &got[6 * (n * ss.len() + m)..][..6];
                 for c in 0..6 {
-                    w.add(row[c], want[c], 1.0, || {
+                    w.add_scaled(row[c], want[c], 1.0, || {
                         format!("instance {n}, s = {s}, output {c}")
                     });
                 }
@@ -375,14 +332,14 @@ fn foot_kinematics_should_match_reference() {
             }
         }
         let got = run(&ctx, np + 12, 11, &body, &rows);
-        let mut w = Worst::new("foot_kinematics", &FOOT_KINEMATICS_TOL, precision);
+        let mut w = worst("foot_kinematics", &FOOT_KINEMATICS_TOL, precision);
         for (r, (n, (q, qd))) in cases.iter().enumerate() {
             let f = foot_values(&ps[*n], q, qd);
             let want = [
                 f[10], f[11], f[12], f[13], f[6], f[7], f[8], f[9], f[4], f[5], f[14],
             ];
             for c in 0..11 {
-                w.add(got[11 * r + c], want[c], 1.0, || {
+                w.add_scaled(got[11 * r + c], want[c], 1.0, || {
                     format!("instance {n}, row {r}, output {c}")
                 });
             }

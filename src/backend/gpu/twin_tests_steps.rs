@@ -68,7 +68,7 @@ fn ground_force_should_match_reference() {
             }
         }
         let got = run(&ctx, np + 21, 5, &body, &rows);
-        let mut w = Worst::new("ground_force", &GROUND_FORCE_TOL, precision);
+        let mut w = worst("ground_force", &GROUND_FORCE_TOL, precision);
         for (r, (n, (q, qd), tq)) in cases.iter().enumerate() {
             let p = &ps[*n];
             let steps = rows[(np + 21) * r + np + 18] - rows[(np + 21) * r + np + 19];
@@ -85,8 +85,8 @@ fn ground_force_should_match_reference() {
             let want = crate::model::forces::ground_force(p, &mut c, pf, fk.vel);
             let row = &got[5 * r..][..5];
             let at = || format!("instance {n}, row {r}");
-            w.add(row[0], want.x, 1e3, at);
-            w.add(row[1], want.y, 1e3, at);
+            w.add_scaled(row[0], want.x, 1e3, at);
+            w.add_scaled(row[1], want.y, 1e3, at);
             assert_eq!(
                 row[2] != 0.0,
                 c.in_contact,
@@ -156,7 +156,7 @@ fn cascade_should_match_reference() {
             }
         }
         let got = run(&ctx, np + 27, 4, &body, &rows);
-        let mut w = Worst::new("cascade", &CASCADE_TOL, precision);
+        let mut w = worst("cascade", &CASCADE_TOL, precision);
         for (r, (n, d, th, f, g)) in cases.iter().enumerate() {
             let jf = Matrix2x4::new(1.0, 0.0, f[6], f[7], 0.0, 1.0, f[8], f[9]);
             let want = crate::model::control::cascade(
@@ -176,7 +176,7 @@ fn cascade_should_match_reference() {
                 want.applied.y,
             ];
             for c in 0..4 {
-                w.add(got[4 * r + c], want[c], 100.0, || {
+                w.add_scaled(got[4 * r + c], want[c], 100.0, || {
                     format!("instance {n}, row {r}, output {c}")
                 });
             }
@@ -249,7 +249,7 @@ fn accumulate_should_match_reference() {
             }
         }
         let got = run(&ctx, np + 31, 8, &body, &rows);
-        let mut w = Worst::new("accumulate", &ACCUMULATE_TOL, precision);
+        let mut w = worst("accumulate", &ACCUMULATE_TOL, precision);
         for (r, (n, tq, rest, d, f)) in cases.iter().enumerate() {
             let hb = as_real(precision, ps[*n].body_height);
             let sample = LegSample {
@@ -265,12 +265,12 @@ fn accumulate_should_match_reference() {
             let want = [s.energy, s.torque_sq, s.hip_force_sq, s.tau_peak];
             let row = &got[8 * r..][..8];
             for c in 0..4 {
-                w.add(row[c], want[c], 1.0, || {
+                w.add_scaled(row[c], want[c], 1.0, || {
                     format!("instance {n}, row {r}, output {c}")
                 });
             }
             for c in 0..4 {
-                w.add(row[4 + c], s.err_sq[0][c], 1e-6, || {
+                w.add_scaled(row[4 + c], s.err_sq[0][c], 1e-6, || {
                     format!("instance {n}, row {r}, error {c}")
                 });
             }
@@ -328,7 +328,7 @@ fn accelerations_should_match_reference() {
             }
         }
         let got = run(&ctx, np + 25, 4, &body, &rows);
-        let mut w = Worst::new("accelerations", &ACCELERATIONS_TOL, precision);
+        let mut w = worst("accelerations", &ACCELERATIONS_TOL, precision);
         for (r, (n, q, qd, rest, tq)) in cases.iter().enumerate() {
             let qd = Vector4::new(qd[0], qd[1], rest[0], rest[1]);
             let want = crate::model::dynamics::accelerations(
@@ -341,7 +341,7 @@ fn accelerations_should_match_reference() {
             );
             let scale = want.amax().max(1.0);
             for c in 0..4 {
-                w.add(got[4 * r + c], want[c], scale, || {
+                w.add_scaled(got[4 * r + c], want[c], scale, || {
                     format!("instance {n}, row {r}, component {c}")
                 });
             }
@@ -392,7 +392,7 @@ fn integrate_should_match_reference() {
             }
         }
         let got = run(&ctx, np + 20, 17, &body, &rows);
-        let mut w = Worst::new("integrate", &INTEGRATE_TOL, precision);
+        let mut w = worst("integrate", &INTEGRATE_TOL, precision);
         let dtr = as_real(precision, dt);
         for (r, (n, q, qd, qdd)) in cases.iter().enumerate() {
             let (mut q, mut qd) = (*q, *qd);
@@ -403,8 +403,8 @@ fn integrate_should_match_reference() {
             assert_eq!(row[16], 1.0, "integrate: not sane, instance {n}, row {r}");
             for c in 0..4 {
                 let at = || format!("instance {n}, row {r}, coordinate {c}");
-                w.add(row[c] + row[4 + c], q[c], 1.0, at);
-                w.add(row[8 + c] + row[12 + c], qd[c], 1.0, at);
+                w.add_scaled(row[c] + row[4 + c], q[c], 1.0, at);
+                w.add_scaled(row[8 + c] + row[12 + c], qd[c], 1.0, at);
             }
         }
         w.finish();
