@@ -46,7 +46,7 @@ pub fn parity_sim() -> SimSettings {
 }
 
 /// dt = 1e-5 over one cycle (half warm-up, half evaluation).
-pub fn fine_sim() -> SimSettings {
+pub(crate) fn fine_sim() -> SimSettings {
     SimSettings {
         dt: 1e-5,
         warmup_cycles: 0.5,
@@ -55,9 +55,9 @@ pub fn fine_sim() -> SimSettings {
 }
 
 /// The seed of the parity set at dt = 1e-4.
-pub const PARITY_SEED: u64 = 20261213;
+pub(crate) const PARITY_SEED: u64 = 20261213;
 /// The seed of the few instances at dt = 1e-5.
-pub const FINE_SEED: u64 = 7;
+pub(crate) const FINE_SEED: u64 = 7;
 
 /// `n` instances of the parity set at dt = 1e-4 (unscreened; the conformance
 /// suite screens them for conditioning, see tests/common).

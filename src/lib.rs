@@ -17,6 +17,8 @@
 //!   progress;
 //! - [`run`]: a sweep end to end (job → backend → store → report).
 
+#![warn(missing_docs)]
+
 pub mod backend;
 pub mod catalogue;
 pub mod error;
@@ -27,8 +29,25 @@ pub mod run;
 pub mod store;
 pub mod sweep;
 
-pub use backend::batch::{Backend, Batch, InstanceResult, Status};
-pub use error::{ConfigError, Error, IntegrityError, SimError};
+// The API: what a front end (the command line, the Python bindings) needs to
+// describe a run, start it and read its outcome. The Python crate uses only
+// these names; the layers above stay public for the command line, the
+// benches and the integration tests, with what no one outside uses kept
+// `pub(crate)`.
+pub use backend::batch::{Backend, BackendKind, Batch, InstanceResult, Status};
+pub use backend::gpu::list_adapters;
+pub use backend::options::{BackendOptions, Precision};
+pub use backend::reference::{simulate_observed, ReferenceBackend};
+pub use backend::select::{select, select_observed, BackendChoice};
+pub use error::{one_line, ConfigError, Error, IntegrityError, SimError};
 pub use model::config::Config;
 pub use model::indices::{Indices, INDEX_NAMES};
-pub use model::params::{Params, Profile, SimSettings, StepSettings};
+pub use model::keys::{key_kind, unknown_key_message, KeyKind, KEYS};
+pub use model::params::{Params, Profile, SimSettings, StepSettings, Value};
+pub use observe::{RunObserver, Silent, Warning, WarningKind};
+pub use report::trace::{header as trace_header, row as trace_row};
+pub use run::{run_in_memory, run_job, run_job_with, RunOptions, Summary};
+pub use sweep::job::{Job, JobOptions};
+pub use sweep::points_csv::PointsCsv;
+pub use sweep::refine::{describe_one, refine_one, Evidence, RefineSettings, Refined};
+pub use sweep::step_check::DEFAULT_SAMPLES;

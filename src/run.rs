@@ -32,7 +32,8 @@ use crate::sweep::refine::{LevelRun, RefineSettings, Refined};
 pub use crate::report::outputs::plot_failed;
 use crate::report::outputs::{write_outputs, Outputs};
 use crate::report::sweep_plots::step_label;
-pub use crate::store::sizing::{chunk_for, default_chunk, memory_use, CHUNK_INSTANCE_STEPS};
+pub(crate) use crate::store::sizing::chunk_for;
+pub use crate::store::sizing::memory_use;
 use crate::sweep::job::Job;
 
 /// A summary of a finished run.

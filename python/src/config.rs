@@ -5,8 +5,8 @@ use std::path::Path;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-use hexsweep::model::keys::{KeyKind, KEYS};
-use hexsweep::model::params::Value;
+use hexsweep::Value;
+use hexsweep::{KeyKind, KEYS};
 
 use crate::errors::{config_err, ConfigError};
 
@@ -111,7 +111,7 @@ impl NativeConfig {
             Some(v) => value_to_py(py, &v),
             None => Err(ConfigError::new_err(format!(
                 "{key}: {}",
-                hexsweep::model::keys::unknown_key_message(key)
+                hexsweep::unknown_key_message(key)
             ))),
         }
     }

@@ -4,10 +4,10 @@ use numpy::{PyArray1, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use hexsweep::model::keys::{key_kind, unknown_key_message, KeyKind};
-use hexsweep::model::params::{Profile, Value};
-use hexsweep::run::Summary;
-use hexsweep::sweep::points_csv::PointsCsv;
+use hexsweep::PointsCsv;
+use hexsweep::Summary;
+use hexsweep::{key_kind, unknown_key_message, KeyKind};
+use hexsweep::{Profile, Value};
 use hexsweep::{Status, INDEX_NAMES};
 
 use crate::errors::config_err;
@@ -127,17 +127,14 @@ pub(crate) struct Outcome<'a> {
 
 /// The refinement's columns of results.csv (`dt`, `accuracy`, `err_est`,
 /// `err_index`, `nonconv`), for a refined run.
-fn evidence_columns(
-    d: &Bound<'_, PyDict>,
-    rows: &[hexsweep::sweep::refine::Refined],
-) -> PyResult<()> {
+fn evidence_columns(d: &Bound<'_, PyDict>, rows: &[hexsweep::Refined]) -> PyResult<()> {
     let py = d.py();
     let ev: Vec<_> = rows.iter().map(|r| r.evidence).collect();
     d.set_item(
         "dt",
         PyArray1::from_vec(py, rows.iter().map(|r| r.dt).collect()),
     )?;
-    let text = |f: &dyn Fn(&hexsweep::sweep::refine::Evidence) -> String| -> Vec<String> {
+    let text = |f: &dyn Fn(&hexsweep::Evidence) -> String| -> Vec<String> {
         ev.iter()
             .map(|e| e.as_ref().map(f).unwrap_or_default())
             .collect()

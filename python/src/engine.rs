@@ -9,10 +9,10 @@ use std::time::Duration;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 
-use hexsweep::backend::options::{BackendOptions, Precision};
-use hexsweep::backend::select::BackendChoice;
-use hexsweep::observe::{RunObserver, Warning};
 use hexsweep::Backend;
+use hexsweep::BackendChoice;
+use hexsweep::{BackendOptions, Precision};
+use hexsweep::{RunObserver, Warning};
 
 use crate::errors::sim_err;
 
@@ -60,7 +60,7 @@ impl Engine {
             probed();
         }
         let backend = py
-            .detach(|| hexsweep::backend::select::select(choice, &opts))
+            .detach(|| hexsweep::select(choice, &opts))
             .map_err(sim_err)?;
         Ok(Engine { backend, stop })
     }
@@ -73,7 +73,7 @@ impl Engine {
     /// `reference`, `cpu` or `gpu`.
     #[getter]
     fn kind(&self) -> &'static str {
-        use hexsweep::backend::batch::BackendKind;
+        use hexsweep::BackendKind;
         match self.backend.kind() {
             BackendKind::Reference => "reference",
             BackendKind::Cpu => "cpu",

@@ -23,7 +23,7 @@ create_exception!(
 
 pub(crate) fn config_err(e: hexsweep::ConfigError) -> PyErr {
     // one line, as the CLI prints it after `error: `
-    ConfigError::new_err(hexsweep::error::one_line(&e.to_string()))
+    ConfigError::new_err(hexsweep::one_line(&e.to_string()))
 }
 
 pub(crate) fn sim_err(e: hexsweep::SimError) -> PyErr {

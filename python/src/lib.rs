@@ -27,7 +27,7 @@ mod sweep;
 #[pyfunction]
 fn adapters_json(py: Python<'_>) -> PyResult<String> {
     engine::probed();
-    let a = py.detach(hexsweep::backend::gpu::list_adapters);
+    let a = py.detach(hexsweep::list_adapters);
     serde_json::to_string(&a).map_err(|e| PyRuntimeError::new_err(e.to_string()))
 }
 

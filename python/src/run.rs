@@ -3,8 +3,8 @@
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use hexsweep::run::{run_in_memory, RunOptions};
-use hexsweep::sweep::job::{Job, JobOptions};
+use hexsweep::{run_in_memory, RunOptions};
+use hexsweep::{Job, JobOptions};
 
 use crate::config::NativeConfig;
 use crate::convert::{points_table, result_dict, Outcome};
@@ -71,7 +71,7 @@ fn rows(e: hexsweep::ConfigError) -> hexsweep::ConfigError {
 /// (about 4e6 instance-steps per core on the cpu backend, 2e5 on the
 /// reference).
 fn answering_chunk(job: &Job, backend: &dyn hexsweep::Backend) -> Option<usize> {
-    use hexsweep::backend::batch::BackendKind;
+    use hexsweep::BackendKind;
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get()) as u64;
     let budget = match backend.kind() {
         BackendKind::Gpu => return None,

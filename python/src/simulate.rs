@@ -25,24 +25,23 @@ pub(crate) fn simulate<'py>(
     let start = Instant::now();
     let mut ladder = None;
     if cfg.step.auto_dt {
-        use hexsweep::sweep::refine;
-        let b = hexsweep::backend::reference::ReferenceBackend;
-        let s = refine::RefineSettings::new(&cfg.step, false);
+        let b = hexsweep::ReferenceBackend;
+        let s = hexsweep::RefineSettings::new(&cfg.step, false);
         let r = py
-            .detach(|| refine::refine_one(&b, &cfg.params, &cfg.sim, &s))
+            .detach(|| hexsweep::refine_one(&b, &cfg.params, &cfg.sim, &s))
             .map_err(sim_err)?;
         cfg.sim.dt = r.dt;
-        ladder = Some(refine::describe_one(&r, &s));
+        ladder = Some(hexsweep::describe_one(&r, &s));
     }
     let every = trace_every.map(|e| e.max(1));
     let stop = AtomicBool::new(false);
     let (r, rows) = py.detach(|| {
         let mut rows: Vec<f64> = Vec::new();
-        let r = hexsweep::backend::reference::simulate_observed(&cfg.params, &cfg.sim, |rec| {
+        let r = hexsweep::simulate_observed(&cfg.params, &cfg.sim, |rec| {
             if let Some(e) = every {
                 if rec.k % e == 0 {
                     rows.extend(
-                        hexsweep::report::trace::row(rec)
+                        hexsweep::trace_row(rec)
                             .iter()
                             .map(|s| s.parse::<f64>().unwrap_or(f64::NAN)),
                     );
@@ -74,7 +73,7 @@ pub(crate) fn simulate<'py>(
     d.set_item("wall_s", start.elapsed().as_secs_f64())?;
     d.set_item("step_ladder", ladder)?;
     if every.is_some() {
-        let header = hexsweep::report::trace::header();
+        let header = hexsweep::trace_header();
         let w = header.len();
         let m = rows.len() / w;
         let arr = PyArray1::from_vec(py, rows).reshape([m, w])?;

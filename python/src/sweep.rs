@@ -6,9 +6,9 @@ use std::path::Path;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use hexsweep::run::{self, RunOptions};
-use hexsweep::sweep::job::{Job, JobOptions};
-use hexsweep::sweep::step_check;
+use hexsweep::DEFAULT_SAMPLES;
+use hexsweep::{run_job_with, RunOptions};
+use hexsweep::{Job, JobOptions};
 
 use crate::config::NativeConfig;
 use crate::convert::{point_columns, result_dict, Outcome};
@@ -40,7 +40,7 @@ pub(crate) fn sweep<'py>(
     };
     let job = Job::new(config.cfg.clone(), &file, &opts).map_err(config_err)?;
     let samples = match step_check {
-        true => step_check::DEFAULT_SAMPLES,
+        true => DEFAULT_SAMPLES,
         false => 0,
     };
     let d = match &out {
@@ -91,7 +91,7 @@ fn into_folder<'py>(
             observer: Some(obs),
             ..RunOptions::default()
         };
-        run::run_job_with(job, b, folder.dir, &opts)
+        run_job_with(job, b, folder.dir, &opts)
     })?;
     let s = summary.map_err(run_err)?;
     let out = Outcome {

@@ -177,7 +177,7 @@ pub trait Backend: Send + Sync {
 /// The engine a backend's description names, without what does not change
 /// the results (its thread count): `cpu (2 threads, f64x4, avx2)` is
 /// `cpu (f64x4, avx2)`.
-pub fn engine_identity(describe: &str) -> String {
+pub(crate) fn engine_identity(describe: &str) -> String {
     let Some((head, rest)) = describe.split_once(" (") else {
         return describe.to_string();
     };

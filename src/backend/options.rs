@@ -2,13 +2,25 @@
 //! the engines and by `select`.
 
 /// Arithmetic of the GPU engine.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Precision {
     #[default]
     F32,
     /// Needs the adapter's SHADER_F64 feature.
     F64,
+}
+
+impl Precision {
+    /// Every precision with its name and a one-line description.
+    pub const ALL: [(Precision, &'static str, &'static str); 2] = [
+        (Precision::F32, "f32", ""),
+        (
+            Precision::F64,
+            "f64",
+            "Needs the adapter's SHADER_F64 feature",
+        ),
+    ];
 }
 
 impl std::str::FromStr for Precision {

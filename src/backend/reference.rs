@@ -20,18 +20,18 @@ use crate::model::N_LEGS;
 /// Everything computed for one leg in one step, before the update.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LegRecord {
-    pub hip_d: Desired,
-    pub foot_d: Desired,
-    pub theta_d: Vector2<f64>,
-    pub theta_d_dot: Vector2<f64>,
+    pub(crate) hip_d: Desired,
+    pub(crate) foot_d: Desired,
+    pub(crate) theta_d: Vector2<f64>,
+    pub(crate) theta_d_dot: Vector2<f64>,
     pub hip: Vector2<f64>,
     pub foot: Vector2<f64>,
-    pub foot_vel: Vector2<f64>,
-    pub theta: Vector2<f64>,
-    pub theta_dot: Vector2<f64>,
+    pub(crate) foot_vel: Vector2<f64>,
+    pub(crate) theta: Vector2<f64>,
+    pub(crate) theta_dot: Vector2<f64>,
     pub torques: Torques,
     pub f_ground: Vector2<f64>,
-    pub f_body: Vector2<f64>,
+    pub(crate) f_body: Vector2<f64>,
     pub in_contact: bool,
 }
 
@@ -53,7 +53,7 @@ pub struct ReferenceSim {
     /// The index of the next step.
     pub k: u64,
     /// Evaluate the desired trajectories at t = 0 at every step (standing).
-    pub frozen_trajectory: bool,
+    pub(crate) frozen_trajectory: bool,
 }
 
 impl ReferenceSim {

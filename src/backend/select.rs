@@ -7,7 +7,7 @@ use crate::error::SimError;
 use crate::observe::{RunObserver, Silent};
 
 /// The backend a command asks for.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum BackendChoice {
     /// A hardware GPU when one exists, else the CPU backend.
@@ -18,6 +18,38 @@ pub enum BackendChoice {
     Cpu,
     /// The f64 reference (slow, exact).
     Reference,
+}
+
+impl BackendChoice {
+    /// Every choice with its name and a one-line description (what
+    /// `--help` lists).
+    pub const ALL: [(BackendChoice, &'static str, &'static str); 4] = [
+        (
+            BackendChoice::Auto,
+            "auto",
+            "A hardware GPU when one exists, else the CPU backend",
+        ),
+        (
+            BackendChoice::Gpu,
+            "gpu",
+            "The wgpu/WGSL engine (any adapter, software ones included)",
+        ),
+        (
+            BackendChoice::Cpu,
+            "cpu",
+            "The batched CPU backend (all cores)",
+        ),
+        (
+            BackendChoice::Reference,
+            "reference",
+            "The f64 reference (slow, exact)",
+        ),
+    ];
+
+    /// The choice's name, as parsed by `FromStr`.
+    pub fn name(self) -> &'static str {
+        Self::ALL.iter().find(|c| c.0 == self).map_or("", |c| c.1)
+    }
 }
 
 impl std::str::FromStr for BackendChoice {

@@ -7,7 +7,7 @@ use hexsweep::backend::select::BackendChoice;
 use hexsweep::model::config::Config;
 use hexsweep::report::figures;
 
-use super::shared::EngineArgs;
+use super::shared::{backend_parser, EngineArgs};
 
 #[derive(clap::Args, Debug)]
 pub struct FiguresArgs {
@@ -21,7 +21,7 @@ pub struct FiguresArgs {
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
     /// Backend of the Kf_low sweep of Figs. 7-10.
-    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+    #[arg(long, value_parser = backend_parser(), default_value = "auto")]
     pub backend: BackendChoice,
     /// Points of the Kf_low sweep (0 to 0.9 inclusive) of Figs. 7-10 (181:
     /// those of configs/fig7-10.toml).

@@ -58,7 +58,7 @@ pub enum Command {
     /// Measure throughput (instance-steps per second) on the paper's robot.
     Bench {
         /// Backends to measure (repeatable; default: cpu, and gpu when an adapter exists).
-        #[arg(long = "backend", value_enum)]
+        #[arg(long = "backend", value_parser = shared::backend_parser())]
         backends: Vec<BackendChoice>,
         /// Instance counts (repeatable; default 1, 64, 1024, 16384, 131072).
         #[arg(long = "instances", value_parser = clap::value_parser!(u64).range(1..))]

@@ -1,8 +1,34 @@
 //! What the commands share: the engine's flags, the process's stop flag and
 //! the result type.
 
+use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
 use hexsweep::backend::options::{BackendOptions, Precision};
+use hexsweep::backend::select::BackendChoice;
 use hexsweep::error::ConfigError;
+
+/// clap's parser of a `--backend` value: the library's choices, each with
+/// its line of help (the library itself knows nothing of clap).
+pub fn backend_parser() -> impl TypedValueParser<Value = BackendChoice> {
+    choice_parser(&BackendChoice::ALL)
+}
+
+/// clap's parser of a `--precision` value.
+pub fn precision_parser() -> impl TypedValueParser<Value = Precision> {
+    choice_parser(&Precision::ALL)
+}
+
+fn choice_parser<T: Copy + Send + Sync + 'static>(
+    all: &'static [(T, &'static str, &'static str)],
+) -> impl TypedValueParser<Value = T> {
+    let values = all.iter().map(|&(_, name, help)| match help {
+        "" => PossibleValue::new(name),
+        _ => PossibleValue::new(name).help(help),
+    });
+    PossibleValuesParser::new(values).map(move |s| {
+        let found = all.iter().find(|c| c.1 == s);
+        found.expect("clap accepts only the possible values").0
+    })
+}
 
 /// Options of the batched backends, shared by every command that simulates.
 #[derive(clap::Args, Debug, Clone)]
@@ -12,7 +38,7 @@ pub struct EngineArgs {
     #[arg(short = 'j', long, default_value_t = 0)]
     pub threads: usize,
     /// GPU arithmetic (f64 needs the adapter's SHADER_F64).
-    #[arg(long, value_enum, default_value_t = Precision::F32)]
+    #[arg(long, value_parser = precision_parser(), default_value = "f32")]
     pub precision: Precision,
     /// GPU adapter index, as listed by `hexsweep info`.
     #[arg(long)]

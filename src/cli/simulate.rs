@@ -12,7 +12,7 @@ use hexsweep::model::config::Config;
 use hexsweep::model::indices::INDEX_NAMES;
 use hexsweep::report::trace::TraceWriter;
 
-use super::shared::EngineArgs;
+use super::shared::{backend_parser, EngineArgs};
 
 #[derive(clap::Args, Debug)]
 pub struct SimulateArgs {
@@ -41,7 +41,7 @@ pub struct SimulateArgs {
     #[arg(long, value_name = "N", default_value_t = 100, value_parser = clap::value_parser!(u64).range(1..))]
     pub every: u64,
     /// Backend: reference (default for one robot), auto, gpu or cpu.
-    #[arg(long, value_enum, default_value_t = BackendChoice::Reference)]
+    #[arg(long, value_parser = backend_parser(), default_value = "reference")]
     pub backend: BackendChoice,
     #[command(flatten)]
     pub engine: EngineArgs,

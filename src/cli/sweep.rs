@@ -15,7 +15,7 @@ use hexsweep::Error;
 
 use super::progress::Printer;
 
-use super::shared::EngineArgs;
+use super::shared::{backend_parser, EngineArgs};
 
 #[derive(clap::Args, Debug)]
 pub struct SweepArgs {
@@ -26,7 +26,7 @@ pub struct SweepArgs {
     #[arg(short = 'o', long, value_name = "DIR")]
     pub out: PathBuf,
     /// Backend: auto (GPU if any, else CPU), gpu, cpu or reference.
-    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+    #[arg(long, value_parser = backend_parser(), default_value = "auto")]
     pub backend: BackendChoice,
     /// Override a config key, e.g. --set sim.dt=1e-4 (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]

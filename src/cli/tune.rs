@@ -14,7 +14,7 @@ use hexsweep::model::params::Value;
 use hexsweep::run::{self};
 use hexsweep::sweep::job::{Job, JobOptions};
 
-use super::shared::EngineArgs;
+use super::shared::{backend_parser, EngineArgs};
 use super::sweep::print_summary;
 
 #[derive(clap::Args, Debug)]
@@ -22,7 +22,7 @@ pub struct TuneArgs {
     /// TOML config whose [sweep] grid spans the gains to try.
     pub config: PathBuf,
     /// Backend: auto, gpu, cpu or reference.
-    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+    #[arg(long, value_parser = backend_parser(), default_value = "auto")]
     pub backend: BackendChoice,
     /// Override a config key (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]

@@ -90,7 +90,7 @@ impl Config {
 
     /// `sim.dt = "auto"`: each instance is refined (`sweep::refine`). Meanwhile
     /// `sim.dt` holds `sim.dt_max`, so that the validation sees a real step.
-    pub fn set_dt_auto(&mut self) {
+    pub(crate) fn set_dt_auto(&mut self) {
         self.step.auto_dt = true;
         self.resolve_auto_dt();
     }
@@ -207,7 +207,7 @@ pub fn value_json(v: &Value) -> serde_json::Value {
 
 /// Every key of the config with its (base) value, in the order of docs/MODEL.md
 /// §12.
-pub fn resolved_config_json(cfg: &Config) -> serde_json::Value {
+pub(crate) fn resolved_config_json(cfg: &Config) -> serde_json::Value {
     let mut m = serde_json::Map::new();
     for k in crate::model::keys::KEYS.iter().map(|key| key.name) {
         if k == "sim.dt" && cfg.step.auto_dt {
@@ -220,7 +220,7 @@ pub fn resolved_config_json(cfg: &Config) -> serde_json::Value {
 }
 
 /// Splits `KEY=VALUE`.
-pub fn parse_assignment(assignment: &str) -> Result<(String, String), ConfigError> {
+pub(crate) fn parse_assignment(assignment: &str) -> Result<(String, String), ConfigError> {
     match assignment.split_once('=') {
         Some((k, v)) if !k.trim().is_empty() => Ok((k.trim().to_string(), v.trim().to_string())),
         _ => Err(ConfigError::Key {
@@ -233,7 +233,7 @@ pub fn parse_assignment(assignment: &str) -> Result<(String, String), ConfigErro
 }
 
 /// Parses a command-line (or CSV) value for `key`.
-pub fn parse_cli_value(key: &str, raw: &str) -> Result<Value, String> {
+pub(crate) fn parse_cli_value(key: &str, raw: &str) -> Result<Value, String> {
     match key_kind(key) {
         None => Err(unknown_key_message(key)),
         Some(KeyKind::Profile) => Profile::parse(raw.trim_matches('"'))

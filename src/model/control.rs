@@ -15,7 +15,7 @@ pub struct Torques {
 }
 
 /// The scheduled force-loop gain: Kf_low if y_F ≤ y_F0, else Kf_high.
-pub fn force_gain(p: &Params, foot_height: f64) -> f64 {
+pub(crate) fn force_gain(p: &Params, foot_height: f64) -> f64 {
     if foot_height <= p.foot_threshold {
         p.kf_low
     } else {

@@ -19,9 +19,9 @@ pub struct LegInertia {
     pub m1: f64,
     pub m2: f64,
     /// m_h + M1 + M2
-    pub m_total: f64,
-    pub i1: f64,
-    pub i2: f64,
+    pub(crate) m_total: f64,
+    pub(crate) i1: f64,
+    pub(crate) i2: f64,
 }
 
 impl LegInertia {
@@ -78,7 +78,7 @@ pub fn coriolis(l: &LegInertia, q: &Vector4<f64>, qd: &Vector4<f64>) -> Vector4<
 }
 
 /// The gravity vector g(q).
-pub fn gravity(l: &LegInertia, q: &Vector4<f64>) -> Vector4<f64> {
+pub(crate) fn gravity(l: &LegInertia, q: &Vector4<f64>) -> Vector4<f64> {
     let (a, b, m1, m2) = (l.a, l.b, l.m1, l.m2);
     let s1 = q[2].sin();
     let s12 = (q[2] + q[3]).sin();
@@ -93,7 +93,7 @@ pub fn gravity(l: &LegInertia, q: &Vector4<f64>) -> Vector4<f64> {
 /// The leg step "accelerations": q̈ = H(q)⁻¹·(τ + J_Hᵀ·F_RH + J_Fᵀ·F_RF −
 /// c(q, q̇) − g(q)) (docs/MODEL.md §8, item 5), H solved by Cholesky (NaN
 /// when H is not positive definite). `tau` is τ_m of the two joints.
-pub fn accelerations(
+pub(crate) fn accelerations(
     l: &LegInertia,
     q: &Vector4<f64>,
     qd: &Vector4<f64>,
@@ -113,7 +113,7 @@ pub fn accelerations(
 
 /// The leg step "integrate": semi-implicit Euler, q̇ += Δt·q̈, then
 /// q += Δt·q̇ with the new q̇ (docs/MODEL.md §8, item 5).
-pub fn integrate(q: &mut Vector4<f64>, qd: &mut Vector4<f64>, qdd: &Vector4<f64>, dt: f64) {
+pub(crate) fn integrate(q: &mut Vector4<f64>, qd: &mut Vector4<f64>, qdd: &Vector4<f64>, dt: f64) {
     *qd += qdd * dt;
     *q += *qd * dt;
 }

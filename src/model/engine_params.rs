@@ -166,38 +166,38 @@ macro_rules! engine_params {
 pub(crate) use engine_params;
 
 /// M = m_h + M1 + M2.
-pub fn m_total(p: &Params) -> f64 {
+pub(crate) fn m_total(p: &Params) -> f64 {
     LegInertia::new(p).m_total
 }
 
 /// M1·a/2 + M2·a: H_x1 = ka·c1 + kb·c12.
-pub fn ka(p: &Params) -> f64 {
+pub(crate) fn ka(p: &Params) -> f64 {
     p.m1 * p.l1 / 2.0 + p.m2 * p.l1
 }
 
 /// M2·b/2.
-pub fn kb(p: &Params) -> f64 {
+pub(crate) fn kb(p: &Params) -> f64 {
     p.m2 * p.l2 / 2.0
 }
 
 /// M2·a·b: H11 = h11c + kab·c2, H12 = h12c + kab/2·c2, H22 = h12c.
-pub fn kab(p: &Params) -> f64 {
+pub(crate) fn kab(p: &Params) -> f64 {
     p.m2 * p.l1 * p.l2
 }
 
 /// The constant part of H11.
-pub fn h11c(p: &Params) -> f64 {
+pub(crate) fn h11c(p: &Params) -> f64 {
     let i = LegInertia::new(p);
     i.i1 + p.m1 * p.l1 * p.l1 / 4.0 + i.i2 + p.m2 * (p.l1 * p.l1 + p.l2 * p.l2 / 4.0)
 }
 
 /// H22, the constant part of H12.
-pub fn h12c(p: &Params) -> f64 {
+pub(crate) fn h12c(p: &Params) -> f64 {
     LegInertia::new(p).i2 + p.m2 * p.l2 * p.l2 / 4.0
 }
 
 /// The swing profile as a number: 0 cycloid, 1 sinusoid.
-pub fn profile_code(p: &Params) -> f64 {
+pub(crate) fn profile_code(p: &Params) -> f64 {
     match p.profile {
         super::params::Profile::Cycloid => 0.0,
         super::params::Profile::Sinusoid => 1.0,
@@ -205,19 +205,19 @@ pub fn profile_code(p: &Params) -> f64 {
 }
 
 /// Evaluates a scalar of the list (gives its closure its types).
-pub fn scalar(f: impl Fn(&Params, f64) -> f64, p: &Params, dt: f64) -> f64 {
+pub(crate) fn scalar(f: impl Fn(&Params, f64) -> f64, p: &Params, dt: f64) -> f64 {
     f(p, dt)
 }
 
 /// Evaluates a per-leg field of the list for leg i.
-pub fn per_leg(f: impl Fn(&Params, usize) -> f64, p: &Params, i: usize) -> f64 {
+pub(crate) fn per_leg(f: impl Fn(&Params, usize) -> f64, p: &Params, i: usize) -> f64 {
     f(p, i)
 }
 
 /// Splits r > 0 into r0 + r1 + r2 with r0 and r1 of 12 significant bits
 /// (so that k·r0 and k·r1 are exact for 12-bit k), r2 the rest: the GPU's
 /// exact cycle phase (`cycle_fraction` in shaders/hexapod.wgsl).
-pub fn split_ratio(r: f64) -> [f64; 3] {
+pub(crate) fn split_ratio(r: f64) -> [f64; 3] {
     fn top12(x: f64) -> f64 {
         if x == 0.0 {
             return 0.0;

@@ -7,12 +7,12 @@ use super::N_LEGS;
 use crate::model::params::Params;
 
 /// The seven spring–dashpots of the body: along each side and across.
-pub const BODY_EDGES: [(usize, usize); 7] =
+pub(crate) const BODY_EDGES: [(usize, usize); 7] =
     [(0, 1), (1, 2), (3, 4), (4, 5), (0, 3), (1, 4), (2, 5)];
 
 /// F_RH for every hip. For edge (i, j): e = p_Hi − p_Hj − [X_i − X_j, 0],
 /// f = [−K_bx·e_x − B_bx·ė_x, −K_by·e_y − B_by·ė_y] on i and −f on j.
-pub fn body_forces(
+pub(crate) fn body_forces(
     p: &Params,
     hip_pos: &[Vector2<f64>; N_LEGS],
     hip_vel: &[Vector2<f64>; N_LEGS],
@@ -55,7 +55,7 @@ pub struct Contact {
 /// Updates the contact of a foot at position `pf` (in contact when y_F < 0;
 /// a new contact sets the anchor) and returns the ground force F_RF:
 /// F_x = −K_gx·(x_F − x_A) − B_gx·ẋ_F, F_y = max(0, −K_gy·y_F − B_gy·ẏ_F).
-pub fn ground_force(
+pub(crate) fn ground_force(
     p: &Params,
     contact: &mut Contact,
     pf: Vector2<f64>,

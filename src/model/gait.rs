@@ -6,7 +6,7 @@ use super::{row, side};
 use crate::model::params::{Params, Profile};
 
 /// Nominal hip offset along the body: X_i = (1 − row(i))·S_P.
-pub fn hip_offset(p: &Params, i: usize) -> f64 {
+pub(crate) fn hip_offset(p: &Params, i: usize) -> f64 {
     (1.0 - row(i) as f64) * p.stroke_pitch
 }
 
@@ -27,13 +27,13 @@ pub fn phase(i: usize, beta: f64) -> f64 {
 
 /// A desired position and velocity.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Desired {
-    pub pos: Vector2<f64>,
-    pub vel: Vector2<f64>,
+pub(crate) struct Desired {
+    pub(crate) pos: Vector2<f64>,
+    pub(crate) vel: Vector2<f64>,
 }
 
 /// Desired hip: [X_i + V_F·t, H_B], velocity [V_F, 0].
-pub fn desired_hip(p: &Params, i: usize, t: f64) -> Desired {
+pub(crate) fn desired_hip(p: &Params, i: usize, t: f64) -> Desired {
     Desired {
         pos: Vector2::new(hip_offset(p, i) + p.velocity * t, p.body_height),
         vel: Vector2::new(p.velocity, 0.0),
@@ -43,7 +43,7 @@ pub fn desired_hip(p: &Params, i: usize, t: f64) -> Desired {
 /// The swing shape over the transfer, u ∈ [0, 1): (x fraction of L_S,
 /// its u-derivative, y, its u-derivative), before scaling by t_T.
 /// Returns (dx/L_S, d(dx/L_S)/du, y, dy/du).
-pub fn swing(p: &Params, u: f64) -> (f64, f64, f64, f64) {
+pub(crate) fn swing(p: &Params, u: f64) -> (f64, f64, f64, f64) {
     use std::f64::consts::PI;
     let two_pi_u = 2.0 * PI * u;
     let x = u - two_pi_u.sin() / (2.0 * PI);
@@ -62,7 +62,7 @@ pub fn swing(p: &Params, u: f64) -> (f64, f64, f64, f64) {
 }
 
 /// Desired foot position and velocity of leg i at time t.
-pub fn desired_foot(p: &Params, i: usize, t: f64) -> Desired {
+pub(crate) fn desired_foot(p: &Params, i: usize, t: f64) -> Desired {
     let period = p.cycle_time();
     let beta = p.duty_factor;
     let t_transfer = (1.0 - beta) * period;
@@ -94,7 +94,7 @@ pub fn desired_foot(p: &Params, i: usize, t: f64) -> Desired {
 /// position [x_Fd − x_Hd, y_Fd − y_Hd] and velocity. Since
 /// x_p − X_i − V_F·t = O − L_S·(s + β/2), this is what the single-precision
 /// engines use to stay accurate as the robot walks away from the origin.
-pub fn foot_relative(p: &Params, s: f64) -> Desired {
+pub(crate) fn foot_relative(p: &Params, s: f64) -> Desired {
     let beta = p.duty_factor;
     let t_transfer = (1.0 - beta) * p.cycle_time();
     let base = p.foot_offset - p.step_length * (s + beta / 2.0);
@@ -122,7 +122,7 @@ pub fn foot_relative(p: &Params, s: f64) -> Desired {
 /// The answer depends only on the leg and the foot path's shape, which a
 /// sweep over gains shares between all its instances: the last geometry's
 /// answer is remembered (per thread) so a large sweep samples it once.
-pub fn check_reach(p: &Params) -> Result<(), String> {
+pub(crate) fn check_reach(p: &Params) -> Result<(), String> {
     use std::cell::RefCell;
     type Geometry = ([u64; 7], Profile);
     thread_local! {

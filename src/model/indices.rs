@@ -16,7 +16,7 @@ pub struct Indices {
     #[serde(rename = "T_L")]
     pub t_l: f64,
     #[serde(rename = "F_L")]
-    pub f_l: f64,
+    pub(crate) f_l: f64,
     pub tau_p: f64,
     #[serde(rename = "eps_xH")]
     pub eps_xh: f64,
@@ -68,7 +68,7 @@ impl Indices {
 }
 
 /// The index (of `INDEX_NAMES`) called `name`, or a ConfigError.
-pub fn index_position(name: &str, what: &str) -> Result<usize, ConfigError> {
+pub(crate) fn index_position(name: &str, what: &str) -> Result<usize, ConfigError> {
     INDEX_NAMES.iter().position(|n| *n == name).ok_or_else(|| {
         ConfigError::key(
             what,
@@ -81,7 +81,7 @@ pub fn index_position(name: &str, what: &str) -> Result<usize, ConfigError> {
 
 /// Each index's symbol and unit (docs/MODEL.md §9), in the order of
 /// `INDEX_NAMES`.
-pub const INDEX_UNITS: [(&str, &str); 8] = [
+pub(crate) const INDEX_UNITS: [(&str, &str); 8] = [
     ("E_av", "J/m"),
     ("T_L", "N·m·s^½/m"),
     ("F_L", "N·s^½/m"),
@@ -92,16 +92,8 @@ pub const INDEX_UNITS: [(&str, &str); 8] = [
     ("ε_yF", "m"),
 ];
 
-/// The unit of an index, for axis labels ("" for an unknown name).
-pub fn index_unit(name: &str) -> &'static str {
-    INDEX_NAMES
-        .iter()
-        .position(|n| *n == name)
-        .map_or("", |i| INDEX_UNITS[i].1)
-}
-
 /// The symbol of an index, e.g. `ε_xH` (the name itself when unknown).
-pub fn index_symbol(name: &str) -> String {
+pub(crate) fn index_symbol(name: &str) -> String {
     INDEX_NAMES
         .iter()
         .position(|n| *n == name)
@@ -109,7 +101,7 @@ pub fn index_symbol(name: &str) -> String {
 }
 
 /// A label for an index: its symbol and unit, e.g. `ε_xH (m)`.
-pub fn index_label(name: &str) -> String {
+pub(crate) fn index_label(name: &str) -> String {
     match INDEX_NAMES.iter().position(|n| *n == name) {
         Some(i) => format!("{} ({})", INDEX_UNITS[i].0, INDEX_UNITS[i].1),
         None => name.to_string(),
@@ -121,12 +113,12 @@ pub fn index_label(name: &str) -> String {
 /// [x_H, y_H, x_F, y_F], at `ACC_ERR + 4·i + c`. The CPU kernel indexes its
 /// partial sums by them, the GPU layout sizes its `Acc` by `N_ACC`, and the
 /// WGSL receives them as constants (`gpu::kernel::source`).
-pub const ACC_ENERGY: usize = 0;
-pub const ACC_TORQUE: usize = 1;
-pub const ACC_HIP_FORCE: usize = 2;
-pub const ACC_ERR: usize = 3;
+pub(crate) const ACC_ENERGY: usize = 0;
+pub(crate) const ACC_TORQUE: usize = 1;
+pub(crate) const ACC_HIP_FORCE: usize = 2;
+pub(crate) const ACC_ERR: usize = 3;
 /// The number of accumulator slots.
-pub const N_ACC: usize = ACC_ERR + 4 * N_LEGS;
+pub(crate) const N_ACC: usize = ACC_ERR + 4 * N_LEGS;
 
 /// The running sums of docs/MODEL.md §9, before normalisation. Every
 /// backend reduces its accumulators to this, and `finish` turns it into the
@@ -136,13 +128,13 @@ pub struct IndexSums {
     /// Σ |τ_m·θ̇|·Δt
     pub energy: f64,
     /// Σ τ_m²·Δt
-    pub torque_sq: f64,
+    pub(crate) torque_sq: f64,
     /// Σ (F_RHx² + F_RHy²)·Δt
-    pub hip_force_sq: f64,
+    pub(crate) hip_force_sq: f64,
     /// max |τ_C|
-    pub tau_peak: f64,
+    pub(crate) tau_peak: f64,
     /// Σ_k of squared errors per leg: [x_H, y_H, x_F, y_F]
-    pub err_sq: [[f64; 4]; N_LEGS],
+    pub(crate) err_sq: [[f64; 4]; N_LEGS],
 }
 
 /// What one leg contributes to the index sums at one step (docs/MODEL.md §9).
@@ -153,9 +145,9 @@ pub struct LegSample {
     /// τ_C of the two joints
     pub demanded: [f64; 2],
     /// θ̇ of the two joints
-    pub theta_dot: [f64; 2],
+    pub(crate) theta_dot: [f64; 2],
     /// F_RH on the leg's hip
-    pub f_body: [f64; 2],
+    pub(crate) f_body: [f64; 2],
     /// desired − actual: [x_H, y_H, x_F, y_F]
     pub errors: [f64; 4],
 }

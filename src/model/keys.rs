@@ -78,7 +78,7 @@ impl Rule {
 
 /// Where a key's value is stored.
 #[derive(Clone, Copy)]
-pub enum Slot {
+pub(crate) enum Slot {
     Param(fn(&mut Params) -> &mut f64),
     Sim(fn(&mut SimSettings) -> &mut f64),
     Step(fn(&mut StepSettings) -> &mut f64),
@@ -97,9 +97,9 @@ pub struct Key {
     /// SI unit ("" for none).
     pub unit: &'static str,
     /// The paper's symbol, for plot labels ("" for none).
-    pub symbol: &'static str,
+    pub(crate) symbol: &'static str,
     pub help: &'static str,
-    pub slot: Slot,
+    pub(crate) slot: Slot,
 }
 
 impl std::fmt::Debug for Key {
@@ -198,7 +198,7 @@ impl Key {
     }
 
     /// The default as the docs write it (`"cycloid"` for the profile).
-    pub fn default_text(&self) -> String {
+    pub(crate) fn default_text(&self) -> String {
         match self.kind {
             KeyKind::Profile => "\"cycloid\"".into(),
             _ => format!("{}", self.default),
@@ -308,7 +308,7 @@ pub fn key_kind(key_name: &str) -> Option<KeyKind> {
 }
 
 /// The closest known key to an unknown one, for "did you mean" hints.
-pub fn suggest_key(name: &str) -> Option<&'static str> {
+pub(crate) fn suggest_key(name: &str) -> Option<&'static str> {
     KEYS.iter()
         .map(|k| (k.name, strsim::jaro_winkler(name, k.name)))
         .filter(|(_, s)| *s > 0.8)
@@ -325,13 +325,13 @@ pub fn unknown_key_message(name: &str) -> String {
 }
 
 /// A plot label for a key (the key itself when it is unknown).
-pub fn key_label(name: &str) -> String {
+pub(crate) fn key_label(name: &str) -> String {
     key(name).map_or_else(|| name.to_string(), Key::label)
 }
 
 impl Params {
     /// A mutable reference to the number behind a per-instance numeric key.
-    pub fn number_mut(&mut self, name: &str) -> Option<&mut f64> {
+    pub(crate) fn number_mut(&mut self, name: &str) -> Option<&mut f64> {
         match key(name)?.slot {
             Slot::Param(f) => Some(f(self)),
             _ => None,

@@ -5,7 +5,7 @@
 pub mod config;
 pub mod control;
 pub mod dynamics;
-pub mod engine_params;
+pub(crate) mod engine_params;
 pub mod forces;
 pub mod gait;
 pub mod indices;
@@ -19,7 +19,7 @@ pub mod validate;
 /// Number of legs.
 pub const N_LEGS: usize = 6;
 /// Gravity, m/s² (docs/MODEL.md §2).
-pub const G: f64 = 9.81;
+pub(crate) const G: f64 = 9.81;
 
 /// row(i) = i mod 3 (0 front, 2 rear).
 pub fn row(i: usize) -> usize {
@@ -27,6 +27,6 @@ pub fn row(i: usize) -> usize {
 }
 
 /// side(i) = i div 3 (0 left, 1 right).
-pub fn side(i: usize) -> usize {
+pub(crate) fn side(i: usize) -> usize {
     i / 3
 }

@@ -83,7 +83,7 @@ params! {
 
 impl Params {
     /// Cycle time T = L_S / V_F.
-    pub fn cycle_time(&self) -> f64 {
+    pub(crate) fn cycle_time(&self) -> f64 {
         self.step_length / self.velocity
     }
 }
@@ -112,11 +112,11 @@ pub struct StepSettings {
 
 impl SimSettings {
     /// N_w = round(warmup_cycles·T/Δt) (docs/MODEL.md §8).
-    pub fn warmup_steps(&self, cycle_time: f64) -> u64 {
+    pub(crate) fn warmup_steps(&self, cycle_time: f64) -> u64 {
         (self.warmup_cycles * cycle_time / self.dt).round() as u64
     }
     /// N_e = round(eval_cycles·T/Δt).
-    pub fn eval_steps(&self, cycle_time: f64) -> u64 {
+    pub(crate) fn eval_steps(&self, cycle_time: f64) -> u64 {
         (self.eval_cycles * cycle_time / self.dt).round() as u64
     }
 }
@@ -150,7 +150,7 @@ impl fmt::Display for Value {
 /// Warm-up and evaluation windows of one instance (docs/MODEL.md §8).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Windows {
-    pub warmup: u64,
+    pub(crate) warmup: u64,
     pub eval: u64,
 }
 

@@ -26,15 +26,15 @@ use crate::model::state::desired_joints;
 
 /// The tightest step-size limit of an instance and what sets it.
 #[derive(Clone, Debug, PartialEq)]
-pub struct StepLimit {
+pub(crate) struct StepLimit {
     /// Which element sets the limit, e.g. `ground.ky/ground.by`.
-    pub element: &'static str,
+    pub(crate) element: &'static str,
     /// The largest stable Δt, s.
     pub dt_max: f64,
 }
 
 /// Δt_max of a spring–damper (k, b) on mass m.
-pub fn spring_damper_limit(k: f64, b: f64, m: f64) -> f64 {
+pub(crate) fn spring_damper_limit(k: f64, b: f64, m: f64) -> f64 {
     let denom = b + (b * b + 4.0 * k * m).sqrt();
     if denom > 0.0 {
         4.0 * m / denom
@@ -44,7 +44,7 @@ pub fn spring_damper_limit(k: f64, b: f64, m: f64) -> f64 {
 }
 
 /// The explicit step limit of one instance (the tightest element).
-pub fn step_limit(p: &Params) -> StepLimit {
+pub(crate) fn step_limit(p: &Params) -> StepLimit {
     let inertia = LegInertia::new(p);
     // a leg in stance at t = 0 (the legs with phase 1/2 at beta = 1/2): take
     // the leg whose desired foot is lowest, at its desired joint angles
@@ -111,7 +111,7 @@ pub fn batch_warning(instances: &[Params], dt: f64) -> Option<String> {
 /// The warning of `batch_warning` from its parts: the tightest limit `lim`
 /// (of instance `worst`) and the `over` of `n` instances whose limit `dt`
 /// reaches; none when `over` is 0.
-pub fn limit_warning(
+pub(crate) fn limit_warning(
     dt: f64,
     lim: &StepLimit,
     worst: usize,

@@ -22,7 +22,11 @@ pub struct LegState {
 /// IK of docs/MODEL.md §4 at the desired hip and foot. cos θ2 is clamped
 /// to [−1, 1]: configs are checked for reach over the whole cycle before a
 /// run, so the clamp only absorbs rounding at full extension.
-pub fn desired_joints(p: &Params, hip: &Desired, foot: &Desired) -> (Vector2<f64>, Vector2<f64>) {
+pub(crate) fn desired_joints(
+    p: &Params,
+    hip: &Desired,
+    foot: &Desired,
+) -> (Vector2<f64>, Vector2<f64>) {
     let (l1, l2) = (p.l1, p.l2);
     let (th1, th2) = inverse_kinematics_clamped(l1, l2, foot.pos - hip.pos);
     let thd = joint_velocity(l1, l2, th1, th2, foot.vel - hip.vel);
@@ -31,7 +35,7 @@ pub fn desired_joints(p: &Params, hip: &Desired, foot: &Desired) -> (Vector2<f64
 
 /// The initial state of docs/MODEL.md §8: hips at their desired
 /// positions and velocities, joints from the IK at t = 0, no contact.
-pub fn initial_state(p: &Params) -> [LegState; N_LEGS] {
+pub(crate) fn initial_state(p: &Params) -> [LegState; N_LEGS] {
     std::array::from_fn(|i| {
         let hip = desired_hip(p, i, 0.0);
         let foot = desired_foot(p, i, 0.0);

@@ -8,7 +8,7 @@ use super::keys::{Slot, KEYS};
 use super::params::{Params, SimSettings, StepSettings};
 
 /// Validates the global settings (`sim.dt`, the cycle counts) by their rules.
-pub fn validate_sim(sim: &SimSettings, file: &str) -> Result<(), ConfigError> {
+pub(crate) fn validate_sim(sim: &SimSettings, file: &str) -> Result<(), ConfigError> {
     for k in KEYS {
         if let Slot::Sim(f) = k.slot {
             let v = *f(&mut sim.clone());
@@ -21,7 +21,7 @@ pub fn validate_sim(sim: &SimSettings, file: &str) -> Result<(), ConfigError> {
 }
 
 /// Validates the step-check settings by their rules, and the ladder's ends.
-pub fn validate_step(step: &StepSettings, file: &str) -> Result<(), ConfigError> {
+pub(crate) fn validate_step(step: &StepSettings, file: &str) -> Result<(), ConfigError> {
     for k in KEYS {
         if let Slot::Step(f) = k.slot {
             let v = *f(&mut step.clone());
@@ -45,7 +45,7 @@ pub fn validate_step(step: &StepSettings, file: &str) -> Result<(), ConfigError>
 /// window, the step count, and that the desired trajectory stays within the
 /// leg's reach over the whole cycle. `instance` names the instance in a
 /// batch, if any.
-pub fn validate_params(
+pub(crate) fn validate_params(
     p: &Params,
     sim: &SimSettings,
     file: &str,
@@ -89,7 +89,7 @@ pub fn validate_params(
 
 /// The most steps one instance may take: one instance runs on one core, and
 /// 1e13 steps are months of it.
-pub const MAX_INSTANCE_STEPS: f64 = 1e13;
+pub(crate) const MAX_INSTANCE_STEPS: f64 = 1e13;
 
 /// Refuses a step count that no machine can run (or that overflows the
 /// step counters), computed in floating point.

@@ -31,7 +31,7 @@ pub struct Rows {
     pub accuracy: Vec<Option<Accuracy>>,
     pub dt: Vec<f64>,
     /// (axis, stride) of each thinned grid axis.
-    pub strides: Vec<(usize, usize)>,
+    pub(crate) strides: Vec<(usize, usize)>,
     /// What the figures say of the thinning (and the failures in all rows).
     pub note: Option<String>,
     /// Rows drawn as the sample (the others are failures kept besides).
@@ -57,7 +57,7 @@ impl Rows {
     }
 
     /// The stride on axis `a` (1 when it is not thinned).
-    pub fn stride(&self, a: usize) -> usize {
+    pub(crate) fn stride(&self, a: usize) -> usize {
         self.strides
             .iter()
             .find(|(b, _)| *b == a)
@@ -67,7 +67,7 @@ impl Rows {
 
 /// What a row is to the plots.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Want {
+pub(crate) enum Want {
     /// Drawn.
     Draw,
     /// Thinned out, but on the figure's fixed values: drawn only if it
@@ -84,7 +84,7 @@ pub enum Want {
 /// `stride`-th value of a grid axis (or every `stride`-th id for scattered
 /// samples) once there are more than `PLOT_ROWS`.
 #[derive(Clone, Debug, PartialEq)]
-pub struct PlotSelect {
+pub(crate) struct PlotSelect {
     draws: bool,
     fixed: Vec<(usize, Value)>,
     /// (axis, position of a value, stride) for thinned grid axes.
@@ -217,13 +217,8 @@ impl PlotSelect {
         s
     }
 
-    /// Whether the figures are thinned.
-    pub fn thinned(&self) -> bool {
-        self.note.is_some()
-    }
-
     /// What point `id` is to the plots.
-    pub fn wants(&self, id: usize, point: &[Value]) -> Want {
+    pub(crate) fn wants(&self, id: usize, point: &[Value]) -> Want {
         if !self.draws || !self.fixed.iter().all(|(a, v)| point[*a] == *v) {
             return Want::No;
         }
@@ -245,7 +240,7 @@ impl PlotSelect {
 /// them (a dominated row stays dominated), so memory is the front and one
 /// block.
 #[derive(Clone, Debug)]
-pub struct ParetoStream {
+pub(crate) struct ParetoStream {
     a: usize,
     b: usize,
     ids: Vec<usize>,
@@ -270,12 +265,13 @@ impl ParetoStream {
         }
     }
 
+    #[cfg(test)]
     pub fn push(&mut self, id: usize, r: InstanceResult) {
         self.push_refined(id, Refined::fixed(r, f64::NAN));
     }
 
     /// As `push`, keeping the row's step and evidence.
-    pub fn push_refined(&mut self, id: usize, rr: Refined) {
+    pub(crate) fn push_refined(&mut self, id: usize, rr: Refined) {
         if rr.result.indices.is_none() {
             return;
         }
@@ -333,15 +329,14 @@ pub struct Collected {
     pub front: Vec<(usize, Refined)>,
     /// About one in `pareto_stride` instances (`in_sample`), for the Pareto
     /// figure.
-    pub background: Rows,
-    pub pareto_stride: usize,
+    pub(crate) background: Rows,
     /// The whole sweep's counts for a thinned Pareto figure.
-    pub pareto_totals: Option<crate::report::pareto::Totals>,
+    pub(crate) pareto_totals: Option<crate::report::pareto::Totals>,
     /// The results of `Wants::samples`, in that order.
     pub sampled: Vec<InstanceResult>,
     pub all: Vec<InstanceResult>,
     /// Every row's step and evidence, with `Wants::all`.
-    pub all_refined: Vec<Refined>,
+    pub(crate) all_refined: Vec<Refined>,
     pub tally: Option<Tally>,
 }
 
@@ -483,7 +478,7 @@ pub fn collect(
 
 /// As `collect`, over the rows of a run in memory (`rows[k]` is sweep id
 /// `ids.start + k`).
-pub fn collect_memory(
+pub(crate) fn collect_memory(
     job: &Job,
     rows: &[Refined],
     ids: Range<usize>,
@@ -513,10 +508,7 @@ fn collect_rows(
     let mut plots = wants.plots.then(|| PlotPass::new(PlotSelect::new(job)));
     let mut pareto = wants.pareto.map(|(a, b)| ParetoStream::new(a, b));
     let pareto_stride = stride_for(ids.len(), PLOT_ROWS);
-    let mut c = Collected {
-        pareto_stride,
-        ..Collected::default()
-    };
+    let mut c = Collected::default();
     let (categorical, mut totals) = thinned_totals(job, pareto.is_some(), pareto_stride);
     if let Some(p) = &plots {
         c.plot.strides = p.select.strides.clone();

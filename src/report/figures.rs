@@ -25,7 +25,7 @@ use crate::model::validate::validate_sim;
 use crate::observe::RunObserver;
 use crate::report::plot::{self, Curve, LineFigure, Panel};
 use crate::sweep::def::{linspace, Scale};
-pub use time_series::{decimate, trace, Trace};
+pub use time_series::trace;
 use time_series::{draw_figs_11_14, draw_figs_3_6, Cases, Traces};
 
 /// Options of the figures command.

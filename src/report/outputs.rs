@@ -18,7 +18,7 @@ use crate::sweep::plan::PlotPlan;
 
 /// What the outputs phase wrote and noted.
 #[derive(Clone, Debug, Default)]
-pub struct Outputs {
+pub(crate) struct Outputs {
     /// results.csv first, then every file drawn.
     pub files: Vec<String>,
     pub notes: Vec<String>,
@@ -29,7 +29,7 @@ pub struct Outputs {
 /// Draws the plots and the Pareto front of a finished run into `dir` (a
 /// shard's plots are drawn by `merge`, over the whole sweep). `dt` and
 /// `verdict` end every subtitle.
-pub fn write_outputs(
+pub(crate) fn write_outputs(
     job: &Job,
     kept: &Collected,
     dir: &Path,

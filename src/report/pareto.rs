@@ -12,7 +12,7 @@ use crate::report::plot::{self, Category, Scatter};
 
 /// The columns of `keys` that are categorical: some value is not a
 /// number, and there are two or more distinct values.
-pub fn categorical_columns(keys: &[String], points: &[Vec<Value>]) -> Vec<usize> {
+pub(crate) fn categorical_columns(keys: &[String], points: &[Vec<Value>]) -> Vec<usize> {
     (0..keys.len())
         .filter(|&k| {
             // linear: two distinct values are enough to know
@@ -33,7 +33,7 @@ pub fn categorical_columns(keys: &[String], points: &[Vec<Value>]) -> Vec<usize>
 
 /// A category's label: `gait.profile = cycloid` (the categorical columns
 /// `cols` of `point`).
-pub fn category_label(keys: &[String], cols: &[usize], point: &[Value]) -> String {
+pub(crate) fn category_label(keys: &[String], cols: &[usize], point: &[Value]) -> String {
     cols.iter()
         .filter_map(|&c| point.get(c).map(|v| format!("{} = {v}", keys[c])))
         .collect::<Vec<_>>()
@@ -43,19 +43,19 @@ pub fn category_label(keys: &[String], cols: &[usize], point: &[Value]) -> Strin
 /// The counts of a whole sweep when the scatter draws a thinned sample of
 /// it (about one in `stride` instances, the front always).
 #[derive(Clone, Debug, Default, PartialEq)]
-pub struct Totals {
-    pub stride: usize,
+pub(crate) struct Totals {
+    pub(crate) stride: usize,
     /// Instances without indices (diverged or fallen).
     pub stopped: usize,
     /// Instances with indices, in all and per category label.
     pub ok: usize,
-    pub ok_by_category: std::collections::HashMap<String, usize>,
+    pub(crate) ok_by_category: std::collections::HashMap<String, usize>,
 }
 
 /// The Pareto scatter of indices `a` (x) and `b` (y) over `results` (with
 /// their `points` over `keys`), `front` the ids of the non-dominated ones
 /// in the front's order; `totals` when they are a thinned sample.
-pub fn scatter(
+pub(crate) fn scatter(
     keys: &[String],
     points: &[Vec<Value>],
     results: &[InstanceResult],

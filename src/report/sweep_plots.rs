@@ -119,7 +119,7 @@ fn fallen(r: &InstanceResult) -> bool {
 /// `rows` are the rows the plan draws (`collect` with `Wants::plots`: on
 /// the fixed values, thinned evenly past `PLOT_ROWS` as `PlotSelect` says,
 /// with every failure of a thinned line figure or scatter kept).
-pub fn draw_plots(
+pub(crate) fn draw_plots(
     job: &Job,
     rows: &Rows,
     dir: &Path,
@@ -373,7 +373,7 @@ fn heat_figure(
 }
 
 /// The plots a job's plan draws (file names, as `--format` asks).
-pub fn plot_files(job: &Job) -> Vec<String> {
+pub(crate) fn plot_files(job: &Job) -> Vec<String> {
     let step_map = job.cfg.step.auto_dt.then_some("dt");
     match job.plan {
         PlotPlan::None(_) => Vec::new(),
@@ -388,7 +388,7 @@ pub fn plot_files(job: &Job) -> Vec<String> {
 
 /// After a plot failed: the plan's plots that are in `dir` (drawn, as
 /// regular files) and those that are not.
-pub fn after_failure(job: &Job, dir: &Path) -> (Vec<String>, Vec<String>) {
+pub(crate) fn after_failure(job: &Job, dir: &Path) -> (Vec<String>, Vec<String>) {
     plot_files(job).into_iter().partition(|f| {
         std::fs::symlink_metadata(dir.join(f)).is_ok_and(|m| m.file_type().is_file())
     })
@@ -455,12 +455,8 @@ fn finished_rows(
 
 /// Re-draws the plots of a finished sweep from its `manifest.json` and
 /// `results.csv` (e.g. with another `--map`/`--fix`), without simulating,
-/// reading the results row by row. Returns the files drawn.
-pub fn replot(dir: &Path, map: Option<String>, fix: Vec<String>) -> Result<Vec<String>, Error> {
-    replot_into(dir, dir, map, fix)
-}
-
-/// As `replot`, drawing into `out` (another folder) instead of `dir`.
+/// reading the results row by row, into `out` (`dir` itself or another
+/// folder). Returns the files drawn.
 pub fn replot_into(
     dir: &Path,
     out: &Path,
@@ -476,7 +472,7 @@ pub fn replot_into(
 
 /// The step a sweep's figures name: `dt = 1e-4 s`, or the range the
 /// refinement reported (`dt auto 1e-4 … 1.5625e-6 s`).
-pub fn step_label(job: &Job, tally: Option<&crate::sweep::tally::Tally>) -> String {
+pub(crate) fn step_label(job: &Job, tally: Option<&crate::sweep::tally::Tally>) -> String {
     match tally {
         Some(t) => t.step_label(),
         None => format!("dt = {} s", job.cfg.sim.dt),

@@ -65,7 +65,7 @@ fn random_word() -> u64 {
 }
 
 /// A fresh temporary name beside `path`: `.NAME.<pid>.<random>.tmp`.
-pub fn temporary_name(path: &Path) -> PathBuf {
+pub(crate) fn temporary_name(path: &Path) -> PathBuf {
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().to_string())
@@ -79,7 +79,7 @@ pub fn temporary_name(path: &Path) -> PathBuf {
 
 /// The name a temporary file of `temporary_name` stands for (`NAME`), if
 /// `file` is one.
-pub fn temporary_target(file: &str) -> Option<&str> {
+pub(crate) fn temporary_target(file: &str) -> Option<&str> {
     let rest = file.strip_prefix('.')?.strip_suffix(".tmp")?;
     let (rest, random) = rest.rsplit_once('.')?;
     let (name, pid) = rest.rsplit_once('.')?;
@@ -93,7 +93,7 @@ pub fn temporary_target(file: &str) -> Option<&str> {
 
 /// Creates a temporary file beside `path`, exclusively (never an existing
 /// file): the file and its name.
-pub fn create_temporary(path: &Path) -> Result<(File, PathBuf), Error> {
+pub(crate) fn create_temporary(path: &Path) -> Result<(File, PathBuf), Error> {
     let mut last = None;
     for _ in 0..16 {
         let tmp = temporary_name(path);
@@ -153,7 +153,7 @@ where
 }
 
 /// Writes `bytes` to `path` atomically (as `write_with`).
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
+pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
     write_with(path, |w, tmp| {
         w.write_all(bytes).map_err(|e| Error::io(tmp, e))
     })

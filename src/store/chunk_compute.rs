@@ -39,7 +39,7 @@ pub enum Outcome {
 }
 
 /// How a run computes its chunks.
-pub struct Chunks<'a> {
+pub(crate) struct Chunks<'a> {
     /// Instances per chunk.
     pub chunk: usize,
     /// `sim.dt = "auto"`: each chunk is refined per instance
@@ -51,7 +51,7 @@ pub struct Chunks<'a> {
 }
 
 /// What a run in memory made.
-pub struct MemoryRun {
+pub(crate) struct MemoryRun {
     /// How it ended (`Outcome::Interrupted` when stopped).
     pub outcome: Outcome,
     /// Each instance's row, in order (the first `done` when interrupted).

@@ -34,35 +34,36 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
-pub use crate::backend::batch::engine_identity;
+pub(crate) use crate::backend::batch::engine_identity;
 use crate::backend::batch::Backend;
 use crate::error::{Error, IntegrityError, SimError};
 use crate::observe::{Warning, WarningKind};
-pub use crate::store::chunk_compute::{Chunks, Outcome, Segment};
-pub use crate::store::fault::{fault, FAULT_VAR};
+pub use crate::store::chunk_compute::Outcome;
+pub(crate) use crate::store::chunk_compute::{Chunks, Segment};
+pub use crate::store::fault::fault;
 use crate::sweep::refine::{LevelRun, Refined};
 
-pub use crate::store::source::ChunkSource;
+pub(crate) use crate::store::source::ChunkSource;
 
 /// The partial results file.
-pub const PARTIAL: &str = "results.csv.partial";
+pub(crate) const PARTIAL: &str = "results.csv.partial";
 /// The progress record.
-pub const PROGRESS: &str = "progress.json";
+pub(crate) const PROGRESS: &str = "progress.json";
 /// The complete results file.
-pub const RESULTS: &str = "results.csv";
+pub(crate) const RESULTS: &str = "results.csv";
 
 /// A chunk boundary: the partial file's first `bytes` bytes (hash `sha256`)
 /// hold the header and the rows of the first `done` instances.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub struct Checkpoint {
+pub(crate) struct Checkpoint {
     pub done: usize,
     pub bytes: u64,
-    pub sha256: String,
+    pub(crate) sha256: String,
 }
 
 /// The durable progress of a run.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub struct ProgressRecord {
+pub(crate) struct ProgressRecord {
     /// Fingerprint of what is being run (config hash); a resume must match.
     pub fingerprint: String,
     /// Instances in the whole run.
@@ -73,14 +74,14 @@ pub struct ProgressRecord {
     pub bytes: u64,
     /// SHA-256 of those bytes.
     #[serde(default)]
-    pub sha256: String,
+    pub(crate) sha256: String,
     /// The engine (backend and precision) the run was started on.
     #[serde(default)]
     pub engine: String,
     /// Earlier boundaries (the first is the header), thinned to at most
     /// `MAX_CHECKPOINTS`.
     #[serde(default)]
-    pub checkpoints: Vec<Checkpoint>,
+    pub(crate) checkpoints: Vec<Checkpoint>,
     /// Which engine computed which ids.
     #[serde(default)]
     pub segments: Vec<Segment>,
@@ -91,7 +92,7 @@ pub struct ProgressRecord {
 }
 
 /// Boundaries kept in a record (older ones are thinned out, every other).
-pub const MAX_CHECKPOINTS: usize = 512;
+pub(crate) const MAX_CHECKPOINTS: usize = 512;
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> Error + '_ {
     move |source| Error::io(path, source)
@@ -110,13 +111,13 @@ fn sync_dir(dir: &Path) {
 /// Writes `bytes` to `path` atomically (a temporary file no other file
 /// is named, fsync, rename, fsync of the directory; only a regular file is
 /// replaced): `store::atomic::write_atomic`.
-pub use crate::store::atomic::write_atomic;
+pub(crate) use crate::store::atomic::write_atomic;
 
 /// Reads the progress record of `dir`, if any. A record that is there but
 /// cannot be read (empty, truncated, garbage, a field missing, as in a
 /// record of another version) is an integrity refusal naming the file:
 /// nothing can be proven from it, so nothing may be kept or deleted by it.
-pub fn read_progress(dir: &Path) -> Result<Option<ProgressRecord>, Error> {
+pub(crate) fn read_progress(dir: &Path) -> Result<Option<ProgressRecord>, Error> {
     let path = dir.join(PROGRESS);
     match fs::read(&path) {
         Ok(bytes) => serde_json::from_slice(&bytes).map(Some).map_err(|e| {
@@ -136,7 +137,7 @@ pub fn read_progress(dir: &Path) -> Result<Option<ProgressRecord>, Error> {
 
 /// The SHA-256 of a complete run's `results.csv`, as its record (written
 /// when the file was verified and renamed into place) says.
-pub fn completed_checksum(dir: &Path) -> Result<Option<String>, Error> {
+pub(crate) fn completed_checksum(dir: &Path) -> Result<Option<String>, Error> {
     Ok(read_progress(dir)?
         .filter(|r| r.complete && !r.sha256.is_empty())
         .map(|r| r.sha256))
@@ -214,7 +215,7 @@ fn hash_file(path: &Path) -> Result<(u64, String), Error> {
 }
 
 /// A chunked run of one batch into `dir`.
-pub struct ChunkedRun<'a> {
+pub(crate) struct ChunkedRun<'a> {
     pub dir: &'a Path,
     /// The CSV header.
     pub header: Vec<String>,

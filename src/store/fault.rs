@@ -5,7 +5,7 @@
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// The environment variable naming a fault-injection point.
-pub const FAULT_VAR: &str = "HEXSWEEP_FAULT";
+pub(crate) const FAULT_VAR: &str = "HEXSWEEP_FAULT";
 
 /// Aborts the process (as abruptly as a kill) when `HEXSWEEP_FAULT` names
 /// `point` (`point` or `point:N`, the N-th time it is reached; N from 1).

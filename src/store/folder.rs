@@ -13,7 +13,7 @@ use crate::sweep::job::Job;
 
 /// What a run asks of its folder.
 #[derive(Clone, Copy, Debug, Default)]
-pub struct FolderPolicy {
+pub(crate) struct FolderPolicy {
     /// Replace the results of an earlier run.
     pub force: bool,
     /// Continue an interrupted run (or start one if none is there).
@@ -27,7 +27,7 @@ pub struct FolderPolicy {
 /// wrote (the partial results and the progress record) and the folder, if
 /// that leaves it empty.
 #[derive(Debug)]
-pub struct RunFolder {
+pub(crate) struct RunFolder {
     dir: PathBuf,
     created: bool,
     discard: bool,
@@ -129,13 +129,13 @@ impl RunFolder {
     /// Marks what the run wrote for removal on drop (a run that failed
     /// before anything was worth keeping); a folder it did not create keeps
     /// everything.
-    pub fn discard(&mut self) {
+    pub(crate) fn discard(&mut self) {
         self.discard = true;
     }
 
     /// Removes the earlier run's outputs (with `force`), except its
     /// `results.csv`, which this run has replaced.
-    pub fn remove_old_outputs(&mut self) {
+    pub(crate) fn remove_old_outputs(&mut self) {
         for f in std::mem::take(&mut self.old) {
             if f.file_name().is_some_and(|n| n != "results.csv") {
                 let _ = std::fs::remove_file(f);

@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 use crate::error::IntegrityError;
 
 /// The lock file's name inside the folder.
-pub const LOCK_FILE: &str = ".hexsweep.lock";
+pub(crate) const LOCK_FILE: &str = ".hexsweep.lock";
 
 /// A held lock; released (and its file removed) on drop.
 #[derive(Debug)]

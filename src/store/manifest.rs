@@ -35,7 +35,7 @@ pub struct Manifest {
     /// `sweep` or `merge`.
     pub command: String,
     #[serde(default)]
-    pub config_file: String,
+    pub(crate) config_file: String,
     /// Every key with its base value (`resolved_config_json`).
     #[serde(default)]
     pub config: serde_json::Value,
@@ -43,17 +43,17 @@ pub struct Manifest {
     #[serde(default)]
     pub sweep: serde_json::Value,
     #[serde(default)]
-    pub grid_order: String,
+    pub(crate) grid_order: String,
     #[serde(default)]
-    pub swept_keys: Vec<String>,
+    pub(crate) swept_keys: Vec<String>,
     /// The engine (of a merge: the first shard's; see `backends`).
     #[serde(default)]
     pub backend: String,
     /// The fingerprint of the job (`sweep::job::fingerprint`).
     #[serde(default)]
-    pub config_hash: String,
+    pub(crate) config_hash: String,
     #[serde(default)]
-    pub total_instances: usize,
+    pub(crate) total_instances: usize,
     #[serde(default)]
     pub shard: Option<ShardRecord>,
     pub start: String,
@@ -63,7 +63,7 @@ pub struct Manifest {
     /// see `dt_per_shard`).
     pub dt: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub dt_per_shard: Option<Vec<Option<f64>>>,
+    pub(crate) dt_per_shard: Option<Vec<Option<f64>>>,
     pub diverged: usize,
     pub fallen: usize,
     /// The step check (`StepCheck::to_json`, with its `wall_s`), or null.
@@ -112,7 +112,7 @@ pub struct Manifest {
 
 impl Manifest {
     /// The commands whose manifests this tool writes.
-    pub const COMMANDS: [&'static str; 2] = ["sweep", "merge"];
+    pub(crate) const COMMANDS: [&'static str; 2] = ["sweep", "merge"];
 
     /// Parses a manifest's text.
     pub fn parse(text: &str) -> Result<Manifest, String> {
@@ -155,11 +155,11 @@ impl Manifest {
 
 /// The most bytes a manifest of this tool holds (a merge of many shards
 /// included): a larger file is not one, and is not read whole.
-pub const MAX_MANIFEST_BYTES: u64 = 16 << 20;
+pub(crate) const MAX_MANIFEST_BYTES: u64 = 16 << 20;
 
 /// Reads a manifest's text, at most `MAX_MANIFEST_BYTES` of it (a larger
 /// file is an `InvalidData` error saying so).
-pub fn read_limited(path: &Path) -> std::io::Result<String> {
+pub(crate) fn read_limited(path: &Path) -> std::io::Result<String> {
     use std::io::Read;
     let f = std::fs::File::open(path)?;
     let mut text = String::new();
@@ -179,7 +179,7 @@ pub fn read_limited(path: &Path) -> std::io::Result<String> {
 /// Verifies `dir/results.csv` against the checksum its manifest records:
 /// an integrity refusal (exit 3) naming the file when it was changed after
 /// the run finished.
-pub fn verify_results(dir: &Path, m: &Manifest) -> Result<(), Error> {
+pub(crate) fn verify_results(dir: &Path, m: &Manifest) -> Result<(), Error> {
     let Some(want) = &m.results_sha256 else {
         return Ok(());
     };
@@ -198,7 +198,7 @@ pub fn verify_results(dir: &Path, m: &Manifest) -> Result<(), Error> {
 }
 
 /// RFC 3339 UTC (`2026-12-13T06:00:00.123Z`) of a system time.
-pub fn rfc3339(t: std::time::SystemTime) -> String {
+pub(crate) fn rfc3339(t: std::time::SystemTime) -> String {
     let d = t.duration_since(std::time::UNIX_EPOCH).unwrap_or_default();
     let secs = d.as_secs() as i64;
     let days = secs.div_euclid(86_400);
@@ -231,7 +231,7 @@ pub fn rfc3339(t: std::time::SystemTime) -> String {
 /// manifest's checksum, the points of a `--points` sweep are taken from
 /// its key columns (never from the points file, which may have moved or
 /// changed), and the job rebuilt must have the recorded fingerprint.
-pub fn load_finished(
+pub(crate) fn load_finished(
     dir: &Path,
     map: Option<String>,
     fix: Vec<String>,

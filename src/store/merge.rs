@@ -30,7 +30,7 @@ fn canonical_number(s: &str) -> Option<usize> {
 
 /// Parses a `shard-K-of-N` directory name, strictly: exactly the name
 /// `Shard::dir_name` writes (`shard-01-of-3` and `shard-+1-of-3` are not).
-pub fn parse_shard_dir(name: &str) -> Option<Shard> {
+pub(crate) fn parse_shard_dir(name: &str) -> Option<Shard> {
     let rest = name.strip_prefix("shard-")?;
     let (k, n) = rest.split_once("-of-")?;
     let (k, n) = (canonical_number(k)?, canonical_number(n)?);

@@ -4,7 +4,7 @@
 //! shards (`shard`) and their merge (`merge`).
 
 pub mod atomic;
-pub mod chunk_compute;
+pub(crate) mod chunk_compute;
 pub mod chunked;
 pub mod fault;
 pub mod folder;
@@ -15,5 +15,5 @@ pub mod outdir;
 pub mod record;
 pub mod results;
 pub mod shard;
-pub mod sizing;
+pub(crate) mod sizing;
 pub mod source;

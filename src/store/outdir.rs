@@ -19,10 +19,10 @@ const OUTPUTS: [&str; 5] = [
 
 /// The mark of a merge in progress (`store::merge`): a results.csv beside
 /// it and no manifest is a merge to run again, not a foreign file.
-pub const MERGE_MARK: &str = ".hexsweep-merge";
+pub(crate) const MERGE_MARK: &str = ".hexsweep-merge";
 
 /// Whether `dir` holds the results of an earlier run.
-pub fn holds_results(dir: &Path) -> bool {
+pub(crate) fn holds_results(dir: &Path) -> bool {
     OUTPUTS[..2].iter().any(|f| dir.join(f).exists())
 }
 
@@ -46,7 +46,7 @@ pub fn is_own_output(name: &str) -> bool {
 /// The manifest of `dir` when it is one this tool wrote (one that parses as
 /// a `Manifest` of a known `command`): `Ok(None)` when there is none,
 /// an integrity refusal when there is another file by that name.
-pub fn own_manifest(dir: &Path) -> Result<Option<Manifest>, IntegrityError> {
+pub(crate) fn own_manifest(dir: &Path) -> Result<Option<Manifest>, IntegrityError> {
     let path = dir.join("manifest.json");
     let text = match crate::store::manifest::read_limited(&path) {
         Ok(t) => t,
@@ -70,7 +70,10 @@ pub fn own_manifest(dir: &Path) -> Result<Option<Manifest>, IntegrityError> {
 /// The files of an earlier run that `--force` may delete: the fixed outputs
 /// and those its (own) manifest lists, but only names this tool writes, and
 /// never the files of the job being run (its config or points file).
-pub fn previous_outputs(dir: &Path, keep: &[PathBuf]) -> Result<Vec<PathBuf>, IntegrityError> {
+pub(crate) fn previous_outputs(
+    dir: &Path,
+    keep: &[PathBuf],
+) -> Result<Vec<PathBuf>, IntegrityError> {
     let manifest = own_manifest(dir)?;
     let progress = chunked::read_progress(dir).ok().flatten();
     if manifest.is_none() && progress.is_none() && dir.join("results.csv").exists() {
@@ -130,7 +133,7 @@ pub fn check_out_dir(dir: &Path, force: bool) -> Result<(), Error> {
 /// is this very run (the same fingerprint, the same shard, and a
 /// results.csv that matches its checksum), else an integrity refusal that
 /// names what the folder holds.
-pub fn check_finished(
+pub(crate) fn check_finished(
     dir: &Path,
     fp: &str,
     shard: Option<crate::store::shard::Shard>,
@@ -180,7 +183,7 @@ pub fn check_finished(
 
 /// A shard's parent folder must not hold the results of an unsharded run
 /// (a later `merge` would replace them).
-pub fn check_shard_parent(base: &Path) -> Result<(), IntegrityError> {
+pub(crate) fn check_shard_parent(base: &Path) -> Result<(), IntegrityError> {
     let m = own_manifest(base)?;
     let merged = m.as_ref().is_some_and(|m| m.command == "merge");
     if !merged
@@ -198,7 +201,7 @@ pub fn check_shard_parent(base: &Path) -> Result<(), IntegrityError> {
 
 /// Writes `path` atomically: `write` fills a buffer that `chunked::write_atomic`
 /// puts in place (temporary file, fsync, rename).
-pub fn write_atomically(
+pub(crate) fn write_atomically(
     path: &Path,
     write: impl FnOnce(&mut Vec<u8>) -> Result<(), String>,
 ) -> Result<(), Error> {
@@ -211,7 +214,7 @@ pub fn write_atomically(
 /// file (a fresh name, created exclusively: `store::atomic`), which is
 /// synced and renamed into place; on any error it is removed, and nothing
 /// is at `path` that was not complete. Only a regular file is replaced.
-pub fn write_streamed(
+pub(crate) fn write_streamed(
     path: &Path,
     write: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> Result<(), Error>,
 ) -> Result<(), Error> {
@@ -221,7 +224,7 @@ pub fn write_streamed(
 /// Removes the temporary files this tool left in `dir` (a process killed
 /// mid-write): `.NAME.<pid>.<random>.tmp` of a name it writes. Call it
 /// only with the folder's lock held (no other run is writing them).
-pub fn remove_stale_temporaries(dir: &Path) {
+pub(crate) fn remove_stale_temporaries(dir: &Path) {
     let Ok(entries) = std::fs::read_dir(dir) else {
         return;
     };

@@ -15,7 +15,7 @@ use crate::sweep::checks::Checks;
 use crate::sweep::job::{fingerprint, Job};
 
 /// What a run did, as its manifest records it.
-pub struct RunRecord<'a> {
+pub(crate) struct RunRecord<'a> {
     pub job: &'a Job,
     /// The engine (`Backend::describe`).
     pub backend: String,

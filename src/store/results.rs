@@ -10,11 +10,12 @@ use crate::sweep::refine::{Accuracy, Evidence, Refined};
 /// The columns of a row's refinement evidence (`sim.dt = "auto"` only): the
 /// step it was computed at, its accuracy verdict, the largest estimated
 /// relative error and its index, the non-convergent indices.
-pub const EVIDENCE_COLUMNS: [&str; 5] = ["dt", "accuracy", "err_est", "err_index", "nonconv"];
+pub(crate) const EVIDENCE_COLUMNS: [&str; 5] =
+    ["dt", "accuracy", "err_est", "err_index", "nonconv"];
 
 /// The columns of results.csv; with `evidence` (`sim.dt = "auto"`), the
 /// refinement's after them.
-pub fn results_header_with(keys: &[String], evidence: bool) -> Vec<String> {
+pub(crate) fn results_header_with(keys: &[String], evidence: bool) -> Vec<String> {
     let mut h = results_header(keys);
     if evidence {
         h.extend(EVIDENCE_COLUMNS.iter().map(|s| s.to_string()));
@@ -24,7 +25,7 @@ pub fn results_header_with(keys: &[String], evidence: bool) -> Vec<String> {
 
 /// One row of results.csv, with the refinement's columns when the row has
 /// evidence.
-pub fn refined_row(id: usize, point: &[Value], r: &Refined) -> Vec<String> {
+pub(crate) fn refined_row(id: usize, point: &[Value], r: &Refined) -> Vec<String> {
     let mut row = results_row(id, point, &r.result);
     if let Some(ev) = &r.evidence {
         row.push(format!("{}", r.dt));
@@ -42,7 +43,7 @@ pub fn refined_row(id: usize, point: &[Value], r: &Refined) -> Vec<String> {
 }
 
 /// The columns of results.csv.
-pub fn results_header(keys: &[String]) -> Vec<String> {
+pub(crate) fn results_header(keys: &[String]) -> Vec<String> {
     let mut h = vec!["id".to_string()];
     h.extend(keys.iter().cloned());
     h.extend(INDEX_NAMES.iter().map(|s| s.to_string()));
@@ -54,7 +55,7 @@ pub fn results_header(keys: &[String]) -> Vec<String> {
 
 /// One row of results.csv; a stopped (diverged or fallen) instance's
 /// indices are empty, and so is an `ok` instance's `stopped_at`.
-pub fn results_row(id: usize, point: &[Value], r: &InstanceResult) -> Vec<String> {
+pub(crate) fn results_row(id: usize, point: &[Value], r: &InstanceResult) -> Vec<String> {
     let mut row = vec![id.to_string()];
     row.extend(point.iter().map(|v| v.to_string()));
     match &r.indices {
@@ -71,27 +72,10 @@ pub fn results_row(id: usize, point: &[Value], r: &InstanceResult) -> Vec<String
     row
 }
 
-/// Writes results.csv (header and every row, in sweep order).
-pub fn write_results<W: std::io::Write>(
-    w: W,
-    keys: &[String],
-    points: &[Vec<Value>],
-    results: &[InstanceResult],
-    ids: Option<&[usize]>,
-) -> csv::Result<()> {
-    let mut c = csv::Writer::from_writer(w);
-    c.write_record(results_header(keys))?;
-    for (n, (pt, r)) in points.iter().zip(results).enumerate() {
-        let id = ids.map(|ids| ids[n]).unwrap_or(n);
-        c.write_record(results_row(id, pt, r))?;
-    }
-    c.flush()?;
-    Ok(())
-}
-
 /// A parsed results file.
 #[derive(Clone, Debug)]
-pub struct ResultsTable {
+#[cfg(test)]
+pub(crate) struct ResultsTable {
     pub header: csv::StringRecord,
     pub rows: Vec<csv::StringRecord>,
     pub ids: Vec<usize>,
@@ -246,7 +230,8 @@ impl Columns {
 
 /// Parses a results CSV: columns `id`, the swept keys, the eight indices,
 /// `status`, and optionally `stopped_at` and `min_clearance`.
-pub fn parse_results(text: &str, file: &str) -> Result<ResultsTable, Error> {
+#[cfg(test)]
+pub(crate) fn parse_results(text: &str, file: &str) -> Result<ResultsTable, Error> {
     let mut rd = csv::ReaderBuilder::new().from_reader(text.as_bytes());
     let header = rd
         .headers()
@@ -270,7 +255,7 @@ pub fn parse_results(text: &str, file: &str) -> Result<ResultsTable, Error> {
 }
 
 /// The header of a results CSV (its first record).
-pub fn read_header(path: &std::path::Path) -> Result<csv::StringRecord, Error> {
+pub(crate) fn read_header(path: &std::path::Path) -> Result<csv::StringRecord, Error> {
     let file = path.display().to_string();
     let f = std::fs::File::open(path).map_err(|e| Error::input(path, e.to_string()))?;
     let mut rd = csv::ReaderBuilder::new().from_reader(std::io::BufReader::new(f));
@@ -282,7 +267,7 @@ pub fn read_header(path: &std::path::Path) -> Result<csv::StringRecord, Error> {
 /// Reads a results CSV row by row, never whole: its header, then
 /// `visit(id, result, row)` for each row in order (an error of `visit`
 /// stops the reading). Returns the header.
-pub fn scan_results(
+pub(crate) fn scan_results(
     path: &std::path::Path,
     visit: &mut dyn FnMut(usize, InstanceResult, &csv::StringRecord) -> Result<(), Error>,
 ) -> Result<csv::StringRecord, Error> {
@@ -291,7 +276,7 @@ pub fn scan_results(
 
 /// As `scan_results`, each row with its refinement evidence where the file
 /// has its columns (its `dt` is NaN otherwise).
-pub fn scan_refined(
+pub(crate) fn scan_refined(
     path: &std::path::Path,
     visit: &mut dyn FnMut(usize, Refined, &csv::StringRecord) -> Result<(), Error>,
 ) -> Result<csv::StringRecord, Error> {
@@ -328,7 +313,7 @@ pub fn scan_refined(
 
 /// The SHA-256 of a file (lower-case hex), read a block at a time: the
 /// checksum a manifest records of its results.csv.
-pub fn sha256_file(path: &std::path::Path) -> Result<String, Error> {
+pub(crate) fn sha256_file(path: &std::path::Path) -> Result<String, Error> {
     use sha2::Digest;
     use std::io::Read;
     let mut f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
@@ -350,7 +335,7 @@ fn hex(d: &[u8]) -> String {
 
 /// A writer that hashes what passes through it (the merged results.csv's
 /// checksum, taken as it is written).
-pub struct HashingWriter<W> {
+pub(crate) struct HashingWriter<W> {
     pub inner: W,
     hasher: sha2::Sha256,
 }
@@ -408,6 +393,10 @@ mod tests {
                     2,0.05,,,,,,,,,fallen,0.7,-0.01\n";
         let t = parse_results(text, "r.csv").unwrap();
         assert_eq!(t.ids, vec![0, 1, 2]);
+        assert_eq!(
+            (&t.header[0], t.rows.len(), &t.rows[2][10]),
+            ("id", 3, "fallen")
+        );
         assert_eq!(t.results[0].status, Status::Diverged);
         assert_eq!(t.results[0].stopped_at, Some(0.429));
         assert_eq!(t.results[1].min_clearance, 0.4);

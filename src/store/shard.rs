@@ -75,7 +75,7 @@ impl Shard {
 
 /// The environment variable giving the shard count to a Kubernetes indexed
 /// Job when `--shards` is not given.
-pub const K8S_COUNT_VAR: &str = "HEXSWEEP_SHARDS";
+pub(crate) const K8S_COUNT_VAR: &str = "HEXSWEEP_SHARDS";
 
 /// Where a shard came from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -7,7 +7,7 @@ use crate::sweep::job::Job;
 
 /// Default chunk size, in instance-steps: a few seconds on a CPU, well under
 /// a second on a GPU; each chunk is made durable before the next starts.
-pub const CHUNK_INSTANCE_STEPS: u64 = 200_000_000;
+pub(crate) const CHUNK_INSTANCE_STEPS: u64 = 200_000_000;
 
 /// What a run of `job` (its shard `shard`) holds in memory, about: a chunk
 /// at a time (`chunk`, or the default), the plots' rows, what grows with the
@@ -38,7 +38,7 @@ pub fn memory_use(
 /// `CHUNK_INSTANCE_STEPS` of work (at least the three steps a refined
 /// instance runs, for `"auto"`), and at least what the engine holds
 /// resident at once (a GPU's sub-batch), within `MAX_CHUNK`.
-pub fn chunk_for(job: &Job, backend: &dyn Backend, shard: Option<Shard>) -> usize {
+pub(crate) fn chunk_for(job: &Job, backend: &dyn Backend, shard: Option<Shard>) -> usize {
     let ex = &job.expanded;
     let n = shard.map_or(ex.len(), |sh| sh.range(ex.len()).len());
     let mut steps = (ex.stats.work / ex.len().max(1) as f64 * n as f64) as u64;
@@ -54,7 +54,7 @@ pub fn chunk_for(job: &Job, backend: &dyn Backend, shard: Option<Shard>) -> usiz
 
 /// The default chunk: about `CHUNK_INSTANCE_STEPS` of work, at least 64
 /// instances and at most `MAX_CHUNK`.
-pub fn default_chunk(steps: u64, n: usize) -> usize {
+pub(crate) fn default_chunk(steps: u64, n: usize) -> usize {
     let per_instance = (steps / n.max(1) as u64).max(1);
     (CHUNK_INSTANCE_STEPS / per_instance).clamp(
         crate::sweep::expand::MIN_CHUNK as u64,

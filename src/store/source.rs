@@ -8,12 +8,10 @@ use crate::model::params::SimSettings;
 use crate::sweep::expand::Expanded;
 
 /// The instances of a chunked run.
-pub trait ChunkSource: Sync {
+pub(crate) trait ChunkSource: Sync {
     /// The number of instances.
     fn len(&self) -> usize;
-    fn is_empty(&self) -> bool {
-        self.len() == 0
-    }
+
     /// The instances `ids` as a batch.
     fn batch(&self, ids: Range<usize>) -> Batch;
     /// The instance-steps of `ids`.
@@ -34,7 +32,7 @@ impl ChunkSource for Batch {
 
 /// The sweep ids `ids` run with `sim` (local id `i` is sweep id
 /// `ids.start + i`).
-pub struct SweepSlice<'a> {
+pub(crate) struct SweepSlice<'a> {
     pub expanded: &'a Expanded,
     pub ids: Range<usize>,
     pub sim: SimSettings,

@@ -18,7 +18,7 @@ use crate::sweep::verify::Verify;
 
 /// The instances a run samples for its checks.
 #[derive(Clone, Debug, Default)]
-pub struct Samples {
+pub(crate) struct Samples {
     /// The first sweep id of the run (positions below are from it).
     pub first: usize,
     /// A fixed step's check was asked for (an empty shard's sample is
@@ -29,14 +29,14 @@ pub struct Samples {
     /// The f32 spot checks' sample (positions in the run's ids).
     pub verify: Vec<usize>,
     /// Both, as sweep ids, sorted, each once: the results to keep.
-    pub wanted: Vec<usize>,
+    pub(crate) wanted: Vec<usize>,
 }
 
 impl Samples {
     /// The samples of a run of sweep ids `ids`: `step` instances for the
     /// step check of a fixed step (`"auto"` has each row's evidence), and
     /// `verify` for the spot checks of an f32 engine that has a verifier.
-    pub fn choose(job: &Job, ids: Range<usize>, step: usize, verify: usize) -> Samples {
+    pub(crate) fn choose(job: &Job, ids: Range<usize>, step: usize, verify: usize) -> Samples {
         let points = &job.expanded.points;
         let first = ids.start;
         let step_check = !job.cfg.step.auto_dt && step > 0;
@@ -77,7 +77,7 @@ pub struct Checks {
     /// The sampled step check of a fixed step.
     pub step_check: Option<StepCheck>,
     /// Its wall time.
-    pub step_check_s: f64,
+    pub(crate) step_check_s: f64,
     /// The f32 spot checks.
     pub verify: Option<Verify>,
     /// The refinement's tally (`"auto"`), with each level's wall time.
@@ -98,7 +98,7 @@ impl Checks {
 }
 
 /// What the checks run on.
-pub struct CheckRun<'a> {
+pub(crate) struct CheckRun<'a> {
     pub job: &'a Job,
     /// The engine of the run (the step check reruns its sample there).
     pub backend: &'a dyn Backend,

@@ -37,14 +37,14 @@ pub const MAX_INSTANCES: usize = 50_000_000;
 /// Spacing of a range axis.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
-pub enum Scale {
+pub(crate) enum Scale {
     Linear,
     Log,
 }
 
 /// The values of one axis.
 #[derive(Clone, Debug, PartialEq)]
-pub enum AxisValues {
+pub(crate) enum AxisValues {
     /// `steps` values from `start` to `stop`, both included.
     Range {
         start: f64,
@@ -58,14 +58,14 @@ pub enum AxisValues {
 
 /// One sweep axis: a config key and its values.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Axis {
+pub(crate) struct Axis {
     pub key: String,
     pub values: AxisValues,
 }
 
 impl Axis {
     /// The axis' grid values, in order.
-    pub fn grid_values(&self) -> Vec<Value> {
+    pub(crate) fn grid_values(&self) -> Vec<Value> {
         match &self.values {
             AxisValues::List(v) => v.clone(),
             AxisValues::Range {
@@ -80,7 +80,7 @@ impl Axis {
         }
     }
     /// Whether the axis is log-scaled.
-    pub fn is_log(&self) -> bool {
+    pub(crate) fn is_log(&self) -> bool {
         matches!(
             self.values,
             AxisValues::Range {
@@ -90,7 +90,7 @@ impl Axis {
         )
     }
     /// Whether its values are numbers (a range, or a list of numbers).
-    pub fn is_numeric(&self) -> bool {
+    pub(crate) fn is_numeric(&self) -> bool {
         key_kind(&self.key) != Some(KeyKind::Profile)
     }
     /// The number of grid values.
@@ -100,23 +100,20 @@ impl Axis {
             AxisValues::Range { steps, .. } => *steps,
         }
     }
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
-    }
 }
 
 /// Inclusive linspace (geometric with `Scale::Log`). The ends are exact, and
 /// interior values are rounded to 12 significant digits so that, e.g.,
 /// 0.1·3 prints as 0.3. A grid whose values would collide after that
 /// rounding is refused when the `[sweep]` table is read (`first_collision`).
-pub fn linspace(start: f64, stop: f64, steps: usize, scale: Scale) -> Vec<f64> {
+pub(crate) fn linspace(start: f64, stop: f64, steps: usize, scale: Scale) -> Vec<f64> {
     (0..steps)
         .map(|i| linspace_value(start, stop, steps, scale, i))
         .collect()
 }
 
 /// Value `i` of `linspace(start, stop, steps, scale)`.
-pub fn linspace_value(start: f64, stop: f64, steps: usize, scale: Scale, i: usize) -> f64 {
+pub(crate) fn linspace_value(start: f64, stop: f64, steps: usize, scale: Scale, i: usize) -> f64 {
     if i == 0 || steps == 1 {
         return start;
     }
@@ -134,7 +131,12 @@ pub fn linspace_value(start: f64, stop: f64, steps: usize, scale: Scale, i: usiz
 /// The first two neighbouring values of a grid range that are equal (after
 /// the rounding to 12 significant digits), computed one at a time:
 /// `(i, value)` for values `i` and `i + 1`.
-pub fn first_collision(start: f64, stop: f64, steps: usize, scale: Scale) -> Option<(usize, f64)> {
+pub(crate) fn first_collision(
+    start: f64,
+    stop: f64,
+    steps: usize,
+    scale: Scale,
+) -> Option<(usize, f64)> {
     if steps < 2 {
         return None;
     }
@@ -167,7 +169,7 @@ fn round12(v: f64) -> f64 {
 
 /// How the points of a sweep are chosen.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Mode {
+pub(crate) enum Mode {
     Grid,
     Random { samples: usize, seed: u64 },
     Lhs { samples: usize, seed: u64 },
@@ -175,7 +177,7 @@ pub enum Mode {
 
 /// A parsed `[sweep]` table.
 #[derive(Clone, Debug, PartialEq)]
-pub struct SweepDef {
+pub(crate) struct SweepDef {
     pub mode: Mode,
     pub axes: Vec<Axis>,
 }
@@ -225,7 +227,7 @@ fn flatten_axes(prefix: &str, spelled: &str, t: &toml::Table, out: &mut FlatAxes
 
 /// The swept keys of a raw `[sweep]` table (for conflict checks), with
 /// their spelling in the file.
-pub fn raw_axis_keys(t: &toml::Table) -> Vec<(String, String)> {
+pub(crate) fn raw_axis_keys(t: &toml::Table) -> Vec<(String, String)> {
     let mut flat = Vec::new();
     if let Some(toml::Value::Table(a)) = t.get("axes") {
         flatten_axes("", "sweep.axes", a, &mut flat);
@@ -235,7 +237,7 @@ pub fn raw_axis_keys(t: &toml::Table) -> Vec<(String, String)> {
 
 impl SweepDef {
     /// Parses the raw `[sweep]` table of a config.
-    pub fn from_table(t: &toml::Table, file: &str) -> Result<SweepDef, ConfigError> {
+    pub(crate) fn from_table(t: &toml::Table, file: &str) -> Result<SweepDef, ConfigError> {
         for k in t.keys() {
             if !["mode", "samples", "seed", "axes"].contains(&k.as_str()) {
                 return Err(ConfigError::key(
@@ -287,10 +289,6 @@ impl SweepDef {
             Mode::Grid => self.axes.iter().map(|a| a.len()).product(),
             Mode::Random { samples, .. } | Mode::Lhs { samples, .. } => samples,
         }
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
     }
 
     /// The swept keys, in axis order.

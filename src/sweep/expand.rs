@@ -29,7 +29,7 @@ pub struct ExpandStats {
     /// The smallest explicit stability limit, its instance and element.
     pub limit: Option<(f64, usize, &'static str)>,
     /// Instances whose limit is at or below the config's `sim.dt`.
-    pub over_limit: usize,
+    pub(crate) over_limit: usize,
 }
 
 impl ExpandStats {
@@ -193,7 +193,8 @@ pub fn expand(
 }
 
 /// Expands the `[sweep]` table of a config.
-pub fn expand_config(cfg: &Config, file: &str) -> Result<(SweepDef, Expanded), ConfigError> {
+#[cfg(test)]
+pub(crate) fn expand_config(cfg: &Config, file: &str) -> Result<(SweepDef, Expanded), ConfigError> {
     let def = sweep_def(cfg, file)?;
     check_def_memory(&def, file, 0)?;
     let ex = expand(cfg, &def.keys(), def.point_set(), file)?;
@@ -201,7 +202,7 @@ pub fn expand_config(cfg: &Config, file: &str) -> Result<(SweepDef, Expanded), C
 }
 
 /// The `[sweep]` table of a config, parsed.
-pub fn sweep_def(cfg: &Config, file: &str) -> Result<SweepDef, ConfigError> {
+pub(crate) fn sweep_def(cfg: &Config, file: &str) -> Result<SweepDef, ConfigError> {
     let table = cfg.sweep.as_ref().ok_or_else(|| {
         ConfigError::key(
             file,
@@ -216,7 +217,11 @@ pub fn sweep_def(cfg: &Config, file: &str) -> Result<SweepDef, ConfigError> {
 /// Refuses a sweep whose run (the smallest chunk, `plot_rows` rows drawn)
 /// cannot fit in memory: checked before any point is made (the run checks
 /// again with its own chunk).
-pub fn check_def_memory(def: &SweepDef, file: &str, plot_rows: usize) -> Result<(), ConfigError> {
+pub(crate) fn check_def_memory(
+    def: &SweepDef,
+    file: &str,
+    plot_rows: usize,
+) -> Result<(), ConfigError> {
     check_memory(
         &MemoryUse {
             chunk: MIN_CHUNK,
@@ -231,7 +236,7 @@ pub fn check_def_memory(def: &SweepDef, file: &str, plot_rows: usize) -> Result<
 /// Bytes one instance of a running chunk holds: its parameters, its point,
 /// its result (the backend's and the copy read back), its row of
 /// results.csv being written (with slack for the allocator).
-pub fn bytes_per_instance(axes: usize) -> u64 {
+pub(crate) fn bytes_per_instance(axes: usize) -> u64 {
     use std::mem::size_of;
     let b = size_of::<Params>()
         + size_of::<Vec<Value>>()
@@ -245,22 +250,22 @@ pub fn bytes_per_instance(axes: usize) -> u64 {
 /// Bytes one row drawn by the plots holds while they are drawn: the row,
 /// its share of each index's series, the SVG's text (measured: a 640,000-
 /// instance grid thinned to 160,000 drawn rows peaks at 139 MB).
-pub const PLOT_ROW_BYTES: u64 = 800;
+pub(crate) const PLOT_ROW_BYTES: u64 = 800;
 
 /// The process itself (code, libraries, the GPU driver's buffers), about.
-pub const BASE_BYTES: u64 = 50_000_000;
+pub(crate) const BASE_BYTES: u64 = 50_000_000;
 
 /// Instances a chunk holds at least (the default chunk is larger).
-pub const MIN_CHUNK: usize = 64;
+pub(crate) const MIN_CHUNK: usize = 64;
 
 /// Instances a chunk holds at most (the default chunk is smaller): about
 /// 340 MB, and enough threads to fill a large GPU.
-pub const MAX_CHUNK: usize = 1 << 18;
+pub(crate) const MAX_CHUNK: usize = 1 << 18;
 
 /// Rows the plots keep at most: a heat map's cells, a figure's points,
 /// the scatter's samples (the rest is thinned evenly, and the figure says
 /// so).
-pub const PLOT_ROWS: usize = 250_000;
+pub(crate) const PLOT_ROWS: usize = 250_000;
 
 /// What a sweep's run holds in memory, about.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -312,7 +317,7 @@ impl MemoryUse {
 /// The memory this process may use: `HEXSWEEP_MEMORY_LIMIT` (bytes) if set,
 /// else the machine's available memory (`MemAvailable` of /proc/meminfo),
 /// else none known.
-pub fn memory_limit() -> Option<u64> {
+pub(crate) fn memory_limit() -> Option<u64> {
     if let Some(v) = std::env::var("HEXSWEEP_MEMORY_LIMIT")
         .ok()
         .and_then(|v| v.trim().parse().ok())
@@ -327,7 +332,7 @@ pub fn memory_limit() -> Option<u64> {
 
 /// The peak resident memory of this process so far (`VmHWM` of
 /// /proc/self/status), in bytes, where the system says.
-pub fn peak_memory() -> Option<u64> {
+pub(crate) fn peak_memory() -> Option<u64> {
     let text = std::fs::read_to_string("/proc/self/status").ok()?;
     let line = text.lines().find(|l| l.starts_with("VmHWM:"))?;
     let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;

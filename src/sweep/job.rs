@@ -46,7 +46,7 @@ pub struct JobOptions {
 
 /// The largest number of instance-steps a sweep may hold (about 30 years
 /// of the fastest backend): beyond it no machine can run it.
-pub const MAX_SWEEP_INSTANCE_STEPS: f64 = 1e18;
+pub(crate) const MAX_SWEEP_INSTANCE_STEPS: f64 = 1e18;
 
 /// Refuses a key reached twice: a `--set` of a swept key, or a points
 /// column that is also a `[sweep.axes]` axis.
@@ -241,7 +241,7 @@ fn parse_pareto(s: &str) -> Result<(usize, usize), ConfigError> {
 
 /// A sweep's instance `id` described by its swept values, for messages:
 /// ` (control.kf_low = 0.215)`.
-pub fn describe_instance(job: &Job, id: usize) -> String {
+pub(crate) fn describe_instance(job: &Job, id: usize) -> String {
     match (id < job.expanded.len()).then(|| job.expanded.point(id)) {
         Some(p) if !p.is_empty() => {
             let kv: Vec<String> = job

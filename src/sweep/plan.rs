@@ -9,7 +9,7 @@ use crate::sweep::def::SweepDef;
 use crate::sweep::expand::PLOT_ROWS;
 
 /// A value as a hashable key, equal where `==` is (0.0 and -0.0 are one).
-pub fn value_key(v: &Value) -> (u8, u64) {
+pub(crate) fn value_key(v: &Value) -> (u8, u64) {
     match v {
         Value::Num(x) => (0u8, if *x == 0.0 { 0 } else { x.to_bits() }),
         Value::Profile(p) => (1u8, *p as u64),
@@ -17,7 +17,7 @@ pub fn value_key(v: &Value) -> (u8, u64) {
 }
 
 /// The distinct values of `values`, in first-seen order, in linear time.
-pub fn distinct_values<'a>(values: impl IntoIterator<Item = &'a Value>) -> Vec<Value> {
+pub(crate) fn distinct_values<'a>(values: impl IntoIterator<Item = &'a Value>) -> Vec<Value> {
     let mut seen = std::collections::HashSet::new();
     let mut out = Vec::new();
     for v in values {
@@ -64,7 +64,7 @@ pub enum PlotPlan {
 }
 
 /// Axis descriptions of a parsed sweep.
-pub fn axis_infos(def: &SweepDef) -> Vec<AxisInfo> {
+pub(crate) fn axis_infos(def: &SweepDef) -> Vec<AxisInfo> {
     def.axes
         .iter()
         .map(|a| {
@@ -132,7 +132,10 @@ fn nearest_values(axis: &AxisInfo, x: f64) -> String {
     )
 }
 
-pub fn parse_fixes(fix: &[String], axes: &[AxisInfo]) -> Result<Vec<(usize, Value)>, ConfigError> {
+pub(crate) fn parse_fixes(
+    fix: &[String],
+    axes: &[AxisInfo],
+) -> Result<Vec<(usize, Value)>, ConfigError> {
     let mut out = Vec::new();
     for f in fix {
         let (k, raw) = f
@@ -187,7 +190,7 @@ pub fn parse_fixes(fix: &[String], axes: &[AxisInfo]) -> Result<Vec<(usize, Valu
 /// numeric axis (with at most one varying list of profiles) gives line
 /// figures; two or more give heat maps over the first two varying numeric
 /// axes, the others fixed at their first value or at `--fix`.
-pub fn plan_plots(
+pub(crate) fn plan_plots(
     axes: &[AxisInfo],
     grid: bool,
     map: Option<&str>,
@@ -339,14 +342,14 @@ fn fixed_axes(axes: &[AxisInfo], fixes: &[(usize, Value)], used: &[usize]) -> Ve
 
 /// Every `stride`-th value (the first and then on), for a figure of `len`
 /// values that draws at most `cap` of them.
-pub fn stride_for(len: usize, cap: usize) -> usize {
+pub(crate) fn stride_for(len: usize, cap: usize) -> usize {
     len.div_ceil(cap.max(1)).max(1)
 }
 
 /// Whether instance `id` is in a thinned figure's sample of about one in
 /// `stride`: a fixed pseudo-random choice by id (every `stride`-th id would
 /// alias with a grid's innermost axes: a whole category could vanish).
-pub fn in_sample(id: usize, stride: usize) -> bool {
+pub(crate) fn in_sample(id: usize, stride: usize) -> bool {
     stride <= 1
         || crate::sweep::points::SplitMix64::new(id as u64)
             .next_u64()
@@ -355,7 +358,7 @@ pub fn in_sample(id: usize, stride: usize) -> bool {
 
 /// A heat map's strides on axes of `lx` and `ly` values: about the same
 /// thinning on both, at most `PLOT_ROWS` cells.
-pub fn heat_strides(lx: usize, ly: usize) -> (usize, usize) {
+pub(crate) fn heat_strides(lx: usize, ly: usize) -> (usize, usize) {
     let side = (PLOT_ROWS as f64).sqrt() as usize;
     if lx.saturating_mul(ly) <= PLOT_ROWS {
         (1, 1)
@@ -372,7 +375,7 @@ pub fn heat_strides(lx: usize, ly: usize) -> (usize, usize) {
 /// `axes`, at most (for the memory estimate): those drawn, the failures a
 /// thinned line figure or scatter keeps besides, and the Pareto figure's
 /// background.
-pub fn held_rows(n: usize, axes: &[AxisInfo], plan: &PlotPlan, pareto: bool) -> usize {
+pub(crate) fn held_rows(n: usize, axes: &[AxisInfo], plan: &PlotPlan, pareto: bool) -> usize {
     let drawn = drawn_rows(n, axes, plan);
     let failures = match plan {
         PlotPlan::Lines { .. } | PlotPlan::Samples { .. } => (n - drawn).min(PLOT_ROWS),
@@ -383,7 +386,7 @@ pub fn held_rows(n: usize, axes: &[AxisInfo], plan: &PlotPlan, pareto: bool) -> 
 }
 
 /// About how many rows the plots draw of a sweep of `n` points over `axes`.
-pub fn drawn_rows(n: usize, axes: &[AxisInfo], plan: &PlotPlan) -> usize {
+pub(crate) fn drawn_rows(n: usize, axes: &[AxisInfo], plan: &PlotPlan) -> usize {
     let len = |a: usize| axes[a].values.len().max(1);
     let rows = match plan {
         PlotPlan::None(_) => 0,
@@ -401,7 +404,7 @@ pub fn drawn_rows(n: usize, axes: &[AxisInfo], plan: &PlotPlan) -> usize {
 }
 
 /// 2 -> "2nd".
-pub fn ordinal(k: usize) -> String {
+pub(crate) fn ordinal(k: usize) -> String {
     let suffix = match (k % 10, k % 100) {
         (_, 11..=13) => "th",
         (1, _) => "st",

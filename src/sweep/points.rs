@@ -38,7 +38,7 @@ enum Kind {
 
 impl SweepDef {
     /// The points of the sweep, computed on demand.
-    pub fn point_set(&self) -> PointSet {
+    pub(crate) fn point_set(&self) -> PointSet {
         match self.mode {
             Mode::Grid => PointSet::grid(self.axes.iter().map(|a| a.grid_values()).collect()),
             Mode::Random { samples, seed } => PointSet {
@@ -53,7 +53,7 @@ impl SweepDef {
     }
 
     /// What `point_set().held_bytes()` will be, before anything is made.
-    pub fn held_bytes(&self) -> u64 {
+    pub(crate) fn held_bytes(&self) -> u64 {
         match self.mode {
             Mode::Grid => grid_held(self.axes.iter().map(|a| a.len())),
             Mode::Lhs { samples, .. } => lhs_held(samples, self.axes.len()),
@@ -62,6 +62,7 @@ impl SweepDef {
     }
 
     /// Every point of the sweep, in order (small sweeps and tests).
+    #[cfg(test)]
     pub fn points(&self) -> Vec<Vec<Value>> {
         self.point_set().all()
     }
@@ -149,7 +150,7 @@ impl PointSet {
     /// values (with the plots' copies and tables, about 100 bytes per value:
     /// nothing for many short axes, all of it for one long axis), the Latin
     /// hypercube's permutations, a points CSV's columns.
-    pub fn held_bytes(&self) -> u64 {
+    pub(crate) fn held_bytes(&self) -> u64 {
         let n = self.n as u64;
         match &self.kind {
             Kind::Grid(v) => grid_held(v.iter().map(|a| a.len())),
@@ -204,7 +205,7 @@ const GAMMA: u64 = 0x9E37_79B9_7F4A_7C15;
 /// reproducibility, not cryptographic quality). Its state after `k` draws
 /// is `seed + k·γ`, so any draw is reached in constant time.
 #[derive(Clone, Debug)]
-pub struct SplitMix64(u64);
+pub(crate) struct SplitMix64(u64);
 
 impl SplitMix64 {
     pub fn new(seed: u64) -> Self {
@@ -214,7 +215,7 @@ impl SplitMix64 {
     pub fn at(seed: u64, draws: u64) -> Self {
         SplitMix64(seed.wrapping_add(draws.wrapping_mul(GAMMA)))
     }
-    pub fn next_u64(&mut self) -> u64 {
+    pub(crate) fn next_u64(&mut self) -> u64 {
         self.0 = self.0.wrapping_add(GAMMA);
         let mut z = self.0;
         z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
@@ -222,7 +223,7 @@ impl SplitMix64 {
         z ^ (z >> 31)
     }
     /// Uniform in [0, 1).
-    pub fn next_f64(&mut self) -> f64 {
+    pub(crate) fn next_f64(&mut self) -> f64 {
         (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
     }
     /// Uniform in 0..n.

@@ -38,13 +38,17 @@ fn unreadable(file: &str, at: &str, e: csv::Error) -> ConfigError {
 
 /// Parses a points CSV: a header of per-instance config keys, then one row
 /// per instance. `file` names it in errors.
-pub fn parse_points_csv(text: &str, file: &str) -> Result<PointsCsv, ConfigError> {
+#[cfg(test)]
+pub(crate) fn parse_points_csv(text: &str, file: &str) -> Result<PointsCsv, ConfigError> {
     read_points_csv(text.as_bytes(), file)
 }
 
 /// As `parse_points_csv`, reading `input` record by record (a large file
 /// is never held whole: only its values, column by column).
-pub fn read_points_csv(input: impl std::io::Read, file: &str) -> Result<PointsCsv, ConfigError> {
+pub(crate) fn read_points_csv(
+    input: impl std::io::Read,
+    file: &str,
+) -> Result<PointsCsv, ConfigError> {
     let mut rdr = csv::ReaderBuilder::new()
         .has_headers(false)
         .flexible(true)

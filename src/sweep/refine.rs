@@ -144,7 +144,7 @@ impl RefineSettings {
 
     /// The finest level: the last halving of dt_max not below dt_min (0
     /// when dt_min ≥ dt_max).
-    pub fn last_level(&self) -> u32 {
+    pub(crate) fn last_level(&self) -> u32 {
         let mut k = 0;
         while k < 60 && self.dt(k + 1) >= self.dt_min * (1.0 - 1e-9) {
             k += 1;
@@ -154,7 +154,7 @@ impl RefineSettings {
 
     /// The first level of an instance: dt_max halved until below its
     /// explicit stability limit (never past the last level).
-    pub fn first_level(&self, p: &Params) -> u32 {
+    pub(crate) fn first_level(&self, p: &Params) -> u32 {
         let limit = crate::model::stability::step_limit(p).dt_max;
         let last = self.last_level();
         (0..=last).find(|&k| self.dt(k) < limit).unwrap_or(last)
@@ -169,7 +169,7 @@ impl RefineSettings {
 /// The verdict on an instance from the results of its levels so far
 /// (coarsest first, consecutive halvings), or `None` to refine further.
 /// `at_min`: the last result is at the finest level.
-pub fn decide(h: &[InstanceResult], at_min: bool, s: &RefineSettings) -> Option<Evidence> {
+pub(crate) fn decide(h: &[InstanceResult], at_min: bool, s: &RefineSettings) -> Option<Evidence> {
     let n = h.len();
     let unconverged = Evidence {
         accuracy: Accuracy::Unconverged,

@@ -26,11 +26,11 @@ pub const DEFAULT_SAMPLES: usize = 32;
 /// An index is non-convergent for an instance when
 /// |I(Δt/2) − I(Δt/4)| > SHRINK·|I(Δt) − I(Δt/2)| (first order gives ½;
 /// at 0.8 the first-order estimate would still be within a factor 2.5).
-pub const SHRINK: f64 = 0.8;
+pub(crate) const SHRINK: f64 = 0.8;
 
 /// Relative differences below this on f32 backends are rounding, not
 /// step-size error.
-pub const F32_NOISE: f64 = 2e-3;
+pub(crate) const F32_NOISE: f64 = 2e-3;
 
 /// The noise floor for a backend: differences of both pairs below it are
 /// taken as converged (rtol/10, and at least the f32 rounding in f32).
@@ -46,14 +46,15 @@ pub fn noise_floor(rtol: f64, f32: bool) -> f64 {
 /// most `n`; otherwise the instances holding each numeric axis's smallest
 /// and largest value, the first and the last, and evenly spaced ids filling
 /// up to `n`. Sorted, each once.
-pub fn sample_ids(points: &[Vec<Value>], n: usize) -> Vec<usize> {
+#[cfg(test)]
+pub(crate) fn sample_ids(points: &[Vec<Value>], n: usize) -> Vec<usize> {
     let axes = points.first().map_or(0, |p| p.len());
     sample_by(points.len(), axes, &|i, a| points[i][a].clone(), n)
 }
 
 /// As `sample_ids`, over the points `ids` of a sweep (made one at a time);
 /// the sample is of positions in `ids`.
-pub fn sample_range(points: &PointSet, ids: Range<usize>, n: usize) -> Vec<usize> {
+pub(crate) fn sample_range(points: &PointSet, ids: Range<usize>, n: usize) -> Vec<usize> {
     let first = ids.start;
     sample_by(
         ids.len(),
@@ -156,7 +157,7 @@ pub struct StepCheck {
     pub non_convergent: Vec<NonConvergent>,
     /// Sampled instances whose status differs between the three steps.
     pub status_changes: usize,
-    pub status_changed_ids: Vec<usize>,
+    pub(crate) status_changed_ids: Vec<usize>,
     /// Every estimate ≤ rtol, no status change, nothing non-convergent.
     pub converged: bool,
     pub worst: Option<Worst>,
@@ -195,7 +196,7 @@ pub fn estimate(i1: f64, i2: f64, i4: f64, floor: f64) -> Option<f64> {
 impl StepCheck {
     /// The check from the results at Δt, Δt/2 and Δt/4 of the instances
     /// `ids` (each slice in the order of `ids`).
-    pub fn evaluate(
+    pub(crate) fn evaluate(
         dt: f64,
         ids: &[usize],
         runs: [&[InstanceResult]; 3],
@@ -276,12 +277,12 @@ impl StepCheck {
 
     /// Whether the step passes: convergent estimates within rtol and no
     /// status change (non-convergent pairs are reported apart).
-    pub fn accepts_step(&self) -> bool {
+    pub(crate) fn accepts_step(&self) -> bool {
         self.status_changes == 0 && self.worst.as_ref().is_none_or(|w| w.estimate <= self.rtol)
     }
 
     /// The check as `manifest.json` records it: its fields and its verdict.
-    pub fn to_json(&self) -> serde_json::Value {
+    pub(crate) fn to_json(&self) -> serde_json::Value {
         let mut v = serde_json::to_value(self).unwrap_or_default();
         if let Some(o) = v.as_object_mut() {
             o.insert("verdict".into(), self.verdict().into());
@@ -290,12 +291,12 @@ impl StepCheck {
     }
 
     /// The largest estimate, or 0 when there is none.
-    pub fn max_estimate(&self) -> f64 {
+    pub(crate) fn max_estimate(&self) -> f64 {
         self.worst.as_ref().map_or(0.0, |w| w.estimate)
     }
 
     /// The non-convergent count per index, most first.
-    pub fn non_convergent_by_index(&self) -> Vec<(String, usize)> {
+    pub(crate) fn non_convergent_by_index(&self) -> Vec<(String, usize)> {
         let mut v: Vec<(String, usize)> = INDEX_NAMES
             .iter()
             .map(|n| {
@@ -488,7 +489,7 @@ impl<'a> SampleRuns<'a> {
 /// The step check of a finished run at `sim.dt`: `results[j]` is the run's
 /// result for `sample[j]`, sweep id `ids[j]`; only the sample's runs at
 /// dt/2 and dt/4 are new.
-pub fn check_run(
+pub(crate) fn check_run(
     backend: &dyn Backend,
     ids: &[usize],
     sample: Vec<Params>,

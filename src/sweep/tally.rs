@@ -41,7 +41,7 @@ pub struct WorstRow {
 }
 
 /// The rows kept as the worst.
-pub const WORST_KEPT: usize = 5;
+pub(crate) const WORST_KEPT: usize = 5;
 
 /// The refinement's tally over a run's rows.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -54,13 +54,13 @@ pub struct Tally {
     pub unconverged: u64,
     pub non_convergent: u64,
     /// Rows whose status still changed at the last steps compared.
-    pub status_changing: u64,
+    pub(crate) status_changing: u64,
     /// Largest step first.
     pub levels: Vec<LevelTally>,
     /// The largest estimates (any verdict), largest first.
     pub worst: Vec<WorstRow>,
     /// Rows non-convergent in each index (most first).
-    pub non_convergent_by_index: Vec<(String, u64)>,
+    pub(crate) non_convergent_by_index: Vec<(String, u64)>,
     /// The instance-steps of every level of every row.
     pub instance_steps: u64,
 }
@@ -84,7 +84,7 @@ impl Tally {
     }
 
     /// The tally of a refined batch's rows (`rows[i]` of `instances[i]`).
-    pub fn of_rows(
+    pub(crate) fn of_rows(
         rows: &[Refined],
         instances: &[Params],
         sim: &SimSettings,
@@ -161,7 +161,7 @@ impl Tally {
     }
 
     /// Adds this process's wall time per step.
-    pub fn add_wall(&mut self, ran: &[LevelRun]) {
+    pub(crate) fn add_wall(&mut self, ran: &[LevelRun]) {
         for r in ran {
             if let Some(l) = self.levels.iter_mut().find(|l| l.dt == r.dt) {
                 *l.wall_s.get_or_insert(0.0) += r.wall_s;
@@ -237,7 +237,7 @@ impl Tally {
 
     /// The step figures name: `dt auto 2.5e-5 … 1.5625e-6 s` (the steps
     /// rows were reported at).
-    pub fn step_label(&self) -> String {
+    pub(crate) fn step_label(&self) -> String {
         match self.steps_text(|l| l.reported > 0) {
             Some(r) => format!("dt auto {r} s"),
             None => "dt auto".into(),

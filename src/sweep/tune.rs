@@ -8,7 +8,7 @@ use super::job::Job;
 
 /// The non-dominated ok instances for two minimised indices, sorted by the
 /// first. Returns instance positions.
-pub fn pareto_front(results: &[InstanceResult], a: usize, b: usize) -> Vec<usize> {
+pub(crate) fn pareto_front(results: &[InstanceResult], a: usize, b: usize) -> Vec<usize> {
     let mut pts: Vec<(usize, f64, f64)> = results
         .iter()
         .enumerate()
@@ -39,7 +39,7 @@ pub fn pareto_front(results: &[InstanceResult], a: usize, b: usize) -> Vec<usize
 /// The tuning objective of `hexsweep tune`: J = eps_xH² + eps_yH², the
 /// square of the summed RMS hip errors in x and in y (the paper's "mean
 /// square error of the hip trajectory"). `None` for a diverged instance.
-pub fn tune_objective(r: &InstanceResult) -> Option<f64> {
+pub(crate) fn tune_objective(r: &InstanceResult) -> Option<f64> {
     r.indices
         .map(|ix| ix.eps_xh * ix.eps_xh + ix.eps_yh * ix.eps_yh)
         .filter(|j| j.is_finite())

@@ -14,9 +14,9 @@ use crate::model::params::{Params, SimSettings};
 pub const DEFAULT_VERIFY: usize = 8;
 
 /// The f32 tolerance (relative) on every index but tau_p.
-pub const F32_RTOL: f64 = 2e-3;
+pub(crate) const F32_RTOL: f64 = 2e-3;
 /// The f32 tolerance on tau_p (a peak, decided by single steps).
-pub const F32_RTOL_TAU_P: f64 = 5e-2;
+pub(crate) const F32_RTOL_TAU_P: f64 = 5e-2;
 
 /// The tolerance of index `k` (of `INDEX_NAMES`).
 pub fn tolerance(k: usize) -> f64 {
@@ -34,7 +34,7 @@ pub struct IndexDiff {
     pub tolerance: f64,
     /// |I_run − I_f64| / |I_f64| per verified id (null where either is not
     /// `ok`).
-    pub rel_diff: Vec<Option<f64>>,
+    pub(crate) rel_diff: Vec<Option<f64>>,
     pub max: Option<f64>,
 }
 
@@ -46,7 +46,7 @@ pub struct Verify {
     pub ids: Vec<usize>,
     pub indices: Vec<IndexDiff>,
     /// Verified ids whose status differs between the run and the rerun.
-    pub status_mismatches: Vec<usize>,
+    pub(crate) status_mismatches: Vec<usize>,
     pub within_tolerance: bool,
 }
 

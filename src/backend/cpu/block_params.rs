@@ -7,7 +7,7 @@ use crate::model::params::{Params, Profile};
 use crate::model::N_LEGS;
 
 /// Whether legs 0, 2, 4 share one phase and 1, 3, 5 another (β = ½).
-pub fn is_tripod(p: &Params) -> bool {
+pub(crate) fn is_tripod(p: &Params) -> bool {
     let f = |i: usize| phase(i, p.duty_factor).to_bits();
     f(0) == f(2) && f(2) == f(4) && f(1) == f(3) && f(3) == f(5)
 }
@@ -25,14 +25,14 @@ macro_rules! block_params {
         /// Per-lane constants derived from `Params` (generated from
         /// `model::engine_params`).
         #[derive(Clone, Debug)]
-        pub struct BlockParams {
+        pub(crate) struct BlockParams {
             $( $(#[doc = $bd])* pub $bn: Lanes, )*
             $( $(#[doc = $cd])* pub $cn: Lanes, )*
             $( $(#[doc = $ld])* pub $ln: [Lanes; N_LEGS], )*
             /// The swing profile of each lane is the sinusoid.
             pub sinusoid: M,
             /// Δt / T per lane, in f64 (the phase of step k is k·Δt/T).
-            pub dt_over_t: [f64; W],
+            pub(crate) dt_over_t: [f64; W],
             /// Whether in every lane legs 0, 2, 4 share one phase and 1, 3, 5
             /// another (β = ½, the tripod): their desired joints are then computed
             /// once per group (the same arithmetic on the same inputs, so the same

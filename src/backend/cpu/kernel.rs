@@ -31,7 +31,7 @@ use crate::model::params::{Params, SimSettings};
 use crate::model::N_LEGS;
 
 /// Steps per accumulation block (and between progress reports).
-pub const CHUNK: u64 = 256;
+pub(crate) const CHUNK: u64 = 256;
 
 // Accumulator slots: energy, torque², hip force², then err² [leg][4]
 // (model::indices, shared with the GPU engine).
@@ -44,7 +44,7 @@ use crate::model::indices::{
 /// that it stays accurate for large k (absolute error below 2e-11 at
 /// k = 1e10, Δt/T = 1e-5).
 #[inline(always)]
-pub fn cycle_phase<const F: u8>(k: u64, dt_over_t: &[f64; W]) -> V<F> {
+pub(crate) fn cycle_phase<const F: u8>(k: u64, dt_over_t: &[f64; W]) -> V<F> {
     let mut c0 = [0.0 as E; W];
     for (c, d) in c0.iter_mut().zip(dt_over_t) {
         const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5·2^52
@@ -75,28 +75,28 @@ macro_rules! store_leg {
 
 /// The state, windows and accumulators of one block.
 #[derive(Clone, Debug)]
-pub struct Block {
+pub(crate) struct Block {
     pub p: BlockParams,
     pub dt: E,
     pub x: [Lanes; N_LEGS],
     pub y: [Lanes; N_LEGS],
     pub t1: [Lanes; N_LEGS],
-    pub t2: [Lanes; N_LEGS],
-    pub vx: [Lanes; N_LEGS],
-    pub vy: [Lanes; N_LEGS],
-    pub w1: [Lanes; N_LEGS],
-    pub w2: [Lanes; N_LEGS],
+    pub(crate) t2: [Lanes; N_LEGS],
+    pub(crate) vx: [Lanes; N_LEGS],
+    pub(crate) vy: [Lanes; N_LEGS],
+    pub(crate) w1: [Lanes; N_LEGS],
+    pub(crate) w2: [Lanes; N_LEGS],
     pub anchor: [Lanes; N_LEGS],
-    pub nc: [Lanes; N_LEGS],
+    pub(crate) nc: [Lanes; N_LEGS],
     pub contact: [M; N_LEGS],
     /// Windows per lane; padding lanes have total 0.
-    pub warmup: [u64; W],
+    pub(crate) warmup: [u64; W],
     pub total: [u64; W],
     /// The step k at which a lane stopped (t = (k + 1)·Δt) and why
     /// (`Status::Diverged` or `Status::Fallen`), if it did.
     pub stopped: [Option<(u64, Status)>; W],
     /// The lowest hip or knee height over the states q_1 … q_stop seen so far.
-    pub min_clear: [f64; W],
+    pub(crate) min_clear: [f64; W],
     part: [Lanes; N_ACC],
     sums: [[f64; W]; N_ACC],
     tau_peak: Lanes,
@@ -189,7 +189,7 @@ impl Block {
     /// After the last step: checks the final state of the lanes that ran to
     /// the block's last step (the others were checked at the start of the
     /// step after their end).
-    pub fn check_final(&mut self) {
+    pub(crate) fn check_final(&mut self) {
         let n = self.steps();
         for l in 0..W {
             if n >= 1 && self.total[l] == n && self.stopped[l].is_none() {
@@ -234,7 +234,7 @@ impl Block {
     /// Runs steps [k0, k1) (k1 − k0 ≤ CHUNK), flushing the partial
     /// sums at the end. Returns the instance-steps done by live lanes.
     #[inline(always)]
-    pub fn run_chunk<const F: u8>(&mut self, k0: u64, k1: u64) -> u64 {
+    pub(crate) fn run_chunk<const F: u8>(&mut self, k0: u64, k1: u64) -> u64 {
         let mut done = 0;
         for l in 0..W {
             let end = self.total[l].min(k1);

@@ -22,35 +22,35 @@ pub const W: usize = 8;
 /// The lane element.
 pub type E = f64;
 /// A mask word.
-pub type U = u64;
+pub(crate) type U = u64;
 const ABS: U = 0x7fff_ffff_ffff_ffff;
 const SIGN: U = 0x8000_0000_0000_0000;
 
 /// One E per lane, in storage (no FMA choice attached).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(C, align(64))]
-pub struct Lanes(pub [E; W]);
+pub(crate) struct Lanes(pub [E; W]);
 
 impl Lanes {
-    pub const ZERO: Lanes = Lanes([0.0; W]);
+    pub(crate) const ZERO: Lanes = Lanes([0.0; W]);
 }
 
 /// One E per lane, in computation.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(C, align(64))]
-pub struct V<const F: u8>(pub [E; W]);
+pub(crate) struct V<const F: u8>(pub [E; W]);
 
 /// One mask word per lane: all ones (true) or zero (false).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[repr(C, align(64))]
-pub struct M(pub [U; W]);
+pub(crate) struct M(pub [U; W]);
 
 #[cfg(target_arch = "x86_64")]
 mod x86 {
     pub use core::arch::x86_64::*;
     const _: () = assert!(crate::backend::cpu::lanes::W == 8);
     #[inline(always)]
-    pub fn pd(a: [f64; 8]) -> __m512d {
+    pub(crate) fn pd(a: [f64; 8]) -> __m512d {
         // SAFETY: same size, any bits are valid
         unsafe { std::mem::transmute::<[f64; 8], __m512d>(a) }
     }
@@ -60,12 +60,12 @@ mod x86 {
         unsafe { std::mem::transmute::<__m512d, [f64; 8]>(a) }
     }
     #[inline(always)]
-    pub fn mask(k: __mmask8) -> [u64; 8] {
+    pub(crate) fn mask(k: __mmask8) -> [u64; 8] {
         // SAFETY: only reached from code compiled with avx512f/dq (F = 2)
         unsafe { std::mem::transmute::<__m512i, [u64; 8]>(_mm512_movm_epi64(k)) }
     }
     #[inline(always)]
-    pub fn kmask(m: [u64; 8]) -> __mmask8 {
+    pub(crate) fn kmask(m: [u64; 8]) -> __mmask8 {
         // SAFETY: as above
         unsafe { _mm512_movepi64_mask(std::mem::transmute::<[u64; 8], __m512i>(m)) }
     }
@@ -109,7 +109,7 @@ macro_rules! maskwise {
 
 impl<const F: u8> V<F> {
     #[inline(always)]
-    pub fn splat(x: E) -> Self {
+    pub(crate) fn splat(x: E) -> Self {
         V([x; W])
     }
     #[inline(always)]
@@ -122,7 +122,7 @@ impl<const F: u8> V<F> {
     }
     /// self·b + c, fused when `F`.
     #[inline(always)]
-    pub fn mul_add(self, b: Self, c: Self) -> Self {
+    pub(crate) fn mul_add(self, b: Self, c: Self) -> Self {
         avx512!(V(arr(_mm512_fmadd_pd(pd(self.0), pd(b.0), pd(c.0)))));
         if F >= 1 {
             lanewise!(self, l => self.0[l].mul_add(b.0[l], c.0[l]))
@@ -132,11 +132,11 @@ impl<const F: u8> V<F> {
     }
     /// c − self·b, fused when `F`.
     #[inline(always)]
-    pub fn neg_mul_add(self, b: Self, c: Self) -> Self {
+    pub(crate) fn neg_mul_add(self, b: Self, c: Self) -> Self {
         (-self).mul_add(b, c)
     }
     #[inline(always)]
-    pub fn sqrt(self) -> Self {
+    pub(crate) fn sqrt(self) -> Self {
         avx512!(V(arr(_mm512_sqrt_pd(pd(self.0)))));
         lanewise!(self, l => self.0[l].sqrt())
     }
@@ -159,7 +159,7 @@ impl<const F: u8> V<F> {
         lanewise!(self, l => if self.0[l] < o.0[l] { self.0[l] } else { o.0[l] })
     }
     #[inline(always)]
-    pub fn clamp(self, lo: Self, hi: Self) -> Self {
+    pub(crate) fn clamp(self, lo: Self, hi: Self) -> Self {
         self.max(lo).min(hi)
     }
     /// Round to the nearest integer (ties to even), for |x| < 2^51, without
@@ -178,7 +178,7 @@ impl<const F: u8> V<F> {
         lanewise!(self, l => if r.0[l] > self.0[l] { r.0[l] - 1.0 } else { r.0[l] })
     }
     #[inline(always)]
-    pub fn lt(self, o: Self) -> M {
+    pub(crate) fn lt(self, o: Self) -> M {
         avx512!(M(mask(_mm512_cmp_pd_mask::<_CMP_LT_OQ>(
             pd(self.0),
             pd(o.0)
@@ -186,7 +186,7 @@ impl<const F: u8> V<F> {
         maskwise!(l => self.0[l] < o.0[l])
     }
     #[inline(always)]
-    pub fn le(self, o: Self) -> M {
+    pub(crate) fn le(self, o: Self) -> M {
         avx512!(M(mask(_mm512_cmp_pd_mask::<_CMP_LE_OQ>(
             pd(self.0),
             pd(o.0)
@@ -194,7 +194,7 @@ impl<const F: u8> V<F> {
         maskwise!(l => self.0[l] <= o.0[l])
     }
     #[inline(always)]
-    pub fn gt(self, o: Self) -> M {
+    pub(crate) fn gt(self, o: Self) -> M {
         avx512!(M(mask(_mm512_cmp_pd_mask::<_CMP_GT_OQ>(
             pd(self.0),
             pd(o.0)
@@ -202,7 +202,7 @@ impl<const F: u8> V<F> {
         maskwise!(l => self.0[l] > o.0[l])
     }
     #[inline(always)]
-    pub fn ge(self, o: Self) -> M {
+    pub(crate) fn ge(self, o: Self) -> M {
         avx512!(M(mask(_mm512_cmp_pd_mask::<_CMP_GE_OQ>(
             pd(self.0),
             pd(o.0)
@@ -225,13 +225,13 @@ impl<const F: u8> V<F> {
     /// The sign bit of `s` applied to |self|'s bits xor'd: self·sign(s) for
     /// s ≠ ±0 (flips the sign of self when s is negative).
     #[inline(always)]
-    pub fn xor_sign(self, s: Self) -> Self {
+    pub(crate) fn xor_sign(self, s: Self) -> Self {
         lanewise!(self, l => E::from_bits(self.0[l].to_bits() ^ (s.0[l].to_bits() & SIGN)))
     }
 }
 
 impl M {
-    pub const FALSE: M = M([0; W]);
+    pub(crate) const FALSE: M = M([0; W]);
     /// Per lane: `a` where the mask is set, else `b`.
     #[inline(always)]
     pub fn select<const F: u8>(self, a: V<F>, b: V<F>) -> V<F> {

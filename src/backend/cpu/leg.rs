@@ -17,20 +17,20 @@ use crate::model::{G, N_LEGS};
 /// The desired joints of one leg at one step, and the desired foot
 /// relative to the desired hip.
 #[derive(Clone, Copy, Debug)]
-pub struct DesiredJoints<const F: u8> {
+pub(crate) struct DesiredJoints<const F: u8> {
     /// θ1d, θ2d
     pub th1: V<F>,
     pub th2: V<F>,
     /// θ̇1d, θ̇2d
-    pub w1: V<F>,
-    pub w2: V<F>,
+    pub(crate) w1: V<F>,
+    pub(crate) w2: V<F>,
     /// r = p_Fd − p_Hd
-    pub rx: V<F>,
-    pub ry: V<F>,
+    pub(crate) rx: V<F>,
+    pub(crate) ry: V<F>,
 }
 
 impl<const F: u8> DesiredJoints<F> {
-    pub const ZERO: Self = {
+    pub(crate) const ZERO: Self = {
         let z = V([0.0; super::lanes::W]);
         DesiredJoints {
             th1: z,
@@ -47,7 +47,11 @@ impl<const F: u8> DesiredJoints<F> {
 /// `state::desired_joints` of `gait::foot_relative`), from the cycle phase
 /// `c0` and the leg's phase φ.
 #[inline(always)]
-pub fn desired_joints<const F: u8>(p: &BlockParams, c0: V<F>, phi: &Lanes) -> DesiredJoints<F> {
+pub(crate) fn desired_joints<const F: u8>(
+    p: &BlockParams,
+    c0: V<F>,
+    phi: &Lanes,
+) -> DesiredJoints<F> {
     let s = |x: &Lanes| V::<F>::load(x);
     let zero = V::<F>::splat(0.0);
     let one = V::<F>::splat(1.0);
@@ -128,7 +132,7 @@ pub fn desired_joints<const F: u8>(p: &BlockParams, c0: V<F>, phi: &Lanes) -> De
 /// `forces::body_forces`), summed over `BODY_EDGES` in its order:
 /// ([F_x; 6], [F_y; 6]).
 #[inline(always)]
-pub fn body_forces<const F: u8>(
+pub(crate) fn body_forces<const F: u8>(
     p: &BlockParams,
     pos: [&[Lanes; N_LEGS]; 2],
     vel: [&[Lanes; N_LEGS]; 2],
@@ -159,7 +163,7 @@ pub fn body_forces<const F: u8>(
 /// One leg's state on lanes: q = [x, y, θ1, θ2] and q̇ = [v_x, v_y, θ̇1, θ̇2]
 /// in the moving frame.
 #[derive(Clone, Copy, Debug)]
-pub struct LegLanes<const F: u8> {
+pub(crate) struct LegLanes<const F: u8> {
     pub q: [V<F>; 4],
     pub v: [V<F>; 4],
 }
@@ -168,21 +172,21 @@ pub struct LegLanes<const F: u8> {
 /// Jacobian J_r = [[j13, j14], [j23, j24]], the foot's position (x in the
 /// moving frame, y absolute) and velocity (absolute), and min(y_H, y_K).
 #[derive(Clone, Copy, Debug)]
-pub struct Foot<const F: u8> {
+pub(crate) struct Foot<const F: u8> {
     pub s1: V<F>,
-    pub c1: V<F>,
-    pub s12: V<F>,
-    pub c12: V<F>,
+    pub(crate) c1: V<F>,
+    pub(crate) s12: V<F>,
+    pub(crate) c12: V<F>,
     pub s2: V<F>,
-    pub c2: V<F>,
-    pub j13: V<F>,
-    pub j14: V<F>,
-    pub j23: V<F>,
-    pub j24: V<F>,
-    pub fx: V<F>,
+    pub(crate) c2: V<F>,
+    pub(crate) j13: V<F>,
+    pub(crate) j14: V<F>,
+    pub(crate) j23: V<F>,
+    pub(crate) j24: V<F>,
+    pub(crate) fx: V<F>,
     pub fy: V<F>,
-    pub vfx: V<F>,
-    pub vfy: V<F>,
+    pub(crate) vfx: V<F>,
+    pub(crate) vfy: V<F>,
     /// the lowest of hip and knee: min(y_H, y_H − a·c1)
     pub clear: V<F>,
 }
@@ -190,7 +194,7 @@ pub struct Foot<const F: u8> {
 /// Foot position, velocity and Jacobian of the state (the model's
 /// `kinematics::foot_kinematics`), and the hip/knee clearance.
 #[inline(always)]
-pub fn foot_kinematics<const F: u8>(p: &BlockParams, leg: &LegLanes<F>) -> Foot<F> {
+pub(crate) fn foot_kinematics<const F: u8>(p: &BlockParams, leg: &LegLanes<F>) -> Foot<F> {
     let s = |x: &Lanes| V::<F>::load(x);
     let (a, b) = (s(&p.l1), s(&p.l2));
     let hb = s(&p.body_height);
@@ -233,16 +237,20 @@ pub fn foot_kinematics<const F: u8>(p: &BlockParams, leg: &LegLanes<F>) -> Foot<
 /// A foot's contact: whether it was in contact at the last step, its
 /// anchor (the foot's x at touchdown, in the frame of that step) and the
 /// steps since touchdown.
-pub struct ContactLanes<'a> {
+pub(crate) struct ContactLanes<'a> {
     pub contact: &'a mut M,
     pub anchor: &'a mut Lanes,
-    pub nc: &'a mut Lanes,
+    pub(crate) nc: &'a mut Lanes,
 }
 
 /// Contact, anchor and F_RF (the model's `forces::ground_force`):
 /// x_F − x_A = x_F,rel − x_A,rel + V_F·Δt·n. Returns [F_x, F_y].
 #[inline(always)]
-pub fn ground_force<const F: u8>(p: &BlockParams, foot: &Foot<F>, c: ContactLanes) -> [V<F>; 2] {
+pub(crate) fn ground_force<const F: u8>(
+    p: &BlockParams,
+    foot: &Foot<F>,
+    c: ContactLanes,
+) -> [V<F>; 2] {
     let s = |x: &Lanes| V::<F>::load(x);
     let zero = V::<F>::splat(0.0);
     let one = V::<F>::splat(1.0);
@@ -265,7 +273,7 @@ pub fn ground_force<const F: u8>(p: &BlockParams, foot: &Foot<F>, c: ContactLane
 /// One leg's torques: τ_F (rows θ1, θ2 of J_Fᵀ·F_RF), τ_C and τ_m.
 #[derive(Clone, Copy, Debug)]
 pub struct Torques<const F: u8> {
-    pub tf: [V<F>; 2],
+    pub(crate) tf: [V<F>; 2],
     pub demanded: [V<F>; 2],
     pub applied: [V<F>; 2],
 }
@@ -308,9 +316,9 @@ pub fn cascade<const F: u8>(
 /// A step's sums over the legs (before Δt): Σ|τ_m·θ̇|, Σ τ_m², Σ |F_RH|²,
 /// and max |τ_C|.
 #[derive(Clone, Copy, Debug)]
-pub struct StepSums<const F: u8> {
+pub(crate) struct StepSums<const F: u8> {
     pub energy: V<F>,
-    pub torque: V<F>,
+    pub(crate) torque: V<F>,
     pub hip: V<F>,
     pub peak: V<F>,
 }
@@ -354,7 +362,12 @@ pub fn accumulate<const F: u8>(
 /// then q̈_xy = (r_xy − B·θ̈)/M. `h` = [h_x1, h_x2, h_y1, h_y2], `sc` =
 /// [s11, s12, s22], `r` = [r_x, r_y, r_1, r_2]; returns [ẍ, ÿ, θ̈1, θ̈2].
 #[inline(always)]
-pub fn solve_leg<const F: u8>(inv_m: V<F>, h: [V<F>; 4], sc: [V<F>; 3], r: [V<F>; 4]) -> [V<F>; 4] {
+pub(crate) fn solve_leg<const F: u8>(
+    inv_m: V<F>,
+    h: [V<F>; 4],
+    sc: [V<F>; 3],
+    r: [V<F>; 4],
+) -> [V<F>; 4] {
     let [hx1, hx2, hy1, hy2] = h;
     let [s11, s12, s22] = sc;
     let [rx, ry, r1, r2] = r;
@@ -372,7 +385,7 @@ pub fn solve_leg<const F: u8>(inv_m: V<F>, h: [V<F>; 4], sc: [V<F>; 3], r: [V<F>
 /// `dynamics::accelerations`): H·q̈ = τ + J_Hᵀ·F_RH + J_Fᵀ·F_RF − c − g,
 /// solved by the Schur complement of the hip block M·I2 (`solve_leg`).
 #[inline(always)]
-pub fn accelerations<const F: u8>(
+pub(crate) fn accelerations<const F: u8>(
     p: &BlockParams,
     leg: &LegLanes<F>,
     foot: &Foot<F>,
@@ -413,7 +426,7 @@ pub fn accelerations<const F: u8>(
 /// Semi-implicit Euler (the model's `dynamics::integrate`): q̇ += Δt·q̈,
 /// then q += Δt·q̇ (exact in the moving frame, see `kernel`).
 #[inline(always)]
-pub fn integrate<const F: u8>(dt: V<F>, leg: &LegLanes<F>, qdd: [V<F>; 4]) -> LegLanes<F> {
+pub(crate) fn integrate<const F: u8>(dt: V<F>, leg: &LegLanes<F>, qdd: [V<F>; 4]) -> LegLanes<F> {
     let [x, y, t1, t2] = leg.q;
     let [vx, vy, w1, w2] = leg.v;
     let [ax, ay, a1, a2] = qdd;

@@ -74,7 +74,7 @@ fn sincos_reduced<const F: u8>(r: V<F>, t: V<F>) -> (V<F>, V<F>) {
 
 /// (sin x, cos x), for |x| < 1e8 (larger arguments give finite nonsense).
 #[inline(always)]
-pub fn sincos<const F: u8>(x: V<F>) -> (V<F>, V<F>) {
+pub(crate) fn sincos<const F: u8>(x: V<F>) -> (V<F>, V<F>) {
     let t = (x * std::f64::consts::FRAC_2_PI) + MAGIC;
     let q = t - MAGIC;
     let r = q.neg_mul_add(V::splat(PIO2_1), x);
@@ -86,7 +86,7 @@ pub fn sincos<const F: u8>(x: V<F>) -> (V<F>, V<F>) {
 /// (sin(π/2·v), cos(π/2·v)), reduced exactly in v (for |v| < 2^50):
 /// sin(2πu), cos(2πu) is `sincos_quarter(4u)`.
 #[inline(always)]
-pub fn sincos_quarter<const F: u8>(v: V<F>) -> (V<F>, V<F>) {
+pub(crate) fn sincos_quarter<const F: u8>(v: V<F>) -> (V<F>, V<F>) {
     let t = v + MAGIC;
     let r = (v - (t - MAGIC)) * FRAC_PI_2;
     sincos_reduced(r, t)
@@ -94,7 +94,7 @@ pub fn sincos_quarter<const F: u8>(v: V<F>) -> (V<F>, V<F>) {
 
 /// atan2(y, x) in (−π, π] (atan2(0, 0) = 0).
 #[inline(always)]
-pub fn atan2<const F: u8>(y: V<F>, x: V<F>) -> V<F> {
+pub(crate) fn atan2<const F: u8>(y: V<F>, x: V<F>) -> V<F> {
     const P: [f64; 5] = [
         -8.750_608_600_031_904_122_785e-1,
         -1.615_753_718_733_365_076_637e1,
@@ -136,7 +136,7 @@ pub fn atan2<const F: u8>(y: V<F>, x: V<F>) -> V<F> {
 /// writes this formula out, since it needs √(1 − c²) itself.)
 #[allow(dead_code)]
 #[inline(always)]
-pub fn acos<const F: u8>(x: V<F>) -> V<F> {
+pub(crate) fn acos<const F: u8>(x: V<F>) -> V<F> {
     let one = V::splat(1.0);
     atan2(((one - x) * (one + x)).sqrt(), x)
 }

@@ -10,14 +10,14 @@ use crate::backend::options::Precision;
 use crate::error::SimError;
 
 /// Invocations per workgroup of `step_chunk` (its `@workgroup_size`).
-pub const WORKGROUP_SIZE: usize = 64;
+pub(crate) const WORKGROUP_SIZE: usize = 64;
 
 /// The kernel source, shared by both precisions.
-pub const HEXAPOD_WGSL: &str = include_str!("../../../shaders/hexapod.wgsl");
+pub(crate) const HEXAPOD_WGSL: &str = include_str!("../../../shaders/hexapod.wgsl");
 /// The leg step and its named steps (appended to the kernel).
-pub const LEG_WGSL: &str = include_str!("../../../shaders/leg.wgsl");
+pub(crate) const LEG_WGSL: &str = include_str!("../../../shaders/leg.wgsl");
 /// The polynomial trigonometry the kernel uses (prepended to it).
-pub const TRIG_WGSL: &str = include_str!("../../../shaders/trig.wgsl");
+pub(crate) const TRIG_WGSL: &str = include_str!("../../../shaders/trig.wgsl");
 
 /// The precision prelude: the `real` alias, its largest finite value and the
 /// trigonometric functions. Both precisions use the shader's own polynomial
@@ -63,7 +63,7 @@ pub fn prelude(precision: Precision) -> String {
 }
 
 /// The accumulator slots of `model::indices` as WGSL constants.
-pub fn accumulator_slots() -> String {
+pub(crate) fn accumulator_slots() -> String {
     use crate::model::indices::{ACC_ENERGY, ACC_ERR, ACC_HIP_FORCE, ACC_TORQUE, N_ACC};
     format!(
         "const ACC_ENERGY: u32 = {ACC_ENERGY}u;\n\
@@ -182,8 +182,8 @@ fn map_read(
 /// The step kernel's buffers and bind group for up to `capacity` instances,
 /// allocated once and kept across sub-batches (and batches): a sub-batch
 /// only writes its data into them (`queue.write_buffer`).
-pub struct StepBuffers {
-    pub capacity: usize,
+pub(crate) struct StepBuffers {
+    pub(crate) capacity: usize,
     globals: wgpu::Buffer,
     params: wgpu::Buffer,
     states: wgpu::Buffer,
@@ -256,9 +256,9 @@ impl StepBuffers {
 }
 
 /// The GPU work one submit aims at between two blocking waits.
-pub const TARGET_SECONDS_PER_SUBMIT: f64 = 0.05;
+pub(crate) const TARGET_SECONDS_PER_SUBMIT: f64 = 0.05;
 /// The most dispatches encoded in one submit.
-pub const MAX_DISPATCHES_PER_SUBMIT: u32 = 256;
+pub(crate) const MAX_DISPATCHES_PER_SUBMIT: u32 = 256;
 /// The most the dispatches per submit grow from one submit to the next.
 const MAX_GROWTH: u32 = 8;
 
@@ -272,7 +272,7 @@ const MAX_GROWTH: u32 = 8;
 /// tiny warm-up) would make the next one's first submit far too long.
 /// Also counts the dispatches and the blocking waits.
 #[derive(Debug, Default)]
-pub struct Pacer {
+pub(crate) struct Pacer {
     seconds_per_lane_step: Option<f64>,
     /// Dispatches of the step kernel so far.
     pub dispatches: u64,
@@ -311,9 +311,9 @@ impl Pacer {
 }
 
 /// What one sub-batch returns: the control words and the accumulators.
-pub struct SubBatchOut<R: Real> {
-    pub controls: Vec<GpuControl>,
-    pub accs: Vec<GpuAcc<R>>,
+pub(crate) struct SubBatchOut<R: Real> {
+    pub(crate) controls: Vec<GpuControl>,
+    pub(crate) accs: Vec<GpuAcc<R>>,
 }
 
 /// Runs one sub-batch to its end in `bufs` (whose capacity must hold it):
@@ -322,7 +322,7 @@ pub struct SubBatchOut<R: Real> {
 /// the results back in the encoder of the last dispatch. At each wait it
 /// reports progress and asks `stop`; a `true` ends the run with an error.
 #[allow(clippy::too_many_arguments)]
-pub fn run_sub_batch<R: Real>(
+pub(crate) fn run_sub_batch<R: Real>(
     device: &wgpu::Device,
     queue: &wgpu::Queue,
     kernel: &Kernel,
@@ -420,7 +420,7 @@ pub fn run_sub_batch<R: Real>(
 
 /// Runs the `probe_sum` entry point: adds 1e-8 to 1.0 `steps` times with the
 /// kernel's compensated sum; returns (hi, lo).
-pub fn probe_sum<R: Real>(
+pub(crate) fn probe_sum<R: Real>(
     device: &wgpu::Device,
     queue: &wgpu::Queue,
     kernel: &Kernel,

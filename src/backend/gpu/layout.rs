@@ -36,28 +36,33 @@ impl Real for f64 {
 }
 
 /// The WGSL spelling of a host field's type (for the layout tests).
-pub trait WgslType {
+#[cfg(test)]
+pub(crate) trait WgslType {
     fn wgsl() -> String;
 }
 
+#[cfg(test)]
 impl WgslType for f32 {
     fn wgsl() -> String {
         "f32".into()
     }
 }
 
+#[cfg(test)]
 impl WgslType for f64 {
     fn wgsl() -> String {
         "f64".into()
     }
 }
 
+#[cfg(test)]
 impl WgslType for u32 {
     fn wgsl() -> String {
         "u32".into()
     }
 }
 
+#[cfg(test)]
 impl<T: WgslType, const N: usize> WgslType for [T; N] {
     fn wgsl() -> String {
         format!("array<{}, {N}>", T::wgsl())
@@ -65,12 +70,14 @@ impl<T: WgslType, const N: usize> WgslType for [T; N] {
 }
 
 /// The WGSL type of the field `get` reads.
-pub fn field_wgsl<S, T: WgslType>(_get: impl Fn(&S) -> &T) -> String {
+#[cfg(test)]
+pub(crate) fn field_wgsl<S, T: WgslType>(_get: impl Fn(&S) -> &T) -> String {
     T::wgsl()
 }
 
 /// A struct's host members in declaration order: (name, byte offset, WGSL
 /// type), e.g. `host_members!(GpuControl { n_warm, n_total })`.
+#[cfg(test)]
 macro_rules! host_members {
     ($ty:ty { $($f:ident),* $(,)? }) => {
         vec![$((
@@ -80,7 +87,7 @@ macro_rules! host_members {
         )),*]
     };
 }
-#[allow(unused_imports)] // used by the layout tests
+#[cfg(test)]
 pub(crate) use host_members;
 
 /// Generates `GpuParams<R>` (WGSL `Params`: one instance's parameters, with
@@ -98,7 +105,7 @@ macro_rules! gpu_params {
         /// (generated from `model::engine_params`).
         #[repr(C)]
         #[derive(Clone, Copy, Debug, Default, PartialEq)]
-        pub struct GpuParams<R> {
+        pub(crate) struct GpuParams<R> {
             $( $(#[doc = $bd])* pub $bn: R, )*
             $( $(#[doc = $gd])* pub $gn: R, )*
             $( $(#[doc = $ld])* pub $ln: [R; N_LEGS], )*
@@ -118,14 +125,15 @@ macro_rules! gpu_params {
         }
 
         /// The members of WGSL `Params` in order: (name, WGSL type, doc).
-        pub const PARAMS_MEMBERS: &[(&str, &str, &str)] = &[
+        pub(crate) const PARAMS_MEMBERS: &[(&str, &str, &str)] = &[
             $( (stringify!($bn), "real", concat!($($bd,)* "")), )*
             $( (stringify!($gn), "real", concat!($($gd,)* "")), )*
             $( (stringify!($ln), "array<real, 6>", concat!($($ld,)* "")), )*
         ];
 
         /// The host members of `GpuParams<R>`: (name, offset, WGSL type).
-        pub fn params_host_members<R: Real + WgslType>() -> Vec<(String, usize, String)> {
+        #[cfg(test)]
+        pub(crate) fn params_host_members<R: Real + WgslType>() -> Vec<(String, usize, String)> {
             host_members!(GpuParams<R> { $($bn,)* $($gn,)* $($ln,)* })
         }
     };
@@ -136,7 +144,7 @@ const _: () = assert!(N_LEGS == 6, "PARAMS_MEMBERS spells array<real, 6>");
 
 /// The WGSL `struct Params`, generated from `PARAMS_MEMBERS` (spliced into
 /// the shader source by `kernel::source`).
-pub fn params_wgsl() -> String {
+pub(crate) fn params_wgsl() -> String {
     let mut s = String::from(
         "// One instance's parameters, generated from model::engine_params\n\
          // (host mirror: gpu::layout::GpuParams).\n\
@@ -160,48 +168,48 @@ pub fn params_wgsl() -> String {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GpuState<R> {
     pub q: [R; 24],
-    pub q_lo: [R; 24],
+    pub(crate) q_lo: [R; 24],
     pub v: [R; 24],
-    pub v_lo: [R; 24],
-    pub touch: [R; 6 * N_LEGS],
+    pub(crate) v_lo: [R; 24],
+    pub(crate) touch: [R; 6 * N_LEGS],
 }
 
 /// WGSL `Acc`: the compensated index sums (value = sum + lo) and tau_p.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct GpuAcc<R> {
+pub(crate) struct GpuAcc<R> {
     pub sum: [R; N_SUMS],
     pub lo: [R; N_SUMS],
-    pub tau_peak: R,
+    pub(crate) tau_peak: R,
     /// The lowest hip or knee height over the states after every update.
-    pub min_clear: R,
+    pub(crate) min_clear: R,
 }
 
 /// Number of compensated sums: energy, torque², hip force², 6 × 4 errors.
-pub const N_SUMS: usize = crate::model::indices::N_ACC;
+pub(crate) const N_SUMS: usize = crate::model::indices::N_ACC;
 
 /// WGSL `Control`: windows, step counter, status and contact flags.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Pod, Zeroable)]
-pub struct GpuControl {
-    pub n_warm: u32,
-    pub n_total: u32,
+pub(crate) struct GpuControl {
+    pub(crate) n_warm: u32,
+    pub(crate) n_total: u32,
     pub k: u32,
     /// 0 running or ok, 1 diverged, 2 fallen.
     pub status: u32,
     /// k + 1 of the step whose update stopped the instance.
-    pub stop_step: u32,
+    pub(crate) stop_step: u32,
     pub contact: u32,
-    pub touchdown: [u32; N_LEGS],
+    pub(crate) touchdown: [u32; N_LEGS],
     /// Bit i: foot i is in contact at step 0. The stance feet of the
     /// initial state lie on y = 0 up to rounding, so the decision y_F < 0 at
     /// step 0 is made here, in f64 exactly as the reference makes it.
-    pub first_contact: u32,
+    pub(crate) first_contact: u32,
 }
 
 /// The contact mask of step 0: foot i in contact when its y_F < 0 in the f64
 /// initial state (computed as the reference computes it).
-pub fn first_contact(p: &Params) -> u32 {
+pub(crate) fn first_contact(p: &Params) -> u32 {
     crate::model::state::initial_state(p)
         .iter()
         .enumerate()
@@ -212,10 +220,10 @@ pub fn first_contact(p: &Params) -> u32 {
 /// WGSL `Globals` (uniform).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
-pub struct GpuGlobals {
-    pub n_inst: u32,
+pub(crate) struct GpuGlobals {
+    pub(crate) n_inst: u32,
     pub steps: u32,
-    pub pad: u32,
+    pub(crate) pad: u32,
     /// Always 1.0: hides the identity of the compensated sums from the
     /// shader compiler.
     pub one: f32,
@@ -231,7 +239,8 @@ unsafe impl<R: Real> Pod for GpuState<R> {}
 unsafe impl<R: Real> Zeroable for GpuAcc<R> {}
 unsafe impl<R: Real> Pod for GpuAcc<R> {}
 
-pub use crate::model::engine_params::split_ratio;
+#[cfg(test)]
+pub(crate) use crate::model::engine_params::split_ratio;
 
 impl<R: Real> GpuState<R> {
     /// The initial state of docs/MODEL.md §8 (computed in f64 by the
@@ -278,7 +287,7 @@ impl<R: Real> GpuAcc<R> {
         }
     }
     /// The sums as `IndexSums` (hi + lo in f64).
-    pub fn to_sums(&self) -> crate::model::indices::IndexSums {
+    pub(crate) fn to_sums(&self) -> crate::model::indices::IndexSums {
         let v = |n: usize| self.sum[n].to_f64() + self.lo[n].to_f64();
         crate::model::indices::IndexSums {
             energy: v(0),
@@ -291,7 +300,7 @@ impl<R: Real> GpuAcc<R> {
 }
 
 /// The byte size of the largest per-instance struct.
-pub fn max_instance_bytes<R: Real>() -> u64 {
+pub(crate) fn max_instance_bytes<R: Real>() -> u64 {
     [
         std::mem::size_of::<GpuParams<R>>(),
         std::mem::size_of::<GpuState<R>>(),

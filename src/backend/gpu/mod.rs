@@ -43,13 +43,13 @@ use layout::{GpuControl, GpuParams, GpuState, Real};
 /// stops any shader loop after 65535 iterations in all, counting the inner
 /// loops (per step: 7 body edges, 6 legs, 4 coordinates per leg); 1024
 /// steps stay well inside that, and a dispatch stays short on any device.
-pub const MAX_STEPS_PER_DISPATCH: u32 = 1024;
+pub(crate) const MAX_STEPS_PER_DISPATCH: u32 = 1024;
 
 /// The fewest steps one dispatch advances an instance. Each dispatch loads
 /// and stores every instance's state, which few steps amortise badly; but a
 /// huge sub-batch on a slow device must still keep each dispatch to a
 /// fraction of a second (`work_per_dispatch`), so the floor is one step.
-pub const MIN_STEPS_PER_DISPATCH: u32 = 1;
+pub(crate) const MIN_STEPS_PER_DISPATCH: u32 = 1;
 
 /// Engine options beyond `BackendOptions` (mostly for tests and benches).
 #[derive(Clone, Debug)]
@@ -72,7 +72,7 @@ pub struct GpuOptions {
 
 impl GpuOptions {
     /// The defaults, with the stop flag of the backend options.
-    pub fn stopping_on(opts: &BackendOptions) -> Self {
+    pub(crate) fn stopping_on(opts: &BackendOptions) -> Self {
         GpuOptions {
             stop: opts.stop.clone(),
             ..GpuOptions::default()
@@ -163,10 +163,10 @@ pub struct GpuContext {
     pub instance: wgpu::Instance,
     pub adapter: wgpu::Adapter,
     pub device: wgpu::Device,
-    pub queue: wgpu::Queue,
+    pub(crate) queue: wgpu::Queue,
     pub kernel: kernel::Kernel,
     pub info: wgpu::AdapterInfo,
-    pub limits: wgpu::Limits,
+    pub(crate) limits: wgpu::Limits,
     pub precision: Precision,
 }
 
@@ -268,7 +268,7 @@ impl GpuBackend {
 
     /// Like `new`, but refuses software adapters (device type Cpu), for
     /// `--backend auto`.
-    pub fn new_hardware(opts: &BackendOptions) -> Result<Self, SimError> {
+    pub(crate) fn new_hardware(opts: &BackendOptions) -> Result<Self, SimError> {
         Self::with_options(opts, GpuOptions::stopping_on(opts), true)
     }
 
@@ -282,7 +282,7 @@ impl GpuBackend {
     }
 
     /// The backend on an open device context (warms its pipelines up).
-    pub fn from_context(ctx: GpuContext, options: GpuOptions) -> Result<Self, SimError> {
+    pub(crate) fn from_context(ctx: GpuContext, options: GpuOptions) -> Result<Self, SimError> {
         let backend = GpuBackend {
             ctx,
             options,

@@ -40,7 +40,7 @@ type Px<'a> = &'a dyn Fn(Vector2<f64>, bool) -> (i32, i32);
 /// The labels and the ground springs of Fig. 1 (called by `draw_panel`
 /// when `style.labels`); `px` maps a point of the near (false) or the far
 /// (true) side to pixels.
-pub fn annotate<DB: DrawingBackend>(
+pub(crate) fn annotate<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     p: &Params,
     pose: &Pose,

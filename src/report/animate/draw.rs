@@ -19,7 +19,7 @@ use crate::model::params::Params;
 use crate::report::plot::FAMILY;
 
 /// The legend's lines.
-pub fn legend_lines(style: &Style) -> Vec<String> {
+pub(crate) fn legend_lines(style: &Style) -> Vec<String> {
     let far = if style.far_offset.norm() > 0.0 {
         format!(
             ", drawn behind, shifted by ({}, {}) m",
@@ -38,7 +38,7 @@ pub fn legend_lines(style: &Style) -> Vec<String> {
 }
 
 /// The legend strip's height (px).
-pub fn legend_height(style: &Style) -> u32 {
+pub(crate) fn legend_height(style: &Style) -> u32 {
     (legend_lines(style).len() as i32 * LEGEND_LINE + 6) as u32
 }
 
@@ -55,7 +55,7 @@ fn text<DB: DrawingBackend>(
 }
 
 /// Draws the legend strip.
-pub fn draw_legend<DB: DrawingBackend>(
+pub(crate) fn draw_legend<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     style: &Style,
 ) -> Result<(), String> {
@@ -105,7 +105,7 @@ fn dashed<DB: DrawingBackend>(
 }
 
 /// Draws one panel: caption on top, the scene below, following the body.
-pub fn draw_panel<DB: DrawingBackend>(
+pub(crate) fn draw_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     panel: &Panel,
     style: &Style,
@@ -282,7 +282,7 @@ fn draw_leg<DB: DrawingBackend>(
 
 /// Draws panels on a grid of `cols` columns, each `pw` × `ph`, and the
 /// legend strip below.
-pub fn draw_grid<DB: DrawingBackend>(
+pub(crate) fn draw_grid<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     panels: &[Panel],
     cols: usize,
@@ -318,7 +318,7 @@ pub fn draw_grid<DB: DrawingBackend>(
 }
 
 /// Renders panels into an RGB buffer (for the GIF).
-pub fn render_rgb(
+pub(crate) fn render_rgb(
     panels: &[Panel],
     cols: usize,
     size: (u32, u32),
@@ -336,14 +336,14 @@ pub fn render_rgb(
 }
 
 /// The pixel size of a grid of `n` panels.
-pub fn grid_size(n: usize, cols: usize, (pw, ph): (u32, u32), style: &Style) -> (u32, u32) {
+pub(crate) fn grid_size(n: usize, cols: usize, (pw, ph): (u32, u32), style: &Style) -> (u32, u32) {
     let cols = cols.min(n).max(1);
     let rows = n.div_ceil(cols) as u32;
     (cols as u32 * pw, rows * ph + legend_height(style))
 }
 
 /// Renders panels as an SVG document (text as text).
-pub fn render_svg(
+pub(crate) fn render_svg(
     panels: &[Panel],
     cols: usize,
     size: (u32, u32),
@@ -362,7 +362,7 @@ pub fn render_svg(
 
 /// Writes an RGB buffer as a PNG, through a temporary name (the plots'
 /// encoder).
-pub fn write_png(path: &std::path::Path, buf: &[u8], w: u32, h: u32) -> Result<(), String> {
+pub(crate) fn write_png(path: &std::path::Path, buf: &[u8], w: u32, h: u32) -> Result<(), String> {
     crate::report::plot::encode_png(path, buf, w, h)
         .map_err(|e| format!("{}: {}", e.path, e.message))
 }

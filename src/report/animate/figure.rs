@@ -21,7 +21,7 @@ fn err(e: impl std::fmt::Display) -> String {
 
 /// Draws `fig01-model.png` (and its SVG, as `plot::formats()` asks) into
 /// `dir`; returns the files written.
-pub fn draw_fig01(cfg: &Config, dir: &Path) -> Result<Vec<String>, String> {
+pub(crate) fn draw_fig01(cfg: &Config, dir: &Path) -> Result<Vec<String>, String> {
     let p = &cfg.params;
     let mut sim = ReferenceSim::new(p, cfg.sim.dt);
     let rec = sim.step();

@@ -13,7 +13,7 @@ use crate::model::params::Params;
 use crate::model::N_LEGS;
 
 /// Points of each leg's ghosted desired foot path (one cycle, centred on t).
-pub const PATH_POINTS: usize = 48;
+pub(crate) const PATH_POINTS: usize = 48;
 
 /// One leg at one step (m, N, N·m).
 #[derive(Clone, Debug, PartialEq)]
@@ -25,19 +25,19 @@ pub struct LegPose {
     /// Foot p_F = p_H + L1·u(θ1) + L2·u(θ1 + θ2).
     pub foot: Vector2<f64>,
     /// Desired hip p_Hd(t).
-    pub hip_d: Vector2<f64>,
+    pub(crate) hip_d: Vector2<f64>,
     /// Desired foot p_Fd(t).
-    pub foot_d: Vector2<f64>,
+    pub(crate) foot_d: Vector2<f64>,
     /// The desired foot path over one cycle, t − T/2 … t + T/2.
-    pub foot_path: Vec<Vector2<f64>>,
+    pub(crate) foot_path: Vec<Vector2<f64>>,
     /// Whether the desired foot is in transfer (swing) at t.
-    pub swing: bool,
+    pub(crate) swing: bool,
     /// The foot's contact flag (y_F < 0) at this step.
     pub in_contact: bool,
     /// Ground reaction force F_RF on the foot.
     pub f_ground: Vector2<f64>,
     /// Applied joint torques τ_m (hip, knee).
-    pub torque: Vector2<f64>,
+    pub(crate) torque: Vector2<f64>,
 }
 
 /// The whole robot at one step.
@@ -50,7 +50,7 @@ pub struct Pose {
 
 impl Pose {
     /// The mean actual hip x: the view follows it.
-    pub fn centre_x(&self) -> f64 {
+    pub(crate) fn centre_x(&self) -> f64 {
         self.legs.iter().map(|l| l.hip.x).sum::<f64>() / self.legs.len() as f64
     }
 
@@ -64,14 +64,14 @@ impl Pose {
 
 /// The local gait phase s ∈ [0, 1) of leg i at t (docs/MODEL.md §3): the
 /// leg is in transfer for s < 1 − β, in stance after.
-pub fn local_phase(p: &Params, i: usize, t: f64) -> f64 {
+pub(crate) fn local_phase(p: &Params, i: usize, t: f64) -> f64 {
     let c = t / p.cycle_time() - phase(i, p.duty_factor);
     c - c.floor()
 }
 
 /// The robot of one step record: joints and feet by forward kinematics of
 /// the record's (x_H, y_H, θ1, θ2), desired points and paths from the gait.
-pub fn robot_geometry(p: &Params, rec: &StepRecord) -> Pose {
+pub(crate) fn robot_geometry(p: &Params, rec: &StepRecord) -> Pose {
     let period = p.cycle_time();
     let legs = (0..N_LEGS)
         .map(|i| {

@@ -12,7 +12,7 @@ use super::style::PALETTE_COLOURS;
 const TRANSPARENT: u8 = 255;
 
 /// The global palette: 255 colours and the transparent slot.
-pub struct Palette {
+pub(crate) struct Palette {
     rgb: Vec<[u8; 3]>,
     /// Nearest palette index for each 5-bit-per-channel colour.
     lut: Vec<u8>,
@@ -92,13 +92,13 @@ fn nearest(rgb: &[[u8; 3]], c: [u32; 3]) -> usize {
 
 /// The delay of frame j (hundredths of a second) at `fps`, cumulative
 /// rounding: the first j frames last round(100·j/fps).
-pub fn frame_delay(j: usize, fps: u32) -> u16 {
+pub(crate) fn frame_delay(j: usize, fps: u32) -> u16 {
     let at = |n: usize| ((100 * n) as f64 / fps as f64).round() as i64;
     (at(j + 1) - at(j)).clamp(1, u16::MAX as i64) as u16
 }
 
 /// Builds the GIF in memory, frame by frame.
-pub struct GifBuilder {
+pub(crate) struct GifBuilder {
     palette: Palette,
     enc: gif::Encoder<Vec<u8>>,
     width: u16,
@@ -131,7 +131,7 @@ impl GifBuilder {
     }
 
     /// Adds one frame given as RGB bytes (width × height × 3).
-    pub fn push_rgb(&mut self, rgb: &[u8]) -> Result<(), String> {
+    pub(crate) fn push_rgb(&mut self, rgb: &[u8]) -> Result<(), String> {
         let idx = self.palette.index(rgb);
         let (w, h) = (self.width as usize, self.height as usize);
         let delay = frame_delay(self.frames, self.fps);

@@ -10,17 +10,19 @@
 //! Frames are sampled at the playback times while the reference runs: no
 //! step is stored.
 
-pub mod annotate;
+pub(crate) mod annotate;
 pub mod draw;
 pub mod figure;
-pub mod geometry;
+pub(crate) mod geometry;
 pub mod gif;
 mod request;
 mod sample;
 pub mod style;
 
-pub use request::{out_path, parse_compare, parse_times, sources, Request, Source};
-pub use sample::{caption_lines, sample, CaptionInput, Sampled, Stop, LEG_NAMES};
+pub use request::Request;
+pub(crate) use request::{out_path, parse_times, sources, Source};
+pub use sample::sample;
+pub(crate) use sample::{caption_lines, CaptionInput, Sampled, Stop};
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -30,13 +32,13 @@ use crate::model::config::Config;
 use request::{bad, check_flags, check_out};
 use style::{Panel, Style};
 
-pub use request::{MAX_FPS, MAX_FRAMES, MAX_SIM_TIME, MAX_STILLS};
+pub(crate) use request::{MAX_FRAMES, MAX_SIM_TIME};
 
 /// GIF panel size (px): one robot, and each panel of a comparison.
-pub const PANEL: (u32, u32) = (640, 324);
-pub const COMPARE_PANEL: (u32, u32) = (640, 270);
+pub(crate) const PANEL: (u32, u32) = (640, 324);
+pub(crate) const COMPARE_PANEL: (u32, u32) = (640, 270);
 /// Filmstrip panel size (px).
-pub const STILL: (u32, u32) = (480, 300);
+pub(crate) const STILL: (u32, u32) = (480, 300);
 
 /// What was written.
 #[derive(Clone, Debug)]

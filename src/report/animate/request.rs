@@ -12,13 +12,13 @@ use crate::model::params::{Params, SimSettings, Value};
 
 /// The highest frame rate (GIF delays are in hundredths of a second, and
 /// viewers slow down delays under 2/100 s).
-pub const MAX_FPS: u32 = 50;
+pub(crate) const MAX_FPS: u32 = 50;
 /// The most frames one animation may hold.
-pub const MAX_FRAMES: usize = 3000;
+pub(crate) const MAX_FRAMES: usize = 3000;
 /// The latest simulated time an animation may reach (s).
-pub const MAX_SIM_TIME: f64 = 300.0;
+pub(crate) const MAX_SIM_TIME: f64 = 300.0;
 /// The most instants of a filmstrip.
-pub const MAX_STILLS: usize = 12;
+pub(crate) const MAX_STILLS: usize = 12;
 
 /// What `hexsweep animate` was asked.
 #[derive(Clone, Debug)]
@@ -62,7 +62,7 @@ impl Default for Request {
 
 /// One robot to draw: its parameters, step and caption label.
 #[derive(Clone, Debug)]
-pub struct Source {
+pub(crate) struct Source {
     pub label: String,
     pub params: Params,
     pub sim: SimSettings,
@@ -82,7 +82,7 @@ pub(super) fn bad(
 }
 
 /// Parses `--compare KEY=V1,V2[,V3]`: the key and its 2 or 3 values.
-pub fn parse_compare(s: &str) -> Result<(String, Vec<(String, Value)>), ConfigError> {
+pub(crate) fn parse_compare(s: &str) -> Result<(String, Vec<(String, Value)>), ConfigError> {
     let Some((key, vals)) = s.split_once('=') else {
         return Err(bad("--compare", s, "expected KEY=V1,V2[,V3]"));
     };
@@ -117,7 +117,7 @@ pub fn parse_compare(s: &str) -> Result<(String, Vec<(String, Value)>), ConfigEr
 }
 
 /// Parses `--frames t1,t2,...` (seconds, ascending after sorting).
-pub fn parse_times(s: &str) -> Result<Vec<f64>, ConfigError> {
+pub(crate) fn parse_times(s: &str) -> Result<Vec<f64>, ConfigError> {
     let mut v = Vec::new();
     for part in s.split(',').map(str::trim) {
         match part.parse::<f64>() {
@@ -140,7 +140,7 @@ pub fn parse_times(s: &str) -> Result<Vec<f64>, ConfigError> {
 
 /// The robots a request draws (one, or one per `--compare` value), after
 /// every check on its input: nothing is simulated or written before.
-pub fn sources(req: &Request) -> Result<Vec<Source>, Error> {
+pub(crate) fn sources(req: &Request) -> Result<Vec<Source>, Error> {
     let (base, label) = if req.target.is_dir() {
         let Some(id) = req.id else {
             return Err(bad(
@@ -299,7 +299,7 @@ pub(super) fn check_out(path: &Path, force: bool) -> Result<(), ConfigError> {
 
 /// The output of a request: `--out`, else `DIR/animate-ID.gif` for a sweep
 /// folder, else `walk.gif` (a filmstrip: the same name as `.png`).
-pub fn out_path(req: &Request) -> PathBuf {
+pub(crate) fn out_path(req: &Request) -> PathBuf {
     let p = match (&req.out, req.id) {
         (Some(o), _) => o.clone(),
         (None, Some(id)) if req.target.is_dir() => req.target.join(format!("animate-{id}.gif")),

@@ -8,7 +8,7 @@ use crate::model::params::Params;
 use super::geometry::{robot_geometry, Pose};
 
 /// The names of the legs (docs/MODEL.md §2).
-pub const LEG_NAMES: [&str; 6] = [
+pub(crate) const LEG_NAMES: [&str; 6] = [
     "left front",
     "left middle",
     "left rear",
@@ -39,7 +39,7 @@ impl Stop {
 #[derive(Clone, Debug)]
 pub struct Sampled {
     /// One pose per time reached (all of them unless it stopped).
-    pub poses: Vec<Pose>,
+    pub(crate) poses: Vec<Pose>,
     /// The last finite state, when it stopped.
     pub last: Option<Pose>,
     pub stop: Option<Stop>,
@@ -96,9 +96,9 @@ pub fn sample(p: &Params, dt: f64, times: &[f64]) -> Sampled {
 }
 
 /// What a frame's caption says.
-pub struct CaptionInput<'a> {
+pub(crate) struct CaptionInput<'a> {
     pub params: &'a Params,
-    pub pose: &'a Pose,
+    pub(crate) pose: &'a Pose,
     /// The swept or `--set` values of this robot.
     pub label: &'a str,
     /// The leg whose torques are shown.
@@ -109,7 +109,7 @@ pub struct CaptionInput<'a> {
 
 /// The caption lines of a frame: time and gait phase, the robot's values,
 /// the chosen leg's torques, and the status of a stopped instance.
-pub fn caption_lines(c: &CaptionInput) -> Vec<String> {
+pub(crate) fn caption_lines(c: &CaptionInput) -> Vec<String> {
     let t = c.pose.t;
     let cycle = t / c.params.cycle_time();
     let swing = c.pose.swinging();

@@ -9,22 +9,22 @@ use plotters::prelude::*;
 use super::geometry::Pose;
 use crate::model::params::Params;
 
-pub const INK: RGBColor = RGBColor(0, 0, 0);
-pub const PAPER: RGBColor = RGBColor(255, 255, 255);
-pub const LEFT_THIGH: RGBColor = RGBColor(24, 72, 160);
-pub const LEFT_SHANK: RGBColor = RGBColor(96, 160, 232);
-pub const LEFT_GHOST: RGBColor = RGBColor(176, 200, 232);
-pub const RIGHT_THIGH: RGBColor = RGBColor(200, 88, 0);
-pub const RIGHT_SHANK: RGBColor = RGBColor(248, 168, 72);
-pub const RIGHT_GHOST: RGBColor = RGBColor(240, 208, 168);
-pub const FORCE: RGBColor = RGBColor(0, 144, 56);
-pub const CONTACT: RGBColor = RGBColor(216, 24, 24);
-pub const GROUND: RGBColor = RGBColor(88, 88, 88);
-pub const SPRING: RGBColor = RGBColor(120, 120, 120);
-pub const STATUS: RGBColor = RGBColor(192, 0, 0);
+pub(crate) const INK: RGBColor = RGBColor(0, 0, 0);
+pub(crate) const PAPER: RGBColor = RGBColor(255, 255, 255);
+pub(crate) const LEFT_THIGH: RGBColor = RGBColor(24, 72, 160);
+pub(crate) const LEFT_SHANK: RGBColor = RGBColor(96, 160, 232);
+pub(crate) const LEFT_GHOST: RGBColor = RGBColor(176, 200, 232);
+pub(crate) const RIGHT_THIGH: RGBColor = RGBColor(200, 88, 0);
+pub(crate) const RIGHT_SHANK: RGBColor = RGBColor(248, 168, 72);
+pub(crate) const RIGHT_GHOST: RGBColor = RGBColor(240, 208, 168);
+pub(crate) const FORCE: RGBColor = RGBColor(0, 144, 56);
+pub(crate) const CONTACT: RGBColor = RGBColor(216, 24, 24);
+pub(crate) const GROUND: RGBColor = RGBColor(88, 88, 88);
+pub(crate) const SPRING: RGBColor = RGBColor(120, 120, 120);
+pub(crate) const STATUS: RGBColor = RGBColor(192, 0, 0);
 
 /// The colours the GIF palette holds exactly.
-pub const PALETTE_COLOURS: [[u8; 3]; 13] = [
+pub(crate) const PALETTE_COLOURS: [[u8; 3]; 13] = [
     [255, 255, 255],
     [0, 0, 0],
     [24, 72, 160],
@@ -41,25 +41,25 @@ pub const PALETTE_COLOURS: [[u8; 3]; 13] = [
 ];
 
 /// Ground-force arrows: metres of arrow per newton (0.1 m per 100 N).
-pub const FORCE_SCALE: f64 = 0.1 / 100.0;
+pub(crate) const FORCE_SCALE: f64 = 0.1 / 100.0;
 /// The longest arrow drawn (m); longer ones are clipped.
-pub const FORCE_CLIP: f64 = 0.6;
+pub(crate) const FORCE_CLIP: f64 = 0.6;
 /// Caption line height (px).
-pub const LINE: i32 = 14;
+pub(crate) const LINE: i32 = 14;
 /// Legend line height (px).
-pub const LEGEND_LINE: i32 = 12;
+pub(crate) const LEGEND_LINE: i32 = 12;
 
 /// How a panel is drawn.
 #[derive(Clone, Debug)]
-pub struct Style {
+pub(crate) struct Style {
     /// Where the right side (legs 3–5) is drawn relative to its true place
     /// (m): zero in the animation, an oblique offset in Fig. 1 so that the
     /// cross springs and both sides show.
-    pub far_offset: Vector2<f64>,
+    pub(crate) far_offset: Vector2<f64>,
     /// Fig. 1's labels (hips, links, springs).
-    pub labels: bool,
+    pub(crate) labels: bool,
     /// Caption font size (px).
-    pub font: u32,
+    pub(crate) font: u32,
 }
 
 impl Default for Style {
@@ -73,9 +73,9 @@ impl Default for Style {
 }
 
 /// One panel's content.
-pub struct Panel<'a> {
+pub(crate) struct Panel<'a> {
     pub params: &'a Params,
-    pub pose: &'a Pose,
+    pub(crate) pose: &'a Pose,
     pub caption: Vec<String>,
     /// Written large over the scene ("FALLEN at t = 1.23 s").
     pub status: Option<String>,
@@ -85,7 +85,7 @@ pub fn err(e: impl std::fmt::Display) -> String {
     e.to_string()
 }
 
-pub fn zigzag_px(a: (i32, i32), b: (i32, i32), teeth: usize, amp: f64) -> Vec<(i32, i32)> {
+pub(crate) fn zigzag_px(a: (i32, i32), b: (i32, i32), teeth: usize, amp: f64) -> Vec<(i32, i32)> {
     let (dx, dy) = ((b.0 - a.0) as f64, (b.1 - a.1) as f64);
     let len = (dx * dx + dy * dy).sqrt().max(1e-9);
     let (nx, ny) = (-dy / len * amp, dx / len * amp);
@@ -108,7 +108,7 @@ pub fn zigzag_px(a: (i32, i32), b: (i32, i32), teeth: usize, amp: f64) -> Vec<(i
 }
 
 /// An arrow from `a` to `b` (pixels).
-pub fn arrow_px<DB: DrawingBackend>(
+pub(crate) fn arrow_px<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     a: (i32, i32),
     b: (i32, i32),

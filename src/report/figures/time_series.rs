@@ -14,10 +14,10 @@ use crate::report::plot::{self, Curve, LineFigure, Panel};
 #[derive(Clone, Debug, Default)]
 pub struct Trace {
     pub t: Vec<f64>,
-    pub dx_h: Vec<f64>,
-    pub dy_h: Vec<f64>,
-    pub tm1: Vec<f64>,
-    pub tm2: Vec<f64>,
+    pub(crate) dx_h: Vec<f64>,
+    pub(crate) dy_h: Vec<f64>,
+    pub(crate) tm1: Vec<f64>,
+    pub(crate) tm2: Vec<f64>,
     pub result: Option<InstanceResult>,
 }
 
@@ -38,7 +38,7 @@ pub fn trace(p: &Params, sim: &SimSettings) -> Trace {
 
 /// At most about `max` points: all of them when there are few, else the
 /// minimum and maximum of each bucket in time order (spikes survive).
-pub fn decimate(t: &[f64], y: &[f64], max: usize) -> Vec<(f64, Option<f64>)> {
+pub(crate) fn decimate(t: &[f64], y: &[f64], max: usize) -> Vec<(f64, Option<f64>)> {
     let n = t.len().min(y.len());
     if n <= max {
         return (0..n).map(|i| (t[i], Some(y[i]))).collect();

@@ -71,7 +71,7 @@ pub fn set_formats(f: Formats) {
 }
 
 /// The formats plots are written in now.
-pub fn formats() -> Formats {
+pub(crate) fn formats() -> Formats {
     *FORMATS.lock().unwrap_or_else(|e| e.into_inner())
 }
 

@@ -15,16 +15,16 @@ use crate::error::PlotError;
 
 /// A heat map over a grid: `z[iy * xs.len() + ix]`.
 #[derive(Clone, Debug)]
-pub struct Heatmap {
+pub(crate) struct Heatmap {
     pub title: String,
-    pub subtitle: Option<String>,
-    pub x_label: String,
-    pub y_label: String,
-    pub z_label: String,
-    pub xs: Vec<f64>,
-    pub ys: Vec<f64>,
-    pub x_log: bool,
-    pub y_log: bool,
+    pub(crate) subtitle: Option<String>,
+    pub(crate) x_label: String,
+    pub(crate) y_label: String,
+    pub(crate) z_label: String,
+    pub(crate) xs: Vec<f64>,
+    pub(crate) ys: Vec<f64>,
+    pub(crate) x_log: bool,
+    pub(crate) y_log: bool,
     pub z: Vec<Option<f64>>,
     /// Per cell: a fallen instance (drawn dark grey; other empty cells of
     /// stopped instances light grey). Empty: none fallen.
@@ -59,7 +59,7 @@ pub(super) fn cell_edges(v: &[f64], log: bool) -> Vec<f64> {
 
 /// Draws a heat map with a colour bar; diverged cells light grey, fallen
 /// ones dark grey.
-pub fn heatmap(path: &Path, hm: &Heatmap) -> Result<(), PlotError> {
+pub(crate) fn heatmap(path: &Path, hm: &Heatmap) -> Result<(), PlotError> {
     render(path, (1100, 900), hm)
 }
 

@@ -1,5 +1,5 @@
 //! Axis labels of the indices and config keys: the model's own (the index
 //! table of `model::indices`, the key table of `model::keys`), not a copy.
 
-pub use crate::model::indices::{index_label, index_unit};
-pub use crate::model::keys::key_label;
+pub(crate) use crate::model::indices::index_label;
+pub(crate) use crate::model::keys::key_label;

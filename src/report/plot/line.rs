@@ -12,7 +12,7 @@ use crate::error::PlotError;
 
 /// One curve: points (x, y); `None` is a gap (a diverged instance).
 #[derive(Clone, Debug)]
-pub struct Curve {
+pub(crate) struct Curve {
     pub name: String,
     pub points: Vec<(f64, Option<f64>)>,
     /// Draw markers at the points as well as the line.
@@ -21,30 +21,30 @@ pub struct Curve {
 
 /// One panel of a line figure.
 #[derive(Clone, Debug)]
-pub struct Panel {
-    pub y_label: String,
-    pub curves: Vec<Curve>,
+pub(crate) struct Panel {
+    pub(crate) y_label: String,
+    pub(crate) curves: Vec<Curve>,
     /// x positions of diverged instances (light grey bands).
-    pub diverged_x: Vec<f64>,
+    pub(crate) diverged_x: Vec<f64>,
     /// x positions of fallen instances (dark grey bands).
     pub fallen_x: Vec<f64>,
     /// Points not within `sim.rtol` (red open rings; on the bottom edge
     /// where the row has no value).
     pub flagged: Vec<(f64, Option<f64>)>,
-    pub y_log: bool,
+    pub(crate) y_log: bool,
     /// Force y to include 0.
-    pub y_from_zero: bool,
+    pub(crate) y_from_zero: bool,
 }
 
 /// A line figure: panels stacked vertically, sharing the x axis.
 #[derive(Clone, Debug)]
-pub struct LineFigure {
+pub(crate) struct LineFigure {
     pub title: String,
-    pub x_label: String,
-    pub x_log: bool,
-    pub panels: Vec<Panel>,
+    pub(crate) x_label: String,
+    pub(crate) x_log: bool,
+    pub(crate) panels: Vec<Panel>,
     /// A note under the title (e.g. the fixed values of other axes).
-    pub subtitle: Option<String>,
+    pub(crate) subtitle: Option<String>,
 }
 
 /// Half-widths of bands around diverged x positions, from the spacing of
@@ -84,7 +84,7 @@ pub(super) fn bands(all_x: &[f64], diverged: &[f64], log: bool) -> Vec<(f64, f64
 }
 
 /// Draws a line figure.
-pub fn line_figure(path: &Path, fig: &LineFigure) -> Result<(), PlotError> {
+pub(crate) fn line_figure(path: &Path, fig: &LineFigure) -> Result<(), PlotError> {
     let n = fig.panels.len().max(1) as u32;
     let size = (1000, 120 + 420 * n);
     render(path, size, fig)

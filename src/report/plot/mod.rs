@@ -47,20 +47,17 @@ mod scatter;
 mod style;
 mod ticks;
 
-pub use crate::error::PlotError;
 pub(crate) use format::encode_png;
-pub use format::{formats, parse_formats, set_formats, written, Formats};
-pub use heatmap::{heatmap, Heatmap};
-pub use labels::{index_label, index_unit, key_label};
-pub use line::{line_figure, Curve, LineFigure, Panel};
-pub use scatter::{
-    category_colour, colour_scatter, marker, scatter, Category, ColourScatter, Marker, Scatter,
-};
-pub use style::{
-    init_font, stopped_note, viridis, ColourScale, CLIP_PERCENTILES, DIVERGED, FALLEN, FAMILY,
-    PALETTE,
-};
-pub use ticks::{log_tick, log_ticks_125, tick, wants_log};
+pub(crate) use format::formats;
+pub use format::{parse_formats, set_formats, written, Formats};
+pub(crate) use heatmap::{heatmap, Heatmap};
+pub(crate) use labels::{index_label, key_label};
+pub(crate) use line::{line_figure, Curve, LineFigure, Panel};
+pub use scatter::marker;
+pub(crate) use scatter::{colour_scatter, scatter, Category, ColourScatter, Scatter};
+pub use style::FALLEN;
+pub(crate) use style::{init_font, stopped_note, FAMILY};
+pub(crate) use ticks::wants_log;
 
 #[cfg(test)]
 pub(crate) mod tests;

@@ -18,18 +18,18 @@ use crate::error::PlotError;
 /// category with its own marker shape and colour (its front points filled
 /// and larger) and named in the legend; `front` stays the line.
 #[derive(Clone, Debug)]
-pub struct Scatter {
+pub(crate) struct Scatter {
     pub title: String,
-    pub x_label: String,
-    pub y_label: String,
+    pub(crate) x_label: String,
+    pub(crate) y_label: String,
     pub all: Vec<(f64, f64)>,
     pub front: Vec<(f64, f64)>,
-    pub all_label: String,
-    pub front_label: String,
-    pub categories: Vec<Category>,
+    pub(crate) all_label: String,
+    pub(crate) front_label: String,
+    pub(crate) categories: Vec<Category>,
     /// Log axes (all values positive).
-    pub x_log: bool,
-    pub y_log: bool,
+    pub(crate) x_log: bool,
+    pub(crate) y_log: bool,
     /// Front points not within `sim.rtol` (ringed in red, counted in the
     /// legend).
     pub flagged: Vec<(f64, f64)>,
@@ -38,7 +38,7 @@ pub struct Scatter {
 /// The points of one category of a [`Scatter`] (e.g. `gait.profile =
 /// cycloid`): `front` those on the front, `rest` the others.
 #[derive(Clone, Debug)]
-pub struct Category {
+pub(crate) struct Category {
     pub label: String,
     pub rest: Vec<(f64, f64)>,
     pub front: Vec<(f64, f64)>,
@@ -127,14 +127,14 @@ fn markers<'a, DB: DrawingBackend + 'a, CT: CoordTranslate<From = (f64, f64)>>(
 
 /// Scattered samples over two axes, coloured by a value (None: grey).
 #[derive(Clone, Debug)]
-pub struct ColourScatter {
+pub(crate) struct ColourScatter {
     pub title: String,
-    pub subtitle: Option<String>,
-    pub x_label: String,
-    pub y_label: String,
-    pub z_label: String,
-    pub x_log: bool,
-    pub y_log: bool,
+    pub(crate) subtitle: Option<String>,
+    pub(crate) x_label: String,
+    pub(crate) y_label: String,
+    pub(crate) z_label: String,
+    pub(crate) x_log: bool,
+    pub(crate) y_log: bool,
     pub points: Vec<(f64, f64, Option<f64>)>,
     /// Per point: fallen (dark grey; other points without a value light
     /// grey). Empty: none fallen.
@@ -144,7 +144,7 @@ pub struct ColourScatter {
 }
 
 /// Draws samples coloured by value with a colour bar; diverged ones grey.
-pub fn colour_scatter(path: &Path, cs: &ColourScatter) -> Result<(), PlotError> {
+pub(crate) fn colour_scatter(path: &Path, cs: &ColourScatter) -> Result<(), PlotError> {
     render(path, (1100, 900), cs)
 }
 
@@ -227,7 +227,7 @@ impl Draw for ColourScatter {
 }
 
 /// Draws a scatter of all points with a front (e.g. the Pareto front).
-pub fn scatter(path: &Path, sc: &Scatter) -> Result<(), PlotError> {
+pub(crate) fn scatter(path: &Path, sc: &Scatter) -> Result<(), PlotError> {
     render(path, (1000, 800), sc)
 }
 
@@ -356,6 +356,6 @@ fn draw_front<'a, DB: DrawingBackend + 'a, CT: CoordTranslate<From = (f64, f64)>
 
 /// The colour of category `i` (the palette without its yellow, which is
 /// hard to see on white).
-pub fn category_colour(i: usize) -> RGBColor {
+pub(crate) fn category_colour(i: usize) -> RGBColor {
     PALETTE[i % 7]
 }

@@ -12,10 +12,10 @@ static FONT: &[u8] = include_bytes!("../../../assets/DejaVuSans.ttf");
 static INIT: Once = Once::new();
 
 /// The font family every figure uses.
-pub const FAMILY: &str = "sans-serif";
+pub(crate) const FAMILY: &str = "sans-serif";
 
 /// Registers the shipped font (idempotent).
-pub fn init_font() {
+pub(crate) fn init_font() {
     INIT.call_once(|| {
         for style in [FontStyle::Normal, FontStyle::Bold] {
             plotters::style::register_font(FAMILY, style, FONT)
@@ -25,22 +25,22 @@ pub fn init_font() {
 }
 
 /// The colour of diverged instances (light grey).
-pub const DIVERGED: RGBColor = RGBColor(190, 190, 190);
+pub(crate) const DIVERGED: RGBColor = RGBColor(190, 190, 190);
 /// The colour of fallen instances (dark grey), distinct from `DIVERGED`.
 pub const FALLEN: RGBColor = RGBColor(95, 95, 95);
 
 /// The mark of rows whose accuracy is not within `sim.rtol` (an open
 /// ring on a line or a scatter, a crossed cell on a heat map).
-pub const FLAGGED: RGBColor = RGBColor(200, 0, 0);
+pub(crate) const FLAGGED: RGBColor = RGBColor(200, 0, 0);
 
 /// The legend and title words of those rows.
-pub fn flagged_note(n: usize) -> String {
+pub(crate) fn flagged_note(n: usize) -> String {
     format!("red ×/ring: not within rtol ({n})")
 }
 
 /// "diverged (3), fallen (12)" for the non-zero counts, with the colours'
 /// names when `colours` (for titles, where no legend box is drawn).
-pub fn stopped_note(diverged: usize, fallen: usize, colours: bool) -> String {
+pub(crate) fn stopped_note(diverged: usize, fallen: usize, colours: bool) -> String {
     let mut parts = Vec::new();
     if fallen > 0 {
         parts.push(if colours {
@@ -60,7 +60,7 @@ pub fn stopped_note(diverged: usize, fallen: usize, colours: bool) -> String {
 }
 
 /// Line colours (colour-blind-safe Okabe–Ito, then a few more).
-pub const PALETTE: [RGBColor; 8] = [
+pub(crate) const PALETTE: [RGBColor; 8] = [
     RGBColor(0, 114, 178),
     RGBColor(213, 94, 0),
     RGBColor(0, 158, 115),
@@ -72,7 +72,7 @@ pub const PALETTE: [RGBColor; 8] = [
 ];
 
 /// Viridis at fraction `f` in [0, 1].
-pub fn viridis(f: f64) -> RGBColor {
+pub(crate) fn viridis(f: f64) -> RGBColor {
     const C: [(f64, f64, f64); 9] = [
         (68.0, 1.0, 84.0),
         (71.0, 44.0, 122.0),
@@ -164,7 +164,7 @@ pub(super) fn wrap(s: &str, width: usize) -> Vec<String> {
 /// How values map to colours: the decision of every heat map and colour
 /// scatter, made by [`ColourScale::choose`] and named on the colour bar.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub enum ColourScale {
+pub(crate) enum ColourScale {
     /// `lo..hi` is the whole range of the values.
     Linear { lo: f64, hi: f64 },
     /// `lo..hi` are the 2nd and 98th percentiles: a few outliers would
@@ -177,7 +177,7 @@ pub enum ColourScale {
 }
 
 /// The percentiles a clipped scale spans.
-pub const CLIP_PERCENTILES: (f64, f64) = (0.02, 0.98);
+pub(crate) const CLIP_PERCENTILES: (f64, f64) = (0.02, 0.98);
 
 impl ColourScale {
     /// The scale for `values` (non-finite ones are ignored): log when all
@@ -185,7 +185,7 @@ impl ColourScale {
     /// (so that two outliers do not make a log scale of a linear field);
     /// else clipped to those percentiles when the values beyond them would
     /// stretch the range by more than a quarter; else linear.
-    pub fn choose(values: &[f64]) -> ColourScale {
+    pub(crate) fn choose(values: &[f64]) -> ColourScale {
         let mut v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
         if v.is_empty() {
             return ColourScale::Linear { lo: 0.0, hi: 1.0 };
@@ -241,13 +241,13 @@ impl ColourScale {
     }
 
     /// The colour of `v`.
-    pub fn colour(&self, v: f64) -> RGBColor {
+    pub(crate) fn colour(&self, v: f64) -> RGBColor {
         viridis(self.fraction(v))
     }
 
     /// What the colour bar's label gets appended: the scale, when not
     /// linear.
-    pub fn label_suffix(&self) -> String {
+    pub(crate) fn label_suffix(&self) -> String {
         match self {
             ColourScale::Linear { .. } => String::new(),
             ColourScale::Clipped { .. } => format!(
@@ -261,7 +261,7 @@ impl ColourScale {
 
     /// The colour bar's label: `label`, the scale and, when clipped, how
     /// many values lie beyond each end.
-    pub fn bar_label(&self, label: &str, values: &[f64]) -> String {
+    pub(crate) fn bar_label(&self, label: &str, values: &[f64]) -> String {
         let mut s = format!("{label}{}", self.label_suffix());
         if let ColourScale::Clipped { lo, hi } = *self {
             let above = values.iter().filter(|v| **v > hi).count();

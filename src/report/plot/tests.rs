@@ -3,6 +3,8 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use super::line::bands;
+use super::style::{viridis, ColourScale};
+use super::ticks::{log_tick, log_ticks_125, tick};
 use super::*;
 fn is_png(path: &Path) -> bool {
     let b = std::fs::read(path).unwrap();

@@ -13,7 +13,7 @@ pub(super) fn log_axis(
 
 /// The 1-2-5 values of every decade within [lo, hi] (lo > 0): the tick
 /// positions of a log axis.
-pub fn log_ticks_125(lo: f64, hi: f64) -> Vec<f64> {
+pub(crate) fn log_ticks_125(lo: f64, hi: f64) -> Vec<f64> {
     if !(lo > 0.0 && hi >= lo && hi.is_finite()) {
         return Vec::new();
     }
@@ -66,7 +66,7 @@ pub(super) fn extent(values: impl Iterator<Item = f64>, log: bool) -> (f64, f64)
 
 /// Whether values (all positive) span more than `ratio`: a log axis then
 /// shows both the collapse region and the fine structure.
-pub fn wants_log(values: impl Iterator<Item = f64>, ratio: f64) -> bool {
+pub(crate) fn wants_log(values: impl Iterator<Item = f64>, ratio: f64) -> bool {
     let mut lo = f64::INFINITY;
     let mut hi = f64::NEG_INFINITY;
     for v in values.filter(|v| v.is_finite()) {
@@ -81,7 +81,7 @@ pub fn wants_log(values: impl Iterator<Item = f64>, ratio: f64) -> bool {
 
 /// Tick label of a log axis: only 1, 2, 3 and 5 times a power of ten are
 /// labelled (the others would crowd).
-pub fn log_tick(v: f64) -> String {
+pub(crate) fn log_tick(v: f64) -> String {
     if v.is_nan() || v <= 0.0 {
         return String::new();
     }
@@ -97,7 +97,7 @@ pub fn log_tick(v: f64) -> String {
 }
 
 /// Tick label: compact, no trailing noise.
-pub fn tick(v: f64) -> String {
+pub(crate) fn tick(v: f64) -> String {
     // rounding residue of a tick at zero (e.g. -2.2e-16)
     if v.abs() < 1e-12 {
         return "0".into();
