@@ -15,19 +15,36 @@ use thiserror::Error;
 /// can, the key and the value. Reported before anything is simulated.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum ConfigError {
+    /// A file that cannot be used: a config or points file that cannot be read, or an
+    /// animation's output path that is refused.
     #[error("{file}: cannot read: {message}")]
-    Io { file: String, message: String },
-    #[error("{file}{}: invalid TOML: {message}", line.map(|l| format!(":{l}")).unwrap_or_default())]
-    Syntax {
+    Io {
+        /// The path of the file, as the user gave it.
         file: String,
-        line: Option<usize>,
+        /// What went wrong: the system's error, or why the path is refused.
         message: String,
     },
+    /// A file that is not valid TOML.
+    #[error("{file}{}: invalid TOML: {message}", line.map(|l| format!(":{l}")).unwrap_or_default())]
+    Syntax {
+        /// The path of the TOML file.
+        file: String,
+        /// The 1-based line of the error, when the parser gave a position.
+        line: Option<usize>,
+        /// The parser's message.
+        message: String,
+    },
+    /// A key that is unknown, or whose value breaks its rule (made by
+    /// `ConfigError::key`).
     #[error("{file}: {key} = {value}: {message}")]
     Key {
+        /// The file the key came from (or `--set`, or a flag).
         file: String,
+        /// The dotted key, such as `control.kp` (with the instance in a batch).
         key: String,
+        /// The offending value, as written.
         value: String,
+        /// What is wrong, such as the rule it breaks or a "did you mean" hint.
         message: String,
     },
 }
@@ -52,12 +69,18 @@ impl ConfigError {
 /// An error raised while simulating a batch.
 #[derive(Debug, Error)]
 pub enum SimError {
+    /// The batch's configuration was refused (exit 2 as an `Error`).
     #[error(transparent)]
     Config(#[from] ConfigError),
+    /// The GPU failed while in use: device request, shader compilation,
+    /// polling or mapping a buffer, or validation.
     #[error("GPU backend: {0}")]
     Gpu(String),
+    /// The backend cannot run here: no (hardware) GPU adapter, no SHADER_F64
+    /// for f64, an instruction set the CPU lacks, threads that cannot start.
     #[error("backend unavailable: {0}")]
     Unavailable(String),
+    /// An I/O error met while running a batch.
     #[error("I/O: {0}")]
     Io(#[from] std::io::Error),
     /// The caller's stop flag was set (Ctrl-C): the run ended at a wait,
@@ -72,11 +95,14 @@ pub enum SimError {
 #[derive(Debug, Error, Clone, PartialEq)]
 #[error("{path}: {message}")]
 pub struct IntegrityError {
+    /// The folder or file refused.
     pub path: String,
+    /// Why it is refused (in use, foreign, corrupt).
     pub message: String,
 }
 
 impl IntegrityError {
+    /// The refusal of `path`, saying why in `message`.
     pub fn new(path: impl std::fmt::Display, message: impl Into<String>) -> Self {
         IntegrityError {
             path: path.to_string(),
@@ -105,7 +131,9 @@ pub fn one_line(s: &str) -> String {
 #[derive(Debug, thiserror::Error)]
 #[error("plot {path}: {message}")]
 pub struct PlotError {
+    /// The figure's output path.
     pub path: String,
+    /// The drawing backend's or encoder's error, as text.
     pub message: String,
 }
 
@@ -124,12 +152,19 @@ pub enum Error {
     /// Bad input that is not a configuration: a results file, a shard, an
     /// output or figure folder in the wrong state (exit 2).
     #[error("{path}: {message}")]
-    Input { path: String, message: String },
+    Input {
+        /// The input file or folder.
+        path: String,
+        /// What is wrong with it.
+        message: String,
+    },
     /// A file or folder could not be read or written (exit 1): its real
     /// path and the system's error, kept as the source.
     #[error("{path}: {source}")]
     Io {
+        /// The real path of the file or folder.
         path: String,
+        /// The system's error.
         #[source]
         source: std::io::Error,
     },
@@ -137,11 +172,21 @@ pub enum Error {
     /// should (an encoder's or serialiser's error, a file changed under a
     /// run) (exit 1).
     #[error("{path}: {message}")]
-    Output { path: String, message: String },
+    Output {
+        /// The output file.
+        path: String,
+        /// The encoder's or serialiser's error, or what changed.
+        message: String,
+    },
     /// A folder in a state this run will not go on from, such as an
     /// interrupted run without `--resume` (exit 1).
     #[error("{path}: {message}")]
-    Occupied { path: String, message: String },
+    Occupied {
+        /// The output folder.
+        path: String,
+        /// Its state, and how to go on (such as `--resume`).
+        message: String,
+    },
     /// A figure could not be drawn (exit 1).
     #[error(transparent)]
     Plot(#[from] PlotError),
@@ -157,12 +202,20 @@ pub enum Error {
     /// An error with what was being done said first (its exit status is
     /// that of the error).
     #[error("{what}: {source}")]
-    Context { what: String, source: Box<Error> },
+    Context {
+        /// What was being done, such as "merge failed".
+        what: String,
+        /// The error itself, which gives the exit status.
+        source: Box<Error>,
+    },
     /// Stopped by Ctrl-C between chunks (exit 130).
     #[error("{dir}: interrupted after {done} of {total} instances; continue with --resume")]
     Interrupted {
+        /// The output folder, to be resumed.
         dir: String,
+        /// The instances whose results are on disk.
         done: usize,
+        /// The instances of the whole run (or shard).
         total: usize,
     },
 }

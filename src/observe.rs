@@ -48,7 +48,9 @@ impl WarningKind {
 /// A warning: its kind and its message (one line, without `warning: `).
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Warning {
+    /// What the warning is about (its Python warning class).
     pub kind: WarningKind,
+    /// The warning's text, one line, without the leading `warning: `.
     pub message: String,
 }
 
@@ -105,7 +107,9 @@ impl RunObserver for Silent {}
 /// (for tests, and for callers that show them later).
 #[derive(Debug, Default)]
 pub struct Collect {
+    /// The information lines told to `RunObserver::info`, in order.
     pub lines: Mutex<Vec<String>>,
+    /// The warnings told to `RunObserver::warning`, in order.
     pub warnings: Mutex<Vec<Warning>>,
 }
 
