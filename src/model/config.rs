@@ -17,9 +17,14 @@ use super::validate::{validate_params, validate_sim, validate_step};
 /// and the raw `[sweep]` table (interpreted by the sweep module).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Config {
+    /// The per-instance parameters (every key not *global*), the base values a sweep's axes
+    /// override.
     pub params: Params,
+    /// The *global* `sim.*` settings of every instance: the step and the cycles.
     pub sim: SimSettings,
+    /// The step-size check and `sim.dt = "auto"` settings (`sim.rtol`, `sim.dt_max`, `sim.dt_min`).
     pub step: StepSettings,
+    /// The raw `[sweep]` table, if the file has one (read by `sweep::def`).
     pub sweep: Option<toml::Table>,
 }
 

@@ -14,9 +14,13 @@ use crate::model::params::Params;
 /// `BlockParams`, the GPU engine's `GpuParams`), computed in one place.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LegInertia {
+    /// a = L1, the thigh length, m.
     pub a: f64,
+    /// b = L2, the shank length, m.
     pub b: f64,
+    /// M1, the thigh's mass, kg.
     pub m1: f64,
+    /// M2, the shank's mass, kg.
     pub m2: f64,
     /// m_h + M1 + M2
     pub(crate) m_total: f64,
@@ -25,6 +29,7 @@ pub struct LegInertia {
 }
 
 impl LegInertia {
+    /// The constants of `p`'s legs: M = M_b/6 + M1 + M2 and the rods' I_j = M_j·L_j²/12.
     pub fn new(p: &Params) -> Self {
         let mh = p.body_mass / N_LEGS as f64;
         LegInertia {

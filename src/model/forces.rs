@@ -47,6 +47,7 @@ pub fn body_spring_energy(p: &Params, hip_pos: &[Vector2<f64>; N_LEGS]) -> f64 {
 /// Contact state of one foot.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Contact {
+    /// Whether the foot is in contact, y_F < 0 (strictly), as of the last update.
     pub in_contact: bool,
     /// x_A, the foot's x when the contact began.
     pub anchor_x: f64,

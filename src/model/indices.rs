@@ -11,19 +11,26 @@ use crate::error::ConfigError;
 /// The eight indices of docs/MODEL.md §9.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Indices {
+    /// E_av: absolute mechanical work of the joints per metre commanded, J/m (= N).
     #[serde(rename = "E_av")]
     pub e_av: f64,
+    /// T_L: (1/L)·√(Σ τ_m²·Δt), the applied joint torques' load, N·s^½.
     #[serde(rename = "T_L")]
     pub t_l: f64,
     #[serde(rename = "F_L")]
     pub(crate) f_l: f64,
+    /// tau_p: the peak demanded torque max |τ_C|, N·m (before saturation, so it can exceed τ_max).
     pub tau_p: f64,
+    /// eps_xH: the sum over the six legs of each hip's RMS x error, m.
     #[serde(rename = "eps_xH")]
     pub eps_xh: f64,
+    /// eps_yH: the sum over the six legs of each hip's RMS y error, m.
     #[serde(rename = "eps_yH")]
     pub eps_yh: f64,
+    /// eps_xF: the sum over the six legs of each foot's RMS x error, m.
     #[serde(rename = "eps_xF")]
     pub eps_xf: f64,
+    /// eps_yF: the sum over the six legs of each foot's RMS y error, m.
     #[serde(rename = "eps_yF")]
     pub eps_yf: f64,
 }
@@ -34,6 +41,7 @@ pub const INDEX_NAMES: [&str; 8] = [
 ];
 
 impl Indices {
+    /// The indices in the order of `INDEX_NAMES` (E_av, T_L, F_L, tau_p, eps_xH … eps_yF).
     pub fn to_array(&self) -> [f64; 8] {
         [
             self.e_av,
@@ -46,6 +54,7 @@ impl Indices {
             self.eps_yf,
         ]
     }
+    /// The indices from an array in the order of `INDEX_NAMES` (the inverse of `to_array`).
     pub fn from_array(a: [f64; 8]) -> Self {
         Indices {
             e_av: a[0],

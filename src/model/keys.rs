@@ -90,14 +90,17 @@ pub(crate) enum Slot {
 pub struct Key {
     /// `section.name`, as in the TOML file.
     pub name: &'static str,
+    /// Where the key lives: a per-instance number, the profile, or a *global* number.
     pub kind: KeyKind,
     /// The paper's value (NaN for `gait.profile`, whose default is the cycloid).
     pub default: f64,
+    /// The rule its value must satisfy, checked before anything runs.
     pub rule: Rule,
     /// SI unit ("" for none).
     pub unit: &'static str,
     /// The paper's symbol, for plot labels ("" for none).
     pub(crate) symbol: &'static str,
+    /// The one-line meaning shown by `--help` and the README's key table.
     pub help: &'static str,
     pub(crate) slot: Slot,
 }

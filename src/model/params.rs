@@ -13,11 +13,14 @@ use serde::Serialize;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Profile {
+    /// The cycloid (the default): y_Fd = (F_C/2)·(1 − cos 2πu).
     Cycloid,
+    /// The sinusoid: y_Fd = 2F_C·u' − (F_C/2π)·sin(4πu'), symmetric about mid-swing.
     Sinusoid,
 }
 
 impl Profile {
+    /// The profile named `s` in a config (`"cycloid"` or `"sinusoid"`), or None.
     pub fn parse(s: &str) -> Option<Profile> {
         match s {
             "cycloid" => Some(Profile::Cycloid),
@@ -25,6 +28,7 @@ impl Profile {
             _ => None,
         }
     }
+    /// The profile's name as a config writes it.
     pub fn as_str(self) -> &'static str {
         match self {
             Profile::Cycloid => "cycloid",
@@ -70,15 +74,62 @@ macro_rules! params {
 
 params! {
     // robot
-    l1, l2, m1, m2, body_mass, stroke_pitch,
+    /// `robot.l1`: thigh length L1, m.
+    l1,
+    /// `robot.l2`: shank length L2, m.
+    l2,
+    /// `robot.m1`: thigh mass M1 (a uniform rod), kg.
+    m1,
+    /// `robot.m2`: shank mass M2 (a uniform rod), kg.
+    m2,
+    /// `robot.body_mass`: body mass M_b, kg, split into six equal hip segments.
+    body_mass,
+    /// `robot.stroke_pitch`: hip spacing S_P along a side, m (X_i = (1 − row(i))·S_P).
+    stroke_pitch,
     // body compliance
-    body_kx, body_ky, body_bx, body_by,
+    /// `body.kx`: body stiffness K_bx between hip segments along x, N/m.
+    body_kx,
+    /// `body.ky`: body stiffness K_by between hip segments along y, N/m.
+    body_ky,
+    /// `body.bx`: body damping B_bx along x, N·s/m.
+    body_bx,
+    /// `body.by`: body damping B_by along y, N·s/m.
+    body_by,
     // ground
-    ground_kx, ground_ky, ground_bx, ground_by,
+    /// `ground.kx`: ground stiffness K_gx against the foot's slide from its anchor, N/m.
+    ground_kx,
+    /// `ground.ky`: ground stiffness K_gy against the foot's depth below y = 0, N/m.
+    ground_ky,
+    /// `ground.bx`: ground damping B_gx along x, N·s/m.
+    ground_bx,
+    /// `ground.by`: ground damping B_gy along y, N·s/m.
+    ground_by,
     // gait
-    duty_factor, step_length, velocity, body_height, foot_clearance, foot_offset,
+    /// `gait.duty_factor`: duty factor β, the fraction of a cycle a foot is in support.
+    duty_factor,
+    /// `gait.step_length`: stride L_S, m.
+    step_length,
+    /// `gait.velocity`: forward speed V_F, m/s (cycle time T = L_S/V_F).
+    velocity,
+    /// `gait.body_height`: desired hip height H_B, m.
+    body_height,
+    /// `gait.foot_clearance`: peak swing height F_C of the foot, m.
+    foot_clearance,
+    /// `gait.foot_offset`: the foot at mid-stance relative to its hip, O, m.
+    foot_offset,
     // control
-    kp, kd, kf_high, kf_low, foot_threshold, tau_max,
+    /// `control.kp`: PD position gain Kp (both joints), N·m/rad.
+    kp,
+    /// `control.kd`: PD rate gain Kd (both joints), N·m·s/rad.
+    kd,
+    /// `control.kf_high`: force-loop gain Kf of G_c2 while the foot is above y_F0.
+    kf_high,
+    /// `control.kf_low`: force-loop gain Kf of G_c2 while the foot is at or below y_F0.
+    kf_low,
+    /// `control.foot_threshold`: the foot height y_F0 that switches Kf, m.
+    foot_threshold,
+    /// `control.tau_max`: actuator saturation τ_max, N·m (|τ_m| ≤ τ_max).
+    tau_max,
 }
 
 impl Params {
@@ -91,8 +142,12 @@ impl Params {
 /// The *global* settings, shared by every instance of a batch.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct SimSettings {
+    /// `sim.dt`: the integration step Δt, s (with `"auto"`, the step of the current level).
     pub dt: f64,
+    /// `sim.warmup_cycles`: the warm-up length in gait cycles T, not evaluated.
     pub warmup_cycles: f64,
+    /// `sim.eval_cycles`: the evaluation length in gait cycles T, over which the indices are
+    /// summed.
     pub eval_cycles: f64,
 }
 
@@ -124,7 +179,9 @@ impl SimSettings {
 /// A value of a config key.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Value {
+    /// A number (every key but `gait.profile`).
     Num(f64),
+    /// The swing profile (`gait.profile`).
     Profile(Profile),
 }
 
@@ -151,10 +208,12 @@ impl fmt::Display for Value {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Windows {
     pub(crate) warmup: u64,
+    /// N_e: the evaluation steps, after the warm-up.
     pub eval: u64,
 }
 
 impl Windows {
+    /// The windows of instance `p` at the step `sim.dt`: N_w and N_e rounded from the cycles.
     pub fn new(p: &Params, sim: &SimSettings) -> Self {
         let t = p.cycle_time();
         Windows {
@@ -162,9 +221,11 @@ impl Windows {
             eval: sim.eval_steps(t),
         }
     }
+    /// N_w + N_e: every step the instance runs.
     pub fn total(&self) -> u64 {
         self.warmup + self.eval
     }
+    /// Whether step `k` is in the evaluation window, N_w ≤ k < N_w + N_e.
     pub fn in_eval(&self, k: u64) -> bool {
         k >= self.warmup && k < self.warmup + self.eval
     }

@@ -14,8 +14,11 @@ use super::N_LEGS;
 /// The state of one leg: q = [x_H, y_H, θ1, θ2], q̇, and its contact.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LegState {
+    /// q = [x_H, y_H, θ1, θ2]: the hip position (m), the hip angle and the knee angle (rad).
     pub q: Vector4<f64>,
+    /// q̇, the rates of q (m/s, rad/s).
     pub qd: Vector4<f64>,
+    /// The foot's ground contact: its flag and anchor x_A.
     pub contact: Contact,
 }
 
