@@ -22,8 +22,10 @@ pub enum Status {
 }
 
 impl Status {
+    /// Every status: `ok`, `diverged`, `fallen` (the names `parse` accepts).
     pub const ALL: [Status; 3] = [Status::Ok, Status::Diverged, Status::Fallen];
 
+    /// The name in results.csv's `status` column: `ok`, `diverged` or `fallen`.
     pub fn as_str(self) -> &'static str {
         match self {
             Status::Ok => "ok",
@@ -48,7 +50,9 @@ impl std::fmt::Display for Status {
 /// no indices.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct InstanceResult {
+    /// How the instance ended.
     pub status: Status,
+    /// The eight indices (docs/MODEL.md §9); `Some` only for `ok`, never zeros for a stop.
     pub indices: Option<Indices>,
     /// Simulated time at which a stopped instance stopped: t_{k+1} = (k+1)·Δt
     /// of the step whose update became non-finite or put a hip or a knee
@@ -60,6 +64,7 @@ pub struct InstanceResult {
 }
 
 impl InstanceResult {
+    /// An instance that ran its windows to the end, with its indices.
     pub fn ok(indices: Indices, min_clearance: f64) -> Self {
         InstanceResult {
             status: Status::Ok,
@@ -68,6 +73,7 @@ impl InstanceResult {
             min_clearance,
         }
     }
+    /// An instance whose state became non-finite at time `at`, s.
     pub fn diverged(at: f64, min_clearance: f64) -> Self {
         InstanceResult {
             status: Status::Diverged,
@@ -76,6 +82,7 @@ impl InstanceResult {
             min_clearance,
         }
     }
+    /// An instance with a hip or a knee below the ground at time `at`, s.
     pub fn fallen(at: f64, min_clearance: f64) -> Self {
         InstanceResult {
             status: Status::Fallen,
@@ -93,6 +100,7 @@ impl InstanceResult {
             min_clearance,
         }
     }
+    /// Whether the instance ran to the end (status `ok`, indices present).
     pub fn is_ok(&self) -> bool {
         self.status == Status::Ok
     }
@@ -101,11 +109,14 @@ impl InstanceResult {
 /// A batch: the global settings and one parameter set per instance.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Batch {
+    /// The global settings: Δt and the warm-up and evaluation cycles.
     pub sim: SimSettings,
+    /// One parameter set per instance; results come back in this order.
     pub instances: Vec<Params>,
 }
 
 impl Batch {
+    /// A batch of `instances` run with the settings `sim` (not validated: see `validate`).
     pub fn new(sim: SimSettings, instances: Vec<Params>) -> Self {
         Batch { sim, instances }
     }

@@ -15,11 +15,17 @@ pub const DEFAULT_INSTANCES: [usize; 5] = [1, 64, 1024, 16384, 131072];
 /// One measurement.
 #[derive(Clone, Debug, Serialize)]
 pub struct Measurement {
+    /// The label the caller gave the backend (such as `cpu` or `gpu`).
     pub backend: String,
+    /// The backend's own description (`Backend::describe`): threads, instruction set or adapter.
     pub adapter: String,
+    /// The paper robots in the batch.
     pub instances: usize,
+    /// The steps each instance ran.
     pub steps: u64,
+    /// Throughput: instances × steps over the best wall time.
     pub instance_steps_per_s: f64,
+    /// The best wall time of the timed runs, s.
     pub wall_s: f64,
 }
 

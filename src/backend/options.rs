@@ -5,6 +5,7 @@
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Precision {
+    /// Single precision (the default): runs on any adapter, with compensated sums for accuracy.
     #[default]
     F32,
     /// Needs the adapter's SHADER_F64 feature.

@@ -24,31 +24,43 @@ pub struct LegRecord {
     pub(crate) foot_d: Desired,
     pub(crate) theta_d: Vector2<f64>,
     pub(crate) theta_d_dot: Vector2<f64>,
+    /// The actual hip position p_H = (x_H, y_H), m, from q_k.
     pub hip: Vector2<f64>,
+    /// The actual foot position p_F, m, from q_k.
     pub foot: Vector2<f64>,
     pub(crate) foot_vel: Vector2<f64>,
     pub(crate) theta: Vector2<f64>,
     pub(crate) theta_dot: Vector2<f64>,
+    /// The demanded τ_C and applied τ_m joint torques, N·m.
     pub torques: Torques,
+    /// The ground force F_RF on the foot, N (zero out of contact).
     pub f_ground: Vector2<f64>,
     pub(crate) f_body: Vector2<f64>,
+    /// Whether the foot is in contact with the ground (y_F < 0) at this step.
     pub in_contact: bool,
 }
 
 /// One step's record: t_k and the six legs.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StepRecord {
+    /// The step's index k.
     pub k: u64,
+    /// Its time t_k = k·Δt, s.
     pub t: f64,
+    /// What was computed for each leg, legs 0…5.
     pub legs: [LegRecord; N_LEGS],
 }
 
 /// One instance simulated by the reference.
 #[derive(Clone, Debug)]
 pub struct ReferenceSim {
+    /// The instance's parameters.
     pub p: Params,
+    /// The leg's constant inertial parameters, computed once from `p`.
     pub inertia: LegInertia,
+    /// The integration step Δt, s.
     pub dt: f64,
+    /// The state of each leg (q, q̇ and its contact), legs 0…5.
     pub legs: [LegState; N_LEGS],
     /// The index of the next step.
     pub k: u64,

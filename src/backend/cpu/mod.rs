@@ -37,12 +37,17 @@ use lanes::W;
 /// The instruction set the kernel is compiled for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Isa {
+    /// The portable build: no FMA, whatever vectorisation LLVM finds for the baseline target.
     Portable,
+    /// AVX2 with FMA (`mul_add` fuses); chosen when the CPU has both.
     Avx2,
+    /// AVX-512 (F, BW, DQ, VL): the common lane operations on `__m512d`, 8 f64 at once.
     Avx512,
 }
 
 impl Isa {
+    /// The name in the backend's description, `cpu (2 threads, f64x8, avx2+fma)`: `portable`,
+    /// `avx2+fma` or `avx512`.
     pub fn as_str(self) -> &'static str {
         match self {
             Isa::Portable => "portable",
@@ -177,10 +182,12 @@ impl CpuBackend {
         Ok(CpuBackend { threads, isa, pool })
     }
 
+    /// The threads of the backend's own rayon pool.
     pub fn threads(&self) -> usize {
         self.threads
     }
 
+    /// The instruction set the kernel runs with.
     pub fn isa(&self) -> Isa {
         self.isa
     }

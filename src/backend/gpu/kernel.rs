@@ -92,11 +92,15 @@ pub fn source(precision: Precision) -> String {
 
 /// The compiled pipelines of one precision on one device.
 pub struct Kernel {
+    /// The `step_chunk` entry point: advances every instance of a sub-batch by a dispatch's steps.
     pub step: wgpu::ComputePipeline,
+    /// The `probe_sum` entry point: a compensated sum of 1.0 + steps·1e-8, to catch a driver
+    /// folding the compensation away.
     pub probe: wgpu::ComputePipeline,
 }
 
 impl Kernel {
+    /// Compiles `source(precision)` on `device` and creates both pipelines.
     pub fn new(device: &wgpu::Device, precision: Precision) -> Kernel {
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("hexapod.wgsl"),

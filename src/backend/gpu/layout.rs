@@ -13,7 +13,9 @@ use crate::model::N_LEGS;
 
 /// The shader's `real`: f32 or f64.
 pub trait Real: Pod + Copy + Default + PartialEq + std::fmt::Debug + Send + Sync + 'static {
+    /// The value rounded to this precision (a plain cast for f32).
     fn from_f64(x: f64) -> Self;
+    /// The value widened to f64 (exact).
     fn to_f64(self) -> f64;
 }
 
@@ -167,8 +169,11 @@ pub(crate) fn params_wgsl() -> String {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GpuState<R> {
+    /// The high parts of q, per leg [x_rel, y_H, θ1, θ2] at index 4·i + c (x_rel = x_H − (X_i +
+    /// V_F·t_k)), m and rad.
     pub q: [R; 24],
     pub(crate) q_lo: [R; 24],
+    /// The high parts of q̇ at the same indices (ẋ_H, not relative), m/s and rad/s.
     pub v: [R; 24],
     pub(crate) v_lo: [R; 24],
     pub(crate) touch: [R; 6 * N_LEGS],

@@ -94,16 +94,28 @@ impl Default for GpuOptions {
 /// One adapter as `hexsweep info` shows it.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct AdapterReport {
+    /// Its index in wgpu's enumeration, the number `--adapter` takes.
     pub index: usize,
+    /// The adapter's name, such as the GPU model or `llvmpipe`.
     pub name: String,
+    /// The graphics API wgpu reaches it through (`Vulkan`, `Metal`, `Dx12`, `Gl`).
     pub backend: String,
+    /// wgpu's device type: `DiscreteGpu`, `IntegratedGpu`, `VirtualGpu`, `Cpu` (software) or
+    /// `Other`.
     pub device_type: String,
+    /// The driver's name, as the adapter reports it.
     pub driver: String,
+    /// The driver's version or other details, as the adapter reports them.
     pub driver_info: String,
+    /// Whether the adapter offers SHADER_F64, which `--precision f64` needs.
     pub shader_f64: bool,
+    /// The largest storage-buffer binding, bytes: it bounds the instances of one sub-batch.
     pub max_storage_buffer_binding_size: u64,
+    /// The largest buffer the adapter can create, bytes.
     pub max_buffer_size: u64,
+    /// The most workgroups of one dispatch along a dimension: it also bounds a sub-batch.
     pub max_compute_workgroups_per_dimension: u32,
+    /// The most invocations (threads) of one workgroup.
     pub max_compute_invocations_per_workgroup: u32,
 }
 
@@ -160,13 +172,19 @@ fn rank(a: &wgpu::Adapter, precision: Precision) -> (bool, u8, u8) {
 /// The device context: instance, adapter, device, queue and the compiled
 /// pipelines of one precision, created once and used by every batch.
 pub struct GpuContext {
+    /// The wgpu instance the adapter was found through.
     pub instance: wgpu::Instance,
+    /// The adapter chosen (by `--adapter`, or the best one).
     pub adapter: wgpu::Adapter,
+    /// The logical device opened on the adapter, which owns the buffers and pipelines.
     pub device: wgpu::Device,
     pub(crate) queue: wgpu::Queue,
+    /// The compiled step kernel of `shaders/hexapod.wgsl`, in `precision`.
     pub kernel: kernel::Kernel,
+    /// The adapter's name, API, device type and driver.
     pub info: wgpu::AdapterInfo,
     pub(crate) limits: wgpu::Limits,
+    /// The precision the kernel was compiled in (f32, or f64 with SHADER_F64).
     pub precision: Precision,
 }
 
@@ -312,10 +330,12 @@ impl GpuBackend {
         Ok(())
     }
 
+    /// The precision this backend's kernel runs in.
     pub fn precision(&self) -> Precision {
         self.ctx.precision
     }
 
+    /// The adapter's name, API, device type and driver (as `hexsweep info` shows them).
     pub fn adapter_info(&self) -> &wgpu::AdapterInfo {
         &self.ctx.info
     }
