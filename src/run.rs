@@ -39,8 +39,11 @@ use crate::sweep::job::Job;
 /// A summary of a finished run.
 #[derive(Clone, Debug)]
 pub struct Summary {
+    /// The instances of the run (a shard's, for a shard).
     pub instances: usize,
+    /// How many of them ended `diverged`.
     pub diverged: usize,
+    /// How many of them ended `fallen`.
     pub fallen: usize,
     /// The step check of the run (None with `--no-step-check`).
     pub step_check: Option<crate::sweep::step_check::StepCheck>,
@@ -51,6 +54,7 @@ pub struct Summary {
     /// Warnings of the step check and the spot checks (also told to the
     /// observer).
     pub warnings: Vec<Warning>,
+    /// The instance-steps of every row (every level run, for `sim.dt = "auto"`).
     pub instance_steps: u64,
     /// The instance-steps this process computed (less after a resume).
     pub instance_steps_run: u64,
@@ -58,7 +62,9 @@ pub struct Summary {
     pub wall_s: f64,
     /// The whole call's wall time: computing, checks and outputs.
     pub total_wall_s: f64,
+    /// The files written into the folder (empty for a run in memory).
     pub files: Vec<String>,
+    /// Notes on the outputs, such as why there are no plots or why they were thinned.
     pub notes: Vec<String>,
     /// One result per instance, in sweep order, with
     /// `RunOptions::keep_results` or in memory (empty otherwise).

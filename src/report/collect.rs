@@ -23,12 +23,16 @@ use crate::sweep::tune::pareto_front;
 /// The rows a figure draws, and how they were chosen.
 #[derive(Clone, Debug, Default)]
 pub struct Rows {
+    /// The sweep id of each row.
     pub ids: Vec<usize>,
+    /// Each row's swept values, in the order of the job's axes.
     pub points: Vec<Vec<Value>>,
+    /// Each row's result (status, indices, stop time, clearance).
     pub results: Vec<InstanceResult>,
     /// Each row's accuracy verdict and step (`sim.dt = "auto"`; None and
     /// NaN otherwise).
     pub accuracy: Vec<Option<Accuracy>>,
+    /// The step each row was computed at, s.
     pub dt: Vec<f64>,
     /// (axis, stride) of each thinned grid axis.
     pub(crate) strides: Vec<(usize, usize)>,
@@ -321,9 +325,13 @@ pub struct Wants {
 /// What a pass kept.
 #[derive(Clone, Debug, Default)]
 pub struct Collected {
+    /// The rows read (every row of results.csv).
     pub rows: usize,
+    /// Rows whose status is `diverged`.
     pub diverged: usize,
+    /// Rows whose status is `fallen`.
     pub fallen: usize,
+    /// The rows the plot plan draws (with `Wants::plots`).
     pub plot: Rows,
     /// The front (sweep ids and rows, in the front's order).
     pub front: Vec<(usize, Refined)>,
@@ -334,9 +342,11 @@ pub struct Collected {
     pub(crate) pareto_totals: Option<crate::report::pareto::Totals>,
     /// The results of `Wants::samples`, in that order.
     pub sampled: Vec<InstanceResult>,
+    /// Every row's result, in id order (with `Wants::all`; empty otherwise).
     pub all: Vec<InstanceResult>,
     /// Every row's step and evidence, with `Wants::all`.
     pub(crate) all_refined: Vec<Refined>,
+    /// The refinement's tally over every row (with `Wants::tally`).
     pub tally: Option<Tally>,
 }
 

@@ -146,8 +146,12 @@ pub fn check_out_dir(dir: &Path, force: bool) -> Result<(), Error> {
 /// summary), for the caller to show.
 #[derive(Clone, Debug)]
 pub struct Drawn {
+    /// The files written into the folder (PNG and SVG figures, `fig07-10.csv`), by name.
     pub files: Vec<String>,
+    /// How the time series of Figs. 3–6 and 11–14 ran: the reference, at the config's `sim.dt`.
     pub time_series: String,
+    /// How the Kf_low sweep of Figs. 7–10 ran: its points, backend and step (or the refinement's
+    /// summary).
     pub sweep: String,
 }
 

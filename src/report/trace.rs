@@ -59,6 +59,7 @@ pub struct TraceWriter<W: Write> {
 }
 
 impl<W: Write> TraceWriter<W> {
+    /// A writer of `w` that records every `every`-th step (at least 1); writes the CSV header now.
     pub fn new(w: W, every: u64) -> csv::Result<Self> {
         let mut csv = csv::Writer::from_writer(w);
         csv.write_record(header())?;
@@ -67,12 +68,14 @@ impl<W: Write> TraceWriter<W> {
             every: every.max(1),
         })
     }
+    /// Writes `rec` as one row if its step k is a multiple of `every`; other steps are skipped.
     pub fn observe(&mut self, rec: &StepRecord) -> csv::Result<()> {
         if rec.k.is_multiple_of(self.every) {
             self.csv.write_record(row(rec))?;
         }
         Ok(())
     }
+    /// Flushes the CSV and returns the underlying writer.
     pub fn finish(mut self) -> std::io::Result<W> {
         self.csv.flush()?;
         self.csv.into_inner().map_err(|e| e.into_error())

@@ -35,7 +35,12 @@ pub enum Outcome {
         levels: Vec<LevelRun>,
     },
     /// Stopped between chunks; `--resume` continues.
-    Interrupted { done: usize, total: usize },
+    Interrupted {
+        /// The instances whose results are durable (the chunks written).
+        done: usize,
+        /// The instances of the folder's run.
+        total: usize,
+    },
 }
 
 /// How a run computes its chunks.

@@ -15,15 +15,20 @@ use crate::sweep::job::{Job, JobOptions};
 /// The shard a manifest's run was: index, count and ids `[start, end)`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct ShardRecord {
+    /// The shard's 0-based index, below `count` (`--shard INDEX/COUNT`).
     pub index: usize,
+    /// How many shards the sweep was split into.
     pub count: usize,
+    /// The sweep ids `[start, end)` this shard ran.
     pub ids: [usize; 2],
 }
 
 /// Which engine computed which ids `[start, end)` of the whole sweep.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SegmentRecord {
+    /// The sweep ids `[start, end)` of the segment.
     pub ids: [usize; 2],
+    /// The engine that computed them (`Backend::describe`), such as after a fallback.
     pub backend: String,
 }
 
@@ -31,6 +36,7 @@ pub struct SegmentRecord {
 /// and which files it wrote. A folder's results are complete once it exists.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Manifest {
+    /// The version of hexsweep that wrote the manifest (`CARGO_PKG_VERSION`).
     pub hexsweep_version: String,
     /// `sweep` or `merge`.
     pub command: String,
@@ -54,17 +60,23 @@ pub struct Manifest {
     pub(crate) config_hash: String,
     #[serde(default)]
     pub(crate) total_instances: usize,
+    /// The shard this folder ran (None for a whole sweep or a merge).
     #[serde(default)]
     pub shard: Option<ShardRecord>,
+    /// When the computing started, RFC 3339 UTC (`2026-12-13T06:00:00.123Z`).
     pub start: String,
+    /// When the computing ended, RFC 3339 UTC.
     pub end: String,
+    /// The instances in this folder's `results.csv` (a shard's ids; all of them after a merge).
     pub instances: usize,
     /// The step (None after a merge of shards that ran at different steps:
     /// see `dt_per_shard`).
     pub dt: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub(crate) dt_per_shard: Option<Vec<Option<f64>>>,
+    /// How many instances ended `diverged` (a non-finite state).
     pub diverged: usize,
+    /// How many instances ended `fallen` (a hip or knee below the ground).
     pub fallen: usize,
     /// The step check (`StepCheck::to_json`, with its `wall_s`), or null.
     #[serde(default)]
@@ -76,22 +88,31 @@ pub struct Manifest {
     /// The f32 spot checks, or null (a list per shard after a merge).
     #[serde(default)]
     pub verify: serde_json::Value,
+    /// The run's warnings (from the checks), one line each.
     #[serde(default)]
     pub warnings: Vec<String>,
+    /// The instance-steps of all the rows (every level run, for `sim.dt = "auto"`).
     pub instance_steps: u64,
+    /// The computing's wall time in s (summed over the shards after a merge; the checks have their
+    /// own).
     pub wall_s: f64,
     /// The instance-steps computed by the process(es) that finished the run
     /// (less than `instance_steps` after a resume).
     pub instance_steps_run: u64,
+    /// Throughput: `instance_steps_run` over `wall_s`, instance-steps per s.
     pub instance_steps_per_s: f64,
+    /// Which engine computed which sweep ids (more than one after a fallback or a merge).
     #[serde(default)]
     pub segments: Vec<SegmentRecord>,
+    /// The files the run wrote into the folder (`results.csv`, `manifest.json`, the plots).
     pub files: Vec<String>,
+    /// Notes on the outputs, such as why there are no plots or why they were thinned.
     #[serde(default)]
     pub notes: Vec<String>,
     /// A merge: the shard folders merged, and each shard's engine.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub merged_from: Vec<String>,
+    /// A merge: each shard's engine (`backend`), in the order of `merged_from`.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub backends: Vec<String>,
     /// The process's peak resident memory, bytes (where the system says).

@@ -60,8 +60,11 @@ fn check_target(dir: &Path) -> Result<(), Error> {
 /// What a merge wrote.
 #[derive(Clone, Debug)]
 pub struct Merged {
+    /// How many shard folders were merged.
     pub shards: usize,
+    /// The instances of the merged results.csv (every shard's rows together).
     pub instances: usize,
+    /// The merged manifest, as written to `dir/manifest.json`.
     pub manifest: Manifest,
 }
 

@@ -13,7 +13,9 @@ use crate::error::ConfigError;
 /// Shard `index` of `count` (0-based).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Shard {
+    /// The shard's 0-based index K, below `count`.
     pub index: usize,
+    /// The number of shards N the sweep is split into.
     pub count: usize,
 }
 
@@ -33,6 +35,7 @@ fn bad(source: &str, key: &str, value: &str, message: &str) -> ConfigError {
 }
 
 impl Shard {
+    /// Shard `index` of `count`, or an error naming `source` and `key` unless 0 ≤ index < count.
     pub fn new(index: usize, count: usize, source: &str, key: &str) -> Result<Shard, ConfigError> {
         if count == 0 || index >= count {
             return Err(bad(
@@ -80,8 +83,11 @@ pub(crate) const K8S_COUNT_VAR: &str = "HEXSWEEP_SHARDS";
 /// Where a shard came from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ShardSource {
+    /// `--shard K/N` on the command line.
     Flag,
+    /// A Slurm job array (`SLURM_ARRAY_TASK_ID`).
     Slurm,
+    /// A Kubernetes indexed Job (`JOB_COMPLETION_INDEX`).
     Kubernetes,
 }
 

@@ -49,11 +49,16 @@ impl ExpandStats {
 /// to, and what the validating pass found.
 #[derive(Clone, Debug)]
 pub struct Expanded {
+    /// The swept keys, one per axis (or points column), in order.
     pub keys: Vec<String>,
+    /// Every instance's swept values, by id (a grid or random design made on demand, a points
+    /// file's columns held).
     pub points: PointSet,
     /// The config's parameters, settings and step check (no `[sweep]`).
     base: Config,
+    /// The global settings of the config (`sim.dt`, the cycles), shared by every instance.
     pub sim: SimSettings,
+    /// What the validating pass found: the work and the tightest stability limit.
     pub stats: ExpandStats,
 }
 
@@ -65,6 +70,7 @@ impl Expanded {
     pub fn len(&self) -> usize {
         self.points.len()
     }
+    /// Whether the sweep has no instances.
     pub fn is_empty(&self) -> bool {
         self.points.is_empty()
     }
@@ -270,7 +276,9 @@ pub(crate) const PLOT_ROWS: usize = 250_000;
 /// What a sweep's run holds in memory, about.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MemoryUse {
+    /// The instances of the sweep.
     pub instances: usize,
+    /// The swept keys, that is the values each point holds.
     pub axes: usize,
     /// Bytes that grow with the sweep (a Latin hypercube's permutations,
     /// a points file's values).
@@ -284,6 +292,8 @@ pub struct MemoryUse {
 }
 
 impl MemoryUse {
+    /// The memory of `instances` points of `axes` values each, with `held` bytes that grow with the
+    /// sweep; the chunk at its largest, no results kept and no plots.
     pub fn new(instances: usize, axes: usize, held: u64) -> MemoryUse {
         MemoryUse {
             instances,

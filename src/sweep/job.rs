@@ -16,22 +16,32 @@ use super::plan::{
 /// A sweep, ready to run.
 #[derive(Clone, Debug)]
 pub struct Job {
+    /// The base config (with `--set` applied), whose values the swept keys override.
     pub cfg: Config,
+    /// The config file's path as messages and the manifest name it.
     pub file: String,
     /// The sweep definition as recorded in the manifest.
     pub definition: serde_json::Value,
+    /// The swept axes as the plots see them, in the order of the sweep's keys.
     pub axes: Vec<AxisInfo>,
+    /// The sweep's points, validated, with the instances made on demand.
     pub expanded: Expanded,
+    /// What the plots draw (line figures, heat maps, a scatter, or nothing).
     pub plan: PlotPlan,
+    /// `--pareto`: the two indices (positions in `INDEX_NAMES`) whose front is written.
     pub pareto: Option<(usize, usize)>,
 }
 
 /// Options of a sweep job (from the command line).
 #[derive(Clone, Debug, Default)]
 pub struct JobOptions {
+    /// `--points`: a CSV whose rows (header: config keys) run instead of the `[sweep]` table.
     pub points: Option<PathBuf>,
+    /// `--map`: the axis (`KEY`) or two axes (`KEY,KEY`) to plot, the others fixed.
     pub map: Option<String>,
+    /// `--fix KEY=VALUE`: the value at which a non-plotted axis is fixed (default: its first).
     pub fix: Vec<String>,
+    /// `--pareto IDX,IDX`: two indices to minimise, for pareto.csv and pareto.png.
     pub pareto: Option<String>,
     /// The `--set KEY=VALUE` overrides the config was loaded with (a swept
     /// key among them is an error: the axis would override it).
@@ -124,6 +134,7 @@ impl Job {
         })
     }
 
+    /// The swept keys, in the order of the sweep's axes (results.csv's key columns).
     pub fn keys(&self) -> &[String] {
         &self.expanded.keys
     }

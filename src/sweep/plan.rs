@@ -31,10 +31,13 @@ pub(crate) fn distinct_values<'a>(values: impl IntoIterator<Item = &'a Value>) -
 /// What one axis of a job looks like to the plots.
 #[derive(Clone, Debug, PartialEq)]
 pub struct AxisInfo {
+    /// The swept config key, such as `control.kf_low`.
     pub key: String,
     /// Distinct values in order (grid values, or first-seen order).
     pub values: Vec<Value>,
+    /// Whether the axis is a log-spaced range (the plots use a log scale).
     pub log: bool,
+    /// Whether the values are numbers (false for `gait.profile`).
     pub numeric: bool,
 }
 
@@ -44,21 +47,32 @@ pub enum PlotPlan {
     /// One line figure per index against axis `x`, one curve per value of
     /// `series` (if any); the other axes fixed.
     Lines {
+        /// The axis along the figures' x (a position in the job's axes).
         x: usize,
+        /// The axis whose values are the curves, if any.
         series: Option<usize>,
+        /// The other axes, each at the value it is fixed at (`--fix`, or its first).
         fixed: Vec<(usize, Value)>,
         /// Points are scattered samples (markers, sorted by x).
         scattered: bool,
     },
     /// One heat map per index over axes `x` and `y`; the others fixed.
     Heat {
+        /// The axis along the maps' x (a position in the job's axes).
         x: usize,
+        /// The axis along the maps' y.
         y: usize,
+        /// The other axes, each at the value it is fixed at (`--fix`, or its first).
         fixed: Vec<(usize, Value)>,
     },
     /// Scattered samples (random, lhs, points) over axes `x` and `y`,
     /// coloured by each index.
-    Samples { x: usize, y: usize },
+    Samples {
+        /// The axis along the scatter's x (a position in the job's axes).
+        x: usize,
+        /// The axis along the scatter's y.
+        y: usize,
+    },
     /// Nothing to draw (with the reason).
     None(String),
 }

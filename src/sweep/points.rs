@@ -92,10 +92,12 @@ impl PointSet {
         }
     }
 
+    /// The number of points (sweep instances).
     pub fn len(&self) -> usize {
         self.n
     }
 
+    /// Whether there are no points.
     pub fn is_empty(&self) -> bool {
         self.n == 0
     }

@@ -10,7 +10,9 @@ use crate::model::params::Value;
 /// column (one value per row).
 #[derive(Clone, Debug, PartialEq)]
 pub struct PointsCsv {
+    /// The header's config keys, one per column, in order.
     pub keys: Vec<String>,
+    /// The values of each column (in the order of `keys`), one per row.
     pub columns: Vec<Vec<Value>>,
 }
 
@@ -19,6 +21,7 @@ impl PointsCsv {
     pub fn len(&self) -> usize {
         self.columns.first().map_or(0, |c| c.len())
     }
+    /// Whether the file has no rows.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }

@@ -43,6 +43,7 @@ pub enum Accuracy {
 }
 
 impl Accuracy {
+    /// Every verdict, best first (the names `parse` accepts).
     pub const ALL: [Accuracy; 3] = [
         Accuracy::WithinRtol,
         Accuracy::Unconverged,
@@ -58,6 +59,7 @@ impl Accuracy {
         }
     }
 
+    /// The verdict named `s` in results.csv (`within_rtol`, …), or None.
     pub fn parse(s: &str) -> Option<Accuracy> {
         Accuracy::ALL.into_iter().find(|a| a.as_str() == s)
     }
@@ -72,6 +74,7 @@ impl std::fmt::Display for Accuracy {
 /// What a row's refinement found.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Evidence {
+    /// The row's verdict.
     pub accuracy: Accuracy,
     /// The largest estimated relative error of the reported indices (over
     /// the indices whose differences shrink); `None` for a stopped row or
@@ -99,8 +102,11 @@ impl Evidence {
 /// `"auto"`) the evidence.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Refined {
+    /// The result of the finest level run (the only one at a fixed step).
     pub result: InstanceResult,
+    /// The step that result was computed at, s (results.csv's `dt`).
     pub dt: f64,
+    /// What the refinement found (None at a fixed `sim.dt`).
     pub evidence: Option<Evidence>,
 }
 
@@ -122,12 +128,14 @@ pub struct RefineSettings {
     pub dt_max: f64,
     /// `sim.dt_min`: no step below it is run.
     pub dt_min: f64,
+    /// `sim.rtol`: the largest relative difference an index may show to be accepted.
     pub rtol: f64,
     /// Relative differences (both) below this count as converged.
     pub noise_floor: f64,
 }
 
 impl RefineSettings {
+    /// The settings of `step`'s keys, with the noise floor of f64 (or of f32 when `f32`).
     pub fn new(step: &StepSettings, f32: bool) -> Self {
         RefineSettings {
             dt_max: step.dt_max,
@@ -242,9 +250,13 @@ pub(crate) fn decide(h: &[InstanceResult], at_min: bool, s: &RefineSettings) -> 
 /// What one level of a refined batch ran.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct LevelRun {
+    /// The step of the level, s.
     pub dt: f64,
+    /// How many instances ran this level.
     pub instances: u64,
+    /// Their instance-steps at this step.
     pub instance_steps: u64,
+    /// The wall time of the level's runs, s.
     pub wall_s: f64,
 }
 

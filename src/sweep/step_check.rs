@@ -116,27 +116,35 @@ fn sample_by(m: usize, axes: usize, value: &dyn Fn(usize, usize) -> Value, n: us
 /// One index's estimates over the sampled instances.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct IndexEstimates {
+    /// The index's name, from `INDEX_NAMES` (`E_av` … `eps_yF`).
     pub index: String,
     /// Estimated relative error at Δt per sampled id (in `StepCheck::ids`
     /// order); null where non-convergent or where the instance is not `ok`
     /// at every step of the check.
     pub estimates: Vec<Option<f64>>,
+    /// The median of the estimates that exist (None when none does).
     pub median: Option<f64>,
+    /// The largest of the estimates that exist (None when none does).
     pub max: Option<f64>,
 }
 
 /// An (instance, index) pair whose differences do not shrink with Δt.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct NonConvergent {
+    /// The sweep id of the instance.
     pub id: usize,
+    /// The index's name, from `INDEX_NAMES`.
     pub index: String,
 }
 
 /// The largest estimate of a check.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Worst {
+    /// The index's name, from `INDEX_NAMES`.
     pub index: String,
+    /// The sweep id of the instance.
     pub id: usize,
+    /// Its estimated relative error at Δt, 2·|I(Δt) − I(Δt/2)|/|I(Δt/2)|.
     pub estimate: f64,
 }
 
@@ -147,6 +155,7 @@ pub struct StepCheck {
     pub dt: f64,
     /// The steps run: Δt, Δt/2, Δt/4.
     pub dts: [f64; 3],
+    /// `sim.rtol`: the largest estimate the check accepts.
     pub rtol: f64,
     /// Relative differences below this (both pairs) count as converged.
     pub noise_floor: f64,
@@ -154,12 +163,14 @@ pub struct StepCheck {
     pub ids: Vec<usize>,
     /// Per index, in the order of `INDEX_NAMES`.
     pub indices: Vec<IndexEstimates>,
+    /// The (instance, index) pairs whose differences do not shrink, reported without an estimate.
     pub non_convergent: Vec<NonConvergent>,
     /// Sampled instances whose status differs between the three steps.
     pub status_changes: usize,
     pub(crate) status_changed_ids: Vec<usize>,
     /// Every estimate ≤ rtol, no status change, nothing non-convergent.
     pub converged: bool,
+    /// The largest estimate over every index and sampled instance (None when there is none).
     pub worst: Option<Worst>,
 }
 
@@ -438,6 +449,7 @@ pub struct SampleRuns<'a> {
 }
 
 impl<'a> SampleRuns<'a> {
+    /// The sample `sample` (its instances' parameters) at the base settings `sim`, nothing run yet.
     pub fn new(backend: &'a dyn Backend, sample: Vec<Params>, sim: &SimSettings) -> Self {
         SampleRuns {
             backend,

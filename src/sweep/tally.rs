@@ -15,6 +15,7 @@ use crate::sweep::step_check::percent;
 /// One step of the refinement.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct LevelTally {
+    /// The step of this level, s (`sim.dt_max`/2^k).
     pub dt: f64,
     /// Rows reported at this step (their finest).
     pub reported: u64,
@@ -23,6 +24,7 @@ pub struct LevelTally {
     pub within_rtol: u64,
     /// Instances that ran this step.
     pub ran: u64,
+    /// The instance-steps run at this step, over the instances that ran it.
     pub instance_steps: u64,
     /// Wall time of this step in the process that finished the run (None
     /// for the steps of recovered or merged rows).
@@ -33,10 +35,15 @@ pub struct LevelTally {
 /// A row with a large estimate.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct WorstRow {
+    /// The row's sweep id.
     pub id: usize,
+    /// The index with the largest estimate (a name of `INDEX_NAMES`).
     pub index: String,
+    /// Its estimated relative error (the row's `err_est`).
     pub estimate: f64,
+    /// The row's verdict.
     pub accuracy: Accuracy,
+    /// The step the row was reported at, s.
     pub dt: f64,
 }
 
@@ -46,12 +53,20 @@ pub(crate) const WORST_KEPT: usize = 5;
 /// The refinement's tally over a run's rows.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Tally {
+    /// The refinement's tolerance, `sim.rtol`.
     pub rtol: f64,
+    /// The top of the ladder, `sim.dt_max`, s.
     pub dt_max: f64,
+    /// The bottom of the ladder, `sim.dt_min`, s.
     pub dt_min: f64,
+    /// The refined rows counted (every verdict).
     pub rows: u64,
+    /// Rows accepted: all eight indices and the status agreed at the last three steps.
     pub within_rtol: u64,
+    /// Rows not accepted at `sim.dt_min`: an estimate above rtol, a status still changing, or
+    /// fewer than three steps to compare.
     pub unconverged: u64,
+    /// Rows not accepted at `sim.dt_min` because some index's differences do not shrink there.
     pub non_convergent: u64,
     /// Rows whose status still changed at the last steps compared.
     pub(crate) status_changing: u64,
@@ -66,6 +81,7 @@ pub struct Tally {
 }
 
 impl Tally {
+    /// An empty tally with `s`'s settings and one level per step of its ladder.
     pub fn new(s: &RefineSettings) -> Tally {
         Tally {
             rtol: s.rtol,

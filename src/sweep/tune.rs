@@ -116,7 +116,9 @@ pub fn refined_grid(job: &Job, id: usize) -> toml::Table {
 /// One row of `hexsweep tune`'s ranking.
 #[derive(Clone, Debug)]
 pub struct Ranked {
+    /// The instance's sweep id.
     pub id: usize,
+    /// Its objective J = eps_xH² + eps_yH², m² (lower is better).
     pub objective: f64,
 }
 

@@ -30,11 +30,14 @@ pub fn tolerance(k: usize) -> f64 {
 /// One index's differences over the verified instances.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct IndexDiff {
+    /// The index's name, from `INDEX_NAMES`.
     pub index: String,
+    /// The largest relative difference accepted: 2e-3, or 5e-2 for tau_p.
     pub tolerance: f64,
     /// |I_run − I_f64| / |I_f64| per verified id (null where either is not
     /// `ok`).
     pub(crate) rel_diff: Vec<Option<f64>>,
+    /// The largest relative difference over the verified ids (None when none could be compared).
     pub max: Option<f64>,
 }
 
@@ -43,10 +46,13 @@ pub struct IndexDiff {
 pub struct Verify {
     /// The backend the sample was rerun on.
     pub against: String,
+    /// The verified sweep ids.
     pub ids: Vec<usize>,
+    /// Per index, in the order of `INDEX_NAMES`.
     pub indices: Vec<IndexDiff>,
     /// Verified ids whose status differs between the run and the rerun.
     pub(crate) status_mismatches: Vec<usize>,
+    /// No status mismatch, and every index's largest difference within its tolerance.
     pub within_tolerance: bool,
 }
 

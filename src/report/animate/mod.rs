@@ -43,11 +43,17 @@ pub(crate) const STILL: (u32, u32) = (480, 300);
 /// What was written.
 #[derive(Clone, Debug)]
 pub struct Summary {
+    /// The files written: the GIF, or the filmstrip's PNG and SVG.
     pub files: Vec<PathBuf>,
+    /// The frames of the GIF, or the instants of the filmstrip.
     pub frames: usize,
+    /// The image's width, px.
     pub width: u32,
+    /// The image's height, px.
     pub height: u32,
+    /// The size of the files written, bytes, all together.
     pub bytes: u64,
+    /// The wall time of the whole command (checks, simulation, encoding), s.
     pub wall_s: f64,
     /// Per robot: its label and its stop, if it stopped.
     pub runs: Vec<(String, Option<Stop>)>,

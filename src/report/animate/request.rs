@@ -27,13 +27,21 @@ pub struct Request {
     pub target: PathBuf,
     /// The instance of a sweep folder.
     pub id: Option<usize>,
+    /// `--set KEY=VALUE` overrides of the config's keys.
     pub sets: Vec<String>,
+    /// `--out FILE`: the GIF (or filmstrip) to write; None: `walk.gif`, or `DIR/animate-N.gif`.
     pub out: Option<PathBuf>,
+    /// `--force`: replace an existing output file.
     pub force: bool,
+    /// `--fps N`: frames per second of playback, 1 to `MAX_FPS`.
     pub fps: u32,
+    /// `--speed X`: simulated seconds per second of playback (1 is real time).
     pub speed: f64,
+    /// `--from T`: the first simulated instant shown, s (None: 0).
     pub from: Option<f64>,
+    /// `--to T`: the last simulated instant shown, s (None: the end of the warm-up and evaluation).
     pub to: Option<f64>,
+    /// `--leg N`: the leg (0…5) whose applied torques the caption shows.
     pub leg: usize,
     /// `--frames t1,t2,...`: a filmstrip instead of a GIF.
     pub frames: Option<String>,

@@ -81,6 +81,7 @@ pub(crate) struct Panel<'a> {
     pub status: Option<String>,
 }
 
+/// A drawing backend's error as the message of a drawing call's `Result` (`.map_err(err)`).
 pub fn err(e: impl std::fmt::Display) -> String {
     e.to_string()
 }

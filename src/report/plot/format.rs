@@ -47,7 +47,9 @@ pub(super) trait Draw {
 /// The formats every plot is written in (default: PNG and SVG).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Formats {
+    /// Write each plot as a PNG.
     pub png: bool,
+    /// Write each plot as an SVG.
     pub svg: bool,
 }
 
