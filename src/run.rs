@@ -187,6 +187,7 @@ fn pipeline(
         sim: &job.expanded.sim,
         samples: &plan.samples,
         sampled: &kept.sampled,
+        sampled_dt: &kept.sampled_dt,
         observer: obs,
     }
     .run(kept.tally.clone(), &ran.levels)?;

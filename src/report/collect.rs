@@ -342,6 +342,8 @@ pub struct Collected {
     pub(crate) pareto_totals: Option<crate::report::pareto::Totals>,
     /// The results of `Wants::samples`, in that order.
     pub sampled: Vec<InstanceResult>,
+    /// The step each of `sampled` was computed at, s (its own with "auto").
+    pub sampled_dt: Vec<f64>,
     /// Every row's result, in id order (with `Wants::all`; empty otherwise).
     pub all: Vec<InstanceResult>,
     /// Every row's step and evidence, with `Wants::all`.
@@ -554,6 +556,7 @@ fn collect_rows(
         }
         while next_sample < wants.samples.len() && wants.samples[next_sample] == id {
             c.sampled.push(r);
+            c.sampled_dt.push(rr.dt);
             next_sample += 1;
         }
         if wants.all {

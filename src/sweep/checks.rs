@@ -62,8 +62,13 @@ impl Samples {
 
     /// The run's result of position `j`, from the results of `wanted`.
     fn result(&self, sampled: &[InstanceResult], j: usize) -> InstanceResult {
+        sampled[self.at(j)]
+    }
+
+    /// Where position `j`'s result is among the results of `wanted`.
+    fn at(&self, j: usize) -> usize {
         let i = self.wanted.binary_search(&(self.first + j));
-        sampled[i.expect("a sampled id")]
+        i.expect("a sampled id")
     }
 
     fn ids(&self, positions: &[usize]) -> Vec<usize> {
@@ -109,6 +114,8 @@ pub(crate) struct CheckRun<'a> {
     pub samples: &'a Samples,
     /// The run's results of `samples.wanted`.
     pub sampled: &'a [InstanceResult],
+    /// The step each of `sampled` was computed at, s.
+    pub sampled_dt: &'a [f64],
     pub observer: &'a dyn RunObserver,
 }
 
@@ -191,6 +198,9 @@ impl CheckRun<'_> {
             .iter()
             .map(|&j| s.result(self.sampled, j))
             .collect();
-        Verify::run(vb, self.sim, sample, &ids, &mine).map(Some)
+        // Each row is rerun at the step it was computed at (its own, with
+        // "auto"), so the check measures the engine's f32 error only.
+        let dts: Vec<f64> = s.verify.iter().map(|&j| self.sampled_dt[s.at(j)]).collect();
+        Verify::run_at(vb, self.sim, sample, &dts, &ids, &mine).map(Some)
     }
 }

@@ -105,7 +105,7 @@ impl Verify {
     }
 
     /// Reruns `sample` (sweep ids `ids`, the run's results `run`) on
-    /// `against` and compares.
+    /// `against` at `sim.dt` and compares.
     pub fn run(
         against: &dyn Backend,
         sim: &SimSettings,
@@ -113,7 +113,35 @@ impl Verify {
         ids: &[usize],
         run: &[InstanceResult],
     ) -> Result<Verify, SimError> {
-        let reference = against.run(&Batch::new(sim.clone(), sample), &|_| {})?;
+        let dts = vec![sim.dt; sample.len()];
+        Verify::run_at(against, sim, sample, &dts, ids, run)
+    }
+
+    /// As `run`, each instance rerun at the step its own result was
+    /// computed at, `dts[j]` (with `sim.dt = "auto"` every row has its own):
+    /// one batch per distinct step.
+    pub fn run_at(
+        against: &dyn Backend,
+        sim: &SimSettings,
+        sample: Vec<Params>,
+        dts: &[f64],
+        ids: &[usize],
+        run: &[InstanceResult],
+    ) -> Result<Verify, SimError> {
+        assert_eq!(dts.len(), sample.len());
+        let mut steps = dts.to_vec();
+        steps.sort_by(f64::total_cmp);
+        steps.dedup();
+        let mut reference = vec![None; sample.len()];
+        for dt in steps {
+            let at: Vec<usize> = (0..dts.len()).filter(|&j| dts[j] == dt).collect();
+            let sim = SimSettings { dt, ..sim.clone() };
+            let batch = Batch::new(sim, at.iter().map(|&j| sample[j].clone()).collect());
+            for (&j, r) in at.iter().zip(against.run(&batch, &|_| {})?) {
+                reference[j] = Some(r);
+            }
+        }
+        let reference: Vec<InstanceResult> = reference.into_iter().flatten().collect();
         Ok(Verify::compare(against.describe(), ids, run, &reference))
     }
 

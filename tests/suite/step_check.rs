@@ -239,3 +239,59 @@ fn verify_gpu_f32_parity_set_should_match_reference() {
     assert!(v.within_tolerance, "{:?}", v.warning());
     assert!(v.warning().is_none());
 }
+
+/// Two instances computed at two steps: rerun each at its own step, the
+/// comparison is exact; rerun both at one step, it is not.
+#[test]
+fn verify_reruns_each_row_at_its_own_step() {
+    let batch = hexsweep::catalogue::parity_batch(2);
+    let dts = [1e-4, 5e-5];
+    let mine: Vec<InstanceResult> = (0..2)
+        .map(|j| {
+            let sim = SimSettings {
+                dt: dts[j],
+                ..batch.sim.clone()
+            };
+            let one = Batch::new(sim, vec![batch.instances[j].clone()]);
+            cpu().run(&one, &|_| {}).unwrap()[0]
+        })
+        .collect();
+    let ids = [0, 1];
+    let sim = SimSettings {
+        dt: dts[0],
+        ..batch.sim.clone()
+    };
+    let own = Verify::run_at(&cpu(), &sim, batch.instances.clone(), &dts, &ids, &mine).unwrap();
+    let worst = |v: &Verify| v.indices.iter().filter_map(|d| d.max).fold(0.0, f64::max);
+    assert_eq!(worst(&own), 0.0, "{}", own.summary_line());
+    let one = Verify::run(&cpu(), &sim, batch.instances.clone(), &ids, &mine).unwrap();
+    assert!(worst(&one) > 1e-6, "{}", one.summary_line());
+}
+
+/// With `sim.dt = "auto"` the f32 spot checks compare each sampled row with
+/// the f64 engine at that row's own refined step: an exact "f32" engine (the
+/// cpu backend flagged f32) passes with a zero difference, not a warning.
+#[test]
+fn auto_dt_verify_compares_at_each_rows_step() {
+    let text = "[sweep]\nmode = \"grid\"\n[sweep.axes]\n\
+                \"control.kf_low\" = { start = 0.15, stop = 0.9, steps = 6 }\n\
+                [sim]\ndt = \"auto\"\ndt_max = 1e-4\ndt_min = 2.5e-5\n";
+    let cfg = hexsweep::Config::from_toml_str(text, "auto.toml").unwrap();
+    let job = hexsweep::Job::new(cfg, "auto.toml", &hexsweep::JobOptions::default()).unwrap();
+    let exact_f32 = Perturbed(cpu(), 0.0);
+    let reference = cpu();
+    let opts = hexsweep::RunOptions {
+        verify: 6,
+        verify_backend: Some(&reference),
+        ..hexsweep::RunOptions::default()
+    };
+    let s = hexsweep::run_in_memory(&job, &exact_f32, &opts).unwrap();
+    let v = s.verify.expect("a verify block");
+    assert_eq!(v.ids.len(), 6);
+    let worst = v.indices.iter().filter_map(|d| d.max).fold(0.0, f64::max);
+    assert_eq!(worst, 0.0, "{}", v.summary_line());
+    assert!(s
+        .warnings
+        .iter()
+        .all(|w| w.kind != hexsweep::WarningKind::F32Verify));
+}
