@@ -32,7 +32,7 @@ fn benches(c: &mut Criterion) {
     bench_backend(
         c,
         "reference",
-        &hexsweep::backend::reference::ReferenceBackend,
+        &hexsweep::backend::reference::ReferenceBackend::new(),
         &[1, 64],
     );
     match select::select(BackendChoice::Cpu, &opts) {

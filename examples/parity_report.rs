@@ -26,7 +26,7 @@ fn main() {
     };
     let backend = select::select(choice, &opts).expect("backend");
     let batch = parity_batch(72);
-    let want = ReferenceBackend.run(&batch, &|_| {}).unwrap();
+    let want = ReferenceBackend::new().run(&batch, &|_| {}).unwrap();
     let got = backend.run(&batch, &|_| {}).unwrap();
     println!("{}", backend.describe());
     println!(

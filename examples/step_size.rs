@@ -26,7 +26,7 @@ fn main() {
             warmup_cycles: 1.0,
             eval_cycles: 1.0,
         };
-        ReferenceBackend
+        ReferenceBackend::new()
             .run(&Batch::new(sim, instances.clone()), &|_| {})
             .unwrap()
     };

@@ -2,6 +2,9 @@
 //! time, with nalgebra. Slow and clear; every other backend is checked
 //! against it.
 
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
 use nalgebra::Vector2;
 
 use crate::backend::batch::{Backend, Batch, InstanceResult, Progress};
@@ -178,18 +181,41 @@ pub fn accumulate(sums: &mut IndexSums, rec: &StepRecord, dt: f64) {
     }
 }
 
+/// Steps between two looks at a stop flag (about a millisecond of the
+/// reference's work).
+pub const STOP_EVERY: u64 = 512;
+
 /// Simulates one instance with the reference, calling `observe` with every
 /// step's record (for traces).
 pub fn simulate_observed(
     p: &Params,
     sim: &SimSettings,
-    mut observe: impl FnMut(&StepRecord),
+    observe: impl FnMut(&StepRecord),
 ) -> InstanceResult {
+    match simulate_until(p, sim, None, observe) {
+        Ok(r) => r,
+        // no stop flag: nothing stops it
+        Err(_) => unreachable!("a simulation without a stop flag stopped"),
+    }
+}
+
+/// As `simulate_observed`, looking at `stop` every `STOP_EVERY` steps: once
+/// it is set the simulation ends with `SimError::Stopped` (within about a
+/// millisecond).
+pub fn simulate_until(
+    p: &Params,
+    sim: &SimSettings,
+    stop: Option<&AtomicBool>,
+    mut observe: impl FnMut(&StepRecord),
+) -> Result<InstanceResult, SimError> {
     let w = Windows::new(p, sim);
     let mut s = ReferenceSim::new(p, sim.dt);
     let mut sums = IndexSums::default();
     let mut min_clearance = f64::NAN;
     for k in 0..w.total() {
+        if k % STOP_EVERY == 0 && stop.is_some_and(|f| f.load(Ordering::Relaxed)) {
+            return Err(SimError::Stopped);
+        }
         let rec = s.step();
         observe(&rec);
         if w.in_eval(k) {
@@ -198,15 +224,18 @@ pub fn simulate_observed(
         // status after the update, first event wins (docs/MODEL.md §9)
         let at = (k + 1) as f64 * sim.dt;
         if !s.is_sane() {
-            return InstanceResult::diverged(at, min_clearance);
+            return Ok(InstanceResult::diverged(at, min_clearance));
         }
         let c = s.clearance();
         min_clearance = min_clearance.min(c);
         if c < 0.0 {
-            return InstanceResult::fallen(at, min_clearance);
+            return Ok(InstanceResult::fallen(at, min_clearance));
         }
     }
-    InstanceResult::ok(sums.finish(p, sim, w.eval), min_clearance)
+    Ok(InstanceResult::ok(
+        sums.finish(p, sim, w.eval),
+        min_clearance,
+    ))
 }
 
 /// Simulates one instance with the reference.
@@ -215,9 +244,30 @@ pub fn simulate(p: &Params, sim: &SimSettings) -> InstanceResult {
 }
 
 /// The reference as a backend: instances in parallel (rayon), each one
-/// stepped exactly as above.
+/// stepped exactly as above. With a stop flag (`with_stop`) a run ends
+/// with `SimError::Stopped` within about a millisecond of the flag's being
+/// set, inside an instance too.
 #[derive(Clone, Debug, Default)]
-pub struct ReferenceBackend;
+pub struct ReferenceBackend {
+    stop: Option<Arc<AtomicBool>>,
+}
+
+impl ReferenceBackend {
+    /// The reference, without a stop flag.
+    pub fn new() -> Self {
+        ReferenceBackend { stop: None }
+    }
+
+    /// The reference answering `stop` (None: nothing stops it).
+    pub fn with_stop(stop: Option<Arc<AtomicBool>>) -> Self {
+        ReferenceBackend { stop }
+    }
+
+    /// The stop flag it answers.
+    pub fn stop(&self) -> Option<&AtomicBool> {
+        self.stop.as_deref()
+    }
+}
 
 impl Backend for ReferenceBackend {
     fn kind(&self) -> crate::backend::batch::BackendKind {
@@ -229,15 +279,15 @@ impl Backend for ReferenceBackend {
     }
     fn run(&self, batch: &Batch, progress: Progress) -> Result<Vec<InstanceResult>, SimError> {
         use rayon::prelude::*;
-        Ok(batch
+        batch
             .instances
             .par_iter()
             .enumerate()
             .map(|(i, p)| {
-                let r = simulate(p, &batch.sim);
+                let r = simulate_until(p, &batch.sim, self.stop(), |_| {})?;
                 progress(batch.windows(i).total());
-                r
+                Ok(r)
             })
-            .collect())
+            .collect()
     }
 }

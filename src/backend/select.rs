@@ -51,10 +51,10 @@ pub fn select_observed(
     observer: &dyn RunObserver,
 ) -> Result<Box<dyn Backend>, SimError> {
     match choice {
-        BackendChoice::Reference => Ok(Box::new(ReferenceBackend)),
-        BackendChoice::Cpu => Ok(Box::new(crate::backend::cpu::CpuBackend::new(
-            opts.threads,
-        )?)),
+        BackendChoice::Reference => Ok(Box::new(ReferenceBackend::with_stop(opts.stop.clone()))),
+        BackendChoice::Cpu => Ok(Box::new(
+            crate::backend::cpu::CpuBackend::new(opts.threads)?.with_stop(opts.stop.clone()),
+        )),
         BackendChoice::Gpu => Ok(Box::new(crate::backend::gpu::GpuBackend::new(opts)?)),
         BackendChoice::Auto => match crate::backend::gpu::GpuBackend::new_hardware(opts) {
             Ok(g) => {
@@ -62,7 +62,8 @@ pub fn select_observed(
                 Ok(Box::new(g))
             }
             Err(why) => {
-                let cpu = crate::backend::cpu::CpuBackend::new(opts.threads)?;
+                let cpu = crate::backend::cpu::CpuBackend::new(opts.threads)?
+                    .with_stop(opts.stop.clone());
                 observer.info(&format!(
                     "backend: {} (no hardware GPU: {why})",
                     cpu.describe()

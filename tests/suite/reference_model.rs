@@ -307,7 +307,7 @@ use crate::common;
 #[test]
 fn reference_diverging_instances_stop_alone() {
     use hexsweep::backend::batch::{Backend, Batch};
-    let b = hexsweep::backend::reference::ReferenceBackend;
+    let b = hexsweep::backend::reference::ReferenceBackend::new();
     let (mixed, unstable) = common::mixed_batch();
     let together = b.run(&mixed, &|_| {}).unwrap();
     let alone = b
@@ -335,7 +335,7 @@ fn reference_diverging_instances_stop_alone() {
 fn reference_marks_the_collapse_edge_fallen() {
     common::assert_fallen_match(
         "reference",
-        &hexsweep::backend::reference::ReferenceBackend,
+        &hexsweep::backend::reference::ReferenceBackend::new(),
         true,
     );
 }

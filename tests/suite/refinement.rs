@@ -154,7 +154,7 @@ fn cpu_and_reference_refine_every_row_alike() {
         refine::run(b, &batch, &s, &|_| {}, &|_| {}).unwrap().0
     };
     let cpu = run(&CpuBackend::new(0).unwrap());
-    let reference = run(&ReferenceBackend);
+    let reference = run(&ReferenceBackend::new());
     for (i, (c, r)) in cpu.iter().zip(&reference).enumerate() {
         assert_eq!(c.dt, r.dt, "row {i}: step");
         assert_eq!(

@@ -26,6 +26,9 @@ pub(crate) mod math;
 #[cfg(test)]
 mod twin_tests;
 
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
 use rayon::prelude::*;
 
 use crate::backend::batch::{Backend, Batch, InstanceResult, Progress};
@@ -118,12 +121,22 @@ fn run_chunk(isa: Isa, b: &mut Block, k0: u64, k1: u64) -> u64 {
     }
 }
 
-/// Runs a block to its end (every lane finished or diverged).
-fn run_block(isa: Isa, b: &mut Block, progress: Progress) {
+/// Runs a block to its end (every lane finished or diverged), looking at
+/// `stop` between chunks of `CHUNK` steps: once it is set the block is
+/// left unfinished and `SimError::Stopped` returned.
+fn run_block(
+    isa: Isa,
+    b: &mut Block,
+    progress: Progress,
+    stop: Option<&AtomicBool>,
+) -> Result<(), SimError> {
     let steps = b.steps();
     let mut k = 0;
     let mut pending = 0;
     while k < steps {
+        if stop.is_some_and(|f| f.load(Ordering::Relaxed)) {
+            return Err(SimError::Stopped);
+        }
         let k1 = (k + CHUNK).min(steps);
         pending += run_chunk(isa, b, k, k1);
         k = k1;
@@ -139,13 +152,17 @@ fn run_block(isa: Isa, b: &mut Block, progress: Progress) {
     if pending > 0 {
         progress(pending);
     }
+    Ok(())
 }
 
-/// The batched CPU backend.
+/// The batched CPU backend. With a stop flag (`with_stop`) a run ends with
+/// `SimError::Stopped` within a chunk of `CHUNK` steps of the flag's being
+/// set (well under a millisecond a block), inside a long instance too.
 pub struct CpuBackend {
     threads: usize,
     isa: Isa,
     pool: rayon::ThreadPool,
+    stop: Option<Arc<AtomicBool>>,
 }
 
 impl CpuBackend {
@@ -174,7 +191,18 @@ impl CpuBackend {
             .thread_name(|i| format!("hexsweep-cpu-{i}"))
             .build()
             .map_err(|e| SimError::Unavailable(format!("cannot start {threads} threads: {e}")))?;
-        Ok(CpuBackend { threads, isa, pool })
+        Ok(CpuBackend {
+            threads,
+            isa,
+            pool,
+            stop: None,
+        })
+    }
+
+    /// The backend answering `stop` (None: nothing stops a run).
+    pub fn with_stop(mut self, stop: Option<Arc<AtomicBool>>) -> Self {
+        self.stop = stop;
+        self
     }
 
     pub fn threads(&self) -> usize {
@@ -217,17 +245,18 @@ impl Backend for CpuBackend {
         });
         let sim = &batch.sim;
         let isa = self.isa;
+        let stop = self.stop.as_deref();
         let blocks: Vec<Block> = self.pool.install(|| {
             order
                 .par_chunks(W)
                 .map(|idx| {
                     let ps: Vec<&Params> = idx.iter().map(|&i| &batch.instances[i]).collect();
                     let mut b = Block::new(&ps, sim);
-                    run_block(isa, &mut b, progress);
-                    b
+                    run_block(isa, &mut b, progress, stop)?;
+                    Ok(b)
                 })
-                .collect()
-        });
+                .collect::<Result<_, SimError>>()
+        })?;
         let mut out = vec![InstanceResult::diverged(f64::NAN, f64::NAN); n];
         for (b, idx) in blocks.iter().zip(order.chunks(W)) {
             for (l, &i) in idx.iter().enumerate() {

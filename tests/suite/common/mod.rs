@@ -157,7 +157,7 @@ pub fn assert_within_conditioning(
 /// The reference results of a batch (instances in parallel).
 pub fn reference_results(batch: &Batch) -> Vec<InstanceResult> {
     use hexsweep::Backend;
-    hexsweep::backend::reference::ReferenceBackend
+    hexsweep::backend::reference::ReferenceBackend::new()
         .run(batch, &|_| {})
         .expect("reference backend")
 }
