@@ -116,7 +116,8 @@ fn column_values(k: &str, kind: KeyKind, col: &Column, n: usize) -> PyResult<Vec
 /// What a run gives Python (`result_dict`).
 pub(crate) struct Outcome<'a> {
     pub(crate) summary: &'a Summary,
-    /// The engine's name and arithmetic.
+    /// The engine's kind (`cpu`, `gpu`, `reference`), name and arithmetic.
+    pub(crate) kind: &'static str,
     pub(crate) backend: String,
     pub(crate) f32: bool,
     /// The fixed step (None: refined per instance).
@@ -170,11 +171,10 @@ pub(crate) fn status_code(s: Status) -> u8 {
 
 /// The per-instance columns of results.csv (after `id` and the keys), as
 /// NumPy arrays (status as codes 0 ok, 1 diverged, 2 fallen), and
-/// `__attrs__`, `__warnings__`.
+/// `__attrs__` (`summary_attrs`), `__warnings__`, `__manifest__` (JSON).
 pub(crate) fn result_dict<'py>(py: Python<'py>, out: &Outcome) -> PyResult<Bound<'py, PyDict>> {
     let s = out.summary;
     let d = PyDict::new(py);
-    let n = s.results.len();
     for (c, name) in INDEX_NAMES.iter().enumerate() {
         let v: Vec<f64> = s
             .results
@@ -203,34 +203,65 @@ pub(crate) fn result_dict<'py>(py: Python<'py>, out: &Outcome) -> PyResult<Bound
     if s.refined.iter().any(|r| r.evidence.is_some()) {
         evidence_columns(&d, &s.refined)?;
     }
-    let attrs = PyDict::new(py);
-    attrs.set_item("backend", &out.backend)?;
-    attrs.set_item("f32", out.f32)?;
-    attrs.set_item("dt", out.dt)?;
-    attrs.set_item("wall_s", s.wall_s)?;
-    attrs.set_item("total_wall_s", s.total_wall_s)?;
-    attrs.set_item("instances", n)?;
-    attrs.set_item("instance_steps", s.instance_steps)?;
-    attrs.set_item(
-        "instance_steps_per_s",
-        s.instance_steps_run as f64 / s.wall_s.max(1e-9),
-    )?;
-    attrs.set_item("step_ladder", s.tally.as_ref().map(|t| t.summary_line()))?;
-    let json = py.import("json")?;
-    let loads = |v: serde_json::Value| -> PyResult<Bound<'py, PyAny>> {
-        match v.is_null() {
-            true => Ok(py.None().into_bound(py)),
-            false => json.call_method1("loads", (v.to_string(),)),
-        }
-    };
-    attrs.set_item("step_check", loads(s.manifest.step_check.clone())?)?;
-    attrs.set_item("dt_auto", loads(s.manifest.dt_auto.clone())?)?;
-    attrs.set_item("verify", loads(s.manifest.verify.clone())?)?;
+    d.set_item("__attrs__", summary_attrs(py, out)?)?;
     let manifest = serde_json::to_value(&s.manifest).unwrap_or_default();
     d.set_item("__manifest__", manifest.to_string())?;
-    d.set_item("__attrs__", attrs)?;
     d.set_item("__warnings__", out.warnings.clone())?;
     Ok(d)
+}
+
+/// The run's summary for `df.attrs`: flat, a few hundred bytes (pandas
+/// copies attrs with every derived frame): the engine, its arithmetic, the
+/// step (or the range of the rows' steps), the counts of statuses and
+/// verdicts, the wall times (the checks included) and the throughput. The
+/// full record is the manifest (`last_run()`, `full_record=True`).
+fn summary_attrs<'py>(py: Python<'py>, out: &Outcome) -> PyResult<Bound<'py, PyDict>> {
+    let s = out.summary;
+    let a = PyDict::new(py);
+    a.set_item("backend", out.kind)?;
+    a.set_item("engine", &out.backend)?;
+    a.set_item("precision", if out.f32 { "f32" } else { "f64" })?;
+    a.set_item("dt", out.dt)?;
+    let dts = s.refined.iter().map(|r| r.dt);
+    let (lo, hi) = match out.dt {
+        Some(dt) => (Some(dt), Some(dt)),
+        None => (dts.clone().reduce(f64::min), dts.reduce(f64::max)),
+    };
+    a.set_item("dt_min", lo)?;
+    a.set_item("dt_max", hi)?;
+    a.set_item("instances", s.instances)?;
+    a.set_item("ok", s.instances - s.diverged - s.fallen)?;
+    a.set_item("diverged", s.diverged)?;
+    a.set_item("fallen", s.fallen)?;
+    if out.dt.is_none() {
+        use hexsweep::sweep::refine::Accuracy;
+        for acc in Accuracy::ALL {
+            let k = s
+                .refined
+                .iter()
+                .filter(|r| r.evidence.is_some_and(|e| e.accuracy == acc))
+                .count();
+            a.set_item(acc.as_str(), k)?;
+        }
+    }
+    a.set_item(
+        "step_check_converged",
+        s.step_check.as_ref().map(|c| c.converged),
+    )?;
+    a.set_item(
+        "verify_within_tolerance",
+        s.verify.as_ref().map(|v| v.within_tolerance),
+    )?;
+    a.set_item("warnings", out.warnings.len())?;
+    // the whole call: the chunks, the step check, the spot checks, the outputs
+    a.set_item("wall_s", s.total_wall_s)?;
+    a.set_item("compute_wall_s", s.wall_s)?;
+    a.set_item("instance_steps", s.instance_steps)?;
+    a.set_item(
+        "instance_steps_per_s",
+        s.instance_steps_run as f64 / s.total_wall_s.max(1e-9),
+    )?;
+    Ok(a)
 }
 
 /// Points of a finished or in-memory sweep as columns: float64 arrays, or

@@ -6,7 +6,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Condvar, Mutex};
 use std::time::Duration;
 
-use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 
 use hexsweep::backend::options::{BackendOptions, Precision};
@@ -14,7 +14,7 @@ use hexsweep::backend::select::BackendChoice;
 use hexsweep::observe::{RunObserver, Warning};
 use hexsweep::Backend;
 
-use crate::errors::sim_err;
+use crate::errors::{sim_err, ConfigError};
 
 /// How many times this process has probed the GPU adapters (a `Simulator`
 /// probes once, when it is made).
@@ -36,6 +36,9 @@ pub(crate) fn probe_count() -> u64 {
 #[pyclass(name = "NativeEngine", module = "hexsweep._native", frozen)]
 pub(crate) struct Engine {
     pub(crate) backend: Box<dyn Backend>,
+    /// The f64 engine of an f32 engine's spot checks (the cpu backend, as
+    /// the CLI's `--verify`), answering the same stop flag.
+    pub(crate) verifier: Option<Box<dyn Backend>>,
     pub(crate) stop: Arc<AtomicBool>,
 }
 
@@ -46,7 +49,7 @@ impl Engine {
     #[new]
     #[pyo3(signature = (backend="auto", precision="f32", threads=0))]
     fn new(py: Python<'_>, backend: &str, precision: &str, threads: usize) -> PyResult<Self> {
-        let bad = |arg: &str, m: String| PyValueError::new_err(format!("{arg}={m}"));
+        let bad = |arg: &str, m: String| ConfigError::new_err(format!("{arg}={m}"));
         let choice: BackendChoice = backend.parse().map_err(|m| bad("backend", m))?;
         let precision: Precision = precision.parse().map_err(|m| bad("precision", m))?;
         let stop = Arc::new(AtomicBool::new(false));
@@ -62,7 +65,17 @@ impl Engine {
         let backend = py
             .detach(|| hexsweep::backend::select::select(choice, &opts))
             .map_err(sim_err)?;
-        Ok(Engine { backend, stop })
+        let verifier = match backend.is_f32() {
+            true => Some(
+                hexsweep::backend::select::select(BackendChoice::Cpu, &opts).map_err(sim_err)?,
+            ),
+            false => None,
+        };
+        Ok(Engine {
+            backend,
+            verifier,
+            stop,
+        })
     }
 
     /// The engine, in one line (`cpu (2 threads)`, the GPU adapter, ...).
@@ -73,18 +86,45 @@ impl Engine {
     /// `reference`, `cpu` or `gpu`.
     #[getter]
     fn kind(&self) -> &'static str {
-        use hexsweep::backend::batch::BackendKind;
-        match self.backend.kind() {
-            BackendKind::Reference => "reference",
-            BackendKind::Cpu => "cpu",
-            BackendKind::Gpu => "gpu",
-        }
+        kind_name(self.backend.as_ref())
     }
 
     /// Whether it computes in f32.
     #[getter]
     fn f32(&self) -> bool {
         self.backend.is_f32()
+    }
+
+    /// The bare engine's time (s) for the given points (one column per
+    /// key, `n` rows): one `Backend::run` of their batch, timed around
+    /// that call alone (no pipeline, no checks, no conversion), for the
+    /// overhead benchmark (benches/python_overhead.py).
+    fn time_batch<'py>(
+        &self,
+        py: Python<'py>,
+        config: &crate::config::NativeConfig,
+        keys: Vec<String>,
+        columns: Vec<Bound<'py, PyAny>>,
+        n: usize,
+    ) -> PyResult<f64> {
+        let job = crate::run::points_job(config, &keys, &columns, n)?;
+        let batch = job.expanded.full_batch();
+        let b = self.backend.as_ref();
+        py.detach(|| {
+            let t = std::time::Instant::now();
+            b.run(&batch, &|_| {}).map(|_| t.elapsed().as_secs_f64())
+        })
+        .map_err(sim_err)
+    }
+}
+
+/// `reference`, `cpu` or `gpu`: the value of `backend=` that names it.
+pub(crate) fn kind_name(b: &dyn Backend) -> &'static str {
+    use hexsweep::backend::batch::BackendKind;
+    match b.kind() {
+        BackendKind::Reference => "reference",
+        BackendKind::Cpu => "cpu",
+        BackendKind::Gpu => "gpu",
     }
 }
 

@@ -5,7 +5,8 @@
 //! `config`: the `NativeConfig` class and the keys; `convert`: points and
 //! results between Python (NumPy) and the library; `engine`: the backends
 //! and a call into the library on a thread of its own (Ctrl-C, progress,
-//! warnings); `run`, `simulate` and `sweep`: the functions of those names.
+//! warnings); `run`, `simulate`, `sweep` and `traces`: the functions of
+//! those names.
 //! Every sweep goes through the library's one pipeline (`hexsweep::run`).
 
 use pyo3::exceptions::PyRuntimeError;
@@ -22,6 +23,7 @@ mod errors;
 mod run;
 mod simulate;
 mod sweep;
+mod traces;
 
 /// The GPU adapters wgpu finds, as JSON (as `hexsweep info --json`).
 #[pyfunction]
@@ -40,9 +42,12 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(engine::probe_count, m)?)?;
     m.add_function(wrap_pyfunction!(config::keys, m)?)?;
     m.add_function(wrap_pyfunction!(adapters_json, m)?)?;
+    m.add_function(wrap_pyfunction!(errors::python_words, m)?)?;
     m.add_function(wrap_pyfunction!(run::run, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(traces::traces, m)?)?;
     m.add("INDEX_NAMES", INDEX_NAMES.to_vec())?;
+    m.add("TRACE_COLUMNS", hexsweep::report::trace::header())?;
     Ok(())
 }

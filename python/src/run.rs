@@ -13,11 +13,13 @@ use crate::errors::{config_err, run_err};
 
 /// Runs the given points (one column per key, `n` rows) on a backend in
 /// memory, the sweep's pipeline (the refinement of `sim.dt = "auto"`, or a
-/// fixed step and its sampled check of `step_samples` instances): the
-/// columns of results.csv after the keys, `__attrs__`, `__warnings__` and
-/// `__manifest__`.
+/// fixed step and its sampled check of `step_samples` instances; on an f32
+/// engine the spot checks of `verify` instances on the f64 cpu backend):
+/// the columns of results.csv after the keys, `__attrs__`, `__warnings__`
+/// and `__manifest__`.
 #[pyfunction]
-#[pyo3(signature = (engine, config, keys, columns, n, progress=None, step_samples=32))]
+#[pyo3(signature = (engine, config, keys, columns, n, progress=None, step_samples=32, verify=8))]
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn run<'py>(
     py: Python<'py>,
     engine: &Engine,
@@ -27,13 +29,37 @@ pub(crate) fn run<'py>(
     n: usize,
     progress: Option<Bound<'py, PyAny>>,
     step_samples: usize,
+    verify: usize,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let table = points_table(&keys, &columns, n)?;
-    // the points replace any [sweep] table of the config
+    let job = points_job(config, &keys, &columns, n)?;
+    let checks = Checks {
+        step_samples,
+        verify,
+    };
+    in_memory(py, &job, engine, progress, checks)
+}
+
+/// The checks after a run: the step check's samples, the f32 spot checks.
+#[derive(Clone, Copy)]
+pub(crate) struct Checks {
+    pub(crate) step_samples: usize,
+    pub(crate) verify: usize,
+}
+
+/// The job of the given points over `config` (its `[sweep]` table, if
+/// any, replaced by them); errors name the row by its position
+/// (`errors::python_words`).
+pub(crate) fn points_job(
+    config: &NativeConfig,
+    keys: &[String],
+    columns: &[Bound<'_, PyAny>],
+    n: usize,
+) -> PyResult<Job> {
+    let table = points_table(keys, columns, n)?;
     let mut cfg = config.cfg.clone();
     cfg.sweep = None;
     let file = config.file.clone().unwrap_or_else(|| "(defaults)".into());
-    let job = Job::new(
+    Job::new(
         cfg,
         &file,
         &JobOptions {
@@ -42,34 +68,15 @@ pub(crate) fn run<'py>(
             ..JobOptions::default()
         },
     )
-    .map_err(|e| config_err(rows(e)))?;
-    in_memory(py, &job, engine, progress, step_samples)
+    .map_err(config_err)
 }
 
-/// The library numbers an instance of a points file `(instance N)`; to
-/// Python it is the row at position N, as everywhere else in `run`.
-fn rows(e: hexsweep::ConfigError) -> hexsweep::ConfigError {
-    match e {
-        hexsweep::ConfigError::Key {
-            file,
-            key,
-            value,
-            message,
-        } => hexsweep::ConfigError::Key {
-            file,
-            key: key.replace("(instance ", "(row "),
-            value,
-            message,
-        },
-        e => e,
-    }
-}
-
-/// Instances per chunk for a call that answers Ctrl-C within about a
-/// second: the GPU engine answers it at its waits (its default chunk); the
-/// CPU engines between chunks, so theirs are about half a second of work
-/// (about 4e6 instance-steps per core on the cpu backend, 2e5 on the
-/// reference).
+/// Instances per chunk of a call in memory: the GPU engine's default
+/// chunk; on the CPU engines about half a second of work (about 4e6
+/// instance-steps per core on the cpu backend, 2e5 on the reference), so
+/// that the progress moves. Ctrl-C does not wait for a chunk's end: every
+/// engine answers the stop flag inside a chunk (the CPU engines every few
+/// hundred steps, the GPU engine at its waits).
 fn answering_chunk(job: &Job, backend: &dyn hexsweep::Backend) -> Option<usize> {
     use hexsweep::backend::batch::BackendKind;
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get()) as u64;
@@ -90,7 +97,7 @@ pub(crate) fn in_memory<'py>(
     job: &Job,
     engine: &Engine,
     progress: Option<Bound<'py, PyAny>>,
-    step_samples: usize,
+    checks: Checks,
 ) -> PyResult<Bound<'py, PyDict>> {
     let b = engine.backend.as_ref();
     let chunk = answering_chunk(job, b);
@@ -98,7 +105,9 @@ pub(crate) fn in_memory<'py>(
         let opts = RunOptions {
             chunk,
             stop: Some(&engine.stop),
-            step_samples,
+            step_samples: checks.step_samples,
+            verify: checks.verify,
+            verify_backend: engine.verifier.as_deref(),
             observer: Some(obs),
             ..RunOptions::default()
         };
@@ -107,6 +116,7 @@ pub(crate) fn in_memory<'py>(
     let summary = summary.map_err(run_err)?;
     let out = Outcome {
         summary: &summary,
+        kind: crate::engine::kind_name(b),
         backend: b.describe(),
         f32: b.is_f32(),
         dt: (!job.cfg.step.auto_dt).then_some(job.expanded.sim.dt),

@@ -1,19 +1,36 @@
-//! `simulate`: one robot on the reference.
+//! `simulate`: one robot on the reference; `traces`: the traces of many.
 
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
 use std::time::Instant;
 
-use numpy::{PyArray1, PyArray2, PyArrayMethods};
+use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use hexsweep::backend::reference::{simulate_until, ReferenceBackend};
+use hexsweep::report::trace::{self, Recorder};
 use hexsweep::INDEX_NAMES;
 
 use crate::config::NativeConfig;
-use crate::errors::sim_err;
+use crate::engine::detached;
+use crate::errors::{sim_err, ConfigError};
+
+/// A count given from Python (`trace_every`, `every`): 1 or more.
+pub(crate) fn count(name: &str, v: u64) -> PyResult<u64> {
+    match v {
+        0 => Err(ConfigError::new_err(format!(
+            "{name}=0: expected a whole number of steps, 1 or more"
+        ))),
+        v => Ok(v),
+    }
+}
 
 /// One robot on the reference: the indices, status, stopped_at and
-/// min_clearance, and with `trace_every` its trace (header, rows).
+/// min_clearance, `__warnings__` (the CLI's: the stability limit, an
+/// unreliable refinement), and with `trace_every` its trace. Ctrl-C
+/// stops it within about a millisecond of the reference's work
+/// (KeyboardInterrupt), the refinement of `sim.dt = "auto"` too.
 #[pyfunction]
 #[pyo3(signature = (config, trace_every=None))]
 pub(crate) fn simulate<'py>(
@@ -21,38 +38,46 @@ pub(crate) fn simulate<'py>(
     config: &NativeConfig,
     trace_every: Option<u64>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let every = trace_every.map(|e| count("trace_every", e)).transpose()?;
     let mut cfg = config.cfg.clone();
     let start = Instant::now();
-    let mut ladder = None;
-    if cfg.step.auto_dt {
-        use hexsweep::sweep::refine;
-        let b = hexsweep::backend::reference::ReferenceBackend;
-        let s = refine::RefineSettings::new(&cfg.step, false);
-        let r = py
-            .detach(|| refine::refine_one(&b, &cfg.params, &cfg.sim, &s))
-            .map_err(sim_err)?;
-        cfg.sim.dt = r.dt;
-        ladder = Some(refine::describe_one(&r, &s));
+    let stop = Arc::new(AtomicBool::new(false));
+    let reference = ReferenceBackend::with_stop(Some(stop.clone()));
+    let columns: Vec<usize> = (0..trace::WIDTH).collect();
+    let mut warnings: Vec<(&str, String)> = Vec::new();
+    let params = std::slice::from_ref(&cfg.params);
+    if let Some(w) = hexsweep::model::stability::batch_warning(params, cfg.sim.dt) {
+        warnings.push(("stability_limit", w));
     }
-    let every = trace_every.map(|e| e.max(1));
-    let stop = AtomicBool::new(false);
-    let (r, rows) = py.detach(|| {
-        let mut rows: Vec<f64> = Vec::new();
-        let r = hexsweep::backend::reference::simulate_observed(&cfg.params, &cfg.sim, |rec| {
-            if let Some(e) = every {
-                if rec.k % e == 0 {
-                    rows.extend(
-                        hexsweep::report::trace::row(rec)
-                            .iter()
-                            .map(|s| s.parse::<f64>().unwrap_or(f64::NAN)),
-                    );
-                }
+    let ((r, ladder, data), _) = detached(py, &stop, None, |_| {
+        let mut ladder = None;
+        if cfg.step.auto_dt {
+            use hexsweep::sweep::refine;
+            let s = refine::RefineSettings::new(&cfg.step, false);
+            let r = refine::refine_one(&reference, &cfg.params, &cfg.sim, &s)?;
+            cfg.sim.dt = r.dt;
+            ladder = Some(refine::describe_one(&r, &s));
+            if r.evidence
+                .is_some_and(|e| e.accuracy != refine::Accuracy::WithinRtol)
+            {
+                warnings.push((
+                    "unreliable",
+                    format!(
+                        "not within sim.rtol = {} down to sim.dt_min: the indices are unreliable",
+                        hexsweep::sweep::step_check::percent(s.rtol)
+                    ),
+                ));
             }
-            let _ = stop.load(Ordering::Relaxed);
-        });
-        (r, rows)
-    });
-    py.check_signals()?;
+        }
+        let mut rec = Recorder::new(every.unwrap_or(u64::MAX), &columns);
+        let r = simulate_until(&cfg.params, &cfg.sim, reference.stop(), |s| {
+            if every.is_some() {
+                rec.observe(s)
+            }
+        })?;
+        Ok((r, ladder, rec.data))
+    })
+    .and_then(|(r, seen)| Ok((r.map_err(sim_err)?, seen)))?;
     let d = PyDict::new(py);
     for (c, name) in INDEX_NAMES.iter().enumerate() {
         d.set_item(
@@ -73,13 +98,11 @@ pub(crate) fn simulate<'py>(
     d.set_item("dt", cfg.sim.dt)?;
     d.set_item("wall_s", start.elapsed().as_secs_f64())?;
     d.set_item("step_ladder", ladder)?;
+    d.set_item("__warnings__", warnings)?;
     if every.is_some() {
-        let header = hexsweep::report::trace::header();
-        let w = header.len();
-        let m = rows.len() / w;
-        let arr = PyArray1::from_vec(py, rows).reshape([m, w])?;
-        let arr: Bound<'py, PyArray2<f64>> = arr;
-        d.set_item("trace_columns", header)?;
+        let m = data.len() / trace::WIDTH;
+        let arr = PyArray1::from_vec(py, data).reshape([m, trace::WIDTH])?;
+        d.set_item("trace_columns", trace::header())?;
         d.set_item("trace", arr)?;
     }
     Ok(d)

@@ -14,12 +14,12 @@ use crate::config::NativeConfig;
 use crate::convert::{point_columns, result_dict, Outcome};
 use crate::engine::{detached, Engine};
 use crate::errors::{config_err, run_err};
-use crate::run::in_memory;
+use crate::run::{in_memory, Checks};
 
 /// The config's `[sweep]` (or a points CSV): in memory, or with `out`
 /// into `out` as `hexsweep sweep` writes it.
 #[pyfunction]
-#[pyo3(signature = (engine, config, points=None, out=None, force=false, resume=false, step_check=true, progress=None, chunk=None))]
+#[pyo3(signature = (engine, config, points=None, out=None, force=false, resume=false, step_check=true, progress=None, chunk=None, verify=8))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn sweep<'py>(
     py: Python<'py>,
@@ -32,19 +32,28 @@ pub(crate) fn sweep<'py>(
     step_check: bool,
     progress: Option<Bound<'py, PyAny>>,
     chunk: Option<usize>,
+    verify: usize,
 ) -> PyResult<Bound<'py, PyDict>> {
+    if chunk == Some(0) {
+        return Err(crate::errors::ConfigError::new_err(
+            "chunk=0: expected a whole number of instances, 1 or more",
+        ));
+    }
     let file = config.file.clone().unwrap_or_else(|| "(defaults)".into());
     let opts = JobOptions {
         points: points.map(Into::into),
         ..JobOptions::default()
     };
     let job = Job::new(config.cfg.clone(), &file, &opts).map_err(config_err)?;
-    let samples = match step_check {
-        true => step_check::DEFAULT_SAMPLES,
-        false => 0,
+    let checks = Checks {
+        step_samples: match step_check {
+            true => step_check::DEFAULT_SAMPLES,
+            false => 0,
+        },
+        verify,
     };
     let d = match &out {
-        None => in_memory(py, &job, engine, progress, samples)?,
+        None => in_memory(py, &job, engine, progress, checks)?,
         Some(dir) => {
             let dirs = Folder {
                 dir: Path::new(dir),
@@ -52,7 +61,7 @@ pub(crate) fn sweep<'py>(
                 resume,
                 chunk,
             };
-            into_folder(py, &job, &dirs, engine, progress, samples)?
+            into_folder(py, &job, &dirs, engine, progress, checks)?
         }
     };
     let points = job.expanded.points.all();
@@ -77,7 +86,7 @@ fn into_folder<'py>(
     folder: &Folder,
     engine: &Engine,
     progress: Option<Bound<'py, PyAny>>,
-    samples: usize,
+    checks: Checks,
 ) -> PyResult<Bound<'py, PyDict>> {
     let b = engine.backend.as_ref();
     let (summary, seen) = detached(py, &engine.stop, progress.as_ref(), |obs| {
@@ -86,7 +95,9 @@ fn into_folder<'py>(
             resume: folder.resume,
             chunk: folder.chunk,
             stop: Some(&engine.stop),
-            step_samples: samples,
+            step_samples: checks.step_samples,
+            verify: checks.verify,
+            verify_backend: engine.verifier.as_deref(),
             keep_results: true,
             observer: Some(obs),
             ..RunOptions::default()
@@ -96,6 +107,7 @@ fn into_folder<'py>(
     let s = summary.map_err(run_err)?;
     let out = Outcome {
         summary: &s,
+        kind: crate::engine::kind_name(b),
         backend: b.describe(),
         f32: b.is_f32(),
         dt: (!job.cfg.step.auto_dt).then_some(job.expanded.sim.dt),
