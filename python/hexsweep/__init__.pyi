@@ -1,22 +1,24 @@
 """Type stubs of the hexsweep Python package (see help(hexsweep.run))."""
 
 import os
-from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple, Union
+from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple, TypedDict, Union
 
 import numpy as np
 import numpy.typing as npt
+import pandas as pd
+import xarray as xr
 
-try:
-    import pandas as pd
-    _Frame = pd.DataFrame
-except ImportError:  # pragma: no cover
-    _Frame = Dict[str, Any]
-
-_Path = Union[str, os.PathLike]
+_Path = Union[str, "os.PathLike[str]"]
 _Scalar = Union[float, int, str]
-_Column = Union[_Scalar, Sequence[_Scalar], npt.ArrayLike]
-_Points = Union[Mapping[str, _Column], "pd.DataFrame"]
+_Column = Union[_Scalar, Sequence[_Scalar], npt.NDArray[Any]]
+#: A dict of config key -> 1-D array or scalar, or a DataFrame.
+_Points = Union[Mapping[str, _Column], pd.DataFrame]
 _ConfigLike = Union[_Path, Mapping[str, _Scalar], "Config", None]
+#: The result of run/sweep: a DataFrame (a dict of arrays without pandas).
+_Frame = Union[pd.DataFrame, Dict[str, npt.NDArray[Any]]]
+#: The result of traces: an xarray.Dataset (a dict of arrays without xarray).
+_Traces = Union[xr.Dataset, Dict[str, npt.NDArray[Any]]]
+_Json = Union[None, bool, int, float, str, List["_Json"], Dict[str, "_Json"]]
 
 __version__: str
 INDEX_NAMES: Tuple[str, ...]
@@ -24,9 +26,14 @@ STATUSES: Tuple[str, str, str]
 EVIDENCE_COLUMNS: Tuple[str, str, str, str, str]
 ACCURACIES: Tuple[str, str, str]
 TRACE_UNITS: Dict[str, str]
+TRACE_COLUMNS: Tuple[str, ...]
+LEG_QUANTITIES: Tuple[str, ...]
+PROGRESS_AFTER_S: float
+DEFAULT_VERIFY: int
+STEP_CHECK_SAMPLES: int
 
 class ConfigError(ValueError):
-    """A bad config, key or value; the message is the CLI's one-line message."""
+    """A bad config, key, value, argument or count: the message names it (and the row by its position)."""
 
 class IntegrityError(RuntimeError):
     """An output folder in use, or holding a foreign or corrupt output."""
@@ -44,6 +51,36 @@ class Config:
     @property
     def file(self) -> Optional[str]: ...
 
+class Attrs(TypedDict, total=False):
+    """``df.attrs`` of a run: a small flat summary."""
+
+    backend: str
+    engine: str
+    precision: str
+    dt: Optional[float]
+    dt_min: Optional[float]
+    dt_max: Optional[float]
+    instances: int
+    ok: int
+    diverged: int
+    fallen: int
+    within_rtol: int
+    unconverged: int
+    non_convergent: int
+    step_check_converged: Optional[bool]
+    verify_within_tolerance: Optional[bool]
+    warnings: int
+    wall_s: float
+    compute_wall_s: float
+    instance_steps: int
+    instance_steps_per_s: float
+    step_ladder: Optional[str]
+    config: Dict[str, Union[float, str]]
+    config_file: Optional[str]
+    version: str
+    out: str
+    manifest: Dict[str, _Json]
+
 def run(
     points: _Points,
     config: _ConfigLike = ...,
@@ -54,6 +91,8 @@ def run(
     threads: Optional[int] = ...,
     progress: Optional[bool] = ...,
     step_check: bool = ...,
+    verify: int = ...,
+    full_record: bool = ...,
 ) -> _Frame: ...
 def sweep(
     config_path: _Path,
@@ -69,10 +108,25 @@ def sweep(
     resume: bool = ...,
     step_check: bool = ...,
     chunk: Optional[int] = ...,
+    verify: int = ...,
+    full_record: bool = ...,
 ) -> _Frame: ...
-def simulate(config: _ConfigLike = ..., *, trace_every: Optional[int] = ..., **overrides: _Scalar) -> Dict[str, Any]: ...
-def keys() -> _Frame: ...
-def backends() -> List[Dict[str, Any]]: ...
+def simulate(
+    config: _ConfigLike = ..., *, trace_every: Optional[int] = ..., **overrides: _Scalar
+) -> Dict[str, Union[float, str, None, pd.DataFrame, Dict[str, npt.NDArray[np.float64]]]]: ...
+def traces(
+    points: _Points,
+    config: _ConfigLike = ...,
+    *,
+    every: int = ...,
+    columns: Optional[Sequence[str]] = ...,
+    backend: str = ...,
+    precision: str = ...,
+    threads: Optional[int] = ...,
+    dt: Union[float, str, None] = ...,
+) -> _Traces: ...
+def keys() -> Union[pd.DataFrame, List[Dict[str, Union[str, float]]]]: ...
+def backends() -> List[Dict[str, Union[str, int, bool, None]]]: ...
 
 class HexsweepWarning(UserWarning):
     """A warning of hexsweep (the CLI prints the same text after ``warning:``)."""
@@ -89,11 +143,12 @@ class UnreliableWarning(HexsweepWarning):
 class F32VerifyWarning(HexsweepWarning):
     """The f32 spot checks differ from f64 beyond their tolerance."""
 
-def last_run() -> Optional[Dict[str, Any]]: ...
+def last_run() -> Optional[Dict[str, _Json]]: ...
 
 class Simulator:
     config: Config
     step_check: bool
+    verify: int
     def __init__(
         self,
         config: _ConfigLike = ...,
@@ -102,6 +157,7 @@ class Simulator:
         precision: str = ...,
         threads: Optional[int] = ...,
         step_check: bool = ...,
+        verify: int = ...,
     ) -> None: ...
     @property
     def backend(self) -> str: ...
@@ -113,13 +169,38 @@ class Simulator:
         dt: Union[float, str, None] = ...,
         progress: Optional[bool] = ...,
         step_check: Optional[bool] = ...,
+        verify: Optional[int] = ...,
+        full_record: bool = ...,
     ) -> _Frame: ...
-    def sweep(self, config_path: _Path, out: Optional[_Path] = ..., **kw: Any) -> _Frame: ...
+    def sweep(
+        self,
+        config_path: _Path,
+        out: Optional[_Path] = ...,
+        *,
+        points: Optional[_Path] = ...,
+        dt: Union[float, str, None] = ...,
+        progress: Optional[bool] = ...,
+        force: bool = ...,
+        resume: bool = ...,
+        step_check: Optional[bool] = ...,
+        chunk: Optional[int] = ...,
+        verify: Optional[int] = ...,
+        full_record: bool = ...,
+    ) -> _Frame: ...
     def simulate(
         self, config: _ConfigLike = ..., *, trace_every: Optional[int] = ..., **overrides: _Scalar
-    ) -> Dict[str, Any]: ...
+    ) -> Dict[str, Union[float, str, None, pd.DataFrame, Dict[str, npt.NDArray[np.float64]]]]: ...
+    def traces(
+        self,
+        points: _Points,
+        config: _ConfigLike = ...,
+        *,
+        every: int = ...,
+        columns: Optional[Sequence[str]] = ...,
+        dt: Union[float, str, None] = ...,
+    ) -> _Traces: ...
 
-PROGRESS_AFTER_S: float
-
-def grid(axes: Mapping[str, Union[Sequence[_Scalar], npt.ArrayLike]]) -> Dict[str, np.ndarray]: ...
-def to_xarray(df: Any, dims: Union[str, Sequence[str]]) -> Any: ...
+def grid(axes: Mapping[str, Union[Sequence[float], Sequence[str], npt.NDArray[Any]]]) -> Dict[str, npt.NDArray[Any]]: ...
+def to_xarray(
+    df: pd.DataFrame, dims: Union[str, Sequence[str]]
+) -> Union[xr.Dataset, Dict[str, npt.NDArray[Any]]]: ...

@@ -5,6 +5,13 @@ import pytest
 
 import hexsweep
 from conftest import FAST, cli_error
+from hexsweep._native import python_words
+
+
+def py_error(p):
+    """The CLI's one-line message in Python's words (argument names for
+    flags: `--set` is `overrides`)."""
+    return python_words(cli_error(p))
 
 
 def test_config_error_is_a_value_error():
@@ -27,7 +34,8 @@ SWEEP_CASES = [
 def test_bad_sweep_tables_raise_the_cli_message(tmp_path, cli, i):
     cfg = tmp_path / f"bad{i}.toml"
     cfg.write_text(FAST + SWEEP_CASES[i])
-    want = cli_error(cli("sweep", cfg, "-o", tmp_path / "o", "--backend", "reference"))
+    want = py_error(cli("sweep", cfg, "-o", tmp_path / "o", "--backend", "reference"))
+    assert "--" not in want
     with pytest.raises(hexsweep.ConfigError) as e:
         hexsweep.sweep(cfg, backend="reference", progress=False)
     assert str(e.value) == want
@@ -74,12 +82,13 @@ SET_CASES = [
 
 
 @pytest.mark.parametrize("i", range(len(SET_CASES)))
-def test_bad_overrides_raise_the_cli_set_message(tmp_path, cli, i):
+def test_bad_overrides_raise_the_cli_set_message_in_python_words(tmp_path, cli, i):
     cfg = tmp_path / "c.toml"
     cfg.write_text(FAST)
     (k, v), = SET_CASES[i].items()
     sv = v if isinstance(v, str) else repr(float(v)) if isinstance(v, float) else str(v)
-    want = cli_error(cli("simulate", cfg, "--set", f"{k}={sv}"))
+    want = py_error(cli("simulate", cfg, "--set", f"{k}={sv}"))
+    assert "--" not in want
     with pytest.raises(hexsweep.ConfigError) as e:
         hexsweep.Config(cfg).with_({k: v})
     assert str(e.value) == want
@@ -102,7 +111,7 @@ BAD_FILES = [
 def test_bad_files_raise_the_cli_message(tmp_path, cli, i):
     cfg = tmp_path / f"f{i}.toml"
     cfg.write_text(BAD_FILES[i])
-    want = cli_error(cli("simulate", cfg))
+    want = py_error(cli("simulate", cfg))
     with pytest.raises(hexsweep.ConfigError) as e:
         hexsweep.Config.load(cfg)
     assert str(e.value) == want
@@ -131,9 +140,11 @@ def test_scalars_broadcast_and_dataframes_are_accepted():
     assert list(a["control.kp"]) == [1500.0, 1500.0]
     b = hexsweep.run(pd.DataFrame({"control.kf_low": [0.3, 0.6], "control.kp": [1500, 1500]}), {"sim.dt": 1e-4},
                      backend="cpu", progress=False)
-    pd.testing.assert_frame_equal(a.drop(columns=[]), b)
+    # a DataFrame's own index is kept (here unnamed); a dict's is "id"
+    pd.testing.assert_frame_equal(a, b.rename_axis("id"))
+    assert b.index.name is None
     assert a["status"].dtype == "category" and list(a["status"].cat.categories) == ["ok", "diverged", "fallen"]
-    assert a.attrs["dt"] == 1e-4 and a.attrs["backend"].startswith("cpu") and a.attrs["wall_s"] > 0
+    assert a.attrs["dt"] == 1e-4 and a.attrs["backend"] == "cpu" and a.attrs["wall_s"] > 0
 
 
 def test_config_round_trip():

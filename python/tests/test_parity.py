@@ -102,11 +102,14 @@ def test_sweep_in_memory_and_into_a_folder_match_the_cli(tmp_path, cli):
     )
     cli("sweep", cfg, "-o", tmp_path / "cli", "--backend", "cpu", "-q", check=True)
     df = hexsweep.sweep(cfg, backend="cpu", progress=False)
-    df2 = hexsweep.sweep(cfg, tmp_path / "py", backend="cpu", progress=False)
+    df2 = hexsweep.sweep(cfg, tmp_path / "py", backend="cpu", progress=False, full_record=True)
     header, rows = read_results(tmp_path / "cli" / "results.csv")
     assert (tmp_path / "py" / "results.csv").read_text() == (tmp_path / "cli" / "results.csv").read_text()
     assert sorted(p.name for p in (tmp_path / "py").iterdir()) == sorted(p.name for p in (tmp_path / "cli").iterdir())
-    assert "manifest" in df2.attrs and df2.attrs["files"]
+    import json
+
+    assert df2.attrs["manifest"] == json.loads((tmp_path / "py" / "manifest.json").read_text())
+    assert df2.attrs["out"] == str(tmp_path / "py") and "manifest" not in df.attrs
     for d in (df, df2):
         assert len(d) == len(rows) == 6
         for name in hexsweep.INDEX_NAMES:

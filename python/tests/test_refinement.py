@@ -1,5 +1,5 @@
 """sim.dt = "auto" in Python: each row its step and accuracy verdict, as
-results.csv's columns, counted in df.attrs["dt_auto"]."""
+results.csv's columns, counted in the full record's dt_auto."""
 
 import numpy as np
 
@@ -15,7 +15,7 @@ def test_auto_dt_gives_each_row_its_step_and_verdict():
         "sim.eval_cycles": 0.25,
         "control.foot_threshold": 0.01,
     }
-    df = hexsweep.run(pts, cfg, backend="cpu", progress=False)
+    df = hexsweep.run(pts, cfg, backend="cpu", progress=False, full_record=True)
     attrs = df.attrs if hasattr(df, "attrs") else df["__attrs__"]
     for c in hexsweep.EVIDENCE_COLUMNS:
         assert c in df, c
@@ -24,8 +24,8 @@ def test_auto_dt_gives_each_row_its_step_and_verdict():
     # three steps at least (1e-4, 5e-5, 2.5e-5), none below dt_min
     assert set(np.asarray(df["dt"]).tolist()) <= {2.5e-5}
     assert attrs["dt"] is None
-    assert attrs["step_check"] is None
-    t = attrs["dt_auto"]
+    assert attrs["step_check_converged"] is None and attrs["manifest"]["step_check"] is None
+    t = attrs["manifest"]["dt_auto"]
     assert t["rows"] == 6
     assert t["within_rtol"] == acc.count("within_rtol")
     assert t["levels"][0]["dt"] == 1e-4 and t["levels"][0]["ran"] == 6

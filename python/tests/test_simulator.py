@@ -48,3 +48,61 @@ def test_an_unconverged_step_check_is_a_not_converged_warning():
         hexsweep.run({"control.kf_low": np.linspace(0.1, 0.9, 8)}, SMALL, backend="cpu", progress=False)
     rec = hexsweep.last_run()
     assert rec is not None and rec["instances"] == 8 and rec["step_check"]["converged"] is False
+
+
+def test_a_hundred_small_calls_on_cpu_probe_nothing_after_the_first():
+    # the loop: N = 1 for 1000 steps, 100 times, on one simulator
+    cycle = hexsweep.Config()["gait.step_length"] / hexsweep.Config()["gait.velocity"]
+    cfg = {"sim.dt": 1e-4, "sim.warmup_cycles": 0, "sim.eval_cycles": 1000 * 1e-4 / cycle}
+    sim = hexsweep.Simulator(cfg, backend="cpu", step_check=False)
+    first = sim.run({"control.kf_low": [0.5]}, progress=False)
+    assert first.attrs["instance_steps"] == 1000
+    probes = _native.probe_count()
+    values = []
+    for i in range(99):
+        df = sim.run({"control.kf_low": [0.3 + 0.004 * i]}, progress=False)
+        values.append(df["E_av"].iloc[0])
+    assert _native.probe_count() == probes
+    assert len(set(values)) == 99 and all(np.isfinite(values))
+
+
+def test_an_auto_simulator_probes_once_when_made():
+    before = _native.probe_count()
+    sim = hexsweep.Simulator(SMALL, backend="auto")
+    assert _native.probe_count() == before + 1
+    sim.run({"control.kf_low": [0.5]}, progress=False, step_check=False)
+    sim.simulate()
+    assert _native.probe_count() == before + 1
+
+
+def test_an_unreliable_refinement_of_simulate_warns_and_can_be_silenced():
+    # three steps only (dt_max .. dt_max/4) and a tight rtol: not within it
+    cfg = {"sim.dt": "auto", "sim.dt_max": 2e-4, "sim.dt_min": 5e-5, "sim.rtol": 1e-6,
+           "sim.warmup_cycles": 0.25, "sim.eval_cycles": 0.25}
+    with pytest.warns(hexsweep.UnreliableWarning, match="unreliable"):
+        r = hexsweep.simulate(cfg)
+    assert r["dt"] == 5e-5
+    assert "unconverged" in r["step_ladder"] or "non_convergent" in r["step_ladder"], r["step_ladder"]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        warnings.filterwarnings("ignore", category=hexsweep.HexsweepWarning)
+        hexsweep.simulate(cfg)
+
+
+def test_simulate_above_the_stability_limit_warns():
+    with pytest.warns(hexsweep.StabilityWarning, match="stability limit"):
+        r = hexsweep.simulate(dict(SMALL, **{"sim.dt": 5e-3}), ground_ky=1e8)
+    assert r["status"] in ("fallen", "diverged")
+
+
+def test_an_f32_run_is_spot_checked_on_f64():
+    gpus = [b for b in hexsweep.backends() if b["kind"] == "gpu"]
+    if not gpus:
+        pytest.skip("no GPU adapter (install mesa-vulkan-drivers for lavapipe)")
+    pts = {"control.kf_low": np.linspace(0.2, 0.9, 8)}
+    df = hexsweep.run(pts, SMALL, backend="gpu", progress=False, step_check=False, full_record=True)
+    assert df.attrs["precision"] == "f32" and df.attrs["backend"] == "gpu"
+    assert df.attrs["verify_within_tolerance"] in (True, False)
+    assert df.attrs["manifest"]["verify"]["ids"], df.attrs["manifest"]["verify"]
+    off = hexsweep.run(pts, SMALL, backend="gpu", progress=False, step_check=False, verify=0)
+    assert off.attrs["verify_within_tolerance"] is None

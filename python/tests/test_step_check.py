@@ -1,4 +1,5 @@
-"""hexsweep.run carries the step-size check of the CLI's sweeps in df.attrs."""
+"""hexsweep.run runs the step-size check of the CLI's sweeps: its verdict in
+df.attrs, its report in the full record."""
 
 import numpy as np
 import pytest
@@ -9,9 +10,10 @@ import hexsweep
 def test_run_reports_the_step_check_and_can_skip_it():
     pts = {"control.kf_low": np.linspace(0.25, 0.65, 5)}
     cfg = {"sim.dt": 1e-4, "sim.warmup_cycles": 0.5, "sim.eval_cycles": 0.5}
-    df = hexsweep.run(pts, cfg, backend="cpu", progress=False)
+    df = hexsweep.run(pts, cfg, backend="cpu", progress=False, full_record=True)
     attrs = df.attrs if hasattr(df, "attrs") else df["__attrs__"]
-    sc = attrs["step_check"]
+    sc = attrs["manifest"]["step_check"]
+    assert sc == hexsweep.last_run()["step_check"]
     assert sc["dt"] == 1e-4
     assert sc["dts"] == [1e-4, 5e-5, 2.5e-5]
     assert sc["ids"] == [0, 1, 2, 3, 4]
@@ -22,9 +24,9 @@ def test_run_reports_the_step_check_and_can_skip_it():
     assert isinstance(sc["converged"], bool)
     assert sc["verdict"].startswith("step check")
     # dt = 1e-4 is too coarse for 1 % here (tests/step_check.rs)
-    assert sc["converged"] is False
+    assert sc["converged"] is False and attrs["step_check_converged"] is False
     off = hexsweep.run(pts, cfg, backend="cpu", progress=False, step_check=False)
     attrs = off.attrs if hasattr(off, "attrs") else off["__attrs__"]
-    assert attrs["step_check"] is None
+    assert attrs["step_check_converged"] is None and hexsweep.last_run()["step_check"] is None
     # the check does not change the run's own results
     np.testing.assert_array_equal(np.asarray(df["E_av"]), np.asarray(off["E_av"]))
