@@ -557,7 +557,7 @@ def traces(
         numbers: the traces are stepped on the f64 reference, as
         :func:`simulate` steps them (the batched cpu lanes and the GPU
         round differently, so their traces could not be bit-identical),
-        the robots in parallel on all cores.
+        the robots in parallel on ``threads`` cores (default all).
     dt : float or "auto", optional
         Overrides ``sim.dt`` (``"auto"``: each robot refined first, as
         :func:`simulate` does).

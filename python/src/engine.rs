@@ -40,6 +40,8 @@ pub(crate) struct Engine {
     /// the CLI's `--verify`), answering the same stop flag.
     pub(crate) verifier: Option<Box<dyn Backend>>,
     pub(crate) stop: Arc<AtomicBool>,
+    /// The CPU threads asked for (0: all cores).
+    pub(crate) threads: usize,
 }
 
 #[pymethods]
@@ -75,6 +77,7 @@ impl Engine {
             backend,
             verifier,
             stop,
+            threads,
         })
     }
 

@@ -22,8 +22,8 @@ use crate::simulate::count;
 /// instance's last kept step; `rows` (kept steps per instance), `dt`,
 /// `status`, `stopped_at` per instance; `time` (s) when every instance has
 /// the same step. Computed on the f64 reference stepping (as `simulate`,
-/// whatever the engine), the instances in parallel; Ctrl-C answered within
-/// about a millisecond.
+/// whatever the engine), the instances in parallel on the engine's
+/// `threads`; Ctrl-C answered within about a millisecond.
 #[pyfunction]
 #[pyo3(signature = (engine, config, keys, columns, n, every, trace_columns))]
 #[allow(clippy::too_many_arguments)]
@@ -64,16 +64,14 @@ pub(crate) fn traces<'py>(
         .auto_dt
         .then(|| RefineSettings::new(&job.cfg.step, false));
     let instances = ex.instances(0..ex.len());
-    let stop = engine.stop.clone();
+    let how = trace::Recording {
+        every,
+        columns: &trace_columns,
+        threads: engine.threads,
+        stop: Some(engine.stop.clone()),
+    };
     let (got, _) = detached(py, &engine.stop, None, |_| {
-        trace::record_many(
-            &instances,
-            &ex.sim,
-            refine.as_ref(),
-            every,
-            &trace_columns,
-            Some(stop.clone()),
-        )
+        trace::record_many(&instances, &ex.sim, refine.as_ref(), &how)
     })?;
     let got = got.map_err(sim_err)?;
     traces_dict(py, &got, every, trace_columns.len())

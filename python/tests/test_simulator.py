@@ -106,3 +106,44 @@ def test_an_f32_run_is_spot_checked_on_f64():
     assert df.attrs["manifest"]["verify"]["ids"], df.attrs["manifest"]["verify"]
     off = hexsweep.run(pts, SMALL, backend="gpu", progress=False, step_check=False, verify=0)
     assert off.attrs["verify_within_tolerance"] is None
+
+
+def test_every_hexsweep_warning_is_silenced_by_one_filter():
+    pts = {"control.kf_low": np.linspace(0.1, 0.9, 8)}
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
+        hexsweep.run(pts, SMALL, backend="cpu", progress=False)
+        hexsweep.run({"ground.ky": [1e8]}, dict(SMALL, **{"sim.dt": 5e-3}), backend="cpu", progress=False,
+                     step_check=False)
+    kinds = {type(w.message) for w in seen}
+    assert {hexsweep.NotConvergedWarning, hexsweep.StabilityWarning} <= kinds, kinds
+    assert all(issubclass(k, hexsweep.HexsweepWarning) and issubclass(k, UserWarning) for k in kinds)
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
+        warnings.filterwarnings("ignore", category=hexsweep.HexsweepWarning)
+        hexsweep.run(pts, SMALL, backend="cpu", progress=False)
+        hexsweep.run({"ground.ky": [1e8]}, dict(SMALL, **{"sim.dt": 5e-3}), backend="cpu", progress=False,
+                     step_check=False)
+    assert seen == []
+
+
+def test_f32_spot_checks_beyond_tolerance_are_an_f32_verify_warning():
+    gpus = [b for b in hexsweep.backends() if b["kind"] == "gpu"]
+    if not gpus:
+        pytest.skip("no GPU adapter")
+    # robots near the fall: f32 rounding moves their indices by ~0.5 %,
+    # beyond the spot check's 0.2 % (on llvmpipe; an adapter's f32 is its own)
+    pts = {"control.kf_low": np.linspace(0.0, 0.12, 16)}
+    cfg = {"sim.dt": 1e-4, "sim.warmup_cycles": 0.25, "sim.eval_cycles": 0.25}
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
+        df = hexsweep.run(pts, cfg, backend="gpu", progress=False, step_check=False, verify=16)
+    f32 = [w for w in seen if issubclass(w.category, hexsweep.F32VerifyWarning)]
+    assert bool(f32) == (df.attrs["verify_within_tolerance"] is False)
+    if any(g["name"].startswith("llvmpipe") for g in gpus):
+        assert df.attrs["verify_within_tolerance"] is False
+        assert "f32" in str(f32[0].message)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        warnings.filterwarnings("ignore", category=hexsweep.HexsweepWarning)
+        hexsweep.run(pts, cfg, backend="gpu", progress=False, step_check=False, verify=16)

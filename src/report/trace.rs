@@ -116,45 +116,59 @@ pub struct Trace {
     pub rows: usize,
 }
 
+/// What `record_many` keeps: every `every`-th step's values of `columns`
+/// (positions in `header`), on `threads` threads (0: rayon's global pool,
+/// all cores), answering `stop`.
+#[derive(Clone, Debug, Default)]
+pub struct Recording<'a> {
+    pub every: u64,
+    pub columns: &'a [usize],
+    pub threads: usize,
+    pub stop: Option<Arc<AtomicBool>>,
+}
+
 /// The traces of `instances`, each as `simulate` makes one: the f64
-/// reference stepped one step at a time, every `every`-th step's values of
-/// `columns` (positions in `header`) kept, bit for bit those of a trace of
-/// the same instance alone. With `refine` (`sim.dt = "auto"`) each instance
-/// first has its own step refined on the reference. Instances run in
-/// parallel (rayon); `stop` ends it with `SimError::Stopped` within about
-/// a millisecond.
+/// reference stepped one step at a time, the values `how` names kept, bit
+/// for bit those of a trace of the same instance alone. With `refine`
+/// (`sim.dt = "auto"`) each instance first has its own step refined on the
+/// reference. Instances run in parallel (rayon); a stop ends it with
+/// `SimError::Stopped` within about a millisecond.
 pub fn record_many(
     instances: &[Params],
     sim: &SimSettings,
     refine: Option<&RefineSettings>,
-    every: u64,
-    columns: &[usize],
-    stop: Option<Arc<AtomicBool>>,
+    how: &Recording,
 ) -> Result<Vec<Trace>, SimError> {
     use rayon::prelude::*;
-    let reference = ReferenceBackend::with_stop(stop);
+    let reference = ReferenceBackend::with_stop(how.stop.clone());
     let stop = reference.stop();
-    instances
-        .par_iter()
-        .map(|p| {
-            let mut sim = sim.clone();
-            if let Some(s) = refine {
-                if stop.is_some_and(|f| f.load(Ordering::Relaxed)) {
-                    return Err(SimError::Stopped);
-                }
-                sim.dt = crate::sweep::refine::refine_one(&reference, p, &sim, s)?.dt;
+    let one = |p: &Params| {
+        let mut sim = sim.clone();
+        if let Some(s) = refine {
+            if stop.is_some_and(|f| f.load(Ordering::Relaxed)) {
+                return Err(SimError::Stopped);
             }
-            let mut rec = Recorder::new(every, columns);
-            let result = simulate_until(p, &sim, stop, |r| rec.observe(r))?;
-            let rows = rec.rows();
-            Ok(Trace {
-                dt: sim.dt,
-                result,
-                data: rec.data,
-                rows,
-            })
+            sim.dt = crate::sweep::refine::refine_one(&reference, p, &sim, s)?.dt;
+        }
+        let mut rec = Recorder::new(how.every, how.columns);
+        let result = simulate_until(p, &sim, stop, |r| rec.observe(r))?;
+        let rows = rec.rows();
+        Ok(Trace {
+            dt: sim.dt,
+            result,
+            data: rec.data,
+            rows,
         })
-        .collect()
+    };
+    let all = || instances.par_iter().map(one).collect();
+    match how.threads {
+        0 => all(),
+        n => rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .map_err(|e| SimError::Unavailable(format!("cannot start {n} threads: {e}")))?
+            .install(all),
+    }
 }
 
 /// Writes traces every `every` steps to a CSV writer.
@@ -236,7 +250,13 @@ mod tests {
         let instances = vec![Params::default(), stiff, weak];
         let sim = short(3000);
         let cols = [0, 3, 4, 19, 60, 114];
-        let got = super::record_many(&instances, &sim, None, 7, &cols, None).unwrap();
+        let how = super::Recording {
+            every: 7,
+            columns: &cols,
+            threads: 2,
+            stop: None,
+        };
+        let got = super::record_many(&instances, &sim, None, &how).unwrap();
         for (p, t) in instances.iter().zip(&got) {
             let mut want = Vec::new();
             let r = simulate_observed(p, &sim, |rec| {
@@ -261,14 +281,13 @@ mod tests {
         // about 1e9 steps: hours, were it not stopped
         let long = short(1_000_000_000);
         let t = Instant::now();
-        let r = super::record_many(
-            &[Params::default()],
-            &long,
-            None,
-            1,
-            &[0],
-            Some(stop.clone()),
-        );
+        let how = super::Recording {
+            every: 1,
+            columns: &[0],
+            threads: 0,
+            stop: Some(stop.clone()),
+        };
+        let r = super::record_many(&[Params::default()], &long, None, &how);
         assert!(matches!(r, Err(SimError::Stopped)));
         let b = ReferenceBackend::with_stop(Some(stop.clone()));
         let batch = Batch::new(long.clone(), vec![Params::default(); 3]);
