@@ -243,8 +243,9 @@ mod tests {
             kp: 2500.0,
             ..Params::default()
         };
+        // no low-force gain: it falls at about 0.29 s
         let weak = Params {
-            kp: 5.0,
+            kf_low: 0.0,
             ..Params::default()
         };
         let instances = vec![Params::default(), stiff, weak];
