@@ -7,10 +7,37 @@ use pyo3::types::PyDict;
 use hexsweep::model::keys::{key_kind, unknown_key_message, KeyKind};
 use hexsweep::model::params::{Profile, Value};
 use hexsweep::run::Summary;
+use hexsweep::sweep::job::{Job, JobOptions};
 use hexsweep::sweep::points_csv::PointsCsv;
 use hexsweep::{Status, INDEX_NAMES};
 
+use crate::config::NativeConfig;
 use crate::errors::config_err;
+
+/// The job of the given points over `config` (its `[sweep]` table, if
+/// any, replaced by them); errors name the row by its position
+/// (`errors::python_words`).
+pub(crate) fn points_job(
+    config: &NativeConfig,
+    keys: &[String],
+    columns: &[Bound<'_, PyAny>],
+    n: usize,
+) -> PyResult<Job> {
+    let table = points_table(keys, columns, n)?;
+    let mut cfg = config.cfg.clone();
+    cfg.sweep = None;
+    let file = config.file.clone().unwrap_or_else(|| "(defaults)".into());
+    Job::new(
+        cfg,
+        &file,
+        &JobOptions {
+            points: Some("points".into()),
+            points_table: Some(table),
+            ..JobOptions::default()
+        },
+    )
+    .map_err(config_err)
+}
 
 /// One column of points from Python: float64 numbers, or strings.
 enum Column<'a> {

@@ -110,7 +110,7 @@ impl Engine {
         columns: Vec<Bound<'py, PyAny>>,
         n: usize,
     ) -> PyResult<f64> {
-        let job = crate::run::points_job(config, &keys, &columns, n)?;
+        let job = crate::convert::points_job(config, &keys, &columns, n)?;
         let batch = job.expanded.full_batch();
         let b = self.backend.as_ref();
         py.detach(|| {

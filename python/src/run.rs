@@ -4,12 +4,12 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use hexsweep::run::{run_in_memory, RunOptions};
-use hexsweep::sweep::job::{Job, JobOptions};
+use hexsweep::sweep::job::Job;
 
 use crate::config::NativeConfig;
-use crate::convert::{points_table, result_dict, Outcome};
+use crate::convert::{points_job, result_dict, Outcome};
 use crate::engine::{detached, Engine};
-use crate::errors::{config_err, run_err};
+use crate::errors::run_err;
 
 /// Runs the given points (one column per key, `n` rows) on a backend in
 /// memory, the sweep's pipeline (the refinement of `sim.dt = "auto"`, or a
@@ -44,31 +44,6 @@ pub(crate) fn run<'py>(
 pub(crate) struct Checks {
     pub(crate) step_samples: usize,
     pub(crate) verify: usize,
-}
-
-/// The job of the given points over `config` (its `[sweep]` table, if
-/// any, replaced by them); errors name the row by its position
-/// (`errors::python_words`).
-pub(crate) fn points_job(
-    config: &NativeConfig,
-    keys: &[String],
-    columns: &[Bound<'_, PyAny>],
-    n: usize,
-) -> PyResult<Job> {
-    let table = points_table(keys, columns, n)?;
-    let mut cfg = config.cfg.clone();
-    cfg.sweep = None;
-    let file = config.file.clone().unwrap_or_else(|| "(defaults)".into());
-    Job::new(
-        cfg,
-        &file,
-        &JobOptions {
-            points: Some("points".into()),
-            points_table: Some(table),
-            ..JobOptions::default()
-        },
-    )
-    .map_err(config_err)
 }
 
 /// Instances per chunk of a call in memory: the GPU engine's default

@@ -10,10 +10,10 @@ use hexsweep::sweep::expand::{human_bytes, memory_limit};
 use hexsweep::sweep::refine::RefineSettings;
 
 use crate::config::NativeConfig;
+use crate::convert::points_job;
 use crate::convert::status_code;
 use crate::engine::{detached, Engine};
 use crate::errors::{sim_err, ConfigError};
-use crate::run::points_job;
 use crate::simulate::count;
 
 /// The traces of the given points (one column per key, `n` rows), every
