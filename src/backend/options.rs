@@ -32,7 +32,9 @@ pub struct BackendOptions {
     pub precision: Precision,
     /// GPU adapter index (as listed by `hexsweep info`); None: the best.
     pub adapter: Option<usize>,
-    /// Set (by Ctrl-C) to stop: the GPU engine answers it at its waits
-    /// (`SimError::Stopped`), the chunked run between chunks.
+    /// Set (by Ctrl-C) to stop: every engine answers it inside a run with
+    /// `SimError::Stopped` (the reference every `reference::STOP_EVERY`
+    /// steps, the cpu backend between `CHUNK`-step chunks of a block, the
+    /// GPU engine at its waits), the chunked run also between chunks.
     pub stop: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
 }

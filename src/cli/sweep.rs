@@ -317,7 +317,8 @@ fn report_run(run: Result<run::Summary>, target: &Path, json: bool) -> Result<()
     }
 }
 
-/// The flag Ctrl-C sets: a sweep stops cleanly after its current chunk; a
+/// The flag Ctrl-C sets: every engine answers it within a second (the
+/// chunk under way is dropped, the durable ones stay); a
 /// second Ctrl-C ends the process at once (the last durable chunk stays).
 pub fn install_stop_flag() -> std::sync::Arc<std::sync::atomic::AtomicBool> {
     use std::sync::atomic::Ordering;
@@ -327,7 +328,7 @@ pub fn install_stop_flag() -> std::sync::Arc<std::sync::atomic::AtomicBool> {
         if flag.swap(true, Ordering::SeqCst) {
             std::process::exit(130);
         }
-        eprintln!("\nstopping after the current chunk, or at the GPU engine's next wait (Ctrl-C again to stop now)");
+        eprintln!("\nstopping within a second: the chunk under way is dropped and computed again on --resume (Ctrl-C again to stop now)");
     });
     stop
 }
