@@ -181,7 +181,8 @@ def main():
     ap.add_argument("--no-cli", action="store_true")
     a = ap.parse_args()
     probes = _native.probe_count()
-    print(f"hexsweep {hexsweep.__version__}, {hexsweep.Simulator(backend='cpu').backend}")
+    print(f"hexsweep {hexsweep.__version__}, {hexsweep.Simulator(backend='cpu').backend}, "
+          f"load average {os.getloadavg()[0]:.2f} (a busy machine adds its scheduling latency to small calls)")
     per_call_table(a.calls)
     traces_table()
     optimiser_table()

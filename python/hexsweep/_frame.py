@@ -25,6 +25,19 @@ STATUSES = ("ok", "diverged", "fallen")
 RESULT_NAMES = INDEX_NAMES + ("status", "stopped_at", "min_clearance") + EVIDENCE_COLUMNS
 
 
+_DTYPES: Dict[str, Any] = {}
+
+
+def _dtype(pd: Any, name: str, categories: Any) -> Any:
+    """A categorical dtype made once (validating categories costs more
+    than the rest of a small call's frame)."""
+    key = f"{id(pd)}:{name}"
+    d = _DTYPES.get(key)
+    if d is None:
+        d = _DTYPES[key] = pd.CategoricalDtype(list(categories))
+    return d
+
+
 def ordered(keys: List[str], key_cols: List[Any], raw: Dict[str, Any], pd: Any) -> Dict[str, Any]:
     """The columns of results.csv after ``id``: the keys, the indices,
     status, stopped_at, min_clearance, and a refined run's evidence."""
@@ -40,7 +53,8 @@ def ordered(keys: List[str], key_cols: List[Any], raw: Dict[str, Any], pd: Any) 
     for name in EVIDENCE_COLUMNS:
         if name in raw:
             v = raw[name]
-            cols[name] = pd.Categorical(v, categories=list(ACCURACIES)) if name == "accuracy" and pd is not None else v
+            accuracy = name == "accuracy" and pd is not None
+            cols[name] = pd.Categorical(v, dtype=_dtype(pd, name, ACCURACIES)) if accuracy else v
     return cols
 
 
@@ -77,9 +91,9 @@ def frame(columns: Dict[str, Any], attrs: Dict[str, Any], pd: Any, pts: Optional
     data: Dict[str, Any] = {}
     for k, v in columns.items():
         if k == "stopped_at":
-            data["status"] = pd.Categorical.from_codes(codes.astype(np.int8), categories=list(STATUSES))
+            data["status"] = pd.Categorical.from_codes(codes.astype(np.int8), dtype=_dtype(pd, "status", STATUSES))
         if isinstance(v, list) and KEY_KINDS.get(k) == "profile":
-            v = pd.Categorical(v, categories=["cycloid", "sinusoid"])
+            v = pd.Categorical(v, dtype=_dtype(pd, "profile", ("cycloid", "sinusoid")))
         data[k] = v
     index = None
     if pts is not None and pts.order:
