@@ -465,8 +465,10 @@ def sweep(
     replaces an earlier run, ``resume`` (bool) continues an interrupted
     one, ``chunk`` (int, 1 or more; None: about a second of work) is the
     instances per durable chunk. Ctrl-C stops it within a second
-    (KeyboardInterrupt), leaving no results.csv or manifest.json that
-    looks complete; continue with ``resume=True``. ``backend``,
+    (KeyboardInterrupt), leaving nothing that looks complete: no
+    manifest.json (a run is complete only with it), and results.csv only
+    once every row is written and proven (a stop during the checks);
+    continue with ``resume=True`` (what is proven is not computed again). ``backend``,
     ``precision``, ``dt``, ``threads``, ``progress``, ``verify`` and
     ``full_record`` are those of :func:`run`. Returns the same DataFrame as
     :func:`run` (its index ``id``); with ``out``, ``df.attrs["out"]`` is the

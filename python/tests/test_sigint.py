@@ -44,6 +44,21 @@ try:
         # the run itself is short (a second or so); its check at dt/2, dt/4 long
         cfg = {"sim.dt": 1e-4, "sim.warmup_cycles": 0, "sim.eval_cycles": 40}
         hexsweep.run({"control.kf_low": np.linspace(0.2, 0.9, 8)}, cfg, backend="cpu", threads=1)
+    elif case == "sweep_check":
+        import pathlib
+        first = {}
+        def progress(flag):
+            def cb(done, total):
+                first.setdefault("total", total)
+                if total > first["total"] and not first.get("said"):
+                    first["said"] = True
+                    go()
+            return cb, lambda: None
+        hexsweep._progress_callback = progress
+        cfg = pathlib.Path(out).with_suffix(".toml")
+        cfg.write_text('[sim]\ndt = 1e-4\nwarmup_cycles = 0\neval_cycles = 20\n'
+                       '[sweep.axes]\n"control.kf_low" = [0.3, 0.5, 0.7]\n')
+        hexsweep.sweep(cfg, out, backend="cpu", threads=1)
     elif case == "sweep_out":
         import pathlib
         cfg = pathlib.Path(out).with_suffix(".toml")
@@ -88,6 +103,21 @@ def test_sigint_stops_the_call_within_two_seconds(tmp_path, case):
     assert "KeyboardInterrupt" in out, (out, err)
     assert "finished" not in out
     assert took < 2.0, took
+
+
+def test_sigint_during_the_check_of_a_folder_sweep_leaves_no_manifest_and_resumes(tmp_path):
+    took, out, err, folder = _interrupt("sweep_check", tmp_path, after=0.3)
+    assert "KeyboardInterrupt" in out, (out, err)
+    assert took < 2.0, took
+    names = sorted(p.name for p in folder.iterdir())
+    # the rows are complete and proven; the run is not (no manifest.json)
+    assert "manifest.json" not in names and "results.csv" in names, names
+    rows = (folder / "results.csv").read_text()
+    import hexsweep
+
+    df = hexsweep.sweep(tmp_path / "out.toml", folder, backend="cpu", resume=True, progress=False)
+    assert (folder / "manifest.json").exists() and (folder / "results.csv").read_text() == rows
+    assert len(df) == 3 and df.attrs["step_check_converged"] in (True, False)
 
 
 def test_sigint_during_a_sweep_into_a_folder_leaves_nothing_that_looks_complete(tmp_path):
