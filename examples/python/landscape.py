@@ -55,11 +55,11 @@ def main():
         ax.legend(loc="upper right", fontsize=8)
     ax.set_xlabel("Kf_low (control.kf_low)")
     ax.set_ylabel("Kf_high (control.kf_high)")
-    ax.set_title(f"E_av, {a.n}x{a.n} robots, dt = 1e-4 s ({df.attrs['backend']})", fontsize=9)
+    ax.set_title(f"E_av, {a.n}x{a.n} robots, dt = 1e-4 s ({df.attrs['engine']})", fontsize=9)
     fig.tight_layout()
     fig.savefig(a.out, dpi=100)
     counts = df["status"].value_counts().to_dict()
-    print(f"{a.out}: {len(df)} robots in {wall:.2f} s on {df.attrs['backend']}; {counts}")
+    print(f"{a.out}: {len(df)} robots in {wall:.2f} s on {df.attrs['engine']}; {counts}")
 
 
 if __name__ == "__main__":
