@@ -1,4 +1,4 @@
-//! `simulate`: one robot on the reference; `traces`: the traces of many.
+//! `simulate`: one robot on the reference, and its trace.
 
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
