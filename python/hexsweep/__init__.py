@@ -344,7 +344,8 @@ def run(
         ``wall_s`` (the whole call, checks included), ``compute_wall_s``
         (the chunks alone), ``instance_steps``, ``instance_steps_per_s``
         (over ``wall_s``), ``step_ladder``, ``config`` (every key of the
-        resolved config -> its value), ``config_file``, ``version``.
+        resolved config -> its value; the points' keys at their base
+        values, the rows hold theirs), ``config_file``, ``version``.
         Without pandas: a dict of NumPy arrays (``status`` as strings)
         with ``"__attrs__"``.
 
