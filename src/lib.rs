@@ -37,17 +37,22 @@ pub mod sweep;
 pub use backend::batch::{Backend, BackendKind, Batch, InstanceResult, Status};
 pub use backend::gpu::list_adapters;
 pub use backend::options::{BackendOptions, Precision};
-pub use backend::reference::{simulate_observed, ReferenceBackend};
+pub use backend::reference::{simulate_observed, simulate_until, ReferenceBackend};
 pub use backend::select::{select, select_observed, BackendChoice};
 pub use error::{one_line, ConfigError, Error, IntegrityError, SimError};
 pub use model::config::Config;
 pub use model::indices::{Indices, INDEX_NAMES};
 pub use model::keys::{key_kind, unknown_key_message, KeyKind, KEYS};
 pub use model::params::{Params, Profile, SimSettings, StepSettings, Value};
+pub use model::stability::batch_warning;
 pub use observe::{RunObserver, Silent, Warning, WarningKind};
-pub use report::trace::{header as trace_header, row as trace_row};
+pub use report::trace::{
+    header as trace_header, record_many, row as trace_row, Recorder, Recording, Trace,
+    WIDTH as TRACE_WIDTH,
+};
 pub use run::{run_in_memory, run_job, run_job_with, RunOptions, Summary};
+pub use sweep::expand::{human_bytes, memory_limit};
 pub use sweep::job::{Job, JobOptions};
 pub use sweep::points_csv::PointsCsv;
-pub use sweep::refine::{describe_one, refine_one, Evidence, RefineSettings, Refined};
-pub use sweep::step_check::DEFAULT_SAMPLES;
+pub use sweep::refine::{describe_one, refine_one, Accuracy, Evidence, RefineSettings, Refined};
+pub use sweep::step_check::{percent, DEFAULT_SAMPLES};

@@ -3,21 +3,23 @@
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use hexsweep::Job;
 use hexsweep::{run_in_memory, RunOptions};
-use hexsweep::{Job, JobOptions};
 
 use crate::config::NativeConfig;
-use crate::convert::{points_table, result_dict, Outcome};
+use crate::convert::{points_job, result_dict, Outcome};
 use crate::engine::{detached, Engine};
-use crate::errors::{config_err, run_err};
+use crate::errors::run_err;
 
 /// Runs the given points (one column per key, `n` rows) on a backend in
 /// memory, the sweep's pipeline (the refinement of `sim.dt = "auto"`, or a
-/// fixed step and its sampled check of `step_samples` instances): the
-/// columns of results.csv after the keys, `__attrs__`, `__warnings__` and
-/// `__manifest__`.
+/// fixed step and its sampled check of `step_samples` instances; on an f32
+/// engine the spot checks of `verify` instances on the f64 cpu backend):
+/// the columns of results.csv after the keys, `__attrs__`, `__warnings__`
+/// and `__manifest__`.
 #[pyfunction]
-#[pyo3(signature = (engine, config, keys, columns, n, progress=None, step_samples=32))]
+#[pyo3(signature = (engine, config, keys, columns, n, progress=None, step_samples=32, verify=8))]
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn run<'py>(
     py: Python<'py>,
     engine: &Engine,
@@ -27,49 +29,29 @@ pub(crate) fn run<'py>(
     n: usize,
     progress: Option<Bound<'py, PyAny>>,
     step_samples: usize,
+    verify: usize,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let table = points_table(&keys, &columns, n)?;
-    // the points replace any [sweep] table of the config
-    let mut cfg = config.cfg.clone();
-    cfg.sweep = None;
-    let file = config.file.clone().unwrap_or_else(|| "(defaults)".into());
-    let job = Job::new(
-        cfg,
-        &file,
-        &JobOptions {
-            points: Some("points".into()),
-            points_table: Some(table),
-            ..JobOptions::default()
-        },
-    )
-    .map_err(|e| config_err(rows(e)))?;
-    in_memory(py, &job, engine, progress, step_samples)
+    let job = points_job(config, &keys, &columns, n)?;
+    let checks = Checks {
+        step_samples,
+        verify,
+    };
+    in_memory(py, &job, engine, progress, checks)
 }
 
-/// The library numbers an instance of a points file `(instance N)`; to
-/// Python it is the row at position N, as everywhere else in `run`.
-fn rows(e: hexsweep::ConfigError) -> hexsweep::ConfigError {
-    match e {
-        hexsweep::ConfigError::Key {
-            file,
-            key,
-            value,
-            message,
-        } => hexsweep::ConfigError::Key {
-            file,
-            key: key.replace("(instance ", "(row "),
-            value,
-            message,
-        },
-        e => e,
-    }
+/// The checks after a run: the step check's samples, the f32 spot checks.
+#[derive(Clone, Copy)]
+pub(crate) struct Checks {
+    pub(crate) step_samples: usize,
+    pub(crate) verify: usize,
 }
 
-/// Instances per chunk for a call that answers Ctrl-C within about a
-/// second: the GPU engine answers it at its waits (its default chunk); the
-/// CPU engines between chunks, so theirs are about half a second of work
-/// (about 4e6 instance-steps per core on the cpu backend, 2e5 on the
-/// reference).
+/// Instances per chunk of a call in memory: the GPU engine's default
+/// chunk; on the CPU engines about half a second of work (about 4e6
+/// instance-steps per core on the cpu backend, 2e5 on the reference), so
+/// that the progress moves. Ctrl-C does not wait for a chunk's end: every
+/// engine answers the stop flag inside a chunk (the CPU engines every few
+/// hundred steps, the GPU engine at its waits).
 fn answering_chunk(job: &Job, backend: &dyn hexsweep::Backend) -> Option<usize> {
     use hexsweep::BackendKind;
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get()) as u64;
@@ -90,7 +72,7 @@ pub(crate) fn in_memory<'py>(
     job: &Job,
     engine: &Engine,
     progress: Option<Bound<'py, PyAny>>,
-    step_samples: usize,
+    checks: Checks,
 ) -> PyResult<Bound<'py, PyDict>> {
     let b = engine.backend.as_ref();
     let chunk = answering_chunk(job, b);
@@ -98,7 +80,9 @@ pub(crate) fn in_memory<'py>(
         let opts = RunOptions {
             chunk,
             stop: Some(&engine.stop),
-            step_samples,
+            step_samples: checks.step_samples,
+            verify: checks.verify,
+            verify_backend: engine.verifier.as_deref(),
             observer: Some(obs),
             ..RunOptions::default()
         };
@@ -107,6 +91,7 @@ pub(crate) fn in_memory<'py>(
     let summary = summary.map_err(run_err)?;
     let out = Outcome {
         summary: &summary,
+        kind: crate::engine::kind_name(b),
         backend: b.describe(),
         f32: b.is_f32(),
         dt: (!job.cfg.step.auto_dt).then_some(job.expanded.sim.dt),

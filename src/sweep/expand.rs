@@ -327,7 +327,7 @@ impl MemoryUse {
 /// The memory this process may use: `HEXSWEEP_MEMORY_LIMIT` (bytes) if set,
 /// else the machine's available memory (`MemAvailable` of /proc/meminfo),
 /// else none known.
-pub(crate) fn memory_limit() -> Option<u64> {
+pub fn memory_limit() -> Option<u64> {
     if let Some(v) = std::env::var("HEXSWEEP_MEMORY_LIMIT")
         .ok()
         .and_then(|v| v.trim().parse().ok())
