@@ -4,7 +4,10 @@ command in a fresh venv, before any test dependency), and its example lines
 produce a DataFrame."""
 
 import importlib.metadata
+import os
 import re
+
+import pytest
 
 from conftest import ROOT
 
@@ -18,7 +21,14 @@ def _section():
 def test_install_command_is_plain_pip_and_brings_pandas():
     install = re.search(r"^pip install .*$", _section(), re.M).group(0)
     assert install.split()[:2] == ["pip", "install"] and install.endswith("./python"), install
-    requires = importlib.metadata.requires("hexsweep") or []
+    declared = re.search(r"^dependencies = \[(.*)\]$", (ROOT / "python" / "pyproject.toml").read_text(), re.M)
+    assert "pandas" in declared.group(1) and "numpy" in declared.group(1), declared.group(0)
+    try:
+        requires = importlib.metadata.requires("hexsweep") or []
+    except importlib.metadata.PackageNotFoundError:
+        if os.environ.get("CI") == "true":
+            raise  # CI installs the package with the README's command
+        pytest.skip("hexsweep is imported from the source tree, not installed")
     names = {re.split(r"[ <>=;\[]", r, 1)[0].lower() for r in requires if "extra ==" not in r}
     assert {"numpy", "pandas"} <= names, requires
 
