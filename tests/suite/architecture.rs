@@ -572,3 +572,40 @@ fn the_library_never_uses_the_cli() {
     }
     assert!(bad.is_empty(), "the library uses the CLI: {bad:#?}");
 }
+
+#[test]
+fn the_python_crate_uses_only_the_librarys_root_names() {
+    // the Python bindings are a front end: they use the API lib.rs lists
+    // (`hexsweep::Name`), never a path into a layer (`hexsweep::sweep::…`)
+    let mut bad = Vec::new();
+    for p in python().mods.values() {
+        for (n, line) in code(p).lines().enumerate() {
+            let deep = line.match_indices("hexsweep::").any(|(i, _)| {
+                let rest = &line[i + "hexsweep::".len()..];
+                let name: String = rest
+                    .chars()
+                    .take_while(|c| c.is_alphanumeric() || *c == '_')
+                    .collect();
+                rest[name.len()..].starts_with("::")
+                    && name.chars().next().is_some_and(|c| c.is_lowercase())
+            });
+            if deep {
+                bad.push(format!("{}:{}: {}", rel(p), n + 1, line.trim()));
+            }
+        }
+    }
+    assert!(bad.is_empty(), "deep paths into the library: {bad:#?}");
+}
+
+#[test]
+fn the_library_has_no_clap() {
+    // clap is the CLI's (the `cli` feature): the library's types carry no
+    // clap derive, so the Python extension builds without it
+    let mut bad = Vec::new();
+    for p in library().mods.values() {
+        if code(p).contains("clap") {
+            bad.push(rel(p));
+        }
+    }
+    assert!(bad.is_empty(), "clap in the library: {bad:#?}");
+}
