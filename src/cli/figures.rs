@@ -72,9 +72,24 @@ pub fn cmd_figures(a: FiguresArgs) -> Result<()> {
     };
     figures::check(&cfg, &opts)?;
     figures::check_out_dir(&a.out, a.force)?;
+    let job = figures::kf_job(&cfg, &opts)?;
     let b = super::shared::select_backend(a.backend, &a.engine.options())?;
     let printer = super::progress::Printer::new(false);
-    let drawn = figures::draw_all(&cfg, &opts, b.as_ref(), &a.out, &printer)?;
+    // Figs. 7-10's sweep goes through the one sweep pipeline, in memory:
+    // its rows only (no step check or spot checks, as before)
+    let run = hexsweep::run_in_memory(
+        &job,
+        b.as_ref(),
+        &hexsweep::RunOptions {
+            step_samples: 0,
+            verify: 0,
+            label: Some("Kf_low sweep"),
+            observer: Some(&printer),
+            ..hexsweep::RunOptions::default()
+        },
+    )?;
+    let kf = figures::KfRows::new(&job, run.refined, run.tally.as_ref(), &b.describe());
+    let drawn = figures::draw_all(&cfg, &opts, &kf, &a.out)?;
     eprintln!("{}", drawn.time_series);
     eprintln!("{}", drawn.sweep);
     println!("{}: {}", a.out.display(), drawn.files.join(", "));

@@ -16,15 +16,18 @@ mod time_series;
 
 use std::path::Path;
 
-use crate::backend::batch::{Backend, InstanceResult};
+use crate::backend::batch::InstanceResult;
 use crate::error::ConfigError;
 use crate::error::Error;
 use crate::model::config::Config;
 use crate::model::params::Value;
 use crate::model::validate::validate_sim;
-use crate::observe::RunObserver;
 use crate::report::plot::{self, Curve, LineFigure, Panel};
 use crate::sweep::def::{linspace, Scale};
+use crate::sweep::job::{Job, JobOptions};
+use crate::sweep::points_csv::PointsCsv;
+use crate::sweep::refine::Refined;
+use crate::sweep::tally::Tally;
 pub use time_series::trace;
 use time_series::{draw_figs_11_14, draw_figs_3_6, Cases, Traces};
 
@@ -49,74 +52,88 @@ impl Default for FigureOptions {
     }
 }
 
-/// The Kf_low sweep of Figs. 7–10 as a config (base `cfg`, Kf_high = 0.9,
-/// y_F0 = 0.01, dt = `sweep_dt`).
-pub fn kf_sweep(
-    cfg: &Config,
-    opts: &FigureOptions,
-) -> Result<crate::sweep::expand::Expanded, ConfigError> {
+/// The config of the Kf_low sweep of Figs. 7–10: base `cfg`, Kf_high = 0.9,
+/// y_F0 = 0.01, at the fixed `sweep_dt` or refined per instance.
+fn kf_config(cfg: &Config, opts: &FigureOptions) -> Result<Config, ConfigError> {
     let mut c = cfg.clone();
     c.params.kf_high = 0.9;
     c.params.foot_threshold = 0.01;
     c.sim.dt = opts.sweep_dt.unwrap_or(c.step.dt_max);
+    c.step.auto_dt = opts.sweep_dt.is_none();
     validate_sim(&c.sim, "--sweep-dt")?;
-    let points = linspace(0.0, 0.9, opts.kf_steps.max(2), Scale::Linear)
-        .into_iter()
-        .map(Value::Num)
-        .collect();
+    Ok(c)
+}
+
+/// The Kf_low values of the sweep, 0 to 0.9 inclusive.
+fn kf_values(opts: &FigureOptions) -> Vec<Value> {
+    let points = linspace(0.0, 0.9, opts.kf_steps.max(2), Scale::Linear);
+    points.into_iter().map(Value::Num).collect()
+}
+
+/// The Kf_low sweep of Figs. 7–10, expanded.
+pub fn kf_sweep(
+    cfg: &Config,
+    opts: &FigureOptions,
+) -> Result<crate::sweep::expand::Expanded, ConfigError> {
     crate::sweep::expand::expand(
-        &c,
+        &kf_config(cfg, opts)?,
         &["control.kf_low".to_string()],
-        crate::sweep::points::PointSet::columns(vec![points]),
+        crate::sweep::points::PointSet::columns(vec![kf_values(opts)]),
         "figures",
     )
 }
 
-/// The rows of the Kf_low sweep, refined per instance (or at the fixed
-/// `sweep_dt`), the step as the subtitles name it, and a line saying what
-/// ran (with the refinement's summary) for the caller to show.
-fn kf_rows(
-    cfg: &Config,
-    opts: &FigureOptions,
-    expanded: &crate::sweep::expand::Expanded,
-    backend: &dyn Backend,
-    report: &dyn RunObserver,
-) -> Result<(Vec<crate::sweep::refine::Refined>, String, String), Error> {
-    use crate::sweep::refine::{self, RefineSettings, Refined};
-    let batch = expanded.full_batch();
-    let n = batch.instances.len();
-    report.started(
-        "Kf_low sweep",
-        n as u64,
-        batch.instance_steps() * if opts.sweep_dt.is_some() { 1 } else { 7 },
-    );
-    let Some(dt) = opts.sweep_dt else {
-        let s = RefineSettings::new(&cfg.step, backend.is_f32());
-        let rows = refine::run(backend, &batch, &s, &|k| report.advance(k), &|k| {
-            report.grow(k)
-        });
-        report.finished();
-        let rows = rows?.0;
-        let t = crate::sweep::tally::Tally::of_rows(&rows, &batch.instances, &batch.sim, &s);
-        let note = format!("{}; {}", t.step_label(), t.verdict());
-        let line = format!(
-            "figures: Kf_low sweep, {n} points on {}: {}",
-            backend.describe(),
-            t.summary_line()
-        );
-        return Ok((rows, note, line));
+/// The Kf_low sweep of Figs. 7–10 as a job of its points, for the one sweep
+/// pipeline (the command runs it with `run::run_in_memory`, refined per
+/// instance as the main job, or at the fixed `sweep_dt`).
+pub fn kf_job(cfg: &Config, opts: &FigureOptions) -> Result<Job, ConfigError> {
+    let table = PointsCsv {
+        keys: vec!["control.kf_low".to_string()],
+        columns: vec![kf_values(opts)],
     };
-    let results = backend.run(&batch, &|k| report.advance(k));
-    report.finished();
-    let rows = results?
-        .into_iter()
-        .map(|r| Refined::fixed(r, dt))
-        .collect();
-    let line = format!(
-        "figures: Kf_low sweep, {n} points at dt = {dt} s on {}",
-        backend.describe()
-    );
-    Ok((rows, format!("dt = {dt} s"), line))
+    let job_opts = JobOptions {
+        points: Some("figures".into()),
+        points_table: Some(table),
+        ..JobOptions::default()
+    };
+    Job::new(kf_config(cfg, opts)?, "figures", &job_opts)
+}
+
+/// The rows of the Kf_low sweep as the pipeline returned them, the step as
+/// the subtitles name it, and a line saying what ran (with the
+/// refinement's summary) for the caller to show.
+pub struct KfRows {
+    /// One row per Kf_low value, in order.
+    pub rows: Vec<Refined>,
+    /// The step, for the subtitles.
+    pub note: String,
+    /// What ran, in one line.
+    pub line: String,
+}
+
+impl KfRows {
+    /// The rows of `job` (a `kf_job`) as run on `backend` (its
+    /// description), with the refinement's `tally` (None at a fixed step).
+    pub fn new(job: &Job, rows: Vec<Refined>, tally: Option<&Tally>, backend: &str) -> KfRows {
+        let n = rows.len();
+        let (note, line) = match tally {
+            Some(t) => (
+                format!("{}; {}", t.step_label(), t.verdict()),
+                format!(
+                    "figures: Kf_low sweep, {n} points on {backend}: {}",
+                    t.summary_line()
+                ),
+            ),
+            None => {
+                let dt = job.cfg.sim.dt;
+                (
+                    format!("dt = {dt} s"),
+                    format!("figures: Kf_low sweep, {n} points at dt = {dt} s on {backend}"),
+                )
+            }
+        };
+        KfRows { rows, note, line }
+    }
 }
 
 /// Checks the options before anything is created.
@@ -156,12 +173,12 @@ pub struct Drawn {
 }
 
 /// Draws Figs. 3–14 into `dir` (created if needed).
+/// `kf` is the Kf_low sweep of Figs. 7–10, run by the caller (`kf_job`).
 pub fn draw_all(
     cfg: &Config,
     opts: &FigureOptions,
-    backend: &dyn Backend,
+    kf: &KfRows,
     dir: &Path,
-    observer: &dyn RunObserver,
 ) -> Result<Drawn, Error> {
     let expanded = kf_sweep(cfg, opts)?;
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
@@ -173,15 +190,14 @@ pub fn draw_all(
     let traces = Traces::of(&cases, &cfg.sim);
     files.extend(draw_figs_3_6(dir, &cases, &traces, &cfg.sim)?);
     // Figs. 7-10: the Kf_low sweep, refined per instance as the main job
-    let (rows, dt_note, sweep) = kf_rows(cfg, opts, &expanded, backend, observer)?;
-    write_sweep_csv(dir, opts, &expanded, &rows)?;
+    write_sweep_csv(dir, opts, &expanded, &kf.rows)?;
     files.push("fig07-10.csv".into());
-    files.extend(draw_figs_7_10(dir, cfg, &expanded, &rows, &dt_note)?);
+    files.extend(draw_figs_7_10(dir, cfg, &expanded, &kf.rows, &kf.note)?);
     files.extend(draw_figs_11_14(dir, &cases, &traces, &cfg.sim)?);
     Ok(Drawn {
         files,
         time_series,
-        sweep,
+        sweep: kf.line.clone(),
     })
 }
 

@@ -99,21 +99,6 @@ impl Tally {
         }
     }
 
-    /// The tally of a refined batch's rows (`rows[i]` of `instances[i]`).
-    pub(crate) fn of_rows(
-        rows: &[Refined],
-        instances: &[Params],
-        sim: &SimSettings,
-        s: &RefineSettings,
-    ) -> Tally {
-        let mut t = Tally::new(s);
-        for (i, r) in rows.iter().enumerate() {
-            t.add(i, r, &instances[i], sim, s);
-        }
-        t.finish();
-        t
-    }
-
     /// Counts row `id` (parameters `p`, the run's windows in `sim`).
     pub fn add(
         &mut self,
