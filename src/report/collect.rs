@@ -556,7 +556,12 @@ fn collect_rows(
         }
         while next_sample < wants.samples.len() && wants.samples[next_sample] == id {
             c.sampled.push(r);
-            c.sampled_dt.push(rr.dt);
+            // a fixed step's results.csv has no dt column: the row's step is the run's
+            c.sampled_dt.push(if rr.dt.is_finite() {
+                rr.dt
+            } else {
+                job.expanded.sim.dt
+            });
             next_sample += 1;
         }
         if wants.all {

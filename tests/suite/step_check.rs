@@ -295,3 +295,37 @@ fn auto_dt_verify_compares_at_each_rows_step() {
         .iter()
         .all(|w| w.kind != hexsweep::WarningKind::F32Verify));
 }
+
+/// The f32 spot checks of a run into a folder at a fixed step (the rows
+/// read back from results.csv, which has no dt column): each sampled row is
+/// rerun at the run's step.
+#[test]
+fn folder_run_verify_at_a_fixed_step() {
+    for dt in ["1e-4", "\"auto\""] {
+        let text = format!(
+            "[sweep]\nmode = \"grid\"\n[sweep.axes]\n\
+             \"control.kf_low\" = {{ start = 0.3, stop = 0.9, steps = 4 }}\n\
+             [sim]\ndt = {dt}\ndt_max = 1e-4\ndt_min = 5e-5\n"
+        );
+        let cfg = hexsweep::Config::from_toml_str(&text, "f.toml").unwrap();
+        let job = hexsweep::Job::new(cfg, "f.toml", &hexsweep::JobOptions::default()).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let reference = cpu();
+        let opts = hexsweep::RunOptions {
+            verify: 4,
+            verify_backend: Some(&reference),
+            step_samples: 0,
+            ..hexsweep::RunOptions::default()
+        };
+        let out = dir.path().join("out");
+        let s = hexsweep::run_job_with(&job, &Perturbed(cpu(), 0.0), &out, &opts).unwrap();
+        let v = s.verify.expect("a verify block");
+        let worst = v.indices.iter().filter_map(|d| d.max).fold(0.0, f64::max);
+        assert_eq!(
+            (v.ids.len(), worst),
+            (4, 0.0),
+            "dt {dt}: {}",
+            v.summary_line()
+        );
+    }
+}
