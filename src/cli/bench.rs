@@ -72,7 +72,7 @@ pub fn bench(
                 eprintln!("bench: skipping {choice:?}: {e}");
                 continue;
             }
-            Err(e) => return Err(e.into()),
+            Err(e) => return Err(e),
         };
         let label = format!("{choice:?}").to_lowercase();
         for &n in &sizes {

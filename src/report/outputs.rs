@@ -81,7 +81,7 @@ pub(crate) fn write_outputs(
             c.flush().map_err(|e| e.to_string())
         })?;
         files.push("pareto.csv".into());
-        let mut sc = pareto_figure(job, &kept, &pts, &res);
+        let mut sc = pareto_figure(job, kept, &pts, &res);
         // the front's rows that are not within rtol, ringed
         let (a, b) = job.pareto.expect("a Pareto request");
         sc.flagged = kept
