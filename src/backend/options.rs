@@ -28,11 +28,8 @@ impl std::str::FromStr for Precision {
     type Err = String;
     /// `f32` or `f64`.
     fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "f32" => Ok(Precision::F32),
-            "f64" => Ok(Precision::F64),
-            other => Err(format!("{other:?}: expected \"f32\" or \"f64\"")),
-        }
+        let found = Self::ALL.iter().find(|c| c.1 == s).map(|c| c.0);
+        found.ok_or_else(|| format!("{s:?}: expected \"f32\" or \"f64\""))
     }
 }
 

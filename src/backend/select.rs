@@ -56,15 +56,8 @@ impl std::str::FromStr for BackendChoice {
     type Err = String;
     /// `auto`, `gpu`, `cpu` or `reference`.
     fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "auto" => Ok(BackendChoice::Auto),
-            "gpu" => Ok(BackendChoice::Gpu),
-            "cpu" => Ok(BackendChoice::Cpu),
-            "reference" => Ok(BackendChoice::Reference),
-            other => Err(format!(
-                "{other:?}: expected \"auto\", \"gpu\", \"cpu\" or \"reference\""
-            )),
-        }
+        let found = Self::ALL.iter().find(|c| c.1 == s).map(|c| c.0);
+        found.ok_or_else(|| format!("{s:?}: expected \"auto\", \"gpu\", \"cpu\" or \"reference\""))
     }
 }
 

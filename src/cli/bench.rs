@@ -74,10 +74,10 @@ pub fn bench(
             }
             Err(e) => return Err(e),
         };
-        let label = format!("{choice:?}").to_lowercase();
+        let label = choice.name();
         for &n in &sizes {
             let m =
-                hexsweep::backend::bench::measure(backend.as_ref(), &label, n, steps, dt, repeats)?;
+                hexsweep::backend::bench::measure(backend.as_ref(), label, n, steps, dt, repeats)?;
             if json {
                 println!(
                     "{}",
