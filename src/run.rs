@@ -180,6 +180,17 @@ fn pipeline(
     obs.started(plan.label, plan.ids.len() as u64, plan.min_work);
     let ran = plan.compute(backend, folder.as_mut(), opts)?;
     let kept = plan.collect(folder.as_ref(), &ran.rows)?;
+    if kept.diverged > 0 {
+        obs.warning(&Warning::new(
+            WarningKind::Unreliable,
+            format!(
+                "{} of {} rows diverged (a state or an index sum not finite, or an index beyond {:e}): they report no indices and are marked diverged in results.csv",
+                kept.diverged,
+                plan.ids.len(),
+                crate::backend::batch::ABSURD_INDEX
+            ),
+        ));
+    }
     let checks = CheckRun {
         job,
         backend,
@@ -193,7 +204,7 @@ fn pipeline(
     .run(kept.tally.clone(), &ran.levels)?;
     obs.finished();
     let outputs = match folder.as_mut() {
-        Some(f) => plan.outputs(f, &kept, &checks, obs)?,
+        Some(f) => plan.outputs(f, &kept, &checks, obs, opts.stop)?,
         None => Outputs::default(),
     };
     let record = plan.record(&ran, &kept, &checks, outputs, folder.as_ref())?;
@@ -430,8 +441,10 @@ impl<'a> RunPlan<'a> {
         kept: &Collected,
         checks: &Checks,
         obs: &dyn RunObserver,
+        stop: Option<&AtomicBool>,
     ) -> Result<Outputs, Error> {
         folder.remove_old_outputs();
+        let never = AtomicBool::new(false);
         let mut outputs = write_outputs(
             self.job,
             kept,
@@ -440,6 +453,7 @@ impl<'a> RunPlan<'a> {
             &step_label(self.job, checks.tally.as_ref()),
             checks.verdict().as_deref(),
             obs,
+            stop.unwrap_or(&never),
         )?;
         outputs.files.push("manifest.json".into());
         Ok(outputs)

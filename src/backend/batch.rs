@@ -46,6 +46,11 @@ impl std::fmt::Display for Status {
     }
 }
 
+/// The largest magnitude of an index an `ok` row may report: beyond it the
+/// sums have overflowed or the parameters are absurd (an E_av of 1e30 J/m,
+/// a torque of 1e30 N·m), and past what an f32 engine holds reliably.
+pub const ABSURD_INDEX: f64 = 1e30;
+
 /// The result of one instance. A stopped (diverged or fallen) instance has
 /// no indices.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -71,6 +76,20 @@ impl InstanceResult {
             indices: Some(indices),
             stopped_at: None,
             min_clearance,
+        }
+    }
+    /// An instance that ran its windows to the end (at time `end`, s): `ok`
+    /// with its indices when every index is finite and at most
+    /// `ABSURD_INDEX` in magnitude, else `diverged` at `end` (its index sums
+    /// overflowed: docs/MODEL.md §10), never an `ok` row of absurd values.
+    pub fn finished(indices: Indices, min_clearance: f64, end: f64) -> Self {
+        let sane = indices
+            .to_array()
+            .iter()
+            .all(|v| v.is_finite() && v.abs() <= ABSURD_INDEX);
+        match sane {
+            true => InstanceResult::ok(indices, min_clearance),
+            false => InstanceResult::diverged(end, min_clearance),
         }
     }
     /// An instance whose state became non-finite at time `at`, s.

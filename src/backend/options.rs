@@ -48,3 +48,34 @@ pub struct BackendOptions {
     /// GPU engine at its waits), the chunked run also between chunks.
     pub stop: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
 }
+
+/// More CPU threads than this many times the cores are refused (by every
+/// front end: `--threads`, Python's `threads=`, a trace's threads).
+pub const MAX_THREADS_PER_CORE: usize = 4;
+
+impl BackendOptions {
+    /// Checks the thread count against the machine: at most
+    /// `MAX_THREADS_PER_CORE` times its cores (0 means all cores). `select`
+    /// checks it, so no front end can start thousands of OS threads.
+    pub fn check(&self) -> Result<(), crate::error::ConfigError> {
+        check_threads(self.threads)
+    }
+}
+
+/// The thread rule of `BackendOptions::check`, for any count of threads.
+pub(crate) fn check_threads(threads: usize) -> Result<(), crate::error::ConfigError> {
+    let cores = std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1);
+    if threads > MAX_THREADS_PER_CORE * cores {
+        return Err(crate::error::ConfigError::key(
+            "--threads",
+            "threads",
+            threads,
+            format!(
+                "more than {MAX_THREADS_PER_CORE} × the {cores} cores of this machine (0 means all cores)"
+            ),
+        ));
+    }
+    Ok(())
+}

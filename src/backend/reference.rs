@@ -244,9 +244,10 @@ pub fn simulate_until(
             return Ok(InstanceResult::fallen(at, min_clearance));
         }
     }
-    Ok(InstanceResult::ok(
+    Ok(InstanceResult::finished(
         sums.finish(p, sim, w.eval),
         min_clearance,
+        w.total() as f64 * sim.dt,
     ))
 }
 

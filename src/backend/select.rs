@@ -75,6 +75,7 @@ pub fn select_observed(
     opts: &BackendOptions,
     observer: &dyn RunObserver,
 ) -> Result<Box<dyn Backend>, SimError> {
+    opts.check()?;
     match choice {
         BackendChoice::Reference => Ok(Box::new(ReferenceBackend::with_stop(opts.stop.clone()))),
         BackendChoice::Cpu => Ok(Box::new(

@@ -11,7 +11,7 @@ pub fn cmd_merge(dir: PathBuf, allow_mixed: bool) -> Result<()> {
     };
     let m = hexsweep::store::merge::merge(&dir, allow_mixed)?;
     let mut manifest = m.manifest;
-    match hexsweep::report::sweep_plots::replot_complete(&dir) {
+    match hexsweep::report::sweep_plots::replot_complete(&dir, &super::shared::stop_flag()) {
         Ok((files, failed)) => {
             manifest.files.extend(files);
             // the results are complete: a plot that fails is a warning

@@ -80,6 +80,10 @@ impl ProgressReport {
         let el = self.start.elapsed().as_secs_f64().max(1e-9);
         let inst = self.instances_done(done);
         if let Some(b) = &self.bar {
+            // never 100 % before the run says it finished (levels may remain)
+            if done >= self.total() {
+                b.set_length(done + done / 100 + 1);
+            }
             b.set_position(done);
             b.set_message(format!(
                 "{inst}/{} instances, {:.1} inst/s",
@@ -89,18 +93,20 @@ impl ProgressReport {
         } else if !self.quiet {
             let mut last = self.last_line.lock().unwrap_or_else(|e| e.into_inner());
             let total = self.total();
-            let pct = (done * 100 / total).min(100);
+            // never 100 % before the run says it finished (levels may remain)
+            let pct = (done * 100 / total).min(99);
             let since = last.0.elapsed().as_secs_f64();
-            if (pct >= last.1 + 5 && since >= 1.0) || since >= 10.0 || done >= total {
+            if (pct >= last.1 + 5 && since >= 1.0) || since >= 10.0 {
                 *last = (Instant::now(), pct);
                 let rate = inst as f64 / el;
-                let left = if done > 0 {
-                    el * (total - done.min(total)) as f64 / done as f64
-                } else {
-                    f64::NAN
+                let left = match done {
+                    d if d > 0 && d < total => {
+                        format!("~{:.0} s left", el * (total - d) as f64 / d as f64)
+                    }
+                    _ => "time left unknown".to_string(),
                 };
                 eprintln!(
-                    "progress: {inst}/{} instances ({pct}%), {rate:.1} inst/s, {:.0} s elapsed, ~{left:.0} s left",
+                    "progress: {inst}/{} instances ({pct}%), {rate:.1} inst/s, {:.0} s elapsed, {left}",
                     self.instances, el
                 );
             }

@@ -34,7 +34,7 @@ fn choice_parser<T: Copy + Send + Sync + 'static>(
 #[derive(clap::Args, Debug, Clone)]
 pub struct EngineArgs {
     /// CPU threads for the cpu backend (default: all cores; at most
-    /// MAX_THREADS_PER_CORE times the cores).
+    /// hexsweep::backend::options::MAX_THREADS_PER_CORE times the cores).
     #[arg(short = 'j', long, default_value_t = 0)]
     pub threads: usize,
     /// GPU arithmetic (f64 needs the adapter's SHADER_F64).
@@ -44,9 +44,6 @@ pub struct EngineArgs {
     #[arg(long)]
     pub adapter: Option<usize>,
 }
-
-/// `--threads` above this many times the cores is refused.
-const MAX_THREADS_PER_CORE: usize = 4;
 
 impl EngineArgs {
     pub fn options(&self) -> BackendOptions {
@@ -58,22 +55,9 @@ impl EngineArgs {
         }
     }
 
-    /// Checks `--threads` against the machine.
+    /// Checks `--threads` against the machine (the library's one rule).
     pub fn check(&self) -> std::result::Result<(), ConfigError> {
-        let cores = std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(1);
-        if self.threads > MAX_THREADS_PER_CORE * cores {
-            return Err(ConfigError::Key {
-                file: "--threads".into(),
-                key: "threads".into(),
-                value: self.threads.to_string(),
-                message: format!(
-                    "more than {MAX_THREADS_PER_CORE} × the {cores} cores of this machine (0 means all cores)"
-                ),
-            });
-        }
-        Ok(())
+        self.options().check()
     }
 }
 

@@ -252,11 +252,20 @@ fn check_size(
     let chunk = memory.chunk;
     hexsweep::sweep::expand::check_memory(&memory, file, "sweep")?;
     let memory = human_bytes(memory.bytes());
-    confirm_large_run(b, job, steps, &memory, a.yes)?;
+    // "auto": the worst case (every instance refined down to sim.dt_min)
+    let bound = job.work_bound(steps);
+    confirm_large_run(b, job, bound, &memory, a.yes)?;
+    let work = match job.cfg.step.auto_dt {
+        true => format!(
+            "{} to {bound} instance-steps: three levels at least, each level down to sim.dt_min = {:e} s at most",
+            steps.saturating_mul(7),
+            job.cfg.step.finest_dt()
+        ),
+        false => format!("{steps} instance-steps"),
+    };
     Ok(format!(
-        "sweep: {} instances ({} instance-steps, about {memory} of memory, {} per chunk) on {}",
+        "sweep: {} instances ({work}, about {memory} of memory, {} per chunk) on {}",
         ids.len(),
-        steps,
         chunk.min(ids.len()),
         b.describe()
     ))

@@ -198,7 +198,23 @@ impl Config {
     pub fn validate(&self, file: &str) -> Result<(), ConfigError> {
         validate_sim(&self.sim, file)?;
         validate_step(&self.step, file)?;
-        validate_params(&self.params, &self.sim, file, None)
+        validate_params(&self.params, &self.sim, file, None)?;
+        if self.step.auto_dt {
+            // the finest step "auto" may reach bounds one robot's work
+            let finest = self.step.finest_dt();
+            let t = self.params.cycle_time();
+            let steps = (self.sim.warmup_cycles + self.sim.eval_cycles) * t / finest;
+            let max = crate::model::validate::MAX_INSTANCE_STEPS;
+            if !(steps <= max) {
+                return Err(ConfigError::key(
+                    file,
+                    "sim.dt_min",
+                    self.step.dt_min,
+                    format!("the robot would take {steps:.3e} steps at the finest step {finest:e} s: more than {max:.0e}, which no machine can run (a larger sim.dt_min)"),
+                ));
+            }
+        }
+        Ok(())
     }
 }
 

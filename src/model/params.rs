@@ -165,6 +165,30 @@ pub struct StepSettings {
     pub dt_min: f64,
 }
 
+impl StepSettings {
+    /// The finest level of the `"auto"` ladder dt_max/2^k: the last halving
+    /// of dt_max not below dt_min (0 when dt_min ≥ dt_max; at most 60).
+    pub fn last_level(&self) -> u32 {
+        let mut k = 0;
+        while k < 60 && self.dt_max / f64::powi(2.0, k as i32 + 1) >= self.dt_min * (1.0 - 1e-9) {
+            k += 1;
+        }
+        k
+    }
+
+    /// The finest step of the ladder, s.
+    pub fn finest_dt(&self) -> f64 {
+        self.dt_max / f64::powi(2.0, self.last_level() as i32)
+    }
+
+    /// The most work a refined run can take, relative to its work at
+    /// dt_max: every level run, dt_max down to the finest,
+    /// 1 + 2 + … + 2^last (each level halves the step).
+    pub fn work_factor(&self) -> f64 {
+        f64::powi(2.0, self.last_level() as i32 + 1) - 1.0
+    }
+}
+
 impl SimSettings {
     /// N_w = round(warmup_cycles·T/Δt) (docs/MODEL.md §8).
     pub(crate) fn warmup_steps(&self, cycle_time: f64) -> u64 {

@@ -16,7 +16,7 @@
 //! - the joint loop: Kf·Kp and Kf·Kd (Kf the larger gain) on the knee's
 //!   effective inertia 1/(H⁻¹)_θ2.
 
-use nalgebra::Vector4;
+use nalgebra::{Matrix4, Vector4};
 
 use crate::model::dynamics::{mass_matrix, LegInertia};
 use crate::model::gait::{desired_foot, desired_hip};
@@ -43,11 +43,13 @@ pub(crate) fn spring_damper_limit(k: f64, b: f64, m: f64) -> f64 {
     }
 }
 
-/// The explicit step limit of one instance (the tightest element).
-pub(crate) fn step_limit(p: &Params) -> StepLimit {
+/// The configuration the limits are taken at (a stance leg at t = 0: the
+/// leg whose desired foot is lowest, at its desired joint angles) and the
+/// inverse of the mass matrix there; `None` when that matrix is not
+/// numerically invertible, or its inverse not finite (masses or inertias
+/// below what f64 resolves: `validate` refuses such parameters).
+pub(crate) fn initial_mobility(p: &Params) -> Option<(Vector4<f64>, Matrix4<f64>)> {
     let inertia = LegInertia::new(p);
-    // a leg in stance at t = 0 (the legs with phase 1/2 at beta = 1/2): take
-    // the leg whose desired foot is lowest, at its desired joint angles
     let leg = (0..6)
         .min_by(|&a, &b| {
             desired_foot(p, a, 0.0)
@@ -59,9 +61,20 @@ pub(crate) fn step_limit(p: &Params) -> StepLimit {
     let hip = desired_hip(p, leg, 0.0);
     let (th, _) = desired_joints(p, &hip, &desired_foot(p, leg, 0.0));
     let q = Vector4::new(hip.pos.x, hip.pos.y, th.x, th.y);
-    let h_inv = mass_matrix(&inertia, &q)
-        .try_inverse()
-        .expect("the mass matrix is positive definite");
+    let h_inv = mass_matrix(&inertia, &q).try_inverse()?;
+    let sane = h_inv.iter().all(|v| v.is_finite()) && (0..4).all(|i| h_inv[(i, i)] > 0.0);
+    sane.then_some((q, h_inv))
+}
+
+/// The explicit step limit of one instance (the tightest element); a zero
+/// limit, set by the masses, when the mass matrix is singular.
+pub(crate) fn step_limit(p: &Params) -> StepLimit {
+    let Some((q, h_inv)) = initial_mobility(p) else {
+        return StepLimit {
+            element: "robot.m1/robot.m2/robot.body_mass",
+            dt_max: 0.0,
+        };
+    };
     let jf = foot_jacobian(p.l1, p.l2, &q);
     let foot_mobility = jf * h_inv * jf.transpose();
     let kf = p.kf_low.max(p.kf_high);
@@ -92,7 +105,7 @@ pub(crate) fn step_limit(p: &Params) -> StepLimit {
     let (element, dt_max) = candidates
         .into_iter()
         .min_by(|a, b| a.1.total_cmp(&b.1))
-        .expect("non-empty");
+        .unwrap_or(("robot.m1/robot.m2/robot.body_mass", 0.0));
     StepLimit { element, dt_max }
 }
 

@@ -84,7 +84,37 @@ pub(crate) fn validate_params(
             ),
             format!("desired foot trajectory out of the leg's reach: {reach}"),
         )
-    })
+    })?;
+    check_masses(p, file, &at)
+}
+
+/// Refuses masses and lengths whose mass matrix f64 cannot invert at the
+/// start (e.g. robot.m1 = robot.m2 = 1e-300: its determinant underflows),
+/// or whose effective masses are not finite: no step of such a robot is
+/// computable.
+fn check_masses(p: &Params, file: &str, at: &dyn Fn(&str) -> String) -> Result<(), ConfigError> {
+    let Some((q, h_inv)) = crate::model::stability::initial_mobility(p) else {
+        return Err(ConfigError::key(
+            file,
+            at("robot.m1/robot.m2/robot.body_mass"),
+            format!(
+                "m1={}, m2={}, body_mass={}, l1={}, l2={}",
+                p.m1, p.m2, p.body_mass, p.l1, p.l2
+            ),
+            "the mass matrix is numerically singular at the start (masses or inertias too small, or too far apart, for f64): use masses of at least about 1e-100 kg of like magnitude",
+        ));
+    };
+    let jf = crate::model::kinematics::foot_jacobian(p.l1, p.l2, &q);
+    let foot = jf * h_inv * jf.transpose();
+    if !(foot.iter().all(|v| v.is_finite()) && foot[(0, 0)] > 0.0 && foot[(1, 1)] > 0.0) {
+        return Err(ConfigError::key(
+            file,
+            at("robot.m1/robot.m2"),
+            format!("m1={}, m2={}, l1={}, l2={}", p.m1, p.m2, p.l1, p.l2),
+            "the foot's effective mass is not finite at the start (masses too small for f64)",
+        ));
+    }
+    Ok(())
 }
 
 /// The most steps one instance may take: one instance runs on one core, and

@@ -37,6 +37,7 @@ pub(crate) fn write_outputs(
     dt: &str,
     verdict: Option<&str>,
     observer: &dyn RunObserver,
+    stop: &std::sync::atomic::AtomicBool,
 ) -> Result<Outputs, Error> {
     let ex = &job.expanded;
     let mut files = vec!["results.csv".to_string()];
@@ -46,7 +47,7 @@ pub(crate) fn write_outputs(
     if shard {
         notes.push("a shard: plots are drawn by `hexsweep merge`".into());
     } else {
-        match draw_plots(job, &kept.plot, dir, dt, verdict) {
+        match draw_plots(job, &kept.plot, dir, dt, verdict, stop) {
             Ok(mut f) => files.append(&mut f),
             Err(Error::Plot(e)) => {
                 let (mut drawn, mut missing) = crate::report::sweep_plots::after_failure(job, dir);
@@ -64,6 +65,9 @@ pub(crate) fn write_outputs(
         }
     }
     // pareto
+    if stop.load(std::sync::atomic::Ordering::Relaxed) {
+        return Err(crate::error::SimError::Stopped.into());
+    }
     if let (Some(_), false) = (job.pareto, shard) {
         let front: Vec<usize> = kept.front.iter().map(|f| f.0).collect();
         let pts: Vec<Vec<Value>> = front.iter().map(|&i| ex.point(i)).collect();

@@ -125,6 +125,7 @@ pub(crate) fn draw_plots(
     dir: &Path,
     dt: &str,
     verdict: Option<&str>,
+    stop: &std::sync::atomic::AtomicBool,
 ) -> Result<Vec<String>, Error> {
     let f = Figures {
         job,
@@ -134,6 +135,10 @@ pub(crate) fn draw_plots(
     };
     let mut files = Vec::new();
     for (name, k) in f.quantities() {
+        // Ctrl-C between figures (each is bounded: its ranges are checked)
+        if stop.load(std::sync::atomic::Ordering::Relaxed) {
+            return Err(crate::error::SimError::Stopped.into());
+        }
         let file = format!("{name}.png");
         let path = dir.join(&file);
         match &job.plan {
@@ -401,9 +406,10 @@ pub(crate) fn after_failure(job: &Job, dir: &Path) -> (Vec<String>, Vec<String>)
 #[allow(clippy::type_complexity)]
 pub fn replot_complete(
     dir: &Path,
+    stop: &std::sync::atomic::AtomicBool,
 ) -> Result<(Vec<String>, Option<(crate::error::PlotError, Vec<String>)>), Error> {
     let (job, kept, dt, verdict) = finished_rows(dir, None, Vec::new())?;
-    match draw_plots(&job, &kept.plot, dir, &dt, verdict.as_deref()) {
+    match draw_plots(&job, &kept.plot, dir, &dt, verdict.as_deref(), stop) {
         Ok(f) => Ok((f, None)),
         Err(Error::Plot(e)) => {
             let (drawn, missing) = after_failure(&job, dir);
@@ -462,12 +468,13 @@ pub fn replot_into(
     out: &Path,
     map: Option<String>,
     fix: Vec<String>,
+    stop: &std::sync::atomic::AtomicBool,
 ) -> Result<Vec<String>, Error> {
     let (job, kept, dt, verdict) = finished_rows(dir, map, fix)?;
     if out != dir {
         std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
     }
-    draw_plots(&job, &kept.plot, out, &dt, verdict.as_deref())
+    draw_plots(&job, &kept.plot, out, &dt, verdict.as_deref(), stop)
 }
 
 /// The step a sweep's figures name: `dt = 1e-4 s`, or the range the

@@ -171,6 +171,7 @@ pub fn record_many(
         })
     };
     let all = || instances.par_iter().map(one).collect();
+    crate::backend::options::check_threads(how.threads)?;
     match how.threads {
         0 => all(),
         n => rayon::ThreadPoolBuilder::new()

@@ -26,6 +26,8 @@ pub struct ExpandStats {
     pub instance_steps: u64,
     /// The same in floating point (never overflows).
     pub work: f64,
+    /// The most steps one instance takes at the config's `sim.dt`.
+    pub max_steps: u64,
     /// The smallest explicit stability limit, its instance and element.
     pub limit: Option<(f64, usize, &'static str)>,
     /// Instances whose limit is at or below the config's `sim.dt`.
@@ -36,6 +38,7 @@ impl ExpandStats {
     fn add(&mut self, o: &ExpandStats) {
         self.instance_steps = self.instance_steps.saturating_add(o.instance_steps);
         self.work += o.work;
+        self.max_steps = self.max_steps.max(o.max_steps);
         self.over_limit += o.over_limit;
         if let Some(l) = o.limit {
             if self.limit.is_none_or(|m| l.0 < m.0) {
@@ -180,6 +183,7 @@ pub fn expand(
                 let steps = Windows::new(&p, &ex.sim).total();
                 s.instance_steps = s.instance_steps.saturating_add(steps);
                 s.work += steps as f64;
+                s.max_steps = s.max_steps.max(steps);
                 let l = step_limit(&p);
                 if ex.sim.dt >= l.dt_max {
                     s.over_limit += 1;

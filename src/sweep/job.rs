@@ -111,6 +111,9 @@ impl Job {
             None => from_sweep_table(&cfg, file, opts)?,
         };
         let work = expanded.stats.work;
+        if cfg.step.auto_dt {
+            check_ladder_work(&cfg, file, &expanded)?;
+        }
         if work > MAX_SWEEP_INSTANCE_STEPS {
             return Err(ConfigError::key(
                 file,
@@ -134,10 +137,44 @@ impl Job {
         })
     }
 
+    /// The most instance-steps a run of `steps` instance-steps at the job's
+    /// `sim.dt` can take: with `sim.dt = "auto"`, every instance refined
+    /// down to `sim.dt_min` (what the confirmation, the opening line and
+    /// the validation use); else `steps`.
+    pub fn work_bound(&self, steps: u64) -> u64 {
+        match self.cfg.step.auto_dt {
+            true => (steps as f64 * self.cfg.step.work_factor()).min(u64::MAX as f64) as u64,
+            false => steps,
+        }
+    }
+
     /// The swept keys, in the order of the sweep's axes (results.csv's key columns).
     pub fn keys(&self) -> &[String] {
         &self.expanded.keys
     }
+}
+
+/// Refuses a `sim.dt = "auto"` ladder whose worst case (every instance
+/// refined down to `sim.dt_min`) no machine can run: one instance's steps
+/// at the finest level, and the sweep's over every level.
+fn check_ladder_work(cfg: &Config, file: &str, ex: &Expanded) -> Result<(), ConfigError> {
+    use crate::model::validate::MAX_INSTANCE_STEPS;
+    let finest = cfg.step.finest_dt();
+    let one = ex.stats.max_steps as f64 * cfg.step.dt_max / finest;
+    let all = ex.stats.work * cfg.step.work_factor();
+    let why = if one > MAX_INSTANCE_STEPS {
+        format!("an instance would take {one:.3e} steps at the finest step {finest:e} s: more than {MAX_INSTANCE_STEPS:.0e}, which no machine can run")
+    } else if all > MAX_SWEEP_INSTANCE_STEPS {
+        format!("the sweep would take up to {all:.3e} instance-steps with every instance refined down to {finest:e} s: more than {MAX_SWEEP_INSTANCE_STEPS:.0e}, which no machine can run")
+    } else {
+        return Ok(());
+    };
+    Err(ConfigError::key(
+        file,
+        "sim.dt_min",
+        cfg.step.dt_min,
+        format!("{why} (a larger sim.dt_min, fewer instances or fewer cycles)"),
+    ))
 }
 
 /// The rows the plots of a job hold (none for a shard, which draws none).

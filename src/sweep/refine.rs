@@ -153,11 +153,13 @@ impl RefineSettings {
     /// The finest level: the last halving of dt_max not below dt_min (0
     /// when dt_min ≥ dt_max).
     pub(crate) fn last_level(&self) -> u32 {
-        let mut k = 0;
-        while k < 60 && self.dt(k + 1) >= self.dt_min * (1.0 - 1e-9) {
-            k += 1;
+        StepSettings {
+            auto_dt: true,
+            rtol: self.rtol,
+            dt_max: self.dt_max,
+            dt_min: self.dt_min,
         }
-        k
+        .last_level()
     }
 
     /// The first level of an instance: dt_max halved until below its

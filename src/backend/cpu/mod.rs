@@ -272,9 +272,10 @@ impl Backend for CpuBackend {
                     Some((k, status)) => {
                         InstanceResult::stopped(status, (k + 1) as f64 * sim.dt, clear)
                     }
-                    None => InstanceResult::ok(
+                    None => InstanceResult::finished(
                         b.sums(l).finish(&batch.instances[i], sim, windows[i].eval),
                         clear,
+                        windows[i].total() as f64 * sim.dt,
                     ),
                 };
             }

@@ -470,7 +470,11 @@ impl GpuBackend {
                 let clear = a.min_clear.to_f64();
                 let at = c.stop_step as f64 * dt;
                 out.push(match c.status {
-                    0 => InstanceResult::ok(a.to_sums().finish(&ps[j], &batch.sim, w.eval), clear),
+                    0 => InstanceResult::finished(
+                        a.to_sums().finish(&ps[j], &batch.sim, w.eval),
+                        clear,
+                        w.total() as f64 * dt,
+                    ),
                     1 => InstanceResult::diverged(at, clear),
                     2 => InstanceResult::fallen(at, clear),
                     s => {

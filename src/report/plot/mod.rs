@@ -14,6 +14,10 @@
 
 macro_rules! with_coords {
     ($xlog:expr, $ylog:expr, $xr:expr, $yr:expr, |$x:ident, $y:ident| $body:block) => {
+        // an absurd range is refused before plotters sees it (its tick
+        // search never ends on a range near f64::MAX)
+        $crate::report::plot::ticks::drawable(&$xr, "x")?;
+        $crate::report::plot::ticks::drawable(&$yr, "y")?;
         match ($xlog, $ylog) {
             (false, false) => {
                 let $x = $xr;
@@ -45,7 +49,7 @@ mod labels;
 mod line;
 mod scatter;
 mod style;
-mod ticks;
+pub(crate) mod ticks;
 
 pub(crate) use format::encode_png;
 pub(crate) use format::formats;

@@ -31,6 +31,30 @@ pub(crate) fn log_ticks_125(lo: f64, hi: f64) -> Vec<f64> {
     v
 }
 
+/// The largest magnitude an axis may reach: plotters' tick search
+/// overflows (and never ends) on ranges near f64::MAX.
+pub(crate) const AXIS_LIMIT: f64 = 1e100;
+
+/// Whether `r` can be an axis: finite, ordered, within `AXIS_LIMIT`, and
+/// wide enough for f64 to place ticks in; else why not (the figure is then
+/// not drawn, and the plot-failure rule names it).
+pub(crate) fn drawable(r: &std::ops::Range<f64>, axis: &str) -> Result<(), String> {
+    let (lo, hi) = (r.start, r.end);
+    let ok = lo.is_finite()
+        && hi.is_finite()
+        && lo < hi
+        && lo.abs() <= AXIS_LIMIT
+        && hi.abs() <= AXIS_LIMIT
+        && (hi - lo) > f64::EPSILON * lo.abs().max(hi.abs()) * 16.0
+        && (hi - lo) > 1e-200;
+    match ok {
+        true => Ok(()),
+        false => Err(format!(
+            "the {axis} axis would span [{lo:e}, {hi:e}]: absurd or not finite values (beyond {AXIS_LIMIT:e}, or a span f64 cannot divide into ticks), not drawn"
+        )),
+    }
+}
+
 pub(super) fn padded(lo: f64, hi: f64, log: bool) -> (f64, f64) {
     if !(lo.is_finite() && hi.is_finite()) {
         return if log { (0.1, 1.0) } else { (0.0, 1.0) };
