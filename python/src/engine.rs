@@ -63,9 +63,10 @@ impl Engine {
         };
         // the library's one thread rule, before any thread starts
         opts.check().map_err(|e| match e {
-            hexsweep::ConfigError::Key { value, message, .. } => {
-                bad("threads", format!("{value}: {}", message.replace("0 means", "None means")))
-            }
+            hexsweep::ConfigError::Key { value, message, .. } => bad(
+                "threads",
+                format!("{value}: {}", message.replace("0 means", "None means")),
+            ),
             e => crate::errors::config_err(e),
         })?;
         if matches!(choice, BackendChoice::Auto | BackendChoice::Gpu) {

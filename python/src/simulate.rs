@@ -46,7 +46,11 @@ pub(crate) fn simulate<'py>(
     let columns: Vec<usize> = (0..hexsweep::TRACE_WIDTH).collect();
     let mut warnings: Vec<(&str, String)> = Vec::new();
     let params = std::slice::from_ref(&cfg.params);
-    if let Some(w) = hexsweep::batch_warning(params, cfg.sim.dt) {
+    let warning = match cfg.step.auto_dt {
+        true => hexsweep::auto_batch_warning(params, cfg.step.finest_dt()),
+        false => hexsweep::batch_warning(params, cfg.sim.dt),
+    };
+    if let Some(w) = warning {
         warnings.push(("stability_limit", w));
     }
     let ((r, ladder, data), _) = detached(py, &stop, None, |_| {

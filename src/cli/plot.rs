@@ -55,7 +55,13 @@ pub fn cmd_plot(
             });
         }
     }
-    let files = match hexsweep::report::sweep_plots::replot_into(&dir, &target, map, fix, &super::shared::stop_flag()) {
+    let files = match hexsweep::report::sweep_plots::replot_into(
+        &dir,
+        &target,
+        map,
+        fix,
+        &super::shared::stop_flag(),
+    ) {
         Ok(f) => f,
         Err(e) => {
             drop(lock);

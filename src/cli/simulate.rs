@@ -82,12 +82,16 @@ pub fn cmd_simulate(a: SimulateArgs) -> Result<()> {
             });
         }
     }
-    if let Some(w) =
-        hexsweep::model::stability::batch_warning(std::slice::from_ref(&cfg.params), cfg.sim.dt)
-    {
+    let one = std::slice::from_ref(&cfg.params);
+    let warning = match cfg.step.auto_dt {
+        true => hexsweep::auto_batch_warning(one, cfg.step.finest_dt()),
+        false => hexsweep::batch_warning(one, cfg.sim.dt),
+    };
+    if let Some(w) = warning {
         eprintln!("warning: {w}");
     }
     let start = Instant::now();
+    let mut evidence = None;
     if cfg.step.auto_dt {
         // sim.dt = "auto": this robot refined on its own evidence, as in a sweep
         use hexsweep::sweep::refine;
@@ -104,6 +108,7 @@ pub fn cmd_simulate(a: SimulateArgs) -> Result<()> {
             );
         }
         cfg.sim.dt = r.dt;
+        evidence = r.evidence;
     }
     let to_stdout = trace.as_ref().is_some_and(|p| p.as_os_str() == "-");
     let result = if let Some(path) = trace {
@@ -114,7 +119,12 @@ pub fn cmd_simulate(a: SimulateArgs) -> Result<()> {
         b.run(&batch, &|_| {})?.remove(0)
     };
     let wall = start.elapsed().as_secs_f64();
-    print_result(&result, json, wall, to_stdout);
+    let refined = hexsweep::Refined {
+        result,
+        dt: cfg.sim.dt,
+        evidence,
+    };
+    print_result(&refined, json, wall, to_stdout);
     Ok(())
 }
 
@@ -172,7 +182,8 @@ fn trace_into<W: Write>(
 
 /// Prints the indices on the standard output (on the standard error when
 /// the trace went to the standard output).
-fn print_result(r: &InstanceResult, json: bool, wall_s: f64, to_stderr: bool) {
+fn print_result(refined: &hexsweep::Refined, json: bool, wall_s: f64, to_stderr: bool) {
+    let r = &refined.result;
     let values: Vec<Option<f64>> = match &r.indices {
         Some(ix) => ix.to_array().iter().map(|v| Some(*v)).collect(),
         None => vec![None; 8],
@@ -206,6 +217,19 @@ fn print_result(r: &InstanceResult, json: bool, wall_s: f64, to_stderr: bool) {
                 serde_json::Value::Null
             },
         );
+        // the step it ran at, and with "auto" the refinement's verdict
+        obj.insert("dt".into(), refined.dt.into());
+        if let Some(e) = &refined.evidence {
+            obj.insert("accuracy".into(), e.accuracy.as_str().into());
+            obj.insert(
+                "err_est".into(),
+                e.err_est
+                    .filter(|v| v.is_finite())
+                    .map(serde_json::Value::from)
+                    .unwrap_or(serde_json::Value::Null),
+            );
+            obj.insert("nonconv".into(), e.non_convergent_names().join(" ").into());
+        }
         let _ = writeln!(out, "{}", serde_json::Value::Object(obj));
     } else {
         let units = ["J/m", "N·m·s^½/m", "N·s^½/m", "N·m", "m", "m", "m", "m"];

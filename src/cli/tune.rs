@@ -115,7 +115,13 @@ fn print_paper_point(
     cfg: &Config,
     json: Option<(Vec<serde_json::Value>, serde_json::Value)>,
 ) -> Result<()> {
-    let paper = reference_point(cfg).indices;
+    let point = reference_point(cfg)?;
+    let paper = point.result.indices;
+    let verdict = point.evidence.map(|e| e.accuracy.as_str());
+    let step = match verdict {
+        Some(v) => format!("dt = {} s, {v}", point.dt),
+        None => format!("dt = {} s", point.dt),
+    };
     if let Some((rounds, best_json)) = json {
         let mut o = serde_json::json!({
             "objective": "J = eps_xH^2 + eps_yH^2 (m^2), lower is better",
@@ -126,13 +132,14 @@ fn print_paper_point(
             o["paper"] = serde_json::json!({
                 "J": ix.eps_xh * ix.eps_xh + ix.eps_yh * ix.eps_yh,
                 "eps_xH": ix.eps_xh, "eps_yH": ix.eps_yh, "E_av": ix.e_av, "tau_p": ix.tau_p,
+                "dt": point.dt, "accuracy": verdict,
             });
         }
         writeln!(out, "{o}").map_err(stdout)?;
     } else if let Some(ix) = paper {
         writeln!(
             out,
-            "paper's gains (kp = 2000, kd = 50, kf = 0.9) at the same settings: J = {:.6e} m^2 (eps_xH {:.4e}, eps_yH {:.4e}, E_av {:.4e}, tau_p {:.4e})",
+            "paper's gains (kp = 2000, kd = 50, kf = 0.9) at the same settings ({step}): J = {:.6e} m^2 (eps_xH {:.4e}, eps_yH {:.4e}, E_av {:.4e}, tau_p {:.4e})",
             ix.eps_xh * ix.eps_xh + ix.eps_yh * ix.eps_yh,
             ix.eps_xh,
             ix.eps_yh,
@@ -375,13 +382,26 @@ pub fn fmt_value(v: &Value) -> String {
 
 /// The paper's gains (Kp 2000, Kd 50, Kf 0.9 unscheduled) on the config's
 /// other settings, simulated with the reference.
-pub fn reference_point(cfg: &Config) -> InstanceResult {
+pub fn reference_point(cfg: &Config) -> Result<hexsweep::Refined> {
     let mut p = cfg.params.clone();
     p.kp = 2000.0;
     p.kd = 50.0;
     p.kf_low = 0.9;
     p.kf_high = 0.9;
-    reference::simulate(&p, &cfg.sim)
+    if cfg.step.auto_dt {
+        // refined as the rounds' rows are, at its own step
+        let s = hexsweep::RefineSettings::new(&cfg.step, false);
+        return Ok(hexsweep::refine_one(
+            &hexsweep::ReferenceBackend::new(),
+            &p,
+            &cfg.sim,
+            &s,
+        )?);
+    }
+    Ok(hexsweep::Refined::fixed(
+        reference::simulate(&p, &cfg.sim),
+        cfg.sim.dt,
+    ))
 }
 
 /// One round of `tune` without a folder: the sweep's pipeline in memory

@@ -209,7 +209,7 @@ impl Config {
                 return Err(ConfigError::key(
                     file,
                     "sim.dt_min",
-                    self.step.dt_min,
+                    format!("{:e}", self.step.dt_min),
                     format!("the robot would take {steps:.3e} steps at the finest step {finest:e} s: more than {max:.0e}, which no machine can run (a larger sim.dt_min)"),
                 ));
             }

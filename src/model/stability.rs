@@ -112,20 +112,34 @@ pub(crate) fn step_limit(p: &Params) -> StepLimit {
 /// The warning for a batch whose step exceeds some instance's limit: names
 /// the tightest instance, its element and limit, and how many exceed it.
 pub fn batch_warning(instances: &[Params], dt: f64) -> Option<String> {
+    warning_over(instances, Over::Fixed(dt))
+}
+
+/// As `batch_warning`, for `sim.dt = "auto"` whose finest step is
+/// `finest`: each instance starts below its limit, so only a limit at or
+/// below the finest step is over (its rows will be unconverged).
+pub fn auto_batch_warning(instances: &[Params], finest: f64) -> Option<String> {
+    warning_over(instances, Over::Finest(finest))
+}
+
+fn warning_over(instances: &[Params], step: Over) -> Option<String> {
+    let dt = match step {
+        Over::Fixed(dt) | Over::Finest(dt) => dt,
+    };
     let limits: Vec<StepLimit> = instances.iter().map(step_limit).collect();
     let over = limits.iter().filter(|l| dt >= l.dt_max).count();
     let (worst, lim) = limits
         .iter()
         .enumerate()
         .min_by(|a, b| a.1.dt_max.total_cmp(&b.1.dt_max))?;
-    limit_warning(dt, lim, worst, over, instances.len())
+    limit_warning(step, lim, worst, over, instances.len())
 }
 
 /// The warning of `batch_warning` from its parts: the tightest limit `lim`
 /// (of instance `worst`) and the `over` of `n` instances whose limit `dt`
 /// reaches; none when `over` is 0.
 pub(crate) fn limit_warning(
-    dt: f64,
+    step: Over,
     lim: &StepLimit,
     worst: usize,
     over: usize,
@@ -137,11 +151,26 @@ pub(crate) fn limit_warning(
         } else {
             String::new()
         };
-        format!(
-            "sim.dt = {dt} s is at or above the explicit stability limit {:.3e} s set by {}{which}; instances may diverge",
-            lim.dt_max, lim.element
-        )
+        match step {
+            Over::Fixed(dt) => format!(
+                "sim.dt = {dt} s is at or above the explicit stability limit {:.3e} s set by {}{which}; instances may diverge",
+                lim.dt_max, lim.element
+            ),
+            Over::Finest(dt) => format!(
+                "sim.dt = \"auto\": every step down to sim.dt_min (the finest, {dt:e} s) is at or above the explicit stability limit {:.3e} s set by {}{which}; those rows will be unconverged (a smaller sim.dt_min)",
+                lim.dt_max, lim.element
+            ),
+        }
     })
+}
+
+/// The step a stability warning is about.
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum Over {
+    /// A fixed `sim.dt`, s.
+    Fixed(f64),
+    /// The finest level of `sim.dt = "auto"` (every level is over), s.
+    Finest(f64),
 }
 
 #[cfg(test)]

@@ -344,6 +344,8 @@ pub struct Collected {
     pub sampled: Vec<InstanceResult>,
     /// The step each of `sampled` was computed at, s (its own with "auto").
     pub sampled_dt: Vec<f64>,
+    /// The refinement's evidence of each of `sampled` (None at a fixed step).
+    pub sampled_evidence: Vec<Option<crate::sweep::refine::Evidence>>,
     /// Every row's result, in id order (with `Wants::all`; empty otherwise).
     pub all: Vec<InstanceResult>,
     /// Every row's step and evidence, with `Wants::all`.
@@ -562,6 +564,7 @@ fn collect_rows(
             } else {
                 job.expanded.sim.dt
             });
+            c.sampled_evidence.push(rr.evidence);
             next_sample += 1;
         }
         if wants.all {

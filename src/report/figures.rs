@@ -10,7 +10,7 @@
 //!
 //! The paper's leg 1 is leg index 0 (left front); T_m1j is its joint j
 //! torque τ_m (after saturation). Time series come from
-//! `reference::simulate_observed` at the config's dt.
+//! `reference::simulate_observed` at the config's dt (each robot refined to its own step with `sim.dt = "auto"`).
 
 mod time_series;
 
@@ -165,7 +165,8 @@ pub fn check_out_dir(dir: &Path, force: bool) -> Result<(), Error> {
 pub struct Drawn {
     /// The files written into the folder (PNG and SVG figures, `fig07-10.csv`), by name.
     pub files: Vec<String>,
-    /// How the time series of Figs. 3–6 and 11–14 ran: the reference, at the config's `sim.dt`.
+    /// How the time series of Figs. 3–6 and 11–14 ran: the reference, each
+    /// robot at the config's `sim.dt` or (with "auto") at its refined step.
     pub time_series: String,
     /// How the Kf_low sweep of Figs. 7–10 ran: its points, backend and step (or the refinement's
     /// summary).
@@ -186,14 +187,14 @@ pub fn draw_all(
     // Fig. 1: the model schematic, from the animation's geometry
     files.extend(crate::report::animate::fig01(cfg, dir)?);
     let cases = Cases::of(cfg)?;
-    let time_series = format!("figures: time series (reference, dt = {} s)", cfg.sim.dt);
-    let traces = Traces::of(&cases, &cfg.sim);
-    files.extend(draw_figs_3_6(dir, &cases, &traces, &cfg.sim)?);
+    let time_series = cases.summary();
+    let traces = Traces::of(&cases);
+    files.extend(draw_figs_3_6(dir, &cases, &traces)?);
     // Figs. 7-10: the Kf_low sweep, refined per instance as the main job
     write_sweep_csv(dir, opts, &expanded, &kf.rows)?;
     files.push("fig07-10.csv".into());
     files.extend(draw_figs_7_10(dir, cfg, &expanded, &kf.rows, &kf.note)?);
-    files.extend(draw_figs_11_14(dir, &cases, &traces, &cfg.sim)?);
+    files.extend(draw_figs_11_14(dir, &cases, &traces)?);
     Ok(Drawn {
         files,
         time_series,

@@ -18,7 +18,7 @@
 //!   fastest. Instance `id` is the row number in that order.
 //! * `random`: a range axis is sampled uniformly in `[start, stop]`
 //!   (log-uniformly with `scale = "log"`), a list axis uniformly among its
-//!   values; `steps` is ignored. `lhs`: a Latin hypercube of `samples` points
+//!   values; a range takes no `steps` there (refused). `lhs`: a Latin hypercube of `samples` points
 //!   (each axis cut in `samples` equal strata, one point per stratum, the
 //!   strata of the axes paired by independent random permutations). Both are
 //!   reproducible: the same seed gives the same points.
@@ -28,8 +28,11 @@
 use serde::Serialize;
 
 use crate::error::ConfigError;
-use crate::model::keys::{key_kind, unknown_key_message, KeyKind};
-use crate::model::params::{Profile, Value};
+use crate::model::keys::{key_kind, KeyKind};
+use crate::model::params::Value;
+
+mod axis;
+use axis::parse_axis;
 
 /// The largest number of instances one sweep may expand into.
 pub const MAX_INSTANCES: usize = 50_000_000;
@@ -404,187 +407,4 @@ fn parse_axes(flat: FlatAxes, file: &str, sampled: bool) -> Result<Vec<Axis>, Co
         spellings.push(spell);
     }
     Ok(axes)
-}
-
-/// The axis being parsed, for its errors: the file and the axis' name
-/// (`sweep.axes."control.kp"`).
-struct AxisAt<'a> {
-    file: &'a str,
-    name: String,
-}
-
-impl AxisAt<'_> {
-    /// An error about the axis' value.
-    fn err(&self, value: impl std::fmt::Display, message: impl Into<String>) -> ConfigError {
-        ConfigError::key(self.file, &self.name, value, message)
-    }
-
-    /// An error about one field of its range (`….steps`).
-    fn field_err(
-        &self,
-        field: &str,
-        value: impl std::fmt::Display,
-        message: impl Into<String>,
-    ) -> ConfigError {
-        ConfigError::key(self.file, format!("{}.{field}", self.name), value, message)
-    }
-}
-
-/// `sampled`: a random or lhs sweep, whose ranges need no `steps`.
-fn parse_axis(
-    key: &str,
-    raw: &toml::Value,
-    file: &str,
-    sampled: bool,
-) -> Result<Axis, ConfigError> {
-    let at = AxisAt {
-        file,
-        name: format!("sweep.axes.\"{key}\""),
-    };
-    let kind = match key_kind(key) {
-        None => return Err(at.err(raw, unknown_key_message(key))),
-        Some(KeyKind::Global) => {
-            return Err(at.err(
-                raw,
-                "a global key (sim.*) is shared by every instance and cannot be a sweep axis",
-            ))
-        }
-        Some(k) => k,
-    };
-    let values = match raw {
-        toml::Value::Array(items) => AxisValues::List(parse_list(&at, kind, items, raw)?),
-        toml::Value::Table(_) if kind == KeyKind::Profile => {
-            return Err(at.err(
-                raw,
-                "gait.profile takes a list, e.g. [\"cycloid\", \"sinusoid\"]",
-            ))
-        }
-        toml::Value::Table(t) => parse_range(&at, t, raw, sampled)?,
-        other => match parse_single(kind, other) {
-            Some(v) => AxisValues::List(vec![v]),
-            None => {
-                return Err(at.err(
-                    other,
-                    "expected a list [..] or a range { start, stop, steps [, scale] }",
-                ))
-            }
-        },
-    };
-    Ok(Axis {
-        key: key.to_string(),
-        values,
-    })
-}
-
-/// The values of an axis list: at least one, each of the key's kind.
-fn parse_list(
-    at: &AxisAt,
-    kind: KeyKind,
-    items: &[toml::Value],
-    raw: &toml::Value,
-) -> Result<Vec<Value>, ConfigError> {
-    if items.is_empty() {
-        return Err(at.err(raw, "an axis list needs at least one value"));
-    }
-    items
-        .iter()
-        .map(|item| {
-            parse_single(kind, item).ok_or_else(|| {
-                at.err(
-                    item,
-                    if kind == KeyKind::Profile {
-                        "expected \"cycloid\" or \"sinusoid\""
-                    } else {
-                        "expected a finite number"
-                    },
-                )
-            })
-        })
-        .collect()
-}
-
-/// A range `{ start, stop, steps [, scale] }` of a numeric axis.
-fn parse_range(
-    at: &AxisAt,
-    t: &toml::Table,
-    raw: &toml::Value,
-    sampled: bool,
-) -> Result<AxisValues, ConfigError> {
-    for k in t.keys() {
-        if !["start", "stop", "steps", "scale"].contains(&k.as_str()) {
-            return Err(at.field_err(
-                k,
-                &t[k],
-                "unknown range key (expected start, stop, steps, scale)",
-            ));
-        }
-    }
-    let start = range_number(at, t, "start")?;
-    let stop = range_number(at, t, "stop")?;
-    let steps = range_steps(at, t, sampled)?;
-    let scale = match t.get("scale") {
-        None => Scale::Linear,
-        Some(toml::Value::String(s)) if s == "linear" || s == "lin" => Scale::Linear,
-        Some(toml::Value::String(s)) if s == "log" => Scale::Log,
-        Some(v) => return Err(at.field_err("scale", v, "expected \"linear\" or \"log\"")),
-    };
-    if scale == Scale::Log && (start <= 0.0 || stop <= 0.0) {
-        return Err(at.err(raw, "a log-scaled axis needs start > 0 and stop > 0"));
-    }
-    // two ids at one value would be one point run twice
-    if let Some((i, v)) = first_collision(start, stop, steps, scale).filter(|_| !sampled) {
-        return Err(at.err(
-            raw,
-            format!(
-                "values {i} and {} of the grid are both {v} (grid values are rounded to 12 significant digits): use fewer steps or a wider range",
-                i + 1
-            ),
-        ));
-    }
-    Ok(AxisValues::Range {
-        start,
-        stop,
-        steps,
-        scale,
-    })
-}
-
-/// The range's `start` or `stop`: a finite number.
-fn range_number(at: &AxisAt, t: &toml::Table, field: &str) -> Result<f64, ConfigError> {
-    match t.get(field) {
-        None => Err(at.field_err(field, "(missing)", "a range needs start, stop and steps")),
-        Some(v) => toml_num(v)
-            .filter(|x| x.is_finite())
-            .ok_or_else(|| at.field_err(field, v, "expected a finite number")),
-    }
-}
-
-/// The range's `steps`: an integer in [1, MAX_INSTANCES]; a sampled axis
-/// without steps is drawn from its range, and two grid values (its ends)
-/// describe it to the plots.
-fn range_steps(at: &AxisAt, t: &toml::Table, sampled: bool) -> Result<usize, ConfigError> {
-    match t.get("steps") {
-        None if sampled => Ok(2),
-        None => Err(at.field_err(
-            "steps",
-            "(missing)",
-            "a range needs start, stop and steps (steps may be left out in random and lhs modes)",
-        )),
-        Some(toml::Value::Integer(n)) if *n >= 1 && (*n as u64) <= MAX_INSTANCES as u64 => {
-            Ok(*n as usize)
-        }
-        Some(v) => Err(at.field_err(
-            "steps",
-            v,
-            format!("steps must be an integer in [1, {MAX_INSTANCES}]"),
-        )),
-    }
-}
-
-fn parse_single(kind: KeyKind, v: &toml::Value) -> Option<Value> {
-    match (kind, v) {
-        (KeyKind::Profile, toml::Value::String(s)) => Profile::parse(s).map(Value::Profile),
-        (KeyKind::Number, x) => toml_num(x).filter(|v| v.is_finite()).map(Value::Num),
-        _ => None,
-    }
 }

@@ -129,13 +129,11 @@ impl Expanded {
     pub fn stability_warning(&self) -> Option<String> {
         let (dt_max, worst, element) = self.stats.limit?;
         let lim = crate::model::stability::StepLimit { element, dt_max };
-        crate::model::stability::limit_warning(
-            self.sim.dt,
-            &lim,
-            worst,
-            self.stats.over_limit,
-            self.len(),
-        )
+        let step = match self.base.step.auto_dt {
+            false => crate::model::stability::Over::Fixed(self.sim.dt),
+            true => crate::model::stability::Over::Finest(self.base.step.finest_dt()),
+        };
+        crate::model::stability::limit_warning(step, &lim, worst, self.stats.over_limit, self.len())
     }
 
     /// What holding every instance and result takes (`tune`, the Python
@@ -170,6 +168,12 @@ pub fn expand(
         stats: ExpandStats::default(),
     };
     let n = ex.len();
+    // "auto" starts each instance below its limit: only a limit at or below
+    // the finest level is over
+    let over_at = match cfg.step.auto_dt {
+        true => cfg.step.finest_dt(),
+        false => ex.sim.dt,
+    };
     let blocks: Vec<Result<ExpandStats, ConfigError>> = (0..n.div_ceil(BLOCK))
         .into_par_iter()
         .map(|b| {
@@ -185,7 +189,7 @@ pub fn expand(
                 s.work += steps as f64;
                 s.max_steps = s.max_steps.max(steps);
                 let l = step_limit(&p);
-                if ex.sim.dt >= l.dt_max {
+                if over_at >= l.dt_max {
                     s.over_limit += 1;
                 }
                 if s.limit.is_none_or(|m| l.dt_max < m.0) {

@@ -172,7 +172,7 @@ fn check_ladder_work(cfg: &Config, file: &str, ex: &Expanded) -> Result<(), Conf
     Err(ConfigError::key(
         file,
         "sim.dt_min",
-        cfg.step.dt_min,
+        format!("{:e}", cfg.step.dt_min),
         format!("{why} (a larger sim.dt_min, fewer instances or fewer cycles)"),
     ))
 }

@@ -79,7 +79,7 @@ fn list_axes_hold_profiles_and_numbers() {
 
 #[test]
 fn random_is_reproducible_and_in_range() {
-    let text = "[sweep]\nmode = \"random\"\nsamples = 200\nseed = 7\n[sweep.axes]\n\"control.kp\" = { start = 500, stop = 8000, steps = 2, scale = \"log\" }\n\"control.kf_low\" = { start = 0.1, stop = 0.9, steps = 2 }\n\"gait.profile\" = [\"cycloid\", \"sinusoid\"]\n";
+    let text = "[sweep]\nmode = \"random\"\nsamples = 200\nseed = 7\n[sweep.axes]\n\"control.kp\" = { start = 500, stop = 8000, scale = \"log\" }\n\"control.kf_low\" = { start = 0.1, stop = 0.9 }\n\"gait.profile\" = [\"cycloid\", \"sinusoid\"]\n";
     let a = def(text).unwrap().points();
     let b = def(text).unwrap().points();
     assert_eq!(a, b);
@@ -102,7 +102,7 @@ fn random_is_reproducible_and_in_range() {
 
 #[test]
 fn lhs_puts_one_point_in_each_stratum() {
-    let text = "[sweep]\nmode = \"lhs\"\nsamples = 10\nseed = 3\n[sweep.axes]\n\"control.kf_low\" = { start = 0.0, stop = 1.0, steps = 2 }\n\"control.kd\" = { start = 0.0, stop = 10.0, steps = 2 }\n";
+    let text = "[sweep]\nmode = \"lhs\"\nsamples = 10\nseed = 3\n[sweep.axes]\n\"control.kf_low\" = { start = 0.0, stop = 1.0 }\n\"control.kd\" = { start = 0.0, stop = 10.0 }\n";
     let p = def(text).unwrap().points();
     for (axis, width) in [(0, 0.1), (1, 1.0)] {
         let mut strata: Vec<usize> = nums(&p, axis)

@@ -18,7 +18,9 @@ pub(crate) fn pareto_front(results: &[InstanceResult], a: usize, b: usize) -> Ve
                 (i, v[a], v[b])
             })
         })
-        .filter(|(_, x, y)| x.is_finite() && y.is_finite())
+        // an infinite value is still ordered (a non-empty set always has
+        // a non-dominated row); only NaN has no place
+        .filter(|(_, x, y)| !x.is_nan() && !y.is_nan())
         .collect();
     pts.sort_by(|p, q| p.1.total_cmp(&q.1).then(p.2.total_cmp(&q.2)));
     let mut front = Vec::new();
@@ -34,6 +36,35 @@ pub(crate) fn pareto_front(results: &[InstanceResult], a: usize, b: usize) -> Ve
         }
     }
     front
+}
+
+#[cfg(test)]
+mod front_tests {
+    use super::*;
+    use crate::model::indices::Indices;
+
+    #[test]
+    fn a_front_over_infinite_values_is_not_empty() {
+        let row = |a: f64, b: f64| {
+            let mut v = [1.0; 8];
+            v[0] = a;
+            v[3] = b;
+            InstanceResult::ok(Indices::from_array(v), 0.1)
+        };
+        let all_inf = [row(f64::INFINITY, 2.0), row(f64::INFINITY, 1.0)];
+        assert_eq!(pareto_front(&all_inf, 0, 3), vec![1]);
+        let both = [
+            row(f64::INFINITY, f64::INFINITY),
+            row(f64::INFINITY, f64::INFINITY),
+        ];
+        assert_eq!(pareto_front(&both, 0, 3), vec![0, 1]);
+        let mixed = [
+            row(1.0, f64::INFINITY),
+            row(f64::INFINITY, 1.0),
+            row(2.0, 2.0),
+        ];
+        assert_eq!(pareto_front(&mixed, 0, 3), vec![0, 2, 1]);
+    }
 }
 
 /// The tuning objective of `hexsweep tune`: J = eps_xH² + eps_yH², the

@@ -28,7 +28,10 @@ fn run_within(args: &[&str], limit: Duration) -> Output {
         if t.elapsed() > limit {
             let _ = child.kill();
             let o = child.wait_with_output().unwrap();
-            panic!("hexsweep {args:?} hung (killed after {limit:?}): {}", stderr(&o));
+            panic!(
+                "hexsweep {args:?} hung (killed after {limit:?}): {}",
+                stderr(&o)
+            );
         }
         std::thread::sleep(Duration::from_millis(20));
     }
@@ -57,7 +60,9 @@ fn overflowing_indices_are_diverged_rows_and_the_sweep_completes() {
     let cfg = write_file(
         dir.path(),
         "c.toml",
-        &format!("{SHORT}[sweep]\nmode = \"grid\"\n[sweep.axes]\n\"control.kf_low\" = [0.4, 0.9]\n"),
+        &format!(
+            "{SHORT}[sweep]\nmode = \"grid\"\n[sweep.axes]\n\"control.kf_low\" = [0.4, 0.9]\n"
+        ),
     );
     let out = dir.path().join("out");
     let o = run_within(
@@ -78,7 +83,11 @@ fn overflowing_indices_are_diverged_rows_and_the_sweep_completes() {
     );
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(statuses(&out), ["diverged", "diverged"]);
-    assert!(stderr(&o).contains("2 of 2 rows diverged"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("2 of 2 rows diverged"),
+        "{}",
+        stderr(&o)
+    );
     assert_eq!(manifest(&out)["diverged"], 2, "{}", manifest(&out));
 }
 
@@ -95,15 +104,24 @@ fn an_axis_near_f64_max_is_a_plot_failure_not_a_hang() {
         &format!("{SHORT}[sweep]\nmode = \"grid\"\n[sweep.axes]\n\"body.kx\" = [0.0, 1e308]\n"),
     );
     let out = dir.path().join("out");
-    let args = ["sweep", &s(&cfg), "--out", &s(&out), "--backend", "cpu", "--no-step-check"];
+    let args = [
+        "sweep",
+        &s(&cfg),
+        "--out",
+        &s(&out),
+        "--backend",
+        "cpu",
+        "--no-step-check",
+    ];
     let o = run_within(&args, Duration::from_secs(60));
     assert!(o.status.success(), "{}", stderr(&o));
     let m = manifest(&out);
+    assert!(!m["missing_plots"].as_array().unwrap().is_empty(), "{m}");
     assert!(
-        !m["missing_plots"].as_array().unwrap().is_empty(),
-        "{m}"
+        stderr(&o).contains("absurd or not finite"),
+        "{}",
+        stderr(&o)
     );
-    assert!(stderr(&o).contains("absurd or not finite"), "{}", stderr(&o));
     let o = run_within(&["plot", &s(&out)], Duration::from_secs(60));
     assert!(!o.status.success(), "{}", stderr(&o));
     assert!(stderr(&o).contains("not drawn"), "{}", stderr(&o));
@@ -121,7 +139,10 @@ fn auto_dt_work_is_bounded_by_dt_min() {
         "tiny.toml",
         &format!("[sim]\ndt = \"auto\"\ndt_min = 1e-300\n{grid}"),
     );
-    let o = run_within(&["sweep", &s(&tiny), "--out", &s(&dir.path().join("a"))], Duration::from_secs(30));
+    let o = run_within(
+        &["sweep", &s(&tiny), "--out", &s(&dir.path().join("a"))],
+        Duration::from_secs(30),
+    );
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("sim.dt_min = 1e-300"), "{}", stderr(&o));
     assert!(!dir.path().join("a").exists());
@@ -136,20 +157,40 @@ fn auto_dt_work_is_bounded_by_dt_min() {
         &format!("[sim]\ndt = \"auto\"\ndt_min = 1e-9\n{grid}"),
     );
     let o = run_within(
-        &["sweep", &s(&deep), "--out", &s(&dir.path().join("b")), "--backend", "cpu"],
+        &[
+            "sweep",
+            &s(&deep),
+            "--out",
+            &s(&dir.path().join("b")),
+            "--backend",
+            "cpu",
+        ],
         Duration::from_secs(60),
     );
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("pass --yes"), "{}", stderr(&o));
-    assert!(stderr(&o).contains("this sweep is 2.621e10 instance-steps"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("this sweep is 2.621e10 instance-steps"),
+        "{}",
+        stderr(&o)
+    );
     // the opening line states the range
     let shallow = write_file(
         dir.path(),
         "shallow.toml",
-        &format!("[sim]\ndt = \"auto\"\ndt_min = 2.5e-5\nwarmup_cycles = 0.1\neval_cycles = 0.1\n{grid}"),
+        &format!(
+            "[sim]\ndt = \"auto\"\ndt_min = 2.5e-5\nwarmup_cycles = 0.1\neval_cycles = 0.1\n{grid}"
+        ),
     );
     let o = run_within(
-        &["sweep", &s(&shallow), "--out", &s(&dir.path().join("c")), "--backend", "cpu"],
+        &[
+            "sweep",
+            &s(&shallow),
+            "--out",
+            &s(&dir.path().join("c")),
+            "--backend",
+            "cpu",
+        ],
         Duration::from_secs(120),
     );
     assert!(o.status.success(), "{}", stderr(&o));
@@ -169,14 +210,25 @@ fn tiny_masses_are_refused_not_a_panic() {
     let cfg = write_file(dir.path(), "c.toml", SHORT);
     for cmd in ["simulate", "sweep"] {
         let out = dir.path().join(format!("out-{cmd}"));
-        let mut args = vec![cmd, cfg.to_str().unwrap(), "--set", "robot.m1=1e-300", "--set", "robot.m2=1e-300"];
+        let mut args = vec![
+            cmd,
+            cfg.to_str().unwrap(),
+            "--set",
+            "robot.m1=1e-300",
+            "--set",
+            "robot.m2=1e-300",
+        ];
         let o_s = s(&out);
         if cmd == "sweep" {
             args.extend(["--out", &o_s]);
         }
         let o = run_within(&args, Duration::from_secs(30));
         assert_eq!(o.status.code(), Some(2), "{cmd}: {}", stderr(&o));
-        assert!(stderr(&o).contains("robot.m1/robot.m2"), "{cmd}: {}", stderr(&o));
+        assert!(
+            stderr(&o).contains("robot.m1/robot.m2"),
+            "{cmd}: {}",
+            stderr(&o)
+        );
         assert!(!stderr(&o).contains("panicked"), "{cmd}: {}", stderr(&o));
     }
 }
@@ -187,14 +239,20 @@ fn tiny_masses_are_refused_not_a_panic() {
 fn the_thread_rule_is_the_librarys() {
     let cores = std::thread::available_parallelism().unwrap().get();
     let max = hexsweep::backend::options::MAX_THREADS_PER_CORE * cores;
-    for choice in [hexsweep::BackendChoice::Cpu, hexsweep::BackendChoice::Reference] {
+    for choice in [
+        hexsweep::BackendChoice::Cpu,
+        hexsweep::BackendChoice::Reference,
+    ] {
         let opts = |threads| hexsweep::BackendOptions {
             threads,
             ..Default::default()
         };
         match hexsweep::select(choice, &opts(max + 1)) {
             Err(hexsweep::SimError::Config(e)) => {
-                assert!(e.to_string().contains(&format!("threads = {}", max + 1)), "{e}")
+                assert!(
+                    e.to_string().contains(&format!("threads = {}", max + 1)),
+                    "{e}"
+                )
             }
             Err(e) => panic!("{choice:?}: {e}"),
             Ok(_) => panic!("{choice:?}: {} threads taken", max + 1),
@@ -202,7 +260,12 @@ fn the_thread_rule_is_the_librarys() {
         assert!(hexsweep::select(choice, &opts(max)).is_ok());
     }
     let o = common::run_hexsweep(
-        &["simulate", "configs/paper.toml", "--threads", &(max + 1).to_string()],
+        &[
+            "simulate",
+            "configs/paper.toml",
+            "--threads",
+            &(max + 1).to_string(),
+        ],
         &[],
     );
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
@@ -210,7 +273,18 @@ fn the_thread_rule_is_the_librarys() {
 
 /// Extreme values of every numeric key, one at a time.
 const EXTREMES: [f64; 12] = [
-    0.0, -0.0, 5e-324, 1e-300, 1e-30, 1e-6, 0.999_999, 1e6, 1e30, 1e300, -1e300, f64::MAX,
+    0.0,
+    -0.0,
+    5e-324,
+    1e-300,
+    1e-30,
+    1e-6,
+    0.999_999,
+    1e6,
+    1e30,
+    1e300,
+    -1e300,
+    f64::MAX,
 ];
 
 /// A config at `SHORT` with `key = v` (and "auto" when `auto`), or None
@@ -241,7 +315,9 @@ fn through_simulate_and_sweep(cfg: hexsweep::Config, cpu: &dyn hexsweep::Backend
     }
     let mut swept = cfg.clone();
     let axis = "[sweep]\nmode = \"grid\"\n[sweep.axes]\n\"control.kd\" = [10.0, 50.0]\n";
-    swept.sweep = hexsweep::Config::from_toml_str(axis, "fuzz.toml").unwrap().sweep;
+    swept.sweep = hexsweep::Config::from_toml_str(axis, "fuzz.toml")
+        .unwrap()
+        .sweep;
     let job = match hexsweep::Job::new(swept, "fuzz.toml", &hexsweep::JobOptions::default()) {
         Ok(job) => job,
         Err(e) => return e.to_string().is_empty(),
@@ -256,7 +332,10 @@ fn through_simulate_and_sweep(cfg: hexsweep::Config, cpu: &dyn hexsweep::Backend
     } else {
         let r = hexsweep::simulate_observed(&cfg.params, &sim, |_| {});
         if let Some(ix) = r.indices {
-            assert!(ix.to_array().iter().all(|v| v.is_finite() && v.abs() <= 1e30));
+            assert!(ix
+                .to_array()
+                .iter()
+                .all(|v| v.is_finite() && v.abs() <= 1e30));
         }
     }
     let s = hexsweep::run_in_memory(&job, cpu, &hexsweep::RunOptions::default()).unwrap();
@@ -284,10 +363,16 @@ fn no_config_value_reaches_a_panic() {
         }
     }
     cases.push(vec![("robot.m1", 1e-300), ("robot.m2", 1e-300)]);
-    cases.push(vec![("gait.step_length", 1e-306), ("gait.velocity", 1e-306)]);
+    cases.push(vec![
+        ("gait.step_length", 1e-306),
+        ("gait.velocity", 1e-306),
+    ]);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(28);
     for _ in 0..300 {
-        let (a, b) = (rng.random_range(0..keys.len()), rng.random_range(0..keys.len()));
+        let (a, b) = (
+            rng.random_range(0..keys.len()),
+            rng.random_range(0..keys.len()),
+        );
         let (va, vb) = (
             EXTREMES[rng.random_range(0..EXTREMES.len())],
             EXTREMES[rng.random_range(0..EXTREMES.len())],
@@ -313,4 +398,177 @@ fn no_config_value_reaches_a_panic() {
     }
     println!("fuzzed configs: {ran} ran, {refused} refused");
     assert!(ran > 200 && refused > 200, "{ran} ran, {refused} refused");
+}
+
+/// Item 11: `simulate --json` of a config at "auto" carries the step it
+/// ran at and the refinement's verdict.
+#[test]
+fn simulate_json_carries_the_refinement_verdict() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = write_file(
+        dir.path(),
+        "c.toml",
+        "[sim]\ndt = \"auto\"\ndt_max = 1e-4\ndt_min = 2.5e-5\nwarmup_cycles = 0.2\neval_cycles = 0.2\n[control]\nkf_low = 0.15\n",
+    );
+    let o = run_within(&["simulate", &s(&cfg), "--json"], Duration::from_secs(60));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(
+        ["within_rtol", "unconverged", "non_convergent"].contains(&v["accuracy"].as_str().unwrap()),
+        "{v}"
+    );
+    let dt = v["dt"].as_f64().unwrap();
+    assert!([1e-4, 5e-5, 2.5e-5].contains(&dt), "{v}");
+    assert!(
+        v.get("err_est").is_some() && v.get("nonconv").is_some(),
+        "{v}"
+    );
+    // a fixed step says its step, and has no verdict
+    let fixed = write_file(dir.path(), "f.toml", SHORT);
+    let o = run_within(&["simulate", &s(&fixed), "--json"], Duration::from_secs(60));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["dt"], 1e-4, "{v}");
+    assert!(v.get("accuracy").is_none(), "{v}");
+}
+
+fn column(dir: &Path, name: &str) -> Vec<String> {
+    let mut rd = csv::Reader::from_path(dir.join("results.csv")).unwrap();
+    let h = rd.headers().unwrap().clone();
+    let col = h.iter().position(|c| c == name).unwrap();
+    rd.records().map(|r| r.unwrap()[col].to_string()).collect()
+}
+
+/// Item 12: `animate DIR --id N` of a refined sweep runs at the row's own
+/// step (named with its verdict) and ends as the row did; `animate CONFIG`
+/// at "auto" refines as `simulate` does and names the step it used.
+#[test]
+fn animate_uses_the_rows_own_step() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = write_file(
+        dir.path(),
+        "c.toml",
+        "[sim]\ndt = \"auto\"\ndt_max = 1e-4\ndt_min = 1.25e-5\nwarmup_cycles = 0.5\neval_cycles = 0.5\n\
+         [sweep]\nmode = \"grid\"\n[sweep.axes]\n\"control.kf_low\" = [0.0, 0.12, 0.9]\n",
+    );
+    let out = dir.path().join("out");
+    let o = run_within(
+        &[
+            "sweep",
+            &s(&cfg),
+            "--out",
+            &s(&out),
+            "--backend",
+            "cpu",
+            "-q",
+        ],
+        Duration::from_secs(120),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (dts, statuses, verdicts) = (
+        column(&out, "dt"),
+        column(&out, "status"),
+        column(&out, "accuracy"),
+    );
+    for id in 0..3 {
+        let gif = dir.path().join(format!("a{id}.gif"));
+        let o = run_within(
+            &[
+                "animate",
+                &s(&out),
+                "--id",
+                &id.to_string(),
+                "--fps",
+                "5",
+                "--out",
+                &s(&gif),
+            ],
+            Duration::from_secs(120),
+        );
+        assert!(o.status.success(), "{}", stderr(&o));
+        let err = stderr(&o);
+        let want = format!(
+            "{} in the sweep at dt = {} s, {}",
+            statuses[id], dts[id], verdicts[id]
+        );
+        assert!(err.contains(&want), "row {id}: want {want:?} in {err}");
+        assert_eq!(
+            err.contains("FALLEN at t = "),
+            statuses[id] == "fallen",
+            "row {id}: {err}"
+        );
+    }
+    let one = write_file(
+        dir.path(),
+        "one.toml",
+        "[sim]\ndt = \"auto\"\ndt_max = 1e-4\ndt_min = 2.5e-5\nwarmup_cycles = 0.2\neval_cycles = 0.2\n",
+    );
+    let gif = dir.path().join("one.gif");
+    let o = run_within(
+        &["animate", &s(&one), "--fps", "5", "--out", &s(&gif)],
+        Duration::from_secs(120),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("(dt auto: "), "{}", stderr(&o));
+}
+
+/// Items 13 and 22: a list axis with a value twice is refused as colliding
+/// range values are; a random or lhs range with `steps` is refused as a
+/// grid with `samples` is.
+#[test]
+fn duplicate_list_values_and_sampled_steps_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    for (name, text, want) in [
+        (
+            "dup.toml",
+            "[sweep]\nmode = \"grid\"\n[sweep.axes]\n\"control.kf_low\" = [0.3, 0.3, 0.5]\n",
+            "values 0 and 1 of the list are both 0.3",
+        ),
+        (
+            "dupp.toml",
+            "[sweep]\nmode = \"grid\"\n[sweep.axes]\n\"gait.profile\" = [\"cycloid\", \"sinusoid\", \"cycloid\"]\n",
+            "values 0 and 2 of the list",
+        ),
+        (
+            "rnd.toml",
+            "[sweep]\nmode = \"random\"\nsamples = 4\n[sweep.axes]\n\"control.kf_low\" = { start = 0.1, stop = 0.9, steps = 5 }\n",
+            "take no steps",
+        ),
+        (
+            "lhs.toml",
+            "[sweep]\nmode = \"lhs\"\nsamples = 4\n[sweep.axes]\n\"control.kf_low\" = { start = 0.1, stop = 0.9, steps = 5 }\n",
+            "take no steps",
+        ),
+    ] {
+        let cfg = write_file(dir.path(), name, text);
+        let out = dir.path().join(format!("out-{name}"));
+        let o = run_within(&["sweep", &s(&cfg), "--out", &s(&out)], Duration::from_secs(30));
+        assert_eq!(o.status.code(), Some(2), "{name}: {}", stderr(&o));
+        assert!(stderr(&o).contains(want), "{name}: {}", stderr(&o));
+        assert!(!out.exists(), "{name}");
+    }
+}
+
+/// Item 17: with "auto", the stability warning names sim.dt_min and only
+/// when every level down to the finest is above an instance's limit.
+#[test]
+fn the_auto_stability_warning_names_dt_min() {
+    let dir = tempfile::tempdir().unwrap();
+    // ground.ky = 1e11 sets a limit near 1e-5 s: below dt_max (1e-4, not
+    // warned: the ladder starts under it), above the finest at dt_min 1e-6
+    let text = |dt_min: &str| {
+        format!(
+            "[sim]\ndt = \"auto\"\ndt_max = 1e-4\ndt_min = {dt_min}\nwarmup_cycles = 0.05\neval_cycles = 0.05\n[ground]\nky = 1e11\n"
+        )
+    };
+    let deep = write_file(dir.path(), "deep.toml", &text("1e-6"));
+    let o = run_within(&["simulate", &s(&deep)], Duration::from_secs(120));
+    assert!(!stderr(&o).contains("stability limit"), "{}", stderr(&o));
+    let shallow = write_file(dir.path(), "shallow.toml", &text("5e-5"));
+    let o = run_within(&["simulate", &s(&shallow)], Duration::from_secs(120));
+    let err = stderr(&o);
+    assert!(
+        err.contains("every step down to sim.dt_min (the finest, 5e-5 s) is at or above the explicit stability limit")
+            && err.contains("unconverged"),
+        "{err}"
+    );
 }

@@ -182,9 +182,16 @@ pub(crate) fn sources(req: &Request) -> Result<Vec<Source>, Error> {
         let mut cfg = job.cfg.clone();
         cfg.params = job.expanded.instance(id);
         cfg.sim = job.expanded.sim.clone();
-        if let Some(dt) = m.dt {
-            cfg.sim.dt = dt;
-        }
+        // the row's own step (a refined row's, else the run's), and its verdict
+        cfg.sim.dt = match m.dt {
+            Some(dt) if !job.cfg.step.auto_dt => dt,
+            _ => kept.sampled_dt[0],
+        };
+        cfg.step.auto_dt = false;
+        let verdict = match kept.sampled_evidence[0] {
+            Some(e) => format!(", {}", e.accuracy.as_str()),
+            None => String::new(),
+        };
         cfg.sweep = None;
         for s in &req.sets {
             cfg.apply_set(s)?;
@@ -197,8 +204,8 @@ pub(crate) fn sources(req: &Request) -> Result<Vec<Source>, Error> {
             .map(|(k, v)| format!("{k} = {}", value_text(v)))
             .collect();
         let label = format!(
-            "instance {id} ({} in the sweep): {}",
-            status,
+            "instance {id} ({status} in the sweep at dt = {} s{verdict}): {}",
+            cfg.sim.dt,
             values.join(", ")
         );
         (cfg, label)
@@ -225,11 +232,7 @@ pub(crate) fn sources(req: &Request) -> Result<Vec<Source>, Error> {
         (cfg, label)
     };
     let Some(cmp) = &req.compare else {
-        return Ok(vec![Source {
-            label,
-            params: base.params,
-            sim: base.sim,
-        }]);
+        return Ok(vec![own_step(label, &base)?]);
     };
     let (key, values) = parse_compare(cmp)?;
     values
@@ -238,13 +241,30 @@ pub(crate) fn sources(req: &Request) -> Result<Vec<Source>, Error> {
             let mut c = base.clone();
             c.set(&key, v).map_err(|m| bad("--compare", cmp, m))?;
             c.validate("--compare")?;
-            Ok(Source {
-                label: format!("{key} = {raw}; {label}"),
-                params: c.params,
-                sim: c.sim,
-            })
+            own_step(format!("{key} = {raw}; {label}"), &c)
         })
         .collect()
+}
+
+/// The robot of `cfg` at its own step: with `sim.dt = "auto"` refined on
+/// the reference as `simulate` refines it, the step and the verdict then
+/// named in its label.
+fn own_step(label: String, cfg: &Config) -> Result<Source, Error> {
+    let mut sim = cfg.sim.clone();
+    let mut label = label;
+    if cfg.step.auto_dt {
+        let s = crate::sweep::refine::RefineSettings::new(&cfg.step, false);
+        let reference = crate::backend::reference::ReferenceBackend::new();
+        let r = crate::sweep::refine::refine_one(&reference, &cfg.params, &sim, &s)?;
+        sim.dt = r.dt;
+        let verdict = r.evidence.map_or("", |e| e.accuracy.as_str());
+        label = format!("{label} (dt auto: {} s, {verdict})", r.dt);
+    }
+    Ok(Source {
+        label,
+        params: cfg.params.clone(),
+        sim,
+    })
 }
 
 fn value_text(v: &Value) -> String {

@@ -121,25 +121,69 @@ fn trace_figure(
     Ok(())
 }
 
-fn describe(p: &Params, sim: &SimSettings) -> String {
+fn describe(case: &Case) -> String {
+    let (p, sim) = (&case.p, &case.sim);
     format!(
-        "leg 1 (index 0, left front); Kp = {}, Kd = {}, V_F = {} m/s, dt = {} s, {} + {} cycles",
-        p.kp, p.kd, p.velocity, sim.dt, sim.warmup_cycles, sim.eval_cycles
+        "leg 1 (index 0, left front); Kp = {}, Kd = {}, V_F = {} m/s, {}, {} + {} cycles",
+        p.kp,
+        p.kd,
+        p.velocity,
+        case.step(),
+        sim.warmup_cycles,
+        sim.eval_cycles
     )
+}
+
+/// One robot of the time-series figures at its own step: the config's
+/// fixed `sim.dt`, or with `sim.dt = "auto"` refined on the reference as
+/// `simulate` refines it (its verdict then named in the subtitle).
+pub(super) struct Case {
+    p: Params,
+    sim: SimSettings,
+    verdict: Option<&'static str>,
+}
+
+impl Case {
+    fn new(p: Params, cfg: &Config) -> Result<Case, Error> {
+        crate::model::validate::validate_params(&p, &cfg.sim, "figures", None)?;
+        let mut sim = cfg.sim.clone();
+        let mut verdict = None;
+        if cfg.step.auto_dt {
+            let s = crate::sweep::refine::RefineSettings::new(&cfg.step, false);
+            let r = crate::sweep::refine::refine_one(
+                &reference::ReferenceBackend::new(),
+                &p,
+                &sim,
+                &s,
+            )?;
+            sim.dt = r.dt;
+            verdict = r.evidence.map(|e| e.accuracy.as_str());
+        }
+        Ok(Case { p, sim, verdict })
+    }
+
+    /// `dt = 1e-4 s`, or `dt = 2.5e-5 s (auto, within_rtol)`.
+    pub(super) fn step(&self) -> String {
+        match self.verdict {
+            Some(v) => format!("dt = {} s (auto, {v})", self.sim.dt),
+            None => format!("dt = {} s", self.sim.dt),
+        }
+    }
 }
 
 /// The gains of the time-series figures: Kf = 0.9 unscheduled (the config's
 /// profile, the cycloid and the sinusoid) and the scheduled
 /// {Kf_low, Kf_high, y_F0} = {0.4, 0.9, 0.01}.
 pub(super) struct Cases {
-    unsched: Params,
-    cyc: Params,
-    sin: Params,
-    sched: Params,
+    unsched: Case,
+    cyc: Case,
+    sin: Case,
+    sched: Case,
 }
 
 impl Cases {
-    /// The cases on the config's parameters, each validated.
+    /// The cases on the config's parameters, each validated (and refined,
+    /// with "auto").
     pub(super) fn of(cfg: &Config) -> Result<Cases, Error> {
         let mut unsched = cfg.params.clone();
         unsched.kf_low = 0.9;
@@ -152,15 +196,31 @@ impl Cases {
         sched.kf_low = 0.4;
         sched.kf_high = 0.9;
         sched.foot_threshold = 0.01;
-        for p in [&cyc, &sin, &sched] {
-            crate::model::validate::validate_params(p, &cfg.sim, "figures", None)?;
-        }
+        let cyc = Case::new(cyc, cfg)?;
+        let unsched = match unsched.profile {
+            Profile::Cycloid => Case {
+                p: unsched,
+                sim: cyc.sim.clone(),
+                verdict: cyc.verdict,
+            },
+            _ => Case::new(unsched, cfg)?,
+        };
         Ok(Cases {
             unsched,
             cyc,
-            sin,
-            sched,
+            sin: Case::new(sin, cfg)?,
+            sched: Case::new(sched, cfg)?,
         })
+    }
+
+    /// How the time series ran, in one line.
+    pub(super) fn summary(&self) -> String {
+        format!(
+            "figures: time series (reference; cycloid {}, sinusoid {}, scheduled {})",
+            self.cyc.step(),
+            self.sin.step(),
+            self.sched.step()
+        )
     }
 }
 
@@ -174,20 +234,18 @@ pub(super) struct Traces {
 }
 
 impl Traces {
-    /// The cases simulated in parallel.
-    pub(super) fn of(c: &Cases, sim: &SimSettings) -> Traces {
+    /// The cases simulated in parallel, each at its own step.
+    pub(super) fn of(c: &Cases) -> Traces {
+        let run = |k: &Case| trace(&k.p, &k.sim);
         let (cyc, (sin, (sched, unsched))) = rayon::join(
-            || trace(&c.cyc, sim),
+            || run(&c.cyc),
             || {
                 rayon::join(
-                    || trace(&c.sin, sim),
+                    || run(&c.sin),
                     || {
                         rayon::join(
-                            || trace(&c.sched, sim),
-                            || {
-                                (c.unsched.profile != Profile::Cycloid)
-                                    .then(|| trace(&c.unsched, sim))
-                            },
+                            || run(&c.sched),
+                            || (c.unsched.p.profile != Profile::Cycloid).then(|| run(&c.unsched)),
                         )
                     },
                 )
@@ -211,7 +269,6 @@ pub(super) fn draw_figs_3_6(
     dir: &Path,
     cases: &Cases,
     traces: &Traces,
-    sim: &SimSettings,
 ) -> Result<Vec<String>, Error> {
     let titles_36 = [
         (3, "Fig. 3 Hip trajectory error |Δ1xH| vs. t for the cycloid and sinusoidal feet trajectories", 0),
@@ -225,7 +282,11 @@ pub(super) fn draw_figs_3_6(
         trace_figure(
             &dir.join(&f),
             title,
-            format!("Kf = 0.9 (no scheduling); {}", describe(&cases.cyc, sim)),
+            format!(
+                "Kf = 0.9 (no scheduling); {}; sinusoid {}",
+                describe(&cases.cyc),
+                cases.sin.step()
+            ),
             which,
             &[("cycloid", &traces.cyc), ("sinusoid", &traces.sin)],
         )?;
@@ -239,7 +300,6 @@ pub(super) fn draw_figs_11_14(
     dir: &Path,
     cases: &Cases,
     traces: &Traces,
-    sim: &SimSettings,
 ) -> Result<Vec<String>, Error> {
     let titles_1114 = [
         (11, "Fig. 11 Joint torque T_m11 vs. t, with {Kf_low, Kf_high, y_F0} = {0.4, 0.9, 0.01}", 2),
@@ -254,7 +314,12 @@ pub(super) fn draw_figs_11_14(
         trace_figure(
             &dir.join(&f),
             title,
-            format!("{}; {}", sched.profile, describe(sched, sim)),
+            format!(
+                "{}; {}; unscheduled {}",
+                sched.p.profile,
+                describe(sched),
+                cases.unsched.step()
+            ),
             which,
             &[
                 ("scheduled {0.4, 0.9, 0.01}", &traces.sched),
