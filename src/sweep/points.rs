@@ -318,6 +318,14 @@ mod tests {
 
     const AXES: &str = "[sweep.axes]\n\"control.kp\" = { start = 500, stop = 8000, steps = 7, scale = \"log\" }\n\"gait.profile\" = [\"cycloid\", \"sinusoid\"]\n\"control.kf_low\" = { start = 0.1, stop = 0.9, steps = 5 }\n";
 
+    /// The axes of a sampled mode: its ranges take no steps.
+    fn axes_of(mode: &str) -> String {
+        match mode.is_empty() {
+            true => AXES.to_string(),
+            false => AXES.replace(", steps = 7", "").replace(", steps = 5", ""),
+        }
+    }
+
     #[test]
     fn points_by_id_are_the_points_of_one_sequential_pass() {
         for mode in [
@@ -326,7 +334,7 @@ mod tests {
             "mode = \"lhs\"\nsamples = 257\nseed = 5\n",
             "mode = \"lhs\"\nsamples = 1\nseed = 2\n",
         ] {
-            let d = def(&format!("[sweep]\n{mode}{AXES}"));
+            let d = def(&format!("[sweep]\n{mode}{}", axes_of(mode)));
             let want = eager(&d);
             let set = d.point_set();
             assert_eq!(set.len(), want.len(), "{mode}");
@@ -344,7 +352,11 @@ mod tests {
         let grid = d.point_set();
         assert_eq!(grid.held_bytes(), 100 * (7 + 2 + 5));
         assert_eq!(d.held_bytes(), grid.held_bytes());
-        let lhs = def(&format!("[sweep]\nmode = \"lhs\"\nsamples = 1000\n{AXES}")).point_set();
+        let lhs = def(&format!(
+            "[sweep]\nmode = \"lhs\"\nsamples = 1000\n{}",
+            axes_of("lhs")
+        ))
+        .point_set();
         assert_eq!(lhs.held_bytes(), 4 * 1000 * 3);
         let rows = PointSet::columns(vec![vec![Value::Num(1.0), Value::Num(2.0)]]);
         assert_eq!(rows.point(1), vec![Value::Num(2.0)]);

@@ -23,7 +23,7 @@ const FAST: [&str; 6] = [
 ];
 
 #[test]
-fn json_has_exactly_the_eight_indices_status_and_stop() {
+fn json_has_exactly_the_eight_indices_status_stop_and_step() {
     let mut args = vec!["simulate", "configs/paper.toml", "--json"];
     args.extend(FAST);
     let out = hexsweep(&args);
@@ -49,7 +49,8 @@ fn json_has_exactly_the_eight_indices_status_and_stop() {
             "eps_yF",
             "status",
             "stopped_at",
-            "min_clearance"
+            "min_clearance",
+            "dt"
         ]
     );
     assert!(keys[9..]

@@ -1,12 +1,157 @@
-//! One axis of the `[sweep]` table parsed and checked: a list (each value
-//! once) or a range `{ start, stop, steps [, scale] }` (no `steps` in the
-//! random and lhs modes).
+//! One axis of the `[sweep]` table: its values (a list, each value once,
+//! or a range `{ start, stop, steps [, scale] }`, no `steps` in the random
+//! and lhs modes), parsed and checked, and the linspace of a range.
 
 use crate::error::ConfigError;
 use crate::model::keys::{key_kind, unknown_key_message, KeyKind};
 use crate::model::params::{Profile, Value};
 
-use super::{first_collision, toml_num, Axis, AxisValues, Scale, MAX_INSTANCES};
+use serde::Serialize;
+
+/// The largest number of instances one sweep may expand into.
+pub const MAX_INSTANCES: usize = 50_000_000;
+
+/// Spacing of a range axis.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub(crate) enum Scale {
+    Linear,
+    Log,
+}
+
+/// The values of one axis.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) enum AxisValues {
+    /// `steps` values from `start` to `stop`, both included.
+    Range {
+        start: f64,
+        stop: f64,
+        steps: usize,
+        scale: Scale,
+    },
+    /// An explicit list.
+    List(Vec<Value>),
+}
+
+/// One sweep axis: a config key and its values.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct Axis {
+    pub key: String,
+    pub values: AxisValues,
+}
+
+impl Axis {
+    /// The axis' grid values, in order.
+    pub(crate) fn grid_values(&self) -> Vec<Value> {
+        match &self.values {
+            AxisValues::List(v) => v.clone(),
+            AxisValues::Range {
+                start,
+                stop,
+                steps,
+                scale,
+            } => linspace(*start, *stop, *steps, *scale)
+                .into_iter()
+                .map(Value::Num)
+                .collect(),
+        }
+    }
+    /// Whether the axis is log-scaled.
+    pub(crate) fn is_log(&self) -> bool {
+        matches!(
+            self.values,
+            AxisValues::Range {
+                scale: Scale::Log,
+                ..
+            }
+        )
+    }
+    /// Whether its values are numbers (a range, or a list of numbers).
+    pub(crate) fn is_numeric(&self) -> bool {
+        key_kind(&self.key) != Some(KeyKind::Profile)
+    }
+    /// The number of grid values.
+    pub fn len(&self) -> usize {
+        match &self.values {
+            AxisValues::List(v) => v.len(),
+            AxisValues::Range { steps, .. } => *steps,
+        }
+    }
+}
+
+/// Inclusive linspace (geometric with `Scale::Log`). The ends are exact, and
+/// interior values are rounded to 12 significant digits so that, e.g.,
+/// 0.1·3 prints as 0.3. A grid whose values would collide after that
+/// rounding is refused when the `[sweep]` table is read (`first_collision`).
+pub(crate) fn linspace(start: f64, stop: f64, steps: usize, scale: Scale) -> Vec<f64> {
+    (0..steps)
+        .map(|i| linspace_value(start, stop, steps, scale, i))
+        .collect()
+}
+
+/// Value `i` of `linspace(start, stop, steps, scale)`.
+pub(crate) fn linspace_value(start: f64, stop: f64, steps: usize, scale: Scale, i: usize) -> f64 {
+    if i == 0 || steps == 1 {
+        return start;
+    }
+    if i == steps - 1 {
+        return stop;
+    }
+    let f = i as f64 / (steps - 1) as f64;
+    let v = match scale {
+        Scale::Linear => start + (stop - start) * f,
+        Scale::Log => (start.ln() + (stop.ln() - start.ln()) * f).exp(),
+    };
+    round12(v)
+}
+
+/// The first two neighbouring values of a grid range that are equal (after
+/// the rounding to 12 significant digits), computed one at a time:
+/// `(i, value)` for values `i` and `i + 1`.
+pub(crate) fn first_collision(
+    start: f64,
+    stop: f64,
+    steps: usize,
+    scale: Scale,
+) -> Option<(usize, f64)> {
+    if steps < 2 {
+        return None;
+    }
+    // neighbours further apart than the rounding can move them never
+    // collide: only a range that fine is scanned
+    let n = (steps - 1) as f64;
+    let apart = match scale {
+        Scale::Linear => {
+            (stop - start).abs() / n / start.abs().max(stop.abs()).max(f64::MIN_POSITIVE)
+        }
+        Scale::Log => ((stop.ln() - start.ln()).abs() / n).exp_m1(),
+    };
+    if apart > 1e-10 {
+        return None;
+    }
+    let mut prev = linspace_value(start, stop, steps, scale, 0);
+    for i in 1..steps {
+        let v = linspace_value(start, stop, steps, scale, i);
+        if v == prev {
+            return Some((i - 1, v));
+        }
+        prev = v;
+    }
+    None
+}
+
+fn round12(v: f64) -> f64 {
+    format!("{v:.11e}").parse().unwrap_or(v)
+}
+
+/// A TOML number (an integer or a float) as f64.
+pub(super) fn toml_num(v: &toml::Value) -> Option<f64> {
+    match v {
+        toml::Value::Float(f) => Some(*f),
+        toml::Value::Integer(i) => Some(*i as f64),
+        _ => None,
+    }
+}
 
 /// The axis being parsed, for its errors: the file and the axis' name
 /// (`sweep.axes."control.kp"`).
