@@ -43,6 +43,8 @@ from ._keys import KEY_DOCS
 from ._native import ConfigError, IntegrityError
 from ._points import KEY_KINDS as _KEY_KINDS
 from ._points import count as _count
+from ._points import flag as _flag
+from ._finished import finished as _finished
 from ._points import points_of as _points_of
 from ._progress import PROGRESS_AFTER_S
 from ._progress import progress_callback as _progress_callback
@@ -197,6 +199,9 @@ def _default_engine(backend: str, precision: str, threads: Optional[int]):
 
 
 def _run_on(engine, points, config, *, dt, progress, step_check, verify, full_record):
+    step_check = _flag("step_check", step_check)
+    full_record = _flag("full_record", full_record)
+    progress = _flag("progress", progress, none="only in a terminal or notebook, after a while")
     cfg = _with_dt(_as_config(config), dt)
     pts = _points_of(points, _pd, RESULT_NAMES)
     verify = _count("verify", verify, of="spot checks", minimum=0)
@@ -211,12 +216,17 @@ def _run_on(engine, points, config, *, dt, progress, step_check, verify, full_re
     finally:
         close()
     manifest = _finish(raw)
-    attrs = _attrs_of(raw, cfg, manifest, bool(full_record), __version__)
+    attrs = _attrs_of(raw, cfg, manifest, full_record, __version__)
     return _frame(_ordered(pts.keys, pts.columns, raw, _pd), attrs, _pd, pts)
 
 
 def _sweep_on(engine, config_path, out, *, points, dt, progress, force, resume, step_check, chunk,
               verify, full_record):
+    force, resume, step_check, full_record = (
+        _flag(n, v) for n, v in (("force", force), ("resume", resume), ("step_check", step_check),
+                                  ("full_record", full_record))
+    )
+    progress = _flag("progress", progress, none="only in a terminal or notebook, after a while")
     cfg = _with_dt(Config.load(config_path), dt)
     chunk = _count("chunk", chunk, of="instances", none="about a second of work")
     verify = _count("verify", verify, of="spot checks", minimum=0)
@@ -225,16 +235,20 @@ def _sweep_on(engine, config_path, out, *, points, dt, progress, force, resume, 
         raw = dict(
             _native.sweep(
                 engine, cfg._native, None if points is None else os.fspath(points),
-                None if out is None else os.fspath(out), bool(force), bool(resume), bool(step_check),
+                None if out is None else os.fspath(out), force, resume, step_check,
                 cb, chunk, verify,
             )
         )
     finally:
         close()
-    manifest = _finish(raw)
-    attrs = _attrs_of(raw, cfg, manifest, bool(full_record), __version__)
     keys = list(raw.pop("__keys__"))
     pcols = dict(raw.pop("__points__"))
+    if "__already_complete__" in raw:
+        # resume=True of this very run, finished: its results read back
+        raw.pop("__already_complete__")
+        raw = _finished(os.fspath(out), keys, int(raw.pop("__instances__")))
+    manifest = _finish(raw)
+    attrs = _attrs_of(raw, cfg, manifest, full_record, __version__)
     raw.pop("__files__", None)
     raw.pop("__notes__", None)
     if out is not None:
@@ -249,6 +263,8 @@ def _traces_on(engine, points, config, *, every, columns, dt):
     pts = _points_of(points, _pd, ())
     positions = [i for _, pos, _ in p for i in pos]
     raw = dict(_native.traces(engine, cfg._native, pts.keys, pts.columns, pts.n, every, positions))
+    for kind, message in raw.pop("__warnings__", []):
+        _warnings.warn(message, _WARNING_CLASSES.get(kind, HexsweepWarning), stacklevel=3)
     return _traces.result(raw, p, pts, every)
 
 
@@ -354,8 +370,11 @@ def run(
     ConfigError
         A bad key or value (naming the key, the value and the row by its
         position from 0, as ``df.iloc``), arrays of different lengths, not
-        1-D, of a non-numeric dtype or masked, a count (``threads``,
-        ``verify``) that is not a whole number in range.
+        1-D, of a non-numeric dtype or masked, a missing value (None,
+        NaN) of ``gait.profile`` (naming the row), a count (``threads``,
+        ``verify``) that is not a whole number in range, a flag
+        (``step_check``, ``full_record``, ``progress``) that is not True
+        or False (a NumPy bool too; ``1``, ``"yes"`` are refused).
     KeyboardInterrupt
         Ctrl-C, within about a second, the checks included.
     """
@@ -391,7 +410,7 @@ class Simulator:
     def __init__(self, config: ConfigLike = None, *, backend: str = "auto", precision: str = "f32",
                  threads: Optional[int] = None, step_check: bool = True, verify: int = DEFAULT_VERIFY) -> None:
         self.config = _as_config(config)
-        self.step_check = bool(step_check)
+        self.step_check = _flag("step_check", step_check)
         self.verify = _count("verify", verify, of="spot checks", minimum=0)
         self._engine = _native.NativeEngine(*_engine_key(backend, precision, threads))
 
@@ -410,7 +429,7 @@ class Simulator:
         (``step_check`` and ``verify`` default to the simulator's)."""
         return _run_on(
             self._engine, points, self.config if config is None else config, dt=dt, progress=progress,
-            step_check=self.step_check if step_check is None else bool(step_check),
+            step_check=self.step_check if step_check is None else step_check,
             verify=self.verify if verify is None else verify, full_record=full_record,
         )
 
@@ -469,7 +488,12 @@ def sweep(
     (KeyboardInterrupt), leaving nothing that looks complete: no
     manifest.json (a run is complete only with it), and results.csv only
     once every row is written and proven (a stop during the checks);
-    continue with ``resume=True`` (what is proven is not computed again). ``backend``,
+    continue with ``resume=True`` (what is proven is not computed again);
+    ``resume=True`` of a folder this very run already finished computes
+    nothing and returns its results, read back from results.csv and
+    manifest.json (the same columns; ``df.attrs["already_complete"]`` is
+    True, its times are those of the run that finished it), as
+    ``hexsweep sweep --resume`` exits 0. ``backend``,
     ``precision``, ``dt``, ``threads``, ``progress``, ``verify`` and
     ``full_record`` are those of :func:`run`. Returns the same DataFrame as
     :func:`run` (its index ``id``); with ``out``, ``df.attrs["out"]`` is the
@@ -574,10 +598,15 @@ def traces(
         step index k of each time) and each point key along ``instance``;
         variables the columns (with ``units``), ``dt``, ``status``,
         ``stopped_at``, ``samples`` (the kept steps of each robot: a robot
-        that stops, or whose windows are shorter, is NaN after them).
+        that stops, or whose windows are shorter, is NaN after them); with
+        ``sim.dt = "auto"`` also each robot's refinement verdict
+        ``accuracy`` (within_rtol, unconverged, non_convergent),
+        ``err_est``, ``err_index``, ``nonconv`` (as a sweep's rows) and
+        their counts in the attrs, and an :class:`UnreliableWarning`
+        naming the rows not within ``sim.rtol`` (as :func:`simulate`).
         Without xarray: a dict of NumPy arrays of shape (instances,
         times[, legs]) and ``instance``, ``step``, ``time``, ``dt``,
-        ``status``, ``stopped_at``, ``samples``.
+        ``status``, ``stopped_at``, ``samples`` (and the verdict's).
 
     Memory: instances × steps/every × columns × 8 bytes (all columns of
     10k steps for 256 robots every step: 2.4 GB); a call over half the

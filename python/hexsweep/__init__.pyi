@@ -79,6 +79,7 @@ class Attrs(TypedDict, total=False):
     config_file: Optional[str]
     version: str
     out: str
+    already_complete: bool
     manifest: Dict[str, _Json]
 
 def run(
@@ -200,7 +201,9 @@ class Simulator:
         dt: Union[float, str, None] = ...,
     ) -> _Traces: ...
 
-def grid(axes: Mapping[str, Union[Sequence[float], Sequence[str], npt.NDArray[Any]]]) -> Dict[str, npt.NDArray[Any]]: ...
+def grid(
+    axes: Mapping[str, Union[Sequence[float], Sequence[str], npt.NDArray[Any], Mapping[str, Union[float, int, str]]]]
+) -> Dict[str, npt.NDArray[Any]]: ...
 def to_xarray(
     df: pd.DataFrame, dims: Union[str, Sequence[str]]
 ) -> Union[xr.Dataset, Dict[str, npt.NDArray[Any]]]: ...

@@ -16,18 +16,46 @@ from ._native import ConfigError
 KEY_KINDS = {k: kind for k, kind, _ in _native.keys()}
 
 
-def count(name: str, value: Any, *, of: str, minimum: int = 1, none: Optional[str] = None) -> Optional[int]:
-    """``value`` as a count of ``of`` (an int, at least ``minimum``); None
-    stays None where ``none`` says what it means. Anything else (a
-    negative or zero count, a float, a bool) is a :class:`ConfigError`
-    naming the argument."""
+#: The largest count a function takes (the library's counts are 64-bit).
+MAX_COUNT = 2**63 - 1
+
+
+def count(name: str, value: Any, *, of: str, minimum: int = 1, none: Optional[str] = None,
+          maximum: int = MAX_COUNT) -> Optional[int]:
+    """``value`` as a count of ``of`` (an int from ``minimum`` to
+    ``maximum``); None stays None where ``none`` says what it means.
+    Anything else (a negative, zero or huge count, a float, a bool) is a
+    :class:`ConfigError` naming the argument."""
     if value is None and none is not None:
         return None
     ok = isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
-    if not ok or int(value) < minimum:
+    if not ok or not minimum <= int(value) <= maximum:
         also = f" (None: {none})" if none else ""
-        raise ConfigError(f"{name}={value!r}: expected a whole number of {of}, {minimum} or more{also}")
+        raise ConfigError(
+            f"{name}={value!r}: expected a whole number of {of}, {minimum} or more (at most {maximum}){also}"
+        )
     return int(value)
+
+
+def flag(name: str, value: Any, *, none: Optional[str] = None) -> Optional[bool]:
+    """``value`` as a flag: True or False (a NumPy bool too); None stays
+    None where ``none`` says what it means. Anything else (``1``, ``-1``,
+    ``"yes"``, ``2.5``) is a :class:`ConfigError` naming the argument."""
+    if value is None and none is not None:
+        return None
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    also = f" (or None: {none})" if none else ""
+    raise ConfigError(f"{name}={value!r}: expected True or False{also}")
+
+
+def is_missing(x: Any) -> bool:
+    """None, a float NaN, pandas' NA or NaT: a missing value."""
+    if x is None:
+        return True
+    if isinstance(x, (float, np.floating)):
+        return bool(np.isnan(x))
+    return type(x).__name__ in ("NAType", "NaTType")
 
 
 def is_key_like(name: str) -> bool:
@@ -45,44 +73,47 @@ class Points:
     keys: List[str]
     columns: List[Any]
     n: int
-    #: The input's column names in order (keys and passed-through alike).
-    order: List[str] = field(default_factory=list)
-    #: Passed-through columns by name, untouched (pandas arrays).
-    passthrough: Dict[str, Any] = field(default_factory=dict)
+    #: The input's column labels in order (keys and passed-through alike;
+    #: a passed-through label keeps its type, such as an int).
+    order: List[Any] = field(default_factory=list)
+    #: Passed-through columns by label, untouched (pandas arrays).
+    passthrough: Dict[Any, Any] = field(default_factory=dict)
     #: The input DataFrame's index (None for a dict).
     index: Any = None
 
 
 def _frame_items(points: Any, result_names: Any):
-    """(items, order, passthrough, index) of a DataFrame."""
-    names = [str(c) for c in points.columns]
-    seen = set()
-    for c in names:
-        if c in seen:
-            raise ConfigError(f'points: column "{c}" appears twice')
-        seen.add(c)
+    """(items, order, passthrough, index) of a DataFrame: the key columns
+    by name, the others passed through under their own labels (an int
+    label stays an int)."""
+    labels = list(points.columns)
+    if points.columns.has_duplicates:
+        c = points.columns[points.columns.duplicated()][0]
+        raise ConfigError(f'points: column "{c}" appears twice')
     items, passthrough = [], {}
-    for c, name in zip(points.columns, names):
+    for c in labels:
         col = points[c]
-        if is_key_like(name):
+        name = c if isinstance(c, str) else None
+        if name is not None and is_key_like(name):
             if col.dtype.kind in "iuf" or str(col.dtype) in ("Float64", "Float32", "Int64", "Int32"):
                 items.append((name, col.to_numpy(dtype=np.float64, na_value=np.nan)))
             else:
                 items.append((name, col.to_numpy()))
-        elif name in result_names:
+        elif name is not None and name in result_names:
             raise ConfigError(f'points: column "{name}" is a result column of its own: rename it to pass it through')
         else:
-            passthrough[name] = col.array
+            passthrough[c] = col.array
     if not items:
-        raise ConfigError(f"points: no column is a config key (columns: {', '.join(names) or 'none'})")
-    return items, names, passthrough, points.index
+        shown = ", ".join(str(c) for c in labels) or "none"
+        raise ConfigError(f"points: no column is a config key (columns: {shown})")
+    return items, labels, passthrough, points.index
 
 
 def points_of(points: Any, pd: Any, result_names: Any = ()) -> Points:
     """The points of ``points`` (a dict of key -> array or scalar, or a
     DataFrame); shapes, lengths, dtypes and masks checked."""
-    order: List[str] = []
-    passthrough: Dict[str, Any] = {}
+    order: List[Any] = []
+    passthrough: Dict[Any, Any] = {}
     index = None
     if pd is not None and isinstance(points, pd.DataFrame):
         items, order, passthrough, index = _frame_items(points, set(result_names))
@@ -105,7 +136,7 @@ def points_of(points: Any, pd: Any, result_names: Any = ()) -> Points:
         if isinstance(v, str) or (not isinstance(v, np.ndarray) and np.ndim(v) == 0):
             arrays.append((k, v, True))
             continue
-        a = np.asarray(v)
+        a = _as_array(k, v)
         if a.ndim != 1:
             raise ConfigError(f'points["{k}"] has shape {a.shape}: expected a 1-D array or a scalar')
         if n is None:
@@ -121,20 +152,33 @@ def points_of(points: Any, pd: Any, result_names: Any = ()) -> Points:
     return Points(keys, columns, n, order, passthrough, index)
 
 
+def _as_array(k: str, v: Any) -> np.ndarray:
+    """A column as an array; a ``gait.profile`` sequence keeps its objects
+    (NumPy would make ``["cycloid", nan, 3]`` strings, hiding a missing
+    value or a number)."""
+    if KEY_KINDS.get(k) == "profile" and isinstance(v, (list, tuple)):
+        if any(isinstance(x, (list, tuple, np.ndarray)) for x in v):
+            return np.asarray(v, dtype=object)  # nested: not 1-D, refused as such
+        a = np.empty(len(v), dtype=object)
+        a[:] = list(v)
+        return a
+    return np.asarray(v)
+
+
 def _column(k: str, v: Any, scalar: bool, n: int) -> Union[np.ndarray, List[str]]:
     """One key's column: float64 numbers, or strings (``gait.profile``, or
-    an unknown key's values, which the library names)."""
+    an unknown key's values, which the library names). A missing value
+    (None, NaN, pandas' NA) of a profile, or of a column of objects, is a
+    :class:`ConfigError` naming the key, the row and that it is missing."""
     if KEY_KINDS.get(k) == "profile":
         vals = [v] * n if scalar else list(v.tolist())
-        bad = [x for x in vals if not isinstance(x, str)]
-        if bad:
-            raise ConfigError(
-                f'points["{k}"] has a value of type {type(bad[0]).__name__}: expected "cycloid" or "sinusoid"'
-            )
+        _check_values(k, vals, str, '"cycloid" or "sinusoid"')
         return vals
     if scalar:
         if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.integer, np.floating)):
             if k in KEY_KINDS:
+                if is_missing(v):
+                    raise ConfigError(f'points["{k}"] is missing ({v!r}): expected a number')
                 raise ConfigError(f'points["{k}"] is {v!r} ({type(v).__name__}): expected a number')
             return [str(v)] * n
         return np.full(n, float(v), dtype=np.float64)
@@ -143,4 +187,22 @@ def _column(k: str, v: Any, scalar: bool, n: int) -> Union[np.ndarray, List[str]
     if k not in KEY_KINDS:
         # an unknown key: the library names it (with a did-you-mean)
         return [str(x) for x in v.tolist()]
+    if v.dtype.kind == "O":
+        vals = v.tolist()
+        _check_values(k, vals, (int, float, np.integer, np.floating), "a number")
+        return np.asarray(vals, dtype=np.float64)
     raise ConfigError(f'points["{k}"] has dtype {v.dtype}: expected numbers (float or int)')
+
+
+def _check_values(k: str, vals: List[Any], types: Any, expected: str) -> None:
+    """Each of ``vals`` one of ``types`` (not a bool): else a
+    :class:`ConfigError` naming the key and the row (its position from 0,
+    as ``df.iloc``), and saying when the value is missing."""
+    for row, x in enumerate(vals):
+        if is_missing(x):
+            raise ConfigError(f'points["{k}"] (row {row}) is missing ({x!r}): expected {expected}')
+        if isinstance(x, types) and not isinstance(x, (bool, np.bool_)):
+            continue
+        raise ConfigError(
+            f'points["{k}"] has a value of type {type(x).__name__} (row {row}, {x!r}): expected {expected}'
+        )

@@ -10,7 +10,7 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from . import _native
-from ._frame import STATUSES
+from ._frame import ACCURACIES, STATUSES
 from ._native import ConfigError
 from ._points import Points
 
@@ -95,6 +95,12 @@ def result(raw: Dict[str, Any], p: Plan, pts: Points, every: int) -> Any:
         "stopped_at": np.asarray(raw["stopped_at"]),
         "samples": np.asarray(raw["rows"], dtype=np.int64),
     }
+    # sim.dt = "auto": each robot's refinement verdict, as a sweep's rows
+    if "accuracy" in raw:
+        per_instance["accuracy"] = np.asarray(raw["accuracy"], dtype=str)
+        per_instance["err_est"] = np.asarray(raw["err_est"], dtype=np.float64)
+        per_instance["err_index"] = np.asarray(raw["err_index"], dtype=str)
+        per_instance["nonconv"] = np.asarray(raw["nonconv"], dtype=str)
     instance = np.arange(pts.n) if pts.index is None else np.asarray(pts.index)
     xr = _xarray()
     if xr is None:
@@ -118,4 +124,8 @@ def result(raw: Dict[str, Any], p: Plan, pts: Points, every: int) -> Any:
         coords["leg"] = np.arange(N_LEGS)
     for k, c in zip(pts.keys, pts.columns):
         coords[k] = (("instance",), np.asarray(c))
-    return xr.Dataset(data_vars, coords=coords, attrs={"every": every})
+    attrs: Dict[str, Any] = {"every": every}
+    if "accuracy" in per_instance:
+        for acc in ACCURACIES:
+            attrs[acc] = int(np.count_nonzero(per_instance["accuracy"] == acc))
+    return xr.Dataset(data_vars, coords=coords, attrs=attrs)

@@ -155,7 +155,7 @@ pub(crate) struct Outcome<'a> {
 
 /// The refinement's columns of results.csv (`dt`, `accuracy`, `err_est`,
 /// `err_index`, `nonconv`), for a refined run.
-fn evidence_columns(d: &Bound<'_, PyDict>, rows: &[hexsweep::Refined]) -> PyResult<()> {
+pub(crate) fn evidence_columns(d: &Bound<'_, PyDict>, rows: &[hexsweep::Refined]) -> PyResult<()> {
     let py = d.py();
     let ev: Vec<_> = rows.iter().map(|r| r.evidence).collect();
     d.set_item(

@@ -104,7 +104,18 @@ fn into_folder<'py>(
         };
         run_job_with(job, b, folder.dir, &opts)
     })?;
-    let s = summary.map_err(run_err)?;
+    let s = match summary {
+        // `resume=True` of this very run, finished and verified: the
+        // Python side reads its results back (as `hexsweep sweep --resume`
+        // exits 0 with "already complete")
+        Err(hexsweep::Error::AlreadyComplete(dir)) => {
+            let d = PyDict::new(py);
+            d.set_item("__already_complete__", dir)?;
+            d.set_item("__instances__", job.expanded.len())?;
+            return Ok(d);
+        }
+        other => other.map_err(run_err)?,
+    };
     let out = Outcome {
         summary: &s,
         kind: crate::engine::kind_name(b),

@@ -11,7 +11,7 @@ use hexsweep::{record_many, Recording, Trace};
 
 use crate::config::NativeConfig;
 use crate::convert::points_job;
-use crate::convert::status_code;
+use crate::convert::{evidence_columns, status_code};
 use crate::engine::{detached, Engine};
 use crate::errors::{sim_err, ConfigError};
 use crate::simulate::count;
@@ -74,7 +74,53 @@ pub(crate) fn traces<'py>(
         record_many(&instances, &ex.sim, refine.as_ref(), &how)
     })?;
     let got = got.map_err(sim_err)?;
-    traces_dict(py, &got, every, trace_columns.len())
+    let d = traces_dict(py, &got, every, trace_columns.len())?;
+    verdicts(&d, &got, refine.as_ref())?;
+    Ok(d)
+}
+
+/// A refined call's verdicts (`sim.dt = "auto"`): each robot's `accuracy`,
+/// `err_est`, `err_index`, `nonconv` (as a sweep's rows), and in
+/// `__warnings__` the `unreliable` warning `simulate` gives, naming the
+/// rows whose refinement ended not within `sim.rtol`.
+fn verdicts(d: &Bound<'_, PyDict>, got: &[Trace], refine: Option<&RefineSettings>) -> PyResult<()> {
+    let mut warnings: Vec<(&str, String)> = Vec::new();
+    if let Some(s) = refine {
+        let rows: Vec<hexsweep::Refined> = got
+            .iter()
+            .map(|t| hexsweep::Refined {
+                result: t.result,
+                dt: t.dt,
+                evidence: t.evidence,
+            })
+            .collect();
+        evidence_columns(d, &rows)?;
+        let bad: Vec<usize> = (0..got.len())
+            .filter(|&i| {
+                got[i]
+                    .evidence
+                    .is_some_and(|e| e.accuracy != hexsweep::Accuracy::WithinRtol)
+            })
+            .collect();
+        if !bad.is_empty() {
+            let mut named: Vec<String> = bad.iter().take(8).map(|i| i.to_string()).collect();
+            if bad.len() > 8 {
+                named.push("...".into());
+            }
+            warnings.push((
+                "unreliable",
+                format!(
+                    "traces: {} of {} robots (rows {}) not within sim.rtol = {} down to sim.dt_min: their indices are unreliable (see accuracy, err_est)",
+                    bad.len(),
+                    got.len(),
+                    named.join(", "),
+                    hexsweep::percent(s.rtol)
+                ),
+            ));
+        }
+    }
+    d.set_item("__warnings__", warnings)?;
+    Ok(())
 }
 
 /// The traces as the dict `traces` returns.

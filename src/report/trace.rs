@@ -11,7 +11,7 @@ use crate::backend::reference::{simulate_until, ReferenceBackend, StepRecord};
 use crate::error::SimError;
 use crate::model::params::{Params, SimSettings};
 use crate::model::N_LEGS;
-use crate::sweep::refine::RefineSettings;
+use crate::sweep::refine::{Evidence, RefineSettings};
 
 /// The per-leg quantities of a trace, in their order within a leg (docs/TRACE.md).
 pub const LEG_COLUMNS: [&str; 19] = [
@@ -120,6 +120,9 @@ pub struct Trace {
     pub data: Vec<f64>,
     /// The number of kept steps.
     pub rows: usize,
+    /// What the refinement of `sim.dt = "auto"` found (its verdict, as a
+    /// sweep's row has it); None at a fixed step.
+    pub evidence: Option<Evidence>,
 }
 
 /// What `record_many` keeps: every `every`-th step's values of `columns`
@@ -154,11 +157,14 @@ pub fn record_many(
     let stop = reference.stop();
     let one = |p: &Params| {
         let mut sim = sim.clone();
+        let mut evidence = None;
         if let Some(s) = refine {
             if stop.is_some_and(|f| f.load(Ordering::Relaxed)) {
                 return Err(SimError::Stopped);
             }
-            sim.dt = crate::sweep::refine::refine_one(&reference, p, &sim, s)?.dt;
+            let r = crate::sweep::refine::refine_one(&reference, p, &sim, s)?;
+            sim.dt = r.dt;
+            evidence = r.evidence;
         }
         let mut rec = Recorder::new(how.every, how.columns);
         let result = simulate_until(p, &sim, stop, |r| rec.observe(r))?;
@@ -168,6 +174,7 @@ pub fn record_many(
             result,
             data: rec.data,
             rows,
+            evidence,
         })
     };
     let all = || instances.par_iter().map(one).collect();

@@ -1,0 +1,93 @@
+"""A finished sweep folder read back (``sweep(..., resume=True)`` of a run
+that is already complete, as ``hexsweep sweep --resume`` exits 0): its
+results.csv and manifest.json as the native result of a fresh sweep."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+from typing import Any, Dict, List
+
+import numpy as np
+
+from ._frame import ACCURACIES, EVIDENCE_COLUMNS, INDEX_NAMES, STATUSES
+
+
+def _num(text: str) -> float:
+    """A results.csv number (an empty cell: NaN)."""
+    return float(text) if text else float("nan")
+
+
+def _columns(path: str, keys: List[str], n: int) -> Dict[str, List[str]]:
+    """results.csv's cells by column, its header and ids checked (``id``,
+    the keys, the results; ids 0..n-1 in order)."""
+    with open(path, newline="", encoding="utf-8") as f:
+        rows = list(csv.reader(f))
+    want = ["id", *keys, *INDEX_NAMES, "status", "stopped_at", "min_clearance"]
+    header = rows[0] if rows else []
+    if header[: len(want)] != want or header[len(want):] not in ([], list(EVIDENCE_COLUMNS)):
+        raise RuntimeError(f"{path}: header {','.join(header)} is not that of this sweep's results.csv")
+    body = rows[1:]
+    if len(body) != n or any(r[0] != str(i) for i, r in enumerate(body)):
+        raise RuntimeError(f"{path}: expected the ids 0..{n - 1} of this sweep in order")
+    return {name: [r[j] for r in body] for j, name in enumerate(header)}
+
+
+def _attrs(m: Dict[str, Any], cols: Dict[str, Any], n: int) -> Dict[str, Any]:
+    """The summary ``df.attrs`` of a fresh sweep, from the manifest (the
+    wall times and throughput are those of the run that finished it)."""
+    engine = str(m.get("backend", ""))
+    kind = engine.split(" ", 1)[0] if engine.split(" ", 1)[0] in ("cpu", "gpu", "reference") else None
+    dt = m.get("dt")
+    dts = cols.get("dt")
+    a: Dict[str, Any] = {
+        "backend": kind,
+        "engine": engine,
+        "precision": "f32" if kind == "gpu" and "f32" in engine else "f64",
+        "dt": dt,
+        "dt_min": dt if dts is None else (float(np.min(dts)) if n else None),
+        "dt_max": dt if dts is None else (float(np.max(dts)) if n else None),
+        "instances": n,
+        "ok": n - int(m.get("diverged", 0)) - int(m.get("fallen", 0)),
+        "diverged": int(m.get("diverged", 0)),
+        "fallen": int(m.get("fallen", 0)),
+    }
+    if "accuracy" in cols:
+        for acc in ACCURACIES:
+            a[acc] = sum(1 for v in cols["accuracy"] if v == acc)
+    check, verify = m.get("step_check"), m.get("verify")
+    a["step_check_converged"] = check.get("converged") if isinstance(check, dict) else None
+    a["verify_within_tolerance"] = verify.get("within_tolerance") if isinstance(verify, dict) else None
+    a["warnings"] = len(m.get("warnings") or [])
+    a["wall_s"] = m.get("wall_s")
+    a["compute_wall_s"] = m.get("wall_s")
+    a["instance_steps"] = m.get("instance_steps")
+    a["instance_steps_per_s"] = m.get("instance_steps_per_s")
+    a["already_complete"] = True
+    return a
+
+
+def finished(out: str, keys: List[str], n: int) -> Dict[str, Any]:
+    """The native result of a sweep whose folder ``out`` is already
+    complete (verified by the library against its checksum): the result
+    columns of its results.csv (status as codes), ``__attrs__``, its
+    manifest as ``__manifest__``; no warnings (the run that finished it
+    gave them; ``df.attrs["warnings"]`` counts them)."""
+    with open(os.path.join(out, "manifest.json"), encoding="utf-8") as f:
+        text = f.read()
+    m = json.loads(text)
+    cells = _columns(os.path.join(out, "results.csv"), keys, n)
+    raw: Dict[str, Any] = {}
+    for name in (*INDEX_NAMES, "stopped_at", "min_clearance"):
+        raw[name] = np.array([_num(x) for x in cells[name]], dtype=np.float64)
+    raw["status"] = np.array([STATUSES.index(x) for x in cells["status"]], dtype=np.uint8)
+    if "accuracy" in cells:
+        raw["dt"] = np.array([_num(x) for x in cells["dt"]], dtype=np.float64)
+        raw["err_est"] = np.array([_num(x) for x in cells["err_est"]], dtype=np.float64)
+        for name in ("accuracy", "err_index", "nonconv"):
+            raw[name] = list(cells[name])
+    raw["__attrs__"] = _attrs(m, raw, n)
+    raw["__manifest__"] = text
+    raw["__warnings__"] = []
+    return raw
