@@ -82,6 +82,17 @@ def test_resume_of_a_finished_refined_folder_returns_its_evidence(tmp_path):
         assert again.attrs[k] == first.attrs[k], k
 
 
+def test_resume_of_a_folder_the_cli_finished_returns_its_results(tmp_path, cli):
+    cfg = _tiny(tmp_path)
+    cli("sweep", cfg, "-o", tmp_path / "cli", "--backend", "cpu", "-q", check=True)
+    fresh = hexsweep.sweep(cfg, tmp_path / "py", backend="cpu", progress=False)
+    got = hexsweep.sweep(cfg, tmp_path / "cli", backend="cpu", progress=False, resume=True)
+    _same_frame(fresh, got)
+    # and the CLI, as before, exits 0 on the folder Python finished
+    p = cli("sweep", cfg, "-o", tmp_path / "py", "--backend", "cpu", "--resume")
+    assert p.returncode == 0 and "already complete" in p.stderr, p.stderr
+
+
 def test_resume_of_another_configs_finished_folder_is_still_refused(tmp_path):
     cfg = _tiny(tmp_path)
     out = tmp_path / "o"

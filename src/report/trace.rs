@@ -292,6 +292,8 @@ mod tests {
             let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
             assert_eq!(bits(&t.data), bits(&want));
             assert_eq!(t.dt, sim.dt);
+            // a fixed step: no refinement, no verdict
+            assert_eq!(t.evidence, None);
         }
         // the weak robot falls: its trace is shorter
         assert!(got[2].rows < got[0].rows, "{} {}", got[2].rows, got[0].rows);
