@@ -73,6 +73,10 @@ pub fn cmd_animate(req: Request, quiet_stdout: bool) -> Result {
     for w in &s.warnings {
         eprintln!("warning: {w}");
     }
+    // the step each robot ran at, where it was chosen for it
+    for label in &s.steps {
+        eprintln!("animate: {label}");
+    }
     for (label, stop) in &s.runs {
         if let Some(stop) = stop {
             eprintln!("{label}: {}", stop.text());

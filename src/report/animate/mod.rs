@@ -59,6 +59,9 @@ pub struct Summary {
     pub runs: Vec<(String, Option<Stop>)>,
     /// Step-size warnings (`stability::batch_warning`), one per robot at most.
     pub warnings: Vec<String>,
+    /// The labels of the robots whose step was chosen for them (a sweep
+    /// row's own step, or refined with "auto"): each names its step.
+    pub steps: Vec<String>,
 }
 
 /// Carries out a request: checks everything, simulates, writes the GIF or
@@ -94,6 +97,11 @@ pub fn run(req: &Request) -> Result<Summary, Error> {
         .zip(&sampled)
         .map(|(s, r)| (s.label.clone(), r.stop))
         .collect();
+    let steps = srcs
+        .iter()
+        .filter(|s| s.own_step)
+        .map(|s| s.label.clone())
+        .collect();
     let robots = Robots {
         srcs: &srcs,
         sampled: &sampled,
@@ -118,6 +126,7 @@ pub fn run(req: &Request) -> Result<Summary, Error> {
         wall_s: start.elapsed().as_secs_f64(),
         runs,
         warnings,
+        steps,
     })
 }
 

@@ -74,6 +74,10 @@ pub(crate) struct Source {
     pub label: String,
     pub params: Params,
     pub sim: SimSettings,
+    /// Whether its step was chosen for this robot (a sweep row's own step,
+    /// or refined with "auto"): its label then names the step, and the
+    /// command says it.
+    pub own_step: bool,
 }
 
 pub(super) fn bad(
@@ -149,7 +153,8 @@ pub(crate) fn parse_times(s: &str) -> Result<Vec<f64>, ConfigError> {
 /// The robots a request draws (one, or one per `--compare` value), after
 /// every check on its input: nothing is simulated or written before.
 pub(crate) fn sources(req: &Request) -> Result<Vec<Source>, Error> {
-    let (base, label) = if req.target.is_dir() {
+    let from_row = req.target.is_dir();
+    let (base, label) = if from_row {
         let Some(id) = req.id else {
             return Err(bad(
                 "--id",
@@ -232,7 +237,7 @@ pub(crate) fn sources(req: &Request) -> Result<Vec<Source>, Error> {
         (cfg, label)
     };
     let Some(cmp) = &req.compare else {
-        return Ok(vec![own_step(label, &base)?]);
+        return Ok(vec![own_step(label, &base, from_row)?]);
     };
     let (key, values) = parse_compare(cmp)?;
     values
@@ -241,7 +246,7 @@ pub(crate) fn sources(req: &Request) -> Result<Vec<Source>, Error> {
             let mut c = base.clone();
             c.set(&key, v).map_err(|m| bad("--compare", cmp, m))?;
             c.validate("--compare")?;
-            own_step(format!("{key} = {raw}; {label}"), &c)
+            own_step(format!("{key} = {raw}; {label}"), &c, from_row)
         })
         .collect()
 }
@@ -249,9 +254,10 @@ pub(crate) fn sources(req: &Request) -> Result<Vec<Source>, Error> {
 /// The robot of `cfg` at its own step: with `sim.dt = "auto"` refined on
 /// the reference as `simulate` refines it, the step and the verdict then
 /// named in its label.
-fn own_step(label: String, cfg: &Config) -> Result<Source, Error> {
+fn own_step(label: String, cfg: &Config, from_row: bool) -> Result<Source, Error> {
     let mut sim = cfg.sim.clone();
     let mut label = label;
+    let own_step = from_row || cfg.step.auto_dt;
     if cfg.step.auto_dt {
         let s = crate::sweep::refine::RefineSettings::new(&cfg.step, false);
         let reference = crate::backend::reference::ReferenceBackend::new();
@@ -264,6 +270,7 @@ fn own_step(label: String, cfg: &Config) -> Result<Source, Error> {
         label,
         params: cfg.params.clone(),
         sim,
+        own_step,
     })
 }
 
