@@ -33,10 +33,12 @@ mod nothing_lost;
 mod reference_model;
 #[path = "suite/refinement.rs"]
 mod refinement;
-#[path = "suite/round_three.rs"]
-mod round_three;
 #[path = "suite/robustness_cli.rs"]
 mod robustness_cli;
+#[path = "suite/round_three.rs"]
+mod round_three;
+#[path = "suite/round_three_store.rs"]
+mod round_three_store;
 #[path = "suite/step_check.rs"]
 mod step_check;
 #[path = "suite/sweep_cli.rs"]

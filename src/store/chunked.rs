@@ -566,6 +566,8 @@ impl ChunkedRun<'_> {
         }
         let results_path = self.dir.join(RESULTS);
         fault("before-rename");
+        // the folder must still be this run's alone
+        crate::store::lock::check_held(self.dir)?;
         fs::rename(&partial_path, &results_path).map_err(io(&results_path))?;
         sync_dir(self.dir);
         fault("after-rename");

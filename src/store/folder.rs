@@ -165,6 +165,16 @@ fn refuse_resume(dir: &Path, job: &Job, shard: Option<Shard>) -> Error {
             job.expanded.len(),
         );
     }
+    if !dir.join("manifest.json").exists() && crate::store::mark::merge_mark_accounts(dir) {
+        return IntegrityError::new(
+            dir.display(),
+            format!(
+                "{}; --resume and --force do not replace it",
+                crate::store::mark::merge_again(dir)
+            ),
+        )
+        .into();
+    }
     // a results.csv without its manifest, or a manifest without its results,
     // and no record: not a state this tool leaves
     IntegrityError::new(

@@ -21,6 +21,74 @@ pub(crate) const LOCK_FILE: &str = ".hexsweep.lock";
 pub struct DirLock {
     file: Option<File>,
     path: PathBuf,
+    /// The folder, canonical (its entry in `HELD`).
+    dir: PathBuf,
+}
+
+/// The locks this process holds: the folder (canonical), the thread that
+/// took it, and the lock file's identity (device and inode on Unix).
+type Held = Vec<(PathBuf, std::thread::ThreadId, (u64, u64))>;
+
+static HELD: std::sync::Mutex<Held> = std::sync::Mutex::new(Vec::new());
+
+fn held() -> std::sync::MutexGuard<'static, Held> {
+    HELD.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// The identity of an open file (device, inode; 0 where the system has none).
+fn identity(f: &File) -> (u64, u64) {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        f.metadata().map_or((0, 0), |m| (m.dev(), m.ino()))
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = f;
+        (0, 0)
+    }
+}
+
+/// The identity of the file at `path`, None when there is none.
+fn identity_at(path: &Path) -> Option<(u64, u64)> {
+    let m = std::fs::metadata(path).ok()?;
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        Some((m.dev(), m.ino()))
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = m;
+        Some((0, 0))
+    }
+}
+
+/// Before a run publishes into `dir` (renames its results into place,
+/// writes its manifest): when this thread holds the lock of `dir`, its
+/// file must still be there and be the file it locked. A lock removed (or
+/// replaced) while held lets another run into the folder, so nothing is
+/// published: an integrity refusal (exit 3). A folder this thread did not
+/// lock is not checked.
+pub fn check_held(dir: &Path) -> Result<(), IntegrityError> {
+    let Ok(canon) = dir.canonicalize() else {
+        return Ok(());
+    };
+    let me = std::thread::current().id();
+    let want = held()
+        .iter()
+        .find(|(d, t, _)| *d == canon && *t == me)
+        .map(|(_, _, id)| *id);
+    let Some(want) = want else {
+        return Ok(());
+    };
+    if identity_at(&dir.join(LOCK_FILE)) == Some(want) {
+        return Ok(());
+    }
+    Err(IntegrityError::new(
+        dir.join(LOCK_FILE).display(),
+        "was removed or replaced while this run held it: another run may be writing into the folder; nothing is published (make sure no other hexsweep runs there, then run again with --resume)",
+    ))
 }
 
 fn same_file(a: &File, path: &Path) -> bool {
@@ -76,9 +144,12 @@ pub fn lock_dir(dir: &Path) -> Result<DirLock, IntegrityError> {
         file.seek(SeekFrom::Start(0)).map_err(fail)?;
         write!(file, "{}", std::process::id()).map_err(fail)?;
         let _ = file.sync_all();
+        let canon = dir.canonicalize().unwrap_or_else(|_| dir.to_path_buf());
+        held().push((canon.clone(), std::thread::current().id(), identity(&file)));
         return Ok(DirLock {
             file: Some(file),
             path,
+            dir: canon,
         });
     }
     Err(IntegrityError::new(
@@ -99,8 +170,16 @@ pub fn check_free(dir: &Path) -> Result<(), IntegrityError> {
 
 impl Drop for DirLock {
     fn drop(&mut self) {
-        // removed while still held, so no other process can have locked it
-        let _ = std::fs::remove_file(&self.path);
+        if let Some(file) = &self.file {
+            let id = identity(file);
+            held().retain(|(d, _, i)| !(*d == self.dir && *i == id));
+            // removed while still held, so no other process can have
+            // locked it; a file that is no longer ours (ours was removed,
+            // another run's took its place) is left to its holder
+            if same_file(file, &self.path) {
+                let _ = std::fs::remove_file(&self.path);
+            }
+        }
         drop(self.file.take());
     }
 }
@@ -118,5 +197,21 @@ mod tests {
         drop(l);
         assert!(!dir.path().join(LOCK_FILE).exists());
         let _again = lock_dir(dir.path()).unwrap();
+    }
+
+    #[test]
+    fn a_lock_removed_while_held_is_noticed_and_another_runs_lock_is_left() {
+        let dir = tempfile::tempdir().unwrap();
+        let l = lock_dir(dir.path()).unwrap();
+        check_held(dir.path()).unwrap();
+        std::fs::remove_file(dir.path().join(LOCK_FILE)).unwrap();
+        let e = check_held(dir.path()).unwrap_err().to_string();
+        assert!(e.contains("removed or replaced"), "{e}");
+        // another holder's file in its place: still not ours, and ours, dropped, leaves it
+        std::fs::write(dir.path().join(LOCK_FILE), "123").unwrap();
+        assert!(check_held(dir.path()).is_err());
+        drop(l);
+        assert!(dir.path().join(LOCK_FILE).exists());
+        check_held(dir.path()).unwrap();
     }
 }

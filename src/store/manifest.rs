@@ -122,8 +122,8 @@ pub struct Manifest {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub chunk: Option<usize>,
     /// The SHA-256 of `results.csv` as the run (or merge) finished it;
-    /// `merge`, `plot`, `animate DIR` and `--resume` verify it (a manifest
-    /// written before it was recorded has none, and is not verified).
+    /// `merge`, `plot`, `animate DIR` and `--resume` verify it (only a
+    /// manifest of a version before it was recorded may have none).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub results_sha256: Option<String>,
     /// Plots that were not drawn (a plot failed; the results are complete).
@@ -152,6 +152,10 @@ impl Manifest {
                     dir,
                     "holds an interrupted run (no manifest.json yet): continue it with `hexsweep sweep ... --resume`",
                 )
+            } else if e.kind() == std::io::ErrorKind::NotFound
+                && crate::store::mark::merge_mark_accounts(dir)
+            {
+                Error::input(dir, crate::store::mark::merge_again(dir))
             } else {
                 Error::input(&path, e.to_string())
             }
@@ -160,12 +164,60 @@ impl Manifest {
             .map_err(|e| Error::input(&path, format!("not a hexsweep manifest: {e}")))
     }
 
-    /// Writes it atomically into `dir/manifest.json` (pretty, newline-ended).
+    /// Writes it atomically into `dir/manifest.json` (pretty, newline-ended),
+    /// never larger than hexsweep reads (`MAX_MANIFEST_BYTES`: see
+    /// `bounded_text`). With the folder's lock taken by this process, the
+    /// lock must still be the file it took (`lock::check_held`): a run whose
+    /// lock was removed publishes nothing.
     pub fn write(&self, dir: &Path) -> Result<(), Error> {
         let path = dir.join("manifest.json");
-        let mut text = serde_json::to_string_pretty(self).map_err(|e| Error::output(&path, e))?;
-        text.push('\n');
+        let text = self.bounded_text().map_err(|e| Error::output(&path, e))?;
+        crate::store::lock::check_held(dir)?;
         crate::store::chunked::write_atomic(&path, text.as_bytes())
+    }
+
+    /// The manifest's text, within `MAX_MANIFEST_BYTES`: as it is when it
+    /// fits (always, for a sweep: its step check's per-sample detail is
+    /// bounded); else (a merge of very many shards) the shards' step
+    /// checks, spot checks and warnings beyond the first are left out, with
+    /// a note saying so (each shard's manifest keeps its own).
+    pub(crate) fn bounded_text(&self) -> Result<String, String> {
+        let text = |m: &Manifest| -> Result<String, String> {
+            let mut t = serde_json::to_string_pretty(m).map_err(|e| e.to_string())?;
+            t.push('\n');
+            Ok(t)
+        };
+        let full = text(self)?;
+        if full.len() as u64 <= MAX_MANIFEST_BYTES {
+            return Ok(full);
+        }
+        let mut m = self.clone();
+        m.step_check = crate::store::step_record::summary_json(&m.step_check);
+        if let Some(o) = m.step_check.as_object_mut() {
+            o.remove("per_shard");
+        }
+        if m.verify.as_array().is_some_and(|v| v.len() > 1) {
+            m.verify = serde_json::Value::Null;
+        }
+        const WARNINGS: usize = 100;
+        if m.warnings.len() > WARNINGS {
+            let more = m.warnings.len() - WARNINGS;
+            m.warnings.truncate(WARNINGS);
+            m.warnings.push(format!("… and {more} more warnings"));
+        }
+        m.notes.push(format!(
+            "manifest.json is bounded to {} MiB: the per-shard step checks and spot checks and the warnings beyond the first {WARNINGS} are left out (each shard's manifest.json has its own)",
+            MAX_MANIFEST_BYTES >> 20
+        ));
+        let bounded = text(&m)?;
+        if bounded.len() as u64 > MAX_MANIFEST_BYTES {
+            return Err(format!(
+                "the manifest would be {} bytes, more than the {} MiB hexsweep reads",
+                bounded.len(),
+                MAX_MANIFEST_BYTES >> 20
+            ));
+        }
+        Ok(bounded)
     }
 
     /// The step check's verdict, for the plots' subtitles.
@@ -175,7 +227,8 @@ impl Manifest {
 }
 
 /// The most bytes a manifest of this tool holds (a merge of many shards
-/// included): a larger file is not one, and is not read whole.
+/// included; `Manifest::write` never writes more): a larger file is not
+/// one, and is not read whole.
 pub(crate) const MAX_MANIFEST_BYTES: u64 = 16 << 20;
 
 /// Reads a manifest's text, at most `MAX_MANIFEST_BYTES` of it (a larger
@@ -200,11 +253,27 @@ pub(crate) fn read_limited(path: &Path) -> std::io::Result<String> {
 /// Verifies `dir/results.csv` against the checksum its manifest records:
 /// an integrity refusal (exit 3) naming the file when it was changed after
 /// the run finished.
+///
+/// Only a manifest of a version before the checksum was recorded
+/// (`FIRST_VERSION_WITH_CHECKSUM`) may lack it: one of this version (or a
+/// later one, or one that does not say) without it, or with it null, is
+/// refused, since its results.csv cannot be proved.
 pub(crate) fn verify_results(dir: &Path, m: &Manifest) -> Result<(), Error> {
-    let Some(want) = &m.results_sha256 else {
-        return Ok(());
-    };
     let path = dir.join("results.csv");
+    let Some(want) = &m.results_sha256 else {
+        if predates_checksum(&m.hexsweep_version) {
+            return Ok(());
+        }
+        return Err(IntegrityError::new(
+            dir.join("manifest.json").display(),
+            format!(
+                "records no results_sha256, which every manifest of hexsweep {} and later holds: removed or emptied after the run finished, so {} cannot be proved; it is not used (run the sweep again)",
+                FIRST_VERSION_WITH_CHECKSUM,
+                path.display()
+            ),
+        )
+        .into());
+    };
     let got = crate::store::results::sha256_file(&path)?;
     if &got != want {
         return Err(IntegrityError::new(
@@ -216,6 +285,28 @@ pub(crate) fn verify_results(dir: &Path, m: &Manifest) -> Result<(), Error> {
         .into());
     }
     Ok(())
+}
+
+/// The first hexsweep version whose manifests record `results_sha256`
+/// (the pre-release builds before it were of the same number, and none was
+/// published: every manifest of this number holds it).
+pub(crate) const FIRST_VERSION_WITH_CHECKSUM: &str = "0.1.0";
+
+/// Whether a manifest of `version` may lack the results checksum: a plain
+/// `MAJOR.MINOR.PATCH` below `FIRST_VERSION_WITH_CHECKSUM` (anything else,
+/// an unreadable version included, must have it).
+pub(crate) fn predates_checksum(version: &str) -> bool {
+    let parse = |v: &str| -> Option<Vec<u64>> {
+        let v: Vec<u64> = v
+            .split('.')
+            .map(|p| p.parse().ok())
+            .collect::<Option<_>>()?;
+        (v.len() == 3).then_some(v)
+    };
+    match (parse(version), parse(FIRST_VERSION_WITH_CHECKSUM)) {
+        (Some(v), Some(first)) => v < first,
+        _ => false,
+    }
 }
 
 /// RFC 3339 UTC (`2026-12-13T06:00:00.123Z`) of a system time.
@@ -366,6 +457,63 @@ fn points_of_results(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn only_versions_before_the_checksum_may_lack_it() {
+        assert!(predates_checksum("0.0.9"));
+        for v in [
+            env!("CARGO_PKG_VERSION"),
+            "0.1.0",
+            "0.2.0",
+            "1.0",
+            "",
+            "x.y.z",
+            "0.1.0-rc1",
+        ] {
+            assert!(!predates_checksum(v), "{v}");
+        }
+    }
+
+    fn minimal() -> Manifest {
+        Manifest::parse(
+            &serde_json::json!({
+                "hexsweep_version": env!("CARGO_PKG_VERSION"), "command": "merge",
+                "start": "", "end": "", "instances": 1, "dt": 1e-4, "diverged": 0,
+                "fallen": 0, "instance_steps": 1, "wall_s": 1.0, "instance_steps_run": 1,
+                "instance_steps_per_s": 1.0, "files": ["results.csv"]
+            })
+            .to_string(),
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn what_the_writer_produces_the_reader_accepts() {
+        let dir = tempfile::tempdir().unwrap();
+        let m = minimal();
+        m.write(dir.path()).unwrap();
+        assert_eq!(Manifest::read(dir.path()).unwrap(), m);
+        // a merge of very many shards, each with its checks and warnings
+        let mut big = minimal();
+        let shard = serde_json::json!({ "converged": true, "ids": vec![7; 20_000] });
+        big.step_check = serde_json::json!({ "verdict": "v", "per_shard": vec![shard; 200] });
+        big.verify = vec![serde_json::json!({ "ids": vec![1; 10_000] }); 100].into();
+        big.warnings = vec!["w".repeat(1000); 20_000];
+        assert!(serde_json::to_string(&big).unwrap().len() as u64 > MAX_MANIFEST_BYTES);
+        big.write(dir.path()).unwrap();
+        let len = std::fs::metadata(dir.path().join("manifest.json"))
+            .unwrap()
+            .len();
+        assert!(len <= MAX_MANIFEST_BYTES, "{len}");
+        let back = Manifest::read(dir.path()).unwrap();
+        assert_eq!(back.verdict(), Some("v"));
+        assert_eq!(back.warnings.len(), 101);
+        assert!(
+            back.notes.iter().any(|n| n.contains("bounded")),
+            "{:?}",
+            back.notes
+        );
+    }
 
     #[test]
     fn rfc3339_formats_utc() {

@@ -6,7 +6,8 @@ use std::path::{Path, PathBuf};
 
 use crate::error::{Error, IntegrityError};
 use crate::store::manifest::{Manifest, ShardRecord};
-use crate::store::outdir::{write_streamed, MERGE_MARK};
+use crate::store::mark::MERGE_MARK;
+use crate::store::outdir::write_streamed;
 use crate::store::results::{read_header, scan_results, HashingWriter};
 use crate::store::shard::Shard;
 
@@ -47,8 +48,18 @@ fn check_target(dir: &Path) -> Result<(), Error> {
             dir,
             format!("holds the results of an unsharded `{other}` run; merge refuses to replace them (merge the shards in a folder of their own)"),
         )),
-        // a merge that stopped between its results.csv and its manifest
-        None if dir.join(MERGE_MARK).is_file() && !dir.join(crate::store::chunked::PROGRESS).exists() => Ok(()),
+        // a merge that stopped between its results.csv and its manifest:
+        // its mark must account for the results.csv beside it
+        None if dir.join(MERGE_MARK).is_file() && !dir.join(crate::store::chunked::PROGRESS).exists() => {
+            if !dir.join("results.csv").exists() || crate::store::mark::merge_mark_accounts(dir) {
+                Ok(())
+            } else {
+                Err(fail(
+                    dir,
+                    format!("holds a results.csv that its merge mark ({MERGE_MARK}) does not account for (another size or checksum than the merge wrote): merge refuses to replace it (move it away, or remove it yourself)"),
+                ))
+            }
+        }
         None if dir.join("results.csv").exists() || dir.join(crate::store::chunked::PROGRESS).exists() => Err(fail(
             dir,
             "holds a results.csv (or a run in progress) that no merge wrote; merge refuses to replace it",
@@ -89,6 +100,10 @@ pub fn merge(dir: &Path, allow_mixed: bool) -> Result<Merged, Error> {
     manifest.results_sha256 = Some(checksum);
     crate::store::fault::fault("merge-manifest");
     if let Err(e) = manifest.write(dir) {
+        if matches!(e, Error::Integrity(_)) {
+            // the folder's lock is no longer ours: nothing here is touched
+            return Err(e);
+        }
         // nothing that looks complete, nothing that blocks a new merge
         let _ = std::fs::remove_file(dir.join("results.csv"));
         let _ = std::fs::remove_file(dir.join(MERGE_MARK));
@@ -270,6 +285,14 @@ fn write_merged_results(
 ) -> Result<String, Error> {
     let mut checksum = String::new();
     let mut header: Option<csv::StringRecord> = None;
+    // the results.csv an earlier merge left (check_target accounted for it):
+    // a kill before the rename leaves it beside a mark that still accounts for it
+    let prior = dir.join("results.csv");
+    let prior = if prior.is_file() {
+        Some(crate::store::mark::FileId::of(&prior)?)
+    } else {
+        None
+    };
     let written = write_streamed(&dir.join("results.csv"), |out| {
         let mut w = csv::Writer::from_writer(HashingWriter::new(out));
         for (shard, path) in found {
@@ -277,13 +300,15 @@ fn write_merged_results(
         }
         w.flush().map_err(|e| fail_io(dir, e.to_string()))?;
         checksum = w.get_ref().checksum();
+        let own = crate::store::mark::FileId {
+            bytes: w.get_ref().bytes(),
+            sha256: checksum.clone(),
+        };
         // every row is read and checked: from here a results.csv without
         // manifest is this merge's, to run again (an earlier merge's
-        // manifest no longer describes what is renamed into place)
-        crate::store::chunked::write_atomic(
-            &dir.join(MERGE_MARK),
-            std::process::id().to_string().as_bytes(),
-        )?;
+        // manifest no longer describes what is renamed into place); the
+        // mark says which results.csv it accounts for
+        crate::store::mark::write_merge_mark(dir, std::iter::once(own).chain(prior).collect())?;
         let _ = std::fs::remove_file(dir.join("manifest.json"));
         Ok(())
     });
@@ -431,20 +456,7 @@ fn merged_manifest(manifests: &[Manifest], found: &[(Shard, PathBuf)], total: us
     m.diverged = manifests.iter().map(|m| m.diverged).sum();
     m.fallen = manifests.iter().map(|m| m.fallen).sum();
     m.wall_s = sum(|m| m.wall_s);
-    let checks: Vec<serde_json::Value> = manifests.iter().map(|m| m.step_check.clone()).collect();
-    if checks.iter().any(|c| !c.is_null()) {
-        let n = checks.len();
-        let bad = checks
-            .iter()
-            .filter(|c| c.get("converged").and_then(|v| v.as_bool()) != Some(true))
-            .count();
-        let verdict = if bad == 0 {
-            format!("step check ({n} shards): converged")
-        } else {
-            format!("step check ({n} shards): {bad} not converged (see manifest.json)")
-        };
-        m.step_check = serde_json::json!({ "verdict": verdict, "per_shard": checks });
-    }
+    m.step_check = merged_step_check(manifests, found);
     let dts: Vec<Option<f64>> = manifests.iter().map(|m| m.dt).collect();
     if dts.iter().any(|d| *d != dts[0]) {
         m.dt = None;
@@ -491,6 +503,38 @@ fn merged_manifest(manifests: &[Manifest], found: &[(Shard, PathBuf)], total: us
     m.files = vec!["results.csv".into(), "manifest.json".into()];
     m.notes = Vec::new();
     m
+}
+
+/// The shards' step checks in a merged manifest: one verdict (which names
+/// the shards that ran no check: `--no-step-check`), each shard's check
+/// without its per-sample detail (kept in the shard's own manifest), so
+/// that the merged manifest stays bounded however many shards there are.
+/// Null when no shard ran one.
+fn merged_step_check(manifests: &[Manifest], found: &[(Shard, PathBuf)]) -> serde_json::Value {
+    use crate::store::step_record::{merged_verdict, summary_json};
+    let named: Vec<(String, &serde_json::Value)> = found
+        .iter()
+        .zip(manifests)
+        .map(|((s, _), m)| (s.dir_name(), &m.step_check))
+        .collect();
+    let Some(verdict) = merged_verdict(&named) else {
+        return serde_json::Value::Null;
+    };
+    let per_shard: Vec<serde_json::Value> = manifests
+        .iter()
+        .map(|m| summary_json(&m.step_check))
+        .collect();
+    let not_run: Vec<String> = named
+        .iter()
+        .filter(|(_, c)| c.is_null())
+        .map(|(n, _)| n.clone())
+        .collect();
+    serde_json::json!({
+        "verdict": verdict,
+        "per_shard": per_shard,
+        "not_run_on": not_run,
+        "detail": "each shard's per-sample detail is in its own manifest.json",
+    })
 }
 
 #[cfg(test)]

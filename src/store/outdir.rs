@@ -17,9 +17,7 @@ const OUTPUTS: [&str; 5] = [
     "pareto.svg",
 ];
 
-/// The mark of a merge in progress (`store::merge`): a results.csv beside
-/// it and no manifest is a merge to run again, not a foreign file.
-pub(crate) const MERGE_MARK: &str = ".hexsweep-merge";
+pub(crate) use crate::store::mark::MERGE_MARK;
 
 /// Whether `dir` holds the results of an earlier run.
 pub(crate) fn holds_results(dir: &Path) -> bool {
@@ -77,6 +75,15 @@ pub(crate) fn previous_outputs(
     let manifest = own_manifest(dir)?;
     let progress = chunked::read_progress(dir).ok().flatten();
     if manifest.is_none() && progress.is_none() && dir.join("results.csv").exists() {
+        if crate::store::mark::merge_mark_accounts(dir) {
+            return Err(IntegrityError::new(
+                dir.display(),
+                format!(
+                    "{}; --force will not delete it",
+                    crate::store::mark::merge_again(dir)
+                ),
+            ));
+        }
         return Err(IntegrityError::new(
             dir.join("results.csv").display(),
             "no manifest.json or progress.json of hexsweep accounts for it; --force will not delete it (remove it yourself)",
@@ -141,10 +148,18 @@ pub(crate) fn check_finished(
 ) -> Error {
     let m = match Manifest::read(dir) {
         Ok(m) if m.config_hash == fp => m,
-        _ => {
+        Ok(_) => {
             return IntegrityError::new(
                 dir.display(),
                 "holds the complete results of a different config or sweep; --resume refuses it (use --force to replace them)",
+            )
+            .into()
+        }
+        // not "another config": what it is cannot be told
+        Err(e) => {
+            return IntegrityError::new(
+                dir.display(),
+                format!("holds results whose manifest.json cannot be read, so --resume cannot tell whether they are this run's: {e}"),
             )
             .into()
         }
@@ -185,7 +200,11 @@ pub(crate) fn check_finished(
 /// (a later `merge` would replace them).
 pub(crate) fn check_shard_parent(base: &Path) -> Result<(), IntegrityError> {
     let m = own_manifest(base)?;
-    let merged = m.as_ref().is_some_and(|m| m.command == "merge");
+    let merged = match &m {
+        Some(m) => m.command == "merge",
+        // a merge stopped before its manifest
+        None => base.join(MERGE_MARK).is_file() && crate::store::mark::merge_mark_accounts(base),
+    };
     if !merged
         && (m.is_some()
             || base.join("results.csv").exists()

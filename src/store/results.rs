@@ -338,6 +338,7 @@ fn hex(d: &[u8]) -> String {
 pub(crate) struct HashingWriter<W> {
     pub inner: W,
     hasher: sha2::Sha256,
+    bytes: u64,
 }
 
 impl<W> HashingWriter<W> {
@@ -346,7 +347,13 @@ impl<W> HashingWriter<W> {
         HashingWriter {
             inner,
             hasher: sha2::Sha256::new(),
+            bytes: 0,
         }
+    }
+
+    /// How many bytes were written.
+    pub fn bytes(&self) -> u64 {
+        self.bytes
     }
 
     /// The SHA-256 (hex) of everything written.
@@ -361,6 +368,7 @@ impl<W: std::io::Write> std::io::Write for HashingWriter<W> {
         use sha2::Digest;
         let n = self.inner.write(buf)?;
         self.hasher.update(&buf[..n]);
+        self.bytes += n as u64;
         Ok(n)
     }
     fn flush(&mut self) -> std::io::Result<()> {

@@ -306,12 +306,18 @@ pub(crate) fn describe_instance(job: &Job, id: usize) -> String {
 
 /// A short hash of everything that determines a sweep's results: the
 /// resolved config, the sweep definition, and every instance's swept values
-/// (hashed as they are made, one at a time).
+/// (hashed as they are made, one at a time). A points file is hashed by
+/// its values, not by its path: `pts.csv`, `./pts.csv` and its absolute
+/// path are the same sweep.
 pub fn fingerprint(job: &Job) -> String {
     use sha2::{Digest, Sha256};
     let mut h = Sha256::new();
     h.update(crate::model::config::resolved_config_json(&job.cfg).to_string());
-    h.update(job.definition.to_string());
+    let mut definition = job.definition.clone();
+    if let Some(d) = definition.as_object_mut() {
+        d.remove("points");
+    }
+    h.update(definition.to_string());
     for k in job.keys() {
         h.update(k.as_bytes());
         h.update([0]);

@@ -23,6 +23,13 @@ use std::ops::Range;
 /// Instances sampled by default.
 pub const DEFAULT_SAMPLES: usize = 32;
 
+/// The most sampled instances whose per-sample detail a manifest records
+/// (`StepCheck::to_json`); about 1 KiB of JSON each.
+pub(crate) const DETAIL_SAMPLES: usize = 1000;
+
+/// The most ids a warning line lists.
+const WARNING_IDS: usize = 20;
+
 /// An index is non-convergent for an instance when
 /// |I(Δt/2) − I(Δt/4)| > SHRINK·|I(Δt) − I(Δt/2)| (first order gives ½;
 /// at 0.8 the first-order estimate would still be within a factor 2.5).
@@ -293,10 +300,42 @@ impl StepCheck {
     }
 
     /// The check as `manifest.json` records it: its fields and its verdict.
+    /// The per-sample detail (the ids, each estimate, the non-convergent
+    /// pairs, the ids whose status changed) is that of the first
+    /// `DETAIL_SAMPLES` sampled instances at most, so that a manifest stays
+    /// within what hexsweep reads (`store::manifest::MAX_MANIFEST_BYTES`)
+    /// however many are sampled; the counts, medians, maxima, the worst
+    /// estimate and the verdict are over every sampled instance.
     pub(crate) fn to_json(&self) -> serde_json::Value {
-        let mut v = serde_json::to_value(self).unwrap_or_default();
+        let n = self.ids.len();
+        let kept = n.min(DETAIL_SAMPLES);
+        let mut bounded = self.clone();
+        if kept < n {
+            let last = self.ids[kept - 1];
+            bounded.ids.truncate(kept);
+            for e in &mut bounded.indices {
+                e.estimates.truncate(kept);
+            }
+            bounded.non_convergent.retain(|p| p.id <= last);
+            bounded.status_changed_ids.retain(|id| *id <= last);
+        }
+        let mut v = serde_json::to_value(&bounded).unwrap_or_default();
         if let Some(o) = v.as_object_mut() {
             o.insert("verdict".into(), self.verdict().into());
+            o.insert("samples".into(), n.into());
+            o.insert(
+                "non_convergent_count".into(),
+                self.non_convergent.len().into(),
+            );
+            if kept < n {
+                o.insert(
+                    "detail".into(),
+                    format!(
+                        "per-sample detail (ids, estimates, non_convergent, status_changed_ids) of the first {kept} of {n} sampled instances; the counts, medians, maxima and worst are over all {n}"
+                    )
+                    .into(),
+                );
+            }
         }
         v
     }
@@ -394,11 +433,20 @@ impl StepCheck {
             ));
         }
         if self.status_changes > 0 {
+            let ids = &self.status_changed_ids;
+            let mut listed: Vec<String> = ids
+                .iter()
+                .take(WARNING_IDS)
+                .map(|i| i.to_string())
+                .collect();
+            if ids.len() > WARNING_IDS {
+                listed.push(format!("… {} more", ids.len() - WARNING_IDS));
+            }
             parts.push(format!(
-                "{} of {} sampled statuses change with dt (ids {:?})",
+                "{} of {} sampled statuses change with dt (ids [{}])",
                 self.status_changes,
                 self.ids.len(),
-                self.status_changed_ids
+                listed.join(", ")
             ));
         }
         if !self.non_convergent.is_empty() {

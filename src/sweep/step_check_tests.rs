@@ -71,3 +71,44 @@ fn percent_is_short() {
     assert_eq!(percent(0.25), "25 %");
     assert_eq!(percent(0.0), "0 %");
 }
+
+#[test]
+fn the_manifest_record_of_a_large_sample_is_bounded() {
+    // the case: 100 000 sampled instances, every other one
+    // non-convergent and every tenth changing status
+    let n = 100_000;
+    let ids: Vec<usize> = (0..n).map(|i| 3 * i).collect();
+    let fallen = InstanceResult::fallen(0.5, -0.1);
+    let a: Vec<InstanceResult> = (0..n)
+        .map(|j| if j % 10 == 0 { fallen } else { ok(1.0) })
+        .collect();
+    let b: Vec<InstanceResult> = (0..n).map(|_| ok(1.0)).collect();
+    let c: Vec<InstanceResult> = (0..n)
+        .map(|j| ok(if j % 2 == 0 { 1.3 } else { 1.0 }))
+        .collect();
+    let sc = StepCheck::evaluate(1e-4, &ids, [&a, &b, &c], 0.01, 1e-3);
+    assert!(sc.non_convergent.len() > 300_000 && sc.status_changes == n / 10);
+    let v = sc.to_json();
+    let text = serde_json::to_string_pretty(&v).unwrap();
+    assert!(text.len() < 2 << 20, "{} bytes", text.len());
+    assert_eq!(v["samples"], n);
+    assert_eq!(v["non_convergent_count"], sc.non_convergent.len());
+    assert_eq!(v["status_changes"], n / 10);
+    assert_eq!(v["ids"].as_array().unwrap().len(), DETAIL_SAMPLES);
+    assert_eq!(
+        v["indices"][0]["estimates"].as_array().unwrap().len(),
+        DETAIL_SAMPLES
+    );
+    assert!(v["detail"]
+        .as_str()
+        .unwrap()
+        .contains("first 1000 of 100000"));
+    assert_eq!(v["verdict"], sc.verdict());
+    // a small sample is recorded whole, as before
+    let small = StepCheck::evaluate(1e-4, &ids[..3], [&a[..3], &b[..3], &c[..3]], 0.01, 1e-3);
+    let v = small.to_json();
+    assert_eq!(v["ids"].as_array().unwrap().len(), 3);
+    assert!(v.get("detail").is_none());
+    let warn = sc.warning(&|_| String::new()).unwrap();
+    assert!(warn.len() < 2000 && warn.contains("more"), "{warn}");
+}

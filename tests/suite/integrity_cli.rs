@@ -226,15 +226,23 @@ fn merge_identifies_shards_by_their_manifests_and_refuses_second_names() {
     let r2 = out.join("shard-2-of-3").join("results.csv");
     let good = std::fs::read_to_string(&r2).unwrap();
     // (the checksum of its manifest would refuse it first: a manifest
-    // without one, as an older one, leaves it to the row check)
+    // forged to the swapped file's checksum leaves it to the row check)
     let m2 = out.join("shard-2-of-3").join("manifest.json");
     let m2_good = std::fs::read_to_string(&m2).unwrap();
-    let mut v: serde_json::Value = serde_json::from_str(&m2_good).unwrap();
-    v.as_object_mut().unwrap().remove("results_sha256");
-    std::fs::write(&m2, v.to_string()).unwrap();
     let mut lines: Vec<&str> = good.lines().collect();
     lines.swap(1, 2);
-    std::fs::write(&r2, lines.join("\n") + "\n").unwrap();
+    let swapped = lines.join("\n") + "\n";
+    let mut v: serde_json::Value = serde_json::from_str(&m2_good).unwrap();
+    v["results_sha256"] = {
+        use sha2::Digest;
+        let d = sha2::Sha256::digest(swapped.as_bytes());
+        d.iter()
+            .map(|b| format!("{b:02x}"))
+            .collect::<String>()
+            .into()
+    };
+    std::fs::write(&m2, v.to_string()).unwrap();
+    std::fs::write(&r2, swapped).unwrap();
     let o = run(&["merge", &s(&out)], &[]);
     assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
     assert!(

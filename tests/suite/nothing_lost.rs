@@ -312,8 +312,10 @@ fn item4_a_finished_points_sweep_is_self_contained() {
         &elsewhere,
     );
     assert_eq!(code(&o), Some(3), "{}", stderr(&o));
+    // (a manifest of a version before the checksum, which may lack it)
     let mut m = manifest(&d);
     m.as_object_mut().unwrap().remove("results_sha256");
+    m["hexsweep_version"] = "0.0.9".into();
     std::fs::write(d.join("manifest.json"), m.to_string()).unwrap();
     let o = in_tmp(
         &["plot", &s(&d), "--out", &s(&tmp.path().join("p5"))],
