@@ -178,9 +178,10 @@ impl Manifest {
 
     /// The manifest's text, within `MAX_MANIFEST_BYTES`: as it is when it
     /// fits (always, for a sweep: its step check's per-sample detail is
-    /// bounded); else (a merge of very many shards) the shards' step
-    /// checks, spot checks and warnings beyond the first are left out, with
-    /// a note saying so (each shard's manifest keeps its own).
+    /// bounded); else (a merge of very many shards) the per-sample detail
+    /// of the shards' step checks, their spot checks and the warnings
+    /// beyond the first are left out (then, if need be, the shards' step
+    /// checks), with a note saying so (each shard's manifest keeps its own).
     pub(crate) fn bounded_text(&self) -> Result<String, String> {
         let text = |m: &Manifest| -> Result<String, String> {
             let mut t = serde_json::to_string_pretty(m).map_err(|e| e.to_string())?;
@@ -192,9 +193,16 @@ impl Manifest {
             return Ok(full);
         }
         let mut m = self.clone();
-        m.step_check = crate::store::step_record::summary_json(&m.step_check);
-        if let Some(o) = m.step_check.as_object_mut() {
-            o.remove("per_shard");
+        let summary = crate::store::step_record::summary_json;
+        m.step_check = summary(&m.step_check);
+        if let Some(per) = m
+            .step_check
+            .get_mut("per_shard")
+            .and_then(|p| p.as_array_mut())
+        {
+            for c in per.iter_mut() {
+                *c = summary(c);
+            }
         }
         if m.verify.as_array().is_some_and(|v| v.len() > 1) {
             m.verify = serde_json::Value::Null;
@@ -206,10 +214,16 @@ impl Manifest {
             m.warnings.push(format!("… and {more} more warnings"));
         }
         m.notes.push(format!(
-            "manifest.json is bounded to {} MiB: the per-shard step checks and spot checks and the warnings beyond the first {WARNINGS} are left out (each shard's manifest.json has its own)",
+            "manifest.json is bounded to {} MiB: the per-sample detail of the shards' step checks, their spot checks and the warnings beyond the first {WARNINGS} are left out (each shard's manifest.json has its own)",
             MAX_MANIFEST_BYTES >> 20
         ));
-        let bounded = text(&m)?;
+        let mut bounded = text(&m)?;
+        if bounded.len() as u64 > MAX_MANIFEST_BYTES {
+            if let Some(o) = m.step_check.as_object_mut() {
+                o.remove("per_shard");
+            }
+            bounded = text(&m)?;
+        }
         if bounded.len() as u64 > MAX_MANIFEST_BYTES {
             return Err(format!(
                 "the manifest would be {} bytes, more than the {} MiB hexsweep reads",

@@ -248,13 +248,16 @@ fn read_shard_manifest(
     path: &Path,
     count: usize,
 ) -> Result<Manifest, Error> {
-    let mtext =
-        crate::store::manifest::read_limited(&path.join("manifest.json")).map_err(|_| {
+    let mtext = crate::store::manifest::read_limited(&path.join("manifest.json")).map_err(|e| {
+        if e.kind() == std::io::ErrorKind::NotFound {
             fail(
                 dir,
                 format!("{name} is incomplete (no manifest.json): run it again with --resume"),
             )
-        })?;
+        } else {
+            fail(dir, format!("{name}/manifest.json: {e}"))
+        }
+    })?;
     let m = Manifest::parse(&mtext).map_err(|e| fail(dir, format!("{name}/manifest.json: {e}")))?;
     let want_ids = shard.range(m.total_instances);
     let want = ShardRecord {
@@ -506,24 +509,21 @@ fn merged_manifest(manifests: &[Manifest], found: &[(Shard, PathBuf)], total: us
 }
 
 /// The shards' step checks in a merged manifest: one verdict (which names
-/// the shards that ran no check: `--no-step-check`), each shard's check
-/// without its per-sample detail (kept in the shard's own manifest), so
-/// that the merged manifest stays bounded however many shards there are.
-/// Null when no shard ran one.
+/// the shards that ran no check: `--no-step-check`) and each shard's check
+/// (`Manifest::bounded_text` leaves their per-sample detail out where a
+/// merge of very many shards would exceed what hexsweep reads). Null when
+/// no shard ran one.
 fn merged_step_check(manifests: &[Manifest], found: &[(Shard, PathBuf)]) -> serde_json::Value {
-    use crate::store::step_record::{merged_verdict, summary_json};
     let named: Vec<(String, &serde_json::Value)> = found
         .iter()
         .zip(manifests)
         .map(|((s, _), m)| (s.dir_name(), &m.step_check))
         .collect();
-    let Some(verdict) = merged_verdict(&named) else {
+    let Some(verdict) = crate::store::step_record::merged_verdict(&named) else {
         return serde_json::Value::Null;
     };
-    let per_shard: Vec<serde_json::Value> = manifests
-        .iter()
-        .map(|m| summary_json(&m.step_check))
-        .collect();
+    let per_shard: Vec<serde_json::Value> =
+        manifests.iter().map(|m| m.step_check.clone()).collect();
     let not_run: Vec<String> = named
         .iter()
         .filter(|(_, c)| c.is_null())
@@ -533,7 +533,6 @@ fn merged_step_check(manifests: &[Manifest], found: &[(Shard, PathBuf)]) -> serd
         "verdict": verdict,
         "per_shard": per_shard,
         "not_run_on": not_run,
-        "detail": "each shard's per-sample detail is in its own manifest.json",
     })
 }
 

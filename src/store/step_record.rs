@@ -1,10 +1,9 @@
 //! The step check (`sweep::step_check`) as manifests record it beyond a
-//! single run's: a shard's check in a merged manifest (its figures without
-//! the per-sample detail) and the merged verdict.
+//! single run's: a check without its per-sample detail (a merge of very
+//! many shards, `Manifest::bounded_text`) and the merged verdict.
 
-/// The check as a merged manifest records a shard's: its verdict and
-/// figures, without the per-sample detail (each shard's manifest.json
-/// keeps it).
+/// A check (`StepCheck::to_json`) without its per-sample detail: its
+/// verdict, figures and counts (a shard's manifest.json keeps the rest).
 pub(crate) fn summary_json(check: &serde_json::Value) -> serde_json::Value {
     let mut v = check.clone();
     if let Some(o) = v.as_object_mut() {

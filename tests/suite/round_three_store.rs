@@ -133,9 +133,7 @@ fn item5_a_manifest_of_many_samples_is_bounded_and_read_back() {
     let merged = manifest(&sh);
     let per_shard = merged["step_check"]["per_shard"].as_array().unwrap();
     assert_eq!(per_shard.len(), 2);
-    assert!(per_shard
-        .iter()
-        .all(|c| c.get("ids").is_none() && c["samples"] == n / 2));
+    assert!(per_shard.iter().all(|c| c["samples"] == n / 2));
     ok(&run(&["plot", &s(&sh)], &[]));
 }
 

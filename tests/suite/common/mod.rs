@@ -413,6 +413,7 @@ pub fn hexsweep() -> std::process::Command {
     c.env_remove("SLURM_ARRAY_TASK_ID")
         .env_remove("JOB_COMPLETION_INDEX")
         .env_remove("HEXSWEEP_FAULT")
+        .env_remove("HEXSWEEP_PAUSE")
         .stdin(std::process::Stdio::null());
     c
 }
