@@ -35,6 +35,8 @@ mod reference_model;
 mod refinement;
 #[path = "suite/round_three.rs"]
 mod round_three;
+#[path = "suite/round_three_outputs.rs"]
+mod round_three_outputs;
 #[path = "suite/robustness_cli.rs"]
 mod robustness_cli;
 #[path = "suite/step_check.rs"]

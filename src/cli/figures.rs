@@ -66,12 +66,19 @@ pub fn cmd_figures(a: FiguresArgs) -> Result<()> {
             cfg
         }
     };
+    if let (Some(p), Some(_)) = (&a.config, &cfg.sweep) {
+        eprintln!(
+            "note: the [sweep] of {} is not used: figures runs its own Kf_low sweep of Figs. 7-10 (0 to 0.9, --kf-steps {} points), on the config's other settings",
+            p.display(),
+            a.kf_steps
+        );
+    }
     let opts = figures::FigureOptions {
         kf_steps: a.kf_steps as usize,
         sweep_dt: a.sweep_dt.0,
     };
     figures::check(&cfg, &opts)?;
-    figures::check_out_dir(&a.out, a.force)?;
+    let earlier = figures::check_out_dir(&a.out, a.force)?;
     let job = figures::kf_job(&cfg, &opts)?;
     let b = super::shared::select_backend(a.backend, &a.engine.options())?;
     let printer = super::progress::Printer::new(false);
@@ -89,7 +96,7 @@ pub fn cmd_figures(a: FiguresArgs) -> Result<()> {
         },
     )?;
     let kf = figures::KfRows::new(&job, run.refined, run.tally.as_ref(), &b.describe());
-    let drawn = figures::draw_all(&cfg, &opts, &kf, &a.out)?;
+    let drawn = figures::draw_all(&cfg, &opts, &kf, &a.out, &earlier)?;
     eprintln!("{}", drawn.time_series);
     eprintln!("{}", drawn.sweep);
     println!("{}: {}", a.out.display(), drawn.files.join(", "));

@@ -39,6 +39,12 @@ pub fn cmd_plot(
             return Err(e.into());
         }
     };
+    if out.is_some() && !same {
+        if let Err(e) = refuse_run_folder(&target) {
+            drop(lock);
+            return Err(e.into());
+        }
+    }
     if out.is_some() && !force {
         // plots of another drawing are not replaced without --force
         if let Some(f) = std::fs::read_dir(&target).ok().and_then(|r| {
@@ -55,7 +61,13 @@ pub fn cmd_plot(
             });
         }
     }
-    let files = match hexsweep::report::sweep_plots::replot_into(&dir, &target, map, fix, &super::shared::stop_flag()) {
+    let files = match hexsweep::report::sweep_plots::replot_into(
+        &dir,
+        &target,
+        map,
+        fix,
+        &super::shared::stop_flag(),
+    ) {
         Ok(f) => f,
         Err(e) => {
             drop(lock);
@@ -68,4 +80,24 @@ pub fn cmd_plot(
     drop(lock);
     println!("{}: {}", target.display(), files.join(", "));
     Ok(())
+}
+
+/// `plot A --out B`: B must not be another run's folder (a sweep's or a
+/// merge's, finished or interrupted), whose manifest claims its own
+/// figures; refused (exit 3) with `--force` or not.
+fn refuse_run_folder(
+    target: &std::path::Path,
+) -> std::result::Result<(), hexsweep::IntegrityError> {
+    let record = ["manifest.json", "results.csv", "progress.json"]
+        .into_iter()
+        .find(|f| std::fs::symlink_metadata(target.join(f)).is_ok());
+    match record {
+        Some(f) => Err(hexsweep::IntegrityError::new(
+            target.display(),
+            format!(
+                "holds another run's results ({f}): plot --out does not draw into a run's folder, --force or not, as its figures are that run's (choose an empty folder, or plot that folder itself)"
+            ),
+        )),
+        None => Ok(()),
+    }
 }

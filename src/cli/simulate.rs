@@ -67,6 +67,8 @@ pub fn cmd_simulate(a: SimulateArgs) -> Result<()> {
                 message: "is a directory, not a trace file".into(),
             });
         }
+        // its folder exists (checked before the run, not at its end)
+        hexsweep::store::atomic::check_folder(path)?;
         // only a regular file is replaced (never a device or a pipe)
         hexsweep::store::atomic::check_replaceable(path)?;
         if path.exists() && !force {

@@ -2,7 +2,7 @@
 
 use super::shared::{stdout, Result};
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use hexsweep::backend::batch::InstanceResult;
@@ -58,19 +58,16 @@ pub fn cmd_tune(a: TuneArgs) -> Result<()> {
     };
     let mut job = Job::new(cfg.clone(), &file, &job_opts)?;
     // every round is kept: round 1 in DIR, round K in DIR/round-K
-    if let Some(out) = &a.out {
-        for round in 0..=a.refine {
-            let d = round_dir(out, round);
-            hexsweep::store::lock::check_free(&d)?;
-            hexsweep::store::outdir::check_out_dir(&d, a.force)?;
-        }
-    }
+    let stale = match &a.out {
+        Some(out) => check_rounds(out, a.refine, a.force)?,
+        None => Vec::new(),
+    };
     let b = super::shared::select_backend(a.backend, &a.engine.options())?;
     let mut out = std::io::stdout().lock();
     let mut rounds = Vec::new();
     let mut best_json = serde_json::Value::Null;
     for round in 0..=a.refine {
-        let r = tune_round(&a, &job, b.as_ref(), round, &file)?;
+        let r = tune_round(&a, &job, b.as_ref(), round, &file, &stale)?;
         let ranked = hexsweep::sweep::tune::rank(&r.results);
         let best = ranked.first();
         let edge = warn_of_best(&job, &r.refined, best, a.refine);
@@ -153,13 +150,16 @@ struct Round {
 }
 
 /// Runs round `round` (from 0) of the job, saved into its folder with
-/// `--out` (the run's summary printed unless `--json`).
+/// `--out` (the run's summary printed unless `--json`); after the first,
+/// the `stale` rounds of an earlier tune are removed and the folder's
+/// record of its rounds written.
 fn tune_round(
     a: &TuneArgs,
     job: &Job,
     b: &dyn hexsweep::Backend,
     round: u64,
     file: &str,
+    stale: &[(PathBuf, Vec<PathBuf>)],
 ) -> Result<Round> {
     // tune holds its grid and every result in memory
     hexsweep::sweep::expand::check_memory(&job.expanded.memory_all_kept(), file, "sweep")?;
@@ -187,6 +187,13 @@ fn tune_round(
                 ..run::RunOptions::default()
             };
             let s = run::run_job_with(job, b, dir, &opts)?;
+            if round == 0 {
+                // the earlier tune's later rounds go; the folder's record
+                // lists the rounds it owns before any of them is run
+                remove_stale_rounds(dir, stale)?;
+                let rounds: Vec<String> = (1..=a.refine).map(round_name).collect();
+                hexsweep::store::owned::write_record(dir, TUNE, &rounds)?;
+            }
             if !a.json {
                 print_summary(&s, dir);
             }
@@ -355,12 +362,102 @@ pub fn print_ranking(
 
 /// Where round `round` (from 0) of `tune --out DIR` is saved: DIR for the
 /// first, DIR/round-K (K from 2) for each refinement.
-pub fn round_dir(out: &std::path::Path, round: u64) -> PathBuf {
+pub fn round_dir(out: &Path, round: u64) -> PathBuf {
     if round == 0 {
         out.to_path_buf()
     } else {
-        out.join(format!("round-{}", round + 1))
+        out.join(round_name(round))
     }
+}
+
+/// The command whose record (`store::owned`) lists the rounds of DIR.
+const TUNE: &str = "tune";
+
+/// The folder name of round `round` (from 1, a refinement): `round-K`.
+fn round_name(round: u64) -> String {
+    format!("round-{}", round + 1)
+}
+
+/// The rounds (K >= 2) of an earlier tune found in `out`, by number.
+fn rounds_in(out: &Path) -> Vec<(u64, PathBuf)> {
+    let Ok(rd) = std::fs::read_dir(out) else {
+        return Vec::new();
+    };
+    let mut v: Vec<(u64, PathBuf)> = rd
+        .flatten()
+        .filter_map(|e| {
+            let name = e.file_name().to_string_lossy().to_string();
+            let k = name.strip_prefix("round-")?;
+            let k: u64 = k.parse().ok().filter(|k| *k >= 2)?;
+            (format!("round-{k}") == name).then_some((k, e.path()))
+        })
+        .collect();
+    v.sort();
+    v
+}
+
+/// Checks `tune --out DIR` before anything runs: each round's folder (not
+/// in use; an earlier run's results replaced only with `force`), and the
+/// rounds of an earlier tune past this one's last: refused without
+/// `force`; with it, those the folder's record lists are returned (with
+/// the files of each that hexsweep accounts for) to be removed, any other
+/// refused (exit 3).
+fn check_rounds(out: &Path, refine: u64, force: bool) -> Result<Vec<(PathBuf, Vec<PathBuf>)>> {
+    for round in 0..=refine {
+        let d = round_dir(out, round);
+        hexsweep::store::lock::check_free(&d)?;
+        hexsweep::store::outdir::check_out_dir(&d, force)?;
+    }
+    // a file by the record's name that is not one is refused, never replaced
+    let record = hexsweep::store::owned::read_record(out, TUNE)?;
+    let later: Vec<(u64, PathBuf)> = rounds_in(out)
+        .into_iter()
+        .filter(|(k, _)| *k > refine + 1)
+        .collect();
+    if later.is_empty() {
+        return Ok(Vec::new());
+    }
+    if !force {
+        return Err(hexsweep::Error::input(
+            &later[0].1,
+            format!(
+                "a round of an earlier tune (this one ends at round {}): --force replaces the earlier tune, its later rounds included",
+                refine + 1
+            ),
+        ));
+    }
+    let mut stale = Vec::new();
+    for (k, d) in later {
+        if !record
+            .as_ref()
+            .is_some_and(|r| r.owns(&format!("round-{k}")))
+        {
+            return Err(hexsweep::error::IntegrityError::new(
+                d.display(),
+                format!("no record of an earlier tune in {} accounts for it; --force will not remove it (remove it yourself)", out.display()),
+            )
+            .into());
+        }
+        let files = hexsweep::store::owned::run_outputs(&d)?;
+        stale.push((d, files));
+    }
+    Ok(stale)
+}
+
+/// Removes the earlier tune's later rounds that `check_rounds` found; one
+/// that keeps a file hexsweep did not write is refused (exit 3), the file
+/// left as it was.
+fn remove_stale_rounds(out: &Path, stale: &[(PathBuf, Vec<PathBuf>)]) -> Result<()> {
+    for (d, files) in stale {
+        if !hexsweep::store::owned::remove_run_folder(d, files) {
+            return Err(hexsweep::error::IntegrityError::new(
+                d.display(),
+                format!("a round of the earlier tune in {}: its own files are removed, but it keeps others hexsweep did not write (remove them yourself)", out.display()),
+            )
+            .into());
+        }
+    }
+    Ok(())
 }
 
 pub fn fmt_value(v: &Value) -> String {

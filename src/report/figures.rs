@@ -56,6 +56,9 @@ impl Default for FigureOptions {
 /// y_F0 = 0.01, at the fixed `sweep_dt` or refined per instance.
 fn kf_config(cfg: &Config, opts: &FigureOptions) -> Result<Config, ConfigError> {
     let mut c = cfg.clone();
+    // the sweep is Kf_low's, of `kf_steps` points: a config's [sweep] is
+    // not used (the command says so)
+    c.sweep = None;
     c.params.kf_high = 0.9;
     c.params.foot_threshold = 0.01;
     c.sim.dt = opts.sweep_dt.unwrap_or(c.step.dt_max);
@@ -141,21 +144,81 @@ pub fn check(cfg: &Config, opts: &FigureOptions) -> Result<(), ConfigError> {
     kf_sweep(cfg, opts).map(|_| ())
 }
 
-/// Refuses a directory that already holds figures, unless `force`.
-pub fn check_out_dir(dir: &Path, force: bool) -> Result<(), Error> {
+/// The command whose record (`store::owned`) lists the files of a figures
+/// folder.
+const FIGURES: &str = "figures";
+
+/// The names `figures` writes into its folder, as `--format` asks: Fig. 1,
+/// Figs. 3–14 and the rows of Figs. 7–10 (`fig07-10.csv`).
+pub fn output_names() -> Vec<String> {
+    let mut v = plot::written("fig01-model.png");
+    for n in 3..=14 {
+        v.extend(plot::written(&format!("fig{n:02}.png")));
+    }
+    v.push("fig07-10.csv".into());
+    v
+}
+
+/// Whether `name` is one `figures` writes, in either format.
+fn is_figure_name(name: &str) -> bool {
+    let fig = |stem: &str| {
+        stem == "fig01-model"
+            || stem
+                .strip_prefix("fig")
+                .and_then(|n| n.parse::<u32>().ok().filter(|n| (3..=14).contains(n)))
+                .is_some_and(|n| format!("fig{n:02}") == stem)
+    };
+    name == "fig07-10.csv"
+        || [".png", ".svg"]
+            .iter()
+            .any(|ext| name.strip_suffix(ext).is_some_and(fig))
+}
+
+/// Checks the folder before anything runs, under `sweep --force`'s rule:
+/// a file by one of the output names (`output_names`) is replaced only
+/// with `force`, and only when the record of an earlier `figures` run in
+/// the folder accounts for it; only a regular file is ever replaced. Every
+/// refusal comes before anything is written (bad input, exit 2; a record
+/// that is not one, exit 3). Returns the files of the earlier run that
+/// this one does not write again (another `--format`), to be removed.
+pub fn check_out_dir(dir: &Path, force: bool) -> Result<Vec<std::path::PathBuf>, Error> {
     if dir.exists() && !dir.is_dir() {
-        return Err(Error::Input {
-            path: dir.display().to_string(),
-            message: "exists and is not a directory".into(),
-        });
+        return Err(Error::input(dir, "exists and is not a directory"));
     }
-    if dir.join("fig03.png").exists() && !force {
-        return Err(Error::Input {
-            path: dir.display().to_string(),
-            message: "holds figures of an earlier run (use --force to replace them)".into(),
-        });
+    let record = crate::store::owned::read_record(dir, FIGURES)?;
+    let owns = |n: &str| record.as_ref().is_some_and(|r| r.owns(n));
+    let names = output_names();
+    let earlier: Vec<String> = record
+        .iter()
+        .flat_map(|r| r.names.iter())
+        .filter(|n| is_figure_name(n) && !names.contains(*n))
+        .filter(|n| dir.join(n).exists())
+        .cloned()
+        .collect();
+    for n in names.iter().chain(&earlier) {
+        let path = dir.join(n);
+        if std::fs::symlink_metadata(&path).is_err() {
+            continue;
+        }
+        crate::store::atomic::check_replaceable(&path)?;
+        if !owns(n) {
+            return Err(Error::input(
+                &path,
+                format!(
+                    "has the name of a figure, but no record of an earlier `hexsweep figures` run in {} accounts for it; {} (remove it yourself, or choose another folder)",
+                    dir.display(),
+                    if force { "--force will not replace it" } else { "it is left alone" }
+                ),
+            ));
+        }
+        if !force {
+            return Err(Error::input(
+                dir,
+                "holds figures of an earlier run (use --force to replace them)",
+            ));
+        }
     }
-    Ok(())
+    Ok(earlier.iter().map(|n| dir.join(n)).collect())
 }
 
 /// What `draw_all` drew: the files, and the lines saying how the time
@@ -172,33 +235,56 @@ pub struct Drawn {
     pub sweep: String,
 }
 
-/// Draws Figs. 3–14 into `dir` (created if needed).
+/// Draws Figs. 3–14 into `dir` (created if needed), checked first by
+/// `check_out_dir`, whose `earlier` files (those of an earlier run not
+/// written again) are removed; the folder's record lists the files this
+/// run writes before the first is written, and those it wrote at the end.
 /// `kf` is the Kf_low sweep of Figs. 7–10, run by the caller (`kf_job`).
 pub fn draw_all(
     cfg: &Config,
     opts: &FigureOptions,
     kf: &KfRows,
     dir: &Path,
+    earlier: &[std::path::PathBuf],
 ) -> Result<Drawn, Error> {
     let expanded = kf_sweep(cfg, opts)?;
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    let mut files = Vec::new();
-    // Fig. 1: the model schematic, from the animation's geometry
-    files.extend(crate::report::animate::fig01(cfg, dir)?);
-    let cases = Cases::of(cfg)?;
+    crate::store::owned::write_record(dir, FIGURES, &output_names())?;
+    for f in earlier {
+        if std::fs::symlink_metadata(f).is_ok_and(|m| m.file_type().is_file()) {
+            let _ = std::fs::remove_file(f);
+        }
+    }
+    let files = draw_figures(cfg, opts, kf, dir, &expanded)?;
+    crate::store::owned::write_record(dir, FIGURES, &files)?;
     let time_series = format!("figures: time series (reference, dt = {} s)", cfg.sim.dt);
-    let traces = Traces::of(&cases, &cfg.sim);
-    files.extend(draw_figs_3_6(dir, &cases, &traces, &cfg.sim)?);
-    // Figs. 7-10: the Kf_low sweep, refined per instance as the main job
-    write_sweep_csv(dir, opts, &expanded, &kf.rows)?;
-    files.push("fig07-10.csv".into());
-    files.extend(draw_figs_7_10(dir, cfg, &expanded, &kf.rows, &kf.note)?);
-    files.extend(draw_figs_11_14(dir, &cases, &traces, &cfg.sim)?);
     Ok(Drawn {
         files,
         time_series,
         sweep: kf.line.clone(),
     })
+}
+
+/// The figures of `draw_all`, drawn into `dir`: the files written.
+fn draw_figures(
+    cfg: &Config,
+    opts: &FigureOptions,
+    kf: &KfRows,
+    dir: &Path,
+    expanded: &crate::sweep::expand::Expanded,
+) -> Result<Vec<String>, Error> {
+    let mut files = Vec::new();
+    // Fig. 1: the model schematic, from the animation's geometry
+    files.extend(crate::report::animate::fig01(cfg, dir)?);
+    let cases = Cases::of(cfg)?;
+    let traces = Traces::of(&cases, &cfg.sim);
+    files.extend(draw_figs_3_6(dir, &cases, &traces, &cfg.sim)?);
+    // Figs. 7-10: the Kf_low sweep, refined per instance as the main job
+    write_sweep_csv(dir, opts, expanded, &kf.rows)?;
+    files.push("fig07-10.csv".into());
+    files.extend(draw_figs_7_10(dir, cfg, expanded, &kf.rows, &kf.note)?);
+    files.extend(draw_figs_11_14(dir, &cases, &traces, &cfg.sim)?);
+    Ok(files)
 }
 
 /// The rows of the Kf_low sweep as `fig07-10.csv` (a results.csv).
@@ -381,6 +467,20 @@ fn draw_figs_7_10(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn every_output_name_is_a_figure_name() {
+        assert!(output_names().iter().all(|n| is_figure_name(n)));
+        for n in [
+            "fig3.png",
+            "fig02.png",
+            "fig15.svg",
+            "fig07-10.png",
+            "x.png",
+        ] {
+            assert!(!is_figure_name(n), "{n}");
+        }
+    }
 
     #[test]
     fn kf_sweep_spans_zero_to_point_nine() {

@@ -11,7 +11,7 @@ use crate::model::params::Value;
 use crate::observe::{RunObserver, Warning, WarningKind};
 use crate::report::collect::Collected;
 use crate::report::plot::{self, Scatter};
-use crate::report::sweep_plots::draw_plots;
+use crate::report::sweep_plots::{after_failure, draw_plots_into, stale_note};
 use crate::store::outdir::write_atomically;
 use crate::sweep::job::Job;
 use crate::sweep::plan::PlotPlan;
@@ -47,11 +47,13 @@ pub(crate) fn write_outputs(
     if shard {
         notes.push("a shard: plots are drawn by `hexsweep merge`".into());
     } else {
-        match draw_plots(job, &kept.plot, dir, dt, verdict, stop) {
-            Ok(mut f) => files.append(&mut f),
+        let mut drew = Vec::new();
+        match draw_plots_into(job, &kept.plot, dir, dt, verdict, stop, &mut drew) {
+            Ok(()) => files.append(&mut drew),
             Err(Error::Plot(e)) => {
-                let (mut drawn, mut missing) = crate::report::sweep_plots::after_failure(job, dir);
-                observer.warning(&plot_failed(&e, &missing, &mut notes));
+                // only the figures this process wrote are counted as drawn
+                let (mut drawn, mut missing) = after_failure(job, &drew);
+                tell_failure(&e, &missing, dir, &mut notes, observer);
                 files.append(&mut drawn);
                 missing_plots.append(&mut missing);
             }
@@ -105,7 +107,7 @@ pub(crate) fn write_outputs(
             Ok(()) => files.extend(plot::written("pareto.png")),
             Err(e) => {
                 let missing = plot::written("pareto.png");
-                observer.warning(&plot_failed(&e, &missing, &mut notes));
+                tell_failure(&e, &missing, dir, &mut notes, observer);
                 missing_plots.extend(missing);
             }
         }
@@ -115,6 +117,22 @@ pub(crate) fn write_outputs(
         notes,
         missing_plots,
     })
+}
+
+/// A plot's failure told (`plot_failed`), and the stale files by the
+/// names of the plots `missing` named (`stale_note`): warnings and notes.
+fn tell_failure(
+    e: &dyn std::fmt::Display,
+    missing: &[String],
+    dir: &Path,
+    notes: &mut Vec<String>,
+    observer: &dyn RunObserver,
+) {
+    observer.warning(&plot_failed(e, missing, notes));
+    if let Some(stale) = stale_note(dir, missing) {
+        observer.warning(&Warning::new(WarningKind::Plot, stale.clone()));
+        notes.push(stale);
+    }
 }
 
 /// The rule for a plot that fails once the results are complete (the same

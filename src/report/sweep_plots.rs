@@ -127,13 +127,29 @@ pub(crate) fn draw_plots(
     verdict: Option<&str>,
     stop: &std::sync::atomic::AtomicBool,
 ) -> Result<Vec<String>, Error> {
+    let mut files = Vec::new();
+    draw_plots_into(job, rows, dir, dt, verdict, stop, &mut files)?;
+    Ok(files)
+}
+
+/// `draw_plots`, each figure's files added to `files` as soon as this
+/// process has written them: after a failure, `files` holds exactly the
+/// figures it drew (for `after_failure`), never a file found on disk.
+pub(crate) fn draw_plots_into(
+    job: &Job,
+    rows: &Rows,
+    dir: &Path,
+    dt: &str,
+    verdict: Option<&str>,
+    stop: &std::sync::atomic::AtomicBool,
+    files: &mut Vec<String>,
+) -> Result<(), Error> {
     let f = Figures {
         job,
         rows,
         dt,
         tail: rows.note.as_deref().into_iter().chain(verdict).collect(),
     };
-    let mut files = Vec::new();
     for (name, k) in f.quantities() {
         // Ctrl-C between figures (each is bounded: its ranges are checked)
         if stop.load(std::sync::atomic::Ordering::Relaxed) {
@@ -161,7 +177,7 @@ pub(crate) fn draw_plots(
         }
         files.extend(plot::written(&file));
     }
-    Ok(files)
+    Ok(())
 }
 
 /// One line figure: `name` (index `k`, or the step) against axis `x`, a
@@ -391,11 +407,28 @@ pub(crate) fn plot_files(job: &Job) -> Vec<String> {
     }
 }
 
-/// After a plot failed: the plan's plots that are in `dir` (drawn, as
-/// regular files) and those that are not.
-pub(crate) fn after_failure(job: &Job, dir: &Path) -> (Vec<String>, Vec<String>) {
-    plot_files(job).into_iter().partition(|f| {
-        std::fs::symlink_metadata(dir.join(f)).is_ok_and(|m| m.file_type().is_file())
+/// After a plot failed: the plan's plots this process `drew` (only those:
+/// a file found on disk by a plot's name is no proof it was drawn now) and
+/// those it did not, the plots missing.
+pub(crate) fn after_failure(job: &Job, drew: &[String]) -> (Vec<String>, Vec<String>) {
+    plot_files(job).into_iter().partition(|f| drew.contains(f))
+}
+
+/// The plots missing (not drawn by this run) that a regular file in `dir`
+/// still stands for (an earlier drawing's): named in a note, beside
+/// `missing_plots`, as they are not this run's figures. `None` if none.
+pub(crate) fn stale_note(dir: &Path, missing: &[String]) -> Option<String> {
+    let stale: Vec<&str> = missing
+        .iter()
+        .filter(|f| std::fs::symlink_metadata(dir.join(f)).is_ok_and(|m| m.file_type().is_file()))
+        .map(String::as_str)
+        .collect();
+    (!stale.is_empty()).then(|| {
+        format!(
+            "stale plots: {} in {} are not counted as this run's figures (this run did not finish drawing them, and its manifest does not claim them): remove them, or draw them again with `hexsweep plot DIR`",
+            stale.join(", "),
+            dir.display()
+        )
     })
 }
 
@@ -409,10 +442,19 @@ pub fn replot_complete(
     stop: &std::sync::atomic::AtomicBool,
 ) -> Result<(Vec<String>, Option<(crate::error::PlotError, Vec<String>)>), Error> {
     let (job, kept, dt, verdict) = finished_rows(dir, None, Vec::new())?;
-    match draw_plots(&job, &kept.plot, dir, &dt, verdict.as_deref(), stop) {
-        Ok(f) => Ok((f, None)),
+    let mut drew = Vec::new();
+    match draw_plots_into(
+        &job,
+        &kept.plot,
+        dir,
+        &dt,
+        verdict.as_deref(),
+        stop,
+        &mut drew,
+    ) {
+        Ok(()) => Ok((drew, None)),
         Err(Error::Plot(e)) => {
-            let (drawn, missing) = after_failure(&job, dir);
+            let (drawn, missing) = after_failure(&job, &drew);
             Ok((drawn, Some((e, missing))))
         }
         Err(e) => Err(e),

@@ -100,13 +100,37 @@ pub(crate) fn create_temporary(path: &Path) -> Result<(File, PathBuf), Error> {
         match OpenOptions::new().write(true).create_new(true).open(&tmp) {
             Ok(f) => return Ok((f, tmp)),
             Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => last = Some(e),
-            Err(e) => return Err(Error::io(&tmp, e)),
+            Err(e) => {
+                check_folder(path)?;
+                return Err(Error::io(path, e));
+            }
         }
     }
     Err(Error::output(
         path,
         format!("no free temporary name beside it: {}", last.expect("a try")),
     ))
+}
+
+/// Refuses a file to be written whose folder does not exist: bad input
+/// (exit 2) naming `path` as given and the missing folder (never the
+/// temporary file that could not be made beside it).
+pub fn check_folder(path: &Path) -> Result<(), Error> {
+    match path.parent().filter(|p| !p.as_os_str().is_empty()) {
+        Some(parent) if !parent.is_dir() => Err(Error::input(
+            path,
+            format!(
+                "its folder {} {} (create it first, or choose another path)",
+                parent.display(),
+                if parent.exists() {
+                    "is not a folder"
+                } else {
+                    "does not exist"
+                }
+            ),
+        )),
+        _ => Ok(()),
+    }
 }
 
 fn sync_dir(path: &Path) {

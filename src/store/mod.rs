@@ -12,6 +12,7 @@ pub mod lock;
 pub mod manifest;
 pub mod merge;
 pub mod outdir;
+pub mod owned;
 pub mod record;
 pub mod results;
 pub mod shard;
