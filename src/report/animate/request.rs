@@ -158,8 +158,7 @@ pub(crate) fn sources(req: &Request) -> Result<Vec<Source>, Error> {
             )
             .into());
         };
-        // a folder a run is writing is that run's (its lock says so), not
-        // an interrupted one to resume
+        // a folder a run is writing is that run's, not one to resume
         crate::store::lock::check_free(&req.target)?;
         let (job, m) = crate::store::manifest::load_finished(&req.target, None, Vec::new())?;
         let n = job.expanded.len();
