@@ -37,6 +37,8 @@ mod refinement;
 mod robustness_cli;
 #[path = "suite/round_three.rs"]
 mod round_three;
+#[path = "suite/round_three_outputs.rs"]
+mod round_three_outputs;
 #[path = "suite/round_three_store.rs"]
 mod round_three_store;
 #[path = "suite/step_check.rs"]

@@ -13,6 +13,7 @@ pub mod manifest;
 pub(crate) mod mark;
 pub mod merge;
 pub mod outdir;
+pub mod owned;
 pub mod record;
 pub mod results;
 pub mod shard;

@@ -163,6 +163,8 @@ pub(crate) fn sources(req: &Request) -> Result<Vec<Source>, Error> {
             )
             .into());
         };
+        // a folder a run is writing is that run's, not one to resume
+        crate::store::lock::check_free(&req.target)?;
         let (job, m) = crate::store::manifest::load_finished(&req.target, None, Vec::new())?;
         let n = job.expanded.len();
         if id >= n {
