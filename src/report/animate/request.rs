@@ -155,67 +155,7 @@ pub(crate) fn parse_times(s: &str) -> Result<Vec<f64>, ConfigError> {
 pub(crate) fn sources(req: &Request) -> Result<Vec<Source>, Error> {
     let from_row = req.target.is_dir();
     let (base, label) = if from_row {
-        let Some(id) = req.id else {
-            return Err(bad(
-                "--id",
-                req.target.display(),
-                "animating a sweep folder needs --id N (the row of its results.csv)",
-            )
-            .into());
-        };
-        // a folder a run is writing is that run's, not one to resume
-        crate::store::lock::check_free(&req.target)?;
-        let (job, m) = crate::store::manifest::load_finished(&req.target, None, Vec::new())?;
-        let n = job.expanded.len();
-        if id >= n {
-            return Err(bad(
-                "--id",
-                id,
-                format!("the sweep has {n} instances (0 to {})", n - 1),
-            )
-            .into());
-        }
-        // its row of results.csv (the file read row by row, its ids checked)
-        let kept = crate::report::collect::collect(
-            &job,
-            &req.target.join("results.csv"),
-            0..n,
-            &crate::report::collect::Wants {
-                samples: vec![id],
-                ..Default::default()
-            },
-        )?;
-        let status = kept.sampled[0].status;
-        let mut cfg = job.cfg.clone();
-        cfg.params = job.expanded.instance(id);
-        cfg.sim = job.expanded.sim.clone();
-        // the row's own step (a refined row's, else the run's), and its verdict
-        cfg.sim.dt = match m.dt {
-            Some(dt) if !job.cfg.step.auto_dt => dt,
-            _ => kept.sampled_dt[0],
-        };
-        cfg.step.auto_dt = false;
-        let verdict = match kept.sampled_evidence[0] {
-            Some(e) => format!(", {}", e.accuracy.as_str()),
-            None => String::new(),
-        };
-        cfg.sweep = None;
-        for s in &req.sets {
-            cfg.apply_set(s)?;
-        }
-        cfg.validate("--set")?;
-        let values: Vec<String> = job
-            .keys()
-            .iter()
-            .zip(&job.expanded.point(id))
-            .map(|(k, v)| format!("{k} = {}", value_text(v)))
-            .collect();
-        let label = format!(
-            "instance {id} ({status} in the sweep at dt = {} s{verdict}): {}",
-            cfg.sim.dt,
-            values.join(", ")
-        );
-        (cfg, label)
+        row_source(req)?
     } else {
         if req.id.is_some() {
             return Err(bad(
@@ -251,6 +191,73 @@ pub(crate) fn sources(req: &Request) -> Result<Vec<Source>, Error> {
             own_step(format!("{key} = {raw}; {label}"), &c, from_row)
         })
         .collect()
+}
+
+/// The robot of row `--id` of the sweep folder `req.target`, at the row's
+/// own step (a refined row's, else the run's), and its label: the row's
+/// status, step and verdict, and its values.
+fn row_source(req: &Request) -> Result<(Config, String), Error> {
+    let Some(id) = req.id else {
+        return Err(bad(
+            "--id",
+            req.target.display(),
+            "animating a sweep folder needs --id N (the row of its results.csv)",
+        )
+        .into());
+    };
+    // a folder a run is writing is that run's, not one to resume
+    crate::store::lock::check_free(&req.target)?;
+    let (job, m) = crate::store::manifest::load_finished(&req.target, None, Vec::new())?;
+    let n = job.expanded.len();
+    if id >= n {
+        return Err(bad(
+            "--id",
+            id,
+            format!("the sweep has {n} instances (0 to {})", n - 1),
+        )
+        .into());
+    }
+    // its row of results.csv (the file read row by row, its ids checked)
+    let kept = crate::report::collect::collect(
+        &job,
+        &req.target.join("results.csv"),
+        0..n,
+        &crate::report::collect::Wants {
+            samples: vec![id],
+            ..Default::default()
+        },
+    )?;
+    let status = kept.sampled[0].status;
+    let mut cfg = job.cfg.clone();
+    cfg.params = job.expanded.instance(id);
+    cfg.sim = job.expanded.sim.clone();
+    // the row's own step (a refined row's, else the run's), and its verdict
+    cfg.sim.dt = match m.dt {
+        Some(dt) if !job.cfg.step.auto_dt => dt,
+        _ => kept.sampled_dt[0],
+    };
+    cfg.step.auto_dt = false;
+    let verdict = match kept.sampled_evidence[0] {
+        Some(e) => format!(", {}", e.accuracy.as_str()),
+        None => String::new(),
+    };
+    cfg.sweep = None;
+    for s in &req.sets {
+        cfg.apply_set(s)?;
+    }
+    cfg.validate("--set")?;
+    let values: Vec<String> = job
+        .keys()
+        .iter()
+        .zip(&job.expanded.point(id))
+        .map(|(k, v)| format!("{k} = {}", value_text(v)))
+        .collect();
+    let label = format!(
+        "instance {id} ({status} in the sweep at dt = {} s{verdict}): {}",
+        cfg.sim.dt,
+        values.join(", ")
+    );
+    Ok((cfg, label))
 }
 
 /// The robot of `cfg` at its own step: with `sim.dt = "auto"` refined on
