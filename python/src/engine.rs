@@ -224,7 +224,9 @@ pub(crate) fn detached<T: Send>(
             );
             if let Some(cb) = progress.filter(|_| now != shown) {
                 shown = now;
-                if let Err(e) = cb.call1((now.0.min(now.1), now.1)) {
+                // never all of it while the call runs (levels may remain)
+                let total = now.1.max(now.0.saturating_add(1));
+                if let Err(e) = cb.call1((now.0.min(total - 1), total)) {
                     stop.store(true, Ordering::SeqCst);
                     interrupted = Some(e);
                 }

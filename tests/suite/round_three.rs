@@ -572,3 +572,60 @@ fn the_auto_stability_warning_names_dt_min() {
         "{err}"
     );
 }
+
+/// Item 12: with "auto", tune's line of the paper's gains names the step
+/// it was refined to and its verdict, and `figures --config` runs its time
+/// series at each robot's refined step, saying so.
+#[test]
+fn tune_and_figures_name_each_robots_own_step_at_auto() {
+    let dir = tempfile::tempdir().unwrap();
+    let auto = "[sim]\ndt = \"auto\"\ndt_max = 1e-4\ndt_min = 2.5e-5\nwarmup_cycles = 0.2\neval_cycles = 0.2\n";
+    let cfg = write_file(
+        dir.path(),
+        "tune.toml",
+        &format!(
+            "{auto}[sweep]\nmode = \"grid\"\n[sweep.axes]\n\"control.kp\" = [1000.0, 3000.0]\n"
+        ),
+    );
+    let o = run_within(
+        &["tune", &s(&cfg), "--backend", "cpu"],
+        Duration::from_secs(120),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout).to_string();
+    let line = out
+        .lines()
+        .find(|l| l.contains("paper's gains"))
+        .unwrap_or_default();
+    assert!(
+        ["within_rtol", "unconverged", "non_convergent"]
+            .iter()
+            .any(|v| line.contains(&format!(" s, {v}):"))),
+        "{out}"
+    );
+    let figs = dir.path().join("figs");
+    let fig_cfg = write_file(dir.path(), "figs.toml", auto);
+    let o = run_within(
+        &[
+            "figures",
+            "--out",
+            &s(&figs),
+            "--config",
+            &s(&fig_cfg),
+            "--backend",
+            "cpu",
+            "--kf-steps",
+            "2",
+            "--sweep-dt",
+            "1e-4",
+        ],
+        Duration::from_secs(300),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(
+        err.contains("figures: time series (reference; cycloid dt = "),
+        "{err}"
+    );
+    assert_eq!(err.matches("(auto, ").count(), 3, "{err}");
+}
