@@ -16,14 +16,14 @@ fn run(p: &Params, sim: &SimSettings, amp: f64, which: u32) -> [f64; 8] {
     let mut sums = IndexSums::default();
     for k in 0..w.total() {
         let rec = s.step();
-        for i in 0..6 {
-            if which == 0 && rec.legs[i].in_contact && !prev[i] {
+        for (i, was) in prev.iter_mut().enumerate() {
+            if which == 0 && rec.legs[i].in_contact && !*was {
                 s.legs[i].contact.anchor_x += amp * if rng.random::<bool>() { 1.0 } else { -1.0 };
             }
             if which == 1 {
                 s.legs[i].qd[0] += amp * if rng.random::<bool>() { 1.0 } else { -1.0 };
             }
-            prev[i] = rec.legs[i].in_contact;
+            *was = rec.legs[i].in_contact;
         }
         if w.in_eval(k) {
             accumulate(&mut sums, &rec, sim.dt);
@@ -92,12 +92,12 @@ pub fn first_difference(
         let mut out = Vec::new();
         for _ in 0..w.total() {
             let rec = s.step();
-            for i in 0..6 {
-                if rec.legs[i].in_contact && !prev[i] {
+            for (i, was) in prev.iter_mut().enumerate() {
+                if rec.legs[i].in_contact && !*was {
                     s.legs[i].contact.anchor_x +=
                         amp * if rng.random::<bool>() { 1.0 } else { -1.0 };
                 }
-                prev[i] = rec.legs[i].in_contact;
+                *was = rec.legs[i].in_contact;
             }
             out.push(rec.legs.map(|l| (l.foot.y, l.in_contact)));
         }

@@ -45,9 +45,9 @@ fn main() {
         let mut per_index: Vec<Vec<f64>> = vec![Vec::new(); 8];
         for (c, f) in coarse.iter().zip(&fine) {
             if let (Some(c), Some(f)) = (c.indices, f.indices) {
-                for k in 0..8 {
-                    per_index[k]
-                        .push(((c.to_array()[k] - f.to_array()[k]) / f.to_array()[k]).abs());
+                let (c, f) = (c.to_array(), f.to_array());
+                for (k, v) in per_index.iter_mut().enumerate() {
+                    v.push(((c[k] - f[k]) / f[k]).abs());
                 }
             }
         }

@@ -450,8 +450,10 @@ impl<'a> RunPlan<'a> {
             kept,
             folder.dir(),
             self.shard.is_some(),
-            &step_label(self.job, checks.tally.as_ref()),
-            checks.verdict().as_deref(),
+            crate::report::outputs::Subtitle {
+                dt: &step_label(self.job, checks.tally.as_ref()),
+                verdict: checks.verdict().as_deref(),
+            },
             obs,
             stop.unwrap_or(&never),
         )?;

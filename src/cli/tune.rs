@@ -83,16 +83,7 @@ pub fn cmd_tune(a: TuneArgs) -> Result<()> {
                 "best_on_edge": edge.iter().map(|(k, _)| k.clone()).collect::<Vec<_>>(),
             }));
         } else {
-            print_ranking(
-                &mut out,
-                &job,
-                &r.results,
-                &ranked,
-                a.top,
-                r.wall,
-                &b.describe(),
-                r.saved.as_deref(),
-            )?;
+            print_ranking(&mut out, &job, &r, &ranked, a.top, &b.describe())?;
         }
         if round < a.refine {
             let Some(best) = best else { break };
@@ -288,16 +279,16 @@ fn ranking_json(
 }
 
 /// The ranking table and the best point of one round of `tune`.
-pub fn print_ranking(
+fn print_ranking(
     out: &mut impl Write,
     job: &Job,
-    results: &[InstanceResult],
+    round: &Round,
     ranked: &[hexsweep::sweep::tune::Ranked],
     top: usize,
-    wall: f64,
     backend: &str,
-    saved: Option<&std::path::Path>,
 ) -> Result<()> {
+    let (results, wall) = (&round.results, round.wall);
+    let saved = round.saved.as_deref();
     let keys = job.keys();
     let n_div = results.iter().filter(|r| r.indices.is_none()).count();
     writeln!(

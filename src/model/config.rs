@@ -205,7 +205,7 @@ impl Config {
             let t = self.params.cycle_time();
             let steps = (self.sim.warmup_cycles + self.sim.eval_cycles) * t / finest;
             let max = crate::model::validate::MAX_INSTANCE_STEPS;
-            if !(steps <= max) {
+            if steps.is_nan() || steps > max {
                 return Err(ConfigError::key(
                     file,
                     "sim.dt_min",

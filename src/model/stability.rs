@@ -209,7 +209,7 @@ mod tests {
         let p = Params::default();
         let lim = step_limit(&p);
         assert!(lim.dt_max > 1e-4, "{lim:?}");
-        assert!(batch_warning(&[p.clone()], 1e-4).is_none());
+        assert!(batch_warning(std::slice::from_ref(&p), 1e-4).is_none());
         let stiff = Params {
             ground_ky: 1e10,
             ground_by: 1e8,

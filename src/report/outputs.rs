@@ -26,19 +26,28 @@ pub(crate) struct Outputs {
     pub missing_plots: Vec<String>,
 }
 
+/// What ends every subtitle of a sweep's figures: its step and the checks'
+/// verdict.
+pub(crate) struct Subtitle<'a> {
+    /// `dt = 1e-4 s`, or the refinement's range.
+    pub(crate) dt: &'a str,
+    /// The refinement's or the step check's verdict, if any.
+    pub(crate) verdict: Option<&'a str>,
+}
+
 /// Draws the plots and the Pareto front of a finished run into `dir` (a
-/// shard's plots are drawn by `merge`, over the whole sweep). `dt` and
-/// `verdict` end every subtitle.
+/// shard's plots are drawn by `merge`, over the whole sweep), `subtitle`
+/// ending every subtitle.
 pub(crate) fn write_outputs(
     job: &Job,
     kept: &Collected,
     dir: &Path,
     shard: bool,
-    dt: &str,
-    verdict: Option<&str>,
+    subtitle: Subtitle,
     observer: &dyn RunObserver,
     stop: &std::sync::atomic::AtomicBool,
 ) -> Result<Outputs, Error> {
+    let Subtitle { dt, verdict } = subtitle;
     let ex = &job.expanded;
     let mut files = vec!["results.csv".to_string()];
     let mut notes = Vec::new();

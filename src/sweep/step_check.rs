@@ -357,7 +357,7 @@ impl StepCheck {
             })
             .filter(|(_, c)| *c > 0)
             .collect();
-        v.sort_by(|a, b| b.1.cmp(&a.1));
+        v.sort_by_key(|p| std::cmp::Reverse(p.1));
         v
     }
 

@@ -30,8 +30,11 @@ fn s(p: &Path) -> String {
 }
 
 /// Starts a slow sweep and waits until at least `chunks` chunks are durable.
+// the child is returned to the caller, who kills and waits for it (and it
+// is killed and waited for here when it makes no progress)
+#[allow(clippy::zombie_processes)]
 fn start_and_wait(cfg: &str, out: &Path, chunks: usize) -> std::process::Child {
-    let child = bin()
+    let mut child = bin()
         .args([
             "sweep",
             cfg,
@@ -55,7 +58,11 @@ fn start_and_wait(cfg: &str, out: &Path, chunks: usize) -> std::process::Child {
                 }
             }
         }
-        assert!(t.elapsed() < Duration::from_secs(60), "no progress");
+        if t.elapsed() > Duration::from_secs(60) {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("no progress");
+        }
         std::thread::sleep(Duration::from_millis(10));
     }
 }

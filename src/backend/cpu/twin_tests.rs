@@ -394,8 +394,8 @@ fn accumulate_should_match_reference() {
             w.add(sums.torque.0[l] * dt, want.torque_sq, at);
             w.add(sums.hip.0[l] * dt, want.hip_force_sq, at);
             w.add(sums.peak.0[l], want.tau_peak, at);
-            for c in 0..4 {
-                w.add(err[c].0[l], want.err_sq[0][c], at);
+            for (c, e) in err.iter().enumerate().take(4) {
+                w.add(e.0[l], want.err_sq[0][c], at);
             }
         }
     }

@@ -292,7 +292,7 @@ impl<R: Real> GpuAcc<R> {
         }
     }
     /// The sums as `IndexSums` (hi + lo in f64).
-    pub(crate) fn to_sums(&self) -> crate::model::indices::IndexSums {
+    pub(crate) fn to_sums(self) -> crate::model::indices::IndexSums {
         let v = |n: usize| self.sum[n].to_f64() + self.lo[n].to_f64();
         crate::model::indices::IndexSums {
             energy: v(0),

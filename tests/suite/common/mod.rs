@@ -80,8 +80,8 @@ impl ParityCase {
             })
         };
         let (mut good, mut ill) = (Vec::new(), Vec::new());
-        for i in 0..batch.instances.len() {
-            match (well(&sensitivity[i]), good.len() < keep) {
+        for (i, s) in sensitivity.iter().enumerate() {
+            match (well(s), good.len() < keep) {
                 (true, true) => good.push(i),
                 (false, _) => ill.push(i),
                 (true, false) => {} // enough well-conditioned ones
