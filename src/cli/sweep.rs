@@ -255,11 +255,14 @@ fn check_size(
     // "auto": the worst case (every instance refined down to sim.dt_min)
     let bound = job.work_bound(steps);
     confirm_large_run(b, job, bound, &memory, a.yes)?;
+    let least = steps.saturating_mul(7).min(bound);
+    let finest = job.cfg.step.finest_dt();
     let work = match job.cfg.step.auto_dt {
+        true if least < bound => format!(
+            "{least} to {bound} instance-steps: three levels at least, each level down to sim.dt_min = {finest:e} s at most"
+        ),
         true => format!(
-            "{} to {bound} instance-steps: three levels at least, each level down to sim.dt_min = {:e} s at most",
-            steps.saturating_mul(7),
-            job.cfg.step.finest_dt()
+            "{bound} instance-steps: every level from sim.dt_max down to sim.dt_min = {finest:e} s"
         ),
         false => format!("{steps} instance-steps"),
     };

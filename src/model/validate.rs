@@ -88,6 +88,16 @@ pub(crate) fn validate_params(
     check_masses(p, file, &at)
 }
 
+/// A number as a message shows it: `0.5`, or `1e-300` where the plain
+/// form would be long.
+fn num(v: f64) -> String {
+    let plain = format!("{v}");
+    match plain.len() > 12 {
+        true => format!("{v:e}"),
+        false => plain,
+    }
+}
+
 /// Refuses masses and lengths whose mass matrix f64 cannot invert at the
 /// start (e.g. robot.m1 = robot.m2 = 1e-300: its determinant underflows),
 /// or whose effective masses are not finite: no step of such a robot is
@@ -99,9 +109,13 @@ fn check_masses(p: &Params, file: &str, at: &dyn Fn(&str) -> String) -> Result<(
             at("robot.m1/robot.m2/robot.body_mass"),
             format!(
                 "m1={}, m2={}, body_mass={}, l1={}, l2={}",
-                p.m1, p.m2, p.body_mass, p.l1, p.l2
+                num(p.m1),
+                num(p.m2),
+                num(p.body_mass),
+                num(p.l1),
+                num(p.l2)
             ),
-            "the mass matrix is numerically singular at the start (masses or inertias too small, or too far apart, for f64): use masses of at least about 1e-100 kg of like magnitude",
+            "the mass matrix is numerically singular at the start (masses or inertias too small, or too far apart, for f64: with the paper's lengths and body, leg masses must be above about 1e-150 kg)",
         ));
     };
     let jf = crate::model::kinematics::foot_jacobian(p.l1, p.l2, &q);
@@ -110,7 +124,13 @@ fn check_masses(p: &Params, file: &str, at: &dyn Fn(&str) -> String) -> Result<(
         return Err(ConfigError::key(
             file,
             at("robot.m1/robot.m2"),
-            format!("m1={}, m2={}, l1={}, l2={}", p.m1, p.m2, p.l1, p.l2),
+            format!(
+                "m1={}, m2={}, l1={}, l2={}",
+                num(p.m1),
+                num(p.m2),
+                num(p.l1),
+                num(p.l2)
+            ),
             "the foot's effective mass is not finite at the start (masses too small for f64)",
         ));
     }

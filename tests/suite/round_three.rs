@@ -194,9 +194,31 @@ fn auto_dt_work_is_bounded_by_dt_min() {
         Duration::from_secs(120),
     );
     assert!(o.status.success(), "{}", stderr(&o));
-    // 10 × 2000 steps: 7 × at least (three levels), 7 × at most (three levels in all)
+    // 10 × 2000 steps, three levels in all: 7 × at least and at most
     assert!(
-        stderr(&o).contains("(140000 to 140000 instance-steps: three levels at least"),
+        stderr(&o).contains(
+            "(140000 instance-steps: every level from sim.dt_max down to sim.dt_min = 2.5e-5 s"
+        ),
+        "{}",
+        stderr(&o)
+    );
+    let o = run_within(
+        &[
+            "sweep",
+            &s(&shallow),
+            "--out",
+            &s(&dir.path().join("d")),
+            "--backend",
+            "cpu",
+            "--set",
+            "sim.dt_min=6.25e-6",
+        ],
+        Duration::from_secs(120),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    // five levels: 7 × at least, 31 × at most
+    assert!(
+        stderr(&o).contains("(140000 to 620000 instance-steps: three levels at least, each level down to sim.dt_min = 6.25e-6 s at most"),
         "{}",
         stderr(&o)
     );
