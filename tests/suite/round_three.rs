@@ -5,42 +5,9 @@
 use crate::common;
 
 use std::path::Path;
-use std::process::{Output, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
-use common::{hexsweep as bin, stderr_of as stderr, write_file};
-
-fn s(p: &Path) -> String {
-    p.display().to_string()
-}
-
-/// Runs the binary with `args`, killing it (and failing) after `limit`:
-/// a phase that hangs fails the test instead of hanging it.
-fn run_within(args: &[&str], limit: Duration) -> Output {
-    let mut child = bin()
-        .args(args)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let t = Instant::now();
-    while child.try_wait().unwrap().is_none() {
-        if t.elapsed() > limit {
-            let _ = child.kill();
-            let o = child.wait_with_output().unwrap();
-            panic!(
-                "hexsweep {args:?} hung (killed after {limit:?}): {}",
-                stderr(&o)
-            );
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    child.wait_with_output().unwrap()
-}
-
-fn manifest(dir: &Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(dir.join("manifest.json")).unwrap()).unwrap()
-}
+use common::{manifest_of as manifest, path_str as s, run_within, stderr_of as stderr, write_file};
 
 fn statuses(dir: &Path) -> Vec<String> {
     let mut rd = csv::Reader::from_path(dir.join("results.csv")).unwrap();

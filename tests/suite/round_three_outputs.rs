@@ -9,26 +9,13 @@ use crate::common;
 use std::path::Path;
 use std::process::Output;
 
-use common::{names_in, run_as_given, run_hexsweep, stderr_of as stderr, write_file};
-
-fn s(p: &Path) -> String {
-    p.display().to_string()
-}
+use common::{
+    assert_ok as ok, code, manifest_of as manifest, names_in, path_str as s, run_as_given,
+    run_hexsweep, stderr_of as stderr, write_file,
+};
 
 fn run(args: &[&str]) -> Output {
     run_hexsweep(args, &[])
-}
-
-fn ok(o: &Output) {
-    assert!(o.status.success(), "{}", stderr(o));
-}
-
-fn code(o: &Output) -> Option<i32> {
-    o.status.code()
-}
-
-fn manifest(dir: &Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(dir.join("manifest.json")).unwrap()).unwrap()
 }
 
 fn strings(v: &serde_json::Value) -> Vec<String> {

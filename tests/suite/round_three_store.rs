@@ -11,7 +11,10 @@ use std::path::{Path, PathBuf};
 use std::process::{Output, Stdio};
 use std::time::{Duration, Instant};
 
-use common::{hexsweep, names_in, stderr_of as stderr, write_file};
+use common::{
+    assert_ok as ok, code, hexsweep, manifest_of as manifest, names_in, path_str as s,
+    stderr_of as stderr, write_file,
+};
 
 /// 4 instances, short runs.
 const SHORT: &str = "[sim]\ndt = 1e-4\nwarmup_cycles = 0.2\neval_cycles = 0.2\n";
@@ -21,10 +24,6 @@ const GRID: &str = "[sim]\ndt = 1e-4\nwarmup_cycles = 0.2\neval_cycles = 0.2\n\
 [sweep]\nmode = \"grid\"\n[sweep.axes]\n\"control.kf_low\" = { start = 0.0, stop = 0.9, steps = 6 }\n";
 
 const POINTS: &str = "control.kf_low\n0.1\n0.4\n0.7\n0.9\n";
-
-fn s(p: &Path) -> String {
-    p.display().to_string()
-}
 
 /// Runs the binary in `cwd` with `args` (a sweep without its step check
 /// unless `args` ask for one) and extra environment variables.
@@ -42,23 +41,6 @@ fn run_in(cwd: &Path, args: &[&str], env: &[(&str, &str)]) -> Output {
 
 fn run(args: &[&str], env: &[(&str, &str)]) -> Output {
     run_in(Path::new(env!("CARGO_MANIFEST_DIR")), args, env)
-}
-
-fn ok(o: &Output) {
-    assert!(
-        o.status.success(),
-        "exit {:?}: {}",
-        o.status.code(),
-        stderr(o)
-    );
-}
-
-fn code(o: &Output) -> Option<i32> {
-    o.status.code()
-}
-
-fn manifest(dir: &Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(dir.join("manifest.json")).unwrap()).unwrap()
 }
 
 /// `sweep CFG --out OUT --backend cpu --chunk 2 EXTRA...` from the repository.

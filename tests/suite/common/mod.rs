@@ -433,6 +433,56 @@ pub fn run_hexsweep(args: &[&str], env: &[(&str, &str)]) -> std::process::Output
     c.output().expect("run hexsweep")
 }
 
+/// A path as an argument.
+pub fn path_str(p: &std::path::Path) -> String {
+    p.display().to_string()
+}
+
+/// Asserts a run exited 0, showing its status and stderr otherwise.
+pub fn assert_ok(o: &std::process::Output) {
+    assert!(
+        o.status.success(),
+        "exit {:?}: {}",
+        o.status.code(),
+        stderr_of(o)
+    );
+}
+
+/// The exit status of a run.
+pub fn code(o: &std::process::Output) -> Option<i32> {
+    o.status.code()
+}
+
+/// A folder's manifest.json, parsed.
+pub fn manifest_of(dir: &std::path::Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("manifest.json")).unwrap()).unwrap()
+}
+
+/// Runs the binary with `args` exactly as given, killing it (and failing
+/// the test) after `limit`: a phase that hangs fails instead of hanging.
+pub fn run_within(args: &[&str], limit: std::time::Duration) -> std::process::Output {
+    use std::process::Stdio;
+    let mut child = hexsweep()
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let t = std::time::Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if t.elapsed() > limit {
+            let _ = child.kill();
+            let o = child.wait_with_output().unwrap();
+            panic!(
+                "hexsweep {args:?} hung (killed after {limit:?}): {}",
+                stderr_of(&o)
+            );
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.wait_with_output().unwrap()
+}
+
 /// The stderr of a run, as text.
 pub fn stderr_of(o: &std::process::Output) -> String {
     String::from_utf8_lossy(&o.stderr).to_string()
