@@ -173,7 +173,7 @@ fn step_chunk(@builtin(global_invocation_id) gid: vec3<u32>) {
     one = real(globals.one);
     let p = params[idx];
     var ctl = controls[idx];
-    if ctl.status != 0u || ctl.k >= ctl.n_total {
+    if ctl.status != STATUS_RUNNING || ctl.k >= ctl.n_total {
         return;
     }
     var st = states[idx];
@@ -215,7 +215,7 @@ fn step_chunk(@builtin(global_invocation_id) gid: vec3<u32>) {
         if k > 0u {
             acc.min_clear = min(acc.min_clear, clear);
             if clear < 0.0 {
-                ctl.status = 2u;
+                ctl.status = STATUS_FALLEN;
                 ctl.stop_step = k;
                 break;
             }
@@ -231,17 +231,17 @@ fn step_chunk(@builtin(global_invocation_id) gid: vec3<u32>) {
         }
         ctl.k = k + 1u;
         if !(l0.sane && l1.sane && l2.sane && l3.sane && l4.sane && l5.sane) {
-            ctl.status = 1u;
+            ctl.status = STATUS_DIVERGED;
             ctl.stop_step = k + 1u;
             break;
         }
     }
     // the final state q_N (checked once: later dispatches return early)
-    if ctl.status == 0u && ctl.k == ctl.n_total {
+    if ctl.status == STATUS_RUNNING && ctl.k == ctl.n_total {
         let c = clearance(&st, p);
         acc.min_clear = min(acc.min_clear, c);
         if c < 0.0 {
-            ctl.status = 2u;
+            ctl.status = STATUS_FALLEN;
             ctl.stop_step = ctl.n_total;
         }
     }

@@ -598,6 +598,53 @@ fn the_python_crate_uses_only_the_librarys_root_names() {
 }
 
 #[test]
+fn fault_injection_is_the_tests_alone() {
+    // the tests' build has it (the crate's dev-dependency on itself), and
+    // no feature a user's build has by default turns it on
+    assert!(hexsweep::store::fault::ENABLED);
+    let toml: toml::Table = std::fs::read_to_string(root().join("Cargo.toml"))
+        .unwrap()
+        .parse()
+        .unwrap();
+    let features = toml["features"].as_table().unwrap();
+    let default: Vec<&str> = features["default"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap())
+        .collect();
+    assert!(!default.contains(&"fault-injection"), "{default:?}");
+    for f in &default {
+        let implied = features[*f].as_array().unwrap();
+        assert!(
+            implied
+                .iter()
+                .all(|v| v.as_str() != Some("fault-injection")),
+            "{f} implies fault-injection"
+        );
+    }
+    let dev = &toml["dev-dependencies"]["hexsweep"]["features"];
+    assert!(
+        dev.as_array()
+            .unwrap()
+            .iter()
+            .any(|v| v.as_str() == Some("fault-injection")),
+        "{dev}"
+    );
+    // the Python extension builds the library without it
+    let py: toml::Table = std::fs::read_to_string(root().join("python/Cargo.toml"))
+        .unwrap()
+        .parse()
+        .unwrap();
+    let lib = &py["dependencies"]["hexsweep"];
+    assert!(
+        lib.get("features")
+            .is_none_or(|f| !f.to_string().contains("fault")),
+        "{lib}"
+    );
+}
+
+#[test]
 fn the_library_has_no_clap() {
     // clap is the CLI's (the `cli` feature): the library's types carry no
     // clap derive, so the Python extension builds without it

@@ -1,6 +1,7 @@
 //! Unit tests of `kernel`.
 
 use super::*;
+use crate::backend::cpu::lanes::PORTABLE;
 use crate::backend::cpu::leg::solve_leg;
 use crate::model::dynamics::{mass_matrix, LegInertia};
 use nalgebra::Vector4;
@@ -60,9 +61,9 @@ fn schur_solve_matches_nalgebra_lu() {
             qs.push((LegInertia::new(p), q));
             rs.push(rhs);
         }
-        let v = |a: [f64; W]| V::<0>(a);
+        let v = |a: [f64; W]| V::<PORTABLE>(a);
         let got = solve_leg(
-            V::<0>::load(&bp.inv_m),
+            V::<PORTABLE>::load(&bp.inv_m),
             [v(h[0]), v(h[1]), v(h[2]), v(h[3])],
             [v(sc[0]), v(sc[1]), v(sc[2])],
             [v(r[0]), v(r[1]), v(r[2]), v(r[3])],
@@ -91,7 +92,7 @@ fn cycle_phase_is_accurate_for_large_k() {
         .step_by(9_999_991)
         .chain([99_999, 100_000, 100_001])
     {
-        let got = cycle_phase::<0>(k, &d).0[0];
+        let got = cycle_phase::<PORTABLE>(k, &d).0[0];
         let want = (k % 100_000) as f64 / 1e5;
         let e = (got - want).abs().min(1.0 - (got - want).abs());
         assert!((0.0..1.0).contains(&got), "phase {got} at k = {k}");

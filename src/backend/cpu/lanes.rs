@@ -35,7 +35,16 @@ impl Lanes {
     pub(crate) const ZERO: Lanes = Lanes([0.0; W]);
 }
 
-/// One E per lane, in computation.
+/// The kernel's forms, the `const F: u8` parameter of the lane code: which
+/// instructions one source compiles to.
+/// Plain f64 arithmetic, any CPU (no fused multiply-add).
+pub(crate) const PORTABLE: u8 = 0;
+/// AVX2 with FMA (x86_64): fused multiply-adds.
+pub(crate) const AVX2: u8 = 1;
+/// AVX-512 (x86_64, avx512f/bw/dq/vl): 8 lanes in one register.
+pub(crate) const AVX512: u8 = 2;
+
+/// One E per lane, in computation, in form `F` (`PORTABLE`, `AVX2`, `AVX512`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(C, align(64))]
 pub(crate) struct V<const F: u8>(pub [E; W]);
@@ -71,13 +80,13 @@ mod x86 {
     }
 }
 
-/// With F = 2 on x86_64, evaluates the AVX-512 form instead.
+/// With F = AVX512 on x86_64, evaluates the AVX-512 form instead.
 macro_rules! avx512 {
     ($e:expr) => {
         #[cfg(target_arch = "x86_64")]
-        if F == 2 {
+        if F == $crate::backend::cpu::lanes::AVX512 {
             #[allow(unused_unsafe)]
-            // SAFETY: F = 2 code runs only inside `chunk_avx512`, compiled
+            // SAFETY: F = AVX512 code runs only inside `chunk_avx512`, compiled
             // with (and chosen only on CPUs with) avx512f/bw/dq/vl.
             return unsafe {
                 use x86::*;
@@ -120,11 +129,11 @@ impl<const F: u8> V<F> {
     pub fn store(self, x: &mut Lanes) {
         x.0 = self.0;
     }
-    /// self·b + c, fused when `F`.
+    /// self·b + c, fused from `AVX2` on.
     #[inline(always)]
     pub(crate) fn mul_add(self, b: Self, c: Self) -> Self {
         avx512!(V(arr(_mm512_fmadd_pd(pd(self.0), pd(b.0), pd(c.0)))));
-        if F >= 1 {
+        if F >= AVX2 {
             lanewise!(self, l => self.0[l].mul_add(b.0[l], c.0[l]))
         } else {
             lanewise!(self, l => self.0[l] * b.0[l] + c.0[l])
@@ -343,7 +352,7 @@ mod tests {
             if c.len() < W {
                 continue;
             }
-            let v = V::<0>(c.try_into().unwrap());
+            let v = V::<PORTABLE>(c.try_into().unwrap());
             let (r, f) = (v.round(), v.floor());
             for l in 0..W {
                 assert_eq!(f.0[l], c[l].floor(), "floor {}", c[l]);

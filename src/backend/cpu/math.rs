@@ -144,6 +144,7 @@ pub(crate) fn acos<const F: u8>(x: V<F>) -> V<F> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::backend::cpu::lanes::PORTABLE;
 
     type P = V<0>;
 
@@ -219,8 +220,8 @@ mod tests {
         let mut worst = 0.0f64;
         for (yc, xc) in ys.chunks_exact(W).zip(xs.chunks_exact(W)) {
             let r = atan2(
-                V::<0>(yc.try_into().unwrap()),
-                V::<0>(xc.try_into().unwrap()),
+                V::<PORTABLE>(yc.try_into().unwrap()),
+                V::<PORTABLE>(xc.try_into().unwrap()),
             );
             for l in 0..W {
                 let want = yc[l].atan2(xc[l]);

@@ -35,7 +35,7 @@ use crate::backend::batch::{Backend, Batch, InstanceResult, Progress};
 use crate::error::SimError;
 use crate::model::params::Params;
 use kernel::{Block, CHUNK};
-use lanes::W;
+use lanes::{AVX2, AVX512, PORTABLE, W};
 
 /// The instruction set the kernel is compiled for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -98,19 +98,19 @@ impl Isa {
 }
 
 fn chunk_portable(b: &mut Block, k0: u64, k1: u64) -> u64 {
-    b.run_chunk::<0>(k0, k1)
+    b.run_chunk::<PORTABLE>(k0, k1)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn chunk_avx2(b: &mut Block, k0: u64, k1: u64) -> u64 {
-    b.run_chunk::<1>(k0, k1)
+    b.run_chunk::<AVX2>(k0, k1)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx2,fma")]
 unsafe fn chunk_avx512(b: &mut Block, k0: u64, k1: u64) -> u64 {
-    b.run_chunk::<2>(k0, k1)
+    b.run_chunk::<AVX512>(k0, k1)
 }
 
 /// Runs steps [k0, k1) of a block with the kernel for `isa`.

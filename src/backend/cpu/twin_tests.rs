@@ -8,7 +8,7 @@
 use nalgebra::{Vector2, Vector4};
 
 use super::block_params::BlockParams;
-use super::lanes::{Lanes, M, V, W};
+use super::lanes::{Lanes, M, PORTABLE, V, W};
 use super::leg::{
     accelerations, accumulate, body_forces, cascade, desired_joints, foot_kinematics, ground_force,
     integrate, ContactLanes, DesiredJoints, Foot, LegLanes, StepSums,
@@ -131,7 +131,7 @@ fn desired_joints_should_match_reference() {
     let mut w = Worst::new("desired_joints", DESIRED_JOINTS_TOL);
     for n in 0..4000 {
         let s = n as f64 / 4000.0;
-        let d = desired_joints::<0>(&bp, V::splat(s), &zero_phase);
+        let d = desired_joints::<PORTABLE>(&bp, V::splat(s), &zero_phase);
         for (l, p) in ps.iter().enumerate() {
             let hip = Desired {
                 pos: Vector2::zeros(),
@@ -160,7 +160,7 @@ fn body_forces_should_match_reference() {
             std::array::from_fn(|_| std::array::from_fn(|_| Lanes(rng.lanes(-0.02, 0.02).0)));
         let vel: [[Lanes; N_LEGS]; 2] =
             std::array::from_fn(|_| std::array::from_fn(|_| Lanes(rng.lanes(-0.3, 0.3).0)));
-        let (fx, fy) = body_forces::<0>(&bp, [&pos[0], &pos[1]], [&vel[0], &vel[1]]);
+        let (fx, fy) = body_forces::<PORTABLE>(&bp, [&pos[0], &pos[1]], [&vel[0], &vel[1]]);
         for (l, p) in ps.iter().enumerate() {
             let hp = std::array::from_fn(|i| {
                 Vector2::new(
@@ -189,7 +189,7 @@ fn foot_kinematics_should_match_reference() {
     let mut w = Worst::new("foot_kinematics", FOOT_KINEMATICS_TOL);
     for trial in 0..500 {
         let leg = random_leg(&mut rng);
-        let ft = foot_kinematics::<0>(&bp, &leg);
+        let ft = foot_kinematics::<PORTABLE>(&bp, &leg);
         for (l, p) in ps.iter().enumerate() {
             let (q, qd) = model_leg(p, &leg, l);
             let fk = crate::model::kinematics::foot_kinematics(p.l1, p.l2, &q, &qd);
@@ -270,7 +270,7 @@ fn ground_force_should_match_reference() {
             anchor: &mut anchor,
             nc: &mut nc,
         };
-        let [gx, gy] = ground_force::<0>(&bp, &ft, c);
+        let [gx, gy] = ground_force::<PORTABLE>(&bp, &ft, c);
         for (l, p) in ps.iter().enumerate() {
             let mut mc = crate::model::forces::Contact {
                 in_contact: before.get(l),
@@ -310,7 +310,7 @@ fn cascade_should_match_reference() {
     let mut w = Worst::new("cascade", CASCADE_TOL);
     for trial in 0..1000 {
         let leg = random_leg(&mut rng);
-        let ft = foot_kinematics::<0>(&bp, &leg);
+        let ft = foot_kinematics::<PORTABLE>(&bp, &leg);
         let d = DesiredJoints {
             th1: leg.q[2] + rng.lanes(-0.1, 0.1),
             th2: leg.q[3] + rng.lanes(-0.1, 0.1),
@@ -319,7 +319,7 @@ fn cascade_should_match_reference() {
             ..DesiredJoints::ZERO
         };
         let fg = [rng.lanes(-300.0, 300.0), rng.lanes(0.0, 900.0)];
-        let tq = cascade::<0>(&bp, &d, &leg, &ft, fg);
+        let tq = cascade::<PORTABLE>(&bp, &d, &leg, &ft, fg);
         for (l, p) in ps.iter().enumerate() {
             let (q, qd) = model_leg(p, &leg, l);
             let jf = crate::model::kinematics::foot_jacobian(p.l1, p.l2, &q);
@@ -352,14 +352,14 @@ fn accumulate_should_match_reference() {
     let mut w = Worst::new("accumulate", ACCUMULATE_TOL);
     for trial in 0..500 {
         let leg = random_leg(&mut rng);
-        let ft = foot_kinematics::<0>(&bp, &leg);
+        let ft = foot_kinematics::<PORTABLE>(&bp, &leg);
         let d = DesiredJoints {
             rx: ft.fx + rng.lanes(-0.01, 0.01),
             ry: ft.fy - V::load(&bp.body_height) + rng.lanes(-0.01, 0.01),
             ..DesiredJoints::ZERO
         };
         let fg = [rng.lanes(-300.0, 300.0), rng.lanes(0.0, 900.0)];
-        let tq = cascade::<0>(&bp, &d, &leg, &ft, fg);
+        let tq = cascade::<PORTABLE>(&bp, &d, &leg, &ft, fg);
         let fh = [rng.lanes(-500.0, 500.0), rng.lanes(-500.0, 500.0)];
         let z = P::splat(0.0);
         let mut sums = StepSums {
@@ -370,7 +370,7 @@ fn accumulate_should_match_reference() {
         };
         let mut err = [Lanes::ZERO; 4];
         let ev = M::from_fn(|_| true);
-        accumulate::<0>(&bp, &mut sums, &mut err, ev, &d, &leg, &ft, &tq, fh);
+        accumulate::<PORTABLE>(&bp, &mut sums, &mut err, ev, &d, &leg, &ft, &tq, fh);
         for (l, p) in ps.iter().enumerate() {
             let (q, _) = model_leg(p, &leg, l);
             let hb = p.body_height;
@@ -410,7 +410,7 @@ fn accelerations_should_match_reference() {
     let mut w = Worst::new("accelerations", ACCELERATIONS_TOL);
     for trial in 0..1000 {
         let leg = random_leg(&mut rng);
-        let ft = foot_kinematics::<0>(&bp, &leg);
+        let ft = foot_kinematics::<PORTABLE>(&bp, &leg);
         let d = DesiredJoints {
             th1: leg.q[2] + rng.lanes(-0.1, 0.1),
             th2: leg.q[3] + rng.lanes(-0.1, 0.1),
@@ -418,8 +418,8 @@ fn accelerations_should_match_reference() {
         };
         let fg = [rng.lanes(-300.0, 300.0), rng.lanes(0.0, 900.0)];
         let fh = [rng.lanes(-500.0, 500.0), rng.lanes(-500.0, 500.0)];
-        let tq = cascade::<0>(&bp, &d, &leg, &ft, fg);
-        let qdd = accelerations::<0>(&bp, &leg, &ft, &tq, fh, fg);
+        let tq = cascade::<PORTABLE>(&bp, &d, &leg, &ft, fg);
+        let qdd = accelerations::<PORTABLE>(&bp, &leg, &ft, &tq, fh, fg);
         for (l, p) in ps.iter().enumerate() {
             let (q, qd) = model_leg(p, &leg, l);
             let want = crate::model::dynamics::accelerations(
@@ -450,7 +450,7 @@ fn integrate_should_match_reference() {
         let dt = rng.range(1e-6, 1e-3);
         let leg = random_leg(&mut rng);
         let qdd = [(); 4].map(|_| rng.lanes(-500.0, 500.0));
-        let new = integrate::<0>(P::splat(dt), &leg, qdd);
+        let new = integrate::<PORTABLE>(P::splat(dt), &leg, qdd);
         for l in 0..W {
             let mut q = Vector4::from(leg.q.map(|v| v.0[l]));
             let mut qd = Vector4::from(leg.v.map(|v| v.0[l]));

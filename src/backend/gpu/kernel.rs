@@ -74,15 +74,26 @@ pub(crate) fn accumulator_slots() -> String {
     )
 }
 
+/// The status codes of `layout` as WGSL constants.
+pub(crate) fn status_codes() -> String {
+    use super::layout::{STATUS_DIVERGED, STATUS_FALLEN, STATUS_RUNNING};
+    format!(
+        "const STATUS_RUNNING: u32 = {STATUS_RUNNING}u;\n\
+         const STATUS_DIVERGED: u32 = {STATUS_DIVERGED}u;\n\
+         const STATUS_FALLEN: u32 = {STATUS_FALLEN}u;\n"
+    )
+}
+
 /// The complete WGSL source of the kernel in `precision`: the precision
-/// prelude, the accumulator slots, `struct Params` (generated from
+/// prelude, the accumulator slots and status codes, `struct Params` (generated from
 /// `model::engine_params`, `layout::params_wgsl`), the trigonometry, the
 /// kernel and its leg step.
 pub fn source(precision: Precision) -> String {
     format!(
-        "{}\n{}\n{}\n{}\n{}\n{}",
+        "{}\n{}\n{}\n{}\n{}\n{}\n{}",
         prelude(precision),
         accumulator_slots(),
+        status_codes(),
         super::layout::params_wgsl(),
         TRIG_WGSL,
         HEXAPOD_WGSL,

@@ -193,6 +193,14 @@ pub(crate) struct GpuAcc<R> {
 /// Number of compensated sums: energy, torque², hip force², 6 × 4 errors.
 pub(crate) const N_SUMS: usize = crate::model::indices::N_ACC;
 
+/// `GpuControl::status` of an instance still running, or that ran to the
+/// end (the same codes in WGSL, spliced in by `kernel::status_codes`).
+pub(crate) const STATUS_RUNNING: u32 = 0;
+/// `GpuControl::status` of an instance whose state became non-finite.
+pub(crate) const STATUS_DIVERGED: u32 = 1;
+/// `GpuControl::status` of an instance with a hip or a knee below the ground.
+pub(crate) const STATUS_FALLEN: u32 = 2;
+
 /// WGSL `Control`: windows, step counter, status and contact flags.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Pod, Zeroable)]
@@ -200,7 +208,7 @@ pub(crate) struct GpuControl {
     pub(crate) n_warm: u32,
     pub(crate) n_total: u32,
     pub k: u32,
-    /// 0 running or ok, 1 diverged, 2 fallen.
+    /// `STATUS_RUNNING` (running or ok), `STATUS_DIVERGED` or `STATUS_FALLEN`.
     pub status: u32,
     /// k + 1 of the step whose update stopped the instance.
     pub(crate) stop_step: u32,

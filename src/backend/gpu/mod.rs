@@ -37,7 +37,9 @@ use crate::backend::batch::{Backend, Batch, InstanceResult, Progress};
 use crate::backend::options::{BackendOptions, Precision};
 use crate::error::SimError;
 use crate::model::params::Windows;
-use layout::{GpuControl, GpuParams, GpuState, Real};
+use layout::{
+    GpuControl, GpuParams, GpuState, Real, STATUS_DIVERGED, STATUS_FALLEN, STATUS_RUNNING,
+};
 
 /// The most steps one dispatch advances an instance. llvmpipe (lavapipe)
 /// stops any shader loop after 65535 iterations in all, counting the inner
@@ -459,7 +461,7 @@ impl GpuBackend {
             )?;
             for (j, (c, a)) in r.controls.iter().zip(&r.accs).enumerate() {
                 let w = windows[start + j];
-                if c.status == 0 && c.k as u64 != w.total() {
+                if c.status == STATUS_RUNNING && c.k as u64 != w.total() {
                     return Err(SimError::Gpu(format!(
                         "instance {}: the kernel stopped at step {} of {} (the driver cut its loop)",
                         start + j,
@@ -470,13 +472,13 @@ impl GpuBackend {
                 let clear = a.min_clear.to_f64();
                 let at = c.stop_step as f64 * dt;
                 out.push(match c.status {
-                    0 => InstanceResult::finished(
+                    STATUS_RUNNING => InstanceResult::finished(
                         a.to_sums().finish(&ps[j], &batch.sim, w.eval),
                         clear,
                         w.total() as f64 * dt,
                     ),
-                    1 => InstanceResult::diverged(at, clear),
-                    2 => InstanceResult::fallen(at, clear),
+                    STATUS_DIVERGED => InstanceResult::diverged(at, clear),
+                    STATUS_FALLEN => InstanceResult::fallen(at, clear),
                     s => {
                         return Err(SimError::Gpu(format!(
                             "instance {}: the kernel returned status {s}",
