@@ -23,7 +23,7 @@ fn fixed_note(job: &Job, fixed: &[(usize, Value)], dt: &str) -> Option<String> {
     let fixed_parts: Vec<String> = fixed
         .iter()
         .filter(|(a, _)| job.axes[*a].values.len() > 1)
-        .map(|(a, v)| format!("{} = {}", job.axes[*a].key, v))
+        .map(|(a, v)| format!("{} = {}", job.axes[*a].key, note_value(v)))
         .collect();
     if !fixed_parts.is_empty() {
         parts.push(format!("other axes fixed at {}", fixed_parts.join(", ")));
@@ -39,7 +39,11 @@ fn fixed_note(job: &Job, fixed: &[(usize, Value)], dt: &str) -> Option<String> {
                     || (k.starts_with("control.") && *k != "control.tau_max")
                     || *k == "gait.profile")
         })
-        .filter_map(|(k, _)| job.cfg.get(k).map(|v| format!("{} = {v}", short_key(k))))
+        .filter_map(|(k, _)| {
+            job.cfg
+                .get(k)
+                .map(|v| format!("{} = {}", short_key(k), note_value(&v)))
+        })
         .collect();
     if !changed.is_empty() {
         parts.push(changed.join(", "));
@@ -49,6 +53,16 @@ fn fixed_note(job: &Job, fixed: &[(usize, Value)], dt: &str) -> Option<String> {
         job.cfg.sim.warmup_cycles, job.cfg.sim.eval_cycles
     ));
     Some(parts.join("; "))
+}
+
+/// A value as a subtitle shows it: as written, or in exponent form where
+/// that would be long (a stride of 1e-306 m is not 300 zeros).
+fn note_value(v: &Value) -> String {
+    let plain = v.to_string();
+    match (v, plain.len() > 20) {
+        (Value::Num(x), true) => format!("{x:e}"),
+        _ => plain,
+    }
 }
 
 fn short_key(k: &str) -> &str {
