@@ -601,7 +601,7 @@ fn the_python_crate_uses_only_the_librarys_root_names() {
 fn fault_injection_is_the_tests_alone() {
     // the tests' build has it (the crate's dev-dependency on itself), and
     // no feature a user's build has by default turns it on
-    assert!(hexsweep::store::fault::ENABLED);
+    const { assert!(hexsweep::store::fault::ENABLED) };
     let toml: toml::Table = std::fs::read_to_string(root().join("Cargo.toml"))
         .unwrap()
         .parse()
