@@ -39,7 +39,6 @@ from ._frame import attrs_of as _attrs_of
 from ._frame import frame as _frame
 from ._frame import ordered as _ordered
 from ._grid import grid, to_xarray
-from ._keys import KEY_DOCS
 from ._native import ConfigError, IntegrityError
 from ._points import KEY_KINDS as _KEY_KINDS
 from ._points import count as _count
@@ -155,8 +154,7 @@ def keys() -> Any:
     """Every config key with its kind, default, unit, meaning and rule (a
     DataFrame indexed by key; a list of dicts without pandas)."""
     rows = []
-    for k, kind, default in _native.keys():
-        unit, meaning, rule = KEY_DOCS.get(k, ("", "", ""))
+    for k, kind, default, unit, meaning, rule in _native.keys():
         rows.append(
             {"key": k, "kind": kind, "default": default, "unit": unit, "meaning": meaning, "rule": rule}
         )

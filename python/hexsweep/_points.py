@@ -13,7 +13,7 @@ from . import _native
 from ._config import SECTIONS
 from ._native import ConfigError
 
-KEY_KINDS = {k: kind for k, kind, _ in _native.keys()}
+KEY_KINDS = {k: kind for k, kind, *_ in _native.keys()}
 
 
 #: The largest count a function takes (the library's counts are 64-bit).

@@ -142,7 +142,8 @@ impl NativeConfig {
     }
 }
 
-/// The library's config keys, their kinds and defaults.
+/// The library's config keys: name, kind, default, unit, meaning and rule,
+/// from the key table itself (`hexsweep.keys()` shows them).
 #[pyfunction]
 pub(crate) fn keys<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
     let cfg = NativeConfig::new();
@@ -154,7 +155,15 @@ pub(crate) fn keys<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
             KeyKind::Profile => "profile",
             KeyKind::Global => "global",
         };
-        out.append((k, kind, cfg.get(py, k)?))?;
+        // the key table's own words: Python's key docs are not a copy
+        out.append((
+            k,
+            kind,
+            cfg.get(py, k)?,
+            key.unit,
+            key.help,
+            key.rule_text(),
+        ))?;
     }
     Ok(out)
 }

@@ -157,6 +157,11 @@ def test_config_round_trip():
     assert c.validate() is c
     k = hexsweep.keys()
     assert "control.kp" in list(k.index) and k.loc["control.kp", "unit"] == "N·m/rad"
+    # the key table's own rules (no second table to drift): sim.rtol is a
+    # fraction, sim.dt_max at most 0.01
+    assert k.loc["sim.rtol", "rule"] == "in (0, 1)" and k.loc["sim.dt_max", "rule"] == "> 0, ≤ 0.01"
+    assert k.loc["gait.profile", "rule"] == '"cycloid" or "sinusoid"'
+    assert all(k["meaning"].str.len() > 0) and all(k["rule"].str.len() > 0)
     assert {b["kind"] for b in hexsweep.backends()} >= {"cpu", "reference"}
 
 

@@ -105,6 +105,17 @@ pub struct Key {
     pub(crate) slot: Slot,
 }
 
+impl Key {
+    /// The key's rule as the docs, the README's table and Python's
+    /// `hexsweep.keys()` write it (`> 0`, `in (0, 1)`, the profile's names).
+    pub fn rule_text(&self) -> &'static str {
+        match self.kind {
+            KeyKind::Profile => "\"cycloid\" or \"sinusoid\"",
+            _ => self.rule.describe(),
+        }
+    }
+}
+
 impl std::fmt::Debug for Key {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Key").field("name", &self.name).finish()
@@ -356,10 +367,7 @@ pub fn markdown_table() -> String {
     let mut s = String::from("| key | default | unit | meaning | rule |\n|---|---|---|---|---|\n");
     for k in KEYS {
         let unit = if k.unit.is_empty() { "–" } else { k.unit };
-        let rule = match k.kind {
-            KeyKind::Profile => "\"cycloid\" or \"sinusoid\"",
-            _ => k.rule.describe(),
-        };
+        let rule = k.rule_text();
         let global = if k.kind == KeyKind::Global {
             " (global)"
         } else {

@@ -58,6 +58,32 @@ fn the_model_doc_lists_every_key_with_its_default() {
     }
 }
 
+/// docs/MODEL.md §12's rule column says each key's rule as the key table
+/// does (`Key::rule_text`), a cross-key condition after it (`, and …`,
+/// `, ≤ sim.dt_max`) allowed: the table's rules cannot drift from the code.
+#[test]
+fn the_model_doc_states_every_keys_rule() {
+    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/MODEL.md");
+    let text = std::fs::read_to_string(p).unwrap();
+    let mut wrong = Vec::new();
+    for k in KEYS {
+        let row = text
+            .lines()
+            .find(|l| l.starts_with(&format!("| {} |", k.name)))
+            .unwrap_or_else(|| panic!("docs/MODEL.md has no row for {}", k.name));
+        let rule = row.split('|').nth(5).unwrap().trim();
+        let want = k.rule_text();
+        let same = rule == want || rule.strip_prefix(want).is_some_and(|r| r.starts_with(", "));
+        if !same {
+            wrong.push(format!(
+                "{}: docs/MODEL.md says {rule:?}, the key table {want:?}",
+                k.name
+            ));
+        }
+    }
+    assert!(wrong.is_empty(), "{wrong:#?}");
+}
+
 #[test]
 fn every_key_has_help_and_a_valid_default() {
     let cfg = hexsweep::Config::default();
