@@ -287,12 +287,7 @@ impl<'a> RunPlan<'a> {
             ids,
             chunk,
             steps,
-            // "auto" runs dt_max, dt_max/2 and dt_max/4 at least: 7 times the steps
-            min_work: if job.cfg.step.auto_dt {
-                steps.saturating_mul(7)
-            } else {
-                steps
-            },
+            min_work: job.work_least(steps),
             keep_all,
             f32: backend.is_f32(),
             shard: opts.shard,

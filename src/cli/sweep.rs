@@ -255,7 +255,7 @@ fn check_size(
     // "auto": the worst case (every instance refined down to sim.dt_min)
     let bound = job.work_bound(steps);
     confirm_large_run(b, job, bound, &memory, a.yes)?;
-    let least = steps.saturating_mul(7).min(bound);
+    let least = job.work_least(steps);
     let finest = job.cfg.step.finest_dt();
     let work = match job.cfg.step.auto_dt {
         true if least < bound => format!(

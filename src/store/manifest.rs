@@ -247,6 +247,20 @@ pub(crate) const MAX_MANIFEST_BYTES: u64 = 16 << 20;
 
 /// Reads a manifest's text, at most `MAX_MANIFEST_BYTES` of it (a larger
 /// file is an `InvalidData` error saying so).
+/// `read_limited` of a record hexsweep may have left in a folder:
+/// `Ok(None)` when there is none, an integrity refusal when it cannot be
+/// read.
+pub(crate) fn read_record_text(path: &Path) -> Result<Option<String>, IntegrityError> {
+    match read_limited(path) {
+        Ok(t) => Ok(Some(t)),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+        Err(e) => Err(IntegrityError::new(
+            path.display(),
+            format!("unreadable: {e}"),
+        )),
+    }
+}
+
 pub(crate) fn read_limited(path: &Path) -> std::io::Result<String> {
     use std::io::Read;
     let f = std::fs::File::open(path)?;

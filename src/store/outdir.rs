@@ -46,15 +46,8 @@ pub fn is_own_output(name: &str) -> bool {
 /// an integrity refusal when there is another file by that name.
 pub(crate) fn own_manifest(dir: &Path) -> Result<Option<Manifest>, IntegrityError> {
     let path = dir.join("manifest.json");
-    let text = match crate::store::manifest::read_limited(&path) {
-        Ok(t) => t,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-        Err(e) => {
-            return Err(IntegrityError::new(
-                path.display(),
-                format!("unreadable: {e}"),
-            ))
-        }
+    let Some(text) = crate::store::manifest::read_record_text(&path)? else {
+        return Ok(None);
     };
     match Manifest::parse(&text) {
         Ok(m) if Manifest::COMMANDS.contains(&m.command.as_str()) => Ok(Some(m)),

@@ -37,15 +37,8 @@ pub fn record_path(dir: &Path, command: &str) -> PathBuf {
 /// integrity refusal when the file by that name is not such a record.
 pub fn read_record(dir: &Path, command: &str) -> Result<Option<OwnedRecord>, IntegrityError> {
     let path = record_path(dir, command);
-    let text = match crate::store::manifest::read_limited(&path) {
-        Ok(t) => t,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-        Err(e) => {
-            return Err(IntegrityError::new(
-                path.display(),
-                format!("unreadable: {e}"),
-            ))
-        }
+    let Some(text) = crate::store::manifest::read_record_text(&path)? else {
+        return Ok(None);
     };
     match serde_json::from_str::<OwnedRecord>(&text) {
         Ok(r) if r.command == command => Ok(Some(r)),

@@ -41,11 +41,8 @@ pub fn memory_use(
 pub(crate) fn chunk_for(job: &Job, backend: &dyn Backend, shard: Option<Shard>) -> usize {
     let ex = &job.expanded;
     let n = shard.map_or(ex.len(), |sh| sh.range(ex.len()).len());
-    let mut steps = (ex.stats.work / ex.len().max(1) as f64 * n as f64) as u64;
-    if job.cfg.step.auto_dt {
-        steps = steps.saturating_mul(7);
-    }
-    let cpu = default_chunk(steps, n);
+    let steps = (ex.stats.work / ex.len().max(1) as f64 * n as f64) as u64;
+    let cpu = default_chunk(job.work_least(steps), n);
     match backend.resident_instances() {
         Some(r) => cpu.max(r.min(crate::sweep::expand::MAX_CHUNK)),
         None => cpu,

@@ -148,6 +148,17 @@ impl Job {
         }
     }
 
+    /// The least instance-steps a run of `steps` instance-steps at the
+    /// job's `sim.dt` takes: with `sim.dt = "auto"`, the three levels every
+    /// instance runs (dt_max, dt_max/2, dt_max/4: 7 × `steps`), or every
+    /// level when there are fewer; else `steps`.
+    pub fn work_least(&self, steps: u64) -> u64 {
+        match self.cfg.step.auto_dt {
+            true => steps.saturating_mul(7).min(self.work_bound(steps)),
+            false => steps,
+        }
+    }
+
     /// The swept keys, in the order of the sweep's axes (results.csv's key columns).
     pub fn keys(&self) -> &[String] {
         &self.expanded.keys
