@@ -20,7 +20,6 @@ fn main() {
         other => panic!("unknown backend {other}: cpu, gpu or gpu-f64"),
     };
     let opts = BackendOptions {
-        stop: None,
         precision,
         ..Default::default()
     };

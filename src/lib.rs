@@ -34,7 +34,7 @@ pub mod sweep;
 // these names; the layers above stay public for the command line, the
 // benches and the integration tests, with what no one outside uses kept
 // `pub(crate)`.
-pub use backend::batch::{Backend, BackendKind, Batch, InstanceResult, Status};
+pub use backend::batch::{Backend, BackendKind, Batch, InstanceResult, RunContext, Status};
 pub use backend::gpu::list_adapters;
 pub use backend::options::{BackendOptions, Precision};
 pub use backend::reference::{simulate_observed, simulate_until, ReferenceBackend};
@@ -51,6 +51,7 @@ pub use report::trace::{
     WIDTH as TRACE_WIDTH,
 };
 pub use run::{run_in_memory, run_job, run_job_with, RunOptions, Summary};
+pub use store::sizing::brisk_chunk;
 pub use sweep::expand::{human_bytes, memory_limit};
 pub use sweep::job::{Job, JobOptions};
 pub use sweep::points_csv::PointsCsv;

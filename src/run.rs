@@ -1,6 +1,7 @@
 //! A sweep end to end, the only pipeline: the job checked and sized, the
-//! output folder opened and locked (`store::folder`), the chunks computed
-//! (`store::chunked`, or in memory), the rows collected (`report::collect`),
+//! place of its rows claimed (a folder opened and locked, `store::folder`;
+//! or memory: `run::sink`), the chunks computed into it by the step policy
+//! (`store::chunk_compute`, `sweep::policy`), the rows collected (`report::collect`),
 //! the checks after the run (`sweep::checks`), the plots and Pareto front
 //! (`report::outputs`), and the manifest assembled from the run's record
 //! (`store::record`) and written last, so an interrupted run leaves nothing
@@ -17,34 +18,32 @@ use std::sync::atomic::AtomicBool;
 use std::time::{Instant, SystemTime};
 
 use crate::backend::batch::{Backend, InstanceResult};
-use crate::error::{Error, SimError};
+use crate::error::Error;
 use crate::observe::{RunObserver, Silent, Warning, WarningKind};
 use crate::report::collect::{Collected, Wants};
-use crate::store::chunked::{self, Chunks, Outcome, Segment};
-use crate::store::folder::{FolderPolicy, RunFolder};
+use crate::report::outputs::{write_outputs, Outputs};
+use crate::report::sweep_plots::step_label;
+use crate::store::chunk_compute::{Chunks, Outcome};
+use crate::store::folder::FolderPolicy;
 use crate::store::manifest::Manifest;
 use crate::store::record::RunRecord;
 use crate::store::shard::Shard;
+use crate::store::sink::Segment;
+use crate::store::sizing::{chunk_for, memory_use};
 use crate::store::source::{ChunkSource, SweepSlice};
 use crate::sweep::checks::{CheckRun, Checks, Samples};
-use crate::sweep::refine::{LevelRun, RefineSettings, Refined};
-
-pub use crate::report::outputs::plot_failed;
-use crate::report::outputs::{write_outputs, Outputs};
-use crate::report::sweep_plots::step_label;
-pub(crate) use crate::store::sizing::chunk_for;
-pub use crate::store::sizing::memory_use;
 use crate::sweep::job::Job;
+use crate::sweep::policy::StepPolicy;
+use crate::sweep::refine::{LevelRun, Refined};
 
-/// A summary of a finished run.
+mod sink;
+use sink::{FolderSink, MemorySink, RunSink};
+
+/// A summary of a finished run: its record (`manifest`, as manifest.json
+/// holds it: the counts, the work, the files), what the checks found, and
+/// the rows.
 #[derive(Clone, Debug)]
 pub struct Summary {
-    /// The instances of the run (a shard's, for a shard).
-    pub instances: usize,
-    /// How many of them ended `diverged`.
-    pub diverged: usize,
-    /// How many of them ended `fallen`.
-    pub fallen: usize,
     /// The step check of the run (None with `--no-step-check`).
     pub step_check: Option<crate::sweep::step_check::StepCheck>,
     /// What the per-instance refinement found (`sim.dt = "auto"`).
@@ -54,22 +53,13 @@ pub struct Summary {
     /// Warnings of the step check and the spot checks (also told to the
     /// observer).
     pub warnings: Vec<Warning>,
-    /// The instance-steps of every row (every level run, for `sim.dt = "auto"`).
-    pub instance_steps: u64,
-    /// The instance-steps this process computed (less after a resume).
-    pub instance_steps_run: u64,
-    /// The computing's wall time.
-    pub wall_s: f64,
-    /// The whole call's wall time: computing, checks and outputs.
+    /// The whole call's wall time: computing, checks and outputs (the
+    /// computing's alone is `manifest.wall_s`).
     pub total_wall_s: f64,
-    /// The files written into the folder (empty for a run in memory).
-    pub files: Vec<String>,
-    /// Notes on the outputs, such as why there are no plots or why they were thinned.
-    pub notes: Vec<String>,
     /// One result per instance, in sweep order, with
     /// `RunOptions::keep_results` or in memory (empty otherwise).
     pub results: Vec<InstanceResult>,
-    /// Each row's step and evidence, in sweep order, with
+    /// Each row's step, evidence and work, in sweep order, with
     /// `RunOptions::keep_results` or in memory (empty otherwise).
     pub refined: Vec<Refined>,
     /// The run's record, as manifest.json holds it (in memory too).
@@ -111,6 +101,9 @@ pub struct RunOptions<'a> {
     pub observer: Option<&'a dyn RunObserver>,
     /// The word the progress is labelled with (None: `sweep`, or `shard`).
     pub label: Option<&'a str>,
+    /// How each row's step is chosen, instead of the job's own policy
+    /// (`Job::policy`): another estimator under trial, or a test's double.
+    pub policy: Option<&'a dyn StepPolicy>,
 }
 
 impl RunOptions<'_> {
@@ -136,7 +129,7 @@ pub fn run_job(
 }
 
 /// Runs a checked job on `backend` into `base` (or its shard's folder), in
-/// durable chunks (`chunked::ChunkedRun`): a run killed at any point resumes
+/// durable chunks (`store::chunked`): a run killed at any point resumes
 /// with `opts.resume`, and `results.csv` exists only once complete.
 pub fn run_job_with(
     job: &Job,
@@ -144,7 +137,23 @@ pub fn run_job_with(
     base: &Path,
     opts: &RunOptions,
 ) -> Result<Summary, Error> {
-    pipeline(job, backend, Some(base), opts)
+    let own = job.policy();
+    let policy = opts.policy.unwrap_or(own.as_dyn());
+    let folder = FolderPolicy {
+        force: opts.force,
+        resume: opts.resume,
+        shard: opts.shard,
+    };
+    let evidence = policy.judged_by().is_some();
+    let mut sink = FolderSink::new(
+        job,
+        base,
+        folder,
+        evidence,
+        opts.allow_mixed,
+        opts.observer(),
+    );
+    pipeline(job, backend, policy, &mut sink, opts)
 }
 
 /// Runs a checked job on `backend` in memory: the same chunks, checks and
@@ -155,41 +164,31 @@ pub fn run_in_memory(
     backend: &dyn Backend,
     opts: &RunOptions,
 ) -> Result<Summary, Error> {
-    pipeline(job, backend, None, opts)
+    let own = job.policy();
+    let policy = opts.policy.unwrap_or(own.as_dyn());
+    pipeline(job, backend, policy, &mut MemorySink::default(), opts)
 }
 
-/// The phases of a run, in order.
+/// The phases of a run, in order, into `sink`.
 fn pipeline(
     job: &Job,
     backend: &dyn Backend,
-    base: Option<&Path>,
+    policy: &dyn StepPolicy,
+    sink: &mut dyn RunSink,
     opts: &RunOptions,
 ) -> Result<Summary, Error> {
     let call = Instant::now();
     let obs = opts.observer();
-    let plan = RunPlan::new(job, backend, opts, base.is_none())?;
-    let policy = FolderPolicy {
-        force: opts.force,
-        resume: opts.resume,
-        shard: opts.shard,
-    };
-    let mut folder = base.map(|b| RunFolder::open(b, job, policy)).transpose()?;
+    let plan = RunPlan::new(job, backend, policy, opts, sink.holds_rows())?;
+    sink.claim()?;
     if let Some(w) = job.expanded.stability_warning() {
         obs.warning(&Warning::new(WarningKind::StabilityLimit, w));
     }
     obs.started(plan.label, plan.ids.len() as u64, plan.min_work);
-    let ran = plan.compute(backend, folder.as_mut(), opts)?;
-    let kept = plan.collect(folder.as_ref(), &ran.rows)?;
+    let ran = plan.compute(backend, sink, opts)?;
+    let mut kept = plan.collect(sink)?;
     if kept.diverged > 0 {
-        obs.warning(&Warning::new(
-            WarningKind::Unreliable,
-            format!(
-                "{} of {} rows diverged (a state or an index sum not finite, or an index beyond {:e}): they report no indices and are marked diverged in results.csv",
-                kept.diverged,
-                plan.ids.len(),
-                crate::backend::batch::ABSURD_INDEX
-            ),
-        ));
+        obs.warning(&diverged_warning(kept.diverged, plan.ids.len()));
     }
     let checks = CheckRun {
         job,
@@ -200,38 +199,45 @@ fn pipeline(
         sampled: &kept.sampled,
         sampled_dt: &kept.sampled_dt,
         observer: obs,
+        stop: opts.stop,
     }
     .run(kept.tally.clone(), &ran.levels)?;
     obs.finished();
-    let outputs = match folder.as_mut() {
-        Some(f) => plan.outputs(f, &kept, &checks, obs, opts.stop)?,
-        None => Outputs::default(),
-    };
-    let record = plan.record(&ran, &kept, &checks, outputs, folder.as_ref())?;
+    let outputs = sink.outputs(&mut |dir| plan.outputs(dir, &kept, &checks, obs, opts.stop))?;
+    let record = plan.record(&ran, &kept, &checks, outputs, sink.checksum()?);
     let manifest = record.manifest()?;
-    if let Some(f) = &folder {
-        chunked::fault("before-manifest");
-        manifest.write(f.dir())?;
-        chunked::finish(f.dir())?;
-    }
-    Ok(plan.summary(ran, kept, checks, manifest, call))
+    sink.commit(&manifest)?;
+    let rows = sink.rows(&mut kept);
+    Ok(plan.summary(rows, checks, manifest, call))
+}
+
+/// The warning of a run whose rows diverged.
+fn diverged_warning(diverged: usize, rows: usize) -> Warning {
+    Warning::new(
+        WarningKind::Unreliable,
+        format!(
+            "{diverged} of {rows} rows diverged (a state or an index sum not finite, or an index beyond {:e}): they report no indices and are marked diverged in results.csv",
+            crate::backend::batch::ABSURD_INDEX
+        ),
+    )
 }
 
 /// What a run is, decided before anything is created: its ids, its chunk
-/// (within the memory there is), its step, its samples.
+/// (within the memory there is), its step policy, its samples.
 struct RunPlan<'a> {
     job: &'a Job,
     label: &'a str,
     ids: Range<usize>,
     chunk: usize,
+    /// How each row's step is chosen.
+    policy: &'a dyn StepPolicy,
     /// The instance-steps of the rows at the job's step.
     steps: u64,
-    /// The least work the run does (`"auto"`: three steps at least).
+    /// The least work the run does (as the policy says).
     min_work: u64,
     samples: Samples,
-    keep_all: bool,
-    /// The engine computes in f32 (its noise floor is higher).
-    f32: bool,
+    /// Every row is wanted back (`RunOptions::keep_results`).
+    keep_results: bool,
     shard: Option<Shard>,
     /// The engine's name (`Backend::describe`).
     backend: String,
@@ -243,8 +249,6 @@ struct Ran {
     /// Instances computed by this process.
     computed: usize,
     levels: Vec<LevelRun>,
-    /// In memory: every row (empty for a folder, whose rows are its file).
-    rows: Vec<Refined>,
     start: SystemTime,
     end: SystemTime,
     wall_s: f64,
@@ -254,18 +258,23 @@ impl<'a> RunPlan<'a> {
     fn new(
         job: &'a Job,
         backend: &dyn Backend,
+        policy: &'a dyn StepPolicy,
         opts: &'a RunOptions,
-        in_memory: bool,
+        holds_rows: bool,
     ) -> Result<Self, Error> {
         let ex = &job.expanded;
         let ids = opts.shard.map_or(0..ex.len(), |sh| sh.range(ex.len()));
         let chunk = opts
             .chunk
             .unwrap_or_else(|| chunk_for(job, backend, opts.shard));
-        let keep_all = opts.keep_results || in_memory;
         // refused before anything is created if it cannot fit
         crate::sweep::expand::check_memory(
-            &memory_use(job, opts.shard, Some(chunk), keep_all),
+            &memory_use(
+                job,
+                opts.shard,
+                Some(chunk),
+                opts.keep_results || holds_rows,
+            ),
             &job.file,
             "sweep",
         )?;
@@ -277,19 +286,24 @@ impl<'a> RunPlan<'a> {
             Some(_) if backend.is_f32() => opts.verify,
             _ => 0,
         };
+        // a policy that judges each row has its evidence: no sampled check
+        let step_samples = match policy.judged_by() {
+            Some(_) => 0,
+            None => opts.step_samples,
+        };
         Ok(RunPlan {
             job,
             label: opts.label.unwrap_or(match opts.shard {
                 Some(_) => "shard",
                 None => "sweep",
             }),
-            samples: Samples::choose(job, ids.clone(), opts.step_samples, verify),
+            samples: Samples::choose(job, ids.clone(), step_samples, verify),
             ids,
             chunk,
+            policy,
             steps,
-            min_work: job.work_least(steps),
-            keep_all,
-            f32: backend.is_f32(),
+            min_work: policy.work_least(steps),
+            keep_results: opts.keep_results,
             shard: opts.shard,
             backend: backend.describe(),
         })
@@ -303,147 +317,68 @@ impl<'a> RunPlan<'a> {
         }
     }
 
-    fn chunks<'o>(&self, obs: &'o dyn RunObserver) -> Chunks<'o> {
-        let auto = self.job.cfg.step.auto_dt;
-        Chunks {
-            chunk: self.chunk,
-            refine: auto.then(|| self.job.cfg.step.clone()),
-            observer: obs,
-        }
-    }
-
-    /// The chunks, into the folder (durable, resumable) or in memory.
+    /// The chunks, into the sink; a stop ends the run with the sink's
+    /// error (a folder's: continue with resume).
     fn compute(
         &self,
         backend: &dyn Backend,
-        folder: Option<&mut RunFolder>,
+        sink: &mut dyn RunSink,
         opts: &RunOptions,
     ) -> Result<Ran, Error> {
-        let never = AtomicBool::new(false);
-        let stop = opts.stop.unwrap_or(&never);
         let (start, clock) = (SystemTime::now(), Instant::now());
-        let chunks = self.chunks(opts.observer());
-        let (outcome, rows) = match folder {
-            None => {
-                let m = chunks.run_in_memory(backend, opts.fallback, &self.source(), stop)?;
-                (Ok(m.outcome), m.rows)
-            }
-            Some(f) => (
-                self.compute_into(f, chunks, backend, opts, stop),
-                Vec::new(),
-            ),
+        let chunks = Chunks {
+            chunk: self.chunk,
+            policy: self.policy,
+            observer: opts.observer(),
+            stop: opts.stop,
         };
-        let (segments, computed, levels) = match outcome? {
-            Outcome::Complete {
+        let outcome = chunks.run(backend, opts.fallback, &self.source(), sink);
+        match outcome {
+            Ok(Outcome::Complete {
                 segments,
                 computed,
                 levels,
-            } => (segments, computed, levels),
-            // in memory: nothing to resume
-            Outcome::Interrupted { .. } => return Err(SimError::Stopped.into()),
-        };
-        Ok(Ran {
-            segments,
-            computed,
-            levels,
-            rows,
-            start,
-            end: SystemTime::now(),
-            wall_s: clock.elapsed().as_secs_f64(),
-        })
-    }
-
-    /// The chunks into the folder's `results.csv`; a stop is
-    /// `Error::Interrupted` (continue with `--resume`).
-    fn compute_into(
-        &self,
-        folder: &mut RunFolder,
-        chunks: Chunks,
-        backend: &dyn Backend,
-        opts: &RunOptions,
-        stop: &AtomicBool,
-    ) -> Result<Outcome, Error> {
-        let job = self.job;
-        let auto = job.cfg.step.auto_dt;
-        let dir = folder.dir().to_path_buf();
-        let run = chunked::ChunkedRun {
-            dir: &dir,
-            header: crate::store::results::results_header_with(job.keys(), auto),
-            fingerprint: crate::sweep::job::fingerprint(job),
-            allow_mixed: opts.allow_mixed,
-            chunks,
-        };
-        let (first, ex) = (self.ids.start, &job.expanded);
-        let row = |i: usize, r: &Refined| {
-            crate::store::results::refined_row(first + i, &ex.point(first + i), r)
-        };
-        let resumes = folder.resumes(opts.resume);
-        match run.run(backend, opts.fallback, &self.source(), &row, resumes, stop) {
-            Ok(Outcome::Interrupted { done, total }) => Err(Error::Interrupted {
-                dir: dir.display().to_string(),
-                done,
-                total,
+            }) => Ok(Ran {
+                segments,
+                computed,
+                levels,
+                start,
+                end: SystemTime::now(),
+                wall_s: clock.elapsed().as_secs_f64(),
             }),
-            Ok(o) => Ok(o),
-            Err(Error::Sim(e)) if !opts.resume => {
-                folder.discard();
-                Err(e.into())
-            }
-            Err(e @ Error::Integrity(_)) => Err(e),
-            // said as this run's folder's error (the path first)
-            Err(e @ Error::Io { .. }) => Err(e),
-            Err(e) => Err(Error::output(&dir, e)),
+            Ok(Outcome::Interrupted { done, total }) => Err(sink.stopped(done, total)),
+            Err(e) => Err(sink.failed(e)),
         }
     }
 
-    /// One pass over the rows (the folder's `results.csv`, or memory),
-    /// keeping what the plots, the Pareto front and the checks need.
-    fn collect(&self, folder: Option<&RunFolder>, rows: &[Refined]) -> Result<Collected, Error> {
-        let job = self.job;
-        let on_disk = folder.is_some();
-        let whole = on_disk && self.shard.is_none();
+    /// One pass over the rows, keeping what the plots, the Pareto front
+    /// and the checks need.
+    fn collect(&self, sink: &dyn RunSink) -> Result<Collected, Error> {
+        let whole = self.shard.is_none();
         let wants = Wants {
             plots: whole,
-            pareto: job.pareto.filter(|_| whole),
+            pareto: self.job.pareto.filter(|_| whole),
             samples: self.samples.wanted.clone(),
-            // in memory the rows are all held already
-            all: self.keep_all && on_disk,
-            tally: job
-                .cfg
-                .step
-                .auto_dt
-                .then(|| RefineSettings::new(&job.cfg.step, self.f32)),
+            all: self.keep_results,
+            tally: Some(self.policy),
         };
-        let ids = self.ids.clone();
-        match folder {
-            None => crate::report::collect::collect_memory(job, rows, ids, &wants),
-            Some(f) => {
-                let path = f.dir().join("results.csv");
-                crate::report::collect::collect(job, &path, ids, &wants).map_err(|e| match e {
-                    // a file this run wrote and verified that does not read back
-                    Error::Input { path, message } => Error::Output { path, message },
-                    e => e,
-                })
-            }
-        }
+        sink.collect(self.job, self.ids.clone(), &wants)
     }
 
-    /// The plots and the Pareto front beside the results (after the old
-    /// run's outputs, with `force`, are gone).
+    /// The plots and the Pareto front in `dir`, beside the results.
     fn outputs(
         &self,
-        folder: &mut RunFolder,
+        dir: &Path,
         kept: &Collected,
         checks: &Checks,
         obs: &dyn RunObserver,
         stop: Option<&AtomicBool>,
     ) -> Result<Outputs, Error> {
-        folder.remove_old_outputs();
         let never = AtomicBool::new(false);
-        let mut outputs = write_outputs(
+        write_outputs(
             self.job,
             kept,
-            folder.dir(),
+            dir,
             self.shard.is_some(),
             crate::report::outputs::Subtitle {
                 dt: &step_label(self.job, checks.tally.as_ref()),
@@ -451,9 +386,7 @@ impl<'a> RunPlan<'a> {
             },
             obs,
             stop.unwrap_or(&never),
-        )?;
-        outputs.files.push("manifest.json".into());
-        Ok(outputs)
+        )
     }
 
     /// The run's record: what ran, when, what the checks found.
@@ -463,20 +396,15 @@ impl<'a> RunPlan<'a> {
         kept: &Collected,
         checks: &'r Checks,
         outputs: Outputs,
-        folder: Option<&RunFolder>,
-    ) -> Result<RunRecord<'r>, Error> {
-        let auto = self.job.cfg.step.auto_dt;
+        results_sha256: Option<String>,
+    ) -> RunRecord<'r> {
         let n = self.ids.len();
         // the work of this process alone (a resume recovers the rest)
-        let steps_run = match auto {
-            true => ran.levels.iter().map(|l| l.instance_steps).sum(),
-            false => self.source().steps(n - ran.computed.min(n)..n),
+        let steps_run = match ran.levels.is_empty() {
+            false => ran.levels.iter().map(|l| l.instance_steps).sum(),
+            true => self.source().steps(n - ran.computed.min(n)..n),
         };
-        let results_sha256 = match folder {
-            Some(f) => chunked::completed_checksum(f.dir())?,
-            None => None,
-        };
-        Ok(RunRecord {
+        RunRecord {
             job: self.job,
             backend: self.backend.clone(),
             shard: self.shard,
@@ -484,7 +412,11 @@ impl<'a> RunPlan<'a> {
             start: ran.start,
             end: ran.end,
             chunk: self.chunk,
-            dt: (!auto).then_some(self.job.expanded.sim.dt),
+            dt: self
+                .policy
+                .judged_by()
+                .is_none()
+                .then_some(self.job.expanded.sim.dt),
             diverged: kept.diverged,
             fallen: kept.fallen,
             checks,
@@ -499,39 +431,25 @@ impl<'a> RunPlan<'a> {
             notes: outputs.notes,
             missing_plots: outputs.missing_plots,
             results_sha256,
-        })
+        }
     }
 
     /// What the caller gets back.
     fn summary(
         &self,
-        ran: Ran,
-        kept: Collected,
+        rows: Vec<Refined>,
         checks: Checks,
         manifest: Manifest,
         call: Instant,
     ) -> Summary {
-        // in memory the rows are the run's; from a folder, what was kept
-        let (results, refined) = match ran.rows.is_empty() {
-            true => (kept.all, kept.all_refined),
-            false => (ran.rows.iter().map(|r| r.result).collect(), ran.rows),
-        };
         Summary {
-            instances: self.ids.len(),
-            diverged: kept.diverged,
-            fallen: kept.fallen,
             step_check: checks.step_check,
             tally: checks.tally,
             verify: checks.verify,
             warnings: checks.warnings,
-            instance_steps: manifest.instance_steps,
-            instance_steps_run: manifest.instance_steps_run,
-            wall_s: ran.wall_s,
             total_wall_s: call.elapsed().as_secs_f64(),
-            files: manifest.files.clone(),
-            notes: manifest.notes.clone(),
-            results,
-            refined,
+            results: rows.iter().map(|r| r.result).collect(),
+            refined: rows,
             manifest,
         }
     }

@@ -43,5 +43,7 @@ mod round_three_outputs;
 mod round_three_store;
 #[path = "suite/step_check.rs"]
 mod step_check;
+#[path = "suite/step_policy.rs"]
+mod step_policy;
 #[path = "suite/sweep_cli.rs"]
 mod sweep_cli;

@@ -342,7 +342,8 @@ def run(
         ``eps_yF`` (m), NaN for stopped instances; ``status`` (categorical:
         ok, diverged, fallen); ``stopped_at`` (s, NaN for ok);
         ``min_clearance`` (m); with ``sim.dt = "auto"`` also each row's
-        ``dt``, ``accuracy``, ``err_est``, ``err_index``, ``nonconv``. The
+        ``dt``, ``instance_steps`` (the row's work over every step it ran),
+        ``accuracy``, ``err_est``, ``err_index``, ``nonconv``. The
         same values as ``hexsweep sweep --points`` writes to results.csv.
         From a dict: the index ``id`` (the row's position). From a
         DataFrame: its own index, and its columns first in their order (the

@@ -23,7 +23,7 @@ _Json = Union[None, bool, int, float, str, List["_Json"], Dict[str, "_Json"]]
 __version__: str
 INDEX_NAMES: Tuple[str, ...]
 STATUSES: Tuple[str, str, str]
-EVIDENCE_COLUMNS: Tuple[str, str, str, str, str]
+EVIDENCE_COLUMNS: Tuple[str, str, str, str, str, str]
 ACCURACIES: Tuple[str, str, str]
 TRACE_UNITS: Dict[str, str]
 TRACE_COLUMNS: Tuple[str, ...]

@@ -26,7 +26,10 @@ def _columns(path: str, keys: List[str], n: int) -> Dict[str, List[str]]:
         rows = list(csv.reader(f))
     want = ["id", *keys, *INDEX_NAMES, "status", "stopped_at", "min_clearance"]
     header = rows[0] if rows else []
-    if header[: len(want)] != want or header[len(want):] not in ([], list(EVIDENCE_COLUMNS)):
+    # a refined run's evidence; a results.csv of an earlier version has no
+    # instance_steps beside dt
+    earlier = [c for c in EVIDENCE_COLUMNS if c != "instance_steps"]
+    if header[: len(want)] != want or header[len(want):] not in ([], list(EVIDENCE_COLUMNS), earlier):
         raise RuntimeError(f"{path}: header {','.join(header)} is not that of this sweep's results.csv")
     body = rows[1:]
     if len(body) != n or any(r[0] != str(i) for i, r in enumerate(body)):
@@ -84,6 +87,8 @@ def finished(out: str, keys: List[str], n: int) -> Dict[str, Any]:
     raw["status"] = np.array([STATUSES.index(x) for x in cells["status"]], dtype=np.uint8)
     if "accuracy" in cells:
         raw["dt"] = np.array([_num(x) for x in cells["dt"]], dtype=np.float64)
+        if "instance_steps" in cells:
+            raw["instance_steps"] = np.array([int(x) for x in cells["instance_steps"]], dtype=np.uint64)
         raw["err_est"] = np.array([_num(x) for x in cells["err_est"]], dtype=np.float64)
         for name in ("accuracy", "err_index", "nonconv"):
             raw[name] = list(cells[name])

@@ -15,7 +15,7 @@ from ._points import KEY_KINDS, Points
 #: The eight indices of docs/MODEL.md section 9, in results.csv's order.
 INDEX_NAMES = tuple(_native.INDEX_NAMES)
 #: The columns of a refined run (``sim.dt = "auto"``).
-EVIDENCE_COLUMNS = ("dt", "accuracy", "err_est", "err_index", "nonconv")
+EVIDENCE_COLUMNS = ("dt", "instance_steps", "accuracy", "err_est", "err_index", "nonconv")
 #: The accuracy verdicts of a refined row (the categories of ``accuracy``).
 ACCURACIES = ("within_rtol", "unconverged", "non_convergent")
 #: The statuses an instance ends with (the categories of the ``status`` column).

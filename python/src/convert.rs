@@ -144,17 +144,16 @@ fn column_values(k: &str, kind: KeyKind, col: &Column, n: usize) -> PyResult<Vec
 pub(crate) struct Outcome<'a> {
     pub(crate) summary: &'a Summary,
     /// The engine's kind (`cpu`, `gpu`, `reference`), name and arithmetic.
-    pub(crate) kind: &'static str,
+    pub(crate) kind: Option<&'static str>,
     pub(crate) backend: String,
     pub(crate) f32: bool,
-    /// The fixed step (None: refined per instance).
-    pub(crate) dt: Option<f64>,
     /// The warnings told during the run, as (kind, message).
     pub(crate) warnings: Vec<(String, String)>,
 }
 
-/// The refinement's columns of results.csv (`dt`, `accuracy`, `err_est`,
-/// `err_index`, `nonconv`), for a refined run.
+/// The refinement's columns of results.csv (`dt`, `instance_steps` where
+/// every row knows its work, `accuracy`, `err_est`, `err_index`,
+/// `nonconv`), for a refined run.
 pub(crate) fn evidence_columns(d: &Bound<'_, PyDict>, rows: &[hexsweep::Refined]) -> PyResult<()> {
     let py = d.py();
     let ev: Vec<_> = rows.iter().map(|r| r.evidence).collect();
@@ -162,6 +161,13 @@ pub(crate) fn evidence_columns(d: &Bound<'_, PyDict>, rows: &[hexsweep::Refined]
         "dt",
         PyArray1::from_vec(py, rows.iter().map(|r| r.dt).collect()),
     )?;
+    if let Some(work) = rows
+        .iter()
+        .map(|r| r.instance_steps)
+        .collect::<Option<Vec<u64>>>()
+    {
+        d.set_item("instance_steps", PyArray1::from_vec(py, work))?;
+    }
     let text = |f: &dyn Fn(&hexsweep::Evidence) -> String| -> Vec<String> {
         ev.iter()
             .map(|e| e.as_ref().map(f).unwrap_or_default())
@@ -245,19 +251,22 @@ fn summary_attrs<'py>(py: Python<'py>, out: &Outcome) -> PyResult<Bound<'py, PyD
     a.set_item("backend", out.kind)?;
     a.set_item("engine", &out.backend)?;
     a.set_item("precision", if out.f32 { "f32" } else { "f64" })?;
-    a.set_item("dt", out.dt)?;
+    a.set_item("dt", s.manifest.dt)?;
     let dts = s.refined.iter().map(|r| r.dt);
-    let (lo, hi) = match out.dt {
+    let (lo, hi) = match s.manifest.dt {
         Some(dt) => (Some(dt), Some(dt)),
         None => (dts.clone().reduce(f64::min), dts.reduce(f64::max)),
     };
     a.set_item("dt_min", lo)?;
     a.set_item("dt_max", hi)?;
-    a.set_item("instances", s.instances)?;
-    a.set_item("ok", s.instances - s.diverged - s.fallen)?;
-    a.set_item("diverged", s.diverged)?;
-    a.set_item("fallen", s.fallen)?;
-    if out.dt.is_none() {
+    a.set_item("instances", s.manifest.instances)?;
+    a.set_item(
+        "ok",
+        s.manifest.instances - s.manifest.diverged - s.manifest.fallen,
+    )?;
+    a.set_item("diverged", s.manifest.diverged)?;
+    a.set_item("fallen", s.manifest.fallen)?;
+    if s.manifest.dt.is_none() {
         use hexsweep::Accuracy;
         for acc in Accuracy::ALL {
             let k = s
@@ -279,11 +288,11 @@ fn summary_attrs<'py>(py: Python<'py>, out: &Outcome) -> PyResult<Bound<'py, PyD
     a.set_item("warnings", out.warnings.len())?;
     // the whole call: the chunks, the step check, the spot checks, the outputs
     a.set_item("wall_s", s.total_wall_s)?;
-    a.set_item("compute_wall_s", s.wall_s)?;
-    a.set_item("instance_steps", s.instance_steps)?;
+    a.set_item("compute_wall_s", s.manifest.wall_s)?;
+    a.set_item("instance_steps", s.manifest.instance_steps)?;
     a.set_item(
         "instance_steps_per_s",
-        s.instance_steps_run as f64 / s.total_wall_s.max(1e-9),
+        s.manifest.instance_steps_run as f64 / s.total_wall_s.max(1e-9),
     )?;
     Ok(a)
 }

@@ -56,7 +56,6 @@ impl Engine {
         let precision: Precision = precision.parse().map_err(|m| bad("precision", m))?;
         let stop = Arc::new(AtomicBool::new(false));
         let opts = BackendOptions {
-            stop: Some(stop.clone()),
             threads,
             precision,
             adapter: None,
@@ -92,9 +91,10 @@ impl Engine {
         self.backend.describe()
     }
 
-    /// `reference`, `cpu` or `gpu`.
+    /// `reference`, `cpu` or `gpu` (an engine is always one of the
+    /// three: `select` made it).
     #[getter]
-    fn kind(&self) -> &'static str {
+    fn kind(&self) -> Option<&'static str> {
         kind_name(self.backend.as_ref())
     }
 
@@ -121,20 +121,18 @@ impl Engine {
         let b = self.backend.as_ref();
         py.detach(|| {
             let t = std::time::Instant::now();
-            b.run(&batch, &|_| {}).map(|_| t.elapsed().as_secs_f64())
+            let ctx = hexsweep::RunContext::new(&|_| {});
+            b.run_in(&batch, ctx.stopping_on(Some(&*self.stop)))
+                .map(|_| t.elapsed().as_secs_f64())
         })
         .map_err(sim_err)
     }
 }
 
-/// `reference`, `cpu` or `gpu`: the value of `backend=` that names it.
-pub(crate) fn kind_name(b: &dyn Backend) -> &'static str {
-    use hexsweep::BackendKind;
-    match b.kind() {
-        BackendKind::Reference => "reference",
-        BackendKind::Cpu => "cpu",
-        BackendKind::Gpu => "gpu",
-    }
+/// `reference`, `cpu` or `gpu`: the value of `backend=` that names it
+/// (None for an engine outside the three).
+pub(crate) fn kind_name(b: &dyn Backend) -> Option<&'static str> {
+    b.kind().map(hexsweep::BackendKind::name)
 }
 
 /// What a call tells Python: instance-steps done and known, the warnings.

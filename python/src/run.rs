@@ -46,25 +46,6 @@ pub(crate) struct Checks {
     pub(crate) verify: usize,
 }
 
-/// Instances per chunk of a call in memory: the GPU engine's default
-/// chunk; on the CPU engines about half a second of work (about 4e6
-/// instance-steps per core on the cpu backend, 2e5 on the reference), so
-/// that the progress moves. Ctrl-C does not wait for a chunk's end: every
-/// engine answers the stop flag inside a chunk (the CPU engines every few
-/// hundred steps, the GPU engine at its waits).
-fn answering_chunk(job: &Job, backend: &dyn hexsweep::Backend) -> Option<usize> {
-    use hexsweep::BackendKind;
-    let cores = std::thread::available_parallelism().map_or(1, |n| n.get()) as u64;
-    let budget = match backend.kind() {
-        BackendKind::Gpu => return None,
-        BackendKind::Cpu => 4_000_000 * cores,
-        BackendKind::Reference => 200_000,
-    };
-    let ex = &job.expanded;
-    let per_instance = (ex.stats.instance_steps / ex.len().max(1) as u64).max(1);
-    Some((budget / per_instance).max(1) as usize)
-}
-
 /// A job through the pipeline in memory, on a thread of its own (Ctrl-C
 /// answered within about a second), as the dict `run` returns.
 pub(crate) fn in_memory<'py>(
@@ -75,7 +56,7 @@ pub(crate) fn in_memory<'py>(
     checks: Checks,
 ) -> PyResult<Bound<'py, PyDict>> {
     let b = engine.backend.as_ref();
-    let chunk = answering_chunk(job, b);
+    let chunk = hexsweep::brisk_chunk(job, b);
     let (summary, seen) = detached(py, &engine.stop, progress.as_ref(), |obs| {
         let opts = RunOptions {
             chunk,
@@ -94,7 +75,6 @@ pub(crate) fn in_memory<'py>(
         kind: crate::engine::kind_name(b),
         backend: b.describe(),
         f32: b.is_f32(),
-        dt: (!job.cfg.step.auto_dt).then_some(job.expanded.sim.dt),
         warnings: seen.warnings(),
     };
     result_dict(py, &out)

@@ -42,7 +42,7 @@ pub(crate) fn simulate<'py>(
     let mut cfg = config.cfg.clone();
     let start = Instant::now();
     let stop = Arc::new(AtomicBool::new(false));
-    let reference = ReferenceBackend::with_stop(Some(stop.clone()));
+    let reference = ReferenceBackend::new();
     let columns: Vec<usize> = (0..hexsweep::TRACE_WIDTH).collect();
     let mut warnings: Vec<(&str, String)> = Vec::new();
     let params = std::slice::from_ref(&cfg.params);
@@ -57,7 +57,7 @@ pub(crate) fn simulate<'py>(
         let mut ladder = None;
         if cfg.step.auto_dt {
             let s = hexsweep::RefineSettings::new(&cfg.step, false);
-            let r = hexsweep::refine_one(&reference, &cfg.params, &cfg.sim, &s)?;
+            let r = hexsweep::refine_one(&reference, &cfg.params, &cfg.sim, &s, Some(&*stop))?;
             cfg.sim.dt = r.dt;
             ladder = Some(hexsweep::describe_one(&r, &s));
             if r.evidence
@@ -73,7 +73,7 @@ pub(crate) fn simulate<'py>(
             }
         }
         let mut rec = Recorder::new(every.unwrap_or(u64::MAX), &columns);
-        let r = simulate_until(&cfg.params, &cfg.sim, reference.stop(), |s| {
+        let r = simulate_until(&cfg.params, &cfg.sim, Some(&*stop), |s| {
             if every.is_some() {
                 rec.observe(s)
             }

@@ -121,11 +121,10 @@ fn into_folder<'py>(
         kind: crate::engine::kind_name(b),
         backend: b.describe(),
         f32: b.is_f32(),
-        dt: (!job.cfg.step.auto_dt).then_some(job.expanded.sim.dt),
         warnings: seen.warnings(),
     };
     let d = result_dict(py, &out)?;
-    d.set_item("__files__", s.files.clone())?;
-    d.set_item("__notes__", s.notes.clone())?;
+    d.set_item("__files__", s.manifest.files.clone())?;
+    d.set_item("__notes__", s.manifest.notes.clone())?;
     Ok(d)
 }

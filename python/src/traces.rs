@@ -92,6 +92,7 @@ fn verdicts(d: &Bound<'_, PyDict>, got: &[Trace], refine: Option<&RefineSettings
                 result: t.result,
                 dt: t.dt,
                 evidence: t.evidence,
+                instance_steps: None,
             })
             .collect();
         evidence_columns(d, &rows)?;

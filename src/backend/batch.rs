@@ -3,6 +3,8 @@
 
 use serde::Serialize;
 
+use std::sync::atomic::{AtomicBool, Ordering};
+
 use crate::error::{ConfigError, SimError};
 use crate::model::indices::Indices;
 use crate::model::params::{Params, SimSettings, Windows};
@@ -166,7 +168,40 @@ impl Batch {
 /// Progress: called with the number of instance-steps just completed.
 pub type Progress<'a> = &'a (dyn Fn(u64) + Sync);
 
-/// Which of the three backends a `Backend` is (for decisions that depend on
+/// A run's context: who is told of its progress, and the stop flag it
+/// answers (Ctrl-C): a backend ends a run with `SimError::Stopped` soon
+/// after the flag is set, inside an instance too (the reference every
+/// `reference::STOP_EVERY` steps, the cpu backend between chunks of a
+/// block, the GPU engine at its waits).
+#[derive(Clone, Copy)]
+pub struct RunContext<'a> {
+    /// Told of the instance-steps done.
+    pub progress: Progress<'a>,
+    /// Set to stop the run (None: nothing stops it).
+    pub stop: Option<&'a AtomicBool>,
+}
+
+impl<'a> RunContext<'a> {
+    /// A run told of its progress, which nothing stops.
+    pub fn new(progress: Progress<'a>) -> Self {
+        RunContext {
+            progress,
+            stop: None,
+        }
+    }
+
+    /// The same run, answering `stop`.
+    pub fn stopping_on(self, stop: Option<&'a AtomicBool>) -> Self {
+        RunContext { stop, ..self }
+    }
+
+    /// Whether the stop flag is set.
+    pub fn stopped(&self) -> bool {
+        self.stop.is_some_and(|s| s.load(Ordering::Relaxed))
+    }
+}
+
+/// Which of the three engines a `Backend` is (for decisions that depend on
 /// it, such as the CPU fallback of `--backend auto`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum BackendKind {
@@ -178,47 +213,107 @@ pub enum BackendKind {
     Gpu,
 }
 
+impl BackendKind {
+    /// Every kind with the name `--backend` and Python's `backend=` give it.
+    pub const ALL: [(BackendKind, &'static str); 3] = [
+        (BackendKind::Reference, "reference"),
+        (BackendKind::Cpu, "cpu"),
+        (BackendKind::Gpu, "gpu"),
+    ];
+
+    /// The kind's name: `reference`, `cpu` or `gpu`.
+    pub fn name(self) -> &'static str {
+        Self::ALL.iter().find(|k| k.0 == self).map_or("", |k| k.1)
+    }
+}
+
+/// How a sweep's chunks are best sized on an engine
+/// (`store::sizing`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ChunkHint {
+    /// The instances the engine holds resident at once (a GPU's
+    /// sub-batch): a durable chunk is then at least that, so a large device
+    /// is not fed in CPU-sized chunks.
+    pub resident: Option<usize>,
+    /// About half a second of the engine's work, in instance-steps: the
+    /// chunk of an interactive call (Python's), so that its progress moves
+    /// (None: the durable chunk serves).
+    pub brisk_steps: Option<u64>,
+}
+
 /// A backend simulates a batch. Every backend takes the same batch and
 /// returns the same result type; the batch has been validated by the caller
 /// (`Batch::validate`).
 pub trait Backend: Send + Sync {
-    /// A one-line description, e.g. `cpu (2 threads)` or the GPU adapter.
+    /// A one-line description for people, e.g. `cpu (2 threads, f64x4,
+    /// avx2)` or the GPU adapter. Nothing parses it.
     fn describe(&self) -> String;
-    /// Simulates the batch, returning one result per instance, in order.
-    fn run(&self, batch: &Batch, progress: Progress) -> Result<Vec<InstanceResult>, SimError>;
+
+    /// The engine as the records name it: what changes its results
+    /// (backend, arithmetic, instruction set, adapter), not what does not
+    /// (its thread count). A resume compares it with the engine the run
+    /// was started on. The default, for backends outside the three (test
+    /// doubles): `describe`.
+    fn identity(&self) -> String {
+        self.describe()
+    }
+
+    /// Simulates the batch in `ctx` (its progress told, its stop flag
+    /// answered), returning one result per instance, in order.
+    fn run_in(&self, batch: &Batch, ctx: RunContext) -> Result<Vec<InstanceResult>, SimError>;
+
+    /// As `run_in`, with nothing to stop it.
+    fn run(&self, batch: &Batch, progress: Progress) -> Result<Vec<InstanceResult>, SimError> {
+        self.run_in(batch, RunContext::new(progress))
+    }
+
     /// Whether the backend computes in f32 (its indices then carry f32
     /// rounding, which the step check and `--verify` allow for).
     fn is_f32(&self) -> bool {
         false
     }
-    /// Which backend this is. The default, `Reference`, is for backends
-    /// outside the three (test doubles): neither the CPU nor the GPU engine.
-    fn kind(&self) -> BackendKind {
-        BackendKind::Reference
-    }
-    /// The instances the engine holds resident at once (a GPU's sub-batch),
-    /// if it has such a size: a sweep's default chunk is then at least
-    /// that, so a large device is not fed in CPU-sized chunks.
-    fn resident_instances(&self) -> Option<usize> {
+
+    /// Which of the three engines this is (None for a backend outside
+    /// them: a test double).
+    fn kind(&self) -> Option<BackendKind> {
         None
+    }
+
+    /// How its chunks are best sized (the default: no preference, the
+    /// durable chunk everywhere).
+    fn chunk_hint(&self) -> ChunkHint {
+        ChunkHint::default()
     }
 }
 
-/// The engine a backend's description names, without what does not change
-/// the results (its thread count): `cpu (2 threads, f64x4, avx2)` is
-/// `cpu (f64x4, avx2)`.
-pub(crate) fn engine_identity(describe: &str) -> String {
-    let Some((head, rest)) = describe.split_once(" (") else {
-        return describe.to_string();
-    };
-    let inner = rest.strip_suffix(')').unwrap_or(rest);
-    let parts: Vec<&str> = inner
-        .split(", ")
-        .filter(|p| !(p.ends_with(" thread") || p.ends_with(" threads")))
-        .collect();
-    if parts.is_empty() {
-        head.to_string()
-    } else {
-        format!("{head} ({})", parts.join(", "))
+/// `backend` answering `stop` in every run, whatever stop flag the caller's
+/// context has: for checks and commands that call an engine directly (the
+/// step check's reruns, the spot checks, `simulate`).
+pub struct Stopping<'a> {
+    /// The engine.
+    pub backend: &'a dyn Backend,
+    /// The stop flag it answers (None: the caller's alone).
+    pub stop: Option<&'a AtomicBool>,
+}
+
+impl Backend for Stopping<'_> {
+    fn describe(&self) -> String {
+        self.backend.describe()
+    }
+    fn identity(&self) -> String {
+        self.backend.identity()
+    }
+    fn run_in(&self, batch: &Batch, ctx: RunContext) -> Result<Vec<InstanceResult>, SimError> {
+        self.backend
+            .run_in(batch, ctx.stopping_on(ctx.stop.or(self.stop)))
+    }
+    fn is_f32(&self) -> bool {
+        self.backend.is_f32()
+    }
+    fn kind(&self) -> Option<BackendKind> {
+        self.backend.kind()
+    }
+    fn chunk_hint(&self) -> ChunkHint {
+        self.backend.chunk_hint()
     }
 }

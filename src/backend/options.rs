@@ -29,7 +29,17 @@ impl std::str::FromStr for Precision {
     /// `f32` or `f64`.
     fn from_str(s: &str) -> Result<Self, String> {
         let found = Self::ALL.iter().find(|c| c.1 == s).map(|c| c.0);
-        found.ok_or_else(|| format!("{s:?}: expected \"f32\" or \"f64\""))
+        found.ok_or_else(|| format!("{s:?}: expected {}", one_of(Self::ALL.map(|c| c.1))))
+    }
+}
+
+/// `"a", "b" or "c"`: the names a value may take, from their table.
+pub(crate) fn one_of<const N: usize>(names: [&str; N]) -> String {
+    let quoted: Vec<String> = names.iter().map(|n| format!("{n:?}")).collect();
+    match quoted.split_last() {
+        Some((last, [])) => last.clone(),
+        Some((last, rest)) => format!("{} or {last}", rest.join(", ")),
+        None => String::new(),
     }
 }
 
@@ -42,11 +52,6 @@ pub struct BackendOptions {
     pub precision: Precision,
     /// GPU adapter index (as listed by `hexsweep info`); None: the best.
     pub adapter: Option<usize>,
-    /// Set (by Ctrl-C) to stop: every engine answers it inside a run with
-    /// `SimError::Stopped` (the reference every `reference::STOP_EVERY`
-    /// steps, the cpu backend between `CHUNK`-step chunks of a block, the
-    /// GPU engine at its waits), the chunked run also between chunks.
-    pub stop: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
 }
 
 /// More CPU threads than this many times the cores are refused (by every

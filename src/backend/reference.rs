@@ -3,11 +3,10 @@
 //! against it.
 
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
 
 use nalgebra::Vector2;
 
-use crate::backend::batch::{Backend, Batch, InstanceResult, Progress};
+use crate::backend::batch::{Backend, Batch, InstanceResult};
 use crate::error::SimError;
 use crate::model::control::{cascade, Torques};
 use crate::model::dynamics::{accelerations, integrate, LegInertia};
@@ -257,48 +256,56 @@ pub fn simulate(p: &Params, sim: &SimSettings) -> InstanceResult {
 }
 
 /// The reference as a backend: instances in parallel (rayon), each one
-/// stepped exactly as above. With a stop flag (`with_stop`) a run ends
+/// stepped exactly as above. A run's stop flag (`RunContext::stop`) ends it
 /// with `SimError::Stopped` within about a millisecond of the flag's being
 /// set, inside an instance too.
-#[derive(Clone, Debug, Default)]
-pub struct ReferenceBackend {
-    stop: Option<Arc<AtomicBool>>,
-}
+#[derive(Clone, Copy, Debug, Default)]
+pub struct ReferenceBackend;
+
+/// About half a second of the reference's work, in instance-steps
+/// (`ChunkHint::brisk_steps`).
+const BRISK_STEPS: u64 = 200_000;
 
 impl ReferenceBackend {
-    /// The reference, without a stop flag.
+    /// The reference.
     pub fn new() -> Self {
-        ReferenceBackend { stop: None }
-    }
-
-    /// The reference answering `stop` (None: nothing stops it).
-    pub fn with_stop(stop: Option<Arc<AtomicBool>>) -> Self {
-        ReferenceBackend { stop }
-    }
-
-    /// The stop flag it answers.
-    pub fn stop(&self) -> Option<&AtomicBool> {
-        self.stop.as_deref()
+        ReferenceBackend
     }
 }
 
 impl Backend for ReferenceBackend {
-    fn kind(&self) -> crate::backend::batch::BackendKind {
-        crate::backend::batch::BackendKind::Reference
+    fn kind(&self) -> Option<crate::backend::batch::BackendKind> {
+        Some(crate::backend::batch::BackendKind::Reference)
     }
 
     fn describe(&self) -> String {
         "reference (f64, nalgebra)".to_string()
     }
-    fn run(&self, batch: &Batch, progress: Progress) -> Result<Vec<InstanceResult>, SimError> {
+
+    fn identity(&self) -> String {
+        self.describe()
+    }
+
+    fn chunk_hint(&self) -> crate::backend::batch::ChunkHint {
+        crate::backend::batch::ChunkHint {
+            resident: None,
+            brisk_steps: Some(BRISK_STEPS),
+        }
+    }
+
+    fn run_in(
+        &self,
+        batch: &Batch,
+        ctx: crate::backend::batch::RunContext,
+    ) -> Result<Vec<InstanceResult>, SimError> {
         use rayon::prelude::*;
         batch
             .instances
             .par_iter()
             .enumerate()
             .map(|(i, p)| {
-                let r = simulate_until(p, &batch.sim, self.stop(), |_| {})?;
-                progress(batch.windows(i).total());
+                let r = simulate_until(p, &batch.sim, ctx.stop, |_| {})?;
+                (ctx.progress)(batch.windows(i).total());
                 Ok(r)
             })
             .collect()

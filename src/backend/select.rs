@@ -57,7 +57,10 @@ impl std::str::FromStr for BackendChoice {
     /// `auto`, `gpu`, `cpu` or `reference`.
     fn from_str(s: &str) -> Result<Self, String> {
         let found = Self::ALL.iter().find(|c| c.1 == s).map(|c| c.0);
-        found.ok_or_else(|| format!("{s:?}: expected \"auto\", \"gpu\", \"cpu\" or \"reference\""))
+        found.ok_or_else(|| {
+            let names = Self::ALL.map(|c| c.1);
+            format!("{s:?}: expected {}", crate::backend::options::one_of(names))
+        })
     }
 }
 
@@ -77,10 +80,10 @@ pub fn select_observed(
 ) -> Result<Box<dyn Backend>, SimError> {
     opts.check()?;
     match choice {
-        BackendChoice::Reference => Ok(Box::new(ReferenceBackend::with_stop(opts.stop.clone()))),
-        BackendChoice::Cpu => Ok(Box::new(
-            crate::backend::cpu::CpuBackend::new(opts.threads)?.with_stop(opts.stop.clone()),
-        )),
+        BackendChoice::Reference => Ok(Box::new(ReferenceBackend::new())),
+        BackendChoice::Cpu => Ok(Box::new(crate::backend::cpu::CpuBackend::new(
+            opts.threads,
+        )?)),
         BackendChoice::Gpu => Ok(Box::new(crate::backend::gpu::GpuBackend::new(opts)?)),
         BackendChoice::Auto => match crate::backend::gpu::GpuBackend::new_hardware(opts) {
             Ok(g) => {
@@ -88,8 +91,7 @@ pub fn select_observed(
                 Ok(Box::new(g))
             }
             Err(why) => {
-                let cpu = crate::backend::cpu::CpuBackend::new(opts.threads)?
-                    .with_stop(opts.stop.clone());
+                let cpu = crate::backend::cpu::CpuBackend::new(opts.threads)?;
                 observer.info(&format!(
                     "backend: {} (no hardware GPU: {why})",
                     cpu.describe()
@@ -111,12 +113,39 @@ mod tests {
         let kind = |c| select(c, &opts).map(|b| b.kind());
         assert_eq!(
             kind(BackendChoice::Reference).unwrap(),
-            BackendKind::Reference
+            Some(BackendKind::Reference)
         );
-        assert_eq!(kind(BackendChoice::Cpu).unwrap(), BackendKind::Cpu);
+        assert_eq!(kind(BackendChoice::Cpu).unwrap(), Some(BackendKind::Cpu));
         // auto: a hardware GPU, or else the CPU backend
         if let Ok(k) = kind(BackendChoice::Auto) {
-            assert_ne!(k, BackendKind::Reference);
+            assert!(k.is_some() && k != Some(BackendKind::Reference), "{k:?}");
         }
+    }
+
+    #[test]
+    fn the_refusals_name_the_choices_of_their_table() {
+        let e = "cuda".parse::<BackendChoice>().unwrap_err();
+        assert_eq!(e, r#""cuda": expected "auto", "gpu", "cpu" or "reference""#);
+        for (_, name, _) in BackendChoice::ALL {
+            assert!(e.contains(&format!("{name:?}")), "{e}");
+            assert_eq!(name.parse::<BackendChoice>().unwrap().name(), name);
+        }
+        let p = "f16"
+            .parse::<crate::backend::options::Precision>()
+            .unwrap_err();
+        assert_eq!(p, r#""f16": expected "f32" or "f64""#);
+    }
+
+    #[test]
+    fn an_engines_identity_leaves_out_its_thread_count() {
+        let one = crate::backend::cpu::CpuBackend::new(1).unwrap();
+        let two = crate::backend::cpu::CpuBackend::new(2).unwrap();
+        assert_ne!(one.describe(), two.describe());
+        assert_eq!(one.identity(), two.identity());
+        assert!(!one.identity().contains("thread"), "{}", one.identity());
+        assert_eq!(
+            ReferenceBackend::new().identity(),
+            "reference (f64, nalgebra)"
+        );
     }
 }

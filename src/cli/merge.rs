@@ -18,7 +18,7 @@ pub fn cmd_merge(dir: PathBuf, allow_mixed: bool) -> Result<()> {
             if let Some((e, missing)) = failed {
                 eprintln!(
                     "{}",
-                    hexsweep::run::plot_failed(&e, &missing, &mut manifest.notes)
+                    hexsweep::report::outputs::plot_failed(&e, &missing, &mut manifest.notes)
                 );
                 manifest.missing_plots = missing;
             }

@@ -51,7 +51,6 @@ impl EngineArgs {
             threads: self.threads,
             precision: self.precision,
             adapter: self.adapter,
-            stop: Some(stop_flag()),
         }
     }
 
@@ -62,8 +61,8 @@ impl EngineArgs {
 }
 
 /// The process's stop flag: set by the Ctrl-C handler of a sweep
-/// (`sweep::install_stop_flag`), answered by the chunked run between chunks
-/// and by the GPU engine at its waits.
+/// (`sweep::install_stop_flag`), handed to each run it stops
+/// (`RunOptions::stop`, a plot's or a merge's drawing).
 pub fn stop_flag() -> std::sync::Arc<std::sync::atomic::AtomicBool> {
     static STOP: std::sync::OnceLock<std::sync::Arc<std::sync::atomic::AtomicBool>> =
         std::sync::OnceLock::new();

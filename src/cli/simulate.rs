@@ -99,7 +99,7 @@ pub fn cmd_simulate(a: SimulateArgs) -> Result<()> {
         use hexsweep::sweep::refine;
         let b = super::shared::select_backend(backend, &engine.options())?;
         let s = refine::RefineSettings::new(&cfg.step, b.is_f32());
-        let r = refine::refine_one(b.as_ref(), &cfg.params, &cfg.sim, &s)?;
+        let r = refine::refine_one(b.as_ref(), &cfg.params, &cfg.sim, &s, None)?;
         eprintln!("{}", refine::describe_one(&r, &s));
         if r.evidence
             .is_some_and(|e| e.accuracy != refine::Accuracy::WithinRtol)
@@ -125,6 +125,7 @@ pub fn cmd_simulate(a: SimulateArgs) -> Result<()> {
         result,
         dt: cfg.sim.dt,
         evidence,
+        instance_steps: None,
     };
     print_result(&refined, json, wall, to_stdout);
     Ok(())

@@ -124,7 +124,7 @@ pub fn cmd_sweep(a: SweepArgs) -> Result<()> {
     // with `auto`, a GPU that fails mid-run hands the remaining chunks to the CPU
     let fallback = match (
         a.backend,
-        b.kind() == hexsweep::backend::batch::BackendKind::Cpu,
+        b.kind() == Some(hexsweep::backend::batch::BackendKind::Cpu),
     ) {
         (BackendChoice::Auto, false) => {
             Some(hexsweep::backend::cpu::CpuBackend::new(opts.threads)?)
@@ -161,6 +161,7 @@ pub fn cmd_sweep(a: SweepArgs) -> Result<()> {
             keep_results: false,
             observer: Some(&printer),
             label: None,
+            policy: None,
         },
     );
     let animate = a.animate.map(|id| hexsweep::report::animate::Request {
@@ -248,7 +249,8 @@ fn check_size(
         Some(_) => job.expanded.steps(ids.clone(), &job.expanded.sim),
         None => job.expanded.stats.instance_steps,
     };
-    let memory = run::memory_use(job, shard, a.chunk.map(|c| c as usize), false);
+    let memory =
+        hexsweep::store::sizing::memory_use(job, shard, a.chunk.map(|c| c as usize), false);
     let chunk = memory.chunk;
     hexsweep::sweep::expand::check_memory(&memory, file, "sweep")?;
     let memory = human_bytes(memory.bytes());
@@ -279,21 +281,21 @@ fn check_size(
 fn report_run(run: Result<run::Summary>, target: &Path, json: bool) -> Result<()> {
     match run {
         Ok(s) if json => {
-            for n in &s.notes {
+            for n in &s.manifest.notes {
                 eprintln!("note: {n}");
             }
             println!(
                 "{}",
                 serde_json::json!({
                     "dir": target.display().to_string(),
-                    "instances": s.instances,
-                    "diverged": s.diverged,
-                    "instance_steps": s.instance_steps,
-                    "instance_steps_run": s.instance_steps_run,
-                    "wall_s": s.wall_s,
-                    "instance_steps_per_s": s.instance_steps_run as f64 / s.wall_s.max(1e-9),
-                    "files": s.files,
-                    "notes": s.notes,
+                    "instances": s.manifest.instances,
+                    "diverged": s.manifest.diverged,
+                    "instance_steps": s.manifest.instance_steps,
+                    "instance_steps_run": s.manifest.instance_steps_run,
+                    "wall_s": s.manifest.wall_s,
+                    "instance_steps_per_s": s.manifest.instance_steps_run as f64 / s.manifest.wall_s.max(1e-9),
+                    "files": s.manifest.files,
+                    "notes": s.manifest.notes,
                 })
             );
             Ok(())
@@ -388,25 +390,25 @@ pub fn confirm_large_run(
 }
 
 pub fn print_summary(s: &run::Summary, dir: &Path) {
-    let resumed = if s.instance_steps_run < s.instance_steps {
+    let resumed = if s.manifest.instance_steps_run < s.manifest.instance_steps {
         format!(
             " ({} run now, the rest recovered from the interrupted run)",
-            s.instance_steps_run
+            s.manifest.instance_steps_run
         )
     } else {
         String::new()
     };
     eprintln!(
         "{} instances ({} fallen, {} diverged), {} instance-steps{resumed} in {:.2} s ({:.3e} instance-steps/s)",
-        s.instances,
-        s.fallen,
-        s.diverged,
-        s.instance_steps,
-        s.wall_s,
-        s.instance_steps_run as f64 / s.wall_s.max(1e-9)
+        s.manifest.instances,
+        s.manifest.fallen,
+        s.manifest.diverged,
+        s.manifest.instance_steps,
+        s.manifest.wall_s,
+        s.manifest.instance_steps_run as f64 / s.manifest.wall_s.max(1e-9)
     );
-    for n in &s.notes {
+    for n in &s.manifest.notes {
         eprintln!("note: {n}");
     }
-    println!("{}: {}", dir.display(), s.files.join(", "));
+    println!("{}: {}", dir.display(), s.manifest.files.join(", "));
 }

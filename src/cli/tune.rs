@@ -484,11 +484,13 @@ pub fn reference_point(cfg: &Config) -> Result<hexsweep::Refined> {
             &p,
             &cfg.sim,
             &s,
+            None,
         )?);
     }
     Ok(hexsweep::Refined::fixed(
         reference::simulate(&p, &cfg.sim),
         cfg.sim.dt,
+        None,
     ))
 }
 

@@ -16,7 +16,8 @@ use crate::store::results::scan_refined;
 use crate::sweep::expand::PLOT_ROWS;
 use crate::sweep::job::Job;
 use crate::sweep::plan::{heat_strides, in_sample, ordinal, stride_for, value_key, PlotPlan};
-use crate::sweep::refine::{Accuracy, RefineSettings, Refined};
+use crate::sweep::policy::StepPolicy;
+use crate::sweep::refine::{Accuracy, Refined};
 use crate::sweep::tally::Tally;
 use crate::sweep::tune::pareto_front;
 
@@ -271,7 +272,7 @@ impl ParetoStream {
 
     #[cfg(test)]
     pub fn push(&mut self, id: usize, r: InstanceResult) {
-        self.push_refined(id, Refined::fixed(r, f64::NAN));
+        self.push_refined(id, Refined::fixed(r, f64::NAN, None));
     }
 
     /// As `push`, keeping the row's step and evidence.
@@ -308,8 +309,8 @@ impl ParetoStream {
 }
 
 /// What a pass is asked to keep.
-#[derive(Clone, Debug, Default)]
-pub struct Wants {
+#[derive(Clone, Default)]
+pub struct Wants<'a> {
     /// The rows of the plot plan.
     pub plots: bool,
     /// The Pareto front of these two indices, and a thinned background.
@@ -318,8 +319,8 @@ pub struct Wants {
     pub samples: Vec<usize>,
     /// Every result, in order.
     pub all: bool,
-    /// The refinement's tally (`sim.dt = "auto"`).
-    pub tally: Option<RefineSettings>,
+    /// The tally of rows judged by this policy (`sim.dt = "auto"`'s ladder).
+    pub tally: Option<&'a dyn StepPolicy>,
 }
 
 /// What a pass kept.
@@ -536,7 +537,7 @@ fn collect_rows(
             ids.start, ids.end
         ),
     };
-    let mut tally = wants.tally.as_ref().map(Tally::new);
+    let mut tally = wants.tally.and_then(|p| p.judged_by()).map(Tally::new);
     scan(&mut |id, rr| {
         let r = rr.result;
         if id != expected || id >= ids.end {
@@ -571,8 +572,9 @@ fn collect_rows(
             c.all.push(r);
             c.all_refined.push(rr);
         }
-        if let (Some(t), Some(s)) = (tally.as_mut(), wants.tally.as_ref()) {
-            t.add(id, &rr, &job.expanded.instance(id), &job.expanded.sim, s);
+        if let (Some(t), Some(policy)) = (tally.as_mut(), wants.tally) {
+            let ran = policy.steps_run(&rr, &job.expanded.instance(id), &job.expanded.sim);
+            t.add(id, &rr, &ran);
         }
         Ok(())
     })?;

@@ -385,9 +385,9 @@ impl SweepRows {
             .collect();
         Panel {
             y_label: if y_log {
-                format!("{} — log scale", plot::index_label(name))
+                format!("{} — log scale", crate::model::indices::index_label(name))
             } else {
-                plot::index_label(name)
+                crate::model::indices::index_label(name)
             },
             curves: vec![Curve {
                 name: String::new(),

@@ -86,8 +86,9 @@ pub(crate) fn write_outputs(
         // the columns of results.csv, a refined row's evidence included
         write_atomically(&dir.join("pareto.csv"), |w| {
             let mut c = csv::Writer::from_writer(w);
+            // the rows carry evidence where the run kept a tally of it
             let header =
-                crate::store::results::results_header_with(job.keys(), job.cfg.step.auto_dt);
+                crate::store::results::results_header_with(job.keys(), kept.tally.is_some());
             c.write_record(header).map_err(|e| e.to_string())?;
             for (k, (id, r)) in kept.front.iter().enumerate() {
                 c.write_record(crate::store::results::refined_row(*id, &pts[k], r))

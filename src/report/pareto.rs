@@ -131,8 +131,16 @@ pub(crate) fn scatter(
             Some(t) if t.stride > 1 => format!(" — about 1 in {} instances drawn", t.stride),
             _ => String::new(),
         },
-        x_label: format!("{}{}", plot::index_label(INDEX_NAMES[a]), log_note(x_log)),
-        y_label: format!("{}{}", plot::index_label(INDEX_NAMES[b]), log_note(y_log)),
+        x_label: format!(
+            "{}{}",
+            crate::model::indices::index_label(INDEX_NAMES[a]),
+            log_note(x_log)
+        ),
+        y_label: format!(
+            "{}{}",
+            crate::model::indices::index_label(INDEX_NAMES[b]),
+            log_note(y_log)
+        ),
         all,
         front: fr,
         all_label: match totals {
@@ -152,7 +160,7 @@ pub(crate) fn scatter(
 }
 
 fn symbol(name: &str) -> String {
-    let l = plot::index_label(name);
+    let l = crate::model::indices::index_label(name);
     l.split(" (").next().unwrap_or(name).to_string()
 }
 

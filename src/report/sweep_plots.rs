@@ -14,7 +14,6 @@ use crate::report::collect::{collect, Rows, Wants};
 use crate::store::manifest::load_finished;
 use crate::sweep::job::Job;
 use crate::sweep::plan::PlotPlan;
-use crate::sweep::refine::RefineSettings;
 
 /// The subtitle of a sweep figure: the fixed values of the other axes, the
 /// base keys that differ from the paper's defaults, and the time step.
@@ -117,7 +116,7 @@ impl Figures<'_> {
         if name == "dt" {
             "step dt chosen per instance (s)".into()
         } else {
-            plot::index_label(name)
+            crate::model::indices::index_label(name)
         }
     }
 }
@@ -249,7 +248,7 @@ fn line_figure(
     }
     let label = f.label(name);
     let sym = label.split(" (").next().unwrap_or(name).to_string();
-    let x_sym = plot::key_label(&ax.key);
+    let x_sym = crate::model::keys::key_label(&ax.key);
     let y_log = k.is_none()
         || plot::wants_log(
             curves
@@ -294,8 +293,8 @@ fn samples_figure(
             (Value::as_f64(&p[x]), Value::as_f64(&p[y]), f.value(i, k))
         })
         .collect();
-    let xl = plot::key_label(&ax.key);
-    let yl = plot::key_label(&ay.key);
+    let xl = crate::model::keys::key_label(&ax.key);
+    let yl = crate::model::keys::key_label(&ay.key);
     let count = if rows.drawn < job.expanded.len() {
         format!("{} of {}", rows.drawn, job.expanded.len())
     } else {
@@ -385,8 +384,8 @@ fn heat_figure(
     }
     let label = f.label(name);
     let sym = label.split(" (").next().unwrap_or(name).to_string();
-    let xl = plot::key_label(&ax.key);
-    let yl = plot::key_label(&ay.key);
+    let xl = crate::model::keys::key_label(&ax.key);
+    let yl = crate::model::keys::key_label(&ay.key);
     Heatmap {
         title: format!(
             "{sym} over {} × {}",
@@ -492,14 +491,14 @@ fn finished_rows(
     Error,
 > {
     let (job, m) = load_finished(dir, map, fix)?;
-    let auto = job.cfg.step.auto_dt;
+    let policy = job.policy();
     let kept = collect(
         &job,
         &dir.join("results.csv"),
         0..job.expanded.len(),
         &Wants {
             plots: true,
-            tally: auto.then(|| RefineSettings::new(&job.cfg.step, false)),
+            tally: Some(policy.as_dyn()),
             ..Wants::default()
         },
     )?;

@@ -153,8 +153,8 @@ pub fn record_many(
     how: &Recording,
 ) -> Result<Vec<Trace>, SimError> {
     use rayon::prelude::*;
-    let reference = ReferenceBackend::with_stop(how.stop.clone());
-    let stop = reference.stop();
+    let reference = ReferenceBackend::new();
+    let stop = how.stop.as_deref();
     let one = |p: &Params| {
         let mut sim = sim.clone();
         let mut evidence = None;
@@ -162,7 +162,7 @@ pub fn record_many(
             if stop.is_some_and(|f| f.load(Ordering::Relaxed)) {
                 return Err(SimError::Stopped);
             }
-            let r = crate::sweep::refine::refine_one(&reference, p, &sim, s)?;
+            let r = crate::sweep::refine::refine_one(&reference, p, &sim, s, stop)?;
             sim.dt = r.dt;
             evidence = r.evidence;
         }
@@ -225,7 +225,7 @@ mod tests {
     use std::sync::Arc;
     use std::time::Instant;
 
-    use crate::backend::batch::{Backend, Batch};
+    use crate::backend::batch::{Backend, Batch, RunContext};
     use crate::backend::reference::{simulate_observed, ReferenceBackend};
     use crate::error::SimError;
     use crate::model::params::{Params, SimSettings};
@@ -313,13 +313,12 @@ mod tests {
         };
         let r = super::record_many(&[Params::default()], &long, None, &how);
         assert!(matches!(r, Err(SimError::Stopped)));
-        let b = ReferenceBackend::with_stop(Some(stop.clone()));
+        let b = ReferenceBackend::new();
         let batch = Batch::new(long.clone(), vec![Params::default(); 3]);
-        assert!(matches!(b.run(&batch, &|_| {}), Err(SimError::Stopped)));
-        let cpu = crate::backend::cpu::CpuBackend::new(1)
-            .unwrap()
-            .with_stop(Some(stop));
-        assert!(matches!(cpu.run(&batch, &|_| {}), Err(SimError::Stopped)));
+        let ctx = RunContext::new(&|_| {}).stopping_on(Some(&*stop));
+        assert!(matches!(b.run_in(&batch, ctx), Err(SimError::Stopped)));
+        let cpu = crate::backend::cpu::CpuBackend::new(1).unwrap();
+        assert!(matches!(cpu.run_in(&batch, ctx), Err(SimError::Stopped)));
         assert!(t.elapsed().as_secs_f64() < 1.0, "{:?}", t.elapsed());
     }
 
@@ -327,10 +326,8 @@ mod tests {
     fn a_stop_during_a_long_instance_is_answered_within_milliseconds() {
         let long = Batch::new(short(1_000_000_000), vec![Params::default()]);
         let stop = Arc::new(AtomicBool::new(false));
-        let cpu = crate::backend::cpu::CpuBackend::new(1)
-            .unwrap()
-            .with_stop(Some(stop.clone()));
-        let reference = ReferenceBackend::with_stop(Some(stop.clone()));
+        let cpu = crate::backend::cpu::CpuBackend::new(1).unwrap();
+        let reference = ReferenceBackend::new();
         for b in [&cpu as &dyn Backend, &reference] {
             stop.store(false, std::sync::atomic::Ordering::SeqCst);
             let setter = {
@@ -341,7 +338,7 @@ mod tests {
                     Instant::now()
                 })
             };
-            let r = b.run(&long, &|_| {});
+            let r = b.run_in(&long, RunContext::new(&|_| {}).stopping_on(Some(&*stop)));
             let ended = Instant::now();
             let set = setter.join().unwrap();
             assert!(matches!(r, Err(SimError::Stopped)), "{}", b.describe());

@@ -1,31 +1,24 @@
-//! The chunks of a run, on a backend: one chunk's rows (refined per
-//! instance for `sim.dt = "auto"`, `sweep::refine`, on the backend that
-//! runs the chunk; else at the batch's step), the fallback engine taking
-//! over when one fails, and the in-memory run (the chunk loop without a
-//! folder: the Python bindings, `tune`, `figures`).
+//! The chunks of a run, on a backend: one chunk's rows (as the run's step
+//! policy makes them, `sweep::policy`, on the backend that runs the
+//! chunk), the fallback engine taking over when one fails, and the one
+//! chunk loop that pushes each chunk's rows into the run's sink
+//! (`store::sink`: the durable folder, or memory).
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use crate::backend::batch::{engine_identity, Backend, Batch};
+use crate::backend::batch::{Backend, Batch, RunContext};
 use crate::error::{Error, SimError};
-use crate::model::params::StepSettings;
 use crate::observe::{RunObserver, Warning, WarningKind};
+use crate::store::sink::{Opened, RowSink, Segment};
 use crate::store::source::ChunkSource;
-use crate::sweep::refine::{self, LevelRun, RefineSettings, Refined};
-use serde::{Deserialize, Serialize};
-
-/// Ids `start..end` (of the batch) were computed by `backend`.
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub struct Segment {
-    pub start: usize,
-    pub end: usize,
-    pub backend: String,
-}
+use crate::sweep::policy::StepPolicy;
+use crate::sweep::refine::{LevelRun, Refined};
 
 /// How a run ended.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Outcome {
-    /// Every instance ran; `results.csv` is complete and verified.
+    /// Every instance ran; the sink is closed (a folder's `results.csv`
+    /// complete and verified).
     Complete {
         /// Which engine computed which ids.
         segments: Vec<Segment>,
@@ -34,9 +27,9 @@ pub enum Outcome {
         /// What each refinement level ran in this process (`"auto"`).
         levels: Vec<LevelRun>,
     },
-    /// Stopped between chunks; `--resume` continues.
+    /// Stopped between chunks (or inside one, where the engine answers).
     Interrupted {
-        /// The instances whose results are durable (the chunks written).
+        /// The instances whose rows are in the sink (the chunks written).
         done: usize,
         /// The instances of the folder's run.
         total: usize,
@@ -47,25 +40,19 @@ pub enum Outcome {
 pub(crate) struct Chunks<'a> {
     /// Instances per chunk.
     pub chunk: usize,
-    /// `sim.dt = "auto"`: each chunk is refined per instance
-    /// (`sweep::refine`) on the backend that runs it.
-    pub refine: Option<StepSettings>,
+    /// How each row's step is chosen (and its work counted).
+    pub policy: &'a dyn StepPolicy,
     /// Told of the instance-steps done (and announced, for `"auto"`) and of
     /// an engine that fails.
     pub observer: &'a dyn RunObserver,
-}
-
-/// What a run in memory made.
-pub(crate) struct MemoryRun {
-    /// How it ended (`Outcome::Interrupted` when stopped).
-    pub outcome: Outcome,
-    /// Each instance's row, in order (the first `done` when interrupted).
-    pub rows: Vec<Refined>,
+    /// Set (by Ctrl-C) to stop: answered between chunks and, by the engine,
+    /// inside one.
+    pub stop: Option<&'a AtomicBool>,
 }
 
 impl Chunks<'_> {
-    /// One chunk's rows on `backend`: refined per instance for `"auto"`,
-    /// else at the batch's step. `levels` gathers what the levels ran.
+    /// One chunk's rows on `backend`, as the policy makes them. `levels`
+    /// gathers what each step ran.
     pub(crate) fn compute(
         &self,
         backend: &dyn Backend,
@@ -73,13 +60,9 @@ impl Chunks<'_> {
         levels: &mut Vec<LevelRun>,
     ) -> Result<Vec<Refined>, SimError> {
         let obs = self.observer;
-        let Some(step) = &self.refine else {
-            let dt = sub.sim.dt;
-            let r = backend.run(sub, &|s| obs.advance(s))?;
-            return Ok(r.into_iter().map(|r| Refined::fixed(r, dt)).collect());
-        };
-        let s = RefineSettings::new(step, backend.is_f32());
-        let (rows, ran) = refine::run(backend, sub, &s, &|s| obs.advance(s), &|s| obs.grow(s))?;
+        let advance = |s| obs.advance(s);
+        let ctx = RunContext::new(&advance).stopping_on(self.stop);
+        let (rows, ran) = self.policy.rows(backend, sub, ctx, &|s| obs.grow(s))?;
         for l in ran {
             match levels.iter_mut().find(|m| m.dt == l.dt) {
                 Some(m) => {
@@ -136,60 +119,63 @@ impl Chunks<'_> {
         Ok(rows)
     }
 
-    /// Runs `source` a chunk at a time and keeps every row in memory;
-    /// `stop` is honoured between chunks (and inside one, where the engine
-    /// answers it).
-    pub fn run_in_memory(
+    /// Runs `source` a chunk at a time into `sink`: opened first (a
+    /// resume continues after the rows it already holds), each chunk's rows
+    /// pushed as they are made, closed when all are in. The stop flag is
+    /// honoured between chunks (and inside one, where the engine answers
+    /// it): `Outcome::Interrupted`. The observer is told of the
+    /// instance-steps done, by the backend as it goes (and at once for
+    /// recovered rows).
+    pub(crate) fn run(
         &self,
         backend: &dyn Backend,
         fallback: Option<&dyn Backend>,
         source: &dyn ChunkSource,
-        stop: &AtomicBool,
-    ) -> Result<MemoryRun, Error> {
+        sink: &mut dyn RowSink,
+    ) -> Result<Outcome, Error> {
         let total = source.len();
-        let mut rows = Vec::with_capacity(total);
-        let mut levels = Vec::new();
-        let mut segments: Vec<Segment> = Vec::new();
-        let mut active = backend;
-        while rows.len() < total {
-            let done = rows.len();
-            let interrupted = Outcome::Interrupted { done, total };
-            if stop.load(Ordering::SeqCst) {
-                return Ok(MemoryRun {
-                    outcome: interrupted,
-                    rows,
+        let obs = self.observer;
+        let mut done = match sink.open(total, &backend.identity())? {
+            Opened::At(done) => done.min(total),
+            Opened::Complete(segments) => {
+                obs.advance(source.steps(0..total));
+                return Ok(Outcome::Complete {
+                    segments,
+                    computed: 0,
+                    levels: Vec::new(),
                 });
+            }
+        };
+        let first_done = done;
+        obs.advance(source.steps(0..done));
+        let mut levels = Vec::new();
+        let mut active = backend;
+        while done < total {
+            let interrupted = Outcome::Interrupted { done, total };
+            if self.stop.is_some_and(|s| s.load(Ordering::SeqCst)) {
+                return Ok(interrupted);
             }
             let end = done.saturating_add(self.chunk.max(1)).min(total);
             let sub = source.batch(done..end);
-            match self.compute_or_fall_back(&mut active, fallback, &sub, total - done, &mut levels)
-            {
-                Ok(r) => rows.extend(r),
-                Err(Error::Sim(SimError::Stopped)) => {
-                    return Ok(MemoryRun {
-                        outcome: interrupted,
-                        rows,
-                    })
-                }
+            let rows = match self.compute_or_fall_back(
+                &mut active,
+                fallback,
+                &sub,
+                total - done,
+                &mut levels,
+            ) {
+                Ok(r) => r,
+                // Ctrl-C answered inside the chunk: it is done again on resume
+                Err(Error::Sim(SimError::Stopped)) => return Ok(interrupted),
                 Err(e) => return Err(e),
-            }
-            let engine = engine_identity(&active.describe());
-            match segments.last_mut() {
-                Some(s) if s.backend == engine => s.end = end,
-                _ => segments.push(Segment {
-                    start: done,
-                    end,
-                    backend: engine,
-                }),
-            }
+            };
+            sink.push(done..end, rows, &active.identity())?;
+            done = end;
         }
-        Ok(MemoryRun {
-            outcome: Outcome::Complete {
-                segments,
-                computed: total,
-                levels,
-            },
-            rows,
+        Ok(Outcome::Complete {
+            segments: sink.close()?,
+            computed: done - first_done,
+            levels,
         })
     }
 }

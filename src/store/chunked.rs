@@ -28,22 +28,18 @@
 
 use std::fs::{self, File, OpenOptions};
 use std::io::{BufReader, Read, Seek, SeekFrom, Write};
-use std::path::Path;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::ops::Range;
+use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
-pub(crate) use crate::backend::batch::engine_identity;
-use crate::backend::batch::Backend;
-use crate::error::{Error, IntegrityError, SimError};
-use crate::observe::{Warning, WarningKind};
-pub use crate::store::chunk_compute::Outcome;
-pub(crate) use crate::store::chunk_compute::{Chunks, Segment};
-pub use crate::store::fault::fault;
-use crate::sweep::refine::{LevelRun, Refined};
-
-pub(crate) use crate::store::source::ChunkSource;
+use crate::error::{Error, IntegrityError};
+use crate::observe::{RunObserver, Warning, WarningKind};
+use crate::store::atomic::write_atomic;
+use crate::store::fault::fault;
+use crate::store::sink::{Opened, RowSink, Segment};
+use crate::sweep::refine::Refined;
 
 /// The partial results file.
 pub(crate) const PARTIAL: &str = "results.csv.partial";
@@ -107,11 +103,6 @@ fn sync_dir(dir: &Path) {
         let _ = d.sync_all();
     }
 }
-
-/// Writes `bytes` to `path` atomically (a temporary file no other file
-/// is named, fsync, rename, fsync of the directory; only a regular file is
-/// replaced): `store::atomic::write_atomic`.
-pub(crate) use crate::store::atomic::write_atomic;
 
 /// Reads the progress record of `dir`, if any. A record that is there but
 /// cannot be read (empty, truncated, garbage, a field missing, as in a
@@ -214,9 +205,11 @@ fn hash_file(path: &Path) -> Result<(u64, String), Error> {
     Ok((n, hex(h.finalize())))
 }
 
-/// A chunked run of one batch into `dir`.
+/// The durable rows of a chunked run in `dir`: the sink (`RowSink`) that
+/// appends each chunk to the partial file, records it, and on `close`
+/// verifies the file and renames it to `results.csv`.
 pub(crate) struct ChunkedRun<'a> {
-    pub dir: &'a Path,
+    pub dir: PathBuf,
     /// The CSV header.
     pub header: Vec<String>,
     /// What is being run (a resume must match it).
@@ -224,8 +217,39 @@ pub(crate) struct ChunkedRun<'a> {
     /// Let a resume continue on another engine (backend or precision) than
     /// the one the run was started on.
     pub allow_mixed: bool,
-    /// How the chunks are computed (their size, the step, the observer).
-    pub chunks: Chunks<'a>,
+    /// Continue from what the folder's record proves (else start afresh).
+    pub resume: bool,
+    /// The CSV fields of the row of run position `i`.
+    pub row: Box<dyn Fn(usize, &Refined) -> Vec<String> + 'a>,
+    /// Told of what a resume recovers and what it cannot prove.
+    pub observer: &'a dyn RunObserver,
+    /// The partial file and its record, once open.
+    open: Option<(Store, File)>,
+}
+
+impl<'a> ChunkedRun<'a> {
+    /// The durable rows of a run into `dir` with this `header` and
+    /// `fingerprint`, each row's fields made by `row`: a fresh run (set
+    /// `resume` to continue one) on one engine (set `allow_mixed` to allow
+    /// others).
+    pub(crate) fn new(
+        dir: PathBuf,
+        header: Vec<String>,
+        fingerprint: String,
+        row: Box<dyn Fn(usize, &Refined) -> Vec<String> + 'a>,
+        observer: &'a dyn RunObserver,
+    ) -> Self {
+        ChunkedRun {
+            dir,
+            header,
+            fingerprint,
+            allow_mixed: false,
+            resume: false,
+            row,
+            observer,
+            open: None,
+        }
+    }
 }
 
 /// The state of a run in progress.
@@ -254,14 +278,7 @@ impl Store {
     }
 
     fn computed(&mut self, start: usize, end: usize, engine: &str) {
-        match self.rec.segments.last_mut() {
-            Some(s) if s.backend == engine && s.end == start => s.end = end,
-            _ => self.rec.segments.push(Segment {
-                start,
-                end,
-                backend: engine.to_string(),
-            }),
-        }
+        crate::store::sink::extend_segments(&mut self.rec.segments, start..end, engine);
     }
 
     /// Forgets everything after instance `done`.
@@ -291,7 +308,7 @@ impl ChunkedRun<'_> {
     fn fresh(&self, total: usize, engine: &str) -> Result<(Store, File), Error> {
         let partial_path = self.dir.join(PARTIAL);
         // no record may outlive the file it describes
-        finish(self.dir)?;
+        finish(&self.dir)?;
         let header = self.header_bytes()?;
         let mut f = File::create(&partial_path).map_err(io(&partial_path))?;
         f.write_all(&header).map_err(io(&partial_path))?;
@@ -318,17 +335,17 @@ impl ChunkedRun<'_> {
     }
 
     /// The partial file and its record: fresh, or (with `resume`) what an
-    /// interrupted run's record proves (`Err(outcome)`: it was complete).
-    fn open(
+    /// interrupted run's record proves (`Err(segments)`: it was complete).
+    fn open_file(
         &self,
         total: usize,
         engine: &str,
         resume: bool,
-    ) -> Result<Result<(Store, File), Outcome>, Error> {
+    ) -> Result<Result<(Store, File), Vec<Segment>>, Error> {
         if !resume {
             return self.fresh(total, engine).map(Ok);
         }
-        let Some(rec) = read_progress(self.dir)? else {
+        let Some(rec) = read_progress(&self.dir)? else {
             return Err(Error::Resume(format!(
                 "{}: nothing to resume (no {PROGRESS})",
                 self.dir.display()
@@ -369,7 +386,7 @@ impl ChunkedRun<'_> {
         rec: ProgressRecord,
         total: usize,
         engine: &str,
-    ) -> Result<Result<(Store, File), Outcome>, Error> {
+    ) -> Result<Result<(Store, File), Vec<Segment>>, Error> {
         let partial_path = self.dir.join(PARTIAL);
         let results_path = self.dir.join(RESULTS);
         self.check_record(&rec, total, engine)?;
@@ -380,11 +397,7 @@ impl ChunkedRun<'_> {
                 let mut rec = rec;
                 rec.complete = true;
                 self.record(&rec)?;
-                return Ok(Err(Outcome::Complete {
-                    segments: rec.segments,
-                    computed: 0,
-                    levels: Vec::new(),
-                }));
+                return Ok(Err(rec.segments));
             }
             // not provably complete: back to a partial file, checked below
             fs::rename(&results_path, &partial_path).map_err(io(&partial_path))?;
@@ -403,7 +416,7 @@ impl ChunkedRun<'_> {
             None
         };
         let Some((cp, hasher)) = proven.filter(|(c, _)| c.bytes >= header.len() as u64) else {
-            self.chunks.observer.warning(&Warning::new(
+            self.observer.warning(&Warning::new(
                 WarningKind::Recovery,
                 format!(
                     "{}: nothing in it can be proven against {PROGRESS} (shortened, edited or from another version); recomputing from the start",
@@ -417,7 +430,7 @@ impl ChunkedRun<'_> {
             return self.fresh(total, &engine_rec).map(Ok);
         };
         if cp.done < rec.done {
-            self.chunks.observer.warning(&Warning::new(
+            self.observer.warning(&Warning::new(
                 WarningKind::Recovery,
                 format!(
                     "{}: only the first {} of the {} recorded instances could be proven (the rest was shortened or changed); recomputing from there",
@@ -491,65 +504,10 @@ impl ChunkedRun<'_> {
         Ok(())
     }
 
-    /// Runs (or, with `resume`, continues) the batch. `row(i, result)` gives
-    /// the CSV fields of instance `i`. The observer is told of instance-steps
-    /// done, by the backend as it goes (and at once for the instances
-    /// recovered on resume).
-    pub fn run(
-        &self,
-        backend: &dyn Backend,
-        fallback: Option<&dyn Backend>,
-        batch: &dyn ChunkSource,
-        row: &dyn Fn(usize, &Refined) -> Vec<String>,
-        resume: bool,
-        stop: &AtomicBool,
-    ) -> Result<Outcome, Error> {
-        let total = batch.len();
+    /// Verifies the partial file against its record and renames it to
+    /// `results.csv` (the record marked complete).
+    fn publish(&self, mut store: Store, file: File) -> Result<Vec<Segment>, Error> {
         let partial_path = self.dir.join(PARTIAL);
-        let engine = engine_identity(&backend.describe());
-        let obs = self.chunks.observer;
-        let recovered_steps = |done: usize| -> u64 { batch.steps(0..done.min(total)) };
-        let mut levels: Vec<LevelRun> = Vec::new();
-        let (mut store, mut file) = match self.open(total, &engine, resume)? {
-            Ok(s) => s,
-            Err(done) => {
-                obs.advance(recovered_steps(total));
-                return Ok(done);
-            }
-        };
-        let mut done = store.rec.done;
-        let first_done = done;
-        obs.advance(recovered_steps(done));
-        let mut active: &dyn Backend = backend;
-        while done < total {
-            if stop.load(Ordering::SeqCst) {
-                return Ok(Outcome::Interrupted { done, total });
-            }
-            let end = done.saturating_add(self.chunks.chunk.max(1)).min(total);
-            let sub = batch.batch(done..end);
-            let results = match self.chunks.compute_or_fall_back(
-                &mut active,
-                fallback,
-                &sub,
-                total - done,
-                &mut levels,
-            ) {
-                Ok(r) => r,
-                // Ctrl-C answered inside the chunk: it is done again on --resume
-                Err(Error::Sim(SimError::Stopped)) => {
-                    return Ok(Outcome::Interrupted { done, total })
-                }
-                Err(e) => return Err(e),
-            };
-            let rows: Vec<Vec<String>> = results
-                .iter()
-                .enumerate()
-                .map(|(k, r)| row(done + k, r))
-                .collect();
-            let engine = engine_identity(&active.describe());
-            self.append(&mut store, &mut file, done..end, &rows, &engine)?;
-            done = end;
-        }
         drop(file);
         // never rename what is not verified: the file on disk must be what
         // this run wrote and recorded
@@ -567,17 +525,46 @@ impl ChunkedRun<'_> {
         let results_path = self.dir.join(RESULTS);
         fault("before-rename");
         // the folder must still be this run's alone
-        crate::store::lock::check_held(self.dir)?;
+        crate::store::lock::check_held(&self.dir)?;
         fs::rename(&partial_path, &results_path).map_err(io(&results_path))?;
-        sync_dir(self.dir);
+        sync_dir(&self.dir);
         fault("after-rename");
         store.rec.complete = true;
         self.record(&store.rec)?;
-        Ok(Outcome::Complete {
-            segments: store.rec.segments,
-            computed: done - first_done,
-            levels,
-        })
+        Ok(store.rec.segments)
+    }
+}
+
+impl RowSink for ChunkedRun<'_> {
+    /// Opens the partial file: fresh, or (with `resume`) what the record
+    /// proves, or a complete run's `results.csv` as it is.
+    fn open(&mut self, total: usize, engine: &str) -> Result<Opened, Error> {
+        match self.open_file(total, engine, self.resume)? {
+            Ok((store, file)) => {
+                let done = store.rec.done;
+                self.open = Some((store, file));
+                Ok(Opened::At(done))
+            }
+            Err(segments) => Ok(Opened::Complete(segments)),
+        }
+    }
+
+    /// Appends the rows as one durable chunk.
+    fn push(&mut self, ids: Range<usize>, rows: Vec<Refined>, engine: &str) -> Result<(), Error> {
+        let text: Vec<Vec<String>> = rows
+            .iter()
+            .enumerate()
+            .map(|(k, r)| (self.row)(ids.start + k, r))
+            .collect();
+        let (mut store, mut file) = self.open.take().expect("push after open");
+        let appended = self.append(&mut store, &mut file, ids, &text, engine);
+        self.open = Some((store, file));
+        appended
+    }
+
+    fn close(&mut self) -> Result<Vec<Segment>, Error> {
+        let (store, file) = self.open.take().expect("close after open");
+        self.publish(store, file)
     }
 }
 

@@ -1,10 +1,13 @@
 //! Unit tests of `chunked`.
 
 use super::*;
-use crate::backend::batch::{Batch, InstanceResult, Progress};
+use crate::backend::batch::{Backend, Batch, InstanceResult, RunContext};
 use crate::catalogue::parity_set;
+use crate::error::SimError;
 use crate::model::params::SimSettings;
+use crate::store::chunk_compute::{Chunks, Outcome};
 use std::sync::atomic::AtomicUsize;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// A backend that returns canned results and can be told to fail.
 struct Fake {
@@ -15,7 +18,7 @@ impl Backend for Fake {
     fn describe(&self) -> String {
         "fake".into()
     }
-    fn run(&self, batch: &Batch, _p: Progress) -> Result<Vec<InstanceResult>, SimError> {
+    fn run_in(&self, batch: &Batch, _c: RunContext) -> Result<Vec<InstanceResult>, SimError> {
         let n = self.calls.fetch_add(1, Ordering::SeqCst);
         if self.fail_after.is_some_and(|k| n >= k) {
             return Err(SimError::Gpu("device lost".into()));
@@ -36,11 +39,38 @@ fn row(i: usize, r: &Refined) -> Vec<String> {
     vec![i.to_string(), format!("{}", r.result.stopped_at.unwrap())]
 }
 
-const CHUNKS: Chunks<'static> = Chunks {
-    chunk: 3,
-    refine: None,
-    observer: &crate::observe::Silent,
-};
+fn chunks(stop: &AtomicBool) -> Chunks<'_> {
+    Chunks {
+        chunk: 3,
+        policy: &crate::sweep::policy::Fixed,
+        observer: &crate::observe::Silent,
+        stop: Some(stop),
+    }
+}
+
+/// The durable rows of a test run into `dir`.
+fn sink(dir: &Path, fingerprint: &str, allow_mixed: bool, resume: bool) -> ChunkedRun<'static> {
+    let mut s = ChunkedRun::new(
+        dir.to_path_buf(),
+        vec!["id".into(), "x".into()],
+        fingerprint.into(),
+        Box::new(row),
+        &crate::observe::Silent,
+    );
+    s.allow_mixed = allow_mixed;
+    s.resume = resume;
+    s
+}
+
+/// The one chunk loop over ten instances into `sink`.
+fn go(
+    mut sink: ChunkedRun,
+    b: &dyn Backend,
+    fb: Option<&dyn Backend>,
+    stop: &AtomicBool,
+) -> Result<Outcome, Error> {
+    chunks(stop).run(b, fb, &batch(10), &mut sink)
+}
 
 fn run(
     dir: &Path,
@@ -49,14 +79,7 @@ fn run(
     resume: bool,
     stop: &AtomicBool,
 ) -> Result<Outcome, Error> {
-    ChunkedRun {
-        dir,
-        header: vec!["id".into(), "x".into()],
-        fingerprint: "abc".into(),
-        allow_mixed: false,
-        chunks: CHUNKS,
-    }
-    .run(b, fb, &batch(10), &row, resume, stop)
+    go(sink(dir, "abc", false, resume), b, fb, stop)
 }
 
 #[test]
@@ -134,14 +157,12 @@ fn resume_refuses_another_fingerprint() {
         calls: AtomicUsize::new(0),
     };
     run(dir.path(), &b, None, false, &AtomicBool::new(true)).unwrap();
-    let e = ChunkedRun {
-        dir: dir.path(),
-        header: vec!["id".into(), "x".into()],
-        fingerprint: "other".into(),
-        allow_mixed: false,
-        chunks: CHUNKS,
-    }
-    .run(&b, None, &batch(10), &row, true, &AtomicBool::new(false))
+    let e = go(
+        sink(dir.path(), "other", false, true),
+        &b,
+        None,
+        &AtomicBool::new(false),
+    )
     .unwrap_err();
     assert!(e.to_string().contains("another config"), "{e}");
 }
@@ -258,7 +279,7 @@ impl Backend for Other {
     fn describe(&self) -> String {
         "gpu (fake, f32)".into()
     }
-    fn run(&self, batch: &Batch, _p: Progress) -> Result<Vec<InstanceResult>, SimError> {
+    fn run_in(&self, batch: &Batch, _c: RunContext) -> Result<Vec<InstanceResult>, SimError> {
         ok_backend().run(batch, &|_| {})
     }
 }
@@ -267,23 +288,12 @@ impl Backend for Other {
 fn resume_on_another_engine_is_refused_unless_allowed() {
     let dir = tempfile::tempdir().unwrap();
     interrupted_after_two_chunks(dir.path());
-    let mk = |allow_mixed| ChunkedRun {
-        dir: dir.path(),
-        header: vec!["id".into(), "x".into()],
-        fingerprint: "abc".into(),
-        allow_mixed,
-        chunks: CHUNKS,
-    };
+    let mk = |allow_mixed| sink(dir.path(), "abc", allow_mixed, true);
     let never = AtomicBool::new(false);
-    let e = mk(false)
-        .run(&Other, None, &batch(10), &row, true, &never)
-        .unwrap_err();
+    let e = go(mk(false), &Other, None, &never).unwrap_err();
     assert!(matches!(e, Error::Integrity(_)), "{e}");
     assert!(e.to_string().contains("started on fake"), "{e}");
-    match mk(true)
-        .run(&Other, None, &batch(10), &row, true, &never)
-        .unwrap()
-    {
+    match go(mk(true), &Other, None, &never).unwrap() {
         Outcome::Complete { segments, .. } => assert_eq!(
             segments,
             vec![
@@ -303,22 +313,6 @@ fn resume_on_another_engine_is_refused_unless_allowed() {
     }
 }
 
-#[test]
-fn engine_identity_drops_the_thread_count() {
-    assert_eq!(
-        engine_identity("cpu (2 threads, f64x4, avx2)"),
-        "cpu (f64x4, avx2)"
-    );
-    assert_eq!(
-        engine_identity("cpu (1 thread, f64x4, avx2)"),
-        "cpu (f64x4, avx2)"
-    );
-    assert_eq!(
-        engine_identity("reference (f64, nalgebra)"),
-        "reference (f64, nalgebra)"
-    );
-}
-
 /// A backend that answers a stop flag inside its run, as the GPU engine
 /// does at its waits.
 struct StopsInside;
@@ -327,7 +321,7 @@ impl Backend for StopsInside {
     fn describe(&self) -> String {
         "fake".into()
     }
-    fn run(&self, _batch: &Batch, _p: Progress) -> Result<Vec<InstanceResult>, SimError> {
+    fn run_in(&self, _batch: &Batch, _c: RunContext) -> Result<Vec<InstanceResult>, SimError> {
         Err(SimError::Stopped)
     }
 }

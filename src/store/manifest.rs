@@ -173,7 +173,7 @@ impl Manifest {
         let path = dir.join("manifest.json");
         let text = self.bounded_text().map_err(|e| Error::output(&path, e))?;
         crate::store::lock::check_held(dir)?;
-        crate::store::chunked::write_atomic(&path, text.as_bytes())
+        crate::store::atomic::write_atomic(&path, text.as_bytes())
     }
 
     /// The manifest's text, within `MAX_MANIFEST_BYTES`: as it is when it

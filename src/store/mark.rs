@@ -49,7 +49,7 @@ pub(crate) fn write_merge_mark(dir: &Path, results: Vec<FileId>) -> Result<(), E
         results,
     };
     let text = serde_json::to_string(&mark).map_err(|e| Error::output(dir.join(MERGE_MARK), e))?;
-    crate::store::chunked::write_atomic(&dir.join(MERGE_MARK), text.as_bytes())
+    crate::store::atomic::write_atomic(&dir.join(MERGE_MARK), text.as_bytes())
 }
 
 /// Whether the merge mark of `dir` accounts for the results.csv beside it

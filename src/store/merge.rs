@@ -208,7 +208,7 @@ fn read_manifests(
     allow_mixed: bool,
 ) -> Result<(Vec<Manifest>, usize), Error> {
     let mut first_hash: Option<(String, usize)> = None;
-    let mut manifests = Vec::new();
+    let mut manifests: Vec<Manifest> = Vec::new();
     for (shard, path) in found {
         let name = shard.dir_name();
         let m = read_shard_manifest(dir, &name, shard, path, count)?;
@@ -232,7 +232,10 @@ fn read_manifests(
                 format!("{name} is incomplete (no results.csv): run it again with --resume"),
             ));
         }
-        check_shard(dir, &name, path, &m, manifests.first(), allow_mixed)?;
+        // the shards are compared with the first that computed rows (an empty
+        // shard ran on no engine)
+        let first = manifests.iter().find(|f| !f.segments.is_empty());
+        check_shard(dir, &name, path, &m, first, allow_mixed)?;
         manifests.push(m);
     }
     let (_, total) = first_hash.expect("at least one shard");
@@ -409,12 +412,13 @@ fn check_shard(
     }
     if let Some(first) = first.filter(|_| !allow_mixed) {
         let (mine, theirs) = (engines(m), engines(first));
-        if mine != theirs || mine.len() > 1 {
+        if (!mine.is_empty() && mine != theirs) || mine.len() > 1 {
             return Err(fail(
                 dir,
                 format!(
-                    "{name} was computed on {}, shard 0 on {}: merging would mix engines in one results.csv (pass --allow-mixed to merge them; manifest.json records each shard's engine)",
+                    "{name} was computed on {}, {} on {}: merging would mix engines in one results.csv (pass --allow-mixed to merge them; manifest.json records each shard's engine)",
                     mine.join(" and "),
+                    first.shard.as_ref().map_or("shard 0".to_string(), |s| format!("shard {}", s.index)),
                     theirs.join(" and ")
                 ),
             ));
@@ -431,13 +435,11 @@ fn check_shard(
     crate::store::manifest::verify_results(path, m).map_err(|e| fail(dir, format!("{name}: {e}")))
 }
 
-/// The engines that computed a shard's rows (each chunk's, else the one
-/// it ran on), without what does not change results (threads).
+/// The engines that computed a shard's rows: each chunk's identity
+/// (`Backend::identity`, as its segments record it); an empty shard
+/// computed none.
 fn engines(m: &Manifest) -> Vec<String> {
     let mut v: Vec<String> = m.segments.iter().map(|s| s.backend.clone()).collect();
-    if v.is_empty() {
-        v.push(crate::store::chunked::engine_identity(&m.backend));
-    }
     v.sort();
     v.dedup();
     v

@@ -17,6 +17,7 @@ pub mod owned;
 pub mod record;
 pub mod results;
 pub mod shard;
-pub(crate) mod sizing;
+pub(crate) mod sink;
+pub mod sizing;
 pub mod source;
 pub(crate) mod step_record;

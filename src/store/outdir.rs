@@ -17,7 +17,7 @@ const OUTPUTS: [&str; 5] = [
     "pareto.svg",
 ];
 
-pub(crate) use crate::store::mark::MERGE_MARK;
+use crate::store::mark::MERGE_MARK;
 
 /// Whether `dir` holds the results of an earlier run.
 pub(crate) fn holds_results(dir: &Path) -> bool {
@@ -219,7 +219,7 @@ pub(crate) fn write_atomically(
 ) -> Result<(), Error> {
     let mut bytes = Vec::new();
     write(&mut bytes).map_err(|e| Error::output(path, e))?;
-    chunked::write_atomic(path, &bytes)
+    crate::store::atomic::write_atomic(path, &bytes)
 }
 
 /// Writes `path` atomically, streaming: `write` fills a buffered temporary

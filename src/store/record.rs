@@ -8,9 +8,9 @@ use std::time::SystemTime;
 
 use crate::error::Error;
 use crate::model::config::resolved_config_json;
-use crate::store::chunked::Segment;
 use crate::store::manifest::{rfc3339, Manifest, SegmentRecord, ShardRecord};
 use crate::store::shard::Shard;
+use crate::store::sink::Segment;
 use crate::sweep::checks::Checks;
 use crate::sweep::job::{fingerprint, Job};
 

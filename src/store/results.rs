@@ -13,12 +13,17 @@ use crate::sweep::refine::{Accuracy, Evidence, Refined};
 pub(crate) const EVIDENCE_COLUMNS: [&str; 5] =
     ["dt", "accuracy", "err_est", "err_index", "nonconv"];
 
+/// The column of a row's own work beside its `dt` (every step it ran); a
+/// results.csv of an earlier version lacks it.
+pub(crate) const WORK_COLUMN: &str = "instance_steps";
+
 /// The columns of results.csv; with `evidence` (`sim.dt = "auto"`), the
 /// refinement's after them.
 pub(crate) fn results_header_with(keys: &[String], evidence: bool) -> Vec<String> {
     let mut h = results_header(keys);
     if evidence {
         h.extend(EVIDENCE_COLUMNS.iter().map(|s| s.to_string()));
+        h.insert(h.len() - EVIDENCE_COLUMNS.len() + 1, WORK_COLUMN.into());
     }
     h
 }
@@ -29,6 +34,7 @@ pub(crate) fn refined_row(id: usize, point: &[Value], r: &Refined) -> Vec<String
     let mut row = results_row(id, point, &r.result);
     if let Some(ev) = &r.evidence {
         row.push(format!("{}", r.dt));
+        row.push(r.instance_steps.map(|n| n.to_string()).unwrap_or_default());
         row.push(ev.accuracy.as_str().into());
         row.push(ev.err_est.map(|e| format!("{e}")).unwrap_or_default());
         // a status still changing is the evidence that failed
@@ -99,6 +105,8 @@ struct Columns {
     clearance: Option<usize>,
     /// The evidence columns, all or none.
     evidence: Option<[usize; 5]>,
+    /// The row's work (`WORK_COLUMN`), where the file has it.
+    work: Option<usize>,
 }
 
 impl Columns {
@@ -117,6 +125,7 @@ impl Columns {
                 let c: Vec<usize> = EVIDENCE_COLUMNS.iter().filter_map(|n| col(n)).collect();
                 <[usize; 5]>::try_from(c).ok()
             },
+            work: col(WORK_COLUMN),
         })
     }
 
@@ -167,6 +176,23 @@ impl Columns {
             }
         };
         Ok((id, result))
+    }
+
+    /// The work of row `rec` (instance `id`), if the file has its column.
+    fn work(&self, rec: &csv::StringRecord, id: usize, file: &str) -> Result<Option<u64>, Error> {
+        let Some(c) = self.work else { return Ok(None) };
+        let v = rec.get(c).unwrap_or("");
+        match v {
+            "" => Ok(None),
+            v => v.parse().map(Some).map_err(|_| {
+                bad(
+                    file,
+                    &format!("id {id} {WORK_COLUMN}"),
+                    v,
+                    "expected a whole number",
+                )
+            }),
+        }
     }
 
     /// The refinement evidence of row `rec` (instance `id`), if the file has
@@ -298,13 +324,15 @@ pub(crate) fn scan_refined(
         }
         line += 1;
         let (id, result) = cols.parse(&rec, line, &file)?;
+        let instance_steps = cols.work(&rec, id, &file)?;
         let refined = match cols.evidence(&rec, id, &file)? {
             Some((dt, ev)) => Refined {
                 result,
                 dt,
                 evidence: Some(ev),
+                instance_steps,
             },
-            None => Refined::fixed(result, f64::NAN),
+            None => Refined::fixed(result, f64::NAN, instance_steps),
         };
         visit(id, refined, &rec)?;
     }

@@ -1,5 +1,7 @@
-//! How a sweep is cut into durable chunks: the default chunk on a backend
-//! and what a run holds in memory at once.
+//! How a sweep is cut into chunks: the default durable chunk on a backend,
+//! the chunk of an interactive call, and what a run holds in memory at
+//! once. The engines say what suits them (`Backend::chunk_hint`); this is
+//! the one policy that decides.
 
 use crate::backend::batch::Backend;
 use crate::store::shard::Shard;
@@ -43,10 +45,22 @@ pub(crate) fn chunk_for(job: &Job, backend: &dyn Backend, shard: Option<Shard>) 
     let n = shard.map_or(ex.len(), |sh| sh.range(ex.len()).len());
     let steps = (ex.stats.work / ex.len().max(1) as f64 * n as f64) as u64;
     let cpu = default_chunk(job.work_least(steps), n);
-    match backend.resident_instances() {
+    match backend.chunk_hint().resident {
         Some(r) => cpu.max(r.min(crate::sweep::expand::MAX_CHUNK)),
         None => cpu,
     }
+}
+
+/// The chunk of an interactive call in memory (Python's) on `backend`:
+/// about half a second of the engine's work (`ChunkHint::brisk_steps`), so
+/// that the progress moves; None (the durable chunk) where the engine has
+/// no such size (the GPU engine, fed its resident batch). Ctrl-C does not
+/// wait for a chunk's end: every engine answers the stop flag inside one.
+pub fn brisk_chunk(job: &Job, backend: &dyn Backend) -> Option<usize> {
+    let budget = backend.chunk_hint().brisk_steps?;
+    let ex = &job.expanded;
+    let per_instance = (ex.stats.instance_steps / ex.len().max(1) as u64).max(1);
+    Some((budget / per_instance).max(1) as usize)
 }
 
 /// The default chunk: about `CHUNK_INSTANCE_STEPS` of work, at least 64
@@ -57,4 +71,57 @@ pub(crate) fn default_chunk(steps: u64, n: usize) -> usize {
         crate::sweep::expand::MIN_CHUNK as u64,
         crate::sweep::expand::MAX_CHUNK as u64,
     ) as usize
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::backend::batch::{Batch, ChunkHint, InstanceResult, RunContext};
+    use crate::error::SimError;
+
+    /// An engine that says what suits it.
+    struct Hinted(ChunkHint);
+    impl Backend for Hinted {
+        fn describe(&self) -> String {
+            "hinted".into()
+        }
+        fn run_in(&self, _b: &Batch, _c: RunContext) -> Result<Vec<InstanceResult>, SimError> {
+            Ok(Vec::new())
+        }
+        fn chunk_hint(&self) -> ChunkHint {
+            self.0
+        }
+    }
+
+    fn job() -> Job {
+        let text = "[sweep]\nmode = \"grid\"\n[sweep.axes]\n\
+                    \"control.kf_low\" = { start = 0.1, stop = 0.9, steps = 5000 }\n\
+                    [sim]\ndt = 1e-4\nwarmup_cycles = 0.5\neval_cycles = 0.5\n";
+        let cfg = crate::model::config::Config::from_toml_str(text, "s.toml").unwrap();
+        Job::new(cfg, "s.toml", &Default::default()).unwrap()
+    }
+
+    #[test]
+    fn the_chunks_follow_the_engines_hint() {
+        let job = job();
+        let ex = &job.expanded;
+        let per = ex.stats.instance_steps / ex.len() as u64;
+        assert_eq!(per, 10_000, "1 s of 1e-4 steps");
+        let none = Hinted(ChunkHint::default());
+        assert_eq!(brisk_chunk(&job, &none), None);
+        let brisk = Hinted(ChunkHint {
+            resident: None,
+            brisk_steps: Some(2_000_000),
+        });
+        assert_eq!(brisk_chunk(&job, &brisk), Some(200));
+        // a resident batch larger than the durable chunk raises it
+        let plain = chunk_for(&job, &none, None);
+        let big = Hinted(ChunkHint {
+            resident: Some(plain + 100),
+            brisk_steps: None,
+        });
+        assert_eq!(chunk_for(&job, &big, None), plain + 100);
+        let cpu = crate::backend::cpu::CpuBackend::new(2).unwrap();
+        assert_eq!(brisk_chunk(&job, &cpu), Some(800), "4e6 × 2 threads / 1e4");
+    }
 }

@@ -6,7 +6,7 @@
 use std::ops::Range;
 use std::time::Instant;
 
-use crate::backend::batch::{Backend, InstanceResult};
+use crate::backend::batch::{Backend, InstanceResult, Stopping};
 use crate::error::SimError;
 use crate::model::params::SimSettings;
 use crate::observe::{RunObserver, Warning, WarningKind};
@@ -34,15 +34,16 @@ pub(crate) struct Samples {
 
 impl Samples {
     /// The samples of a run of sweep ids `ids`: `step` instances for the
-    /// step check of a fixed step (`"auto"` has each row's evidence), and
-    /// `verify` for the spot checks of an f32 engine that has a verifier.
+    /// sampled step check (0 where the policy judges every row on its own
+    /// evidence, as `"auto"` does), and `verify` for the spot checks of an
+    /// f32 engine that has a verifier.
     pub(crate) fn choose(job: &Job, ids: Range<usize>, step: usize, verify: usize) -> Samples {
         let points = &job.expanded.points;
         let first = ids.start;
-        let step_check = !job.cfg.step.auto_dt && step > 0;
-        let step = match (job.cfg.step.auto_dt, step) {
-            (false, s) if s > 0 => step_check::sample_range(points, ids.clone(), s),
-            _ => Vec::new(),
+        let step_check = step > 0;
+        let step = match step {
+            0 => Vec::new(),
+            s => step_check::sample_range(points, ids.clone(), s),
         };
         let verify = match verify {
             0 => Vec::new(),
@@ -117,6 +118,8 @@ pub(crate) struct CheckRun<'a> {
     /// The step each of `sampled` was computed at, s.
     pub sampled_dt: &'a [f64],
     pub observer: &'a dyn RunObserver,
+    /// Set (by Ctrl-C) to stop the reruns.
+    pub stop: Option<&'a std::sync::atomic::AtomicBool>,
 }
 
 impl CheckRun<'_> {
@@ -173,7 +176,10 @@ impl CheckRun<'_> {
             .sum::<u64>();
         self.observer.grow(work);
         let c = step_check::check_run(
-            self.backend,
+            &Stopping {
+                backend: self.backend,
+                stop: self.stop,
+            },
             &ids,
             ids.iter().map(|&i| ex.instance(i)).collect(),
             s.step.iter().map(|&j| s.result(self.sampled, j)).collect(),
@@ -201,6 +207,10 @@ impl CheckRun<'_> {
         // Each row is rerun at the step it was computed at (its own, with
         // "auto"), so the check measures the engine's f32 error only.
         let dts: Vec<f64> = s.verify.iter().map(|&j| self.sampled_dt[s.at(j)]).collect();
-        Verify::run_at(vb, self.sim, sample, &dts, &ids, &mine).map(Some)
+        let vb = Stopping {
+            backend: vb,
+            stop: self.stop,
+        };
+        Verify::run_at(&vb, self.sim, sample, &dts, &ids, &mine).map(Some)
     }
 }

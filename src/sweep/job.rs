@@ -8,6 +8,7 @@ use crate::error::ConfigError;
 use crate::model::config::Config;
 use crate::sweep::def::{self, Mode};
 use crate::sweep::expand::Expanded;
+use crate::sweep::policy::Policy;
 
 use super::plan::{
     axis_infos, distinct_values, held_rows, parse_fixes, plan_plots, AxisInfo, PlotPlan,
@@ -137,26 +138,22 @@ impl Job {
         })
     }
 
-    /// The most instance-steps a run of `steps` instance-steps at the job's
-    /// `sim.dt` can take: with `sim.dt = "auto"`, every instance refined
-    /// down to `sim.dt_min` (what the confirmation, the opening line and
-    /// the validation use); else `steps`.
-    pub fn work_bound(&self, steps: u64) -> u64 {
-        match self.cfg.step.auto_dt {
-            true => (steps as f64 * self.cfg.step.work_factor()).min(u64::MAX as f64) as u64,
-            false => steps,
-        }
+    /// How each row's step is chosen: the policy of the config's `sim.*`
+    /// step keys (`sim.dt = "auto"`: the ladder).
+    pub fn policy(&self) -> Policy {
+        Policy::of(&self.cfg.step)
     }
 
-    /// The least instance-steps a run of `steps` instance-steps at the
-    /// job's `sim.dt` takes: with `sim.dt = "auto"`, the three levels every
-    /// instance runs (dt_max, dt_max/2, dt_max/4: 7 × `steps`), or every
-    /// level when there are fewer; else `steps`.
+    /// The most instance-steps a run of `steps` instance-steps at the job's
+    /// `sim.dt` can take, as its policy bounds it (what the confirmation,
+    /// the opening line and the validation use).
+    pub fn work_bound(&self, steps: u64) -> u64 {
+        self.policy().as_dyn().work_bound(steps)
+    }
+
+    /// The least instance-steps such a run takes, as its policy says.
     pub fn work_least(&self, steps: u64) -> u64 {
-        match self.cfg.step.auto_dt {
-            true => steps.saturating_mul(7).min(self.work_bound(steps)),
-            false => steps,
-        }
+        self.policy().as_dyn().work_least(steps)
     }
 
     /// The swept keys, in the order of the sweep's axes (results.csv's key columns).

@@ -11,9 +11,11 @@ pub mod job;
 pub mod plan;
 pub mod points;
 pub mod points_csv;
+pub mod policy;
 pub mod refine;
 pub mod step_check;
 pub mod tally;
+pub mod trend;
 pub mod tune;
 pub mod verify;
 

@@ -7,7 +7,7 @@
 //! d₁ = |a − b| and d₂ = |b − c|. With first-order integration the error of
 //! c is about d₂, which is the row's estimate. An index is *accepted* when
 //! both differences are within `sim.rtol` and they shrink
-//! (d₂ ≤ `SHRINK`·d₁), or when both are below the noise floor; agreement of
+//! (d₂ ≤ `SHRINK`·d₁, `sweep::trend`), or when both are below the noise floor; agreement of
 //! two steps alone is not enough (near a contact event two steps can agree
 //! by coincidence). A row is *within rtol* when every index is accepted
 //! and its status is the same at all three steps (a `fallen` or `diverged`
@@ -23,11 +23,13 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::backend::batch::{Backend, Batch, InstanceResult, Progress};
+use std::sync::atomic::AtomicBool;
+
+use crate::backend::batch::{Backend, Batch, InstanceResult, RunContext};
 use crate::error::SimError;
 use crate::model::indices::INDEX_NAMES;
 use crate::model::params::{Params, SimSettings, StepSettings};
-use crate::sweep::step_check::{noise_floor, SHRINK};
+use crate::sweep::trend::{noise_floor, Trend};
 
 /// A row's accuracy verdict.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
@@ -108,15 +110,19 @@ pub struct Refined {
     pub dt: f64,
     /// What the refinement found (None at a fixed `sim.dt`).
     pub evidence: Option<Evidence>,
+    /// The instance-steps the row took, over every step it ran (None where
+    /// unknown: a row read from a results.csv without the column).
+    pub instance_steps: Option<u64>,
 }
 
 impl Refined {
-    /// A result of a fixed step (no evidence).
-    pub fn fixed(result: InstanceResult, dt: f64) -> Self {
+    /// A result of a fixed step (no evidence) that took `instance_steps`.
+    pub fn fixed(result: InstanceResult, dt: f64, instance_steps: Option<u64>) -> Self {
         Refined {
             result,
             dt,
             evidence: None,
+            instance_steps,
         }
     }
 }
@@ -213,22 +219,18 @@ pub(crate) fn decide(h: &[InstanceResult], at_min: bool, s: &RefineSettings) -> 
     let mut nonconv = 0u8;
     let mut worst: Option<(f64, u8)> = None;
     for k in 0..INDEX_NAMES.len() {
-        let scale = vc[k].abs().max(f64::MIN_POSITIVE);
-        let (dd1, dd2) = ((va[k] - vb[k]).abs(), (vb[k] - vc[k]).abs());
-        let (d1, d2) = (dd1 / scale, dd2 / scale);
-        if !(d1.is_finite() && d2.is_finite()) {
+        let t = Trend::of(va[k], vb[k], vc[k]);
+        if !t.finite() {
             all = false;
             nonconv |= 1 << k;
             continue;
         }
-        let tiny = d1.max(d2) <= s.noise_floor;
-        let shrinks = tiny || dd2 <= SHRINK * dd1;
-        if !shrinks {
+        if !t.shrinks(s.noise_floor) {
             nonconv |= 1 << k;
-        } else if worst.is_none_or(|(w, _)| d2 > w) {
-            worst = Some((d2, k as u8));
+        } else if worst.is_none_or(|(w, _)| t.fine_error() > w) {
+            worst = Some((t.fine_error(), k as u8));
         }
-        all &= tiny || (shrinks && d1 <= s.rtol && d2 <= s.rtol);
+        all &= t.accepted(s.rtol, s.noise_floor);
     }
     let ev = |accuracy| Evidence {
         accuracy,
@@ -265,12 +267,13 @@ pub struct LevelRun {
 /// Runs `batch` (its `sim.dt` is ignored) with per-instance refinement on
 /// `backend`. Returns one row per instance, in order, and what each level
 /// ran (levels by step, largest first). `grow` is told of the
-/// instance-steps of each level as it starts; `progress` of those done.
+/// instance-steps of each level as it starts; `ctx` of those done, and its
+/// stop flag answered.
 pub fn run(
     backend: &dyn Backend,
     batch: &Batch,
     s: &RefineSettings,
-    progress: Progress,
+    ctx: RunContext,
     grow: &(dyn Fn(u64) + Sync),
 ) -> Result<(Vec<Refined>, Vec<LevelRun>), SimError> {
     let n = batch.instances.len();
@@ -278,6 +281,7 @@ pub fn run(
     let first: Vec<u32> = batch.instances.iter().map(|p| s.first_level(p)).collect();
     let mut hist: Vec<Vec<InstanceResult>> = vec![Vec::new(); n];
     let mut out: Vec<Option<Refined>> = vec![None; n];
+    let mut work = vec![0u64; n];
     let mut levels = Vec::new();
     for k in 0..=last {
         let ids: Vec<usize> = (0..n)
@@ -301,7 +305,7 @@ pub fn run(
         let steps = sub.instance_steps();
         grow(steps);
         let t = std::time::Instant::now();
-        let res = backend.run(&sub, progress)?;
+        let res = backend.run_in(&sub, ctx)?;
         if res.len() != ids.len() {
             return Err(SimError::Unavailable(format!(
                 "{} returned {} results for {} instances",
@@ -316,13 +320,15 @@ pub fn run(
             instance_steps: steps,
             wall_s: t.elapsed().as_secs_f64(),
         });
-        for (&i, r) in ids.iter().zip(res) {
+        for (j, (&i, r)) in ids.iter().zip(res).enumerate() {
             hist[i].push(r);
+            work[i] += sub.windows(j).total();
             if let Some(ev) = decide(&hist[i], k == last, s) {
                 out[i] = Some(Refined {
                     result: r,
                     dt,
                     evidence: Some(ev),
+                    instance_steps: Some(work[i]),
                 });
             }
         }
@@ -334,15 +340,17 @@ pub fn run(
     Ok((rows, levels))
 }
 
-/// Refines one instance (for `simulate`): its row and the levels run.
+/// Refines one instance (for `simulate`): its row (answering `stop`).
 pub fn refine_one(
     backend: &dyn Backend,
     p: &Params,
     sim: &SimSettings,
     s: &RefineSettings,
+    stop: Option<&AtomicBool>,
 ) -> Result<Refined, SimError> {
     let b = Batch::new(sim.clone(), vec![p.clone()]);
-    Ok(run(backend, &b, s, &|_| {}, &|_| {})?.0[0])
+    let ctx = RunContext::new(&|_| {}).stopping_on(stop);
+    Ok(run(backend, &b, s, ctx, &|_| {})?.0[0])
 }
 
 /// One line on one refined instance (for `simulate`), e.g.

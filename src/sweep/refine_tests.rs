@@ -122,14 +122,14 @@ fn a_refined_batch_gives_each_instance_the_rows_it_gets_alone() {
         &b,
         &Batch::new(sim.clone(), ps.clone()),
         &s,
-        &|_| {},
+        RunContext::new(&|_| {}),
         &|_| {},
     )
     .unwrap();
     assert_eq!(all.len(), 5);
     assert!(!levels.is_empty());
     for (i, p) in ps.iter().enumerate() {
-        let alone = refine_one(&b, p, &sim, &s).unwrap();
+        let alone = refine_one(&b, p, &sim, &s, None).unwrap();
         assert_eq!(alone, all[i], "instance {i}");
         assert!(alone.evidence.is_some());
     }

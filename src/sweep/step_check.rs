@@ -18,6 +18,7 @@ use crate::error::SimError;
 use crate::model::indices::INDEX_NAMES;
 use crate::model::params::{Params, SimSettings, Value};
 use crate::sweep::points::PointSet;
+use crate::sweep::trend::{noise_floor, Trend};
 use std::ops::Range;
 
 /// Instances sampled by default.
@@ -29,25 +30,6 @@ pub(crate) const DETAIL_SAMPLES: usize = 1000;
 
 /// The most ids a warning line lists.
 const WARNING_IDS: usize = 20;
-
-/// An index is non-convergent for an instance when
-/// |I(Δt/2) − I(Δt/4)| > SHRINK·|I(Δt) − I(Δt/2)| (first order gives ½;
-/// at 0.8 the first-order estimate would still be within a factor 2.5).
-pub(crate) const SHRINK: f64 = 0.8;
-
-/// Relative differences below this on f32 backends are rounding, not
-/// step-size error.
-pub(crate) const F32_NOISE: f64 = 2e-3;
-
-/// The noise floor for a backend: differences of both pairs below it are
-/// taken as converged (rtol/10, and at least the f32 rounding in f32).
-pub fn noise_floor(rtol: f64, f32: bool) -> f64 {
-    if f32 {
-        (rtol / 10.0).max(F32_NOISE)
-    } else {
-        rtol / 10.0
-    }
-}
 
 /// A deterministic sample of `points.len()` instances: all of them when at
 /// most `n`; otherwise the instances holding each numeric axis's smallest
@@ -197,18 +179,12 @@ fn median(v: &mut [f64]) -> Option<f64> {
 /// The estimate for one index of one instance from its values at Δt, Δt/2
 /// and Δt/4: `Some(error)`, or `None` when non-convergent.
 pub fn estimate(i1: f64, i2: f64, i4: f64, floor: f64) -> Option<f64> {
-    let d1 = (i1 - i2).abs();
-    let d2 = (i2 - i4).abs();
-    let r1 = d1 / i2.abs().max(f64::MIN_POSITIVE);
-    let r2 = d2 / i4.abs().max(f64::MIN_POSITIVE);
-    let est = 2.0 * r1;
-    if !est.is_finite() || !r2.is_finite() {
+    let t = Trend::of(i1, i2, i4);
+    let est = t.coarse_error();
+    if !est.is_finite() || !t.fine_error().is_finite() {
         return None;
     }
-    if r1.max(r2) <= floor {
-        return Some(est);
-    }
-    (d2 <= SHRINK * d1).then_some(est)
+    t.shrinks(floor).then_some(est)
 }
 
 impl StepCheck {

@@ -1,15 +1,16 @@
 //! What a refined (`sim.dt = "auto"`) run found, over its rows: instances
 //! per verdict, per step (how many reported it, how many ran it, the
 //! instance-steps, the wall time of this process), the worst estimates and
-//! the non-convergent indices. Made from results.csv row by row (with each
-//! row's parameters for its first step and its windows), so a sweep, its
-//! resume, its shards' merge and a replot all count the same.
+//! the non-convergent indices. Made from results.csv row by row (each
+//! row's own work, and the steps it ran as its policy says), so a sweep,
+//! its resume, its shards' merge and a replot all count the same.
 
 use serde::{Deserialize, Serialize};
 
 use crate::model::indices::INDEX_NAMES;
-use crate::model::params::{Params, SimSettings, Windows};
-use crate::sweep::refine::{Accuracy, LevelRun, RefineSettings, Refined};
+use crate::model::params::StepSettings;
+use crate::sweep::policy::StepRun;
+use crate::sweep::refine::{Accuracy, LevelRun, Refined};
 use crate::sweep::step_check::percent;
 
 /// One step of the refinement.
@@ -81,33 +82,40 @@ pub struct Tally {
 }
 
 impl Tally {
-    /// An empty tally with `s`'s settings and one level per step of its ladder.
-    pub fn new(s: &RefineSettings) -> Tally {
+    /// An empty tally of rows judged by `s` (its tolerance and the
+    /// ladder's ends).
+    pub fn new(s: &StepSettings) -> Tally {
         Tally {
             rtol: s.rtol,
             dt_max: s.dt_max,
             dt_min: s.dt_min,
-            levels: s
-                .steps()
-                .into_iter()
-                .map(|dt| LevelTally {
-                    dt,
-                    ..LevelTally::default()
-                })
-                .collect(),
             ..Tally::default()
         }
     }
 
-    /// Counts row `id` (parameters `p`, the run's windows in `sim`).
-    pub fn add(
-        &mut self,
-        id: usize,
-        r: &Refined,
-        p: &Params,
-        sim: &SimSettings,
-        s: &RefineSettings,
-    ) {
+    /// The tally's entry of step `dt` (made, in order, largest first).
+    fn level(&mut self, dt: f64) -> &mut LevelTally {
+        let close = |l: &LevelTally| (l.dt - dt).abs() <= 1e-9 * dt;
+        let k = match self.levels.iter().position(close) {
+            Some(k) => k,
+            None => {
+                let k = self.levels.partition_point(|l| l.dt > dt);
+                let new = LevelTally {
+                    dt,
+                    ..LevelTally::default()
+                };
+                self.levels.insert(k, new);
+                k
+            }
+        };
+        &mut self.levels[k]
+    }
+
+    /// Counts row `id`, which ran the steps `ran` (its policy's
+    /// `StepPolicy::steps_run`, largest first, the last the row's own).
+    /// The row's work is its own `instance_steps` (the sum of `ran` where
+    /// the row does not say).
+    pub fn add(&mut self, id: usize, r: &Refined, ran: &[StepRun]) {
         let Some(ev) = r.evidence else { return };
         self.rows += 1;
         match ev.accuracy {
@@ -116,25 +124,18 @@ impl Tally {
             Accuracy::NonConvergent => self.non_convergent += 1,
         }
         self.status_changing += u64::from(ev.status_changed);
-        let last = self.levels.iter().position(|l| l.dt <= r.dt * (1.0 + 1e-9));
-        let first = s.first_level(p) as usize;
-        if let Some(last) = last {
-            self.levels[last].reported += 1;
-            self.levels[last].within_rtol += u64::from(ev.accuracy == Accuracy::WithinRtol);
-            for l in &mut self.levels[first.min(last)..=last] {
-                l.ran += 1;
-                let steps = Windows::new(
-                    p,
-                    &SimSettings {
-                        dt: l.dt,
-                        ..sim.clone()
-                    },
-                )
-                .total();
-                l.instance_steps += steps;
-                self.instance_steps += steps;
-            }
+        if let Some(own) = ran.last() {
+            let l = self.level(own.dt);
+            l.reported += 1;
+            l.within_rtol += u64::from(ev.accuracy == Accuracy::WithinRtol);
         }
+        for s in ran {
+            let l = self.level(s.dt);
+            l.ran += 1;
+            l.instance_steps += s.instance_steps;
+        }
+        let summed = ran.iter().map(|s| s.instance_steps).sum();
+        self.instance_steps += r.instance_steps.unwrap_or(summed);
         for k in ev.non_convergent_names() {
             match self
                 .non_convergent_by_index

@@ -12,7 +12,6 @@ use hexsweep::model::params::{Params, SimSettings};
 
 fn gpu(precision: Precision, options: GpuOptions) -> Option<GpuBackend> {
     let opts = BackendOptions {
-        stop: None,
         precision,
         ..Default::default()
     };
@@ -147,7 +146,6 @@ fn f64_is_refused_clearly_where_the_adapter_lacks_it() {
         return;
     };
     let opts = BackendOptions {
-        stop: None,
         precision: Precision::F64,
         adapter: Some(a.index),
         ..Default::default()
@@ -216,7 +214,6 @@ fn stop_flag_ends_a_run_at_a_wait() {
         GpuOptions {
             // one step per dispatch: more dispatches than one submit holds
             work_per_dispatch: 64,
-            stop: Some(flag.clone()),
             ..Default::default()
         },
     ) else {
@@ -224,8 +221,9 @@ fn stop_flag_ends_a_run_at_a_wait() {
     };
     flag.store(true, std::sync::atomic::Ordering::Relaxed);
     let batch = Batch::new(short_sim(), parity_set(8, 3));
+    let ctx = hexsweep::backend::batch::RunContext::new(&|_| {}).stopping_on(Some(&*flag));
     let err = b
-        .run(&batch, &|_| {})
+        .run_in(&batch, ctx)
         .expect_err("a set stop flag ends the run");
     assert!(err.to_string().contains("stopped"), "{err}");
 }

@@ -8,7 +8,7 @@
 use std::path::Path;
 
 use crate::common::{self, run_as_given, stderr_of, write_file};
-use hexsweep::backend::batch::{Backend, Batch, InstanceResult, Status};
+use hexsweep::backend::batch::{Backend, Batch, InstanceResult, RunContext, Status};
 use hexsweep::backend::cpu::CpuBackend;
 use hexsweep::backend::reference::ReferenceBackend;
 use hexsweep::model::params::{Params, SimSettings};
@@ -65,7 +65,7 @@ fn rows_within_rtol_hold_at_an_eighth_of_their_step() {
         &cpu,
         &Batch::new(sim.clone(), ps.clone()),
         &s,
-        &|_| {},
+        RunContext::new(&|_| {}),
         &|_| {},
     )
     .unwrap();
@@ -151,7 +151,9 @@ fn cpu_and_reference_refine_every_row_alike() {
     let s = settings(1.25e-5);
     let batch = Batch::new(sim, pick);
     let run = |b: &dyn Backend| -> Vec<Refined> {
-        refine::run(b, &batch, &s, &|_| {}, &|_| {}).unwrap().0
+        refine::run(b, &batch, &s, RunContext::new(&|_| {}), &|_| {})
+            .unwrap()
+            .0
     };
     let cpu = run(&CpuBackend::new(0).unwrap());
     let reference = run(&ReferenceBackend::new());
@@ -188,11 +190,18 @@ fn the_gpu_engine_runs_the_same_refinement() {
             noise_floor: 2e-3,
             ..s.clone()
         },
-        &|_| {},
+        RunContext::new(&|_| {}),
         &|_| {},
     )
     .unwrap();
-    let (c, _) = refine::run(&CpuBackend::new(0).unwrap(), &batch, &s, &|_| {}, &|_| {}).unwrap();
+    let (c, _) = refine::run(
+        &CpuBackend::new(0).unwrap(),
+        &batch,
+        &s,
+        RunContext::new(&|_| {}),
+        &|_| {},
+    )
+    .unwrap();
     assert_eq!(levels[0].dt, 1e-4);
     for (i, (g, c)) in g.iter().zip(&c).enumerate() {
         assert!(s.steps().contains(&g.dt), "row {i}: {}", g.dt);
@@ -244,7 +253,7 @@ fn a_refined_sweep_whole_resumed_or_sharded_writes_the_same_rows() {
     let text = String::from_utf8_lossy(&bytes);
     let header = text.lines().next().unwrap();
     assert!(
-        header.ends_with(",dt,accuracy,err_est,err_index,nonconv"),
+        header.ends_with(",dt,instance_steps,accuracy,err_est,err_index,nonconv"),
         "{header}"
     );
     // several steps reported: the refinement is per row

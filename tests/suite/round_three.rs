@@ -317,7 +317,14 @@ fn through_simulate_and_sweep(cfg: hexsweep::Config, cpu: &dyn hexsweep::Backend
     let sim = cfg.sim.clone();
     if cfg.step.auto_dt {
         let s = hexsweep::RefineSettings::new(&cfg.step, false);
-        hexsweep::refine_one(&hexsweep::ReferenceBackend::new(), &cfg.params, &sim, &s).unwrap();
+        hexsweep::refine_one(
+            &hexsweep::ReferenceBackend::new(),
+            &cfg.params,
+            &sim,
+            &s,
+            None,
+        )
+        .unwrap();
     } else {
         let r = hexsweep::simulate_observed(&cfg.params, &sim, |_| {});
         if let Some(ix) = r.indices {
@@ -328,7 +335,7 @@ fn through_simulate_and_sweep(cfg: hexsweep::Config, cpu: &dyn hexsweep::Backend
         }
     }
     let s = hexsweep::run_in_memory(&job, cpu, &hexsweep::RunOptions::default()).unwrap();
-    assert_eq!(s.instances, 2);
+    assert_eq!(s.manifest.instances, 2);
     true
 }
 

@@ -7,12 +7,13 @@
 
 use crate::common;
 
-use hexsweep::backend::batch::{Backend, Batch, InstanceResult, Progress, Status};
+use hexsweep::backend::batch::{Backend, Batch, InstanceResult, RunContext, Status};
 use hexsweep::backend::cpu::CpuBackend;
 use hexsweep::error::SimError;
 use hexsweep::model::indices::INDEX_NAMES;
 use hexsweep::model::params::{Params, SimSettings};
-use hexsweep::sweep::step_check::{noise_floor, SampleRuns, StepCheck};
+use hexsweep::sweep::step_check::{SampleRuns, StepCheck};
+use hexsweep::sweep::trend::noise_floor;
 use hexsweep::sweep::verify::Verify;
 
 const RTOL: f64 = 0.01;
@@ -176,8 +177,8 @@ impl Backend for Perturbed {
     fn describe(&self) -> String {
         "perturbed".into()
     }
-    fn run(&self, batch: &Batch, p: Progress) -> Result<Vec<InstanceResult>, SimError> {
-        let mut r = self.0.run(batch, p)?;
+    fn run_in(&self, batch: &Batch, c: RunContext) -> Result<Vec<InstanceResult>, SimError> {
+        let mut r = self.0.run_in(batch, c)?;
         for x in &mut r {
             if let Some(ix) = &mut x.indices {
                 let mut a = ix.to_array();

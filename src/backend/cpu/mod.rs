@@ -27,11 +27,10 @@ pub(crate) mod math;
 mod twin_tests;
 
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
 
 use rayon::prelude::*;
 
-use crate::backend::batch::{Backend, Batch, InstanceResult, Progress};
+use crate::backend::batch::{Backend, Batch, InstanceResult, Progress, RunContext};
 use crate::error::SimError;
 use crate::model::params::Params;
 use kernel::{Block, CHUNK};
@@ -160,15 +159,19 @@ fn run_block(
     Ok(())
 }
 
-/// The batched CPU backend. With a stop flag (`with_stop`) a run ends with
-/// `SimError::Stopped` within a chunk of `CHUNK` steps of the flag's being
-/// set (well under a millisecond a block), inside a long instance too.
+/// The batched CPU backend. A run's stop flag (`RunContext::stop`) ends it
+/// with `SimError::Stopped` within a chunk of `CHUNK` steps of the flag's
+/// being set (well under a millisecond a block), inside a long instance
+/// too.
 pub struct CpuBackend {
     threads: usize,
     isa: Isa,
     pool: rayon::ThreadPool,
-    stop: Option<Arc<AtomicBool>>,
 }
+
+/// About half a second of the cpu backend's work per thread, in
+/// instance-steps (`ChunkHint::brisk_steps`).
+const BRISK_STEPS_PER_THREAD: u64 = 4_000_000;
 
 impl CpuBackend {
     /// A backend on `threads` threads (0: all cores).
@@ -196,18 +199,7 @@ impl CpuBackend {
             .thread_name(|i| format!("hexsweep-cpu-{i}"))
             .build()
             .map_err(|e| SimError::Unavailable(format!("cannot start {threads} threads: {e}")))?;
-        Ok(CpuBackend {
-            threads,
-            isa,
-            pool,
-            stop: None,
-        })
-    }
-
-    /// The backend answering `stop` (None: nothing stops a run).
-    pub fn with_stop(mut self, stop: Option<Arc<AtomicBool>>) -> Self {
-        self.stop = stop;
-        self
+        Ok(CpuBackend { threads, isa, pool })
     }
 
     /// The threads of the backend's own rayon pool.
@@ -222,8 +214,21 @@ impl CpuBackend {
 }
 
 impl Backend for CpuBackend {
-    fn kind(&self) -> crate::backend::batch::BackendKind {
-        crate::backend::batch::BackendKind::Cpu
+    fn kind(&self) -> Option<crate::backend::batch::BackendKind> {
+        Some(crate::backend::batch::BackendKind::Cpu)
+    }
+
+    /// `cpu (f64x8, avx512)`: the lanes and the instruction set (the
+    /// thread count does not change a result).
+    fn identity(&self) -> String {
+        format!("cpu (f64x{W}, {})", self.isa.as_str())
+    }
+
+    fn chunk_hint(&self) -> crate::backend::batch::ChunkHint {
+        crate::backend::batch::ChunkHint {
+            resident: None,
+            brisk_steps: Some(BRISK_STEPS_PER_THREAD * self.threads as u64),
+        }
     }
 
     fn describe(&self) -> String {
@@ -235,7 +240,8 @@ impl Backend for CpuBackend {
         )
     }
 
-    fn run(&self, batch: &Batch, progress: Progress) -> Result<Vec<InstanceResult>, SimError> {
+    fn run_in(&self, batch: &Batch, ctx: RunContext) -> Result<Vec<InstanceResult>, SimError> {
+        let (progress, stop) = (ctx.progress, ctx.stop);
         let n = batch.instances.len();
         if n == 0 {
             return Ok(Vec::new());
@@ -252,7 +258,6 @@ impl Backend for CpuBackend {
         });
         let sim = &batch.sim;
         let isa = self.isa;
-        let stop = self.stop.as_deref();
         let blocks: Vec<Block> = self.pool.install(|| {
             order
                 .par_chunks(W)

@@ -10,17 +10,17 @@ use std::borrow::Cow;
 use wgpu::util::DeviceExt;
 
 use super::kernel::source;
-use super::layout::{split_ratio, GpuGlobals, Real};
+use super::layout::{GpuGlobals, Real};
 use super::GpuContext;
 use crate::backend::cpu::lanes::{V, W};
 use crate::backend::cpu::math;
 use crate::backend::options::{BackendOptions, Precision};
+use crate::model::engine_params::split_ratio;
 use crate::model::params::{Params, Profile};
 
 /// A device in `precision`, or None (skipping) when there is none.
 pub(super) fn context(precision: Precision) -> Option<GpuContext> {
     let opts = BackendOptions {
-        stop: None,
         precision,
         ..Default::default()
     };

@@ -253,7 +253,7 @@ unsafe impl<R: Real> Zeroable for GpuAcc<R> {}
 unsafe impl<R: Real> Pod for GpuAcc<R> {}
 
 #[cfg(test)]
-pub(crate) use crate::model::engine_params::split_ratio;
+use crate::model::engine_params::split_ratio;
 
 impl<R: Real> GpuState<R> {
     /// The initial state of docs/MODEL.md §8 (computed in f64 by the

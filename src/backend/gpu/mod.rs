@@ -33,7 +33,7 @@ pub mod layout;
 #[cfg(test)]
 mod twin_tests;
 
-use crate::backend::batch::{Backend, Batch, InstanceResult, Progress};
+use crate::backend::batch::{Backend, Batch, InstanceResult, RunContext};
 use crate::backend::options::{BackendOptions, Precision};
 use crate::error::SimError;
 use crate::model::params::Windows;
@@ -67,19 +67,6 @@ pub struct GpuOptions {
     pub max_binding_size: Option<u64>,
     /// Overrides (lowers) the device's max_compute_workgroups_per_dimension.
     pub max_workgroups: Option<u32>,
-    /// Asked at every blocking wait: when it reads `true`, the run ends
-    /// there with an error.
-    pub stop: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
-}
-
-impl GpuOptions {
-    /// The defaults, with the stop flag of the backend options.
-    pub(crate) fn stopping_on(opts: &BackendOptions) -> Self {
-        GpuOptions {
-            stop: opts.stop.clone(),
-            ..GpuOptions::default()
-        }
-    }
 }
 
 impl Default for GpuOptions {
@@ -88,7 +75,6 @@ impl Default for GpuOptions {
             work_per_dispatch: 1 << 20,
             max_binding_size: None,
             max_workgroups: None,
-            stop: None,
         }
     }
 }
@@ -283,13 +269,13 @@ impl GpuBackend {
     /// its index in `list_adapters`; otherwise the best (hardware first,
     /// one offering SHADER_F64 when f64 is asked for).
     pub fn new(opts: &BackendOptions) -> Result<Self, SimError> {
-        Self::with_options(opts, GpuOptions::stopping_on(opts), false)
+        Self::with_options(opts, GpuOptions::default(), false)
     }
 
     /// Like `new`, but refuses software adapters (device type Cpu), for
     /// `--backend auto`.
     pub(crate) fn new_hardware(opts: &BackendOptions) -> Result<Self, SimError> {
-        Self::with_options(opts, GpuOptions::stopping_on(opts), true)
+        Self::with_options(opts, GpuOptions::default(), true)
     }
 
     /// `new` (or `new_hardware` when `hardware_only`) with engine options.
@@ -392,7 +378,7 @@ impl GpuBackend {
     fn run_typed<R: Real>(
         &self,
         batch: &Batch,
-        progress: Progress,
+        ctx: RunContext,
     ) -> Result<Vec<InstanceResult>, SimError> {
         let dt = batch.sim.dt;
         let windows: Vec<Windows> = (0..batch.instances.len())
@@ -421,12 +407,7 @@ impl GpuBackend {
             ));
         }
         let bufs = state.buffers.as_ref().expect("allocated above");
-        let stop = || {
-            self.options
-                .stop
-                .as_ref()
-                .is_some_and(|s| s.load(std::sync::atomic::Ordering::Relaxed))
-        };
+        let stop = || ctx.stopped();
         let mut out = Vec::with_capacity(batch.instances.len());
         for start in (0..batch.instances.len()).step_by(per) {
             let end = (start + per).min(batch.instances.len());
@@ -456,7 +437,7 @@ impl GpuBackend {
                 &states,
                 &controls,
                 steps as u32,
-                progress,
+                ctx.progress,
                 &stop,
             )?;
             for (j, (c, a)) in r.controls.iter().zip(&r.accs).enumerate() {
@@ -493,8 +474,8 @@ impl GpuBackend {
 }
 
 impl Backend for GpuBackend {
-    fn kind(&self) -> crate::backend::batch::BackendKind {
-        crate::backend::batch::BackendKind::Gpu
+    fn kind(&self) -> Option<crate::backend::batch::BackendKind> {
+        Some(crate::backend::batch::BackendKind::Gpu)
     }
 
     fn describe(&self) -> String {
@@ -514,14 +495,23 @@ impl Backend for GpuBackend {
         self.ctx.precision == Precision::F32
     }
 
-    fn resident_instances(&self) -> Option<usize> {
-        Some(match self.ctx.precision {
-            Precision::F32 => self.max_sub_batch::<f32>(),
-            Precision::F64 => self.max_sub_batch::<f64>(),
-        })
+    /// The description: the adapter and the arithmetic change results;
+    /// the GPU engine has no thread count.
+    fn identity(&self) -> String {
+        self.describe()
     }
 
-    fn run(&self, batch: &Batch, progress: Progress) -> Result<Vec<InstanceResult>, SimError> {
+    fn chunk_hint(&self) -> crate::backend::batch::ChunkHint {
+        crate::backend::batch::ChunkHint {
+            resident: Some(match self.ctx.precision {
+                Precision::F32 => self.max_sub_batch::<f32>(),
+                Precision::F64 => self.max_sub_batch::<f64>(),
+            }),
+            brisk_steps: None,
+        }
+    }
+
+    fn run_in(&self, batch: &Batch, ctx: RunContext) -> Result<Vec<InstanceResult>, SimError> {
         if batch.instances.is_empty() {
             return Ok(Vec::new());
         }
@@ -530,8 +520,8 @@ impl Backend for GpuBackend {
             .device
             .push_error_scope(wgpu::ErrorFilter::Validation);
         let r = match self.ctx.precision {
-            Precision::F32 => self.run_typed::<f32>(batch, progress),
-            Precision::F64 => self.run_typed::<f64>(batch, progress),
+            Precision::F32 => self.run_typed::<f32>(batch, ctx),
+            Precision::F64 => self.run_typed::<f64>(batch, ctx),
         };
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(SimError::Gpu(format!("validation: {e}")));

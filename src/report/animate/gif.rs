@@ -192,7 +192,7 @@ impl GifBuilder {
 
 /// Writes `bytes` to `path` through a temporary name (never a half file).
 pub fn write_file(path: &Path, bytes: &[u8]) -> Result<(), crate::error::Error> {
-    crate::store::chunked::write_atomic(path, bytes)
+    crate::store::atomic::write_atomic(path, bytes)
 }
 
 #[cfg(test)]

@@ -270,7 +270,7 @@ fn own_step(label: String, cfg: &Config, from_row: bool) -> Result<Source, Error
     if cfg.step.auto_dt {
         let s = crate::sweep::refine::RefineSettings::new(&cfg.step, false);
         let reference = crate::backend::reference::ReferenceBackend::new();
-        let r = crate::sweep::refine::refine_one(&reference, &cfg.params, &sim, &s)?;
+        let r = crate::sweep::refine::refine_one(&reference, &cfg.params, &sim, &s, None)?;
         sim.dt = r.dt;
         let verdict = r.evidence.map_or("", |e| e.accuracy.as_str());
         label = format!("{label} (dt auto: {} s, {verdict})", r.dt);

@@ -155,6 +155,7 @@ impl Case {
                 &p,
                 &sim,
                 &s,
+                None,
             )?;
             sim.dt = r.dt;
             verdict = r.evidence.map(|e| e.accuracy.as_str());

@@ -140,7 +140,7 @@ pub(super) fn render(path: &Path, (w, h): (u32, u32), fig: &impl Draw) -> Result
             fig.draw(root.clone()).map_err(|e| perr(&svg_path, e))?;
             root.present().map_err(|e| perr(&svg_path, e))?;
         }
-        crate::store::chunked::write_atomic(&svg_path, text.as_bytes())
+        crate::store::atomic::write_atomic(&svg_path, text.as_bytes())
             .map_err(|e| perr(&svg_path, plain(e, &svg_path)))?;
     }
     Ok(())

@@ -9,8 +9,9 @@
 //!
 //! One module per kind of figure (`line`, `heatmap`, `scatter`), with the
 //! output formats and writing in `format`, the axes' ticks in `ticks`, the
-//! font, colours and titles in `style` and the axis labels in `labels`;
-//! everything public is re-exported here.
+//! font, colours and titles in `style` (the axis labels are the model's:
+//! `model::indices::index_label`, `model::keys::key_label`); everything
+//! public is re-exported here.
 
 macro_rules! with_coords {
     ($xlog:expr, $ylog:expr, $xr:expr, $yr:expr, |$x:ident, $y:ident| $body:block) => {
@@ -45,7 +46,6 @@ macro_rules! with_coords {
 
 mod format;
 mod heatmap;
-mod labels;
 mod line;
 mod scatter;
 mod style;
@@ -55,7 +55,6 @@ pub(crate) use format::encode_png;
 pub(crate) use format::formats;
 pub use format::{parse_formats, set_formats, written, Formats};
 pub(crate) use heatmap::{heatmap, Heatmap};
-pub(crate) use labels::{index_label, key_label};
 pub(crate) use line::{line_figure, Curve, LineFigure, Panel};
 pub use scatter::marker;
 pub(crate) use scatter::{colour_scatter, scatter, Category, ColourScatter, Scatter};

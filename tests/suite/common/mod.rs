@@ -524,7 +524,6 @@ pub fn gpu_backend(
     precision: hexsweep::backend::options::Precision,
 ) -> Option<Box<dyn hexsweep::backend::batch::Backend>> {
     let opts = hexsweep::backend::options::BackendOptions {
-        stop: None,
         precision,
         ..Default::default()
     };
