@@ -4,11 +4,11 @@
 //! `cargo run --release --example anchor_sensitivity -- 0 3e-8`
 use hexsweep::backend::reference::{accumulate, ReferenceSim};
 use hexsweep::catalogue::parity_set;
-use hexsweep::model::indices::IndexSums;
+use hexsweep::model::indices::{IndexSums, N_INDICES};
 use hexsweep::model::params::Windows;
 use hexsweep::model::params::{Params, SimSettings};
 use rand::{Rng, SeedableRng};
-fn run(p: &Params, sim: &SimSettings, amp: f64, which: u32) -> [f64; 8] {
+fn run(p: &Params, sim: &SimSettings, amp: f64, which: u32) -> [f64; N_INDICES] {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
     let w = Windows::new(p, sim);
     let mut s = ReferenceSim::new(p, sim.dt);
@@ -47,21 +47,21 @@ fn main() {
         eval_cycles: 1.0,
     };
     let ps = parity_set(64, 20261213);
-    let rows: Vec<[f64; 8]> = ps
+    let rows: Vec<[f64; N_INDICES]> = ps
         .par_iter()
         .map(|p| {
             let a = run(p, &sim, 0.0, which);
             let b = run(p, &sim, amp, which);
-            let mut e = [0.0; 8];
-            for k in 0..8 {
+            let mut e = [0.0; N_INDICES];
+            for k in 0..N_INDICES {
                 e[k] = (a[k] - b[k]).abs() / a[k].abs();
             }
             e
         })
         .collect();
-    let mut worst = [0.0f64; 8];
+    let mut worst = [0.0f64; N_INDICES];
     for e in &rows {
-        for k in 0..8 {
+        for k in 0..N_INDICES {
             worst[k] = worst[k].max(e[k]);
         }
     }

@@ -8,7 +8,7 @@
 use hexsweep::backend::batch::{Backend, Batch};
 use hexsweep::backend::reference::ReferenceBackend;
 use hexsweep::catalogue::parity_set;
-use hexsweep::model::indices::INDEX_NAMES;
+use hexsweep::model::indices::{INDEX_NAMES, N_INDICES};
 use hexsweep::model::params::{Params, SimSettings};
 
 fn main() {
@@ -42,7 +42,7 @@ fn main() {
     );
     for dt in [1e-4, 3e-5] {
         let coarse = run(dt);
-        let mut per_index: Vec<Vec<f64>> = vec![Vec::new(); 8];
+        let mut per_index: Vec<Vec<f64>> = vec![Vec::new(); N_INDICES];
         for (c, f) in coarse.iter().zip(&fine) {
             if let (Some(c), Some(f)) = (c.indices, f.indices) {
                 let (c, f) = (c.to_array(), f.to_array());

@@ -9,7 +9,7 @@ use hexsweep::backend::batch::{Batch, InstanceResult};
 use hexsweep::backend::reference;
 use hexsweep::backend::select::BackendChoice;
 use hexsweep::model::config::Config;
-use hexsweep::model::indices::INDEX_NAMES;
+use hexsweep::model::indices::{INDEX_NAMES, N_INDICES};
 use hexsweep::report::trace::TraceWriter;
 
 use super::shared::{backend_parser, EngineArgs};
@@ -188,7 +188,7 @@ fn print_result(refined: &hexsweep::Refined, json: bool, wall_s: f64, to_stderr:
     let r = &refined.result;
     let values: Vec<Option<f64>> = match &r.indices {
         Some(ix) => ix.to_array().iter().map(|v| Some(*v)).collect(),
-        None => vec![None; 8],
+        None => vec![None; N_INDICES],
     };
     let mut out: Box<dyn Write> = if to_stderr {
         Box::new(std::io::stderr().lock())

@@ -35,14 +35,75 @@ pub struct Indices {
     pub eps_yf: f64,
 }
 
+/// The number of indices: the length of every table of them
+/// (`INDEX_NAMES`, `INDEX_UNITS`, `Indices::to_array`) and the positions an
+/// `IndexSet` holds.
+pub const N_INDICES: usize = 8;
+
 /// The indices' names, in the order of `Indices::to_array`.
-pub const INDEX_NAMES: [&str; 8] = [
+pub const INDEX_NAMES: [&str; N_INDICES] = [
     "E_av", "T_L", "F_L", "tau_p", "eps_xH", "eps_yH", "eps_xF", "eps_yF",
 ];
 
+/// The position of tau_p in `INDEX_NAMES` (the index with its own f32
+/// tolerance, `sweep::verify`).
+pub const TAU_P: usize = 3;
+
+/// `a == b`, at compile time.
+const fn same_name(a: &str, b: &str) -> bool {
+    let (a, b) = (a.as_bytes(), b.as_bytes());
+    if a.len() != b.len() {
+        return false;
+    }
+    let mut i = 0;
+    while i < a.len() {
+        if a[i] != b[i] {
+            return false;
+        }
+        i += 1;
+    }
+    true
+}
+const _: () = assert!(same_name(INDEX_NAMES[TAU_P], "tau_p"));
+
+/// The integer an `IndexSet` keeps its bits in.
+type IndexBits = u32;
+const _: () = assert!(
+    N_INDICES <= IndexBits::BITS as usize,
+    "IndexSet's bits hold N_INDICES"
+);
+
+/// A set of indices: bit k for position k of `INDEX_NAMES`, in an integer
+/// wide enough for all N_INDICES (a compile-time assertion).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct IndexSet(IndexBits);
+
+impl IndexSet {
+    /// No index.
+    pub const EMPTY: IndexSet = IndexSet(0);
+
+    /// Adds index `k` (< N_INDICES; panics otherwise).
+    pub fn insert(&mut self, k: usize) {
+        assert!(k < N_INDICES, "index position {k} of {N_INDICES}");
+        self.0 |= 1 << k;
+    }
+    /// Whether index `k` is in the set (false for k ≥ N_INDICES).
+    pub fn contains(&self, k: usize) -> bool {
+        k < N_INDICES && self.0 & (1 << k) != 0
+    }
+    /// Whether the set holds no index.
+    pub fn is_empty(&self) -> bool {
+        self.0 == 0
+    }
+    /// The positions in the set, in increasing order.
+    pub fn iter(&self) -> impl Iterator<Item = usize> + '_ {
+        (0..N_INDICES).filter(|&k| self.contains(k))
+    }
+}
+
 impl Indices {
     /// The indices in the order of `INDEX_NAMES` (E_av, T_L, F_L, tau_p, eps_xH … eps_yF).
-    pub fn to_array(&self) -> [f64; 8] {
+    pub fn to_array(&self) -> [f64; N_INDICES] {
         [
             self.e_av,
             self.t_l,
@@ -55,7 +116,7 @@ impl Indices {
         ]
     }
     /// The indices from an array in the order of `INDEX_NAMES` (the inverse of `to_array`).
-    pub fn from_array(a: [f64; 8]) -> Self {
+    pub fn from_array(a: [f64; N_INDICES]) -> Self {
         Indices {
             e_av: a[0],
             t_l: a[1],
@@ -90,7 +151,7 @@ pub(crate) fn index_position(name: &str, what: &str) -> Result<usize, ConfigErro
 
 /// Each index's symbol and unit (docs/MODEL.md §9), in the order of
 /// `INDEX_NAMES`.
-pub(crate) const INDEX_UNITS: [(&str, &str); 8] = [
+pub(crate) const INDEX_UNITS: [(&str, &str); N_INDICES] = [
     ("E_av", "J/m"),
     ("T_L", "N·m·s^½/m"),
     ("F_L", "N·s^½/m"),
@@ -178,6 +239,18 @@ pub fn accumulate(sums: &mut IndexSums, i: usize, s: &LegSample, dt: f64) {
 }
 
 impl IndexSums {
+    /// The sums from the accumulator slots (the layout above, each slot
+    /// with its Δt where it has one) and the peak demanded torque: the one
+    /// mapping of slots to sums, for every engine.
+    pub(crate) fn from_slots(slot: &[f64; N_ACC], tau_peak: f64) -> IndexSums {
+        IndexSums {
+            energy: slot[ACC_ENERGY],
+            torque_sq: slot[ACC_TORQUE],
+            hip_force_sq: slot[ACC_HIP_FORCE],
+            tau_peak,
+            err_sq: std::array::from_fn(|i| std::array::from_fn(|c| slot[ACC_ERR + 4 * i + c])),
+        }
+    }
     /// The indices from the sums over `n_eval` steps; L = V_F·eval_cycles·T.
     pub fn finish(&self, p: &Params, sim: &SimSettings, n_eval: u64) -> Indices {
         let l = p.velocity * sim.eval_cycles * p.cycle_time();
@@ -193,5 +266,81 @@ impl IndexSums {
             eps_xf: eps(2),
             eps_yf: eps(3),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_table_of_the_indices_has_n_indices_entries() {
+        assert_eq!(INDEX_NAMES.len(), N_INDICES);
+        assert_eq!(INDEX_UNITS.len(), N_INDICES);
+        let ix = Indices::from_array(std::array::from_fn(|k| k as f64));
+        assert_eq!(ix.to_array().len(), N_INDICES);
+        for (k, name) in INDEX_NAMES.iter().enumerate() {
+            // every position is a field, and the names and symbols agree
+            assert_eq!(ix.get(name), Some(k as f64), "{name}");
+            assert_eq!(
+                INDEX_UNITS[k].0.replace('τ', "tau").replace('ε', "eps"),
+                *name
+            );
+        }
+        // the JSON names are the table's, in its order
+        let json = serde_json::to_value(ix).unwrap();
+        let obj = json.as_object().unwrap();
+        assert_eq!(obj.len(), N_INDICES);
+        for (k, name) in INDEX_NAMES.iter().enumerate() {
+            assert_eq!(obj[*name], k as f64, "{name}");
+        }
+        assert_eq!(ix.tau_p, TAU_P as f64);
+        assert_eq!(INDEX_NAMES[TAU_P], "tau_p");
+    }
+
+    #[test]
+    fn an_index_set_holds_every_position_up_to_the_highest() {
+        for k in 0..N_INDICES {
+            let mut s = IndexSet::EMPTY;
+            assert!(!s.contains(k) && s.is_empty());
+            s.insert(k);
+            assert!(s.contains(k) && !s.is_empty());
+            assert_eq!(s.iter().collect::<Vec<_>>(), vec![k]);
+        }
+        let mut all = IndexSet::default();
+        (0..N_INDICES).rev().for_each(|k| all.insert(k));
+        assert_eq!(
+            all.iter().collect::<Vec<_>>(),
+            (0..N_INDICES).collect::<Vec<_>>()
+        );
+        assert!(!all.contains(N_INDICES));
+        let mut odd = IndexSet::EMPTY;
+        odd.insert(N_INDICES - 1);
+        odd.insert(1);
+        odd.insert(1);
+        assert_eq!(odd.iter().collect::<Vec<_>>(), vec![1, N_INDICES - 1]);
+        assert_ne!(odd, all);
+    }
+
+    #[test]
+    #[should_panic(expected = "index position")]
+    fn an_index_set_refuses_a_position_past_the_last() {
+        let mut s = IndexSet::EMPTY;
+        s.insert(N_INDICES);
+    }
+
+    #[test]
+    fn the_slots_map_to_the_sums_one_to_one() {
+        let slot: [f64; N_ACC] = std::array::from_fn(|n| n as f64 + 0.5);
+        let s = IndexSums::from_slots(&slot, -1.0);
+        assert_eq!((s.energy, s.torque_sq, s.hip_force_sq), (0.5, 1.5, 2.5));
+        assert_eq!(s.tau_peak, -1.0);
+        assert_eq!(s.err_sq[0], [3.5, 4.5, 5.5, 6.5]);
+        assert_eq!(s.err_sq[N_LEGS - 1][3], (N_ACC - 1) as f64 + 0.5);
+        // every slot lands in exactly one sum
+        let mut seen: Vec<f64> = vec![s.energy, s.torque_sq, s.hip_force_sq];
+        seen.extend(s.err_sq.iter().flatten());
+        seen.sort_by(f64::total_cmp);
+        assert_eq!(seen, slot.to_vec());
     }
 }

@@ -1,6 +1,6 @@
 //! Tests of `report::collect`.
 use super::*;
-use crate::model::indices::Indices;
+use crate::model::indices::{Indices, N_INDICES};
 
 #[test]
 fn the_front_kept_a_block_at_a_time_is_the_front_of_all() {
@@ -10,7 +10,7 @@ fn the_front_kept_a_block_at_a_time_is_the_front_of_all() {
             if i % 97 == 0 {
                 return InstanceResult::diverged(0.1, 0.0);
             }
-            let mut v = [0.0; 8];
+            let mut v = [0.0; N_INDICES];
             // a trade-off with coarse values: a long front, with ties
             // and duplicates on it
             let u = rng.next_f64();

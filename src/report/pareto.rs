@@ -159,7 +159,7 @@ fn symbol(name: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::indices::Indices;
+    use crate::model::indices::{Indices, N_INDICES};
     use crate::model::params::Profile;
 
     #[test]
@@ -174,7 +174,7 @@ mod tests {
             for i in 0..12 {
                 let x = i as f64 / 11.0;
                 points.push(vec![Value::Profile(prof), Value::Num(x)]);
-                let mut v = [1.0; 8];
+                let mut v = [1.0; N_INDICES];
                 v[0] = 300.0 + 100.0 * x + 20.0 * k as f64;
                 v[4] = 0.02 * (1.0 - x) + 0.001 * ((i * 5 % 7) as f64);
                 results.push(InstanceResult::ok(Indices::from_array(v), 0.1));

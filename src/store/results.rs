@@ -3,7 +3,7 @@
 
 use crate::backend::batch::{InstanceResult, Status};
 use crate::error::Error;
-use crate::model::indices::{Indices, INDEX_NAMES};
+use crate::model::indices::{IndexSet, Indices, INDEX_NAMES, N_INDICES};
 use crate::model::params::Value;
 use crate::sweep::refine::{Accuracy, Evidence, Refined};
 
@@ -138,7 +138,7 @@ impl Columns {
         let stopped_at = self.stopped.and_then(|c| at(c).parse().ok());
         let result = match Status::parse(at(self.status)) {
             Some(Status::Ok) => {
-                let mut v = [0.0; 8];
+                let mut v = [0.0; N_INDICES];
                 for (k, &c) in self.indices.iter().enumerate() {
                     v[k] = at(c).parse().map_err(|_| {
                         bad(
@@ -211,9 +211,9 @@ impl Columns {
             "status" => (None, true),
             v => (Some(index_of(v)?), false),
         };
-        let mut non_convergent = 0u8;
+        let mut non_convergent = IndexSet::EMPTY;
         for name in at(nc).split_whitespace() {
-            non_convergent |= 1 << index_of(name)?;
+            non_convergent.insert(index_of(name)? as usize);
         }
         Ok(Some((
             dt_v,

@@ -25,7 +25,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::backend::batch::{Backend, Batch, InstanceResult, Progress};
 use crate::error::SimError;
-use crate::model::indices::INDEX_NAMES;
+use crate::model::indices::{IndexSet, INDEX_NAMES};
 use crate::model::params::{Params, SimSettings, StepSettings};
 use crate::sweep::step_check::{noise_floor, SHRINK};
 
@@ -82,8 +82,8 @@ pub struct Evidence {
     pub err_est: Option<f64>,
     /// The index (position in `INDEX_NAMES`) of `err_est`.
     pub err_index: Option<u8>,
-    /// The non-convergent indices, one bit per position in `INDEX_NAMES`.
-    pub non_convergent: u8,
+    /// The non-convergent indices (positions in `INDEX_NAMES`).
+    pub non_convergent: IndexSet,
     /// Whether the status differed between the last steps compared.
     pub status_changed: bool,
 }
@@ -91,10 +91,7 @@ pub struct Evidence {
 impl Evidence {
     /// The names of the non-convergent indices.
     pub fn non_convergent_names(&self) -> Vec<&'static str> {
-        (0..INDEX_NAMES.len())
-            .filter(|k| self.non_convergent & (1 << k) != 0)
-            .map(|k| INDEX_NAMES[k])
-            .collect()
+        self.non_convergent.iter().map(|k| INDEX_NAMES[k]).collect()
     }
 }
 
@@ -185,7 +182,7 @@ pub(crate) fn decide(h: &[InstanceResult], at_min: bool, s: &RefineSettings) -> 
         accuracy: Accuracy::Unconverged,
         err_est: None,
         err_index: None,
-        non_convergent: 0,
+        non_convergent: IndexSet::EMPTY,
         status_changed: false,
     };
     if n < 3 {
@@ -210,7 +207,7 @@ pub(crate) fn decide(h: &[InstanceResult], at_min: bool, s: &RefineSettings) -> 
     };
     let (va, vb, vc) = (ia.to_array(), ib.to_array(), ic.to_array());
     let mut all = true;
-    let mut nonconv = 0u8;
+    let mut nonconv = IndexSet::EMPTY;
     let mut worst: Option<(f64, u8)> = None;
     for k in 0..INDEX_NAMES.len() {
         let scale = vc[k].abs().max(f64::MIN_POSITIVE);
@@ -218,13 +215,13 @@ pub(crate) fn decide(h: &[InstanceResult], at_min: bool, s: &RefineSettings) -> 
         let (d1, d2) = (dd1 / scale, dd2 / scale);
         if !(d1.is_finite() && d2.is_finite()) {
             all = false;
-            nonconv |= 1 << k;
+            nonconv.insert(k);
             continue;
         }
         let tiny = d1.max(d2) <= s.noise_floor;
         let shrinks = tiny || dd2 <= SHRINK * dd1;
         if !shrinks {
-            nonconv |= 1 << k;
+            nonconv.insert(k);
         } else if worst.is_none_or(|(w, _)| d2 > w) {
             worst = Some((d2, k as u8));
         }
@@ -241,7 +238,7 @@ pub(crate) fn decide(h: &[InstanceResult], at_min: bool, s: &RefineSettings) -> 
         return Some(ev(Accuracy::WithinRtol));
     }
     at_min.then(|| {
-        if nonconv != 0 {
+        if !nonconv.is_empty() {
             ev(Accuracy::NonConvergent)
         } else {
             ev(Accuracy::Unconverged)

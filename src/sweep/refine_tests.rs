@@ -5,7 +5,7 @@
 use super::*;
 use crate::backend::cpu::CpuBackend;
 use crate::catalogue::parity_set;
-use crate::model::indices::Indices;
+use crate::model::indices::{Indices, N_INDICES};
 
 fn settings() -> RefineSettings {
     RefineSettings {
@@ -18,7 +18,7 @@ fn settings() -> RefineSettings {
 
 /// An ok result whose every index is `v`, but index `k` is `vk`.
 fn ok(v: f64, k: usize, vk: f64) -> InstanceResult {
-    let mut a = [v; 8];
+    let mut a = [v; N_INDICES];
     a[k] = vk;
     InstanceResult::ok(Indices::from_array(a), 0.1)
 }
@@ -63,6 +63,26 @@ fn two_steps_agreeing_by_coincidence_are_not_enough() {
 }
 
 #[test]
+fn the_last_index_can_be_the_non_convergent_one() {
+    // the highest position of the set, alone and beside the lowest
+    let s = settings();
+    let last = N_INDICES - 1;
+    let h = [ok(1.0, last, 1.0), ok(1.0, last, 1.004), ok(1.0, last, 1.0)];
+    let ev = decide(&h, true, &s).unwrap();
+    assert_eq!(ev.accuracy, Accuracy::NonConvergent);
+    assert_eq!(ev.non_convergent.iter().collect::<Vec<_>>(), vec![last]);
+    assert_eq!(ev.non_convergent_names(), vec!["eps_yF"]);
+    let mut a = [1.0; N_INDICES];
+    let hist = [1.0, 1.004, 1.0].map(|v| {
+        a[0] = v;
+        a[last] = v;
+        InstanceResult::ok(Indices::from_array(a), 0.1)
+    });
+    let ev = decide(&hist, true, &s).unwrap();
+    assert_eq!(ev.non_convergent_names(), vec!["E_av", "eps_yF"]);
+}
+
+#[test]
 fn a_status_that_changes_is_never_within_rtol() {
     let s = settings();
     let f = InstanceResult::fallen(0.3, -0.01);
@@ -99,7 +119,7 @@ fn estimates_above_rtol_that_shrink_are_unconverged_at_dt_min() {
     let h = [ok(1.0, 5, 1.12), ok(1.0, 5, 1.06), ok(1.0, 5, 1.03)];
     let ev = decide(&h, true, &s).unwrap();
     assert_eq!(ev.accuracy, Accuracy::Unconverged);
-    assert_eq!(ev.non_convergent, 0);
+    assert!(ev.non_convergent.is_empty());
     assert!(ev.err_est.unwrap() > 0.02);
 }
 

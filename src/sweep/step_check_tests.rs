@@ -1,10 +1,10 @@
 //! Unit tests of `step_check`.
 
 use super::*;
-use crate::model::indices::Indices;
+use crate::model::indices::{Indices, N_INDICES};
 
 fn ok(v: f64) -> InstanceResult {
-    InstanceResult::ok(Indices::from_array([v; 8]), 0.5)
+    InstanceResult::ok(Indices::from_array([v; N_INDICES]), 0.5)
 }
 
 #[test]
@@ -37,7 +37,7 @@ fn status_changes_and_non_convergence_are_counted_apart() {
     assert_eq!(sc.status_changes, 1);
     assert_eq!(sc.status_changed_ids, vec![9]);
     // id 7: 1.0, 1.0, 1.3 does not shrink, on every index
-    assert_eq!(sc.non_convergent.len(), 8);
+    assert_eq!(sc.non_convergent.len(), N_INDICES);
     assert!(sc.non_convergent.iter().all(|p| p.id == 7));
     let w = sc.worst.as_ref().unwrap();
     assert_eq!(w.id, 3);

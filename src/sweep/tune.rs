@@ -41,12 +41,12 @@ pub(crate) fn pareto_front(results: &[InstanceResult], a: usize, b: usize) -> Ve
 #[cfg(test)]
 mod front_tests {
     use super::*;
-    use crate::model::indices::Indices;
+    use crate::model::indices::{Indices, N_INDICES};
 
     #[test]
     fn a_front_over_infinite_values_is_not_empty() {
         let row = |a: f64, b: f64| {
-            let mut v = [1.0; 8];
+            let mut v = [1.0; N_INDICES];
             v[0] = a;
             v[3] = b;
             InstanceResult::ok(Indices::from_array(v), 0.1)
@@ -170,12 +170,12 @@ pub fn rank(results: &[InstanceResult]) -> Vec<Ranked> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::indices::Indices;
+    use crate::model::indices::{Indices, N_INDICES};
 
     #[test]
     fn pareto_front_keeps_non_dominated_ok_instances() {
         let r = |a: f64, b: f64| {
-            let mut v = [1.0; 8];
+            let mut v = [1.0; N_INDICES];
             v[0] = a;
             v[4] = b;
             InstanceResult::ok(Indices::from_array(v), 0.3)
@@ -194,7 +194,7 @@ mod tests {
     #[test]
     fn ranking_excludes_diverged_and_sorts() {
         let r = |e: f64| {
-            let mut v = [1.0; 8];
+            let mut v = [1.0; N_INDICES];
             v[4] = e;
             v[5] = 0.0;
             InstanceResult::ok(crate::model::indices::Indices::from_array(v), 0.3)

@@ -7,7 +7,7 @@ use serde::Serialize;
 
 use crate::backend::batch::{Backend, Batch, InstanceResult};
 use crate::error::SimError;
-use crate::model::indices::INDEX_NAMES;
+use crate::model::indices::{INDEX_NAMES, TAU_P};
 use crate::model::params::{Params, SimSettings};
 
 /// Instances verified by default.
@@ -20,7 +20,7 @@ pub(crate) const F32_RTOL_TAU_P: f64 = 5e-2;
 
 /// The tolerance of index `k` (of `INDEX_NAMES`).
 pub fn tolerance(k: usize) -> f64 {
-    if INDEX_NAMES[k] == "tau_p" {
+    if k == TAU_P {
         F32_RTOL_TAU_P
     } else {
         F32_RTOL

@@ -51,7 +51,7 @@ fn settings(dt_min: f64) -> RefineSettings {
 /// The largest relative difference over the indices of two ok results.
 fn max_rel(a: &InstanceResult, b: &InstanceResult) -> f64 {
     let (x, y) = (a.indices.unwrap().to_array(), b.indices.unwrap().to_array());
-    (0..8)
+    (0..hexsweep::model::indices::N_INDICES)
         .map(|k| (x[k] - y[k]).abs() / y[k].abs().max(f64::MIN_POSITIVE))
         .fold(0.0, f64::max)
 }

@@ -10,7 +10,7 @@ use crate::common;
 use hexsweep::backend::batch::{Backend, Batch, InstanceResult, Progress, Status};
 use hexsweep::backend::cpu::CpuBackend;
 use hexsweep::error::SimError;
-use hexsweep::model::indices::INDEX_NAMES;
+use hexsweep::model::indices::{INDEX_NAMES, N_INDICES};
 use hexsweep::model::params::{Params, SimSettings};
 use hexsweep::sweep::step_check::{noise_floor, SampleRuns, StepCheck};
 use hexsweep::sweep::verify::Verify;
@@ -72,7 +72,7 @@ fn step_check_estimates_match_true_errors() {
         assert_eq!(r.status, Status::Ok);
         assert_eq!(t.status, Status::Ok);
         let (a, w) = (r.indices.unwrap().to_array(), t.indices.unwrap().to_array());
-        for k in 0..8 {
+        for k in 0..N_INDICES {
             let true_err = rel(a[k], w[k]);
             worst_true = worst_true.max(true_err);
             if true_err > 0.01 {
@@ -106,7 +106,7 @@ fn step_check_estimates_match_true_errors() {
     let at_fine = runs.at(fine_dt).unwrap().to_vec();
     for (r, t) in at_fine.iter().zip(&truth) {
         let (a, w) = (r.indices.unwrap().to_array(), t.indices.unwrap().to_array());
-        for k in 0..8 {
+        for k in 0..N_INDICES {
             assert!(
                 rel(a[k], w[k]) < RTOL / 2.0,
                 "{}: {}",
@@ -129,7 +129,7 @@ fn tau_p_spike_is_reported_non_convergent() {
         .check(1e-5, &ids, RTOL, noise_floor(RTOL, false))
         .unwrap();
     print_check("dt = 1e-5 near Kf_low 0.2", &c);
-    let tau = INDEX_NAMES.iter().position(|n| *n == "tau_p").unwrap();
+    let tau = hexsweep::model::indices::TAU_P;
     let flagged = c
         .non_convergent
         .iter()

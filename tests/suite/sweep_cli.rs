@@ -42,7 +42,7 @@ fn is_png(path: &Path) -> bool {
     b.len() > 1000 && b.starts_with(b"\x89PNG\r\n\x1a\n")
 }
 
-const INDICES: [&str; 8] = [
+const INDICES: [&str; hexsweep::model::indices::N_INDICES] = [
     "E_av", "T_L", "F_L", "tau_p", "eps_xH", "eps_yH", "eps_xF", "eps_yF",
 ];
 

@@ -206,20 +206,15 @@ impl Block {
 
     /// The index sums of lane l (after the run).
     pub fn sums(&self, l: usize) -> IndexSums {
-        let dt = self.dt;
-        let mut s = IndexSums {
-            energy: self.sums[A_ENERGY][l] * dt,
-            torque_sq: self.sums[A_TORQUE][l] * dt,
-            hip_force_sq: self.sums[A_HIP][l] * dt,
-            tau_peak: self.tau_peak.0[l],
-            err_sq: [[0.0; 4]; N_LEGS],
-        };
-        for i in 0..N_LEGS {
-            for c in 0..4 {
-                s.err_sq[i][c] = self.sums[A_ERR + 4 * i + c][l];
+        // the kernel sums the Δt-weighted slots (those below A_ERR) without their Δt
+        let slot = |n: usize| {
+            if n < A_ERR {
+                self.sums[n][l] * self.dt
+            } else {
+                self.sums[n][l]
             }
-        }
-        s
+        };
+        IndexSums::from_slots(&std::array::from_fn(slot), self.tau_peak.0[l])
     }
 
     fn flush(&mut self) {

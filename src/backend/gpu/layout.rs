@@ -302,13 +302,10 @@ impl<R: Real> GpuAcc<R> {
     /// The sums as `IndexSums` (hi + lo in f64).
     pub(crate) fn to_sums(self) -> crate::model::indices::IndexSums {
         let v = |n: usize| self.sum[n].to_f64() + self.lo[n].to_f64();
-        crate::model::indices::IndexSums {
-            energy: v(0),
-            torque_sq: v(1),
-            hip_force_sq: v(2),
-            tau_peak: self.tau_peak.to_f64(),
-            err_sq: std::array::from_fn(|i| std::array::from_fn(|c| v(3 + 4 * i + c))),
-        }
+        crate::model::indices::IndexSums::from_slots(
+            &std::array::from_fn(v),
+            self.tau_peak.to_f64(),
+        )
     }
 }
 

@@ -4,7 +4,7 @@
 #![allow(dead_code)]
 
 use hexsweep::backend::batch::{Batch, InstanceResult, Status};
-use hexsweep::model::indices::INDEX_NAMES;
+use hexsweep::model::indices::{INDEX_NAMES, N_INDICES, TAU_P};
 use hexsweep::model::params::{Params, SimSettings};
 
 /// Relative tolerance of every index but tau_p, f32 backends against the f64
@@ -35,7 +35,7 @@ pub const PROBE_RUNS: u64 = 3;
 pub struct ParityCase {
     pub batch: Batch,
     pub reference: Vec<InstanceResult>,
-    pub sensitivity: Vec<[f64; 8]>,
+    pub sensitivity: Vec<[f64; N_INDICES]>,
 }
 
 impl ParityCase {
@@ -48,7 +48,7 @@ impl ParityCase {
     /// still checked, within a few times its own sensitivity.
     fn screened(batch: Batch, keep: usize) -> (ParityCase, ParityCase) {
         let reference = reference_results(&batch);
-        let mut sensitivity = vec![[0.0f64; 8]; batch.instances.len()];
+        let mut sensitivity = vec![[0.0f64; N_INDICES]; batch.instances.len()];
         for run in 0..PROBE_RUNS {
             let probe = reference_results(&hexsweep::catalogue::perturbed(
                 &batch,
@@ -61,18 +61,18 @@ impl ParityCase {
                         let (a, b) = (a.to_array(), b.to_array());
                         std::array::from_fn(|k| ((a[k] - b[k]) / b[k]).abs())
                     }
-                    (None, None) => [0.0; 8],
-                    _ => [f64::INFINITY; 8],
+                    (None, None) => [0.0; N_INDICES],
+                    _ => [f64::INFINITY; N_INDICES],
                 };
-                for k in 0..8 {
+                for k in 0..N_INDICES {
                     sensitivity[i][k] = sensitivity[i][k].max(rel[k]);
                 }
             }
         }
-        let well = |s: &[f64; 8]| {
-            s.iter().zip(INDEX_NAMES).all(|(v, n)| {
+        let well = |s: &[f64; N_INDICES]| {
+            s.iter().enumerate().all(|(k, v)| {
                 *v <= 0.5
-                    * if n == "tau_p" {
+                    * if k == TAU_P {
                         TAU_P_REL_TOL
                     } else {
                         PARITY_REL_TOL
@@ -135,12 +135,8 @@ pub fn assert_within_conditioning(
         );
         if let (Some(a), Some(b)) = (g.indices, w.indices) {
             let (a, b) = (a.to_array(), b.to_array());
-            for k in 0..8 {
-                let base = if INDEX_NAMES[k] == "tau_p" {
-                    tol_tau_p
-                } else {
-                    tol
-                };
+            for k in 0..N_INDICES {
+                let base = if k == TAU_P { tol_tau_p } else { tol };
                 let allowed = base.max(factor * case.sensitivity[i][k]);
                 let rel = ((a[k] - b[k]) / b[k]).abs();
                 println!("{label}: ill-conditioned instance {i} {}: error {rel:.2e}, reference sensitivity {:.2e}", INDEX_NAMES[k], case.sensitivity[i][k]);
@@ -163,8 +159,8 @@ pub fn reference_results(batch: &Batch) -> Vec<InstanceResult> {
 }
 
 /// Worst relative error per index over the `ok` instances.
-pub fn worst_relative_errors(got: &[InstanceResult], want: &[InstanceResult]) -> [f64; 8] {
-    let mut worst = [0.0f64; 8];
+pub fn worst_relative_errors(got: &[InstanceResult], want: &[InstanceResult]) -> [f64; N_INDICES] {
+    let mut worst = [0.0f64; N_INDICES];
     for (g, w) in got.iter().zip(want) {
         if let (Some(gi), Some(wi)) = (g.indices, w.indices) {
             for (k, (a, b)) in gi.to_array().iter().zip(wi.to_array()).enumerate() {
@@ -207,7 +203,7 @@ pub fn assert_parity(
         line.join(" ")
     );
     for (k, name) in INDEX_NAMES.iter().enumerate() {
-        let t = if *name == "tau_p" { tol_tau_p } else { tol };
+        let t = if k == TAU_P { tol_tau_p } else { tol };
         assert!(
             worst[k] <= t,
             "{label}: {name} relative error {:.3e} > {t:.1e}",
