@@ -1,15 +1,15 @@
 //! Criterion benchmarks: the reference, the CPU backend and the GPU engine on
-//! small and medium batches of the paper's robot (the catalogue's
-//! `paper_batch`). GPU timings include the wait for the device (a run returns
-//! only after its results are read back).
+//! small and medium batches of the paper's robot (`backend::bench::paper_batch`).
+//! GPU timings include the wait for the device (a run returns only after its
+//! results are read back).
 //!
 //! `cargo bench --bench backends -- --quick` for a fast pass.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use hexsweep::backend::batch::Backend;
+use hexsweep::backend::bench::paper_batch;
 use hexsweep::backend::options::BackendOptions;
 use hexsweep::backend::select::{self, BackendChoice};
-use hexsweep::catalogue::paper_batch;
 
 const STEPS: u64 = 200;
 const DT: f64 = 1e-5;

@@ -36,7 +36,7 @@ N_BIG, STEPS_BIG, DT = 4096, 2000, 1e-5
 
 
 def steps_cfg(steps, dt=DT):
-    """A config of exactly `steps` steps (no warm-up), as catalogue::paper_batch."""
+    """A config of exactly `steps` steps (no warm-up), as backend::bench::paper_batch."""
     cycle = hexsweep.Config()["gait.step_length"] / hexsweep.Config()["gait.velocity"]
     return {"sim.dt": dt, "sim.warmup_cycles": 0, "sim.eval_cycles": steps * dt / cycle}
 

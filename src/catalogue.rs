@@ -1,6 +1,8 @@
-//! The catalogue of reference problems, shared by tests and benchmarks: the
-//! paper's robot, and the parity set drawn across the ranges of the paper's
-//! study.
+//! The catalogue of reference problems, shared by tests and examples: the
+//! parity set drawn across the ranges of the paper's study, and its
+//! perturbations. It sits above `backend` (its problems are `Batch`es);
+//! the throughput benchmark's problem, the paper's robot, is the backend's
+//! own (`backend::bench::paper_batch`).
 
 use rand::{Rng, SeedableRng};
 
@@ -86,29 +88,9 @@ pub fn perturbed(batch: &Batch, eps: f64, seed: u64) -> Batch {
     b
 }
 
-/// `n` copies of the paper's robot running exactly `steps` steps of
-/// evaluation at `dt` (no warm-up): the throughput benchmark's problem.
-pub fn paper_batch(n: usize, steps: u64, dt: f64) -> Batch {
-    let p = Params::default();
-    let sim = SimSettings {
-        dt,
-        warmup_cycles: 0.0,
-        eval_cycles: steps as f64 * dt / p.cycle_time(),
-    };
-    Batch::new(sim, vec![p; n])
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn paper_batch_runs_exactly_the_steps_asked() {
-        for steps in [1, 999, 2000, 123_457] {
-            let b = paper_batch(3, steps, 1e-5);
-            assert_eq!(b.windows(2).total(), steps);
-        }
-    }
 
     #[test]
     fn parity_set_is_reproducible_and_valid() {

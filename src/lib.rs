@@ -2,13 +2,21 @@
 //! control (the model of `docs/MODEL.md`), on the GPU through wgpu and on every
 //! CPU core, checked against an f64 reference.
 //!
-//! The crate is layered; each folder uses only those above it in this list
-//! (`docs/ARCHITECTURE.md` draws the flow):
+//! The crate is layered; each module uses only those above it in this list
+//! (`docs/ARCHITECTURE.md` draws the flow; the architecture test,
+//! `tests/suite/architecture.rs`, holds the table and checks this list
+//! against it):
 //!
+//! - [`error`]: the typed errors, with their exit codes;
+//! - [`observe`]: what a run says to its observer (progress, the engine
+//!   chosen, the checks' verdicts, warnings);
 //! - [`model`]: the equations, the parameters and their key table, the
 //!   initial state, the index definitions, the stability estimate;
 //! - [`backend`]: the `Backend` trait and the three engines (the f64
-//!   reference, the batched CPU engine, the wgpu/WGSL engine);
+//!   reference, the batched CPU engine, the wgpu/WGSL engine), and
+//!   throughput on the paper's robot;
+//! - [`catalogue`]: the reference problems the tests and examples share
+//!   (the parity set);
 //! - [`sweep`]: what to run: the sweep definition, its points, the job and
 //!   its plan, the step-size check, tune and Pareto logic;
 //! - [`store`]: where it goes: the chunked durable run, results CSV, the
@@ -16,6 +24,9 @@
 //! - [`report`]: what a person sees: plots, the paper's figures, traces,
 //!   progress;
 //! - [`run`]: a sweep end to end (job → backend → store → report).
+//!
+//! The binary's command line (`src/cli/`, `src/main.rs`) sits above them
+//! all, and the library never uses it.
 
 #![warn(missing_docs)]
 

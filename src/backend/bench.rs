@@ -5,9 +5,21 @@ use std::time::Instant;
 
 use serde::Serialize;
 
-use crate::backend::batch::Backend;
-use crate::catalogue::paper_batch;
+use crate::backend::batch::{Backend, Batch};
 use crate::error::SimError;
+use crate::model::params::{Params, SimSettings};
+
+/// `n` copies of the paper's robot running exactly `steps` steps of
+/// evaluation at `dt` (no warm-up): the throughput benchmark's problem.
+pub fn paper_batch(n: usize, steps: u64, dt: f64) -> Batch {
+    let p = Params::default();
+    let sim = SimSettings {
+        dt,
+        warmup_cycles: 0.0,
+        eval_cycles: steps as f64 * dt / p.cycle_time(),
+    };
+    Batch::new(sim, vec![p; n])
+}
 
 /// Instance counts measured by default.
 pub const DEFAULT_INSTANCES: [usize; 5] = [1, 64, 1024, 16384, 131072];
@@ -59,4 +71,17 @@ pub fn measure(
         instance_steps_per_s: (n as u64 * steps) as f64 / best,
         wall_s: best,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paper_batch_runs_exactly_the_steps_asked() {
+        for steps in [1, 999, 2000, 123_457] {
+            let b = paper_batch(3, steps, 1e-5);
+            assert_eq!(b.windows(2).total(), steps);
+        }
+    }
 }

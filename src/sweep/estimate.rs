@@ -54,7 +54,7 @@ mod tests {
 
     #[test]
     fn calibration_measures_a_positive_rate() {
-        let batch = crate::catalogue::paper_batch(3, 10_000, 1e-4);
+        let batch = crate::backend::bench::paper_batch(3, 10_000, 1e-4);
         let rate = calibrate(&crate::backend::reference::ReferenceBackend::new(), &batch).unwrap();
         assert!(rate.is_finite() && rate > 1e3, "{rate}");
     }

@@ -3,8 +3,8 @@
 //! importing it back (directly or around a longer loop), in the library,
 //! the binary (`src/main.rs` and `src/cli/`) and the Python bindings
 //! (`python/src/`); and the folders layered (a folder uses only those below
-//! it: model < backend < sweep < store < report < run < cli < main; the
-//! library never uses the CLI).
+//! it in `LAYERS`, the one layer table, which src/lib.rs and
+//! docs/ARCHITECTURE.md state; the library never uses the CLI).
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -527,34 +527,118 @@ fn no_python_module_imports_a_module_that_imports_it_back() {
     );
 }
 
+// ---- layers ----
+
+/// The layers, lowest first: the top-level modules of `src/`, each using
+/// only those before it here (and the root's re-exports, `crate::Name`).
+/// The one table: src/lib.rs's doc lists the library's layers (all but the
+/// binary's last `BINARY_LAYERS`) and docs/ARCHITECTURE.md's folder table
+/// all of them, both in this order, and the README's sentence on the
+/// layers names some of them in this order
+/// (`the_docs_state_the_layers_of_the_table`).
+const LAYERS: [&str; 11] = [
+    "error",
+    "observe",
+    "model",
+    "backend",
+    "catalogue",
+    "sweep",
+    "store",
+    "report",
+    "run",
+    "cli",
+    "main",
+];
+/// The binary's layers, at the end of `LAYERS`: `src/cli/` and `src/main.rs`.
+const BINARY_LAYERS: usize = 2;
+
+/// The position in `LAYERS` of module `m` (a path such as `backend::bench`).
+fn layer(m: &str) -> usize {
+    let top = m.split("::").next().unwrap();
+    LAYERS.iter().position(|l| *l == top).unwrap_or_else(|| {
+        panic!("module {top} has no layer: add it to LAYERS, src/lib.rs and docs/ARCHITECTURE.md")
+    })
+}
+
 #[test]
 fn folders_use_only_the_folders_below_them() {
-    let layer = |m: &str| -> usize {
-        match m.split("::").next().unwrap() {
-            "" | "error" | "observe" => 0,
-            "model" => 1,
-            "backend" | "catalogue" => 2,
-            "sweep" => 3,
-            "store" => 4,
-            "report" => 5,
-            "run" => 6,
-            "cli" => 7,
-            "main" => 8,
-            other => panic!("module {other} has no layer: add it here and to docs/ARCHITECTURE.md"),
-        }
-    };
     let mut bad = Vec::new();
     for (n, deps) in graph() {
         if n.is_empty() {
             continue; // lib.rs re-exports
         }
         for d in deps {
+            // a folder's own modules may use each other (their cycles are
+            // the other test's); across folders, only downwards
             if !d.is_empty() && layer(&d) > layer(&n) {
                 bad.push(format!("{n} -> {d}"));
             }
         }
     }
     assert!(bad.is_empty(), "a folder uses one above it: {bad:#?}");
+    // every top-level module of the library and the binary has a layer
+    for m in library().mods.keys().chain(binary().mods.keys()) {
+        if !m.is_empty() {
+            layer(m);
+        }
+    }
+}
+
+/// The layers a doc names, in its order: in the text from `start` to the
+/// next `end`, each word that follows a `prefix` (letters, digits and `_`:
+/// `model` of `src/model/`, `run` of `src/run.rs`).
+fn layers_named(text: &str, start: &str, end: &str, prefix: &str) -> Vec<String> {
+    let from = text.find(start).unwrap_or_else(|| panic!("no {start:?}")) + start.len();
+    let part = &text[from..];
+    let part = &part[..part.find(end).unwrap_or(part.len())];
+    part.match_indices(prefix)
+        .map(|(i, _)| {
+            let rest = &part[i + prefix.len()..];
+            let name: String = rest
+                .chars()
+                .take_while(|c| c.is_alphanumeric() || *c == '_')
+                .collect();
+            name
+        })
+        .collect()
+}
+
+#[test]
+fn the_docs_state_the_layers_of_the_table() {
+    let read = |p: &str| std::fs::read_to_string(root().join(p)).unwrap();
+    let all: Vec<String> = LAYERS.iter().map(|l| l.to_string()).collect();
+    let library = &all[..LAYERS.len() - BINARY_LAYERS];
+    // lib.rs: the list in its doc, `//! - [`model`]: …`, a line per layer
+    let lib = layers_named(
+        &read("src/lib.rs"),
+        "//! The crate is layered",
+        "\n\n",
+        "//! - [`",
+    );
+    assert_eq!(lib, library, "src/lib.rs's list of layers");
+    // ARCHITECTURE.md: the rows of its folder table, `| `src/model/` | …`
+    let md = read("docs/ARCHITECTURE.md");
+    let rows = layers_named(&md, "\n## The folders", "\n## ", "\n| `src/");
+    assert_eq!(rows, all, "docs/ARCHITECTURE.md's folder table");
+    // the README's sentence: some of the layers, in their order
+    let readme = layers_named(&read("README.md"), "laid out in layers", "\n\n", "`src/");
+    assert!(readme.len() >= 5, "{readme:?}");
+    let at: Vec<usize> = readme.iter().map(|m| layer(m)).collect();
+    assert!(
+        at.windows(2).all(|w| w[0] < w[1]),
+        "README.md's layers out of order: {readme:?}"
+    );
+}
+
+#[test]
+fn the_layer_parser_reads_lists_and_tables() {
+    let text = "x\n//! - [`b`]: one;\n//! - [`a`]: two\n//!\n//! - [`c`]: after";
+    assert_eq!(layers_named(text, "x", "\n//!\n", "//! - [`"), ["b", "a"]);
+    let md = "## The folders\n\n| a | b |\n| `src/run.rs` | x |\n| `src/cli/` | y `src/z` |\n## Next\n| `src/q/` |";
+    assert_eq!(
+        layers_named(md, "## The folders", "\n## ", "\n| `src/"),
+        ["run", "cli"]
+    );
 }
 
 #[test]
