@@ -27,7 +27,7 @@ use std::sync::atomic::AtomicBool;
 
 use crate::backend::batch::{Backend, Batch, InstanceResult, RunContext};
 use crate::error::SimError;
-use crate::model::indices::INDEX_NAMES;
+use crate::model::indices::{IndexSet, INDEX_NAMES};
 use crate::model::params::{Params, SimSettings, StepSettings};
 use crate::sweep::trend::{noise_floor, Trend};
 
@@ -84,8 +84,8 @@ pub struct Evidence {
     pub err_est: Option<f64>,
     /// The index (position in `INDEX_NAMES`) of `err_est`.
     pub err_index: Option<u8>,
-    /// The non-convergent indices, one bit per position in `INDEX_NAMES`.
-    pub non_convergent: u8,
+    /// The non-convergent indices (positions in `INDEX_NAMES`).
+    pub non_convergent: IndexSet,
     /// Whether the status differed between the last steps compared.
     pub status_changed: bool,
 }
@@ -93,10 +93,7 @@ pub struct Evidence {
 impl Evidence {
     /// The names of the non-convergent indices.
     pub fn non_convergent_names(&self) -> Vec<&'static str> {
-        (0..INDEX_NAMES.len())
-            .filter(|k| self.non_convergent & (1 << k) != 0)
-            .map(|k| INDEX_NAMES[k])
-            .collect()
+        self.non_convergent.iter().map(|k| INDEX_NAMES[k]).collect()
     }
 }
 
@@ -191,7 +188,7 @@ pub(crate) fn decide(h: &[InstanceResult], at_min: bool, s: &RefineSettings) -> 
         accuracy: Accuracy::Unconverged,
         err_est: None,
         err_index: None,
-        non_convergent: 0,
+        non_convergent: IndexSet::EMPTY,
         status_changed: false,
     };
     if n < 3 {
@@ -216,17 +213,17 @@ pub(crate) fn decide(h: &[InstanceResult], at_min: bool, s: &RefineSettings) -> 
     };
     let (va, vb, vc) = (ia.to_array(), ib.to_array(), ic.to_array());
     let mut all = true;
-    let mut nonconv = 0u8;
+    let mut nonconv = IndexSet::EMPTY;
     let mut worst: Option<(f64, u8)> = None;
     for k in 0..INDEX_NAMES.len() {
         let t = Trend::of(va[k], vb[k], vc[k]);
         if !t.finite() {
             all = false;
-            nonconv |= 1 << k;
+            nonconv.insert(k);
             continue;
         }
         if !t.shrinks(s.noise_floor) {
-            nonconv |= 1 << k;
+            nonconv.insert(k);
         } else if worst.is_none_or(|(w, _)| t.fine_error() > w) {
             worst = Some((t.fine_error(), k as u8));
         }
@@ -243,7 +240,7 @@ pub(crate) fn decide(h: &[InstanceResult], at_min: bool, s: &RefineSettings) -> 
         return Some(ev(Accuracy::WithinRtol));
     }
     at_min.then(|| {
-        if nonconv != 0 {
+        if !nonconv.is_empty() {
             ev(Accuracy::NonConvergent)
         } else {
             ev(Accuracy::Unconverged)

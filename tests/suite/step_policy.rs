@@ -68,7 +68,7 @@ impl StepPolicy for TwoSteps {
             .map(|i| {
                 let (ia, ib) = (a[i].indices.unwrap(), b[i].indices.unwrap());
                 let (va, vb) = (ia.to_array(), ib.to_array());
-                let (worst, k) = (0..8)
+                let (worst, k) = (0..hexsweep::model::indices::N_INDICES)
                     .map(|k| ((va[k] - vb[k]).abs() / vb[k].abs(), k))
                     .fold((0.0, 0), |w, x| if x.0 > w.0 { x } else { w });
                 let within = worst <= self.judged.rtol;
