@@ -309,7 +309,7 @@ fn a_refined_sweep_whole_resumed_or_sharded_writes_the_same_rows() {
     let accuracy_col: Vec<&str> = text
         .lines()
         .skip(1)
-        .map(|l| l.split(',').nth(14).unwrap())
+        .map(|l| l.split(',').nth(15).unwrap())
         .collect();
     assert_eq!(
         accuracy_col.iter().filter(|a| **a == "within_rtol").count() as u64,
