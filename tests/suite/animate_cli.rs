@@ -6,7 +6,7 @@ use crate::common;
 
 use std::path::{Path, PathBuf};
 
-use common::{run_hexsweep, stderr_of};
+use common::{hexsweep, stderr_of};
 
 /// 0.5 s of simulated time at dt = 1e-4.
 const FAST: &str = "[sim]\ndt = 1e-4\nwarmup_cycles = 0.25\neval_cycles = 0.25\n";
@@ -15,10 +15,6 @@ fn config(dir: &Path) -> PathBuf {
     let p = dir.join("fast.toml");
     std::fs::write(&p, FAST).unwrap();
     p
-}
-
-fn ok(o: &std::process::Output) {
-    assert!(o.status.success(), "exit {:?}: {}", o.status, stderr_of(o));
 }
 
 /// The frames of a GIF composited as the viewer shows them (palette
@@ -52,18 +48,11 @@ fn a_short_walk_decodes_with_its_frames_size_and_delays() {
     let tmp = tempfile::tempdir().unwrap();
     let cfg = config(tmp.path());
     let out = tmp.path().join("walk.gif");
-    let o = run_hexsweep(
-        &[
-            "animate",
-            cfg.to_str().unwrap(),
-            "--fps",
-            "10",
-            "--out",
-            out.to_str().unwrap(),
-        ],
-        &[],
-    );
-    ok(&o);
+    let o = hexsweep("animate")
+        .arg(&cfg)
+        .args(["--fps", "10"])
+        .out(&out)
+        .run();
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(
         stdout.contains("6 frames") && stdout.contains("wall time"),
@@ -79,40 +68,19 @@ fn a_short_walk_decodes_with_its_frames_size_and_delays() {
     }
     // a window at twice the speed, at 20 fps: 0.1 … 0.3 s in steps of 0.1 s
     let out2 = tmp.path().join("window.gif");
-    let o = run_hexsweep(
-        &[
-            "animate",
-            cfg.to_str().unwrap(),
-            "--fps",
-            "20",
-            "--speed",
-            "2",
-            "--from",
-            "0.1",
-            "--to",
-            "0.3",
-            "--leg",
-            "4",
-            "-o",
-            out2.to_str().unwrap(),
-        ],
-        &[],
-    );
-    ok(&o);
+    hexsweep("animate")
+        .arg(&cfg)
+        .args([
+            "--fps", "20", "--speed", "2", "--from", "0.1", "--to", "0.3",
+        ])
+        .args(["--leg", "4", "-o"])
+        .arg(&out2)
+        .run();
     let (_, _, frames, delays) = decode(&out2);
     assert_eq!(frames.len(), 3);
     assert!(delays.iter().all(|&d| d == 5), "{delays:?}");
     // an existing output is not replaced without --force
-    let o = run_hexsweep(
-        &[
-            "animate",
-            cfg.to_str().unwrap(),
-            "-o",
-            out2.to_str().unwrap(),
-        ],
-        &[],
-    );
-    assert_eq!(o.status.code(), Some(2), "{}", stderr_of(&o));
+    hexsweep("animate").arg(&cfg).arg("-o").arg(&out2).fails(2);
 }
 
 #[test]
@@ -120,20 +88,11 @@ fn a_fallen_robot_ends_on_its_status_and_compare_stacks_panels() {
     let tmp = tempfile::tempdir().unwrap();
     let cfg = config(tmp.path());
     let out = tmp.path().join("fall.gif");
-    let o = run_hexsweep(
-        &[
-            "animate",
-            cfg.to_str().unwrap(),
-            "--fps",
-            "10",
-            "--compare",
-            "control.kf_low=0,0.9",
-            "--out",
-            out.to_str().unwrap(),
-        ],
-        &[],
-    );
-    ok(&o);
+    let o = hexsweep("animate")
+        .arg(&cfg)
+        .args(["--fps", "10", "--compare", "control.kf_low=0,0.9"])
+        .out(&out)
+        .run();
     // Kf_low = 0 collapses the robot (tests/cli_simulate.rs); Kf_low = 0.9 walks
     let err = stderr_of(&o);
     assert!(
@@ -152,20 +111,12 @@ fn frames_write_a_png_and_an_svg_filmstrip() {
     let tmp = tempfile::tempdir().unwrap();
     let cfg = config(tmp.path());
     let out = tmp.path().join("strip.png");
-    let o = run_hexsweep(
-        &[
-            "animate",
-            cfg.to_str().unwrap(),
-            "--frames",
-            "0.3,0.1",
-            "--set",
-            "control.kf_low=0.4",
-            "--out",
-            out.to_str().unwrap(),
-        ],
-        &[],
-    );
-    ok(&o);
+    hexsweep("animate")
+        .arg(&cfg)
+        .args(["--frames", "0.3,0.1"])
+        .set("control.kf_low", "0.4")
+        .out(&out)
+        .run();
     let png = std::fs::read(&out).unwrap();
     assert_eq!(&png[1..4], b"PNG");
     let text = std::fs::read_to_string(out.with_extension("svg")).unwrap();
@@ -202,29 +153,18 @@ fn a_sweep_instance_is_animated_from_its_folder() {
     )
     .unwrap();
     let dir = tmp.path().join("out");
-    let o = run_hexsweep(
-        &[
-            "sweep",
-            cfg.to_str().unwrap(),
-            "--out",
-            dir.to_str().unwrap(),
-            "--backend",
-            "reference",
-            "-q",
-            "--animate",
-            "1",
-        ],
-        &[],
-    );
-    ok(&o);
+    common::sweep(&cfg, &dir)
+        .backend("reference")
+        .args(["-q", "--animate", "1"])
+        .no_step_check()
+        .run();
     let (_, _, frames, _) = decode(&dir.join("animate-1.gif"));
     assert_eq!(frames.len(), 13, "0.5 s at 25 fps");
     // instance 0 (Kf_low = 0) falls: its animation says so
-    let o = run_hexsweep(
-        &["animate", dir.to_str().unwrap(), "--id", "0", "--fps", "10"],
-        &[],
-    );
-    ok(&o);
+    let o = hexsweep("animate")
+        .arg(&dir)
+        .args(["--id", "0", "--fps", "10"])
+        .run();
     assert!(
         stderr_of(&o).contains("FALLEN at t = "),
         "{}",
@@ -232,13 +172,12 @@ fn a_sweep_instance_is_animated_from_its_folder() {
     );
     assert!(dir.join("animate-0.gif").exists());
     // an id past the sweep, and --id on a config file, are bad input
-    for args in [
-        vec!["animate", dir.to_str().unwrap(), "--id", "2"],
-        vec!["animate", dir.to_str().unwrap()],
-        vec!["animate", cfg.to_str().unwrap(), "--id", "0"],
+    for (input, id) in [
+        (&dir, &["--id", "2"][..]),
+        (&dir, &[]),
+        (&cfg, &["--id", "0"]),
     ] {
-        let o = run_hexsweep(&args, &[]);
-        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr_of(&o));
+        hexsweep("animate").arg(input).args(id).fails(2);
     }
 }
 
@@ -246,9 +185,7 @@ fn a_sweep_instance_is_animated_from_its_folder() {
 fn bad_input_is_one_line_exit_two_and_no_file() {
     let tmp = tempfile::tempdir().unwrap();
     let cfg = config(tmp.path());
-    let c = cfg.to_str().unwrap();
     let out = tmp.path().join("never.gif");
-    let o_ = out.to_str().unwrap();
     let cases: Vec<(Vec<&str>, &str)> = vec![
         (vec!["--set", "control.nope=1"], "control.nope"),
         (
@@ -271,9 +208,11 @@ fn bad_input_is_one_line_exit_two_and_no_file() {
         (vec!["--speed", "100", "--to", "1000"], "--to"),
     ];
     for (extra, want) in cases {
-        let mut args = vec!["animate", c, "--out", o_];
-        args.extend(&extra);
-        let o = run_hexsweep(&args, &[]);
+        let o = hexsweep("animate")
+            .arg(&cfg)
+            .out(&out)
+            .args(&extra)
+            .output();
         let err = stderr_of(&o);
         assert_eq!(o.status.code(), Some(2), "{extra:?}: {err}");
         assert_eq!(err.trim_end().lines().count(), 1, "{extra:?}: {err}");

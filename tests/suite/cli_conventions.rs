@@ -7,7 +7,7 @@ use crate::common;
 
 use std::path::Path;
 
-use common::{run_hexsweep as run, stderr_of as stderr};
+use common::{hexsweep, stderr_of as stderr};
 
 const FAST: &str = "[sim]\ndt = 1e-4\nwarmup_cycles = 0.5\neval_cycles = 0.5\n";
 
@@ -17,8 +17,7 @@ fn write(dir: &Path, name: &str, text: &str) -> String {
 
 #[test]
 fn help_states_the_exit_codes() {
-    let o = run(&["--help"], &[]);
-    assert!(o.status.success());
+    let o = hexsweep("--help").run();
     let h = String::from_utf8_lossy(&o.stdout);
     for needle in [
         "0 ok",
@@ -36,22 +35,25 @@ fn errors_blame_their_source_and_stay_on_one_line() {
     let dir = tempfile::tempdir().unwrap();
     let cfg = write(dir.path(), "c.toml", FAST);
     // a --set that makes a valid file wrong blames --set
-    let o = run(&["simulate", &cfg, "--set", "control.kp=-1"], &[]);
-    assert_eq!(o.status.code(), Some(2));
+    let o = hexsweep("simulate")
+        .arg(&cfg)
+        .set("control.kp", "-1")
+        .fails(2);
     assert!(
         stderr(&o).starts_with("error: --set: control.kp = -1"),
         "{}",
         stderr(&o)
     );
     // a value with a newline: one line
-    let o = run(&["simulate", &cfg, "--set", "control.kp=1\n2"], &[]);
-    assert_eq!(o.status.code(), Some(2));
+    let o = hexsweep("simulate")
+        .arg(&cfg)
+        .set("control.kp", "1\n2")
+        .fails(2);
     assert_eq!(stderr(&o).trim_end().lines().count(), 1, "{}", stderr(&o));
     assert!(stderr(&o).contains("1\\n2"), "{}", stderr(&o));
     // the TOML duplicate-key error names the key
     let dup = write(dir.path(), "dup.toml", "[control]\nkp = 1\nkp = 2\n");
-    let o = run(&["simulate", &dup], &[]);
-    assert_eq!(o.status.code(), Some(2));
+    let o = hexsweep("simulate").arg(&dup).fails(2);
     assert!(
         stderr(&o).contains("dup.toml:3") && stderr(&o).contains("`control.kp`"),
         "{}",
@@ -68,19 +70,14 @@ fn plot_suggests_keys_and_the_nearest_grid_values() {
         &format!("{FAST}[sweep.axes]\n\"control.kp\" = [1000, 2000]\n\"control.kf_low\" = [0.3, 0.6, 0.9]\n"),
     );
     let out = dir.path().join("out");
-    let o = run(
-        &[
-            "sweep",
-            &cfg,
-            "-o",
-            out.to_str().unwrap(),
-            "--backend",
-            "cpu",
-            "--json",
-        ],
-        &[],
-    );
-    assert!(o.status.success(), "{}", stderr(&o));
+    let o = hexsweep("sweep")
+        .arg(&cfg)
+        .arg("-o")
+        .arg(&out)
+        .backend("cpu")
+        .arg("--json")
+        .no_step_check()
+        .run();
     let summary: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(summary["instances"], 6);
     assert!(summary["files"]
@@ -89,28 +86,19 @@ fn plot_suggests_keys_and_the_nearest_grid_values() {
         .iter()
         .any(|f| f == "results.csv"));
     let before = std::fs::read(out.join("results.csv")).unwrap();
-    let o = run(
-        &["plot", out.to_str().unwrap(), "--map", "control.kpp"],
-        &[],
-    );
-    assert_eq!(o.status.code(), Some(2));
+    let o = hexsweep("plot")
+        .arg(&out)
+        .args(["--map", "control.kpp"])
+        .fails(2);
     assert!(
         stderr(&o).contains("did you mean `control.kp`"),
         "{}",
         stderr(&o)
     );
-    let o = run(
-        &[
-            "plot",
-            out.to_str().unwrap(),
-            "--map",
-            "control.kp",
-            "--fix",
-            "control.kf_low=0.5",
-        ],
-        &[],
-    );
-    assert_eq!(o.status.code(), Some(2));
+    let o = hexsweep("plot")
+        .arg(&out)
+        .args(["--map", "control.kp", "--fix", "control.kf_low=0.5"])
+        .fails(2);
     assert!(
         stderr(&o).contains("nearest: 0.3 and 0.6"),
         "{}",
@@ -127,21 +115,11 @@ fn tune_speaks_json_warns_on_the_edge_and_refines() {
         "t.toml",
         &format!("{FAST}[sweep.axes]\n\"control.kf_low\" = [0.5, 0.7, 0.9]\n\"control.kp\" = [1500, 2000, 2500]\n"),
     );
-    let o = run(
-        &[
-            "tune",
-            &cfg,
-            "--backend",
-            "cpu",
-            "--json",
-            "--refine",
-            "1",
-            "--top",
-            "3",
-        ],
-        &[],
-    );
-    assert!(o.status.success(), "{}", stderr(&o));
+    let o = hexsweep("tune")
+        .arg(&cfg)
+        .backend("cpu")
+        .args(["--json", "--refine", "1", "--top", "3"])
+        .run();
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let rounds = v["rounds"].as_array().unwrap();
     assert_eq!(rounds.len(), 2);
@@ -175,11 +153,11 @@ fn tune_speaks_json_warns_on_the_edge_and_refines() {
 fn simulate_json_includes_the_stopping_time() {
     let dir = tempfile::tempdir().unwrap();
     let cfg = write(dir.path(), "c.toml", FAST);
-    let o = run(
-        &["simulate", &cfg, "--json", "--set", "control.kf_low=0.0"],
-        &[],
-    );
-    assert!(o.status.success(), "{}", stderr(&o));
+    let o = hexsweep("simulate")
+        .arg(&cfg)
+        .arg("--json")
+        .set("control.kf_low", "0.0")
+        .run();
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     // Kf_low = 0: a knee goes through the ground
     assert_eq!(v["status"], "fallen");

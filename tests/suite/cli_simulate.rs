@@ -1,37 +1,19 @@
 //! `hexsweep simulate` through the real binary.
 
-use std::path::Path;
-use std::process::Output;
+use crate::common::{self, hexsweep, TestCommand};
 
-use crate::common;
-
-fn hexsweep(args: &[&str]) -> Output {
-    common::run_as_given(args)
+/// `simulate CONFIG`, coarse and short.
+fn fast(config: &str) -> TestCommand {
+    hexsweep("simulate")
+        .arg(config)
+        .set("sim.dt", "1e-4")
+        .set("sim.warmup_cycles", "0.5")
+        .set("sim.eval_cycles", "0.5")
 }
-
-fn write_config(dir: &Path, name: &str, text: &str) -> String {
-    common::write_file(dir, name, text).display().to_string()
-}
-
-const FAST: [&str; 6] = [
-    "--set",
-    "sim.dt=1e-4",
-    "--set",
-    "sim.warmup_cycles=0.5",
-    "--set",
-    "sim.eval_cycles=0.5",
-];
 
 #[test]
 fn json_has_exactly_the_eight_indices_status_stop_and_step() {
-    let mut args = vec!["simulate", "configs/paper.toml", "--json"];
-    args.extend(FAST);
-    let out = hexsweep(&args);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = fast("configs/paper.toml").arg("--json").run();
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let obj = v.as_object().unwrap();
     let keys: Vec<&str> = obj.keys().map(|k| k.as_str()).collect();
@@ -68,16 +50,10 @@ fn json_has_exactly_the_eight_indices_status_stop_and_step() {
 
 #[test]
 fn set_overrides_change_the_result_and_fallen_gives_nulls() {
-    let mut args = vec![
-        "simulate",
-        "configs/paper.toml",
-        "--json",
-        "--set",
-        "control.kf_low=0.0",
-    ];
-    args.extend(FAST);
-    let out = hexsweep(&args);
-    assert!(out.status.success());
+    let out = fast("configs/paper.toml")
+        .arg("--json")
+        .set("control.kf_low", "0.0")
+        .run();
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     // Kf_low = 0: the robot sinks until a knee goes through the ground
     assert_eq!(v["status"], "fallen");
@@ -89,10 +65,7 @@ fn set_overrides_change_the_result_and_fallen_gives_nulls() {
 
 #[test]
 fn table_output_names_every_index() {
-    let mut args = vec!["simulate", "configs/paper-scheduled.toml"];
-    args.extend(FAST);
-    let out = hexsweep(&args);
-    assert!(out.status.success());
+    let out = fast("configs/paper-scheduled.toml").run();
     let text = String::from_utf8(out.stdout).unwrap();
     for k in [
         "E_av", "T_L", "F_L", "tau_p", "eps_xH", "eps_yH", "eps_xF", "eps_yF", "status",
@@ -106,22 +79,11 @@ fn table_output_names_every_index() {
 fn trace_writes_a_csv_every_n_steps() {
     let dir = tempfile::tempdir().unwrap();
     let trace = dir.path().join("trace.csv");
-    let trace_s = trace.display().to_string();
-    let mut args = vec![
-        "simulate",
-        "configs/paper.toml",
-        "--trace",
-        &trace_s,
-        "--every",
-        "50",
-    ];
-    args.extend(FAST);
-    let out = hexsweep(&args);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    fast("configs/paper.toml")
+        .arg("--trace")
+        .arg(&trace)
+        .args(["--every", "50"])
+        .run();
     let mut rd = csv::Reader::from_path(&trace).unwrap();
     let header = rd.headers().unwrap().clone();
     assert_eq!(&header[0], "t");
@@ -160,15 +122,15 @@ fn trace_writes_a_csv_every_n_steps() {
 /// `needles`, and no trace written.
 fn assert_rejected(config_text: &str, sets: &[&str], needles: &[&str]) {
     let dir = tempfile::tempdir().unwrap();
-    let cfg = write_config(dir.path(), "bad.toml", config_text);
+    let cfg = common::write_file(dir.path(), "bad.toml", config_text);
     let trace = dir.path().join("t.csv");
-    let trace_s = trace.display().to_string();
-    let mut args = vec!["simulate", cfg.as_str(), "--trace", trace_s.as_str()];
-    for s in sets {
-        args.push("--set");
-        args.push(s);
-    }
-    let out = hexsweep(&args);
+    let out = sets
+        .iter()
+        .fold(
+            hexsweep("simulate").arg(&cfg).arg("--trace").arg(&trace),
+            |c, s| c.args(["--set", s]),
+        )
+        .output();
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "stderr: {err}");
     assert_eq!(
@@ -256,14 +218,10 @@ fn a_trajectory_out_of_reach_is_rejected() {
 
 #[test]
 fn a_step_beyond_the_stability_limit_is_warned_about_before_running() {
-    let out = hexsweep(&[
-        "simulate",
-        "configs/paper.toml",
-        "--json",
-        "--set",
-        "sim.dt=2e-3",
-    ]);
-    assert!(out.status.success());
+    let out = hexsweep("simulate")
+        .args(["configs/paper.toml", "--json"])
+        .set("sim.dt", "2e-3")
+        .run();
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
         err.contains("warning: sim.dt = 0.002") && err.contains("stability limit"),
@@ -274,14 +232,10 @@ fn a_step_beyond_the_stability_limit_is_warned_about_before_running() {
     // overflows: fallen (first event wins), or diverged
     assert!(v["status"] == "fallen" || v["status"] == "diverged", "{v}");
     assert!(v["E_av"].is_null());
-    let quiet = hexsweep(&[
-        "simulate",
-        "configs/paper.toml",
-        "--json",
-        "--set",
-        "sim.dt=1e-4",
-        "--set",
-        "sim.warmup_cycles=0",
-    ]);
+    let quiet = hexsweep("simulate")
+        .args(["configs/paper.toml", "--json"])
+        .set("sim.dt", "1e-4")
+        .set("sim.warmup_cycles", "0")
+        .output();
     assert!(!String::from_utf8_lossy(&quiet.stderr).contains("warning"));
 }

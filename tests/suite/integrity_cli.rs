@@ -8,7 +8,9 @@ use crate::common;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use common::{hexsweep, names_in, run_hexsweep as run, stderr_of as stderr};
+use common::{
+    chunked_sweep, hexsweep, manifest_of as manifest, names_in, stderr_of as stderr, sweep,
+};
 
 /// 10 instances at dt = 1e-4 (one collapses).
 const FAST: &str = "[sim]\ndt = 1e-4\nwarmup_cycles = 0.5\neval_cycles = 0.5\n\
@@ -19,61 +21,22 @@ const SLOW: &str = "[sim]\ndt = 1e-5\nwarmup_cycles = 0.5\neval_cycles = 0.5\n\
 [sweep]\nmode = \"grid\"\n[sweep.axes]\n\"control.kf_low\" = { start = 0.3, stop = 0.9, steps = 24 }\n";
 
 fn write(dir: &Path, name: &str, text: &str) -> String {
-    let p = dir.join(name);
-    std::fs::write(&p, text).unwrap();
-    p.display().to_string()
-}
-
-fn s(p: &Path) -> String {
-    p.display().to_string()
-}
-
-/// `sweep CFG --out OUT --backend B --chunk 2` and extra arguments.
-fn sweep(
-    cfg: &str,
-    out: &Path,
-    backend: &str,
-    extra: &[&str],
-    env: &[(&str, &str)],
-) -> std::process::Output {
-    let o = s(out);
-    let mut a = vec![
-        "sweep",
-        cfg,
-        "--out",
-        &o,
-        "--backend",
-        backend,
-        "--chunk",
-        "2",
-    ];
-    a.extend(extra);
-    run(&a, env)
-}
-
-fn ok(o: &std::process::Output) {
-    assert!(
-        o.status.success(),
-        "exit {:?}: {}",
-        o.status.code(),
-        stderr(o)
-    );
+    common::path_str(&common::write_file(dir, name, text))
 }
 
 /// The complete, uninterrupted results of FAST on `backend`.
 fn reference_results(dir: &Path, cfg: &str, backend: &str) -> Vec<u8> {
     let full = dir.join(format!("full-{backend}"));
-    ok(&sweep(cfg, &full, backend, &[], &[]));
+    chunked_sweep(cfg, &full, backend).run();
     std::fs::read(full.join("results.csv")).unwrap()
-}
-
-fn manifest(dir: &Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(dir.join("manifest.json")).unwrap()).unwrap()
 }
 
 /// A run that aborts at a fault point (as a kill would).
 fn killed_at(cfg: &str, out: &Path, backend: &str, point: &str, extra: &[&str]) {
-    let o = sweep(cfg, out, backend, extra, &[("HEXSWEEP_FAULT", point)]);
+    let o = chunked_sweep(cfg, out, backend)
+        .args(extra)
+        .env("HEXSWEEP_FAULT", point)
+        .output();
     assert!(
         !o.status.success(),
         "{point}: the fault did not fire: {}",
@@ -102,8 +65,7 @@ fn a_key_reached_twice_is_a_config_error_naming_both_places() {
         "twice.toml",
         "[sim]\ndt = 1e-4\nwarmup_cycles = 0.5\neval_cycles = 0.5\n[sweep.axes]\n\"control.kp\" = [1000, 2000]\ncontrol.kp = [3000]\n",
     );
-    let o = sweep(&cfg, &out, "cpu", &[], &[]);
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let o = chunked_sweep(&cfg, &out, "cpu").fails(2);
     let e = stderr(&o);
     assert!(
         e.contains("twice.toml")
@@ -115,8 +77,9 @@ fn a_key_reached_twice_is_a_config_error_naming_both_places() {
 
     // --set of a swept key blames --set and names the axis
     let fast = write(dir.path(), "fast.toml", FAST);
-    let o = sweep(&fast, &out, "cpu", &["--set", "control.kf_low=0.5"], &[]);
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let o = chunked_sweep(&fast, &out, "cpu")
+        .args(["--set", "control.kf_low=0.5"])
+        .fails(2);
     let e = stderr(&o);
     assert!(
         e.contains("--set") && e.contains("control.kf_low") && e.contains("[sweep.axes]"),
@@ -126,8 +89,10 @@ fn a_key_reached_twice_is_a_config_error_naming_both_places() {
 
     // a points column that is also an axis of the config
     let pts = write(dir.path(), "p.csv", "control.kf_low\n0.2\n0.4\n");
-    let o = sweep(&fast, &out, "cpu", &["--points", &pts], &[]);
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let o = chunked_sweep(&fast, &out, "cpu")
+        .arg("--points")
+        .arg(&pts)
+        .fails(2);
     let e = stderr(&o);
     assert!(
         e.contains("p.csv") && e.contains("fast.toml") && e.contains("control.kf_low"),
@@ -141,8 +106,7 @@ fn a_key_reached_twice_is_a_config_error_naming_both_places() {
         "grid.toml",
         &FAST.replace("mode = \"grid\"", "mode = \"grid\"\nsamples = 5"),
     );
-    let o = sweep(&grid, &out, "cpu", &[], &[]);
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let o = chunked_sweep(&grid, &out, "cpu").fails(2);
     assert!(stderr(&o).contains("sweep.samples"), "{}", stderr(&o));
     // random axes need no steps
     let rnd = write(
@@ -150,8 +114,7 @@ fn a_key_reached_twice_is_a_config_error_naming_both_places() {
         "rnd.toml",
         "[sim]\ndt = 1e-4\nwarmup_cycles = 0.5\neval_cycles = 0.5\n[sweep]\nmode = \"random\"\nsamples = 3\n[sweep.axes]\n\"control.kf_low\" = { start = 0.3, stop = 0.9 }\n",
     );
-    let o = sweep(&rnd, &out, "cpu", &[], &[]);
-    ok(&o);
+    chunked_sweep(&rnd, &out, "cpu").run();
     let text = std::fs::read_to_string(out.join("results.csv")).unwrap();
     assert_eq!(text.lines().count(), 4, "{text}");
 }
@@ -173,7 +136,7 @@ fn merge_identifies_shards_by_their_manifests_and_refuses_second_names() {
     let want = reference_results(dir.path(), &cfg, "cpu");
     let out = dir.path().join("out");
     for k in ["0/3", "1/3", "2/3"] {
-        ok(&sweep(&cfg, &out, "cpu", &["--shard", k], &[]));
+        chunked_sweep(&cfg, &out, "cpu").arg("--shard").arg(k).run();
     }
     let one = out.join("shard-1-of-3");
     let mut second_names: Vec<(String, MakeDir)> = vec![
@@ -198,7 +161,7 @@ fn merge_identifies_shards_by_their_manifests_and_refuses_second_names() {
     for (name, make) in &second_names {
         let p = out.join(name);
         make(&p);
-        let o = run(&["merge", &s(&out)], &[]);
+        let o = hexsweep("merge").arg(&out).output();
         assert_eq!(o.status.code(), Some(3), "{name}: {}", stderr(&o));
         assert!(stderr(&o).contains(name.as_str()), "{name}: {}", stderr(&o));
         assert!(
@@ -214,8 +177,7 @@ fn merge_identifies_shards_by_their_manifests_and_refuses_second_names() {
         let two = out.join("shard-2-of-3");
         std::fs::rename(&two, out.join("saved")).unwrap();
         std::os::unix::fs::symlink(&one, &two).unwrap();
-        let o = run(&["merge", &s(&out)], &[]);
-        assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+        let o = hexsweep("merge").arg(&out).fails(3);
         assert!(stderr(&o).contains("symbolic link"), "{}", stderr(&o));
         assert!(!out.join("results.csv").exists());
         std::fs::remove_file(&two).unwrap();
@@ -243,8 +205,7 @@ fn merge_identifies_shards_by_their_manifests_and_refuses_second_names() {
     };
     std::fs::write(&m2, v.to_string()).unwrap();
     std::fs::write(&r2, swapped).unwrap();
-    let o = run(&["merge", &s(&out)], &[]);
-    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    let o = hexsweep("merge").arg(&out).fails(3);
     assert!(
         stderr(&o).contains("shard-2-of-3") && stderr(&o).contains("out of place: id 7"),
         "{}",
@@ -255,8 +216,7 @@ fn merge_identifies_shards_by_their_manifests_and_refuses_second_names() {
     }
     std::fs::write(&r2, good).unwrap();
     std::fs::write(&m2, m2_good).unwrap();
-    let o = run(&["merge", &s(&out)], &[]);
-    ok(&o);
+    hexsweep("merge").arg(&out).run();
     assert_eq!(std::fs::read(out.join("results.csv")).unwrap(), want);
     let m = manifest(&out);
     assert_eq!(
@@ -314,8 +274,7 @@ fn resume_verifies_what_it_keeps_and_recomputes_the_rest() {
         let mut bytes = std::fs::read(&p).unwrap();
         damage(&mut bytes);
         std::fs::write(&p, &bytes).unwrap();
-        let o = sweep(&cfg, &out, "cpu", &["--resume"], &[]);
-        ok(&o);
+        let o = chunked_sweep(&cfg, &out, "cpu").arg("--resume").run();
         let got = std::fs::read(out.join("results.csv")).unwrap();
         assert!(!got.contains(&0), "{what}: NUL bytes");
         assert_eq!(got, want, "{what}");
@@ -331,7 +290,7 @@ fn resume_verifies_what_it_keeps_and_recomputes_the_rest() {
     let out = dir.path().join("forced");
     killed_at(&cfg, &out, "cpu", "chunk-durable:3", &[]);
     killed_at(&cfg, &out, "cpu", "fresh-partial", &["--force"]);
-    ok(&sweep(&cfg, &out, "cpu", &["--resume"], &[]));
+    chunked_sweep(&cfg, &out, "cpu").arg("--resume").run();
     assert_eq!(std::fs::read(out.join("results.csv")).unwrap(), want);
 }
 
@@ -342,27 +301,17 @@ fn a_second_run_into_a_folder_in_use_is_refused_naming_the_holder() {
     let dir = tempfile::tempdir().unwrap();
     let cfg = write(dir.path(), "slow.toml", SLOW);
     let out = dir.path().join("out");
-    let mut child = hexsweep()
-        .args([
-            "sweep",
-            &cfg,
-            "--out",
-            &s(&out),
-            "--backend",
-            "reference",
-            "--chunk",
-            "2",
-        ])
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut child = sweep(&cfg, &out)
+        .backend("reference")
+        .chunk(2)
+        .spawn_quiet();
     let t = Instant::now();
     while !out.join("progress.json").exists() {
         assert!(t.elapsed() < Duration::from_secs(60), "no progress");
         std::thread::sleep(Duration::from_millis(10));
     }
     for extra in [&["--resume"][..], &["--force"][..], &[][..]] {
-        let o = sweep(&cfg, &out, "reference", extra, &[]);
+        let o = chunked_sweep(&cfg, &out, "reference").args(extra).output();
         assert_eq!(o.status.code(), Some(3), "{extra:?}: {}", stderr(&o));
         assert!(
             stderr(&o).contains(&format!("pid {}", child.id())),
@@ -370,12 +319,11 @@ fn a_second_run_into_a_folder_in_use_is_refused_naming_the_holder() {
             stderr(&o)
         );
     }
-    let o = run(&["merge", &s(&out)], &[]);
-    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    hexsweep("merge").arg(&out).fails(3);
     child.kill().unwrap();
     child.wait().unwrap();
     // the refused runs changed nothing: the first one's work resumes
-    ok(&sweep(&cfg, &out, "reference", &["--resume"], &[]));
+    chunked_sweep(&cfg, &out, "reference").arg("--resume").run();
     let mut rd = csv::Reader::from_path(out.join("results.csv")).unwrap();
     let ids: Vec<usize> = rd
         .records()
@@ -399,8 +347,7 @@ fn only_files_this_tool_wrote_are_deleted_or_replaced() {
     let foreign = "{\"files\": [\"fast.toml\", \"notes.txt\", \"results.csv\"]}";
     write(&out, "manifest.json", foreign);
     write(&out, "results.csv", "not hexsweep's");
-    let o = sweep(&cfg, &out, "cpu", &["--force"], &[]);
-    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    chunked_sweep(&cfg, &out, "cpu").arg("--force").fails(3);
     assert_eq!(
         std::fs::read_to_string(out.join("manifest.json")).unwrap(),
         foreign
@@ -414,11 +361,11 @@ fn only_files_this_tool_wrote_are_deleted_or_replaced() {
     // hexsweep's own manifest, edited to list the config and other files
     std::fs::remove_file(out.join("manifest.json")).unwrap();
     std::fs::remove_file(out.join("results.csv")).unwrap();
-    ok(&sweep(&cfg, &out, "cpu", &[], &[]));
+    chunked_sweep(&cfg, &out, "cpu").run();
     let mut m = manifest(&out);
     m["files"] = serde_json::json!(["results.csv", "fast.toml", "notes.txt", "eps_xH.png"]);
     std::fs::write(out.join("manifest.json"), m.to_string()).unwrap();
-    ok(&sweep(&cfg, &out, "cpu", &["--force"], &[]));
+    chunked_sweep(&cfg, &out, "cpu").arg("--force").run();
     assert_eq!(
         std::fs::read_to_string(out.join("fast.toml")).unwrap(),
         FAST
@@ -430,11 +377,11 @@ fn only_files_this_tool_wrote_are_deleted_or_replaced() {
     let done = std::fs::read(out.join("results.csv")).unwrap();
 
     // a shard into a folder holding a finished unsharded run; then merge
-    let o = sweep(&cfg, &out, "cpu", &["--shard", "0/2"], &[]);
-    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    chunked_sweep(&cfg, &out, "cpu")
+        .args(["--shard", "0/2"])
+        .fails(3);
     assert!(!out.join("shard-0-of-2").exists());
-    let o = run(&["merge", &s(&out)], &[]);
-    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    hexsweep("merge").arg(&out).fails(3);
     assert_eq!(std::fs::read(out.join("results.csv")).unwrap(), done);
     assert_eq!(manifest(&out)["command"], "sweep");
 
@@ -442,8 +389,7 @@ fn only_files_this_tool_wrote_are_deleted_or_replaced() {
     let lone = dir.path().join("lone");
     std::fs::create_dir_all(&lone).unwrap();
     write(&lone, "results.csv", "precious");
-    let o = sweep(&cfg, &lone, "cpu", &["--resume"], &[]);
-    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    chunked_sweep(&cfg, &lone, "cpu").arg("--resume").fails(3);
     assert_eq!(
         std::fs::read_to_string(lone.join("results.csv")).unwrap(),
         "precious"
@@ -458,11 +404,18 @@ fn only_files_this_tool_wrote_are_deleted_or_replaced() {
         "one.toml",
         "[sim]\ndt = 1e-4\nwarmup_cycles = 0.2\neval_cycles = 0.2\n",
     );
-    let o = run(&["simulate", &sim, "--trace", &s(&trace)], &[]);
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    hexsweep("simulate")
+        .arg(&sim)
+        .arg("--trace")
+        .arg(&trace)
+        .fails(2);
     assert_eq!(std::fs::read_to_string(&trace).unwrap(), "precious");
-    let o = run(&["simulate", &sim, "--trace", &s(&trace), "--force"], &[]);
-    ok(&o);
+    hexsweep("simulate")
+        .arg(&sim)
+        .arg("--trace")
+        .arg(&trace)
+        .arg("--force")
+        .run();
     assert!(std::fs::read_to_string(&trace).unwrap().starts_with("t"));
 }
 
@@ -475,8 +428,7 @@ fn resume_on_another_engine_is_refused_unless_allowed_and_then_recorded() {
     let out = dir.path().join("out");
     killed_at(&cfg, &out, "reference", "chunk-durable:2", &[]);
     let before = std::fs::read(out.join("results.csv.partial")).unwrap();
-    let o = sweep(&cfg, &out, "cpu", &["--resume"], &[]);
-    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    let o = chunked_sweep(&cfg, &out, "cpu").arg("--resume").fails(3);
     assert!(
         stderr(&o).contains("started on reference"),
         "{}",
@@ -487,13 +439,9 @@ fn resume_on_another_engine_is_refused_unless_allowed_and_then_recorded() {
         before
     );
     assert!(!out.join("results.csv").exists());
-    ok(&sweep(
-        &cfg,
-        &out,
-        "cpu",
-        &["--resume", "--allow-mixed"],
-        &[],
-    ));
+    chunked_sweep(&cfg, &out, "cpu")
+        .args(["--resume", "--allow-mixed"])
+        .run();
     let m = manifest(&out);
     let seg = m["segments"].as_array().unwrap();
     assert_eq!(seg.len(), 2, "{seg:?}");
@@ -523,11 +471,10 @@ fn every_kill_window_resumes_without_recomputing_finished_chunks() {
         let out = dir.path().join(point.replace(':', "-"));
         killed_at(&cfg, &out, "cpu", point, &[]);
         // not mistaken for a finished run, nor overwritten without a word
-        let o = sweep(&cfg, &out, "cpu", &[], &[]);
+        let o = chunked_sweep(&cfg, &out, "cpu").output();
         assert_eq!(o.status.code(), Some(2), "{point}: {}", stderr(&o));
         assert!(stderr(&o).contains("--resume"), "{point}: {}", stderr(&o));
-        let o = sweep(&cfg, &out, "cpu", &["--resume"], &[]);
-        ok(&o);
+        chunked_sweep(&cfg, &out, "cpu").arg("--resume").run();
         assert_eq!(
             std::fs::read(out.join("results.csv")).unwrap(),
             want,
@@ -556,7 +503,11 @@ fn sizes_no_machine_can_run_are_refused_before_anything_runs() {
     let out = dir.path().join("out");
     let cfg = write(dir.path(), "fast.toml", FAST);
     for set in ["sim.eval_cycles=922337203685477.6", "sim.dt=1e-300"] {
-        let o = sweep(&cfg, &out, "cpu", &["--set", set, "--yes"], &[]);
+        let o = chunked_sweep(&cfg, &out, "cpu")
+            .arg("--set")
+            .arg(set)
+            .arg("--yes")
+            .output();
         assert_eq!(o.status.code(), Some(2), "{set}: {}", stderr(&o));
         assert!(
             stderr(&o).contains("no machine can run"),
@@ -566,8 +517,10 @@ fn sizes_no_machine_can_run_are_refused_before_anything_runs() {
         assert!(!out.exists(), "{set}");
     }
     let one = write(dir.path(), "one.toml", "");
-    let o = run(&["simulate", &one, "--set", "sim.dt=1e-300"], &[]);
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let o = hexsweep("simulate")
+        .arg(&one)
+        .args(["--set", "sim.dt=1e-300"])
+        .fails(2);
     assert!(o.stdout.is_empty());
 }
 
@@ -590,13 +543,11 @@ fn a_large_points_csv_is_read_in_linear_time() {
     let pts = write(dir.path(), "many.csv", &text);
     // a bad --map is found after the points are read and their axes built
     let t = Instant::now();
-    let o = sweep(
-        &cfg,
-        &out,
-        "cpu",
-        &["--points", &pts, "--map", "control.kq"],
-        &[],
-    );
+    let o = chunked_sweep(&cfg, &out, "cpu")
+        .arg("--points")
+        .arg(&pts)
+        .args(["--map", "control.kq"])
+        .output();
     let secs = t.elapsed().as_secs_f64();
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(
@@ -617,41 +568,21 @@ fn hostile_chunk_and_thread_counts_are_refused_up_front() {
     let cfg = write(dir.path(), "fast.toml", FAST);
     killed_at(&cfg, &out, "cpu", "chunk-durable:1", &[]);
     let before = std::fs::read(out.join("results.csv.partial")).unwrap();
-    let o = run(
-        &[
-            "sweep",
-            &cfg,
-            "--out",
-            &s(&out),
-            "--backend",
-            "cpu",
-            "--resume",
-            "--chunk",
-            "18446744073709551615",
-        ],
-        &[],
-    );
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    sweep(&cfg, &out)
+        .backend("cpu")
+        .args(["--resume", "--chunk", "18446744073709551615"])
+        .no_step_check()
+        .fails(2);
     assert_eq!(
         std::fs::read(out.join("results.csv.partial")).unwrap(),
         before
     );
     let t = Instant::now();
-    let o = run(
-        &[
-            "sweep",
-            &cfg,
-            "--out",
-            &s(&out),
-            "--backend",
-            "cpu",
-            "--resume",
-            "--threads",
-            "100000",
-        ],
-        &[],
-    );
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let o = sweep(&cfg, &out)
+        .backend("cpu")
+        .args(["--resume", "--threads", "100000"])
+        .no_step_check()
+        .fails(2);
     assert!(
         stderr(&o).contains("--threads") && stderr(&o).contains("cores"),
         "{}",
@@ -663,21 +594,14 @@ fn hostile_chunk_and_thread_counts_are_refused_up_front() {
         before
     );
     // and a sane run still resumes
-    ok(&run(
-        &[
-            "sweep",
-            &cfg,
-            "-o",
-            &s(&out),
-            "--backend",
-            "cpu",
-            "--resume",
-            "-j",
-            "2",
-            "-q",
-        ],
-        &[],
-    ));
+    hexsweep("sweep")
+        .arg(&cfg)
+        .arg("-o")
+        .arg(&out)
+        .backend("cpu")
+        .args(["--resume", "-j", "2", "-q"])
+        .no_step_check()
+        .run();
     let _ = PathBuf::new();
 }
 
@@ -696,10 +620,11 @@ fn a_sweep_is_held_a_chunk_at_a_time_and_refused_only_when_that_cannot_fit() {
     // under 1 GB it is accepted: every instance checked, then the estimate
     // (memory in MB) and the confirmation, which a run without a terminal
     // needs --yes for
-    let o = run(
-        &["sweep", &cfg, "--out", &s(&out), "--backend", "cpu"],
-        &[("HEXSWEEP_MEMORY_LIMIT", "1000000000")],
-    );
+    let o = sweep(&cfg, &out)
+        .backend("cpu")
+        .no_step_check()
+        .env("HEXSWEEP_MEMORY_LIMIT", "1000000000")
+        .output();
     let e = stderr(&o);
     assert_eq!(o.status.code(), Some(2), "{e}");
     assert!(e.contains("pass --yes"), "{e}");
@@ -709,18 +634,12 @@ fn a_sweep_is_held_a_chunk_at_a_time_and_refused_only_when_that_cannot_fit() {
     // under 100 MB the plots' rows alone do not fit: refused at once,
     // before any instance is made, naming the need and what is available
     let t = Instant::now();
-    let o = run(
-        &[
-            "sweep",
-            &cfg,
-            "--out",
-            &s(&out),
-            "--backend",
-            "cpu",
-            "--yes",
-        ],
-        &[("HEXSWEEP_MEMORY_LIMIT", "100000000")],
-    );
+    let o = sweep(&cfg, &out)
+        .backend("cpu")
+        .arg("--yes")
+        .no_step_check()
+        .env("HEXSWEEP_MEMORY_LIMIT", "100000000")
+        .output();
     let e = stderr(&o);
     assert_eq!(o.status.code(), Some(2), "{e}");
     assert!(
@@ -738,18 +657,12 @@ fn a_sweep_is_held_a_chunk_at_a_time_and_refused_only_when_that_cannot_fit() {
         "lhs.toml",
         "[sim]\ndt = 1e-4\nwarmup_cycles = 0.5\neval_cycles = 0.5\n[sweep]\nmode = \"lhs\"\nsamples = 50000000\n[sweep.axes]\n\"control.kp\" = { start = 1000, stop = 3000 }\n\"control.kd\" = { start = 10, stop = 90 }\n",
     );
-    let o = run(
-        &[
-            "sweep",
-            &lhs,
-            "--out",
-            &s(&out),
-            "--backend",
-            "cpu",
-            "--yes",
-        ],
-        &[("HEXSWEEP_MEMORY_LIMIT", "500000000")],
-    );
+    let o = sweep(&lhs, &out)
+        .backend("cpu")
+        .arg("--yes")
+        .no_step_check()
+        .env("HEXSWEEP_MEMORY_LIMIT", "500000000")
+        .output();
     let e = stderr(&o);
     assert_eq!(o.status.code(), Some(2), "{e}");
     assert!(
@@ -765,37 +678,26 @@ fn a_sweep_is_held_a_chunk_at_a_time_and_refused_only_when_that_cannot_fit() {
         "long.toml",
         "[sim]\ndt = 1e-3\nwarmup_cycles = 0.0\neval_cycles = 0.01\n[sweep.axes]\n\"control.kp\" = { start = 1000, stop = 3000, steps = 300000 }\n",
     );
-    let limit = [("HEXSWEEP_MEMORY_LIMIT", "150000000")];
     let big_chunks = |extra: &[&str]| {
-        let o = s(&out);
-        let mut a = vec![
-            "sweep",
-            &long,
-            "--out",
-            &o,
-            "--backend",
-            "cpu",
-            "--chunk",
-            "4096",
-        ];
-        a.extend(extra);
-        run(&a, &limit)
+        sweep(&long, &out)
+            .backend("cpu")
+            .chunk(4096)
+            .args(extra)
+            .no_step_check()
+            .env("HEXSWEEP_MEMORY_LIMIT", "150000000")
     };
-    let o = big_chunks(&[]);
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let o = big_chunks(&[]).fails(2);
     assert!(
         stderr(&o).contains("--shard K/N draws none"),
         "{}",
         stderr(&o)
     );
-    let o = big_chunks(&["--shard", "0/2"]);
-    ok(&o);
+    big_chunks(&["--shard", "0/2"]).run();
     assert_eq!(manifest(&out.join("shard-0-of-2"))["instances"], 150_000);
     std::fs::remove_dir_all(&out).unwrap();
     // a small sweep states its estimate
     let fast = write(dir.path(), "fast.toml", FAST);
-    let o = sweep(&fast, &out, "cpu", &[], &[]);
-    ok(&o);
+    let o = chunked_sweep(&fast, &out, "cpu").run();
     assert!(stderr(&o).contains("of memory"), "{}", stderr(&o));
 }
 

@@ -5,7 +5,7 @@
 
 use crate::common;
 
-use common::{run_hexsweep as run, stderr_of as stderr, write_file};
+use common::{hexsweep, write_file};
 
 /// An `n` × `n` grid of about ten steps per instance.
 fn grid(n: usize) -> String {
@@ -81,8 +81,9 @@ fn peak_memory_stays_flat_while_the_sweep_grows_sixteen_fold() {
     assert!(b < 400.0, "peak {b:.0} MB");
 }
 
-/// Runs `config` into `dir/name` on the cpu, quietly (`run_hexsweep` adds
-/// --no-step-check to sweeps); the folder.
+/// Writes `config` to `dir/name.toml` and runs it into `dir/name` on the
+/// cpu, quietly, without the step check, with extra environment variables;
+/// the folder.
 fn run_ok(
     dir: &std::path::Path,
     name: &str,
@@ -92,11 +93,13 @@ fn run_ok(
 ) -> std::path::PathBuf {
     let cfg = write_file(dir, &format!("{name}.toml"), config);
     let out = dir.join(name);
-    let (c, o) = (cfg.display().to_string(), out.display().to_string());
-    let mut args = vec!["sweep", &c, "--out", &o, "--backend", "cpu", "-q"];
-    args.extend(extra);
-    let r = run(&args, env);
-    assert!(r.status.success(), "{}", stderr(&r));
+    common::sweep(&cfg, &out)
+        .backend("cpu")
+        .arg("-q")
+        .args(extra)
+        .no_step_check()
+        .envs(env)
+        .run();
     out
 }
 
@@ -183,20 +186,10 @@ fn an_empty_shard_does_not_spoil_the_merged_verdict() {
     );
     let out = dir.path().join("out");
     for k in ["0/3", "1/3", "2/3"] {
-        let o = common::run_as_given(&[
-            "sweep",
-            &cfg.display().to_string(),
-            "--out",
-            &out.display().to_string(),
-            "--backend",
-            "cpu",
-            "--shard",
-            k,
-            "--step-samples",
-            "2",
-            "-q",
-        ]);
-        assert!(o.status.success(), "{k}: {}", stderr(&o));
+        common::sweep(&cfg, &out)
+            .backend("cpu")
+            .args(["--shard", k, "--step-samples", "2", "-q"])
+            .run();
     }
     let empty: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(out.join("shard-0-of-3").join("manifest.json")).unwrap(),
@@ -208,8 +201,7 @@ fn an_empty_shard_does_not_spoil_the_merged_verdict() {
         "{}",
         empty["step_check"]
     );
-    let o = common::run_as_given(&["merge", &out.display().to_string()]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    hexsweep("merge").arg(&out).run();
     let merged = std::fs::read_to_string(out.join("manifest.json")).unwrap();
     assert!(
         merged.contains("step check (3 shards): converged"),

@@ -6,7 +6,10 @@ use crate::common;
 
 use std::path::{Path, PathBuf};
 
-use common::{hexsweep, names_in, run_hexsweep as run, stderr_of as stderr};
+use common::{
+    assert_ok as ok, chunked_sweep, code, hexsweep, manifest_of as manifest, names_in,
+    path_str as s, stderr_of as stderr,
+};
 
 /// 10 instances at dt = 1e-4.
 const FAST: &str = "[sim]\ndt = 1e-4\nwarmup_cycles = 0.5\neval_cycles = 0.5\n\
@@ -16,56 +19,8 @@ const FAST: &str = "[sim]\ndt = 1e-4\nwarmup_cycles = 0.5\neval_cycles = 0.5\n\
 const OTHER: &str = "[sim]\ndt = 1e-4\nwarmup_cycles = 0.5\neval_cycles = 0.5\n\
 [sweep]\nmode = \"grid\"\n[sweep.axes]\n\"control.kf_low\" = { start = 0.0, stop = 0.9, steps = 12 }\n";
 
-fn s(p: &Path) -> String {
-    p.display().to_string()
-}
-
 fn write(dir: &Path, name: &str, text: &str) -> String {
     s(&common::write_file(dir, name, text))
-}
-
-fn ok(o: &std::process::Output) {
-    assert!(
-        o.status.success(),
-        "exit {:?}: {}",
-        o.status.code(),
-        stderr(o)
-    );
-}
-
-fn code(o: &std::process::Output) -> Option<i32> {
-    o.status.code()
-}
-
-/// `sweep CFG --out OUT --backend B --chunk 2 EXTRA...`.
-fn sweep(cfg: &str, out: &Path, backend: &str, extra: &[&str]) -> std::process::Output {
-    sweep_env(cfg, out, backend, extra, &[])
-}
-
-fn sweep_env(
-    cfg: &str,
-    out: &Path,
-    backend: &str,
-    extra: &[&str],
-    env: &[(&str, &str)],
-) -> std::process::Output {
-    let o = s(out);
-    let mut a = vec![
-        "sweep",
-        cfg,
-        "--out",
-        &o,
-        "--backend",
-        backend,
-        "--chunk",
-        "2",
-    ];
-    a.extend(extra);
-    run(&a, env)
-}
-
-fn manifest(dir: &Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(dir.join("manifest.json")).unwrap()).unwrap()
 }
 
 /// Every file of a folder (not its lock, which a run rewrites) with its bytes.
@@ -101,13 +56,9 @@ fn item2_an_unreadable_progress_record_is_refused_and_nothing_is_deleted() {
     let cfg = write(tmp.path(), "a.toml", FAST);
     let other = write(tmp.path(), "b.toml", OTHER);
     let out = tmp.path().join("out");
-    let o = sweep_env(
-        &cfg,
-        &out,
-        "reference",
-        &[],
-        &[("HEXSWEEP_FAULT", "chunk-durable:2")],
-    );
+    let o = chunked_sweep(&cfg, &out, "reference")
+        .env("HEXSWEEP_FAULT", "chunk-durable:2")
+        .output();
     assert!(!o.status.success() && stderr(&o).contains("HEXSWEEP_FAULT"));
     let record = std::fs::read_to_string(out.join("progress.json")).unwrap();
     let no_field = {
@@ -125,7 +76,7 @@ fn item2_an_unreadable_progress_record_is_refused_and_nothing_is_deleted() {
         let before = snapshot(&out);
         // another config's --resume would have restarted from zero
         for c in [&other, &cfg] {
-            let o = sweep(c, &out, "reference", &["--resume"]);
+            let o = chunked_sweep(c, &out, "reference").arg("--resume").output();
             assert_eq!(code(&o), Some(3), "{what}: {}", stderr(&o));
             let last = stderr(&o).trim().lines().last().unwrap_or("").to_string();
             assert!(last.contains("progress.json"), "{what}: {}", stderr(&o));
@@ -141,7 +92,7 @@ fn item2_an_unreadable_progress_record_is_refused_and_nothing_is_deleted() {
 fn shards(tmp: &Path, cfg: &str, name: &str, backends: [&str; 2]) -> PathBuf {
     let sh = tmp.join(name);
     for (k, b) in ["0/2", "1/2"].iter().zip(backends) {
-        ok(&sweep(cfg, &sh, b, &["--shard", k]));
+        chunked_sweep(cfg, &sh, b).arg("--shard").arg(k).run();
     }
     sh
 }
@@ -152,20 +103,17 @@ fn item3_merge_checks_engines_versions_and_checksums_as_resume_does() {
     let cfg = write(tmp.path(), "a.toml", FAST);
     // engines: reference and cpu shards are not merged without --allow-mixed
     let mixed = shards(tmp.path(), &cfg, "mixed", ["reference", "cpu"]);
-    let o = run(&["merge", &s(&mixed)], &[]);
-    assert_eq!(code(&o), Some(3), "{}", stderr(&o));
+    let o = hexsweep("merge").arg(&mixed).fails(3);
     assert!(stderr(&o).contains("--allow-mixed"), "{}", stderr(&o));
     assert!(!mixed.join("results.csv").exists());
-    let o = run(&["merge", &s(&mixed), "--allow-mixed"], &[]);
-    ok(&o);
+    hexsweep("merge").arg(&mixed).arg("--allow-mixed").run();
     assert_eq!(manifest(&mixed)["backends"].as_array().unwrap().len(), 2);
     // versions: a shard of another hexsweep version
     let sh = shards(tmp.path(), &cfg, "sh", ["reference", "reference"]);
     let m1 = sh.join("shard-1-of-2/manifest.json");
     let good = std::fs::read_to_string(&m1).unwrap();
     std::fs::write(&m1, good.replace(env!("CARGO_PKG_VERSION"), "0.0.9")).unwrap();
-    let o = run(&["merge", &s(&sh)], &[]);
-    assert_eq!(code(&o), Some(3), "{}", stderr(&o));
+    let o = hexsweep("merge").arg(&sh).fails(3);
     assert!(stderr(&o).contains("0.0.9"), "{}", stderr(&o));
     assert!(!sh.join("results.csv").exists());
     std::fs::write(&m1, good).unwrap();
@@ -174,8 +122,7 @@ fn item3_merge_checks_engines_versions_and_checksums_as_resume_does() {
     let rows = std::fs::read_to_string(&r1).unwrap();
     assert!(rows.contains(",ok,"));
     std::fs::write(&r1, rows.replacen(",ok,", ",fallen,", 1)).unwrap();
-    let o = run(&["merge", &s(&sh)], &[]);
-    assert_eq!(code(&o), Some(3), "{}", stderr(&o));
+    let o = hexsweep("merge").arg(&sh).fails(3);
     assert!(
         stderr(&o).contains("results.csv") && stderr(&o).contains("checksum"),
         "{}",
@@ -183,7 +130,7 @@ fn item3_merge_checks_engines_versions_and_checksums_as_resume_does() {
     );
     assert!(!sh.join("results.csv").exists() && !sh.join("manifest.json").exists());
     std::fs::write(&r1, &rows).unwrap();
-    ok(&run(&["merge", &s(&sh)], &[]));
+    hexsweep("merge").arg(&sh).run();
     let merged = std::fs::read(sh.join("results.csv")).unwrap();
     let m = manifest(&sh);
     assert_eq!(
@@ -193,32 +140,25 @@ fn item3_merge_checks_engines_versions_and_checksums_as_resume_does() {
     );
     // a finished folder edited: plot, animate and --resume refuse it
     let one = tmp.path().join("one");
-    ok(&sweep(&cfg, &one, "reference", &[]));
+    chunked_sweep(&cfg, &one, "reference").run();
     let r = one.join("results.csv");
     let text = std::fs::read_to_string(&r).unwrap();
     std::fs::write(&r, text.replacen(",ok,", ",fallen,", 1)).unwrap();
     let gif = tmp.path().join("x.png");
-    for args in [
-        vec!["plot".to_string(), s(&one)],
-        vec![
-            "animate".into(),
-            s(&one),
-            "--id".into(),
-            "0".into(),
-            "--frames".into(),
-            "0.1".into(),
-            "--out".into(),
-            s(&gif),
-        ],
+    for c in [
+        hexsweep("plot").arg(&one),
+        hexsweep("animate")
+            .arg(&one)
+            .args(["--id", "0", "--frames", "0.1"])
+            .out(&gif),
     ] {
-        let a: Vec<&str> = args.iter().map(String::as_str).collect();
-        let o = run(&a, &[]);
-        assert_eq!(code(&o), Some(3), "{args:?}: {}", stderr(&o));
+        let o = c.fails(3);
         assert!(stderr(&o).contains("checksum"), "{}", stderr(&o));
     }
     assert!(!gif.exists());
-    let o = sweep(&cfg, &one, "reference", &["--resume"]);
-    assert_eq!(code(&o), Some(3), "{}", stderr(&o));
+    let o = chunked_sweep(&cfg, &one, "reference")
+        .arg("--resume")
+        .fails(3);
     assert!(stderr(&o).contains("checksum"), "{}", stderr(&o));
 }
 
@@ -247,48 +187,28 @@ fn item4_a_finished_points_sweep_is_self_contained() {
     );
     let elsewhere = tmp.path().join("elsewhere");
     std::fs::create_dir(&elsewhere).unwrap();
-    let in_tmp =
-        |args: &[&str], cwd: &Path| hexsweep().args(args).current_dir(cwd).output().unwrap();
     // the points path is recorded relative to the run's folder
-    ok(&in_tmp(
-        &[
-            "sweep",
-            &cfg,
-            "--points",
-            "pts.csv",
-            "--out",
-            "d",
-            "--backend",
-            "reference",
-            "--no-step-check",
-            "--format",
-            "svg",
-        ],
-        tmp.path(),
-    ));
+    hexsweep("sweep")
+        .arg(&cfg)
+        .args(["--points", "pts.csv", "--out", "d"])
+        .backend("reference")
+        .no_step_check()
+        .args(["--format", "svg"])
+        .current_dir(tmp.path())
+        .run();
     let d = tmp.path().join("d");
     let draw = |out: &str, cwd: &Path| {
-        let o = in_tmp(&["plot", &s(&d), "--out", out, "--format", "svg"], cwd);
-        ok(&o);
+        let plot = hexsweep("plot").arg(&d).out(out).args(["--format", "svg"]);
+        plot.current_dir(cwd).run();
         std::fs::read(Path::new(out).join("E_av.svg")).unwrap()
     };
     let still = |out: &Path, cwd: &Path| {
-        let o = in_tmp(
-            &[
-                "animate",
-                &s(&d),
-                "--id",
-                "0",
-                "--frames",
-                "0.2",
-                "--format",
-                "svg",
-                "--out",
-                &s(out),
-            ],
-            cwd,
-        );
-        ok(&o);
+        hexsweep("animate")
+            .arg(&d)
+            .args(["--id", "0", "--frames", "0.2", "--format", "svg"])
+            .out(out)
+            .current_dir(cwd)
+            .run();
         std::fs::read(out.with_extension("svg")).unwrap()
     };
     let before = draw(&s(&tmp.path().join("p1")), tmp.path());
@@ -307,21 +227,21 @@ fn item4_a_finished_points_sweep_is_self_contained() {
     let r = d.join("results.csv");
     let text = std::fs::read_to_string(&r).unwrap();
     std::fs::write(&r, text.replacen("\n0,0,", "\n0,0.05,", 1)).unwrap();
-    let o = in_tmp(
-        &["plot", &s(&d), "--out", &s(&tmp.path().join("p4"))],
-        &elsewhere,
-    );
-    assert_eq!(code(&o), Some(3), "{}", stderr(&o));
+    hexsweep("plot")
+        .arg(&d)
+        .out(tmp.path().join("p4"))
+        .current_dir(&elsewhere)
+        .fails(3);
     // (a manifest of a version before the checksum, which may lack it)
     let mut m = manifest(&d);
     m.as_object_mut().unwrap().remove("results_sha256");
     m["hexsweep_version"] = "0.0.9".into();
     std::fs::write(d.join("manifest.json"), m.to_string()).unwrap();
-    let o = in_tmp(
-        &["plot", &s(&d), "--out", &s(&tmp.path().join("p5"))],
-        &elsewhere,
-    );
-    assert_eq!(code(&o), Some(3), "{}", stderr(&o));
+    let o = hexsweep("plot")
+        .arg(&d)
+        .out(tmp.path().join("p5"))
+        .current_dir(&elsewhere)
+        .fails(3);
     assert!(stderr(&o).contains("fingerprint"), "{}", stderr(&o));
 }
 
@@ -336,22 +256,13 @@ fn item5_tune_refine_prints_ids_of_the_saved_files() {
         "[sim]\ndt = 1e-4\nwarmup_cycles = 0.5\neval_cycles = 0.5\n[sweep]\nmode = \"grid\"\n[sweep.axes]\n\"control.kf_low\" = [0.5, 0.7, 0.9]\n\"control.kp\" = [1500, 2000, 2500]\n",
     );
     let d = tmp.path().join("d");
-    let o = run(
-        &[
-            "tune",
-            &cfg,
-            "--backend",
-            "reference",
-            "--refine",
-            "1",
-            "--out",
-            &s(&d),
-            "--top",
-            "2",
-        ],
-        &[],
-    );
-    ok(&o);
+    let o = hexsweep("tune")
+        .arg(&cfg)
+        .backend("reference")
+        .args(["--refine", "1", "--out"])
+        .arg(&d)
+        .args(["--top", "2"])
+        .run();
     let text = String::from_utf8_lossy(&o.stdout).to_string();
     let bests: Vec<(usize, String)> = text
         .lines()
@@ -405,14 +316,18 @@ fn item6_force_replaces_only_regular_files() {
     let link = tmp.path().join("link.csv");
     std::os::unix::fs::symlink(&real, &link).unwrap();
     for p in [&fifo, &link] {
-        let o = run(&["simulate", &cfg, "--trace", &s(p), "--force"], &[]);
-        assert_eq!(code(&o), Some(2), "{}", stderr(&o));
+        let o = hexsweep("simulate")
+            .arg(&cfg)
+            .arg("--trace")
+            .arg(&p)
+            .arg("--force")
+            .fails(2);
         assert!(stderr(&o).contains("not a regular file"), "{}", stderr(&o));
-        let o = run(
-            &["animate", &cfg, "--out", &s(p), "--force", "--to", "0.1"],
-            &[],
-        );
-        assert_eq!(code(&o), Some(2), "{}", stderr(&o));
+        hexsweep("animate")
+            .arg(&cfg)
+            .out(&p)
+            .args(["--force", "--to", "0.1"])
+            .fails(2);
     }
     assert!(is_fifo(&fifo));
     assert!(std::fs::symlink_metadata(&link)
@@ -421,24 +336,19 @@ fn item6_force_replaces_only_regular_files() {
         .is_symlink());
     assert_eq!(std::fs::read_to_string(&real).unwrap(), "mine");
     // `-` writes the trace through to the standard output
-    let o = run(&["simulate", &cfg, "--trace", "-", "--every", "500"], &[]);
-    ok(&o);
+    let o = hexsweep("simulate")
+        .arg(&cfg)
+        .args(["--trace", "-", "--every", "500"])
+        .run();
     assert!(String::from_utf8_lossy(&o.stdout).starts_with("t,xHd_0,"));
     assert!(stderr(&o).contains("E_av"));
     // a regular file is still replaced
-    let o = run(
-        &[
-            "simulate",
-            &cfg,
-            "--trace",
-            &s(&real),
-            "--force",
-            "--every",
-            "500",
-        ],
-        &[],
-    );
-    ok(&o);
+    hexsweep("simulate")
+        .arg(&cfg)
+        .arg("--trace")
+        .arg(&real)
+        .args(["--force", "--every", "500"])
+        .run();
     assert!(std::fs::read_to_string(&real).unwrap().starts_with("t,"));
 }
 
@@ -464,39 +374,22 @@ fn item7_temporary_names_never_touch_the_users_files() {
     for n in mine {
         std::fs::write(t.join(n), format!("user's {n}")).unwrap();
     }
-    ok(&run(
-        &[
-            "simulate",
-            &cfg,
-            "--trace",
-            &s(&t.join("run.csv")),
-            "--every",
-            "500",
-        ],
-        &[],
-    ));
-    ok(&run(
-        &[
-            "animate",
-            &cfg,
-            "--out",
-            &s(&t.join("walk.gif")),
-            "--to",
-            "0.08",
-        ],
-        &[],
-    ));
-    ok(&run(
-        &[
-            "animate",
-            &cfg,
-            "--out",
-            &s(&t.join("strip.png")),
-            "--frames",
-            "0.1",
-        ],
-        &[],
-    ));
+    hexsweep("simulate")
+        .arg(&cfg)
+        .arg("--trace")
+        .arg(&t.join("run.csv"))
+        .args(["--every", "500"])
+        .run();
+    hexsweep("animate")
+        .arg(&cfg)
+        .out(&t.join("walk.gif"))
+        .args(["--to", "0.08"])
+        .run();
+    hexsweep("animate")
+        .arg(&cfg)
+        .out(&t.join("strip.png"))
+        .args(["--frames", "0.1"])
+        .run();
     for n in mine {
         assert_eq!(
             std::fs::read_to_string(t.join(n)).unwrap(),
@@ -518,8 +411,8 @@ fn item7_temporary_names_never_touch_the_users_files() {
         std::fs::write(d.join(n), "theirs").unwrap();
     }
     let fast = write(t, "f.toml", FAST);
-    ok(&sweep(&fast, &d, "reference", &[]));
-    ok(&run(&["plot", &s(&d)], &[]));
+    chunked_sweep(&fast, &d, "reference").run();
+    hexsweep("plot").arg(&d).run();
     for n in theirs {
         assert_eq!(std::fs::read_to_string(d.join(n)).unwrap(), "theirs", "{n}");
     }
@@ -543,11 +436,14 @@ fn item8_a_merge_stopped_at_its_manifest_is_run_again() {
     let cfg = write(tmp.path(), "a.toml", FAST);
     let sh = shards(tmp.path(), &cfg, "sh", ["reference", "reference"]);
     let one = tmp.path().join("one");
-    ok(&sweep(&cfg, &one, "reference", &[]));
+    chunked_sweep(&cfg, &one, "reference").run();
     let whole = std::fs::read(one.join("results.csv")).unwrap();
     for round in 0..2 {
         // (the second time over a finished merge)
-        let o = run(&["merge", &s(&sh)], &[("HEXSWEEP_FAULT", "merge-manifest")]);
+        let o = hexsweep("merge")
+            .arg(&sh)
+            .env("HEXSWEEP_FAULT", "merge-manifest")
+            .output();
         assert!(
             !o.status.success() && stderr(&o).contains("HEXSWEEP_FAULT"),
             "{round}: {}",
@@ -555,10 +451,8 @@ fn item8_a_merge_stopped_at_its_manifest_is_run_again() {
         );
         assert!(sh.join("results.csv").exists() && !sh.join("manifest.json").exists());
         // plot refuses a merge without manifest; merge runs it again
-        let o = run(&["plot", &s(&sh)], &[]);
-        assert_eq!(code(&o), Some(2), "{}", stderr(&o));
-        let o = run(&["merge", &s(&sh)], &[]);
-        ok(&o);
+        hexsweep("plot").arg(&sh).fails(2);
+        hexsweep("merge").arg(&sh).run();
         assert_eq!(std::fs::read(sh.join("results.csv")).unwrap(), whole);
         let m = manifest(&sh);
         assert_eq!(m["results_sha256"].as_str().unwrap(), sha256_hex(&whole));
@@ -567,7 +461,7 @@ fn item8_a_merge_stopped_at_its_manifest_is_run_again() {
             .filter(|n| n.starts_with('.') || n.ends_with(".tmp"))
             .collect();
         assert!(stray.is_empty(), "{stray:?}");
-        ok(&run(&["plot", &s(&sh)], &[]));
+        hexsweep("plot").arg(&sh).run();
     }
 }
 
@@ -576,50 +470,26 @@ fn item8_a_merge_stopped_at_its_manifest_is_run_again() {
 #[test]
 fn item9_bench_refuses_what_does_not_fit() {
     for n in ["18446744073709551615", "1000000000000", "100000000"] {
-        let o = run(
-            &[
-                "bench",
-                "--backend",
-                "reference",
-                "--instances",
-                n,
-                "--steps",
-                "1",
-            ],
-            &[],
-        );
+        let o = hexsweep("bench")
+            .backend("reference")
+            .arg("--instances")
+            .arg(n)
+            .args(["--steps", "1"])
+            .output();
         assert_eq!(code(&o), Some(2), "{n}: {}", stderr(&o));
         assert!(stderr(&o).contains("--instances"), "{}", stderr(&o));
         assert!(o.stdout.is_empty() || !String::from_utf8_lossy(&o.stdout).contains("reference "));
     }
-    let o = run(
-        &[
-            "bench",
-            "--backend",
-            "reference",
-            "--instances",
-            "1000000",
-            "--steps",
-            "1",
-        ],
-        &[("HEXSWEEP_MEMORY_LIMIT", "50000000")],
-    );
-    assert_eq!(code(&o), Some(2), "{}", stderr(&o));
+    let o = hexsweep("bench")
+        .backend("reference")
+        .args(["--instances", "1000000", "--steps", "1"])
+        .env("HEXSWEEP_MEMORY_LIMIT", "50000000")
+        .fails(2);
     assert!(stderr(&o).contains("memory"), "{}", stderr(&o));
-    let o = run(
-        &[
-            "bench",
-            "--backend",
-            "reference",
-            "--instances",
-            "2",
-            "--steps",
-            "10",
-            "--json",
-        ],
-        &[],
-    );
-    ok(&o);
+    let o = hexsweep("bench")
+        .backend("reference")
+        .args(["--instances", "2", "--steps", "10", "--json"])
+        .run();
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["instances"], 2);
 }
@@ -631,7 +501,7 @@ fn item10_a_failed_plot_is_a_warning_recorded_in_the_manifest_for_sweep_and_merg
     let tmp = tempfile::tempdir().unwrap();
     let cfg = write(tmp.path(), "a.toml", FAST);
     let one = tmp.path().join("full");
-    ok(&sweep(&cfg, &one, "reference", &[]));
+    chunked_sweep(&cfg, &one, "reference").run();
     let whole = std::fs::read(one.join("results.csv")).unwrap();
     // a pipe where a figure goes: it cannot be drawn
     let d = tmp.path().join("d");
@@ -640,8 +510,8 @@ fn item10_a_failed_plot_is_a_warning_recorded_in_the_manifest_for_sweep_and_merg
     let sh = shards(tmp.path(), &cfg, "sh", ["reference", "reference"]);
     mkfifo(&sh.join("E_av.png"));
     for (o, dir) in [
-        (sweep(&cfg, &d, "reference", &[]), &d),
-        (run(&["merge", &s(&sh)], &[]), &sh),
+        (chunked_sweep(&cfg, &d, "reference").output(), &d),
+        (hexsweep("merge").arg(&sh).output(), &sh),
     ] {
         ok(&o);
         assert!(
@@ -672,11 +542,14 @@ fn item10_resume_of_a_shard_folder_names_what_it_holds_and_json_speaks() {
     let tmp = tempfile::tempdir().unwrap();
     let cfg = write(tmp.path(), "a.toml", FAST);
     let sh = tmp.path().join("sh");
-    ok(&sweep(&cfg, &sh, "reference", &["--shard", "1/3"]));
+    chunked_sweep(&cfg, &sh, "reference")
+        .args(["--shard", "1/3"])
+        .run();
     let one = sh.join("shard-1-of-3");
     let before = snapshot(&one);
-    let o = sweep(&cfg, &one, "reference", &["--resume"]);
-    assert_eq!(code(&o), Some(3), "{}", stderr(&o));
+    let o = chunked_sweep(&cfg, &one, "reference")
+        .arg("--resume")
+        .fails(3);
     assert!(
         stderr(&o).contains("shard 1/3") && stderr(&o).contains("whole sweep"),
         "{}",
@@ -684,13 +557,9 @@ fn item10_resume_of_a_shard_folder_names_what_it_holds_and_json_speaks() {
     );
     assert_eq!(snapshot(&one), before);
     // --json --resume of a finished folder prints its summary
-    let o = sweep(
-        &cfg,
-        &sh,
-        "reference",
-        &["--resume", "--json", "--shard", "1/3"],
-    );
-    ok(&o);
+    let o = chunked_sweep(&cfg, &sh, "reference")
+        .args(["--resume", "--json", "--shard", "1/3"])
+        .run();
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["already_complete"], true);
     assert_eq!(v["instances"], manifest(&one)["instances"]);
@@ -702,7 +571,9 @@ fn item10_plot_takes_the_lock_and_names_a_file_out() {
     let tmp = tempfile::tempdir().unwrap();
     let cfg = write(tmp.path(), "a.toml", FAST);
     let d = tmp.path().join("d");
-    ok(&sweep(&cfg, &d, "reference", &["--format", "svg"]));
+    chunked_sweep(&cfg, &d, "reference")
+        .args(["--format", "svg"])
+        .run();
     let busy = tmp.path().join("busy");
     std::fs::create_dir(&busy).unwrap();
     std::fs::write(busy.join("E_av.svg"), "the run's").unwrap();
@@ -710,18 +581,15 @@ fn item10_plot_takes_the_lock_and_names_a_file_out() {
         // a run in progress holds these folders' locks
         let _a = hexsweep::store::lock::lock_dir(&d).unwrap();
         let _b = hexsweep::store::lock::lock_dir(&busy).unwrap();
-        let o = run(&["plot", &s(&d)], &[]);
-        assert_eq!(code(&o), Some(3), "{}", stderr(&o));
+        let o = hexsweep("plot").arg(&d).fails(3);
         assert!(stderr(&o).contains("in use"), "{}", stderr(&o));
-        let o = run(&["plot", &s(&d), "--out", &s(&tmp.path().join("p"))], &[]);
-        assert_eq!(code(&o), Some(3), "{}", stderr(&o));
+        hexsweep("plot").arg(&d).out(&tmp.path().join("p")).fails(3);
         let d2 = tmp.path().join("d2");
         std::fs::create_dir(&d2).unwrap();
         for f in ["results.csv", "manifest.json"] {
             std::fs::copy(d.join(f), d2.join(f)).unwrap();
         }
-        let o = run(&["plot", &s(&d2), "--out", &s(&busy), "--force"], &[]);
-        assert_eq!(code(&o), Some(3), "{}", stderr(&o));
+        hexsweep("plot").arg(&d2).out(&busy).arg("--force").fails(3);
         assert_eq!(
             std::fs::read_to_string(busy.join("E_av.svg")).unwrap(),
             "the run's"
@@ -729,8 +597,7 @@ fn item10_plot_takes_the_lock_and_names_a_file_out() {
     }
     // --out naming a file: bad input naming it
     let file = write(tmp.path(), "file", "mine");
-    let o = run(&["plot", &s(&d), "--out", &file], &[]);
-    assert_eq!(code(&o), Some(2), "{}", stderr(&o));
+    let o = hexsweep("plot").arg(&d).out(&file).fails(2);
     assert!(stderr(&o).contains(&file), "{}", stderr(&o));
     assert_eq!(std::fs::read_to_string(&file).unwrap(), "mine");
 }
@@ -744,8 +611,7 @@ fn item10_grid_values_that_collide_after_rounding_are_refused() {
         "[sim]\ndt = 1e-4\nwarmup_cycles = 0.5\neval_cycles = 0.5\n[sweep]\nmode = \"grid\"\n[sweep.axes]\n\"control.kp\" = { start = 1000, stop = 1000.0000000001, steps = 3 }\n",
     );
     let out = tmp.path().join("out");
-    let o = sweep(&cfg, &out, "reference", &[]);
-    assert_eq!(code(&o), Some(2), "{}", stderr(&o));
+    let o = chunked_sweep(&cfg, &out, "reference").fails(2);
     assert!(
         stderr(&o).contains("control.kp") && stderr(&o).contains("12 significant digits"),
         "{}",
@@ -768,15 +634,17 @@ fn item10_points_errors_name_the_line_of_the_file() {
         "# one\n# two\ncontrol.kf_low\n0.5\nabc\n",
     );
     let out = tmp.path().join("out");
-    let o = sweep(&cfg, &out, "reference", &["--points", &pts]);
-    assert_eq!(code(&o), Some(2), "{}", stderr(&o));
+    let o = chunked_sweep(&cfg, &out, "reference")
+        .arg("--points")
+        .arg(&pts)
+        .fails(2);
     assert!(stderr(&o).contains("line 5"), "{}", stderr(&o));
     assert!(!out.exists());
 }
 
 #[test]
 fn item10_step_samples_says_why_it_samples_more() {
-    let o = run(&["sweep", "--help"], &[]);
+    let o = hexsweep("sweep").arg("--help").no_step_check().output();
     let help = String::from_utf8_lossy(&o.stdout).to_string();
     assert!(
         help.contains("extremes") && help.contains("more than N"),
@@ -799,8 +667,7 @@ fn item10_a_huge_foreign_manifest_is_not_read_whole() {
     }
     big.push_str("0]}");
     std::fs::write(d.join("manifest.json"), &big).unwrap();
-    let o = sweep(&cfg, &d, "reference", &["--force"]);
-    assert_eq!(code(&o), Some(3), "{}", stderr(&o));
+    let o = chunked_sweep(&cfg, &d, "reference").arg("--force").fails(3);
     assert!(stderr(&o).contains("MiB"), "{}", stderr(&o));
     assert_eq!(
         std::fs::read_to_string(d.join("manifest.json")).unwrap(),

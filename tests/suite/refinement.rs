@@ -5,9 +5,7 @@
 //! runs the same refinement), and a sweep whole, killed and resumed, or in
 //! three shards merged writes the same results.csv byte for byte.
 
-use std::path::Path;
-
-use crate::common::{self, run_as_given, stderr_of, write_file};
+use crate::common::{self, hexsweep, stderr_of, sweep, write_file};
 use hexsweep::backend::batch::{Backend, Batch, InstanceResult, Status};
 use hexsweep::backend::cpu::CpuBackend;
 use hexsweep::backend::reference::ReferenceBackend;
@@ -209,32 +207,12 @@ const SWEEP: &str = "[control]\nfoot_threshold = 0.01\nkf_high = 0.9\n\
     [sim]\ndt = \"auto\"\ndt_max = 1e-4\ndt_min = 1.25e-5\nwarmup_cycles = 0.5\neval_cycles = 0.5\n\
     [sweep.axes]\n\"control.kf_low\" = { start = 0.06, stop = 0.3, steps = 12 }\n";
 
-fn sweep(cfg: &Path, out: &Path, extra: &[&str], fault: Option<&str>) -> std::process::Output {
-    let mut c = common::hexsweep();
-    c.args([
-        "sweep",
-        cfg.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--backend",
-        "cpu",
-        "--chunk",
-        "4",
-    ]);
-    c.args(extra);
-    if let Some(f) = fault {
-        c.env("HEXSWEEP_FAULT", f);
-    }
-    c.output().unwrap()
-}
-
 #[test]
 fn a_refined_sweep_whole_resumed_or_sharded_writes_the_same_rows() {
     let tmp = tempfile::tempdir().unwrap();
     let cfg = write_file(tmp.path(), "auto.toml", SWEEP);
     let whole = tmp.path().join("whole");
-    let o = sweep(&cfg, &whole, &[], None);
-    assert!(o.status.success(), "{}", stderr_of(&o));
+    let o = sweep(&cfg, &whole).backend("cpu").chunk(4).run();
     let err = stderr_of(&o);
     assert!(
         err.contains("dt auto: ") && err.contains(" of 12 within 1 %"),
@@ -257,16 +235,19 @@ fn a_refined_sweep_whole_resumed_or_sharded_writes_the_same_rows() {
     // killed after the first chunk, resumed with another --step-samples:
     // the decisions are each row's own, so nothing mixes
     let resumed = tmp.path().join("resumed");
-    let o = sweep(
-        &cfg,
-        &resumed,
-        &["--step-samples", "4"],
-        Some("chunk-durable:1"),
-    );
+    let o = sweep(&cfg, &resumed)
+        .backend("cpu")
+        .chunk(4)
+        .args(["--step-samples", "4"])
+        .env("HEXSWEEP_FAULT", "chunk-durable:1")
+        .output();
     assert!(!o.status.success());
     assert!(!resumed.join("results.csv").exists());
-    let o = sweep(&cfg, &resumed, &["--resume"], None);
-    assert!(o.status.success(), "{}", stderr_of(&o));
+    sweep(&cfg, &resumed)
+        .backend("cpu")
+        .chunk(4)
+        .arg("--resume")
+        .run();
     assert_eq!(
         std::fs::read(resumed.join("results.csv")).unwrap(),
         bytes,
@@ -275,11 +256,14 @@ fn a_refined_sweep_whole_resumed_or_sharded_writes_the_same_rows() {
     // three shards, merged
     let sharded = tmp.path().join("sharded");
     for k in 0..3 {
-        let o = sweep(&cfg, &sharded, &["--shard", &format!("{k}/3")], None);
-        assert!(o.status.success(), "{}", stderr_of(&o));
+        sweep(&cfg, &sharded)
+            .backend("cpu")
+            .chunk(4)
+            .arg("--shard")
+            .arg(format!("{k}/3"))
+            .run();
     }
-    let o = run_as_given(&["merge", sharded.to_str().unwrap()]);
-    assert!(o.status.success(), "{}", stderr_of(&o));
+    hexsweep("merge").arg(&sharded).run();
     assert_eq!(
         std::fs::read(sharded.join("results.csv")).unwrap(),
         bytes,
@@ -315,18 +299,13 @@ fn figures_and_the_sweep_draw_figs_7_to_10_from_the_same_rows() {
     let base = "[sim]\nwarmup_cycles = 0.25\neval_cycles = 0.25\ndt_min = 2.5e-5\n";
     let cfg = write_file(tmp.path(), "base.toml", base);
     let figs = tmp.path().join("figs");
-    let o = run_as_given(&[
-        "figures",
-        "--out",
-        figs.to_str().unwrap(),
-        "--config",
-        cfg.to_str().unwrap(),
-        "--kf-steps",
-        "3",
-        "--backend",
-        "cpu",
-    ]);
-    assert!(o.status.success(), "{}", stderr_of(&o));
+    let o = hexsweep("figures")
+        .out(&figs)
+        .arg("--config")
+        .arg(&cfg)
+        .args(["--kf-steps", "3"])
+        .backend("cpu")
+        .run();
     assert!(stderr_of(&o).contains("dt auto: "), "{}", stderr_of(&o));
     let sweep_cfg = write_file(
         tmp.path(),
@@ -338,8 +317,7 @@ fn figures_and_the_sweep_draw_figs_7_to_10_from_the_same_rows() {
         ),
     );
     let out = tmp.path().join("sweep");
-    let o = sweep(&sweep_cfg, &out, &[], None);
-    assert!(o.status.success(), "{}", stderr_of(&o));
+    sweep(&sweep_cfg, &out).backend("cpu").chunk(4).run();
     let a = std::fs::read_to_string(figs.join("fig07-10.csv")).unwrap();
     let b = std::fs::read_to_string(out.join("results.csv")).unwrap();
     assert_eq!(a, b, "figures' rows and the sweep's");
@@ -357,8 +335,11 @@ fn a_refined_landscape_maps_its_steps_and_marks_its_doubtful_cells() {
          [sweep.axes]\n\"control.kf_low\" = [0.0, 0.12, 0.5]\n\"control.kf_high\" = [0.5, 0.9]\n",
     );
     let out = tmp.path().join("land");
-    let o = sweep(&cfg, &out, &["--format", "png,svg"], None);
-    assert!(o.status.success(), "{}", stderr_of(&o));
+    sweep(&cfg, &out)
+        .backend("cpu")
+        .chunk(4)
+        .args(["--format", "png,svg"])
+        .run();
     let svg = std::fs::read_to_string(out.join("dt.svg")).unwrap();
     assert!(
         svg.contains("step dt chosen per instance"),

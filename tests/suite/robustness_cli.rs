@@ -4,12 +4,10 @@
 use crate::common;
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::process::Command;
 use std::time::{Duration, Instant};
 
-// the binary, quiet, without scheduler variables; a sweep without its
-// step-size check (see `common::run_hexsweep`)
-use common::{hexsweep as bin, run_hexsweep as run, stderr_of as stderr};
+use common::{chunked_sweep, hexsweep, path_str as s, stderr_of as stderr, sweep};
 
 /// 24 instances of about 0.2 s each on the reference, in chunks of 2.
 const SLOW: &str = "[sim]\ndt = 1e-5\nwarmup_cycles = 0.5\neval_cycles = 0.5\n\
@@ -20,13 +18,7 @@ const FAST: &str = "[sim]\ndt = 1e-4\nwarmup_cycles = 0.5\neval_cycles = 0.5\n\
 [sweep]\nmode = \"grid\"\n[sweep.axes]\n\"control.kf_low\" = { start = 0.0, stop = 0.9, steps = 10 }\n";
 
 fn config(dir: &Path, name: &str, text: &str) -> String {
-    let p = dir.join(name);
-    std::fs::write(&p, text).unwrap();
-    p.display().to_string()
-}
-
-fn s(p: &Path) -> String {
-    p.display().to_string()
+    s(&common::write_file(dir, name, text))
 }
 
 /// Starts a slow sweep and waits until at least `chunks` chunks are durable.
@@ -34,21 +26,7 @@ fn s(p: &Path) -> String {
 // is killed and waited for here when it makes no progress)
 #[allow(clippy::zombie_processes)]
 fn start_and_wait(cfg: &str, out: &Path, chunks: usize) -> std::process::Child {
-    let mut child = bin()
-        .args([
-            "sweep",
-            cfg,
-            "--out",
-            &s(out),
-            "--backend",
-            "reference",
-            "--chunk",
-            "2",
-            "--no-step-check",
-        ])
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut child = chunked_sweep(cfg, out, "reference").spawn_quiet();
     let t = Instant::now();
     loop {
         if let Ok(text) = std::fs::read_to_string(out.join("progress.json")) {
@@ -79,20 +57,7 @@ fn a_killed_sweep_resumes_to_the_uninterrupted_results() {
     let dir = tempfile::tempdir().unwrap();
     let cfg = config(dir.path(), "slow.toml", SLOW);
     let (full, killed) = (dir.path().join("full"), dir.path().join("killed"));
-    let o = run(
-        &[
-            "sweep",
-            &cfg,
-            "--out",
-            &s(&full),
-            "--backend",
-            "reference",
-            "--chunk",
-            "2",
-        ],
-        &[],
-    );
-    assert!(o.status.success(), "{}", stderr(&o));
+    chunked_sweep(&cfg, &full, "reference").run();
 
     let mut child = start_and_wait(&cfg, &killed, 2);
     child.kill().unwrap(); // SIGKILL
@@ -104,52 +69,24 @@ fn a_killed_sweep_resumes_to_the_uninterrupted_results() {
     assert!(killed.join("progress.json").exists());
 
     // without --resume the interrupted run is not overwritten
-    let o = run(
-        &[
-            "sweep",
-            &cfg,
-            "--out",
-            &s(&killed),
-            "--backend",
-            "reference",
-        ],
-        &[],
-    );
+    let o = sweep(&cfg, &killed)
+        .backend("reference")
+        .no_step_check()
+        .output();
     assert!(!o.status.success());
     assert!(stderr(&o).contains("--resume"), "{}", stderr(&o));
     // --resume with another config is refused
-    let o = run(
-        &[
-            "sweep",
-            &cfg,
-            "--out",
-            &s(&killed),
-            "--backend",
-            "reference",
-            "--resume",
-            "--set",
-            "control.kp=3000",
-        ],
-        &[],
-    );
+    let o = sweep(&cfg, &killed)
+        .backend("reference")
+        .args(["--resume", "--set", "control.kp=3000"])
+        .no_step_check()
+        .output();
     assert!(!o.status.success());
     assert!(stderr(&o).contains("another config"), "{}", stderr(&o));
 
-    let o = run(
-        &[
-            "sweep",
-            &cfg,
-            "--out",
-            &s(&killed),
-            "--backend",
-            "reference",
-            "--chunk",
-            "2",
-            "--resume",
-        ],
-        &[],
-    );
-    assert!(o.status.success(), "{}", stderr(&o));
+    chunked_sweep(&cfg, &killed, "reference")
+        .arg("--resume")
+        .run();
     assert_eq!(
         ids(&killed.join("results.csv")),
         (0..24).collect::<Vec<_>>()
@@ -159,7 +96,10 @@ fn a_killed_sweep_resumes_to_the_uninterrupted_results() {
         std::fs::read(full.join("results.csv")).unwrap()
     );
     assert!(!killed.join("progress.json").exists());
-    let o = run(&["sweep", &cfg, "--out", &s(&killed), "--resume"], &[]);
+    let o = sweep(&cfg, &killed)
+        .arg("--resume")
+        .no_step_check()
+        .output();
     assert!(
         o.status.success() && stderr(&o).contains("already complete"),
         "{}",
@@ -193,21 +133,7 @@ fn ctrl_c_stops_after_the_current_chunk() {
         done < 24 && done.is_multiple_of(2),
         "stopped at a chunk boundary: {done}"
     );
-    let o = run(
-        &[
-            "sweep",
-            &cfg,
-            "--out",
-            &s(&out),
-            "--backend",
-            "reference",
-            "--chunk",
-            "2",
-            "--resume",
-        ],
-        &[],
-    );
-    assert!(o.status.success(), "{}", stderr(&o));
+    chunked_sweep(&cfg, &out, "reference").arg("--resume").run();
     assert_eq!(ids(&out.join("results.csv")), (0..24).collect::<Vec<_>>());
 }
 
@@ -221,25 +147,10 @@ fn a_large_sweep_needs_yes_without_a_terminal() {
         "[sim]\ndt = 1e-6\nwarmup_cycles = 0\neval_cycles = 3000\n[sweep]\n[sweep.axes]\n\"control.kp\" = { start = 1000, stop = 3000, steps = 10 }\n",
     );
     let out = dir.path().join("out");
-    let o = run(&["sweep", &cfg, "--out", &s(&out), "--backend", "cpu"], &[]);
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let o = sweep(&cfg, &out).backend("cpu").no_step_check().fails(2);
     let err = stderr(&o);
     assert!(err.contains("about") && err.contains("--yes"), "{err}");
     assert!(!out.exists(), "no output directory left behind");
-}
-
-fn shard_run(cfg: &str, out: &Path, env: &[(&str, &str)], extra: &[&str]) {
-    let mut args = vec![
-        "sweep",
-        cfg,
-        "--out",
-        out.to_str().unwrap(),
-        "--backend",
-        "cpu",
-    ];
-    args.extend(extra);
-    let o = run(&args, env);
-    assert!(o.status.success(), "{}", stderr(&o));
 }
 
 #[test]
@@ -247,7 +158,7 @@ fn slurm_and_kubernetes_shards_merge_to_the_unsharded_results() {
     let dir = tempfile::tempdir().unwrap();
     let cfg = config(dir.path(), "fast.toml", FAST);
     let full = dir.path().join("full");
-    shard_run(&cfg, &full, &[], &[]);
+    sweep(&cfg, &full).backend("cpu").no_step_check().run();
     for (name, vars) in [
         ("slurm", vec![("SLURM_ARRAY_TASK_COUNT", "3")]),
         ("k8s", vec![("HEXSWEEP_SHARDS", "3")]),
@@ -263,18 +174,7 @@ fn slurm_and_kubernetes_shards_merge_to_the_unsharded_results() {
                 },
                 k,
             ));
-            let mut args = vec![
-                "sweep",
-                cfg.as_str(),
-                "--out",
-                out.to_str().unwrap(),
-                "--backend",
-                "cpu",
-            ];
-            args.push("--chunk");
-            args.push("2");
-            let o = run(&args, &env);
-            assert!(o.status.success(), "{}", stderr(&o));
+            let o = chunked_sweep(&cfg, &out, "cpu").envs(&env).run();
             let said = if name == "slurm" {
                 "Slurm"
             } else {
@@ -282,8 +182,7 @@ fn slurm_and_kubernetes_shards_merge_to_the_unsharded_results() {
             };
             assert!(stderr(&o).contains(said), "{}", stderr(&o));
         }
-        let o = run(&["merge", out.to_str().unwrap()], &[]);
-        assert!(o.status.success(), "{}", stderr(&o));
+        hexsweep("merge").arg(&out).run();
         assert_eq!(
             std::fs::read(out.join("results.csv")).unwrap(),
             std::fs::read(full.join("results.csv")).unwrap(),
@@ -298,7 +197,7 @@ fn slurm_and_kubernetes_shards_merge_to_the_unsharded_results() {
 }
 
 fn merge_error(dir: &Path) -> String {
-    let o = run(&["merge", dir.to_str().unwrap()], &[]);
+    let o = hexsweep("merge").arg(&dir).output();
     assert!(!o.status.success());
     stderr(&o)
 }
@@ -309,7 +208,12 @@ fn a_missing_duplicated_or_foreign_shard_fails_the_merge() {
     let cfg = config(dir.path(), "fast.toml", FAST);
     let out: PathBuf = dir.path().join("out");
     for k in ["0/3", "1/3"] {
-        shard_run(&cfg, &out, &[], &["--shard", k]);
+        sweep(&cfg, &out)
+            .backend("cpu")
+            .arg("--shard")
+            .arg(k)
+            .no_step_check()
+            .run();
     }
     let err = merge_error(&out);
     assert!(err.contains("missing shard shard-2-of-3"), "{err}");
@@ -336,24 +240,30 @@ fn a_missing_duplicated_or_foreign_shard_fails_the_merge() {
 
     // foreign: shard 2 made from another config
     std::fs::remove_dir_all(&two).unwrap();
-    shard_run(
-        &cfg,
-        &out,
-        &[],
-        &["--shard", "2/3", "--set", "control.kp=2500"],
-    );
+    sweep(&cfg, &out)
+        .backend("cpu")
+        .args(["--shard", "2/3", "--set", "control.kp=2500"])
+        .no_step_check()
+        .run();
     let err = merge_error(&out);
     assert!(err.contains("shard-2-of-3 is foreign"), "{err}");
 
     // a shard of another split
     std::fs::remove_dir_all(&two).unwrap();
-    shard_run(&cfg, &out, &[], &["--shard", "2/3"]);
-    shard_run(&cfg, &out, &[], &["--shard", "0/2"]);
+    sweep(&cfg, &out)
+        .backend("cpu")
+        .args(["--shard", "2/3"])
+        .no_step_check()
+        .run();
+    sweep(&cfg, &out)
+        .backend("cpu")
+        .args(["--shard", "0/2"])
+        .no_step_check()
+        .run();
     let err = merge_error(&out);
     assert!(err.contains("different splits"), "{err}");
     std::fs::remove_dir_all(out.join("shard-0-of-2")).unwrap();
-    let o = run(&["merge", out.to_str().unwrap()], &[]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    hexsweep("merge").arg(&out).run();
 }
 
 #[test]
@@ -366,17 +276,12 @@ fn bad_shard_specs_are_rejected_before_anything_runs() {
         (vec![], vec![("JOB_COMPLETION_INDEX", "1")]),
         (vec![], vec![("SLURM_ARRAY_TASK_ID", "x")]),
     ] {
-        let mut a = vec![
-            "sweep",
-            cfg.as_str(),
-            "--out",
-            out.to_str().unwrap(),
-            "--backend",
-            "cpu",
-        ];
-        a.extend(args);
-        let o = run(&a, &env);
-        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        sweep(&cfg, &out)
+            .backend("cpu")
+            .args(args)
+            .no_step_check()
+            .envs(&env)
+            .fails(2);
         assert!(!out.exists());
     }
 }

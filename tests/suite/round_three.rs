@@ -7,7 +7,7 @@ use crate::common;
 use std::path::Path;
 use std::time::Duration;
 
-use common::{manifest_of as manifest, path_str as s, run_within, stderr_of as stderr, write_file};
+use common::{hexsweep, manifest_of as manifest, stderr_of as stderr, sweep, write_file};
 
 fn statuses(dir: &Path) -> Vec<String> {
     let mut rd = csv::Reader::from_path(dir.join("results.csv")).unwrap();
@@ -32,23 +32,17 @@ fn overflowing_indices_are_diverged_rows_and_the_sweep_completes() {
         ),
     );
     let out = dir.path().join("out");
-    let o = run_within(
-        &[
-            "sweep",
-            &s(&cfg),
-            "--out",
-            &s(&out),
-            "--backend",
-            "cpu",
+    let o = sweep(&cfg, &out)
+        .backend("cpu")
+        .args([
             "--no-step-check",
             "--set",
             "gait.step_length=1e-306",
             "--set",
             "gait.velocity=1e-306",
-        ],
-        Duration::from_secs(60),
-    );
-    assert!(o.status.success(), "{}", stderr(&o));
+        ])
+        .within(Duration::from_secs(60))
+        .run();
     assert_eq!(statuses(&out), ["diverged", "diverged"]);
     assert!(
         stderr(&o).contains("2 of 2 rows diverged"),
@@ -71,17 +65,11 @@ fn an_axis_near_f64_max_is_a_plot_failure_not_a_hang() {
         &format!("{SHORT}[sweep]\nmode = \"grid\"\n[sweep.axes]\n\"body.kx\" = [0.0, 1e308]\n"),
     );
     let out = dir.path().join("out");
-    let args = [
-        "sweep",
-        &s(&cfg),
-        "--out",
-        &s(&out),
-        "--backend",
-        "cpu",
-        "--no-step-check",
-    ];
-    let o = run_within(&args, Duration::from_secs(60));
-    assert!(o.status.success(), "{}", stderr(&o));
+    let o = sweep(&cfg, &out)
+        .backend("cpu")
+        .arg("--no-step-check")
+        .within(Duration::from_secs(60))
+        .run();
     let m = manifest(&out);
     assert!(!m["missing_plots"].as_array().unwrap().is_empty(), "{m}");
     assert!(
@@ -89,7 +77,10 @@ fn an_axis_near_f64_max_is_a_plot_failure_not_a_hang() {
         "{}",
         stderr(&o)
     );
-    let o = run_within(&["plot", &s(&out)], Duration::from_secs(60));
+    let o = hexsweep("plot")
+        .arg(&out)
+        .within(Duration::from_secs(60))
+        .output();
     assert!(!o.status.success(), "{}", stderr(&o));
     assert!(stderr(&o).contains("not drawn"), "{}", stderr(&o));
 }
@@ -106,15 +97,15 @@ fn auto_dt_work_is_bounded_by_dt_min() {
         "tiny.toml",
         &format!("[sim]\ndt = \"auto\"\ndt_min = 1e-300\n{grid}"),
     );
-    let o = run_within(
-        &["sweep", &s(&tiny), "--out", &s(&dir.path().join("a"))],
-        Duration::from_secs(30),
-    );
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let o = sweep(&tiny, &dir.path().join("a"))
+        .within(Duration::from_secs(30))
+        .fails(2);
     assert!(stderr(&o).contains("sim.dt_min = 1e-300"), "{}", stderr(&o));
     assert!(!dir.path().join("a").exists());
-    let o = run_within(&["simulate", &s(&tiny)], Duration::from_secs(30));
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let o = hexsweep("simulate")
+        .arg(&tiny)
+        .within(Duration::from_secs(30))
+        .fails(2);
     assert!(stderr(&o).contains("sim.dt_min"), "{}", stderr(&o));
     // 10 instances at dt_max 1e-4, 2 cycles of 1 s: 2e5 instance-steps at
     // the first level, 2.6e10 with every level down to 1.5e-9 s
@@ -123,18 +114,10 @@ fn auto_dt_work_is_bounded_by_dt_min() {
         "deep.toml",
         &format!("[sim]\ndt = \"auto\"\ndt_min = 1e-9\n{grid}"),
     );
-    let o = run_within(
-        &[
-            "sweep",
-            &s(&deep),
-            "--out",
-            &s(&dir.path().join("b")),
-            "--backend",
-            "cpu",
-        ],
-        Duration::from_secs(60),
-    );
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let o = sweep(&deep, &dir.path().join("b"))
+        .backend("cpu")
+        .within(Duration::from_secs(60))
+        .fails(2);
     assert!(stderr(&o).contains("pass --yes"), "{}", stderr(&o));
     assert!(
         stderr(&o).contains("this sweep is 2.621e10 instance-steps"),
@@ -149,18 +132,10 @@ fn auto_dt_work_is_bounded_by_dt_min() {
             "[sim]\ndt = \"auto\"\ndt_min = 2.5e-5\nwarmup_cycles = 0.1\neval_cycles = 0.1\n{grid}"
         ),
     );
-    let o = run_within(
-        &[
-            "sweep",
-            &s(&shallow),
-            "--out",
-            &s(&dir.path().join("c")),
-            "--backend",
-            "cpu",
-        ],
-        Duration::from_secs(120),
-    );
-    assert!(o.status.success(), "{}", stderr(&o));
+    let o = sweep(&shallow, &dir.path().join("c"))
+        .backend("cpu")
+        .within(Duration::from_secs(120))
+        .run();
     // 10 × 2000 steps, three levels in all: 7 × at least and at most
     assert!(
         stderr(&o).contains(
@@ -169,20 +144,11 @@ fn auto_dt_work_is_bounded_by_dt_min() {
         "{}",
         stderr(&o)
     );
-    let o = run_within(
-        &[
-            "sweep",
-            &s(&shallow),
-            "--out",
-            &s(&dir.path().join("d")),
-            "--backend",
-            "cpu",
-            "--set",
-            "sim.dt_min=6.25e-6",
-        ],
-        Duration::from_secs(120),
-    );
-    assert!(o.status.success(), "{}", stderr(&o));
+    let o = sweep(&shallow, &dir.path().join("d"))
+        .backend("cpu")
+        .args(["--set", "sim.dt_min=6.25e-6"])
+        .within(Duration::from_secs(120))
+        .run();
     // five levels: 7 × at least, 31 × at most
     assert!(
         stderr(&o).contains("(140000 to 620000 instance-steps: three levels at least, each level down to sim.dt_min = 6.25e-6 s at most"),
@@ -199,19 +165,12 @@ fn tiny_masses_are_refused_not_a_panic() {
     let cfg = write_file(dir.path(), "c.toml", SHORT);
     for cmd in ["simulate", "sweep"] {
         let out = dir.path().join(format!("out-{cmd}"));
-        let mut args = vec![
-            cmd,
-            cfg.to_str().unwrap(),
-            "--set",
-            "robot.m1=1e-300",
-            "--set",
-            "robot.m2=1e-300",
-        ];
-        let o_s = s(&out);
-        if cmd == "sweep" {
-            args.extend(["--out", &o_s]);
-        }
-        let o = run_within(&args, Duration::from_secs(30));
+        let c = hexsweep(cmd)
+            .arg(&cfg)
+            .set("robot.m1", "1e-300")
+            .set("robot.m2", "1e-300");
+        let c = if cmd == "sweep" { c.out(&out) } else { c };
+        let o = c.within(Duration::from_secs(30)).output();
         assert_eq!(o.status.code(), Some(2), "{cmd}: {}", stderr(&o));
         assert!(
             stderr(&o).contains("robot.m1/robot.m2"),
@@ -248,16 +207,10 @@ fn the_thread_rule_is_the_librarys() {
         }
         assert!(hexsweep::select(choice, &opts(max)).is_ok());
     }
-    let o = common::run_hexsweep(
-        &[
-            "simulate",
-            "configs/paper.toml",
-            "--threads",
-            &(max + 1).to_string(),
-        ],
-        &[],
-    );
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    hexsweep("simulate")
+        .args(["configs/paper.toml", "--threads"])
+        .arg((max + 1).to_string())
+        .fails(2);
 }
 
 /// Extreme values of every numeric key, one at a time.
@@ -399,8 +352,11 @@ fn simulate_json_carries_the_refinement_verdict() {
         "c.toml",
         "[sim]\ndt = \"auto\"\ndt_max = 1e-4\ndt_min = 2.5e-5\nwarmup_cycles = 0.2\neval_cycles = 0.2\n[control]\nkf_low = 0.15\n",
     );
-    let o = run_within(&["simulate", &s(&cfg), "--json"], Duration::from_secs(60));
-    assert!(o.status.success(), "{}", stderr(&o));
+    let o = hexsweep("simulate")
+        .arg(&cfg)
+        .arg("--json")
+        .within(Duration::from_secs(60))
+        .run();
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert!(
         ["within_rtol", "unconverged", "non_convergent"].contains(&v["accuracy"].as_str().unwrap()),
@@ -414,7 +370,11 @@ fn simulate_json_carries_the_refinement_verdict() {
     );
     // a fixed step says its step, and has no verdict
     let fixed = write_file(dir.path(), "f.toml", SHORT);
-    let o = run_within(&["simulate", &s(&fixed), "--json"], Duration::from_secs(60));
+    let o = hexsweep("simulate")
+        .arg(&fixed)
+        .arg("--json")
+        .within(Duration::from_secs(60))
+        .output();
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["dt"], 1e-4, "{v}");
     assert!(v.get("accuracy").is_none(), "{v}");
@@ -440,19 +400,11 @@ fn animate_uses_the_rows_own_step() {
          [sweep]\nmode = \"grid\"\n[sweep.axes]\n\"control.kf_low\" = [0.0, 0.12, 0.9]\n",
     );
     let out = dir.path().join("out");
-    let o = run_within(
-        &[
-            "sweep",
-            &s(&cfg),
-            "--out",
-            &s(&out),
-            "--backend",
-            "cpu",
-            "-q",
-        ],
-        Duration::from_secs(120),
-    );
-    assert!(o.status.success(), "{}", stderr(&o));
+    sweep(&cfg, &out)
+        .backend("cpu")
+        .arg("-q")
+        .within(Duration::from_secs(120))
+        .run();
     let (dts, statuses, verdicts) = (
         column(&out, "dt"),
         column(&out, "status"),
@@ -460,20 +412,14 @@ fn animate_uses_the_rows_own_step() {
     );
     for id in 0..3 {
         let gif = dir.path().join(format!("a{id}.gif"));
-        let o = run_within(
-            &[
-                "animate",
-                &s(&out),
-                "--id",
-                &id.to_string(),
-                "--fps",
-                "5",
-                "--out",
-                &s(&gif),
-            ],
-            Duration::from_secs(120),
-        );
-        assert!(o.status.success(), "{}", stderr(&o));
+        let o = hexsweep("animate")
+            .arg(&out)
+            .arg("--id")
+            .arg(&id.to_string())
+            .args(["--fps", "5", "--out"])
+            .arg(&gif)
+            .within(Duration::from_secs(120))
+            .run();
         let err = stderr(&o);
         let want = format!(
             "{} in the sweep at dt = {} s, {}",
@@ -492,11 +438,12 @@ fn animate_uses_the_rows_own_step() {
         "[sim]\ndt = \"auto\"\ndt_max = 1e-4\ndt_min = 2.5e-5\nwarmup_cycles = 0.2\neval_cycles = 0.2\n",
     );
     let gif = dir.path().join("one.gif");
-    let o = run_within(
-        &["animate", &s(&one), "--fps", "5", "--out", &s(&gif)],
-        Duration::from_secs(120),
-    );
-    assert!(o.status.success(), "{}", stderr(&o));
+    let o = hexsweep("animate")
+        .arg(&one)
+        .args(["--fps", "5", "--out"])
+        .arg(&gif)
+        .within(Duration::from_secs(120))
+        .run();
     assert!(stderr(&o).contains("(dt auto: "), "{}", stderr(&o));
 }
 
@@ -530,7 +477,7 @@ fn duplicate_list_values_and_sampled_steps_are_refused() {
     ] {
         let cfg = write_file(dir.path(), name, text);
         let out = dir.path().join(format!("out-{name}"));
-        let o = run_within(&["sweep", &s(&cfg), "--out", &s(&out)], Duration::from_secs(30));
+        let o = sweep(&cfg, &out).within(Duration::from_secs(30)).output();
         assert_eq!(o.status.code(), Some(2), "{name}: {}", stderr(&o));
         assert!(stderr(&o).contains(want), "{name}: {}", stderr(&o));
         assert!(!out.exists(), "{name}");
@@ -550,10 +497,16 @@ fn the_auto_stability_warning_names_dt_min() {
         )
     };
     let deep = write_file(dir.path(), "deep.toml", &text("1e-6"));
-    let o = run_within(&["simulate", &s(&deep)], Duration::from_secs(120));
+    let o = hexsweep("simulate")
+        .arg(&deep)
+        .within(Duration::from_secs(120))
+        .output();
     assert!(!stderr(&o).contains("stability limit"), "{}", stderr(&o));
     let shallow = write_file(dir.path(), "shallow.toml", &text("5e-5"));
-    let o = run_within(&["simulate", &s(&shallow)], Duration::from_secs(120));
+    let o = hexsweep("simulate")
+        .arg(&shallow)
+        .within(Duration::from_secs(120))
+        .output();
     let err = stderr(&o);
     assert!(
         err.contains("every step down to sim.dt_min (the finest, 5e-5 s) is at or above the explicit stability limit")
@@ -576,11 +529,11 @@ fn tune_and_figures_name_each_robots_own_step_at_auto() {
             "{auto}[sweep]\nmode = \"grid\"\n[sweep.axes]\n\"control.kp\" = [1000.0, 3000.0]\n"
         ),
     );
-    let o = run_within(
-        &["tune", &s(&cfg), "--backend", "cpu"],
-        Duration::from_secs(120),
-    );
-    assert!(o.status.success(), "{}", stderr(&o));
+    let o = hexsweep("tune")
+        .arg(&cfg)
+        .backend("cpu")
+        .within(Duration::from_secs(120))
+        .run();
     let out = String::from_utf8_lossy(&o.stdout).to_string();
     let line = out
         .lines()
@@ -594,23 +547,14 @@ fn tune_and_figures_name_each_robots_own_step_at_auto() {
     );
     let figs = dir.path().join("figs");
     let fig_cfg = write_file(dir.path(), "figs.toml", auto);
-    let o = run_within(
-        &[
-            "figures",
-            "--out",
-            &s(&figs),
-            "--config",
-            &s(&fig_cfg),
-            "--backend",
-            "cpu",
-            "--kf-steps",
-            "2",
-            "--sweep-dt",
-            "1e-4",
-        ],
-        Duration::from_secs(300),
-    );
-    assert!(o.status.success(), "{}", stderr(&o));
+    let o = hexsweep("figures")
+        .out(&figs)
+        .arg("--config")
+        .arg(&fig_cfg)
+        .backend("cpu")
+        .args(["--kf-steps", "2", "--sweep-dt", "1e-4"])
+        .within(Duration::from_secs(300))
+        .run();
     let err = stderr(&o);
     assert!(
         err.contains("figures: time series (reference; cycloid dt = "),

@@ -7,16 +7,11 @@
 use crate::common;
 
 use std::path::Path;
-use std::process::Output;
 
 use common::{
-    assert_ok as ok, code, manifest_of as manifest, names_in, path_str as s, run_as_given,
-    run_hexsweep, stderr_of as stderr, write_file,
+    code, hexsweep, manifest_of as manifest, names_in, path_str as s, stderr_of as stderr, sweep,
+    write_file, TestCommand,
 };
-
-fn run(args: &[&str]) -> Output {
-    run_hexsweep(args, &[])
-}
 
 fn strings(v: &serde_json::Value) -> Vec<String> {
     v.as_array()
@@ -37,27 +32,13 @@ fn config(dir: &Path, name: &str, kf: &str) -> String {
     ))
 }
 
-fn sweep(cfg: &str, out: &Path, extra: &[&str]) -> Output {
-    let o = s(out);
-    let mut a = vec!["sweep", cfg, "--out", &o, "--backend", "cpu"];
-    a.extend(extra);
-    run(&a)
-}
-
-fn tune(cfg: &str, out: &Path, refine: &str, extra: &[&str]) -> Output {
-    let o = s(out);
-    let mut a = vec![
-        "tune",
-        cfg,
-        "--backend",
-        "cpu",
-        "--refine",
-        refine,
-        "--out",
-        &o,
-    ];
-    a.extend(extra);
-    run(&a)
+/// `tune CFG --backend cpu --refine N --out OUT`.
+fn tune(cfg: &str, out: &Path, refine: &str) -> TestCommand {
+    hexsweep("tune")
+        .arg(cfg)
+        .backend("cpu")
+        .args(["--refine", refine])
+        .out(out)
 }
 
 /// Item 7: a tune of 3 rounds, then `--refine 1 --force` with another
@@ -70,24 +51,22 @@ fn tune_force_removes_the_earlier_tunes_later_rounds_and_only_those() {
     let a = config(tmp.path(), "a.toml", "[0.5, 0.7, 0.9]");
     let b = config(tmp.path(), "b.toml", "[0.4, 0.6, 0.8]");
     let d = tmp.path().join("d");
-    ok(&tune(&a, &d, "2", &[]));
+    tune(&a, &d, "2").run();
     assert!(d.join("round-2/results.csv").exists() && d.join("round-3/results.csv").exists());
     // without --force: refused (the first round holds results)
-    assert_eq!(code(&tune(&b, &d, "1", &[])), Some(2));
-    let o = tune(&b, &d, "1", &["--force"]);
-    ok(&o);
+    assert_eq!(code(&tune(&b, &d, "1").output()), Some(2));
+    tune(&b, &d, "1").arg("--force").run();
     assert!(!d.join("round-3").exists(), "{:?}", names_in(&d));
     assert!(d.join("round-2/manifest.json").exists());
     assert_eq!(manifest(&d)["config_file"], b.as_str());
-    let o = run(&["plot", &s(&d.join("round-3"))]);
+    let o = hexsweep("plot").arg(&d.join("round-3")).output();
     assert!(!o.status.success());
     // a folder by a round's name that no record accounts for
     let theirs = d.join("round-4");
     std::fs::create_dir(&theirs).unwrap();
     std::fs::write(theirs.join("notes.txt"), "mine").unwrap();
     let before = std::fs::read(d.join("results.csv")).unwrap();
-    let o = tune(&a, &d, "0", &["--force"]);
-    assert_eq!(code(&o), Some(3), "{}", stderr(&o));
+    let o = tune(&a, &d, "0").arg("--force").fails(3);
     assert!(stderr(&o).contains("round-4"), "{}", stderr(&o));
     assert_eq!(std::fs::read(d.join("results.csv")).unwrap(), before);
     assert_eq!(
@@ -97,19 +76,17 @@ fn tune_force_removes_the_earlier_tunes_later_rounds_and_only_those() {
     // a recorded round that holds a user's file: refused, nothing removed
     std::fs::remove_dir_all(&theirs).unwrap();
     std::fs::write(d.join("round-2/notes.txt"), "mine").unwrap();
-    let o = tune(&a, &d, "0", &["--force"]);
-    assert_eq!(code(&o), Some(3), "{}", stderr(&o));
+    let o = tune(&a, &d, "0").arg("--force").fails(3);
     assert!(stderr(&o).contains("notes.txt"), "{}", stderr(&o));
     assert_eq!(std::fs::read(d.join("results.csv")).unwrap(), before);
     assert!(d.join("round-2/manifest.json").exists());
     std::fs::remove_file(d.join("round-2/notes.txt")).unwrap();
-    ok(&tune(&a, &d, "0", &["--force"]));
+    tune(&a, &d, "0").arg("--force").run();
     assert!(!d.join("round-2").exists(), "{:?}", names_in(&d));
     // a fresh first round beside an earlier tune's later round: no --force
     let e = tmp.path().join("e");
     std::fs::create_dir_all(e.join("round-2")).unwrap();
-    let o = tune(&a, &e, "0", &[]);
-    assert_eq!(code(&o), Some(2), "{}", stderr(&o));
+    let o = tune(&a, &e, "0").fails(2);
     assert!(stderr(&o).contains("round-2"), "{}", stderr(&o));
 }
 
@@ -126,12 +103,9 @@ const FIG_SETS: [&str; 10] = [
     "sim.eval_cycles=0.2",
 ];
 
-fn figures(out: &Path, extra: &[&str]) -> Output {
-    let o = s(out);
-    let mut a = vec!["figures", "--out", &o, "--backend", "cpu"];
-    a.extend(FIG_SETS);
-    a.extend(extra);
-    run(&a)
+/// `figures --out OUT --backend cpu`, small and short.
+fn figures(out: &Path) -> TestCommand {
+    hexsweep("figures").out(out).backend("cpu").args(FIG_SETS)
 }
 
 /// Item 8: `figures --force` replaces only what the record of an earlier
@@ -153,7 +127,9 @@ fn figures_force_replaces_only_what_its_record_accounts_for() {
             std::fs::write(d.join(name), "mine").unwrap();
         }
         for force in [true, false] {
-            let o = figures(&d, if force { &["--force"] } else { &[] });
+            let o = figures(&d)
+                .args(if force { &["--force"][..] } else { &[] })
+                .output();
             assert_eq!(code(&o), Some(2), "{name} {force}: {}", stderr(&o));
             assert!(stderr(&o).contains(name), "{}", stderr(&o));
             assert_eq!(names_in(&d), [name], "nothing written beside {name}");
@@ -164,14 +140,14 @@ fn figures_force_replaces_only_what_its_record_accounts_for() {
     }
     // its own figures: a record of them, replaced with --force
     let d = tmp.path().join("figs");
-    ok(&figures(&d, &[]));
+    figures(&d).run();
     let record: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(d.join(".hexsweep-figures.json")).unwrap())
             .unwrap();
     let names = strings(&record["names"]);
     assert!(names.contains(&"fig03.png".to_string()) && names.contains(&"fig07-10.csv".into()));
-    assert_eq!(code(&figures(&d, &[])), Some(2));
-    ok(&figures(&d, &["--force"]));
+    assert_eq!(code(&figures(&d).output()), Some(2));
+    figures(&d).arg("--force").run();
     // a user's file among them is still refused
     std::fs::write(d.join("fig01-model.png"), "mine").unwrap();
     let mut rec = record.clone();
@@ -181,8 +157,7 @@ fn figures_force_replaces_only_what_its_record_accounts_for() {
         .collect::<Vec<_>>());
     std::fs::write(d.join(".hexsweep-figures.json"), rec.to_string()).unwrap();
     let before = std::fs::read(d.join("fig03.png")).unwrap();
-    let o = figures(&d, &["--force"]);
-    assert_eq!(code(&o), Some(2), "{}", stderr(&o));
+    figures(&d).arg("--force").fails(2);
     assert_eq!(std::fs::read(d.join("fig03.png")).unwrap(), before);
 }
 
@@ -192,19 +167,12 @@ fn figures_force_replaces_only_what_its_record_accounts_for() {
 fn figures_takes_a_configs_settings_and_says_its_sweep_is_not_used() {
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path().join("figs");
-    let o = s(&d);
-    let mut a = vec![
-        "figures",
-        "--out",
-        &o,
-        "--config",
-        "configs/fig7-10.toml",
-        "--backend",
-        "cpu",
-    ];
-    a.extend(FIG_SETS);
-    let o = run_as_given(&a);
-    ok(&o);
+    let o = hexsweep("figures")
+        .out(&d)
+        .args(["--config", "configs/fig7-10.toml"])
+        .backend("cpu")
+        .args(FIG_SETS)
+        .run();
     let err = stderr(&o);
     assert!(
         err.contains("[sweep] of configs/fig7-10.toml is not used"),
@@ -221,22 +189,20 @@ fn plot_into_another_runs_folder_is_refused_force_or_not() {
     let tmp = tempfile::tempdir().unwrap();
     let a = tmp.path().join("a");
     let b = tmp.path().join("b");
-    ok(&sweep(&config(tmp.path(), "a.toml", "[0.5, 0.9]"), &a, &[]));
-    ok(&sweep(
-        &config(tmp.path(), "b.toml", "[0.4, 0.6, 0.8]"),
-        &b,
-        &[],
-    ));
+    sweep(&config(tmp.path(), "a.toml", "[0.5, 0.9]"), &a)
+        .backend("cpu")
+        .no_step_check()
+        .run();
+    sweep(&config(tmp.path(), "b.toml", "[0.4, 0.6, 0.8]"), &b)
+        .backend("cpu")
+        .no_step_check()
+        .run();
     let before: Vec<(String, Vec<u8>)> = names_in(&b)
         .into_iter()
         .map(|n| (n.clone(), std::fs::read(b.join(&n)).unwrap()))
         .collect();
     for extra in [&["--force"][..], &[]] {
-        let mut args = vec!["plot".to_string(), s(&a), "--out".into(), s(&b)];
-        args.extend(extra.iter().map(|x| x.to_string()));
-        let args: Vec<&str> = args.iter().map(String::as_str).collect();
-        let o = run(&args);
-        assert_eq!(code(&o), Some(3), "{}", stderr(&o));
+        let o = hexsweep("plot").arg(&a).out(&b).args(extra).fails(3);
         assert!(
             stderr(&o).contains("another run's results"),
             "{}",
@@ -249,8 +215,8 @@ fn plot_into_another_runs_folder_is_refused_force_or_not() {
         .collect();
     assert_eq!(before, after);
     // into a folder of its own, and into itself, it draws
-    ok(&run(&["plot", &s(&a), "--out", &s(&tmp.path().join("p"))]));
-    ok(&run(&["plot", &s(&a), "--out", &s(&a), "--force"]));
+    hexsweep("plot").arg(&a).out(&tmp.path().join("p")).run();
+    hexsweep("plot").arg(&a).out(&a).arg("--force").run();
 }
 
 /// Item 10: a failed plot counts only the figures this process drew: a
@@ -264,8 +230,10 @@ fn a_failed_plot_counts_only_the_figures_it_drew() {
     // T_L.png cannot be written (a folder): the drawing stops there
     std::fs::create_dir(d.join("T_L.png")).unwrap();
     std::fs::write(d.join("eps_xH.png"), "old").unwrap();
-    let o = sweep(&config(tmp.path(), "c.toml", "[0.5, 0.9]"), &d, &[]);
-    ok(&o);
+    let o = sweep(&config(tmp.path(), "c.toml", "[0.5, 0.9]"), &d)
+        .backend("cpu")
+        .no_step_check()
+        .run();
     let m = manifest(&d);
     let files = strings(&m["files"]);
     let missing = strings(&m["missing_plots"]);
@@ -293,12 +261,14 @@ fn a_failed_plot_counts_only_the_figures_it_drew() {
 fn animate_of_a_folder_in_use_names_the_run() {
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path().join("d");
-    ok(&sweep(&config(tmp.path(), "c.toml", "[0.5, 0.9]"), &d, &[]));
+    sweep(&config(tmp.path(), "c.toml", "[0.5, 0.9]"), &d)
+        .backend("cpu")
+        .no_step_check()
+        .run();
     // as a run in progress leaves it: no manifest yet, the lock held
     std::fs::rename(d.join("manifest.json"), tmp.path().join("m.json")).unwrap();
     let _lock = hexsweep::store::lock::lock_dir(&d).unwrap();
-    let o = run(&["animate", &s(&d), "--id", "0"]);
-    assert_eq!(code(&o), Some(3), "{}", stderr(&o));
+    let o = hexsweep("animate").arg(&d).args(["--id", "0"]).fails(3);
     let err = stderr(&o);
     let pid = format!(
         "in use by another hexsweep run (pid {})",
@@ -318,8 +288,11 @@ fn a_trace_into_a_missing_folder_is_bad_input_naming_it() {
     let cfg = s(&write_file(tmp.path(), "c.toml", SHORT));
     let missing = tmp.path().join("missing-dir");
     let trace = missing.join("x.csv");
-    let o = run(&["simulate", &cfg, "--trace", &s(&trace)]);
-    assert_eq!(code(&o), Some(2), "{}", stderr(&o));
+    let o = hexsweep("simulate")
+        .arg(&cfg)
+        .arg("--trace")
+        .arg(&trace)
+        .fails(2);
     let err = stderr(&o);
     assert!(err.contains(&s(&trace)), "{err}");
     assert!(

@@ -8,12 +8,12 @@
 use crate::common;
 
 use std::path::{Path, PathBuf};
-use std::process::{Output, Stdio};
+use std::process::Output;
 use std::time::{Duration, Instant};
 
 use common::{
-    assert_ok as ok, code, hexsweep, manifest_of as manifest, names_in, path_str as s,
-    stderr_of as stderr, write_file,
+    chunked_sweep, code, hexsweep, manifest_of as manifest, names_in, path_str as s,
+    stderr_of as stderr, sweep, write_file,
 };
 
 /// 4 instances, short runs.
@@ -25,39 +25,10 @@ const GRID: &str = "[sim]\ndt = 1e-4\nwarmup_cycles = 0.2\neval_cycles = 0.2\n\
 
 const POINTS: &str = "control.kf_low\n0.1\n0.4\n0.7\n0.9\n";
 
-/// Runs the binary in `cwd` with `args` (a sweep without its step check
-/// unless `args` ask for one) and extra environment variables.
-fn run_in(cwd: &Path, args: &[&str], env: &[(&str, &str)]) -> Output {
-    let mut c = hexsweep();
-    c.current_dir(cwd).args(args);
-    if args.first() == Some(&"sweep") && !args.iter().any(|a| a.starts_with("--step-samples")) {
-        c.arg("--no-step-check");
-    }
-    for (k, v) in env {
-        c.env(k, v);
-    }
-    c.output().expect("run hexsweep")
-}
-
-fn run(args: &[&str], env: &[(&str, &str)]) -> Output {
-    run_in(Path::new(env!("CARGO_MANIFEST_DIR")), args, env)
-}
-
-/// `sweep CFG --out OUT --backend cpu --chunk 2 EXTRA...` from the repository.
-fn sweep(cfg: &Path, out: &Path, extra: &[&str], env: &[(&str, &str)]) -> Output {
-    let (c, o) = (s(cfg), s(out));
-    let mut a = vec!["sweep", &c, "--out", &o, "--backend", "cpu"];
-    if !extra.contains(&"--chunk") {
-        a.extend(["--chunk", "2"]);
-    }
-    a.extend(extra);
-    run(&a, env)
-}
-
 /// The two shards of `cfg` in `dir`.
 fn shards(cfg: &Path, dir: &Path) -> PathBuf {
     for k in ["0/2", "1/2"] {
-        ok(&sweep(cfg, dir, &["--shard", k], &[]));
+        chunked_sweep(cfg, dir, "cpu").arg("--shard").arg(k).run();
     }
     dir.to_path_buf()
 }
@@ -82,12 +53,13 @@ fn item5_a_manifest_of_many_samples_is_bounded_and_read_back() {
     let sh = tmp.path().join("sh");
     let samples = format!("--step-samples={n}");
     for k in ["0/2", "1/2"] {
-        ok(&sweep(
-            &cfg,
-            &sh,
-            &["--shard", k, &samples, "--chunk", "600"],
-            &[],
-        ));
+        sweep(&cfg, &sh)
+            .backend("cpu")
+            .arg("--shard")
+            .arg(k)
+            .arg(&samples)
+            .args(["--chunk", "600"])
+            .run();
     }
     let one = sh.join("shard-0-of-2");
     let m = manifest(&one);
@@ -96,27 +68,29 @@ fn item5_a_manifest_of_many_samples_is_bounded_and_read_back() {
     assert_eq!(check["ids"].as_array().unwrap().len(), 600);
     // 1000 detailed at most: the shard of 600 is whole; a whole sweep of 1200 is not
     let whole = tmp.path().join("whole");
-    ok(&sweep(&cfg, &whole, &[&samples, "--chunk", "1200"], &[]));
+    sweep(&cfg, &whole)
+        .backend("cpu")
+        .arg(&samples)
+        .args(["--chunk", "1200"])
+        .run();
     let check = &manifest(&whole)["step_check"];
     assert_eq!(check["samples"], n, "{}", check["detail"]);
     assert_eq!(check["ids"].as_array().unwrap().len(), 1000);
     assert!(check["detail"].as_str().unwrap().contains("of 1200"));
     // every command takes the folder as hexsweep's own
-    ok(&run(&["plot", &s(&whole)], &[]));
-    let o = sweep(
-        &cfg,
-        &whole,
-        &[&samples, "--chunk", "1200", "--resume"],
-        &[],
-    );
-    ok(&o);
+    hexsweep("plot").arg(&whole).run();
+    let o = sweep(&cfg, &whole)
+        .backend("cpu")
+        .arg(&samples)
+        .args(["--chunk", "1200", "--resume"])
+        .run();
     assert!(stderr(&o).contains("already complete"), "{}", stderr(&o));
-    ok(&run(&["merge", &s(&sh)], &[]));
+    hexsweep("merge").arg(&sh).run();
     let merged = manifest(&sh);
     let per_shard = merged["step_check"]["per_shard"].as_array().unwrap();
     assert_eq!(per_shard.len(), 2);
     assert!(per_shard.iter().all(|c| c["samples"] == n / 2));
-    ok(&run(&["plot", &s(&sh)], &[]));
+    hexsweep("plot").arg(&sh).run();
 }
 
 // 6 ---------------------------------------------------------------------
@@ -133,47 +107,41 @@ fn item6_a_points_file_is_its_values_not_its_spelling() {
     let pts = write_file(&t, "pts.csv", POINTS);
     let sub = t.join("sub");
     std::fs::create_dir(&sub).unwrap();
-    let args = |points: &str, out: &str, extra: &[&str]| -> Vec<String> {
-        let mut a: Vec<String> = ["sweep", "c.toml", "--points", points, "--out", out]
-            .iter()
-            .map(|x| x.to_string())
-            .collect();
-        a.extend(
-            ["--backend", "cpu", "--chunk", "2"]
-                .iter()
-                .chain(extra)
-                .map(|x| x.to_string()),
-        );
-        a
+    // `sweep CFG --points POINTS --out OUT`, run in `cwd`
+    let points = |cwd: &Path, cfg: &str, points: &str, out: &str| {
+        hexsweep("sweep")
+            .arg(cfg)
+            .args(["--points", points])
+            .out(out)
+            .backend("cpu")
+            .chunk(2)
+            .no_step_check()
+            .current_dir(cwd)
     };
-    let go = |cwd: &Path, a: Vec<String>, env: &[(&str, &str)]| {
-        let a: Vec<&str> = a.iter().map(String::as_str).collect();
-        run_in(cwd, &a, env)
-    };
-    let o = go(
-        &t,
-        args("pts.csv", "out", &[]),
-        &[("HEXSWEEP_FAULT", "chunk-durable:1")],
-    );
+    let o = points(&t, "c.toml", "pts.csv", "out")
+        .env("HEXSWEEP_FAULT", "chunk-durable:1")
+        .output();
     assert!(
         !o.status.success() && stderr(&o).contains("HEXSWEEP_FAULT"),
         "{}",
         stderr(&o)
     );
     assert!(t.join("out/progress.json").exists());
-    ok(&go(&t, args("./pts.csv", "out", &["--resume"]), &[]));
+    points(&t, "c.toml", "./pts.csv", "out")
+        .arg("--resume")
+        .run();
     assert!(t.join("out/manifest.json").exists());
-    let o = go(&t, args(&s(&pts), "out", &["--resume"]), &[]);
-    ok(&o);
+    let o = points(&t, "c.toml", &s(&pts), "out").arg("--resume").run();
     assert!(stderr(&o).contains("already complete"), "{}", stderr(&o));
     // the same rows from the whole run and from two shards launched elsewhere
     let sh = s(&t.join("sh"));
-    ok(&go(&t, args("pts.csv", &sh, &["--shard", "0/2"]), &[]));
-    let cfg_abs = s(&cfg);
-    let mut a = args("../pts.csv", &sh, &["--shard", "1/2"]);
-    a[1] = cfg_abs;
-    ok(&go(&sub, a, &[]));
-    ok(&run(&["merge", &sh], &[]));
+    points(&t, "c.toml", "pts.csv", &sh)
+        .args(["--shard", "0/2"])
+        .run();
+    points(&sub, &s(&cfg), "../pts.csv", &sh)
+        .args(["--shard", "1/2"])
+        .run();
+    hexsweep("merge").arg(&sh).run();
     assert_eq!(
         std::fs::read(t.join("sh/results.csv")).unwrap(),
         std::fs::read(t.join("out/results.csv")).unwrap()
@@ -189,7 +157,10 @@ fn item16_a_stopped_merge_says_to_merge_again() {
     let tmp = tempfile::tempdir().unwrap();
     let cfg = write_file(tmp.path(), "g.toml", GRID);
     let sh = shards(&cfg, &tmp.path().join("sh"));
-    let o = run(&["merge", &s(&sh)], &[("HEXSWEEP_FAULT", "merge-manifest")]);
+    let o = hexsweep("merge")
+        .arg(&sh)
+        .env("HEXSWEEP_FAULT", "merge-manifest")
+        .output();
     assert!(
         !o.status.success() && stderr(&o).contains("HEXSWEEP_FAULT"),
         "{}",
@@ -197,15 +168,14 @@ fn item16_a_stopped_merge_says_to_merge_again() {
     );
     assert!(sh.join("results.csv").exists() && !sh.join("manifest.json").exists());
     let again = format!("run `hexsweep merge {}` again", s(&sh));
-    let o = run(&["plot", &s(&sh)], &[]);
-    assert_eq!(code(&o), Some(2), "{}", stderr(&o));
+    let o = hexsweep("plot").arg(&sh).fails(2);
     assert!(
         stderr(&o).contains(&again) && !stderr(&o).contains("No such file"),
         "{}",
         stderr(&o)
     );
     for flag in ["--resume", "--force"] {
-        let o = sweep(&cfg, &sh, &[flag], &[]);
+        let o = chunked_sweep(&cfg, &sh, "cpu").arg(flag).output();
         assert_eq!(code(&o), Some(3), "{flag}: {}", stderr(&o));
         assert!(stderr(&o).contains(&again), "{flag}: {}", stderr(&o));
         assert!(
@@ -215,10 +185,11 @@ fn item16_a_stopped_merge_says_to_merge_again() {
         );
     }
     // a shard of the sweep may still be run again beside the stopped merge
-    let o = sweep(&cfg, &sh, &["--shard", "1/2", "--resume"], &[]);
-    ok(&o);
-    ok(&run(&["merge", &s(&sh)], &[]));
-    ok(&run(&["plot", &s(&sh)], &[]));
+    chunked_sweep(&cfg, &sh, "cpu")
+        .args(["--shard", "1/2", "--resume"])
+        .run();
+    hexsweep("merge").arg(&sh).run();
+    hexsweep("plot").arg(&sh).run();
 }
 
 // 18 --------------------------------------------------------------------
@@ -231,7 +202,7 @@ fn item18_a_current_manifest_must_hold_its_checksum() {
     let tmp = tempfile::tempdir().unwrap();
     let cfg = write_file(tmp.path(), "g.toml", GRID);
     let d = tmp.path().join("d");
-    ok(&sweep(&cfg, &d, &[], &[]));
+    chunked_sweep(&cfg, &d, "cpu").run();
     let good = std::fs::read_to_string(d.join("manifest.json")).unwrap();
     let edit = |f: &dyn Fn(&mut serde_json::Map<String, serde_json::Value>)| {
         let mut v: serde_json::Value = serde_json::from_str(&good).unwrap();
@@ -249,14 +220,14 @@ fn item18_a_current_manifest_must_hold_its_checksum() {
     ];
     for (how, f) in removals {
         edit(&f);
-        let o = run(&["plot", &s(&d)], &[]);
+        let o = hexsweep("plot").arg(&d).output();
         assert_eq!(code(&o), Some(3), "{how}: {}", stderr(&o));
         assert!(
             stderr(&o).contains("results_sha256"),
             "{how}: {}",
             stderr(&o)
         );
-        let o = sweep(&cfg, &d, &["--resume"], &[]);
+        let o = chunked_sweep(&cfg, &d, "cpu").arg("--resume").output();
         assert_eq!(code(&o), Some(3), "{how}: {}", stderr(&o));
     }
     // a manifest of a version before the checksum is read unverified
@@ -264,7 +235,7 @@ fn item18_a_current_manifest_must_hold_its_checksum() {
         m.remove("results_sha256");
         m.insert("hexsweep_version".into(), "0.0.9".into());
     });
-    ok(&run(&["plot", &s(&d)], &[]));
+    hexsweep("plot").arg(&d).run();
     // a shard's
     let sh = shards(&cfg, &tmp.path().join("sh"));
     let m1 = sh.join("shard-1-of-2/manifest.json");
@@ -272,8 +243,7 @@ fn item18_a_current_manifest_must_hold_its_checksum() {
         serde_json::from_str(&std::fs::read_to_string(&m1).unwrap()).unwrap();
     v.as_object_mut().unwrap().remove("results_sha256");
     std::fs::write(&m1, v.to_string()).unwrap();
-    let o = run(&["merge", &s(&sh)], &[]);
-    assert_eq!(code(&o), Some(3), "{}", stderr(&o));
+    let o = hexsweep("merge").arg(&sh).fails(3);
     assert!(stderr(&o).contains("results_sha256"), "{}", stderr(&o));
     assert!(!sh.join("results.csv").exists());
 }
@@ -287,17 +257,18 @@ fn item19_a_merged_step_check_names_the_shards_without_one() {
     let tmp = tempfile::tempdir().unwrap();
     let cfg = write_file(tmp.path(), "g.toml", GRID);
     let sh = tmp.path().join("sh");
-    ok(&sweep(
-        &cfg,
-        &sh,
-        &["--shard", "0/2", "--step-samples", "2"],
-        &[],
-    ));
-    ok(&sweep(&cfg, &sh, &["--shard", "1/2"], &[]));
+    sweep(&cfg, &sh)
+        .backend("cpu")
+        .chunk(2)
+        .args(["--shard", "0/2", "--step-samples", "2"])
+        .run();
+    chunked_sweep(&cfg, &sh, "cpu")
+        .args(["--shard", "1/2"])
+        .run();
     let ran = manifest(&sh.join("shard-0-of-2"))["step_check"]["converged"]
         .as_bool()
         .unwrap();
-    ok(&run(&["merge", &s(&sh)], &[]));
+    hexsweep("merge").arg(&sh).run();
     let check = &manifest(&sh)["step_check"];
     let verdict = check["verdict"].as_str().unwrap();
     assert!(
@@ -313,7 +284,7 @@ fn item19_a_merged_step_check_names_the_shards_without_one() {
     assert_eq!(check["not_run_on"], serde_json::json!(["shard-1-of-2"]));
     // neither ran one: no verdict at all
     let none = shards(&cfg, &tmp.path().join("none"));
-    ok(&run(&["merge", &s(&none)], &[]));
+    hexsweep("merge").arg(&none).run();
     assert!(manifest(&none)["step_check"].is_null());
 }
 
@@ -323,16 +294,13 @@ fn item19_a_merged_step_check_names_the_shards_without_one() {
 /// lock file there, and lets it go on.
 fn sweep_losing_its_lock(cfg: &Path, out: &Path, point: &str, extra: &[&str]) -> Output {
     let flag = out.with_extension("paused");
-    let (c, o) = (s(cfg), s(out));
-    let mut child = hexsweep()
-        .args(["sweep", &c, "--out", &o, "--backend", "cpu", "--chunk", "2"])
+    let mut child = sweep(cfg, out)
+        .backend("cpu")
+        .chunk(2)
         .args(extra)
-        .arg("--no-step-check")
+        .no_step_check()
         .env("HEXSWEEP_PAUSE", format!("{point}:{}", s(&flag)))
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+        .spawn();
     let t = Instant::now();
     while !flag.exists() {
         if let Some(st) = child.try_wait().unwrap() {
@@ -385,25 +353,22 @@ fn item24_a_run_whose_lock_was_removed_publishes_nothing() {
             "{point}: {:?}",
             names_in(&d)
         );
-        ok(&sweep(&cfg, &d, &["--resume"], &[]));
+        chunked_sweep(&cfg, &d, "cpu").arg("--resume").run();
         assert!(d.join("manifest.json").exists());
         assert!(
             !d.join("progress.json").exists(),
             "{point}: {:?}",
             names_in(&d)
         );
-        ok(&run(&["plot", &s(&d)], &[]));
+        hexsweep("plot").arg(&d).run();
     }
     // the same for a merge: its manifest is not written
     let sh = shards(&cfg, &tmp.path().join("sh"));
     let flag = tmp.path().join("merge.paused");
-    let mut child = hexsweep()
-        .args(["merge", &s(&sh)])
+    let mut child = hexsweep("merge")
+        .arg(&sh)
         .env("HEXSWEEP_PAUSE", format!("merge-manifest:{}", s(&flag)))
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+        .spawn();
     let t = Instant::now();
     while !flag.exists() {
         assert!(child.try_wait().unwrap().is_none(), "merge ended early");
@@ -415,7 +380,7 @@ fn item24_a_run_whose_lock_was_removed_publishes_nothing() {
     let o = child.wait_with_output().unwrap();
     assert_eq!(code(&o), Some(3), "{}", stderr(&o));
     assert!(!sh.join("manifest.json").exists());
-    ok(&run(&["merge", &s(&sh)], &[]));
+    hexsweep("merge").arg(&sh).run();
 }
 
 // 27 --------------------------------------------------------------------
@@ -437,7 +402,7 @@ fn item27_a_merge_mark_accounts_for_its_results() {
     ];
     for mark in &marks {
         std::fs::write(sh.join(".hexsweep-merge"), mark).unwrap();
-        let o = run(&["merge", &s(&sh)], &[]);
+        let o = hexsweep("merge").arg(&sh).output();
         assert_eq!(code(&o), Some(3), "{mark}: {}", stderr(&o));
         assert!(
             stderr(&o).contains("does not account"),
@@ -449,18 +414,21 @@ fn item27_a_merge_mark_accounts_for_its_results() {
             user
         );
         // plot does not call it a merge to run again
-        let o = run(&["plot", &s(&sh)], &[]);
+        let o = hexsweep("plot").arg(&sh).output();
         assert!(!stderr(&o).contains("merge"), "{mark}: {}", stderr(&o));
     }
     // a merge stopped before its manifest, then again over a finished merge
     std::fs::remove_file(sh.join("results.csv")).unwrap();
     std::fs::remove_file(sh.join(".hexsweep-merge")).unwrap();
     for _ in 0..2 {
-        let o = run(&["merge", &s(&sh)], &[("HEXSWEEP_FAULT", "merge-manifest")]);
+        let o = hexsweep("merge")
+            .arg(&sh)
+            .env("HEXSWEEP_FAULT", "merge-manifest")
+            .output();
         assert!(!o.status.success() && stderr(&o).contains("HEXSWEEP_FAULT"));
         let mark = std::fs::read_to_string(sh.join(".hexsweep-merge")).unwrap();
         assert!(mark.contains("sha256"), "{mark}");
-        ok(&run(&["merge", &s(&sh)], &[]));
+        hexsweep("merge").arg(&sh).run();
         assert!(!sh.join(".hexsweep-merge").exists());
     }
 }

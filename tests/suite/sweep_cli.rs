@@ -2,30 +2,11 @@
 //! tiny sweeps with the reference backend at dt = 1e-4.
 
 use std::path::{Path, PathBuf};
-use std::process::Output;
 
-use crate::common;
+use crate::common::{hexsweep, manifest_of as manifest, sweep, write_file as write};
 
 /// Global settings of every test config: coarse and short.
 const FAST: &str = "[sim]\ndt = 1e-4\nwarmup_cycles = 0.5\neval_cycles = 0.5\n";
-
-fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
-    common::write_file(dir, name, text)
-}
-
-fn run(args: &[&str]) -> Output {
-    common::run_as_given(args)
-}
-
-fn ok(out: &Output) {
-    assert!(
-        out.status.success(),
-        "exit {:?}\nstdout: {}\nstderr: {}",
-        out.status.code(),
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-}
 
 fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
     let mut r = csv::Reader::from_path(path).unwrap();
@@ -62,17 +43,10 @@ fn tiny_sweep_writes_results_manifest_and_plots() {
     let tmp = tempfile::tempdir().unwrap();
     let cfg = tiny_config(tmp.path());
     let out = tmp.path().join("out");
-    let o = run(&[
-        "sweep",
-        cfg.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--backend",
-        "reference",
-        "--pareto",
-        "eps_xH,E_av",
-    ]);
-    ok(&o);
+    let o = sweep(&cfg, &out)
+        .backend("reference")
+        .args(["--pareto", "eps_xH,E_av"])
+        .run();
     let (h, rows) = read_csv(&out.join("results.csv"));
     let mut want = vec!["id", "gait.profile", "control.kf_low"];
     want.extend(INDICES);
@@ -188,66 +162,39 @@ fn tiny_sweep_writes_results_manifest_and_plots() {
 
     // the plots can be re-drawn from results.csv and the manifest alone
     std::fs::remove_file(out.join("E_av.png")).unwrap();
-    ok(&run(&["plot", out.to_str().unwrap()]));
+    hexsweep("plot").arg(&out).run();
     assert!(is_png(&out.join("E_av.png")));
     // ... or into another folder, leaving the run's own as they are
     let before = std::fs::read(out.join("E_av.png")).unwrap();
     let other = tmp.path().join("other");
-    ok(&run(&[
-        "plot",
-        out.to_str().unwrap(),
-        "--out",
-        other.to_str().unwrap(),
-    ]));
+    hexsweep("plot").arg(&out).out(&other).run();
     assert!(is_png(&other.join("E_av.png")));
     assert_valid_svg(&other.join("E_av.svg"), "Kf_low");
     assert!(!other.join("results.csv").exists());
     assert_eq!(std::fs::read(out.join("E_av.png")).unwrap(), before);
-    let again = run(&[
-        "plot",
-        out.to_str().unwrap(),
-        "--out",
-        other.to_str().unwrap(),
-    ]);
+    let again = hexsweep("plot").arg(&out).out(&other).output();
     assert_eq!(
         again.status.code(),
         Some(2),
         "plots in OTHER are not replaced without --force"
     );
-    ok(&run(&[
-        "plot",
-        out.to_str().unwrap(),
-        "--out",
-        other.to_str().unwrap(),
-        "--force",
-    ]));
-    let bad = run(&["plot", out.to_str().unwrap(), "--map", "control.kq"]);
+    hexsweep("plot").arg(&out).out(&other).arg("--force").run();
+    let bad = hexsweep("plot")
+        .arg(&out)
+        .args(["--map", "control.kq"])
+        .output();
     assert_eq!(bad.status.code(), Some(2));
 
     // an existing results directory is refused without --force (exit 2)...
-    let again = run(&[
-        "sweep",
-        cfg.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--backend",
-        "reference",
-    ]);
+    let again = sweep(&cfg, &out).backend("reference").output();
     assert_eq!(again.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&again.stderr).contains("--force"));
     // ...and replaced with it; pareto outputs of the old run go away
-    let forced = run(&[
-        "sweep",
-        cfg.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--backend",
-        "reference",
-        "--force",
-        "--set",
-        "control.kf_high=0.8",
-    ]);
-    ok(&forced);
+    sweep(&cfg, &out)
+        .backend("reference")
+        .arg("--force")
+        .set("control.kf_high", "0.8")
+        .run();
     assert!(!out.join("pareto.csv").exists());
     let m = manifest(&out);
     assert_eq!(m["config"]["control.kf_high"], 0.8);
@@ -263,17 +210,13 @@ fn points_csv_runs_exactly_its_rows() {
         "control.kf_low,control.kp\n0.9,2000\n0.4,3000\n",
     );
     let out = tmp.path().join("o");
-    let o = run(&[
-        "sweep",
-        cfg.to_str().unwrap(),
-        "--points",
-        pts.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--backend",
-        "reference",
-    ]);
-    ok(&o);
+    hexsweep("sweep")
+        .arg(&cfg)
+        .arg("--points")
+        .arg(&pts)
+        .out(&out)
+        .backend("reference")
+        .run();
     let (h, rows) = read_csv(&out.join("results.csv"));
     assert_eq!(&h[..3], &["id", "control.kf_low", "control.kp"]);
     assert_eq!(rows.len(), 2);
@@ -331,17 +274,7 @@ fn bad_input_exits_2_and_leaves_no_directory() {
     for (i, (text, extra, needles)) in cases.iter().enumerate() {
         let cfg = write(tmp.path(), &format!("bad{i}.toml"), text);
         let out = tmp.path().join(format!("out{i}"));
-        let mut args = vec![
-            "sweep".to_string(),
-            cfg.display().to_string(),
-            "--out".into(),
-            out.display().to_string(),
-            "--backend".into(),
-            "reference".into(),
-        ];
-        args.extend(extra.iter().cloned());
-        let a: Vec<&str> = args.iter().map(|s| s.as_str()).collect();
-        let o = run(&a);
+        let o = sweep(&cfg, &out).backend("reference").args(extra).output();
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "case {i}: {err}");
         for n in needles {
@@ -359,16 +292,13 @@ fn bad_input_exits_2_and_leaves_no_directory() {
     for (i, (text, needle)) in csvs.iter().enumerate() {
         let pts = write(tmp.path(), &format!("p{i}.csv"), text);
         let out = tmp.path().join(format!("pout{i}"));
-        let o = run(&[
-            "sweep",
-            base.to_str().unwrap(),
-            "--points",
-            pts.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--backend",
-            "reference",
-        ]);
+        let o = hexsweep("sweep")
+            .arg(&base)
+            .arg("--points")
+            .arg(&pts)
+            .out(&out)
+            .backend("reference")
+            .output();
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "csv {i}: {err}");
         assert!(
@@ -394,14 +324,7 @@ fn kf_low_sweep_shows_the_model_trends() {
         "[sim]\ndt = 1e-4\nwarmup_cycles = 1\neval_cycles = 1\n[control]\nkf_high = 0.9\nfoot_threshold = 0.01\n[sweep.axes]\n\"control.kf_low\" = [0.2, 0.4, 0.6, 0.8, 0.9]\n",
     );
     let out = tmp.path().join("o");
-    ok(&run(&[
-        "sweep",
-        cfg.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--backend",
-        "reference",
-    ]));
+    sweep(&cfg, &out).backend("reference").run();
     let (h, rows) = read_csv(&out.join("results.csv"));
     assert!(rows.iter().all(|r| r[index(&h, "status")] == "ok"));
     let col = |name: &str| -> Vec<f64> {
@@ -434,8 +357,7 @@ fn tune_prints_the_best_point() {
         "tune.toml",
         &format!("{FAST}[sweep.axes]\n\"control.kp\" = {{ start = 1000, stop = 4000, steps = 2, scale = \"log\" }}\n\"control.kf_low\" = [0.0, 0.9]\n"),
     );
-    let o = run(&["tune", cfg.to_str().unwrap(), "--backend", "reference"]);
-    ok(&o);
+    let o = hexsweep("tune").arg(&cfg).backend("reference").run();
     let s = String::from_utf8_lossy(&o.stdout);
     assert!(s.contains("best point"), "{s}");
     assert!(
@@ -454,24 +376,15 @@ fn tune_prints_the_best_point() {
 fn figures_draws_figs_3_to_14() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("figs");
-    let o = run(&[
-        "figures",
-        "--out",
-        out.to_str().unwrap(),
-        "--backend",
-        "reference",
-        "--kf-steps",
-        "4",
-        "--set",
-        "sim.dt_min=2.5e-5",
-        "--set",
-        "sim.dt=1e-4",
-        "--set",
-        "sim.warmup_cycles=0.5",
-        "--set",
-        "sim.eval_cycles=0.5",
-    ]);
-    ok(&o);
+    hexsweep("figures")
+        .out(&out)
+        .backend("reference")
+        .args(["--kf-steps", "4"])
+        .set("sim.dt_min", "2.5e-5")
+        .set("sim.dt", "1e-4")
+        .set("sim.warmup_cycles", "0.5")
+        .set("sim.eval_cycles", "0.5")
+        .run();
     assert!(
         is_png(&out.join("fig01-model.png")),
         "Fig. 1, the model schematic"
@@ -484,13 +397,7 @@ fn figures_draws_figs_3_to_14() {
     let (_, rows) = read_csv(&out.join("fig07-10.csv"));
     assert_eq!(rows.len(), 4);
     // a second run without --force is refused
-    let again = run(&[
-        "figures",
-        "--out",
-        out.to_str().unwrap(),
-        "--backend",
-        "reference",
-    ]);
+    let again = hexsweep("figures").out(&out).backend("reference").output();
     assert_eq!(again.status.code(), Some(2));
 }
 
@@ -504,15 +411,7 @@ fn no_step_check_skips_it_and_auto_dt_chooses_the_step() {
          [sweep.axes]\n\"control.kf_low\" = [0.4, 0.9]\n",
     );
     let out = tmp.path().join("auto");
-    let o = run(&[
-        "sweep",
-        cfg.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--backend",
-        "cpu",
-    ]);
-    ok(&o);
+    let o = sweep(&cfg, &out).backend("cpu").run();
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
         err.contains("dt auto: ") && err.contains(" of 2 within 1 %"),
@@ -543,16 +442,7 @@ fn no_step_check_skips_it_and_auto_dt_chooses_the_step() {
         &format!("{FAST}[sweep.axes]\n\"control.kf_low\" = [0.4, 0.9]\n"),
     );
     let out = tmp.path().join("nocheck");
-    let o = run(&[
-        "sweep",
-        fixed.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--backend",
-        "cpu",
-        "--no-step-check",
-    ]);
-    ok(&o);
+    let o = sweep(&fixed, &out).backend("cpu").no_step_check().run();
     assert!(!String::from_utf8_lossy(&o.stderr).contains("step check"));
     let m = manifest(&out);
     assert!(m["step_check"].is_null());
@@ -570,15 +460,7 @@ fn a_step_check_that_fails_warns_naming_the_worst_instance() {
          [sweep.axes]\n\"control.kf_low\" = { start = 0.25, stop = 0.65, steps = 17 }\n",
     );
     let out = tmp.path().join("o");
-    let o = run(&[
-        "sweep",
-        cfg.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--backend",
-        "cpu",
-    ]);
-    ok(&o);
+    let o = sweep(&cfg, &out).backend("cpu").run();
     let err = String::from_utf8_lossy(&o.stderr);
     let warn: Vec<&str> = err
         .lines()
@@ -609,18 +491,13 @@ fn merged_shards_keep_each_step_check_and_the_fallen_count() {
     );
     let out = tmp.path().join("o");
     for k in 0..2 {
-        ok(&run(&[
-            "sweep",
-            cfg.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--backend",
-            "cpu",
-            "--shard",
-            &format!("{k}/2"),
-        ]));
+        sweep(&cfg, &out)
+            .backend("cpu")
+            .arg("--shard")
+            .arg(format!("{k}/2"))
+            .run();
     }
-    ok(&run(&["merge", out.to_str().unwrap()]));
+    hexsweep("merge").arg(&out).run();
     let m = manifest(&out);
     let (_, rows) = read_csv(&out.join("results.csv"));
     let fallen = rows.iter().filter(|r| r[10] == "fallen").count();
@@ -665,32 +542,14 @@ fn format_png_only_writes_no_svg() {
         &format!("{FAST}[sweep.axes]\n\"control.kf_low\" = [0.4, 0.9]\n"),
     );
     let out = tmp.path().join("o");
-    ok(&run(&[
-        "sweep",
-        cfg.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--backend",
-        "cpu",
-        "--no-step-check",
-        "--format",
-        "png",
-    ]));
+    sweep(&cfg, &out)
+        .backend("cpu")
+        .no_step_check()
+        .args(["--format", "png"])
+        .run();
     assert!(out.join("E_av.png").exists());
     assert!(!out.join("E_av.svg").exists());
-    let bad = run(&[
-        "sweep",
-        cfg.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--format",
-        "pdf",
-    ]);
+    let bad = sweep(&cfg, &out).args(["--format", "pdf"]).output();
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("pdf"));
-}
-
-/// The manifest.json of a run's folder.
-fn manifest(dir: &Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(dir.join("manifest.json")).unwrap()).unwrap()
 }

@@ -1,6 +1,7 @@
 //! Shared test support: the catalogue of reference problems (the parity set),
-//! the parity tolerances (named here, once), and the comparison used by the
-//! conformance suite of every backend.
+//! the parity tolerances (named here, once), the comparison used by the
+//! conformance suite of every backend, and the one way to run the real
+//! binary (`command`).
 #![allow(dead_code)]
 
 use hexsweep::backend::batch::{Batch, InstanceResult, Status};
@@ -22,6 +23,9 @@ pub const F64_REL_TOL: f64 = 1e-9;
 pub use hexsweep::catalogue::{parity_set, parity_sim};
 
 use std::sync::OnceLock;
+
+mod command;
+pub use command::{chunked_sweep, hexsweep, sweep, TestCommand};
 
 /// Relative size of the input perturbations that probe an instance's
 /// conditioning: about the resolution of f32.
@@ -407,32 +411,6 @@ pub fn assert_fallen_match(
     }
 }
 
-/// The real binary, with no scheduler variables and no stdin.
-pub fn hexsweep() -> std::process::Command {
-    let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_hexsweep"));
-    c.env_remove("SLURM_ARRAY_TASK_ID")
-        .env_remove("JOB_COMPLETION_INDEX")
-        .env_remove("HEXSWEEP_FAULT")
-        .env_remove("HEXSWEEP_PAUSE")
-        .stdin(std::process::Stdio::null());
-    c
-}
-
-/// Runs the binary with `args` and extra environment variables.
-/// A sweep runs without its step-size check (tested in tests/step_check.rs
-/// and tests/sweep_cli.rs), which would triple the time of these runs.
-pub fn run_hexsweep(args: &[&str], env: &[(&str, &str)]) -> std::process::Output {
-    let mut c = hexsweep();
-    c.args(args);
-    if args.first() == Some(&"sweep") {
-        c.arg("--no-step-check");
-    }
-    for (k, v) in env {
-        c.env(k, v);
-    }
-    c.output().expect("run hexsweep")
-}
-
 /// A path as an argument.
 pub fn path_str(p: &std::path::Path) -> String {
     p.display().to_string()
@@ -458,31 +436,6 @@ pub fn manifest_of(dir: &std::path::Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(dir.join("manifest.json")).unwrap()).unwrap()
 }
 
-/// Runs the binary with `args` exactly as given, killing it (and failing
-/// the test) after `limit`: a phase that hangs fails instead of hanging.
-pub fn run_within(args: &[&str], limit: std::time::Duration) -> std::process::Output {
-    use std::process::Stdio;
-    let mut child = hexsweep()
-        .args(args)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let t = std::time::Instant::now();
-    while child.try_wait().unwrap().is_none() {
-        if t.elapsed() > limit {
-            let _ = child.kill();
-            let o = child.wait_with_output().unwrap();
-            panic!(
-                "hexsweep {args:?} hung (killed after {limit:?}): {}",
-                stderr_of(&o)
-            );
-        }
-        std::thread::sleep(std::time::Duration::from_millis(20));
-    }
-    child.wait_with_output().unwrap()
-}
-
 /// The stderr of a run, as text.
 pub fn stderr_of(o: &std::process::Output) -> String {
     String::from_utf8_lossy(&o.stderr).to_string()
@@ -506,16 +459,6 @@ pub fn write_file(dir: &std::path::Path, name: &str, text: &str) -> std::path::P
     let p = dir.join(name);
     std::fs::write(&p, text).unwrap();
     p
-}
-
-/// Runs the binary with `args` exactly as given (no `--no-step-check`),
-/// from the repository root.
-pub fn run_as_given(args: &[&str]) -> std::process::Output {
-    hexsweep()
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("run hexsweep")
 }
 
 /// The GPU engine in `precision` on the best adapter, or None (skipped, or a
