@@ -210,61 +210,134 @@ fn foot_values(p: &Params, q: &Vector4<f64>, qd: &Vector4<f64>) -> [f64; 15] {
     ]
 }
 
-#[test]
-fn desired_joints_should_match_reference() {
+/// One WGSL step's twin test: the test body calling it, the inputs of each
+/// row after `Params` (`rows` per instance, drawn in order from one
+/// stream) and the comparison of each row's outputs with the model.
+struct StepTwin<C> {
+    name: &'static str,
+    tol: Tol,
+    dt: f64,
+    seed: u64,
+    rows: usize,
+    n_in: usize,
+    n_out: usize,
+    body: fn(usize) -> String,
+    draw: fn(Precision, &Params, &mut Rng, usize) -> (Vec<f64>, C),
+    check: fn(&Row<C>, &mut Worst),
+}
+
+/// One row: its instance `n`, its index `r` over all rows, its inputs
+/// after `Params`, what `draw` kept, and the shader's outputs.
+struct Row<'a, C> {
+    precision: Precision,
+    p: &'a Params,
+    dt: f64,
+    n: usize,
+    r: usize,
+    inputs: &'a [f64],
+    case: &'a C,
+    got: &'a [f64],
+}
+
+/// Runs a step's twin test in each precision (skipping without an
+/// adapter), failing if its worst error is over the tolerance.
+fn check_step<C>(t: &StepTwin<C>) {
     let np = n_params();
-    let body = format!(
-        "{}let d = desired_joints(p, a[{np}], a[{}]);\n\
-         o[0] = d.th1; o[1] = d.th2; o[2] = d.w1; o[3] = d.w2; o[4] = d.rx; o[5] = d.yfd;",
-        params_from_inputs(),
-        np + 1
-    );
+    let body = (t.body)(np);
     for precision in PRECISIONS {
         let Some(ctx) = context(precision) else {
             return;
         };
         let ps = params();
-        let ss: Vec<f64> = grid(0.0, 0.9995, 1000)
-            .into_iter()
-            .map(|s| as_real(precision, s))
-            .collect();
-        let mut rows = Vec::new();
-        for p in &ps {
-            let pin = param_inputs(p, 1e-4);
-            for &s in &ss {
+        let mut rng = Rng(t.seed);
+        let (mut rows, mut cases) = (Vec::new(), Vec::new());
+        for (n, p) in ps.iter().enumerate() {
+            let pin = param_inputs(p, t.dt);
+            for r in 0..t.rows {
+                let (inputs, case) = (t.draw)(precision, p, &mut rng, r);
+                assert_eq!(inputs.len(), t.n_in, "{}: inputs", t.name);
                 rows.extend(&pin);
-                rows.extend([0.0, s]);
+                rows.extend(inputs);
+                cases.push((n, case));
             }
         }
-        let got = run(&ctx, np + 2, 6, &body, &rows);
-        let mut w = worst("desired_joints", &DESIRED_JOINTS_TOL, precision);
-        let zero = Desired {
-            pos: Vector2::zeros(),
-            vel: Vector2::zeros(),
-        };
-        for (n, p) in ps.iter().enumerate() {
-            for (m, &s) in ss.iter().enumerate() {
-                let foot = foot_relative(p, s);
-                let (th, thd) = crate::model::state::desired_joints(p, &zero, &foot);
-                let want = [
-                    th.x,
-                    th.y,
-                    thd.x,
-                    thd.y,
-                    foot.pos.x,
-                    foot.pos.y + p.body_height,
-                ];
-                let row = &got[6 * (n * ss.len() + m)..][..6];
-                for c in 0..6 {
-                    w.add_scaled(row[c], want[c], 1.0, || {
-                        format!("instance {n}, s = {s}, output {c}")
-                    });
-                }
-            }
+        let got = run(&ctx, np + t.n_in, t.n_out, &body, &rows);
+        let mut w = worst(t.name, &t.tol, precision);
+        for (r, (n, case)) in cases.iter().enumerate() {
+            let row = Row {
+                precision,
+                p: &ps[*n],
+                dt: t.dt,
+                n: *n,
+                r,
+                inputs: &rows[(np + t.n_in) * r + np..][..t.n_in],
+                case,
+                got: &got[t.n_out * r..][..t.n_out],
+            };
+            (t.check)(&row, &mut w);
         }
         w.finish();
     }
 }
+
+/// The twin tests of the steps, one line a step: test, twin.
+macro_rules! step_twins {
+    ($($test:ident: $twin:expr;)*) => {$(
+        #[test]
+        fn $test() {
+            check_step(&$twin);
+        }
+    )*};
+}
+
+step_twins! {
+    desired_joints_should_match_reference: DESIRED_JOINTS;
+    foot_kinematics_should_match_reference: FOOT_KINEMATICS;
+}
+
+const DESIRED_JOINTS: StepTwin<f64> = StepTwin {
+    name: "desired_joints",
+    tol: DESIRED_JOINTS_TOL,
+    dt: 1e-4,
+    seed: 0,
+    rows: 1000,
+    n_in: 2,
+    n_out: 6,
+    body: |np| {
+        format!(
+            "{}let d = desired_joints(p, a[{np}], a[{}]);\n\
+             o[0] = d.th1; o[1] = d.th2; o[2] = d.w1; o[3] = d.w2; o[4] = d.rx; o[5] = d.yfd;",
+            params_from_inputs(),
+            np + 1
+        )
+    },
+    draw: |precision, _, _, m| {
+        let s = as_real(precision, grid(0.0, 0.9995, 1000)[m]);
+        (vec![0.0, s], s)
+    },
+    check: |row, w| {
+        let (p, s, n) = (row.p, *row.case, row.n);
+        let zero = Desired {
+            pos: Vector2::zeros(),
+            vel: Vector2::zeros(),
+        };
+        let foot = foot_relative(p, s);
+        let (th, thd) = crate::model::state::desired_joints(p, &zero, &foot);
+        let want = [
+            th.x,
+            th.y,
+            thd.x,
+            thd.y,
+            foot.pos.x,
+            foot.pos.y + p.body_height,
+        ];
+        for c in 0..6 {
+            w.add_scaled(row.got[c], want[c], 1.0, || {
+                format!("instance {n}, s = {s}, output {c}")
+            });
+        }
+    },
+};
 
 /// WGSL filling leg 0 of `var st: State` from a[k ..]: q, q_lo, v (and
 /// v_lo when `with_vlo`).
@@ -303,50 +376,41 @@ fn held(precision: Precision, q: &Vector4<f64>, qd: &Vector4<f64>) -> (Vector4<f
     )
 }
 
-#[test]
-fn foot_kinematics_should_match_reference() {
-    let np = n_params();
-    let body = format!(
-        "{}{}let ft = foot_kinematics(0u, p, &st);\n\
-         o[0] = ft.fxr; o[1] = ft.fy; o[2] = ft.fvx; o[3] = ft.fvy; o[4] = ft.jx1; \
-         o[5] = ft.jx2; o[6] = ft.jy1; o[7] = ft.jy2; o[8] = ft.s2; o[9] = ft.c2; \
-         o[10] = ft.clear;",
-        params_from_inputs(),
-        state_from_inputs(np, false)
-    );
-    for precision in PRECISIONS {
-        let Some(ctx) = context(precision) else {
-            return;
-        };
-        let ps = params();
-        let mut rng = Rng(0x2545_f491_4f6c_dd1d);
-        let mut rows = Vec::new();
-        let mut cases = Vec::new();
-        for (n, p) in ps.iter().enumerate() {
-            let pin = param_inputs(p, 1e-4);
-            for _ in 0..500 {
-                let (q, qd) = random_state(&mut rng);
-                rows.extend(&pin);
-                rows.extend(state_inputs(precision, &q, &qd));
-                cases.push((n, held(precision, &q, &qd)));
-            }
+const FOOT_KINEMATICS: StepTwin<(Vector4<f64>, Vector4<f64>)> = StepTwin {
+    name: "foot_kinematics",
+    tol: FOOT_KINEMATICS_TOL,
+    dt: 1e-4,
+    seed: 0x2545_f491_4f6c_dd1d,
+    rows: 500,
+    n_in: 12,
+    n_out: 11,
+    body: |np| {
+        format!(
+            "{}{}let ft = foot_kinematics(0u, p, &st);\n\
+             o[0] = ft.fxr; o[1] = ft.fy; o[2] = ft.fvx; o[3] = ft.fvy; o[4] = ft.jx1; \
+             o[5] = ft.jx2; o[6] = ft.jy1; o[7] = ft.jy2; o[8] = ft.s2; o[9] = ft.c2; \
+             o[10] = ft.clear;",
+            params_from_inputs(),
+            state_from_inputs(np, false)
+        )
+    },
+    draw: |precision, _, rng, _| {
+        let (q, qd) = random_state(rng);
+        (state_inputs(precision, &q, &qd), held(precision, &q, &qd))
+    },
+    check: |row, w| {
+        let ((q, qd), n, r) = (row.case, row.n, row.r);
+        let f = foot_values(row.p, q, qd);
+        let want = [
+            f[10], f[11], f[12], f[13], f[6], f[7], f[8], f[9], f[4], f[5], f[14],
+        ];
+        for c in 0..11 {
+            w.add_scaled(row.got[c], want[c], 1.0, || {
+                format!("instance {n}, row {r}, output {c}")
+            });
         }
-        let got = run(&ctx, np + 12, 11, &body, &rows);
-        let mut w = worst("foot_kinematics", &FOOT_KINEMATICS_TOL, precision);
-        for (r, (n, (q, qd))) in cases.iter().enumerate() {
-            let f = foot_values(&ps[*n], q, qd);
-            let want = [
-                f[10], f[11], f[12], f[13], f[6], f[7], f[8], f[9], f[4], f[5], f[14],
-            ];
-            for c in 0..11 {
-                w.add_scaled(got[11 * r + c], want[c], 1.0, || {
-                    format!("instance {n}, row {r}, output {c}")
-                });
-            }
-        }
-        w.finish();
-    }
-}
+    },
+};
 
 #[path = "twin_tests_steps.rs"]
 mod steps;
