@@ -319,13 +319,13 @@ fn item6_force_replaces_only_regular_files() {
         let o = hexsweep("simulate")
             .arg(&cfg)
             .arg("--trace")
-            .arg(&p)
+            .arg(p)
             .arg("--force")
             .fails(2);
         assert!(stderr(&o).contains("not a regular file"), "{}", stderr(&o));
         hexsweep("animate")
             .arg(&cfg)
-            .out(&p)
+            .out(p)
             .args(["--force", "--to", "0.1"])
             .fails(2);
     }
@@ -377,17 +377,17 @@ fn item7_temporary_names_never_touch_the_users_files() {
     hexsweep("simulate")
         .arg(&cfg)
         .arg("--trace")
-        .arg(&t.join("run.csv"))
+        .arg(t.join("run.csv"))
         .args(["--every", "500"])
         .run();
     hexsweep("animate")
         .arg(&cfg)
-        .out(&t.join("walk.gif"))
+        .out(t.join("walk.gif"))
         .args(["--to", "0.08"])
         .run();
     hexsweep("animate")
         .arg(&cfg)
-        .out(&t.join("strip.png"))
+        .out(t.join("strip.png"))
         .args(["--frames", "0.1"])
         .run();
     for n in mine {
@@ -583,7 +583,7 @@ fn item10_plot_takes_the_lock_and_names_a_file_out() {
         let _b = hexsweep::store::lock::lock_dir(&busy).unwrap();
         let o = hexsweep("plot").arg(&d).fails(3);
         assert!(stderr(&o).contains("in use"), "{}", stderr(&o));
-        hexsweep("plot").arg(&d).out(&tmp.path().join("p")).fails(3);
+        hexsweep("plot").arg(&d).out(tmp.path().join("p")).fails(3);
         let d2 = tmp.path().join("d2");
         std::fs::create_dir(&d2).unwrap();
         for f in ["results.csv", "manifest.json"] {

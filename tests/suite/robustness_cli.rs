@@ -197,7 +197,7 @@ fn slurm_and_kubernetes_shards_merge_to_the_unsharded_results() {
 }
 
 fn merge_error(dir: &Path) -> String {
-    let o = hexsweep("merge").arg(&dir).output();
+    let o = hexsweep("merge").arg(dir).output();
     assert!(!o.status.success());
     stderr(&o)
 }

@@ -97,7 +97,7 @@ fn auto_dt_work_is_bounded_by_dt_min() {
         "tiny.toml",
         &format!("[sim]\ndt = \"auto\"\ndt_min = 1e-300\n{grid}"),
     );
-    let o = sweep(&tiny, &dir.path().join("a"))
+    let o = sweep(&tiny, dir.path().join("a"))
         .within(Duration::from_secs(30))
         .fails(2);
     assert!(stderr(&o).contains("sim.dt_min = 1e-300"), "{}", stderr(&o));
@@ -114,7 +114,7 @@ fn auto_dt_work_is_bounded_by_dt_min() {
         "deep.toml",
         &format!("[sim]\ndt = \"auto\"\ndt_min = 1e-9\n{grid}"),
     );
-    let o = sweep(&deep, &dir.path().join("b"))
+    let o = sweep(&deep, dir.path().join("b"))
         .backend("cpu")
         .within(Duration::from_secs(60))
         .fails(2);
@@ -132,7 +132,7 @@ fn auto_dt_work_is_bounded_by_dt_min() {
             "[sim]\ndt = \"auto\"\ndt_min = 2.5e-5\nwarmup_cycles = 0.1\neval_cycles = 0.1\n{grid}"
         ),
     );
-    let o = sweep(&shallow, &dir.path().join("c"))
+    let o = sweep(&shallow, dir.path().join("c"))
         .backend("cpu")
         .within(Duration::from_secs(120))
         .run();
@@ -144,7 +144,7 @@ fn auto_dt_work_is_bounded_by_dt_min() {
         "{}",
         stderr(&o)
     );
-    let o = sweep(&shallow, &dir.path().join("d"))
+    let o = sweep(&shallow, dir.path().join("d"))
         .backend("cpu")
         .args(["--set", "sim.dt_min=6.25e-6"])
         .within(Duration::from_secs(120))
@@ -415,7 +415,7 @@ fn animate_uses_the_rows_own_step() {
         let o = hexsweep("animate")
             .arg(&out)
             .arg("--id")
-            .arg(&id.to_string())
+            .arg(id.to_string())
             .args(["--fps", "5", "--out"])
             .arg(&gif)
             .within(Duration::from_secs(120))

@@ -59,7 +59,7 @@ fn tune_force_removes_the_earlier_tunes_later_rounds_and_only_those() {
     assert!(!d.join("round-3").exists(), "{:?}", names_in(&d));
     assert!(d.join("round-2/manifest.json").exists());
     assert_eq!(manifest(&d)["config_file"], b.as_str());
-    let o = hexsweep("plot").arg(&d.join("round-3")).output();
+    let o = hexsweep("plot").arg(d.join("round-3")).output();
     assert!(!o.status.success());
     // a folder by a round's name that no record accounts for
     let theirs = d.join("round-4");
@@ -189,11 +189,11 @@ fn plot_into_another_runs_folder_is_refused_force_or_not() {
     let tmp = tempfile::tempdir().unwrap();
     let a = tmp.path().join("a");
     let b = tmp.path().join("b");
-    sweep(&config(tmp.path(), "a.toml", "[0.5, 0.9]"), &a)
+    sweep(config(tmp.path(), "a.toml", "[0.5, 0.9]"), &a)
         .backend("cpu")
         .no_step_check()
         .run();
-    sweep(&config(tmp.path(), "b.toml", "[0.4, 0.6, 0.8]"), &b)
+    sweep(config(tmp.path(), "b.toml", "[0.4, 0.6, 0.8]"), &b)
         .backend("cpu")
         .no_step_check()
         .run();
@@ -215,7 +215,7 @@ fn plot_into_another_runs_folder_is_refused_force_or_not() {
         .collect();
     assert_eq!(before, after);
     // into a folder of its own, and into itself, it draws
-    hexsweep("plot").arg(&a).out(&tmp.path().join("p")).run();
+    hexsweep("plot").arg(&a).out(tmp.path().join("p")).run();
     hexsweep("plot").arg(&a).out(&a).arg("--force").run();
 }
 
@@ -230,7 +230,7 @@ fn a_failed_plot_counts_only_the_figures_it_drew() {
     // T_L.png cannot be written (a folder): the drawing stops there
     std::fs::create_dir(d.join("T_L.png")).unwrap();
     std::fs::write(d.join("eps_xH.png"), "old").unwrap();
-    let o = sweep(&config(tmp.path(), "c.toml", "[0.5, 0.9]"), &d)
+    let o = sweep(config(tmp.path(), "c.toml", "[0.5, 0.9]"), &d)
         .backend("cpu")
         .no_step_check()
         .run();
@@ -261,7 +261,7 @@ fn a_failed_plot_counts_only_the_figures_it_drew() {
 fn animate_of_a_folder_in_use_names_the_run() {
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path().join("d");
-    sweep(&config(tmp.path(), "c.toml", "[0.5, 0.9]"), &d)
+    sweep(config(tmp.path(), "c.toml", "[0.5, 0.9]"), &d)
         .backend("cpu")
         .no_step_check()
         .run();

@@ -285,7 +285,7 @@ fn ground_force_trial(t: &mut Twin, trial: usize, w: &mut Worst) {
         t.rng.lanes(-0.5, 0.5),
         t.rng.lanes(-0.5, 0.5),
     );
-    let before = M::from_fn(|l| (trial + l) % 3 != 0);
+    let before = M::from_fn(|l| !(trial + l).is_multiple_of(3));
     let mut contact = before;
     let mut anchor = Lanes(t.rng.lanes(-0.3, 0.3).0);
     let mut nc = Lanes(std::array::from_fn(|_| (t.rng.next() * 5000.0).floor()));

@@ -222,9 +222,13 @@ struct StepTwin<C> {
     n_in: usize,
     n_out: usize,
     body: fn(usize) -> String,
-    draw: fn(Precision, &Params, &mut Rng, usize) -> (Vec<f64>, C),
+    draw: Draw<C>,
     check: fn(&Row<C>, &mut Worst),
 }
+
+/// Draws row `r` of an instance: its inputs after `Params`, and what the
+/// check needs.
+type Draw<C> = fn(Precision, &Params, &mut Rng, usize) -> (Vec<f64>, C);
 
 /// One row: its instance `n`, its index `r` over all rows, its inputs
 /// after `Params`, what `draw` kept, and the shader's outputs.
@@ -331,8 +335,8 @@ const DESIRED_JOINTS: StepTwin<f64> = StepTwin {
             foot.pos.x,
             foot.pos.y + p.body_height,
         ];
-        for c in 0..6 {
-            w.add_scaled(row.got[c], want[c], 1.0, || {
+        for (c, want) in want.iter().enumerate() {
+            w.add_scaled(row.got[c], *want, 1.0, || {
                 format!("instance {n}, s = {s}, output {c}")
             });
         }
@@ -404,8 +408,8 @@ const FOOT_KINEMATICS: StepTwin<(Vector4<f64>, Vector4<f64>)> = StepTwin {
         let want = [
             f[10], f[11], f[12], f[13], f[6], f[7], f[8], f[9], f[4], f[5], f[14],
         ];
-        for c in 0..11 {
-            w.add_scaled(row.got[c], want[c], 1.0, || {
+        for (c, want) in want.iter().enumerate() {
+            w.add_scaled(row.got[c], *want, 1.0, || {
                 format!("instance {n}, row {r}, output {c}")
             });
         }

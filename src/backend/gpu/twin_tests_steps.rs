@@ -173,8 +173,8 @@ const CASCADE: StepTwin<CascadeCase> = StepTwin {
             want.applied.x,
             want.applied.y,
         ];
-        for c in 0..4 {
-            w.add_scaled(row.got[c], want[c], 100.0, || {
+        for (c, want) in want.iter().enumerate() {
+            w.add_scaled(row.got[c], *want, 100.0, || {
                 format!("instance {n}, row {r}, output {c}")
             });
         }
@@ -255,8 +255,8 @@ const ACCUMULATE: StepTwin<AccumulateCase> = StepTwin {
         let mut s = IndexSums::default();
         crate::model::indices::accumulate(&mut s, 0, &sample, 1.0);
         let want = [s.energy, s.torque_sq, s.hip_force_sq, s.tau_peak];
-        for c in 0..4 {
-            w.add_scaled(row.got[c], want[c], 1.0, || {
+        for (c, want) in want.iter().enumerate() {
+            w.add_scaled(row.got[c], *want, 1.0, || {
                 format!("instance {n}, row {r}, output {c}")
             });
         }
@@ -326,8 +326,8 @@ const ACCELERATIONS: StepTwin<AccelerationsCase> = StepTwin {
             Vector2::new(rest[4], rest[5]),
         );
         let scale = want.amax().max(1.0);
-        for c in 0..4 {
-            w.add_scaled(row.got[c], want[c], scale, || {
+        for (c, want) in want.iter().enumerate() {
+            w.add_scaled(row.got[c], *want, scale, || {
                 format!("instance {n}, row {r}, component {c}")
             });
         }
