@@ -39,7 +39,9 @@ pub use backend::gpu::list_adapters;
 pub use backend::options::{BackendOptions, Precision};
 pub use backend::reference::{simulate_observed, simulate_until, ReferenceBackend};
 pub use backend::select::{select, select_observed, BackendChoice};
-pub use error::{one_line, ConfigError, Error, IntegrityError, SimError};
+pub use error::{
+    one_line, Arg, ConfigError, Error, IntegrityError, Part, Plain, SimError, Text, Words,
+};
 pub use model::config::Config;
 pub use model::indices::{Indices, INDEX_NAMES};
 pub use model::keys::{key_kind, unknown_key_message, KeyKind, KEYS};

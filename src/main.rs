@@ -40,9 +40,9 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             if let hexsweep::Error::Interrupted { .. } = e {
-                eprintln!("{e}");
+                eprintln!("{}", e.render(&cli::words::CliWords));
             } else {
-                eprintln!("error: {}", hexsweep::error::one_line(&e.to_string()));
+                eprintln!("error: {}", cli::words::error_line(&e));
             }
             ExitCode::from(e.exit_code())
         }

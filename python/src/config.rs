@@ -5,7 +5,7 @@ use std::path::Path;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-use hexsweep::Value;
+use hexsweep::{Arg, Value};
 use hexsweep::{KeyKind, KEYS};
 
 use crate::errors::{config_err, ConfigError};
@@ -58,17 +58,21 @@ impl NativeConfig {
         })
     }
 
-    /// A copy with `KEY=VALUE` overrides applied as `--set` applies them,
-    /// validated (errors are the CLI's `--set` messages).
+    /// A copy with `KEY=VALUE` overrides applied as the CLI's `--set`
+    /// applies them, validated (errors are its messages, in Python's words).
     fn with_sets(&self, sets: Vec<String>) -> PyResult<Self> {
         let mut cfg = self.cfg.clone();
-        let file = self.file.clone().unwrap_or_else(|| "--set".to_string());
-        let alone = cfg.validate(&file);
+        // without a file, what is wrong came from the overrides
+        let validate = |cfg: &hexsweep::Config| match &self.file {
+            Some(f) => cfg.validate(f),
+            None => cfg.validate("").map_err(|e| e.at(Arg::Set)),
+        };
+        let alone = validate(&cfg);
         for s in &sets {
             cfg.apply_set(s).map_err(config_err)?;
         }
         cfg.resolve_auto_dt();
-        match cfg.validate(&file) {
+        match validate(&cfg) {
             Ok(()) => {}
             Err(hexsweep::ConfigError::Key {
                 key,
@@ -77,11 +81,11 @@ impl NativeConfig {
                 ..
             }) if alone.is_ok() => {
                 let message = match &self.file {
-                    Some(f) => format!("{message} (over {f})"),
+                    Some(f) => message.then(format!(" (over {f})")),
                     None => message,
                 };
                 return Err(config_err(hexsweep::ConfigError::Key {
-                    file: "--set".into(),
+                    file: Arg::Set.into(),
                     key,
                     value,
                     message,

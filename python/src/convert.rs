@@ -16,7 +16,7 @@ use crate::errors::config_err;
 
 /// The job of the given points over `config` (its `[sweep]` table, if
 /// any, replaced by them); errors name the row by its position
-/// (`errors::python_words`).
+/// (`errors::PyWords`).
 pub(crate) fn points_job(
     config: &NativeConfig,
     keys: &[String],

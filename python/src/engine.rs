@@ -14,7 +14,7 @@ use hexsweep::BackendChoice;
 use hexsweep::{BackendOptions, Precision};
 use hexsweep::{RunObserver, Warning};
 
-use crate::errors::{sim_err, ConfigError};
+use crate::errors::{sim_err, ConfigError, PyWords};
 
 /// How many times this process has probed the GPU adapters (a `Simulator`
 /// probes once, when it is made).
@@ -65,7 +65,10 @@ impl Engine {
         opts.check().map_err(|e| match e {
             hexsweep::ConfigError::Key { value, message, .. } => bad(
                 "threads",
-                format!("{value}: {}", message.replace("0 means", "None means")),
+                format!(
+                    "{value}: {}",
+                    message.render(&PyWords).replace("0 means", "None means")
+                ),
             ),
             e => crate::errors::config_err(e),
         })?;

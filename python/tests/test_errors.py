@@ -1,17 +1,19 @@
 """Bad input: ConfigError with the CLI's message; shape/length/dtype errors named."""
 
+import re
+
 import numpy as np
 import pytest
 
 import hexsweep
 from conftest import FAST, cli_error
-from hexsweep._native import python_words
 
 
 def py_error(p):
-    """The CLI's one-line message in Python's words (argument names for
-    flags: `--set` is `overrides`)."""
-    return python_words(cli_error(p))
+    """The CLI's one-line message as Python says it: what `--set` gave
+    came from the overrides, and an instance is a row."""
+    m = re.sub(r"^--set: ", "overrides: ", cli_error(p))
+    return re.sub(r"\(instance (\d+)\)", r"(row \1)", m)
 
 
 def test_config_error_is_a_value_error():
@@ -172,3 +174,33 @@ def test_without_pandas_a_dict_of_arrays(monkeypatch):
     assert list(r)[-4:] == ["status", "stopped_at", "min_clearance", "__attrs__"]
     assert list(r["status"]) == ["ok", "ok"] and list(r["gait.profile"]) == ["sinusoid"] * 2
     assert r["E_av"].dtype == np.float64
+
+
+def test_a_folder_to_resume_or_replace_says_so_in_python_words(tmp_path, cli):
+    cfg = tmp_path / "c.toml"
+    cfg.write_text(FAST + '[sweep.axes]\n"control.kf_low" = [0.3, 0.6]\n')
+    out = tmp_path / "o"
+    go = dict(backend="cpu", progress=False, step_check=False)
+    hexsweep.sweep(cfg, out, **go)
+    said = []
+    # a second run into it: replace it with force=True (the CLI: --force)
+    with pytest.raises(hexsweep.ConfigError) as e:
+        hexsweep.sweep(cfg, out, **go)
+    said.append(str(e.value))
+    assert said[-1] == f"{out}: holds the results of an earlier run (use force=True to replace them)"
+    p = cli("sweep", cfg, "-o", out, "--backend", "cpu", "-q")
+    assert cli_error(p) == said[-1].replace("force=True", "--force")
+    # resumed with another config: resume=True refuses it, force=True replaces it
+    other = tmp_path / "other.toml"
+    other.write_text(FAST + '[sweep.axes]\n"control.kf_low" = [0.1]\n')
+    with pytest.raises(hexsweep.IntegrityError) as e:
+        hexsweep.sweep(other, out, **go, resume=True)
+    said.append(str(e.value))
+    assert said[-1].endswith("different config or sweep; resume=True refuses it (use force=True to replace them)")
+    # a progress record that cannot be read: the run is replaced with force=True
+    (out / "progress.json").write_text("{")
+    with pytest.raises(hexsweep.IntegrityError) as e:
+        hexsweep.sweep(cfg, out, **go, resume=True)
+    said.append(str(e.value))
+    assert said[-1].endswith("or replace the run with force=True)"), said[-1]
+    assert not any("--" in m for m in said), said

@@ -1,6 +1,8 @@
 """Input: a DataFrame's other columns and index survive; every mistake is a
 ConfigError naming the argument, in Python's words."""
 
+import inspect
+
 import numpy as np
 import pytest
 
@@ -117,6 +119,13 @@ def test_messages_use_python_words():
     with pytest.raises(hexsweep.ConfigError) as e:
         hexsweep.run({"control.kp": [1.0]}, backend="tpu")
     assert str(e.value).startswith('backend="tpu": expected'), str(e.value)
-    assert _native.python_words("continue with --resume, or --force; --no-step-check") == (
-        "continue with resume=True, or force=True; step_check=False"
-    )
+    # each argument the library's messages name, in Python's words: the
+    # parameter of this package that gives it, never a flag
+    words = {name: (given, valued) for name, given, valued in _native.arg_words()}
+    assert words["resume"] == ("resume=True", "resume V") and words["force"][0] == "force=True"
+    assert words["set"][0] == "overrides" and words["precision"][1] == 'precision="V"'
+    assert words["allow-mixed"][0] == "the command line's allow-mixed option"
+    assert len(words) == 24 and not any("--" in g or "--" in v for g, v in words.values())
+    params = set(inspect.signature(hexsweep.sweep).parameters)
+    for name in ("resume", "force", "points", "backend", "precision", "chunk", "threads", "out"):
+        assert words[name][0].split("=")[0] in params, name

@@ -69,7 +69,7 @@ pub(crate) fn check_threads(threads: usize) -> Result<(), crate::error::ConfigEr
         .unwrap_or(1);
     if threads > MAX_THREADS_PER_CORE * cores {
         return Err(crate::error::ConfigError::key(
-            "--threads",
+            crate::error::Arg::Threads,
             "threads",
             threads,
             format!(

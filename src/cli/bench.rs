@@ -17,13 +17,9 @@ pub fn bench(
 ) -> Result<()> {
     engine.check()?;
     if !(dt > 0.0 && dt <= 0.01) {
-        return Err(ConfigError::Key {
-            file: "--dt".into(),
-            key: "sim.dt".into(),
-            value: dt.to_string(),
-            message: "must be in (0, 0.01]".into(),
-        }
-        .into());
+        return Err(
+            ConfigError::key("--dt", "sim.dt", dt.to_string(), "must be in (0, 0.01]").into(),
+        );
     }
     let sizes: Vec<usize> = if instances.is_empty() {
         hexsweep::backend::bench::DEFAULT_INSTANCES.to_vec()
@@ -69,7 +65,10 @@ pub fn bench(
         let backend = match super::shared::select_backend(choice, &opts) {
             Ok(b) => b,
             Err(e) if !explicit => {
-                eprintln!("bench: skipping {choice:?}: {e}");
+                eprintln!(
+                    "bench: skipping {choice:?}: {}",
+                    e.render(&super::words::CliWords)
+                );
                 continue;
             }
             Err(e) => return Err(e),

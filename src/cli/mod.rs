@@ -18,6 +18,7 @@ pub mod shared;
 pub mod simulate;
 pub mod sweep;
 pub mod tune;
+pub mod words;
 
 pub use shared::Result;
 
@@ -26,6 +27,7 @@ use shared::EngineArgs;
 use simulate::SimulateArgs;
 use sweep::SweepArgs;
 use tune::TuneArgs;
+use words::keys_help;
 
 #[derive(Parser, Debug)]
 #[command(
@@ -53,7 +55,7 @@ pub const EXIT_CODES: &str =
 #[derive(Subcommand, Debug)]
 pub enum Command {
     /// Simulate one robot and print its eight indices.
-    #[command(after_long_help = hexsweep::model::keys::help_text())]
+    #[command(after_long_help = keys_help())]
     Simulate(SimulateArgs),
     /// Measure throughput (instance-steps per second) on the paper's robot.
     Bench {
@@ -86,18 +88,18 @@ pub enum Command {
     },
     /// Run a sweep (the config's [sweep] table, or --points) and write
     /// results.csv, manifest.json and one PNG per index into DIR.
-    #[command(after_long_help = hexsweep::model::keys::help_text())]
+    #[command(after_long_help = keys_help())]
     Sweep(SweepArgs),
     /// Draw the paper's Figs. 1 and 3-14 into DIR.
     Figures(FiguresArgs),
     /// Animate one robot as a GIF (or two or three, stacked, with
     /// --compare), or draw a PNG + SVG filmstrip of chosen instants
     /// (--frames); see docs/ANIMATE.md.
-    #[command(after_long_help = hexsweep::model::keys::help_text())]
+    #[command(after_long_help = keys_help())]
     Animate(animate::AnimateArgs),
     /// Brute-force tuning over the config's [sweep] grid: the gains that
     /// minimise the hip error J = eps_xH^2 + eps_yH^2.
-    #[command(after_long_help = hexsweep::model::keys::help_text())]
+    #[command(after_long_help = keys_help())]
     Tune(TuneArgs),
     /// Merge the shards of a sweep (DIR/shard-K-of-N/) into DIR/results.csv,
     /// manifest.json and the plots, after checking every shard is present,

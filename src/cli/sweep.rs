@@ -198,7 +198,8 @@ fn load_job(a: &SweepArgs, file: &str) -> Result<(Job, Option<Shard>)> {
     if let Some((sh, source)) = shard {
         let ids = sh.range(job.expanded.len());
         eprintln!(
-            "shard {sh} from {source}: ids {}..{} of {}",
+            "shard {sh} from {}: ids {}..{} of {}",
+            source.text().render(&super::words::CliWords),
             ids.start,
             ids.end,
             job.expanded.len()
@@ -368,12 +369,12 @@ pub fn confirm_large_run(
         b.describe(),
     );
     if !std::io::stdin().is_terminal() {
-        return Err(ConfigError::Key {
-            file: "sweep".into(),
-            key: "instance-steps".into(),
-            value: format!("{steps}"),
-            message: format!("a run of about {eta}: pass --yes to start it without a terminal"),
-        }
+        return Err(ConfigError::key(
+            "sweep",
+            "instance-steps",
+            format!("{steps}"),
+            format!("a run of about {eta}: pass --yes to start it without a terminal"),
+        )
         .into());
     }
     eprint!("start it? [y/N] ");

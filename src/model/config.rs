@@ -7,7 +7,7 @@
 
 use std::path::Path;
 
-use crate::error::ConfigError;
+use crate::error::{Arg, ConfigError};
 
 use super::keys::{key, key_kind, unknown_key_message, KeyKind, Slot, KEYS};
 use super::params::{Params, Profile, SimSettings, StepSettings, Value};
@@ -67,7 +67,7 @@ impl Config {
         let file = path.display().to_string();
         let text = std::fs::read_to_string(path).map_err(|e| ConfigError::Io {
             file: file.clone(),
-            message: e.to_string(),
+            message: e.to_string().into(),
         })?;
         let mut cfg = Config::from_toml_str(&text, &file)?;
         let file_alone = cfg.validate(&file);
@@ -83,12 +83,12 @@ impl Config {
                 value,
                 message,
                 ..
-            }) if file_alone.is_ok() => Err(ConfigError::Key {
-                file: "--set".into(),
+            }) if file_alone.is_ok() => Err(ConfigError::key(
+                Arg::Set,
                 key,
                 value,
-                message: format!("{message} (over {file})"),
-            }),
+                message.then(format!(" (over {file})")),
+            )),
             Err(e) => Err(e),
         }
     }
@@ -123,12 +123,12 @@ impl Config {
                 match body {
                     toml::Value::Table(t) => cfg.sweep = Some(t),
                     other => {
-                        return Err(ConfigError::Key {
-                            file: file.to_string(),
-                            key: "sweep".into(),
-                            value: other.to_string(),
-                            message: "expected a table".into(),
-                        })
+                        return Err(ConfigError::key(
+                            file.to_string(),
+                            "sweep",
+                            other.to_string(),
+                            "expected a table",
+                        ))
                     }
                 }
                 continue;
@@ -142,12 +142,12 @@ impl Config {
                 } else {
                     unknown_key_message(&section)
                 };
-                return Err(ConfigError::Key {
-                    file: file.to_string(),
-                    key: section.clone(),
-                    value: body.to_string(),
-                    message: msg,
-                });
+                return Err(ConfigError::key(
+                    file.to_string(),
+                    section.clone(),
+                    body.to_string(),
+                    msg,
+                ));
             };
             for (name, raw) in entries {
                 let key = format!("{section}.{name}");
@@ -155,17 +155,11 @@ impl Config {
                     cfg.set_dt_auto();
                     continue;
                 }
-                let value = toml_to_value(&key, &raw).map_err(|message| ConfigError::Key {
-                    file: file.to_string(),
-                    key: key.clone(),
-                    value: raw.to_string(),
-                    message,
+                let value = toml_to_value(&key, &raw).map_err(|message| {
+                    ConfigError::key(file.to_string(), key.clone(), raw.to_string(), message)
                 })?;
-                cfg.set(&key, value).map_err(|message| ConfigError::Key {
-                    file: file.to_string(),
-                    key: key.clone(),
-                    value: raw.to_string(),
-                    message,
+                cfg.set(&key, value).map_err(|message| {
+                    ConfigError::key(file.to_string(), key.clone(), raw.to_string(), message)
                 })?;
             }
         }
@@ -180,18 +174,10 @@ impl Config {
             self.set_dt_auto();
             return Ok(());
         }
-        let value = parse_cli_value(&key, &raw).map_err(|message| ConfigError::Key {
-            file: "--set".into(),
-            key: key.clone(),
-            value: raw.clone(),
-            message,
-        })?;
-        self.set(&key, value).map_err(|message| ConfigError::Key {
-            file: "--set".into(),
-            key,
-            value: raw,
-            message,
-        })
+        let value = parse_cli_value(&key, &raw)
+            .map_err(|message| ConfigError::key(Arg::Set, key.clone(), raw.clone(), message))?;
+        self.set(&key, value)
+            .map_err(|message| ConfigError::key(Arg::Set, key, raw, message))
     }
 
     /// Physical validation of the global settings and the base parameters.
@@ -244,12 +230,12 @@ pub(crate) fn resolved_config_json(cfg: &Config) -> serde_json::Value {
 pub(crate) fn parse_assignment(assignment: &str) -> Result<(String, String), ConfigError> {
     match assignment.split_once('=') {
         Some((k, v)) if !k.trim().is_empty() => Ok((k.trim().to_string(), v.trim().to_string())),
-        _ => Err(ConfigError::Key {
-            file: "--set".into(),
-            key: assignment.to_string(),
-            value: String::new(),
-            message: "expected KEY=VALUE".into(),
-        }),
+        _ => Err(ConfigError::key(
+            Arg::Set,
+            assignment.to_string(),
+            String::new(),
+            "expected KEY=VALUE",
+        )),
     }
 }
 
@@ -317,6 +303,7 @@ fn line_of(text: &str, byte: usize) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::error::Text;
     use crate::model::keys::suggest_key;
 
     #[test]
@@ -332,10 +319,12 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("c.toml");
         std::fs::write(&p, "[control]\nkp = 100\n").unwrap();
-        let e = Config::load(&p, &["control.kp=-1".into()])
-            .unwrap_err()
-            .to_string();
-        assert!(e.starts_with("--set: control.kp = -1"), "{e}");
+        let e = Config::load(&p, &["control.kp=-1".into()]).unwrap_err();
+        assert!(
+            matches!(&e, ConfigError::Key { file, .. } if *file == Text::from(Arg::Set)),
+            "{e:?}"
+        );
+        assert!(e.to_string().starts_with("`set`: control.kp = -1"), "{e}");
     }
 
     #[test]

@@ -77,7 +77,10 @@ impl Indices {
 }
 
 /// The index (of `INDEX_NAMES`) called `name`, or a ConfigError.
-pub(crate) fn index_position(name: &str, what: &str) -> Result<usize, ConfigError> {
+pub(crate) fn index_position(
+    name: &str,
+    what: impl Into<crate::error::Text>,
+) -> Result<usize, ConfigError> {
     INDEX_NAMES.iter().position(|n| *n == name).ok_or_else(|| {
         ConfigError::key(
             what,

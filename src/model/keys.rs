@@ -392,9 +392,10 @@ pub fn markdown_table() -> String {
     s
 }
 
-/// The key list for `--help`: one line per key.
+/// The key list for a front end's help: one line per key (the command
+/// line's `--help` says how to give one first).
 pub fn help_text() -> String {
-    let mut s = String::from("Config keys (any may be given with --set KEY=VALUE):\n");
+    let mut s = String::new();
     for k in KEYS {
         let unit = if k.unit.is_empty() {
             String::new()

@@ -2,7 +2,7 @@
 //! rules (the ladder's ends, the evaluation window, the step count, the
 //! foot's reach).
 
-use crate::error::ConfigError;
+use crate::error::{ConfigError, Part, Text};
 
 use super::keys::{Slot, KEYS};
 use super::params::{Params, SimSettings, StepSettings};
@@ -41,6 +41,15 @@ pub(crate) fn validate_step(step: &StepSettings, file: &str) -> Result<(), Confi
     Ok(())
 }
 
+/// The key of an error with the instance of a batch it is about, if any:
+/// `control.kp (instance 3)` (in Python, the row).
+pub(crate) fn instance_key(key: &str, instance: Option<usize>) -> Text {
+    match instance {
+        Some(i) => crate::error::text!(format!("{key} ("), Part::Instance(i), ")"),
+        None => key.into(),
+    }
+}
+
 /// Validates one instance's parameters: each key's rule, the evaluation
 /// window, the step count, and that the desired trajectory stays within the
 /// leg's reach over the whole cycle. `instance` names the instance in a
@@ -51,10 +60,7 @@ pub(crate) fn validate_params(
     file: &str,
     instance: Option<usize>,
 ) -> Result<(), ConfigError> {
-    let at = |key: &str| match instance {
-        Some(i) => format!("{key} (instance {i})"),
-        None => key.to_string(),
-    };
+    let at = |key: &str| instance_key(key, instance);
     let mut scratch = p.clone();
     for k in KEYS {
         if let Slot::Param(f) = k.slot {
@@ -102,7 +108,7 @@ fn num(v: f64) -> String {
 /// start (e.g. robot.m1 = robot.m2 = 1e-300: its determinant underflows),
 /// or whose effective masses are not finite: no step of such a robot is
 /// computable.
-fn check_masses(p: &Params, file: &str, at: &dyn Fn(&str) -> String) -> Result<(), ConfigError> {
+fn check_masses(p: &Params, file: &str, at: &dyn Fn(&str) -> Text) -> Result<(), ConfigError> {
     let Some((q, h_inv)) = crate::model::stability::initial_mobility(p) else {
         return Err(ConfigError::key(
             file,
@@ -147,7 +153,7 @@ fn check_step_count(
     p: &Params,
     sim: &SimSettings,
     file: &str,
-    at: &dyn Fn(&str) -> String,
+    at: &dyn Fn(&str) -> Text,
 ) -> Result<(), ConfigError> {
     let t = p.cycle_time();
     let warm = sim.warmup_cycles * t / sim.dt;

@@ -534,7 +534,8 @@ fn collect_rows(
         message: format!(
             "the ids are not those of the sweep ({}..{}), each once, in order",
             ids.start, ids.end
-        ),
+        )
+        .into(),
     };
     let mut tally = wants.tally.as_ref().map(Tally::new);
     scan(&mut |id, rr| {

@@ -63,7 +63,7 @@ fn kf_config(cfg: &Config, opts: &FigureOptions) -> Result<Config, ConfigError> 
     c.params.foot_threshold = 0.01;
     c.sim.dt = opts.sweep_dt.unwrap_or(c.step.dt_max);
     c.step.auto_dt = opts.sweep_dt.is_none();
-    validate_sim(&c.sim, "--sweep-dt")?;
+    validate_sim(&c.sim, "").map_err(|e| e.at(crate::error::Arg::SweepDt))?;
     Ok(c)
 }
 
@@ -204,17 +204,25 @@ pub fn check_out_dir(dir: &Path, force: bool) -> Result<Vec<std::path::PathBuf>,
         if !owns(n) {
             return Err(Error::input(
                 &path,
-                format!(
-                    "has the name of a figure, but no record of an earlier `hexsweep figures` run in {} accounts for it; {} (remove it yourself, or choose another folder)",
-                    dir.display(),
-                    if force { "--force will not replace it" } else { "it is left alone" }
-                ),
+                crate::error::text!(format!(
+                    "has the name of a figure, but no record of an earlier `hexsweep figures` run in {} accounts for it; ",
+                    dir.display()
+                ))
+                .append(match force {
+                    true => crate::error::text!(crate::error::Arg::Force, " will not replace it"),
+                    false => "it is left alone".into(),
+                })
+                .then(" (remove it yourself, or choose another folder)"),
             ));
         }
         if !force {
             return Err(Error::input(
                 dir,
-                "holds figures of an earlier run (use --force to replace them)",
+                crate::error::text!(
+                    "holds figures of an earlier run (use ",
+                    crate::error::Arg::Force,
+                    " to replace them)"
+                ),
             ));
         }
     }

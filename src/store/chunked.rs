@@ -36,7 +36,7 @@ use sha2::{Digest, Sha256};
 
 pub(crate) use crate::backend::batch::engine_identity;
 use crate::backend::batch::Backend;
-use crate::error::{Error, IntegrityError, SimError};
+use crate::error::{Arg, Error, IntegrityError, SimError};
 use crate::observe::{Warning, WarningKind};
 pub use crate::store::chunk_compute::Outcome;
 pub(crate) use crate::store::chunk_compute::{Chunks, Segment};
@@ -123,9 +123,10 @@ pub(crate) fn read_progress(dir: &Path) -> Result<Option<ProgressRecord>, Error>
         Ok(bytes) => serde_json::from_slice(&bytes).map(Some).map_err(|e| {
             IntegrityError::new(
                 path.display(),
-                format!(
-                    "unreadable progress record ({}): what the folder holds cannot be proven; nothing was changed (move the folder's files away, or replace the run with --force)",
-                    crate::error::one_line(&e.to_string())
+                crate::error::text!(
+                    format!("unreadable progress record ({}): what the folder holds cannot be proven; nothing was changed (move the folder's files away, or replace the run with ", crate::error::one_line(&e.to_string())),
+                    Arg::Force,
+                    ")"
                 ),
             )
             .into()
@@ -353,9 +354,14 @@ impl ChunkedRun<'_> {
         if !rec.engine.is_empty() && rec.engine != engine && !self.allow_mixed {
             return Err(IntegrityError::new(
                 self.dir.display(),
-                format!(
-                    "the interrupted run was started on {}; resuming it on {engine} would mix engines in one results.csv (resume with the original --backend/--precision, or pass --allow-mixed to record each chunk's engine in the manifest)",
-                    rec.engine
+                crate::error::text!(
+                    format!("the interrupted run was started on {}; resuming it on {engine} would mix engines in one results.csv (resume with the original ", rec.engine),
+                    Arg::Backend,
+                    "/",
+                    Arg::Precision,
+                    ", or pass ",
+                    Arg::AllowMixed,
+                    " to record each chunk's engine in the manifest)"
                 ),
             )
             .into());
@@ -557,9 +563,10 @@ impl ChunkedRun<'_> {
         if len != store.rec.bytes || sha != store.rec.sha256 {
             return Err(IntegrityError::new(
                 partial_path.display(),
-                format!(
-                    "does not match its record ({len} bytes, expected {}; or another hash): changed by another process; not renamed to {RESULTS} (run again with --resume)",
-                    store.rec.bytes
+                crate::error::text!(
+                    format!("does not match its record ({len} bytes, expected {}; or another hash): changed by another process; not renamed to {RESULTS} (run again with ", store.rec.bytes),
+                    Arg::Resume,
+                    ")"
                 ),
             )
             .into());

@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::error::{Error, IntegrityError};
+use crate::error::{Arg, Error, IntegrityError};
 use crate::store::chunked::{self, ProgressRecord};
 use crate::store::lock::DirLock;
 use crate::store::outdir::{check_out_dir, check_shard_parent, holds_results, previous_outputs};
@@ -99,7 +99,13 @@ impl RunFolder {
             if self.interrupted.is_some() && !policy.force {
                 return Err(Error::Occupied {
                     path: dir.display().to_string(),
-                    message: "holds an interrupted run (continue it with --resume, or replace it with --force)".into(),
+                    message: crate::error::text!(
+                        "holds an interrupted run (continue it with ",
+                        Arg::Resume,
+                        ", or replace it with ",
+                        Arg::Force,
+                        ")"
+                    ),
                 });
             }
         }
@@ -168,9 +174,13 @@ fn refuse_resume(dir: &Path, job: &Job, shard: Option<Shard>) -> Error {
     if !dir.join("manifest.json").exists() && crate::store::mark::merge_mark_accounts(dir) {
         return IntegrityError::new(
             dir.display(),
-            format!(
-                "{}; --resume and --force do not replace it",
-                crate::store::mark::merge_again(dir)
+            crate::error::text!(
+                crate::store::mark::merge_again(dir),
+                "; ",
+                Arg::Resume,
+                " and ",
+                Arg::Force,
+                " do not replace it"
             ),
         )
         .into();
@@ -179,7 +189,13 @@ fn refuse_resume(dir: &Path, job: &Job, shard: Option<Shard>) -> Error {
     // and no record: not a state this tool leaves
     IntegrityError::new(
         dir.display(),
-        "holds a results.csv or manifest.json without the other and no progress.json: not a run hexsweep can resume or prove; --resume will not replace it (use --force, or another folder)",
+        crate::error::text!(
+            "holds a results.csv or manifest.json without the other and no progress.json: not a run hexsweep can resume or prove; ",
+            Arg::Resume,
+            " will not replace it (use ",
+            Arg::Force,
+            ", or another folder)"
+        ),
     )
     .into()
 }

@@ -87,7 +87,11 @@ pub fn check_held(dir: &Path) -> Result<(), IntegrityError> {
     }
     Err(IntegrityError::new(
         dir.join(LOCK_FILE).display(),
-        "was removed or replaced while this run held it: another run may be writing into the folder; nothing is published (make sure no other hexsweep runs there, then run again with --resume)",
+        crate::error::text!(
+            "was removed or replaced while this run held it: another run may be writing into the folder; nothing is published (make sure no other hexsweep runs there, then run again with ",
+            crate::error::Arg::Resume,
+            ")"
+        ),
     ))
 }
 

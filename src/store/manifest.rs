@@ -150,7 +150,10 @@ impl Manifest {
             {
                 Error::input(
                     dir,
-                    "holds an interrupted run (no manifest.json yet): continue it with `hexsweep sweep ... --resume`",
+                    crate::error::text!(
+                        "holds an interrupted run (no manifest.json yet): continue it with ",
+                        crate::error::Arg::Resume
+                    ),
                 )
             } else if e.kind() == std::io::ErrorKind::NotFound
                 && crate::store::mark::merge_mark_accounts(dir)

@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::error::{Error, IntegrityError};
+use crate::error::{Arg, Error, IntegrityError, Text};
 use crate::store::manifest::{Manifest, ShardRecord};
 use crate::store::mark::MERGE_MARK;
 use crate::store::outdir::write_streamed;
@@ -13,7 +13,7 @@ use crate::store::shard::Shard;
 
 /// A refusal naming the folder (a missing, duplicated, foreign or corrupt
 /// shard, a folder in use): an integrity error, exit 3.
-fn fail(dir: &Path, message: impl Into<String>) -> Error {
+fn fail(dir: &Path, message: impl Into<Text>) -> Error {
     Error::Integrity(IntegrityError::new(dir.display(), message))
 }
 
@@ -229,7 +229,10 @@ fn read_manifests(
         if !path.join("results.csv").is_file() {
             return Err(fail(
                 dir,
-                format!("{name} is incomplete (no results.csv): run it again with --resume"),
+                crate::error::text!(
+                    format!("{name} is incomplete (no results.csv): run it again with "),
+                    Arg::Resume
+                ),
             ));
         }
         check_shard(dir, &name, path, &m, manifests.first(), allow_mixed)?;
@@ -252,7 +255,10 @@ fn read_shard_manifest(
         if e.kind() == std::io::ErrorKind::NotFound {
             fail(
                 dir,
-                format!("{name} is incomplete (no manifest.json): run it again with --resume"),
+                crate::error::text!(
+                    format!("{name} is incomplete (no manifest.json): run it again with "),
+                    Arg::Resume
+                ),
             )
         } else {
             fail(dir, format!("{name}/manifest.json: {e}"))
@@ -412,19 +418,27 @@ fn check_shard(
         if mine != theirs || mine.len() > 1 {
             return Err(fail(
                 dir,
-                format!(
-                    "{name} was computed on {}, shard 0 on {}: merging would mix engines in one results.csv (pass --allow-mixed to merge them; manifest.json records each shard's engine)",
-                    mine.join(" and "),
-                    theirs.join(" and ")
+                crate::error::text!(
+                    format!(
+                        "{name} was computed on {}, shard 0 on {}: merging would mix engines in one results.csv (pass ",
+                        mine.join(" and "),
+                        theirs.join(" and ")
+                    ),
+                    Arg::AllowMixed,
+                    " to merge them; manifest.json records each shard's engine)"
                 ),
             ));
         }
     } else if !allow_mixed && engines(m).len() > 1 {
         return Err(fail(
             dir,
-            format!(
-                "{name} was computed on {}: merging would mix engines in one results.csv (pass --allow-mixed)",
-                engines(m).join(" and ")
+            crate::error::text!(
+                format!(
+                    "{name} was computed on {}: merging would mix engines in one results.csv (pass ",
+                    engines(m).join(" and ")
+                ),
+                Arg::AllowMixed,
+                ")"
             ),
         ));
     }

@@ -5,7 +5,7 @@
 use crate::store::manifest::Manifest;
 use std::path::{Path, PathBuf};
 
-use crate::error::{Error, IntegrityError};
+use crate::error::{Arg, Error, IntegrityError};
 use crate::model::indices::INDEX_NAMES;
 use crate::store::chunked;
 
@@ -71,15 +71,21 @@ pub(crate) fn previous_outputs(
         if crate::store::mark::merge_mark_accounts(dir) {
             return Err(IntegrityError::new(
                 dir.display(),
-                format!(
-                    "{}; --force will not delete it",
-                    crate::store::mark::merge_again(dir)
+                crate::error::text!(
+                    crate::store::mark::merge_again(dir),
+                    "; ",
+                    Arg::Force,
+                    " will not delete it"
                 ),
             ));
         }
         return Err(IntegrityError::new(
             dir.join("results.csv").display(),
-            "no manifest.json or progress.json of hexsweep accounts for it; --force will not delete it (remove it yourself)",
+            crate::error::text!(
+                "no manifest.json or progress.json of hexsweep accounts for it; ",
+                Arg::Force,
+                " will not delete it (remove it yourself)"
+            ),
         ));
     }
     let mut names: Vec<String> = OUTPUTS.iter().map(|f| f.to_string()).collect();
@@ -115,15 +121,23 @@ pub fn check_out_dir(dir: &Path, force: bool) -> Result<(), Error> {
     if !force && dir.join(chunked::PROGRESS).exists() {
         return Err(Error::Input {
             path: dir.display().to_string(),
-            message:
-                "holds an interrupted run (continue it with --resume, or replace it with --force)"
-                    .into(),
+            message: crate::error::text!(
+                "holds an interrupted run (continue it with ",
+                Arg::Resume,
+                ", or replace it with ",
+                Arg::Force,
+                ")"
+            ),
         });
     }
     if holds_results(dir) && !force {
         return Err(Error::Input {
             path: dir.display().to_string(),
-            message: "holds the results of an earlier run (use --force to replace them)".into(),
+            message: crate::error::text!(
+                "holds the results of an earlier run (use ",
+                Arg::Force,
+                " to replace them)"
+            ),
         });
     }
     Ok(())
@@ -144,7 +158,13 @@ pub(crate) fn check_finished(
         Ok(_) => {
             return IntegrityError::new(
                 dir.display(),
-                "holds the complete results of a different config or sweep; --resume refuses it (use --force to replace them)",
+                crate::error::text!(
+                    "holds the complete results of a different config or sweep; ",
+                    Arg::Resume,
+                    " refuses it (use ",
+                    Arg::Force,
+                    " to replace them)"
+                ),
             )
             .into()
         }
@@ -152,7 +172,11 @@ pub(crate) fn check_finished(
         Err(e) => {
             return IntegrityError::new(
                 dir.display(),
-                format!("holds results whose manifest.json cannot be read, so --resume cannot tell whether they are this run's: {e}"),
+                crate::error::text!(
+                    "holds results whose manifest.json cannot be read, so ",
+                    Arg::Resume,
+                    format!(" cannot tell whether they are this run's: {e}")
+                ),
             )
             .into()
         }
@@ -175,10 +199,16 @@ pub(crate) fn check_finished(
         };
         return IntegrityError::new(
             dir.display(),
-            format!(
-                "holds the finished results of {} of this sweep, not {}: nothing to resume here (for a shard, pass --shard K/N and the parent folder as --out)",
-                held(&m.shard),
-                held(&want)
+            crate::error::text!(
+                format!(
+                    "holds the finished results of {} of this sweep, not {}: nothing to resume here (for a shard, pass ",
+                    held(&m.shard),
+                    held(&want)
+                ),
+                (Arg::Shard, "K/N"),
+                " and the parent folder as ",
+                Arg::Out,
+                ")"
             ),
         )
         .into();

@@ -86,7 +86,7 @@ pub(crate) struct ResultsTable {
 fn bad(file: &str, what: &str, value: &str, message: &str) -> Error {
     Error::Input {
         path: file.to_string(),
-        message: format!("{what} = {value}: {message}"),
+        message: format!("{what} = {value}: {message}").into(),
     }
 }
 

@@ -8,7 +8,7 @@
 use std::fmt;
 use std::ops::Range;
 
-use crate::error::ConfigError;
+use crate::error::{Arg, ConfigError, Text};
 
 /// Shard `index` of `count` (0-based).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -25,18 +25,18 @@ impl fmt::Display for Shard {
     }
 }
 
-fn bad(source: &str, key: &str, value: &str, message: &str) -> ConfigError {
-    ConfigError::Key {
-        file: source.to_string(),
-        key: key.to_string(),
-        value: value.to_string(),
-        message: message.to_string(),
-    }
+fn bad(source: impl Into<Text>, key: &str, value: &str, message: impl Into<Text>) -> ConfigError {
+    ConfigError::key(source, key, value, message)
 }
 
 impl Shard {
     /// Shard `index` of `count`, or an error naming `source` and `key` unless 0 ≤ index < count.
-    pub fn new(index: usize, count: usize, source: &str, key: &str) -> Result<Shard, ConfigError> {
+    pub fn new(
+        index: usize,
+        count: usize,
+        source: impl Into<Text>,
+        key: &str,
+    ) -> Result<Shard, ConfigError> {
         if count == 0 || index >= count {
             return Err(bad(
                 source,
@@ -52,7 +52,7 @@ impl Shard {
     pub fn parse(s: &str) -> Result<Shard, ConfigError> {
         let err = || {
             bad(
-                "--shard",
+                Arg::Shard,
                 "shard",
                 s,
                 "expected K/N with 0 <= K < N, e.g. 0/4",
@@ -61,7 +61,7 @@ impl Shard {
         let (k, n) = s.split_once('/').ok_or_else(err)?;
         let k: usize = k.trim().parse().map_err(|_| err())?;
         let n: usize = n.trim().parse().map_err(|_| err())?;
-        Shard::new(k, n, "--shard", "shard")
+        Shard::new(k, n, Arg::Shard, "shard")
     }
 
     /// The ids of this shard in a sweep of `total` instances.
@@ -91,13 +91,14 @@ pub enum ShardSource {
     Kubernetes,
 }
 
-impl fmt::Display for ShardSource {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            ShardSource::Flag => "--shard",
-            ShardSource::Slurm => "Slurm job array (SLURM_ARRAY_TASK_ID)",
-            ShardSource::Kubernetes => "Kubernetes indexed Job (JOB_COMPLETION_INDEX)",
-        })
+impl ShardSource {
+    /// Where the shard came from, in words (the argument for `Flag`).
+    pub fn text(self) -> Text {
+        match self {
+            ShardSource::Flag => Arg::Shard.into(),
+            ShardSource::Slurm => "Slurm job array (SLURM_ARRAY_TASK_ID)".into(),
+            ShardSource::Kubernetes => "Kubernetes indexed Job (JOB_COMPLETION_INDEX)".into(),
+        }
     }
 }
 
@@ -152,7 +153,11 @@ pub fn detect(
                     "environment",
                     "JOB_COMPLETION_INDEX",
                     &k.to_string(),
-                    "needs the shard count: --shards N or HEXSWEEP_SHARDS",
+                    crate::error::text!(
+                        "needs the shard count: ",
+                        (Arg::Shards, "N"),
+                        " or HEXSWEEP_SHARDS"
+                    ),
                 )
             })?,
         };

@@ -9,12 +9,12 @@ use std::ops::Range;
 use rayon::prelude::*;
 
 use crate::backend::batch::{Batch, InstanceResult};
-use crate::error::ConfigError;
+use crate::error::{Arg, ConfigError, Text};
 use crate::model::config::Config;
 use crate::model::indices::INDEX_NAMES;
 use crate::model::params::{Params, SimSettings, Value, Windows};
 use crate::model::stability::step_limit;
-use crate::model::validate::validate_params;
+use crate::model::validate::{instance_key, validate_params};
 
 use super::def::SweepDef;
 use super::points::PointSet;
@@ -181,7 +181,7 @@ pub fn expand(
             for id in b * BLOCK..((b + 1) * BLOCK).min(n) {
                 let pt = ex.point(id);
                 let p = ex.apply(&pt).map_err(|(a, m)| {
-                    ConfigError::key(file, format!("{} (instance {id})", ex.keys[a]), &pt[a], m)
+                    ConfigError::key(file, instance_key(&ex.keys[a], Some(id)), &pt[a], m)
                 })?;
                 validate_params(&p, &ex.sim, file, Some(id))?;
                 let steps = Windows::new(&p, &ex.sim).total();
@@ -222,7 +222,7 @@ pub(crate) fn sweep_def(cfg: &Config, file: &str) -> Result<SweepDef, ConfigErro
             file,
             "sweep",
             "(missing)",
-            "no [sweep] table (or give --points FILE.csv)",
+            crate::error::text!("no [sweep] table (or give ", (Arg::Points, "FILE.csv"), ")"),
         )
     })?;
     SweepDef::from_table(table, file)
@@ -380,15 +380,23 @@ pub fn check_memory(m: &MemoryUse, file: &str, key: &str) -> Result<(), ConfigEr
             let parts = [
                 (
                     m.chunk.min(m.instances) as u64 * per,
-                    "a smaller --chunk holds fewer instances at once",
+                    crate::error::text!("a smaller ", Arg::Chunk, " holds fewer instances at once"),
                 ),
                 (
                     m.plot_rows.min(m.instances) as u64 * PLOT_ROW_BYTES,
-                    "the plots hold their rows: --map/--fix draw fewer, or run it as shards (--shard K/N draws none)",
+                    crate::error::text!(
+                        "the plots hold their rows: ",
+                        Arg::Map,
+                        "/",
+                        Arg::Fix,
+                        " draw fewer, or run it as shards (",
+                        (Arg::Shard, "K/N"),
+                        " draws none)"
+                    ),
                 ),
                 (
                     m.held,
-                    "the Latin hypercube's permutations, a points file or a long grid axis grow with it: split it into several sweeps",
+                    "the Latin hypercube's permutations, a points file or a long grid axis grow with it: split it into several sweeps".into(),
                 ),
                 (
                     if m.keep_results {
@@ -396,19 +404,23 @@ pub fn check_memory(m: &MemoryUse, file: &str, key: &str) -> Result<(), ConfigEr
                     } else {
                         0
                     },
-                    "every result is kept: run it as a sweep into a folder (results stream to disk), or split it",
+                    "every result is kept: run it as a sweep into a folder (results stream to disk), or split it".into(),
                 ),
             ];
-            let hint = parts.iter().max_by_key(|p| p.0).map_or("split it", |p| p.1);
+            let hint = parts
+                .into_iter()
+                .max_by_key(|p| p.0)
+                .map_or_else(|| "split it".into(), |p| p.1);
             return Err(ConfigError::key(
                 file,
                 key,
                 format!("{} instances", m.instances),
-                format!(
-                    "needs about {} of memory and this machine has {} available: {hint}",
+                Text::from(format!(
+                    "needs about {} of memory and this machine has {} available: ",
                     human_bytes(need),
                     human_bytes(have)
-                ),
+                ))
+                .append(hint),
             ));
         }
     }

@@ -4,7 +4,7 @@
 
 use std::path::PathBuf;
 
-use crate::error::ConfigError;
+use crate::error::{Arg, ConfigError};
 use crate::model::config::Config;
 use crate::sweep::def::{self, Mode};
 use crate::sweep::expand::Expanded;
@@ -74,11 +74,13 @@ fn check_twice(
                 None => format!("an axis of [sweep.axes] in {file}"),
             };
             return Err(ConfigError::key(
-                "--set",
+                Arg::Set,
                 &k,
                 raw,
-                format!(
-                    "{k} is swept ({whence}): the sweep's values would override --set; remove one"
+                crate::error::text!(
+                    format!("{k} is swept ({whence}): the sweep's values would override "),
+                    Arg::Set,
+                    "; remove one"
                 ),
             ));
         }
@@ -90,7 +92,11 @@ fn check_twice(
                     p.display().to_string(),
                     &k,
                     "(header)",
-                    format!("{k} is both a column here and an axis in {file} ({spell}); --points runs its rows and ignores [sweep]: remove one"),
+                    crate::error::text!(
+                        format!("{k} is both a column here and an axis in {file} ({spell}); "),
+                        Arg::Points,
+                        " runs its rows and ignores [sweep]: remove one"
+                    ),
                 ));
             }
         }
@@ -218,7 +224,7 @@ fn from_points(
         None => {
             let input = std::fs::File::open(path).map_err(|e| ConfigError::Io {
                 file: pfile.clone(),
-                message: e.to_string(),
+                message: e.to_string().into(),
             })?;
             crate::sweep::points_csv::read_points_csv(std::io::BufReader::new(input), &pfile)?
         }
@@ -279,18 +285,18 @@ fn parse_pareto(s: &str) -> Result<(usize, usize), ConfigError> {
     let names: Vec<&str> = s.split(',').map(str::trim).collect();
     if names.len() != 2 {
         return Err(ConfigError::key(
-            "--pareto",
-            "--pareto",
+            Arg::Pareto,
+            Arg::Pareto,
             s,
             "expected two indices, e.g. eps_xH,E_av",
         ));
     }
-    let a = crate::model::indices::index_position(names[0], "--pareto")?;
-    let b = crate::model::indices::index_position(names[1], "--pareto")?;
+    let a = crate::model::indices::index_position(names[0], Arg::Pareto)?;
+    let b = crate::model::indices::index_position(names[1], Arg::Pareto)?;
     if a == b {
         return Err(ConfigError::key(
-            "--pareto",
-            "--pareto",
+            Arg::Pareto,
+            Arg::Pareto,
             s,
             "expected two different indices",
         ));

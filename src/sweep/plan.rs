@@ -2,7 +2,7 @@
 //! to draw (line figures, heat maps, a scatter), with `--map`/`--fix`
 //! checked against the axes (did-you-mean keys, nearest grid values).
 
-use crate::error::ConfigError;
+use crate::error::{Arg, ConfigError};
 use crate::model::config::parse_cli_value;
 use crate::model::params::Value;
 use crate::sweep::def::SweepDef;
@@ -154,13 +154,13 @@ pub(crate) fn parse_fixes(
     for f in fix {
         let (k, raw) = f
             .split_once('=')
-            .ok_or_else(|| ConfigError::key("--fix", f, "", "expected KEY=VALUE"))?;
+            .ok_or_else(|| ConfigError::key(Arg::Fix, f, "", "expected KEY=VALUE"))?;
         let (k, raw) = (k.trim(), raw.trim());
         let a = axes
             .iter()
             .position(|x| x.key == k)
-            .ok_or_else(|| ConfigError::key("--fix", k, raw, not_an_axis(k, axes)))?;
-        let v = parse_cli_value(k, raw).map_err(|m| ConfigError::key("--fix", k, raw, m))?;
+            .ok_or_else(|| ConfigError::key(Arg::Fix, k, raw, not_an_axis(k, axes)))?;
+        let v = parse_cli_value(k, raw).map_err(|m| ConfigError::key(Arg::Fix, k, raw, m))?;
         // the nearest value of the axis
         let chosen = match &v {
             Value::Num(x) => axes[a]
@@ -177,10 +177,10 @@ pub(crate) fn parse_fixes(
         };
         let chosen = chosen.ok_or_else(|| {
             if let Value::Num(x) = v {
-                return ConfigError::key("--fix", k, raw, nearest_values(&axes[a], x));
+                return ConfigError::key(Arg::Fix, k, raw, nearest_values(&axes[a], x));
             }
             ConfigError::key(
-                "--fix",
+                Arg::Fix,
                 k,
                 raw,
                 format!(
@@ -230,8 +230,8 @@ fn mapped_axes(axes: &[AxisInfo], m: &str) -> Result<Vec<usize>, ConfigError> {
     let keys: Vec<&str> = m.split(',').map(str::trim).collect();
     if keys.is_empty() || keys.len() > 2 {
         return Err(ConfigError::key(
-            "--map",
-            "--map",
+            Arg::Map,
+            Arg::Map,
             m,
             "expected KEY or KEY,KEY",
         ));
@@ -241,16 +241,16 @@ fn mapped_axes(axes: &[AxisInfo], m: &str) -> Result<Vec<usize>, ConfigError> {
         let a = axes
             .iter()
             .position(|x| x.key == k)
-            .ok_or_else(|| ConfigError::key("--map", k, m, not_an_axis(k, axes)))?;
+            .ok_or_else(|| ConfigError::key(Arg::Map, k, m, not_an_axis(k, axes)))?;
         if idx.contains(&a) {
-            return Err(ConfigError::key("--map", k, m, "named twice"));
+            return Err(ConfigError::key(Arg::Map, k, m, "named twice"));
         }
         idx.push(a);
     }
     if idx.iter().all(|&a| !axes[a].numeric) {
         return Err(ConfigError::key(
-            "--map",
-            "--map",
+            Arg::Map,
+            Arg::Map,
             m,
             "needs at least one numeric axis",
         ));

@@ -33,7 +33,7 @@ fn unreadable(file: &str, at: &str, e: csv::Error) -> ConfigError {
     match e.kind() {
         csv::ErrorKind::Io(io) => ConfigError::Io {
             file: file.to_string(),
-            message: io.to_string(),
+            message: io.to_string().into(),
         },
         _ => ConfigError::key(file, at, "", format!("unreadable CSV: {e}")),
     }

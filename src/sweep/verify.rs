@@ -190,7 +190,7 @@ impl Verify {
             ));
         }
         Some(format!(
-            "warning: f32 spot check against {}: {} (this run's f32 error exceeds the tested tolerance; rerun with --precision f64 or --backend cpu for numbers to quote)",
+            "warning: f32 spot check against {}: {} (this run's f32 error exceeds the tested tolerance; rerun in f64 precision or on the cpu backend for numbers to quote)",
             self.against,
             parts.join(", ")
         ))

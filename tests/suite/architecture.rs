@@ -656,3 +656,115 @@ fn the_library_has_no_clap() {
     }
     assert!(bad.is_empty(), "clap in the library: {bad:#?}");
 }
+
+// ---- the library's words ----
+
+/// The string literals of Rust code, each with its line (1-based) and its
+/// text as written: plain, byte and raw strings (`r#"…"#`), over several
+/// lines too; comments (doc comments included), char literals and
+/// lifetimes are skipped.
+fn string_literals(text: &str) -> Vec<(usize, String)> {
+    let s = text.as_bytes();
+    let line_at = |i: usize| text[..i].matches('\n').count() + 1;
+    let ident = |c: u8| c.is_ascii_alphanumeric() || c == b'_';
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < s.len() {
+        match s[i] {
+            b'/' if s.get(i + 1) == Some(&b'/') => {
+                i = text[i..].find('\n').map_or(s.len(), |n| i + n);
+            }
+            b'/' if s.get(i + 1) == Some(&b'*') => {
+                i = text[i + 2..].find("*/").map_or(s.len(), |n| i + 2 + n + 2);
+            }
+            b'\'' => {
+                // a char literal ('x', '\n', '"'), else a lifetime ('a)
+                i += match (s.get(i + 1), s.get(i + 2)) {
+                    (Some(b'\\'), _) => text[i + 2..].find('\'').map_or(1, |n| n + 3),
+                    (Some(_), Some(b'\'')) => 3,
+                    _ => 1,
+                };
+            }
+            b'r' if (i == 0 || !ident(s[i - 1])) && {
+                let h = s[i + 1..].iter().take_while(|&&c| c == b'#').count();
+                s.get(i + 1 + h) == Some(&b'"')
+            } =>
+            {
+                let h = s[i + 1..].iter().take_while(|&&c| c == b'#').count();
+                let start = i + 2 + h;
+                let close = format!("\"{}", "#".repeat(h));
+                let end = text[start..].find(&close).map_or(s.len(), |n| start + n);
+                out.push((line_at(i), text[start..end].to_string()));
+                i = end + close.len();
+            }
+            b'"' => {
+                let start = i + 1;
+                let mut j = start;
+                while j < s.len() && s[j] != b'"' {
+                    j += if s[j] == b'\\' { 2 } else { 1 };
+                }
+                out.push((line_at(i), text[start..j.min(s.len())].to_string()));
+                i = j + 1;
+            }
+            _ => i += 1,
+        }
+    }
+    out
+}
+
+/// Whether a literal names a command-line flag: `--` and a letter.
+fn names_a_flag(literal: &str) -> bool {
+    literal
+        .match_indices("--")
+        .any(|(i, _)| literal[i + 2..].starts_with(|c: char| c.is_ascii_alphabetic()))
+}
+
+#[test]
+fn the_literal_finder_sees_every_kind_of_string() {
+    let code = "/// doc --resume\nfn f<'a>(x: &'a str) -> char {\n    // a --force comment\n    \
+                /* a --shard block */\n    let _ = ('\"', '\\'', \"one --set\", b\"two\");\n    \
+                let _ = r#\"raw \"--points\" here\"#;\n    let _ = \"over \\\n      --chunk\";\n    'x'\n}\n";
+    let lits = string_literals(code);
+    let texts: Vec<&str> = lits.iter().map(|(_, t)| t.as_str()).collect();
+    assert_eq!(
+        texts,
+        vec![
+            "one --set",
+            "two",
+            "raw \"--points\" here",
+            "over \\\n      --chunk"
+        ],
+        "{lits:?}"
+    );
+    assert_eq!(lits[0].0, 5);
+    assert_eq!(lits[3].0, 7);
+    let flagged: Vec<&str> = texts.iter().copied().filter(|t| names_a_flag(t)).collect();
+    assert_eq!(flagged.len(), 3, "{flagged:?}");
+    assert!(!names_a_flag("a -- b") && !names_a_flag("---") && !names_a_flag("x-y"));
+}
+
+#[test]
+fn the_library_spells_no_command_line_flag() {
+    // a message names a flag by its `hexsweep::Arg`, and each front end
+    // says it in its words (the CLI `--resume`, Python `resume=True`);
+    // comments and the tests may spell it
+    let lib = library();
+    assert!(lib.mods.len() > 40, "{} modules", lib.mods.len());
+    let mut bad = Vec::new();
+    for p in lib.mods.values() {
+        let text = std::fs::read_to_string(p).unwrap();
+        let text = match text.find("#[cfg(test)]") {
+            Some(i) => &text[..i],
+            None => &text[..],
+        };
+        for (line, lit) in string_literals(text) {
+            if names_a_flag(&lit) {
+                bad.push(format!("{}:{line}: \"{lit}\"", rel(p)));
+            }
+        }
+    }
+    assert!(
+        bad.is_empty(),
+        "flags spelled in the library (use an `Arg` in a `Text`): {bad:#?}"
+    );
+}

@@ -4,6 +4,7 @@
 
 use hexsweep::model::config::Config;
 use hexsweep::model::keys::KEYS;
+use hexsweep::{Arg, ConfigError};
 use proptest::prelude::*;
 
 fn value() -> impl Strategy<Value = String> {
@@ -78,7 +79,10 @@ proptest! {
         let mut cfg = Config::default();
         for a in [format!("{}={v}", KEYS[k].name), junk.clone(), format!("{junk}={v}")] {
             if let Err(e) = cfg.apply_set(&a) {
-                prop_assert!(e.to_string().starts_with("--set"));
+                // blamed on the override, whatever the front end calls it
+                let blamed = matches!(&e, ConfigError::Key { file, .. } if file.names(Arg::Set));
+                prop_assert!(blamed, "{e:?}");
+                prop_assert!(e.to_string().starts_with("`set`: "), "{e}");
             }
         }
         let _ = cfg.validate("--set");

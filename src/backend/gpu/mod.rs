@@ -229,7 +229,7 @@ impl GpuContext {
         if opts.precision == Precision::F64 {
             if !adapter.features().contains(wgpu::Features::SHADER_F64) {
                 return Err(SimError::Unavailable(format!(
-                    "--precision f64 needs SHADER_F64, which adapter {} ({:?}) does not offer",
+                    "f64 precision needs SHADER_F64, which adapter {} ({:?}) does not offer",
                     info.name, info.backend
                 )));
             }

@@ -27,7 +27,7 @@ pub(crate) use sample::{caption_lines, CaptionInput, Sampled, Stop};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use crate::error::Error;
+use crate::error::{Arg, Error};
 use crate::model::config::Config;
 use request::{bad, check_flags, check_out};
 use style::{Panel, Style};
@@ -160,7 +160,7 @@ fn frame_times(req: &Request, srcs: &[Source], stills: Option<&[f64]>) -> Result
             let to = req.to.unwrap_or(total);
             if from >= to {
                 return Err(bad(
-                    "--from",
+                    Arg::From,
                     from,
                     format!("must be before the end of the run, t = {to} s"),
                 )
@@ -170,10 +170,17 @@ fn frame_times(req: &Request, srcs: &[Source], stills: Option<&[f64]>) -> Result
             let n = ((to - from) / step + 1e-9).floor() as usize + 1;
             if n > MAX_FRAMES {
                 return Err(bad(
-                    "--to",
+                    Arg::To,
                     to,
-                    format!(
-                        "{n} frames, more than {MAX_FRAMES}: shorten the window (--from/--to), raise --speed or lower --fps"
+                    crate::error::text!(
+                        format!("{n} frames, more than {MAX_FRAMES}: shorten the window ("),
+                        Arg::From,
+                        "/",
+                        Arg::To,
+                        "), raise ",
+                        Arg::Speed,
+                        " or lower ",
+                        Arg::Fps
                     ),
                 )
                 .into());
@@ -183,7 +190,11 @@ fn frame_times(req: &Request, srcs: &[Source], stills: Option<&[f64]>) -> Result
     };
     if let Some(&last) = times.last().filter(|&&t| t > MAX_SIM_TIME) {
         return Err(bad(
-            if stills.is_some() { "--frames" } else { "--to" },
+            if stills.is_some() {
+                Arg::Frames
+            } else {
+                Arg::To
+            },
             last,
             format!("simulates past {MAX_SIM_TIME} s: choose an earlier time"),
         )
@@ -296,7 +307,7 @@ fn write_gif(
 fn run_err(message: String) -> Error {
     Error::Output {
         path: "animate".into(),
-        message,
+        message: message.into(),
     }
 }
 
@@ -304,6 +315,6 @@ fn run_err(message: String) -> Error {
 pub fn fig01(cfg: &Config, dir: &Path) -> Result<Vec<String>, Error> {
     figure::draw_fig01(cfg, dir).map_err(|message| Error::Output {
         path: dir.join("fig01-model.png").display().to_string(),
-        message,
+        message: message.into(),
     })
 }

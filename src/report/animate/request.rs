@@ -4,8 +4,8 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::error::ConfigError;
 use crate::error::Error;
+use crate::error::{Arg, ConfigError, Text};
 use crate::model::config::{parse_cli_value, Config};
 use crate::model::keys::key_kind;
 use crate::model::params::{Params, SimSettings, Value};
@@ -81,27 +81,22 @@ pub(crate) struct Source {
 }
 
 pub(super) fn bad(
-    flag: &str,
+    flag: Arg,
     value: impl std::fmt::Display,
-    message: impl Into<String>,
+    message: impl Into<Text>,
 ) -> ConfigError {
-    ConfigError::Key {
-        file: "animate".into(),
-        key: flag.into(),
-        value: value.to_string(),
-        message: message.into(),
-    }
+    ConfigError::key("animate", flag, value.to_string(), message)
 }
 
 /// Parses `--compare KEY=V1,V2[,V3]`: the key and its 2 or 3 values.
 pub(crate) fn parse_compare(s: &str) -> Result<(String, Vec<(String, Value)>), ConfigError> {
     let Some((key, vals)) = s.split_once('=') else {
-        return Err(bad("--compare", s, "expected KEY=V1,V2[,V3]"));
+        return Err(bad(Arg::Compare, s, "expected KEY=V1,V2[,V3]"));
     };
     let key = key.trim();
     if key_kind(key).is_none() {
         return Err(bad(
-            "--compare",
+            Arg::Compare,
             s,
             crate::model::keys::unknown_key_message(key),
         ));
@@ -109,7 +104,7 @@ pub(crate) fn parse_compare(s: &str) -> Result<(String, Vec<(String, Value)>), C
     let vals: Vec<&str> = vals.split(',').map(str::trim).collect();
     if !(2..=3).contains(&vals.len()) || vals.iter().any(|v| v.is_empty()) {
         return Err(bad(
-            "--compare",
+            Arg::Compare,
             s,
             format!(
                 "takes two or three values (got {}): KEY=V1,V2[,V3]",
@@ -122,7 +117,7 @@ pub(crate) fn parse_compare(s: &str) -> Result<(String, Vec<(String, Value)>), C
         .map(|v| {
             parse_cli_value(key, v)
                 .map(|x| (v.to_string(), x))
-                .map_err(|m| bad("--compare", s, m))
+                .map_err(|m| bad(Arg::Compare, s, m))
         })
         .collect::<Result<Vec<_>, _>>()?;
     Ok((key.to_string(), parsed))
@@ -136,7 +131,7 @@ pub(crate) fn parse_times(s: &str) -> Result<Vec<f64>, ConfigError> {
             Ok(t) if t.is_finite() && t >= 0.0 => v.push(t),
             _ => {
                 return Err(bad(
-                    "--frames",
+                    Arg::Frames,
                     s,
                     format!("`{part}` is not a time in seconds (>= 0)"),
                 ))
@@ -144,7 +139,11 @@ pub(crate) fn parse_times(s: &str) -> Result<Vec<f64>, ConfigError> {
         }
     }
     if v.is_empty() || v.len() > MAX_STILLS {
-        return Err(bad("--frames", s, format!("takes 1 to {MAX_STILLS} times")));
+        return Err(bad(
+            Arg::Frames,
+            s,
+            format!("takes 1 to {MAX_STILLS} times"),
+        ));
     }
     v.sort_by(f64::total_cmp);
     Ok(v)
@@ -159,9 +158,9 @@ pub(crate) fn sources(req: &Request) -> Result<Vec<Source>, Error> {
     } else {
         if req.id.is_some() {
             return Err(bad(
-                "--id",
+                Arg::Id,
                 req.target.display(),
-                "--id takes a sweep output folder, not a config file",
+                "takes a sweep output folder, not a config file",
             )
             .into());
         }
@@ -186,8 +185,8 @@ pub(crate) fn sources(req: &Request) -> Result<Vec<Source>, Error> {
         .into_iter()
         .map(|(raw, v)| {
             let mut c = base.clone();
-            c.set(&key, v).map_err(|m| bad("--compare", cmp, m))?;
-            c.validate("--compare")?;
+            c.set(&key, v).map_err(|m| bad(Arg::Compare, cmp, m))?;
+            c.validate("").map_err(|e| e.at(Arg::Compare))?;
             own_step(format!("{key} = {raw}; {label}"), &c, from_row)
         })
         .collect()
@@ -199,9 +198,13 @@ pub(crate) fn sources(req: &Request) -> Result<Vec<Source>, Error> {
 fn row_source(req: &Request) -> Result<(Config, String), Error> {
     let Some(id) = req.id else {
         return Err(bad(
-            "--id",
+            Arg::Id,
             req.target.display(),
-            "animating a sweep folder needs --id N (the row of its results.csv)",
+            crate::error::text!(
+                "animating a sweep folder needs ",
+                (Arg::Id, "N"),
+                " (the row of its results.csv)"
+            ),
         )
         .into());
     };
@@ -211,7 +214,7 @@ fn row_source(req: &Request) -> Result<(Config, String), Error> {
     let n = job.expanded.len();
     if id >= n {
         return Err(bad(
-            "--id",
+            Arg::Id,
             id,
             format!("the sweep has {n} instances (0 to {})", n - 1),
         )
@@ -245,7 +248,7 @@ fn row_source(req: &Request) -> Result<(Config, String), Error> {
     for s in &req.sets {
         cfg.apply_set(s)?;
     }
-    cfg.validate("--set")?;
+    cfg.validate("").map_err(|e| e.at(Arg::Set))?;
     let values: Vec<String> = job
         .keys()
         .iter()
@@ -292,15 +295,15 @@ fn value_text(v: &Value) -> String {
 
 pub(super) fn check_flags(req: &Request) -> Result<(), ConfigError> {
     if !(1..=MAX_FPS).contains(&req.fps) {
-        return Err(bad("--fps", req.fps, format!("must be 1 to {MAX_FPS}")));
+        return Err(bad(Arg::Fps, req.fps, format!("must be 1 to {MAX_FPS}")));
     }
     if !(req.speed.is_finite() && req.speed > 0.0 && req.speed <= 1000.0) {
-        return Err(bad("--speed", req.speed, "must be in (0, 1000]"));
+        return Err(bad(Arg::Speed, req.speed, "must be in (0, 1000]"));
     }
     if req.leg >= 6 {
-        return Err(bad("--leg", req.leg, "legs are 0 to 5"));
+        return Err(bad(Arg::Leg, req.leg, "legs are 0 to 5"));
     }
-    for (flag, v) in [("--from", req.from), ("--to", req.to)] {
+    for (flag, v) in [(Arg::From, req.from), (Arg::To, req.to)] {
         if let Some(t) = v {
             if !(t.is_finite() && t >= 0.0) {
                 return Err(bad(flag, t, "must be a time in seconds (>= 0)"));
@@ -309,34 +312,46 @@ pub(super) fn check_flags(req: &Request) -> Result<(), ConfigError> {
     }
     if let (Some(a), Some(b)) = (req.from, req.to) {
         if a >= b {
-            return Err(bad("--from", a, format!("must be before --to = {b}")));
+            return Err(bad(
+                Arg::From,
+                a,
+                crate::error::text!("must be before ", Arg::To, format!(" = {b}")),
+            ));
         }
     }
     if req.frames.is_some() && (req.from.is_some() || req.to.is_some()) {
         return Err(bad(
-            "--frames",
+            Arg::Frames,
             req.frames.as_deref().unwrap_or(""),
-            "takes its own instants: leave out --from and --to",
+            crate::error::text!(
+                "takes its own instants: leave out ",
+                Arg::From,
+                " and ",
+                Arg::To
+            ),
         ));
     }
     Ok(())
 }
 
 pub(super) fn check_out(path: &Path, force: bool) -> Result<(), ConfigError> {
-    let io = |m: &str| ConfigError::Io {
+    let io = |m: Text| ConfigError::Io {
         file: path.display().to_string(),
-        message: m.into(),
+        message: m,
     };
     if path.is_dir() {
-        return Err(io("is a directory, not an output file"));
+        return Err(io("is a directory, not an output file".into()));
     }
     if path.exists() && !force {
-        return Err(io(
-            "exists: animate does not replace a file without --force",
-        ));
+        return Err(io(crate::error::text!(
+            "exists: animate does not replace a file without ",
+            Arg::Force
+        )));
     }
     match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() && !d.is_dir() => Err(io("its folder does not exist")),
+        Some(d) if !d.as_os_str().is_empty() && !d.is_dir() => {
+            Err(io("its folder does not exist".into()))
+        }
         _ => Ok(()),
     }
 }

@@ -163,7 +163,7 @@ struct AxisAt<'a> {
 impl AxisAt<'_> {
     /// An error about the axis' value.
     fn err(&self, value: impl std::fmt::Display, message: impl Into<String>) -> ConfigError {
-        ConfigError::key(self.file, &self.name, value, message)
+        ConfigError::key(self.file, &self.name, value, message.into() as String)
     }
 
     /// An error about one field of its range (`….steps`).
@@ -173,7 +173,12 @@ impl AxisAt<'_> {
         value: impl std::fmt::Display,
         message: impl Into<String>,
     ) -> ConfigError {
-        ConfigError::key(self.file, format!("{}.{field}", self.name), value, message)
+        ConfigError::key(
+            self.file,
+            format!("{}.{field}", self.name),
+            value,
+            message.into() as String,
+        )
     }
 }
 

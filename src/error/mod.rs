@@ -8,24 +8,46 @@
 //! where: `ConfigError` (a key, a value, a file), `SimError` (a backend),
 //! `IntegrityError` (an output folder this tool will not touch), `PlotError`
 //! (a figure).
+//!
+//! A message never spells a command-line flag: where it names what the
+//! user can do (resume, replace, allow mixed engines) or where a value came
+//! from (an override), it holds an `Arg` in a `Text`, and each front end
+//! renders the error in its own words (`render`, with its `Words`): the
+//! command line as `--resume`, Python as `resume=True`. `Display` uses the
+//! library's neutral `Plain` words.
+
+use std::fmt;
 
 use thiserror::Error;
 
-/// A configuration error: always names the file (or `--set`), and where it
-/// can, the key and the value. Reported before anything is simulated.
+mod message;
+
+pub use message::{Arg, Part, Plain, Text, Words};
+
+/// A `Text` of words and arguments: `text!("continue with ", Arg::Resume)`;
+/// each piece is a `&str`, a `String`, an `Arg`, an `(Arg, value)` or a
+/// `Part`.
+macro_rules! text {
+    ($($p:expr),* $(,)?) => {
+        $crate::error::Text::from_parts(vec![$($crate::error::Part::from($p)),*])
+    };
+}
+pub(crate) use text;
+
+/// A configuration error: always names the file (or the argument, such as
+/// an override), and where it can, the key and the value. Reported before
+/// anything is simulated.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum ConfigError {
     /// A file that cannot be used: a config or points file that cannot be read, or an
     /// animation's output path that is refused.
-    #[error("{file}: cannot read: {message}")]
     Io {
         /// The path of the file, as the user gave it.
         file: String,
         /// What went wrong: the system's error, or why the path is refused.
-        message: String,
+        message: Text,
     },
     /// A file that is not valid TOML.
-    #[error("{file}{}: invalid TOML: {message}", line.map(|l| format!(":{l}")).unwrap_or_default())]
     Syntax {
         /// The path of the TOML file.
         file: String,
@@ -36,26 +58,26 @@ pub enum ConfigError {
     },
     /// A key that is unknown, or whose value breaks its rule (made by
     /// `ConfigError::key`).
-    #[error("{file}: {key} = {value}: {message}")]
     Key {
-        /// The file the key came from (or `--set`, or a flag).
-        file: String,
+        /// The file the key came from (or the argument: `Arg::Set`, a flag).
+        file: Text,
         /// The dotted key, such as `control.kp` (with the instance in a batch).
-        key: String,
+        key: Text,
         /// The offending value, as written.
         value: String,
         /// What is wrong, such as the rule it breaks or a "did you mean" hint.
-        message: String,
+        message: Text,
     },
 }
 
 impl ConfigError {
-    /// The error of `key = value` in `file` (or `--set`, or a flag).
+    /// The error of `key = value` in `file` (or an argument, such as
+    /// `Arg::Set`).
     pub fn key(
-        file: impl Into<String>,
-        key: impl Into<String>,
+        file: impl Into<Text>,
+        key: impl Into<Text>,
         value: impl std::fmt::Display,
-        message: impl Into<String>,
+        message: impl Into<Text>,
     ) -> Self {
         ConfigError::Key {
             file: file.into(),
@@ -64,29 +86,96 @@ impl ConfigError {
             message: message.into(),
         }
     }
+
+    /// The same error, its key's value given by the argument `origin`
+    /// rather than a file (a key error; the others are a file's own).
+    pub fn at(self, origin: Arg) -> Self {
+        match self {
+            ConfigError::Key {
+                key,
+                value,
+                message,
+                ..
+            } => ConfigError::Key {
+                file: origin.into(),
+                key,
+                value,
+                message,
+            },
+            other => other,
+        }
+    }
+
+    /// The error in a front end's words.
+    pub fn render(&self, w: &dyn Words) -> String {
+        match self {
+            ConfigError::Io { file, message } => {
+                format!("{file}: cannot read: {}", message.render(w))
+            }
+            ConfigError::Syntax {
+                file,
+                line,
+                message,
+            } => {
+                let at = line.map(|l| format!(":{l}")).unwrap_or_default();
+                format!("{file}{at}: invalid TOML: {message}")
+            }
+            ConfigError::Key {
+                file,
+                key,
+                value,
+                message,
+            } => format!(
+                "{}: {} = {value}: {}",
+                file.render(w),
+                key.render(w),
+                message.render(w)
+            ),
+        }
+    }
+}
+
+impl fmt::Display for ConfigError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.render(&Plain))
+    }
 }
 
 /// An error raised while simulating a batch.
 #[derive(Debug, Error)]
 pub enum SimError {
     /// The batch's configuration was refused (exit 2 as an `Error`).
-    #[error(transparent)]
     Config(#[from] ConfigError),
     /// The GPU failed while in use: device request, shader compilation,
     /// polling or mapping a buffer, or validation.
-    #[error("GPU backend: {0}")]
     Gpu(String),
     /// The backend cannot run here: no (hardware) GPU adapter, no SHADER_F64
     /// for f64, an instruction set the CPU lacks, threads that cannot start.
-    #[error("backend unavailable: {0}")]
     Unavailable(String),
     /// An I/O error met while running a batch.
-    #[error("I/O: {0}")]
     Io(#[from] std::io::Error),
     /// The caller's stop flag was set (Ctrl-C): the run ended at a wait,
     /// its results dropped.
-    #[error("stopped at the request of the caller")]
     Stopped,
+}
+
+impl SimError {
+    /// The error in a front end's words.
+    pub fn render(&self, w: &dyn Words) -> String {
+        match self {
+            SimError::Config(c) => c.render(w),
+            SimError::Gpu(m) => format!("GPU backend: {m}"),
+            SimError::Unavailable(m) => format!("backend unavailable: {m}"),
+            SimError::Io(e) => format!("I/O: {e}"),
+            SimError::Stopped => "stopped at the request of the caller".into(),
+        }
+    }
+}
+
+impl fmt::Display for SimError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.render(&Plain))
+    }
 }
 
 /// An integrity refusal: the output folder is in use, or holds something
@@ -97,17 +186,22 @@ pub enum SimError {
 pub struct IntegrityError {
     /// The folder or file refused.
     pub path: String,
-    /// Why it is refused (in use, foreign, corrupt).
-    pub message: String,
+    /// Why it is refused (in use, foreign, corrupt), and what to do.
+    pub message: Text,
 }
 
 impl IntegrityError {
     /// The refusal of `path`, saying why in `message`.
-    pub fn new(path: impl std::fmt::Display, message: impl Into<String>) -> Self {
+    pub fn new(path: impl std::fmt::Display, message: impl Into<Text>) -> Self {
         IntegrityError {
             path: path.to_string(),
             message: message.into(),
         }
+    }
+
+    /// The refusal in a front end's words.
+    pub fn render(&self, w: &dyn Words) -> String {
+        format!("{}: {}", self.path, self.message.render(w))
     }
 }
 
@@ -141,26 +235,21 @@ pub struct PlotError {
 #[derive(Debug, Error)]
 pub enum Error {
     /// A configuration error (exit 2).
-    #[error(transparent)]
     Config(#[from] ConfigError),
     /// A backend failed (exit 1; 2 when it is a configuration error).
-    #[error(transparent)]
     Sim(#[from] SimError),
     /// An output folder in use, foreign or corrupt (exit 3).
-    #[error(transparent)]
     Integrity(#[from] IntegrityError),
     /// Bad input that is not a configuration: a results file, a shard, an
     /// output or figure folder in the wrong state (exit 2).
-    #[error("{path}: {message}")]
     Input {
         /// The input file or folder.
         path: String,
-        /// What is wrong with it.
-        message: String,
+        /// What is wrong with it, and what to do.
+        message: Text,
     },
     /// A file or folder could not be read or written (exit 1): its real
     /// path and the system's error, kept as the source.
-    #[error("{path}: {source}")]
     Io {
         /// The real path of the file or folder.
         path: String,
@@ -171,45 +260,38 @@ pub enum Error {
     /// A file this tool made that cannot be written or read back as it
     /// should (an encoder's or serialiser's error, a file changed under a
     /// run) (exit 1).
-    #[error("{path}: {message}")]
     Output {
         /// The output file.
         path: String,
         /// The encoder's or serialiser's error, or what changed.
-        message: String,
+        message: Text,
     },
     /// A folder in a state this run will not go on from, such as an
-    /// interrupted run without `--resume` (exit 1).
-    #[error("{path}: {message}")]
+    /// interrupted run without `Arg::Resume` (exit 1).
     Occupied {
         /// The output folder.
         path: String,
-        /// Its state, and how to go on (such as `--resume`).
-        message: String,
+        /// Its state, and how to go on (such as `Arg::Resume`).
+        message: Text,
     },
     /// A figure could not be drawn (exit 1).
-    #[error(transparent)]
     Plot(#[from] PlotError),
     /// A record of an interrupted run that cannot be continued (exit 1).
-    #[error("{0}")]
     Resume(String),
-    /// `--resume` on a run that is already complete (exit 1).
-    #[error("{0}: already complete; nothing to resume")]
+    /// `Arg::Resume` on a run that is already complete (exit 1).
     AlreadyComplete(String),
     /// The user answered no (exit 1).
-    #[error("{0}")]
     Declined(String),
     /// An error with what was being done said first (its exit status is
     /// that of the error).
-    #[error("{what}: {source}")]
     Context {
         /// What was being done, such as "merge failed".
         what: String,
         /// The error itself, which gives the exit status.
         source: Box<Error>,
     },
-    /// Stopped by Ctrl-C between chunks (exit 130).
-    #[error("{dir}: interrupted after {done} of {total} instances; continue with --resume")]
+    /// Stopped by Ctrl-C between chunks (exit 130); to go on with
+    /// `Arg::Resume`.
     Interrupted {
         /// The output folder, to be resumed.
         dir: String,
@@ -220,7 +302,35 @@ pub enum Error {
     },
 }
 
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.render(&Plain))
+    }
+}
+
 impl Error {
+    /// The error in a front end's words (its arguments as that front end
+    /// spells them); `Display` is this in the library's `Plain` words.
+    pub fn render(&self, w: &dyn Words) -> String {
+        match self {
+            Error::Config(c) => c.render(w),
+            Error::Sim(s) => s.render(w),
+            Error::Integrity(i) => i.render(w),
+            Error::Input { path, message }
+            | Error::Output { path, message }
+            | Error::Occupied { path, message } => format!("{path}: {}", message.render(w)),
+            Error::Io { path, source } => format!("{path}: {source}"),
+            Error::Plot(p) => p.to_string(),
+            Error::Resume(m) | Error::Declined(m) => m.clone(),
+            Error::AlreadyComplete(dir) => format!("{dir}: already complete; nothing to resume"),
+            Error::Context { what, source } => format!("{what}: {}", source.render(w)),
+            Error::Interrupted { dir, done, total } => format!(
+                "{dir}: interrupted after {done} of {total} instances; continue with {}",
+                w.arg(Arg::Resume)
+            ),
+        }
+    }
+
     /// The exit status of the command line for this error.
     pub fn exit_code(&self) -> u8 {
         match self {
@@ -252,7 +362,7 @@ impl Error {
     pub fn output(path: impl AsRef<std::path::Path>, e: impl std::fmt::Display) -> Self {
         Error::Output {
             path: path.as_ref().display().to_string(),
-            message: e.to_string(),
+            message: e.to_string().into(),
         }
     }
 
@@ -265,7 +375,7 @@ impl Error {
     }
 
     /// Bad (non-configuration) input naming the path.
-    pub fn input(path: impl AsRef<std::path::Path>, message: impl Into<String>) -> Self {
+    pub fn input(path: impl AsRef<std::path::Path>, message: impl Into<Text>) -> Self {
         Error::Input {
             path: path.as_ref().display().to_string(),
             message: message.into(),
@@ -305,6 +415,8 @@ mod tests {
         let c = Error::from(IntegrityError::new("d", "in use")).context("merge failed");
         assert_eq!(c.exit_code(), 3);
         assert_eq!(c.to_string(), "merge failed: d: in use");
-        assert!(i.to_string().contains("--resume"));
+        assert!(i.to_string().ends_with("continue with `resume`"), "{i}");
+        let k = ConfigError::key("c.toml", "control.kp", -1, "must be >= 0").at(Arg::Set);
+        assert_eq!(k.to_string(), "`set`: control.kp = -1: must be >= 0");
     }
 }
