@@ -535,7 +535,8 @@ fn collect_rows(
         message: format!(
             "the ids are not those of the sweep ({}..{}), each once, in order",
             ids.start, ids.end
-        ),
+        )
+        .into(),
     };
     let mut tally = wants.tally.and_then(|p| p.judged_by()).map(Tally::new);
     scan(&mut |id, rr| {

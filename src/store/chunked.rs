@@ -34,7 +34,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
-use crate::error::{Error, IntegrityError};
+use crate::error::{Arg, Error, IntegrityError};
 use crate::observe::{RunObserver, Warning, WarningKind};
 use crate::store::atomic::write_atomic;
 use crate::store::fault::fault;
@@ -114,9 +114,10 @@ pub(crate) fn read_progress(dir: &Path) -> Result<Option<ProgressRecord>, Error>
         Ok(bytes) => serde_json::from_slice(&bytes).map(Some).map_err(|e| {
             IntegrityError::new(
                 path.display(),
-                format!(
-                    "unreadable progress record ({}): what the folder holds cannot be proven; nothing was changed (move the folder's files away, or replace the run with --force)",
-                    crate::error::one_line(&e.to_string())
+                crate::error::text!(
+                    format!("unreadable progress record ({}): what the folder holds cannot be proven; nothing was changed (move the folder's files away, or replace the run with ", crate::error::one_line(&e.to_string())),
+                    Arg::Force,
+                    ")"
                 ),
             )
             .into()
@@ -370,9 +371,14 @@ impl ChunkedRun<'_> {
         if !rec.engine.is_empty() && rec.engine != engine && !self.allow_mixed {
             return Err(IntegrityError::new(
                 self.dir.display(),
-                format!(
-                    "the interrupted run was started on {}; resuming it on {engine} would mix engines in one results.csv (resume with the original --backend/--precision, or pass --allow-mixed to record each chunk's engine in the manifest)",
-                    rec.engine
+                crate::error::text!(
+                    format!("the interrupted run was started on {}; resuming it on {engine} would mix engines in one results.csv (resume with the original ", rec.engine),
+                    Arg::Backend,
+                    "/",
+                    Arg::Precision,
+                    ", or pass ",
+                    Arg::AllowMixed,
+                    " to record each chunk's engine in the manifest)"
                 ),
             )
             .into());
@@ -515,9 +521,10 @@ impl ChunkedRun<'_> {
         if len != store.rec.bytes || sha != store.rec.sha256 {
             return Err(IntegrityError::new(
                 partial_path.display(),
-                format!(
-                    "does not match its record ({len} bytes, expected {}; or another hash): changed by another process; not renamed to {RESULTS} (run again with --resume)",
-                    store.rec.bytes
+                crate::error::text!(
+                    format!("does not match its record ({len} bytes, expected {}; or another hash): changed by another process; not renamed to {RESULTS} (run again with ", store.rec.bytes),
+                    Arg::Resume,
+                    ")"
                 ),
             )
             .into());
