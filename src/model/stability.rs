@@ -50,16 +50,14 @@ pub(crate) fn spring_damper_limit(k: f64, b: f64, m: f64) -> f64 {
 /// below what f64 resolves: `validate` refuses such parameters).
 pub(crate) fn initial_mobility(p: &Params) -> Option<(Vector4<f64>, Matrix4<f64>)> {
     let inertia = LegInertia::new(p);
+    // each leg's desired foot once (it runs twice for every instance of a
+    // sweep: validation and the step limit)
+    let feet: [_; 6] = std::array::from_fn(|i| desired_foot(p, i, 0.0));
     let leg = (0..6)
-        .min_by(|&a, &b| {
-            desired_foot(p, a, 0.0)
-                .pos
-                .y
-                .total_cmp(&desired_foot(p, b, 0.0).pos.y)
-        })
+        .min_by(|&a, &b| feet[a].pos.y.total_cmp(&feet[b].pos.y))
         .unwrap_or(0);
     let hip = desired_hip(p, leg, 0.0);
-    let (th, _) = desired_joints(p, &hip, &desired_foot(p, leg, 0.0));
+    let (th, _) = desired_joints(p, &hip, &feet[leg]);
     let q = Vector4::new(hip.pos.x, hip.pos.y, th.x, th.y);
     let h_inv = mass_matrix(&inertia, &q).try_inverse()?;
     let sane = h_inv.iter().all(|v| v.is_finite()) && (0..4).all(|i| h_inv[(i, i)] > 0.0);

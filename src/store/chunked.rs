@@ -455,13 +455,15 @@ impl ChunkedRun<'_> {
         store: &mut Store,
         file: &mut File,
         ids: std::ops::Range<usize>,
-        rows: &[Vec<String>],
+        rows: &mut dyn Iterator<Item = Vec<String>>,
         engine: &str,
     ) -> Result<(), Error> {
         let partial_path = self.dir.join(PARTIAL);
         let mut w = csv::Writer::from_writer(Vec::new());
+        // each row written as it is made: a chunk's rows are never all held
         for r in rows {
-            w.write_record(r).map_err(|e| io(&partial_path)(e.into()))?;
+            w.write_record(&r)
+                .map_err(|e| io(&partial_path)(e.into()))?;
         }
         let bytes = w
             .into_inner()
@@ -541,13 +543,9 @@ impl ChunkedRun<'_> {
                 }
                 Err(e) => return Err(e),
             };
-            let rows: Vec<Vec<String>> = results
-                .iter()
-                .enumerate()
-                .map(|(k, r)| row(done + k, r))
-                .collect();
+            let mut rows = results.iter().enumerate().map(|(k, r)| row(done + k, r));
             let engine = engine_identity(&active.describe());
-            self.append(&mut store, &mut file, done..end, &rows, &engine)?;
+            self.append(&mut store, &mut file, done..end, &mut rows, &engine)?;
             done = end;
         }
         drop(file);

@@ -33,7 +33,7 @@ use rayon::prelude::*;
 
 use crate::backend::batch::{Backend, Batch, InstanceResult, Progress};
 use crate::error::SimError;
-use crate::model::params::Params;
+use crate::model::params::{Params, Windows};
 use kernel::{Block, CHUNK};
 use lanes::{AVX2, AVX512, PORTABLE, W};
 
@@ -253,33 +253,53 @@ impl Backend for CpuBackend {
         let sim = &batch.sim;
         let isa = self.isa;
         let stop = self.stop.as_deref();
-        let blocks: Vec<Block> = self.pool.install(|| {
+        // each block's rows are read in the worker that ran it: a block
+        // (about 8 KB) is neither kept nor moved (collecting 32768 blocks of
+        // a chunk through a Result cost a copy of each and ~250 MB, #29)
+        let rows: Vec<Vec<InstanceResult>> = self.pool.install(|| {
             order
                 .par_chunks(W)
                 .map(|idx| {
                     let ps: Vec<&Params> = idx.iter().map(|&i| &batch.instances[i]).collect();
                     let mut b = Block::new(&ps, sim);
                     run_block(isa, &mut b, progress, stop)?;
-                    Ok(b)
+                    Ok(block_results(&b, idx, batch, &windows))
                 })
                 .collect::<Result<_, SimError>>()
         })?;
         let mut out = vec![InstanceResult::diverged(f64::NAN, f64::NAN); n];
-        for (b, idx) in blocks.iter().zip(order.chunks(W)) {
-            for (l, &i) in idx.iter().enumerate() {
-                let clear = b.min_clear[l];
-                out[i] = match b.stopped[l] {
-                    Some((k, status)) => {
-                        InstanceResult::stopped(status, (k + 1) as f64 * sim.dt, clear)
-                    }
-                    None => InstanceResult::finished(
-                        b.sums(l).finish(&batch.instances[i], sim, windows[i].eval),
-                        clear,
-                        windows[i].total() as f64 * sim.dt,
-                    ),
-                };
+        for (r, idx) in rows.into_iter().zip(order.chunks(W)) {
+            for (r, &i) in r.into_iter().zip(idx) {
+                out[i] = r;
             }
         }
         Ok(out)
     }
+}
+
+/// The results of a block's lanes, in order: the instances `idx` of
+/// `batch` (whose windows are `windows`).
+fn block_results(
+    b: &Block,
+    idx: &[usize],
+    batch: &Batch,
+    windows: &[Windows],
+) -> Vec<InstanceResult> {
+    let sim = &batch.sim;
+    idx.iter()
+        .enumerate()
+        .map(|(l, &i)| {
+            let clear = b.min_clear[l];
+            match b.stopped[l] {
+                Some((k, status)) => {
+                    InstanceResult::stopped(status, (k + 1) as f64 * sim.dt, clear)
+                }
+                None => InstanceResult::finished(
+                    b.sums(l).finish(&batch.instances[i], sim, windows[i].eval),
+                    clear,
+                    windows[i].total() as f64 * sim.dt,
+                ),
+            }
+        })
+        .collect()
 }
