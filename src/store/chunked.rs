@@ -474,13 +474,15 @@ impl ChunkedRun<'_> {
         store: &mut Store,
         file: &mut File,
         ids: std::ops::Range<usize>,
-        rows: &[Vec<String>],
+        rows: &mut dyn Iterator<Item = Vec<String>>,
         engine: &str,
     ) -> Result<(), Error> {
         let partial_path = self.dir.join(PARTIAL);
         let mut w = csv::Writer::from_writer(Vec::new());
+        // each row written as it is made: a chunk's rows are never all held
         for r in rows {
-            w.write_record(r).map_err(|e| io(&partial_path)(e.into()))?;
+            w.write_record(&r)
+                .map_err(|e| io(&partial_path)(e.into()))?;
         }
         let bytes = w
             .into_inner()
@@ -558,13 +560,14 @@ impl RowSink for ChunkedRun<'_> {
 
     /// Appends the rows as one durable chunk.
     fn push(&mut self, ids: Range<usize>, rows: Vec<Refined>, engine: &str) -> Result<(), Error> {
-        let text: Vec<Vec<String>> = rows
+        // each row's fields are made as it is written, not held for the chunk
+        let start = ids.start;
+        let mut text = rows
             .iter()
             .enumerate()
-            .map(|(k, r)| (self.row)(ids.start + k, r))
-            .collect();
+            .map(|(k, r)| (self.row)(start + k, r));
         let (mut store, mut file) = self.open.take().expect("push after open");
-        let appended = self.append(&mut store, &mut file, ids, &text, engine);
+        let appended = self.append(&mut store, &mut file, ids, &mut text, engine);
         self.open = Some((store, file));
         appended
     }
