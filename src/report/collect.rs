@@ -336,8 +336,7 @@ pub struct Collected {
     pub plot: Rows,
     /// The front (sweep ids and rows, in the front's order).
     pub front: Vec<(usize, Refined)>,
-    /// About one in `pareto_stride` instances (`in_sample`), for the Pareto
-    /// figure.
+    /// About one in `pareto_stride` instances (`in_sample`), for the figure.
     pub(crate) background: Rows,
     /// The whole sweep's counts for a thinned Pareto figure.
     pub(crate) pareto_totals: Option<crate::report::pareto::Totals>,
@@ -410,8 +409,7 @@ impl PlotPass {
         }
     }
 
-    /// What a thinned figure says: how it is thinned, and how many of all
-    /// its rows failed.
+    /// What a thinned figure says: how it is thinned, how many rows failed.
     fn note(&self) -> Option<String> {
         let note = self.select.note.clone()?;
         let [d, f] = self.failed_on_figure;
@@ -511,8 +509,7 @@ pub(crate) fn collect_memory(
 type Scan<'a> =
     dyn FnMut(&mut dyn FnMut(usize, Refined) -> Result<(), Error>) -> Result<(), Error> + 'a;
 
-/// The pass of `collect` over the rows `scan` visits (`path` names them in
-/// errors).
+/// The pass of `collect` over the rows `scan` visits (`path` names them).
 fn collect_rows(
     job: &Job,
     path: &Path,
@@ -561,11 +558,12 @@ fn collect_rows(
         while next_sample < wants.samples.len() && wants.samples[next_sample] == id {
             c.sampled.push(r);
             // a fixed step's results.csv has no dt column: the row's step is the run's
-            c.sampled_dt.push(if rr.dt.is_finite() {
+            let dt = if rr.dt.is_finite() {
                 rr.dt
             } else {
                 job.expanded.sim.dt
-            });
+            };
+            c.sampled_dt.push(dt);
             c.sampled_evidence.push(rr.evidence);
             next_sample += 1;
         }

@@ -20,6 +20,7 @@ use crate::backend::batch::InstanceResult;
 use crate::error::ConfigError;
 use crate::error::Error;
 use crate::model::config::Config;
+use crate::model::indices::index_label;
 use crate::model::params::Value;
 use crate::model::validate::validate_sim;
 use crate::report::plot::{self, Curve, LineFigure, Panel};
@@ -393,9 +394,9 @@ impl SweepRows {
             .collect();
         Panel {
             y_label: if y_log {
-                format!("{} — log scale", crate::model::indices::index_label(name))
+                format!("{} — log scale", index_label(name))
             } else {
-                crate::model::indices::index_label(name)
+                index_label(name)
             },
             curves: vec![Curve {
                 name: String::new(),

@@ -6,6 +6,7 @@
 //! legend entry `gait.profile = cycloid`.
 
 use crate::backend::batch::InstanceResult;
+use crate::model::indices::index_label;
 use crate::model::indices::INDEX_NAMES;
 use crate::model::params::Value;
 use crate::report::plot::{self, Category, Scatter};
@@ -131,16 +132,8 @@ pub(crate) fn scatter(
             Some(t) if t.stride > 1 => format!(" — about 1 in {} instances drawn", t.stride),
             _ => String::new(),
         },
-        x_label: format!(
-            "{}{}",
-            crate::model::indices::index_label(INDEX_NAMES[a]),
-            log_note(x_log)
-        ),
-        y_label: format!(
-            "{}{}",
-            crate::model::indices::index_label(INDEX_NAMES[b]),
-            log_note(y_log)
-        ),
+        x_label: format!("{}{}", index_label(INDEX_NAMES[a]), log_note(x_log)),
+        y_label: format!("{}{}", index_label(INDEX_NAMES[b]), log_note(y_log)),
         all,
         front: fr,
         all_label: match totals {
@@ -160,7 +153,7 @@ pub(crate) fn scatter(
 }
 
 fn symbol(name: &str) -> String {
-    let l = crate::model::indices::index_label(name);
+    let l = index_label(name);
     l.split(" (").next().unwrap_or(name).to_string()
 }
 

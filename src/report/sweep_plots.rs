@@ -6,7 +6,9 @@ use std::path::Path;
 use crate::backend::batch::{InstanceResult, Status};
 use crate::error::Error;
 use crate::model::config::Config;
+use crate::model::indices::index_label;
 use crate::model::indices::{index_symbol, INDEX_NAMES};
+use crate::model::keys::key_label;
 use crate::model::params::Value;
 use crate::report::plot::{self, Curve, Heatmap, LineFigure, Panel};
 
@@ -116,7 +118,7 @@ impl Figures<'_> {
         if name == "dt" {
             "step dt chosen per instance (s)".into()
         } else {
-            crate::model::indices::index_label(name)
+            index_label(name)
         }
     }
 }
@@ -248,7 +250,7 @@ fn line_figure(
     }
     let label = f.label(name);
     let sym = label.split(" (").next().unwrap_or(name).to_string();
-    let x_sym = crate::model::keys::key_label(&ax.key);
+    let x_sym = key_label(&ax.key);
     let y_log = k.is_none()
         || plot::wants_log(
             curves
@@ -293,8 +295,8 @@ fn samples_figure(
             (Value::as_f64(&p[x]), Value::as_f64(&p[y]), f.value(i, k))
         })
         .collect();
-    let xl = crate::model::keys::key_label(&ax.key);
-    let yl = crate::model::keys::key_label(&ay.key);
+    let xl = key_label(&ax.key);
+    let yl = key_label(&ay.key);
     let count = if rows.drawn < job.expanded.len() {
         format!("{} of {}", rows.drawn, job.expanded.len())
     } else {
@@ -384,8 +386,8 @@ fn heat_figure(
     }
     let label = f.label(name);
     let sym = label.split(" (").next().unwrap_or(name).to_string();
-    let xl = crate::model::keys::key_label(&ax.key);
-    let yl = crate::model::keys::key_label(&ay.key);
+    let xl = key_label(&ax.key);
+    let yl = key_label(&ay.key);
     Heatmap {
         title: format!(
             "{sym} over {} × {}",
