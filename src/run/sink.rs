@@ -14,7 +14,7 @@ use crate::error::{Error, SimError};
 use crate::observe::RunObserver;
 use crate::report::collect::{Collected, Wants};
 use crate::report::outputs::Outputs;
-use crate::store::chunked::{self, ChunkedRun};
+use crate::store::chunked::{self, ChunkedRun, RowFields};
 use crate::store::folder::{FolderPolicy, RunFolder};
 use crate::store::manifest::Manifest;
 use crate::store::sink::{extend_segments, Opened, RowSink, Segment};
@@ -117,7 +117,7 @@ impl<'a> RowSink for FolderSink<'a> {
 }
 
 /// The job's expanded points, borrowed by the row formatter of the folder.
-fn row_of(job: &Job, first: usize) -> Box<dyn Fn(usize, &Refined) -> Vec<String> + '_> {
+fn row_of(job: &Job, first: usize) -> RowFields<'_> {
     let ex = &job.expanded;
     Box::new(move |i, r| crate::store::results::refined_row(first + i, &ex.point(first + i), r))
 }

@@ -206,6 +206,9 @@ fn hash_file(path: &Path) -> Result<(u64, String), Error> {
     Ok((n, hex(h.finalize())))
 }
 
+/// The CSV fields of the row of run position `i`.
+pub(crate) type RowFields<'a> = Box<dyn Fn(usize, &Refined) -> Vec<String> + 'a>;
+
 /// The durable rows of a chunked run in `dir`: the sink (`RowSink`) that
 /// appends each chunk to the partial file, records it, and on `close`
 /// verifies the file and renames it to `results.csv`.
@@ -221,7 +224,7 @@ pub(crate) struct ChunkedRun<'a> {
     /// Continue from what the folder's record proves (else start afresh).
     pub resume: bool,
     /// The CSV fields of the row of run position `i`.
-    pub row: Box<dyn Fn(usize, &Refined) -> Vec<String> + 'a>,
+    pub row: RowFields<'a>,
     /// Told of what a resume recovers and what it cannot prove.
     pub observer: &'a dyn RunObserver,
     /// The partial file and its record, once open.
@@ -237,7 +240,7 @@ impl<'a> ChunkedRun<'a> {
         dir: PathBuf,
         header: Vec<String>,
         fingerprint: String,
-        row: Box<dyn Fn(usize, &Refined) -> Vec<String> + 'a>,
+        row: RowFields<'a>,
         observer: &'a dyn RunObserver,
     ) -> Self {
         ChunkedRun {
