@@ -11,8 +11,10 @@ from conftest import FAST, cli_error
 
 def py_error(p):
     """The CLI's one-line message as Python says it: what `--set` gave
-    came from the overrides, and an instance is a row."""
+    came from the overrides, a points file is `points="…"`, and an
+    instance is a row."""
     m = re.sub(r"^--set: ", "overrides: ", cli_error(p))
+    m = re.sub(r"--points (\S+)\)", r'points="\1")', m)
     return re.sub(r"\(instance (\d+)\)", r"(row \1)", m)
 
 
