@@ -392,7 +392,7 @@ impl<'a> RunPlan<'a> {
             Err(e @ Error::Integrity(_)) => Err(e),
             // said as this run's folder's error (the path first)
             Err(e @ Error::Io { .. }) => Err(e),
-            Err(e) => Err(Error::output(&dir, e)),
+            Err(e) => Err(e.as_output(&dir)),
         }
     }
 

@@ -106,11 +106,11 @@ impl ConfigError {
         }
     }
 
-    /// The error in a front end's words.
-    pub fn render(&self, w: &dyn Words) -> String {
+    /// The error's message, its arguments unrendered.
+    pub fn text(&self) -> Text {
         match self {
             ConfigError::Io { file, message } => {
-                format!("{file}: cannot read: {}", message.render(w))
+                text!(format!("{file}: cannot read: ")).append(message.clone())
             }
             ConfigError::Syntax {
                 file,
@@ -118,20 +118,22 @@ impl ConfigError {
                 message,
             } => {
                 let at = line.map(|l| format!(":{l}")).unwrap_or_default();
-                format!("{file}{at}: invalid TOML: {message}")
+                format!("{file}{at}: invalid TOML: {message}").into()
             }
             ConfigError::Key {
                 file,
                 key,
                 value,
                 message,
-            } => format!(
-                "{}: {} = {value}: {}",
-                file.render(w),
-                key.render(w),
-                message.render(w)
-            ),
+            } => (file.clone().then(": ").append(key.clone()))
+                .then(format!(" = {value}: "))
+                .append(message.clone()),
         }
+    }
+
+    /// The error in a front end's words.
+    pub fn render(&self, w: &dyn Words) -> String {
+        self.text().render(w)
     }
 }
 
@@ -160,15 +162,20 @@ pub enum SimError {
 }
 
 impl SimError {
-    /// The error in a front end's words.
-    pub fn render(&self, w: &dyn Words) -> String {
+    /// The error's message, its arguments unrendered.
+    pub fn text(&self) -> Text {
         match self {
-            SimError::Config(c) => c.render(w),
-            SimError::Gpu(m) => format!("GPU backend: {m}"),
-            SimError::Unavailable(m) => format!("backend unavailable: {m}"),
-            SimError::Io(e) => format!("I/O: {e}"),
+            SimError::Config(c) => c.text(),
+            SimError::Gpu(m) => format!("GPU backend: {m}").into(),
+            SimError::Unavailable(m) => format!("backend unavailable: {m}").into(),
+            SimError::Io(e) => format!("I/O: {e}").into(),
             SimError::Stopped => "stopped at the request of the caller".into(),
         }
+    }
+
+    /// The error in a front end's words.
+    pub fn render(&self, w: &dyn Words) -> String {
+        self.text().render(w)
     }
 }
 
@@ -199,9 +206,14 @@ impl IntegrityError {
         }
     }
 
+    /// The refusal's message, its arguments unrendered.
+    pub fn text(&self) -> Text {
+        text!(format!("{}: ", self.path)).append(self.message.clone())
+    }
+
     /// The refusal in a front end's words.
     pub fn render(&self, w: &dyn Words) -> String {
-        format!("{}: {}", self.path, self.message.render(w))
+        self.text().render(w)
     }
 }
 
@@ -309,26 +321,36 @@ impl fmt::Display for Error {
 }
 
 impl Error {
+    /// The error's message, its arguments unrendered (to be said in a
+    /// front end's words, or kept in another error's).
+    pub fn text(&self) -> Text {
+        match self {
+            Error::Config(c) => c.text(),
+            Error::Sim(s) => s.text(),
+            Error::Integrity(i) => i.text(),
+            Error::Input { path, message }
+            | Error::Output { path, message }
+            | Error::Occupied { path, message } => {
+                text!(format!("{path}: ")).append(message.clone())
+            }
+            Error::Io { path, source } => format!("{path}: {source}").into(),
+            Error::Plot(p) => p.to_string().into(),
+            Error::Resume(m) | Error::Declined(m) => m.as_str().into(),
+            Error::AlreadyComplete(dir) => {
+                format!("{dir}: already complete; nothing to resume").into()
+            }
+            Error::Context { what, source } => text!(format!("{what}: ")).append(source.text()),
+            Error::Interrupted { dir, done, total } => text!(
+                format!("{dir}: interrupted after {done} of {total} instances; continue with "),
+                Arg::Resume
+            ),
+        }
+    }
+
     /// The error in a front end's words (its arguments as that front end
     /// spells them); `Display` is this in the library's `Plain` words.
     pub fn render(&self, w: &dyn Words) -> String {
-        match self {
-            Error::Config(c) => c.render(w),
-            Error::Sim(s) => s.render(w),
-            Error::Integrity(i) => i.render(w),
-            Error::Input { path, message }
-            | Error::Output { path, message }
-            | Error::Occupied { path, message } => format!("{path}: {}", message.render(w)),
-            Error::Io { path, source } => format!("{path}: {source}"),
-            Error::Plot(p) => p.to_string(),
-            Error::Resume(m) | Error::Declined(m) => m.clone(),
-            Error::AlreadyComplete(dir) => format!("{dir}: already complete; nothing to resume"),
-            Error::Context { what, source } => format!("{what}: {}", source.render(w)),
-            Error::Interrupted { dir, done, total } => format!(
-                "{dir}: interrupted after {done} of {total} instances; continue with {}",
-                w.arg(Arg::Resume)
-            ),
-        }
+        self.text().render(w)
     }
 
     /// The exit status of the command line for this error.
@@ -363,6 +385,15 @@ impl Error {
         Error::Output {
             path: path.as_ref().display().to_string(),
             message: e.to_string().into(),
+        }
+    }
+
+    /// This error said as an output's at `path` (its message kept, its
+    /// arguments unrendered).
+    pub fn as_output(self, path: impl AsRef<std::path::Path>) -> Self {
+        Error::Output {
+            path: path.as_ref().display().to_string(),
+            message: self.text(),
         }
     }
 
@@ -416,6 +447,22 @@ mod tests {
         assert_eq!(c.exit_code(), 3);
         assert_eq!(c.to_string(), "merge failed: d: in use");
         assert!(i.to_string().ends_with("continue with `resume`"), "{i}");
+        // kept in another error, the argument is still an argument
+        let o = Error::Interrupted {
+            dir: "d".into(),
+            done: 1,
+            total: 2,
+        }
+        .as_output("out");
+        assert_eq!(o.exit_code(), 1);
+        assert!(
+            matches!(&o, Error::Output { message, .. } if message.names(Arg::Resume)),
+            "{o:?}"
+        );
+        assert_eq!(
+            o.to_string(),
+            "out: d: interrupted after 1 of 2 instances; continue with `resume`"
+        );
         let k = ConfigError::key("c.toml", "control.kp", -1, "must be >= 0").at(Arg::Set);
         assert_eq!(k.to_string(), "`set`: control.kp = -1: must be >= 0");
     }
