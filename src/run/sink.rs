@@ -168,7 +168,7 @@ impl<'a> RunSink for FolderSink<'a> {
             e @ Error::Integrity(_) => e,
             // said as this run's folder's error (the path first)
             e @ Error::Io { .. } => e,
-            e => Error::output(&dir, e),
+            e => e.as_output(&dir),
         }
     }
 
