@@ -99,13 +99,7 @@ impl RunFolder {
             if self.interrupted.is_some() && !policy.force {
                 return Err(Error::Occupied {
                     path: dir.display().to_string(),
-                    message: crate::error::text!(
-                        "holds an interrupted run (continue it with ",
-                        Arg::Resume,
-                        ", or replace it with ",
-                        Arg::Force,
-                        ")"
-                    ),
+                    message: crate::store::outdir::interrupted_here(),
                 });
             }
         }

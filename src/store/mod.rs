@@ -1,6 +1,7 @@
 //! Where results go, treated like a database's files: safe replacement of
-//! a file (`atomic`), the chunked durable
-//! run (`chunked`) over a source made a chunk at a time (`source`), the results CSV (`results`), the folder lock (`lock`),
+//! a file (`atomic`), the one chunk loop (`chunk_compute`) pushing rows
+//! into a sink (`sink`: the chunked durable run, `chunked`, is one) over a
+//! source made a chunk at a time (`source`), the results CSV (`results`), the folder lock (`lock`),
 //! shards (`shard`) and their merge (`merge`).
 
 pub mod atomic;

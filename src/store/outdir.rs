@@ -19,6 +19,17 @@ const OUTPUTS: [&str; 5] = [
 
 use crate::store::mark::MERGE_MARK;
 
+/// What a folder holding an interrupted run says: continue it, or replace it.
+pub(crate) fn interrupted_here() -> crate::error::Text {
+    crate::error::text!(
+        "holds an interrupted run (continue it with ",
+        Arg::Resume,
+        ", or replace it with ",
+        Arg::Force,
+        ")"
+    )
+}
+
 /// Whether `dir` holds the results of an earlier run.
 pub(crate) fn holds_results(dir: &Path) -> bool {
     OUTPUTS[..2].iter().any(|f| dir.join(f).exists())
@@ -121,13 +132,7 @@ pub fn check_out_dir(dir: &Path, force: bool) -> Result<(), Error> {
     if !force && dir.join(chunked::PROGRESS).exists() {
         return Err(Error::Input {
             path: dir.display().to_string(),
-            message: crate::error::text!(
-                "holds an interrupted run (continue it with ",
-                Arg::Resume,
-                ", or replace it with ",
-                Arg::Force,
-                ")"
-            ),
+            message: interrupted_here(),
         });
     }
     if holds_results(dir) && !force {

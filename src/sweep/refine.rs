@@ -299,7 +299,9 @@ pub fn run(
             sim,
             ids.iter().map(|&i| batch.instances[i].clone()).collect(),
         );
-        let steps = sub.instance_steps();
+        // each instance's steps at this level: its work, and the level's
+        let each: Vec<u64> = (0..ids.len()).map(|j| sub.windows(j).total()).collect();
+        let steps = each.iter().sum();
         grow(steps);
         let t = std::time::Instant::now();
         let res = backend.run_in(&sub, ctx)?;
@@ -319,7 +321,7 @@ pub fn run(
         });
         for (j, (&i, r)) in ids.iter().zip(res).enumerate() {
             hist[i].push(r);
-            work[i] += sub.windows(j).total();
+            work[i] += each[j];
             if let Some(ev) = decide(&hist[i], k == last, s) {
                 out[i] = Some(Refined {
                     result: r,
