@@ -106,9 +106,18 @@ impl ReferenceSim {
     /// Performs step k (docs/MODEL.md §8, items 1–3 and 5) and returns the
     /// quantities of step k, from which the indices are accumulated.
     pub fn step(&mut self) -> StepRecord {
+        let rec = self.advance(self.k as f64 * self.dt, self.dt);
+        self.k += 1;
+        rec
+    }
+
+    /// Items 1–3 and 5 of a step of `h` seconds from the current state,
+    /// the desired trajectories taken at time `t`; `k` is left as it is.
+    /// `step` is `advance(k·Δt, Δt)`; a caller that splits a step (event
+    /// location, `examples/event_location.rs`) advances by parts of it.
+    pub fn advance(&mut self, t: f64, h: f64) -> StepRecord {
         let p = &self.p;
         let k = self.k;
-        let t = k as f64 * self.dt;
         let t_traj = if self.frozen_trajectory { 0.0 } else { t };
         // 2. body compliance from the hip states
         let hip_pos: [Vector2<f64>; N_LEGS] =
@@ -165,9 +174,8 @@ impl ReferenceSim {
                 rec.f_body,
                 rec.f_ground,
             );
-            integrate(&mut leg.q, &mut leg.qd, &qdd, self.dt);
+            integrate(&mut leg.q, &mut leg.qd, &qdd, h);
         }
-        self.k += 1;
         StepRecord { k, t, legs }
     }
 }
@@ -176,19 +184,37 @@ impl ReferenceSim {
 /// by leg (`model::indices::accumulate`).
 pub fn accumulate(sums: &mut IndexSums, rec: &StepRecord, dt: f64) {
     for (i, l) in rec.legs.iter().enumerate() {
-        let sample = LegSample {
-            applied: l.torques.applied.into(),
-            demanded: l.torques.demanded.into(),
-            theta_dot: l.theta_dot.into(),
-            f_body: l.f_body.into(),
-            errors: [
-                l.hip_d.pos.x - l.hip.x,
-                l.hip_d.pos.y - l.hip.y,
-                l.foot_d.pos.x - l.foot.x,
-                l.foot_d.pos.y - l.foot.y,
-            ],
-        };
-        crate::model::indices::accumulate(sums, i, &sample, dt);
+        crate::model::indices::accumulate(sums, i, &leg_sample(l), dt);
+    }
+}
+
+/// As `accumulate` for a part of a step (`ReferenceSim::advance`) of `h`
+/// seconds: the Δt-weighted sums take `h`, and the squared errors, which
+/// count once per step (docs/MODEL.md §9), take `weight` (h/Δt).
+pub fn accumulate_part(sums: &mut IndexSums, rec: &StepRecord, h: f64, weight: f64) {
+    for (i, l) in rec.legs.iter().enumerate() {
+        let mut sample = leg_sample(l);
+        let errors = std::mem::take(&mut sample.errors);
+        crate::model::indices::accumulate(sums, i, &sample, h);
+        for (sq, e) in sums.err_sq[i].iter_mut().zip(errors) {
+            *sq += weight * e * e;
+        }
+    }
+}
+
+/// What leg record `l` contributes to the index sums.
+fn leg_sample(l: &LegRecord) -> LegSample {
+    LegSample {
+        applied: l.torques.applied.into(),
+        demanded: l.torques.demanded.into(),
+        theta_dot: l.theta_dot.into(),
+        f_body: l.f_body.into(),
+        errors: [
+            l.hip_d.pos.x - l.hip.x,
+            l.hip_d.pos.y - l.hip.y,
+            l.foot_d.pos.x - l.foot.x,
+            l.foot_d.pos.y - l.foot.y,
+        ],
     }
 }
 
