@@ -343,8 +343,16 @@ def run(
         ok, diverged, fallen); ``stopped_at`` (s, NaN for ok);
         ``min_clearance`` (m); with ``sim.dt = "auto"`` also each row's
         ``dt``, ``instance_steps`` (the row's work over every step it ran),
-        ``accuracy``, ``err_est``, ``err_index``, ``nonconv``. The
-        same values as ``hexsweep sweep --points`` writes to results.csv.
+        ``accuracy`` (the row's verdict over its eight indices:
+        within_rtol, needs_finer_step, erratic), ``err_est``,
+        ``err_index``, ``nonconv`` (the erratic indices), ``dt_needed``
+        (a ``sim.dt_min`` that would likely resolve the indices that need
+        a finer step), and per index ``<index>_verdict`` (categorical, the
+        same three words) and ``<index>_err`` (its estimated relative
+        error; for an erratic index the spread of its last three values,
+        four where the one before has the same status, so that the
+        value ± err·|value| holds them). The same values as
+        ``hexsweep sweep --points`` writes to results.csv.
         From a dict: the index ``id`` (the row's position). From a
         DataFrame: its own index, and its columns first in their order (the
         keys and the passed-through columns), then the results.
@@ -353,8 +361,10 @@ def run(
         ``gpu`` or ``reference``), ``engine`` (its description),
         ``precision``, ``dt`` (None when refined), ``dt_min``/``dt_max``
         (the rows' steps), ``instances``, ``ok``, ``diverged``, ``fallen``
-        (and with ``"auto"`` ``within_rtol``, ``unconverged``,
-        ``non_convergent``), ``step_check_converged``,
+        (and with ``"auto"`` the rows per verdict ``within_rtol``,
+        ``needs_finer_step``, ``erratic``, and ``pairs``,
+        ``pairs_within_rtol``: the (row, index) pairs of the ok rows and
+        those within rtol), ``step_check_converged``,
         ``verify_within_tolerance``, ``warnings`` (how many),
         ``wall_s`` (the whole call, checks included), ``compute_wall_s``
         (the chunks alone), ``instance_steps``, ``instance_steps_per_s``
@@ -599,8 +609,9 @@ def traces(
         ``stopped_at``, ``samples`` (the kept steps of each robot: a robot
         that stops, or whose windows are shorter, is NaN after them); with
         ``sim.dt = "auto"`` also each robot's refinement verdict
-        ``accuracy`` (within_rtol, unconverged, non_convergent),
-        ``err_est``, ``err_index``, ``nonconv`` (as a sweep's rows) and
+        ``accuracy`` (within_rtol, needs_finer_step, erratic),
+        ``err_est``, ``err_index``, ``nonconv``, ``dt_needed`` and each
+        index's ``<index>_verdict`` and ``<index>_err`` (as a sweep's rows) and
         their counts in the attrs, and an :class:`UnreliableWarning`
         naming the rows not within ``sim.rtol`` (as :func:`simulate`).
         Without xarray: a dict of NumPy arrays of shape (instances,

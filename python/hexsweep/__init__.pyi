@@ -23,7 +23,7 @@ _Json = Union[None, bool, int, float, str, List["_Json"], Dict[str, "_Json"]]
 __version__: str
 INDEX_NAMES: Tuple[str, ...]
 STATUSES: Tuple[str, str, str]
-EVIDENCE_COLUMNS: Tuple[str, str, str, str, str, str]
+EVIDENCE_COLUMNS: Tuple[str, ...]
 ACCURACIES: Tuple[str, str, str]
 TRACE_UNITS: Dict[str, str]
 TRACE_COLUMNS: Tuple[str, ...]
@@ -65,8 +65,10 @@ class Attrs(TypedDict, total=False):
     diverged: int
     fallen: int
     within_rtol: int
-    unconverged: int
-    non_convergent: int
+    needs_finer_step: int
+    erratic: int
+    pairs: int
+    pairs_within_rtol: int
     step_check_converged: Optional[bool]
     verify_within_tolerance: Optional[bool]
     warnings: int

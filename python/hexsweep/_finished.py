@@ -11,7 +11,7 @@ from typing import Any, Dict, List
 
 import numpy as np
 
-from ._frame import ACCURACIES, EVIDENCE_COLUMNS, INDEX_NAMES, STATUSES
+from ._frame import ACCURACIES, EVIDENCE_COLUMNS, INDEX_EVIDENCE, INDEX_NAMES, STATUSES
 
 
 def _num(text: str) -> float:
@@ -27,9 +27,10 @@ def _columns(path: str, keys: List[str], n: int) -> Dict[str, List[str]]:
     want = ["id", *keys, *INDEX_NAMES, "status", "stopped_at", "min_clearance"]
     header = rows[0] if rows else []
     # a refined run's evidence; a results.csv of an earlier version has no
-    # instance_steps beside dt
-    earlier = [c for c in EVIDENCE_COLUMNS if c != "instance_steps"]
-    if header[: len(want)] != want or header[len(want):] not in ([], list(EVIDENCE_COLUMNS), earlier):
+    # per-index evidence, and one earlier still no instance_steps beside dt
+    row_only = [c for c in EVIDENCE_COLUMNS if c not in INDEX_EVIDENCE]
+    earlier = [row_only, [c for c in row_only if c != "instance_steps"]]
+    if header[: len(want)] != want or header[len(want):] not in ([], list(EVIDENCE_COLUMNS), *earlier):
         raise RuntimeError(f"{path}: header {','.join(header)} is not that of this sweep's results.csv")
     body = rows[1:]
     if len(body) != n or any(r[0] != str(i) for i, r in enumerate(body)):
@@ -59,6 +60,12 @@ def _attrs(m: Dict[str, Any], cols: Dict[str, Any], n: int) -> Dict[str, Any]:
     if "accuracy" in cols:
         for acc in ACCURACIES:
             a[acc] = sum(1 for v in cols["accuracy"] if v == acc)
+        # the (row, index) pairs of the rows with values, and those within rtol
+        if all(f"{k}_verdict" in cols for k in INDEX_NAMES):
+            ok = [s == 0 for s in cols["status"]]
+            verdicts = [cols[f"{k}_verdict"] for k in INDEX_NAMES]
+            a["pairs"] = sum(ok) * len(INDEX_NAMES)
+            a["pairs_within_rtol"] = sum(1 for v in verdicts for i, x in enumerate(v) if ok[i] and x == "within_rtol")
     check, verify = m.get("step_check"), m.get("verify")
     a["step_check_converged"] = check.get("converged") if isinstance(check, dict) else None
     a["verify_within_tolerance"] = verify.get("within_tolerance") if isinstance(verify, dict) else None
@@ -92,6 +99,11 @@ def finished(out: str, keys: List[str], n: int) -> Dict[str, Any]:
         raw["err_est"] = np.array([_num(x) for x in cells["err_est"]], dtype=np.float64)
         for name in ("accuracy", "err_index", "nonconv"):
             raw[name] = list(cells[name])
+        # each index's verdict and estimate (a folder of an earlier version lacks them)
+        for name in INDEX_EVIDENCE:
+            if name in cells:
+                verdict = name.endswith("_verdict")
+                raw[name] = list(cells[name]) if verdict else np.array([_num(x) for x in cells[name]], dtype=np.float64)
     raw["__attrs__"] = _attrs(m, raw, n)
     raw["__manifest__"] = text
     raw["__warnings__"] = []

@@ -14,10 +14,16 @@ from ._points import KEY_KINDS, Points
 
 #: The eight indices of docs/MODEL.md section 9, in results.csv's order.
 INDEX_NAMES = tuple(_native.INDEX_NAMES)
+#: Each index's verdict and estimate in a refined run: ``dt_needed`` (a
+#: ``sim.dt_min`` that would likely resolve the indices that need a finer
+#: step), ``<index>_verdict`` and ``<index>_err`` (docs/MODEL.md section 11).
+INDEX_EVIDENCE = (("dt_needed",) + tuple(f"{n}_verdict" for n in INDEX_NAMES)
+                  + tuple(f"{n}_err" for n in INDEX_NAMES))
 #: The columns of a refined run (``sim.dt = "auto"``).
-EVIDENCE_COLUMNS = ("dt", "instance_steps", "accuracy", "err_est", "err_index", "nonconv")
-#: The accuracy verdicts of a refined row (the categories of ``accuracy``).
-ACCURACIES = ("within_rtol", "unconverged", "non_convergent")
+EVIDENCE_COLUMNS = ("dt", "instance_steps", "accuracy", "err_est", "err_index", "nonconv") + INDEX_EVIDENCE
+#: The accuracy verdicts of a refined row or index (the categories of
+#: ``accuracy`` and of each ``<index>_verdict``), best first.
+ACCURACIES = ("within_rtol", "needs_finer_step", "erratic")
 #: The statuses an instance ends with (the categories of the ``status`` column).
 STATUSES = ("ok", "diverged", "fallen")
 #: The columns a run adds after the keys (a passed-through column may not
@@ -53,8 +59,8 @@ def ordered(keys: List[str], key_cols: List[Any], raw: Dict[str, Any], pd: Any) 
     for name in EVIDENCE_COLUMNS:
         if name in raw:
             v = raw[name]
-            accuracy = name == "accuracy" and pd is not None
-            cols[name] = pd.Categorical(v, dtype=_dtype(pd, name, ACCURACIES)) if accuracy else v
+            verdict = (name == "accuracy" or name.endswith("_verdict")) and pd is not None
+            cols[name] = pd.Categorical(v, dtype=_dtype(pd, "accuracy", ACCURACIES)) if verdict else v
     return cols
 
 

@@ -10,7 +10,7 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from . import _native
-from ._frame import ACCURACIES, STATUSES
+from ._frame import ACCURACIES, INDEX_EVIDENCE, STATUSES
 from ._native import ConfigError
 from ._points import Points
 
@@ -101,6 +101,9 @@ def result(raw: Dict[str, Any], p: Plan, pts: Points, every: int) -> Any:
         per_instance["err_est"] = np.asarray(raw["err_est"], dtype=np.float64)
         per_instance["err_index"] = np.asarray(raw["err_index"], dtype=str)
         per_instance["nonconv"] = np.asarray(raw["nonconv"], dtype=str)
+        for name in INDEX_EVIDENCE:
+            verdict = name.endswith("_verdict")
+            per_instance[name] = np.asarray(raw[name], dtype=str if verdict else np.float64)
     instance = np.arange(pts.n) if pts.index is None else np.asarray(pts.index)
     xr = _xarray()
     if xr is None:

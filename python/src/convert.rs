@@ -153,7 +153,8 @@ pub(crate) struct Outcome<'a> {
 
 /// The refinement's columns of results.csv (`dt`, `instance_steps` where
 /// every row knows its work, `accuracy`, `err_est`, `err_index`,
-/// `nonconv`), for a refined run.
+/// `nonconv`, `dt_needed`, each index's `<index>_verdict` and
+/// `<index>_err`), for a refined run.
 pub(crate) fn evidence_columns(d: &Bound<'_, PyDict>, rows: &[hexsweep::Refined]) -> PyResult<()> {
     let py = d.py();
     let ev: Vec<_> = rows.iter().map(|r| r.evidence).collect();
@@ -187,7 +188,23 @@ pub(crate) fn evidence_columns(d: &Bound<'_, PyDict>, rows: &[hexsweep::Refined]
             None => String::new(),
         }),
     )?;
-    d.set_item("nonconv", text(&|e| e.non_convergent_names().join(" ")))?;
+    d.set_item("nonconv", text(&|e| e.erratic_names().join(" ")))?;
+    let number = |f: &dyn Fn(&hexsweep::Evidence) -> Option<f64>| -> Vec<f64> {
+        ev.iter()
+            .map(|e| e.as_ref().and_then(f).unwrap_or(f64::NAN))
+            .collect()
+    };
+    d.set_item(
+        "dt_needed",
+        PyArray1::from_vec(py, number(&|e| e.dt_needed)),
+    )?;
+    // each index's verdict and estimate (results.csv's `<index>_verdict`, `<index>_err`)
+    for (k, name) in INDEX_NAMES.iter().enumerate() {
+        let verdict = text(&|e| e.indices[k].verdict.as_str().to_string());
+        d.set_item(format!("{name}_verdict"), verdict)?;
+        let err = PyArray1::from_vec(py, number(&|e| e.indices[k].err));
+        d.set_item(format!("{name}_err"), err)?;
+    }
     Ok(())
 }
 
@@ -275,6 +292,12 @@ fn summary_attrs<'py>(py: Python<'py>, out: &Outcome) -> PyResult<Bound<'py, PyD
                 .filter(|r| r.evidence.is_some_and(|e| e.accuracy == acc))
                 .count();
             a.set_item(acc.as_str(), k)?;
+        }
+        // the (row, index) pairs of the rows with values, and those within rtol
+        if let Some(t) = &s.tally {
+            let (pairs, within) = t.pairs();
+            a.set_item("pairs", pairs)?;
+            a.set_item("pairs_within_rtol", within)?;
         }
     }
     a.set_item(

@@ -59,14 +59,14 @@ pub(crate) fn simulate<'py>(
             let s = hexsweep::RefineSettings::new(&cfg.step, false);
             let r = hexsweep::refine_one(&reference, &cfg.params, &cfg.sim, &s, Some(&*stop))?;
             cfg.sim.dt = r.dt;
-            ladder = Some(hexsweep::describe_one(&r, &s));
+            ladder = Some((hexsweep::describe_one(&r, &s), r.evidence));
             if r.evidence
                 .is_some_and(|e| e.accuracy != hexsweep::Accuracy::WithinRtol)
             {
                 warnings.push((
                     "unreliable",
                     format!(
-                        "not within sim.rtol = {} down to sim.dt_min: the indices are unreliable",
+                        "not within sim.rtol = {} on every index: each index has its verdict and estimate in the result (<index>_verdict, <index>_err; step_ladder says which)",
                         hexsweep::percent(s.rtol)
                     ),
                 ));
@@ -100,7 +100,16 @@ pub(crate) fn simulate<'py>(
     )?;
     d.set_item("dt", cfg.sim.dt)?;
     d.set_item("wall_s", start.elapsed().as_secs_f64())?;
-    d.set_item("step_ladder", ladder)?;
+    d.set_item("step_ladder", ladder.as_ref().map(|l| l.0.clone()))?;
+    // "auto": the verdict of the row and of each index, with its estimate
+    if let Some(e) = ladder.and_then(|l| l.1) {
+        d.set_item("accuracy", e.accuracy.as_str())?;
+        d.set_item("dt_needed", e.dt_needed.unwrap_or(f64::NAN))?;
+        for (name, ie) in INDEX_NAMES.iter().zip(&e.indices) {
+            d.set_item(format!("{name}_verdict"), ie.verdict.as_str())?;
+            d.set_item(format!("{name}_err"), ie.err.unwrap_or(f64::NAN))?;
+        }
+    }
     d.set_item("__warnings__", warnings)?;
     if every.is_some() {
         let m = data.len() / hexsweep::TRACE_WIDTH;

@@ -111,7 +111,7 @@ fn verdicts(d: &Bound<'_, PyDict>, got: &[Trace], refine: Option<&RefineSettings
             warnings.push((
                 "unreliable",
                 format!(
-                    "traces: {} of {} robots (rows {}) not within sim.rtol = {} down to sim.dt_min: their indices are unreliable (see accuracy, err_est)",
+                    "traces: {} of {} robots (rows {}) not within sim.rtol = {} on every index (see accuracy, and each index's <index>_verdict and <index>_err)",
                     bad.len(),
                     got.len(),
                     named.join(", "),

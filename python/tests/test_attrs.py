@@ -67,7 +67,7 @@ def test_a_refined_run_counts_its_verdicts_and_its_steps():
     a = df.attrs
     acc = df["accuracy"].astype(str).tolist()
     assert a["dt"] is None and a["config"]["sim.dt"] == "auto"
-    assert (a["within_rtol"], a["unconverged"], a["non_convergent"]) == tuple(acc.count(x) for x in hexsweep.ACCURACIES)
+    assert (a["within_rtol"], a["needs_finer_step"], a["erratic"]) == tuple(acc.count(x) for x in hexsweep.ACCURACIES)
     assert a["dt_min"] == df["dt"].min() and a["dt_max"] == df["dt"].max()
 
 

@@ -33,3 +33,41 @@ def test_auto_dt_gives_each_row_its_step_and_verdict():
     est = np.asarray(df["err_est"], dtype=float)
     ok = [i for i, a in enumerate(acc) if a == "within_rtol" and str(np.asarray(df["status"])[i]) == "ok"]
     assert all(np.isfinite(est[i]) and est[i] <= 0.01 for i in ok)
+
+
+def test_each_index_has_its_own_verdict_and_estimate():
+    # the collapse edge: some indices flagged while others are within rtol
+    pts = {"control.kf_low": np.linspace(0.1, 0.3, 6)}
+    cfg = {
+        "sim.dt": "auto",
+        "sim.dt_min": 1.25e-5,
+        "sim.warmup_cycles": 0.5,
+        "sim.eval_cycles": 0.5,
+        "control.foot_threshold": 0.01,
+    }
+    df = hexsweep.run(pts, cfg, backend="cpu", progress=False)
+    order = {a: i for i, a in enumerate(hexsweep.ACCURACIES)}
+    acc = [str(a) for a in np.asarray(df["accuracy"])]
+    status = [str(s) for s in np.asarray(df["status"])]
+    pairs = within = 0
+    for i, a in enumerate(acc):
+        verdicts = [str(df[f"{n}_verdict"].iloc[i]) for n in hexsweep.INDEX_NAMES]
+        assert set(verdicts) <= set(hexsweep.ACCURACIES)
+        errs = [float(df[f"{n}_err"].iloc[i]) for n in hexsweep.INDEX_NAMES]
+        if status[i] == "ok":
+            # the row's verdict is the worst of its indices'
+            assert order[a] >= max(order[v] for v in verdicts), (a, verdicts)
+            if a != "needs_finer_step" or np.isfinite(errs).any():
+                assert a == hexsweep.ACCURACIES[max(order[v] for v in verdicts)], (a, verdicts)
+            # an index within rtol has an estimate within rtol
+            for v, e in zip(verdicts, errs):
+                if v == "within_rtol":
+                    assert 0 <= e <= 0.01, e
+            pairs += 8
+            within += verdicts.count("within_rtol")
+        # a row needing a finer step names the step that would likely do
+        need = float(df["dt_needed"].iloc[i])
+        if "needs_finer_step" in verdicts and np.isfinite(need):
+            assert need < float(df["dt"].iloc[i])
+    assert df.attrs["pairs"] == pairs and df.attrs["pairs_within_rtol"] == within
+    assert str(df["tau_p_verdict"].dtype) == "category"

@@ -254,11 +254,11 @@ def test_a_missing_profile_names_its_row_and_says_it_is_missing():
 
 def test_traces_carry_the_refinement_verdict_and_warn():
     pts = {"control.kf_low": [0.3, 0.6]}
-    with pytest.warns(hexsweep.UnreliableWarning, match=r"traces: \d of 2 robots \(rows [0-9, ]+\) not within sim.rtol = .*unreliable"):
+    with pytest.warns(hexsweep.UnreliableWarning, match=r"traces: \d of 2 robots \(rows [0-9, ]+\) not within sim.rtol = .* on every index"):
         ds = hexsweep.traces(pts, UNRELIABLE, every=100, backend="cpu")
     acc = [str(a) for a in np.asarray(ds["accuracy"])]
-    assert len(acc) == 2 and all(a in ("unconverged", "non_convergent") for a in acc), acc
-    for name in ("err_est", "err_index", "nonconv", "dt"):
+    assert len(acc) == 2 and all(a in ("needs_finer_step", "erratic") for a in acc), acc
+    for name in ("err_est", "err_index", "nonconv", "dt", "dt_needed", "tau_p_verdict", "tau_p_err"):
         assert name in ds, name
     # each robot's verdict is that of simulate() of the robot alone
     for i, k in enumerate(pts["control.kf_low"]):
@@ -266,7 +266,7 @@ def test_traces_carry_the_refinement_verdict_and_warn():
             one = hexsweep.simulate(UNRELIABLE, control_kf_low=k)
         assert float(ds["dt"][i]) == one["dt"]
     if hasattr(ds, "attrs"):
-        assert ds.attrs["unconverged"] + ds.attrs["non_convergent"] == 2
+        assert ds.attrs["needs_finer_step"] + ds.attrs["erratic"] == 2
     # the Simulator's traces too, and silenced as any warning
     sim = hexsweep.Simulator(UNRELIABLE, backend="cpu")
     with pytest.warns(hexsweep.UnreliableWarning):

@@ -79,10 +79,16 @@ def test_an_unreliable_refinement_of_simulate_warns_and_can_be_silenced():
     # three steps only (dt_max .. dt_max/4) and a tight rtol: not within it
     cfg = {"sim.dt": "auto", "sim.dt_max": 2e-4, "sim.dt_min": 5e-5, "sim.rtol": 1e-6,
            "sim.warmup_cycles": 0.25, "sim.eval_cycles": 0.25}
-    with pytest.warns(hexsweep.UnreliableWarning, match="unreliable"):
+    with pytest.warns(hexsweep.UnreliableWarning, match="not within sim.rtol = .* on every index"):
         r = hexsweep.simulate(cfg)
     assert r["dt"] == 5e-5
-    assert "unconverged" in r["step_ladder"] or "non_convergent" in r["step_ladder"], r["step_ladder"]
+    assert "needs_finer_step" in r["step_ladder"] or "erratic" in r["step_ladder"], r["step_ladder"]
+    # the row's verdict and each index's, with its estimate
+    assert r["accuracy"] in ("needs_finer_step", "erratic")
+    verdicts = [r[f"{n}_verdict"] for n in hexsweep.INDEX_NAMES]
+    assert all(v in hexsweep.ACCURACIES for v in verdicts) and "within_rtol" != r["accuracy"]
+    assert any(v != "within_rtol" for v in verdicts)
+    assert all(r[f"{n}_err"] >= 0 or r[f"{n}_err"] != r[f"{n}_err"] for n in hexsweep.INDEX_NAMES)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         warnings.filterwarnings("ignore", category=hexsweep.HexsweepWarning)

@@ -105,7 +105,7 @@ pub fn cmd_simulate(a: SimulateArgs) -> Result<()> {
             .is_some_and(|e| e.accuracy != refine::Accuracy::WithinRtol)
         {
             eprintln!(
-                "warning: not within sim.rtol = {} down to sim.dt_min: the indices below are unreliable",
+                "warning: not within sim.rtol = {} on every index: each index not within it is marked below with its verdict and estimate",
                 hexsweep::sweep::step_check::percent(s.rtol)
             );
         }
@@ -183,6 +183,17 @@ fn trace_into<W: Write>(
     Ok(())
 }
 
+/// What the text output adds to an index not within rtol, e.g.
+/// `  ± 12 % (erratic)` or `  (needs a finer step, est. 3 %)`.
+fn index_note(e: &hexsweep::sweep::refine::IndexEvidence) -> String {
+    let pc = hexsweep::sweep::step_check::percent;
+    match (e.verdict, e.err) {
+        (hexsweep::Accuracy::Erratic, Some(x)) => format!("  ± {} (erratic)", pc(x)),
+        (v, Some(x)) => format!("  ({}, est. {})", v.words(), pc(x)),
+        (v, None) => format!("  ({})", v.words()),
+    }
+}
+
 /// Prints the indices on the standard output (on the standard error when
 /// the trace went to the standard output).
 fn print_result(refined: &hexsweep::Refined, json: bool, wall_s: f64, to_stderr: bool) {
@@ -231,15 +242,34 @@ fn print_result(refined: &hexsweep::Refined, json: bool, wall_s: f64, to_stderr:
                     .map(serde_json::Value::from)
                     .unwrap_or(serde_json::Value::Null),
             );
-            obj.insert("nonconv".into(), e.non_convergent_names().join(" ").into());
+            obj.insert("nonconv".into(), e.erratic_names().join(" ").into());
+            obj.insert(
+                "dt_needed".into(),
+                e.dt_needed.map(serde_json::Value::from).unwrap_or_default(),
+            );
+            // each index's verdict and estimate
+            for (name, ie) in INDEX_NAMES.iter().zip(&e.indices) {
+                obj.insert(format!("{name}_verdict"), ie.verdict.as_str().into());
+                let err = ie.err.filter(|v| v.is_finite());
+                obj.insert(
+                    format!("{name}_err"),
+                    err.map(Into::into).unwrap_or_default(),
+                );
+            }
         }
         let _ = writeln!(out, "{}", serde_json::Value::Object(obj));
     } else {
         let units = ["J/m", "N·m·s^½/m", "N·s^½/m", "N·m", "m", "m", "m", "m"];
-        for ((name, v), unit) in INDEX_NAMES.iter().zip(&values).zip(units) {
+        for (k, ((name, v), unit)) in INDEX_NAMES.iter().zip(&values).zip(units).enumerate() {
             match v {
                 Some(v) => {
-                    let _ = writeln!(out, "{name:<7} {v:>14.6e}  {unit}");
+                    // with "auto", an index not within rtol says so, with its estimate
+                    let note = refined
+                        .evidence
+                        .filter(|e| !e.index_within(k))
+                        .map(|e| index_note(&e.indices[k]))
+                        .unwrap_or_default();
+                    let _ = writeln!(out, "{name:<7} {v:>14.6e}  {unit}{note}");
                 }
                 None => {
                     let _ = writeln!(out, "{name:<7} {:>14}", "-");

@@ -115,7 +115,7 @@ pub fn batch_warning(instances: &[Params], dt: f64) -> Option<String> {
 
 /// As `batch_warning`, for `sim.dt = "auto"` whose finest step is
 /// `finest`: each instance starts below its limit, so only a limit at or
-/// below the finest step is over (its rows will be unconverged).
+/// below the finest step is over (its rows will need a finer step).
 pub fn auto_batch_warning(instances: &[Params], finest: f64) -> Option<String> {
     warning_over(instances, Over::Finest(finest))
 }
@@ -155,7 +155,7 @@ pub(crate) fn limit_warning(
                 lim.dt_max, lim.element
             ),
             Over::Finest(dt) => format!(
-                "sim.dt = \"auto\": every step down to sim.dt_min (the finest, {dt:e} s) is at or above the explicit stability limit {:.3e} s set by {}{which}; those rows will be unconverged (a smaller sim.dt_min)",
+                "sim.dt = \"auto\": every step down to sim.dt_min (the finest, {dt:e} s) is at or above the explicit stability limit {:.3e} s set by {}{which}; those rows will need a finer step than sim.dt_min allows (a smaller sim.dt_min)",
                 lim.dt_max, lim.element
             ),
         }

@@ -11,7 +11,9 @@ use std::path::Path;
 
 use crate::backend::batch::{InstanceResult, Status};
 use crate::error::Error;
+use crate::model::indices::IndexSet;
 use crate::model::params::Value;
+use crate::report::pareto::ParetoStream;
 use crate::store::results::scan_refined;
 use crate::sweep::expand::PLOT_ROWS;
 use crate::sweep::job::Job;
@@ -19,7 +21,6 @@ use crate::sweep::plan::{heat_strides, in_sample, ordinal, stride_for, value_key
 use crate::sweep::policy::StepPolicy;
 use crate::sweep::refine::{Accuracy, Refined};
 use crate::sweep::tally::Tally;
-use crate::sweep::tune::pareto_front;
 
 /// The rows a figure draws, and how they were chosen.
 #[derive(Clone, Debug, Default)]
@@ -33,6 +34,8 @@ pub struct Rows {
     /// Each row's accuracy verdict and step (`sim.dt = "auto"`; None and
     /// NaN otherwise).
     pub accuracy: Vec<Option<Accuracy>>,
+    /// Each row's indices that are not within rtol (`sim.dt = "auto"`).
+    pub not_within: Vec<IndexSet>,
     /// The step each row was computed at, s.
     pub dt: Vec<f64>,
     /// (axis, stride) of each thinned grid axis.
@@ -49,7 +52,17 @@ impl Rows {
         self.points.push(point);
         self.results.push(r.result);
         self.accuracy.push(r.evidence.map(|e| e.accuracy));
+        self.not_within.push(r.not_within());
         self.dt.push(r.dt);
+    }
+
+    /// Whether row `i` is marked on the plot of index `k` (None: a plot of
+    /// the row, such as its step): that index, or the row, not within rtol.
+    pub fn flagged_in(&self, i: usize, k: Option<usize>) -> bool {
+        match k {
+            Some(k) => self.not_within.get(i).is_some_and(|s| s.contains(k)),
+            None => self.flagged(i),
+        }
     }
 
     /// Whether row `i` is marked as not within rtol.
@@ -237,74 +250,6 @@ impl PlotSelect {
             (false, true) => Want::IfFailed,
             (false, false) => Want::Counted,
         }
-    }
-}
-
-/// The Pareto front of two minimised indices, computed over blocks of rows:
-/// the front of the rows so far and the next block is the front of all of
-/// them (a dominated row stays dominated), so memory is the front and one
-/// block.
-#[derive(Clone, Debug)]
-pub(crate) struct ParetoStream {
-    a: usize,
-    b: usize,
-    ids: Vec<usize>,
-    results: Vec<InstanceResult>,
-    /// Each held row's step and evidence (`sim.dt = "auto"`).
-    refined: Vec<Refined>,
-    /// How many of the held rows are the front (the rest is the block).
-    front: usize,
-}
-
-const PARETO_BLOCK: usize = 1 << 16;
-
-impl ParetoStream {
-    pub fn new(a: usize, b: usize) -> ParetoStream {
-        ParetoStream {
-            a,
-            b,
-            ids: Vec::new(),
-            results: Vec::new(),
-            refined: Vec::new(),
-            front: 0,
-        }
-    }
-
-    #[cfg(test)]
-    pub fn push(&mut self, id: usize, r: InstanceResult) {
-        self.push_refined(id, Refined::fixed(r, f64::NAN, None));
-    }
-
-    /// As `push`, keeping the row's step and evidence.
-    pub(crate) fn push_refined(&mut self, id: usize, rr: Refined) {
-        if rr.result.indices.is_none() {
-            return;
-        }
-        self.ids.push(id);
-        self.results.push(rr.result);
-        self.refined.push(rr);
-        if self.ids.len() - self.front >= PARETO_BLOCK {
-            self.reduce();
-        }
-    }
-
-    fn reduce(&mut self) {
-        // pareto_front keeps equal rows in input order: ids stay ascending
-        let mut keep = pareto_front(&self.results, self.a, self.b);
-        keep.sort_unstable();
-        self.ids = keep.iter().map(|&i| self.ids[i]).collect();
-        self.results = keep.iter().map(|&i| self.results[i]).collect();
-        self.refined = keep.iter().map(|&i| self.refined[i]).collect();
-        self.front = self.ids.len();
-    }
-
-    /// The front's sweep ids and rows, sorted as `pareto_front` sorts.
-    pub fn finish(mut self) -> Vec<(usize, Refined)> {
-        self.reduce();
-        pareto_front(&self.results, self.a, self.b)
-            .into_iter()
-            .map(|i| (self.ids[i], self.refined[i]))
-            .collect()
     }
 }
 

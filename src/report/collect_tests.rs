@@ -1,5 +1,7 @@
 //! Tests of `report::collect`.
 use super::*;
+use crate::report::pareto::PARETO_BLOCK;
+use crate::sweep::tune::pareto_front;
 use crate::model::indices::{Indices, N_INDICES};
 
 #[test]

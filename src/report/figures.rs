@@ -322,12 +322,13 @@ fn write_sweep_csv(
 }
 
 /// The Kf_low sweep as the figures draw it: each row's Kf_low and result,
-/// whether it is marked (not within rtol), and the Kf_low of the rows that
-/// diverged and fell.
+/// whether it is marked (each index not within rtol), and the Kf_low of the
+/// rows that diverged and fell.
 struct SweepRows {
     kf: Vec<f64>,
     results: Vec<InstanceResult>,
-    flagged: Vec<bool>,
+    /// Per row, the indices not within rtol (marked on their panels).
+    flagged: Vec<crate::model::indices::IndexSet>,
     diverged: Vec<f64>,
     fallen: Vec<f64>,
 }
@@ -339,13 +340,7 @@ impl SweepRows {
     ) -> Self {
         use crate::backend::batch::Status;
         let results: Vec<_> = rows.iter().map(|r| r.result).collect();
-        let flagged = rows
-            .iter()
-            .map(|r| {
-                r.evidence
-                    .is_some_and(|e| e.accuracy != crate::sweep::refine::Accuracy::WithinRtol)
-            })
-            .collect();
+        let flagged = rows.iter().map(|r| r.not_within()).collect();
         let kf: Vec<f64> = expanded
             .points
             .all()
@@ -389,7 +384,7 @@ impl SweepRows {
         let flagged = points
             .iter()
             .zip(&self.flagged)
-            .filter(|(_, f)| **f)
+            .filter(|(_, f)| f.contains(k))
             .map(|(p, _)| *p)
             .collect();
         Panel {

@@ -98,14 +98,14 @@ pub(crate) fn write_outputs(
         })?;
         files.push("pareto.csv".into());
         let mut sc = pareto_figure(job, kept, &pts, &res);
-        // the front's rows that are not within rtol, ringed
+        // the front's rows whose plotted indices are not within rtol, ringed
         let (a, b) = job.pareto.expect("a Pareto request");
         sc.flagged = kept
             .front
             .iter()
             .filter(|f| {
-                f.1.evidence
-                    .is_some_and(|e| e.accuracy != crate::sweep::refine::Accuracy::WithinRtol)
+                let out = f.1.not_within();
+                out.contains(a) || out.contains(b)
             })
             .filter_map(|f| {
                 f.1.result

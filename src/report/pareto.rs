@@ -10,6 +10,8 @@ use crate::model::indices::index_label;
 use crate::model::indices::INDEX_NAMES;
 use crate::model::params::Value;
 use crate::report::plot::{self, Category, Scatter};
+use crate::sweep::refine::Refined;
+use crate::sweep::tune::pareto_front;
 
 /// The columns of `keys` that are categorical: some value is not a
 /// number, and there are two or more distinct values.
@@ -155,6 +157,74 @@ pub(crate) fn scatter(
 fn symbol(name: &str) -> String {
     let l = index_label(name);
     l.split(" (").next().unwrap_or(name).to_string()
+}
+
+/// The Pareto front of two minimised indices, computed over blocks of rows:
+/// the front of the rows so far and the next block is the front of all of
+/// them (a dominated row stays dominated), so memory is the front and one
+/// block.
+#[derive(Clone, Debug)]
+pub(crate) struct ParetoStream {
+    a: usize,
+    b: usize,
+    ids: Vec<usize>,
+    results: Vec<InstanceResult>,
+    /// Each held row's step and evidence (`sim.dt = "auto"`).
+    refined: Vec<Refined>,
+    /// How many of the held rows are the front (the rest is the block).
+    front: usize,
+}
+
+pub(crate) const PARETO_BLOCK: usize = 1 << 16;
+
+impl ParetoStream {
+    pub fn new(a: usize, b: usize) -> ParetoStream {
+        ParetoStream {
+            a,
+            b,
+            ids: Vec::new(),
+            results: Vec::new(),
+            refined: Vec::new(),
+            front: 0,
+        }
+    }
+
+    #[cfg(test)]
+    pub fn push(&mut self, id: usize, r: InstanceResult) {
+        self.push_refined(id, Refined::fixed(r, f64::NAN, None));
+    }
+
+    /// As `push`, keeping the row's step and evidence.
+    pub(crate) fn push_refined(&mut self, id: usize, rr: Refined) {
+        if rr.result.indices.is_none() {
+            return;
+        }
+        self.ids.push(id);
+        self.results.push(rr.result);
+        self.refined.push(rr);
+        if self.ids.len() - self.front >= PARETO_BLOCK {
+            self.reduce();
+        }
+    }
+
+    fn reduce(&mut self) {
+        // pareto_front keeps equal rows in input order: ids stay ascending
+        let mut keep = pareto_front(&self.results, self.a, self.b);
+        keep.sort_unstable();
+        self.ids = keep.iter().map(|&i| self.ids[i]).collect();
+        self.results = keep.iter().map(|&i| self.results[i]).collect();
+        self.refined = keep.iter().map(|&i| self.refined[i]).collect();
+        self.front = self.ids.len();
+    }
+
+    /// The front's sweep ids and rows, sorted as `pareto_front` sorts.
+    pub fn finish(mut self) -> Vec<(usize, Refined)> {
+        self.reduce();
+        pareto_front(&self.results, self.a, self.b)
+            .into_iter()
+            .map(|i| (self.ids[i], self.refined[i]))
+            .collect()
+    }
 }
 
 #[cfg(test)]

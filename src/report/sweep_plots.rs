@@ -232,7 +232,7 @@ fn line_figure(
                     diverged.push(xv);
                 }
             }
-            if rows.flagged(i) {
+            if rows.flagged_in(i, k) {
                 flagged.push((xv, yv));
             }
             pts.push((xv, yv));
@@ -326,7 +326,9 @@ fn samples_figure(
             .iter()
             .map(|r| k.is_some() && fallen(r))
             .collect(),
-        flagged: (0..rows.points.len()).map(|i| rows.flagged(i)).collect(),
+        flagged: (0..rows.points.len())
+            .map(|i| rows.flagged_in(i, k))
+            .collect(),
     }
 }
 
@@ -381,7 +383,7 @@ fn heat_figure(
             z[c] = f.value(i, k);
             // the step map colours fallen rows by their step too
             fell[c] = k.is_some() && fallen(&rows.results[i]);
-            flagged[c] = rows.flagged(i);
+            flagged[c] = rows.flagged_in(i, k);
         }
     }
     let label = f.label(name);

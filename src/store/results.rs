@@ -17,6 +17,20 @@ pub(crate) const EVIDENCE_COLUMNS: [&str; 5] =
 /// results.csv of an earlier version lacks it.
 pub(crate) const WORK_COLUMN: &str = "instance_steps";
 
+/// The column of the step a row needs (`Evidence::dt_needed`), first of
+/// the per-index evidence; a results.csv of an earlier version lacks them.
+pub(crate) const DT_NEEDED_COLUMN: &str = "dt_needed";
+
+/// The per-index evidence columns after the row's: `dt_needed`, then each
+/// index's verdict (`E_av_verdict` …) and each index's estimate
+/// (`E_av_err` …).
+pub(crate) fn index_evidence_columns() -> Vec<String> {
+    let mut h = vec![DT_NEEDED_COLUMN.to_string()];
+    h.extend(INDEX_NAMES.iter().map(|n| format!("{n}_verdict")));
+    h.extend(INDEX_NAMES.iter().map(|n| format!("{n}_err")));
+    h
+}
+
 /// The columns of results.csv; with `evidence` (`sim.dt = "auto"`), the
 /// refinement's after them.
 pub(crate) fn results_header_with(keys: &[String], evidence: bool) -> Vec<String> {
@@ -24,6 +38,7 @@ pub(crate) fn results_header_with(keys: &[String], evidence: bool) -> Vec<String
     if evidence {
         h.extend(EVIDENCE_COLUMNS.iter().map(|s| s.to_string()));
         h.insert(h.len() - EVIDENCE_COLUMNS.len() + 1, WORK_COLUMN.into());
+        h.extend(index_evidence_columns());
     }
     h
 }
@@ -43,7 +58,14 @@ pub(crate) fn refined_row(id: usize, point: &[Value], r: &Refined) -> Vec<String
             None if ev.status_changed => "status".into(),
             None => String::new(),
         });
-        row.push(ev.non_convergent_names().join(" "));
+        row.push(ev.erratic_names().join(" "));
+        row.push(ev.dt_needed.map(|d| format!("{d}")).unwrap_or_default());
+        row.extend(ev.indices.iter().map(|e| e.verdict.as_str().to_string()));
+        row.extend(
+            ev.indices
+                .iter()
+                .map(|e| e.err.map(|v| format!("{v}")).unwrap_or_default()),
+        );
     }
     row
 }
@@ -105,6 +127,9 @@ struct Columns {
     clearance: Option<usize>,
     /// The evidence columns, all or none.
     evidence: Option<[usize; 5]>,
+    /// The per-index evidence columns (`index_evidence_columns`), all or
+    /// none: `dt_needed`, the verdicts, the estimates.
+    per_index: Option<(usize, Vec<usize>, Vec<usize>)>,
     /// The row's work (`WORK_COLUMN`), where the file has it.
     work: Option<usize>,
 }
@@ -126,6 +151,14 @@ impl Columns {
                 <[usize; 5]>::try_from(c).ok()
             },
             work: col(WORK_COLUMN),
+            per_index: {
+                let c: Vec<usize> = index_evidence_columns()
+                    .iter()
+                    .filter_map(|n| col(n))
+                    .collect();
+                (c.len() == 1 + 2 * N_INDICES)
+                    .then(|| (c[0], c[1..=N_INDICES].to_vec(), c[N_INDICES + 1..].to_vec()))
+            },
         })
     }
 
@@ -215,7 +248,7 @@ impl Columns {
                 file,
                 &format!("id {id} accuracy"),
                 at(acc),
-                "expected within_rtol, unconverged or non_convergent",
+                "expected within_rtol, needs_finer_step or erratic",
             )
         })?;
         let err_est = match at(est) {
@@ -237,20 +270,63 @@ impl Columns {
             "status" => (None, true),
             v => (Some(index_of(v)?), false),
         };
-        let mut non_convergent = IndexSet::EMPTY;
+        let mut erratic = IndexSet::EMPTY;
         for name in at(nc).split_whitespace() {
-            non_convergent.insert(index_of(name)? as usize);
+            erratic.insert(index_of(name)? as usize);
         }
-        Ok(Some((
-            dt_v,
-            Evidence {
-                accuracy,
-                err_est,
-                err_index,
-                non_convergent,
-                status_changed,
-            },
-        )))
+        let mut ev = Evidence::unknown(accuracy, accuracy);
+        (ev.err_est, ev.err_index, ev.status_changed) = (err_est, err_index, status_changed);
+        match &self.per_index {
+            Some(cols) => self.per_index(rec, id, file, cols, &mut ev)?,
+            // written before per-index verdicts: the named indices are
+            // erratic, the others of a flagged row not known to be within
+            None => {
+                for (k, e) in ev.indices.iter_mut().enumerate() {
+                    e.verdict = match (erratic.contains(k), accuracy) {
+                        (true, _) => Accuracy::Erratic,
+                        (false, Accuracy::WithinRtol) => Accuracy::WithinRtol,
+                        (false, _) => Accuracy::NeedsFinerStep,
+                    };
+                }
+            }
+        }
+        Ok(Some((dt_v, ev)))
+    }
+
+    /// Row `rec`'s per-index evidence into `ev` (columns `cols`: its
+    /// `dt_needed`, the verdicts, the estimates).
+    fn per_index(
+        &self,
+        rec: &csv::StringRecord,
+        id: usize,
+        file: &str,
+        (need, verdicts, errs): &(usize, Vec<usize>, Vec<usize>),
+        ev: &mut Evidence,
+    ) -> Result<(), Error> {
+        let at = |c: usize| rec.get(c).unwrap_or("");
+        let number = |c: usize, what: &str| -> Result<Option<f64>, Error> {
+            match at(c) {
+                "" => Ok(None),
+                v => v
+                    .parse()
+                    .map(Some)
+                    .map_err(|_| bad(file, &format!("id {id} {what}"), v, "expected a number")),
+            }
+        };
+        ev.dt_needed = number(*need, DT_NEEDED_COLUMN)?;
+        for k in 0..N_INDICES {
+            let name = INDEX_NAMES[k];
+            ev.indices[k].verdict = Accuracy::parse(at(verdicts[k])).ok_or_else(|| {
+                bad(
+                    file,
+                    &format!("id {id} {name}_verdict"),
+                    at(verdicts[k]),
+                    "expected within_rtol, needs_finer_step or erratic",
+                )
+            })?;
+            ev.indices[k].err = number(errs[k], &format!("{name}_err"))?;
+        }
+        Ok(())
     }
 }
 

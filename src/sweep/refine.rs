@@ -27,43 +27,64 @@ use std::sync::atomic::AtomicBool;
 
 use crate::backend::batch::{Backend, Batch, InstanceResult, RunContext};
 use crate::error::SimError;
-use crate::model::indices::{IndexSet, INDEX_NAMES};
+use crate::model::indices::{IndexSet, INDEX_NAMES, N_INDICES};
 use crate::model::params::{Params, SimSettings, StepSettings};
 use crate::sweep::trend::{noise_floor, Trend};
 
-/// A row's accuracy verdict.
+/// An accuracy verdict: of one index of a row, or of the row (its eight
+/// indices and its status together, the worst of them).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Accuracy {
-    /// Every index accepted (and the status the same) over the last three steps.
+    /// Accepted over the last three steps: both differences within rtol
+    /// and shrinking (for a row: every index, and the status the same).
     WithinRtol,
-    /// Reached `sim.dt_min` with an estimate above rtol, a status still
-    /// changing, or fewer than three steps to compare.
-    Unconverged,
-    /// Some index's differences do not shrink at the last steps run.
-    NonConvergent,
+    /// The differences shrink but are still above rtol at `sim.dt_min`
+    /// (for a row also: a status still changing, or fewer than three
+    /// steps to compare); a finer `sim.dt_min` would likely resolve it
+    /// (`Evidence::dt_needed`).
+    NeedsFinerStep,
+    /// The differences do not shrink over the last levels: the value comes
+    /// and goes with the step, and its estimate is the spread of its last
+    /// three values.
+    Erratic,
 }
 
 impl Accuracy {
     /// Every verdict, best first (the names `parse` accepts).
     pub const ALL: [Accuracy; 3] = [
         Accuracy::WithinRtol,
-        Accuracy::Unconverged,
-        Accuracy::NonConvergent,
+        Accuracy::NeedsFinerStep,
+        Accuracy::Erratic,
     ];
 
-    /// The name in results.csv: `within_rtol`, `unconverged`, `non_convergent`.
+    /// The name in results.csv: `within_rtol`, `needs_finer_step`, `erratic`.
     pub fn as_str(self) -> &'static str {
         match self {
             Accuracy::WithinRtol => "within_rtol",
-            Accuracy::Unconverged => "unconverged",
-            Accuracy::NonConvergent => "non_convergent",
+            Accuracy::NeedsFinerStep => "needs_finer_step",
+            Accuracy::Erratic => "erratic",
         }
     }
 
-    /// The verdict named `s` in results.csv (`within_rtol`, …), or None.
+    /// The verdict named `s` in results.csv (`within_rtol`, …, and the
+    /// names of results written before per-index verdicts: `unconverged`,
+    /// `non_convergent`), or None.
     pub fn parse(s: &str) -> Option<Accuracy> {
-        Accuracy::ALL.into_iter().find(|a| a.as_str() == s)
+        match s {
+            "unconverged" => Some(Accuracy::NeedsFinerStep),
+            "non_convergent" => Some(Accuracy::Erratic),
+            _ => Accuracy::ALL.into_iter().find(|a| a.as_str() == s),
+        }
+    }
+
+    /// The verdict in words, e.g. `needs a finer step`.
+    pub fn words(self) -> &'static str {
+        match self {
+            Accuracy::WithinRtol => "within rtol",
+            Accuracy::NeedsFinerStep => "needs a finer step",
+            Accuracy::Erratic => "erratic",
+        }
     }
 }
 
@@ -73,27 +94,91 @@ impl std::fmt::Display for Accuracy {
     }
 }
 
+/// One index's verdict and estimate (docs/MODEL.md §11).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct IndexEvidence {
+    /// The index's verdict.
+    pub verdict: Accuracy,
+    /// Its estimated relative error: within rtol or needing a finer step,
+    /// the last difference |b − c|/|c| (first order: the error of the
+    /// reported value c); erratic, the spread max(|a − c|, |b − c|)/|c|
+    /// (and |p − c|/|c| of the value p before a, where it has the same
+    /// status), so that c·(1 ± err) holds those values. None where nothing
+    /// could be estimated (a status that changes, a stopped row, fewer than
+    /// three steps, a value not finite).
+    pub err: Option<f64>,
+}
+
+impl IndexEvidence {
+    /// A verdict with no estimate.
+    pub const fn unknown(verdict: Accuracy) -> Self {
+        IndexEvidence { verdict, err: None }
+    }
+}
+
 /// What a row's refinement found.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Evidence {
-    /// The row's verdict.
+    /// The row's verdict: within rtol when every index is and the status
+    /// held, else the worst of its indices' (needs a finer step for a
+    /// status that changes or fewer than three steps).
     pub accuracy: Accuracy,
-    /// The largest estimated relative error of the reported indices (over
-    /// the indices whose differences shrink); `None` for a stopped row or
-    /// where nothing could be estimated.
+    /// The largest estimated relative error of the indices that are not
+    /// erratic; `None` for a stopped row or where nothing could be
+    /// estimated.
     pub err_est: Option<f64>,
     /// The index (position in `INDEX_NAMES`) of `err_est`.
     pub err_index: Option<u8>,
-    /// The non-convergent indices (positions in `INDEX_NAMES`).
-    pub non_convergent: IndexSet,
+    /// Each index's verdict and estimate, in the order of `INDEX_NAMES`.
+    pub indices: [IndexEvidence; N_INDICES],
     /// Whether the status differed between the last steps compared.
     pub status_changed: bool,
+    /// The step the ladder would likely have to reach for every index
+    /// that needs a finer step to be within rtol (from each one's observed
+    /// rate, `Trend::halvings_to`): a `sim.dt_min` that would resolve them.
+    /// None when no index needs a finer step, or none has a rate.
+    pub dt_needed: Option<f64>,
 }
 
 impl Evidence {
-    /// The names of the non-convergent indices.
-    pub fn non_convergent_names(&self) -> Vec<&'static str> {
-        self.non_convergent.iter().map(|k| INDEX_NAMES[k]).collect()
+    /// Evidence with no estimate, every index given `verdict` (a row
+    /// stopped at every step, a status that changes, too few steps).
+    pub fn unknown(accuracy: Accuracy, per_index: Accuracy) -> Self {
+        Evidence {
+            accuracy,
+            err_est: None,
+            err_index: None,
+            indices: [IndexEvidence::unknown(per_index); N_INDICES],
+            status_changed: false,
+            dt_needed: None,
+        }
+    }
+
+    /// The indices with verdict `v`.
+    pub fn with_verdict(&self, v: Accuracy) -> IndexSet {
+        let mut set = IndexSet::EMPTY;
+        for (k, e) in self.indices.iter().enumerate() {
+            if e.verdict == v {
+                set.insert(k);
+            }
+        }
+        set
+    }
+
+    /// The erratic indices (results.csv's `nonconv`).
+    pub fn erratic(&self) -> IndexSet {
+        self.with_verdict(Accuracy::Erratic)
+    }
+
+    /// The names of the erratic indices.
+    pub fn erratic_names(&self) -> Vec<&'static str> {
+        self.erratic().iter().map(|k| INDEX_NAMES[k]).collect()
+    }
+
+    /// Whether index `k` is within rtol (every index of a row whose
+    /// stopped status held).
+    pub fn index_within(&self, k: usize) -> bool {
+        self.accuracy == Accuracy::WithinRtol || self.indices[k].verdict == Accuracy::WithinRtol
     }
 }
 
@@ -122,6 +207,18 @@ impl Refined {
             instance_steps,
         }
     }
+
+    /// The indices not within rtol (none for a row without evidence): the
+    /// plots of those indices mark the row.
+    pub fn not_within(&self) -> IndexSet {
+        let mut out = IndexSet::EMPTY;
+        if let Some(ev) = &self.evidence {
+            (0..N_INDICES)
+                .filter(|&k| !ev.index_within(k))
+                .for_each(|k| out.insert(k));
+        }
+        out
+    }
 }
 
 /// The refinement's settings, the same for every instance of a run.
@@ -135,6 +232,10 @@ pub struct RefineSettings {
     pub rtol: f64,
     /// Relative differences (both) below this count as converged.
     pub noise_floor: f64,
+    /// Stop a row before `sim.dt_min` when no index outside rtol can be
+    /// helped by the levels left (`decide`); off, every such row runs to
+    /// `sim.dt_min` (the measurement of what stopping costs).
+    pub early_stop: bool,
 }
 
 impl RefineSettings {
@@ -145,6 +246,7 @@ impl RefineSettings {
             dt_min: step.dt_min,
             rtol: step.rtol,
             noise_floor: noise_floor(step.rtol, f32),
+            early_stop: true,
         }
     }
 
@@ -179,73 +281,97 @@ impl RefineSettings {
     }
 }
 
+/// How many halvings past `sim.dt_min` the predicted step of an index that
+/// needs a finer step must lie for its row to stop early (`decide`): the
+/// rate behind the prediction is at most first order's, and a touchdown
+/// moving across steps can make a difference drop faster.
+const FINER_MARGIN: u32 = 1;
+
 /// The verdict on an instance from the results of its levels so far
-/// (coarsest first, consecutive halvings), or `None` to refine further.
-/// `at_min`: the last result is at the finest level.
-pub(crate) fn decide(h: &[InstanceResult], at_min: bool, s: &RefineSettings) -> Option<Evidence> {
+/// (coarsest first, consecutive halvings, the last at step `dt`), or `None`
+/// to refine further. `at_min`: the last result is at the finest level.
+///
+/// Each index is judged over the last three steps (`Trend`): accepted,
+/// shrinking but above rtol (needs a finer step), or not shrinking
+/// (erratic). A row with every index accepted is within rtol. Otherwise it
+/// goes on, unless (with `early_stop`) no index outside rtol can be helped
+/// by the levels left: each one that needs a finer step predicts more than
+/// `FINER_MARGIN` halvings past `sim.dt_min`, and each erratic one spreads
+/// wider than rtol and did not shrink at the comparison before either (four
+/// steps of one status). A row whose differences shrink within reach, or
+/// whose erratic spread is already inside rtol, goes on. At `sim.dt_min`,
+/// or stopped early, the row takes the worst of its indices' verdicts.
+pub(crate) fn decide(
+    h: &[InstanceResult],
+    dt: f64,
+    at_min: bool,
+    s: &RefineSettings,
+) -> Option<Evidence> {
     let n = h.len();
-    let unconverged = Evidence {
-        accuracy: Accuracy::Unconverged,
-        err_est: None,
-        err_index: None,
-        non_convergent: IndexSet::EMPTY,
-        status_changed: false,
+    let finer = |status_changed: bool| {
+        let mut ev = Evidence::unknown(Accuracy::NeedsFinerStep, Accuracy::NeedsFinerStep);
+        ev.status_changed = status_changed;
+        ev
     };
     if n < 3 {
-        return at_min.then(|| Evidence {
-            status_changed: n == 2 && h[0].status != h[1].status,
-            ..unconverged
-        });
+        return at_min.then(|| finer(n == 2 && h[0].status != h[1].status));
     }
     let (a, b, c) = (&h[n - 3], &h[n - 2], &h[n - 1]);
     if a.status != b.status || b.status != c.status {
-        return at_min.then_some(Evidence {
-            status_changed: true,
-            ..unconverged
-        });
+        return at_min.then(|| finer(true));
     }
     let (Some(ia), Some(ib), Some(ic)) = (a.indices, b.indices, c.indices) else {
         // stopped (fallen or diverged) at all three steps: the status holds
-        return Some(Evidence {
-            accuracy: Accuracy::WithinRtol,
-            ..unconverged
-        });
+        return Some(Evidence::unknown(
+            Accuracy::WithinRtol,
+            Accuracy::WithinRtol,
+        ));
     };
+    // the comparison before the last, where it has the same status
+    let before = (n >= 4 && h[n - 4].status == a.status)
+        .then(|| h[n - 4].indices.map(|i| i.to_array()))
+        .flatten();
     let (va, vb, vc) = (ia.to_array(), ib.to_array(), ic.to_array());
-    let mut all = true;
-    let mut nonconv = IndexSet::EMPTY;
-    let mut worst: Option<(f64, u8)> = None;
-    for k in 0..INDEX_NAMES.len() {
+    let mut ev = Evidence::unknown(Accuracy::WithinRtol, Accuracy::WithinRtol);
+    let mut halvings: Option<u32> = None;
+    // the levels still to run below `dt`, and whether every index not
+    // within rtol is past what they can settle
+    let left = (dt / s.dt(s.last_level())).log2().round().max(0.0) as u32;
+    let mut past_help = true;
+    for k in 0..N_INDICES {
         let t = Trend::of(va[k], vb[k], vc[k]);
-        if !t.finite() {
-            all = false;
-            nonconv.insert(k);
-            continue;
-        }
-        if !t.shrinks(s.noise_floor) {
-            nonconv.insert(k);
-        } else if worst.is_none_or(|(w, _)| t.fine_error() > w) {
-            worst = Some((t.fine_error(), k as u8));
-        }
-        all &= t.accepted(s.rtol, s.noise_floor);
-    }
-    let ev = |accuracy| Evidence {
-        accuracy,
-        err_est: worst.map(|w| w.0),
-        err_index: worst.map(|w| w.1),
-        non_convergent: nonconv,
-        status_changed: false,
-    };
-    if all {
-        return Some(ev(Accuracy::WithinRtol));
-    }
-    at_min.then(|| {
-        if !nonconv.is_empty() {
-            ev(Accuracy::NonConvergent)
+        let (verdict, err) = if !t.finite() {
+            past_help = false;
+            (Accuracy::Erratic, None)
+        } else if t.accepted(s.rtol, s.noise_floor) {
+            (Accuracy::WithinRtol, Some(t.fine_error()))
+        } else if t.shrinks(s.noise_floor) {
+            let n = t.halvings_to(s.rtol);
+            halvings = halvings.max(n);
+            past_help &= n.is_some_and(|n| n > left + FINER_MARGIN);
+            (Accuracy::NeedsFinerStep, Some(t.fine_error()))
         } else {
-            ev(Accuracy::Unconverged)
+            // wide (a spread above rtol) and erratic twice running
+            let earlier = before.map(|p| Trend::of(p[k], va[k], vb[k]));
+            past_help &= t.spread() > s.rtol && earlier.is_some_and(|p| !p.shrinks(s.noise_floor));
+            // the bar spans every value the verdict saw: the fourth too
+            let fourth = before.map_or(0.0, |p| Trend::of(p[k], vb[k], vc[k]).spread());
+            (Accuracy::Erratic, Some(t.spread().max(fourth)))
+        };
+        ev.indices[k] = IndexEvidence { verdict, err };
+        ev.accuracy = ev.accuracy.max(verdict);
+        if let (Some(e), false) = (err, verdict == Accuracy::Erratic) {
+            if ev.err_est.is_none_or(|w| e > w) {
+                (ev.err_est, ev.err_index) = (Some(e), Some(k as u8));
+            }
         }
-    })
+    }
+    ev.dt_needed = halvings.map(|h| dt / f64::powi(2.0, h as i32));
+    let stop = match ev.accuracy {
+        Accuracy::WithinRtol => true,
+        _ => at_min || (s.early_stop && past_help),
+    };
+    stop.then_some(ev)
 }
 
 /// What one level of a refined batch ran.
@@ -322,7 +448,7 @@ pub fn run(
         for (j, (&i, r)) in ids.iter().zip(res).enumerate() {
             hist[i].push(r);
             work[i] += each[j];
-            if let Some(ev) = decide(&hist[i], k == last, s) {
+            if let Some(ev) = decide(&hist[i], dt, k == last, s) {
                 out[i] = Some(Refined {
                     result: r,
                     dt,
@@ -353,26 +479,43 @@ pub fn refine_one(
 }
 
 /// One line on one refined instance (for `simulate`), e.g.
-/// `dt auto: dt = 2.5e-5 s, within_rtol (est. 0.3 % in tau_p)`.
+/// `dt auto: dt = 2.5e-5 s, within_rtol (est. 0.3 % in tau_p, rtol 1 %)`,
+/// naming the indices that are not within rtol with their estimates.
 pub fn describe_one(r: &Refined, s: &RefineSettings) -> String {
     let Some(ev) = r.evidence else {
         return format!("dt = {:e} s", r.dt);
     };
+    let pc = crate::sweep::step_check::percent;
     let mut line = format!("dt auto: dt = {:e} s, {}", r.dt, ev.accuracy);
     if let (Some(e), Some(k)) = (ev.err_est, ev.err_index) {
         line.push_str(&format!(
             " (est. {} in {}, rtol {})",
-            crate::sweep::step_check::percent(e),
+            pc(e),
             INDEX_NAMES[k as usize],
-            crate::sweep::step_check::percent(s.rtol)
+            pc(s.rtol)
         ));
     }
     if ev.status_changed {
         line.push_str(" (its status changes with dt)");
     }
-    let nc = ev.non_convergent_names();
-    if !nc.is_empty() {
-        line.push_str(&format!("; non-convergent: {}", nc.join(", ")));
+    for v in [Accuracy::NeedsFinerStep, Accuracy::Erratic] {
+        let named: Vec<String> = ev
+            .with_verdict(v)
+            .iter()
+            .map(|k| match (v, ev.indices[k].err) {
+                (Accuracy::Erratic, Some(e)) => format!("{} ± {}", INDEX_NAMES[k], pc(e)),
+                (_, Some(e)) => format!("{} (est. {})", INDEX_NAMES[k], pc(e)),
+                (_, None) => INDEX_NAMES[k].to_string(),
+            })
+            .collect();
+        if !named.is_empty() && !ev.status_changed {
+            line.push_str(&format!("; {}: {}", v.words(), named.join(", ")));
+        }
+    }
+    if let Some(d) = ev.dt_needed {
+        line.push_str(&format!(
+            "; sim.dt_min = {d:.3e} would likely resolve what needs a finer step"
+        ));
     }
     line
 }

@@ -432,7 +432,7 @@ impl StepCheck {
                 .map(|(i, c)| format!("{i} at {c}"))
                 .collect();
             parts.push(format!(
-                "{} non-convergent (instance, index) pairs ({}; no dt fixes these: treat them as unreliable)",
+                "{} erratic (instance, index) pairs ({}: their differences do not shrink between dt, dt/2 and dt/4, so their error is not known from these steps; sim.dt = \"auto\" judges each row and reports such an index with its spread)",
                 self.non_convergent.len(),
                 by.join(", ")
             ));

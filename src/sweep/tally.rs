@@ -1,13 +1,13 @@
 //! What a refined (`sim.dt = "auto"`) run found, over its rows: instances
 //! per verdict, per step (how many reported it, how many ran it, the
-//! instance-steps, the wall time of this process), the worst estimates and
-//! the non-convergent indices. Made from results.csv row by row (each
+//! instance-steps, the wall time of this process), the worst estimates,
+//! and each index's rows per verdict (the (row, index) pairs). Made from results.csv row by row (each
 //! row's own work, and the steps it ran as its policy says), so a sweep,
 //! its resume, its shards' merge and a replot all count the same.
 
 use serde::{Deserialize, Serialize};
 
-use crate::model::indices::INDEX_NAMES;
+use crate::model::indices::{INDEX_NAMES, N_INDICES};
 use crate::model::params::StepSettings;
 use crate::sweep::policy::StepRun;
 use crate::sweep::refine::{Accuracy, LevelRun, Refined};
@@ -48,6 +48,56 @@ pub struct WorstRow {
     pub dt: f64,
 }
 
+/// One index's rows per verdict, over the rows with values (status `ok`).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct IndexTally {
+    /// The index (a name of `INDEX_NAMES`).
+    pub index: String,
+    /// Rows where this index is within rtol.
+    pub within_rtol: u64,
+    /// Rows where it needs a finer step.
+    pub needs_finer_step: u64,
+    /// Rows where it is erratic.
+    pub erratic: u64,
+}
+
+impl IndexTally {
+    /// The rows counted.
+    pub fn rows(&self) -> u64 {
+        self.within_rtol + self.needs_finer_step + self.erratic
+    }
+
+    /// The rows with verdict `v`.
+    pub fn get(&self, v: Accuracy) -> u64 {
+        match v {
+            Accuracy::WithinRtol => self.within_rtol,
+            Accuracy::NeedsFinerStep => self.needs_finer_step,
+            Accuracy::Erratic => self.erratic,
+        }
+    }
+
+    fn count(&mut self, v: Accuracy) -> &mut u64 {
+        match v {
+            Accuracy::WithinRtol => &mut self.within_rtol,
+            Accuracy::NeedsFinerStep => &mut self.needs_finer_step,
+            Accuracy::Erratic => &mut self.erratic,
+        }
+    }
+}
+
+/// The rows whose `Evidence::dt_needed` is one step.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct NeededStep {
+    /// The step, s (a halving of `sim.dt_max`).
+    pub dt: f64,
+    /// The rows it would likely resolve.
+    pub rows: u64,
+}
+
+/// The share of the rows that need a finer step whose `sim.dt_min` the
+/// messages name beside the finest (one pathological row can ask for 1e-12).
+const NEEDED_SHARE: f64 = 0.9;
+
 /// The rows kept as the worst.
 pub(crate) const WORST_KEPT: usize = 5;
 
@@ -64,19 +114,35 @@ pub struct Tally {
     pub rows: u64,
     /// Rows accepted: all eight indices and the status agreed at the last three steps.
     pub within_rtol: u64,
-    /// Rows not accepted at `sim.dt_min`: an estimate above rtol, a status still changing, or
-    /// fewer than three steps to compare.
-    pub unconverged: u64,
-    /// Rows not accepted at `sim.dt_min` because some index's differences do not shrink there.
-    pub non_convergent: u64,
+    /// Rows whose worst index needs a finer step (its differences shrink
+    /// but are above rtol at `sim.dt_min`), or whose status still changes,
+    /// or with fewer than three steps to compare.
+    #[serde(alias = "unconverged")]
+    pub needs_finer_step: u64,
+    /// Rows with an erratic index: its differences do not shrink over the
+    /// last levels (stopped early, or at `sim.dt_min`).
+    #[serde(alias = "non_convergent")]
+    pub erratic: u64,
+    /// Of the rows not within rtol, those stopped before `sim.dt_min`
+    /// (early stop: no level left would help them).
+    #[serde(default)]
+    pub stopped_early: u64,
     /// Rows whose status still changed at the last steps compared.
     pub(crate) status_changing: u64,
     /// Largest step first.
     pub levels: Vec<LevelTally>,
     /// The largest estimates (any verdict), largest first.
     pub worst: Vec<WorstRow>,
-    /// Rows non-convergent in each index (most first).
-    pub(crate) non_convergent_by_index: Vec<(String, u64)>,
+    /// Each index's rows per verdict, in the order of `INDEX_NAMES`.
+    #[serde(default)]
+    pub by_index: Vec<IndexTally>,
+    /// The finest `Evidence::dt_needed` over the rows: a `sim.dt_min` that
+    /// would likely resolve every index that needs a finer step.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dt_needed: Option<f64>,
+    /// The rows per `Evidence::dt_needed`, largest step first.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub dt_needed_rows: Vec<NeededStep>,
     /// The instance-steps of every level of every row.
     pub instance_steps: u64,
 }
@@ -89,8 +155,49 @@ impl Tally {
             rtol: s.rtol,
             dt_max: s.dt_max,
             dt_min: s.dt_min,
+            by_index: INDEX_NAMES
+                .iter()
+                .map(|n| IndexTally {
+                    index: n.to_string(),
+                    ..IndexTally::default()
+                })
+                .collect(),
             ..Tally::default()
         }
+    }
+
+    /// The step settings the tally's rows were judged by.
+    fn settings(&self) -> StepSettings {
+        StepSettings {
+            auto_dt: true,
+            rtol: self.rtol,
+            dt_max: self.dt_max,
+            dt_min: self.dt_min,
+        }
+    }
+
+    /// The (row, index) pairs counted, and those within rtol.
+    pub fn pairs(&self) -> (u64, u64) {
+        let all = self.by_index.iter().map(IndexTally::rows).sum();
+        (all, self.by_index.iter().map(|t| t.within_rtol).sum())
+    }
+
+    /// The pairs with verdict `v`, with the indices that have them (most
+    /// first, at most three named, `…` for more), e.g. `tau_p 6, T_L 3, …`.
+    fn pairs_text(&self, v: Accuracy) -> (u64, String) {
+        let mut by: Vec<(u64, &str)> = self
+            .by_index
+            .iter()
+            .map(|t| (t.get(v), t.index.as_str()))
+            .filter(|(c, _)| *c > 0)
+            .collect();
+        by.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(b.1)));
+        let total = by.iter().map(|b| b.0).sum();
+        let mut named: Vec<String> = by.iter().take(3).map(|(c, n)| format!("{n} {c}")).collect();
+        if by.len() > 3 {
+            named.push("…".into());
+        }
+        (total, named.join(", "))
     }
 
     /// The tally's entry of step `dt` (made, in order, largest first).
@@ -120,10 +227,27 @@ impl Tally {
         self.rows += 1;
         match ev.accuracy {
             Accuracy::WithinRtol => self.within_rtol += 1,
-            Accuracy::Unconverged => self.unconverged += 1,
-            Accuracy::NonConvergent => self.non_convergent += 1,
+            Accuracy::NeedsFinerStep => self.needs_finer_step += 1,
+            Accuracy::Erratic => self.erratic += 1,
         }
         self.status_changing += u64::from(ev.status_changed);
+        let s = self.settings();
+        let finest = s.dt_max / f64::powi(2.0, s.last_level() as i32);
+        if ev.accuracy != Accuracy::WithinRtol && r.dt > finest * (1.0 + 1e-9) {
+            self.stopped_early += 1;
+        }
+        if r.result.is_ok() {
+            if self.by_index.len() != N_INDICES {
+                self.by_index = Tally::new(&s).by_index;
+            }
+            for (t, e) in self.by_index.iter_mut().zip(&ev.indices) {
+                *t.count(e.verdict) += 1;
+            }
+        }
+        if let Some(d) = ev.dt_needed {
+            self.dt_needed = Some(self.dt_needed.map_or(d, |m| m.min(d)));
+            self.need(d, 1);
+        }
         if let Some(own) = ran.last() {
             let l = self.level(own.dt);
             l.reported += 1;
@@ -136,16 +260,6 @@ impl Tally {
         }
         let summed = ran.iter().map(|s| s.instance_steps).sum();
         self.instance_steps += r.instance_steps.unwrap_or(summed);
-        for k in ev.non_convergent_names() {
-            match self
-                .non_convergent_by_index
-                .iter_mut()
-                .find(|(n, _)| n == k)
-            {
-                Some(e) => e.1 += 1,
-                None => self.non_convergent_by_index.push((k.to_string(), 1)),
-            }
-        }
         if let (Some(e), Some(k)) = (ev.err_est, ev.err_index) {
             let w = WorstRow {
                 id,
@@ -171,11 +285,42 @@ impl Tally {
         }
     }
 
-    /// Sorts the non-convergent counts (most first) and drops steps no row
-    /// ran.
+    fn need(&mut self, dt: f64, rows: u64) {
+        match self.dt_needed_rows.iter_mut().find(|n| n.dt == dt) {
+            Some(n) => n.rows += rows,
+            None => {
+                self.dt_needed_rows.push(NeededStep { dt, rows });
+                self.dt_needed_rows.sort_by(|a, b| b.dt.total_cmp(&a.dt));
+            }
+        }
+    }
+
+    /// The largest step that would likely resolve at least `share` of the
+    /// rows that need a finer step (None without per-step counts).
+    pub fn dt_needed_for(&self, share: f64) -> Option<f64> {
+        let total: u64 = self.dt_needed_rows.iter().map(|n| n.rows).sum();
+        let mut seen = 0;
+        self.dt_needed_rows.iter().find_map(|n| {
+            seen += n.rows;
+            (seen as f64 >= share * total as f64).then_some(n.dt)
+        })
+    }
+
+    /// "sim.dt_min = X would likely resolve {what}", naming the step for
+    /// `NEEDED_SHARE` of the rows when the finest is another.
+    fn needed_text(&self, what: &str) -> Option<String> {
+        let all = self.dt_needed?;
+        Some(match self.dt_needed_for(NEEDED_SHARE) {
+            Some(most) if most != all => format!(
+                "sim.dt_min = {most:.2e} would likely resolve {:.0} % of {what} (all of them: {all:.2e})",
+                NEEDED_SHARE * 100.0
+            ),
+            _ => format!("sim.dt_min = {all:.2e} would likely resolve {what}"),
+        })
+    }
+
+    /// Drops steps no row ran.
     pub fn finish(&mut self) {
-        self.non_convergent_by_index
-            .sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
         self.levels.retain(|l| l.ran > 0);
     }
 
@@ -186,8 +331,23 @@ impl Tally {
         for p in &parts[1..] {
             t.rows += p.rows;
             t.within_rtol += p.within_rtol;
-            t.unconverged += p.unconverged;
-            t.non_convergent += p.non_convergent;
+            t.needs_finer_step += p.needs_finer_step;
+            t.erratic += p.erratic;
+            t.stopped_early += p.stopped_early;
+            t.dt_needed = match (t.dt_needed, p.dt_needed) {
+                (Some(a), Some(b)) => Some(a.min(b)),
+                (a, b) => a.or(b),
+            };
+            for n in &p.dt_needed_rows {
+                t.need(n.dt, n.rows);
+            }
+            if t.by_index.len() == p.by_index.len() {
+                for (m, q) in t.by_index.iter_mut().zip(&p.by_index) {
+                    m.within_rtol += q.within_rtol;
+                    m.needs_finer_step += q.needs_finer_step;
+                    m.erratic += q.erratic;
+                }
+            }
             t.status_changing += p.status_changing;
             t.instance_steps += p.instance_steps;
             for l in &p.levels {
@@ -206,12 +366,6 @@ impl Tally {
                 }
             }
             t.worst.extend(p.worst.iter().cloned());
-            for (k, c) in &p.non_convergent_by_index {
-                match t.non_convergent_by_index.iter_mut().find(|(n, _)| n == k) {
-                    Some(e) => e.1 += c,
-                    None => t.non_convergent_by_index.push((k.clone(), *c)),
-                }
-            }
         }
         t.levels.sort_by(|a, b| b.dt.total_cmp(&a.dt));
         t.worst
@@ -246,53 +400,66 @@ impl Tally {
         }
     }
 
-    /// One line for stderr, e.g. `dt auto: 171 of 181 within 1 % (dt 1e-4 …
-    /// 2.5e-5), 7 unconverged at dt_min, 3 non-convergent (tau_p)`.
+    /// One line for stderr, e.g. `dt auto: 161 of 181 rows within 1 % (dt
+    /// 2.5e-5 … 1.5625e-6), 9 need a finer step, 11 erratic; (row, index)
+    /// pairs: 1430 of 1448 within 1 %, 7 need a finer step (tau_p 4, …), 11
+    /// erratic (tau_p 6, …); sim.dt_min = 3.9e-7 would likely resolve …`.
     pub fn summary_line(&self) -> String {
+        let pc = percent(self.rtol);
         let mut s = format!(
-            "dt auto: {} of {} within {}",
-            self.within_rtol,
-            self.rows,
-            percent(self.rtol)
+            "dt auto: {} of {} rows within {pc}",
+            self.within_rtol, self.rows
         );
         if let Some(r) = self.steps_text(|l| l.within_rtol > 0) {
             s.push_str(&format!(" (dt {r})"));
         }
-        if self.unconverged > 0 {
+        if self.needs_finer_step > 0 {
+            s.push_str(&format!(", {} need a finer step", self.needs_finer_step));
+        }
+        if self.erratic > 0 {
+            s.push_str(&format!(", {} erratic", self.erratic));
+        }
+        if self.stopped_early > 0 {
             s.push_str(&format!(
-                ", {} unconverged at dt_min {:e} s",
-                self.unconverged,
-                self.levels.last().map_or(self.dt_min, |l| l.dt)
+                " ({} stopped before sim.dt_min)",
+                self.stopped_early
             ));
         }
-        if self.non_convergent > 0 {
-            // the three most frequent indices, with their counts
-            let mut by: Vec<String> = self
-                .non_convergent_by_index
-                .iter()
-                .take(3)
-                .map(|(n, c)| format!("{n} {c}"))
-                .collect();
-            if self.non_convergent_by_index.len() > 3 {
-                by.push("…".into());
-            }
+        let (pairs, within) = self.pairs();
+        if pairs > 0 && within < pairs {
             s.push_str(&format!(
-                ", {} non-convergent ({})",
-                self.non_convergent,
-                by.join(", ")
+                "; (row, index) pairs: {within} of {pairs} within {pc}"
             ));
+            for v in [Accuracy::NeedsFinerStep, Accuracy::Erratic] {
+                let (n, by) = self.pairs_text(v);
+                if n > 0 {
+                    let words = match v {
+                        Accuracy::NeedsFinerStep => "need a finer step",
+                        _ => v.words(),
+                    };
+                    s.push_str(&format!(", {n} {words} ({by})"));
+                }
+            }
+        }
+        if let Some(t) = self.needed_text("those that need a finer step") {
+            s.push_str(&format!("; {t}"));
         }
         s
     }
 
+    /// The rows not within rtol.
+    fn flagged(&self) -> u64 {
+        self.needs_finer_step + self.erratic
+    }
+
     /// A short verdict for plot subtitles.
     pub fn verdict(&self) -> String {
-        let flagged = self.unconverged + self.non_convergent;
+        let flagged = self.flagged();
         if flagged == 0 {
             format!("dt auto: every row within {}", percent(self.rtol))
         } else {
             format!(
-                "dt auto: {} of {} rows not within {} (marked)",
+                "dt auto: {} of {} rows not within {} on every index (marked where the plotted index is not)",
                 flagged,
                 self.rows,
                 percent(self.rtol)
@@ -302,15 +469,60 @@ impl Tally {
 
     /// The warning for rows that are not within rtol, or `None`.
     pub fn warning(&self) -> Option<String> {
-        let flagged = self.unconverged + self.non_convergent;
+        let flagged = self.flagged();
         (flagged > 0).then(|| {
-            format!(
-                "warning: {flagged} of {} rows are not within sim.rtol = {} ({} unconverged at sim.dt_min, {} non-convergent); each is marked in results.csv (column accuracy) and on the plots",
+            let (pairs, within) = self.pairs();
+            let mut w = format!(
+                "warning: {flagged} of {} rows are not within sim.rtol = {} on every index; {within} of {pairs} (row, index) pairs are",
                 self.rows,
                 percent(self.rtol),
-                self.unconverged,
-                self.non_convergent
-            )
+            );
+            let (finer, _) = self.pairs_text(Accuracy::NeedsFinerStep);
+            if self.needs_finer_step > 0 {
+                w.push_str(&format!(". {} rows ({finer} pairs) need a finer step: their differences shrink but are still above rtol", self.needs_finer_step));
+                if let Some(t) = self.needed_text("them") {
+                    w.push_str(&format!(" ({t}, from their observed rates)"));
+                }
+            }
+            let (erratic, _) = self.pairs_text(Accuracy::Erratic);
+            if self.erratic > 0 {
+                w.push_str(&format!(". {} rows ({erratic} pairs) are erratic: their values come and go with the step without settling; each such index is reported with the spread of its last values as its error bar (column <index>_err)", self.erratic));
+            }
+            w.push_str(". Each is marked in results.csv (columns accuracy and <index>_verdict) and on the plots of that index");
+            w
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_step_named_for_most_rows_is_not_one_rows_extreme() {
+        let mut t = Tally {
+            rtol: 0.01,
+            needs_finer_step: 20,
+            dt_needed: Some(3e-12),
+            ..Tally::default()
+        };
+        for (dt, rows) in [(6.25e-6, 12), (3.125e-6, 6), (3e-12, 1), (7.8125e-7, 1)] {
+            t.need(dt, rows);
+        }
+        let steps: Vec<f64> = t.dt_needed_rows.iter().map(|n| n.dt).collect();
+        assert_eq!(steps, vec![6.25e-6, 3.125e-6, 7.8125e-7, 3e-12]);
+        // 12 of 20 by 6.25e-6, 18 by 3.125e-6: 90 % of them
+        assert_eq!(t.dt_needed_for(0.9), Some(3.125e-6));
+        assert_eq!(t.dt_needed_for(0.5), Some(6.25e-6));
+        assert_eq!(t.dt_needed_for(1.0), Some(3e-12));
+        let line = t.summary_line();
+        assert!(
+            line.contains("sim.dt_min = 3.13e-6 would likely resolve 90 % of those that need a finer step (all of them: 3.00e-12)"),
+            "{line}"
+        );
+        // shards merge their counts step by step
+        let m = Tally::merged(&[t.clone(), t]).unwrap();
+        assert_eq!(m.dt_needed_rows[0], NeededStep { dt: 6.25e-6, rows: 24 });
+        assert_eq!(m.dt_needed_for(0.9), Some(3.125e-6));
     }
 }

@@ -39,6 +39,8 @@ pub(crate) struct Trend {
     b: f64,
     /// The finest value c (at Δ/4): the scale of the relative differences.
     c: f64,
+    /// |a − c|: the coarsest value's distance from the finest.
+    d13: f64,
 }
 
 impl Trend {
@@ -49,6 +51,7 @@ impl Trend {
             d2: (b - c).abs(),
             b,
             c,
+            d13: (a - c).abs(),
         }
     }
 
@@ -88,6 +91,33 @@ impl Trend {
         self.relative().1
     }
 
+    /// The spread of the three values about the finest, relative to |c|:
+    /// max(|a − c|, |b − c|)/|c|. c·(1 ± spread) holds all three (the
+    /// error bar of an index whose differences do not shrink).
+    pub(crate) fn spread(&self) -> f64 {
+        self.d13.max(self.d2) / self.c.abs().max(f64::MIN_POSITIVE)
+    }
+
+    /// The further halvings of the step after Δ/4 that would likely bring
+    /// both differences of the last three steps within `rtol`, from the
+    /// observed rate d₂/d₁ (taken as at least first order's ½ and at most
+    /// `SHRINK`): the next triple's differences are d₂ and d₂·r, the one
+    /// after n halvings d₂·r^(n−1) and d₂·r^n. None where the differences
+    /// do not shrink (no rate to extrapolate).
+    pub(crate) fn halvings_to(&self, rtol: f64) -> Option<u32> {
+        if self.d2 > SHRINK * self.d1 || !self.finite() {
+            return None;
+        }
+        let e = self.fine_error();
+        if e <= rtol {
+            return Some(1);
+        }
+        let r = (self.d2 / self.d1).clamp(0.5, SHRINK);
+        // (rounding of the values must not add a halving)
+        let n = ((rtol / e).ln() / r.ln() - 1e-9).ceil();
+        Some(1 + n.min(64.0) as u32)
+    }
+
     /// Both relative differences within `rtol` and shrinking (or tiny):
     /// the finest value is accepted.
     pub(crate) fn accepted(&self, rtol: f64, floor: f64) -> bool {
@@ -117,6 +147,32 @@ mod tests {
         // the same shape below the floor is rounding
         let r = Trend::of(1.0, 1.0 + 1e-6, 1.0 + 3e-6);
         assert!(r.tiny(1e-4) && r.shrinks(1e-4) && r.accepted(1e-3, 1e-4));
+    }
+
+    #[test]
+    fn the_spread_holds_all_three_values_about_the_finest() {
+        let t = Trend::of(1.05, 0.97, 1.0);
+        assert!((t.spread() - 0.05).abs() < 1e-12);
+        for v in [1.05, 0.97, 1.0] {
+            assert!((v - 1.0f64).abs() <= t.spread() * 1.0 + 1e-12);
+        }
+        let t = Trend::of(1.0, 1.08, 1.02);
+        assert!((t.spread() - 0.06 / 1.02).abs() < 1e-12);
+    }
+
+    #[test]
+    fn halvings_to_rtol_follow_the_observed_rate() {
+        // 8 %, 4 %: halving, 4 % → 2 % → 1 %: the triple (2 %, 1 %) after 3
+        let t = Trend::of(1.12, 1.04, 1.0);
+        assert_eq!(t.halvings_to(0.01), Some(3));
+        // already within rtol at the fine pair: one more halving
+        assert_eq!(Trend::of(1.03, 1.008, 1.0).halvings_to(0.01), Some(1));
+        // a slow rate (0.8) needs more: 4 % · 0.8^(n−1) ≤ 1 % at n = 8
+        assert_eq!(Trend::of(1.09, 1.04, 1.0).halvings_to(0.01), Some(8));
+        // a faster rate than first order is taken as first order
+        assert_eq!(Trend::of(1.4, 1.04, 1.0).halvings_to(0.01), Some(3));
+        // growing differences give no rate
+        assert_eq!(Trend::of(1.0, 1.01, 1.04).halvings_to(0.01), None);
     }
 
     #[test]

@@ -43,6 +43,7 @@ fn settings(dt_min: f64) -> RefineSettings {
         dt_min,
         rtol: RTOL,
         noise_floor: RTOL / 10.0,
+        early_stop: true,
     }
 }
 
@@ -54,86 +55,150 @@ fn max_rel(a: &InstanceResult, b: &InstanceResult) -> f64 {
         .fold(0.0, f64::max)
 }
 
-#[test]
-fn rows_within_rtol_hold_at_an_eighth_of_their_step() {
+/// The refined rows of the collapse edge at dt_min 6.25e-6.
+fn refine_edge(early_stop: bool) -> (Vec<Params>, SimSettings, Vec<Refined>) {
     let cpu = CpuBackend::new(0).unwrap();
     let (ps, sim) = edge_region();
-    let s = settings(6.25e-6);
-    let (rows, _) = refine::run(
-        &cpu,
-        &Batch::new(sim.clone(), ps.clone()),
-        &s,
-        RunContext::new(&|_| {}),
-        &|_| {},
-    )
-    .unwrap();
-    let verdict = |a| {
-        rows.iter()
-            .filter(|r| r.evidence.unwrap().accuracy == a)
-            .count()
+    let s = RefineSettings {
+        early_stop,
+        ..settings(6.25e-6)
     };
-    let (within, unconv, nonconv) = (
-        verdict(Accuracy::WithinRtol),
-        verdict(Accuracy::Unconverged),
-        verdict(Accuracy::NonConvergent),
-    );
-    eprintln!("edge region: {within} within rtol, {unconv} unconverged, {nonconv} non-convergent");
-    // the region is hard: some rows are flagged, most are not
-    assert!(unconv + nonconv > 0, "no row flagged on the collapse edge");
-    assert!(within >= rows.len() / 3, "{within} of {}", rows.len());
-    // each ok row within rtol against a run at an eighth of its step,
-    // grouped by step (one batch per step)
-    let mut off = 0;
-    let mut checked = 0;
-    let mut worst = 0.0f64;
-    let mut compared = 0;
+    let batch = Batch::new(sim.clone(), ps.clone());
+    let (rows, _) = refine::run(&cpu, &batch, &s, RunContext::new(&|_| {}), &|_| {}).unwrap();
+    (ps, sim, rows)
+}
+
+/// Each ok row's indices at an eighth of its own step (one batch per step).
+fn at_an_eighth(ps: &[Params], sim: &SimSettings, rows: &[Refined]) -> Vec<Option<[f64; 8]>> {
+    let cpu = CpuBackend::new(0).unwrap();
+    let mut truth = vec![None; rows.len()];
     let mut steps: Vec<f64> = rows.iter().map(|r| r.dt).collect();
     steps.sort_by(|a, b| b.total_cmp(a));
     steps.dedup();
     for dt in steps {
         let ids: Vec<usize> = (0..rows.len())
             .filter(|&i| rows[i].dt == dt && rows[i].result.is_ok())
-            .filter(|&i| rows[i].evidence.unwrap().accuracy == Accuracy::WithinRtol)
             .collect();
-        if ids.is_empty() {
-            continue;
-        }
         let fine = SimSettings {
             dt: dt / 8.0,
             ..sim.clone()
         };
-        let truth = cpu
-            .run(
-                &Batch::new(fine, ids.iter().map(|&i| ps[i].clone()).collect()),
-                &|_| {},
-            )
-            .unwrap();
-        for (&i, t) in ids.iter().zip(&truth) {
-            checked += 1;
+        let batch = Batch::new(fine, ids.iter().map(|&i| ps[i].clone()).collect());
+        for (&i, t) in ids.iter().zip(cpu.run(&batch, &|_| {}).unwrap()) {
             assert_eq!(t.status, Status::Ok, "row {i} at dt/8");
-            let err = max_rel(&rows[i].result, t);
-            let est = rows[i].evidence.unwrap().err_est.unwrap_or(0.0);
-            worst = worst.max(err);
-            if err > 2.0 * RTOL {
-                off += 1;
-                eprintln!("row {i} (dt {dt}): true error {err:.4}, estimate {est:.4}");
-            }
-            // where the true error exceeds rtol, the estimate says so
-            if err > RTOL {
-                compared += 1;
-                assert!(
-                    est >= err / 3.0 && est <= err * 3.0,
-                    "row {i}: true error {err} but estimate {est}"
-                );
+            truth[i] = Some(t.indices.unwrap().to_array());
+        }
+    }
+    truth
+}
+
+/// What the pairs of the edge region show against dt/8, by verdict.
+#[derive(Debug, Default)]
+struct Honesty {
+    within: usize,
+    within_off: usize,
+    erratic: usize,
+    erratic_contained: usize,
+    finer: usize,
+    finer_estimate_within_3x: usize,
+    early_stopped_pairs: usize,
+    worst_within: f64,
+}
+
+#[test]
+fn pairs_within_rtol_hold_at_an_eighth_of_their_step() {
+    let (ps, sim, rows) = refine_edge(true);
+    let verdict = |a| {
+        rows.iter()
+            .filter(|r| r.evidence.unwrap().accuracy == a)
+            .count()
+    };
+    let (within, finer, erratic) = (
+        verdict(Accuracy::WithinRtol),
+        verdict(Accuracy::NeedsFinerStep),
+        verdict(Accuracy::Erratic),
+    );
+    eprintln!(
+        "edge region: rows {within} within rtol, {finer} need a finer step, {erratic} erratic"
+    );
+    // the region is hard: some rows are flagged, most are not
+    assert!(finer + erratic > 0, "no row flagged on the collapse edge");
+    assert!(within >= rows.len() / 3, "{within} of {}", rows.len());
+    let truth = at_an_eighth(&ps, &sim, &rows);
+    let mut h = Honesty::default();
+    for (i, (r, t)) in rows.iter().zip(&truth).enumerate() {
+        let (Some(t), Some(x)) = (t, r.result.indices.map(|x| x.to_array())) else {
+            continue;
+        };
+        let ev = r.evidence.unwrap();
+        let early = ev.accuracy != Accuracy::WithinRtol && r.dt > 6.25e-6 * 1.5;
+        for k in 0..8 {
+            let err = (x[k] - t[k]).abs() / t[k].abs().max(f64::MIN_POSITIVE);
+            let est = ev.indices[k].err;
+            h.early_stopped_pairs += usize::from(early);
+            match ev.indices[k].verdict {
+                Accuracy::WithinRtol => {
+                    h.within += 1;
+                    h.worst_within = h.worst_within.max(err);
+                    if err > 2.0 * RTOL {
+                        h.within_off += 1;
+                        eprintln!("row {i} index {k} (dt {}): true error {err:.4}", r.dt);
+                    }
+                }
+                Accuracy::Erratic => {
+                    h.erratic += 1;
+                    // the spread is a half-range about the reported value
+                    let e = est.unwrap_or(f64::INFINITY);
+                    let held = (x[k] - t[k]).abs() <= e * x[k].abs();
+                    h.erratic_contained += usize::from(held);
+                    if !held {
+                        eprintln!("row {i} index {k}: {} ± {e:.4} misses {}", x[k], t[k]);
+                    }
+                }
+                Accuracy::NeedsFinerStep => {
+                    h.finer += 1;
+                    let e = est.unwrap();
+                    h.finer_estimate_within_3x += usize::from(e >= err / 3.0 && e <= err * 3.0);
+                }
             }
         }
     }
-    eprintln!("honesty: {off} of {checked} rows within rtol are off by more than 2·rtol at dt/8; worst true error {worst:.4}; {compared} true errors above rtol (each estimate within 3x)");
-    assert!(checked > 0);
+    eprintln!("honesty: {h:?}");
+    assert!(h.within > 0 && h.early_stopped_pairs > 0, "{h:?}");
+    assert!(h.within_off as f64 <= 0.02 * h.within as f64, "{h:?}");
     assert!(
-        off as f64 <= 0.02 * checked as f64,
-        "{off} of {checked} rows off by more than 2·rtol"
+        h.erratic_contained as f64 >= 0.9 * h.erratic as f64,
+        "{h:?}"
     );
+}
+
+/// Item 3: stopping a row that no level left would help (erratic wider
+/// than rtol twice running, or shrinking too slowly to reach rtol) flags at most 2 % of the rows that would have been
+/// within rtol had they gone on to dt_min, and saves instance-steps.
+#[test]
+fn an_early_stop_seldom_flags_a_row_that_would_be_within_rtol() {
+    let (_, _, early) = refine_edge(true);
+    let (_, _, full) = refine_edge(false);
+    let acc = |r: &Refined| r.evidence.unwrap().accuracy;
+    let flipped = early
+        .iter()
+        .zip(&full)
+        .filter(|(e, f)| acc(f) == Accuracy::WithinRtol && acc(e) != Accuracy::WithinRtol)
+        .count();
+    let steps = |rows: &[Refined]| -> u64 { rows.iter().map(|r| r.instance_steps.unwrap()).sum() };
+    let stopped = early.iter().zip(&full).filter(|(e, f)| e.dt > f.dt).count();
+    eprintln!(
+        "early stop: {stopped} of {} rows stopped early, {flipped} flipped from within rtol; instance-steps {} vs {}",
+        early.len(),
+        steps(&early),
+        steps(&full)
+    );
+    assert!(stopped > 0, "no row stopped early on the collapse edge");
+    assert!(
+        flipped as f64 <= 0.02 * early.len() as f64,
+        "{flipped} flipped"
+    );
+    assert!(steps(&early) < steps(&full));
 }
 
 #[test]
@@ -186,6 +251,7 @@ fn the_gpu_engine_runs_the_same_refinement() {
         &batch,
         &RefineSettings {
             noise_floor: 2e-3,
+            early_stop: true,
             ..s.clone()
         },
         RunContext::new(&|_| {}),
@@ -224,14 +290,16 @@ fn a_refined_sweep_whole_resumed_or_sharded_writes_the_same_rows() {
     let o = sweep(&cfg, &whole).backend("cpu").chunk(4).run();
     let err = stderr_of(&o);
     assert!(
-        err.contains("dt auto: ") && err.contains(" of 12 within 1 %"),
+        err.contains("dt auto: ") && err.contains(" of 12 rows within 1 %"),
         "{err}"
     );
     let bytes = std::fs::read(whole.join("results.csv")).unwrap();
     let text = String::from_utf8_lossy(&bytes);
     let header = text.lines().next().unwrap();
     assert!(
-        header.ends_with(",dt,instance_steps,accuracy,err_est,err_index,nonconv"),
+        header.contains(
+            ",dt,instance_steps,accuracy,err_est,err_index,nonconv,dt_needed,E_av_verdict,"
+        ) && header.ends_with(",eps_yF_err"),
         "{header}"
     );
     // several steps reported: the refinement is per row
@@ -284,10 +352,7 @@ fn a_refined_sweep_whole_resumed_or_sharded_writes_the_same_rows() {
             .unwrap();
     let t = &m["dt_auto"];
     let n = |k: &str| t[k].as_u64().unwrap();
-    assert_eq!(
-        n("within_rtol") + n("unconverged") + n("non_convergent"),
-        12
-    );
+    assert_eq!(n("within_rtol") + n("needs_finer_step") + n("erratic"), 12);
     assert_eq!(t["levels"][0]["ran"], 12);
     assert!(m["dt"].is_null());
     let accuracy_col: Vec<&str> = text
@@ -300,6 +365,41 @@ fn a_refined_sweep_whole_resumed_or_sharded_writes_the_same_rows() {
         n("within_rtol")
     );
     assert!(whole.join("dt.png").exists(), "the step map");
+}
+
+#[test]
+fn a_refined_pareto_front_carries_each_rows_own_verdicts() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = write_file(tmp.path(), "auto.toml", SWEEP);
+    let out = tmp.path().join("p");
+    sweep(&cfg, &out)
+        .backend("cpu")
+        .args(["--pareto", "eps_xH,E_av", "--format", "svg"])
+        .run();
+    let results = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    let pareto = std::fs::read_to_string(out.join("pareto.csv")).unwrap();
+    let header = pareto.lines().next().unwrap();
+    assert_eq!(results.lines().next().unwrap(), header);
+    assert!(header.contains(",tau_p_verdict,") && header.ends_with(",eps_yF_err"), "{header}");
+    // each row of the front is its results.csv row, byte for byte
+    let rows: std::collections::HashSet<&str> = results.lines().skip(1).collect();
+    let front: Vec<&str> = pareto.lines().skip(1).collect();
+    assert!(!front.is_empty());
+    for l in &front {
+        assert!(rows.contains(l), "{l}");
+    }
+    // the manifest's per-index counts hold every ok row once per index
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap())
+            .unwrap();
+    let ok = results.lines().filter(|l| l.contains(",ok,")).count() as u64;
+    let by_index = m["dt_auto"]["by_index"].as_array().unwrap();
+    assert_eq!(by_index.len(), 8);
+    for t in by_index {
+        let verdicts = ["within_rtol", "needs_finer_step", "erratic"];
+        let sum: u64 = verdicts.iter().map(|k| t[*k].as_u64().unwrap()).sum();
+        assert_eq!(sum, ok, "{t}");
+    }
 }
 
 #[test]

@@ -366,7 +366,7 @@ fn simulate_json_carries_the_refinement_verdict() {
         .run();
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert!(
-        ["within_rtol", "unconverged", "non_convergent"].contains(&v["accuracy"].as_str().unwrap()),
+        ["within_rtol", "needs_finer_step", "erratic"].contains(&v["accuracy"].as_str().unwrap()),
         "{v}"
     );
     let dt = v["dt"].as_f64().unwrap();
@@ -517,7 +517,7 @@ fn the_auto_stability_warning_names_dt_min() {
     let err = stderr(&o);
     assert!(
         err.contains("every step down to sim.dt_min (the finest, 5e-5 s) is at or above the explicit stability limit")
-            && err.contains("unconverged"),
+            && err.contains("need a finer step"),
         "{err}"
     );
 }
@@ -547,7 +547,7 @@ fn tune_and_figures_name_each_robots_own_step_at_auto() {
         .find(|l| l.contains("paper's gains"))
         .unwrap_or_default();
     assert!(
-        ["within_rtol", "unconverged", "non_convergent"]
+        ["within_rtol", "needs_finer_step", "erratic"]
             .iter()
             .any(|v| line.contains(&format!(" s, {v}):"))),
         "{out}"

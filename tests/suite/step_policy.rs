@@ -75,15 +75,14 @@ impl StepPolicy for TwoSteps {
                 Refined {
                     result: b[i],
                     dt: dt / 2.0,
-                    evidence: Some(Evidence {
-                        accuracy: match within {
+                    evidence: Some({
+                        let v = match within {
                             true => Accuracy::WithinRtol,
-                            false => Accuracy::Unconverged,
-                        },
-                        err_est: Some(worst),
-                        err_index: Some(k as u8),
-                        non_convergent: Default::default(),
-                        status_changed: false,
+                            false => Accuracy::NeedsFinerStep,
+                        };
+                        let mut ev = Evidence::unknown(v, v);
+                        (ev.err_est, ev.err_index) = (Some(worst), Some(k as u8));
+                        ev
                     }),
                     instance_steps: Some(batch.windows(i).total() + fine.windows(i).total()),
                 }
@@ -167,7 +166,7 @@ fn a_policy_the_library_does_not_know_runs_through_the_pipeline() {
         .filter(|r| r.evidence.unwrap().accuracy == Accuracy::WithinRtol)
         .count() as u64;
     assert_eq!(
-        (t.rows, t.within_rtol, t.unconverged),
+        (t.rows, t.within_rtol, t.needs_finer_step),
         (5, within, 5 - within)
     );
     assert_eq!(t.levels.len(), 2, "{:?}", t.levels);
@@ -179,13 +178,17 @@ fn a_policy_the_library_does_not_know_runs_through_the_pipeline() {
     // results.csv holds the double's rows: its evidence and work columns
     let text = std::fs::read_to_string(out.join("results.csv")).unwrap();
     let header = text.lines().next().unwrap();
-    assert!(header.ends_with(",dt,instance_steps,accuracy,err_est,err_index,nonconv"));
+    assert!(
+        header.contains(
+            ",dt,instance_steps,accuracy,err_est,err_index,nonconv,dt_needed,E_av_verdict,"
+        ) && header.ends_with(",eps_yF_err")
+    );
     for (line, r) in text.lines().skip(1).zip(&folder.refined) {
         let cells: Vec<&str> = line.split(',').collect();
-        let n = cells.len();
-        assert_eq!(cells[n - 6], "0.0001", "{line}");
+        let col = |name: &str| header.split(',').position(|c| c == name).unwrap();
+        assert_eq!(cells[col("dt")], "0.0001", "{line}");
         assert_eq!(
-            cells[n - 5],
+            cells[col("instance_steps")],
             r.instance_steps.unwrap().to_string(),
             "{line}"
         );

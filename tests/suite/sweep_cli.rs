@@ -414,7 +414,7 @@ fn no_step_check_skips_it_and_auto_dt_chooses_the_step() {
     let o = sweep(&cfg, &out).backend("cpu").run();
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
-        err.contains("dt auto: ") && err.contains(" of 2 within 1 %"),
+        err.contains("dt auto: ") && err.contains(" of 2 rows within 1 %"),
         "{err}"
     );
     assert!(!err.contains("step check"), "{err}");
@@ -433,7 +433,7 @@ fn no_step_check_skips_it_and_auto_dt_chooses_the_step() {
     for r in &rows {
         assert_eq!(r[col("dt")], "0.000025", "{r:?}");
         assert!(
-            ["within_rtol", "unconverged", "non_convergent"].contains(&r[col("accuracy")].as_str())
+            ["within_rtol", "needs_finer_step", "erratic"].contains(&r[col("accuracy")].as_str())
         );
     }
     let fixed = write(
