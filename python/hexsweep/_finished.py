@@ -13,6 +13,10 @@ import numpy as np
 
 from ._frame import ACCURACIES, EVIDENCE_COLUMNS, INDEX_EVIDENCE, INDEX_NAMES, STATUSES
 
+#: The verdicts of folders written before per-index verdicts, as read now
+#: (the library's `Accuracy::parse` maps them alike).
+OLD_WORDS = {"unconverged": "needs_finer_step", "non_convergent": "erratic"}
+
 
 def _num(text: str) -> float:
     """A results.csv number (an empty cell: NaN)."""
@@ -99,6 +103,8 @@ def finished(out: str, keys: List[str], n: int) -> Dict[str, Any]:
         raw["err_est"] = np.array([_num(x) for x in cells["err_est"]], dtype=np.float64)
         for name in ("accuracy", "err_index", "nonconv"):
             raw[name] = list(cells[name])
+        # a folder of an earlier version speaks the old words
+        raw["accuracy"] = [OLD_WORDS.get(v, v) for v in raw["accuracy"]]
         # each index's verdict and estimate (a folder of an earlier version lacks them)
         for name in INDEX_EVIDENCE:
             if name in cells:

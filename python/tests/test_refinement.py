@@ -71,3 +71,40 @@ def test_each_index_has_its_own_verdict_and_estimate():
             assert need < float(df["dt"].iloc[i])
     assert df.attrs["pairs"] == pairs and df.attrs["pairs_within_rtol"] == within
     assert str(df["tau_p_verdict"].dtype) == "category"
+
+
+def test_a_folder_of_the_old_words_reads_with_the_new(tmp_path):
+    """A results.csv written before per-index verdicts (no per-index
+    columns; `unconverged`, `non_convergent`) reads with its words mapped,
+    as the library's Accuracy::parse maps them."""
+    import csv
+    import importlib
+
+    from hexsweep._frame import INDEX_EVIDENCE
+
+    _finished = importlib.import_module("hexsweep._finished")
+
+    cfg = tmp_path / "auto.toml"
+    cfg.write_text(
+        '[control]\nfoot_threshold = 0.01\nkf_high = 0.9\n[sim]\ndt = "auto"\ndt_min = 2.5e-5\n'
+        "warmup_cycles = 0.25\neval_cycles = 0.25\n"
+        '[sweep.axes]\n"control.kf_low" = { start = 0.1, stop = 0.3, steps = 3 }\n'
+    )
+    out = tmp_path / "o"
+    hexsweep.sweep(cfg, out, backend="cpu", progress=False)
+    with open(out / "results.csv", newline="") as f:
+        rows = list(csv.reader(f))
+    keep = [j for j, c in enumerate(rows[0]) if c not in INDEX_EVIDENCE]
+    old = {"needs_finer_step": "unconverged", "erratic": "non_convergent"}
+    acc = rows[0].index("accuracy")
+    words = ["unconverged", "non_convergent", "within_rtol"]
+    with open(out / "results.csv", "w", newline="") as f:
+        w = csv.writer(f, lineterminator="\n")
+        w.writerow([rows[0][j] for j in keep])
+        for i, r in enumerate(rows[1:]):
+            r[acc] = words[i]
+            w.writerow([old.get(r[j], r[j]) for j in keep])
+    raw = _finished.finished(str(out), ["control.kf_low"], 3)
+    assert raw["accuracy"] == ["needs_finer_step", "erratic", "within_rtol"]
+    a = raw["__attrs__"]
+    assert (a["needs_finer_step"], a["erratic"], a["within_rtol"]) == (1, 1, 1)

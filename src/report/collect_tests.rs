@@ -1,8 +1,8 @@
 //! Tests of `report::collect`.
 use super::*;
+use crate::model::indices::{Indices, N_INDICES};
 use crate::report::pareto::PARETO_BLOCK;
 use crate::sweep::tune::pareto_front;
-use crate::model::indices::{Indices, N_INDICES};
 
 #[test]
 fn the_front_kept_a_block_at_a_time_is_the_front_of_all() {

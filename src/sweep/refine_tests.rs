@@ -182,7 +182,9 @@ fn a_row_erratic_at_two_comparisons_stops_early_and_one_that_shrinks_goes_on() {
     approx::assert_relative_eq!(ev.indices[3].err.unwrap(), 0.06 / 1.04, max_relative = 1e-9);
     // the bar spans the value before the three compared too
     let wide = [spike(0.9), spike(1.05), spike(0.98), spike(1.04)];
-    let e = decide(&wide, 1e-5, true, &s).unwrap().indices[3].err.unwrap();
+    let e = decide(&wide, 1e-5, true, &s).unwrap().indices[3]
+        .err
+        .unwrap();
     approx::assert_relative_eq!(e, 0.14 / 1.04, max_relative = 1e-9);
     // with three steps only there is one comparison: refine further
     assert_eq!(decide(&h[1..], 1e-5, false, &s), None);

@@ -441,7 +441,7 @@ impl Tally {
                 }
             }
         }
-        if let Some(t) = self.needed_text("those that need a finer step") {
+        if let Some(t) = self.needed_text("the rows with an index that needs a finer step") {
             s.push_str(&format!("; {t}"));
         }
         s
@@ -479,18 +479,28 @@ impl Tally {
             );
             let (finer, _) = self.pairs_text(Accuracy::NeedsFinerStep);
             if self.needs_finer_step > 0 {
-                w.push_str(&format!(". {} rows ({finer} pairs) need a finer step: their differences shrink but are still above rtol", self.needs_finer_step));
-                if let Some(t) = self.needed_text("them") {
+                let (rows, verb) = rows_verb(self.needs_finer_step, "need", "needs");
+                w.push_str(&format!(". {rows} ({finer} pairs) {verb} a finer step: their differences shrink but are still above rtol"));
+                if let Some(t) = self.needed_text("the rows with such an index") {
                     w.push_str(&format!(" ({t}, from their observed rates)"));
                 }
             }
             let (erratic, _) = self.pairs_text(Accuracy::Erratic);
             if self.erratic > 0 {
-                w.push_str(&format!(". {} rows ({erratic} pairs) are erratic: their values come and go with the step without settling; each such index is reported with the spread of its last values as its error bar (column <index>_err)", self.erratic));
+                let (rows, verb) = rows_verb(self.erratic, "are", "is");
+                w.push_str(&format!(". {rows} ({erratic} pairs) {verb} erratic: their values come and go with the step without settling; each such index is reported with the spread of its last values as its error bar (column <index>_err)"));
             }
             w.push_str(". Each is marked in results.csv (columns accuracy and <index>_verdict) and on the plots of that index");
             w
         })
+    }
+}
+
+/// "1 row" with the singular verb, "N rows" with the plural.
+fn rows_verb(n: u64, plural: &'static str, singular: &'static str) -> (String, &'static str) {
+    match n {
+        1 => ("1 row".to_string(), singular),
+        _ => (format!("{n} rows"), plural),
     }
 }
 
@@ -517,12 +527,18 @@ mod tests {
         assert_eq!(t.dt_needed_for(1.0), Some(3e-12));
         let line = t.summary_line();
         assert!(
-            line.contains("sim.dt_min = 3.13e-6 would likely resolve 90 % of those that need a finer step (all of them: 3.00e-12)"),
+            line.contains("sim.dt_min = 3.13e-6 would likely resolve 90 % of the rows with an index that needs a finer step (all of them: 3.00e-12)"),
             "{line}"
         );
         // shards merge their counts step by step
         let m = Tally::merged(&[t.clone(), t]).unwrap();
-        assert_eq!(m.dt_needed_rows[0], NeededStep { dt: 6.25e-6, rows: 24 });
+        assert_eq!(
+            m.dt_needed_rows[0],
+            NeededStep {
+                dt: 6.25e-6,
+                rows: 24
+            }
+        );
         assert_eq!(m.dt_needed_for(0.9), Some(3.125e-6));
     }
 }

@@ -380,7 +380,10 @@ fn a_refined_pareto_front_carries_each_rows_own_verdicts() {
     let pareto = std::fs::read_to_string(out.join("pareto.csv")).unwrap();
     let header = pareto.lines().next().unwrap();
     assert_eq!(results.lines().next().unwrap(), header);
-    assert!(header.contains(",tau_p_verdict,") && header.ends_with(",eps_yF_err"), "{header}");
+    assert!(
+        header.contains(",tau_p_verdict,") && header.ends_with(",eps_yF_err"),
+        "{header}"
+    );
     // each row of the front is its results.csv row, byte for byte
     let rows: std::collections::HashSet<&str> = results.lines().skip(1).collect();
     let front: Vec<&str> = pareto.lines().skip(1).collect();
@@ -390,8 +393,7 @@ fn a_refined_pareto_front_carries_each_rows_own_verdicts() {
     }
     // the manifest's per-index counts hold every ok row once per index
     let m: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap())
-            .unwrap();
+        serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
     let ok = results.lines().filter(|l| l.contains(",ok,")).count() as u64;
     let by_index = m["dt_auto"]["by_index"].as_array().unwrap();
     assert_eq!(by_index.len(), 8);
