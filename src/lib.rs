@@ -55,7 +55,7 @@ pub use error::{
 };
 pub use model::config::Config;
 pub use model::indices::{Indices, INDEX_NAMES};
-pub use model::keys::{key_kind, unknown_key_message, KeyKind, KEYS};
+pub use model::keys::{key_kind, resembled_key, unknown_key_message, KeyKind, KEYS};
 pub use model::params::{Params, Profile, SimSettings, StepSettings, Value};
 pub use model::stability::{auto_batch_warning, batch_warning};
 pub use observe::{RunObserver, Silent, Warning, WarningKind};

@@ -196,12 +196,12 @@ def _default_engine(backend: str, precision: str, threads: Optional[int]):
     return e
 
 
-def _run_on(engine, points, config, *, dt, progress, step_check, verify, full_record):
+def _run_on(engine, points, config, *, dt, progress, step_check, verify, full_record, passthrough=None):
     step_check = _flag("step_check", step_check)
     full_record = _flag("full_record", full_record)
     progress = _flag("progress", progress, none="only in a terminal or notebook, after a while")
     cfg = _with_dt(_as_config(config), dt)
-    pts = _points_of(points, _pd, RESULT_NAMES)
+    pts = _points_of(points, _pd, RESULT_NAMES, passthrough)
     verify = _count("verify", verify, of="spot checks", minimum=0)
     cb, close = _progress_callback(progress)
     try:
@@ -254,11 +254,11 @@ def _sweep_on(engine, config_path, out, *, points, dt, progress, force, resume, 
     return _frame(_ordered(keys, [pcols[k] for k in keys], raw, _pd), attrs, _pd)
 
 
-def _traces_on(engine, points, config, *, every, columns, dt):
+def _traces_on(engine, points, config, *, every, columns, dt, passthrough=None):
     cfg = _with_dt(_as_config(config), dt)
     every = _count("every", every, of="steps")
     p = _traces.plan(columns)
-    pts = _points_of(points, _pd, ())
+    pts = _points_of(points, _pd, (), passthrough)
     positions = [i for _, pos, _ in p for i in pos]
     raw = dict(_native.traces(engine, cfg._native, pts.keys, pts.columns, pts.n, every, positions))
     for kind, message in raw.pop("__warnings__", []):
@@ -281,6 +281,7 @@ def run(
     step_check: bool = True,
     verify: int = DEFAULT_VERIFY,
     full_record: bool = False,
+    passthrough: Optional[Sequence[Any]] = None,
 ) -> Any:
     """Simulates one instance per point and returns results.csv's columns.
 
@@ -291,7 +292,11 @@ def run(
         e.g. ``{"control.kf_low": np.linspace(0.2, 0.9, 64), "control.kp":
         1500}``; or a DataFrame whose config-key columns give the points:
         its other columns (a label, a run id) pass through untouched and
-        its index is kept (see Returns). Numbers must be finite (masked
+        its index is kept (see Returns). A column whose name resembles a
+        config key (``"kd"``, ``"Kd"``, ``"control_kd"``, ``"Control.Kd"``:
+        another case, an underscore for the dot, no section, the paper's
+        symbol, a near miss) is a :class:`ConfigError` naming the key, not
+        a label: a misnamed key would run every robot at its default. Numbers must be finite (masked
         arrays are refused); ``gait.profile`` takes "cycloid"/"sinusoid"
         strings; ``sim.*`` keys are global and go in ``config``.
     config : str, os.PathLike, dict or Config, optional
@@ -332,6 +337,10 @@ def run(
         and spot checks' reports, the warnings, the timings) in
         ``df.attrs["manifest"]``. Off by default, as pandas copies attrs
         with every derived frame; :func:`last_run` returns it anyway.
+    passthrough : list, optional
+        A DataFrame's columns to pass through as labels although their
+        names resemble a config key (``passthrough=["velocity"]``); a
+        config key itself cannot be one.
 
     Returns
     -------
@@ -389,7 +398,7 @@ def run(
     """
     engine = _default_engine(backend, precision, threads)
     return _run_on(engine, points, config, dt=dt, progress=progress, step_check=step_check,
-                   verify=verify, full_record=full_record)
+                   verify=verify, full_record=full_record, passthrough=passthrough)
 
 
 class Simulator:
@@ -433,13 +442,15 @@ class Simulator:
 
     def run(self, points: Any, config: ConfigLike = None, *, dt: Union[float, str, None] = None,
             progress: Optional[bool] = None, step_check: Optional[bool] = None,
-            verify: Optional[int] = None, full_record: bool = False) -> Any:
+            verify: Optional[int] = None, full_record: bool = False,
+            passthrough: Optional[Sequence[Any]] = None) -> Any:
         """As :func:`run`, on this simulator's engine and config
         (``step_check`` and ``verify`` default to the simulator's)."""
         return _run_on(
             self._engine, points, self.config if config is None else config, dt=dt, progress=progress,
             step_check=self.step_check if step_check is None else step_check,
             verify=self.verify if verify is None else verify, full_record=full_record,
+            passthrough=passthrough,
         )
 
     def sweep(self, config_path: _Path, out: Optional[_Path] = None, *, points: Optional[_Path] = None,
@@ -460,11 +471,13 @@ class Simulator:
         return simulate(self.config if config is None else config, trace_every=trace_every, **overrides)
 
     def traces(self, points: Any, config: ConfigLike = None, *, every: int = 1,
-               columns: Optional[Sequence[str]] = None, dt: Union[float, str, None] = None) -> Any:
+               columns: Optional[Sequence[str]] = None, dt: Union[float, str, None] = None,
+               passthrough: Optional[Sequence[Any]] = None) -> Any:
         """As :func:`traces`, from this simulator's config (its threads'
         cores)."""
         cfg = self.config if config is None else config
-        return _traces_on(self._engine, points, cfg, every=every, columns=columns, dt=dt)
+        return _traces_on(self._engine, points, cfg, every=every, columns=columns, dt=dt,
+                          passthrough=passthrough)
 
 
 def sweep(
@@ -568,6 +581,7 @@ def traces(
     precision: str = "f32",
     threads: Optional[int] = None,
     dt: Union[float, str, None] = None,
+    passthrough: Optional[Sequence[Any]] = None,
 ) -> Any:
     """The time series of many robots: one per point, each bit for bit the
     trace :func:`simulate` gives of that robot alone (the same config and
@@ -577,7 +591,8 @@ def traces(
     ----------
     points : dict or pandas.DataFrame
         As :func:`run` (a DataFrame's index becomes the ``instance``
-        coordinate; its other columns are ignored).
+        coordinate; its other columns are ignored, but one whose name
+        resembles a config key is an error, as in :func:`run`).
     config : str, os.PathLike, dict or Config, optional
         As :func:`run`.
     every : int
@@ -597,6 +612,8 @@ def traces(
     dt : float or "auto", optional
         Overrides ``sim.dt`` (``"auto"``: each robot refined first, as
         :func:`simulate` does).
+    passthrough : list, optional
+        As :func:`run`.
 
     Returns
     -------
@@ -625,4 +642,5 @@ def traces(
     within a second.
     """
     engine = _default_engine(backend, precision, threads)
-    return _traces_on(engine, points, config, every=every, columns=columns, dt=dt)
+    return _traces_on(engine, points, config, every=every, columns=columns, dt=dt,
+                      passthrough=passthrough)

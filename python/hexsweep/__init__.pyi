@@ -96,6 +96,7 @@ def run(
     step_check: bool = ...,
     verify: int = ...,
     full_record: bool = ...,
+    passthrough: Optional[Sequence[Any]] = ...,
 ) -> _Frame: ...
 def sweep(
     config_path: _Path,
@@ -127,6 +128,7 @@ def traces(
     precision: str = ...,
     threads: Optional[int] = ...,
     dt: Union[float, str, None] = ...,
+    passthrough: Optional[Sequence[Any]] = ...,
 ) -> _Traces: ...
 def keys() -> Union[pd.DataFrame, List[Dict[str, Union[str, float]]]]: ...
 def backends() -> List[Dict[str, Union[str, int, bool, None]]]: ...
@@ -174,6 +176,7 @@ class Simulator:
         step_check: Optional[bool] = ...,
         verify: Optional[int] = ...,
         full_record: bool = ...,
+        passthrough: Optional[Sequence[Any]] = ...,
     ) -> _Frame: ...
     def sweep(
         self,
@@ -201,6 +204,7 @@ class Simulator:
         every: int = ...,
         columns: Optional[Sequence[str]] = ...,
         dt: Union[float, str, None] = ...,
+        passthrough: Optional[Sequence[Any]] = ...,
     ) -> _Traces: ...
 
 def grid(

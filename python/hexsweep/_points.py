@@ -82,25 +82,63 @@ class Points:
     index: Any = None
 
 
-def _frame_items(points: Any, result_names: Any):
+def resembled(name: str) -> Optional[str]:
+    """What to say of a column whose name resembles a config key (another
+    case, an underscore for its dot, no section, the paper's symbol, a near
+    miss: the library's one rule), else None."""
+    r = _native.resembled_key(name)
+    if r is None:
+        return None
+    key, why = r
+    said = f'points: column "{name}" looks like the key "{key}" ({why})'
+    if KEY_KINDS.get(key) == "global":
+        return f"{said}: {key} is global, set it in the config (or rename the column to keep it as a label)"
+    return f'{said}: rename it to sweep that key, or pass passthrough=["{name}"] to keep it as a label'
+
+
+def _labels(passthrough: Any, columns: List[Any]) -> set:
+    """The ``passthrough=`` labels, each a column of the frame."""
+    if passthrough is None:
+        return set()
+    if isinstance(passthrough, (str, bytes)) or not isinstance(passthrough, (list, tuple, set, frozenset)):
+        raise ConfigError(f"passthrough={passthrough!r}: expected a list of column labels")
+    for c in passthrough:
+        if c not in columns:
+            shown = ", ".join(str(x) for x in columns)
+            raise ConfigError(f"passthrough: {c!r} is not a column of the points (columns: {shown})")
+        if isinstance(c, str) and c in KEY_KINDS:
+            raise ConfigError(f'passthrough: "{c}" is a config key: it is swept, not passed through')
+    return set(passthrough)
+
+
+def _frame_items(points: Any, result_names: Any, passthrough_labels: Any = None):
     """(items, order, passthrough, index) of a DataFrame: the key columns
     by name, the others passed through under their own labels (an int
-    label stays an int)."""
+    label stays an int). A column that resembles a key is an error unless
+    ``passthrough_labels`` names it: a misnamed key would otherwise run
+    every robot at the key's default."""
     labels = list(points.columns)
     if points.columns.has_duplicates:
         c = points.columns[points.columns.duplicated()][0]
         raise ConfigError(f'points: column "{c}" appears twice')
+    forced = _labels(passthrough_labels, labels)
     items, passthrough = [], {}
     for c in labels:
         col = points[c]
         name = c if isinstance(c, str) else None
+        if name is not None and name in result_names:
+            raise ConfigError(f'points: column "{name}" is a result column of its own: rename it to pass it through')
+        if c in forced:
+            passthrough[c] = col.array
+            continue
+        why = resembled(name) if name is not None and not is_key_like(name) else None
+        if why is not None:
+            raise ConfigError(why)
         if name is not None and is_key_like(name):
             if col.dtype.kind in "iuf" or str(col.dtype) in ("Float64", "Float32", "Int64", "Int32"):
                 items.append((name, col.to_numpy(dtype=np.float64, na_value=np.nan)))
             else:
                 items.append((name, col.to_numpy()))
-        elif name is not None and name in result_names:
-            raise ConfigError(f'points: column "{name}" is a result column of its own: rename it to pass it through')
         else:
             passthrough[c] = col.array
     if not items:
@@ -109,15 +147,19 @@ def _frame_items(points: Any, result_names: Any):
     return items, labels, passthrough, points.index
 
 
-def points_of(points: Any, pd: Any, result_names: Any = ()) -> Points:
+def points_of(points: Any, pd: Any, result_names: Any = (), passthrough_labels: Any = None) -> Points:
     """The points of ``points`` (a dict of key -> array or scalar, or a
-    DataFrame); shapes, lengths, dtypes and masks checked."""
+    DataFrame); shapes, lengths, dtypes and masks checked. A dict's keys
+    are all config keys (a dict has no labels); ``passthrough_labels``
+    names a DataFrame's label columns that resemble a key."""
     order: List[Any] = []
     passthrough: Dict[Any, Any] = {}
     index = None
     if pd is not None and isinstance(points, pd.DataFrame):
-        items, order, passthrough, index = _frame_items(points, set(result_names))
+        items, order, passthrough, index = _frame_items(points, set(result_names), passthrough_labels)
     elif isinstance(points, Mapping):
+        if passthrough_labels:
+            raise ConfigError("passthrough: a dict of points has no labels (every key is a config key)")
         items = [(str(k), v) for k, v in points.items()]
     else:
         raise TypeError(

@@ -171,3 +171,11 @@ pub(crate) fn keys<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
     }
     Ok(out)
 }
+
+/// The key a name resembles and how (`hexsweep::model::keys::resembled_key`),
+/// or None: the one rule for dict keys, DataFrame columns and the CLI's
+/// `--points` columns.
+#[pyfunction]
+pub(crate) fn resembled_key(name: &str) -> Option<(&'static str, String)> {
+    hexsweep::resembled_key(name)
+}

@@ -363,6 +363,54 @@ mod tests {
     }
 
     #[test]
+    fn a_name_that_resembles_a_key_says_which_and_how() {
+        use crate::model::keys::resembled_key;
+        for (name, key, why) in [
+            ("Control.Kd", "control.kd", "the same key in another case"),
+            ("control_kd", "control.kd", "an underscore for its dot"),
+            (
+                "control_kf_low",
+                "control.kf_low",
+                "an underscore for its dot",
+            ),
+            ("kd", "control.kd", "the key without its section"),
+            ("Kd", "control.kd", "the key without its section"),
+            ("kf_low", "control.kf_low", "the key without its section"),
+            ("y_F0", "control.foot_threshold", "the paper's symbol"),
+            ("control.kf_lwo", "control.kf_low", "a near miss"),
+            (
+                "kf_lwo",
+                "control.kf_low",
+                "a near miss of the key without its section",
+            ),
+        ] {
+            assert_eq!(resembled_key(name), Some((key, why.to_string())), "{name}");
+        }
+        // a key, and labels a study carries, resemble nothing
+        let labels = [
+            "label", "run_id", "seed", "trial", "group", "note", "name", "x", "y", "id",
+        ];
+        for name in ["control.kd"].into_iter().chain(labels) {
+            assert_eq!(resembled_key(name), None, "{name}");
+        }
+        assert_eq!(
+            unknown_key_message("kd"),
+            "unknown key (did you mean `control.kd`? the key without its section)"
+        );
+        // a tail two sections share names both
+        let (k, why) = resembled_key("kx").unwrap();
+        assert_eq!(
+            (k, why.as_str()),
+            ("body.kx", "the key without its section; or `ground.kx`")
+        );
+        // an error still spells out the closest key where nothing resembles
+        assert_eq!(
+            unknown_key_message("controlkp"),
+            "unknown key (did you mean `control.kp`?)"
+        );
+    }
+
+    #[test]
     fn toml_sections_parse_with_integers_as_numbers() {
         let cfg = Config::from_toml_str(
             "[control]\nkp = 3000\nkf_low = 0.4\n[gait]\nprofile = \"sinusoid\"\n[sim]\ndt = 1e-4\n",

@@ -330,11 +330,66 @@ pub(crate) fn suggest_key(name: &str) -> Option<&'static str> {
         .map(|(k, _)| k)
 }
 
-/// "unknown key" with a "did you mean" hint where one is close.
+/// A test of a key against an unknown name (`resembled_key`).
+type KeyRule<'a> = dyn Fn(&Key) -> bool + 'a;
+
+/// The key an unknown name resembles, and how: the key by another case,
+/// with an underscore for its dot, without its section, as the paper's
+/// symbol, or a near miss (`suggest_key`). One rule for every place that
+/// takes names: a config, a `--points` CSV, Python's dicts and DataFrames
+/// (where a column that resembles no key passes through as a label).
+pub fn resembled_key(name: &str) -> Option<(&'static str, String)> {
+    if key(name).is_some() || name.is_empty() {
+        return None;
+    }
+    let lower = name.trim().to_lowercase();
+    let dotted = lower.replacen('_', ".", 1);
+    let tail = |k: &Key| k.name.split_once('.').map_or(k.name, |(_, t)| t);
+    let rules: [(&str, &KeyRule); 4] = [
+        ("the same key in another case", &|k| k.name == lower),
+        ("an underscore for its dot", &|k| k.name == dotted),
+        ("the key without its section", &|k| tail(k) == lower),
+        ("the paper's symbol", &|k| {
+            !k.symbol.is_empty() && k.symbol.to_lowercase() == lower
+        }),
+    ];
+    for (why, rule) in rules {
+        let mut found = KEYS.iter().filter(|k| rule(k)).map(|k| k.name);
+        if let Some(first) = found.next() {
+            // a tail two sections share (`kx`: body.kx, ground.kx) names both
+            let also: Vec<String> = found.map(|k| format!("`{k}`")).collect();
+            let why = match also.is_empty() {
+                true => why.to_string(),
+                false => format!("{why}; or {}", also.join(", ")),
+            };
+            return Some((first, why));
+        }
+    }
+    if name.contains('.') {
+        return suggest_key(name).map(|k| (k, "a near miss".to_string()));
+    }
+    // without a section, only a near miss of a key's own name (one edit,
+    // names of four letters or more): a label such as "group" passes
+    KEYS.iter()
+        .find(|k| tail(k).len() >= 4 && strsim::osa_distance(&lower, tail(k)) <= 1)
+        .map(|k| {
+            (
+                k.name,
+                "a near miss of the key without its section".to_string(),
+            )
+        })
+}
+
+/// "unknown key" with a "did you mean" hint where one is close (the key
+/// the name resembles, else the closest by spelling).
 pub fn unknown_key_message(name: &str) -> String {
-    match suggest_key(name) {
-        Some(s) => format!("unknown key (did you mean `{s}`?)"),
-        None => "unknown key".to_string(),
+    match resembled_key(name) {
+        Some((s, why)) if why == "a near miss" => format!("unknown key (did you mean `{s}`?)"),
+        Some((s, why)) => format!("unknown key (did you mean `{s}`? {why})"),
+        None => match suggest_key(name) {
+            Some(s) => format!("unknown key (did you mean `{s}`?)"),
+            None => "unknown key".to_string(),
+        },
     }
 }
 

@@ -208,6 +208,18 @@ mod tests {
             &["control.kpp", "did you mean `control.kp`"],
         );
         bad_csv("sim.dt\n1e-4\n", &["sim.dt", "global"]);
+        // a column that resembles a key names it, as Python's DataFrames do
+        bad_csv(
+            "control.kp,Kd\n1,2\n",
+            &[
+                "Kd",
+                "did you mean `control.kd`? the key without its section",
+            ],
+        );
+        bad_csv(
+            "control_kf_low\n0.3\n",
+            &["did you mean `control.kf_low`? an underscore for its dot"],
+        );
         bad_csv(
             "control.kp\nabc\n",
             &["control.kp (line 2)", "abc", "number"],
