@@ -341,7 +341,9 @@ impl Tally {
             for n in &p.dt_needed_rows {
                 t.need(n.dt, n.rows);
             }
-            if t.by_index.len() == p.by_index.len() {
+            if t.by_index.is_empty() {
+                t.by_index = p.by_index.clone();
+            } else if t.by_index.len() == p.by_index.len() {
                 for (m, q) in t.by_index.iter_mut().zip(&p.by_index) {
                     m.within_rtol += q.within_rtol;
                     m.needs_finer_step += q.needs_finer_step;
