@@ -86,6 +86,11 @@ try:  # pandas is optional: without it, results are dicts of NumPy arrays
 except ImportError:  # pragma: no cover - exercised only without pandas
     _pd = None
 
+if _pd is not None:  # df.hexsweep.reliable(), df.hexsweep.erratic()
+    from ._accessor import register as _register_accessor
+
+    _register_accessor(_pd)
+
 #: The f32 spot checks of a call on an f32 engine (the CLI's ``--verify``).
 DEFAULT_VERIFY = 8
 #: Points of the step check of a fixed ``sim.dt`` (the CLI's default).
