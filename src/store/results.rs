@@ -118,6 +118,29 @@ fn bad(file: &str, what: &str, value: &str, message: &str) -> Error {
     }
 }
 
+/// A cell that holds a number or nothing (`what` names it in the error).
+fn optional_number(file: &str, what: &str, value: &str) -> Result<Option<f64>, Error> {
+    match value {
+        "" => Ok(None),
+        v => v
+            .parse()
+            .map(Some)
+            .map_err(|_| bad(file, what, v, "expected a number")),
+    }
+}
+
+/// A cell that holds a verdict (`what` names it in the error).
+fn verdict(file: &str, what: &str, value: &str) -> Result<Accuracy, Error> {
+    Accuracy::parse(value).ok_or_else(|| {
+        bad(
+            file,
+            what,
+            value,
+            "expected within_rtol, needs_finer_step or erratic",
+        )
+    })
+}
+
 /// The columns of a results CSV that the parser reads.
 struct Columns {
     id: usize,
@@ -243,21 +266,8 @@ impl Columns {
         let dt_v: f64 = at(dt)
             .parse()
             .map_err(|_| bad(file, &format!("id {id} dt"), at(dt), "expected a number"))?;
-        let accuracy = Accuracy::parse(at(acc)).ok_or_else(|| {
-            bad(
-                file,
-                &format!("id {id} accuracy"),
-                at(acc),
-                "expected within_rtol, needs_finer_step or erratic",
-            )
-        })?;
-        let err_est = match at(est) {
-            "" => None,
-            v => Some(
-                v.parse()
-                    .map_err(|_| bad(file, &format!("id {id} err_est"), v, "expected a number"))?,
-            ),
-        };
+        let accuracy = verdict(file, &format!("id {id} accuracy"), at(acc))?;
+        let err_est = optional_number(file, &format!("id {id} err_est"), at(est))?;
         let index_of = |name: &str| -> Result<u8, Error> {
             INDEX_NAMES
                 .iter()
@@ -274,7 +284,7 @@ impl Columns {
         for name in at(nc).split_whitespace() {
             erratic.insert(index_of(name)? as usize);
         }
-        let mut ev = Evidence::unknown(accuracy, accuracy);
+        let mut ev = Evidence::unknown(accuracy);
         (ev.err_est, ev.err_index, ev.status_changed) = (err_est, err_index, status_changed);
         match &self.per_index {
             Some(cols) => self.per_index(rec, id, file, cols, &mut ev)?,
@@ -304,26 +314,13 @@ impl Columns {
         ev: &mut Evidence,
     ) -> Result<(), Error> {
         let at = |c: usize| rec.get(c).unwrap_or("");
-        let number = |c: usize, what: &str| -> Result<Option<f64>, Error> {
-            match at(c) {
-                "" => Ok(None),
-                v => v
-                    .parse()
-                    .map(Some)
-                    .map_err(|_| bad(file, &format!("id {id} {what}"), v, "expected a number")),
-            }
-        };
+        let number =
+            |c: usize, what: &str| optional_number(file, &format!("id {id} {what}"), at(c));
         ev.dt_needed = number(*need, DT_NEEDED_COLUMN)?;
         for k in 0..N_INDICES {
             let name = INDEX_NAMES[k];
-            ev.indices[k].verdict = Accuracy::parse(at(verdicts[k])).ok_or_else(|| {
-                bad(
-                    file,
-                    &format!("id {id} {name}_verdict"),
-                    at(verdicts[k]),
-                    "expected within_rtol, needs_finer_step or erratic",
-                )
-            })?;
+            ev.indices[k].verdict =
+                verdict(file, &format!("id {id} {name}_verdict"), at(verdicts[k]))?;
             ev.indices[k].err = number(errs[k], &format!("{name}_err"))?;
         }
         Ok(())

@@ -141,14 +141,14 @@ pub struct Evidence {
 }
 
 impl Evidence {
-    /// Evidence with no estimate, every index given `verdict` (a row
-    /// stopped at every step, a status that changes, too few steps).
-    pub fn unknown(accuracy: Accuracy, per_index: Accuracy) -> Self {
+    /// Evidence with no estimate, the row and every index given `verdict`
+    /// (a row stopped at every step, a status that changes, too few steps).
+    pub fn unknown(verdict: Accuracy) -> Self {
         Evidence {
-            accuracy,
+            accuracy: verdict,
             err_est: None,
             err_index: None,
-            indices: [IndexEvidence::unknown(per_index); N_INDICES],
+            indices: [IndexEvidence::unknown(verdict); N_INDICES],
             status_changed: false,
             dt_needed: None,
         }
@@ -309,7 +309,7 @@ pub(crate) fn decide(
 ) -> Option<Evidence> {
     let n = h.len();
     let finer = |status_changed: bool| {
-        let mut ev = Evidence::unknown(Accuracy::NeedsFinerStep, Accuracy::NeedsFinerStep);
+        let mut ev = Evidence::unknown(Accuracy::NeedsFinerStep);
         ev.status_changed = status_changed;
         ev
     };
@@ -322,17 +322,14 @@ pub(crate) fn decide(
     }
     let (Some(ia), Some(ib), Some(ic)) = (a.indices, b.indices, c.indices) else {
         // stopped (fallen or diverged) at all three steps: the status holds
-        return Some(Evidence::unknown(
-            Accuracy::WithinRtol,
-            Accuracy::WithinRtol,
-        ));
+        return Some(Evidence::unknown(Accuracy::WithinRtol));
     };
     // the comparison before the last, where it has the same status
     let before = (n >= 4 && h[n - 4].status == a.status)
         .then(|| h[n - 4].indices.map(|i| i.to_array()))
         .flatten();
     let (va, vb, vc) = (ia.to_array(), ib.to_array(), ic.to_array());
-    let mut ev = Evidence::unknown(Accuracy::WithinRtol, Accuracy::WithinRtol);
+    let mut ev = Evidence::unknown(Accuracy::WithinRtol);
     let mut halvings: Option<u32> = None;
     // the levels still to run below `dt`, and whether every index not
     // within rtol is past what they can settle

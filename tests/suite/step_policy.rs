@@ -80,7 +80,7 @@ impl StepPolicy for TwoSteps {
                             true => Accuracy::WithinRtol,
                             false => Accuracy::NeedsFinerStep,
                         };
-                        let mut ev = Evidence::unknown(v, v);
+                        let mut ev = Evidence::unknown(v);
                         (ev.err_est, ev.err_index) = (Some(worst), Some(k as u8));
                         ev
                     }),
