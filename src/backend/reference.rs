@@ -4,12 +4,13 @@
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use nalgebra::Vector2;
+use nalgebra::{Vector2, Vector4};
 
 use crate::backend::batch::{Backend, Batch, InstanceResult};
 use crate::error::SimError;
 use crate::model::control::{cascade, Torques};
 use crate::model::dynamics::{accelerations, integrate, LegInertia};
+use crate::model::events::{part_edge, LegPath, Levels, MAX_PARTS};
 use crate::model::forces::{body_forces, ground_force};
 use crate::model::gait::{desired_foot, desired_hip, Desired};
 use crate::model::indices::{IndexSums, LegSample};
@@ -103,19 +104,83 @@ impl ReferenceSim {
         clearance(self.p.l1, self.legs.iter().map(|l| (l.q[1], l.q[2])))
     }
 
-    /// Performs step k (docs/MODEL.md §8, items 1–3 and 5) and returns the
-    /// quantities of step k, from which the indices are accumulated.
+    /// Performs step k (docs/MODEL.md §8, items 1–3, 5 and 6: split at
+    /// its events) and returns the quantities of its start, t_k (those of
+    /// its first part).
     pub fn step(&mut self) -> StepRecord {
+        let mut first = None;
+        self.step_with(|rec, _| {
+            first.get_or_insert(*rec);
+        });
+        first.expect("a step has a first part")
+    }
+
+    /// Performs step k located at its events (docs/MODEL.md §8 item 6,
+    /// `model::events`), calling `part` with the record of each part and its
+    /// duration in seconds, the first part first (its record is that of
+    /// t_k). The parts' durations add up to Δt.
+    pub fn step_with(&mut self, mut part: impl FnMut(&StepRecord, f64)) {
+        let dt = self.dt;
+        let (mut t, mut left) = (self.k as f64 * dt, dt);
+        for n in 1..=MAX_PARTS {
+            let (rec, qdd) = self.prepare(t);
+            let theta = match n < MAX_PARTS {
+                true => self.first_event(&qdd, left),
+                false => None,
+            };
+            let h = theta.map_or(left, |theta| theta * left);
+            part(&rec, h);
+            self.update(&qdd, h);
+            if theta.is_none() {
+                break;
+            }
+            t += h;
+            left -= h;
+        }
+        self.k += 1;
+    }
+
+    /// Step k as one update, without event location (the step of the
+    /// model before docs/MODEL.md §8 item 6; `examples/event_location.rs`
+    /// compares the two).
+    pub fn step_plain(&mut self) -> StepRecord {
         let rec = self.advance(self.k as f64 * self.dt, self.dt);
         self.k += 1;
         rec
     }
 
-    /// Items 1–3 and 5 of a step of `h` seconds from the current state,
+    /// The first event of an update of `h` seconds from the current state
+    /// at the accelerations `qdd` (`model::events`), a fraction of `h`.
+    fn first_event(&self, qdd: &[Vector4<f64>; N_LEGS], h: f64) -> Option<f64> {
+        let paths: [LegPath; N_LEGS] = std::array::from_fn(|i| {
+            let (q, qd, a) = (&self.legs[i].q, &self.legs[i].qd, &qdd[i]);
+            LegPath {
+                q: [q[1], q[2], q[3]],
+                qd: [qd[1], qd[2], qd[3]],
+                qdd: [a[1], a[2], a[3]],
+            }
+        });
+        let levels = Levels {
+            l1: self.p.l1,
+            l2: self.p.l2,
+            foot_threshold: self.p.foot_threshold,
+        };
+        levels.first_event(&paths, h, part_edge(self.dt, h))
+    }
+
+    /// Items 1–3 and 5 of an update of `h` seconds from the current state,
     /// the desired trajectories taken at time `t`; `k` is left as it is.
-    /// `step` is `advance(k·Δt, Δt)`; a caller that splits a step (event
-    /// location, `examples/event_location.rs`) advances by parts of it.
+    /// `step_plain` is `advance(k·Δt, Δt)`.
     pub fn advance(&mut self, t: f64, h: f64) -> StepRecord {
+        let (rec, qdd) = self.prepare(t);
+        self.update(&qdd, h);
+        rec
+    }
+
+    /// Items 1–3 and the accelerations of item 5 at the current state, the
+    /// desired trajectories taken at time `t` (the contacts are updated):
+    /// the record and each leg's q̈.
+    fn prepare(&mut self, t: f64) -> (StepRecord, [Vector4<f64>; N_LEGS]) {
         let p = &self.p;
         let k = self.k;
         let t_traj = if self.frozen_trajectory { 0.0 } else { t };
@@ -164,19 +229,27 @@ impl ReferenceSim {
                 in_contact: leg.contact.in_contact,
             }
         });
-        // 5. accelerations and semi-implicit Euler
-        for (leg, rec) in self.legs.iter_mut().zip(legs.iter()) {
-            let qdd = accelerations(
+        // 5. accelerations
+        let qdd = std::array::from_fn(|i| {
+            let (leg, rec) = (&self.legs[i], &legs[i]);
+            accelerations(
                 &self.inertia,
                 &leg.q,
                 &leg.qd,
                 rec.torques.applied,
                 rec.f_body,
                 rec.f_ground,
-            );
-            integrate(&mut leg.q, &mut leg.qd, &qdd, h);
+            )
+        });
+        (StepRecord { k, t, legs }, qdd)
+    }
+
+    /// Item 5's semi-implicit Euler update over `h` seconds at the
+    /// accelerations `qdd`.
+    fn update(&mut self, qdd: &[Vector4<f64>; N_LEGS], h: f64) {
+        for (leg, a) in self.legs.iter_mut().zip(qdd) {
+            integrate(&mut leg.q, &mut leg.qd, a, h);
         }
-        StepRecord { k, t, legs }
     }
 }
 
@@ -223,7 +296,7 @@ fn leg_sample(l: &LegRecord) -> LegSample {
 pub const STOP_EVERY: u64 = 512;
 
 /// Simulates one instance with the reference, calling `observe` with every
-/// step's record (for traces).
+/// step's record (that of its start t_k, for traces).
 pub fn simulate_observed(
     p: &Params,
     sim: &SimSettings,
@@ -253,11 +326,16 @@ pub fn simulate_until(
         if k % STOP_EVERY == 0 && stop.is_some_and(|f| f.load(Ordering::Relaxed)) {
             return Err(SimError::Stopped);
         }
-        let rec = s.step();
-        observe(&rec);
-        if w.in_eval(k) {
-            accumulate(&mut sums, &rec, sim.dt);
-        }
+        let eval = w.in_eval(k);
+        let mut first = true;
+        s.step_with(|rec, h| {
+            if std::mem::take(&mut first) {
+                observe(rec);
+            }
+            if eval {
+                accumulate_part(&mut sums, rec, h, h / sim.dt);
+            }
+        });
         // status after the update, first event wins (docs/MODEL.md §9)
         let at = (k + 1) as f64 * sim.dt;
         if !s.is_sane() {

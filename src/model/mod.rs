@@ -6,6 +6,7 @@ pub mod config;
 pub mod control;
 pub mod dynamics;
 pub(crate) mod engine_params;
+pub mod events;
 pub mod forces;
 pub mod gait;
 pub mod indices;
