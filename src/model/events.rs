@@ -28,6 +28,12 @@ pub const EDGE: f64 = 1e-3;
 /// looked for only when the foot starts or ends this close to the level, m.
 pub const GRAZE_BAND: f64 = 1e-3;
 
+/// A cut puts the foot this far past the level, m: far beyond the rounding
+/// of the foot height (~1e-15 m in f64), so that every engine sees the foot
+/// on its new side when the rest of the step starts, and far below anything
+/// the model resolves (the ground spring holds 1e-3 N at this depth).
+pub const PAST: f64 = 1e-9;
+
 /// The bisection stops when the bracket is this narrow (a fraction of the
 /// part).
 const BISECT_TOL: f64 = 1e-12;
@@ -76,21 +82,27 @@ impl Levels {
 
     /// The earliest fraction θ ∈ (edge, 1 − edge) of an update of `h`
     /// seconds at which leg `path` crosses the ground or the threshold, or
-    /// None.
+    /// None. A crossing is a foot that ends the update (or, grazing, turns
+    /// inside it) at least `PAST` beyond a level it started on the other
+    /// side of; θ is the first fraction at which it is that far.
     pub fn leg_event(&self, path: &LegPath, h: f64, edge: f64) -> Option<f64> {
         let y = |theta: f64| path.foot_height(self.l1, self.l2, theta * h);
         let (y0, y1) = (y(0.0), y(1.0));
         let mut first: Option<f64> = None;
         for (ground, level) in [(true, 0.0), (false, self.foot_threshold)] {
-            let side = |v: f64| self.below(ground, v);
+            let below = self.below(ground, y0);
+            let past = |v: f64| match below {
+                true => y(v) - level > PAST,
+                false => level - y(v) > PAST,
+            };
             let near = (y0 - level).abs().min((y1 - level).abs()) < GRAZE_BAND;
-            let hi = match side(y0) != side(y1) {
+            let hi = match past(1.0) {
                 true => Some(1.0),
-                false if near => graze(y0, y(0.5), y1, level).filter(|&v| side(y(v)) != side(y0)),
+                false if near => graze(y0, y(0.5), y1, level).filter(|&v| past(v)),
                 false => None,
             };
             let Some(hi) = hi else { continue };
-            let theta = bisect(|v| side(y(v)) != side(y0), hi);
+            let theta = bisect(past, hi);
             if theta > edge && theta < 1.0 - edge && first.is_none_or(|f| theta < f) {
                 first = Some(theta);
             }
@@ -167,9 +179,10 @@ mod tests {
         // 10 ms, the ground at 20 ms
         let path = falling(0.02, 1.0);
         let theta = LEVELS.leg_event(&path, 0.03, EDGE).unwrap();
-        approx::assert_abs_diff_eq!(theta, 1.0 / 3.0, epsilon = 1e-9);
-        // just past the level, on its new side
-        assert!(path.foot_height(0.5, 0.5, theta * 0.03) <= 0.01);
+        approx::assert_abs_diff_eq!(theta, 1.0 / 3.0, epsilon = 1e-7);
+        // `PAST` beyond the level, on its new side
+        let y = path.foot_height(0.5, 0.5, theta * 0.03);
+        assert!(y < 0.01 - PAST && y > 0.01 - 2.0 * PAST, "{y}");
         // from the threshold on, the ground is next
         let after = falling(0.01 - 1e-9, 1.0);
         let theta = LEVELS.leg_event(&after, 0.03, EDGE).unwrap();
@@ -184,7 +197,7 @@ mod tests {
         let edge = falling(0.010004, 1.0);
         assert_eq!(LEVELS.leg_event(&edge, 0.005, EDGE), None);
         let theta = LEVELS.leg_event(&edge, 0.005, 1e-4).unwrap();
-        approx::assert_abs_diff_eq!(theta, 8e-4, epsilon = 1e-9);
+        approx::assert_abs_diff_eq!(theta, 8e-4, epsilon = 1e-6);
     }
 
     #[test]
@@ -199,7 +212,7 @@ mod tests {
         let y = |h: f64| path.foot_height(0.5, 0.5, h);
         assert!(y(0.0) > 0.0 && y(0.02) > 0.0 && y(0.005) < 0.0);
         let theta = LEVELS.leg_event(&path, 0.02, EDGE).unwrap();
-        assert!(y(theta * 0.02) < 0.0 && y((theta - 1e-6) * 0.02) >= 0.0);
+        assert!(y(theta * 0.02) < -PAST && y((theta - 1e-6) * 0.02) > -PAST);
         // the earliest leg wins
         let later = falling(0.019, 1.0);
         let both = LEVELS.first_event(&[later, path], 0.02, EDGE).unwrap();

@@ -18,12 +18,14 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::block_params::BlockParams;
+use super::events::{lane_event, may_cross, Part};
 use super::lanes::{Lanes, E, M, V, W};
 use super::leg::{
     accelerations, accumulate, body_forces, cascade, desired_joints, foot_kinematics, ground_force,
     integrate, ContactLanes, DesiredJoints, LegLanes, StepSums,
 };
 use crate::backend::batch::Status;
+use crate::model::events::MAX_PARTS;
 use crate::model::gait::{desired_foot, desired_hip};
 use crate::model::indices::IndexSums;
 use crate::model::params::Windows;
@@ -56,6 +58,20 @@ pub(crate) fn cycle_phase<const F: u8>(k: u64, dt_over_t: &[f64; W]) -> V<F> {
     V(c0)
 }
 
+/// The cycle phase `c0` of t_k moved on by each lane's `part.offset` steps,
+/// in [0, 1).
+#[inline(always)]
+fn shifted_phase<const F: u8>(c0: V<F>, part: &Part, dt_over_t: &[f64; W]) -> V<F> {
+    V(std::array::from_fn(|l| {
+        let c = c0.0[l] + part.offset[l] * dt_over_t[l];
+        if c >= 1.0 {
+            c - 1.0
+        } else {
+            c
+        }
+    }))
+}
+
 /// Stores leg i's new state (`LegLanes`) into the block (a macro, so that
 /// the borrow of the block's parameters in `step` stays apart).
 macro_rules! store_leg {
@@ -71,6 +87,38 @@ macro_rules! store_leg {
         w1.store(&mut $b.w1[$i]);
         w2.store(&mut $b.w2[$i]);
     }};
+}
+
+/// Stores leg i's new state into the lanes of `mask` only (the later parts
+/// of a step split at an event, `events::Part`).
+macro_rules! store_leg_masked {
+    ($b:ident, $i:expr, $leg:expr, $mask:expr) => {{
+        let [x, y, t1, t2] = $leg.q;
+        let [vx, vy, w1, w2] = $leg.v;
+        let m = $mask;
+        for (v, slot) in [
+            (x, &mut $b.x[$i]),
+            (y, &mut $b.y[$i]),
+            (t1, &mut $b.t1[$i]),
+            (t2, &mut $b.t2[$i]),
+            (vx, &mut $b.vx[$i]),
+            (vy, &mut $b.vy[$i]),
+            (w1, &mut $b.w1[$i]),
+            (w2, &mut $b.w2[$i]),
+        ] {
+            m.select(v, V::load(slot)).store(slot);
+        }
+    }};
+}
+
+/// What one part of a step found: the lanes whose new state is not finite,
+/// the hip/knee clearance of the state it started from, and the lanes cut
+/// at an event with the fraction of the part they took.
+struct PartOut<const F: u8> {
+    bad: M,
+    clear: V<F>,
+    cut: M,
+    theta: [f64; W],
 }
 
 /// The state, windows and accumulators of one block.
@@ -239,18 +287,28 @@ impl Block {
         }
         for k in k0..k1 {
             let ev = M::from_fn(|l| k >= self.warmup[l] && k < self.total[l]);
-            // steps outside every lane's window skip the index work
-            let (bad, clear) = match (ev.any(), self.p.tripod) {
-                (true, true) => self.step::<F, true, true>(k, ev),
-                (true, false) => self.step::<F, true, false>(k, ev),
-                (false, true) => self.step::<F, false, true>(k, ev),
-                (false, false) => self.step::<F, false, false>(k, ev),
-            };
-            // statuses, first event wins: q_k (the update of step k − 1)
-            // fallen, then q_{k+1} (this step's update) diverged
-            let checked = self.checked(k);
-            if checked.any() {
-                self.check_clearance(k, checked, &clear.0);
+            // steps outside every lane's window skip the index work; a step
+            // cut at an event takes its next part in the cut lanes
+            let mut part = Part::first(self.dt, self.live(k));
+            let mut bad = M::FALSE;
+            loop {
+                let out = match (ev.any(), self.p.tripod) {
+                    (true, true) => self.step::<F, true, true>(k, ev, &part),
+                    (true, false) => self.step::<F, true, false>(k, ev, &part),
+                    (false, true) => self.step::<F, false, true>(k, ev, &part),
+                    (false, false) => self.step::<F, false, false>(k, ev, &part),
+                };
+                bad = bad | (out.bad & part.active);
+                // statuses, first event wins: q_k (the update of step k − 1)
+                // fallen, then q_{k+1} (this step's update) diverged
+                let checked = self.checked(k);
+                if part.n == 1 && checked.any() {
+                    self.check_clearance(k, checked, &out.clear.0);
+                }
+                if !out.cut.any() {
+                    break;
+                }
+                part = part.rest(out.cut, &out.theta, self.dt);
             }
             if bad.any() {
                 let live = self.live(k);
@@ -286,23 +344,28 @@ impl Block {
         }
     }
 
-    /// Step k (docs/MODEL.md §8): items 1–5, with the indices accumulated
-    /// in the lanes of `ev`, one named leg step after the other (`leg`).
-    /// Returns the lanes whose new state is not finite, and the hip/knee
-    /// clearance of the state the step started from (q_k).
+    /// One part of step k (docs/MODEL.md §8): items 1–3 and the
+    /// accelerations for every leg, the first event of the lanes whose foot
+    /// may cross a level (item 6, `events`), then item 5's update over the
+    /// part (cut at the event) and the indices of the lanes of `ev`
+    /// weighted by the part's length (`finish_part`).
     #[inline(always)]
     fn step<const F: u8, const ACC: bool, const TRIPOD: bool>(
         &mut self,
         k: u64,
         ev: M,
-    ) -> (M, V<F>) {
+        part: &Part,
+    ) -> PartOut<F> {
         let p = &self.p;
         let s = |x: &Lanes| V::<F>::load(x);
         let zero = V::<F>::splat(0.0);
-        let dt = V::<F>::splat(self.dt);
-
-        // phase of the cycle at t_k, from the integer k
+        let first = part.n == 1;
+        // phase of the cycle at the part's start, from the integer k
         let c0 = cycle_phase::<F>(k, &p.dt_over_t);
+        let (c0, h) = match first {
+            true => (c0, V::<F>::splat(self.dt)),
+            false => (shifted_phase(c0, part, &p.dt_over_t), V(part.left)),
+        };
 
         // body compliance from the hips before the update
         let (fhx, fhy) = body_forces::<F>(p, [&self.x, &self.y], [&self.vx, &self.vy]);
@@ -313,7 +376,9 @@ impl Block {
             hip: zero,
             peak: zero,
         };
-        let mut bad = M::FALSE;
+        let mut errs = [Lanes::ZERO; 4 * N_LEGS];
+        let mut qdds = [[zero; 4]; N_LEGS];
+        let mut near = M::FALSE;
         let mut clear = V::<F>::splat(E::INFINITY);
         let tripod = if TRIPOD {
             [
@@ -333,49 +398,118 @@ impl Block {
                 desired_joints(p, c0, &p.phase[i])
             };
 
-            // 2. the leg's state, foot, contact, ground force
+            // 2. the leg's state, foot, contact, ground force (the lanes that
+            // do not take a later part keep their contact)
             let leg = self.leg::<F>(i);
             let foot = foot_kinematics(p, &leg);
             clear = clear.min(foot.clear);
+            let kept = (self.contact[i], self.anchor[i], self.nc[i]);
             let contact = ContactLanes {
                 contact: &mut self.contact[i],
                 anchor: &mut self.anchor[i],
                 nc: &mut self.nc[i],
             };
             let fg = ground_force(p, &foot, contact);
+            if !first {
+                let a = part.active;
+                self.contact[i] = (self.contact[i] & a) | (kept.0 & !a);
+                a.select(s(&self.anchor[i]), s(&kept.1))
+                    .store(&mut self.anchor[i]);
+                a.select(s(&self.nc[i]), s(&kept.2)).store(&mut self.nc[i]);
+            }
 
             // 3. control
             let tq = cascade(p, &d, &leg, &foot, fg);
 
-            // 4. indices (the window mask is applied in the block's sums)
+            // 4. indices (weighted and masked in `finish_part`)
             let fh = [fhx[i], fhy[i]];
             if ACC {
-                let err = &mut self.part[A_ERR + 4 * i..A_ERR + 4 * i + 4];
+                let err = &mut errs[4 * i..4 * i + 4];
                 accumulate(p, &mut sums, err, ev, &d, &leg, &foot, &tq, fh);
             }
 
-            // 5. dynamics and semi-implicit Euler
-            let qdd = accelerations(p, &leg, &foot, &tq, fh, fg);
-            let new = integrate(dt, &leg, qdd);
+            // 5. the accelerations (the update waits for the cut)
+            qdds[i] = accelerations(p, &leg, &foot, &tq, fh, fg);
+            if part.n < MAX_PARTS {
+                near = near | may_cross(p, &leg, &foot, &qdds[i], h);
+            }
+        }
+        let (cut, theta) = self.cut(&qdds, near & part.detect, part);
+        let h = match cut.any() {
+            true => h * V(theta),
+            false => h,
+        };
+        let mut bad = M::FALSE;
+        for i in 0..N_LEGS {
+            // 5. semi-implicit Euler over the part
+            let new = integrate(h, &self.leg::<F>(i), qdds[i]);
             let [x, y, t1, t2] = new.q;
             let [vx, vy, w1, w2] = new.v;
             let sum = ((x + y) + (t1 + t2)) + ((vx + vy) + (w1 + w2));
             bad = bad | !sum.is_finite();
-            store_leg!(self, i, new);
-        }
-        if ACC {
-            for (slot, e) in [
-                (A_ENERGY, sums.energy),
-                (A_TORQUE, sums.torque),
-                (A_HIP, sums.hip),
-            ] {
-                let acc = &mut self.part[slot];
-                ev.select(s(acc) + e, s(acc)).store(acc);
+            match first {
+                true => store_leg!(self, i, new),
+                false => store_leg_masked!(self, i, new, part.active),
             }
-            let tp = s(&self.tau_peak);
-            ev.select(tp.max(sums.peak), tp).store(&mut self.tau_peak);
         }
-        (bad, clear)
+        let w = h / V::splat(self.dt);
+        if ACC {
+            self.finish_part(ev & part.active, w, &sums, &errs);
+        }
+        if !first || cut.any() {
+            // ground_force counted the part as one step since touchdown
+            for nc in self.nc.iter_mut() {
+                part.active
+                    .select(s(nc) + (w - V::splat(1.0)), s(nc))
+                    .store(nc);
+            }
+        }
+        PartOut {
+            bad,
+            clear,
+            cut,
+            theta,
+        }
+    }
+
+    /// The first event of each lane of `near` (`events::lane_event`): the
+    /// lanes cut, and the fraction of the part each takes (1 where uncut).
+    fn cut<const F: u8>(&self, qdds: &[[V<F>; 4]; N_LEGS], near: M, part: &Part) -> (M, [f64; W]) {
+        let mut theta = [1.0; W];
+        if near.any() {
+            for (l, t) in theta.iter_mut().enumerate() {
+                if near.get(l) {
+                    *t = lane_event(self, l, qdds, part.left[l], self.dt).unwrap_or(1.0);
+                }
+            }
+        }
+        (M::from_fn(|l| theta[l] < 1.0), theta)
+    }
+
+    /// Adds a part's sums and squared errors, weighted by its length in
+    /// steps `w` (h/Δt), to the lanes of `acc`, and its peak torque.
+    #[inline(always)]
+    fn finish_part<const F: u8>(
+        &mut self,
+        acc: M,
+        w: V<F>,
+        sums: &StepSums<F>,
+        errs: &[Lanes; 4 * N_LEGS],
+    ) {
+        let s = |x: &Lanes| V::<F>::load(x);
+        for (slot, e) in [
+            (A_ENERGY, sums.energy),
+            (A_TORQUE, sums.torque),
+            (A_HIP, sums.hip),
+        ] {
+            let a = &mut self.part[slot];
+            acc.select(w.mul_add(e, s(a)), s(a)).store(a);
+        }
+        for (a, e) in self.part[A_ERR..A_ERR + 4 * N_LEGS].iter_mut().zip(errs) {
+            acc.select(w.mul_add(s(e), s(a)), s(a)).store(a);
+        }
+        let tp = s(&self.tau_peak);
+        acc.select(tp.max(sums.peak), tp).store(&mut self.tau_peak);
     }
 }
 

@@ -19,6 +19,7 @@
 //! arithmetic depends on its own inputs only).
 
 pub(crate) mod block_params;
+mod events;
 pub(crate) mod kernel;
 pub(crate) mod lanes;
 pub(crate) mod leg;

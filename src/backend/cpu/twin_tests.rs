@@ -461,3 +461,64 @@ fn integrate_trial(t: &mut Twin, trial: usize, w: &mut Worst) {
         }
     }
 }
+
+/// `events::may_cross`, the vector test of event location, against the
+/// model's exact `Levels::leg_event` (edge 0: every crossing counts): on
+/// legs whose feet start within 2 mm of the ground or of y_F0, moving and
+/// accelerating hard, over steps of 1e-5 to 1e-3 s, it never misses a lane
+/// the exact test cuts, and it lets most of the others through uncut.
+#[test]
+fn may_cross_never_misses_an_event() {
+    use super::events::may_cross;
+    use crate::model::events::{LegPath, Levels};
+    let ps = params();
+    let bp = block(&ps, 1e-4);
+    let mut rng = Rng(0x5eed_e7e7_0000_0001);
+    let (mut events, mut flagged, mut lanes) = (0, 0, 0);
+    for trial in 0..3000 {
+        let mut leg = random_leg(&mut rng);
+        let h = [1e-5, 1e-4, 1e-3][trial % 3];
+        let qdd = [
+            rng.lanes(-50.0, 50.0),
+            rng.lanes(-300.0, 300.0),
+            rng.lanes(-400.0, 400.0),
+            rng.lanes(-400.0, 400.0),
+        ];
+        // the hip height that puts the foot near a level
+        let target =
+            rng.lanes(-2e-3, 2e-3) + V::load(&bp.foot_threshold) * P::splat((trial % 2) as f64);
+        let lift = foot_kinematics::<PORTABLE>(&bp, &leg).fy - leg.q[1];
+        leg.q[1] = target - lift;
+        let ft = foot_kinematics::<PORTABLE>(&bp, &leg);
+        let near = may_cross::<PORTABLE>(&bp, &leg, &ft, &qdd, P::splat(h));
+        for (l, p) in ps.iter().enumerate() {
+            let path = LegPath {
+                q: [leg.q[1].0[l] + p.body_height, leg.q[2].0[l], leg.q[3].0[l]],
+                qd: [leg.v[1].0[l], leg.v[2].0[l], leg.v[3].0[l]],
+                qdd: [qdd[1].0[l], qdd[2].0[l], qdd[3].0[l]],
+            };
+            let levels = Levels {
+                l1: p.l1,
+                l2: p.l2,
+                foot_threshold: p.foot_threshold,
+            };
+            let exact = levels.leg_event(&path, h, 0.0);
+            assert!(
+                exact.is_none() || near.get(l),
+                "trial {trial}, lane {l}: an event at {exact:?} of {h} s missed, {path:?}"
+            );
+            events += usize::from(exact.is_some());
+            flagged += usize::from(near.get(l));
+            lanes += 1;
+        }
+    }
+    println!("may_cross: {flagged} lanes flagged, {events} cut, of {lanes}");
+    assert!(
+        events > lanes / 10,
+        "too few events to test: {events} of {lanes}"
+    );
+    assert!(
+        flagged < events + (lanes - events) / 2,
+        "{flagged} flagged of {lanes}"
+    );
+}
