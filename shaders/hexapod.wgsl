@@ -2,7 +2,8 @@
 // inside the kernel. Dispatched by src/backend/gpu/kernel.rs, which prepends a
 // prelude that defines the precision, the accumulator slots, the generated
 // `struct Params` and shaders/trig.wgsl (the `one` and the polynomial
-// trigonometry p_*), and appends shaders/leg.wgsl (the leg step):
+// trigonometry p_*), and appends shaders/leg.wgsl (the leg step) and
+// shaders/events.wgsl (the event location):
 //
 //   alias real = f32;  (or f64)
 //   const REAL_MAX: real = <largest finite value>;
@@ -12,24 +13,37 @@
 //                                          GLSL.std.450 has no f64
 //                                          trigonometry, and Mesa's f32 acos
 //                                          and atan2 are too coarse)
+//   const MAX_PARTS, EDGE, GRAZE_BAND     (model::events) and HALVINGS
+//
+// A step is cut at its events (docs/MODEL.md §8 item 6): `part` evaluates
+// items 1–5 up to q̈ at the part's start (leg), finds the first crossing of
+// the ground or the gain threshold over the update of all that is left of
+// the step (first_event), then adds the part's contributions weighted by
+// its duration and updates the state over it (finish); at most MAX_PARTS
+// parts, the fallen check at the first part and the divergence check after
+// the last, per step as before.
 //
 // Precision care (f32):
 // - hip x is stored relative to the moving nominal hip, x_rel = x_H − (X_i +
-//   V_F·t_k), updated with x_rel += Δt·(ẋ_H − V_F); the contact anchor is
-//   stored as x_F_rel at touchdown plus the touchdown step, so that
-//   x_F − x_A = x_F_rel(k) − a0 + V_F·(k − k_c)·Δt is formed from small
-//   numbers only;
+//   V_F·t), updated with x_rel += h·(ẋ_H − V_F) over each part of h
+//   seconds; the contact anchor is stored as x_F_rel at touchdown plus the
+//   touchdown step k_c and its fraction s_c, so that x_F − x_A = x_F_rel(t)
+//   − a0 + V_F·(k − k_c + s − s_c)·Δt is formed from small numbers only;
 // - the desired foot is formed relative to the desired hip from the local
 //   phase s alone (foot_relative of src/model/gait.rs);
 // - the cycle phase frac(k·Δt/T) comes from exact partial products: Δt/T is
 //   split on the host into r0 + r1 + r2 (r0, r1 with 12 significant bits),
 //   k into k_hi·4096 + k_lo (12-bit halves, k < 2^24), so that k_hi·4096·r0,
 //   k_hi·4096·r1, k_lo·r0 and k_lo·r1 are exact; the fractional part of each
-//   is taken before summing;
+//   is taken before summing; a part starting at the fraction s of step k
+//   adds s·Δt/T to that;
 // - positions, velocities and the index sums are compensated sums (hi + lo,
 //   Fast2Sum). Mesa folds (t − s) − y to zero, so t is multiplied by `one`,
 //   a 1.0 read from the uniform buffer, which the compiler cannot see
-//   through (WGPU-NOTES.md).
+//   through (WGPU-NOTES.md);
+// - the foot height over a part, for the events, is that of the state the
+//   part would be cut at, computed as the update and foot_kinematics
+//   compute it (path_height in shaders/events.wgsl).
 
 // struct Params (one instance's parameters) is generated on the host from
 // the one list of src/model/engine_params.rs and prepended
@@ -44,6 +58,9 @@ struct State {
     // at the touchdown of leg i, [6·i ..]: x_rel, its lo part, θ1, its lo
     // part, θ2, its lo part (the anchor, kept as the state that put it there)
     touch: array<real, 36>,
+    // the fraction of its step at which foot i touched down (the touchdown
+    // is at (touchdown[i] + touch_s[i])·Δt: steps are cut at their events)
+    touch_s: array<real, 6>,
 }
 
 struct Control {
@@ -164,6 +181,74 @@ fn clearance(st: ptr<function, State>, p: Params) -> real {
                min(leg_clearance(st, p, 16u), leg_clearance(st, p, 20u)));
 }
 
+// Part n of step k (the fraction s of the step done, `left` to go), items
+// 1–5 at its start, the cycle fraction at t = (k + s)·Δt from fk, that of
+// t_k: returns its duration θ as a fraction of `left` (1: the last part),
+// after adding its contributions (weighted by its duration) and updating
+// the state over it; *sane: whether the new state is finite. At the first
+// part of a step whose start q_k is fallen it only sets the status.
+fn part(p: Params, fk: real, k: u32, s: real, left: real, n: u32, eval: bool,
+        sane: ptr<function, bool>, st: ptr<function, State>, ctl: ptr<function, Control>,
+        acc: ptr<function, Acc>) -> real {
+    let f = fract(fk + s * ((p.r0 + p.r1) + p.r2));
+    let first = k == 0u && n == 1u;
+    // 2. body compliance (F_RH) from the hip states, summed in the
+    // reference's order of edges
+    let f01 = edge(st, p, 0u, 1u);
+    let f12 = edge(st, p, 1u, 2u);
+    let f34 = edge(st, p, 3u, 4u);
+    let f45 = edge(st, p, 4u, 5u);
+    let f03 = edge(st, p, 0u, 3u);
+    let f14 = edge(st, p, 1u, 4u);
+    let f25 = edge(st, p, 2u, 5u);
+    let l0 = leg(0u, p, p.phase[0], f, k, s, first, f01 + f03, st, ctl);
+    let l1 = leg(1u, p, p.phase[1], f, k, s, first, (f12 - f01) + f14, st, ctl);
+    let l2 = leg(2u, p, p.phase[2], f, k, s, first, f25 - f12, st, ctl);
+    let l3 = leg(3u, p, p.phase[3], f, k, s, first, f34 - f03, st, ctl);
+    let l4 = leg(4u, p, p.phase[4], f, k, s, first, (f45 - f34) - f14, st, ctl);
+    let l5 = leg(5u, p, p.phase[5], f, k, s, first, -f45 - f25, st, ctl);
+    // q_k (the update of step k − 1) at the first part: fallen
+    // (docs/MODEL.md §9); the step is not done
+    if n == 1u && k > 0u {
+        let clear = min(min(min(l0.clear, l1.clear), min(l2.clear, l3.clear)), min(l4.clear, l5.clear));
+        (*acc).min_clear = min((*acc).min_clear, clear);
+        if clear < 0.0 {
+            (*ctl).status = STATUS_FALLEN;
+            (*ctl).stop_step = k;
+            return 1.0;
+        }
+    }
+    (*ctl).contact = select(0u, 1u, l0.contact) | select(0u, 2u, l1.contact)
+        | select(0u, 4u, l2.contact) | select(0u, 8u, l3.contact)
+        | select(0u, 16u, l4.contact) | select(0u, 32u, l5.contact);
+    // the first crossing over the update of all that is left (the last
+    // part is never cut)
+    var theta: real = 1.0;
+    if n < MAX_PARTS {
+        theta = first_event(p, foot_path(0u, st, l0, left), foot_path(1u, st, l1, left),
+                            foot_path(2u, st, l2, left), foot_path(3u, st, l3, left),
+                            foot_path(4u, st, l4, left), foot_path(5u, st, l5, left), EDGE / left);
+    }
+    // the part: the share w of the step, h seconds
+    let w = theta * left;
+    let h = w * p.dt;
+    if eval {
+        acc_add(acc, ACC_ENERGY, (((((l0.energy + l1.energy) + l2.energy) + l3.energy) + l4.energy) + l5.energy) * h);
+        acc_add(acc, ACC_TORQUE, (((((l0.torque_sq + l1.torque_sq) + l2.torque_sq) + l3.torque_sq) + l4.torque_sq) + l5.torque_sq) * h);
+        acc_add(acc, ACC_HIP_FORCE, (((((l0.force_sq + l1.force_sq) + l2.force_sq) + l3.force_sq) + l4.force_sq) + l5.force_sq) * h);
+    }
+    // leg i's state is not read again in this part (F_RH and the paths came
+    // first); every leg is updated (no short-circuit)
+    let s0 = finish(0u, p, eval, l0, h, w, st, acc);
+    let s1 = finish(1u, p, eval, l1, h, w, st, acc);
+    let s2 = finish(2u, p, eval, l2, h, w, st, acc);
+    let s3 = finish(3u, p, eval, l3, h, w, st, acc);
+    let s4 = finish(4u, p, eval, l4, h, w, st, acc);
+    let s5 = finish(5u, p, eval, l5, h, w, st, acc);
+    *sane = s0 && s1 && s2 && s3 && s4 && s5;
+    return theta;
+}
+
 @compute @workgroup_size(64)
 fn step_chunk(@builtin(global_invocation_id) gid: vec3<u32>) {
     let idx = gid.x;
@@ -185,52 +270,26 @@ fn step_chunk(@builtin(global_invocation_id) gid: vec3<u32>) {
             break;
         }
         let k = ctl.k;
-        let f = cycle_fraction(p.r0, p.r1, p.r2, k);
         let eval = k >= ctl.n_warm;
-
-        // 2. body compliance (F_RH) from the hip states, summed in the
-        // reference's order of edges
-        let f01 = edge(&st, p, 0u, 1u);
-        let f12 = edge(&st, p, 1u, 2u);
-        let f34 = edge(&st, p, 3u, 4u);
-        let f45 = edge(&st, p, 4u, 5u);
-        let f03 = edge(&st, p, 0u, 3u);
-        let f14 = edge(&st, p, 1u, 4u);
-        let f25 = edge(&st, p, 2u, 5u);
-        let fh0 = f01 + f03;
-        let fh1 = (f12 - f01) + f14;
-        let fh2 = f25 - f12;
-        let fh3 = f34 - f03;
-        let fh4 = (f45 - f34) - f14;
-        let fh5 = -f45 - f25;
-
-        let l0 = leg(0u, p, p.phase[0], f, k, eval, fh0, &st, &ctl, &acc);
-        let l1 = leg(1u, p, p.phase[1], f, k, eval, fh1, &st, &ctl, &acc);
-        let l2 = leg(2u, p, p.phase[2], f, k, eval, fh2, &st, &ctl, &acc);
-        let l3 = leg(3u, p, p.phase[3], f, k, eval, fh3, &st, &ctl, &acc);
-        let l4 = leg(4u, p, p.phase[4], f, k, eval, fh4, &st, &ctl, &acc);
-        let l5 = leg(5u, p, p.phase[5], f, k, eval, fh5, &st, &ctl, &acc);
-        // q_k, the update of step k − 1: fallen (docs/MODEL.md §9)
-        let clear = min(min(min(l0.clear, l1.clear), min(l2.clear, l3.clear)), min(l4.clear, l5.clear));
-        if k > 0u {
-            acc.min_clear = min(acc.min_clear, clear);
-            if clear < 0.0 {
-                ctl.status = STATUS_FALLEN;
-                ctl.stop_step = k;
+        // the step in parts cut at its events (docs/MODEL.md §8 item 6,
+        // shaders/events.wgsl): s of it done, `left` to go (fractions of Δt)
+        let fk = cycle_fraction(p.r0, p.r1, p.r2, k);
+        var sane = true;
+        var s: real = 0.0;
+        var left: real = 1.0;
+        for (var n = 1u; n <= MAX_PARTS; n++) {
+            let theta = part(p, fk, k, s, left, n, eval, &sane, &st, &ctl, &acc);
+            if theta == 1.0 {
                 break;
             }
+            s += theta * left;
+            left -= theta * left;
         }
-        ctl.contact = select(0u, 1u, l0.contact) | select(0u, 2u, l1.contact)
-            | select(0u, 4u, l2.contact) | select(0u, 8u, l3.contact)
-            | select(0u, 16u, l4.contact) | select(0u, 32u, l5.contact);
-        if eval {
-            let dt = p.dt;
-            acc_add(&acc, ACC_ENERGY, (((((l0.energy + l1.energy) + l2.energy) + l3.energy) + l4.energy) + l5.energy) * dt);
-            acc_add(&acc, ACC_TORQUE, (((((l0.torque_sq + l1.torque_sq) + l2.torque_sq) + l3.torque_sq) + l4.torque_sq) + l5.torque_sq) * dt);
-            acc_add(&acc, ACC_HIP_FORCE, (((((l0.force_sq + l1.force_sq) + l2.force_sq) + l3.force_sq) + l4.force_sq) + l5.force_sq) * dt);
+        if ctl.status == STATUS_FALLEN {
+            break;
         }
         ctl.k = k + 1u;
-        if !(l0.sane && l1.sane && l2.sane && l3.sane && l4.sane && l5.sane) {
+        if !sane {
             ctl.status = STATUS_DIVERGED;
             ctl.stop_step = k + 1u;
             break;

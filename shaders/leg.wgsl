@@ -2,18 +2,26 @@
 // made of, appended to the kernel source by src/backend/gpu/kernel.rs (WGSL
 // declarations are order-independent; this file uses the kernel's structs
 // State, Control, Acc and Params, and its helpers swing, acc_add, is_finite,
-// two_sum, p_sincos2 and the m_* trigonometry).
+// two_sum, p_sincos2 and the m_* trigonometry). The event location of a
+// part (first_event and its steps) is in shaders/events.wgsl.
 
-// What one leg adds to the step's sums: energy, torque², hip force² (the
-// squared errors go straight to the accumulator), and whether its state
-// stayed sane.
+// One leg over one part of a step, before its update: what it adds to the
+// sums (energy, torque², hip force², before the part's duration; the peak
+// |τ_C| and the hip and foot errors, before their weight), its q̈, and the
+// foot height and contact at the part's start.
 struct LegOut {
     energy: real,
     torque_sq: real,
     force_sq: real,
-    sane: bool,
+    // max(|τ_C1|, |τ_C2|)
+    tau: real,
+    // [x_H, y_H, x_F, y_F] desired − actual
+    err: vec4<real>,
+    qdd: vec4<real>,
+    // the foot height y_F (hi + lo folded) at the part's start
+    fy: real,
     contact: bool,
-    // min(y_H, y_K) of the state the step started from
+    // min(y_H, y_K) of the state the part started from
     clear: real,
 }
 
@@ -133,12 +141,28 @@ fn foot_kinematics(i: u32, p: Params, st: ptr<function, State>) -> Foot {
         + (a * (sc1.y + c1 * d1) + b * (sc12.y + c12 * d12)));
     let fy1 = two_sum(yh, -(a * c1));
     let clear = min(yh, fy1.x + (fy1.y + (*st).q_lo[o + 1u]));
-    let fy2 = two_sum(fy1.x, -(b * c12));
-    let fy = fy2.x + (((fy1.y + fy2.y) + (*st).q_lo[o + 1u])
-        - (a * (sc1.w - s1 * d1) + b * (sc12.w - s12 * d12)));
+    let fy = foot_y(p, vec3<real>(yh, th1, th2), vec3<real>((*st).q_lo[o + 1u], d1, (*st).q_lo[o + 3u]));
     let fvx = vx + jx1 * w1 + jx2 * w2;
     let fvy = vy + jy1 * w1 + jy2 * w2;
     return Foot(s1, c1, s12, c12, s2, c2, jx1, jx2, jy1, jy2, fxr, fy, fvx, fvy, clear);
+}
+
+// The foot height y_F of [y_H, θ1, θ2] held as hi + lo (q, lo) as a
+// compensated sum: the low parts of the state, of θ1 + θ2 and of the sines
+// and cosines enter to first order. foot_kinematics and the event location
+// (path_height) both use it, so that the foot height a part is cut at is
+// the one the next part starts from, to the last bit.
+fn foot_y(p: Params, q: vec3<real>, lo: vec3<real>) -> real {
+    let a = p.l1;
+    let b = p.l2;
+    let sc1 = p_sincos2(q.y);
+    let th12 = two_sum(q.y, q.z);
+    let sc12 = p_sincos2(th12.x);
+    let d12 = (lo.y + lo.z) + th12.y;
+    let fy1 = two_sum(q.x, -(a * sc1.z));
+    let fy2 = two_sum(fy1.x, -(b * sc12.z));
+    return fy2.x + (((fy1.y + fy2.y) + lo.x)
+        - (a * (sc1.w - sc1.x * lo.y) + b * (sc12.w - sc12.x * d12)));
 }
 
 // F_RF of leg i and its contact flag.
@@ -148,16 +172,19 @@ struct Ground {
     contact: bool,
 }
 
-// Contact, anchor (the state at touchdown) and F_RF of leg i at step k.
-fn ground_force(i: u32, p: Params, k: u32, ft: Foot, st: ptr<function, State>,
-                ctl: ptr<function, Control>) -> Ground {
+// Contact, anchor (the state at touchdown) and F_RF of leg i at the start
+// of a part of step k, the fraction s of the step in (docs/MODEL.md §8 item
+// 6: a touchdown inside a step sets the anchor there). At the first part of
+// step 0 (`first`) the contact is the host's f64 decision.
+fn ground_force(i: u32, p: Params, k: u32, s: real, first: bool, ft: Foot,
+                st: ptr<function, State>, ctl: ptr<function, Control>) -> Ground {
     let o = 4u * i;
     let a = p.l1;
     let b = p.l2;
     let xr = (*st).q[o];
     let th1 = (*st).q[o + 2u];
     let th2 = (*st).q[o + 3u];
-    let now = select(ft.fy < 0.0, ((*ctl).first_contact & (1u << i)) != 0u, k == 0u);
+    let now = select(ft.fy < 0.0, ((*ctl).first_contact & (1u << i)) != 0u, first);
     let before = ((*ctl).contact & (1u << i)) != 0u;
     let t = 6u * i;
     if now && !before {
@@ -168,6 +195,7 @@ fn ground_force(i: u32, p: Params, k: u32, ft: Foot, st: ptr<function, State>,
         (*st).touch[t + 4u] = th2;
         (*st).touch[t + 5u] = (*st).q_lo[o + 3u];
         (*ctl).touchdown[i] = k;
+        (*st).touch_s[i] = s;
     }
     var gx: real;
     var gy: real;
@@ -186,7 +214,9 @@ fn ground_force(i: u32, p: Params, k: u32, ft: Foot, st: ptr<function, State>,
         let t12 = (*st).touch[t + 2u] + (*st).touch[t + 4u];
         let link = a * (2.0 * m_cos((*st).touch[t + 2u] + 0.5 * d1) * m_sin(0.5 * d1))
             + b * (2.0 * m_cos(t12 + 0.5 * d12) * m_sin(0.5 * d12));
-        let dxa = (dx + link) + p.velocity * (real(k - (*ctl).touchdown[i]) * p.dt);
+        // V_F·(t − t_c), t − t_c = (k − k_c + s − s_c)·Δt
+        let since = real(k - (*ctl).touchdown[i]) + (s - (*st).touch_s[i]);
+        let dxa = (dx + link) + p.velocity * (since * p.dt);
         gx = -p.ground_kx * dxa - p.ground_bx * ft.fvx;
         gy = max(0.0, -p.ground_ky * ft.fy - p.ground_by * ft.fvy);
     }
@@ -216,26 +246,31 @@ fn cascade(p: Params, d: DesiredJoints, th1: real, th2: real, w1: real, w2: real
     return Torques(tc1, tc2, tm1, tm2);
 }
 
-// What leg i adds to the step's sums (*out: energy, torque², hip force²,
-// before Δt) and, in the evaluation window, to tau_p and its squared errors
-// (hip x relative to the nominal hip, hip y, foot x and y).
-fn accumulate(i: u32, p: Params, eval: bool, tq: Torques, w1: real, w2: real, fh: vec2<real>,
-              xr: real, yh: real, d: DesiredJoints, ft: Foot,
-              acc: ptr<function, Acc>, out: ptr<function, LegOut>) {
-    let o = 4u * i;
+// What leg i's part adds to the sums (*out: energy, torque², hip force²,
+// before the part's duration; the peak |τ_C| and the errors of hip x
+// relative to the nominal hip, hip y, foot x and y, before their weight;
+// `weigh` adds them).
+fn accumulate(tq: Torques, w1: real, w2: real, fh: vec2<real>, xr: real, yh: real,
+              p: Params, d: DesiredJoints, ft: Foot, out: ptr<function, LegOut>) {
     (*out).energy = abs(tq.tm1 * w1) + abs(tq.tm2 * w2);
     (*out).torque_sq = tq.tm1 * tq.tm1 + tq.tm2 * tq.tm2;
     (*out).force_sq = fh.x * fh.x + fh.y * fh.y;
+    (*out).tau = max(abs(tq.tc1), abs(tq.tc2));
+    (*out).err = vec4<real>(-xr, p.body_height - yh, d.rx - ft.fxr, d.yfd - ft.fy);
+}
+
+// In the evaluation window: tau_p and leg i's squared errors, weighted by w
+// (the part's share h/Δt of the step: the errors count once per step,
+// docs/MODEL.md §9).
+fn weigh(i: u32, eval: bool, out: LegOut, w: real, acc: ptr<function, Acc>) {
+    let o = 4u * i;
     if eval {
-        (*acc).tau_peak = max((*acc).tau_peak, max(abs(tq.tc1), abs(tq.tc2)));
-        let e0 = -xr;
-        let e1 = p.body_height - yh;
-        let e2 = d.rx - ft.fxr;
-        let e3 = d.yfd - ft.fy;
-        acc_add(acc, ACC_ERR + o, e0 * e0);
-        acc_add(acc, ACC_ERR + 1u + o, e1 * e1);
-        acc_add(acc, ACC_ERR + 2u + o, e2 * e2);
-        acc_add(acc, ACC_ERR + 3u + o, e3 * e3);
+        (*acc).tau_peak = max((*acc).tau_peak, out.tau);
+        let e = out.err;
+        acc_add(acc, ACC_ERR + o, w * (e.x * e.x));
+        acc_add(acc, ACC_ERR + 1u + o, w * (e.y * e.y));
+        acc_add(acc, ACC_ERR + 2u + o, w * (e.z * e.z));
+        acc_add(acc, ACC_ERR + 3u + o, w * (e.w * e.w));
     }
 }
 
@@ -285,11 +320,11 @@ fn accelerations(p: Params, ft: Foot, w1: real, w2: real, fh: vec2<real>, g: Gro
     return vec4<real>((rhx - hx1 * a1 - hx2 * a2) / mt, (rhy - hy1 * a1 - hy2 * a2) / mt, a1, a2);
 }
 
-// Semi-implicit Euler of leg i (x relative to the moving nominal hip), as
-// compensated sums; returns whether the new state is finite.
-fn integrate(i: u32, p: Params, qdd: vec4<real>, st: ptr<function, State>) -> bool {
+// Semi-implicit Euler of leg i over dt seconds (Δt, or a part of it; x
+// relative to the moving nominal hip), as compensated sums; returns whether
+// the new state is finite.
+fn integrate(i: u32, p: Params, qdd: vec4<real>, dt: real, st: ptr<function, State>) -> bool {
     let o = 4u * i;
-    let dt = p.dt;
     let vel0 = vec4<real>((*st).v[o], (*st).v[o + 1u], (*st).v[o + 2u], (*st).v[o + 3u]);
     let vlo0 = vec4<real>((*st).v_lo[o], (*st).v_lo[o + 1u], (*st).v_lo[o + 2u], (*st).v_lo[o + 3u]);
     let q0 = vec4<real>((*st).q[o], (*st).q[o + 1u], (*st).q[o + 2u], (*st).q[o + 3u]);
@@ -321,13 +356,16 @@ fn integrate(i: u32, p: Params, qdd: vec4<real>, st: ptr<function, State>) -> bo
         && is_finite(vt.x) && is_finite(vt.y) && is_finite(vt.z) && is_finite(vt.w);
 }
 
-// Step k of leg i (docs/MODEL.md §8, items 1–5) with F_RH = fh already
-// formed from the states before the step, one named step after the other.
-fn leg(i: u32, p: Params, phi: real, f: real, k: u32, eval: bool, fh: vec2<real>,
-       st: ptr<function, State>, ctl: ptr<function, Control>, acc: ptr<function, Acc>) -> LegOut {
+// Items 1–5 of leg i up to q̈ at the start of a part of step k (cycle
+// fraction f, the fraction s of the step in; `first`: the first part of
+// step 0), with F_RH = fh formed from the states at the part's start, one
+// named step after the other. Its contributions are kept in the LegOut;
+// `finish` weighs them and integrates once the part's duration is known.
+fn leg(i: u32, p: Params, phi: real, f: real, k: u32, s: real, first: bool, fh: vec2<real>,
+       st: ptr<function, State>, ctl: ptr<function, Control>) -> LegOut {
     let o = 4u * i;
     var out: LegOut;
-    // the state the step starts from (read before the updates below)
+    // the state the part starts from
     let xr = (*st).q[o];
     let yh = (*st).q[o + 1u];
     let th1 = (*st).q[o + 2u];
@@ -339,15 +377,23 @@ fn leg(i: u32, p: Params, phi: real, f: real, k: u32, eval: bool, fh: vec2<real>
     // 2. foot, contact, ground force
     let ft = foot_kinematics(i, p, st);
     out.clear = ft.clear;
-    let g = ground_force(i, p, k, ft, st, ctl);
+    out.fy = ft.fy;
+    let g = ground_force(i, p, k, s, first, ft, st, ctl);
     out.contact = g.contact;
     // 3. control
     let tq = cascade(p, d, th1, th2, w1, w2, ft, g);
-    // 4. indices
-    accumulate(i, p, eval, tq, w1, w2, fh, xr, yh, d, ft, acc, &out);
-    // 5. dynamics: q̈, then semi-implicit Euler; leg i's state is not read
-    // again in this step (F_RH came first)
-    let qdd = accelerations(p, ft, w1, w2, fh, g, tq);
-    out.sane = integrate(i, p, qdd, st);
+    // 4. indices (added by `finish`)
+    accumulate(tq, w1, w2, fh, xr, yh, p, d, ft, &out);
+    // 5. dynamics: q̈ (the update waits for the part's duration)
+    out.qdd = accelerations(p, ft, w1, w2, fh, g, tq);
     return out;
+}
+
+// The end of leg i's part of h seconds, weight w = h/Δt: tau_p and the
+// weighted squared errors (`weigh`), then semi-implicit Euler over h;
+// returns whether the new state is finite.
+fn finish(i: u32, p: Params, eval: bool, out: LegOut, h: real, w: real,
+          st: ptr<function, State>, acc: ptr<function, Acc>) -> bool {
+    weigh(i, eval, out, w, acc);
+    return integrate(i, p, out.qdd, h, st);
 }

@@ -18,6 +18,31 @@ pub(crate) const HEXAPOD_WGSL: &str = include_str!("../../../shaders/hexapod.wgs
 pub(crate) const LEG_WGSL: &str = include_str!("../../../shaders/leg.wgsl");
 /// The polynomial trigonometry the kernel uses (prepended to it).
 pub(crate) const TRIG_WGSL: &str = include_str!("../../../shaders/trig.wgsl");
+/// The event location inside a step (appended to the kernel).
+pub(crate) const EVENTS_WGSL: &str = include_str!("../../../shaders/events.wgsl");
+
+/// The halvings of the WGSL bisection of an event (`shaders/events.wgsl`):
+/// f64 brackets to 2^-40 < 1e-12 of the part, as `model::events` bisects;
+/// f32 to 2^-24, its resolution below 1.
+pub(crate) const fn halvings(precision: Precision) -> u32 {
+    match precision {
+        Precision::F32 => 24,
+        Precision::F64 => 40,
+    }
+}
+
+/// The constants of `model::events` (and the halvings of `precision`) as
+/// WGSL constants.
+pub(crate) fn event_constants(precision: Precision) -> String {
+    use crate::model::events::{EDGE, GRAZE_BAND, MAX_PARTS};
+    format!(
+        "const MAX_PARTS: u32 = {MAX_PARTS}u;\n\
+         const EDGE: real = {EDGE:?};\n\
+         const GRAZE_BAND: real = {GRAZE_BAND:?};\n\
+         const HALVINGS: u32 = {}u;\n",
+        halvings(precision)
+    )
+}
 
 /// The precision prelude: the `real` alias, its largest finite value and the
 /// trigonometric functions. Both precisions use the shader's own polynomial
@@ -85,19 +110,21 @@ pub(crate) fn status_codes() -> String {
 }
 
 /// The complete WGSL source of the kernel in `precision`: the precision
-/// prelude, the accumulator slots and status codes, `struct Params` (generated from
-/// `model::engine_params`, `layout::params_wgsl`), the trigonometry, the
-/// kernel and its leg step.
+/// prelude, the accumulator slots, status codes and event constants, `struct
+/// Params` (generated from `model::engine_params`, `layout::params_wgsl`),
+/// the trigonometry, the kernel, its leg step and its event location.
 pub fn source(precision: Precision) -> String {
     format!(
-        "{}\n{}\n{}\n{}\n{}\n{}\n{}",
+        "{}\n{}\n{}\n{}\n{}\n{}\n{}\n{}\n{}",
         prelude(precision),
         accumulator_slots(),
         status_codes(),
+        event_constants(precision),
         super::layout::params_wgsl(),
         TRIG_WGSL,
         HEXAPOD_WGSL,
-        LEG_WGSL
+        LEG_WGSL,
+        EVENTS_WGSL
     )
 }
 

@@ -133,7 +133,9 @@ fn check_layout<R: Real + WgslType>(precision: Precision) {
     check(
         "State",
         size_of::<GpuState<R>>(),
-        host_members!(GpuState<R> { q, q_lo, v, v_lo, touch }),
+        host_members!(GpuState<R> {
+            q, q_lo, v, v_lo, touch, touch_s
+        }),
     );
     check(
         "Acc",

@@ -165,7 +165,8 @@ pub(crate) fn params_wgsl() -> String {
 /// WGSL `State`: q = [x_rel, y_H, θ1, θ2] per leg (index 4·i + c), its
 /// velocity, the low parts of both (compensated sums), and per leg the state
 /// at its last touchdown (x_rel, θ1, θ2, each hi and lo), which stands for
-/// the contact anchor.
+/// the contact anchor, and the fraction of its step at which it touched down
+/// (steps are cut at their events, docs/MODEL.md §8 item 6).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GpuState<R> {
@@ -177,6 +178,9 @@ pub struct GpuState<R> {
     pub v: [R; 24],
     pub(crate) v_lo: [R; 24],
     pub(crate) touch: [R; 6 * N_LEGS],
+    /// The touchdown's fraction of its step, per leg (at
+    /// (`GpuControl::touchdown` + this)·Δt).
+    pub(crate) touch_s: [R; N_LEGS],
 }
 
 /// WGSL `Acc`: the compensated index sums (value = sum + lo) and tau_p.
@@ -266,6 +270,7 @@ impl<R: Real> GpuState<R> {
             v: [R::default(); 24],
             v_lo: [R::default(); 24],
             touch: [R::default(); 6 * N_LEGS],
+            touch_s: [R::default(); N_LEGS],
         };
         for (i, leg) in legs.iter().enumerate() {
             for c in 0..4 {
@@ -331,14 +336,15 @@ mod tests {
     fn sizes_are_the_fields_back_to_back() {
         assert_eq!(size_of::<GpuParams<f32>>(), 40 * 4);
         assert_eq!(size_of::<GpuParams<f64>>(), 40 * 8);
-        assert_eq!(size_of::<GpuState<f32>>(), 132 * 4);
-        assert_eq!(size_of::<GpuState<f64>>(), 132 * 8);
+        assert_eq!(size_of::<GpuState<f32>>(), 138 * 4);
+        assert_eq!(size_of::<GpuState<f64>>(), 138 * 8);
         assert_eq!(size_of::<GpuAcc<f32>>(), 56 * 4);
         assert_eq!(size_of::<GpuAcc<f64>>(), 56 * 8);
         assert_eq!(size_of::<GpuControl>(), 52);
         assert_eq!(size_of::<GpuGlobals>(), 16);
         assert_eq!(offset_of!(GpuParams<f64>, phase), 34 * 8);
         assert_eq!(offset_of!(GpuState<f32>, touch), 96 * 4);
+        assert_eq!(offset_of!(GpuState<f64>, touch_s), 132 * 8);
         assert_eq!(offset_of!(GpuAcc<f64>, tau_peak), 54 * 8);
         assert_eq!(offset_of!(GpuAcc<f32>, min_clear), 55 * 4);
         assert_eq!(offset_of!(GpuControl, touchdown), 24);

@@ -16,6 +16,9 @@
 //! shader's own (Mesa's f32 acos/atan2 are ~1e-5 rad approximations). The
 //! step-0 contact decisions are made on the host in f64, because the initial
 //! stance feet lie exactly on y = 0 up to rounding (see `layout::first_contact`).
+//! Each step is cut at its events (docs/MODEL.md §8 item 6,
+//! `shaders/events.wgsl`), the foot height of a candidate cut computed as
+//! the update and the foot kinematics will compute it.
 //!
 //! Batches are split into sub-batches that fit max_storage_buffer_binding_size
 //! and max_compute_workgroups_per_dimension (or the lower limits of
@@ -41,11 +44,23 @@ use layout::{
     GpuControl, GpuParams, GpuState, Real, STATUS_DIVERGED, STATUS_FALLEN, STATUS_RUNNING,
 };
 
-/// The most steps one dispatch advances an instance. llvmpipe (lavapipe)
-/// stops any shader loop after 65535 iterations in all, counting the inner
-/// loops (per step: 7 body edges, 6 legs, 4 coordinates per leg); 1024
-/// steps stay well inside that, and a dispatch stays short on any device.
-pub(crate) const MAX_STEPS_PER_DISPATCH: u32 = 1024;
+/// The most loop iterations llvmpipe (lavapipe) runs in one invocation: it
+/// stops a shader's loops after 65535 iterations in all, counting the inner
+/// loops.
+const LOOP_LIMIT: u32 = 65535;
+
+/// The most loop iterations of one step of the kernel: the step itself, its
+/// parts (`model::events::MAX_PARTS`), and at every part but the last the
+/// bisection of its events (`kernel::halvings`, f64's being the most).
+const LOOPS_PER_STEP: u32 = {
+    use crate::model::events::MAX_PARTS;
+    1 + MAX_PARTS + (MAX_PARTS - 1) * kernel::halvings(Precision::F64)
+};
+
+/// The most steps one dispatch advances an instance: as many as stay inside
+/// llvmpipe's loop limit even when every part of every step is cut (226);
+/// a dispatch stays short on any device.
+pub(crate) const MAX_STEPS_PER_DISPATCH: u32 = LOOP_LIMIT / LOOPS_PER_STEP;
 
 /// The fewest steps one dispatch advances an instance. Each dispatch loads
 /// and stores every instance's state, which few steps amortise badly; but a

@@ -7,6 +7,9 @@
 //! outputs are compared with the model on the same inputs. Without an
 //! adapter the tests skip (printing why); under CI=true they fail.
 //!
+//! The event location (`shaders/events.wgsl`) has its twin test in
+//! `twin_tests_events.rs`.
+//!
 //! The error measure is |got − want| / max(scale, |want|), `scale` the
 //! magnitude of the quantity (1 for angles and lengths, the force or
 //! torque scale for forces and torques).
@@ -418,3 +421,6 @@ const FOOT_KINEMATICS: StepTwin<(Vector4<f64>, Vector4<f64>)> = StepTwin {
 
 #[path = "twin_tests_steps.rs"]
 mod steps;
+
+#[path = "twin_tests_events.rs"]
+mod events;

@@ -41,7 +41,7 @@ const GROUND_FORCE: StepTwin<HeldState> = StepTwin {
              ctl.touchdown[0] = u32(a[{}]);\n\
              ctl.contact = u32(a[{}]);\n\
              let ft = foot_kinematics(0u, p, &st);\n\
-             let g = ground_force(0u, p, u32(a[{}]), ft, &st, &ctl);\n\
+             let g = ground_force(0u, p, u32(a[{}]), real(0.0), false, ft, &st, &ctl);\n\
              o[0] = g.gx; o[1] = g.gy; o[2] = select(real(0.0), real(1.0), g.contact); \
              o[3] = st.touch[0]; o[4] = real(ctl.touchdown[0]);",
             params_from_inputs(),
@@ -196,8 +196,9 @@ const ACCUMULATE: StepTwin<AccumulateCase> = StepTwin {
     body: |np| {
         format!(
             "{}var acc: Acc;\nvar out: LegOut;\n\
-             accumulate(0u, p, true, {}, a[{}], a[{}], vec2<real>(a[{}], a[{}]), a[{}], a[{}], \
-             {}, {}, &acc, &out);\n\
+             accumulate({}, a[{}], a[{}], vec2<real>(a[{}], a[{}]), a[{}], a[{}], p, \
+             {}, {}, &out);\n\
+             weigh(0u, true, out, real(1.0), &acc);\n\
              o[0] = out.energy; o[1] = out.torque_sq; o[2] = out.force_sq; o[3] = acc.tau_peak;\n\
              for (var c = 0u; c < 4u; c++) {{ o[4u + c] = acc.sum[ACC_ERR + c] + acc.lo[ACC_ERR + c]; }}",
             params_from_inputs(),
@@ -344,7 +345,7 @@ const INTEGRATE: StepTwin<(Vector4<f64>, Vector4<f64>, Vector4<f64>)> = StepTwin
     n_out: 17,
     body: |np| {
         format!(
-            "{}{}let sane = integrate(0u, p, vec4<real>(a[{}], a[{}], a[{}], a[{}]), &st);\n\
+            "{}{}let sane = integrate(0u, p, vec4<real>(a[{}], a[{}], a[{}], a[{}]), p.dt, &st);\n\
              for (var c = 0u; c < 4u; c++) {{\n\
                  o[c] = st.q[c]; o[4u + c] = st.q_lo[c]; o[8u + c] = st.v[c]; o[12u + c] = st.v_lo[c];\n\
              }}\n\
