@@ -96,7 +96,7 @@ fn grazing(rng: &mut Rng, lv: &Levels, level: f64, h: f64) -> LegPath {
 fn event_case(precision: Precision, p: &Params, rng: &mut Rng, r: usize) -> EventCase {
     let lv = levels(precision, p);
     let h = rng.range(2e-4, 1e-3);
-    let level = if (r / 6) % 2 == 0 {
+    let level = if (r / 6).is_multiple_of(2) {
         0.0
     } else {
         lv.foot_threshold
@@ -120,8 +120,12 @@ fn event_case(precision: Precision, p: &Params, rng: &mut Rng, r: usize) -> Even
         }
         // a crossing at half the edge (none) or at 3 edges (found)
         4 => {
-            c.edge = if (r / 12) % 2 == 0 { EDGE } else { 10.0 * EDGE };
-            let u = if (r / 24) % 2 == 0 { 0.5 } else { 3.0 };
+            c.edge = if (r / 12).is_multiple_of(2) {
+                EDGE
+            } else {
+                10.0 * EDGE
+            };
+            let u = if (r / 24).is_multiple_of(2) { 0.5 } else { 3.0 };
             let v = rng.range(0.3, 1.0);
             vertical(&lv, level + v * h * u * c.edge, -v, 0.0)
         }
