@@ -6,19 +6,14 @@
 //!
 //! Two integrators, both the reference's semi-implicit Euler in f64:
 //!
-//! - *plain*: `backend::reference::simulate`, one update per step;
-//! - *event*: each step is first taken whole (a trial); when some foot's
-//!   height crosses y = 0 or y = y_F0 inside it (or dips across and back,
-//!   a graze), the step is cut at the first crossing θ·Δt, the forces,
-//!   contacts and gains re-evaluated there, and the rest of the step
-//!   treated the same way (at most `MAX_PARTS` parts). Within one update
-//!   the accelerations are fixed by the start state, so the trial gives q̈
-//!   and the state after any fraction θ of it exactly,
-//!   q(θ) = q₀ + θΔt·(q̇₀ + θΔt·q̈): the cut costs nothing, the rest of the
-//!   step one more update. θ is found by bisection on the foot height of
-//!   q(θ), just past the level (on its new side). The index sums take each
-//!   part with its duration (the squared errors, counted once per step,
-//!   with the part's fraction of Δt).
+//! - *plain*: `ReferenceSim::step_plain`, one update per step (the model's
+//!   step before docs/MODEL.md §8 item 6);
+//! - *event*: `ReferenceSim::step_with`, each step cut at the first
+//!   instant a foot crosses y = 0 or y = y_F0 (or dips across and back, a
+//!   graze), the forces, contacts and gains re-evaluated there, the rest of
+//!   the step treated the same way (`model::events`, §8 item 6, the step
+//!   every engine now takes). The index sums take each part with its
+//!   duration.
 //!
 //! Region: the collapse edge of `tests/suite/refinement.rs` (48
 //! instances), each run at the ladder 1e-4 … 1.5625e-6. The truth is the
@@ -28,9 +23,8 @@
 //!
 //!     cargo run --release --example event_location [-- OPTIONS]
 //!
-//! Options: `--events LIST` (comma-separated from both, ground, gain:
-//! which levels split a step, one event-located integrator each; default
-//! both), `--short` (the ladder to 3.125e-6), `--every N` (every N-th
+//! Options: `--events both` (the event-located integrator; the only one
+//! left), `--short` (the ladder to 3.125e-6), `--every N` (every N-th
 //! instance only, a smoke test). A pair (row, index) is accepted at the
 //! first level whose three-step comparison (all three runs ok) accepts it.
 
@@ -40,12 +34,9 @@ use rayon::prelude::*;
 
 use hexsweep::backend::batch::{Backend, Batch, Status};
 use hexsweep::backend::cpu::CpuBackend;
-use hexsweep::backend::reference::{accumulate_part, simulate, ReferenceSim};
+use hexsweep::backend::reference::{accumulate_part, ReferenceSim};
 use hexsweep::model::indices::{IndexSums, INDEX_NAMES, N_INDICES};
-use hexsweep::model::kinematics::foot_from_hip;
 use hexsweep::model::params::{Params, SimSettings, Windows};
-use hexsweep::model::state::LegState;
-use hexsweep::model::N_LEGS;
 use hexsweep::InstanceResult;
 
 /// `sim.rtol` (the default).
@@ -56,24 +47,17 @@ const FLOOR: f64 = RTOL / 10.0;
 const SHRINK: f64 = 0.8;
 /// `sim.dt_max`.
 const DT_MAX: f64 = 1e-4;
-/// The most parts one step is split into.
-const MAX_PARTS: u32 = 8;
-/// Crossings closer than this fraction of Δt to either end of a part split
-/// nothing (a foot resting on a level, whose side flips with rounding,
-/// would otherwise split every part: a sliding, Zeno-like chatter).
-const EDGE: f64 = 1e-3;
 /// A pair is "off" when its relative error against the truth exceeds this.
 const OFF: f64 = 0.02;
 
-/// Which foot-height levels split a step.
+/// Which foot-height levels split a step: the model's (docs/MODEL.md §8
+/// item 6) are the ground y = 0 and the gain threshold y_F0. (The ground
+/// alone and the threshold alone were measured too, before item 6 went into
+/// the model: both together certified the most.)
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Events {
     /// The ground y = 0 and the gain threshold y_F0.
     Both,
-    /// The ground only (touchdown and lift-off).
-    Ground,
-    /// The gain threshold only.
-    Gain,
 }
 
 /// What one run gave: its status, its indices (ok only), the updates it
@@ -124,19 +108,34 @@ fn edge_region() -> (Vec<Params>, SimSettings) {
     (ps, sim)
 }
 
-/// A run with event location at `sim.dt`: the windows, statuses and index
-/// normalisation of `reference::simulate_until`, each step by `event_step`.
-fn run_event(p: &Params, sim: &SimSettings, events: Events) -> Run {
+/// A run at `sim.dt` with the windows, statuses and index normalisation
+/// of `reference::simulate_until`, each step located at its events
+/// (`ReferenceSim::step_with`, docs/MODEL.md §8 item 6) or, plain, taken
+/// whole (`ReferenceSim::step_plain`, the step before item 6).
+fn run_ladder_step(p: &Params, sim: &SimSettings, located: bool) -> Run {
     let w = Windows::new(p, sim);
     let mut s = ReferenceSim::new(p, sim.dt);
     let mut sums = IndexSums::default();
     let (mut updates, mut splits) = (0, 0);
     for k in 0..w.total() {
-        let into = w.in_eval(k).then_some(&mut sums);
-        let step = event_step(&mut s, k as f64 * sim.dt, sim.dt, into, events);
-        updates += step;
-        splits += u64::from(step > 1);
-        s.k += 1;
+        let eval = w.in_eval(k);
+        let mut parts = 0;
+        if located {
+            s.step_with(|rec, h| {
+                parts += 1;
+                if eval {
+                    accumulate_part(&mut sums, rec, h, h / sim.dt);
+                }
+            });
+        } else {
+            let rec = s.step_plain();
+            parts = 1;
+            if eval {
+                accumulate_part(&mut sums, &rec, sim.dt, 1.0);
+            }
+        }
+        updates += parts;
+        splits += u64::from(parts > 1);
         let stop = [
             (!s.is_sane(), Status::Diverged),
             (s.clearance() < 0.0, Status::Fallen),
@@ -158,128 +157,6 @@ fn run_event(p: &Params, sim: &SimSettings, events: Events) -> Run {
         splits,
         ..Run::of(&r, p, sim)
     }
-}
-
-/// One step of `dt` from time `t0`, split at the first event of each part
-/// (`first_event`); the parts' records go into `sums` when given. A part
-/// stopped at θ of it is the trial's own update over θ·h (the same record
-/// and accelerations): only the rest of the step costs another update.
-/// Returns the updates (parts) it took.
-fn event_step(
-    s: &mut ReferenceSim,
-    t0: f64,
-    dt: f64,
-    mut sums: Option<&mut IndexSums>,
-    events: Events,
-) -> u64 {
-    let (mut t, mut left) = (t0, dt);
-    for part in 1..=MAX_PARTS {
-        let start = s.legs;
-        let rec = s.advance(t, left);
-        let theta = match part < MAX_PARTS {
-            true => first_event(&s.p, &start, &s.legs, left, events, EDGE * dt / left),
-            false => None,
-        };
-        let h = theta.map_or(left, |theta| theta * left);
-        if let Some(x) = sums.as_deref_mut() {
-            accumulate_part(x, &rec, h, h / dt);
-        }
-        if theta.is_none() {
-            return u64::from(part);
-        }
-        // the update over h only (the contacts are the start's already)
-        for (leg, a) in s.legs.iter_mut().zip(&start) {
-            let qdd = (leg.qd - a.qd) / left;
-            leg.qd = a.qd + qdd * h;
-            leg.q = a.q + leg.qd * h;
-        }
-        t += h;
-        left -= h;
-    }
-    unreachable!("the last part is never cut")
-}
-
-/// The foot height of leg state (q, q̇) advanced by `h` at the fixed
-/// acceleration `qdd` (semi-implicit Euler: q + h·(q̇ + h·q̈)).
-fn foot_height_after(p: &Params, leg: &LegState, qdd: &[f64; 4], h: f64) -> f64 {
-    let q: [f64; 4] = std::array::from_fn(|c| leg.q[c] + h * (leg.qd[c] + h * qdd[c]));
-    q[1] + foot_from_hip(p.l1, p.l2, q[2], q[3]).y
-}
-
-/// The earliest fraction θ ∈ (edge, 1 − edge) of a part of `h` seconds,
-/// from the leg states `start` to `end` (a whole update), at which some
-/// foot crosses a level of `events`, or None.
-fn first_event(
-    p: &Params,
-    start: &[LegState; N_LEGS],
-    end: &[LegState; N_LEGS],
-    h: f64,
-    events: Events,
-    edge: f64,
-) -> Option<f64> {
-    // each level with its side: the ground's contact is y < 0, the gain's
-    // Kf_low y ≤ y_F0
-    let levels = [
-        (events != Events::Gain, 0.0),
-        (events != Events::Ground, p.foot_threshold),
-    ];
-    let on = |ground: bool, y: f64| match ground {
-        true => y < 0.0,
-        false => y <= p.foot_threshold,
-    };
-    let mut first: Option<f64> = None;
-    for (a, b) in start.iter().zip(end) {
-        let qdd: [f64; 4] = std::array::from_fn(|c| (b.qd[c] - a.qd[c]) / h);
-        let y = |theta: f64| foot_height_after(p, a, &qdd, theta * h);
-        let (y0, y1) = (y(0.0), y(1.0));
-        for (ground, &(wanted, level)) in [true, false].into_iter().zip(&levels) {
-            if !wanted {
-                continue;
-            }
-            let side = |y: f64| on(ground, y);
-            // a graze needs the foot within a millimetre of the level
-            let near = (y0 - level).abs().min((y1 - level).abs()) < 1e-3;
-            let hi = match side(y0) != side(y1) {
-                true => Some(1.0),
-                false if near => graze(y0, y(0.5), y1, level).filter(|&v| side(y(v)) != side(y0)),
-                false => None,
-            };
-            let Some(hi) = hi else { continue };
-            let theta = bisect(|v| side(y(v)) != side(y0), hi);
-            if theta > edge && theta < 1.0 - edge && first.is_none_or(|f| theta < f) {
-                first = Some(theta);
-            }
-        }
-    }
-    first
-}
-
-/// A graze: the foot height, nearly a quadratic in θ (fitted through its
-/// values y0, ym, y1 at θ = 0, ½, 1), turns inside the part beyond `level`
-/// and back. The turning fraction (NaN or outside (0, 1): None).
-fn graze(y0: f64, ym: f64, y1: f64, level: f64) -> Option<f64> {
-    let curve = 2.0 * (y1 + y0) - 4.0 * ym;
-    let slope = y1 - y0 - curve;
-    let turn = -slope / (2.0 * curve);
-    let at = y0 + slope * turn + curve * turn * turn;
-    let across = (y0 - level).signum() != (at - level).signum();
-    (turn > 0.0 && turn < 1.0 && across).then_some(turn)
-}
-
-/// The smallest fraction in (0, hi] at which `past` holds, by bisection
-/// (to 1e-12 of the part), `past(hi)` assumed; the fraction returned is on
-/// the far side.
-fn bisect(past: impl Fn(f64) -> bool, hi: f64) -> f64 {
-    let (mut lo, mut hi) = (0.0, hi);
-    while hi - lo > 1e-12 {
-        let mid = 0.5 * (lo + hi);
-        if past(mid) {
-            hi = mid;
-        } else {
-            lo = mid;
-        }
-    }
-    hi
 }
 
 /// The three-step rule on values a, b, c (`sweep::trend::Trend`):
@@ -447,9 +324,7 @@ fn options() -> (Vec<Events>, bool, usize) {
     let value = |flag: &str| Some(args.get(args.iter().position(|a| a == flag)? + 1)?.clone());
     let parse = |e: &str| match e {
         "both" => Events::Both,
-        "ground" => Events::Ground,
-        "gain" => Events::Gain,
-        other => panic!("--events takes both, ground, gain, not {other:?}"),
+        other => panic!("--events takes both, not {other:?}"),
     };
     let events =
         value("--events").map_or(vec![Events::Both], |l| l.split(',').map(parse).collect());
@@ -479,8 +354,8 @@ fn run_all(ps: &[Params], sim: &SimSettings, jobs: &[Job]) -> Vec<Run> {
     let run = |&(i, integrator, dt): &Job| {
         let sim = SimSettings { dt, ..sim.clone() };
         match integrator {
-            None => Run::of(&simulate(&ps[i], &sim), &ps[i], &sim),
-            Some(e) => run_event(&ps[i], &sim, e),
+            None => run_ladder_step(&ps[i], &sim, false),
+            Some(Events::Both) => run_ladder_step(&ps[i], &sim, true),
         }
     };
     jobs.par_iter().map(run).collect()

@@ -67,6 +67,14 @@ fn below(ground: bool, level: real, y: real) -> bool {
     return select(y <= level, y < 0.0, ground);
 }
 
+// Whether height y is at least PAST beyond `level` on the other side than
+// a foot that started `below` it (model::events: a cut puts the foot that
+// far past the level, so that the rest of the step starts on its new side
+// whatever the rounding).
+fn past(below0: bool, level: real, y: real) -> bool {
+    return select(level - y > PAST, y - level > PAST, below0);
+}
+
 // A graze (model::events::graze): the height, nearly a quadratic in θ
 // through y0, ym, y1 at θ = 0, ½, 1, turns inside the part beyond `level`
 // and back. The turning fraction, or 0 (none; NaN fails the tests too).
@@ -85,12 +93,12 @@ fn graze(y0: real, ym: real, y1: real, level: real) -> real {
 fn level_bracket(fp: FootPath, p: Params, ym: real, y1: real, ground: bool, level: real,
                  near: bool) -> real {
     let side0 = below(ground, level, fp.y0);
-    if side0 != below(ground, level, y1) {
+    if past(side0, level, y1) {
         return 1.0;
     }
     if near {
         let turn = graze(fp.y0, ym, y1, level);
-        if turn > 0.0 && below(ground, level, path_height(fp, p, turn)) != side0 {
+        if turn > 0.0 && past(side0, level, path_height(fp, p, turn)) {
             return turn;
         }
     }
@@ -114,12 +122,12 @@ fn brackets(fp: FootPath, p: Params) -> vec4<real> {
 }
 
 // One halving of each live bracket: the half whose upper end is past the
-// level (on the other side than at θ = 0) is kept.
+// level (PAST beyond it, on the other side than at θ = 0) is kept.
 fn halve(fp: FootPath, p: Params, br: vec4<real>) -> vec4<real> {
     var b = br;
     if b.y > 0.0 {
         let m = 0.5 * (b.x + b.y);
-        if below(true, 0.0, path_height(fp, p, m)) != below(true, 0.0, fp.y0) {
+        if past(below(true, 0.0, fp.y0), 0.0, path_height(fp, p, m)) {
             b.y = m;
         } else {
             b.x = m;
@@ -128,7 +136,7 @@ fn halve(fp: FootPath, p: Params, br: vec4<real>) -> vec4<real> {
     if b.w > 0.0 {
         let yt = p.foot_threshold;
         let m = 0.5 * (b.z + b.w);
-        if below(false, yt, path_height(fp, p, m)) != below(false, yt, fp.y0) {
+        if past(below(false, yt, fp.y0), yt, path_height(fp, p, m)) {
             b.w = m;
         } else {
             b.z = m;

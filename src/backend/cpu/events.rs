@@ -1,7 +1,7 @@
 //! Event location on lanes (docs/MODEL.md §8 item 6, `model::events`): a
 //! vector test per leg that finds the lanes where a foot may cross the
 //! ground or the gain threshold y_F0 inside the update (`may_cross`), then
-//! for those lanes only the model's exact scalar search (`lane_event`).
+//! for those lanes only the model's exact scalar search (`Block::cut`).
 //!
 //! The vector test evaluates the foot height at the end and the middle of
 //! the update with the start's sines and cosines rotated by the small angle
@@ -10,11 +10,9 @@
 //! so that it never misses a crossing the exact test would cut.
 
 use super::block_params::BlockParams;
-use super::kernel::Block;
 use super::lanes::{Lanes, M, V, W};
 use super::leg::{Foot, LegLanes};
-use crate::model::events::{part_edge, LegPath, Levels, GRAZE_BAND};
-use crate::model::N_LEGS;
+use crate::model::events::GRAZE_BAND;
 
 /// The vector test's allowance on the foot height (m) over the exact one.
 const BAND: f64 = 1e-9;
@@ -100,30 +98,6 @@ pub(crate) fn may_cross<const F: u8>(
         out = out | cross | (near & inside & across);
     }
     out
-}
-
-/// The exact first event of lane `l` of `b` (`Levels::first_event`) over
-/// an update of `h` seconds from the block's current state at the
-/// accelerations `qdd` (per leg, [ẍ, ÿ, θ̈1, θ̈2]), a step being `dt`.
-pub(crate) fn lane_event<const F: u8>(
-    b: &Block,
-    l: usize,
-    qdd: &[[V<F>; 4]; N_LEGS],
-    h: f64,
-    dt: f64,
-) -> Option<f64> {
-    let p = &b.p;
-    let paths: [LegPath; N_LEGS] = std::array::from_fn(|i| LegPath {
-        q: [b.y[i].0[l] + p.body_height.0[l], b.t1[i].0[l], b.t2[i].0[l]],
-        qd: [b.vy[i].0[l], b.w1[i].0[l], b.w2[i].0[l]],
-        qdd: [qdd[i][1].0[l], qdd[i][2].0[l], qdd[i][3].0[l]],
-    });
-    let levels = Levels {
-        l1: p.l1.0[l],
-        l2: p.l2.0[l],
-        foot_threshold: p.foot_threshold.0[l],
-    };
-    levels.first_event(&paths, h, part_edge(dt, h))
 }
 
 /// Where each lane is inside step k: the part it takes next starts

@@ -18,14 +18,14 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::block_params::BlockParams;
-use super::events::{lane_event, may_cross, Part};
+use super::events::{may_cross, Part};
 use super::lanes::{Lanes, E, M, V, W};
 use super::leg::{
     accelerations, accumulate, body_forces, cascade, desired_joints, foot_kinematics, ground_force,
     integrate, ContactLanes, DesiredJoints, LegLanes, StepSums,
 };
 use crate::backend::batch::Status;
-use crate::model::events::MAX_PARTS;
+use crate::model::events::{part_edge, LegPath, Levels, MAX_PARTS};
 use crate::model::gait::{desired_foot, desired_hip};
 use crate::model::indices::IndexSums;
 use crate::model::params::Windows;
@@ -435,13 +435,39 @@ impl Block {
             }
         }
         let (cut, theta) = self.cut(&qdds, near & part.detect, part);
+        let (bad, w) = self.update_part(&qdds, h, cut, &theta, part);
+        if ACC {
+            self.finish_part(ev & part.active, w, &sums, &errs);
+        }
+        PartOut {
+            bad,
+            clear,
+            cut,
+            theta,
+        }
+    }
+
+    /// Item 5 of a part: the semi-implicit Euler update of every leg over
+    /// the part, cut at `theta` in the lanes of `cut`, and the steps since
+    /// touchdown moved on by the part. The lanes whose new state is not
+    /// finite, and the part's length in steps.
+    #[inline(always)]
+    fn update_part<const F: u8>(
+        &mut self,
+        qdds: &[[V<F>; 4]; N_LEGS],
+        h: V<F>,
+        cut: M,
+        theta: &[f64; W],
+        part: &Part,
+    ) -> (M, V<F>) {
+        let s = |x: &Lanes| V::<F>::load(x);
+        let first = part.n == 1;
         let h = match cut.any() {
-            true => h * V(theta),
+            true => h * V(*theta),
             false => h,
         };
         let mut bad = M::FALSE;
         for i in 0..N_LEGS {
-            // 5. semi-implicit Euler over the part
             let new = integrate(h, &self.leg::<F>(i), qdds[i]);
             let [x, y, t1, t2] = new.q;
             let [vx, vy, w1, w2] = new.v;
@@ -453,9 +479,6 @@ impl Block {
             }
         }
         let w = h / V::splat(self.dt);
-        if ACC {
-            self.finish_part(ev & part.active, w, &sums, &errs);
-        }
         if !first || cut.any() {
             // ground_force counted the part as one step since touchdown
             for nc in self.nc.iter_mut() {
@@ -464,12 +487,7 @@ impl Block {
                     .store(nc);
             }
         }
-        PartOut {
-            bad,
-            clear,
-            cut,
-            theta,
-        }
+        (bad, w)
     }
 
     /// The first event of each lane of `near` (`events::lane_event`): the
@@ -479,11 +497,33 @@ impl Block {
         if near.any() {
             for (l, t) in theta.iter_mut().enumerate() {
                 if near.get(l) {
-                    *t = lane_event(self, l, qdds, part.left[l], self.dt).unwrap_or(1.0);
+                    *t = self.lane_event(l, qdds, part.left[l]).unwrap_or(1.0);
                 }
             }
         }
         (M::from_fn(|l| theta[l] < 1.0), theta)
+    }
+
+    /// The exact first event of lane `l` (`Levels::first_event`) over an
+    /// update of `h` seconds from the block's current state at the
+    /// accelerations `qdds` (per leg, [ẍ, ÿ, θ̈1, θ̈2]).
+    fn lane_event<const F: u8>(&self, l: usize, qdds: &[[V<F>; 4]; N_LEGS], h: f64) -> Option<f64> {
+        let p = &self.p;
+        let paths: [LegPath; N_LEGS] = std::array::from_fn(|i| LegPath {
+            q: [
+                self.y[i].0[l] + p.body_height.0[l],
+                self.t1[i].0[l],
+                self.t2[i].0[l],
+            ],
+            qd: [self.vy[i].0[l], self.w1[i].0[l], self.w2[i].0[l]],
+            qdd: [qdds[i][1].0[l], qdds[i][2].0[l], qdds[i][3].0[l]],
+        });
+        let levels = Levels {
+            l1: p.l1.0[l],
+            l2: p.l2.0[l],
+            foot_threshold: p.foot_threshold.0[l],
+        };
+        levels.first_event(&paths, h, part_edge(self.dt, h))
     }
 
     /// Adds a part's sums and squared errors, weighted by its length in

@@ -34,11 +34,12 @@ pub(crate) const fn halvings(precision: Precision) -> u32 {
 /// The constants of `model::events` (and the halvings of `precision`) as
 /// WGSL constants.
 pub(crate) fn event_constants(precision: Precision) -> String {
-    use crate::model::events::{EDGE, GRAZE_BAND, MAX_PARTS};
+    use crate::model::events::{EDGE, GRAZE_BAND, MAX_PARTS, PAST};
     format!(
         "const MAX_PARTS: u32 = {MAX_PARTS}u;\n\
          const EDGE: real = {EDGE:?};\n\
          const GRAZE_BAND: real = {GRAZE_BAND:?};\n\
+         const PAST: real = {PAST:?};\n\
          const HALVINGS: u32 = {}u;\n",
         halvings(precision)
     )
