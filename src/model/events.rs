@@ -38,6 +38,11 @@ pub const PAST: f64 = 1e-9;
 /// part).
 const BISECT_TOL: f64 = 1e-12;
 
+/// ... or when the foot is within this of `PAST` beyond the level, m (the
+/// foot height's rounding, ~5e-17 m, makes a narrower bracket meaningless
+/// where the foot moves slowly).
+const GAP_TOL: f64 = 1e-12;
+
 /// One leg over one update: the hip height y_H and the joint angles θ1, θ2
 /// at its start (`q`), their rates (`qd`) and the fixed accelerations
 /// (`qdd`), each as [y_H, θ1, θ2].
@@ -57,6 +62,61 @@ impl LegPath {
         let q: [f64; 3] = std::array::from_fn(|c| self.q[c] + h * (self.qd[c] + h * self.qdd[c]));
         q[0] + foot_from_hip(l1, l2, q[1], q[2]).y
     }
+}
+
+/// The foot height along one update, for the search: the start's cosines
+/// and sines turned by the angle each joint moves (`turned`), so that an
+/// evaluation takes no trigonometry.
+struct Heights {
+    path: LegPath,
+    l1: f64,
+    l2: f64,
+    /// (cos, sin) of θ1 and of θ1 + θ2 at the start.
+    start: [(f64, f64); 2],
+}
+
+impl Heights {
+    fn new(path: &LegPath, l1: f64, l2: f64) -> Heights {
+        let (s1, c1) = path.q[1].sin_cos();
+        let (s12, c12) = (path.q[1] + path.q[2]).sin_cos();
+        Heights {
+            path: *path,
+            l1,
+            l2,
+            start: [(c1, s1), (c12, s12)],
+        }
+    }
+
+    /// `LegPath::foot_height` after `h` seconds (to ~1e-15 m), and its
+    /// rate, m/s.
+    fn at(&self, h: f64) -> (f64, f64) {
+        let p = &self.path;
+        let moved = |c: usize| h * (p.qd[c] + h * p.qdd[c]);
+        let rate = |c: usize| p.qd[c] + 2.0 * h * p.qdd[c];
+        let d1 = moved(1);
+        let d12 = d1 + moved(2);
+        let a = [p.q[1], p.q[1] + p.q[2]];
+        let (c1, s1) = turned(self.start[0], a[0], d1);
+        let (c12, s12) = turned(self.start[1], a[1], d12);
+        let y = (p.q[0] + moved(0)) - (self.l1 * c1 + self.l2 * c12);
+        let dy = rate(0) + self.l1 * s1 * rate(1) + self.l2 * s12 * (rate(1) + rate(2));
+        (y, dy)
+    }
+}
+
+/// (cos, sin) of a + d from (cos a, sin a): for |d| ≤ 0.1 rad the
+/// angle-sum formulas with the Taylor series of cos d and sin d
+/// (truncation below 3e-13, and below 1e-20 for the |d| < 0.01 of any
+/// usual step), else libm.
+fn turned((c, s): (f64, f64), a: f64, d: f64) -> (f64, f64) {
+    if d.abs() > 0.1 {
+        let (s, c) = (a + d).sin_cos();
+        return (c, s);
+    }
+    let d2 = d * d;
+    let cd = 1.0 + d2 * (-0.5 + d2 * (1.0 / 24.0 + d2 * (-1.0 / 720.0)));
+    let sd = d * (1.0 + d2 * (-1.0 / 6.0 + d2 * (1.0 / 120.0 + d2 * (-1.0 / 5040.0))));
+    (c * cd - s * sd, s * cd + c * sd)
 }
 
 /// The geometry an event is located with: the links and the gain threshold.
@@ -86,23 +146,31 @@ impl Levels {
     /// inside it) at least `PAST` beyond a level it started on the other
     /// side of; θ is the first fraction at which it is that far.
     pub fn leg_event(&self, path: &LegPath, h: f64, edge: f64) -> Option<f64> {
-        let y = |theta: f64| path.foot_height(self.l1, self.l2, theta * h);
+        let heights = Heights::new(path, self.l1, self.l2);
+        let y = |theta: f64| heights.at(theta * h).0;
         let (y0, y1) = (y(0.0), y(1.0));
         let mut first: Option<f64> = None;
         for (ground, level) in [(true, 0.0), (false, self.foot_threshold)] {
             let below = self.below(ground, y0);
-            let past = |v: f64| match below {
-                true => y(v) - level > PAST,
-                false => level - y(v) > PAST,
+            // the foot's distance beyond the level less PAST, and its rate
+            // per fraction of the update
+            let sign = if below { 1.0 } else { -1.0 };
+            let gap = |theta: f64| {
+                let (y, dy) = heights.at(theta * h);
+                (sign * (y - level) - PAST, sign * dy * h)
             };
+            let g0 = sign * (y0 - level) - PAST;
             let near = (y0 - level).abs().min((y1 - level).abs()) < GRAZE_BAND;
-            let hi = match past(1.0) {
-                true => Some(1.0),
-                false if near => graze(y0, y(0.5), y1, level).filter(|&v| past(v)),
+            let g1 = sign * (y1 - level) - PAST;
+            let hi = match g1 > 0.0 {
+                true => Some((1.0, g1)),
+                false if near => graze(y0, y(0.5), y1, level)
+                    .map(|v| (v, gap(v).0))
+                    .filter(|&(_, g)| g > 0.0),
                 false => None,
             };
-            let Some(hi) = hi else { continue };
-            let theta = bisect(past, hi);
+            let Some((hi, ghi)) = hi else { continue };
+            let theta = locate(gap, (g0, hi, ghi));
             if theta > edge && theta < 1.0 - edge && first.is_none_or(|f| theta < f) {
                 first = Some(theta);
             }
@@ -131,18 +199,37 @@ pub fn graze(y0: f64, ym: f64, y1: f64, level: f64) -> Option<f64> {
     (turn > 0.0 && turn < 1.0 && across).then_some(turn)
 }
 
-/// The smallest fraction in (0, hi] at which `past` holds, by bisection
-/// (to 1e-12 of the part), `past(hi)` assumed; the fraction returned is on
-/// the far side.
-fn bisect(past: impl Fn(f64) -> bool, hi: f64) -> f64 {
+/// The smallest fraction in (0, hi] at which the foot is `PAST` beyond
+/// the level: the root of `gap` (the foot's distance beyond less `PAST`,
+/// and its rate per fraction), given its value g0 at 0 (negative) and ghi
+/// at `hi` (positive). A false-position trial, then Newton steps aimed at
+/// the middle of the acceptance (0, `GAP_TOL`], each kept inside the
+/// bracket (a halving where one would leave it); it stops at a fraction
+/// whose gap is accepted, or when the bracket is 1e-12 of the part wide
+/// (the foot height's rounding can hide a narrower root). Two or three
+/// evaluations where bisection takes 40. The fraction returned is on the
+/// far side.
+fn locate(gap: impl Fn(f64) -> (f64, f64), (g0, hi, ghi): (f64, f64, f64)) -> f64 {
     let (mut lo, mut hi) = (0.0, hi);
-    while hi - lo > BISECT_TOL {
-        let mid = 0.5 * (lo + hi);
-        if past(mid) {
-            hi = mid;
-        } else {
-            lo = mid;
+    let half = 0.5 * BISECT_TOL;
+    let mut next = lo + (hi - lo) * (g0 / (g0 - ghi));
+    for _ in 0..100 {
+        if hi - lo <= BISECT_TOL {
+            break;
         }
+        let theta = match next > lo && next < hi {
+            true => next.clamp(lo + half, hi - half),
+            false => 0.5 * (lo + hi),
+        };
+        let (g, rate) = gap(theta);
+        if g > 0.0 && g <= GAP_TOL {
+            return theta;
+        }
+        match g > 0.0 {
+            true => hi = theta,
+            false => lo = theta,
+        }
+        next = theta - (g - 0.5 * GAP_TOL) / rate;
     }
     hi
 }
@@ -170,6 +257,25 @@ mod tests {
             q: [y0 + 1.0, 0.0, 0.0],
             qd: [-v, 0.0, 0.0],
             qdd: [0.0; 3],
+        }
+    }
+
+    #[test]
+    fn the_search_heights_match_the_foot_height() {
+        let path = LegPath {
+            q: [0.3, 0.4, -0.9],
+            qd: [-0.2, 3.0, -5.0],
+            qdd: [4.0, -200.0, 300.0],
+        };
+        let heights = Heights::new(&path, 0.11, 0.13);
+        // small turns by the series, the last (d ≈ 0.45 rad) by libm
+        for h in [0.0, 1e-6, 1e-4, 3e-3, 0.05] {
+            let (exact, fast) = (path.foot_height(0.11, 0.13, h), heights.at(h).0);
+            approx::assert_abs_diff_eq!(fast, exact, epsilon = 1e-15);
+            // the rate, against a central difference
+            let e = 1e-7;
+            let dy = (path.foot_height(0.11, 0.13, h + e) - path.foot_height(0.11, 0.13, h - e)) / (2.0 * e);
+            approx::assert_relative_eq!(heights.at(h).1, dy, max_relative = 1e-6);
         }
     }
 

@@ -76,12 +76,26 @@ pub(crate) fn may_cross<const F: u8>(
     h: V<F>,
 ) -> M {
     let y0 = foot.fy;
+    let band = V::<F>::splat(BAND);
+    // a cheap bound first: over the update a coordinate moves at most
+    // h·(|q̇| + h·|q̈|), the foot height at most Δy_H + L1·Δθ1 +
+    // L2·Δ(θ1 + θ2) (|d cos θ| ≤ |dθ|); a foot farther than that from
+    // both levels crosses neither (most legs, most steps)
+    let s = |x: &Lanes| V::<F>::load(x);
+    let moved = |r: V<F>, a: V<F>| h * h.mul_add(a.abs(), r.abs());
+    let turn12 = moved(leg.v[2] + leg.v[3], qdd[2] + qdd[3]);
+    let reach = s(&p.l1).mul_add(moved(leg.v[2], qdd[2]), s(&p.l2) * turn12)
+        + moved(leg.v[1], qdd[1])
+        + band;
+    let threshold = s(&p.foot_threshold);
+    if !(y0.abs().lt(reach) | (y0 - threshold).abs().lt(reach)).any() {
+        return M::FALSE;
+    }
     let y1 = height_at(p, leg, foot, qdd, h, 1.0);
     let ym = height_at(p, leg, foot, qdd, h, 0.5);
-    let band = V::<F>::splat(BAND);
     let zero = V::<F>::splat(0.0);
     let mut out = M::FALSE;
-    for (ground, level) in [(true, zero), (false, V::load(&p.foot_threshold))] {
+    for (ground, level) in [(true, zero), (false, threshold)] {
         let below = |y: V<F>| if ground { y.lt(level) } else { y.le(level) };
         let (b0, b1) = (below(y0), below(y1));
         let cross = (b0 & !b1) | (b1 & !b0) | (y1 - level).abs().lt(band);

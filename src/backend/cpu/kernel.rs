@@ -378,7 +378,7 @@ impl Block {
         };
         let mut errs = [Lanes::ZERO; 4 * N_LEGS];
         let mut qdds = [[zero; 4]; N_LEGS];
-        let mut near = M::FALSE;
+        let mut near = [M::FALSE; N_LEGS];
         let mut clear = V::<F>::splat(E::INFINITY);
         let tripod = if TRIPOD {
             [
@@ -431,10 +431,10 @@ impl Block {
             // 5. the accelerations (the update waits for the cut)
             qdds[i] = accelerations(p, &leg, &foot, &tq, fh, fg);
             if part.n < MAX_PARTS {
-                near = near | may_cross(p, &leg, &foot, &qdds[i], h);
+                near[i] = may_cross(p, &leg, &foot, &qdds[i], h) & part.detect;
             }
         }
-        let (cut, theta) = self.cut(&qdds, near & part.detect, part);
+        let (cut, theta) = self.cut(&qdds, &near, part);
         let (bad, w) = self.update_part(&qdds, h, cut, &theta, part);
         if ACC {
             self.finish_part(ev & part.active, w, &sums, &errs);
@@ -490,40 +490,61 @@ impl Block {
         (bad, w)
     }
 
-    /// The first event of each lane of `near` (`events::lane_event`): the
-    /// lanes cut, and the fraction of the part each takes (1 where uncut).
-    fn cut<const F: u8>(&self, qdds: &[[V<F>; 4]; N_LEGS], near: M, part: &Part) -> (M, [f64; W]) {
+    /// The first event of each lane over the legs `near` flags in it
+    /// (`lane_event`): the lanes cut, and the fraction of the part each
+    /// takes (1 where uncut).
+    fn cut<const F: u8>(
+        &self,
+        qdds: &[[V<F>; 4]; N_LEGS],
+        near: &[M; N_LEGS],
+        part: &Part,
+    ) -> (M, [f64; W]) {
         let mut theta = [1.0; W];
-        if near.any() {
+        let any = near.iter().fold(M::FALSE, |a, &m| a | m);
+        if any.any() {
             for (l, t) in theta.iter_mut().enumerate() {
-                if near.get(l) {
-                    *t = self.lane_event(l, qdds, part.left[l]).unwrap_or(1.0);
+                if any.get(l) {
+                    let legs = near.map(|m| m.get(l));
+                    *t = self.lane_event(l, legs, qdds, part.left[l]).unwrap_or(1.0);
                 }
             }
         }
         (M::from_fn(|l| theta[l] < 1.0), theta)
     }
 
-    /// The exact first event of lane `l` (`Levels::first_event`) over an
-    /// update of `h` seconds from the block's current state at the
-    /// accelerations `qdds` (per leg, [ẍ, ÿ, θ̈1, θ̈2]).
-    fn lane_event<const F: u8>(&self, l: usize, qdds: &[[V<F>; 4]; N_LEGS], h: f64) -> Option<f64> {
+    /// The exact first event of lane `l` (`Levels::leg_event`, the earliest
+    /// over the legs of `legs`: the vector test flags every leg the exact
+    /// one would cut) over an update of `h` seconds from the block's
+    /// current state at the accelerations `qdds` (per leg, [ẍ, ÿ, θ̈1, θ̈2]).
+    fn lane_event<const F: u8>(
+        &self,
+        l: usize,
+        legs: [bool; N_LEGS],
+        qdds: &[[V<F>; 4]; N_LEGS],
+        h: f64,
+    ) -> Option<f64> {
         let p = &self.p;
-        let paths: [LegPath; N_LEGS] = std::array::from_fn(|i| LegPath {
-            q: [
-                self.y[i].0[l] + p.body_height.0[l],
-                self.t1[i].0[l],
-                self.t2[i].0[l],
-            ],
-            qd: [self.vy[i].0[l], self.w1[i].0[l], self.w2[i].0[l]],
-            qdd: [qdds[i][1].0[l], qdds[i][2].0[l], qdds[i][3].0[l]],
-        });
         let levels = Levels {
             l1: p.l1.0[l],
             l2: p.l2.0[l],
             foot_threshold: p.foot_threshold.0[l],
         };
-        levels.first_event(&paths, h, part_edge(self.dt, h))
+        let edge = part_edge(self.dt, h);
+        (0..N_LEGS)
+            .filter(|&i| legs[i])
+            .filter_map(|i| {
+                let path = LegPath {
+                    q: [
+                        self.y[i].0[l] + p.body_height.0[l],
+                        self.t1[i].0[l],
+                        self.t2[i].0[l],
+                    ],
+                    qd: [self.vy[i].0[l], self.w1[i].0[l], self.w2[i].0[l]],
+                    qdd: [qdds[i][1].0[l], qdds[i][2].0[l], qdds[i][3].0[l]],
+                };
+                levels.leg_event(&path, h, edge)
+            })
+            .min_by(f64::total_cmp)
     }
 
     /// Adds a part's sums and squared errors, weighted by its length in
