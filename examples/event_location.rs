@@ -41,6 +41,7 @@ use rayon::prelude::*;
 use hexsweep::backend::batch::{Backend, Batch, Status};
 use hexsweep::backend::cpu::CpuBackend;
 use hexsweep::backend::reference::{accumulate_part, simulate, ReferenceSim};
+use hexsweep::catalogue::collapse_edge;
 use hexsweep::model::indices::{IndexSums, INDEX_NAMES, N_INDICES};
 use hexsweep::model::kinematics::foot_from_hip;
 use hexsweep::model::params::{Params, SimSettings, Windows};
@@ -101,27 +102,6 @@ impl Run {
             splits: 0,
         }
     }
-}
-
-/// The collapse edge of `tests/suite/refinement.rs::edge_region`.
-fn edge_region() -> (Vec<Params>, SimSettings) {
-    let mut ps = Vec::new();
-    for &kf_high in &[0.3, 0.6, 0.9] {
-        for i in 0..16 {
-            ps.push(Params {
-                kf_low: 0.06 + 0.016 * i as f64,
-                kf_high,
-                foot_threshold: 0.01,
-                ..Params::default()
-            });
-        }
-    }
-    let sim = SimSettings {
-        dt: DT_MAX,
-        warmup_cycles: 1.0,
-        eval_cycles: 1.0,
-    };
-    (ps, sim)
 }
 
 /// A run with event location at `sim.dt`: the windows, statuses and index
@@ -508,7 +488,7 @@ fn print_rows(ps: &[Params], all: &[Results], steps: &[f64], truth: &[Run]) {
 
 fn main() {
     let (events, short, every) = options();
-    let (ps, sim) = edge_region();
+    let (ps, sim) = collapse_edge();
     let ps: Vec<Params> = ps.into_iter().step_by(every).collect();
     let n_levels: usize = if short { 6 } else { 7 };
     let steps: Vec<f64> = (0..n_levels)

@@ -1,6 +1,6 @@
 //! The catalogue of reference problems, shared by tests and examples: the
-//! parity set drawn across the ranges of the paper's study, and its
-//! perturbations. It sits above `backend` (its problems are `Batch`es);
+//! parity set drawn across the ranges of the paper's study, its
+//! perturbations, and the collapse edge. It sits above `backend` (its problems are `Batch`es);
 //! the throughput benchmark's problem, the paper's robot, is the backend's
 //! own (`backend::bench::paper_batch`).
 
@@ -36,6 +36,30 @@ pub fn parity_set(n: usize, seed: u64) -> Vec<Params> {
             ..Params::default()
         })
         .collect()
+}
+
+/// The collapse edge (the honesty test of `tests/suite/refinement.rs` and
+/// `examples/event_location.rs`): Kf_low across 0.06 … 0.30 at Kf_high 0.3,
+/// 0.6 and 0.9, y_F0 = 0.01, dt = 1e-4 (the top of the step ladder), one
+/// cycle of warm-up and one of evaluation.
+pub fn collapse_edge() -> (Vec<Params>, SimSettings) {
+    let mut ps = Vec::new();
+    for &kf_high in &[0.3, 0.6, 0.9] {
+        for i in 0..16 {
+            ps.push(Params {
+                kf_low: 0.06 + 0.016 * i as f64,
+                kf_high,
+                foot_threshold: 0.01,
+                ..Params::default()
+            });
+        }
+    }
+    let sim = SimSettings {
+        dt: 1e-4,
+        warmup_cycles: 1.0,
+        eval_cycles: 1.0,
+    };
+    (ps, sim)
 }
 
 /// dt = 1e-4, half a cycle of warm-up and one of evaluation.

@@ -9,33 +9,12 @@ use crate::common::{self, hexsweep, stderr_of, sweep, write_file};
 use hexsweep::backend::batch::{Backend, Batch, InstanceResult, RunContext, Status};
 use hexsweep::backend::cpu::CpuBackend;
 use hexsweep::backend::reference::ReferenceBackend;
+use hexsweep::catalogue::collapse_edge;
 use hexsweep::model::params::{Params, SimSettings};
 use hexsweep::sweep::refine::{self, Accuracy, RefineSettings, Refined};
 
 /// The rtol of these tests (the default).
 const RTOL: f64 = 0.01;
-
-/// The collapse edge: Kf_low across 0.06 … 0.30 at three Kf_high, y_F0 =
-/// 0.01, one cycle of warm-up and one of evaluation.
-fn edge_region() -> (Vec<Params>, SimSettings) {
-    let mut ps = Vec::new();
-    for &kf_high in &[0.3, 0.6, 0.9] {
-        for i in 0..16 {
-            ps.push(Params {
-                kf_low: 0.06 + 0.016 * i as f64,
-                kf_high,
-                foot_threshold: 0.01,
-                ..Params::default()
-            });
-        }
-    }
-    let sim = SimSettings {
-        dt: 1e-4,
-        warmup_cycles: 1.0,
-        eval_cycles: 1.0,
-    };
-    (ps, sim)
-}
 
 fn settings(dt_min: f64) -> RefineSettings {
     RefineSettings {
@@ -58,7 +37,7 @@ fn max_rel(a: &InstanceResult, b: &InstanceResult) -> f64 {
 /// The refined rows of the collapse edge at dt_min 6.25e-6.
 fn refine_edge(early_stop: bool) -> (Vec<Params>, SimSettings, Vec<Refined>) {
     let cpu = CpuBackend::new(0).unwrap();
-    let (ps, sim) = edge_region();
+    let (ps, sim) = collapse_edge();
     let s = RefineSettings {
         early_stop,
         ..settings(6.25e-6)
@@ -203,7 +182,7 @@ fn an_early_stop_seldom_flags_a_row_that_would_be_within_rtol() {
 
 #[test]
 fn cpu_and_reference_refine_every_row_alike() {
-    let (ps, sim) = edge_region();
+    let (ps, sim) = collapse_edge();
     // a few rows: stable, the collapse edge, and fallen
     let pick: Vec<Params> = [0, 3, 5, 20, 40].iter().map(|&i| ps[i].clone()).collect();
     let sim = SimSettings {
@@ -237,7 +216,7 @@ fn the_gpu_engine_runs_the_same_refinement() {
         return;
     };
     let gpu = gpu.as_ref();
-    let (ps, sim) = edge_region();
+    let (ps, sim) = collapse_edge();
     let pick: Vec<Params> = [0, 5, 12, 40].iter().map(|&i| ps[i].clone()).collect();
     let sim = SimSettings {
         warmup_cycles: 0.5,
