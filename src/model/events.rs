@@ -6,13 +6,13 @@
 //! starts from, so the state after any fraction θ of an update of h seconds
 //! is exactly the semi-implicit Euler update over θ·h:
 //! q(θ) = q₀ + θh·(q̇₀ + θh·q̈). A step is cut at the first crossing θ of
-//! any foot (found by bisection on the foot height of q(θ), just past the
+//! any foot (the root of the foot height of q(θ) `PAST` beyond the
 //! level, on its new side), the forces, contacts and gains re-evaluated
 //! there, and the rest of the step treated the same way, at most
 //! `MAX_PARTS` parts. The functions here are scalar f64, one leg at a time;
 //! the reference and the batched CPU engine call them alike (the CPU engine
 //! for the lanes its vector test finds near a level), the WGSL engine has
-//! their f32 twin in `shaders/leg.wgsl`.
+//! their f32/f64 twin in `shaders/events.wgsl`.
 
 use super::kinematics::foot_from_hip;
 
@@ -34,14 +34,16 @@ pub const GRAZE_BAND: f64 = 1e-3;
 /// the model resolves (the ground spring holds 1e-3 N at this depth).
 pub const PAST: f64 = 1e-9;
 
-/// The bisection stops when the bracket is this narrow (a fraction of the
-/// part).
+/// The search (`locate`) stops when the bracket is this narrow (a
+/// fraction of the part) ...
 const BISECT_TOL: f64 = 1e-12;
 
-/// ... or when the foot is within this of `PAST` beyond the level, m (the
-/// foot height's rounding, ~5e-17 m, makes a narrower bracket meaningless
-/// where the foot moves slowly).
-const GAP_TOL: f64 = 1e-12;
+/// ... or when the foot is within this of `PAST` beyond the level, m:
+/// twenty times the foot height's rounding (~5e-17 m), which makes a
+/// narrower bracket meaningless where the foot moves slowly, and small
+/// enough that engines whose inputs differ by rounding accept fractions
+/// that differ by little more.
+const GAP_TOL: f64 = 1e-15;
 
 /// One leg over one update: the hip height y_H and the joint angles θ1, θ2
 /// at its start (`q`), their rates (`qd`) and the fixed accelerations
@@ -205,7 +207,7 @@ pub fn graze(y0: f64, ym: f64, y1: f64, level: f64) -> Option<f64> {
 /// at `hi` (positive). A false-position trial, then Newton steps aimed at
 /// the middle of the acceptance (0, `GAP_TOL`], each kept inside the
 /// bracket (a halving where one would leave it); it stops at a fraction
-/// whose gap is accepted, or when the bracket is 1e-12 of the part wide
+/// whose gap is accepted (to 1e-15 m), or when the bracket is 1e-12 of the part wide
 /// (the foot height's rounding can hide a narrower root). Two or three
 /// evaluations where bisection takes 40. The fraction returned is on the
 /// far side.
@@ -274,7 +276,8 @@ mod tests {
             approx::assert_abs_diff_eq!(fast, exact, epsilon = 1e-15);
             // the rate, against a central difference
             let e = 1e-7;
-            let dy = (path.foot_height(0.11, 0.13, h + e) - path.foot_height(0.11, 0.13, h - e)) / (2.0 * e);
+            let dy = (path.foot_height(0.11, 0.13, h + e) - path.foot_height(0.11, 0.13, h - e))
+                / (2.0 * e);
             approx::assert_relative_eq!(heights.at(h).1, dy, max_relative = 1e-6);
         }
     }

@@ -31,6 +31,9 @@ use crate::model::indices::{IndexSet, INDEX_NAMES, N_INDICES};
 use crate::model::params::{Params, SimSettings, StepSettings};
 use crate::sweep::trend::{noise_floor, Trend};
 
+/// The half-range of an erratic index, in units of the spread of its last
+/// values about the reported one (docs/MODEL.md §11).
+pub const ERRATIC_BAR: f64 = 2.0;
 /// An accuracy verdict: of one index of a row, or of the row (its eight
 /// indices and its status together, the worst of them).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
@@ -353,7 +356,12 @@ pub(crate) fn decide(
             past_help &= t.spread() > s.rtol && earlier.is_some_and(|p| !p.shrinks(s.noise_floor));
             // the bar spans every value the verdict saw: the fourth too
             let fourth = before.map_or(0.0, |p| Trend::of(p[k], vb[k], vc[k]).spread());
-            (Accuracy::Erratic, Some(t.spread().max(fourth)))
+            // twice the spread: a drift that does not shrink may go on as
+            // far again (docs/MODEL.md §11)
+            (
+                Accuracy::Erratic,
+                Some(ERRATIC_BAR * t.spread().max(fourth)),
+            )
         };
         ev.indices[k] = IndexEvidence { verdict, err };
         ev.accuracy = ev.accuracy.max(verdict);

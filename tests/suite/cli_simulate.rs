@@ -220,16 +220,17 @@ fn a_trajectory_out_of_reach_is_rejected() {
 fn a_step_beyond_the_stability_limit_is_warned_about_before_running() {
     let out = hexsweep("simulate")
         .args(["configs/paper.toml", "--json"])
-        .set("sim.dt", "2e-3")
+        .set("sim.dt", "5e-3")
         .run();
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
-        err.contains("warning: sim.dt = 0.002") && err.contains("stability limit"),
+        err.contains("warning: sim.dt = 0.005") && err.contains("stability limit"),
         "{err}"
     );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     // the explosion throws a hip below the ground a step before anything
-    // overflows: fallen (first event wins), or diverged
+    // overflows: fallen (first event wins), or diverged (with event
+    // location the robot still walks at 4e-3 s, docs/MODEL.md §11)
     assert!(v["status"] == "fallen" || v["status"] == "diverged", "{v}");
     assert!(v["E_av"].is_null());
     let quiet = hexsweep("simulate")

@@ -34,12 +34,14 @@ fn max_rel(a: &InstanceResult, b: &InstanceResult) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// The refined rows of the collapse edge at dt_min 6.25e-6.
-fn refine_edge(early_stop: bool) -> (Vec<Params>, SimSettings, Vec<Refined>) {
+/// The refined rows of the collapse edge at dt_min 6.25e-6 and `rtol`.
+fn refine_edge(early_stop: bool, rtol: f64) -> (Vec<Params>, SimSettings, Vec<Refined>) {
     let cpu = CpuBackend::new(0).unwrap();
     let (ps, sim) = collapse_edge();
     let s = RefineSettings {
         early_stop,
+        rtol,
+        noise_floor: rtol / 10.0,
         ..settings(6.25e-6)
     };
     let batch = Batch::new(sim.clone(), ps.clone());
@@ -47,8 +49,19 @@ fn refine_edge(early_stop: bool) -> (Vec<Params>, SimSettings, Vec<Refined>) {
     (ps, sim, rows)
 }
 
-/// Each ok row's indices at an eighth of its own step (one batch per step).
-fn at_an_eighth(ps: &[Params], sim: &SimSettings, rows: &[Refined]) -> Vec<Option<[f64; 8]>> {
+/// The rtol at which rows of the collapse edge stop early: at 1 % none
+/// does since event location (docs/MODEL.md §8 item 6), as every erratic
+/// spread there lies inside 1 % and such an index goes on.
+const TIGHT: f64 = 2e-3;
+
+/// Each ok row's indices (of the rows of `only`) at an eighth of its own
+/// step (one batch per step).
+fn at_an_eighth(
+    ps: &[Params],
+    sim: &SimSettings,
+    rows: &[Refined],
+    only: &[bool],
+) -> Vec<Option<[f64; 8]>> {
     let cpu = CpuBackend::new(0).unwrap();
     let mut truth = vec![None; rows.len()];
     let mut steps: Vec<f64> = rows.iter().map(|r| r.dt).collect();
@@ -56,7 +69,7 @@ fn at_an_eighth(ps: &[Params], sim: &SimSettings, rows: &[Refined]) -> Vec<Optio
     steps.dedup();
     for dt in steps {
         let ids: Vec<usize> = (0..rows.len())
-            .filter(|&i| rows[i].dt == dt && rows[i].result.is_ok())
+            .filter(|&i| only[i] && rows[i].dt == dt && rows[i].result.is_ok())
             .collect();
         let fine = SimSettings {
             dt: dt / 8.0,
@@ -84,31 +97,18 @@ struct Honesty {
     worst_within: f64,
 }
 
-#[test]
-fn pairs_within_rtol_hold_at_an_eighth_of_their_step() {
-    let (ps, sim, rows) = refine_edge(true);
-    let verdict = |a| {
-        rows.iter()
-            .filter(|r| r.evidence.unwrap().accuracy == a)
-            .count()
-    };
-    let (within, finer, erratic) = (
-        verdict(Accuracy::WithinRtol),
-        verdict(Accuracy::NeedsFinerStep),
-        verdict(Accuracy::Erratic),
-    );
-    eprintln!(
-        "edge region: rows {within} within rtol, {finer} need a finer step, {erratic} erratic"
-    );
-    // the region is hard: some rows are flagged, most are not
-    assert!(finer + erratic > 0, "no row flagged on the collapse edge");
-    assert!(within >= rows.len() / 3, "{within} of {}", rows.len());
-    let truth = at_an_eighth(&ps, &sim, &rows);
-    let mut h = Honesty::default();
-    for (i, (r, t)) in rows.iter().zip(&truth).enumerate() {
+/// Adds the pairs of `rows` (those of `only`) to `h` against `truth`:
+/// a pair within `rtol` must be within 2·rtol of it, an erratic one's
+/// half-range must contain it, a finer one's estimate is compared with
+/// its true error.
+fn tally(h: &mut Honesty, rows: &[Refined], truth: &[Option<[f64; 8]>], rtol: f64, only: &[bool]) {
+    for (i, (r, t)) in rows.iter().zip(truth).enumerate() {
         let (Some(t), Some(x)) = (t, r.result.indices.map(|x| x.to_array())) else {
             continue;
         };
+        if !only[i] {
+            continue;
+        }
         let ev = r.evidence.unwrap();
         let early = ev.accuracy != Accuracy::WithinRtol && r.dt > 6.25e-6 * 1.5;
         for k in 0..8 {
@@ -119,7 +119,7 @@ fn pairs_within_rtol_hold_at_an_eighth_of_their_step() {
                 Accuracy::WithinRtol => {
                     h.within += 1;
                     h.worst_within = h.worst_within.max(err);
-                    if err > 2.0 * RTOL {
+                    if err > 2.0 * rtol {
                         h.within_off += 1;
                         eprintln!("row {i} index {k} (dt {}): true error {err:.4}", r.dt);
                     }
@@ -142,13 +142,51 @@ fn pairs_within_rtol_hold_at_an_eighth_of_their_step() {
             }
         }
     }
-    eprintln!("honesty: {h:?}");
-    assert!(h.within > 0 && h.early_stopped_pairs > 0, "{h:?}");
-    assert!(h.within_off as f64 <= 0.02 * h.within as f64, "{h:?}");
-    assert!(
-        h.erratic_contained as f64 >= 0.9 * h.erratic as f64,
-        "{h:?}"
+}
+
+#[test]
+fn pairs_within_rtol_hold_at_an_eighth_of_their_step() {
+    let (ps, sim, rows) = refine_edge(true, RTOL);
+    let verdict = |a| {
+        rows.iter()
+            .filter(|r| r.evidence.unwrap().accuracy == a)
+            .count()
+    };
+    let (within, finer, erratic) = (
+        verdict(Accuracy::WithinRtol),
+        verdict(Accuracy::NeedsFinerStep),
+        verdict(Accuracy::Erratic),
     );
+    eprintln!(
+        "edge region: rows {within} within rtol, {finer} need a finer step, {erratic} erratic"
+    );
+    // the region is hard: some rows are flagged, most are not
+    assert!(finer + erratic > 0, "no row flagged on the collapse edge");
+    assert!(within >= rows.len() / 3, "{within} of {}", rows.len());
+    let all = vec![true; rows.len()];
+    let truth = at_an_eighth(&ps, &sim, &rows, &all);
+    let mut h = Honesty::default();
+    tally(&mut h, &rows, &truth, RTOL, &all);
+    eprintln!("honesty at rtol {RTOL}: {h:?}");
+    // the early-stopped rows, at the rtol at which the edge has some
+    let (_, _, tight) = refine_edge(true, TIGHT);
+    let early: Vec<bool> = tight
+        .iter()
+        .map(|r| r.evidence.unwrap().accuracy != Accuracy::WithinRtol && r.dt > 6.25e-6 * 1.5)
+        .collect();
+    let truth = at_an_eighth(&ps, &sim, &tight, &early);
+    let mut e = Honesty::default();
+    tally(&mut e, &tight, &truth, TIGHT, &early);
+    eprintln!("honesty of the early-stopped rows at rtol {TIGHT}: {e:?}");
+    assert!(h.within > 0 && e.early_stopped_pairs > 0, "{h:?} {e:?}");
+    for h in [&h, &e] {
+        assert!(h.within_off as f64 <= 0.02 * h.within as f64, "{h:?}");
+    }
+    let (held, all) = (
+        h.erratic_contained + e.erratic_contained,
+        h.erratic + e.erratic,
+    );
+    assert!(held as f64 >= 0.9 * all as f64, "{h:?} {e:?}");
 }
 
 /// Item 3: stopping a row that no level left would help (erratic wider
@@ -156,8 +194,8 @@ fn pairs_within_rtol_hold_at_an_eighth_of_their_step() {
 /// within rtol had they gone on to dt_min, and saves instance-steps.
 #[test]
 fn an_early_stop_seldom_flags_a_row_that_would_be_within_rtol() {
-    let (_, _, early) = refine_edge(true);
-    let (_, _, full) = refine_edge(false);
+    let (_, _, early) = refine_edge(true, TIGHT);
+    let (_, _, full) = refine_edge(false, TIGHT);
     let acc = |r: &Refined| r.evidence.unwrap().accuracy;
     let flipped = early
         .iter()

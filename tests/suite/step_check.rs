@@ -57,16 +57,18 @@ fn print_check(label: &str, c: &StepCheck) {
 
 #[test]
 fn step_check_estimates_match_true_errors() {
-    // Kf_low over [0.25, 0.65] (17 values), checked at dt = 1e-4
+    // Kf_low over [0.25, 0.65] (17 values), checked at dt = 2e-4 (at 1e-4
+    // event location keeps every index within 0.5 %)
+    const COARSE: f64 = 2e-4;
     let ps = kf_sweep(0.25, 0.025, 17);
     let ids: Vec<usize> = (0..ps.len()).collect();
     let b = cpu();
-    let mut runs = SampleRuns::new(&b, ps.clone(), &sim(1e-4));
+    let mut runs = SampleRuns::new(&b, ps.clone(), &sim(COARSE));
     let floor = noise_floor(RTOL, false);
-    let coarse = runs.check(1e-4, &ids, RTOL, floor).unwrap();
-    print_check("dt = 1e-4", &coarse);
+    let coarse = runs.check(COARSE, &ids, RTOL, floor).unwrap();
+    print_check("dt = 2e-4", &coarse);
     let truth = runs.at(DT_TRUE).unwrap().to_vec();
-    let at_coarse = runs.at(1e-4).unwrap().to_vec();
+    let at_coarse = runs.at(COARSE).unwrap().to_vec();
     let mut compared = 0;
     let mut worst_true: f64 = 0.0;
     for (j, (r, t)) in at_coarse.iter().zip(&truth).enumerate() {
@@ -92,7 +94,7 @@ fn step_check_estimates_match_true_errors() {
     println!("compared {compared} estimates with true errors above 1 %; worst true error {worst_true:.3e}");
     assert!(
         compared > 0,
-        "no true error above 1 % at dt = 1e-4 to compare"
+        "no true error above 1 % at dt = 2e-4 to compare"
     );
     assert!(worst_true > RTOL);
     assert!(

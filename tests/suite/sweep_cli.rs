@@ -451,12 +451,13 @@ fn no_step_check_skips_it_and_auto_dt_chooses_the_step() {
 
 #[test]
 fn a_step_check_that_fails_warns_naming_the_worst_instance() {
-    // Kf_low 0.25..0.65 at dt = 1e-4: tau_p and E_av are off by more than 1 %
+    // Kf_low 0.25..0.65 at dt = 2e-4: E_av is off by more than 1 % (at 1e-4
+    // event location keeps every index within 0.5 %)
     let tmp = tempfile::tempdir().unwrap();
     let cfg = write(
         tmp.path(),
         "coarse.toml",
-        "[control]\nkf_high = 0.9\nfoot_threshold = 0.01\n[sim]\ndt = 1e-4\n\
+        "[control]\nkf_high = 0.9\nfoot_threshold = 0.01\n[sim]\ndt = 2e-4\n\
          [sweep.axes]\n\"control.kf_low\" = { start = 0.25, stop = 0.65, steps = 17 }\n",
     );
     let out = tmp.path().join("o");
@@ -477,7 +478,7 @@ fn a_step_check_that_fails_warns_naming_the_worst_instance() {
     assert!(m["step_check"]["verdict"]
         .as_str()
         .unwrap()
-        .contains("not converged at dt = 0.0001"));
+        .contains("not converged at dt = 0.0002"));
     assert_eq!(m["warnings"].as_array().unwrap().len(), 1);
 }
 

@@ -150,9 +150,9 @@ impl Part {
             n: self.n + 1,
             ..*self
         };
-        for l in 0..W {
+        for (l, t) in theta.iter().enumerate() {
             if cut.get(l) {
-                let h = theta[l] * self.left[l];
+                let h = t * self.left[l];
                 next.offset[l] += h / dt;
                 next.left[l] -= h;
             }

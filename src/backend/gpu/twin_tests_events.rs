@@ -16,7 +16,10 @@ step_twins! {
 /// the foot's travel per part at the crossing. f32: the foot height of the
 /// f32 state (foot_y) is good to ~1e-8 m, and the feet here cross at ≥ 1e-4
 /// m per part (a braked graze at down to half that); the halvings resolve
-/// 2^-24.
+/// 2^-24. f64: the model accepts a fraction once the foot is within 1e-15 m
+/// of `PAST` beyond the level (`model::events::locate`), 2e-11 of a part
+/// at the slowest crossing here (5e-5 m per part); the halvings resolve
+/// 2^-40.
 const FIRST_EVENT_TOL: Tol = Tol {
     f32: 2e-4,
     f64: 1e-9,

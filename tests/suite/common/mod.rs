@@ -17,8 +17,6 @@ pub const TAU_P_REL_TOL: f64 = 5e-2;
 /// An f32 backend's error on an ill-conditioned instance may reach this many
 /// times the reference's own sensitivity to f32-sized input perturbations.
 pub const F32_CONDITIONING_FACTOR: f64 = 4.0;
-/// Relative tolerance of every index for f64 backends.
-pub const F64_REL_TOL: f64 = 1e-9;
 
 pub use hexsweep::catalogue::{parity_set, parity_sim};
 
@@ -31,7 +29,7 @@ pub use command::{chunked_sweep, hexsweep, sweep, TestCommand};
 /// conditioning: about the resolution of f32.
 pub const PROBE_EPS: f64 = 1e-7;
 /// Perturbed reference runs per probe.
-pub const PROBE_RUNS: u64 = 3;
+pub const PROBE_RUNS: u64 = 8;
 
 /// A parity problem: instances, their reference results, and how far the
 /// reference's own indices move when the inputs are perturbed at f32
@@ -208,9 +206,16 @@ pub fn assert_parity(
     );
     for (k, name) in INDEX_NAMES.iter().enumerate() {
         let t = if k == TAU_P { tol_tau_p } else { tol };
+        let at = got.iter().zip(want).position(|(g, w)| {
+            let (Some(g), Some(w)) = (g.indices, w.indices) else {
+                return false;
+            };
+            let (g, w) = (g.to_array()[k], w.to_array()[k]);
+            (g - w).abs() / w.abs().max(1e-300) == worst[k]
+        });
         assert!(
             worst[k] <= t,
-            "{label}: {name} relative error {:.3e} > {t:.1e}",
+            "{label}: {name} relative error {:.3e} > {t:.1e} (instance {at:?})",
             worst[k]
         );
     }
@@ -232,8 +237,10 @@ pub fn stable_instances() -> Vec<Params> {
 
 /// The stable instances with two unstable ones inserted (returned indices):
 /// one collapses (kf_low = 0: a knee goes through the ground, `fallen`), one
-/// explodes (a ground far too stiff for dt = 1e-4: the state becomes
-/// non-finite, `diverged`).
+/// explodes (a body damper far too stiff for dt = 1e-4, Δt·B/m ≫ 2: the
+/// state grows without bound, `fallen` or `diverged`; a ground too stiff
+/// no longer explodes, since event location cuts each step at the
+/// touchdown).
 pub fn mixed_batch() -> (Batch, Vec<usize>) {
     let mut mixed = stable_instances();
     mixed.insert(
@@ -246,8 +253,7 @@ pub fn mixed_batch() -> (Batch, Vec<usize>) {
     mixed.insert(
         5,
         Params {
-            ground_ky: 1e10,
-            ground_by: 1e8,
+            body_bx: 1e7,
             ..Params::default()
         },
     );
@@ -380,8 +386,11 @@ pub fn assert_fallen_match(
         } else {
             assert!(g.min_clearance > 0.0, "{label}: {g:?}");
             let rel = (g.min_clearance - w.min_clearance).abs() / w.min_clearance;
+            // an extremum over the run, like tau_p: in f32 held to tau_p's
+            // tolerance (the stumbling Kf_low = 0.1 chatters on the ground)
+            let tol = if f64_exact { 1e-3 } else { TAU_P_REL_TOL };
             assert!(
-                rel < 1e-3,
+                rel < tol,
                 "{label}: min_clearance {} vs {}",
                 g.min_clearance,
                 w.min_clearance
