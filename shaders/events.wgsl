@@ -1,7 +1,8 @@
 // Event location inside a step (docs/MODEL.md §8 item 6): the f32/f64 twin
 // of src/model/events.rs, appended to the kernel by src/backend/gpu/kernel.rs
 // with its constants MAX_PARTS, EDGE, GRAZE_BAND (those of model::events)
-// and HALVINGS (the bisection's halvings, per precision). Within a part the
+// HALVINGS (the bisection's halvings, per precision) and DEPTH (how far
+// past a level a foot must end a part to cut it, kernel.rs `depth`). Within a part the
 // accelerations are fixed, so the state after a fraction θ of a part of h
 // seconds is q₀ + θh·(q̇₀ + θh·q̈) exactly (semi-implicit Euler over θh);
 // the part is cut at the first θ at which a foot crosses the ground y = 0
@@ -75,6 +76,14 @@ fn past(below0: bool, level: real, y: real) -> bool {
     return select(level - y > PAST, y - level > PAST, below0);
 }
 
+// Whether height y is at least DEPTH beyond `level` on the other side than
+// a foot that started `below` it: the test for a cut (DEPTH is PAST in f64,
+// the f32 foot height's resolution in f32: src/backend/gpu/kernel.rs
+// `depth`); the cut itself is then placed PAST beyond.
+fn deep(below0: bool, level: real, y: real) -> bool {
+    return select(level - y > DEPTH, y - level > DEPTH, below0);
+}
+
 // A graze (model::events::graze): the height, nearly a quadratic in θ
 // through y0, ym, y1 at θ = 0, ½, 1, turns inside the part beyond `level`
 // and back. The turning fraction, or 0 (none; NaN fails the tests too).
@@ -93,12 +102,12 @@ fn graze(y0: real, ym: real, y1: real, level: real) -> real {
 fn level_bracket(fp: FootPath, p: Params, ym: real, y1: real, ground: bool, level: real,
                  near: bool) -> real {
     let side0 = below(ground, level, fp.y0);
-    if past(side0, level, y1) {
+    if deep(side0, level, y1) {
         return 1.0;
     }
     if near {
         let turn = graze(fp.y0, ym, y1, level);
-        if turn > 0.0 && past(side0, level, path_height(fp, p, turn)) {
+        if turn > 0.0 && deep(side0, level, path_height(fp, p, turn)) {
             return turn;
         }
     }

@@ -155,8 +155,13 @@ fn each_index_gets_its_own_verdict_and_estimate() {
         0.004 / 1.004,
         max_relative = 1e-9
     );
-    // the erratic index's estimate is the spread of its last three values
-    approx::assert_relative_eq!(ev.indices[3].err.unwrap(), 0.07 / 0.98, max_relative = 1e-9);
+    // the erratic index's estimate is twice the spread of its last three
+    // values
+    approx::assert_relative_eq!(
+        ev.indices[3].err.unwrap(),
+        ERRATIC_BAR * 0.07 / 0.98,
+        max_relative = 1e-9
+    );
     approx::assert_relative_eq!(ev.indices[6].err.unwrap(), 0.03 / 1.03, max_relative = 1e-9);
     // the row's estimate is over the indices that are not erratic
     assert_eq!(ev.err_index, Some(6));
@@ -179,13 +184,17 @@ fn a_row_erratic_at_two_comparisons_stops_early_and_one_that_shrinks_goes_on() {
     let ev = decide(&h, 1e-5, false, &s).expect("stopped early");
     assert_eq!(ev.accuracy, Accuracy::Erratic);
     assert_eq!(ev.erratic_names(), vec!["tau_p"]);
-    approx::assert_relative_eq!(ev.indices[3].err.unwrap(), 0.06 / 1.04, max_relative = 1e-9);
+    approx::assert_relative_eq!(
+        ev.indices[3].err.unwrap(),
+        ERRATIC_BAR * 0.06 / 1.04,
+        max_relative = 1e-9
+    );
     // the bar spans the value before the three compared too
     let wide = [spike(0.9), spike(1.05), spike(0.98), spike(1.04)];
     let e = decide(&wide, 1e-5, true, &s).unwrap().indices[3]
         .err
         .unwrap();
-    approx::assert_relative_eq!(e, 0.14 / 1.04, max_relative = 1e-9);
+    approx::assert_relative_eq!(e, ERRATIC_BAR * 0.14 / 1.04, max_relative = 1e-9);
     // with three steps only there is one comparison: refine further
     assert_eq!(decide(&h[1..], 1e-5, false, &s), None);
     // switched off, the same row runs on to dt_min

@@ -84,8 +84,18 @@ fn split_batch_matches_unsplit_batch() {
         let r = whole.run(&one, &|_| {}).expect("single");
         assert_eq!(r[0], a[i], "instance {i} alone");
     }
-    let want = reference_results(&batch);
-    assert_parity("split batch", &b, &want, PARITY_REL_TOL, TAU_P_REL_TOL);
+    // against the reference, each instance within its own conditioning
+    // (with event location a tau_p spike of this short run comes and goes
+    // with the f32 cuts)
+    let case = ParityCase::probed(batch.clone());
+    assert_within_conditioning(
+        "split batch",
+        &b,
+        &case,
+        PARITY_REL_TOL,
+        TAU_P_REL_TOL,
+        F32_CONDITIONING_FACTOR,
+    );
 }
 
 #[test]

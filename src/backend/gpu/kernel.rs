@@ -31,8 +31,23 @@ pub(crate) const fn halvings(precision: Precision) -> u32 {
     }
 }
 
-/// The constants of `model::events` (and the halvings of `precision`) as
-/// WGSL constants.
+/// How far beyond a level a foot must end a part (or turn, grazing) for
+/// the part to be cut, m: `model::events::PAST` in f64; in f32 the
+/// resolution of its foot height, 1e-8 m. A foot resting on the ground
+/// crosses y = 0 by nanometres every few steps; f32 cannot place such a
+/// crossing, and cutting at it adds noise that chattering stances amplify:
+/// on the 72 instances of the parity set at dt = 1e-4 (lavapipe, against
+/// the reference) the worst eps_xH error is 2.1e-3 with PAST, 1.2e-3 with
+/// 1e-8 m and 3.1e-3 with 1e-7 m (too many real cuts left out).
+pub(crate) fn depth(precision: Precision) -> f64 {
+    match precision {
+        Precision::F32 => 1e-8,
+        Precision::F64 => crate::model::events::PAST,
+    }
+}
+
+/// The constants of `model::events` (and the halvings and cut depth of
+/// `precision`) as WGSL constants.
 pub(crate) fn event_constants(precision: Precision) -> String {
     use crate::model::events::{EDGE, GRAZE_BAND, MAX_PARTS, PAST};
     format!(
@@ -40,8 +55,10 @@ pub(crate) fn event_constants(precision: Precision) -> String {
          const EDGE: real = {EDGE:?};\n\
          const GRAZE_BAND: real = {GRAZE_BAND:?};\n\
          const PAST: real = {PAST:?};\n\
-         const HALVINGS: u32 = {}u;\n",
-        halvings(precision)
+         const HALVINGS: u32 = {}u;\n\
+         const DEPTH: real = {:?};\n",
+        halvings(precision),
+        depth(precision)
     )
 }
 

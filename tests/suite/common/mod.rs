@@ -49,28 +49,11 @@ impl ParityCase {
     /// (its answer is not determined to that precision by f32 inputs); it is
     /// still checked, within a few times its own sensitivity.
     fn screened(batch: Batch, keep: usize) -> (ParityCase, ParityCase) {
-        let reference = reference_results(&batch);
-        let mut sensitivity = vec![[0.0f64; N_INDICES]; batch.instances.len()];
-        for run in 0..PROBE_RUNS {
-            let probe = reference_results(&hexsweep::catalogue::perturbed(
-                &batch,
-                PROBE_EPS,
-                1000 + run,
-            ));
-            for (i, (a, b)) in probe.iter().zip(&reference).enumerate() {
-                let rel = match (a.indices, b.indices) {
-                    (Some(a), Some(b)) => {
-                        let (a, b) = (a.to_array(), b.to_array());
-                        std::array::from_fn(|k| ((a[k] - b[k]) / b[k]).abs())
-                    }
-                    (None, None) => [0.0; N_INDICES],
-                    _ => [f64::INFINITY; N_INDICES],
-                };
-                for k in 0..N_INDICES {
-                    sensitivity[i][k] = sensitivity[i][k].max(rel[k]);
-                }
-            }
-        }
+        let ParityCase {
+            batch,
+            reference,
+            sensitivity,
+        } = ParityCase::probed(batch);
         let well = |s: &[f64; N_INDICES]| {
             s.iter().enumerate().all(|(k, v)| {
                 *v <= 0.5
@@ -104,6 +87,38 @@ impl ParityCase {
             "too few well-conditioned instances drawn"
         );
         (g, b)
+    }
+
+    /// The reference results of `batch` and their sensitivity to input
+    /// perturbations at f32 resolution (the worst over `PROBE_RUNS`).
+    pub fn probed(batch: Batch) -> ParityCase {
+        let reference = reference_results(&batch);
+        let mut sensitivity = vec![[0.0f64; N_INDICES]; batch.instances.len()];
+        for run in 0..PROBE_RUNS {
+            let probe = reference_results(&hexsweep::catalogue::perturbed(
+                &batch,
+                PROBE_EPS,
+                1000 + run,
+            ));
+            for (i, (a, b)) in probe.iter().zip(&reference).enumerate() {
+                let rel = match (a.indices, b.indices) {
+                    (Some(a), Some(b)) => {
+                        let (a, b) = (a.to_array(), b.to_array());
+                        std::array::from_fn(|k| ((a[k] - b[k]) / b[k]).abs())
+                    }
+                    (None, None) => [0.0; N_INDICES],
+                    _ => [f64::INFINITY; N_INDICES],
+                };
+                for k in 0..N_INDICES {
+                    sensitivity[i][k] = sensitivity[i][k].max(rel[k]);
+                }
+            }
+        }
+        ParityCase {
+            batch,
+            reference,
+            sensitivity,
+        }
     }
 }
 
