@@ -30,9 +30,10 @@ def test_the_module_functions_share_a_cached_engine():
 
 
 def test_a_step_above_the_stability_limit_warns_and_can_be_silenced():
-    # the case: dt = 5e-3 is above every robot's limit, and they fall
+    # the case: a dt above every robot's limit, and they fall (7e-3:
+    # with event location the paper's robot still walks a cycle at 5e-3)
     pts = {"ground.ky": [1e6, 1e8]}
-    cfg = dict(SMALL, **{"sim.dt": 5e-3})
+    cfg = dict(SMALL, **{"sim.dt": 7e-3})
     with pytest.warns(hexsweep.StabilityWarning, match="stability limit"):
         df = hexsweep.run(pts, cfg, backend="cpu", progress=False, step_check=False)
     assert list(df["status"].astype(str)) == ["fallen", "fallen"]
