@@ -97,6 +97,12 @@ struct Honesty {
     worst_within: f64,
 }
 
+/// Whether a row of `refine_edge` stopped before its dt_min (6.25e-6)
+/// without being within rtol: stopped early.
+fn stopped_early(r: &Refined) -> bool {
+    r.evidence.unwrap().accuracy != Accuracy::WithinRtol && r.dt > 6.25e-6 * 1.5
+}
+
 /// Adds the pairs of `rows` (those of `only`) to `h` against `truth`:
 /// a pair within `rtol` must be within 2·rtol of it, an erratic one's
 /// half-range must contain it, a finer one's estimate is compared with
@@ -110,7 +116,7 @@ fn tally(h: &mut Honesty, rows: &[Refined], truth: &[Option<[f64; 8]>], rtol: f6
             continue;
         }
         let ev = r.evidence.unwrap();
-        let early = ev.accuracy != Accuracy::WithinRtol && r.dt > 6.25e-6 * 1.5;
+        let early = stopped_early(r);
         for k in 0..8 {
             let err = (x[k] - t[k]).abs() / t[k].abs().max(f64::MIN_POSITIVE);
             let est = ev.indices[k].err;
@@ -170,10 +176,7 @@ fn pairs_within_rtol_hold_at_an_eighth_of_their_step() {
     eprintln!("honesty at rtol {RTOL}: {h:?}");
     // the early-stopped rows, at the rtol at which the edge has some
     let (_, _, tight) = refine_edge(true, TIGHT);
-    let early: Vec<bool> = tight
-        .iter()
-        .map(|r| r.evidence.unwrap().accuracy != Accuracy::WithinRtol && r.dt > 6.25e-6 * 1.5)
-        .collect();
+    let early: Vec<bool> = tight.iter().map(stopped_early).collect();
     let truth = at_an_eighth(&ps, &sim, &tight, &early);
     let mut e = Honesty::default();
     tally(&mut e, &tight, &truth, TIGHT, &early);

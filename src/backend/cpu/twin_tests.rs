@@ -512,13 +512,12 @@ fn may_cross_never_misses_an_event() {
             lanes += 1;
         }
     }
-    println!("may_cross: {flagged} lanes flagged, {events} cut, of {lanes}");
     assert!(
         events > lanes / 10,
         "too few events to test: {events} of {lanes}"
     );
     assert!(
         flagged < events + (lanes - events) / 2,
-        "{flagged} flagged of {lanes}"
+        "{flagged} flagged of {lanes} ({events} cut)"
     );
 }

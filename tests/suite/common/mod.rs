@@ -177,16 +177,28 @@ pub fn reference_results(batch: &Batch) -> Vec<InstanceResult> {
 
 /// Worst relative error per index over the `ok` instances.
 pub fn worst_relative_errors(got: &[InstanceResult], want: &[InstanceResult]) -> [f64; N_INDICES] {
-    let mut worst = [0.0f64; N_INDICES];
-    for (g, w) in got.iter().zip(want) {
+    worst_relative_errors_at(got, want).0
+}
+
+/// Worst relative error per index over the `ok` instances, and the
+/// instance it is at.
+fn worst_relative_errors_at(
+    got: &[InstanceResult],
+    want: &[InstanceResult],
+) -> ([f64; N_INDICES], [Option<usize>; N_INDICES]) {
+    let (mut worst, mut at) = ([0.0f64; N_INDICES], [None; N_INDICES]);
+    for (i, (g, w)) in got.iter().zip(want).enumerate() {
         if let (Some(gi), Some(wi)) = (g.indices, w.indices) {
             for (k, (a, b)) in gi.to_array().iter().zip(wi.to_array()).enumerate() {
                 let rel = (a - b).abs() / b.abs().max(1e-300);
-                worst[k] = worst[k].max(if rel.is_nan() { f64::INFINITY } else { rel });
+                let rel = if rel.is_nan() { f64::INFINITY } else { rel };
+                if rel > worst[k] || at[k].is_none() {
+                    (worst[k], at[k]) = (rel.max(worst[k]), Some(i));
+                }
             }
         }
     }
-    worst
+    (worst, at)
 }
 
 /// Asserts that statuses agree and every index of every `ok` instance is
@@ -209,7 +221,7 @@ pub fn assert_parity(
             );
         }
     }
-    let worst = worst_relative_errors(got, want);
+    let (worst, at) = worst_relative_errors_at(got, want);
     let line: Vec<String> = INDEX_NAMES
         .iter()
         .zip(worst)
@@ -221,17 +233,11 @@ pub fn assert_parity(
     );
     for (k, name) in INDEX_NAMES.iter().enumerate() {
         let t = if k == TAU_P { tol_tau_p } else { tol };
-        let at = got.iter().zip(want).position(|(g, w)| {
-            let (Some(g), Some(w)) = (g.indices, w.indices) else {
-                return false;
-            };
-            let (g, w) = (g.to_array()[k], w.to_array()[k]);
-            (g - w).abs() / w.abs().max(1e-300) == worst[k]
-        });
         assert!(
             worst[k] <= t,
-            "{label}: {name} relative error {:.3e} > {t:.1e} (instance {at:?})",
-            worst[k]
+            "{label}: {name} relative error {:.3e} > {t:.1e} (instance {:?})",
+            worst[k],
+            at[k]
         );
     }
 }
