@@ -36,14 +36,14 @@ pub const PAST: f64 = 1e-9;
 
 /// The search (`locate`) stops when the bracket is this narrow (a
 /// fraction of the part) ...
-const BISECT_TOL: f64 = 1e-12;
+pub(crate) const BISECT_TOL: f64 = 1e-12;
 
 /// ... or when the foot is within this of `PAST` beyond the level, m:
 /// twenty times the foot height's rounding (~5e-17 m), which makes a
 /// narrower bracket meaningless where the foot moves slowly, and small
 /// enough that engines whose inputs differ by rounding accept fractions
 /// that differ by little more.
-const GAP_TOL: f64 = 1e-15;
+pub(crate) const GAP_TOL: f64 = 1e-15;
 
 /// One leg over one update: the hip height y_H and the joint angles θ1, θ2
 /// at its start (`q`), their rates (`qd`) and the fixed accelerations
@@ -77,15 +77,25 @@ struct Heights {
     start: [(f64, f64); 2],
 }
 
+/// (cos, sin) of θ1 and of θ1 + θ2 at the start of a `LegPath`.
+pub type StartTrig = [(f64, f64); 2];
+
+impl LegPath {
+    /// The start's `StartTrig`, by libm.
+    pub fn start_trig(&self) -> StartTrig {
+        let (s1, c1) = self.q[1].sin_cos();
+        let (s12, c12) = (self.q[1] + self.q[2]).sin_cos();
+        [(c1, s1), (c12, s12)]
+    }
+}
+
 impl Heights {
-    fn new(path: &LegPath, l1: f64, l2: f64) -> Heights {
-        let (s1, c1) = path.q[1].sin_cos();
-        let (s12, c12) = (path.q[1] + path.q[2]).sin_cos();
+    fn new(path: &LegPath, start: StartTrig, l1: f64, l2: f64) -> Heights {
         Heights {
             path: *path,
             l1,
             l2,
-            start: [(c1, s1), (c12, s12)],
+            start,
         }
     }
 
@@ -148,9 +158,23 @@ impl Levels {
     /// inside it) at least `PAST` beyond a level it started on the other
     /// side of; θ is the first fraction at which it is that far.
     pub fn leg_event(&self, path: &LegPath, h: f64, edge: f64) -> Option<f64> {
-        let heights = Heights::new(path, self.l1, self.l2);
+        self.leg_event_from(path, path.start_trig(), h, edge)
+    }
+
+    /// `leg_event` given the start's cosines and sines (`start`, to within
+    /// rounding of `LegPath::start_trig`: the CPU engine has them from its
+    /// own kinematics).
+    pub fn leg_event_from(
+        &self,
+        path: &LegPath,
+        start: StartTrig,
+        h: f64,
+        edge: f64,
+    ) -> Option<f64> {
+        let heights = Heights::new(path, start, self.l1, self.l2);
         let y = |theta: f64| heights.at(theta * h).0;
-        let (y0, y1) = (y(0.0), y(1.0));
+        let (y0, dy0) = heights.at(0.0);
+        let y1 = y(1.0);
         let mut first: Option<f64> = None;
         for (ground, level) in [(true, 0.0), (false, self.foot_threshold)] {
             let below = self.below(ground, y0);
@@ -172,7 +196,7 @@ impl Levels {
                 false => None,
             };
             let Some((hi, ghi)) = hi else { continue };
-            let theta = locate(gap, (g0, hi, ghi));
+            let theta = locate(gap, (g0, sign * dy0 * h, hi, ghi));
             if theta > edge && theta < 1.0 - edge && first.is_none_or(|f| theta < f) {
                 first = Some(theta);
             }
@@ -211,10 +235,10 @@ pub fn graze(y0: f64, ym: f64, y1: f64, level: f64) -> Option<f64> {
 /// (the foot height's rounding can hide a narrower root). Two or three
 /// evaluations where bisection takes 40. The fraction returned is on the
 /// far side.
-fn locate(gap: impl Fn(f64) -> (f64, f64), (g0, hi, ghi): (f64, f64, f64)) -> f64 {
+fn locate(gap: impl Fn(f64) -> (f64, f64), (g0, r0, hi, ghi): (f64, f64, f64, f64)) -> f64 {
     let (mut lo, mut hi) = (0.0, hi);
     let half = 0.5 * BISECT_TOL;
-    let mut next = lo + (hi - lo) * (g0 / (g0 - ghi));
+    let mut next = first_trial(g0, r0, hi, ghi);
     for _ in 0..100 {
         if hi - lo <= BISECT_TOL {
             break;
@@ -234,6 +258,22 @@ fn locate(gap: impl Fn(f64) -> (f64, f64), (g0, hi, ghi): (f64, f64, f64)) -> f6
         next = theta - (g - 0.5 * GAP_TOL) / rate;
     }
     hi
+}
+
+/// The first trial of `locate`: the smallest root in (0, hi) of the
+/// quadratic with the gap's value g0 (negative) and rate r0 at 0 and its
+/// value ghi at `hi` (the foot height is a quadratic in θ but for the
+/// small turn of its joints' cosines, so this lands within rounding of the
+/// root where a chord lands anywhere: a foot chattering on the ground turns
+/// inside the update), else the chord's.
+fn first_trial(g0: f64, r0: f64, hi: f64, ghi: f64) -> f64 {
+    let c = (ghi - g0 - r0 * hi) / (hi * hi);
+    let disc = r0 * r0 - 4.0 * c * g0;
+    let denom = r0 + disc.max(0.0).sqrt();
+    match disc >= 0.0 && denom > 0.0 {
+        true => -2.0 * g0 / denom,
+        false => hi * (g0 / (g0 - ghi)),
+    }
 }
 
 /// The edge of a part of `left` seconds of a step of `dt`: `EDGE` of the
@@ -269,7 +309,7 @@ mod tests {
             qd: [-0.2, 3.0, -5.0],
             qdd: [4.0, -200.0, 300.0],
         };
-        let heights = Heights::new(&path, 0.11, 0.13);
+        let heights = Heights::new(&path, path.start_trig(), 0.11, 0.13);
         // small turns by the series, the last (d ≈ 0.45 rad) by libm
         for h in [0.0, 1e-6, 1e-4, 3e-3, 0.05] {
             let (exact, fast) = (path.foot_height(0.11, 0.13, h), heights.at(h).0);

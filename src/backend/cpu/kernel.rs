@@ -18,14 +18,14 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::block_params::BlockParams;
-use super::events::{may_cross, Part};
+use super::events::{leg_events, may_cross, Part};
 use super::lanes::{Lanes, E, M, V, W};
 use super::leg::{
     accelerations, accumulate, body_forces, cascade, desired_joints, foot_kinematics, ground_force,
     integrate, ContactLanes, DesiredJoints, LegLanes, StepSums,
 };
 use crate::backend::batch::Status;
-use crate::model::events::{part_edge, LegPath, Levels, MAX_PARTS};
+use crate::model::events::{part_edge, MAX_PARTS};
 use crate::model::gait::{desired_foot, desired_hip};
 use crate::model::indices::IndexSums;
 use crate::model::params::Windows;
@@ -45,10 +45,17 @@ use crate::model::indices::{
 /// integer k in f64 (exact k, one rounding of Δt/T and of the product), so
 /// that it stays accurate for large k (absolute error below 2e-11 at
 /// k = 1e10, Δt/T = 1e-5).
+#[cfg(test)]
 #[inline(always)]
 pub(crate) fn cycle_phase<const F: u8>(k: u64, dt_over_t: &[f64; W]) -> V<F> {
+    lane_phase([k; W], dt_over_t)
+}
+
+/// `cycle_phase` with each lane at its own step `ks[l]`.
+#[inline(always)]
+fn lane_phase<const F: u8>(ks: [u64; W], dt_over_t: &[f64; W]) -> V<F> {
     let mut c0 = [0.0 as E; W];
-    for (c, d) in c0.iter_mut().zip(dt_over_t) {
+    for ((c, d), k) in c0.iter_mut().zip(dt_over_t).zip(ks) {
         const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5·2^52
         let t = k as f64 * d;
         let r = (t + MAGIC) - MAGIC;
@@ -70,23 +77,6 @@ fn shifted_phase<const F: u8>(c0: V<F>, part: &Part, dt_over_t: &[f64; W]) -> V<
             c
         }
     }))
-}
-
-/// Stores leg i's new state (`LegLanes`) into the block (a macro, so that
-/// the borrow of the block's parameters in `step` stays apart).
-macro_rules! store_leg {
-    ($b:ident, $i:expr, $leg:expr) => {{
-        let [x, y, t1, t2] = $leg.q;
-        let [vx, vy, w1, w2] = $leg.v;
-        x.store(&mut $b.x[$i]);
-        y.store(&mut $b.y[$i]);
-        t1.store(&mut $b.t1[$i]);
-        t2.store(&mut $b.t2[$i]);
-        vx.store(&mut $b.vx[$i]);
-        vy.store(&mut $b.vy[$i]);
-        w1.store(&mut $b.w1[$i]);
-        w2.store(&mut $b.w2[$i]);
-    }};
 }
 
 /// Stores leg i's new state into the lanes of `mask` only (the later parts
@@ -209,26 +199,43 @@ impl Block {
         self.total.iter().copied().max().unwrap_or(0)
     }
 
+    /// Whether lane l is still running at step k.
+    fn live_at(&self, k: u64, l: usize) -> bool {
+        k < self.total[l] && self.stopped[l].is_none()
+    }
+
+    /// Whether lane l's state at the start of step k, q_k, is still to be
+    /// checked for `fallen` (1 ≤ k ≤ total: q_k is the update of step
+    /// k − 1).
+    fn checked_at(&self, k: u64, l: usize) -> bool {
+        k >= 1 && k <= self.total[l] && self.stopped[l].is_none()
+    }
+
+    /// Whether lane l has anything to do at step k: run it, or check q_k.
+    fn due(&self, k: u64, l: usize) -> bool {
+        self.live_at(k, l) || self.checked_at(k, l)
+    }
+
     /// Lanes still running at step k.
     fn live(&self, k: u64) -> M {
-        M::from_fn(|l| k < self.total[l] && self.stopped[l].is_none())
+        M::from_fn(|l| self.live_at(k, l))
     }
 
-    /// Lanes whose state at the start of step k, q_k, is still to be checked
-    /// for `fallen` (1 ≤ k ≤ total: q_k is the update of step k − 1).
+    /// Lanes whose q_k is still to be checked (`checked_at`).
     fn checked(&self, k: u64) -> M {
-        M::from_fn(|l| k >= 1 && k <= self.total[l] && self.stopped[l].is_none())
+        M::from_fn(|l| self.checked_at(k, l))
     }
 
-    /// Checks the state q_k held now (after the update of step k − 1) for
-    /// the lanes of `lanes`, with `clear` its hip/knee clearance.
-    fn check_clearance(&mut self, k: u64, lanes: M, clear: &[E; W]) {
+    /// Checks the state q_k held now (after the update of step k − 1,
+    /// k = at[l]) for the lanes of `lanes`, with `clear` its hip/knee
+    /// clearance.
+    fn check_clearance(&mut self, at: &[u64; W], lanes: M, clear: &[E; W]) {
         for l in 0..W {
             if lanes.get(l) {
                 let c = clear[l];
                 self.min_clear[l] = self.min_clear[l].min(c);
                 if c < 0.0 {
-                    self.stopped[l] = Some((k - 1, Status::Fallen));
+                    self.stopped[l] = Some((at[l] - 1, Status::Fallen));
                 }
             }
         }
@@ -276,6 +283,12 @@ impl Block {
 
     /// Runs steps [k0, k1) (k1 − k0 ≤ CHUNK), flushing the partial
     /// sums at the end. Returns the instance-steps done by live lanes.
+    ///
+    /// The lanes step on their own, each at its step `at[l]`: a lane whose
+    /// step is cut at an event takes the rest of it in the next pass while
+    /// the others take their next step (a lane's arithmetic does not depend
+    /// on the others'), so that a pass idles only the lanes that have
+    /// reached k1 (or stopped).
     #[inline(always)]
     pub(crate) fn run_chunk<const F: u8>(&mut self, k0: u64, k1: u64) -> u64 {
         let mut done = 0;
@@ -285,39 +298,43 @@ impl Block {
                 done += end - k0;
             }
         }
-        for k in k0..k1 {
-            let ev = M::from_fn(|l| k >= self.warmup[l] && k < self.total[l]);
-            // steps outside every lane's window skip the index work; a step
-            // cut at an event takes its next part in the cut lanes
-            let mut part = Part::first(self.dt, self.live(k));
-            let mut bad = M::FALSE;
-            loop {
-                let out = match (ev.any(), self.p.tripod) {
-                    (true, true) => self.step::<F, true, true>(k, ev, &part),
-                    (true, false) => self.step::<F, true, false>(k, ev, &part),
-                    (false, true) => self.step::<F, false, true>(k, ev, &part),
-                    (false, false) => self.step::<F, false, false>(k, ev, &part),
-                };
-                bad = bad | (out.bad & part.active);
-                // statuses, first event wins: q_k (the update of step k − 1)
-                // fallen, then q_{k+1} (this step's update) diverged
-                let checked = self.checked(k);
-                if part.n == 1 && checked.any() {
-                    self.check_clearance(k, checked, &out.clear.0);
-                }
-                if !out.cut.any() {
-                    break;
-                }
-                part = part.rest(out.cut, &out.theta, self.dt);
+        let mut at = [k0; W];
+        let mut part = Part::first(self.dt);
+        let mut bad = M::FALSE;
+        loop {
+            let todo = M::from_fn(|l| at[l] < k1 && self.due(at[l], l));
+            if !todo.any() {
+                break;
             }
-            if bad.any() {
-                let live = self.live(k);
-                for l in 0..W {
-                    if bad.get(l) && live.get(l) {
-                        self.stopped[l] = Some((k, Status::Diverged));
+            let live = M::from_fn(|l| self.live_at(at[l], l));
+            // steps outside every lane's window skip the index work
+            let ev = todo & M::from_fn(|l| at[l] >= self.warmup[l] && at[l] < self.total[l]);
+            part.active = todo;
+            part.detect = todo & live & M::from_fn(|l| part.n[l] < MAX_PARTS);
+            let out = match (ev.any(), self.p.tripod) {
+                (true, true) => self.step::<F, true, true>(&at, ev, &part),
+                (true, false) => self.step::<F, true, false>(&at, ev, &part),
+                (false, true) => self.step::<F, false, true>(&at, ev, &part),
+                (false, false) => self.step::<F, false, false>(&at, ev, &part),
+            };
+            bad = bad | (out.bad & todo);
+            // statuses, first event wins: q_k (the update of step k − 1)
+            // fallen, then q_{k+1} (this step's update) diverged
+            let fresh = todo & M::from_fn(|l| part.n[l] == 1 && self.checked_at(at[l], l));
+            if fresh.any() {
+                self.check_clearance(&at, fresh, &out.clear.0);
+            }
+            let ended = todo & !out.cut;
+            for l in 0..W {
+                if ended.get(l) {
+                    if bad.get(l) && self.live_at(at[l], l) {
+                        self.stopped[l] = Some((at[l], Status::Diverged));
                     }
+                    at[l] += 1;
                 }
             }
+            bad = bad & !ended;
+            part = part.next(out.cut & todo, ended, &out.theta, self.dt);
         }
         self.flush();
         done
@@ -352,20 +369,17 @@ impl Block {
     #[inline(always)]
     fn step<const F: u8, const ACC: bool, const TRIPOD: bool>(
         &mut self,
-        k: u64,
+        at: &[u64; W],
         ev: M,
         part: &Part,
     ) -> PartOut<F> {
         let p = &self.p;
         let s = |x: &Lanes| V::<F>::load(x);
         let zero = V::<F>::splat(0.0);
-        let first = part.n == 1;
-        // phase of the cycle at the part's start, from the integer k
-        let c0 = cycle_phase::<F>(k, &p.dt_over_t);
-        let (c0, h) = match first {
-            true => (c0, V::<F>::splat(self.dt)),
-            false => (shifted_phase(c0, part, &p.dt_over_t), V(part.left)),
-        };
+        // phase of the cycle at the part's start, from each lane's integer
+        // k and the steps its earlier parts took (none in a fresh step)
+        let c0 = lane_phase::<F>(*at, &p.dt_over_t);
+        let (c0, h) = (shifted_phase(c0, part, &p.dt_over_t), V(part.left));
 
         // body compliance from the hips before the update
         let (fhx, fhy) = body_forces::<F>(p, [&self.x, &self.y], [&self.vx, &self.vy]);
@@ -379,6 +393,10 @@ impl Block {
         let mut errs = [Lanes::ZERO; 4 * N_LEGS];
         let mut qdds = [[zero; 4]; N_LEGS];
         let mut near = [M::FALSE; N_LEGS];
+        let mut trig = [[zero; 4]; N_LEGS];
+        let mut scalar = [M::FALSE; N_LEGS];
+        let mut first_cut = V::<F>::splat(1.0);
+        let edge = V(part.left.map(|left| part_edge(self.dt, left)));
         let mut clear = V::<F>::splat(E::INFINITY);
         let tripod = if TRIPOD {
             [
@@ -410,7 +428,7 @@ impl Block {
                 nc: &mut self.nc[i],
             };
             let fg = ground_force(p, &foot, contact);
-            if !first {
+            {
                 let a = part.active;
                 self.contact[i] = (self.contact[i] & a) | (kept.0 & !a);
                 a.select(s(&self.anchor[i]), s(&kept.1))
@@ -430,11 +448,18 @@ impl Block {
 
             // 5. the accelerations (the update waits for the cut)
             qdds[i] = accelerations(p, &leg, &foot, &tq, fh, fg);
-            if part.n < MAX_PARTS {
+            if part.detect.any() {
                 near[i] = may_cross(p, &leg, &foot, &qdds[i], h) & part.detect;
+                if near[i].any() {
+                    let lanes = near[i];
+                    let (t, sc) = leg_events(p, (&leg, &foot, &qdds[i]), h, edge, lanes);
+                    first_cut = first_cut.min(t);
+                    scalar[i] = sc;
+                    trig[i] = [foot.c1, foot.s1, foot.c12, foot.s12];
+                }
             }
         }
-        let (cut, theta) = self.cut(&qdds, &near, part);
+        let (cut, theta) = self.cut(&qdds, &trig, &scalar, first_cut, part);
         let (bad, w) = self.update_part(&qdds, h, cut, &theta, part);
         if ACC {
             self.finish_part(ev & part.active, w, &sums, &errs);
@@ -461,7 +486,6 @@ impl Block {
         part: &Part,
     ) -> (M, V<F>) {
         let s = |x: &Lanes| V::<F>::load(x);
-        let first = part.n == 1;
         let h = match cut.any() {
             true => h * V(*theta),
             false => h,
@@ -473,78 +497,17 @@ impl Block {
             let [vx, vy, w1, w2] = new.v;
             let sum = ((x + y) + (t1 + t2)) + ((vx + vy) + (w1 + w2));
             bad = bad | !sum.is_finite();
-            match first {
-                true => store_leg!(self, i, new),
-                false => store_leg_masked!(self, i, new, part.active),
-            }
+            store_leg_masked!(self, i, new, part.active);
         }
         let w = h / V::splat(self.dt);
-        if !first || cut.any() {
-            // ground_force counted the part as one step since touchdown
-            for nc in self.nc.iter_mut() {
-                part.active
-                    .select(s(nc) + (w - V::splat(1.0)), s(nc))
-                    .store(nc);
-            }
+        // ground_force counted the part as one step since touchdown (a
+        // whole step adds 0)
+        for nc in self.nc.iter_mut() {
+            part.active
+                .select(s(nc) + (w - V::splat(1.0)), s(nc))
+                .store(nc);
         }
         (bad, w)
-    }
-
-    /// The first event of each lane over the legs `near` flags in it
-    /// (`lane_event`): the lanes cut, and the fraction of the part each
-    /// takes (1 where uncut).
-    fn cut<const F: u8>(
-        &self,
-        qdds: &[[V<F>; 4]; N_LEGS],
-        near: &[M; N_LEGS],
-        part: &Part,
-    ) -> (M, [f64; W]) {
-        let mut theta = [1.0; W];
-        let any = near.iter().fold(M::FALSE, |a, &m| a | m);
-        if any.any() {
-            for (l, t) in theta.iter_mut().enumerate() {
-                if any.get(l) {
-                    let legs = near.map(|m| m.get(l));
-                    *t = self.lane_event(l, legs, qdds, part.left[l]).unwrap_or(1.0);
-                }
-            }
-        }
-        (M::from_fn(|l| theta[l] < 1.0), theta)
-    }
-
-    /// The exact first event of lane `l` (`Levels::leg_event`, the earliest
-    /// over the legs of `legs`: the vector test flags every leg the exact
-    /// one would cut) over an update of `h` seconds from the block's
-    /// current state at the accelerations `qdds` (per leg, [ẍ, ÿ, θ̈1, θ̈2]).
-    fn lane_event<const F: u8>(
-        &self,
-        l: usize,
-        legs: [bool; N_LEGS],
-        qdds: &[[V<F>; 4]; N_LEGS],
-        h: f64,
-    ) -> Option<f64> {
-        let p = &self.p;
-        let levels = Levels {
-            l1: p.l1.0[l],
-            l2: p.l2.0[l],
-            foot_threshold: p.foot_threshold.0[l],
-        };
-        let edge = part_edge(self.dt, h);
-        (0..N_LEGS)
-            .filter(|&i| legs[i])
-            .filter_map(|i| {
-                let path = LegPath {
-                    q: [
-                        self.y[i].0[l] + p.body_height.0[l],
-                        self.t1[i].0[l],
-                        self.t2[i].0[l],
-                    ],
-                    qd: [self.vy[i].0[l], self.w1[i].0[l], self.w2[i].0[l]],
-                    qdd: [qdds[i][1].0[l], qdds[i][2].0[l], qdds[i][3].0[l]],
-                };
-                levels.leg_event(&path, h, edge)
-            })
-            .min_by(f64::total_cmp)
     }
 
     /// Adds a part's sums and squared errors, weighted by its length in
