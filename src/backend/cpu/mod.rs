@@ -19,6 +19,7 @@
 //! arithmetic depends on its own inputs only).
 
 pub(crate) mod block_params;
+mod cut;
 mod events;
 pub(crate) mod kernel;
 pub(crate) mod lanes;
