@@ -23,7 +23,9 @@
 //!   manifest, the folder lock, shards and merge;
 //! - [`report`]: what a person sees: plots, the paper's figures, traces,
 //!   progress;
-//! - [`run`]: a sweep end to end (job → backend → store → report).
+//! - [`run`]: a sweep end to end (job → backend → store → report);
+//! - [`serve`]: the local page and read-only API over a sweep folder
+//!   (feature `serve`, part of `cli`).
 //!
 //! The binary's command line (`src/cli/`, `src/main.rs`) sits above them
 //! all, and the library never uses it.
@@ -37,6 +39,8 @@ pub mod model;
 pub mod observe;
 pub mod report;
 pub mod run;
+#[cfg(feature = "serve")]
+pub mod serve;
 pub mod store;
 pub mod sweep;
 

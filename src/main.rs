@@ -86,5 +86,11 @@ fn run(cli: Cli) -> cli::Result {
             out,
             force,
         } => cli::plot::cmd_plot(dir, map, fix, out, force),
+        Command::Serve {
+            dir,
+            port,
+            host,
+            open,
+        } => cli::serve::cmd_serve(dir, host, port, open),
     }
 }

@@ -14,6 +14,7 @@ pub mod info;
 pub mod merge;
 pub mod plot;
 pub mod progress;
+pub mod serve;
 pub mod shared;
 pub mod simulate;
 pub mod sweep;
@@ -129,5 +130,22 @@ pub enum Command {
         /// Replace plots already in OTHER.
         #[arg(long)]
         force: bool,
+    },
+    /// Serve a local page and read-only JSON API over a finished sweep
+    /// folder on 127.0.0.1 (the URL is printed; Ctrl-C stops it, exit
+    /// status 0).
+    Serve {
+        /// A sweep's output directory (never written).
+        dir: PathBuf,
+        /// The port (0: a free one).
+        #[arg(long, default_value_t = 0)]
+        port: u16,
+        /// Listen on this address instead of 127.0.0.1 (a warning: anyone
+        /// who reaches it can read the sweep).
+        #[arg(long, value_name = "ADDR")]
+        host: Option<std::net::IpAddr>,
+        /// Open the page in the desktop's browser.
+        #[arg(long)]
+        open: bool,
     },
 }

@@ -536,7 +536,7 @@ fn no_python_module_imports_a_module_that_imports_it_back() {
 /// all of them, both in this order, and the README's sentence on the
 /// layers names some of them in this order
 /// (`the_docs_state_the_layers_of_the_table`).
-const LAYERS: [&str; 11] = [
+const LAYERS: [&str; 12] = [
     "error",
     "observe",
     "model",
@@ -546,6 +546,7 @@ const LAYERS: [&str; 11] = [
     "store",
     "report",
     "run",
+    "serve",
     "cli",
     "main",
 ];

@@ -15,7 +15,7 @@ pub mod draw;
 pub mod figure;
 pub(crate) mod geometry;
 pub mod gif;
-mod request;
+pub(crate) mod request;
 mod sample;
 pub mod style;
 

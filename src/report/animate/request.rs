@@ -208,9 +208,21 @@ fn row_source(req: &Request) -> Result<(Config, String), Error> {
         )
         .into());
     };
+    row_config(&req.target, id, &req.sets)
+}
+
+/// The robot of row `id` of the finished sweep folder `target` at the
+/// row's own step (a refined row's, else the run's), with `sets` applied,
+/// and its label: the row's status, step and verdict, and its values
+/// (`animate --id`, and the trace of `hexsweep serve`).
+pub(crate) fn row_config(
+    target: &std::path::Path,
+    id: usize,
+    sets: &[String],
+) -> Result<(Config, String), Error> {
     // a folder a run is writing is that run's, not one to resume
-    crate::store::lock::check_free(&req.target)?;
-    let (job, m) = crate::store::manifest::load_finished(&req.target, None, Vec::new())?;
+    crate::store::lock::check_free(target)?;
+    let (job, m) = crate::store::manifest::load_finished(target, None, Vec::new())?;
     let n = job.expanded.len();
     if id >= n {
         return Err(bad(
@@ -223,7 +235,7 @@ fn row_source(req: &Request) -> Result<(Config, String), Error> {
     // its row of results.csv (the file read row by row, its ids checked)
     let kept = crate::report::collect::collect(
         &job,
-        &req.target.join("results.csv"),
+        &target.join("results.csv"),
         0..n,
         &crate::report::collect::Wants {
             samples: vec![id],
@@ -245,7 +257,7 @@ fn row_source(req: &Request) -> Result<(Config, String), Error> {
         None => String::new(),
     };
     cfg.sweep = None;
-    for s in &req.sets {
+    for s in sets {
         cfg.apply_set(s)?;
     }
     cfg.validate("").map_err(|e| e.at(Arg::Set))?;
