@@ -15,8 +15,12 @@ function rowsOf(r) {
   return out;
 }
 
+// A column as a Vega-Lite field: dots escaped (a swept key such as
+// control.kf_low is one column, not a nested field).
+const field = name => name.replace(/\./g, "\\.");
+
 function tooltipFields(meta, idx) {
-  const t = meta.keys.map(k => ({ field: k, type: "quantitative" }));
+  const t = meta.keys.map(k => ({ field: field(k), type: "quantitative", title: k }));
   for (const x of meta.indices) t.push({ field: x.name, type: "quantitative", title: `${x.symbol} (${x.unit})`, format: ".6g" });
   for (const c of ["status", "dt", "accuracy", "err_est", "err_index", `${idx}_verdict`, `${idx}_err`]) {
     if (meta.columns.includes(c)) t.push({ field: c });
@@ -34,10 +38,12 @@ function unreliable(meta, idx) {
 function spec(meta, idx, scale) {
   const unit = meta.indices.find(x => x.name === idx);
   const colour = {
-    condition: { test: "datum.status != 'ok'", value: "#777" },
     field: idx, type: "quantitative", title: `${unit.symbol} (${unit.unit})`,
     scale: { type: scale, scheme: "viridis" },
   };
+  // fallen and diverged rows have no indices: a layer of their own (a
+  // null colour would drop them from the map)
+  const stopped = { filter: "datum.status != 'ok'" };
   const tooltip = tooltipFields(meta, idx);
   const pick = { name: "pick", select: { type: "point", on: "click", fields: ["id"] } };
   const keys = meta.keys;
@@ -45,19 +51,20 @@ function spec(meta, idx, scale) {
   if (keys.length >= 2) {
     const fmt = { labelOverlap: "greedy", format: ".3~g" };
     base = {
-      x: { field: keys[0], type: "ordinal", axis: fmt },
-      y: { field: keys[1], type: "ordinal", sort: "descending", axis: fmt },
+      x: { field: field(keys[0]), type: "ordinal", axis: fmt, title: keys[0] },
+      y: { field: field(keys[1]), type: "ordinal", sort: "descending", axis: fmt, title: keys[1] },
     };
     return {
       data: { values: state.rows }, width: 560, height: 560,
       layer: [
         { mark: "rect", params: [pick], encoding: { ...base, color: colour, tooltip } },
+        { transform: [stopped], mark: { type: "rect", color: "#777" }, encoding: { ...base, tooltip } },
         { transform: [{ filter: unreliable(meta, idx) }], mark: { type: "text", text: "×", color: "#d00" },
           encoding: { ...base, tooltip } },
       ],
     };
   }
-  const x = keys.length === 1 ? keys[0] : "id";
+  const x = keys.length === 1 ? field(keys[0]) : "id";
   return {
     data: { values: state.rows }, width: 620, height: 380,
     layer: [
