@@ -13,29 +13,17 @@ pub fn cmd_serve(dir: PathBuf, host: Option<IpAddr>, port: u16, open: bool) -> R
         );
     }
     let opts = hexsweep::serve::Options { dir, host, port };
-    hexsweep::serve::serve(&opts, install_stop(), |addr| {
+    // Ctrl-C stops the server within a second (status 0: that is how a
+    // server is stopped); a second one ends the process at once (130)
+    let stop =
+        super::sweep::install_stop_flag_saying("stopping the server (Ctrl-C again to stop now)");
+    hexsweep::serve::serve(&opts, stop, |addr| {
         let url = format!("http://{addr}/");
         println!("serving {} at {url} (Ctrl-C stops)", opts.dir.display());
         if open {
             open_browser(&url);
         }
     })
-}
-
-/// The flag Ctrl-C sets: the server stops within a second and the command
-/// ends with status 0 (Ctrl-C is how a server is stopped); a second Ctrl-C
-/// ends the process at once (130).
-fn install_stop() -> std::sync::Arc<std::sync::atomic::AtomicBool> {
-    use std::sync::atomic::Ordering;
-    let stop = super::shared::stop_flag();
-    let flag = stop.clone();
-    let _ = ctrlc::set_handler(move || {
-        if flag.swap(true, Ordering::SeqCst) {
-            std::process::exit(130);
-        }
-        eprintln!("\nstopping the server (Ctrl-C again to stop now)");
-    });
-    stop
 }
 
 /// Opens `url` in the desktop's browser, or says why not.

@@ -336,6 +336,13 @@ fn report_run(run: Result<run::Summary>, target: &Path, json: bool) -> Result<()
 /// chunk under way is dropped, the durable ones stay); a
 /// second Ctrl-C ends the process at once (the last durable chunk stays).
 pub fn install_stop_flag() -> std::sync::Arc<std::sync::atomic::AtomicBool> {
+    install_stop_flag_saying("stopping within a second: the chunk under way is dropped and computed again on --resume (Ctrl-C again to stop now)")
+}
+
+/// `install_stop_flag`, saying `what` at the first Ctrl-C.
+pub fn install_stop_flag_saying(
+    what: &'static str,
+) -> std::sync::Arc<std::sync::atomic::AtomicBool> {
     use std::sync::atomic::Ordering;
     let stop = super::shared::stop_flag();
     let flag = stop.clone();
@@ -343,7 +350,7 @@ pub fn install_stop_flag() -> std::sync::Arc<std::sync::atomic::AtomicBool> {
         if flag.swap(true, Ordering::SeqCst) {
             std::process::exit(130);
         }
-        eprintln!("\nstopping within a second: the chunk under way is dropped and computed again on --resume (Ctrl-C again to stop now)");
+        eprintln!("\n{what}");
     });
     stop
 }

@@ -227,8 +227,9 @@ pub fn graze(y0: f64, ym: f64, y1: f64, level: f64) -> Option<f64> {
 
 /// The smallest fraction in (0, hi] at which the foot is `PAST` beyond
 /// the level: the root of `gap` (the foot's distance beyond less `PAST`,
-/// and its rate per fraction), given its value g0 at 0 (negative) and ghi
-/// at `hi` (positive). A false-position trial, then Newton steps aimed at
+/// and its rate per fraction), given its value g0 (negative) and rate r0
+/// at 0 and its value ghi at `hi` (positive). A first trial at the
+/// quadratic's root (`first_trial`), then Newton steps aimed at
 /// the middle of the acceptance (0, `GAP_TOL`], each kept inside the
 /// bracket (a halving where one would leave it); it stops at a fraction
 /// whose gap is accepted (to 1e-15 m), or when the bracket is 1e-12 of the part wide

@@ -392,7 +392,6 @@ impl Block {
         };
         let mut errs = [Lanes::ZERO; 4 * N_LEGS];
         let mut qdds = [[zero; 4]; N_LEGS];
-        let mut near = [M::FALSE; N_LEGS];
         let mut trig = [[zero; 4]; N_LEGS];
         let mut scalar = [M::FALSE; N_LEGS];
         let mut first_cut = V::<F>::splat(1.0);
@@ -428,13 +427,11 @@ impl Block {
                 nc: &mut self.nc[i],
             };
             let fg = ground_force(p, &foot, contact);
-            {
-                let a = part.active;
-                self.contact[i] = (self.contact[i] & a) | (kept.0 & !a);
-                a.select(s(&self.anchor[i]), s(&kept.1))
-                    .store(&mut self.anchor[i]);
-                a.select(s(&self.nc[i]), s(&kept.2)).store(&mut self.nc[i]);
-            }
+            let a = part.active;
+            self.contact[i] = (self.contact[i] & a) | (kept.0 & !a);
+            a.select(s(&self.anchor[i]), s(&kept.1))
+                .store(&mut self.anchor[i]);
+            a.select(s(&self.nc[i]), s(&kept.2)).store(&mut self.nc[i]);
 
             // 3. control
             let tq = cascade(p, &d, &leg, &foot, fg);
@@ -449,13 +446,14 @@ impl Block {
             // 5. the accelerations (the update waits for the cut)
             qdds[i] = accelerations(p, &leg, &foot, &tq, fh, fg);
             if part.detect.any() {
-                near[i] = may_cross(p, &leg, &foot, &qdds[i], h) & part.detect;
-                if near[i].any() {
-                    let lanes = near[i];
-                    let (t, sc) = leg_events(p, (&leg, &foot, &qdds[i]), h, edge, lanes);
+                let near = may_cross(p, &leg, &foot, &qdds[i], h) & part.detect;
+                if near.any() {
+                    let (t, sc) = leg_events(p, (&leg, &foot, &qdds[i]), h, edge, near);
                     first_cut = first_cut.min(t);
-                    scalar[i] = sc;
-                    trig[i] = [foot.c1, foot.s1, foot.c12, foot.s12];
+                    if sc.any() {
+                        scalar[i] = sc;
+                        trig[i] = [foot.c1, foot.s1, foot.c12, foot.s12];
+                    }
                 }
             }
         }
