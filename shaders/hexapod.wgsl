@@ -79,6 +79,9 @@ struct Control {
     // bit i: foot i is in contact at step 0, decided on the host from the
     // f64 initial state (its stance feet lie on y = 0 up to rounding)
     first_contact: u32,
+    // the steps watched at each end of the evaluation window for the edge
+    // peak (docs/MODEL.md §11, model::params::Windows::edge)
+    n_edge: u32,
 }
 
 // Sums (value = sum + lo) at the slots of model::indices, prepended by the
@@ -90,6 +93,10 @@ struct Acc {
     tau_peak: real,
     // the lowest hip or knee height over the states after every update
     min_clear: real,
+    // the peak |tau_C| over the evaluation window's interior and over its
+    // edge zones (docs/MODEL.md §11)
+    tau_inner: real,
+    tau_edge: real,
 }
 
 struct Globals {
@@ -187,7 +194,7 @@ fn clearance(st: ptr<function, State>, p: Params) -> real {
 // after adding its contributions (weighted by its duration) and updating
 // the state over it; *sane: whether the new state is finite. At the first
 // part of a step whose start q_k is fallen it only sets the status.
-fn part(p: Params, fk: real, k: u32, s: real, left: real, n: u32, eval: bool,
+fn part(p: Params, fk: real, k: u32, s: real, left: real, n: u32, eval: bool, at_edge: bool,
         sane: ptr<function, bool>, st: ptr<function, State>, ctl: ptr<function, Control>,
         acc: ptr<function, Acc>) -> real {
     let f = fract(fk + s * ((p.r0 + p.r1) + p.r2));
@@ -237,6 +244,13 @@ fn part(p: Params, fk: real, k: u32, s: real, left: real, n: u32, eval: bool,
         acc_add(acc, ACC_TORQUE, (((((l0.torque_sq + l1.torque_sq) + l2.torque_sq) + l3.torque_sq) + l4.torque_sq) + l5.torque_sq) * h);
         acc_add(acc, ACC_HIP_FORCE, (((((l0.force_sq + l1.force_sq) + l2.force_sq) + l3.force_sq) + l4.force_sq) + l5.force_sq) * h);
     }
+    // the peaks of the edge zones and of the interior (docs/MODEL.md §11)
+    let tau = max(max(max(l0.tau, l1.tau), max(l2.tau, l3.tau)), max(l4.tau, l5.tau));
+    if at_edge {
+        (*acc).tau_edge = max((*acc).tau_edge, tau);
+    } else if eval {
+        (*acc).tau_inner = max((*acc).tau_inner, tau);
+    }
     // leg i's state is not read again in this part (F_RH and the paths came
     // first); every leg is updated (no short-circuit)
     let s0 = finish(0u, p, eval, l0, h, w, st, acc);
@@ -271,6 +285,8 @@ fn step_chunk(@builtin(global_invocation_id) gid: vec3<u32>) {
         }
         let k = ctl.k;
         let eval = k >= ctl.n_warm;
+        let at_edge = k + ctl.n_edge >= ctl.n_total
+            || (k + ctl.n_edge >= ctl.n_warm && k < ctl.n_warm + ctl.n_edge);
         // the step in parts cut at its events (docs/MODEL.md §8 item 6,
         // shaders/events.wgsl): s of it done, `left` to go (fractions of Δt)
         let fk = cycle_fraction(p.r0, p.r1, p.r2, k);
@@ -278,7 +294,7 @@ fn step_chunk(@builtin(global_invocation_id) gid: vec3<u32>) {
         var s: real = 0.0;
         var left: real = 1.0;
         for (var n = 1u; n <= MAX_PARTS; n++) {
-            let theta = part(p, fk, k, s, left, n, eval, &sane, &st, &ctl, &acc);
+            let theta = part(p, fk, k, s, left, n, eval, at_edge, &sane, &st, &ctl, &acc);
             if theta == 1.0 {
                 break;
             }

@@ -6,7 +6,7 @@ use serde::Serialize;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use crate::error::{ConfigError, SimError};
-use crate::model::indices::Indices;
+use crate::model::indices::{EdgePeaks, Indices};
 use crate::model::params::{Params, SimSettings, Windows};
 use crate::model::validate::{validate_params, validate_sim};
 
@@ -55,7 +55,7 @@ pub const ABSURD_INDEX: f64 = 1e30;
 
 /// The result of one instance. A stopped (diverged or fallen) instance has
 /// no indices.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, Serialize)]
 pub struct InstanceResult {
     /// How the instance ended.
     pub status: Status,
@@ -68,6 +68,24 @@ pub struct InstanceResult {
     /// The lowest hip or knee height (m) over the states after every update
     /// (q_1 … q_stop); negative for a fallen instance, NaN when unknown.
     pub min_clearance: f64,
+    /// The interior and edge peaks of |τ_C| (docs/MODEL.md §11), evidence
+    /// for the refinement of a run just made; None where unknown (a row
+    /// read back from results.csv). Not part of the result: equality and
+    /// the JSON leave it out.
+    #[serde(skip)]
+    pub peaks: Option<EdgePeaks>,
+}
+
+impl PartialEq for InstanceResult {
+    /// The reported result: status, indices, stop time and clearance (the
+    /// refinement's `peaks` evidence aside, so that a row read back equals
+    /// the row computed).
+    fn eq(&self, o: &Self) -> bool {
+        self.status == o.status
+            && self.indices == o.indices
+            && self.stopped_at == o.stopped_at
+            && self.min_clearance == o.min_clearance
+    }
 }
 
 impl InstanceResult {
@@ -78,6 +96,7 @@ impl InstanceResult {
             indices: Some(indices),
             stopped_at: None,
             min_clearance,
+            peaks: None,
         }
     }
     /// An instance that ran its windows to the end (at time `end`, s): `ok`
@@ -101,6 +120,7 @@ impl InstanceResult {
             indices: None,
             stopped_at: Some(at),
             min_clearance,
+            peaks: None,
         }
     }
     /// An instance with a hip or a knee below the ground at time `at`, s.
@@ -110,6 +130,7 @@ impl InstanceResult {
             indices: None,
             stopped_at: Some(at),
             min_clearance,
+            peaks: None,
         }
     }
     /// A stopped instance: `diverged` or `fallen` at `at`.
@@ -119,6 +140,14 @@ impl InstanceResult {
             indices: None,
             stopped_at: Some(at),
             min_clearance,
+            peaks: None,
+        }
+    }
+    /// The same result with the edge peaks of its run (docs/MODEL.md §11).
+    pub fn with_peaks(self, peaks: EdgePeaks) -> Self {
+        InstanceResult {
+            peaks: Some(peaks),
+            ..self
         }
     }
     /// Whether the instance ran to the end (status `ok`, indices present).

@@ -13,7 +13,7 @@ use crate::model::dynamics::{accelerations, integrate, LegInertia};
 use crate::model::events::{part_edge, LegPath, Levels, MAX_PARTS};
 use crate::model::forces::{body_forces, ground_force};
 use crate::model::gait::{desired_foot, desired_hip, Desired};
-use crate::model::indices::{IndexSums, LegSample};
+use crate::model::indices::{EdgePeaks, IndexSums, LegSample};
 use crate::model::kinematics::foot_kinematics;
 use crate::model::params::Windows;
 use crate::model::params::{Params, SimSettings};
@@ -261,6 +261,14 @@ pub fn accumulate(sums: &mut IndexSums, rec: &StepRecord, dt: f64) {
     }
 }
 
+/// The peak |τ_C| of a step's (or part's) record, over every leg and joint.
+pub fn peak_demanded(rec: &StepRecord) -> f64 {
+    rec.legs
+        .iter()
+        .flat_map(|l| leg_sample(l).demanded)
+        .fold(0.0, |m, t| m.max(t.abs()))
+}
+
 /// As `accumulate` for a part of a step (`ReferenceSim::advance`) of `h`
 /// seconds: the Δt-weighted sums take `h`, and the squared errors, which
 /// count once per step (docs/MODEL.md §9), take `weight` (h/Δt).
@@ -322,11 +330,13 @@ pub fn simulate_until(
     let mut s = ReferenceSim::new(p, sim.dt);
     let mut sums = IndexSums::default();
     let mut min_clearance = f64::NAN;
+    let mut peaks = EdgePeaks::default();
     for k in 0..w.total() {
         if k % STOP_EVERY == 0 && stop.is_some_and(|f| f.load(Ordering::Relaxed)) {
             return Err(SimError::Stopped);
         }
         let eval = w.in_eval(k);
+        let zone = w.peak_zone(k);
         let mut first = true;
         s.step_with(|rec, h| {
             if std::mem::take(&mut first) {
@@ -335,6 +345,7 @@ pub fn simulate_until(
             if eval {
                 accumulate_part(&mut sums, rec, h, h / sim.dt);
             }
+            peaks.add(zone, peak_demanded(rec));
         });
         // status after the update, first event wins (docs/MODEL.md §9)
         let at = (k + 1) as f64 * sim.dt;
@@ -351,7 +362,8 @@ pub fn simulate_until(
         sums.finish(p, sim, w.eval),
         min_clearance,
         w.total() as f64 * sim.dt,
-    ))
+    )
+    .with_peaks(peaks))
 }
 
 /// Simulates one instance with the reference.

@@ -210,6 +210,42 @@ pub struct IndexSums {
     pub(crate) err_sq: [[f64; 4]; N_LEGS],
 }
 
+/// The two peaks of |τ_C| that tell whether tau_p hangs on where the
+/// evaluation window cuts a spike (docs/MODEL.md §11, "a peak at the
+/// window's edge"): over the evaluation window's interior and over its edge
+/// zones (`Windows::peak_zone`: the last steps of the warm-up, the first
+/// and the last of the evaluation). Every engine records them beside tau_p.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EdgePeaks {
+    /// max |τ_C| over the interior steps, N·m.
+    pub inner: f64,
+    /// max |τ_C| over the edge steps, N·m.
+    pub edge: f64,
+}
+
+impl EdgePeaks {
+    /// Takes the peak |τ_C| `tau` of a step (or part) in `zone`.
+    pub fn add(&mut self, zone: crate::model::params::PeakZone, tau: f64) {
+        use crate::model::params::PeakZone;
+        match zone {
+            PeakZone::Inner => self.inner = self.inner.max(tau),
+            PeakZone::Edge => self.edge = self.edge.max(tau),
+            PeakZone::Outside => {}
+        }
+    }
+
+    /// The range a run's tau_p may take when its largest spike lies at the
+    /// window's edge and exceeds every interior peak by more than `rtol`:
+    /// from the interior peak (the spike left out) to the larger of the
+    /// spike and `tau_p` (it counted). None when the interior decides tau_p
+    /// within rtol, or a peak is not finite.
+    pub fn edge_range(&self, tau_p: f64, rtol: f64) -> Option<(f64, f64)> {
+        let finite = self.inner.is_finite() && self.edge.is_finite() && tau_p.is_finite();
+        (finite && self.edge > self.inner * (1.0 + rtol))
+            .then(|| (self.inner, self.edge.max(tau_p)))
+    }
+}
+
 /// What one leg contributes to the index sums at one step (docs/MODEL.md §9).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LegSample {
@@ -275,6 +311,51 @@ impl IndexSums {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::params::{Params, PeakZone, SimSettings, Windows};
+
+    #[test]
+    fn the_edge_zones_are_the_steps_within_one_percent_of_a_cycle_of_either_end() {
+        let p = Params::default();
+        let sim = SimSettings {
+            dt: 1e-3,
+            warmup_cycles: 1.0,
+            eval_cycles: 1.0,
+        };
+        let w = Windows::new(&p, &sim);
+        let t = p.cycle_time();
+        assert_eq!(w.edge, (0.01 * t / 1e-3).round() as u64);
+        assert!(w.edge >= 2, "a cycle of {t} s has {} edge steps", w.edge);
+        let (n, e, end) = (w.warmup, w.edge, w.total());
+        let zone = |k| w.peak_zone(k);
+        assert_eq!(zone(0), PeakZone::Outside);
+        assert_eq!(zone(n - e - 1), PeakZone::Outside);
+        assert_eq!(zone(n - e), PeakZone::Edge);
+        assert_eq!(zone(n + e - 1), PeakZone::Edge);
+        assert_eq!(zone(n + e), PeakZone::Inner);
+        assert_eq!(zone(end - e - 1), PeakZone::Inner);
+        assert_eq!(zone(end - e), PeakZone::Edge);
+        assert_eq!(zone(end - 1), PeakZone::Edge);
+        // every interior step is evaluated, every evaluated step is watched
+        assert!((0..end).all(|k| zone(k) != PeakZone::Inner || w.in_eval(k)));
+        assert!((0..end).all(|k| !w.in_eval(k) || zone(k) != PeakZone::Outside));
+    }
+
+    #[test]
+    fn an_edge_spike_counts_only_above_every_interior_peak_by_more_than_rtol() {
+        let mut pk = EdgePeaks::default();
+        pk.add(PeakZone::Inner, 230.0);
+        pk.add(PeakZone::Outside, 900.0);
+        pk.add(PeakZone::Edge, 232.0);
+        assert_eq!((pk.inner, pk.edge), (230.0, 232.0));
+        assert_eq!(pk.edge_range(230.0, 0.01), None);
+        pk.add(PeakZone::Edge, 254.0);
+        // counted (tau_p 254) or left out (tau_p 230): the range holds both
+        assert_eq!(pk.edge_range(254.0, 0.01), Some((230.0, 254.0)));
+        assert_eq!(pk.edge_range(230.0, 0.01), Some((230.0, 254.0)));
+        assert_eq!(pk.edge_range(254.0, 0.2), None);
+        pk.edge = f64::NAN;
+        assert_eq!(pk.edge_range(254.0, 0.01), None);
+    }
 
     #[test]
     fn every_table_of_the_indices_has_n_indices_entries() {

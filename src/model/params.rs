@@ -228,21 +228,57 @@ impl fmt::Display for Value {
     }
 }
 
+/// The share of a cycle at each end of the evaluation window that the
+/// engines watch for a torque peak whose counting depends on where the
+/// window cuts it (docs/MODEL.md §11, "a peak at the window's edge").
+pub const EDGE_SHARE: f64 = 0.01;
+
+/// Where a step lies for the peak of docs/MODEL.md §11: outside the watched
+/// zones, in the evaluation window's interior, or within `Windows::edge`
+/// steps of either end of it (the warm-up's last steps included).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PeakZone {
+    /// A warm-up step before the edge zone.
+    Outside,
+    /// An evaluation step at least `edge` steps from either end.
+    Inner,
+    /// A step within `edge` steps of the evaluation window's start (on
+    /// either side) or of its end.
+    Edge,
+}
+
 /// Warm-up and evaluation windows of one instance (docs/MODEL.md §8).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Windows {
     pub(crate) warmup: u64,
     /// N_e: the evaluation steps, after the warm-up.
     pub eval: u64,
+    /// The steps watched at each end of the evaluation window:
+    /// round(EDGE_SHARE·T/Δt), at least 1, at most N_e/2 (docs/MODEL.md §11).
+    pub(crate) edge: u64,
 }
 
 impl Windows {
     /// The windows of instance `p` at the step `sim.dt`: N_w and N_e rounded from the cycles.
     pub fn new(p: &Params, sim: &SimSettings) -> Self {
         let t = p.cycle_time();
+        let eval = sim.eval_steps(t);
+        let edge = ((EDGE_SHARE * t / sim.dt).round() as u64).clamp(1, (eval / 2).max(1));
         Windows {
             warmup: sim.warmup_steps(t),
-            eval: sim.eval_steps(t),
+            eval,
+            edge,
+        }
+    }
+    /// The zone of step `k` for the edge peak (docs/MODEL.md §11).
+    pub fn peak_zone(&self, k: u64) -> PeakZone {
+        let end = self.total();
+        if k + self.edge >= end || (k + self.edge >= self.warmup && k < self.warmup + self.edge) {
+            PeakZone::Edge
+        } else if self.in_eval(k) {
+            PeakZone::Inner
+        } else {
+            PeakZone::Outside
         }
     }
     /// N_w + N_e: every step the instance runs.

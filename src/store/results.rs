@@ -221,6 +221,7 @@ impl Columns {
                 indices: None,
                 stopped_at,
                 min_clearance,
+                peaks: None,
             },
             None => {
                 return Err(bad(

@@ -27,7 +27,7 @@ use std::sync::atomic::AtomicBool;
 
 use crate::backend::batch::{Backend, Batch, InstanceResult, RunContext};
 use crate::error::SimError;
-use crate::model::indices::{IndexSet, INDEX_NAMES, N_INDICES};
+use crate::model::indices::{IndexSet, INDEX_NAMES, N_INDICES, TAU_P};
 use crate::model::params::{Params, SimSettings, StepSettings};
 use crate::sweep::trend::{noise_floor, Trend};
 
@@ -363,6 +363,15 @@ pub(crate) fn decide(
                 Some(ERRATIC_BAR * t.spread().max(fourth)),
             )
         };
+        // a tau_p spike at the window's edge: erratic whatever the trend
+        let edge = (k == TAU_P).then(|| edge_bar([a, b, c], s.rtol)).flatten();
+        let (verdict, err) = match edge {
+            Some(bar) => (
+                Accuracy::Erratic,
+                Some(bar.max(t.spread())).filter(|e| e.is_finite()),
+            ),
+            None => (verdict, err),
+        };
         ev.indices[k] = IndexEvidence { verdict, err };
         ev.accuracy = ev.accuracy.max(verdict);
         if let (Some(e), false) = (err, verdict == Accuracy::Erratic) {
@@ -377,6 +386,25 @@ pub(crate) fn decide(
         _ => at_min || (s.early_stop && past_help),
     };
     stop.then_some(ev)
+}
+
+/// The error bar of a tau_p whose largest spike lies at the evaluation
+/// window's edge in any of the runs compared (docs/MODEL.md §11, "a peak
+/// at the window's edge"): (hi − lo)/lo over their `EdgePeaks::edge_range`s,
+/// so that the reported value ± the bar holds tau_p with the spike counted
+/// and with it left out. None when no run has such a spike (or its peaks
+/// are unknown).
+fn edge_bar(runs: [&InstanceResult; 3], rtol: f64) -> Option<f64> {
+    let mut range: Option<(f64, f64)> = None;
+    for r in runs {
+        let (Some(p), Some(ix)) = (r.peaks, r.indices) else {
+            continue;
+        };
+        if let Some((lo, hi)) = p.edge_range(ix.tau_p, rtol) {
+            range = Some(range.map_or((lo, hi), |(a, b)| (a.min(lo), b.max(hi))));
+        }
+    }
+    range.map(|(lo, hi)| (hi - lo) / lo)
 }
 
 /// What one level of a refined batch ran.

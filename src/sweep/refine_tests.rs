@@ -5,7 +5,7 @@
 use super::*;
 use crate::backend::cpu::CpuBackend;
 use crate::catalogue::parity_set;
-use crate::model::indices::{Indices, N_INDICES};
+use crate::model::indices::{EdgePeaks, Indices, N_INDICES, TAU_P};
 
 fn settings() -> RefineSettings {
     RefineSettings {
@@ -271,4 +271,50 @@ fn a_refined_batch_gives_each_instance_the_rows_it_gets_alone() {
         assert_eq!(alone, all[i], "instance {i}");
         assert!(alone.evidence.is_some());
     }
+}
+
+#[test]
+fn a_tau_p_spike_at_the_window_edge_is_erratic_with_a_bar_holding_both_readings() {
+    let s = settings();
+    // tau_p 254 at three steps: within rtol on the values alone
+    let h = [
+        ok(1.0, TAU_P, 254.0),
+        ok(1.0, TAU_P, 254.2),
+        ok(1.0, TAU_P, 254.1),
+    ];
+    let within =
+        |h: &[InstanceResult]| decide(h, 1e-5, false, &s).map(|e| e.indices[TAU_P].verdict);
+    assert_eq!(within(&h), Some(Accuracy::WithinRtol));
+    // an interior peak within rtol of the edge's: the spike decides nothing
+    let quiet = h.map(|r| {
+        r.with_peaks(EdgePeaks {
+            inner: 252.0,
+            edge: 254.2,
+        })
+    });
+    assert_eq!(within(&quiet), Some(Accuracy::WithinRtol));
+    // the spike at the edge 10 % above every interior peak, in one run
+    let mut spike = quiet;
+    spike[1] = spike[1].with_peaks(EdgePeaks {
+        inner: 230.0,
+        edge: 254.2,
+    });
+    let ev = decide(&spike, 1e-5, false, &s).expect("stops: only tau_p is out, at the edge");
+    assert_eq!(ev.accuracy, Accuracy::Erratic);
+    assert_eq!(ev.indices[TAU_P].verdict, Accuracy::Erratic);
+    assert_eq!(ev.erratic().iter().count(), 1, "the rule is tau_p's alone");
+    let bar = ev.indices[TAU_P].err.unwrap();
+    approx::assert_relative_eq!(bar, (254.2 - 230.0) / 230.0, max_relative = 1e-12);
+    // the reported value ± the bar holds tau_p with the spike and without
+    let c = 254.1;
+    assert!(c * (1.0 - bar) <= 230.0 && c * (1.0 + bar) >= 254.2);
+    // a spike above the reported value widens the bar to it
+    spike[2] = spike[2].with_peaks(EdgePeaks {
+        inner: 240.0,
+        edge: 300.0,
+    });
+    let bar = decide(&spike, 1e-5, false, &s).unwrap().indices[TAU_P]
+        .err
+        .unwrap();
+    approx::assert_relative_eq!(bar, (300.0 - 230.0) / 230.0, max_relative = 1e-12);
 }

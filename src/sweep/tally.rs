@@ -490,7 +490,7 @@ impl Tally {
             let (erratic, _) = self.pairs_text(Accuracy::Erratic);
             if self.erratic > 0 {
                 let (rows, verb) = rows_verb(self.erratic, "are", "is");
-                w.push_str(&format!(". {rows} ({erratic} pairs) {verb} erratic: their values come and go with the step without settling; each such index is reported with the spread of its last values as its error bar (column <index>_err)"));
+                w.push_str(&format!(". {rows} ({erratic} pairs) {verb} erratic: their values come and go with the step without settling (or, for tau_p, hang on a torque spike at the evaluation window's edge, counted at one step and not at another); each such index is reported with the spread of its last values (or of the spike counted and left out) as its error bar (column <index>_err)"));
             }
             w.push_str(". Each is marked in results.csv (columns accuracy and <index>_verdict) and on the plots of that index");
             w

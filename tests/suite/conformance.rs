@@ -33,6 +33,13 @@ macro_rules! conformance_suite {
                     $tol,
                     $tol_tau,
                 );
+                assert_peaks_match(
+                    concat!(stringify!($name), " dt=1e-4"),
+                    &got,
+                    case,
+                    $tol_tau,
+                    $cond_factor,
+                );
             }
 
             #[test]
@@ -47,6 +54,13 @@ macro_rules! conformance_suite {
                     &want,
                     $tol,
                     $tol_tau,
+                );
+                assert_peaks_match(
+                    concat!(stringify!($name), " dt=1e-5"),
+                    &got,
+                    case,
+                    $tol_tau,
+                    $cond_factor,
                 );
             }
 

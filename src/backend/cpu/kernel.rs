@@ -27,7 +27,7 @@ use super::leg::{
 use crate::backend::batch::Status;
 use crate::model::events::{part_edge, MAX_PARTS};
 use crate::model::gait::{desired_foot, desired_hip};
-use crate::model::indices::IndexSums;
+use crate::model::indices::{EdgePeaks, IndexSums};
 use crate::model::params::Windows;
 use crate::model::params::{Params, SimSettings};
 use crate::model::N_LEGS;
@@ -130,6 +130,8 @@ pub(crate) struct Block {
     /// Windows per lane; padding lanes have total 0.
     pub(crate) warmup: [u64; W],
     pub total: [u64; W],
+    /// The steps watched at each end of the evaluation window (`Windows::edge`).
+    pub(crate) edge: [u64; W],
     /// The step k at which a lane stopped (t = (k + 1)·Δt) and why
     /// (`Status::Diverged` or `Status::Fallen`), if it did.
     pub stopped: [Option<(u64, Status)>; W],
@@ -138,6 +140,9 @@ pub(crate) struct Block {
     part: [Lanes; N_ACC],
     sums: [[f64; W]; N_ACC],
     tau_peak: Lanes,
+    /// The interior and edge peaks of |τ_C| (docs/MODEL.md §11).
+    tau_inner: Lanes,
+    tau_edge: Lanes,
 }
 
 impl Block {
@@ -167,11 +172,14 @@ impl Block {
             contact: [M::FALSE; N_LEGS],
             warmup: [0; W],
             total: [0; W],
+            edge: [0; W],
             stopped: [None; W],
             min_clear: [f64::NAN; W],
             part: [Lanes::ZERO; N_ACC],
             sums: [[0.0; W]; N_ACC],
             tau_peak: Lanes::ZERO,
+            tau_inner: Lanes::ZERO,
+            tau_edge: Lanes::ZERO,
         };
         for (l, pp) in padded.iter().enumerate() {
             // initial state: hips at their desired positions and velocities
@@ -189,6 +197,7 @@ impl Block {
                 let w = Windows::new(pp, sim);
                 b.warmup[l] = w.warmup;
                 b.total[l] = w.total();
+                b.edge[l] = w.edge;
             }
         }
         b
@@ -272,6 +281,20 @@ impl Block {
         IndexSums::from_slots(&std::array::from_fn(slot), self.tau_peak.0[l])
     }
 
+    /// The interior and edge peaks of lane l (after the run).
+    pub fn peaks(&self, l: usize) -> EdgePeaks {
+        EdgePeaks {
+            inner: self.tau_inner.0[l],
+            edge: self.tau_edge.0[l],
+        }
+    }
+
+    /// Whether lane l's step k lies in an edge zone (`Windows::peak_zone`).
+    fn at_edge(&self, k: u64, l: usize) -> bool {
+        let (warm, edge) = (self.warmup[l], self.edge[l]);
+        k + edge >= self.total[l] || (k + edge >= warm && k < warm + edge)
+    }
+
     fn flush(&mut self) {
         for (s, p) in self.sums.iter_mut().zip(self.part.iter_mut()) {
             for l in 0..W {
@@ -307,15 +330,20 @@ impl Block {
                 break;
             }
             let live = M::from_fn(|l| self.live_at(at[l], l));
-            // steps outside every lane's window skip the index work
+            // steps outside every lane's window and edge zones skip the
+            // index work
             let ev = todo & M::from_fn(|l| at[l] >= self.warmup[l] && at[l] < self.total[l]);
+            let zones = Zones {
+                ev,
+                edge: todo & M::from_fn(|l| at[l] < self.total[l] && self.at_edge(at[l], l)),
+            };
             part.active = todo;
             part.detect = todo & live & M::from_fn(|l| part.n[l] < MAX_PARTS);
-            let out = match (ev.any(), self.p.tripod) {
-                (true, true) => self.step::<F, true, true>(&at, ev, &part),
-                (true, false) => self.step::<F, true, false>(&at, ev, &part),
-                (false, true) => self.step::<F, false, true>(&at, ev, &part),
-                (false, false) => self.step::<F, false, false>(&at, ev, &part),
+            let out = match ((ev | zones.edge).any(), self.p.tripod) {
+                (true, true) => self.step::<F, true, true>(&at, zones, &part),
+                (true, false) => self.step::<F, true, false>(&at, zones, &part),
+                (false, true) => self.step::<F, false, true>(&at, zones, &part),
+                (false, false) => self.step::<F, false, false>(&at, zones, &part),
             };
             bad = bad | (out.bad & todo);
             // statuses, first event wins: q_k (the update of step k − 1)
@@ -364,13 +392,14 @@ impl Block {
     /// One part of step k (docs/MODEL.md §8): items 1–3 and the
     /// accelerations for every leg, the first event of the lanes whose foot
     /// may cross a level (item 6, `events`), then item 5's update over the
-    /// part (cut at the event) and the indices of the lanes of `ev`
-    /// weighted by the part's length (`finish_part`).
+    /// part (cut at the event) and the indices of the lanes of `zones.ev`
+    /// weighted by the part's length, the peaks those of `zones`
+    /// (`finish_part`).
     #[inline(always)]
     fn step<const F: u8, const ACC: bool, const TRIPOD: bool>(
         &mut self,
         at: &[u64; W],
-        ev: M,
+        zones: Zones,
         part: &Part,
     ) -> PartOut<F> {
         let p = &self.p;
@@ -440,7 +469,7 @@ impl Block {
             let fh = [fhx[i], fhy[i]];
             if ACC {
                 let err = &mut errs[4 * i..4 * i + 4];
-                accumulate(p, &mut sums, err, ev, &d, &leg, &foot, &tq, fh);
+                accumulate(p, &mut sums, err, zones.ev, &d, &leg, &foot, &tq, fh);
             }
 
             // 5. the accelerations (the update waits for the cut)
@@ -460,7 +489,7 @@ impl Block {
         let (cut, theta) = self.cut(&qdds, &trig, &scalar, first_cut, part);
         let (bad, w) = self.update_part(&qdds, h, cut, &theta, part);
         if ACC {
-            self.finish_part(ev & part.active, w, &sums, &errs);
+            self.finish_part(zones.within(part.active), w, &sums, &errs);
         }
         PartOut {
             bad,
@@ -509,16 +538,18 @@ impl Block {
     }
 
     /// Adds a part's sums and squared errors, weighted by its length in
-    /// steps `w` (h/Δt), to the lanes of `acc`, and its peak torque.
+    /// steps `w` (h/Δt), to the lanes of `zones.ev`, and its peak torque
+    /// (to tau_p there, to the edge or interior peak by `zones.edge`).
     #[inline(always)]
     fn finish_part<const F: u8>(
         &mut self,
-        acc: M,
+        zones: Zones,
         w: V<F>,
         sums: &StepSums<F>,
         errs: &[Lanes; 4 * N_LEGS],
     ) {
         let s = |x: &Lanes| V::<F>::load(x);
+        let acc = zones.ev;
         for (slot, e) in [
             (A_ENERGY, sums.energy),
             (A_TORQUE, sums.torque),
@@ -532,6 +563,33 @@ impl Block {
         }
         let tp = s(&self.tau_peak);
         acc.select(tp.max(sums.peak), tp).store(&mut self.tau_peak);
+        let (te, ti) = (s(&self.tau_edge), s(&self.tau_inner));
+        zones
+            .edge
+            .select(te.max(sums.peak), te)
+            .store(&mut self.tau_edge);
+        (acc & !zones.edge)
+            .select(ti.max(sums.peak), ti)
+            .store(&mut self.tau_inner);
+    }
+}
+
+/// The lanes of a pass whose part counts: in the evaluation window (`ev`:
+/// the sums, tau_p) and in an edge zone of it (`edge`: the edge peak; the
+/// rest of `ev` the interior peak), docs/MODEL.md §11.
+#[derive(Clone, Copy)]
+struct Zones {
+    ev: M,
+    edge: M,
+}
+
+impl Zones {
+    /// The zones restricted to `lanes`.
+    fn within(self, lanes: M) -> Zones {
+        Zones {
+            ev: self.ev & lanes,
+            edge: self.edge & lanes,
+        }
     }
 }
 

@@ -305,7 +305,8 @@ fn block_results(
                     b.sums(l).finish(&batch.instances[i], sim, windows[i].eval),
                     clear,
                     windows[i].total() as f64 * sim.dt,
-                ),
+                )
+                .with_peaks(b.peaks(l)),
             }
         })
         .collect()

@@ -140,7 +140,9 @@ fn check_layout<R: Real + WgslType>(precision: Precision) {
     check(
         "Acc",
         size_of::<GpuAcc<R>>(),
-        host_members!(GpuAcc<R> { sum, lo, tau_peak, min_clear }),
+        host_members!(GpuAcc<R> {
+            sum, lo, tau_peak, min_clear, tau_inner, tau_edge
+        }),
     );
     check(
         "Control",
@@ -153,7 +155,8 @@ fn check_layout<R: Real + WgslType>(precision: Precision) {
             stop_step,
             contact,
             touchdown,
-            first_contact
+            first_contact,
+            n_edge
         }),
     );
     check(

@@ -192,6 +192,10 @@ pub(crate) struct GpuAcc<R> {
     pub(crate) tau_peak: R,
     /// The lowest hip or knee height over the states after every update.
     pub(crate) min_clear: R,
+    /// The peak |τ_C| over the evaluation window's interior and over its
+    /// edge zones (docs/MODEL.md §11).
+    pub(crate) tau_inner: R,
+    pub(crate) tau_edge: R,
 }
 
 /// Number of compensated sums: energy, torque², hip force², 6 × 4 errors.
@@ -222,6 +226,8 @@ pub(crate) struct GpuControl {
     /// initial state lie on y = 0 up to rounding, so the decision y_F < 0 at
     /// step 0 is made here, in f64 exactly as the reference makes it.
     pub(crate) first_contact: u32,
+    /// The steps watched at each end of the evaluation window (`Windows::edge`).
+    pub(crate) n_edge: u32,
 }
 
 /// The contact mask of step 0: foot i in contact when its y_F < 0 in the f64
@@ -302,6 +308,15 @@ impl<R: Real> GpuAcc<R> {
             lo: [R::default(); N_SUMS],
             tau_peak: R::default(),
             min_clear: R::from_f64(1e30),
+            tau_inner: R::default(),
+            tau_edge: R::default(),
+        }
+    }
+    /// The interior and edge peaks of |τ_C|.
+    pub(crate) fn peaks(self) -> crate::model::indices::EdgePeaks {
+        crate::model::indices::EdgePeaks {
+            inner: self.tau_inner.to_f64(),
+            edge: self.tau_edge.to_f64(),
         }
     }
     /// The sums as `IndexSums` (hi + lo in f64).
@@ -338,15 +353,16 @@ mod tests {
         assert_eq!(size_of::<GpuParams<f64>>(), 40 * 8);
         assert_eq!(size_of::<GpuState<f32>>(), 138 * 4);
         assert_eq!(size_of::<GpuState<f64>>(), 138 * 8);
-        assert_eq!(size_of::<GpuAcc<f32>>(), 56 * 4);
-        assert_eq!(size_of::<GpuAcc<f64>>(), 56 * 8);
-        assert_eq!(size_of::<GpuControl>(), 52);
+        assert_eq!(size_of::<GpuAcc<f32>>(), 58 * 4);
+        assert_eq!(size_of::<GpuAcc<f64>>(), 58 * 8);
+        assert_eq!(size_of::<GpuControl>(), 56);
         assert_eq!(size_of::<GpuGlobals>(), 16);
         assert_eq!(offset_of!(GpuParams<f64>, phase), 34 * 8);
         assert_eq!(offset_of!(GpuState<f32>, touch), 96 * 4);
         assert_eq!(offset_of!(GpuState<f64>, touch_s), 132 * 8);
         assert_eq!(offset_of!(GpuAcc<f64>, tau_peak), 54 * 8);
         assert_eq!(offset_of!(GpuAcc<f32>, min_clear), 55 * 4);
+        assert_eq!(offset_of!(GpuAcc<f64>, tau_edge), 57 * 8);
         assert_eq!(offset_of!(GpuControl, touchdown), 24);
         assert_eq!(offset_of!(GpuGlobals, one), 12);
     }

@@ -435,6 +435,7 @@ impl GpuBackend {
                 .map(|(w, p)| GpuControl {
                     n_warm: w.warmup as u32,
                     n_total: w.total() as u32,
+                    n_edge: w.edge as u32,
                     first_contact: layout::first_contact(p),
                     ..Default::default()
                 })
@@ -472,7 +473,8 @@ impl GpuBackend {
                         a.to_sums().finish(&ps[j], &batch.sim, w.eval),
                         clear,
                         w.total() as f64 * dt,
-                    ),
+                    )
+                    .with_peaks(a.peaks()),
                     STATUS_DIVERGED => InstanceResult::diverged(at, clear),
                     STATUS_FALLEN => InstanceResult::fallen(at, clear),
                     s => {

@@ -38,6 +38,8 @@ pub struct ParityCase {
     pub batch: Batch,
     pub reference: Vec<InstanceResult>,
     pub sensitivity: Vec<[f64; N_INDICES]>,
+    /// The same for the interior and edge peaks of |τ_C| (docs/MODEL.md §11).
+    pub peak_sensitivity: Vec<[f64; 2]>,
 }
 
 impl ParityCase {
@@ -53,6 +55,7 @@ impl ParityCase {
             batch,
             reference,
             sensitivity,
+            peak_sensitivity,
         } = ParityCase::probed(batch);
         let well = |s: &[f64; N_INDICES]| {
             s.iter().enumerate().all(|(k, v)| {
@@ -79,6 +82,7 @@ impl ParityCase {
             ),
             reference: ids.iter().map(|&i| reference[i]).collect(),
             sensitivity: ids.iter().map(|&i| sensitivity[i]).collect(),
+            peak_sensitivity: ids.iter().map(|&i| peak_sensitivity[i]).collect(),
         };
         let (g, b) = (pick(&good), pick(&ill));
         assert_eq!(
@@ -94,6 +98,7 @@ impl ParityCase {
     pub fn probed(batch: Batch) -> ParityCase {
         let reference = reference_results(&batch);
         let mut sensitivity = vec![[0.0f64; N_INDICES]; batch.instances.len()];
+        let mut peak_sensitivity = vec![[0.0f64; 2]; batch.instances.len()];
         for run in 0..PROBE_RUNS {
             let probe = reference_results(&hexsweep::catalogue::perturbed(
                 &batch,
@@ -112,12 +117,19 @@ impl ParityCase {
                 for k in 0..N_INDICES {
                     sensitivity[i][k] = sensitivity[i][k].max(rel[k]);
                 }
+                if let (Some(p), Some(q)) = (a.peaks, b.peaks) {
+                    let rel = |x: f64, y: f64| ((x - y) / y).abs();
+                    let s = &mut peak_sensitivity[i];
+                    s[0] = s[0].max(rel(p.inner, q.inner));
+                    s[1] = s[1].max(rel(p.edge, q.edge));
+                }
             }
         }
         ParityCase {
             batch,
             reference,
             sensitivity,
+            peak_sensitivity,
         }
     }
 }
@@ -240,6 +252,47 @@ pub fn assert_parity(
             at[k]
         );
     }
+}
+
+/// Asserts that every `ok` instance of `case` carries its interior and
+/// edge peaks of |τ_C| (docs/MODEL.md §11), each within `tol` relative of
+/// the reference's plus `factor` times its own sensitivity (a peak over a
+/// few steps near a touchdown can hang on the chatter of a foot), and that
+/// its tau_p lies between them: the interior peak ≤ tau_p ≤ the larger.
+pub fn assert_peaks_match(
+    label: &str,
+    got: &[InstanceResult],
+    case: &ParityCase,
+    tol: f64,
+    factor: f64,
+) {
+    let mut worst = [0.0f64; 2];
+    for (i, (g, w)) in got.iter().zip(&case.reference).enumerate() {
+        let Some(ix) = g.indices else { continue };
+        let (Some(gp), Some(wp)) = (g.peaks, w.peaks) else {
+            panic!("{label}: ok instance {i} has no edge peaks");
+        };
+        for (k, (a, b)) in [(gp.inner, wp.inner), (gp.edge, wp.edge)]
+            .into_iter()
+            .enumerate()
+        {
+            let (e, t) = (
+                (a - b).abs() / wp.inner.max(wp.edge),
+                tol + factor * case.peak_sensitivity[i][k],
+            );
+            assert!(e <= t, "{label}: instance {i}: peak {k} (0 interior, 1 edge) {a} against {b}, {e:.2e} > {t:.2e}");
+            worst[k] = worst[k].max(e);
+        }
+        assert!(
+            gp.inner <= ix.tau_p && ix.tau_p <= gp.inner.max(gp.edge),
+            "{label}: instance {i}: tau_p {} outside its interior and edge peaks {gp:?}",
+            ix.tau_p
+        );
+    }
+    println!(
+        "{label}: worst relative error of the interior and edge peaks: {:.2e} {:.2e}",
+        worst[0], worst[1]
+    );
 }
 
 /// Whether a test that needs a GPU adapter should fail (CI=true) or skip.
