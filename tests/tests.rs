@@ -41,6 +41,8 @@ mod round_three;
 mod round_three_outputs;
 #[path = "suite/round_three_store.rs"]
 mod round_three_store;
+#[path = "suite/serve_browser.rs"]
+mod serve_browser;
 #[path = "suite/serve_cli.rs"]
 mod serve_cli;
 #[path = "suite/step_check.rs"]

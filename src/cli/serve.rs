@@ -16,7 +16,7 @@ pub fn cmd_serve(dir: PathBuf, host: Option<IpAddr>, port: u16, open: bool) -> R
     // Ctrl-C stops the server within a second (status 0: that is how a
     // server is stopped); a second one ends the process at once (130)
     let stop =
-        super::sweep::install_stop_flag_saying("stopping the server (Ctrl-C again to stop now)");
+        super::shared::install_stop_flag_saying("stopping the server (Ctrl-C again to stop now)");
     hexsweep::serve::serve(&opts, stop, |addr| {
         let url = format!("http://{addr}/");
         println!("serving {} at {url} (Ctrl-C stops)", opts.dir.display());

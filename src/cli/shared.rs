@@ -69,6 +69,26 @@ pub fn stop_flag() -> std::sync::Arc<std::sync::atomic::AtomicBool> {
     STOP.get_or_init(Default::default).clone()
 }
 
+/// `sweep::install_stop_flag`, saying `what` at the first Ctrl-C.
+pub fn install_stop_flag_saying(
+    what: &'static str,
+) -> std::sync::Arc<std::sync::atomic::AtomicBool> {
+    use std::sync::atomic::Ordering;
+    // the handler is installed once per process; each phase (a sweep, then
+    // the server of `sweep --serve`) says its own words
+    static WHAT: std::sync::Mutex<&str> = std::sync::Mutex::new("");
+    *WHAT.lock().unwrap_or_else(|e| e.into_inner()) = what;
+    let stop = stop_flag();
+    let flag = stop.clone();
+    let _ = ctrlc::set_handler(move || {
+        if flag.swap(true, Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+        eprintln!("\n{}", WHAT.lock().unwrap_or_else(|e| e.into_inner()));
+    });
+    stop
+}
+
 /// The result of a command: its error is the library's one error type,
 /// which carries the exit status (`hexsweep::Error::exit_code`).
 pub type Result<T = ()> = std::result::Result<T, hexsweep::Error>;

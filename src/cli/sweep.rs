@@ -95,6 +95,11 @@ pub struct SweepArgs {
     /// DIR/animate-ID.gif (as `hexsweep animate DIR --id ID`).
     #[arg(long, value_name = "ID")]
     pub animate: Option<usize>,
+    /// Then serve the finished sweep's folder (as `hexsweep serve DIR`),
+    /// opening its page in the browser when the standard output is a
+    /// terminal; Ctrl-C stops the server.
+    #[arg(long)]
+    pub serve: bool,
     #[command(flatten)]
     pub engine: EngineArgs,
 }
@@ -171,9 +176,15 @@ pub fn cmd_sweep(a: SweepArgs) -> Result<()> {
         ..Default::default()
     });
     report_run(run, &target, a.json)?;
-    match animate {
-        Some(req) => super::animate::cmd_animate(req, a.json),
-        None => Ok(()),
+    if let Some(req) = animate {
+        super::animate::cmd_animate(req, a.json)?;
+    }
+    match a.serve {
+        true => {
+            use std::io::IsTerminal;
+            super::serve::cmd_serve(target, None, 0, std::io::stdout().is_terminal())
+        }
+        false => Ok(()),
     }
 }
 
@@ -336,23 +347,7 @@ fn report_run(run: Result<run::Summary>, target: &Path, json: bool) -> Result<()
 /// chunk under way is dropped, the durable ones stay); a
 /// second Ctrl-C ends the process at once (the last durable chunk stays).
 pub fn install_stop_flag() -> std::sync::Arc<std::sync::atomic::AtomicBool> {
-    install_stop_flag_saying("stopping within a second: the chunk under way is dropped and computed again on --resume (Ctrl-C again to stop now)")
-}
-
-/// `install_stop_flag`, saying `what` at the first Ctrl-C.
-pub fn install_stop_flag_saying(
-    what: &'static str,
-) -> std::sync::Arc<std::sync::atomic::AtomicBool> {
-    use std::sync::atomic::Ordering;
-    let stop = super::shared::stop_flag();
-    let flag = stop.clone();
-    let _ = ctrlc::set_handler(move || {
-        if flag.swap(true, Ordering::SeqCst) {
-            std::process::exit(130);
-        }
-        eprintln!("\n{what}");
-    });
-    stop
+    super::shared::install_stop_flag_saying("stopping within a second: the chunk under way is dropped and computed again on --resume (Ctrl-C again to stop now)")
 }
 
 /// Above `CONFIRM_INSTANCE_STEPS`, states the estimated time on the chosen

@@ -53,21 +53,49 @@ impl Reply {
 
 impl Server {
     fn start(dir: &Path) -> Server {
-        let mut child = hexsweep("serve").arg(dir).args(["--port", "0"]).spawn();
+        Server::spawned(hexsweep("serve").arg(dir).args(["--port", "0"]))
+    }
+
+    /// The server `cmd` starts, at the URL of the first line of its
+    /// standard output that has one.
+    fn spawned(cmd: common::TestCommand) -> Server {
+        let mut child = cmd.spawn();
         let mut out = BufReader::new(child.stdout.take().unwrap());
-        let mut line = String::new();
-        out.read_line(&mut line).unwrap();
-        let addr = line
-            .split("http://")
-            .nth(1)
-            .and_then(|r| r.split('/').next())
-            .unwrap_or_else(|| panic!("no URL in {line:?}"))
-            .to_string();
+        let mut seen = String::new();
+        let addr = loop {
+            let mut line = String::new();
+            if out.read_line(&mut line).unwrap() == 0 {
+                panic!("no URL in {seen:?}");
+            }
+            if let Some(rest) = line.split("http://").nth(1) {
+                break rest.split('/').next().unwrap().to_string();
+            }
+            seen.push_str(&line);
+        };
         Server {
             child,
             _stdout: out,
             addr,
         }
+    }
+
+    /// Ctrl-C: the server ends within a second, with status 0.
+    fn interrupt(mut self) {
+        let pid = self.child.id().to_string();
+        assert!(std::process::Command::new("kill")
+            .args(["-INT", &pid])
+            .status()
+            .unwrap()
+            .success());
+        let t = Instant::now();
+        while self.child.try_wait().unwrap().is_none() {
+            assert!(
+                t.elapsed() < Duration::from_secs(1),
+                "still serving after 1 s"
+            );
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        assert!(self.child.try_wait().unwrap().unwrap().success());
     }
 
     /// GET `path` with these Host and Origin headers.
@@ -307,23 +335,33 @@ fn serve_refuses_a_folder_it_cannot_prove_before_listening() {
 fn ctrl_c_stops_serve_within_a_second() {
     let tmp = tempfile::tempdir().unwrap();
     let (dir, _) = served_folder(tmp.path());
-    let mut s = Server::start(&dir);
+    let s = Server::start(&dir);
     assert_eq!(s.get("/api/manifest").status, 200);
-    let pid = s.child.id().to_string();
-    assert!(std::process::Command::new("kill")
-        .args(["-INT", &pid])
-        .status()
-        .unwrap()
-        .success());
-    let t = Instant::now();
-    while s.child.try_wait().unwrap().is_none() {
-        assert!(
-            t.elapsed() < Duration::from_secs(1),
-            "still serving after 1 s"
-        );
-        std::thread::sleep(Duration::from_millis(10));
-    }
-    assert!(s.child.try_wait().unwrap().unwrap().success());
+    s.interrupt();
+}
+
+#[test]
+fn sweep_serve_serves_the_folder_it_finished() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = common::write_file(tmp.path(), "grid.toml", &format!("{BASE}{GRID}"));
+    let out = tmp.path().join("out");
+    let s = Server::spawned(
+        sweep(&cfg, &out)
+            .backend("cpu")
+            .no_step_check()
+            .args(["-q", "--serve"]),
+    );
+    // the sweep is complete and verified before the server answers
+    let (head, rows) = results(&out);
+    let served = s.get("/api/rows").json();
+    assert_eq!(served["rows"], 6);
+    assert_eq!(rows.len(), 6);
+    assert_eq!(served["columns"].as_array().unwrap().len(), head.len());
+    let m = s.get("/api/manifest").json();
+    let file: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("manifest.json")).unwrap()).unwrap();
+    assert_eq!(m, file);
+    s.interrupt();
 }
 
 #[test]

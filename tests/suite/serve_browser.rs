@@ -1,0 +1,329 @@
+//! The page of `hexsweep serve` in a real browser: headless Chromium over
+//! WebDriver (chromedriver on loopback, driven by fantoccini). It paints
+//! the map with a picker of every index and of the rows' own `dt`, a real
+//! pointer drag on a strip brushes the rows (the count is that of
+//! results.csv's rows in the range), the selection exports as a points CSV
+//! that `sweep --points` runs, and a click on a cell draws its robot's
+//! trace. Without chromium and chromedriver it skips with the reason
+//! (under CI=true it fails: `.ci/run` installs them).
+
+use crate::common;
+
+use common::{hexsweep, sweep};
+use fantoccini::actions::{InputSource, MouseActions, PointerAction, MOUSE_BUTTON_LEFT};
+use serde_json::{json, Value};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+/// A 6 × 4 grid of quick robots (one Kf_low collapses), each refined on
+/// its own (the rows carry their step and error estimate).
+const CONFIG: &str =
+    "[sim]\ndt = \"auto\"\ndt_min = 2.5e-5\nwarmup_cycles = 0.5\neval_cycles = 0.5\n\
+[sweep]\nmode = \"grid\"\n[sweep.axes]\n\
+\"control.kf_low\" = { start = 0.0, stop = 0.9, steps = 6 }\n\
+\"control.kp\" = { start = 1000.0, stop = 4000.0, steps = 4 }\n";
+
+/// A child process killed when dropped.
+struct Killed(Child);
+
+impl Drop for Killed {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+/// The browser and its driver, or None (skipped, or a failure under CI).
+fn browser() -> Option<(PathBuf, PathBuf)> {
+    let find = |names: &[&str]| {
+        names.iter().find_map(|n| {
+            std::env::var_os("PATH").and_then(|p| {
+                std::env::split_paths(&p)
+                    .map(|d| d.join(n))
+                    .find(|f| f.is_file())
+            })
+        })
+    };
+    let chrome = find(&["chromium", "chromium-browser", "google-chrome"]);
+    let driver = find(&["chromedriver"]);
+    match (chrome, driver) {
+        (Some(c), Some(d)) => Some((c, d)),
+        _ if std::env::var("CI").as_deref() == Ok("true") => {
+            panic!("CI=true: chromium and chromedriver are needed for the browser tests")
+        }
+        _ => {
+            eprintln!("skipped: no chromium and chromedriver on PATH (apt-get install chromium chromium-driver)");
+            None
+        }
+    }
+}
+
+fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+/// chromedriver on a free loopback port, once it answers.
+fn start_driver(driver: &Path) -> (Killed, String) {
+    let port = free_port();
+    let child = Command::new(driver)
+        .arg(format!("--port={port}"))
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let t = Instant::now();
+    while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
+        assert!(
+            t.elapsed() < Duration::from_secs(20),
+            "chromedriver did not start"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    (Killed(child), format!("http://127.0.0.1:{port}"))
+}
+
+/// `hexsweep serve DIR` and the page's URL.
+fn start_server(dir: &Path) -> (Killed, String) {
+    use std::io::BufRead;
+    let mut child = hexsweep("serve").arg(dir).spawn();
+    let mut line = String::new();
+    std::io::BufReader::new(child.stdout.take().unwrap())
+        .read_line(&mut line)
+        .unwrap();
+    let url = line
+        .split_whitespace()
+        .find(|w| w.starts_with("http://"))
+        .unwrap_or_else(|| panic!("no URL in {line:?}"))
+        .to_string();
+    (Killed(child), url)
+}
+
+async fn js(c: &fantoccini::Client, script: &str) -> Value {
+    c.execute(script, vec![]).await.unwrap()
+}
+
+/// Waits for `script` to return a truthy value, at most 30 s.
+async fn until(c: &fantoccini::Client, script: &str) -> Value {
+    let t = Instant::now();
+    loop {
+        let v = js(c, script).await;
+        if !(v.is_null() || v == json!(false) || v == json!("")) {
+            return v;
+        }
+        assert!(
+            t.elapsed() < Duration::from_secs(30),
+            "never true: {script}"
+        );
+        tokio::time::sleep(Duration::from_millis(25)).await;
+    }
+}
+
+/// A press at `from`, a move to `to` and a release, in window pixels.
+async fn drag(c: &fantoccini::Client, from: (f64, f64), to: (f64, f64)) {
+    let at = |(x, y): (f64, f64)| PointerAction::MoveTo {
+        duration: Some(Duration::from_millis(50)),
+        x: x.round(),
+        y: y.round(),
+    };
+    let mouse = MouseActions::new("mouse".into())
+        .then(at(from))
+        .then(PointerAction::Down {
+            button: MOUSE_BUTTON_LEFT,
+        })
+        .then(at(to))
+        .then(PointerAction::Up {
+            button: MOUSE_BUTTON_LEFT,
+        });
+    c.perform_actions(mouse).await.unwrap();
+}
+
+/// results.csv's rows as maps of column to text.
+fn rows_of(dir: &Path) -> Vec<std::collections::HashMap<String, String>> {
+    let mut r = csv::Reader::from_path(dir.join("results.csv")).unwrap();
+    let head: Vec<String> = r.headers().unwrap().iter().map(str::to_string).collect();
+    r.records()
+        .map(|rec| {
+            head.iter()
+                .cloned()
+                .zip(rec.unwrap().iter().map(str::to_string))
+                .collect()
+        })
+        .collect()
+}
+
+#[test]
+fn the_page_paints_brushes_exports_and_draws_a_robot_in_a_real_browser() {
+    let Some((chrome, driver)) = browser() else {
+        return;
+    };
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = common::write_file(tmp.path(), "grid.toml", CONFIG);
+    let out = tmp.path().join("out");
+    common::assert_ok(
+        &sweep(&cfg, &out)
+            .backend("cpu")
+            .no_step_check()
+            .arg("-q")
+            .output(),
+    );
+    let rows = rows_of(&out);
+    let (_server, url) = start_server(&out);
+    let (_driver, wd) = start_driver(&driver);
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .unwrap();
+    rt.block_on(async {
+        let mut caps = serde_json::Map::new();
+        caps.insert("browserName".into(), json!("chrome"));
+        caps.insert(
+            "goog:chromeOptions".into(),
+            json!({"binary": chrome, "args": ["--headless", "--no-sandbox", "--disable-gpu", "--window-size=1400,1000"]}),
+        );
+        let c = fantoccini::ClientBuilder::new(hyper_util::client::legacy::connect::HttpConnector::new())
+            .capabilities(caps)
+            .connect(&wd)
+            .await
+            .expect("a chromium session");
+        c.goto(&url).await.unwrap();
+        until(&c, "return document.body.dataset.ready").await;
+        check_page(&c, &rows).await;
+        let csv = check_brush(&c, &rows).await;
+        check_robot(&c).await;
+        c.close().await.unwrap();
+        // the export re-sweeps: `sweep --points` takes it
+        // with the sweep's config less its [sweep] table
+        let points = common::write_file(tmp.path(), "points.csv", &csv);
+        let base = CONFIG.split("[sweep]").next().unwrap();
+        let base = common::write_file(tmp.path(), "base.toml", base);
+        let again = tmp.path().join("again");
+        common::assert_ok(
+            &sweep(&base, &again)
+                .backend("cpu")
+                .arg("-q")
+                .arg("--points")
+                .arg(&points)
+                .output(),
+        );
+        assert_eq!(rows_of(&again).len(), csv.lines().count() - 1);
+    });
+}
+
+/// The map's picker and the count before any brush.
+async fn check_page(c: &fantoccini::Client, rows: &[std::collections::HashMap<String, String>]) {
+    let shown = js(
+        c,
+        "return [...document.querySelectorAll('#index option')].map(o => o.value)",
+    )
+    .await;
+    let want: Vec<&str> = vec![
+        "E_av", "T_L", "F_L", "tau_p", "eps_xH", "eps_yH", "eps_xF", "eps_yF", "dt", "err_est",
+    ];
+    assert_eq!(shown, json!(want));
+    let count = js(c, "return document.getElementById('count').textContent").await;
+    assert_eq!(
+        count,
+        json!(format!("{} rows (brush a strip to select)", rows.len()))
+    );
+    assert!(
+        js(c, "return document.querySelectorAll('#map canvas').length")
+            .await
+            .as_u64()
+            >= Some(1)
+    );
+}
+
+/// A real drag across the first half of the Kf_low strip: the count and the
+/// export are results.csv's rows in the brushed range. Returns the export.
+async fn check_brush(
+    c: &fantoccini::Client,
+    rows: &[std::collections::HashMap<String, String>],
+) -> String {
+    let r = js(c, "return window.hexsweep.stripRect(0)").await;
+    let (x, y, w, h) = (
+        r["x"].as_f64().unwrap(),
+        r["y"].as_f64().unwrap(),
+        r["w"].as_f64().unwrap(),
+        r["h"].as_f64().unwrap(),
+    );
+    drag(c, (x + 0.02 * w, y + h / 2.0), (x + 0.5 * w, y + h / 2.0)).await;
+    let range = until(
+        c,
+        "const b = window.hexsweep.state.brush['control.kf_low']; return b && b.length == 2 && b",
+    )
+    .await;
+    let (lo, hi) = (range[0].as_f64().unwrap(), range[1].as_f64().unwrap());
+    assert!(lo < hi && hi < 0.9, "brushed {lo} … {hi}");
+    let inside: Vec<_> = rows
+        .iter()
+        .filter(|r| {
+            let v: f64 = r["control.kf_low"].parse().unwrap();
+            v >= lo && v <= hi
+        })
+        .collect();
+    assert!(
+        !inside.is_empty() && inside.len() < rows.len(),
+        "{} of {}",
+        inside.len(),
+        rows.len()
+    );
+    let count = js(c, "return document.getElementById('count').textContent").await;
+    assert_eq!(
+        count,
+        json!(format!("{} of {} rows selected", inside.len(), rows.len()))
+    );
+    assert_eq!(
+        js(c, "return document.getElementById('export').disabled").await,
+        json!(false)
+    );
+    let csv = js(c, "return window.hexsweep.pointsCsv()")
+        .await
+        .as_str()
+        .unwrap()
+        .to_string();
+    let mut lines = csv.lines();
+    assert_eq!(lines.next(), Some("control.kf_low,control.kp"));
+    let got: Vec<(f64, f64)> = lines
+        .map(|l| {
+            let (a, b) = l.split_once(',').unwrap();
+            (a.parse().unwrap(), b.parse().unwrap())
+        })
+        .collect();
+    let want: Vec<(f64, f64)> = inside
+        .iter()
+        .map(|r| {
+            (
+                r["control.kf_low"].parse().unwrap(),
+                r["control.kp"].parse().unwrap(),
+            )
+        })
+        .collect();
+    assert_eq!(got, want, "the export is the brushed rows, in order");
+    csv
+}
+
+/// A click on the map's top-left cell: its robot's trace is drawn.
+async fn check_robot(c: &fantoccini::Client) {
+    let r = js(
+        c,
+        "const c = document.querySelector('#map canvas').getBoundingClientRect(); const [ox, oy] = window.hexsweep.state.view.origin(); return {x: c.left + ox + 10, y: c.top + oy + 10};",
+    )
+    .await;
+    let p = (r["x"].as_f64().unwrap(), r["y"].as_f64().unwrap());
+    drag(c, p, p).await;
+    let title = until(c, "const t = document.getElementById('detail-title').textContent; return /^row \\d+ \\(/.test(t) && t").await;
+    assert!(
+        title.as_str().unwrap().contains("control.kf_low = "),
+        "{title}"
+    );
+    until(
+        c,
+        "return document.querySelectorAll('#trace canvas').length",
+    )
+    .await;
+}
