@@ -199,11 +199,98 @@ async function trace(id) {
   title.textContent = `row ${id} (${row.status}${row.dt ? `, dt ${row.dt} s` : ""}${row.accuracy ? `, ${row.accuracy}` : ""}): ${state.meta.keys.map(k => `${k} = ${row[k]}`).join(", ")}`;
   const panel = (prefix, label) => ({
     width: 420, height: 110, data: { values: rec },
-    transform: [{ fold: [0, 1, 2, 3, 4, 5].map(i => `${prefix}_${i}`), as: ["leg", "v"] }],
+    transform: [{ fold: [0, 1, 2, 3, 4, 5].map(i => `${prefix}_${i}`), as: ["key", "v"] },
+      { calculate: "'leg ' + slice(datum.key, -1)", as: "leg" }],
     mark: { type: "line", strokeWidth: 1 },
     encoding: { x: { field: "t", type: "quantitative", title: "t (s)" }, y: { field: "v", type: "quantitative", title: label }, color: { field: "leg", type: "nominal" } },
   });
   await vegaEmbed("#trace", { vconcat: [panel("yH", "hip height (m)"), panel("taum1", "τm1 (N·m)"), panel("Fy", "foot force Fy (N)"), panel("contact", "contact")] }, { renderer: "canvas", actions: false });
+  state.current = { id, rec };
+  $("pin").disabled = false;
+  await walk(rec, row);
+}
+
+// Pinned rows (at most three): one leg's series of each on one time base.
+async function pin() {
+  const c = state.current;
+  if (!c || state.pins.some(p => p.id === c.id)) return;
+  state.pins.push(c);
+  if (state.pins.length > 3) state.pins.shift();
+  await drawPins();
+}
+
+async function drawPins() {
+  const leg = $("pin-leg").value;
+  $("pins-note").textContent = state.pins.length ? `pinned: ${state.pins.map(p => `row ${p.id}`).join(", ")}` : "";
+  if (!state.pins.length) { $("pins").textContent = ""; return; }
+  const values = state.pins.flatMap(p => p.rec.map(r => ({ row: `row ${p.id}`, t: r.t, yH: r[`yH_${leg}`], taum1: r[`taum1_${leg}`], Fy: r[`Fy_${leg}`], contact: r[`contact_${leg}`] })));
+  const panel = (f, label) => ({
+    width: 420, height: 90, data: { values },
+    mark: { type: "line", strokeWidth: 1 },
+    encoding: { x: { field: "t", type: "quantitative", title: "t (s)" }, y: { field: f, type: "quantitative", title: label }, color: { field: "row", type: "nominal", title: null } },
+  });
+  await vegaEmbed("#pins", { vconcat: [panel("yH", `hip height, leg ${leg} (m)`), panel("taum1", `τm1, leg ${leg} (N·m)`), panel("Fy", `Fy, leg ${leg} (N)`), panel("contact", "contact")] }, { renderer: "canvas", actions: false });
+}
+
+// The stick robot of a trace (the geometry of `animate` and docs/TRACE.md:
+// the knee at (x_H + l1·sin θ1, y_H − l1·cos θ1)), relative to the mean
+// hip x of each frame: one point per hip, knee and foot, and the body
+// through each side's hips.
+function robotFrames(rec, l1) {
+  const pts = [];
+  rec.forEach((r, f) => {
+    let cx = 0;
+    for (let i = 0; i < 6; i++) cx += r[`xH_${i}`] / 6;
+    for (let i = 0; i < 6; i++) {
+      const side = i < 3 ? "left (legs 0-2)" : "right (legs 3-5)";
+      const hx = r[`xH_${i}`] - cx, hy = r[`yH_${i}`], th = r[`th1_${i}`];
+      const joints = [[hx, hy], [hx + l1 * Math.sin(th), hy - l1 * Math.cos(th)], [r[`xF_${i}`] - cx, r[`yF_${i}`]]];
+      joints.forEach(([x, y], o) => pts.push({ f, t: r.t, part: `leg ${i}`, side, o, x, y }));
+      pts.push({ f, t: r.t, part: `body ${side}`, side, o: i % 3, x: hx, y: hy });
+    }
+  });
+  return pts;
+}
+
+// The robot walking: a frame scrubber (a Vega-Lite range binding), play
+// and pause at the simulated time's pace.
+async function walk(rec, row) {
+  const l1 = row["robot.l1"] ?? state.manifest.config["robot.l1"];
+  const pts = robotFrames(rec, l1), n = rec.length;
+  const xs = pts.map(p => p.x), ys = pts.map(p => p.y);
+  const x = { field: "x", type: "quantitative", title: "x − mean hip x (m)", scale: { domain: [Math.min(...xs) - 0.1, Math.max(...xs) + 0.1] } };
+  const y = { field: "y", type: "quantitative", title: "y (m)", scale: { domain: [Math.min(0, ...ys) - 0.05, Math.max(...ys) + 0.1] } };
+  const spec = {
+    width: 420, height: 200, data: { values: pts },
+    params: [{ name: "frame", value: 0, bind: { input: "range", min: 0, max: n - 1, step: 1, name: "frame " } }],
+    transform: [{ filter: "datum.f == frame" }],
+    layer: [
+      { mark: { type: "rule", color: "#999" }, encoding: { y: { datum: 0 } } },
+      { mark: { type: "line", point: true }, encoding: { x, y, detail: { field: "part" }, order: { field: "o" }, color: { field: "side", type: "nominal", title: null } } },
+      { mark: { type: "text", align: "left", dx: 4, dy: 10 }, encoding: { x: { value: 0 }, y: { value: 0 }, text: { field: "t", format: ".3f" } } },
+    ],
+  };
+  const r = await vegaEmbed("#robot", spec, { renderer: "canvas", actions: false });
+  stopPlaying();
+  state.robot = { view: r.view, n, step: n > 1 ? rec[1].t - rec[0].t : 1 };
+  $("play").disabled = false;
+}
+
+function stopPlaying() {
+  if (state.timer) clearInterval(state.timer);
+  state.timer = null;
+  $("play").textContent = "play";
+}
+
+// Play advances the frame at the simulated pace (about 60 updates a second).
+function togglePlay() {
+  if (state.timer) { stopPlaying(); return; }
+  const { view, n, step } = state.robot;
+  const every = Math.max(1, Math.round(1 / 60 / step));
+  state.timer = setInterval(() => {
+    view.signal("frame", (view.signal("frame") + every) % n).runAsync();
+  }, 1000 / 60);
+  $("play").textContent = "pause";
 }
 
 // The axis pickers and the grid's slice controls.
@@ -271,6 +358,11 @@ async function main() {
   sel.onchange = draw;
   $("scale").onchange = draw;
   $("export").onclick = exportPoints;
+  $("play").onclick = togglePlay;
+  state.pins = [];
+  $("pin").onclick = pin;
+  $("unpin").onclick = () => { state.pins = []; drawPins(); };
+  $("pin-leg").onchange = drawPins;
   controls(state.meta);
   await draw();
   document.body.dataset.ready = "1";

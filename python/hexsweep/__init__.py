@@ -48,6 +48,7 @@ from ._points import points_of as _points_of
 from ._progress import PROGRESS_AFTER_S
 from ._progress import progress_callback as _progress_callback
 from ._traces import LEG_QUANTITIES, TRACE_COLUMNS, TRACE_UNITS
+from ._serve import Server, serve
 from . import _traces
 
 __all__ = [
@@ -55,6 +56,8 @@ __all__ = [
     "sweep",
     "simulate",
     "traces",
+    "serve",
+    "Server",
     "Config",
     "ConfigError",
     "IntegrityError",

@@ -5,8 +5,8 @@
 //! `config`: the `NativeConfig` class and the keys; `convert`: points and
 //! results between Python (NumPy) and the library; `engine`: the backends
 //! and a call into the library on a thread of its own (Ctrl-C, progress,
-//! warnings); `run`, `simulate`, `sweep` and `traces`: the functions of
-//! those names.
+//! warnings); `run`, `simulate`, `sweep`, `traces` and `serve`: the
+//! functions of those names.
 //! Every sweep goes through the library's one pipeline (`hexsweep::run`).
 
 use pyo3::exceptions::PyRuntimeError;
@@ -21,6 +21,7 @@ mod convert;
 mod engine;
 mod errors;
 mod run;
+mod serve;
 mod simulate;
 mod sweep;
 mod traces;
@@ -39,6 +40,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("IntegrityError", m.py().get_type::<IntegrityError>())?;
     m.add_class::<config::NativeConfig>()?;
     m.add_class::<engine::Engine>()?;
+    m.add_class::<serve::Server>()?;
     m.add_function(wrap_pyfunction!(engine::probe_count, m)?)?;
     m.add_function(wrap_pyfunction!(config::keys, m)?)?;
     m.add_function(wrap_pyfunction!(config::resembled_key, m)?)?;
@@ -48,6 +50,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;
     m.add_function(wrap_pyfunction!(traces::traces, m)?)?;
+    m.add_function(wrap_pyfunction!(serve::serve, m)?)?;
     m.add("INDEX_NAMES", INDEX_NAMES.to_vec())?;
     m.add("TRACE_COLUMNS", hexsweep::trace_header())?;
     Ok(())

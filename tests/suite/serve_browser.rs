@@ -4,7 +4,8 @@
 //! pointer drag on a strip brushes the rows (the count is that of
 //! results.csv's rows in the range), the selection exports as a points CSV
 //! that `sweep --points` runs, and a click on a cell draws its robot's
-//! trace. Without chromium and chromedriver it skips with the reason
+//! trace and the robot walking (play, pause, the frame slider); two rows
+//! pinned share one time base. Without chromium and chromedriver it skips with the reason
 //! (under CI=true it fails: `.ci/run` installs them).
 
 use crate::common;
@@ -195,6 +196,7 @@ fn the_page_paints_brushes_exports_and_draws_a_robot_in_a_real_browser() {
         check_page(&c, &rows).await;
         let csv = check_brush(&c, &rows).await;
         check_robot(&c).await;
+        check_pins(&c).await;
         c.close().await.unwrap();
         // the export re-sweeps: `sweep --points` takes it
         // with the sweep's config less its [sweep] table
@@ -244,7 +246,11 @@ async fn check_brush(
     c: &fantoccini::Client,
     rows: &[std::collections::HashMap<String, String>],
 ) -> String {
-    let r = js(c, "return window.hexsweep.stripRect(0)").await;
+    let r = js(
+        c,
+        "window.scrollTo(0, 0); return window.hexsweep.stripRect(0)",
+    )
+    .await;
     let (x, y, w, h) = (
         r["x"].as_f64().unwrap(),
         r["y"].as_f64().unwrap(),
@@ -308,14 +314,45 @@ async fn check_brush(
 }
 
 /// A click on the map's top-left cell: its robot's trace is drawn.
-async fn check_robot(c: &fantoccini::Client) {
+/// A click on the map, `dx`, `dy` pixels into its plot area.
+async fn click_map(c: &fantoccini::Client, dx: f64, dy: f64) {
     let r = js(
         c,
-        "const c = document.querySelector('#map canvas').getBoundingClientRect(); const [ox, oy] = window.hexsweep.state.view.origin(); return {x: c.left + ox + 10, y: c.top + oy + 10};",
+        "window.scrollTo(0, 0); const c = document.querySelector('#map canvas').getBoundingClientRect(); const [ox, oy] = window.hexsweep.state.view.origin(); return {x: c.left + ox, y: c.top + oy};",
     )
     .await;
-    let p = (r["x"].as_f64().unwrap(), r["y"].as_f64().unwrap());
+    let p = (r["x"].as_f64().unwrap() + dx, r["y"].as_f64().unwrap() + dy);
     drag(c, p, p).await;
+}
+
+/// Pins the robot shown, then that of the next cell: both on one time base.
+async fn check_pins(c: &fantoccini::Client) {
+    let pin = c.find(fantoccini::Locator::Id("pin")).await.unwrap();
+    pin.click().await.unwrap();
+    let first = until(
+        c,
+        "const p = window.hexsweep.state.pins; return p.length == 1 && String(p[0].id)",
+    )
+    .await;
+    click_map(c, 10.0 + 520.0 / 6.0, 10.0).await;
+    let script = format!(
+        "const c = window.hexsweep.state.current; return c && String(c.id) != '{}' && String(c.id)",
+        first.as_str().unwrap()
+    );
+    until(c, &script).await;
+    pin.click().await.unwrap();
+    let ids = until(c, "const p = window.hexsweep.state.pins; return p.length == 2 && document.querySelectorAll('#pins canvas').length && p.map(x => x.id)").await;
+    let ids = ids.as_array().unwrap();
+    assert_ne!(ids[0], ids[1], "two rows pinned");
+    let note = js(c, "return document.getElementById('pins-note').textContent").await;
+    assert_eq!(
+        note,
+        json!(format!("pinned: row {}, row {}", ids[0], ids[1]))
+    );
+}
+
+async fn check_robot(c: &fantoccini::Client) {
+    click_map(c, 10.0, 10.0).await;
     let title = until(c, "const t = document.getElementById('detail-title').textContent; return /^row \\d+ \\(/.test(t) && t").await;
     assert!(
         title.as_str().unwrap().contains("control.kf_low = "),
@@ -324,6 +361,36 @@ async fn check_robot(c: &fantoccini::Client) {
     until(
         c,
         "return document.querySelectorAll('#trace canvas').length",
+    )
+    .await;
+    // the robot walks: play moves the frame on, pause holds it, the slider
+    // scrubs
+    until(
+        c,
+        "return document.querySelectorAll('#robot canvas').length",
+    )
+    .await;
+    let frame = "return window.hexsweep.state.robot.view.signal('frame')";
+    assert_eq!(js(c, frame).await, json!(0));
+    let play = c.find(fantoccini::Locator::Id("play")).await.unwrap();
+    play.click().await.unwrap();
+    until(
+        c,
+        "return window.hexsweep.state.robot.view.signal('frame') > 0",
+    )
+    .await;
+    play.click().await.unwrap();
+    let held = js(c, frame).await;
+    tokio::time::sleep(Duration::from_millis(200)).await;
+    assert_eq!(js(c, frame).await, held, "paused, the frame moved on");
+    js(
+        c,
+        "const s = document.querySelector('#robot input[type=range]'); s.value = 3; s.dispatchEvent(new Event('input')); return null",
+    )
+    .await;
+    until(
+        c,
+        "return window.hexsweep.state.robot.view.signal('frame') == 3",
     )
     .await;
 }
