@@ -15,8 +15,8 @@ use crate::model::forces::{body_forces, ground_force};
 use crate::model::gait::{desired_foot, desired_hip, Desired};
 use crate::model::indices::{EdgePeaks, IndexSums, LegSample};
 use crate::model::kinematics::foot_kinematics;
-use crate::model::params::Windows;
 use crate::model::params::{Params, SimSettings};
+use crate::model::params::{PeakZone, Windows};
 use crate::model::state::{clearance, desired_joints, initial_state, LegState};
 use crate::model::N_LEGS;
 
@@ -345,7 +345,9 @@ pub fn simulate_until(
             if eval {
                 accumulate_part(&mut sums, rec, h, h / sim.dt);
             }
-            peaks.add(zone, peak_demanded(rec));
+            if zone != PeakZone::Outside {
+                peaks.add(zone, peak_demanded(rec));
+            }
         });
         // status after the update, first event wins (docs/MODEL.md §9)
         let at = (k + 1) as f64 * sim.dt;

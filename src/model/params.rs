@@ -247,6 +247,13 @@ pub enum PeakZone {
     Edge,
 }
 
+/// Whether step `k` lies within `edge` steps of the evaluation window's
+/// start (`warmup`, on either side) or of its end (`total`): the edge zone
+/// of `Windows::peak_zone`, for the engines that keep the windows by lane.
+pub(crate) fn at_edge(k: u64, warmup: u64, total: u64, edge: u64) -> bool {
+    k + edge >= total || (k + edge >= warmup && k < warmup + edge)
+}
+
 /// Warm-up and evaluation windows of one instance (docs/MODEL.md §8).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Windows {
@@ -272,8 +279,7 @@ impl Windows {
     }
     /// The zone of step `k` for the edge peak (docs/MODEL.md §11).
     pub fn peak_zone(&self, k: u64) -> PeakZone {
-        let end = self.total();
-        if k + self.edge >= end || (k + self.edge >= self.warmup && k < self.warmup + self.edge) {
+        if at_edge(k, self.warmup, self.total(), self.edge) {
             PeakZone::Edge
         } else if self.in_eval(k) {
             PeakZone::Inner

@@ -291,8 +291,7 @@ impl Block {
 
     /// Whether lane l's step k lies in an edge zone (`Windows::peak_zone`).
     fn at_edge(&self, k: u64, l: usize) -> bool {
-        let (warm, edge) = (self.warmup[l], self.edge[l]);
-        k + edge >= self.total[l] || (k + edge >= warm && k < warm + edge)
+        crate::model::params::at_edge(k, self.warmup[l], self.total[l], self.edge[l])
     }
 
     fn flush(&mut self) {
