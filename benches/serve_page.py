@@ -6,8 +6,9 @@ own clock (a benchmark, not a test; README, "hexsweep serve"):
   chromedriver --port=9515 &
   python3 benches/serve_page.py http://127.0.0.1:8767/ [http://127.0.0.1:9515]
 
-Three fresh sessions, each: when /api/rows answered and when the map was
-painted (after navigation); five real pointer drags on a strip, from the
+Three fresh sessions, each: when /api/rows answered, when the map was
+painted (the page's `data-painted`) and when every view was ready (the
+parallel coordinates drawn, the brushes warmed; after navigation); five real pointer drags on a strip, from the
 last pointer event to the selected-rows count; eight pointer moves over
 the map, from the move to the tooltip's text.
 """
@@ -26,7 +27,7 @@ for run in range(3):
     req('POST',f'/session/{s}/url',{'url': PAGE})
     t_end = time.time() + 30
     while not ex('return document.body.dataset.ready || null') and time.time() < t_end: time.sleep(0.01)
-    t = ex("const r = performance.getEntriesByName(location.origin + '/api/rows')[0]; return {rows_end: r.responseEnd, ready: performance.now()}")
+    t = ex("const r = performance.getEntriesByName(location.origin + '/api/rows')[0]; return {rows_end: r.responseEnd, painted: Number(document.body.dataset.painted), ready: performance.now()}")
     # the page's own clocks: the last pointer event before a change, the change
     ex("""window.__log = []; let last = 0;
       for (const e of ['pointermove', 'pointerup']) document.addEventListener(e, () => { last = performance.now(); }, {capture: true});
@@ -49,5 +50,5 @@ for run in range(3):
         move(s, [{'type': 'pointerMove', 'duration': 0, 'x': int(o['x'] + 150 + 31 * k), 'y': int(o['y'] + 120 + 19 * k)}])
         time.sleep(0.15)
     hov = [round(v, 1) for v in ex("return window.__hov")]
-    print(f"run {run}: /api/rows answered at {t['rows_end']:.0f} ms, map painted at {t['ready']:.0f} ms ({t['ready'] - t['rows_end']:.0f} ms after the answer); brush event -> count updated: {brush} ms; pointer move -> tooltip text: {hov} ms")
+    print(f"run {run}: /api/rows answered at {t['rows_end']:.0f} ms, map painted at {t['painted']:.0f} ms ({t['painted'] - t['rows_end']:.0f} ms after the answer), all views ready by {t['ready']:.0f} ms; brush event -> count updated: {brush} ms; pointer move -> tooltip text: {hov} ms")
     req('DELETE',f'/session/{s}')

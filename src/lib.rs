@@ -69,7 +69,7 @@ pub use report::trace::{
 };
 pub use run::{run_in_memory, run_job, run_job_with, RunOptions, Summary};
 #[cfg(feature = "serve")]
-pub use serve::{serve as serve_folder, Options as ServeOptions};
+pub use serve::{serve as serve_folder, Memory as ServeMemory, Options as ServeOptions};
 pub use store::sizing::brisk_chunk;
 pub use sweep::expand::{human_bytes, memory_limit};
 pub use sweep::job::{Job, JobOptions};

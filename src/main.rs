@@ -91,6 +91,16 @@ fn run(cli: Cli) -> cli::Result {
             port,
             host,
             open,
-        } => cli::serve::cmd_serve(dir, host, port, open),
+            bin_above,
+        } => {
+            let host = host.unwrap_or(std::net::IpAddr::from([127, 0, 0, 1]));
+            let opts = hexsweep::serve::Options {
+                host,
+                port,
+                bin_above,
+                ..hexsweep::serve::Options::new(dir)
+            };
+            cli::serve::cmd_serve(opts, open)
+        }
     }
 }

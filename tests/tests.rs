@@ -43,8 +43,12 @@ mod round_three_outputs;
 mod round_three_store;
 #[path = "suite/serve_browser.rs"]
 mod serve_browser;
+#[path = "suite/serve_browser_live.rs"]
+mod serve_browser_live;
 #[path = "suite/serve_cli.rs"]
 mod serve_cli;
+#[path = "suite/serve_live.rs"]
+mod serve_live;
 #[path = "suite/step_check.rs"]
 mod step_check;
 #[path = "suite/step_policy.rs"]

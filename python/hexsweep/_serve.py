@@ -54,25 +54,60 @@ class Server:
 
 def serve(source: Union[str, "os.PathLike[str]", Any], *, port: int = 0,
           host: Optional[str] = None) -> Server:
-    """Serves a finished sweep folder with the page of ``hexsweep serve``
-    and returns the running :class:`Server` (its ``url``; shown inline in
-    Jupyter). ``source`` is the folder, or a DataFrame that
-    :func:`hexsweep.sweep` wrote with ``out`` (its ``attrs["out"]``). The
-    folder is verified first (a folder in use by a running sweep, or whose
-    results.csv is not the one its manifest names, raises
+    """Serves a sweep with the page of ``hexsweep serve`` and returns the
+    running :class:`Server` (its ``url``; shown inline in Jupyter).
+
+    ``source`` is a sweep folder (finished, or one a sweep is writing: the
+    page shows its durable rows and refreshes as chunks land), or a
+    DataFrame of :func:`hexsweep.run` or :func:`hexsweep.sweep`: one
+    written with ``out`` is served from its folder (``attrs["out"]``), one
+    run in memory from its rows, its robots traced from ``attrs["config"]``
+    with each row's swept keys and step. A folder is verified first (one
+    whose results.csv is not the one its manifest names raises
     ``IntegrityError``) and never written. ``port`` 0 picks a free one;
     ``host`` (default 127.0.0.1) other than loopback warns: anyone who
     reaches it can read the sweep and make it simulate."""
     if hasattr(source, "attrs") and not isinstance(source, (str, os.PathLike)):
         out = source.attrs.get("out")
         if out is None:
-            raise ConfigError(
-                "serve(df): this DataFrame has no folder (df.attrs['out'] is not set: it was run "
-                "in memory); write it with hexsweep.sweep(config, out=DIR) and serve DIR")
+            return _serve_frame(source, port, host)
         source = out
     folder = os.fspath(source)
     server = Server(_native.serve(folder, port, host), folder)
+    _warn_off_loopback(host)
+    return server
+
+
+def _warn_off_loopback(host: Optional[str]) -> None:
     if host is not None and host not in _LOOPBACK:
         warnings.warn(f"serving on {host}, not loopback: anyone who can reach this machine can "
-                      "read the sweep and make it simulate", stacklevel=2)
-    return server
+                      "read the sweep and make it simulate", stacklevel=3)
+
+
+def _serve_frame(df: Any, port: int, host: Optional[str]) -> Server:
+    """A DataFrame run in memory: its rows as results.csv's columns (``id``
+    from the index), the swept keys those of its columns that are config
+    keys."""
+    from ._config import Config
+
+    config = df.attrs.get("config")
+    if not isinstance(config, dict):
+        raise ConfigError(
+            "serve(df): this DataFrame has neither a folder (attrs['out']) nor the config it ran "
+            "(attrs['config']): serve the DataFrame that hexsweep.run or hexsweep.sweep returned")
+    known = {k for k, *_ in _native.keys()}
+    keys = [c for c in df.columns if c in known]
+    if "status" not in df.columns:
+        raise ConfigError("serve(df): the DataFrame has no 'status' column: it is not hexsweep's results")
+    table = df.reset_index()
+    first = table.columns[0]
+    if "id" not in table.columns:
+        table = table.rename(columns={first: "id"})
+    table = table[["id"] + keys + [c for c in table.columns if c != "id" and c not in keys]]
+    csv = table.to_csv(index=False)
+    cfg = Config().with_(config)
+    label = f"<DataFrame of {len(df)} rows>"
+    native = _native.serve_frame(csv, cfg._native, keys, str(df.attrs.get("engine", "")), label,
+                                 port, host)
+    _warn_off_loopback(host)
+    return Server(native, label)

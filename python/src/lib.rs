@@ -51,6 +51,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;
     m.add_function(wrap_pyfunction!(traces::traces, m)?)?;
     m.add_function(wrap_pyfunction!(serve::serve, m)?)?;
+    m.add_function(wrap_pyfunction!(serve::serve_frame, m)?)?;
     m.add("INDEX_NAMES", INDEX_NAMES.to_vec())?;
     m.add("TRACE_COLUMNS", hexsweep::trace_header())?;
     Ok(())

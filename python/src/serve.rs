@@ -62,21 +62,61 @@ fn joined(py: Python<'_>, t: Serving) -> PyResult<()> {
     }
 }
 
-/// Serves the finished sweep folder `dir` on `host` (127.0.0.1) and `port`
-/// (0: a free one) until `stop()`; returns once it listens, or raises what
-/// refused the folder or the address.
-#[pyfunction]
-#[pyo3(signature = (dir, port = 0, host = None))]
-pub fn serve(py: Python<'_>, dir: PathBuf, port: u16, host: Option<String>) -> PyResult<Server> {
-    let host: IpAddr = match host {
-        None => IpAddr::from([127, 0, 0, 1]),
+/// The address `host` names (127.0.0.1 when None).
+fn host_of(host: Option<String>) -> PyResult<IpAddr> {
+    match host {
+        None => Ok(IpAddr::from([127, 0, 0, 1])),
         Some(h) => h.parse().map_err(|_| {
             crate::errors::ConfigError::new_err(format!(
                 "host = {h:?}: not an IP address (e.g. 127.0.0.1 or ::1)"
             ))
-        })?,
-    };
-    let opts = hexsweep::ServeOptions { dir, host, port };
+        }),
+    }
+}
+
+/// Serves the sweep folder `dir` (finished, or a sweep's in progress) on
+/// `host` (127.0.0.1) and `port` (0: a free one) until `stop()`; returns
+/// once it listens, or raises what refused the folder or the address.
+#[pyfunction]
+#[pyo3(signature = (dir, port = 0, host = None))]
+pub fn serve(py: Python<'_>, dir: PathBuf, port: u16, host: Option<String>) -> PyResult<Server> {
+    let mut opts = hexsweep::ServeOptions::new(dir);
+    opts.host = host_of(host)?;
+    opts.port = port;
+    start(py, opts)
+}
+
+/// Serves the rows of a run in memory (`csv`: results.csv's columns, the
+/// header first) under the name `label`, their robots traced from
+/// `config` with each row's swept `keys` and step.
+#[pyfunction]
+#[pyo3(signature = (csv, config, keys, backend, label, port = 0, host = None))]
+#[allow(clippy::too_many_arguments)]
+pub fn serve_frame(
+    py: Python<'_>,
+    csv: String,
+    config: &crate::config::NativeConfig,
+    keys: Vec<String>,
+    backend: String,
+    label: String,
+    port: u16,
+    host: Option<String>,
+) -> PyResult<Server> {
+    let mut opts = hexsweep::ServeOptions::new(PathBuf::from(label));
+    opts.host = host_of(host)?;
+    opts.port = port;
+    opts.memory = Some(hexsweep::ServeMemory {
+        csv,
+        config: config.cfg.clone(),
+        keys,
+        backend,
+    });
+    start(py, opts)
+}
+
+/// Starts the server of `opts` on a thread of its own and waits (the GIL
+/// released) until it listens.
+fn start(py: Python<'_>, opts: hexsweep::ServeOptions) -> PyResult<Server> {
     let stop = Arc::new(AtomicBool::new(false));
     let (tx, rx) = mpsc::channel::<SocketAddr>();
     let flag = stop.clone();

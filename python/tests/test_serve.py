@@ -1,5 +1,7 @@
 """hexsweep.serve: the page and API of ``hexsweep serve`` from Python, over
-a folder or the DataFrame of a sweep written to one; refusals; stop."""
+a folder, the DataFrame of a sweep written to one, or a DataFrame run in
+memory (its rows, its robots traced as ``simulate`` traces them);
+refusals; stop."""
 
 import json
 import urllib.error
@@ -62,7 +64,8 @@ def test_serve_refuses_what_it_cannot_serve(swept, tmp_path):
     df, out = swept
     fast = {"sim.dt": 1e-4, "sim.warmup_cycles": 0.5, "sim.eval_cycles": 0.5}
     in_memory = hexsweep.run({"control.kp": [2000.0]}, fast, backend="cpu", progress=False)
-    with pytest.raises(hexsweep.ConfigError, match="no folder"):
+    in_memory.attrs.pop("config")
+    with pytest.raises(hexsweep.ConfigError, match="neither a folder"):
         hexsweep.serve(in_memory)
     with pytest.raises(hexsweep.ConfigError, match="host"):
         hexsweep.serve(out, host="localhost:80")
@@ -80,3 +83,28 @@ def test_serve_off_loopback_warns(swept):
     with pytest.warns(UserWarning, match="not loopback"):
         s = hexsweep.serve(out, host="0.0.0.0")
     s.stop()
+
+
+def test_serve_a_dataframe_run_in_memory_with_its_rows_and_robots():
+    fast = {"sim.dt": 1e-4, "sim.warmup_cycles": 0.5, "sim.eval_cycles": 0.5}
+    pts = {"control.kf_low": [0.2, 0.2, 0.9, 0.9], "control.kp": [1000.0, 3000.0, 1000.0, 3000.0]}
+    df = hexsweep.run(pts, fast, backend="cpu", progress=False)
+    assert "out" not in df.attrs
+    with hexsweep.serve(df) as s:
+        assert s.folder.startswith("<DataFrame of 4 rows")
+        rows = json.loads(_get(s.url + "api/rows")[1])
+        assert rows["rows"] == 4 and rows["keys"] == ["control.kf_low", "control.kp"]
+        assert rows["data"]["E_av"] == pytest.approx(list(df["E_av"]), rel=0, abs=0)
+        assert rows["data"]["status"] == [str(x) for x in df["status"]]
+        m = json.loads(_get(s.url + "api/manifest")[1])
+        assert m["in_memory"] and m["sweep"]["mode"] == "grid"
+        # the robot of row 3, as simulate traces it
+        _, served = _get(s.url + "api/trace?id=3&every=25")
+        sim = hexsweep.simulate({**fast, "control.kf_low": 0.9, "control.kp": 3000.0}, trace_every=25)
+        trace = sim["trace"]
+        header, *lines = served.decode().strip().split("\n")
+        assert header.split(",") == list(trace.columns)
+        assert len(lines) == len(trace)
+        for k in (0, len(lines) // 2, len(lines) - 1):
+            got = [float(v) for v in lines[k].split(",")]
+            assert got == pytest.approx(list(trace.iloc[k]), rel=0, abs=0)

@@ -131,9 +131,10 @@ pub enum Command {
         #[arg(long)]
         force: bool,
     },
-    /// Serve a local page and read-only JSON API over a finished sweep
-    /// folder on 127.0.0.1 (the URL is printed; Ctrl-C stops it, exit
-    /// status 0).
+    /// Serve a local page and read-only JSON API over a sweep folder on
+    /// 127.0.0.1: a finished one, or one whose sweep is in progress (its
+    /// durable rows, refreshed as chunks land). The URL is printed; Ctrl-C
+    /// stops it, exit status 0.
     Serve {
         /// A sweep's output directory (never written).
         dir: PathBuf,
@@ -147,5 +148,9 @@ pub enum Command {
         /// Open the page in the desktop's browser.
         #[arg(long)]
         open: bool,
+        /// Above this many rows the page is sent bins per screen cell
+        /// (count, mean, min, max) instead of every row.
+        #[arg(long, value_name = "ROWS", default_value_t = hexsweep::serve::BIN_ABOVE)]
+        bin_above: usize,
     },
 }

@@ -2,17 +2,14 @@
 //! (`hexsweep::serve`).
 
 use super::shared::Result;
-use std::net::IpAddr;
-use std::path::PathBuf;
 
-pub fn cmd_serve(dir: PathBuf, host: Option<IpAddr>, port: u16, open: bool) -> Result<()> {
-    let host = host.unwrap_or(IpAddr::from([127, 0, 0, 1]));
+pub fn cmd_serve(opts: hexsweep::serve::Options, open: bool) -> Result<()> {
+    let host = opts.host;
     if !host.is_loopback() {
         eprintln!(
             "warning: serving on {host}, not loopback: anyone who can reach this machine can read the sweep and make it simulate"
         );
     }
-    let opts = hexsweep::serve::Options { dir, host, port };
     // Ctrl-C stops the server within a second (status 0: that is how a
     // server is stopped); a second one ends the process at once (130)
     let stop =

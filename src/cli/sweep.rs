@@ -182,7 +182,10 @@ pub fn cmd_sweep(a: SweepArgs) -> Result<()> {
     match a.serve {
         true => {
             use std::io::IsTerminal;
-            super::serve::cmd_serve(target, None, 0, std::io::stdout().is_terminal())
+            super::serve::cmd_serve(
+                hexsweep::serve::Options::new(target),
+                std::io::stdout().is_terminal(),
+            )
         }
         false => Ok(()),
     }

@@ -137,6 +137,11 @@ impl<'a> RunSink for FolderSink<'a> {
             row_of(job, first),
             self.observer,
         );
+        durable.plan = serde_json::json!({
+            "sweep": job.definition,
+            "swept_keys": job.keys(),
+            "config": crate::model::config::resolved_config_json(&job.cfg),
+        });
         durable.allow_mixed = self.allow_mixed;
         durable.resume = folder.resumes(self.policy.resume);
         self.folder = Some(folder);

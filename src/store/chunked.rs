@@ -85,6 +85,10 @@ pub(crate) struct ProgressRecord {
     /// yet written.
     #[serde(default)]
     pub complete: bool,
+    /// What the run sweeps, for readers of a folder in progress (`serve`):
+    /// `{"sweep", "swept_keys", "config"}` as its manifest will hold them.
+    #[serde(default, skip_serializing_if = "serde_json::Value::is_null")]
+    pub plan: serde_json::Value,
 }
 
 /// Boundaries kept in a record (older ones are thinned out, every other).
@@ -225,6 +229,8 @@ pub(crate) struct ChunkedRun<'a> {
     pub resume: bool,
     /// The CSV fields of the row of run position `i`.
     pub row: RowFields<'a>,
+    /// What the run sweeps (`ProgressRecord::plan`).
+    pub plan: serde_json::Value,
     /// Told of what a resume recovers and what it cannot prove.
     pub observer: &'a dyn RunObserver,
     /// The partial file and its record, once open.
@@ -250,6 +256,7 @@ impl<'a> ChunkedRun<'a> {
             allow_mixed: false,
             resume: false,
             row,
+            plan: serde_json::Value::Null,
             observer,
             open: None,
         }
@@ -329,6 +336,7 @@ impl ChunkedRun<'_> {
                 checkpoints: Vec::new(),
                 segments: Vec::new(),
                 complete: false,
+                plan: self.plan.clone(),
             },
             hasher: Sha256::new(),
         };
@@ -458,6 +466,7 @@ impl ChunkedRun<'_> {
         f.seek(SeekFrom::End(0)).map_err(io(&partial_path))?;
         let mut store = Store { rec, hasher };
         store.rec.complete = false;
+        store.rec.plan = self.plan.clone();
         store.cut(cp.done);
         store.rec.done = cp.done;
         store.rec.bytes = cp.bytes;

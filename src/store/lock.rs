@@ -163,12 +163,35 @@ pub fn lock_dir(dir: &Path) -> Result<DirLock, IntegrityError> {
 }
 
 /// Refuses when another process holds the lock of `dir` (a run in
-/// progress there); takes and releases it otherwise.
+/// progress there). Writes nothing: a stale lock file is left as it is.
 pub fn check_free(dir: &Path) -> Result<(), IntegrityError> {
-    if dir.is_dir() && dir.join(LOCK_FILE).exists() {
-        lock_dir(dir).map(drop)
-    } else {
-        Ok(())
+    match holder(dir) {
+        None => Ok(()),
+        Some(pid) => Err(IntegrityError::new(
+            dir.display(),
+            format!("in use by another hexsweep run (pid {pid}); wait for it to end, or stop it"),
+        )),
+    }
+}
+
+/// The pid (as its lock file says, or `unknown`) of the process that holds
+/// the lock of `dir`, or None when none does. Read-only: the file is opened
+/// for reading and locked shared for an instant, so a stale file stays.
+pub fn holder(dir: &Path) -> Option<String> {
+    let mut file = File::open(dir.join(LOCK_FILE)).ok()?;
+    match file.try_lock_shared() {
+        Ok(()) => None,
+        Err(std::fs::TryLockError::WouldBlock) => {
+            let mut text = String::new();
+            let _ = file.read_to_string(&mut text);
+            let pid = text.trim();
+            Some(if pid.is_empty() {
+                "unknown".into()
+            } else {
+                pid.to_string()
+            })
+        }
+        Err(std::fs::TryLockError::Error(_)) => None,
     }
 }
 

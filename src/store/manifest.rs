@@ -414,8 +414,14 @@ pub(crate) fn load_finished(
 
 /// The config a manifest records.
 fn config_of(m: &Manifest, mfile: &str) -> Result<Config, Error> {
+    config_from_json(&m.config, mfile)
+}
+
+/// The config a resolved config's JSON (`resolved_config_json`: every key
+/// with its value) describes; `mfile` names it in errors.
+pub(crate) fn config_from_json(config: &serde_json::Value, mfile: &str) -> Result<Config, Error> {
     let mut cfg = Config::default();
-    if let Some(obj) = m.config.as_object() {
+    if let Some(obj) = config.as_object() {
         for (k, v) in obj {
             if k == "sim.dt" && v.as_str() == Some("auto") {
                 cfg.set_dt_auto();

@@ -5,8 +5,13 @@
 //! results.csv's rows in the range), the selection exports as a points CSV
 //! that `sweep --points` runs, and a click on a cell draws its robot's
 //! trace and the robot walking (play, pause, the frame slider); two rows
-//! pinned share one time base. Without chromium and chromedriver it skips with the reason
-//! (under CI=true it fails: `.ci/run` installs them).
+//! pinned share one time base. The page raises no error; the map has one
+//! mark per cell; hovering a named cell shows its row's exact numbers.
+//! A second test follows a running sweep's page as its chunks land, and
+//! the binned page of a folder above `--bin-above` rows. Screenshots of
+//! each view are written under `target/tmp/serve-screenshots/`. Without
+//! chromium and chromedriver it skips with the reason (under CI=true it
+//! fails: `.ci/run` installs them).
 
 use crate::common;
 
@@ -26,7 +31,7 @@ const CONFIG: &str =
 \"control.kp\" = { start = 1000.0, stop = 4000.0, steps = 4 }\n";
 
 /// A child process killed when dropped.
-struct Killed(Child);
+pub(crate) struct Killed(pub(crate) Child);
 
 impl Drop for Killed {
     fn drop(&mut self) {
@@ -36,7 +41,7 @@ impl Drop for Killed {
 }
 
 /// The browser and its driver, or None (skipped, or a failure under CI).
-fn browser() -> Option<(PathBuf, PathBuf)> {
+pub(crate) fn browser() -> Option<(PathBuf, PathBuf)> {
     let find = |names: &[&str]| {
         names.iter().find_map(|n| {
             std::env::var_os("PATH").and_then(|p| {
@@ -69,7 +74,7 @@ fn free_port() -> u16 {
 }
 
 /// chromedriver on a free loopback port, once it answers.
-fn start_driver(driver: &Path) -> (Killed, String) {
+pub(crate) fn start_driver(driver: &Path) -> (Killed, String) {
     let port = free_port();
     let child = Command::new(driver)
         .arg(format!("--port={port}"))
@@ -88,10 +93,10 @@ fn start_driver(driver: &Path) -> (Killed, String) {
     (Killed(child), format!("http://127.0.0.1:{port}"))
 }
 
-/// `hexsweep serve DIR` and the page's URL.
-fn start_server(dir: &Path) -> (Killed, String) {
+/// `hexsweep serve DIR ARGS…` and the page's URL.
+pub(crate) fn start_server(dir: &Path, args: &[&str]) -> (Killed, String) {
     use std::io::BufRead;
-    let mut child = hexsweep("serve").arg(dir).spawn();
+    let mut child = hexsweep("serve").arg(dir).args(args).spawn();
     let mut line = String::new();
     std::io::BufReader::new(child.stdout.take().unwrap())
         .read_line(&mut line)
@@ -104,28 +109,28 @@ fn start_server(dir: &Path) -> (Killed, String) {
     (Killed(child), url)
 }
 
-async fn js(c: &fantoccini::Client, script: &str) -> Value {
+pub(crate) async fn js(c: &fantoccini::Client, script: &str) -> Value {
     c.execute(script, vec![]).await.unwrap()
 }
 
 /// Waits for `script` to return a truthy value, at most 30 s.
-async fn until(c: &fantoccini::Client, script: &str) -> Value {
+pub(crate) async fn until(c: &fantoccini::Client, script: &str) -> Value {
     let t = Instant::now();
     loop {
         let v = js(c, script).await;
-        if !(v.is_null() || v == json!(false) || v == json!("")) {
+        if !(v.is_null() || v == json!(false) || v == json!("") || v == json!(0)) {
             return v;
         }
-        assert!(
-            t.elapsed() < Duration::from_secs(30),
-            "never true: {script}"
-        );
+        if t.elapsed() > Duration::from_secs(30) {
+            let errors = js(c, "return window.__errors").await;
+            panic!("never true: {script} (the page's errors: {errors})");
+        }
         tokio::time::sleep(Duration::from_millis(25)).await;
     }
 }
 
 /// A press at `from`, a move to `to` and a release, in window pixels.
-async fn drag(c: &fantoccini::Client, from: (f64, f64), to: (f64, f64)) {
+pub(crate) async fn drag(c: &fantoccini::Client, from: (f64, f64), to: (f64, f64)) {
     let at = |(x, y): (f64, f64)| PointerAction::MoveTo {
         duration: Some(Duration::from_millis(50)),
         x: x.round(),
@@ -144,7 +149,7 @@ async fn drag(c: &fantoccini::Client, from: (f64, f64), to: (f64, f64)) {
 }
 
 /// results.csv's rows as maps of column to text.
-fn rows_of(dir: &Path) -> Vec<std::collections::HashMap<String, String>> {
+pub(crate) fn rows_of(dir: &Path) -> Vec<std::collections::HashMap<String, String>> {
     let mut r = csv::Reader::from_path(dir.join("results.csv")).unwrap();
     let head: Vec<String> = r.headers().unwrap().iter().map(str::to_string).collect();
     r.records()
@@ -173,30 +178,27 @@ fn the_page_paints_brushes_exports_and_draws_a_robot_in_a_real_browser() {
             .output(),
     );
     let rows = rows_of(&out);
-    let (_server, url) = start_server(&out);
+    let (_server, url) = start_server(&out, &[]);
     let (_driver, wd) = start_driver(&driver);
     let rt = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()
         .unwrap();
     rt.block_on(async {
-        let mut caps = serde_json::Map::new();
-        caps.insert("browserName".into(), json!("chrome"));
-        caps.insert(
-            "goog:chromeOptions".into(),
-            json!({"binary": chrome, "args": ["--headless", "--no-sandbox", "--disable-gpu", "--window-size=1400,1000"]}),
-        );
-        let c = fantoccini::ClientBuilder::new(hyper_util::client::legacy::connect::HttpConnector::new())
-            .capabilities(caps)
-            .connect(&wd)
-            .await
-            .expect("a chromium session");
+        let c = session(&chrome, &wd).await;
         c.goto(&url).await.unwrap();
         until(&c, "return document.body.dataset.ready").await;
         check_page(&c, &rows).await;
+        check_hover(&c, &rows).await;
+        check_pareto(&c, &rows).await;
+        shoot(&c, "landscape").await;
         let csv = check_brush(&c, &rows).await;
+        shoot(&c, "brushed").await;
         check_robot(&c).await;
+        shoot(&c, "robot").await;
         check_pins(&c).await;
+        shoot(&c, "pins").await;
+        no_errors(&c).await;
         c.close().await.unwrap();
         // the export re-sweeps: `sweep --points` takes it
         // with the sweep's config less its [sweep] table
@@ -214,6 +216,126 @@ fn the_page_paints_brushes_exports_and_draws_a_robot_in_a_real_browser() {
         );
         assert_eq!(rows_of(&again).len(), csv.lines().count() - 1);
     });
+}
+
+/// A headless Chromium session through the driver at `wd`.
+pub(crate) async fn session(chrome: &Path, wd: &str) -> fantoccini::Client {
+    let mut caps = serde_json::Map::new();
+    caps.insert("browserName".into(), json!("chrome"));
+    caps.insert(
+        "goog:chromeOptions".into(),
+        json!({"binary": chrome, "args": ["--headless", "--no-sandbox", "--disable-gpu", "--window-size=1400,1100"]}),
+    );
+    fantoccini::ClientBuilder::new(hyper_util::client::legacy::connect::HttpConnector::new())
+        .capabilities(caps)
+        .connect(wd)
+        .await
+        .expect("a chromium session")
+}
+
+/// Writes a screenshot of the page as `target/tmp/serve-screenshots/NAME.png`.
+pub(crate) async fn shoot(c: &fantoccini::Client, name: &str) {
+    let png = c.screenshot().await.unwrap();
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("serve-screenshots");
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(format!("{name}.png"));
+    std::fs::write(&path, png).unwrap();
+    eprintln!("screenshot: {}", path.display());
+}
+
+/// The page raised no error and logged none (`window.__errors`).
+pub(crate) async fn no_errors(c: &fantoccini::Client) {
+    assert_eq!(
+        js(c, "return window.__errors").await,
+        json!([]),
+        "errors on the page"
+    );
+}
+
+/// The map's mark items named like `re`: their data and where they lie.
+pub(crate) async fn marks(c: &fantoccini::Client, re: &str) -> Vec<Value> {
+    let script = format!(
+        "window.scrollTo(0, 0); return window.hexsweep.markItems(/{re}/).map(m => ({{id: m.datum.id, i: m.datum.i, j: m.datum.j, x: m.x + m.w / 2, y: m.y + m.h / 2}}))"
+    );
+    js(c, &script).await.as_array().unwrap().clone()
+}
+
+/// The tooltip's rows, title to text, once it shows `want` rows or more.
+pub(crate) async fn tooltip(c: &fantoccini::Client) -> std::collections::HashMap<String, String> {
+    let t = until(c, "const rows = [...document.querySelectorAll('#vg-tooltip-element.visible tr')]; return rows.length > 3 && rows.map(r => [r.cells[0].textContent, r.cells[1].textContent])").await;
+    t.as_array()
+        .unwrap()
+        .iter()
+        .map(|kv| {
+            let key = kv[0].as_str().unwrap();
+            // an index's title is `name: symbol (unit)`
+            let key = key.split(':').next().unwrap().to_string();
+            (key, kv[1].as_str().unwrap().to_string())
+        })
+        .collect()
+}
+
+/// A pointer move to `at`.
+pub(crate) async fn hover_at(c: &fantoccini::Client, (x, y): (f64, f64)) {
+    let mouse = MouseActions::new("mouse".into()).then(PointerAction::MoveTo {
+        duration: Some(Duration::from_millis(30)),
+        x: x.round(),
+        y: y.round(),
+    });
+    c.perform_actions(mouse).await.unwrap();
+}
+
+/// The Pareto front of E_av and eps_xH drawn is the rows of results.csv
+/// that walked and that no other such row beats on both.
+async fn check_pareto(c: &fantoccini::Client, rows: &[std::collections::HashMap<String, String>]) {
+    let ok: Vec<(usize, f64, f64)> = rows
+        .iter()
+        .enumerate()
+        .filter(|(_, r)| r["status"] == "ok")
+        .map(|(i, r)| (i, r["E_av"].parse().unwrap(), r["eps_xH"].parse().unwrap()))
+        .collect();
+    let want: Vec<usize> = ok
+        .iter()
+        .filter(|(_, a, b)| {
+            !ok.iter()
+                .any(|(_, x, y)| x <= a && y <= b && (x < a || y < b))
+        })
+        .map(|(i, _, _)| *i)
+        .collect();
+    assert!(!want.is_empty() && want.len() < ok.len(), "{want:?}");
+    let shown = until(c, "return window.hexsweep.state.front && document.querySelectorAll('#parallel canvas').length && window.hexsweep.state.front").await;
+    assert_eq!(shown, json!(want), "the Pareto front");
+}
+
+/// One mark per cell of the 6 x 4 grid, and hovering the cell of row 13
+/// shows every field of its row as results.csv holds it (numbers equal as
+/// f64s, text equal).
+async fn check_hover(c: &fantoccini::Client, rows: &[std::collections::HashMap<String, String>]) {
+    let cells = marks(c, "^cells").await;
+    assert_eq!(cells.len(), rows.len(), "one mark per cell");
+    let id = 13;
+    let cell = cells
+        .iter()
+        .find(|m| m["id"] == id)
+        .expect("the cell of row 13");
+    let at = (cell["x"].as_f64().unwrap(), cell["y"].as_f64().unwrap());
+    hover_at(c, at).await;
+    let shown = tooltip(c).await;
+    assert_eq!(shown["id"], id.to_string(), "{shown:?}");
+    let row = &rows[id];
+    let mut compared = 0;
+    for (k, v) in &shown {
+        let want = &row[k];
+        let equal = match (v.parse::<f64>(), want.parse::<f64>()) {
+            (Ok(a), Ok(b)) => a == b,
+            _ => v == want,
+        };
+        assert!(equal, "{k}: the tooltip says {v:?}, results.csv {want:?}");
+        compared += 1;
+    }
+    // the keys, eight indices, id, status, dt, accuracy, err_est, err_index
+    // and the shown index's verdict and error
+    assert!(compared >= 18, "{compared} fields: {shown:?}");
 }
 
 /// The map's picker and the count before any brush.

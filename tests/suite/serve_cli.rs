@@ -24,27 +24,27 @@ const GRID: &str = "[sweep]\nmode = \"grid\"\n[sweep.axes]\n\
 \"control.kp\" = { start = 1000.0, stop = 3000.0, steps = 2 }\n";
 
 /// A running `serve` (killed when dropped) and the address it printed.
-struct Server {
+pub(crate) struct Server {
     child: Child,
     _stdout: BufReader<ChildStdout>,
     addr: String,
 }
 
 /// A response: status, Content-Type, body.
-struct Reply {
-    status: u16,
+pub(crate) struct Reply {
+    pub(crate) status: u16,
     kind: String,
-    body: Vec<u8>,
+    pub(crate) body: Vec<u8>,
 }
 
 impl Reply {
-    fn json(&self) -> serde_json::Value {
+    pub(crate) fn json(&self) -> serde_json::Value {
         serde_json::from_slice(&self.body).unwrap_or_else(|e| {
             panic!("{e}: {}", String::from_utf8_lossy(&self.body));
         })
     }
     /// A refusal's status and the parameter it names.
-    fn refusal(&self) -> (u16, String) {
+    pub(crate) fn refusal(&self) -> (u16, String) {
         let j = self.json();
         assert!(j["error"].is_string(), "{j}");
         (self.status, j["parameter"].as_str().unwrap().to_string())
@@ -52,13 +52,13 @@ impl Reply {
 }
 
 impl Server {
-    fn start(dir: &Path) -> Server {
+    pub(crate) fn start(dir: &Path) -> Server {
         Server::spawned(hexsweep("serve").arg(dir).args(["--port", "0"]))
     }
 
     /// The server `cmd` starts, at the URL of the first line of its
     /// standard output that has one.
-    fn spawned(cmd: common::TestCommand) -> Server {
+    pub(crate) fn spawned(cmd: common::TestCommand) -> Server {
         let mut child = cmd.spawn();
         let mut out = BufReader::new(child.stdout.take().unwrap());
         let mut seen = String::new();
@@ -113,7 +113,7 @@ impl Server {
         parse_reply(&raw)
     }
 
-    fn get(&self, path: &str) -> Reply {
+    pub(crate) fn get(&self, path: &str) -> Reply {
         self.get_as(path, &self.addr, None)
     }
 }
@@ -183,7 +183,7 @@ fn served_folder(tmp: &Path) -> (std::path::PathBuf, String) {
     served_folder_of(tmp, BASE)
 }
 
-fn results(dir: &Path) -> (Vec<String>, Vec<Vec<String>>) {
+pub(crate) fn results(dir: &Path) -> (Vec<String>, Vec<Vec<String>>) {
     let mut r = csv::Reader::from_path(dir.join("results.csv")).unwrap();
     let head = r.headers().unwrap().iter().map(str::to_string).collect();
     let rows = r
@@ -195,7 +195,7 @@ fn results(dir: &Path) -> (Vec<String>, Vec<Vec<String>>) {
 
 /// A JSON value against results.csv's field: the same number (null for
 /// NaN or an empty field), or the same text.
-fn same(v: &serde_json::Value, field: &str) -> bool {
+pub(crate) fn same(v: &serde_json::Value, field: &str) -> bool {
     if field.is_empty() {
         return v.is_null() || v.as_str() == Some("");
     }
