@@ -70,6 +70,22 @@ impl Source {
     }
 }
 
+/// Results of a run in memory (the Python bindings' DataFrame), served as
+/// a folder is: their robots traced from `config` with each row's swept
+/// keys and step.
+#[derive(Clone, Debug)]
+pub struct Memory {
+    /// The rows as results.csv would hold them (the header first: `id`,
+    /// the swept keys, the indices, `status`, …).
+    pub csv: String,
+    /// The run's config: its base values.
+    pub config: crate::model::config::Config,
+    /// The swept keys (columns of `csv`).
+    pub keys: Vec<String>,
+    /// The engine that computed them.
+    pub backend: String,
+}
+
 /// A sweep in progress.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Progress {
@@ -145,7 +161,7 @@ impl Folder {
 
     /// Rows of a run in memory, named `label`; a grid when every
     /// combination of the swept keys' values is there once.
-    pub fn memory(label: &Path, m: &super::Memory) -> Result<Folder, Error> {
+    pub fn memory(label: &Path, m: &Memory) -> Result<Folder, Error> {
         let table = Table::read(m.csv.as_bytes()).map_err(|e| Error::input(label, e))?;
         for k in &m.keys {
             if table.col(k).is_none() {

@@ -25,7 +25,7 @@ use std::sync::Arc;
 use std::time::Duration;
 
 pub use bins::BIN_ABOVE;
-pub use folder::{Folder, Source};
+pub use folder::{Folder, Memory, Source};
 
 /// What `serve` serves, and where.
 #[derive(Clone, Debug)]
@@ -41,22 +41,6 @@ pub struct Options {
     /// Rows held in memory to serve instead of the folder `dir` (which
     /// then only names them).
     pub memory: Option<Memory>,
-}
-
-/// Results of a run in memory (the Python bindings' DataFrame), served as
-/// a folder is: their robots traced from `config` with each row's swept
-/// keys and step.
-#[derive(Clone, Debug)]
-pub struct Memory {
-    /// The rows as results.csv would hold them (the header first: `id`,
-    /// the swept keys, the indices, `status`, …).
-    pub csv: String,
-    /// The run's config: its base values.
-    pub config: crate::model::config::Config,
-    /// The swept keys (columns of `csv`).
-    pub keys: Vec<String>,
-    /// The engine that computed them.
-    pub backend: String,
 }
 
 impl Options {
