@@ -356,12 +356,17 @@ fn column<'a>(f: &'a Folder, p: &Params, name: &str) -> Result<&'a [f64], Respon
 }
 
 /// The cut of parameter `axis` (a column) into parameter `n` cells.
-fn cut_of(f: &Folder, p: &Params, axis: &str, n: &str) -> Result<(Cut, Vec<f64>), Response> {
+fn cut_of<'a>(
+    f: &'a Folder,
+    p: &Params,
+    axis: &str,
+    n: &str,
+) -> Result<(Cut, &'a [f64]), Response> {
     let v = column(f, p, axis)?;
     let k = number(p, n, (1, MAX_BINS), Some(100))? as usize;
     let why = format!("{:?} has no finite value to bin", p[axis]);
     let c = Cut::of(v, k).ok_or_else(|| fail(StatusCode::UNPROCESSABLE_ENTITY, axis, why))?;
-    Ok((c, v.to_vec()))
+    Ok((c, v))
 }
 
 async fn bin_grid(With(s): With<Shared>, Query(q): Query<Vec<(String, String)>>) -> Reply {
@@ -371,7 +376,7 @@ async fn bin_grid(With(s): With<Shared>, Query(q): Query<Vec<(String, String)>>)
     let (cx, x) = cut_of(f, &p, "x", "nx")?;
     let (cy, y) = cut_of(f, &p, "y", "ny")?;
     let c = column(f, &p, "c")?;
-    let cells = bins::bins(&f.table, [&x, &y, c], cx, cy);
+    let cells = bins::bins(&f.table, [x, y, c], cx, cy);
     let edges = |cut: Cut| (0..=cut.n).map(|k| cut.edges(k).0).collect::<Vec<_>>();
     let cells: Vec<_> = cells
         .iter()
@@ -397,7 +402,7 @@ async fn bin_rows(With(s): With<Shared>, Query(q): Query<Vec<(String, String)>>)
     let i = number(&p, "i", (0, cx.n as u64 - 1), None)? as usize;
     let j = number(&p, "j", (0, cy.n as u64 - 1), None)? as usize;
     let limit = number(&p, "limit", (0, 1000), Some(50))? as usize;
-    let (count, ids) = bins::members(&x, &y, cx, cy, (i, j), limit);
+    let (count, ids) = bins::members(x, y, cx, cy, (i, j), limit);
     let rows: Vec<_> = ids.iter().map(|&r| f.table.row_json(r)).collect();
     let (x0, x1) = cx.edges(i);
     let (y0, y1) = cy.edges(j);

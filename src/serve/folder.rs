@@ -116,7 +116,8 @@ impl Folder {
     pub fn load(dir: &Path) -> Result<(Folder, Option<Tail>), Error> {
         if let Some(rec) = read_progress(dir)?.filter(|r| !r.complete) {
             let mut tail = Tail::default();
-            let f = tail.read(dir, &rec, None)?;
+            let running = crate::store::lock::holder(dir).is_some();
+            let f = tail.read(dir, &rec, None, running)?;
             return Ok((f, Some(tail)));
         }
         Folder::finished(dir).map(|f| (f, None))
@@ -264,18 +265,20 @@ impl Tail {
         if rec.bytes < self.at {
             // a resume cut the file back: read it again from the start
             *self = Tail::default();
-            return self.read(dir, &rec, None).map(Some);
+            return self.read(dir, &rec, None, running).map(Some);
         }
-        self.read(dir, &rec, Some(now)).map(Some)
+        self.read(dir, &rec, Some(now), running).map(Some)
     }
 
     /// Reads the bytes the record proves beyond `at` onto `now`'s rows (or
-    /// the whole prefix onto none), checking their hash against it.
+    /// the whole prefix onto none), checking their hash against it;
+    /// `running`: whether a process holds the folder.
     fn read(
         &mut self,
         dir: &Path,
         rec: &ProgressRecord,
         now: Option<&Folder>,
+        running: bool,
     ) -> Result<Folder, Error> {
         // the record names the partial file, or (renamed, complete) results.csv
         let path = [PARTIAL, RESULTS]
@@ -308,7 +311,6 @@ impl Tail {
         parsed.map_err(|e| Error::input(&path, e))?;
         self.at = rec.bytes;
         self.hasher = h;
-        let running = crate::store::lock::holder(dir).is_some();
         let manifest = manifest_of(rec, &table, running);
         Ok(Folder {
             dir: dir.to_path_buf(),
