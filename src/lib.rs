@@ -58,7 +58,7 @@ pub use error::{
     one_line, Arg, ConfigError, Error, IntegrityError, Part, Plain, SimError, Text, Words,
 };
 pub use model::config::Config;
-pub use model::indices::{Indices, INDEX_NAMES};
+pub use model::indices::{Indices, INDEX_NAMES, INDEX_UNITS};
 pub use model::keys::{key_kind, resembled_key, unknown_key_message, KeyKind, KEYS};
 pub use model::params::{Params, Profile, SimSettings, StepSettings, Value};
 pub use model::stability::{auto_batch_warning, batch_warning};
@@ -70,9 +70,11 @@ pub use report::trace::{
 pub use run::{run_in_memory, run_job, run_job_with, RunOptions, Summary};
 #[cfg(feature = "serve")]
 pub use serve::{serve as serve_folder, Memory as ServeMemory, Options as ServeOptions};
+pub use store::finished::open_finished;
 pub use store::sizing::brisk_chunk;
+pub use sweep::estimate::{estimate, Estimate};
 pub use sweep::expand::{human_bytes, memory_limit};
 pub use sweep::job::{Job, JobOptions};
 pub use sweep::points_csv::PointsCsv;
 pub use sweep::refine::{describe_one, refine_one, Accuracy, Evidence, RefineSettings, Refined};
-pub use sweep::step_check::{percent, DEFAULT_SAMPLES};
+pub use sweep::step_check::{percent, sample_range, DEFAULT_SAMPLES};

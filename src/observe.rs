@@ -84,6 +84,15 @@ pub trait RunObserver: Sync {
     /// A call starts: `label` (`sweep`, `shard`, `tune`, `figures`,
     /// `simulate`), its instances and the instance-steps known so far.
     fn started(&self, _label: &str, _instances: u64, _instance_steps: u64) {}
+    /// The most instance-steps the call can take, checks included (told
+    /// once, after `started`): a progress display's total, so that its
+    /// share never goes back; a refined run usually takes less (its rows
+    /// stop at the step where they agree), and ends at 100 % when it
+    /// succeeds.
+    fn bounded(&self, _instance_steps: u64) {}
+    /// What the call is doing now, for a progress display's label:
+    /// `level 2/5 (dt 5.000e-5 s)` of a refinement, `step check`.
+    fn stage(&self, _what: &str) {}
     /// More instance-steps to do than announced so far.
     fn grow(&self, _instance_steps: u64) {}
     /// Instance-steps done.

@@ -185,6 +185,7 @@ fn pipeline(
         obs.warning(&Warning::new(WarningKind::StabilityLimit, w));
     }
     obs.started(plan.label, plan.ids.len() as u64, plan.min_work);
+    obs.bounded(plan.max_work);
     let ran = plan.compute(backend, sink, opts)?;
     let mut kept = plan.collect(sink)?;
     if kept.diverged > 0 {
@@ -235,6 +236,8 @@ struct RunPlan<'a> {
     steps: u64,
     /// The least work the run does (as the policy says).
     min_work: u64,
+    /// The most it can do, its step check included (progress's total).
+    max_work: u64,
     samples: Samples,
     /// Every row is wanted back (`RunOptions::keep_results`).
     keep_results: bool,
@@ -291,13 +294,16 @@ impl<'a> RunPlan<'a> {
             Some(_) => 0,
             None => opts.step_samples,
         };
+        let samples = Samples::choose(job, ids.clone(), step_samples, verify);
+        let check_work = crate::sweep::checks::step_check_work(&samples, ex, &ex.sim);
         Ok(RunPlan {
             job,
             label: opts.label.unwrap_or(match opts.shard {
                 Some(_) => "shard",
                 None => "sweep",
             }),
-            samples: Samples::choose(job, ids.clone(), step_samples, verify),
+            samples,
+            max_work: policy.work_bound(steps).saturating_add(check_work),
             ids,
             chunk,
             policy,

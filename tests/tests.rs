@@ -19,6 +19,8 @@ mod conformance;
 mod cpu_backend;
 #[path = "suite/docs_tables.rs"]
 mod docs_tables;
+#[path = "suite/feedback_cli.rs"]
+mod feedback_cli;
 #[path = "suite/fuzz_parsers.rs"]
 mod fuzz_parsers;
 #[path = "suite/gpu.rs"]

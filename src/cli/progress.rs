@@ -14,7 +14,11 @@ use std::time::Instant;
 /// lines (about every 5 % or 10 s) otherwise; none with `quiet`.
 pub struct ProgressReport {
     bar: Option<indicatif::ProgressBar>,
+    /// The bar's total: the most work the call can take, once told
+    /// (`bounded`), so that its share never goes back.
     total: AtomicU64,
+    /// What the call does now (a refinement level, a check).
+    stage: Mutex<String>,
     /// Instance-steps announced by `grow` (the refinement's levels).
     announced: AtomicU64,
     instances: u64,
@@ -43,6 +47,7 @@ impl ProgressReport {
         ProgressReport {
             bar,
             total: AtomicU64::new(total.max(1)),
+            stage: Mutex::new(String::new()),
             announced: AtomicU64::new(0),
             instances,
             done: AtomicU64::new(0),
@@ -56,9 +61,26 @@ impl ProgressReport {
         self.total.load(Ordering::Relaxed)
     }
 
-    fn instances_done(&self, steps: u64) -> u64 {
-        ((steps as u128 * self.instances as u128) / self.total() as u128)
-            .min(self.instances as u128) as u64
+    /// The most work the call can take: the total from now on.
+    pub fn bounded(&self, most: u64) {
+        let total = self.total.fetch_max(most, Ordering::Relaxed).max(most);
+        if let Some(b) = &self.bar {
+            b.set_length(total);
+        }
+    }
+
+    /// What the call does now, shown beside the count.
+    pub fn stage(&self, what: &str) {
+        if let Ok(mut s) = self.stage.lock() {
+            what.clone_into(&mut s);
+        }
+    }
+
+    fn stage_text(&self) -> String {
+        match self.stage.lock() {
+            Ok(s) if !s.is_empty() => format!(", {s}"),
+            _ => String::new(),
+        }
     }
 
     /// Records `steps` more instance-steps to be done (a refinement level
@@ -74,11 +96,13 @@ impl ProgressReport {
         }
     }
 
-    /// Records `steps` more instance-steps done.
+    /// Records `steps` more instance-steps done. The share is of the most
+    /// the call can take (its bound, when told), so the time left is at
+    /// most the one shown: a refined run usually ends sooner.
     pub fn advance(&self, steps: u64) {
         let done = self.done.fetch_add(steps, Ordering::Relaxed) + steps;
         let el = self.start.elapsed().as_secs_f64().max(1e-9);
-        let inst = self.instances_done(done);
+        let rate = done as f64 / el;
         if let Some(b) = &self.bar {
             // never 100 % before the run says it finished (levels may remain)
             if done >= self.total() {
@@ -86,9 +110,9 @@ impl ProgressReport {
             }
             b.set_position(done);
             b.set_message(format!(
-                "{inst}/{} instances, {:.1} inst/s",
+                "{} instances, {rate:.2e} instance-steps/s{}",
                 self.instances,
-                inst as f64 / el
+                self.stage_text()
             ));
         } else if !self.quiet {
             let mut last = self.last_line.lock().unwrap_or_else(|e| e.into_inner());
@@ -98,24 +122,35 @@ impl ProgressReport {
             let since = last.0.elapsed().as_secs_f64();
             if (pct >= last.1 + 5 && since >= 1.0) || since >= 10.0 {
                 *last = (Instant::now(), pct);
-                let rate = inst as f64 / el;
                 let left = match done {
                     d if d > 0 && d < total => {
-                        format!("~{:.0} s left", el * (total - d) as f64 / d as f64)
+                        format!("at most ~{:.0} s left", el * (total - d) as f64 / d as f64)
                     }
                     _ => "time left unknown".to_string(),
                 };
                 eprintln!(
-                    "progress: {inst}/{} instances ({pct}%), {rate:.1} inst/s, {:.0} s elapsed, {left}",
-                    self.instances, el
+                    "progress: {pct}% of at most {total:.3e} instance-steps ({} instances), {rate:.2e} instance-steps/s, {el:.0} s elapsed, {left}{}",
+                    self.instances,
+                    self.stage_text()
                 );
             }
         }
     }
 
+    /// The computing is over: the bar is cleared; without one, a last line
+    /// at 100 % (when any line was printed), the work the call took.
     pub fn finish(&self) {
         if let Some(b) = &self.bar {
             b.finish_and_clear();
+        } else if !self.quiet {
+            let last = self.last_line.lock().unwrap_or_else(|e| e.into_inner());
+            if last.1 > 0 {
+                eprintln!(
+                    "progress: 100% ({0} instances), {1:.0} s elapsed",
+                    self.instances,
+                    self.start.elapsed().as_secs_f64()
+                );
+            }
         }
     }
 }
@@ -177,6 +212,12 @@ impl RunObserver for Printer {
     }
     fn grow(&self, instance_steps: u64) {
         self.with_report(|r| r.grow(instance_steps));
+    }
+    fn bounded(&self, instance_steps: u64) {
+        self.with_report(|r| r.bounded(instance_steps));
+    }
+    fn stage(&self, what: &str) {
+        self.with_report(|r| r.stage(what));
     }
     fn advance(&self, instance_steps: u64) {
         self.with_report(|r| r.advance(instance_steps));

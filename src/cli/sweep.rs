@@ -75,6 +75,11 @@ pub struct SweepArgs {
     /// Run a large sweep without asking.
     #[arg(long)]
     pub yes: bool,
+    /// Say what the run would take (its instances, instance-steps, memory
+    /// and time at the engine's rate, measured now on the sweep's first
+    /// instances) and stop: nothing is computed or written.
+    #[arg(long)]
+    pub dry_run: bool,
     /// Skip the step-size check (a sample rerun at dt/2 and dt/4; see
     /// docs/MODEL.md, "Step size and trust").
     #[arg(long)]
@@ -114,6 +119,9 @@ pub fn cmd_sweep(a: SweepArgs) -> Result<()> {
         None => a.out.clone(),
     };
     check_animate_id(a.animate, &job, shard)?;
+    if a.dry_run {
+        return dry_run(&a, &job, shard, &printer, &file);
+    }
     // a run in progress there is named before anything else is said
     hexsweep::store::lock::check_free(&target)?;
     if !a.resume {
@@ -289,6 +297,41 @@ fn check_size(
         chunk.min(ids.len()),
         b.describe()
     ))
+}
+
+/// `--dry-run`: the run's work, memory and time, estimated on the chosen
+/// engine (a calibration of a fraction of a second); nothing is written.
+fn dry_run(
+    a: &SweepArgs,
+    job: &Job,
+    shard: Option<Shard>,
+    printer: &Printer,
+    file: &str,
+) -> Result<()> {
+    let b = select::select_observed(a.backend, &a.engine.options(), printer)?;
+    let ids = shard.map_or(0..job.expanded.len(), |sh| sh.range(job.expanded.len()));
+    let memory =
+        hexsweep::store::sizing::memory_use(job, shard, a.chunk.map(|c| c as usize), false);
+    hexsweep::sweep::expand::check_memory(&memory, file, "sweep")?;
+    let samples = match a.no_step_check {
+        true => 0,
+        false => a.step_samples as usize,
+    };
+    let e = hexsweep::sweep::estimate::estimate(job, b.as_ref(), ids, samples)?;
+    if a.json {
+        let mut v = serde_json::to_value(&e).map_err(|e| Error::output("standard output", e))?;
+        v["memory_bytes"] = memory.bytes().into();
+        v["chunk"] = memory.chunk.into();
+        println!("{v}");
+    } else {
+        println!(
+            "dry run: {}; about {} of memory, {} per chunk; nothing was computed or written",
+            e.line(),
+            human_bytes(memory.bytes()),
+            memory.chunk.min(e.instances)
+        );
+    }
+    Ok(())
 }
 
 /// The closing summary of a run (or of a run already complete), as text on

@@ -154,7 +154,7 @@ pub(crate) fn index_position(
 
 /// Each index's symbol and unit (docs/MODEL.md §9), in the order of
 /// `INDEX_NAMES`.
-pub(crate) const INDEX_UNITS: [(&str, &str); N_INDICES] = [
+pub const INDEX_UNITS: [(&str, &str); N_INDICES] = [
     ("E_av", "J/m"),
     ("T_L", "N·m·s^½/m"),
     ("F_L", "N·s^½/m"),

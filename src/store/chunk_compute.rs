@@ -62,7 +62,10 @@ impl Chunks<'_> {
         let obs = self.observer;
         let advance = |s| obs.advance(s);
         let ctx = RunContext::new(&advance).stopping_on(self.stop);
-        let (rows, ran) = self.policy.rows(backend, sub, ctx, &|s| obs.grow(s))?;
+        let (rows, ran) = self.policy.rows(backend, sub, ctx, &|s, what| {
+            obs.grow(s);
+            obs.stage(what);
+        })?;
         for l in ran {
             match levels.iter_mut().find(|m| m.dt == l.dt) {
                 Some(m) => {

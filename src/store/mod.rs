@@ -8,6 +8,7 @@ pub mod atomic;
 pub(crate) mod chunk_compute;
 pub mod chunked;
 pub mod fault;
+pub mod finished;
 pub mod folder;
 pub mod lock;
 pub mod manifest;

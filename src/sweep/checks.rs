@@ -10,6 +10,7 @@ use crate::backend::batch::{Backend, InstanceResult, Stopping};
 use crate::error::SimError;
 use crate::model::params::SimSettings;
 use crate::observe::{RunObserver, Warning, WarningKind};
+use crate::sweep::expand::Expanded;
 use crate::sweep::job::{describe_instance, Job};
 use crate::sweep::refine::LevelRun;
 use crate::sweep::step_check::{self, StepCheck};
@@ -170,11 +171,9 @@ impl CheckRun<'_> {
         }
         let ex = &self.job.expanded;
         let ids = s.ids(&s.step);
-        let work: u64 = 6 * ids
-            .iter()
-            .map(|&i| ex.steps(i..i + 1, self.sim))
-            .sum::<u64>();
+        let work = step_check_work(s, ex, self.sim);
         self.observer.grow(work);
+        self.observer.stage("step check");
         let c = step_check::check_run(
             &Stopping {
                 backend: self.backend,
@@ -213,4 +212,17 @@ impl CheckRun<'_> {
         };
         Verify::run_at(&vb, self.sim, sample, &dts, &ids, &mine).map(Some)
     }
+}
+
+/// The instance-steps of a run's sampled step check: its sample rerun at
+/// dt/2 and dt/4 (6 times the sample's steps at dt); 0 without one.
+pub(crate) fn step_check_work(s: &Samples, ex: &Expanded, sim: &SimSettings) -> u64 {
+    if !s.step_check {
+        return 0;
+    }
+    6 * s
+        .ids(&s.step)
+        .iter()
+        .map(|&i| ex.steps(i..i + 1, sim))
+        .sum::<u64>()
 }

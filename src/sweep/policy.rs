@@ -17,7 +17,7 @@ use crate::sweep::refine::{self, LevelRun, RefineSettings, Refined};
 
 /// Told of the instance-steps a level is about to run (the progress total
 /// grows by them).
-pub type Grow<'a> = &'a (dyn Fn(u64) + Sync);
+pub type Grow<'a> = &'a (dyn Fn(u64, &str) + Sync);
 
 /// One step a row ran, with the instance-steps it took there.
 #[derive(Clone, Copy, Debug, PartialEq)]

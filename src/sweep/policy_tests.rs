@@ -31,7 +31,7 @@ fn a_ladder_rows_work_is_the_sum_of_the_steps_it_ran() {
     let batch = Batch::new(sim(), ps.clone());
     let l = ladder();
     let (rows, levels) = l
-        .rows(&b, &batch, RunContext::new(&|_| {}), &|_| {})
+        .rows(&b, &batch, RunContext::new(&|_| {}), &|_, _| {})
         .unwrap();
     let total: u64 = levels.iter().map(|l| l.instance_steps).sum();
     let mut by_rows = 0;
@@ -55,7 +55,7 @@ fn a_fixed_rows_work_is_its_windows_at_the_batch_step() {
     let ps = parity_set(3, 2);
     let batch = Batch::new(sim(), ps.clone());
     let (rows, levels) = Fixed
-        .rows(&b, &batch, RunContext::new(&|_| {}), &|_| {})
+        .rows(&b, &batch, RunContext::new(&|_| {}), &|_, _| {})
         .unwrap();
     assert!(levels.is_empty());
     for (i, r) in rows.iter().enumerate() {

@@ -423,14 +423,14 @@ pub struct LevelRun {
 /// Runs `batch` (its `sim.dt` is ignored) with per-instance refinement on
 /// `backend`. Returns one row per instance, in order, and what each level
 /// ran (levels by step, largest first). `grow` is told of the
-/// instance-steps of each level as it starts; `ctx` of those done, and its
-/// stop flag answered.
+/// instance-steps of each level as it starts, and of the level (`level
+/// 2/5 (dt 5.000e-5 s)`); `ctx` of those done, and its stop flag answered.
 pub fn run(
     backend: &dyn Backend,
     batch: &Batch,
     s: &RefineSettings,
     ctx: RunContext,
-    grow: &(dyn Fn(u64) + Sync),
+    grow: &(dyn Fn(u64, &str) + Sync),
 ) -> Result<(Vec<Refined>, Vec<LevelRun>), SimError> {
     let n = batch.instances.len();
     let last = s.last_level();
@@ -461,7 +461,10 @@ pub fn run(
         // each instance's steps at this level: its work, and the level's
         let each: Vec<u64> = (0..ids.len()).map(|j| sub.windows(j).total()).collect();
         let steps = each.iter().sum();
-        grow(steps);
+        grow(
+            steps,
+            &format!("level {}/{} (dt {dt:.3e} s)", k + 1, last + 1),
+        );
         let t = std::time::Instant::now();
         let res = backend.run_in(&sub, ctx)?;
         if res.len() != ids.len() {
@@ -508,7 +511,7 @@ pub fn refine_one(
 ) -> Result<Refined, SimError> {
     let b = Batch::new(sim.clone(), vec![p.clone()]);
     let ctx = RunContext::new(&|_| {}).stopping_on(stop);
-    Ok(run(backend, &b, s, ctx, &|_| {})?.0[0])
+    Ok(run(backend, &b, s, ctx, &|_, _| {})?.0[0])
 }
 
 /// One line on one refined instance (for `simulate`), e.g.

@@ -261,7 +261,7 @@ fn a_refined_batch_gives_each_instance_the_rows_it_gets_alone() {
         &Batch::new(sim.clone(), ps.clone()),
         &s,
         RunContext::new(&|_| {}),
-        &|_| {},
+        &|_, _| {},
     )
     .unwrap();
     assert_eq!(all.len(), 5);

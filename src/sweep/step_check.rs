@@ -43,7 +43,7 @@ pub(crate) fn sample_ids(points: &[Vec<Value>], n: usize) -> Vec<usize> {
 
 /// As `sample_ids`, over the points `ids` of a sweep (made one at a time);
 /// the sample is of positions in `ids`.
-pub(crate) fn sample_range(points: &PointSet, ids: Range<usize>, n: usize) -> Vec<usize> {
+pub fn sample_range(points: &PointSet, ids: Range<usize>, n: usize) -> Vec<usize> {
     let first = ids.start;
     sample_by(
         ids.len(),

@@ -45,7 +45,7 @@ fn refine_edge(early_stop: bool, rtol: f64) -> (Vec<Params>, SimSettings, Vec<Re
         ..settings(6.25e-6)
     };
     let batch = Batch::new(sim.clone(), ps.clone());
-    let (rows, _) = refine::run(&cpu, &batch, &s, RunContext::new(&|_| {}), &|_| {}).unwrap();
+    let (rows, _) = refine::run(&cpu, &batch, &s, RunContext::new(&|_| {}), &|_, _| {}).unwrap();
     (ps, sim, rows)
 }
 
@@ -234,7 +234,7 @@ fn cpu_and_reference_refine_every_row_alike() {
     let s = settings(1.25e-5);
     let batch = Batch::new(sim, pick);
     let run = |b: &dyn Backend| -> Vec<Refined> {
-        refine::run(b, &batch, &s, RunContext::new(&|_| {}), &|_| {})
+        refine::run(b, &batch, &s, RunContext::new(&|_| {}), &|_, _| {})
             .unwrap()
             .0
     };
@@ -275,7 +275,7 @@ fn the_gpu_engine_runs_the_same_refinement() {
             ..s.clone()
         },
         RunContext::new(&|_| {}),
-        &|_| {},
+        &|_, _| {},
     )
     .unwrap();
     let (c, _) = refine::run(
@@ -283,7 +283,7 @@ fn the_gpu_engine_runs_the_same_refinement() {
         &batch,
         &s,
         RunContext::new(&|_| {}),
-        &|_| {},
+        &|_, _| {},
     )
     .unwrap();
     assert_eq!(levels[0].dt, 1e-4);

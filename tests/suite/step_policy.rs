@@ -53,7 +53,7 @@ impl StepPolicy for TwoSteps {
             },
             batch.instances.clone(),
         );
-        grow(fine.instance_steps());
+        grow(fine.instance_steps(), "fine");
         let (a, b) = (backend.run_in(batch, ctx)?, backend.run_in(&fine, ctx)?);
         let levels = [batch, &fine]
             .iter()
