@@ -13,6 +13,7 @@ within a second.
 
 Functions: :func:`run` (arrays of parameters), :func:`sweep` (a config's
 ``[sweep]`` table, optionally into an output folder like ``hexsweep sweep``),
+:func:`load` and :func:`iter_chunks` (a finished folder's rows, verified),
 :func:`simulate` (one robot, optionally its trace), :func:`traces` (the
 time series of many robots), :func:`grid`, :func:`to_xarray`,
 :func:`last_run`, :func:`keys`, :func:`backends`; the :class:`Simulator`
@@ -25,34 +26,32 @@ from __future__ import annotations
 
 import json
 import os
-import warnings as _warnings
 from typing import Any, Dict, List, Optional, Sequence, Union
-
-import numpy as np
 
 from . import _native
 from ._config import Config, ConfigLike
-from ._config import as_config as _as_config
-from ._config import with_dt as _with_dt
-from ._frame import ACCURACIES, EVIDENCE_COLUMNS, INDEX_NAMES, RESULT_NAMES, STATUSES
-from ._frame import attrs_of as _attrs_of
-from ._frame import frame as _frame
-from ._frame import ordered as _ordered
+from ._frame import ACCURACIES, EVIDENCE_COLUMNS, INDEX_NAMES, STATUSES
+from ._frame import INDEX_UNITS
+from ._plot import plot
 from ._grid import grid, to_xarray
 from ._native import ConfigError, IntegrityError
-from ._points import KEY_KINDS as _KEY_KINDS
-from ._points import count as _count
-from ._points import flag as _flag
-from ._finished import finished as _finished
-from ._points import points_of as _points_of
+from ._load import iter_chunks, load
 from ._progress import PROGRESS_AFTER_S
-from ._progress import progress_callback as _progress_callback
 from ._traces import LEG_QUANTITIES, TRACE_COLUMNS, TRACE_UNITS
+from ._warning import F32VerifyWarning, HexsweepWarning, NotConvergedWarning, StabilityWarning, UnreliableWarning
+from . import _engine as _engines
+from ._estimate import estimate_on as _estimate_on
+from ._calls import DEFAULT_VERIFY, STEP_CHECK_SAMPLES, last_run
+from ._calls import run_on as _run_on
+from ._calls import sweep_on as _sweep_on
+from ._calls import traces_on as _traces_on
+from ._calls import simulate_on as _simulate_on
+from ._simulator import Simulator
 from ._serve import Server, serve
-from . import _traces
 
 __all__ = [
     "run",
+    "estimate",
     "sweep",
     "simulate",
     "traces",
@@ -80,9 +79,13 @@ __all__ = [
     "TRACE_UNITS",
     "TRACE_COLUMNS",
     "LEG_QUANTITIES",
+    "plot",
+    "INDEX_UNITS",
+    "load",
+    "iter_chunks",
 ]
 
-__version__ = "0.1.0"
+from ._version import __version__
 
 try:  # pandas is optional: without it, results are dicts of NumPy arrays
     import pandas as _pd
@@ -94,65 +97,7 @@ if _pd is not None:  # df.hexsweep.reliable(), df.hexsweep.erratic()
 
     _register_accessor(_pd)
 
-#: The f32 spot checks of a call on an f32 engine (the CLI's ``--verify``).
-DEFAULT_VERIFY = 8
-#: Points of the step check of a fixed ``sim.dt`` (the CLI's default).
-STEP_CHECK_SAMPLES = 32
-
 _Path = Union[str, "os.PathLike[str]"]
-
-
-# ---------------------------------------------------------------- warnings
-
-
-class HexsweepWarning(UserWarning):
-    """A warning of hexsweep (the CLI prints the same text after ``warning:``)."""
-
-
-class StabilityWarning(HexsweepWarning):
-    """``sim.dt`` is above some instance's explicit stability limit."""
-
-
-class NotConvergedWarning(HexsweepWarning):
-    """Rows not within ``sim.rtol`` (the refinement), or a step check that did not converge."""
-
-
-class UnreliableWarning(HexsweepWarning):
-    """Indices that are not to be trusted (a robot's refinement that did not converge)."""
-
-
-class F32VerifyWarning(HexsweepWarning):
-    """The f32 spot checks differ from f64 beyond their tolerance."""
-
-
-_WARNING_CLASSES = {
-    "stability_limit": StabilityWarning,
-    "not_converged": NotConvergedWarning,
-    "unreliable": UnreliableWarning,
-    "f32_verify": F32VerifyWarning,
-}
-
-_LAST_RUN: Dict[str, Optional[str]] = {}
-
-
-def last_run() -> Optional[Dict[str, Any]]:
-    """The full record of the last :func:`run` or :func:`sweep` of this
-    process (what manifest.json holds: the sweep, the config, the step
-    check, the spot checks, the warnings, the timings), or None before
-    the first."""
-    m = _LAST_RUN.get("manifest")
-    return None if m is None else json.loads(m)
-
-
-def _finish(raw: Dict[str, Any]) -> Optional[str]:
-    """Pops the record and the warnings of a native call's dict: the record
-    kept for :func:`last_run` (and returned), each warning raised with
-    ``warnings.warn``."""
-    m = raw.pop("__manifest__", None)
-    _LAST_RUN["manifest"] = m
-    for kind, message in raw.pop("__warnings__", []):
-        _warnings.warn(message, _WARNING_CLASSES.get(kind, HexsweepWarning), stacklevel=4)
-    return m
 
 
 # ---------------------------------------------------------------- keys, backends
@@ -176,102 +121,24 @@ def backends() -> List[Dict[str, Any]]:
     ``kind`` (``cpu``, ``reference`` or ``gpu``, the values ``backend=``
     takes) and ``name``; a GPU adapter's dict also holds what ``hexsweep
     info --json`` reports (index, backend, device_type, shader_f64, ...).
-    Probes the adapters (tens of milliseconds)."""
-    out = [{"kind": "cpu", "name": "cpu"}, {"kind": "reference", "name": "reference"}]
+    Probes the adapters (tens of milliseconds). ``software`` is True for an
+    adapter that is a software rasteriser on the CPU (Mesa's llvmpipe, as
+    lavapipe offers it): ``backend="auto"`` never takes one, and its dict
+    has a ``note``."""
+    _engines.quiet_probe()
+    out = [{"kind": "cpu", "name": "cpu", "software": False},
+           {"kind": "reference", "name": "reference", "software": False}]
     for a in json.loads(_native.adapters_json()):
-        out.append({"kind": "gpu", **a})
+        soft = _engines.software(a)
+        note = {"note": "a software rasteriser on the CPU: backend='cpu' is faster"} if soft else {}
+        out.append({"kind": "gpu", **a, "software": soft, **note})
     return out
 
 
 # ---------------------------------------------------------------- engines
 
-_ENGINES: Dict[Any, Any] = {}
-
-
-def _engine_key(backend: str, precision: str, threads: Optional[int]):
-    t = _count("threads", threads, of="threads", none="all cores")
-    return (str(backend), str(precision), 0 if t is None else t)
-
-
-def _default_engine(backend: str, precision: str, threads: Optional[int]):
-    """The engine of (backend, precision, threads), made once per process
-    (one adapter probe) and kept warm for the module-level functions."""
-    key = _engine_key(backend, precision, threads)
-    e = _ENGINES.get(key)
-    if e is None:
-        e = _native.NativeEngine(*key)
-        _ENGINES[key] = e
-    return e
-
-
-def _run_on(engine, points, config, *, dt, progress, step_check, verify, full_record, passthrough=None):
-    step_check = _flag("step_check", step_check)
-    full_record = _flag("full_record", full_record)
-    progress = _flag("progress", progress, none="only in a terminal or notebook, after a while")
-    cfg = _with_dt(_as_config(config), dt)
-    pts = _points_of(points, _pd, RESULT_NAMES, passthrough)
-    verify = _count("verify", verify, of="spot checks", minimum=0)
-    cb, close = _progress_callback(progress)
-    try:
-        raw = dict(
-            _native.run(
-                engine, cfg._native, pts.keys, pts.columns, pts.n, cb,
-                STEP_CHECK_SAMPLES if step_check else 0, verify,
-            )
-        )
-    finally:
-        close()
-    manifest = _finish(raw)
-    attrs = _attrs_of(raw, cfg, manifest, full_record, __version__)
-    return _frame(_ordered(pts.keys, pts.columns, raw, _pd), attrs, _pd, pts)
-
-
-def _sweep_on(engine, config_path, out, *, points, dt, progress, force, resume, step_check, chunk,
-              verify, full_record):
-    force, resume, step_check, full_record = (
-        _flag(n, v) for n, v in (("force", force), ("resume", resume), ("step_check", step_check),
-                                  ("full_record", full_record))
-    )
-    progress = _flag("progress", progress, none="only in a terminal or notebook, after a while")
-    cfg = _with_dt(Config.load(config_path), dt)
-    chunk = _count("chunk", chunk, of="instances", none="about a second of work")
-    verify = _count("verify", verify, of="spot checks", minimum=0)
-    cb, close = _progress_callback(progress)
-    try:
-        raw = dict(
-            _native.sweep(
-                engine, cfg._native, None if points is None else os.fspath(points),
-                None if out is None else os.fspath(out), force, resume, step_check,
-                cb, chunk, verify,
-            )
-        )
-    finally:
-        close()
-    keys = list(raw.pop("__keys__"))
-    pcols = dict(raw.pop("__points__"))
-    if "__already_complete__" in raw:
-        # resume=True of this very run, finished: its results read back
-        raw.pop("__already_complete__")
-        raw = _finished(os.fspath(out), keys, int(raw.pop("__instances__")))
-    manifest = _finish(raw)
-    attrs = _attrs_of(raw, cfg, manifest, full_record, __version__)
-    raw.pop("__files__", None)
-    raw.pop("__notes__", None)
-    if out is not None:
-        attrs["out"] = os.fspath(out)
-    return _frame(_ordered(keys, [pcols[k] for k in keys], raw, _pd), attrs, _pd)
-
-
-def _traces_on(engine, points, config, *, every, columns, dt, passthrough=None):
-    cfg = _with_dt(_as_config(config), dt)
-    every = _count("every", every, of="steps")
-    p = _traces.plan(columns)
-    pts = _points_of(points, _pd, (), passthrough)
-    positions = [i for _, pos, _ in p for i in pos]
-    raw = dict(_native.traces(engine, cfg._native, pts.keys, pts.columns, pts.n, every, positions))
-    for kind, message in raw.pop("__warnings__", []):
-        _warnings.warn(message, _WARNING_CLASSES.get(kind, HexsweepWarning), stacklevel=3)
-    return _traces.result(raw, p, pts, every)
+_engine_key = _engines.key_of
+_default_engine = _engines.default
 
 
 # ---------------------------------------------------------------- run
@@ -383,9 +250,11 @@ def run(
         ``pairs_within_rtol``: the (row, index) pairs of the ok rows and
         those within rtol), ``step_check_converged``,
         ``verify_within_tolerance``, ``warnings`` (how many),
-        ``wall_s`` (the whole call, checks included), ``compute_wall_s``
+        ``wall_s`` (the whole call, checks included, and ``setup_s``, the
+        engine's set-up when this call made it: 0 for a warm engine),
+        ``engine_choice`` (what ``auto`` took, and why), ``compute_wall_s``
         (the chunks alone), ``instance_steps``, ``instance_steps_per_s``
-        (over ``wall_s``), ``step_ladder``, ``config`` (every key of the
+        (over ``wall_s`` less ``setup_s``), ``step_ladder``, ``config`` (every key of the
         resolved config -> its value; the points' keys at their base
         values, the rows hold theirs), ``config_file``, ``version``.
         Without pandas: a dict of NumPy arrays (``status`` as strings)
@@ -409,87 +278,8 @@ def run(
                    verify=verify, full_record=full_record, passthrough=passthrough)
 
 
-class Simulator:
-    """A reusable simulator: the engine chosen once (one probe of the GPU
-    adapters), its GPU device and buffers or its thread pool kept warm, and
-    a base config; call :meth:`run`, :meth:`sweep`, :meth:`simulate` and
-    :meth:`traces` as often as needed (an optimiser's loop, a notebook).
-
-    Parameters
-    ----------
-    config : str, os.PathLike, dict or Config, optional
-        The base config of every call (a call's own ``config`` replaces it).
-    backend : {"auto", "cpu", "gpu", "reference"}
-        As the CLI's ``--backend``.
-    precision : {"f32", "f64"}
-        The GPU engine's arithmetic.
-    threads : int, optional
-        CPU threads of the cpu backend, 1 or more (default None: all cores).
-    step_check : bool
-        The sampled step check of a fixed ``sim.dt`` (32 points rerun at
-        dt/2 and dt/4: about 7 times the cost of a small call); with
-        ``sim.dt = "auto"`` every row has its own verdict instead.
-    verify : int
-        The f32 spot checks of an f32 engine (default 8; 0: none).
-    """
-
-    def __init__(self, config: ConfigLike = None, *, backend: str = "auto", precision: str = "f32",
-                 threads: Optional[int] = None, step_check: bool = True, verify: int = DEFAULT_VERIFY) -> None:
-        self.config = _as_config(config)
-        self.step_check = _flag("step_check", step_check)
-        self.verify = _count("verify", verify, of="spot checks", minimum=0)
-        self._engine = _native.NativeEngine(*_engine_key(backend, precision, threads))
-
-    @property
-    def backend(self) -> str:
-        """The engine, in one line."""
-        return self._engine.describe()
-
-    def __repr__(self) -> str:
-        return f"Simulator({self.backend})"
-
-    def run(self, points: Any, config: ConfigLike = None, *, dt: Union[float, str, None] = None,
-            progress: Optional[bool] = None, step_check: Optional[bool] = None,
-            verify: Optional[int] = None, full_record: bool = False,
-            passthrough: Optional[Sequence[Any]] = None) -> Any:
-        """As :func:`run`, on this simulator's engine and config
-        (``step_check`` and ``verify`` default to the simulator's)."""
-        return _run_on(
-            self._engine, points, self.config if config is None else config, dt=dt, progress=progress,
-            step_check=self.step_check if step_check is None else step_check,
-            verify=self.verify if verify is None else verify, full_record=full_record,
-            passthrough=passthrough,
-        )
-
-    def sweep(self, config_path: _Path, out: Optional[_Path] = None, *, points: Optional[_Path] = None,
-              dt: Union[float, str, None] = None, progress: Optional[bool] = None, force: bool = False,
-              resume: bool = False, step_check: Optional[bool] = None, chunk: Optional[int] = None,
-              verify: Optional[int] = None, full_record: bool = False) -> Any:
-        """As :func:`sweep`, on this simulator's engine."""
-        return _sweep_on(
-            self._engine, config_path, out, points=points, dt=dt, progress=progress, force=force,
-            resume=resume, step_check=self.step_check if step_check is None else step_check, chunk=chunk,
-            verify=self.verify if verify is None else verify, full_record=full_record,
-        )
-
-    def simulate(self, config: ConfigLike = None, *, trace_every: Optional[int] = None,
-                 **overrides: Union[float, int, str]) -> Dict[str, Any]:
-        """As :func:`simulate` (one robot on the f64 reference), from this
-        simulator's config."""
-        return simulate(self.config if config is None else config, trace_every=trace_every, **overrides)
-
-    def traces(self, points: Any, config: ConfigLike = None, *, every: int = 1,
-               columns: Optional[Sequence[str]] = None, dt: Union[float, str, None] = None,
-               passthrough: Optional[Sequence[Any]] = None) -> Any:
-        """As :func:`traces`, from this simulator's config (its threads'
-        cores)."""
-        cfg = self.config if config is None else config
-        return _traces_on(self._engine, points, cfg, every=every, columns=columns, dt=dt,
-                          passthrough=passthrough)
-
-
 def sweep(
-    config_path: _Path,
+    config: ConfigLike,
     out: Optional[_Path] = None,
     *,
     points: Optional[_Path] = None,
@@ -504,8 +294,19 @@ def sweep(
     chunk: Optional[int] = None,
     verify: int = DEFAULT_VERIFY,
     full_record: bool = False,
+    frame: bool = True,
 ) -> Any:
     """Runs a config's ``[sweep]`` table (or the rows of a ``points`` CSV).
+
+    ``config`` is a TOML file, a :class:`Config` holding a ``[sweep]``
+    table (``Config.load``, ``Config.from_toml``, ``Config.from_dict``), or
+    a dict of the file's tables, read exactly as the file (the same
+    validation; errors name the key and ``<dict>``, not a path):
+    ``sweep({"sim": {"dt": 1e-4}, "sweep": {"axes": {"control.kf_low":
+    {"start": 0.2, "stop": 0.9, "steps": 8}}}}, out="o")``. The folder's
+    manifest records the resolved config and the sweep, so :func:`load`,
+    ``resume=True`` (with the same dict), ``hexsweep serve`` and ``plot``
+    work on it as on a file's.
 
     Without ``out`` the sweep runs in memory (as :func:`run`, the step check
     included). With ``out`` (a folder) it runs through the library's sweep
@@ -528,12 +329,49 @@ def sweep(
     ``full_record`` are those of :func:`run`. Returns the same DataFrame as
     :func:`run` (its index ``id``); with ``out``, ``df.attrs["out"]`` is the
     folder, and ``full_record=True`` puts manifest.json in
-    ``df.attrs["manifest"]``.
+    ``df.attrs["manifest"]``; :func:`load` reads the same DataFrame back
+    from the folder later.
+
+    ``frame=False`` (with ``out``; without, a :class:`ConfigError`) is for
+    sweeps larger than memory: the run keeps a chunk at a time, as the
+    CLI's, writes the same folder, and returns the summary alone, the dict
+    ``df.attrs`` would be (counts by status and verdict, ``dt``/``dt_min``
+    /``dt_max``, ``wall_s``, ``out``, ...); read the rows with
+    :func:`iter_chunks` (a chunk at a time) or :func:`load`.
     """
     engine = _default_engine(backend, precision, threads)
-    return _sweep_on(engine, config_path, out, points=points, dt=dt, progress=progress, force=force,
+    return _sweep_on(engine, config, out, points=points, dt=dt, progress=progress, force=force,
                      resume=resume, step_check=step_check, chunk=chunk, verify=verify,
-                     full_record=full_record)
+                     full_record=full_record, frame=frame)
+
+
+def estimate(
+    points: Any = None,
+    config: ConfigLike = None,
+    *,
+    backend: str = "auto",
+    precision: str = "f32",
+    dt: Union[float, str, None] = None,
+    threads: Optional[int] = None,
+    step_check: bool = True,
+    passthrough: Optional[Sequence[Any]] = None,
+) -> Dict[str, Any]:
+    """What :func:`run` of ``points`` (or, with ``points=None``,
+    :func:`sweep` of the config's ``[sweep]`` table) would take on the
+    engine, before it runs: the CLI's ``sweep --dry-run``. Computes none of
+    the run: the engine's rate is measured on the first (at most 1024)
+    rows for about 200 steps (a fraction of a second).
+
+    Returns a dict: ``instances``; ``instance_steps_least`` and
+    ``instance_steps_most`` (equal at a fixed step, the step check's reruns
+    included in the most; with ``sim.dt = "auto"`` the three levels every
+    row runs, and every level down to ``sim.dt_min``); the measured
+    ``instance_steps_per_s``; ``seconds_least`` and ``seconds_most`` at
+    that rate; ``engine`` and ``engine_choice`` (what ``auto`` took, and
+    why); ``setup_s`` (the engine's set-up, when this call made it: not in
+    the seconds). Arguments as :func:`run`'s."""
+    engine = _default_engine(backend, precision, threads)
+    return _estimate_on(engine, points, config, pd=_pd, dt=dt, step_check=step_check, passthrough=passthrough)
 
 
 def simulate(config: ConfigLike = None, *, trace_every: Optional[int] = None,
@@ -562,21 +400,7 @@ def simulate(config: ConfigLike = None, *, trace_every: Optional[int] = None,
     ``contact_i`` (1 in contact). Units also in :data:`TRACE_UNITS`. For
     many robots at once, :func:`traces`.
     """
-    cfg = _as_config(config)
-    if overrides:
-        cfg = cfg.with_(**overrides)
-    every = _count("trace_every", trace_every, of="steps", none="no trace")
-    r = dict(_native.simulate(cfg._native, every))
-    for kind, message in r.pop("__warnings__", []):
-        _warnings.warn(message, _WARNING_CLASSES.get(kind, HexsweepWarning), stacklevel=2)
-    if "trace" in r:
-        cols = list(r.pop("trace_columns"))
-        arr = r.pop("trace")
-        if _pd is not None:
-            r["trace"] = _pd.DataFrame(arr, columns=cols)
-        else:
-            r["trace"] = {c: arr[:, i] for i, c in enumerate(cols)}
-    return r
+    return _simulate_on(config, trace_every, overrides)
 
 
 def traces(
@@ -652,3 +476,9 @@ def traces(
     engine = _default_engine(backend, precision, threads)
     return _traces_on(engine, points, config, every=every, columns=columns, dt=dt,
                       passthrough=passthrough)
+
+
+def __dir__() -> List[str]:
+    """``dir(hexsweep)``: the API (``__all__``), without the modules and
+    names the package uses inside (``np``, ``os``, ``Any``...)."""
+    return sorted(set(__all__) | {"__version__", "dask"})

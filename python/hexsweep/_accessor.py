@@ -10,7 +10,7 @@ index."""
 
 from __future__ import annotations
 
-from typing import Any, Optional
+from typing import Any, Dict, List, Optional
 
 from ._frame import INDEX_NAMES
 from ._native import ConfigError
@@ -67,6 +67,45 @@ class HexsweepAccessor:
             raise ConfigError('erratic(): these rows carry no per-row evidence (a fixed sim.dt): run with sim.dt = "auto"')
         return pd.DataFrame(cols, index=df.index)
 
+    def plot(self, x: str, index: str, *, ax: Any = None, hue: Optional[str] = None, y: Optional[str] = None,
+             logx: Optional[bool] = None, logy: Optional[bool] = None) -> Any:
+        """:func:`hexsweep.plot` of this frame: ``index`` against ``x`` with
+        the CLI's conventions (units, the fallen and diverged bands, red
+        rings on the rows not within rtol, the verdict in the title);
+        returns the Axes."""
+        from ._plot import plot
+
+        return plot(self._df, x, index, ax=ax, hue=hue, y=y, logx=logx, logy=logy)
+
+
+    def short_names(self) -> Dict[str, str]:
+        """The short name of each dotted column, a key without its section
+        (``kp`` for ``control.kp``), where no other column shares it."""
+        tails: Dict[str, List[str]] = {}
+        for c in self._df.columns:
+            if isinstance(c, str) and "." in c:
+                tails.setdefault(c.split(".", 1)[1], []).append(c)
+        return {t: cs[0] for t, cs in tails.items() if len(cs) == 1}
+
+    def __getattr__(self, name: str) -> Any:
+        """``df.hexsweep.kp``: the column ``control.kp`` (a dotted column
+        by its key's name without the section, when only one column has
+        it; ``df.hexsweep.kx`` of a frame with body.kx and ground.kx is
+        an AttributeError naming both)."""
+        if name.startswith("_"):
+            raise AttributeError(name)
+        short = self.short_names()
+        if name in short:
+            return self._df[short[name]]
+        both = [c for c in self._df.columns if isinstance(c, str) and c.split(".", 1)[-1] == name and "." in c]
+        if both:
+            raise AttributeError(f"df.hexsweep.{name}: ambiguous, the frame has {', '.join(both)}: use df[...]")
+        raise AttributeError(
+            f"df.hexsweep.{name}: no dotted column ends in .{name} (short names: {', '.join(sorted(short)) or 'none'})"
+        )
+
+    def __dir__(self) -> List[str]:
+        return sorted(set(object.__dir__(self)) | set(self.short_names()))
 
 def register(pd: Any) -> None:
     """Registers ``df.hexsweep`` (once; pandas warns when a name is

@@ -8,14 +8,16 @@ from typing import Any, Dict, Mapping, Optional, Union
 import numpy as np
 
 from . import _native
+from ._fromdict import DICT_FILE, is_document, toml_text
 
 #: The sections of the config keys (``control.kp`` is in ``control``).
 SECTIONS = ("robot", "body", "ground", "gait", "control", "sim")
 
 #: A config as the functions take it: a TOML file, a dict of dotted-key
-#: overrides of the defaults, a :class:`Config`, or None (the defaults).
+#: overrides of the defaults, a dict of TOML tables (:meth:`Config.from_dict`),
+#: a :class:`Config`, or None (the defaults).
 Scalar = Union[float, int, str]
-ConfigLike = Union[str, "os.PathLike[str]", Mapping[str, Union[float, int, str]], "Config", None]
+ConfigLike = Union[str, "os.PathLike[str]", Mapping[str, Any], "Config", None]
 
 def _dotted(name: str) -> str:
     """``control_kp`` -> ``control.kp`` (a dotted key is kept)."""
@@ -32,12 +34,12 @@ def _assignment(key: str, value: Any) -> str:
     if isinstance(value, str):
         return f"{key}={value}"
     if isinstance(value, (bool, np.bool_)):
-        raise TypeError(f"{key}: expected a number, got {value!r}")
+        raise _native.ConfigError(f"{key} = {value!r}: expected a number (a bool is not one), or a string")
     if isinstance(value, (int, np.integer)):
         return f"{key}={int(value)}"
     if isinstance(value, (float, np.floating)):
         return f"{key}={float(value)!r}"
-    raise TypeError(f"{key}: expected a number or a string, got {type(value).__name__}")
+    raise _native.ConfigError(f"{key} = {value!r}: expected a number or a string, got {type(value).__name__}")
 
 
 class Config:
@@ -71,6 +73,20 @@ class Config:
         c._native = _native.NativeConfig.from_toml(text, file)
         return c
 
+    @classmethod
+    def from_dict(cls, tables: Mapping[str, Any]) -> "Config":
+        """A config from a dict of TOML tables, read exactly as the TOML
+        file it stands for (the same validation and messages, naming
+        ``<dict>`` instead of a path), a ``[sweep]`` table included:
+
+        >>> hexsweep.Config.from_dict({"sim": {"dt": 1e-4}, "control": {"kp": 1500},
+        ...     "sweep": {"axes": {"control.kf_low": {"start": 0.2, "stop": 0.9, "steps": 8}}}})
+
+        A top-level dotted key is its section's (``{"control.kp": 1500,
+        "sweep.axes": {...}}`` is the same); a value is a number, a bool,
+        a string, a list or a dict (None is refused: TOML has no null)."""
+        return cls.from_toml(toml_text(tables), DICT_FILE)
+
     def with_(self, overrides: Optional[Mapping[str, Scalar]] = None, /, **kw: Scalar) -> "Config":
         """A copy with overrides: a dict of dotted keys and/or keywords with
         the first dot written as ``_`` (``control_kp=1500`` is
@@ -102,8 +118,29 @@ class Config:
     def __eq__(self, other: object) -> bool:
         return isinstance(other, Config) and self._native == other._native
 
+    def overrides(self) -> Dict[str, Union[float, str]]:
+        """The keys whose values differ from the defaults (the paper's
+        robot), in the key table's order: what this config changes."""
+        base = _defaults()
+        return {k: v for k, v in self.to_dict().items() if base.get(k) != v}
+
     def __repr__(self) -> str:
-        return f"hexsweep.Config({self.file!r})" if self.file else "hexsweep.Config()"
+        """``hexsweep.Config('paper.toml', {'control.kp': 1500.0, ...})``:
+        the file (if any) and the overrides of the defaults."""
+        changed = self.overrides()
+        parts = ([repr(self.file)] if self.file else []) + ([repr(changed)] if changed else [])
+        return f"hexsweep.Config({', '.join(parts)})"
+
+
+def _defaults() -> Dict[str, Union[float, str]]:
+    """Every key's default (read once)."""
+    global _DEFAULTS
+    if _DEFAULTS is None:
+        _DEFAULTS = dict(_native.NativeConfig().to_dict())
+    return _DEFAULTS
+
+
+_DEFAULTS: Optional[Dict[str, Union[float, str]]] = None
 
 
 def as_config(config: ConfigLike) -> Config:
@@ -114,6 +151,10 @@ def as_config(config: ConfigLike) -> Config:
     if isinstance(config, (str, os.PathLike)):
         return Config.load(config)
     if isinstance(config, Mapping):
+        # a dict of tables (a section, a [sweep]) is a TOML document; a flat
+        # one of KEY -> value, overrides of the defaults
+        if is_document(config):
+            return Config.from_dict(config)
         return Config().with_(dict(config))
     raise TypeError(
         f"config: expected a path, a dict of overrides or a hexsweep.Config, got {type(config).__name__}"

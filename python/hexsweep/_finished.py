@@ -23,18 +23,24 @@ def _num(text: str) -> float:
     return float(text) if text else float("nan")
 
 
+def header_ok(header: List[str], keys: List[str]) -> bool:
+    """Whether ``header`` is that of a results.csv of a sweep of ``keys``:
+    ``id``, the keys, the results, and a refined run's evidence (a
+    results.csv of an earlier version has no per-index evidence, and one
+    earlier still no instance_steps beside dt)."""
+    want = ["id", *keys, *INDEX_NAMES, "status", "stopped_at", "min_clearance"]
+    row_only = [c for c in EVIDENCE_COLUMNS if c not in INDEX_EVIDENCE]
+    earlier = [row_only, [c for c in row_only if c != "instance_steps"]]
+    return header[: len(want)] == want and header[len(want):] in ([], list(EVIDENCE_COLUMNS), *earlier)
+
+
 def _columns(path: str, keys: List[str], n: int) -> Dict[str, List[str]]:
     """results.csv's cells by column, its header and ids checked (``id``,
     the keys, the results; ids 0..n-1 in order)."""
     with open(path, newline="", encoding="utf-8") as f:
         rows = list(csv.reader(f))
-    want = ["id", *keys, *INDEX_NAMES, "status", "stopped_at", "min_clearance"]
     header = rows[0] if rows else []
-    # a refined run's evidence; a results.csv of an earlier version has no
-    # per-index evidence, and one earlier still no instance_steps beside dt
-    row_only = [c for c in EVIDENCE_COLUMNS if c not in INDEX_EVIDENCE]
-    earlier = [row_only, [c for c in row_only if c != "instance_steps"]]
-    if header[: len(want)] != want or header[len(want):] not in ([], list(EVIDENCE_COLUMNS), *earlier):
+    if not header_ok(header, keys):
         raise RuntimeError(f"{path}: header {','.join(header)} is not that of this sweep's results.csv")
     body = rows[1:]
     if len(body) != n or any(r[0] != str(i) for i, r in enumerate(body)):
@@ -45,31 +51,51 @@ def _columns(path: str, keys: List[str], n: int) -> Dict[str, List[str]]:
 def _attrs(m: Dict[str, Any], cols: Dict[str, Any], n: int) -> Dict[str, Any]:
     """The summary ``df.attrs`` of a fresh sweep, from the manifest (the
     wall times and throughput are those of the run that finished it)."""
+    a = manifest_attrs(m, n)
+    dts = cols.get("dt")
+    if dts is not None:
+        a["dt_min"] = float(np.min(dts)) if n else None
+        a["dt_max"] = float(np.max(dts)) if n else None
+    if "accuracy" in cols:
+        a.update(_verdict_counts(cols))
+    a["already_complete"] = True
+    return a
+
+
+def _verdict_counts(cols: Dict[str, Any]) -> Dict[str, Any]:
+    """The rows per verdict, and the (row, index) pairs of the rows with
+    values and those within rtol."""
+    a: Dict[str, Any] = {}
+    for acc in ACCURACIES:
+        a[acc] = sum(1 for v in cols["accuracy"] if v == acc)
+    if all(f"{k}_verdict" in cols for k in INDEX_NAMES):
+        ok = [s == 0 for s in cols["status"]]
+        verdicts = [cols[f"{k}_verdict"] for k in INDEX_NAMES]
+        a["pairs"] = sum(ok) * len(INDEX_NAMES)
+        a["pairs_within_rtol"] = sum(1 for v in verdicts for i, x in enumerate(v) if ok[i] and x == "within_rtol")
+    return a
+
+
+def manifest_attrs(m: Dict[str, Any], n: int) -> Dict[str, Any]:
+    """The part of the summary ``df.attrs`` a manifest holds (of ``n``
+    rows): the engine, the step, the counts by status, the checks'
+    verdicts, the warnings, the times of the run that finished it; a
+    refined run's ``dt_min``/``dt_max`` are its rows' (None here)."""
     engine = str(m.get("backend", ""))
     kind = engine.split(" ", 1)[0] if engine.split(" ", 1)[0] in ("cpu", "gpu", "reference") else None
     dt = m.get("dt")
-    dts = cols.get("dt")
     a: Dict[str, Any] = {
         "backend": kind,
         "engine": engine,
         "precision": "f32" if kind == "gpu" and "f32" in engine else "f64",
         "dt": dt,
-        "dt_min": dt if dts is None else (float(np.min(dts)) if n else None),
-        "dt_max": dt if dts is None else (float(np.max(dts)) if n else None),
+        "dt_min": dt,
+        "dt_max": dt,
         "instances": n,
         "ok": n - int(m.get("diverged", 0)) - int(m.get("fallen", 0)),
         "diverged": int(m.get("diverged", 0)),
         "fallen": int(m.get("fallen", 0)),
     }
-    if "accuracy" in cols:
-        for acc in ACCURACIES:
-            a[acc] = sum(1 for v in cols["accuracy"] if v == acc)
-        # the (row, index) pairs of the rows with values, and those within rtol
-        if all(f"{k}_verdict" in cols for k in INDEX_NAMES):
-            ok = [s == 0 for s in cols["status"]]
-            verdicts = [cols[f"{k}_verdict"] for k in INDEX_NAMES]
-            a["pairs"] = sum(ok) * len(INDEX_NAMES)
-            a["pairs_within_rtol"] = sum(1 for v in verdicts for i, x in enumerate(v) if ok[i] and x == "within_rtol")
     check, verify = m.get("step_check"), m.get("verify")
     a["step_check_converged"] = check.get("converged") if isinstance(check, dict) else None
     a["verify_within_tolerance"] = verify.get("within_tolerance") if isinstance(verify, dict) else None
@@ -78,7 +104,6 @@ def _attrs(m: Dict[str, Any], cols: Dict[str, Any], n: int) -> Dict[str, Any]:
     a["compute_wall_s"] = m.get("wall_s")
     a["instance_steps"] = m.get("instance_steps")
     a["instance_steps_per_s"] = m.get("instance_steps_per_s")
-    a["already_complete"] = True
     return a
 
 

@@ -4,7 +4,7 @@ the input's passed-through columns and index, and the lean ``df.attrs``."""
 from __future__ import annotations
 
 import json
-from typing import Any, Dict, List, Optional
+from typing import Any, Dict, List, NamedTuple, Optional
 
 import numpy as np
 
@@ -14,6 +14,20 @@ from ._points import KEY_KINDS, Points
 
 #: The eight indices of docs/MODEL.md section 9, in results.csv's order.
 INDEX_NAMES = tuple(_native.INDEX_NAMES)
+
+
+class IndexUnit(NamedTuple):
+    """An index's symbol and unit, as the CLI's plots label it (``τ_p``,
+    ``N·m``)."""
+
+    symbol: str
+    unit: str
+
+
+#: Each index's symbol and unit (docs/MODEL.md section 9): name ->
+#: ``IndexUnit(symbol, unit)``, in the order of :data:`INDEX_NAMES`; the
+#: library's own table (``hexsweep::INDEX_UNITS``), not a copy.
+INDEX_UNITS: Dict[str, IndexUnit] = {str(n): IndexUnit(str(s), str(u)) for n, s, u in _native.INDEX_UNITS}
 #: Each index's verdict and estimate in a refined run: ``dt_needed`` (a
 #: ``sim.dt_min`` that would likely resolve the indices that need a finer
 #: step), ``<index>_verdict`` and ``<index>_err`` (docs/MODEL.md section 11).

@@ -250,11 +250,25 @@ pub(crate) fn result_dict<'py>(py: Python<'py>, out: &Outcome) -> PyResult<Bound
     if s.refined.iter().any(|r| r.evidence.is_some()) {
         evidence_columns(&d, &s.refined)?;
     }
-    d.set_item("__attrs__", summary_attrs(py, out)?)?;
+    record_into(&d, out)?;
+    Ok(d)
+}
+
+/// A run's record without its rows (`sweep(..., frame=False)`: a run that
+/// kept no results): `__attrs__`, `__manifest__`, `__warnings__`.
+pub(crate) fn record_dict<'py>(py: Python<'py>, out: &Outcome) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    record_into(&d, out)?;
+    Ok(d)
+}
+
+fn record_into(d: &Bound<'_, PyDict>, out: &Outcome) -> PyResult<()> {
+    let s = out.summary;
+    d.set_item("__attrs__", summary_attrs(d.py(), out)?)?;
     let manifest = serde_json::to_value(&s.manifest).unwrap_or_default();
     d.set_item("__manifest__", manifest.to_string())?;
     d.set_item("__warnings__", out.warnings.clone())?;
-    Ok(d)
+    Ok(())
 }
 
 /// The run's summary for `df.attrs`: flat, a few hundred bytes (pandas
@@ -269,11 +283,7 @@ fn summary_attrs<'py>(py: Python<'py>, out: &Outcome) -> PyResult<Bound<'py, PyD
     a.set_item("engine", &out.backend)?;
     a.set_item("precision", if out.f32 { "f32" } else { "f64" })?;
     a.set_item("dt", s.manifest.dt)?;
-    let dts = s.refined.iter().map(|r| r.dt);
-    let (lo, hi) = match s.manifest.dt {
-        Some(dt) => (Some(dt), Some(dt)),
-        None => (dts.clone().reduce(f64::min), dts.reduce(f64::max)),
-    };
+    let (lo, hi) = step_range(s);
     a.set_item("dt_min", lo)?;
     a.set_item("dt_max", hi)?;
     a.set_item("instances", s.manifest.instances)?;
@@ -284,14 +294,8 @@ fn summary_attrs<'py>(py: Python<'py>, out: &Outcome) -> PyResult<Bound<'py, PyD
     a.set_item("diverged", s.manifest.diverged)?;
     a.set_item("fallen", s.manifest.fallen)?;
     if s.manifest.dt.is_none() {
-        use hexsweep::Accuracy;
-        for acc in Accuracy::ALL {
-            let k = s
-                .refined
-                .iter()
-                .filter(|r| r.evidence.is_some_and(|e| e.accuracy == acc))
-                .count();
-            a.set_item(acc.as_str(), k)?;
+        for acc in hexsweep::Accuracy::ALL {
+            a.set_item(acc.as_str(), verdict_count(s, acc))?;
         }
         // the (row, index) pairs of the rows with values, and those within rtol
         if let Some(t) = &s.tally {
@@ -318,6 +322,44 @@ fn summary_attrs<'py>(py: Python<'py>, out: &Outcome) -> PyResult<Bound<'py, PyD
         s.manifest.instance_steps_run as f64 / s.total_wall_s.max(1e-9),
     )?;
     Ok(a)
+}
+
+/// The rows' steps, lowest and highest: the run's fixed step; of a
+/// refined run, over its rows (or, when it kept none, over the steps its
+/// tally reports rows at).
+fn step_range(s: &Summary) -> (Option<f64>, Option<f64>) {
+    if let Some(dt) = s.manifest.dt {
+        return (Some(dt), Some(dt));
+    }
+    let dts: Vec<f64> = match (s.refined.is_empty(), &s.tally) {
+        (true, Some(t)) => t
+            .levels
+            .iter()
+            .filter(|l| l.reported > 0)
+            .map(|l| l.dt)
+            .collect(),
+        _ => s.refined.iter().map(|r| r.dt).collect(),
+    };
+    let lo = dts.iter().copied().reduce(f64::min);
+    (lo, dts.into_iter().reduce(f64::max))
+}
+
+/// The rows of verdict `acc`: over the rows kept, or (a run that kept
+/// none) as its tally counts them.
+fn verdict_count(s: &Summary, acc: hexsweep::Accuracy) -> u64 {
+    use hexsweep::Accuracy;
+    match (s.refined.is_empty(), &s.tally) {
+        (true, Some(t)) => match acc {
+            Accuracy::WithinRtol => t.within_rtol,
+            Accuracy::NeedsFinerStep => t.needs_finer_step,
+            Accuracy::Erratic => t.erratic,
+        },
+        _ => s
+            .refined
+            .iter()
+            .filter(|r| r.evidence.is_some_and(|e| e.accuracy == acc))
+            .count() as u64,
+    }
 }
 
 /// Points of a finished or in-memory sweep as columns: float64 arrays, or

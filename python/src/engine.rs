@@ -42,6 +42,24 @@ pub(crate) struct Engine {
     pub(crate) stop: Arc<AtomicBool>,
     /// The CPU threads asked for (0: all cores).
     pub(crate) threads: usize,
+    /// Seconds it took to make (the adapter probe, the device, the
+    /// kernels' compilation).
+    setup_s: f64,
+    /// What `auto` chose and why, in the library's words (the engine's
+    /// one line for a backend named outright).
+    chosen: String,
+}
+
+/// Keeps the one line `select_observed` tells (`auto`'s choice).
+#[derive(Default)]
+struct Chosen(Mutex<Option<String>>);
+
+impl RunObserver for Chosen {
+    fn info(&self, line: &str) {
+        if let Ok(mut c) = self.0.lock() {
+            *c = Some(line.to_string());
+        }
+    }
 }
 
 #[pymethods]
@@ -74,19 +92,43 @@ impl Engine {
         if matches!(choice, BackendChoice::Auto | BackendChoice::Gpu) {
             probed();
         }
+        let t0 = std::time::Instant::now();
+        let told = Chosen::default();
         let backend = py
-            .detach(|| hexsweep::select(choice, &opts))
+            .detach(|| hexsweep::select_observed(choice, &opts, &told))
             .map_err(sim_err)?;
         let verifier = match backend.is_f32() {
             true => Some(hexsweep::select(BackendChoice::Cpu, &opts).map_err(sim_err)?),
             false => None,
         };
+        let chosen = told
+            .0
+            .into_inner()
+            .ok()
+            .flatten()
+            .unwrap_or_else(|| format!("backend: {}", backend.describe()));
         Ok(Engine {
             backend,
             verifier,
             stop,
             threads,
+            setup_s: t0.elapsed().as_secs_f64(),
+            chosen,
         })
+    }
+
+    /// Seconds it took to make this engine (the adapter probe, the GPU
+    /// device and the kernels' compilation; the thread pool).
+    #[getter]
+    fn setup_s(&self) -> f64 {
+        self.setup_s
+    }
+
+    /// What `backend="auto"` chose and why (`backend: cpu (2 threads, ...)
+    /// (no hardware GPU: ...)`), or the engine named outright.
+    #[getter]
+    fn chosen(&self) -> &str {
+        &self.chosen
     }
 
     /// The engine, in one line (`cpu (2 threads)`, the GPU adapter, ...).
@@ -143,10 +185,21 @@ pub(crate) fn kind_name(b: &dyn Backend) -> Option<&'static str> {
 pub(crate) struct Gathered {
     done: AtomicU64,
     total: AtomicU64,
+    /// The most work the call can take (`RunObserver::bounded`).
+    bound: AtomicU64,
+    stage: Mutex<String>,
     warnings: Mutex<Vec<Warning>>,
 }
 
 impl Gathered {
+    /// (instance-steps done, the call's total): the bound once told (a
+    /// total that does not move), else the work announced so far.
+    fn now(&self) -> (u64, u64) {
+        let known = self.total.load(Ordering::Relaxed);
+        let bound = self.bound.load(Ordering::Relaxed);
+        (self.done.load(Ordering::Relaxed), known.max(bound))
+    }
+
     /// The warnings, in order, as (kind, message).
     pub(crate) fn warnings(&self) -> Vec<(String, String)> {
         let w = self.warnings.lock().map(|w| w.clone()).unwrap_or_default();
@@ -162,6 +215,14 @@ impl RunObserver for Gathered {
     }
     fn grow(&self, instance_steps: u64) {
         self.total.fetch_add(instance_steps, Ordering::Relaxed);
+    }
+    fn bounded(&self, instance_steps: u64) {
+        self.bound.fetch_max(instance_steps, Ordering::Relaxed);
+    }
+    fn stage(&self, what: &str) {
+        if let Ok(mut s) = self.stage.lock() {
+            what.clone_into(&mut s);
+        }
     }
     fn advance(&self, instance_steps: u64) {
         self.done.fetch_add(instance_steps, Ordering::Relaxed);
@@ -188,7 +249,7 @@ pub(crate) fn detached<T: Send>(
     stop.store(false, Ordering::SeqCst);
     let seen = Gathered::default();
     let mut interrupted: Option<PyErr> = None;
-    let mut shown = (u64::MAX, 0u64);
+    let mut shown = (u64::MAX, 0u64, String::new());
     let ended = (Mutex::new(false), Condvar::new());
     let out = std::thread::scope(|s| -> PyResult<T> {
         let h = s.spawn(|| {
@@ -219,15 +280,15 @@ pub(crate) fn detached<T: Send>(
                 interrupted = Some(e);
                 continue;
             }
-            let now = (
-                seen.done.load(Ordering::Relaxed),
-                seen.total.load(Ordering::Relaxed),
-            );
+            let (done, total) = seen.now();
+            let stage = seen.stage.lock().map(|s| s.clone()).unwrap_or_default();
+            // a new stage is told at once (the step check counts its work at its end)
+            let now = (done, total, stage);
             if let Some(cb) = progress.filter(|_| now != shown) {
-                shown = now;
+                shown = now.clone();
                 // never all of it while the call runs (levels may remain)
-                let total = now.1.max(now.0.saturating_add(1));
-                if let Err(e) = cb.call1((now.0.min(total - 1), total)) {
+                let total = total.max(done.saturating_add(1));
+                if let Err(e) = cb.call1((done.min(total - 1), total, now.2)) {
                     stop.store(true, Ordering::SeqCst);
                     interrupted = Some(e);
                 }

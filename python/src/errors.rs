@@ -11,14 +11,15 @@ use pyo3::prelude::*;
 
 use hexsweep::{Arg, Error, SimError, Words};
 
+// the module Python reports (`hexsweep.ConfigError`, as it is imported)
 create_exception!(
-    _native,
+    hexsweep,
     ConfigError,
     PyValueError,
     "A bad configuration, key or value: the message is the hexsweep CLI's one-line message, in Python's words."
 );
 create_exception!(
-    _native,
+    hexsweep,
     IntegrityError,
     PyRuntimeError,
     "An output folder in use by another run, or holding a foreign or corrupt output; nothing was changed."

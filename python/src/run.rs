@@ -39,6 +39,52 @@ pub(crate) fn run<'py>(
     in_memory(py, &job, engine, progress, checks)
 }
 
+/// What a run of the points (or, with no keys, the config's `[sweep]`)
+/// would take on the engine, as JSON (`hexsweep::Estimate`): instances,
+/// the least and most instance-steps, the engine's measured rate, seconds;
+/// nothing of the run is computed (the calibration: a fraction of a
+/// second, the GIL released).
+#[pyfunction]
+#[pyo3(signature = (engine, config, keys, columns, n, step_samples=32))]
+pub(crate) fn estimate<'py>(
+    py: Python<'py>,
+    engine: &Engine,
+    config: &NativeConfig,
+    keys: Vec<String>,
+    columns: Vec<Bound<'py, PyAny>>,
+    n: usize,
+    step_samples: usize,
+) -> PyResult<String> {
+    let job = match keys.is_empty() {
+        true => {
+            let file = config.file.clone().unwrap_or_else(|| "(defaults)".into());
+            Job::new(config.cfg.clone(), &file, &hexsweep::JobOptions::default())
+                .map_err(crate::errors::config_err)?
+        }
+        false => points_job(config, &keys, &columns, n)?,
+    };
+    let b = engine.backend.as_ref();
+    let e = py
+        .detach(|| hexsweep::estimate(&job, b, 0..job.expanded.len(), step_samples))
+        .map_err(crate::errors::sim_err)?;
+    serde_json::to_string(&e).map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))
+}
+
+/// The rows (positions from 0) a run of the points samples for a check of
+/// `samples` points (the step check's, or the f32 spot checks'), as the
+/// library chooses them: what a Dask run's check task reruns.
+#[pyfunction]
+pub(crate) fn sample_rows<'py>(
+    config: &NativeConfig,
+    keys: Vec<String>,
+    columns: Vec<Bound<'py, PyAny>>,
+    n: usize,
+    samples: usize,
+) -> PyResult<Vec<usize>> {
+    let job = points_job(config, &keys, &columns, n)?;
+    Ok(hexsweep::sample_range(&job.expanded.points, 0..n, samples))
+}
+
 /// The checks after a run: the step check's samples, the f32 spot checks.
 #[derive(Clone, Copy)]
 pub(crate) struct Checks {

@@ -11,15 +11,17 @@ use hexsweep::{run_job_with, RunOptions};
 use hexsweep::{Job, JobOptions};
 
 use crate::config::NativeConfig;
-use crate::convert::{point_columns, result_dict, Outcome};
+use crate::convert::{point_columns, record_dict, result_dict, Outcome};
 use crate::engine::{detached, Engine};
 use crate::errors::{config_err, run_err};
 use crate::run::{in_memory, Checks};
 
 /// The config's `[sweep]` (or a points CSV): in memory, or with `out`
-/// into `out` as `hexsweep sweep` writes it.
+/// into `out` as `hexsweep sweep` writes it; with `frame=false` (and
+/// `out`) the run keeps no rows (a chunk at a time, as the CLI's) and
+/// returns its record alone.
 #[pyfunction]
-#[pyo3(signature = (engine, config, points=None, out=None, force=false, resume=false, step_check=true, progress=None, chunk=None, verify=8))]
+#[pyo3(signature = (engine, config, points=None, out=None, force=false, resume=false, step_check=true, progress=None, chunk=None, verify=8, frame=true))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn sweep<'py>(
     py: Python<'py>,
@@ -33,6 +35,7 @@ pub(crate) fn sweep<'py>(
     progress: Option<Bound<'py, PyAny>>,
     chunk: Option<usize>,
     verify: usize,
+    frame: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     if chunk == Some(0) {
         return Err(crate::errors::ConfigError::new_err(
@@ -60,13 +63,17 @@ pub(crate) fn sweep<'py>(
                 force,
                 resume,
                 chunk,
+                frame,
             };
             into_folder(py, &job, &dirs, engine, progress, checks)?
         }
     };
+    d.set_item("__keys__", job.keys().to_vec())?;
+    if !frame {
+        return Ok(d);
+    }
     let points = job.expanded.points.all();
     d.set_item("__points__", point_columns(py, job.keys(), &points)?)?;
-    d.set_item("__keys__", job.keys().to_vec())?;
     Ok(d)
 }
 
@@ -76,10 +83,12 @@ struct Folder<'a> {
     force: bool,
     resume: bool,
     chunk: Option<usize>,
+    /// Keep every row for the DataFrame (else a chunk at a time).
+    frame: bool,
 }
 
 /// The sweep into a folder (durable chunks, results.csv, manifest.json,
-/// plots), every result kept for the DataFrame.
+/// plots), every result kept for the DataFrame (with `frame`).
 fn into_folder<'py>(
     py: Python<'py>,
     job: &Job,
@@ -98,7 +107,7 @@ fn into_folder<'py>(
             step_samples: checks.step_samples,
             verify: checks.verify,
             verify_backend: engine.verifier.as_deref(),
-            keep_results: true,
+            keep_results: folder.frame,
             observer: Some(obs),
             ..RunOptions::default()
         };
@@ -123,7 +132,10 @@ fn into_folder<'py>(
         f32: b.is_f32(),
         warnings: seen.warnings(),
     };
-    let d = result_dict(py, &out)?;
+    let d = match folder.frame {
+        true => result_dict(py, &out)?,
+        false => record_dict(py, &out)?,
+    };
     d.set_item("__files__", s.manifest.files.clone())?;
     d.set_item("__notes__", s.manifest.notes.clone())?;
     Ok(d)

@@ -45,7 +45,8 @@ def test_wall_s_covers_the_step_check_and_the_throughput_uses_it():
     a = df.attrs
     # the check reruns the 4 points at dt/2 and dt/4: 6 times the run's work
     assert a["wall_s"] > 3 * a["compute_wall_s"], a
-    assert a["instance_steps_per_s"] == pytest.approx(a["instance_steps"] / a["wall_s"], rel=1e-12)
+    # the rate is over the call's computing: its wall less the engine's set-up
+    assert a["instance_steps_per_s"] == pytest.approx(a["instance_steps"] / (a["wall_s"] - a["setup_s"]), rel=1e-12)
     rec = hexsweep.last_run()
     assert rec["instance_steps"] == a["instance_steps"]
 

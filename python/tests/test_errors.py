@@ -171,6 +171,7 @@ def test_config_round_trip():
 
 def test_without_pandas_a_dict_of_arrays(monkeypatch):
     monkeypatch.setattr(hexsweep, "_pd", None)
+    monkeypatch.setattr(hexsweep._calls, "_pd", None)
     r = hexsweep.run({"control.kf_low": [0.2, 0.5], "gait.profile": "sinusoid"}, {"sim.dt": 1e-4},
                      backend="cpu", progress=False)
     assert list(r)[-4:] == ["status", "stopped_at", "min_clearance", "__attrs__"]

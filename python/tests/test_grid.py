@@ -28,9 +28,9 @@ def test_a_grid_runs_and_comes_back_as_arrays_on_its_axes():
 
 
 def test_progress_by_default_waits_for_a_long_call():
-    cb, close = hexsweep._progress_callback(True)
+    cb, close = hexsweep._progress.progress_callback(True)
     assert cb is not None
     close()
     # not interactive under pytest: the default shows nothing
-    cb, close = hexsweep._progress_callback(None)
+    cb, close = hexsweep._progress.progress_callback(None)
     assert cb is None

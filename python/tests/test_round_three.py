@@ -4,6 +4,7 @@ column labels survive (20), grid() takes range dicts and raises
 ConfigError (22), a missing categorical value names its row (23), and
 traces() with "auto" carries each robot's verdict and warns (11)."""
 
+import re
 import warnings
 
 import numpy as np
@@ -254,8 +255,10 @@ def test_a_missing_profile_names_its_row_and_says_it_is_missing():
 
 def test_traces_carry_the_refinement_verdict_and_warn():
     pts = {"control.kf_low": [0.3, 0.6]}
-    with pytest.warns(hexsweep.UnreliableWarning, match=r"traces: \d of 2 robots \(rows [0-9, ]+\) not within sim.rtol = .* on every index"):
+    with pytest.warns(hexsweep.UnreliableWarning, match="refinement did not converge") as got:
         ds = hexsweep.traces(pts, UNRELIABLE, every=100, backend="cpu")
+    assert re.search(r"traces: \d of 2 robots \(rows [0-9, ]+\) not within sim.rtol = .* on every index",
+                     got[0].message.detail)
     acc = [str(a) for a in np.asarray(ds["accuracy"])]
     assert len(acc) == 2 and all(a in ("needs_finer_step", "erratic") for a in acc), acc
     for name in ("err_est", "err_index", "nonconv", "dt", "dt_needed", "tau_p_verdict", "tau_p_err"):

@@ -12,7 +12,7 @@ import pytest
 
 # Each case starts a call far too long to end (minutes to hours) and prints
 # "go" once it is under way; for "check", once the step check has begun
-# (the progress total grows when the check announces its work).
+# (the progress names its stage).
 CHILD = r"""
 import sys, numpy as np, hexsweep
 case, out = sys.argv[1], sys.argv[2]
@@ -34,13 +34,12 @@ try:
     elif case == "check":
         first = {}
         def progress(flag):
-            def cb(done, total):
-                first.setdefault("total", total)
-                if total > first["total"] and not first.get("said"):
+            def cb(done, total, stage=""):
+                if stage == "step check" and not first.get("said"):
                     first["said"] = True
                     go()
             return cb, lambda: None
-        hexsweep._progress_callback = progress
+        hexsweep._calls._progress_callback = progress
         # the run itself is short (a second or so); its check at dt/2, dt/4 long
         cfg = {"sim.dt": 1e-4, "sim.warmup_cycles": 0, "sim.eval_cycles": 40}
         hexsweep.run({"control.kf_low": np.linspace(0.2, 0.9, 8)}, cfg, backend="cpu", threads=1)
@@ -48,13 +47,12 @@ try:
         import pathlib
         first = {}
         def progress(flag):
-            def cb(done, total):
-                first.setdefault("total", total)
-                if total > first["total"] and not first.get("said"):
+            def cb(done, total, stage=""):
+                if stage == "step check" and not first.get("said"):
                     first["said"] = True
                     go()
             return cb, lambda: None
-        hexsweep._progress_callback = progress
+        hexsweep._calls._progress_callback = progress
         cfg = pathlib.Path(out).with_suffix(".toml")
         cfg.write_text('[sim]\ndt = 1e-4\nwarmup_cycles = 0\neval_cycles = 20\n'
                        '[sweep.axes]\n"control.kf_low" = [0.3, 0.5, 0.7]\n')

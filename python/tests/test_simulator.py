@@ -1,5 +1,6 @@
 """A reusable simulator: one adapter probe, warnings as warnings."""
 
+import re
 import warnings
 
 import numpy as np
@@ -80,8 +81,9 @@ def test_an_unreliable_refinement_of_simulate_warns_and_can_be_silenced():
     # three steps only (dt_max .. dt_max/4) and a tight rtol: not within it
     cfg = {"sim.dt": "auto", "sim.dt_max": 2e-4, "sim.dt_min": 5e-5, "sim.rtol": 1e-6,
            "sim.warmup_cycles": 0.25, "sim.eval_cycles": 0.25}
-    with pytest.warns(hexsweep.UnreliableWarning, match="not within sim.rtol = .* on every index"):
+    with pytest.warns(hexsweep.UnreliableWarning, match="refinement did not converge") as got:
         r = hexsweep.simulate(cfg)
+    assert re.search(r"not within sim.rtol = .* on every index", got[0].message.detail)
     assert r["dt"] == 5e-5
     assert "needs_finer_step" in r["step_ladder"] or "erratic" in r["step_ladder"], r["step_ladder"]
     # the row's verdict and each index's, with its estimate
