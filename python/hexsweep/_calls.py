@@ -21,6 +21,7 @@ from ._load import summary as _load_summary
 from ._native import ConfigError
 from ._points import count as _count
 from ._points import flag as _flag
+from ._points import labelled_rows as _labelled_rows
 from ._points import points_of as _points_of
 from ._progress import progress_callback as _progress_callback
 from ._version import __version__
@@ -73,12 +74,13 @@ def run_on(engine, points, config, *, dt, progress, step_check, verify, full_rec
     verify = _count("verify", verify, of="spot checks", minimum=0)
     cb, close = _progress_callback(progress)
     try:
-        raw = dict(
-            _native.run(
-                engine, cfg._native, pts.keys, pts.columns, pts.n, cb,
-                STEP_CHECK_SAMPLES if step_check else 0, verify,
+        with _labelled_rows(pts.index):
+            raw = dict(
+                _native.run(
+                    engine, cfg._native, pts.keys, pts.columns, pts.n, cb,
+                    STEP_CHECK_SAMPLES if step_check else 0, verify,
+                )
             )
-        )
     finally:
         close()
     manifest = _finish(raw)
@@ -150,7 +152,8 @@ def traces_on(engine, points, config, *, every, columns, dt, passthrough=None):
     p = _traces.plan(columns)
     pts = _points_of(points, _pd, (), passthrough)
     positions = [i for _, pos, _ in p for i in pos]
-    raw = dict(_native.traces(engine, cfg._native, pts.keys, pts.columns, pts.n, every, positions))
+    with _labelled_rows(pts.index):
+        raw = dict(_native.traces(engine, cfg._native, pts.keys, pts.columns, pts.n, every, positions))
     for kind, message in raw.pop("__warnings__", []):
         _warn(kind, message, stacklevel=3, record=False)
     return _traces.result(raw, p, pts, every)

@@ -11,6 +11,7 @@ from ._config import ConfigLike
 from ._config import as_config as _as_config
 from ._config import with_dt as _with_dt
 from ._points import flag as _flag
+from ._points import labelled_rows
 from ._points import points_of as _points_of
 
 #: The sampled step check's points (the CLI's default), as run() takes them.
@@ -27,7 +28,8 @@ def estimate_on(engine: Any, points: Any, config: ConfigLike, *, pd: Any, dt: Un
     else:
         pts = _points_of(points, pd, (), passthrough)
         keys, columns, n = pts.keys, pts.columns, pts.n
-    raw = _native.estimate(engine, cfg._native, keys, columns, n, STEP_CHECK_SAMPLES if step_check else 0)
+    with labelled_rows(None if points is None else pts.index):
+        raw = _native.estimate(engine, cfg._native, keys, columns, n, STEP_CHECK_SAMPLES if step_check else 0)
     out = json.loads(raw)
     out["setup_s"] = _engine.setup_of(engine)
     out["engine_choice"] = engine.chosen

@@ -4,8 +4,10 @@ every mistake a :class:`ConfigError` naming the argument."""
 
 from __future__ import annotations
 
+import contextlib
+import re
 from dataclasses import dataclass, field
-from typing import Any, Dict, List, Mapping, Optional, Union
+from typing import Any, Dict, Iterator, List, Mapping, Optional, Union
 
 import numpy as np
 
@@ -188,10 +190,43 @@ def points_of(points: Any, pd: Any, result_names: Any = (), passthrough_labels: 
         arrays.append((k, a, False))
     n = 1 if n is None else n
     keys, columns = [], []
-    for k, v, scalar in arrays:
-        columns.append(_column(k, v, scalar, n))
-        keys.append(k)
+    with labelled_rows(index):
+        for k, v, scalar in arrays:
+            columns.append(_column(k, v, scalar, n))
+            keys.append(k)
     return Points(keys, columns, n, order, passthrough, index)
+
+
+_ROW = re.compile(r"\(row (\d+)([,)])")
+
+
+@contextlib.contextmanager
+def labelled_rows(index: Any) -> Iterator[None]:
+    """A ConfigError raised inside that names a row by its position,
+    ``(row 3)``, names it by the DataFrame's index label too, ``(row 3,
+    index 'p3')``, when the frame's index is not the positions themselves."""
+    try:
+        yield
+    except ConfigError as e:
+        if index is None or _is_positions(index):
+            raise
+        msg = str(e)
+
+        def named(m: Any) -> str:
+            i = int(m.group(1))
+            if not 0 <= i < len(index):
+                return m.group(0)
+            label = index[i]
+            label = label.item() if isinstance(label, np.generic) else label  # 20, not np.int64(20)
+            return f"(row {i}, index {label!r}{m.group(2)}"
+
+        e.args = (_ROW.sub(named, msg),)
+        raise
+
+
+def _is_positions(index: Any) -> bool:
+    """Whether a pandas index is 0, 1, ..., n-1 (a fresh frame's RangeIndex)."""
+    return type(index).__name__ == "RangeIndex" and index.start == 0 and index.step == 1
 
 
 def _as_array(k: str, v: Any) -> np.ndarray:

@@ -197,6 +197,22 @@ def test_a_key_without_its_section_gets_a_did_you_mean(call):
         call()
 
 
+def test_a_row_is_named_by_its_index_label_as_well_as_its_position():
+    pd = pytest.importorskip("pandas")
+    df = pd.DataFrame({"control.kp": [1000.0, 2000.0, float("nan")]}, index=["a", "b", "c"])
+    with pytest.raises(hexsweep.ConfigError, match=r"control.kp \(row 2, index 'c'\) = NaN: must be finite"):
+        hexsweep.run(df, SMALL, backend="cpu")
+    # the library's own check (the native side), by an integer label
+    df = pd.DataFrame({"robot.m1": [1.0, -2.0]}, index=[10, 20])
+    with pytest.raises(hexsweep.ConfigError, match=r"robot.m1 \(row 1, index 20\) = -2: must be > 0"):
+        hexsweep.run(df, SMALL, backend="cpu")
+    with pytest.raises(hexsweep.ConfigError, match=r"\(row 1, index 20\)"):
+        hexsweep.estimate(df, SMALL, backend="cpu")
+    # a fresh frame's index is the positions: said once
+    with pytest.raises(hexsweep.ConfigError, match=r"robot.m1 \(row 1\) = -2"):
+        hexsweep.run(df.reset_index(drop=True), SMALL, backend="cpu")
+
+
 def test_repr_of_a_config_shows_its_overrides():
     assert repr(hexsweep.Config()) == "hexsweep.Config()"
     c = hexsweep.Config().with_(control_kp=1500, sim_dt=1e-4)

@@ -99,10 +99,12 @@ def test_rows_are_numbered_by_position_everywhere(tmp_path):
         ({"gait.body_height": [0.9, 0.9, 1.2]}, "(row 2)"),
     ]
     for pts, want in cases:
-        for given in (pts, pd.DataFrame(pts, index=[7, 8, 9])):
+        # by position; a DataFrame's row by its index label too
+        labelled = want.replace("(row 2)", "(row 2, index 9)")
+        for given, said in ((pts, want), (pd.DataFrame(pts, index=[7, 8, 9]), labelled)):
             with pytest.raises(hexsweep.ConfigError) as e:
                 hexsweep.run(given, SMALL, **RUN)
-            assert want in str(e.value), str(e.value)
+            assert said in str(e.value), str(e.value)
             assert "line" not in str(e.value) and "instance" not in str(e.value)
     # a [sweep] table's rows too
     cfg = tmp_path / "bad.toml"

@@ -233,7 +233,8 @@ def test_a_missing_profile_names_its_row_and_says_it_is_missing():
             pd.DataFrame({"control.kf_low": [0.3, 0.4, 0.5], "gait.profile": ["cycloid", "sinusoid", missing]},
                          index=[10, 20, 30]),
         ):
-            with pytest.raises(hexsweep.ConfigError, match=r'^points\["gait.profile"\] \(row 2\) is missing'):
+            # by position; the frame with its own index by its label too
+            with pytest.raises(hexsweep.ConfigError, match=r'^points\["gait.profile"\] \(row 2(, index 30)?\) is missing'):
                 hexsweep.run(pts, SMALL, **RUN)
     with pytest.raises(hexsweep.ConfigError, match=r'^points\["gait.profile"\] \(row 0\) is missing \(None\)'):
         hexsweep.run({"control.kf_low": [0.3, 0.4], "gait.profile": None}, SMALL, **RUN)
