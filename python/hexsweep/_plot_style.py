@@ -34,6 +34,7 @@ DT_LABEL = "step dt chosen per instance (s)"
 _OLD_WORDS = {"unconverged": "needs_finer_step", "non_convergent": "erratic"}
 NOT_WITHIN = ("needs_finer_step", "erratic")
 _KEY_UNITS: Dict[str, str] = {}
+_KEY_LABELS: Dict[str, str] = {}
 
 
 # ---------------------------------------------------------------- the frame
@@ -133,13 +134,15 @@ def is_key(name: Any) -> bool:
 
 def label(name: Any) -> str:
     """An axis label as the CLI's: an index's symbol and unit (``τ_p
-    (N·m)``), a key and its unit (``control.kp (N·m/rad)``), else the name."""
+    (N·m)``), a key's symbol, name and unit from the key table
+    (``K_p (control.kp, N·m/rad)``), else the name."""
     if name in INDEX_UNITS:
         return f"{INDEX_UNITS[name].symbol} ({INDEX_UNITS[name].unit})"
     if name == "dt":
         return DT_LABEL
-    unit = _key_unit(str(name))
-    return f"{name} ({unit})" if unit else str(name)
+    if not _KEY_LABELS:
+        _KEY_LABELS.update(_native.key_labels())
+    return _KEY_LABELS.get(str(name), str(name))
 
 
 def symbol(name: Any) -> str:

@@ -172,6 +172,13 @@ pub(crate) fn keys<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
     Ok(out)
 }
 
+/// Each key's axis label as the CLI's plots write it (`Key::label`: the
+/// symbol, the key and its unit, `K_p (control.kp, N·m/rad)`).
+#[pyfunction]
+pub(crate) fn key_labels() -> Vec<(&'static str, String)> {
+    KEYS.iter().map(|k| (k.name, k.label())).collect()
+}
+
 /// The key a name resembles and how (`hexsweep::model::keys::resembled_key`),
 /// or None: the one rule for dict keys, DataFrame columns and the CLI's
 /// `--points` columns.

@@ -45,6 +45,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(engine::probe_count, m)?)?;
     m.add_function(wrap_pyfunction!(config::keys, m)?)?;
     m.add_function(wrap_pyfunction!(config::resembled_key, m)?)?;
+    m.add_function(wrap_pyfunction!(config::key_labels, m)?)?;
     m.add_function(wrap_pyfunction!(adapters_json, m)?)?;
     m.add_function(wrap_pyfunction!(errors::arg_words, m)?)?;
     m.add_function(wrap_pyfunction!(run::run, m)?)?;

@@ -102,12 +102,12 @@ def test_labels_carry_the_symbol_and_the_unit():
     df = known_frame()
     ax = hexsweep.plot(df, x="control.kf_low", index="tau_p")
     assert ax.get_ylabel().startswith("τ_p (N·m)"), ax.get_ylabel()
-    assert ax.get_xlabel() == "control.kf_low"  # a key without a unit
+    assert ax.get_xlabel() == "Kf_low (control.kf_low)"  # the key table's symbol; no unit
     df2 = df.rename(columns={"control.kf_low": "control.kp"})
     df2["control.kp"] = np.linspace(1000, 3000, len(df2))
     ax = hexsweep.plot(df2, x="control.kp", index="E_av")
     unit = hexsweep.keys().loc["control.kp", "unit"]
-    assert ax.get_xlabel() == f"control.kp ({unit})" and unit
+    assert ax.get_xlabel() == f"Kp (control.kp, {unit})" and unit
     assert ax.get_ylabel() == "E_av (J/m)"
 
 
@@ -217,7 +217,7 @@ def test_a_second_key_gives_a_heat_map_with_cells_and_crosses():
     fx, fy = df.loc[1, "control.kf_low"], df.loc[1, "control.kf_high"]
     assert p.vertices[:, 0].min() < fx < p.vertices[:, 0].max()
     assert p.vertices[:, 1].min() < fy < p.vertices[:, 1].max()
-    assert ax.get_ylabel() == "control.kf_high"
+    assert ax.get_ylabel() == "Kf_high (control.kf_high)"
     bar = [a for a in ax.figure.axes if a is not ax][0]
     assert bar.get_ylabel().startswith("E_av (J/m)")
     flat = " ".join(ax.get_title().split())
