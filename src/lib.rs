@@ -62,7 +62,7 @@ pub use model::indices::{Indices, INDEX_NAMES, INDEX_UNITS};
 pub use model::keys::{key_kind, resembled_key, unknown_key_message, KeyKind, KEYS};
 pub use model::params::{Params, Profile, SimSettings, StepSettings, Value};
 pub use model::stability::{auto_batch_warning, batch_warning};
-pub use observe::{RunObserver, Silent, Warning, WarningKind};
+pub use observe::{Collect, RunObserver, Silent, Warning, WarningKind};
 pub use report::trace::{
     header as trace_header, record_many, row as trace_row, Recorder, Recording, Trace,
     WIDTH as TRACE_WIDTH,

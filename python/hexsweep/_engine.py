@@ -18,7 +18,7 @@ from typing import Any, Dict, Optional, Tuple
 from . import _native
 from ._points import count as _count
 from ._progress import after as _after
-from ._progress import Status, interactive
+from ._progress import Line, interactive
 
 #: Engines made and not yet reported: id(engine) -> seconds of set-up, paid
 #: by the first call that uses the engine (its attrs["setup_s"]).
@@ -64,7 +64,7 @@ def make(backend: str, precision: str, threads: int) -> Any:
     how long); a short one, or a run without a terminal, prints nothing."""
     quiet_probe()
     shown = threading.Event()
-    status = Status()
+    status = Line()
 
     def announce() -> None:
         shown.set()
@@ -82,7 +82,7 @@ def make(backend: str, precision: str, threads: int) -> Any:
         if timer is not None:
             timer.cancel()
     if shown.is_set():
-        status.replace(f"hexsweep: {engine.chosen}; ready in {engine.setup_s:.1f} s")
+        status.show(f"hexsweep: {engine.chosen}; ready in {engine.setup_s:.1f} s", final=True)
     _UNREPORTED[id(engine)] = engine.setup_s
     return engine
 

@@ -7,16 +7,13 @@ import json
 from typing import Any, Dict, Optional, Sequence, Union
 
 from . import _engine, _native
+from ._calls import STEP_CHECK_SAMPLES
 from ._config import ConfigLike
 from ._config import as_config as _as_config
 from ._config import with_dt as _with_dt
 from ._points import flag as _flag
 from ._points import labelled_rows
 from ._points import points_of as _points_of
-
-#: The sampled step check's points (the CLI's default), as run() takes them.
-STEP_CHECK_SAMPLES = 32
-
 
 def estimate_on(engine: Any, points: Any, config: ConfigLike, *, pd: Any, dt: Union[float, str, None],
                 step_check: bool, passthrough: Optional[Sequence[Any]]) -> Dict[str, Any]:

@@ -15,6 +15,7 @@ import numpy as np
 from . import _native
 from ._frame import INDEX_NAMES, INDEX_UNITS
 from ._native import ConfigError
+from ._points import KEY_KINDS
 
 #: The colours of src/report/plot/style.rs: fallen (dark grey), diverged
 #: (light grey), not within rtol (red), and the curves (Okabe–Ito).
@@ -33,7 +34,6 @@ DT_LABEL = "step dt chosen per instance (s)"
 #: The words of results written before the per-index verdicts.
 _OLD_WORDS = {"unconverged": "needs_finer_step", "non_convergent": "erratic"}
 NOT_WITHIN = ("needs_finer_step", "erratic")
-_KEY_UNITS: Dict[str, str] = {}
 _KEY_LABELS: Dict[str, str] = {}
 
 
@@ -121,15 +121,9 @@ def index_of(fr: Frame, index: Any) -> str:
 # ---------------------------------------------------------------- labels
 
 
-def _key_unit(name: str) -> Optional[str]:
-    if not _KEY_UNITS:
-        _KEY_UNITS.update((k, unit) for k, _kind, _d, unit, _m, _r in _native.keys())
-    return _KEY_UNITS.get(name)
-
-
 def is_key(name: Any) -> bool:
     """Whether ``name`` is a config key."""
-    return _key_unit(str(name)) is not None
+    return str(name) in KEY_KINDS
 
 
 def label(name: Any) -> str:

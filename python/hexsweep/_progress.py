@@ -109,68 +109,53 @@ def _line(due: Callable[[], bool], total_label: str) -> Progress:
     """One line updated in place: a notebook's display, or a terminal's
     line rewritten; throttled to one redraw per :data:`REDRAW_S`."""
     state: Dict[str, Any] = {"at": 0.0}
-    notebook = in_notebook()
+    out = Line()
 
     def text(done: int, total: int, stage: str) -> str:
         pct = 100.0 * done / max(total, 1)
         label = f", {stage}" if stage else ""
         return f"hexsweep: {pct:5.1f} % of at most {total:.3g} {total_label}{label}"
 
-    def show(line: str, final: bool = False) -> None:
-        if notebook:
-            from IPython.display import display  # type: ignore
-
-            if "h" not in state:
-                state["h"] = display({"text/plain": line}, raw=True, display_id=True)
-            else:
-                state["h"].update({"text/plain": line}, raw=True)
-        else:
-            sys.stderr.write("\r" + line + ("\n" if final else ""))
-            sys.stderr.flush()
-        state["shown"] = True
-
     def cb(done: int, total: int, stage: str = "") -> None:
         now = time.perf_counter()
         if not due() or now - state["at"] < REDRAW_S:
             return
-        state.update(at=now, total=total, stage=stage)
-        show(text(done, total, stage))
+        state.update(at=now, total=total)
+        out.show(text(done, total, stage))
 
     def close() -> None:
-        if not state.get("shown"):
+        if not out.shown:
             return
         if _failing():
-            show("hexsweep: stopped", final=True)
+            out.show("hexsweep: stopped", final=True)
         else:
-            total = state["total"]
-            show(f"hexsweep: 100.0 % (done; the bound was {total:.3g} {total_label})", final=True)
+            out.show(f"hexsweep: 100.0 % (done; the bound was {state['total']:.3g} {total_label})", final=True)
 
     return cb, close
 
 
-class Status:
-    """One status line that is shown, then replaced once (a long engine
-    set-up): a notebook's display updated through its id, or a terminal's
-    line rewritten."""
+class Line:
+    """One line shown and updated in place: a notebook's display, updated
+    through its id, or a terminal's line rewritten with ``\\r``; ``final``
+    ends it (a newline on a terminal)."""
 
     def __init__(self) -> None:
+        self._notebook = in_notebook()
         self._handle: Any = None
+        self.shown = False
 
-    def show(self, line: str) -> None:
-        if in_notebook():
+    def show(self, line: str, final: bool = False) -> None:
+        if self._notebook:
             from IPython.display import display  # type: ignore
 
-            self._handle = display({"text/plain": line}, raw=True, display_id=True)
+            if self._handle is None:
+                self._handle = display({"text/plain": line}, raw=True, display_id=True)
+            else:
+                self._handle.update({"text/plain": line}, raw=True)
         else:
-            sys.stderr.write(line)
+            sys.stderr.write("\r" + line + ("\n" if final else ""))
             sys.stderr.flush()
-
-    def replace(self, line: str) -> None:
-        if self._handle is not None:
-            self._handle.update({"text/plain": line}, raw=True)
-        else:
-            sys.stderr.write("\r" + line + "\n")
-            sys.stderr.flush()
+        self.shown = True
 
 
 def in_notebook() -> bool:

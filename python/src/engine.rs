@@ -50,18 +50,6 @@ pub(crate) struct Engine {
     chosen: String,
 }
 
-/// Keeps the one line `select_observed` tells (`auto`'s choice).
-#[derive(Default)]
-struct Chosen(Mutex<Option<String>>);
-
-impl RunObserver for Chosen {
-    fn info(&self, line: &str) {
-        if let Ok(mut c) = self.0.lock() {
-            *c = Some(line.to_string());
-        }
-    }
-}
-
 #[pymethods]
 impl Engine {
     /// The engine `backend=` and `precision=` name, with `threads` CPU
@@ -93,7 +81,7 @@ impl Engine {
             probed();
         }
         let t0 = std::time::Instant::now();
-        let told = Chosen::default();
+        let told = hexsweep::Collect::default();
         let backend = py
             .detach(|| hexsweep::select_observed(choice, &opts, &told))
             .map_err(sim_err)?;
@@ -101,11 +89,10 @@ impl Engine {
             true => Some(hexsweep::select(BackendChoice::Cpu, &opts).map_err(sim_err)?),
             false => None,
         };
+        // `auto` tells its choice in one line; a backend named outright none
         let chosen = told
-            .0
-            .into_inner()
-            .ok()
-            .flatten()
+            .lines()
+            .pop()
             .unwrap_or_else(|| format!("backend: {}", backend.describe()));
         Ok(Engine {
             backend,

@@ -100,19 +100,21 @@ impl Estimate {
     /// One line: `3 instances, 21 to 93 instance-steps: about 1 s to 4 s
     /// on cpu (... measured 2.1e7 instance-steps/s)`.
     pub fn line(&self) -> String {
-        let work = match self.instance_steps_least == self.instance_steps_most {
-            true => format!("{:.3e} instance-steps", self.instance_steps_most as f64),
-            false => format!(
-                "{:.3e} to {:.3e} instance-steps",
-                self.instance_steps_least as f64, self.instance_steps_most as f64
+        let (work, time) = match self.instance_steps_least == self.instance_steps_most {
+            true => (
+                format!("{:.3e} instance-steps", self.instance_steps_most as f64),
+                format!("about {}", human_duration(self.seconds_most)),
             ),
-        };
-        let time = match self.instance_steps_least == self.instance_steps_most {
-            true => format!("about {}", human_duration(self.seconds_most)),
-            false => format!(
-                "about {} to {}",
-                human_duration(self.seconds_least),
-                human_duration(self.seconds_most)
+            false => (
+                format!(
+                    "{:.3e} to {:.3e} instance-steps",
+                    self.instance_steps_least as f64, self.instance_steps_most as f64
+                ),
+                format!(
+                    "about {} to {}",
+                    human_duration(self.seconds_least),
+                    human_duration(self.seconds_most)
+                ),
             ),
         };
         format!(
