@@ -70,7 +70,9 @@ pub use report::trace::{
 pub use run::{run_in_memory, run_job, run_job_with, RunOptions, Summary};
 #[cfg(feature = "serve")]
 pub use serve::{serve as serve_folder, Memory as ServeMemory, Options as ServeOptions};
+pub use store::columnar::Format;
 pub use store::finished::open_finished;
+pub use store::results::RowReader;
 pub use store::sizing::brisk_chunk;
 pub use sweep::estimate::{estimate, Estimate};
 pub use sweep::expand::{human_bytes, memory_limit};

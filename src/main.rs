@@ -78,7 +78,11 @@ fn run(cli: Cli) -> cli::Result {
         Command::Figures(args) => cli::figures::cmd_figures(args),
         Command::Animate(args) => cli::animate::cmd_animate(args.into(), false),
         Command::Tune(args) => cli::tune::cmd_tune(args),
-        Command::Merge { dir, allow_mixed } => cli::merge::cmd_merge(dir, allow_mixed),
+        Command::Merge {
+            dir,
+            allow_mixed,
+            output_format,
+        } => cli::merge::cmd_merge(dir, allow_mixed, output_format),
         Command::Plot {
             dir,
             map,

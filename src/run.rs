@@ -24,6 +24,7 @@ use crate::report::collect::{Collected, Wants};
 use crate::report::outputs::{write_outputs, Outputs};
 use crate::report::sweep_plots::step_label;
 use crate::store::chunk_compute::{Chunks, Outcome};
+use crate::store::columnar::Format;
 use crate::store::folder::FolderPolicy;
 use crate::store::manifest::Manifest;
 use crate::store::record::RunRecord;
@@ -104,6 +105,10 @@ pub struct RunOptions<'a> {
     /// How each row's step is chosen, instead of the job's own policy
     /// (`Job::policy`): another estimator under trial, or a test's double.
     pub policy: Option<&'a dyn StepPolicy>,
+    /// The format of the results table of a run into a folder
+    /// (`results.csv`, or `results.parquet` written from it once verified;
+    /// None: CSV, or on a resume the interrupted run's).
+    pub output_format: Option<Format>,
 }
 
 impl RunOptions<'_> {
@@ -149,7 +154,7 @@ pub fn run_job_with(
         job,
         base,
         folder,
-        evidence,
+        (evidence, opts.output_format),
         opts.allow_mixed,
         opts.observer(),
     );

@@ -31,6 +31,8 @@ mod integrity_cli;
 mod memory_cli;
 #[path = "suite/nothing_lost.rs"]
 mod nothing_lost;
+#[path = "suite/parquet_cli.rs"]
+mod parquet_cli;
 #[path = "suite/reference_model.rs"]
 mod reference_model;
 #[path = "suite/refinement.rs"]

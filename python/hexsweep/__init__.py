@@ -295,6 +295,7 @@ def sweep(
     verify: int = DEFAULT_VERIFY,
     full_record: bool = False,
     frame: bool = True,
+    output_format: Optional[str] = None,
 ) -> Any:
     """Runs a config's ``[sweep]`` table (or the rows of a ``points`` CSV).
 
@@ -338,11 +339,21 @@ def sweep(
     ``df.attrs`` would be (counts by status and verdict, ``dt``/``dt_min``
     /``dt_max``, ``wall_s``, ``out``, ...); read the rows with
     :func:`iter_chunks` (a chunk at a time) or :func:`load`.
+
+    ``output_format="parquet"`` (with ``out``) writes the rows as
+    results.parquet instead of results.csv (``--output-format parquet``):
+    the same columns, every cell the same value, written from the verified
+    CSV once the run is complete, its checksum in the manifest; a fraction
+    of the size for large sweeps, and read by ``pandas.read_parquet``.
+    :func:`load`, :func:`iter_chunks`, ``resume``, ``hexsweep merge``,
+    ``plot`` and ``serve`` read either; pyarrow is not needed to write it,
+    nor to :func:`load` it. None: ``"csv"``, or with ``resume`` the
+    interrupted run's.
     """
     engine = _default_engine(backend, precision, threads)
     return _sweep_on(engine, config, out, points=points, dt=dt, progress=progress, force=force,
                      resume=resume, step_check=step_check, chunk=chunk, verify=verify,
-                     full_record=full_record, frame=frame)
+                     full_record=full_record, frame=frame, output_format=output_format)
 
 
 def estimate(

@@ -28,6 +28,8 @@ _Json = Union[None, bool, int, float, str, List["_Json"], Dict[str, "_Json"]]
 Backend = Literal["auto", "cpu", "gpu", "reference"]
 #: The GPU engine's arithmetic.
 Precision = Literal["f32", "f64"]
+#: The format of a sweep folder's results table (``sweep(..., output_format=...)``).
+OutputFormat = Literal["csv", "parquet"]
 
 __version__: str
 INDEX_NAMES: Tuple[str, ...]
@@ -137,6 +139,7 @@ def sweep(
     verify: int = ...,
     full_record: bool = ...,
     frame: Literal[True] = ...,
+    output_format: Optional[OutputFormat] = ...,
 ) -> _Frame: ...
 @overload
 def sweep(
@@ -156,6 +159,7 @@ def sweep(
     verify: int = ...,
     full_record: bool = ...,
     frame: Literal[False],
+    output_format: Optional[OutputFormat] = ...,
 ) -> Attrs: ...
 def load(dir: _Path, *, full_record: bool = ...) -> pd.DataFrame: ...
 def iter_chunks(dir: _Path, rows: Optional[int] = ...) -> Iterator[pd.DataFrame]: ...
@@ -276,6 +280,7 @@ class Simulator:
         verify: Optional[int] = ...,
         full_record: bool = ...,
         frame: Literal[True] = ...,
+        output_format: Optional[OutputFormat] = ...,
     ) -> _Frame: ...
     @overload
     def sweep(
@@ -293,6 +298,7 @@ class Simulator:
         verify: Optional[int] = ...,
         full_record: bool = ...,
         frame: Literal[False],
+        output_format: Optional[OutputFormat] = ...,
     ) -> Attrs: ...
     def simulate(
         self, config: _ConfigLike = ..., *, trace_every: Optional[int] = ..., **overrides: _Scalar

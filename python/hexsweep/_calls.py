@@ -90,7 +90,7 @@ def run_on(engine, points, config, *, dt, progress, step_check, verify, full_rec
 
 
 def sweep_on(engine, config, out, *, points, dt, progress, force, resume, step_check, chunk,
-              verify, full_record, frame=True):
+              verify, full_record, frame=True, output_format=None):
     force, resume, step_check, full_record, frame = (
         _flag(n, v) for n, v in (("force", force), ("resume", resume), ("step_check", step_check),
                                   ("full_record", full_record), ("frame", frame))
@@ -102,13 +102,15 @@ def sweep_on(engine, config, out, *, points, dt, progress, force, resume, step_c
     cfg = _with_dt(_as_config(config), dt)
     chunk = _count("chunk", chunk, of="instances", none="about a second of work")
     verify = _count("verify", verify, of="spot checks", minimum=0)
+    if output_format is not None and not isinstance(output_format, str):
+        raise ConfigError(f"output_format={output_format!r}: expected \"csv\" or \"parquet\"")
     cb, close = _progress_callback(progress)
     try:
         raw = dict(
             _native.sweep(
                 engine, cfg._native, None if points is None else os.fspath(points),
                 None if out is None else os.fspath(out), force, resume, step_check,
-                cb, chunk, verify, frame,
+                cb, chunk, verify, frame, output_format,
             )
         )
     finally:

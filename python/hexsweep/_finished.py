@@ -5,11 +5,14 @@ results.csv and manifest.json as the native result of a fresh sweep."""
 from __future__ import annotations
 
 import csv
+import io
 import json
 import os
 from typing import Any, Dict, List
 
 import numpy as np
+
+from . import _native
 
 from ._frame import ACCURACIES, EVIDENCE_COLUMNS, INDEX_EVIDENCE, INDEX_NAMES, STATUSES
 
@@ -34,11 +37,32 @@ def header_ok(header: List[str], keys: List[str]) -> bool:
     return header[: len(want)] == want and header[len(want):] in ([], list(EVIDENCE_COLUMNS), *earlier)
 
 
+def results_file(m: Dict[str, Any]) -> str:
+    """The results file a manifest lists: results.parquet (``sweep(...,
+    output_format="parquet")``), else results.csv."""
+    return "results.parquet" if "results.parquet" in (m.get("files") or []) else "results.csv"
+
+
+def _cells(path: str) -> List[List[str]]:
+    """The rows of a results file, its header first, as text: results.csv
+    read as it is, results.parquet through the library's reader (the same
+    text, cell for cell)."""
+    if not path.endswith(".parquet"):
+        with open(path, newline="", encoding="utf-8") as f:
+            return list(csv.reader(f))
+    rd = _native.ResultsReader(path)
+    rows: List[List[str]] = [list(rd.header)]
+    while True:
+        block = rd.csv(65536)
+        if block is None:
+            return rows
+        rows.extend(csv.reader(io.StringIO(block.decode("utf-8"), newline="")))
+
+
 def _columns(path: str, keys: List[str], n: int) -> Dict[str, List[str]]:
-    """results.csv's cells by column, its header and ids checked (``id``,
-    the keys, the results; ids 0..n-1 in order)."""
-    with open(path, newline="", encoding="utf-8") as f:
-        rows = list(csv.reader(f))
+    """The results file's cells by column, its header and ids checked
+    (``id``, the keys, the results; ids 0..n-1 in order)."""
+    rows = _cells(path)
     header = rows[0] if rows else []
     if not header_ok(header, keys):
         raise RuntimeError(f"{path}: header {','.join(header)} is not that of this sweep's results.csv")
@@ -116,7 +140,7 @@ def finished(out: str, keys: List[str], n: int) -> Dict[str, Any]:
     with open(os.path.join(out, "manifest.json"), encoding="utf-8") as f:
         text = f.read()
     m = json.loads(text)
-    cells = _columns(os.path.join(out, "results.csv"), keys, n)
+    cells = _columns(os.path.join(out, results_file(m)), keys, n)
     raw: Dict[str, Any] = {}
     for name in (*INDEX_NAMES, "stopped_at", "min_clearance"):
         raw[name] = np.array([_num(x) for x in cells[name]], dtype=np.float64)

@@ -9,11 +9,18 @@ matches the checksum the manifest records, and its points and config give
 the recorded fingerprint. The rows are then read by one function,
 :func:`read_rows`, which hashes the bytes it parses and refuses them if they
 are not the bytes verified (a file changed while it was read).
+
+A folder written with ``output_format="parquet"`` holds results.parquet
+instead of results.csv: the same columns, every cell the same value.
+:func:`read_rows` reads it with pyarrow where it is installed, else through
+the library's own reader (the rows as results.csv's text, parsed as one),
+and gives the same frames either way: pyarrow stays optional.
 """
 
 from __future__ import annotations
 
 import hashlib
+import io
 import json
 import os
 from typing import Any, Dict, Iterator, List, NamedTuple, Optional
@@ -48,6 +55,8 @@ class Folder(NamedTuple):
     instances: int
     chunk: Optional[int]
     sha256: Optional[str]
+    #: The results file: results.csv, or results.parquet.
+    results: str
 
 
 def open_folder(path: Any) -> Folder:
@@ -63,7 +72,8 @@ def open_folder(path: Any) -> Folder:
         manifest = json.load(f)
     cfg = Config.__new__(Config)
     cfg._native = raw["config"]
-    return Folder(d, manifest, cfg, list(raw["keys"]), int(raw["instances"]), raw["chunk"], raw["sha256"])
+    return Folder(d, manifest, cfg, list(raw["keys"]), int(raw["instances"]), raw["chunk"], raw["sha256"],
+                  os.path.join(d, raw["results"]))
 
 
 class _Hashing:
@@ -154,37 +164,104 @@ def _typed(raw: Any, keys: List[str], start: int, path: str) -> Any:
 
 
 def read_rows(folder: Folder, rows: Optional[int]) -> Iterator[Any]:
-    """The one reader of a folder's rows: results.csv streamed in blocks of
-    ``rows`` (None: all in one), each the frame a sweep returns; the bytes
-    hashed as they are parsed and, at the end, checked against the
-    checksum the library verified (IntegrityError if the file changed
-    meanwhile), the count of rows against the manifest's. Every reader
-    of rows goes through here (a folder's other formats, such as a
-    results.parquet, are to be read here too, as the same frames)."""
-    path = os.path.join(folder.path, "results.csv")
+    """The one reader of a folder's rows: its results file streamed in
+    blocks of ``rows`` (None: all in one), each the frame a sweep returns;
+    the bytes hashed (results.csv's as they are parsed, results.parquet's
+    once read) and, at the end, checked against the checksum the library
+    verified (IntegrityError if the file changed meanwhile), the count of
+    rows against the manifest's."""
+    path = folder.results
     h = hashlib.sha256()
     done = 0
-    with open(path, "rb") as f:
-        src = _Hashing(f, h)
-        header = src.readline().decode("utf-8").rstrip("\r\n").split(",")
-        if not header_ok(header, folder.keys):
-            raise _integrity(path, f"header {','.join(header)} is not that of this sweep's results.csv")
-        opts = _read_options(header, folder.keys)
-        try:
-            blocks = [_pd.read_csv(src, **opts)] if rows is None else _pd.read_csv(src, chunksize=rows, **opts)
-            for raw in blocks:
-                if len(raw) == 0:
-                    continue
-                yield _typed(raw, folder.keys, done, path)
-                done += len(raw)
-        except ValueError as e:
-            raise _integrity(path, f"not a results.csv hexsweep reads: {e}") from e
-        while src.read(1 << 20):
-            pass
+    blocks = _parquet_blocks(folder, rows) if path.endswith(".parquet") else _csv_blocks(folder, rows, h)
+    for raw in blocks:
+        if len(raw) == 0:
+            continue
+        yield _typed(raw, folder.keys, done, path)
+        done += len(raw)
+    if path.endswith(".parquet"):
+        h = _hash_file(path)
     if folder.sha256 and h.hexdigest() != folder.sha256:
         raise _integrity(path, "changed while it was read (its checksum no longer matches manifest.json)")
     if done != folder.instances:
         raise _integrity(path, f"holds {done} rows, its manifest.json {folder.instances}")
+
+
+def _csv_blocks(folder: Folder, rows: Optional[int], h: Any) -> Iterator[Any]:
+    """results.csv's rows parsed in blocks, every byte hashed into ``h``."""
+    path = folder.results
+    with open(path, "rb") as f:
+        src = _Hashing(f, h)
+        header = src.readline().decode("utf-8").rstrip("\r\n").split(",")
+        _check_header(header, folder)
+        opts = _read_options(header, folder.keys)
+        try:
+            blocks = [_pd.read_csv(src, **opts)] if rows is None else _pd.read_csv(src, chunksize=rows, **opts)
+            yield from blocks
+        except ValueError as e:
+            raise _integrity(path, f"not a results.csv hexsweep reads: {e}") from e
+        while src.read(1 << 20):
+            pass
+
+
+def _check_header(header: List[str], folder: Folder) -> None:
+    if not header_ok(header, folder.keys):
+        name = os.path.basename(folder.results)
+        raise _integrity(folder.results, f"header {','.join(header)} is not that of this sweep's {name}")
+
+
+def _hash_file(path: str) -> Any:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        while True:
+            b = f.read(1 << 20)
+            if not b:
+                return h
+            h.update(b)
+
+
+def _parquet_blocks(folder: Folder, rows: Optional[int]) -> Iterator[Any]:
+    """results.parquet's rows in blocks, as :func:`_csv_blocks` gives
+    results.csv's: with pyarrow, its columns cast to read_csv's dtypes
+    (an empty cell of a text column is ``""``, as read_csv leaves it);
+    without, the library's reader's CSV text parsed as results.csv's."""
+    path = folder.results
+    try:
+        import pyarrow.parquet as pq
+    except ImportError:
+        pq = None
+    if pq is None:
+        rd = _native.ResultsReader(path)
+        header = list(rd.header)
+        _check_header(header, folder)
+        opts = _read_options(header, folder.keys)
+        while True:
+            block = rd.csv(rows or (1 << 62))
+            if block is None:
+                return
+            yield _pd.read_csv(io.BytesIO(block), **opts)
+    try:
+        pf = pq.ParquetFile(path)
+    except Exception as e:  # pyarrow's errors have no common base but Exception
+        raise _integrity(path, f"not a results.parquet hexsweep reads: {e}") from e
+    header = list(pf.schema_arrow.names)
+    _check_header(header, folder)
+    dtype = _read_options(header, folder.keys)["dtype"]
+    batches = [pf.read()] if rows is None else pf.iter_batches(batch_size=rows)
+    for b in batches:
+        yield _cast(b.to_pandas(), dtype)
+
+
+def _cast(raw: Any, dtype: Dict[str, Any]) -> Any:
+    """A frame pyarrow read, in read_csv's dtypes for results.csv."""
+    for c, t in dtype.items():
+        col = raw[c]
+        if t is str:
+            # read_csv's dtype=str: object in pandas 2, the string dtype in 3
+            raw[c] = col.astype(object).where(col.notna(), "").astype(str)
+        elif col.dtype != t:
+            raw[c] = col.astype(t)
+    return raw
 
 
 def _row_attrs(df: Any) -> Dict[str, Any]:
@@ -246,7 +323,9 @@ def _need_pandas(what: str) -> None:
 def load(dir: Any, *, full_record: bool = False) -> Any:
     """The DataFrame ``sweep(config, out=dir)`` returned, read back from
     its finished folder (or a merged one, ``hexsweep merge``, or one a
-    ``hexsweep sweep`` wrote): the same columns in the same order and
+    ``hexsweep sweep`` wrote; its rows in results.csv, or in results.parquet
+    for a sweep written with ``output_format="parquet"``, read with pyarrow
+    if it is installed and without it otherwise): the same columns in the same order and
     dtypes (``status``, ``accuracy``, each ``<index>_verdict`` and
     ``gait.profile`` categoricals; a refined run's per-index evidence
     included; a folder of an older version's verdicts in today's words),
@@ -282,9 +361,8 @@ def load(dir: Any, *, full_record: bool = False) -> Any:
 
 def _empty(folder: Folder) -> Any:
     """The frame of a folder of no rows (its header only)."""
-    path = os.path.join(folder.path, "results.csv")
-    with open(path, encoding="utf-8") as f:
-        header = f.readline().rstrip("\r\n").split(",")
+    path = folder.results
+    header = list(_native.ResultsReader(path).header)
     raw = _pd.DataFrame({c: _pd.Series([], dtype=t) for c, t in _read_options(header, folder.keys)["dtype"].items()})
     return _typed(raw, folder.keys, 0, path)
 

@@ -117,12 +117,14 @@ class Simulator:
               points: Optional[_Path] = None, dt: Union[float, str, None] = None,
               progress: Optional[bool] = None, force: bool = False, resume: bool = False,
               step_check: Optional[bool] = None, chunk: Optional[int] = None,
-              verify: Optional[int] = None, full_record: bool = False, frame: bool = True) -> Any:
+              verify: Optional[int] = None, full_record: bool = False, frame: bool = True,
+              output_format: Optional[str] = None) -> Any:
         """Runs a config's ``[sweep]`` table as :func:`sweep` does, on this
         simulator's warm engine: in memory, or with ``out`` into a folder
         as ``hexsweep sweep`` writes it (``resume``, ``force``, ``chunk``;
         ``frame=False`` returns the summary alone, for sweeps larger than
-        memory). ``config`` (a TOML file, a dict of its tables or a
+        memory; ``output_format="parquet"`` writes results.parquet).
+        ``config`` (a TOML file, a dict of its tables or a
         :class:`Config`) defaults to the simulator's own, which then needs
         a ``[sweep]`` table; ``step_check`` and ``verify`` default to the
         simulator's. Returns the DataFrame of :func:`sweep`."""
@@ -131,6 +133,7 @@ class Simulator:
             progress=progress, force=force, resume=resume,
             step_check=self.step_check if step_check is None else step_check, chunk=chunk,
             verify=self.verify if verify is None else verify, full_record=full_record, frame=frame,
+            output_format=output_format,
         )
 
     def estimate(self, points: Any = None, config: ConfigLike = None, *,

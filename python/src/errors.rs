@@ -38,6 +38,7 @@ fn parameter(a: Arg) -> &'static str {
         Arg::Set => "overrides",
         Arg::AllowMixed => "allow_mixed",
         Arg::SweepDt => "sweep_dt",
+        Arg::OutputFormat => "output_format",
         a => a.name(),
     }
 }
@@ -54,7 +55,7 @@ impl Words for PyWords {
     }
     fn arg_value(&self, a: Arg, value: &str) -> String {
         match a {
-            Arg::Points | Arg::Backend | Arg::Precision | Arg::Out => {
+            Arg::Points | Arg::Backend | Arg::Precision | Arg::Out | Arg::OutputFormat => {
                 format!("{}={value:?}", parameter(a))
             }
             Arg::Chunk | Arg::Threads => format!("{}={value}", parameter(a)),

@@ -51,5 +51,47 @@ pub(crate) fn finished<'py>(py: Python<'py>, dir: &str) -> PyResult<Bound<'py, P
     d.set_item("chunk", m.chunk)?;
     d.set_item("sha256", m.results_sha256.clone())?;
     d.set_item("command", m.command.clone())?;
+    d.set_item("results", m.results_file())?;
     Ok(d)
+}
+
+/// A folder's results file (`results.csv` or `results.parquet`) read by
+/// the library's one reader of rows (`hexsweep::RowReader`): its header,
+/// then blocks of rows as CSV text, for `load` without pyarrow (the same
+/// text, cell for cell, as a results.csv of the sweep holds).
+#[pyclass(module = "hexsweep")]
+pub(crate) struct ResultsReader {
+    path: std::path::PathBuf,
+    rows: hexsweep::RowReader,
+}
+
+#[pymethods]
+impl ResultsReader {
+    #[new]
+    fn new(py: Python<'_>, path: &str) -> PyResult<Self> {
+        let p = Path::new(path).to_path_buf();
+        let rows = py
+            .detach(|| hexsweep::RowReader::open(&p))
+            .map_err(run_err)?;
+        Ok(ResultsReader { path: p, rows })
+    }
+
+    /// The column names.
+    #[getter]
+    fn header(&self) -> Vec<String> {
+        self.rows.headers().iter().map(str::to_string).collect()
+    }
+
+    /// The next `n` rows as CSV text (no header), None after the last.
+    fn csv<'py>(
+        &mut self,
+        py: Python<'py>,
+        n: usize,
+    ) -> PyResult<Option<Bound<'py, pyo3::types::PyBytes>>> {
+        let (rows, path) = (&mut self.rows, &self.path);
+        let block = py
+            .detach(|| rows.csv_block(n.max(1), path))
+            .map_err(run_err)?;
+        Ok(block.map(|b| pyo3::types::PyBytes::new(py, &b)))
+    }
 }

@@ -42,6 +42,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<config::NativeConfig>()?;
     m.add_class::<engine::Engine>()?;
     m.add_class::<serve::Server>()?;
+    m.add_class::<folder::ResultsReader>()?;
     m.add_function(wrap_pyfunction!(engine::probe_count, m)?)?;
     m.add_function(wrap_pyfunction!(config::keys, m)?)?;
     m.add_function(wrap_pyfunction!(config::resembled_key, m)?)?;

@@ -21,7 +21,7 @@ use crate::run::{in_memory, Checks};
 /// `out`) the run keeps no rows (a chunk at a time, as the CLI's) and
 /// returns its record alone.
 #[pyfunction]
-#[pyo3(signature = (engine, config, points=None, out=None, force=false, resume=false, step_check=true, progress=None, chunk=None, verify=8, frame=true))]
+#[pyo3(signature = (engine, config, points=None, out=None, force=false, resume=false, step_check=true, progress=None, chunk=None, verify=8, frame=true, output_format=None))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn sweep<'py>(
     py: Python<'py>,
@@ -36,10 +36,20 @@ pub(crate) fn sweep<'py>(
     chunk: Option<usize>,
     verify: usize,
     frame: bool,
+    output_format: Option<String>,
 ) -> PyResult<Bound<'py, PyDict>> {
     if chunk == Some(0) {
         return Err(crate::errors::ConfigError::new_err(
             "chunk=0: expected a whole number of instances, 1 or more",
+        ));
+    }
+    let format = output_format
+        .map(|f| hexsweep::Format::parse(&f))
+        .transpose()
+        .map_err(|m| crate::errors::ConfigError::new_err(format!("output_format={m}")))?;
+    if format.is_some() && out.is_none() {
+        return Err(crate::errors::ConfigError::new_err(
+            "output_format: needs out=DIR (a sweep in memory writes no file; its DataFrame is the table)",
         ));
     }
     let file = config.file.clone().unwrap_or_else(|| "(defaults)".into());
@@ -64,6 +74,7 @@ pub(crate) fn sweep<'py>(
                 resume,
                 chunk,
                 frame,
+                format,
             };
             into_folder(py, &job, &dirs, engine, progress, checks)?
         }
@@ -85,6 +96,8 @@ struct Folder<'a> {
     chunk: Option<usize>,
     /// Keep every row for the DataFrame (else a chunk at a time).
     frame: bool,
+    /// The results table's format (None: CSV, or a resumed run's).
+    format: Option<hexsweep::Format>,
 }
 
 /// The sweep into a folder (durable chunks, results.csv, manifest.json,
@@ -109,6 +122,7 @@ fn into_folder<'py>(
             verify_backend: engine.verifier.as_deref(),
             keep_results: folder.frame,
             observer: Some(obs),
+            output_format: folder.format,
             ..RunOptions::default()
         };
         run_job_with(job, b, folder.dir, &opts)

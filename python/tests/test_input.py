@@ -127,7 +127,7 @@ def test_messages_use_python_words():
     assert words["resume"] == ("resume=True", "resume V") and words["force"][0] == "force=True"
     assert words["set"][0] == "overrides" and words["precision"][1] == 'precision="V"'
     assert words["allow-mixed"][0] == "the command line's allow-mixed option"
-    assert len(words) == 24 and not any("--" in g or "--" in v for g, v in words.values())
+    assert len(words) == 25 and not any("--" in g or "--" in v for g, v in words.values())
     params = set(inspect.signature(hexsweep.sweep).parameters)
-    for name in ("resume", "force", "points", "backend", "precision", "chunk", "threads", "out"):
+    for name in ("resume", "force", "points", "backend", "precision", "chunk", "threads", "out", "output-format"):
         assert words[name][0].split("=")[0] in params, name

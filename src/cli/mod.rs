@@ -102,9 +102,9 @@ pub enum Command {
     /// minimise the hip error J = eps_xH^2 + eps_yH^2.
     #[command(after_long_help = keys_help())]
     Tune(TuneArgs),
-    /// Merge the shards of a sweep (DIR/shard-K-of-N/) into DIR/results.csv,
-    /// manifest.json and the plots, after checking every shard is present,
-    /// complete and made from the same config.
+    /// Merge the shards of a sweep (DIR/shard-K-of-N/) into DIR/results.csv
+    /// (or results.parquet), manifest.json and the plots, after checking
+    /// every shard is present, complete and made from the same config.
     Merge {
         /// The --out directory the shards were written under.
         dir: PathBuf,
@@ -112,6 +112,10 @@ pub enum Command {
         /// precision); the manifest records each shard's.
         #[arg(long)]
         allow_mixed: bool,
+        /// The merged results table's format: csv or parquet (default: the
+        /// first shard's).
+        #[arg(long, value_name = "FORMAT", value_parser = shared::format_parser())]
+        output_format: Option<hexsweep::Format>,
     },
     /// Re-draw the plots of a finished sweep from DIR/manifest.json and
     /// DIR/results.csv (e.g. with another --map/--fix), without simulating.

@@ -88,9 +88,14 @@ pub fn cmd_plot(
 fn refuse_run_folder(
     target: &std::path::Path,
 ) -> std::result::Result<(), hexsweep::IntegrityError> {
-    let record = ["manifest.json", "results.csv", "progress.json"]
-        .into_iter()
-        .find(|f| std::fs::symlink_metadata(target.join(f)).is_ok());
+    let record = [
+        "manifest.json",
+        "results.csv",
+        "results.parquet",
+        "progress.json",
+    ]
+    .into_iter()
+    .find(|f| std::fs::symlink_metadata(target.join(f)).is_ok());
     match record {
         Some(f) => Err(hexsweep::IntegrityError::new(
             target.display(),

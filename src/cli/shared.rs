@@ -17,6 +17,11 @@ pub fn precision_parser() -> impl TypedValueParser<Value = Precision> {
     choice_parser(&Precision::ALL)
 }
 
+/// clap's parser of an `--output-format` value.
+pub fn format_parser() -> impl TypedValueParser<Value = hexsweep::Format> {
+    choice_parser(&hexsweep::Format::ALL)
+}
+
 fn choice_parser<T: Copy + Send + Sync + 'static>(
     all: &'static [(T, &'static str, &'static str)],
 ) -> impl TypedValueParser<Value = T> {

@@ -15,7 +15,7 @@ use hexsweep::Error;
 
 use super::progress::Printer;
 
-use super::shared::{backend_parser, EngineArgs};
+use super::shared::{backend_parser, format_parser, EngineArgs};
 
 #[derive(clap::Args, Debug)]
 pub struct SweepArgs {
@@ -54,6 +54,12 @@ pub struct SweepArgs {
     /// Instances per durable chunk (default: about 2e8 instance-steps).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=hexsweep::sweep::def::MAX_INSTANCES as u64))]
     pub chunk: Option<u64>,
+    /// The results table's format: csv (results.csv) or parquet
+    /// (results.parquet, the same columns, written from the verified CSV
+    /// once the run is complete). Default: csv, or with --resume the
+    /// interrupted run's.
+    #[arg(long, value_name = "FORMAT", value_parser = format_parser())]
+    pub output_format: Option<hexsweep::Format>,
     /// With --resume: continue on another backend or precision than the run
     /// was started on (the manifest records each chunk's).
     #[arg(long, requires = "resume")]
@@ -175,6 +181,7 @@ pub fn cmd_sweep(a: SweepArgs) -> Result<()> {
             observer: Some(&printer),
             label: None,
             policy: None,
+            output_format: a.output_format,
         },
     );
     let animate = a.animate.map(|id| hexsweep::report::animate::Request {

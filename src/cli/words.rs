@@ -33,6 +33,7 @@ pub fn flag(a: Arg) -> &'static str {
         Arg::From => "--from",
         Arg::To => "--to",
         Arg::SweepDt => "--sweep-dt",
+        Arg::OutputFormat => "--output-format",
     }
 }
 

@@ -64,11 +64,13 @@ pub enum Arg {
     To,
     /// The step of the figures' own sweeps.
     SweepDt,
+    /// The format of the results table (`csv`, `parquet`).
+    OutputFormat,
 }
 
 impl Arg {
     /// Every argument, for the front ends' tests of their renderings.
-    pub const ALL: [Arg; 24] = [
+    pub const ALL: [Arg; 25] = [
         Arg::Resume,
         Arg::Force,
         Arg::AllowMixed,
@@ -93,6 +95,7 @@ impl Arg {
         Arg::From,
         Arg::To,
         Arg::SweepDt,
+        Arg::OutputFormat,
     ];
 
     /// The argument's neutral name, in lower case with hyphens
@@ -123,6 +126,7 @@ impl Arg {
             Arg::From => "from",
             Arg::To => "to",
             Arg::SweepDt => "sweep-dt",
+            Arg::OutputFormat => "output-format",
         }
     }
 }

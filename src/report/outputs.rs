@@ -49,7 +49,8 @@ pub(crate) fn write_outputs(
 ) -> Result<Outputs, Error> {
     let Subtitle { dt, verdict } = subtitle;
     let ex = &job.expanded;
-    let mut files = vec!["results.csv".to_string()];
+    // the results file first, named by the sink that wrote it
+    let mut files = Vec::new();
     let mut notes = Vec::new();
     let mut missing_plots = Vec::new();
     // plots (a shard's are drawn by `merge`, over the whole sweep)

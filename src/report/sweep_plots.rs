@@ -498,7 +498,7 @@ fn finished_rows(
     let policy = job.policy();
     let kept = collect(
         &job,
-        &dir.join("results.csv"),
+        &dir.join(m.results_file()),
         0..job.expanded.len(),
         &Wants {
             plots: true,

@@ -15,6 +15,7 @@ use crate::observe::RunObserver;
 use crate::report::collect::{Collected, Wants};
 use crate::report::outputs::Outputs;
 use crate::store::chunked::{self, ChunkedRun, RowFields};
+use crate::store::columnar::Format;
 use crate::store::folder::{FolderPolicy, RunFolder};
 use crate::store::manifest::Manifest;
 use crate::store::sink::{extend_segments, Opened, RowSink, Segment};
@@ -64,6 +65,9 @@ pub(crate) struct FolderSink<'a> {
     policy: FolderPolicy,
     /// The rows carry evidence (results.csv's evidence columns).
     evidence: bool,
+    /// The format of the results table (None: an interrupted run's on a
+    /// resume, else CSV).
+    format: Option<Format>,
     allow_mixed: bool,
     observer: &'a dyn RunObserver,
     folder: Option<RunFolder>,
@@ -77,7 +81,7 @@ impl<'a> FolderSink<'a> {
         job: &'a Job,
         base: &Path,
         policy: FolderPolicy,
-        evidence: bool,
+        (evidence, format): (bool, Option<Format>),
         allow_mixed: bool,
         observer: &'a dyn RunObserver,
     ) -> Self {
@@ -86,6 +90,7 @@ impl<'a> FolderSink<'a> {
             base: base.to_path_buf(),
             policy,
             evidence,
+            format,
             allow_mixed,
             observer,
             folder: None,
@@ -99,6 +104,11 @@ impl<'a> FolderSink<'a> {
 
     fn durable(&mut self) -> &mut ChunkedRun<'a> {
         self.durable.as_mut().expect("claimed")
+    }
+
+    /// The format of the results table, as the run resolved it.
+    fn format(&self) -> Format {
+        self.durable.as_ref().expect("claimed").format()
     }
 }
 
@@ -143,6 +153,7 @@ impl<'a> RunSink for FolderSink<'a> {
             "config": crate::model::config::resolved_config_json(&job.cfg),
         });
         durable.allow_mixed = self.allow_mixed;
+        durable.format = self.format;
         durable.resume = folder.resumes(self.policy.resume);
         self.folder = Some(folder);
         self.durable = Some(durable);
@@ -178,7 +189,7 @@ impl<'a> RunSink for FolderSink<'a> {
     }
 
     fn collect(&self, job: &Job, ids: Range<usize>, wants: &Wants) -> Result<Collected, Error> {
-        let path = self.folder().dir().join(chunked::RESULTS);
+        let path = self.folder().dir().join(self.format().file());
         crate::report::collect::collect(job, &path, ids, wants).map_err(|e| match e {
             // a file this run wrote and verified that does not read back
             Error::Input { path, message } => Error::Output { path, message },
@@ -187,9 +198,11 @@ impl<'a> RunSink for FolderSink<'a> {
     }
 
     fn outputs(&mut self, write: &mut WriteOutputs) -> Result<Outputs, Error> {
+        let format = self.format();
         let folder = self.folder.as_mut().expect("claimed");
-        folder.remove_old_outputs();
+        folder.remove_old_outputs(format);
         let mut outputs = write(folder.dir())?;
+        outputs.files.insert(0, format.file().into());
         outputs.files.push("manifest.json".into());
         Ok(outputs)
     }

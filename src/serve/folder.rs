@@ -131,7 +131,13 @@ impl Folder {
         let text = crate::store::manifest::read_limited(&path).map_err(|e| Error::io(&path, e))?;
         let manifest =
             serde_json::from_str(&text).map_err(|e| Error::input(&path, e.to_string()))?;
-        let path = dir.join(RESULTS);
+        let path = dir.join(m.results_file());
+        if m.results_format() == crate::store::columnar::Format::Parquet {
+            // verified first, then read by columns (not a byte stream)
+            crate::store::manifest::verify_results(dir, &m)?;
+            let table = Table::read_rows(&path)?;
+            return Ok(Folder::of_finished(dir, manifest, table, &m, &path));
+        }
         let file = std::fs::File::open(&path).map_err(|e| Error::io(&path, e))?;
         let mut h = Sha256::new();
         let reader = std::io::BufReader::with_capacity(1 << 20, file);
@@ -145,19 +151,29 @@ impl Folder {
             Some(_) => {}
             None => crate::store::manifest::verify_results(dir, &m)?,
         }
+        Ok(Folder::of_finished(dir, manifest, table, &m, &path))
+    }
+
+    fn of_finished(
+        dir: &Path,
+        manifest: serde_json::Value,
+        table: Table,
+        m: &crate::store::manifest::Manifest,
+        path: &Path,
+    ) -> Folder {
         // a sweep's rows are its config with their own keys and step; a
         // merge's shards may have run at other steps: read as `animate` does
         let source = match m.command.as_str() {
-            "sweep" => Source::of(&manifest, &path),
+            "sweep" => Source::of(&manifest, path),
             _ => Source::Dir,
         };
-        Ok(Folder {
+        Folder {
             dir: dir.to_path_buf(),
             manifest,
             table,
             progress: None,
             source,
-        })
+        }
     }
 
     /// Rows of a run in memory, named `label`; a grid when every

@@ -6,6 +6,8 @@
 
 use std::io::Read;
 
+use crate::error::Error;
+
 /// One column of the table.
 #[derive(Clone, Debug)]
 pub enum Col {
@@ -125,19 +127,39 @@ impl Table {
     fn extend_from<R: Read>(&mut self, r: &mut csv::Reader<R>) -> Result<(), String> {
         let mut rec = csv::StringRecord::new();
         while r.read_record(&mut rec).map_err(|e| e.to_string())? {
-            if rec.len() != self.names.len() {
-                return Err(format!(
-                    "row {} has {} fields, the header {}",
-                    self.len,
-                    rec.len(),
-                    self.names.len()
-                ));
-            }
-            for (c, field) in self.cols.iter_mut().zip(rec.iter()) {
-                c.push(field);
-            }
-            self.len += 1;
+            self.push_record(&rec)?;
         }
+        Ok(())
+    }
+
+    /// Reads a whole results file of either format (`RowReader`).
+    pub fn read_rows(path: &std::path::Path) -> Result<Table, Error> {
+        let mut r = crate::store::results::RowReader::open(path)?;
+        let names = r.headers().iter().map(str::to_string).collect();
+        let mut t = Table::with_header(names);
+        let mut rec = csv::StringRecord::new();
+        while r
+            .read_record(&mut rec)
+            .map_err(|e| Error::input(path, format!("row {}: {e}", t.len + 1)))?
+        {
+            t.push_record(&rec).map_err(|e| Error::input(path, e))?;
+        }
+        Ok(t)
+    }
+
+    fn push_record(&mut self, rec: &csv::StringRecord) -> Result<(), String> {
+        if rec.len() != self.names.len() {
+            return Err(format!(
+                "row {} has {} fields, the header {}",
+                self.len,
+                rec.len(),
+                self.names.len()
+            ));
+        }
+        for (c, field) in self.cols.iter_mut().zip(rec.iter()) {
+            c.push(field);
+        }
+        self.len += 1;
         Ok(())
     }
 

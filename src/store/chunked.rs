@@ -27,188 +27,30 @@
 //! (the N-th time it is reached), for the tests of the kill windows.
 
 use std::fs::{self, File, OpenOptions};
-use std::io::{BufReader, Read, Seek, SeekFrom, Write};
+use std::io::{Read, Seek, SeekFrom, Write};
 use std::ops::Range;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
-use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
 use crate::error::{Arg, Error, IntegrityError};
 use crate::observe::{RunObserver, Warning, WarningKind};
 use crate::store::atomic::write_atomic;
+use crate::store::columnar::{Format, PARQUET};
 use crate::store::fault::fault;
+pub use crate::store::progress::finish;
+pub(crate) use crate::store::progress::{
+    completed_checksum, read_progress, Checkpoint, ProgressRecord, Published, MAX_CHECKPOINTS,
+    PROGRESS,
+};
+use crate::store::progress::{hash_file, hex, io, proven_prefix, sync_dir};
 use crate::store::sink::{Opened, RowSink, Segment};
 use crate::sweep::refine::Refined;
 
 /// The partial results file.
 pub(crate) const PARTIAL: &str = "results.csv.partial";
-/// The progress record.
-pub(crate) const PROGRESS: &str = "progress.json";
 /// The complete results file.
 pub(crate) const RESULTS: &str = "results.csv";
-
-/// A chunk boundary: the partial file's first `bytes` bytes (hash `sha256`)
-/// hold the header and the rows of the first `done` instances.
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub(crate) struct Checkpoint {
-    pub done: usize,
-    pub bytes: u64,
-    pub(crate) sha256: String,
-}
-
-/// The durable progress of a run.
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub(crate) struct ProgressRecord {
-    /// Fingerprint of what is being run (config hash); a resume must match.
-    pub fingerprint: String,
-    /// Instances in the whole run.
-    pub total: usize,
-    /// Instances whose rows are durable in the partial file.
-    pub done: usize,
-    /// Byte length of the partial file holding exactly those rows.
-    pub bytes: u64,
-    /// SHA-256 of those bytes.
-    #[serde(default)]
-    pub(crate) sha256: String,
-    /// The engine (backend and precision) the run was started on.
-    #[serde(default)]
-    pub engine: String,
-    /// Earlier boundaries (the first is the header), thinned to at most
-    /// `MAX_CHECKPOINTS`.
-    #[serde(default)]
-    pub(crate) checkpoints: Vec<Checkpoint>,
-    /// Which engine computed which ids.
-    #[serde(default)]
-    pub segments: Vec<Segment>,
-    /// `results.csv` is in place and verified; the caller's outputs are not
-    /// yet written.
-    #[serde(default)]
-    pub complete: bool,
-    /// What the run sweeps, for readers of a folder in progress (`serve`):
-    /// `{"sweep", "swept_keys", "config"}` as its manifest will hold them.
-    #[serde(default, skip_serializing_if = "serde_json::Value::is_null")]
-    pub plan: serde_json::Value,
-}
-
-/// Boundaries kept in a record (older ones are thinned out, every other).
-pub(crate) const MAX_CHECKPOINTS: usize = 512;
-
-fn io(path: &Path) -> impl FnOnce(std::io::Error) -> Error + '_ {
-    move |source| Error::io(path, source)
-}
-
-fn hex(d: impl AsRef<[u8]>) -> String {
-    d.as_ref().iter().map(|b| format!("{b:02x}")).collect()
-}
-
-fn sync_dir(dir: &Path) {
-    if let Ok(d) = File::open(dir) {
-        let _ = d.sync_all();
-    }
-}
-
-/// Reads the progress record of `dir`, if any. A record that is there but
-/// cannot be read (empty, truncated, garbage, a field missing, as in a
-/// record of another version) is an integrity refusal naming the file:
-/// nothing can be proven from it, so nothing may be kept or deleted by it.
-pub(crate) fn read_progress(dir: &Path) -> Result<Option<ProgressRecord>, Error> {
-    let path = dir.join(PROGRESS);
-    match fs::read(&path) {
-        Ok(bytes) => serde_json::from_slice(&bytes).map(Some).map_err(|e| {
-            IntegrityError::new(
-                path.display(),
-                crate::error::text!(
-                    format!("unreadable progress record ({}): what the folder holds cannot be proven; nothing was changed (move the folder's files away, or replace the run with ", crate::error::one_line(&e.to_string())),
-                    Arg::Force,
-                    ")"
-                ),
-            )
-            .into()
-        }),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
-        Err(e) => Err(IntegrityError::new(path.display(), format!("unreadable progress record: {e}")).into()),
-    }
-}
-
-/// The SHA-256 of a complete run's `results.csv`, as its record (written
-/// when the file was verified and renamed into place) says.
-pub(crate) fn completed_checksum(dir: &Path) -> Result<Option<String>, Error> {
-    Ok(read_progress(dir)?
-        .filter(|r| r.complete && !r.sha256.is_empty())
-        .map(|r| r.sha256))
-}
-
-/// Removes the progress record once the caller's outputs are durable: the
-/// run is then complete.
-pub fn finish(dir: &Path) -> Result<(), Error> {
-    let p = dir.join(PROGRESS);
-    match fs::remove_file(&p) {
-        Ok(()) => {
-            sync_dir(dir);
-            Ok(())
-        }
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
-        Err(e) => Err(io(&p)(e)),
-    }
-}
-
-/// The longest prefix of `path` that a record proves: hashes the file and
-/// returns the last boundary (of the record's checkpoints and its end)
-/// whose length and hash match, with the hasher state at that point.
-fn proven_prefix(path: &Path, rec: &ProgressRecord) -> Result<Option<(Checkpoint, Sha256)>, Error> {
-    let mut bounds: Vec<Checkpoint> = rec.checkpoints.clone();
-    if !rec.sha256.is_empty() {
-        bounds.push(Checkpoint {
-            done: rec.done,
-            bytes: rec.bytes,
-            sha256: rec.sha256.clone(),
-        });
-    }
-    bounds.sort_by_key(|c| c.bytes);
-    bounds.dedup();
-    let file = match File::open(path) {
-        Ok(f) => f,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-        Err(e) => return Err(io(path)(e)),
-    };
-    let len = file.metadata().map_err(io(path))?.len();
-    let mut rd = BufReader::with_capacity(1 << 20, file);
-    let mut h = Sha256::new();
-    let mut at: u64 = 0;
-    let mut best = None;
-    let mut buf = vec![0u8; 1 << 20];
-    for b in bounds.iter().filter(|b| b.bytes <= len) {
-        while at < b.bytes {
-            let want = ((b.bytes - at) as usize).min(buf.len());
-            rd.read_exact(&mut buf[..want]).map_err(io(path))?;
-            h.update(&buf[..want]);
-            at += want as u64;
-        }
-        if hex(h.clone().finalize()) == b.sha256 {
-            best = Some((b.clone(), h.clone()));
-        }
-    }
-    Ok(best)
-}
-
-/// Hashes the whole of `path`: its length and SHA-256.
-fn hash_file(path: &Path) -> Result<(u64, String), Error> {
-    let file = File::open(path).map_err(io(path))?;
-    let mut rd = BufReader::with_capacity(1 << 20, file);
-    let mut h = Sha256::new();
-    let mut buf = vec![0u8; 1 << 20];
-    let mut n = 0u64;
-    loop {
-        let k = rd.read(&mut buf).map_err(io(path))?;
-        if k == 0 {
-            break;
-        }
-        h.update(&buf[..k]);
-        n += k as u64;
-    }
-    Ok((n, hex(h.finalize())))
-}
 
 /// The CSV fields of the row of run position `i`.
 pub(crate) type RowFields<'a> = Box<dyn Fn(usize, &Refined) -> Vec<String> + 'a>;
@@ -233,6 +75,9 @@ pub(crate) struct ChunkedRun<'a> {
     pub plan: serde_json::Value,
     /// Told of what a resume recovers and what it cannot prove.
     pub observer: &'a dyn RunObserver,
+    /// The format of the results table published (`close`); None: on a
+    /// resume, the interrupted run's, else CSV.
+    pub format: Option<Format>,
     /// The partial file and its record, once open.
     open: Option<(Store, File)>,
 }
@@ -258,6 +103,7 @@ impl<'a> ChunkedRun<'a> {
             row,
             plan: serde_json::Value::Null,
             observer,
+            format: None,
             open: None,
         }
     }
@@ -303,6 +149,11 @@ impl Store {
 }
 
 impl ChunkedRun<'_> {
+    /// The format of the results table published.
+    pub(crate) fn format(&self) -> Format {
+        self.format.unwrap_or_default()
+    }
+
     fn header_bytes(&self) -> Result<Vec<u8>, Error> {
         let p = self.dir.join(PARTIAL);
         let mut w = csv::Writer::from_writer(Vec::new());
@@ -337,6 +188,8 @@ impl ChunkedRun<'_> {
                 segments: Vec::new(),
                 complete: false,
                 plan: self.plan.clone(),
+                format: self.format(),
+                columnar: None,
             },
             hasher: Sha256::new(),
         };
@@ -379,6 +232,21 @@ impl ChunkedRun<'_> {
             )
             .into());
         }
+        if rec.format != self.format() {
+            return Err(IntegrityError::new(
+                self.dir.display(),
+                crate::error::text!(
+                    format!(
+                        "the interrupted run writes its results as {}, not {} (resume it with ",
+                        rec.format.as_str(),
+                        self.format().as_str()
+                    ),
+                    (Arg::OutputFormat, rec.format.as_str()),
+                    ")"
+                ),
+            )
+            .into());
+        }
         if !rec.engine.is_empty() && rec.engine != engine && !self.allow_mixed {
             return Err(IntegrityError::new(
                 self.dir.display(),
@@ -407,8 +275,11 @@ impl ChunkedRun<'_> {
         let partial_path = self.dir.join(PARTIAL);
         let results_path = self.dir.join(RESULTS);
         self.check_record(&rec, total, engine)?;
+        if let Some(segments) = self.published_columnar(&rec, total)? {
+            return Ok(Err(segments));
+        }
         // a kill after the final rename: results.csv, verified, is complete
-        if results_path.exists() && !partial_path.exists() {
+        if self.format() == Format::Csv && results_path.exists() && !partial_path.exists() {
             let (len, sha) = hash_file(&results_path)?;
             if rec.done == total && len == rec.bytes && sha == rec.sha256 {
                 let mut rec = rec;
@@ -466,6 +337,7 @@ impl ChunkedRun<'_> {
         f.seek(SeekFrom::End(0)).map_err(io(&partial_path))?;
         let mut store = Store { rec, hasher };
         store.rec.complete = false;
+        store.rec.columnar = None;
         store.rec.plan = self.plan.clone();
         store.cut(cp.done);
         store.rec.done = cp.done;
@@ -524,8 +396,69 @@ impl ChunkedRun<'_> {
         Ok(())
     }
 
+    /// A Parquet run's published results.parquet, when its record proves
+    /// it (its length and hash): what is left of the partial file is
+    /// removed, and the record marked complete (`Some(segments)`). `None`
+    /// when there is none to prove, or it does not match (it is then
+    /// written again from the partial file, if that can be proven).
+    fn published_columnar(
+        &self,
+        rec: &ProgressRecord,
+        total: usize,
+    ) -> Result<Option<Vec<Segment>>, Error> {
+        let path = self.dir.join(PARQUET);
+        let Some(p) = rec
+            .columnar
+            .as_ref()
+            .filter(|_| rec.done == total && path.is_file())
+        else {
+            return Ok(None);
+        };
+        if hash_file(&path)? != (p.bytes, p.sha256.clone()) {
+            return Ok(None);
+        }
+        let partial = self.dir.join(PARTIAL);
+        if partial.exists() {
+            fs::remove_file(&partial).map_err(io(&partial))?;
+            sync_dir(&self.dir);
+        }
+        let mut rec = rec.clone();
+        rec.complete = true;
+        self.record(&rec)?;
+        Ok(Some(rec.segments))
+    }
+
+    /// Writes results.parquet from the verified partial file, records its
+    /// length and hash (the record marked complete), then removes the
+    /// partial file: a kill anywhere between is resumed from what the
+    /// record proves (the fault points `parquet-written` and
+    /// `parquet-recorded`).
+    fn publish_columnar(&self, store: &mut Store) -> Result<(), Error> {
+        let partial = self.dir.join(PARTIAL);
+        let path = self.dir.join(PARQUET);
+        let mut published = None;
+        crate::store::atomic::write_with(&path, |w, _| {
+            let mut h = crate::store::results::HashingWriter::new(w);
+            crate::store::columnar::write_parquet(&partial, &mut h, &path)?;
+            published = Some(Published {
+                bytes: h.bytes(),
+                sha256: h.checksum(),
+            });
+            Ok(())
+        })?;
+        fault("parquet-written");
+        store.rec.columnar = published;
+        store.rec.complete = true;
+        self.record(&store.rec)?;
+        fault("parquet-recorded");
+        fs::remove_file(&partial).map_err(io(&partial))?;
+        sync_dir(&self.dir);
+        Ok(())
+    }
+
     /// Verifies the partial file against its record and renames it to
-    /// `results.csv` (the record marked complete).
+    /// `results.csv` (the record marked complete), or writes
+    /// results.parquet from it (`Format::Parquet`).
     fn publish(&self, mut store: Store, file: File) -> Result<Vec<Segment>, Error> {
         let partial_path = self.dir.join(PARTIAL);
         drop(file);
@@ -547,6 +480,10 @@ impl ChunkedRun<'_> {
         fault("before-rename");
         // the folder must still be this run's alone
         crate::store::lock::check_held(&self.dir)?;
+        if self.format() == Format::Parquet {
+            self.publish_columnar(&mut store)?;
+            return Ok(store.rec.segments);
+        }
         fs::rename(&partial_path, &results_path).map_err(io(&results_path))?;
         sync_dir(&self.dir);
         fault("after-rename");
@@ -560,6 +497,10 @@ impl RowSink for ChunkedRun<'_> {
     /// Opens the partial file: fresh, or (with `resume`) what the record
     /// proves, or a complete run's `results.csv` as it is.
     fn open(&mut self, total: usize, engine: &str) -> Result<Opened, Error> {
+        if self.format.is_none() && self.resume {
+            // the interrupted run's format, unless one is asked for
+            self.format = read_progress(&self.dir)?.map(|r| r.format);
+        }
         match self.open_file(total, engine, self.resume)? {
             Ok((store, file)) => {
                 let done = store.rec.done;

@@ -6,6 +6,7 @@ use crate::catalogue::parity_set;
 use crate::error::SimError;
 use crate::model::params::SimSettings;
 use crate::store::chunk_compute::{Chunks, Outcome};
+use std::path::Path;
 use std::sync::atomic::AtomicUsize;
 use std::sync::atomic::{AtomicBool, Ordering};
 

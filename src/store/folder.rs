@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 
 use crate::error::{Arg, Error, IntegrityError};
 use crate::store::chunked::{self, ProgressRecord};
+use crate::store::columnar::Format;
 use crate::store::lock::DirLock;
 use crate::store::outdir::{check_out_dir, check_shard_parent, holds_results, previous_outputs};
 use crate::store::shard::Shard;
@@ -111,7 +112,9 @@ impl RunFolder {
             }
             self.old = previous_outputs(dir, &keep)?;
             let _ = std::fs::remove_file(dir.join("manifest.json"));
-            let _ = std::fs::remove_file(dir.join("results.csv"));
+            for f in [Format::Csv, Format::Parquet] {
+                let _ = std::fs::remove_file(dir.join(f.file()));
+            }
         }
         Ok(())
     }
@@ -133,11 +136,11 @@ impl RunFolder {
         self.discard = true;
     }
 
-    /// Removes the earlier run's outputs (with `force`), except its
-    /// `results.csv`, which this run has replaced.
-    pub(crate) fn remove_old_outputs(&mut self) {
+    /// The earlier run's outputs (with `force`) are removed, but for the
+    /// results file of `format`, which is now this run's.
+    pub(crate) fn remove_old_outputs(&mut self, format: Format) {
         for f in std::mem::take(&mut self.old) {
-            if f.file_name().is_some_and(|n| n != "results.csv") {
+            if f.file_name().is_some_and(|n| n != format.file()) {
                 let _ = std::fs::remove_file(f);
             }
         }
@@ -157,7 +160,7 @@ impl Drop for RunFolder {
 
 /// Why `resume` refuses a folder that holds results and no progress record.
 fn refuse_resume(dir: &Path, job: &Job, shard: Option<Shard>) -> Error {
-    if dir.join("results.csv").exists() && dir.join("manifest.json").exists() {
+    if crate::store::outdir::results_file_in(dir).is_some() && dir.join("manifest.json").exists() {
         return crate::store::outdir::check_finished(
             dir,
             &crate::sweep::job::fingerprint(job),

@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{ConfigError, Error, IntegrityError};
 use crate::model::config::Config;
 use crate::model::params::Value;
+use crate::store::columnar::{Format, PARQUET};
 use crate::sweep::job::{Job, JobOptions};
 
 /// The shard a manifest's run was: index, count and ids `[start, end)`.
@@ -134,6 +135,21 @@ pub struct Manifest {
 impl Manifest {
     /// The commands whose manifests this tool writes.
     pub(crate) const COMMANDS: [&'static str; 2] = ["sweep", "merge"];
+
+    /// The folder's results file, as `files` lists it: `results.parquet`
+    /// (`sweep --output-format parquet`), else `results.csv`.
+    pub fn results_file(&self) -> &'static str {
+        self.results_format().file()
+    }
+
+    /// The format of the folder's results file (`results_file`).
+    pub fn results_format(&self) -> Format {
+        if self.files.iter().any(|f| f == PARQUET) {
+            Format::Parquet
+        } else {
+            Format::Csv
+        }
+    }
 
     /// Parses a manifest's text.
     pub fn parse(text: &str) -> Result<Manifest, String> {
@@ -290,7 +306,7 @@ pub(crate) fn read_limited(path: &Path) -> std::io::Result<String> {
 /// later one, or one that does not say) without it, or with it null, is
 /// refused, since its results.csv cannot be proved.
 pub(crate) fn verify_results(dir: &Path, m: &Manifest) -> Result<(), Error> {
-    let path = dir.join("results.csv");
+    let path = dir.join(m.results_file());
     let Some(want) = &m.results_sha256 else {
         if predates_checksum(&m.hexsweep_version) {
             return Ok(());
@@ -391,7 +407,7 @@ pub(crate) fn load_finished(
     };
     if let Some(p) = sweep.get("points").and_then(|p| p.as_str()) {
         opts.points = Some(PathBuf::from(p));
-        opts.points_table = Some(points_of_results(dir, &m.swept_keys)?);
+        opts.points_table = Some(points_of_results(dir, &m.swept_keys, m.results_file())?);
     } else {
         let table: toml::Table = serde_json::from_value(sweep.clone())
             .map_err(|e| ConfigError::key(&mfile, "sweep", &sweep, e.to_string()))?;
@@ -401,7 +417,7 @@ pub(crate) fn load_finished(
     let fp = crate::sweep::job::fingerprint(&job);
     if !m.config_hash.is_empty() && fp != m.config_hash {
         return Err(IntegrityError::new(
-            dir.join("results.csv").display(),
+            dir.join(m.results_file()).display(),
             format!(
                 "its points and the manifest's config give fingerprint {fp}, the manifest records {}: the folder was changed after the run finished",
                 m.config_hash
@@ -447,14 +463,11 @@ pub(crate) fn config_from_json(config: &serde_json::Value, mfile: &str) -> Resul
 fn points_of_results(
     dir: &Path,
     keys: &[String],
+    results_file: &str,
 ) -> Result<crate::sweep::points_csv::PointsCsv, Error> {
-    let path = dir.join("results.csv");
-    let f = std::fs::File::open(&path).map_err(|e| Error::input(&path, e.to_string()))?;
-    let mut rd = csv::ReaderBuilder::new().from_reader(std::io::BufReader::new(f));
-    let header = rd
-        .headers()
-        .map_err(|e| Error::input(&path, format!("header: {e}")))?
-        .clone();
+    let path = dir.join(results_file);
+    let mut rd = crate::store::results::RowReader::open(&path)?;
+    let header = rd.headers().clone();
     let named: Vec<&str> = header.iter().skip(1).take(keys.len()).collect();
     if header.get(0) != Some("id") || named != keys.iter().map(String::as_str).collect::<Vec<_>>() {
         return Err(Error::input(

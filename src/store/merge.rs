@@ -5,8 +5,10 @@
 use std::path::{Path, PathBuf};
 
 use crate::error::{Arg, Error, IntegrityError, Text};
+use crate::store::columnar::{Format, PARQUET};
 use crate::store::manifest::{Manifest, ShardRecord};
 use crate::store::mark::MERGE_MARK;
+use crate::store::merge_record::merged_manifest;
 use crate::store::outdir::write_streamed;
 use crate::store::results::{read_header, scan_results, HashingWriter};
 use crate::store::shard::Shard;
@@ -60,12 +62,29 @@ fn check_target(dir: &Path) -> Result<(), Error> {
                 ))
             }
         }
-        None if dir.join("results.csv").exists() || dir.join(crate::store::chunked::PROGRESS).exists() => Err(fail(
+        None if crate::store::outdir::results_file_in(dir).is_some() || dir.join(crate::store::chunked::PROGRESS).exists() => Err(fail(
             dir,
-            "holds a results.csv (or a run in progress) that no merge wrote; merge refuses to replace it",
+            "holds a results file (or a run in progress) that no merge wrote; merge refuses to replace it",
         )),
         None => Ok(()),
     }
+}
+
+/// The merged results.parquet, written (atomically) from the merged
+/// results.csv, which the merge mark accounts for until the manifest is
+/// written (a kill between is a merge to run again). Returns its checksum.
+fn merged_parquet(dir: &Path) -> Result<String, Error> {
+    let csv = dir.join("results.csv");
+    let path = dir.join(PARQUET);
+    let mut checksum = String::new();
+    crate::store::atomic::write_with(&path, |w, _| {
+        let mut h = HashingWriter::new(w);
+        crate::store::columnar::write_parquet(&csv, &mut h, &path)?;
+        checksum = h.checksum();
+        Ok(())
+    })?;
+    crate::store::fault::fault("merge-parquet");
+    Ok(checksum)
 }
 
 /// What a merge wrote.
@@ -79,15 +98,17 @@ pub struct Merged {
     pub manifest: Manifest,
 }
 
-/// Checks and merges the shards of `dir`, writing `dir/results.csv` and
-/// `dir/manifest.json` (plots are drawn by the caller from those).
+/// Checks and merges the shards of `dir`, writing `dir/results.csv` (or
+/// `results.parquet`, `format`; None: the first shard's format) and
+/// `dir/manifest.json` (plots are drawn by the caller from those). The
+/// shards may be of either format: every row reads as the same record.
 ///
 /// It makes the checks `--resume` makes: one hexsweep version (this one),
 /// one engine unless `allow_mixed`, and each shard's results.csv as its
 /// manifest's checksum says. A merge stopped at any point (a kill, a full
 /// disk) leaves either nothing new or a state that `merge` runs again: the
 /// merge mark (`MERGE_MARK`) accounts for a results.csv without manifest.
-pub fn merge(dir: &Path, allow_mixed: bool) -> Result<Merged, Error> {
+pub fn merge(dir: &Path, allow_mixed: bool, format: Option<Format>) -> Result<Merged, Error> {
     check_target(dir)?;
     crate::store::outdir::remove_stale_temporaries(dir);
     let found = find_shards(dir)?;
@@ -95,8 +116,20 @@ pub fn merge(dir: &Path, allow_mixed: bool) -> Result<Merged, Error> {
     // every manifest first: a foreign or misplaced shard is refused before
     // any row is read
     let (manifests, total) = read_manifests(dir, &found, count, allow_mixed)?;
-    let checksum = write_merged_results(dir, &found, total)?;
+    let format = format.unwrap_or(manifests[0].results_format());
+    // an earlier merge's results file of the other format, listed by its
+    // own manifest: removed once this merge's manifest replaces that
+    let stale = crate::store::outdir::own_manifest(dir)
+        .ok()
+        .flatten()
+        .map(|m| m.results_file())
+        .filter(|f| *f != format.file());
+    let mut checksum = write_merged_results(dir, &found, &manifests, total)?;
+    if format == Format::Parquet {
+        checksum = merged_parquet(dir)?;
+    }
     let mut manifest = merged_manifest(&manifests, &found, total);
+    manifest.files[0] = format.file().into();
     manifest.results_sha256 = Some(checksum);
     crate::store::fault::fault("merge-manifest");
     if let Err(e) = manifest.write(dir) {
@@ -105,9 +138,17 @@ pub fn merge(dir: &Path, allow_mixed: bool) -> Result<Merged, Error> {
             return Err(e);
         }
         // nothing that looks complete, nothing that blocks a new merge
+        let _ = std::fs::remove_file(dir.join(PARQUET));
         let _ = std::fs::remove_file(dir.join("results.csv"));
         let _ = std::fs::remove_file(dir.join(MERGE_MARK));
         return Err(fail_io(dir, format!("merge failed, nothing kept: {e}")));
+    }
+    if format == Format::Parquet {
+        // the merged CSV it was written from, which the mark accounted for
+        let _ = std::fs::remove_file(dir.join("results.csv"));
+    }
+    if let Some(f) = stale {
+        let _ = std::fs::remove_file(dir.join(f));
     }
     let _ = std::fs::remove_file(dir.join(MERGE_MARK));
     Ok(Merged {
@@ -226,11 +267,14 @@ fn read_manifests(
             }
             _ => {}
         }
-        if !path.join("results.csv").is_file() {
+        if !path.join(m.results_file()).is_file() {
             return Err(fail(
                 dir,
                 crate::error::text!(
-                    format!("{name} is incomplete (no results.csv): run it again with "),
+                    format!(
+                        "{name} is incomplete (no {}): run it again with ",
+                        m.results_file()
+                    ),
                     Arg::Resume
                 ),
             ));
@@ -293,6 +337,7 @@ fn read_shard_manifest(
 fn write_merged_results(
     dir: &Path,
     found: &[(Shard, PathBuf)],
+    manifests: &[Manifest],
     total: usize,
 ) -> Result<String, Error> {
     let mut checksum = String::new();
@@ -307,8 +352,9 @@ fn write_merged_results(
     };
     let written = write_streamed(&dir.join("results.csv"), |out| {
         let mut w = csv::Writer::from_writer(HashingWriter::new(out));
-        for (shard, path) in found {
-            copy_shard_rows(dir, &mut w, shard, path, total, &mut header)?;
+        for ((shard, path), m) in found.iter().zip(manifests) {
+            let rpath = path.join(m.results_file());
+            copy_shard_rows(dir, &mut w, shard, &rpath, total, &mut header)?;
         }
         w.flush().map_err(|e| fail_io(dir, e.to_string()))?;
         checksum = w.get_ref().checksum();
@@ -339,15 +385,14 @@ fn copy_shard_rows<W: std::io::Write>(
     dir: &Path,
     w: &mut csv::Writer<W>,
     shard: &Shard,
-    path: &Path,
+    rpath: &Path,
     total: usize,
     header: &mut Option<csv::StringRecord>,
 ) -> Result<(), Error> {
     let io = |e: csv::Error| fail_io(dir, e.to_string());
     let name = shard.dir_name();
     let want = shard.range(total);
-    let rpath = path.join("results.csv");
-    let h = read_header(&rpath).map_err(|e| fail(dir, e.to_string()))?;
+    let h = read_header(rpath).map_err(|e| fail(dir, e.to_string()))?;
     match &header {
         None => {
             w.write_record(&h).map_err(io)?;
@@ -356,14 +401,14 @@ fn copy_shard_rows<W: std::io::Write>(
         Some(first) if *first != h => {
             return Err(fail(
                 dir,
-                format!("{name} is foreign: its results.csv has other columns"),
+                format!("{name} is foreign: its results file has other columns"),
             ))
         }
         _ => {}
     }
     let mut next = want.start;
     let mut misplaced: Option<usize> = None;
-    scan_results(&rpath, &mut |id, _, rec| {
+    scan_results(rpath, &mut |id, _, rec| {
         if id != next || id >= want.end {
             misplaced.get_or_insert(id);
         } else if misplaced.is_none() {
@@ -457,99 +502,6 @@ fn engines(m: &Manifest) -> Vec<String> {
     v.sort();
     v.dedup();
     v
-}
-
-/// The manifest of a merge: the first shard's, with the counts and times
-/// summed over the shards, each shard's checks side by side (one verdict for
-/// the plots) and which engine computed which ids.
-fn merged_manifest(manifests: &[Manifest], found: &[(Shard, PathBuf)], total: usize) -> Manifest {
-    let sum = |f: fn(&Manifest) -> f64| manifests.iter().map(f).sum::<f64>();
-    let mut m = manifests[0].clone();
-    m.shard = None;
-    // the largest of the shards' processes
-    m.peak_memory_bytes = manifests.iter().filter_map(|m| m.peak_memory_bytes).max();
-    m.chunk = manifests.iter().filter_map(|m| m.chunk).max();
-    m.command = "merge".into();
-    m.instances = total;
-    m.instance_steps = sum(|m| m.instance_steps as f64) as u64;
-    m.diverged = manifests.iter().map(|m| m.diverged).sum();
-    m.fallen = manifests.iter().map(|m| m.fallen).sum();
-    m.wall_s = sum(|m| m.wall_s);
-    m.step_check = merged_step_check(manifests, found);
-    let dts: Vec<Option<f64>> = manifests.iter().map(|m| m.dt).collect();
-    if dts.iter().any(|d| *d != dts[0]) {
-        m.dt = None;
-        m.dt_per_shard = Some(dts);
-    }
-    m.verify = manifests
-        .iter()
-        .map(|m| m.verify.clone())
-        .collect::<Vec<_>>()
-        .into();
-    // the refinement's tallies (sim.dt = "auto") summed, else side by side
-    let tallies: Option<Vec<crate::sweep::tally::Tally>> = manifests
-        .iter()
-        .map(|m| serde_json::from_value(m.dt_auto.clone()).ok())
-        .collect();
-    m.dt_auto = match tallies
-        .as_deref()
-        .and_then(crate::sweep::tally::Tally::merged)
-    {
-        Some(t) => serde_json::to_value(t).unwrap_or_default(),
-        None => manifests
-            .iter()
-            .map(|m| m.dt_auto.clone())
-            .collect::<Vec<_>>()
-            .into(),
-    };
-    m.warnings = manifests.iter().flat_map(|m| m.warnings.clone()).collect();
-    // the work done (after resumes, only what each last process ran)
-    m.instance_steps_run = sum(|m| m.instance_steps_run as f64) as u64;
-    m.instance_steps_per_s = m.instance_steps_run as f64 / m.wall_s.max(1e-9);
-    m.segments = manifests.iter().flat_map(|m| m.segments.clone()).collect();
-    m.start = manifests
-        .iter()
-        .map(|m| m.start.clone())
-        .min()
-        .unwrap_or_default();
-    m.end = manifests
-        .iter()
-        .map(|m| m.end.clone())
-        .max()
-        .unwrap_or_default();
-    m.merged_from = found.iter().map(|(s, _)| s.dir_name()).collect();
-    m.backends = manifests.iter().map(|m| m.backend.clone()).collect();
-    m.files = vec!["results.csv".into(), "manifest.json".into()];
-    m.notes = Vec::new();
-    m
-}
-
-/// The shards' step checks in a merged manifest: one verdict (which names
-/// the shards that ran no check: `--no-step-check`) and each shard's check
-/// (`Manifest::bounded_text` leaves their per-sample detail out where a
-/// merge of very many shards would exceed what hexsweep reads). Null when
-/// no shard ran one.
-fn merged_step_check(manifests: &[Manifest], found: &[(Shard, PathBuf)]) -> serde_json::Value {
-    let named: Vec<(String, &serde_json::Value)> = found
-        .iter()
-        .zip(manifests)
-        .map(|((s, _), m)| (s.dir_name(), &m.step_check))
-        .collect();
-    let Some(verdict) = crate::store::step_record::merged_verdict(&named) else {
-        return serde_json::Value::Null;
-    };
-    let per_shard: Vec<serde_json::Value> =
-        manifests.iter().map(|m| m.step_check.clone()).collect();
-    let not_run: Vec<String> = named
-        .iter()
-        .filter(|(_, c)| c.is_null())
-        .map(|(n, _)| n.clone())
-        .collect();
-    serde_json::json!({
-        "verdict": verdict,
-        "per_shard": per_shard,
-        "not_run_on": not_run,
-    })
 }
 
 #[cfg(test)]

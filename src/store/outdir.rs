@@ -9,8 +9,9 @@ use crate::error::{Arg, Error, IntegrityError};
 use crate::model::indices::INDEX_NAMES;
 use crate::store::chunked;
 
-const OUTPUTS: [&str; 5] = [
+const OUTPUTS: [&str; 6] = [
     "results.csv",
+    "results.parquet",
     "manifest.json",
     "pareto.csv",
     "pareto.png",
@@ -32,7 +33,16 @@ pub(crate) fn interrupted_here() -> crate::error::Text {
 
 /// Whether `dir` holds the results of an earlier run.
 pub(crate) fn holds_results(dir: &Path) -> bool {
-    OUTPUTS[..2].iter().any(|f| dir.join(f).exists())
+    OUTPUTS[..3].iter().any(|f| dir.join(f).exists())
+}
+
+/// The results file of `dir` that is there (`results.csv` before
+/// `results.parquet`), if any.
+pub(crate) fn results_file_in(dir: &Path) -> Option<PathBuf> {
+    OUTPUTS[..2]
+        .iter()
+        .map(|f| dir.join(f))
+        .find(|p| p.exists())
 }
 
 /// Whether a file name is one that this tool writes into an output folder.
@@ -78,7 +88,8 @@ pub(crate) fn previous_outputs(
 ) -> Result<Vec<PathBuf>, IntegrityError> {
     let manifest = own_manifest(dir)?;
     let progress = chunked::read_progress(dir).ok().flatten();
-    if manifest.is_none() && progress.is_none() && dir.join("results.csv").exists() {
+    let results = results_file_in(dir);
+    if let (None, None, Some(results)) = (&manifest, &progress, &results) {
         if crate::store::mark::merge_mark_accounts(dir) {
             return Err(IntegrityError::new(
                 dir.display(),
@@ -91,7 +102,7 @@ pub(crate) fn previous_outputs(
             ));
         }
         return Err(IntegrityError::new(
-            dir.join("results.csv").display(),
+            results.display(),
             crate::error::text!(
                 "no manifest.json or progress.json of hexsweep accounts for it; ",
                 Arg::Force,
@@ -234,9 +245,7 @@ pub(crate) fn check_shard_parent(base: &Path) -> Result<(), IntegrityError> {
         None => base.join(MERGE_MARK).is_file() && crate::store::mark::merge_mark_accounts(base),
     };
     if !merged
-        && (m.is_some()
-            || base.join("results.csv").exists()
-            || base.join(chunked::PROGRESS).exists())
+        && (m.is_some() || results_file_in(base).is_some() || base.join(chunked::PROGRESS).exists())
     {
         return Err(IntegrityError::new(
             base.display(),

@@ -354,14 +354,83 @@ pub(crate) fn parse_results(text: &str, file: &str) -> Result<ResultsTable, Erro
     })
 }
 
-/// The header of a results CSV (its first record).
+/// The rows of a results file, `results.csv` or `results.parquet` (by
+/// its extension), as the records of the CSV: the one way every reader of
+/// a folder's rows (the plots, merge, animate, the points of a `--points`
+/// sweep, serve, the Python package's `load` without pyarrow) reads
+/// them, so that either file gives the same records (`store::columnar`).
+pub struct RowReader(Rows);
+
+enum Rows {
+    Csv(
+        csv::Reader<std::io::BufReader<std::fs::File>>,
+        csv::StringRecord,
+    ),
+    Parquet(crate::store::columnar::ParquetRows),
+}
+
+impl RowReader {
+    /// Opens `path` and reads its header.
+    pub fn open(path: &std::path::Path) -> Result<RowReader, Error> {
+        if path.extension().is_some_and(|e| e == "parquet") {
+            return crate::store::columnar::ParquetRows::open(path)
+                .map(|p| RowReader(Rows::Parquet(p)));
+        }
+        let file = path.display().to_string();
+        let f = std::fs::File::open(path).map_err(|e| Error::input(path, e.to_string()))?;
+        let mut rd =
+            csv::ReaderBuilder::new().from_reader(std::io::BufReader::with_capacity(1 << 16, f));
+        let header = rd
+            .headers()
+            .map_err(|e| bad(&file, "header", "", &e.to_string()))?
+            .clone();
+        Ok(RowReader(Rows::Csv(rd, header)))
+    }
+
+    /// The column names.
+    pub fn headers(&self) -> &csv::StringRecord {
+        match &self.0 {
+            Rows::Csv(_, h) => h,
+            Rows::Parquet(p) => p.headers(),
+        }
+    }
+
+    /// The next row into `rec`; false after the last (an error: what is
+    /// wrong, for the caller to say of the file and the row).
+    pub fn read_record(&mut self, rec: &mut csv::StringRecord) -> Result<bool, String> {
+        match &mut self.0 {
+            Rows::Csv(rd, _) => rd.read_record(rec).map_err(|e| e.to_string()),
+            Rows::Parquet(p) => p.read_record(rec),
+        }
+    }
+
+    /// The next `n` rows (or fewer, at the end) as CSV text without a
+    /// header, None after the last: what a reader of CSV text parses as
+    /// results.csv's rows (`path` names the file in errors).
+    pub fn csv_block(
+        &mut self,
+        n: usize,
+        path: &std::path::Path,
+    ) -> Result<Option<Vec<u8>>, Error> {
+        let mut w = csv::Writer::from_writer(Vec::new());
+        let mut rec = csv::StringRecord::new();
+        let mut got = 0;
+        while got < n
+            && self
+                .read_record(&mut rec)
+                .map_err(|e| Error::input(path, format!("row {}: {e}", got + 1)))?
+        {
+            w.write_record(&rec).map_err(|e| Error::output(path, e))?;
+            got += 1;
+        }
+        let bytes = w.into_inner().map_err(|e| Error::output(path, e))?;
+        Ok((got > 0).then_some(bytes))
+    }
+}
+
+/// The header of a results file (its first record, or its columns).
 pub(crate) fn read_header(path: &std::path::Path) -> Result<csv::StringRecord, Error> {
-    let file = path.display().to_string();
-    let f = std::fs::File::open(path).map_err(|e| Error::input(path, e.to_string()))?;
-    let mut rd = csv::ReaderBuilder::new().from_reader(std::io::BufReader::new(f));
-    rd.headers()
-        .cloned()
-        .map_err(|e| bad(&file, "header", "", &e.to_string()))
+    RowReader::open(path).map(|r| r.headers().clone())
 }
 
 /// Reads a results CSV row by row, never whole: its header, then
@@ -381,12 +450,8 @@ pub(crate) fn scan_refined(
     visit: &mut dyn FnMut(usize, Refined, &csv::StringRecord) -> Result<(), Error>,
 ) -> Result<csv::StringRecord, Error> {
     let file = path.display().to_string();
-    let f = std::fs::File::open(path).map_err(|e| Error::input(path, e.to_string()))?;
-    let mut rd = csv::ReaderBuilder::new().from_reader(std::io::BufReader::new(f));
-    let header = rd
-        .headers()
-        .map_err(|e| bad(&file, "header", "", &e.to_string()))?
-        .clone();
+    let mut rd = RowReader::open(path)?;
+    let header = rd.headers().clone();
     let cols = Columns::new(&header, &file)?;
     let mut rec = csv::StringRecord::new();
     let mut line = 0;
@@ -394,7 +459,7 @@ pub(crate) fn scan_refined(
         match rd.read_record(&mut rec) {
             Ok(false) => break,
             Ok(true) => {}
-            Err(e) => return Err(bad(&file, &format!("row {}", line + 1), "", &e.to_string())),
+            Err(e) => return Err(bad(&file, &format!("row {}", line + 1), "", &e)),
         }
         line += 1;
         let (id, result) = cols.parse(&rec, line, &file)?;

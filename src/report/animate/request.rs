@@ -232,10 +232,10 @@ pub(crate) fn row_config(
         )
         .into());
     }
-    // its row of results.csv (the file read row by row, its ids checked)
+    // its row of the results file (read row by row, its ids checked)
     let kept = crate::report::collect::collect(
         &job,
-        &target.join("results.csv"),
+        &target.join(m.results_file()),
         0..n,
         &crate::report::collect::Wants {
             samples: vec![id],
