@@ -29,7 +29,7 @@
 use std::fs::{self, File, OpenOptions};
 use std::io::{Read, Seek, SeekFrom, Write};
 use std::ops::Range;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use sha2::{Digest, Sha256};
 
@@ -51,6 +51,23 @@ use crate::sweep::refine::Refined;
 pub(crate) const PARTIAL: &str = "results.csv.partial";
 /// The complete results file.
 pub(crate) const RESULTS: &str = "results.csv";
+
+/// Writes `dst` (a results.parquet) atomically from the verified CSV at
+/// `src` (a run's partial file, a merge's results.csv): its length and
+/// SHA-256, taken as it is written.
+pub(crate) fn write_columnar(src: &Path, dst: &Path) -> Result<Published, Error> {
+    let mut published = None;
+    crate::store::atomic::write_with(dst, |w, _| {
+        let mut h = crate::store::results::HashingWriter::new(w);
+        crate::store::columnar::write_parquet(src, &mut h, dst)?;
+        published = Some(Published {
+            bytes: h.bytes(),
+            sha256: h.checksum(),
+        });
+        Ok(())
+    })?;
+    Ok(published.expect("written"))
+}
 
 /// The CSV fields of the row of run position `i`.
 pub(crate) type RowFields<'a> = Box<dyn Fn(usize, &Refined) -> Vec<String> + 'a>;
@@ -435,19 +452,9 @@ impl ChunkedRun<'_> {
     /// `parquet-recorded`).
     fn publish_columnar(&self, store: &mut Store) -> Result<(), Error> {
         let partial = self.dir.join(PARTIAL);
-        let path = self.dir.join(PARQUET);
-        let mut published = None;
-        crate::store::atomic::write_with(&path, |w, _| {
-            let mut h = crate::store::results::HashingWriter::new(w);
-            crate::store::columnar::write_parquet(&partial, &mut h, &path)?;
-            published = Some(Published {
-                bytes: h.bytes(),
-                sha256: h.checksum(),
-            });
-            Ok(())
-        })?;
+        let published = write_columnar(&partial, &self.dir.join(PARQUET))?;
         fault("parquet-written");
-        store.rec.columnar = published;
+        store.rec.columnar = Some(published);
         store.rec.complete = true;
         self.record(&store.rec)?;
         fault("parquet-recorded");

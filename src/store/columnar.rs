@@ -92,14 +92,6 @@ impl Format {
             )),
         }
     }
-
-    /// Whether `file` is one of the results files (`results.csv`,
-    /// `results.parquet`).
-    pub fn of_file(file: &str) -> Option<Format> {
-        [Format::Csv, Format::Parquet]
-            .into_iter()
-            .find(|f| f.file() == file)
-    }
 }
 
 /// A column's physical type, as far as its cells so far allow.
@@ -227,8 +219,9 @@ fn schema(
         .build()
 }
 
-/// One column of a row group, as it is written: its non-null values
-/// (parsed as they are read) and each row's definition level.
+/// One column of a row group, as it is written (its cells parsed as they
+/// are read from the CSV) or read back: its non-null values and each row's
+/// definition level.
 struct Cells {
     values: Values,
     def: Vec<i16>,
@@ -353,11 +346,16 @@ pub(crate) fn write_parquet<W: std::io::Write + Send>(
     Ok(())
 }
 
-/// One column of a row group, read whole.
-enum Column {
-    Int(Vec<i64>, Vec<i16>),
-    Float(Vec<f64>, Vec<i16>),
-    Text(Vec<ByteArray>, Vec<i16>),
+/// All `n` rows of a column chunk: its non-null values, and each row's
+/// definition level into `def`.
+fn read_column<T: parquet::data_type::DataType>(
+    r: ColumnReader,
+    n: usize,
+    def: &mut Vec<i16>,
+) -> Result<Vec<T::T>, parquet::errors::ParquetError> {
+    let mut v = Vec::with_capacity(n);
+    get_typed_column_reader::<T>(r).read_records(n, Some(def), None, &mut v)?;
+    Ok(v)
 }
 
 /// A results.parquet read a row group at a time, each row as the
@@ -367,7 +365,7 @@ pub(crate) struct ParquetRows {
     header: csv::StringRecord,
     group: usize,
     /// The current group's columns, and each column's next value.
-    columns: Vec<(Column, usize)>,
+    columns: Vec<(Cells, usize)>,
     row: usize,
     rows: usize,
     /// Room to write a cell's text.
@@ -411,27 +409,15 @@ impl ParquetRows {
         let mut columns = Vec::with_capacity(self.header.len());
         for i in 0..self.header.len() {
             let mut def = Vec::with_capacity(n);
-            let col = match rg.get_column_reader(i).map_err(&e)? {
+            let values = match rg.get_column_reader(i).map_err(&e)? {
                 r @ ColumnReader::Int64ColumnReader(_) => {
-                    let mut v = Vec::with_capacity(n);
-                    get_typed_column_reader::<Int64Type>(r)
-                        .read_records(n, Some(&mut def), None, &mut v)
-                        .map_err(&e)?;
-                    Column::Int(v, def)
+                    Values::Int(read_column::<Int64Type>(r, n, &mut def).map_err(&e)?)
                 }
                 r @ ColumnReader::DoubleColumnReader(_) => {
-                    let mut v = Vec::with_capacity(n);
-                    get_typed_column_reader::<DoubleType>(r)
-                        .read_records(n, Some(&mut def), None, &mut v)
-                        .map_err(&e)?;
-                    Column::Float(v, def)
+                    Values::Float(read_column::<DoubleType>(r, n, &mut def).map_err(&e)?)
                 }
                 r @ ColumnReader::ByteArrayColumnReader(_) => {
-                    let mut v = Vec::with_capacity(n);
-                    get_typed_column_reader::<ByteArrayType>(r)
-                        .read_records(n, Some(&mut def), None, &mut v)
-                        .map_err(&e)?;
-                    Column::Text(v, def)
+                    Values::Text(read_column::<ByteArrayType>(r, n, &mut def).map_err(&e)?)
                 }
                 _ => {
                     return Err(format!(
@@ -440,16 +426,14 @@ impl ParquetRows {
                     ))
                 }
             };
-            let got = match &col {
-                Column::Int(_, d) | Column::Float(_, d) | Column::Text(_, d) => d.len(),
-            };
-            if got != n {
+            if def.len() != n {
                 return Err(format!(
-                    "column {}: {got} rows, its row group {n}",
-                    &self.header[i]
+                    "column {}: {} rows, its row group {n}",
+                    &self.header[i],
+                    def.len()
                 ));
             }
-            columns.push((col, 0));
+            columns.push((Cells { values, def }, 0));
         }
         self.columns = columns;
         self.row = 0;
@@ -472,18 +456,15 @@ impl ParquetRows {
         let r = self.row;
         let buf = &mut self.buf;
         for (col, next) in &mut self.columns {
-            let def = match col {
-                Column::Int(_, d) | Column::Float(_, d) | Column::Text(_, d) => d[r],
-            };
-            if def == 0 {
+            if col.def[r] == 0 {
                 rec.push_field("");
                 continue;
             }
             buf.clear();
-            let there = match col {
-                Column::Int(v, _) => v.get(*next).map(|x| write!(buf, "{x}")).is_some(),
-                Column::Float(v, _) => v.get(*next).map(|x| write!(buf, "{x}")).is_some(),
-                Column::Text(v, _) => v
+            let there = match &col.values {
+                Values::Int(v) => v.get(*next).map(|x| write!(buf, "{x}")).is_some(),
+                Values::Float(v) => v.get(*next).map(|x| write!(buf, "{x}")).is_some(),
+                Values::Text(v) => v
                     .get(*next)
                     .map(|x| buf.push_str(&String::from_utf8_lossy(x.data())))
                     .is_some(),

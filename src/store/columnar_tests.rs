@@ -99,6 +99,5 @@ fn formats_by_name() {
     assert!(Format::parse("xlsx")
         .unwrap_err()
         .contains("csv or parquet"));
-    assert_eq!(Format::of_file("results.parquet"), Some(Format::Parquet));
     assert_eq!(Format::Csv.file(), "results.csv");
 }

@@ -74,17 +74,10 @@ fn check_target(dir: &Path) -> Result<(), Error> {
 /// results.csv, which the merge mark accounts for until the manifest is
 /// written (a kill between is a merge to run again). Returns its checksum.
 fn merged_parquet(dir: &Path) -> Result<String, Error> {
-    let csv = dir.join("results.csv");
-    let path = dir.join(PARQUET);
-    let mut checksum = String::new();
-    crate::store::atomic::write_with(&path, |w, _| {
-        let mut h = HashingWriter::new(w);
-        crate::store::columnar::write_parquet(&csv, &mut h, &path)?;
-        checksum = h.checksum();
-        Ok(())
-    })?;
+    let published =
+        crate::store::chunked::write_columnar(&dir.join("results.csv"), &dir.join(PARQUET))?;
     crate::store::fault::fault("merge-parquet");
-    Ok(checksum)
+    Ok(published.sha256)
 }
 
 /// What a merge wrote.
